@@ -1,0 +1,129 @@
+//! Typed errors of the model crate: [`ParamError`] for parameters (files, values) and [`ModelError`]
+//! for evaluations of the dynamics.
+
+use std::path::PathBuf;
+
+/// Why a parameter set (or the file it came from) was rejected.
+///
+/// Every variant names the offending field (the serde name in [`crate::Params`]) or file.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamError {
+    /// A scalar parameter (or an inertia entry) is NaN or infinite.
+    #[error("parameter `{field}` is not finite (got {value})")]
+    NonFinite {
+        /// Name of the field (for an inertia entry: `inertia_q1[r][c]`).
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A parameter that must be strictly positive (mass, cable length, g, f_s) is not.
+    #[error("parameter `{field}` must be > 0 (got {value})")]
+    NonPositive {
+        /// Name of the field.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// An inertia matrix is not symmetric (relative tolerance 1e-12 of its largest entry).
+    #[error("inertia `{field}` is not symmetric: entry [{row}][{col}] = {upper} but [{col}][{row}] = {lower}")]
+    InertiaNotSymmetric {
+        /// `inertia_q1` or `inertia_q2`.
+        field: &'static str,
+        /// Row of the upper entry.
+        row: usize,
+        /// Column of the upper entry.
+        col: usize,
+        /// Value at [row][col].
+        upper: f64,
+        /// Value at [col][row].
+        lower: f64,
+    },
+    /// An inertia matrix is symmetric but not positive definite (a Cholesky pivot is <= 0),
+    /// e.g. singular or indefinite.
+    #[error("inertia `{field}` is not positive definite (Cholesky pivot {pivot} = {value})")]
+    InertiaNotPositiveDefinite {
+        /// `inertia_q1` or `inertia_q2`.
+        field: &'static str,
+        /// Index (0..3) of the failing Cholesky pivot.
+        pivot: usize,
+        /// The pivot value before the square root.
+        value: f64,
+    },
+    /// The formation angle given to [`crate::Model::new`] is NaN or infinite.
+    #[error("formation angle alpha_f is not finite (got {value})")]
+    NonFiniteFormationAngle {
+        /// The offending value.
+        value: f64,
+    },
+    /// The text could not be parsed as the given format (syntax error, wrong type, unknown or
+    /// misspelled field: the message names it).
+    #[error("cannot parse parameters as {format}: {message}")]
+    Parse {
+        /// `"TOML"` or `"JSON"`.
+        format: &'static str,
+        /// The parser's message (names the field or line).
+        message: String,
+    },
+    /// The parameter file could not be read.
+    #[error("cannot read parameter file {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating-system error.
+        source: std::io::Error,
+    },
+    /// The parameter file's extension is neither `.toml` nor `.json`.
+    #[error("parameter file {path} must end in .toml or .json")]
+    UnsupportedExtension {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+/// Why an evaluation of the dynamics or of a derived quantity failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The mass matrix G(q) is not (numerically) positive definite: a Cholesky pivot is <= 0 or NaN.
+    /// Happens at the model's singularities: a drone at pitch theta_i = +-90 deg (Euler-angle gimbal
+    /// lock, W_i singular) or a cable at beta_i = +-90 deg (alpha_i undefined).
+    #[error("mass matrix not positive definite at coordinate `{coordinate}` (index {pivot} of q, pivot {value})")]
+    MassMatrixNotPositiveDefinite {
+        /// Index in q of the generalized coordinate whose pivot failed.
+        pivot: usize,
+        /// Its name (see [`crate::index::COORD_NAMES`]).
+        coordinate: &'static str,
+        /// The pivot value (real part) before the square root.
+        value: f64,
+    },
+    /// A state entry is NaN or infinite.
+    #[error("state entry `{name}` (index {index}) is not finite")]
+    NonFiniteState {
+        /// Index in x.
+        index: usize,
+        /// Its name (see [`crate::index::STATE_NAMES`]).
+        name: &'static str,
+    },
+    /// An input entry is NaN or infinite.
+    #[error("input `{name}` (index {index}) is not finite")]
+    NonFiniteInput {
+        /// Index in u.
+        index: usize,
+        /// Its name (see [`crate::index::INPUT_NAMES`]).
+        name: &'static str,
+    },
+    /// A disturbance entry is NaN or infinite.
+    #[error("disturbance `{name}` (index {index}) is not finite")]
+    NonFiniteDisturbance {
+        /// Index in w.
+        index: usize,
+        /// Its name (see [`crate::index::DISTURBANCE_NAMES`]).
+        name: &'static str,
+    },
+    /// The two cables are (nearly) parallel, |rho1 . rho2| ~ 1, so the two tensions are not
+    /// determined by the payload's equation of motion (2x2 normal equations singular).
+    #[error("cable tensions undetermined: cables parallel (rho1 . rho2 = {cosine})")]
+    CablesParallel {
+        /// rho1 . rho2.
+        cosine: f64,
+    },
+}

@@ -1,0 +1,42 @@
+//! The controller interface the closed loop samples at f_s.
+//!
+//! Controllers live in other crates (`rollnash-rhc`, `rollnash-baselines`); the adapters that implement
+//! this trait for them are in [`crate::controllers`].
+
+use rollnash_model::{NU, NX};
+
+/// A discrete-time state-feedback controller sampled once per control period.
+pub trait Controller {
+    /// Short name used in outputs ("nash", "lqr").
+    fn name(&self) -> &str;
+
+    /// Computes the absolute input `u[j]` (trim included) from the measured state `x[j]`.
+    ///
+    /// `refs` is the reference window `x_ref[j], x_ref[j+1], ...`: it holds at least one entry; a
+    /// controller with preview reads up to its horizon and repeats the last entry past the end.
+    fn control(
+        &mut self,
+        j: usize,
+        x: &[f64; NX],
+        refs: &[[f64; NX]],
+    ) -> Result<[f64; NU], ControllerError>;
+}
+
+/// Why a controller could not produce an input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControllerError {
+    /// The open-loop Nash game has no (well-conditioned) solution at this stage of the horizon.
+    #[error("no Nash solution at stage {stage} of the horizon: {reason}")]
+    NoNashSolution {
+        /// Stage k of the horizon whose stacked system was singular or ill-conditioned.
+        stage: usize,
+        /// The solver's description of the failure.
+        reason: String,
+    },
+    /// The reference window was empty or the state had the wrong content.
+    #[error("invalid controller input: {0}")]
+    InvalidInput(String),
+    /// Any other failure, described by the controller.
+    #[error("controller failure: {0}")]
+    Other(String),
+}

@@ -1,0 +1,22 @@
+//! # rollnash
+//!
+//! Facade over the rollnash workspace: game-theoretic (rolling open-loop Nash) control of two
+//! quadrotors carrying a cable-suspended payload, compared with a centralized LQR.
+//!
+//! Each member crate has one job and can be used alone:
+//! - [`model`]: the 13-DOF Euler-Lagrange model, trim, derived quantities, RK4.
+//! - [`linearize`]: exact Jacobians by automatic differentiation and zero-order-hold discretization.
+//! - [`dgame`]: a general N-player open-loop Nash solver for discrete-time LQ games (no quadrotor code).
+//! - [`rhc`]: the rolling (receding-horizon) Nash controller.
+//! - [`baselines`]: the centralized LQR baseline and its DARE solver.
+//! - [`scenarios`]: the paper's scenarios, the closed-loop nonlinear simulation and the Table 2 metrics.
+//!
+//! This crate adds no code of its own; it exists so that workspace-level `tests/` and `benches/`
+//! can exercise the crates together.
+
+pub use dgame;
+pub use rollnash_baselines as baselines;
+pub use rollnash_linearize as linearize;
+pub use rollnash_model as model;
+pub use rollnash_rhc as rhc;
+pub use rollnash_scenarios as scenarios;
