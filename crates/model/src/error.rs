@@ -25,7 +25,9 @@ pub enum ParamError {
         value: f64,
     },
     /// An inertia matrix is not symmetric (relative tolerance 1e-12 of its largest entry).
-    #[error("inertia `{field}` is not symmetric: entry [{row}][{col}] = {upper} but [{col}][{row}] = {lower}")]
+    #[error(
+        "inertia `{field}` is not symmetric: entry [{row}][{col}] = {upper} but [{col}][{row}] = {lower}"
+    )]
     InertiaNotSymmetric {
         /// `inertia_q1` or `inertia_q2`.
         field: &'static str,
@@ -86,7 +88,9 @@ pub enum ModelError {
     /// The mass matrix G(q) is not (numerically) positive definite: a Cholesky pivot is <= 0 or NaN.
     /// Happens at the model's singularities: a drone at pitch theta_i = +-90 deg (Euler-angle gimbal
     /// lock, W_i singular) or a cable at beta_i = +-90 deg (alpha_i undefined).
-    #[error("mass matrix not positive definite at coordinate `{coordinate}` (index {pivot} of q, pivot {value})")]
+    #[error(
+        "mass matrix not positive definite at coordinate `{coordinate}` (index {pivot} of q, pivot {value})"
+    )]
     MassMatrixNotPositiveDefinite {
         /// Index in q of the generalized coordinate whose pivot failed.
         pivot: usize,

@@ -1,0 +1,70 @@
+//! Fixed-step classical Runge-Kutta integration (conventions, "Plant simulation": RK4 with 20
+//! sub-steps per control period, inputs held by the caller).
+
+/// Classical RK4 over [0, dt] in `substeps` equal steps of dt/substeps; `f` is the time-invariant
+/// right-hand side (inputs held constant by the caller's closure). Allocation-free: works on
+/// stack arrays of any length `N`. `substeps == 0` is treated as 1 so that the whole interval is
+/// always covered. The first error returned by `f` stops the integration and is returned.
+pub fn rk4<const N: usize, E>(
+    mut f: impl FnMut(&[f64; N]) -> Result<[f64; N], E>,
+    x: &[f64; N],
+    dt: f64,
+    substeps: usize,
+) -> Result<[f64; N], E> {
+    let n = substeps.max(1);
+    let h = dt / n as f64;
+    let mut x = *x;
+    let mut tmp = [0.0; N];
+    for _ in 0..n {
+        let k1 = f(&x)?;
+        for i in 0..N {
+            tmp[i] = x[i] + 0.5 * h * k1[i];
+        }
+        let k2 = f(&tmp)?;
+        for i in 0..N {
+            tmp[i] = x[i] + 0.5 * h * k2[i];
+        }
+        let k3 = f(&tmp)?;
+        for i in 0..N {
+            tmp[i] = x[i] + h * k3[i];
+        }
+        let k4 = f(&tmp)?;
+        for i in 0..N {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+    }
+    Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rk4_is_fourth_order_on_harmonic_oscillator() {
+        let f = |x: &[f64; 2]| -> Result<[f64; 2], ()> { Ok([x[1], -x[0]]) };
+        let err = |n: usize| {
+            let x = rk4(f, &[1.0, 0.0], 1.0, n).unwrap();
+            ((x[0] - 1f64.cos()).powi(2) + (x[1] + 1f64.sin()).powi(2)).sqrt()
+        };
+        let (e1, e2) = (err(10), err(20));
+        let ratio = e1 / e2;
+        assert!((ratio - 16.0).abs() < 1.5, "ratio {ratio}");
+        assert!(e2 < 1e-6);
+    }
+
+    #[test]
+    fn rk4_propagates_errors() {
+        let mut calls = 0;
+        let r = rk4(
+            |_x: &[f64; 1]| {
+                calls += 1;
+                if calls > 2 { Err("boom") } else { Ok([1.0]) }
+            },
+            &[0.0],
+            1.0,
+            3,
+        );
+        assert_eq!(r, Err("boom"));
+    }
+}

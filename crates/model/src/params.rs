@@ -1,0 +1,191 @@
+//! Physical parameters (paper, Table 1) with serde (TOML/JSON) and validation.
+
+use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Physical parameters of the two quadrotors, the payload and the cables.
+///
+/// `Default` is the paper's Table 1. Files may give any subset of the fields (missing ones take the
+/// Table 1 value); unknown fields are an error, so a misspelled field cannot be silently ignored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// m_Q1: mass of Drone 1 (kg).
+    pub m_q1: f64,
+    /// m_Q2: mass of Drone 2 (kg).
+    pub m_q2: f64,
+    /// m_P: mass of the payload (kg).
+    pub m_p: f64,
+    /// L_r: cable length (m), both cables.
+    pub l_r: f64,
+    /// I_Q1: Drone 1's inertia in its body frame (kg m^2), symmetric positive definite.
+    pub inertia_q1: [[f64; 3]; 3],
+    /// I_Q2: Drone 2's inertia in its body frame (kg m^2).
+    pub inertia_q2: [[f64; 3]; 3],
+    /// g: gravity acceleration (m/s^2), acting along ground -z.
+    pub g: f64,
+    /// f_s: control (sampling) frequency (Hz).
+    pub f_s: f64,
+}
+
+impl Default for Params {
+    /// Table 1 of the paper.
+    fn default() -> Self {
+        let inertia = [[0.0023, 0.0, 0.0], [0.0, 0.0028, 0.0], [0.0, 0.0, 0.0046]];
+        Self {
+            m_q1: 0.55,
+            m_q2: 0.55,
+            m_p: 0.2,
+            l_r: 1.0,
+            inertia_q1: inertia,
+            inertia_q2: inertia,
+            g: 9.81,
+            f_s: 50.0,
+        }
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
+    if !value.is_finite() {
+        return Err(ParamError::NonFinite {
+            field: field.to_string(),
+            value,
+        });
+    }
+    if value <= 0.0 {
+        return Err(ParamError::NonPositive { field, value });
+    }
+    Ok(())
+}
+
+/// Symmetric and positive definite (Cholesky: every pivot > 0), all entries finite.
+fn check_inertia(field: &'static str, m: &[[f64; 3]; 3]) -> Result<(), ParamError> {
+    let mut scale = 0.0_f64;
+    for r in 0..3 {
+        for c in 0..3 {
+            let v = m[r][c];
+            if !v.is_finite() {
+                return Err(ParamError::NonFinite {
+                    field: format!("{field}[{r}][{c}]"),
+                    value: v,
+                });
+            }
+            scale = scale.max(v.abs());
+        }
+    }
+    for r in 0..3 {
+        for c in (r + 1)..3 {
+            if (m[r][c] - m[c][r]).abs() > 1e-12 * scale {
+                return Err(ParamError::InertiaNotSymmetric {
+                    field,
+                    row: r,
+                    col: c,
+                    upper: m[r][c],
+                    lower: m[c][r],
+                });
+            }
+        }
+    }
+    // Cholesky on the lower triangle; the pivot is checked before its square root.
+    let mut l = [[0.0_f64; 3]; 3];
+    for j in 0..3 {
+        let mut d = m[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        // Relative threshold: a pivot at rounding level of the largest entry means singular.
+        if d.is_nan() || d <= 1e-14 * scale {
+            return Err(ParamError::InertiaNotPositiveDefinite {
+                field,
+                pivot: j,
+                value: d,
+            });
+        }
+        let djj = d.sqrt();
+        l[j][j] = djj;
+        for i in (j + 1)..3 {
+            let mut s = m[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s / djj;
+        }
+    }
+    Ok(())
+}
+
+impl Params {
+    /// Checks every field: masses, cable length, g and f_s finite and > 0; inertias finite,
+    /// symmetric and positive definite. The error names the first failing field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("m_q1", self.m_q1)?;
+        positive("m_q2", self.m_q2)?;
+        positive("m_p", self.m_p)?;
+        positive("l_r", self.l_r)?;
+        check_inertia("inertia_q1", &self.inertia_q1)?;
+        check_inertia("inertia_q2", &self.inertia_q2)?;
+        positive("g", self.g)?;
+        positive("f_s", self.f_s)?;
+        Ok(())
+    }
+
+    /// Parses TOML text (fields as in this struct) and validates it.
+    pub fn from_toml_str(s: &str) -> Result<Self, ParamError> {
+        let p: Params = toml::from_str(s).map_err(|e| ParamError::Parse {
+            format: "TOML",
+            message: e.to_string(),
+        })?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Parses JSON text and validates it.
+    pub fn from_json_str(s: &str) -> Result<Self, ParamError> {
+        let p: Params = serde_json::from_str(s).map_err(|e| ParamError::Parse {
+            format: "JSON",
+            message: e.to_string(),
+        })?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Reads a `.toml` or `.json` file (chosen by extension, case-insensitive) and validates it.
+    pub fn from_path(path: &Path) -> Result<Self, ParamError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        let is_toml = match ext.as_deref() {
+            Some("toml") => true,
+            Some("json") => false,
+            _ => {
+                return Err(ParamError::UnsupportedExtension {
+                    path: path.to_path_buf(),
+                });
+            }
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| ParamError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        if is_toml {
+            Self::from_toml_str(&text)
+        } else {
+            Self::from_json_str(&text)
+        }
+    }
+
+    /// The TOML text of these parameters (round-trips through [`Params::from_toml_str`]).
+    pub fn to_toml_string(&self) -> String {
+        // Serialising a struct of f64 and fixed arrays cannot fail; fall back to Debug text just in case
+        // rather than panicking.
+        toml::to_string(self).unwrap_or_else(|e| format!("# serialisation failed: {e}"))
+    }
+
+    /// The JSON text of these parameters (round-trips through [`Params::from_json_str`]).
+    pub fn to_json_string(&self) -> String {
+        serde_json::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("\"serialisation failed: {e}\""))
+    }
+}
