@@ -5,7 +5,11 @@ use crate::Scalar;
 
 /// Solves `a x = b` for symmetric positive definite `a` (only the lower triangle is read) by
 /// Cholesky, `a = L L^T`. On failure returns `(pivot, value)`: the index whose pivot (real part)
-/// was not > 0, and that pivot.
+/// was not > [`RELATIVE_PIVOT`] times its diagonal entry (or NaN), and that pivot.
+/// A pivot at or below this fraction of its diagonal entry means the matrix is singular to
+/// working precision (the block's condition number would exceed ~1e14).
+pub(crate) const RELATIVE_PIVOT: f64 = 1e-14;
+
 #[inline]
 pub(crate) fn cholesky_solve<T: Scalar, const N: usize>(
     a: &[[T; N]; N],
@@ -21,8 +25,9 @@ pub(crate) fn cholesky_solve<T: Scalar, const N: usize>(
             d -= l[j][k] * l[j][k];
         }
         let dre = d.re();
-        // NaN pivots (NaN in G) are rejected too.
-        if dre.is_nan() || dre <= 0.0 || !dre.is_finite() {
+        // Relative test: at a true singularity (gimbal lock, vertical cable) rounding leaves a
+        // pivot of order 1e-32 times the diagonal, which must not pass as "positive". NaN too.
+        if dre.is_nan() || dre <= RELATIVE_PIVOT * a[j][j].re().abs() || !dre.is_finite() {
             return Err((j, dre));
         }
         let ljj = d.sqrt();
