@@ -5,9 +5,9 @@ use crate::Scalar;
 
 /// Solves `a x = b` for symmetric positive definite `a` (only the lower triangle is read) by
 /// Cholesky, `a = L L^T`. On failure returns `(pivot, value)`: the index whose pivot (real part)
-/// was not > [`RELATIVE_PIVOT`] times its diagonal entry (or NaN), and that pivot.
-/// A pivot at or below this fraction of its diagonal entry means the matrix is singular to
-/// working precision (the block's condition number would exceed ~1e14).
+/// was not > [`RELATIVE_PIVOT`] times the largest diagonal entry (or NaN), and that pivot.
+/// A pivot at or below this fraction of the largest diagonal entry means the matrix is singular
+/// to working precision (its condition number would exceed ~1e14).
 pub(crate) const RELATIVE_PIVOT: f64 = 1e-14;
 
 #[inline]
@@ -19,6 +19,7 @@ pub(crate) fn cholesky_solve<T: Scalar, const N: usize>(
     let mut l = [[zero; N]; N];
     // inv_diag[j] = 1 / L[j][j]: one division per pivot instead of one per entry.
     let mut inv_diag = [zero; N];
+    let scale = (0..N).fold(0.0_f64, |m, j| m.max(a[j][j].re().abs()));
     for j in 0..N {
         let mut d = a[j][j];
         for k in 0..j {
@@ -26,8 +27,8 @@ pub(crate) fn cholesky_solve<T: Scalar, const N: usize>(
         }
         let dre = d.re();
         // Relative test: at a true singularity (gimbal lock, vertical cable) rounding leaves a
-        // pivot of order 1e-32 times the diagonal, which must not pass as "positive". NaN too.
-        if dre.is_nan() || dre <= RELATIVE_PIVOT * a[j][j].re().abs() || !dre.is_finite() {
+        // pivot of order 1e-32 of the scale, which must not pass as "positive". NaN too.
+        if dre.is_nan() || dre <= RELATIVE_PIVOT * scale || !dre.is_finite() {
             return Err((j, dre));
         }
         let ljj = d.sqrt();
