@@ -35,9 +35,9 @@ pub enum ParamError {
         row: usize,
         /// Column of the upper entry.
         col: usize,
-        /// Value at [row][col].
+        /// Value at `[row][col]`.
         upper: f64,
-        /// Value at [col][row].
+        /// Value at `[col][row]`.
         lower: f64,
     },
     /// An inertia matrix is symmetric but not positive definite (a Cholesky pivot is <= 0),
