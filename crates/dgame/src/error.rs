@@ -1,0 +1,248 @@
+//! Error type of the crate and the names of the game's matrices used in its messages.
+
+use core::fmt;
+
+/// Which matrix (or vector) of a game an error is about, in the paper's notation.
+///
+/// Indices are 0-based in the fields; [`fmt::Display`] prints the paper's 1-based subscripts, so
+/// `MatrixName { kind: MatrixKind::B, player: Some(0), .. }` prints as `B_1`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct MatrixName {
+    /// Which kind of matrix.
+    pub kind: MatrixKind,
+    /// Player index i (0-based), when the matrix belongs to a player.
+    pub player: Option<usize>,
+    /// Second player index j (0-based) for R_ij.
+    pub other: Option<usize>,
+    /// Stage k, when the matrix is given per stage.
+    pub stage: Option<usize>,
+}
+
+/// The kinds of data a game holds.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum MatrixKind {
+    /// State transition A[k] (n x n).
+    A,
+    /// Input matrix B_i[k] (n x m_i).
+    B,
+    /// Drift c[k] (n).
+    C,
+    /// Stage state weight Q_i[k] (n x n).
+    Q,
+    /// Terminal weight S_i (n x n).
+    S,
+    /// Input weight R_ij[k] (m_j x m_j).
+    R,
+    /// Reference r_i[k] (n), k = 0..N.
+    Reference,
+    /// Initial state x[0] (n).
+    X0,
+    /// Stacked input u[k] = (u_1[k], ..., u_P[k]) (sum m_i).
+    U,
+}
+
+impl MatrixName {
+    /// A name with only a kind.
+    pub const fn new(kind: MatrixKind) -> Self {
+        Self {
+            kind,
+            player: None,
+            other: None,
+            stage: None,
+        }
+    }
+    /// The same name for player `i`.
+    pub const fn player(mut self, i: usize) -> Self {
+        self.player = Some(i);
+        self
+    }
+    /// The same name for the pair (i, j) (used by R_ij).
+    pub const fn pair(mut self, i: usize, j: usize) -> Self {
+        self.player = Some(i);
+        self.other = Some(j);
+        self
+    }
+    /// The same name at stage `k`.
+    pub const fn stage(mut self, k: usize) -> Self {
+        self.stage = Some(k);
+        self
+    }
+}
+
+impl fmt::Display for MatrixName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self.kind {
+            MatrixKind::A => "A",
+            MatrixKind::B => "B",
+            MatrixKind::C => "c",
+            MatrixKind::Q => "Q",
+            MatrixKind::S => "S",
+            MatrixKind::R => "R",
+            MatrixKind::Reference => "r",
+            MatrixKind::X0 => "x0",
+            MatrixKind::U => "u",
+        };
+        f.write_str(s)?;
+        match (self.player, self.other) {
+            (Some(i), Some(j)) => write!(f, "_{}{}", i + 1, j + 1)?,
+            (Some(i), None) => write!(f, "_{}", i + 1)?,
+            _ => {}
+        }
+        if let Some(k) = self.stage {
+            write!(f, "[{k}]")?;
+        }
+        Ok(())
+    }
+}
+
+/// Player indices (0-based) implicated in a singular stage system, printed 1-based.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Players(pub Vec<usize>);
+
+impl fmt::Display for Players {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (c, i) in self.0.iter().enumerate() {
+            if c > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{}", i + 1)?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything that can go wrong when building or solving a game.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DgameError {
+    /// A game needs at least one player.
+    #[error("a game needs at least one player")]
+    NoPlayers,
+    /// The horizon N must be at least 1.
+    #[error("the horizon N must be at least 1")]
+    ZeroHorizon,
+    /// The state dimension n must be at least 1.
+    #[error("the state dimension n must be at least 1 (A is 0 x 0)")]
+    ZeroState,
+    /// Player `player` has no inputs (m_i = 0).
+    #[error("player {} has no inputs (B_{} has zero columns)", player + 1, player + 1)]
+    NoInputs {
+        /// The player (0-based).
+        player: usize,
+    },
+    /// A per-player list has the wrong length.
+    #[error("{what} lists {found} entries, expected one per player ({expected})")]
+    PlayerCount {
+        /// Which list ("B", "Q", "S", "R", "R row i", "r").
+        what: &'static str,
+        /// Expected number of entries.
+        expected: usize,
+        /// Number given.
+        found: usize,
+    },
+    /// A matrix has the wrong shape.
+    #[error("{matrix} is {rows} x {cols}, expected {expected_rows} x {expected_cols}")]
+    Shape {
+        /// The offending matrix.
+        matrix: MatrixName,
+        /// Expected number of rows.
+        expected_rows: usize,
+        /// Expected number of columns.
+        expected_cols: usize,
+        /// Rows found.
+        rows: usize,
+        /// Columns found.
+        cols: usize,
+    },
+    /// Time-varying data has the wrong number of stages.
+    #[error("{matrix} is given for {found} stages, expected {expected}")]
+    StageCount {
+        /// The offending data.
+        matrix: MatrixName,
+        /// Expected number of stages.
+        expected: usize,
+        /// Stages given.
+        found: usize,
+    },
+    /// A matrix holds NaN or infinity.
+    #[error("{matrix} has a non-finite entry at ({row}, {col})")]
+    NonFinite {
+        /// The offending matrix.
+        matrix: MatrixName,
+        /// Row of the first non-finite entry.
+        row: usize,
+        /// Column of the first non-finite entry.
+        col: usize,
+    },
+    /// A weight that must be symmetric (Q_i, S_i, R_ii) is not.
+    #[error("{matrix} is not symmetric (max |M - M^T| = {asymmetry:e})")]
+    NotSymmetric {
+        /// The offending matrix.
+        matrix: MatrixName,
+        /// Largest entry of |M - M^T|.
+        asymmetry: f64,
+    },
+    /// R_ii (a player's weight on its own input) is missing.
+    #[error("R_{}{} (the weight of player {} on its own input) is required", player + 1, player + 1, player + 1)]
+    MissingOwnWeight {
+        /// The player (0-based).
+        player: usize,
+    },
+    /// A solver setting is out of range.
+    #[error("solver setting {field} = {value} is invalid: {reason}")]
+    InvalidSetting {
+        /// The setting's name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What the valid range is.
+        reason: &'static str,
+    },
+    /// The stacked stage system sum_j (delta_ij R_ii + B_i^T P_i[k+1] B_j) H_j = B_i^T P_i[k+1] A
+    /// is singular or too ill-conditioned at stage `stage`: no (unique) open-loop Nash equilibrium of
+    /// the paper's form exists. For P = 2 this is the paper's condition that G_1, G_2 and the Schur
+    /// complements G_1 - E_1 G_2^{-1} E_2, G_2 - E_2 G_1^{-1} E_1 are invertible.
+    #[error(
+        "stage system at stage {stage} is singular or ill-conditioned (players {players}): smallest/largest \
+         |pivot| = {pivot_ratio:e}, reciprocal condition estimate = {rcond:e}"
+    )]
+    SingularStage {
+        /// The stage k (0-based) whose system failed.
+        stage: usize,
+        /// The players (0-based) whose inputs span the (near) null space.
+        players: Players,
+        /// Smallest |U_jj| over largest |U_jj| of the LU factor.
+        pivot_ratio: f64,
+        /// Estimate of 1 / (||K||_1 ||K^{-1}||_1) (0 when a pivot is exactly zero).
+        rcond: f64,
+    },
+    /// A player's own LQ problem (others' inputs fixed) is not strictly convex at a stage, so the
+    /// Nash certificate cannot be computed (R_ii + B_i^T V_i[k+1] B_i is not positive definite).
+    #[error("player {}'s best-response problem is not strictly convex at stage {stage}", player + 1)]
+    NotConvex {
+        /// The player (0-based).
+        player: usize,
+        /// The stage.
+        stage: usize,
+    },
+    /// An equilibrium or first-stage law was asked for before a successful `solve()`.
+    #[error("the game has not been solved yet (call Solver::solve first)")]
+    NotSolved,
+    /// A player index is out of range.
+    #[error("player index {player} is out of range (the game has {players} players)")]
+    PlayerIndex {
+        /// The index given (0-based).
+        player: usize,
+        /// The number of players.
+        players: usize,
+    },
+    /// A vector passed to the solver has the wrong length.
+    #[error("{matrix} has length {found}, expected {expected}")]
+    Length {
+        /// The offending vector.
+        matrix: MatrixName,
+        /// Expected length.
+        expected: usize,
+        /// Length given.
+        found: usize,
+    },
+}

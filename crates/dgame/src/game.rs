@@ -1,0 +1,528 @@
+//! The game data: dynamics, costs and references, validated once at construction.
+
+use faer::{Col, ColRef, Mat, MatMut, MatRef};
+
+use crate::error::{DgameError, MatrixKind, MatrixName};
+
+/// Data that is either the same at every stage (stored once) or given per stage.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StageData<T> {
+    /// The same value at every stage k = 0..N-1.
+    Invariant(T),
+    /// One value per stage, `values[k]` for k = 0..N-1 (N+1 entries for references: k = 0..N).
+    Varying(Vec<T>),
+}
+
+impl<T> StageData<T> {
+    /// The value at stage `k` (the invariant value for every k). `k` must be in range for
+    /// [`StageData::Varying`]; the [`Game`] checks the stage counts at construction.
+    #[inline]
+    pub fn at(&self, k: usize) -> &T {
+        match self {
+            StageData::Invariant(v) => v,
+            StageData::Varying(v) => &v[k],
+        }
+    }
+
+    /// True for [`StageData::Invariant`].
+    pub fn is_invariant(&self) -> bool {
+        matches!(self, StageData::Invariant(_))
+    }
+
+    fn values(&self) -> &[T] {
+        match self {
+            StageData::Invariant(v) => core::slice::from_ref(v),
+            StageData::Varying(v) => v,
+        }
+    }
+}
+
+/// Unvalidated description of a game; turn it into a [`Game`] with [`Game::new`].
+///
+/// Players are indexed 0..P (the paper's players 1..P). With n the state size and m_i the input
+/// sizes (taken from the columns of B_i):
+///
+/// - `a`: A[k], n x n, k = 0..N-1.
+/// - `b[i]`: B_i[k], n x m_i.
+/// - `c`: optional drift c[k], length n.
+/// - `q[i]`: Q_i[k], n x n symmetric (Q_i[0] only adds a constant to the cost, since x[0] is given).
+/// - `s[i]`: S_i, n x n symmetric.
+/// - `r[i][j]`: R_ij[k], m_j x m_j; `r[i][i]` is required and symmetric; `None` off the diagonal means
+///   zero. R_ij with i != j only enters player i's cost value, never the open-loop equilibrium.
+/// - `references[i]`: optional r_i[k], length n, k = 0..N (`Varying` needs N+1 entries).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GameSpec {
+    /// Horizon N (number of stages).
+    pub horizon: usize,
+    /// A[k].
+    pub a: StageData<Mat<f64>>,
+    /// B_i[k], one per player.
+    pub b: Vec<StageData<Mat<f64>>>,
+    /// Optional drift c[k].
+    pub c: Option<StageData<Col<f64>>>,
+    /// Q_i[k], one per player.
+    pub q: Vec<StageData<Mat<f64>>>,
+    /// S_i, one per player.
+    pub s: Vec<Mat<f64>>,
+    /// R_ij[k], a P x P table; off-diagonal entries may be `None` (zero).
+    pub r: Vec<Vec<Option<StageData<Mat<f64>>>>>,
+    /// Optional references r_i[k], one entry per player (may be empty: no references).
+    pub references: Vec<Option<StageData<Col<f64>>>>,
+}
+
+impl GameSpec {
+    /// A time-invariant game without drift or references.
+    pub fn time_invariant(
+        horizon: usize,
+        a: Mat<f64>,
+        b: Vec<Mat<f64>>,
+        q: Vec<Mat<f64>>,
+        s: Vec<Mat<f64>>,
+        r: Vec<Vec<Option<Mat<f64>>>>,
+    ) -> Self {
+        Self {
+            horizon,
+            a: StageData::Invariant(a),
+            b: b.into_iter().map(StageData::Invariant).collect(),
+            c: None,
+            q: q.into_iter().map(StageData::Invariant).collect(),
+            s,
+            r: r.into_iter()
+                .map(|row| {
+                    row.into_iter()
+                        .map(|e| e.map(StageData::Invariant))
+                        .collect()
+                })
+                .collect(),
+            references: Vec::new(),
+        }
+    }
+}
+
+/// A validated N-player linear-quadratic difference game (see the crate docs for the math).
+///
+/// Time-invariant data is stored once. The input matrices are stored stacked,
+/// B[k] = [B_1[k] | ... | B_P[k]] (n x sum m_i); when any B_i varies, every stage holds its stacked B[k].
+/// References are stored densely (n x (N+1) per player, zero when absent) so that a receding-horizon
+/// controller can overwrite them in place through [`Game::reference_mut`] without allocating.
+#[derive(Clone, Debug)]
+pub struct Game {
+    n: usize,
+    m: Vec<usize>,
+    offsets: Vec<usize>,
+    m_total: usize,
+    horizon: usize,
+    a: StageData<Mat<f64>>,
+    b: StageData<Mat<f64>>,
+    b_invariant: bool,
+    c: Option<StageData<Col<f64>>>,
+    q: Vec<StageData<Mat<f64>>>,
+    s: Vec<Mat<f64>>,
+    r: Vec<Vec<Option<StageData<Mat<f64>>>>>,
+    refs: Vec<Mat<f64>>,
+    has_refs: Vec<bool>,
+}
+
+fn check_mat(
+    name: MatrixName,
+    m: MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), DgameError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(DgameError::Shape {
+            matrix: name,
+            expected_rows: rows,
+            expected_cols: cols,
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
+    }
+    for j in 0..cols {
+        for i in 0..rows {
+            if !m[(i, j)].is_finite() {
+                return Err(DgameError::NonFinite {
+                    matrix: name,
+                    row: i,
+                    col: j,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Weights must be symmetric because the first-order conditions use M (not (M + M^T)/2); a relative
+/// tolerance lets values that went through decimal text pass.
+fn check_sym(name: MatrixName, m: MatRef<'_, f64>) -> Result<(), DgameError> {
+    let mut asym = 0.0f64;
+    let mut scale = 0.0f64;
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            asym = asym.max((m[(i, j)] - m[(j, i)]).abs());
+            scale = scale.max(m[(i, j)].abs());
+        }
+    }
+    if asym > 1e-10 * scale.max(1.0) {
+        return Err(DgameError::NotSymmetric {
+            matrix: name,
+            asymmetry: asym,
+        });
+    }
+    Ok(())
+}
+
+fn check_stages<T>(name: MatrixName, d: &StageData<T>, expected: usize) -> Result<(), DgameError> {
+    if let StageData::Varying(v) = d
+        && v.len() != expected
+    {
+        return Err(DgameError::StageCount {
+            matrix: name,
+            expected,
+            found: v.len(),
+        });
+    }
+    Ok(())
+}
+
+fn stage_name(name: MatrixName, d_invariant: bool, k: usize) -> MatrixName {
+    if d_invariant { name } else { name.stage(k) }
+}
+
+fn check_stage_mats(
+    name: MatrixName,
+    d: &StageData<Mat<f64>>,
+    horizon: usize,
+    rows: usize,
+    cols: usize,
+    symmetric: bool,
+) -> Result<(), DgameError> {
+    check_stages(name, d, horizon)?;
+    for (k, m) in d.values().iter().enumerate() {
+        let nm = stage_name(name, d.is_invariant(), k);
+        check_mat(nm, m.as_ref(), rows, cols)?;
+        if symmetric {
+            check_sym(nm, m.as_ref())?;
+        }
+    }
+    Ok(())
+}
+
+fn check_stage_cols(
+    name: MatrixName,
+    d: &StageData<Col<f64>>,
+    stages: usize,
+    n: usize,
+) -> Result<(), DgameError> {
+    check_stages(name, d, stages)?;
+    for (k, c) in d.values().iter().enumerate() {
+        check_mat(
+            stage_name(name, d.is_invariant(), k),
+            c.as_ref().as_mat(),
+            n,
+            1,
+        )?;
+    }
+    Ok(())
+}
+
+impl Game {
+    /// Validates `spec` (player counts, every shape, stage counts, finiteness, symmetry of Q_i, S_i,
+    /// R_ii) and builds the game. Errors name the offending matrix, e.g. `B_2[7] is 26 x 3, expected
+    /// 26 x 4`.
+    pub fn new(spec: GameSpec) -> Result<Game, DgameError> {
+        let GameSpec {
+            horizon,
+            a,
+            b,
+            c,
+            q,
+            s,
+            r,
+            references,
+        } = spec;
+        let np = b.len();
+        if np == 0 {
+            return Err(DgameError::NoPlayers);
+        }
+        if horizon == 0 {
+            return Err(DgameError::ZeroHorizon);
+        }
+        let a_first = a.values().first().ok_or(DgameError::StageCount {
+            matrix: MatrixName::new(MatrixKind::A),
+            expected: horizon,
+            found: 0,
+        })?;
+        let n = a_first.nrows();
+        if n == 0 {
+            return Err(DgameError::ZeroState);
+        }
+        check_stage_mats(MatrixName::new(MatrixKind::A), &a, horizon, n, n, false)?;
+        let count = |what, found| {
+            if found != np {
+                Err(DgameError::PlayerCount {
+                    what,
+                    expected: np,
+                    found,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        count("Q", q.len())?;
+        count("S", s.len())?;
+        count("R", r.len())?;
+        if !references.is_empty() {
+            count("r", references.len())?;
+        }
+        let mut m = Vec::with_capacity(np);
+        for (i, bi) in b.iter().enumerate() {
+            let name = MatrixName::new(MatrixKind::B).player(i);
+            let first = bi.values().first().ok_or(DgameError::StageCount {
+                matrix: name,
+                expected: horizon,
+                found: 0,
+            })?;
+            let mi = first.ncols();
+            if mi == 0 {
+                return Err(DgameError::NoInputs { player: i });
+            }
+            check_stage_mats(name, bi, horizon, n, mi, false)?;
+            m.push(mi);
+        }
+        for i in 0..np {
+            check_stage_mats(
+                MatrixName::new(MatrixKind::Q).player(i),
+                &q[i],
+                horizon,
+                n,
+                n,
+                true,
+            )?;
+            let sname = MatrixName::new(MatrixKind::S).player(i);
+            check_mat(sname, s[i].as_ref(), n, n)?;
+            check_sym(sname, s[i].as_ref())?;
+            if r[i].len() != np {
+                return Err(DgameError::PlayerCount {
+                    what: "R row",
+                    expected: np,
+                    found: r[i].len(),
+                });
+            }
+            for j in 0..np {
+                let name = MatrixName::new(MatrixKind::R).pair(i, j);
+                match &r[i][j] {
+                    Some(rij) => check_stage_mats(name, rij, horizon, m[j], m[j], i == j)?,
+                    None if i == j => return Err(DgameError::MissingOwnWeight { player: i }),
+                    None => {}
+                }
+            }
+        }
+        if let Some(c) = &c {
+            check_stage_cols(MatrixName::new(MatrixKind::C), c, horizon, n)?;
+        }
+        let mut refs = Vec::with_capacity(np);
+        let mut has_refs = vec![false; np];
+        for i in 0..np {
+            let mut dense = Mat::zeros(n, horizon + 1);
+            if let Some(Some(ri)) = references.get(i) {
+                check_stage_cols(
+                    MatrixName::new(MatrixKind::Reference).player(i),
+                    ri,
+                    horizon + 1,
+                    n,
+                )?;
+                for k in 0..=horizon {
+                    dense.col_mut(k).copy_from(ri.at(k));
+                }
+                has_refs[i] = true;
+            }
+            refs.push(dense);
+        }
+        let mut offsets = Vec::with_capacity(np);
+        let mut m_total = 0;
+        for &mi in &m {
+            offsets.push(m_total);
+            m_total += mi;
+        }
+        let b_invariant = b.iter().all(StageData::is_invariant);
+        let stack = |k: usize| {
+            let mut bk = Mat::zeros(n, m_total);
+            for i in 0..np {
+                bk.as_mut()
+                    .subcols_mut(offsets[i], m[i])
+                    .copy_from(b[i].at(k));
+            }
+            bk
+        };
+        let b_stacked = if b_invariant {
+            StageData::Invariant(stack(0))
+        } else {
+            StageData::Varying((0..horizon).map(stack).collect())
+        };
+        Ok(Game {
+            n,
+            m,
+            offsets,
+            m_total,
+            horizon,
+            a,
+            b: b_stacked,
+            b_invariant,
+            c,
+            q,
+            s,
+            r,
+            refs,
+            has_refs,
+        })
+    }
+
+    /// State dimension n.
+    pub fn state_dim(&self) -> usize {
+        self.n
+    }
+    /// Number of players P.
+    pub fn players(&self) -> usize {
+        self.m.len()
+    }
+    /// Input sizes m_i.
+    pub fn input_dims(&self) -> &[usize] {
+        &self.m
+    }
+    /// Offset of player i's input in the stacked input u = (u_1, ..., u_P).
+    pub fn input_offsets(&self) -> &[usize] {
+        &self.offsets
+    }
+    /// Total input size sum m_i.
+    pub fn total_inputs(&self) -> usize {
+        self.m_total
+    }
+    /// Horizon N.
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+    /// True when A, every B_i, Q_i, R_ij and c are time-invariant (references may still vary).
+    pub fn is_time_invariant(&self) -> bool {
+        self.a.is_invariant()
+            && self.b_invariant
+            && self.q.iter().all(StageData::is_invariant)
+            && self
+                .r
+                .iter()
+                .flatten()
+                .flatten()
+                .all(StageData::is_invariant)
+            && self.c.as_ref().is_none_or(StageData::is_invariant)
+    }
+    /// A[k].
+    #[inline]
+    pub fn a(&self, k: usize) -> MatRef<'_, f64> {
+        self.a.at(k).as_ref()
+    }
+    /// Stacked B[k] = [B_1[k] | ... | B_P[k]].
+    #[inline]
+    pub fn b(&self, k: usize) -> MatRef<'_, f64> {
+        self.b.at(k).as_ref()
+    }
+    /// B_i[k].
+    #[inline]
+    pub fn b_i(&self, i: usize, k: usize) -> MatRef<'_, f64> {
+        self.b(k).subcols(self.offsets[i], self.m[i])
+    }
+    /// c[k], if the game has a drift.
+    #[inline]
+    pub fn c(&self, k: usize) -> Option<ColRef<'_, f64>> {
+        self.c.as_ref().map(|c| c.at(k).as_ref())
+    }
+    /// True when the game has a drift c.
+    pub fn has_drift(&self) -> bool {
+        self.c.is_some()
+    }
+    /// Q_i[k].
+    #[inline]
+    pub fn q(&self, i: usize, k: usize) -> MatRef<'_, f64> {
+        self.q[i].at(k).as_ref()
+    }
+    /// S_i.
+    #[inline]
+    pub fn s(&self, i: usize) -> MatRef<'_, f64> {
+        self.s[i].as_ref()
+    }
+    /// R_ij[k] (`None`: zero).
+    #[inline]
+    pub fn r(&self, i: usize, j: usize, k: usize) -> Option<MatRef<'_, f64>> {
+        self.r[i][j].as_ref().map(|d| d.at(k).as_ref())
+    }
+    /// Player i's references r_i[k] as the columns k = 0..N of an n x (N+1) matrix (zero when the
+    /// player has none).
+    pub fn reference(&self, i: usize) -> MatRef<'_, f64> {
+        self.refs[i].as_ref()
+    }
+    /// True when player i has a (possibly zero) reference.
+    pub fn has_reference(&self, i: usize) -> bool {
+        self.has_refs[i]
+    }
+    /// Writable references of player i (n x (N+1), column k = r_i[k]); marks the player as having a
+    /// reference. Allocation-free, for receding-horizon use. The caller must write finite values.
+    pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, DgameError> {
+        if i >= self.players() {
+            return Err(DgameError::PlayerIndex {
+                player: i,
+                players: self.players(),
+            });
+        }
+        self.has_refs[i] = true;
+        Ok(self.refs[i].as_mut())
+    }
+    /// Removes every reference (sets r_i = 0 and marks the players as having none).
+    pub fn clear_references(&mut self) {
+        for (r, h) in self.refs.iter_mut().zip(self.has_refs.iter_mut()) {
+            r.fill(0.0);
+            *h = false;
+        }
+    }
+    /// True when the game has a drift or any reference (so the equilibrium has affine terms).
+    pub fn is_affine(&self) -> bool {
+        self.c.is_some() || self.has_refs.iter().any(|&h| h)
+    }
+    /// Returns the (unvalidated) description this game was built from, with references expanded
+    /// per stage. Used for serialization.
+    pub fn to_spec(&self) -> GameSpec {
+        let np = self.players();
+        let b = (0..np)
+            .map(|i| {
+                if self.b_invariant {
+                    StageData::Invariant(self.b_i(i, 0).to_owned())
+                } else {
+                    StageData::Varying(
+                        (0..self.horizon)
+                            .map(|k| self.b_i(i, k).to_owned())
+                            .collect(),
+                    )
+                }
+            })
+            .collect();
+        let references = (0..np)
+            .map(|i| {
+                self.has_refs[i].then(|| {
+                    StageData::Varying(
+                        (0..=self.horizon)
+                            .map(|k| self.refs[i].col(k).to_owned())
+                            .collect(),
+                    )
+                })
+            })
+            .collect();
+        GameSpec {
+            horizon: self.horizon,
+            a: self.a.clone(),
+            b,
+            c: self.c.clone(),
+            q: self.q.clone(),
+            s: self.s.clone(),
+            r: self.r.clone(),
+            references,
+        }
+    }
+}

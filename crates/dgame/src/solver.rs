@@ -1,0 +1,822 @@
+//! The backward recursion (gains, cost-to-go matrices, feedforward terms), the forward pass for a
+//! given x[0], and the receding-horizon first-stage law.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::matmul::matmul;
+use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
+use faer::{Accum, ColRef, Mat, MatMut, MatRef, Par};
+
+use crate::error::{DgameError, MatrixKind, MatrixName, Players};
+use crate::game::Game;
+use crate::stage::{self, StageConditioning, StageTolerances};
+
+/// Typed, validated solver settings.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SolverSettings {
+    /// A stage system whose smallest/largest |LU pivot| is at or below this is rejected
+    /// ([`DgameError::SingularStage`]). Default 1e-14. Must be in [0, 1).
+    pub pivot_tolerance: f64,
+    /// A stage system whose reciprocal 1-norm condition estimate is at or below this is rejected.
+    /// Default 1e-12. Must be in [0, 1).
+    pub rcond_tolerance: f64,
+    /// Also compute psi[k] (n x n each, 2 n^3 flops per stage). Default false: the gains, the
+    /// equilibrium and the first-stage law do not need it.
+    pub compute_psi: bool,
+    /// faer parallelism for the dense kernels. Default `Par::Seq` (the matrices are small).
+    pub par: Par,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            pivot_tolerance: 1e-14,
+            rcond_tolerance: 1e-12,
+            compute_psi: false,
+            par: Par::Seq,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), DgameError> {
+        for (field, value) in [
+            ("pivot_tolerance", self.pivot_tolerance),
+            ("rcond_tolerance", self.rcond_tolerance),
+        ] {
+            if !(value.is_finite() && (0.0..1.0).contains(&value)) {
+                return Err(DgameError::InvalidSetting {
+                    field,
+                    value,
+                    reason: "must be finite and in [0, 1)",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Conditioning diagnostics of the last solve.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Diagnostics {
+    /// Smallest pivot ratio over all stages, and its stage.
+    pub min_pivot_ratio: f64,
+    /// Stage with the smallest pivot ratio.
+    pub min_pivot_stage: usize,
+    /// Smallest reciprocal condition estimate over all stages.
+    pub min_rcond: f64,
+    /// Stage with the smallest reciprocal condition estimate.
+    pub min_rcond_stage: usize,
+}
+
+/// The result of the backward recursion: everything that does not depend on x[0].
+///
+/// With u[k] = (u_1[k], ..., u_P[k]) the stacked input, the open-loop Nash equilibrium satisfies
+/// u[k] = -H[k] x[k] - h[k] along the equilibrium trajectory, x[k+1] = Phi[k] x[k] + d[k], with
+/// Phi[k] = A[k] - B[k] H[k] and d[k] = c[k] - B[k] h[k]. Without affine terms x[k] = psi[k] x[0] and
+/// u_i[k] = -H_i[k] psi[k] x[0] (the paper's form). P_i[k] is *not* symmetric in general.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    n: usize,
+    horizon: usize,
+    offsets: Vec<usize>,
+    dims: Vec<usize>,
+    /// [H[k] | h[k]], M x (n+1).
+    gains: Vec<Mat<f64>>,
+    /// P_i[k], [i][k], k = 0..N.
+    p: Vec<Vec<Mat<f64>>>,
+    /// alpha_i[k] (costate offset lambda_i[k] = P_i[k] x[k] + alpha_i[k]), n x (N+1) per player.
+    alpha: Vec<Mat<f64>>,
+    /// [Phi[k] | d[k]], n x (n+1).
+    phi: Vec<Mat<f64>>,
+    psi: Vec<Mat<f64>>,
+    lu: Vec<Mat<f64>>,
+    perm: Vec<Vec<usize>>,
+    perm_inv: Vec<Vec<usize>>,
+    conditioning: Vec<StageConditioning>,
+    diagnostics: Diagnostics,
+}
+
+impl Solution {
+    /// Number of players.
+    pub fn players(&self) -> usize {
+        self.dims.len()
+    }
+    /// Horizon N.
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+    /// State dimension n.
+    pub fn state_dim(&self) -> usize {
+        self.n
+    }
+    /// H_i[k] (m_i x n), the paper's H_ui[k].
+    pub fn gain(&self, i: usize, k: usize) -> MatRef<'_, f64> {
+        self.gains[k]
+            .as_ref()
+            .submatrix(self.offsets[i], 0, self.dims[i], self.n)
+    }
+    /// Stacked H[k] = [H_1[k]; ...; H_P[k]] (sum m_i x n).
+    pub fn gain_stacked(&self, k: usize) -> MatRef<'_, f64> {
+        self.gains[k].as_ref().subcols(0, self.n)
+    }
+    /// Feedforward h_i[k] (m_i): u_i[k] = -H_i[k] x[k] - h_i[k]. Zero without drift and references.
+    pub fn feedforward(&self, i: usize, k: usize) -> ColRef<'_, f64> {
+        self.gains[k]
+            .col(self.n)
+            .subrows(self.offsets[i], self.dims[i])
+    }
+    /// Stacked feedforward h[k].
+    pub fn feedforward_stacked(&self, k: usize) -> ColRef<'_, f64> {
+        self.gains[k].col(self.n)
+    }
+    /// Cost-to-go matrix P_i[k], k = 0..N (P_i[N] = S_i). Not symmetric in general.
+    pub fn cost_to_go(&self, i: usize, k: usize) -> MatRef<'_, f64> {
+        self.p[i][k].as_ref()
+    }
+    /// Costate offset alpha_i[k], k = 0..N: lambda_i[k] = P_i[k] x[k] + alpha_i[k].
+    pub fn costate_offset(&self, i: usize, k: usize) -> ColRef<'_, f64> {
+        self.alpha[i].col(k)
+    }
+    /// Closed-loop transition Phi[k] = A[k] - sum_j B_j[k] H_j[k].
+    pub fn transition(&self, k: usize) -> MatRef<'_, f64> {
+        self.phi[k].as_ref().subcols(0, self.n)
+    }
+    /// Closed-loop offset d[k] = c[k] - sum_j B_j[k] h_j[k].
+    pub fn transition_offset(&self, k: usize) -> ColRef<'_, f64> {
+        self.phi[k].col(self.n)
+    }
+    /// psi[k] (k = 0..N, psi[0] = I, psi[k+1] = Phi[k] psi[k]) when
+    /// [`SolverSettings::compute_psi`] was set.
+    pub fn psi(&self, k: usize) -> Option<MatRef<'_, f64>> {
+        self.psi.get(k).map(Mat::as_ref)
+    }
+    /// Conditioning of stage k's system.
+    pub fn stage_conditioning(&self, k: usize) -> StageConditioning {
+        self.conditioning[k]
+    }
+    /// Worst conditioning over the horizon.
+    pub fn diagnostics(&self) -> Diagnostics {
+        self.diagnostics
+    }
+}
+
+/// The equilibrium for one x[0]: inputs, trajectory and costs.
+#[derive(Clone, Debug)]
+pub struct Equilibrium {
+    offsets: Vec<usize>,
+    dims: Vec<usize>,
+    x: Mat<f64>,
+    u: Mat<f64>,
+    costs: Vec<f64>,
+}
+
+impl Equilibrium {
+    /// States x[k], k = 0..N, as the columns of an n x (N+1) matrix.
+    pub fn states(&self) -> MatRef<'_, f64> {
+        self.x.as_ref()
+    }
+    /// Stacked inputs u[k], k = 0..N-1, as the columns of a (sum m_i) x N matrix.
+    pub fn inputs(&self) -> MatRef<'_, f64> {
+        self.u.as_ref()
+    }
+    /// Player i's inputs u_i[k] as the columns of an m_i x N matrix.
+    pub fn input(&self, i: usize) -> MatRef<'_, f64> {
+        self.u.as_ref().subrows(self.offsets[i], self.dims[i])
+    }
+    /// The costs Gamma_i (with the 1/2 factors of the paper).
+    pub fn costs(&self) -> &[f64] {
+        &self.costs
+    }
+}
+
+/// Owns a [`Game`] and every buffer of the recursion: after [`Solver::new`], [`Solver::solve`],
+/// [`Solver::update_feedforward`], [`Solver::equilibrium`] and [`Solver::first_stage_input`] do not
+/// allocate.
+pub struct Solver {
+    game: Game,
+    settings: SolverSettings,
+    sol: Solution,
+    eq: Equilibrium,
+    solved: bool,
+    // Work buffers.
+    t: Mat<f64>,
+    rhs: Mat<f64>,
+    y: Mat<f64>,
+    z: Mat<f64>,
+    work: Mat<f64>,
+    vx: Mat<f64>,
+    vu: Mat<f64>,
+    mem: MemBuffer,
+}
+
+impl core::fmt::Debug for Solver {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Solver")
+            .field("game", &self.game)
+            .field("settings", &self.settings)
+            .field("solved", &self.solved)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Stack memory the solver needs for a game with `n` states and `m_total` stacked inputs.
+pub fn solver_scratch(n: usize, m_total: usize, par: Par) -> StackReq {
+    stage::stage_scratch(m_total, n + 1, par)
+}
+
+/// Floating-point operations of one [`Solver::solve`] (gains and feedforward, without psi), counting a
+/// multiply-add as 2 flops: per stage 2 n^2 M (T_i = B_i^T P_i, all i) + 2 n M^2 (K) + 2 M n^2 (F)
+/// + (2/3) M^3 (LU) + 2 M^2 (n+1) (solve) + 2 n M (n+1) (Phi) + P * 4 n^2 (n+1) (P_i and alpha_i).
+pub fn solve_flops(n: usize, m_total: usize, players: usize, horizon: usize) -> f64 {
+    let (n, m, p) = (n as f64, m_total as f64, players as f64);
+    let per_stage = 2.0 * n * n * m
+        + 2.0 * n * m * m
+        + 2.0 * m * n * n
+        + 2.0 / 3.0 * m * m * m
+        + 2.0 * m * m * (n + 1.0)
+        + 2.0 * n * m * (n + 1.0)
+        + p * 4.0 * n * n * (n + 1.0);
+    per_stage * horizon as f64
+}
+
+impl Solver {
+    /// Allocates every buffer for `game` and validates `settings`.
+    pub fn new(game: Game, settings: SolverSettings) -> Result<Solver, DgameError> {
+        settings.validate()?;
+        let n = game.state_dim();
+        let mt = game.total_inputs();
+        let np = game.players();
+        let nh = game.horizon();
+        let sol = Solution {
+            n,
+            horizon: nh,
+            offsets: game.input_offsets().to_vec(),
+            dims: game.input_dims().to_vec(),
+            gains: (0..nh).map(|_| Mat::zeros(mt, n + 1)).collect(),
+            p: (0..np)
+                .map(|_| (0..=nh).map(|_| Mat::zeros(n, n)).collect())
+                .collect(),
+            alpha: (0..np).map(|_| Mat::zeros(n, nh + 1)).collect(),
+            phi: (0..nh).map(|_| Mat::zeros(n, n + 1)).collect(),
+            psi: if settings.compute_psi {
+                (0..=nh).map(|_| Mat::zeros(n, n)).collect()
+            } else {
+                Vec::new()
+            },
+            lu: (0..nh).map(|_| Mat::zeros(mt, mt)).collect(),
+            perm: (0..nh).map(|_| vec![0; mt]).collect(),
+            perm_inv: (0..nh).map(|_| vec![0; mt]).collect(),
+            conditioning: vec![
+                StageConditioning {
+                    pivot_ratio: 0.0,
+                    rcond: 0.0
+                };
+                nh
+            ],
+            diagnostics: Diagnostics {
+                min_pivot_ratio: 0.0,
+                min_pivot_stage: 0,
+                min_rcond: 0.0,
+                min_rcond_stage: 0,
+            },
+        };
+        let eq = Equilibrium {
+            offsets: game.input_offsets().to_vec(),
+            dims: game.input_dims().to_vec(),
+            x: Mat::zeros(n, nh + 1),
+            u: Mat::zeros(mt, nh),
+            costs: vec![0.0; np],
+        };
+        let mem = MemBuffer::new(solver_scratch(n, mt, settings.par));
+        Ok(Solver {
+            t: Mat::zeros(mt, n),
+            rhs: Mat::zeros(mt, n + 1),
+            y: Mat::zeros(n, n + 1),
+            z: Mat::zeros(n, n + 1),
+            work: Mat::zeros(mt, 2),
+            vx: Mat::zeros(n, 2),
+            vu: Mat::zeros(mt, 1),
+            game,
+            settings,
+            sol,
+            eq,
+            solved: false,
+            mem,
+        })
+    }
+
+    /// The game.
+    pub fn game(&self) -> &Game {
+        &self.game
+    }
+    /// The game, mutable (for [`Game::reference_mut`]); call [`Solver::solve`] or
+    /// [`Solver::update_feedforward`] afterwards.
+    /// The gains stay valid after reference changes (they do not depend on c or r_i); only the
+    /// feedforward terms must be recomputed.
+    pub fn game_mut(&mut self) -> &mut Game {
+        &mut self.game
+    }
+    /// The settings.
+    pub fn settings(&self) -> &SolverSettings {
+        &self.settings
+    }
+    /// The last solution, if [`Solver::solve`] succeeded.
+    pub fn solution(&self) -> Option<&Solution> {
+        self.solved.then_some(&self.sol)
+    }
+
+    /// Runs the full backward recursion from P_i[N] = S_i, alpha_i[N] = -S_i r_i[N]: at every stage
+    /// k = N-1..0 build and factor the stacked system
+    /// sum_j (delta_ij R_ii + B_i^T P_i[k+1] B_j) [H_j | h_j] = [B_i^T P_i[k+1] A | B_i^T (P_i[k+1] c + alpha_i[k+1])],
+    /// then P_i[k] = Q_i + A^T P_i[k+1] Phi[k] and
+    /// alpha_i[k] = A^T (P_i[k+1] d[k] + alpha_i[k+1]) - Q_i r_i[k].
+    /// Allocation-free. Fails with [`DgameError::SingularStage`] naming the first (largest) stage k
+    /// whose system is singular or ill-conditioned.
+    pub fn solve(&mut self) -> Result<&Solution, DgameError> {
+        self.solved = false;
+        let par = self.settings.par;
+        let tol = StageTolerances {
+            pivot: self.settings.pivot_tolerance,
+            rcond: self.settings.rcond_tolerance,
+        };
+        let g = &self.game;
+        let s = &mut self.sol;
+        let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
+        let stack = MemStack::new(&mut self.mem);
+        for i in 0..np {
+            s.p[i][nh].copy_from(g.s(i));
+            let mut a_n = s.alpha[i].as_mut().col_mut(nh);
+            a_n.fill(0.0);
+            if g.has_reference(i) {
+                matmul(
+                    a_n.as_mat_mut(),
+                    Accum::Replace,
+                    g.s(i),
+                    g.reference(i).col(nh).as_mat(),
+                    -1.0,
+                    par,
+                );
+            }
+        }
+        let mut diag = Diagnostics {
+            min_pivot_ratio: f64::INFINITY,
+            min_pivot_stage: 0,
+            min_rcond: f64::INFINITY,
+            min_rcond_stage: 0,
+        };
+        for k in (0..nh).rev() {
+            let a = g.a(k);
+            let b = g.b(k);
+            // T = [B_1^T P_1[k+1]; ...; B_P^T P_P[k+1]].
+            for i in 0..np {
+                let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+                matmul(
+                    self.t.as_mut().subrows_mut(off, mi),
+                    Accum::Replace,
+                    b.subcols(off, mi).transpose(),
+                    s.p[i][k + 1].as_ref(),
+                    1.0,
+                    par,
+                );
+            }
+            let lu = &mut s.lu[k];
+            matmul(lu.as_mut(), Accum::Replace, self.t.as_ref(), b, 1.0, par);
+            for i in 0..np {
+                let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+                let rii = g
+                    .r(i, i, k)
+                    .ok_or(DgameError::MissingOwnWeight { player: i })?;
+                let mut blk = lu.as_mut().submatrix_mut(off, off, mi, mi);
+                for cc in 0..mi {
+                    for rr in 0..mi {
+                        blk[(rr, cc)] += rii[(rr, cc)];
+                    }
+                }
+            }
+            // Right-hand side [T A | T c + B_i^T alpha_i[k+1]].
+            matmul(
+                self.rhs.as_mut().subcols_mut(0, n),
+                Accum::Replace,
+                self.t.as_ref(),
+                a,
+                1.0,
+                par,
+            );
+            let mut rc = self.rhs.as_mut().col_mut(n);
+            match g.c(k) {
+                Some(c) => matmul(
+                    rc.rb_mut().as_mat_mut(),
+                    Accum::Replace,
+                    self.t.as_ref(),
+                    c.as_mat(),
+                    1.0,
+                    par,
+                ),
+                None => rc.fill(0.0),
+            }
+            for i in 0..np {
+                let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+                matmul(
+                    rc.rb_mut().subrows_mut(off, mi).as_mat_mut(),
+                    Accum::Add,
+                    b.subcols(off, mi).transpose(),
+                    s.alpha[i].col(k + 1).as_mat(),
+                    1.0,
+                    par,
+                );
+            }
+            let cond = stage::factor_in_place(
+                lu.as_mut(),
+                &mut s.perm[k],
+                &mut s.perm_inv[k],
+                self.work.as_mut(),
+                g.input_offsets(),
+                g.input_dims(),
+                tol,
+                par,
+                stack,
+            )
+            .map_err(|f| DgameError::SingularStage {
+                stage: k,
+                players: Players(f.players),
+                pivot_ratio: f.conditioning.pivot_ratio,
+                rcond: f.conditioning.rcond,
+            })?;
+            s.conditioning[k] = cond;
+            if cond.pivot_ratio < diag.min_pivot_ratio {
+                diag.min_pivot_ratio = cond.pivot_ratio;
+                diag.min_pivot_stage = k;
+            }
+            if cond.rcond < diag.min_rcond {
+                diag.min_rcond = cond.rcond;
+                diag.min_rcond_stage = k;
+            }
+            stage::solve_in_place(
+                lu.as_ref(),
+                &s.perm[k],
+                &s.perm_inv[k],
+                self.rhs.as_mut(),
+                par,
+                stack,
+            );
+            s.gains[k].copy_from(&self.rhs);
+            // [Phi | d] = [A | c] - B [H | h].
+            let phi = &mut s.phi[k];
+            phi.as_mut().subcols_mut(0, n).copy_from(a);
+            match g.c(k) {
+                Some(c) => phi.as_mut().col_mut(n).copy_from(c),
+                None => phi.as_mut().col_mut(n).fill(0.0),
+            }
+            matmul(phi.as_mut(), Accum::Add, b, s.gains[k].as_ref(), -1.0, par);
+            for i in 0..np {
+                let (lo, hi) = s.p[i].split_at_mut(k + 1);
+                let p_next = hi[0].as_ref();
+                // Y = P_i[k+1] [Phi | d] + [0 | alpha_i[k+1]]; Z = A^T Y.
+                matmul(
+                    self.y.as_mut(),
+                    Accum::Replace,
+                    p_next,
+                    phi.as_ref(),
+                    1.0,
+                    par,
+                );
+                let (mut al_k, al_next) = two_cols(s.alpha[i].as_mut(), k);
+                let mut yc = self.y.as_mut().col_mut(n);
+                for r in 0..n {
+                    yc[r] += al_next[r];
+                }
+                matmul(
+                    self.z.as_mut(),
+                    Accum::Replace,
+                    a.transpose(),
+                    self.y.as_ref(),
+                    1.0,
+                    par,
+                );
+                let pk = &mut lo[k];
+                pk.copy_from(self.z.as_ref().subcols(0, n));
+                let q = g.q(i, k);
+                for cc in 0..n {
+                    for rr in 0..n {
+                        pk[(rr, cc)] += q[(rr, cc)];
+                    }
+                }
+                al_k.copy_from(self.z.col(n));
+                if g.has_reference(i) {
+                    matmul(
+                        al_k.as_mat_mut(),
+                        Accum::Add,
+                        q,
+                        g.reference(i).col(k).as_mat(),
+                        -1.0,
+                        par,
+                    );
+                }
+            }
+        }
+        if self.settings.compute_psi {
+            s.psi[0].fill(0.0);
+            for d in 0..n {
+                s.psi[0][(d, d)] = 1.0;
+            }
+            for k in 0..nh {
+                let (lo, hi) = s.psi.split_at_mut(k + 1);
+                matmul(
+                    hi[0].as_mut(),
+                    Accum::Replace,
+                    s.phi[k].as_ref().subcols(0, n),
+                    lo[k].as_ref(),
+                    1.0,
+                    par,
+                );
+            }
+        }
+        s.diagnostics = diag;
+        self.solved = true;
+        Ok(&self.sol)
+    }
+
+    /// Recomputes only the affine terms (h[k], d[k], alpha_i[k]) for the current drift c and
+    /// references r_i, reusing the factored stage systems and P_i[k] of the last [`Solver::solve`].
+    /// Valid when only c or the references changed since (the gains do not depend on them). About
+    /// 6 P n^2 flops per stage; allocation-free.
+    pub fn update_feedforward(&mut self) -> Result<&Solution, DgameError> {
+        if !self.solved {
+            return Err(DgameError::NotSolved);
+        }
+        let par = self.settings.par;
+        let g = &self.game;
+        let s = &mut self.sol;
+        let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
+        let stack = MemStack::new(&mut self.mem);
+        for i in 0..np {
+            let mut a_n = s.alpha[i].as_mut().col_mut(nh);
+            a_n.fill(0.0);
+            if g.has_reference(i) {
+                matmul(
+                    a_n.as_mat_mut(),
+                    Accum::Replace,
+                    g.s(i),
+                    g.reference(i).col(nh).as_mat(),
+                    -1.0,
+                    par,
+                );
+            }
+        }
+        for k in (0..nh).rev() {
+            let a = g.a(k);
+            let b = g.b(k);
+            // g_i = B_i^T (P_i[k+1] c + alpha_i[k+1]).
+            let mut hk = self.vu.as_mut().col_mut(0);
+            for i in 0..np {
+                let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+                let mut w = self.vx.as_mut().col_mut(0);
+                w.copy_from(s.alpha[i].col(k + 1));
+                if let Some(c) = g.c(k) {
+                    matmul(
+                        w.rb_mut().as_mat_mut(),
+                        Accum::Add,
+                        s.p[i][k + 1].as_ref(),
+                        c.as_mat(),
+                        1.0,
+                        par,
+                    );
+                }
+                matmul(
+                    hk.rb_mut().subrows_mut(off, mi).as_mat_mut(),
+                    Accum::Replace,
+                    b.subcols(off, mi).transpose(),
+                    w.as_mat(),
+                    1.0,
+                    par,
+                );
+            }
+            stage::solve_in_place(
+                s.lu[k].as_ref(),
+                &s.perm[k],
+                &s.perm_inv[k],
+                hk.rb_mut().as_mat_mut(),
+                par,
+                stack,
+            );
+            s.gains[k].as_mut().col_mut(n).copy_from(hk.rb());
+            // d = c - B h.
+            let mut d = s.phi[k].as_mut().col_mut(n);
+            match g.c(k) {
+                Some(c) => d.copy_from(c),
+                None => d.fill(0.0),
+            }
+            matmul(
+                d.rb_mut().as_mat_mut(),
+                Accum::Add,
+                b,
+                hk.rb().as_mat(),
+                -1.0,
+                par,
+            );
+            for i in 0..np {
+                // alpha_i[k] = A^T (P_i[k+1] d + alpha_i[k+1]) - Q_i r_i[k].
+                let mut w = self.vx.as_mut().col_mut(1);
+                w.copy_from(s.alpha[i].col(k + 1));
+                matmul(
+                    w.rb_mut().as_mat_mut(),
+                    Accum::Add,
+                    s.p[i][k + 1].as_ref(),
+                    s.phi[k].col(n).as_mat(),
+                    1.0,
+                    par,
+                );
+                let (mut al_k, _) = two_cols(s.alpha[i].as_mut(), k);
+                matmul(
+                    al_k.rb_mut().as_mat_mut(),
+                    Accum::Replace,
+                    a.transpose(),
+                    self.vx.col(1).as_mat(),
+                    1.0,
+                    par,
+                );
+                if g.has_reference(i) {
+                    matmul(
+                        al_k.as_mat_mut(),
+                        Accum::Add,
+                        g.q(i, k),
+                        g.reference(i).col(k).as_mat(),
+                        -1.0,
+                        par,
+                    );
+                }
+            }
+        }
+        Ok(&self.sol)
+    }
+
+    /// Stacked first-stage gain H[0] = [H_1[0]; ...; H_P[0]] (sum m_i x n) of the last solve: the
+    /// receding-horizon law is u[0] = -H[0] x0 - h[0]. For a time-invariant game H[0] does not depend on
+    /// x0, the drift or the references, so it can be computed once.
+    pub fn first_stage_gain(&self) -> Result<MatRef<'_, f64>, DgameError> {
+        if !self.solved {
+            return Err(DgameError::NotSolved);
+        }
+        Ok(self.sol.gain_stacked(0))
+    }
+
+    /// Writes the first-stage equilibrium input u[0] = -H[0] x0 - h[0] (stacked, sum m_i) into `u`.
+    /// Allocation-free; O(n sum m_i).
+    pub fn first_stage_input(&self, x0: &[f64], u: &mut [f64]) -> Result<(), DgameError> {
+        if !self.solved {
+            return Err(DgameError::NotSolved);
+        }
+        let (n, mt) = (self.game.state_dim(), self.game.total_inputs());
+        if x0.len() != n {
+            return Err(DgameError::Length {
+                matrix: MatrixName::new(MatrixKind::X0),
+                expected: n,
+                found: x0.len(),
+            });
+        }
+        if u.len() != mt {
+            return Err(DgameError::Length {
+                matrix: MatrixName::new(MatrixKind::U),
+                expected: mt,
+                found: u.len(),
+            });
+        }
+        let gk = self.sol.gains[0].as_ref();
+        for r in 0..mt {
+            let mut acc = gk[(r, n)];
+            for c in 0..n {
+                acc += gk[(r, c)] * x0[c];
+            }
+            u[r] = -acc;
+        }
+        Ok(())
+    }
+
+    /// The equilibrium for initial state `x0`: x[k+1] = A x[k] + B u[k] + c[k] with
+    /// u[k] = -H[k] x[k] - h[k], and every player's cost Gamma_i. Allocation-free.
+    pub fn equilibrium(&mut self, x0: &[f64]) -> Result<&Equilibrium, DgameError> {
+        if !self.solved {
+            return Err(DgameError::NotSolved);
+        }
+        let g = &self.game;
+        let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
+        if x0.len() != n {
+            return Err(DgameError::Length {
+                matrix: MatrixName::new(MatrixKind::X0),
+                expected: n,
+                found: x0.len(),
+            });
+        }
+        let par = self.settings.par;
+        let eq = &mut self.eq;
+        for r in 0..n {
+            eq.x[(r, 0)] = x0[r];
+        }
+        for c in eq.costs.iter_mut() {
+            *c = 0.0;
+        }
+        for k in 0..=nh {
+            let (lo, hi) = eq.x.as_mut().split_at_col_mut(k + 1);
+            let xk = lo.rb().col(k);
+            // Stage (or terminal) state cost 1/2 (x - r_i)^T Q_i (x - r_i).
+            for i in 0..np {
+                let mut e = self.vx.as_mut().col_mut(0);
+                e.copy_from(xk);
+                if g.has_reference(i) {
+                    for r in 0..n {
+                        e[r] -= g.reference(i)[(r, k)];
+                    }
+                }
+                let w = if k < nh { g.q(i, k) } else { g.s(i) };
+                let (e, tmp) = self.vx.as_mut().two_cols_mut(0, 1);
+                eq.costs[i] += 0.5 * quad(w, e.into_const(), tmp);
+            }
+            if k == nh {
+                break;
+            }
+            let gk = self.sol.gains[k].as_ref();
+            let mut uk = eq.u.as_mut().col_mut(k);
+            uk.copy_from(gk.col(n));
+            matmul(
+                uk.rb_mut().as_mat_mut(),
+                Accum::Add,
+                gk.subcols(0, n),
+                xk.as_mat(),
+                1.0,
+                par,
+            );
+            for r in 0..uk.nrows() {
+                uk[r] = -uk[r];
+            }
+            for i in 0..np {
+                for j in 0..np {
+                    if let Some(rij) = g.r(i, j, k) {
+                        let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
+                        let uj = uk.rb().subrows(off, mj);
+                        let mut tmp = self.vu.as_mut().col_mut(0).subrows_mut(0, mj);
+                        matmul(
+                            tmp.rb_mut().as_mat_mut(),
+                            Accum::Replace,
+                            rij,
+                            uj.as_mat(),
+                            1.0,
+                            par,
+                        );
+                        let mut acc = 0.0;
+                        for r in 0..mj {
+                            acc += uj[r] * tmp[r];
+                        }
+                        eq.costs[i] += 0.5 * acc;
+                    }
+                }
+            }
+            // x[k+1] = A x[k] + B u[k] + c[k].
+            let mut xn = hi.col_mut(0);
+            match g.c(k) {
+                Some(c) => xn.copy_from(c),
+                None => xn.fill(0.0),
+            }
+            matmul(
+                xn.rb_mut().as_mat_mut(),
+                Accum::Add,
+                g.a(k),
+                xk.as_mat(),
+                1.0,
+                par,
+            );
+            matmul(
+                xn.rb_mut().as_mat_mut(),
+                Accum::Add,
+                g.b(k),
+                uk.rb().as_mat(),
+                1.0,
+                par,
+            );
+        }
+        Ok(&self.eq)
+    }
+}
+
+/// e^T W e, using `tmp` (length n) for W e.
+fn quad(w: MatRef<'_, f64>, e: ColRef<'_, f64>, mut tmp: faer::ColMut<'_, f64>) -> f64 {
+    matmul(
+        tmp.rb_mut().as_mat_mut(),
+        Accum::Replace,
+        w,
+        e.as_mat(),
+        1.0,
+        Par::Seq,
+    );
+    let mut acc = 0.0;
+    for r in 0..e.nrows() {
+        acc += e[r] * tmp[r];
+    }
+    acc
+}
+
+/// Column k (writable) and column k+1 (read-only) of `m`.
+fn two_cols(m: MatMut<'_, f64>, k: usize) -> (faer::ColMut<'_, f64>, ColRef<'_, f64>) {
+    let (lo, hi) = m.split_at_col_mut(k + 1);
+    (lo.col_mut(k), hi.into_const().col(0))
+}

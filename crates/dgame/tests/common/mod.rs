@@ -1,0 +1,230 @@
+//! Shared helpers of the dgame integration tests: seeded random games and an independent
+//! whole-horizon solve of the first-order conditions.
+#![allow(dead_code)]
+
+use dgame::{Game, GameSpec, StageData};
+use faer::linalg::solvers::Solve;
+use faer::{Col, Mat};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+pub fn uniform(rng: &mut ChaCha8Rng, r: usize, c: usize) -> Mat<f64> {
+    Mat::from_fn(r, c, |_, _| rng.random_range(-1.0..1.0))
+}
+
+/// Symmetric positive semidefinite (rank `rank`) plus `shift * I`.
+pub fn spd(rng: &mut ChaCha8Rng, n: usize, shift: f64) -> Mat<f64> {
+    let l = uniform(rng, n, n);
+    let mut m = &l * l.transpose() * (1.0 / n as f64);
+    for i in 0..n {
+        m[(i, i)] += shift;
+    }
+    // Exact symmetry (the product is symmetric up to rounding).
+    Mat::from_fn(n, n, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
+}
+
+/// A with spectral radius around `rho` (random, scaled by 1/sqrt(n)).
+pub fn dynamics(rng: &mut ChaCha8Rng, n: usize, rho: f64) -> Mat<f64> {
+    uniform(rng, n, n) * (rho * (3.0 / n as f64).sqrt())
+}
+
+pub struct RandomGame {
+    pub spec: GameSpec,
+    pub x0: Vec<f64>,
+}
+
+/// A random game. `tv`: time-varying A, B, Q, R, c. `affine`: drift and references.
+pub fn random_game(
+    seed: u64,
+    n: usize,
+    m: &[usize],
+    horizon: usize,
+    tv: bool,
+    affine: bool,
+) -> RandomGame {
+    let mut g = rng(seed);
+    let np = m.len();
+    let stage_mat = |g: &mut ChaCha8Rng, f: &dyn Fn(&mut ChaCha8Rng) -> Mat<f64>| {
+        if tv {
+            StageData::Varying((0..horizon).map(|_| f(g)).collect())
+        } else {
+            StageData::Invariant(f(g))
+        }
+    };
+    let a = stage_mat(&mut g, &|g| dynamics(g, n, 0.9));
+    let b = m
+        .iter()
+        .map(|&mi| stage_mat(&mut g, &|g| uniform(g, n, mi)))
+        .collect();
+    let q = (0..np)
+        .map(|_| stage_mat(&mut g, &|g| spd(g, n, 0.1)))
+        .collect();
+    let s = (0..np).map(|_| spd(&mut g, n, 0.1)).collect();
+    let r = (0..np)
+        .map(|i| {
+            (0..np)
+                .map(|j| {
+                    if i == j {
+                        Some(stage_mat(&mut g, &|g| spd(g, m[j], 0.5)))
+                    } else if (i + j) % 2 == 0 {
+                        None
+                    } else {
+                        Some(stage_mat(&mut g, &|g| spd(g, m[j], 0.0)))
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let (c, references) = if affine {
+        let c = if tv {
+            StageData::Varying(
+                (0..horizon)
+                    .map(|_| Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
+                    .collect(),
+            )
+        } else {
+            StageData::Invariant(Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
+        };
+        let refs = (0..np)
+            .map(|i| {
+                if i == 1 {
+                    None
+                } else {
+                    Some(StageData::Varying(
+                        (0..=horizon)
+                            .map(|_| Col::from_fn(n, |_| g.random_range(-1.0..1.0)))
+                            .collect(),
+                    ))
+                }
+            })
+            .collect();
+        (Some(c), refs)
+    } else {
+        (None, Vec::new())
+    };
+    let x0 = (0..n).map(|_| g.random_range(-1.0..1.0)).collect();
+    RandomGame {
+        spec: GameSpec {
+            horizon,
+            a,
+            b,
+            c,
+            q,
+            s,
+            r,
+            references,
+        },
+        x0,
+    }
+}
+
+/// Whole-horizon solve of every player's first-order conditions as one dense linear system
+/// (unknowns u[0..N-1], x[1..N], lambda_i[1..N]), independent of the recursion:
+///   x[k+1] - A x[k] - B u[k] = c[k]
+///   R_ii u_i[k] + B_i^T lambda_i[k+1] = 0
+///   lambda_i[k] - Q_i x[k] - A^T lambda_i[k+1] = -Q_i r_i[k]   (k = 1..N-1)
+///   lambda_i[N] - S_i x[N] = -S_i r_i[N]
+/// Returns (u as M x N, x as n x (N+1)).
+pub fn kkt_solve(game: &Game, x0: &[f64]) -> (Mat<f64>, Mat<f64>) {
+    let n = game.state_dim();
+    let np = game.players();
+    let nh = game.horizon();
+    let mt = game.total_inputs();
+    let nu = nh * mt;
+    let nx = nh * n;
+    let dim = nu + nx + np * nh * n;
+    let ui = |k: usize| k * mt; // u[k]
+    let xi = |k: usize| nu + (k - 1) * n; // x[k], k >= 1
+    let li = |i: usize, k: usize| nu + nx + (i * nh + (k - 1)) * n; // lambda_i[k], k >= 1
+    let mut kk = Mat::<f64>::zeros(dim, dim);
+    let mut rhs = Mat::<f64>::zeros(dim, 1);
+    let mut row = 0;
+    // Dynamics.
+    for k in 0..nh {
+        let a = game.a(k);
+        let b = game.b(k);
+        for r in 0..n {
+            kk[(row + r, xi(k + 1) + r)] = 1.0;
+            for c in 0..mt {
+                kk[(row + r, ui(k) + c)] = -b[(r, c)];
+            }
+            let mut v = game.c(k).map_or(0.0, |c| c[r]);
+            if k == 0 {
+                for c in 0..n {
+                    v += a[(r, c)] * x0[c];
+                }
+            } else {
+                for c in 0..n {
+                    kk[(row + r, xi(k) + c)] = -a[(r, c)];
+                }
+            }
+            rhs[(row + r, 0)] = v;
+        }
+        row += n;
+    }
+    for i in 0..np {
+        let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
+        // Stationarity.
+        for k in 0..nh {
+            let rii = game.r(i, i, k).unwrap();
+            let bi = game.b_i(i, k);
+            for r in 0..mi {
+                for c in 0..mi {
+                    kk[(row + r, ui(k) + off + c)] = rii[(r, c)];
+                }
+                for c in 0..n {
+                    kk[(row + r, li(i, k + 1) + c)] = bi[(c, r)];
+                }
+            }
+            row += mi;
+        }
+        // Costate.
+        for k in 1..=nh {
+            let w = if k < nh { game.q(i, k) } else { game.s(i) };
+            let rk = game.reference(i).col(k);
+            for r in 0..n {
+                kk[(row + r, li(i, k) + r)] += 1.0;
+                let mut v = 0.0;
+                for c in 0..n {
+                    kk[(row + r, xi(k) + c)] -= w[(r, c)];
+                    v -= w[(r, c)] * rk[c];
+                }
+                if k < nh {
+                    let a = game.a(k);
+                    for c in 0..n {
+                        kk[(row + r, li(i, k + 1) + c)] -= a[(c, r)];
+                    }
+                }
+                rhs[(row + r, 0)] = v;
+            }
+            row += n;
+        }
+    }
+    assert_eq!(row, dim);
+    let sol = kk.partial_piv_lu().solve(&rhs);
+    let u = Mat::from_fn(mt, nh, |r, k| sol[(ui(k) + r, 0)]);
+    let x = Mat::from_fn(
+        n,
+        nh + 1,
+        |r, k| if k == 0 { x0[r] } else { sol[(xi(k) + r, 0)] },
+    );
+    (u, x)
+}
+
+/// max |a - b| / max(1, max |b|).
+pub fn rel_err(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> f64 {
+    assert_eq!((a.nrows(), a.ncols()), (b.nrows(), b.ncols()));
+    let mut d = 0.0f64;
+    let mut s = 0.0f64;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            d = d.max((a[(i, j)] - b[(i, j)]).abs());
+            s = s.max(b[(i, j)].abs());
+        }
+    }
+    d / s.max(1.0)
+}
