@@ -59,7 +59,7 @@ fn one_norm(k: MatRef<'_, f64>) -> f64 {
             s += k[(i, j)].abs();
         }
         // NaN must propagate: max() would drop it.
-        if !(s <= best) {
+        if s > best || s.is_nan() {
             best = s;
         }
     }
@@ -111,7 +111,7 @@ pub fn factor_in_place(
     } else {
         0.0
     };
-    if !(pivot_ratio > tol.pivot) {
+    if pivot_ratio.is_nan() || pivot_ratio <= tol.pivot {
         // Null vector of U's leading j+1 columns: v_j = 1, v_l = 0 (l > j), U[0..j,0..j] v = -U[0..j, j].
         let mut players = Vec::new();
         if finite {
@@ -195,7 +195,7 @@ pub fn factor_in_place(
         0.0
     };
     let conditioning = StageConditioning { pivot_ratio, rcond };
-    if !(rcond > tol.rcond) {
+    if rcond.is_nan() || rcond <= tol.rcond {
         // The last K^{-1} x is dominated by the near null direction.
         let xv: Vec<f64> = (0..dim).map(|i| x[i]).collect();
         let mut players = players_of(&xv, offsets, dims);
