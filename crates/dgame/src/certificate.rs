@@ -1,1 +1,173 @@
-//! Nash certificate.
+//! Nash certificate: how far an equilibrium is from every player's best response.
+//!
+//! For player i, the other players' open-loop equilibrium inputs u_j[k] (j != i) are held fixed and
+//! enter the dynamics as a known drift, x[k+1] = A x[k] + B_i u_i[k] + e_i[k] with
+//! e_i[k] = c[k] + sum_{j != i} B_j u_j[k]. Player i's best response then solves a standard
+//! finite-horizon LQ tracking problem, solved here by the symmetric Riccati recursion
+//! (independent of the game recursion):
+//!
+//! V[N] = S_i, v[N] = -S_i r_i[N];  G = R_ii + B_i^T V' B_i (must be positive definite),
+//! K = G^{-1} B_i^T V' A, g = G^{-1} B_i^T (V' e + v'),
+//! V = Q_i + A^T V' A - A^T V' B_i K,  v = A^T (V' (e - B_i g) + v') - Q_i r_i,
+//! u_i[k] = -K[k] x[k] - g[k].
+//!
+//! At an open-loop Nash equilibrium the best response equals the equilibrium input and improves
+//! the player's cost by nothing. This check allocates (it is a diagnostic, not a hot path).
+
+use faer::linalg::solvers::Solve;
+use faer::{Col, Mat, Side};
+
+use crate::error::DgameError;
+use crate::game::Game;
+use crate::solver::Equilibrium;
+
+/// One player's distance to its best response.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PlayerGap {
+    /// The player (0-based).
+    pub player: usize,
+    /// max over k and components of |u_i^BR[k] - u_i[k]|.
+    pub input_gap: f64,
+    /// `input_gap / max(1, max |u_i[k]|)`.
+    pub input_gap_rel: f64,
+    /// Gamma_i at the equilibrium.
+    pub cost_equilibrium: f64,
+    /// Gamma_i when player i plays its best response (others fixed).
+    pub cost_best_response: f64,
+    /// Gamma_i(equilibrium) - Gamma_i(best response) (>= 0 up to rounding).
+    pub cost_improvement: f64,
+    /// `cost_improvement / max(1, |Gamma_i|)`.
+    pub cost_improvement_rel: f64,
+}
+
+/// Per-player gaps of an equilibrium.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct NashCertificate {
+    /// One entry per player.
+    pub players: Vec<PlayerGap>,
+}
+
+impl NashCertificate {
+    /// Largest relative input gap over the players.
+    pub fn max_input_gap_rel(&self) -> f64 {
+        self.players
+            .iter()
+            .map(|p| p.input_gap_rel)
+            .fold(0.0, f64::max)
+    }
+    /// Largest relative cost improvement (absolute value) over the players.
+    pub fn max_cost_improvement_rel(&self) -> f64 {
+        self.players
+            .iter()
+            .map(|p| p.cost_improvement_rel.abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Gamma_i of the stacked inputs `u` (columns k = 0..N-1) and states `x` (columns k = 0..N).
+pub fn cost(game: &Game, i: usize, x: faer::MatRef<'_, f64>, u: faer::MatRef<'_, f64>) -> f64 {
+    let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
+    let mut total = 0.0;
+    let mut e = Col::<f64>::zeros(n);
+    for k in 0..=nh {
+        for r in 0..n {
+            e[r] = x[(r, k)] - game.reference(i)[(r, k)];
+        }
+        let w = if k < nh { game.q(i, k) } else { game.s(i) };
+        total += 0.5 * (e.transpose() * w * &e);
+        if k == nh {
+            break;
+        }
+        for j in 0..np {
+            if let Some(rij) = game.r(i, j, k) {
+                let uj = u
+                    .col(k)
+                    .subrows(game.input_offsets()[j], game.input_dims()[j]);
+                total += 0.5 * (uj.transpose() * rij * uj);
+            }
+        }
+    }
+    total
+}
+
+/// Certificate of `eq` (an equilibrium of `game`, from [`crate::Solver::equilibrium`]).
+///
+/// Fails with [`DgameError::NotConvex`] if a player's own problem is not strictly convex (then
+/// the first-order conditions the recursion solves need not describe a minimum).
+pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameError> {
+    let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
+    let x_eq = eq.states();
+    let u_eq = eq.inputs();
+    let mut players = Vec::with_capacity(np);
+    for i in 0..np {
+        let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
+        // Known drift from the others' equilibrium inputs.
+        let e: Vec<Col<f64>> = (0..nh)
+            .map(|k| {
+                let mut ek = Col::<f64>::zeros(n);
+                if let Some(c) = game.c(k) {
+                    ek.copy_from(c);
+                }
+                for j in (0..np).filter(|&j| j != i) {
+                    let (oj, mj) = (game.input_offsets()[j], game.input_dims()[j]);
+                    ek += game.b_i(j, k) * u_eq.col(k).subrows(oj, mj);
+                }
+                ek
+            })
+            .collect();
+        let mut v = game.s(i).to_owned();
+        let mut vv: Col<f64> = -(game.s(i) * game.reference(i).col(nh));
+        let mut gains: Vec<(Mat<f64>, Col<f64>)> = Vec::with_capacity(nh);
+        for k in (0..nh).rev() {
+            let (a, bi) = (game.a(k), game.b_i(i, k));
+            let rii = game
+                .r(i, i, k)
+                .ok_or(DgameError::MissingOwnWeight { player: i })?;
+            let g = rii + bi.transpose() * &v * bi;
+            let llt = g.llt(Side::Lower).map_err(|_| DgameError::NotConvex {
+                player: i,
+                stage: k,
+            })?;
+            let kk = llt.solve(bi.transpose() * &v * a);
+            let gg = llt.solve(bi.transpose() * (&v * &e[k] + &vv));
+            let v_new = game.q(i, k) + a.transpose() * &v * a - a.transpose() * &v * bi * &kk;
+            let vv_new = a.transpose() * (&v * (&e[k] - bi * &gg) + &vv)
+                - game.q(i, k) * game.reference(i).col(k);
+            v = v_new;
+            vv = vv_new;
+            gains.push((kk, gg));
+        }
+        gains.reverse();
+        // Forward pass with player i's best response.
+        let mut x = Mat::<f64>::zeros(n, nh + 1);
+        let mut u = u_eq.to_owned();
+        x.col_mut(0).copy_from(x_eq.col(0));
+        let mut input_gap = 0.0f64;
+        for k in 0..nh {
+            let (kk, gg) = &gains[k];
+            let ui: Col<f64> = -(kk * x.col(k) + gg);
+            for r in 0..mi {
+                input_gap = input_gap.max((ui[r] - u_eq[(off + r, k)]).abs());
+                u[(off + r, k)] = ui[r];
+            }
+            let xn = game.a(k) * x.col(k) + game.b_i(i, k) * &ui + &e[k];
+            x.col_mut(k + 1).copy_from(&xn);
+        }
+        let scale_u = eq.input(i).norm_max().max(1.0);
+        let cost_equilibrium = eq.costs()[i];
+        let cost_best_response = cost(game, i, x.as_ref(), u.as_ref());
+        let cost_improvement = cost_equilibrium - cost_best_response;
+        players.push(PlayerGap {
+            player: i,
+            input_gap,
+            input_gap_rel: input_gap / scale_u,
+            cost_equilibrium,
+            cost_best_response,
+            cost_improvement,
+            cost_improvement_rel: cost_improvement / cost_equilibrium.abs().max(1.0),
+        });
+    }
+    Ok(NashCertificate { players })
+}

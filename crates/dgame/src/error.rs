@@ -235,6 +235,18 @@ pub enum DgameError {
         /// The number of players.
         players: usize,
     },
+    /// A matrix given as rows (JSON) has rows of different lengths.
+    #[error("{matrix}: row {row} has {len} entries, expected {expected}")]
+    Ragged {
+        /// The offending matrix.
+        matrix: MatrixName,
+        /// The row (0-based).
+        row: usize,
+        /// Its length.
+        len: usize,
+        /// The first row's length.
+        expected: usize,
+    },
     /// A vector passed to the solver has the wrong length.
     #[error("{matrix} has length {found}, expected {expected}")]
     Length {

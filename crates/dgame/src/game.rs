@@ -115,6 +115,10 @@ pub struct Game {
     a: StageData<Mat<f64>>,
     b: StageData<Mat<f64>>,
     b_invariant: bool,
+    /// A[k]^T and B[k]^T stored column-major: the recursion multiplies by them at every stage and
+    /// faer's kernels are faster on contiguous columns than on transposed views.
+    a_t: StageData<Mat<f64>>,
+    b_t: StageData<Mat<f64>>,
     c: Option<StageData<Col<f64>>>,
     q: Vec<StageData<Mat<f64>>>,
     s: Vec<Mat<f64>>,
@@ -360,7 +364,17 @@ impl Game {
         } else {
             StageData::Varying((0..horizon).map(stack).collect())
         };
+        let transpose = |d: &StageData<Mat<f64>>| match d {
+            StageData::Invariant(m) => StageData::Invariant(m.transpose().to_owned()),
+            StageData::Varying(v) => {
+                StageData::Varying(v.iter().map(|m| m.transpose().to_owned()).collect())
+            }
+        };
+        let a_t = transpose(&a);
+        let b_t = transpose(&b_stacked);
         Ok(Game {
+            a_t,
+            b_t,
             n,
             m,
             offsets,
@@ -419,6 +433,16 @@ impl Game {
     #[inline]
     pub fn a(&self, k: usize) -> MatRef<'_, f64> {
         self.a.at(k).as_ref()
+    }
+    /// A[k]^T (stored column-major).
+    #[inline]
+    pub fn a_transpose(&self, k: usize) -> MatRef<'_, f64> {
+        self.a_t.at(k).as_ref()
+    }
+    /// B[k]^T = [B_1[k]^T; ...; B_P[k]^T] (stored column-major).
+    #[inline]
+    pub fn b_transpose(&self, k: usize) -> MatRef<'_, f64> {
+        self.b_t.at(k).as_ref()
     }
     /// Stacked B[k] = [B_1[k] | ... | B_P[k]].
     #[inline]

@@ -1,1 +1,346 @@
-//! JSON.
+//! JSON (serde) forms of games and solutions; the schema is documented in `docs/dgame.md`.
+//!
+//! Matrices are arrays of rows. A time-invariant game reads
+//! `{"horizon": N, "A": A, "B": [B_1, ...], "Q": [Q_1, ...], "S": [S_1, ...],
+//!   "R": [[R_11, R_12, ...], ...], "x0": [...], "c": [...], "r": [r_1, ...]}`
+//! with `null` allowed for R_ij (i != j), for `c` and for each r_i. Time-varying extension: any of
+//! A, B_i, Q_i, R_ij, c may instead be an object `{"stages": [value_0, ..., value_{N-1}]}`, and a
+//! reference r_i may be one vector (constant) or `{"stages": [r_i[0], ..., r_i[N]]}` (N+1 vectors).
+//!
+//! This module converts to and from [`GameSpec`]; reading and writing text is the caller's
+//! (e.g. with `serde_json`).
+
+use faer::{Col, Mat, MatRef};
+use serde::{Deserialize, Serialize};
+
+use crate::certificate::NashCertificate;
+use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::game::{Game, GameSpec, StageData};
+use crate::solver::{Diagnostics, Equilibrium, Solution};
+
+/// A matrix as an array of rows.
+pub type Rows = Vec<Vec<f64>>;
+
+/// A value that is either the same at every stage or listed per stage (`{"stages": [...]}`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StageJson<T> {
+    /// The same at every stage.
+    Invariant(T),
+    /// Per stage.
+    Varying {
+        /// `stages[k]` is the value at stage k.
+        stages: Vec<T>,
+    },
+}
+
+/// The JSON form of a game (plus an optional initial state).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GameFile {
+    /// Horizon N.
+    pub horizon: usize,
+    /// A or A[k].
+    #[serde(rename = "A")]
+    pub a: StageJson<Rows>,
+    /// B_i, one per player.
+    #[serde(rename = "B")]
+    pub b: Vec<StageJson<Rows>>,
+    /// Q_i, one per player.
+    #[serde(rename = "Q")]
+    pub q: Vec<StageJson<Rows>>,
+    /// S_i, one per player.
+    #[serde(rename = "S")]
+    pub s: Vec<Rows>,
+    /// R_ij table; `null` off the diagonal means zero.
+    #[serde(rename = "R")]
+    pub r: Vec<Vec<Option<StageJson<Rows>>>>,
+    /// Optional drift c.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c: Option<StageJson<Vec<f64>>>,
+    /// Optional references r_i (`null` for players without one); JSON key `"r"`.
+    #[serde(rename = "r", default, skip_serializing_if = "Option::is_none")]
+    pub r_ref: Option<Vec<Option<StageJson<Vec<f64>>>>>,
+    /// Optional initial state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x0: Option<Vec<f64>>,
+}
+
+fn to_mat(name: MatrixName, rows: &Rows) -> Result<Mat<f64>, DgameError> {
+    let nr = rows.len();
+    let nc = rows.first().map_or(0, Vec::len);
+    for (i, row) in rows.iter().enumerate() {
+        if row.len() != nc {
+            return Err(DgameError::Ragged {
+                matrix: name,
+                row: i,
+                len: row.len(),
+                expected: nc,
+            });
+        }
+    }
+    Ok(Mat::from_fn(nr, nc, |i, j| rows[i][j]))
+}
+
+/// Rows of a matrix.
+pub fn rows(m: MatRef<'_, f64>) -> Rows {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+fn col_vec(c: faer::ColRef<'_, f64>) -> Vec<f64> {
+    (0..c.nrows()).map(|i| c[i]).collect()
+}
+
+fn stage_mat(name: MatrixName, s: &StageJson<Rows>) -> Result<StageData<Mat<f64>>, DgameError> {
+    Ok(match s {
+        StageJson::Invariant(m) => StageData::Invariant(to_mat(name, m)?),
+        StageJson::Varying { stages } => StageData::Varying(
+            stages
+                .iter()
+                .enumerate()
+                .map(|(k, m)| to_mat(name.stage(k), m))
+                .collect::<Result<_, _>>()?,
+        ),
+    })
+}
+
+fn stage_col(s: &StageJson<Vec<f64>>) -> StageData<Col<f64>> {
+    let col = |v: &Vec<f64>| Col::from_fn(v.len(), |i| v[i]);
+    match s {
+        StageJson::Invariant(v) => StageData::Invariant(col(v)),
+        StageJson::Varying { stages } => StageData::Varying(stages.iter().map(col).collect()),
+    }
+}
+
+fn json_mat(d: &StageData<Mat<f64>>) -> StageJson<Rows> {
+    match d {
+        StageData::Invariant(m) => StageJson::Invariant(rows(m.as_ref())),
+        StageData::Varying(v) => StageJson::Varying {
+            stages: v.iter().map(|m| rows(m.as_ref())).collect(),
+        },
+    }
+}
+
+fn json_col(d: &StageData<Col<f64>>) -> StageJson<Vec<f64>> {
+    match d {
+        StageData::Invariant(c) => StageJson::Invariant(col_vec(c.as_ref())),
+        StageData::Varying(v) => StageJson::Varying {
+            stages: v.iter().map(|c| col_vec(c.as_ref())).collect(),
+        },
+    }
+}
+
+impl GameFile {
+    /// Converts to an unvalidated [`GameSpec`] (ragged rows are reported here, every other check
+    /// by [`Game::new`]).
+    pub fn to_spec(&self) -> Result<GameSpec, DgameError> {
+        let a = stage_mat(MatrixName::new(MatrixKind::A), &self.a)?;
+        let b = self
+            .b
+            .iter()
+            .enumerate()
+            .map(|(i, b)| stage_mat(MatrixName::new(MatrixKind::B).player(i), b))
+            .collect::<Result<_, _>>()?;
+        let q = self
+            .q
+            .iter()
+            .enumerate()
+            .map(|(i, q)| stage_mat(MatrixName::new(MatrixKind::Q).player(i), q))
+            .collect::<Result<_, _>>()?;
+        let s = self
+            .s
+            .iter()
+            .enumerate()
+            .map(|(i, s)| to_mat(MatrixName::new(MatrixKind::S).player(i), s))
+            .collect::<Result<_, _>>()?;
+        let r = self
+            .r
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                row.iter()
+                    .enumerate()
+                    .map(|(j, e)| {
+                        e.as_ref()
+                            .map(|e| stage_mat(MatrixName::new(MatrixKind::R).pair(i, j), e))
+                            .transpose()
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect::<Result<_, _>>()?;
+        let c = self.c.as_ref().map(stage_col);
+        let references = self
+            .r_ref
+            .as_ref()
+            .map(|v| v.iter().map(|e| e.as_ref().map(stage_col)).collect())
+            .unwrap_or_default();
+        Ok(GameSpec {
+            horizon: self.horizon,
+            a,
+            b,
+            c,
+            q,
+            s,
+            r,
+            references,
+        })
+    }
+
+    /// Validated game and the initial state (checked against n) if the file has one.
+    pub fn to_game(&self) -> Result<(Game, Option<Vec<f64>>), DgameError> {
+        let game = Game::new(self.to_spec()?)?;
+        if let Some(x0) = &self.x0 {
+            if x0.len() != game.state_dim() {
+                return Err(DgameError::Length {
+                    matrix: MatrixName::new(MatrixKind::X0),
+                    expected: game.state_dim(),
+                    found: x0.len(),
+                });
+            }
+            if let Some(row) = x0.iter().position(|v| !v.is_finite()) {
+                return Err(DgameError::NonFinite {
+                    matrix: MatrixName::new(MatrixKind::X0),
+                    row,
+                    col: 0,
+                });
+            }
+        }
+        Ok((game, self.x0.clone()))
+    }
+
+    /// The JSON form of `game` (references, when present, per stage).
+    pub fn from_game(game: &Game, x0: Option<&[f64]>) -> GameFile {
+        let spec = game.to_spec();
+        let has_refs = spec.references.iter().any(Option::is_some);
+        GameFile {
+            horizon: spec.horizon,
+            a: json_mat(&spec.a),
+            b: spec.b.iter().map(json_mat).collect(),
+            q: spec.q.iter().map(json_mat).collect(),
+            s: spec.s.iter().map(|m| rows(m.as_ref())).collect(),
+            r: spec
+                .r
+                .iter()
+                .map(|row| row.iter().map(|e| e.as_ref().map(json_mat)).collect())
+                .collect(),
+            c: spec.c.as_ref().map(json_col),
+            r_ref: has_refs.then(|| {
+                spec.references
+                    .iter()
+                    .map(|e| e.as_ref().map(json_col))
+                    .collect()
+            }),
+            x0: x0.map(<[f64]>::to_vec),
+        }
+    }
+}
+
+/// The JSON form of a solution (and optionally its equilibrium and certificate).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolutionFile {
+    /// Number of players P.
+    pub players: usize,
+    /// State dimension n.
+    pub n: usize,
+    /// Input sizes m_i.
+    pub input_dims: Vec<usize>,
+    /// Horizon N.
+    pub horizon: usize,
+    /// First-stage gains [H_1[0], ..., H_P[0]] (m_i x n each): u_i[0] = -H_i[0] x0 - h_i[0].
+    #[serde(rename = "H0")]
+    pub h0: Vec<Rows>,
+    /// First-stage feedforward [h_1[0], ...].
+    pub h0_feedforward: Vec<Vec<f64>>,
+    /// All gains, `H[i][k]` = H_i[k] (present when requested).
+    #[serde(rename = "H", default, skip_serializing_if = "Option::is_none")]
+    pub h: Option<Vec<Vec<Rows>>>,
+    /// All feedforward terms, `h[i][k]` = h_i[k] (present when requested).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedforward: Option<Vec<Vec<Vec<f64>>>>,
+    /// Cost-to-go matrices, `P[i][k]` = P_i[k], k = 0..N (present when requested; not symmetric).
+    #[serde(rename = "P", default, skip_serializing_if = "Option::is_none")]
+    pub p: Option<Vec<Vec<Rows>>>,
+    /// Equilibrium inputs, `u[i]` is N x m_i (row k = u_i[k]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u: Option<Vec<Rows>>,
+    /// Equilibrium states, (N+1) x n (row k = x[k]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<Rows>,
+    /// Costs Gamma_i.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub costs: Option<Vec<f64>>,
+    /// Conditioning and certificate.
+    pub diagnostics: DiagnosticsFile,
+}
+
+/// Diagnostics in a [`SolutionFile`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticsFile {
+    /// Smallest smallest/largest |pivot| over the stages.
+    pub min_pivot_ratio: f64,
+    /// Its stage.
+    pub min_pivot_stage: usize,
+    /// Smallest reciprocal condition estimate over the stages.
+    pub min_rcond: f64,
+    /// Its stage.
+    pub min_rcond_stage: usize,
+    /// Nash certificate, when computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<NashCertificate>,
+}
+
+impl From<Diagnostics> for DiagnosticsFile {
+    fn from(d: Diagnostics) -> Self {
+        DiagnosticsFile {
+            min_pivot_ratio: d.min_pivot_ratio,
+            min_pivot_stage: d.min_pivot_stage,
+            min_rcond: d.min_rcond,
+            min_rcond_stage: d.min_rcond_stage,
+            certificate: None,
+        }
+    }
+}
+
+impl SolutionFile {
+    /// Builds the JSON form. `all_stages` adds H, h and P for every stage.
+    pub fn new(
+        sol: &Solution,
+        eq: Option<&Equilibrium>,
+        certificate: Option<&NashCertificate>,
+        all_stages: bool,
+    ) -> SolutionFile {
+        let np = sol.players();
+        let nh = sol.horizon();
+        let input_dims: Vec<usize> = (0..np).map(|i| sol.gain(i, 0).nrows()).collect();
+        let mut diagnostics = DiagnosticsFile::from(sol.diagnostics());
+        diagnostics.certificate = certificate.cloned();
+        SolutionFile {
+            players: np,
+            n: sol.state_dim(),
+            input_dims,
+            horizon: nh,
+            h0: (0..np).map(|i| rows(sol.gain(i, 0))).collect(),
+            h0_feedforward: (0..np).map(|i| col_vec(sol.feedforward(i, 0))).collect(),
+            h: all_stages.then(|| {
+                (0..np)
+                    .map(|i| (0..nh).map(|k| rows(sol.gain(i, k))).collect())
+                    .collect()
+            }),
+            feedforward: all_stages.then(|| {
+                (0..np)
+                    .map(|i| (0..nh).map(|k| col_vec(sol.feedforward(i, k))).collect())
+                    .collect()
+            }),
+            p: all_stages.then(|| {
+                (0..np)
+                    .map(|i| (0..=nh).map(|k| rows(sol.cost_to_go(i, k))).collect())
+                    .collect()
+            }),
+            u: eq.map(|e| (0..np).map(|i| rows(e.input(i).transpose())).collect()),
+            x: eq.map(|e| rows(e.states().transpose())),
+            costs: eq.map(|e| e.costs().to_vec()),
+            diagnostics,
+        }
+    }
+}

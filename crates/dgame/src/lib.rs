@@ -69,6 +69,7 @@ pub mod json;
 pub mod solver;
 pub mod stage;
 
+pub use certificate::{NashCertificate, PlayerGap, certify};
 pub use error::{DgameError, MatrixKind, MatrixName, Players};
 pub use game::{Game, GameSpec, StageData};
 pub use solver::{

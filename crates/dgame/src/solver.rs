@@ -203,7 +203,6 @@ pub struct Solver {
     t: Mat<f64>,
     rhs: Mat<f64>,
     y: Mat<f64>,
-    z: Mat<f64>,
     work: Mat<f64>,
     vx: Mat<f64>,
     vu: Mat<f64>,
@@ -293,8 +292,7 @@ impl Solver {
             t: Mat::zeros(mt, n),
             rhs: Mat::zeros(mt, n + 1),
             y: Mat::zeros(n, n + 1),
-            z: Mat::zeros(n, n + 1),
-            work: Mat::zeros(mt, 2),
+            work: Mat::zeros(mt, 3),
             vx: Mat::zeros(n, 2),
             vu: Mat::zeros(mt, 1),
             game,
@@ -368,13 +366,15 @@ impl Solver {
         for k in (0..nh).rev() {
             let a = g.a(k);
             let b = g.b(k);
+            let bt = g.b_transpose(k);
+            let at = g.a_transpose(k);
             // T = [B_1^T P_1[k+1]; ...; B_P^T P_P[k+1]].
             for i in 0..np {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
                 matmul(
                     self.t.as_mut().subrows_mut(off, mi),
                     Accum::Replace,
-                    b.subcols(off, mi).transpose(),
+                    bt.subrows(off, mi),
                     s.p[i][k + 1].as_ref(),
                     1.0,
                     par,
@@ -420,7 +420,7 @@ impl Solver {
                 matmul(
                     rc.rb_mut().subrows_mut(off, mi).as_mat_mut(),
                     Accum::Add,
-                    b.subcols(off, mi).transpose(),
+                    bt.subrows(off, mi),
                     s.alpha[i].col(k + 1).as_mat(),
                     1.0,
                     par,
@@ -472,7 +472,7 @@ impl Solver {
             for i in 0..np {
                 let (lo, hi) = s.p[i].split_at_mut(k + 1);
                 let p_next = hi[0].as_ref();
-                // Y = P_i[k+1] [Phi | d] + [0 | alpha_i[k+1]]; Z = A^T Y.
+                // Y = P_i[k+1] [Phi | d] + [0 | alpha_i[k+1]].
                 matmul(
                     self.y.as_mut(),
                     Accum::Replace,
@@ -486,23 +486,26 @@ impl Solver {
                 for r in 0..n {
                     yc[r] += al_next[r];
                 }
+                // P_i[k] = Q_i + A^T Y[:, :n]; alpha_i[k] = A^T Y[:, n] (- Q_i r_i below).
+                let q = g.q(i, k);
+                let pk = &mut lo[k];
+                pk.copy_from(q);
                 matmul(
-                    self.z.as_mut(),
-                    Accum::Replace,
-                    a.transpose(),
-                    self.y.as_ref(),
+                    pk.as_mut(),
+                    Accum::Add,
+                    at,
+                    self.y.as_ref().subcols(0, n),
                     1.0,
                     par,
                 );
-                let pk = &mut lo[k];
-                pk.copy_from(self.z.as_ref().subcols(0, n));
-                let q = g.q(i, k);
-                for cc in 0..n {
-                    for rr in 0..n {
-                        pk[(rr, cc)] += q[(rr, cc)];
-                    }
-                }
-                al_k.copy_from(self.z.col(n));
+                matmul(
+                    al_k.rb_mut().as_mat_mut(),
+                    Accum::Replace,
+                    at,
+                    self.y.col(n).as_mat(),
+                    1.0,
+                    par,
+                );
                 if g.has_reference(i) {
                     matmul(
                         al_k.as_mat_mut(),
@@ -565,7 +568,6 @@ impl Solver {
             }
         }
         for k in (0..nh).rev() {
-            let a = g.a(k);
             let b = g.b(k);
             // g_i = B_i^T (P_i[k+1] c + alpha_i[k+1]).
             let mut hk = self.vu.as_mut().col_mut(0);
@@ -586,7 +588,7 @@ impl Solver {
                 matmul(
                     hk.rb_mut().subrows_mut(off, mi).as_mat_mut(),
                     Accum::Replace,
-                    b.subcols(off, mi).transpose(),
+                    g.b_transpose(k).subrows(off, mi),
                     w.as_mat(),
                     1.0,
                     par,
@@ -631,7 +633,7 @@ impl Solver {
                 matmul(
                     al_k.rb_mut().as_mat_mut(),
                     Accum::Replace,
-                    a.transpose(),
+                    g.a_transpose(k),
                     self.vx.col(1).as_mat(),
                     1.0,
                     par,
@@ -649,6 +651,12 @@ impl Solver {
             }
         }
         Ok(&self.sol)
+    }
+
+    /// The equilibrium for `x0` and its [`crate::certificate`] (allocates; a diagnostic).
+    pub fn certificate(&mut self, x0: &[f64]) -> Result<crate::NashCertificate, DgameError> {
+        self.equilibrium(x0)?;
+        crate::certify(&self.game, &self.eq)
     }
 
     /// Stacked first-stage gain H[0] = [H_1[0]; ...; H_P[0]] (sum m_i x n) of the last solve: the

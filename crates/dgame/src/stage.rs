@@ -5,13 +5,13 @@
 //! K[k]_ij = delta_ij R_ii[k] + B_i[k]^T P_i[k+1] B_j[k] and F[k]_i = B_i[k]^T P_i[k+1] A[k].
 //! faer's LU does not report singularity, so [`factor_in_place`] checks the pivots of U and estimates
 //! the reciprocal 1-norm condition number with Hager's method (Higham, *Accuracy and Stability of
-//! Numerical Algorithms*, 2nd ed., Alg. 15.1), using two triangular solves per iteration.
+//! Numerical Algorithms*, 2nd ed., Ch. 15), using two triangular solves per iteration.
 
 use faer::dyn_stack::{MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::perm::PermRef;
 use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{MatMut, MatRef, Par};
+use faer::{ColMut, MatMut, MatRef, Par};
 
 /// Conditioning of one factored stage system.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -79,7 +79,7 @@ fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<usize> {
 
 /// Factors the stage matrix `k` in place (P K = L U, faer's packed form) and certifies it.
 ///
-/// `work` must be `dim x 2` (two work vectors). `offsets`/`dims` give each player's block of
+/// `work` must be `dim x 3` (three work vectors). `offsets`/`dims` give each player's block of
 /// columns so that a failure can name the players whose inputs span the near null space.
 pub fn factor_in_place(
     mut k: MatMut<'_, f64>,
@@ -139,21 +139,15 @@ pub fn factor_in_place(
         });
     }
     // Hager's estimate of ||K^{-1}||_1.
-    let perm_ref = PermRef::new_checked(perm, perm_inv, dim);
-    let (mut x, mut z) = work.rb_mut().two_cols_mut(0, 1);
+    let (mut x, mut rest) = work.rb_mut().split_at_col_mut(1);
+    let mut x = x.rb_mut().col_mut(0);
+    let (mut z, mut t) = rest.rb_mut().two_cols_mut(0, 1);
     x.fill(1.0 / dim as f64);
     let mut est = 0.0;
     // x_prev is uniform on the first pass and e_{jprev} afterwards, so z^T x_prev needs no copy.
     let mut jprev: Option<usize> = None;
     for iter in 0..5 {
-        solve::solve_in_place(
-            k.rb(),
-            k.rb(),
-            perm_ref,
-            x.rb_mut().as_mat_mut(),
-            par,
-            stack,
-        );
+        lu_solve_vec(k.rb(), perm, x.rb_mut(), t.rb_mut(), false);
         let mut s = 0.0;
         for i in 0..dim {
             s += x[i].abs();
@@ -162,14 +156,7 @@ pub fn factor_in_place(
         for i in 0..dim {
             z[i] = if x[i] >= 0.0 { 1.0 } else { -1.0 };
         }
-        solve::solve_transpose_in_place(
-            k.rb(),
-            k.rb(),
-            perm_ref,
-            z.rb_mut().as_mat_mut(),
-            par,
-            stack,
-        );
+        lu_solve_vec(k.rb(), perm, z.rb_mut(), t.rb_mut(), true);
         let (mut jbest, mut zmax, mut zsum) = (0, 0.0f64, 0.0);
         for i in 0..dim {
             zsum += z[i];
@@ -208,6 +195,56 @@ pub fn factor_in_place(
         });
     }
     Ok(conditioning)
+}
+
+/// Solves K v = b (`transpose`: K^T v = b) in place for one vector with the packed factors
+/// K[perm, :] = L U; `t` is a work vector. Hand-written because the stage systems are small
+/// (M = sum m_i) and a general solve's fixed per-call cost would dominate the condition estimate.
+fn lu_solve_vec(
+    lu: MatRef<'_, f64>,
+    perm: &[usize],
+    mut v: ColMut<'_, f64>,
+    mut t: ColMut<'_, f64>,
+    transpose: bool,
+) {
+    let n = lu.nrows();
+    if !transpose {
+        // L U v = b[perm].
+        for i in 0..n {
+            let mut s = v[perm[i]];
+            for j in 0..i {
+                s -= lu[(i, j)] * t[j];
+            }
+            t[i] = s;
+        }
+        for i in (0..n).rev() {
+            let mut s = t[i];
+            for j in i + 1..n {
+                s -= lu[(i, j)] * t[j];
+            }
+            t[i] = s / lu[(i, i)];
+        }
+        v.copy_from(t.rb());
+    } else {
+        // K^T = U^T L^T P: U^T w = b, L^T y = w, v[perm[i]] = y[i].
+        for i in 0..n {
+            let mut s = v[i];
+            for j in 0..i {
+                s -= lu[(j, i)] * t[j];
+            }
+            t[i] = s / lu[(i, i)];
+        }
+        for i in (0..n).rev() {
+            let mut s = t[i];
+            for j in i + 1..n {
+                s -= lu[(j, i)] * t[j];
+            }
+            t[i] = s;
+        }
+        for i in 0..n {
+            v[perm[i]] = t[i];
+        }
+    }
 }
 
 /// Solves K X = RHS in place with the factors from [`factor_in_place`].

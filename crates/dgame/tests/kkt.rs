@@ -94,3 +94,21 @@ fn first_stage_input_is_first_equilibrium_input() {
     let h0 = solver.first_stage_gain().unwrap();
     assert_eq!((h0.nrows(), h0.ncols()), (4, 6));
 }
+
+#[test]
+fn certificate_rejects_a_nonconvex_player() {
+    // Player 1 rewards its own input (R_11 = -I): the stage system can be invertible while the
+    // player's problem has no minimum; the certificate says so.
+    let mut rg = random_game(8, 4, &[1, 2], 6, false, false);
+    rg.spec.r[0][0] = Some(dgame::StageData::Invariant(faer::Mat::from_fn(
+        1,
+        1,
+        |_, _| -5.0,
+    )));
+    let mut solver = Solver::new(Game::new(rg.spec).unwrap(), SolverSettings::default()).unwrap();
+    solver.solve().unwrap();
+    match solver.certificate(&rg.x0) {
+        Err(dgame::DgameError::NotConvex { player: 0, .. }) => {}
+        other => panic!("expected NotConvex for player 0, got {other:?}"),
+    }
+}
