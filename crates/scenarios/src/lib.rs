@@ -1,6 +1,49 @@
-//! rollnash-scenarios: the paper's scenarios, the closed-loop nonlinear simulation and Table 2 metrics.
+//! # rollnash-scenarios
 //!
-//! (Being filled by issue 4.)
+//! The paper's simulation scenarios, the closed-loop nonlinear simulation and the Table 2 metrics
+//! (shared/spec/conventions.md, sections "Plant simulation", "Scenarios" and "Metrics";
+//! file format and formulas in docs/scenarios.md).
+//!
+//! What it does:
+//! - [`config`]: scenario files (TOML, serde, unknown fields rejected, every field validated with a
+//!   typed error naming it), with the paper's two scenarios built in ([`builtin`]) and shipped as
+//!   `scenarios/paper-scenario1.toml` and `scenarios/paper-scenario2.toml`.
+//! - [`disturbance`]: the square wave plus seeded white Gaussian noise on the payload, or a recorded
+//!   CSV disturbance (one row per control sample).
+//! - [`reference`]: hover, the pentagram of the conventions, or piecewise-linear CSV waypoints.
+//! - [`realize`]: turns a scenario and the trims into sampled arrays (start state, reference window,
+//!   disturbance) that a run reads.
+//! - [`sim`]: the closed loop: the nonlinear model (not the linearization), RK4 with 20 sub-steps per
+//!   control period, input and disturbance held over each period; slack, divergence and controller
+//!   failures reported with their time, never hidden.
+//! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions.
+//! - [`output`]: `trajectory.csv` and `metrics.json`.
+//!
+//! What it does NOT do: it contains no controller design (the rolling Nash controller lives in
+//! `rollnash-rhc`, the LQR in `rollnash-baselines`; they plug in through [`Controller`]), no
+//! plotting (xtask draws the figures) and no parallel sweeps (xtask's `validate` runs many of these
+//! closed loops on rayon; every type here that a run needs is `Send`, and a run is deterministic).
 
+pub mod builtin;
+pub mod config;
 pub mod controller;
+// pub mod controllers; (lead)
+pub mod disturbance;
+pub mod error;
+pub mod metrics;
+pub mod output;
+pub mod realize;
+pub mod reference;
+pub mod sim;
+
+pub use builtin::{paper_scenario1, paper_scenario2};
+pub use config::{
+    Axis, ControllerKind, ControllerMode, ControllerSpec, DisturbanceSpec, NoiseSpec,
+    ReferenceSpec, Scenario, SquareWaveSpec, StartSpec,
+};
 pub use controller::{Controller, ControllerError};
+pub use error::{OutputError, ScenarioError};
+pub use metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
+pub use output::{write_metrics_json, write_outputs, write_trajectory_csv};
+pub use realize::{DesignReference, Realization};
+pub use sim::{SimOptions, SimResult, SolveTimeStats, Trajectory, simulate, simulate_into};

@@ -1,0 +1,491 @@
+//! Scenario files: a serde TOML description of one closed-loop run (docs/scenarios.md lists every
+//! field with its default and unit).
+//!
+//! Unknown fields are rejected everywhere (`deny_unknown_fields`) so that a misspelled field cannot
+//! silently fall back to its default. [`Scenario::validate`] checks every value and names the first
+//! failing field. Relative CSV paths are resolved against the directory of the scenario file.
+
+use crate::error::ScenarioError;
+use rollnash_model::{Model, Params};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+fn default_beta_deg() -> f64 {
+    45.0
+}
+fn default_true() -> bool {
+    true
+}
+fn default_circumradius() -> f64 {
+    1.5
+}
+fn default_lap() -> f64 {
+    30.0
+}
+
+/// One closed-loop scenario (a scenario file).
+///
+/// The sampling rate f_s is the design parameters' `f_s`; the run has M = round(duration_s * f_s)
+/// control samples j = 0..M-1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name used in outputs.
+    pub name: String,
+    /// Duration (s); M = round(duration_s * f_s) samples.
+    pub duration_s: f64,
+    /// Formation direction angle alpha_F (degrees, default 0); the model and the trim use it.
+    #[serde(default)]
+    pub alpha_f_deg: f64,
+    /// Cable elevation angle beta at the trim (degrees, default 45).
+    #[serde(default = "default_beta_deg")]
+    pub beta_deg: f64,
+    /// When true (default), the reference path and the disturbance direction are rotated by
+    /// Rz(alpha_F) about Drone 1's start position, i.e. the file describes the scenario in the
+    /// formation frame S; for alpha_F = 0 this changes nothing.
+    #[serde(default = "default_true")]
+    pub rotate_with_formation: bool,
+    /// Start state: trim, at rest, with Drone 1 at `start.position_m` (default the origin).
+    #[serde(default)]
+    pub start: StartSpec,
+    /// Drone 1's reference path.
+    pub reference: ReferenceSpec,
+    /// The disturbance force on the payload.
+    pub disturbance: DisturbanceSpec,
+    /// Controller selection and weights (read by the controller adapters, not by this crate).
+    #[serde(default)]
+    pub controller: ControllerSpec,
+    /// Parameters the controller is designed with (default: Table 1).
+    #[serde(default)]
+    pub design: Params,
+    /// Parameters of the simulated plant (default: the design parameters). Must have the design's f_s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<Params>,
+}
+
+/// The start of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartSpec {
+    /// Drone 1's start position in the ground frame (m); every other state is the plant's trim.
+    pub position_m: [f64; 3],
+}
+
+impl Default for StartSpec {
+    fn default() -> Self {
+        Self {
+            position_m: [0.0; 3],
+        }
+    }
+}
+
+/// Drone 1's reference path. Every reference state other than Drone 1's position and velocity is
+/// the design trim.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// Hold the start position (the reference is the start state).
+    Hover,
+    /// The pentagram of the conventions: vertices V_k = R [cos(pi/2 + 2 pi k/5), sin(pi/2 + 2 pi k/5)],
+    /// visited V0, V2, V4, V1, V3, V0 at constant speed once per lap, at the start altitude, translated
+    /// so that V0 is Drone 1's start position (the paper's start (0, 1.5, 0) puts the centre at the origin).
+    Pentagram {
+        /// Circumradius R (m, default 1.5).
+        #[serde(default = "default_circumradius")]
+        circumradius_m: f64,
+        /// Time for one lap (s, default 30); the path repeats after a lap.
+        #[serde(default = "default_lap")]
+        lap_s: f64,
+    },
+    /// Piecewise-linear waypoints from a CSV file with header `t,x,y,z` (s, m, ground frame), times
+    /// strictly increasing; held at the first/last point before/after (velocity 0 there).
+    Waypoints {
+        /// CSV path (relative to the scenario file).
+        file: PathBuf,
+    },
+}
+
+/// Axis of the generated disturbance force (in the formation frame when
+/// `rotate_with_formation`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    /// Ground x.
+    X,
+    /// Ground y (the paper's).
+    #[default]
+    Y,
+    /// Ground z.
+    Z,
+}
+
+impl Axis {
+    /// The unit vector of the axis.
+    pub fn unit(self) -> [f64; 3] {
+        match self {
+            Axis::X => [1.0, 0.0, 0.0],
+            Axis::Y => [0.0, 1.0, 0.0],
+            Axis::Z => [0.0, 0.0, 1.0],
+        }
+    }
+}
+
+/// The disturbance force w = [FxP, FyP, FzP] on the payload, held over each control period.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DisturbanceSpec {
+    /// No disturbance.
+    None,
+    /// d[j] (N) = square wave + white Gaussian noise, applied along `axis`.
+    Generated {
+        /// Direction of the force (default y).
+        #[serde(default)]
+        axis: Axis,
+        /// The square-wave part (absent: none).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        square: Option<SquareWaveSpec>,
+        /// The noise part (absent: none).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        noise: Option<NoiseSpec>,
+    },
+    /// A recorded force: CSV with header `t,Fx,Fy,Fz`, exactly one row per control sample,
+    /// t = j / f_s.
+    Csv {
+        /// CSV path (relative to the scenario file).
+        file: PathBuf,
+    },
+}
+
+/// A 0/1 square wave times `amplitude_n`, evaluated in integer samples: on where j >= j_on and
+/// (j - j_on) mod j_period < j_on_len, with j_on = round(start_s f_s), j_period = round(period_s f_s),
+/// j_on_len = round(duty period_s f_s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SquareWaveSpec {
+    /// Amplitude (N, default 0.5).
+    pub amplitude_n: f64,
+    /// Period (s, default 4).
+    pub period_s: f64,
+    /// Fraction of the period that is on, in [0, 1] (default 0.5).
+    pub duty: f64,
+    /// Time of the first switch-on (s, default 1).
+    pub start_s: f64,
+}
+
+impl Default for SquareWaveSpec {
+    fn default() -> Self {
+        Self {
+            amplitude_n: 0.5,
+            period_s: 4.0,
+            duty: 0.5,
+            start_s: 1.0,
+        }
+    }
+}
+
+/// White Gaussian noise, one draw per control sample j = 0..M-1 from
+/// `rand_chacha::ChaCha8Rng::seed_from_u64(seed)` with `rand_distr::Normal::new(0, sigma_n)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSpec {
+    /// Standard deviation (N, default 0.1).
+    pub sigma_n: f64,
+    /// Generator seed (default 1).
+    pub seed: u64,
+}
+
+impl Default for NoiseSpec {
+    fn default() -> Self {
+        Self {
+            sigma_n: 0.1,
+            seed: 1,
+        }
+    }
+}
+
+/// Which controller a scenario runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The rolling open-loop Nash controller (paper).
+    #[default]
+    Nash,
+    /// The centralized infinite-horizon LQR baseline.
+    Lqr,
+}
+
+/// How the rolling Nash controller computes its gain.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerMode {
+    /// Solve the open-loop game at every sample (the paper's algorithm).
+    #[default]
+    Resolve,
+    /// Time-invariant model and weights: the first-stage gain computed once.
+    Cached,
+}
+
+/// Controller selection and weights (R_11 = rho_w1 diag(20,100,100,100), R_22 = rho_w2 I_4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSpec {
+    /// nash (default) or lqr.
+    pub kind: ControllerKind,
+    /// rho_w1 (default 1).
+    pub rho_w1: f64,
+    /// rho_w2 (default 1).
+    pub rho_w2: f64,
+    /// resolve (default) or cached (Nash only).
+    pub mode: ControllerMode,
+    /// Horizon N in steps (default 100 = T_N f_s); also the length of the reference padding.
+    pub horizon_steps: usize,
+    /// Give the Nash game the reference over the horizon (default false: x_ref[j] held).
+    pub reference_preview: bool,
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::Nash,
+            rho_w1: 1.0,
+            rho_w2: 1.0,
+            mode: ControllerMode::Resolve,
+            horizon_steps: 100,
+            reference_preview: false,
+        }
+    }
+}
+
+fn invalid(field: &str, value: impl std::fmt::Display, reason: &str) -> ScenarioError {
+    ScenarioError::InvalidField {
+        field: field.to_string(),
+        value: value.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(field, v, "must be finite"))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, v, "must be finite and > 0"))
+    }
+}
+
+impl Scenario {
+    /// Parses TOML text, resolves relative CSV paths against `base_dir` (None: the current
+    /// directory), validates every field and checks that the CSV files it names load.
+    pub fn from_toml_str(text: &str, base_dir: Option<&Path>) -> Result<Self, ScenarioError> {
+        Self::parse(text, "<string>", base_dir)
+    }
+
+    /// Reads, parses and validates a scenario file; relative CSV paths are taken relative to it.
+    pub fn from_path(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            field: "scenario",
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&text, &path.display().to_string(), path.parent())
+    }
+
+    fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Self, ScenarioError> {
+        let mut s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        if let Some(base) = base_dir {
+            s.resolve_paths(base);
+        }
+        s.validate()?;
+        s.check_files()?;
+        Ok(s)
+    }
+
+    /// Serializes to TOML (the format [`Scenario::from_toml_str`] reads).
+    pub fn to_toml_string(&self) -> Result<String, ScenarioError> {
+        toml::to_string(self).map_err(|e| ScenarioError::Parse {
+            origin: self.name.clone(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Makes relative CSV paths relative to `base` (the scenario file's directory).
+    pub fn resolve_paths(&mut self, base: &Path) {
+        let fix = |p: &mut PathBuf| {
+            if p.is_relative() {
+                *p = base.join(&*p);
+            }
+        };
+        if let ReferenceSpec::Waypoints { file } = &mut self.reference {
+            fix(file);
+        }
+        if let DisturbanceSpec::Csv { file } = &mut self.disturbance {
+            fix(file);
+        }
+    }
+
+    /// Checks every field (no file access); the error names the first failing field.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.name.trim().is_empty() {
+            return Err(invalid("name", "\"\"", "must not be empty"));
+        }
+        self.design
+            .validate()
+            .map_err(|source| ScenarioError::Params {
+                field: "design",
+                source,
+            })?;
+        if let Some(p) = &self.plant {
+            p.validate().map_err(|source| ScenarioError::Params {
+                field: "plant",
+                source,
+            })?;
+            if p.f_s != self.design.f_s {
+                return Err(invalid(
+                    "plant.f_s",
+                    p.f_s,
+                    "must equal design.f_s (the plant is sampled at the controller's rate)",
+                ));
+            }
+        }
+        positive("duration_s", self.duration_s)?;
+        if (self.duration_s * self.f_s()).round() < 1.0 {
+            return Err(invalid(
+                "duration_s",
+                self.duration_s,
+                "must give at least one control sample (duration_s * f_s >= 0.5)",
+            ));
+        }
+        finite("alpha_f_deg", self.alpha_f_deg)?;
+        if !(self.beta_deg.is_finite() && self.beta_deg > 0.0 && self.beta_deg < 90.0) {
+            return Err(invalid(
+                "beta_deg",
+                self.beta_deg,
+                "must be in (0, 90) degrees",
+            ));
+        }
+        for (i, &v) in self.start.position_m.iter().enumerate() {
+            finite(&format!("start.position_m[{i}]"), v)?;
+        }
+        if let ReferenceSpec::Pentagram {
+            circumradius_m,
+            lap_s,
+        } = &self.reference
+        {
+            positive("reference.circumradius_m", *circumradius_m)?;
+            positive("reference.lap_s", *lap_s)?;
+        }
+        if let DisturbanceSpec::Generated { square, noise, .. } = &self.disturbance {
+            if let Some(sq) = square {
+                finite("disturbance.square.amplitude_n", sq.amplitude_n)?;
+                positive("disturbance.square.period_s", sq.period_s)?;
+                if (sq.period_s * self.f_s()).round() < 1.0 {
+                    return Err(invalid(
+                        "disturbance.square.period_s",
+                        sq.period_s,
+                        "must be at least one control period",
+                    ));
+                }
+                if !(sq.duty.is_finite() && (0.0..=1.0).contains(&sq.duty)) {
+                    return Err(invalid(
+                        "disturbance.square.duty",
+                        sq.duty,
+                        "must be in [0, 1]",
+                    ));
+                }
+                if !(sq.start_s.is_finite() && sq.start_s >= 0.0) {
+                    return Err(invalid(
+                        "disturbance.square.start_s",
+                        sq.start_s,
+                        "must be finite and >= 0",
+                    ));
+                }
+            }
+            if let Some(n) = noise
+                && !(n.sigma_n.is_finite() && n.sigma_n >= 0.0)
+            {
+                return Err(invalid(
+                    "disturbance.noise.sigma_n",
+                    n.sigma_n,
+                    "must be finite and >= 0",
+                ));
+            }
+        }
+        positive("controller.rho_w1", self.controller.rho_w1)?;
+        positive("controller.rho_w2", self.controller.rho_w2)?;
+        if self.controller.horizon_steps == 0 {
+            return Err(invalid("controller.horizon_steps", 0, "must be >= 1"));
+        }
+        Ok(())
+    }
+
+    /// Loads the CSV files the scenario names and checks their content (header, lengths, times).
+    pub fn check_files(&self) -> Result<(), ScenarioError> {
+        if let ReferenceSpec::Waypoints { file } = &self.reference {
+            crate::reference::read_waypoints_csv(file)?;
+        }
+        if let DisturbanceSpec::Csv { file } = &self.disturbance {
+            crate::disturbance::read_disturbance_csv(file, self.samples(), self.f_s())?;
+        }
+        Ok(())
+    }
+
+    /// Control (sampling) frequency f_s (Hz): the design parameters' `f_s`.
+    pub fn f_s(&self) -> f64 {
+        self.design.f_s
+    }
+
+    /// Number of control samples M = round(duration_s * f_s).
+    pub fn samples(&self) -> usize {
+        let m = (self.duration_s * self.f_s()).round();
+        if m.is_finite() && m >= 0.0 {
+            m as usize
+        } else {
+            0
+        }
+    }
+
+    /// alpha_F in radians.
+    pub fn alpha_f_rad(&self) -> f64 {
+        self.alpha_f_deg.to_radians()
+    }
+
+    /// Trim beta in radians.
+    pub fn beta_rad(&self) -> f64 {
+        self.beta_deg.to_radians()
+    }
+
+    /// The simulated plant's parameters (the design parameters unless `plant` is given).
+    pub fn plant_params(&self) -> &Params {
+        self.plant.as_ref().unwrap_or(&self.design)
+    }
+
+    /// The model the controller is designed on (design parameters, alpha_F).
+    pub fn design_model(&self) -> Result<Model, ScenarioError> {
+        Model::new(self.design.clone(), self.alpha_f_rad()).map_err(|source| {
+            ScenarioError::Params {
+                field: "design",
+                source,
+            }
+        })
+    }
+
+    /// The simulated plant model (plant parameters, alpha_F).
+    pub fn plant_model(&self) -> Result<Model, ScenarioError> {
+        Model::new(self.plant_params().clone(), self.alpha_f_rad()).map_err(|source| {
+            ScenarioError::Params {
+                field: "plant",
+                source,
+            }
+        })
+    }
+}

@@ -1,0 +1,132 @@
+//! Run outputs: `DIR/trajectory.csv` and `DIR/metrics.json`.
+//!
+//! trajectory.csv has one row per recorded sample and the columns
+//! `t`, the 26 state names, the 8 input names, `FxP,FyP,FzP`, `ref_` + the 26 state names, `T1,T2`,
+//! and then the plant's body positions `xP,yP,zP,xQ2,yQ2,zQ2` (m). Numbers are written with Rust's
+//! shortest round-trip formatting, so the file reproduces the f64 values exactly.
+//!
+//! metrics.json holds the scenario and controller names, f_s, the [`crate::Metrics`] fields
+//! (pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, min_tension_n, max_tension_n,
+//! flags) at the top level and `solve_time` (wall-time statistics, which vary between runs).
+
+use crate::error::OutputError;
+use crate::metrics::Metrics;
+use crate::sim::{SimResult, SolveTimeStats, Trajectory};
+use rollnash_model::index::{DISTURBANCE_NAMES, INPUT_NAMES, STATE_NAMES};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The trajectory.csv header.
+pub fn trajectory_header() -> Vec<String> {
+    let mut h = vec!["t".to_string()];
+    h.extend(STATE_NAMES.iter().map(|s| s.to_string()));
+    h.extend(INPUT_NAMES.iter().map(|s| s.to_string()));
+    h.extend(DISTURBANCE_NAMES.iter().map(|s| s.to_string()));
+    h.extend(STATE_NAMES.iter().map(|s| format!("ref_{s}")));
+    h.extend(["T1", "T2", "xP", "yP", "zP", "xQ2", "yQ2", "zQ2"].map(String::from));
+    h
+}
+
+/// Writes `traj` as CSV to `path`.
+pub fn write_trajectory_csv(path: &Path, traj: &Trajectory) -> Result<(), OutputError> {
+    let n = traj.len();
+    let lens = [
+        traj.u.len(),
+        traj.w.len(),
+        traj.x_ref.len(),
+        traj.tension.len(),
+        traj.bodies.len(),
+    ];
+    if lens.iter().any(|&l| l != n) {
+        return Err(OutputError::Inconsistent {
+            path: path.to_path_buf(),
+            reason: format!("{n} states but u, w, x_ref, tension, bodies have lengths {lens:?}"),
+        });
+    }
+    let cerr = |source| OutputError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut wtr = csv::Writer::from_path(path).map_err(cerr)?;
+    wtr.write_record(trajectory_header()).map_err(cerr)?;
+    let mut buf = String::new();
+    let mut field = |wtr: &mut csv::Writer<std::fs::File>, v: f64| {
+        buf.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(buf, "{v}");
+        wtr.write_field(buf.as_bytes())
+    };
+    for j in 0..n {
+        field(&mut wtr, traj.time(j)).map_err(cerr)?;
+        for &v in traj.x[j].iter() {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        for &v in traj.u[j].iter() {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        for &v in traj.w[j].iter() {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        for &v in traj.x_ref[j].iter() {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        for &v in traj.tension[j].iter() {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        let b = &traj.bodies[j];
+        for &v in b.payload.iter().chain(b.drone2.iter()) {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        wtr.write_record(None::<&[u8]>).map_err(cerr)?;
+    }
+    wtr.flush().map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The content of metrics.json.
+#[derive(Serialize)]
+pub struct MetricsFile<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Controller name.
+    pub controller: &'a str,
+    /// Control frequency (Hz).
+    pub f_s: f64,
+    /// The metrics and flags, flattened to the top level.
+    #[serde(flatten)]
+    pub metrics: &'a Metrics,
+    /// Wall-time statistics of the control calls.
+    pub solve_time: &'a SolveTimeStats,
+}
+
+/// Writes metrics.json for `result` to `path` (pretty-printed).
+pub fn write_metrics_json(path: &Path, result: &SimResult) -> Result<(), OutputError> {
+    let file = MetricsFile {
+        scenario: &result.scenario,
+        controller: &result.controller,
+        f_s: result.trajectory.f_s,
+        metrics: &result.metrics,
+        solve_time: &result.solve_time,
+    };
+    let text = serde_json::to_string_pretty(&file).map_err(|source| OutputError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::write(path, text + "\n").map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Creates `dir` (and parents) and writes `dir/trajectory.csv` and `dir/metrics.json`.
+pub fn write_outputs(dir: &Path, result: &SimResult) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write_trajectory_csv(&dir.join("trajectory.csv"), &result.trajectory)?;
+    write_metrics_json(&dir.join("metrics.json"), result)
+}

@@ -1,0 +1,176 @@
+//! Turning a [`Scenario`] into the sampled arrays a closed-loop run reads.
+//!
+//! - Start state x[0]: the **plant's** trim (at rest), with Drone 1 placed at `start.position_m`.
+//! - Reference x_ref[j], j = 0..M-1+N: the **design** trim (what the controller regulates to) with
+//!   Drone 1's position and velocity replaced by the reference path; entries j >= M repeat x_ref[M-1]
+//!   so that a preview controller can read a full horizon window at every sample.
+//! - Disturbance w[j], j = 0..M-1.
+//!
+//! With `rotate_with_formation` (default) and alpha_F != 0, the path and the disturbance direction
+//! are rotated by Rz(alpha_F) about Drone 1's start position p0: r(t) = p0 + Rz(alpha_F)(r_S(t) - p0)
+//! and w = Rz(alpha_F) w_S, where r_S and w_S are the scenario as written (the pentagram is written
+//! so that r_S(0) = p0). A CSV disturbance is rotated the same way.
+
+use crate::config::{DisturbanceSpec, ReferenceSpec, Scenario};
+use crate::disturbance::{generated_scalar, read_disturbance_csv};
+use crate::error::ScenarioError;
+use crate::reference::{pentagram_sample, pentagram_vertex, read_waypoints_csv, rz};
+use rollnash_model::index::{X1, Y1, Z1, pos, vel};
+use rollnash_model::{NU, NW, NX, split_state};
+use serde::{Deserialize, Serialize};
+
+/// The design-side quantities the metrics and figures compare against.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DesignReference {
+    /// Design trim state x_eq (Drone 1 at the origin).
+    pub x_trim: [f64; NX],
+    /// Design trim input u_eq.
+    pub u_eq: [f64; NU],
+    /// Payload position relative to Drone 1 at the design trim, xi_P - xi_Q1 (m).
+    pub payload_offset: [f64; 3],
+    /// Drone 2 relative to Drone 1 at the design trim, d_trim = xi_Q2 - xi_Q1 (m).
+    pub drone2_offset: [f64; 3],
+}
+
+/// A scenario sampled at f_s: everything a closed-loop run needs besides the plant and the controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Realization {
+    /// The scenario's name.
+    pub name: String,
+    /// Control frequency f_s (Hz).
+    pub f_s: f64,
+    /// Number of control samples M.
+    pub samples: usize,
+    /// Horizon N the reference is padded by.
+    pub horizon: usize,
+    /// Start state x[0].
+    pub x0: [f64; NX],
+    /// Reference states x_ref[j], j = 0..M-1+N.
+    pub refs: Vec<[f64; NX]>,
+    /// Disturbance w[j] = [FxP, FyP, FzP] (N), j = 0..M-1.
+    pub w: Vec<[f64; NW]>,
+    /// Design trim data for the metrics.
+    pub design: DesignReference,
+}
+
+fn check_finite(which: &'static str, v: &[f64]) -> Result<(), ScenarioError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(ScenarioError::NonFiniteTrim {
+            which,
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+impl Scenario {
+    /// Samples the scenario. `design_x`, `design_u` are the design trim (x_eq, u_eq) for the scenario's
+    /// alpha_F and beta (Drone 1 at the origin), `plant_x` the plant's trim state (the start state
+    /// before Drone 1 is moved to `start.position_m`).
+    pub fn realize(
+        &self,
+        design_x: &[f64; NX],
+        design_u: &[f64; NU],
+        plant_x: &[f64; NX],
+    ) -> Result<Realization, ScenarioError> {
+        check_finite("design state", design_x)?;
+        check_finite("design input", design_u)?;
+        check_finite("plant state", plant_x)?;
+        let f_s = self.f_s();
+        let m = self.samples();
+        let n = self.controller.horizon_steps;
+        let design_model = self.design_model()?;
+        let (q_trim, _) = split_state(design_x);
+        let bodies = design_model.positions(&q_trim);
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let design = DesignReference {
+            x_trim: *design_x,
+            u_eq: *design_u,
+            payload_offset: sub(bodies.payload, bodies.drone1),
+            drone2_offset: sub(bodies.drone2, bodies.drone1),
+        };
+
+        let p0 = self.start.position_m;
+        let angle = if self.rotate_with_formation {
+            self.alpha_f_rad()
+        } else {
+            0.0
+        };
+        let mut x0 = *plant_x;
+        for (i, c) in [X1, Y1, Z1].into_iter().enumerate() {
+            x0[pos(c)] = p0[i];
+            x0[vel(c)] = 0.0;
+        }
+
+        let waypoints = match &self.reference {
+            ReferenceSpec::Waypoints { file } => Some(read_waypoints_csv(file)?),
+            _ => None,
+        };
+        let mut refs = Vec::with_capacity(m + n);
+        for j in 0..m + n {
+            // Padding: samples past the run repeat the last sample's reference.
+            let jj = j.min(m.saturating_sub(1));
+            let (p_s, v_s) = match &self.reference {
+                ReferenceSpec::Hover => (p0, [0.0; 3]),
+                ReferenceSpec::Pentagram {
+                    circumradius_m,
+                    lap_s,
+                } => {
+                    let (p, v) = pentagram_sample(jj, f_s, *circumradius_m, *lap_s);
+                    let v0 = pentagram_vertex(0, *circumradius_m);
+                    // Translate so that the path starts at V0 = p0.
+                    (
+                        [
+                            p0[0] + p[0] - v0[0],
+                            p0[1] + p[1] - v0[1],
+                            p0[2] + p[2] - v0[2],
+                        ],
+                        v,
+                    )
+                }
+                ReferenceSpec::Waypoints { .. } => match &waypoints {
+                    Some(wp) => wp.at(jj as f64 / f_s),
+                    None => (p0, [0.0; 3]),
+                },
+            };
+            let d = rz(angle, sub(p_s, p0));
+            let v = rz(angle, v_s);
+            let mut xr = *design_x;
+            for (i, c) in [X1, Y1, Z1].into_iter().enumerate() {
+                xr[pos(c)] = p0[i] + d[i];
+                xr[vel(c)] = v[i];
+            }
+            refs.push(xr);
+        }
+
+        let w: Vec<[f64; NW]> = match &self.disturbance {
+            DisturbanceSpec::None => vec![[0.0; NW]; m],
+            DisturbanceSpec::Generated {
+                axis,
+                square,
+                noise,
+            } => {
+                let d = generated_scalar(square.as_ref(), noise.as_ref(), f_s, m)?;
+                let e = rz(angle, axis.unit());
+                d.iter()
+                    .map(|&dj| [dj * e[0], dj * e[1], dj * e[2]])
+                    .collect()
+            }
+            DisturbanceSpec::Csv { file } => read_disturbance_csv(file, m, f_s)?
+                .into_iter()
+                .map(|f| rz(angle, f))
+                .collect(),
+        };
+        Ok(Realization {
+            name: self.name.clone(),
+            f_s,
+            samples: m,
+            horizon: n,
+            x0,
+            refs,
+            w,
+            design,
+        })
+    }
+}

@@ -1,0 +1,357 @@
+//! The closed loop (conventions, "Plant simulation"): the nonlinear model
+//! [`rollnash_model::Model::dynamics`] integrated with [`rollnash_model::integrate::rk4`],
+//! `substeps` (20) equal steps per control period, the input u[j] and the disturbance w[j] held over
+//! [j/f_s, (j+1)/f_s).
+//!
+//! At each sample j = 0..M-1 the loop records x[j], u[j] = controller.control(j, x[j], x_ref[j..]),
+//! w[j], x_ref[j], the tensions (T_1, T_2) = `cable_tensions(x[j], u[j], w[j])`, the body positions at
+//! x[j] and the wall time of the control call. The wall time is statistics only: nothing computed from
+//! it enters the trajectory or the metrics, so a run is deterministic.
+//!
+//! Failures are flagged with their time, never hidden ([`crate::metrics::Flags`]):
+//! - slack: a recorded tension <= 0; the first time and the number of such samples are kept and the
+//!   run continues;
+//! - diverged: a non-finite state, Drone 1 farther than `max_position_error_m` from its reference, any of
+//!   the ten angles (phi_i, theta_i, psi_i, alpha_i, beta_i) farther than `max_angle_error_deg` from
+//!   its reference value, or a model evaluation error (e.g. a singular mass matrix); the run stops;
+//!   checked on every new state x[j+1], j = 0..M-1 (including x[M]);
+//! - controller error (e.g. no Nash solution) or a non-finite input; the run stops.
+//!
+//! The step loop allocates nothing: the trajectory buffers are reserved for M samples beforehand.
+
+use crate::controller::Controller;
+use crate::metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
+use crate::realize::{DesignReference, Realization};
+use rollnash_model::index::{PHI1, PSI2, X1, Y1, Z1, pos};
+use rollnash_model::integrate::rk4;
+use rollnash_model::{BodyPositions, Model, NU, NW, NX, split_state};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Closed-loop settings (the defaults are the conventions' and the documented divergence bounds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimOptions {
+    /// RK4 sub-steps per control period (default 20, i.e. 1 kHz at f_s = 50 Hz).
+    pub substeps: usize,
+    /// Divergence bound on |xi_Q1 - r| (m, default 10).
+    pub max_position_error_m: f64,
+    /// Divergence bound on each angle's deviation from its reference value (deg, default 80; the ZYX
+    /// Euler angles are singular at theta = 90 deg and alpha_i at beta_i = 90 deg).
+    pub max_angle_error_deg: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            substeps: 20,
+            max_position_error_m: 10.0,
+            max_angle_error_deg: 80.0,
+        }
+    }
+}
+
+/// The recorded samples of a run, one entry per control sample j (t = j / f_s).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trajectory {
+    /// Control frequency f_s (Hz).
+    pub f_s: f64,
+    /// States x[j].
+    pub x: Vec<[f64; NX]>,
+    /// Inputs u[j] (absolute, trim included).
+    pub u: Vec<[f64; NU]>,
+    /// Disturbances w[j].
+    pub w: Vec<[f64; NW]>,
+    /// References x_ref[j].
+    pub x_ref: Vec<[f64; NX]>,
+    /// Cable tensions [T_1, T_2] at (x[j], u[j], w[j]) (N).
+    pub tension: Vec<[f64; 2]>,
+    /// Drone 1, payload and Drone 2 positions at x[j] (plant geometry, ground frame).
+    pub bodies: Vec<BodyPositions>,
+    /// Wall time of each control call (s); statistics only.
+    pub solve_s: Vec<f64>,
+}
+
+impl Trajectory {
+    /// An empty trajectory with room for `samples` samples.
+    pub fn with_capacity(f_s: f64, samples: usize) -> Self {
+        let mut t = Self {
+            f_s,
+            ..Self::default()
+        };
+        t.reserve(samples);
+        t
+    }
+
+    fn reserve(&mut self, samples: usize) {
+        self.x.reserve(samples);
+        self.u.reserve(samples);
+        self.w.reserve(samples);
+        self.x_ref.reserve(samples);
+        self.tension.reserve(samples);
+        self.bodies.reserve(samples);
+        self.solve_s.reserve(samples);
+    }
+
+    /// Empties the buffers, keeping their capacity (to reuse one trajectory across runs).
+    pub fn clear(&mut self) {
+        self.x.clear();
+        self.u.clear();
+        self.w.clear();
+        self.x_ref.clear();
+        self.tension.clear();
+        self.bodies.clear();
+        self.solve_s.clear();
+    }
+
+    /// Number of recorded samples.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when no sample was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Time of sample j (s), j / f_s.
+    pub fn time(&self, j: usize) -> f64 {
+        j as f64 / self.f_s
+    }
+}
+
+/// Wall-time statistics of the control calls against the real-time budget 1 / f_s.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveTimeStats {
+    /// Number of control calls timed.
+    pub count: usize,
+    /// Median (s); the mean of the two middle values for an even count.
+    pub median_s: f64,
+    /// 99th percentile (s), nearest rank: the ceil(0.99 count)-th smallest.
+    pub p99_s: f64,
+    /// Maximum (s).
+    pub max_s: f64,
+    /// The budget, one control period 1 / f_s (s).
+    pub budget_s: f64,
+    /// Number of calls slower than the budget.
+    pub over_budget: usize,
+}
+
+impl SolveTimeStats {
+    /// Statistics of `times` (s) against `budget_s`.
+    pub fn from_times(times: &[f64], budget_s: f64) -> Self {
+        let n = times.len();
+        if n == 0 {
+            return Self {
+                budget_s,
+                ..Self::default()
+            };
+        }
+        let mut s = times.to_vec();
+        s.sort_by(f64::total_cmp);
+        let median_s = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
+        let rank = ((0.99 * n as f64).ceil() as usize).clamp(1, n);
+        Self {
+            count: n,
+            median_s,
+            p99_s: s[rank - 1],
+            max_s: s[n - 1],
+            budget_s,
+            over_budget: s.iter().filter(|&&t| t > budget_s).count(),
+        }
+    }
+}
+
+/// The outcome of one closed-loop run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name ([`Controller::name`]).
+    pub controller: String,
+    /// The recorded samples.
+    pub trajectory: Trajectory,
+    /// The design trim data the metrics compare against.
+    pub design: DesignReference,
+    /// Table 2 metrics and the failure flags.
+    pub metrics: Metrics,
+    /// Wall-time statistics of the control calls (not deterministic; not part of the metrics).
+    pub solve_time: SolveTimeStats,
+}
+
+/// Runs the closed loop of `real` on `plant` with `controller` (module docs).
+pub fn simulate<C: Controller + ?Sized>(
+    plant: &Model,
+    real: &Realization,
+    controller: &mut C,
+    opts: &SimOptions,
+) -> SimResult {
+    simulate_into(
+        plant,
+        real,
+        controller,
+        opts,
+        Trajectory::with_capacity(real.f_s, real.samples),
+    )
+}
+
+fn out_of_bounds(x: &[f64; NX], xr: &[f64; NX], opts: &SimOptions) -> Option<String> {
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        return Some(format!("non-finite state x[{k}] = {}", x[k]));
+    }
+    let mut d2 = 0.0;
+    for c in [X1, Y1, Z1] {
+        let e = x[pos(c)] - xr[pos(c)];
+        d2 += e * e;
+    }
+    if d2.sqrt() > opts.max_position_error_m {
+        return Some(format!(
+            "Drone 1 is {:.3} m from its reference (bound {} m)",
+            d2.sqrt(),
+            opts.max_position_error_m
+        ));
+    }
+    let bound = opts.max_angle_error_deg.to_radians();
+    for c in PHI1..=PSI2 {
+        let e = x[pos(c)] - xr[pos(c)];
+        if e.abs() > bound {
+            return Some(format!(
+                "{} is {:.1} deg from its reference (bound {} deg)",
+                rollnash_model::index::COORD_NAMES[c],
+                e.to_degrees(),
+                opts.max_angle_error_deg
+            ));
+        }
+    }
+    None
+}
+
+/// Like [`simulate`], recording into `buffer` (cleared first, its capacity reused), which is returned
+/// inside the [`SimResult`]; lets a sweep reuse one set of buffers per thread.
+pub fn simulate_into<C: Controller + ?Sized>(
+    plant: &Model,
+    real: &Realization,
+    controller: &mut C,
+    opts: &SimOptions,
+    mut buffer: Trajectory,
+) -> SimResult {
+    // A hand-built Realization with short arrays runs over what it has (and is not `completed`).
+    let m = real.samples.min(real.refs.len()).min(real.w.len());
+    let dt = 1.0 / real.f_s;
+    buffer.clear();
+    buffer.f_s = real.f_s;
+    buffer.reserve(m);
+    let traj = &mut buffer;
+    let mut flags = Flags::default();
+    let mut x = real.x0;
+    let mut slack: Option<SlackFlag> = None;
+
+    if let Some(reason) = real.refs.first().and_then(|xr| out_of_bounds(&x, xr, opts)) {
+        flags.diverged = Some(EventFlag {
+            t_s: 0.0,
+            sample: 0,
+            reason: format!("start state: {reason}"),
+        });
+    } else {
+        for j in 0..m {
+            let t_j = j as f64 * dt;
+            let refs = &real.refs[j..];
+            let start = Instant::now();
+            let result = controller.control(j, &x, refs);
+            let elapsed = start.elapsed().as_secs_f64();
+            let u = match result {
+                Ok(u) => u,
+                Err(e) => {
+                    flags.controller_error = Some(EventFlag {
+                        t_s: t_j,
+                        sample: j,
+                        reason: e.to_string(),
+                    });
+                    break;
+                }
+            };
+            if let Some(k) = u.iter().position(|v| !v.is_finite()) {
+                flags.controller_error = Some(EventFlag {
+                    t_s: t_j,
+                    sample: j,
+                    reason: format!("non-finite input u[{k}] = {}", u[k]),
+                });
+                break;
+            }
+            let w = real.w[j];
+            let tension = match plant.cable_tensions(&x, &u, &w) {
+                Ok(t) => t,
+                Err(e) => {
+                    flags.diverged = Some(EventFlag {
+                        t_s: t_j,
+                        sample: j,
+                        reason: format!("cable tensions: {e}"),
+                    });
+                    break;
+                }
+            };
+            if tension[0] <= 0.0 || tension[1] <= 0.0 {
+                match &mut slack {
+                    Some(s) => s.count += 1,
+                    None => {
+                        slack = Some(SlackFlag {
+                            first_t_s: t_j,
+                            first_sample: j,
+                            count: 1,
+                        })
+                    }
+                }
+            }
+            let (q, _) = split_state(&x);
+            traj.x.push(x);
+            traj.u.push(u);
+            traj.w.push(w);
+            traj.x_ref.push(refs[0]);
+            traj.tension.push(tension);
+            traj.bodies.push(plant.positions(&q));
+            traj.solve_s.push(elapsed);
+
+            match rk4(|s| plant.dynamics(s, &u, &w), &x, dt, opts.substeps) {
+                Ok(next) => x = next,
+                Err(e) => {
+                    flags.diverged = Some(EventFlag {
+                        t_s: t_j + dt,
+                        sample: j + 1,
+                        reason: format!("dynamics over [{t_j}, {}] s: {e}", t_j + dt),
+                    });
+                    break;
+                }
+            }
+            // refs has M + N >= M + 1 entries; past its end the last reference is used.
+            let xr = real
+                .refs
+                .get(j + 1)
+                .or(real.refs.last())
+                .unwrap_or(&refs[0]);
+            if let Some(reason) = out_of_bounds(&x, xr, opts) {
+                flags.diverged = Some(EventFlag {
+                    t_s: (j + 1) as f64 * dt,
+                    sample: j + 1,
+                    reason,
+                });
+                break;
+            }
+        }
+    }
+    flags.samples = traj.len();
+    flags.completed = traj.len() == real.samples;
+    flags.slack = slack;
+    let metrics = compute_metrics(traj, &real.design, flags);
+    let solve_time = SolveTimeStats::from_times(&traj.solve_s, dt);
+    SimResult {
+        scenario: real.name.clone(),
+        controller: controller.name().to_string(),
+        trajectory: buffer,
+        design: real.design,
+        metrics,
+        solve_time,
+    }
+}

@@ -1,0 +1,219 @@
+//! Scenario files: the shipped paper scenarios equal the built-in ones, and bad files give errors
+//! that name the field.
+
+use rollnash_scenarios::config::{DisturbanceSpec, ReferenceSpec, Scenario};
+use rollnash_scenarios::{ScenarioError, paper_scenario1, paper_scenario2};
+use std::path::{Path, PathBuf};
+
+fn repo_file(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "rollnash-scen-config-{name}-{}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn shipped_scenarios_equal_builtins() {
+    let s1 = Scenario::from_path(&repo_file("scenarios/paper-scenario1.toml")).unwrap();
+    let s2 = Scenario::from_path(&repo_file("scenarios/paper-scenario2.toml")).unwrap();
+    assert_eq!(s1, paper_scenario1());
+    assert_eq!(s2, paper_scenario2());
+    assert_eq!(s1.samples(), 400);
+    assert_eq!(s2.samples(), 1500);
+    assert_ne!(s1, s2);
+}
+
+#[test]
+fn toml_round_trip() {
+    for s in [paper_scenario1(), paper_scenario2()] {
+        let text = s.to_toml_string().unwrap();
+        let back = Scenario::from_toml_str(&text, None).unwrap();
+        assert_eq!(back, s);
+    }
+}
+
+#[test]
+fn defaults_fill_a_minimal_file() {
+    let s = Scenario::from_toml_str(
+        "name = \"min\"\nduration_s = 2\n[reference]\nkind = \"pentagram\"\n[disturbance]\nkind = \"generated\"\n[disturbance.square]\n[disturbance.noise]\n",
+        None,
+    )
+    .unwrap();
+    assert_eq!(s.alpha_f_deg, 0.0);
+    assert_eq!(s.beta_deg, 45.0);
+    assert_eq!(s.start.position_m, [0.0; 3]);
+    assert_eq!(
+        s.reference,
+        ReferenceSpec::Pentagram {
+            circumradius_m: 1.5,
+            lap_s: 30.0
+        }
+    );
+    // Defaults of the generated disturbance are the paper's.
+    assert_eq!(
+        s.disturbance,
+        rollnash_scenarios::builtin::paper_disturbance()
+    );
+    assert_eq!(s.controller.horizon_steps, 100);
+    assert_eq!(s.design, rollnash_model::Params::default());
+    assert!(s.plant.is_none());
+    assert_eq!(s.samples(), 100);
+}
+
+fn parse_err(text: &str) -> String {
+    match Scenario::from_toml_str(text, None) {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+const BASE: &str = "name = \"t\"\nduration_s = 1.0\n";
+
+#[test]
+fn unknown_fields_are_named() {
+    let e = parse_err(&format!(
+        "{BASE}durations = 3\n[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"none\"\n"
+    ));
+    assert!(e.contains("durations"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"pentagram\"\nradius = 2\n[disturbance]\nkind = \"none\"\n"
+    ));
+    assert!(e.contains("radius"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"generated\"\n[disturbance.square]\namplitude = 1\n"
+    ));
+    assert!(e.contains("amplitude"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"none\"\n[controller]\nrho_w3 = 1\n"
+    ));
+    assert!(e.contains("rho_w3"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"none\"\n[plant]\nm_x = 1\n"
+    ));
+    assert!(e.contains("m_x"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"circle\"\n[disturbance]\nkind = \"none\"\n"
+    ));
+    assert!(e.contains("circle"), "{e}");
+}
+
+#[test]
+fn invalid_values_are_named() {
+    let tail = "[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"none\"\n";
+    let cases: &[(&str, &str)] = &[
+        ("name = \"t\"\nduration_s = -1.0\n", "duration_s"),
+        ("name = \"t\"\nduration_s = 0.001\n", "duration_s"),
+        ("name = \"\"\nduration_s = 1.0\n", "name"),
+        (
+            "name = \"t\"\nduration_s = 1.0\nbeta_deg = 90.0\n",
+            "beta_deg",
+        ),
+        (
+            "name = \"t\"\nduration_s = 1.0\nalpha_f_deg = nan\n",
+            "alpha_f_deg",
+        ),
+    ];
+    for (head, field) in cases {
+        let e = parse_err(&format!("{head}{tail}"));
+        assert!(e.contains(&format!("`{field}`")), "{field}: {e}");
+    }
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"pentagram\"\ncircumradius_m = -1\n[disturbance]\nkind = \"none\"\n"
+    ));
+    assert!(e.contains("reference.circumradius_m"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"generated\"\n[disturbance.square]\nduty = 1.5\n"
+    ));
+    assert!(e.contains("disturbance.square.duty"), "{e}");
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"generated\"\n[disturbance.noise]\nsigma_n = -0.1\n"
+    ));
+    assert!(e.contains("disturbance.noise.sigma_n"), "{e}");
+    let e = parse_err(&format!("{BASE}{tail}[controller]\nrho_w1 = 0\n"));
+    assert!(e.contains("controller.rho_w1"), "{e}");
+    let e = parse_err(&format!("{BASE}{tail}[controller]\nhorizon_steps = 0\n"));
+    assert!(e.contains("controller.horizon_steps"), "{e}");
+    let e = parse_err(&format!("{BASE}{tail}[plant]\nm_p = -0.2\n"));
+    assert!(e.contains("plant") && e.contains("m_p"), "{e}");
+    let e = parse_err(&format!("{BASE}{tail}[plant]\nf_s = 100.0\n"));
+    assert!(e.contains("plant.f_s"), "{e}");
+    let e = parse_err(&format!("{BASE}{tail}[design]\nl_r = 0\n"));
+    assert!(e.contains("design") && e.contains("l_r"), "{e}");
+}
+
+#[test]
+fn bad_csv_paths_are_named() {
+    let text = format!(
+        "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"csv\"\nfile = \"missing-disturbance.csv\"\n"
+    );
+    match Scenario::from_toml_str(&text, Some(Path::new("/nonexistent-dir"))) {
+        Err(ScenarioError::Io { field, path, .. }) => {
+            assert_eq!(field, "disturbance.file");
+            assert_eq!(path, Path::new("/nonexistent-dir/missing-disturbance.csv"));
+        }
+        other => panic!("expected an Io error, got {other:?}"),
+    }
+    let text = format!(
+        "{BASE}[reference]\nkind = \"waypoints\"\nfile = \"nope.csv\"\n[disturbance]\nkind = \"none\"\n"
+    );
+    let e = Scenario::from_toml_str(&text, None).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ScenarioError::Io {
+                field: "reference.file",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("nope.csv"), "{e}");
+}
+
+#[test]
+fn csv_paths_resolve_relative_to_the_scenario_file() {
+    let dir = tmp_dir("relative");
+    std::fs::create_dir_all(dir.join("data")).unwrap();
+    std::fs::write(dir.join("data/wp.csv"), "t,x,y,z\n0,0,0,0\n1,1,0,0\n").unwrap();
+    let mut d = String::from("t,Fx,Fy,Fz\n");
+    for j in 0..50 {
+        d.push_str(&format!("{},0,0.1,0\n", j as f64 / 50.0));
+    }
+    std::fs::write(dir.join("data/w.csv"), d).unwrap();
+    let toml = format!(
+        "{BASE}[reference]\nkind = \"waypoints\"\nfile = \"data/wp.csv\"\n[disturbance]\nkind = \"csv\"\nfile = \"data/w.csv\"\n"
+    );
+    let path = dir.join("s.toml");
+    std::fs::write(&path, toml).unwrap();
+    let s = Scenario::from_path(&path).unwrap();
+    match (&s.reference, &s.disturbance) {
+        (ReferenceSpec::Waypoints { file }, DisturbanceSpec::Csv { file: f2 }) => {
+            assert_eq!(file, &dir.join("data/wp.csv"));
+            assert_eq!(f2, &dir.join("data/w.csv"));
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    // A disturbance CSV with the wrong number of rows is rejected at load time.
+    let toml = "name = \"t\"\nduration_s = 2.0\n[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"csv\"\nfile = \"data/w.csv\"\n";
+    std::fs::write(&path, toml).unwrap();
+    let e = Scenario::from_path(&path).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ScenarioError::Csv {
+                field: "disturbance.file",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
