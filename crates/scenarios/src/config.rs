@@ -204,7 +204,7 @@ impl Default for NoiseSpec {
 }
 
 /// Which controller a scenario runs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// The rolling open-loop Nash controller (paper).
@@ -215,7 +215,7 @@ pub enum ControllerKind {
 }
 
 /// How the rolling Nash controller computes its gain.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerMode {
     /// Solve the open-loop game at every sample (the paper's algorithm).

@@ -69,6 +69,15 @@ pub enum ScenarioError {
         #[source]
         source: rollnash_model::ModelError,
     },
+    /// The trim of the design or plant model was not found.
+    #[error("scenario `{field}` trim: {source}")]
+    Trim {
+        /// "design" or "plant".
+        field: &'static str,
+        /// The trim solver's error.
+        #[source]
+        source: rollnash_linearize::TrimError,
+    },
     /// A trim state handed to [`crate::config::Scenario::realize`] is not finite.
     #[error("{which} trim state entry {index} is not finite ({value})")]
     NonFiniteTrim {

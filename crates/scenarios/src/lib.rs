@@ -45,5 +45,5 @@ pub use controller::{Controller, ControllerError};
 pub use error::{OutputError, ScenarioError};
 pub use metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
 pub use output::{write_metrics_json, write_outputs, write_trajectory_csv};
-pub use realize::{DesignReference, Realization};
+pub use realize::{DesignReference, Prepared, Realization};
 pub use sim::{SimOptions, SimResult, SolveTimeStats, Trajectory, simulate, simulate_into};

@@ -15,8 +15,9 @@ use crate::config::{DisturbanceSpec, ReferenceSpec, Scenario};
 use crate::disturbance::{generated_scalar, read_disturbance_csv};
 use crate::error::ScenarioError;
 use crate::reference::{pentagram_sample, pentagram_vertex, read_waypoints_csv, rz};
+use rollnash_linearize::{Trim, trim};
 use rollnash_model::index::{X1, Y1, Z1, pos, vel};
-use rollnash_model::{NU, NW, NX, split_state};
+use rollnash_model::{Model, NU, NW, NX, split_state};
 use serde::{Deserialize, Serialize};
 
 /// The design-side quantities the metrics and figures compare against.
@@ -53,6 +54,26 @@ pub struct Realization {
     pub design: DesignReference,
 }
 
+/// A scenario ready to run: its models, both trims and its realization.
+///
+/// The controller adapters design on `design_model` at `design_trim`; the closed loop simulates
+/// `plant_model`.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The scenario.
+    pub scenario: crate::config::Scenario,
+    /// The model the controller is designed on (design parameters, alpha_F).
+    pub design_model: Model,
+    /// The simulated plant (plant parameters, alpha_F).
+    pub plant_model: Model,
+    /// Trim of the design model at the scenario's beta (x_eq, u_eq of the controller).
+    pub design_trim: Trim,
+    /// Trim of the plant model (the start state before Drone 1 is moved to the start position).
+    pub plant_trim: Trim,
+    /// The sampled start state, reference and disturbance.
+    pub realization: Realization,
+}
+
 fn check_finite(which: &'static str, v: &[f64]) -> Result<(), ScenarioError> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(ScenarioError::NonFiniteTrim {
@@ -65,6 +86,37 @@ fn check_finite(which: &'static str, v: &[f64]) -> Result<(), ScenarioError> {
 }
 
 impl Scenario {
+    /// Builds both models, trims them at the scenario's beta (`rollnash_linearize::trim`) and samples
+    /// the scenario ([`Scenario::realize`]). The plant is trimmed separately only when it differs from
+    /// the design.
+    pub fn prepare(&self) -> Result<Prepared, ScenarioError> {
+        self.validate()?;
+        let design_model = self.design_model()?;
+        let plant_model = self.plant_model()?;
+        let design_trim =
+            trim(&design_model, self.beta_rad()).map_err(|source| ScenarioError::Trim {
+                field: "design",
+                source,
+            })?;
+        let plant_trim = if self.plant.is_none() || self.plant.as_ref() == Some(&self.design) {
+            design_trim.clone()
+        } else {
+            trim(&plant_model, self.beta_rad()).map_err(|source| ScenarioError::Trim {
+                field: "plant",
+                source,
+            })?
+        };
+        let realization = self.realize(&design_trim.x, &design_trim.u, &plant_trim.x)?;
+        Ok(Prepared {
+            scenario: self.clone(),
+            design_model,
+            plant_model,
+            design_trim,
+            plant_trim,
+            realization,
+        })
+    }
+
     /// Samples the scenario. `design_x`, `design_u` are the design trim (x_eq, u_eq) for the scenario's
     /// alpha_F and beta (Drone 1 at the origin), `plant_x` the plant's trim state (the start state
     /// before Drone 1 is moved to `start.position_m`).

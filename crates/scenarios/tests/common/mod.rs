@@ -39,7 +39,9 @@ impl Controller for Constant {
         refs: &[[f64; NX]],
     ) -> Result<[f64; NU], ControllerError> {
         if refs.is_empty() {
-            return Err(ControllerError::InvalidInput("empty reference window".into()));
+            return Err(ControllerError::InvalidInput(
+                "empty reference window".into(),
+            ));
         }
         Ok(self.0)
     }

@@ -1,0 +1,125 @@
+//! Metrics on hand-made trajectories with known values.
+
+use rollnash_model::index::{ALPHA1, BETA2, pos};
+use rollnash_model::{BodyPositions, NU, NX};
+use rollnash_scenarios::{
+    DesignReference, Flags, Metrics, SolveTimeStats, Trajectory, compute_metrics,
+};
+
+fn design() -> DesignReference {
+    let mut x_trim = [0.0; NX];
+    x_trim[pos(rollnash_model::index::BETA1)] = 0.7;
+    x_trim[pos(BETA2)] = 0.7;
+    let mut u_eq = [0.0; NU];
+    u_eq[0] = 6.0;
+    u_eq[4] = 6.0;
+    DesignReference {
+        x_trim,
+        u_eq,
+        payload_offset: [-0.7, 0.0, -0.7],
+        drone2_offset: [-1.4, 0.0, 0.0],
+    }
+}
+
+/// Two samples. Sample 0: Drone 1 off by (0.3, 0.4, 0) from the reference, alpha1 +2 deg, Drone 2
+/// off its formation slot by (0, 0.1, 0), u = u_eq except Mx1 = 3, tensions (1, 2). Sample 1: on
+/// the reference, beta2 -2 deg from the trim, Drone 2 off by (0, 0, -0.3), u = u_eq, tensions (0.5, 3).
+fn two_samples() -> Trajectory {
+    let d = design();
+    let mut t = Trajectory::with_capacity(50.0, 2);
+    let r = [1.0, 2.0, 3.0];
+    for j in 0..2 {
+        let mut x = d.x_trim;
+        let mut xr = d.x_trim;
+        for i in 0..3 {
+            xr[pos(i)] = r[i];
+            x[pos(i)] = r[i];
+        }
+        let mut u = d.u_eq;
+        let d2 = if j == 0 {
+            x[pos(0)] += 0.3;
+            x[pos(1)] += 0.4;
+            x[pos(ALPHA1)] += 2f64.to_radians();
+            u[1] = 3.0;
+            [0.0, 0.1, 0.0]
+        } else {
+            x[pos(BETA2)] -= 2f64.to_radians();
+            [0.0, 0.0, -0.3]
+        };
+        let drone1 = [x[pos(0)], x[pos(1)], x[pos(2)]];
+        let drone2 = [
+            drone1[0] + d.drone2_offset[0] + d2[0],
+            drone1[1] + d.drone2_offset[1] + d2[1],
+            drone1[2] + d.drone2_offset[2] + d2[2],
+        ];
+        t.x.push(x);
+        t.x_ref.push(xr);
+        t.u.push(u);
+        t.w.push([0.0; 3]);
+        t.tension.push(if j == 0 { [1.0, 2.0] } else { [0.5, 3.0] });
+        t.bodies.push(BodyPositions {
+            drone1,
+            payload: [0.0; 3],
+            drone2,
+        });
+        t.solve_s.push(1e-4);
+    }
+    t
+}
+
+#[test]
+fn known_values() {
+    let t = two_samples();
+    let m = compute_metrics(&t, &design(), Flags::default());
+    // |e|^2 = 0.25 then 0: sqrt(0.25 / 2).
+    assert!(
+        (m.pos_rmse_m - 0.125f64.sqrt()).abs() < 1e-15,
+        "{}",
+        m.pos_rmse_m
+    );
+    // (2^2 + 2^2) deg^2 over 2 samples x 4 angles: 1 deg.
+    assert!(
+        (m.swing_rmse_deg - 1.0).abs() < 1e-12,
+        "{}",
+        m.swing_rmse_deg
+    );
+    // |u|^2 = 72 + 9 then 72.
+    assert!((m.effort - ((81.0 + 72.0) / 2.0f64).sqrt()).abs() < 1e-14);
+    assert!((m.effort_delta - 4.5f64.sqrt()).abs() < 1e-15);
+    // 0.01 then 0.09: sqrt(0.05).
+    assert!(
+        (m.formation_rmse_m - 0.05f64.sqrt()).abs() < 1e-12,
+        "{}",
+        m.formation_rmse_m
+    );
+    assert_eq!(m.min_tension_n, 0.5);
+    assert_eq!(m.max_tension_n, 3.0);
+}
+
+#[test]
+fn empty_trajectory_gives_nan_that_survives_json() {
+    let t = Trajectory::with_capacity(50.0, 0);
+    let m = compute_metrics(&t, &design(), Flags::default());
+    assert!(m.pos_rmse_m.is_nan() && m.min_tension_n.is_nan() && m.effort.is_nan());
+    let json = serde_json::to_string(&m).unwrap();
+    assert!(json.contains("\"pos_rmse_m\":null"), "{json}");
+    let back: Metrics = serde_json::from_str(&json).unwrap();
+    assert!(back.pos_rmse_m.is_nan() && back.max_tension_n.is_nan());
+}
+
+#[test]
+fn solve_time_statistics() {
+    let times: Vec<f64> = (1..=100).map(|k| k as f64 * 1e-3).collect();
+    let s = SolveTimeStats::from_times(&times, 0.02);
+    assert_eq!(s.count, 100);
+    assert!((s.median_s - 0.0505).abs() < 1e-15);
+    assert_eq!(s.p99_s, 0.099);
+    assert_eq!(s.max_s, 0.1);
+    assert_eq!(s.over_budget, 80);
+    let s = SolveTimeStats::from_times(&[0.003, 0.001, 0.002], 0.02);
+    assert_eq!(s.median_s, 0.002);
+    assert_eq!(s.p99_s, 0.003);
+    assert_eq!(s.over_budget, 0);
+    let s = SolveTimeStats::from_times(&[], 0.02);
+    assert_eq!(s.count, 0);
+}
