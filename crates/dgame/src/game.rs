@@ -119,6 +119,9 @@ pub struct Game {
     /// faer's kernels are faster on contiguous columns than on transposed views.
     a_t: StageData<Mat<f64>>,
     b_t: StageData<Mat<f64>>,
+    /// [B[k] | A[k] | c[k]] (c = 0 when absent): one product T [B | A | c] gives the stage matrix,
+    /// the gain right-hand side and the drift term at once.
+    bac: StageData<Mat<f64>>,
     c: Option<StageData<Col<f64>>>,
     q: Vec<StageData<Mat<f64>>>,
     s: Vec<Mat<f64>>,
@@ -372,7 +375,26 @@ impl Game {
         };
         let a_t = transpose(&a);
         let b_t = transpose(&b_stacked);
+        let all_invariant =
+            a.is_invariant() && b_invariant && c.as_ref().is_none_or(StageData::is_invariant);
+        let bac_at = |k: usize| {
+            let mut m = Mat::zeros(n, m_total + n + 1);
+            m.as_mut()
+                .subcols_mut(0, m_total)
+                .copy_from(b_stacked.at(k));
+            m.as_mut().subcols_mut(m_total, n).copy_from(a.at(k));
+            if let Some(c) = &c {
+                m.as_mut().col_mut(m_total + n).copy_from(c.at(k));
+            }
+            m
+        };
+        let bac = if all_invariant {
+            StageData::Invariant(bac_at(0))
+        } else {
+            StageData::Varying((0..horizon).map(bac_at).collect())
+        };
         Ok(Game {
+            bac,
             a_t,
             b_t,
             n,
@@ -443,6 +465,11 @@ impl Game {
     #[inline]
     pub fn b_transpose(&self, k: usize) -> MatRef<'_, f64> {
         self.b_t.at(k).as_ref()
+    }
+    /// [B[k] | A[k] | c[k]] (n x (sum m_i + n + 1), c = 0 without drift).
+    #[inline]
+    pub fn bac(&self, k: usize) -> MatRef<'_, f64> {
+        self.bac.at(k).as_ref()
     }
     /// Stacked B[k] = [B_1[k] | ... | B_P[k]].
     #[inline]

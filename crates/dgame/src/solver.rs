@@ -201,6 +201,7 @@ pub struct Solver {
     solved: bool,
     // Work buffers.
     t: Mat<f64>,
+    tk: Mat<f64>,
     rhs: Mat<f64>,
     y: Mat<f64>,
     work: Mat<f64>,
@@ -290,6 +291,7 @@ impl Solver {
         let mem = MemBuffer::new(solver_scratch(n, mt, settings.par));
         Ok(Solver {
             t: Mat::zeros(mt, n),
+            tk: Mat::zeros(mt, mt + n + 1),
             rhs: Mat::zeros(mt, n + 1),
             y: Mat::zeros(n, n + 1),
             work: Mat::zeros(mt, 3),
@@ -341,8 +343,14 @@ impl Solver {
         let g = &self.game;
         let s = &mut self.sol;
         let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
+        let mt = g.total_inputs();
+        let affine = g.is_affine();
         let stack = MemStack::new(&mut self.mem);
         for i in 0..np {
+            if !affine {
+                // Without drift and references every affine term is zero.
+                s.alpha[i].fill(0.0);
+            }
             s.p[i][nh].copy_from(g.s(i));
             let mut a_n = s.alpha[i].as_mut().col_mut(nh);
             a_n.fill(0.0);
@@ -364,7 +372,6 @@ impl Solver {
             min_rcond_stage: 0,
         };
         for k in (0..nh).rev() {
-            let a = g.a(k);
             let b = g.b(k);
             let bt = g.b_transpose(k);
             let at = g.a_transpose(k);
@@ -380,8 +387,17 @@ impl Solver {
                     par,
                 );
             }
+            // [T B | T A | T c] in one product.
+            matmul(
+                self.tk.as_mut(),
+                Accum::Replace,
+                self.t.as_ref(),
+                g.bac(k),
+                1.0,
+                par,
+            );
             let lu = &mut s.lu[k];
-            matmul(lu.as_mut(), Accum::Replace, self.t.as_ref(), b, 1.0, par);
+            lu.copy_from(self.tk.as_ref().subcols(0, mt));
             for i in 0..np {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
                 let rii = g
@@ -395,36 +411,20 @@ impl Solver {
                 }
             }
             // Right-hand side [T A | T c + B_i^T alpha_i[k+1]].
-            matmul(
-                self.rhs.as_mut().subcols_mut(0, n),
-                Accum::Replace,
-                self.t.as_ref(),
-                a,
-                1.0,
-                par,
-            );
-            let mut rc = self.rhs.as_mut().col_mut(n);
-            match g.c(k) {
-                Some(c) => matmul(
-                    rc.rb_mut().as_mat_mut(),
-                    Accum::Replace,
-                    self.t.as_ref(),
-                    c.as_mat(),
-                    1.0,
-                    par,
-                ),
-                None => rc.fill(0.0),
-            }
-            for i in 0..np {
-                let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
-                matmul(
-                    rc.rb_mut().subrows_mut(off, mi).as_mat_mut(),
-                    Accum::Add,
-                    bt.subrows(off, mi),
-                    s.alpha[i].col(k + 1).as_mat(),
-                    1.0,
-                    par,
-                );
+            self.rhs.copy_from(self.tk.as_ref().subcols(mt, n + 1));
+            if affine {
+                let mut rc = self.rhs.as_mut().col_mut(n);
+                for i in 0..np {
+                    let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+                    matmul(
+                        rc.rb_mut().subrows_mut(off, mi).as_mat_mut(),
+                        Accum::Add,
+                        bt.subrows(off, mi),
+                        s.alpha[i].col(k + 1).as_mat(),
+                        1.0,
+                        par,
+                    );
+                }
             }
             let cond = stage::factor_in_place(
                 lu.as_mut(),
@@ -463,11 +463,7 @@ impl Solver {
             s.gains[k].copy_from(&self.rhs);
             // [Phi | d] = [A | c] - B [H | h].
             let phi = &mut s.phi[k];
-            phi.as_mut().subcols_mut(0, n).copy_from(a);
-            match g.c(k) {
-                Some(c) => phi.as_mut().col_mut(n).copy_from(c),
-                None => phi.as_mut().col_mut(n).fill(0.0),
-            }
+            phi.copy_from(g.bac(k).subcols(mt, n + 1));
             matmul(phi.as_mut(), Accum::Add, b, s.gains[k].as_ref(), -1.0, par);
             for i in 0..np {
                 let (lo, hi) = s.p[i].split_at_mut(k + 1);
@@ -482,9 +478,11 @@ impl Solver {
                     par,
                 );
                 let (mut al_k, al_next) = two_cols(s.alpha[i].as_mut(), k);
-                let mut yc = self.y.as_mut().col_mut(n);
-                for r in 0..n {
-                    yc[r] += al_next[r];
+                if affine {
+                    let mut yc = self.y.as_mut().col_mut(n);
+                    for r in 0..n {
+                        yc[r] += al_next[r];
+                    }
                 }
                 // P_i[k] = Q_i + A^T Y[:, :n]; alpha_i[k] = A^T Y[:, n] (- Q_i r_i below).
                 let q = g.q(i, k);
@@ -498,6 +496,9 @@ impl Solver {
                     1.0,
                     par,
                 );
+                if !affine {
+                    continue;
+                }
                 matmul(
                     al_k.rb_mut().as_mat_mut(),
                     Accum::Replace,
