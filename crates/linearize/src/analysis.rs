@@ -1,8 +1,8 @@
 //! Eigenvalues and reachability of a linear model (used by `cargo xtask linearize`).
 
 use crate::{LinearizeError, check_matrix};
-use nalgebra::linalg::{SVD, Schur};
-use nalgebra::{Complex, DMatrix};
+use nalgebra::linalg::Schur;
+use nalgebra::{Complex, DMatrix, DVector};
 
 /// Eigenvalues of a real square matrix (nalgebra's real Schur form, iteration-limited), sorted by
 /// real part then imaginary part.
@@ -35,32 +35,50 @@ pub struct Reachable {
     pub threshold: f64,
 }
 
-/// Orthogonal basis columns of `z` whose singular values exceed `threshold`.
-fn range_above(z: &DMatrix<f64>, threshold: f64) -> Result<DMatrix<f64>, LinearizeError> {
-    if z.ncols() == 0 {
-        return Ok(DMatrix::zeros(z.nrows(), 0));
+/// Extends the orthonormal `basis` by the part of `range(z)` orthogonal to it: Gram-Schmidt with
+/// column pivoting (Businger-Golub rank-revealing QR). Each remaining column is orthogonalized
+/// against everything accepted so far (twice, for numerical orthogonality), the largest is
+/// accepted if its norm exceeds `threshold`, and the process repeats. Returns the new columns.
+fn extend_basis(
+    basis: &mut Vec<DVector<f64>>,
+    z: &DMatrix<f64>,
+    threshold: f64,
+) -> Vec<DVector<f64>> {
+    let mut cols: Vec<DVector<f64>> = z.column_iter().map(|c| c.into_owned()).collect();
+    let mut added = Vec::new();
+    let n = z.nrows();
+    while !cols.is_empty() && basis.len() < n {
+        for c in cols.iter_mut() {
+            for _ in 0..2 {
+                for q in basis.iter() {
+                    let d = q.dot(c);
+                    c.axpy(-d, q, 1.0);
+                }
+            }
+        }
+        let (best, norm) = cols
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (i, c.norm()))
+            .fold((0, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if norm.is_nan() || norm <= threshold {
+            break;
+        }
+        let q = cols.swap_remove(best) / norm;
+        basis.push(q.clone());
+        added.push(q);
     }
-    let svd = SVD::try_new(z.clone(), true, false, f64::EPSILON, 10_000)
-        .ok_or(LinearizeError::NoConvergence { what: "SVD" })?;
-    let u = svd.u.ok_or(LinearizeError::NoConvergence { what: "SVD" })?;
-    let keep: Vec<usize> = (0..svd.singular_values.len())
-        .filter(|&i| svd.singular_values[i] > threshold)
-        .collect();
-    let mut out = DMatrix::zeros(z.nrows(), keep.len());
-    for (j, &i) in keep.iter().enumerate() {
-        out.set_column(j, &u.column(i));
-    }
-    Ok(out)
+    added
 }
 
 /// The reachable subspace of `(A, B)` by the orthogonal staircase (block Krylov with rank decisions):
 /// `V_0 = range(B)`, `V_{k+1}` = the part of `A V_k` orthogonal to all previous blocks, each rank
-/// decided by an SVD with the threshold `rel_tol * max(||A||_F, ||B||_F)`; stops when a block adds
-/// nothing. (More reliable than the rank of the explicit controllability matrix, whose columns
+/// decided by pivoted Gram-Schmidt with the threshold `rel_tol * max(||A||_F, ||B||_F)` on the
+/// orthogonalized column norms; stops when a block adds nothing. (More reliable than the rank of the explicit controllability matrix, whose columns
 /// `A^k B` lose all information below their largest powers.)
 ///
 /// # Errors
-/// Shape/finiteness errors; [`LinearizeError::InvalidTolerance`]; SVD non-convergence.
+/// Shape/finiteness errors; [`LinearizeError::InvalidTolerance`].
 pub fn reachable_subspace(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -73,25 +91,17 @@ pub fn reachable_subspace(
         return Err(LinearizeError::InvalidTolerance { value: rel_tol });
     }
     let threshold = rel_tol * a.norm().max(b.norm());
-    let mut basis = range_above(b, threshold)?;
-    let mut block = basis.clone();
-    while block.ncols() > 0 && basis.ncols() < n {
-        let mut z = a * &block;
-        // Two passes of block Gram-Schmidt against the basis so far (re-orthogonalization).
-        for _ in 0..2 {
-            let proj = basis.transpose() * &z;
-            z -= &basis * proj;
-        }
-        block = range_above(&z, threshold)?;
-        if block.ncols() == 0 {
-            break;
-        }
-        let mut next = DMatrix::zeros(n, basis.ncols() + block.ncols());
-        next.columns_mut(0, basis.ncols()).copy_from(&basis);
-        next.columns_mut(basis.ncols(), block.ncols())
-            .copy_from(&block);
-        basis = next;
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    let mut block = extend_basis(&mut basis, b, threshold);
+    while !block.is_empty() && basis.len() < n {
+        let z = a * DMatrix::from_columns(&block);
+        block = extend_basis(&mut basis, &z, threshold);
     }
+    let basis = if basis.is_empty() {
+        DMatrix::zeros(n, 0)
+    } else {
+        DMatrix::from_columns(&basis)
+    };
     Ok(Reachable {
         dimension: basis.ncols(),
         basis,

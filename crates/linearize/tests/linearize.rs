@@ -299,3 +299,39 @@ fn bad_inputs_give_typed_errors() {
         Err(LinearizeError::Trim(_))
     ));
 }
+
+/// Structure the physics fixes: Drone i's attitude (phi_i, theta_i, psi_i and rates) is driven only by
+/// its own body moments (the attitude block of G is separate and thrust acts at the centre of mass),
+/// so it is unreachable from the other drone's inputs; the whole state is reachable from both.
+#[test]
+fn reachable_subspaces_follow_the_attitude_decoupling() {
+    use rollnash_linearize::analysis::reachable_subspace;
+    let model = Model::new(Params::default(), 0.0).expect("valid");
+    let (_, _, dis) = design_point(&model, 45f64.to_radians(), 50.0).expect("design point");
+    let att = |d: usize| -> Vec<usize> {
+        let c = if d == 1 {
+            [index::PHI1, index::THETA1, index::PSI1]
+        } else {
+            [index::PHI2, index::THETA2, index::PSI2]
+        };
+        c.iter().flat_map(|&c| [pos(c), vel(c)]).collect()
+    };
+    let full = reachable_subspace(&dis.a_d, &dis.b_ud, 1e-10).expect("ok");
+    assert_eq!(full.dimension, NX);
+    for (b, other) in [(dis.b_u1(), 2), (dis.b_u2(), 1)] {
+        let r = reachable_subspace(&dis.a_d, &b, 1e-10).expect("ok");
+        let k = r.dimension;
+        assert!((r.basis.transpose() * &r.basis - DMatrix::<f64>::identity(k, k)).amax() < 1e-12);
+        assert!(
+            k <= NX - 6,
+            "reachable dimension {k} from one drone's inputs"
+        );
+        for &i in &att(other) {
+            assert!(
+                r.basis.row(i).amax() < 1e-12,
+                "state {} reached from the other drone",
+                index::STATE_NAMES[i]
+            );
+        }
+    }
+}
