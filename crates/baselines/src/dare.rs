@@ -27,7 +27,7 @@
 //! for an eigenvalue `|lambda| >= 1`) is run to tell an unstabilizable pair
 //! ([`DareError::Unstabilizable`]) from other failures.
 
-use nalgebra::linalg::{Cholesky, SVD, Schur, SymmetricEigen};
+use nalgebra::linalg::{Cholesky, SVD, SymmetricEigen};
 use nalgebra::{Complex, DMatrix};
 use serde::{Deserialize, Serialize};
 
@@ -292,7 +292,8 @@ fn check_settings(s: &DareSettings) -> Result<(), DareError> {
     Ok(())
 }
 
-/// Eigenvalues of a real square matrix via nalgebra's real Schur decomposition with an iteration limit.
+/// Eigenvalues of a real square matrix (faer's real QR algorithm; nalgebra's Schur iteration does
+/// not converge on some matrices with Jordan blocks).
 ///
 /// # Errors
 /// [`DareError::EigenvalueFailure`] when the QR iteration does not converge;
@@ -303,9 +304,13 @@ pub fn eigenvalues(name: &'static str, m: &DMatrix<f64>) -> Result<Vec<Complex<f
     if n == 0 {
         return Ok(Vec::new());
     }
-    let schur = Schur::try_new(m.clone(), f64::EPSILON, 1000 * n.max(4))
-        .ok_or(DareError::EigenvalueFailure { matrix: name })?;
-    Ok(schur.complex_eigenvalues().iter().copied().collect())
+    let fm = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+    Ok(fm
+        .eigenvalues()
+        .map_err(|_| DareError::EigenvalueFailure { matrix: name })?
+        .iter()
+        .map(|z| Complex::new(z.re, z.im))
+        .collect())
 }
 
 /// Spectral radius `max |lambda_i(M)|` of a real square matrix.

@@ -20,7 +20,7 @@
 pub mod dare;
 pub mod lqr;
 
-pub use dare::{DareError, DareSettings, DareSolution, solve_dare, spectral_radius};
+pub use dare::{DareError, DareSettings, DareSolution, eigenvalues, solve_dare, spectral_radius};
 pub use lqr::Lqr;
 
 use nalgebra::DMatrix;

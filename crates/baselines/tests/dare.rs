@@ -21,13 +21,13 @@ fn residual(
     res.norm() / p.norm()
 }
 
-/// Spectral radius by faer's eigenvalue solver (independent of the crate's nalgebra Schur).
-fn faer_spectral_radius(m: &DMatrix<f64>) -> f64 {
-    let fm = faer::Mat::<f64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
-    fm.eigenvalues()
-        .expect("faer eigenvalues")
+/// Spectral radius by nalgebra's Schur iteration (independent of the crate's faer eigenvalues).
+fn independent_spectral_radius(m: &DMatrix<f64>) -> f64 {
+    nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100_000)
+        .expect("nalgebra Schur converges on these generic matrices")
+        .complex_eigenvalues()
         .iter()
-        .map(|z| (z.re * z.re + z.im * z.im).sqrt())
+        .map(|z| z.norm())
         .fold(0.0, f64::max)
 }
 
@@ -149,7 +149,7 @@ fn two_by_two_closed_form() {
     let r = m(1, 1, &[1.0]);
     let sol = solve_dare(&a, &b, &q, &r, &DareSettings::default()).expect("solvable");
     assert!(residual(&a, &b, &q, &r, &sol.p) < 1e-13);
-    assert!(faer_spectral_radius(&(&a - &b * &sol.k)) < 1.0);
+    assert!(independent_spectral_radius(&(&a - &b * &sol.k)) < 1.0);
 }
 
 fn random_system(
@@ -190,7 +190,7 @@ fn random_stabilizable_systems() {
     .enumerate()
     {
         let (a, b, q, r) = random_system(&mut rng, n, mm);
-        if faer_spectral_radius(&a) > 1.0 {
+        if independent_spectral_radius(&a) > 1.0 {
             n_unstable_open_loop += 1;
         }
         let sol = solve_dare(&a, &b, &q, &r, &DareSettings::default())
@@ -198,7 +198,7 @@ fn random_stabilizable_systems() {
         let res = residual(&a, &b, &q, &r, &sol.p);
         assert!(res < 1e-11, "case {case}: residual {res}");
         assert!(sol.residual < 1e-11);
-        let rho = faer_spectral_radius(&(&a - &b * &sol.k));
+        let rho = independent_spectral_radius(&(&a - &b * &sol.k));
         assert!(rho < 1.0, "case {case}: closed loop not Schur, rho = {rho}");
         assert!(
             (rho - sol.closed_loop_spectral_radius).abs() < 1e-8,

@@ -1,11 +1,11 @@
 //! Eigenvalues and reachability of a linear model (used by `cargo xtask linearize`).
 
 use crate::{LinearizeError, check_matrix};
-use nalgebra::linalg::Schur;
 use nalgebra::{Complex, DMatrix, DVector};
 
-/// Eigenvalues of a real square matrix (nalgebra's real Schur form, iteration-limited), sorted by
-/// real part then imaginary part.
+/// Eigenvalues of a real square matrix (faer's real Schur / QR algorithm, which balances and
+/// deflates robustly; nalgebra's Schur iteration fails to converge on some of these matrices,
+/// whose many zero eigenvalues sit in Jordan blocks), sorted by real part then imaginary part.
 ///
 /// # Errors
 /// Shape/finiteness errors; [`LinearizeError::NoConvergence`] when the QR iteration does not
@@ -16,9 +16,13 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LinearizeError
     if n == 0 {
         return Ok(Vec::new());
     }
-    let schur = Schur::try_new(m.clone(), f64::EPSILON, 1000 * n.max(4))
-        .ok_or(LinearizeError::NoConvergence { what: "Schur" })?;
-    let mut e: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
+    let fm = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+    let mut e: Vec<Complex<f64>> = fm
+        .eigenvalues()
+        .map_err(|_| LinearizeError::NoConvergence { what: "eigenvalue" })?
+        .iter()
+        .map(|z| Complex::new(z.re, z.im))
+        .collect();
     e.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
     Ok(e)
 }
