@@ -1,10 +1,168 @@
-//! `cargo xtask solve-game` (arrives with its issue; until then it reports that it is not available).
+//! `cargo xtask solve-game FILE.json [--repeat K] [--json] [--all-stages]`: solve an N-player
+//! open-loop LQ game read from JSON (schema in docs/dgame.md) and print the solution.
 
-/// Arguments (none yet).
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use dgame::json::{GameFile, SolutionFile};
+use dgame::{Solver, SolverSettings};
+
+/// Arguments of `solve-game`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Game file (JSON; see docs/dgame.md, e.g. docs/examples/two_player_game.json).
+    pub file: PathBuf,
+    /// Solve K times and report the median wall time of one solve (gains and feedforward).
+    #[arg(long, value_name = "K")]
+    pub repeat: Option<usize>,
+    /// Print one JSON object (H0, u, x, costs, diagnostics, ...) instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+    /// With --json, also print H_i[k], h_i[k] and P_i[k] for every stage.
+    #[arg(long)]
+    pub all_stages: bool,
+    /// Reject a stage system whose reciprocal condition estimate is at or below this.
+    #[arg(long, default_value_t = SolverSettings::default().rcond_tolerance)]
+    pub rcond_tolerance: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
 
 /// Runs the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`cargo xtask solve-game` is not available in this build yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(&args.file)
+        .with_context(|| format!("reading {}", args.file.display()))?;
+    let file: GameFile = serde_json::from_str(&text)
+        .with_context(|| format!("parsing {} as a game", args.file.display()))?;
+    let (game, x0) = file
+        .to_game()
+        .with_context(|| format!("invalid game in {}", args.file.display()))?;
+    let n = game.state_dim();
+    let x0_given = x0.is_some();
+    let x0 = x0.unwrap_or_else(|| vec![0.0; n]);
+    let (np, nh, dims) = (game.players(), game.horizon(), game.input_dims().to_vec());
+    let (ti, affine) = (game.is_time_invariant(), game.is_affine());
+    let settings = SolverSettings {
+        rcond_tolerance: args.rcond_tolerance,
+        ..Default::default()
+    };
+    let mut solver = Solver::new(game, settings)?;
+    solver.solve().context("solving the game")?;
+    let timing = match args.repeat {
+        Some(0) => anyhow::bail!("--repeat must be at least 1"),
+        Some(k) => {
+            let mut times = Vec::with_capacity(k);
+            for _ in 0..k {
+                let t = Instant::now();
+                solver.solve()?;
+                times.push(t.elapsed().as_secs_f64());
+            }
+            Some((k, median(times)))
+        }
+        None => None,
+    };
+    let certificate = solver.certificate(&x0);
+    let eq = solver.equilibrium(&x0)?.clone();
+    let sol = solver.solution().context("solution missing after solve")?;
+    if args.json {
+        let cert = certificate.as_ref().ok();
+        let out = SolutionFile::new(sol, Some(&eq), cert, args.all_stages);
+        let mut value = serde_json::to_value(&out)?;
+        if let serde_json::Value::Object(map) = &mut value {
+            map.insert("x0".into(), serde_json::json!(x0));
+            if let Err(e) = &certificate {
+                map.insert("certificate_error".into(), serde_json::json!(e.to_string()));
+            }
+            if let Some((k, med)) = timing {
+                map.insert(
+                    "timing".into(),
+                    serde_json::json!({"repeat": k, "median_solve_seconds": med}),
+                );
+            }
+        }
+        println!("{}", serde_json::to_string(&value)?);
+        return Ok(());
+    }
+    println!(
+        "game: {} ({} players, n = {n}, m = {dims:?}, N = {nh})",
+        args.file.display(),
+        np
+    );
+    println!(
+        "  {}, {}",
+        if ti { "time-invariant" } else { "time-varying" },
+        if affine {
+            "with affine terms (drift and/or references)"
+        } else {
+            "no affine terms"
+        }
+    );
+    if !x0_given {
+        println!("  (no x0 in the file: using x0 = 0)");
+    }
+    let d = sol.diagnostics();
+    println!(
+        "stage systems: min |pivot| ratio {:.3e} (stage {}), min rcond estimate {:.3e} (stage {})",
+        d.min_pivot_ratio, d.min_pivot_stage, d.min_rcond, d.min_rcond_stage
+    );
+    for i in 0..np {
+        let h = sol.gain(i, 0);
+        println!("H_{}[0] ({} x {}):", i + 1, h.nrows(), h.ncols());
+        for r in 0..h.nrows() {
+            let row: Vec<String> = (0..h.ncols())
+                .map(|c| format!("{:+.5e}", h[(r, c)]))
+                .collect();
+            println!("  [{}]", row.join(", "));
+        }
+        let f = sol.feedforward(i, 0);
+        let fr: Vec<String> = (0..f.nrows()).map(|r| format!("{:+.5e}", f[r])).collect();
+        println!("h_{}[0] = [{}]", i + 1, fr.join(", "));
+    }
+    for i in 0..np {
+        let u = eq.input(i);
+        let u0: Vec<String> = (0..u.nrows())
+            .map(|r| format!("{:+.5e}", u[(r, 0)]))
+            .collect();
+        println!(
+            "u_{}[0] = [{}]   Gamma_{} = {:.9e}",
+            i + 1,
+            u0.join(", "),
+            i + 1,
+            eq.costs()[i]
+        );
+    }
+    let xn = eq.states().col(nh);
+    let xs: Vec<String> = (0..n).map(|r| format!("{:+.4e}", xn[r])).collect();
+    println!("x[N] = [{}]", xs.join(", "));
+    match &certificate {
+        Ok(c) => {
+            for p in &c.players {
+                println!(
+                    "certificate player {}: input gap {:.3e} (rel {:.3e}), cost improvement {:.3e} (rel {:.3e})",
+                    p.player + 1,
+                    p.input_gap,
+                    p.input_gap_rel,
+                    p.cost_improvement,
+                    p.cost_improvement_rel
+                );
+            }
+        }
+        Err(e) => println!("certificate unavailable: {e}"),
+    }
+    if let Some((k, med)) = timing {
+        println!(
+            "median wall time of one solve over {k} solves: {:.1} us",
+            med * 1e6
+        );
+    }
+    Ok(())
 }
