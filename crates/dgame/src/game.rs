@@ -526,6 +526,26 @@ impl Game {
         self.has_refs[i] = true;
         Ok(self.refs[i].as_mut())
     }
+    /// Checks that every reference written through [`Game::reference_mut`] is finite.
+    pub fn check_references(&self) -> Result<(), DgameError> {
+        for (i, r) in self.refs.iter().enumerate() {
+            if !self.has_refs[i] {
+                continue;
+            }
+            for k in 0..r.ncols() {
+                for j in 0..r.nrows() {
+                    if !r[(j, k)].is_finite() {
+                        return Err(DgameError::NonFinite {
+                            matrix: MatrixName::new(MatrixKind::Reference).player(i).stage(k),
+                            row: j,
+                            col: 0,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
     /// Removes every reference (sets r_i = 0 and marks the players as having none).
     pub fn clear_references(&mut self) {
         for (r, h) in self.refs.iter_mut().zip(self.has_refs.iter_mut()) {

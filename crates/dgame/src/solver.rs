@@ -335,6 +335,7 @@ impl Solver {
     /// whose system is singular or ill-conditioned.
     pub fn solve(&mut self) -> Result<&Solution, DgameError> {
         self.solved = false;
+        self.game.check_references()?;
         let par = self.settings.par;
         let tol = StageTolerances {
             pivot: self.settings.pivot_tolerance,
@@ -543,12 +544,13 @@ impl Solver {
 
     /// Recomputes only the affine terms (h[k], d[k], alpha_i[k]) for the current drift c and
     /// references r_i, reusing the factored stage systems and P_i[k] of the last [`Solver::solve`].
-    /// Valid when only c or the references changed since (the gains do not depend on them). About
+    /// Valid when only the references changed since (the gains do not depend on them). About
     /// 6 P n^2 flops per stage; allocation-free.
     pub fn update_feedforward(&mut self) -> Result<&Solution, DgameError> {
         if !self.solved {
             return Err(DgameError::NotSolved);
         }
+        self.game.check_references()?;
         let par = self.settings.par;
         let g = &self.game;
         let s = &mut self.sol;

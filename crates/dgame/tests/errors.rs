@@ -249,3 +249,14 @@ fn cross_input_weights_do_not_change_the_equilibrium() {
         }
     }
 }
+
+#[test]
+fn non_finite_reference_written_in_place_is_rejected() {
+    let rg = random_game(4, 3, &[1, 1], 4, false, false);
+    let mut solver = Solver::new(Game::new(rg.spec).unwrap(), SolverSettings::default()).unwrap();
+    solver.solve().unwrap();
+    solver.game_mut().reference_mut(1).unwrap()[(2, 3)] = f64::NAN;
+    let e = solver.update_feedforward().unwrap_err();
+    assert_eq!(e.to_string(), "r_2[3] has a non-finite entry at (2, 0)");
+    assert_eq!(solver.solve().unwrap_err(), e);
+}
