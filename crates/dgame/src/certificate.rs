@@ -1,15 +1,15 @@
 //! Nash certificate: how far an equilibrium is from every player's best response.
 //!
-//! For player i, the other players' open-loop equilibrium inputs u_j[k] (j != i) are held fixed and
-//! enter the dynamics as a known drift, x[k+1] = A x[k] + B_i u_i[k] + e_i[k] with
-//! e_i[k] = c[k] + sum_{j != i} B_j u_j[k]. Player i's best response then solves a standard
+//! For player i, the other players' open-loop equilibrium inputs u_j\[k\] (j != i) are held fixed and
+//! enter the dynamics as a known drift, x\[k+1\] = A x\[k\] + B_i u_i\[k\] + e_i\[k\] with
+//! e_i\[k\] = c\[k\] + sum_{j != i} B_j u_j\[k\]. Player i's best response then solves a standard
 //! finite-horizon LQ tracking problem, solved here by the symmetric Riccati recursion
 //! (independent of the game recursion):
 //!
-//! V[N] = S_i, v[N] = -S_i r_i[N];  G = R_ii + B_i^T V' B_i (must be positive definite),
+//! V\[N\] = S_i, v\[N\] = -S_i r_i\[N\];  G = R_ii + B_i^T V' B_i (must be positive definite),
 //! K = G^{-1} B_i^T V' A, g = G^{-1} B_i^T (V' e + v'),
 //! V = Q_i + A^T V' A - A^T V' B_i K,  v = A^T (V' (e - B_i g) + v') - Q_i r_i,
-//! u_i[k] = -K[k] x[k] - g[k].
+//! u_i\[k\] = -K\[k\] x\[k\] - g\[k\].
 //!
 //! At an open-loop Nash equilibrium the best response equals the equilibrium input and improves
 //! the player's cost by nothing. This check allocates (it is a diagnostic, not a hot path).
@@ -27,7 +27,7 @@ use crate::solver::Equilibrium;
 pub struct PlayerGap {
     /// The player (0-based).
     pub player: usize,
-    /// max over k and components of |u_i^BR[k] - u_i[k]|.
+    /// max over k and components of |u_i^BR\[k\] - u_i\[k\]|.
     pub input_gap: f64,
     /// `input_gap / max(1, max |u_i[k]|)`.
     pub input_gap_rel: f64,

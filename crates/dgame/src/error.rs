@@ -21,23 +21,23 @@ pub struct MatrixName {
 /// The kinds of data a game holds.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum MatrixKind {
-    /// State transition A[k] (n x n).
+    /// State transition A\[k\] (n x n).
     A,
-    /// Input matrix B_i[k] (n x m_i).
+    /// Input matrix B_i\[k\] (n x m_i).
     B,
-    /// Drift c[k] (n).
+    /// Drift c\[k\] (n).
     C,
-    /// Stage state weight Q_i[k] (n x n).
+    /// Stage state weight Q_i\[k\] (n x n).
     Q,
     /// Terminal weight S_i (n x n).
     S,
-    /// Input weight R_ij[k] (m_j x m_j).
+    /// Input weight R_ij\[k\] (m_j x m_j).
     R,
-    /// Reference r_i[k] (n), k = 0..N.
+    /// Reference r_i\[k\] (n), k = 0..N.
     Reference,
-    /// Initial state x[0] (n).
+    /// Initial state x\[0\] (n).
     X0,
-    /// Stacked input u[k] = (u_1[k], ..., u_P[k]) (sum m_i).
+    /// Stacked input u\[k\] = (u_1\[k\], ..., u_P\[k\]) (sum m_i).
     U,
 }
 
@@ -197,7 +197,7 @@ pub enum DgameError {
         /// What the valid range is.
         reason: &'static str,
     },
-    /// The stacked stage system sum_j (delta_ij R_ii + B_i^T P_i[k+1] B_j) H_j = B_i^T P_i[k+1] A
+    /// The stacked stage system sum_j (delta_ij R_ii + B_i^T P_i\[k+1\] B_j) H_j = B_i^T P_i\[k+1\] A
     /// is singular or too ill-conditioned at stage `stage`: no (unique) open-loop Nash equilibrium of
     /// the paper's form exists. For P = 2 this is the paper's condition that G_1, G_2 and the Schur
     /// complements G_1 - E_1 G_2^{-1} E_2, G_2 - E_2 G_1^{-1} E_1 are invertible.
@@ -216,7 +216,7 @@ pub enum DgameError {
         rcond: f64,
     },
     /// A player's own LQ problem (others' inputs fixed) is not strictly convex at a stage, so the
-    /// Nash certificate cannot be computed (R_ii + B_i^T V_i[k+1] B_i is not positive definite).
+    /// Nash certificate cannot be computed (R_ii + B_i^T V_i\[k+1\] B_i is not positive definite).
     #[error("player {}'s best-response problem is not strictly convex at stage {stage}", player + 1)]
     NotConvex {
         /// The player (0-based).

@@ -42,31 +42,31 @@ impl<T> StageData<T> {
 /// Players are indexed 0..P (the paper's players 1..P). With n the state size and m_i the input
 /// sizes (taken from the columns of B_i):
 ///
-/// - `a`: A[k], n x n, k = 0..N-1.
-/// - `b[i]`: B_i[k], n x m_i.
-/// - `c`: optional drift c[k], length n.
-/// - `q[i]`: Q_i[k], n x n symmetric (Q_i[0] only adds a constant to the cost, since x[0] is given).
+/// - `a`: A\[k\], n x n, k = 0..N-1.
+/// - `b[i]`: B_i\[k\], n x m_i.
+/// - `c`: optional drift c\[k\], length n.
+/// - `q[i]`: Q_i\[k\], n x n symmetric (Q_i\[0\] only adds a constant to the cost, since x\[0\] is given).
 /// - `s[i]`: S_i, n x n symmetric.
-/// - `r[i][j]`: R_ij[k], m_j x m_j; `r[i][i]` is required and symmetric; `None` off the diagonal means
+/// - `r[i][j]`: R_ij\[k\], m_j x m_j; `r[i][i]` is required and symmetric; `None` off the diagonal means
 ///   zero. R_ij with i != j only enters player i's cost value, never the open-loop equilibrium.
-/// - `references[i]`: optional r_i[k], length n, k = 0..N (`Varying` needs N+1 entries).
+/// - `references[i]`: optional r_i\[k\], length n, k = 0..N (`Varying` needs N+1 entries).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GameSpec {
     /// Horizon N (number of stages).
     pub horizon: usize,
-    /// A[k].
+    /// A\[k\].
     pub a: StageData<Mat<f64>>,
-    /// B_i[k], one per player.
+    /// B_i\[k\], one per player.
     pub b: Vec<StageData<Mat<f64>>>,
-    /// Optional drift c[k].
+    /// Optional drift c\[k\].
     pub c: Option<StageData<Col<f64>>>,
-    /// Q_i[k], one per player.
+    /// Q_i\[k\], one per player.
     pub q: Vec<StageData<Mat<f64>>>,
     /// S_i, one per player.
     pub s: Vec<Mat<f64>>,
-    /// R_ij[k], a P x P table; off-diagonal entries may be `None` (zero).
+    /// R_ij\[k\], a P x P table; off-diagonal entries may be `None` (zero).
     pub r: Vec<Vec<Option<StageData<Mat<f64>>>>>,
-    /// Optional references r_i[k], one entry per player (may be empty: no references).
+    /// Optional references r_i\[k\], one entry per player (may be empty: no references).
     pub references: Vec<Option<StageData<Col<f64>>>>,
 }
 
@@ -101,8 +101,11 @@ impl GameSpec {
 
 /// A validated N-player linear-quadratic difference game (see the crate docs for the math).
 ///
+/// The per-matrix accessors (`a(k)`, `b_i(i, k)`, `q(i, k)`, ...) panic on an out-of-range player or
+/// stage index, like slice indexing; every shape was checked at construction.
+///
 /// Time-invariant data is stored once. The input matrices are stored stacked,
-/// B[k] = [B_1[k] | ... | B_P[k]] (n x sum m_i); when any B_i varies, every stage holds its stacked B[k].
+/// B\[k\] = [B_1\[k\] | ... | B_P\[k\]] (n x sum m_i); when any B_i varies, every stage holds its stacked B\[k\].
 /// References are stored densely (n x (N+1) per player, zero when absent) so that a receding-horizon
 /// controller can overwrite them in place through [`Game::reference_mut`] without allocating.
 #[derive(Clone, Debug)]
@@ -115,11 +118,11 @@ pub struct Game {
     a: StageData<Mat<f64>>,
     b: StageData<Mat<f64>>,
     b_invariant: bool,
-    /// A[k]^T and B[k]^T stored column-major: the recursion multiplies by them at every stage and
+    /// A\[k\]^T and B\[k\]^T stored column-major: the recursion multiplies by them at every stage and
     /// faer's kernels are faster on contiguous columns than on transposed views.
     a_t: StageData<Mat<f64>>,
     b_t: StageData<Mat<f64>>,
-    /// [B[k] | A[k] | c[k]] (c = 0 when absent): one product T [B | A | c] gives the stage matrix,
+    /// [B\[k\] | A\[k\] | c\[k\]] (c = 0 when absent): one product T [B | A | c] gives the stage matrix,
     /// the gain right-hand side and the drift term at once.
     bac: StageData<Mat<f64>>,
     c: Option<StageData<Col<f64>>>,
@@ -451,37 +454,37 @@ impl Game {
                 .all(StageData::is_invariant)
             && self.c.as_ref().is_none_or(StageData::is_invariant)
     }
-    /// A[k].
+    /// A\[k\].
     #[inline]
     pub fn a(&self, k: usize) -> MatRef<'_, f64> {
         self.a.at(k).as_ref()
     }
-    /// A[k]^T (stored column-major).
+    /// A\[k\]^T (stored column-major).
     #[inline]
     pub fn a_transpose(&self, k: usize) -> MatRef<'_, f64> {
         self.a_t.at(k).as_ref()
     }
-    /// B[k]^T = [B_1[k]^T; ...; B_P[k]^T] (stored column-major).
+    /// B\[k\]^T = [B_1\[k\]^T; ...; B_P\[k\]^T] (stored column-major).
     #[inline]
     pub fn b_transpose(&self, k: usize) -> MatRef<'_, f64> {
         self.b_t.at(k).as_ref()
     }
-    /// [B[k] | A[k] | c[k]] (n x (sum m_i + n + 1), c = 0 without drift).
+    /// [B\[k\] | A\[k\] | c\[k\]] (n x (sum m_i + n + 1), c = 0 without drift).
     #[inline]
     pub fn bac(&self, k: usize) -> MatRef<'_, f64> {
         self.bac.at(k).as_ref()
     }
-    /// Stacked B[k] = [B_1[k] | ... | B_P[k]].
+    /// Stacked B\[k\] = [B_1\[k\] | ... | B_P\[k\]].
     #[inline]
     pub fn b(&self, k: usize) -> MatRef<'_, f64> {
         self.b.at(k).as_ref()
     }
-    /// B_i[k].
+    /// B_i\[k\].
     #[inline]
     pub fn b_i(&self, i: usize, k: usize) -> MatRef<'_, f64> {
         self.b(k).subcols(self.offsets[i], self.m[i])
     }
-    /// c[k], if the game has a drift.
+    /// c\[k\], if the game has a drift.
     #[inline]
     pub fn c(&self, k: usize) -> Option<ColRef<'_, f64>> {
         self.c.as_ref().map(|c| c.at(k).as_ref())
@@ -490,7 +493,7 @@ impl Game {
     pub fn has_drift(&self) -> bool {
         self.c.is_some()
     }
-    /// Q_i[k].
+    /// Q_i\[k\].
     #[inline]
     pub fn q(&self, i: usize, k: usize) -> MatRef<'_, f64> {
         self.q[i].at(k).as_ref()
@@ -500,12 +503,12 @@ impl Game {
     pub fn s(&self, i: usize) -> MatRef<'_, f64> {
         self.s[i].as_ref()
     }
-    /// R_ij[k] (`None`: zero).
+    /// R_ij\[k\] (`None`: zero).
     #[inline]
     pub fn r(&self, i: usize, j: usize, k: usize) -> Option<MatRef<'_, f64>> {
         self.r[i][j].as_ref().map(|d| d.at(k).as_ref())
     }
-    /// Player i's references r_i[k] as the columns k = 0..N of an n x (N+1) matrix (zero when the
+    /// Player i's references r_i\[k\] as the columns k = 0..N of an n x (N+1) matrix (zero when the
     /// player has none).
     pub fn reference(&self, i: usize) -> MatRef<'_, f64> {
         self.refs[i].as_ref()
@@ -514,7 +517,7 @@ impl Game {
     pub fn has_reference(&self, i: usize) -> bool {
         self.has_refs[i]
     }
-    /// Writable references of player i (n x (N+1), column k = r_i[k]); marks the player as having a
+    /// Writable references of player i (n x (N+1), column k = r_i\[k\]); marks the player as having a
     /// reference. Allocation-free, for receding-horizon use. The caller must write finite values.
     pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, DgameError> {
         if i >= self.players() {

@@ -39,7 +39,7 @@ pub enum StageJson<T> {
 pub struct GameFile {
     /// Horizon N.
     pub horizon: usize,
-    /// A or A[k].
+    /// A or A\[k\].
     #[serde(rename = "A")]
     pub a: StageJson<Rows>,
     /// B_i, one per player.
@@ -247,24 +247,24 @@ pub struct SolutionFile {
     pub input_dims: Vec<usize>,
     /// Horizon N.
     pub horizon: usize,
-    /// First-stage gains [H_1[0], ..., H_P[0]] (m_i x n each): u_i[0] = -H_i[0] x0 - h_i[0].
+    /// First-stage gains [H_1\[0\], ..., H_P\[0\]] (m_i x n each): u_i\[0\] = -H_i\[0\] x0 - h_i\[0\].
     #[serde(rename = "H0")]
     pub h0: Vec<Rows>,
-    /// First-stage feedforward [h_1[0], ...].
+    /// First-stage feedforward [h_1\[0\], ...].
     pub h0_feedforward: Vec<Vec<f64>>,
-    /// All gains, `H[i][k]` = H_i[k] (present when requested).
+    /// All gains, `H[i][k]` = H_i\[k\] (present when requested).
     #[serde(rename = "H", default, skip_serializing_if = "Option::is_none")]
     pub h: Option<Vec<Vec<Rows>>>,
-    /// All feedforward terms, `h[i][k]` = h_i[k] (present when requested).
+    /// All feedforward terms, `h[i][k]` = h_i\[k\] (present when requested).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feedforward: Option<Vec<Vec<Vec<f64>>>>,
-    /// Cost-to-go matrices, `P[i][k]` = P_i[k], k = 0..N (present when requested; not symmetric).
+    /// Cost-to-go matrices, `P[i][k]` = P_i\[k\], k = 0..N (present when requested; not symmetric).
     #[serde(rename = "P", default, skip_serializing_if = "Option::is_none")]
     pub p: Option<Vec<Vec<Rows>>>,
-    /// Equilibrium inputs, `u[i]` is N x m_i (row k = u_i[k]).
+    /// Equilibrium inputs, `u[i]` is N x m_i (row k = u_i\[k\]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u: Option<Vec<Rows>>,
-    /// Equilibrium states, (N+1) x n (row k = x[k]).
+    /// Equilibrium states, (N+1) x n (row k = x\[k\]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<Rows>,
     /// Costs Gamma_i.

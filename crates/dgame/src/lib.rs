@@ -2,23 +2,23 @@
 //!
 //! Players i = 1..P (0-based `0..P` in the API) with inputs u_i in R^{m_i} share the dynamics
 //!
-//! x[k+1] = A[k] x[k] + sum_i B_i[k] u_i[k] + c[k],   x[0] given,  k = 0..N-1,
+//! x\[k+1\] = A\[k\] x\[k\] + sum_i B_i\[k\] u_i\[k\] + c\[k\],   x\[0\] given,  k = 0..N-1,
 //!
 //! and each minimizes its own cost
 //!
-//! Gamma_i = 1/2 (x[N]-r_i[N])^T S_i (x[N]-r_i[N])
-//!         + 1/2 sum_{k<N} [ (x[k]-r_i[k])^T Q_i[k] (x[k]-r_i[k]) + sum_j u_j[k]^T R_ij[k] u_j[k] ].
+//! Gamma_i = 1/2 (x\[N\]-r_i\[N\])^T S_i (x\[N\]-r_i\[N\])
+//!         + 1/2 sum_{k<N} [ (x\[k\]-r_i\[k\])^T Q_i\[k\] (x\[k\]-r_i\[k\]) + sum_j u_j\[k\]^T R_ij\[k\] u_j\[k\] ].
 //!
-//! In the open-loop information structure (every player knows only x[0]) the equilibrium is found by
+//! In the open-loop information structure (every player knows only x\[0\]) the equilibrium is found by
 //! the backward recursion of the paper (Sec. "Nash game", P = 2), generalized to P players: from
-//! P_i[N] = S_i, at every stage one stacked block system
+//! P_i\[N\] = S_i, at every stage one stacked block system
 //!
-//! (R_ii + B_i^T P_i[k+1] B_i) H_i[k] + sum_{j != i} B_i^T P_i[k+1] B_j H_j[k] = B_i^T P_i[k+1] A,
+//! (R_ii + B_i^T P_i\[k+1\] B_i) H_i\[k\] + sum_{j != i} B_i^T P_i\[k+1\] B_j H_j\[k\] = B_i^T P_i\[k+1\] A,
 //!
-//! for all i at once, then P_i[k] = Q_i + A^T P_i[k+1] (A - sum_j B_j H_j[k]) (not symmetric in general,
-//! and never symmetrized), and u_i[k] = -H_i[k] psi[k] x[0] with psi[k+1] = (A - sum_j B_j H_j) psi[k].
+//! for all i at once, then P_i\[k\] = Q_i + A^T P_i\[k+1\] (A - sum_j B_j H_j\[k\]) (not symmetric in general,
+//! and never symmetrized), and u_i\[k\] = -H_i\[k\] psi\[k\] x\[0\] with psi\[k+1\] = (A - sum_j B_j H_j) psi\[k\].
 //! For P = 2 this is exactly the paper's G_i, E_i, F_i, H_ui formulas (block elimination of the same
-//! system). The drift c and references r_i add feedforward terms h_i[k] (see [`Solution`]).
+//! system). The drift c and references r_i add feedforward terms h_i\[k\] (see [`Solution`]).
 //! R_ij with i != j never enters the recursion: player i cannot influence u_j's cost term, so it only
 //! changes the value of Gamma_i, never the open-loop equilibrium.
 //!
@@ -29,7 +29,7 @@
 //!   time-invariant data stored once.
 //! - [`Solver`]: owns all buffers; [`Solver::solve`] (gains, P_i, feedforward, optional psi),
 //!   [`Solver::update_feedforward`] (new references/drift only), [`Solver::equilibrium`] (u_i, x, Gamma_i
-//!   for an x[0]), [`Solver::first_stage_gain`] / [`Solver::first_stage_input`] (receding-horizon law).
+//!   for an x\[0\]), [`Solver::first_stage_gain`] / [`Solver::first_stage_input`] (receding-horizon law).
 //!   None of them allocates after [`Solver::new`].
 //! - Singular or ill-conditioned stage systems (no equilibrium of this form) are reported as
 //!   [`DgameError::SingularStage`] with the stage and the players, never as NaN.

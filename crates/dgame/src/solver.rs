@@ -1,5 +1,5 @@
 //! The backward recursion (gains, cost-to-go matrices, feedforward terms), the forward pass for a
-//! given x[0], and the receding-horizon first-stage law.
+//! given x\[0\], and the receding-horizon first-stage law.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::matmul::matmul;
@@ -19,7 +19,7 @@ pub struct SolverSettings {
     /// A stage system whose reciprocal 1-norm condition estimate is at or below this is rejected.
     /// Default 1e-12. Must be in [0, 1).
     pub rcond_tolerance: f64,
-    /// Also compute psi[k] (n x n each, 2 n^3 flops per stage). Default false: the gains, the
+    /// Also compute psi\[k\] (n x n each, 2 n^3 flops per stage). Default false: the gains, the
     /// equilibrium and the first-stage law do not need it.
     pub compute_psi: bool,
     /// faer parallelism for the dense kernels. Default `Par::Seq` (the matrices are small).
@@ -69,25 +69,28 @@ pub struct Diagnostics {
     pub min_rcond_stage: usize,
 }
 
-/// The result of the backward recursion: everything that does not depend on x[0].
+/// The result of the backward recursion: everything that does not depend on x\[0\].
 ///
-/// With u[k] = (u_1[k], ..., u_P[k]) the stacked input, the open-loop Nash equilibrium satisfies
-/// u[k] = -H[k] x[k] - h[k] along the equilibrium trajectory, x[k+1] = Phi[k] x[k] + d[k], with
-/// Phi[k] = A[k] - B[k] H[k] and d[k] = c[k] - B[k] h[k]. Without affine terms x[k] = psi[k] x[0] and
-/// u_i[k] = -H_i[k] psi[k] x[0] (the paper's form). P_i[k] is *not* symmetric in general.
+/// With u\[k\] = (u_1\[k\], ..., u_P\[k\]) the stacked input, the open-loop Nash equilibrium satisfies
+/// u\[k\] = -H\[k\] x\[k\] - h\[k\] along the equilibrium trajectory, x\[k+1\] = Phi\[k\] x\[k\] + d\[k\], with
+/// Phi\[k\] = A\[k\] - B\[k\] H\[k\] and d\[k\] = c\[k\] - B\[k\] h\[k\]. Without affine terms x\[k\] = psi\[k\] x\[0\] and
+/// u_i\[k\] = -H_i\[k\] psi\[k\] x\[0\] (the paper's form). P_i\[k\] is *not* symmetric in general.
+///
+/// Player indices i are 0-based; the accessors panic on an out-of-range player or stage index,
+/// like slice indexing.
 #[derive(Clone, Debug)]
 pub struct Solution {
     n: usize,
     horizon: usize,
     offsets: Vec<usize>,
     dims: Vec<usize>,
-    /// [H[k] | h[k]], M x (n+1).
+    /// [H\[k\] | h\[k\]], M x (n+1).
     gains: Vec<Mat<f64>>,
-    /// P_i[k], [i][k], k = 0..N.
+    /// P_i\[k\], [i]\[k\], k = 0..N.
     p: Vec<Vec<Mat<f64>>>,
-    /// alpha_i[k] (costate offset lambda_i[k] = P_i[k] x[k] + alpha_i[k]), n x (N+1) per player.
+    /// alpha_i\[k\] (costate offset lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\]), n x (N+1) per player.
     alpha: Vec<Mat<f64>>,
-    /// [Phi[k] | d[k]], n x (n+1).
+    /// [Phi\[k\] | d\[k\]], n x (n+1).
     phi: Vec<Mat<f64>>,
     psi: Vec<Mat<f64>>,
     lu: Vec<Mat<f64>>,
@@ -110,43 +113,43 @@ impl Solution {
     pub fn state_dim(&self) -> usize {
         self.n
     }
-    /// H_i[k] (m_i x n), the paper's H_ui[k].
+    /// H_i\[k\] (m_i x n), the paper's H_ui\[k\].
     pub fn gain(&self, i: usize, k: usize) -> MatRef<'_, f64> {
         self.gains[k]
             .as_ref()
             .submatrix(self.offsets[i], 0, self.dims[i], self.n)
     }
-    /// Stacked H[k] = [H_1[k]; ...; H_P[k]] (sum m_i x n).
+    /// Stacked H\[k\] = [H_1\[k\]; ...; H_P\[k\]] (sum m_i x n).
     pub fn gain_stacked(&self, k: usize) -> MatRef<'_, f64> {
         self.gains[k].as_ref().subcols(0, self.n)
     }
-    /// Feedforward h_i[k] (m_i): u_i[k] = -H_i[k] x[k] - h_i[k]. Zero without drift and references.
+    /// Feedforward h_i\[k\] (m_i): u_i\[k\] = -H_i\[k\] x\[k\] - h_i\[k\]. Zero without drift and references.
     pub fn feedforward(&self, i: usize, k: usize) -> ColRef<'_, f64> {
         self.gains[k]
             .col(self.n)
             .subrows(self.offsets[i], self.dims[i])
     }
-    /// Stacked feedforward h[k].
+    /// Stacked feedforward h\[k\].
     pub fn feedforward_stacked(&self, k: usize) -> ColRef<'_, f64> {
         self.gains[k].col(self.n)
     }
-    /// Cost-to-go matrix P_i[k], k = 0..N (P_i[N] = S_i). Not symmetric in general.
+    /// Cost-to-go matrix P_i\[k\], k = 0..N (P_i\[N\] = S_i). Not symmetric in general.
     pub fn cost_to_go(&self, i: usize, k: usize) -> MatRef<'_, f64> {
         self.p[i][k].as_ref()
     }
-    /// Costate offset alpha_i[k], k = 0..N: lambda_i[k] = P_i[k] x[k] + alpha_i[k].
+    /// Costate offset alpha_i\[k\], k = 0..N: lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\].
     pub fn costate_offset(&self, i: usize, k: usize) -> ColRef<'_, f64> {
         self.alpha[i].col(k)
     }
-    /// Closed-loop transition Phi[k] = A[k] - sum_j B_j[k] H_j[k].
+    /// Closed-loop transition Phi\[k\] = A\[k\] - sum_j B_j\[k\] H_j\[k\].
     pub fn transition(&self, k: usize) -> MatRef<'_, f64> {
         self.phi[k].as_ref().subcols(0, self.n)
     }
-    /// Closed-loop offset d[k] = c[k] - sum_j B_j[k] h_j[k].
+    /// Closed-loop offset d\[k\] = c\[k\] - sum_j B_j\[k\] h_j\[k\].
     pub fn transition_offset(&self, k: usize) -> ColRef<'_, f64> {
         self.phi[k].col(self.n)
     }
-    /// psi[k] (k = 0..N, psi[0] = I, psi[k+1] = Phi[k] psi[k]) when
+    /// psi\[k\] (k = 0..N, psi\[0\] = I, psi\[k+1\] = Phi\[k\] psi\[k\]) when
     /// [`SolverSettings::compute_psi`] was set.
     pub fn psi(&self, k: usize) -> Option<MatRef<'_, f64>> {
         self.psi.get(k).map(Mat::as_ref)
@@ -161,7 +164,8 @@ impl Solution {
     }
 }
 
-/// The equilibrium for one x[0]: inputs, trajectory and costs.
+/// The equilibrium for one x\[0\]: inputs, trajectory and costs. [`Equilibrium::input`] panics on an
+/// out-of-range player index.
 #[derive(Clone, Debug)]
 pub struct Equilibrium {
     offsets: Vec<usize>,
@@ -172,15 +176,15 @@ pub struct Equilibrium {
 }
 
 impl Equilibrium {
-    /// States x[k], k = 0..N, as the columns of an n x (N+1) matrix.
+    /// States x\[k\], k = 0..N, as the columns of an n x (N+1) matrix.
     pub fn states(&self) -> MatRef<'_, f64> {
         self.x.as_ref()
     }
-    /// Stacked inputs u[k], k = 0..N-1, as the columns of a (sum m_i) x N matrix.
+    /// Stacked inputs u\[k\], k = 0..N-1, as the columns of a (sum m_i) x N matrix.
     pub fn inputs(&self) -> MatRef<'_, f64> {
         self.u.as_ref()
     }
-    /// Player i's inputs u_i[k] as the columns of an m_i x N matrix.
+    /// Player i's inputs u_i\[k\] as the columns of an m_i x N matrix.
     pub fn input(&self, i: usize) -> MatRef<'_, f64> {
         self.u.as_ref().subrows(self.offsets[i], self.dims[i])
     }
@@ -326,11 +330,11 @@ impl Solver {
         self.solved.then_some(&self.sol)
     }
 
-    /// Runs the full backward recursion from P_i[N] = S_i, alpha_i[N] = -S_i r_i[N]: at every stage
+    /// Runs the full backward recursion from P_i\[N\] = S_i, alpha_i\[N\] = -S_i r_i\[N\]: at every stage
     /// k = N-1..0 build and factor the stacked system
-    /// sum_j (delta_ij R_ii + B_i^T P_i[k+1] B_j) [H_j | h_j] = [B_i^T P_i[k+1] A | B_i^T (P_i[k+1] c + alpha_i[k+1])],
-    /// then P_i[k] = Q_i + A^T P_i[k+1] Phi[k] and
-    /// alpha_i[k] = A^T (P_i[k+1] d[k] + alpha_i[k+1]) - Q_i r_i[k].
+    /// sum_j (delta_ij R_ii + B_i^T P_i\[k+1\] B_j) [H_j | h_j] = [B_i^T P_i\[k+1\] A | B_i^T (P_i\[k+1\] c + alpha_i\[k+1\])],
+    /// then P_i\[k\] = Q_i + A^T P_i\[k+1\] Phi\[k\] and
+    /// alpha_i\[k\] = A^T (P_i\[k+1\] d\[k\] + alpha_i\[k+1\]) - Q_i r_i\[k\].
     /// Allocation-free. Fails with [`DgameError::SingularStage`] naming the first (largest) stage k
     /// whose system is singular or ill-conditioned.
     pub fn solve(&mut self) -> Result<&Solution, DgameError> {
@@ -542,8 +546,8 @@ impl Solver {
         Ok(&self.sol)
     }
 
-    /// Recomputes only the affine terms (h[k], d[k], alpha_i[k]) for the current drift c and
-    /// references r_i, reusing the factored stage systems and P_i[k] of the last [`Solver::solve`].
+    /// Recomputes only the affine terms (h\[k\], d\[k\], alpha_i\[k\]) for the current drift c and
+    /// references r_i, reusing the factored stage systems and P_i\[k\] of the last [`Solver::solve`].
     /// Valid when only the references changed since (the gains do not depend on them). About
     /// 6 P n^2 flops per stage; allocation-free.
     pub fn update_feedforward(&mut self) -> Result<&Solution, DgameError> {
@@ -662,8 +666,8 @@ impl Solver {
         crate::certify(&self.game, &self.eq)
     }
 
-    /// Stacked first-stage gain H[0] = [H_1[0]; ...; H_P[0]] (sum m_i x n) of the last solve: the
-    /// receding-horizon law is u[0] = -H[0] x0 - h[0]. For a time-invariant game H[0] does not depend on
+    /// Stacked first-stage gain H\[0\] = [H_1\[0\]; ...; H_P\[0\]] (sum m_i x n) of the last solve: the
+    /// receding-horizon law is u\[0\] = -H\[0\] x0 - h\[0\]. For a time-invariant game H\[0\] does not depend on
     /// x0, the drift or the references, so it can be computed once.
     pub fn first_stage_gain(&self) -> Result<MatRef<'_, f64>, DgameError> {
         if !self.solved {
@@ -672,7 +676,7 @@ impl Solver {
         Ok(self.sol.gain_stacked(0))
     }
 
-    /// Writes the first-stage equilibrium input u[0] = -H[0] x0 - h[0] (stacked, sum m_i) into `u`.
+    /// Writes the first-stage equilibrium input u\[0\] = -H\[0\] x0 - h\[0\] (stacked, sum m_i) into `u`.
     /// Allocation-free; O(n sum m_i).
     pub fn first_stage_input(&self, x0: &[f64], u: &mut [f64]) -> Result<(), DgameError> {
         if !self.solved {
@@ -704,8 +708,8 @@ impl Solver {
         Ok(())
     }
 
-    /// The equilibrium for initial state `x0`: x[k+1] = A x[k] + B u[k] + c[k] with
-    /// u[k] = -H[k] x[k] - h[k], and every player's cost Gamma_i. Allocation-free.
+    /// The equilibrium for initial state `x0`: x\[k+1\] = A x\[k\] + B u\[k\] + c\[k\] with
+    /// u\[k\] = -H\[k\] x\[k\] - h\[k\], and every player's cost Gamma_i. Allocation-free.
     pub fn equilibrium(&mut self, x0: &[f64]) -> Result<&Equilibrium, DgameError> {
         if !self.solved {
             return Err(DgameError::NotSolved);

@@ -1,8 +1,8 @@
 //! The stacked stage system of the backward recursion: factor with partial-pivot LU and certify
 //! that it is safely invertible.
 //!
-//! At stage k the gains of all players solve one block system K[k] H[k] = F[k], where
-//! K[k]_ij = delta_ij R_ii[k] + B_i[k]^T P_i[k+1] B_j[k] and F[k]_i = B_i[k]^T P_i[k+1] A[k].
+//! At stage k the gains of all players solve one block system K\[k\] H\[k\] = F\[k\], where
+//! K\[k\]_ij = delta_ij R_ii\[k\] + B_i\[k\]^T P_i\[k+1\] B_j\[k\] and F\[k\]_i = B_i\[k\]^T P_i\[k+1\] A\[k\].
 //! faer's LU does not report singularity, so [`factor_in_place`] checks the pivots of U and estimates
 //! the reciprocal 1-norm condition number with Hager's method (Higham, *Accuracy and Stability of
 //! Numerical Algorithms*, 2nd ed., Ch. 15), using two triangular solves per iteration.
@@ -198,7 +198,7 @@ pub fn factor_in_place(
 }
 
 /// Solves K v = b (`transpose`: K^T v = b) in place for one vector with the packed factors
-/// K[perm, :] = L U; `t` is a work vector. Hand-written because the stage systems are small
+/// K\[perm, :\] = L U; `t` is a work vector. Hand-written because the stage systems are small
 /// (M = sum m_i) and a general solve's fixed per-call cost would dominate the condition estimate.
 fn lu_solve_vec(
     lu: MatRef<'_, f64>,
