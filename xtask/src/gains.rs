@@ -1,10 +1,86 @@
-//! `cargo xtask gains` (arrives with its issue; until then it reports that it is not available).
+//! `cargo xtask gains [--rho-w1 X] [--rho-w2 Y] [--alpha-f DEG] [--json]`: the rolling-Nash first-stage
+//! gains H_u1[0], H_u2[0] and the centralized LQR gain K at the paper's design point, with the spectral
+//! radius of each discrete closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta.
 
-/// Arguments (none yet).
+use rollnash_scenarios::builtin::paper_scenario1;
+use rollnash_scenarios::config::{ControllerKind, ControllerMode};
+use rollnash_scenarios::controllers::Design;
+use serde_json::json;
+
+/// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)).
+    #[arg(long, default_value_t = 1.0)]
+    rho_w1: f64,
+    /// rho_w2 (R_22 = rho_w2 I_4).
+    #[arg(long, default_value_t = 1.0)]
+    rho_w2: f64,
+    /// Formation angle alpha_F (degrees).
+    #[arg(long, default_value_t = 0.0)]
+    alpha_f: f64,
+    /// Print one JSON object {"nash": {"H_u1", "H_u2", "spectral_radius"}, "lqr": {"K", "spectral_radius"}}.
+    #[arg(long)]
+    json: bool,
+}
 
-/// Runs the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`cargo xtask gains` is not available in this build yet")
+fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
+    g[r].iter().map(|row| row.to_vec()).collect()
+}
+
+/// Runs `cargo xtask gains`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut s = paper_scenario1();
+    s.alpha_f_deg = args.alpha_f;
+    s.controller.rho_w1 = args.rho_w1;
+    s.controller.rho_w2 = args.rho_w2;
+    s.controller.mode = ControllerMode::Cached;
+    s.validate()?;
+    s.controller.kind = ControllerKind::Nash;
+    let nash = Design::for_scenario(&s)?;
+    s.controller.kind = ControllerKind::Lqr;
+    let lqr = Design::for_scenario(&s)?;
+    if args.json {
+        let out = json!({
+            "nash": {
+                "H_u1": rows(&nash.gain[..], 0..4),
+                "H_u2": rows(&nash.gain[..], 4..8),
+                "spectral_radius": nash.spectral_radius,
+            },
+            "lqr": {
+                "K": rows(&lqr.gain[..], 0..8),
+                "spectral_radius": lqr.spectral_radius,
+            },
+        });
+        println!("{}", serde_json::to_string(&out)?);
+        return Ok(());
+    }
+    println!(
+        "design: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}",
+        args.alpha_f, s.design.f_s, s.controller.horizon_steps, args.rho_w1, args.rho_w2
+    );
+    println!(
+        "rolling Nash: closed-loop spectral radius {:.9}",
+        nash.spectral_radius
+    );
+    println!(
+        "LQR:          closed-loop spectral radius {:.9}",
+        lqr.spectral_radius
+    );
+    let names = rollnash_model::index::STATE_NAMES;
+    let inputs = rollnash_model::index::INPUT_NAMES;
+    for (title, g) in [("H[0] (Nash)", &nash.gain), ("K (LQR)", &lqr.gain)] {
+        println!("\n{title}: largest |entry| per input");
+        for (r, row) in g.iter().enumerate() {
+            let (c, v) = row
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .map(|(c, v)| (c, *v))
+                .unwrap_or((0, 0.0));
+            println!("  {:>4}: {:>12.5} on {}", inputs[r], v, names[c]);
+        }
+    }
+    println!("\n(--json prints the full matrices)");
+    Ok(())
 }

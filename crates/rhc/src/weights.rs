@@ -5,7 +5,7 @@
 //! that order, and not the paper's printed list of `x`, is the one consistent with its text.
 
 use nalgebra::DMatrix;
-use rollnash_model::{NU, NX};
+use rollnash_model::NX;
 use serde::{Deserialize, Serialize};
 
 /// Diagonal of `Q_1` (Drone 1: trajectory tracking), as printed in the paper.
@@ -73,21 +73,6 @@ impl PaperWeights {
     /// `R_22` as a dense matrix.
     pub fn r22_matrix(&self) -> DMatrix<f64> {
         DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&self.r22))
-    }
-
-    /// The centralized LQR state weight `Q~ = Q_1 + Q_2`.
-    pub fn lqr_q(&self) -> DMatrix<f64> {
-        self.q1_matrix() + self.q2_matrix()
-    }
-
-    /// The centralized LQR input weight `R~ = blkdiag(R_11, R_22)` (8x8).
-    pub fn lqr_r(&self) -> DMatrix<f64> {
-        let mut r = DMatrix::zeros(NU, NU);
-        for i in 0..4 {
-            r[(i, i)] = self.r11[i];
-            r[(4 + i, 4 + i)] = self.r22[i];
-        }
-        r
     }
 
     /// Checks that every weight is finite, `Q_i` is non-negative and `R_ii` is positive.

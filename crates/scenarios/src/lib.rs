@@ -27,7 +27,7 @@
 pub mod builtin;
 pub mod config;
 pub mod controller;
-// pub mod controllers; (lead)
+pub mod controllers;
 pub mod disturbance;
 pub mod error;
 pub mod metrics;

@@ -1,0 +1,277 @@
+//! Controller designs and their [`Controller`] adapters: the rolling Nash controller
+//! (`rollnash-rhc`) and the centralized LQR baseline (`rollnash-baselines`).
+//!
+//! A [`Design`] is everything computed from the *design* side of a scenario (design parameters,
+//! alpha_F, beta, f_s and the controller spec): the trim, the zero-order-hold model and the gain. It
+//! does not depend on the plant, the reference or the disturbance, so one design serves every run that
+//! shares its [`DesignKey`] (the validation matrix computes each design once).
+//!
+//! Controllers built from a design:
+//! - LQR, and rolling Nash in `cached` mode without reference preview: the fixed first-stage gain,
+//!   `u = u_eq - K x_delta` ([`LinearFeedback`]);
+//! - rolling Nash in `resolve` mode, or with reference preview: a [`rollnash_rhc::RollingNash`]
+//!   that solves the game at every sample ([`NashAdapter`]).
+
+use crate::config::{ControllerKind, ControllerMode, Scenario};
+use crate::controller::{Controller, ControllerError};
+use crate::error::ScenarioError;
+use crate::sim::{SimOptions, SimResult, simulate};
+use nalgebra::DMatrix;
+use rollnash_baselines::{DareError, Lqr, centralized_weights, spectral_radius};
+use rollnash_linearize::{DiscreteModel, LinearizeError, Trim, design_point};
+use rollnash_model::{NU, NX};
+use rollnash_rhc::{PaperWeights, RhcError, RhcSettings, RollingNash, SolveMode};
+use std::sync::Arc;
+
+/// Why a controller design or a run could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum DesignError {
+    /// The scenario itself is invalid (parameters, files, trim).
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Trim, linearization or discretization of the design model failed.
+    #[error("design model: {0}")]
+    Linearize(#[from] LinearizeError),
+    /// The rolling Nash controller could not be built (weights, or no Nash solution).
+    #[error("rolling Nash design: {0}")]
+    Nash(#[from] RhcError),
+    /// The LQR design failed (e.g. no stabilizing DARE solution).
+    #[error("LQR design: {0}")]
+    Lqr(#[from] DareError),
+}
+
+/// What determines a design: two scenarios with equal keys share one [`Design`].
+///
+/// Floating-point fields are compared by their bit patterns.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct DesignKey {
+    kind: ControllerKind,
+    mode: ControllerMode,
+    preview: bool,
+    horizon: usize,
+    /// rho_w1, rho_w2, alpha_F (deg), beta (deg), then the design parameters, as bits.
+    numbers: Vec<u64>,
+}
+
+impl DesignKey {
+    /// The key of a scenario's controller design.
+    pub fn of(scenario: &Scenario) -> Self {
+        let c = &scenario.controller;
+        let p = &scenario.design;
+        let mut numbers = vec![c.rho_w1, c.rho_w2, scenario.alpha_f_deg, scenario.beta_deg];
+        numbers.extend([p.m_q1, p.m_q2, p.m_p, p.l_r, p.g, p.f_s]);
+        numbers.extend(p.inertia_q1.iter().flatten());
+        numbers.extend(p.inertia_q2.iter().flatten());
+        Self {
+            kind: c.kind,
+            mode: c.mode,
+            preview: c.reference_preview,
+            horizon: c.horizon_steps,
+            numbers: numbers.into_iter().map(f64::to_bits).collect(),
+        }
+    }
+}
+
+/// A computed controller design (cheap to share between threads).
+#[derive(Clone, Debug)]
+pub struct Design {
+    /// Which controller.
+    pub kind: ControllerKind,
+    /// The design trim (Drone 1 at the origin).
+    pub trim: Trim,
+    /// The zero-order-hold model at the design trim.
+    pub discrete: Arc<DiscreteModel>,
+    /// The weights (paper's, with the scenario's rho_w1, rho_w2).
+    pub weights: PaperWeights,
+    /// Settings of the rolling Nash controller (horizon, mode, preview).
+    pub rhc: RhcSettings,
+    /// The first-stage gain: `H[0] = [H_u1[0]; H_u2[0]]` for Nash, `K` for LQR (8 x 26), with
+    /// `u - u_eq = -gain x_delta`.
+    pub gain: Arc<[[f64; NX]; NU]>,
+    /// Spectral radius of the discrete closed loop `A_d - B_ud gain` (< 1: the linear loop is stable).
+    pub spectral_radius: f64,
+}
+
+fn to_array(m: &DMatrix<f64>) -> [[f64; NX]; NU] {
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
+impl Design {
+    /// Computes the design of a scenario's controller: trim, linearization and ZOH of the design
+    /// model, then the Nash first-stage gain or the LQR gain.
+    pub fn for_scenario(scenario: &Scenario) -> Result<Self, DesignError> {
+        let model = scenario.design_model()?;
+        let (trim, _lin, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())?;
+        let c = &scenario.controller;
+        let weights = PaperWeights::new(c.rho_w1, c.rho_w2);
+        let rhc = RhcSettings {
+            horizon: c.horizon_steps,
+            mode: match c.mode {
+                ControllerMode::Resolve => SolveMode::Resolve,
+                ControllerMode::Cached => SolveMode::Cached,
+            },
+            reference_preview: c.reference_preview,
+            ..RhcSettings::default()
+        };
+        let gain = match c.kind {
+            ControllerKind::Nash => RollingNash::new(
+                &discrete.a_d,
+                &discrete.b_ud,
+                &trim.u,
+                &weights,
+                rhc.clone(),
+            )?
+            .first_stage_gain(),
+            ControllerKind::Lqr => {
+                weights.validate().map_err(RhcError::InvalidWeights)?;
+                let (q, r) = centralized_weights(
+                    &weights.q1_matrix(),
+                    &weights.q2_matrix(),
+                    &weights.r11_matrix(),
+                    &weights.r22_matrix(),
+                )?;
+                Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r)?.k
+            }
+        };
+        let spectral_radius = spectral_radius(&(&discrete.a_d - &discrete.b_ud * &gain))?;
+        Ok(Self {
+            kind: c.kind,
+            trim,
+            discrete: Arc::new(discrete),
+            weights,
+            rhc,
+            gain: Arc::new(to_array(&gain)),
+            spectral_radius,
+        })
+    }
+
+    /// A fresh controller for one run.
+    pub fn controller(&self) -> Result<Box<dyn Controller + Send>, DesignError> {
+        let fixed = |name: &'static str| LinearFeedback {
+            name,
+            u_eq: self.trim.u,
+            gain: Arc::clone(&self.gain),
+        };
+        Ok(match self.kind {
+            ControllerKind::Lqr => Box::new(fixed("lqr")),
+            ControllerKind::Nash
+                if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
+            {
+                Box::new(fixed("nash"))
+            }
+            ControllerKind::Nash => Box::new(NashAdapter {
+                inner: RollingNash::new(
+                    &self.discrete.a_d,
+                    &self.discrete.b_ud,
+                    &self.trim.u,
+                    &self.weights,
+                    self.rhc.clone(),
+                )?,
+            }),
+        })
+    }
+}
+
+/// A fixed linear state feedback `u = u_eq - K (x - x_ref)`: the LQR, or the rolling Nash law in
+/// cached mode (its first-stage gain is state-independent for time-invariant data).
+#[derive(Clone, Debug)]
+pub struct LinearFeedback {
+    name: &'static str,
+    u_eq: [f64; NU],
+    gain: Arc<[[f64; NX]; NU]>,
+}
+
+impl LinearFeedback {
+    /// A feedback law named `name` with trim input `u_eq` and gain `gain` (8 x 26).
+    pub fn new(name: &'static str, u_eq: [f64; NU], gain: Arc<[[f64; NX]; NU]>) -> Self {
+        Self { name, u_eq, gain }
+    }
+}
+
+impl Controller for LinearFeedback {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn control(
+        &mut self,
+        _j: usize,
+        x: &[f64; NX],
+        refs: &[[f64; NX]],
+    ) -> Result<[f64; NU], ControllerError> {
+        let r = refs
+            .first()
+            .ok_or_else(|| ControllerError::InvalidInput("empty reference window".into()))?;
+        let mut u = self.u_eq;
+        for (ui, row) in u.iter_mut().zip(self.gain.iter()) {
+            let mut acc = 0.0;
+            for c in 0..NX {
+                acc += row[c] * (x[c] - r[c]);
+            }
+            *ui -= acc;
+        }
+        Ok(u)
+    }
+}
+
+/// The rolling Nash controller behind the [`Controller`] interface.
+#[derive(Debug)]
+pub struct NashAdapter {
+    inner: RollingNash,
+}
+
+impl NashAdapter {
+    /// Wraps a built controller.
+    pub fn new(inner: RollingNash) -> Self {
+        Self { inner }
+    }
+}
+
+impl Controller for NashAdapter {
+    fn name(&self) -> &str {
+        "nash"
+    }
+
+    fn control(
+        &mut self,
+        _j: usize,
+        x: &[f64; NX],
+        refs: &[[f64; NX]],
+    ) -> Result<[f64; NU], ControllerError> {
+        self.inner.control(x, refs).map_err(|e| match e {
+            RhcError::NoNashSolution { stage, source } => ControllerError::NoNashSolution {
+                stage,
+                reason: source.to_string(),
+            },
+            RhcError::EmptyReference | RhcError::NonFinite { .. } => {
+                ControllerError::InvalidInput(e.to_string())
+            }
+            other => ControllerError::Other(other.to_string()),
+        })
+    }
+}
+
+/// Runs a scenario with a design: plant model and trim, realization, closed loop.
+pub fn run_with(
+    scenario: &Scenario,
+    design: &Design,
+    opts: &SimOptions,
+) -> Result<SimResult, DesignError> {
+    let plant = scenario.plant_model()?;
+    let plant_trim = rollnash_linearize::trim(&plant, scenario.beta_rad()).map_err(|source| {
+        ScenarioError::Trim {
+            field: "plant",
+            source,
+        }
+    })?;
+    let real = scenario.realize(&design.trim.x, &design.trim.u, &plant_trim.x)?;
+    let mut controller = design.controller()?;
+    Ok(simulate(&plant, &real, controller.as_mut(), opts))
+}
+
+/// Designs the scenario's controller and runs it with the default [`SimOptions`].
+pub fn run(scenario: &Scenario) -> Result<(Design, SimResult), DesignError> {
+    let design = Design::for_scenario(scenario)?;
+    let result = run_with(scenario, &design, &SimOptions::default())?;
+    Ok((design, result))
+}
