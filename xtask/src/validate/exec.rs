@@ -1,0 +1,342 @@
+//! Executing a run list: designs once per distinct design (in parallel, shared through `Arc`), then
+//! every run in parallel, results collected in run order (so the records do not depend on the thread
+//! count), with a progress bar on stderr.
+
+use super::backend::{self, Design, DesignInfo, DesignKey};
+use super::spec::{PlannedRun, RunConfig, Spec, SpecError};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use rollnash_model::index::{CABLE_ANGLES, pos};
+use rollnash_scenarios::{Metrics, Scenario, SimResult, SolveTimeStats};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The outcome class of a run (the first that applies, in this order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The design could not be computed (e.g. no stabilizing DARE solution, no Nash solution).
+    DesignError,
+    /// The run could not be set up (e.g. the plant has no trim).
+    RunError,
+    /// The controller failed during the run.
+    ControllerError,
+    /// The state diverged (non-finite, out of the simulation's bounds, model failure).
+    Diverged,
+    /// Fewer than M samples without any other flag (does not happen with the current simulator).
+    Incomplete,
+    /// Completed, but some sample had a cable tension <= 0.
+    Slack,
+    /// Completed without any flag.
+    Ok,
+}
+
+/// Quantities of the trajectory beyond the Table 2 metrics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Extra {
+    /// |xi_Q1 - r| at the last recorded sample (m).
+    pub final_pos_error_m: f64,
+    /// max_j |xi_Q1[j] - r[j]| (m).
+    pub max_pos_error_m: f64,
+    /// max_j of the largest cable-angle deviation from the design trim (deg).
+    pub max_swing_deg: f64,
+    /// Largest cable-angle deviation at the last recorded sample (deg).
+    pub final_swing_deg: f64,
+}
+
+/// Wall-clock data (machine dependent; excluded when runs are compared).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Wall time of the run (s), set-up and simulation.
+    pub run_s: f64,
+    /// Wall time of computing the run's design (s; shared with the other runs of the design).
+    pub design_s: f64,
+    /// Per-sample control-call times against the 1/f_s budget.
+    pub solve: Option<SolveTimeStats>,
+}
+
+/// One line of runs.jsonl.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Run id (position in the spec's run list).
+    pub id: usize,
+    /// Canonical configuration key.
+    pub key: String,
+    /// Blocks containing the configuration.
+    pub blocks: Vec<String>,
+    /// Axis values.
+    pub config: RunConfig,
+    /// Outcome class.
+    pub status: Status,
+    /// Design ok, completed, no divergence, no controller failure (slack allowed: see `status`).
+    pub stable: bool,
+    /// The design or set-up error, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Table 2 metrics and the flags with their times (absent on design or set-up errors).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<Metrics>,
+    /// Further trajectory statistics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extra: Option<Extra>,
+    /// Design statistics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<DesignInfo>,
+    /// Wall-clock data.
+    pub timing: Timing,
+}
+
+impl Record {
+    /// The record as one JSON line.
+    pub fn to_line(&self) -> String {
+        // Serializing plain data with string keys cannot fail.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    #[cfg(test)]
+    /// The record without its wall-clock data, as JSON (for bit-exact comparisons: serde_json
+    /// writes the shortest representation that round-trips, so equal text means equal bits).
+    pub fn deterministic_line(&self) -> String {
+        let mut r = self.clone();
+        r.timing = Timing::default();
+        r.to_line()
+    }
+}
+
+fn status_of(m: &Metrics) -> Status {
+    let f = &m.flags;
+    if f.controller_error.is_some() {
+        Status::ControllerError
+    } else if f.diverged.is_some() {
+        Status::Diverged
+    } else if !f.completed {
+        Status::Incomplete
+    } else if f.slack.is_some() {
+        Status::Slack
+    } else {
+        Status::Ok
+    }
+}
+
+fn extra_of(r: &SimResult) -> Extra {
+    let t = &r.trajectory;
+    let mut e = Extra {
+        final_pos_error_m: f64::NAN,
+        max_pos_error_m: f64::NAN,
+        max_swing_deg: f64::NAN,
+        final_swing_deg: f64::NAN,
+    };
+    for j in 0..t.len() {
+        let b = &t.bodies[j];
+        let xr = &t.x_ref[j];
+        let d = (0..3)
+            .map(|i| (b.drone1[i] - xr[pos(i)]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let s = CABLE_ANGLES
+            .iter()
+            .map(|&c| {
+                (t.x[j][pos(c)] - r.design.x_trim[pos(c)])
+                    .to_degrees()
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+        // NaN-propagating max: a NaN sample makes the statistic NaN rather than vanish.
+        let nan_max = |acc: f64, v: f64| {
+            if j > 0 && acc.is_nan() {
+                acc
+            } else if j == 0 || v.is_nan() {
+                v
+            } else {
+                acc.max(v)
+            }
+        };
+        e.max_pos_error_m = nan_max(e.max_pos_error_m, d);
+        e.max_swing_deg = nan_max(e.max_swing_deg, s);
+        e.final_pos_error_m = d;
+        e.final_swing_deg = s;
+    }
+    e
+}
+
+fn record_of(
+    p: &PlannedRun,
+    design: &DesignResult,
+    out: Result<SimResult, String>,
+    run_s: f64,
+) -> Record {
+    let mut rec = Record {
+        id: p.id,
+        key: p.key.clone(),
+        blocks: p.blocks.clone(),
+        config: p.config.clone(),
+        status: Status::DesignError,
+        stable: false,
+        error: None,
+        metrics: None,
+        extra: None,
+        design: None,
+        timing: Timing {
+            run_s,
+            design_s: design.wall_s,
+            solve: None,
+        },
+    };
+    let d = match &design.design {
+        Ok(d) => d,
+        Err(e) => {
+            rec.error = Some(format!("design: {e}"));
+            return rec;
+        }
+    };
+    rec.design = Some(backend::design_info(d));
+    match out {
+        Err(e) => {
+            rec.status = Status::RunError;
+            rec.error = Some(e);
+        }
+        Ok(r) => {
+            rec.status = status_of(&r.metrics);
+            rec.stable = matches!(rec.status, Status::Ok | Status::Slack);
+            rec.extra = Some(extra_of(&r));
+            rec.timing.solve = Some(r.solve_time.clone());
+            rec.metrics = Some(r.metrics);
+        }
+    }
+    rec
+}
+
+struct DesignResult {
+    design: Result<Arc<Design>, String>,
+    wall_s: f64,
+}
+
+fn progress_bar(len: u64, msg: &'static str, show: bool) -> ProgressBar {
+    let draw = show
+        && std::io::stderr().is_terminal()
+        && std::env::var("CI")
+            .map(|v| v != "true" && v != "1")
+            .unwrap_or(true);
+    let pb = if draw {
+        ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    if let Ok(style) = ProgressStyle::with_template(
+        "{msg:>8} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})",
+    ) {
+        pb.set_style(style);
+    }
+    pb.set_message(msg);
+    pb
+}
+
+/// Statistics of an execution.
+#[derive(Clone, Debug, Default)]
+pub struct ExecStats {
+    /// Distinct designs computed.
+    pub designs: usize,
+    /// Wall time of the design phase (s).
+    pub design_s: f64,
+    /// Wall time of the run phase (s).
+    pub run_s: f64,
+}
+
+/// Builds every run's scenario (so that a bad combination fails before any run), computes each
+/// distinct design once, runs everything on the current rayon pool and returns the records in the
+/// order of `runs`.
+pub fn execute(
+    spec: &Spec,
+    runs: &[PlannedRun],
+    show_progress: bool,
+) -> Result<(Vec<Record>, ExecStats), SpecError> {
+    let bases = backend::load_scenarios(spec)?;
+    let mut scenarios: Vec<Scenario> = Vec::with_capacity(runs.len());
+    for p in runs {
+        let s =
+            backend::scenario_for(spec, &bases, &p.config).map_err(|reason| SpecError::Field {
+                field: format!("run {} ({})", p.id, p.key),
+                reason,
+            })?;
+        scenarios.push(s);
+    }
+    // Distinct designs in first-use order (the order does not matter for the results).
+    let mut keys: Vec<DesignKey> = Vec::new();
+    let mut first_use: HashMap<DesignKey, usize> = HashMap::new();
+    let mut run_design: Vec<usize> = Vec::with_capacity(runs.len());
+    for (i, s) in scenarios.iter().enumerate() {
+        let k = backend::design_key(s);
+        let idx = *first_use.entry(k.clone()).or_insert_with(|| {
+            keys.push(k);
+            i
+        });
+        run_design.push(idx);
+    }
+    let mut stats = ExecStats {
+        designs: keys.len(),
+        ..ExecStats::default()
+    };
+    let t0 = Instant::now();
+    let design_runs: Vec<usize> = {
+        let mut v: Vec<usize> = first_use.values().copied().collect();
+        v.sort_unstable();
+        v
+    };
+    let pb = progress_bar(design_runs.len() as u64, "designs", show_progress);
+    let computed: Vec<(usize, DesignResult)> = design_runs
+        .par_iter()
+        .map(|&i| {
+            let t = Instant::now();
+            let design = backend::design_for(&scenarios[i]).map(Arc::new);
+            pb.inc(1);
+            (
+                i,
+                DesignResult {
+                    design,
+                    wall_s: t.elapsed().as_secs_f64(),
+                },
+            )
+        })
+        .collect();
+    pb.finish_and_clear();
+    stats.design_s = t0.elapsed().as_secs_f64();
+    let designs: HashMap<usize, DesignResult> = computed.into_iter().collect();
+
+    let t1 = Instant::now();
+    let pb = progress_bar(runs.len() as u64, "runs", show_progress);
+    let records: Vec<Record> = runs
+        .par_iter()
+        .zip(scenarios.par_iter())
+        .zip(run_design.par_iter())
+        .map(|((p, s), di)| {
+            let t = Instant::now();
+            // Every run's design index is a key of `designs` by construction.
+            let rec = match designs.get(di) {
+                Some(d) => {
+                    let out = match &d.design {
+                        Ok(design) => backend::run(s, design),
+                        Err(_) => Err(String::new()),
+                    };
+                    record_of(p, d, out, t.elapsed().as_secs_f64())
+                }
+                None => record_of(
+                    p,
+                    &DesignResult {
+                        design: Err("internal: design missing".into()),
+                        wall_s: 0.0,
+                    },
+                    Err(String::new()),
+                    0.0,
+                ),
+            };
+            pb.inc(1);
+            rec
+        })
+        .collect();
+    pb.finish_and_clear();
+    stats.run_s = t1.elapsed().as_secs_f64();
+    Ok((records, stats))
+}

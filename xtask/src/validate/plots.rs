@@ -1,0 +1,471 @@
+//! Plots of a summary (SVG and PNG, plotters, the TTF font shipped under assets/fonts/):
+//!
+//! - `heatmap_<block>_<scenario>.{svg,png}`: for a block that varies rho_w1 and rho_w2, the median
+//!   over seeds of the paired position-RMSE ratio (numerator / denominator controller) per grid cell,
+//!   colour on a log scale (blue: below 1, red: above 1), the value printed in each cell;
+//! - `box_<block>_<scenario>_<metric>.{svg,png}`: for a block that varies one axis besides
+//!   controller, scenario and seed, boxes over seeds per axis value and controller (box: quartiles,
+//!   line: median, whiskers: min and max of the completed runs).
+
+use super::exec::Status;
+use super::spec::{AxisValue, Spec};
+use super::summary::{Dist, Summary, metric};
+use anyhow::{Context, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+
+/// Registers the first TTF/OTF file of assets/fonts/ as plotters' "sans-serif" (once per process).
+fn register_font() -> anyhow::Result<()> {
+    FONT.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/fonts");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension()
+                    .and_then(|x| x.to_str())
+                    .is_some_and(|x| x.eq_ignore_ascii_case("ttf") || x.eq_ignore_ascii_case("otf"))
+            })
+            .collect();
+        files.sort();
+        let file = files
+            .first()
+            .ok_or_else(|| format!("no .ttf/.otf font in {}", dir.display()))?;
+        let bytes =
+            std::fs::read(file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+        // plotters keeps a &'static reference; the font lives for the whole process anyway.
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| format!("{} is not a valid font", file.display()))
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+fn file_part(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Draws with `f` into `<base>.svg` and `<base>.png`.
+fn both(
+    base: &Path,
+    size: (u32, u32),
+    f: &dyn Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> anyhow::Result<()>,
+    g: &dyn Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> anyhow::Result<()>,
+    out: &mut Vec<PathBuf>,
+) -> anyhow::Result<()> {
+    let svg = base.with_extension("svg");
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        f(&root)?;
+        root.present()
+            .map_err(|e| anyhow!("{}: {e}", svg.display()))?;
+    }
+    out.push(svg);
+    let png = base.with_extension("png");
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        g(&root)?;
+        root.present()
+            .map_err(|e| anyhow!("{}: {e}", png.display()))?;
+    }
+    out.push(png);
+    Ok(())
+}
+
+fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
+    anyhow!("{x}")
+}
+
+/// The heat-map data of one block and scenario.
+struct Heat {
+    title: String,
+    x_name: String,
+    y_name: String,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    /// cell[i][j]: ratio at xs[i], ys[j] (NaN: no pair).
+    cell: Vec<Vec<f64>>,
+}
+
+fn ratio_color(r: f64) -> RGBColor {
+    if !r.is_finite() || r <= 0.0 {
+        return RGBColor(200, 200, 200);
+    }
+    // log2 ratio clamped to [-1, 1]: 0.5 or less full blue, 2 or more full red.
+    let t = r.log2().clamp(-1.0, 1.0);
+    let mix = |a: f64, b: f64, s: f64| (a + (b - a) * s).round() as u8;
+    if t < 0.0 {
+        let s = -t;
+        RGBColor(
+            mix(255.0, 33.0, s),
+            mix(255.0, 102.0, s),
+            mix(255.0, 172.0, s),
+        )
+    } else {
+        RGBColor(
+            mix(255.0, 178.0, t),
+            mix(255.0, 24.0, t),
+            mix(255.0, 43.0, t),
+        )
+    }
+}
+
+fn draw_heat<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heat) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(e)?;
+    let nx = h.xs.len() as i32;
+    let ny = h.ys.len() as i32;
+    let mut chart = ChartBuilder::on(root)
+        .caption(&h.title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())
+        .map_err(e)?;
+    let xs = h.xs.clone();
+    let ys = h.ys.clone();
+    let fx = move |v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => xs
+            .get(*i as usize)
+            .map(|x| format!("{x}"))
+            .unwrap_or_default(),
+        SegmentValue::Last => String::new(),
+    };
+    let fy = move |v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => ys
+            .get(*i as usize)
+            .map(|y| format!("{y}"))
+            .unwrap_or_default(),
+        SegmentValue::Last => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&h.x_name)
+        .y_desc(&h.y_name)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for i in 0..nx {
+        for j in 0..ny {
+            let r = h.cell[i as usize][j as usize];
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [
+                        (SegmentValue::Exact(i), SegmentValue::Exact(j)),
+                        (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
+                    ],
+                    ratio_color(r).filled(),
+                )))
+                .map_err(e)?;
+            let label = if r.is_finite() {
+                format!("{r:.2}")
+            } else {
+                "n/a".into()
+            };
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label,
+                    (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
+                    ("sans-serif", 14)
+                        .into_font()
+                        .color(&BLACK)
+                        .pos(Pos::new(HPos::Center, VPos::Center)),
+                )))
+                .map_err(e)?;
+        }
+    }
+    Ok(())
+}
+
+/// Box data: per category, per controller.
+struct Boxes {
+    title: String,
+    x_name: String,
+    y_name: String,
+    categories: Vec<String>,
+    controllers: Vec<String>,
+    /// dist[c][k]: category c, controller k.
+    dist: Vec<Vec<Dist>>,
+}
+
+fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Boxes) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(e)?;
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for row in &b.dist {
+        for d in row {
+            if d.n > 0 {
+                lo = lo.min(d.min);
+                hi = hi.max(d.max);
+            }
+        }
+    }
+    if !lo.is_finite() {
+        lo = 0.0;
+        hi = 1.0;
+    }
+    let pad = ((hi - lo) * 0.08).max(hi.abs() * 0.02).max(1e-9);
+    let (y0, y1) = ((lo - pad).max(0.0), hi + pad);
+    let nc = b.categories.len() as f64;
+    let mut chart = ChartBuilder::on(root)
+        .caption(&b.title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..nc - 0.5, y0..y1)
+        .map_err(e)?;
+    let cats = b.categories.clone();
+    let fx = move |x: &f64| {
+        let i = x.round();
+        if (x - i).abs() < 1e-6 && i >= 0.0 {
+            cats.get(i as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(b.categories.len().max(2) * 2 + 1)
+        .x_label_formatter(&fx)
+        .x_desc(&b.x_name)
+        .y_desc(&b.y_name)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    let palette = [
+        RGBColor(33, 102, 172),
+        RGBColor(178, 24, 43),
+        RGBColor(27, 120, 55),
+        RGBColor(118, 42, 131),
+    ];
+    let nk = b.controllers.len().max(1) as f64;
+    let w = 0.7 / nk;
+    for (k, name) in b.controllers.iter().enumerate() {
+        let col = palette[k % palette.len()];
+        let mut first = true;
+        for (c, row) in b.dist.iter().enumerate() {
+            let d = row[k];
+            if d.n == 0 {
+                continue;
+            }
+            let x = c as f64 - 0.35 + w * (k as f64 + 0.5);
+            let (l, r) = (x - 0.4 * w, x + 0.4 * w);
+            let series = chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(l, d.q1), (r, d.q3)],
+                    col.mix(0.25).filled(),
+                )))
+                .map_err(e)?;
+            if first {
+                series.label(name.clone()).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.filled())
+                });
+                first = false;
+            }
+            let lines = [
+                vec![(l, d.q1), (r, d.q1), (r, d.q3), (l, d.q3), (l, d.q1)],
+                vec![(l, d.median), (r, d.median)],
+                vec![(x, d.q3), (x, d.max)],
+                vec![(x, d.q1), (x, d.min)],
+                vec![(x - 0.2 * w, d.max), (x + 0.2 * w, d.max)],
+                vec![(x - 0.2 * w, d.min), (x + 0.2 * w, d.min)],
+            ];
+            for (i, pts) in lines.into_iter().enumerate() {
+                let width = if i == 1 { 3 } else { 1 };
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        pts,
+                        col.stroke_width(width),
+                    )))
+                    .map_err(e)?;
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+fn real(v: &AxisValue) -> f64 {
+    match v {
+        AxisValue::Real(x) => *x,
+        AxisValue::Seed(s) => *s as f64,
+        AxisValue::Name(_) => f64::NAN,
+    }
+}
+
+/// Draws every plot of the summary into `out`; returns the files written.
+pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    register_font().context("plot font")?;
+    let mut files = Vec::new();
+    let [num, den] = &spec.summary.ratio;
+    for b in &spec.blocks {
+        let varied = spec.varied_axes(&b.name);
+        let others: Vec<&str> = varied
+            .iter()
+            .copied()
+            .filter(|a| !matches!(*a, "controller" | "scenario" | "seed"))
+            .collect();
+        let scenarios = spec.block_values(&b.name, "scenario");
+        // Heat map over the rho grid.
+        if varied.contains(&"rho_w1") && varied.contains(&"rho_w2") {
+            let xs: Vec<f64> = spec
+                .block_values(&b.name, "rho_w1")
+                .iter()
+                .map(real)
+                .collect();
+            let ys: Vec<f64> = spec
+                .block_values(&b.name, "rho_w2")
+                .iter()
+                .map(real)
+                .collect();
+            for sc in &scenarios {
+                let mut cell = vec![vec![f64::NAN; ys.len()]; xs.len()];
+                let mut any = false;
+                for g in s.groups.iter().filter(|g| g.block == b.name) {
+                    let c = &s.records[g.first].config;
+                    if c.get("scenario").as_ref() != Some(sc) || &c.controller != num {
+                        continue;
+                    }
+                    // Other varied axes (if any) at the nominal value only.
+                    let nominal_ok = others.iter().all(|a| match *a {
+                        "rho_w1" | "rho_w2" => true,
+                        "alpha_f_deg" => c.alpha_f_deg == spec.nominal.alpha_f_deg,
+                        "disturbance_n" => c.disturbance_n == spec.nominal.disturbance_n,
+                        "payload_mass_factor" => {
+                            c.payload_mass_factor == spec.nominal.payload_mass_factor
+                        }
+                        "cable_length_factor" => {
+                            c.cable_length_factor == spec.nominal.cable_length_factor
+                        }
+                        _ => true,
+                    });
+                    if !nominal_ok {
+                        continue;
+                    }
+                    let (Some(i), Some(j)) = (
+                        xs.iter().position(|x| *x == c.rho_w1),
+                        ys.iter().position(|y| *y == c.rho_w2),
+                    ) else {
+                        continue;
+                    };
+                    if let Some(r) = g.ratios.as_ref().and_then(|r| r.first()) {
+                        cell[i][j] = r.median;
+                        any = true;
+                    }
+                }
+                if !any {
+                    continue;
+                }
+                let h = Heat {
+                    title: format!(
+                        "{num}/{den} position RMSE ratio, median over seeds ({sc}, block {})",
+                        b.name
+                    ),
+                    x_name: "rho_w1 (scales R_11)".into(),
+                    y_name: "rho_w2 (scales R_22)".into(),
+                    xs: xs.clone(),
+                    ys: ys.clone(),
+                    cell,
+                };
+                let base = out.join(format!(
+                    "heatmap_{}_{}",
+                    file_part(&b.name),
+                    file_part(&sc.to_string())
+                ));
+                both(
+                    &base,
+                    (800, 640),
+                    &|r| draw_heat(r, &h),
+                    &|r| draw_heat(r, &h),
+                    &mut files,
+                )?;
+            }
+        }
+        // Box plots over seeds for one-axis blocks.
+        if others.len() == 1 {
+            let axis = others[0];
+            let values = spec.block_values(&b.name, axis);
+            let controllers: Vec<String> = spec
+                .block_values(&b.name, "controller")
+                .iter()
+                .map(|v| v.to_string())
+                .collect();
+            for sc in &scenarios {
+                for (m, unit) in [("pos_rmse_m", "m"), ("swing_rmse_deg", "deg")] {
+                    let dist: Vec<Vec<Dist>> = values
+                        .iter()
+                        .map(|v| {
+                            controllers
+                                .iter()
+                                .map(|c| {
+                                    let vals: Vec<f64> = s
+                                        .records
+                                        .iter()
+                                        .filter(|r| r.blocks.contains(&b.name))
+                                        .filter(|r| &r.config.controller == c)
+                                        .filter(|r| r.config.get("scenario").as_ref() == Some(sc))
+                                        .filter(|r| r.config.get(axis).as_ref() == Some(v))
+                                        .filter(|r| matches!(r.status, Status::Ok | Status::Slack))
+                                        .map(|r| metric(r, m))
+                                        .collect();
+                                    Dist::of(&vals)
+                                })
+                                .collect()
+                        })
+                        .collect();
+                    let bx = Boxes {
+                        title: format!("{m} over seeds vs {axis} ({sc})"),
+                        x_name: axis.to_string(),
+                        y_name: format!("{m} ({unit})"),
+                        categories: values.iter().map(|v| v.to_string()).collect(),
+                        controllers: controllers.clone(),
+                        dist,
+                    };
+                    let base = out.join(format!(
+                        "box_{}_{}_{}",
+                        file_part(&b.name),
+                        file_part(&sc.to_string()),
+                        m
+                    ));
+                    both(
+                        &base,
+                        (800, 560),
+                        &|r| draw_boxes(r, &bx),
+                        &|r| draw_boxes(r, &bx),
+                        &mut files,
+                    )?;
+                }
+            }
+        }
+    }
+    Ok(files)
+}

@@ -1,0 +1,1265 @@
+//! The validation matrix spec (TOML) and its expansion into an ordered list of runs.
+//!
+//! A spec is a list of named blocks; each block is a full factorial over the axes it lists, every
+//! other axis at its nominal value. The run list is the blocks' factorials in block order, each in
+//! the fixed axis order of [`AXES`] (the last axis, `seed`, varying fastest), with a configuration
+//! that appears in several blocks run once (it keeps its first position and lists every block).
+//! Run `id` is the position in that list, so it is the same on every machine and in every shard.
+
+use rollnash_scenarios::{ControllerKind, ControllerMode};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeSet, HashMap};
+use std::fmt;
+use std::path::PathBuf;
+
+/// The axes of the matrix, in expansion order (the last varies fastest).
+pub const AXES: [&str; 9] = [
+    "controller",
+    "scenario",
+    "rho_w1",
+    "rho_w2",
+    "alpha_f_deg",
+    "disturbance_n",
+    "payload_mass_factor",
+    "cable_length_factor",
+    "seed",
+];
+
+/// The built-in scenario names (the paper's two).
+pub const BUILTIN_SCENARIOS: [&str; 2] = ["paper-scenario1", "paper-scenario2"];
+
+/// Largest run list a spec may expand to (a typo such as a 1..1e9 seed range fails early).
+pub const MAX_RUNS: usize = 10_000_000;
+
+/// Why a spec file is rejected (before any run starts).
+#[derive(Debug)]
+pub enum SpecError {
+    /// The spec file could not be read.
+    Io {
+        /// The spec path.
+        path: PathBuf,
+        /// The IO error.
+        source: std::io::Error,
+    },
+    /// Malformed TOML, an unknown field or axis, or a value of the wrong type (the parser's message
+    /// names the key and its line).
+    Parse {
+        /// Where the text came from.
+        origin: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// An axis value is out of its domain or an axis is empty.
+    Axis {
+        /// `block "NAME"` or `nominal` or `criterion "NAME" where`.
+        place: String,
+        /// The axis name.
+        axis: &'static str,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
+    /// Any other invalid field (names it).
+    Field {
+        /// The dotted field name.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A scenario named by the spec could not be loaded or does not suit the matrix.
+    Scenario {
+        /// The scenario name.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+// Written out rather than derived: xtask does not depend on thiserror.
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SpecError::Io { path, source } => {
+                write!(f, "cannot read spec {}: {source}", path.display())
+            }
+            SpecError::Parse { origin, message } => write!(f, "spec {origin}: {message}"),
+            SpecError::Axis {
+                place,
+                axis,
+                reason,
+            } => write!(f, "spec {place}, axis `{axis}`: {reason}"),
+            SpecError::Field { field, reason } => write!(f, "spec field `{field}`: {reason}"),
+            SpecError::Scenario { name, reason } => write!(f, "spec scenario `{name}`: {reason}"),
+        }
+    }
+}
+
+impl std::error::Error for SpecError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SpecError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+/// A number written as a TOML integer or float.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+enum Num {
+    Int(i64),
+    Float(f64),
+}
+
+impl From<Num> for f64 {
+    fn from(n: Num) -> f64 {
+        match n {
+            Num::Int(i) => i as f64,
+            Num::Float(f) => f,
+        }
+    }
+}
+
+fn de_f64_list<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+    let v: Option<Vec<Num>> = Option::deserialize(d)?;
+    Ok(v.map(|v| v.into_iter().map(f64::from).collect()))
+}
+
+fn de_f64<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Num::deserialize(d)?.into())
+}
+
+/// Seeds: a list, or an inclusive range `{ from = 1, to = 10 }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SeedAxis {
+    /// Explicit seeds.
+    List(Vec<u64>),
+    /// `from..=to`.
+    Range {
+        /// First seed.
+        from: u64,
+        /// Last seed (inclusive).
+        to: u64,
+    },
+}
+
+impl SeedAxis {
+    fn values(&self) -> Vec<u64> {
+        match self {
+            SeedAxis::List(v) => v.clone(),
+            SeedAxis::Range { from, to } if from <= to => (*from..=*to).collect(),
+            SeedAxis::Range { .. } => Vec::new(),
+        }
+    }
+
+    fn len(&self) -> u128 {
+        match self {
+            SeedAxis::List(v) => v.len() as u128,
+            SeedAxis::Range { from, to } if from <= to => (*to - *from) as u128 + 1,
+            SeedAxis::Range { .. } => 0,
+        }
+    }
+}
+
+/// The axis values of the runs a block does not vary (defaults: the paper's configuration).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Nominal {
+    /// Controller name (`nash`, `lqr`, or any controller the scenarios crate knows).
+    pub controller: String,
+    /// Scenario name (built in, or a key of `[scenarios]`).
+    pub scenario: String,
+    /// rho_w1 (scales R_11).
+    #[serde(deserialize_with = "de_f64")]
+    pub rho_w1: f64,
+    /// rho_w2 (scales R_22).
+    #[serde(deserialize_with = "de_f64")]
+    pub rho_w2: f64,
+    /// Formation angle alpha_F (deg); the design is re-linearized and the scenario rotated with it.
+    #[serde(deserialize_with = "de_f64")]
+    pub alpha_f_deg: f64,
+    /// Square-wave amplitude of the disturbance (N); the white noise (sigma 0.1 N) stays.
+    #[serde(deserialize_with = "de_f64")]
+    pub disturbance_n: f64,
+    /// Noise seed.
+    pub seed: u64,
+    /// Plant payload mass / design payload mass.
+    #[serde(deserialize_with = "de_f64")]
+    pub payload_mass_factor: f64,
+    /// Plant cable length / design cable length.
+    #[serde(deserialize_with = "de_f64")]
+    pub cable_length_factor: f64,
+}
+
+impl Default for Nominal {
+    fn default() -> Self {
+        Self {
+            controller: "nash".into(),
+            scenario: "paper-scenario1".into(),
+            rho_w1: 1.0,
+            rho_w2: 1.0,
+            alpha_f_deg: 0.0,
+            disturbance_n: 0.5,
+            seed: 1,
+            payload_mass_factor: 1.0,
+            cable_length_factor: 1.0,
+        }
+    }
+}
+
+/// One block: a full factorial over the axes it lists.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    /// Block name (unique, used in outputs and criteria).
+    pub name: String,
+    /// Controller names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<Vec<String>>,
+    /// Scenario names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<Vec<String>>,
+    /// rho_w1 values.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub rho_w1: Option<Vec<f64>>,
+    /// rho_w2 values.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub rho_w2: Option<Vec<f64>>,
+    /// alpha_F values (deg).
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub alpha_f_deg: Option<Vec<f64>>,
+    /// Square-wave amplitudes (N).
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub disturbance_n: Option<Vec<f64>>,
+    /// Payload mass factors.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub payload_mass_factor: Option<Vec<f64>>,
+    /// Cable length factors.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub cable_length_factor: Option<Vec<f64>>,
+    /// Noise seeds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<SeedAxis>,
+}
+
+/// A condition every selected run must meet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Requirement {
+    /// The design exists (no DARE / Nash existence failure at design time).
+    DesignOk,
+    /// No divergence (non-finite state, bounds of the simulation exceeded, model failure).
+    NoDivergence,
+    /// No controller failure during the run (e.g. no Nash solution).
+    NoControllerError,
+    /// All M samples were simulated.
+    Completed,
+    /// `stable`: design ok, completed, no divergence, no controller error.
+    Stable,
+    /// No sample with a cable tension <= 0.
+    NoSlack,
+}
+
+impl Requirement {
+    /// The name used in the spec.
+    pub fn name(self) -> &'static str {
+        match self {
+            Requirement::DesignOk => "design_ok",
+            Requirement::NoDivergence => "no_divergence",
+            Requirement::NoControllerError => "no_controller_error",
+            Requirement::Completed => "completed",
+            Requirement::Stable => "stable",
+            Requirement::NoSlack => "no_slack",
+        }
+    }
+}
+
+/// Restricts a criterion to runs whose axis values are in the given lists.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Where {
+    /// Controller names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<Vec<String>>,
+    /// Scenario names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<Vec<String>>,
+    /// rho_w1 values.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub rho_w1: Option<Vec<f64>>,
+    /// rho_w2 values.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub rho_w2: Option<Vec<f64>>,
+    /// alpha_F values.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub alpha_f_deg: Option<Vec<f64>>,
+    /// Amplitudes.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub disturbance_n: Option<Vec<f64>>,
+    /// Payload mass factors.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub payload_mass_factor: Option<Vec<f64>>,
+    /// Cable length factors.
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub cable_length_factor: Option<Vec<f64>>,
+    /// Seeds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<SeedAxis>,
+}
+
+/// A named pass/fail criterion: every selected run meets every requirement.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Criterion {
+    /// Name (unique).
+    pub name: String,
+    /// What it checks, in words (printed in the summary).
+    #[serde(default)]
+    pub description: String,
+    /// The requirements (at least one).
+    pub require: Vec<Requirement>,
+    /// Only runs belonging to one of these blocks (absent: all blocks).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<Vec<String>>,
+    /// Only runs whose axis values are in these lists (absent: no restriction).
+    #[serde(default, rename = "where")]
+    pub filter: Where,
+}
+
+/// Summary settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SummarySpec {
+    /// The ratio `numerator / denominator` controller pair (default nash / lqr).
+    pub ratio: [String; 2],
+    /// Bootstrap resamples for the ratio confidence intervals.
+    pub bootstrap_resamples: usize,
+    /// Seed of the bootstrap generator (the intervals are deterministic).
+    pub bootstrap_seed: u64,
+    /// Confidence level of the intervals, in (0, 1).
+    #[serde(deserialize_with = "de_f64")]
+    pub confidence: f64,
+}
+
+impl Default for SummarySpec {
+    fn default() -> Self {
+        Self {
+            ratio: ["nash".into(), "lqr".into()],
+            bootstrap_resamples: 2000,
+            bootstrap_seed: 1,
+            confidence: 0.95,
+        }
+    }
+}
+
+/// A validation matrix spec (the TOML file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spec {
+    /// Name of the spec (outputs, manifests).
+    pub name: String,
+    /// Controller mode of every run (default cached: the first-stage gain computed once, equal to
+    /// resolve for the time-invariant design to 1e-10).
+    #[serde(default = "default_mode")]
+    pub mode: ControllerMode,
+    /// Optional cap on every scenario's duration (s): shorter runs for smoke tests. Absent: the
+    /// scenarios' own durations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_duration_s: Option<f64>,
+    /// Extra scenario files by name (paths relative to the spec file).
+    #[serde(default)]
+    pub scenarios: std::collections::BTreeMap<String, PathBuf>,
+    /// Values of the axes a block does not list.
+    #[serde(default)]
+    pub nominal: Nominal,
+    /// Summary settings.
+    #[serde(default)]
+    pub summary: SummarySpec,
+    /// The blocks (at least one).
+    #[serde(rename = "block")]
+    pub blocks: Vec<Block>,
+    /// Pass/fail criteria.
+    #[serde(default, rename = "criterion")]
+    pub criteria: Vec<Criterion>,
+    /// Directory the `[scenarios]` paths are relative to (the spec file's; not part of the spec).
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+fn default_mode() -> ControllerMode {
+    ControllerMode::Cached
+}
+
+/// One run's configuration (one value per axis).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Controller name.
+    pub controller: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// rho_w1.
+    pub rho_w1: f64,
+    /// rho_w2.
+    pub rho_w2: f64,
+    /// alpha_F (deg).
+    pub alpha_f_deg: f64,
+    /// Square-wave amplitude (N).
+    pub disturbance_n: f64,
+    /// Plant payload mass factor.
+    pub payload_mass_factor: f64,
+    /// Plant cable length factor.
+    pub cable_length_factor: f64,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+/// A value of one axis, for grouping and display.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AxisValue {
+    /// A name (controller, scenario).
+    Name(String),
+    /// A real value.
+    Real(f64),
+    /// A seed.
+    Seed(u64),
+}
+
+impl fmt::Display for AxisValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AxisValue::Name(s) => write!(f, "{s}"),
+            AxisValue::Real(v) => write!(f, "{v}"),
+            AxisValue::Seed(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl RunConfig {
+    /// The value of axis `axis` (one of [`AXES`]).
+    pub fn get(&self, axis: &str) -> Option<AxisValue> {
+        Some(match axis {
+            "controller" => AxisValue::Name(self.controller.clone()),
+            "scenario" => AxisValue::Name(self.scenario.clone()),
+            "rho_w1" => AxisValue::Real(self.rho_w1),
+            "rho_w2" => AxisValue::Real(self.rho_w2),
+            "alpha_f_deg" => AxisValue::Real(self.alpha_f_deg),
+            "disturbance_n" => AxisValue::Real(self.disturbance_n),
+            "payload_mass_factor" => AxisValue::Real(self.payload_mass_factor),
+            "cable_length_factor" => AxisValue::Real(self.cable_length_factor),
+            "seed" => AxisValue::Seed(self.seed),
+            _ => return None,
+        })
+    }
+
+    /// The canonical key `axis=value,...` in [`AXES`] order (values in Rust's shortest round-trip
+    /// form, so equal keys mean bit-equal configurations).
+    pub fn key(&self) -> String {
+        self.key_without(&[])
+    }
+
+    /// The key with some axes left out (e.g. `seed`, to group runs over seeds).
+    pub fn key_without(&self, skip: &[&str]) -> String {
+        let mut s = String::new();
+        for a in AXES {
+            if skip.contains(&a) {
+                continue;
+            }
+            if !s.is_empty() {
+                s.push(',');
+            }
+            if let Some(v) = self.get(a) {
+                s.push_str(&format!("{a}={v}"));
+            }
+        }
+        s
+    }
+}
+
+/// One entry of the run list.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedRun {
+    /// Position in the run list (stable: same spec, same id).
+    pub id: usize,
+    /// [`RunConfig::key`].
+    pub key: String,
+    /// The blocks that contain this configuration (first one first).
+    pub blocks: Vec<String>,
+    /// The configuration.
+    pub config: RunConfig,
+}
+
+/// A shard `K/N` (1 <= K <= N): run `id` belongs to it when `id mod N == K - 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based shard index K.
+    pub k: usize,
+    /// Number of shards N.
+    pub n: usize,
+}
+
+impl Shard {
+    /// The whole run list.
+    pub const ALL: Shard = Shard { k: 1, n: 1 };
+
+    /// Parses `K/N`.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("shard `{s}` must be K/N, e.g. 1/4"))?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard `{s}`: K = `{k}` is not a positive integer"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard `{s}`: N = `{n}` is not a positive integer"))?;
+        if n == 0 || k == 0 || k > n {
+            return Err(format!("shard `{s}`: need 1 <= K <= N"));
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// True when run `id` belongs to this shard.
+    pub fn contains(&self, id: usize) -> bool {
+        id % self.n == self.k - 1
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+fn axis_err(place: &str, axis: &'static str, reason: impl Into<String>) -> SpecError {
+    SpecError::Axis {
+        place: place.to_string(),
+        axis,
+        reason: reason.into(),
+    }
+}
+
+fn field_err(field: impl Into<String>, reason: impl Into<String>) -> SpecError {
+    SpecError::Field {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+/// Parses a controller name with the scenarios crate's serde names, so that a controller added
+/// there is accepted here without a change.
+pub fn controller_kind(name: &str) -> Result<ControllerKind, String> {
+    use serde::de::IntoDeserializer;
+    let d: serde::de::value::StrDeserializer<'_, serde::de::value::Error> =
+        name.into_deserializer();
+    ControllerKind::deserialize(d).map_err(|e| e.to_string())
+}
+
+fn check_real(place: &str, axis: &'static str, i: Option<usize>, v: f64) -> Result<(), SpecError> {
+    let at = i
+        .map(|i| format!(" (value #{})", i + 1))
+        .unwrap_or_default();
+    let bad = |why: &str| Err(axis_err(place, axis, format!("{v}{at} {why}")));
+    if !v.is_finite() {
+        return bad("is not finite");
+    }
+    match axis {
+        "rho_w1" | "rho_w2" | "payload_mass_factor" | "cable_length_factor" if v <= 0.0 => {
+            bad("must be > 0")
+        }
+        "disturbance_n" if v < 0.0 => bad("must be >= 0 (the sign is the axis direction)"),
+        _ => Ok(()),
+    }
+}
+
+fn check_list<T: PartialEq + fmt::Display>(
+    place: &str,
+    axis: &'static str,
+    v: &[T],
+) -> Result<(), SpecError> {
+    if v.is_empty() {
+        return Err(axis_err(
+            place,
+            axis,
+            "the grid is empty (list at least one value)",
+        ));
+    }
+    for (i, a) in v.iter().enumerate() {
+        if v[..i].contains(a) {
+            return Err(axis_err(place, axis, format!("value {a} is listed twice")));
+        }
+    }
+    Ok(())
+}
+
+struct Lists {
+    controller: Vec<String>,
+    scenario: Vec<String>,
+    reals: [Vec<f64>; 6],
+    seed: Vec<u64>,
+}
+
+const REAL_AXES: [&str; 6] = [
+    "rho_w1",
+    "rho_w2",
+    "alpha_f_deg",
+    "disturbance_n",
+    "payload_mass_factor",
+    "cable_length_factor",
+];
+
+impl Spec {
+    /// Parses and validates spec text (no file access).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Spec, SpecError> {
+        let spec: Spec = toml::from_str(text).map_err(|e| SpecError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// The path of scenario file `name` of `[scenarios]`, resolved against the spec's directory.
+    pub fn scenario_path(&self, name: &str) -> Option<PathBuf> {
+        let p = self.scenarios.get(name)?;
+        Some(match &self.base_dir {
+            Some(base) if p.is_relative() => base.join(p),
+            _ => p.clone(),
+        })
+    }
+
+    fn known_scenario(&self, name: &str) -> bool {
+        BUILTIN_SCENARIOS.contains(&name) || self.scenarios.contains_key(name)
+    }
+
+    fn check_names(
+        &self,
+        place: &str,
+        controllers: &[String],
+        scenarios: &[String],
+    ) -> Result<(), SpecError> {
+        for c in controllers {
+            controller_kind(c).map_err(|e| axis_err(place, "controller", format!("`{c}`: {e}")))?;
+        }
+        for s in scenarios {
+            if !self.known_scenario(s) {
+                let mut known: Vec<String> =
+                    BUILTIN_SCENARIOS.iter().map(|s| s.to_string()).collect();
+                known.extend(self.scenarios.keys().cloned());
+                return Err(axis_err(
+                    place,
+                    "scenario",
+                    format!("unknown scenario `{s}` (known: {})", known.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks every value; the error names the block/criterion, the axis and the value.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        if self.name.trim().is_empty() {
+            return Err(field_err("name", "must not be empty"));
+        }
+        if let Some(d) = self.max_duration_s
+            && !(d.is_finite() && d > 0.0)
+        {
+            return Err(field_err(
+                "max_duration_s",
+                format!("{d} must be finite and > 0"),
+            ));
+        }
+        for (name, _) in self.scenarios.iter() {
+            if BUILTIN_SCENARIOS.contains(&name.as_str()) {
+                return Err(field_err(
+                    format!("scenarios.{name}"),
+                    "shadows a built-in scenario; choose another name",
+                ));
+            }
+        }
+        let n = &self.nominal;
+        self.check_names(
+            "nominal",
+            std::slice::from_ref(&n.controller),
+            std::slice::from_ref(&n.scenario),
+        )?;
+        let nominal_reals = [
+            n.rho_w1,
+            n.rho_w2,
+            n.alpha_f_deg,
+            n.disturbance_n,
+            n.payload_mass_factor,
+            n.cable_length_factor,
+        ];
+        for (axis, v) in REAL_AXES.iter().zip(nominal_reals) {
+            check_real("nominal", axis, None, v)?;
+        }
+        let s = &self.summary;
+        for (i, c) in s.ratio.iter().enumerate() {
+            controller_kind(c)
+                .map_err(|e| field_err(format!("summary.ratio[{i}]"), format!("`{c}`: {e}")))?;
+        }
+        if s.ratio[0] == s.ratio[1] {
+            return Err(field_err(
+                "summary.ratio",
+                "numerator and denominator must differ",
+            ));
+        }
+        if s.bootstrap_resamples < 100 {
+            return Err(field_err(
+                "summary.bootstrap_resamples",
+                format!("{} is too few (at least 100)", s.bootstrap_resamples),
+            ));
+        }
+        if !(s.confidence > 0.0 && s.confidence < 1.0) {
+            return Err(field_err(
+                "summary.confidence",
+                format!("{} must be in (0, 1)", s.confidence),
+            ));
+        }
+        if self.blocks.is_empty() {
+            return Err(field_err("block", "the spec has no [[block]]"));
+        }
+        let mut total: u128 = 0;
+        for (bi, b) in self.blocks.iter().enumerate() {
+            if b.name.trim().is_empty() {
+                return Err(field_err(format!("block[{bi}].name"), "must not be empty"));
+            }
+            if self.blocks[..bi].iter().any(|o| o.name == b.name) {
+                return Err(field_err(
+                    format!("block[{bi}].name"),
+                    format!("`{}` is used twice", b.name),
+                ));
+            }
+            let place = format!("block \"{}\"", b.name);
+            if let Some(c) = &b.controller {
+                check_list(&place, "controller", c)?;
+            }
+            if let Some(c) = &b.scenario {
+                check_list(&place, "scenario", c)?;
+            }
+            self.check_names(
+                &place,
+                b.controller.as_deref().unwrap_or(&[]),
+                b.scenario.as_deref().unwrap_or(&[]),
+            )?;
+            for (axis, list) in REAL_AXES.iter().zip(block_reals(b)) {
+                if let Some(list) = list {
+                    check_list(&place, axis, list)?;
+                    for (i, &v) in list.iter().enumerate() {
+                        check_real(&place, axis, Some(i), v)?;
+                    }
+                }
+            }
+            if let Some(seed) = &b.seed {
+                if let SeedAxis::List(l) = seed {
+                    check_list(&place, "seed", l)?;
+                }
+                if seed.len() == 0 {
+                    return Err(axis_err(
+                        &place,
+                        "seed",
+                        "the grid is empty (from > to, or an empty list)",
+                    ));
+                }
+            }
+            total += self.block_size(b);
+            if total > MAX_RUNS as u128 {
+                return Err(field_err(
+                    "block",
+                    format!(
+                        "the matrix has more than {MAX_RUNS} runs (at block `{}`)",
+                        b.name
+                    ),
+                ));
+            }
+        }
+        for (ci, c) in self.criteria.iter().enumerate() {
+            if c.name.trim().is_empty() {
+                return Err(field_err(
+                    format!("criterion[{ci}].name"),
+                    "must not be empty",
+                ));
+            }
+            if self.criteria[..ci].iter().any(|o| o.name == c.name) {
+                return Err(field_err(
+                    format!("criterion[{ci}].name"),
+                    format!("`{}` is used twice", c.name),
+                ));
+            }
+            if c.require.is_empty() {
+                return Err(field_err(
+                    format!("criterion \"{}\".require", c.name),
+                    "lists no requirement",
+                ));
+            }
+            if let Some(bl) = &c.blocks {
+                if bl.is_empty() {
+                    return Err(field_err(
+                        format!("criterion \"{}\".blocks", c.name),
+                        "is empty",
+                    ));
+                }
+                for b in bl {
+                    if !self.blocks.iter().any(|x| &x.name == b) {
+                        return Err(field_err(
+                            format!("criterion \"{}\".blocks", c.name),
+                            format!("no block named `{b}`"),
+                        ));
+                    }
+                }
+            }
+            let place = format!("criterion \"{}\" where", c.name);
+            let w = &c.filter;
+            if let Some(v) = &w.controller {
+                check_list(&place, "controller", v)?;
+            }
+            if let Some(v) = &w.scenario {
+                check_list(&place, "scenario", v)?;
+            }
+            self.check_names(
+                &place,
+                w.controller.as_deref().unwrap_or(&[]),
+                w.scenario.as_deref().unwrap_or(&[]),
+            )?;
+            for (axis, list) in REAL_AXES.iter().zip(where_reals(w)) {
+                if let Some(list) = list {
+                    check_list(&place, axis, list)?;
+                    for (i, &v) in list.iter().enumerate() {
+                        check_real(&place, axis, Some(i), v)?;
+                    }
+                }
+            }
+            if let Some(seed) = &w.seed
+                && seed.len() == 0
+            {
+                return Err(axis_err(&place, "seed", "is empty"));
+            }
+        }
+        Ok(())
+    }
+
+    fn lists(&self, b: &Block) -> Lists {
+        let n = &self.nominal;
+        let nominal_reals = [
+            n.rho_w1,
+            n.rho_w2,
+            n.alpha_f_deg,
+            n.disturbance_n,
+            n.payload_mass_factor,
+            n.cable_length_factor,
+        ];
+        let br = block_reals(b);
+        Lists {
+            controller: b
+                .controller
+                .clone()
+                .unwrap_or_else(|| vec![n.controller.clone()]),
+            scenario: b
+                .scenario
+                .clone()
+                .unwrap_or_else(|| vec![n.scenario.clone()]),
+            reals: std::array::from_fn(|i| {
+                br[i].cloned().unwrap_or_else(|| vec![nominal_reals[i]])
+            }),
+            seed: b
+                .seed
+                .as_ref()
+                .map(|s| s.values())
+                .unwrap_or_else(|| vec![n.seed]),
+        }
+    }
+
+    fn block_size(&self, b: &Block) -> u128 {
+        let mut total: u128 = b.controller.as_ref().map_or(1, |v| v.len() as u128);
+        total *= b.scenario.as_ref().map_or(1, |v| v.len() as u128);
+        for l in block_reals(b) {
+            total *= l.map_or(1, |v| v.len() as u128);
+        }
+        total * b.seed.as_ref().map_or(1, |s| s.len())
+    }
+
+    /// The axes a block varies (lists more than one value for), in [`AXES`] order.
+    pub fn varied_axes(&self, block: &str) -> Vec<&'static str> {
+        let Some(b) = self.blocks.iter().find(|b| b.name == block) else {
+            return Vec::new();
+        };
+        let l = self.lists(b);
+        let mut out = Vec::new();
+        if l.controller.len() > 1 {
+            out.push("controller");
+        }
+        if l.scenario.len() > 1 {
+            out.push("scenario");
+        }
+        for (i, a) in REAL_AXES.iter().enumerate() {
+            if l.reals[i].len() > 1 {
+                out.push(*a);
+            }
+        }
+        if l.seed.len() > 1 {
+            out.push("seed");
+        }
+        out
+    }
+
+    /// The values block `block` lists for `axis` (the nominal value when it does not list it).
+    pub fn block_values(&self, block: &str, axis: &str) -> Vec<AxisValue> {
+        let Some(b) = self.blocks.iter().find(|b| b.name == block) else {
+            return Vec::new();
+        };
+        let l = self.lists(b);
+        match axis {
+            "controller" => l.controller.into_iter().map(AxisValue::Name).collect(),
+            "scenario" => l.scenario.into_iter().map(AxisValue::Name).collect(),
+            "seed" => l.seed.into_iter().map(AxisValue::Seed).collect(),
+            a => match REAL_AXES.iter().position(|r| *r == a) {
+                Some(i) => l.reals[i].iter().map(|&v| AxisValue::Real(v)).collect(),
+                None => Vec::new(),
+            },
+        }
+    }
+
+    /// The full, ordered, de-duplicated run list (module docs).
+    pub fn expand(&self) -> Vec<PlannedRun> {
+        let mut runs: Vec<PlannedRun> = Vec::new();
+        let mut index: HashMap<String, usize> = HashMap::new();
+        for b in &self.blocks {
+            let l = self.lists(b);
+            for c in &l.controller {
+                for s in &l.scenario {
+                    for &r1 in &l.reals[0] {
+                        for &r2 in &l.reals[1] {
+                            for &af in &l.reals[2] {
+                                for &d in &l.reals[3] {
+                                    for &mf in &l.reals[4] {
+                                        for &lf in &l.reals[5] {
+                                            for &seed in &l.seed {
+                                                let config = RunConfig {
+                                                    controller: c.clone(),
+                                                    scenario: s.clone(),
+                                                    rho_w1: r1,
+                                                    rho_w2: r2,
+                                                    alpha_f_deg: af,
+                                                    disturbance_n: d,
+                                                    payload_mass_factor: mf,
+                                                    cable_length_factor: lf,
+                                                    seed,
+                                                };
+                                                let key = config.key();
+                                                match index.get(&key) {
+                                                    Some(&i) => {
+                                                        if !runs[i].blocks.contains(&b.name) {
+                                                            runs[i].blocks.push(b.name.clone());
+                                                        }
+                                                    }
+                                                    None => {
+                                                        index.insert(key.clone(), runs.len());
+                                                        runs.push(PlannedRun {
+                                                            id: runs.len(),
+                                                            key,
+                                                            blocks: vec![b.name.clone()],
+                                                            config,
+                                                        });
+                                                    }
+                                                }
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        runs
+    }
+
+    /// The scenario names the spec uses anywhere.
+    pub fn used_scenarios(&self) -> BTreeSet<String> {
+        let mut s = BTreeSet::new();
+        s.insert(self.nominal.scenario.clone());
+        for b in &self.blocks {
+            for n in b.scenario.iter().flatten() {
+                s.insert(n.clone());
+            }
+        }
+        s
+    }
+
+    /// A stable 64-bit fingerprint of the spec (FNV-1a of its canonical JSON), written to every
+    /// shard's manifest so that merging shards of different specs fails.
+    pub fn fingerprint(&self) -> String {
+        let json = serde_json::to_string(self).unwrap_or_default();
+        format!("{:016x}", fnv1a(json.as_bytes()))
+    }
+}
+
+/// FNV-1a, 64 bit.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn block_reals(b: &Block) -> [Option<&Vec<f64>>; 6] {
+    [
+        b.rho_w1.as_ref(),
+        b.rho_w2.as_ref(),
+        b.alpha_f_deg.as_ref(),
+        b.disturbance_n.as_ref(),
+        b.payload_mass_factor.as_ref(),
+        b.cable_length_factor.as_ref(),
+    ]
+}
+
+fn where_reals(w: &Where) -> [Option<&Vec<f64>>; 6] {
+    [
+        w.rho_w1.as_ref(),
+        w.rho_w2.as_ref(),
+        w.alpha_f_deg.as_ref(),
+        w.disturbance_n.as_ref(),
+        w.payload_mass_factor.as_ref(),
+        w.cable_length_factor.as_ref(),
+    ]
+}
+
+impl Where {
+    /// True when `c` satisfies every listed axis restriction.
+    pub fn matches(&self, c: &RunConfig) -> bool {
+        if let Some(v) = &self.controller
+            && !v.contains(&c.controller)
+        {
+            return false;
+        }
+        if let Some(v) = &self.scenario
+            && !v.contains(&c.scenario)
+        {
+            return false;
+        }
+        let vals = [
+            c.rho_w1,
+            c.rho_w2,
+            c.alpha_f_deg,
+            c.disturbance_n,
+            c.payload_mass_factor,
+            c.cable_length_factor,
+        ];
+        for (list, v) in where_reals(self).into_iter().zip(vals) {
+            if let Some(list) = list
+                && !list.contains(&v)
+            {
+                return false;
+            }
+        }
+        if let Some(s) = &self.seed {
+            let ok = match s {
+                SeedAxis::List(l) => l.contains(&c.seed),
+                SeedAxis::Range { from, to } => (*from..=*to).contains(&c.seed),
+            };
+            if !ok {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = r#"
+name = "t"
+[[block]]
+name = "a"
+controller = ["nash", "lqr"]
+rho_w1 = [1, 2.5]
+seed = { from = 1, to = 3 }
+[[block]]
+name = "b"
+controller = ["nash"]
+alpha_f_deg = [0, 90]
+seed = [1, 2]
+"#;
+
+    #[test]
+    fn expansion_order_dedup_and_ids() {
+        let spec = Spec::from_toml_str(SMALL, "t").unwrap();
+        let runs = spec.expand();
+        // block a: 2 x 2 x 3 = 12; block b: 2 x 2 = 4 of which (nash, alpha 0, seeds 1, 2) already in a.
+        assert_eq!(runs.len(), 12 + 2);
+        for (i, r) in runs.iter().enumerate() {
+            assert_eq!(r.id, i);
+            assert_eq!(r.key, r.config.key());
+        }
+        // seed fastest, then rho_w1, then controller.
+        assert_eq!(runs[0].config.seed, 1);
+        assert_eq!(runs[1].config.seed, 2);
+        assert_eq!(runs[3].config.rho_w1, 2.5);
+        assert_eq!(runs[6].config.controller, "lqr");
+        assert_eq!(runs[0].blocks, vec!["a".to_string(), "b".to_string()]);
+        assert_eq!(runs[2].blocks, vec!["a".to_string()]); // seed 3 is not in block b
+        assert_eq!(runs[12].config.alpha_f_deg, 90.0);
+        assert_eq!(runs[12].blocks, vec!["b".to_string()]);
+        // Deterministic: the same text expands to the same list.
+        assert_eq!(runs, Spec::from_toml_str(SMALL, "t").unwrap().expand());
+        assert_eq!(spec.varied_axes("a"), vec!["controller", "rho_w1", "seed"]);
+    }
+
+    #[test]
+    fn shards_partition_the_run_list() {
+        let runs = Spec::from_toml_str(SMALL, "t").unwrap().expand();
+        for n in 1..=5 {
+            let mut seen = vec![0; runs.len()];
+            for k in 1..=n {
+                let sh = Shard { k, n };
+                for r in runs.iter().filter(|r| sh.contains(r.id)) {
+                    seen[r.id] += 1;
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "n = {n}: {seen:?}");
+        }
+        assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
+        for bad in ["0/3", "4/3", "1/0", "x/2", "3", "1/-2", ""] {
+            assert!(Shard::parse(bad).is_err(), "{bad} accepted");
+        }
+    }
+
+    fn err(text: &str) -> String {
+        match Spec::from_toml_str(text, "t") {
+            Ok(_) => panic!("accepted:\n{text}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn bad_specs_name_the_axis_and_value() {
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\nrho_w3 = [1]\n");
+        assert!(e.contains("rho_w3"), "{e}");
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\nrho_w1 = []\n");
+        assert!(
+            e.contains("rho_w1") && e.contains("empty") && e.contains("\"a\""),
+            "{e}"
+        );
+        let e = err("name = \"t\"\n[[block]]\nname = \"m\"\npayload_mass_factor = [1, -0.5]\n");
+        assert!(
+            e.contains("payload_mass_factor") && e.contains("-0.5") && e.contains("> 0"),
+            "{e}"
+        );
+        let e = err("name = \"t\"\n[[block]]\nname = \"m\"\ncable_length_factor = [0]\n");
+        assert!(
+            e.contains("cable_length_factor") && e.contains("> 0"),
+            "{e}"
+        );
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\ncontroller = [\"pid\"]\n");
+        assert!(e.contains("controller") && e.contains("pid"), "{e}");
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\nscenario = [\"paper-scenario3\"]\n");
+        assert!(
+            e.contains("paper-scenario3") && e.contains("paper-scenario1"),
+            "{e}"
+        );
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\nseed = { from = 5, to = 1 }\n");
+        assert!(e.contains("seed") && e.contains("empty"), "{e}");
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\ndisturbance_n = [0.5, 0.5]\n");
+        assert!(e.contains("twice"), "{e}");
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\ndisturbance_n = [-1]\n");
+        assert!(e.contains("disturbance_n"), "{e}");
+        let e = err("name = \"t\"\n");
+        assert!(e.contains("block"), "{e}");
+        let e = err("name = \"t\"\n[[block]]\nname = \"a\"\n[[block]]\nname = \"a\"\n");
+        assert!(e.contains("twice"), "{e}");
+        let e = err("name = \"t\"\n[nominal]\nrho_w1 = 0\n[[block]]\nname = \"a\"\n");
+        assert!(e.contains("nominal") && e.contains("rho_w1"), "{e}");
+        let e = err(
+            "name = \"t\"\n[[block]]\nname = \"a\"\n[[criterion]]\nname = \"c\"\nrequire = [\"stable\"]\nblocks = [\"zz\"]\n",
+        );
+        assert!(e.contains("zz"), "{e}");
+        let e = err(
+            "name = \"t\"\n[[block]]\nname = \"a\"\n[[criterion]]\nname = \"c\"\nrequire = [\"fast\"]\n",
+        );
+        assert!(e.contains("fast"), "{e}");
+        let e = err(
+            "name = \"t\"\n[[block]]\nname = \"a\"\n[[criterion]]\nname = \"c\"\nrequire = [\"stable\"]\n[criterion.where]\nmass = [1]\n",
+        );
+        assert!(e.contains("mass"), "{e}");
+        let e =
+            err("name = \"t\"\n[[block]]\nname = \"a\"\nseed = { from = 1, to = 100000000000 }\n");
+        assert!(e.contains("more than"), "{e}");
+    }
+
+    #[test]
+    fn where_filters() {
+        let spec = Spec::from_toml_str(SMALL, "t").unwrap();
+        let runs = spec.expand();
+        let w = Where {
+            controller: Some(vec!["lqr".into()]),
+            seed: Some(SeedAxis::Range { from: 2, to: 3 }),
+            ..Where::default()
+        };
+        let n = runs.iter().filter(|r| w.matches(&r.config)).count();
+        assert_eq!(n, 2 * 2); // lqr x rho_w1 {1, 2.5} x seeds {2, 3}
+    }
+
+    #[test]
+    fn fingerprint_changes_with_the_spec() {
+        let a = Spec::from_toml_str(SMALL, "t").unwrap();
+        let b = Spec::from_toml_str(&SMALL.replace("2.5", "3"), "t").unwrap();
+        assert_ne!(a.fingerprint(), b.fingerprint());
+        assert_eq!(a.fingerprint(), a.clone().fingerprint());
+    }
+}

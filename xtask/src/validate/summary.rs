@@ -1,0 +1,807 @@
+//! Statistics over the records: per group of runs that differ only in the seed (median, quartiles,
+//! extremes), per axis value, paired ratios `numerator / denominator` controller with deterministic
+//! bootstrap intervals, and the pass/fail criteria. Writes summary.md and summary.csv.
+//!
+//! Metric statistics use the runs that completed (status ok or slack); a diverged run's metrics
+//! cover only the samples before it stopped and would mix two different things. Ratios pair the
+//! two controllers' runs with the same configuration and seed, both completed; the statistic is the
+//! median over seeds of the per-seed ratio, its interval the percentile bootstrap of that median.
+
+use super::exec::{Record, Status};
+use super::spec::{AXES, AxisValue, Requirement, Spec, fnv1a};
+use anyhow::Context;
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The metrics summarized, with their units.
+pub const METRICS: [(&str, &str); 5] = [
+    ("pos_rmse_m", "m"),
+    ("swing_rmse_deg", "deg"),
+    ("formation_rmse_m", "m"),
+    ("effort", ""),
+    ("effort_delta", ""),
+];
+
+/// The value of metric `name` of a record (NaN when absent).
+pub fn metric(r: &Record, name: &str) -> f64 {
+    let Some(m) = &r.metrics else {
+        return f64::NAN;
+    };
+    match name {
+        "pos_rmse_m" => m.pos_rmse_m,
+        "swing_rmse_deg" => m.swing_rmse_deg,
+        "formation_rmse_m" => m.formation_rmse_m,
+        "effort" => m.effort,
+        "effort_delta" => m.effort_delta,
+        _ => f64::NAN,
+    }
+}
+
+/// Median, quartiles and extremes of a sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dist {
+    /// Sample size.
+    pub n: usize,
+    /// Median.
+    pub median: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+/// Quantile `p` of sorted `s` by linear interpolation between order statistics (R type 7).
+pub fn quantile(s: &[f64], p: f64) -> f64 {
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    let h = (s.len() - 1) as f64 * p;
+    let lo = h.floor() as usize;
+    let hi = h.ceil() as usize;
+    s[lo] + (h - lo as f64) * (s[hi] - s[lo])
+}
+
+impl Dist {
+    /// The distribution of the finite values of `v`.
+    pub fn of(v: &[f64]) -> Dist {
+        let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        s.sort_by(f64::total_cmp);
+        Dist {
+            n: s.len(),
+            median: quantile(&s, 0.5),
+            q1: quantile(&s, 0.25),
+            q3: quantile(&s, 0.75),
+            min: s.first().copied().unwrap_or(f64::NAN),
+            max: s.last().copied().unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// SplitMix64: a tiny, fully specified generator, so the bootstrap is reproducible everywhere.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in 0..n (n >= 1), by rejection so that it is unbiased.
+    fn below(&mut self, n: u64) -> u64 {
+        let zone = u64::MAX - (u64::MAX % n);
+        loop {
+            let v = self.next();
+            if v < zone {
+                return v % n;
+            }
+        }
+    }
+}
+
+/// A ratio statistic: median over seeds of the paired per-seed ratios and its bootstrap interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ratio {
+    /// Pairs used (both runs completed, finite metrics, denominator > 0).
+    pub n: usize,
+    /// Median ratio.
+    pub median: f64,
+    /// Lower bound of the interval.
+    pub lo: f64,
+    /// Upper bound of the interval.
+    pub hi: f64,
+}
+
+/// Median of `ratios` with a percentile-bootstrap interval at level `conf` from `resamples`
+/// resamples, generator seeded with `seed`.
+pub fn bootstrap_median(ratios: &[f64], resamples: usize, conf: f64, seed: u64) -> Ratio {
+    let d = Dist::of(ratios);
+    let v: Vec<f64> = ratios.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return Ratio {
+            n: 0,
+            median: f64::NAN,
+            lo: f64::NAN,
+            hi: f64::NAN,
+        };
+    }
+    let mut rng = SplitMix64(seed);
+    let mut meds = Vec::with_capacity(resamples);
+    let mut buf = vec![0.0; v.len()];
+    for _ in 0..resamples {
+        for b in buf.iter_mut() {
+            *b = v[rng.below(v.len() as u64) as usize];
+        }
+        buf.sort_by(f64::total_cmp);
+        meds.push(quantile(&buf, 0.5));
+    }
+    meds.sort_by(f64::total_cmp);
+    let a = (1.0 - conf) / 2.0;
+    Ratio {
+        n: v.len(),
+        median: d.median,
+        lo: quantile(&meds, a),
+        hi: quantile(&meds, 1.0 - a),
+    }
+}
+
+/// Runs that differ only in the seed, within one block.
+#[derive(Clone, Debug)]
+pub struct Group {
+    /// The block.
+    pub block: String,
+    /// Configuration without the seed.
+    pub key: String,
+    /// Index (into the records) of a representative run (for its axis values).
+    pub first: usize,
+    /// Record indices, in seed (run) order.
+    pub runs: Vec<usize>,
+    /// Stable runs.
+    pub stable: usize,
+    /// Runs with slack samples.
+    pub slack_runs: usize,
+    /// Slack samples over all runs.
+    pub slack_samples: usize,
+    /// Runs that did not complete (design, set-up, controller failure, divergence).
+    pub failed: usize,
+    /// Per metric (order of [`METRICS`]): the distribution over the completed runs.
+    pub dists: Vec<Dist>,
+    /// Per metric: ratio against the paired denominator group (numerator-controller groups only).
+    pub ratios: Option<Vec<Ratio>>,
+}
+
+/// Result of one criterion.
+#[derive(Clone, Debug)]
+pub struct CriterionResult {
+    /// Criterion name.
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// Its requirements.
+    pub require: Vec<Requirement>,
+    /// Runs it selects.
+    pub selected: usize,
+    /// Failing runs: (id, key, reasons).
+    pub failures: Vec<(usize, String, Vec<String>)>,
+}
+
+impl CriterionResult {
+    /// True when it selects at least one run and no selected run fails (a criterion that selects
+    /// nothing fails, so that a typo cannot make it pass vacuously).
+    pub fn passed(&self) -> bool {
+        self.selected > 0 && self.failures.is_empty()
+    }
+}
+
+/// Everything written to summary.md / summary.csv and drawn.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// The records (run order).
+    pub records: Vec<Record>,
+    /// Groups in first-appearance order, per block in block order.
+    pub groups: Vec<Group>,
+    /// Criteria results.
+    pub criteria: Vec<CriterionResult>,
+}
+
+fn failure_reasons(r: &Record, req: Requirement) -> Option<String> {
+    let flags = r.metrics.as_ref().map(|m| &m.flags);
+    let setup = || match r.status {
+        Status::DesignError | Status::RunError => {
+            Some(r.error.clone().unwrap_or_else(|| "no result".into()))
+        }
+        _ => None,
+    };
+    match req {
+        Requirement::DesignOk => (r.status == Status::DesignError)
+            .then(|| r.error.clone().unwrap_or_else(|| "design error".into())),
+        Requirement::Stable => {
+            if r.stable {
+                None
+            } else {
+                setup().or_else(|| {
+                    let f = flags?;
+                    if let Some(e) = &f.controller_error {
+                        Some(format!("controller error at t = {} s: {}", e.t_s, e.reason))
+                    } else if let Some(e) = &f.diverged {
+                        Some(format!("diverged at t = {} s: {}", e.t_s, e.reason))
+                    } else {
+                        Some(format!("incomplete: {} samples", f.samples))
+                    }
+                })
+            }
+        }
+        Requirement::NoDivergence => setup().or_else(|| {
+            let e = flags?.diverged.as_ref()?;
+            Some(format!("diverged at t = {} s: {}", e.t_s, e.reason))
+        }),
+        Requirement::NoControllerError => setup().or_else(|| {
+            let e = flags?.controller_error.as_ref()?;
+            Some(format!("controller error at t = {} s: {}", e.t_s, e.reason))
+        }),
+        Requirement::Completed => setup().or_else(|| {
+            let f = flags?;
+            (!f.completed).then(|| format!("stopped after {} samples", f.samples))
+        }),
+        Requirement::NoSlack => setup().or_else(|| {
+            let s = flags?.slack.as_ref()?;
+            Some(format!(
+                "slack cable from t = {} s ({} samples)",
+                s.first_t_s, s.count
+            ))
+        }),
+    }
+}
+
+fn completed(r: &Record) -> bool {
+    matches!(r.status, Status::Ok | Status::Slack)
+}
+
+/// Computes the summary (records in run order).
+pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
+    let [num, den] = &spec.summary.ratio;
+    // Groups: per block, runs with equal configuration except the seed.
+    let mut groups: Vec<Group> = Vec::new();
+    let mut gidx: HashMap<(String, String), usize> = HashMap::new();
+    for b in &spec.blocks {
+        for (i, r) in records.iter().enumerate() {
+            if !r.blocks.contains(&b.name) {
+                continue;
+            }
+            let key = r.config.key_without(&["seed"]);
+            let gi = *gidx
+                .entry((b.name.clone(), key.clone()))
+                .or_insert_with(|| {
+                    groups.push(Group {
+                        block: b.name.clone(),
+                        key,
+                        first: i,
+                        runs: Vec::new(),
+                        stable: 0,
+                        slack_runs: 0,
+                        slack_samples: 0,
+                        failed: 0,
+                        dists: Vec::new(),
+                        ratios: None,
+                    });
+                    groups.len() - 1
+                });
+            let g = &mut groups[gi];
+            g.runs.push(i);
+            g.stable += r.stable as usize;
+            if let Some(s) = r.metrics.as_ref().and_then(|m| m.flags.slack.as_ref()) {
+                g.slack_runs += 1;
+                g.slack_samples += s.count;
+            }
+            g.failed += (!completed(r)) as usize;
+        }
+    }
+    for g in groups.iter_mut() {
+        g.dists = METRICS
+            .iter()
+            .map(|(m, _)| {
+                let v: Vec<f64> = g
+                    .runs
+                    .iter()
+                    .map(|&i| &records[i])
+                    .filter(|r| completed(r))
+                    .map(|r| metric(r, m))
+                    .collect();
+                Dist::of(&v)
+            })
+            .collect();
+    }
+    // Ratios: numerator group vs the denominator group of the same block and configuration.
+    let by_key: HashMap<(String, String), usize> = groups
+        .iter()
+        .enumerate()
+        .map(|(i, g)| ((g.block.clone(), g.key.clone()), i))
+        .collect();
+    let mut ratios: Vec<(usize, Vec<Ratio>)> = Vec::new();
+    for (gi, g) in groups.iter().enumerate() {
+        let rep = &records[g.first].config;
+        if &rep.controller != num {
+            continue;
+        }
+        let mut other = rep.clone();
+        other.controller = den.clone();
+        let Some(&dj) = by_key.get(&(g.block.clone(), other.key_without(&["seed"]))) else {
+            continue;
+        };
+        let dg = &groups[dj];
+        let den_by_seed: HashMap<u64, &Record> = dg
+            .runs
+            .iter()
+            .map(|&i| (records[i].config.seed, &records[i]))
+            .collect();
+        let rs = METRICS
+            .iter()
+            .map(|(m, _)| {
+                let v: Vec<f64> = g
+                    .runs
+                    .iter()
+                    .filter_map(|&i| {
+                        let a = &records[i];
+                        let b = den_by_seed.get(&a.config.seed)?;
+                        let (x, y) = (metric(a, m), metric(b, m));
+                        (completed(a) && completed(b) && y > 0.0 && x.is_finite() && y.is_finite())
+                            .then_some(x / y)
+                    })
+                    .collect();
+                let seed = spec.summary.bootstrap_seed
+                    ^ fnv1a(format!("{}|{}|{m}", g.block, g.key).as_bytes());
+                bootstrap_median(
+                    &v,
+                    spec.summary.bootstrap_resamples,
+                    spec.summary.confidence,
+                    seed,
+                )
+            })
+            .collect();
+        ratios.push((gi, rs));
+    }
+    for (gi, rs) in ratios {
+        groups[gi].ratios = Some(rs);
+    }
+    // Criteria.
+    let criteria = spec
+        .criteria
+        .iter()
+        .map(|c| {
+            let mut res = CriterionResult {
+                name: c.name.clone(),
+                description: c.description.clone(),
+                require: c.require.clone(),
+                selected: 0,
+                failures: Vec::new(),
+            };
+            for r in records {
+                if let Some(bl) = &c.blocks
+                    && !r.blocks.iter().any(|b| bl.contains(b))
+                {
+                    continue;
+                }
+                if !c.filter.matches(&r.config) {
+                    continue;
+                }
+                res.selected += 1;
+                let reasons: Vec<String> = c
+                    .require
+                    .iter()
+                    .filter_map(|&q| {
+                        failure_reasons(r, q).map(|why| format!("{}: {why}", q.name()))
+                    })
+                    .collect();
+                if !reasons.is_empty() {
+                    res.failures.push((r.id, r.key.clone(), reasons));
+                }
+            }
+            res
+        })
+        .collect();
+    Summary {
+        records: records.to_vec(),
+        groups,
+        criteria,
+    }
+}
+
+/// The criteria as text (printed at the end of a run): one line per criterion, the failing runs
+/// below it (at most 20 each).
+pub fn criteria_report(s: &Summary) -> String {
+    let mut out = String::new();
+    for c in &s.criteria {
+        let verdict = if c.passed() { "PASS" } else { "FAIL" };
+        let _ = writeln!(
+            out,
+            "criterion {verdict} {}: {} of {} selected runs fail [{}]",
+            c.name,
+            c.failures.len(),
+            c.selected,
+            c.require
+                .iter()
+                .map(|r| r.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        if c.selected == 0 {
+            let _ = writeln!(out, "  selects no run");
+        }
+        for (id, key, why) in c.failures.iter().take(20) {
+            let _ = writeln!(out, "  run {id} [{key}]: {}", why.join("; "));
+        }
+        if c.failures.len() > 20 {
+            let _ = writeln!(
+                out,
+                "  ... and {} more (see summary.md)",
+                c.failures.len() - 20
+            );
+        }
+    }
+    out
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-3) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+fn csv_num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+/// The axes a block's tables show (varied axes other than controller and seed; the scenario
+/// always).
+pub fn table_axes(spec: &Spec, block: &str) -> Vec<&'static str> {
+    let mut v: Vec<&'static str> = spec
+        .varied_axes(block)
+        .into_iter()
+        .filter(|a| *a != "controller" && *a != "seed")
+        .collect();
+    if !v.contains(&"scenario") {
+        v.insert(0, "scenario");
+    }
+    v
+}
+
+fn axis_label(v: &AxisValue) -> String {
+    v.to_string()
+}
+
+/// Writes summary.md and summary.csv into `out`.
+pub fn write(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<()> {
+    let [num, den] = &spec.summary.ratio;
+    let conf = (spec.summary.confidence * 100.0).round();
+    let mut md = String::new();
+    let _ = writeln!(md, "# Validation summary: `{}`\n", spec.name);
+    let _ = writeln!(
+        md,
+        "Spec fingerprint `{}`; {} runs; controller mode `{}`. Generated by `cargo xtask validate` \
+         (docs/validate.md explains every column).\n",
+        spec.fingerprint(),
+        s.records.len(),
+        serde_json::to_value(spec.mode)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
+    );
+    // Status counts per controller.
+    let statuses = [
+        Status::Ok,
+        Status::Slack,
+        Status::Diverged,
+        Status::ControllerError,
+        Status::Incomplete,
+        Status::RunError,
+        Status::DesignError,
+    ];
+    let mut counts: BTreeMap<String, [usize; 7]> = BTreeMap::new();
+    for r in &s.records {
+        let e = counts.entry(r.config.controller.clone()).or_default();
+        if let Some(i) = statuses.iter().position(|x| *x == r.status) {
+            e[i] += 1;
+        }
+    }
+    let _ = writeln!(md, "## Outcomes\n");
+    let _ = writeln!(
+        md,
+        "| controller | runs | ok | slack | diverged | controller error | incomplete | set-up error | design error |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for (c, n) in &counts {
+        let total: usize = n.iter().sum();
+        let _ = writeln!(
+            md,
+            "| {c} | {total} | {} |",
+            n.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+    }
+    let _ = writeln!(md, "\n## Criteria\n");
+    if s.criteria.is_empty() {
+        let _ = writeln!(md, "The spec defines no criteria.");
+    } else {
+        let _ = writeln!(
+            md,
+            "| criterion | requires | selected runs | failing runs | result |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|");
+        for c in &s.criteria {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | **{}** |",
+                c.name,
+                c.require
+                    .iter()
+                    .map(|r| r.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                c.selected,
+                c.failures.len(),
+                if c.passed() { "PASS" } else { "FAIL" }
+            );
+        }
+        for c in &s.criteria {
+            if !c.description.is_empty() {
+                let _ = writeln!(md, "\n- `{}`: {}", c.name, c.description);
+            }
+            if !c.passed() {
+                if c.selected == 0 {
+                    let _ = writeln!(md, "  - selects no run");
+                }
+                for (id, key, why) in c.failures.iter().take(100) {
+                    let _ = writeln!(md, "  - run {id} `{key}`: {}", why.join("; "));
+                }
+                if c.failures.len() > 100 {
+                    let _ = writeln!(
+                        md,
+                        "  - ... and {} more (runs.jsonl)",
+                        c.failures.len() - 100
+                    );
+                }
+            }
+        }
+    }
+    for b in &spec.blocks {
+        let axes = table_axes(spec, &b.name);
+        let gs: Vec<&Group> = s.groups.iter().filter(|g| g.block == b.name).collect();
+        let nruns: usize = gs.iter().map(|g| g.runs.len()).sum();
+        let _ = writeln!(md, "\n## Block `{}` ({} runs)\n", b.name, nruns);
+        let _ = writeln!(
+            md,
+            "Varied: {}. Metric cells: median [first quartile, third quartile] over the completed runs.\n",
+            spec.varied_axes(&b.name).join(", ")
+        );
+        // By axis value (pooled over the block's other axes).
+        let _ = writeln!(md, "### By axis value\n");
+        let _ = writeln!(
+            md,
+            "| axis | value | controller | runs | stable | slack runs | {} |",
+            METRICS
+                .iter()
+                .map(|(m, _)| *m)
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        let _ = writeln!(
+            md,
+            "|---|---|---|---|---|---|{}",
+            "---|".repeat(METRICS.len())
+        );
+        for axis in &axes {
+            for v in spec.block_values(&b.name, axis) {
+                for c in spec.block_values(&b.name, "controller") {
+                    let sel: Vec<&Record> = gs
+                        .iter()
+                        .flat_map(|g| g.runs.iter().map(|&i| &s.records[i]))
+                        .filter(|r| r.config.get(axis).as_ref() == Some(&v))
+                        .filter(|r| Some(&c) == r.config.get("controller").as_ref())
+                        .collect();
+                    if sel.is_empty() {
+                        continue;
+                    }
+                    let stable = sel.iter().filter(|r| r.stable).count();
+                    let slack = sel
+                        .iter()
+                        .filter(|r| r.metrics.as_ref().is_some_and(|m| m.flags.slack.is_some()))
+                        .count();
+                    let cells: Vec<String> = METRICS
+                        .iter()
+                        .map(|(m, _)| {
+                            let v: Vec<f64> = sel
+                                .iter()
+                                .filter(|r| completed(r))
+                                .map(|r| metric(r, m))
+                                .collect();
+                            let d = Dist::of(&v);
+                            format!("{} [{}, {}]", fmt(d.median), fmt(d.q1), fmt(d.q3))
+                        })
+                        .collect();
+                    let _ = writeln!(
+                        md,
+                        "| {axis} | {} | {c} | {} | {:.0} % | {slack} | {} |",
+                        axis_label(&v),
+                        sel.len(),
+                        100.0 * stable as f64 / sel.len() as f64,
+                        cells.join(" | ")
+                    );
+                }
+            }
+        }
+        // Ratios.
+        let rows: Vec<&&Group> = gs.iter().filter(|g| g.ratios.is_some()).collect();
+        if !rows.is_empty() {
+            let _ = writeln!(
+                md,
+                "\n### {num}/{den} ratios\n\nPaired by configuration and seed (both runs completed); median over seeds \
+                 [{conf} % percentile-bootstrap interval of the median, {} resamples]. Below 1: {num} has the smaller value.\n",
+                spec.summary.bootstrap_resamples
+            );
+            let _ = writeln!(
+                md,
+                "| {} | pairs | {} |",
+                axes.join(" | "),
+                METRICS
+                    .iter()
+                    .map(|(m, _)| *m)
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            );
+            let _ = writeln!(
+                md,
+                "|{}---|{}",
+                "---|".repeat(axes.len()),
+                "---|".repeat(METRICS.len())
+            );
+            for g in rows {
+                let rep = &s.records[g.first].config;
+                let vals: Vec<String> = axes
+                    .iter()
+                    .map(|a| rep.get(a).map(|v| axis_label(&v)).unwrap_or_default())
+                    .collect();
+                let rs = g.ratios.as_deref().unwrap_or(&[]);
+                let cells: Vec<String> = rs
+                    .iter()
+                    .map(|r| format!("{} [{}, {}]", fmt(r.median), fmt(r.lo), fmt(r.hi)))
+                    .collect();
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} |",
+                    vals.join(" | "),
+                    rs.first().map_or(0, |r| r.n),
+                    cells.join(" | ")
+                );
+            }
+        }
+    }
+    let p = out.join("summary.md");
+    std::fs::write(&p, md).with_context(|| format!("cannot write {}", p.display()))?;
+
+    // CSV: one row per group.
+    let p = out.join("summary.csv");
+    let mut w =
+        csv::Writer::from_path(&p).with_context(|| format!("cannot write {}", p.display()))?;
+    let mut header: Vec<String> = vec!["block".into()];
+    header.extend(AXES.iter().filter(|a| **a != "seed").map(|a| a.to_string()));
+    header.extend(
+        [
+            "seeds",
+            "stable",
+            "stable_rate",
+            "slack_runs",
+            "slack_samples",
+            "failed",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    for (m, _) in METRICS {
+        for st in ["n", "median", "q1", "q3", "min", "max"] {
+            header.push(format!("{m}_{st}"));
+        }
+    }
+    for (m, _) in METRICS {
+        for st in ["pairs", "median", "lo", "hi"] {
+            header.push(format!("ratio_{m}_{st}"));
+        }
+    }
+    w.write_record(&header)?;
+    for g in &s.groups {
+        let rep = &s.records[g.first].config;
+        let mut row: Vec<String> = vec![g.block.clone()];
+        row.extend(
+            AXES.iter()
+                .filter(|a| **a != "seed")
+                .map(|a| rep.get(a).map(|v| v.to_string()).unwrap_or_default()),
+        );
+        row.push(g.runs.len().to_string());
+        row.push(g.stable.to_string());
+        row.push(csv_num(g.stable as f64 / g.runs.len().max(1) as f64));
+        row.push(g.slack_runs.to_string());
+        row.push(g.slack_samples.to_string());
+        row.push(g.failed.to_string());
+        for d in &g.dists {
+            row.push(d.n.to_string());
+            for v in [d.median, d.q1, d.q3, d.min, d.max] {
+                row.push(csv_num(v));
+            }
+        }
+        match &g.ratios {
+            Some(rs) => {
+                for r in rs {
+                    row.push(r.n.to_string());
+                    for v in [r.median, r.lo, r.hi] {
+                        row.push(csv_num(v));
+                    }
+                }
+            }
+            None => row.extend(std::iter::repeat_n(String::new(), 4 * METRICS.len())),
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()
+        .with_context(|| format!("cannot write {}", p.display()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_type7() {
+        let s = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(quantile(&s, 0.5), 2.5);
+        assert_eq!(quantile(&s, 0.25), 1.75);
+        assert_eq!(quantile(&s, 0.0), 1.0);
+        assert_eq!(quantile(&s, 1.0), 4.0);
+        let d = Dist::of(&[3.0, f64::NAN, 1.0, 2.0]);
+        assert_eq!((d.n, d.median, d.min, d.max), (3, 2.0, 1.0, 3.0));
+        assert!(Dist::of(&[]).median.is_nan());
+    }
+
+    #[test]
+    fn bootstrap_is_deterministic_and_brackets_the_median() {
+        let v: Vec<f64> = (0..10).map(|i| 0.5 + 0.05 * i as f64).collect();
+        let a = bootstrap_median(&v, 2000, 0.95, 7);
+        let b = bootstrap_median(&v, 2000, 0.95, 7);
+        assert_eq!(a, b);
+        assert!(a.lo <= a.median && a.median <= a.hi, "{a:?}");
+        assert!(a.lo >= 0.5 && a.hi <= 0.95, "{a:?}");
+        assert!(a.hi > a.lo);
+        let c = bootstrap_median(&v, 2000, 0.95, 8);
+        assert_eq!(c.median, a.median);
+        // A constant sample has a degenerate interval.
+        let k = bootstrap_median(&[2.0; 5], 500, 0.9, 1);
+        assert_eq!((k.lo, k.median, k.hi), (2.0, 2.0, 2.0));
+        assert_eq!(bootstrap_median(&[], 500, 0.9, 1).n, 0);
+    }
+
+    #[test]
+    fn splitmix_below_is_in_range() {
+        let mut r = SplitMix64(1);
+        let mut seen = [0usize; 3];
+        for _ in 0..3000 {
+            seen[r.below(3) as usize] += 1;
+        }
+        assert!(seen.iter().all(|&c| c > 800), "{seen:?}");
+    }
+}

@@ -1,0 +1,381 @@
+//! Tests of the validate command against the real scenarios and controllers (short runs).
+
+use super::*;
+use clap::Parser;
+
+/// A small matrix of real runs (1 s of scenario 1 and 2, so that debug builds stay fast).
+const SPEC: &str = r#"
+name = "test"
+max_duration_s = 1.0
+[[block]]
+name = "base"
+controller = ["nash", "lqr"]
+scenario = ["paper-scenario1", "paper-scenario2"]
+seed = [1, 2, 3]
+[[block]]
+name = "mass"
+controller = ["nash", "lqr"]
+payload_mass_factor = [0.5, 1.0, 1.5]
+seed = [1, 2]
+[[block]]
+name = "rho"
+controller = ["nash", "lqr"]
+rho_w1 = [0.5, 1]
+rho_w2 = [1, 2]
+seed = [1, 2]
+[[criterion]]
+name = "all-stable"
+require = ["stable", "no_divergence"]
+"#;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rollnash-validate-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn spec() -> Spec {
+    Spec::from_toml_str(SPEC, "test").unwrap()
+}
+
+fn records_with(threads: usize) -> Vec<Record> {
+    let s = spec();
+    let runs = s.expand();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| exec::execute(&s, &runs, false)).unwrap().0
+}
+
+#[test]
+fn records_do_not_depend_on_the_thread_count() {
+    let one = records_with(1);
+    let two = records_with(2);
+    assert_eq!(one.len(), spec().expand().len());
+    assert_eq!(one.len(), two.len());
+    for (a, b) in one.iter().zip(&two) {
+        assert_eq!(
+            a.deterministic_line(),
+            b.deterministic_line(),
+            "run {}",
+            a.id
+        );
+    }
+    // The runs really ran: metrics present and finite, and seeds give different noise.
+    for r in &one {
+        let m = r
+            .metrics
+            .as_ref()
+            .unwrap_or_else(|| panic!("run {}: {:?}", r.id, r.error));
+        assert_eq!(m.flags.samples, 50, "run {}", r.id);
+        assert!(
+            m.pos_rmse_m.is_finite() && m.pos_rmse_m > 0.0,
+            "run {}",
+            r.id
+        );
+        assert!(
+            r.design.as_ref().is_some_and(|d| d.spectral_radius < 1.0),
+            "run {}",
+            r.id
+        );
+    }
+    assert_ne!(
+        one[0].metrics.as_ref().unwrap().pos_rmse_m,
+        one[1].metrics.as_ref().unwrap().pos_rmse_m
+    );
+    // Plant mismatch changes the run, the nominal factor reproduces the nominal run bit for bit.
+    let find = |c: &str, f: f64, seed: u64| {
+        one.iter()
+            .find(|r| {
+                r.config.controller == c
+                    && r.config.scenario == "paper-scenario1"
+                    && r.config.payload_mass_factor == f
+                    && r.config.rho_w1 == 1.0
+                    && r.config.rho_w2 == 1.0
+                    && r.config.seed == seed
+            })
+            .unwrap()
+    };
+    let nominal = find("nash", 1.0, 1);
+    assert!(
+        nominal.blocks.contains(&"base".to_string())
+            && nominal.blocks.contains(&"mass".to_string())
+    );
+    assert_ne!(
+        find("nash", 1.5, 1).metrics.as_ref().unwrap().pos_rmse_m,
+        nominal.metrics.as_ref().unwrap().pos_rmse_m
+    );
+}
+
+fn read_lines(p: &Path) -> Vec<String> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect()
+}
+
+fn opts(shard: Shard) -> RunOptions {
+    RunOptions {
+        shard,
+        threads: Some(2),
+        dry_run: false,
+        plots: false,
+        progress: false,
+    }
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_run() {
+    let path = Path::new("test.toml");
+    let whole = tmp("whole");
+    run_spec(SPEC, path, &whole, &opts(Shard::ALL)).unwrap();
+    let mut dirs = Vec::new();
+    for k in 1..=3 {
+        let d = tmp(&format!("shard{k}"));
+        run_spec(SPEC, path, &d, &opts(Shard { k, n: 3 })).unwrap();
+        assert!(!d.join("summary.md").exists(), "a shard writes no summary");
+        dirs.push(d);
+    }
+    let merged = tmp("merged");
+    // Shards given in any order.
+    let order = vec![dirs[2].clone(), dirs[0].clone(), dirs[1].clone()];
+    merge_to(&order, &merged, false).unwrap();
+    let a = read_lines(&whole.join("runs.jsonl"));
+    let b = read_lines(&merged.join("runs.jsonl"));
+    assert_eq!(a.len(), spec().expand().len());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(deterministic_part(x), deterministic_part(y));
+        assert!(
+            deterministic_part(x).len() + 20 < x.len(),
+            "timing is the last field"
+        );
+    }
+    for f in ["summary.md", "summary.csv"] {
+        assert_eq!(
+            std::fs::read_to_string(whole.join(f)).unwrap(),
+            std::fs::read_to_string(merged.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+
+    // Missing shard.
+    let e = merge_to(&dirs[..2], &tmp("m2"), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing"), "{e}");
+    // Duplicate runs.
+    let dup = vec![
+        dirs[0].clone(),
+        dirs[1].clone(),
+        dirs[2].clone(),
+        dirs[0].clone(),
+    ];
+    let e = merge_to(&dup, &tmp("m3"), false).unwrap_err().to_string();
+    assert!(e.contains("duplicate run id"), "{e}");
+    // Another spec.
+    let other = SPEC.replace("seed = [1, 2, 3]", "seed = [1, 2, 4]");
+    let od = tmp("other");
+    run_spec(&other, path, &od, &opts(Shard { k: 3, n: 3 })).unwrap();
+    let e = merge_to(
+        &[dirs[0].clone(), dirs[1].clone(), od.clone()],
+        &tmp("m4"),
+        false,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("spec mismatch"), "{e}");
+    // A tampered record (configuration not the spec's for its id).
+    let td = tmp("tampered");
+    std::fs::create_dir_all(&td).unwrap();
+    std::fs::copy(dirs[0].join("manifest.json"), td.join("manifest.json")).unwrap();
+    let lines = read_lines(&dirs[0].join("runs.jsonl"));
+    let bad: Vec<String> = lines
+        .iter()
+        .map(|l| l.replace("seed=1", "seed=9"))
+        .collect();
+    std::fs::write(td.join("runs.jsonl"), bad.join("\n")).unwrap();
+    let e = merge_to(
+        &[td.clone(), dirs[1].clone(), dirs[2].clone()],
+        &tmp("m5"),
+        false,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("the spec says"), "{e}");
+    for d in dirs.iter().chain([&whole, &merged, &od, &td]) {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_failing_criterion_is_an_error_naming_it_and_the_runs() {
+    // A criterion that selects no run fails (a typo in its filter must not pass vacuously); the
+    // other one passes and must not be named in the error.
+    let text = r#"
+name = "crit"
+max_duration_s = 0.2
+[[block]]
+name = "b"
+controller = ["nash"]
+seed = [1]
+[[criterion]]
+name = "nothing-selected"
+require = ["stable"]
+[criterion.where]
+seed = [99]
+[[criterion]]
+name = "fine"
+require = ["stable", "no_divergence", "no_controller_error", "completed", "design_ok"]
+"#;
+    let out = tmp("crit");
+    let e = run_spec(text, Path::new("c.toml"), &out, &opts(Shard::ALL))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nothing-selected") && !e.contains("fine"), "{e}");
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("selects no run"), "{md}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn criteria_name_the_failing_runs() {
+    let s = Spec::from_toml_str(
+        &format!("{SPEC}\n[[criterion]]\nname = \"no-slack\"\nrequire = [\"no_slack\"]\n"),
+        "t",
+    )
+    .unwrap();
+    let mut recs = records_with(2)[..4].to_vec();
+    // Make run 2 look like a slack run and run 3 like a diverged one.
+    let m = recs[2].metrics.as_mut().unwrap();
+    m.flags.slack = Some(rollnash_scenarios::SlackFlag {
+        first_t_s: 0.5,
+        first_sample: 25,
+        count: 3,
+    });
+    recs[2].status = exec::Status::Slack;
+    let m = recs[3].metrics.as_mut().unwrap();
+    m.flags.diverged = Some(rollnash_scenarios::EventFlag {
+        t_s: 0.7,
+        sample: 35,
+        reason: "test".into(),
+    });
+    m.flags.completed = false;
+    recs[3].status = exec::Status::Diverged;
+    recs[3].stable = false;
+    let sum = summary::summarize(&s, &recs);
+    let c: Vec<_> = sum
+        .criteria
+        .iter()
+        .map(|c| {
+            (
+                c.name.as_str(),
+                c.failures.iter().map(|f| f.0).collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    assert_eq!(c, vec![("all-stable", vec![3]), ("no-slack", vec![2])]);
+    let report = summary::criteria_report(&sum);
+    assert!(
+        report.contains("FAIL all-stable") && report.contains("diverged at t = 0.7 s"),
+        "{report}"
+    );
+    assert!(
+        report.contains("slack cable from t = 0.5 s (3 samples)"),
+        "{report}"
+    );
+}
+
+#[derive(Parser)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Top,
+}
+
+#[derive(clap::Subcommand)]
+enum Top {
+    Validate(Args),
+}
+
+fn parse(args: &[&str]) -> Result<Args, clap::Error> {
+    let mut v = vec!["x", "validate"];
+    v.extend_from_slice(args);
+    Cli::try_parse_from(v).map(|c| match c.cmd {
+        Top::Validate(a) => a,
+    })
+}
+
+#[test]
+fn command_line() {
+    let a = parse(&["my.toml", "--shard", "2/4", "--out", "o"]).unwrap();
+    assert!(a.cmd.is_none());
+    assert_eq!(a.run.spec.as_deref(), Some(Path::new("my.toml")));
+    assert_eq!(a.run.shard, Some(Shard { k: 2, n: 4 }));
+    let a = parse(&["--quick"]).unwrap();
+    assert!(a.run.quick && a.run.spec.is_none());
+    assert_eq!(a.run.out, Path::new("results/validate"));
+    let a = parse(&["merge", "a", "b", "--out", "m"]).unwrap();
+    match a.cmd {
+        Some(Cmd::Merge(m)) => {
+            assert_eq!(m.dirs, vec![PathBuf::from("a"), PathBuf::from("b")]);
+            assert_eq!(m.out, Path::new("m"));
+        }
+        None => panic!("merge not parsed"),
+    }
+    assert!(parse(&["merge", "a"]).is_err(), "merge needs --out");
+    assert!(
+        parse(&["merge", "--out", "m"]).is_err(),
+        "merge needs a directory"
+    );
+    assert!(parse(&["--shard", "5/4"]).is_err());
+    assert!(parse(&["--shard", "0/4"]).is_err());
+    assert!(parse(&["x.toml", "--quick"]).is_err());
+}
+
+#[test]
+fn shipped_specs_are_valid() {
+    for f in ["validation/default.toml", "validation/quick.toml"] {
+        let p = repo_path(f);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let mut s = Spec::from_toml_str(&text, f).unwrap_or_else(|e| panic!("{f}: {e}"));
+        s.base_dir = p.parent().map(Path::to_path_buf);
+        let runs = s.expand();
+        assert!(!runs.is_empty());
+        backend::load_scenarios(&s).unwrap();
+        if f.ends_with("default.toml") {
+            // The issue's axes, at least these values.
+            let vals = |a: &str| -> Vec<String> {
+                let mut v: Vec<String> = runs
+                    .iter()
+                    .filter_map(|r| r.config.get(a))
+                    .map(|x| x.to_string())
+                    .collect();
+                v.sort();
+                v.dedup();
+                v
+            };
+            assert_eq!(vals("controller"), vec!["lqr", "nash"]);
+            assert_eq!(vals("scenario"), vec!["paper-scenario1", "paper-scenario2"]);
+            for a in ["0", "30", "60", "90"] {
+                assert!(vals("alpha_f_deg").contains(&a.to_string()));
+            }
+            for d in ["0", "0.25", "0.5", "1"] {
+                assert!(vals("disturbance_n").contains(&d.to_string()));
+            }
+            for m in ["0.5", "1", "1.5"] {
+                assert!(vals("payload_mass_factor").contains(&m.to_string()));
+            }
+            for l in ["0.8", "1", "1.2"] {
+                assert!(vals("cable_length_factor").contains(&l.to_string()));
+            }
+            assert!(vals("seed").len() >= 10);
+            assert!(
+                s.max_duration_s.is_none(),
+                "the default matrix runs full-length scenarios"
+            );
+            assert!(!s.criteria.is_empty());
+        }
+    }
+}
