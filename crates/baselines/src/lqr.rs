@@ -78,12 +78,15 @@ impl Lqr {
     pub fn control(&self, x_delta: &[f64], out: &mut [f64]) -> Result<(), DareError> {
         self.check_len("x_delta", x_delta.len(), self.n_states())?;
         self.check_len("out", out.len(), self.n_inputs())?;
-        for (i, o) in out.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for (j, xj) in x_delta.iter().enumerate() {
-                acc += self.k[(i, j)] * xj;
+        // K is column-major: accumulate column by column over contiguous memory.
+        out.fill(0.0);
+        let m = self.n_inputs();
+        if m > 0 {
+            for (col, xj) in self.k.as_slice().chunks_exact(m).zip(x_delta) {
+                for (o, kij) in out.iter_mut().zip(col) {
+                    *o -= kij * xj;
+                }
             }
-            *o = -acc;
         }
         Ok(())
     }
@@ -105,12 +108,14 @@ impl Lqr {
         self.check_len("x_ref", x_ref.len(), n)?;
         self.check_len("u_eq", u_eq.len(), m)?;
         self.check_len("out", out.len(), m)?;
-        for (i, o) in out.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for j in 0..n {
-                acc += self.k[(i, j)] * (x[j] - x_ref[j]);
+        out.copy_from_slice(u_eq);
+        if m > 0 {
+            for ((col, xj), rj) in self.k.as_slice().chunks_exact(m).zip(x).zip(x_ref) {
+                let d = xj - rj;
+                for (o, kij) in out.iter_mut().zip(col) {
+                    *o -= kij * d;
+                }
             }
-            *o = u_eq[i] - acc;
         }
         Ok(())
     }
