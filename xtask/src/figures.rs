@@ -1,1 +1,539 @@
-//! Figures of the paper (Figs. 3-6) drawn with plotters (SVG and PNG, shipped font; being filled by issue 4).
+//! Figures of the paper (Figs. 3-6), drawn with plotters as SVG and PNG.
+//!
+//! Text is laid out with the shipped font `assets/fonts/DejaVuSans.ttf` (DejaVu Sans, Bitstream Vera
+//! license in `assets/fonts/DejaVuSans-LICENSE.txt`), registered with plotters' ab_glyph backend, so no
+//! system font is needed (SVG viewers render the text with their own sans-serif font).
+//!
+//! Each function writes `<out_dir>/<stem>.svg` and `<out_dir>/<stem>.png` and returns both paths:
+//! - [`fig3_disturbance`]: the disturbance d(t) on the payload (held over each control period);
+//! - [`fig4_planar`]: planar (x-y) trajectories of Drone 1, the payload and Drone 2, Nash beside LQR;
+//! - [`fig5_y_errors`]: y-position errors of Drone 1, the payload and Drone 2 against their reference
+//!   positions (Drone 1's reference plus the design-trim offset), Nash and LQR;
+//! - [`fig6_star`]: Drone 1's star tracking with the reference, Nash beside LQR.
+//!
+//! A run that stopped early (divergence, controller failure) is drawn as far as it was recorded, and
+//! its panel title says so.
+#![allow(dead_code)] // Called by reproduce-paper (lead); until then only by the tests below.
+
+use anyhow::{Context, Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rollnash_model::index::{X1, Y1, pos};
+use rollnash_scenarios::SimResult;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// The shipped font (DejaVu Sans).
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+const FONT_NAME: &str = "sans-serif";
+const NASH_COLOR: RGBColor = RGBColor(31, 119, 180);
+const LQR_COLOR: RGBColor = RGBColor(214, 39, 40);
+const DRONE1_COLOR: RGBColor = RGBColor(31, 119, 180);
+const PAYLOAD_COLOR: RGBColor = RGBColor(44, 160, 44);
+const DRONE2_COLOR: RGBColor = RGBColor(255, 127, 14);
+
+/// Registers the shipped font once for plotters' "sans-serif" family.
+fn ensure_font() -> Result<()> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold] {
+            plotters::style::register_font(FONT_NAME, style, FONT).map_err(|_| {
+                "the shipped font assets/fonts/DejaVuSans.ttf is not a valid font".to_string()
+            })?;
+        }
+        Ok(())
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+fn de<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
+}
+
+/// Draws the same figure into an SVG and a PNG file.
+macro_rules! svg_and_png {
+    ($dir:expr, $stem:expr, $size:expr, |$root:ident| $body:expr) => {{
+        ensure_font()?;
+        let dir: &Path = $dir;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let svg = dir.join(format!("{}.svg", $stem));
+        {
+            let $root = SVGBackend::new(&svg, $size).into_drawing_area();
+            $body?;
+            $root.present().map_err(de)?;
+        }
+        let png = dir.join(format!("{}.png", $stem));
+        {
+            let $root = BitMapBackend::new(&png, $size).into_drawing_area();
+            $body?;
+            $root.present().map_err(de)?;
+        }
+        Ok(vec![svg, png])
+    }};
+}
+
+/// [min, max] of the finite values, padded by 5 % (at least `min_span` wide).
+fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = (hi - lo).max(min_span);
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.55 * span, mid + 0.55 * span)
+}
+
+fn panel_title(label: &str, r: &SimResult) -> String {
+    let f = &r.metrics.flags;
+    let mut s = label.to_string();
+    if !f.completed {
+        s.push_str(&format!(
+            " (stopped at t = {:.2} s)",
+            r.trajectory.time(r.trajectory.len())
+        ));
+    } else if f.diverged.is_some() {
+        s.push_str(" (diverged)");
+    }
+    if let Some(sl) = &f.slack {
+        s.push_str(&format!(" (slack from t = {:.2} s)", sl.first_t_s));
+    }
+    s
+}
+
+fn caption_font(size: u32) -> TextStyle<'static> {
+    TextStyle::from((FONT_NAME, size).into_font()).color(&BLACK)
+}
+
+/// Fig. 3: the disturbance force d(t) (N) against time (s), drawn as held over each control
+/// period [t_j, t_j + dt). `t` and `d` are the sample times and values (equal lengths, t uniform).
+pub fn fig3_disturbance(out_dir: &Path, t: &[f64], d: &[f64]) -> Result<Vec<PathBuf>> {
+    if t.len() != d.len() || t.len() < 2 {
+        return Err(anyhow!(
+            "fig3: need equally long t and d with at least 2 samples (got {} and {})",
+            t.len(),
+            d.len()
+        ));
+    }
+    svg_and_png!(out_dir, "fig3_disturbance", (1000, 500), |root| draw_fig3(
+        &root, t, d
+    ))
+}
+
+fn draw_fig3<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &[f64],
+    d: &[f64],
+) -> Result<()> {
+    root.fill(&WHITE).map_err(de)?;
+    let dt = t[1] - t[0];
+    let t_end = t[t.len() - 1] + dt;
+    let (lo, hi) = padded_range(d.iter().copied().chain([0.0]), 0.1);
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "Fig. 3: disturbance force on the payload (y axis): square wave + white noise",
+            caption_font(22),
+        )
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t[0]..t_end, lo..hi)
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .x_desc("time t (s)")
+        .y_desc("disturbance d(t) (N)")
+        .label_style((FONT_NAME, 15))
+        .axis_desc_style((FONT_NAME, 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(de)?;
+    let steps = t
+        .iter()
+        .zip(d)
+        .flat_map(|(&tj, &dj)| [(tj, dj), (tj + dt, dj)]);
+    chart
+        .draw_series(LineSeries::new(steps, NASH_COLOR.stroke_width(1)))
+        .map_err(de)?
+        .label("d(t), held over each 20 ms control period")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], NASH_COLOR.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .label_font((FONT_NAME, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(de)?;
+    Ok(())
+}
+
+/// Fig. 4: planar (x-y) trajectories of Drone 1, the payload and Drone 2 in scenario 1, Nash beside
+/// LQR, on common axes (m). Start points are marked with a circle.
+pub fn fig4_planar(out_dir: &Path, nash: &SimResult, lqr: &SimResult) -> Result<Vec<PathBuf>> {
+    svg_and_png!(out_dir, "fig4_planar", (1400, 640), |root| draw_fig4(
+        &root, nash, lqr
+    ))
+}
+
+fn draw_fig4<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    nash: &SimResult,
+    lqr: &SimResult,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(de)?;
+    let root = root
+        .titled(
+            &format!(
+                "Fig. 4: planar trajectories of both drones and the payload ({})",
+                nash.scenario
+            ),
+            caption_font(24),
+        )
+        .map_err(de)?;
+    let all = |f: fn(&[f64; 3]) -> f64| {
+        [nash, lqr]
+            .into_iter()
+            .flat_map(move |r| {
+                r.trajectory
+                    .bodies
+                    .iter()
+                    .flat_map(move |b| [f(&b.drone1), f(&b.payload), f(&b.drone2)])
+            })
+            .collect::<Vec<f64>>()
+    };
+    let xr = padded_range(all(|p| p[0]).into_iter(), 0.2);
+    let yr = padded_range(all(|p| p[1]).into_iter(), 0.02);
+    let panels = root.split_evenly((1, 2));
+    for (area, (label, r)) in panels.iter().zip([("Rolling Nash", nash), ("LQR", lqr)]) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel_title(label, r), caption_font(20))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(75)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(de)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FONT_NAME, 14))
+            .axis_desc_style((FONT_NAME, 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(de)?;
+        let bodies = &r.trajectory.bodies;
+        type Pick = fn(&rollnash_model::BodyPositions) -> [f64; 3];
+        let series: [(&str, RGBColor, Pick); 3] = [
+            ("Drone 1", DRONE1_COLOR, |b| b.drone1),
+            ("payload", PAYLOAD_COLOR, |b| b.payload),
+            ("Drone 2", DRONE2_COLOR, |b| b.drone2),
+        ];
+        for (name, color, pick) in series {
+            chart
+                .draw_series(LineSeries::new(
+                    bodies.iter().map(|b| {
+                        let p = pick(b);
+                        (p[0], p[1])
+                    }),
+                    color.stroke_width(2),
+                ))
+                .map_err(de)?
+                .label(name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
+                });
+            if let Some(b0) = bodies.first() {
+                let p = pick(b0);
+                chart
+                    .draw_series(std::iter::once(Circle::new(
+                        (p[0], p[1]),
+                        5,
+                        color.stroke_width(2),
+                    )))
+                    .map_err(de)?;
+            }
+        }
+        // Legend entry for the start markers (drawn above, one per body).
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(de)?
+            .label("start (t = 0)")
+            .legend(|(x, y)| Circle::new((x + 12, y), 5, BLACK.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .label_font((FONT_NAME, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(de)?;
+    }
+    Ok(())
+}
+
+/// y-position error (m) of each body against its reference position: Drone 1's reference plus the
+/// design-trim offset of the body (zero for Drone 1).
+fn y_errors(r: &SimResult) -> [Vec<(f64, f64)>; 3] {
+    let tr = &r.trajectory;
+    let offs = [0.0, r.design.payload_offset[1], r.design.drone2_offset[1]];
+    let mut out: [Vec<(f64, f64)>; 3] = Default::default();
+    for j in 0..tr.len() {
+        let t = tr.time(j);
+        let ry = tr.x_ref[j][pos(Y1)];
+        let b = &tr.bodies[j];
+        for (k, y) in [b.drone1[1], b.payload[1], b.drone2[1]]
+            .into_iter()
+            .enumerate()
+        {
+            out[k].push((t, y - (ry + offs[k])));
+        }
+    }
+    out
+}
+
+/// Fig. 5: y-position errors (m) of Drone 1, the payload and Drone 2 against time (s), one panel per
+/// body, Nash and LQR in each.
+pub fn fig5_y_errors(out_dir: &Path, nash: &SimResult, lqr: &SimResult) -> Result<Vec<PathBuf>> {
+    svg_and_png!(out_dir, "fig5_y_errors", (1000, 950), |root| draw_fig5(
+        &root, nash, lqr
+    ))
+}
+
+fn draw_fig5<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    nash: &SimResult,
+    lqr: &SimResult,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(de)?;
+    let root = root
+        .titled(
+            &format!("Fig. 5: y-position errors ({})", nash.scenario),
+            caption_font(24),
+        )
+        .map_err(de)?;
+    let (en, el) = (y_errors(nash), y_errors(lqr));
+    let t_end = nash
+        .trajectory
+        .time(nash.trajectory.len())
+        .max(lqr.trajectory.time(lqr.trajectory.len()));
+    let panels = root.split_evenly((3, 1));
+    let names = ["Drone 1", "payload", "Drone 2"];
+    for (k, area) in panels.iter().enumerate() {
+        let yr = padded_range(
+            en[k].iter().chain(el[k].iter()).map(|p| p.1).chain([0.0]),
+            0.01,
+        );
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{}: y - y_ref", names[k]), caption_font(18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..t_end.max(1e-3), yr.0..yr.1)
+            .map_err(de)?;
+        chart
+            .configure_mesh()
+            .x_desc("time t (s)")
+            .y_desc("y error (m)")
+            .label_style((FONT_NAME, 13))
+            .axis_desc_style((FONT_NAME, 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(de)?;
+        for (label, r, pts, color) in [
+            ("Rolling Nash", nash, &en[k], NASH_COLOR),
+            ("LQR", lqr, &el[k], LQR_COLOR),
+        ] {
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+                .map_err(de)?
+                .label(panel_title(label, r))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT_NAME, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(de)?;
+    }
+    Ok(())
+}
+
+/// Fig. 6: star tracking in scenario 2: Drone 1's x-y path with its reference (dashed), Nash beside
+/// LQR, equal scales on both axes (m).
+pub fn fig6_star(out_dir: &Path, nash: &SimResult, lqr: &SimResult) -> Result<Vec<PathBuf>> {
+    svg_and_png!(out_dir, "fig6_star", (1400, 760), |root| draw_fig6(
+        &root, nash, lqr
+    ))
+}
+
+fn draw_fig6<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    nash: &SimResult,
+    lqr: &SimResult,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(de)?;
+    let root = root
+        .titled(
+            &format!("Fig. 6: star tracking of Drone 1 ({})", nash.scenario),
+            caption_font(24),
+        )
+        .map_err(de)?;
+    let pts = |r: &SimResult| -> Vec<(f64, f64)> {
+        r.trajectory
+            .bodies
+            .iter()
+            .map(|b| (b.drone1[0], b.drone1[1]))
+            .collect()
+    };
+    let refs = |r: &SimResult| -> Vec<(f64, f64)> {
+        r.trajectory
+            .x_ref
+            .iter()
+            .map(|x| (x[pos(X1)], x[pos(Y1)]))
+            .collect()
+    };
+    let (pn, pl, rn, rl) = (pts(nash), pts(lqr), refs(nash), refs(lqr));
+    let all = || pn.iter().chain(&pl).chain(&rn).chain(&rl);
+    let xr = padded_range(all().map(|p| p.0), 0.5);
+    let yr = padded_range(all().map(|p| p.1), 0.5);
+    // Equal scales: both axes get the larger span (the panels are close to square).
+    let span = (xr.1 - xr.0).max(yr.1 - yr.0);
+    let (xm, ym) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
+    let (xr, yr) = (
+        (xm - span / 2.0, xm + span / 2.0),
+        (ym - span / 2.0, ym + span / 2.0),
+    );
+    let panels = root.split_evenly((1, 2));
+    for (area, (label, r, p, rf, color)) in panels.iter().zip([
+        ("Rolling Nash", nash, &pn, &rn, NASH_COLOR),
+        ("LQR", lqr, &pl, &rl, LQR_COLOR),
+    ]) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel_title(label, r), caption_font(20))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(65)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(de)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FONT_NAME, 14))
+            .axis_desc_style((FONT_NAME, 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(de)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                rf.iter().copied(),
+                8,
+                6,
+                BLACK.stroke_width(2),
+            ))
+            .map_err(de)?
+            .label("reference")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(p.iter().copied(), color.stroke_width(2)))
+            .map_err(de)?
+            .label("Drone 1")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
+            });
+        if let Some(&p0) = p.first() {
+            chart
+                .draw_series(std::iter::once(Circle::new(p0, 6, BLACK.filled())))
+                .map_err(de)?
+                .label("start")
+                .legend(|(x, y)| Circle::new((x + 12, y), 5, BLACK.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT_NAME, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(de)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rollnash_model::index::{MX1, PHI1};
+    use rollnash_model::{NU, NX};
+    use rollnash_scenarios::config::Scenario;
+    use rollnash_scenarios::{
+        Controller, ControllerError, SimOptions, paper_scenario1, paper_scenario2, simulate,
+    };
+
+    /// Trim input plus a weak attitude damping: enough to draw every figure without a controller
+    /// design (the figures' content is checked by eye in reproduce-paper's output).
+    struct Damped([f64; NU], f64);
+    impl Controller for Damped {
+        fn name(&self) -> &str {
+            "damped"
+        }
+        fn control(
+            &mut self,
+            _j: usize,
+            x: &[f64; NX],
+            _refs: &[[f64; NX]],
+        ) -> Result<[f64; NU], ControllerError> {
+            let mut u = self.0;
+            u[MX1] -= self.1 * x[pos(PHI1)];
+            Ok(u)
+        }
+    }
+
+    fn run(s: &Scenario, gain: f64) -> SimResult {
+        let p = s.prepare().unwrap();
+        let mut c = Damped(p.design_trim.u, gain);
+        let opts = SimOptions {
+            max_position_error_m: 1e3,
+            ..SimOptions::default()
+        };
+        simulate(&p.plant_model, &p.realization, &mut c, &opts)
+    }
+
+    #[test]
+    fn all_figures_are_written() {
+        let dir = std::env::temp_dir().join(format!("rollnash-figures-{}", std::process::id()));
+        let s1 = paper_scenario1();
+        let (a, b) = (run(&s1, 0.05), run(&s1, 0.02));
+        let t: Vec<f64> = (0..a.trajectory.len())
+            .map(|j| a.trajectory.time(j))
+            .collect();
+        let d: Vec<f64> = a.trajectory.w.iter().map(|w| w[1]).collect();
+        let mut files = fig3_disturbance(&dir, &t, &d).unwrap();
+        files.extend(fig4_planar(&dir, &a, &b).unwrap());
+        files.extend(fig5_y_errors(&dir, &a, &b).unwrap());
+        let mut s2 = paper_scenario2();
+        s2.duration_s = 6.0;
+        let (c, e) = (run(&s2, 0.05), run(&s2, 0.02));
+        files.extend(fig6_star(&dir, &c, &e).unwrap());
+        assert_eq!(files.len(), 8);
+        for f in &files {
+            let len = std::fs::metadata(f).unwrap().len();
+            assert!(len > 1000, "{} is only {len} bytes", f.display());
+        }
+        let svg = std::fs::read_to_string(dir.join("fig3_disturbance.svg")).unwrap();
+        assert!(svg.contains("time t (s)") && svg.contains("Fig. 3"));
+        assert!(fig3_disturbance(&dir, &t[..1], &d[..1]).is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -147,7 +147,7 @@ impl SolveTimeStats {
             };
         }
         let mut s = times.to_vec();
-        s.sort_by(f64::total_cmp);
+        s.sort_unstable_by(f64::total_cmp);
         let median_s = if n % 2 == 1 {
             s[n / 2]
         } else {

@@ -1,0 +1,63 @@
+//! The step loop allocates nothing: with reused buffers, the number of heap allocations of a run does
+//! not depend on its length (counted by a global allocator wrapper; this file is its own test binary
+//! with a single test, so no other test thread allocates while we count).
+
+mod common;
+
+use common::{Constant, closed_form_trim};
+use rollnash_scenarios::{SimOptions, Trajectory, paper_scenario2, simulate_into};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarding to the system allocator with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: ptr came from System.alloc with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarding to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn allocations_do_not_grow_with_the_run_length() {
+    let s = paper_scenario2();
+    let (x, u) = closed_form_trim(&s.design, 0.0, s.beta_rad());
+    let plant = s.plant_model().unwrap();
+    let real = s.realize(&x, &u, &x).unwrap();
+    let opts = SimOptions {
+        max_position_error_m: f64::INFINITY,
+        ..SimOptions::default()
+    };
+    let mut short = real.clone();
+    short.samples = 50;
+    let mut buffer = Trajectory::with_capacity(real.f_s, real.samples);
+    let count = |r: &rollnash_scenarios::Realization, buf: Trajectory| {
+        let before = ALLOCS.load(Ordering::Relaxed);
+        let res = simulate_into(&plant, r, &mut Constant(u), &opts, buf);
+        let n = ALLOCS.load(Ordering::Relaxed) - before;
+        assert!(res.metrics.flags.completed);
+        (n, res.trajectory)
+    };
+    let (n_short, b) = count(&short, std::mem::take(&mut buffer));
+    let (n_long, _) = count(&real, b);
+    assert_eq!(
+        n_short, n_long,
+        "allocations: {n_short} for 50 samples, {n_long} for 1500"
+    );
+    assert!(n_long < 10, "{n_long} allocations per run");
+}
