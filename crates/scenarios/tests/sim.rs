@@ -316,3 +316,15 @@ fn outputs_are_written() {
     assert_eq!(back, r.metrics);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn run_types_are_send_and_sync() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Scenario>();
+    send_sync::<Realization>();
+    send_sync::<rollnash_scenarios::Prepared>();
+    send_sync::<rollnash_scenarios::SimResult>();
+    send_sync::<rollnash_scenarios::Metrics>();
+    send_sync::<SimOptions>();
+    send_sync::<rollnash_scenarios::ScenarioError>();
+}
