@@ -251,22 +251,22 @@ impl Controller for NashAdapter {
     }
 }
 
-/// Runs a scenario with a design: plant model and trim, realization, closed loop.
+/// Runs a scenario with a design: plant model and trim, realization ([`Scenario::prepare`]), closed
+/// loop. The design must be the scenario's ([`Design::for_scenario`], or one with the same
+/// [`DesignKey`]).
 pub fn run_with(
     scenario: &Scenario,
     design: &Design,
     opts: &SimOptions,
 ) -> Result<SimResult, DesignError> {
-    let plant = scenario.plant_model()?;
-    let plant_trim = rollnash_linearize::trim(&plant, scenario.beta_rad()).map_err(|source| {
-        ScenarioError::Trim {
-            field: "plant",
-            source,
-        }
-    })?;
-    let real = scenario.realize(&design.trim.x, &design.trim.u, &plant_trim.x)?;
+    let prepared = scenario.prepare()?;
     let mut controller = design.controller()?;
-    Ok(simulate(&plant, &real, controller.as_mut(), opts))
+    Ok(simulate(
+        &prepared.plant_model,
+        &prepared.realization,
+        controller.as_mut(),
+        opts,
+    ))
 }
 
 /// Designs the scenario's controller and runs it with the default [`SimOptions`].

@@ -32,6 +32,7 @@ pub mod disturbance;
 pub mod error;
 pub mod metrics;
 pub mod output;
+pub mod paper;
 pub mod realize;
 pub mod reference;
 pub mod sim;
