@@ -13,7 +13,6 @@
 //!
 //! A run that stopped early (divergence, controller failure) is drawn as far as it was recorded, and
 //! its panel title says so.
-#![allow(dead_code)] // Called by reproduce-paper (lead); until then only by the tests below.
 
 use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;

@@ -83,6 +83,9 @@ fn fmt_value(v: f64) -> String {
     }
 }
 
+/// A table row: metric name, label, the paper's (Nash, LQR) values if it prints them.
+type Row = (&'static str, &'static str, Option<(f64, f64)>);
+
 /// Table 2 as markdown: the paper's values, then ours per scenario, with Nash/LQR ratios.
 pub fn markdown(table: &Table2) -> String {
     let mut s = String::new();
@@ -92,7 +95,7 @@ pub fn markdown(table: &Table2) -> String {
         "| Metric | Paper Nash | Paper LQR | Paper ratio | S1 Nash | S1 LQR | S1 ratio | S2 Nash | S2 LQR | S2 ratio |"
     );
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let rows: Vec<(&str, &str, Option<(f64, f64)>)> = PAPER_TABLE2
+    let rows: Vec<Row> = PAPER_TABLE2
         .iter()
         .map(|p| (p.metric, p.label, Some((p.nash, p.lqr))))
         .chain([

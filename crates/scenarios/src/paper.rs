@@ -181,7 +181,7 @@ pub fn compare_with_golden(got: &Table2, golden: &Table2, rel_tol: f64) -> Vec<S
                 metric_value(&g.metrics, name).unwrap_or(f64::NAN),
             );
             let d = relative_difference(a, b);
-            if !(d <= rel_tol) {
+            if d.is_nan() || d > rel_tol {
                 out.push(format!(
                     "{} / {}: {name} = {a:.12e}, golden {b:.12e} (relative difference {d:.3e} > {rel_tol:e})",
                     g.scenario, g.controller
@@ -189,7 +189,7 @@ pub fn compare_with_golden(got: &Table2, golden: &Table2, rel_tol: f64) -> Vec<S
             }
         }
         let d = relative_difference(e.spectral_radius, g.spectral_radius);
-        if !(d <= rel_tol) {
+        if d.is_nan() || d > rel_tol {
             out.push(format!(
                 "{} / {}: spectral radius {:.12e}, golden {:.12e}",
                 g.scenario, g.controller, e.spectral_radius, g.spectral_radius
