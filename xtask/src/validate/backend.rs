@@ -108,7 +108,14 @@ pub fn design_key(s: &Scenario) -> DesignKey {
 pub struct DesignInfo {
     /// Spectral radius of the discrete closed loop A_d - B_ud K of the design model (< 1: the
     /// linearized nominal loop is stable).
+    #[serde(deserialize_with = "f64_or_null")]
     pub spectral_radius: f64,
+}
+
+/// JSON writes NaN as `null`; read it back as NaN.
+fn f64_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// The statistics of a design.

@@ -34,16 +34,26 @@ pub enum Status {
     Ok,
 }
 
-/// Quantities of the trajectory beyond the Table 2 metrics.
+/// JSON writes NaN as `null`; read it back as NaN.
+fn f64_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Quantities of the trajectory beyond the Table 2 metrics (NaN, written `null`, when no sample
+/// was recorded).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Extra {
     /// |xi_Q1 - r| at the last recorded sample (m).
+    #[serde(deserialize_with = "f64_or_null")]
     pub final_pos_error_m: f64,
     /// max_j |xi_Q1[j] - r[j]| (m).
+    #[serde(deserialize_with = "f64_or_null")]
     pub max_pos_error_m: f64,
     /// max_j of the largest cable-angle deviation from the design trim (deg).
+    #[serde(deserialize_with = "f64_or_null")]
     pub max_swing_deg: f64,
     /// Largest cable-angle deviation at the last recorded sample (deg).
+    #[serde(deserialize_with = "f64_or_null")]
     pub final_swing_deg: f64,
 }
 

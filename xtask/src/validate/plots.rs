@@ -2,7 +2,8 @@
 //!
 //! - `heatmap_<block>_<scenario>.{svg,png}`: for a block that varies rho_w1 and rho_w2, the median
 //!   over seeds of the paired position-RMSE ratio (numerator / denominator controller) per grid cell,
-//!   colour on a log scale (blue: below 1, red: above 1), the value printed in each cell;
+//!   the value printed in each cell, the colour a sequential log scale over the map's own range
+//!   (light: smallest, dark: largest; the range is in the title);
 //! - `box_<block>_<scenario>_<metric>.{svg,png}`: for a block that varies one axis besides
 //!   controller, scenario and seed, boxes over seeds per axis value and controller (box: quartiles,
 //!   line: median, whiskers: min and max of the completed runs).
@@ -101,27 +102,21 @@ struct Heat {
     cell: Vec<Vec<f64>>,
 }
 
-fn ratio_color(r: f64) -> RGBColor {
+/// Colour of a ratio on a sequential scale over the map's own range [lo, hi] (log scale): light
+/// for the smallest value, dark for the largest; grey for a missing cell. The printed values carry
+/// the numbers; the colour shows the shape of the map.
+fn ratio_color(r: f64, lo: f64, hi: f64) -> RGBColor {
     if !r.is_finite() || r <= 0.0 {
         return RGBColor(200, 200, 200);
     }
-    // log2 ratio clamped to [-1, 1]: 0.5 or less full blue, 2 or more full red.
-    let t = r.log2().clamp(-1.0, 1.0);
-    let mix = |a: f64, b: f64, s: f64| (a + (b - a) * s).round() as u8;
-    if t < 0.0 {
-        let s = -t;
-        RGBColor(
-            mix(255.0, 33.0, s),
-            mix(255.0, 102.0, s),
-            mix(255.0, 172.0, s),
-        )
+    let t = if hi > lo {
+        ((r.ln() - lo.ln()) / (hi.ln() - lo.ln())).clamp(0.0, 1.0)
     } else {
-        RGBColor(
-            mix(255.0, 178.0, t),
-            mix(255.0, 24.0, t),
-            mix(255.0, 43.0, t),
-        )
-    }
+        0.5
+    };
+    let mix = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
+    // The dark end stays light enough for black text.
+    RGBColor(mix(239.0, 66.0), mix(243.0, 146.0), mix(255.0, 198.0))
 }
 
 fn draw_heat<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heat) -> anyhow::Result<()>
@@ -136,7 +131,8 @@ where
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())
+        // Integer ranges are inclusive in plotters: 0..n-1 gives n segments.
+        .build_cartesian_2d((0..nx - 1).into_segmented(), (0..ny - 1).into_segmented())
         .map_err(e)?;
     let xs = h.xs.clone();
     let ys = h.ys.clone();
@@ -164,16 +160,32 @@ where
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(e)?;
+    let edge = |i: i32, n: i32| {
+        if i + 1 >= n {
+            SegmentValue::Last
+        } else {
+            SegmentValue::Exact(i + 1)
+        }
+    };
+    let finite = h
+        .cell
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|r| r.is_finite() && *r > 0.0);
+    let lo = finite.clone().fold(f64::INFINITY, f64::min);
+    let hi = finite.fold(f64::NEG_INFINITY, f64::max);
     for i in 0..nx {
         for j in 0..ny {
             let r = h.cell[i as usize][j as usize];
+            let fill = ratio_color(r, lo, hi);
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [
                         (SegmentValue::Exact(i), SegmentValue::Exact(j)),
-                        (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
+                        (edge(i, nx), edge(j, ny)),
                     ],
-                    ratio_color(r).filled(),
+                    fill.filled(),
                 )))
                 .map_err(e)?;
             let label = if r.is_finite() {
@@ -385,10 +397,17 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<Path
                 if !any {
                     continue;
                 }
+                let fin: Vec<f64> = cell
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .filter(|r| r.is_finite())
+                    .collect();
+                let lo = fin.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = fin.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 let h = Heat {
                     title: format!(
-                        "{num}/{den} position RMSE ratio, median over seeds ({sc}, block {})",
-                        b.name
+                        "{num}/{den} position RMSE ratio, median over seeds ({sc}): {lo:.3} to {hi:.3}"
                     ),
                     x_name: "rho_w1 (scales R_11)".into(),
                     y_name: "rho_w2 (scales R_22)".into(),

@@ -379,3 +379,28 @@ fn shipped_specs_are_valid() {
         }
     }
 }
+
+#[test]
+fn records_with_nan_round_trip_through_json() {
+    let mut r = records_with(1).swap_remove(0);
+    let e = r.extra.as_mut().unwrap();
+    e.max_pos_error_m = f64::NAN;
+    e.final_swing_deg = f64::NAN;
+    r.metrics.as_mut().unwrap().pos_rmse_m = f64::NAN;
+    r.design.as_mut().unwrap().spectral_radius = f64::NAN;
+    let line = r.to_line();
+    assert!(line.contains("\"max_pos_error_m\":null"), "{line}");
+    let back: Record = serde_json::from_str(&line).unwrap();
+    assert!(back.extra.as_ref().unwrap().max_pos_error_m.is_nan());
+    assert!(back.extra.as_ref().unwrap().final_swing_deg.is_nan());
+    assert!(back.metrics.as_ref().unwrap().pos_rmse_m.is_nan());
+    assert!(back.design.as_ref().unwrap().spectral_radius.is_nan());
+    // serde_json's default float parser may be one ulp off on some values (its `float_roundtrip`
+    // feature is off), so the text is compared only where it is exact: status, ids, flags.
+    assert_eq!(back.status, r.status);
+    assert_eq!(back.key, r.key);
+    assert_eq!(
+        back.metrics.as_ref().unwrap().flags,
+        r.metrics.as_ref().unwrap().flags
+    );
+}
