@@ -86,8 +86,9 @@ pub struct Solution {
     dims: Vec<usize>,
     /// [H\[k\] | h\[k\]], M x (n+1).
     gains: Vec<Mat<f64>>,
-    /// P_i\[k\], [i]\[k\], k = 0..N.
-    p: Vec<Vec<Mat<f64>>>,
+    /// [P_1\[k\]; ...; P_P\[k\]] ((P n) x n), k = 0..N: stacked so that P_i\[k+1\] [Phi | d] is one
+    /// product for all players.
+    p: Vec<Mat<f64>>,
     /// alpha_i\[k\] (costate offset lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\]), n x (N+1) per player.
     alpha: Vec<Mat<f64>>,
     /// [Phi\[k\] | d\[k\]], n x (n+1).
@@ -135,7 +136,7 @@ impl Solution {
     }
     /// Cost-to-go matrix P_i\[k\], k = 0..N (P_i\[N\] = S_i). Not symmetric in general.
     pub fn cost_to_go(&self, i: usize, k: usize) -> MatRef<'_, f64> {
-        self.p[i][k].as_ref()
+        self.p[k].as_ref().subrows(i * self.n, self.n)
     }
     /// Costate offset alpha_i\[k\], k = 0..N: lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\].
     pub fn costate_offset(&self, i: usize, k: usize) -> ColRef<'_, f64> {
@@ -258,9 +259,7 @@ impl Solver {
             offsets: game.input_offsets().to_vec(),
             dims: game.input_dims().to_vec(),
             gains: (0..nh).map(|_| Mat::zeros(mt, n + 1)).collect(),
-            p: (0..np)
-                .map(|_| (0..=nh).map(|_| Mat::zeros(n, n)).collect())
-                .collect(),
+            p: (0..=nh).map(|_| Mat::zeros(np * n, n)).collect(),
             alpha: (0..np).map(|_| Mat::zeros(n, nh + 1)).collect(),
             phi: (0..nh).map(|_| Mat::zeros(n, n + 1)).collect(),
             psi: if settings.compute_psi {
@@ -297,7 +296,7 @@ impl Solver {
             t: Mat::zeros(mt, n),
             tk: Mat::zeros(mt, mt + n + 1),
             rhs: Mat::zeros(mt, n + 1),
-            y: Mat::zeros(n, n + 1),
+            y: Mat::zeros(np * n, n + 1),
             work: Mat::zeros(mt, 3),
             vx: Mat::zeros(n, 2),
             vu: Mat::zeros(mt, 1),
@@ -356,7 +355,7 @@ impl Solver {
                 // Without drift and references every affine term is zero.
                 s.alpha[i].fill(0.0);
             }
-            s.p[i][nh].copy_from(g.s(i));
+            s.p[nh].as_mut().subrows_mut(i * n, n).copy_from(g.s(i));
             let mut a_n = s.alpha[i].as_mut().col_mut(nh);
             a_n.fill(0.0);
             if g.has_reference(i) {
@@ -387,7 +386,7 @@ impl Solver {
                     self.t.as_mut().subrows_mut(off, mi),
                     Accum::Replace,
                     bt.subrows(off, mi),
-                    s.p[i][k + 1].as_ref(),
+                    s.p[k + 1].as_ref().subrows(i * n, n),
                     1.0,
                     par,
                 );
@@ -470,37 +469,32 @@ impl Solver {
             let phi = &mut s.phi[k];
             phi.copy_from(g.bac(k).subcols(mt, n + 1));
             matmul(phi.as_mut(), Accum::Add, b, s.gains[k].as_ref(), -1.0, par);
+            // Y = [P_1[k+1]; ...; P_P[k+1]] [Phi | d] (+ [0 | alpha_i[k+1]] below), one product.
+            let (lo, hi) = s.p.split_at_mut(k + 1);
+            let pk_all = &mut lo[k];
+            matmul(
+                self.y.as_mut(),
+                Accum::Replace,
+                hi[0].as_ref(),
+                phi.as_ref(),
+                1.0,
+                par,
+            );
             for i in 0..np {
-                let (lo, hi) = s.p[i].split_at_mut(k + 1);
-                let p_next = hi[0].as_ref();
-                // Y = P_i[k+1] [Phi | d] + [0 | alpha_i[k+1]].
-                matmul(
-                    self.y.as_mut(),
-                    Accum::Replace,
-                    p_next,
-                    phi.as_ref(),
-                    1.0,
-                    par,
-                );
                 let (mut al_k, al_next) = two_cols(s.alpha[i].as_mut(), k);
+                let mut yi = self.y.as_mut().subrows_mut(i * n, n);
                 if affine {
-                    let mut yc = self.y.as_mut().col_mut(n);
+                    let mut yc = yi.rb_mut().col_mut(n);
                     for r in 0..n {
                         yc[r] += al_next[r];
                     }
                 }
-                // P_i[k] = Q_i + A^T Y[:, :n]; alpha_i[k] = A^T Y[:, n] (- Q_i r_i below).
+                let yi = yi.into_const();
+                // P_i[k] = Q_i + A^T Y_i[:, :n]; alpha_i[k] = A^T Y_i[:, n] (- Q_i r_i below).
                 let q = g.q(i, k);
-                let pk = &mut lo[k];
+                let mut pk = pk_all.as_mut().subrows_mut(i * n, n);
                 pk.copy_from(q);
-                matmul(
-                    pk.as_mut(),
-                    Accum::Add,
-                    at,
-                    self.y.as_ref().subcols(0, n),
-                    1.0,
-                    par,
-                );
+                matmul(pk, Accum::Add, at, yi.subcols(0, n), 1.0, par);
                 if !affine {
                     continue;
                 }
@@ -508,7 +502,7 @@ impl Solver {
                     al_k.rb_mut().as_mat_mut(),
                     Accum::Replace,
                     at,
-                    self.y.col(n).as_mat(),
+                    yi.col(n).as_mat(),
                     1.0,
                     par,
                 );
@@ -586,7 +580,7 @@ impl Solver {
                     matmul(
                         w.rb_mut().as_mat_mut(),
                         Accum::Add,
-                        s.p[i][k + 1].as_ref(),
+                        s.p[k + 1].as_ref().subrows(i * n, n),
                         c.as_mat(),
                         1.0,
                         par,
@@ -631,7 +625,7 @@ impl Solver {
                 matmul(
                     w.rb_mut().as_mat_mut(),
                     Accum::Add,
-                    s.p[i][k + 1].as_ref(),
+                    s.p[k + 1].as_ref().subrows(i * n, n),
                     s.phi[k].col(n).as_mat(),
                     1.0,
                     par,
