@@ -395,12 +395,6 @@ fn records_with_nan_round_trip_through_json() {
     assert!(back.extra.as_ref().unwrap().final_swing_deg.is_nan());
     assert!(back.metrics.as_ref().unwrap().pos_rmse_m.is_nan());
     assert!(back.design.as_ref().unwrap().spectral_radius.is_nan());
-    // serde_json's default float parser may be one ulp off on some values (its `float_roundtrip`
-    // feature is off), so the text is compared only where it is exact: status, ids, flags.
-    assert_eq!(back.status, r.status);
-    assert_eq!(back.key, r.key);
-    assert_eq!(
-        back.metrics.as_ref().unwrap().flags,
-        r.metrics.as_ref().unwrap().flags
-    );
+    // The workspace enables serde_json's `float_roundtrip`: records read back bit for bit.
+    assert_eq!(back.to_line(), line);
 }
