@@ -196,6 +196,22 @@ fn run_spec(text: &str, path: &Path, out: &Path, o: &RunOptions) -> anyhow::Resu
         records.len(),
         stats.run_s
     );
+    let cpu = &stats.worker_cpu_s;
+    let (sum, max) = (
+        cpu.iter().sum::<f64>(),
+        cpu.iter().copied().fold(0.0, f64::max),
+    );
+    if !cpu.is_empty() && max > 0.0 {
+        eprintln!(
+            "validate: run phase CPU {sum:.2} s ({:.1} ms per run), per thread [{}] s: ideal speed-up {:.2}x (CPU sum / busiest thread: what idle cores would give; the wall time above also reflects other load)",
+            1e3 * sum / records.len().max(1) as f64,
+            cpu.iter()
+                .map(|c| format!("{c:.2}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            sum / max
+        );
+    }
     let lines: Vec<String> = records.iter().map(Record::to_line).collect();
     let manifest = Manifest {
         format: FORMAT,

@@ -253,6 +253,22 @@ pub struct ExecStats {
     pub design_s: f64,
     /// Wall time of the run phase (s).
     pub run_s: f64,
+    /// CPU time each worker thread spent in the run phase (s; empty where the OS does not report
+    /// per-thread CPU time). Their sum over their maximum is the speed-up the run phase would have
+    /// on idle cores (load balance and serial parts included, memory contention not).
+    pub worker_cpu_s: Vec<f64>,
+}
+
+/// CPU time of the calling thread (s), from /proc/thread-self/schedstat (Linux); None elsewhere.
+fn thread_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// The CPU time of every thread of the current rayon pool.
+fn pool_cpu_s() -> Option<Vec<f64>> {
+    rayon::broadcast(|_| thread_cpu_s()).into_iter().collect()
 }
 
 /// Builds every run's scenario (so that a bad combination fails before any run), computes each
@@ -315,6 +331,7 @@ pub fn execute(
     stats.design_s = t0.elapsed().as_secs_f64();
     let designs: HashMap<usize, DesignResult> = computed.into_iter().collect();
 
+    let cpu0 = pool_cpu_s();
     let t1 = Instant::now();
     let pb = progress_bar(runs.len() as u64, "runs", show_progress);
     let records: Vec<Record> = runs
@@ -348,5 +365,8 @@ pub fn execute(
         .collect();
     pb.finish_and_clear();
     stats.run_s = t1.elapsed().as_secs_f64();
+    if let (Some(a), Some(b)) = (cpu0, pool_cpu_s()) {
+        stats.worker_cpu_s = b.iter().zip(&a).map(|(b, a)| b - a).collect();
+    }
     Ok((records, stats))
 }
