@@ -4,7 +4,7 @@
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
-use faer::{Accum, ColRef, Mat, MatMut, MatRef, Par};
+use faer::{Accum, ColRef, Mat, MatMut, MatRef, Par, unzip, zip};
 
 use crate::error::{DgameError, MatrixKind, MatrixName, Players};
 use crate::game::Game;
@@ -206,6 +206,13 @@ pub struct Solver {
     solved: bool,
     // Work buffers.
     t: Mat<f64>,
+    /// For time-invariant A, B_i, Q_i: per player L_i = [A^T; (A B_i)^T] ((n + m_i) x n) and
+    /// B_i^T Q_i (m_i x n). Since B_i^T P_i\[k\] = B_i^T Q_i + (A B_i)^T Y_i, the one product
+    /// L_i Y_i gives both P_i\[k\] - Q_i and next stage's T_i (empty for time-varying games).
+    fused_l: Vec<Mat<f64>>,
+    fused_bq: Vec<Mat<f64>>,
+    /// L_i Y_i, (n + max m_i) x n.
+    z: Mat<f64>,
     tk: Mat<f64>,
     rhs: Mat<f64>,
     y: Mat<f64>,
@@ -292,8 +299,42 @@ impl Solver {
             costs: vec![0.0; np],
         };
         let mem = MemBuffer::new(solver_scratch(n, mt, settings.par));
+        let (mut fused_l, mut fused_bq) = (Vec::new(), Vec::new());
+        if game.is_time_invariant() {
+            let at = game.a_transpose(0);
+            for i in 0..np {
+                let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
+                let bt_i = game.b_transpose(0).subrows(off, mi);
+                let mut l = Mat::zeros(n + mi, n);
+                l.as_mut().subrows_mut(0, n).copy_from(at);
+                // (A B_i)^T = B_i^T A^T.
+                matmul(
+                    l.as_mut().subrows_mut(n, mi),
+                    Accum::Replace,
+                    bt_i,
+                    at,
+                    1.0,
+                    Par::Seq,
+                );
+                let mut bq = Mat::zeros(mi, n);
+                matmul(
+                    bq.as_mut(),
+                    Accum::Replace,
+                    bt_i,
+                    game.q(i, 0),
+                    1.0,
+                    Par::Seq,
+                );
+                fused_l.push(l);
+                fused_bq.push(bq);
+            }
+        }
+        let m_max = game.input_dims().iter().copied().max().unwrap_or(0);
         Ok(Solver {
             t: Mat::zeros(mt, n),
+            fused_l,
+            fused_bq,
+            z: Mat::zeros(n + m_max, n),
             tk: Mat::zeros(mt, mt + n + 1),
             rhs: Mat::zeros(mt, n + 1),
             y: Mat::zeros(np * n, n + 1),
@@ -379,8 +420,10 @@ impl Solver {
             let b = g.b(k);
             let bt = g.b_transpose(k);
             let at = g.a_transpose(k);
-            // T = [B_1^T P_1[k+1]; ...; B_P^T P_P[k+1]].
-            for i in 0..np {
+            // T = [B_1^T P_1[k+1]; ...; B_P^T P_P[k+1]] (already made by stage k+1 when fused).
+            let fused = !self.fused_l.is_empty();
+            let t_ready = fused && k + 1 < nh;
+            for i in (0..np).filter(|_| !t_ready) {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
                 matmul(
                     self.t.as_mut().subrows_mut(off, mi),
@@ -493,8 +536,30 @@ impl Solver {
                 // P_i[k] = Q_i + A^T Y_i[:, :n]; alpha_i[k] = A^T Y_i[:, n] (- Q_i r_i below).
                 let q = g.q(i, k);
                 let mut pk = pk_all.as_mut().subrows_mut(i * n, n);
-                pk.copy_from(q);
-                matmul(pk, Accum::Add, at, yi.subcols(0, n), 1.0, par);
+                if fused && k > 0 {
+                    // [P_i[k] - Q_i; B_i^T P_i[k] - B_i^T Q_i] = L_i Y_i[:, :n].
+                    let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+                    let mut z = self.z.as_mut().subrows_mut(0, n + mi);
+                    matmul(
+                        z.rb_mut(),
+                        Accum::Replace,
+                        self.fused_l[i].as_ref(),
+                        yi.subcols(0, n),
+                        1.0,
+                        par,
+                    );
+                    let (zp, zt) = z.rb().split_at_row(n);
+                    zip!(pk.rb_mut(), q, zp).for_each(|unzip!(p, q, z)| *p = *q + *z);
+                    zip!(
+                        self.t.as_mut().subrows_mut(off, mi),
+                        self.fused_bq[i].as_ref(),
+                        zt
+                    )
+                    .for_each(|unzip!(t, bq, z)| *t = *bq + *z);
+                } else {
+                    pk.copy_from(q);
+                    matmul(pk.rb_mut(), Accum::Add, at, yi.subcols(0, n), 1.0, par);
+                }
                 if !affine {
                     continue;
                 }
