@@ -398,3 +398,47 @@ fn records_with_nan_round_trip_through_json() {
     // The workspace enables serde_json's `float_roundtrip`: records read back bit for bit.
     assert_eq!(back.to_line(), line);
 }
+
+#[test]
+fn scenario_files_resolve_against_the_spec_and_match_the_built_ins() {
+    let text = r#"
+name = "files"
+max_duration_s = 0.5
+[scenarios]
+from-file = "../scenarios/paper-scenario1.toml"
+[[block]]
+name = "b"
+controller = ["nash", "lqr"]
+scenario = ["paper-scenario1", "from-file"]
+seed = [1, 2]
+"#;
+    let mut s = Spec::from_toml_str(text, "files").unwrap();
+    s.base_dir = Some(repo_path("validation"));
+    let runs = s.expand();
+    let recs = exec::execute(&s, &runs, false).unwrap().0;
+    let by = |c: &str, sc: &str, seed: u64| {
+        recs.iter()
+            .find(|r| r.config.controller == c && r.config.scenario == sc && r.config.seed == seed)
+            .unwrap()
+    };
+    for c in ["nash", "lqr"] {
+        for seed in [1, 2] {
+            let a = by(c, "paper-scenario1", seed);
+            let b = by(c, "from-file", seed);
+            assert_eq!(
+                serde_json::to_string(&a.metrics).unwrap(),
+                serde_json::to_string(&b.metrics).unwrap(),
+                "{c} seed {seed}"
+            );
+        }
+    }
+    // Without the base directory the relative path does not resolve: a set-up error before any run.
+    s.base_dir = Some(std::env::temp_dir());
+    let e = exec::execute(&s, &runs, false).unwrap_err().to_string();
+    assert!(e.contains("from-file"), "{e}");
+    // A scenario name that is neither built in nor in [scenarios] is rejected by validation.
+    let e = Spec::from_toml_str(&text.replace("\"from-file\"]", "\"nope\"]"), "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nope"), "{e}");
+}
