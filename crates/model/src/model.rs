@@ -6,7 +6,7 @@ use crate::index::{
     ALPHA1, ALPHA2, ATTITUDE1, ATTITUDE2, BETA1, BETA2, COORD_NAMES, DISTURBANCE_NAMES,
     INPUT_NAMES, STATE_NAMES, TRANSLATION_BLOCK, X1, Y1, Z1,
 };
-use crate::linalg::cholesky_solve;
+use crate::linalg::{check_pivot, ldl_solve};
 use crate::params::Params;
 use crate::{NQ, NU, NW, NX, Scalar, join_state, split_state};
 use serde::Serialize;
@@ -28,6 +28,10 @@ fn cross<T: Scalar>(a: &V3<T>, b: &V3<T>) -> V3<T> {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
+}
+#[inline(always)]
+fn scale3<T: Scalar>(v: &V3<T>, s: f64) -> V3<T> {
+    [v[0] * s, v[1] * s, v[2] * s]
 }
 #[inline(always)]
 fn mat_vec<T: Scalar>(m: &[[f64; 3]; 3], v: &V3<T>) -> V3<T> {
@@ -159,6 +163,47 @@ pub struct Model {
     alpha_f: f64,
     cos_f: f64,
     sin_f: f64,
+    /// Constants of the block elimination in [`Model::translation_solve`].
+    tc: TranslationConsts,
+}
+
+/// Parameter-only constants of the translation/cable solve (docs/model.md, section 6).
+#[derive(Clone, Debug)]
+struct TranslationConsts {
+    /// m = m_Q1 + m_P + m_Q2.
+    m: f64,
+    /// 1 / m.
+    inv_m: f64,
+    /// L_r^2 (m_P + m_Q2) m_Q1 / m: the Schur complement's (beta1, beta1) entry.
+    s1: f64,
+    /// L_r^2 m_Q2 (m_Q1 + m_P) / m: its (beta2, beta2) entry.
+    s2: f64,
+    /// -L_r^2 m_Q1 m_Q2 / m: the factor of its cable-1/cable-2 coupling entries.
+    s12: f64,
+    /// -(m_P + m_Q2) L_r and m_Q2 L_r: the couplings G[x][alpha1, beta1] and G[x][alpha2, beta2].
+    b1: f64,
+    b2: f64,
+    /// Largest diagonal entry of the 7x7 block, max(m, (m_P + m_Q2) L_r^2), for the pivot test.
+    scale: f64,
+}
+
+impl TranslationConsts {
+    fn new(p: &Params) -> Self {
+        let l = p.l_r;
+        let m = p.m_q1 + p.m_p + p.m_q2;
+        let m_p2 = p.m_p + p.m_q2;
+        let inv_m = 1.0 / m;
+        Self {
+            m,
+            inv_m,
+            s1: l * l * m_p2 * p.m_q1 * inv_m,
+            s2: l * l * p.m_q2 * (p.m_q1 + p.m_p) * inv_m,
+            s12: -(l * l * p.m_q1 * p.m_q2 * inv_m),
+            b1: -m_p2 * l,
+            b2: p.m_q2 * l,
+            scale: m.max(m_p2 * l * l),
+        }
+    }
 }
 
 impl Model {
@@ -169,7 +214,9 @@ impl Model {
             return Err(ParamError::NonFiniteFormationAngle { value: alpha_f });
         }
         let (sin_f, cos_f) = alpha_f.sin_cos();
+        let tc = TranslationConsts::new(&params);
         Ok(Self {
+            tc,
             params,
             alpha_f,
             cos_f,
@@ -309,6 +356,74 @@ impl Model {
         h
     }
 
+    /// Solves the 7x7 translation/cable block G_x ddq_x = h by eliminating (x1, y1, z1) first
+    /// (docs/model.md, section 6). With m = m_Q1 + m_P + m_Q2 the leading 3x3 block is m I and
+    /// the Schur complement S = G_cc - B^T B / m over (alpha1, beta1, alpha2, beta2) is, in closed
+    /// form (using |ra_i| = cos beta_i, |rb_i| = 1, ra_i . rb_i = 0),
+    ///   S = L_r^2 / m [[m_Q1 (m_P + m_Q2) D_1, -m_Q1 m_Q2 R^T], [-m_Q1 m_Q2 R, m_Q2 (m_Q1 + m_P) D_2]],
+    /// D_i = diag(cos^2 beta_i, 1), R = [[ra2.ra1, ra2.rb1], [rb2.ra1, rb2.rb1]]: its 2x2 diagonal
+    /// blocks are diagonal, so its LDL^T needs only the 2x2 Schur complement of cable 2. The pivots
+    /// are those of the Cholesky factorization of G_x (same test, same coordinate on failure).
+    #[inline(always)]
+    fn translation_solve<T: Scalar>(
+        &self,
+        c1: &Cable<T>,
+        c2: &Cable<T>,
+        h: &[T; 7],
+    ) -> Result<[T; 7], (usize, f64)> {
+        let tc = &self.tc;
+        // Columns of the coupling block B = G_x[0..3][3..7].
+        let b = [
+            scale3(&c1.ra, tc.b1),
+            scale3(&c1.rb, tc.b1),
+            scale3(&c2.ra, tc.b2),
+            scale3(&c2.rb, tc.b2),
+        ];
+        let h1 = [h[0], h[1], h[2]];
+        // Reduced right-hand side r = h_c - B^T h_x / m.
+        let r: [T; 4] = core::array::from_fn(|j| h[3 + j] - dot(&b[j], &h1) * tc.inv_m);
+        // S's entries.
+        let d0 = c1.cb * c1.cb * tc.s1;
+        let d1 = k::<T>(tc.s1);
+        let e20 = dot(&c2.ra, &c1.ra) * tc.s12;
+        let e21 = dot(&c2.ra, &c1.rb) * tc.s12;
+        let e30 = dot(&c2.rb, &c1.ra) * tc.s12;
+        let e31 = dot(&c2.rb, &c1.rb) * tc.s12;
+        let s22 = c2.cb * c2.cb * tc.s2;
+        let s33 = k::<T>(tc.s2);
+        // Pivots 0..3 of G_x are m (positive by validation, checked like the others).
+        check_pivot(0, tc.m, tc.scale)?;
+        // LDL^T of S; pivots 0 and 1 are d0, d1 (l10 = 0).
+        check_pivot(3, d0.re(), tc.scale)?;
+        check_pivot(4, d1.re(), tc.scale)?;
+        let i0 = d0.recip();
+        let i1 = d1.recip();
+        let (l20, l21, l30, l31) = (e20 * i0, e21 * i1, e30 * i0, e31 * i1);
+        let d2 = s22 - l20 * e20 - l21 * e21;
+        check_pivot(5, d2.re(), tc.scale)?;
+        let i2 = d2.recip();
+        let l32 = -(l30 * e20 + l31 * e21) * i2;
+        let d3 = s33 - l30 * e30 - l31 * e31 - l32 * l32 * d2;
+        check_pivot(6, d3.re(), tc.scale)?;
+        let i3 = d3.recip();
+        // L y = r, then L^T z = D^-1 y.
+        let y2 = r[2] - l20 * r[0] - l21 * r[1];
+        let y3 = r[3] - l30 * r[0] - l31 * r[1] - l32 * y2;
+        let z3 = y3 * i3;
+        let z2 = y2 * i2 - l32 * z3;
+        let z1 = r[1] * i1 - l21 * z2 - l31 * z3;
+        let z0 = r[0] * i0 - l20 * z2 - l30 * z3;
+        let z = [z0, z1, z2, z3];
+        // Back to the positions: ddxi_Q1 = (h_x - B z) / m.
+        let mut out = [z0; 7];
+        for i in 0..3 {
+            let bz = b[0][i] * z0 + b[1][i] * z1 + b[2][i] * z2 + b[3][i] * z3;
+            out[i] = (h1[i] - bz) * tc.inv_m;
+        }
+        out[3..].copy_from_slice(&z);
+        Ok(out)
+    }
+
     /// W^T I W (docs/model.md eq. (4.3)).
     #[inline(always)]
     fn attitude_mass<T: Scalar>(inertia: &[[f64; 3]; 3], a: &Attitude<T>) -> [[T; 3]; 3] {
@@ -389,7 +504,8 @@ impl Model {
         g
     }
 
-    /// Everything but the solve: blocks of G and of the right-hand side g + g_w.
+    /// Everything but the solve: the cable kinematics (the translation block of G is formed inside
+    /// [`Model::translation_solve`]), the attitude blocks of G and the right-hand side g + g_w.
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     fn blocks<T: Scalar>(
@@ -398,7 +514,7 @@ impl Model {
         dq: &[T; NQ],
         u: &[T; NU],
         w: &[T; NW],
-    ) -> ([[T; 7]; 7], [T; 7], [[[T; 3]; 3]; 2], [[T; 3]; 2]) {
+    ) -> (Cable<T>, Cable<T>, [T; 7], [[[T; 3]; 3]; 2], [[T; 3]; 2]) {
         let (c1, c2) = self.cables(q);
         let (a1, a2) = Self::attitudes(q, dq);
         let vp1 = self.cable_vp(&c1, dq[ALPHA1], dq[BETA1]);
@@ -413,7 +529,6 @@ impl Model {
             a2.thrust_dir[1] * u[4],
             a2.thrust_dir[2] * u[4],
         ];
-        let gx = self.translation_mass(&c1, &c2);
         let hx = self.translation_rhs(&c1, &c2, &vp1, &vp2, &f1, &f2, w);
         let p = &self.params;
         let ga = [
@@ -424,7 +539,7 @@ impl Model {
             Self::attitude_rhs(&p.inertia_q1, &a1, &[u[1], u[2], u[3]]),
             Self::attitude_rhs(&p.inertia_q2, &a2, &[u[5], u[6], u[7]]),
         ];
-        (gx, hx, ga, ha)
+        (c1, c2, hx, ga, ha)
     }
 
     /// The forcing g(F, q, dq): generalized thrusts J_Qi^T R_i [0, 0, Fz_i] and moments W_i^T M_i,
@@ -432,7 +547,7 @@ impl Model {
     /// G ddq = g + g_w.
     pub fn forcing<T: Scalar>(&self, q: &[T; NQ], dq: &[T; NQ], u: &[T; NU]) -> [T; NQ] {
         let zero = k::<T>(0.0);
-        let (_, hx, _, ha) = self.blocks(q, dq, u, &[zero; NW]);
+        let (_, _, hx, _, ha) = self.blocks(q, dq, u, &[zero; NW]);
         scatter(&hx, &ha)
     }
 
@@ -450,7 +565,7 @@ impl Model {
         h
     }
 
-    /// ddq = G^-1 (g + g_w) by Cholesky on each diagonal block of G (no allocation).
+    /// ddq = G^-1 (g + g_w) by an LDL^T factorization of each diagonal block of G (no allocation).
     pub fn accelerations<T: Scalar>(
         &self,
         q: &[T; NQ],
@@ -459,15 +574,19 @@ impl Model {
         w: &[T; NW],
     ) -> Result<[T; NQ], ModelError> {
         check_finite(q, dq, u, w)?;
-        let (gx, hx, ga, ha) = self.blocks(q, dq, u, w);
+        let (c1, c2, hx, ga, ha) = self.blocks(q, dq, u, w);
         let fail = |pivot: usize, value: f64| ModelError::MassMatrixNotPositiveDefinite {
             pivot,
             coordinate: COORD_NAMES[pivot],
             value,
         };
-        let ddx = cholesky_solve(&gx, &hx).map_err(|(j, v)| fail(TRANSLATION_BLOCK[j], v))?;
-        let dd1 = cholesky_solve(&ga[0], &ha[0]).map_err(|(j, v)| fail(ATTITUDE1[j], v))?;
-        let dd2 = cholesky_solve(&ga[1], &ha[1]).map_err(|(j, v)| fail(ATTITUDE2[j], v))?;
+        let ddx = self
+            .translation_solve(&c1, &c2, &hx)
+            .map_err(|(j, v)| fail(TRANSLATION_BLOCK[j], v))?;
+        let dd1 = ldl_solve(&ga[0], &ha[0], diag_scale(&ga[0]))
+            .map_err(|(j, v)| fail(ATTITUDE1[j], v))?;
+        let dd2 = ldl_solve(&ga[1], &ha[1], diag_scale(&ga[1]))
+            .map_err(|(j, v)| fail(ATTITUDE2[j], v))?;
         Ok(scatter(&ddx, &[dd1, dd2]))
     }
 
@@ -578,6 +697,12 @@ impl Model {
             p.g * (p.m_q1 * pos.drone1[2] + p.m_p * pos.payload[2] + p.m_q2 * pos.drone2[2]);
         Energy { kinetic, potential }
     }
+}
+
+/// Largest |diagonal entry| (real part): the scale of the relative pivot test.
+#[inline(always)]
+fn diag_scale<T: Scalar, const N: usize>(a: &[[T; N]; N]) -> f64 {
+    (0..N).fold(0.0_f64, |m, j| m.max(a[j][j].re().abs()))
 }
 
 /// Blocks back into q's order.
