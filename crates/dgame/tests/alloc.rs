@@ -1,23 +1,35 @@
 //! No allocation inside the hot path after setup, checked with a counting global allocator.
-//! (One test in this binary, so no other test thread allocates while we count.)
+//! Only allocations of the counting thread are counted (thread-local flag and counter), so the test
+//! harness's own threads cannot disturb the count.
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use dgame::{Game, Solver, SolverSettings};
 
 struct Counting;
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ARMED: AtomicBool = AtomicBool::new(false);
+
+thread_local! {
+    // Const-initialized: reading them never allocates, so they are safe inside the allocator.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note_allocation() {
+    // try_with: the thread's locals may already be gone while it is being torn down.
+    let _ = ARMED.try_with(|armed| {
+        if armed.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
 
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
+        note_allocation();
         // SAFETY: forwarding to the system allocator with the caller's layout.
         unsafe { System.alloc(layout) }
     }
@@ -26,9 +38,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
+        note_allocation();
         // SAFETY: forwarding to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -38,11 +48,11 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn count<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    COUNT.store(0, Ordering::SeqCst);
-    ARMED.store(true, Ordering::SeqCst);
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
     let r = f();
-    ARMED.store(false, Ordering::SeqCst);
-    (r, COUNT.load(Ordering::SeqCst))
+    ARMED.with(|a| a.set(false));
+    (r, COUNT.with(Cell::get))
 }
 
 #[test]

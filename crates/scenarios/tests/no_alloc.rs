@@ -1,21 +1,34 @@
 //! The step loop allocates nothing: with reused buffers, the number of heap allocations of a run does
-//! not depend on its length (counted by a global allocator wrapper; this file is its own test binary
-//! with a single test, so no other test thread allocates while we count).
+//! not depend on its length (counted by a global allocator wrapper, per thread, so the test harness's
+//! own threads cannot disturb the count).
 
 mod common;
 
 use common::{Constant, closed_form_trim};
 use rollnash_scenarios::{SimOptions, Trajectory, paper_scenario2, simulate_into};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Const-initialized: reading it never allocates, so it is safe inside the allocator.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note_allocation() {
+    // try_with: the thread's locals may already be gone while it is being torn down.
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        note_allocation();
         // SAFETY: forwarding to the system allocator with the caller's layout.
         unsafe { System.alloc(layout) }
     }
@@ -24,7 +37,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        note_allocation();
         // SAFETY: forwarding to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -47,9 +60,9 @@ fn allocations_do_not_grow_with_the_run_length() {
     short.samples = 50;
     let mut buffer = Trajectory::with_capacity(real.f_s, real.samples);
     let count = |r: &rollnash_scenarios::Realization, buf: Trajectory| {
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocations();
         let res = simulate_into(&plant, r, &mut Constant(u), &opts, buf);
-        let n = ALLOCS.load(Ordering::Relaxed) - before;
+        let n = allocations() - before;
         assert!(res.metrics.flags.completed);
         (n, res.trajectory)
     };
