@@ -32,17 +32,20 @@ pub const BUILTIN_SCENARIOS: [&str; 2] = ["paper-scenario1", "paper-scenario2"];
 pub const MAX_RUNS: usize = 10_000_000;
 
 /// Why a spec file is rejected (before any run starts).
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum SpecError {
     /// The spec file could not be read.
+    #[error("cannot read spec {}: {source}", path.display())]
     Io {
         /// The spec path.
         path: PathBuf,
         /// The IO error.
+        #[source]
         source: std::io::Error,
     },
     /// Malformed TOML, an unknown field or axis, or a value of the wrong type (the parser's message
     /// names the key and its line).
+    #[error("spec {origin}: {message}")]
     Parse {
         /// Where the text came from.
         origin: String,
@@ -50,6 +53,7 @@ pub enum SpecError {
         message: String,
     },
     /// An axis value is out of its domain or an axis is empty.
+    #[error("spec {place}, axis `{axis}`: {reason}")]
     Axis {
         /// `block "NAME"` or `nominal` or `criterion "NAME" where`.
         place: String,
@@ -59,6 +63,7 @@ pub enum SpecError {
         reason: String,
     },
     /// Any other invalid field (names it).
+    #[error("spec field `{field}`: {reason}")]
     Field {
         /// The dotted field name.
         field: String,
@@ -66,40 +71,13 @@ pub enum SpecError {
         reason: String,
     },
     /// A scenario named by the spec could not be loaded or does not suit the matrix.
+    #[error("spec scenario `{name}`: {reason}")]
     Scenario {
         /// The scenario name.
         name: String,
         /// What is wrong.
         reason: String,
     },
-}
-
-// Written out rather than derived: xtask does not depend on thiserror.
-impl fmt::Display for SpecError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SpecError::Io { path, source } => {
-                write!(f, "cannot read spec {}: {source}", path.display())
-            }
-            SpecError::Parse { origin, message } => write!(f, "spec {origin}: {message}"),
-            SpecError::Axis {
-                place,
-                axis,
-                reason,
-            } => write!(f, "spec {place}, axis `{axis}`: {reason}"),
-            SpecError::Field { field, reason } => write!(f, "spec field `{field}`: {reason}"),
-            SpecError::Scenario { name, reason } => write!(f, "spec scenario `{name}`: {reason}"),
-        }
-    }
-}
-
-impl std::error::Error for SpecError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            SpecError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
 }
 
 /// A number written as a TOML integer or float.
