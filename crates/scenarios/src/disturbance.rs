@@ -104,14 +104,21 @@ fn csv_err(path: &Path, row: usize, reason: impl Into<String>) -> ScenarioError 
     }
 }
 
-/// Reads a recorded disturbance: header `t,Fx,Fy,Fz`, exactly `m` rows, row j at t = j / f_s.
-pub fn read_disturbance_csv(
+/// Opens a scenario CSV file (`field` names the scenario field holding its path) and checks that its
+/// header is exactly `header`; the reader then yields the data rows (1-based row numbers in errors).
+pub(crate) fn open_csv(
     path: &Path,
-    m: usize,
-    f_s: f64,
-) -> Result<Vec<[f64; NW]>, ScenarioError> {
+    field: &'static str,
+    header: &[&str],
+) -> Result<csv::Reader<std::fs::File>, ScenarioError> {
+    let err = |reason: String| ScenarioError::Csv {
+        field,
+        path: path.to_path_buf(),
+        row: 0,
+        reason,
+    };
     let file = std::fs::File::open(path).map_err(|source| ScenarioError::Io {
-        field: "disturbance.file",
+        field,
         path: path.to_path_buf(),
         source,
     })?;
@@ -120,17 +127,29 @@ pub fn read_disturbance_csv(
         .flexible(true)
         .trim(csv::Trim::All)
         .from_reader(file);
-    let header = rdr
+    let names: Vec<String> = rdr
         .headers()
-        .map_err(|e| csv_err(path, 0, format!("cannot read the header: {e}")))?;
-    let names: Vec<&str> = header.iter().collect();
-    if names != ["t", "Fx", "Fy", "Fz"] {
-        return Err(csv_err(
-            path,
-            0,
-            format!("header must be t,Fx,Fy,Fz, found {}", names.join(",")),
-        ));
+        .map_err(|e| err(format!("cannot read the header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if names != header {
+        return Err(err(format!(
+            "header must be {}, found {}",
+            header.join(","),
+            names.join(",")
+        )));
     }
+    Ok(rdr)
+}
+
+/// Reads a recorded disturbance: header `t,Fx,Fy,Fz`, exactly `m` rows, row j at t = j / f_s.
+pub fn read_disturbance_csv(
+    path: &Path,
+    m: usize,
+    f_s: f64,
+) -> Result<Vec<[f64; NW]>, ScenarioError> {
+    let mut rdr = open_csv(path, "disturbance.file", &["t", "Fx", "Fy", "Fz"])?;
     let mut out = Vec::with_capacity(m);
     for (i, rec) in rdr.records().enumerate() {
         let row = i + 1;

@@ -131,26 +131,7 @@ pub fn read_waypoints_csv(path: &Path) -> Result<Waypoints, ScenarioError> {
         row,
         reason,
     };
-    let file = std::fs::File::open(path).map_err(|source| ScenarioError::Io {
-        field: "reference.file",
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(file);
-    let header = rdr
-        .headers()
-        .map_err(|e| err(0, format!("cannot read the header: {e}")))?;
-    let names: Vec<&str> = header.iter().collect();
-    if names != ["t", "x", "y", "z"] {
-        return Err(err(
-            0,
-            format!("header must be t,x,y,z, found {}", names.join(",")),
-        ));
-    }
+    let mut rdr = crate::disturbance::open_csv(path, "reference.file", &["t", "x", "y", "z"])?;
     let mut t = Vec::new();
     let mut p = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
