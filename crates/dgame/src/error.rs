@@ -203,7 +203,7 @@ pub enum DgameError {
     /// complements G_1 - E_1 G_2^{-1} E_2, G_2 - E_2 G_1^{-1} E_1 are invertible.
     #[error(
         "stage system at stage {stage} is singular or ill-conditioned (players {players}): smallest/largest \
-         |pivot| = {pivot_ratio:e}, reciprocal condition estimate = {rcond:e}"
+         |pivot| = {pivot_ratio:e}, reciprocal condition number = {rcond:e}"
     )]
     SingularStage {
         /// The stage k (0-based) whose system failed.
@@ -212,7 +212,7 @@ pub enum DgameError {
         players: Players,
         /// Smallest |U_jj| over largest |U_jj| of the LU factor.
         pivot_ratio: f64,
-        /// Estimate of 1 / (||K||_1 ||K^{-1}||_1) (0 when a pivot is exactly zero).
+        /// 1 / (||K||_1 ||K^{-1}||_1) with the computed inverse (0 when a pivot is zero or not finite).
         rcond: f64,
     },
     /// A player's own LQ problem (others' inputs fixed) is not strictly convex at a stage, so the

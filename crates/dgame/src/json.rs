@@ -281,7 +281,7 @@ pub struct DiagnosticsFile {
     pub min_pivot_ratio: f64,
     /// Its stage.
     pub min_pivot_stage: usize,
-    /// Smallest reciprocal condition estimate over the stages.
+    /// Smallest reciprocal 1-norm condition number over the stages.
     pub min_rcond: f64,
     /// Its stage.
     pub min_rcond_stage: usize,

@@ -16,7 +16,8 @@ pub struct SolverSettings {
     /// A stage system whose smallest/largest |LU pivot| is at or below this is rejected
     /// ([`DgameError::SingularStage`]). Default 1e-14. Must be in [0, 1).
     pub pivot_tolerance: f64,
-    /// A stage system whose reciprocal 1-norm condition estimate is at or below this is rejected.
+    /// A stage system whose reciprocal 1-norm condition number 1 / (||K||_1 ||K^{-1}||_1) is at or
+    /// below this is rejected.
     /// Default 1e-12. Must be in [0, 1).
     pub rcond_tolerance: f64,
     /// Also compute psi\[k\] (n x n each, 2 n^3 flops per stage). Default false: the gains, the
@@ -63,9 +64,9 @@ pub struct Diagnostics {
     pub min_pivot_ratio: f64,
     /// Stage with the smallest pivot ratio.
     pub min_pivot_stage: usize,
-    /// Smallest reciprocal condition estimate over all stages.
+    /// Smallest reciprocal 1-norm condition number over all stages.
     pub min_rcond: f64,
-    /// Stage with the smallest reciprocal condition estimate.
+    /// Stage with the smallest reciprocal condition number.
     pub min_rcond_stage: usize,
 }
 
@@ -94,9 +95,9 @@ pub struct Solution {
     /// [Phi\[k\] | d\[k\]], n x (n+1).
     phi: Vec<Mat<f64>>,
     psi: Vec<Mat<f64>>,
-    lu: Vec<Mat<f64>>,
-    perm: Vec<Vec<usize>>,
-    perm_inv: Vec<Vec<usize>>,
+    /// K\[k\]^{-1} (M x M): h\[k\] for new references is one product (see
+    /// [`Solver::update_feedforward`]).
+    kinv: Vec<Mat<f64>>,
     conditioning: Vec<StageConditioning>,
     diagnostics: Diagnostics,
 }
@@ -213,10 +214,13 @@ pub struct Solver {
     fused_bq: Vec<Mat<f64>>,
     /// L_i Y_i, (n + max m_i) x n.
     z: Mat<f64>,
+    /// [T B | T A | T c], then K (first M columns, plus R_ii) and the right-hand side.
     tk: Mat<f64>,
-    rhs: Mat<f64>,
+    /// LU factors of K (overwritten every stage) and their row permutation.
+    lu: Mat<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
     y: Mat<f64>,
-    work: Mat<f64>,
     vx: Mat<f64>,
     vu: Mat<f64>,
     mem: MemBuffer,
@@ -232,20 +236,23 @@ impl core::fmt::Debug for Solver {
     }
 }
 
-/// Stack memory the solver needs for a game with `n` states and `m_total` stacked inputs.
-pub fn solver_scratch(n: usize, m_total: usize, par: Par) -> StackReq {
-    stage::stage_scratch(m_total, n + 1, par)
+/// Stack memory the solver needs for a game with `n` states and `m_total` stacked inputs (only the
+/// M x M stage LU uses it, so `n` does not matter any more; kept so that callers need not change).
+pub fn solver_scratch(_n: usize, m_total: usize, par: Par) -> StackReq {
+    stage::stage_scratch(m_total, par)
 }
 
 /// Floating-point operations of one [`Solver::solve`] (gains and feedforward, without psi), counting a
 /// multiply-add as 2 flops: per stage 2 n^2 M (T_i = B_i^T P_i, all i) + 2 n M^2 (K) + 2 M n^2 (F)
-/// + (2/3) M^3 (LU) + 2 M^2 (n+1) (solve) + 2 n M (n+1) (Phi) + P * 4 n^2 (n+1) (P_i and alpha_i).
+/// + (2/3) M^3 (LU) + 2 M^3 (K^{-1} from the LU factors) + 2 M^2 (n+1) ([H | h] = K^{-1} [F | f])
+/// + 2 n M (n+1) (Phi) + P * 4 n^2 (n+1) (P_i and alpha_i).
 pub fn solve_flops(n: usize, m_total: usize, players: usize, horizon: usize) -> f64 {
     let (n, m, p) = (n as f64, m_total as f64, players as f64);
     let per_stage = 2.0 * n * n * m
         + 2.0 * n * m * m
         + 2.0 * m * n * n
         + 2.0 / 3.0 * m * m * m
+        + 2.0 * m * m * m
         + 2.0 * m * m * (n + 1.0)
         + 2.0 * n * m * (n + 1.0)
         + p * 4.0 * n * n * (n + 1.0);
@@ -274,9 +281,7 @@ impl Solver {
             } else {
                 Vec::new()
             },
-            lu: (0..nh).map(|_| Mat::zeros(mt, mt)).collect(),
-            perm: (0..nh).map(|_| vec![0; mt]).collect(),
-            perm_inv: (0..nh).map(|_| vec![0; mt]).collect(),
+            kinv: (0..nh).map(|_| Mat::zeros(mt, mt)).collect(),
             conditioning: vec![
                 StageConditioning {
                     pivot_ratio: 0.0,
@@ -336,11 +341,12 @@ impl Solver {
             fused_bq,
             z: Mat::zeros(n + m_max, n),
             tk: Mat::zeros(mt, mt + n + 1),
-            rhs: Mat::zeros(mt, n + 1),
+            lu: Mat::zeros(mt, mt),
+            perm: vec![0; mt],
+            perm_inv: vec![0; mt],
             y: Mat::zeros(np * n, n + 1),
-            work: Mat::zeros(mt, 3),
             vx: Mat::zeros(n, 2),
-            vu: Mat::zeros(mt, 1),
+            vu: Mat::zeros(mt, 2),
             game,
             settings,
             sol,
@@ -443,7 +449,7 @@ impl Solver {
                 1.0,
                 par,
             );
-            let lu = &mut s.lu[k];
+            let lu = &mut self.lu;
             lu.copy_from(self.tk.as_ref().subcols(0, mt));
             for i in 0..np {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
@@ -457,10 +463,9 @@ impl Solver {
                     }
                 }
             }
-            // Right-hand side [T A | T c + B_i^T alpha_i[k+1]].
-            self.rhs.copy_from(self.tk.as_ref().subcols(mt, n + 1));
+            // Right-hand side [T A | T c + B_i^T alpha_i[k+1]], in place in tk.
             if affine {
-                let mut rc = self.rhs.as_mut().col_mut(n);
+                let mut rc = self.tk.as_mut().col_mut(mt + n);
                 for i in 0..np {
                     let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
                     matmul(
@@ -473,11 +478,11 @@ impl Solver {
                     );
                 }
             }
-            let cond = stage::factor_in_place(
+            let cond = stage::factor_and_invert(
                 lu.as_mut(),
-                &mut s.perm[k],
-                &mut s.perm_inv[k],
-                self.work.as_mut(),
+                s.kinv[k].as_mut(),
+                &mut self.perm,
+                &mut self.perm_inv,
                 g.input_offsets(),
                 g.input_dims(),
                 tol,
@@ -499,15 +504,15 @@ impl Solver {
                 diag.min_rcond = cond.rcond;
                 diag.min_rcond_stage = k;
             }
-            stage::solve_in_place(
-                lu.as_ref(),
-                &s.perm[k],
-                &s.perm_inv[k],
-                self.rhs.as_mut(),
+            // [H | h] = K^{-1} [F | f].
+            matmul(
+                s.gains[k].as_mut(),
+                Accum::Replace,
+                s.kinv[k].as_ref(),
+                self.tk.as_ref().subcols(mt, n + 1),
+                1.0,
                 par,
-                stack,
             );
-            s.gains[k].copy_from(&self.rhs);
             // [Phi | d] = [A | c] - B [H | h].
             let phi = &mut s.phi[k];
             phi.copy_from(g.bac(k).subcols(mt, n + 1));
@@ -618,7 +623,6 @@ impl Solver {
         let g = &self.game;
         let s = &mut self.sol;
         let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
-        let stack = MemStack::new(&mut self.mem);
         for i in 0..np {
             let mut a_n = s.alpha[i].as_mut().col_mut(nh);
             a_n.fill(0.0);
@@ -636,7 +640,7 @@ impl Solver {
         for k in (0..nh).rev() {
             let b = g.b(k);
             // g_i = B_i^T (P_i[k+1] c + alpha_i[k+1]).
-            let mut hk = self.vu.as_mut().col_mut(0);
+            let (mut gk, mut hk) = self.vu.as_mut().two_cols_mut(0, 1);
             for i in 0..np {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
                 let mut w = self.vx.as_mut().col_mut(0);
@@ -652,7 +656,7 @@ impl Solver {
                     );
                 }
                 matmul(
-                    hk.rb_mut().subrows_mut(off, mi).as_mat_mut(),
+                    gk.rb_mut().subrows_mut(off, mi).as_mat_mut(),
                     Accum::Replace,
                     g.b_transpose(k).subrows(off, mi),
                     w.as_mat(),
@@ -660,13 +664,13 @@ impl Solver {
                     par,
                 );
             }
-            stage::solve_in_place(
-                s.lu[k].as_ref(),
-                &s.perm[k],
-                &s.perm_inv[k],
+            matmul(
                 hk.rb_mut().as_mat_mut(),
+                Accum::Replace,
+                s.kinv[k].as_ref(),
+                gk.rb().as_mat(),
+                1.0,
                 par,
-                stack,
             );
             s.gains[k].as_mut().col_mut(n).copy_from(hk.rb());
             // d = c - B h.

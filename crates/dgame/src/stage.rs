@@ -3,23 +3,24 @@
 //!
 //! At stage k the gains of all players solve one block system K\[k\] H\[k\] = F\[k\], where
 //! K\[k\]_ij = delta_ij R_ii\[k\] + B_i\[k\]^T P_i\[k+1\] B_j\[k\] and F\[k\]_i = B_i\[k\]^T P_i\[k+1\] A\[k\].
-//! faer's LU does not report singularity, so [`factor_in_place`] checks the pivots of U and estimates
-//! the reciprocal 1-norm condition number with Hager's method (Higham, *Accuracy and Stability of
-//! Numerical Algorithms*, 2nd ed., Ch. 15), using two triangular solves per iteration.
+//! faer's LU does not report singularity, so [`factor_and_invert`] checks the pivots of U, forms
+//! K^{-1} from the LU factors and rejects the stage when the reciprocal 1-norm condition number
+//! 1 / (||K||_1 ||K^{-1}||_1) is too small. K is only M x M (M = sum m_i, 8 in the paper) while F has
+//! n + 1 columns, so applying the explicit inverse (one M x M x (n+1) product) is cheaper than
+//! M-column triangular solves, and it makes ||K^{-1}||_1 exact instead of estimated.
 
 use faer::dyn_stack::{MemStack, StackReq};
-use faer::linalg::lu::partial_pivoting::{factor, solve};
-use faer::perm::PermRef;
+use faer::linalg::lu::partial_pivoting::factor;
 use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{ColMut, MatMut, MatRef, Par};
+use faer::{MatMut, MatRef, Par};
 
 /// Conditioning of one factored stage system.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct StageConditioning {
     /// Smallest |U_jj| divided by the largest |U_jj| (0 for an exactly singular system).
     pub pivot_ratio: f64,
-    /// Estimate of 1 / (||K||_1 ||K^{-1}||_1); a lower bound on ||K^{-1}||_1 is used, so this
-    /// over-estimates the true reciprocal condition number by at most a small factor in practice.
+    /// 1 / (||K||_1 ||K^{-1}||_1), with K^{-1} the inverse computed from the LU factors (exact up to
+    /// the rounding of that inverse; 0 when a pivot was zero or not finite).
     pub rcond: f64,
 }
 
@@ -37,18 +38,13 @@ pub struct StageFailure {
 pub struct StageTolerances {
     /// Minimum accepted smallest/largest |pivot|.
     pub pivot: f64,
-    /// Minimum accepted reciprocal condition estimate.
+    /// Minimum accepted reciprocal 1-norm condition number.
     pub rcond: f64,
 }
 
-/// Memory needed by [`factor_in_place`] and [`solve_in_place`] for a `dim x dim` system with up to
-/// `rhs_cols` right-hand sides.
-pub fn stage_scratch(dim: usize, rhs_cols: usize, par: Par) -> StackReq {
-    StackReq::any_of(&[
-        factor::lu_in_place_scratch::<usize, f64>(dim, dim, par, Default::default()),
-        solve::solve_in_place_scratch::<usize, f64>(dim, rhs_cols.max(1), par),
-        solve::solve_transpose_in_place_scratch::<usize, f64>(dim, 1, par),
-    ])
+/// Memory needed by [`factor_and_invert`] for a `dim x dim` system.
+pub fn stage_scratch(dim: usize, par: Par) -> StackReq {
+    factor::lu_in_place_scratch::<usize, f64>(dim, dim, par, Default::default())
 }
 
 fn one_norm(k: MatRef<'_, f64>) -> f64 {
@@ -77,15 +73,17 @@ fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<usize> {
     out
 }
 
-/// Factors the stage matrix `k` in place (P K = L U, faer's packed form) and certifies it.
+/// Factors the stage matrix `k` in place with faer's partial-pivot LU (P K = L U, faer's packed
+/// form), certifies it and writes K^{-1} into `inv`.
 ///
-/// `work` must be `dim x 3` (three work vectors). `offsets`/`dims` give each player's block of
-/// columns so that a failure can name the players whose inputs span the near null space.
-pub fn factor_in_place(
+/// `offsets`/`dims` give each player's block of columns so that a failure can name the players
+/// whose inputs span the (near) null space. `inv` must be `dim x dim`; on failure its contents are
+/// unspecified.
+pub fn factor_and_invert(
     mut k: MatMut<'_, f64>,
+    mut inv: MatMut<'_, f64>,
     perm: &mut [usize],
     perm_inv: &mut [usize],
-    mut work: MatMut<'_, f64>,
     offsets: &[usize],
     dims: &[usize],
     tol: StageTolerances,
@@ -138,53 +136,27 @@ pub fn factor_in_place(
             players,
         });
     }
-    // Hager's estimate of ||K^{-1}||_1.
-    let (mut x, mut rest) = work.rb_mut().split_at_col_mut(1);
-    let mut x = x.rb_mut().col_mut(0);
-    let (mut z, mut t) = rest.rb_mut().two_cols_mut(0, 1);
-    x.fill(1.0 / dim as f64);
-    let mut est = 0.0;
-    // x_prev is uniform on the first pass and e_{jprev} afterwards, so z^T x_prev needs no copy.
-    let mut jprev: Option<usize> = None;
-    for iter in 0..5 {
-        lu_solve_vec(k.rb(), perm, x.rb_mut(), t.rb_mut(), false);
-        let mut s = 0.0;
-        for i in 0..dim {
-            s += x[i].abs();
-        }
-        est = s;
-        for i in 0..dim {
-            z[i] = if x[i] >= 0.0 { 1.0 } else { -1.0 };
-        }
-        lu_solve_vec(k.rb(), perm, z.rb_mut(), t.rb_mut(), true);
-        let (mut jbest, mut zmax, mut zsum) = (0, 0.0f64, 0.0);
-        for i in 0..dim {
-            zsum += z[i];
-            if z[i].abs() > zmax {
-                zmax = z[i].abs();
-                jbest = i;
-            }
-        }
-        let ztx = match jprev {
-            None => zsum / dim as f64,
-            Some(j) => z[j],
-        };
-        if zmax <= ztx || jprev == Some(jbest) || iter == 4 {
-            break;
-        }
-        x.fill(0.0);
-        x[jbest] = 1.0;
-        jprev = Some(jbest);
-    }
-    let rcond = if est > 0.0 && norm1 > 0.0 {
-        1.0 / (norm1 * est)
+    invert_from_lu(k.rb(), perm_inv, inv.rb_mut());
+    let inv_norm1 = one_norm(inv.rb());
+    let rcond = if inv_norm1 > 0.0 && norm1 > 0.0 {
+        1.0 / (norm1 * inv_norm1)
     } else {
         0.0
     };
     let conditioning = StageConditioning { pivot_ratio, rcond };
     if rcond.is_nan() || rcond <= tol.rcond {
-        // The last K^{-1} x is dominated by the near null direction.
-        let xv: Vec<f64> = (0..dim).map(|i| x[i]).collect();
+        // K (K^{-1} e_j) = e_j: the column of K^{-1} with the largest 1-norm is the direction K
+        // shrinks most, i.e. the near null vector.
+        let mut jbest = 0;
+        let mut best = -1.0;
+        for j in 0..dim {
+            let s: f64 = inv.rb().col(j).iter().map(|x| x.abs()).sum();
+            if s > best || s.is_nan() {
+                best = s;
+                jbest = j;
+            }
+        }
+        let xv: Vec<f64> = inv.rb().col(jbest).iter().copied().collect();
         let mut players = players_of(&xv, offsets, dims);
         if players.is_empty() {
             players = (0..offsets.len()).collect();
@@ -197,65 +169,65 @@ pub fn factor_in_place(
     Ok(conditioning)
 }
 
-/// Solves K v = b (`transpose`: K^T v = b) in place for one vector with the packed factors
-/// K\[perm, :\] = L U; `t` is a work vector. Hand-written because the stage systems are small
-/// (M = sum m_i) and a general solve's fixed per-call cost would dominate the condition estimate.
-fn lu_solve_vec(
-    lu: MatRef<'_, f64>,
-    perm: &[usize],
-    mut v: ColMut<'_, f64>,
-    mut t: ColMut<'_, f64>,
-    transpose: bool,
-) {
-    let n = lu.nrows();
-    if !transpose {
-        // L U v = b[perm].
-        for i in 0..n {
-            let mut s = v[perm[i]];
-            for j in 0..i {
-                s -= lu[(i, j)] * t[j];
+/// K^{-1} from the packed factors K\[perm, :\] = L U: X = U^{-1} L^{-1} Pi with Pi e_j =
+/// e_{perm_inv\[j\]}. All columns of X advance together (for each pivot c, every column gets its
+/// update), so the updates of different columns are independent and no division sits on a
+/// dependency chain (the reciprocal pivots are formed once).
+fn invert_from_lu(lu: MatRef<'_, f64>, perm_inv: &[usize], mut inv: MatMut<'_, f64>) {
+    let dim = lu.nrows();
+    inv.fill(0.0);
+    for j in 0..dim {
+        inv[(perm_inv[j], j)] = 1.0;
+    }
+    match (lu.try_as_col_major(), inv.rb_mut().try_as_col_major_mut()) {
+        (Some(lu), Some(mut x)) => {
+            // Unit lower triangular L: X[c+1.., :] -= L[c+1.., c] X[c, :].
+            for c in 0..dim {
+                let l = &lu.col(c).as_slice()[c + 1..];
+                for j in 0..dim {
+                    let xj = x.rb_mut().col_mut(j).as_slice_mut();
+                    let xc = xj[c];
+                    if xc != 0.0 {
+                        for (xr, lr) in xj[c + 1..].iter_mut().zip(l) {
+                            *xr -= lr * xc;
+                        }
+                    }
+                }
             }
-            t[i] = s;
-        }
-        for i in (0..n).rev() {
-            let mut s = t[i];
-            for j in i + 1..n {
-                s -= lu[(i, j)] * t[j];
+            // Upper triangular U: X[c, :] /= U[c, c]; X[..c, :] -= U[..c, c] X[c, :].
+            for c in (0..dim).rev() {
+                let ucol = lu.col(c).as_slice();
+                let d = 1.0 / ucol[c];
+                let u = &ucol[..c];
+                for j in 0..dim {
+                    let xj = x.rb_mut().col_mut(j).as_slice_mut();
+                    let xc = xj[c] * d;
+                    xj[c] = xc;
+                    for (xr, ur) in xj[..c].iter_mut().zip(u) {
+                        *xr -= ur * xc;
+                    }
+                }
             }
-            t[i] = s / lu[(i, i)];
         }
-        v.copy_from(t.rb());
-    } else {
-        // K^T = U^T L^T P: U^T w = b, L^T y = w, v[perm[i]] = y[i].
-        for i in 0..n {
-            let mut s = v[i];
-            for j in 0..i {
-                s -= lu[(j, i)] * t[j];
+        _ => {
+            for c in 0..dim {
+                for j in 0..dim {
+                    let xc = inv[(c, j)];
+                    for r in c + 1..dim {
+                        inv[(r, j)] -= lu[(r, c)] * xc;
+                    }
+                }
             }
-            t[i] = s / lu[(i, i)];
-        }
-        for i in (0..n).rev() {
-            let mut s = t[i];
-            for j in i + 1..n {
-                s -= lu[(j, i)] * t[j];
+            for c in (0..dim).rev() {
+                let d = 1.0 / lu[(c, c)];
+                for j in 0..dim {
+                    let xc = inv[(c, j)] * d;
+                    inv[(c, j)] = xc;
+                    for r in 0..c {
+                        inv[(r, j)] -= lu[(r, c)] * xc;
+                    }
+                }
             }
-            t[i] = s;
-        }
-        for i in 0..n {
-            v[perm[i]] = t[i];
         }
     }
-}
-
-/// Solves K X = RHS in place with the factors from [`factor_in_place`].
-pub fn solve_in_place(
-    lu: MatRef<'_, f64>,
-    perm: &[usize],
-    perm_inv: &[usize],
-    rhs: MatMut<'_, f64>,
-    par: Par,
-    stack: &mut MemStack,
-) {
-    let perm_ref = PermRef::new_checked(perm, perm_inv, lu.nrows());
-    solve::solve_in_place(lu, lu, perm_ref, rhs, par, stack);
 }
