@@ -231,3 +231,130 @@ fn invert_from_lu(lu: MatRef<'_, f64>, perm_inv: &[usize], mut inv: MatMut<'_, f
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+    use faer::dyn_stack::MemBuffer;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    const TOL: StageTolerances = StageTolerances {
+        pivot: 1e-14,
+        rcond: 1e-12,
+    };
+
+    fn random(rng: &mut ChaCha8Rng, dim: usize) -> Mat<f64> {
+        // Diagonally weighted so that every draw is comfortably invertible.
+        Mat::from_fn(dim, dim, |i, j| {
+            rng.random_range(-1.0..1.0) + if i == j { 2.0 } else { 0.0 }
+        })
+    }
+
+    /// Factors and inverts `k` (given as a view, so a transposed view takes the strided path).
+    fn invert(k: MatMut<'_, f64>, dims: &[usize]) -> (Mat<f64>, StageConditioning) {
+        let dim = k.nrows();
+        let mut inv = Mat::zeros(dim, dim);
+        let (mut perm, mut perm_inv) = (vec![0; dim], vec![0; dim]);
+        let offsets: Vec<usize> = dims
+            .iter()
+            .scan(0, |acc, &d| {
+                let o = *acc;
+                *acc += d;
+                Some(o)
+            })
+            .collect();
+        let mut mem = MemBuffer::new(stage_scratch(dim, Par::Seq));
+        let cond = factor_and_invert(
+            k,
+            inv.as_mut(),
+            &mut perm,
+            &mut perm_inv,
+            &offsets,
+            dims,
+            TOL,
+            Par::Seq,
+            MemStack::new(&mut mem),
+        )
+        .expect("invertible");
+        (inv, cond)
+    }
+
+    #[test]
+    fn inverse_times_matrix_is_the_identity() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for dim in 1..=12 {
+            for _ in 0..20 {
+                let k = random(&mut rng, dim);
+                let (inv, cond) = invert(k.clone().as_mut(), &[dim]);
+                let prod = &k * &inv;
+                let mut worst = 0.0f64;
+                for j in 0..dim {
+                    for i in 0..dim {
+                        let e = if i == j { 1.0 } else { 0.0 };
+                        worst = worst.max((prod[(i, j)] - e).abs());
+                    }
+                }
+                assert!(worst < 1e-12, "dim {dim}: |K K^-1 - I| = {worst:e}");
+                // rcond is 1 / (||K||_1 ||K^{-1}||_1) of this very inverse.
+                let expect = 1.0 / (one_norm(k.as_ref()) * one_norm(inv.as_ref()));
+                assert_eq!(cond.rcond, expect);
+                assert!(cond.pivot_ratio > 0.0 && cond.pivot_ratio <= 1.0);
+            }
+        }
+    }
+
+    #[test]
+    fn strided_views_take_the_indexed_path_with_the_same_result() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        for dim in [1, 2, 5, 8, 11] {
+            let k = random(&mut rng, dim);
+            // Row-major storage of K, seen through a transposed (row-stride != 1) view.
+            let mut kt = k.transpose().to_owned();
+            let (inv, _) = invert(kt.as_mut().transpose_mut(), &[dim]);
+            let prod = &k * &inv;
+            for j in 0..dim {
+                for i in 0..dim {
+                    let e = if i == j { 1.0 } else { 0.0 };
+                    assert!((prod[(i, j)] - e).abs() < 1e-12, "dim {dim} ({i}, {j})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ill_conditioned_block_names_its_players() {
+        // K = blockdiag(2, [[1, 1], [1, 1 + 1e-13]]), one input per player: the pivots pass
+        // (ratio 5e-14 > 1e-14) but rcond ~ 2.5e-14 fails, and the near null vector (0, 1, -1)
+        // involves players 1 and 2 only.
+        let mut k = Mat::<f64>::zeros(3, 3);
+        k[(0, 0)] = 2.0;
+        k[(1, 1)] = 1.0;
+        k[(1, 2)] = 1.0;
+        k[(2, 1)] = 1.0;
+        k[(2, 2)] = 1.0 + 1e-13;
+        let mut inv = Mat::zeros(3, 3);
+        let (mut perm, mut perm_inv) = (vec![0; 3], vec![0; 3]);
+        let mut mem = MemBuffer::new(stage_scratch(3, Par::Seq));
+        let f = factor_and_invert(
+            k.as_mut(),
+            inv.as_mut(),
+            &mut perm,
+            &mut perm_inv,
+            &[0, 1, 2],
+            &[1, 1, 1],
+            TOL,
+            Par::Seq,
+            MemStack::new(&mut mem),
+        )
+        .unwrap_err();
+        assert!(
+            f.conditioning.pivot_ratio > TOL.pivot,
+            "{:?}",
+            f.conditioning
+        );
+        assert!(f.conditioning.rcond > 0.0 && f.conditioning.rcond <= TOL.rcond);
+        assert_eq!(f.players, vec![1, 2]);
+    }
+}
