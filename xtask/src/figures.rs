@@ -105,6 +105,22 @@ fn panel_title(label: &str, r: &SimResult) -> String {
     s
 }
 
+/// The legend of every figure: `font` px labels on a translucent white box with a black border.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font: u32,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT_NAME, font))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(de)
+}
+
 fn caption_font(size: u32) -> TextStyle<'static> {
     TextStyle::from((FONT_NAME, size).into_font()).color(&BLACK)
 }
@@ -161,14 +177,7 @@ fn draw_fig3<DB: DrawingBackend>(
         .map_err(de)?
         .label("d(t), held over each 20 ms control period")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], NASH_COLOR.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .label_font((FONT_NAME, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(de)?;
+    draw_legend(&mut chart, 15, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }
 
@@ -264,14 +273,7 @@ fn draw_fig4<DB: DrawingBackend>(
             .map_err(de)?
             .label("start (t = 0)")
             .legend(|(x, y)| Circle::new((x + 12, y), 5, BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .label_font((FONT_NAME, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(de)?;
+        draw_legend(&mut chart, 14, SeriesLabelPosition::UpperLeft)?;
     }
     Ok(())
 }
@@ -356,14 +358,7 @@ fn draw_fig5<DB: DrawingBackend>(
                     PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT_NAME, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(de)?;
+        draw_legend(&mut chart, 13, SeriesLabelPosition::UpperRight)?;
     }
     Ok(())
 }
@@ -458,14 +453,7 @@ fn draw_fig6<DB: DrawingBackend>(
                 .label("start")
                 .legend(|(x, y)| Circle::new((x + 12, y), 5, BLACK.filled()));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT_NAME, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(de)?;
+        draw_legend(&mut chart, 14, SeriesLabelPosition::LowerRight)?;
     }
     Ok(())
 }
