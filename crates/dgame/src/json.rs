@@ -34,9 +34,15 @@ pub enum StageJson<T> {
     },
 }
 
-/// The JSON form of a game (plus an optional initial state).
+/// The JSON form of a game (plus an optional initial state). Unknown keys are rejected (a
+/// misspelled `"r"` or `"c"` would otherwise silently drop the references or the drift); free text
+/// goes in `"_comment"`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GameFile {
+    /// Free text, ignored by the solver.
+    #[serde(rename = "_comment", default, skip_serializing_if = "Option::is_none")]
+    pub comment: Option<String>,
     /// Horizon N.
     pub horizon: usize,
     /// A or A\[k\].
@@ -214,6 +220,7 @@ impl GameFile {
         let spec = game.to_spec();
         let has_refs = spec.references.iter().any(Option::is_some);
         GameFile {
+            comment: None,
             horizon: spec.horizon,
             a: json_mat(&spec.a),
             b: spec.b.iter().map(json_mat).collect(),

@@ -141,6 +141,19 @@ fn malformed_files_give_typed_errors() {
 }
 
 #[test]
+fn unknown_keys_are_rejected_and_comments_allowed() {
+    // A misspelled optional key would otherwise drop the data silently.
+    let typo = ISSUE_FORM.replace("\"x0\"", "\"x_0\"");
+    assert_ne!(typo, ISSUE_FORM);
+    let e = serde_json::from_str::<GameFile>(&typo).unwrap_err();
+    assert!(e.to_string().contains("unknown field `x_0`"), "{e}");
+    let commented = ISSUE_FORM.replacen('{', "{\"_comment\": \"free text\",", 1);
+    let gf = serde_json::from_str::<GameFile>(&commented).unwrap();
+    assert_eq!(gf.comment.as_deref(), Some("free text"));
+    gf.to_game().unwrap();
+}
+
+#[test]
 fn shipped_example_game_parses_and_is_an_equilibrium() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
