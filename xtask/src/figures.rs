@@ -105,6 +105,37 @@ fn panel_title(label: &str, r: &SimResult) -> String {
     s
 }
 
+/// White background and the figure's title (24 px) above the drawing area it returns.
+fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>> {
+    root.fill(&WHITE).map_err(de)?;
+    root.titled(title, caption_font(24)).map_err(de)
+}
+
+/// Axes, their descriptions (`font` + 2 px) and a light grid, as in every figure.
+fn draw_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    x_desc: &str,
+    y_desc: &str,
+    font: u32,
+) -> Result<()> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT_NAME, font))
+        .axis_desc_style((FONT_NAME, font + 2))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(de)
+}
+
 /// The legend of every figure: `font` px labels on a translucent white box with a black border.
 fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
@@ -159,15 +190,7 @@ fn draw_fig3<DB: DrawingBackend>(
         .y_label_area_size(70)
         .build_cartesian_2d(t[0]..t_end, lo..hi)
         .map_err(de)?;
-    chart
-        .configure_mesh()
-        .x_desc("time t (s)")
-        .y_desc("disturbance d(t) (N)")
-        .label_style((FONT_NAME, 15))
-        .axis_desc_style((FONT_NAME, 17))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(de)?;
+    draw_mesh(&mut chart, "time t (s)", "disturbance d(t) (N)", 15)?;
     let steps = t
         .iter()
         .zip(d)
@@ -194,16 +217,13 @@ fn draw_fig4<DB: DrawingBackend>(
     nash: &SimResult,
     lqr: &SimResult,
 ) -> Result<()> {
-    root.fill(&WHITE).map_err(de)?;
-    let root = root
-        .titled(
-            &format!(
-                "Fig. 4: planar trajectories of both drones and the payload ({})",
-                nash.scenario
-            ),
-            caption_font(24),
-        )
-        .map_err(de)?;
+    let root = titled(
+        root,
+        &format!(
+            "Fig. 4: planar trajectories of both drones and the payload ({})",
+            nash.scenario
+        ),
+    )?;
     let all = |f: fn(&[f64; 3]) -> f64| {
         [nash, lqr]
             .into_iter()
@@ -226,15 +246,7 @@ fn draw_fig4<DB: DrawingBackend>(
             .y_label_area_size(75)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(de)?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style((FONT_NAME, 14))
-            .axis_desc_style((FONT_NAME, 16))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(de)?;
+        draw_mesh(&mut chart, "x (m)", "y (m)", 14)?;
         let bodies = &r.trajectory.bodies;
         type Pick = fn(&rollnash_model::BodyPositions) -> [f64; 3];
         let series: [(&str, RGBColor, Pick); 3] = [
@@ -311,13 +323,10 @@ fn draw_fig5<DB: DrawingBackend>(
     nash: &SimResult,
     lqr: &SimResult,
 ) -> Result<()> {
-    root.fill(&WHITE).map_err(de)?;
-    let root = root
-        .titled(
-            &format!("Fig. 5: y-position errors ({})", nash.scenario),
-            caption_font(24),
-        )
-        .map_err(de)?;
+    let root = titled(
+        root,
+        &format!("Fig. 5: y-position errors ({})", nash.scenario),
+    )?;
     let (en, el) = (y_errors(nash), y_errors(lqr));
     let t_end = nash
         .trajectory
@@ -337,15 +346,7 @@ fn draw_fig5<DB: DrawingBackend>(
             .y_label_area_size(80)
             .build_cartesian_2d(0.0..t_end.max(1e-3), yr.0..yr.1)
             .map_err(de)?;
-        chart
-            .configure_mesh()
-            .x_desc("time t (s)")
-            .y_desc("y error (m)")
-            .label_style((FONT_NAME, 13))
-            .axis_desc_style((FONT_NAME, 15))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(de)?;
+        draw_mesh(&mut chart, "time t (s)", "y error (m)", 13)?;
         for (label, r, pts, color) in [
             ("Rolling Nash", nash, &en[k], NASH_COLOR),
             ("LQR", lqr, &el[k], LQR_COLOR),
@@ -376,13 +377,10 @@ fn draw_fig6<DB: DrawingBackend>(
     nash: &SimResult,
     lqr: &SimResult,
 ) -> Result<()> {
-    root.fill(&WHITE).map_err(de)?;
-    let root = root
-        .titled(
-            &format!("Fig. 6: star tracking of Drone 1 ({})", nash.scenario),
-            caption_font(24),
-        )
-        .map_err(de)?;
+    let root = titled(
+        root,
+        &format!("Fig. 6: star tracking of Drone 1 ({})", nash.scenario),
+    )?;
     let pts = |r: &SimResult| -> Vec<(f64, f64)> {
         r.trajectory
             .bodies
@@ -420,15 +418,7 @@ fn draw_fig6<DB: DrawingBackend>(
             .y_label_area_size(65)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(de)?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style((FONT_NAME, 14))
-            .axis_desc_style((FONT_NAME, 16))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(de)?;
+        draw_mesh(&mut chart, "x (m)", "y (m)", 14)?;
         chart
             .draw_series(DashedLineSeries::new(
                 rf.iter().copied(),
