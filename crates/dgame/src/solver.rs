@@ -403,18 +403,7 @@ impl Solver {
                 s.alpha[i].fill(0.0);
             }
             s.p[nh].as_mut().subrows_mut(i * n, n).copy_from(g.s(i));
-            let mut a_n = s.alpha[i].as_mut().col_mut(nh);
-            a_n.fill(0.0);
-            if g.has_reference(i) {
-                matmul(
-                    a_n.as_mat_mut(),
-                    Accum::Replace,
-                    g.s(i),
-                    g.reference(i).col(nh).as_mat(),
-                    -1.0,
-                    par,
-                );
-            }
+            terminal_offset(g, i, s.alpha[i].as_mut().col_mut(nh), par);
         }
         let mut diag = Diagnostics {
             min_pivot_ratio: f64::INFINITY,
@@ -624,18 +613,7 @@ impl Solver {
         let s = &mut self.sol;
         let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
         for i in 0..np {
-            let mut a_n = s.alpha[i].as_mut().col_mut(nh);
-            a_n.fill(0.0);
-            if g.has_reference(i) {
-                matmul(
-                    a_n.as_mat_mut(),
-                    Accum::Replace,
-                    g.s(i),
-                    g.reference(i).col(nh).as_mat(),
-                    -1.0,
-                    par,
-                );
-            }
+            terminal_offset(g, i, s.alpha[i].as_mut().col_mut(nh), par);
         }
         for k in (0..nh).rev() {
             let b = g.b(k);
@@ -873,6 +851,21 @@ impl Solver {
             );
         }
         Ok(&self.eq)
+    }
+}
+
+/// alpha_i\[N\] = -S_i r_i\[N\] (zero without a reference).
+fn terminal_offset(g: &Game, i: usize, mut a_n: faer::ColMut<'_, f64>, par: Par) {
+    a_n.fill(0.0);
+    if g.has_reference(i) {
+        matmul(
+            a_n.as_mat_mut(),
+            Accum::Replace,
+            g.s(i),
+            g.reference(i).col(g.horizon()).as_mat(),
+            -1.0,
+            par,
+        );
     }
 }
 
