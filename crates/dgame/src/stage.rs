@@ -7,7 +7,8 @@
 //! K^{-1} from the LU factors and rejects the stage when the reciprocal 1-norm condition number
 //! 1 / (||K||_1 ||K^{-1}||_1) is too small. K is only M x M (M = sum m_i, 8 in the paper) while F has
 //! n + 1 columns, so applying the explicit inverse (one M x M x (n+1) product) is cheaper than
-//! M-column triangular solves, and it makes ||K^{-1}||_1 exact instead of estimated.
+//! M-column triangular solves, and ||K^{-1}||_1 is computed (up to the rounding of the inverse)
+//! instead of estimated.
 
 use faer::dyn_stack::{MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::factor;
