@@ -49,7 +49,12 @@ pub fn stage_scratch(dim: usize, par: Par) -> StackReq {
 }
 
 fn one_norm(k: MatRef<'_, f64>) -> f64 {
-    let mut best = 0.0f64;
+    largest_column(k).0
+}
+
+/// The largest column 1-norm of `k` (NaN propagates) and the first column that attains it.
+fn largest_column(k: MatRef<'_, f64>) -> (f64, usize) {
+    let (mut best, mut jbest) = (0.0f64, 0);
     for j in 0..k.ncols() {
         let mut s = 0.0;
         for i in 0..k.nrows() {
@@ -58,9 +63,10 @@ fn one_norm(k: MatRef<'_, f64>) -> f64 {
         // NaN must propagate: max() would drop it.
         if s > best || s.is_nan() {
             best = s;
+            jbest = j;
         }
     }
-    best
+    (best, jbest)
 }
 
 fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<usize> {
@@ -138,7 +144,7 @@ pub fn factor_and_invert(
         });
     }
     invert_from_lu(k.rb(), perm_inv, inv.rb_mut());
-    let inv_norm1 = one_norm(inv.rb());
+    let (inv_norm1, jbest) = largest_column(inv.rb());
     let rcond = if inv_norm1 > 0.0 && norm1 > 0.0 {
         1.0 / (norm1 * inv_norm1)
     } else {
@@ -148,15 +154,6 @@ pub fn factor_and_invert(
     if rcond.is_nan() || rcond <= tol.rcond {
         // K (K^{-1} e_j) = e_j: the column of K^{-1} with the largest 1-norm is the direction K
         // shrinks most, i.e. the near null vector.
-        let mut jbest = 0;
-        let mut best = -1.0;
-        for j in 0..dim {
-            let s: f64 = inv.rb().col(j).iter().map(|x| x.abs()).sum();
-            if s > best || s.is_nan() {
-                best = s;
-                jbest = j;
-            }
-        }
         let xv: Vec<f64> = inv.rb().col(jbest).iter().copied().collect();
         let mut players = players_of(&xv, offsets, dims);
         if players.is_empty() {
