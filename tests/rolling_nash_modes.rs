@@ -37,3 +37,61 @@ fn resolve_and_cached_give_the_same_controls_on_scenario_1() {
     println!("resolve metrics: {:?}", resolve.metrics);
     assert!(worst <= 1e-10, "controls differ by {worst:e}");
 }
+
+/// The paper's game decouples exactly: the linearized two-drone model at the symmetric trim has a
+/// longitudinal part (x, z, theta_i, beta_i and their rates; thrusts and pitch moments) and a
+/// lateral one (y, phi_i, psi_i, alpha_i; roll and yaw moments), and the diagonal weights keep them
+/// apart. The solver finds exactly these two blocks, and the decoupled solve gives the dense
+/// solve's first-stage gain.
+#[test]
+fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
+    use rollnash::dgame::SolverSettings;
+    use rollnash::model::index;
+    use rollnash::rhc::{RhcSettings, RollingNash};
+    let s = paper_scenario1();
+    let d = Design::for_scenario(&s).unwrap();
+    let build = |decouple| {
+        let settings = RhcSettings {
+            solver: SolverSettings {
+                decouple,
+                ..Default::default()
+            },
+            ..d.rhc.clone()
+        };
+        RollingNash::new(
+            &d.discrete.a_d,
+            &d.discrete.b_ud,
+            &d.trim.u,
+            &d.weights,
+            settings,
+        )
+        .unwrap()
+    };
+    let (dec, dense) = (build(true), build(false));
+    let blocks = dec.solver().blocks();
+    assert_eq!(blocks.len(), 2);
+    assert_eq!(dense.solver().blocks().len(), 1);
+    let names = |b: &rollnash::dgame::Block| -> Vec<&str> {
+        b.states().iter().map(|&i| index::STATE_NAMES[i]).collect()
+    };
+    let (lon, lat) = (names(&blocks[0]), names(&blocks[1]));
+    println!("longitudinal {lon:?} inputs {:?}", blocks[0].inputs());
+    println!("lateral {lat:?} inputs {:?}", blocks[1].inputs());
+    assert_eq!(lon.len(), 12);
+    assert_eq!(lat.len(), 14);
+    for name in ["x1", "z1", "theta1", "beta1", "beta2", "theta2"] {
+        assert!(lon.contains(&name), "{name} longitudinal");
+    }
+    for name in ["y1", "phi1", "psi1", "alpha1", "alpha2", "phi2", "psi2"] {
+        assert!(lat.contains(&name), "{name} lateral");
+    }
+    // Thrust and pitch moment of each drone, then roll and yaw moments.
+    let lon_u = [index::FZ1, index::MY1, index::FZ2, index::MY2];
+    let lat_u = [index::MX1, index::MZ1, index::MX2, index::MZ2];
+    assert_eq!(blocks[0].inputs(), &lon_u);
+    assert_eq!(blocks[1].inputs(), &lat_u);
+    let (hd, hn) = (dec.first_stage_gain(), dense.first_stage_gain());
+    let worst = (&hd - &hn).abs().max() / hn.abs().max();
+    println!("first-stage gain, decoupled vs dense: max relative difference {worst:e}");
+    assert!(worst < 1e-12, "{worst:e}");
+}

@@ -90,5 +90,35 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, paper, scaling);
+/// A paper-sized game with the block structure of the paper's linearized two-drone model: a
+/// longitudinal block (12 states, 2 + 2 inputs) and a lateral one (14 states, 2 + 2 inputs), hidden
+/// by a random permutation. `decoupled` solves the two sub-games; `dense` the full recursion.
+fn decoupled(c: &mut Criterion) {
+    let mut g = c.benchmark_group("decoupled_N100_n12+14_P2_m2+2+2+2");
+    g.sample_size(50)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    let p = common::planted(
+        7,
+        &[(12, vec![2, 2]), (14, vec![2, 2])],
+        100,
+        &common::Opts {
+            tv: false,
+            affine: false,
+            r_scale: Vec::new(),
+        },
+    );
+    for (name, decouple) in [("decoupled", true), ("dense", false)] {
+        let settings = SolverSettings {
+            decouple,
+            ..Default::default()
+        };
+        let mut s = Solver::new(Game::new(p.spec.clone()).expect("valid"), settings).expect("ok");
+        assert_eq!(s.blocks().len(), if decouple { 2 } else { 1 });
+        g.bench_function(name, |b| b.iter(|| s.solve().map(|_| ()).expect("solve")));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, paper, scaling, decoupled);
 criterion_main!(benches);

@@ -62,6 +62,7 @@
 //! ```
 
 pub mod certificate;
+pub mod decouple;
 pub mod error;
 pub mod game;
 #[cfg(feature = "serde")]
@@ -70,6 +71,7 @@ pub mod solver;
 pub mod stage;
 
 pub use certificate::{NashCertificate, PlayerGap, certify};
+pub use decouple::{Block, decoupled_blocks};
 pub use error::{DgameError, MatrixKind, MatrixName, Players};
 pub use game::{Game, GameSpec, StageData};
 pub use solver::{

@@ -6,9 +6,10 @@ use faer::linalg::matmul::matmul;
 use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::{Accum, ColRef, Mat, MatMut, MatRef, Par, unzip, zip};
 
+use crate::decouple::{Block, Decoupled};
 use crate::error::{DgameError, MatrixKind, MatrixName, Players};
 use crate::game::Game;
-use crate::stage::{self, StageConditioning, StageTolerances};
+use crate::stage::{self, StageConditioning, StageNorms, StageTolerances};
 
 /// Typed, validated solver settings.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -25,6 +26,10 @@ pub struct SolverSettings {
     pub compute_psi: bool,
     /// faer parallelism for the dense kernels. Default `Par::Seq` (the matrices are small).
     pub par: Par,
+    /// Solve a game that splits exactly into independent sub-games (block-diagonal A, B, Q_i, S_i,
+    /// R_ii after a permutation; see [`crate::decouple`]) one sub-game at a time. Same equilibrium
+    /// up to rounding, same conditioning checks; default true. [`Solver::blocks`] shows the split.
+    pub decouple: bool,
 }
 
 impl Default for SolverSettings {
@@ -34,6 +39,7 @@ impl Default for SolverSettings {
             rcond_tolerance: 1e-12,
             compute_psi: false,
             par: Par::Seq,
+            decouple: true,
         }
     }
 }
@@ -86,20 +92,22 @@ pub struct Solution {
     offsets: Vec<usize>,
     dims: Vec<usize>,
     /// [H\[k\] | h\[k\]], M x (n+1).
-    gains: Vec<Mat<f64>>,
+    pub(crate) gains: Vec<Mat<f64>>,
     /// [P_1\[k\]; ...; P_P\[k\]] ((P n) x n), k = 0..N: stacked so that P_i\[k+1\] [Phi | d] is one
     /// product for all players.
-    p: Vec<Mat<f64>>,
+    pub(crate) p: Vec<Mat<f64>>,
     /// alpha_i\[k\] (costate offset lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\]), n x (N+1) per player.
-    alpha: Vec<Mat<f64>>,
+    pub(crate) alpha: Vec<Mat<f64>>,
     /// [Phi\[k\] | d\[k\]], n x (n+1).
-    phi: Vec<Mat<f64>>,
-    psi: Vec<Mat<f64>>,
+    pub(crate) phi: Vec<Mat<f64>>,
+    pub(crate) psi: Vec<Mat<f64>>,
     /// K\[k\]^{-1} (M x M): h\[k\] for new references is one product (see
     /// [`Solver::update_feedforward`]).
-    kinv: Vec<Mat<f64>>,
-    conditioning: Vec<StageConditioning>,
-    diagnostics: Diagnostics,
+    pub(crate) kinv: Vec<Mat<f64>>,
+    pub(crate) conditioning: Vec<StageConditioning>,
+    /// Pivot extremes and 1-norms of K\[k\], from which a decoupled solve forms the full conditioning.
+    pub(crate) norms: Vec<StageNorms>,
+    pub(crate) diagnostics: Diagnostics,
 }
 
 impl Solution {
@@ -205,6 +213,10 @@ pub struct Solver {
     sol: Solution,
     eq: Equilibrium,
     solved: bool,
+    /// The groups solved independently (one group holding everything: the dense recursion).
+    blocks: Vec<Block>,
+    /// The sub-game solvers when the game decouples into two or more groups.
+    decoupled: Option<Box<Decoupled>>,
     // Work buffers.
     t: Mat<f64>,
     /// For time-invariant A, B_i, Q_i: per player L_i = [A^T; (A B_i)^T] ((n + m_i) x n) and
@@ -289,6 +301,7 @@ impl Solver {
                 };
                 nh
             ],
+            norms: vec![StageNorms::default(); nh],
             diagnostics: Diagnostics {
                 min_pivot_ratio: 0.0,
                 min_pivot_stage: 0,
@@ -335,7 +348,21 @@ impl Solver {
             }
         }
         let m_max = game.input_dims().iter().copied().max().unwrap_or(0);
+        let decoupled = if settings.decouple {
+            Decoupled::new(&game, &settings)?.map(Box::new)
+        } else {
+            None
+        };
+        let blocks = match &decoupled {
+            Some(d) => d.blocks().cloned().collect(),
+            None => vec![Block {
+                states: (0..n).collect(),
+                inputs: (0..mt).collect(),
+            }],
+        };
         Ok(Solver {
+            blocks,
+            decoupled,
             t: Mat::zeros(mt, n),
             fused_l,
             fused_bq,
@@ -375,6 +402,17 @@ impl Solver {
     pub fn solution(&self) -> Option<&Solution> {
         self.solved.then_some(&self.sol)
     }
+    /// The solution buffers whatever the outcome of the last solve (for assembling a decoupled
+    /// solve, which also reads the stages above a failing one).
+    pub(crate) fn solution_unchecked(&self) -> &Solution {
+        &self.sol
+    }
+    /// The independent sub-games this solver solves one by one: the finest exact decoupling of the
+    /// game ([`crate::decouple::decoupled_blocks`]) when [`SolverSettings::decouple`] is set, else one
+    /// block holding every state and input (the dense recursion).
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
 
     /// Runs the full backward recursion from P_i\[N\] = S_i, alpha_i\[N\] = -S_i r_i\[N\]: at every stage
     /// k = N-1..0 build and factor the stacked system
@@ -386,6 +424,11 @@ impl Solver {
     pub fn solve(&mut self) -> Result<&Solution, DgameError> {
         self.solved = false;
         self.game.check_references()?;
+        if let Some(d) = self.decoupled.as_mut() {
+            d.solve(&self.game, &self.settings, &mut self.sol)?;
+            self.solved = true;
+            return Ok(&self.sol);
+        }
         let par = self.settings.par;
         let tol = StageTolerances {
             pivot: self.settings.pivot_tolerance,
@@ -467,7 +510,7 @@ impl Solver {
                     );
                 }
             }
-            let cond = stage::factor_and_invert(
+            let (cond, norms) = stage::factor_and_invert_with_norms(
                 lu.as_mut(),
                 s.kinv[k].as_mut(),
                 &mut self.perm,
@@ -485,6 +528,7 @@ impl Solver {
                 rcond: f.conditioning.rcond,
             })?;
             s.conditioning[k] = cond;
+            s.norms[k] = norms;
             if cond.pivot_ratio < diag.min_pivot_ratio {
                 diag.min_pivot_ratio = cond.pivot_ratio;
                 diag.min_pivot_stage = k;

@@ -53,7 +53,7 @@ fn one_norm(k: MatRef<'_, f64>) -> f64 {
 }
 
 /// The largest column 1-norm of `k` (NaN propagates) and the first column that attains it.
-fn largest_column(k: MatRef<'_, f64>) -> (f64, usize) {
+pub(crate) fn largest_column(k: MatRef<'_, f64>) -> (f64, usize) {
     let (mut best, mut jbest) = (0.0f64, 0);
     for j in 0..k.ncols() {
         let mut s = 0.0;
@@ -69,7 +69,7 @@ fn largest_column(k: MatRef<'_, f64>) -> (f64, usize) {
     (best, jbest)
 }
 
-fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<usize> {
+pub(crate) fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<usize> {
     let vmax = v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let mut out = Vec::new();
     for (i, (&off, &m)) in offsets.iter().zip(dims).enumerate() {
@@ -87,6 +87,34 @@ fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<usize> {
 /// whose inputs span the (near) null space. `inv` must be `dim x dim`; on failure its contents are
 /// unspecified.
 pub fn factor_and_invert(
+    k: MatMut<'_, f64>,
+    inv: MatMut<'_, f64>,
+    perm: &mut [usize],
+    perm_inv: &mut [usize],
+    offsets: &[usize],
+    dims: &[usize],
+    tol: StageTolerances,
+    par: Par,
+    stack: &mut MemStack,
+) -> Result<StageConditioning, StageFailure> {
+    factor_and_invert_with_norms(k, inv, perm, perm_inv, offsets, dims, tol, par, stack)
+        .map(|(c, _)| c)
+}
+
+/// The pieces of a stage's conditioning: enough to form the pivot ratio and rcond of a
+/// block-diagonal system from those of its blocks (see `crate::decouple`).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub(crate) struct StageNorms {
+    /// Smallest and largest |U_jj|.
+    pub pivot_min: f64,
+    pub pivot_max: f64,
+    /// ||K||_1 and ||K^{-1}||_1.
+    pub norm: f64,
+    pub inv_norm: f64,
+}
+
+/// [`factor_and_invert`], also returning the pivot extremes and both 1-norms.
+pub(crate) fn factor_and_invert_with_norms(
     mut k: MatMut<'_, f64>,
     mut inv: MatMut<'_, f64>,
     perm: &mut [usize],
@@ -96,7 +124,7 @@ pub fn factor_and_invert(
     tol: StageTolerances,
     par: Par,
     stack: &mut MemStack,
-) -> Result<StageConditioning, StageFailure> {
+) -> Result<(StageConditioning, StageNorms), StageFailure> {
     let dim = k.nrows();
     let norm1 = one_norm(k.rb());
     factor::lu_in_place(k.rb_mut(), perm, perm_inv, par, stack, Default::default());
@@ -164,7 +192,13 @@ pub fn factor_and_invert(
             players,
         });
     }
-    Ok(conditioning)
+    let norms = StageNorms {
+        pivot_min: pmin,
+        pivot_max: pmax,
+        norm: norm1,
+        inv_norm: inv_norm1,
+    };
+    Ok((conditioning, norms))
 }
 
 /// K^{-1} from the packed factors K\[perm, :\] = L U: X = U^{-1} L^{-1} Pi with Pi e_j =

@@ -60,17 +60,37 @@ fn hot_path_does_not_allocate() {
     // The counter works.
     let (v, c) = count(|| vec![1.0f64; 8]);
     assert_eq!((v.len(), c), (8, 1));
-    // Paper-sized game (n = 26, m = 4 + 4, N = 100) and a 3-player time-varying affine game.
-    for (n, m, nh, tv, affine) in [
-        (26, vec![4, 4], 100, false, false),
-        (12, vec![2, 3, 1], 30, true, true),
+    // Paper-sized game (n = 26, m = 4 + 4, N = 100), a 3-player time-varying affine game, and a
+    // game that decouples into the paper's two blocks (12 + 14 states, 2 + 2 inputs each).
+    let split = common::planted(
+        3,
+        &[(12, vec![2, 2]), (14, vec![2, 2])],
+        100,
+        &common::Opts {
+            tv: false,
+            affine: true,
+            r_scale: Vec::new(),
+        },
+    );
+    for (n, m, nh, tv, affine, blocks) in [
+        (26, vec![4, 4], 100, false, false, 1),
+        (12, vec![2, 3, 1], 30, true, true, 1),
+        (26, vec![4, 4], 100, false, true, 2),
     ] {
-        let rg = common::random_game(3, n, &m, nh, tv, affine);
+        let rg = if blocks == 1 {
+            common::random_game(3, n, &m, nh, tv, affine)
+        } else {
+            common::RandomGame {
+                spec: split.spec.clone(),
+                x0: split.x0.clone(),
+            }
+        };
         let settings = SolverSettings {
             compute_psi: true,
             ..Default::default()
         };
         let mut solver = Solver::new(Game::new(rg.spec).unwrap(), settings).unwrap();
+        assert_eq!(solver.blocks().len(), blocks);
         let mt: usize = m.iter().sum();
         let mut u0 = vec![0.0; mt];
         for rep in 0..3 {

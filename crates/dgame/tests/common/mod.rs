@@ -5,6 +5,7 @@
 use dgame::{Game, GameSpec, StageData};
 use faer::linalg::solvers::Solve;
 use faer::{Col, Mat};
+use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -119,6 +120,165 @@ pub fn random_game(
             references,
         },
         x0,
+    }
+}
+
+/// A planted game: `blocks[b] = (states, inputs per player)`. Block data are random and dense
+/// (so each block is irreducible); a player with 0 inputs in a block has zero B columns there.
+/// `r_cross` fills R_ij (i != j) densely across blocks (it must not matter to the equilibrium).
+pub struct Planted {
+    pub spec: GameSpec,
+    pub x0: Vec<f64>,
+    /// The blocks' (states, stacked inputs) in the permuted numbering, in block order.
+    pub groups: Vec<(Vec<usize>, Vec<usize>)>,
+}
+
+pub struct Opts {
+    pub tv: bool,
+    pub affine: bool,
+    /// Scale of each block's R_ii (1 by default).
+    pub r_scale: Vec<f64>,
+}
+
+pub fn planted(seed: u64, blocks: &[(usize, Vec<usize>)], horizon: usize, o: &Opts) -> Planted {
+    let mut g = rng(seed);
+    let np = blocks[0].1.len();
+    let n: usize = blocks.iter().map(|b| b.0).sum();
+    let m: Vec<usize> = (0..np)
+        .map(|i| blocks.iter().map(|b| b.1[i]).sum())
+        .collect();
+    // Permutations: state s of the block layout goes to sp[s]; player i's input l to ip[i][l].
+    let mut sp: Vec<usize> = (0..n).collect();
+    sp.shuffle(&mut g);
+    let ip: Vec<Vec<usize>> = m
+        .iter()
+        .map(|&mi| {
+            let mut p: Vec<usize> = (0..mi).collect();
+            p.shuffle(&mut g);
+            p
+        })
+        .collect();
+    let stages = if o.tv { horizon } else { 1 };
+    let mut a = vec![Mat::<f64>::zeros(n, n); stages];
+    let mut b: Vec<Vec<Mat<f64>>> = m
+        .iter()
+        .map(|&mi| vec![Mat::zeros(n, mi); stages])
+        .collect();
+    let mut q: Vec<Vec<Mat<f64>>> = (0..np).map(|_| vec![Mat::zeros(n, n); stages]).collect();
+    let mut s: Vec<Mat<f64>> = (0..np).map(|_| Mat::zeros(n, n)).collect();
+    let mut r: Vec<Vec<Mat<f64>>> = m
+        .iter()
+        .map(|&mi| vec![Mat::zeros(mi, mi); stages])
+        .collect();
+    let (mut s0, mut u0) = (0, vec![0usize; np]);
+    let mut groups = Vec::new();
+    for (bi, (nb, mb)) in blocks.iter().enumerate() {
+        let st: Vec<usize> = (s0..s0 + nb).map(|x| sp[x]).collect();
+        let scale = o.r_scale.get(bi).copied().unwrap_or(1.0);
+        for k in 0..stages {
+            let ab = dynamics(&mut g, *nb, 0.9);
+            for (r2, &sr) in st.iter().enumerate() {
+                for (c2, &sc) in st.iter().enumerate() {
+                    a[k][(sr, sc)] = ab[(r2, c2)];
+                }
+            }
+            for i in 0..np {
+                let qb = spd(&mut g, *nb, 0.1);
+                for (r2, &sr) in st.iter().enumerate() {
+                    for (c2, &sc) in st.iter().enumerate() {
+                        q[i][k][(sr, sc)] = qb[(r2, c2)];
+                    }
+                }
+                let bb = uniform(&mut g, *nb, mb[i]);
+                let rb = spd(&mut g, mb[i], 0.5);
+                for l in 0..mb[i] {
+                    let col = ip[i][u0[i] + l];
+                    for (r2, &sr) in st.iter().enumerate() {
+                        b[i][k][(sr, col)] = bb[(r2, l)];
+                    }
+                    for l2 in 0..mb[i] {
+                        r[i][k][(col, ip[i][u0[i] + l2])] = scale * rb[(l, l2)];
+                    }
+                }
+            }
+        }
+        for si in s.iter_mut() {
+            let sb = spd(&mut g, *nb, 0.1);
+            for (r2, &sr) in st.iter().enumerate() {
+                for (c2, &sc) in st.iter().enumerate() {
+                    si[(sr, sc)] = sb[(r2, c2)];
+                }
+            }
+        }
+        let mut offs = 0;
+        let mut inputs = Vec::new();
+        for i in 0..np {
+            inputs.extend((0..mb[i]).map(|l| offs + ip[i][u0[i] + l]));
+            offs += m[i];
+            u0[i] += mb[i];
+        }
+        let mut st = st;
+        st.sort_unstable();
+        inputs.sort_unstable();
+        groups.push((st, inputs));
+        s0 += nb;
+    }
+    let wrap = |v: Vec<Mat<f64>>| {
+        if o.tv {
+            StageData::Varying(v)
+        } else {
+            StageData::Invariant(v.into_iter().next().unwrap())
+        }
+    };
+    let rr = (0..np)
+        .map(|i| {
+            (0..np)
+                .map(|j| {
+                    if i == j {
+                        Some(wrap(r[i].clone()))
+                    } else {
+                        // Dense across blocks: R_ij (i != j) only changes the cost values.
+                        Some(StageData::Invariant(spd(&mut g, m[j], 0.0)))
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let (c, references) = if o.affine {
+        let c = StageData::Varying(
+            (0..horizon)
+                .map(|_| Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
+                .collect(),
+        );
+        let refs = (0..np)
+            .map(|i| {
+                (i != 1).then(|| {
+                    StageData::Varying(
+                        (0..=horizon)
+                            .map(|_| Col::from_fn(n, |_| g.random_range(-1.0..1.0)))
+                            .collect(),
+                    )
+                })
+            })
+            .collect();
+        (Some(c), refs)
+    } else {
+        (None, Vec::new())
+    };
+    let x0 = (0..n).map(|_| g.random_range(-1.0..1.0)).collect();
+    Planted {
+        spec: GameSpec {
+            horizon,
+            a: wrap(a),
+            b: b.into_iter().map(wrap).collect(),
+            c,
+            q: q.into_iter().map(wrap).collect(),
+            s,
+            r: rr,
+            references,
+        },
+        x0,
+        groups,
     }
 }
 

@@ -1,0 +1,419 @@
+//! Exact decoupling of a game into independent sub-games.
+//!
+//! Number the states 0..n and the stacked inputs 0..M. Call two of them *coupled* when some data of
+//! the recursion links them at some stage: A\[k\]\_ab != 0 or (Q_i\[k\])\_ab != 0 or (S_i)\_ab != 0 (states a,
+//! b), B\[k\]\_au != 0 (state a, input u), (R_ii\[k\])\_uv != 0 (inputs u, v of player i). If the states
+//! and inputs split into groups with no coupling between groups, then after a permutation A\[k\], B\[k\],
+//! Q_i\[k\], S_i and R_ii\[k\] are all block diagonal, and so, by induction down the recursion, are
+//! P_i\[k\], the stage systems K\[k\], the gains H\[k\] and Phi\[k\]: the game is a set of independent
+//! games, one per group, with the same players. Solving them one by one gives the same equilibrium
+//! (up to rounding: only the order of the additions changes) for a fraction of the cost, since the
+//! recursion costs O(n^3) per stage: the paper's two-drone game splits into a longitudinal group
+//! (12 states, 2 + 2 inputs) and a lateral one (14 states, 2 + 2 inputs), 12^3 + 14^3 = 4472 against
+//! 26^3 = 17576.
+//!
+//! The drift c\[k\] and the references r_i\[k\] never couple anything (they are vectors: each entry
+//! belongs to its state's group), and neither does R_ij with i != j, which does not enter the
+//! recursion (see the crate docs). The test is structural (exact zeros, no threshold), so a game
+//! with any non-zero coupling, however small, is solved densely.
+//!
+//! Every group must contain states and at least one input of every player (a sub-game is a
+//! [`Game`], whose players all have inputs); a group that does not is merged with the smallest other
+//! group until all qualify, so the fallback is one group: the dense solve.
+//!
+//! With decoupling the solver reports the conditioning of the full stage system K\[k\] (pivot ratio
+//! and 1 / (||K||_1 ||K^{-1}||_1), formed exactly from the blocks' pivots and norms), and applies the
+//! same tolerances, so a game is accepted or rejected as in the dense solve.
+
+use faer::{Col, Mat};
+
+use crate::error::{DgameError, Players};
+use crate::game::{Game, GameSpec, StageData};
+use crate::solver::{Diagnostics, Solution, Solver, SolverSettings};
+use crate::stage::{self, StageConditioning, StageNorms};
+
+/// One group of an exact decoupling: the states and stacked inputs of an independent sub-game.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Block {
+    pub(crate) states: Vec<usize>,
+    pub(crate) inputs: Vec<usize>,
+}
+
+impl Block {
+    /// The group's state indices, increasing.
+    pub fn states(&self) -> &[usize] {
+        &self.states
+    }
+    /// The group's indices into the stacked input u = (u_1, ..., u_P), increasing (so grouped by
+    /// player).
+    pub fn inputs(&self) -> &[usize] {
+        &self.inputs
+    }
+}
+
+/// Union-find with path halving; the representative of a set is its smallest member, so the
+/// groups come out in a deterministic order.
+struct Sets(Vec<usize>);
+
+impl Sets {
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.0[x] != x {
+            self.0[x] = self.0[self.0[x]];
+            x = self.0[x];
+        }
+        x
+    }
+    fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        self.0[hi] = lo;
+    }
+}
+
+/// The finest exact decoupling of `game` into independent sub-games (see the module docs), in order
+/// of their smallest state index. One block holding everything means the game does not decouple.
+pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
+    let (n, nh, np) = (game.state_dim(), game.horizon(), game.players());
+    let mt = game.total_inputs();
+    let mut sets = Sets((0..n + mt).collect());
+    let couple_square = |sets: &mut Sets, m: faer::MatRef<'_, f64>, base: usize| {
+        for c in 0..m.ncols() {
+            for r in 0..m.nrows() {
+                if r != c && m[(r, c)] != 0.0 {
+                    sets.union(base + r, base + c);
+                }
+            }
+        }
+    };
+    // Invariant data returns the same matrix at every k, so looking at each stage is exact either
+    // way; this runs once per solver.
+    for k in 0..nh {
+        couple_square(&mut sets, game.a(k), 0);
+        for i in 0..np {
+            couple_square(&mut sets, game.q(i, k), 0);
+            if let Some(rii) = game.r(i, i, k) {
+                couple_square(&mut sets, rii, n + game.input_offsets()[i]);
+            }
+        }
+        let b = game.b(k);
+        for u in 0..mt {
+            for a in 0..n {
+                if b[(a, u)] != 0.0 {
+                    sets.union(a, n + u);
+                }
+            }
+        }
+    }
+    for i in 0..np {
+        couple_square(&mut sets, game.s(i), 0);
+    }
+    // Groups keyed by representative (the smallest member); states come first in the numbering,
+    // so a group with any state is ordered by its smallest state.
+    let mut groups: Vec<Block> = Vec::new();
+    let mut slot = vec![usize::MAX; n + mt];
+    for v in 0..n + mt {
+        let root = sets.find(v);
+        if slot[root] == usize::MAX {
+            slot[root] = groups.len();
+            groups.push(Block {
+                states: Vec::new(),
+                inputs: Vec::new(),
+            });
+        }
+        let g = &mut groups[slot[root]];
+        if v < n {
+            g.states.push(v);
+        } else {
+            g.inputs.push(v - n);
+        }
+    }
+    let offsets = game.input_offsets();
+    let dims = game.input_dims();
+    let qualifies = |g: &Block| {
+        !g.states.is_empty()
+            && (0..np).all(|i| {
+                g.inputs
+                    .iter()
+                    .any(|&u| u >= offsets[i] && u < offsets[i] + dims[i])
+            })
+    };
+    let size = |g: &Block| g.states.len() + g.inputs.len();
+    // Merge the smallest unqualified group into the smallest other one until all qualify.
+    while groups.len() > 1 {
+        let Some(bad) = (0..groups.len())
+            .filter(|&g| !qualifies(&groups[g]))
+            .min_by_key(|&g| (size(&groups[g]), g))
+        else {
+            break;
+        };
+        let into = (0..groups.len())
+            .filter(|&g| g != bad)
+            .min_by_key(|&g| (size(&groups[g]), g))
+            .expect("at least two groups");
+        let moved = groups.remove(bad);
+        let into = if into > bad { into - 1 } else { into };
+        groups[into].states.extend(moved.states);
+        groups[into].inputs.extend(moved.inputs);
+        groups[into].states.sort_unstable();
+        groups[into].inputs.sort_unstable();
+    }
+    groups.sort_by_key(|g| g.states.first().copied().unwrap_or(usize::MAX));
+    groups
+}
+
+fn sub_mat(m: &Mat<f64>, rows: &[usize], cols: &[usize]) -> Mat<f64> {
+    Mat::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
+}
+
+fn map_stages<T, U>(d: &StageData<T>, f: impl Fn(&T) -> U) -> StageData<U> {
+    match d {
+        StageData::Invariant(v) => StageData::Invariant(f(v)),
+        StageData::Varying(v) => StageData::Varying(v.iter().map(f).collect()),
+    }
+}
+
+/// One sub-game's solver and where its rows and columns go in the full game.
+#[derive(Debug)]
+struct Part {
+    block: Block,
+    solver: Solver,
+}
+
+/// The independent sub-games of a decoupled game, each with its own [`Solver`].
+#[derive(Debug)]
+pub(crate) struct Decoupled {
+    parts: Vec<Part>,
+}
+
+impl Decoupled {
+    /// Splits `game` when it decouples into two or more blocks (`None` otherwise).
+    pub(crate) fn new(game: &Game, settings: &SolverSettings) -> Result<Option<Self>, DgameError> {
+        let blocks = decoupled_blocks(game);
+        if blocks.len() < 2 {
+            return Ok(None);
+        }
+        let spec = game.to_spec();
+        let np = game.players();
+        let sub_settings = SolverSettings {
+            decouple: false,
+            ..*settings
+        };
+        let mut parts = Vec::with_capacity(blocks.len());
+        for block in blocks {
+            let st = &block.states;
+            // Player i's inputs in this block, as indices into u_i.
+            let local: Vec<Vec<usize>> = (0..np)
+                .map(|i| {
+                    let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
+                    block
+                        .inputs
+                        .iter()
+                        .filter(|&&u| u >= off && u < off + mi)
+                        .map(|&u| u - off)
+                        .collect()
+                })
+                .collect();
+            let sub = GameSpec {
+                horizon: spec.horizon,
+                a: map_stages(&spec.a, |m| sub_mat(m, st, st)),
+                b: (0..np)
+                    .map(|i| map_stages(&spec.b[i], |m| sub_mat(m, st, &local[i])))
+                    .collect(),
+                c: spec
+                    .c
+                    .as_ref()
+                    .map(|c| map_stages(c, |v| Col::from_fn(st.len(), |r| v[st[r]]))),
+                q: (0..np)
+                    .map(|i| map_stages(&spec.q[i], |m| sub_mat(m, st, st)))
+                    .collect(),
+                s: (0..np).map(|i| sub_mat(&spec.s[i], st, st)).collect(),
+                // R_ij (i != j) does not enter the recursion; the costs are evaluated on the full game.
+                r: (0..np)
+                    .map(|i| {
+                        (0..np)
+                            .map(|j| {
+                                (i == j).then(|| {
+                                    map_stages(spec.r[i][i].as_ref().expect("validated"), |m| {
+                                        sub_mat(m, &local[i], &local[i])
+                                    })
+                                })
+                            })
+                            .collect()
+                    })
+                    .collect(),
+                // References are copied in at every solve (they may change through `game_mut`).
+                references: Vec::new(),
+            };
+            let solver = Solver::new(Game::new(sub)?, sub_settings)?;
+            parts.push(Part { block, solver });
+        }
+        Ok(Some(Self { parts }))
+    }
+
+    /// The blocks, in order.
+    pub(crate) fn blocks(&self) -> impl Iterator<Item = &Block> {
+        self.parts.iter().map(|p| &p.block)
+    }
+
+    /// Solves every sub-game and assembles the full solution into `sol` (whose entries outside the
+    /// blocks are zero from construction and never written). Allocation-free.
+    pub(crate) fn solve(
+        &mut self,
+        game: &Game,
+        settings: &SolverSettings,
+        sol: &mut Solution,
+    ) -> Result<(), DgameError> {
+        let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
+        let mut failure: Option<DgameError> = None;
+        let mut failed_stage = None;
+        for part in &mut self.parts {
+            let st = &part.block.states;
+            let sg = part.solver.game_mut();
+            sg.clear_references();
+            for i in (0..np).filter(|&i| game.has_reference(i)) {
+                let full = game.reference(i);
+                let mut r = sg.reference_mut(i)?;
+                for k in 0..=nh {
+                    for (row, &s) in st.iter().enumerate() {
+                        r[(row, k)] = full[(s, k)];
+                    }
+                }
+            }
+            match part.solver.solve() {
+                Ok(_) => {}
+                Err(e @ DgameError::SingularStage { stage, .. }) => {
+                    // Report the largest failing stage, as the dense recursion would.
+                    if failed_stage.is_none_or(|f| stage > f) {
+                        failed_stage = Some(stage);
+                        failure = Some(e);
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        // Stages above every block's failure are valid in all blocks: assemble and check them.
+        let first_valid = failed_stage.map_or(0, |f| f + 1);
+        for part in &self.parts {
+            scatter(part, n, np, nh, first_valid, settings.compute_psi, sol);
+        }
+        let mut diag = Diagnostics {
+            min_pivot_ratio: f64::INFINITY,
+            min_pivot_stage: 0,
+            min_rcond: f64::INFINITY,
+            min_rcond_stage: 0,
+        };
+        for k in (first_valid..nh).rev() {
+            let mut all = StageNorms {
+                pivot_min: f64::INFINITY,
+                ..StageNorms::default()
+            };
+            for part in &self.parts {
+                let b = part.solver.solution_unchecked().norms[k];
+                all.pivot_min = all.pivot_min.min(b.pivot_min);
+                all.pivot_max = all.pivot_max.max(b.pivot_max);
+                all.norm = all.norm.max(b.norm);
+                all.inv_norm = all.inv_norm.max(b.inv_norm);
+            }
+            let cond = StageConditioning {
+                pivot_ratio: all.pivot_min / all.pivot_max,
+                rcond: 1.0 / (all.norm * all.inv_norm),
+            };
+            sol.norms[k] = all;
+            sol.conditioning[k] = cond;
+            let bad_pivot = cond.pivot_ratio <= settings.pivot_tolerance;
+            if bad_pivot || cond.rcond <= settings.rcond_tolerance {
+                // Each block passed on its own: the blocks are scaled too differently for the full
+                // system. Name the players of the near-null direction, as the dense path does.
+                let (_, col) = stage::largest_column(sol.kinv[k].as_ref());
+                let v: Vec<f64> = sol.kinv[k].col(col).iter().copied().collect();
+                let mut players = stage::players_of(&v, game.input_offsets(), game.input_dims());
+                if players.is_empty() || bad_pivot {
+                    players = (0..np).collect();
+                }
+                return Err(DgameError::SingularStage {
+                    stage: k,
+                    players: Players(players),
+                    pivot_ratio: cond.pivot_ratio,
+                    rcond: if bad_pivot { 0.0 } else { cond.rcond },
+                });
+            }
+            if cond.pivot_ratio < diag.min_pivot_ratio {
+                diag.min_pivot_ratio = cond.pivot_ratio;
+                diag.min_pivot_stage = k;
+            }
+            if cond.rcond < diag.min_rcond {
+                diag.min_rcond = cond.rcond;
+                diag.min_rcond_stage = k;
+            }
+        }
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        sol.diagnostics = diag;
+        Ok(())
+    }
+}
+
+/// `dst[rows[r] + shift, cols[c]] = src[r + src_shift, c]`, through column slices: indexed element
+/// access costs several times more, and this runs for ~10^5 entries per solve.
+fn scatter_block(
+    dst: &mut Mat<f64>,
+    src: &Mat<f64>,
+    rows: &[usize],
+    cols: &[usize],
+    shift: usize,
+    src_shift: usize,
+) {
+    for (c, &dc) in cols.iter().enumerate() {
+        let s = &src.col_as_slice(c)[src_shift..src_shift + rows.len()];
+        let d = dst.col_as_slice_mut(dc);
+        for (&r, &v) in rows.iter().zip(s) {
+            d[r + shift] = v;
+        }
+    }
+}
+
+/// Copies one block's results for the stages `first..` into the full solution.
+fn scatter(
+    part: &Part,
+    n: usize,
+    np: usize,
+    nh: usize,
+    first: usize,
+    psi: bool,
+    sol: &mut Solution,
+) {
+    let (st, inp) = (&part.block.states, &part.block.inputs);
+    let nb = st.len();
+    let sub = part.solver.solution_unchecked();
+    // Column n of [H | h] and [Phi | d] (the affine terms) is column nb in the block.
+    for k in first..nh {
+        scatter_block(&mut sol.gains[k], &sub.gains[k], inp, st, 0, 0);
+        scatter_col(&mut sol.gains[k], n, &sub.gains[k], nb, inp);
+        scatter_block(&mut sol.phi[k], &sub.phi[k], st, st, 0, 0);
+        scatter_col(&mut sol.phi[k], n, &sub.phi[k], nb, st);
+        scatter_block(&mut sol.kinv[k], &sub.kinv[k], inp, inp, 0, 0);
+    }
+    for k in first..=nh {
+        for i in 0..np {
+            scatter_block(&mut sol.p[k], &sub.p[k], st, st, i * n, i * nb);
+        }
+        if psi {
+            scatter_block(&mut sol.psi[k], &sub.psi[k], st, st, 0, 0);
+        }
+    }
+    for i in 0..np {
+        let (a, sa) = (&mut sol.alpha[i], &sub.alpha[i]);
+        for k in first..=nh {
+            scatter_col(a, k, sa, k, st);
+        }
+    }
+}
+
+/// `dst[rows[r], dst_col] = src[r, src_col]`.
+fn scatter_col(dst: &mut Mat<f64>, dst_col: usize, src: &Mat<f64>, src_col: usize, rows: &[usize]) {
+    let (s, d) = (src.col_as_slice(src_col), dst.col_as_slice_mut(dst_col));
+    for (&r, &v) in rows.iter().zip(s) {
+        d[r] = v;
+    }
+}

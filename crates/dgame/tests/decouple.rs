@@ -1,0 +1,297 @@
+//! Exact decoupling: games built from independent blocks (then hidden by a random permutation of
+//! the states and of each player's inputs) are split into exactly those blocks, and the decoupled
+//! solve equals the dense one (`SolverSettings::decouple = false`) in every output, including the
+//! conditioning, the errors and the affine terms.
+
+mod common;
+
+use common::{Opts, planted, rng};
+use dgame::{DgameError, Game, GameSpec, Solver, SolverSettings, StageData, decoupled_blocks};
+use faer::{Mat, MatRef};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+
+fn solvers(spec: &GameSpec, psi: bool) -> (Solver, Solver) {
+    let mk = |decouple| {
+        let settings = SolverSettings {
+            compute_psi: psi,
+            decouple,
+            ..Default::default()
+        };
+        Solver::new(Game::new(spec.clone()).unwrap(), settings).unwrap()
+    };
+    (mk(true), mk(false))
+}
+
+fn rel_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+    let scale = b.norm_max().max(1e-300);
+    (a - b).norm_max() / scale
+}
+
+fn groups_of(s: &Solver) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let mut g: Vec<_> = s
+        .blocks()
+        .iter()
+        .map(|b| (b.states().to_vec(), b.inputs().to_vec()))
+        .collect();
+    g.sort();
+    g
+}
+
+/// Every output of the two solves, compared entry by entry.
+fn assert_same(dec: &mut Solver, dense: &mut Solver, x0: &[f64], tol: f64, what: &str) {
+    let np = dense.game().players();
+    let nh = dense.game().horizon();
+    let (a, b) = (dec.solution().unwrap(), dense.solution().unwrap());
+    let mut worst = 0.0f64;
+    for k in 0..nh {
+        worst = worst.max(rel_diff(a.gain_stacked(k), b.gain_stacked(k)));
+        worst = worst.max(rel_diff(a.transition(k), b.transition(k)));
+        if dense.game().is_affine() {
+            worst = worst.max(rel_diff(
+                a.feedforward_stacked(k).as_mat(),
+                b.feedforward_stacked(k).as_mat(),
+            ));
+            worst = worst.max(rel_diff(
+                a.transition_offset(k).as_mat(),
+                b.transition_offset(k).as_mat(),
+            ));
+        }
+        let (ca, cb) = (a.stage_conditioning(k), b.stage_conditioning(k));
+        worst = worst.max((ca.pivot_ratio - cb.pivot_ratio).abs() / cb.pivot_ratio);
+        worst = worst.max((ca.rcond - cb.rcond).abs() / cb.rcond);
+    }
+    for k in 0..=nh {
+        for i in 0..np {
+            worst = worst.max(rel_diff(a.cost_to_go(i, k), b.cost_to_go(i, k)));
+            if dense.game().is_affine() {
+                worst = worst.max(rel_diff(
+                    a.costate_offset(i, k).as_mat(),
+                    b.costate_offset(i, k).as_mat(),
+                ));
+            }
+        }
+        if let (Some(pa), Some(pb)) = (a.psi(k), b.psi(k)) {
+            worst = worst.max(rel_diff(pa, pb));
+        }
+    }
+    let (da, db) = (a.diagnostics(), b.diagnostics());
+    assert_eq!(da.min_rcond_stage, db.min_rcond_stage, "{what}");
+    assert_eq!(da.min_pivot_stage, db.min_pivot_stage, "{what}");
+    let ea = dec.equilibrium(x0).unwrap().clone();
+    let eb = dense.equilibrium(x0).unwrap().clone();
+    worst = worst.max(rel_diff(ea.states(), eb.states()));
+    worst = worst.max(rel_diff(ea.inputs(), eb.inputs()));
+    for (ga, gb) in ea.costs().iter().zip(eb.costs()) {
+        worst = worst.max((ga - gb).abs() / gb.abs());
+    }
+    assert!(worst < tol, "{what}: largest relative difference {worst:e}");
+}
+
+#[test]
+fn planted_blocks_are_found_and_solved_like_the_dense_game() {
+    // (blocks as (states, inputs per player), time-varying, affine).
+    type Case = (Vec<(usize, Vec<usize>)>, bool, bool);
+    let cases: Vec<Case> = vec![
+        (vec![(12, vec![2, 2]), (14, vec![2, 2])], false, false),
+        (vec![(12, vec![2, 2]), (14, vec![2, 2])], true, true),
+        (vec![(5, vec![1]), (7, vec![2]), (3, vec![1])], false, true),
+        (vec![(4, vec![1, 1, 1]), (9, vec![2, 1, 3])], true, false),
+        (
+            vec![(3, vec![1, 1]), (6, vec![2, 1]), (8, vec![1, 2])],
+            false,
+            true,
+        ),
+    ];
+    for (c, (blocks, tv, affine)) in cases.iter().enumerate() {
+        let opts = Opts {
+            tv: *tv,
+            affine: *affine,
+            r_scale: Vec::new(),
+        };
+        let p = planted(100 + c as u64, blocks, 30, &opts);
+        let (mut dec, mut dense) = solvers(&p.spec, true);
+        let mut expected = p.groups.clone();
+        expected.sort();
+        assert_eq!(groups_of(&dec), expected, "case {c}: the planted blocks");
+        assert_eq!(dense.blocks().len(), 1, "decouple = false: one block");
+        dec.solve().unwrap();
+        dense.solve().unwrap();
+        assert_same(&mut dec, &mut dense, &p.x0, 1e-10, &format!("case {c}"));
+        let cert = dec.certificate(&p.x0).unwrap();
+        assert!(cert.max_input_gap_rel() < 1e-9, "case {c}: certificate");
+    }
+}
+
+#[test]
+fn a_group_without_every_player_is_merged() {
+    // The middle block has no input of player 1: it merges with the smallest other group (the
+    // first), leaving two groups.
+    let blocks = vec![(3, vec![1, 1]), (4, vec![2, 0]), (6, vec![1, 2])];
+    let opts = Opts {
+        tv: false,
+        affine: true,
+        r_scale: Vec::new(),
+    };
+    let p = planted(7, &blocks, 20, &opts);
+    let (mut dec, mut dense) = solvers(&p.spec, false);
+    let merged = |i: usize| {
+        let mut v = p.groups[0].clone();
+        v.0.extend(&p.groups[1].0);
+        v.1.extend(&p.groups[1].1);
+        v.0.sort_unstable();
+        v.1.sort_unstable();
+        if i == 0 { v } else { p.groups[2].clone() }
+    };
+    let mut expected = vec![merged(0), merged(2)];
+    expected.sort();
+    assert_eq!(groups_of(&dec), expected);
+    dec.solve().unwrap();
+    dense.solve().unwrap();
+    assert_same(&mut dec, &mut dense, &p.x0, 1e-10, "merged");
+}
+
+#[test]
+fn coupled_games_are_one_block() {
+    let rg = common::random_game(3, 10, &[2, 3], 10, false, true);
+    let game = Game::new(rg.spec).unwrap();
+    assert_eq!(decoupled_blocks(&game).len(), 1);
+    // One non-zero entry of A between two planted blocks couples them.
+    let blocks = vec![(4, vec![1, 1]), (5, vec![1, 1])];
+    let opts = Opts {
+        tv: false,
+        affine: false,
+        r_scale: Vec::new(),
+    };
+    let mut p = planted(5, &blocks, 10, &opts);
+    let (s_a, s_b) = (p.groups[0].0[0], p.groups[1].0[0]);
+    if let StageData::Invariant(a) = &mut p.spec.a {
+        a[(s_a, s_b)] = 1e-300;
+    }
+    assert_eq!(decoupled_blocks(&Game::new(p.spec).unwrap()).len(), 1);
+}
+
+#[test]
+fn new_references_give_the_same_feedforward_as_the_dense_game() {
+    let blocks = vec![(6, vec![1, 2]), (8, vec![2, 1])];
+    let opts = Opts {
+        tv: false,
+        affine: true,
+        r_scale: Vec::new(),
+    };
+    let p = planted(11, &blocks, 25, &opts);
+    let (mut dec, mut dense) = solvers(&p.spec, false);
+    dec.solve().unwrap();
+    dense.solve().unwrap();
+    let mut g: ChaCha8Rng = rng(12);
+    let n = 14;
+    let new_ref = Mat::from_fn(n, 26, |_, _| g.random_range(-2.0..2.0));
+    for s in [&mut dec, &mut dense] {
+        s.game_mut().reference_mut(1).unwrap().copy_from(&new_ref);
+    }
+    dec.update_feedforward().unwrap();
+    dense.update_feedforward().unwrap();
+    assert_same(&mut dec, &mut dense, &p.x0, 1e-10, "update_feedforward");
+    // A full re-solve copies the new references into the sub-games.
+    dec.solve().unwrap();
+    dense.solve().unwrap();
+    assert_same(
+        &mut dec,
+        &mut dense,
+        &p.x0,
+        1e-10,
+        "solve after new references",
+    );
+    for s in [&mut dec, &mut dense] {
+        s.game_mut().clear_references();
+        s.solve().unwrap();
+    }
+    assert_same(&mut dec, &mut dense, &p.x0, 1e-10, "references cleared");
+}
+
+fn singular_error(e: DgameError) -> (usize, Vec<usize>, f64, f64) {
+    match e {
+        DgameError::SingularStage {
+            stage,
+            players,
+            pivot_ratio,
+            rcond,
+        } => (stage, players.0, pivot_ratio, rcond),
+        other => panic!("expected SingularStage, got {other}"),
+    }
+}
+
+#[test]
+fn blocks_scaled_apart_are_rejected_like_the_dense_stage_system() {
+    // Each block's stage system is well conditioned on its own, but R_ii of the first block is
+    // 1e16 times that of the second (the B_i^T P_i B_j terms keep the second block invertible), so the full K[k] is badly conditioned; a tolerance just above
+    // its rcond must reject the decoupled solve at the same stage, with the same rcond and players,
+    // through the combined check (no block fails alone).
+    let blocks = vec![(5, vec![1, 1]), (6, vec![1, 1])];
+    let opts = Opts {
+        tv: false,
+        affine: false,
+        r_scale: vec![1e8, 1e-8],
+    };
+    let p = planted(21, &blocks, 10, &opts);
+    let settings = |decouple, rcond_tolerance| SolverSettings {
+        rcond_tolerance,
+        decouple,
+        ..Default::default()
+    };
+    let solver = |decouple, tol| {
+        Solver::new(Game::new(p.spec.clone()).unwrap(), settings(decouple, tol)).unwrap()
+    };
+    // With a tolerance below it both accept, with the same conditioning.
+    let (mut dec, mut dense) = (solver(true, 0.0), solver(false, 0.0));
+    assert_eq!(dec.blocks().len(), 2);
+    dec.solve().unwrap();
+    dense.solve().unwrap();
+    assert_same(&mut dec, &mut dense, &p.x0, 1e-9, "scaled blocks");
+    let worst = dense.solution().unwrap().diagnostics().min_rcond;
+    assert!(
+        worst < 1e-7,
+        "the full stage system is ill-conditioned: {worst:e}"
+    );
+    let tol = 10.0 * worst;
+    let (mut dec, mut dense) = (solver(true, tol), solver(false, tol));
+    let (kd, pd, _, rd) = singular_error(dec.solve().unwrap_err());
+    let (kn, pn, _, rn) = singular_error(dense.solve().unwrap_err());
+    assert_eq!(kd, kn, "stage");
+    assert_eq!(pd, pn, "players");
+    assert!((rd - rn).abs() <= 1e-8 * rn, "rcond {rd:e} vs {rn:e}");
+}
+
+#[test]
+fn a_singular_block_is_reported_at_the_dense_solve_s_stage() {
+    // Player 1's only input in the second block has R = 0 and B = 0 from stage 6 on (time-varying):
+    // the stage systems k = 6..9 are singular, the first failure met is k = 9.
+    let blocks = vec![(5, vec![1, 1]), (6, vec![1, 1])];
+    let opts = Opts {
+        tv: true,
+        affine: false,
+        r_scale: Vec::new(),
+    };
+    let mut p = planted(31, &blocks, 10, &opts);
+    // The second block's input of player 1, in player 1's numbering.
+    let off1 = 2;
+    let u = p.groups[1].1.iter().copied().find(|&u| u >= off1).unwrap() - off1;
+    if let StageData::Varying(r) = &mut p.spec.r[1][1].as_mut().unwrap() {
+        for rk in r.iter_mut().skip(6) {
+            rk[(u, u)] = 0.0;
+        }
+    }
+    if let StageData::Varying(b) = &mut p.spec.b[1] {
+        for bk in b.iter_mut().skip(6) {
+            bk.col_mut(u).fill(0.0);
+        }
+    }
+    let (mut dec, mut dense) = solvers(&p.spec, false);
+    // Before stage 6 the input reaches the states, so the groups are as planted.
+    assert_eq!(dec.blocks().len(), 2);
+    let (kd, pd, ..) = singular_error(dec.solve().unwrap_err());
+    let (kn, pn, ..) = singular_error(dense.solve().unwrap_err());
+    assert_eq!((kd, kn), (9, 9));
+    assert_eq!(pd, pn);
+    assert_eq!(pd, vec![1]);
+}
