@@ -1,7 +1,10 @@
-//! `cargo xtask gains [--rho-w1 X] [--rho-w2 Y] [--alpha-f DEG] [--json]`: the rolling-Nash first-stage
-//! gains H_u1[0], H_u2[0] and the centralized LQR gain K at the paper's design point, with the spectral
-//! radius of each discrete closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta.
+//! `cargo xtask gains [--rho-w1 X] [--rho-w2 Y] [--alpha-f DEG] [--json] [--export-game FILE]`: the
+//! rolling-Nash first-stage gains H_u1[0], H_u2[0] and the centralized LQR gain K at the paper's design
+//! point, with the spectral radius of each discrete closed loop. Signs are the paper's:
+//! u - u_eq = -H x_delta and -K x_delta. `--export-game` also writes the rolling-Nash game as a dgame
+//! JSON game file.
 
+use anyhow::Context;
 use rollnash_scenarios::builtin::paper_scenario1;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::controllers::Design;
@@ -22,6 +25,10 @@ pub struct Args {
     /// Print one JSON object {"nash": {"H_u1", "H_u2", "spectral_radius"}, "lqr": {"K", "spectral_radius"}}.
     #[arg(long)]
     json: bool,
+    /// Also write the rolling-Nash regression game at this design point (A_d, B_u1, B_u2, Q_i = S_i,
+    /// R_ii, N, no x0) as a dgame game file, for `cargo xtask solve-game` or any dgame user.
+    #[arg(long, value_name = "FILE")]
+    export_game: Option<std::path::PathBuf>,
 }
 
 fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
@@ -40,6 +47,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let nash = Design::for_scenario(&s)?;
     s.controller.kind = ControllerKind::Lqr;
     let lqr = Design::for_scenario(&s)?;
+    if let Some(path) = &args.export_game {
+        let controller = rollnash_rhc::RollingNash::new(
+            &nash.discrete.a_d,
+            &nash.discrete.b_ud,
+            &nash.trim.u,
+            &nash.weights,
+            nash.rhc.clone(),
+        )?;
+        let mut file = dgame::json::GameFile::from_game(controller.solver().game(), None);
+        file.comment = Some(format!(
+            "The paper's rolling-Nash regression game: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, \
+             f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}; written by `cargo xtask gains --export-game`. \
+             State order: {}. Inputs: Drone 1 (Fz, Mx, My, Mz), Drone 2 (same).",
+            args.alpha_f,
+            s.design.f_s,
+            s.controller.horizon_steps,
+            args.rho_w1,
+            args.rho_w2,
+            rollnash_model::index::STATE_NAMES.join(", ")
+        ));
+        let text = serde_json::to_string(&file)?;
+        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
     if args.json {
         let out = json!({
             "nash": {

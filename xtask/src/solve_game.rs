@@ -1,5 +1,5 @@
-//! `cargo xtask solve-game FILE.json [--repeat K] [--json] [--all-stages]`: solve an N-player
-//! open-loop LQ game read from JSON (schema in docs/dgame.md) and print the solution.
+//! `cargo xtask solve-game FILE.json [--repeat K] [--json] [--all-stages] [--no-decouple]`: solve an
+//! N-player open-loop LQ game read from JSON (schema in docs/dgame.md) and print the solution.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -22,9 +22,13 @@ pub struct Args {
     /// With --json, also print H_i[k], h_i[k] and P_i[k] for every stage.
     #[arg(long)]
     pub all_stages: bool,
-    /// Reject a stage system whose reciprocal condition estimate is at or below this.
+    /// Reject a stage system whose reciprocal 1-norm condition number is at or below this.
     #[arg(long, default_value_t = SolverSettings::default().rcond_tolerance)]
     pub rcond_tolerance: f64,
+    /// Solve the full recursion even when the game splits into independent sub-games
+    /// (docs/dgame.md, "Decoupled games"); for comparing the two.
+    #[arg(long)]
+    pub no_decouple: bool,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -53,6 +57,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (ti, affine) = (game.is_time_invariant(), game.is_affine());
     let settings = SolverSettings {
         rcond_tolerance: args.rcond_tolerance,
+        decouple: !args.no_decouple,
         ..Default::default()
     };
     let mut solver = Solver::new(game, settings)?;
@@ -79,6 +84,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let mut value = serde_json::to_value(&out)?;
         if let serde_json::Value::Object(map) = &mut value {
             map.insert("x0".into(), serde_json::json!(x0));
+            let blocks: Vec<_> = solver
+                .blocks()
+                .iter()
+                .map(|b| serde_json::json!({"states": b.states(), "inputs": b.inputs()}))
+                .collect();
+            map.insert("blocks".into(), serde_json::json!(blocks));
             if let Err(e) = &certificate {
                 map.insert("certificate_error".into(), serde_json::json!(e.to_string()));
             }
@@ -109,9 +120,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !x0_given {
         println!("  (no x0 in the file: using x0 = 0)");
     }
+    let blocks = solver.blocks();
+    if blocks.len() > 1 {
+        let sizes: Vec<String> = blocks
+            .iter()
+            .map(|b| format!("{} states + {} inputs", b.states().len(), b.inputs().len()))
+            .collect();
+        println!(
+            "  decouples into {} independent sub-games: {}",
+            blocks.len(),
+            sizes.join(", ")
+        );
+    }
     let d = sol.diagnostics();
     println!(
-        "stage systems: min |pivot| ratio {:.3e} (stage {}), min rcond estimate {:.3e} (stage {})",
+        "stage systems: min |pivot| ratio {:.3e} (stage {}), min rcond {:.3e} (stage {})",
         d.min_pivot_ratio, d.min_pivot_stage, d.min_rcond, d.min_rcond_stage
     );
     for i in 0..np {

@@ -31,6 +31,9 @@
 //!   [`Solver::update_feedforward`] (new references/drift only), [`Solver::equilibrium`] (u_i, x, Gamma_i
 //!   for an x\[0\]), [`Solver::first_stage_gain`] / [`Solver::first_stage_input`] (receding-horizon law).
 //!   None of them allocates after [`Solver::new`].
+//! - [`decouple`]: a game that splits exactly into independent sub-games (block-diagonal data after a
+//!   permutation, e.g. the longitudinal and lateral parts of a linearized vehicle) is solved block by
+//!   block, with the same outputs and checks ([`SolverSettings::decouple`], on by default).
 //! - Singular or ill-conditioned stage systems (no equilibrium of this form) are reported as
 //!   [`DgameError::SingularStage`] with the stage and the players, never as NaN.
 //! - [`certificate`]: per player, the best response to the others' equilibrium inputs (a standard LQ
