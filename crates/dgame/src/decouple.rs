@@ -18,12 +18,20 @@
 //! with any non-zero coupling, however small, is solved densely.
 //!
 //! Every group must contain states and at least one input of every player (a sub-game is a
-//! [`Game`], whose players all have inputs); a group that does not is merged with the smallest other
-//! group until all qualify, so the fallback is one group: the dense solve.
+//! [`Game`], whose players all have inputs); a group that does not is merged greedily with the
+//! smallest other group that supplies what it lacks, until all qualify, so the fallback is one
+//! group: the dense solve. (Greedy merging is exact but not always the finest qualifying split.)
+//! If a sub-game fails [`Game::new`]'s checks although the full game passed them (the symmetry test
+//! is relative to a matrix's largest entry, which a block may not contain), the game is solved
+//! densely.
 //!
 //! With decoupling the solver reports the conditioning of the full stage system K\[k\] (pivot ratio
-//! and 1 / (||K||_1 ||K^{-1}||_1), formed exactly from the blocks' pivots and norms), and applies the
-//! same tolerances, so a game is accepted or rejected as in the dense solve.
+//! and 1 / (||K||_1 ||K^{-1}||_1), formed from the blocks' pivots and norms: equal to the dense values
+//! up to rounding), and applies the same tolerances, so a game is rejected at the same stage as by the
+//! dense solve (barring a value within rounding of a tolerance). The error's details can differ: when a
+//! block fails on its own, [`DgameError::SingularStage`] carries that block's pivot ratio, rcond and
+//! players (of the first such block at the failing stage); when the blocks pass but the full pivot
+//! ratio does not, it names every player.
 
 use faer::{Col, Mat};
 
@@ -70,8 +78,10 @@ impl Sets {
     }
 }
 
-/// The finest exact decoupling of `game` into independent sub-games (see the module docs), in order
-/// of their smallest state index. One block holding everything means the game does not decouple.
+/// An exact decoupling of `game` into independent sub-games in which every group has states and at
+/// least one input of every player: the connected components of the coupling graph, with those that
+/// lack something merged greedily (see the module docs), in order of their smallest state index. One
+/// block holding everything means the game does not decouple.
 pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
     let (n, nh, np) = (game.state_dim(), game.horizon(), game.players());
     let mt = game.total_inputs();
@@ -129,16 +139,21 @@ pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
     }
     let offsets = game.input_offsets();
     let dims = game.input_dims();
-    let qualifies = |g: &Block| {
-        !g.states.is_empty()
-            && (0..np).all(|i| {
-                g.inputs
-                    .iter()
-                    .any(|&u| u >= offsets[i] && u < offsets[i] + dims[i])
-            })
+    let has_player = |g: &Block, i: usize| {
+        g.inputs
+            .iter()
+            .any(|&u| u >= offsets[i] && u < offsets[i] + dims[i])
+    };
+    let qualifies = |g: &Block| !g.states.is_empty() && (0..np).all(|i| has_player(g, i));
+    // What `g` lacks and `h` has: merging g into such an h makes progress towards qualifying.
+    let supplies = |g: &Block, h: &Block| {
+        (g.states.is_empty() && !h.states.is_empty())
+            || (0..np).any(|i| !has_player(g, i) && has_player(h, i))
     };
     let size = |g: &Block| g.states.len() + g.inputs.len();
-    // Merge the smallest unqualified group into the smallest other one until all qualify.
+    // Greedy: merge the smallest unqualified group into the smallest other group that supplies
+    // something it lacks (else into the smallest other group), until all qualify. Not always the
+    // finest qualifying split, but exact whatever it merges.
     while groups.len() > 1 {
         let Some(bad) = (0..groups.len())
             .filter(|&g| !qualifies(&groups[g]))
@@ -148,7 +163,7 @@ pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
         };
         let into = (0..groups.len())
             .filter(|&g| g != bad)
-            .min_by_key(|&g| (size(&groups[g]), g))
+            .min_by_key(|&g| (!supplies(&groups[bad], &groups[g]), size(&groups[g]), g))
             .expect("at least two groups");
         let moved = groups.remove(bad);
         let into = if into > bad { into - 1 } else { into };
@@ -244,7 +259,12 @@ impl Decoupled {
                 // References are copied in at every solve (they may change through `game_mut`).
                 references: Vec::new(),
             };
-            let solver = Solver::new(Game::new(sub)?, sub_settings)?;
+            // The full game passed validation; a block can still fail the relative symmetry test
+            // (its largest entry may be smaller than the full matrix's): then solve densely.
+            let Ok(sub_game) = Game::new(sub) else {
+                return Ok(None);
+            };
+            let solver = Solver::new(sub_game, sub_settings)?;
             parts.push(Part { block, solver });
         }
         Ok(Some(Self { parts }))
@@ -293,8 +313,10 @@ impl Decoupled {
         }
         // Stages above every block's failure are valid in all blocks: assemble and check them.
         let first_valid = failed_stage.map_or(0, |f| f + 1);
+        // psi is formed forward after a complete recursion, so it exists only without a failure.
+        let psi = settings.compute_psi && failed_stage.is_none();
         for part in &self.parts {
-            scatter(part, n, np, nh, first_valid, settings.compute_psi, sol);
+            scatter(part, n, np, nh, first_valid, psi, sol);
         }
         let mut diag = Diagnostics {
             min_pivot_ratio: f64::INFINITY,

@@ -28,6 +28,20 @@ fn rel_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
     (a - b).norm_max() / scale
 }
 
+/// max that propagates NaN (f64::max drops it, which would let a NaN output pass).
+trait NanMax {
+    fn nan_max(self, other: f64) -> f64;
+}
+impl NanMax for f64 {
+    fn nan_max(self, other: f64) -> f64 {
+        if self.is_nan() || other.is_nan() {
+            f64::NAN
+        } else {
+            self.max(other)
+        }
+    }
+}
+
 fn groups_of(s: &Solver) -> Vec<(Vec<usize>, Vec<usize>)> {
     let mut g: Vec<_> = s
         .blocks()
@@ -45,34 +59,34 @@ fn assert_same(dec: &mut Solver, dense: &mut Solver, x0: &[f64], tol: f64, what:
     let (a, b) = (dec.solution().unwrap(), dense.solution().unwrap());
     let mut worst = 0.0f64;
     for k in 0..nh {
-        worst = worst.max(rel_diff(a.gain_stacked(k), b.gain_stacked(k)));
-        worst = worst.max(rel_diff(a.transition(k), b.transition(k)));
+        worst = worst.nan_max(rel_diff(a.gain_stacked(k), b.gain_stacked(k)));
+        worst = worst.nan_max(rel_diff(a.transition(k), b.transition(k)));
         if dense.game().is_affine() {
-            worst = worst.max(rel_diff(
+            worst = worst.nan_max(rel_diff(
                 a.feedforward_stacked(k).as_mat(),
                 b.feedforward_stacked(k).as_mat(),
             ));
-            worst = worst.max(rel_diff(
+            worst = worst.nan_max(rel_diff(
                 a.transition_offset(k).as_mat(),
                 b.transition_offset(k).as_mat(),
             ));
         }
         let (ca, cb) = (a.stage_conditioning(k), b.stage_conditioning(k));
-        worst = worst.max((ca.pivot_ratio - cb.pivot_ratio).abs() / cb.pivot_ratio);
-        worst = worst.max((ca.rcond - cb.rcond).abs() / cb.rcond);
+        worst = worst.nan_max((ca.pivot_ratio - cb.pivot_ratio).abs() / cb.pivot_ratio);
+        worst = worst.nan_max((ca.rcond - cb.rcond).abs() / cb.rcond);
     }
     for k in 0..=nh {
         for i in 0..np {
-            worst = worst.max(rel_diff(a.cost_to_go(i, k), b.cost_to_go(i, k)));
+            worst = worst.nan_max(rel_diff(a.cost_to_go(i, k), b.cost_to_go(i, k)));
             if dense.game().is_affine() {
-                worst = worst.max(rel_diff(
+                worst = worst.nan_max(rel_diff(
                     a.costate_offset(i, k).as_mat(),
                     b.costate_offset(i, k).as_mat(),
                 ));
             }
         }
         if let (Some(pa), Some(pb)) = (a.psi(k), b.psi(k)) {
-            worst = worst.max(rel_diff(pa, pb));
+            worst = worst.nan_max(rel_diff(pa, pb));
         }
     }
     let (da, db) = (a.diagnostics(), b.diagnostics());
@@ -80,11 +94,12 @@ fn assert_same(dec: &mut Solver, dense: &mut Solver, x0: &[f64], tol: f64, what:
     assert_eq!(da.min_pivot_stage, db.min_pivot_stage, "{what}");
     let ea = dec.equilibrium(x0).unwrap().clone();
     let eb = dense.equilibrium(x0).unwrap().clone();
-    worst = worst.max(rel_diff(ea.states(), eb.states()));
-    worst = worst.max(rel_diff(ea.inputs(), eb.inputs()));
+    worst = worst.nan_max(rel_diff(ea.states(), eb.states()));
+    worst = worst.nan_max(rel_diff(ea.inputs(), eb.inputs()));
     for (ga, gb) in ea.costs().iter().zip(eb.costs()) {
-        worst = worst.max((ga - gb).abs() / gb.abs());
+        worst = worst.nan_max((ga - gb).abs() / gb.abs());
     }
+    // Written so that a NaN fails.
     assert!(worst < tol, "{what}: largest relative difference {worst:e}");
 }
 
@@ -294,4 +309,149 @@ fn a_singular_block_is_reported_at_the_dense_solve_s_stage() {
     assert_eq!((kd, kn), (9, 9));
     assert_eq!(pd, pn);
     assert_eq!(pd, vec![1]);
+}
+
+/// Sorted union of two groups.
+fn union(a: &(Vec<usize>, Vec<usize>), b: &(Vec<usize>, Vec<usize>)) -> (Vec<usize>, Vec<usize>) {
+    let (mut s, mut u) = (a.0.clone(), a.1.clone());
+    s.extend(&b.0);
+    u.extend(&b.1);
+    s.sort_unstable();
+    u.sort_unstable();
+    (s, u)
+}
+
+#[test]
+fn every_kind_of_coupling_data_joins_groups() {
+    // Three planted blocks whose A and B split three ways; one entry of one other matrix (Q_1, S_2,
+    // R_11, A at one stage only, Q_1 at stage 0 only) joins blocks 0 and 2 into one group.
+    let blocks = vec![(4, vec![1, 1]), (5, vec![1, 2]), (3, vec![2, 1])];
+    for case in ["Q", "S", "R", "A one stage", "Q stage 0"] {
+        let opts = Opts {
+            tv: case.contains("stage"),
+            affine: true,
+            r_scale: Vec::new(),
+        };
+        let mut p = planted(41, &blocks, 12, &opts);
+        let (g0, g2) = (p.groups[0].clone(), p.groups[2].clone());
+        let (a, b) = (g0.0[0], g2.0[0]);
+        let set_sym = |m: &mut Mat<f64>, i: usize, j: usize, v: f64| {
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        };
+        let one_of = |d: &mut StageData<Mat<f64>>, stage: usize, i: usize, j: usize| match d {
+            StageData::Invariant(m) => set_sym(m, i, j, 0.05),
+            StageData::Varying(v) => set_sym(&mut v[stage], i, j, 0.05),
+        };
+        match case {
+            "Q" => one_of(&mut p.spec.q[0], 0, a, b),
+            "S" => set_sym(&mut p.spec.s[1], a, b, 0.05),
+            "R" => {
+                // Player 0's inputs in blocks 0 and 2 (player 0's inputs come first in u).
+                let (u, v) = (g0.1[0], g2.1[0]);
+                one_of(p.spec.r[0][0].as_mut().unwrap(), 0, u, v);
+            }
+            "A one stage" => {
+                if let StageData::Varying(v) = &mut p.spec.a {
+                    v[7][(a, b)] = 0.05;
+                }
+            }
+            "Q stage 0" => one_of(&mut p.spec.q[0], 0, a, b),
+            _ => unreachable!(),
+        }
+        let (mut dec, mut dense) = solvers(&p.spec, false);
+        let mut expected = vec![union(&g0, &g2), p.groups[1].clone()];
+        expected.sort();
+        assert_eq!(groups_of(&dec), expected, "{case}");
+        dec.solve().unwrap();
+        dense.solve().unwrap();
+        assert_same(&mut dec, &mut dense, &p.x0, 1e-10, case);
+    }
+}
+
+#[test]
+fn groups_lacking_a_player_merge_with_one_that_has_it() {
+    // Each planted block has inputs of one player only: {0, 2} and {1, 3} make a valid split (merging
+    // by size alone would end in one dense group).
+    let blocks = vec![
+        (1, vec![1, 0]),
+        (2, vec![1, 0]),
+        (3, vec![0, 1]),
+        (4, vec![0, 1]),
+    ];
+    let opts = Opts {
+        tv: false,
+        affine: false,
+        r_scale: Vec::new(),
+    };
+    let p = planted(51, &blocks, 15, &opts);
+    let (mut dec, mut dense) = solvers(&p.spec, false);
+    let mut expected = vec![
+        union(&p.groups[0], &p.groups[2]),
+        union(&p.groups[1], &p.groups[3]),
+    ];
+    expected.sort();
+    assert_eq!(groups_of(&dec), expected);
+    dec.solve().unwrap();
+    dense.solve().unwrap();
+    assert_same(&mut dec, &mut dense, &p.x0, 1e-10, "greedy merge");
+}
+
+#[test]
+fn a_block_that_fails_validation_on_its_own_falls_back_to_the_dense_solve() {
+    // Q_1 holds 1e4 in block 0 and an asymmetry of 1e-7 in block 1: within the full matrix's
+    // relative tolerance (1e-10 * 1e4), not within the block's (1e-10 * ~1).
+    let blocks = vec![(4, vec![1, 1]), (5, vec![1, 1])];
+    let opts = Opts {
+        tv: false,
+        affine: false,
+        r_scale: Vec::new(),
+    };
+    let mut p = planted(61, &blocks, 10, &opts);
+    let (g0, g1) = (p.groups[0].0.clone(), p.groups[1].0.clone());
+    if let StageData::Invariant(q) = &mut p.spec.q[0] {
+        q[(g0[0], g0[0])] = 1e4;
+        q[(g1[0], g1[1])] += 1e-7;
+    }
+    let (mut dec, mut dense) = solvers(&p.spec, false);
+    assert_eq!(dec.blocks().len(), 1, "solved densely");
+    dec.solve().unwrap();
+    dense.solve().unwrap();
+    // Both ran the dense recursion: identical.
+    assert_same(&mut dec, &mut dense, &p.x0, f64::MIN_POSITIVE, "fallback");
+}
+
+#[test]
+fn a_full_pivot_ratio_below_tolerance_is_rejected_at_the_dense_stage() {
+    // The scaled-apart blocks of the rcond test, judged by the pivot ratio instead.
+    let blocks = vec![(5, vec![1, 1]), (6, vec![1, 1])];
+    let opts = Opts {
+        tv: false,
+        affine: false,
+        r_scale: vec![1e8, 1e-8],
+    };
+    let p = planted(21, &blocks, 10, &opts);
+    let solver = |decouple, pivot_tolerance| {
+        let settings = SolverSettings {
+            pivot_tolerance,
+            rcond_tolerance: 0.0,
+            decouple,
+            ..Default::default()
+        };
+        Solver::new(Game::new(p.spec.clone()).unwrap(), settings).unwrap()
+    };
+    let mut dense = solver(false, 0.0);
+    dense.solve().unwrap();
+    let worst = dense.solution().unwrap().diagnostics().min_pivot_ratio;
+    assert!(worst < 1e-7, "{worst:e}");
+    let (mut dec, mut dense) = (solver(true, 10.0 * worst), solver(false, 10.0 * worst));
+    let (kd, pd, rd, _) = singular_error(dec.solve().unwrap_err());
+    let (kn, _, rn, _) = singular_error(dense.solve().unwrap_err());
+    assert_eq!(kd, kn, "stage");
+    assert!((rd - rn).abs() <= 1e-8 * rn, "pivot ratio {rd:e} vs {rn:e}");
+    assert_eq!(
+        pd,
+        vec![0, 1],
+        "a combined pivot failure names every player"
+    );
 }
