@@ -102,11 +102,7 @@ fn decoupled(c: &mut Criterion) {
         7,
         &[(12, vec![2, 2]), (14, vec![2, 2])],
         100,
-        &common::Opts {
-            tv: false,
-            affine: false,
-            r_scale: Vec::new(),
-        },
+        &common::Opts::new(false, false),
     );
     for (name, decouple) in [("decoupled", true), ("dense", false)] {
         let settings = SolverSettings {

@@ -318,12 +318,7 @@ impl Decoupled {
         for part in &self.parts {
             scatter(part, n, np, nh, first_valid, psi, sol);
         }
-        let mut diag = Diagnostics {
-            min_pivot_ratio: f64::INFINITY,
-            min_pivot_stage: 0,
-            min_rcond: f64::INFINITY,
-            min_rcond_stage: 0,
-        };
+        let mut diag = Diagnostics::none();
         for k in (first_valid..nh).rev() {
             let mut all = StageNorms {
                 pivot_min: f64::INFINITY,
@@ -359,14 +354,7 @@ impl Decoupled {
                     rcond: if bad_pivot { 0.0 } else { cond.rcond },
                 });
             }
-            if cond.pivot_ratio < diag.min_pivot_ratio {
-                diag.min_pivot_ratio = cond.pivot_ratio;
-                diag.min_pivot_stage = k;
-            }
-            if cond.rcond < diag.min_rcond {
-                diag.min_rcond = cond.rcond;
-                diag.min_rcond_stage = k;
-            }
+            diag.record(k, cond);
         }
         if let Some(e) = failure {
             return Err(e);

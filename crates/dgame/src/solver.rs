@@ -76,6 +76,29 @@ pub struct Diagnostics {
     pub min_rcond_stage: usize,
 }
 
+impl Diagnostics {
+    /// Before any stage: infinite ratios (so that the first stage recorded sets them).
+    pub(crate) fn none() -> Self {
+        Self {
+            min_pivot_ratio: f64::INFINITY,
+            min_pivot_stage: 0,
+            min_rcond: f64::INFINITY,
+            min_rcond_stage: 0,
+        }
+    }
+    /// Takes stage k's conditioning into the minima.
+    pub(crate) fn record(&mut self, k: usize, cond: StageConditioning) {
+        if cond.pivot_ratio < self.min_pivot_ratio {
+            self.min_pivot_ratio = cond.pivot_ratio;
+            self.min_pivot_stage = k;
+        }
+        if cond.rcond < self.min_rcond {
+            self.min_rcond = cond.rcond;
+            self.min_rcond_stage = k;
+        }
+    }
+}
+
 /// The result of the backward recursion: everything that does not depend on x\[0\].
 ///
 /// With u\[k\] = (u_1\[k\], ..., u_P\[k\]) the stacked input, the open-loop Nash equilibrium satisfies
@@ -448,12 +471,7 @@ impl Solver {
             s.p[nh].as_mut().subrows_mut(i * n, n).copy_from(g.s(i));
             terminal_offset(g, i, s.alpha[i].as_mut().col_mut(nh), par);
         }
-        let mut diag = Diagnostics {
-            min_pivot_ratio: f64::INFINITY,
-            min_pivot_stage: 0,
-            min_rcond: f64::INFINITY,
-            min_rcond_stage: 0,
-        };
+        let mut diag = Diagnostics::none();
         for k in (0..nh).rev() {
             let b = g.b(k);
             let bt = g.b_transpose(k);
@@ -529,14 +547,7 @@ impl Solver {
             })?;
             s.conditioning[k] = cond;
             s.norms[k] = norms;
-            if cond.pivot_ratio < diag.min_pivot_ratio {
-                diag.min_pivot_ratio = cond.pivot_ratio;
-                diag.min_pivot_stage = k;
-            }
-            if cond.rcond < diag.min_rcond {
-                diag.min_rcond = cond.rcond;
-                diag.min_rcond_stage = k;
-            }
+            diag.record(k, cond);
             // [H | h] = K^{-1} [F | f].
             matmul(
                 s.gains[k].as_mut(),

@@ -66,11 +66,7 @@ fn hot_path_does_not_allocate() {
         3,
         &[(12, vec![2, 2]), (14, vec![2, 2])],
         100,
-        &common::Opts {
-            tv: false,
-            affine: true,
-            r_scale: Vec::new(),
-        },
+        &common::Opts::new(false, true),
     );
     for (n, m, nh, tv, affine, blocks) in [
         (26, vec![4, 4], 100, false, false, 1),

@@ -119,11 +119,7 @@ fn planted_blocks_are_found_and_solved_like_the_dense_game() {
         ),
     ];
     for (c, (blocks, tv, affine)) in cases.iter().enumerate() {
-        let opts = Opts {
-            tv: *tv,
-            affine: *affine,
-            r_scale: Vec::new(),
-        };
+        let opts = Opts::new(*tv, *affine);
         let p = planted(100 + c as u64, blocks, 30, &opts);
         let (mut dec, mut dense) = solvers(&p.spec, true);
         let mut expected = p.groups.clone();
@@ -143,11 +139,7 @@ fn a_group_without_every_player_is_merged() {
     // The middle block has no input of player 1: it merges with the smallest other group (the
     // first), leaving two groups.
     let blocks = vec![(3, vec![1, 1]), (4, vec![2, 0]), (6, vec![1, 2])];
-    let opts = Opts {
-        tv: false,
-        affine: true,
-        r_scale: Vec::new(),
-    };
+    let opts = Opts::new(false, true);
     let p = planted(7, &blocks, 20, &opts);
     let (mut dec, mut dense) = solvers(&p.spec, false);
     let merged = |i: usize| {
@@ -173,11 +165,7 @@ fn coupled_games_are_one_block() {
     assert_eq!(decoupled_blocks(&game).len(), 1);
     // One non-zero entry of A between two planted blocks couples them.
     let blocks = vec![(4, vec![1, 1]), (5, vec![1, 1])];
-    let opts = Opts {
-        tv: false,
-        affine: false,
-        r_scale: Vec::new(),
-    };
+    let opts = Opts::new(false, false);
     let mut p = planted(5, &blocks, 10, &opts);
     let (s_a, s_b) = (p.groups[0].0[0], p.groups[1].0[0]);
     if let StageData::Invariant(a) = &mut p.spec.a {
@@ -189,11 +177,7 @@ fn coupled_games_are_one_block() {
 #[test]
 fn new_references_give_the_same_feedforward_as_the_dense_game() {
     let blocks = vec![(6, vec![1, 2]), (8, vec![2, 1])];
-    let opts = Opts {
-        tv: false,
-        affine: true,
-        r_scale: Vec::new(),
-    };
+    let opts = Opts::new(false, true);
     let p = planted(11, &blocks, 25, &opts);
     let (mut dec, mut dense) = solvers(&p.spec, false);
     dec.solve().unwrap();
@@ -282,11 +266,7 @@ fn a_singular_block_is_reported_at_the_dense_solve_s_stage() {
     // Player 1's only input in the second block has R = 0 and B = 0 from stage 6 on (time-varying):
     // the stage systems k = 6..9 are singular, the first failure met is k = 9.
     let blocks = vec![(5, vec![1, 1]), (6, vec![1, 1])];
-    let opts = Opts {
-        tv: true,
-        affine: false,
-        r_scale: Vec::new(),
-    };
+    let opts = Opts::new(true, false);
     let mut p = planted(31, &blocks, 10, &opts);
     // The second block's input of player 1, in player 1's numbering.
     let off1 = 2;
@@ -327,11 +307,7 @@ fn every_kind_of_coupling_data_joins_groups() {
     // R_11, A at one stage only, Q_1 at stage 0 only) joins blocks 0 and 2 into one group.
     let blocks = vec![(4, vec![1, 1]), (5, vec![1, 2]), (3, vec![2, 1])];
     for case in ["Q", "S", "R", "A one stage", "Q stage 0"] {
-        let opts = Opts {
-            tv: case.contains("stage"),
-            affine: true,
-            r_scale: Vec::new(),
-        };
+        let opts = Opts::new(case.contains("stage"), true);
         let mut p = planted(41, &blocks, 12, &opts);
         let (g0, g2) = (p.groups[0].clone(), p.groups[2].clone());
         let (a, b) = (g0.0[0], g2.0[0]);
@@ -379,11 +355,7 @@ fn groups_lacking_a_player_merge_with_one_that_has_it() {
         (3, vec![0, 1]),
         (4, vec![0, 1]),
     ];
-    let opts = Opts {
-        tv: false,
-        affine: false,
-        r_scale: Vec::new(),
-    };
+    let opts = Opts::new(false, false);
     let p = planted(51, &blocks, 15, &opts);
     let (mut dec, mut dense) = solvers(&p.spec, false);
     let mut expected = vec![
@@ -402,11 +374,7 @@ fn a_block_that_fails_validation_on_its_own_falls_back_to_the_dense_solve() {
     // Q_1 holds 1e4 in block 0 and an asymmetry of 1e-7 in block 1: within the full matrix's
     // relative tolerance (1e-10 * 1e4), not within the block's (1e-10 * ~1).
     let blocks = vec![(4, vec![1, 1]), (5, vec![1, 1])];
-    let opts = Opts {
-        tv: false,
-        affine: false,
-        r_scale: Vec::new(),
-    };
+    let opts = Opts::new(false, false);
     let mut p = planted(61, &blocks, 10, &opts);
     let (g0, g1) = (p.groups[0].0.clone(), p.groups[1].0.clone());
     if let StageData::Invariant(q) = &mut p.spec.q[0] {

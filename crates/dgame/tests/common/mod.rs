@@ -38,6 +38,45 @@ pub struct RandomGame {
     pub x0: Vec<f64>,
 }
 
+/// Per-stage vectors (a drift or a reference).
+pub type Vectors = StageData<Col<f64>>;
+
+/// Drift c (time-varying when `tv`) and references r_i for every player but the second (so that
+/// games mix players with and without references); none when not `affine`.
+pub fn affine_terms(
+    g: &mut ChaCha8Rng,
+    n: usize,
+    np: usize,
+    horizon: usize,
+    tv: bool,
+    affine: bool,
+) -> (Option<Vectors>, Vec<Option<Vectors>>) {
+    if !affine {
+        return (None, Vec::new());
+    }
+    let c = if tv {
+        StageData::Varying(
+            (0..horizon)
+                .map(|_| Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
+                .collect(),
+        )
+    } else {
+        StageData::Invariant(Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
+    };
+    let refs = (0..np)
+        .map(|i| {
+            (i != 1).then(|| {
+                StageData::Varying(
+                    (0..=horizon)
+                        .map(|_| Col::from_fn(n, |_| g.random_range(-1.0..1.0)))
+                        .collect(),
+                )
+            })
+        })
+        .collect();
+    (Some(c), refs)
+}
+
 /// A random game. `tv`: time-varying A, B, Q, R, c. `affine`: drift and references.
 pub fn random_game(
     seed: u64,
@@ -80,33 +119,7 @@ pub fn random_game(
                 .collect()
         })
         .collect();
-    let (c, references) = if affine {
-        let c = if tv {
-            StageData::Varying(
-                (0..horizon)
-                    .map(|_| Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
-                    .collect(),
-            )
-        } else {
-            StageData::Invariant(Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
-        };
-        let refs = (0..np)
-            .map(|i| {
-                if i == 1 {
-                    None
-                } else {
-                    Some(StageData::Varying(
-                        (0..=horizon)
-                            .map(|_| Col::from_fn(n, |_| g.random_range(-1.0..1.0)))
-                            .collect(),
-                    ))
-                }
-            })
-            .collect();
-        (Some(c), refs)
-    } else {
-        (None, Vec::new())
-    };
+    let (c, references) = affine_terms(&mut g, n, np, horizon, tv, affine);
     let x0 = (0..n).map(|_| g.random_range(-1.0..1.0)).collect();
     RandomGame {
         spec: GameSpec {
@@ -138,6 +151,17 @@ pub struct Opts {
     pub affine: bool,
     /// Scale of each block's R_ii (1 by default).
     pub r_scale: Vec<f64>,
+}
+
+impl Opts {
+    /// R_ii unscaled in every block.
+    pub fn new(tv: bool, affine: bool) -> Self {
+        Self {
+            tv,
+            affine,
+            r_scale: Vec::new(),
+        }
+    }
 }
 
 pub fn planted(seed: u64, blocks: &[(usize, Vec<usize>)], horizon: usize, o: &Opts) -> Planted {
@@ -244,27 +268,7 @@ pub fn planted(seed: u64, blocks: &[(usize, Vec<usize>)], horizon: usize, o: &Op
                 .collect()
         })
         .collect();
-    let (c, references) = if o.affine {
-        let c = StageData::Varying(
-            (0..horizon)
-                .map(|_| Col::from_fn(n, |_| g.random_range(-0.5..0.5)))
-                .collect(),
-        );
-        let refs = (0..np)
-            .map(|i| {
-                (i != 1).then(|| {
-                    StageData::Varying(
-                        (0..=horizon)
-                            .map(|_| Col::from_fn(n, |_| g.random_range(-1.0..1.0)))
-                            .collect(),
-                    )
-                })
-            })
-            .collect();
-        (Some(c), refs)
-    } else {
-        (None, Vec::new())
-    };
+    let (c, references) = affine_terms(&mut g, n, np, horizon, o.tv, o.affine);
     let x0 = (0..n).map(|_| g.random_range(-1.0..1.0)).collect();
     Planted {
         spec: GameSpec {
