@@ -25,7 +25,7 @@ pub struct Args {
     /// Print one JSON object {"nash": {"H_u1", "H_u2", "spectral_radius"}, "lqr": {"K", "spectral_radius"}}.
     #[arg(long)]
     json: bool,
-    /// Also write the rolling-Nash regression game at this design point (A_d, B_u1, B_u2, Q_i = S_i,
+    /// Also write the rolling-Nash regulation game at this design point (A_d, B_u1, B_u2, Q_i = S_i,
     /// R_ii, N, no x0) as a dgame game file, for `cargo xtask solve-game` or any dgame user.
     #[arg(long, value_name = "FILE")]
     export_game: Option<std::path::PathBuf>,
@@ -57,7 +57,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
         let mut file = dgame::json::GameFile::from_game(controller.solver().game(), None);
         file.comment = Some(format!(
-            "The paper's rolling-Nash regression game: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, \
+            "The paper's rolling-Nash regulation game: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, \
              f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}; written by `cargo xtask gains --export-game`. \
              State order: {}. Inputs: Drone 1 (Fz, Mx, My, Mz), Drone 2 (same).",
             args.alpha_f,

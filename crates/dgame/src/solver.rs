@@ -430,9 +430,9 @@ impl Solver {
     pub(crate) fn solution_unchecked(&self) -> &Solution {
         &self.sol
     }
-    /// The independent sub-games this solver solves one by one: the finest exact decoupling of the
-    /// game ([`crate::decouple::decoupled_blocks`]) when [`SolverSettings::decouple`] is set, else one
-    /// block holding every state and input (the dense recursion).
+    /// The independent sub-games this solver solves one by one: the exact decoupling of the game
+    /// ([`crate::decouple::decoupled_blocks`]) when [`SolverSettings::decouple`] is set, else (or
+    /// when the game does not split) one block holding every state and input (the dense recursion).
     pub fn blocks(&self) -> &[Block] {
         &self.blocks
     }

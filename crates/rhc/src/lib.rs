@@ -12,7 +12,9 @@
 //! `u_i[j] = u_eq,i + u_bar_i[0] = u_eq,i - H_ui[0] x_delta` (the paper's sign).
 //!
 //! Two modes give the same controls for a time-invariant model and weights ([`SolveMode`]):
-//! - [`SolveMode::Resolve`]: the paper's algorithm, the full backward recursion at every sample;
+//! - [`SolveMode::Resolve`]: the paper's algorithm, the full backward recursion at every sample
+//!   (which dgame runs as two independent sub-games, longitudinal and lateral, since the paper's
+//!   linearized model and diagonal weights decouple exactly: docs/dgame.md, "Decoupled games");
 //! - [`SolveMode::Cached`]: the first-stage gain `H[0] = [H_u1[0]; H_u2[0]]` is state-independent, so
 //!   it is computed once and every sample costs one 8x26 matrix-vector product.
 //!
