@@ -244,7 +244,8 @@ pub struct Solver {
     t: Mat<f64>,
     /// For time-invariant A, B_i, Q_i: per player L_i = [A^T; (A B_i)^T] ((n + m_i) x n) and
     /// B_i^T Q_i (m_i x n). Since B_i^T P_i\[k\] = B_i^T Q_i + (A B_i)^T Y_i, the one product
-    /// L_i Y_i gives both P_i\[k\] - Q_i and next stage's T_i (empty for time-varying games).
+    /// L_i Y_i gives both P_i\[k\] - Q_i and next stage's T_i (empty for time-varying or
+    /// decoupled games).
     fused_l: Vec<Mat<f64>>,
     fused_bq: Vec<Mat<f64>>,
     /// L_i Y_i, (n + max m_i) x n.
@@ -339,9 +340,27 @@ impl Solver {
             u: Mat::zeros(mt, nh),
             costs: vec![0.0; np],
         };
-        let mem = MemBuffer::new(solver_scratch(n, mt, settings.par));
+        let decoupled = if settings.decouple {
+            Decoupled::new(&game, &settings)?.map(Box::new)
+        } else {
+            None
+        };
+        let blocks = match &decoupled {
+            Some(d) => d.blocks().cloned().collect(),
+            None => vec![Block {
+                states: (0..n).collect(),
+                inputs: (0..mt).collect(),
+            }],
+        };
+        // The dense recursion's work buffers; empty when the sub-game solvers do the work.
+        let (dn, dm, dp) = if decoupled.is_none() {
+            (n, mt, np)
+        } else {
+            (0, 0, 0)
+        };
+        let mem = MemBuffer::new(solver_scratch(dn, dm, settings.par));
         let (mut fused_l, mut fused_bq) = (Vec::new(), Vec::new());
-        if game.is_time_invariant() {
+        if game.is_time_invariant() && decoupled.is_none() {
             let at = game.a_transpose(0);
             for i in 0..np {
                 let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
@@ -371,30 +390,18 @@ impl Solver {
             }
         }
         let m_max = game.input_dims().iter().copied().max().unwrap_or(0);
-        let decoupled = if settings.decouple {
-            Decoupled::new(&game, &settings)?.map(Box::new)
-        } else {
-            None
-        };
-        let blocks = match &decoupled {
-            Some(d) => d.blocks().cloned().collect(),
-            None => vec![Block {
-                states: (0..n).collect(),
-                inputs: (0..mt).collect(),
-            }],
-        };
         Ok(Solver {
             blocks,
             decoupled,
-            t: Mat::zeros(mt, n),
+            t: Mat::zeros(dm, dn),
             fused_l,
             fused_bq,
-            z: Mat::zeros(n + m_max, n),
-            tk: Mat::zeros(mt, mt + n + 1),
-            lu: Mat::zeros(mt, mt),
-            perm: vec![0; mt],
-            perm_inv: vec![0; mt],
-            y: Mat::zeros(np * n, n + 1),
+            z: Mat::zeros(dn + m_max, dn),
+            tk: Mat::zeros(dm, dm + dn + 1),
+            lu: Mat::zeros(dm, dm),
+            perm: vec![0; dm],
+            perm_inv: vec![0; dm],
+            y: Mat::zeros(dp * dn, dn + 1),
             vx: Mat::zeros(n, 2),
             vu: Mat::zeros(mt, 2),
             game,
