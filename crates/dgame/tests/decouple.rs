@@ -220,19 +220,24 @@ fn singular_error(e: DgameError) -> (usize, Vec<usize>, f64, f64) {
     }
 }
 
-#[test]
-fn blocks_scaled_apart_are_rejected_like_the_dense_stage_system() {
-    // Each block's stage system is well conditioned on its own, but R_ii of the first block is
-    // 1e16 times that of the second (the B_i^T P_i B_j terms keep the second block invertible), so the full K[k] is badly conditioned; a tolerance just above
-    // its rcond must reject the decoupled solve at the same stage, with the same rcond and players,
-    // through the combined check (no block fails alone).
+/// Two blocks whose stage systems are well conditioned on their own, with R_ii of the first block
+/// 1e16 times that of the second (the B_i^T P_i B_j terms keep the second block invertible): the
+/// full K[k] is badly conditioned.
+fn scaled_apart() -> common::Planted {
     let blocks = vec![(5, vec![1, 1]), (6, vec![1, 1])];
     let opts = Opts {
         tv: false,
         affine: false,
         r_scale: vec![1e8, 1e-8],
     };
-    let p = planted(21, &blocks, 10, &opts);
+    planted(21, &blocks, 10, &opts)
+}
+
+#[test]
+fn blocks_scaled_apart_are_rejected_like_the_dense_stage_system() {
+    // A tolerance just above the full K[k]'s rcond must reject the decoupled solve at the same
+    // stage, with the same rcond and players, through the combined check (no block fails alone).
+    let p = scaled_apart();
     let settings = |decouple, rcond_tolerance| SolverSettings {
         rcond_tolerance,
         decouple,
@@ -392,13 +397,7 @@ fn a_block_that_fails_validation_on_its_own_falls_back_to_the_dense_solve() {
 #[test]
 fn a_full_pivot_ratio_below_tolerance_is_rejected_at_the_dense_stage() {
     // The scaled-apart blocks of the rcond test, judged by the pivot ratio instead.
-    let blocks = vec![(5, vec![1, 1]), (6, vec![1, 1])];
-    let opts = Opts {
-        tv: false,
-        affine: false,
-        r_scale: vec![1e8, 1e-8],
-    };
-    let p = planted(21, &blocks, 10, &opts);
+    let p = scaled_apart();
     let solver = |decouple, pivot_tolerance| {
         let settings = SolverSettings {
             pivot_tolerance,
