@@ -284,8 +284,8 @@ impl Decoupled {
         sol: &mut Solution,
     ) -> Result<(), DgameError> {
         let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
-        let mut failure: Option<DgameError> = None;
-        let mut failed_stage = None;
+        // The failure at the largest stage, with that stage.
+        let mut failure: Option<(usize, DgameError)> = None;
         for part in &mut self.parts {
             let st = &part.block.states;
             let sg = part.solver.game_mut();
@@ -303,18 +303,17 @@ impl Decoupled {
                 Ok(_) => {}
                 Err(e @ DgameError::SingularStage { stage, .. }) => {
                     // Report the largest failing stage, as the dense recursion would.
-                    if failed_stage.is_none_or(|f| stage > f) {
-                        failed_stage = Some(stage);
-                        failure = Some(e);
+                    if failure.as_ref().is_none_or(|(f, _)| stage > *f) {
+                        failure = Some((stage, e));
                     }
                 }
                 Err(e) => return Err(e),
             }
         }
         // Stages above every block's failure are valid in all blocks: assemble and check them.
-        let first_valid = failed_stage.map_or(0, |f| f + 1);
+        let first_valid = failure.as_ref().map_or(0, |(f, _)| f + 1);
         // psi is formed forward after a complete recursion, so it exists only without a failure.
-        let psi = settings.compute_psi && failed_stage.is_none();
+        let psi = settings.compute_psi && failure.is_none();
         for part in &self.parts {
             scatter(part, n, np, nh, first_valid, psi, sol);
         }
@@ -356,7 +355,7 @@ impl Decoupled {
             }
             diag.record(k, cond);
         }
-        if let Some(e) = failure {
+        if let Some((_, e)) = failure {
             return Err(e);
         }
         sol.diagnostics = diag;

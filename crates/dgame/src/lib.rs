@@ -80,4 +80,4 @@ pub use game::{Game, GameSpec, StageData};
 pub use solver::{
     Diagnostics, Equilibrium, Solution, Solver, SolverSettings, solve_flops, solver_scratch,
 };
-pub use stage::StageConditioning;
+pub use stage::{StageConditioning, StageNorms};

@@ -535,7 +535,7 @@ impl Solver {
                     );
                 }
             }
-            let (cond, norms) = stage::factor_and_invert_with_norms(
+            let (cond, norms) = stage::factor_and_invert(
                 lu.as_mut(),
                 s.kinv[k].as_mut(),
                 &mut self.perm,

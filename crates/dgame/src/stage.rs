@@ -25,6 +25,20 @@ pub struct StageConditioning {
     pub rcond: f64,
 }
 
+/// The pieces of a stage's conditioning: enough to form the pivot ratio and rcond of a
+/// block-diagonal system from those of its blocks (see [`crate::decouple`]).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct StageNorms {
+    /// Smallest |U_jj|.
+    pub pivot_min: f64,
+    /// Largest |U_jj|.
+    pub pivot_max: f64,
+    /// ||K||_1.
+    pub norm: f64,
+    /// ||K^{-1}||_1 of the computed inverse.
+    pub inv_norm: f64,
+}
+
 /// Why a stage system was rejected.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageFailure {
@@ -85,36 +99,8 @@ pub(crate) fn players_of(v: &[f64], offsets: &[usize], dims: &[usize]) -> Vec<us
 ///
 /// `offsets`/`dims` give each player's block of columns so that a failure can name the players
 /// whose inputs span the (near) null space. `inv` must be `dim x dim`; on failure its contents are
-/// unspecified.
+/// unspecified. Also returns the pivot extremes and both 1-norms ([`StageNorms`]).
 pub fn factor_and_invert(
-    k: MatMut<'_, f64>,
-    inv: MatMut<'_, f64>,
-    perm: &mut [usize],
-    perm_inv: &mut [usize],
-    offsets: &[usize],
-    dims: &[usize],
-    tol: StageTolerances,
-    par: Par,
-    stack: &mut MemStack,
-) -> Result<StageConditioning, StageFailure> {
-    factor_and_invert_with_norms(k, inv, perm, perm_inv, offsets, dims, tol, par, stack)
-        .map(|(c, _)| c)
-}
-
-/// The pieces of a stage's conditioning: enough to form the pivot ratio and rcond of a
-/// block-diagonal system from those of its blocks (see `crate::decouple`).
-#[derive(Copy, Clone, Debug, Default, PartialEq)]
-pub(crate) struct StageNorms {
-    /// Smallest and largest |U_jj|.
-    pub pivot_min: f64,
-    pub pivot_max: f64,
-    /// ||K||_1 and ||K^{-1}||_1.
-    pub norm: f64,
-    pub inv_norm: f64,
-}
-
-/// [`factor_and_invert`], also returning the pivot extremes and both 1-norms.
-pub(crate) fn factor_and_invert_with_norms(
     mut k: MatMut<'_, f64>,
     mut inv: MatMut<'_, f64>,
     perm: &mut [usize],
@@ -309,7 +295,8 @@ mod tests {
             Par::Seq,
             MemStack::new(&mut mem),
         )
-        .expect("invertible");
+        .expect("invertible")
+        .0;
         (inv, cond)
     }
 

@@ -136,21 +136,13 @@ fn planted_blocks_are_found_and_solved_like_the_dense_game() {
 
 #[test]
 fn a_group_without_every_player_is_merged() {
-    // The middle block has no input of player 1: it merges with the smallest other group (the
-    // first), leaving two groups.
+    // The middle block has no input of player 1: it merges with the smallest group that has one
+    // (the first), leaving two groups.
     let blocks = vec![(3, vec![1, 1]), (4, vec![2, 0]), (6, vec![1, 2])];
     let opts = Opts::new(false, true);
     let p = planted(7, &blocks, 20, &opts);
     let (mut dec, mut dense) = solvers(&p.spec, false);
-    let merged = |i: usize| {
-        let mut v = p.groups[0].clone();
-        v.0.extend(&p.groups[1].0);
-        v.1.extend(&p.groups[1].1);
-        v.0.sort_unstable();
-        v.1.sort_unstable();
-        if i == 0 { v } else { p.groups[2].clone() }
-    };
-    let mut expected = vec![merged(0), merged(2)];
+    let mut expected = vec![union(&p.groups[0], &p.groups[1]), p.groups[2].clone()];
     expected.sort();
     assert_eq!(groups_of(&dec), expected);
     dec.solve().unwrap();
