@@ -3,10 +3,12 @@
 //! Run `cargo xtask` with no arguments for the list of subcommands.
 
 use clap::{Parser, Subcommand};
+use std::process::ExitCode;
 
 mod figures;
 mod gains;
 mod linearize;
+mod outdir;
 mod reproduce;
 mod simulate;
 mod solve_game;
@@ -36,14 +38,59 @@ enum Command {
     Validate(validate::Args),
 }
 
-fn main() -> anyhow::Result<()> {
+/// Exit statuses of every subcommand (README, "Errors and exit statuses").
+pub mod status {
+    /// The command did what it was asked and every run it made is clean.
+    pub const OK: u8 = 0;
+    /// An error: bad input, an unusable output directory, an IO failure. Nothing was run, or
+    /// nothing of the failed step was written.
+    pub const ERROR: u8 = 1;
+    /// A command-line usage error (clap's status: unknown flag, missing or malformed argument).
+    pub const USAGE: u8 = 2;
+    /// The command ran and wrote all its files, but a run ended flagged (diverged, a slack cable,
+    /// the controller failed) or a check it reports failed; stderr says which in one line.
+    pub const FLAGGED: u8 = 3;
+}
+
+/// A command that completed and wrote its outputs, but whose result is flagged: the process exits
+/// with [`status::FLAGGED`] and prints this one-line summary on stderr.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Flagged(pub String);
+
+fn main() -> ExitCode {
+    // Writing to a closed pipe (`cargo xtask linearize | head -1`) ends the process quietly by
+    // SIGPIPE, as it does for cat or grep, instead of a panic in println!.
+    sigpipe::reset();
     let cli = Cli::parse();
-    match cli.command {
+    let result = match cli.command {
         Command::ReproducePaper(a) => reproduce::run(a),
         Command::Linearize(a) => linearize::run(a),
         Command::SolveGame(a) => solve_game::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Gains(a) => gains::run(a),
         Command::Validate(a) => validate::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::from(status::OK),
+        Err(e) => {
+            if let Some(flagged) = e.downcast_ref::<Flagged>() {
+                eprintln!("flagged: {flagged}");
+                return ExitCode::from(status::FLAGGED);
+            }
+            // The error chain, one cause a line; never the backtrace anyhow may have captured
+            // (RUST_BACKTRACE is for bugs, which panic and keep theirs).
+            eprintln!("error: {e}");
+            let mut last = e.to_string();
+            for cause in e.chain().skip(1) {
+                let text = cause.to_string();
+                // Many messages already end with their source's text: print each only once.
+                if !last.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                }
+                last = text;
+            }
+            ExitCode::from(status::ERROR)
+        }
     }
 }

@@ -7,13 +7,15 @@
 //! against (use it only for an intended change of the numbers, and say why in the commit).
 
 use crate::figures;
-use anyhow::{Context, bail};
+use crate::outdir::OutDir;
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
+use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::paper::{
     PAPER_TABLE2, Table2, compare_with_golden, metric_value, run_table2,
 };
-use rollnash_scenarios::{SimResult, write_outputs};
+use rollnash_scenarios::{SimResult, write_metrics_json, write_trajectory_csv};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -267,6 +269,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Mode::Resolve => ControllerMode::Resolve,
         Mode::Cached => ControllerMode::Cached,
     };
+    let runs: Vec<String> = ["paper-scenario1", "paper-scenario2"]
+        .iter()
+        .flat_map(|sc| ["nash", "lqr"].map(|c| format!("{sc}-{c}")))
+        .collect();
+    let mut planned: Vec<String> = vec!["table2.json".into(), "table2.md".into()];
+    for r in &runs {
+        planned.extend(OUTPUT_FILES.iter().map(|f| format!("{r}/{f}")));
+    }
+    let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
+    let golden_path = workspace_root().join(GOLDEN);
+    // Checked before any run: a bad --out fails at once, not after the simulations.
+    let mut out = OutDir::prepare(&args.out, &[golden_path.as_path()], &planned_refs)?;
     let bar = progress(4);
     let (table, results) = run_table2(mode, |label| {
         bar.set_message(label.to_string());
@@ -276,13 +290,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let compute_s = start.elapsed().as_secs_f64();
 
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
     for r in &results {
-        write_outputs(
-            &args.out.join(format!("{}-{}", r.scenario, r.controller)),
-            r,
+        let run = format!("{}-{}", r.scenario, r.controller);
+        write_trajectory_csv(
+            &out.stage(format!("{run}/{}", OUTPUT_FILES[0]))?,
+            &r.trajectory,
         )?;
+        write_metrics_json(&out.stage(format!("{run}/{}", OUTPUT_FILES[1]))?, r)?;
     }
     let md = markdown(&table);
     let claims = claims(&table);
@@ -293,11 +307,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         flags(&table),
         timing(&table)
     );
-    std::fs::write(args.out.join("table2.md"), &report)?;
-    std::fs::write(
-        args.out.join("table2.json"),
-        serde_json::to_string_pretty(&table)? + "\n",
-    )?;
+    out.write("table2.md", &report)?;
+    out.write("table2.json", serde_json::to_string_pretty(&table)? + "\n")?;
     println!("{md}");
     println!("The paper's claims under conventions.md:\n{claims}");
     println!("Runs:\n{}", flags(&table));
@@ -307,23 +318,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
 
     if !args.no_figures {
-        let files = write_figures(&args.out.join("figures"), &results)?;
+        // The figures are drawn into a private directory beside the outputs, then joined to the
+        // set, so a failed drawing leaves the previous figures in place.
+        let tmp = tempfile::Builder::new()
+            .prefix(".tmp-figures-")
+            .tempdir_in(&args.out)
+            .with_context(|| {
+                format!(
+                    "cannot create a temporary directory in {}",
+                    args.out.display()
+                )
+            })?;
+        let files = write_figures(tmp.path(), &results)?;
+        for f in &files {
+            let name = f.file_name().context("figure without a file name")?;
+            let staged = out.stage(Path::new("figures").join(name))?;
+            std::fs::rename(f, &staged)
+                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
+        }
         println!(
             "figures: {} files in {}",
             files.len(),
             args.out.join("figures").display()
         );
     }
+    out.commit(serde_json::json!({"table": "paper Table 2", "mode": format!("{mode:?}")}))?;
+    let mut problems: Vec<String> = results
+        .iter()
+        .filter_map(|r| {
+            crate::simulate::flag_summary(&r.metrics.flags)
+                .map(|f| format!("{} with {}: {f}", r.scenario, r.controller))
+        })
+        .collect();
 
-    let golden_path = workspace_root().join(GOLDEN);
     if args.bless {
         if let Some(dir) = golden_path.parent() {
             std::fs::create_dir_all(dir)?;
         }
+        let tmp = tempfile::NamedTempFile::new_in(golden_path.parent().unwrap_or(Path::new(".")))?;
         std::fs::write(
-            &golden_path,
+            tmp.path(),
             serde_json::to_string_pretty(&table.without_timing())? + "\n",
         )?;
+        tmp.persist(&golden_path)
+            .with_context(|| format!("cannot replace {}", golden_path.display()))?;
         println!("blessed {}", golden_path.display());
     } else if let Ok(text) = std::fs::read_to_string(&golden_path) {
         let golden: Table2 = serde_json::from_str(&text)
@@ -335,10 +373,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             for d in &diffs {
                 eprintln!("golden mismatch: {d}");
             }
-            bail!(
+            problems.push(format!(
                 "{} metric(s) differ from {GOLDEN}; if the change is intended, rerun with --bless",
                 diffs.len()
-            );
+            ));
         }
     }
     println!(
@@ -347,5 +385,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         start.elapsed().as_secs_f64(),
         compute_s
     );
-    Ok(())
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(crate::Flagged(problems.join("; ")).into())
+    }
 }

@@ -2,11 +2,12 @@
 //! [--mode resolve|cached] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
 //! DIR/trajectory.csv and DIR/metrics.json.
 
+use crate::outdir::OutDir;
 use anyhow::Context;
-use rollnash_scenarios::config::{ControllerKind, ControllerMode, DisturbanceSpec};
-use rollnash_scenarios::controllers;
-use rollnash_scenarios::{Scenario, write_outputs};
-use std::path::PathBuf;
+use rollnash_scenarios::config::{ControllerKind, ControllerMode, DisturbanceSpec, ReferenceSpec};
+use rollnash_scenarios::output::OUTPUT_FILES;
+use rollnash_scenarios::{Flags, Scenario, controllers, write_metrics_json, write_trajectory_csv};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask simulate`.
 #[derive(clap::Args)]
@@ -72,8 +73,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     scenario.validate()?;
     scenario.check_files()?;
+    let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
+    if let ReferenceSpec::Waypoints { file } = &scenario.reference {
+        inputs.push(file);
+    }
+    if let DisturbanceSpec::Csv { file } = &scenario.disturbance {
+        inputs.push(file);
+    }
+    let mut out = OutDir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
     let (design, result) = controllers::run(&scenario)?;
-    write_outputs(&args.out, &result)?;
+    write_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
+    write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
+    out.commit(serde_json::json!({"scenario": result.scenario, "controller": result.controller}))?;
     let m = &result.metrics;
     println!(
         "{} with {}: {} samples, closed-loop spectral radius {:.6}",
@@ -100,8 +111,41 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         result.solve_time.budget_s * 1e3
     );
     println!(
-        "wrote {}/trajectory.csv and metrics.json",
+        "wrote {}/trajectory.csv, metrics.json and manifest.json",
         args.out.display()
     );
-    Ok(())
+    match flag_summary(&m.flags) {
+        Some(s) => Err(crate::Flagged(format!(
+            "{} with {}: {s} (files written to {})",
+            result.scenario,
+            result.controller,
+            args.out.display()
+        ))
+        .into()),
+        None => Ok(()),
+    }
+}
+
+/// One line saying why a run is flagged, or None for a clean run.
+pub fn flag_summary(flags: &Flags) -> Option<String> {
+    let mut parts = Vec::new();
+    if let Some(e) = &flags.diverged {
+        parts.push(format!("diverged at t = {} s ({})", e.t_s, e.reason));
+    }
+    if let Some(e) = &flags.controller_error {
+        parts.push(format!(
+            "controller failed at t = {} s ({})",
+            e.t_s, e.reason
+        ));
+    }
+    if let Some(sl) = &flags.slack {
+        parts.push(format!(
+            "slack cable from t = {} s ({} samples)",
+            sl.first_t_s, sl.count
+        ));
+    }
+    if !flags.completed && parts.is_empty() {
+        parts.push(format!("stopped after {} samples", flags.samples));
+    }
+    (!parts.is_empty()).then(|| parts.join("; "))
 }

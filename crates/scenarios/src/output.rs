@@ -121,12 +121,19 @@ pub fn write_metrics_json(path: &Path, result: &SimResult) -> Result<(), OutputE
     })
 }
 
+/// The names of the files [`write_outputs`] writes, in its order.
+pub const OUTPUT_FILES: [&str; 2] = ["trajectory.csv", "metrics.json"];
+
 /// Creates `dir` (and parents) and writes `dir/trajectory.csv` and `dir/metrics.json`.
+///
+/// This writes in place; a caller that must not leave a mixed old/new set behind on failure
+/// writes each file to a temporary path with [`write_trajectory_csv`] and [`write_metrics_json`]
+/// and renames them (`cargo xtask simulate` does).
 pub fn write_outputs(dir: &Path, result: &SimResult) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
-    write_trajectory_csv(&dir.join("trajectory.csv"), &result.trajectory)?;
-    write_metrics_json(&dir.join("metrics.json"), result)
+    write_trajectory_csv(&dir.join(OUTPUT_FILES[0]), &result.trajectory)?;
+    write_metrics_json(&dir.join(OUTPUT_FILES[1]), result)
 }
