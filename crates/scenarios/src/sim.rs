@@ -15,6 +15,7 @@
 //!   the ten angles (phi_i, theta_i, psi_i, alpha_i, beta_i) farther than `max_angle_error_deg` from
 //!   its reference value, or a model evaluation error (e.g. a singular mass matrix); the run stops;
 //!   checked on every new state x[j+1], j = 0..M-1 (including x[M]);
+//! - diverged also: a non-finite cable tension at a recorded sample (the sample is not recorded);
 //! - controller error (e.g. no Nash solution) or a non-finite input; the run stops.
 //!
 //! The step loop allocates nothing: the trajectory buffers are reserved for M samples beforehand.
@@ -293,6 +294,16 @@ pub fn simulate_into<C: Controller + ?Sized>(
                     break;
                 }
             };
+            // A finite state can still give non-finite tensions (rates near overflow): the
+            // taut-cable model has lost meaning there, so the run stops as diverged.
+            if let Some(i) = tension.iter().position(|t| !t.is_finite()) {
+                flags.diverged = Some(EventFlag {
+                    t_s: t_j,
+                    sample: j,
+                    reason: format!("cable tension T_{} = {} is not finite", i + 1, tension[i]),
+                });
+                break;
+            }
             if tension[0] <= 0.0 || tension[1] <= 0.0 {
                 match &mut slack {
                     Some(s) => s.count += 1,
