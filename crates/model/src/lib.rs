@@ -1,19 +1,19 @@
 //! # rollnash-model
 //!
-//! The nonlinear model of the paper (../shared/paper, "mathematical model"): two quadrotors and a
-//! point-mass payload on two massless, taut cables of length L_r, with 13 generalized coordinates
+//! The nonlinear model of the paper *Rolling Nash control of two quadrotor drones carrying a
+//! cable-suspended payload* (its "mathematical model" section): two quadrotors and a point-mass payload on two massless, taut cables of length L_r, with 13 generalized coordinates
 //! q = [x1, y1, z1, phi1, theta1, psi1, alpha1, beta1, alpha2, beta2, phi2, theta2, psi2],
 //! 26 states, 8 inputs u = [Fz1, Mx1, My1, Mz1, Fz2, Mx2, My2, Mz2] and a 3-component disturbance
 //! force w on the payload. All conventions (frames, ZYX Euler angles, the sign flip of rho2,
-//! the formation angle alpha_F) are those of shared/spec/conventions.md.
+//! the formation angle alpha_F) are those of docs/conventions.md.
 //!
 //! What it does:
 //! - [`Params`]: Table 1 defaults, TOML/JSON, validation naming the failing field.
 //! - [`Model`]: the Euler-Lagrange equations G(q) ddq = g(F, q, dq) + g_w(w) in closed form
 //!   (derivation step by step in docs/model.md), generic over [`Scalar`] so that
 //!   `num_dual::Dual64` (forward-mode automatic differentiation) can be pushed through
-//!   [`Model::dynamics`] to get the exact Jacobians A, B_u, B_w; the solve uses a Cholesky
-//!   factorization of each diagonal block of G (no allocation).
+//!   [`Model::dynamics`] to get the exact Jacobians A, B_u, B_w; the solve uses a square-root-free
+//!   LDL^T factorization of each diagonal block of G (no allocation).
 //! - Derived quantities: body positions and velocities, cable tensions T_1, T_2 (slack detection),
 //!   energy.
 //! - [`integrate::rk4`]: fixed-step RK4 with sub-stepping for any state length.

@@ -1,5 +1,5 @@
 //! The 13-DOF Euler-Lagrange model: G(q) ddq = g(F, q, dq) + g_w(w) in closed form
-//! (derivation: docs/model.md; conventions: shared/spec/conventions.md).
+//! (derivation: docs/model.md; conventions: docs/conventions.md).
 
 use crate::error::{ModelError, ParamError};
 use crate::index::{
