@@ -1,7 +1,7 @@
 //! # rollnash-scenarios
 //!
 //! The paper's simulation scenarios, the closed-loop nonlinear simulation and the Table 2 metrics
-//! (shared/spec/conventions.md, sections "Plant simulation", "Scenarios" and "Metrics";
+//! (docs/conventions.md, sections "Plant simulation", "Scenarios" and "Metrics";
 //! file format and formulas in docs/scenarios.md).
 //!
 //! What it does:
@@ -16,6 +16,7 @@
 //! - [`sim`]: the closed loop: the nonlinear model (not the linearization), RK4 with 20 sub-steps per
 //!   control period, input and disturbance held over each period; slack, divergence and controller
 //!   failures reported with their time, never hidden.
+//! - [`trajectory`]: what a run records (the samples) and how it ended (the flags).
 //! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions.
 //! - [`output`]: `trajectory.csv` and `metrics.json`.
 //!
@@ -36,6 +37,7 @@ pub mod paper;
 pub mod realize;
 pub mod reference;
 pub mod sim;
+pub mod trajectory;
 
 pub use builtin::{paper_scenario1, paper_scenario2};
 pub use config::{

@@ -15,60 +15,13 @@
 //! (serialized as JSON `null`).
 
 use crate::realize::DesignReference;
-use crate::sim::Trajectory;
+use crate::trajectory::Trajectory;
+pub use crate::trajectory::{EventFlag, Flags, SlackFlag};
 use rollnash_model::index::{CABLE_ANGLES, pos};
 use serde::{Deserialize, Deserializer, Serialize};
 
 fn f64_or_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-}
-
-/// An event that stopped a run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EventFlag {
-    /// Time of the event (s): the sample time at which it was detected.
-    pub t_s: f64,
-    /// The sample index j at which it was detected.
-    pub sample: usize,
-    /// What happened.
-    pub reason: String,
-}
-
-/// Slack cable: some recorded sample had a tension <= 0 (the taut-cable model no longer holds there;
-/// the run continues but is flagged).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SlackFlag {
-    /// Time of the first slack sample (s).
-    pub first_t_s: f64,
-    /// Index of the first slack sample.
-    pub first_sample: usize,
-    /// Number of samples with at least one tension <= 0.
-    pub count: usize,
-}
-
-/// Failure flags of a run: reported, never hidden.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Flags {
-    /// All M samples were recorded (no stop).
-    pub completed: bool,
-    /// Number of recorded samples.
-    pub samples: usize,
-    /// Slack cable events (the run continued).
-    pub slack: Option<SlackFlag>,
-    /// Non-finite or diverging state, or the model could not be evaluated (the run stopped).
-    pub diverged: Option<EventFlag>,
-    /// The controller failed, e.g. no Nash solution (the run stopped).
-    pub controller_error: Option<EventFlag>,
-}
-
-impl Flags {
-    /// True when the run completed without any flag.
-    pub fn ok(&self) -> bool {
-        self.completed
-            && self.slack.is_none()
-            && self.diverged.is_none()
-            && self.controller_error.is_none()
-    }
 }
 
 /// The Table 2 metrics of one run (field names as in metrics.json).

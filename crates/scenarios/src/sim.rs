@@ -21,11 +21,13 @@
 //! The step loop allocates nothing: the trajectory buffers are reserved for M samples beforehand.
 
 use crate::controller::Controller;
-use crate::metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
+use crate::metrics::{Metrics, compute_metrics};
 use crate::realize::{DesignReference, Realization};
+pub use crate::trajectory::Trajectory;
+use crate::trajectory::{EventFlag, Flags, SlackFlag};
 use rollnash_model::index::{PHI1, PSI2, X1, Y1, Z1, pos};
 use rollnash_model::integrate::rk4;
-use rollnash_model::{BodyPositions, Model, NU, NW, NX, split_state};
+use rollnash_model::{Model, NX, split_state};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -48,75 +50,6 @@ impl Default for SimOptions {
             max_position_error_m: 10.0,
             max_angle_error_deg: 80.0,
         }
-    }
-}
-
-/// The recorded samples of a run, one entry per control sample j (t = j / f_s).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Trajectory {
-    /// Control frequency f_s (Hz).
-    pub f_s: f64,
-    /// States x[j].
-    pub x: Vec<[f64; NX]>,
-    /// Inputs u[j] (absolute, trim included).
-    pub u: Vec<[f64; NU]>,
-    /// Disturbances w[j].
-    pub w: Vec<[f64; NW]>,
-    /// References x_ref[j].
-    pub x_ref: Vec<[f64; NX]>,
-    /// Cable tensions [T_1, T_2] at (x[j], u[j], w[j]) (N).
-    pub tension: Vec<[f64; 2]>,
-    /// Drone 1, payload and Drone 2 positions at x[j] (plant geometry, ground frame).
-    pub bodies: Vec<BodyPositions>,
-    /// Wall time of each control call (s); statistics only.
-    pub solve_s: Vec<f64>,
-}
-
-impl Trajectory {
-    /// An empty trajectory with room for `samples` samples.
-    pub fn with_capacity(f_s: f64, samples: usize) -> Self {
-        let mut t = Self {
-            f_s,
-            ..Self::default()
-        };
-        t.reserve(samples);
-        t
-    }
-
-    fn reserve(&mut self, samples: usize) {
-        self.x.reserve(samples);
-        self.u.reserve(samples);
-        self.w.reserve(samples);
-        self.x_ref.reserve(samples);
-        self.tension.reserve(samples);
-        self.bodies.reserve(samples);
-        self.solve_s.reserve(samples);
-    }
-
-    /// Empties the buffers, keeping their capacity (to reuse one trajectory across runs).
-    pub fn clear(&mut self) {
-        self.x.clear();
-        self.u.clear();
-        self.w.clear();
-        self.x_ref.clear();
-        self.tension.clear();
-        self.bodies.clear();
-        self.solve_s.clear();
-    }
-
-    /// Number of recorded samples.
-    pub fn len(&self) -> usize {
-        self.x.len()
-    }
-
-    /// True when no sample was recorded.
-    pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
-    }
-
-    /// Time of sample j (s), j / f_s.
-    pub fn time(&self, j: usize) -> f64 {
-        j as f64 / self.f_s
     }
 }
 
