@@ -14,6 +14,8 @@
 //! This crate adds no code of its own; it exists so that workspace-level `tests/` and `benches/`
 //! can exercise the crates together.
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 pub use dgame;
 pub use rollnash_baselines as baselines;
 pub use rollnash_linearize as linearize;

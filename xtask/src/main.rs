@@ -2,6 +2,8 @@
 //!
 //! Run `cargo xtask` with no arguments for the list of subcommands.
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 

@@ -17,6 +17,8 @@
 //! weights (those live in `rollnash-linearize` and `rollnash-rhc::weights`), it does not simulate,
 //! and it solves only time-invariant infinite-horizon problems (finite-horizon games are `dgame`'s).
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 pub mod dare;
 pub mod lqr;
 

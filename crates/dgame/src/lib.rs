@@ -64,6 +64,8 @@
 //! # Ok::<(), dgame::DgameError>(())
 //! ```
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 pub mod certificate;
 pub mod decouple;
 pub mod error;

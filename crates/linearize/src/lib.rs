@@ -19,6 +19,8 @@
 //! What it does NOT do: no finite differences (they appear only in its tests, as a cross-check),
 //! no control design, no simulation, no time-varying linearization along a trajectory.
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 pub mod ad;
 pub mod analysis;
 pub mod serde_rows;

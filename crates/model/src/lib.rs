@@ -23,6 +23,8 @@
 //! It assumes taut cables; [`Model::cable_tensions`] reports when that assumption breaks
 //! (a tension <= 0), it does not switch to a slack-cable model.
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 mod error;
 pub mod index;
 pub mod integrate;

@@ -26,6 +26,8 @@
 //! No nonlinear model, no simulation (see `rollnash-scenarios`), no constraints or input saturation,
 //! no feedback-Nash equilibria. The model matrices come from the caller (e.g. `rollnash-linearize`).
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 pub mod weights;
 
 use dgame::{DgameError, Game, GameSpec, Solver, SolverSettings, StageData};

@@ -25,6 +25,8 @@
 //! plotting (xtask draws the figures) and no parallel sweeps (xtask's `validate` runs many of these
 //! closed loops on rayon; every type here that a run needs is `Send`, and a run is deterministic).
 
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
 pub mod builtin;
 pub mod config;
 pub mod controller;
