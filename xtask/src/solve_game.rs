@@ -1,26 +1,44 @@
 //! `cargo xtask solve-game FILE.json [--repeat K] [--json] [--all-stages] [--no-decouple]`: solve an
 //! N-player open-loop LQ game read from JSON (schema in docs/dgame.md) and print the solution.
+//!
+//! Exit statuses (docs/dgame.md, "Errors and limits"): 0 solved (also when the certificate is
+//! unavailable, e.g. for a non-convex game: the JSON's `certificate` then says
+//! `{"available": false, "reason": ...}`); 1 a bad game file, a size over a limit, no equilibrium
+//! (singular stage) or a non-finite equilibrium; 2 a usage error (e.g. `--all-stages` without
+//! `--json`, `--repeat 0`).
 
+use std::io::Read;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use dgame::json::{GameFile, SolutionFile};
-use dgame::{Solver, SolverSettings};
+use dgame::json::{CertificateJson, GameFile, SolutionFile};
+use dgame::{Solver, SolverSettings, solve_flops};
+
+/// Largest `--repeat K`.
+pub const MAX_REPEAT: u64 = 100_000;
+
+/// Largest total work of `--repeat K`: K times the flops of one solve ([`dgame::solve_flops`]),
+/// about ten minutes on the project's machine.
+pub const MAX_REPEAT_FLOPS: f64 = 1e13;
+
+/// Largest game file read (bytes): a JSON text this long already parses into gigabytes.
+pub const MAX_GAME_FILE_BYTES: u64 = 256 << 20;
 
 /// Arguments of `solve-game`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Game file (JSON; see docs/dgame.md, e.g. docs/examples/two_player_game.json).
     pub file: PathBuf,
-    /// Solve K times and report the median wall time of one solve (gains and feedforward).
-    #[arg(long, value_name = "K")]
-    pub repeat: Option<usize>,
+    /// Solve K times (1..=100000, and K times the flops of one solve at most 1e13) and report the
+    /// median wall time of one solve (gains and feedforward).
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..=MAX_REPEAT))]
+    pub repeat: Option<u64>,
     /// Print one JSON object (H0, u, x, costs, diagnostics, ...) instead of a summary.
     #[arg(long)]
     pub json: bool,
     /// With --json, also print H_i[k], h_i[k] and P_i[k] for every stage.
-    #[arg(long)]
+    #[arg(long, requires = "json")]
     pub all_stages: bool,
     /// Reject a stage system whose reciprocal 1-norm condition number is at or below this.
     #[arg(long, default_value_t = SolverSettings::default().rcond_tolerance)]
@@ -41,10 +59,28 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// The game file's text, refused above [`MAX_GAME_FILE_BYTES`] (also for endless files such as
+/// /dev/zero, read only up to the limit).
+fn read_limited(path: &std::path::Path) -> anyhow::Result<String> {
+    let reading = || format!("reading {}", path.display());
+    let file = std::fs::File::open(path).with_context(reading)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_GAME_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(reading)?;
+    if bytes.len() as u64 > MAX_GAME_FILE_BYTES {
+        anyhow::bail!(
+            "{} is larger than the limit of {} bytes (256 MiB) for a game file",
+            path.display(),
+            MAX_GAME_FILE_BYTES
+        );
+    }
+    String::from_utf8(bytes).with_context(|| format!("{} is not UTF-8 text", path.display()))
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(&args.file)
-        .with_context(|| format!("reading {}", args.file.display()))?;
+    let text = read_limited(&args.file)?;
     let file: GameFile = serde_json::from_str(&text)
         .with_context(|| format!("parsing {} as a game", args.file.display()))?;
     let (game, x0) = file
@@ -60,12 +96,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         decouple: !args.no_decouple,
         ..Default::default()
     };
-    let mut solver = Solver::new(game, settings)?;
+    if let Some(k) = args.repeat {
+        let work = k as f64 * solve_flops(n, game.total_inputs(), np, nh);
+        if work > MAX_REPEAT_FLOPS {
+            anyhow::bail!(
+                "--repeat {k} would take {} flops for this game ({} per solve), over the limit {} \
+                 (about ten minutes); use a smaller K",
+                dgame::Num(work),
+                dgame::Num(work / k as f64),
+                dgame::Num(MAX_REPEAT_FLOPS)
+            );
+        }
+    }
+    let mut solver = Solver::new(game, settings)
+        .with_context(|| format!("setting up the solver for {}", args.file.display()))?;
     solver.solve().context("solving the game")?;
     let timing = match args.repeat {
-        Some(0) => anyhow::bail!("--repeat must be at least 1"),
         Some(k) => {
-            let mut times = Vec::with_capacity(k);
+            let mut times = Vec::with_capacity(usize::try_from(k)?);
             for _ in 0..k {
                 let t = Instant::now();
                 solver.solve()?;
@@ -75,12 +123,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         None => None,
     };
+    let eq = solver
+        .equilibrium(&x0)
+        .with_context(|| format!("the equilibrium of {} for its x0", args.file.display()))?
+        .clone();
     let certificate = solver.certificate(&x0);
-    let eq = solver.equilibrium(&x0)?.clone();
     let sol = solver.solution().context("solution missing after solve")?;
     if args.json {
-        let cert = certificate.as_ref().ok();
-        let out = SolutionFile::new(sol, Some(&eq), cert, args.all_stages);
+        let mut out = SolutionFile::new(sol, Some(&eq), certificate.as_ref().ok(), args.all_stages);
+        if let Err(e) = &certificate {
+            out.diagnostics.certificate = CertificateJson::unavailable(e.to_string());
+        }
         let mut value = serde_json::to_value(&out)?;
         if let serde_json::Value::Object(map) = &mut value {
             map.insert("x0".into(), serde_json::json!(x0));

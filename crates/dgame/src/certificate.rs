@@ -92,10 +92,38 @@ pub fn cost(game: &Game, i: usize, x: faer::MatRef<'_, f64>, u: faer::MatRef<'_,
     total
 }
 
+/// Player i's cost at stage k (k = N: the terminal term) of the stacked inputs `u` and states `x`,
+/// 1/2 (x\[k\] - r_i\[k\])^T Q_i (x\[k\] - r_i\[k\]) + 1/2 sum_j u_j\[k\]^T R_ij u_j\[k\]. Allocates
+/// (used to locate an overflow, not in any hot path).
+pub(crate) fn stage_cost(
+    game: &Game,
+    i: usize,
+    k: usize,
+    x: faer::MatRef<'_, f64>,
+    u: faer::MatRef<'_, f64>,
+) -> f64 {
+    let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
+    let e = Col::<f64>::from_fn(n, |r| x[(r, k)] - game.reference(i)[(r, k)]);
+    let w = if k < nh { game.q(i, k) } else { game.s(i) };
+    let mut total = 0.5 * (e.transpose() * w * &e);
+    if k < nh {
+        for j in 0..np {
+            if let Some(rij) = game.r(i, j, k) {
+                let uj = u
+                    .col(k)
+                    .subrows(game.input_offsets()[j], game.input_dims()[j]);
+                total += 0.5 * (uj.transpose() * rij * uj);
+            }
+        }
+    }
+    total
+}
+
 /// Certificate of `eq` (an equilibrium of `game`, from [`crate::Solver::equilibrium`]).
 ///
 /// Fails with [`DgameError::NotConvex`] if a player's own problem is not strictly convex (then
-/// the first-order conditions the recursion solves need not describe a minimum).
+/// the first-order conditions the recursion solves need not describe a minimum), and with
+/// [`DgameError::NonFiniteCertificate`] if a best response overflows f64.
 pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameError> {
     let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
     let x_eq = eq.states();
@@ -159,6 +187,19 @@ pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameEr
         let cost_equilibrium = eq.costs()[i];
         let cost_best_response = cost(game, i, x.as_ref(), u.as_ref());
         let cost_improvement = cost_equilibrium - cost_best_response;
+        // f64::max skips NaN, so the best response's inputs and states are checked themselves.
+        let finite = input_gap.is_finite()
+            && cost_best_response.is_finite()
+            && cost_improvement.is_finite()
+            && u.as_ref().is_all_finite()
+            && x.as_ref().is_all_finite();
+        if !finite {
+            return Err(DgameError::NonFiniteCertificate {
+                player: i,
+                input_gap,
+                cost_best_response,
+            });
+        }
         players.push(PlayerGap {
             player: i,
             input_gap,

@@ -111,6 +111,67 @@ impl fmt::Display for Players {
     }
 }
 
+/// A number printed readably in messages: `{}` for ordinary magnitudes, `{:e}` for very large or
+/// very small ones (1e300 prints as `1e300`, not 301 digits). The crate's one number formatter.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if self.0.is_finite() && a != 0.0 && !(1e-4..1e6).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
+fn num(v: &f64) -> Num {
+    Num(*v)
+}
+
+/// What a [`DgameError::NonFiniteEquilibrium`] is about.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum EquilibriumQuantity {
+    /// Entry `row` (0-based) of the state x\[k\].
+    State {
+        /// The entry (0-based).
+        row: usize,
+    },
+    /// Entry `row` (0-based) of player `player`'s input u_i\[k\].
+    Input {
+        /// The player (0-based).
+        player: usize,
+        /// The entry of u_i (0-based).
+        row: usize,
+    },
+    /// Player `player`'s cost Gamma_i, summed up to and including stage k.
+    Cost {
+        /// The player (0-based).
+        player: usize,
+    },
+}
+
+impl EquilibriumQuantity {
+    fn describe(&self, stage: usize) -> String {
+        match *self {
+            EquilibriumQuantity::State { row } => format!("state x[{stage}] (entry {row})"),
+            EquilibriumQuantity::Input { player, row } => {
+                format!("input u_{}[{stage}] (entry {row})", player + 1)
+            }
+            EquilibriumQuantity::Cost { player } => {
+                format!("cost Gamma_{} (summed up to stage {stage})", player + 1)
+            }
+        }
+    }
+}
+
+fn count(v: &Option<usize>) -> String {
+    v.map_or_else(|| "more than usize::MAX".to_string(), |v| v.to_string())
+}
+
 /// Everything that can go wrong when building or solving a game.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DgameError {
@@ -174,7 +235,7 @@ pub enum DgameError {
         col: usize,
     },
     /// A weight that must be symmetric (Q_i, S_i, R_ii) is not.
-    #[error("{matrix} is not symmetric (max |M - M^T| = {asymmetry:e})")]
+    #[error("{matrix} is not symmetric (max |M - M^T| = {})", num(.asymmetry))]
     NotSymmetric {
         /// The offending matrix.
         matrix: MatrixName,
@@ -188,7 +249,7 @@ pub enum DgameError {
         player: usize,
     },
     /// A solver setting is out of range.
-    #[error("solver setting {field} = {value} is invalid: {reason}")]
+    #[error("solver setting {field} = {} is invalid: {reason}", num(.value))]
     InvalidSetting {
         /// The setting's name.
         field: &'static str,
@@ -203,7 +264,9 @@ pub enum DgameError {
     /// complements G_1 - E_1 G_2^{-1} E_2, G_2 - E_2 G_1^{-1} E_1 are invertible.
     #[error(
         "stage system at stage {stage} is singular or ill-conditioned (players {players}): smallest/largest \
-         |pivot| = {pivot_ratio:e}, reciprocal condition number = {rcond:e}"
+         |pivot| = {}, reciprocal condition number = {}",
+        num(.pivot_ratio),
+        num(.rcond)
     )]
     SingularStage {
         /// The stage k (0-based) whose system failed.
@@ -246,6 +309,89 @@ pub enum DgameError {
         len: usize,
         /// The first row's length.
         expected: usize,
+    },
+    /// A size of the game exceeds one of the documented limits of [`crate::limits`].
+    #[error("{what} = {value} exceeds the limit {limit} (dgame::limits::{constant})")]
+    TooLarge {
+        /// Which size ("horizon N", "state dimension n", ...).
+        what: &'static str,
+        /// The size given.
+        value: usize,
+        /// The limit.
+        limit: usize,
+        /// The name of the limit's constant in [`crate::limits`].
+        constant: &'static str,
+    },
+    /// The game's per-stage data and the solver's buffers would hold more f64 values than
+    /// [`crate::limits::MAX_STORED_VALUES`] ([`crate::limits::stored_values`]).
+    #[error(
+        "the game and the solver's buffers would hold {} f64 values (horizon N = {horizon}, \
+         n = {n}, sum m_i = {m_total}, P = {players}), over the limit {limit} \
+         (dgame::limits::MAX_STORED_VALUES); shorten the horizon or shrink the game",
+        count(.values)
+    )]
+    TooManyValues {
+        /// The number of values (`None`: more than `usize::MAX`).
+        values: Option<usize>,
+        /// The limit.
+        limit: usize,
+        /// Horizon N.
+        horizon: usize,
+        /// State dimension n.
+        n: usize,
+        /// Total input dimension sum m_i.
+        m_total: usize,
+        /// Number of players P.
+        players: usize,
+    },
+    /// The equilibrium for the given x\[0\] is not finite: a state, an input or a cost overflowed
+    /// f64 (x\[0\] or the data too large for this horizon). `stage` is the first stage at which a
+    /// value is NaN or infinite.
+    #[error(
+        "the equilibrium is not finite: {} is {}; x0 (largest |entry| {}) or the game data are too \
+         large for f64 over this horizon",
+        .quantity.describe(*.stage),
+        num(.value),
+        num(.x0_max)
+    )]
+    NonFiniteEquilibrium {
+        /// The first non-finite quantity.
+        quantity: EquilibriumQuantity,
+        /// Its stage k.
+        stage: usize,
+        /// Its value (NaN or infinite).
+        value: f64,
+        /// The largest |x\[0\]| entry.
+        x0_max: f64,
+    },
+    /// The backward recursion overflowed f64 although every stage system passed its checks
+    /// (e.g. an unstable A over a long horizon): `quantity` at stage `stage` is not finite.
+    #[error(
+        "the backward recursion overflows f64: the {quantity} at stage {stage} are not finite (the \
+         cost-to-go grows too fast over this horizon; shorten it or rescale the data)"
+    )]
+    NonFiniteSolution {
+        /// What is not finite ("gains [H | h]", "cost-to-go P_i", "costate offset alpha_i").
+        quantity: &'static str,
+        /// The stage k.
+        stage: usize,
+    },
+    /// The Nash certificate of player `player` is not finite (its best-response problem overflows
+    /// f64, e.g. for a very large x\[0\]).
+    #[error(
+        "player {}'s certificate is not finite (best-response input gap {}, cost {}): the \
+         best-response problem overflows f64",
+        .player + 1,
+        num(.input_gap),
+        num(.cost_best_response)
+    )]
+    NonFiniteCertificate {
+        /// The player (0-based).
+        player: usize,
+        /// The input gap found.
+        input_gap: f64,
+        /// The best response's cost found.
+        cost_best_response: f64,
     },
     /// A vector passed to the solver has the wrong length.
     #[error("{matrix} has length {found}, expected {expected}")]

@@ -3,6 +3,7 @@
 use faer::{Col, ColRef, Mat, MatMut, MatRef};
 
 use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::limits;
 
 /// Data that is either the same at every stage (stored once) or given per stage.
 #[derive(Clone, Debug, PartialEq)]
@@ -238,7 +239,8 @@ fn check_stage_cols(
 
 impl Game {
     /// Validates `spec` (player counts, every shape, stage counts, finiteness, symmetry of Q_i, S_i,
-    /// R_ii) and builds the game. Errors name the offending matrix, e.g. `B_2[7] is 26 x 3, expected
+    /// R_ii, and the size limits of [`crate::limits`], before anything of the horizon's size is
+    /// allocated) and builds the game. Errors name the offending matrix, e.g. `B_2[7] is 26 x 3, expected
     /// 26 x 4`.
     pub fn new(spec: GameSpec) -> Result<Game, DgameError> {
         let GameSpec {
@@ -258,6 +260,14 @@ impl Game {
         if horizon == 0 {
             return Err(DgameError::ZeroHorizon);
         }
+        // Limits first: nothing below may compute `horizon + 1` or allocate per stage before them.
+        limits::check_horizon(horizon)?;
+        limits::check(
+            "number of players P",
+            np,
+            limits::MAX_PLAYERS,
+            "MAX_PLAYERS",
+        )?;
         let a_first = a.values().first().ok_or(DgameError::StageCount {
             matrix: MatrixName::new(MatrixKind::A),
             expected: horizon,
@@ -267,6 +277,12 @@ impl Game {
         if n == 0 {
             return Err(DgameError::ZeroState);
         }
+        limits::check(
+            "state dimension n",
+            n,
+            limits::MAX_STATE_DIM,
+            "MAX_STATE_DIM",
+        )?;
         check_stage_mats(MatrixName::new(MatrixKind::A), &a, horizon, n, n, false)?;
         let count = |what, found| {
             if found != np {
@@ -300,6 +316,21 @@ impl Game {
             check_stage_mats(name, bi, horizon, n, mi, false)?;
             m.push(mi);
         }
+        // Checked sum of the input sizes (each is bounded only by the caller's matrices).
+        let m_total = m
+            .iter()
+            .try_fold(0usize, |acc, &mi| acc.checked_add(mi))
+            .unwrap_or(usize::MAX);
+        limits::check(
+            "total input dimension sum m_i",
+            m_total,
+            limits::MAX_TOTAL_INPUTS,
+            "MAX_TOTAL_INPUTS",
+        )?;
+        let varying = !a.is_invariant()
+            || !b.iter().all(StageData::is_invariant)
+            || c.as_ref().is_some_and(|c| !c.is_invariant());
+        limits::check_stored_values(n, m_total, np, horizon, varying, false)?;
         for i in 0..np {
             check_stage_mats(
                 MatrixName::new(MatrixKind::Q).player(i),
@@ -350,10 +381,10 @@ impl Game {
             refs.push(dense);
         }
         let mut offsets = Vec::with_capacity(np);
-        let mut m_total = 0;
+        let mut next = 0;
         for &mi in &m {
-            offsets.push(m_total);
-            m_total += mi;
+            offsets.push(next);
+            next += mi;
         }
         let b_invariant = b.iter().all(StageData::is_invariant);
         let stack = |k: usize| {
@@ -417,6 +448,11 @@ impl Game {
         })
     }
 
+    /// True when the game keeps its stacked data per stage (A, a B_i or c varies); used for
+    /// [`crate::limits::stored_values`].
+    pub(crate) fn stores_per_stage(&self) -> bool {
+        !self.bac.is_invariant()
+    }
     /// State dimension n.
     pub fn state_dim(&self) -> usize {
         self.n

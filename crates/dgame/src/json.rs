@@ -138,9 +138,11 @@ fn json_col(d: &StageData<Col<f64>>) -> StageJson<Vec<f64>> {
 }
 
 impl GameFile {
-    /// Converts to an unvalidated [`GameSpec`] (ragged rows are reported here, every other check
-    /// by [`Game::new`]).
+    /// Converts to an unvalidated [`GameSpec`] (ragged rows and a horizon over
+    /// [`crate::limits::MAX_HORIZON`] are reported here, every other check by [`Game::new`]).
     pub fn to_spec(&self) -> Result<GameSpec, DgameError> {
+        // The horizon first (Game::new checks it again, with every other limit).
+        crate::limits::check_horizon(self.horizon)?;
         let a = stage_mat(MatrixName::new(MatrixKind::A), &self.a)?;
         let b = self
             .b
@@ -292,9 +294,42 @@ pub struct DiagnosticsFile {
     pub min_rcond: f64,
     /// Its stage.
     pub min_rcond_stage: usize,
-    /// Nash certificate, when computed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Nash certificate: always present, `{"available": true, "players": [...]}` or
+    /// `{"available": false, "reason": "..."}`.
+    pub certificate: CertificateJson,
+}
+
+/// The `certificate` key of a [`DiagnosticsFile`]: the certificate's fields with
+/// `"available": true`, or `"available": false` and the reason it is not available.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CertificateJson {
+    /// Whether the certificate was computed.
+    pub available: bool,
+    /// The certificate (its `players` key), when available.
+    #[serde(flatten)]
     pub certificate: Option<NashCertificate>,
+    /// Why it is not available.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+impl CertificateJson {
+    /// An available certificate.
+    pub fn available(c: &NashCertificate) -> Self {
+        Self {
+            available: true,
+            certificate: Some(c.clone()),
+            reason: None,
+        }
+    }
+    /// No certificate, and why.
+    pub fn unavailable(reason: impl Into<String>) -> Self {
+        Self {
+            available: false,
+            certificate: None,
+            reason: Some(reason.into()),
+        }
+    }
 }
 
 impl From<Diagnostics> for DiagnosticsFile {
@@ -304,13 +339,15 @@ impl From<Diagnostics> for DiagnosticsFile {
             min_pivot_stage: d.min_pivot_stage,
             min_rcond: d.min_rcond,
             min_rcond_stage: d.min_rcond_stage,
-            certificate: None,
+            certificate: CertificateJson::unavailable("not computed"),
         }
     }
 }
 
 impl SolutionFile {
-    /// Builds the JSON form. `all_stages` adds H, h and P for every stage.
+    /// Builds the JSON form. `all_stages` adds H, h and P for every stage. Without a certificate
+    /// the `certificate` key says `{"available": false, "reason": "not computed"}`; set
+    /// `diagnostics.certificate` to [`CertificateJson::unavailable`] to give the reason.
     pub fn new(
         sol: &Solution,
         eq: Option<&Equilibrium>,
@@ -321,7 +358,9 @@ impl SolutionFile {
         let nh = sol.horizon();
         let input_dims: Vec<usize> = (0..np).map(|i| sol.gain(i, 0).nrows()).collect();
         let mut diagnostics = DiagnosticsFile::from(sol.diagnostics());
-        diagnostics.certificate = certificate.cloned();
+        if let Some(c) = certificate {
+            diagnostics.certificate = CertificateJson::available(c);
+        }
         SolutionFile {
             players: np,
             n: sol.state_dim(),

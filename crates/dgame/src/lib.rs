@@ -36,6 +36,11 @@
 //!   block, with the same outputs and checks ([`SolverSettings::decouple`], on by default).
 //! - Singular or ill-conditioned stage systems (no equilibrium of this form) are reported as
 //!   [`DgameError::SingularStage`] with the stage and the players, never as NaN.
+//! - [`limits`]: documented upper bounds on the horizon, the dimensions and the number of stored
+//!   values, checked before anything of the game's size is allocated ([`DgameError::TooLarge`],
+//!   [`DgameError::TooManyValues`]).
+//! - A non-finite equilibrium (x\[0\] or data too large for f64) is
+//!   [`DgameError::NonFiniteEquilibrium`] naming the quantity and the stage, never NaN output.
 //! - [`certificate`]: per player, the best response to the others' equilibrium inputs (a standard LQ
 //!   tracking problem) and the gap to the equilibrium.
 //! - `serde` feature: JSON forms of games and solutions ([`json`]).
@@ -70,12 +75,13 @@ pub mod error;
 pub mod game;
 #[cfg(feature = "serde")]
 pub mod json;
+pub mod limits;
 pub mod solver;
 pub mod stage;
 
 pub use certificate::{NashCertificate, PlayerGap, certify};
 pub use decouple::{Block, decoupled_blocks};
-pub use error::{DgameError, MatrixKind, MatrixName, Players};
+pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
 pub use game::{Game, GameSpec, StageData};
 pub use solver::{
     Diagnostics, Equilibrium, Solution, Solver, SolverSettings, solve_flops, solver_scratch,

@@ -7,7 +7,7 @@ use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::{Accum, ColRef, Mat, MatMut, MatRef, Par, unzip, zip};
 
 use crate::decouple::{Block, Decoupled};
-use crate::error::{DgameError, MatrixKind, MatrixName, Players};
+use crate::error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Players};
 use crate::game::Game;
 use crate::stage::{self, StageConditioning, StageNorms, StageTolerances};
 
@@ -303,6 +303,15 @@ impl Solver {
         let mt = game.total_inputs();
         let np = game.players();
         let nh = game.horizon();
+        // `Game::new` checked the sizes without psi; psi adds (N+1) n^2 values.
+        crate::limits::check_stored_values(
+            n,
+            mt,
+            np,
+            nh,
+            game.stores_per_stage(),
+            settings.compute_psi,
+        )?;
         let sol = Solution {
             n,
             horizon: nh,
@@ -564,6 +573,13 @@ impl Solver {
                 1.0,
                 par,
             );
+            // K passed its checks, but K^{-1} [F | f] can still overflow (F = T A with a large A).
+            if !s.gains[k].as_ref().is_all_finite() {
+                return Err(DgameError::NonFiniteSolution {
+                    quantity: "gains [H | h]",
+                    stage: k,
+                });
+            }
             // [Phi | d] = [A | c] - B [H | h].
             let phi = &mut s.phi[k];
             phi.copy_from(g.bac(k).subcols(mt, n + 1));
@@ -638,6 +654,20 @@ impl Solver {
                     );
                 }
             }
+        }
+        // P_i[k+1] and alpha_i[k+1] enter K[k] and its right-hand side (checked above); those of
+        // stage 0 enter nothing, so they are checked here.
+        if !s.p[0].as_ref().is_all_finite() {
+            return Err(DgameError::NonFiniteSolution {
+                quantity: "cost-to-go P_i",
+                stage: 0,
+            });
+        }
+        if affine && !s.alpha.iter().all(|a| a.col(0).as_mat().is_all_finite()) {
+            return Err(DgameError::NonFiniteSolution {
+                quantity: "costate offset alpha_i",
+                stage: 0,
+            });
         }
         if self.settings.compute_psi {
             s.psi[0].fill(0.0);
@@ -813,6 +843,8 @@ impl Solver {
 
     /// The equilibrium for initial state `x0`: x\[k+1\] = A x\[k\] + B u\[k\] + c\[k\] with
     /// u\[k\] = -H\[k\] x\[k\] - h\[k\], and every player's cost Gamma_i. Allocation-free.
+    /// Fails with [`DgameError::NonFiniteEquilibrium`] (the first non-finite state, input or cost,
+    /// with its stage) when the values overflow f64, e.g. for x0 = 1e308.
     pub fn equilibrium(&mut self, x0: &[f64]) -> Result<&Equilibrium, DgameError> {
         if !self.solved {
             return Err(DgameError::NotSolved);
@@ -912,8 +944,70 @@ impl Solver {
                 par,
             );
         }
+        check_equilibrium_finite(g, &self.eq, x0)?;
         Ok(&self.eq)
     }
+}
+
+/// The first non-finite state, input or (running) cost of `eq`, in stage order (x\[k\], then
+/// u\[k\], then the costs through stage k). One scan after the forward pass, allocation-free.
+fn check_equilibrium_finite(g: &Game, eq: &Equilibrium, x0: &[f64]) -> Result<(), DgameError> {
+    let (np, nh) = (g.players(), g.horizon());
+    let x0_max = x0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let fail = |quantity, stage, value| {
+        Err(DgameError::NonFiniteEquilibrium {
+            quantity,
+            stage,
+            value,
+            x0_max,
+        })
+    };
+    if eq.costs.iter().all(|c| c.is_finite())
+        && eq.x.as_ref().is_all_finite()
+        && eq.u.as_ref().is_all_finite()
+    {
+        return Ok(());
+    }
+    for k in 0..=nh {
+        let xk = eq.x.col(k);
+        for r in 0..xk.nrows() {
+            if !xk[r].is_finite() {
+                return fail(EquilibriumQuantity::State { row: r }, k, xk[r]);
+            }
+        }
+        if k == nh {
+            break;
+        }
+        let uk = eq.u.col(k);
+        for i in 0..np {
+            let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
+            for r in 0..mi {
+                if !uk[off + r].is_finite() {
+                    return fail(
+                        EquilibriumQuantity::Input { player: i, row: r },
+                        k,
+                        uk[off + r],
+                    );
+                }
+            }
+        }
+    }
+    // States and inputs are finite, so a cost overflowed in its sum: find the first stage whose
+    // partial sum is not finite (the error path only; it allocates).
+    for i in 0..np {
+        if eq.costs[i].is_finite() {
+            continue;
+        }
+        let mut total = 0.0;
+        for k in 0..=nh {
+            total += crate::certificate::stage_cost(g, i, k, eq.x.as_ref(), eq.u.as_ref());
+            if !total.is_finite() {
+                return fail(EquilibriumQuantity::Cost { player: i }, k, total);
+            }
+        }
+        return fail(EquilibriumQuantity::Cost { player: i }, nh, eq.costs[i]);
+    }
+    Ok(())
 }
 
 /// alpha_i\[N\] = -S_i r_i\[N\] (zero without a reference).
