@@ -3,7 +3,7 @@
 //! size is allocated.
 //!
 //! They are far above any real use (the paper's game is N = 100, n = 26, P = 2, sum m_i = 8, about
-//! 0.3 million stored values) and low enough that an absurd size (a horizon near `u64::MAX`, or
+//! 0.26 million stored values) and low enough that an absurd size (a horizon near `u64::MAX`, or
 //! 1e9 stages) is an error naming the value and the limit instead of an integer overflow or an
 //! aborted allocation. Every size computed from them uses checked arithmetic.
 
