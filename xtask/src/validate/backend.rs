@@ -7,40 +7,48 @@
 //! the input is `u = u_eq - K (x - x_ref)`, so one design is an 8x26 gain and `u_eq` shared by every
 //! run that uses it.
 
-use super::spec::{RunConfig, Spec, controller_kind};
+use super::spec::{RunConfig, Spec, SpecError, controller_kind};
 use rollnash_scenarios::{
     DisturbanceSpec, Scenario, SimOptions, SimResult, SquareWaveSpec, controllers,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// The base scenarios by name (built-ins and the spec's files), loaded once before any run.
-pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, super::spec::SpecError> {
+/// The base scenarios by name, loaded once before any run: the built-ins the spec uses and every
+/// entry of `[scenarios]`, used or not (a listed file that is missing or invalid is an error before
+/// any run, not only once some block names it).
+pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecError> {
+    let err = |name: &str, reason: String| SpecError::Scenario {
+        origin: String::new(),
+        name: name.to_string(),
+        reason,
+    };
+    let mut names = spec.used_scenarios();
+    names.extend(spec.scenarios.keys().cloned());
     let mut out = BTreeMap::new();
-    for name in spec.used_scenarios() {
+    for name in names {
         let s = match name.as_str() {
             "paper-scenario1" => rollnash_scenarios::paper_scenario1(),
             "paper-scenario2" => rollnash_scenarios::paper_scenario2(),
             other => {
-                let path =
-                    spec.scenario_path(other)
-                        .ok_or_else(|| super::spec::SpecError::Scenario {
-                            name: other.to_string(),
-                            reason: "not built in and not listed in [scenarios]".into(),
-                        })?;
-                Scenario::from_path(&path).map_err(|e| super::spec::SpecError::Scenario {
-                    name: other.to_string(),
-                    reason: e.to_string(),
+                let path = spec.scenario_path(other).ok_or_else(|| {
+                    err(other, "not built in and not listed in [scenarios]".into())
+                })?;
+                Scenario::from_path(&path).map_err(|e| {
+                    err(
+                        other,
+                        format!("[scenarios] entry `scenarios.{other}` ({}): {e}", path.display()),
+                    )
                 })?
             }
         };
         if !matches!(s.disturbance, DisturbanceSpec::Generated { .. }) {
-            return Err(super::spec::SpecError::Scenario {
-                name,
-                reason: "the matrix sets the square-wave amplitude and the noise seed, so the \
-                         scenario's disturbance must be kind = \"generated\""
+            return Err(err(
+                &name,
+                "the matrix sets the square-wave amplitude and the noise seed, so the \
+                 scenario's disturbance must be kind = \"generated\""
                     .into(),
-            });
+            ));
         }
         out.insert(name, s);
     }

@@ -284,7 +284,9 @@ pub fn execute(
     for p in runs {
         let s =
             backend::scenario_for(spec, &bases, &p.config).map_err(|reason| SpecError::Field {
-                field: format!("run {} ({})", p.id, p.key),
+                origin: String::new(),
+                field: format!("block \"{}\"", p.blocks.first().map_or("", String::as_str)),
+                context: format!(" (run {}, {})", p.id, p.key),
                 reason,
             })?;
         scenarios.push(s);
@@ -369,4 +371,164 @@ pub fn execute(
         stats.worker_cpu_s = b.iter().zip(&a).map(|(b, a)| b - a).collect();
     }
     Ok((records, stats))
+}
+
+/// Why a record read back (by `validate merge`) is impossible: the dotted field and the reason.
+pub type RecordProblem = (String, String);
+
+fn status_name(s: Status) -> String {
+    serde_json::to_value(s)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
+impl Record {
+    /// Checks that the record could have been written by a run: the status agrees with the
+    /// flags and the fields present, RMS values and efforts are >= 0, tensions are consistent with
+    /// the slack flag, sample counts agree, and a `null` (NaN) metric appears only in a run that
+    /// stopped (divergence, controller failure) or recorded no sample, which explains it.
+    pub fn check(&self) -> Result<(), RecordProblem> {
+        let bad = |f: &str, why: String| Err((f.to_string(), why));
+        let st = status_name(self.status);
+        let setup_error = matches!(self.status, Status::DesignError | Status::RunError);
+        if self.stable != matches!(self.status, Status::Ok | Status::Slack) {
+            return bad(
+                "stable",
+                format!("{} contradicts status `{st}`", self.stable),
+            );
+        }
+        if setup_error {
+            if self.metrics.is_some() {
+                return bad("metrics", format!("present, but status `{st}` means the run did not start"));
+            }
+            if self.error.is_none() {
+                return bad("error", format!("missing: status `{st}` needs the error text"));
+            }
+        }
+        if self.status == Status::DesignError && self.design.is_some() {
+            return bad("design", "present, but the status is `design_error`".into());
+        }
+        for (f, v) in [("timing.run_s", self.timing.run_s), ("timing.design_s", self.timing.design_s)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(f, format!("{} is impossible (a wall time is finite and >= 0)", super::limits::num(v)));
+            }
+        }
+        if let Some(d) = &self.design
+            && d.spectral_radius < 0.0
+        {
+            return bad(
+                "design.spectral_radius",
+                format!("{} is impossible (a spectral radius is >= 0)", super::limits::num(d.spectral_radius)),
+            );
+        }
+        let Some(m) = &self.metrics else {
+            if !setup_error {
+                return bad("metrics", format!("missing for status `{st}`"));
+            }
+            return Ok(());
+        };
+        let f = &m.flags;
+        let want = status_of(m);
+        if want != self.status {
+            return bad(
+                "status",
+                format!("`{st}` contradicts metrics.flags, which give `{}`", status_name(want)),
+            );
+        }
+        let stopped = f.diverged.is_some() || f.controller_error.is_some() || f.samples == 0;
+        if f.completed && f.samples == 0 {
+            return bad("metrics.flags.completed", "true with 0 samples".into());
+        }
+        let events = [("diverged", &f.diverged), ("controller_error", &f.controller_error)];
+        for (name, e) in events {
+            if let Some(e) = e {
+                if e.sample > f.samples {
+                    return bad(
+                        &format!("metrics.flags.{name}.sample"),
+                        format!("{} is past the {} recorded samples", e.sample, f.samples),
+                    );
+                }
+                if !(e.t_s.is_finite() && e.t_s >= 0.0) {
+                    return bad(
+                        &format!("metrics.flags.{name}.t_s"),
+                        format!("{} is impossible (a time is finite and >= 0)", super::limits::num(e.t_s)),
+                    );
+                }
+            }
+        }
+        if let Some(s) = &f.slack
+            && (s.count == 0 || s.count > f.samples || s.first_sample >= f.samples)
+        {
+            return bad(
+                "metrics.flags.slack",
+                format!(
+                    "count {} from sample {} does not fit the {} recorded samples",
+                    s.count, s.first_sample, f.samples
+                ),
+            );
+        }
+        let explained = |field: &str, v: f64| -> Result<(), RecordProblem> {
+            if v.is_nan() && !stopped {
+                return Err((
+                    field.to_string(),
+                    format!(
+                        "null (NaN) in a run with status `{st}` and {} samples: only a run that stopped (diverged, controller error) or has no sample may have one",
+                        f.samples
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        for (name, v) in [
+            ("pos_rmse_m", m.pos_rmse_m),
+            ("swing_rmse_deg", m.swing_rmse_deg),
+            ("formation_rmse_m", m.formation_rmse_m),
+            ("effort", m.effort),
+            ("effort_delta", m.effort_delta),
+        ] {
+            let field = format!("metrics.{name}");
+            if v < 0.0 {
+                return bad(&field, format!("{} is impossible (an RMS value is >= 0)", super::limits::num(v)));
+            }
+            explained(&field, v)?;
+        }
+        explained("metrics.min_tension_n", m.min_tension_n)?;
+        explained("metrics.max_tension_n", m.max_tension_n)?;
+        if m.min_tension_n > m.max_tension_n {
+            return bad(
+                "metrics.min_tension_n",
+                format!(
+                    "{} is above max_tension_n = {}",
+                    super::limits::num(m.min_tension_n),
+                    super::limits::num(m.max_tension_n)
+                ),
+            );
+        }
+        if m.min_tension_n.is_finite() && (m.min_tension_n <= 0.0) != f.slack.is_some() {
+            return bad(
+                "metrics.min_tension_n",
+                format!(
+                    "{} N contradicts metrics.flags.slack ({}): a tension <= 0 is exactly a slack sample",
+                    super::limits::num(m.min_tension_n),
+                    if f.slack.is_some() { "set" } else { "absent" }
+                ),
+            );
+        }
+        if let Some(e) = &self.extra {
+            for (name, v) in [
+                ("final_pos_error_m", e.final_pos_error_m),
+                ("max_pos_error_m", e.max_pos_error_m),
+                ("max_swing_deg", e.max_swing_deg),
+                ("final_swing_deg", e.final_swing_deg),
+            ] {
+                let field = format!("extra.{name}");
+                if v < 0.0 {
+                    return bad(&field, format!("{} is impossible (a distance or angle magnitude is >= 0)", super::limits::num(v)));
+                }
+                explained(&field, v)?;
+            }
+        }
+        Ok(())
+    }
 }

@@ -334,6 +334,37 @@ fn real(v: &AxisValue) -> f64 {
     }
 }
 
+/// The names of every plot file the spec can give ([`draw_all`] draws those whose data exist): a
+/// heat map per scenario of a block varying rho_w1 and rho_w2, and two box plots per scenario of
+/// a block varying one other axis; each as SVG and PNG.
+pub fn file_names(spec: &Spec) -> Vec<String> {
+    let mut v = Vec::new();
+    for b in &spec.blocks {
+        let varied = spec.varied_axes(&b.name);
+        let others = varied
+            .iter()
+            .filter(|a| !matches!(**a, "controller" | "scenario" | "seed"))
+            .count();
+        for sc in spec.block_values(&b.name, "scenario") {
+            let stem = format!("{}_{}", file_part(&b.name), file_part(&sc.to_string()));
+            let mut bases = Vec::new();
+            if varied.contains(&"rho_w1") && varied.contains(&"rho_w2") {
+                bases.push(format!("heatmap_{stem}"));
+            }
+            if others == 1 {
+                for m in ["pos_rmse_m", "swing_rmse_deg"] {
+                    bases.push(format!("box_{stem}_{m}"));
+                }
+            }
+            for base in bases {
+                v.push(format!("{base}.svg"));
+                v.push(format!("{base}.png"));
+            }
+        }
+    }
+    v
+}
+
 /// Draws every plot of the summary into `out`; returns the files written.
 pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     register_font().context("plot font")?;

@@ -6,10 +6,15 @@
 //! that appears in several blocks run once (it keeps its first position and lists every block).
 //! Run `id` is the position in that list, so it is the same on every machine and in every shard.
 
+use super::limits::{
+    MAX_BOOTSTRAP_RESAMPLES, MAX_DURATION_S, MAX_RUNS, MIN_BOOTSTRAP_RESAMPLES, num,
+};
 use rollnash_scenarios::{ControllerKind, ControllerMode};
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::fmt;
+use std::hash::Hash;
 use std::path::PathBuf;
 
 /// The axes of the matrix, in expansion order (the last varies fastest).
@@ -28,11 +33,10 @@ pub const AXES: [&str; 9] = [
 /// The built-in scenario names (the paper's two).
 pub const BUILTIN_SCENARIOS: [&str; 2] = ["paper-scenario1", "paper-scenario2"];
 
-/// Largest run list a spec may expand to (a typo such as a 1..1e9 seed range fails early).
-pub const MAX_RUNS: usize = 10_000_000;
-
-/// Why a spec file is rejected (before any run starts).
+/// Why a spec file is rejected (before any run starts). Every message names the spec file (or
+/// the manifest that holds the spec text) and the dotted field path.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SpecError {
     /// The spec file could not be read.
     #[error("cannot read spec {}: {source}", path.display())]
@@ -43,36 +47,48 @@ pub enum SpecError {
         #[source]
         source: std::io::Error,
     },
-    /// Malformed TOML, an unknown field or axis, or a value of the wrong type (the parser's message
-    /// names the key and its line).
-    #[error("spec {origin}: {message}")]
+    /// The spec file is larger than [`super::limits::MAX_SPEC_BYTES`].
+    #[error("spec {}: {bytes} bytes, more than the limit of {limit} bytes for a spec file", path.display())]
+    TooLarge {
+        /// The spec path.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// Malformed TOML, an unknown field, or a value of the wrong type: the line, the dotted path of
+    /// the field (where the parser locates it) and what is accepted.
+    #[error("spec {origin}{}: {}{message}", line.map(|l| format!(" line {l}")).unwrap_or_default(), if field.is_empty() { String::new() } else { format!("`{field}`: ") })]
     Parse {
         /// Where the text came from.
         origin: String,
-        /// The parser's message.
+        /// 1-based line of the offending text, where the parser reports it.
+        line: Option<usize>,
+        /// The dotted field path (empty when the parser does not locate the error in a field).
+        field: String,
+        /// The parser's message (what is wrong and what is accepted).
         message: String,
     },
-    /// An axis value is out of its domain or an axis is empty.
-    #[error("spec {place}, axis `{axis}`: {reason}")]
-    Axis {
-        /// `block "NAME"` or `nominal` or `criterion "NAME" where`.
-        place: String,
-        /// The axis name.
-        axis: &'static str,
-        /// What is wrong, with the offending value.
-        reason: String,
-    },
-    /// Any other invalid field (names it).
-    #[error("spec field `{field}`: {reason}")]
+    /// A field's value is out of its domain or over a limit (names the field, the value and what
+    /// is accepted).
+    #[error("spec {origin}: `{field}`{context}: {reason}")]
     Field {
-        /// The dotted field name.
+        /// Where the text came from.
+        origin: String,
+        /// The dotted field path, e.g. `block[1].rho_w1[2]`.
         field: String,
-        /// What is wrong.
+        /// Which block or criterion, e.g. ` (block "weights")` (may be empty).
+        context: String,
+        /// What is wrong, with the value and the accepted range.
         reason: String,
     },
-    /// A scenario named by the spec could not be loaded or does not suit the matrix.
-    #[error("spec scenario `{name}`: {reason}")]
+    /// A scenario of the spec (an entry of `[scenarios]`) could not be loaded or does not suit
+    /// the matrix.
+    #[error("spec {origin}: scenario `{name}`: {reason}")]
     Scenario {
+        /// Where the spec came from.
+        origin: String,
         /// The scenario name.
         name: String,
         /// What is wrong.
@@ -80,34 +96,93 @@ pub enum SpecError {
     },
 }
 
-/// A number written as a TOML integer or float.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(untagged)]
-enum Num {
-    Int(i64),
-    Float(f64),
+impl SpecError {
+    /// The error with its origin (spec file or manifest) set.
+    pub fn in_origin(mut self, from: &str) -> Self {
+        match &mut self {
+            SpecError::Parse { origin, .. }
+            | SpecError::Field { origin, .. }
+            | SpecError::Scenario { origin, .. } => *origin = from.to_string(),
+            SpecError::Io { .. } | SpecError::TooLarge { .. } => {}
+        }
+        self
+    }
 }
 
-impl From<Num> for f64 {
-    fn from(n: Num) -> f64 {
-        match n {
-            Num::Int(i) => i as f64,
-            Num::Float(f) => f,
+/// What a seed field accepts (messages).
+const SEED_EXPECTED: &str = "a seed: an integer >= 0";
+
+/// A number written as a TOML integer or float.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Num(f64);
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Num;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number (an integer or a float, e.g. 1 or 0.5)")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Num, E> {
+                Ok(Num(v))
+            }
         }
+        d.deserialize_any(V)
+    }
+}
+
+/// A seed (an integer >= 0), with a message that says so.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Seed(u64);
+
+impl<'de> Deserialize<'de> for Seed {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Seed;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(SEED_EXPECTED)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Seed, E> {
+                u64::try_from(v)
+                    .map(Seed)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Seed, E> {
+                Ok(Seed(v))
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
 fn de_f64_list<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
     let v: Option<Vec<Num>> = Option::deserialize(d)?;
-    Ok(v.map(|v| v.into_iter().map(f64::from).collect()))
+    Ok(v.map(|v| v.into_iter().map(|n| n.0).collect()))
 }
 
 fn de_f64<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Num::deserialize(d)?.into())
+    Ok(Num::deserialize(d)?.0)
+}
+
+fn de_seed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    Ok(Seed::deserialize(d)?.0)
+}
+
+fn de_count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    // Counts above usize (64-bit: never) saturate; the limit check then names the value.
+    Ok(usize::try_from(Seed::deserialize(d)?.0).unwrap_or(usize::MAX))
 }
 
 /// Seeds: a list, or an inclusive range `{ from = 1, to = 10 }`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum SeedAxis {
     /// Explicit seeds.
@@ -119,6 +194,48 @@ pub enum SeedAxis {
         /// Last seed (inclusive).
         to: u64,
     },
+}
+
+impl<'de> Deserialize<'de> for SeedAxis {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SeedAxis;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(
+                    "seeds: a list of integers >= 0 (e.g. [1, 2, 3]) or an inclusive range { from = 1, to = 10 }",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<SeedAxis, A::Error> {
+                let mut v = Vec::new();
+                while let Some(Seed(s)) = a.next_element()? {
+                    v.push(s);
+                }
+                Ok(SeedAxis::List(v))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<SeedAxis, A::Error> {
+                const FIELDS: &[&str] = &["from", "to"];
+                let (mut from, mut to) = (None, None);
+                while let Some(k) = a.next_key::<String>()? {
+                    let slot = match k.as_str() {
+                        "from" => &mut from,
+                        "to" => &mut to,
+                        other => return Err(de::Error::unknown_field(other, FIELDS)),
+                    };
+                    if slot.is_some() {
+                        return Err(de::Error::custom(format!("duplicate field `{k}`")));
+                    }
+                    *slot = Some(a.next_value::<Seed>()?.0);
+                }
+                match (from, to) {
+                    (Some(from), Some(to)) => Ok(SeedAxis::Range { from, to }),
+                    (None, _) => Err(de::Error::missing_field("from")),
+                    (_, None) => Err(de::Error::missing_field("to")),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl SeedAxis {
@@ -160,6 +277,7 @@ pub struct Nominal {
     #[serde(deserialize_with = "de_f64")]
     pub disturbance_n: f64,
     /// Noise seed.
+    #[serde(deserialize_with = "de_seed")]
     pub seed: u64,
     /// Plant payload mass / design payload mass.
     #[serde(deserialize_with = "de_f64")]
@@ -359,8 +477,10 @@ pub struct SummarySpec {
     /// The ratio `numerator / denominator` controller pair (default nash / lqr).
     pub ratio: [String; 2],
     /// Bootstrap resamples for the ratio confidence intervals.
+    #[serde(deserialize_with = "de_count")]
     pub bootstrap_resamples: usize,
     /// Seed of the bootstrap generator (the intervals are deterministic).
+    #[serde(deserialize_with = "de_seed")]
     pub bootstrap_seed: u64,
     /// Confidence level of the intervals, in (0, 1).
     #[serde(deserialize_with = "de_f64")]
@@ -559,17 +679,15 @@ impl fmt::Display for Shard {
     }
 }
 
-fn axis_err(place: &str, axis: &'static str, reason: impl Into<String>) -> SpecError {
-    SpecError::Axis {
-        place: place.to_string(),
-        axis,
-        reason: reason.into(),
-    }
-}
-
-fn field_err(field: impl Into<String>, reason: impl Into<String>) -> SpecError {
+fn field_err(
+    field: impl Into<String>,
+    context: impl Into<String>,
+    reason: impl Into<String>,
+) -> SpecError {
     SpecError::Field {
+        origin: String::new(),
         field: field.into(),
+        context: context.into(),
         reason: reason.into(),
     }
 }
@@ -583,11 +701,9 @@ pub fn controller_kind(name: &str) -> Result<ControllerKind, String> {
     ControllerKind::deserialize(d).map_err(|e| e.to_string())
 }
 
-fn check_real(place: &str, axis: &'static str, i: Option<usize>, v: f64) -> Result<(), SpecError> {
-    let at = i
-        .map(|i| format!(" (value #{})", i + 1))
-        .unwrap_or_default();
-    let bad = |why: &str| Err(axis_err(place, axis, format!("{v}{at} {why}")));
+/// Checks one value of a real axis; `field` is its dotted path.
+fn check_real(field: &str, ctx: &str, axis: &str, v: f64) -> Result<(), SpecError> {
+    let bad = |why: &str| Err(field_err(field, ctx, format!("{} {why}", num(v))));
     if !v.is_finite() {
         return bad("is not finite");
     }
@@ -600,24 +716,61 @@ fn check_real(place: &str, axis: &'static str, i: Option<usize>, v: f64) -> Resu
     }
 }
 
-fn check_list<T: PartialEq + fmt::Display>(
-    place: &str,
-    axis: &'static str,
+/// A grid must list at least one value and none twice (`key` identifies equal values; hashing
+/// keeps this linear for long lists).
+fn check_list<T, K: Hash + Eq>(
+    field: &str,
+    ctx: &str,
     v: &[T],
+    key: impl Fn(&T) -> K,
+    show: impl Fn(&T) -> String,
 ) -> Result<(), SpecError> {
     if v.is_empty() {
-        return Err(axis_err(
-            place,
-            axis,
+        return Err(field_err(
+            field,
+            ctx,
             "the grid is empty (list at least one value)",
         ));
     }
+    let mut seen = HashSet::with_capacity(v.len());
     for (i, a) in v.iter().enumerate() {
-        if v[..i].contains(a) {
-            return Err(axis_err(place, axis, format!("value {a} is listed twice")));
+        if !seen.insert(key(a)) {
+            return Err(field_err(
+                format!("{field}[{i}]"),
+                ctx,
+                format!("value {} is listed twice", show(a)),
+            ));
         }
     }
     Ok(())
+}
+
+/// Equal reals (0 and -0 too) have equal keys.
+fn real_key(v: &f64) -> u64 {
+    if *v == 0.0 { 0 } else { v.to_bits() }
+}
+
+fn check_reals(field: &str, ctx: &str, axis: &str, list: &[f64]) -> Result<(), SpecError> {
+    for (i, &v) in list.iter().enumerate() {
+        check_real(&format!("{field}[{i}]"), ctx, axis, v)?;
+    }
+    check_list(field, ctx, list, real_key, |v| num(*v))
+}
+
+fn check_names_list(field: &str, ctx: &str, list: &[String]) -> Result<(), SpecError> {
+    check_list(field, ctx, list, |s| s.clone(), |s| format!("`{s}`"))
+}
+
+fn check_seeds(field: &str, ctx: &str, seed: &SeedAxis) -> Result<(), SpecError> {
+    match seed {
+        SeedAxis::List(l) => check_list(field, ctx, l, |s| *s, |s| s.to_string()),
+        SeedAxis::Range { from, to } if from > to => Err(field_err(
+            field,
+            ctx,
+            format!("the range {{ from = {from}, to = {to} }} is empty (from > to)"),
+        )),
+        SeedAxis::Range { .. } => Ok(()),
+    }
 }
 
 struct Lists {
@@ -636,14 +789,89 @@ const REAL_AXES: [&str; 6] = [
     "cable_length_factor",
 ];
 
+/// 1-based line of byte offset `at` in `text`.
+fn line_of(text: &str, at: usize) -> usize {
+    text.as_bytes()
+        .iter()
+        .take(at)
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The dotted path of the deepest key or value of the TOML document `text` whose span contains
+/// `span` (empty when the document does not parse or nothing contains it). Every node is
+/// searched: a table's span is only its header, so a parent need not contain its children.
+fn path_at(text: &str, span: std::ops::Range<usize>) -> String {
+    use toml::de::{DeTable, DeValue};
+    type Found = Option<(usize, String)>;
+    struct Search {
+        span: std::ops::Range<usize>,
+        best: Found,
+    }
+    impl Search {
+        fn hit(&mut self, s: std::ops::Range<usize>, depth: usize, path: &str) {
+            if s.start <= self.span.start
+                && self.span.end <= s.end
+                && self.best.as_ref().is_none_or(|(d, _)| depth > *d)
+            {
+                self.best = Some((depth, path.to_string()));
+            }
+        }
+        fn table(&mut self, t: &DeTable<'_>, depth: usize, path: &str) {
+            for (k, v) in t.iter() {
+                let p = if path.is_empty() {
+                    k.get_ref().to_string()
+                } else {
+                    format!("{path}.{}", k.get_ref())
+                };
+                self.hit(k.span(), depth + 1, &p);
+                self.hit(v.span(), depth + 1, &p);
+                self.value(v.get_ref(), depth + 1, &p);
+            }
+        }
+        fn value(&mut self, v: &DeValue<'_>, depth: usize, path: &str) {
+            match v {
+                DeValue::Table(t) => self.table(t, depth, path),
+                DeValue::Array(a) => {
+                    for (i, e) in a.iter().enumerate() {
+                        let p = format!("{path}[{i}]");
+                        self.hit(e.span(), depth + 1, &p);
+                        self.value(e.get_ref(), depth + 1, &p);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    if span.is_empty() {
+        // An empty span (a missing top-level field) locates nothing.
+        return String::new();
+    }
+    let mut s = Search { span, best: None };
+    if let Ok(doc) = DeTable::parse(text) {
+        s.table(doc.get_ref(), 0, "");
+    }
+    s.best.map(|(_, p)| p).unwrap_or_default()
+}
+
 impl Spec {
-    /// Parses and validates spec text (no file access).
+    /// Parses and validates spec text (no file access); errors name `origin`, the line (for
+    /// parse errors) and the dotted field path.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Spec, SpecError> {
-        let spec: Spec = toml::from_str(text).map_err(|e| SpecError::Parse {
-            origin: origin.to_string(),
-            message: e.to_string(),
+        let spec: Spec = toml::from_str(text).map_err(|e| {
+            let (line, field) = match e.span() {
+                Some(s) if !s.is_empty() => (Some(line_of(text, s.start)), path_at(text, s)),
+                _ => (None, String::new()),
+            };
+            SpecError::Parse {
+                origin: origin.to_string(),
+                line,
+                field,
+                message: e.message().trim().to_string(),
+            }
         })?;
-        spec.validate()?;
+        spec.validate().map_err(|e| e.in_origin(origin))?;
         Ok(spec)
     }
 
@@ -660,54 +888,76 @@ impl Spec {
         BUILTIN_SCENARIOS.contains(&name) || self.scenarios.contains_key(name)
     }
 
+    /// Checks controller and scenario names; `field(axis, i)` is the dotted path of value `i`.
     fn check_names(
         &self,
-        place: &str,
+        ctx: &str,
+        field: &dyn Fn(&str, usize) -> String,
         controllers: &[String],
         scenarios: &[String],
     ) -> Result<(), SpecError> {
-        for c in controllers {
-            controller_kind(c).map_err(|e| axis_err(place, "controller", format!("`{c}`: {e}")))?;
+        for (i, c) in controllers.iter().enumerate() {
+            controller_kind(c)
+                .map_err(|e| field_err(field("controller", i), ctx, format!("`{c}`: {e}")))?;
         }
-        for s in scenarios {
+        for (i, s) in scenarios.iter().enumerate() {
             if !self.known_scenario(s) {
                 let mut known: Vec<String> =
                     BUILTIN_SCENARIOS.iter().map(|s| s.to_string()).collect();
                 known.extend(self.scenarios.keys().cloned());
-                return Err(axis_err(
-                    place,
-                    "scenario",
-                    format!("unknown scenario `{s}` (known: {})", known.join(", ")),
+                return Err(field_err(
+                    field("scenario", i),
+                    ctx,
+                    format!(
+                        "unknown scenario `{s}` (known: {}; more can be listed in [scenarios])",
+                        known.join(", ")
+                    ),
                 ));
             }
         }
         Ok(())
     }
 
-    /// Checks every value; the error names the block/criterion, the axis and the value.
+    /// Checks every value and limit before anything is allocated or run; the error names the
+    /// dotted field, the block or criterion, the value and what is accepted. The origin of the
+    /// error is left empty ([`Spec::from_toml_str`] sets it).
     pub fn validate(&self) -> Result<(), SpecError> {
         if self.name.trim().is_empty() {
-            return Err(field_err("name", "must not be empty"));
+            return Err(field_err("name", "", "must not be empty"));
         }
         if let Some(d) = self.max_duration_s
-            && !(d.is_finite() && d > 0.0)
+            && !(d.is_finite() && d > 0.0 && d <= MAX_DURATION_S)
         {
             return Err(field_err(
                 "max_duration_s",
-                format!("{d} must be finite and > 0"),
+                "",
+                format!(
+                    "{} must be finite, > 0 and at most the limit of {} s",
+                    num(d),
+                    num(MAX_DURATION_S)
+                ),
             ));
         }
-        for (name, _) in self.scenarios.iter() {
+        for (name, path) in self.scenarios.iter() {
             if BUILTIN_SCENARIOS.contains(&name.as_str()) {
                 return Err(field_err(
                     format!("scenarios.{name}"),
+                    "",
                     "shadows a built-in scenario; choose another name",
+                ));
+            }
+            if path.as_os_str().is_empty() {
+                return Err(field_err(
+                    format!("scenarios.{name}"),
+                    "",
+                    "the path is empty (a scenario TOML file, relative to the spec file)",
                 ));
             }
         }
         let n = &self.nominal;
         self.check_names(
-            "nominal",
+            "",
+            &|axis, _| format!("nominal.{axis}"),
             std::slice::from_ref(&n.controller),
             std::slice::from_ref(&n.scenario),
         )?;
@@ -720,151 +970,158 @@ impl Spec {
             n.cable_length_factor,
         ];
         for (axis, v) in REAL_AXES.iter().zip(nominal_reals) {
-            check_real("nominal", axis, None, v)?;
+            check_real(&format!("nominal.{axis}"), "", axis, v)?;
         }
         let s = &self.summary;
         for (i, c) in s.ratio.iter().enumerate() {
             controller_kind(c)
-                .map_err(|e| field_err(format!("summary.ratio[{i}]"), format!("`{c}`: {e}")))?;
+                .map_err(|e| field_err(format!("summary.ratio[{i}]"), "", format!("`{c}`: {e}")))?;
         }
         if s.ratio[0] == s.ratio[1] {
             return Err(field_err(
                 "summary.ratio",
+                "",
                 "numerator and denominator must differ",
             ));
         }
-        if s.bootstrap_resamples < 100 {
+        if !(MIN_BOOTSTRAP_RESAMPLES..=MAX_BOOTSTRAP_RESAMPLES).contains(&s.bootstrap_resamples) {
             return Err(field_err(
                 "summary.bootstrap_resamples",
-                format!("{} is too few (at least 100)", s.bootstrap_resamples),
+                "",
+                format!(
+                    "{} is outside the accepted {MIN_BOOTSTRAP_RESAMPLES}..={MAX_BOOTSTRAP_RESAMPLES} (limit MAX_BOOTSTRAP_RESAMPLES)",
+                    s.bootstrap_resamples
+                ),
             ));
         }
         if !(s.confidence > 0.0 && s.confidence < 1.0) {
             return Err(field_err(
                 "summary.confidence",
-                format!("{} must be in (0, 1)", s.confidence),
+                "",
+                format!("{} must be in (0, 1)", num(s.confidence)),
             ));
         }
         if self.blocks.is_empty() {
-            return Err(field_err("block", "the spec has no [[block]]"));
+            return Err(field_err("block", "", "the spec has no [[block]]"));
         }
+        // The run count first, with checked arithmetic, before any list is looked at or built.
         let mut total: u128 = 0;
         for (bi, b) in self.blocks.iter().enumerate() {
+            let size = Self::block_size(b);
+            match size.and_then(|s| total.checked_add(s)) {
+                Some(t) if t <= MAX_RUNS as u128 => total = t,
+                _ => {
+                    let n = size
+                        .map(|s| format!("{}", total.saturating_add(s)))
+                        .unwrap_or_else(|| "more than 2^128".into());
+                    return Err(field_err(
+                        format!("block[{bi}]"),
+                        format!(" (block \"{}\")", b.name),
+                        format!(
+                            "the blocks up to this one expand to {n} runs, more than the limit of {MAX_RUNS} runs in a matrix (MAX_RUNS); shorten its grids or seed range"
+                        ),
+                    ));
+                }
+            }
+        }
+        for (bi, b) in self.blocks.iter().enumerate() {
             if b.name.trim().is_empty() {
-                return Err(field_err(format!("block[{bi}].name"), "must not be empty"));
+                return Err(field_err(format!("block[{bi}].name"), "", "must not be empty"));
             }
             if self.blocks[..bi].iter().any(|o| o.name == b.name) {
                 return Err(field_err(
                     format!("block[{bi}].name"),
+                    "",
                     format!("`{}` is used twice", b.name),
                 ));
             }
-            let place = format!("block \"{}\"", b.name);
+            let ctx = format!(" (block \"{}\")", b.name);
+            let at = |axis: &str| format!("block[{bi}].{axis}");
             if let Some(c) = &b.controller {
-                check_list(&place, "controller", c)?;
+                check_names_list(&at("controller"), &ctx, c)?;
             }
             if let Some(c) = &b.scenario {
-                check_list(&place, "scenario", c)?;
+                check_names_list(&at("scenario"), &ctx, c)?;
             }
             self.check_names(
-                &place,
+                &ctx,
+                &|axis, i| format!("block[{bi}].{axis}[{i}]"),
                 b.controller.as_deref().unwrap_or(&[]),
                 b.scenario.as_deref().unwrap_or(&[]),
             )?;
             for (axis, list) in REAL_AXES.iter().zip(block_reals(b)) {
                 if let Some(list) = list {
-                    check_list(&place, axis, list)?;
-                    for (i, &v) in list.iter().enumerate() {
-                        check_real(&place, axis, Some(i), v)?;
-                    }
+                    check_reals(&at(axis), &ctx, axis, list)?;
                 }
             }
             if let Some(seed) = &b.seed {
-                if let SeedAxis::List(l) = seed {
-                    check_list(&place, "seed", l)?;
-                }
-                if seed.len() == 0 {
-                    return Err(axis_err(
-                        &place,
-                        "seed",
-                        "the grid is empty (from > to, or an empty list)",
-                    ));
-                }
-            }
-            total += self.block_size(b);
-            if total > MAX_RUNS as u128 {
-                return Err(field_err(
-                    "block",
-                    format!(
-                        "the matrix has more than {MAX_RUNS} runs (at block `{}`)",
-                        b.name
-                    ),
-                ));
+                check_seeds(&at("seed"), &ctx, seed)?;
             }
         }
         for (ci, c) in self.criteria.iter().enumerate() {
+            let at = |f: &str| format!("criterion[{ci}].{f}");
             if c.name.trim().is_empty() {
-                return Err(field_err(
-                    format!("criterion[{ci}].name"),
-                    "must not be empty",
-                ));
+                return Err(field_err(at("name"), "", "must not be empty"));
             }
             if self.criteria[..ci].iter().any(|o| o.name == c.name) {
                 return Err(field_err(
-                    format!("criterion[{ci}].name"),
+                    at("name"),
+                    "",
                     format!("`{}` is used twice", c.name),
                 ));
             }
+            let ctx = format!(" (criterion \"{}\")", c.name);
             if c.require.is_empty() {
-                return Err(field_err(
-                    format!("criterion \"{}\".require", c.name),
-                    "lists no requirement",
-                ));
+                return Err(field_err(at("require"), &ctx, "lists no requirement"));
             }
             if let Some(bl) = &c.blocks {
                 if bl.is_empty() {
-                    return Err(field_err(
-                        format!("criterion \"{}\".blocks", c.name),
-                        "is empty",
-                    ));
+                    return Err(field_err(at("blocks"), &ctx, "is empty"));
                 }
-                for b in bl {
+                for (i, b) in bl.iter().enumerate() {
                     if !self.blocks.iter().any(|x| &x.name == b) {
                         return Err(field_err(
-                            format!("criterion \"{}\".blocks", c.name),
+                            format!("criterion[{ci}].blocks[{i}]"),
+                            &ctx,
                             format!("no block named `{b}`"),
                         ));
                     }
                 }
             }
-            let place = format!("criterion \"{}\" where", c.name);
             let w = &c.filter;
+            let at = |axis: &str| format!("criterion[{ci}].where.{axis}");
             if let Some(v) = &w.controller {
-                check_list(&place, "controller", v)?;
+                check_names_list(&at("controller"), &ctx, v)?;
             }
             if let Some(v) = &w.scenario {
-                check_list(&place, "scenario", v)?;
+                check_names_list(&at("scenario"), &ctx, v)?;
             }
             self.check_names(
-                &place,
+                &ctx,
+                &|axis, i| format!("criterion[{ci}].where.{axis}[{i}]"),
                 w.controller.as_deref().unwrap_or(&[]),
                 w.scenario.as_deref().unwrap_or(&[]),
             )?;
             for (axis, list) in REAL_AXES.iter().zip(where_reals(w)) {
                 if let Some(list) = list {
-                    check_list(&place, axis, list)?;
-                    for (i, &v) in list.iter().enumerate() {
-                        check_real(&place, axis, Some(i), v)?;
-                    }
+                    check_reals(&at(axis), &ctx, axis, list)?;
                 }
             }
-            if let Some(seed) = &w.seed
-                && seed.len() == 0
-            {
-                return Err(axis_err(&place, "seed", "is empty"));
+            if let Some(seed) = &w.seed {
+                check_seeds(&at("seed"), &ctx, seed)?;
             }
         }
         Ok(())
+    }
+
+    /// An upper bound of the run count ([`Spec::expand`] removes duplicates): the sum over the
+    /// blocks of the product of their axis sizes. None when it overflows `u128`. A validated spec
+    /// has a bound of at most [`MAX_RUNS`].
+    #[cfg(test)]
+    pub fn run_bound(&self) -> Option<u128> {
+        self.blocks
+            .iter()
+            .try_fold(0u128, |t, b| t.checked_add(Self::block_size(b)?))
     }
 
     fn lists(&self, b: &Block) -> Lists {
@@ -898,13 +1155,15 @@ impl Spec {
         }
     }
 
-    fn block_size(&self, b: &Block) -> u128 {
-        let mut total: u128 = b.controller.as_ref().map_or(1, |v| v.len() as u128);
-        total *= b.scenario.as_ref().map_or(1, |v| v.len() as u128);
-        for l in block_reals(b) {
-            total *= l.map_or(1, |v| v.len() as u128);
-        }
-        total * b.seed.as_ref().map_or(1, |s| s.len())
+    /// The product of a block's axis sizes (None when it overflows `u128`).
+    fn block_size(b: &Block) -> Option<u128> {
+        let mut sizes: Vec<u128> = vec![
+            b.controller.as_ref().map_or(1, |v| v.len() as u128),
+            b.scenario.as_ref().map_or(1, |v| v.len() as u128),
+        ];
+        sizes.extend(block_reals(b).iter().map(|l| l.map_or(1, |v| v.len() as u128)));
+        sizes.push(b.seed.as_ref().map_or(1, |s| s.len()));
+        sizes.into_iter().try_fold(1u128, u128::checked_mul)
     }
 
     /// The axes a block varies (lists more than one value for), in [`AXES`] order.

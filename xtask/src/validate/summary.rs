@@ -9,10 +9,9 @@
 
 use super::exec::{Record, Status};
 use super::spec::{AXES, AxisValue, Requirement, Spec, fnv1a};
-use anyhow::Context;
+use crate::outdir::OutDir;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// The metrics summarized, with their units.
 pub const METRICS: [(&str, &str); 5] = [
@@ -484,8 +483,8 @@ fn axis_label(v: &AxisValue) -> String {
     v.to_string()
 }
 
-/// Writes summary.md and summary.csv into `out`.
-pub fn write(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<()> {
+/// Stages summary.md and summary.csv in `out` (written when the set is committed).
+pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
     let [num, den] = &spec.summary.ratio;
     let conf = (spec.summary.confidence * 100.0).round();
     let mut md = String::new();
@@ -692,13 +691,10 @@ pub fn write(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<()> {
             }
         }
     }
-    let p = out.join("summary.md");
-    std::fs::write(&p, md).with_context(|| format!("cannot write {}", p.display()))?;
+    out.write("summary.md", md)?;
 
     // CSV: one row per group.
-    let p = out.join("summary.csv");
-    let mut w =
-        csv::Writer::from_path(&p).with_context(|| format!("cannot write {}", p.display()))?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = vec!["block".into()];
     header.extend(AXES.iter().filter(|a| **a != "seed").map(|a| a.to_string()));
     header.extend(
@@ -757,9 +753,10 @@ pub fn write(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<()> {
         }
         w.write_record(&row)?;
     }
-    w.flush()
-        .with_context(|| format!("cannot write {}", p.display()))?;
-    Ok(())
+    let csv = w
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("cannot format summary.csv: {e}"))?;
+    out.write("summary.csv", csv)
 }
 
 #[cfg(test)]

@@ -187,24 +187,77 @@ fn merged_shards_equal_the_unsharded_run() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("spec mismatch"), "{e}");
-    // A tampered record (configuration not the spec's for its id).
+    // A tampered record: its key edited, so it no longer is the key of its config.
     let td = tmp("tampered");
     std::fs::create_dir_all(&td).unwrap();
-    std::fs::copy(dirs[0].join("manifest.json"), td.join("manifest.json")).unwrap();
     let lines = read_lines(&dirs[0].join("runs.jsonl"));
-    let bad: Vec<String> = lines
-        .iter()
-        .map(|l| l.replace("seed=1", "seed=9"))
-        .collect();
-    std::fs::write(td.join("runs.jsonl"), bad.join("\n")).unwrap();
+    let tamper = |f: &dyn Fn(&str) -> String| {
+        // The manifest without its `files` sizes (the edited file has another size).
+        let mut m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dirs[0].join("manifest.json")).unwrap(),
+        )
+        .unwrap();
+        m.as_object_mut().unwrap().remove("files");
+        std::fs::write(td.join("manifest.json"), m.to_string()).unwrap();
+        let bad: Vec<String> = lines.iter().map(|l| f(l)).collect();
+        std::fs::write(td.join("runs.jsonl"), bad.join("\n")).unwrap();
+        merge_to(
+            &[td.clone(), dirs[1].clone(), dirs[2].clone()],
+            &tmp("m5"),
+            false,
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    let e = tamper(&|l| l.replace("seed=1", "seed=9"));
+    assert!(
+        e.contains("line 1") && e.contains("`key`") && e.contains("is not the key"),
+        "{e}"
+    );
+    // Key and config edited together: no longer the spec's configuration for its id.
+    let e = tamper(&|l| {
+        l.replace("seed=1", "seed=9")
+            .replace("\"seed\":1}", "\"seed\":9}")
+    });
+    assert!(e.contains("the spec says"), "{e}");
+    // An impossible metric.
+    let e = tamper(&|l| l.replacen("\"pos_rmse_m\":", "\"pos_rmse_m\":-", 1));
+    assert!(
+        e.contains("metrics.pos_rmse_m") && e.contains("impossible"),
+        "{e}"
+    );
+    // The manifest's size of runs.jsonl catches an edit too.
+    std::fs::copy(dirs[0].join("manifest.json"), td.join("manifest.json")).unwrap();
     let e = merge_to(
         &[td.clone(), dirs[1].clone(), dirs[2].clone()],
-        &tmp("m5"),
+        &tmp("m6"),
         false,
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("the spec says"), "{e}");
+    assert!(e.contains("bytes"), "{e}");
+    // --out one of the inputs: refused, the shard untouched.
+    let before = std::fs::read_to_string(dirs[0].join("runs.jsonl")).unwrap();
+    let e = merge_to(&dirs, &dirs[0], false).unwrap_err().to_string();
+    assert!(e.contains("is an input"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(dirs[0].join("runs.jsonl")).unwrap(),
+        before
+    );
+    assert!(!dirs[0].join("summary.md").exists());
+    // One manifest per directory, with validate's fields and the written set.
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(merged.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["format"], 1);
+    assert_eq!(m["merged_from"].as_array().unwrap().len(), 3);
+    let names: Vec<&str> = m["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, vec!["runs.jsonl", "summary.md", "summary.csv"]);
     for d in dirs.iter().chain([&whole, &merged, &od, &td]) {
         let _ = std::fs::remove_dir_all(d);
     }
@@ -231,9 +284,12 @@ name = "fine"
 require = ["stable", "no_divergence", "no_controller_error", "completed", "design_ok"]
 "#;
     let out = tmp("crit");
-    let e = run_spec(text, Path::new("c.toml"), &out, &opts(Shard::ALL))
-        .unwrap_err()
-        .to_string();
+    let e = run_spec(text, Path::new("c.toml"), &out, &opts(Shard::ALL)).unwrap_err();
+    assert!(
+        e.downcast_ref::<crate::Flagged>().is_some(),
+        "failed criteria are a flagged result (status 3), not an error: {e}"
+    );
+    let e = e.to_string();
     assert!(e.contains("nothing-selected") && !e.contains("fine"), "{e}");
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(md.contains("selects no run"), "{md}");
