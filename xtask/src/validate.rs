@@ -19,6 +19,8 @@ mod backend;
 mod exec;
 pub mod limits;
 mod plots;
+#[cfg(test)]
+mod proptests;
 mod spec;
 mod summary;
 
@@ -535,7 +537,9 @@ fn merge_dirs(dirs: &[PathBuf]) -> anyhow::Result<(Spec, String, Vec<String>)> {
                     "duplicate run id {} ({}): in {} and in {}",
                     r.id,
                     r.key,
-                    dirs.get(*d).map(|p| p.display().to_string()).unwrap_or_default(),
+                    dirs.get(*d)
+                        .map(|p| p.display().to_string())
+                        .unwrap_or_default(),
                     dir.display()
                 );
             }

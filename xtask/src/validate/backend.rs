@@ -37,7 +37,10 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
                 Scenario::from_path(&path).map_err(|e| {
                     err(
                         other,
-                        format!("[scenarios] entry `scenarios.{other}` ({}): {e}", path.display()),
+                        format!(
+                            "[scenarios] entry `scenarios.{other}` ({}): {e}",
+                            path.display()
+                        ),
                     )
                 })?
             }

@@ -400,18 +400,33 @@ impl Record {
         }
         if setup_error {
             if self.metrics.is_some() {
-                return bad("metrics", format!("present, but status `{st}` means the run did not start"));
+                return bad(
+                    "metrics",
+                    format!("present, but status `{st}` means the run did not start"),
+                );
             }
             if self.error.is_none() {
-                return bad("error", format!("missing: status `{st}` needs the error text"));
+                return bad(
+                    "error",
+                    format!("missing: status `{st}` needs the error text"),
+                );
             }
         }
         if self.status == Status::DesignError && self.design.is_some() {
             return bad("design", "present, but the status is `design_error`".into());
         }
-        for (f, v) in [("timing.run_s", self.timing.run_s), ("timing.design_s", self.timing.design_s)] {
+        for (f, v) in [
+            ("timing.run_s", self.timing.run_s),
+            ("timing.design_s", self.timing.design_s),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(f, format!("{} is impossible (a wall time is finite and >= 0)", super::limits::num(v)));
+                return bad(
+                    f,
+                    format!(
+                        "{} is impossible (a wall time is finite and >= 0)",
+                        super::limits::num(v)
+                    ),
+                );
             }
         }
         if let Some(d) = &self.design
@@ -419,7 +434,10 @@ impl Record {
         {
             return bad(
                 "design.spectral_radius",
-                format!("{} is impossible (a spectral radius is >= 0)", super::limits::num(d.spectral_radius)),
+                format!(
+                    "{} is impossible (a spectral radius is >= 0)",
+                    super::limits::num(d.spectral_radius)
+                ),
             );
         }
         let Some(m) = &self.metrics else {
@@ -433,14 +451,20 @@ impl Record {
         if want != self.status {
             return bad(
                 "status",
-                format!("`{st}` contradicts metrics.flags, which give `{}`", status_name(want)),
+                format!(
+                    "`{st}` contradicts metrics.flags, which give `{}`",
+                    status_name(want)
+                ),
             );
         }
         let stopped = f.diverged.is_some() || f.controller_error.is_some() || f.samples == 0;
         if f.completed && f.samples == 0 {
             return bad("metrics.flags.completed", "true with 0 samples".into());
         }
-        let events = [("diverged", &f.diverged), ("controller_error", &f.controller_error)];
+        let events = [
+            ("diverged", &f.diverged),
+            ("controller_error", &f.controller_error),
+        ];
         for (name, e) in events {
             if let Some(e) = e {
                 if e.sample > f.samples {
@@ -452,7 +476,10 @@ impl Record {
                 if !(e.t_s.is_finite() && e.t_s >= 0.0) {
                     return bad(
                         &format!("metrics.flags.{name}.t_s"),
-                        format!("{} is impossible (a time is finite and >= 0)", super::limits::num(e.t_s)),
+                        format!(
+                            "{} is impossible (a time is finite and >= 0)",
+                            super::limits::num(e.t_s)
+                        ),
                     );
                 }
             }
@@ -489,7 +516,13 @@ impl Record {
         ] {
             let field = format!("metrics.{name}");
             if v < 0.0 {
-                return bad(&field, format!("{} is impossible (an RMS value is >= 0)", super::limits::num(v)));
+                return bad(
+                    &field,
+                    format!(
+                        "{} is impossible (an RMS value is >= 0)",
+                        super::limits::num(v)
+                    ),
+                );
             }
             explained(&field, v)?;
         }
@@ -524,7 +557,13 @@ impl Record {
             ] {
                 let field = format!("extra.{name}");
                 if v < 0.0 {
-                    return bad(&field, format!("{} is impossible (a distance or angle magnitude is >= 0)", super::limits::num(v)));
+                    return bad(
+                        &field,
+                        format!(
+                            "{} is impossible (a distance or angle magnitude is >= 0)",
+                            super::limits::num(v)
+                        ),
+                    );
                 }
                 explained(&field, v)?;
             }

@@ -1026,7 +1026,11 @@ impl Spec {
         }
         for (bi, b) in self.blocks.iter().enumerate() {
             if b.name.trim().is_empty() {
-                return Err(field_err(format!("block[{bi}].name"), "", "must not be empty"));
+                return Err(field_err(
+                    format!("block[{bi}].name"),
+                    "",
+                    "must not be empty",
+                ));
             }
             if self.blocks[..bi].iter().any(|o| o.name == b.name) {
                 return Err(field_err(
@@ -1161,7 +1165,11 @@ impl Spec {
             b.controller.as_ref().map_or(1, |v| v.len() as u128),
             b.scenario.as_ref().map_or(1, |v| v.len() as u128),
         ];
-        sizes.extend(block_reals(b).iter().map(|l| l.map_or(1, |v| v.len() as u128)));
+        sizes.extend(
+            block_reals(b)
+                .iter()
+                .map(|l| l.map_or(1, |v| v.len() as u128)),
+        );
         sizes.push(b.seed.as_ref().map_or(1, |s| s.len()));
         sizes.into_iter().try_fold(1u128, u128::checked_mul)
     }

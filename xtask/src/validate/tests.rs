@@ -193,10 +193,9 @@ fn merged_shards_equal_the_unsharded_run() {
     let lines = read_lines(&dirs[0].join("runs.jsonl"));
     let tamper = |f: &dyn Fn(&str) -> String| {
         // The manifest without its `files` sizes (the edited file has another size).
-        let mut m: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(dirs[0].join("manifest.json")).unwrap(),
-        )
-        .unwrap();
+        let mut m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dirs[0].join("manifest.json")).unwrap())
+                .unwrap();
         m.as_object_mut().unwrap().remove("files");
         std::fs::write(td.join("manifest.json"), m.to_string()).unwrap();
         let bad: Vec<String> = lines.iter().map(|l| f(l)).collect();
