@@ -13,14 +13,14 @@ use serde_json::json;
 /// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)).
-    #[arg(long, default_value_t = 1.0)]
+    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     rho_w1: f64,
-    /// rho_w2 (R_22 = rho_w2 I_4).
-    #[arg(long, default_value_t = 1.0)]
+    /// rho_w2 (R_22 = rho_w2 I_4), finite and > 0.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     rho_w2: f64,
-    /// Formation angle alpha_F (degrees).
-    #[arg(long, default_value_t = 0.0)]
+    /// Formation angle alpha_F (degrees), finite.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     alpha_f: f64,
     /// Print one JSON object {"nash": {"H_u1", "H_u2", "spectral_radius"}, "lqr": {"K", "spectral_radius"}}.
     #[arg(long)]
@@ -35,8 +35,33 @@ fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
     g[r].iter().map(|row| row.to_vec()).collect()
 }
 
+/// Checks a weight given on the command line (`--rho-w1`, `--rho-w2`, also used by `simulate`):
+/// the error names the flag, not the scenario field it overrides.
+pub(crate) fn check_rho(flag: &str, v: f64) -> anyhow::Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{flag} = {}: must be finite and > 0 (it scales a control weight R_ii)",
+            rollnash_model::fmt_num(v)
+        )
+    }
+}
+
+/// Checks an angle given on the command line (degrees): finite.
+pub(crate) fn check_finite_flag(flag: &str, v: f64) -> anyhow::Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        anyhow::bail!("{flag} = {}: must be finite", rollnash_model::fmt_num(v))
+    }
+}
+
 /// Runs `cargo xtask gains`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    check_rho("--rho-w1", args.rho_w1)?;
+    check_rho("--rho-w2", args.rho_w2)?;
+    check_finite_flag("--alpha-f", args.alpha_f)?;
     let mut s = paper_scenario1();
     s.alpha_f_deg = args.alpha_f;
     s.controller.rho_w1 = args.rho_w1;

@@ -36,6 +36,24 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // Flags first, each named as given (not as the parameter it sets).
+    crate::gains::check_finite_flag("--alpha-f", args.alpha_f)?;
+    if !(args.beta.is_finite() && args.beta > 0.0 && args.beta < 90.0) {
+        anyhow::bail!(
+            "--beta = {}: must be in (0, 90) degrees",
+            rollnash_model::fmt_num(args.beta)
+        );
+    }
+    if let Some(fs) = args.fs
+        && !(Params::F_S_MIN_HZ..=Params::F_S_MAX_HZ).contains(&fs)
+    {
+        anyhow::bail!(
+            "--fs = {}: must be in [{}, {}] Hz (rollnash_model::Params::F_S_MIN_HZ, F_S_MAX_HZ)",
+            rollnash_model::fmt_num(fs),
+            rollnash_model::fmt_num(Params::F_S_MIN_HZ),
+            rollnash_model::fmt_num(Params::F_S_MAX_HZ)
+        );
+    }
     let mut params = match &args.params {
         Some(p) => {
             Params::from_path(p).with_context(|| format!("reading --params {}", p.display()))?
@@ -44,9 +62,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if let Some(fs) = args.fs {
         params.f_s = fs;
-    }
-    if !args.alpha_f.is_finite() {
-        anyhow::bail!("--alpha-f must be finite (got {})", args.alpha_f);
     }
     let f_s = params.f_s;
     let model =

@@ -17,11 +17,11 @@ pub struct Args {
     /// Override the scenario's controller.
     #[arg(long, value_enum)]
     controller: Option<Kind>,
-    /// Override rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)).
-    #[arg(long)]
+    /// Override rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0.
+    #[arg(long, allow_negative_numbers = true)]
     rho_w1: Option<f64>,
-    /// Override rho_w2 (R_22 = rho_w2 I_4).
-    #[arg(long)]
+    /// Override rho_w2 (R_22 = rho_w2 I_4), finite and > 0.
+    #[arg(long, allow_negative_numbers = true)]
     rho_w2: Option<f64>,
     /// Override the Nash solve mode.
     #[arg(long, value_enum)]
@@ -57,9 +57,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
     }
     if let Some(r) = args.rho_w1 {
+        crate::gains::check_rho("--rho-w1", r)?;
         scenario.controller.rho_w1 = r;
     }
     if let Some(r) = args.rho_w2 {
+        crate::gains::check_rho("--rho-w2", r)?;
         scenario.controller.rho_w2 = r;
     }
     if let Some(m) = args.mode {
@@ -68,11 +70,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Mode::Cached => ControllerMode::Cached,
         };
     }
-    if let Some(file) = args.disturbance_csv {
-        scenario.disturbance = DisturbanceSpec::Csv { file };
+    if let Some(file) = &args.disturbance_csv {
+        scenario.disturbance = DisturbanceSpec::Csv { file: file.clone() };
     }
     scenario.validate()?;
-    scenario.check_files()?;
+    scenario
+        .check_files()
+        .with_context(|| match &args.disturbance_csv {
+            Some(f) => format!("checking --disturbance-csv {}", f.display()),
+            None => format!("loading {}", args.scenario.display()),
+        })?;
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
     if let ReferenceSpec::Waypoints { file } = &scenario.reference {
         inputs.push(file);

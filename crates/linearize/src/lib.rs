@@ -41,7 +41,7 @@ pub enum LinearizeError {
     Trim(#[from] TrimError),
     /// The dynamics could not be evaluated at the trim.
     #[error("evaluating the dynamics at the trim failed: {0}")]
-    Model(#[from] ModelError),
+    Model(ModelError),
     /// The trim was computed for another formation angle than the model's.
     #[error(
         "trim is for alpha_F = {trim_alpha_f} rad but the model has alpha_F = {model_alpha_f} rad"
@@ -100,6 +100,12 @@ pub enum LinearizeError {
         /// The value given.
         value: f64,
     },
+}
+
+impl From<ModelError> for LinearizeError {
+    fn from(e: ModelError) -> Self {
+        LinearizeError::Model(e)
+    }
 }
 
 /// Checks shape and finiteness.

@@ -105,12 +105,12 @@ pub enum TrimError {
         beta_deg: f64,
     },
     /// The dynamics could not be evaluated at an iterate.
-    #[error("no trim: the dynamics failed at Gauss-Newton iteration {iteration}: {source}")]
+    #[error("no trim: the dynamics failed at Gauss-Newton iteration {iteration}: {error}")]
     Model {
         /// The iteration.
         iteration: usize,
-        /// The model's error.
-        source: ModelError,
+        /// The model's error (part of the message, not a separate `source()`).
+        error: ModelError,
     },
     /// The Jacobian d ddq / d[theta_1, theta_2, Fz_1, Fz_2] is rank deficient.
     #[error(
@@ -225,7 +225,7 @@ pub fn trim_with(model: &Model, beta: f64, settings: &TrimSettings) -> Result<Tr
         let (q, dq, u) = assemble(alpha_f, beta, z);
         model
             .accelerations(&q, &dq, &u, &w0)
-            .map_err(|source| TrimError::Model { iteration, source })
+            .map_err(|error| TrimError::Model { iteration, error })
     };
     // Start from the untilted hover: thrusts carry each drone and half the payload.
     let mut z = [
@@ -244,9 +244,9 @@ pub fn trim_with(model: &Model, beta: f64, settings: &TrimSettings) -> Result<Tr
             let (q, dq, u) = assemble(alpha_f, beta, zd);
             model.accelerations(&q, &dq, &u, &wd)
         })
-        .map_err(|source| TrimError::Model {
+        .map_err(|error| TrimError::Model {
             iteration: iterations,
-            source,
+            error,
         })?;
         let svd = nalgebra::linalg::SVD::try_new(jac, true, true, f64::EPSILON, 10_000).ok_or(
             TrimError::SingularJacobian {
@@ -306,9 +306,9 @@ pub fn trim_with(model: &Model, beta: f64, settings: &TrimSettings) -> Result<Tr
     let x = join_state(&q, &dq);
     let f = model
         .dynamics(&x, &u, &w0)
-        .map_err(|source| TrimError::Model {
+        .map_err(|error| TrimError::Model {
             iteration: iterations,
-            source,
+            error,
         })?;
     let residual = max_abs(&f);
     if residual.is_nan() || residual > settings.residual_tolerance {

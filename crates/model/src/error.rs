@@ -3,13 +3,27 @@
 
 use std::path::PathBuf;
 
+/// A number as error messages print it: ordinary magnitudes (1e-4 <= |v| < 1e15, and 0) in the
+/// shortest round-trip decimal form (`0.55`, `-1`, `50`), very large or very small ones in exponent
+/// form (`1e300`, `2.5e-8`) instead of hundreds of digits; `NaN`, `inf` and `-inf` as such.
+///
+/// The one number formatter of the model crate's messages; the scenarios crate uses it too.
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Why a parameter set (or the file it came from) was rejected.
 ///
 /// Every variant names the offending field (the serde name in [`crate::Params`]) or file.
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
     /// A scalar parameter (or an inertia entry) is NaN or infinite.
-    #[error("parameter `{field}` is not finite (got {value})")]
+    #[error("parameter `{field}` is not finite (got {})", fmt_num(*.value))]
     NonFinite {
         /// Name of the field (for an inertia entry: `inertia_q1[r][c]`).
         field: String,
@@ -17,7 +31,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A parameter that must be strictly positive (mass, cable length, g, f_s) is not.
-    #[error("parameter `{field}` must be > 0 (got {value})")]
+    #[error("parameter `{field}` must be > 0 (got {})", fmt_num(*.value))]
     NonPositive {
         /// Name of the field.
         field: &'static str,
@@ -26,7 +40,9 @@ pub enum ParamError {
     },
     /// An inertia matrix is not symmetric (relative tolerance 1e-12 of its largest entry).
     #[error(
-        "inertia `{field}` is not symmetric: entry [{row}][{col}] = {upper} but [{col}][{row}] = {lower}"
+        "inertia `{field}` is not symmetric: entry [{row}][{col}] = {} but [{col}][{row}] = {}",
+        fmt_num(*.upper),
+        fmt_num(*.lower)
     )]
     InertiaNotSymmetric {
         /// `inertia_q1` or `inertia_q2`.
@@ -42,7 +58,10 @@ pub enum ParamError {
     },
     /// An inertia matrix is symmetric but not positive definite (a Cholesky pivot is <= 0),
     /// e.g. singular or indefinite.
-    #[error("inertia `{field}` is not positive definite (Cholesky pivot {pivot} = {value})")]
+    #[error(
+        "inertia `{field}` is not positive definite (Cholesky pivot {pivot} = {})",
+        fmt_num(*.value)
+    )]
     InertiaNotPositiveDefinite {
         /// `inertia_q1` or `inertia_q2`.
         field: &'static str,
@@ -52,13 +71,33 @@ pub enum ParamError {
         value: f64,
     },
     /// The formation angle given to [`crate::Model::new`] is NaN or infinite.
-    #[error("formation angle alpha_f is not finite (got {value})")]
+    #[error("formation angle alpha_f is not finite (got {})", fmt_num(*.value))]
     NonFiniteFormationAngle {
         /// The offending value.
         value: f64,
     },
+    /// A parameter is finite but outside its documented range (the limits are the `*_MIN`/`*_MAX`
+    /// constants of [`crate::Params`], e.g. [`crate::Params::F_S_MAX_HZ`]).
+    #[error(
+        "parameter `{field}` = {} {unit} is out of range: must be in [{}, {}] {unit}",
+        fmt_num(*.value),
+        fmt_num(*.min),
+        fmt_num(*.max)
+    )]
+    OutOfRange {
+        /// Name of the field.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// Smallest accepted value.
+        min: f64,
+        /// Largest accepted value.
+        max: f64,
+        /// Unit of the field (e.g. "Hz").
+        unit: &'static str,
+    },
     /// The text could not be parsed as the given format (syntax error, wrong type, unknown or
-    /// misspelled field: the message names it).
+    /// misspelled field: the message names the dotted field path and, for TOML and JSON, the line).
     #[error("cannot parse parameters as {format}: {message}")]
     Parse {
         /// `"TOML"` or `"JSON"`.
@@ -67,12 +106,13 @@ pub enum ParamError {
         message: String,
     },
     /// The parameter file could not be read.
-    #[error("cannot read parameter file {path}: {source}")]
+    #[error("cannot read parameter file {}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The operating-system error.
-        source: std::io::Error,
+        /// The operating-system error (part of the message, not a separate `source()`, so an
+        /// error chain prints it once).
+        error: std::io::Error,
     },
     /// The parameter file's extension is neither `.toml` nor `.json`.
     #[error("parameter file {path} must end in .toml or .json")]
@@ -82,6 +122,24 @@ pub enum ParamError {
     },
 }
 
+impl ParamError {
+    /// The name of the offending field (`m_q1`, `inertia_q2[0][0]`, ...) when the error is about
+    /// one field's value, None for file and syntax errors.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ParamError::NonFinite { field, .. } => Some(field),
+            ParamError::NonPositive { field, .. }
+            | ParamError::InertiaNotSymmetric { field, .. }
+            | ParamError::InertiaNotPositiveDefinite { field, .. }
+            | ParamError::OutOfRange { field, .. } => Some(field),
+            ParamError::NonFiniteFormationAngle { .. } => Some("alpha_f"),
+            ParamError::Parse { .. }
+            | ParamError::Io { .. }
+            | ParamError::UnsupportedExtension { .. } => None,
+        }
+    }
+}
+
 /// Why an evaluation of the dynamics or of a derived quantity failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
@@ -89,7 +147,8 @@ pub enum ModelError {
     /// Happens at the model's singularities: a drone at pitch theta_i = +-90 deg (Euler-angle gimbal
     /// lock, W_i singular) or a cable at beta_i = +-90 deg (alpha_i undefined).
     #[error(
-        "mass matrix not positive definite at coordinate `{coordinate}` (index {pivot} of q, pivot {value})"
+        "mass matrix not positive definite at coordinate `{coordinate}` (index {pivot} of q, pivot {})",
+        fmt_num(*.value)
     )]
     MassMatrixNotPositiveDefinite {
         /// Index in q of the generalized coordinate whose pivot failed.
@@ -125,7 +184,10 @@ pub enum ModelError {
     },
     /// The two cables are (nearly) parallel, |rho1 . rho2| ~ 1, so the two tensions are not
     /// determined by the payload's equation of motion (2x2 normal equations singular).
-    #[error("cable tensions undetermined: cables parallel (rho1 . rho2 = {cosine})")]
+    #[error(
+        "cable tensions undetermined: cables parallel (rho1 . rho2 = {})",
+        fmt_num(*.cosine)
+    )]
     CablesParallel {
         /// rho1 . rho2.
         cosine: f64,

@@ -30,10 +30,10 @@ mod linalg;
 mod model;
 mod params;
 
-pub use error::{ModelError, ParamError};
+pub use error::{ModelError, ParamError, fmt_num};
 pub use model::{BodyPositions, BodyVelocities, Energy, Model};
 pub use num_dual;
-pub use params::Params;
+pub use params::{Params, toml_error_message};
 
 /// Number of generalized coordinates (q).
 pub const NQ: usize = 13;

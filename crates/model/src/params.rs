@@ -115,9 +115,40 @@ fn check_inertia(field: &'static str, m: &[[f64; 3]; 3]) -> Result<(), ParamErro
     Ok(())
 }
 
+/// Where a TOML deserialization error is, as one line: `line L, column C, field `a.b.c`: message`
+/// (line and column 1-based, from the error's span in `text`; the field is the dotted path
+/// `serde_path_to_error` tracked; either part is left out when unknown).
+///
+/// Shared by every TOML reader of the workspace (parameter files here, scenario files in
+/// `rollnash-scenarios`) so that their messages have one form.
+pub fn toml_error_message(text: &str, path: &str, err: &toml::de::Error) -> String {
+    let mut out = String::new();
+    if let Some(span) = err.span() {
+        let start = span.start.min(text.len());
+        let before = text.get(..start).unwrap_or("");
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        out.push_str(&format!("line {line}, column {column}, "));
+    }
+    if !path.is_empty() && path != "." {
+        out.push_str(&format!("field `{path}`: "));
+    }
+    out.push_str(err.message().trim_end());
+    out
+}
+
 impl Params {
-    /// Checks every field: masses, cable length, g and f_s finite and > 0; inertias finite,
-    /// symmetric and positive definite. The error names the first failing field.
+    /// Smallest accepted control (sampling) frequency f_s (Hz). A sample period of up to 1 s
+    /// keeps the zero-order hold e^(A/f_s) finite and is far below any real controller (paper: 50 Hz).
+    pub const F_S_MIN_HZ: f64 = 1.0;
+    /// Largest accepted control (sampling) frequency f_s (Hz): 2000 times the paper's 50 Hz. With the
+    /// scenario limit on samples (`rollnash_scenarios::limits::MAX_SAMPLES`) it bounds the work and
+    /// memory of a run; the plant integrator takes 20 RK4 sub-steps per period at any f_s.
+    pub const F_S_MAX_HZ: f64 = 100_000.0;
+
+    /// Checks every field: masses, cable length and g finite and > 0; f_s in
+    /// [[`Params::F_S_MIN_HZ`], [`Params::F_S_MAX_HZ`]]; inertias finite, symmetric and positive
+    /// definite. The error names the first failing field.
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("m_q1", self.m_q1)?;
         positive("m_q2", self.m_q2)?;
@@ -127,25 +158,50 @@ impl Params {
         check_inertia("inertia_q2", &self.inertia_q2)?;
         positive("g", self.g)?;
         positive("f_s", self.f_s)?;
+        if !(Self::F_S_MIN_HZ..=Self::F_S_MAX_HZ).contains(&self.f_s) {
+            return Err(ParamError::OutOfRange {
+                field: "f_s",
+                value: self.f_s,
+                min: Self::F_S_MIN_HZ,
+                max: Self::F_S_MAX_HZ,
+                unit: "Hz",
+            });
+        }
         Ok(())
     }
 
-    /// Parses TOML text (fields as in this struct) and validates it.
+    /// Parses TOML text (fields as in this struct) and validates it. A parse error names the line,
+    /// the column and the field.
     pub fn from_toml_str(s: &str) -> Result<Self, ParamError> {
-        let p: Params = toml::from_str(s).map_err(|e| ParamError::Parse {
+        let parse_err = |message: String| ParamError::Parse {
             format: "TOML",
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let de =
+            toml::Deserializer::parse(s).map_err(|e| parse_err(toml_error_message(s, "", &e)))?;
+        let p: Params = serde_path_to_error::deserialize(de)
+            .map_err(|e| parse_err(toml_error_message(s, &e.path().to_string(), e.inner())))?;
         p.validate()?;
         Ok(p)
     }
 
-    /// Parses JSON text and validates it.
+    /// Parses JSON text and validates it. A parse error names the field, the line and the column.
     pub fn from_json_str(s: &str) -> Result<Self, ParamError> {
-        let p: Params = serde_json::from_str(s).map_err(|e| ParamError::Parse {
+        let parse_err = |message: String| ParamError::Parse {
             format: "JSON",
-            message: e.to_string(),
+            message,
+        };
+        let mut de = serde_json::Deserializer::from_str(s);
+        let p: Params = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            parse_err(if path.is_empty() || path == "." {
+                e.inner().to_string()
+            } else {
+                format!("field `{path}`: {}", e.inner())
+            })
         })?;
+        // Trailing characters after the object.
+        de.end().map_err(|e| parse_err(e.to_string()))?;
         p.validate()?;
         Ok(p)
     }
@@ -165,9 +221,9 @@ impl Params {
                 });
             }
         };
-        let text = std::fs::read_to_string(path).map_err(|source| ParamError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ParamError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         if is_toml {
             Self::from_toml_str(&text)

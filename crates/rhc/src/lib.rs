@@ -110,12 +110,12 @@ pub enum RhcError {
     },
     /// The game has no open-loop Nash solution of the recursive form at stage `stage`
     /// (a singular or ill-conditioned stacked stage system).
-    #[error("no Nash solution at stage {stage} of the horizon: {source}")]
+    #[error("no Nash solution at stage {stage} of the horizon: {error}")]
     NoNashSolution {
         /// Stage k of the horizon.
         stage: usize,
-        /// The solver's error.
-        source: DgameError,
+        /// The solver's error (part of the message, not a separate `source()`).
+        error: DgameError,
     },
     /// Any other game-solver error (shapes, settings).
     #[error("game solver: {0}")]
@@ -125,9 +125,7 @@ pub enum RhcError {
 impl From<DgameError> for RhcError {
     fn from(e: DgameError) -> Self {
         match e {
-            DgameError::SingularStage { stage, .. } => {
-                RhcError::NoNashSolution { stage, source: e }
-            }
+            DgameError::SingularStage { stage, .. } => RhcError::NoNashSolution { stage, error: e },
             other => RhcError::Game(other),
         }
     }

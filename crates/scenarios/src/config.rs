@@ -2,12 +2,18 @@
 //! field with its default and unit).
 //!
 //! Unknown fields are rejected everywhere (`deny_unknown_fields`) so that a misspelled field cannot
-//! silently fall back to its default. [`Scenario::validate`] checks every value and names the first
-//! failing field. Relative CSV paths are resolved against the directory of the scenario file.
+//! silently fall back to its default; in `[reference]` and `[disturbance]` a field of another `kind`
+//! is rejected too (the two tables are read by hand: serde's internally tagged enums accept unknown
+//! fields of unit variants and lose the position of an error). Parse errors name the line, the
+//! column and the dotted field path. [`Scenario::validate`] checks every value and the size limits
+//! of [`crate::limits`] and names the first failing field. Relative CSV paths are resolved against
+//! the directory of the scenario file.
 
-use crate::error::ScenarioError;
-use rollnash_model::{Model, Params};
-use serde::{Deserialize, Serialize};
+use crate::error::{ScenarioError, fmt_num};
+use crate::limits::{MAX_HORIZON_STEPS, MAX_SAMPLES, MAX_WAVE_SAMPLES, checked_samples};
+use rollnash_model::{Model, Params, toml_error_message};
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
 
 fn default_beta_deg() -> f64 {
@@ -81,8 +87,8 @@ impl Default for StartSpec {
 
 /// Drone 1's reference path. Every reference state other than Drone 1's position and velocity is
 /// the design trim.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ReferenceSpec {
     /// Hold the start position (the reference is the start state).
     Hover,
@@ -131,8 +137,8 @@ impl Axis {
 }
 
 /// The disturbance force w = [FxP, FyP, FzP] on the payload, held over each control period.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum DisturbanceSpec {
     /// No disturbance.
     None,
@@ -154,6 +160,155 @@ pub enum DisturbanceSpec {
         /// CSV path (relative to the scenario file).
         file: PathBuf,
     },
+}
+
+/// The fields of every `[reference]` kind, deserialized straight from the document (no buffering:
+/// a wrong type keeps its line and dotted path); [`ReferenceSpec::try_from_raw`] then checks that each
+/// given field belongs to `kind`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawReference {
+    kind: ReferenceKind,
+    circumradius_m: Option<f64>,
+    lap_s: Option<f64>,
+    file: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ReferenceKind {
+    Hover,
+    Pentagram,
+    Waypoints,
+}
+
+/// The fields of every `[disturbance]` kind (see [`RawReference`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDisturbance {
+    kind: DisturbanceKind,
+    axis: Option<Axis>,
+    square: Option<SquareWaveSpec>,
+    noise: Option<NoiseSpec>,
+    file: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum DisturbanceKind {
+    None,
+    Generated,
+    Csv,
+}
+
+/// The error for fields given to a `kind` they do not belong to (`given` lists (name, present)).
+fn check_kind_fields(
+    table: &str,
+    kind: &str,
+    given: &[(&str, bool)],
+    allowed: &[&str],
+) -> Result<(), String> {
+    match given
+        .iter()
+        .find(|(name, present)| *present && !allowed.contains(name))
+    {
+        None => Ok(()),
+        Some((name, _)) => Err(format!(
+            "`{table}.{name}` is not a field of {table} kind = \"{kind}\" ({})",
+            if allowed.is_empty() {
+                "that kind has no other fields".to_string()
+            } else {
+                format!("its fields: {}", allowed.join(", "))
+            }
+        )),
+    }
+}
+
+impl ReferenceSpec {
+    fn try_from_raw(r: RawReference) -> Result<Self, String> {
+        let given = [
+            ("circumradius_m", r.circumradius_m.is_some()),
+            ("lap_s", r.lap_s.is_some()),
+            ("file", r.file.is_some()),
+        ];
+        Ok(match r.kind {
+            ReferenceKind::Hover => {
+                check_kind_fields("reference", "hover", &given, &[])?;
+                ReferenceSpec::Hover
+            }
+            ReferenceKind::Pentagram => {
+                check_kind_fields(
+                    "reference",
+                    "pentagram",
+                    &given,
+                    &["circumradius_m", "lap_s"],
+                )?;
+                ReferenceSpec::Pentagram {
+                    circumradius_m: r.circumradius_m.unwrap_or_else(default_circumradius),
+                    lap_s: r.lap_s.unwrap_or_else(default_lap),
+                }
+            }
+            ReferenceKind::Waypoints => {
+                check_kind_fields("reference", "waypoints", &given, &["file"])?;
+                ReferenceSpec::Waypoints {
+                    file: r.file.ok_or_else(|| {
+                        "missing field `reference.file` (required by kind = \"waypoints\")"
+                            .to_string()
+                    })?,
+                }
+            }
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for ReferenceSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        ReferenceSpec::try_from_raw(RawReference::deserialize(d)?).map_err(D::Error::custom)
+    }
+}
+
+impl DisturbanceSpec {
+    fn try_from_raw(r: RawDisturbance) -> Result<Self, String> {
+        let given = [
+            ("axis", r.axis.is_some()),
+            ("square", r.square.is_some()),
+            ("noise", r.noise.is_some()),
+            ("file", r.file.is_some()),
+        ];
+        Ok(match r.kind {
+            DisturbanceKind::None => {
+                check_kind_fields("disturbance", "none", &given, &[])?;
+                DisturbanceSpec::None
+            }
+            DisturbanceKind::Generated => {
+                check_kind_fields(
+                    "disturbance",
+                    "generated",
+                    &given,
+                    &["axis", "square", "noise"],
+                )?;
+                DisturbanceSpec::Generated {
+                    axis: r.axis.unwrap_or_default(),
+                    square: r.square,
+                    noise: r.noise,
+                }
+            }
+            DisturbanceKind::Csv => {
+                check_kind_fields("disturbance", "csv", &given, &["file"])?;
+                DisturbanceSpec::Csv {
+                    file: r.file.ok_or_else(|| {
+                        "missing field `disturbance.file` (required by kind = \"csv\")".to_string()
+                    })?,
+                }
+            }
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for DisturbanceSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        DisturbanceSpec::try_from_raw(RawDisturbance::deserialize(d)?).map_err(D::Error::custom)
+    }
 }
 
 /// A 0/1 square wave times `amplitude_n`, evaluated in integer samples: on where j >= j_on and
@@ -237,7 +392,8 @@ pub struct ControllerSpec {
     pub rho_w2: f64,
     /// resolve (default) or cached (Nash only).
     pub mode: ControllerMode,
-    /// Horizon N in steps (default 100 = T_N f_s); also the length of the reference padding.
+    /// Horizon N in steps (default 100 = T_N f_s), 1..=[`crate::limits::MAX_HORIZON_STEPS`]; also the
+    /// length of the reference padding.
     pub horizon_steps: usize,
     /// Give the Nash game the reference over the horizon (default false: x_ref[j] held).
     pub reference_preview: bool,
@@ -268,7 +424,7 @@ fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(invalid(field, v, "must be finite"))
+        Err(invalid(field, fmt_num(v), "must be finite"))
     }
 }
 
@@ -276,8 +432,29 @@ fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, v, "must be finite and > 0"))
+        Err(invalid(field, fmt_num(v), "must be finite and > 0"))
     }
+}
+
+/// round(seconds * f_s) as a sample count, at most `max` (`limit` names the constant in errors).
+fn samples_within(
+    field: &str,
+    seconds: f64,
+    f_s: f64,
+    max: usize,
+    limit: &str,
+) -> Result<usize, ScenarioError> {
+    checked_samples(seconds * f_s, max).ok_or_else(|| {
+        invalid(
+            field,
+            fmt_num(seconds),
+            &format!(
+                "gives round({field} * f_s) = {} samples at f_s = {} Hz, above the limit of {max} samples (rollnash_scenarios::limits::{limit})",
+                fmt_num((seconds * f_s).round()),
+                fmt_num(f_s)
+            ),
+        )
+    })
 }
 
 impl Scenario {
@@ -289,19 +466,23 @@ impl Scenario {
 
     /// Reads, parses and validates a scenario file; relative CSV paths are taken relative to it.
     pub fn from_path(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
             field: "scenario",
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::parse(&text, &path.display().to_string(), path.parent())
     }
 
     fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Self, ScenarioError> {
-        let mut s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        let parse_err = |message: String| ScenarioError::Parse {
             origin: origin.to_string(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| parse_err(toml_error_message(text, "", &e)))?;
+        let mut s: Scenario = serde_path_to_error::deserialize(de)
+            .map_err(|e| parse_err(toml_error_message(text, &e.path().to_string(), e.inner())))?;
         if let Some(base) = base_dir {
             s.resolve_paths(base);
         }
@@ -340,28 +521,35 @@ impl Scenario {
         }
         self.design
             .validate()
-            .map_err(|source| ScenarioError::Params {
+            .map_err(|error| ScenarioError::Params {
                 field: "design",
-                source,
+                error,
             })?;
         if let Some(p) = &self.plant {
-            p.validate().map_err(|source| ScenarioError::Params {
+            p.validate().map_err(|error| ScenarioError::Params {
                 field: "plant",
-                source,
+                error,
             })?;
             if p.f_s != self.design.f_s {
                 return Err(invalid(
                     "plant.f_s",
-                    p.f_s,
+                    fmt_num(p.f_s),
                     "must equal design.f_s (the plant is sampled at the controller's rate)",
                 ));
             }
         }
         positive("duration_s", self.duration_s)?;
-        if (self.duration_s * self.f_s()).round() < 1.0 {
+        let m = samples_within(
+            "duration_s",
+            self.duration_s,
+            self.f_s(),
+            MAX_SAMPLES,
+            "MAX_SAMPLES",
+        )?;
+        if m < 1 {
             return Err(invalid(
                 "duration_s",
-                self.duration_s,
+                fmt_num(self.duration_s),
                 "must give at least one control sample (duration_s * f_s >= 0.5)",
             ));
         }
@@ -369,7 +557,7 @@ impl Scenario {
         if !(self.beta_deg.is_finite() && self.beta_deg > 0.0 && self.beta_deg < 90.0) {
             return Err(invalid(
                 "beta_deg",
-                self.beta_deg,
+                fmt_num(self.beta_deg),
                 "must be in (0, 90) degrees",
             ));
         }
@@ -388,42 +576,66 @@ impl Scenario {
             if let Some(sq) = square {
                 finite("disturbance.square.amplitude_n", sq.amplitude_n)?;
                 positive("disturbance.square.period_s", sq.period_s)?;
-                if (sq.period_s * self.f_s()).round() < 1.0 {
+                let period = samples_within(
+                    "disturbance.square.period_s",
+                    sq.period_s,
+                    self.f_s(),
+                    MAX_WAVE_SAMPLES,
+                    "MAX_WAVE_SAMPLES",
+                )?;
+                if period < 1 {
                     return Err(invalid(
                         "disturbance.square.period_s",
-                        sq.period_s,
+                        fmt_num(sq.period_s),
                         "must be at least one control period",
                     ));
                 }
                 if !(sq.duty.is_finite() && (0.0..=1.0).contains(&sq.duty)) {
                     return Err(invalid(
                         "disturbance.square.duty",
-                        sq.duty,
+                        fmt_num(sq.duty),
                         "must be in [0, 1]",
                     ));
                 }
                 if !(sq.start_s.is_finite() && sq.start_s >= 0.0) {
                     return Err(invalid(
                         "disturbance.square.start_s",
-                        sq.start_s,
+                        fmt_num(sq.start_s),
                         "must be finite and >= 0",
                     ));
                 }
+                samples_within(
+                    "disturbance.square.start_s",
+                    sq.start_s,
+                    self.f_s(),
+                    MAX_WAVE_SAMPLES,
+                    "MAX_WAVE_SAMPLES",
+                )?;
             }
             if let Some(n) = noise
                 && !(n.sigma_n.is_finite() && n.sigma_n >= 0.0)
             {
                 return Err(invalid(
                     "disturbance.noise.sigma_n",
-                    n.sigma_n,
+                    fmt_num(n.sigma_n),
                     "must be finite and >= 0",
                 ));
             }
         }
         positive("controller.rho_w1", self.controller.rho_w1)?;
         positive("controller.rho_w2", self.controller.rho_w2)?;
-        if self.controller.horizon_steps == 0 {
+        let n = self.controller.horizon_steps;
+        if n == 0 {
             return Err(invalid("controller.horizon_steps", 0, "must be >= 1"));
+        }
+        if n > MAX_HORIZON_STEPS {
+            return Err(invalid(
+                "controller.horizon_steps",
+                n,
+                &format!(
+                    "must be <= {MAX_HORIZON_STEPS} (rollnash_scenarios::limits::MAX_HORIZON_STEPS)"
+                ),
+            ));
         }
         Ok(())
     }
@@ -444,14 +656,10 @@ impl Scenario {
         self.design.f_s
     }
 
-    /// Number of control samples M = round(duration_s * f_s).
+    /// Number of control samples M = round(duration_s * f_s); 0 when that is not finite, negative or
+    /// above [`crate::limits::MAX_SAMPLES`] (which [`Scenario::validate`] rejects).
     pub fn samples(&self) -> usize {
-        let m = (self.duration_s * self.f_s()).round();
-        if m.is_finite() && m >= 0.0 {
-            m as usize
-        } else {
-            0
-        }
+        checked_samples(self.duration_s * self.f_s(), MAX_SAMPLES).unwrap_or(0)
     }
 
     /// alpha_F in radians.
@@ -471,20 +679,18 @@ impl Scenario {
 
     /// The model the controller is designed on (design parameters, alpha_F).
     pub fn design_model(&self) -> Result<Model, ScenarioError> {
-        Model::new(self.design.clone(), self.alpha_f_rad()).map_err(|source| {
-            ScenarioError::Params {
-                field: "design",
-                source,
-            }
+        Model::new(self.design.clone(), self.alpha_f_rad()).map_err(|error| ScenarioError::Params {
+            field: "design",
+            error,
         })
     }
 
     /// The simulated plant model (plant parameters, alpha_F).
     pub fn plant_model(&self) -> Result<Model, ScenarioError> {
-        Model::new(self.plant_params().clone(), self.alpha_f_rad()).map_err(|source| {
+        Model::new(self.plant_params().clone(), self.alpha_f_rad()).map_err(|error| {
             ScenarioError::Params {
                 field: "plant",
-                source,
+                error,
             }
         })
     }

@@ -31,13 +31,31 @@ pub enum DesignError {
     Scenario(#[from] ScenarioError),
     /// Trim, linearization or discretization of the design model failed.
     #[error("design model: {0}")]
-    Linearize(#[from] LinearizeError),
+    Linearize(LinearizeError),
     /// The rolling Nash controller could not be built (weights, or no Nash solution).
     #[error("rolling Nash design: {0}")]
-    Nash(#[from] RhcError),
+    Nash(RhcError),
     /// The LQR design failed (e.g. no stabilizing DARE solution).
     #[error("LQR design: {0}")]
-    Lqr(#[from] DareError),
+    Lqr(DareError),
+}
+
+// The wrapped errors are part of the messages above, not separate `source()`s, so an error chain
+// prints each once.
+impl From<LinearizeError> for DesignError {
+    fn from(e: LinearizeError) -> Self {
+        DesignError::Linearize(e)
+    }
+}
+impl From<RhcError> for DesignError {
+    fn from(e: RhcError) -> Self {
+        DesignError::Nash(e)
+    }
+}
+impl From<DareError> for DesignError {
+    fn from(e: DareError) -> Self {
+        DesignError::Lqr(e)
+    }
 }
 
 /// What determines a design: two scenarios with equal keys share one [`Design`].
@@ -239,9 +257,9 @@ impl Controller for NashAdapter {
         refs: &[[f64; NX]],
     ) -> Result<[f64; NU], ControllerError> {
         self.inner.control(x, refs).map_err(|e| match e {
-            RhcError::NoNashSolution { stage, source } => ControllerError::NoNashSolution {
+            RhcError::NoNashSolution { stage, error } => ControllerError::NoNashSolution {
                 stage,
-                reason: source.to_string(),
+                reason: error.to_string(),
             },
             RhcError::EmptyReference | RhcError::NonFinite { .. } => {
                 ControllerError::InvalidInput(e.to_string())

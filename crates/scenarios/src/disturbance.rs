@@ -14,7 +14,8 @@
 //! t = j / f_s (checked to 1e-6 s), forces in N in the ground frame.
 
 use crate::config::{NoiseSpec, SquareWaveSpec};
-use crate::error::{OutputError, ScenarioError};
+use crate::error::{OutputError, ScenarioError, fmt_num};
+use crate::limits::{MAX_SAMPLES, MAX_WAVE_SAMPLES, checked_samples};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -36,14 +37,16 @@ pub struct SquareWaveSamples {
 }
 
 impl SquareWaveSamples {
-    /// Rounds the spec's times to samples at f_s (a validated spec gives j_period >= 1).
+    /// Rounds the spec's times to samples at f_s (a validated spec gives j_period >= 1). Times
+    /// that are not finite or negative count as 0 samples, times above
+    /// [`crate::limits::MAX_WAVE_SAMPLES`] samples as that limit (validation rejects both).
     pub fn from_spec(spec: &SquareWaveSpec, f_s: f64) -> Self {
         let to_samples = |v: f64| {
-            let r = (v * f_s).round();
-            if r.is_finite() && r > 0.0 {
-                r as usize
+            let r = v * f_s;
+            if r.is_finite() && r > MAX_WAVE_SAMPLES as f64 {
+                MAX_WAVE_SAMPLES
             } else {
-                0
+                checked_samples(r, MAX_WAVE_SAMPLES).unwrap_or(0)
             }
         };
         Self {
@@ -63,7 +66,7 @@ impl SquareWaveSamples {
 pub fn add_noise(spec: &NoiseSpec, out: &mut [f64]) -> Result<(), ScenarioError> {
     let normal = Normal::new(0.0, spec.sigma_n).map_err(|e| ScenarioError::InvalidField {
         field: "disturbance.noise.sigma_n".to_string(),
-        value: spec.sigma_n.to_string(),
+        value: fmt_num(spec.sigma_n),
         reason: e.to_string(),
     })?;
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
@@ -117,10 +120,10 @@ pub(crate) fn open_csv(
         row: 0,
         reason,
     };
-    let file = std::fs::File::open(path).map_err(|source| ScenarioError::Io {
+    let file = std::fs::File::open(path).map_err(|error| ScenarioError::Io {
         field,
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -134,13 +137,42 @@ pub(crate) fn open_csv(
         .map(str::to_string)
         .collect();
     if names != header {
+        // Name the first column that differs.
+        let which = (0..header.len().max(names.len()))
+            .find(|&c| names.get(c).map(String::as_str) != header.get(c).copied())
+            .map_or_else(String::new, |c| {
+                format!(
+                    " (column {}: expected `{}`, found `{}`)",
+                    c + 1,
+                    header.get(c).copied().unwrap_or("nothing"),
+                    names.get(c).map_or("nothing", String::as_str)
+                )
+            });
         return Err(err(format!(
-            "header must be {}, found {}",
+            "header must be {}, found {}{which}",
             header.join(","),
             names.join(",")
         )));
     }
     Ok(rdr)
+}
+
+/// The "expected 4 columns" reason of a data row with `found` fields, naming the first missing or
+/// the first extra column.
+pub(crate) fn column_count_reason(header: &[&str], found: usize) -> String {
+    let detail = match header.get(found) {
+        Some(missing) => format!("column {missing} is missing"),
+        None => format!(
+            "extra column {} after {}",
+            found,
+            header.last().copied().unwrap_or("")
+        ),
+    };
+    format!(
+        "expected {} columns ({}), found {found}: {detail}",
+        header.len(),
+        header.join(",")
+    )
 }
 
 /// Reads a recorded disturbance: header `t,Fx,Fy,Fz`, exactly `m` rows, row j at t = j / f_s.
@@ -149,21 +181,18 @@ pub fn read_disturbance_csv(
     m: usize,
     f_s: f64,
 ) -> Result<Vec<[f64; NW]>, ScenarioError> {
-    let mut rdr = open_csv(path, "disturbance.file", &["t", "Fx", "Fy", "Fz"])?;
-    let mut out = Vec::with_capacity(m);
+    const HEADER: [&str; 4] = ["t", "Fx", "Fy", "Fz"];
+    let mut rdr = open_csv(path, "disturbance.file", &HEADER)?;
+    // A validated scenario has m <= MAX_SAMPLES; the capacity is bounded for any caller.
+    let mut out = Vec::with_capacity(m.min(MAX_SAMPLES));
     for (i, rec) in rdr.records().enumerate() {
         let row = i + 1;
         let rec = rec.map_err(|e| csv_err(path, row, e.to_string()))?;
-        if rec.len() != 4 {
-            return Err(csv_err(
-                path,
-                row,
-                format!("expected 4 columns, found {}", rec.len()),
-            ));
+        if rec.len() != HEADER.len() {
+            return Err(csv_err(path, row, column_count_reason(&HEADER, rec.len())));
         }
         let mut v = [0.0; 4];
-        for (c, field) in rec.iter().enumerate() {
-            let name = ["t", "Fx", "Fy", "Fz"][c];
+        for ((c, field), name) in rec.iter().enumerate().zip(HEADER) {
             v[c] = field.parse::<f64>().map_err(|_| {
                 csv_err(
                     path,
@@ -172,14 +201,20 @@ pub fn read_disturbance_csv(
                 )
             })?;
             if !v[c].is_finite() {
-                return Err(csv_err(path, row, format!("column {name}: not finite")));
+                return Err(csv_err(
+                    path,
+                    row,
+                    format!("column {name}: {} is not finite", fmt_num(v[c])),
+                ));
             }
         }
         if i >= m {
             return Err(csv_err(
                 path,
                 row,
-                format!("more rows than the scenario's {m} control samples"),
+                format!(
+                    "more data rows than the scenario's {m} control samples (one row per sample)"
+                ),
             ));
         }
         let t_expected = i as f64 / f_s;
@@ -187,7 +222,11 @@ pub fn read_disturbance_csv(
             return Err(csv_err(
                 path,
                 row,
-                format!("t = {} but control sample {i} is at t = {t_expected}", v[0]),
+                format!(
+                    "column t: t = {} but control sample {i} is at t = {}",
+                    fmt_num(v[0]),
+                    fmt_num(t_expected)
+                ),
             ));
         }
         out.push([v[1], v[2], v[3]]);
@@ -196,7 +235,10 @@ pub fn read_disturbance_csv(
         return Err(csv_err(
             path,
             0,
-            format!("{} rows, the scenario has {m} control samples", out.len()),
+            format!(
+                "{} data rows, the scenario has {m} control samples (one row per sample)",
+                out.len()
+            ),
         ));
     }
     Ok(out)

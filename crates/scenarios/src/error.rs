@@ -5,11 +5,33 @@
 
 use std::path::PathBuf;
 
+pub use rollnash_model::fmt_num;
+
+/// " , data row N" for a CSV error (nothing for row 0: the header or the file as a whole).
+fn csv_row(row: usize) -> String {
+    if row == 0 {
+        String::new()
+    } else {
+        format!(", data row {row} (line {})", row + 1)
+    }
+}
+
+/// The message of a `design`/`plant` parameter error, with the dotted field when there is one.
+fn params_message(table: &str, error: &rollnash_model::ParamError) -> String {
+    match error.field() {
+        Some(f) => format!("field `{table}.{f}`: {error}"),
+        None => format!("`{table}` parameters: {error}"),
+    }
+}
+
 /// Why a scenario could not be loaded, validated or realized.
+///
+/// Every message is complete on its own line: a wrapped error (IO, parameters, model, trim) is
+/// part of the message and not returned again by `source()`, so an error chain prints it once.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The TOML text is malformed, has an unknown field, a missing required field or a wrong type
-    /// (the message from the TOML parser names the field and its line).
+    /// The TOML text is malformed, has an unknown or misplaced field, a missing required field or a
+    /// wrong type (the message names the line, the column and the dotted field path).
     #[error("scenario {origin}: {message}")]
     Parse {
         /// Where the text came from (a path, or "<string>").
@@ -18,7 +40,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A file named by the scenario (the scenario itself or a CSV it refers to) could not be read.
-    #[error("cannot read `{field}` file {}: {source}", path.display())]
+    #[error("cannot read `{field}` file {}: {error}", path.display())]
     Io {
         /// The scenario field holding the path (e.g. "disturbance.file"), or "scenario" for the
         /// scenario file itself.
@@ -26,10 +48,9 @@ pub enum ScenarioError {
         /// The path as resolved (relative paths are taken relative to the scenario file).
         path: PathBuf,
         /// The underlying IO error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    /// A field has a value outside its domain.
+    /// A field has a value outside its domain or above a documented limit ([`crate::limits`]).
     #[error("scenario field `{field}` = {value}: {reason}")]
     InvalidField {
         /// The dotted field name, e.g. "duration_s" or "disturbance.square.duty".
@@ -40,7 +61,7 @@ pub enum ScenarioError {
         reason: String,
     },
     /// A CSV file named by the scenario has bad content.
-    #[error("`{field}` CSV {}, row {row}: {reason}", path.display())]
+    #[error("`{field}` CSV {}{}: {reason}", path.display(), csv_row(*.row))]
     Csv {
         /// The scenario field holding the path ("disturbance.file" or "reference.file").
         field: &'static str,
@@ -48,38 +69,35 @@ pub enum ScenarioError {
         path: PathBuf,
         /// 1-based data row (0 = the header or the file as a whole).
         row: usize,
-        /// What is wrong with it.
+        /// What is wrong with it (names the column by its header name when it is about one).
         reason: String,
     },
     /// The `design` or `plant` parameter table is invalid.
-    #[error("scenario `{field}` parameters: {source}")]
+    #[error("scenario {}", params_message(field, error))]
     Params {
         /// "design" or "plant".
         field: &'static str,
         /// The model crate's error (names the parameter).
-        #[source]
-        source: rollnash_model::ParamError,
+        error: rollnash_model::ParamError,
     },
     /// The model could not be evaluated at the given trim (e.g. a singular mass matrix).
-    #[error("scenario `{field}` model at the trim: {source}")]
+    #[error("scenario `{field}` model at the trim: {error}")]
     Model {
         /// "design" or "plant".
         field: &'static str,
         /// The model crate's error.
-        #[source]
-        source: rollnash_model::ModelError,
+        error: rollnash_model::ModelError,
     },
     /// The trim of the design or plant model was not found.
-    #[error("scenario `{field}` trim: {source}")]
+    #[error("scenario `{field}` trim: {error}")]
     Trim {
         /// "design" or "plant".
         field: &'static str,
         /// The trim solver's error.
-        #[source]
-        source: rollnash_linearize::TrimError,
+        error: rollnash_linearize::TrimError,
     },
     /// A trim state handed to [`crate::config::Scenario::realize`] is not finite.
-    #[error("{which} trim state entry {index} is not finite ({value})")]
+    #[error("{which} trim state entry {index} is not finite ({})", fmt_num(*.value))]
     NonFiniteTrim {
         /// "design state", "design input" or "plant state".
         which: &'static str,
@@ -91,10 +109,13 @@ pub enum ScenarioError {
 }
 
 /// Why writing a run's outputs failed.
+///
+/// The message says what could not be written; the underlying error is its `source()` (an error
+/// chain prints it on the next line), not repeated in the message.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// Creating the output directory or a file failed.
-    #[error("cannot write {}: {source}", path.display())]
+    #[error("cannot write {}", path.display())]
     Io {
         /// The directory or file.
         path: PathBuf,
@@ -103,7 +124,7 @@ pub enum OutputError {
         source: std::io::Error,
     },
     /// The CSV writer failed.
-    #[error("cannot write CSV {}: {source}", path.display())]
+    #[error("cannot write CSV {}", path.display())]
     Csv {
         /// The CSV file.
         path: PathBuf,
@@ -112,7 +133,7 @@ pub enum OutputError {
         source: csv::Error,
     },
     /// JSON serialization failed.
-    #[error("cannot write JSON {}: {source}", path.display())]
+    #[error("cannot write JSON {}", path.display())]
     Json {
         /// The JSON file.
         path: PathBuf,

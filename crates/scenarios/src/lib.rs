@@ -8,6 +8,8 @@
 //! - [`config`]: scenario files (TOML, serde, unknown fields rejected, every field validated with a
 //!   typed error naming it), with the paper's two scenarios built in ([`builtin`]) and shipped as
 //!   `scenarios/paper-scenario1.toml` and `scenarios/paper-scenario2.toml`.
+//! - [`limits`]: the documented size limits (samples, horizon, waypoints, f_s) checked before any
+//!   allocation.
 //! - [`disturbance`]: the square wave plus seeded white Gaussian noise on the payload, or a recorded
 //!   CSV disturbance (one row per control sample).
 //! - [`reference`]: hover, the pentagram of the conventions, or piecewise-linear CSV waypoints.
@@ -30,6 +32,7 @@ pub mod controller;
 pub mod controllers;
 pub mod disturbance;
 pub mod error;
+pub mod limits;
 pub mod metrics;
 pub mod output;
 pub mod paper;

@@ -94,16 +94,16 @@ impl Scenario {
         let design_model = self.design_model()?;
         let plant_model = self.plant_model()?;
         let design_trim =
-            trim(&design_model, self.beta_rad()).map_err(|source| ScenarioError::Trim {
+            trim(&design_model, self.beta_rad()).map_err(|error| ScenarioError::Trim {
                 field: "design",
-                source,
+                error,
             })?;
         let plant_trim = if self.plant.is_none() || self.plant.as_ref() == Some(&self.design) {
             design_trim.clone()
         } else {
-            trim(&plant_model, self.beta_rad()).map_err(|source| ScenarioError::Trim {
+            trim(&plant_model, self.beta_rad()).map_err(|error| ScenarioError::Trim {
                 field: "plant",
-                source,
+                error,
             })?
         };
         let realization = self.realize(&design_trim.x, &design_trim.u, &plant_trim.x)?;
@@ -126,6 +126,8 @@ impl Scenario {
         design_u: &[f64; NU],
         plant_x: &[f64; NX],
     ) -> Result<Realization, ScenarioError> {
+        // The sizes below (M, N, M + N) are within the limits only for a valid scenario.
+        self.validate()?;
         check_finite("design state", design_x)?;
         check_finite("design input", design_u)?;
         check_finite("plant state", plant_x)?;
@@ -159,8 +161,16 @@ impl Scenario {
             ReferenceSpec::Waypoints { file } => Some(read_waypoints_csv(file)?),
             _ => None,
         };
-        let mut refs = Vec::with_capacity(m + n);
-        for j in 0..m + n {
+        // validate() bounds m and n (crate::limits), so m + n cannot overflow; checked anyway.
+        let len = m
+            .checked_add(n)
+            .ok_or_else(|| ScenarioError::InvalidField {
+                field: "controller.horizon_steps".to_string(),
+                value: n.to_string(),
+                reason: "M + N overflows".to_string(),
+            })?;
+        let mut refs = Vec::with_capacity(len);
+        for j in 0..len {
             // Padding: samples past the run repeat the last sample's reference.
             let jj = j.min(m.saturating_sub(1));
             let (p_s, v_s) = match &self.reference {

@@ -8,7 +8,8 @@
 //! - Waypoints: piecewise-linear interpolation of (t, x, y, z) rows; the velocity is the segment's
 //!   slope (the outgoing one at a waypoint), zero before the first and after the last time.
 
-use crate::error::ScenarioError;
+use crate::error::{ScenarioError, fmt_num};
+use crate::limits::MAX_WAYPOINTS;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -64,25 +65,52 @@ pub struct Waypoints {
 }
 
 impl Waypoints {
-    /// Builds from times (strictly increasing, finite) and positions (finite); the error names the row.
+    /// Builds from times (strictly increasing, finite) and positions (finite); the error names the
+    /// row (1-based) and the column.
     pub fn new(t: Vec<f64>, p: Vec<[f64; 3]>) -> Result<Self, String> {
+        Self::build(t, p).map_err(|(row, reason)| {
+            if row == 0 {
+                reason
+            } else {
+                format!("row {row}: {reason}")
+            }
+        })
+    }
+
+    /// [`Waypoints::new`] with the failing row (1-based; 0: the set as a whole) apart.
+    fn build(t: Vec<f64>, p: Vec<[f64; 3]>) -> Result<Self, (usize, String)> {
         if t.is_empty() || t.len() != p.len() {
-            return Err(format!(
-                "need at least one waypoint and as many times ({}) as positions ({})",
-                t.len(),
-                p.len()
+            return Err((
+                0,
+                format!(
+                    "need at least one waypoint and as many times ({}) as positions ({})",
+                    t.len(),
+                    p.len()
+                ),
             ));
         }
         for i in 0..t.len() {
-            if !t[i].is_finite() || p[i].iter().any(|v| !v.is_finite()) {
-                return Err(format!("row {}: not finite", i + 1));
+            if !t[i].is_finite() {
+                return Err((i + 1, format!("column t: {} is not finite", fmt_num(t[i]))));
+            }
+            if let Some(k) = p[i].iter().position(|v| !v.is_finite()) {
+                return Err((
+                    i + 1,
+                    format!(
+                        "column {}: {} is not finite",
+                        ["x", "y", "z"][k],
+                        fmt_num(p[i][k])
+                    ),
+                ));
             }
             if i > 0 && t[i] <= t[i - 1] {
-                return Err(format!(
-                    "row {}: t = {} is not after the previous t = {}",
+                return Err((
                     i + 1,
-                    t[i],
-                    t[i - 1]
+                    format!(
+                        "column t: t = {} is not after the previous row's t = {} (times must increase strictly)",
+                        fmt_num(t[i]),
+                        fmt_num(t[i - 1])
+                    ),
                 ));
             }
         }
@@ -131,29 +159,41 @@ pub fn read_waypoints_csv(path: &Path) -> Result<Waypoints, ScenarioError> {
         row,
         reason,
     };
-    let mut rdr = crate::disturbance::open_csv(path, "reference.file", &["t", "x", "y", "z"])?;
+    const HEADER: [&str; 4] = ["t", "x", "y", "z"];
+    let mut rdr = crate::disturbance::open_csv(path, "reference.file", &HEADER)?;
     let mut t = Vec::new();
     let mut p = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
         let row = i + 1;
+        if row > MAX_WAYPOINTS {
+            return Err(err(
+                row,
+                format!(
+                    "more than {MAX_WAYPOINTS} data rows (rollnash_scenarios::limits::MAX_WAYPOINTS)"
+                ),
+            ));
+        }
         let rec = rec.map_err(|e| err(row, e.to_string()))?;
-        if rec.len() != 4 {
-            return Err(err(row, format!("expected 4 columns, found {}", rec.len())));
+        if rec.len() != HEADER.len() {
+            return Err(err(
+                row,
+                crate::disturbance::column_count_reason(&HEADER, rec.len()),
+            ));
         }
         let mut v = [0.0; 4];
-        for (c, field) in rec.iter().enumerate() {
-            v[c] = field.parse::<f64>().map_err(|_| {
-                err(
-                    row,
-                    format!(
-                        "column {}: `{field}` is not a number",
-                        ["t", "x", "y", "z"][c]
-                    ),
-                )
-            })?;
+        for ((c, field), name) in rec.iter().enumerate().zip(HEADER) {
+            v[c] = field
+                .parse::<f64>()
+                .map_err(|_| err(row, format!("column {name}: `{field}` is not a number")))?;
         }
         t.push(v[0]);
         p.push([v[1], v[2], v[3]]);
     }
-    Waypoints::new(t, p).map_err(|reason| err(0, reason))
+    if t.is_empty() {
+        return Err(err(
+            0,
+            "no data rows (at least one waypoint is needed)".to_string(),
+        ));
+    }
+    Waypoints::build(t, p).map_err(|(row, reason)| err(row, reason))
 }
