@@ -457,6 +457,40 @@ fn samples_within(
     })
 }
 
+/// The 1-based line of `key = ...` in table `[table]` of a TOML text (plain `[table]` headers and
+/// `key = value` lines, a sub-table header `[table.key]`, or a top-level dotted `table.key = ...`;
+/// None when the key is written some
+/// other way, e.g. in an inline table).
+fn key_line(text: &str, table: &str, key: &str) -> Option<usize> {
+    let assigns = |rest: &str| rest.trim_start().starts_with(['=', '.']);
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if let Some(h) = l.strip_prefix('[') {
+            current = h.split(']').next().unwrap_or("").trim().to_string();
+            // A sub-table `[table.key]`.
+            if current
+                .strip_prefix(table)
+                .and_then(|r| r.strip_prefix('.'))
+                .and_then(|r| r.strip_prefix(key))
+                .is_some_and(|r| r.is_empty() || r.starts_with('.'))
+            {
+                return Some(i + 1);
+            }
+        } else if current == table && l.strip_prefix(key).is_some_and(assigns) {
+            return Some(i + 1);
+        } else if current.is_empty()
+            && l.strip_prefix(table)
+                .and_then(|r| r.strip_prefix('.'))
+                .and_then(|r| r.strip_prefix(key))
+                .is_some_and(assigns)
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
 impl Scenario {
     /// Parses TOML text, resolves relative CSV paths against `base_dir` (None: the current
     /// directory), validates every field and checks that the CSV files it names load.
@@ -481,8 +515,23 @@ impl Scenario {
         };
         let de = toml::Deserializer::parse(text)
             .map_err(|e| parse_err(toml_error_message(text, "", &e)))?;
-        let mut s: Scenario = serde_path_to_error::deserialize(de)
-            .map_err(|e| parse_err(toml_error_message(text, &e.path().to_string(), e.inner())))?;
+        let mut s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            // A field of another kind is found only once the whole table is read, so the error's
+            // span is the table's: point at the field's own line instead when it can be found.
+            let misplaced = e
+                .inner()
+                .message()
+                .strip_prefix(&format!("`{path}."))
+                .and_then(|rest| rest.split_once("` is not a field of"))
+                .and_then(|(key, _)| key_line(text, &path, key).map(|line| (key, line)));
+            parse_err(match misplaced {
+                Some((key, line)) => {
+                    format!("line {line}, field `{path}.{key}`: {}", e.inner().message())
+                }
+                None => toml_error_message(text, &path, e.inner()),
+            })
+        })?;
         if let Some(base) = base_dir {
             s.resolve_paths(base);
         }
