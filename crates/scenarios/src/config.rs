@@ -477,15 +477,17 @@ fn key_line(text: &str, table: &str, key: &str) -> Option<usize> {
             {
                 return Some(i + 1);
             }
-        } else if current == table && l.strip_prefix(key).is_some_and(assigns) {
-            return Some(i + 1);
-        } else if current.is_empty()
-            && l.strip_prefix(table)
-                .and_then(|r| r.strip_prefix('.'))
-                .and_then(|r| r.strip_prefix(key))
-                .is_some_and(assigns)
-        {
-            return Some(i + 1);
+        } else {
+            // `key = ...` inside [table], or a top-level dotted `table.key = ...`.
+            let in_table = current == table && l.strip_prefix(key).is_some_and(assigns);
+            let dotted = current.is_empty()
+                && l.strip_prefix(table)
+                    .and_then(|r| r.strip_prefix('.'))
+                    .and_then(|r| r.strip_prefix(key))
+                    .is_some_and(assigns);
+            if in_table || dotted {
+                return Some(i + 1);
+            }
         }
     }
     None
