@@ -4,7 +4,6 @@
 //! u - u_eq = -H x_delta and -K x_delta. `--export-game` also writes the rolling-Nash game as a dgame
 //! JSON game file.
 
-use anyhow::Context;
 use rollnash_scenarios::builtin::paper_scenario1;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::controllers::Design;
@@ -62,6 +61,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     check_rho("--rho-w1", args.rho_w1)?;
     check_rho("--rho-w2", args.rho_w2)?;
     check_finite_flag("--alpha-f", args.alpha_f)?;
+    if let Some(path) = &args.export_game {
+        crate::outdir::check_file("--export-game", path)?;
+    }
     let mut s = paper_scenario1();
     s.alpha_f_deg = args.alpha_f;
     s.controller.rho_w1 = args.rho_w1;
@@ -93,7 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             rollnash_model::index::STATE_NAMES.join(", ")
         ));
         let text = serde_json::to_string(&file)?;
-        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+        crate::outdir::write_file(path, text + "\n")?;
         eprintln!("wrote {}", path.display());
     }
     if args.json {

@@ -228,6 +228,54 @@ impl OutDir {
     }
 }
 
+/// Checks, before any work, that a single output file (a `--export-game FILE`, say) can be
+/// written at `path`: not a directory, and its directory exists or can be created.
+pub fn check_file(flag: &str, path: &Path) -> anyhow::Result<()> {
+    if path.is_dir() {
+        bail!("{flag} {}: is a directory, not a file", path.display());
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if parent.exists() && !parent.is_dir() {
+        bail!(
+            "{flag} {}: {} is not a directory",
+            path.display(),
+            parent.display()
+        );
+    }
+    std::fs::create_dir_all(parent).with_context(|| {
+        format!(
+            "{flag} {}: cannot create {}",
+            path.display(),
+            parent.display()
+        )
+    })?;
+    Ok(())
+}
+
+/// Writes one file by a temporary name in its directory and a rename, so a reader never sees
+/// it half-written and a failure leaves the previous file intact.
+pub fn write_file(path: &Path, content: impl AsRef<[u8]>) -> anyhow::Result<()> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = builder(&format!("-{name}"))
+        .tempfile_in(parent)
+        .with_context(|| format!("cannot create a temporary file in {}", parent.display()))?
+        .into_temp_path();
+    std::fs::write(&tmp, content).with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .with_context(|| format!("cannot move the new {} into place", path.display()))?;
+    Ok(())
+}
+
 /// Temporary files named `.tmp-XXXXXX<suffix>`, created with the mode of an ordinary new file
 /// (0644 before the umask) rather than tempfile's private 0600, since they become the outputs.
 fn builder(suffix: &str) -> tempfile::Builder<'_, '_> {

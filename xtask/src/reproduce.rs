@@ -352,16 +352,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
 
     if args.bless {
-        if let Some(dir) = golden_path.parent() {
-            std::fs::create_dir_all(dir)?;
-        }
-        let tmp = tempfile::NamedTempFile::new_in(golden_path.parent().unwrap_or(Path::new(".")))?;
-        std::fs::write(
-            tmp.path(),
+        crate::outdir::check_file("--bless", &golden_path)?;
+        crate::outdir::write_file(
+            &golden_path,
             serde_json::to_string_pretty(&table.without_timing())? + "\n",
         )?;
-        tmp.persist(&golden_path)
-            .with_context(|| format!("cannot replace {}", golden_path.display()))?;
         println!("blessed {}", golden_path.display());
     } else if let Ok(text) = std::fs::read_to_string(&golden_path) {
         let golden: Table2 = serde_json::from_str(&text)
