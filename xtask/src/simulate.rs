@@ -74,8 +74,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scenario.disturbance = DisturbanceSpec::Csv { file: file.clone() };
     }
     scenario.validate()?;
-    scenario
-        .check_files()
+    let files = scenario
+        .load_files()
         .with_context(|| match &args.disturbance_csv {
             Some(f) => format!("checking --disturbance-csv {}", f.display()),
             None => format!("loading {}", args.scenario.display()),
@@ -88,7 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         inputs.push(file);
     }
     let mut out = OutDir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
-    let (design, result) = controllers::run(&scenario)?;
+    let (design, result) = controllers::run_designed(&scenario, &files)?;
     write_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
     write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
     out.commit(serde_json::json!({"scenario": result.scenario, "controller": result.controller}))?;

@@ -495,7 +495,8 @@ fn key_line(text: &str, table: &str, key: &str) -> Option<usize> {
 
 impl Scenario {
     /// Parses TOML text, resolves relative CSV paths against `base_dir` (None: the current
-    /// directory), validates every field and checks that the CSV files it names load.
+    /// directory) and validates every field. The CSV files it names are not read here:
+    /// [`Scenario::load_files`] reads and checks them, once.
     pub fn from_toml_str(text: &str, base_dir: Option<&Path>) -> Result<Self, ScenarioError> {
         Self::parse(text, "<string>", base_dir)
     }
@@ -538,7 +539,6 @@ impl Scenario {
             s.resolve_paths(base);
         }
         s.validate()?;
-        s.check_files()?;
         Ok(s)
     }
 
@@ -687,17 +687,6 @@ impl Scenario {
                     "must be <= {MAX_HORIZON_STEPS} (rollnash_scenarios::limits::MAX_HORIZON_STEPS)"
                 ),
             ));
-        }
-        Ok(())
-    }
-
-    /// Loads the CSV files the scenario names and checks their content (header, lengths, times).
-    pub fn check_files(&self) -> Result<(), ScenarioError> {
-        if let ReferenceSpec::Waypoints { file } = &self.reference {
-            crate::reference::read_waypoints_csv(file)?;
-        }
-        if let DisturbanceSpec::Csv { file } = &self.disturbance {
-            crate::disturbance::read_disturbance_csv(file, self.samples(), self.f_s())?;
         }
         Ok(())
     }

@@ -15,6 +15,7 @@
 use crate::config::{ControllerKind, ControllerMode, Scenario};
 use crate::controller::{Controller, ControllerError};
 use crate::error::ScenarioError;
+use crate::inputs::ScenarioFiles;
 use crate::sim::{SimOptions, SimResult, simulate};
 use nalgebra::DMatrix;
 use rollnash_baselines::{DareError, Lqr, centralized_weights, spectral_radius};
@@ -277,7 +278,19 @@ pub fn run_with(
     design: &Design,
     opts: &SimOptions,
 ) -> Result<SimResult, DesignError> {
-    let prepared = scenario.prepare()?;
+    scenario.validate()?;
+    run_loaded(scenario, &scenario.load_files()?, design, opts)
+}
+
+/// [`run_with`] on a scenario whose files are already loaded ([`Scenario::load_files`]), so that a
+/// caller that checked them before any work does not read them again.
+pub fn run_loaded(
+    scenario: &Scenario,
+    files: &ScenarioFiles,
+    design: &Design,
+    opts: &SimOptions,
+) -> Result<SimResult, DesignError> {
+    let prepared = scenario.prepare_with(files)?;
     let mut controller = design.controller()?;
     Ok(simulate(
         &prepared.plant_model,
@@ -289,7 +302,16 @@ pub fn run_with(
 
 /// Designs the scenario's controller and runs it with the default [`SimOptions`].
 pub fn run(scenario: &Scenario) -> Result<(Design, SimResult), DesignError> {
+    scenario.validate()?;
+    run_designed(scenario, &scenario.load_files()?)
+}
+
+/// [`run`] on a scenario whose files are already loaded.
+pub fn run_designed(
+    scenario: &Scenario,
+    files: &ScenarioFiles,
+) -> Result<(Design, SimResult), DesignError> {
     let design = Design::for_scenario(scenario)?;
-    let result = run_with(scenario, &design, &SimOptions::default())?;
+    let result = run_loaded(scenario, files, &design, &SimOptions::default())?;
     Ok((design, result))
 }

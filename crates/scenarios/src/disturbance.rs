@@ -11,19 +11,14 @@
 //!   Anyone with those two crates can regenerate the exact sequence.
 //!
 //! Recorded disturbance: a CSV file with header `t,Fx,Fy,Fz` and exactly M rows, row j at
-//! t = j / f_s (checked to 1e-6 s), forces in N in the ground frame.
+//! t = j / f_s (checked to 1e-6 s), forces in N in the ground frame; read by [`crate::inputs`].
 
 use crate::config::{NoiseSpec, SquareWaveSpec};
-use crate::error::{OutputError, ScenarioError, fmt_num};
-use crate::limits::{MAX_SAMPLES, MAX_WAVE_SAMPLES, checked_samples};
+use crate::error::{ScenarioError, fmt_num};
+use crate::limits::{MAX_WAVE_SAMPLES, checked_samples};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use rollnash_model::NW;
-use std::path::Path;
-
-/// Tolerance on the CSV time column (s): values printed with 6 decimals still pass.
-pub const CSV_TIME_TOLERANCE_S: f64 = 1e-6;
 
 /// The square wave in samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,174 +91,4 @@ pub fn generated_scalar(
         add_noise(n, &mut d)?;
     }
     Ok(d)
-}
-
-fn csv_err(path: &Path, row: usize, reason: impl Into<String>) -> ScenarioError {
-    ScenarioError::Csv {
-        field: "disturbance.file",
-        path: path.to_path_buf(),
-        row,
-        reason: reason.into(),
-    }
-}
-
-/// Opens a scenario CSV file (`field` names the scenario field holding its path) and checks that its
-/// header is exactly `header`; the reader then yields the data rows (1-based row numbers in errors).
-pub(crate) fn open_csv(
-    path: &Path,
-    field: &'static str,
-    header: &[&str],
-) -> Result<csv::Reader<std::fs::File>, ScenarioError> {
-    let err = |reason: String| ScenarioError::Csv {
-        field,
-        path: path.to_path_buf(),
-        row: 0,
-        reason,
-    };
-    let file = std::fs::File::open(path).map_err(|error| ScenarioError::Io {
-        field,
-        path: path.to_path_buf(),
-        error,
-    })?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(file);
-    let names: Vec<String> = rdr
-        .headers()
-        .map_err(|e| err(format!("cannot read the header: {e}")))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    if names != header {
-        // Name the first column that differs.
-        let which = (0..header.len().max(names.len()))
-            .find(|&c| names.get(c).map(String::as_str) != header.get(c).copied())
-            .map_or_else(String::new, |c| {
-                format!(
-                    " (column {}: expected `{}`, found `{}`)",
-                    c + 1,
-                    header.get(c).copied().unwrap_or("nothing"),
-                    names.get(c).map_or("nothing", String::as_str)
-                )
-            });
-        return Err(err(format!(
-            "header must be {}, found {}{which}",
-            header.join(","),
-            names.join(",")
-        )));
-    }
-    Ok(rdr)
-}
-
-/// The "expected 4 columns" reason of a data row with `found` fields, naming the first missing or
-/// the first extra column.
-pub(crate) fn column_count_reason(header: &[&str], found: usize) -> String {
-    let detail = match header.get(found) {
-        Some(missing) => format!("column {missing} is missing"),
-        None => format!(
-            "extra column {} after {}",
-            found,
-            header.last().copied().unwrap_or("")
-        ),
-    };
-    format!(
-        "expected {} columns ({}), found {found}: {detail}",
-        header.len(),
-        header.join(",")
-    )
-}
-
-/// Reads a recorded disturbance: header `t,Fx,Fy,Fz`, exactly `m` rows, row j at t = j / f_s.
-pub fn read_disturbance_csv(
-    path: &Path,
-    m: usize,
-    f_s: f64,
-) -> Result<Vec<[f64; NW]>, ScenarioError> {
-    const HEADER: [&str; 4] = ["t", "Fx", "Fy", "Fz"];
-    let mut rdr = open_csv(path, "disturbance.file", &HEADER)?;
-    // A validated scenario has m <= MAX_SAMPLES; the capacity is bounded for any caller.
-    let mut out = Vec::with_capacity(m.min(MAX_SAMPLES));
-    for (i, rec) in rdr.records().enumerate() {
-        let row = i + 1;
-        let rec = rec.map_err(|e| csv_err(path, row, e.to_string()))?;
-        if rec.len() != HEADER.len() {
-            return Err(csv_err(path, row, column_count_reason(&HEADER, rec.len())));
-        }
-        let mut v = [0.0; 4];
-        for ((c, field), name) in rec.iter().enumerate().zip(HEADER) {
-            v[c] = field.parse::<f64>().map_err(|_| {
-                csv_err(
-                    path,
-                    row,
-                    format!("column {name}: `{field}` is not a number"),
-                )
-            })?;
-            if !v[c].is_finite() {
-                return Err(csv_err(
-                    path,
-                    row,
-                    format!("column {name}: {} is not finite", fmt_num(v[c])),
-                ));
-            }
-        }
-        if i >= m {
-            return Err(csv_err(
-                path,
-                row,
-                format!(
-                    "more data rows than the scenario's {m} control samples (one row per sample)"
-                ),
-            ));
-        }
-        let t_expected = i as f64 / f_s;
-        if (v[0] - t_expected).abs() > CSV_TIME_TOLERANCE_S {
-            return Err(csv_err(
-                path,
-                row,
-                format!(
-                    "column t: t = {} but control sample {i} is at t = {}",
-                    fmt_num(v[0]),
-                    fmt_num(t_expected)
-                ),
-            ));
-        }
-        out.push([v[1], v[2], v[3]]);
-    }
-    if out.len() != m {
-        return Err(csv_err(
-            path,
-            0,
-            format!(
-                "{} data rows, the scenario has {m} control samples (one row per sample)",
-                out.len()
-            ),
-        ));
-    }
-    Ok(out)
-}
-
-/// Writes a disturbance in the format [`read_disturbance_csv`] reads (row j at t = j / f_s).
-pub fn write_disturbance_csv(path: &Path, f_s: f64, w: &[[f64; NW]]) -> Result<(), OutputError> {
-    let cerr = |source| OutputError::Csv {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut wtr = csv::Writer::from_path(path).map_err(cerr)?;
-    wtr.write_record(["t", "Fx", "Fy", "Fz"]).map_err(cerr)?;
-    for (j, f) in w.iter().enumerate() {
-        let t = j as f64 / f_s;
-        wtr.write_record([
-            t.to_string(),
-            f[0].to_string(),
-            f[1].to_string(),
-            f[2].to_string(),
-        ])
-        .map_err(cerr)?;
-    }
-    wtr.flush().map_err(|source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
 }

@@ -13,6 +13,8 @@
 //! - [`disturbance`]: the square wave plus seeded white Gaussian noise on the payload, or a recorded
 //!   CSV disturbance (one row per control sample).
 //! - [`reference`]: hover, the pentagram of the conventions, or piecewise-linear CSV waypoints.
+//! - [`inputs`]: the CSV files a scenario names (waypoints, a recorded disturbance), read and
+//!   checked once into [`ScenarioFiles`].
 //! - [`realize`]: turns a scenario and the trims into sampled arrays (start state, reference window,
 //!   disturbance) that a run reads.
 //! - [`sim`]: the closed loop: the nonlinear model (not the linearization), RK4 with 20 sub-steps per
@@ -35,6 +37,7 @@ pub mod controller;
 pub mod controllers;
 pub mod disturbance;
 pub mod error;
+pub mod inputs;
 pub mod limits;
 pub mod metrics;
 pub mod output;
@@ -51,6 +54,7 @@ pub use config::{
 };
 pub use controller::{Controller, ControllerError};
 pub use error::{OutputError, ScenarioError};
+pub use inputs::ScenarioFiles;
 pub use metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
 pub use output::{write_metrics_json, write_outputs, write_trajectory_csv};
 pub use realize::{DesignReference, Prepared, Realization};

@@ -12,9 +12,10 @@
 //! so that r_S(0) = p0). A CSV disturbance is rotated the same way.
 
 use crate::config::{DisturbanceSpec, ReferenceSpec, Scenario};
-use crate::disturbance::{generated_scalar, read_disturbance_csv};
+use crate::disturbance::generated_scalar;
 use crate::error::ScenarioError;
-use crate::reference::{pentagram_sample, pentagram_vertex, read_waypoints_csv, rz};
+use crate::inputs::ScenarioFiles;
+use crate::reference::{pentagram_sample, pentagram_vertex, rz};
 use rollnash_linearize::{Trim, trim};
 use rollnash_model::index::{X1, Y1, Z1, pos, vel};
 use rollnash_model::{Model, NU, NW, NX, split_state};
@@ -86,10 +87,17 @@ fn check_finite(which: &'static str, v: &[f64]) -> Result<(), ScenarioError> {
 }
 
 impl Scenario {
-    /// Builds both models, trims them at the scenario's beta (`rollnash_linearize::trim`) and samples
-    /// the scenario ([`Scenario::realize`]). The plant is trimmed separately only when it differs from
-    /// the design.
+    /// Loads the scenario's files ([`Scenario::load_files`]) and prepares it
+    /// ([`Scenario::prepare_with`]).
     pub fn prepare(&self) -> Result<Prepared, ScenarioError> {
+        self.validate()?;
+        self.prepare_with(&self.load_files()?)
+    }
+
+    /// Builds both models, trims them at the scenario's beta (`rollnash_linearize::trim`) and samples
+    /// the scenario with its loaded `files` ([`Scenario::realize_with`]). The plant is trimmed
+    /// separately only when it differs from the design.
+    pub fn prepare_with(&self, files: &ScenarioFiles) -> Result<Prepared, ScenarioError> {
         self.validate()?;
         let design_model = self.design_model()?;
         let plant_model = self.plant_model()?;
@@ -106,7 +114,8 @@ impl Scenario {
                 error,
             })?
         };
-        let realization = self.realize(&design_trim.x, &design_trim.u, &plant_trim.x)?;
+        let realization =
+            self.realize_with(files, &design_trim.x, &design_trim.u, &plant_trim.x)?;
         Ok(Prepared {
             scenario: self.clone(),
             design_model,
@@ -122,6 +131,19 @@ impl Scenario {
     /// before Drone 1 is moved to `start.position_m`).
     pub fn realize(
         &self,
+        design_x: &[f64; NX],
+        design_u: &[f64; NU],
+        plant_x: &[f64; NX],
+    ) -> Result<Realization, ScenarioError> {
+        self.validate()?;
+        self.realize_with(&self.load_files()?, design_x, design_u, plant_x)
+    }
+
+    /// [`Scenario::realize`] with the scenario's files already loaded ([`Scenario::load_files`]);
+    /// `files` must be this scenario's (a missing waypoint or disturbance file is an error).
+    pub fn realize_with(
+        &self,
+        files: &ScenarioFiles,
         design_x: &[f64; NX],
         design_u: &[f64; NU],
         plant_x: &[f64; NX],
@@ -157,8 +179,18 @@ impl Scenario {
             x0[vel(c)] = 0.0;
         }
 
+        let not_loaded = |field: &str| ScenarioError::InvalidField {
+            field: field.to_string(),
+            value: "(not loaded)".to_string(),
+            reason: "the file's content was not loaded (Scenario::load_files)".to_string(),
+        };
         let waypoints = match &self.reference {
-            ReferenceSpec::Waypoints { file } => Some(read_waypoints_csv(file)?),
+            ReferenceSpec::Waypoints { .. } => Some(
+                files
+                    .waypoints
+                    .as_ref()
+                    .ok_or_else(|| not_loaded("reference.file"))?,
+            ),
             _ => None,
         };
         // validate() bounds m and n (crate::limits), so m + n cannot overflow; checked anyway.
@@ -191,7 +223,7 @@ impl Scenario {
                         v,
                     )
                 }
-                ReferenceSpec::Waypoints { .. } => match &waypoints {
+                ReferenceSpec::Waypoints { .. } => match waypoints {
                     Some(wp) => wp.at(jj as f64 / f_s),
                     None => (p0, [0.0; 3]),
                 },
@@ -219,10 +251,22 @@ impl Scenario {
                     .map(|&dj| [dj * e[0], dj * e[1], dj * e[2]])
                     .collect()
             }
-            DisturbanceSpec::Csv { file } => read_disturbance_csv(file, m, f_s)?
-                .into_iter()
-                .map(|f| rz(angle, f))
-                .collect(),
+            DisturbanceSpec::Csv { .. } => {
+                let w = files
+                    .disturbance
+                    .as_ref()
+                    .ok_or_else(|| not_loaded("disturbance.file"))?;
+                if w.len() != m {
+                    return Err(ScenarioError::InvalidField {
+                        field: "disturbance.file".to_string(),
+                        value: format!("{} rows", w.len()),
+                        reason: format!(
+                            "the loaded disturbance has not the scenario's {m} samples"
+                        ),
+                    });
+                }
+                w.iter().map(|&f| rz(angle, f)).collect()
+            }
         };
         Ok(Realization {
             name: self.name.clone(),

@@ -8,10 +8,8 @@
 //! - Waypoints: piecewise-linear interpolation of (t, x, y, z) rows; the velocity is the segment's
 //!   slope (the outgoing one at a waypoint), zero before the first and after the last time.
 
-use crate::error::{ScenarioError, fmt_num};
-use crate::limits::MAX_WAYPOINTS;
+use crate::error::fmt_num;
 use std::f64::consts::PI;
-use std::path::Path;
 
 /// Order in which the pentagram's vertices are visited (one lap).
 pub const PENTAGRAM_ORDER: [usize; 6] = [0, 2, 4, 1, 3, 0];
@@ -78,7 +76,7 @@ impl Waypoints {
     }
 
     /// [`Waypoints::new`] with the failing row (1-based; 0: the set as a whole) apart.
-    fn build(t: Vec<f64>, p: Vec<[f64; 3]>) -> Result<Self, (usize, String)> {
+    pub(crate) fn build(t: Vec<f64>, p: Vec<[f64; 3]>) -> Result<Self, (usize, String)> {
         if t.is_empty() || t.len() != p.len() {
             return Err((
                 0,
@@ -149,51 +147,4 @@ impl Waypoints {
         }
         (p, v)
     }
-}
-
-/// Reads waypoints from a CSV file with header `t,x,y,z`.
-pub fn read_waypoints_csv(path: &Path) -> Result<Waypoints, ScenarioError> {
-    let err = |row: usize, reason: String| ScenarioError::Csv {
-        field: "reference.file",
-        path: path.to_path_buf(),
-        row,
-        reason,
-    };
-    const HEADER: [&str; 4] = ["t", "x", "y", "z"];
-    let mut rdr = crate::disturbance::open_csv(path, "reference.file", &HEADER)?;
-    let mut t = Vec::new();
-    let mut p = Vec::new();
-    for (i, rec) in rdr.records().enumerate() {
-        let row = i + 1;
-        if row > MAX_WAYPOINTS {
-            return Err(err(
-                row,
-                format!(
-                    "more than {MAX_WAYPOINTS} data rows (rollnash_scenarios::limits::MAX_WAYPOINTS)"
-                ),
-            ));
-        }
-        let rec = rec.map_err(|e| err(row, e.to_string()))?;
-        if rec.len() != HEADER.len() {
-            return Err(err(
-                row,
-                crate::disturbance::column_count_reason(&HEADER, rec.len()),
-            ));
-        }
-        let mut v = [0.0; 4];
-        for ((c, field), name) in rec.iter().enumerate().zip(HEADER) {
-            v[c] = field
-                .parse::<f64>()
-                .map_err(|_| err(row, format!("column {name}: `{field}` is not a number")))?;
-        }
-        t.push(v[0]);
-        p.push([v[1], v[2], v[3]]);
-    }
-    if t.is_empty() {
-        return Err(err(
-            0,
-            "no data rows (at least one waypoint is needed)".to_string(),
-        ));
-    }
-    Waypoints::build(t, p).map_err(|(row, reason)| err(row, reason))
 }

@@ -154,7 +154,9 @@ fn bad_csv_paths_are_named() {
     let text = format!(
         "{BASE}[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"csv\"\nfile = \"missing-disturbance.csv\"\n"
     );
-    match Scenario::from_toml_str(&text, Some(Path::new("/nonexistent-dir"))) {
+    // Parsing is pure; the files are read (and their errors named) by load_files.
+    let s = Scenario::from_toml_str(&text, Some(Path::new("/nonexistent-dir"))).unwrap();
+    match s.load_files() {
         Err(ScenarioError::Io { field, path, .. }) => {
             assert_eq!(field, "disturbance.file");
             assert_eq!(path, Path::new("/nonexistent-dir/missing-disturbance.csv"));
@@ -164,7 +166,10 @@ fn bad_csv_paths_are_named() {
     let text = format!(
         "{BASE}[reference]\nkind = \"waypoints\"\nfile = \"nope.csv\"\n[disturbance]\nkind = \"none\"\n"
     );
-    let e = Scenario::from_toml_str(&text, None).unwrap_err();
+    let e = Scenario::from_toml_str(&text, None)
+        .unwrap()
+        .load_files()
+        .unwrap_err();
     assert!(
         matches!(
             e,
@@ -194,6 +199,9 @@ fn csv_paths_resolve_relative_to_the_scenario_file() {
     let path = dir.join("s.toml");
     std::fs::write(&path, toml).unwrap();
     let s = Scenario::from_path(&path).unwrap();
+    let files = s.load_files().unwrap();
+    assert_eq!(files.waypoints.as_ref().map(|w| w.times().len()), Some(2));
+    assert_eq!(files.disturbance.as_ref().map(Vec::len), Some(50));
     match (&s.reference, &s.disturbance) {
         (ReferenceSpec::Waypoints { file }, DisturbanceSpec::Csv { file: f2 }) => {
             assert_eq!(file, &dir.join("data/wp.csv"));
@@ -201,10 +209,13 @@ fn csv_paths_resolve_relative_to_the_scenario_file() {
         }
         other => panic!("unexpected {other:?}"),
     }
-    // A disturbance CSV with the wrong number of rows is rejected at load time.
+    // A disturbance CSV with the wrong number of rows is rejected when the files are loaded.
     let toml = "name = \"t\"\nduration_s = 2.0\n[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"csv\"\nfile = \"data/w.csv\"\n";
     std::fs::write(&path, toml).unwrap();
-    let e = Scenario::from_path(&path).unwrap_err();
+    let e = Scenario::from_path(&path)
+        .unwrap()
+        .load_files()
+        .unwrap_err();
     assert!(
         matches!(
             e,

@@ -5,9 +5,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rollnash_scenarios::ScenarioError;
 use rollnash_scenarios::config::{NoiseSpec, SquareWaveSpec};
-use rollnash_scenarios::disturbance::{
-    SquareWaveSamples, generated_scalar, read_disturbance_csv, write_disturbance_csv,
-};
+use rollnash_scenarios::disturbance::{SquareWaveSamples, generated_scalar};
+use rollnash_scenarios::inputs::{read_disturbance_csv, write_disturbance_csv};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {

@@ -4,9 +4,8 @@
 
 use proptest::prelude::*;
 use rollnash_scenarios::Scenario;
-use rollnash_scenarios::disturbance::read_disturbance_csv;
+use rollnash_scenarios::inputs::{read_disturbance_csv, read_waypoints_csv};
 use rollnash_scenarios::limits::{MAX_HORIZON_STEPS, MAX_SAMPLES};
-use rollnash_scenarios::reference::read_waypoints_csv;
 use std::path::PathBuf;
 
 const SHIPPED: [&str; 2] = [

@@ -1,8 +1,8 @@
 //! Reference paths: the pentagram's vertices, timing and constant speed; waypoints.
 
+use rollnash_scenarios::inputs::read_waypoints_csv;
 use rollnash_scenarios::reference::{
     PENTAGRAM_ORDER, Waypoints, pentagram_at, pentagram_sample, pentagram_vertex,
-    read_waypoints_csv,
 };
 use std::f64::consts::PI;
 

@@ -34,15 +34,17 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
                 let path = spec.scenario_path(other).ok_or_else(|| {
                     err(other, "not built in and not listed in [scenarios]".into())
                 })?;
-                Scenario::from_path(&path).map_err(|e| {
-                    err(
-                        other,
-                        format!(
-                            "[scenarios] entry `scenarios.{other}` ({}): {e}",
-                            path.display()
-                        ),
-                    )
-                })?
+                Scenario::from_path(&path)
+                    .and_then(|s| s.check_files().map(|()| s))
+                    .map_err(|e| {
+                        err(
+                            other,
+                            format!(
+                                "[scenarios] entry `scenarios.{other}` ({}): {e}",
+                                path.display()
+                            ),
+                        )
+                    })?
             }
         };
         if !matches!(s.disturbance, DisturbanceSpec::Generated { .. }) {
