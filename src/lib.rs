@@ -11,6 +11,9 @@
 //! - [`baselines`]: the centralized LQR baseline and its DARE solver.
 //! - [`scenarios`]: the paper's scenarios, the closed-loop nonlinear simulation and the Table 2 metrics.
 //!
+//! - [`validate`]: the validation matrix (spec, shards, parallel executor, statistics, summary,
+//!   merge) and the paper's Table 2 report text (its plots and figures behind the `plots` feature).
+//!
 //! This crate adds no code of its own; it exists so that workspace-level `tests/` and `benches/`
 //! can exercise the crates together.
 
@@ -22,3 +25,4 @@ pub use rollnash_linearize as linearize;
 pub use rollnash_model as model;
 pub use rollnash_rhc as rhc;
 pub use rollnash_scenarios as scenarios;
+pub use rollnash_validate as validate;

@@ -7,7 +7,6 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-mod figures;
 mod gains;
 mod linearize;
 mod outdir;

@@ -6,17 +6,14 @@
 //! `--bless` also rewrites the golden file tests/golden/table2.json that the test suite compares
 //! against (use it only for an intended change of the numbers, and say why in the commit).
 
-use crate::figures;
 use crate::outdir::OutDir;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::output::OUTPUT_FILES;
-use rollnash_scenarios::paper::{
-    PAPER_TABLE2, Table2, compare_with_golden, metric_value, run_table2,
-};
-use rollnash_scenarios::{SimResult, write_metrics_json, write_trajectory_csv};
-use std::fmt::Write as _;
+use rollnash_scenarios::paper::{Table2, compare_with_golden, run_table2};
+use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
+use rollnash_validate::{figures, paper};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -77,191 +74,6 @@ fn progress(len: u64) -> ProgressBar {
     bar
 }
 
-fn fmt_value(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.4}")
-    } else {
-        "n/a".into()
-    }
-}
-
-/// A table row: metric name, label, the paper's (Nash, LQR) values if it prints them.
-type Row = (&'static str, &'static str, Option<(f64, f64)>);
-
-/// Table 2 as markdown: the paper's values, then ours per scenario, with Nash/LQR ratios.
-pub fn markdown(table: &Table2) -> String {
-    let mut s = String::new();
-    let scen = ["paper-scenario1", "paper-scenario2"];
-    let _ = writeln!(
-        s,
-        "| Metric | Paper Nash | Paper LQR | Paper ratio | S1 Nash | S1 LQR | S1 ratio | S2 Nash | S2 LQR | S2 ratio |"
-    );
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let rows: Vec<Row> = PAPER_TABLE2
-        .iter()
-        .map(|p| (p.metric, p.label, Some((p.nash, p.lqr))))
-        .chain([
-            (
-                "effort_delta",
-                "Control effort about the trim (norm of u - u_eq)",
-                None,
-            ),
-            ("min_tension_n", "Smallest cable tension (N)", None),
-            ("max_tension_n", "Largest cable tension (N)", None),
-        ])
-        .collect();
-    for (metric, label, paper) in rows {
-        let mut line = format!("| {label} |");
-        match paper {
-            Some((n, l)) => {
-                let _ = write!(line, " {n} | {l} | {:.2} |", n / l);
-            }
-            None => line.push_str(" - | - | - |"),
-        }
-        for sc in scen {
-            let n = table
-                .entry(sc, "nash")
-                .and_then(|e| metric_value(&e.metrics, metric));
-            let l = table
-                .entry(sc, "lqr")
-                .and_then(|e| metric_value(&e.metrics, metric));
-            match (n, l) {
-                (Some(n), Some(l)) => {
-                    let _ = write!(
-                        line,
-                        " {} | {} | {:.2} |",
-                        fmt_value(n),
-                        fmt_value(l),
-                        n / l
-                    );
-                }
-                _ => line.push_str(" n/a | n/a | n/a |"),
-            }
-        }
-        let _ = writeln!(s, "{line}");
-    }
-    s
-}
-
-/// The paper's qualitative claims, checked against the computed table.
-pub fn claims(table: &Table2) -> String {
-    let mut s = String::new();
-    let claims: [(&str, &str, bool); 4] = [
-        (
-            "pos_rmse_m",
-            "rolling Nash tracks Drone 1's position better than LQR",
-            true,
-        ),
-        (
-            "swing_rmse_deg",
-            "rolling Nash swings the payload less than LQR",
-            true,
-        ),
-        (
-            "formation_rmse_m",
-            "rolling Nash keeps the formation better than LQR",
-            true,
-        ),
-        (
-            "effort",
-            "rolling Nash uses (slightly) more control effort than LQR",
-            false,
-        ),
-    ];
-    for (metric, text, nash_lower) in claims {
-        for sc in ["paper-scenario1", "paper-scenario2"] {
-            let (Some(n), Some(l)) = (
-                table
-                    .entry(sc, "nash")
-                    .and_then(|e| metric_value(&e.metrics, metric)),
-                table
-                    .entry(sc, "lqr")
-                    .and_then(|e| metric_value(&e.metrics, metric)),
-            ) else {
-                continue;
-            };
-            let holds = if nash_lower { n < l } else { n > l };
-            let _ = writeln!(
-                s,
-                "- {sc}: \"{text}\": {} (Nash {}, LQR {}, ratio {:.2})",
-                if holds {
-                    "reproduced"
-                } else {
-                    "NOT reproduced"
-                },
-                fmt_value(n),
-                fmt_value(l),
-                n / l
-            );
-        }
-    }
-    s
-}
-
-fn timing(table: &Table2) -> String {
-    let mut s = String::new();
-    for e in &table.entries {
-        if let Some(t) = &e.solve_time {
-            let _ = writeln!(
-                s,
-                "- {} / {}: control call median {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} of {} over the {:.0} ms budget",
-                e.scenario,
-                e.controller,
-                t.median_s * 1e3,
-                t.p99_s * 1e3,
-                t.max_s * 1e3,
-                t.over_budget,
-                t.count,
-                t.budget_s * 1e3
-            );
-        }
-    }
-    s
-}
-
-fn flags(table: &Table2) -> String {
-    let mut s = String::new();
-    for e in &table.entries {
-        let f = &e.metrics.flags;
-        let status = if f.ok() {
-            "completed, no slack, no divergence".to_string()
-        } else {
-            format!("FLAGGED: {}", serde_json::to_string(f).unwrap_or_default())
-        };
-        let _ = writeln!(
-            s,
-            "- {} / {}: {status}; linear closed-loop spectral radius {:.6}",
-            e.scenario, e.controller, e.spectral_radius
-        );
-    }
-    s
-}
-
-fn write_figures(dir: &Path, results: &[SimResult]) -> anyhow::Result<Vec<PathBuf>> {
-    let find = |scenario: &str, controller: &str| {
-        results
-            .iter()
-            .find(|r| r.scenario == scenario && r.controller == controller)
-            .with_context(|| format!("missing run {scenario} / {controller}"))
-    };
-    let (s1n, s1l) = (
-        find("paper-scenario1", "nash")?,
-        find("paper-scenario1", "lqr")?,
-    );
-    let (s2n, s2l) = (
-        find("paper-scenario2", "nash")?,
-        find("paper-scenario2", "lqr")?,
-    );
-    let tr = &s1n.trajectory;
-    let t: Vec<f64> = (0..tr.len()).map(|j| tr.time(j)).collect();
-    let d: Vec<f64> = tr.w.iter().map(|w| w[1]).collect();
-    let mut files = figures::fig3_disturbance(dir, &t, &d)?;
-    files.extend(figures::fig4_planar(dir, s1n, s1l)?);
-    files.extend(figures::fig5_y_errors(dir, s1n, s1l)?);
-    files.extend(figures::fig6_star(dir, s2n, s2l)?);
-    Ok(files)
-}
-
 /// Runs `cargo xtask reproduce-paper`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
@@ -298,23 +110,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
         write_metrics_json(&out.stage(format!("{run}/{}", OUTPUT_FILES[1]))?, r)?;
     }
-    let md = markdown(&table);
-    let claims = claims(&table);
-    let report = format!(
-        "# Table 2, reproduced\n\nProduced by `{}`.\n\n{md}\nPaper values: the paper's Table 2 (it does not say which scenario it summarizes). \
-         Ratios are Nash / LQR.\n\n## The paper's claims\n\n{claims}\n## Runs\n\n{}\n## Control-call wall time\n\n{}",
-        table.produced_by,
-        flags(&table),
-        timing(&table)
-    );
-    out.write("table2.md", &report)?;
+    out.write("table2.md", paper::report(&table))?;
     out.write("table2.json", serde_json::to_string_pretty(&table)? + "\n")?;
-    println!("{md}");
-    println!("The paper's claims under conventions.md:\n{claims}");
-    println!("Runs:\n{}", flags(&table));
+    println!("{}", paper::markdown(&table));
+    println!(
+        "The paper's claims under conventions.md:\n{}",
+        paper::claims(&table)
+    );
+    println!("Runs:\n{}", paper::flags(&table));
     println!(
         "Control-call wall time (budget 20 ms at 50 Hz):\n{}",
-        timing(&table)
+        paper::timing(&table)
     );
 
     if !args.no_figures {
@@ -329,7 +135,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     args.out.display()
                 )
             })?;
-        let files = write_figures(tmp.path(), &results)?;
+        let files = figures::paper_figures(tmp.path(), &results)?;
         for f in &files {
             let name = f.file_name().context("figure without a file name")?;
             let staged = out.stage(Path::new("figures").join(name))?;

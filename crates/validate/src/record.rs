@@ -1,18 +1,12 @@
-//! Executing a run list: designs once per distinct design (in parallel, shared through `Arc`), then
-//! every run in parallel, results collected in run order (so the records do not depend on the thread
-//! count), with a progress bar on stderr.
+//! One line of runs.jsonl: a run's configuration, outcome, metrics and timing, and the check that
+//! a record read back (by a merge) could have been written by a run.
 
-use super::backend::{self, Design, DesignInfo, DesignKey};
-use super::spec::{PlannedRun, RunConfig, Spec, SpecError};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
+use crate::backend::DesignInfo;
+use crate::limits::num;
+use crate::spec::RunConfig;
 use rollnash_model::index::{CABLE_ANGLES, pos};
-use rollnash_scenarios::{Metrics, Scenario, SimResult, SolveTimeStats};
+use rollnash_scenarios::{Metrics, SimResult, SolveTimeStats};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
-use std::io::IsTerminal;
-use std::sync::Arc;
-use std::time::Instant;
 
 /// The outcome class of a run (the first that applies, in this order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -106,7 +100,6 @@ impl Record {
         serde_json::to_string(self).unwrap_or_default()
     }
 
-    #[cfg(test)]
     /// The record without its wall-clock data, as JSON (for bit-exact comparisons: serde_json
     /// writes the shortest representation that round-trips, so equal text means equal bits).
     pub fn deterministic_line(&self) -> String {
@@ -116,7 +109,7 @@ impl Record {
     }
 }
 
-fn status_of(m: &Metrics) -> Status {
+pub(crate) fn status_of(m: &Metrics) -> Status {
     let f = &m.flags;
     if f.controller_error.is_some() {
         Status::ControllerError
@@ -131,7 +124,7 @@ fn status_of(m: &Metrics) -> Status {
     }
 }
 
-fn extra_of(r: &SimResult) -> Extra {
+pub(crate) fn extra_of(r: &SimResult) -> Extra {
     let t = &r.trajectory;
     let mut e = Extra {
         final_pos_error_m: f64::NAN,
@@ -170,207 +163,6 @@ fn extra_of(r: &SimResult) -> Extra {
         e.final_swing_deg = s;
     }
     e
-}
-
-fn record_of(
-    p: &PlannedRun,
-    design: &DesignResult,
-    out: Result<SimResult, String>,
-    run_s: f64,
-) -> Record {
-    let mut rec = Record {
-        id: p.id,
-        key: p.key.clone(),
-        blocks: p.blocks.clone(),
-        config: p.config.clone(),
-        status: Status::DesignError,
-        stable: false,
-        error: None,
-        metrics: None,
-        extra: None,
-        design: None,
-        timing: Timing {
-            run_s,
-            design_s: design.wall_s,
-            solve: None,
-        },
-    };
-    let d = match &design.design {
-        Ok(d) => d,
-        Err(e) => {
-            rec.error = Some(format!("design: {e}"));
-            return rec;
-        }
-    };
-    rec.design = Some(backend::design_info(d));
-    match out {
-        Err(e) => {
-            rec.status = Status::RunError;
-            rec.error = Some(e);
-        }
-        Ok(r) => {
-            rec.status = status_of(&r.metrics);
-            rec.stable = matches!(rec.status, Status::Ok | Status::Slack);
-            rec.extra = Some(extra_of(&r));
-            rec.timing.solve = Some(r.solve_time.clone());
-            rec.metrics = Some(r.metrics);
-        }
-    }
-    rec
-}
-
-struct DesignResult {
-    design: Result<Arc<Design>, String>,
-    wall_s: f64,
-}
-
-fn progress_bar(len: u64, msg: &'static str, show: bool) -> ProgressBar {
-    let draw = show
-        && std::io::stderr().is_terminal()
-        && std::env::var("CI")
-            .map(|v| v != "true" && v != "1")
-            .unwrap_or(true);
-    let pb = if draw {
-        ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    if let Ok(style) = ProgressStyle::with_template(
-        "{msg:>8} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})",
-    ) {
-        pb.set_style(style);
-    }
-    pb.set_message(msg);
-    pb
-}
-
-/// Statistics of an execution.
-#[derive(Clone, Debug, Default)]
-pub struct ExecStats {
-    /// Distinct designs computed.
-    pub designs: usize,
-    /// Wall time of the design phase (s).
-    pub design_s: f64,
-    /// Wall time of the run phase (s).
-    pub run_s: f64,
-    /// CPU time each worker thread spent in the run phase (s; empty where the OS does not report
-    /// per-thread CPU time). Their sum over their maximum is the speed-up the run phase would have
-    /// on idle cores (load balance and serial parts included, memory contention not).
-    pub worker_cpu_s: Vec<f64>,
-}
-
-/// CPU time of the calling thread (s), from /proc/thread-self/schedstat (Linux); None elsewhere.
-fn thread_cpu_s() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
-
-/// The CPU time of every thread of the current rayon pool.
-fn pool_cpu_s() -> Option<Vec<f64>> {
-    rayon::broadcast(|_| thread_cpu_s()).into_iter().collect()
-}
-
-/// Builds every run's scenario (so that a bad combination fails before any run), computes each
-/// distinct design once, runs everything on the current rayon pool and returns the records in the
-/// order of `runs`.
-pub fn execute(
-    spec: &Spec,
-    runs: &[PlannedRun],
-    show_progress: bool,
-) -> Result<(Vec<Record>, ExecStats), SpecError> {
-    let bases = backend::load_scenarios(spec)?;
-    let mut scenarios: Vec<Scenario> = Vec::with_capacity(runs.len());
-    for p in runs {
-        let s =
-            backend::scenario_for(spec, &bases, &p.config).map_err(|reason| SpecError::Field {
-                origin: String::new(),
-                field: format!("block \"{}\"", p.blocks.first().map_or("", String::as_str)),
-                context: format!(" (run {}, {})", p.id, p.key),
-                reason,
-            })?;
-        scenarios.push(s);
-    }
-    // Distinct designs in first-use order (the order does not matter for the results).
-    let mut keys: Vec<DesignKey> = Vec::new();
-    let mut first_use: HashMap<DesignKey, usize> = HashMap::new();
-    let mut run_design: Vec<usize> = Vec::with_capacity(runs.len());
-    for (i, s) in scenarios.iter().enumerate() {
-        let k = backend::design_key(s);
-        let idx = *first_use.entry(k.clone()).or_insert_with(|| {
-            keys.push(k);
-            i
-        });
-        run_design.push(idx);
-    }
-    let mut stats = ExecStats {
-        designs: keys.len(),
-        ..ExecStats::default()
-    };
-    let t0 = Instant::now();
-    let design_runs: Vec<usize> = {
-        let mut v: Vec<usize> = first_use.values().copied().collect();
-        v.sort_unstable();
-        v
-    };
-    let pb = progress_bar(design_runs.len() as u64, "designs", show_progress);
-    let computed: Vec<(usize, DesignResult)> = design_runs
-        .par_iter()
-        .map(|&i| {
-            let t = Instant::now();
-            let design = backend::design_for(&scenarios[i]).map(Arc::new);
-            pb.inc(1);
-            (
-                i,
-                DesignResult {
-                    design,
-                    wall_s: t.elapsed().as_secs_f64(),
-                },
-            )
-        })
-        .collect();
-    pb.finish_and_clear();
-    stats.design_s = t0.elapsed().as_secs_f64();
-    let designs: HashMap<usize, DesignResult> = computed.into_iter().collect();
-
-    let cpu0 = pool_cpu_s();
-    let t1 = Instant::now();
-    let pb = progress_bar(runs.len() as u64, "runs", show_progress);
-    let records: Vec<Record> = runs
-        .par_iter()
-        .zip(scenarios.par_iter())
-        .zip(run_design.par_iter())
-        .map(|((p, s), di)| {
-            let t = Instant::now();
-            // Every run's design index is a key of `designs` by construction.
-            let rec = match designs.get(di) {
-                Some(d) => {
-                    let out = match &d.design {
-                        Ok(design) => backend::run(s, design),
-                        Err(_) => Err(String::new()),
-                    };
-                    record_of(p, d, out, t.elapsed().as_secs_f64())
-                }
-                None => record_of(
-                    p,
-                    &DesignResult {
-                        design: Err("internal: design missing".into()),
-                        wall_s: 0.0,
-                    },
-                    Err(String::new()),
-                    0.0,
-                ),
-            };
-            pb.inc(1);
-            rec
-        })
-        .collect();
-    pb.finish_and_clear();
-    stats.run_s = t1.elapsed().as_secs_f64();
-    if let (Some(a), Some(b)) = (cpu0, pool_cpu_s()) {
-        stats.worker_cpu_s = b.iter().zip(&a).map(|(b, a)| b - a).collect();
-    }
-    Ok((records, stats))
 }
 
 /// Why a record read back (by `validate merge`) is impossible: the dotted field and the reason.
@@ -424,7 +216,7 @@ impl Record {
                     f,
                     format!(
                         "{} is impossible (a wall time is finite and >= 0)",
-                        super::limits::num(v)
+                        num(v)
                     ),
                 );
             }
@@ -436,7 +228,7 @@ impl Record {
                 "design.spectral_radius",
                 format!(
                     "{} is impossible (a spectral radius is >= 0)",
-                    super::limits::num(d.spectral_radius)
+                    num(d.spectral_radius)
                 ),
             );
         }
@@ -478,7 +270,7 @@ impl Record {
                         &format!("metrics.flags.{name}.t_s"),
                         format!(
                             "{} is impossible (a time is finite and >= 0)",
-                            super::limits::num(e.t_s)
+                            num(e.t_s)
                         ),
                     );
                 }
@@ -520,7 +312,7 @@ impl Record {
                     &field,
                     format!(
                         "{} is impossible (an RMS value is >= 0)",
-                        super::limits::num(v)
+                        num(v)
                     ),
                 );
             }
@@ -533,8 +325,8 @@ impl Record {
                 "metrics.min_tension_n",
                 format!(
                     "{} is above max_tension_n = {}",
-                    super::limits::num(m.min_tension_n),
-                    super::limits::num(m.max_tension_n)
+                    num(m.min_tension_n),
+                    num(m.max_tension_n)
                 ),
             );
         }
@@ -543,7 +335,7 @@ impl Record {
                 "metrics.min_tension_n",
                 format!(
                     "{} N contradicts metrics.flags.slack ({}): a tension <= 0 is exactly a slack sample",
-                    super::limits::num(m.min_tension_n),
+                    num(m.min_tension_n),
                     if f.slack.is_some() { "set" } else { "absent" }
                 ),
             );
@@ -561,7 +353,7 @@ impl Record {
                         &field,
                         format!(
                             "{} is impossible (a distance or angle magnitude is >= 0)",
-                            super::limits::num(v)
+                            num(v)
                         ),
                     );
                 }

@@ -1,62 +1,49 @@
 //! Figures of the paper (Figs. 3-6), drawn with plotters as SVG and PNG.
 //!
-//! Text is laid out with the shipped font `assets/fonts/DejaVuSans.ttf` (DejaVu Sans, Bitstream Vera
-//! license in `assets/fonts/DejaVuSans-LICENSE.txt`), registered with plotters' ab_glyph backend, so no
-//! system font is needed (SVG viewers render the text with their own sans-serif font).
+//! Text is laid out with the shipped font of [`crate::font`] (DejaVu Sans, registered with plotters'
+//! ab_glyph backend), so no system font is needed (SVG viewers render the text with their own
+//! sans-serif font).
 //!
 //! Each function writes `<out_dir>/<stem>.svg` and `<out_dir>/<stem>.png` and returns both paths:
 //! - [`fig3_disturbance`]: the disturbance d(t) on the payload (held over each control period);
 //! - [`fig4_planar`]: planar (x-y) trajectories of Drone 1, the payload and Drone 2, Nash beside LQR;
 //! - [`fig5_y_errors`]: y-position errors of Drone 1, the payload and Drone 2 against their reference
 //!   positions (Drone 1's reference plus the design-trim offset), Nash and LQR;
-//! - [`fig6_star`]: Drone 1's star tracking with the reference, Nash beside LQR.
+//! - [`fig6_star`]: Drone 1's star tracking with the reference, Nash beside LQR;
+//! - [`paper_figures`]: all four from the four runs of the paper's Table 2.
 //!
 //! A run that stopped early (divergence, controller failure) is drawn as far as it was recorded, and
 //! its panel title says so.
 
-use anyhow::{Context, Result, anyhow};
+use crate::font::FAMILY as FONT_NAME;
+use crate::plots::{PlotError, font};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rollnash_model::index::{X1, Y1, pos};
 use rollnash_scenarios::SimResult;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
-/// The shipped font (DejaVu Sans).
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+type Result<T> = std::result::Result<T, PlotError>;
 
-const FONT_NAME: &str = "sans-serif";
 const NASH_COLOR: RGBColor = RGBColor(31, 119, 180);
 const LQR_COLOR: RGBColor = RGBColor(214, 39, 40);
 const DRONE1_COLOR: RGBColor = RGBColor(31, 119, 180);
 const PAYLOAD_COLOR: RGBColor = RGBColor(44, 160, 44);
 const DRONE2_COLOR: RGBColor = RGBColor(255, 127, 14);
 
-/// Registers the shipped font once for plotters' "sans-serif" family.
-fn ensure_font() -> Result<()> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        for style in [FontStyle::Normal, FontStyle::Bold] {
-            plotters::style::register_font(FONT_NAME, style, FONT).map_err(|_| {
-                "the shipped font assets/fonts/DejaVuSans.ttf is not a valid font".to_string()
-            })?;
-        }
-        Ok(())
-    })
-    .clone()
-    .map_err(|e| anyhow!(e))
-}
-
-fn de<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("drawing failed: {e}")
+fn de<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw(format!("drawing failed: {e}"))
 }
 
 /// Draws the same figure into an SVG and a PNG file.
 macro_rules! svg_and_png {
     ($dir:expr, $stem:expr, $size:expr, |$root:ident| $body:expr) => {{
-        ensure_font()?;
+        font()?;
         let dir: &Path = $dir;
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
         let svg = dir.join(format!("{}.svg", $stem));
         {
             let $root = SVGBackend::new(&svg, $size).into_drawing_area();
@@ -160,11 +147,11 @@ fn caption_font(size: u32) -> TextStyle<'static> {
 /// period [t_j, t_j + dt). `t` and `d` are the sample times and values (equal lengths, t uniform).
 pub fn fig3_disturbance(out_dir: &Path, t: &[f64], d: &[f64]) -> Result<Vec<PathBuf>> {
     if t.len() != d.len() || t.len() < 2 {
-        return Err(anyhow!(
+        return Err(PlotError::Data(format!(
             "fig3: need equally long t and d with at least 2 samples (got {} and {})",
             t.len(),
             d.len()
-        ));
+        )));
     }
     svg_and_png!(out_dir, "fig3_disturbance", (1000, 500), |root| draw_fig3(
         &root, t, d
@@ -446,6 +433,34 @@ fn draw_fig6<DB: DrawingBackend>(
         draw_legend(&mut chart, 14, SeriesLabelPosition::LowerRight)?;
     }
     Ok(())
+}
+
+/// Figures 3-6 from the runs of the paper's Table 2 (`results` holds scenario 1 and 2 with the
+/// controllers `nash` and `lqr`): Fig. 3 is scenario 1's disturbance (its y component), Figs. 4
+/// and 5 scenario 1, Fig. 6 scenario 2. Returns the files written into `dir`.
+pub fn paper_figures(dir: &Path, results: &[SimResult]) -> Result<Vec<PathBuf>> {
+    let find = |scenario: &str, controller: &str| {
+        results
+            .iter()
+            .find(|r| r.scenario == scenario && r.controller == controller)
+            .ok_or_else(|| PlotError::Data(format!("missing run {scenario} / {controller}")))
+    };
+    let (s1n, s1l) = (
+        find("paper-scenario1", "nash")?,
+        find("paper-scenario1", "lqr")?,
+    );
+    let (s2n, s2l) = (
+        find("paper-scenario2", "nash")?,
+        find("paper-scenario2", "lqr")?,
+    );
+    let tr = &s1n.trajectory;
+    let t: Vec<f64> = (0..tr.len()).map(|j| tr.time(j)).collect();
+    let d: Vec<f64> = tr.w.iter().map(|w| w[1]).collect();
+    let mut files = fig3_disturbance(dir, &t, &d)?;
+    files.extend(fig4_planar(dir, s1n, s1l)?);
+    files.extend(fig5_y_errors(dir, s1n, s1l)?);
+    files.extend(fig6_star(dir, s2n, s2l)?);
+    Ok(files)
 }
 
 #[cfg(test)]

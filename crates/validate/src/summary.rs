@@ -1,17 +1,26 @@
 //! Statistics over the records: per group of runs that differ only in the seed (median, quartiles,
 //! extremes), per axis value, paired ratios `numerator / denominator` controller with deterministic
-//! bootstrap intervals, and the pass/fail criteria. Writes summary.md and summary.csv.
+//! bootstrap intervals, and the pass/fail criteria; the text of summary.md ([`markdown`]) and
+//! summary.csv ([`csv`]).
 //!
 //! Metric statistics use the runs that completed (status ok or slack); a diverged run's metrics
 //! cover only the samples before it stopped and would mix two different things. Ratios pair the
 //! two controllers' runs with the same configuration and seed, both completed; the statistic is the
 //! median over seeds of the per-seed ratio, its interval the percentile bootstrap of that median.
 
-use super::exec::{Record, Status};
-use super::spec::{AXES, AxisValue, Requirement, Spec, fnv1a};
-use crate::outdir::OutDir;
+use crate::record::{Record, Status};
+use crate::spec::{Axis, AxisValue, Requirement, Spec, fnv1a};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
+
+/// Why a report could not be formatted.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// The CSV writer failed (formatting into memory: not expected to happen).
+    #[error("cannot format summary.csv: {0}")]
+    Csv(String),
+}
 
 /// The metrics summarized, with their units.
 pub const METRICS: [(&str, &str); 5] = [
@@ -274,7 +283,7 @@ pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
             if !r.blocks.contains(&b.name) {
                 continue;
             }
-            let key = r.config.key_without(&["seed"]);
+            let key = r.config.key_without(&[Axis::Seed]);
             let gi = *gidx
                 .entry((b.name.clone(), key.clone()))
                 .or_insert_with(|| {
@@ -330,8 +339,8 @@ pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
             continue;
         }
         let mut other = rep.clone();
-        other.controller = den.clone();
-        let Some(&dj) = by_key.get(&(g.block.clone(), other.key_without(&["seed"]))) else {
+        other.controller = *den;
+        let Some(&dj) = by_key.get(&(g.block.clone(), other.key_without(&[Axis::Seed]))) else {
             continue;
         };
         let dg = &groups[dj];
@@ -467,24 +476,28 @@ fn csv_num(v: f64) -> String {
 
 /// The axes a block's tables show (varied axes other than controller and seed; the scenario
 /// always).
-pub fn table_axes(spec: &Spec, block: &str) -> Vec<&'static str> {
-    let mut v: Vec<&'static str> = spec
+pub fn table_axes(spec: &Spec, block: &str) -> Vec<Axis> {
+    let mut v: Vec<Axis> = spec
         .varied_axes(block)
         .into_iter()
-        .filter(|a| *a != "controller" && *a != "seed")
+        .filter(|a| *a != Axis::Controller && *a != Axis::Seed)
         .collect();
-    if !v.contains(&"scenario") {
-        v.insert(0, "scenario");
+    if !v.contains(&Axis::Scenario) {
+        v.insert(0, Axis::Scenario);
     }
     v
+}
+
+fn names(axes: &[Axis]) -> Vec<&'static str> {
+    axes.iter().map(|a| a.name()).collect()
 }
 
 fn axis_label(v: &AxisValue) -> String {
     v.to_string()
 }
 
-/// Stages summary.md and summary.csv in `out` (written when the set is committed).
-pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
+/// The text of summary.md.
+pub fn markdown(s: &Summary, spec: &Spec) -> String {
     let [num, den] = &spec.summary.ratio;
     let conf = (spec.summary.confidence * 100.0).round();
     let mut md = String::new();
@@ -510,9 +523,10 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
         Status::RunError,
         Status::DesignError,
     ];
-    let mut counts: BTreeMap<String, [usize; 7]> = BTreeMap::new();
+    // By name: the table's rows in the names' order.
+    let mut counts: BTreeMap<&str, [usize; 7]> = BTreeMap::new();
     for r in &s.records {
-        let e = counts.entry(r.config.controller.clone()).or_default();
+        let e = counts.entry(r.config.controller.name()).or_default();
         if let Some(i) = statuses.iter().position(|x| *x == r.status) {
             e[i] += 1;
         }
@@ -587,7 +601,7 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
         let _ = writeln!(
             md,
             "Varied: {}. Metric cells: median [first quartile, third quartile] over the completed runs.\n",
-            spec.varied_axes(&b.name).join(", ")
+            names(&spec.varied_axes(&b.name)).join(", ")
         );
         // By axis value (pooled over the block's other axes).
         let _ = writeln!(md, "### By axis value\n");
@@ -606,13 +620,13 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
             "---|".repeat(METRICS.len())
         );
         for axis in &axes {
-            for v in spec.block_values(&b.name, axis) {
-                for c in spec.block_values(&b.name, "controller") {
+            for v in spec.block_values(&b.name, *axis) {
+                for c in spec.block_values(&b.name, Axis::Controller) {
                     let sel: Vec<&Record> = gs
                         .iter()
                         .flat_map(|g| g.runs.iter().map(|&i| &s.records[i]))
-                        .filter(|r| r.config.get(axis).as_ref() == Some(&v))
-                        .filter(|r| Some(&c) == r.config.get("controller").as_ref())
+                        .filter(|r| r.config.get(*axis) == v)
+                        .filter(|r| r.config.get(Axis::Controller) == c)
                         .collect();
                     if sel.is_empty() {
                         continue;
@@ -657,7 +671,7 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
             let _ = writeln!(
                 md,
                 "| {} | pairs | {} |",
-                axes.join(" | "),
+                names(&axes).join(" | "),
                 METRICS
                     .iter()
                     .map(|(m, _)| *m)
@@ -674,7 +688,7 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
                 let rep = &s.records[g.first].config;
                 let vals: Vec<String> = axes
                     .iter()
-                    .map(|a| rep.get(a).map(|v| axis_label(&v)).unwrap_or_default())
+                    .map(|a| axis_label(&rep.get(*a)))
                     .collect();
                 let rs = g.ratios.as_deref().unwrap_or(&[]);
                 let cells: Vec<String> = rs
@@ -691,12 +705,20 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
             }
         }
     }
-    out.write("summary.md", md)?;
+    md
+}
 
-    // CSV: one row per group.
+/// The text of summary.csv: one row per group of runs that differ only in the seed.
+pub fn csv(s: &Summary) -> Result<String, ReportError> {
+    let err = |e: &dyn std::fmt::Display| ReportError::Csv(e.to_string());
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = vec!["block".into()];
-    header.extend(AXES.iter().filter(|a| **a != "seed").map(|a| a.to_string()));
+    header.extend(
+        Axis::ALL
+            .iter()
+            .filter(|a| **a != Axis::Seed)
+            .map(|a| a.to_string()),
+    );
     header.extend(
         [
             "seeds",
@@ -719,14 +741,15 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
             header.push(format!("ratio_{m}_{st}"));
         }
     }
-    w.write_record(&header)?;
+    w.write_record(&header).map_err(|e| err(&e))?;
     for g in &s.groups {
         let rep = &s.records[g.first].config;
         let mut row: Vec<String> = vec![g.block.clone()];
         row.extend(
-            AXES.iter()
-                .filter(|a| **a != "seed")
-                .map(|a| rep.get(a).map(|v| v.to_string()).unwrap_or_default()),
+            Axis::ALL
+                .iter()
+                .filter(|a| **a != Axis::Seed)
+                .map(|a| rep.get(*a).to_string()),
         );
         row.push(g.runs.len().to_string());
         row.push(g.stable.to_string());
@@ -751,12 +774,10 @@ pub fn write(s: &Summary, spec: &Spec, out: &mut OutDir) -> anyhow::Result<()> {
             }
             None => row.extend(std::iter::repeat_n(String::new(), 4 * METRICS.len())),
         }
-        w.write_record(&row)?;
+        w.write_record(&row).map_err(|e| err(&e))?;
     }
-    let csv = w
-        .into_inner()
-        .map_err(|e| anyhow::anyhow!("cannot format summary.csv: {e}"))?;
-    out.write("summary.csv", csv)
+    let bytes = w.into_inner().map_err(|e| err(&e))?;
+    String::from_utf8(bytes).map_err(|e| err(&e))
 }
 
 #[cfg(test)]

@@ -2,11 +2,11 @@
 //!
 //! A spec is a list of named blocks; each block is a full factorial over the axes it lists, every
 //! other axis at its nominal value. The run list is the blocks' factorials in block order, each in
-//! the fixed axis order of [`AXES`] (the last axis, `seed`, varying fastest), with a configuration
+//! the fixed axis order of [`Axis::ALL`] (the last axis, `seed`, varying fastest), with a configuration
 //! that appears in several blocks run once (it keeps its first position and lists every block).
 //! Run `id` is the position in that list, so it is the same on every machine and in every shard.
 
-use super::limits::{
+use crate::limits::{
     MAX_BOOTSTRAP_RESAMPLES, MAX_DURATION_S, MAX_RUNS, MIN_BOOTSTRAP_RESAMPLES, num,
 };
 use rollnash_scenarios::{ControllerKind, ControllerMode};
@@ -17,18 +17,125 @@ use std::fmt;
 use std::hash::Hash;
 use std::path::PathBuf;
 
-/// The axes of the matrix, in expansion order (the last varies fastest).
-pub const AXES: [&str; 9] = [
-    "controller",
-    "scenario",
-    "rho_w1",
-    "rho_w2",
-    "alpha_f_deg",
-    "disturbance_n",
-    "payload_mass_factor",
-    "cable_length_factor",
-    "seed",
-];
+/// An axis of the matrix. Its [`name`](Axis::name) is the spec's field name, the key's
+/// `axis=` prefix and the column name of summary.csv.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum Axis {
+    /// The controller ([`Controller`]).
+    Controller,
+    /// The scenario (built in, or a key of `[scenarios]`).
+    Scenario,
+    /// rho_w1, the factor of R_11.
+    RhoW1,
+    /// rho_w2, the factor of R_22.
+    RhoW2,
+    /// The formation angle alpha_F (deg).
+    AlphaFDeg,
+    /// The square-wave amplitude of the disturbance (N).
+    DisturbanceN,
+    /// Plant payload mass / design payload mass.
+    PayloadMassFactor,
+    /// Plant cable length / design cable length.
+    CableLengthFactor,
+    /// The noise seed.
+    Seed,
+}
+
+impl Axis {
+    /// Every axis, in expansion order (the last varies fastest).
+    pub const ALL: [Axis; 9] = [
+        Axis::Controller,
+        Axis::Scenario,
+        Axis::RhoW1,
+        Axis::RhoW2,
+        Axis::AlphaFDeg,
+        Axis::DisturbanceN,
+        Axis::PayloadMassFactor,
+        Axis::CableLengthFactor,
+        Axis::Seed,
+    ];
+
+    /// The real-valued axes, in expansion order.
+    pub const REALS: [Axis; 6] = [
+        Axis::RhoW1,
+        Axis::RhoW2,
+        Axis::AlphaFDeg,
+        Axis::DisturbanceN,
+        Axis::PayloadMassFactor,
+        Axis::CableLengthFactor,
+    ];
+
+    /// The name in the spec, the keys and the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::Controller => "controller",
+            Axis::Scenario => "scenario",
+            Axis::RhoW1 => "rho_w1",
+            Axis::RhoW2 => "rho_w2",
+            Axis::AlphaFDeg => "alpha_f_deg",
+            Axis::DisturbanceN => "disturbance_n",
+            Axis::PayloadMassFactor => "payload_mass_factor",
+            Axis::CableLengthFactor => "cable_length_factor",
+            Axis::Seed => "seed",
+        }
+    }
+
+    /// The axis of a name (None for a name that is no axis).
+    pub fn from_name(name: &str) -> Option<Axis> {
+        Axis::ALL.into_iter().find(|a| a.name() == name)
+    }
+
+    /// The position among [`Axis::REALS`] (None for controller, scenario and seed).
+    pub(crate) fn real_index(self) -> Option<usize> {
+        Axis::REALS.iter().position(|a| *a == self)
+    }
+}
+
+impl fmt::Display for Axis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A controller of the matrix, written in the spec by its name (`nash`, `lqr`); an unknown name
+/// is a parse error that lists the known ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Controller {
+    /// The rolling open-loop Nash controller.
+    Nash,
+    /// The centralized LQR baseline.
+    Lqr,
+}
+
+impl Controller {
+    /// Every controller.
+    pub const ALL: [Controller; 2] = [Controller::Nash, Controller::Lqr];
+
+    /// The name in the spec, the keys and the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Controller::Nash => "nash",
+            Controller::Lqr => "lqr",
+        }
+    }
+
+    /// The scenarios crate's controller kind.
+    pub fn kind(self) -> ControllerKind {
+        match self {
+            Controller::Nash => ControllerKind::Nash,
+            Controller::Lqr => ControllerKind::Lqr,
+        }
+    }
+}
+
+impl fmt::Display for Controller {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// The built-in scenario names (the paper's two).
 pub const BUILTIN_SCENARIOS: [&str; 2] = ["paper-scenario1", "paper-scenario2"];
@@ -47,7 +154,7 @@ pub enum SpecError {
         #[source]
         source: std::io::Error,
     },
-    /// The spec file is larger than [`super::limits::MAX_SPEC_BYTES`].
+    /// The spec file is larger than [`crate::limits::MAX_SPEC_BYTES`].
     #[error("spec {}: {bytes} bytes, more than the limit of {limit} bytes for a spec file", path.display())]
     TooLarge {
         /// The spec path.
@@ -260,8 +367,8 @@ impl SeedAxis {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Nominal {
-    /// Controller name (`nash`, `lqr`, or any controller the scenarios crate knows).
-    pub controller: String,
+    /// The controller.
+    pub controller: Controller,
     /// Scenario name (built in, or a key of `[scenarios]`).
     pub scenario: String,
     /// rho_w1 (scales R_11).
@@ -287,10 +394,24 @@ pub struct Nominal {
     pub cable_length_factor: f64,
 }
 
+impl Nominal {
+    /// The values of the real axes, in [`Axis::REALS`] order.
+    pub fn reals(&self) -> [f64; 6] {
+        [
+            self.rho_w1,
+            self.rho_w2,
+            self.alpha_f_deg,
+            self.disturbance_n,
+            self.payload_mass_factor,
+            self.cable_length_factor,
+        ]
+    }
+}
+
 impl Default for Nominal {
     fn default() -> Self {
         Self {
-            controller: "nash".into(),
+            controller: Controller::Nash,
             scenario: "paper-scenario1".into(),
             rho_w1: 1.0,
             rho_w2: 1.0,
@@ -309,9 +430,9 @@ impl Default for Nominal {
 pub struct Block {
     /// Block name (unique, used in outputs and criteria).
     pub name: String,
-    /// Controller names.
+    /// Controllers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub controller: Option<Vec<String>>,
+    pub controller: Option<Vec<Controller>>,
     /// Scenario names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<Vec<String>>,
@@ -398,9 +519,9 @@ impl Requirement {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Where {
-    /// Controller names.
+    /// Controllers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub controller: Option<Vec<String>>,
+    pub controller: Option<Vec<Controller>>,
     /// Scenario names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<Vec<String>>,
@@ -475,7 +596,7 @@ pub struct Criterion {
 #[serde(deny_unknown_fields, default)]
 pub struct SummarySpec {
     /// The ratio `numerator / denominator` controller pair (default nash / lqr).
-    pub ratio: [String; 2],
+    pub ratio: [Controller; 2],
     /// Bootstrap resamples for the ratio confidence intervals.
     #[serde(deserialize_with = "de_count")]
     pub bootstrap_resamples: usize,
@@ -490,7 +611,7 @@ pub struct SummarySpec {
 impl Default for SummarySpec {
     fn default() -> Self {
         Self {
-            ratio: ["nash".into(), "lqr".into()],
+            ratio: [Controller::Nash, Controller::Lqr],
             bootstrap_resamples: 2000,
             bootstrap_seed: 1,
             confidence: 0.95,
@@ -540,8 +661,8 @@ fn default_mode() -> ControllerMode {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
-    /// Controller name.
-    pub controller: String,
+    /// Controller.
+    pub controller: Controller,
     /// Scenario name.
     pub scenario: String,
     /// rho_w1.
@@ -563,7 +684,9 @@ pub struct RunConfig {
 /// A value of one axis, for grouping and display.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AxisValue {
-    /// A name (controller, scenario).
+    /// A controller.
+    Controller(Controller),
+    /// A scenario name.
     Name(String),
     /// A real value.
     Real(f64),
@@ -574,6 +697,7 @@ pub enum AxisValue {
 impl fmt::Display for AxisValue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            AxisValue::Controller(c) => write!(f, "{c}"),
             AxisValue::Name(s) => write!(f, "{s}"),
             AxisValue::Real(v) => write!(f, "{v}"),
             AxisValue::Seed(s) => write!(f, "{s}"),
@@ -582,41 +706,50 @@ impl fmt::Display for AxisValue {
 }
 
 impl RunConfig {
-    /// The value of axis `axis` (one of [`AXES`]).
-    pub fn get(&self, axis: &str) -> Option<AxisValue> {
-        Some(match axis {
-            "controller" => AxisValue::Name(self.controller.clone()),
-            "scenario" => AxisValue::Name(self.scenario.clone()),
-            "rho_w1" => AxisValue::Real(self.rho_w1),
-            "rho_w2" => AxisValue::Real(self.rho_w2),
-            "alpha_f_deg" => AxisValue::Real(self.alpha_f_deg),
-            "disturbance_n" => AxisValue::Real(self.disturbance_n),
-            "payload_mass_factor" => AxisValue::Real(self.payload_mass_factor),
-            "cable_length_factor" => AxisValue::Real(self.cable_length_factor),
-            "seed" => AxisValue::Seed(self.seed),
-            _ => return None,
-        })
+    /// The value of axis `axis`.
+    pub fn get(&self, axis: Axis) -> AxisValue {
+        match axis {
+            Axis::Controller => AxisValue::Controller(self.controller),
+            Axis::Scenario => AxisValue::Name(self.scenario.clone()),
+            Axis::RhoW1 => AxisValue::Real(self.rho_w1),
+            Axis::RhoW2 => AxisValue::Real(self.rho_w2),
+            Axis::AlphaFDeg => AxisValue::Real(self.alpha_f_deg),
+            Axis::DisturbanceN => AxisValue::Real(self.disturbance_n),
+            Axis::PayloadMassFactor => AxisValue::Real(self.payload_mass_factor),
+            Axis::CableLengthFactor => AxisValue::Real(self.cable_length_factor),
+            Axis::Seed => AxisValue::Seed(self.seed),
+        }
     }
 
-    /// The canonical key `axis=value,...` in [`AXES`] order (values in Rust's shortest round-trip
-    /// form, so equal keys mean bit-equal configurations).
+    /// The values of the real axes, in [`Axis::REALS`] order.
+    pub fn reals(&self) -> [f64; 6] {
+        [
+            self.rho_w1,
+            self.rho_w2,
+            self.alpha_f_deg,
+            self.disturbance_n,
+            self.payload_mass_factor,
+            self.cable_length_factor,
+        ]
+    }
+
+    /// The canonical key `axis=value,...` in [`Axis::ALL`] order (values in Rust's shortest
+    /// round-trip form, so equal keys mean bit-equal configurations).
     pub fn key(&self) -> String {
         self.key_without(&[])
     }
 
     /// The key with some axes left out (e.g. `seed`, to group runs over seeds).
-    pub fn key_without(&self, skip: &[&str]) -> String {
+    pub fn key_without(&self, skip: &[Axis]) -> String {
         let mut s = String::new();
-        for a in AXES {
+        for a in Axis::ALL {
             if skip.contains(&a) {
                 continue;
             }
             if !s.is_empty() {
                 s.push(',');
             }
-            if let Some(v) = self.get(a) {
-                s.push_str(&format!("{a}={v}"));
-            }
+            s.push_str(&format!("{a}={}", self.get(a)));
         }
         s
     }
@@ -692,26 +825,19 @@ fn field_err(
     }
 }
 
-/// Parses a controller name with the scenarios crate's serde names, so that a controller added
-/// there is accepted here without a change.
-pub fn controller_kind(name: &str) -> Result<ControllerKind, String> {
-    use serde::de::IntoDeserializer;
-    let d: serde::de::value::StrDeserializer<'_, serde::de::value::Error> =
-        name.into_deserializer();
-    ControllerKind::deserialize(d).map_err(|e| e.to_string())
-}
-
 /// Checks one value of a real axis; `field` is its dotted path.
-fn check_real(field: &str, ctx: &str, axis: &str, v: f64) -> Result<(), SpecError> {
+fn check_real(field: &str, ctx: &str, axis: Axis, v: f64) -> Result<(), SpecError> {
     let bad = |why: &str| Err(field_err(field, ctx, format!("{} {why}", num(v))));
     if !v.is_finite() {
         return bad("is not finite");
     }
     match axis {
-        "rho_w1" | "rho_w2" | "payload_mass_factor" | "cable_length_factor" if v <= 0.0 => {
+        Axis::RhoW1 | Axis::RhoW2 | Axis::PayloadMassFactor | Axis::CableLengthFactor
+            if v <= 0.0 =>
+        {
             bad("must be > 0")
         }
-        "disturbance_n" if v < 0.0 => bad("must be >= 0 (the sign is the axis direction)"),
+        Axis::DisturbanceN if v < 0.0 => bad("must be >= 0 (the sign is the axis direction)"),
         _ => Ok(()),
     }
 }
@@ -750,14 +876,18 @@ fn real_key(v: &f64) -> u64 {
     if *v == 0.0 { 0 } else { v.to_bits() }
 }
 
-fn check_reals(field: &str, ctx: &str, axis: &str, list: &[f64]) -> Result<(), SpecError> {
+fn check_reals(field: &str, ctx: &str, axis: Axis, list: &[f64]) -> Result<(), SpecError> {
     for (i, &v) in list.iter().enumerate() {
         check_real(&format!("{field}[{i}]"), ctx, axis, v)?;
     }
     check_list(field, ctx, list, real_key, |v| num(*v))
 }
 
-fn check_names_list(field: &str, ctx: &str, list: &[String]) -> Result<(), SpecError> {
+fn check_names_list<T: Clone + Hash + Eq + fmt::Display>(
+    field: &str,
+    ctx: &str,
+    list: &[T],
+) -> Result<(), SpecError> {
     check_list(field, ctx, list, |s| s.clone(), |s| format!("`{s}`"))
 }
 
@@ -774,20 +904,11 @@ fn check_seeds(field: &str, ctx: &str, seed: &SeedAxis) -> Result<(), SpecError>
 }
 
 struct Lists {
-    controller: Vec<String>,
+    controller: Vec<Controller>,
     scenario: Vec<String>,
     reals: [Vec<f64>; 6],
     seed: Vec<u64>,
 }
-
-const REAL_AXES: [&str; 6] = [
-    "rho_w1",
-    "rho_w2",
-    "alpha_f_deg",
-    "disturbance_n",
-    "payload_mass_factor",
-    "cable_length_factor",
-];
 
 /// 1-based line of byte offset `at` in `text`.
 fn line_of(text: &str, at: usize) -> usize {
@@ -855,6 +976,25 @@ fn path_at(text: &str, span: std::ops::Range<usize>) -> String {
     s.best.map(|(_, p)| p).unwrap_or_default()
 }
 
+/// Reads a spec file of at most [`MAX_SPEC_BYTES`](crate::limits::MAX_SPEC_BYTES) bytes (the size
+/// is checked before the file is read).
+pub fn read_file(path: &std::path::Path) -> Result<String, SpecError> {
+    use crate::limits::MAX_SPEC_BYTES;
+    let io = |source| SpecError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let bytes = std::fs::metadata(path).map_err(io)?.len();
+    if bytes > MAX_SPEC_BYTES {
+        return Err(SpecError::TooLarge {
+            path: path.to_path_buf(),
+            bytes,
+            limit: MAX_SPEC_BYTES,
+        });
+    }
+    std::fs::read_to_string(path).map_err(io)
+}
+
 impl Spec {
     /// Parses and validates spec text (no file access); errors name `origin`, the line (for
     /// parse errors) and the dotted field path.
@@ -888,25 +1028,21 @@ impl Spec {
         BUILTIN_SCENARIOS.contains(&name) || self.scenarios.contains_key(name)
     }
 
-    /// Checks controller and scenario names; `field(axis, i)` is the dotted path of value `i`.
+    /// Checks scenario names (controllers are typed: the parser checks them); `field(i)` is the
+    /// dotted path of value `i`.
     fn check_names(
         &self,
         ctx: &str,
-        field: &dyn Fn(&str, usize) -> String,
-        controllers: &[String],
+        field: &dyn Fn(usize) -> String,
         scenarios: &[String],
     ) -> Result<(), SpecError> {
-        for (i, c) in controllers.iter().enumerate() {
-            controller_kind(c)
-                .map_err(|e| field_err(field("controller", i), ctx, format!("`{c}`: {e}")))?;
-        }
         for (i, s) in scenarios.iter().enumerate() {
             if !self.known_scenario(s) {
                 let mut known: Vec<String> =
                     BUILTIN_SCENARIOS.iter().map(|s| s.to_string()).collect();
                 known.extend(self.scenarios.keys().cloned());
                 return Err(field_err(
-                    field("scenario", i),
+                    field(i),
                     ctx,
                     format!(
                         "unknown scenario `{s}` (known: {}; more can be listed in [scenarios])",
@@ -957,26 +1093,13 @@ impl Spec {
         let n = &self.nominal;
         self.check_names(
             "",
-            &|axis, _| format!("nominal.{axis}"),
-            std::slice::from_ref(&n.controller),
+            &|_| "nominal.scenario".into(),
             std::slice::from_ref(&n.scenario),
         )?;
-        let nominal_reals = [
-            n.rho_w1,
-            n.rho_w2,
-            n.alpha_f_deg,
-            n.disturbance_n,
-            n.payload_mass_factor,
-            n.cable_length_factor,
-        ];
-        for (axis, v) in REAL_AXES.iter().zip(nominal_reals) {
+        for (axis, v) in Axis::REALS.into_iter().zip(n.reals()) {
             check_real(&format!("nominal.{axis}"), "", axis, v)?;
         }
         let s = &self.summary;
-        for (i, c) in s.ratio.iter().enumerate() {
-            controller_kind(c)
-                .map_err(|e| field_err(format!("summary.ratio[{i}]"), "", format!("`{c}`: {e}")))?;
-        }
         if s.ratio[0] == s.ratio[1] {
             return Err(field_err(
                 "summary.ratio",
@@ -1049,13 +1172,12 @@ impl Spec {
             }
             self.check_names(
                 &ctx,
-                &|axis, i| format!("block[{bi}].{axis}[{i}]"),
-                b.controller.as_deref().unwrap_or(&[]),
+                &|i| format!("block[{bi}].scenario[{i}]"),
                 b.scenario.as_deref().unwrap_or(&[]),
             )?;
-            for (axis, list) in REAL_AXES.iter().zip(block_reals(b)) {
+            for (axis, list) in Axis::REALS.into_iter().zip(block_reals(b)) {
                 if let Some(list) = list {
-                    check_reals(&at(axis), &ctx, axis, list)?;
+                    check_reals(&at(axis.name()), &ctx, axis, list)?;
                 }
             }
             if let Some(seed) = &b.seed {
@@ -1102,13 +1224,12 @@ impl Spec {
             }
             self.check_names(
                 &ctx,
-                &|axis, i| format!("criterion[{ci}].where.{axis}[{i}]"),
-                w.controller.as_deref().unwrap_or(&[]),
+                &|i| format!("criterion[{ci}].where.scenario[{i}]"),
                 w.scenario.as_deref().unwrap_or(&[]),
             )?;
-            for (axis, list) in REAL_AXES.iter().zip(where_reals(w)) {
+            for (axis, list) in Axis::REALS.into_iter().zip(where_reals(w)) {
                 if let Some(list) = list {
-                    check_reals(&at(axis), &ctx, axis, list)?;
+                    check_reals(&at(axis.name()), &ctx, axis, list)?;
                 }
             }
             if let Some(seed) = &w.seed {
@@ -1121,7 +1242,6 @@ impl Spec {
     /// An upper bound of the run count ([`Spec::expand`] removes duplicates): the sum over the
     /// blocks of the product of their axis sizes. None when it overflows `u128`. A validated spec
     /// has a bound of at most [`MAX_RUNS`].
-    #[cfg(test)]
     pub fn run_bound(&self) -> Option<u128> {
         self.blocks
             .iter()
@@ -1130,20 +1250,13 @@ impl Spec {
 
     fn lists(&self, b: &Block) -> Lists {
         let n = &self.nominal;
-        let nominal_reals = [
-            n.rho_w1,
-            n.rho_w2,
-            n.alpha_f_deg,
-            n.disturbance_n,
-            n.payload_mass_factor,
-            n.cable_length_factor,
-        ];
+        let nominal_reals = n.reals();
         let br = block_reals(b);
         Lists {
             controller: b
                 .controller
                 .clone()
-                .unwrap_or_else(|| vec![n.controller.clone()]),
+                .unwrap_or_else(|| vec![n.controller]),
             scenario: b
                 .scenario
                 .clone()
@@ -1174,41 +1287,41 @@ impl Spec {
         sizes.into_iter().try_fold(1u128, u128::checked_mul)
     }
 
-    /// The axes a block varies (lists more than one value for), in [`AXES`] order.
-    pub fn varied_axes(&self, block: &str) -> Vec<&'static str> {
+    /// The axes a block varies (lists more than one value for), in [`Axis::ALL`] order.
+    pub fn varied_axes(&self, block: &str) -> Vec<Axis> {
         let Some(b) = self.blocks.iter().find(|b| b.name == block) else {
             return Vec::new();
         };
         let l = self.lists(b);
         let mut out = Vec::new();
         if l.controller.len() > 1 {
-            out.push("controller");
+            out.push(Axis::Controller);
         }
         if l.scenario.len() > 1 {
-            out.push("scenario");
+            out.push(Axis::Scenario);
         }
-        for (i, a) in REAL_AXES.iter().enumerate() {
+        for (i, a) in Axis::REALS.into_iter().enumerate() {
             if l.reals[i].len() > 1 {
-                out.push(*a);
+                out.push(a);
             }
         }
         if l.seed.len() > 1 {
-            out.push("seed");
+            out.push(Axis::Seed);
         }
         out
     }
 
     /// The values block `block` lists for `axis` (the nominal value when it does not list it).
-    pub fn block_values(&self, block: &str, axis: &str) -> Vec<AxisValue> {
+    pub fn block_values(&self, block: &str, axis: Axis) -> Vec<AxisValue> {
         let Some(b) = self.blocks.iter().find(|b| b.name == block) else {
             return Vec::new();
         };
         let l = self.lists(b);
         match axis {
-            "controller" => l.controller.into_iter().map(AxisValue::Name).collect(),
-            "scenario" => l.scenario.into_iter().map(AxisValue::Name).collect(),
-            "seed" => l.seed.into_iter().map(AxisValue::Seed).collect(),
-            a => match REAL_AXES.iter().position(|r| *r == a) {
+            Axis::Controller => l.controller.into_iter().map(AxisValue::Controller).collect(),
+            Axis::Scenario => l.scenario.into_iter().map(AxisValue::Name).collect(),
+            Axis::Seed => l.seed.into_iter().map(AxisValue::Seed).collect(),
+            real => match real.real_index() {
                 Some(i) => l.reals[i].iter().map(|&v| AxisValue::Real(v)).collect(),
                 None => Vec::new(),
             },
@@ -1231,7 +1344,7 @@ impl Spec {
                                         for &lf in &l.reals[5] {
                                             for &seed in &l.seed {
                                                 let config = RunConfig {
-                                                    controller: c.clone(),
+                                                    controller: *c,
                                                     scenario: s.clone(),
                                                     rho_w1: r1,
                                                     rho_w2: r2,
@@ -1336,15 +1449,7 @@ impl Where {
         {
             return false;
         }
-        let vals = [
-            c.rho_w1,
-            c.rho_w2,
-            c.alpha_f_deg,
-            c.disturbance_n,
-            c.payload_mass_factor,
-            c.cable_length_factor,
-        ];
-        for (list, v) in where_reals(self).into_iter().zip(vals) {
+        for (list, v) in where_reals(self).into_iter().zip(c.reals()) {
             if let Some(list) = list
                 && !list.contains(&v)
             {
@@ -1396,14 +1501,17 @@ seed = [1, 2]
         assert_eq!(runs[0].config.seed, 1);
         assert_eq!(runs[1].config.seed, 2);
         assert_eq!(runs[3].config.rho_w1, 2.5);
-        assert_eq!(runs[6].config.controller, "lqr");
+        assert_eq!(runs[6].config.controller, Controller::Lqr);
         assert_eq!(runs[0].blocks, vec!["a".to_string(), "b".to_string()]);
         assert_eq!(runs[2].blocks, vec!["a".to_string()]); // seed 3 is not in block b
         assert_eq!(runs[12].config.alpha_f_deg, 90.0);
         assert_eq!(runs[12].blocks, vec!["b".to_string()]);
         // Deterministic: the same text expands to the same list.
         assert_eq!(runs, Spec::from_toml_str(SMALL, "t").unwrap().expand());
-        assert_eq!(spec.varied_axes("a"), vec!["controller", "rho_w1", "seed"]);
+        assert_eq!(
+            spec.varied_axes("a"),
+            vec![Axis::Controller, Axis::RhoW1, Axis::Seed]
+        );
     }
 
     #[test]
@@ -1492,7 +1600,7 @@ seed = [1, 2]
         let spec = Spec::from_toml_str(SMALL, "t").unwrap();
         let runs = spec.expand();
         let w = Where {
-            controller: Some(vec!["lqr".into()]),
+            controller: Some(vec![Controller::Lqr]),
             seed: Some(SeedAxis::Range { from: 2, to: 3 }),
             ..Where::default()
         };

@@ -4,8 +4,8 @@
 //! huge seed ranges, and raw byte edits. No input may panic, and an accepted spec's run count is
 //! bounded by [`MAX_RUNS`] before its run list is built (so nothing huge is allocated).
 
-use super::limits::MAX_RUNS;
-use super::spec::Spec;
+use rollnash_validate::Spec;
+use rollnash_validate::limits::MAX_RUNS;
 use proptest::prelude::*;
 use toml::Value;
 
@@ -150,7 +150,8 @@ fn mutate(v: &mut Value, (kind, at, what): Mutation) {
 }
 
 fn shipped(name: &str) -> String {
-    std::fs::read_to_string(super::repo_path(name)).unwrap_or_default()
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    std::fs::read_to_string(root.join(name)).unwrap_or_default()
 }
 
 /// Parses, validates and (when small) expands: never panics, never builds a list over the limit.
@@ -165,7 +166,7 @@ fn check(text: &str) {
             let bound = spec.run_bound().expect("a validated spec's bound fits");
             assert!(bound <= MAX_RUNS as u128, "accepted {bound} runs");
             let _ = spec.fingerprint();
-            let _ = super::plots::file_names(&spec);
+            let _ = rollnash_validate::manifest::output_files(&spec, true, true);
             if bound <= 20_000 {
                 let runs = spec.expand();
                 assert!(runs.len() as u128 <= bound);

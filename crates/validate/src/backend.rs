@@ -7,7 +7,7 @@
 //! the input is `u = u_eq - K (x - x_ref)`, so one design is an 8x26 gain and `u_eq` shared by every
 //! run that uses it.
 
-use super::spec::{RunConfig, Spec, SpecError, controller_kind};
+use crate::spec::{RunConfig, Spec, SpecError};
 use rollnash_scenarios::{
     DisturbanceSpec, Scenario, SimOptions, SimResult, SquareWaveSpec, controllers,
 };
@@ -75,7 +75,7 @@ pub fn scenario_for(
         .get(&c.scenario)
         .ok_or_else(|| format!("scenario `{}` not loaded", c.scenario))?
         .clone();
-    s.controller.kind = controller_kind(&c.controller)?;
+    s.controller.kind = c.controller.kind();
     s.controller.rho_w1 = c.rho_w1;
     s.controller.rho_w2 = c.rho_w2;
     s.controller.mode = spec.mode;

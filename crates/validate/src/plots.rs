@@ -1,4 +1,4 @@
-//! Plots of a summary (SVG and PNG, plotters, the TTF font shipped under assets/fonts/):
+//! Plots of a summary (SVG and PNG, plotters, the shipped font of [`crate::font`]):
 //!
 //! - `heatmap_<block>_<scenario>.{svg,png}`: for a block that varies rho_w1 and rho_w2, the median
 //!   over seeds of the paired position-RMSE ratio (numerator / denominator controller) per grid cell,
@@ -8,44 +8,42 @@
 //!   controller, scenario and seed, boxes over seeds per axis value and controller (box: quartiles,
 //!   line: median, whiskers: min and max of the completed runs).
 
-use super::exec::Status;
-use super::spec::{AxisValue, Spec};
-use super::summary::{Dist, Summary, metric};
-use anyhow::{Context, anyhow};
+use crate::font::FAMILY;
+use crate::record::Status;
+use crate::spec::{Axis, AxisValue, Spec};
+use crate::summary::{Dist, Summary, metric};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
-static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+/// Why a plot or a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlotError {
+    /// The shipped font could not be registered.
+    #[error("plot font: {0}")]
+    Font(String),
+    /// plotters failed to draw or to write a file (the message names the file where known).
+    #[error("{0}")]
+    Draw(String),
+    /// The output directory could not be created.
+    #[error("creating {}", path.display())]
+    Io {
+        /// The directory.
+        path: PathBuf,
+        /// The IO error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The data cannot be drawn (too few samples, a missing run).
+    #[error("{0}")]
+    Data(String),
+}
 
-/// Registers the first TTF/OTF file of assets/fonts/ as plotters' "sans-serif" (once per process).
-fn register_font() -> anyhow::Result<()> {
-    FONT.get_or_init(|| {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/fonts");
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.extension()
-                    .and_then(|x| x.to_str())
-                    .is_some_and(|x| x.eq_ignore_ascii_case("ttf") || x.eq_ignore_ascii_case("otf"))
-            })
-            .collect();
-        files.sort();
-        let file = files
-            .first()
-            .ok_or_else(|| format!("no .ttf/.otf font in {}", dir.display()))?;
-        let bytes =
-            std::fs::read(file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
-        // plotters keeps a &'static reference; the font lives for the whole process anyway.
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| format!("{} is not a valid font", file.display()))
-    })
-    .clone()
-    .map_err(|e| anyhow!(e))
+/// Registers the shipped font (the one loader, [`crate::font::register`]).
+pub(crate) fn font() -> Result<(), PlotError> {
+    crate::font::register().map_err(PlotError::Font)
 }
 
 fn file_part(s: &str) -> String {
@@ -64,16 +62,16 @@ fn file_part(s: &str) -> String {
 fn both(
     base: &Path,
     size: (u32, u32),
-    f: &dyn Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> anyhow::Result<()>,
-    g: &dyn Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> anyhow::Result<()>,
+    f: &dyn Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), PlotError>,
+    g: &dyn Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
     out: &mut Vec<PathBuf>,
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     let svg = base.with_extension("svg");
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
         f(&root)?;
         root.present()
-            .map_err(|e| anyhow!("{}: {e}", svg.display()))?;
+            .map_err(|e| PlotError::Draw(format!("{}: {e}", svg.display())))?;
     }
     out.push(svg);
     let png = base.with_extension("png");
@@ -81,14 +79,14 @@ fn both(
         let root = BitMapBackend::new(&png, size).into_drawing_area();
         g(&root)?;
         root.present()
-            .map_err(|e| anyhow!("{}: {e}", png.display()))?;
+            .map_err(|e| PlotError::Draw(format!("{}: {e}", png.display())))?;
     }
     out.push(png);
     Ok(())
 }
 
-fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
-    anyhow!("{x}")
+fn e<E: std::fmt::Display>(x: E) -> PlotError {
+    PlotError::Draw(x.to_string())
 }
 
 /// The heat-map data of one block and scenario.
@@ -119,7 +117,7 @@ fn ratio_color(r: f64, lo: f64, hi: f64) -> RGBColor {
     RGBColor(mix(239.0, 66.0), mix(243.0, 146.0), mix(255.0, 198.0))
 }
 
-fn draw_heat<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heat) -> anyhow::Result<()>
+fn draw_heat<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heat) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
 {
@@ -127,7 +125,7 @@ where
     let nx = h.xs.len() as i32;
     let ny = h.ys.len() as i32;
     let mut chart = ChartBuilder::on(root)
-        .caption(&h.title, ("sans-serif", 20))
+        .caption(&h.title, (FAMILY, 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -157,7 +155,7 @@ where
         .y_desc(&h.y_name)
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
-        .label_style(("sans-serif", 14))
+        .label_style((FAMILY, 14))
         .draw()
         .map_err(e)?;
     let edge = |i: i32, n: i32| {
@@ -197,7 +195,7 @@ where
                 .draw_series(std::iter::once(Text::new(
                     label,
                     (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
-                    ("sans-serif", 14)
+                    (FAMILY, 14)
                         .into_font()
                         .color(&BLACK)
                         .pos(Pos::new(HPos::Center, VPos::Center)),
@@ -219,7 +217,7 @@ struct Boxes {
     dist: Vec<Vec<Dist>>,
 }
 
-fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Boxes) -> anyhow::Result<()>
+fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Boxes) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
 {
@@ -242,7 +240,7 @@ where
     let (y0, y1) = ((lo - pad).max(0.0), hi + pad);
     let nc = b.categories.len() as f64;
     let mut chart = ChartBuilder::on(root)
-        .caption(&b.title, ("sans-serif", 20))
+        .caption(&b.title, (FAMILY, 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -264,7 +262,7 @@ where
         .x_label_formatter(&fx)
         .x_desc(&b.x_name)
         .y_desc(&b.y_name)
-        .label_style(("sans-serif", 14))
+        .label_style((FAMILY, 14))
         .draw()
         .map_err(e)?;
     let palette = [
@@ -320,7 +318,7 @@ where
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font((FAMILY, 14))
         .draw()
         .map_err(e)?;
     Ok(())
@@ -330,7 +328,7 @@ fn real(v: &AxisValue) -> f64 {
     match v {
         AxisValue::Real(x) => *x,
         AxisValue::Seed(s) => *s as f64,
-        AxisValue::Name(_) => f64::NAN,
+        AxisValue::Name(_) | AxisValue::Controller(_) => f64::NAN,
     }
 }
 
@@ -341,14 +339,11 @@ pub fn file_names(spec: &Spec) -> Vec<String> {
     let mut v = Vec::new();
     for b in &spec.blocks {
         let varied = spec.varied_axes(&b.name);
-        let others = varied
-            .iter()
-            .filter(|a| !matches!(**a, "controller" | "scenario" | "seed"))
-            .count();
-        for sc in spec.block_values(&b.name, "scenario") {
+        let others = varied.iter().filter(|a| a.real_index().is_some()).count();
+        for sc in spec.block_values(&b.name, Axis::Scenario) {
             let stem = format!("{}_{}", file_part(&b.name), file_part(&sc.to_string()));
             let mut bases = Vec::new();
-            if varied.contains(&"rho_w1") && varied.contains(&"rho_w2") {
+            if varied.contains(&Axis::RhoW1) && varied.contains(&Axis::RhoW2) {
                 bases.push(format!("heatmap_{stem}"));
             }
             if others == 1 {
@@ -366,27 +361,27 @@ pub fn file_names(spec: &Spec) -> Vec<String> {
 }
 
 /// Draws every plot of the summary into `out`; returns the files written.
-pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    register_font().context("plot font")?;
+pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    font()?;
     let mut files = Vec::new();
     let [num, den] = &spec.summary.ratio;
     for b in &spec.blocks {
         let varied = spec.varied_axes(&b.name);
-        let others: Vec<&str> = varied
+        let others: Vec<Axis> = varied
             .iter()
             .copied()
-            .filter(|a| !matches!(*a, "controller" | "scenario" | "seed"))
+            .filter(|a| a.real_index().is_some())
             .collect();
-        let scenarios = spec.block_values(&b.name, "scenario");
+        let scenarios = spec.block_values(&b.name, Axis::Scenario);
         // Heat map over the rho grid.
-        if varied.contains(&"rho_w1") && varied.contains(&"rho_w2") {
+        if varied.contains(&Axis::RhoW1) && varied.contains(&Axis::RhoW2) {
             let xs: Vec<f64> = spec
-                .block_values(&b.name, "rho_w1")
+                .block_values(&b.name, Axis::RhoW1)
                 .iter()
                 .map(real)
                 .collect();
             let ys: Vec<f64> = spec
-                .block_values(&b.name, "rho_w2")
+                .block_values(&b.name, Axis::RhoW2)
                 .iter()
                 .map(real)
                 .collect();
@@ -395,21 +390,14 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<Path
                 let mut any = false;
                 for g in s.groups.iter().filter(|g| g.block == b.name) {
                     let c = &s.records[g.first].config;
-                    if c.get("scenario").as_ref() != Some(sc) || &c.controller != num {
+                    if &c.get(Axis::Scenario) != sc || &c.controller != num {
                         continue;
                     }
                     // Other varied axes (if any) at the nominal value only.
-                    let nominal_ok = others.iter().all(|a| match *a {
-                        "rho_w1" | "rho_w2" => true,
-                        "alpha_f_deg" => c.alpha_f_deg == spec.nominal.alpha_f_deg,
-                        "disturbance_n" => c.disturbance_n == spec.nominal.disturbance_n,
-                        "payload_mass_factor" => {
-                            c.payload_mass_factor == spec.nominal.payload_mass_factor
-                        }
-                        "cable_length_factor" => {
-                            c.cable_length_factor == spec.nominal.cable_length_factor
-                        }
-                        _ => true,
+                    let nominal_ok = others.iter().all(|a| match a.real_index() {
+                        Some(_) if matches!(a, Axis::RhoW1 | Axis::RhoW2) => true,
+                        Some(i) => c.reals()[i] == spec.nominal.reals()[i],
+                        None => true,
                     });
                     if !nominal_ok {
                         continue;
@@ -465,7 +453,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<Path
             let axis = others[0];
             let values = spec.block_values(&b.name, axis);
             let controllers: Vec<String> = spec
-                .block_values(&b.name, "controller")
+                .block_values(&b.name, Axis::Controller)
                 .iter()
                 .map(|v| v.to_string())
                 .collect();
@@ -481,9 +469,9 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> anyhow::Result<Vec<Path
                                         .records
                                         .iter()
                                         .filter(|r| r.blocks.contains(&b.name))
-                                        .filter(|r| &r.config.controller == c)
-                                        .filter(|r| r.config.get("scenario").as_ref() == Some(sc))
-                                        .filter(|r| r.config.get(axis).as_ref() == Some(v))
+                                        .filter(|r| r.config.controller.name() == c)
+                                        .filter(|r| &r.config.get(Axis::Scenario) == sc)
+                                        .filter(|r| &r.config.get(axis) == v)
                                         .filter(|r| matches!(r.status, Status::Ok | Status::Slack))
                                         .map(|r| metric(r, m))
                                         .collect();

@@ -1,0 +1,67 @@
+//! # rollnash-validate
+//!
+//! The validation matrix of rollnash and its reports: every controller on every scenario across
+//! weights, formation angles, disturbance strengths, noise seeds and plant mismatch, as a library
+//! (`cargo xtask validate` is its command line; docs/validate.md describes both). Also the
+//! paper's Table 2 report text and Figures 3-6.
+//!
+//! What it does, one module a step:
+//! - [`spec`]: the TOML spec with typed [`Axis`] and controller values, its validation (every
+//!   limit of [`limits`] checked before anything is allocated) and its expansion into an ordered,
+//!   de-duplicated run list; [`Shard`]s of that list;
+//! - [`backend`]: a run's scenario from its configuration, its design and one closed-loop run
+//!   (the scenarios crate's designs and simulation);
+//! - [`exec`]: every distinct design once, every run on the current rayon pool, records in run
+//!   order (independent of the thread count), progress reported through a callback;
+//! - [`record`]: one line of runs.jsonl and the check that a record read back is possible;
+//! - [`manifest`]: what a run directory holds besides its records, and the merge of shard
+//!   directories back into the whole matrix;
+//! - [`summary`]: statistics, paired ratios with bootstrap intervals, criteria, summary.md and
+//!   summary.csv as text;
+//! - [`paper`]: the text of the paper's Table 2 report (markdown table, claims, runs, timing);
+//! - `plots`, `figures`, `font` (feature `plots`, default on): the summary's heat maps and box
+//!   plots, the paper's Figures 3-6, and the one loader of the shipped font.
+//!
+//! What it does NOT do: no command line, no progress bars, no output-directory discipline.
+//! Functions return text or records, or draw into a directory the caller names; the caller (the
+//! `xtask` binary) stages the files, renames them as a set and writes manifest.json.
+//!
+//! ```
+//! use rollnash_validate::{Axis, Shard, Spec};
+//!
+//! let spec = Spec::from_toml_str(
+//!     "name = \"doc\"\n[[block]]\nname = \"b\"\ncontroller = [\"nash\", \"lqr\"]\nseed = [1, 2]\n",
+//!     "doc.toml",
+//! )?;
+//! let runs = spec.expand();
+//! assert_eq!(runs.len(), 4);
+//! assert_eq!(spec.varied_axes("b"), vec![Axis::Controller, Axis::Seed]);
+//! let half: Vec<_> = runs.iter().filter(|r| Shard { k: 1, n: 2 }.contains(r.id)).collect();
+//! assert_eq!(half.len(), 2);
+//! # Ok::<(), rollnash_validate::SpecError>(())
+//! ```
+
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
+pub mod backend;
+pub mod exec;
+#[cfg(feature = "plots")]
+pub mod figures;
+#[cfg(feature = "plots")]
+pub mod font;
+pub mod limits;
+pub mod manifest;
+pub mod paper;
+#[cfg(feature = "plots")]
+pub mod plots;
+pub mod record;
+pub mod spec;
+pub mod summary;
+
+pub use exec::{ExecStats, Progress, execute};
+pub use manifest::{Manifest, MergeError, Merged};
+#[cfg(feature = "plots")]
+pub use plots::PlotError;
+pub use record::{Record, Status};
+pub use spec::{Axis, Controller, PlannedRun, RunConfig, Shard, Spec, SpecError};
+pub use summary::{ReportError, Summary};

@@ -1,0 +1,182 @@
+//! The text of the paper's Table 2 report (`cargo xtask reproduce-paper`): the table beside the
+//! paper's values with Nash/LQR ratios, the paper's qualitative claims checked against it, how
+//! every run ended and its control-call wall times. Numbers come from
+//! [`rollnash_scenarios::paper`]; this module only formats them.
+
+use rollnash_scenarios::paper::{PAPER_TABLE2, Table2, metric_value};
+use std::fmt::Write as _;
+
+fn fmt_value(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4}")
+    } else {
+        "n/a".into()
+    }
+}
+
+/// A table row: metric name, label, the paper's (Nash, LQR) values if it prints them.
+type Row = (&'static str, &'static str, Option<(f64, f64)>);
+
+/// Table 2 as markdown: the paper's values, then ours per scenario, with Nash/LQR ratios.
+pub fn markdown(table: &Table2) -> String {
+    let mut s = String::new();
+    let scen = ["paper-scenario1", "paper-scenario2"];
+    let _ = writeln!(
+        s,
+        "| Metric | Paper Nash | Paper LQR | Paper ratio | S1 Nash | S1 LQR | S1 ratio | S2 Nash | S2 LQR | S2 ratio |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let rows: Vec<Row> = PAPER_TABLE2
+        .iter()
+        .map(|p| (p.metric, p.label, Some((p.nash, p.lqr))))
+        .chain([
+            (
+                "effort_delta",
+                "Control effort about the trim (norm of u - u_eq)",
+                None,
+            ),
+            ("min_tension_n", "Smallest cable tension (N)", None),
+            ("max_tension_n", "Largest cable tension (N)", None),
+        ])
+        .collect();
+    for (metric, label, paper) in rows {
+        let mut line = format!("| {label} |");
+        match paper {
+            Some((n, l)) => {
+                let _ = write!(line, " {n} | {l} | {:.2} |", n / l);
+            }
+            None => line.push_str(" - | - | - |"),
+        }
+        for sc in scen {
+            let n = table
+                .entry(sc, "nash")
+                .and_then(|e| metric_value(&e.metrics, metric));
+            let l = table
+                .entry(sc, "lqr")
+                .and_then(|e| metric_value(&e.metrics, metric));
+            match (n, l) {
+                (Some(n), Some(l)) => {
+                    let _ = write!(
+                        line,
+                        " {} | {} | {:.2} |",
+                        fmt_value(n),
+                        fmt_value(l),
+                        n / l
+                    );
+                }
+                _ => line.push_str(" n/a | n/a | n/a |"),
+            }
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    s
+}
+
+/// The paper's qualitative claims, checked against the computed table.
+pub fn claims(table: &Table2) -> String {
+    let mut s = String::new();
+    let claims: [(&str, &str, bool); 4] = [
+        (
+            "pos_rmse_m",
+            "rolling Nash tracks Drone 1's position better than LQR",
+            true,
+        ),
+        (
+            "swing_rmse_deg",
+            "rolling Nash swings the payload less than LQR",
+            true,
+        ),
+        (
+            "formation_rmse_m",
+            "rolling Nash keeps the formation better than LQR",
+            true,
+        ),
+        (
+            "effort",
+            "rolling Nash uses (slightly) more control effort than LQR",
+            false,
+        ),
+    ];
+    for (metric, text, nash_lower) in claims {
+        for sc in ["paper-scenario1", "paper-scenario2"] {
+            let (Some(n), Some(l)) = (
+                table
+                    .entry(sc, "nash")
+                    .and_then(|e| metric_value(&e.metrics, metric)),
+                table
+                    .entry(sc, "lqr")
+                    .and_then(|e| metric_value(&e.metrics, metric)),
+            ) else {
+                continue;
+            };
+            let holds = if nash_lower { n < l } else { n > l };
+            let _ = writeln!(
+                s,
+                "- {sc}: \"{text}\": {} (Nash {}, LQR {}, ratio {:.2})",
+                if holds {
+                    "reproduced"
+                } else {
+                    "NOT reproduced"
+                },
+                fmt_value(n),
+                fmt_value(l),
+                n / l
+            );
+        }
+    }
+    s
+}
+
+/// The control-call wall times of every run, one line each.
+pub fn timing(table: &Table2) -> String {
+    let mut s = String::new();
+    for e in &table.entries {
+        if let Some(t) = &e.solve_time {
+            let _ = writeln!(
+                s,
+                "- {} / {}: control call median {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} of {} over the {:.0} ms budget",
+                e.scenario,
+                e.controller,
+                t.median_s * 1e3,
+                t.p99_s * 1e3,
+                t.max_s * 1e3,
+                t.over_budget,
+                t.count,
+                t.budget_s * 1e3
+            );
+        }
+    }
+    s
+}
+
+/// How every run ended (flags) and its linear closed-loop spectral radius, one line each.
+pub fn flags(table: &Table2) -> String {
+    let mut s = String::new();
+    for e in &table.entries {
+        let f = &e.metrics.flags;
+        let status = if f.ok() {
+            "completed, no slack, no divergence".to_string()
+        } else {
+            format!("FLAGGED: {}", serde_json::to_string(f).unwrap_or_default())
+        };
+        let _ = writeln!(
+            s,
+            "- {} / {}: {status}; linear closed-loop spectral radius {:.6}",
+            e.scenario, e.controller, e.spectral_radius
+        );
+    }
+    s
+}
+
+/// The whole table2.md: the table, the claims, the runs and their wall times.
+pub fn report(table: &Table2) -> String {
+    format!(
+        "# Table 2, reproduced\n\nProduced by `{}`.\n\n{}\nPaper values: the paper's Table 2 (it does not say which scenario it summarizes). \
+         Ratios are Nash / LQR.\n\n## The paper's claims\n\n{}\n## Runs\n\n{}\n## Control-call wall time\n\n{}",
+        table.produced_by,
+        markdown(table),
+        claims(table),
+        flags(table),
+        timing(table)
+    )
+}

@@ -1,0 +1,166 @@
+//! `cargo xtask validate` as a user runs it: shards and their merge through the binary (the
+//! summary of the merge is the summary of the unsharded run), `--out` refused when it is an input,
+//! one manifest per directory listing the set, and failed criteria as exit status 3 with every
+//! file written. The matrix itself is tested in crates/validate/tests.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+/// A small matrix of real runs (1 s of scenario 1 and 2, so that debug builds stay fast).
+const SPEC: &str = r#"
+name = "test"
+max_duration_s = 1.0
+[[block]]
+name = "base"
+controller = ["nash", "lqr"]
+scenario = ["paper-scenario1", "paper-scenario2"]
+seed = [1, 2, 3]
+[[block]]
+name = "rho"
+controller = ["nash", "lqr"]
+rho_w1 = [0.5, 1]
+rho_w2 = [1, 2]
+seed = [1, 2]
+[[criterion]]
+name = "all-stable"
+require = ["stable", "no_divergence"]
+"#;
+
+fn xtask(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .env_remove("RUST_BACKTRACE")
+        .stdin(Stdio::null())
+        .output()
+        .expect("run xtask")
+}
+
+fn ok(args: &[&str]) -> Output {
+    let r = xtask(args);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    r
+}
+
+fn root(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rollnash-validate-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap()
+}
+
+/// The part of a runs.jsonl line that must not depend on the machine.
+fn deterministic_part(line: &str) -> &str {
+    line.rfind(",\"timing\":").map_or(line, |i| &line[..i])
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_run() {
+    let r = root("merge");
+    let spec = r.join("test.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let whole = r.join("whole");
+    ok(&["validate", s(&spec), "--out", s(&whole), "--threads", "2", "--no-plots"]);
+    let mut dirs = Vec::new();
+    for k in 1..=3 {
+        let d = r.join(format!("shard{k}"));
+        let shard = format!("{k}/3");
+        ok(&["validate", s(&spec), "--shard", &shard, "--out", s(&d), "--threads", "2"]);
+        assert!(!d.join("summary.md").exists(), "a shard writes no summary");
+        dirs.push(d);
+    }
+    let merged = r.join("merged");
+    // Shards given in any order.
+    ok(&[
+        "validate", "merge", s(&dirs[2]), s(&dirs[0]), s(&dirs[1]), "--out", s(&merged),
+        "--no-plots",
+    ]);
+    let a = read(&whole.join("runs.jsonl"));
+    let b = read(&merged.join("runs.jsonl"));
+    assert_eq!(a.lines().count(), b.lines().count());
+    for (x, y) in a.lines().zip(b.lines()) {
+        assert_eq!(deterministic_part(x), deterministic_part(y));
+    }
+    for f in ["summary.md", "summary.csv"] {
+        assert_eq!(read(&whole.join(f)), read(&merged.join(f)), "{f}");
+    }
+    // --out one of the inputs: refused, the shard untouched.
+    let before = read(&dirs[0].join("runs.jsonl"));
+    let e = xtask(&[
+        "validate", "merge", s(&dirs[0]), s(&dirs[1]), s(&dirs[2]), "--out", s(&dirs[0]),
+    ]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&e.stderr).contains("is an input"));
+    assert_eq!(read(&dirs[0].join("runs.jsonl")), before);
+    assert!(!dirs[0].join("summary.md").exists());
+    // A missing shard: an error, nothing written.
+    let e = xtask(&["validate", "merge", s(&dirs[0]), s(&dirs[1]), "--out", s(&r.join("m2"))]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&e.stderr).contains("missing"));
+    assert!(!r.join("m2/runs.jsonl").exists());
+    // One manifest per directory, with validate's fields and the written set.
+    let m: serde_json::Value = serde_json::from_str(&read(&merged.join("manifest.json"))).unwrap();
+    assert_eq!(m["format"], 1);
+    assert_eq!(m["merged_from"].as_array().unwrap().len(), 3);
+    let names: Vec<&str> = m["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, vec!["runs.jsonl", "summary.md", "summary.csv"]);
+    let m: serde_json::Value = serde_json::from_str(&read(&dirs[1].join("manifest.json"))).unwrap();
+    assert_eq!(m["shard"], serde_json::json!({"k": 2, "n": 3}));
+    assert_eq!(m["spec_toml"], SPEC);
+    std::fs::remove_dir_all(&r).ok();
+}
+
+#[test]
+fn a_failing_criterion_is_status_3_naming_it_with_every_file_written() {
+    // A criterion that selects no run fails (a typo in its filter must not pass vacuously); the
+    // other one passes and must not be named in the error.
+    let text = r#"
+name = "crit"
+max_duration_s = 0.2
+[[block]]
+name = "b"
+controller = ["nash"]
+seed = [1]
+[[criterion]]
+name = "nothing-selected"
+require = ["stable"]
+[criterion.where]
+seed = [99]
+[[criterion]]
+name = "fine"
+require = ["stable", "no_divergence", "no_controller_error", "completed", "design_ok"]
+"#;
+    let r = root("crit");
+    let spec = r.join("c.toml");
+    std::fs::write(&spec, text).unwrap();
+    let out = r.join("out");
+    let e = xtask(&["validate", s(&spec), "--out", s(&out), "--no-plots"]);
+    assert_eq!(e.status.code(), Some(3), "failed criteria are a flagged result");
+    let err = String::from_utf8_lossy(&e.stderr);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("flagged:"))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("nothing-selected") && !line.contains("fine"), "{line}");
+    let md = read(&out.join("summary.md"));
+    assert!(md.contains("selects no run"), "{md}");
+    assert!(out.join("manifest.json").exists() && out.join("summary.csv").exists());
+    std::fs::remove_dir_all(&r).ok();
+}
