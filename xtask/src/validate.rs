@@ -337,7 +337,13 @@ fn merge_to(dirs: &[PathBuf], out: &Path, plots: bool) -> anyhow::Result<()> {
             }
         }
     }
-    let mut m = Manifest::new(spec, &merged.spec_toml, lines.len(), Shard::ALL, lines.len());
+    let mut m = Manifest::new(
+        spec,
+        &merged.spec_toml,
+        lines.len(),
+        Shard::ALL,
+        lines.len(),
+    );
     m.merged_from = dirs.iter().map(|d| d.display().to_string()).collect();
     dir.write(RUNS_FILE, manifest::jsonl(lines))?;
     eprintln!(

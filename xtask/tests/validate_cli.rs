@@ -47,7 +47,10 @@ fn ok(args: &[&str]) -> Output {
 }
 
 fn root(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rollnash-validate-cli-{tag}-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!(
+        "rollnash-validate-cli-{tag}-{}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -72,19 +75,42 @@ fn merged_shards_equal_the_unsharded_run() {
     let spec = r.join("test.toml");
     std::fs::write(&spec, SPEC).unwrap();
     let whole = r.join("whole");
-    ok(&["validate", s(&spec), "--out", s(&whole), "--threads", "2", "--no-plots"]);
+    ok(&[
+        "validate",
+        s(&spec),
+        "--out",
+        s(&whole),
+        "--threads",
+        "2",
+        "--no-plots",
+    ]);
     let mut dirs = Vec::new();
     for k in 1..=3 {
         let d = r.join(format!("shard{k}"));
         let shard = format!("{k}/3");
-        ok(&["validate", s(&spec), "--shard", &shard, "--out", s(&d), "--threads", "2"]);
+        ok(&[
+            "validate",
+            s(&spec),
+            "--shard",
+            &shard,
+            "--out",
+            s(&d),
+            "--threads",
+            "2",
+        ]);
         assert!(!d.join("summary.md").exists(), "a shard writes no summary");
         dirs.push(d);
     }
     let merged = r.join("merged");
     // Shards given in any order.
     ok(&[
-        "validate", "merge", s(&dirs[2]), s(&dirs[0]), s(&dirs[1]), "--out", s(&merged),
+        "validate",
+        "merge",
+        s(&dirs[2]),
+        s(&dirs[0]),
+        s(&dirs[1]),
+        "--out",
+        s(&merged),
         "--no-plots",
     ]);
     let a = read(&whole.join("runs.jsonl"));
@@ -99,14 +125,27 @@ fn merged_shards_equal_the_unsharded_run() {
     // --out one of the inputs: refused, the shard untouched.
     let before = read(&dirs[0].join("runs.jsonl"));
     let e = xtask(&[
-        "validate", "merge", s(&dirs[0]), s(&dirs[1]), s(&dirs[2]), "--out", s(&dirs[0]),
+        "validate",
+        "merge",
+        s(&dirs[0]),
+        s(&dirs[1]),
+        s(&dirs[2]),
+        "--out",
+        s(&dirs[0]),
     ]);
     assert_eq!(e.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&e.stderr).contains("is an input"));
     assert_eq!(read(&dirs[0].join("runs.jsonl")), before);
     assert!(!dirs[0].join("summary.md").exists());
     // A missing shard: an error, nothing written.
-    let e = xtask(&["validate", "merge", s(&dirs[0]), s(&dirs[1]), "--out", s(&r.join("m2"))]);
+    let e = xtask(&[
+        "validate",
+        "merge",
+        s(&dirs[0]),
+        s(&dirs[1]),
+        "--out",
+        s(&r.join("m2")),
+    ]);
     assert_eq!(e.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&e.stderr).contains("missing"));
     assert!(!r.join("m2/runs.jsonl").exists());
@@ -152,13 +191,20 @@ require = ["stable", "no_divergence", "no_controller_error", "completed", "desig
     std::fs::write(&spec, text).unwrap();
     let out = r.join("out");
     let e = xtask(&["validate", s(&spec), "--out", s(&out), "--no-plots"]);
-    assert_eq!(e.status.code(), Some(3), "failed criteria are a flagged result");
+    assert_eq!(
+        e.status.code(),
+        Some(3),
+        "failed criteria are a flagged result"
+    );
     let err = String::from_utf8_lossy(&e.stderr);
     let line = err
         .lines()
         .find(|l| l.starts_with("flagged:"))
         .unwrap_or_else(|| panic!("{err}"));
-    assert!(line.contains("nothing-selected") && !line.contains("fine"), "{line}");
+    assert!(
+        line.contains("nothing-selected") && !line.contains("fine"),
+        "{line}"
+    );
     let md = read(&out.join("summary.md"));
     assert!(md.contains("selects no run"), "{md}");
     assert!(out.join("manifest.json").exists() && out.join("summary.csv").exists());

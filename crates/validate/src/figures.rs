@@ -485,7 +485,7 @@ mod tests {
             _j: usize,
             x: &[f64; NX],
             _refs: &[[f64; NX]],
-        ) -> Result<[f64; NU], ControllerError> {
+        ) -> std::result::Result<[f64; NU], ControllerError> {
             let mut u = self.0;
             u[MX1] -= self.1 * x[pos(PHI1)];
             Ok(u)

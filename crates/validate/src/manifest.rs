@@ -57,20 +57,16 @@ pub enum MergeError {
         reason: String,
     },
     /// Two directories hold different specs.
-    #[error("spec mismatch: {} holds spec `{spec}` ({fingerprint}), {} holds `{first_spec}` ({first_fingerprint})", dir.display(), first.display())]
+    #[error("spec mismatch: {} holds spec {spec}, {} holds {first_spec}", dir.display(), first.display())]
     SpecMismatch {
         /// The directory that differs.
         dir: PathBuf,
-        /// Its spec name.
+        /// Its spec: name and fingerprint, `` `name` (fingerprint) ``.
         spec: String,
-        /// Its spec fingerprint.
-        fingerprint: String,
         /// The first directory.
         first: PathBuf,
-        /// The first directory's spec name.
+        /// The first directory's spec, as `spec`.
         first_spec: String,
-        /// The first directory's spec fingerprint.
-        first_fingerprint: String,
     },
     /// A record is impossible or not the spec's record for its id.
     #[error("{at}: field `{field}`: {reason}")]
@@ -306,11 +302,9 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<Merged, MergeError> {
                 if m.spec_fingerprint != m0.spec_fingerprint || m.spec_toml != m0.spec_toml {
                     return Err(MergeError::SpecMismatch {
                         dir: dir.clone(),
-                        spec: m.spec_name.clone(),
-                        fingerprint: m.spec_fingerprint.clone(),
+                        spec: format!("`{}` ({})", m.spec_name, m.spec_fingerprint),
                         first: d0.clone(),
-                        first_spec: m0.spec_name.clone(),
-                        first_fingerprint: m0.spec_fingerprint.clone(),
+                        first_spec: format!("`{}` ({})", m0.spec_name, m0.spec_fingerprint),
                     });
                 }
             }

@@ -58,12 +58,20 @@ fn file_part(s: &str) -> String {
         .collect()
 }
 
+/// Draws a plot into an SVG file.
+type SvgPainter<'a> =
+    dyn for<'b> Fn(&DrawingArea<SVGBackend<'b>, Shift>) -> Result<(), PlotError> + 'a;
+
+/// Draws a plot into a PNG file.
+type PngPainter<'a> =
+    dyn for<'b> Fn(&DrawingArea<BitMapBackend<'b>, Shift>) -> Result<(), PlotError> + 'a;
+
 /// Draws with `f` into `<base>.svg` and `<base>.png`.
 fn both(
     base: &Path,
     size: (u32, u32),
-    f: &dyn Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), PlotError>,
-    g: &dyn Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
+    f: &SvgPainter<'_>,
+    g: &PngPainter<'_>,
     out: &mut Vec<PathBuf>,
 ) -> Result<(), PlotError> {
     let svg = base.with_extension("svg");

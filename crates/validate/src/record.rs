@@ -214,10 +214,7 @@ impl Record {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(
                     f,
-                    format!(
-                        "{} is impossible (a wall time is finite and >= 0)",
-                        num(v)
-                    ),
+                    format!("{} is impossible (a wall time is finite and >= 0)", num(v)),
                 );
             }
         }
@@ -268,10 +265,7 @@ impl Record {
                 if !(e.t_s.is_finite() && e.t_s >= 0.0) {
                     return bad(
                         &format!("metrics.flags.{name}.t_s"),
-                        format!(
-                            "{} is impossible (a time is finite and >= 0)",
-                            num(e.t_s)
-                        ),
+                        format!("{} is impossible (a time is finite and >= 0)", num(e.t_s)),
                     );
                 }
             }
@@ -310,10 +304,7 @@ impl Record {
             if v < 0.0 {
                 return bad(
                     &field,
-                    format!(
-                        "{} is impossible (an RMS value is >= 0)",
-                        num(v)
-                    ),
+                    format!("{} is impossible (an RMS value is >= 0)", num(v)),
                 );
             }
             explained(&field, v)?;

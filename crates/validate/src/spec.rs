@@ -1253,10 +1253,7 @@ impl Spec {
         let nominal_reals = n.reals();
         let br = block_reals(b);
         Lists {
-            controller: b
-                .controller
-                .clone()
-                .unwrap_or_else(|| vec![n.controller]),
+            controller: b.controller.clone().unwrap_or_else(|| vec![n.controller]),
             scenario: b
                 .scenario
                 .clone()
@@ -1318,7 +1315,11 @@ impl Spec {
         };
         let l = self.lists(b);
         match axis {
-            Axis::Controller => l.controller.into_iter().map(AxisValue::Controller).collect(),
+            Axis::Controller => l
+                .controller
+                .into_iter()
+                .map(AxisValue::Controller)
+                .collect(),
             Axis::Scenario => l.scenario.into_iter().map(AxisValue::Name).collect(),
             Axis::Seed => l.seed.into_iter().map(AxisValue::Seed).collect(),
             real => match real.real_index() {

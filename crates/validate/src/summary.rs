@@ -686,10 +686,7 @@ pub fn markdown(s: &Summary, spec: &Spec) -> String {
             );
             for g in rows {
                 let rep = &s.records[g.first].config;
-                let vals: Vec<String> = axes
-                    .iter()
-                    .map(|a| axis_label(&rep.get(*a)))
-                    .collect();
+                let vals: Vec<String> = axes.iter().map(|a| axis_label(&rep.get(*a))).collect();
                 let rs = g.ratios.as_deref().unwrap_or(&[]);
                 let cells: Vec<String> = rs
                     .iter()

@@ -34,7 +34,9 @@ require = ["stable", "no_divergence"]
 "#;
 
 fn repo_path(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -112,7 +114,11 @@ fn records_do_not_depend_on_the_thread_count() {
             && nominal.blocks.contains(&"mass".to_string())
     );
     assert_ne!(
-        find(Controller::Nash, 1.5, 1).metrics.as_ref().unwrap().pos_rmse_m,
+        find(Controller::Nash, 1.5, 1)
+            .metrics
+            .as_ref()
+            .unwrap()
+            .pos_rmse_m,
         nominal.metrics.as_ref().unwrap().pos_rmse_m
     );
 }
@@ -453,7 +459,10 @@ fn unknown_controllers_are_parse_errors_naming_the_field_and_the_known_ones() {
     );
     for (text, field) in [
         ("[nominal]\ncontroller = \"pid\"\n", "nominal.controller"),
-        ("[summary]\nratio = [\"nash\", \"pid\"]\n", "summary.ratio[1]"),
+        (
+            "[summary]\nratio = [\"nash\", \"pid\"]\n",
+            "summary.ratio[1]",
+        ),
     ] {
         let e = Spec::from_toml_str(
             &format!("name = \"t\"\n{text}[[block]]\nname = \"a\"\n"),
@@ -469,5 +478,8 @@ fn unknown_controllers_are_parse_errors_naming_the_field_and_the_known_ones() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("block[0].controller[1]") && e.contains("`lqr` is listed twice"), "{e}");
+    assert!(
+        e.contains("block[0].controller[1]") && e.contains("`lqr` is listed twice"),
+        "{e}"
+    );
 }

@@ -4,9 +4,9 @@
 //! huge seed ranges, and raw byte edits. No input may panic, and an accepted spec's run count is
 //! bounded by [`MAX_RUNS`] before its run list is built (so nothing huge is allocated).
 
+use proptest::prelude::*;
 use rollnash_validate::Spec;
 use rollnash_validate::limits::MAX_RUNS;
-use proptest::prelude::*;
 use toml::Value;
 
 #[derive(Clone, Debug)]
