@@ -26,7 +26,7 @@
 //!
 //! What it does NOT do: it contains no controller design (the rolling Nash controller lives in
 //! `rollnash-rhc`, the LQR in `rollnash-baselines`; they plug in through [`Controller`]), no
-//! plotting (xtask draws the figures) and no parallel sweeps (xtask's `validate` runs many of these
+//! plotting and no parallel sweeps (`rollnash-validate` draws the figures and runs many of these
 //! closed loops on rayon; every type here that a run needs is `Send`, and a run is deterministic).
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
