@@ -4,7 +4,7 @@
 //! with the first-stage gain of dgame's finite-horizon open-loop game with a single player (P = 1)
 //! over a long horizon.
 
-use dgame::{Game, GameSpec, Solver, SolverSettings};
+use dgame::{Game, Player, Solver, SolverSettings};
 use nalgebra::DMatrix;
 use rollnash_baselines::{Lqr, centralized_weights};
 use rollnash_linearize::design_point;
@@ -78,19 +78,17 @@ fn lqr_gain_is_the_long_horizon_limit_of_the_single_player_game() {
     let rho = lqr.closed_loop_spectral_radius;
     let horizon = ((1e-14f64).ln() / (2.0 * rho.ln())).ceil() as usize + 50;
     println!("closed-loop rho {rho}, horizon {horizon}");
-    let spec = GameSpec::time_invariant(
-        horizon,
-        to_faer(&a),
-        vec![to_faer(&b)],
-        vec![to_faer(&q)],
-        vec![to_faer(&q)],
-        vec![vec![Some(to_faer(&r))]],
-    );
-    let mut solver = Solver::new(
-        Game::new(spec).expect("valid game"),
-        SolverSettings::default(),
-    )
-    .expect("solver");
+    let game = Game::builder(horizon)
+        .dynamics(to_faer(&a))
+        .player(
+            Player::new(to_faer(&b))
+                .state_weight(to_faer(&q))
+                .terminal_weight(to_faer(&q))
+                .input_weight(to_faer(&r)),
+        )
+        .build()
+        .expect("valid game");
+    let mut solver = Solver::new(game, SolverSettings::default()).expect("solver");
     solver.solve().expect("solves");
     let h = solver.first_stage_gain().expect("solved");
     let h = DMatrix::from_fn(h.nrows(), h.ncols(), |i, j| h[(i, j)]);

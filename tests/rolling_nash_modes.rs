@@ -52,10 +52,7 @@ fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
     let d = Design::for_scenario(&s).unwrap();
     let build = |decouple| {
         let settings = RhcSettings {
-            solver: SolverSettings {
-                decouple,
-                ..Default::default()
-            },
+            solver: SolverSettings::default().with_decouple(decouple),
             ..d.rhc.clone()
         };
         RollingNash::new(

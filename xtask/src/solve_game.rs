@@ -91,11 +91,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let x0 = x0.unwrap_or_else(|| vec![0.0; n]);
     let (np, nh, dims) = (game.players(), game.horizon(), game.input_dims().to_vec());
     let (ti, affine) = (game.is_time_invariant(), game.is_affine());
-    let settings = SolverSettings {
-        rcond_tolerance: args.rcond_tolerance,
-        decouple: !args.no_decouple,
-        ..Default::default()
-    };
+    let settings = SolverSettings::default()
+        .with_rcond_tolerance(args.rcond_tolerance)
+        .with_decouple(!args.no_decouple);
     if let Some(k) = args.repeat {
         let work = k as f64 * solve_flops(n, game.total_inputs(), np, nh);
         if work > MAX_REPEAT_FLOPS {

@@ -35,10 +35,7 @@ fn per_call(mut f: impl FnMut()) -> Option<f64> {
 
 fn solver(n: usize, m: &[usize], horizon: usize, affine: bool, psi: bool) -> (Solver, Vec<f64>) {
     let rg = common::random_game(7, n, m, horizon, false, affine);
-    let settings = SolverSettings {
-        compute_psi: psi,
-        ..Default::default()
-    };
+    let settings = SolverSettings::default().with_compute_psi(psi);
     let mut s = Solver::new(Game::new(rg.spec).expect("valid game"), settings).expect("settings");
     s.solve().expect("solvable");
     (s, rg.x0)

@@ -49,10 +49,7 @@ fn paper(c: &mut Criterion) {
     });
     let rg = common::random_game(7, 26, &[4, 4], 100, false, false);
     let game = Game::new(rg.spec).expect("valid");
-    let settings = SolverSettings {
-        compute_psi: true,
-        ..Default::default()
-    };
+    let settings = SolverSettings::default().with_compute_psi(true);
     let mut sp = Solver::new(game, settings).expect("settings");
     g.bench_function("solve_with_psi", |b| {
         b.iter(|| sp.solve().map(|_| ()).expect("solve"))
@@ -105,10 +102,7 @@ fn decoupled(c: &mut Criterion) {
         &common::Opts::new(false, false),
     );
     for (name, decouple) in [("decoupled", true), ("dense", false)] {
-        let settings = SolverSettings {
-            decouple,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default().with_decouple(decouple);
         let mut s = Solver::new(Game::new(p.spec.clone()).expect("valid"), settings).expect("ok");
         assert_eq!(s.blocks().len(), if decouple { 2 } else { 1 });
         g.bench_function(name, |b| b.iter(|| s.solve().map(|_| ()).expect("solve")));

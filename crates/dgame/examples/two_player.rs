@@ -4,8 +4,8 @@
 //!
 //! Run: `cargo run -p dgame --example two_player`
 
-use dgame::{DgameError, Game, GameSpec, Solver, SolverSettings, StageData};
-use faer::{Col, Mat};
+use dgame::faer::{Col, Mat};
+use dgame::{DgameError, Game, Player, Solver, SolverSettings};
 
 fn main() -> Result<(), DgameError> {
     let dt = 0.1;
@@ -33,32 +33,25 @@ fn main() -> Result<(), DgameError> {
     });
     let scalar = |v: f64| Mat::from_fn(1, 1, |_, _| v);
     let horizon = 50;
-    let spec = GameSpec {
-        horizon,
-        a: StageData::Invariant(a),
-        b: vec![StageData::Invariant(b1), StageData::Invariant(b2)],
-        c: None,
-        q: vec![
-            StageData::Invariant(q1.clone()),
-            StageData::Invariant(q2.clone()),
-        ],
-        s: vec![q1 * 10.0, q2 * 10.0],
-        r: vec![
-            vec![
-                Some(StageData::Invariant(scalar(0.1))),
-                Some(StageData::Invariant(scalar(0.05))),
-            ],
-            vec![None, Some(StageData::Invariant(scalar(0.2)))],
-        ],
-        // Player 1 wants p1 = 1; player 2 has no reference (its Q_2 is relative).
-        references: vec![
-            Some(StageData::Invariant(Col::from_fn(4, |i| {
-                if i == 0 { 1.0 } else { 0.0 }
-            }))),
-            None,
-        ],
-    };
-    let game = Game::new(spec)?;
+    let game = Game::builder(horizon)
+        .dynamics(a)
+        .player(
+            Player::new(b1)
+                .state_weight(q1.clone())
+                .terminal_weight(q1 * 10.0)
+                .input_weight(scalar(0.1))
+                .cross_weight(1, scalar(0.05))
+                // Player 1 wants p1 = 1.
+                .reference(Col::from_fn(4, |i| if i == 0 { 1.0 } else { 0.0 })),
+        )
+        // Player 2 has no reference (its Q_2 is relative).
+        .player(
+            Player::new(b2)
+                .state_weight(q2.clone())
+                .terminal_weight(q2 * 10.0)
+                .input_weight(scalar(0.2)),
+        )
+        .build()?;
     let mut solver = Solver::new(game, SolverSettings::default())?;
     let sol = solver.solve()?;
     for i in 0..2 {

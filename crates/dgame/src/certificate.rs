@@ -17,12 +17,14 @@
 use faer::linalg::solvers::Solve;
 use faer::{Col, Mat, Side};
 
+pub use crate::cost::cost;
+use crate::equilibrium::Equilibrium;
 use crate::error::DgameError;
 use crate::game::Game;
-use crate::solver::Equilibrium;
 
 /// One player's distance to its best response.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PlayerGap {
     /// The player (0-based).
@@ -42,7 +44,27 @@ pub struct PlayerGap {
 }
 
 /// Per-player gaps of an equilibrium.
+///
+/// ```
+/// # use dgame::{Game, Player, Solver, SolverSettings};
+/// # use faer::Mat;
+/// # let a = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else if j == i + 1 { 0.1 } else { 0.0 });
+/// # let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 0.1 } else { 0.0 });
+/// # let eye = Mat::<f64>::identity(2, 2);
+/// # let one = Mat::<f64>::identity(1, 1);
+/// # let player = || Player::new(b.clone()).state_weight(eye.clone())
+/// #     .terminal_weight(eye.clone()).input_weight(one.clone());
+/// # let game = Game::builder(20).dynamics(a).player(player()).player(player()).build()?;
+/// let mut solver = Solver::new(game, SolverSettings::default())?;
+/// solver.solve()?;
+/// // Each player's best response to the others' equilibrium inputs is its equilibrium input.
+/// let cert = solver.certificate(&[1.0, 0.0])?;
+/// assert!(cert.max_input_gap_rel() < 1e-9);
+/// assert!(cert.max_cost_improvement_rel() < 1e-9);
+/// # Ok::<(), dgame::DgameError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NashCertificate {
     /// One entry per player.
@@ -64,59 +86,6 @@ impl NashCertificate {
             .map(|p| p.cost_improvement_rel.abs())
             .fold(0.0, f64::max)
     }
-}
-
-/// Gamma_i of the stacked inputs `u` (columns k = 0..N-1) and states `x` (columns k = 0..N).
-pub fn cost(game: &Game, i: usize, x: faer::MatRef<'_, f64>, u: faer::MatRef<'_, f64>) -> f64 {
-    let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
-    let mut total = 0.0;
-    let mut e = Col::<f64>::zeros(n);
-    for k in 0..=nh {
-        for r in 0..n {
-            e[r] = x[(r, k)] - game.reference(i)[(r, k)];
-        }
-        let w = if k < nh { game.q(i, k) } else { game.s(i) };
-        total += 0.5 * (e.transpose() * w * &e);
-        if k == nh {
-            break;
-        }
-        for j in 0..np {
-            if let Some(rij) = game.r(i, j, k) {
-                let uj = u
-                    .col(k)
-                    .subrows(game.input_offsets()[j], game.input_dims()[j]);
-                total += 0.5 * (uj.transpose() * rij * uj);
-            }
-        }
-    }
-    total
-}
-
-/// Player i's cost at stage k (k = N: the terminal term) of the stacked inputs `u` and states `x`,
-/// 1/2 (x\[k\] - r_i\[k\])^T Q_i (x\[k\] - r_i\[k\]) + 1/2 sum_j u_j\[k\]^T R_ij u_j\[k\]. Allocates
-/// (used to locate an overflow, not in any hot path).
-pub(crate) fn stage_cost(
-    game: &Game,
-    i: usize,
-    k: usize,
-    x: faer::MatRef<'_, f64>,
-    u: faer::MatRef<'_, f64>,
-) -> f64 {
-    let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
-    let e = Col::<f64>::from_fn(n, |r| x[(r, k)] - game.reference(i)[(r, k)]);
-    let w = if k < nh { game.q(i, k) } else { game.s(i) };
-    let mut total = 0.5 * (e.transpose() * w * &e);
-    if k < nh {
-        for j in 0..np {
-            if let Some(rij) = game.r(i, j, k) {
-                let uj = u
-                    .col(k)
-                    .subrows(game.input_offsets()[j], game.input_dims()[j]);
-                total += 0.5 * (uj.transpose() * rij * uj);
-            }
-        }
-    }
-    total
 }
 
 /// Certificate of `eq` (an equilibrium of `game`, from [`crate::Solver::equilibrium`]).

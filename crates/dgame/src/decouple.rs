@@ -37,7 +37,9 @@ use faer::{Col, Mat};
 
 use crate::error::{DgameError, Players};
 use crate::game::{Game, GameSpec, StageData};
-use crate::solver::{Diagnostics, Solution, Solver, SolverSettings};
+use crate::recursion::Dense;
+use crate::settings::SolverSettings;
+use crate::solution::{Diagnostics, Solution};
 use crate::stage::{self, StageConditioning, StageNorms};
 
 /// One group of an exact decoupling: the states and stacked inputs of an independent sub-game.
@@ -187,14 +189,17 @@ fn map_stages<T, U>(d: &StageData<T>, f: impl Fn(&T) -> U) -> StageData<U> {
     }
 }
 
-/// One sub-game's solver and where its rows and columns go in the full game.
+/// One sub-game (its data, solution and recursion buffers) and where its rows and columns go in
+/// the full game.
 #[derive(Debug)]
 struct Part {
     block: Block,
-    solver: Solver,
+    game: Game,
+    sol: Solution,
+    dense: Dense,
 }
 
-/// The independent sub-games of a decoupled game, each with its own [`Solver`].
+/// The independent sub-games of a decoupled game, each solved by the dense recursion.
 #[derive(Debug)]
 pub(crate) struct Decoupled {
     parts: Vec<Part>,
@@ -209,10 +214,6 @@ impl Decoupled {
         }
         let spec = game.to_spec();
         let np = game.players();
-        let sub_settings = SolverSettings {
-            decouple: false,
-            ..*settings
-        };
         let mut parts = Vec::with_capacity(blocks.len());
         for block in blocks {
             let st = &block.states;
@@ -264,8 +265,12 @@ impl Decoupled {
             let Ok(sub_game) = Game::new(sub) else {
                 return Ok(None);
             };
-            let solver = Solver::new(sub_game, sub_settings)?;
-            parts.push(Part { block, solver });
+            parts.push(Part {
+                block,
+                sol: Solution::zeros(&sub_game, settings.compute_psi),
+                dense: Dense::new(&sub_game, settings.par),
+                game: sub_game,
+            });
         }
         Ok(Some(Self { parts }))
     }
@@ -288,7 +293,7 @@ impl Decoupled {
         let mut failure: Option<(usize, DgameError)> = None;
         for part in &mut self.parts {
             let st = &part.block.states;
-            let sg = part.solver.game_mut();
+            let sg = &mut part.game;
             sg.clear_references();
             for i in (0..np).filter(|&i| game.has_reference(i)) {
                 let full = game.reference(i);
@@ -299,7 +304,7 @@ impl Decoupled {
                     }
                 }
             }
-            match part.solver.solve() {
+            match part.dense.solve(&part.game, settings, &mut part.sol) {
                 Ok(_) => {}
                 Err(e @ DgameError::SingularStage { stage, .. }) => {
                     // Report the largest failing stage, as the dense recursion would.
@@ -324,7 +329,7 @@ impl Decoupled {
                 ..StageNorms::default()
             };
             for part in &self.parts {
-                let b = part.solver.solution_unchecked().norms[k];
+                let b = part.sol.norms[k];
                 all.pivot_min = all.pivot_min.min(b.pivot_min);
                 all.pivot_max = all.pivot_max.max(b.pivot_max);
                 all.norm = all.norm.max(b.norm);
@@ -394,7 +399,7 @@ fn scatter(
 ) {
     let (st, inp) = (&part.block.states, &part.block.inputs);
     let nb = st.len();
-    let sub = part.solver.solution_unchecked();
+    let sub = &part.sol;
     // Column n of [H | h] and [Phi | d] (the affine terms) is column nb in the block.
     for k in first..nh {
         scatter_block(&mut sol.gains[k], &sub.gains[k], inp, st, 0, 0);

@@ -20,6 +20,7 @@ pub struct MatrixName {
 
 /// The kinds of data a game holds.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MatrixKind {
     /// State transition A\[k\] (n x n).
     A,
@@ -168,12 +169,17 @@ impl EquilibriumQuantity {
     }
 }
 
+fn player_name(p: &Option<usize>) -> String {
+    p.map_or_else(|| "the game".to_string(), |i| format!("player {}", i + 1))
+}
+
 fn count(v: &Option<usize>) -> String {
     v.map_or_else(|| "more than usize::MAX".to_string(), |v| v.to_string())
 }
 
 /// Everything that can go wrong when building or solving a game.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum DgameError {
     /// A game needs at least one player.
     #[error("a game needs at least one player")]
@@ -290,6 +296,25 @@ pub enum DgameError {
     /// An equilibrium or first-stage law was asked for before a successful `solve()`.
     #[error("the game has not been solved yet (call Solver::solve first)")]
     NotSolved,
+    /// The references changed (through `Solver::reference_mut`, `Solver::clear_references` or
+    /// `Solver::game_mut`) after the feedforward terms were computed: a control now would be the
+    /// old references' control. Call `Solver::update_feedforward` (or `Solver::solve`) first.
+    #[error(
+        "the references changed since the feedforward terms were computed (call \
+         Solver::update_feedforward or Solver::solve first)"
+    )]
+    FeedforwardStale,
+    /// A [`crate::GameBuilder`] lacks a required field: the dynamics A (`player` is `None`) or a
+    /// player's Q_i, S_i or R_ii.
+    #[error("{}: {field} is required (set it with {method})", player_name(.player))]
+    MissingData {
+        /// The player (0-based), `None` for game-wide data.
+        player: Option<usize>,
+        /// The field, in the paper's notation ("A", "Q_i", "S_i", "R_ii").
+        field: &'static str,
+        /// The builder method that sets it.
+        method: &'static str,
+    },
     /// A player index is out of range.
     #[error("player index {player} is out of range (the game has {players} players)")]
     PlayerIndex {

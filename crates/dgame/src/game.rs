@@ -6,7 +6,11 @@ use crate::error::{DgameError, MatrixKind, MatrixName};
 use crate::limits;
 
 /// Data that is either the same at every stage (stored once) or given per stage.
+///
+/// `#[non_exhaustive]` like every public enum of the crate: a `match` outside dgame needs a
+/// wildcard arm; [`StageData::at`] reads either form.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum StageData<T> {
     /// The same value at every stage k = 0..N-1.
     Invariant(T),
@@ -30,7 +34,7 @@ impl<T> StageData<T> {
         matches!(self, StageData::Invariant(_))
     }
 
-    fn values(&self) -> &[T] {
+    pub(crate) fn values(&self) -> &[T] {
         match self {
             StageData::Invariant(v) => core::slice::from_ref(v),
             StageData::Varying(v) => v,
@@ -71,8 +75,24 @@ pub struct GameSpec {
     pub references: Vec<Option<StageData<Col<f64>>>>,
 }
 
+/// One value for every stage: `Mat` and `Col` convert into [`StageData::Invariant`].
+impl<T> From<T> for StageData<T> {
+    fn from(v: T) -> Self {
+        StageData::Invariant(v)
+    }
+}
+
+/// One value per stage: a `Vec` converts into [`StageData::Varying`].
+impl<T> From<Vec<T>> for StageData<T> {
+    fn from(v: Vec<T>) -> Self {
+        StageData::Varying(v)
+    }
+}
+
 impl GameSpec {
-    /// A time-invariant game without drift or references.
+    /// A time-invariant game without drift or references, from six positional matrices (nothing
+    /// stops Q and S from being swapped): use [`Game::builder`], which names every field.
+    #[deprecated(note = "use `Game::builder` (named fields, references and drift)")]
     pub fn time_invariant(
         horizon: usize,
         a: Mat<f64>,
@@ -497,17 +517,17 @@ impl Game {
     }
     /// A\[k\]^T (stored column-major).
     #[inline]
-    pub fn a_transpose(&self, k: usize) -> MatRef<'_, f64> {
+    pub(crate) fn a_transpose(&self, k: usize) -> MatRef<'_, f64> {
         self.a_t.at(k).as_ref()
     }
     /// B\[k\]^T = [B_1\[k\]^T; ...; B_P\[k\]^T] (stored column-major).
     #[inline]
-    pub fn b_transpose(&self, k: usize) -> MatRef<'_, f64> {
+    pub(crate) fn b_transpose(&self, k: usize) -> MatRef<'_, f64> {
         self.b_t.at(k).as_ref()
     }
     /// [B\[k\] | A\[k\] | c\[k\]] (n x (sum m_i + n + 1), c = 0 without drift).
     #[inline]
-    pub fn bac(&self, k: usize) -> MatRef<'_, f64> {
+    pub(crate) fn bac(&self, k: usize) -> MatRef<'_, f64> {
         self.bac.at(k).as_ref()
     }
     /// Stacked B\[k\] = [B_1\[k\] | ... | B_P\[k\]].

@@ -14,9 +14,10 @@ use faer::{Col, Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
 use crate::certificate::NashCertificate;
+use crate::equilibrium::Equilibrium;
 use crate::error::{DgameError, MatrixKind, MatrixName};
 use crate::game::{Game, GameSpec, StageData};
-use crate::solver::{Diagnostics, Equilibrium, Solution};
+use crate::solution::{Diagnostics, Solution};
 
 /// A matrix as an array of rows.
 pub type Rows = Vec<Vec<f64>>;
@@ -24,6 +25,7 @@ pub type Rows = Vec<Vec<f64>>;
 /// A value that is either the same at every stage or listed per stage (`{"stages": [...]}`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
+#[non_exhaustive]
 pub enum StageJson<T> {
     /// The same at every stage.
     Invariant(T),

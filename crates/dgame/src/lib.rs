@@ -26,11 +26,15 @@
 //!
 //! ## What it does
 //! - [`Game`]: validated data (shapes, stage counts, symmetry; errors name the matrix, e.g. `B_2[3]`),
-//!   time-invariant data stored once.
+//!   time-invariant data stored once. Build it with [`Game::builder`] and one [`Player`] per player
+//!   (named fields: dynamics, drift, B_i, Q_i, S_i, R_ii, R_ij, r_i), or from a [`GameSpec`] (the
+//!   full data form, also what [`json`] reads).
 //! - [`Solver`]: owns all buffers; [`Solver::solve`] (gains, P_i, feedforward, optional psi),
-//!   [`Solver::update_feedforward`] (new references/drift only), [`Solver::equilibrium`] (u_i, x, Gamma_i
-//!   for an x\[0\]), [`Solver::first_stage_gain`] / [`Solver::first_stage_input`] (receding-horizon law).
-//!   None of them allocates after [`Solver::new`].
+//!   [`Solver::reference_mut`] + [`Solver::update_feedforward`] (new references only),
+//!   [`Solver::equilibrium`] (u_i, x, Gamma_i for an x\[0\]), [`Solver::first_stage_gain`] /
+//!   [`Solver::first_stage_input`] (receding-horizon law). None of them allocates after
+//!   [`Solver::new`]. A control is never computed from a stale feedforward: after a reference
+//!   change the accessors return [`DgameError::FeedforwardStale`] until the feedforward is updated.
 //! - [`decouple`]: a game that splits exactly into independent sub-games (block-diagonal data after a
 //!   permutation, e.g. the longitudinal and lateral parts of a linearized vehicle) is solved block by
 //!   block, with the same outputs and checks ([`SolverSettings::decouple`], on by default).
@@ -43,26 +47,34 @@
 //!   [`DgameError::NonFiniteEquilibrium`] naming the quantity and the stage, never NaN output.
 //! - [`certificate`]: per player, the best response to the others' equilibrium inputs (a standard LQ
 //!   tracking problem) and the gap to the equilibrium.
-//! - `serde` feature: JSON forms of games and solutions ([`json`]).
+//! - `serde` feature (default): JSON forms of games and solutions ([`json`]). `bench-internals`
+//!   feature: makes the stage-system kernel (`dgame::stage`) public for the `components` bench; not
+//!   part of the supported API.
 //!
 //! ## What it does not do
 //! Feedback (closed-loop / Markov) Nash equilibria, Stackelberg games, constraints, nonlinear dynamics.
 //! Nothing in it is specific to any application.
 //!
+//! ## Dependency
+//! The matrices are [faer](https://docs.rs/faer)'s; dgame re-exports the faer it is built with
+//! ([`faer`], `dgame::faer::Mat`), so one line in `Cargo.toml` is enough (inside this workspace
+//! `dgame.workspace = true`, elsewhere `dgame = { path = "crates/dgame" }` with the path to this
+//! crate).
+//!
 //! ## Example
 //! ```
-//! use dgame::{Game, GameSpec, Solver, SolverSettings};
-//! use faer::Mat;
+//! use dgame::faer::Mat;
+//! use dgame::{Game, Player, Solver, SolverSettings};
 //! let a = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else if j == i + 1 { 0.1 } else { 0.0 });
-//! let b1 = Mat::from_fn(2, 1, |i, _| if i == 1 { 0.1 } else { 0.0 });
-//! let b2 = b1.clone();
+//! let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 0.1 } else { 0.0 });
 //! let eye = Mat::<f64>::identity(2, 2);
-//! let r = |v: f64| Some(Mat::from_fn(1, 1, |_, _| v));
-//! let spec = GameSpec::time_invariant(
-//!     20, a, vec![b1, b2], vec![eye.clone(), eye.clone()], vec![eye.clone(), eye],
-//!     vec![vec![r(1.0), None], vec![None, r(2.0)]],
-//! );
-//! let mut solver = Solver::new(Game::new(spec)?, SolverSettings::default())?;
+//! let r = |v: f64| Mat::from_fn(1, 1, |_, _| v);
+//! let game = Game::builder(20)
+//!     .dynamics(a)
+//!     .player(Player::new(b.clone()).state_weight(eye.clone()).terminal_weight(eye.clone()).input_weight(r(1.0)))
+//!     .player(Player::new(b).state_weight(eye.clone()).terminal_weight(eye).input_weight(r(2.0)))
+//!     .build()?;
+//! let mut solver = Solver::new(game, SolverSettings::default())?;
 //! solver.solve()?;
 //! let eq = solver.equilibrium(&[1.0, 0.0])?;
 //! assert!(eq.costs()[0] > 0.0);
@@ -71,21 +83,36 @@
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
+/// The faer version dgame's API uses (`Mat`, `Col`, `MatRef`, `Par`, ...).
+pub use faer;
+
+mod builder;
 pub mod certificate;
+mod cost;
 pub mod decouple;
+mod equilibrium;
 pub mod error;
 pub mod game;
 #[cfg(feature = "serde")]
 pub mod json;
 pub mod limits;
-pub mod solver;
+mod recursion;
+mod settings;
+mod solution;
+mod solver;
+#[cfg(feature = "bench-internals")]
 pub mod stage;
+#[cfg(not(feature = "bench-internals"))]
+mod stage;
 
+pub use builder::{GameBuilder, Player};
 pub use certificate::{NashCertificate, PlayerGap, certify};
 pub use decouple::{Block, decoupled_blocks};
+pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
 pub use game::{Game, GameSpec, StageData};
-pub use solver::{
-    Diagnostics, Equilibrium, Solution, Solver, SolverSettings, solve_flops, solver_scratch,
-};
-pub use stage::{StageConditioning, StageNorms};
+pub use recursion::solve_flops;
+pub use settings::SolverSettings;
+pub use solution::{Diagnostics, Solution};
+pub use solver::Solver;
+pub use stage::StageConditioning;

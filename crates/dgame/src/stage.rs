@@ -1,6 +1,9 @@
 //! The stacked stage system of the backward recursion: factor with partial-pivot LU and certify
 //! that it is safely invertible.
 //!
+//! Internal: public only with the `bench-internals` feature (for the `components` bench);
+//! [`StageConditioning`] is re-exported at the crate root.
+//!
 //! At stage k the gains of all players solve one block system K\[k\] H\[k\] = F\[k\], where
 //! K\[k\]_ij = delta_ij R_ii\[k\] + B_i\[k\]^T P_i\[k+1\] B_j\[k\] and F\[k\]_i = B_i\[k\]^T P_i\[k+1\] A\[k\].
 //! faer's LU does not report singularity, so [`factor_and_invert`] checks the pivots of U, forms
@@ -17,6 +20,7 @@ use faer::{MatMut, MatRef, Par};
 
 /// Conditioning of one factored stage system.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct StageConditioning {
     /// Smallest |U_jj| divided by the largest |U_jj| (0 for an exactly singular system).
     pub pivot_ratio: f64,

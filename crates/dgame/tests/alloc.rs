@@ -81,10 +81,7 @@ fn hot_path_does_not_allocate() {
                 x0: split.x0.clone(),
             }
         };
-        let settings = SolverSettings {
-            compute_psi: true,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default().with_compute_psi(true);
         let mut solver = Solver::new(Game::new(rg.spec).unwrap(), settings).unwrap();
         assert_eq!(solver.blocks().len(), blocks);
         let mt: usize = m.iter().sum();
@@ -99,6 +96,7 @@ fn hot_path_does_not_allocate() {
             let (r, c) = count(|| {
                 let mut refs = solver.game_mut().reference_mut(0).unwrap();
                 refs[(0, 1)] = 0.1 * rep as f64;
+                solver.reference_mut(0).unwrap()[(0, 2)] = 0.2 * rep as f64;
                 solver.update_feedforward().map(|_| ())
             });
             r.unwrap();

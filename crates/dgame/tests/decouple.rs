@@ -13,11 +13,9 @@ use rand_chacha::ChaCha8Rng;
 
 fn solvers(spec: &GameSpec, psi: bool) -> (Solver, Solver) {
     let mk = |decouple| {
-        let settings = SolverSettings {
-            compute_psi: psi,
-            decouple,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default()
+            .with_compute_psi(psi)
+            .with_decouple(decouple);
         Solver::new(Game::new(spec.clone()).unwrap(), settings).unwrap()
     };
     (mk(true), mk(false))
@@ -230,10 +228,10 @@ fn blocks_scaled_apart_are_rejected_like_the_dense_stage_system() {
     // A tolerance just above the full K[k]'s rcond must reject the decoupled solve at the same
     // stage, with the same rcond and players, through the combined check (no block fails alone).
     let p = scaled_apart();
-    let settings = |decouple, rcond_tolerance| SolverSettings {
-        rcond_tolerance,
-        decouple,
-        ..Default::default()
+    let settings = |decouple, rcond_tolerance| {
+        SolverSettings::default()
+            .with_rcond_tolerance(rcond_tolerance)
+            .with_decouple(decouple)
     };
     let solver = |decouple, tol| {
         Solver::new(Game::new(p.spec.clone()).unwrap(), settings(decouple, tol)).unwrap()
@@ -315,6 +313,7 @@ fn every_kind_of_coupling_data_joins_groups() {
         let one_of = |d: &mut StageData<Mat<f64>>, stage: usize, i: usize, j: usize| match d {
             StageData::Invariant(m) => set_sym(m, i, j, 0.05),
             StageData::Varying(v) => set_sym(&mut v[stage], i, j, 0.05),
+            _ => unreachable!("StageData has two forms"),
         };
         match case {
             "Q" => one_of(&mut p.spec.q[0], 0, a, b),
@@ -391,12 +390,10 @@ fn a_full_pivot_ratio_below_tolerance_is_rejected_at_the_dense_stage() {
     // The scaled-apart blocks of the rcond test, judged by the pivot ratio instead.
     let p = scaled_apart();
     let solver = |decouple, pivot_tolerance| {
-        let settings = SolverSettings {
-            pivot_tolerance,
-            rcond_tolerance: 0.0,
-            decouple,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default()
+            .with_pivot_tolerance(pivot_tolerance)
+            .with_rcond_tolerance(0.0)
+            .with_decouple(decouple);
         Solver::new(Game::new(p.spec.clone()).unwrap(), settings).unwrap()
     };
     let mut dense = solver(false, 0.0);

@@ -4,7 +4,7 @@ mod common;
 
 use common::random_game;
 use dgame::{
-    DgameError, Game, GameSpec, MatrixKind, MatrixName, Players, Solver, SolverSettings, StageData,
+    DgameError, Game, MatrixKind, MatrixName, Player, Players, Solver, SolverSettings, StageData,
 };
 use faer::Mat;
 
@@ -14,16 +14,18 @@ fn scalar(v: f64) -> Mat<f64> {
 
 /// n = 1, A = B_1 = B_2 = S_i = 1, Q_i = 0, R_ii = eps: K[N-1] = [[1+eps, 1], [1, 1+eps]].
 fn coupled_scalar_game(eps: f64, horizon: usize) -> Game {
-    let r = |v| Some(scalar(v));
-    Game::new(GameSpec::time_invariant(
-        horizon,
-        scalar(1.0),
-        vec![scalar(1.0), scalar(1.0)],
-        vec![scalar(0.0), scalar(0.0)],
-        vec![scalar(1.0), scalar(1.0)],
-        vec![vec![r(eps), None], vec![None, r(eps)]],
-    ))
-    .unwrap()
+    let player = || {
+        Player::new(scalar(1.0))
+            .state_weight(scalar(0.0))
+            .terminal_weight(scalar(1.0))
+            .input_weight(scalar(eps))
+    };
+    Game::builder(horizon)
+        .dynamics(scalar(1.0))
+        .player(player())
+        .player(player())
+        .build()
+        .unwrap()
 }
 
 #[test]
@@ -43,7 +45,7 @@ fn singular_stage_system_gives_existence_error() {
         }
         other => panic!("expected SingularStage, got {other:?}"),
     }
-    assert!(solver.solution().is_none());
+    assert_eq!(solver.solution().unwrap_err(), DgameError::NotSolved);
     assert_eq!(
         solver.equilibrium(&[1.0]).unwrap_err(),
         DgameError::NotSolved
@@ -69,10 +71,7 @@ fn ill_conditioned_stage_system_gives_existence_error() {
         other => panic!("expected SingularStage, got {other:?}"),
     }
     // A looser tolerance accepts it.
-    let s = SolverSettings {
-        rcond_tolerance: 1e-15,
-        ..Default::default()
-    };
+    let s = SolverSettings::default().with_rcond_tolerance(1e-15);
     let mut solver = Solver::new(coupled_scalar_game(1e-13, 3), s).unwrap();
     assert!(solver.solve().is_ok());
 }
@@ -198,18 +197,9 @@ fn wrong_shapes_name_the_matrix() {
 fn invalid_settings_are_rejected() {
     let g = coupled_scalar_game(1.0, 2);
     for s in [
-        SolverSettings {
-            rcond_tolerance: -1.0,
-            ..Default::default()
-        },
-        SolverSettings {
-            pivot_tolerance: f64::NAN,
-            ..Default::default()
-        },
-        SolverSettings {
-            rcond_tolerance: 1.0,
-            ..Default::default()
-        },
+        SolverSettings::default().with_rcond_tolerance(-1.0),
+        SolverSettings::default().with_pivot_tolerance(f64::NAN),
+        SolverSettings::default().with_rcond_tolerance(1.0),
     ] {
         assert!(matches!(
             Solver::new(g.clone(), s),

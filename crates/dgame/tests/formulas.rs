@@ -17,10 +17,7 @@ fn two_players_equal_paper_formulas_step_by_step() {
     for (seed, tv) in [(11, false), (12, true)] {
         let rg = random_game(seed, 7, &[2, 3], 15, tv, false);
         let game = Game::new(rg.spec).unwrap();
-        let settings = SolverSettings {
-            compute_psi: true,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default().with_compute_psi(true);
         let mut solver = Solver::new(game.clone(), settings).unwrap();
         solver.solve().unwrap();
         let sol = solver.solution().unwrap().clone();

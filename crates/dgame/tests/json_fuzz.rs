@@ -194,10 +194,7 @@ fn exercise(text: &str) -> Reached {
     let mut reached = Reached::Game;
     let x0 = x0.unwrap_or_else(|| vec![0.0; game.state_dim()]);
     for decouple in [true, false] {
-        let settings = SolverSettings {
-            decouple,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default().with_decouple(decouple);
         let Ok(mut solver) = Solver::new(game.clone(), settings) else {
             continue;
         };
@@ -206,7 +203,7 @@ fn exercise(text: &str) -> Reached {
         }
         let eq = solver.equilibrium(&x0).cloned();
         let cert = solver.certificate(&x0);
-        if let (Ok(eq), Some(sol)) = (&eq, solver.solution()) {
+        if let (Ok(eq), Ok(sol)) = (&eq, solver.solution()) {
             // An accepted equilibrium is finite: nothing of it would print as null.
             assert!(eq.states().is_all_finite() && eq.inputs().is_all_finite());
             assert!(eq.costs().iter().all(|c| c.is_finite()));

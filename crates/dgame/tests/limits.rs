@@ -4,7 +4,7 @@
 use dgame::limits::{
     MAX_HORIZON, MAX_PLAYERS, MAX_STATE_DIM, MAX_STORED_VALUES, MAX_TOTAL_INPUTS, stored_values,
 };
-use dgame::{DgameError, EquilibriumQuantity, Game, GameSpec, Num, Solver, SolverSettings};
+use dgame::{DgameError, EquilibriumQuantity, Game, GameSpec, Num, Player, Solver, SolverSettings};
 use faer::Mat;
 
 fn scalar(v: f64) -> Mat<f64> {
@@ -13,14 +13,21 @@ fn scalar(v: f64) -> Mat<f64> {
 
 /// n = 1, one player, A = a, B = 1, Q = S = R = 1.
 fn scalar_game(horizon: usize, a: f64) -> GameSpec {
-    GameSpec::time_invariant(
-        horizon,
-        scalar(a),
-        vec![scalar(1.0)],
-        vec![scalar(1.0)],
-        vec![scalar(1.0)],
-        vec![vec![Some(scalar(1.0))]],
-    )
+    one_player(horizon, scalar(a), scalar(1.0), scalar(1.0), scalar(1.0))
+}
+
+/// One player with Q = S and R = 1, as a spec (the limits are checked by `Game::new`).
+fn one_player(horizon: usize, a: Mat<f64>, b: Mat<f64>, q: Mat<f64>, r: Mat<f64>) -> GameSpec {
+    Game::builder(horizon)
+        .dynamics(a)
+        .player(
+            Player::new(b)
+                .state_weight(q.clone())
+                .terminal_weight(q)
+                .input_weight(r),
+        )
+        .into_spec()
+        .unwrap()
 }
 
 fn too_large(e: DgameError) -> (&'static str, usize, usize) {
@@ -59,40 +66,41 @@ fn horizon_limit_is_checked_before_any_allocation() {
 #[test]
 fn dimension_and_player_limits() {
     let n = MAX_STATE_DIM + 1;
-    let spec = GameSpec::time_invariant(
+    let spec = one_player(
         1,
         Mat::zeros(n, n),
-        vec![Mat::zeros(n, 1)],
-        vec![Mat::zeros(n, n)],
-        vec![Mat::zeros(n, n)],
-        vec![vec![Some(scalar(1.0))]],
+        Mat::zeros(n, 1),
+        Mat::zeros(n, n),
+        scalar(1.0),
     );
     assert_eq!(
         too_large(Game::new(spec).unwrap_err()),
         ("state dimension n", n, MAX_STATE_DIM)
     );
     let m = MAX_TOTAL_INPUTS + 1;
-    let spec = GameSpec::time_invariant(
+    let spec = one_player(
         1,
         scalar(1.0),
-        vec![Mat::zeros(1, m)],
-        vec![scalar(1.0)],
-        vec![scalar(1.0)],
-        vec![vec![Some(Mat::identity(m, m))]],
+        Mat::zeros(1, m),
+        scalar(1.0),
+        Mat::identity(m, m),
     );
     assert_eq!(
         too_large(Game::new(spec).unwrap_err()),
         ("total input dimension sum m_i", m, MAX_TOTAL_INPUTS)
     );
     let p = MAX_PLAYERS + 1;
-    let spec = GameSpec::time_invariant(
-        1,
-        scalar(1.0),
-        vec![scalar(1.0); p],
-        vec![scalar(1.0); p],
-        vec![scalar(1.0); p],
-        vec![vec![None; p]; p],
-    );
+    let spec = (0..p)
+        .fold(Game::builder(1).dynamics(scalar(1.0)), |g, _| {
+            g.player(
+                Player::new(scalar(1.0))
+                    .state_weight(scalar(1.0))
+                    .terminal_weight(scalar(1.0))
+                    .input_weight(scalar(1.0)),
+            )
+        })
+        .into_spec()
+        .unwrap();
     assert_eq!(
         too_large(Game::new(spec).unwrap_err()),
         ("number of players P", p, MAX_PLAYERS)
@@ -112,13 +120,12 @@ fn stored_values_limit() {
     assert_eq!(stored_values(1, 1, 1, usize::MAX, false, false), None);
     // n = 200 and N = 1e5 passes every single limit but not the total.
     let n = 200;
-    let spec = GameSpec::time_invariant(
+    let spec = one_player(
         100_000,
         Mat::identity(n, n),
-        vec![Mat::zeros(n, 1)],
-        vec![Mat::identity(n, n)],
-        vec![Mat::identity(n, n)],
-        vec![vec![Some(scalar(1.0))]],
+        Mat::zeros(n, 1),
+        Mat::identity(n, n),
+        scalar(1.0),
     );
     match Game::new(spec).unwrap_err() {
         e @ DgameError::TooManyValues {
@@ -143,22 +150,18 @@ fn psi_counts_towards_the_limit_in_solver_new() {
     let n = 40;
     // About 3400 values per stage without psi, 1600 more with it.
     let h = MAX_STORED_VALUES / 4200;
-    let spec = GameSpec::time_invariant(
+    let spec = one_player(
         h,
         Mat::identity(n, n),
-        vec![Mat::zeros(n, 1)],
-        vec![Mat::zeros(n, n)],
-        vec![Mat::zeros(n, n)],
-        vec![vec![Some(scalar(1.0))]],
+        Mat::zeros(n, 1),
+        Mat::zeros(n, n),
+        scalar(1.0),
     );
     let without = stored_values(n, 1, 1, h, false, false).unwrap();
     let with = stored_values(n, 1, 1, h, false, true).unwrap();
     assert!(without <= MAX_STORED_VALUES && with > MAX_STORED_VALUES);
     let game = Game::new(spec).unwrap();
-    let settings = SolverSettings {
-        compute_psi: true,
-        ..Default::default()
-    };
+    let settings = SolverSettings::default().with_compute_psi(true);
     assert!(matches!(
         Solver::new(game, settings).unwrap_err(),
         DgameError::TooManyValues { .. }
@@ -218,10 +221,7 @@ fn unstable_long_horizon_is_a_non_finite_solution_error() {
     }
     for decouple in [true, false] {
         let (game, _) = file.to_game().unwrap();
-        let settings = SolverSettings {
-            decouple,
-            ..Default::default()
-        };
+        let settings = SolverSettings::default().with_decouple(decouple);
         let mut solver = Solver::new(game, settings).unwrap();
         match solver.solve() {
             Err(e @ DgameError::NonFiniteSolution { stage: 89, .. }) => {
@@ -229,7 +229,7 @@ fn unstable_long_horizon_is_a_non_finite_solution_error() {
             }
             other => panic!("expected NonFiniteSolution at stage 89, got {other:?}"),
         }
-        assert!(solver.solution().is_none());
+        assert_eq!(solver.solution().unwrap_err(), DgameError::NotSolved);
         assert_eq!(
             solver.equilibrium(&[0.0; 4]).unwrap_err(),
             DgameError::NotSolved
@@ -254,10 +254,7 @@ fn numbers_in_messages_are_readable() {
     assert_eq!(Num(f64::INFINITY).to_string(), "inf");
     let e = Solver::new(
         Game::new(scalar_game(3, 0.5)).unwrap(),
-        SolverSettings {
-            rcond_tolerance: 1e300,
-            ..Default::default()
-        },
+        SolverSettings::default().with_rcond_tolerance(1e300),
     )
     .unwrap_err();
     let msg = e.to_string();

@@ -30,7 +30,7 @@
 
 pub mod weights;
 
-use dgame::{DgameError, Game, GameSpec, Solver, SolverSettings, StageData};
+use dgame::{DgameError, Game, Player, Solver, SolverSettings};
 use faer::{Col, Mat};
 use nalgebra::DMatrix;
 use rollnash_model::{NU, NX};
@@ -190,22 +190,23 @@ impl RollingNash {
         let b2 = b.subcols(INPUTS_PER_DRONE, INPUTS_PER_DRONE).to_owned();
         let q1 = diag_mat(&weights.q1);
         let q2 = diag_mat(&weights.q2);
-        let mut spec = GameSpec::time_invariant(
-            settings.horizon,
-            nalgebra_to_faer(a_d),
-            vec![b1, b2],
-            vec![q1.clone(), q2.clone()],
-            vec![q1, q2],
-            vec![
-                vec![Some(diag_mat(&weights.r11)), None],
-                vec![None, Some(diag_mat(&weights.r22))],
-            ],
-        );
-        if settings.reference_preview {
-            let zeros = StageData::Varying(vec![Col::zeros(NX); settings.horizon + 1]);
-            spec.references = vec![Some(zeros.clone()), Some(zeros)];
-        }
-        let game = Game::new(spec)?;
+        // S_i = Q_i; with preview both players get references, overwritten at every sample.
+        let player = |b: Mat<f64>, q: Mat<f64>, r: &[f64]| {
+            let p = Player::new(b)
+                .state_weight(q.clone())
+                .terminal_weight(q)
+                .input_weight(diag_mat(r));
+            if settings.reference_preview {
+                p.reference(vec![Col::zeros(NX); settings.horizon + 1])
+            } else {
+                p
+            }
+        };
+        let game = Game::builder(settings.horizon)
+            .dynamics(nalgebra_to_faer(a_d))
+            .player(player(b1, q1, &weights.r11))
+            .player(player(b2, q2, &weights.r22))
+            .build()?;
         let mut solver = Solver::new(game, settings.solver)?;
         solver.solve()?;
         let mut h0 = [[0.0; NX]; NU];
@@ -278,7 +279,7 @@ impl RollingNash {
         let n_h = self.settings.horizon;
         if self.settings.reference_preview {
             for p in 0..2 {
-                let mut r = self.solver.game_mut().reference_mut(p)?;
+                let mut r = self.solver.reference_mut(p)?;
                 for k in 0..=n_h {
                     let rk = refs.get(k).unwrap_or(&refs[refs.len() - 1]);
                     for i in 0..NX {
