@@ -12,7 +12,7 @@
 //! 5. Y_i = P_i\[k+1\] [Phi | d] + [0 | alpha_i\[k+1\]], P_i\[k\] = Q_i + A^T Y_i\[:, :n\] and
 //!    alpha_i\[k\] = A^T Y_i\[:, n\] - Q_i r_i\[k\].
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::{Accum, ColMut, ColRef, Mat, MatMut, Par, unzip, zip};
@@ -24,9 +24,9 @@ use crate::solution::{Diagnostics, Solution};
 use crate::stage::{self, StageConditioning, StageTolerances};
 
 /// Floating-point operations of one [`crate::Solver::solve`] (gains and feedforward, without psi),
-/// counting a multiply-add as 2 flops: per stage 2 n^2 M (T_i = B_i^T P_i, all i) + 2 n M^2 (K)
-/// + 2 M n^2 (F) + (2/3) M^3 (LU) + 2 M^3 (K^{-1} from the LU factors) + 2 M^2 (n+1)
-/// ([H | h] = K^{-1} [F | f]) + 2 n M (n+1) (Phi) + P * 4 n^2 (n+1) (P_i and alpha_i).
+/// counting a multiply-add as 2 flops. Per stage: 2 n^2 M (T_i = B_i^T P_i, all i), 2 n M^2 (K),
+/// 2 M n^2 (F), (2/3) M^3 (LU), 2 M^3 (K^{-1} from the LU factors), 2 M^2 (n+1)
+/// ([H | h] = K^{-1} [F | f]), 2 n M (n+1) (Phi) and P * 4 n^2 (n+1) (P_i and alpha_i).
 pub fn solve_flops(n: usize, m_total: usize, players: usize, horizon: usize) -> f64 {
     let (n, m, p) = (n as f64, m_total as f64, players as f64);
     let per_stage = 2.0 * n * n * m
@@ -74,6 +74,10 @@ impl Dense {
     /// Buffers for `game` (and the fused products when it is time-invariant).
     pub(crate) fn new(game: &Game, par: Par) -> Self {
         let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
+        // Allocated in this order (stack memory, fused products, then the stage buffers), after the
+        // solution: a different order moved the buffers' relative addresses and made the affine
+        // paper-size solve several times slower (cache conflicts; cpu_time bench, 0.84 -> 4.8 ms).
+        let mem = MemBuffer::new(stage::stage_scratch(mt, par));
         let (mut fused_l, mut fused_bq) = (Vec::new(), Vec::new());
         if game.is_time_invariant() {
             let at = game.a_transpose(0);
@@ -105,7 +109,6 @@ impl Dense {
             }
         }
         let m_max = game.input_dims().iter().copied().max().unwrap_or(0);
-        let scratch: StackReq = stage::stage_scratch(mt, par);
         Dense {
             t: Mat::zeros(mt, n),
             fused_l,
@@ -116,7 +119,7 @@ impl Dense {
             perm: vec![0; mt],
             perm_inv: vec![0; mt],
             y: Mat::zeros(np * n, n + 1),
-            mem: MemBuffer::new(scratch),
+            mem,
         }
     }
 

@@ -109,6 +109,10 @@ impl Solver {
             game.stores_per_stage(),
             settings.compute_psi,
         )?;
+        // Allocation order as before the module split (solution, equilibrium, then the recursion's
+        // work buffers): the buffers' relative addresses change the cache behaviour measurably.
+        let sol = Solution::zeros(&game, settings.compute_psi);
+        let eq = Equilibrium::zeros(&game);
         let decoupled = if settings.decouple {
             Decoupled::new(&game, &settings)?
         } else {
@@ -128,8 +132,8 @@ impl Solver {
             ),
         };
         Ok(Solver {
-            sol: Solution::zeros(&game, settings.compute_psi),
-            eq: Equilibrium::zeros(&game),
+            sol,
+            eq,
             blocks,
             engine,
             vx: Mat::zeros(n, 2),
