@@ -81,7 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Mode::Resolve => ControllerMode::Resolve,
         Mode::Cached => ControllerMode::Cached,
     };
-    let runs: Vec<String> = ["paper-scenario1", "paper-scenario2"]
+    let runs: Vec<String> = rollnash_scenarios::builtin::BUILTIN_NAMES
         .iter()
         .flat_map(|sc| ["nash", "lqr"].map(|c| format!("{sc}-{c}")))
         .collect();

@@ -62,3 +62,32 @@ pub fn paper_scenario2() -> Scenario {
         ..paper_scenario1()
     }
 }
+
+/// The built-in scenarios by name, in their order: the one list every tool consults.
+pub const BUILTIN: [(&str, fn() -> Scenario); 2] = [
+    ("paper-scenario1", paper_scenario1),
+    ("paper-scenario2", paper_scenario2),
+];
+
+/// The names of the built-in scenarios, in [`BUILTIN`]'s order.
+pub const BUILTIN_NAMES: [&str; 2] = [BUILTIN[0].0, BUILTIN[1].0];
+
+/// The built-in scenario called `name`, if there is one.
+pub fn builtin(name: &str) -> Option<Scenario> {
+    BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, f)| f())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_carries_its_own_name() {
+        for (name, make) in BUILTIN {
+            assert_eq!(make().name, name);
+            assert_eq!(builtin(name).map(|s| s.name), Some(name.to_string()));
+        }
+        assert_eq!(BUILTIN_NAMES.len(), BUILTIN.len());
+        assert!(builtin("paper-scenario3").is_none());
+    }
+}

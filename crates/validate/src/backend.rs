@@ -27,10 +27,10 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
     names.extend(spec.scenarios.keys().cloned());
     let mut out = BTreeMap::new();
     for name in names {
-        let s = match name.as_str() {
-            "paper-scenario1" => rollnash_scenarios::paper_scenario1(),
-            "paper-scenario2" => rollnash_scenarios::paper_scenario2(),
-            other => {
+        let s = match rollnash_scenarios::builtin::builtin(&name) {
+            Some(s) => s,
+            None => {
+                let other = name.as_str();
                 let path = spec.scenario_path(other).ok_or_else(|| {
                     err(other, "not built in and not listed in [scenarios]".into())
                 })?;

@@ -137,8 +137,8 @@ impl fmt::Display for Controller {
     }
 }
 
-/// The built-in scenario names (the paper's two).
-pub const BUILTIN_SCENARIOS: [&str; 2] = ["paper-scenario1", "paper-scenario2"];
+/// The built-in scenario names (the paper's two), from `rollnash_scenarios::builtin`.
+pub const BUILTIN_SCENARIOS: [&str; 2] = rollnash_scenarios::builtin::BUILTIN_NAMES;
 
 /// Why a spec file is rejected (before any run starts). Every message names the spec file (or
 /// the manifest that holds the spec text) and the dotted field path.
