@@ -4,6 +4,7 @@
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
+use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -51,6 +52,13 @@ pub mod status {
     /// The command ran and wrote all its files, but a run ended flagged (diverged, a slack cable,
     /// the controller failed) or a check it reports failed; stderr says which in one line.
     pub const FLAGGED: u8 = 3;
+}
+
+/// The `--mode` value parser: the names of `rollnash_rhc::SolveMode` (listed in `--help` and in
+/// the usage error of a wrong name).
+fn solve_mode_parser() -> impl clap::builder::TypedValueParser<Value = rollnash_rhc::SolveMode> {
+    clap::builder::PossibleValuesParser::new(rollnash_rhc::SolveMode::NAMES)
+        .try_map(|name| name.parse::<rollnash_rhc::SolveMode>())
 }
 
 /// A command that completed and wrote its outputs, but whose result is flagged: the process exits

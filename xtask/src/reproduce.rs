@@ -31,20 +31,14 @@ pub struct Args {
     #[arg(long, default_value = "results")]
     out: PathBuf,
     /// Nash solve mode: `resolve` (the paper's algorithm, default) or `cached`.
-    #[arg(long, value_enum, default_value_t = Mode::Resolve)]
-    mode: Mode,
+    #[arg(long, value_parser = crate::solve_mode_parser(), default_value = "resolve")]
+    mode: ControllerMode,
     /// Rewrite tests/golden/table2.json with the computed metrics.
     #[arg(long)]
     bless: bool,
     /// Skip the figures (the table and the runs' files are still written).
     #[arg(long)]
     no_figures: bool,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Mode {
-    Resolve,
-    Cached,
 }
 
 fn workspace_root() -> PathBuf {
@@ -77,10 +71,7 @@ fn progress(len: u64) -> ProgressBar {
 /// Runs `cargo xtask reproduce-paper`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
-    let mode = match args.mode {
-        Mode::Resolve => ControllerMode::Resolve,
-        Mode::Cached => ControllerMode::Cached,
-    };
+    let mode = args.mode;
     let runs: Vec<String> = rollnash_scenarios::builtin::BUILTIN_NAMES
         .iter()
         .flat_map(|sc| ["nash", "lqr"].map(|c| format!("{sc}-{c}")))

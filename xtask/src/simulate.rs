@@ -24,8 +24,8 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     rho_w2: Option<f64>,
     /// Override the Nash solve mode.
-    #[arg(long, value_enum)]
-    mode: Option<Mode>,
+    #[arg(long, value_parser = crate::solve_mode_parser())]
+    mode: Option<ControllerMode>,
     /// Replace the generated disturbance by a recorded one (header t,Fx,Fy,Fz; one row per sample).
     #[arg(long)]
     disturbance_csv: Option<PathBuf>,
@@ -38,12 +38,6 @@ pub struct Args {
 enum Kind {
     Nash,
     Lqr,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Mode {
-    Resolve,
-    Cached,
 }
 
 /// Runs `cargo xtask simulate`.
@@ -65,10 +59,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scenario.controller.rho_w2 = r;
     }
     if let Some(m) = args.mode {
-        scenario.controller.mode = match m {
-            Mode::Resolve => ControllerMode::Resolve,
-            Mode::Cached => ControllerMode::Cached,
-        };
+        scenario.controller.mode = m;
     }
     if let Some(file) = &args.disturbance_csv {
         scenario.disturbance = DisturbanceSpec::Csv { file: file.clone() };

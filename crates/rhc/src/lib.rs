@@ -39,8 +39,12 @@ pub use weights::PaperWeights;
 /// Number of inputs of each drone (thrust and three moments).
 pub const INPUTS_PER_DRONE: usize = 4;
 
-/// How the game is solved at each sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+/// How the game is solved at each sample: the one type for this choice in the workspace (scenario
+/// files' `controller.mode`, the validation spec and the CLI's `--mode` all use it, by the names
+/// [`SolveMode::NAMES`]).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum SolveMode {
     /// Solve the full open-loop Nash game at every sample (the paper's algorithm).
@@ -48,6 +52,42 @@ pub enum SolveMode {
     Resolve,
     /// Compute the first-stage gain once and reuse it (exact for time-invariant data).
     Cached,
+}
+
+impl SolveMode {
+    /// The names of the modes, as written in files and on the command line.
+    pub const NAMES: [&'static str; 2] = ["resolve", "cached"];
+
+    /// The mode's name (`"resolve"` or `"cached"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SolveMode::Resolve => Self::NAMES[0],
+            SolveMode::Cached => Self::NAMES[1],
+        }
+    }
+}
+
+/// A name that is not one of [`SolveMode::NAMES`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown solve mode `{0}`: expected resolve or cached")]
+pub struct UnknownSolveMode(pub String);
+
+impl std::str::FromStr for SolveMode {
+    type Err = UnknownSolveMode;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "resolve" => Ok(SolveMode::Resolve),
+            "cached" => Ok(SolveMode::Cached),
+            other => Err(UnknownSolveMode(other.to_string())),
+        }
+    }
+}
+
+impl std::fmt::Display for SolveMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// Settings of the rolling Nash controller.

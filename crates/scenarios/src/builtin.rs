@@ -63,8 +63,11 @@ pub fn paper_scenario2() -> Scenario {
     }
 }
 
+/// A built-in scenario: its name and the function that builds it.
+pub type Builtin = (&'static str, fn() -> Scenario);
+
 /// The built-in scenarios by name, in their order: the one list every tool consults.
-pub const BUILTIN: [(&str, fn() -> Scenario); 2] = [
+pub const BUILTIN: [Builtin; 2] = [
     ("paper-scenario1", paper_scenario1),
     ("paper-scenario2", paper_scenario2),
 ];

@@ -369,16 +369,9 @@ pub enum ControllerKind {
     Lqr,
 }
 
-/// How the rolling Nash controller computes its gain.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerMode {
-    /// Solve the open-loop game at every sample (the paper's algorithm).
-    #[default]
-    Resolve,
-    /// Time-invariant model and weights: the first-stage gain computed once.
-    Cached,
-}
+/// How the rolling Nash controller computes its gain: `rollnash_rhc::SolveMode` (`"resolve"`, the
+/// paper's algorithm, or `"cached"`), under the name scenario files have always used.
+pub use rollnash_rhc::SolveMode as ControllerMode;
 
 /// Controller selection and weights (R_11 = rho_w1 diag(20,100,100,100), R_22 = rho_w2 I_4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -125,10 +125,7 @@ impl Design {
         let weights = PaperWeights::new(c.rho_w1, c.rho_w2);
         let rhc = RhcSettings {
             horizon: c.horizon_steps,
-            mode: match c.mode {
-                ControllerMode::Resolve => SolveMode::Resolve,
-                ControllerMode::Cached => SolveMode::Cached,
-            },
+            mode: c.mode,
             reference_preview: c.reference_preview,
             ..RhcSettings::default()
         };
