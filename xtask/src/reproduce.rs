@@ -13,7 +13,8 @@ use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::paper::{Table2, compare_with_golden, run_table2};
 use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
-use rollnash_validate::{figures, paper};
+use rollnash_validate::figures::{self, PAPER_FIGURE_FILES};
+use rollnash_validate::paper;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -79,6 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut planned: Vec<String> = vec!["table2.json".into(), "table2.md".into()];
     for r in &runs {
         planned.extend(OUTPUT_FILES.iter().map(|f| format!("{r}/{f}")));
+    }
+    if !args.no_figures {
+        planned.extend(PAPER_FIGURE_FILES.iter().map(|f| format!("figures/{f}")));
     }
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let golden_path = workspace_root().join(GOLDEN);

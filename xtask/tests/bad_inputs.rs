@@ -10,6 +10,7 @@
 //! stderr = ["reference.circumradius_m", "> 0"] # fragments that must all appear on stderr
 //! stderr_absent = []                           # fragments that must not appear (optional)
 //! stdout = []                                  # fragments that must appear on stdout (optional)
+//! stdout_absent = []                           # fragments that must not appear on stdout (optional)
 //! env = { RUST_BACKTRACE = "1" }               # extra environment (optional)
 //! absent = ["{case}/out"]                      # paths that must not exist afterwards (optional)
 //! [files]                                      # input files written into {case} first (optional)
@@ -41,6 +42,8 @@ struct Case {
     stderr_absent: Vec<String>,
     #[serde(default)]
     stdout: Vec<String>,
+    #[serde(default)]
+    stdout_absent: Vec<String>,
     #[serde(default)]
     env: BTreeMap<String, String>,
     #[serde(default)]
@@ -123,6 +126,11 @@ fn run_case(name: &str, case: &Case, repo: &Path) -> Vec<String> {
         let f = expand(f, &dir, repo);
         if !stdout.contains(&f) {
             problems.push(format!("stdout lacks {f:?}"));
+        }
+    }
+    for f in &case.stdout_absent {
+        if stdout.contains(f.as_str()) {
+            problems.push(format!("stdout contains {f:?}"));
         }
     }
     let always_absent = ["panicked at", "stack backtrace"];

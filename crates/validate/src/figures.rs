@@ -435,6 +435,18 @@ fn draw_fig6<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The files [`paper_figures`] writes, each figure as SVG and PNG, in its order.
+pub const PAPER_FIGURE_FILES: [&str; 8] = [
+    "fig3_disturbance.svg",
+    "fig3_disturbance.png",
+    "fig4_planar.svg",
+    "fig4_planar.png",
+    "fig5_y_errors.svg",
+    "fig5_y_errors.png",
+    "fig6_star.svg",
+    "fig6_star.png",
+];
+
 /// Figures 3-6 from the runs of the paper's Table 2 (`results` holds scenario 1 and 2 with the
 /// controllers `nash` and `lqr`): Fig. 3 is scenario 1's disturbance (its y component), Figs. 4
 /// and 5 scenario 1, Fig. 6 scenario 2. Returns the files written into `dir`.
@@ -519,6 +531,11 @@ mod tests {
         let (c, e) = (run(&s2, 0.05), run(&s2, 0.02));
         files.extend(fig6_star(&dir, &c, &e).unwrap());
         assert_eq!(files.len(), 8);
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(names, PAPER_FIGURE_FILES);
         for f in &files {
             let len = std::fs::metadata(f).unwrap().len();
             assert!(len > 1000, "{} is only {len} bytes", f.display());
