@@ -40,6 +40,13 @@ pub struct Equilibrium {
 }
 
 impl Equilibrium {
+    /// Copies `other` (an equilibrium of the same game) into these buffers in place.
+    pub(crate) fn copy_from(&mut self, other: &Equilibrium) {
+        self.x.copy_from(&other.x);
+        self.u.copy_from(&other.u);
+        self.costs.copy_from_slice(&other.costs);
+    }
+
     /// Zeroed buffers for `game`.
     pub(crate) fn zeros(game: &Game) -> Self {
         Equilibrium {

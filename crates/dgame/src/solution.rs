@@ -98,6 +98,26 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// Copies `other` (a solution of the same game and settings) into these buffers in place, so
+    /// the copy keeps the memory layout [`Solution::zeros`] gave it.
+    pub(crate) fn copy_from(&mut self, other: &Solution) {
+        for (dst, src) in [
+            (&mut self.gains, &other.gains),
+            (&mut self.p, &other.p),
+            (&mut self.alpha, &other.alpha),
+            (&mut self.phi, &other.phi),
+            (&mut self.psi, &other.psi),
+            (&mut self.kinv, &other.kinv),
+        ] {
+            for (d, s) in dst.iter_mut().zip(src) {
+                d.copy_from(s);
+            }
+        }
+        self.conditioning.copy_from_slice(&other.conditioning);
+        self.norms.copy_from_slice(&other.norms);
+        self.diagnostics = other.diagnostics;
+    }
+
     /// Zeroed buffers for `game` (psi only with `compute_psi`). Entries a decoupled solve never
     /// writes (outside the blocks) stay zero.
     pub(crate) fn zeros(game: &Game, compute_psi: bool) -> Self {

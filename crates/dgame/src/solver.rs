@@ -144,6 +144,22 @@ impl Solver {
         })
     }
 
+    /// A second solver for the same game and settings that holds the same solution (and the same
+    /// stale mark), with buffers of its own: a receding-horizon controller designed once can start
+    /// many runs without solving the game again. Allocates as [`Solver::new`] does, in the same
+    /// order; copies the solution in place.
+    ///
+    /// # Errors
+    /// None in practice: `self` passed the same checks in [`Solver::new`]. The `Result` keeps the
+    /// constructor's checks honest instead of assuming them.
+    pub fn try_clone(&self) -> Result<Solver, DgameError> {
+        let mut s = Solver::new(self.game.clone(), self.settings)?;
+        s.sol.copy_from(&self.sol);
+        s.eq.copy_from(&self.eq);
+        s.state = self.state;
+        Ok(s)
+    }
+
     /// The game.
     pub fn game(&self) -> &Game {
         &self.game
