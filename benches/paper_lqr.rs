@@ -2,23 +2,17 @@
 //! ZOH model and the centralized weights).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rollnash_baselines::{DareSettings, Lqr, centralized_weights, solve_dare};
+use rollnash_baselines::{DareSettings, Lqr, solve_dare};
 use rollnash_linearize::design_point;
 use rollnash_model::{Model, Params};
-use rollnash_rhc::weights::PaperWeights;
+use rollnash_scenarios::weights::PaperWeights;
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
     let model = Model::new(Params::default(), 0.0).expect("Table 1 is valid");
     let (_, _, dis) = design_point(&model, 45f64.to_radians(), 50.0).expect("design point");
     let w = PaperWeights::new(1.0, 1.0);
-    let (q, r) = centralized_weights(
-        &w.q1_matrix(),
-        &w.q2_matrix(),
-        &w.r11_matrix(),
-        &w.r22_matrix(),
-    )
-    .expect("shapes");
+    let (q, r) = w.lqr_weights().expect("finite weights");
     let settings = DareSettings::default();
     c.bench_function("solve_dare (paper LQR, 26x8)", |bch| {
         bch.iter(|| {

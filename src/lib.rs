@@ -7,10 +7,11 @@
 //! - [`model`]: the 13-DOF Euler-Lagrange model, trim, derived quantities, RK4.
 //! - [`linearize`]: exact Jacobians by automatic differentiation and zero-order-hold discretization.
 //! - [`dgame`]: a general N-player open-loop Nash solver for discrete-time LQ games (no quadrotor code).
-//! - [`rhc`]: the rolling (receding-horizon) Nash controller.
-//! - [`baselines`]: the centralized LQR baseline and its DARE solver.
-//! - [`scenarios`]: the paper's scenarios, the closed-loop nonlinear simulation and the Table 2 metrics.
-//!
+//! - [`rhc`]: the rolling (receding-horizon) Nash controller over any dgame game.
+//! - [`baselines`]: the centralized LQR baseline (any number of players) and its DARE solver.
+//! - [`linalg`]: the nalgebra/faer conversions at crate boundaries and the one eigenvalue routine.
+//! - [`scenarios`]: the paper's scenarios, its weights and game, the closed-loop nonlinear
+//!   simulation and the Table 2 metrics.
 //! - [`validate`]: the validation matrix (spec, shards, parallel executor, statistics, summary,
 //!   merge) and the paper's Table 2 report text (its plots and figures behind the `plots` feature).
 //!
@@ -21,6 +22,7 @@
 
 pub use dgame;
 pub use rollnash_baselines as baselines;
+pub use rollnash_linalg as linalg;
 pub use rollnash_linearize as linearize;
 pub use rollnash_model as model;
 pub use rollnash_rhc as rhc;

@@ -1,32 +1,23 @@
 //! The LQR baseline on the paper's design point: the discrete Table 1 model (alpha_F = 0,
 //! beta = 45 deg, 50 Hz ZOH) with the centralized weights `Q~ = Q_1 + Q_2`, `R~ = blkdiag(R_11, R_22)`
-//! (the paper's printed diagonals, from `rollnash-rhc`), and the agreement of the infinite-horizon gain
+//! (the paper's printed diagonals, from `rollnash_scenarios::weights`), and the agreement of the infinite-horizon gain
 //! with the first-stage gain of dgame's finite-horizon open-loop game with a single player (P = 1)
 //! over a long horizon.
 
 use dgame::{Game, Player, Solver, SolverSettings};
 use nalgebra::DMatrix;
-use rollnash_baselines::{Lqr, centralized_weights};
+use rollnash_baselines::Lqr;
+use rollnash_linalg::{to_faer, to_nalgebra};
 use rollnash_linearize::design_point;
 use rollnash_model::{Model, Params};
-use rollnash_rhc::weights::PaperWeights;
+use rollnash_scenarios::weights::PaperWeights;
 
 fn paper_problem() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let model = Model::new(Params::default(), 0.0).expect("Table 1 is valid");
     let (_, _, dis) = design_point(&model, 45f64.to_radians(), 50.0).expect("design point");
     let w = PaperWeights::new(1.0, 1.0);
-    let (q, r) = centralized_weights(
-        &w.q1_matrix(),
-        &w.q2_matrix(),
-        &w.r11_matrix(),
-        &w.r22_matrix(),
-    )
-    .expect("shapes");
+    let (q, r) = w.lqr_weights().expect("finite weights");
     (dis.a_d, dis.b_ud, q, r)
-}
-
-fn to_faer(m: &DMatrix<f64>) -> faer::Mat<f64> {
-    faer::Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
 #[test]
@@ -91,7 +82,7 @@ fn lqr_gain_is_the_long_horizon_limit_of_the_single_player_game() {
     let mut solver = Solver::new(game, SolverSettings::default()).expect("solver");
     solver.solve().expect("solves");
     let h = solver.first_stage_gain().expect("solved");
-    let h = DMatrix::from_fn(h.nrows(), h.ncols(), |i, j| h[(i, j)]);
+    let h = to_nalgebra(h);
     let err = (&h - &lqr.k).amax();
     println!("max |H_1[0] - K| = {err:e} (max |K| = {:e})", lqr.k.amax());
     assert!(err < 1e-8 * lqr.k.amax(), "max |H - K| = {err:e}");

@@ -47,22 +47,15 @@ fn resolve_and_cached_give_the_same_controls_on_scenario_1() {
 fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
     use rollnash::dgame::SolverSettings;
     use rollnash::model::index;
-    use rollnash::rhc::{RhcSettings, RollingNash};
+    use rollnash::rhc::RollingNash;
     let s = paper_scenario1();
     let d = Design::for_scenario(&s).unwrap();
     let build = |decouple| {
-        let settings = RhcSettings {
-            solver: SolverSettings::default().with_decouple(decouple),
-            ..d.rhc.clone()
-        };
-        RollingNash::new(
-            &d.discrete.a_d,
-            &d.discrete.b_ud,
-            &d.trim.u,
-            &d.weights,
-            settings,
-        )
-        .unwrap()
+        let settings = d
+            .rhc
+            .with_solver(SolverSettings::default().with_decouple(decouple));
+        let game = d.weights.nash_game(&d.discrete, d.horizon, false).unwrap();
+        RollingNash::new(game, &d.trim.u, settings).unwrap()
     };
     let (dec, dense) = (build(true), build(false));
     let blocks = dec.solver().blocks();
@@ -88,7 +81,7 @@ fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
     assert_eq!(blocks[0].inputs(), &lon_u);
     assert_eq!(blocks[1].inputs(), &lat_u);
     let (hd, hn) = (dec.first_stage_gain(), dense.first_stage_gain());
-    let worst = (&hd - &hn).abs().max() / hn.abs().max();
+    let worst = (hd - hn).norm_max() / hn.norm_max();
     println!("first-stage gain, decoupled vs dense: max relative difference {worst:e}");
     assert!(worst < 1e-12, "{worst:e}");
 }

@@ -75,13 +75,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     s.controller.kind = ControllerKind::Lqr;
     let lqr = Design::for_scenario(&s)?;
     if let Some(path) = &args.export_game {
-        let controller = rollnash_rhc::RollingNash::new(
-            &nash.discrete.a_d,
-            &nash.discrete.b_ud,
-            &nash.trim.u,
-            &nash.weights,
-            nash.rhc.clone(),
-        )?;
+        let controller = nash
+            .rolling_nash()
+            .ok_or(rollnash_scenarios::controllers::DesignError::NoController)?;
         let mut file = dgame::json::GameFile::from_game(controller.solver().game(), None);
         file.comment = Some(format!(
             "The paper's rolling-Nash regulation game: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, \

@@ -133,7 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         fmt3(bodies.drone2)
     );
     println!();
-    let eig = eigenvalues(&lin.a)?;
+    let eig = eigenvalues("A", &lin.a)?;
     println!("Eigenvalues of A (26, continuous time, 1/s), sorted by real part:");
     for (i, z) in eig.iter().enumerate() {
         println!("  {:2}: {:+.9} {:+.9} i", i + 1, z.re, z.im);
@@ -146,7 +146,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!(
         "  (zero eigenvalues sit in Jordan blocks, so rounding splits them by up to ~sqrt(eps) ~ 1e-8)"
     );
-    let eig_d = eigenvalues(&dis.a_d)?;
+    let eig_d = eigenvalues("A_d", &dis.a_d)?;
     let rho_d = eig_d.iter().map(|z| z.norm()).fold(0.0, f64::max);
     println!("  spectral radius of A_d = e^(A dt): {rho_d:.12}");
     println!();

@@ -29,6 +29,7 @@
 
 use nalgebra::linalg::{Cholesky, SVD, SymmetricEigen};
 use nalgebra::{Complex, DMatrix};
+use rollnash_linalg::EigenError;
 use serde::{Deserialize, Serialize};
 
 /// Typed settings of [`solve_dare`]. `Default` gives values suited to systems of a few dozen states.
@@ -87,7 +88,35 @@ pub struct DareSolution {
 
 /// Errors of the DARE solver and the LQR design.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum DareError {
+    /// [`crate::centralized_weights`] got no players, or different numbers of state and input
+    /// weights.
+    #[error(
+        "{state_weights} state weights and {input_weights} input weights: expected one of each per player, for at least one player"
+    )]
+    PlayerCount {
+        /// Number of state weights `Q_i` given.
+        state_weights: usize,
+        /// Number of input weights `R_ii` given.
+        input_weights: usize,
+    },
+    /// A player's weight in [`crate::centralized_weights`] has the wrong shape.
+    #[error(
+        "player {player}: {matrix} is {found_rows}x{found_cols}, expected {expected}x{expected}"
+    )]
+    PlayerWeightShape {
+        /// The player, 1-based.
+        player: usize,
+        /// `"Q_i"` or `"R_ii"`.
+        matrix: &'static str,
+        /// The size it must have (square).
+        expected: usize,
+        /// Rows found.
+        found_rows: usize,
+        /// Columns found.
+        found_cols: usize,
+    },
     /// A matrix or vector has the wrong shape.
     #[error("{matrix} is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
     DimensionMismatch {
@@ -292,36 +321,26 @@ fn check_settings(s: &DareSettings) -> Result<(), DareError> {
     Ok(())
 }
 
-/// Eigenvalues of a real square matrix (faer's real QR algorithm; nalgebra's Schur iteration does
-/// not converge on some matrices with Jordan blocks).
-///
-/// # Errors
-/// [`DareError::EigenvalueFailure`] when the QR iteration does not converge;
-/// [`DareError::DimensionMismatch`] / [`DareError::NonFinite`] for a non-square or non-finite matrix.
-pub fn eigenvalues(name: &'static str, m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, DareError> {
-    let n = m.nrows();
-    check_shape(name, m, n, n)?;
-    if n == 0 {
-        return Ok(Vec::new());
-    }
-    let fm = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
-    Ok(fm
-        .eigenvalues()
-        .map_err(|_| DareError::EigenvalueFailure { matrix: name })?
-        .iter()
-        .map(|z| Complex::new(z.re, z.im))
-        .collect())
+/// The spectral radius of a closed loop `A - B K` by the workspace's one eigenvalue routine
+/// ([`rollnash_linalg::spectral_radius`]).
+fn closed_loop_radius(m: &DMatrix<f64>) -> Result<f64, DareError> {
+    rollnash_linalg::spectral_radius("A - B K", m).map_err(eigen_error)
 }
 
-/// Spectral radius `max |lambda_i(M)|` of a real square matrix.
-///
-/// # Errors
-/// As [`eigenvalues`].
-pub fn spectral_radius(m: &DMatrix<f64>) -> Result<f64, DareError> {
-    Ok(eigenvalues("M", m)?
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max))
+fn eigen_error(e: EigenError) -> DareError {
+    match e {
+        EigenError::NonFinite { matrix, row, col } => DareError::NonFinite { matrix, row, col },
+        EigenError::NotSquare { matrix, rows, cols } => DareError::DimensionMismatch {
+            matrix,
+            expected_rows: rows,
+            expected_cols: rows,
+            found_rows: rows,
+            found_cols: cols,
+        },
+        EigenError::NoConvergence { matrix } => DareError::EigenvalueFailure { matrix },
+        // EigenError is non-exhaustive; a new failure is still an eigenvalue failure.
+        _ => DareError::EigenvalueFailure { matrix: "A - B K" },
+    }
 }
 
 /// `(R + B^T P B)^{-1} B^T P A` and the Cholesky factor of `R + B^T P B`.
@@ -389,7 +408,7 @@ fn find_unstabilizable_mode(
 ) -> Option<Complex<f64>> {
     let n = a.nrows();
     let m = b.ncols();
-    let eigs = eigenvalues("A", a).ok()?;
+    let eigs = rollnash_linalg::eigenvalues("A", a).ok()?;
     let scale = (a.norm() + b.norm()).max(1.0);
     for lambda in eigs {
         if lambda.norm() < 1.0 - margin {
@@ -532,7 +551,7 @@ pub fn solve_dare(
     let mut p = hk;
     let mut k = gain(a, b, &r, &p)?;
     let mut res = residual(a, b, &q, &p, &k);
-    let mut rho = spectral_radius(&(a - b * &k))?;
+    let mut rho = closed_loop_radius(&(a - b * &k))?;
     if rho >= 1.0 - settings.stability_margin {
         return Err(unstabilizable_or(
             a,
@@ -560,7 +579,7 @@ pub fn solve_dare(
         if res_new.is_nan() || res_new >= res {
             break;
         }
-        let Ok(rho_new) = spectral_radius(&(a - b * &k_new)) else {
+        let Ok(rho_new) = closed_loop_radius(&(a - b * &k_new)) else {
             break;
         };
         if rho_new >= 1.0 - settings.stability_margin {

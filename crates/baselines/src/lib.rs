@@ -22,33 +22,62 @@
 pub mod dare;
 pub mod lqr;
 
-pub use dare::{DareError, DareSettings, DareSolution, eigenvalues, solve_dare, spectral_radius};
+pub use dare::{DareError, DareSettings, DareSolution, solve_dare};
 pub use lqr::Lqr;
 
 use nalgebra::DMatrix;
 
-/// The paper's centralized LQR weights from the two players' weights:
-/// `Q~ = Q_1 + Q_2` (n x n) and `R~ = blkdiag(R_11, R_22)` ((m_1 + m_2) square).
+/// The centralized weights of an LQR that stands in for a game's `P` players (the paper's
+/// baseline, for any `P`): `Q~ = Q_1 + ... + Q_P` (n x n) and
+/// `R~ = blkdiag(R_11, ..., R_PP)` ((m_1 + ... + m_P) square), so that
+/// `x^T Q~ x + u^T R~ u = sum_i (x^T Q_i x + u_i^T R_ii u_i)` with `u = [u_1; ...; u_P]`.
+///
+/// `state_weights[i]` is `Q_i` and `input_weights[i]` is `R_ii` of player `i + 1`.
 ///
 /// # Errors
-/// [`DareError::DimensionMismatch`] when `Q_1`, `Q_2` are not square of one size, or `R_11`, `R_22`
-/// are not square.
+/// [`DareError::PlayerCount`] for no players or lists of different lengths;
+/// [`DareError::PlayerWeightShape`] (naming the player, 1-based) when a `Q_i` is not square of the
+/// first one's size or an `R_ii` is not square; [`DareError::NonFinite`] for a non-finite entry.
 pub fn centralized_weights(
-    q1: &DMatrix<f64>,
-    q2: &DMatrix<f64>,
-    r11: &DMatrix<f64>,
-    r22: &DMatrix<f64>,
+    state_weights: &[&DMatrix<f64>],
+    input_weights: &[&DMatrix<f64>],
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), DareError> {
-    let n = q1.nrows();
-    dare::check_shape("Q_1", q1, n, n)?;
-    dare::check_shape("Q_2", q2, n, n)?;
-    let m1 = r11.nrows();
-    let m2 = r22.nrows();
-    dare::check_shape("R_11", r11, m1, m1)?;
-    dare::check_shape("R_22", r22, m2, m2)?;
-    let q = q1 + q2;
-    let mut r = DMatrix::zeros(m1 + m2, m1 + m2);
-    r.view_mut((0, 0), (m1, m1)).copy_from(r11);
-    r.view_mut((m1, m1), (m2, m2)).copy_from(r22);
+    if state_weights.is_empty() || state_weights.len() != input_weights.len() {
+        return Err(DareError::PlayerCount {
+            state_weights: state_weights.len(),
+            input_weights: input_weights.len(),
+        });
+    }
+    let n = state_weights[0].nrows();
+    let shape = |player: usize, matrix: &'static str, m: &DMatrix<f64>, expected: usize| {
+        if m.nrows() == expected && m.ncols() == expected {
+            dare::check_shape(matrix, m, expected, expected)
+        } else {
+            Err(DareError::PlayerWeightShape {
+                player: player + 1,
+                matrix,
+                expected,
+                found_rows: m.nrows(),
+                found_cols: m.ncols(),
+            })
+        }
+    };
+    let mut q = DMatrix::zeros(n, n);
+    for (i, qi) in state_weights.iter().enumerate() {
+        shape(i, "Q_i", qi, n)?;
+        q += *qi;
+    }
+    let mut m_total = 0;
+    for (i, ri) in input_weights.iter().enumerate() {
+        shape(i, "R_ii", ri, ri.nrows())?;
+        m_total += ri.nrows();
+    }
+    let mut r = DMatrix::zeros(m_total, m_total);
+    let mut off = 0;
+    for ri in input_weights {
+        let mi = ri.nrows();
+        r.view_mut((off, off), (mi, mi)).copy_from(*ri);
+        off += mi;
+    }
     Ok((q, r))
 }

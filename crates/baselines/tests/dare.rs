@@ -432,7 +432,7 @@ fn centralized_weights_are_sum_and_block_diagonal() {
     let q2 = DMatrix::from_diagonal(&nalgebra::dvector![0.5, 0.5, 0.5]);
     let r11 = m(2, 2, &[20.0, 0.0, 0.0, 100.0]);
     let r22 = m(1, 1, &[1.0]);
-    let (q, r) = centralized_weights(&q1, &q2, &r11, &r22).expect("shapes fine");
+    let (q, r) = centralized_weights(&[&q1, &q2], &[&r11, &r22]).expect("shapes fine");
     assert_eq!(
         q,
         DMatrix::from_diagonal(&nalgebra::dvector![1.5, 2.5, 3.5])
@@ -442,7 +442,60 @@ fn centralized_weights_are_sum_and_block_diagonal() {
         DMatrix::from_diagonal(&nalgebra::dvector![20.0, 100.0, 1.0])
     );
     assert!(matches!(
-        centralized_weights(&q1, &DMatrix::identity(2, 2), &r11, &r22),
-        Err(DareError::DimensionMismatch { matrix: "Q_2", .. })
+        centralized_weights(&[&q1, &DMatrix::identity(2, 2)], &[&r11, &r22]),
+        Err(DareError::PlayerWeightShape {
+            player: 2,
+            matrix: "Q_i",
+            expected: 3,
+            found_rows: 2,
+            ..
+        })
     ));
+    assert!(matches!(
+        centralized_weights(&[&q1, &q2], &[&r11, &m(2, 1, &[1.0, 2.0])]),
+        Err(DareError::PlayerWeightShape {
+            player: 2,
+            matrix: "R_ii",
+            ..
+        })
+    ));
+    assert!(matches!(
+        centralized_weights(&[], &[]),
+        Err(DareError::PlayerCount { .. })
+    ));
+    assert!(matches!(
+        centralized_weights(&[&q1, &q2], &[&r11]),
+        Err(DareError::PlayerCount {
+            state_weights: 2,
+            input_weights: 1
+        })
+    ));
+}
+
+/// Three players: the sum of three state weights and a three-block diagonal input weight.
+#[test]
+fn centralized_weights_of_three_players() {
+    let q = |v: f64| DMatrix::from_diagonal(&nalgebra::dvector![v, 2.0 * v]);
+    let (q1, q2, q3) = (q(1.0), q(10.0), q(100.0));
+    let (r1, r2, r3) = (
+        m(1, 1, &[2.0]),
+        m(2, 2, &[3.0, 0.5, 0.5, 4.0]),
+        m(1, 1, &[5.0]),
+    );
+    let (qs, rs) = centralized_weights(&[&q1, &q2, &q3], &[&r1, &r2, &r3]).expect("shapes fine");
+    assert_eq!(
+        qs,
+        DMatrix::from_diagonal(&nalgebra::dvector![111.0, 222.0])
+    );
+    let expect = m(
+        4,
+        4,
+        &[
+            2.0, 0.0, 0.0, 0.0, //
+            0.0, 3.0, 0.5, 0.0, //
+            0.0, 0.5, 4.0, 0.0, //
+            0.0, 0.0, 0.0, 5.0,
+        ],
+    );
+    assert_eq!(rs, expect);
 }

@@ -1,31 +1,11 @@
 //! Eigenvalues and reachability of a linear model (used by `cargo xtask linearize`).
 
 use crate::{LinearizeError, check_matrix};
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
-/// Eigenvalues of a real square matrix (faer's real Schur / QR algorithm, which balances and
-/// deflates robustly; nalgebra's Schur iteration fails to converge on some of these matrices,
-/// whose many zero eigenvalues sit in Jordan blocks), sorted by real part then imaginary part.
-///
-/// # Errors
-/// Shape/finiteness errors; [`LinearizeError::NoConvergence`] when the QR iteration does not
-/// converge.
-pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LinearizeError> {
-    let n = m.nrows();
-    check_matrix("M", m, n, n)?;
-    if n == 0 {
-        return Ok(Vec::new());
-    }
-    let fm = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
-    let mut e: Vec<Complex<f64>> = fm
-        .eigenvalues()
-        .map_err(|_| LinearizeError::NoConvergence { what: "eigenvalue" })?
-        .iter()
-        .map(|z| Complex::new(z.re, z.im))
-        .collect();
-    e.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
-    Ok(e)
-}
+/// Eigenvalues and spectral radius: the workspace's one routine (faer's real Schur algorithm,
+/// sorted by real then imaginary part), from `rollnash-linalg`.
+pub use rollnash_linalg::{EigenError, eigenvalues, spectral_radius};
 
 /// An orthonormal basis of the reachable (controllable) subspace
 /// `span[B, A B, ..., A^{n-1} B]` of `(A, B)`.

@@ -342,7 +342,7 @@ fn reachable_subspaces_follow_the_attitude_decoupling() {
 fn spectrum_is_the_same_for_every_formation_angle() {
     use rollnash_linearize::analysis::eigenvalues;
     let (_, lin0) = design(Params::default(), 0.0, 45.0);
-    let e0 = eigenvalues(&lin0.a).expect("eigenvalues");
+    let e0 = eigenvalues("A", &lin0.a).expect("eigenvalues");
     assert_eq!(e0.len(), NX);
     let osc = |e: &[nalgebra::Complex<f64>]| {
         let mut w: Vec<f64> = e.iter().filter(|z| z.norm() > 1e-3).map(|z| z.im).collect();
@@ -354,7 +354,7 @@ fn spectrum_is_the_same_for_every_formation_angle() {
     for alpha in [-60.0, 37.0, 120.0] {
         for beta in [45.0, 40.0] {
             let (_, lin) = design(Params::default(), alpha, beta);
-            let e = eigenvalues(&lin.a).expect("eigenvalues converge");
+            let e = eigenvalues("A", &lin.a).expect("eigenvalues converge");
             assert_eq!(e.len(), NX);
             assert!(e.iter().all(|z| z.re.abs() < 1e-6), "undamped model: {e:?}");
             if beta == 45.0 {

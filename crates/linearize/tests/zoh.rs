@@ -173,7 +173,7 @@ fn reachable_dimension_of_known_systems() {
 #[test]
 fn eigenvalues_of_a_known_matrix() {
     let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, -4.0, 0.0, 0.0, 0.0, 0.0, -1.5]);
-    let e = eigenvalues(&a).expect("converges");
+    let e = eigenvalues("A", &a).expect("converges");
     assert_eq!(e.len(), 3);
     assert!((e[0].re + 1.5).abs() < 1e-14 && e[0].im.abs() < 1e-14);
     assert!(e[1].re.abs() < 1e-14 && (e[1].im + 2.0).abs() < 1e-14);

@@ -1,43 +1,64 @@
 //! # rollnash-rhc: the rolling (receding-horizon) open-loop Nash controller
 //!
 //! At every sample `j` the controller measures `x[j]`, forms `x_delta = x[j] - x_ref[j]` and solves
-//! the two-player open-loop Nash game of the paper over `N` steps of the discrete linear model
+//! an open-loop Nash game over the `N` steps of its [`dgame::Game`]
 //!
 //! ```text
-//! x[k+1] = A x[k] + B_1 u_1[k] + B_2 u_2[k],   x[0] = x_delta,
-//! Gamma_i = 1/2 x[N]^T S_i x[N] + 1/2 sum_k ( x[k]^T Q_i x[k] + u_i[k]^T R_ii u_i[k] ),  S_i = Q_i,
+//! x[k+1] = A x[k] + sum_i B_i u_i[k],   x[0] = x_delta,
+//! Gamma_i = 1/2 (x[N] - r_i[N])^T S_i (x[N] - r_i[N])
+//!         + 1/2 sum_k ( (x[k] - r_i[k])^T Q_i (x[k] - r_i[k]) + sum_j u_j[k]^T R_ij u_j[k] ),
 //! ```
 //!
-//! with [`dgame`], then applies only the first equilibrium input:
-//! `u_i[j] = u_eq,i + u_bar_i[0] = u_eq,i - H_ui[0] x_delta` (the paper's sign).
+//! then applies only the first equilibrium input, `u[j] = u_eq + u_bar[0] = u_eq - H[0] x_delta - h[0]`
+//! (the paper's sign: `u_i = -H_ui x`). Any number of players, states and inputs: the sizes are the
+//! game's. For the paper's two-drone game (Algorithm 1 of the paper) the game and its weights are
+//! built by `rollnash-scenarios` (docs/conventions.md, "Controllers").
 //!
-//! Two modes give the same controls for a time-invariant model and weights ([`SolveMode`]):
+//! Two modes give the same controls for a time-invariant game ([`SolveMode`]):
 //! - [`SolveMode::Resolve`]: the paper's algorithm, the full backward recursion at every sample
-//!   (which dgame runs as two independent sub-games, longitudinal and lateral, since the paper's
-//!   linearized model and diagonal weights decouple exactly: docs/dgame.md, "Decoupled games");
-//! - [`SolveMode::Cached`]: the first-stage gain `H[0] = [H_u1[0]; H_u2[0]]` is state-independent, so
-//!   it is computed once and every sample costs one 8x26 matrix-vector product.
+//!   (dgame splits a game that decouples into independent sub-games: docs/dgame.md);
+//! - [`SolveMode::Cached`]: the first-stage gain `H[0]` does not depend on the state, so it is
+//!   computed once and every sample costs one matrix-vector product (plus the feedforward update when
+//!   previewing).
 //!
 //! With [`RhcSettings::reference_preview`] the game tracks the reference over the horizon:
-//! `r_i[k] = x_ref[j+k] - x_ref[j]` (in the shifted coordinates whose origin is `x_ref[j]`), which adds a
-//! feedforward term; it is off by default, as in the paper.
+//! `r_i[k] = x_ref[j+k] - x_ref[j]` (in the shifted coordinates whose origin is `x_ref[j]`), which adds
+//! the feedforward term `h[0]`; it is off by default, as in the paper.
+//!
+//! ```
+//! use rollnash_rhc::{RhcSettings, RollingNash};
+//! use rollnash_rhc::dgame::{Game, Player};
+//! use rollnash_rhc::dgame::faer::{Mat, mat};
+//!
+//! // Two players pushing one double integrator (dt = 0.1), each with its own cost.
+//! let a = mat![[1.0, 0.1], [0.0, 1.0]];
+//! let b = mat![[0.005], [0.1]];
+//! let player = |q: f64, r: f64| {
+//!     Player::new(b.clone())
+//!         .state_weight(Mat::from_fn(2, 2, |i, j| if i == j { q } else { 0.0 }))
+//!         .terminal_weight(Mat::from_fn(2, 2, |i, j| if i == j { q } else { 0.0 }))
+//!         .input_weight(mat![[r]])
+//! };
+//! let game = Game::builder(30).dynamics(a).player(player(1.0, 0.1)).player(player(0.5, 0.2)).build()?;
+//! let mut rhc = RollingNash::new(game, &[0.0, 0.0], RhcSettings::default())?;
+//! let x_ref = Mat::<f64>::zeros(2, 1); // one reference sample: x_ref[j]
+//! let mut u = [0.0; 2];
+//! rhc.control(&[1.0, 0.0], x_ref.as_ref(), &mut u)?;
+//! assert!(u[0] < 0.0 && u[1] < 0.0); // both players push back towards the origin
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! ## What it does not do
 //! No nonlinear model, no simulation (see `rollnash-scenarios`), no constraints or input saturation,
-//! no feedback-Nash equilibria. The model matrices come from the caller (e.g. `rollnash-linearize`).
+//! no feedback-Nash equilibria, no paper constants. The game (model matrices and weights) comes from
+//! the caller.
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
-pub mod weights;
+pub use dgame;
 
-use dgame::{DgameError, Game, Player, Solver, SolverSettings};
-use faer::{Col, Mat};
-use nalgebra::DMatrix;
-use rollnash_model::{NU, NX};
-pub use weights::PaperWeights;
-
-/// Number of inputs of each drone (thrust and three moments).
-pub const INPUTS_PER_DRONE: usize = 4;
+use dgame::{DgameError, Game, Solver, SolverSettings};
+use faer::{Mat, MatRef};
 
 /// How the game is solved at each sample: the one type for this choice in the workspace (scenario
 /// files' `controller.mode`, the validation spec and the CLI's `--mode` all use it, by the names
@@ -90,25 +111,23 @@ impl std::fmt::Display for SolveMode {
     }
 }
 
-/// Settings of the rolling Nash controller.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+/// Settings of the rolling Nash controller (the horizon is the game's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct RhcSettings {
-    /// Prediction horizon N in samples (paper: 100, i.e. T_N = 2 s at 50 Hz).
-    pub horizon: usize,
     /// [`SolveMode::Resolve`] (default) or [`SolveMode::Cached`].
     pub mode: SolveMode,
     /// Track the reference over the horizon (`r_i[k] = x_ref[j+k] - x_ref[j]`) instead of regulating
-    /// `x_delta` to zero. Off by default (the paper).
+    /// `x_delta` to zero. Off by default (the paper). Needs a game whose players all have
+    /// references (`dgame::Player::reference`); their values are overwritten at every sample.
     pub reference_preview: bool,
     /// Existence/conditioning tolerances of the game solver.
-    #[serde(skip)]
     pub solver: SolverSettings,
 }
 
 impl Default for RhcSettings {
     fn default() -> Self {
         Self {
-            horizon: 100,
             mode: SolveMode::Resolve,
             reference_preview: false,
             solver: SolverSettings::default(),
@@ -116,38 +135,57 @@ impl Default for RhcSettings {
     }
 }
 
+impl RhcSettings {
+    /// These settings with solve mode `mode`.
+    pub fn with_mode(mut self, mode: SolveMode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// These settings with reference preview on or off.
+    pub fn with_reference_preview(mut self, on: bool) -> Self {
+        self.reference_preview = on;
+        self
+    }
+
+    /// These settings with the game solver's settings `solver`.
+    pub fn with_solver(mut self, solver: SolverSettings) -> Self {
+        self.solver = solver;
+        self
+    }
+}
+
 /// Errors of the rolling Nash controller.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RhcError {
-    /// A model matrix has the wrong shape.
-    #[error("{name} has shape {rows}x{cols}, expected {expected_rows}x{expected_cols}")]
-    Shape {
-        /// Which matrix (`A_d`, `B_ud`).
-        name: &'static str,
-        /// Rows found.
-        rows: usize,
-        /// Columns found.
-        cols: usize,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
+    /// A vector or the reference window has the wrong length for the game.
+    #[error("{what} has length {found}, expected {expected}")]
+    Length {
+        /// `"u_eq"`, `"state"`, `"input"` or `"reference window rows"`.
+        what: &'static str,
+        /// The length the game requires.
+        expected: usize,
+        /// The length given.
+        found: usize,
     },
-    /// A weight is negative, zero where it must be positive, or not finite.
-    #[error("invalid weights: {0}")]
-    InvalidWeights(String),
-    /// The horizon is zero.
-    #[error("the horizon must be at least one step")]
-    ZeroHorizon,
-    /// The reference window passed to [`RollingNash::control`] is empty.
+    /// Reference preview is on but a player of the game has no reference to overwrite.
+    #[error(
+        "reference preview needs a reference for every player; player {player} has none (give it one with dgame::Player::reference)"
+    )]
+    PreviewWithoutReference {
+        /// The player, 0-based as in dgame.
+        player: usize,
+    },
+    /// The reference window passed to [`RollingNash::control`] has no sample.
     #[error("the reference window is empty")]
     EmptyReference,
-    /// The measured state or the reference has a non-finite entry.
-    #[error("non-finite {what} at state index {index}")]
+    /// The measured state, the reference or the trim input has a non-finite entry.
+    #[error("non-finite {what} at index {index}")]
     NonFinite {
-        /// `"state"` or `"reference"`.
+        /// `"state"`, `"reference"` or `"u_eq"`.
         what: &'static str,
-        /// Index of the offending entry.
+        /// Index of the offending entry (for the reference: its row).
         index: usize,
     },
     /// The game has no open-loop Nash solution of the recursive form at stage `stage`
@@ -159,7 +197,7 @@ pub enum RhcError {
         /// The solver's error (part of the message, not a separate `source()`).
         error: DgameError,
     },
-    /// Any other game-solver error (shapes, settings).
+    /// Any other game-solver error (settings, a non-finite solution).
     #[error("game solver: {0}")]
     Game(DgameError),
 }
@@ -173,96 +211,76 @@ impl From<DgameError> for RhcError {
     }
 }
 
-fn nalgebra_to_faer(m: &DMatrix<f64>) -> Mat<f64> {
-    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
-}
-
-fn diag_mat(d: &[f64]) -> Mat<f64> {
-    Mat::from_fn(d.len(), d.len(), |i, j| if i == j { d[i] } else { 0.0 })
-}
-
-/// The rolling open-loop Nash controller of the paper for the two-drone system.
+/// The rolling open-loop Nash controller over any [`dgame::Game`].
 ///
-/// Built once from the discrete model `(A_d, B_ud = [B_u1 | B_u2])`, the trim input `u_eq` and the
-/// weights; [`RollingNash::control`] then allocates nothing.
+/// Built once from the game (the discrete model about a trim and every player's weights), the trim
+/// input `u_eq` (stacked like the game's inputs) and [`RhcSettings`]; [`RollingNash::control`] then
+/// allocates nothing.
 #[derive(Debug)]
 pub struct RollingNash {
     solver: Solver,
-    u_eq: [f64; NU],
+    u_eq: Vec<f64>,
     settings: RhcSettings,
-    /// First-stage stacked gain H[0] (8 x 26), kept for `Cached` mode and for inspection.
-    h0: [[f64; NX]; NU],
-    x_delta: [f64; NX],
-    u_delta: [f64; NU],
+    /// First-stage stacked gain H[0] (sum m_i x n), kept for `Cached` mode and for inspection.
+    h0: Mat<f64>,
+    x_delta: Vec<f64>,
+    u_delta: Vec<f64>,
 }
 
 impl RollingNash {
-    /// Builds the controller and solves the game once (which checks that an equilibrium exists).
+    /// Builds the controller and solves the game once, which checks that an equilibrium exists and
+    /// gives the first-stage gain.
     ///
-    /// `a_d` is 26x26 and `b_ud` 26x8 (columns 0..4 Drone 1, 4..8 Drone 2), the zero-order-hold
-    /// discretization of the model linearized at the trim whose input is `u_eq`.
-    pub fn new(
-        a_d: &DMatrix<f64>,
-        b_ud: &DMatrix<f64>,
-        u_eq: &[f64; NU],
-        weights: &PaperWeights,
-        settings: RhcSettings,
-    ) -> Result<Self, RhcError> {
-        for (name, m, cols) in [("A_d", a_d, NX), ("B_ud", b_ud, NU)] {
-            if m.nrows() != NX || m.ncols() != cols {
-                return Err(RhcError::Shape {
-                    name,
-                    rows: m.nrows(),
-                    cols: m.ncols(),
-                    expected_rows: NX,
-                    expected_cols: cols,
-                });
-            }
+    /// # Errors
+    /// [`RhcError::Length`] / [`RhcError::NonFinite`] for a bad `u_eq`;
+    /// [`RhcError::PreviewWithoutReference`]; [`RhcError::NoNashSolution`] (naming the stage) and
+    /// [`RhcError::Game`] from the solver.
+    pub fn new(game: Game, u_eq: &[f64], settings: RhcSettings) -> Result<Self, RhcError> {
+        let (n, m) = (game.state_dim(), game.total_inputs());
+        if u_eq.len() != m {
+            return Err(RhcError::Length {
+                what: "u_eq",
+                expected: m,
+                found: u_eq.len(),
+            });
         }
-        weights.validate().map_err(RhcError::InvalidWeights)?;
-        if settings.horizon == 0 {
-            return Err(RhcError::ZeroHorizon);
+        if let Some(index) = u_eq.iter().position(|v| !v.is_finite()) {
+            return Err(RhcError::NonFinite {
+                what: "u_eq",
+                index,
+            });
         }
-        let b = nalgebra_to_faer(b_ud);
-        let b1 = b.subcols(0, INPUTS_PER_DRONE).to_owned();
-        let b2 = b.subcols(INPUTS_PER_DRONE, INPUTS_PER_DRONE).to_owned();
-        let q1 = diag_mat(&weights.q1);
-        let q2 = diag_mat(&weights.q2);
-        // S_i = Q_i; with preview both players get references, overwritten at every sample.
-        let player = |b: Mat<f64>, q: Mat<f64>, r: &[f64]| {
-            let p = Player::new(b)
-                .state_weight(q.clone())
-                .terminal_weight(q)
-                .input_weight(diag_mat(r));
-            if settings.reference_preview {
-                p.reference(vec![Col::zeros(NX); settings.horizon + 1])
-            } else {
-                p
-            }
-        };
-        let game = Game::builder(settings.horizon)
-            .dynamics(nalgebra_to_faer(a_d))
-            .player(player(b1, q1, &weights.r11))
-            .player(player(b2, q2, &weights.r22))
-            .build()?;
+        if settings.reference_preview
+            && let Some(player) = (0..game.players()).find(|&i| !game.has_reference(i))
+        {
+            return Err(RhcError::PreviewWithoutReference { player });
+        }
         let mut solver = Solver::new(game, settings.solver)?;
         solver.solve()?;
-        let mut h0 = [[0.0; NX]; NU];
-        {
-            let g = solver.first_stage_gain()?;
-            for (r, row) in h0.iter_mut().enumerate() {
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = g[(r, c)];
-                }
-            }
-        }
+        let h0 = solver.first_stage_gain()?.to_owned();
         Ok(Self {
             solver,
-            u_eq: *u_eq,
+            u_eq: u_eq.to_vec(),
             settings,
             h0,
-            x_delta: [0.0; NX],
-            u_delta: [0.0; NU],
+            x_delta: vec![0.0; n],
+            u_delta: vec![0.0; m],
+        })
+    }
+
+    /// A second controller with the same game, trim, settings and solution, and buffers of its own
+    /// (no new solve): one design, many runs.
+    ///
+    /// # Errors
+    /// As [`dgame::Solver::try_clone`] (none in practice).
+    pub fn try_clone(&self) -> Result<Self, RhcError> {
+        Ok(Self {
+            solver: self.solver.try_clone()?,
+            u_eq: self.u_eq.clone(),
+            settings: self.settings,
+            h0: self.h0.clone(),
+            x_delta: self.x_delta.clone(),
+            u_delta: self.u_delta.clone(),
         })
     }
 
@@ -271,35 +289,86 @@ impl RollingNash {
         &self.settings
     }
 
-    /// The trim input `u_eq`.
-    pub fn u_eq(&self) -> &[f64; NU] {
+    /// The trim input `u_eq` (stacked, `sum m_i`).
+    pub fn u_eq(&self) -> &[f64] {
         &self.u_eq
     }
 
-    /// The first-stage gains `(H_u1[0], H_u2[0])` (4x26 each) of the regulation game, with
-    /// `u_i - u_eq,i = -H_ui[0] x_delta`.
-    pub fn first_stage_gains(&self) -> (DMatrix<f64>, DMatrix<f64>) {
-        let h = |r0: usize| DMatrix::from_fn(INPUTS_PER_DRONE, NX, |r, c| self.h0[r0 + r][c]);
-        (h(0), h(INPUTS_PER_DRONE))
+    /// Number of states n.
+    pub fn state_dim(&self) -> usize {
+        self.solver.game().state_dim()
     }
 
-    /// The stacked first-stage gain `H[0] = [H_u1[0]; H_u2[0]]` (8x26).
-    pub fn first_stage_gain(&self) -> DMatrix<f64> {
-        DMatrix::from_fn(NU, NX, |r, c| self.h0[r][c])
+    /// Number of stacked inputs `sum m_i`.
+    pub fn input_dim(&self) -> usize {
+        self.solver.game().total_inputs()
     }
 
-    /// The underlying game solver (for diagnostics: conditioning, P_i, the equilibrium).
+    /// Number of players.
+    pub fn players(&self) -> usize {
+        self.solver.game().players()
+    }
+
+    /// The prediction horizon N (samples).
+    pub fn horizon(&self) -> usize {
+        self.solver.game().horizon()
+    }
+
+    /// The stacked first-stage gain `H[0] = [H_u1[0]; ...; H_uP[0]]` (`sum m_i` x n) of the
+    /// regulation game, with `u - u_eq = -H[0] x_delta` (plus `-h[0]` when previewing).
+    pub fn first_stage_gain(&self) -> MatRef<'_, f64> {
+        self.h0.as_ref()
+    }
+
+    /// Player `i`'s rows `H_ui[0]` (m_i x n) of [`RollingNash::first_stage_gain`], or `None` for a
+    /// player the game does not have.
+    pub fn player_gain(&self, i: usize) -> Option<MatRef<'_, f64>> {
+        let g = self.solver.game();
+        (i < g.players()).then(|| {
+            self.h0
+                .as_ref()
+                .subrows(g.input_offsets()[i], g.input_dims()[i])
+        })
+    }
+
+    /// The underlying game solver (for diagnostics: conditioning, P_i, the equilibrium, the game).
     pub fn solver(&self) -> &Solver {
         &self.solver
     }
 
-    /// The input for measured state `x` and reference window `refs = [x_ref[j], x_ref[j+1], ...]`
-    /// (at least one entry; past its end the last entry is repeated when previewing).
+    /// Writes the absolute input `u = u_eq + u_bar[0]` (stacked, `sum m_i`) for the measured state
+    /// `x` (length n) and the reference window `refs` (n rows; column k is `x_ref[j+k]`, at least
+    /// one column; when previewing, past its last column the last one is repeated).
+    /// Allocation-free.
     ///
-    /// Returns the absolute input `u = u_eq + u_bar[0]`. Allocation-free.
-    pub fn control(&mut self, x: &[f64; NX], refs: &[[f64; NX]]) -> Result<[f64; NU], RhcError> {
-        let r0 = refs.first().ok_or(RhcError::EmptyReference)?;
-        for i in 0..NX {
+    /// # Errors
+    /// [`RhcError::Length`], [`RhcError::EmptyReference`], [`RhcError::NonFinite`] for bad input,
+    /// checked before any work; [`RhcError::NoNashSolution`] when a re-solve fails.
+    pub fn control(
+        &mut self,
+        x: &[f64],
+        refs: MatRef<'_, f64>,
+        u: &mut [f64],
+    ) -> Result<(), RhcError> {
+        let (n, m) = (self.x_delta.len(), self.u_delta.len());
+        for (what, expected, found) in [
+            ("state", n, x.len()),
+            ("input", m, u.len()),
+            ("reference window rows", n, refs.nrows()),
+        ] {
+            if expected != found {
+                return Err(RhcError::Length {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        if refs.ncols() == 0 {
+            return Err(RhcError::EmptyReference);
+        }
+        let r0 = refs.col(0);
+        for i in 0..n {
             if !x[i].is_finite() {
                 return Err(RhcError::NonFinite {
                     what: "state",
@@ -314,13 +383,13 @@ impl RollingNash {
             }
             self.x_delta[i] = x[i] - r0[i];
         }
-        let n_h = self.settings.horizon;
         if self.settings.reference_preview {
-            for p in 0..2 {
+            let last = refs.ncols() - 1;
+            for p in 0..self.players() {
                 let mut r = self.solver.reference_mut(p)?;
-                for k in 0..=n_h {
-                    let rk = refs.get(k).unwrap_or(&refs[refs.len() - 1]);
-                    for i in 0..NX {
+                for k in 0..r.ncols() {
+                    let rk = refs.col(k.min(last));
+                    for i in 0..n {
                         r[(i, k)] = rk[i] - r0[i];
                     }
                 }
@@ -338,10 +407,9 @@ impl RollingNash {
         }
         self.solver
             .first_stage_input(&self.x_delta, &mut self.u_delta)?;
-        let mut u = self.u_eq;
-        for (ui, di) in u.iter_mut().zip(self.u_delta.iter()) {
-            *ui += di;
+        for ((ui, ei), di) in u.iter_mut().zip(&self.u_eq).zip(&self.u_delta) {
+            *ui = ei + di;
         }
-        Ok(u)
+        Ok(())
     }
 }

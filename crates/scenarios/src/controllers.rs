@@ -2,30 +2,37 @@
 //! (`rollnash-rhc`) and the centralized LQR baseline (`rollnash-baselines`).
 //!
 //! A [`Design`] is everything computed from the *design* side of a scenario (design parameters,
-//! alpha_F, beta, f_s and the controller spec): the trim, the zero-order-hold model and the gain. It
+//! alpha_F, beta, f_s and the controller spec): the trim, the zero-order-hold model, the game (built
+//! by [`crate::weights`] and solved once) and the gain. It
 //! does not depend on the plant, the reference or the disturbance, so one design serves every run that
 //! shares its [`DesignKey`] (the validation matrix computes each design once).
 //!
 //! Controllers built from a design:
 //! - LQR, and rolling Nash in `cached` mode without reference preview: the fixed first-stage gain,
 //!   `u = u_eq - K x_delta` ([`LinearFeedback`]);
-//! - rolling Nash in `resolve` mode, or with reference preview: a [`rollnash_rhc::RollingNash`]
-//!   that solves the game at every sample ([`NashAdapter`]).
+//! - rolling Nash in `resolve` mode, or with reference preview: a copy of the design's
+//!   [`rollnash_rhc::RollingNash`] (no new solve to start a run) that solves the game at every
+//!   sample, or updates its feedforward ([`NashAdapter`]).
 
 use crate::config::{ControllerKind, ControllerMode, Scenario};
 use crate::controller::{Controller, ControllerError};
 use crate::error::ScenarioError;
 use crate::inputs::ScenarioFiles;
 use crate::sim::{SimOptions, SimResult, simulate};
+use crate::weights::{PaperGameError, PaperWeights, WeightError};
+use faer::MatRef;
 use nalgebra::DMatrix;
-use rollnash_baselines::{DareError, Lqr, centralized_weights, spectral_radius};
+use rollnash_baselines::{DareError, Lqr};
+use rollnash_linalg::EigenError;
 use rollnash_linearize::{DiscreteModel, LinearizeError, Trim, design_point};
 use rollnash_model::{NU, NX};
-use rollnash_rhc::{PaperWeights, RhcError, RhcSettings, RollingNash, SolveMode};
+use rollnash_rhc::{RhcError, RhcSettings, RollingNash, SolveMode};
 use std::sync::Arc;
 
-/// Why a controller design or a run could not be set up.
+/// Why a controller design or a run could not be set up. Each design error names the controller
+/// it belongs to.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum DesignError {
     /// The scenario itself is invalid (parameters, files, trim).
     #[error(transparent)]
@@ -33,12 +40,35 @@ pub enum DesignError {
     /// Trim, linearization or discretization of the design model failed.
     #[error("design model: {0}")]
     Linearize(LinearizeError),
-    /// The rolling Nash controller could not be built (weights, or no Nash solution).
+    /// A weight of the rolling Nash game is unusable.
+    #[error("rolling Nash design: {0}")]
+    NashWeights(WeightError),
+    /// The rolling Nash game could not be built from the design model.
+    #[error("rolling Nash design: {0}")]
+    NashGame(PaperGameError),
+    /// The rolling Nash controller could not be built (no Nash solution at some stage).
     #[error("rolling Nash design: {0}")]
     Nash(RhcError),
+    /// A weight of the LQR baseline is unusable.
+    #[error("LQR design: {0}")]
+    LqrWeights(WeightError),
     /// The LQR design failed (e.g. no stabilizing DARE solution).
     #[error("LQR design: {0}")]
     Lqr(DareError),
+    /// A design whose `kind` was changed to Nash after [`Design::for_scenario`] computed an LQR:
+    /// it holds no rolling Nash controller.
+    #[error(
+        "rolling Nash design: this design holds no rolling Nash controller (it was computed for the LQR)"
+    )]
+    NoController,
+    /// The eigenvalues of the designed linear closed loop could not be computed.
+    #[error("{controller} design: closed loop: {error}")]
+    ClosedLoop {
+        /// `"rolling Nash"` or `"LQR"`.
+        controller: &'static str,
+        /// The eigenvalue routine's error.
+        error: EigenError,
+    },
 }
 
 // The wrapped errors are part of the messages above, not separate `source()`s, so an error chain
@@ -46,16 +76,6 @@ pub enum DesignError {
 impl From<LinearizeError> for DesignError {
     fn from(e: LinearizeError) -> Self {
         DesignError::Linearize(e)
-    }
-}
-impl From<RhcError> for DesignError {
-    fn from(e: RhcError) -> Self {
-        DesignError::Nash(e)
-    }
-}
-impl From<DareError> for DesignError {
-    fn from(e: DareError) -> Self {
-        DesignError::Lqr(e)
     }
 }
 
@@ -102,13 +122,17 @@ pub struct Design {
     pub discrete: Arc<DiscreteModel>,
     /// The weights (paper's, with the scenario's rho_w1, rho_w2).
     pub weights: PaperWeights,
-    /// Settings of the rolling Nash controller (horizon, mode, preview).
+    /// The rolling Nash horizon N (samples).
+    pub horizon: usize,
+    /// Settings of the rolling Nash controller (mode, preview).
     pub rhc: RhcSettings,
     /// The first-stage gain: `H[0] = [H_u1[0]; H_u2[0]]` for Nash, `K` for LQR (8 x 26), with
     /// `u - u_eq = -gain x_delta`.
     pub gain: Arc<[[f64; NX]; NU]>,
     /// Spectral radius of the discrete closed loop `A_d - B_ud gain` (< 1: the linear loop is stable).
     pub spectral_radius: f64,
+    /// The rolling Nash controller, its game solved once here; each run gets a copy.
+    nash: Option<Arc<RollingNash>>,
 }
 
 fn to_array(m: &DMatrix<f64>) -> [[f64; NX]; NU] {
@@ -117,48 +141,55 @@ fn to_array(m: &DMatrix<f64>) -> [[f64; NX]; NU] {
 
 impl Design {
     /// Computes the design of a scenario's controller: trim, linearization and ZOH of the design
-    /// model, then the Nash first-stage gain or the LQR gain.
+    /// model, then the rolling Nash controller (its game solved once) or the LQR gain.
     pub fn for_scenario(scenario: &Scenario) -> Result<Self, DesignError> {
         let model = scenario.design_model()?;
         let (trim, _lin, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())?;
         let c = &scenario.controller;
         let weights = PaperWeights::new(c.rho_w1, c.rho_w2);
-        let rhc = RhcSettings {
-            horizon: c.horizon_steps,
-            mode: c.mode,
-            reference_preview: c.reference_preview,
-            ..RhcSettings::default()
-        };
-        let gain = match c.kind {
-            ControllerKind::Nash => RollingNash::new(
-                &discrete.a_d,
-                &discrete.b_ud,
-                &trim.u,
-                &weights,
-                rhc.clone(),
-            )?
-            .first_stage_gain(),
+        let rhc = RhcSettings::default()
+            .with_mode(c.mode)
+            .with_reference_preview(c.reference_preview);
+        let (gain, nash, controller) = match c.kind {
+            ControllerKind::Nash => {
+                weights.validate().map_err(DesignError::NashWeights)?;
+                let game = weights
+                    .nash_game(&discrete, c.horizon_steps, c.reference_preview)
+                    .map_err(DesignError::NashGame)?;
+                let nash = RollingNash::new(game, &trim.u, rhc).map_err(DesignError::Nash)?;
+                let gain = rollnash_linalg::to_nalgebra(nash.first_stage_gain());
+                (gain, Some(Arc::new(nash)), "rolling Nash")
+            }
             ControllerKind::Lqr => {
-                weights.validate().map_err(RhcError::InvalidWeights)?;
-                let (q, r) = centralized_weights(
-                    &weights.q1_matrix(),
-                    &weights.q2_matrix(),
-                    &weights.r11_matrix(),
-                    &weights.r22_matrix(),
-                )?;
-                Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r)?.k
+                weights.validate().map_err(DesignError::LqrWeights)?;
+                let (q, r) = weights.lqr_weights().map_err(DesignError::Lqr)?;
+                let lqr =
+                    Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r).map_err(DesignError::Lqr)?;
+                (lqr.k, None, "LQR")
             }
         };
-        let spectral_radius = spectral_radius(&(&discrete.a_d - &discrete.b_ud * &gain))?;
+        let spectral_radius = rollnash_linalg::spectral_radius(
+            "A_d - B_ud gain",
+            &(&discrete.a_d - &discrete.b_ud * &gain),
+        )
+        .map_err(|error| DesignError::ClosedLoop { controller, error })?;
         Ok(Self {
             kind: c.kind,
             trim,
             discrete: Arc::new(discrete),
             weights,
+            horizon: c.horizon_steps,
             rhc,
             gain: Arc::new(to_array(&gain)),
             spectral_radius,
+            nash,
         })
+    }
+
+    /// The rolling Nash controller of a Nash design (its game solved once, in
+    /// [`Design::for_scenario`]); `None` for the LQR.
+    pub fn rolling_nash(&self) -> Option<&RollingNash> {
+        self.nash.as_deref()
     }
 
     /// A fresh controller for one run.
@@ -168,22 +199,17 @@ impl Design {
             u_eq: self.trim.u,
             gain: Arc::clone(&self.gain),
         };
-        Ok(match self.kind {
-            ControllerKind::Lqr => Box::new(fixed("lqr")),
-            ControllerKind::Nash
+        Ok(match (&self.nash, self.kind) {
+            (_, ControllerKind::Lqr) => Box::new(fixed("lqr")),
+            (_, ControllerKind::Nash)
                 if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
             {
                 Box::new(fixed("nash"))
             }
-            ControllerKind::Nash => Box::new(NashAdapter {
-                inner: RollingNash::new(
-                    &self.discrete.a_d,
-                    &self.discrete.b_ud,
-                    &self.trim.u,
-                    &self.weights,
-                    self.rhc.clone(),
-                )?,
+            (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter {
+                inner: nash.try_clone().map_err(DesignError::Nash)?,
             }),
+            (None, ControllerKind::Nash) => return Err(DesignError::NoController),
         })
     }
 }
@@ -254,7 +280,9 @@ impl Controller for NashAdapter {
         x: &[f64; NX],
         refs: &[[f64; NX]],
     ) -> Result<[f64; NU], ControllerError> {
-        self.inner.control(x, refs).map_err(|e| match e {
+        let window = MatRef::from_column_major_slice(refs.as_flattened(), NX, refs.len());
+        let mut u = [0.0; NU];
+        self.inner.control(x, window, &mut u).map_err(|e| match e {
             RhcError::NoNashSolution { stage, error } => ControllerError::NoNashSolution {
                 stage,
                 reason: error.to_string(),
@@ -263,7 +291,8 @@ impl Controller for NashAdapter {
                 ControllerError::InvalidInput(e.to_string())
             }
             other => ControllerError::Other(other.to_string()),
-        })
+        })?;
+        Ok(u)
     }
 }
 

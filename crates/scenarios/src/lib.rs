@@ -20,13 +20,18 @@
 //! - [`sim`]: the closed loop: the nonlinear model (not the linearization), RK4 with 20 sub-steps per
 //!   control period, input and disturbance held over each period; slack, divergence and controller
 //!   failures reported with their time, never hidden.
+//! - [`weights`]: the paper's cost weights and the one mapping from a scenario's tuning factors
+//!   to the rolling Nash game and the LQR weights.
+//! - [`controllers`]: a scenario's controller design (trim, model, game solved once or LQR) and
+//!   the adapters that run it in the closed loop.
 //! - [`trajectory`]: what a run records (the samples) and how it ended (the flags).
 //! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions.
 //! - [`output`]: `trajectory.csv` and `metrics.json`.
 //!
-//! What it does NOT do: it contains no controller design (the rolling Nash controller lives in
-//! `rollnash-rhc`, the LQR in `rollnash-baselines`; they plug in through [`Controller`]), no
-//! plotting and no parallel sweeps (`rollnash-validate` draws the figures and runs many of these
+//! What it does NOT do: it implements no controller and no solver (the rolling Nash controller
+//! lives in `rollnash-rhc`, the game solver in `dgame`, the LQR in `rollnash-baselines`; this crate
+//! only builds the paper's game and weights for them, in [`weights`], and plugs them in through
+//! [`Controller`]), no plotting and no parallel sweeps (`rollnash-validate` draws the figures and runs many of these
 //! closed loops on rayon; every type here that a run needs is `Send`, and a run is deterministic).
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
@@ -46,6 +51,7 @@ pub mod realize;
 pub mod reference;
 pub mod sim;
 pub mod trajectory;
+pub mod weights;
 
 pub use builtin::{paper_scenario1, paper_scenario2};
 pub use config::{

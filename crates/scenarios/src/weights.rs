@@ -1,0 +1,238 @@
+//! The paper's cost weights, and the one mapping from a scenario's tuning factors to the rolling
+//! Nash game and to the LQR baseline's weights (docs/conventions.md, "Controllers").
+//!
+//! - Drone `i`'s cost in the game is
+//!   `Gamma_i = 1/2 x[N]^T S_i x[N] + 1/2 sum_k (x^T Q_i x + u_i^T R_ii u_i)` with `S_i = Q_i` and
+//!   `R_12 = R_21 = 0` ([`PaperWeights::nash_game`]);
+//! - the centralized LQR minimizes `sum_k x^T Q~ x + u^T R~ u` with `Q~ = Q_1 + Q_2` and
+//!   `R~ = blkdiag(R_11, R_22)` ([`PaperWeights::lqr_weights`]);
+//! - `R_11 = rho_w1 diag(20, 100, 100, 100)` and `R_22 = rho_w2 I_4` ([`PaperWeights::new`]).
+//!
+//! The printed diagonals of `Q_1`, `Q_2` apply entry by entry to the state order of
+//! `rollnash_model::index` (each coordinate of `q` followed by its rate); docs/conventions.md says
+//! why that order, and not the paper's printed list of `x`, is the one consistent with its text.
+
+use dgame::{DgameError, Game, Player};
+use nalgebra::{DMatrix, DVector};
+use rollnash_baselines::DareError;
+use rollnash_linalg::{diagonal, to_faer};
+use rollnash_linearize::DiscreteModel;
+use rollnash_model::{NU, NX};
+use serde::{Deserialize, Serialize};
+
+/// Number of inputs of each drone (thrust and three moments).
+pub const INPUTS_PER_DRONE: usize = 4;
+const _: () = assert!(NU == 2 * INPUTS_PER_DRONE);
+
+/// Diagonal of `Q_1` (Drone 1: trajectory tracking), as printed in the paper.
+pub const Q1_DIAG: [f64; NX] = [
+    200.0, 16.66, 200.0, 16.66, 1000.0, 20.0, 1.63, 5.72, 1.63, 5.72, 1.63, 5.72, 2.86, 1.43, 2.86,
+    1.43, 2.86, 1.43, 2.86, 1.43, 0.88, 5.72, 0.88, 5.72, 57.29, 5.72,
+];
+
+/// Diagonal of `Q_2` (Drone 2: formation keeping and payload stabilization), as printed in the paper.
+pub const Q2_DIAG: [f64; NX] = [
+    0.01, 0.002, 0.01, 0.002, 0.01, 0.002, 1.14, 0.57, 1.14, 0.57, 1.14, 0.57, 114.59, 5.72,
+    286.47, 1.43, 114.59, 5.72, 286.47, 1.43, 57.29, 28.64, 57.29, 28.64, 57.29, 28.64,
+];
+
+/// Diagonal of `R_11 / rho_w1`.
+pub const R11_DIAG: [f64; INPUTS_PER_DRONE] = [20.0, 100.0, 100.0, 100.0];
+
+/// Diagonal of `R_22 / rho_w2`.
+pub const R22_DIAG: [f64; INPUTS_PER_DRONE] = [1.0, 1.0, 1.0, 1.0];
+
+/// A weight that cannot be used: non-finite, negative, or zero where it must be positive.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("weight {matrix}[{index}] = {value} must be {requirement}")]
+pub struct WeightError {
+    /// `"Q_1"`, `"Q_2"`, `"R_11"` or `"R_22"`.
+    pub matrix: &'static str,
+    /// Index on the diagonal.
+    pub index: usize,
+    /// The value found.
+    pub value: f64,
+    /// `"finite and >= 0"` (state weights) or `"finite and > 0"` (input weights).
+    pub requirement: &'static str,
+}
+
+/// Why the paper's game could not be built from a discrete model.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PaperGameError {
+    /// The discrete model does not have the two-drone shape (`A_d` 26x26, `B_ud` 26x8).
+    #[error(
+        "{matrix} is {rows}x{cols}, expected {expected_rows}x{expected_cols} (the two-drone model)"
+    )]
+    ModelShape {
+        /// `"A_d"` or `"B_ud"`.
+        matrix: &'static str,
+        /// Rows found.
+        rows: usize,
+        /// Columns found.
+        cols: usize,
+        /// Rows expected.
+        expected_rows: usize,
+        /// Columns expected.
+        expected_cols: usize,
+    },
+    /// dgame refused the game (e.g. a zero horizon or a non-finite entry).
+    #[error("{0}")]
+    Game(DgameError),
+}
+
+/// The diagonal weights of both drones' costs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PaperWeights {
+    /// Diagonal of `Q_1` (and `S_1`).
+    pub q1: [f64; NX],
+    /// Diagonal of `Q_2` (and `S_2`).
+    pub q2: [f64; NX],
+    /// Diagonal of `R_11`.
+    pub r11: [f64; INPUTS_PER_DRONE],
+    /// Diagonal of `R_22`.
+    pub r22: [f64; INPUTS_PER_DRONE],
+}
+
+impl PaperWeights {
+    /// The paper's weights with the tuning factors `rho_w1` (scales `R_11`) and `rho_w2` (scales
+    /// `R_22`). Not validated here: [`PaperWeights::validate`] is.
+    pub fn new(rho_w1: f64, rho_w2: f64) -> Self {
+        Self {
+            q1: Q1_DIAG,
+            q2: Q2_DIAG,
+            r11: R11_DIAG.map(|r| rho_w1 * r),
+            r22: R22_DIAG.map(|r| rho_w2 * r),
+        }
+    }
+
+    /// Checks that every weight is finite, `Q_i` is non-negative and `R_ii` is positive.
+    ///
+    /// # Errors
+    /// The first offending entry, as a [`WeightError`].
+    pub fn validate(&self) -> Result<(), WeightError> {
+        let check = |matrix, d: &[f64], ok: fn(f64) -> bool, requirement| match d
+            .iter()
+            .position(|&v| !ok(v))
+        {
+            Some(index) => Err(WeightError {
+                matrix,
+                index,
+                value: d[index],
+                requirement,
+            }),
+            None => Ok(()),
+        };
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        check("Q_1", &self.q1, nonneg, "finite and >= 0")?;
+        check("Q_2", &self.q2, nonneg, "finite and >= 0")?;
+        check("R_11", &self.r11, pos, "finite and > 0")?;
+        check("R_22", &self.r22, pos, "finite and > 0")
+    }
+
+    /// The rolling Nash game of the two drones over `horizon` steps of the discrete model
+    /// `x[k+1] = A_d x[k] + B_u1 u_1[k] + B_u2 u_2[k]` (`B_ud = [B_u1 | B_u2]`, four columns each):
+    /// Drone `i` has `Q_i`, `S_i = Q_i` and `R_ii`, and no cross weights. With `preview` both drones
+    /// get references (zero here; the rolling controller writes them at every sample).
+    ///
+    /// Call [`PaperWeights::validate`] first: dgame checks shapes and finiteness, not signs.
+    ///
+    /// # Errors
+    /// [`PaperGameError::ModelShape`] for a model that is not the two-drone one;
+    /// [`PaperGameError::Game`] when dgame refuses the game (a zero horizon, a non-finite entry).
+    pub fn nash_game(
+        &self,
+        discrete: &DiscreteModel,
+        horizon: usize,
+        preview: bool,
+    ) -> Result<Game, PaperGameError> {
+        for (matrix, m, cols) in [("A_d", &discrete.a_d, NX), ("B_ud", &discrete.b_ud, NU)] {
+            if m.shape() != (NX, cols) {
+                return Err(PaperGameError::ModelShape {
+                    matrix,
+                    rows: m.nrows(),
+                    cols: m.ncols(),
+                    expected_rows: NX,
+                    expected_cols: cols,
+                });
+            }
+        }
+        let b = to_faer(&discrete.b_ud);
+        let player = |first: usize, q: &[f64; NX], r: &[f64; INPUTS_PER_DRONE]| {
+            let p = Player::new(b.subcols(first, INPUTS_PER_DRONE).to_owned())
+                .state_weight(diagonal(q))
+                .terminal_weight(diagonal(q))
+                .input_weight(diagonal(r));
+            if preview {
+                p.reference(vec![faer::Col::zeros(NX); horizon + 1])
+            } else {
+                p
+            }
+        };
+        Game::builder(horizon)
+            .dynamics(to_faer(&discrete.a_d))
+            .player(player(0, &self.q1, &self.r11))
+            .player(player(INPUTS_PER_DRONE, &self.q2, &self.r22))
+            .build()
+            .map_err(PaperGameError::Game)
+    }
+
+    /// The centralized LQR weights `(Q~, R~) = (Q_1 + Q_2, blkdiag(R_11, R_22))` (26x26, 8x8), by
+    /// `rollnash_baselines::centralized_weights`.
+    ///
+    /// # Errors
+    /// [`DareError::NonFinite`] for a non-finite weight (the shapes are fixed by the types); call
+    /// [`PaperWeights::validate`] first for an error that names the entry and its requirement.
+    pub fn lqr_weights(&self) -> Result<(DMatrix<f64>, DMatrix<f64>), DareError> {
+        let d = |v: &[f64]| DMatrix::from_diagonal(&DVector::from_column_slice(v));
+        let (q1, q2, r11, r22) = (d(&self.q1), d(&self.q2), d(&self.r11), d(&self.r22));
+        rollnash_baselines::centralized_weights(&[&q1, &q2], &[&r11, &r22])
+    }
+}
+
+impl Default for PaperWeights {
+    fn default() -> Self {
+        Self::new(1.0, 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validation_names_the_entry() {
+        assert_eq!(PaperWeights::default().validate(), Ok(()));
+        let e = PaperWeights::new(-1.0, 1.0).validate().unwrap_err();
+        assert_eq!((e.matrix, e.index, e.value), ("R_11", 0, -20.0));
+        assert_eq!(e.to_string(), "weight R_11[0] = -20 must be finite and > 0");
+        let mut w = PaperWeights::default();
+        w.q2[7] = f64::NAN;
+        assert_eq!(w.validate().unwrap_err().matrix, "Q_2");
+        w = PaperWeights::new(1.0, 0.0);
+        assert_eq!(w.validate().unwrap_err().matrix, "R_22");
+    }
+
+    #[test]
+    fn lqr_weights_are_the_sum_and_the_block_diagonal() {
+        let w = PaperWeights::new(2.0, 3.0);
+        let (q, r) = w.lqr_weights().unwrap();
+        assert_eq!(q.shape(), (NX, NX));
+        assert_eq!(r.shape(), (NU, NU));
+        for i in 0..NX {
+            assert_eq!(q[(i, i)], Q1_DIAG[i] + Q2_DIAG[i]);
+        }
+        assert_eq!(q[(0, 1)], 0.0);
+        assert_eq!(r[(0, 0)], 40.0);
+        assert_eq!(r[(3, 3)], 200.0);
+        assert_eq!(r[(4, 4)], 3.0);
+        assert_eq!(r[(3, 4)], 0.0);
+        let mut bad = PaperWeights::default();
+        bad.r22[1] = f64::NAN;
+        assert!(matches!(
+            bad.lqr_weights(),
+            Err(DareError::NonFinite { .. })
+        ));
+    }
+}
