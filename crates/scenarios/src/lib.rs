@@ -21,7 +21,8 @@
 //!   control period, input and disturbance held over each period; slack, divergence and controller
 //!   failures reported with their time, never hidden.
 //! - [`trajectory`]: what a run records (the samples) and how it ended (the flags).
-//! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions.
+//! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions, and
+//!   [`Metric`], which names them (key, unit, description) for every table, CSV and plot.
 //! - [`output`]: `trajectory.csv` and `metrics.json`.
 //!
 //! What it does NOT do: it contains no controller design (the rolling Nash controller lives in
@@ -55,7 +56,7 @@ pub use config::{
 pub use controller::{Controller, ControllerError};
 pub use error::{OutputError, ScenarioError};
 pub use inputs::ScenarioFiles;
-pub use metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
+pub use metrics::{EventFlag, Flags, Metric, Metrics, SlackFlag, UnknownMetric, compute_metrics};
 pub use output::{write_metrics_json, write_outputs, write_trajectory_csv};
 pub use realize::{DesignReference, Prepared, Realization};
 pub use sim::{SimOptions, SimResult, SolveTimeStats, Trajectory, simulate, simulate_into};

@@ -13,12 +13,16 @@
 //! If a run stopped early (divergence, controller error), the metrics cover the samples recorded
 //! before the stop and [`Flags::completed`] is false. With no sample at all the metrics are NaN
 //! (serialized as JSON `null`).
+//!
+//! [`Metric`] names each number of [`Metrics`]: its metrics.json key, unit and description, and
+//! reads it; every table, CSV column, plot and comparison that picks a metric by name goes through
+//! it.
 
 use crate::realize::DesignReference;
 use crate::trajectory::Trajectory;
 pub use crate::trajectory::{EventFlag, Flags, SlackFlag};
 use rollnash_model::index::{CABLE_ANGLES, pos};
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 fn f64_or_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
@@ -50,6 +54,146 @@ pub struct Metrics {
     pub max_tension_n: f64,
     /// Failure flags.
     pub flags: Flags,
+}
+
+/// One number of [`Metrics`], by name: the one metric type of the workspace (Table 2, the golden
+/// comparison, the validation summary, its CSV columns and plots all use it).
+///
+/// Serialized (serde) and parsed ([`FromStr`](std::str::FromStr)) by its metrics.json key
+/// [`Metric::name`]; [`Display`](std::fmt::Display) writes the same name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum Metric {
+    /// [`Metrics::pos_rmse_m`]: RMSE of Drone 1's 3-D position against the reference (m).
+    PosRmse,
+    /// [`Metrics::swing_rmse_deg`]: RMS deviation of the four cable angles from the trim (deg).
+    SwingRmse,
+    /// [`Metrics::effort`]: RMS norm of the full input u, trim included.
+    Effort,
+    /// [`Metrics::effort_delta`]: RMS norm of u - u_eq.
+    EffortDelta,
+    /// [`Metrics::formation_rmse_m`]: RMSE of Drone 2's position relative to Drone 1 against the
+    /// trim relative position (m).
+    FormationRmse,
+    /// [`Metrics::min_tension_n`]: smallest cable tension over the samples and both cables (N).
+    MinTension,
+    /// [`Metrics::max_tension_n`]: largest cable tension over the samples and both cables (N).
+    MaxTension,
+}
+
+impl Metric {
+    /// Every metric, in the field order of [`Metrics`] (and of metrics.json).
+    pub const ALL: &'static [Metric] = &[
+        Metric::PosRmse,
+        Metric::SwingRmse,
+        Metric::Effort,
+        Metric::EffortDelta,
+        Metric::FormationRmse,
+        Metric::MinTension,
+        Metric::MaxTension,
+    ];
+
+    /// The metric's key in metrics.json (the field name in [`Metrics`]), e.g. `"pos_rmse_m"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::PosRmse => "pos_rmse_m",
+            Metric::SwingRmse => "swing_rmse_deg",
+            Metric::Effort => "effort",
+            Metric::EffortDelta => "effort_delta",
+            Metric::FormationRmse => "formation_rmse_m",
+            Metric::MinTension => "min_tension_n",
+            Metric::MaxTension => "max_tension_n",
+        }
+    }
+
+    /// The unit (`"m"`, `"deg"`, `"N"`); empty for the efforts, which mix N and N m (as the
+    /// paper's "norm of u" does).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Metric::PosRmse | Metric::FormationRmse => "m",
+            Metric::SwingRmse => "deg",
+            Metric::Effort | Metric::EffortDelta => "",
+            Metric::MinTension | Metric::MaxTension => "N",
+        }
+    }
+
+    /// What the metric is, as the Table 2 report labels its row (the paper's row label for the
+    /// four metrics the paper prints), unit included where there is one.
+    pub fn description(self) -> &'static str {
+        match self {
+            Metric::PosRmse => "RMSE of Drone 1 position (m)",
+            Metric::SwingRmse => "RMSE of payload swing angle (deg)",
+            Metric::Effort => "Control effort (norm of u)",
+            Metric::EffortDelta => "Control effort about the trim (norm of u - u_eq)",
+            Metric::FormationRmse => "Formation maintenance error (m)",
+            Metric::MinTension => "Smallest cable tension (N)",
+            Metric::MaxTension => "Largest cable tension (N)",
+        }
+    }
+
+    /// True for the root-mean-square metrics, which are >= 0 by construction (NaN aside); false for
+    /// the tension extremes, which are <= 0 on a slack cable.
+    pub fn is_rms(self) -> bool {
+        !matches!(self, Metric::MinTension | Metric::MaxTension)
+    }
+
+    /// The metric's value in `m`.
+    pub fn value(self, m: &Metrics) -> f64 {
+        match self {
+            Metric::PosRmse => m.pos_rmse_m,
+            Metric::SwingRmse => m.swing_rmse_deg,
+            Metric::Effort => m.effort,
+            Metric::EffortDelta => m.effort_delta,
+            Metric::FormationRmse => m.formation_rmse_m,
+            Metric::MinTension => m.min_tension_n,
+            Metric::MaxTension => m.max_tension_n,
+        }
+    }
+}
+
+/// A name that is not the [`Metric::name`] of any metric.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown metric `{0}`: expected one of {names}", names = metric_names())]
+pub struct UnknownMetric(pub String);
+
+/// The valid names, comma separated (for [`UnknownMetric`]'s message).
+fn metric_names() -> String {
+    Metric::ALL
+        .iter()
+        .map(|m| m.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl std::str::FromStr for Metric {
+    type Err = UnknownMetric;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Metric::ALL
+            .iter()
+            .copied()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownMetric(s.to_string()))
+    }
+}
+
+impl std::fmt::Display for Metric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for Metric {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Metric {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        name.parse().map_err(serde::de::Error::custom)
+    }
 }
 
 /// Computes the metrics over the recorded samples of `traj` (module docs give the formulas).
@@ -100,5 +244,100 @@ pub fn compute_metrics(traj: &Trajectory, design: &DesignReference, flags: Flags
         min_tension_n: t_min,
         max_tension_n: t_max,
         flags,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Metrics whose fields all differ (and differ from their positions), flags default.
+    fn distinct() -> Metrics {
+        Metrics {
+            pos_rmse_m: 1.5,
+            swing_rmse_deg: 2.5,
+            effort: 3.5,
+            effort_delta: 4.5,
+            formation_rmse_m: 5.5,
+            min_tension_n: -6.5,
+            max_tension_n: 7.5,
+            flags: Flags::default(),
+        }
+    }
+
+    #[test]
+    fn names_round_trip_for_every_metric() {
+        assert_eq!(Metric::ALL.len(), 7);
+        for &m in Metric::ALL {
+            assert_eq!(m.name().parse::<Metric>(), Ok(m));
+            assert_eq!(m.to_string(), m.name());
+            let json = serde_json::to_string(&m).unwrap();
+            assert_eq!(json, format!("\"{}\"", m.name()));
+            assert_eq!(serde_json::from_str::<Metric>(&json).unwrap(), m);
+        }
+        let mut names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), Metric::ALL.len(), "names are distinct");
+    }
+
+    #[test]
+    fn names_are_the_metrics_json_keys_in_field_order() {
+        let m = distinct();
+        let text = serde_json::to_string(&m).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        // Every number of metrics.json is a metric, read by its key ...
+        let numbers = v.as_object().unwrap().values().filter(|x| x.is_number());
+        assert_eq!(numbers.count(), Metric::ALL.len());
+        for &k in Metric::ALL {
+            assert_eq!(v[k.name()].as_f64(), Some(k.value(&m)), "{k}");
+        }
+        // ... and ALL lists them in the order the struct writes them.
+        let at: Vec<usize> = Metric::ALL
+            .iter()
+            .map(|k| text.find(&format!("\"{}\":", k.name())).unwrap())
+            .collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{text}");
+    }
+
+    #[test]
+    fn value_reads_its_own_field() {
+        let m = distinct();
+        let want = [
+            (Metric::PosRmse, 1.5),
+            (Metric::SwingRmse, 2.5),
+            (Metric::Effort, 3.5),
+            (Metric::EffortDelta, 4.5),
+            (Metric::FormationRmse, 5.5),
+            (Metric::MinTension, -6.5),
+            (Metric::MaxTension, 7.5),
+        ];
+        assert_eq!(want.map(|(k, _)| k).as_slice(), Metric::ALL);
+        for (k, v) in want {
+            assert_eq!(k.value(&m), v, "{k}");
+        }
+    }
+
+    #[test]
+    fn unknown_name_is_a_typed_error_listing_the_names() {
+        let e = "pos_rmse".parse::<Metric>().unwrap_err();
+        assert_eq!(e, UnknownMetric("pos_rmse".into()));
+        assert_eq!(
+            e.to_string(),
+            "unknown metric `pos_rmse`: expected one of pos_rmse_m, swing_rmse_deg, effort, \
+             effort_delta, formation_rmse_m, min_tension_n, max_tension_n"
+        );
+        assert!(serde_json::from_str::<Metric>("\"Effort\"").is_err());
+        assert!(serde_json::from_str::<Metric>("3").is_err());
+    }
+
+    #[test]
+    fn units_descriptions_and_rms() {
+        let units: Vec<&str> = Metric::ALL.iter().map(|m| m.unit()).collect();
+        assert_eq!(units, ["m", "deg", "", "", "m", "N", "N"]);
+        for &m in Metric::ALL {
+            assert!(!m.description().is_empty(), "{m}");
+            assert_eq!(m.is_rms(), !m.name().contains("tension"), "{m}");
+        }
     }
 }

@@ -9,17 +9,15 @@
 use crate::builtin::{paper_scenario1, paper_scenario2};
 use crate::config::{ControllerKind, ControllerMode, Scenario};
 use crate::controllers::{Design, DesignError, run_with};
-use crate::metrics::Metrics;
+use crate::metrics::{Metric, Metrics};
 use crate::sim::{SimOptions, SimResult, SolveTimeStats};
 use serde::{Deserialize, Serialize};
 
-/// One metric of Table 2 as the paper prints it.
+/// One metric of Table 2 as the paper prints it (its row label is [`Metric::description`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PaperValue {
-    /// Field name in [`Metrics`] / metrics.json.
-    pub metric: &'static str,
-    /// Row label in the paper.
-    pub label: &'static str,
+    /// The metric.
+    pub metric: Metric,
     /// The paper's rolling Nash value.
     pub nash: f64,
     /// The paper's LQR value.
@@ -29,55 +27,29 @@ pub struct PaperValue {
 /// The paper's Table 2, row by row.
 pub const PAPER_TABLE2: [PaperValue; 4] = [
     PaperValue {
-        metric: "pos_rmse_m",
-        label: "RMSE of Drone 1 position (m)",
+        metric: Metric::PosRmse,
         nash: 0.12,
         lqr: 0.25,
     },
     PaperValue {
-        metric: "swing_rmse_deg",
-        label: "RMSE of payload swing angle (deg)",
+        metric: Metric::SwingRmse,
         nash: 3.5,
         lqr: 7.2,
     },
     PaperValue {
-        metric: "effort",
-        label: "Control effort (norm of u)",
+        metric: Metric::Effort,
         nash: 15.8,
         lqr: 14.5,
     },
     PaperValue {
-        metric: "formation_rmse_m",
-        label: "Formation maintenance error (m)",
+        metric: Metric::FormationRmse,
         nash: 0.08,
         lqr: 0.18,
     },
 ];
 
-/// The value of a metric by its metrics.json name.
-pub fn metric_value(m: &Metrics, name: &str) -> Option<f64> {
-    Some(match name {
-        "pos_rmse_m" => m.pos_rmse_m,
-        "swing_rmse_deg" => m.swing_rmse_deg,
-        "effort" => m.effort,
-        "effort_delta" => m.effort_delta,
-        "formation_rmse_m" => m.formation_rmse_m,
-        "min_tension_n" => m.min_tension_n,
-        "max_tension_n" => m.max_tension_n,
-        _ => return None,
-    })
-}
-
-/// Metric names guarded by the golden file, in table order.
-pub const GUARDED_METRICS: [&str; 7] = [
-    "pos_rmse_m",
-    "swing_rmse_deg",
-    "effort",
-    "effort_delta",
-    "formation_rmse_m",
-    "min_tension_n",
-    "max_tension_n",
-];
+/// The metrics guarded by the golden file, in table order: all of them.
+pub const GUARDED_METRICS: &[Metric] = Metric::ALL;
 
 /// One run of Table 2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -175,11 +147,8 @@ pub fn compare_with_golden(got: &Table2, golden: &Table2, rel_tol: f64) -> Vec<S
             ));
             continue;
         };
-        for name in GUARDED_METRICS {
-            let (a, b) = (
-                metric_value(&e.metrics, name).unwrap_or(f64::NAN),
-                metric_value(&g.metrics, name).unwrap_or(f64::NAN),
-            );
+        for &name in GUARDED_METRICS {
+            let (a, b) = (name.value(&e.metrics), name.value(&g.metrics));
             let d = relative_difference(a, b);
             if d.is_nan() || d > rel_tol {
                 out.push(format!(

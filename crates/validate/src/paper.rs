@@ -3,7 +3,8 @@
 //! every run ended and its control-call wall times. Numbers come from
 //! [`rollnash_scenarios::paper`]; this module only formats them.
 
-use rollnash_scenarios::paper::{PAPER_TABLE2, Table2, metric_value};
+use rollnash_scenarios::Metric;
+use rollnash_scenarios::paper::{PAPER_TABLE2, Table2};
 use std::fmt::Write as _;
 
 fn fmt_value(v: f64) -> String {
@@ -14,8 +15,8 @@ fn fmt_value(v: f64) -> String {
     }
 }
 
-/// A table row: metric name, label, the paper's (Nash, LQR) values if it prints them.
-type Row = (&'static str, &'static str, Option<(f64, f64)>);
+/// A table row: the metric and the paper's (Nash, LQR) values if it prints them.
+type Row = (Metric, Option<(f64, f64)>);
 
 /// Table 2 as markdown: the paper's values, then ours per scenario, with Nash/LQR ratios.
 pub fn markdown(table: &Table2) -> String {
@@ -26,21 +27,19 @@ pub fn markdown(table: &Table2) -> String {
         "| Metric | Paper Nash | Paper LQR | Paper ratio | S1 Nash | S1 LQR | S1 ratio | S2 Nash | S2 LQR | S2 ratio |"
     );
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    // The paper's rows, then every other metric in field order.
     let rows: Vec<Row> = PAPER_TABLE2
         .iter()
-        .map(|p| (p.metric, p.label, Some((p.nash, p.lqr))))
-        .chain([
-            (
-                "effort_delta",
-                "Control effort about the trim (norm of u - u_eq)",
-                None,
-            ),
-            ("min_tension_n", "Smallest cable tension (N)", None),
-            ("max_tension_n", "Largest cable tension (N)", None),
-        ])
+        .map(|p| (p.metric, Some((p.nash, p.lqr))))
+        .chain(
+            Metric::ALL
+                .iter()
+                .filter(|m| PAPER_TABLE2.iter().all(|p| p.metric != **m))
+                .map(|&m| (m, None)),
+        )
         .collect();
-    for (metric, label, paper) in rows {
-        let mut line = format!("| {label} |");
+    for (metric, paper) in rows {
+        let mut line = format!("| {} |", metric.description());
         match paper {
             Some((n, l)) => {
                 let _ = write!(line, " {n} | {l} | {:.2} |", n / l);
@@ -48,12 +47,8 @@ pub fn markdown(table: &Table2) -> String {
             None => line.push_str(" - | - | - |"),
         }
         for sc in scen {
-            let n = table
-                .entry(sc, "nash")
-                .and_then(|e| metric_value(&e.metrics, metric));
-            let l = table
-                .entry(sc, "lqr")
-                .and_then(|e| metric_value(&e.metrics, metric));
+            let n = table.entry(sc, "nash").map(|e| metric.value(&e.metrics));
+            let l = table.entry(sc, "lqr").map(|e| metric.value(&e.metrics));
             match (n, l) {
                 (Some(n), Some(l)) => {
                     let _ = write!(
@@ -75,24 +70,24 @@ pub fn markdown(table: &Table2) -> String {
 /// The paper's qualitative claims, checked against the computed table.
 pub fn claims(table: &Table2) -> String {
     let mut s = String::new();
-    let claims: [(&str, &str, bool); 4] = [
+    let claims: [(Metric, &str, bool); 4] = [
         (
-            "pos_rmse_m",
+            Metric::PosRmse,
             "rolling Nash tracks Drone 1's position better than LQR",
             true,
         ),
         (
-            "swing_rmse_deg",
+            Metric::SwingRmse,
             "rolling Nash swings the payload less than LQR",
             true,
         ),
         (
-            "formation_rmse_m",
+            Metric::FormationRmse,
             "rolling Nash keeps the formation better than LQR",
             true,
         ),
         (
-            "effort",
+            Metric::Effort,
             "rolling Nash uses (slightly) more control effort than LQR",
             false,
         ),
@@ -100,12 +95,8 @@ pub fn claims(table: &Table2) -> String {
     for (metric, text, nash_lower) in claims {
         for sc in ["paper-scenario1", "paper-scenario2"] {
             let (Some(n), Some(l)) = (
-                table
-                    .entry(sc, "nash")
-                    .and_then(|e| metric_value(&e.metrics, metric)),
-                table
-                    .entry(sc, "lqr")
-                    .and_then(|e| metric_value(&e.metrics, metric)),
+                table.entry(sc, "nash").map(|e| metric.value(&e.metrics)),
+                table.entry(sc, "lqr").map(|e| metric.value(&e.metrics)),
             ) else {
                 continue;
             };

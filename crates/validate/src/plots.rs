@@ -11,11 +11,18 @@
 use crate::font::FAMILY;
 use crate::record::Status;
 use crate::spec::{Axis, AxisValue, Spec};
-use crate::summary::{Dist, Summary, metric};
+use crate::summary::{Dist, METRICS, Summary, metric};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use rollnash_scenarios::Metric;
 use std::path::{Path, PathBuf};
+
+/// The metric whose paired ratio the heat maps show (one of [`METRICS`]).
+const HEAT_METRIC: Metric = Metric::PosRmse;
+
+/// The metrics a block varying one axis gets a box plot of.
+const BOX_METRICS: [Metric; 2] = [Metric::PosRmse, Metric::SwingRmse];
 
 /// Why a plot or a figure could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -355,7 +362,7 @@ pub fn file_names(spec: &Spec) -> Vec<String> {
                 bases.push(format!("heatmap_{stem}"));
             }
             if others == 1 {
-                for m in ["pos_rmse_m", "swing_rmse_deg"] {
+                for m in BOX_METRICS {
                     bases.push(format!("box_{stem}_{m}"));
                 }
             }
@@ -382,7 +389,10 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
             .collect();
         let scenarios = spec.block_values(&b.name, Axis::Scenario);
         // Heat map over the rho grid.
-        if varied.contains(&Axis::RhoW1) && varied.contains(&Axis::RhoW2) {
+        if varied.contains(&Axis::RhoW1)
+            && varied.contains(&Axis::RhoW2)
+            && let Some(heat) = METRICS.iter().position(|m| *m == HEAT_METRIC)
+        {
             let xs: Vec<f64> = spec
                 .block_values(&b.name, Axis::RhoW1)
                 .iter()
@@ -416,7 +426,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                     ) else {
                         continue;
                     };
-                    if let Some(r) = g.ratios.as_ref().and_then(|r| r.first()) {
+                    if let Some(r) = g.ratios.as_ref().and_then(|r| r.get(heat)) {
                         cell[i][j] = r.median;
                         any = true;
                     }
@@ -466,7 +476,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                 .map(|v| v.to_string())
                 .collect();
             for sc in &scenarios {
-                for (m, unit) in [("pos_rmse_m", "m"), ("swing_rmse_deg", "deg")] {
+                for m in BOX_METRICS {
                     let dist: Vec<Vec<Dist>> = values
                         .iter()
                         .map(|v| {
@@ -491,7 +501,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                     let bx = Boxes {
                         title: format!("{m} over seeds vs {axis} ({sc})"),
                         x_name: axis.to_string(),
-                        y_name: format!("{m} ({unit})"),
+                        y_name: format!("{m} ({})", m.unit()),
                         categories: values.iter().map(|v| v.to_string()).collect(),
                         controllers: controllers.clone(),
                         dist,

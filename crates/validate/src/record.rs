@@ -5,7 +5,7 @@ use crate::backend::DesignInfo;
 use crate::limits::num;
 use crate::spec::RunConfig;
 use rollnash_model::index::{CABLE_ANGLES, pos};
-use rollnash_scenarios::{Metrics, SimResult, SolveTimeStats};
+use rollnash_scenarios::{Metric, Metrics, SimResult, SolveTimeStats};
 use serde::{Deserialize, Serialize};
 
 /// The outcome class of a run (the first that applies, in this order).
@@ -165,6 +165,19 @@ pub(crate) fn extra_of(r: &SimResult) -> Extra {
     e
 }
 
+/// The order in which [`Record::check`] examines the metrics (it reports the first problem): the
+/// RMS values in the summary's column order, then the tensions. A test keeps it a permutation of
+/// [`Metric::ALL`], so that no metric goes unchecked.
+const CHECK_ORDER: [Metric; 7] = [
+    Metric::PosRmse,
+    Metric::SwingRmse,
+    Metric::FormationRmse,
+    Metric::Effort,
+    Metric::EffortDelta,
+    Metric::MinTension,
+    Metric::MaxTension,
+];
+
 /// Why a record read back (by `validate merge`) is impossible: the dotted field and the reason.
 pub type RecordProblem = (String, String);
 
@@ -293,15 +306,10 @@ impl Record {
             }
             Ok(())
         };
-        for (name, v) in [
-            ("pos_rmse_m", m.pos_rmse_m),
-            ("swing_rmse_deg", m.swing_rmse_deg),
-            ("formation_rmse_m", m.formation_rmse_m),
-            ("effort", m.effort),
-            ("effort_delta", m.effort_delta),
-        ] {
-            let field = format!("metrics.{name}");
-            if v < 0.0 {
+        for metric in CHECK_ORDER {
+            let field = format!("metrics.{metric}");
+            let v = metric.value(m);
+            if metric.is_rms() && v < 0.0 {
                 return bad(
                     &field,
                     format!("{} is impossible (an RMS value is >= 0)", num(v)),
@@ -309,8 +317,6 @@ impl Record {
             }
             explained(&field, v)?;
         }
-        explained("metrics.min_tension_n", m.min_tension_n)?;
-        explained("metrics.max_tension_n", m.max_tension_n)?;
         if m.min_tension_n > m.max_tension_n {
             return bad(
                 "metrics.min_tension_n",
@@ -352,5 +358,19 @@ impl Record {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_order_covers_every_metric_once() {
+        let mut a = CHECK_ORDER.to_vec();
+        let mut b = Metric::ALL.to_vec();
+        a.sort();
+        b.sort();
+        assert_eq!(a, b);
     }
 }

@@ -10,6 +10,7 @@
 
 use crate::record::{Record, Status};
 use crate::spec::{Axis, AxisValue, Requirement, Spec, fnv1a};
+use rollnash_scenarios::Metric;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 
@@ -22,28 +23,19 @@ pub enum ReportError {
     Csv(String),
 }
 
-/// The metrics summarized, with their units.
-pub const METRICS: [(&str, &str); 5] = [
-    ("pos_rmse_m", "m"),
-    ("swing_rmse_deg", "deg"),
-    ("formation_rmse_m", "m"),
-    ("effort", ""),
-    ("effort_delta", ""),
+/// The metrics summarized, in the order of the tables' and summary.csv's columns (and of
+/// [`Group::dists`] and [`Group::ratios`]).
+pub const METRICS: [Metric; 5] = [
+    Metric::PosRmse,
+    Metric::SwingRmse,
+    Metric::FormationRmse,
+    Metric::Effort,
+    Metric::EffortDelta,
 ];
 
-/// The value of metric `name` of a record (NaN when absent).
-pub fn metric(r: &Record, name: &str) -> f64 {
-    let Some(m) = &r.metrics else {
-        return f64::NAN;
-    };
-    match name {
-        "pos_rmse_m" => m.pos_rmse_m,
-        "swing_rmse_deg" => m.swing_rmse_deg,
-        "formation_rmse_m" => m.formation_rmse_m,
-        "effort" => m.effort,
-        "effort_delta" => m.effort_delta,
-        _ => f64::NAN,
-    }
+/// The value of metric `m` of a record (NaN when the record has no metrics).
+pub fn metric(r: &Record, m: Metric) -> f64 {
+    r.metrics.as_ref().map_or(f64::NAN, |x| m.value(x))
 }
 
 /// Median, quartiles and extremes of a sample.
@@ -314,7 +306,7 @@ pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
     for g in groups.iter_mut() {
         g.dists = METRICS
             .iter()
-            .map(|(m, _)| {
+            .map(|&m| {
                 let v: Vec<f64> = g
                     .runs
                     .iter()
@@ -351,7 +343,7 @@ pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
             .collect();
         let rs = METRICS
             .iter()
-            .map(|(m, _)| {
+            .map(|&m| {
                 let v: Vec<f64> = g
                     .runs
                     .iter()
@@ -608,11 +600,7 @@ pub fn markdown(s: &Summary, spec: &Spec) -> String {
         let _ = writeln!(
             md,
             "| axis | value | controller | runs | stable | slack runs | {} |",
-            METRICS
-                .iter()
-                .map(|(m, _)| *m)
-                .collect::<Vec<_>>()
-                .join(" | ")
+            METRICS.map(Metric::name).join(" | ")
         );
         let _ = writeln!(
             md,
@@ -638,7 +626,7 @@ pub fn markdown(s: &Summary, spec: &Spec) -> String {
                         .count();
                     let cells: Vec<String> = METRICS
                         .iter()
-                        .map(|(m, _)| {
+                        .map(|&m| {
                             let v: Vec<f64> = sel
                                 .iter()
                                 .filter(|r| completed(r))
@@ -672,11 +660,7 @@ pub fn markdown(s: &Summary, spec: &Spec) -> String {
                 md,
                 "| {} | pairs | {} |",
                 names(&axes).join(" | "),
-                METRICS
-                    .iter()
-                    .map(|(m, _)| *m)
-                    .collect::<Vec<_>>()
-                    .join(" | ")
+                METRICS.map(Metric::name).join(" | ")
             );
             let _ = writeln!(
                 md,
@@ -728,12 +712,12 @@ pub fn csv(s: &Summary) -> Result<String, ReportError> {
         .iter()
         .map(|s| s.to_string()),
     );
-    for (m, _) in METRICS {
+    for m in METRICS {
         for st in ["n", "median", "q1", "q3", "min", "max"] {
             header.push(format!("{m}_{st}"));
         }
     }
-    for (m, _) in METRICS {
+    for m in METRICS {
         for st in ["pairs", "median", "lo", "hi"] {
             header.push(format!("ratio_{m}_{st}"));
         }
