@@ -25,7 +25,8 @@
 //! - [`controllers`]: a scenario's controller design (trim, model, game solved once or LQR) and
 //!   the adapters that run it in the closed loop.
 //! - [`trajectory`]: what a run records (the samples) and how it ended (the flags).
-//! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions.
+//! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions, and
+//!   [`Metric`], which names them (key, unit, description) for every table, CSV and plot.
 //! - [`output`]: `trajectory.csv` and `metrics.json`.
 //!
 //! What it does NOT do: it implements no controller and no solver (the rolling Nash controller
@@ -61,7 +62,7 @@ pub use config::{
 pub use controller::{Controller, ControllerError};
 pub use error::{OutputError, ScenarioError};
 pub use inputs::ScenarioFiles;
-pub use metrics::{EventFlag, Flags, Metrics, SlackFlag, compute_metrics};
+pub use metrics::{EventFlag, Flags, Metric, Metrics, SlackFlag, UnknownMetric, compute_metrics};
 pub use output::{write_metrics_json, write_outputs, write_trajectory_csv};
 pub use realize::{DesignReference, Prepared, Realization};
 pub use sim::{SimOptions, SimResult, SolveTimeStats, Trajectory, simulate, simulate_into};
