@@ -6,14 +6,14 @@
 //! `--bless` also rewrites the golden file tests/golden/table2.json that the test suite compares
 //! against (use it only for an intended change of the numbers, and say why in the commit).
 
-use crate::outdir::OutDir;
+use crate::outdir;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::paper::{Table2, compare_with_golden, run_table2};
 use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
-use rollnash_validate::figures::{self, PAPER_FIGURE_FILES};
+use rollnash_validate::figures;
 use rollnash_validate::paper;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -73,21 +73,11 @@ fn progress(len: u64) -> ProgressBar {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let mode = args.mode;
-    let runs: Vec<String> = rollnash_scenarios::builtin::BUILTIN_NAMES
-        .iter()
-        .flat_map(|sc| ["nash", "lqr"].map(|c| format!("{sc}-{c}")))
-        .collect();
-    let mut planned: Vec<String> = vec!["table2.json".into(), "table2.md".into()];
-    for r in &runs {
-        planned.extend(OUTPUT_FILES.iter().map(|f| format!("{r}/{f}")));
-    }
-    if !args.no_figures {
-        planned.extend(PAPER_FIGURE_FILES.iter().map(|f| format!("figures/{f}")));
-    }
+    let planned = paper::output_files(!args.no_figures);
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let golden_path = workspace_root().join(GOLDEN);
     // Checked before any run: a bad --out fails at once, not after the simulations.
-    let mut out = OutDir::prepare(&args.out, &[golden_path.as_path()], &planned_refs)?;
+    let mut out = outdir::prepare(&args.out, &[golden_path.as_path()], &planned_refs)?;
     let bar = progress(4);
     let (table, results) = run_table2(mode, |label| {
         bar.set_message(label.to_string());
@@ -98,15 +88,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let compute_s = start.elapsed().as_secs_f64();
 
     for r in &results {
-        let run = format!("{}-{}", r.scenario, r.controller);
+        let run = paper::run_dir(&r.scenario, &r.controller);
         write_trajectory_csv(
             &out.stage(format!("{run}/{}", OUTPUT_FILES[0]))?,
             &r.trajectory,
         )?;
         write_metrics_json(&out.stage(format!("{run}/{}", OUTPUT_FILES[1]))?, r)?;
     }
-    out.write("table2.md", paper::report(&table))?;
-    out.write("table2.json", serde_json::to_string_pretty(&table)? + "\n")?;
+    let [json_file, md_file] = paper::TABLE_FILES;
+    out.write(md_file, paper::report(&table))?;
+    out.write(json_file, serde_json::to_string_pretty(&table)? + "\n")?;
     println!("{}", paper::markdown(&table));
     println!(
         "The paper's claims under conventions.md:\n{}",
@@ -143,18 +134,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.out.join("figures").display()
         );
     }
-    out.commit(serde_json::json!({"table": "paper Table 2", "mode": format!("{mode:?}")}))?;
+    let fields = serde_json::json!({"table": "paper Table 2", "mode": format!("{mode:?}")});
+    outdir::commit(out, fields)?;
     let mut problems: Vec<String> = results
         .iter()
         .filter_map(|r| {
-            crate::simulate::flag_summary(&r.metrics.flags)
+            r.metrics
+                .flags
+                .summary()
                 .map(|f| format!("{} with {}: {f}", r.scenario, r.controller))
         })
         .collect();
 
     if args.bless {
-        crate::outdir::check_file("--bless", &golden_path)?;
-        crate::outdir::write_file(
+        outdir::check_file("--bless", &golden_path)?;
+        outdir::write_file(
             &golden_path,
             serde_json::to_string_pretty(&table.without_timing())? + "\n",
         )?;

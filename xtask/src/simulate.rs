@@ -2,11 +2,11 @@
 //! [--mode resolve|cached] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
 //! DIR/trajectory.csv and DIR/metrics.json.
 
-use crate::outdir::OutDir;
+use crate::outdir;
 use anyhow::Context;
-use rollnash_scenarios::config::{ControllerKind, ControllerMode, DisturbanceSpec, ReferenceSpec};
-use rollnash_scenarios::output::OUTPUT_FILES;
-use rollnash_scenarios::{Flags, Scenario, controllers, write_metrics_json, write_trajectory_csv};
+use rollnash_scenarios::config::{ControllerKind, ControllerMode, DisturbanceSpec};
+use rollnash_scenarios::output::{OUTPUT_FILES, run_summary};
+use rollnash_scenarios::{Scenario, controllers, write_metrics_json, write_trajectory_csv};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask simulate`.
@@ -72,47 +72,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => format!("loading {}", args.scenario.display()),
         })?;
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
-    if let ReferenceSpec::Waypoints { file } = &scenario.reference {
-        inputs.push(file);
-    }
-    if let DisturbanceSpec::Csv { file } = &scenario.disturbance {
-        inputs.push(file);
-    }
-    let mut out = OutDir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
+    inputs.extend(scenario.file_paths());
+    let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
     let (design, result) = controllers::run_designed(&scenario, &files)?;
     write_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
     write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
-    out.commit(serde_json::json!({"scenario": result.scenario, "controller": result.controller}))?;
-    let m = &result.metrics;
-    println!(
-        "{} with {}: {} samples, closed-loop spectral radius {:.6}",
-        result.scenario,
-        result.controller,
-        result.trajectory.len(),
-        design.spectral_radius
-    );
-    println!(
-        "pos_rmse_m {:.6}  swing_rmse_deg {:.6}  effort {:.6}  effort_delta {:.6}  formation_rmse_m {:.6}",
-        m.pos_rmse_m, m.swing_rmse_deg, m.effort, m.effort_delta, m.formation_rmse_m
-    );
-    println!(
-        "tension min {:.6} N, max {:.6} N; flags: {}",
-        m.min_tension_n,
-        m.max_tension_n,
-        serde_json::to_string(&m.flags)?
-    );
-    println!(
-        "control call: median {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget",
-        result.solve_time.median_s * 1e3,
-        result.solve_time.max_s * 1e3,
-        result.solve_time.over_budget,
-        result.solve_time.budget_s * 1e3
-    );
+    let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
+    outdir::commit(out, fields)?;
+    println!("{}", run_summary(&result, design.spectral_radius));
     println!(
         "wrote {}/trajectory.csv, metrics.json and manifest.json",
         args.out.display()
     );
-    match flag_summary(&m.flags) {
+    match result.metrics.flags.summary() {
         Some(s) => Err(crate::Flagged(format!(
             "{} with {}: {s} (files written to {})",
             result.scenario,
@@ -122,28 +94,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .into()),
         None => Ok(()),
     }
-}
-
-/// One line saying why a run is flagged, or None for a clean run.
-pub fn flag_summary(flags: &Flags) -> Option<String> {
-    let mut parts = Vec::new();
-    if let Some(e) = &flags.diverged {
-        parts.push(format!("diverged at t = {} s ({})", e.t_s, e.reason));
-    }
-    if let Some(e) = &flags.controller_error {
-        parts.push(format!(
-            "controller failed at t = {} s ({})",
-            e.t_s, e.reason
-        ));
-    }
-    if let Some(sl) = &flags.slack {
-        parts.push(format!(
-            "slack cable from t = {} s ({} samples)",
-            sl.first_t_s, sl.count
-        ));
-    }
-    if !flags.completed && parts.is_empty() {
-        parts.push(format!("stopped after {} samples", flags.samples));
-    }
-    (!parts.is_empty()).then(|| parts.join("; "))
 }

@@ -6,14 +6,15 @@
 //! `{"available": false, "reason": ...}`); 1 a bad game file, a size over a limit, no equilibrium
 //! (singular stage) or a non-finite equilibrium; 2 a usage error (e.g. `--all-stages` without
 //! `--json`, `--repeat 0`).
+//!
+//! Reading the file, the solve, its timing and the summary text are dgame's
+//! ([`dgame::json::read_game_text`], [`dgame::report`]); this module checks the flags and prints.
 
-use std::io::Read;
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::Context;
 use dgame::json::{CertificateJson, GameFile, SolutionFile};
-use dgame::{Solver, SolverSettings, solve_flops};
+use dgame::{SolveReport, Solver, SolverSettings, solve_flops};
 
 /// Largest `--repeat K`.
 pub const MAX_REPEAT: u64 = 100_000;
@@ -21,9 +22,6 @@ pub const MAX_REPEAT: u64 = 100_000;
 /// Largest total work of `--repeat K`: K times the flops of one solve ([`dgame::solve_flops`]),
 /// about ten minutes on the project's machine.
 pub const MAX_REPEAT_FLOPS: f64 = 1e13;
-
-/// Largest game file read (bytes): a JSON text this long already parses into gigabytes.
-pub const MAX_GAME_FILE_BYTES: u64 = 256 << 20;
 
 /// Arguments of `solve-game`.
 #[derive(clap::Args)]
@@ -49,38 +47,9 @@ pub struct Args {
     pub no_decouple: bool,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-/// The game file's text, refused above [`MAX_GAME_FILE_BYTES`] (also for endless files such as
-/// /dev/zero, read only up to the limit).
-fn read_limited(path: &std::path::Path) -> anyhow::Result<String> {
-    let reading = || format!("reading {}", path.display());
-    let file = std::fs::File::open(path).with_context(reading)?;
-    let mut bytes = Vec::new();
-    file.take(MAX_GAME_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .with_context(reading)?;
-    if bytes.len() as u64 > MAX_GAME_FILE_BYTES {
-        anyhow::bail!(
-            "{} is larger than the limit of {} bytes (256 MiB) for a game file",
-            path.display(),
-            MAX_GAME_FILE_BYTES
-        );
-    }
-    String::from_utf8(bytes).with_context(|| format!("{} is not UTF-8 text", path.display()))
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let text = read_limited(&args.file)?;
+    let text = dgame::json::read_game_text(&args.file)?;
     let file: GameFile = serde_json::from_str(&text)
         .with_context(|| format!("parsing {} as a game", args.file.display()))?;
     let (game, x0) = file
@@ -89,13 +58,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let n = game.state_dim();
     let x0_given = x0.is_some();
     let x0 = x0.unwrap_or_else(|| vec![0.0; n]);
-    let (np, nh, dims) = (game.players(), game.horizon(), game.input_dims().to_vec());
-    let (ti, affine) = (game.is_time_invariant(), game.is_affine());
     let settings = SolverSettings::default()
         .with_rcond_tolerance(args.rcond_tolerance)
         .with_decouple(!args.no_decouple);
     if let Some(k) = args.repeat {
-        let work = k as f64 * solve_flops(n, game.total_inputs(), np, nh);
+        let work = k as f64 * solve_flops(n, game.total_inputs(), game.players(), game.horizon());
         if work > MAX_REPEAT_FLOPS {
             anyhow::bail!(
                 "--repeat {k} would take {} flops for this game ({} per solve), over the limit {} \
@@ -110,15 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("setting up the solver for {}", args.file.display()))?;
     solver.solve().context("solving the game")?;
     let timing = match args.repeat {
-        Some(k) => {
-            let mut times = Vec::with_capacity(usize::try_from(k)?);
-            for _ in 0..k {
-                let t = Instant::now();
-                solver.solve()?;
-                times.push(t.elapsed().as_secs_f64());
-            }
-            Some((k, median(times)))
-        }
+        Some(k) => Some((k, dgame::report::median_solve_seconds(&mut solver, k)?)),
         None => None,
     };
     let eq = solver
@@ -154,84 +113,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&value)?);
         return Ok(());
     }
-    println!(
-        "game: {} ({} players, n = {n}, m = {dims:?}, N = {nh})",
-        args.file.display(),
-        np
-    );
-    println!(
-        "  {}, {}",
-        if ti { "time-invariant" } else { "time-varying" },
-        if affine {
-            "with affine terms (drift and/or references)"
-        } else {
-            "no affine terms"
-        }
-    );
-    if !x0_given {
-        println!("  (no x0 in the file: using x0 = 0)");
-    }
-    let blocks = solver.blocks();
-    if blocks.len() > 1 {
-        let sizes: Vec<String> = blocks
-            .iter()
-            .map(|b| format!("{} states + {} inputs", b.states().len(), b.inputs().len()))
-            .collect();
-        println!(
-            "  decouples into {} independent sub-games: {}",
-            blocks.len(),
-            sizes.join(", ")
-        );
-    }
-    let d = sol.diagnostics();
-    println!(
-        "stage systems: min |pivot| ratio {:.3e} (stage {}), min rcond {:.3e} (stage {})",
-        d.min_pivot_ratio, d.min_pivot_stage, d.min_rcond, d.min_rcond_stage
-    );
-    for i in 0..np {
-        let h = sol.gain(i, 0);
-        println!("H_{}[0] ({} x {}):", i + 1, h.nrows(), h.ncols());
-        for r in 0..h.nrows() {
-            let row: Vec<String> = (0..h.ncols())
-                .map(|c| format!("{:+.5e}", h[(r, c)]))
-                .collect();
-            println!("  [{}]", row.join(", "));
-        }
-        let f = sol.feedforward(i, 0);
-        let fr: Vec<String> = (0..f.nrows()).map(|r| format!("{:+.5e}", f[r])).collect();
-        println!("h_{}[0] = [{}]", i + 1, fr.join(", "));
-    }
-    for i in 0..np {
-        let u = eq.input(i);
-        let u0: Vec<String> = (0..u.nrows())
-            .map(|r| format!("{:+.5e}", u[(r, 0)]))
-            .collect();
-        println!(
-            "u_{}[0] = [{}]   Gamma_{} = {:.9e}",
-            i + 1,
-            u0.join(", "),
-            i + 1,
-            eq.costs()[i]
-        );
-    }
-    let xn = eq.states().col(nh);
-    let xs: Vec<String> = (0..n).map(|r| format!("{:+.4e}", xn[r])).collect();
-    println!("x[N] = [{}]", xs.join(", "));
-    match &certificate {
-        Ok(c) => {
-            for p in &c.players {
-                println!(
-                    "certificate player {}: input gap {:.3e} (rel {:.3e}), cost improvement {:.3e} (rel {:.3e})",
-                    p.player + 1,
-                    p.input_gap,
-                    p.input_gap_rel,
-                    p.cost_improvement,
-                    p.cost_improvement_rel
-                );
-            }
-        }
-        Err(e) => println!("certificate unavailable: {e}"),
-    }
+    let name = args.file.display().to_string();
+    let report = SolveReport {
+        name: &name,
+        game: solver.game(),
+        blocks: solver.blocks(),
+        solution: sol,
+        equilibrium: &eq,
+        certificate: &certificate,
+        x0_given,
+    };
+    print!("{report}");
     if let Some((k, med)) = timing {
         println!(
             "median wall time of one solve over {k} solves: {:.1} us",

@@ -7,16 +7,16 @@
 //! ```
 //!
 //! This module reads the arguments, checks `--out` before any work ([`OutDir`]), draws the
-//! progress bars, stages the files the library returns and commits them as one set with
-//! manifest.json, and prints the criteria.
+//! progress bars, stages the files the library returns ([`outputs`]) and commits them as one set
+//! with manifest.json, and prints the criteria.
 
-use crate::outdir::{MANIFEST, OutDir};
+use crate::outdir::{self, MANIFEST, OutDir};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_validate::exec::{self, Phase, Progress};
 use rollnash_validate::limits::MAX_THREADS;
 use rollnash_validate::manifest::{self, Manifest, RUNS_FILE, SUMMARY_FILES};
-use rollnash_validate::{Shard, Spec, backend, plots, spec, summary};
+use rollnash_validate::{Shard, Spec, backend, outputs, spec};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -180,13 +180,12 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let whole = shard == Shard::ALL;
-    let mut inputs: Vec<PathBuf> = vec![path.to_path_buf()];
-    inputs.extend(spec.scenarios.keys().filter_map(|n| spec.scenario_path(n)));
+    let inputs = outputs::run_inputs(&path, &spec);
     let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     let mut planned = manifest::output_files(&spec, whole, !a.no_plots);
     planned.insert(1, MANIFEST.into());
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
-    let mut dir = OutDir::prepare(&a.out, &input_refs, &planned_refs)?;
+    let mut dir = outdir::prepare(&a.out, &input_refs, &planned_refs)?;
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(t) = a.threads {
@@ -198,39 +197,14 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     let (records, stats) = pool
         .install(|| exec::execute(&spec, &runs, &Bars::new()))
         .map_err(|e| e.in_origin(&origin))?;
-    let rate = if stats.run_s > 0.0 {
-        records.len() as f64 / stats.run_s * 60.0
-    } else {
-        f64::INFINITY
-    };
-    eprintln!(
-        "validate: {} designs in {:.2} s, {} runs in {:.2} s ({rate:.0} runs/min) on {threads} threads",
-        stats.designs,
-        stats.design_s,
-        records.len(),
-        stats.run_s
-    );
-    let cpu = &stats.worker_cpu_s;
-    let (sum, max) = (
-        cpu.iter().sum::<f64>(),
-        cpu.iter().copied().fold(0.0, f64::max),
-    );
-    if !cpu.is_empty() && max > 0.0 {
-        eprintln!(
-            "validate: run phase CPU {sum:.2} s ({:.1} ms per run), per thread [{}] s: ideal speed-up {:.2}x (CPU sum / busiest thread: what idle cores would give; the wall time above also reflects other load)",
-            1e3 * sum / records.len().max(1) as f64,
-            cpu.iter()
-                .map(|c| format!("{c:.2}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            sum / max
-        );
+    for line in stats.report(records.len(), threads) {
+        eprintln!("validate: {line}");
     }
     let lines: Vec<String> = records.iter().map(|r| r.to_line()).collect();
     let m = Manifest::new(&spec, &text, all.len(), shard, lines.len());
     dir.write(RUNS_FILE, manifest::jsonl(&lines))?;
     if !whole {
-        dir.commit(m.to_json())?;
+        outdir::commit(dir, m.to_json())?;
         eprintln!(
             "validate: shard {shard} written to {}; merge all {} shards with `cargo xtask validate merge DIR... --out DIR` for the summary and the criteria",
             a.out.display(),
@@ -241,10 +215,9 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     finish(&spec, &lines, dir, &a.out, &m, !a.no_plots)
 }
 
-/// Summary, plots and criteria of a complete run list, from the records' JSON lines (so an
-/// unsharded run and a merge of shards, which hold the same lines, give the same summary). Every
-/// file is staged in `dir` and the set committed with `manifest` before the criteria are judged:
-/// failed criteria give a [`crate::Flagged`] error (exit status 3) with every file written.
+/// Stages the summaries and plots of a complete run list ([`outputs::finish`],
+/// [`outputs::plot_files`]), commits the set with `manifest` and then judges the criteria: failed
+/// criteria give a [`crate::Flagged`] error (exit status 3) with every file written.
 fn finish(
     spec: &Spec,
     lines: &[String],
@@ -253,28 +226,12 @@ fn finish(
     manifest: &Manifest,
     plots: bool,
 ) -> anyhow::Result<()> {
-    let records = manifest::parse_lines(lines, &out.join(RUNS_FILE))?;
-    let s = summary::summarize(spec, &records);
-    dir.write(SUMMARY_FILES[0], summary::markdown(&s, spec))?;
-    dir.write(SUMMARY_FILES[1], summary::csv(&s)?)?;
+    let done = outputs::finish(spec, lines, &out.join(RUNS_FILE))?;
+    dir.write(SUMMARY_FILES[0], &done.markdown)?;
+    dir.write(SUMMARY_FILES[1], &done.csv)?;
     if plots {
-        // Drawn into a scratch directory first: a plot that fails leaves no half-drawn file in
-        // the set (the plots are then left out, with a warning).
-        let drawn = tempfile::tempdir()
-            .context("cannot create a scratch directory for the plots")
-            .and_then(|tmp| {
-                let files = plots::draw_all(&s, spec, tmp.path())?;
-                files
-                    .iter()
-                    .map(|f| {
-                        let name = f.strip_prefix(tmp.path()).unwrap_or(f).to_path_buf();
-                        let bytes = std::fs::read(f)
-                            .with_context(|| format!("cannot read {}", f.display()))?;
-                        Ok((name, bytes))
-                    })
-                    .collect::<anyhow::Result<Vec<_>>>()
-            });
-        match drawn {
+        // A plot that fails leaves the plots out of the set, with a warning.
+        match outputs::plot_files(&done.summary, spec) {
             Ok(files) => {
                 let n = files.len();
                 for (name, bytes) in files {
@@ -282,26 +239,19 @@ fn finish(
                 }
                 eprintln!("validate: {n} plot files in {}", out.display());
             }
-            Err(e) => eprintln!("validate: plots not drawn: {e:#}"),
+            Err(e) => eprintln!("validate: plots not drawn: {:#}", anyhow::Error::from(e)),
         }
     }
-    dir.commit(manifest.to_json())?;
-    println!("{}", summary::criteria_report(&s));
-    eprintln!(
-        "validate: summary in {}",
-        out.join(SUMMARY_FILES[0]).display()
-    );
-    let failed: Vec<&str> = s
-        .criteria
-        .iter()
-        .filter(|c| !c.passed())
-        .map(|c| c.name.as_str())
-        .collect();
+    outdir::commit(dir, manifest.to_json())?;
+    println!("{}", done.criteria_report());
+    let summary_md = out.join(SUMMARY_FILES[0]);
+    eprintln!("validate: summary in {}", summary_md.display());
+    let failed = done.failed_criteria();
     if !failed.is_empty() {
         return Err(crate::Flagged(format!(
             "validation criteria failed: {} (every file written; failing runs in {})",
             failed.join(", "),
-            out.join(SUMMARY_FILES[0]).display()
+            summary_md.display()
         ))
         .into());
     }
@@ -312,29 +262,16 @@ fn finish(
 /// every file is written when a criterion fails). `out` is checked first: it may not be one of
 /// the shard directories, nor hold one of their files.
 fn merge_to(dirs: &[PathBuf], out: &Path, plots: bool) -> anyhow::Result<()> {
-    let mut inputs: Vec<PathBuf> = Vec::new();
-    for d in dirs {
-        inputs.push(d.clone());
-        inputs.push(d.join(RUNS_FILE));
-        inputs.push(d.join(MANIFEST));
-    }
+    let inputs = outputs::merge_inputs(dirs);
     let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    let base = [RUNS_FILE, MANIFEST, SUMMARY_FILES[0], SUMMARY_FILES[1]];
-    let dir = OutDir::prepare(out, &input_refs, &base)?;
+    let base = outputs::MERGE_BASE_FILES;
+    let mut dir = outdir::prepare(out, &input_refs, &base)?;
     let merged = manifest::merge_dirs(dirs)?;
     let (spec, lines) = (&merged.spec, &merged.lines);
-    let mut dir = dir;
     for name in manifest::output_files(spec, true, plots) {
         if !base.contains(&name.as_str()) {
             // The plots' names are known once the spec is: none may be a directory either.
-            let target = out.join(&name);
-            if target.is_dir() {
-                bail!(
-                    "--out {}: {} is a directory, where this command writes a file; remove or rename it",
-                    out.display(),
-                    target.display()
-                );
-            }
+            dir.check_not_directory(&name)?;
         }
     }
     let mut m = Manifest::new(

@@ -392,3 +392,64 @@ impl SolutionFile {
         }
     }
 }
+
+/// Largest game file [`read_game_text`] reads (bytes): a JSON text this long already parses into
+/// gigabytes.
+pub const MAX_GAME_FILE_BYTES: u64 = 256 << 20;
+
+/// Why a game file's text could not be read ([`read_game_text`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReadError {
+    /// The file could not be opened or read.
+    #[error("reading {}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The IO error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is longer than [`MAX_GAME_FILE_BYTES`].
+    #[error("{} is larger than the limit of {limit} bytes (256 MiB) for a game file", path.display())]
+    TooLarge {
+        /// The file.
+        path: std::path::PathBuf,
+        /// [`MAX_GAME_FILE_BYTES`].
+        limit: u64,
+    },
+    /// The file is not UTF-8 text.
+    #[error("{} is not UTF-8 text", path.display())]
+    NotUtf8 {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The decoding error.
+        #[source]
+        source: std::string::FromUtf8Error,
+    },
+}
+
+/// A game file's text, refused above [`MAX_GAME_FILE_BYTES`] (an endless file such as /dev/zero
+/// is read only up to the limit).
+pub fn read_game_text(path: &std::path::Path) -> Result<String, ReadError> {
+    use std::io::Read as _;
+    let io = |source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_GAME_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_GAME_FILE_BYTES {
+        return Err(ReadError::TooLarge {
+            path: path.to_path_buf(),
+            limit: MAX_GAME_FILE_BYTES,
+        });
+    }
+    String::from_utf8(bytes).map_err(|source| ReadError::NotUtf8 {
+        path: path.to_path_buf(),
+        source,
+    })
+}

@@ -47,7 +47,10 @@
 //!   [`DgameError::NonFiniteEquilibrium`] naming the quantity and the stage, never NaN output.
 //! - [`certificate`]: per player, the best response to the others' equilibrium inputs (a standard LQ
 //!   tracking problem) and the gap to the equilibrium.
-//! - `serde` feature (default): JSON forms of games and solutions ([`json`]). `bench-internals`
+//! - [`report`]: a solved game as readable text ([`SolveReport`]) and the median time of repeated
+//!   solves.
+//! - `serde` feature (default): JSON forms of games and solutions, and the size-limited reading of a
+//!   game file ([`json`]). `bench-internals`
 //!   feature: makes the stage-system kernel (`dgame::stage`) public for the `components` bench; not
 //!   part of the supported API.
 //!
@@ -97,6 +100,7 @@ pub mod game;
 pub mod json;
 pub mod limits;
 mod recursion;
+pub mod report;
 mod settings;
 mod solution;
 mod solver;
@@ -112,6 +116,7 @@ pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
 pub use game::{Game, GameSpec, StageData};
 pub use recursion::solve_flops;
+pub use report::SolveReport;
 pub use settings::SolverSettings;
 pub use solution::{Diagnostics, Solution};
 pub use solver::Solver;

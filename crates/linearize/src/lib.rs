@@ -14,7 +14,9 @@
 //!   `x[k+1] = A_d x[k] + B_ud u[k] + B_wd w[k]`, through the matrix exponential ([`zoh`]);
 //! - the partition `B_u = [B_u1 | B_u2]` by drone (columns 0..4 and 4..8);
 //! - serde types whose matrices are written as arrays of rows ([`serde_rows`]);
-//! - [`analysis`]: eigenvalues and the dimension of the reachable subspace of a linear model.
+//! - [`analysis`]: eigenvalues and the dimension of the reachable subspace of a linear model;
+//! - [`report`]: the whole pipeline at one design point as a JSON object or a readable summary
+//!   (what `cargo xtask linearize` prints).
 //!
 //! What it does NOT do: no finite differences (they appear only in its tests, as a cross-check),
 //! no control design, no simulation, no time-varying linearization along a trajectory.
@@ -23,6 +25,7 @@
 
 pub mod ad;
 pub mod analysis;
+pub mod report;
 pub mod serde_rows;
 pub mod trim;
 pub mod zoh;

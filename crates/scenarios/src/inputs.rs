@@ -48,6 +48,19 @@ impl Scenario {
         })
     }
 
+    /// The CSV files the scenario names (`reference.file` of waypoints, then `disturbance.file`
+    /// of a recorded disturbance): inputs a command must not overwrite with its outputs.
+    pub fn file_paths(&self) -> Vec<&Path> {
+        let mut paths = Vec::new();
+        if let ReferenceSpec::Waypoints { file } = &self.reference {
+            paths.push(file.as_path());
+        }
+        if let DisturbanceSpec::Csv { file } = &self.disturbance {
+            paths.push(file.as_path());
+        }
+        paths
+    }
+
     /// Checks the CSV files the scenario names, as [`Scenario::load_files`] does, discarding their
     /// content.
     pub fn check_files(&self) -> Result<(), ScenarioError> {

@@ -121,6 +121,36 @@ pub fn write_metrics_json(path: &Path, result: &SimResult) -> Result<(), OutputE
     })
 }
 
+/// A run's summary as `cargo xtask simulate` prints it (four lines, no final newline): samples and
+/// the design's closed-loop `spectral_radius`, the Table 2 metrics, the tensions and flags (as
+/// JSON), and the control-call wall times against their budget.
+pub fn run_summary(result: &SimResult, spectral_radius: f64) -> String {
+    let m = &result.metrics;
+    // Flags serialize to JSON infallibly (plain fields; non-finite numbers become null).
+    let flags = serde_json::to_string(&m.flags).unwrap_or_else(|e| format!("<{e}>"));
+    let st = &result.solve_time;
+    format!(
+        "{} with {}: {} samples, closed-loop spectral radius {spectral_radius:.6}\n\
+         pos_rmse_m {:.6}  swing_rmse_deg {:.6}  effort {:.6}  effort_delta {:.6}  formation_rmse_m {:.6}\n\
+         tension min {:.6} N, max {:.6} N; flags: {flags}\n\
+         control call: median {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget",
+        result.scenario,
+        result.controller,
+        result.trajectory.len(),
+        m.pos_rmse_m,
+        m.swing_rmse_deg,
+        m.effort,
+        m.effort_delta,
+        m.formation_rmse_m,
+        m.min_tension_n,
+        m.max_tension_n,
+        st.median_s * 1e3,
+        st.max_s * 1e3,
+        st.over_budget,
+        st.budget_s * 1e3
+    )
+}
+
 /// The names of the files [`write_outputs`] writes, in its order.
 pub const OUTPUT_FILES: [&str; 2] = ["trajectory.csv", "metrics.json"];
 

@@ -122,4 +122,29 @@ impl Flags {
             && self.diverged.is_none()
             && self.controller_error.is_none()
     }
+
+    /// One line saying why the run is flagged (divergence, controller failure, slack cable, an
+    /// early stop; `; `-separated), or None for a clean run.
+    pub fn summary(&self) -> Option<String> {
+        let mut parts = Vec::new();
+        if let Some(e) = &self.diverged {
+            parts.push(format!("diverged at t = {} s ({})", e.t_s, e.reason));
+        }
+        if let Some(e) = &self.controller_error {
+            parts.push(format!(
+                "controller failed at t = {} s ({})",
+                e.t_s, e.reason
+            ));
+        }
+        if let Some(sl) = &self.slack {
+            parts.push(format!(
+                "slack cable from t = {} s ({} samples)",
+                sl.first_t_s, sl.count
+            ));
+        }
+        if !self.completed && parts.is_empty() {
+            parts.push(format!("stopped after {} samples", self.samples));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
 }

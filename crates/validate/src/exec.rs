@@ -119,6 +119,40 @@ pub struct ExecStats {
     pub worker_cpu_s: Vec<f64>,
 }
 
+impl ExecStats {
+    /// The throughput of an execution of `runs` runs on `threads` threads, as text: one line of
+    /// wall times and runs per minute, and (where per-thread CPU time is known) one line of the
+    /// run phase's CPU time per thread and the ideal speed-up, CPU sum / busiest thread.
+    pub fn report(&self, runs: usize, threads: usize) -> Vec<String> {
+        let rate = if self.run_s > 0.0 {
+            runs as f64 / self.run_s * 60.0
+        } else {
+            f64::INFINITY
+        };
+        let mut lines = vec![format!(
+            "{} designs in {:.2} s, {runs} runs in {:.2} s ({rate:.0} runs/min) on {threads} threads",
+            self.designs, self.design_s, self.run_s
+        )];
+        let cpu = &self.worker_cpu_s;
+        let (sum, max) = (
+            cpu.iter().sum::<f64>(),
+            cpu.iter().copied().fold(0.0, f64::max),
+        );
+        if !cpu.is_empty() && max > 0.0 {
+            lines.push(format!(
+                "run phase CPU {sum:.2} s ({:.1} ms per run), per thread [{}] s: ideal speed-up {:.2}x (CPU sum / busiest thread: what idle cores would give; the wall time above also reflects other load)",
+                1e3 * sum / runs.max(1) as f64,
+                cpu.iter()
+                    .map(|c| format!("{c:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                sum / max
+            ));
+        }
+        lines
+    }
+}
+
 /// CPU time of the calling thread (s), from /proc/thread-self/schedstat (Linux); None elsewhere.
 fn thread_cpu_s() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;

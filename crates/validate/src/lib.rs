@@ -16,6 +16,8 @@
 //! - [`record`]: one line of runs.jsonl and the check that a record read back is possible;
 //! - [`manifest`]: what a run directory holds besides its records, and the merge of shard
 //!   directories back into the whole matrix;
+//! - [`outputs`]: the inputs a run or a merge reads, the summaries and criteria of a complete run
+//!   list, and the plots as bytes, for the caller to stage;
 //! - [`summary`]: statistics, paired ratios with bootstrap intervals, criteria, summary.md and
 //!   summary.csv as text;
 //! - [`paper`]: the text of the paper's Table 2 report (markdown table, claims, runs, timing);
@@ -51,6 +53,7 @@ pub mod figures;
 pub mod font;
 pub mod limits;
 pub mod manifest;
+pub mod outputs;
 pub mod paper;
 #[cfg(feature = "plots")]
 pub mod plots;

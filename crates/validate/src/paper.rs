@@ -180,3 +180,36 @@ pub fn report(table: &Table2) -> String {
         timing(table)
     )
 }
+
+/// The report's table files, written beside the runs: the Table 2 JSON and [`report`]'s markdown.
+pub const TABLE_FILES: [&str; 2] = ["table2.json", "table2.md"];
+
+/// The directory of one run of the report (relative to the output directory):
+/// `{scenario}-{controller}`, e.g. `paper-scenario1-nash`.
+pub fn run_dir(scenario: &str, controller: &str) -> String {
+    format!("{scenario}-{controller}")
+}
+
+/// Every file the paper's report writes besides its manifest, relative to the output directory:
+/// [`TABLE_FILES`], each built-in scenario's rolling-Nash and LQR run files
+/// ([`rollnash_scenarios::output::OUTPUT_FILES`] under [`run_dir`]) and, with `figures` (and the
+/// `plots` feature), the figures under `figures/`
+/// ([`crate::figures::PAPER_FIGURE_FILES`]). A caller checks these before the runs start.
+pub fn output_files(figures: bool) -> Vec<String> {
+    use rollnash_scenarios::output::OUTPUT_FILES;
+    let mut files: Vec<String> = TABLE_FILES.map(String::from).to_vec();
+    for sc in rollnash_scenarios::builtin::BUILTIN_NAMES {
+        for c in ["nash", "lqr"] {
+            let run = run_dir(sc, c);
+            files.extend(OUTPUT_FILES.iter().map(|f| format!("{run}/{f}")));
+        }
+    }
+    #[cfg(feature = "plots")]
+    if figures {
+        let figs = crate::figures::PAPER_FIGURE_FILES.iter();
+        files.extend(figs.map(|f| format!("figures/{f}")));
+    }
+    #[cfg(not(feature = "plots"))]
+    let _ = figures;
+    files
+}
