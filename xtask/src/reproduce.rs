@@ -136,15 +136,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let fields = serde_json::json!({"table": "paper Table 2", "mode": format!("{mode:?}")});
     outdir::commit(out, fields)?;
-    let mut problems: Vec<String> = results
-        .iter()
-        .filter_map(|r| {
-            r.metrics
-                .flags
-                .summary()
-                .map(|f| format!("{} with {}: {f}", r.scenario, r.controller))
-        })
-        .collect();
+    let mut problems = paper::flagged_runs(&results);
 
     if args.bless {
         outdir::check_file("--bless", &golden_path)?;

@@ -255,10 +255,11 @@ impl OutDir {
             if old != MANIFEST && !names.contains(&old) {
                 let p = self.dir.join(&old);
                 // Only plain files this command wrote before; a missing one is already gone.
-                if p.is_file() && self.check_target(Path::new(&old)).is_ok() {
-                    if let Err(source) = std::fs::remove_file(&p) {
-                        return Err(OutDirError::RemoveStale { path: p, source });
-                    }
+                if p.is_file()
+                    && self.check_target(Path::new(&old)).is_ok()
+                    && let Err(source) = std::fs::remove_file(&p)
+                {
+                    return Err(OutDirError::RemoveStale { path: p, source });
                 }
             }
         }

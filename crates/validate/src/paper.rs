@@ -213,3 +213,15 @@ pub fn output_files(figures: bool) -> Vec<String> {
     let _ = figures;
     files
 }
+
+/// One `"{scenario} with {controller}: {why}"` line per flagged run of the report
+/// ([`rollnash_scenarios::Flags::summary`]), in run order; empty when every run is clean.
+pub fn flagged_runs(results: &[rollnash_scenarios::SimResult]) -> Vec<String> {
+    results
+        .iter()
+        .filter_map(|r| {
+            let why = r.metrics.flags.summary()?;
+            Some(format!("{} with {}: {why}", r.scenario, r.controller))
+        })
+        .collect()
+}
