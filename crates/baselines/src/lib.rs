@@ -11,10 +11,11 @@
 //!   `u - u_eq = -K x_delta`, the closed-loop spectral radius `rho(A - B K)` and an allocation-free
 //!   control law;
 //! * [`centralized_weights`]: the paper's centralized weights `Q~ = Q_1 + Q_2`,
-//!   `R~ = blkdiag(R_11, R_22)` from the two players' matrices.
+//!   `R~ = blkdiag(R_11, R_22)`, for any number of players (`Q~ = sum_i Q_i`,
+//!   `R~ = blkdiag(R_11, ..., R_PP)`).
 //!
 //! What it does NOT do: it knows nothing about the quadrotor model, the trim or the paper's numeric
-//! weights (those live in `rollnash-linearize` and `rollnash-rhc::weights`), it does not simulate,
+//! weights (those live in `rollnash-linearize` and `rollnash_scenarios::weights`), it does not simulate,
 //! and it solves only time-invariant infinite-horizon problems (finite-horizon games are `dgame`'s).
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
