@@ -17,6 +17,9 @@
 //! - Derived quantities: body positions and velocities, cable tensions T_1, T_2 (slack detection),
 //!   energy.
 //! - [`integrate::rk4`]: fixed-step RK4 with sub-stepping for any state length.
+//! - [`fleet`]: the same physics for N >= 2 drones ([`Fleet`], [`FleetParams`]): per-drone masses,
+//!   inertias, cable lengths and formation azimuths, runtime sizes, closed form body by body,
+//!   cable tensions from each drone's own equation; equal to [`Model`] for N = 2 to round-off.
 //!
 //! What it does NOT do: no control, no trim computation and no linearization (those live in
 //! `rollnash-linearize`, which differentiates this crate's [`Model::dynamics`]), no scenarios.
@@ -26,6 +29,7 @@
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
 mod error;
+pub mod fleet;
 pub mod index;
 pub mod integrate;
 mod linalg;
@@ -33,6 +37,9 @@ mod model;
 mod params;
 
 pub use error::{ModelError, ParamError, fmt_num};
+pub use fleet::{
+    DroneParams, Fleet, FleetError, FleetLayout, FleetParams, FleetPositions, FleetWork, MAX_DRONES,
+};
 pub use model::{BodyPositions, BodyVelocities, Energy, Model};
 pub use num_dual;
 pub use params::{Params, toml_error_message};

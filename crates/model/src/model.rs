@@ -11,18 +11,18 @@ use crate::params::Params;
 use crate::{NQ, NU, NW, NX, Scalar, join_state, split_state};
 use serde::Serialize;
 
-type V3<T> = [T; 3];
+pub(crate) type V3<T> = [T; 3];
 
 #[inline(always)]
-fn k<T: Scalar>(v: f64) -> T {
+pub(crate) fn k<T: Scalar>(v: f64) -> T {
     T::from(v)
 }
 #[inline(always)]
-fn dot<T: Scalar>(a: &V3<T>, b: &V3<T>) -> T {
+pub(crate) fn dot<T: Scalar>(a: &V3<T>, b: &V3<T>) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 #[inline(always)]
-fn cross<T: Scalar>(a: &V3<T>, b: &V3<T>) -> V3<T> {
+pub(crate) fn cross<T: Scalar>(a: &V3<T>, b: &V3<T>) -> V3<T> {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -34,7 +34,7 @@ fn scale3<T: Scalar>(v: &V3<T>, s: f64) -> V3<T> {
     [v[0] * s, v[1] * s, v[2] * s]
 }
 #[inline(always)]
-fn mat_vec<T: Scalar>(m: &[[f64; 3]; 3], v: &V3<T>) -> V3<T> {
+pub(crate) fn mat_vec<T: Scalar>(m: &[[f64; 3]; 3], v: &V3<T>) -> V3<T> {
     [
         v[0] * m[0][0] + v[1] * m[0][1] + v[2] * m[0][2],
         v[0] * m[1][0] + v[1] * m[1][1] + v[2] * m[1][2],
@@ -43,7 +43,7 @@ fn mat_vec<T: Scalar>(m: &[[f64; 3]; 3], v: &V3<T>) -> V3<T> {
 }
 /// W^T v for the 3x3 W stored by rows.
 #[inline(always)]
-fn mat_t_vec<T: Scalar>(m: &[[T; 3]; 3], v: &V3<T>) -> V3<T> {
+pub(crate) fn mat_t_vec<T: Scalar>(m: &[[T; 3]; 3], v: &V3<T>) -> V3<T> {
     [
         m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
         m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
@@ -70,18 +70,18 @@ struct Cable<T> {
 }
 
 /// Attitude kinematics of one drone (docs/model.md, section 2).
-struct Attitude<T> {
+pub(crate) struct Attitude<T> {
     /// W(phi, theta): Omega = W deta, rows.
-    w: [[T; 3]; 3],
+    pub(crate) w: [[T; 3]; 3],
     /// Omega = W deta, body rates.
-    omega: V3<T>,
+    pub(crate) omega: V3<T>,
     /// (dW/dt) deta, the velocity-product part of dOmega/dt.
-    wdot_deta: V3<T>,
+    pub(crate) wdot_deta: V3<T>,
     /// R e3 = third column of R = Rz(psi) Ry(theta) Rx(phi): the thrust direction in the ground frame.
-    thrust_dir: V3<T>,
+    pub(crate) thrust_dir: V3<T>,
 }
 
-fn attitude<T: Scalar>(eta: [T; 3], deta: [T; 3]) -> Attitude<T> {
+pub(crate) fn attitude<T: Scalar>(eta: [T; 3], deta: [T; 3]) -> Attitude<T> {
     let (sphi, cphi) = eta[0].sin_cos();
     let (sth, cth) = eta[1].sin_cos();
     let (spsi, cpsi) = eta[2].sin_cos();
@@ -426,7 +426,10 @@ impl Model {
 
     /// W^T I W (docs/model.md eq. (4.3)).
     #[inline(always)]
-    fn attitude_mass<T: Scalar>(inertia: &[[f64; 3]; 3], a: &Attitude<T>) -> [[T; 3]; 3] {
+    pub(crate) fn attitude_mass<T: Scalar>(
+        inertia: &[[f64; 3]; 3],
+        a: &Attitude<T>,
+    ) -> [[T; 3]; 3] {
         // I W, column by column.
         let zero = k::<T>(0.0);
         let mut iw = [[zero; 3]; 3];
@@ -450,7 +453,11 @@ impl Model {
 
     /// W^T (M - I (dW/dt) deta - Omega x I Omega) (docs/model.md eq. (5.4)).
     #[inline(always)]
-    fn attitude_rhs<T: Scalar>(inertia: &[[f64; 3]; 3], a: &Attitude<T>, m: &V3<T>) -> [T; 3] {
+    pub(crate) fn attitude_rhs<T: Scalar>(
+        inertia: &[[f64; 3]; 3],
+        a: &Attitude<T>,
+        m: &V3<T>,
+    ) -> [T; 3] {
         let i_om = mat_vec(inertia, &a.omega);
         let i_wd = mat_vec(inertia, &a.wdot_deta);
         let gyro = cross(&a.omega, &i_om);

@@ -46,7 +46,7 @@ impl Default for Params {
     }
 }
 
-fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
     if !value.is_finite() {
         return Err(ParamError::NonFinite {
             field: field.to_string(),
@@ -60,7 +60,7 @@ fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
 }
 
 /// Symmetric and positive definite (Cholesky: every pivot > 0), all entries finite.
-fn check_inertia(field: &'static str, m: &[[f64; 3]; 3]) -> Result<(), ParamError> {
+pub(crate) fn check_inertia(field: &'static str, m: &[[f64; 3]; 3]) -> Result<(), ParamError> {
     let mut scale = 0.0_f64;
     for r in 0..3 {
         for c in 0..3 {
