@@ -14,6 +14,8 @@
 //!   `x[k+1] = A_d x[k] + B_ud u[k] + B_wd w[k]`, through the matrix exponential ([`zoh`]);
 //! - the partition `B_u = [B_u1 | B_u2]` by drone (columns 0..4 and 4..8);
 //! - serde types whose matrices are written as arrays of rows ([`serde_rows`]);
+//! - [`fleet`]: trim (closed form, smallest-norm tensions), exact linearization and ZOH of the
+//!   N-drone model `rollnash_model::Fleet`;
 //! - [`analysis`]: eigenvalues and the dimension of the reachable subspace of a linear model;
 //! - [`report`]: the whole pipeline at one design point as a JSON object or a readable summary
 //!   (what `cargo xtask linearize` prints).
@@ -25,11 +27,15 @@
 
 pub mod ad;
 pub mod analysis;
+pub mod fleet;
 pub mod report;
 pub mod serde_rows;
 pub mod trim;
 pub mod zoh;
 
+pub use fleet::{
+    FleetDiscrete, FleetLinear, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim,
+};
 pub use trim::{Trim, TrimError, TrimSettings, TrimSpec, trim};
 
 use nalgebra::DMatrix;

@@ -753,6 +753,20 @@ impl Fleet {
         Ok(g)
     }
 
+    /// The cables' unit vectors rho_j (payload to drone j, ground frame), Drone 1 first.
+    ///
+    /// # Errors
+    /// [`FleetError::Length`] for a `q` of the wrong length.
+    pub fn cable_directions(&self, q: &[f64]) -> Result<Vec<[f64; 3]>, FleetError> {
+        Self::check_len("q", self.layout.nq(), q.len())?;
+        Ok((0..self.layout.drones())
+            .map(|j| {
+                let c = self.layout.cable(j);
+                self.cable(j, q[c], q[c + 1], 0.0, 0.0).rho
+            })
+            .collect())
+    }
+
     /// Ground-frame positions: the payload and every drone (Drone 1 first).
     ///
     /// # Errors
