@@ -5,7 +5,7 @@
 //! The work and the text are [`rollnash_linearize::report`]'s; this module checks the flags.
 
 use anyhow::Context;
-use rollnash_linearize::report::Report;
+use rollnash_linearize::report::{FleetReport, Report};
 use rollnash_model::Params;
 use std::path::PathBuf;
 
@@ -24,8 +24,14 @@ pub struct Args {
     /// Sampling frequency of the zero-order hold (Hz). Default: the parameters' f_s (50 Hz).
     #[arg(long, allow_negative_numbers = true)]
     pub fs: Option<f64>,
-    /// Print one JSON object {"params", "state_names", "input_names", "trim": {"x", "u"}, "A", "B_u",
-    /// "B_w", "A_d", "B_ud", "B_wd"} instead of the summary.
+    /// Number of drones N (2..=64): N >= 3 linearizes the N-drone model in a regular formation
+    /// (gamma_j = 360 deg (j - 1)/N; Drone 1 with the parameters' m_q1, inertia_q1, the others with
+    /// m_q2, inertia_q2). Default 2, the paper's model.
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true)]
+    pub drones: usize,
+    /// Print one JSON object {"params", "state_names", "input_names", "trim": {"x", "u"},
+    /// "tensions", "A", "B_u", "B_w", "A_d", "B_ud", "B_wd"} (with N >= 3 also "drones") instead of
+    /// the summary.
     #[arg(long)]
     pub json: bool,
 }
@@ -50,6 +56,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             rollnash_model::fmt_num(Params::F_S_MAX_HZ)
         );
     }
+    if !(2..=rollnash_model::MAX_DRONES).contains(&args.drones) {
+        anyhow::bail!(
+            "--drones = {}: must be in 2..={} (rollnash_model::MAX_DRONES)",
+            args.drones,
+            rollnash_model::MAX_DRONES
+        );
+    }
     let mut params = match &args.params {
         Some(p) => {
             Params::from_path(p).with_context(|| format!("reading --params {}", p.display()))?
@@ -59,15 +72,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(fs) = args.fs {
         params.f_s = fs;
     }
+    let source = args.params.as_ref().map_or_else(
+        || "Table 1 defaults".to_string(),
+        |p| p.display().to_string(),
+    );
+    if args.drones > 2 {
+        let fleet = rollnash_model::FleetParams::regular(args.drones, &params);
+        let report = FleetReport::compute(fleet, args.alpha_f, args.beta)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&report.to_json())?);
+        } else {
+            print!("{}", report.summary(&source)?);
+        }
+        return Ok(());
+    }
     let report = Report::compute(params, args.alpha_f, args.beta)?;
     if args.json {
         println!("{}", serde_json::to_string(&report.to_json())?);
         return Ok(());
     }
-    let source = args.params.as_ref().map_or_else(
-        || "Table 1 defaults".to_string(),
-        |p| p.display().to_string(),
-    );
     print!("{}", report.summary(&source)?);
     Ok(())
 }

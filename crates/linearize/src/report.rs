@@ -4,10 +4,13 @@
 //! radius of A_d and the reachable dimension of (A_d, B_ud) at several tolerances).
 
 use crate::analysis::{eigenvalues, reachable_subspace};
+use crate::fleet::{
+    FleetDiscrete, FleetLinear, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim,
+};
 use crate::serde_rows::to_rows;
 use crate::{DiscreteModel, LinearModel, LinearizeError, Trim, TrimError, linearize, trim};
 use rollnash_model::index::{self, pos};
-use rollnash_model::{Model, ModelError, NW, ParamError, Params};
+use rollnash_model::{Fleet, FleetError, FleetParams, Model, ModelError, NW, ParamError, Params};
 use std::fmt::Write as _;
 
 /// Relative singular-value tolerance of the reachable-subspace rank decisions in the summary.
@@ -85,14 +88,23 @@ impl Report {
     }
 
     /// The whole linear model as one JSON object: `params`, `state_names`, `input_names`,
-    /// `trim: {x, u}`, `A`, `B_u`, `B_w`, `A_d`, `B_ud`, `B_wd` (matrices as arrays of rows).
+    /// `trim: {x, u}`, `tensions` (at the trim, N), `A`, `B_u`, `B_w`, `A_d`, `B_ud`, `B_wd`
+    /// (matrices as arrays of rows).
     pub fn to_json(&self) -> serde_json::Value {
         let (lin, dis) = (&self.linear, &self.discrete);
+        // The trim passed the model's checks, so its tensions exist; a failure would be a bug, and
+        // is shown as null rather than hidden.
+        let tensions = self
+            .model
+            .cable_tensions(&self.trim.x, &self.trim.u, &[0.0; NW])
+            .ok()
+            .map(|t| t.to_vec());
         serde_json::json!({
             "params": self.params,
             "state_names": index::STATE_NAMES,
             "input_names": index::INPUT_NAMES,
             "trim": { "x": self.trim.x.to_vec(), "u": self.trim.u.to_vec() },
+            "tensions": tensions,
             "A": to_rows(&lin.a),
             "B_u": to_rows(&lin.b_u),
             "B_w": to_rows(&lin.b_w),
@@ -207,4 +219,149 @@ impl Report {
         );
         Ok(s)
     }
+}
+
+/// The linearization report of N >= 2 drones ([`crate::fleet`]) at one design point, in a regular
+/// formation built from two-drone parameters (`FleetParams::regular`).
+#[derive(Clone, Debug)]
+pub struct FleetReport {
+    /// The fleet's parameters.
+    pub params: FleetParams,
+    /// Formation angle alpha_F (degrees).
+    pub alpha_f_deg: f64,
+    /// Cable elevation beta at the trim (degrees).
+    pub beta_deg: f64,
+    /// The model.
+    pub fleet: Fleet,
+    /// The trim.
+    pub trim: FleetTrim,
+    /// The linear model at the trim.
+    pub linear: FleetLinear,
+    /// Its zero-order hold at `params.f_s`.
+    pub discrete: FleetDiscrete,
+}
+
+impl FleetReport {
+    /// Trims, linearizes and discretizes `params` at alpha_F and beta (degrees).
+    ///
+    /// # Errors
+    /// [`FleetReportError`]: the parameters, the trim or the discretization.
+    pub fn compute(
+        params: FleetParams,
+        alpha_f_deg: f64,
+        beta_deg: f64,
+    ) -> Result<Self, FleetReportError> {
+        let fleet = Fleet::new(params.clone(), alpha_f_deg.to_radians())
+            .map_err(FleetReportError::Params)?;
+        let trim = fleet_trim(&fleet, beta_deg.to_radians()).map_err(FleetReportError::Trim)?;
+        let linear = fleet_linearize(&fleet, &trim).map_err(FleetReportError::Trim)?;
+        let discrete = linear
+            .discretize(params.f_s)
+            .map_err(FleetReportError::Trim)?;
+        Ok(Self {
+            params,
+            alpha_f_deg,
+            beta_deg,
+            fleet,
+            trim,
+            linear,
+            discrete,
+        })
+    }
+
+    /// One JSON object with the keys of [`Report::to_json`] at the sizes of N drones (`params` is
+    /// the fleet's: `m_p`, `g`, `f_s`, `drones`), plus `drones` (N).
+    pub fn to_json(&self) -> serde_json::Value {
+        let lay = self.fleet.layout();
+        let (lin, dis) = (&self.linear, &self.discrete);
+        serde_json::json!({
+            "drones": lay.drones(),
+            "params": self.params,
+            "state_names": lay.state_names(),
+            "input_names": lay.input_names(),
+            "trim": { "x": self.trim.x, "u": self.trim.u },
+            "tensions": self.trim.tensions,
+            "A": to_rows(&lin.a),
+            "B_u": to_rows(&lin.b_u),
+            "B_w": to_rows(&lin.b_w),
+            "A_d": to_rows(&dis.a_d),
+            "B_ud": to_rows(&dis.b_ud),
+            "B_wd": to_rows(&dis.b_wd),
+        })
+    }
+
+    /// The readable summary: sizes, the trim of every drone, the tensions, the spectral radius of
+    /// A_d and the reachable dimension of (A_d, B_ud).
+    ///
+    /// # Errors
+    /// [`FleetReportError::Analysis`] when an eigenvalue or rank computation fails.
+    pub fn summary(&self, source: &str) -> Result<String, FleetReportError> {
+        let lay = self.fleet.layout();
+        let (t, dis) = (&self.trim, &self.discrete);
+        let mut s = String::new();
+        let _ = writeln!(s, "rollnash linearize: {} drones", lay.drones());
+        let _ = writeln!(
+            s,
+            "  alpha_F = {} deg, beta = {} deg, f_s = {} Hz (dt = {} s), parameters: {} (regular formation)",
+            self.alpha_f_deg, self.beta_deg, self.params.f_s, dis.dt, source
+        );
+        let _ = writeln!(
+            s,
+            "  {} states, {} inputs; m_P = {} kg, g = {} m/s^2",
+            lay.nx(),
+            lay.nu(),
+            self.params.m_p,
+            self.params.g
+        );
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "Trim (closed form, smallest-norm tensions; max|f(x_eq, u_eq, 0)| = {:.3e}):",
+            t.residual
+        );
+        for (j, d) in self.params.drones.iter().enumerate() {
+            let a = lay.attitude(j);
+            let _ = writeln!(
+                s,
+                "  drone {}: azimuth {:>7.3} deg, phi {:+.6} deg, theta {:+.6} deg, Fz {:.6} N, tension {:.6} N",
+                j + 1,
+                d.azimuth_deg,
+                t.x[2 * a].to_degrees(),
+                t.x[2 * (a + 1)].to_degrees(),
+                t.u[4 * j],
+                t.tensions[j]
+            );
+        }
+        let eig_d =
+            eigenvalues("A_d", &dis.a_d).map_err(|e| FleetReportError::Analysis(e.to_string()))?;
+        let rho_d = eig_d.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let _ = writeln!(s);
+        let _ = writeln!(s, "Spectral radius of A_d = e^(A dt): {rho_d:.12}");
+        let reach = reachable_subspace(&dis.a_d, &dis.b_ud, REACH_TOL)
+            .map_err(|e| FleetReportError::Analysis(e.to_string()))?;
+        let _ = writeln!(
+            s,
+            "Reachable subspace of (A_d, B_ud): dimension {} of {} (relative tolerance {:.0e})",
+            reach.dimension,
+            lay.nx(),
+            REACH_TOL
+        );
+        let _ = writeln!(s, "\n(--json prints the full matrices)");
+        Ok(s)
+    }
+}
+
+/// Why an N-drone report could not be computed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FleetReportError {
+    /// The parameters are invalid.
+    #[error("invalid parameters: {0}")]
+    Params(FleetError),
+    /// The trim, the linearization or the discretization failed.
+    #[error("{0}")]
+    Trim(FleetTrimError),
+    /// An eigenvalue or reachability computation failed.
+    #[error("analysis: {0}")]
+    Analysis(String),
 }
