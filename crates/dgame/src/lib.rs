@@ -47,6 +47,10 @@
 //!   [`DgameError::NonFiniteEquilibrium`] naming the quantity and the stage, never NaN output.
 //! - [`certificate`]: per player, the best response to the others' equilibrium inputs (a standard LQ
 //!   tracking problem) and the gap to the equilibrium.
+//! - [`coalition`]: the game between coalitions of players ([`coalition_game`]): each coalition is
+//!   one player minimizing its members' summed cost (inputs stacked in the listed order, Q and S
+//!   summed, R block diagonal over the members), with typed errors for a bad partition or members
+//!   with different references ([`CoalitionError`]).
 //! - [`report`]: a solved game as readable text ([`SolveReport`]) and the median time of repeated
 //!   solves.
 //! - `serde` feature (default): JSON forms of games and solutions, and the size-limited reading of a
@@ -55,7 +59,8 @@
 //!   part of the supported API.
 //!
 //! ## What it does not do
-//! Feedback (closed-loop / Markov) Nash equilibria, Stackelberg games, constraints, nonlinear dynamics.
+//! Feedback (closed-loop / Markov) Nash equilibria, Stackelberg games, constraints, nonlinear dynamics,
+//! cooperative solution concepts beyond [`coalition`]'s (no bargaining, no side payments, no core).
 //! Nothing in it is specific to any application.
 //!
 //! ## Dependency
@@ -91,6 +96,7 @@ pub use faer;
 
 mod builder;
 pub mod certificate;
+pub mod coalition;
 mod cost;
 pub mod decouple;
 mod equilibrium;
@@ -111,6 +117,7 @@ mod stage;
 
 pub use builder::{GameBuilder, Player};
 pub use certificate::{NashCertificate, PlayerGap, certify};
+pub use coalition::{CoalitionError, Partition, coalition_game, coalition_game_of};
 pub use decouple::{Block, decoupled_blocks};
 pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
