@@ -22,6 +22,9 @@
 //!   failures reported with their time, never hidden.
 //! - [`weights`]: the paper's cost weights and the one mapping from a scenario's tuning factors
 //!   to the rolling Nash game and the LQR weights.
+//! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
+//!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
+//!   centralized LQR weights.
 //! - [`controllers`]: a scenario's controller design (trim, model, game solved once or LQR) and
 //!   the adapters that run it in the closed loop.
 //! - [`trajectory`]: what a run records (the samples) and how it ended (the flags).
@@ -43,6 +46,7 @@ pub mod controller;
 pub mod controllers;
 pub mod disturbance;
 pub mod error;
+pub mod fleet_weights;
 pub mod inputs;
 pub mod limits;
 pub mod metrics;
