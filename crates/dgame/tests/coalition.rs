@@ -39,7 +39,7 @@ fn all_singletons_give_the_same_game() {
                     assert_eq!(singles.has_reference(i), game.has_reference(i));
                 }
                 let settings = SolverSettings::default().with_decouple(decouple);
-                let mut s0 = Solver::new(game, settings.clone()).unwrap();
+                let mut s0 = Solver::new(game, settings).unwrap();
                 let mut s1 = Solver::new(singles, settings).unwrap();
                 s0.solve().unwrap();
                 s1.solve().unwrap();
