@@ -1,8 +1,9 @@
-//! `cargo xtask gains [--rho-w1 X] [--rho-w2 Y] [--alpha-f DEG] [--json] [--export-game FILE]`: the
-//! rolling-Nash first-stage gains H_u1[0], H_u2[0] and the centralized LQR gain K at the paper's design
-//! point, with the spectral radius of each discrete closed loop. Signs are the paper's:
-//! u - u_eq = -H x_delta and -K x_delta. `--export-game` also writes the rolling-Nash game as a dgame
-//! JSON game file.
+//! `cargo xtask gains [--drones N] [--rho-w1 X] [--rho-w2 Y] [--rho-w J=X ...] [--coalition 1,2 ...]
+//! [--alpha-f DEG] [--json] [--export-game FILE]`: the rolling-Nash first-stage gains and the
+//! centralized LQR gain K at the paper's design point, with the spectral radius of each discrete
+//! closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. `--export-game` also
+//! writes the two-drone rolling-Nash game as a dgame JSON game file. With `--drones N` (N >= 3) or
+//! `--coalition`, the N-drone design of `rollnash_scenarios::fleet_design`.
 
 use rollnash_scenarios::builtin::paper_scenario1;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
@@ -25,9 +26,78 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Also write the rolling-Nash regulation game at this design point (A_d, B_u1, B_u2, Q_i = S_i,
-    /// R_ii, N, no x0) as a dgame game file, for `cargo xtask solve-game` or any dgame user.
+    /// R_ii, N, no x0) as a dgame game file, for `cargo xtask solve-game` or any dgame user (two
+    /// drones without coalitions).
     #[arg(long, value_name = "FILE")]
     export_game: Option<std::path::PathBuf>,
+    /// Number of drones N (2..=64; N >= 3: the N-drone model in a regular formation).
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true)]
+    drones: usize,
+    /// rho_wJ = X for drone J (R_JJ = X diag(...)), repeatable; --rho-w1/--rho-w2 are J = 1, 2.
+    #[arg(long = "rho-w", value_name = "J=X")]
+    rho_w: Vec<String>,
+    /// A coalition of drones (comma-separated, 1-based), repeatable; drones in no coalition play
+    /// alone. The players are ordered by their smallest drone.
+    #[arg(long, value_name = "J,K,...")]
+    coalition: Vec<String>,
+}
+
+/// rho_wj for every drone from --rho-w1, --rho-w2 and --rho-w J=X (each drone at most once).
+fn rho_list(args: &Args) -> anyhow::Result<Vec<f64>> {
+    let n = args.drones;
+    let mut rho: Vec<Option<(f64, String)>> = vec![None; n];
+    let mut set = |j: usize, x: f64, flag: String| -> anyhow::Result<()> {
+        if j == 0 || j > n {
+            anyhow::bail!("{flag}: drone {j} does not exist (the drones are 1..{n})");
+        }
+        if flag.starts_with("--rho-w ") {
+            check_rho(&format!("rho_w{j} ({flag})"), x)?;
+        }
+        if let Some((_, first)) = &rho[j - 1] {
+            anyhow::bail!("{flag}: rho_w{j} is already given by {first}");
+        }
+        rho[j - 1] = Some((x, flag));
+        Ok(())
+    };
+    // --rho-w1/--rho-w2 (checked above) count only when they differ from their default 1.
+    if args.rho_w1 != 1.0 || !args.rho_w1.is_finite() {
+        set(1, args.rho_w1, "--rho-w1".into())?;
+    }
+    if args.rho_w2 != 1.0 || !args.rho_w2.is_finite() {
+        set(2, args.rho_w2, "--rho-w2".into())?;
+    }
+    for v in &args.rho_w {
+        let flag = format!("--rho-w {v}");
+        let (j, x) = v
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("{flag}: expected J=X, e.g. --rho-w 3=2.5"))?;
+        let j: usize = j
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{flag}: J = `{j}` is not a drone number"))?;
+        let x: f64 = x
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{flag}: X = `{x}` is not a number"))?;
+        set(j, x, flag)?;
+    }
+    Ok(rho.into_iter().map(|r| r.map_or(1.0, |(x, _)| x)).collect())
+}
+
+/// The coalitions of --coalition (1-based drone lists).
+fn coalitions(args: &Args) -> anyhow::Result<Vec<Vec<usize>>> {
+    args.coalition
+        .iter()
+        .map(|c| {
+            c.split(',')
+                .map(|d| {
+                    d.trim().parse::<usize>().map_err(|_| {
+                        anyhow::anyhow!("--coalition {c}: `{d}` is not a drone number (1-based)")
+                    })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
@@ -61,13 +131,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     check_rho("--rho-w1", args.rho_w1)?;
     check_rho("--rho-w2", args.rho_w2)?;
     check_finite_flag("--alpha-f", args.alpha_f)?;
+    if !(2..=rollnash_model::MAX_DRONES).contains(&args.drones) {
+        anyhow::bail!(
+            "--drones = {}: must be in 2..={} (rollnash_model::MAX_DRONES)",
+            args.drones,
+            rollnash_model::MAX_DRONES
+        );
+    }
+    let rho = rho_list(&args)?;
+    let coalitions = coalitions(&args)?;
+    if args.drones > 2 || !coalitions.is_empty() {
+        if args.export_game.is_some() {
+            anyhow::bail!(
+                "--export-game writes the two-drone game: not with --drones N > 2 or --coalition"
+            );
+        }
+        return fleet(&args, rho, coalitions);
+    }
+    let (rho_w1, rho_w2) = (rho[0], rho[1]);
     if let Some(path) = &args.export_game {
         crate::outdir::check_file("--export-game", path)?;
     }
     let mut s = paper_scenario1();
     s.alpha_f_deg = args.alpha_f;
-    s.controller.rho_w1 = args.rho_w1;
-    s.controller.rho_w2 = args.rho_w2;
+    s.controller.rho_w1 = rho_w1;
+    s.controller.rho_w2 = rho_w2;
     s.controller.mode = ControllerMode::Cached;
     s.validate()?;
     s.controller.kind = ControllerKind::Nash;
@@ -86,8 +174,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.alpha_f,
             s.design.f_s,
             s.controller.horizon_steps,
-            args.rho_w1,
-            args.rho_w2,
+            rho_w1,
+            rho_w2,
             rollnash_model::index::STATE_NAMES.join(", ")
         ));
         let text = serde_json::to_string(&file)?;
@@ -96,7 +184,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if args.json {
         let out = json!({
+            "players": [[1], [2]],
             "nash": {
+                "H": [rows(&nash.gain[..], 0..4), rows(&nash.gain[..], 4..8)],
                 "H_u1": rows(&nash.gain[..], 0..4),
                 "H_u2": rows(&nash.gain[..], 4..8),
                 "spectral_radius": nash.spectral_radius,
@@ -111,7 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     println!(
         "design: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}",
-        args.alpha_f, s.design.f_s, s.controller.horizon_steps, args.rho_w1, args.rho_w2
+        args.alpha_f, s.design.f_s, s.controller.horizon_steps, rho_w1, rho_w2
     );
     println!(
         "rolling Nash: closed-loop spectral radius {:.9}",
@@ -136,5 +226,51 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     println!("\n(--json prints the full matrices)");
+    Ok(())
+}
+
+/// The N-drone design (`--drones N` with N >= 3, or `--coalition`).
+fn fleet(args: &Args, rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> anyhow::Result<()> {
+    use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
+    let p = rollnash_model::Params::default();
+    let spec = FleetDesignSpec {
+        alpha_f_deg: args.alpha_f,
+        beta_deg: 45.0,
+        horizon: paper_scenario1().controller.horizon_steps,
+        rho_w: rho_w.clone(),
+        coalitions,
+    };
+    let g = fleet_gains(
+        &rollnash_model::FleetParams::regular(args.drones, &p),
+        &spec,
+    )?;
+    let to_rows = rollnash_linearize::serde_rows::to_rows;
+    if args.json {
+        let out = json!({
+            "drones": args.drones,
+            "players": g.players,
+            "nash": {
+                "H": g.nash.iter().map(to_rows).collect::<Vec<_>>(),
+                "spectral_radius": g.nash_spectral_radius,
+            },
+            "lqr": { "K": to_rows(&g.lqr), "spectral_radius": g.lqr_spectral_radius },
+        });
+        println!("{}", serde_json::to_string(&out)?);
+        return Ok(());
+    }
+    println!(
+        "design: {} drones in a regular formation (Table 1 parameters), alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w = {:?}",
+        args.drones, args.alpha_f, p.f_s, spec.horizon, rho_w
+    );
+    println!("players (coalitions of drones): {:?}", g.players);
+    println!(
+        "rolling Nash: closed-loop spectral radius {:.9}",
+        g.nash_spectral_radius
+    );
+    println!(
+        "LQR:          closed-loop spectral radius {:.9}",
+        g.lqr_spectral_radius
+    );
+    println!("\n(--json prints the gains)");
     Ok(())
 }

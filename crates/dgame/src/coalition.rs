@@ -80,8 +80,8 @@ pub enum CoalitionError {
     /// Coalition `coalition` lists a player index the game does not have.
     #[error(
         "coalition {} lists player {}, but the game has {players} players",
-        coalition + 1,
-        player + 1
+        coalition.saturating_add(1),
+        player.saturating_add(1)
     )]
     PlayerOutOfRange {
         /// The coalition (0-based).

@@ -22,6 +22,8 @@
 //!   failures reported with their time, never hidden.
 //! - [`weights`]: the paper's cost weights and the one mapping from a scenario's tuning factors
 //!   to the rolling Nash game and the LQR weights.
+//! - [`fleet_design`]: the N-drone controllers at one design point: the game between drones or
+//!   coalitions of them, and the centralized LQR (`cargo xtask gains --drones N`).
 //! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
 //!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
 //!   centralized LQR weights.
@@ -46,6 +48,7 @@ pub mod controller;
 pub mod controllers;
 pub mod disturbance;
 pub mod error;
+pub mod fleet_design;
 pub mod fleet_weights;
 pub mod inputs;
 pub mod limits;

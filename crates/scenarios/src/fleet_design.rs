@@ -1,0 +1,210 @@
+//! The design of N drones' controllers at one design point: the rolling Nash game between the
+//! drones (or between coalitions of them) and the centralized LQR, from the N-drone model, its trim
+//! and its zero-order hold (docs/conventions.md, section 14; `cargo xtask gains --drones N`).
+//!
+//! - The game: player j is drone j with `Q_j = S_j` and `R_jj` of [`crate::fleet_weights`], no
+//!   cross weights, over `horizon` steps of `x[k+1] = A_d x[k] + sum_j B_uj u_j[k]`. With a partition
+//!   of the drones into coalitions, each coalition is one player minimizing its members' summed cost
+//!   (`dgame::coalition`); all singletons is the Nash game, the grand coalition the centralized
+//!   finite-horizon controller.
+//! - The players are ordered by their smallest drone, and each coalition's inputs are its members'
+//!   in drone order, so every gain's rows are that player's inputs in drone order.
+//! - The LQR: the infinite-horizon DARE gain on `Q~ = sum_j Q_j`, `R~ = blkdiag(R_jj)`.
+//!
+//! For two drones the paper's own pipeline ([`crate::controllers::Design`]) stays the reference;
+//! this module builds the same game from the N-drone model, equal to it to round-off.
+
+use crate::fleet_weights::{FleetWeightError, FleetWeights};
+use dgame::{CoalitionError, DgameError, Game, Partition, Player, Solver, SolverSettings};
+use nalgebra::DMatrix;
+use rollnash_baselines::{DareError, Lqr};
+use rollnash_linalg::{EigenError, diagonal, spectral_radius, to_faer, to_nalgebra};
+use rollnash_linearize::{FleetDiscrete, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
+use rollnash_model::{Fleet, FleetError, FleetParams};
+
+/// What an N-drone design is computed from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FleetDesignSpec {
+    /// Formation angle alpha_F (degrees).
+    pub alpha_f_deg: f64,
+    /// Cable elevation beta at the trim (degrees).
+    pub beta_deg: f64,
+    /// Horizon N of the game (steps).
+    pub horizon: usize,
+    /// rho_wj per drone (length N): `R_jj = rho_wj diag(...)`.
+    pub rho_w: Vec<f64>,
+    /// The coalitions as lists of drones (1-based). Drones in no list play alone; empty: every
+    /// drone alone (the Nash game).
+    pub coalitions: Vec<Vec<usize>>,
+}
+
+/// Why an N-drone design failed; each variant names the step.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FleetDesignError {
+    /// The model's parameters.
+    #[error("N-drone model: {0}")]
+    Model(FleetError),
+    /// The trim, linearization or discretization.
+    #[error("N-drone design model: {0}")]
+    Trim(FleetTrimError),
+    /// The weights (drone count, a bad rho_wj).
+    #[error("rolling Nash design: {0}")]
+    Weights(FleetWeightError),
+    /// A coalition list is invalid (a drone out of range or listed twice, an empty coalition).
+    #[error("rolling Nash design: coalitions: {0}")]
+    Coalition(CoalitionError),
+    /// A coalition names a drone the fleet does not have (drones are numbered 1..N).
+    #[error(
+        "rolling Nash design: coalition {coalition} names drone {drone}, but the drones are 1..{drones}"
+    )]
+    DroneOutOfRange {
+        /// The coalition (1-based, in the order given).
+        coalition: usize,
+        /// The drone named.
+        drone: usize,
+        /// N.
+        drones: usize,
+    },
+    /// The game could not be built or has no Nash solution.
+    #[error("rolling Nash design: {0}")]
+    Game(DgameError),
+    /// The LQR design failed.
+    #[error("LQR design: {0}")]
+    Lqr(DareError),
+    /// A closed loop's eigenvalues could not be computed.
+    #[error("{controller} design: closed loop: {error}")]
+    ClosedLoop {
+        /// `"rolling Nash"` or `"LQR"`.
+        controller: &'static str,
+        /// The cause.
+        error: EigenError,
+    },
+}
+
+/// The gains of an N-drone design, with `u - u_eq = -gain x_delta` for every controller.
+#[derive(Clone, Debug)]
+pub struct FleetGains {
+    /// The players: each a list of drones (1-based, ascending), ordered by their smallest drone.
+    pub players: Vec<Vec<usize>>,
+    /// The trim.
+    pub trim: FleetTrim,
+    /// The discrete model.
+    pub discrete: FleetDiscrete,
+    /// Per player, its first-stage gain `H_C[0]` (rows: its drones' inputs in drone order).
+    pub nash: Vec<DMatrix<f64>>,
+    /// Spectral radius of `A_d - B_ud H[0]` (inputs scattered back to drone order).
+    pub nash_spectral_radius: f64,
+    /// The LQR gain K (4N x n).
+    pub lqr: DMatrix<f64>,
+    /// Spectral radius of `A_d - B_ud K`.
+    pub lqr_spectral_radius: f64,
+}
+
+/// The players of `coalitions` (1-based drones) for `drones` drones: the lists with their members
+/// sorted, every drone not listed alone, ordered by smallest member; returned 0-based.
+fn players(drones: usize, coalitions: &[Vec<usize>]) -> Result<Vec<Vec<usize>>, FleetDesignError> {
+    let mut listed = Vec::new();
+    for (c, list) in coalitions.iter().enumerate() {
+        if let Some(&drone) = list.iter().find(|&&d| d == 0 || d > drones) {
+            return Err(FleetDesignError::DroneOutOfRange {
+                coalition: c + 1,
+                drone,
+                drones,
+            });
+        }
+        listed.push(list.iter().map(|&d| d - 1).collect::<Vec<usize>>());
+    }
+    // Validate as given (duplicates, range, empty) before completing the partition.
+    let mut all = listed.clone();
+    let named: Vec<bool> = (0..drones)
+        .map(|d| listed.iter().any(|c| c.contains(&d)))
+        .collect();
+    for (d, &n) in named.iter().enumerate() {
+        if !n {
+            all.push(vec![d]);
+        }
+    }
+    Partition::new(drones, &all).map_err(FleetDesignError::Coalition)?;
+    for c in &mut all {
+        c.sort_unstable();
+    }
+    all.sort_by_key(|c| c[0]);
+    Ok(all)
+}
+
+/// The N-drone design of `params` (N = `params.drones.len()`) at `spec`.
+///
+/// # Errors
+/// [`FleetDesignError`], naming the step that failed.
+pub fn fleet_gains(
+    params: &FleetParams,
+    spec: &FleetDesignSpec,
+) -> Result<FleetGains, FleetDesignError> {
+    let n = params.drones.len();
+    let fleet = Fleet::new(params.clone(), spec.alpha_f_deg.to_radians())
+        .map_err(FleetDesignError::Model)?;
+    let weights = FleetWeights::with_drones(n, &spec.rho_w).map_err(FleetDesignError::Weights)?;
+    let players = players(n, &spec.coalitions)?;
+    let trim = fleet_trim(&fleet, spec.beta_deg.to_radians()).map_err(FleetDesignError::Trim)?;
+    let discrete = fleet_linearize(&fleet, &trim)
+        .and_then(|l| l.discretize(params.f_s))
+        .map_err(FleetDesignError::Trim)?;
+
+    // The drones' game, then the coalitions' (identity for all singletons).
+    let b = to_faer(&discrete.b_ud);
+    let mut builder = Game::builder(spec.horizon).dynamics(to_faer(&discrete.a_d));
+    for j in 0..n {
+        builder = builder.player(
+            Player::new(b.subcols(4 * j, 4).to_owned())
+                .state_weight(diagonal(&weights.q[j]))
+                .terminal_weight(diagonal(&weights.q[j]))
+                .input_weight(diagonal(&weights.r[j])),
+        );
+    }
+    let game = builder.build().map_err(FleetDesignError::Game)?;
+    let partition = Partition::new(n, &players).map_err(FleetDesignError::Coalition)?;
+    let game = if players.len() == n {
+        game
+    } else {
+        dgame::coalition_game_of(&game, &partition).map_err(FleetDesignError::Coalition)?
+    };
+    let mut solver =
+        Solver::new(game, SolverSettings::default()).map_err(FleetDesignError::Game)?;
+    solver.solve().map_err(FleetDesignError::Game)?;
+    let h = to_nalgebra(solver.first_stage_gain().map_err(FleetDesignError::Game)?);
+    let g = solver.game();
+    let nash: Vec<DMatrix<f64>> = (0..g.players())
+        .map(|i| h.rows(g.input_offsets()[i], g.input_dims()[i]).into_owned())
+        .collect();
+    // Stacked coalition rows back to drone order for the closed loop.
+    let rows = partition
+        .input_rows(&vec![4; n])
+        .unwrap_or_else(|| (0..4 * n).collect());
+    let mut h_drones = DMatrix::zeros(4 * n, h.ncols());
+    for (r, &orig) in rows.iter().enumerate() {
+        h_drones.row_mut(orig).copy_from(&h.row(r));
+    }
+    let radius = |controller, k: &DMatrix<f64>| {
+        spectral_radius("A_d - B_ud gain", &(&discrete.a_d - &discrete.b_ud * k))
+            .map_err(|error| FleetDesignError::ClosedLoop { controller, error })
+    };
+    let nash_spectral_radius = radius("rolling Nash", &h_drones)?;
+    let (q, r) = weights.lqr_weights().map_err(FleetDesignError::Lqr)?;
+    let lqr = Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r)
+        .map_err(FleetDesignError::Lqr)?
+        .k;
+    let lqr_spectral_radius = radius("LQR", &lqr)?;
+    Ok(FleetGains {
+        players: players
+            .iter()
+            .map(|c| c.iter().map(|d| d + 1).collect())
+            .collect(),
+        trim,
+        discrete,
+        nash,
+        nash_spectral_radius,
+        lqr,
+        lqr_spectral_radius,
+    })
+}

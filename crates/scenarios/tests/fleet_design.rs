@@ -1,0 +1,104 @@
+//! N-drone designs (`rollnash_scenarios::fleet_design`): for two drones the same gains as the
+//! paper's pipeline; players and coalitions for three; errors.
+
+use rollnash_model::{FleetParams, Params};
+use rollnash_scenarios::builtin::paper_scenario1;
+use rollnash_scenarios::config::{ControllerKind, ControllerMode};
+use rollnash_scenarios::controllers::Design;
+use rollnash_scenarios::fleet_design::{FleetDesignError, FleetDesignSpec, fleet_gains};
+
+fn spec(rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> FleetDesignSpec {
+    FleetDesignSpec {
+        alpha_f_deg: 0.0,
+        beta_deg: 45.0,
+        horizon: 100,
+        rho_w,
+        coalitions,
+    }
+}
+
+#[test]
+fn two_drones_give_the_paper_gains() {
+    let p = Params::default();
+    let g = fleet_gains(&FleetParams::regular(2, &p), &spec(vec![1.0, 1.0], vec![])).unwrap();
+    let mut s = paper_scenario1();
+    s.controller.mode = ControllerMode::Cached;
+    let nash = Design::for_scenario(&s).unwrap();
+    s.controller.kind = ControllerKind::Lqr;
+    let lqr = Design::for_scenario(&s).unwrap();
+    let rel = |a: f64, b: f64, scale: f64| (a - b).abs() / scale;
+    let (mut eh, mut ek) = (0.0_f64, 0.0_f64);
+    let hmax = nash
+        .gain
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let kmax = lqr
+        .gain
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    for r in 0..8 {
+        for c in 0..26 {
+            eh = eh.max(rel(g.nash[r / 4][(r % 4, c)], nash.gain[r][c], hmax));
+            ek = ek.max(rel(g.lqr[(r, c)], lqr.gain[r][c], kmax));
+        }
+    }
+    println!(
+        "N = 2 from the N-drone model: Nash gain {eh:.1e}, LQR gain {ek:.1e} (relative to the largest entry); spectral radii {} / {} vs {} / {}",
+        g.nash_spectral_radius, g.lqr_spectral_radius, nash.spectral_radius, lqr.spectral_radius
+    );
+    assert_eq!(g.players, vec![vec![1], vec![2]]);
+    assert!(eh < 1e-9 && ek < 1e-9, "{eh:e} {ek:e}");
+    assert!((g.nash_spectral_radius - nash.spectral_radius).abs() < 1e-12);
+    assert!((g.lqr_spectral_radius - lqr.spectral_radius).abs() < 1e-12);
+}
+
+#[test]
+fn three_drones_in_coalitions() {
+    let fp = FleetParams::regular(3, &Params::default());
+    let nash = fleet_gains(&fp, &spec(vec![1.0; 3], vec![])).unwrap();
+    let c = fleet_gains(&fp, &spec(vec![1.0; 3], vec![vec![3, 1]])).unwrap();
+    let grand = fleet_gains(&fp, &spec(vec![1.0; 3], vec![vec![1, 2, 3]])).unwrap();
+    println!(
+        "N = 3 closed-loop spectral radii: Nash {:.9}, {{1,3}} vs {{2}} {:.9}, grand coalition {:.9}, LQR {:.9}",
+        nash.nash_spectral_radius,
+        c.nash_spectral_radius,
+        grand.nash_spectral_radius,
+        nash.lqr_spectral_radius
+    );
+    assert_eq!(nash.players, vec![vec![1], vec![2], vec![3]]);
+    assert_eq!(c.players, vec![vec![1, 3], vec![2]]);
+    assert_eq!((c.nash[0].nrows(), c.nash[1].nrows()), (8, 4));
+    assert_eq!(grand.players, vec![vec![1, 2, 3]]);
+    assert_eq!(grand.nash[0].shape(), (12, 36));
+    // The LQR does not depend on the coalitions.
+    assert_eq!(nash.lqr, c.lqr);
+    // The grand coalition is the centralized finite-horizon controller on the summed weights: over
+    // a horizon of 100 steps at 50 Hz its gain is close to, but not, the infinite-horizon LQR's.
+    let d = (&grand.nash[0] - &grand.lqr).amax() / grand.lqr.amax();
+    println!("grand coalition vs LQR gain: {d:.2e} relative");
+    assert!(d > 0.0);
+}
+
+#[test]
+fn bad_designs_are_named() {
+    let fp = FleetParams::regular(3, &Params::default());
+    let e = fleet_gains(&fp, &spec(vec![1.0; 3], vec![vec![1, 4]])).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "rolling Nash design: coalition 1 names drone 4, but the drones are 1..3"
+    );
+    let e = fleet_gains(&fp, &spec(vec![1.0; 3], vec![vec![0]])).unwrap_err();
+    assert!(
+        matches!(e, FleetDesignError::DroneOutOfRange { drone: 0, .. }),
+        "{e}"
+    );
+    let e = fleet_gains(&fp, &spec(vec![1.0; 3], vec![vec![1, 2], vec![2, 3]])).unwrap_err();
+    assert!(matches!(e, FleetDesignError::Coalition(_)), "{e}");
+    assert!(e.to_string().contains("listed twice"), "{e}");
+    let e = fleet_gains(&fp, &spec(vec![1.0; 2], vec![])).unwrap_err();
+    assert!(matches!(e, FleetDesignError::Weights(_)), "{e}");
+    let e = fleet_gains(&fp, &spec(vec![1.0, -1.0, 1.0], vec![])).unwrap_err();
+    assert!(e.to_string().contains("rho_w2"), "{e}");
+}
