@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 mod gains;
 mod linearize;
+mod multi_drone;
 mod outdir;
 mod reproduce;
 mod simulate;
@@ -38,6 +39,8 @@ enum Command {
     Gains(gains::Args),
     /// Run the validation matrix in parallel (or a shard of it), or merge shards.
     Validate(validate::Args),
+    /// Fly the paper's scenarios with N drones and coalitions (the table of docs/multi-drone.md).
+    MultiDrone(multi_drone::Args),
 }
 
 /// Exit statuses of every subcommand (README, "Errors and exit statuses").
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
         Command::SolveGame(a) => solve_game::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Gains(a) => gains::run(a),
+        Command::MultiDrone(a) => multi_drone::run(a),
         Command::Validate(a) => validate::run(a),
     };
     match result {

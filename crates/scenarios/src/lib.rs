@@ -24,6 +24,8 @@
 //!   to the rolling Nash game and the LQR weights.
 //! - [`fleet_design`]: the N-drone controllers at one design point: the game between drones or
 //!   coalitions of them, and the centralized LQR (`cargo xtask gains --drones N`).
+//! - [`fleet_sim`]: the closed loop of N drones on the nonlinear N-drone model with a fixed linear
+//!   feedback (Nash first-stage gain or LQR), over a two-drone scenario's reference and disturbance.
 //! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
 //!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
 //!   centralized LQR weights.
@@ -49,6 +51,7 @@ pub mod controllers;
 pub mod disturbance;
 pub mod error;
 pub mod fleet_design;
+pub mod fleet_sim;
 pub mod fleet_weights;
 pub mod inputs;
 pub mod limits;

@@ -1,0 +1,91 @@
+//! The N-drone closed loop (`rollnash_scenarios::fleet_sim`): with two drones it reproduces the
+//! paper pipeline's Table 2 runs (cached Nash and LQR) on both scenarios; with three and four drones
+//! the runs complete, and their numbers are printed for docs/multi-drone.md.
+
+use rollnash_model::{Fleet, FleetParams, Params};
+use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
+use rollnash_scenarios::config::{ControllerKind, ControllerMode};
+use rollnash_scenarios::controllers::{Design, run_with};
+use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
+use rollnash_scenarios::fleet_sim::run_fleet;
+use rollnash_scenarios::sim::SimOptions;
+
+#[test]
+fn two_drones_reproduce_the_paper_runs() {
+    for s0 in [paper_scenario1(), paper_scenario2()] {
+        let realization = s0.prepare().unwrap().realization;
+        let fp = FleetParams::regular(2, &Params::default());
+        let spec = FleetDesignSpec {
+            alpha_f_deg: 0.0,
+            beta_deg: 45.0,
+            horizon: 100,
+            rho_w: vec![1.0, 1.0],
+            coalitions: vec![],
+        };
+        let g = fleet_gains(&fp, &spec).unwrap();
+        let fleet = Fleet::new(fp, 0.0).unwrap();
+        let mut h = nalgebra::DMatrix::zeros(8, 26);
+        h.rows_mut(0, 4).copy_from(&g.nash[0]);
+        h.rows_mut(4, 4).copy_from(&g.nash[1]);
+        for (kind, gain) in [
+            (ControllerKind::Nash, h),
+            (ControllerKind::Lqr, g.lqr.clone()),
+        ] {
+            let run = run_fleet(&fleet, &g.trim, &gain, &realization, 20).unwrap();
+            let mut s = s0.clone();
+            s.controller.kind = kind;
+            s.controller.mode = ControllerMode::Cached;
+            let r = run_with(
+                &s,
+                &Design::for_scenario(&s).unwrap(),
+                &SimOptions::default(),
+            )
+            .unwrap();
+            let m = &r.metrics;
+            let pairs = [
+                (run.pos_rmse_m, m.pos_rmse_m),
+                (run.swing_rmse_deg, m.swing_rmse_deg),
+                (run.effort, m.effort),
+                (run.effort_delta, m.effort_delta),
+                (run.formation_rmse_m, m.formation_rmse_m),
+                (run.min_tension_n, m.min_tension_n),
+                (run.max_tension_n, m.max_tension_n),
+            ];
+            let worst = pairs
+                .iter()
+                .fold(0.0_f64, |w, (a, b)| w.max((a - b).abs() / b.abs()));
+            println!(
+                "{} / {kind:?}: N-drone loop vs the paper pipeline, max relative metric difference {worst:.1e}",
+                s0.name
+            );
+            assert!(run.completed && run.samples == realization.samples);
+            assert!(worst < 1e-9, "{worst:e}: {pairs:?}");
+        }
+    }
+}
+
+#[test]
+fn three_and_four_drones_complete_the_star() {
+    let realization = paper_scenario2().prepare().unwrap().realization;
+    for n in [3, 4] {
+        let fp = FleetParams::regular(n, &Params::default());
+        let spec = FleetDesignSpec {
+            alpha_f_deg: 0.0,
+            beta_deg: 45.0,
+            horizon: 100,
+            rho_w: vec![1.0; n],
+            coalitions: vec![],
+        };
+        let g = fleet_gains(&fp, &spec).unwrap();
+        let fleet = Fleet::new(fp, 0.0).unwrap();
+        let mut h = nalgebra::DMatrix::zeros(4 * n, g.lqr.ncols());
+        for (i, hi) in g.nash.iter().enumerate() {
+            h.rows_mut(4 * i, 4).copy_from(hi);
+        }
+        for (name, gain) in [("nash", h), ("lqr", g.lqr.clone())] {
+            let run = run_fleet(&fleet, &g.trim, &gain, &realization, 20).unwrap();
+            println!("N = {n} {name}: {run:?}");
+            assert!(run.completed, "{run:?}");
+        }
+    }
+}
