@@ -133,14 +133,33 @@ fn players(drones: usize, coalitions: &[Vec<usize>]) -> Result<Vec<Vec<usize>>, 
     Ok(all)
 }
 
-/// The N-drone design of `params` (N = `params.drones.len()`) at `spec`.
+/// The game of an N-drone design and what it was built from: the model, trim, discrete model,
+/// weights, players (0-based, sorted) and their partition. The game is between the coalitions when
+/// `spec.coalitions` groups drones, else between the drones.
+#[derive(Clone, Debug)]
+pub struct FleetGame {
+    /// The game (not solved).
+    pub game: Game,
+    /// The trim.
+    pub trim: FleetTrim,
+    /// The discrete model.
+    pub discrete: FleetDiscrete,
+    /// The drones' weights.
+    pub weights: FleetWeights,
+    /// The players, 0-based drone lists, sorted, ordered by smallest drone.
+    pub players: Vec<Vec<usize>>,
+    /// The same as a dgame partition of the drones.
+    pub partition: Partition,
+}
+
+/// Builds the game of an N-drone design (see [`FleetGame`]).
 ///
 /// # Errors
 /// [`FleetDesignError`], naming the step that failed.
-pub fn fleet_gains(
+pub fn fleet_game(
     params: &FleetParams,
     spec: &FleetDesignSpec,
-) -> Result<FleetGains, FleetDesignError> {
+) -> Result<FleetGame, FleetDesignError> {
     let n = params.drones.len();
     let fleet = Fleet::new(params.clone(), spec.alpha_f_deg.to_radians())
         .map_err(FleetDesignError::Model)?;
@@ -169,6 +188,34 @@ pub fn fleet_gains(
     } else {
         dgame::coalition_game_of(&game, &partition).map_err(FleetDesignError::Coalition)?
     };
+    Ok(FleetGame {
+        game,
+        trim,
+        discrete,
+        weights,
+        players,
+        partition,
+    })
+}
+
+/// The N-drone design of `params` (N = `params.drones.len()`) at `spec`: [`fleet_game`], solved
+/// once, and the LQR.
+///
+/// # Errors
+/// [`FleetDesignError`], naming the step that failed.
+pub fn fleet_gains(
+    params: &FleetParams,
+    spec: &FleetDesignSpec,
+) -> Result<FleetGains, FleetDesignError> {
+    let n = params.drones.len();
+    let FleetGame {
+        game,
+        trim,
+        discrete,
+        weights,
+        players,
+        partition,
+    } = fleet_game(params, spec)?;
     let mut solver =
         Solver::new(game, SolverSettings::default()).map_err(FleetDesignError::Game)?;
     solver.solve().map_err(FleetDesignError::Game)?;
