@@ -326,20 +326,35 @@ pub struct FleetTableRow {
 }
 
 /// The multi-drone comparison (docs/multi-drone.md): both paper scenarios with every drone count of
-/// `drones` (rolling Nash and LQR), and, when 3 is among them, every coalition structure of three
-/// drones.
+/// `drones` (rolling Nash and LQR); when 3 is among them, every coalition structure of three
+/// drones; when 4 is, the star at a 120 s lap (`paper-scenario2-lap120`), where four drones stay
+/// taut under rolling Nash (at the paper's 30 s lap they do not).
 ///
 /// # Errors
 /// The first [`FleetRunError`].
 pub fn multi_drone_table(drones: &[usize]) -> Result<Vec<FleetTableRow>, FleetRunError> {
     let mut rows = Vec::new();
-    for scenario in [
+    let mut scenarios = vec![
         crate::builtin::paper_scenario1(),
         crate::builtin::paper_scenario2(),
-    ] {
-        let mut cases: Vec<(usize, Vec<Vec<usize>>)> =
-            drones.iter().map(|&n| (n, vec![])).collect();
-        if drones.contains(&3) {
+    ];
+    if drones.contains(&4) {
+        let mut slow = crate::builtin::paper_scenario2();
+        if let crate::config::ReferenceSpec::Pentagram { lap_s, .. } = &mut slow.reference {
+            *lap_s = 120.0;
+        }
+        slow.duration_s = 120.0;
+        slow.name = "paper-scenario2-lap120".into();
+        scenarios.push(slow);
+    }
+    for scenario in scenarios {
+        let slow_lap = scenario.name.ends_with("-lap120");
+        let mut cases: Vec<(usize, Vec<Vec<usize>>)> = if slow_lap {
+            vec![(4, vec![])]
+        } else {
+            drones.iter().map(|&n| (n, vec![])).collect()
+        };
+        if drones.contains(&3) && !slow_lap {
             for c in [
                 vec![vec![1, 2]],
                 vec![vec![1, 3]],

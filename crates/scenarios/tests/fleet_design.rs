@@ -102,3 +102,32 @@ fn bad_designs_are_named() {
     let e = fleet_gains(&fp, &spec(vec![1.0, -1.0, 1.0], vec![])).unwrap_err();
     assert!(e.to_string().contains("rho_w2"), "{e}");
 }
+
+/// The N-drone games are Nash equilibria: every player's input is its best response to the others'
+/// over the whole horizon (dgame's certificate: each player's own optimal control problem solved
+/// with the others fixed), for three and four drones and for a coalition game.
+#[test]
+fn n_drone_equilibria_are_certified() {
+    use rollnash_scenarios::fleet_design::fleet_game;
+    for (n, coalitions) in [(3, vec![]), (4, vec![]), (3, vec![vec![2, 3]])] {
+        let fp = FleetParams::regular(n, &Params::default());
+        let g = fleet_game(&fp, &spec(vec![1.0; n], coalitions.clone())).unwrap();
+        let mut solver = dgame::Solver::new(g.game, dgame::SolverSettings::default()).unwrap();
+        solver.solve().unwrap();
+        let x0: Vec<f64> = (0..solver.game().state_dim())
+            .map(|i| 0.01 * ((i % 7) as f64 - 3.0))
+            .collect();
+        let c = solver.certificate(&x0).unwrap();
+        println!(
+            "N = {n}, coalitions {coalitions:?}: best-response input gap {:.1e}, cost improvement {:.1e}",
+            c.max_input_gap_rel(),
+            c.max_cost_improvement_rel()
+        );
+        assert!(c.max_input_gap_rel() < 1e-8, "{}", c.max_input_gap_rel());
+        assert!(
+            c.max_cost_improvement_rel() < 1e-10,
+            "{}",
+            c.max_cost_improvement_rel()
+        );
+    }
+}

@@ -89,3 +89,37 @@ fn three_and_four_drones_complete_the_star() {
         }
     }
 }
+
+/// The four-drone star: at the paper's 30 s lap the rolling Nash run drives a cable slack; at a
+/// 120 s lap (the variant `cargo xtask multi-drone` adds) it stays taut; the LQR stays taut at both.
+/// (60 s and 90 s laps still go slack, for 23 and 3 samples: docs/multi-drone.md.)
+#[test]
+fn four_drone_star_goes_slack_at_30_s_and_stays_taut_at_120_s() {
+    use rollnash_scenarios::config::ReferenceSpec;
+    use rollnash_scenarios::fleet_sim::run_scenario_with_drones;
+    for lap in [30.0, 120.0] {
+        let mut s = paper_scenario2();
+        if let ReferenceSpec::Pentagram { lap_s, .. } = &mut s.reference {
+            *lap_s = lap;
+        }
+        s.duration_s = lap;
+        let r = run_scenario_with_drones(&s, 4, &[]).unwrap();
+        println!(
+            "lap {lap} s: nash min tension {:.3} N, slack {:?} ({} samples), pos {:.4}; lqr min tension {:.3} N, pos {:.4}",
+            r.nash.min_tension_n,
+            r.nash.first_slack,
+            r.nash.slack_samples,
+            r.nash.pos_rmse_m,
+            r.lqr.min_tension_n,
+            r.lqr.pos_rmse_m
+        );
+        assert!(r.nash.completed && r.lqr.completed);
+        assert_eq!(
+            r.nash.first_slack.is_some(),
+            lap < 100.0,
+            "lap {lap}: {:?}",
+            r.nash
+        );
+        assert!(r.lqr.first_slack.is_none());
+    }
+}
