@@ -2,7 +2,9 @@
 //! (rolling Nash and LQR) and, with three drones, every coalition structure; the table of
 //! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
 
+use anyhow::Context;
 use rollnash_scenarios::fleet_sim::{multi_drone_markdown, multi_drone_table};
+use rollnash_validate::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
 
 /// Arguments of `cargo xtask multi-drone`.
 #[derive(clap::Args)]
@@ -13,6 +15,10 @@ pub struct Args {
     /// Print the rows as one JSON array instead of the Markdown table.
     #[arg(long)]
     json: bool,
+    /// Also write table.md, rows.json and the figure fig_multi_drone_star (.svg, .png: paper
+    /// scenario 2, rolling Nash over LQR, one column per drone count) into this directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<std::path::PathBuf>,
 }
 
 /// Runs the subcommand.
@@ -34,7 +40,59 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Ok(n)
         })
         .collect::<anyhow::Result<Vec<usize>>>()?;
+    const TABLE: &str = "table.md";
+    const ROWS: &str = "rows.json";
+    let mut planned = vec![TABLE, ROWS];
+    planned.extend(MULTI_DRONE_FIGURE_FILES);
+    // --out is checked before any run.
+    let mut out = match &args.out {
+        Some(dir) => Some(crate::outdir::prepare(dir, &[], &planned)?),
+        None => None,
+    };
     let rows = multi_drone_table(&drones)?;
+    if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
+        o.write(TABLE, multi_drone_markdown(&rows))?;
+        o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
+        let star: Vec<(String, &rollnash_scenarios::fleet_sim::FleetRun)> = rows
+            .iter()
+            // Nash (every drone alone) and LQR of each N: the coalition rows have no LQR twin.
+            .filter(|r| {
+                r.scenario == "paper-scenario2"
+                    && (r.controller == "lqr" || r.players.len() == r.drones)
+            })
+            .map(|r| {
+                (
+                    format!(
+                        "N = {}, {}",
+                        r.drones,
+                        if r.controller == "lqr" {
+                            "LQR"
+                        } else {
+                            "rolling Nash"
+                        }
+                    ),
+                    &r.run,
+                )
+            })
+            .collect();
+        // Drawn in a private directory beside the outputs, then joined to the set.
+        let tmp = tempfile::Builder::new()
+            .prefix(".tmp-figures-")
+            .tempdir_in(dir)
+            .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
+        for f in multi_drone_star(tmp.path(), &star)? {
+            let name = f.file_name().context("figure without a file name")?;
+            let staged = o.stage(name)?;
+            std::fs::rename(&f, &staged)
+                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
+        }
+    }
+    if let Some(o) = out {
+        crate::outdir::commit(
+            o,
+            serde_json::json!({"table": "multi-drone", "drones": drones}),
+        )?;
+    }
     if args.json {
         println!("{}", serde_json::to_string(&rows)?);
     } else {

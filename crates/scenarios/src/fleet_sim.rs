@@ -48,6 +48,12 @@ pub struct FleetRun {
     pub slack_samples: usize,
     /// Why the run stopped early, with its time (s), if it did.
     pub diverged: Option<(f64, String)>,
+    /// Drone 1's horizontal position (x, y) at every completed sample (m), for figures.
+    #[serde(skip)]
+    pub leader_path: Vec<[f64; 2]>,
+    /// Its reference (x, y) at the same samples (m).
+    #[serde(skip)]
+    pub reference_path: Vec<[f64; 2]>,
 }
 
 /// Divergence bounds, as in the two-drone closed loop (`crate::sim::SimOptions`).
@@ -110,6 +116,8 @@ pub fn run_fleet(
     let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut first_slack, mut slack_samples, mut diverged) = (None, 0, None);
     let mut done = 0;
+    let mut leader_path = Vec::with_capacity(realization.samples);
+    let mut reference_path = Vec::with_capacity(realization.samples);
     for j in 0..realization.samples {
         let t = j as f64 * dt;
         x_ref[..6].copy_from_slice(&leader(&realization.refs[j]));
@@ -143,6 +151,8 @@ pub fn run_fleet(
             u[r] = trim.u[r] - acc;
         }
         // Metrics at x[j], u[j].
+        leader_path.push([x[0], x[2]]);
+        reference_path.push([x_ref[0], x_ref[2]]);
         s_pos += e2;
         for jj in 0..n {
             let c = lay.cable(jj);
@@ -229,6 +239,8 @@ pub fn run_fleet(
         first_slack,
         slack_samples,
         diverged,
+        leader_path,
+        reference_path,
     })
 }
 

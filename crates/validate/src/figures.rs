@@ -435,6 +435,102 @@ fn draw_fig6<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The files [`multi_drone_star`] writes.
+pub const MULTI_DRONE_FIGURE_FILES: [&str; 2] =
+    ["fig_multi_drone_star.svg", "fig_multi_drone_star.png"];
+
+/// The star tracked by N drones (docs/multi-drone.md): one panel per (N, controller) of `runs`
+/// (`label`, the run), columns by N, Drone 1's path over its reference, with the start and a note
+/// when a cable went slack.
+pub fn multi_drone_star(
+    out_dir: &Path,
+    runs: &[(String, &rollnash_scenarios::fleet_sim::FleetRun)],
+) -> Result<Vec<PathBuf>> {
+    let cols = runs.len().div_ceil(2).max(1);
+    svg_and_png!(
+        out_dir,
+        "fig_multi_drone_star",
+        (520 * cols as u32, 1000),
+        |root| draw_multi_star(&root, runs, cols)
+    )
+}
+
+fn draw_multi_star<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    runs: &[(String, &rollnash_scenarios::fleet_sim::FleetRun)],
+    cols: usize,
+) -> Result<()> {
+    let root = titled(
+        root,
+        "Star tracking of Drone 1 with N drones (paper scenario 2)",
+    )?;
+    let all = || {
+        runs.iter()
+            .flat_map(|(_, r)| r.leader_path.iter().chain(&r.reference_path))
+    };
+    let xr = padded_range(all().map(|p| p[0]), 0.5);
+    let yr = padded_range(all().map(|p| p[1]), 0.5);
+    let span = (xr.1 - xr.0).max(yr.1 - yr.0);
+    let (xm, ym) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
+    let (xr, yr) = (
+        (xm - span / 2.0, xm + span / 2.0),
+        (ym - span / 2.0, ym + span / 2.0),
+    );
+    // Rows: rolling Nash, then LQR; columns: the runs in the order given, two per column.
+    let panels = root.split_evenly((2, cols));
+    for (i, (label, r)) in runs.iter().enumerate() {
+        let (col, row) = (i / 2, i % 2);
+        let area = &panels[row * cols + col];
+        let color = if row == 0 { NASH_COLOR } else { LQR_COLOR };
+        let mut title = label.clone();
+        if let Some((t, c)) = r.first_slack {
+            title.push_str(&format!(" (cable {c} slack from t = {t:.2} s)"));
+        }
+        if let Some((t, _)) = &r.diverged {
+            title.push_str(&format!(" (diverged at t = {t:.2} s)"));
+        }
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, caption_font(18))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(de)?;
+        draw_mesh(&mut chart, "x (m)", "y (m)", 13)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                r.reference_path.iter().map(|p| (p[0], p[1])),
+                8,
+                6,
+                BLACK.stroke_width(2),
+            ))
+            .map_err(de)?
+            .label("reference")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(
+                r.leader_path.iter().map(|p| (p[0], p[1])),
+                color.stroke_width(2),
+            ))
+            .map_err(de)?
+            .label("Drone 1")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
+            });
+        if let Some(p0) = r.leader_path.first() {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (p0[0], p0[1]),
+                    6,
+                    BLACK.filled(),
+                )))
+                .map_err(de)?;
+        }
+        draw_legend(&mut chart, 13, SeriesLabelPosition::LowerRight)?;
+    }
+    Ok(())
+}
+
 /// The files [`paper_figures`] writes, each figure as SVG and PNG, in its order.
 pub const PAPER_FIGURE_FILES: [&str; 8] = [
     "fig3_disturbance.svg",
