@@ -772,13 +772,27 @@ impl Fleet {
     /// # Errors
     /// [`FleetError::Length`] for a `q` of the wrong length.
     pub fn positions(&self, q: &[f64]) -> Result<FleetPositions, FleetError> {
+        let mut drones = vec![[0.0; 3]; self.layout.drones()];
+        let payload = self.positions_into(q, &mut drones)?;
+        Ok(FleetPositions { payload, drones })
+    }
+
+    /// The drones' positions into `drones` (length N, Drone 1 first); returns the payload's.
+    /// Allocation-free.
+    ///
+    /// # Errors
+    /// [`FleetError::Length`] for a `q` or `drones` of the wrong length.
+    pub fn positions_into(
+        &self,
+        q: &[f64],
+        drones: &mut [[f64; 3]],
+    ) -> Result<[f64; 3], FleetError> {
         Self::check_len("q", self.layout.nq(), q.len())?;
-        let zero = 0.0;
+        Self::check_len("drones", self.layout.drones(), drones.len())?;
         let p = &self.params;
-        let mut drones = Vec::with_capacity(p.drones.len());
         let d1 = [q[0], q[1], q[2]];
-        drones.push(d1);
-        let c1 = self.cable(0, q[6], q[7], zero, zero);
+        drones[0] = d1;
+        let c1 = self.cable(0, q[6], q[7], 0.0, 0.0);
         let l1 = p.drones[0].l_r;
         let payload = [
             d1[0] - l1 * c1.rho[0],
@@ -787,14 +801,14 @@ impl Fleet {
         ];
         for (j, d) in p.drones.iter().enumerate().skip(1) {
             let c = self.layout.cable(j);
-            let cj = self.cable(j, q[c], q[c + 1], zero, zero);
-            drones.push([
+            let cj = self.cable(j, q[c], q[c + 1], 0.0, 0.0);
+            drones[j] = [
                 payload[0] + d.l_r * cj.rho[0],
                 payload[1] + d.l_r * cj.rho[1],
                 payload[2] + d.l_r * cj.rho[2],
-            ]);
+            ];
         }
-        Ok(FleetPositions { payload, drones })
+        Ok(payload)
     }
 
     /// Ground-frame velocities of the payload and every drone at state `x`.
@@ -833,44 +847,70 @@ impl Fleet {
     /// # Errors
     /// As [`Fleet::accelerations`].
     pub fn cable_tensions(&self, x: &[f64], u: &[f64], w: &[f64]) -> Result<Vec<f64>, FleetError> {
-        let lay = self.layout;
-        Self::check_len("x", lay.nx(), x.len())?;
-        let nq = lay.nq();
-        let q: Vec<f64> = (0..nq).map(|i| x[2 * i]).collect();
-        let dq: Vec<f64> = (0..nq).map(|i| x[2 * i + 1]).collect();
-        let mut work = self.workspace::<f64>();
-        let mut ddq = vec![0.0; nq];
-        self.accelerations(&q, &dq, u, w, &mut work, &mut ddq)?;
-        let p = &self.params;
-        let acc = |j: usize| {
-            let c = lay.cable(j);
-            let cj = &work.cables[j];
-            let l = p.drones[j].l_r;
-            core::array::from_fn::<f64, 3, _>(|i| {
-                l * (cj.ra[i] * ddq[c] + cj.rb[i] * ddq[c + 1] + cj.vp[i])
-            })
-        };
-        let a1 = [ddq[0], ddq[1], ddq[2]];
-        let r1 = acc(0);
-        let a_p: [f64; 3] = core::array::from_fn(|i| a1[i] - r1[i]);
-        let mut out = Vec::with_capacity(lay.drones());
-        for (j, d) in p.drones.iter().enumerate() {
-            let a_j = if j == 0 {
-                a1
-            } else {
-                let rj = acc(j);
-                core::array::from_fn(|i| a_p[i] + rj[i])
-            };
-            let at = lay.attitude(j);
-            let att = attitude([q[at], q[at + 1], q[at + 2]], [0.0; 3]);
-            let f: [f64; 3] = core::array::from_fn(|i| {
-                att.thrust_dir[i] * u[4 * j]
-                    - d.m_q * a_j[i]
-                    - if i == 2 { d.m_q * p.g } else { 0.0 }
-            });
-            out.push(dot(&work.cables[j].rho, &f));
-        }
+        let mut out = vec![0.0; self.layout.drones()];
+        self.cable_tensions_into(x, u, w, &mut self.workspace(), &mut out)?;
         Ok(out)
+    }
+
+    /// [`Fleet::cable_tensions`] into `out` (length N) with a workspace: allocation-free.
+    ///
+    /// # Errors
+    /// As [`Fleet::accelerations`]; [`FleetError::Length`] for an `out` of the wrong length.
+    pub fn cable_tensions_into(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        work: &mut FleetWork<f64>,
+        out: &mut [f64],
+    ) -> Result<(), FleetError> {
+        let lay = self.layout;
+        let nq = lay.nq();
+        Self::check_len("x", lay.nx(), x.len())?;
+        Self::check_len("tensions", lay.drones(), out.len())?;
+        Self::check_len("workspace", lay.drones(), work.cables.len())?;
+        let (mut q, mut dq, mut ddq) = (
+            std::mem::take(&mut work.q),
+            std::mem::take(&mut work.dq),
+            std::mem::take(&mut work.ddq),
+        );
+        for i in 0..nq {
+            q[i] = x[2 * i];
+            dq[i] = x[2 * i + 1];
+        }
+        let r = self.accelerations(&q, &dq, u, w, work, &mut ddq);
+        if r.is_ok() {
+            let p = &self.params;
+            let acc = |j: usize| {
+                let c = lay.cable(j);
+                let cj = &work.cables[j];
+                let l = p.drones[j].l_r;
+                core::array::from_fn::<f64, 3, _>(|i| {
+                    l * (cj.ra[i] * ddq[c] + cj.rb[i] * ddq[c + 1] + cj.vp[i])
+                })
+            };
+            let a1 = [ddq[0], ddq[1], ddq[2]];
+            let r1 = acc(0);
+            let a_p: [f64; 3] = core::array::from_fn(|i| a1[i] - r1[i]);
+            for (j, d) in p.drones.iter().enumerate() {
+                let a_j = if j == 0 {
+                    a1
+                } else {
+                    let rj = acc(j);
+                    core::array::from_fn(|i| a_p[i] + rj[i])
+                };
+                let at = lay.attitude(j);
+                let att = attitude([q[at], q[at + 1], q[at + 2]], [0.0; 3]);
+                let f: [f64; 3] = core::array::from_fn(|i| {
+                    att.thrust_dir[i] * u[4 * j]
+                        - d.m_q * a_j[i]
+                        - if i == 2 { d.m_q * p.g } else { 0.0 }
+                });
+                out[j] = dot(&work.cables[j].rho, &f);
+            }
+        }
+        (work.q, work.dq, work.ddq) = (q, dq, ddq);
+        r
     }
 
     /// Kinetic and potential energy, from body velocities and rates (not from G, so that it checks

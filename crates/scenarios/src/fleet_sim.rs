@@ -112,6 +112,8 @@ pub fn run_fleet(
     let dt = 1.0 / realization.f_s;
     let h = dt / substeps.max(1) as f64;
     let mut q = vec![0.0; lay.nq()];
+    let mut tensions = vec![0.0; n];
+    let mut drone_pos = vec![[0.0; 3]; n];
     let (mut s_pos, mut s_swing, mut s_eff, mut s_effd, mut s_form) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut first_slack, mut slack_samples, mut diverged) = (None, 0, None);
@@ -169,17 +171,17 @@ pub fn run_fleet(
         for (i, v) in q.iter_mut().enumerate() {
             *v = x[2 * i];
         }
-        let pos = fleet.positions(&q)?;
+        fleet.positions_into(&q, &mut drone_pos)?;
         for jj in 1..n {
             for i in 0..3 {
-                let d = pos.drones[jj][i] - pos.drones[0][i] - offsets[jj][i];
+                let d = drone_pos[jj][i] - drone_pos[0][i] - offsets[jj][i];
                 s_form += d * d;
             }
         }
-        match fleet.cable_tensions(&x, &u, &w) {
-            Ok(ts) => {
+        match fleet.cable_tensions_into(&x, &u, &w, &mut work, &mut tensions) {
+            Ok(()) => {
                 let mut slack = false;
-                for (c, &tc) in ts.iter().enumerate() {
+                for (c, &tc) in tensions.iter().enumerate() {
                     t_min = t_min.min(tc);
                     t_max = t_max.max(tc);
                     if tc <= 0.0 {

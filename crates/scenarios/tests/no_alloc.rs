@@ -74,3 +74,34 @@ fn allocations_do_not_grow_with_the_run_length() {
     );
     assert!(n_long < 10, "{n_long} allocations per run");
 }
+
+/// The N-drone closed loop's per-sample work allocates nothing either: a run's allocation count does
+/// not depend on its length.
+#[test]
+fn fleet_run_allocations_do_not_grow_with_the_run_length() {
+    use rollnash_model::{Fleet, FleetParams, Params};
+    use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
+    use rollnash_scenarios::fleet_sim::run_fleet;
+    let real = paper_scenario2().prepare().unwrap().realization;
+    let fp = FleetParams::regular(3, &Params::default());
+    let spec = FleetDesignSpec {
+        alpha_f_deg: 0.0,
+        beta_deg: 45.0,
+        horizon: 100,
+        rho_w: vec![1.0; 3],
+        coalitions: vec![],
+    };
+    let g = fleet_gains(&fp, &spec).unwrap();
+    let fleet = Fleet::new(fp, 0.0).unwrap();
+    let count = |samples: usize| {
+        let mut r = real.clone();
+        r.samples = samples;
+        let before = allocations();
+        let run = run_fleet(&fleet, &g.trim, &g.lqr, &r, 20).unwrap();
+        assert!(run.completed);
+        allocations() - before
+    };
+    let (a50, a400) = (count(50), count(400));
+    println!("N-drone run allocations: {a50} for 50 samples, {a400} for 400");
+    assert_eq!(a50, a400);
+}
