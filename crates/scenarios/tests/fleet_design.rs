@@ -131,3 +131,18 @@ fn n_drone_equilibria_are_certified() {
         );
     }
 }
+
+/// How the N-drone games split: two drones in line split into the longitudinal and lateral
+/// sub-games (as the paper's game does); from three drones on the formation is not planar and the
+/// game does not split (docs/performance.md, "N drones").
+#[test]
+fn which_n_drone_games_decouple() {
+    use rollnash_scenarios::fleet_design::fleet_game;
+    for (n, blocks) in [(2, 2), (3, 1), (4, 1)] {
+        let fp = FleetParams::regular(n, &Params::default());
+        let g = fleet_game(&fp, &spec(vec![1.0; n], vec![])).unwrap();
+        let solver = dgame::Solver::new(g.game, dgame::SolverSettings::default()).unwrap();
+        println!("N = {n}: {} independent sub-games", solver.blocks().len());
+        assert_eq!(solver.blocks().len(), blocks, "N = {n}");
+    }
+}
