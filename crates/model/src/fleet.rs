@@ -701,6 +701,25 @@ impl Fleet {
         Self::check_len("x", 2 * nq, x.len())?;
         Self::check_len("dx", 2 * nq, dx.len())?;
         Self::check_len("workspace", self.layout.drones(), work.cables.len())?;
+        self.with_accelerations(x, u, w, work, |_, q, dq, ddq| {
+            for i in 0..q.len() {
+                dx[2 * i] = dq[i];
+                dx[2 * i + 1] = ddq[i];
+            }
+        })
+    }
+
+    /// Splits `x` into the workspace's q and dq, computes ddq there, and hands all of it to `f`
+    /// (the workspace's buffers are moved out for the call and put back, so nothing allocates).
+    fn with_accelerations<T: Scalar, R>(
+        &self,
+        x: &[T],
+        u: &[T],
+        w: &[T],
+        work: &mut FleetWork<T>,
+        f: impl FnOnce(&FleetWork<T>, &[T], &[T], &[T]) -> R,
+    ) -> Result<R, FleetError> {
+        let nq = self.layout.nq();
         let (mut q, mut dq, mut ddq) = (
             std::mem::take(&mut work.q),
             std::mem::take(&mut work.dq),
@@ -710,13 +729,9 @@ impl Fleet {
             q[i] = x[2 * i];
             dq[i] = x[2 * i + 1];
         }
-        let r = self.accelerations(&q, &dq, u, w, work, &mut ddq);
-        if r.is_ok() {
-            for i in 0..nq {
-                dx[2 * i] = dq[i];
-                dx[2 * i + 1] = ddq[i];
-            }
-        }
+        let r = self
+            .accelerations(&q, &dq, u, w, work, &mut ddq)
+            .map(|()| f(work, &q, &dq, &ddq));
         (work.q, work.dq, work.ddq) = (q, dq, ddq);
         r
     }
@@ -865,22 +880,11 @@ impl Fleet {
         out: &mut [f64],
     ) -> Result<(), FleetError> {
         let lay = self.layout;
-        let nq = lay.nq();
         Self::check_len("x", lay.nx(), x.len())?;
         Self::check_len("tensions", lay.drones(), out.len())?;
         Self::check_len("workspace", lay.drones(), work.cables.len())?;
-        let (mut q, mut dq, mut ddq) = (
-            std::mem::take(&mut work.q),
-            std::mem::take(&mut work.dq),
-            std::mem::take(&mut work.ddq),
-        );
-        for i in 0..nq {
-            q[i] = x[2 * i];
-            dq[i] = x[2 * i + 1];
-        }
-        let r = self.accelerations(&q, &dq, u, w, work, &mut ddq);
-        if r.is_ok() {
-            let p = &self.params;
+        let p = &self.params;
+        self.with_accelerations(x, u, w, work, |work, q, _, ddq| {
             let acc = |j: usize| {
                 let c = lay.cable(j);
                 let cj = &work.cables[j];
@@ -908,9 +912,7 @@ impl Fleet {
                 });
                 out[j] = dot(&work.cables[j].rho, &f);
             }
-        }
-        (work.q, work.dq, work.ddq) = (q, dq, ddq);
-        r
+        })
     }
 
     /// Kinetic and potential energy, from body velocities and rates (not from G, so that it checks
