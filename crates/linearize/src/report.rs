@@ -99,19 +99,14 @@ impl Report {
             .cable_tensions(&self.trim.x, &self.trim.u, &[0.0; NW])
             .ok()
             .map(|t| t.to_vec());
-        serde_json::json!({
-            "params": self.params,
-            "state_names": index::STATE_NAMES,
-            "input_names": index::INPUT_NAMES,
-            "trim": { "x": self.trim.x.to_vec(), "u": self.trim.u.to_vec() },
-            "tensions": tensions,
-            "A": to_rows(&lin.a),
-            "B_u": to_rows(&lin.b_u),
-            "B_w": to_rows(&lin.b_w),
-            "A_d": to_rows(&dis.a_d),
-            "B_ud": to_rows(&dis.b_ud),
-            "B_wd": to_rows(&dis.b_wd),
-        })
+        model_json(
+            serde_json::json!(self.params),
+            serde_json::json!(index::STATE_NAMES),
+            serde_json::json!(index::INPUT_NAMES),
+            serde_json::json!({ "x": self.trim.x.to_vec(), "u": self.trim.u.to_vec() }),
+            serde_json::json!(tensions),
+            [&lin.a, &lin.b_u, &lin.b_w, &dis.a_d, &dis.b_ud, &dis.b_wd],
+        )
     }
 
     /// The readable summary (lines ended by newlines); `source` says where the parameters came
@@ -274,20 +269,16 @@ impl FleetReport {
     pub fn to_json(&self) -> serde_json::Value {
         let lay = self.fleet.layout();
         let (lin, dis) = (&self.linear, &self.discrete);
-        serde_json::json!({
-            "drones": lay.drones(),
-            "params": self.params,
-            "state_names": lay.state_names(),
-            "input_names": lay.input_names(),
-            "trim": { "x": self.trim.x, "u": self.trim.u },
-            "tensions": self.trim.tensions,
-            "A": to_rows(&lin.a),
-            "B_u": to_rows(&lin.b_u),
-            "B_w": to_rows(&lin.b_w),
-            "A_d": to_rows(&dis.a_d),
-            "B_ud": to_rows(&dis.b_ud),
-            "B_wd": to_rows(&dis.b_wd),
-        })
+        let mut v = model_json(
+            serde_json::json!(self.params),
+            serde_json::json!(lay.state_names()),
+            serde_json::json!(lay.input_names()),
+            serde_json::json!({ "x": self.trim.x, "u": self.trim.u }),
+            serde_json::json!(self.trim.tensions),
+            [&lin.a, &lin.b_u, &lin.b_w, &dis.a_d, &dis.b_ud, &dis.b_wd],
+        );
+        v["drones"] = serde_json::json!(lay.drones());
+        v
     }
 
     /// The readable summary: sizes, the trim of every drone, the tensions, the spectral radius of
@@ -364,4 +355,29 @@ pub enum FleetReportError {
     /// An eigenvalue or reachability computation failed.
     #[error("analysis: {0}")]
     Analysis(String),
+}
+
+/// The JSON object of a linearization report: the given fields and the six matrices
+/// `[A, B_u, B_w, A_d, B_ud, B_wd]` as arrays of rows.
+fn model_json(
+    params: serde_json::Value,
+    state_names: serde_json::Value,
+    input_names: serde_json::Value,
+    trim: serde_json::Value,
+    tensions: serde_json::Value,
+    m: [&nalgebra::DMatrix<f64>; 6],
+) -> serde_json::Value {
+    serde_json::json!({
+        "params": params,
+        "state_names": state_names,
+        "input_names": input_names,
+        "trim": trim,
+        "tensions": tensions,
+        "A": to_rows(m[0]),
+        "B_u": to_rows(m[1]),
+        "B_w": to_rows(m[2]),
+        "A_d": to_rows(m[3]),
+        "B_ud": to_rows(m[4]),
+        "B_wd": to_rows(m[5]),
+    })
 }
