@@ -13,16 +13,18 @@ use serde_json::json;
 /// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    rho_w1: f64,
-    /// rho_w2 (R_22 = rho_w2 I_4), finite and > 0.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    rho_w2: f64,
+    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0; default 1. Same as --rho-w 1=X.
+    #[arg(long, allow_negative_numbers = true)]
+    rho_w1: Option<f64>,
+    /// rho_w2 (R_22 = rho_w2 I_4) of Drone 2 only, finite and > 0; default 1. Same as --rho-w 2=X.
+    #[arg(long, allow_negative_numbers = true)]
+    rho_w2: Option<f64>,
     /// Formation angle alpha_F (degrees), finite.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     alpha_f: f64,
-    /// Print one JSON object {"nash": {"H_u1", "H_u2", "spectral_radius"}, "lqr": {"K", "spectral_radius"}}.
+    /// Print one JSON object {"players", "nash": {"H", "H_u1", "H_u2", "spectral_radius"}, "lqr":
+    /// {"K", "spectral_radius"}}; with --drones N > 2 or --coalition: {"drones", "players", "nash":
+    /// {"H", "spectral_radius"}, "lqr": {"K", "spectral_radius"}} (H: one gain per player).
     #[arg(long)]
     json: bool,
     /// Also write the rolling-Nash regulation game at this design point (A_d, B_u1, B_u2, Q_i = S_i,
@@ -30,7 +32,7 @@ pub struct Args {
     /// drones without coalitions).
     #[arg(long, value_name = "FILE")]
     export_game: Option<std::path::PathBuf>,
-    /// Number of drones N (2..=64; N >= 3: the N-drone model in a regular formation).
+    /// Number of drones N (2..=16; N >= 3: the N-drone model in a regular formation).
     #[arg(long, default_value_t = 2, allow_negative_numbers = true)]
     drones: usize,
     /// rho_wJ = X for drone J (R_JJ = X diag(...)), repeatable; --rho-w1/--rho-w2 are J = 1, 2.
@@ -59,12 +61,12 @@ fn rho_list(args: &Args) -> anyhow::Result<Vec<f64>> {
         rho[j - 1] = Some((x, flag));
         Ok(())
     };
-    // --rho-w1/--rho-w2 (checked above) count only when they differ from their default 1.
-    if args.rho_w1 != 1.0 || !args.rho_w1.is_finite() {
-        set(1, args.rho_w1, "--rho-w1".into())?;
+    // --rho-w1/--rho-w2 (checked above) when given.
+    if let Some(x) = args.rho_w1 {
+        set(1, x, "--rho-w1".into())?;
     }
-    if args.rho_w2 != 1.0 || !args.rho_w2.is_finite() {
-        set(2, args.rho_w2, "--rho-w2".into())?;
+    if let Some(x) = args.rho_w2 {
+        set(2, x, "--rho-w2".into())?;
     }
     for v in &args.rho_w {
         let flag = format!("--rho-w {v}");
@@ -128,8 +130,12 @@ pub(crate) fn check_finite_flag(flag: &str, v: f64) -> anyhow::Result<()> {
 
 /// Runs `cargo xtask gains`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    check_rho("--rho-w1", args.rho_w1)?;
-    check_rho("--rho-w2", args.rho_w2)?;
+    if let Some(x) = args.rho_w1 {
+        check_rho("--rho-w1", x)?;
+    }
+    if let Some(x) = args.rho_w2 {
+        check_rho("--rho-w2", x)?;
+    }
     check_finite_flag("--alpha-f", args.alpha_f)?;
     if !(2..=rollnash_model::MAX_DRONES).contains(&args.drones) {
         anyhow::bail!(

@@ -24,7 +24,7 @@ pub struct Args {
     /// Sampling frequency of the zero-order hold (Hz). Default: the parameters' f_s (50 Hz).
     #[arg(long, allow_negative_numbers = true)]
     pub fs: Option<f64>,
-    /// Number of drones N (2..=64): N >= 3 linearizes the N-drone model in a regular formation
+    /// Number of drones N (2..=16): N >= 3 linearizes the N-drone model in a regular formation
     /// (gamma_j = 360 deg (j - 1)/N; Drone 1 with the parameters' m_q1, inertia_q1, the others with
     /// m_q2, inertia_q2). Default 2, the paper's model.
     #[arg(long, default_value_t = 2, allow_negative_numbers = true)]

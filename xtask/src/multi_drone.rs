@@ -1,4 +1,4 @@
-//! `cargo xtask multi-drone [--drones 2,3,4] [--json]`: the paper's two scenarios flown by N drones
+//! `cargo xtask multi-drone [--drones 2,3,4] [--json] [--out DIR]`: the paper's two scenarios flown by N drones
 //! (rolling Nash and LQR) and, with three drones, every coalition structure; the table of
 //! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
 
@@ -9,7 +9,7 @@ use rollnash_validate::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
 /// Arguments of `cargo xtask multi-drone`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Drone counts, comma-separated (each in 2..=64).
+    /// Drone counts, comma-separated (each in 2..=16, rollnash_model::MAX_DRONES).
     #[arg(long, default_value = "2,3,4")]
     drones: String,
     /// Print the rows as one JSON array instead of the Markdown table.

@@ -32,8 +32,11 @@ use crate::params::{Params, check_inertia, positive};
 use crate::{Scalar, index};
 use serde::{Deserialize, Serialize};
 
-/// The most drones a [`Fleet`] accepts (the game solver's limit on players).
-pub const MAX_DRONES: usize = 64;
+/// The most drones rollnash accepts. The model itself has no limit; this one keeps the design
+/// within reach: the N-drone game at the paper's horizon (100 steps) stores about 100 N^3 values
+/// (0.4 GB at N = 16; dgame refuses it from N = 29 at its 2^28-value limit) and one solve at
+/// N = 8 already takes 50 ms (docs/performance.md, "N drones").
+pub const MAX_DRONES: usize = 16;
 
 /// One drone's parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

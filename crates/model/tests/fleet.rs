@@ -289,7 +289,7 @@ fn dynamics_with_a_workspace_does_not_allocate() {
 #[test]
 fn bad_input_is_named() {
     let p = Params::default();
-    for n in [0, 1, 65] {
+    for n in [0, 1, 17] {
         let e = Fleet::new(FleetParams::regular(n, &p), 0.0).unwrap_err();
         assert!(matches!(e, FleetError::DroneCount { drones } if drones == n));
     }

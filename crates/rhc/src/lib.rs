@@ -384,6 +384,15 @@ impl RollingNash {
             self.x_delta[i] = x[i] - r0[i];
         }
         if self.settings.reference_preview {
+            // Every column the game reads is checked before any is written.
+            for k in 1..refs.ncols().min(self.horizon() + 1) {
+                if let Some(index) = (0..n).find(|&i| !refs[(i, k)].is_finite()) {
+                    return Err(RhcError::NonFinite {
+                        what: "reference",
+                        index,
+                    });
+                }
+            }
             let last = refs.ncols() - 1;
             for p in 0..self.players() {
                 let mut r = self.solver.reference_mut(p)?;

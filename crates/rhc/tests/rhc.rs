@@ -261,4 +261,17 @@ fn bad_inputs_give_typed_errors() {
             index: 9
         })
     ));
+    // With preview, a non-finite entry in a later column of the window is refused too.
+    let mut p = controller(SolveMode::Cached, true);
+    assert!(matches!(
+        p.control(
+            &[0.0; NX],
+            window(5, |i, k| if (i, k) == (3, 4) { f64::NAN } else { 0.0 }).as_ref(),
+            &mut u
+        ),
+        Err(RhcError::NonFinite {
+            what: "reference",
+            index: 3
+        })
+    ));
 }

@@ -201,6 +201,8 @@ impl Design {
         };
         Ok(match (&self.nash, self.kind) {
             (_, ControllerKind::Lqr) => Box::new(fixed("lqr")),
+            // A Nash kind without its controller: the design was computed for the LQR.
+            (None, ControllerKind::Nash) => return Err(DesignError::NoController),
             (_, ControllerKind::Nash)
                 if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
             {
@@ -209,7 +211,6 @@ impl Design {
             (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter {
                 inner: nash.try_clone().map_err(DesignError::Nash)?,
             }),
-            (None, ControllerKind::Nash) => return Err(DesignError::NoController),
         })
     }
 }

@@ -181,6 +181,10 @@ pub fn run_fleet(
         match fleet.cable_tensions_into(&x, &u, &w, &mut work, &mut tensions) {
             Ok(()) => {
                 let mut slack = false;
+                if let Some(c) = tensions.iter().position(|v| !v.is_finite()) {
+                    diverged = Some((t, format!("non-finite tension of cable {}", c + 1)));
+                    break;
+                }
                 for (c, &tc) in tensions.iter().enumerate() {
                     t_min = t_min.min(tc);
                     t_max = t_max.max(tc);
@@ -222,11 +226,19 @@ pub fn run_fleet(
             Ok(())
         };
         if let Err(e) = step() {
-            diverged = Some((t, e.to_string()));
+            diverged = Some((t + dt, e.to_string()));
             break;
         }
     }
-    let m = done.max(1) as f64;
+    // The state after the last period is checked as the two-drone loop checks it.
+    if diverged.is_none() && done == realization.samples {
+        let t = done as f64 * dt;
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            diverged = Some((t, format!("non-finite state {}", lay.state_names()[i])));
+        }
+    }
+    // No sample: every metric is undefined (NaN), not zero.
+    let m = if done == 0 { f64::NAN } else { done as f64 };
     Ok(FleetRun {
         drones: n,
         samples: done,
@@ -259,6 +271,14 @@ pub enum FleetRunError {
     /// The model refused the run's data.
     #[error("N-drone model: {0}")]
     Model(#[from] FleetError),
+    /// The scenario uses something the N-drone runs do not support yet.
+    #[error("scenario {scenario}: {what} is not supported with N drones yet")]
+    Unsupported {
+        /// The scenario's name.
+        scenario: String,
+        /// What (e.g. `controller.reference_preview`).
+        what: &'static str,
+    },
 }
 
 /// A scenario with N drones and given coalitions: its design, and the closed loops of the rolling
@@ -276,7 +296,10 @@ pub struct FleetScenarioRuns {
 /// Runs `scenario` with `drones` drones in a regular formation built from its design parameters
 /// and `coalitions` (1-based drone lists; empty: every drone alone, the Nash game): its leader
 /// reference, start and disturbance, its alpha_F, beta, f_s and horizon; rho_w1 for Drone 1 and
-/// rho_w2 for every follower.
+/// rho_w2 for every follower. Both controllers are run whatever `controller.kind` says, the rolling
+/// Nash one with its first-stage gain whatever `controller.mode` says (the same controls for this
+/// time-invariant game). A plant that differs from the design model and reference preview are
+/// refused ([`FleetRunError::Unsupported`]) rather than ignored.
 ///
 /// # Errors
 /// [`FleetRunError`], naming the step.
@@ -287,6 +310,17 @@ pub fn run_scenario_with_drones(
 ) -> Result<FleetScenarioRuns, FleetRunError> {
     use crate::fleet_design::{FleetDesignSpec, fleet_gains};
     let prepared = scenario.prepare()?;
+    let unsupported = |what| FleetRunError::Unsupported {
+        scenario: scenario.name.clone(),
+        what,
+    };
+    // The N-drone plant is built from the design parameters: refuse what would be ignored.
+    if prepared.plant_model.params() != prepared.design_model.params() {
+        return Err(unsupported("a plant that differs from the design model"));
+    }
+    if scenario.controller.reference_preview {
+        return Err(unsupported("controller.reference_preview"));
+    }
     let params = prepared.design_model.params().clone();
     let fp = rollnash_model::FleetParams::regular(drones, &params);
     let c = &scenario.controller;

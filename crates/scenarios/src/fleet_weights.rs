@@ -35,8 +35,8 @@ use rollnash_model::index as idx;
 
 use crate::weights::{INPUTS_PER_DRONE, Q1_DIAG, Q2_DIAG, R11_DIAG, R22_DIAG};
 
-/// The largest drone count accepted: the model's ([`rollnash_model::MAX_DRONES`], 64; the game's
-/// state dimension `2 (3 + 5N)` is then far inside `dgame::limits::MAX_STATE_DIM`).
+/// The largest drone count accepted: the model's ([`rollnash_model::MAX_DRONES`]; the game's state
+/// dimension `2 (3 + 5N)` is then far inside `dgame::limits::MAX_STATE_DIM`).
 pub use rollnash_model::MAX_DRONES;
 const _: () = assert!(2 * (3 + 5 * MAX_DRONES) <= dgame::limits::MAX_STATE_DIM);
 
@@ -75,9 +75,7 @@ pub enum FleetWeightError {
         drones: usize,
     },
     /// More drones than [`MAX_DRONES`].
-    #[error(
-        "{drones} drones exceed the limit {limit} (the game's 2 (3 + 5N) states must stay within dgame's MAX_STATE_DIM)"
-    )]
+    #[error("{drones} drones exceed the limit {limit} (rollnash_model::MAX_DRONES)")]
     TooManyDrones {
         /// The drone count given.
         drones: usize,

@@ -123,3 +123,26 @@ fn four_drone_star_goes_slack_at_30_s_and_stays_taut_at_120_s() {
         assert!(r.lqr.first_slack.is_none());
     }
 }
+
+/// What the N-drone runs would ignore is refused: reference preview, a plant unlike the design.
+#[test]
+fn unsupported_scenarios_are_refused() {
+    use rollnash_scenarios::fleet_sim::{FleetRunError, run_scenario_with_drones};
+    let mut s = paper_scenario1();
+    s.controller.reference_preview = true;
+    let e = run_scenario_with_drones(&s, 3, &[]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            FleetRunError::Unsupported {
+                what: "controller.reference_preview",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "scenario paper-scenario1: controller.reference_preview is not supported with N drones yet"
+    );
+}
