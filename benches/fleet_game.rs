@@ -15,13 +15,7 @@ fn benches(c: &mut Criterion) {
         .sample_size(20)
         .measurement_time(Duration::from_secs(4));
     for n in [2usize, 3, 4, 5, 6, 8] {
-        let spec = FleetDesignSpec {
-            alpha_f_deg: 0.0,
-            beta_deg: 45.0,
-            horizon: 100,
-            rho_w: vec![1.0; n],
-            coalitions: vec![],
-        };
+        let spec = FleetDesignSpec::paper(n);
         let g =
             fleet_game(&FleetParams::regular(n, &Params::default()), &spec).expect("N-drone game");
         for decouple in [false, true] {

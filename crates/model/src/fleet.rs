@@ -27,7 +27,7 @@
 
 use crate::error::{ParamError, fmt_num};
 use crate::linalg::{check_pivot, ldl_solve};
-use crate::model::{Energy, Model, V3, attitude, dot, k, mat_vec};
+use crate::model::{Energy, Model, V3, attitude, dot, k, mat_vec, rot_z};
 use crate::params::{Params, check_inertia, positive};
 use crate::{Scalar, index};
 use serde::{Deserialize, Serialize};
@@ -314,7 +314,7 @@ impl Turn {
             Turn::Quarter => [-v[1], v[0], v[2]],
             Turn::Half => [-v[0], -v[1], v[2]],
             Turn::ThreeQuarters => [v[1], -v[0], v[2]],
-            Turn::General { cos, sin } => [v[0] * cos - v[1] * sin, v[0] * sin + v[1] * cos, v[2]],
+            Turn::General { cos, sin } => rot_z(cos, sin, v),
         }
     }
 }
@@ -432,11 +432,7 @@ impl Fleet {
 
     #[inline(always)]
     fn rot_f<T: Scalar>(&self, v: V3<T>) -> V3<T> {
-        [
-            v[0] * self.cos_f - v[1] * self.sin_f,
-            v[0] * self.sin_f + v[1] * self.cos_f,
-            v[2],
-        ]
+        rot_z(self.cos_f, self.sin_f, v)
     }
 
     /// Cable j's kinematics at (alpha, beta) with rates (da, db).

@@ -51,6 +51,12 @@ pub(crate) fn mat_t_vec<T: Scalar>(m: &[[T; 3]; 3], v: &V3<T>) -> V3<T> {
     ]
 }
 
+/// Rz(angle) v for the angle's cosine and sine (the formation turn of both models).
+#[inline(always)]
+pub(crate) fn rot_z<T: Scalar>(cos: f64, sin: f64, v: V3<T>) -> V3<T> {
+    [v[0] * cos - v[1] * sin, v[0] * sin + v[1] * cos, v[2]]
+}
+
 /// Cable kinematics (docs/model.md, section 1): the unit vector rho_i and its partial derivatives
 /// with respect to (alpha_i, beta_i), all in the ground frame (already rotated by Rz(alpha_F)).
 struct Cable<T> {
@@ -237,11 +243,7 @@ impl Model {
     /// Rz(alpha_F) v.
     #[inline(always)]
     fn rot_f<T: Scalar>(&self, v: V3<T>) -> V3<T> {
-        [
-            v[0] * self.cos_f - v[1] * self.sin_f,
-            v[0] * self.sin_f + v[1] * self.cos_f,
-            v[2],
-        ]
+        rot_z(self.cos_f, self.sin_f, v)
     }
 
     /// rho = Rz(alpha_F) [sign cb ca, sign cb sa, sb] and its partials (docs/model.md eq. (1.2)).

@@ -38,6 +38,20 @@ pub struct FleetDesignSpec {
     pub coalitions: Vec<Vec<usize>>,
 }
 
+impl FleetDesignSpec {
+    /// The paper's design point for `drones` drones: alpha_F = 0, beta = 45 deg, horizon 100,
+    /// every rho_wj = 1, every drone alone.
+    pub fn paper(drones: usize) -> Self {
+        Self {
+            alpha_f_deg: 0.0,
+            beta_deg: 45.0,
+            horizon: 100,
+            rho_w: vec![1.0; drones],
+            coalitions: Vec::new(),
+        }
+    }
+}
+
 /// Why an N-drone design failed; each variant names the step.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -85,6 +99,8 @@ pub enum FleetDesignError {
 /// The gains of an N-drone design, with `u - u_eq = -gain x_delta` for every controller.
 #[derive(Clone, Debug)]
 pub struct FleetGains {
+    /// The model it was designed on.
+    pub fleet: Fleet,
     /// The players: each a list of drones (1-based, ascending), ordered by their smallest drone.
     pub players: Vec<Vec<usize>>,
     /// The trim.
@@ -93,6 +109,9 @@ pub struct FleetGains {
     pub discrete: FleetDiscrete,
     /// Per player, its first-stage gain `H_C[0]` (rows: its drones' inputs in drone order).
     pub nash: Vec<DMatrix<f64>>,
+    /// The same gains stacked in drone order (4N x n): the feedback `u - u_eq = -H x_delta` of the
+    /// closed loop.
+    pub nash_drone_order: DMatrix<f64>,
     /// Spectral radius of `A_d - B_ud H[0]` (inputs scattered back to drone order).
     pub nash_spectral_radius: f64,
     /// The LQR gain K (4N x n).
@@ -138,6 +157,8 @@ fn players(drones: usize, coalitions: &[Vec<usize>]) -> Result<Vec<Vec<usize>>, 
 /// `spec.coalitions` groups drones, else between the drones.
 #[derive(Clone, Debug)]
 pub struct FleetGame {
+    /// The model it was designed on.
+    pub fleet: Fleet,
     /// The game (not solved).
     pub game: Game,
     /// The trim.
@@ -189,6 +210,7 @@ pub fn fleet_game(
         dgame::coalition_game_of(&game, &partition).map_err(FleetDesignError::Coalition)?
     };
     Ok(FleetGame {
+        fleet,
         game,
         trim,
         discrete,
@@ -209,6 +231,7 @@ pub fn fleet_gains(
 ) -> Result<FleetGains, FleetDesignError> {
     let n = params.drones.len();
     let FleetGame {
+        fleet,
         game,
         trim,
         discrete,
@@ -243,6 +266,7 @@ pub fn fleet_gains(
         .k;
     let lqr_spectral_radius = radius("LQR", &lqr)?;
     Ok(FleetGains {
+        fleet,
         players: players
             .iter()
             .map(|c| c.iter().map(|d| d + 1).collect())
@@ -250,6 +274,7 @@ pub fn fleet_gains(
         trim,
         discrete,
         nash,
+        nash_drone_order: h_drones,
         nash_spectral_radius,
         lqr,
         lqr_spectral_radius,

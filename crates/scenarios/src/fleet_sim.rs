@@ -289,14 +289,14 @@ pub struct FleetScenarioRuns {
     pub design: crate::fleet_design::FleetGains,
     /// The rolling Nash run (first-stage gain; coalitions as designed).
     pub nash: FleetRun,
-    /// The LQR run.
-    pub lqr: FleetRun,
+    /// The LQR run, when asked for.
+    pub lqr: Option<FleetRun>,
 }
 
 /// Runs `scenario` with `drones` drones in a regular formation built from its design parameters
 /// and `coalitions` (1-based drone lists; empty: every drone alone, the Nash game): its leader
 /// reference, start and disturbance, its alpha_F, beta, f_s and horizon; rho_w1 for Drone 1 and
-/// rho_w2 for every follower. Both controllers are run whatever `controller.kind` says, the rolling
+/// rho_w2 for every follower. The LQR is run too when `with_lqr` (whatever `controller.kind` says), the rolling
 /// Nash one with its first-stage gain whatever `controller.mode` says (the same controls for this
 /// time-invariant game). A plant that differs from the design model and reference preview are
 /// refused ([`FleetRunError::Unsupported`]) rather than ignored.
@@ -307,6 +307,7 @@ pub fn run_scenario_with_drones(
     scenario: &crate::config::Scenario,
     drones: usize,
     coalitions: &[Vec<usize>],
+    with_lqr: bool,
 ) -> Result<FleetScenarioRuns, FleetRunError> {
     use crate::fleet_design::{FleetDesignSpec, fleet_gains};
     let prepared = scenario.prepare()?;
@@ -336,23 +337,22 @@ pub fn run_scenario_with_drones(
         coalitions: coalitions.to_vec(),
     };
     let design = fleet_gains(&fp, &spec)?;
-    let fleet = Fleet::new(fp, scenario.alpha_f_deg.to_radians())?;
-    // Each player's rows are its drones' inputs in drone order: scatter them to drone order.
-    let mut h = DMatrix::zeros(4 * drones, design.lqr.ncols());
-    for (players, hp) in design.players.iter().zip(&design.nash) {
-        for (k, &d) in players.iter().enumerate() {
-            h.rows_mut(4 * (d - 1), 4).copy_from(&hp.rows(4 * k, 4));
-        }
-    }
     let substeps = crate::sim::SimOptions::default().substeps;
-    let nash = run_fleet(&fleet, &design.trim, &h, &prepared.realization, substeps)?;
-    let lqr = run_fleet(
-        &fleet,
-        &design.trim,
-        &design.lqr,
-        &prepared.realization,
-        substeps,
-    )?;
+    let run = |gain: &DMatrix<f64>| {
+        run_fleet(
+            &design.fleet,
+            &design.trim,
+            gain,
+            &prepared.realization,
+            substeps,
+        )
+    };
+    let nash = run(&design.nash_drone_order)?;
+    let lqr = if with_lqr {
+        Some(run(&design.lqr)?)
+    } else {
+        None
+    };
     Ok(FleetScenarioRuns { design, nash, lqr })
 }
 
@@ -413,7 +413,8 @@ pub fn multi_drone_table(drones: &[usize]) -> Result<Vec<FleetTableRow>, FleetRu
             }
         }
         for (n, coalitions) in cases {
-            let r = run_scenario_with_drones(&scenario, n, &coalitions)?;
+            // A coalition case has no LQR row: its LQR is the singleton case's.
+            let r = run_scenario_with_drones(&scenario, n, &coalitions, coalitions.is_empty())?;
             rows.push(FleetTableRow {
                 scenario: scenario.name.clone(),
                 drones: n,
@@ -422,14 +423,14 @@ pub fn multi_drone_table(drones: &[usize]) -> Result<Vec<FleetTableRow>, FleetRu
                 spectral_radius: r.design.nash_spectral_radius,
                 run: r.nash,
             });
-            if coalitions.is_empty() {
+            if let Some(lqr) = r.lqr {
                 rows.push(FleetTableRow {
                     scenario: scenario.name.clone(),
                     drones: n,
                     players: vec![],
                     controller: "lqr",
                     spectral_radius: r.design.lqr_spectral_radius,
-                    run: r.lqr,
+                    run: lqr,
                 });
             }
         }

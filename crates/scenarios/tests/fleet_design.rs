@@ -9,11 +9,9 @@ use rollnash_scenarios::fleet_design::{FleetDesignError, FleetDesignSpec, fleet_
 
 fn spec(rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> FleetDesignSpec {
     FleetDesignSpec {
-        alpha_f_deg: 0.0,
-        beta_deg: 45.0,
-        horizon: 100,
         rho_w,
         coalitions,
+        ..FleetDesignSpec::paper(0)
     }
 }
 

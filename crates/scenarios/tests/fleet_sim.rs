@@ -2,7 +2,7 @@
 //! paper pipeline's Table 2 runs (cached Nash and LQR) on both scenarios; with three and four drones
 //! the runs complete, and their numbers are printed for docs/multi-drone.md.
 
-use rollnash_model::{Fleet, FleetParams, Params};
+use rollnash_model::{FleetParams, Params};
 use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::controllers::{Design, run_with};
@@ -15,15 +15,9 @@ fn two_drones_reproduce_the_paper_runs() {
     for s0 in [paper_scenario1(), paper_scenario2()] {
         let realization = s0.prepare().unwrap().realization;
         let fp = FleetParams::regular(2, &Params::default());
-        let spec = FleetDesignSpec {
-            alpha_f_deg: 0.0,
-            beta_deg: 45.0,
-            horizon: 100,
-            rho_w: vec![1.0, 1.0],
-            coalitions: vec![],
-        };
+        let spec = FleetDesignSpec::paper(2);
         let g = fleet_gains(&fp, &spec).unwrap();
-        let fleet = Fleet::new(fp, 0.0).unwrap();
+        let fleet = &g.fleet;
         let mut h = nalgebra::DMatrix::zeros(8, 26);
         h.rows_mut(0, 4).copy_from(&g.nash[0]);
         h.rows_mut(4, 4).copy_from(&g.nash[1]);
@@ -31,7 +25,7 @@ fn two_drones_reproduce_the_paper_runs() {
             (ControllerKind::Nash, h),
             (ControllerKind::Lqr, g.lqr.clone()),
         ] {
-            let run = run_fleet(&fleet, &g.trim, &gain, &realization, 20).unwrap();
+            let run = run_fleet(fleet, &g.trim, &gain, &realization, 20).unwrap();
             let mut s = s0.clone();
             s.controller.kind = kind;
             s.controller.mode = ControllerMode::Cached;
@@ -69,21 +63,11 @@ fn three_and_four_drones_complete_the_star() {
     let realization = paper_scenario2().prepare().unwrap().realization;
     for n in [3, 4] {
         let fp = FleetParams::regular(n, &Params::default());
-        let spec = FleetDesignSpec {
-            alpha_f_deg: 0.0,
-            beta_deg: 45.0,
-            horizon: 100,
-            rho_w: vec![1.0; n],
-            coalitions: vec![],
-        };
+        let spec = FleetDesignSpec::paper(n);
         let g = fleet_gains(&fp, &spec).unwrap();
-        let fleet = Fleet::new(fp, 0.0).unwrap();
-        let mut h = nalgebra::DMatrix::zeros(4 * n, g.lqr.ncols());
-        for (i, hi) in g.nash.iter().enumerate() {
-            h.rows_mut(4 * i, 4).copy_from(hi);
-        }
-        for (name, gain) in [("nash", h), ("lqr", g.lqr.clone())] {
-            let run = run_fleet(&fleet, &g.trim, &gain, &realization, 20).unwrap();
+        let fleet = &g.fleet;
+        for (name, gain) in [("nash", g.nash_drone_order.clone()), ("lqr", g.lqr.clone())] {
+            let run = run_fleet(fleet, &g.trim, &gain, &realization, 20).unwrap();
             println!("N = {n} {name}: {run:?}");
             assert!(run.completed, "{run:?}");
         }
@@ -103,24 +87,25 @@ fn four_drone_star_goes_slack_at_30_s_and_stays_taut_at_120_s() {
             *lap_s = lap;
         }
         s.duration_s = lap;
-        let r = run_scenario_with_drones(&s, 4, &[]).unwrap();
+        let r = run_scenario_with_drones(&s, 4, &[], true).unwrap();
+        let lqr = r.lqr.expect("asked for");
         println!(
             "lap {lap} s: nash min tension {:.3} N, slack {:?} ({} samples), pos {:.4}; lqr min tension {:.3} N, pos {:.4}",
             r.nash.min_tension_n,
             r.nash.first_slack,
             r.nash.slack_samples,
             r.nash.pos_rmse_m,
-            r.lqr.min_tension_n,
-            r.lqr.pos_rmse_m
+            lqr.min_tension_n,
+            lqr.pos_rmse_m
         );
-        assert!(r.nash.completed && r.lqr.completed);
+        assert!(r.nash.completed && lqr.completed);
         assert_eq!(
             r.nash.first_slack.is_some(),
             lap < 100.0,
             "lap {lap}: {:?}",
             r.nash
         );
-        assert!(r.lqr.first_slack.is_none());
+        assert!(lqr.first_slack.is_none());
     }
 }
 
@@ -130,7 +115,7 @@ fn unsupported_scenarios_are_refused() {
     use rollnash_scenarios::fleet_sim::{FleetRunError, run_scenario_with_drones};
     let mut s = paper_scenario1();
     s.controller.reference_preview = true;
-    let e = run_scenario_with_drones(&s, 3, &[]).unwrap_err();
+    let e = run_scenario_with_drones(&s, 3, &[], true).unwrap_err();
     assert!(
         matches!(
             e,

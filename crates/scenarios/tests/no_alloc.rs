@@ -84,13 +84,7 @@ fn fleet_run_allocations_do_not_grow_with_the_run_length() {
     use rollnash_scenarios::fleet_sim::run_fleet;
     let real = paper_scenario2().prepare().unwrap().realization;
     let fp = FleetParams::regular(3, &Params::default());
-    let spec = FleetDesignSpec {
-        alpha_f_deg: 0.0,
-        beta_deg: 45.0,
-        horizon: 100,
-        rho_w: vec![1.0; 3],
-        coalitions: vec![],
-    };
+    let spec = FleetDesignSpec::paper(3);
     let g = fleet_gains(&fp, &spec).unwrap();
     let fleet = Fleet::new(fp, 0.0).unwrap();
     let count = |samples: usize| {
