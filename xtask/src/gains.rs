@@ -245,6 +245,7 @@ fn fleet(args: &Args, rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> anyhow::R
         horizon: paper_scenario1().controller.horizon_steps,
         rho_w: rho_w.clone(),
         coalitions,
+        reference_preview: false,
     };
     let g = fleet_gains(
         &rollnash_model::FleetParams::regular(args.drones, &p),

@@ -3,7 +3,7 @@
 //! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
 
 use anyhow::Context;
-use rollnash_scenarios::fleet_sim::{multi_drone_markdown, multi_drone_table};
+use rollnash_scenarios::fleet_scenario::{multi_drone_markdown, multi_drone_table};
 use rollnash_validate::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
 
 /// Arguments of `cargo xtask multi-drone`.
@@ -101,14 +101,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // A slack cable or a diverged run is a result, printed in the table, and flagged (status 3).
     let flagged: Vec<String> = rows
         .iter()
-        .filter(|r| r.run.first_slack.is_some() || r.run.diverged.is_some())
+        .filter(|r| !r.run.metrics.flags.ok())
         .map(|r| format!("{} with {} drones ({})", r.scenario, r.drones, r.controller))
         .collect();
     if flagged.is_empty() {
         Ok(())
     } else {
         Err(crate::Flagged(format!(
-            "{} of {} runs went slack or diverged: {}",
+            "{} of {} runs went slack, diverged or did not complete: {}",
             flagged.len(),
             rows.len(),
             flagged.join(", ")

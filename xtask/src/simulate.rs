@@ -1,11 +1,17 @@
 //! `cargo xtask simulate FILE.toml [--controller nash|lqr] [--rho-w1 X] [--rho-w2 Y]
 //! [--mode resolve|cached] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
-//! DIR/trajectory.csv and DIR/metrics.json.
+//! DIR/trajectory.csv and DIR/metrics.json. A scenario with `drones = N` runs the N-drone model
+//! (`rollnash_scenarios::fleet_scenario`); its files have columns and keys for every drone.
 
 use crate::outdir;
 use anyhow::Context;
+use rollnash_scenarios::ScenarioFiles;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode, DisturbanceSpec};
-use rollnash_scenarios::output::{OUTPUT_FILES, run_summary};
+use rollnash_scenarios::fleet_scenario::{flags_text, run_fleet_scenario};
+use rollnash_scenarios::output::{
+    OUTPUT_FILES, fleet_run_summary, run_summary, write_fleet_metrics_json,
+    write_fleet_trajectory_csv,
+};
 use rollnash_scenarios::{Scenario, controllers, write_metrics_json, write_trajectory_csv};
 use std::path::{Path, PathBuf};
 
@@ -74,6 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
     inputs.extend(scenario.file_paths());
     let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
+    if scenario.drones.is_some() {
+        return fleet(&scenario, &files, out, &args.out);
+    }
     let (design, result) = controllers::run_designed(&scenario, &files)?;
     write_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
     write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
@@ -90,6 +99,49 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             result.scenario,
             result.controller,
             args.out.display()
+        ))
+        .into()),
+        None => Ok(()),
+    }
+}
+
+/// The N-drone run of a scenario with `drones`.
+fn fleet(
+    scenario: &Scenario,
+    files: &ScenarioFiles,
+    mut out: crate::outdir::OutDir,
+    dir: &Path,
+) -> anyhow::Result<()> {
+    let result = run_fleet_scenario(scenario, files)?;
+    write_fleet_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
+    write_fleet_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
+    let fields = serde_json::json!({
+        "scenario": result.scenario,
+        "controller": result.controller,
+        "drones": result.run.drones,
+        "players": result.players,
+    });
+    outdir::commit(out, fields)?;
+    println!("{}", fleet_run_summary(&result));
+    println!(
+        "wrote {}/trajectory.csv, metrics.json and manifest.json",
+        dir.display()
+    );
+    match flags_text(&result.run.metrics.flags) {
+        Some(s) => Err(crate::Flagged(format!(
+            "{} with {} ({} drones): {s} (files written to {})",
+            result.scenario,
+            result.controller,
+            result.run.drones,
+            dir.display()
+        ))
+        .into()),
+        None if !result.run.metrics.flags.completed => Err(crate::Flagged(format!(
+            "{} with {}: stopped after {} samples (files written to {})",
+            result.scenario,
+            result.controller,
+            result.run.metrics.flags.samples,
+            dir.display()
         ))
         .into()),
         None => Ok(()),

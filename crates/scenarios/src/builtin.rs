@@ -30,6 +30,7 @@ pub fn paper_disturbance() -> DisturbanceSpec {
 /// reference is the start state, rolling Nash with rho_w1 = rho_w2 = 1.
 pub fn paper_scenario1() -> Scenario {
     Scenario {
+        drones: None,
         name: "paper-scenario1".to_string(),
         duration_s: 8.0,
         alpha_f_deg: 0.0,
@@ -50,6 +51,7 @@ pub fn paper_scenario1() -> Scenario {
 /// the pentagram (circumradius 1.5 m, one lap in 30 s) under the same disturbance.
 pub fn paper_scenario2() -> Scenario {
     Scenario {
+        drones: None,
         name: "paper-scenario2".to_string(),
         duration_s: 30.0,
         start: StartSpec {

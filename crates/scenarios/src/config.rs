@@ -38,6 +38,12 @@ fn default_lap() -> f64 {
 pub struct Scenario {
     /// Name used in outputs.
     pub name: String,
+    /// Number of drones N (2..=`rollnash_model::MAX_DRONES`). Absent: the paper's two-drone model
+    /// and pipeline. Given (even 2): the N-drone model of docs/multi-drone.md in a regular
+    /// formation built from `design` (and `plant`): Drone 1 with `m_q1`, `inertia_q1`, every other
+    /// drone with `m_q2`, `inertia_q2`, every cable `l_r`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drones: Option<usize>,
     /// Duration (s); M = round(duration_s * f_s) samples.
     pub duration_s: f64,
     /// Formation direction angle alpha_F (degrees, default 0); the model and the trim use it.
@@ -390,6 +396,11 @@ pub struct ControllerSpec {
     pub horizon_steps: usize,
     /// Give the Nash game the reference over the horizon (default false: x_ref[j] held).
     pub reference_preview: bool,
+    /// Coalitions of drones (N-drone scenarios only): lists of 1-based drones, each list one
+    /// player minimizing its members' summed cost; drones in no list play alone. Default empty:
+    /// every drone alone (the Nash game).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub coalitions: Vec<Vec<usize>>,
 }
 
 impl Default for ControllerSpec {
@@ -401,6 +412,7 @@ impl Default for ControllerSpec {
             mode: ControllerMode::Resolve,
             horizon_steps: 100,
             reference_preview: false,
+            coalitions: Vec::new(),
         }
     }
 }
@@ -666,6 +678,7 @@ impl Scenario {
                 ));
             }
         }
+        self.validate_drones()?;
         positive("controller.rho_w1", self.controller.rho_w1)?;
         positive("controller.rho_w2", self.controller.rho_w2)?;
         let n = self.controller.horizon_steps;
@@ -680,6 +693,60 @@ impl Scenario {
                     "must be <= {MAX_HORIZON_STEPS} (rollnash_scenarios::limits::MAX_HORIZON_STEPS)"
                 ),
             ));
+        }
+        Ok(())
+    }
+
+    /// Checks `drones` and `controller.coalitions`.
+    fn validate_drones(&self) -> Result<(), ScenarioError> {
+        let coalitions = &self.controller.coalitions;
+        let Some(n) = self.drones else {
+            if !coalitions.is_empty() {
+                return Err(invalid(
+                    "controller.coalitions",
+                    format!("{coalitions:?}"),
+                    "coalitions need the N-drone model: give `drones` (e.g. drones = 3)",
+                ));
+            }
+            return Ok(());
+        };
+        let max = rollnash_model::MAX_DRONES;
+        if !(2..=max).contains(&n) {
+            return Err(invalid(
+                "drones",
+                n,
+                &format!("must be in 2..={max} (rollnash_model::MAX_DRONES)"),
+            ));
+        }
+        let mut seen = vec![None; n + 1];
+        for (c, members) in coalitions.iter().enumerate() {
+            let field = format!("controller.coalitions[{c}]");
+            if members.is_empty() {
+                return Err(invalid(
+                    &field,
+                    "[]",
+                    "a coalition needs at least one drone",
+                ));
+            }
+            for &d in members {
+                if !(1..=n).contains(&d) {
+                    return Err(invalid(
+                        &field,
+                        format!("{members:?}"),
+                        &format!("names drone {d}, but the drones are 1..{n} (`drones` = {n})"),
+                    ));
+                }
+                if let Some(other) = seen[d] {
+                    return Err(invalid(
+                        &field,
+                        format!("{members:?}"),
+                        &format!(
+                            "names drone {d}, which is already in controller.coalitions[{other}]"
+                        ),
+                    ));
+                }
+                seen[d] = Some(c);
+            }
         }
         Ok(())
     }

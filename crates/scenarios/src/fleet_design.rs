@@ -36,6 +36,9 @@ pub struct FleetDesignSpec {
     /// The coalitions as lists of drones (1-based). Drones in no list play alone; empty: every
     /// drone alone (the Nash game).
     pub coalitions: Vec<Vec<usize>>,
+    /// Give every player a reference over the horizon (zero at the design; a rolling controller
+    /// with reference preview writes it at every sample). The gains do not depend on it.
+    pub reference_preview: bool,
 }
 
 impl FleetDesignSpec {
@@ -48,6 +51,7 @@ impl FleetDesignSpec {
             horizon: 100,
             rho_w: vec![1.0; drones],
             coalitions: Vec::new(),
+            reference_preview: false,
         }
     }
 }
@@ -114,6 +118,11 @@ pub struct FleetGains {
     pub nash_drone_order: DMatrix<f64>,
     /// Spectral radius of `A_d - B_ud H[0]` (inputs scattered back to drone order).
     pub nash_spectral_radius: f64,
+    /// The game the Nash gains solve (unsolved; for a rolling controller that re-solves it).
+    pub game: Game,
+    /// `game_input_rows[r]` is the drone-order input (0..4N) of the game's input r (players in
+    /// the order of `players`, each player's drones in drone order).
+    pub game_input_rows: Vec<usize>,
     /// The LQR gain K (4N x n).
     pub lqr: DMatrix<f64>,
     /// Spectral radius of `A_d - B_ud K`.
@@ -195,12 +204,15 @@ pub fn fleet_game(
     let b = to_faer(&discrete.b_ud);
     let mut builder = Game::builder(spec.horizon).dynamics(to_faer(&discrete.a_d));
     for j in 0..n {
-        builder = builder.player(
-            Player::new(b.subcols(4 * j, 4).to_owned())
-                .state_weight(diagonal(&weights.q[j]))
-                .terminal_weight(diagonal(&weights.q[j]))
-                .input_weight(diagonal(&weights.r[j])),
-        );
+        let mut player = Player::new(b.subcols(4 * j, 4).to_owned())
+            .state_weight(diagonal(&weights.q[j]))
+            .terminal_weight(diagonal(&weights.q[j]))
+            .input_weight(diagonal(&weights.r[j]));
+        if spec.reference_preview {
+            let nx = discrete.a_d.nrows();
+            player = player.reference(vec![faer::Col::zeros(nx); spec.horizon + 1]);
+        }
+        builder = builder.player(player);
     }
     let game = builder.build().map_err(FleetDesignError::Game)?;
     let partition = Partition::new(n, &players).map_err(FleetDesignError::Coalition)?;
@@ -240,7 +252,7 @@ pub fn fleet_gains(
         partition,
     } = fleet_game(params, spec)?;
     let mut solver =
-        Solver::new(game, SolverSettings::default()).map_err(FleetDesignError::Game)?;
+        Solver::new(game.clone(), SolverSettings::default()).map_err(FleetDesignError::Game)?;
     solver.solve().map_err(FleetDesignError::Game)?;
     let h = to_nalgebra(solver.first_stage_gain().map_err(FleetDesignError::Game)?);
     let g = solver.game();
@@ -276,6 +288,8 @@ pub fn fleet_gains(
         nash,
         nash_drone_order: h_drones,
         nash_spectral_radius,
+        game,
+        game_input_rows: rows,
         lqr,
         lqr_spectral_radius,
     })

@@ -167,3 +167,162 @@ pub fn write_outputs(dir: &Path, result: &SimResult) -> Result<(), OutputError> 
     write_trajectory_csv(&dir.join(OUTPUT_FILES[0]), &result.trajectory)?;
     write_metrics_json(&dir.join(OUTPUT_FILES[1]), result)
 }
+
+/// The trajectory.csv header of an N-drone run: `t`, the state names of the N-drone layout
+/// (`rollnash_model::FleetLayout::state_names`), its input names, `FxP,FyP,FzP`, `ref_` + the
+/// state names, `T1..TN`, then the payload's and the followers' positions `xP,yP,zP`,
+/// `xQ2,yQ2,zQ2`, ..., `xQN,yQN,zQN` (m). For N = 2 these are the two-drone file's columns.
+pub fn fleet_trajectory_header(drones: usize) -> Vec<String> {
+    let lay = rollnash_model::FleetLayout::new(drones);
+    let states = lay.state_names();
+    let mut h = vec!["t".to_string()];
+    h.extend(states.iter().cloned());
+    h.extend(lay.input_names());
+    h.extend(DISTURBANCE_NAMES.iter().map(|s| s.to_string()));
+    h.extend(states.iter().map(|s| format!("ref_{s}")));
+    h.extend((1..=drones).map(|j| format!("T{j}")));
+    h.extend(["xP", "yP", "zP"].map(String::from));
+    for j in 2..=drones {
+        h.extend([format!("xQ{j}"), format!("yQ{j}"), format!("zQ{j}")]);
+    }
+    h
+}
+
+/// Writes an N-drone trajectory as CSV to `path` (columns: [`fleet_trajectory_header`]; numbers
+/// shortest round-trip).
+pub fn write_fleet_trajectory_csv(
+    path: &Path,
+    traj: &crate::fleet_sim::FleetTrajectory,
+) -> Result<(), OutputError> {
+    let (n, len) = (traj.drones, traj.len());
+    let (nx, nu) = (6 + 10 * n, 4 * n);
+    let lens = [
+        (traj.x.len(), len * nx),
+        (traj.u.len(), len * nu),
+        (traj.x_ref.len(), len * nx),
+        (traj.tension.len(), len * n),
+        (traj.bodies.len(), len * (n + 1)),
+    ];
+    if n < 2 || lens.iter().any(|(a, b)| a != b) {
+        return Err(OutputError::Inconsistent {
+            path: path.to_path_buf(),
+            reason: format!(
+                "{len} samples of {n} drones but x, u, x_ref, tension, bodies have lengths {:?}",
+                lens.map(|l| l.0)
+            ),
+        });
+    }
+    let cerr = |source| OutputError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut wtr = csv::Writer::from_path(path).map_err(cerr)?;
+    wtr.write_record(fleet_trajectory_header(n)).map_err(cerr)?;
+    let mut buf = String::new();
+    let mut field = |wtr: &mut csv::Writer<std::fs::File>, v: f64| {
+        buf.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(buf, "{v}");
+        wtr.write_field(buf.as_bytes())
+    };
+    for j in 0..len {
+        field(&mut wtr, traj.time(j)).map_err(cerr)?;
+        let bodies = &traj.bodies[j * (n + 1)..(j + 1) * (n + 1)];
+        let values = traj.x[j * nx..(j + 1) * nx]
+            .iter()
+            .chain(&traj.u[j * nu..(j + 1) * nu])
+            .chain(&traj.w[j])
+            .chain(&traj.x_ref[j * nx..(j + 1) * nx])
+            .chain(&traj.tension[j * n..(j + 1) * n])
+            // The payload, then the followers (Drone 1's position is in the state).
+            .chain(bodies[0].iter())
+            .chain(bodies[2..].iter().flatten());
+        for &v in values {
+            field(&mut wtr, v).map_err(cerr)?;
+        }
+        wtr.write_record(None::<&[u8]>).map_err(cerr)?;
+    }
+    wtr.flush().map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The content of an N-drone run's metrics.json: the two-drone file's keys plus `drones` and
+/// `players`.
+#[derive(Serialize)]
+pub struct FleetMetricsFile<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// `"nash"` or `"lqr"`.
+    pub controller: &'a str,
+    /// Control frequency (Hz).
+    pub f_s: f64,
+    /// Drones N.
+    pub drones: usize,
+    /// The players (1-based drone lists).
+    pub players: &'a [Vec<usize>],
+    /// Spectral radius of the designed linear closed loop.
+    pub spectral_radius: f64,
+    /// The metrics and flags, flattened to the top level.
+    #[serde(flatten)]
+    pub metrics: &'a Metrics,
+    /// Wall-time statistics of the control calls.
+    pub solve_time: &'a SolveTimeStats,
+}
+
+/// Writes metrics.json of an N-drone run to `path` (pretty-printed).
+pub fn write_fleet_metrics_json(
+    path: &Path,
+    result: &crate::fleet_scenario::FleetResult,
+) -> Result<(), OutputError> {
+    let file = FleetMetricsFile {
+        scenario: &result.scenario,
+        controller: result.controller,
+        f_s: result.trajectory.f_s,
+        drones: result.run.drones,
+        players: &result.players,
+        spectral_radius: result.spectral_radius,
+        metrics: &result.run.metrics,
+        solve_time: &result.run.solve_time,
+    };
+    let text = serde_json::to_string_pretty(&file).map_err(|source| OutputError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::write(path, text + "\n").map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// An N-drone run's summary as `cargo xtask simulate` prints it (four lines, no final newline).
+pub fn fleet_run_summary(result: &crate::fleet_scenario::FleetResult) -> String {
+    let m = &result.run.metrics;
+    let st = &result.run.solve_time;
+    let flags = crate::fleet_scenario::flags_text(&m.flags).unwrap_or_else(|| "ok".to_string());
+    format!(
+        "{} with {} ({} drones, players {}): {} samples, closed-loop spectral radius {:.6}\n\
+         pos_rmse_m {:.6}  swing_rmse_deg {:.6}  effort {:.6}  effort_delta {:.6}  formation_rmse_m {:.6}\n\
+         tension min {:.6} N, max {:.6} N; flags: {flags}\n\
+         control call: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget",
+        result.scenario,
+        result.controller,
+        result.run.drones,
+        crate::fleet_scenario::players_text(&result.players),
+        m.flags.samples,
+        result.spectral_radius,
+        m.pos_rmse_m,
+        m.swing_rmse_deg,
+        m.effort,
+        m.effort_delta,
+        m.formation_rmse_m,
+        m.min_tension_n,
+        m.max_tension_n,
+        st.median_s * 1e3,
+        st.p99_s * 1e3,
+        st.max_s * 1e3,
+        st.over_budget,
+        st.budget_s * 1e3
+    )
+}

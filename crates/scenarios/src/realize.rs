@@ -34,6 +34,35 @@ pub struct DesignReference {
     pub drone2_offset: [f64; 3],
 }
 
+/// Drone 1's reference at one sample: position (m) and velocity (m/s), ground frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeaderReference {
+    /// Position (m).
+    pub position_m: [f64; 3],
+    /// Velocity (m/s).
+    pub velocity_m_s: [f64; 3],
+}
+
+/// What a scenario says independently of any model: Drone 1's start position, its reference at
+/// every sample j = 0..M-1+N (entries j >= M repeat sample M-1), and the disturbance w[j],
+/// j = 0..M-1, all rotated with the formation as the module docs say. Both the two-drone
+/// [`Realization`] and the N-drone runs are built from it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LeaderSamples {
+    /// Control frequency f_s (Hz).
+    pub f_s: f64,
+    /// Number of control samples M.
+    pub samples: usize,
+    /// Horizon N the reference is padded by.
+    pub horizon: usize,
+    /// Drone 1's start position (m).
+    pub start_m: [f64; 3],
+    /// Drone 1's reference, j = 0..M-1+N.
+    pub refs: Vec<LeaderReference>,
+    /// Disturbance w[j] = [FxP, FyP, FzP] (N), j = 0..M-1.
+    pub w: Vec<[f64; NW]>,
+}
+
 /// A scenario sampled at f_s: everything a closed-loop run needs besides the plant and the controller.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Realization {
@@ -167,18 +196,57 @@ impl Scenario {
             drone2_offset: sub(bodies.drone2, bodies.drone1),
         };
 
+        let leader = self.leader_samples(files)?;
+        let mut x0 = *plant_x;
+        for (i, c) in [X1, Y1, Z1].into_iter().enumerate() {
+            x0[pos(c)] = leader.start_m[i];
+            x0[vel(c)] = 0.0;
+        }
+        let refs = leader
+            .refs
+            .iter()
+            .map(|r| {
+                let mut xr = *design_x;
+                for (i, c) in [X1, Y1, Z1].into_iter().enumerate() {
+                    xr[pos(c)] = r.position_m[i];
+                    xr[vel(c)] = r.velocity_m_s[i];
+                }
+                xr
+            })
+            .collect();
+        let w = leader.w;
+        Ok(Realization {
+            name: self.name.clone(),
+            f_s,
+            samples: m,
+            horizon: n,
+            x0,
+            refs,
+            w,
+            design,
+        })
+    }
+}
+
+impl Scenario {
+    /// Samples what the scenario says independently of any model ([`LeaderSamples`]) with its
+    /// loaded `files`.
+    ///
+    /// # Errors
+    /// An invalid scenario, or `files` without the waypoints or disturbance it names.
+    pub fn leader_samples(&self, files: &ScenarioFiles) -> Result<LeaderSamples, ScenarioError> {
+        // The sizes below (M, N, M + N) are within the limits only for a valid scenario.
+        self.validate()?;
+        let f_s = self.f_s();
+        let m = self.samples();
+        let n = self.controller.horizon_steps;
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let p0 = self.start.position_m;
         let angle = if self.rotate_with_formation {
             self.alpha_f_rad()
         } else {
             0.0
         };
-        let mut x0 = *plant_x;
-        for (i, c) in [X1, Y1, Z1].into_iter().enumerate() {
-            x0[pos(c)] = p0[i];
-            x0[vel(c)] = 0.0;
-        }
-
         let not_loaded = |field: &str| ScenarioError::InvalidField {
             field: field.to_string(),
             value: "(not loaded)".to_string(),
@@ -229,13 +297,10 @@ impl Scenario {
                 },
             };
             let d = rz(angle, sub(p_s, p0));
-            let v = rz(angle, v_s);
-            let mut xr = *design_x;
-            for (i, c) in [X1, Y1, Z1].into_iter().enumerate() {
-                xr[pos(c)] = p0[i] + d[i];
-                xr[vel(c)] = v[i];
-            }
-            refs.push(xr);
+            refs.push(LeaderReference {
+                position_m: [p0[0] + d[0], p0[1] + d[1], p0[2] + d[2]],
+                velocity_m_s: rz(angle, v_s),
+            });
         }
 
         let w: Vec<[f64; NW]> = match &self.disturbance {
@@ -268,15 +333,13 @@ impl Scenario {
                 w.iter().map(|&f| rz(angle, f)).collect()
             }
         };
-        Ok(Realization {
-            name: self.name.clone(),
+        Ok(LeaderSamples {
             f_s,
             samples: m,
             horizon: n,
-            x0,
+            start_m: p0,
             refs,
             w,
-            design,
         })
     }
 }

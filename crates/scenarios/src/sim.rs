@@ -244,6 +244,7 @@ pub fn simulate_into<C: Controller + ?Sized>(
                         slack = Some(SlackFlag {
                             first_t_s: t_j,
                             first_sample: j,
+                            first_cable: if tension[0] <= 0.0 { 1 } else { 2 },
                             count: 1,
                         })
                     }

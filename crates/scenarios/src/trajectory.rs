@@ -95,6 +95,8 @@ pub struct SlackFlag {
     pub first_t_s: f64,
     /// Index of the first slack sample.
     pub first_sample: usize,
+    /// The first slack cable at that sample (1-based: cable j holds Drone j).
+    pub first_cable: usize,
     /// Number of samples with at least one tension <= 0.
     pub count: usize,
 }

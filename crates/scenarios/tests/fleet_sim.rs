@@ -7,13 +7,13 @@ use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::controllers::{Design, run_with};
 use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
-use rollnash_scenarios::fleet_sim::run_fleet;
+use rollnash_scenarios::fleet_sim::{FleetControl, run_fleet};
 use rollnash_scenarios::sim::SimOptions;
 
 #[test]
 fn two_drones_reproduce_the_paper_runs() {
     for s0 in [paper_scenario1(), paper_scenario2()] {
-        let realization = s0.prepare().unwrap().realization;
+        let leader = s0.leader_samples(&s0.load_files().unwrap()).unwrap();
         let fp = FleetParams::regular(2, &Params::default());
         let spec = FleetDesignSpec::paper(2);
         let g = fleet_gains(&fp, &spec).unwrap();
@@ -25,7 +25,8 @@ fn two_drones_reproduce_the_paper_runs() {
             (ControllerKind::Nash, h),
             (ControllerKind::Lqr, g.lqr.clone()),
         ] {
-            let run = run_fleet(fleet, &g.trim, &gain, &realization, 20).unwrap();
+            let mut control = FleetControl::Feedback { gain };
+            let run = run_fleet(fleet, &g.trim, &g, &mut control, &leader, 20, None).unwrap();
             let mut s = s0.clone();
             s.controller.kind = kind;
             s.controller.mode = ControllerMode::Cached;
@@ -35,15 +36,15 @@ fn two_drones_reproduce_the_paper_runs() {
                 &SimOptions::default(),
             )
             .unwrap();
-            let m = &r.metrics;
+            let (m, f) = (&r.metrics, &run.metrics);
             let pairs = [
-                (run.pos_rmse_m, m.pos_rmse_m),
-                (run.swing_rmse_deg, m.swing_rmse_deg),
-                (run.effort, m.effort),
-                (run.effort_delta, m.effort_delta),
-                (run.formation_rmse_m, m.formation_rmse_m),
-                (run.min_tension_n, m.min_tension_n),
-                (run.max_tension_n, m.max_tension_n),
+                (f.pos_rmse_m, m.pos_rmse_m),
+                (f.swing_rmse_deg, m.swing_rmse_deg),
+                (f.effort, m.effort),
+                (f.effort_delta, m.effort_delta),
+                (f.formation_rmse_m, m.formation_rmse_m),
+                (f.min_tension_n, m.min_tension_n),
+                (f.max_tension_n, m.max_tension_n),
             ];
             let worst = pairs
                 .iter()
@@ -52,7 +53,8 @@ fn two_drones_reproduce_the_paper_runs() {
                 "{} / {kind:?}: N-drone loop vs the paper pipeline, max relative metric difference {worst:.1e}",
                 s0.name
             );
-            assert!(run.completed && run.samples == realization.samples);
+            assert!(f.flags.completed && f.flags.samples == leader.samples);
+            assert!(f.flags.ok() && m.flags.ok());
             assert!(worst < 1e-9, "{worst:e}: {pairs:?}");
         }
     }
@@ -60,16 +62,18 @@ fn two_drones_reproduce_the_paper_runs() {
 
 #[test]
 fn three_and_four_drones_complete_the_star() {
-    let realization = paper_scenario2().prepare().unwrap().realization;
+    let s = paper_scenario2();
+    let leader = s.leader_samples(&s.load_files().unwrap()).unwrap();
     for n in [3, 4] {
         let fp = FleetParams::regular(n, &Params::default());
         let spec = FleetDesignSpec::paper(n);
         let g = fleet_gains(&fp, &spec).unwrap();
         let fleet = &g.fleet;
         for (name, gain) in [("nash", g.nash_drone_order.clone()), ("lqr", g.lqr.clone())] {
-            let run = run_fleet(fleet, &g.trim, &gain, &realization, 20).unwrap();
-            println!("N = {n} {name}: {run:?}");
-            assert!(run.completed, "{run:?}");
+            let mut control = FleetControl::Feedback { gain };
+            let run = run_fleet(fleet, &g.trim, &g, &mut control, &leader, 20, None).unwrap();
+            println!("N = {n} {name}: {:?}", run.metrics);
+            assert!(run.metrics.flags.completed, "{:?}", run.metrics);
         }
     }
 }
@@ -80,7 +84,7 @@ fn three_and_four_drones_complete_the_star() {
 #[test]
 fn four_drone_star_goes_slack_at_30_s_and_stays_taut_at_120_s() {
     use rollnash_scenarios::config::ReferenceSpec;
-    use rollnash_scenarios::fleet_sim::run_scenario_with_drones;
+    use rollnash_scenarios::fleet_scenario::run_scenario_with_drones;
     for lap in [30.0, 120.0] {
         let mut s = paper_scenario2();
         if let ReferenceSpec::Pentagram { lap_s, .. } = &mut s.reference {
@@ -88,46 +92,25 @@ fn four_drone_star_goes_slack_at_30_s_and_stays_taut_at_120_s() {
         }
         s.duration_s = lap;
         let r = run_scenario_with_drones(&s, 4, &[], true).unwrap();
-        let lqr = r.lqr.expect("asked for");
+        let (nash, lqr) = (&r.nash.metrics, r.lqr.expect("asked for").metrics);
         println!(
-            "lap {lap} s: nash min tension {:.3} N, slack {:?} ({} samples), pos {:.4}; lqr min tension {:.3} N, pos {:.4}",
-            r.nash.min_tension_n,
-            r.nash.first_slack,
-            r.nash.slack_samples,
-            r.nash.pos_rmse_m,
+            "lap {lap} s: nash min tension {:.3} N, slack {:?}, pos {:.4}; lqr min tension {:.3} N, pos {:.4}",
+            nash.min_tension_n,
+            nash.flags.slack,
+            nash.pos_rmse_m,
             lqr.min_tension_n,
             lqr.pos_rmse_m
         );
-        assert!(r.nash.completed && lqr.completed);
+        assert!(nash.flags.completed && lqr.flags.completed);
         assert_eq!(
-            r.nash.first_slack.is_some(),
+            nash.flags.slack.is_some(),
             lap < 100.0,
-            "lap {lap}: {:?}",
-            r.nash
+            "lap {lap}: {nash:?}"
         );
-        assert!(lqr.first_slack.is_none());
+        if let Some(sl) = &nash.flags.slack {
+            // The first slack sample really has cable `first_cable` at or below zero tension.
+            assert!((1..=4).contains(&sl.first_cable) && sl.count >= 1, "{sl:?}");
+        }
+        assert!(lqr.flags.slack.is_none());
     }
-}
-
-/// What the N-drone runs would ignore is refused: reference preview, a plant unlike the design.
-#[test]
-fn unsupported_scenarios_are_refused() {
-    use rollnash_scenarios::fleet_sim::{FleetRunError, run_scenario_with_drones};
-    let mut s = paper_scenario1();
-    s.controller.reference_preview = true;
-    let e = run_scenario_with_drones(&s, 3, &[], true).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            FleetRunError::Unsupported {
-                what: "controller.reference_preview",
-                ..
-            }
-        ),
-        "{e}"
-    );
-    assert_eq!(
-        e.to_string(),
-        "scenario paper-scenario1: controller.reference_preview is not supported with N drones yet"
-    );
 }

@@ -81,8 +81,9 @@ fn allocations_do_not_grow_with_the_run_length() {
 fn fleet_run_allocations_do_not_grow_with_the_run_length() {
     use rollnash_model::{Fleet, FleetParams, Params};
     use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
-    use rollnash_scenarios::fleet_sim::run_fleet;
-    let real = paper_scenario2().prepare().unwrap().realization;
+    use rollnash_scenarios::fleet_sim::{FleetControl, run_fleet};
+    let s = paper_scenario2();
+    let real = s.leader_samples(&s.load_files().unwrap()).unwrap();
     let fp = FleetParams::regular(3, &Params::default());
     let spec = FleetDesignSpec::paper(3);
     let g = fleet_gains(&fp, &spec).unwrap();
@@ -90,12 +91,53 @@ fn fleet_run_allocations_do_not_grow_with_the_run_length() {
     let count = |samples: usize| {
         let mut r = real.clone();
         r.samples = samples;
+        let mut control = FleetControl::Feedback {
+            gain: g.lqr.clone(),
+        };
         let before = allocations();
-        let run = run_fleet(&fleet, &g.trim, &g.lqr, &r, 20).unwrap();
-        assert!(run.completed);
+        let run = run_fleet(&fleet, &g.trim, &g, &mut control, &r, 20, None).unwrap();
+        assert!(run.metrics.flags.completed);
         allocations() - before
     };
     let (a50, a400) = (count(50), count(400));
     println!("N-drone run allocations: {a50} for 50 samples, {a400} for 400");
     assert_eq!(a50, a400);
+}
+
+/// The rolling Nash controller in `resolve` mode, recording a trajectory: the allocations of an
+/// N-drone run do not grow with its length either (the buffers are sized once before the loop).
+#[test]
+fn fleet_resolve_run_with_trajectory_allocations_do_not_grow() {
+    use rollnash_model::{FleetParams, Params};
+    use rollnash_rhc::RhcSettings;
+    use rollnash_scenarios::config::ControllerMode;
+    use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
+    use rollnash_scenarios::fleet_sim::{FleetControl, FleetTrajectory, run_fleet};
+    let s = paper_scenario2();
+    let real = s.leader_samples(&s.load_files().unwrap()).unwrap();
+    let fp = FleetParams::regular(3, &Params::default());
+    // A short horizon keeps the re-solves quick; the allocation pattern does not depend on it.
+    let spec = FleetDesignSpec {
+        horizon: 10,
+        ..FleetDesignSpec::paper(3)
+    };
+    let g = fleet_gains(&fp, &spec).unwrap();
+    let count = |samples: usize| {
+        let mut r = real.clone();
+        r.samples = samples;
+        let mut control = FleetControl::rolling(
+            &g,
+            RhcSettings::default().with_mode(ControllerMode::Resolve),
+        )
+        .unwrap();
+        let mut traj = FleetTrajectory::default();
+        let before = allocations();
+        let run = run_fleet(&g.fleet, &g.trim, &g, &mut control, &r, 20, Some(&mut traj)).unwrap();
+        assert!(run.metrics.flags.completed);
+        assert_eq!(traj.len(), samples);
+        allocations() - before
+    };
+    let (a20, a200) = (count(20), count(200));
+    println!("N-drone resolve run allocations: {a20} for 20 samples, {a200} for 200");
+    assert_eq!(a20, a200);
 }

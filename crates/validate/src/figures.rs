@@ -483,11 +483,15 @@ fn draw_multi_star<DB: DrawingBackend>(
         let area = &panels[row * cols + col];
         let color = if row == 0 { NASH_COLOR } else { LQR_COLOR };
         let mut title = label.clone();
-        if let Some((t, c)) = r.first_slack {
-            title.push_str(&format!(" (cable {c} slack from t = {t:.2} s)"));
+        let flags = &r.metrics.flags;
+        if let Some(sl) = &flags.slack {
+            title.push_str(&format!(
+                " (cable {} slack from t = {:.2} s)",
+                sl.first_cable, sl.first_t_s
+            ));
         }
-        if let Some((t, _)) = &r.diverged {
-            title.push_str(&format!(" (diverged at t = {t:.2} s)"));
+        if let Some(e) = &flags.diverged {
+            title.push_str(&format!(" (diverged at t = {:.2} s)", e.t_s));
         }
         let mut chart = ChartBuilder::on(area)
             .caption(title, caption_font(18))

@@ -136,6 +136,7 @@ fn criteria_name_the_failing_runs() {
     m.flags.slack = Some(rollnash_scenarios::SlackFlag {
         first_t_s: 0.5,
         first_sample: 25,
+        first_cable: 2,
         count: 3,
     });
     recs[2].status = Status::Slack;

@@ -1,0 +1,430 @@
+//! Scenarios with N drones: a scenario file with `drones = N` (docs/scenarios.md), or one of the
+//! two-drone scenarios run with N drones and given coalitions (`cargo xtask multi-drone`,
+//! docs/multi-drone.md).
+//!
+//! The design is [`crate::fleet_design`]'s at the scenario's alpha_F, beta, f_s and horizon, with
+//! rho_w1 for Drone 1 and rho_w2 for every follower; the closed loop is [`crate::fleet_sim`]'s on
+//! the plant (the design model unless the scenario has a `[plant]`), over the scenario's
+//! [`LeaderSamples`].
+
+use crate::config::{ControllerKind, ControllerMode, Scenario};
+use crate::error::ScenarioError;
+use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
+use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet};
+use crate::inputs::ScenarioFiles;
+use crate::realize::LeaderSamples;
+use rollnash_linearize::{FleetTrim, FleetTrimError, fleet_trim};
+use rollnash_model::{Fleet, FleetError, FleetParams};
+use rollnash_rhc::{RhcError, RhcSettings};
+use serde::Serialize;
+
+/// Why a scenario could not be run with N drones.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FleetRunError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The N-drone design failed.
+    #[error(transparent)]
+    Design(#[from] FleetDesignError),
+    /// The plant model or its trim failed.
+    #[error("N-drone plant: {0}")]
+    Plant(FleetTrimError),
+    /// The rolling Nash controller could not be built.
+    #[error("rolling Nash design: {0}")]
+    Nash(RhcError),
+    /// The model refused the run's data.
+    #[error("N-drone model: {0}")]
+    Model(#[from] FleetError),
+    /// The scenario has no drone count: it is a two-drone scenario for the paper's pipeline.
+    #[error(
+        "scenario {scenario}: it has no `drones` field, so it is run by the two-drone pipeline"
+    )]
+    NotFleet {
+        /// The scenario's name.
+        scenario: String,
+    },
+}
+
+/// Everything an N-drone run of a scenario starts from.
+#[derive(Clone, Debug)]
+pub struct FleetSetup {
+    /// The design (model, trim, game, gains).
+    pub design: FleetGains,
+    /// The simulated plant.
+    pub plant: Fleet,
+    /// Its trim (the start state before Drone 1 is moved to the start position).
+    pub plant_trim: FleetTrim,
+    /// The scenario's leader reference, start and disturbance.
+    pub leader: LeaderSamples,
+}
+
+/// The design and plant parameters of `scenario` with `drones` drones (regular formations).
+fn fleet_params(scenario: &Scenario, drones: usize) -> (FleetParams, FleetParams) {
+    (
+        FleetParams::regular(drones, &scenario.design),
+        FleetParams::regular(drones, scenario.plant_params()),
+    )
+}
+
+/// Designs `scenario`'s controllers for `drones` drones and `coalitions` (1-based drone lists;
+/// empty: every drone alone), builds and trims its plant and samples its leader reference and
+/// disturbance with the loaded `files`.
+///
+/// # Errors
+/// [`FleetRunError`], naming the step.
+pub fn prepare_fleet(
+    scenario: &Scenario,
+    files: &ScenarioFiles,
+    drones: usize,
+    coalitions: &[Vec<usize>],
+) -> Result<FleetSetup, FleetRunError> {
+    let mut checked = scenario.clone();
+    checked.drones = Some(drones);
+    checked.controller.coalitions = coalitions.to_vec();
+    checked.validate()?;
+    let leader = checked.leader_samples(files)?;
+    let (design_params, plant_params) = fleet_params(scenario, drones);
+    let c = &scenario.controller;
+    let mut rho_w = vec![c.rho_w2; drones];
+    rho_w[0] = c.rho_w1;
+    let spec = FleetDesignSpec {
+        alpha_f_deg: scenario.alpha_f_deg,
+        beta_deg: scenario.beta_deg,
+        horizon: c.horizon_steps,
+        rho_w,
+        coalitions: coalitions.to_vec(),
+        reference_preview: c.reference_preview,
+    };
+    let design = fleet_gains(&design_params, &spec)?;
+    let (plant, plant_trim) = if plant_params == design_params {
+        (design.fleet.clone(), design.trim.clone())
+    } else {
+        let plant = Fleet::new(plant_params, scenario.alpha_f_rad())?;
+        let trim = fleet_trim(&plant, scenario.beta_rad()).map_err(FleetRunError::Plant)?;
+        (plant, trim)
+    };
+    Ok(FleetSetup {
+        design,
+        plant,
+        plant_trim,
+        leader,
+    })
+}
+
+/// The controller a scenario's `[controller]` asks for, from `design`: the LQR gain; the rolling
+/// Nash first-stage gain in `cached` mode without reference preview; else the rolling Nash
+/// controller itself (re-solving at every sample in `resolve` mode).
+///
+/// # Errors
+/// [`FleetRunError::Nash`] when the game has no Nash solution.
+pub fn fleet_controller(
+    scenario: &Scenario,
+    design: &FleetGains,
+) -> Result<FleetControl, FleetRunError> {
+    let c = &scenario.controller;
+    Ok(match c.kind {
+        ControllerKind::Lqr => FleetControl::Feedback {
+            gain: design.lqr.clone(),
+        },
+        ControllerKind::Nash if c.mode == ControllerMode::Cached && !c.reference_preview => {
+            FleetControl::Feedback {
+                gain: design.nash_drone_order.clone(),
+            }
+        }
+        ControllerKind::Nash => FleetControl::rolling(
+            design,
+            RhcSettings::default()
+                .with_mode(c.mode)
+                .with_reference_preview(c.reference_preview),
+        )
+        .map_err(FleetRunError::Nash)?,
+    })
+}
+
+/// One N-drone run of a scenario file: what `cargo xtask simulate` writes.
+#[derive(Clone, Debug)]
+pub struct FleetResult {
+    /// The scenario's name.
+    pub scenario: String,
+    /// `"nash"` or `"lqr"`.
+    pub controller: &'static str,
+    /// The rolling Nash players (1-based drone lists); for the LQR the one centralized player.
+    pub players: Vec<Vec<usize>>,
+    /// Spectral radius of the designed linear closed loop.
+    pub spectral_radius: f64,
+    /// The metrics, flags and control-call times.
+    pub run: FleetRun,
+    /// Every sample.
+    pub trajectory: FleetTrajectory,
+}
+
+/// The substeps of the N-drone closed loop: the two-drone loop's default.
+fn substeps() -> usize {
+    crate::sim::SimOptions::default().substeps
+}
+
+/// Runs a scenario with `drones = N` (its coalitions, controller and plant) with its loaded
+/// `files`, recording every sample.
+///
+/// # Errors
+/// [`FleetRunError::NotFleet`] for a scenario without `drones`; else [`FleetRunError`], naming
+/// the step.
+pub fn run_fleet_scenario(
+    scenario: &Scenario,
+    files: &ScenarioFiles,
+) -> Result<FleetResult, FleetRunError> {
+    let drones = scenario.drones.ok_or_else(|| FleetRunError::NotFleet {
+        scenario: scenario.name.clone(),
+    })?;
+    let setup = prepare_fleet(scenario, files, drones, &scenario.controller.coalitions)?;
+    let mut control = fleet_controller(scenario, &setup.design)?;
+    let mut trajectory = FleetTrajectory::default();
+    let run = run_fleet(
+        &setup.plant,
+        &setup.plant_trim,
+        &setup.design,
+        &mut control,
+        &setup.leader,
+        substeps(),
+        Some(&mut trajectory),
+    )?;
+    let (controller, players, spectral_radius) = match scenario.controller.kind {
+        ControllerKind::Nash => (
+            "nash",
+            setup.design.players.clone(),
+            setup.design.nash_spectral_radius,
+        ),
+        ControllerKind::Lqr => (
+            "lqr",
+            vec![(1..=drones).collect()],
+            setup.design.lqr_spectral_radius,
+        ),
+    };
+    Ok(FleetResult {
+        scenario: scenario.name.clone(),
+        controller,
+        players,
+        spectral_radius,
+        run,
+        trajectory,
+    })
+}
+
+/// A scenario with N drones and given coalitions: its design, and the closed loops of the rolling
+/// Nash (or coalition) controller and of the LQR.
+#[derive(Clone, Debug)]
+pub struct FleetScenarioRuns {
+    /// The design (gains, trim, model).
+    pub design: FleetGains,
+    /// The rolling Nash run (first-stage gain; coalitions as designed).
+    pub nash: FleetRun,
+    /// The LQR run, when asked for.
+    pub lqr: Option<FleetRun>,
+}
+
+/// Runs `scenario` with `drones` drones in a regular formation and `coalitions` (1-based drone
+/// lists; empty: every drone alone, the Nash game), whatever its own `drones` says: its leader
+/// reference, start, disturbance and plant, its alpha_F, beta, f_s and horizon; rho_w1 for Drone 1
+/// and rho_w2 for every follower. The LQR is run too when `with_lqr` (whatever `controller.kind`
+/// says); the rolling Nash controller as `controller.mode` and `reference_preview` say, except that
+/// `resolve` without preview runs the first-stage gain (the same controls to round-off for this
+/// time-invariant game, test `resolve_and_cached_agree_for_three_drones`), so that the tables stay
+/// fast.
+///
+/// # Errors
+/// [`FleetRunError`], naming the step.
+pub fn run_scenario_with_drones(
+    scenario: &Scenario,
+    drones: usize,
+    coalitions: &[Vec<usize>],
+    with_lqr: bool,
+) -> Result<FleetScenarioRuns, FleetRunError> {
+    let mut s = scenario.clone();
+    s.drones = Some(drones);
+    s.controller.coalitions = coalitions.to_vec();
+    s.validate()?;
+    let files = s.load_files()?;
+    let setup = prepare_fleet(&s, &files, drones, coalitions)?;
+    s.controller.kind = ControllerKind::Nash;
+    if !s.controller.reference_preview {
+        s.controller.mode = ControllerMode::Cached;
+    }
+    let run = |control: &mut FleetControl| {
+        run_fleet(
+            &setup.plant,
+            &setup.plant_trim,
+            &setup.design,
+            control,
+            &setup.leader,
+            substeps(),
+            None,
+        )
+    };
+    let nash = run(&mut fleet_controller(&s, &setup.design)?)?;
+    let lqr = if with_lqr {
+        s.controller.kind = ControllerKind::Lqr;
+        Some(run(&mut fleet_controller(&s, &setup.design)?)?)
+    } else {
+        None
+    };
+    Ok(FleetScenarioRuns {
+        design: setup.design,
+        nash,
+        lqr,
+    })
+}
+
+/// One row of the multi-drone table: a scenario, a drone count, the players and a controller.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FleetTableRow {
+    /// The scenario's name.
+    pub scenario: String,
+    /// Drones N.
+    pub drones: usize,
+    /// The players (1-based drone lists) of the rolling Nash game; empty for the LQR.
+    pub players: Vec<Vec<usize>>,
+    /// `"nash"` (or the coalition game) or `"lqr"`.
+    pub controller: &'static str,
+    /// Spectral radius of the designed linear closed loop.
+    pub spectral_radius: f64,
+    /// The run.
+    pub run: FleetRun,
+}
+
+/// The multi-drone comparison (docs/multi-drone.md): both paper scenarios with every drone count of
+/// `drones` (rolling Nash and LQR); when 3 is among them, every coalition structure of three
+/// drones; when 4 is, the star at a 120 s lap (`paper-scenario2-lap120`), where four drones stay
+/// taut under rolling Nash (at the paper's 30 s lap they do not).
+///
+/// # Errors
+/// The first [`FleetRunError`].
+pub fn multi_drone_table(drones: &[usize]) -> Result<Vec<FleetTableRow>, FleetRunError> {
+    let mut rows = Vec::new();
+    let mut scenarios = vec![
+        crate::builtin::paper_scenario1(),
+        crate::builtin::paper_scenario2(),
+    ];
+    if drones.contains(&4) {
+        let mut slow = crate::builtin::paper_scenario2();
+        if let crate::config::ReferenceSpec::Pentagram { lap_s, .. } = &mut slow.reference {
+            *lap_s = 120.0;
+        }
+        slow.duration_s = 120.0;
+        slow.name = "paper-scenario2-lap120".into();
+        scenarios.push(slow);
+    }
+    for scenario in scenarios {
+        let slow_lap = scenario.name.ends_with("-lap120");
+        let mut cases: Vec<(usize, Vec<Vec<usize>>)> = if slow_lap {
+            vec![(4, vec![])]
+        } else {
+            drones.iter().map(|&n| (n, vec![])).collect()
+        };
+        if drones.contains(&3) && !slow_lap {
+            for c in [
+                vec![vec![1, 2]],
+                vec![vec![1, 3]],
+                vec![vec![2, 3]],
+                vec![vec![1, 2, 3]],
+            ] {
+                cases.push((3, c));
+            }
+        }
+        for (n, coalitions) in cases {
+            // A coalition case has no LQR row: its LQR is the singleton case's.
+            let r = run_scenario_with_drones(&scenario, n, &coalitions, coalitions.is_empty())?;
+            rows.push(FleetTableRow {
+                scenario: scenario.name.clone(),
+                drones: n,
+                players: r.design.players.clone(),
+                controller: "nash",
+                spectral_radius: r.design.nash_spectral_radius,
+                run: r.nash,
+            });
+            if let Some(lqr) = r.lqr {
+                rows.push(FleetTableRow {
+                    scenario: scenario.name.clone(),
+                    drones: n,
+                    players: vec![],
+                    controller: "lqr",
+                    spectral_radius: r.design.lqr_spectral_radius,
+                    run: lqr,
+                });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// The table as Markdown: one line per row, the metrics and the slack/divergence flags.
+pub fn multi_drone_markdown(rows: &[FleetTableRow]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| scenario | N | controller | players | pos_rmse_m | swing_rmse_deg | formation_rmse_m | effort | effort_delta | min tension (N) | flags |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let players = if r.players.is_empty() {
+            "centralized".to_string()
+        } else {
+            players_text(&r.players)
+        };
+        let m = &r.run.metrics;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.4} | {:.3} | {:.4} | {:.3} | {:.4} | {:.3} | {} |",
+            r.scenario,
+            r.drones,
+            r.controller,
+            players,
+            m.pos_rmse_m,
+            m.swing_rmse_deg,
+            m.formation_rmse_m,
+            m.effort,
+            m.effort_delta,
+            m.min_tension_n,
+            flags_text(&m.flags).unwrap_or_else(|| "ok".to_string())
+        );
+    }
+    s
+}
+
+/// Players as `{1} {2,3}`.
+pub fn players_text(players: &[Vec<usize>]) -> String {
+    players
+        .iter()
+        .map(|p| {
+            format!(
+                "{{{}}}",
+                p.iter()
+                    .map(|d| d.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The slack, divergence and controller flags of an N-drone run as one line, naming the first
+/// slack cable; None for a clean run.
+pub fn flags_text(f: &crate::trajectory::Flags) -> Option<String> {
+    let mut flags = Vec::new();
+    if let Some(sl) = &f.slack {
+        flags.push(format!(
+            "slack: cable {} first at t = {:.2} s, {} samples",
+            sl.first_cable, sl.first_t_s, sl.count
+        ));
+    }
+    if let Some(e) = &f.diverged {
+        flags.push(format!("diverged at t = {:.2} s: {}", e.t_s, e.reason));
+    }
+    if let Some(e) = &f.controller_error {
+        flags.push(format!(
+            "controller failed at t = {:.2} s: {}",
+            e.t_s, e.reason
+        ));
+    }
+    (!flags.is_empty()).then(|| flags.join("; "))
+}

@@ -1,0 +1,320 @@
+//! Scenario files with `drones = N` (`rollnash_scenarios::fleet_scenario`): the shipped N-drone
+//! scenarios, their controllers (resolve, cached, preview, LQR, coalitions), a plant unlike the
+//! design, the outputs, and bad input.
+
+use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
+use rollnash_scenarios::config::{ControllerKind, ControllerMode};
+use rollnash_scenarios::fleet_scenario::{FleetResult, run_fleet_scenario};
+use rollnash_scenarios::output::{
+    fleet_trajectory_header, trajectory_header, write_fleet_metrics_json,
+    write_fleet_trajectory_csv,
+};
+use rollnash_scenarios::{Scenario, ScenarioError};
+use std::path::PathBuf;
+
+fn shipped(name: &str) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    Scenario::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn run(s: &Scenario) -> FleetResult {
+    run_fleet_scenario(s, &s.load_files().unwrap()).unwrap()
+}
+
+fn with(s: &Scenario, kind: ControllerKind, mode: ControllerMode) -> Scenario {
+    let mut s = s.clone();
+    s.controller.kind = kind;
+    s.controller.mode = mode;
+    s
+}
+
+/// The shipped three-drone scenarios complete with taut cables under rolling Nash (their own
+/// `resolve` mode) and under the LQR.
+#[test]
+fn shipped_three_drone_scenarios_complete_taut() {
+    for file in ["three-drone-star.toml", "three-drone-disturbance.toml"] {
+        let s = shipped(file);
+        assert_eq!(s.drones, Some(3));
+        assert_eq!(s.controller.mode, ControllerMode::Resolve);
+        for kind in [ControllerKind::Nash, ControllerKind::Lqr] {
+            let r = run(&with(&s, kind, ControllerMode::Resolve));
+            let m = &r.run.metrics;
+            println!(
+                "{file} {}: pos {:.4} m, min tension {:.3} N, control call p99 {:.2} ms",
+                r.controller,
+                m.pos_rmse_m,
+                m.min_tension_n,
+                r.run.solve_time.p99_s * 1e3
+            );
+            assert!(m.flags.ok(), "{file} {kind:?}: {:?}", m.flags);
+            assert!(m.min_tension_n > 0.0);
+            assert_eq!(m.flags.samples, s.samples());
+            assert_eq!(r.trajectory.len(), s.samples());
+        }
+    }
+}
+
+/// The four-drone star at the paper's 30 s lap: rolling Nash drives a cable slack and the flag
+/// says when and which; the LQR stays taut. The 120 s variant stays taut under rolling Nash.
+#[test]
+fn shipped_four_drone_stars() {
+    let s = shipped("four-drone-star.toml");
+    let nash = run(&with(&s, ControllerKind::Nash, ControllerMode::Cached));
+    let sl = nash.run.metrics.flags.slack.clone().expect("a slack cable");
+    println!("four-drone-star nash: {sl:?}");
+    assert!(nash.run.metrics.flags.completed);
+    // The flagged sample really has that cable at or below zero tension, and it is the first.
+    let n = 4;
+    let t = &nash.trajectory.tension;
+    assert!(t[sl.first_sample * n + sl.first_cable - 1] <= 0.0);
+    assert!(t[..sl.first_sample * n].iter().all(|&v| v > 0.0));
+    assert_eq!(
+        t.chunks(n).filter(|c| c.iter().any(|&v| v <= 0.0)).count(),
+        sl.count
+    );
+    assert_eq!(sl.first_t_s, sl.first_sample as f64 / s.f_s());
+    let lqr = run(&with(&s, ControllerKind::Lqr, ControllerMode::Cached));
+    assert!(lqr.run.metrics.flags.ok(), "{:?}", lqr.run.metrics.flags);
+
+    let slow = shipped("four-drone-star-lap120.toml");
+    assert_eq!(slow.drones, Some(4));
+    let nash = run(&with(&slow, ControllerKind::Nash, ControllerMode::Cached));
+    println!(
+        "four-drone-star-lap120 nash: min tension {:.3} N",
+        nash.run.metrics.min_tension_n
+    );
+    assert!(nash.run.metrics.flags.ok(), "{:?}", nash.run.metrics.flags);
+}
+
+/// `resolve` re-solves the time-invariant game at every sample: the same controls as the cached
+/// first-stage gain to round-off, and so the same metrics.
+#[test]
+fn resolve_and_cached_agree_for_three_drones() {
+    let mut s = shipped("three-drone-star.toml");
+    s.duration_s = 4.0;
+    let resolve = run(&with(&s, ControllerKind::Nash, ControllerMode::Resolve));
+    let cached = run(&with(&s, ControllerKind::Nash, ControllerMode::Cached));
+    let (a, b) = (&resolve.trajectory.u, &cached.trajectory.u);
+    assert_eq!(a.len(), b.len());
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0_f64, f64::max);
+    println!("resolve vs cached, 3 drones, 4 s: max relative input difference {worst:.1e}");
+    assert!(worst < 1e-9, "{worst:e}");
+}
+
+/// Reference preview with a constant reference (hover) changes nothing: the previewed window is
+/// the held reference.
+#[test]
+fn preview_of_a_constant_reference_changes_nothing() {
+    let mut s = paper_scenario1();
+    s.drones = Some(3);
+    s.duration_s = 2.0;
+    s.controller.mode = ControllerMode::Cached;
+    let plain = run(&s);
+    s.controller.reference_preview = true;
+    let preview = run(&s);
+    let worst = plain
+        .trajectory
+        .u
+        .iter()
+        .zip(&preview.trajectory.u)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0_f64, f64::max);
+    println!("preview vs none, hover, 3 drones: max input difference {worst:.1e}");
+    assert!(worst < 1e-9, "{worst:e}");
+}
+
+/// Reference preview of the star with two drones: the N-drone path gives the paper pipeline's
+/// run (`controllers::run_with`, the rolling Nash with preview) to round-off.
+#[test]
+fn two_drone_preview_matches_the_paper_pipeline() {
+    use rollnash_scenarios::controllers::{Design, run_with};
+    use rollnash_scenarios::sim::SimOptions;
+    let mut s = paper_scenario2();
+    s.controller.mode = ControllerMode::Cached;
+    s.controller.reference_preview = true;
+    let paper = run_with(
+        &s,
+        &Design::for_scenario(&s).unwrap(),
+        &SimOptions::default(),
+    )
+    .unwrap();
+    s.drones = Some(2);
+    let fleet = run(&s);
+    let (a, b) = (&paper.metrics, &fleet.run.metrics);
+    let pairs = [
+        (a.pos_rmse_m, b.pos_rmse_m),
+        (a.swing_rmse_deg, b.swing_rmse_deg),
+        (a.effort_delta, b.effort_delta),
+        (a.formation_rmse_m, b.formation_rmse_m),
+        (a.min_tension_n, b.min_tension_n),
+    ];
+    let worst = pairs
+        .iter()
+        .map(|(x, y)| (x - y).abs() / x.abs())
+        .fold(0.0_f64, f64::max);
+    println!(
+        "star with preview, 2 drones: pos_rmse_m {:.6} (paper pipeline) vs {:.6} (N-drone), max relative difference {worst:.1e}",
+        a.pos_rmse_m, b.pos_rmse_m
+    );
+    assert!(worst < 1e-9, "{pairs:?}");
+}
+
+/// A plant unlike the design (a payload 50 % heavier): the plant is trimmed on its own (its
+/// tensions carry the heavier payload) and simulated; the design-trim thrust no longer holds the
+/// payload, so the run differs from the design plant's.
+#[test]
+fn a_plant_unlike_the_design_is_simulated() {
+    use rollnash_scenarios::fleet_scenario::prepare_fleet;
+    let mut s = paper_scenario1();
+    s.drones = Some(3);
+    s.duration_s = 2.0;
+    s.controller.mode = ControllerMode::Cached;
+    let design_run = run(&s);
+    let mut plant = s.design.clone();
+    plant.m_p *= 1.5;
+    s.plant = Some(plant);
+    let files = s.load_files().unwrap();
+    let setup = prepare_fleet(&s, &files, 3, &[]).unwrap();
+    for (tp, td) in setup
+        .plant_trim
+        .tensions
+        .iter()
+        .zip(&setup.design.trim.tensions)
+    {
+        assert!((tp / td - 1.5).abs() < 1e-12, "{tp} vs {td}");
+    }
+    let r = run(&s);
+    let (a, b) = (design_run.run.metrics.pos_rmse_m, r.run.metrics.pos_rmse_m);
+    println!("3 drones, scenario 1: pos_rmse_m {a:.5} on the design plant, {b:.5} with m_p x 1.5");
+    assert!(r.run.metrics.flags.completed);
+    assert!(b > a, "{b} <= {a}");
+}
+
+/// Coalitions from the scenario file: the players, and the same run as the multi-drone table's.
+#[test]
+fn coalitions_in_a_scenario_file() {
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/three-drone-disturbance.toml"),
+    )
+    .unwrap()
+    .replace(
+        "reference_preview = false",
+        "reference_preview = false\ncoalitions = [[3, 2]]",
+    )
+    .replace("mode = \"resolve\"", "mode = \"cached\"");
+    let s = Scenario::from_toml_str(&text, None).unwrap();
+    let r = run(&s);
+    assert_eq!(r.players, vec![vec![1], vec![2, 3]]);
+    let table = rollnash_scenarios::fleet_scenario::run_scenario_with_drones(
+        &paper_scenario1(),
+        3,
+        &[vec![2, 3]],
+        false,
+    )
+    .unwrap();
+    assert_eq!(r.run.metrics, table.nash.metrics);
+}
+
+/// For two drones the N-drone files have the two-drone files' columns.
+#[test]
+fn two_drone_fleet_header_is_the_paper_header() {
+    assert_eq!(fleet_trajectory_header(2), trajectory_header());
+    let h = fleet_trajectory_header(4);
+    assert_eq!(h.len(), 1 + 46 + 16 + 3 + 46 + 4 + 3 + 9);
+    assert_eq!(&h[h.len() - 3..], ["xQ4", "yQ4", "zQ4"]);
+}
+
+/// trajectory.csv and metrics.json of an N-drone run: sizes, exact round trip of the numbers,
+/// and the keys.
+#[test]
+fn fleet_outputs_round_trip() {
+    let mut s = paper_scenario2();
+    s.drones = Some(3);
+    s.duration_s = 1.0;
+    s.controller.mode = ControllerMode::Cached;
+    let r = run(&s);
+    let dir = tempfile::tempdir().unwrap();
+    let csv_path = dir.path().join("trajectory.csv");
+    write_fleet_trajectory_csv(&csv_path, &r.trajectory).unwrap();
+    let mut rdr = csv::Reader::from_path(&csv_path).unwrap();
+    let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header, fleet_trajectory_header(3));
+    let rows: Vec<Vec<f64>> = rdr
+        .records()
+        .map(|rec| rec.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), s.samples());
+    let nx = 36;
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (j, row) in rows.iter().enumerate() {
+        assert_eq!(&row[1..1 + nx], &r.trajectory.x[j * nx..(j + 1) * nx]);
+        assert_eq!(row[col("T3")], r.trajectory.tension[j * 3 + 2]);
+        assert_eq!(row[col("zQ3")], r.trajectory.bodies[j * 4 + 3][2]);
+    }
+    let json_path = dir.path().join("metrics.json");
+    write_fleet_metrics_json(&json_path, &r).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    assert_eq!(v["drones"], 3);
+    assert_eq!(v["players"], serde_json::json!([[1], [2], [3]]));
+    assert_eq!(v["pos_rmse_m"].as_f64().unwrap(), r.run.metrics.pos_rmse_m);
+    assert_eq!(v["flags"]["samples"], s.samples());
+}
+
+fn field_error(text: &str) -> (String, String) {
+    match Scenario::from_toml_str(text, None).unwrap_err() {
+        ScenarioError::InvalidField { field, reason, .. } => (field, reason),
+        e => panic!("not a field error: {e}"),
+    }
+}
+
+/// Bad drone counts and coalitions are refused before any work, naming the field and the limit.
+#[test]
+fn bad_drones_and_coalitions_are_refused() {
+    let base = paper_scenario1().to_toml_string().unwrap();
+    let with_top = |line: &str| format!("{line}\n{base}");
+    let with_ctrl = |line: &str| base.replace("[controller]\n", &format!("[controller]\n{line}\n"));
+    for (text, field, reason) in [
+        (with_top("drones = 1"), "drones", "must be in 2..=16"),
+        (with_top("drones = 17"), "drones", "must be in 2..=16"),
+        (
+            with_ctrl("coalitions = [[1, 2]]"),
+            "controller.coalitions",
+            "give `drones`",
+        ),
+        (
+            with_top("drones = 3")
+                .replace("[controller]\n", "[controller]\ncoalitions = [[1, 4]]\n"),
+            "controller.coalitions[0]",
+            "names drone 4, but the drones are 1..3",
+        ),
+        (
+            with_top("drones = 3").replace(
+                "[controller]\n",
+                "[controller]\ncoalitions = [[1, 2], [2]]\n",
+            ),
+            "controller.coalitions[1]",
+            "already in controller.coalitions[0]",
+        ),
+        (
+            with_top("drones = 3").replace("[controller]\n", "[controller]\ncoalitions = [[]]\n"),
+            "controller.coalitions[0]",
+            "at least one drone",
+        ),
+    ] {
+        let (f, r) = field_error(&text);
+        assert_eq!(f, field, "{text}");
+        assert!(r.contains(reason), "{r}");
+    }
+    // A two-drone scenario is not run by the N-drone path.
+    let s = paper_scenario2();
+    let e = run_fleet_scenario(&s, &s.load_files().unwrap()).unwrap_err();
+    assert!(e.to_string().contains("no `drones` field"), "{e}");
+}
