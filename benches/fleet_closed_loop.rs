@@ -1,0 +1,71 @@
+//! Closed-loop cost of the paper's scenario 2 (1500 control samples, 30,000 RK4 steps, tensions,
+//! recording and metrics) with N drones, `cached` rolling Nash (the first-stage gain), against the
+//! two-drone paper pipeline measured in the same run (issue 12's target: four drones within four
+//! times the two-drone run).
+//!
+//! Designs are computed once outside the timed loop, as in `closed_loop`.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use rollnash_scenarios::config::ControllerMode;
+use rollnash_scenarios::controllers::Design;
+use rollnash_scenarios::fleet_scenario::{fleet_controller, prepare_fleet};
+use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet};
+use rollnash_scenarios::{SimOptions, paper_scenario2, simulate};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn bench(c: &mut Criterion) {
+    let mut s = paper_scenario2();
+    s.controller.mode = ControllerMode::Cached;
+    let opts = SimOptions::default();
+    let mut group = c.benchmark_group("fleet_closed_loop_scenario2_cached");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+
+    // The baseline: the two-drone paper pipeline.
+    let prepared = s.prepare().expect("scenario 2 prepares");
+    let design = Design::for_scenario(&s).expect("scenario 2 designs");
+    group.bench_function("paper_pipeline_2_drones", |b| {
+        b.iter(|| {
+            let mut ctrl = design.controller().expect("controller builds");
+            let r = simulate(
+                &prepared.plant_model,
+                black_box(&prepared.realization),
+                ctrl.as_mut(),
+                &opts,
+            );
+            assert!(r.metrics.flags.completed);
+            black_box(r.metrics.pos_rmse_m)
+        })
+    });
+
+    let files = s.load_files().expect("no files");
+    for n in [2, 3, 4, 6] {
+        let mut sn = s.clone();
+        sn.drones = Some(n);
+        let setup = prepare_fleet(&sn, &files, n, &[]).expect("N-drone design");
+        let mut traj = FleetTrajectory::default();
+        group.bench_with_input(BenchmarkId::new("n_drones", n), &n, |b, _| {
+            b.iter(|| {
+                let mut control = fleet_controller(&sn, &setup.design).expect("controller");
+                let r = run_fleet(
+                    &setup.plant,
+                    &setup.plant_trim,
+                    &setup.design,
+                    &mut control,
+                    black_box(&setup.leader),
+                    opts.substeps,
+                    Some(&mut traj),
+                )
+                .expect("sizes agree");
+                assert!(r.metrics.flags.completed);
+                black_box(r.metrics.pos_rmse_m)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
