@@ -178,7 +178,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
              f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}; written by `cargo xtask gains --export-game`. \
              State order: {}. Inputs: Drone 1 (Fz, Mx, My, Mz), Drone 2 (same).",
             args.alpha_f,
-            s.design.f_s,
+            s.f_s(),
             s.controller.horizon_steps,
             rho_w1,
             rho_w2,
@@ -207,7 +207,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     println!(
         "design: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}",
-        args.alpha_f, s.design.f_s, s.controller.horizon_steps, rho_w1, rho_w2
+        args.alpha_f,
+        s.f_s(),
+        s.controller.horizon_steps,
+        rho_w1,
+        rho_w2
     );
     println!(
         "rolling Nash: closed-loop spectral radius {:.9}",

@@ -80,7 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
     inputs.extend(scenario.file_paths());
     let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
-    if scenario.drones.is_some() {
+    if scenario.drone_count().is_some() {
         return fleet(&scenario, &files, out, &args.out);
     }
     let (design, result) = controllers::run_designed(&scenario, &files)?;

@@ -6,7 +6,7 @@ use crate::config::{
     Axis, ControllerSpec, DisturbanceSpec, NoiseSpec, ReferenceSpec, Scenario, SquareWaveSpec,
     StartSpec,
 };
-use rollnash_model::Params;
+use rollnash_model::ModelParams;
 
 /// The paper's disturbance: 0.5 N square wave on the payload's y axis, period 4 s, duty 50 %, on from
 /// t = 1 s, plus white Gaussian noise sigma 0.1 N with seed 1.
@@ -42,7 +42,7 @@ pub fn paper_scenario1() -> Scenario {
         reference: ReferenceSpec::Hover,
         disturbance: paper_disturbance(),
         controller: ControllerSpec::default(),
-        design: Params::default(),
+        design: ModelParams::default(),
         plant: None,
     }
 }

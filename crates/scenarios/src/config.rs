@@ -11,7 +11,7 @@
 
 use crate::error::{ScenarioError, fmt_num};
 use crate::limits::{MAX_HORIZON_STEPS, MAX_SAMPLES, MAX_WAVE_SAMPLES, checked_samples};
-use rollnash_model::{Model, Params, toml_error_message};
+use rollnash_model::{FleetParams, Model, ModelParams, Params, toml_error_message};
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
@@ -38,10 +38,12 @@ fn default_lap() -> f64 {
 pub struct Scenario {
     /// Name used in outputs.
     pub name: String,
-    /// Number of drones N (2..=`rollnash_model::MAX_DRONES`). Absent: the paper's two-drone model
-    /// and pipeline. Given (even 2): the N-drone model of docs/multi-drone.md in a regular
-    /// formation built from `design` (and `plant`): Drone 1 with `m_q1`, `inertia_q1`, every other
-    /// drone with `m_q2`, `inertia_q2`, every cable `l_r`.
+    /// Number of drones N (2..=`rollnash_model::MAX_DRONES`). Absent, and no `drones` array in
+    /// `[design]` or `[plant]`: the paper's two-drone model and pipeline. Otherwise (even N = 2)
+    /// the N-drone model of docs/multi-drone.md ([`Scenario::drone_count`]): from the per-drone
+    /// tables of `[design]`/`[plant]`, or a regular formation built from their two-drone keys
+    /// (Drone 1 with `m_q1`, `inertia_q1`, every other drone with `m_q2`, `inertia_q2`, every cable
+    /// `l_r`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drones: Option<usize>,
     /// Duration (s); M = round(duration_s * f_s) samples.
@@ -67,12 +69,14 @@ pub struct Scenario {
     /// Controller selection and weights (read by the controller adapters, not by this crate).
     #[serde(default)]
     pub controller: ControllerSpec,
-    /// Parameters the controller is designed with (default: Table 1).
+    /// Parameters the controller is designed with (default: Table 1): the two-drone keys, or a
+    /// payload and a `drones` array (`rollnash_model::ModelParams`).
     #[serde(default)]
-    pub design: Params,
-    /// Parameters of the simulated plant (default: the design parameters). Must have the design's f_s.
+    pub design: ModelParams,
+    /// Parameters of the simulated plant (default: the design parameters), in either form. Must
+    /// have the design's f_s (and, with a `drones` array, its drone count).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plant: Option<Params>,
+    pub plant: Option<ModelParams>,
 }
 
 /// The start of a run.
@@ -575,24 +579,23 @@ impl Scenario {
         if self.name.trim().is_empty() {
             return Err(invalid("name", "\"\"", "must not be empty"));
         }
-        self.design
-            .validate()
-            .map_err(|error| ScenarioError::Params {
-                field: "design",
-                error,
-            })?;
-        if let Some(p) = &self.plant {
-            p.validate().map_err(|error| ScenarioError::Params {
-                field: "plant",
-                error,
-            })?;
-            if p.f_s != self.design.f_s {
-                return Err(invalid(
-                    "plant.f_s",
-                    fmt_num(p.f_s),
-                    "must equal design.f_s (the plant is sampled at the controller's rate)",
-                ));
+        for (field, p) in [
+            ("design", Some(&self.design)),
+            ("plant", self.plant.as_ref()),
+        ] {
+            if let Some(p) = p {
+                p.validate()
+                    .map_err(|error| ScenarioError::model_params(field, error))?;
             }
+        }
+        if let Some(p) = &self.plant
+            && p.f_s() != self.design.f_s()
+        {
+            return Err(invalid(
+                "plant.f_s",
+                fmt_num(p.f_s()),
+                "must equal design.f_s (the plant is sampled at the controller's rate)",
+            ));
         }
         positive("duration_s", self.duration_s)?;
         let m = samples_within(
@@ -700,7 +703,26 @@ impl Scenario {
     /// Checks `drones` and `controller.coalitions`.
     fn validate_drones(&self) -> Result<(), ScenarioError> {
         let coalitions = &self.controller.coalitions;
-        let Some(n) = self.drones else {
+        for (field, p) in [
+            ("design", Some(&self.design)),
+            ("plant", self.plant.as_ref()),
+        ] {
+            if let Some(ModelParams::Fleet(f)) = p {
+                let count = self.drones.unwrap_or_else(|| self.design.drones());
+                if f.drones() != count {
+                    return Err(invalid(
+                        &format!("{field}.drones"),
+                        format!("{} tables", f.drones()),
+                        &if self.drones.is_some() {
+                            format!("must have `drones` = {count} entries, one per drone")
+                        } else {
+                            format!("must have as many entries as design.drones ({count})")
+                        },
+                    ));
+                }
+            }
+        }
+        let Some(n) = self.drone_count() else {
             if !coalitions.is_empty() {
                 return Err(invalid(
                     "controller.coalitions",
@@ -751,9 +773,21 @@ impl Scenario {
         Ok(())
     }
 
+    /// Number of drones of an N-drone scenario: `drones`, else the length of a `drones` array in
+    /// `[design]` or `[plant]`; None for a scenario of the paper's two-drone pipeline.
+    pub fn drone_count(&self) -> Option<usize> {
+        let array = |p: Option<&ModelParams>| match p {
+            Some(ModelParams::Fleet(f)) => Some(f.drones()),
+            _ => None,
+        };
+        self.drones
+            .or_else(|| array(Some(&self.design)))
+            .or_else(|| array(self.plant.as_ref()))
+    }
+
     /// Control (sampling) frequency f_s (Hz): the design parameters' `f_s`.
     pub fn f_s(&self) -> f64 {
-        self.design.f_s
+        self.design.f_s()
     }
 
     /// Number of control samples M = round(duration_s * f_s); 0 when that is not finite, negative or
@@ -772,26 +806,116 @@ impl Scenario {
         self.beta_deg.to_radians()
     }
 
-    /// The simulated plant's parameters (the design parameters unless `plant` is given).
-    pub fn plant_params(&self) -> &Params {
+    /// The simulated plant's parameters, in either form (the design parameters unless `plant` is
+    /// given).
+    pub fn plant_model_params(&self) -> &ModelParams {
         self.plant.as_ref().unwrap_or(&self.design)
+    }
+
+    /// Makes the plant the current plant (or the design) with its payload mass m_P times
+    /// `payload_mass_factor` and every cable length times `cable_length_factor` (model mismatch;
+    /// either parameter form). Not validated here.
+    pub fn scale_plant(&mut self, payload_mass_factor: f64, cable_length_factor: f64) {
+        let mut p = self.plant_model_params().clone();
+        match &mut p {
+            ModelParams::TwoDrone(p) => {
+                p.m_p *= payload_mass_factor;
+                p.l_r *= cable_length_factor;
+            }
+            ModelParams::Fleet(f) => {
+                f.m_p *= payload_mass_factor;
+                for d in &mut f.drones {
+                    d.l_r *= cable_length_factor;
+                }
+            }
+        }
+        self.plant = Some(p);
+    }
+
+    /// The design parameters of the two-drone pipeline.
+    ///
+    /// # Errors
+    /// [`ScenarioError::InvalidField`] when `[design]` has a `drones` array (an N-drone scenario).
+    pub fn design_params(&self) -> Result<&Params, ScenarioError> {
+        two_drone("design", &self.design)
+    }
+
+    /// The simulated plant's parameters for the two-drone pipeline (the design parameters unless
+    /// `plant` is given).
+    ///
+    /// # Errors
+    /// [`ScenarioError::InvalidField`] when the table has a `drones` array (an N-drone scenario).
+    pub fn plant_params(&self) -> Result<&Params, ScenarioError> {
+        let field = if self.plant.is_some() {
+            "plant"
+        } else {
+            "design"
+        };
+        two_drone(field, self.plant_model_params())
+    }
+
+    /// The N-drone design parameters for `drones` drones: the `drones` array of `[design]`, or a
+    /// regular formation from its two-drone keys.
+    ///
+    /// # Errors
+    /// A `drones` array of another length, naming the field.
+    pub fn design_fleet(&self, drones: usize) -> Result<FleetParams, ScenarioError> {
+        fleet_of("design", &self.design, drones)
+    }
+
+    /// The N-drone plant parameters for `drones` drones (see [`Scenario::design_fleet`]).
+    ///
+    /// # Errors
+    /// A `drones` array of another length, naming the field.
+    pub fn plant_fleet(&self, drones: usize) -> Result<FleetParams, ScenarioError> {
+        let field = if self.plant.is_some() {
+            "plant"
+        } else {
+            "design"
+        };
+        fleet_of(field, self.plant_model_params(), drones)
     }
 
     /// The model the controller is designed on (design parameters, alpha_F).
     pub fn design_model(&self) -> Result<Model, ScenarioError> {
-        Model::new(self.design.clone(), self.alpha_f_rad()).map_err(|error| ScenarioError::Params {
-            field: "design",
-            error,
+        Model::new(self.design_params()?.clone(), self.alpha_f_rad()).map_err(|error| {
+            ScenarioError::Params {
+                field: "design",
+                error,
+            }
         })
     }
 
     /// The simulated plant model (plant parameters, alpha_F).
     pub fn plant_model(&self) -> Result<Model, ScenarioError> {
-        Model::new(self.plant_params().clone(), self.alpha_f_rad()).map_err(|error| {
+        Model::new(self.plant_params()?.clone(), self.alpha_f_rad()).map_err(|error| {
             ScenarioError::Params {
                 field: "plant",
                 error,
             }
         })
     }
+}
+
+/// The two-drone parameters of a `[design]`/`[plant]` table.
+fn two_drone<'a>(field: &str, p: &'a ModelParams) -> Result<&'a Params, ScenarioError> {
+    match p {
+        ModelParams::TwoDrone(p) => Ok(p),
+        ModelParams::Fleet(f) => Err(invalid(
+            &format!("{field}.drones"),
+            format!("{} tables", f.drones()),
+            "per-drone tables run on the N-drone model, not the two-drone pipeline",
+        )),
+    }
+}
+
+/// The N-drone parameters of a `[design]`/`[plant]` table for `drones` drones.
+fn fleet_of(field: &str, p: &ModelParams, drones: usize) -> Result<FleetParams, ScenarioError> {
+    p.fleet(Some(drones)).map_err(|e| {
+        invalid(
+            &format!("{field}.drones"),
+            format!("{} tables", p.drones()),
+            &e.to_string(),
+        )
+    })
 }

@@ -25,7 +25,7 @@ use nalgebra::DMatrix;
 use rollnash_baselines::{DareError, Lqr};
 use rollnash_linalg::EigenError;
 use rollnash_linearize::{DiscreteModel, LinearizeError, Trim, design_point};
-use rollnash_model::{NU, NX};
+use rollnash_model::{ModelParams, NU, NX};
 use rollnash_rhc::{RhcError, RhcSettings, RollingNash, SolveMode};
 use std::sync::Arc;
 
@@ -96,11 +96,22 @@ impl DesignKey {
     /// The key of a scenario's controller design.
     pub fn of(scenario: &Scenario) -> Self {
         let c = &scenario.controller;
-        let p = &scenario.design;
         let mut numbers = vec![c.rho_w1, c.rho_w2, scenario.alpha_f_deg, scenario.beta_deg];
-        numbers.extend([p.m_q1, p.m_q2, p.m_p, p.l_r, p.g, p.f_s]);
-        numbers.extend(p.inertia_q1.iter().flatten());
-        numbers.extend(p.inertia_q2.iter().flatten());
+        match &scenario.design {
+            ModelParams::TwoDrone(p) => {
+                numbers.extend([p.m_q1, p.m_q2, p.m_p, p.l_r, p.g, p.f_s]);
+                numbers.extend(p.inertia_q1.iter().flatten());
+                numbers.extend(p.inertia_q2.iter().flatten());
+            }
+            // Not a two-drone design (Design::for_scenario refuses it), keyed all the same.
+            ModelParams::Fleet(f) => {
+                numbers.extend([f.m_p, f.g, f.f_s]);
+                for d in &f.drones {
+                    numbers.extend([d.m_q, d.l_r, d.azimuth_deg]);
+                    numbers.extend(d.inertia_q.iter().flatten());
+                }
+            }
+        }
         Self {
             kind: c.kind,
             mode: c.mode,

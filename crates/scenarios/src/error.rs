@@ -24,6 +24,23 @@ fn params_message(table: &str, error: &rollnash_model::ParamError) -> String {
     }
 }
 
+impl ScenarioError {
+    /// The error of a `design`/`plant` table: a two-drone parameter as [`ScenarioError::Params`]
+    /// (its message names the dotted field), the per-drone form as
+    /// [`ScenarioError::FleetParams`].
+    pub(crate) fn model_params(
+        field: &'static str,
+        error: rollnash_model::ModelParamsError,
+    ) -> Self {
+        match error {
+            rollnash_model::ModelParamsError::Params(error) => {
+                ScenarioError::Params { field, error }
+            }
+            error => ScenarioError::FleetParams { field, error },
+        }
+    }
+}
+
 /// Why a scenario could not be loaded, validated or realized.
 ///
 /// Every message is complete on its own line: a wrapped error (IO, parameters, model, trim) is
@@ -79,6 +96,15 @@ pub enum ScenarioError {
         field: &'static str,
         /// The model crate's error (names the parameter).
         error: rollnash_model::ParamError,
+    },
+    /// The per-drone form of the `design` or `plant` table is invalid (the drone count, or a
+    /// payload or drone parameter, naming the drone).
+    #[error("scenario field `{field}`: {error}")]
+    FleetParams {
+        /// "design" or "plant".
+        field: &'static str,
+        /// The model crate's error.
+        error: rollnash_model::ModelParamsError,
     },
     /// The model could not be evaluated at the given trim (e.g. a singular mass matrix).
     #[error("scenario `{field}` model at the trim: {error}")]

@@ -60,12 +60,16 @@ pub struct FleetSetup {
     pub leader: LeaderSamples,
 }
 
-/// The design and plant parameters of `scenario` with `drones` drones (regular formations).
-fn fleet_params(scenario: &Scenario, drones: usize) -> (FleetParams, FleetParams) {
-    (
-        FleetParams::regular(drones, &scenario.design),
-        FleetParams::regular(drones, scenario.plant_params()),
-    )
+/// The design and plant parameters of `scenario` with `drones` drones (their `drones` arrays, or
+/// regular formations from their two-drone keys).
+fn fleet_params(
+    scenario: &Scenario,
+    drones: usize,
+) -> Result<(FleetParams, FleetParams), ScenarioError> {
+    Ok((
+        scenario.design_fleet(drones)?,
+        scenario.plant_fleet(drones)?,
+    ))
 }
 
 /// Designs `scenario`'s controllers for `drones` drones and `coalitions` (1-based drone lists;
@@ -85,7 +89,7 @@ pub fn prepare_fleet(
     checked.controller.coalitions = coalitions.to_vec();
     checked.validate()?;
     let leader = checked.leader_samples(files)?;
-    let (design_params, plant_params) = fleet_params(scenario, drones);
+    let (design_params, plant_params) = fleet_params(scenario, drones)?;
     let c = &scenario.controller;
     let mut rho_w = vec![c.rho_w2; drones];
     rho_w[0] = c.rho_w1;
@@ -175,9 +179,11 @@ pub fn run_fleet_scenario(
     scenario: &Scenario,
     files: &ScenarioFiles,
 ) -> Result<FleetResult, FleetRunError> {
-    let drones = scenario.drones.ok_or_else(|| FleetRunError::NotFleet {
-        scenario: scenario.name.clone(),
-    })?;
+    let drones = scenario
+        .drone_count()
+        .ok_or_else(|| FleetRunError::NotFleet {
+            scenario: scenario.name.clone(),
+        })?;
     let setup = prepare_fleet(scenario, files, drones, &scenario.controller.coalitions)?;
     let mut control = fleet_controller(scenario, &setup.design)?;
     let mut trajectory = FleetTrajectory::default();

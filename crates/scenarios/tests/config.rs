@@ -63,7 +63,7 @@ fn defaults_fill_a_minimal_file() {
         rollnash_scenarios::builtin::paper_disturbance()
     );
     assert_eq!(s.controller.horizon_steps, 100);
-    assert_eq!(s.design, rollnash_model::Params::default());
+    assert_eq!(s.design, rollnash_model::ModelParams::default());
     assert!(s.plant.is_none());
     assert_eq!(s.samples(), 100);
 }

@@ -176,9 +176,7 @@ fn a_plant_unlike_the_design_is_simulated() {
     s.duration_s = 2.0;
     s.controller.mode = ControllerMode::Cached;
     let design_run = run(&s);
-    let mut plant = s.design.clone();
-    plant.m_p *= 1.5;
-    s.plant = Some(plant);
+    s.scale_plant(1.5, 1.0);
     let files = s.load_files().unwrap();
     let setup = prepare_fleet(&s, &files, 3, &[]).unwrap();
     for (tp, td) in setup

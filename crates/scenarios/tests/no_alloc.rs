@@ -49,7 +49,7 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn allocations_do_not_grow_with_the_run_length() {
     let s = paper_scenario2();
-    let (x, u) = closed_form_trim(&s.design, 0.0, s.beta_rad());
+    let (x, u) = closed_form_trim(s.design_params().unwrap(), 0.0, s.beta_rad());
     let plant = s.plant_model().unwrap();
     let real = s.realize(&x, &u, &x).unwrap();
     let opts = SimOptions {

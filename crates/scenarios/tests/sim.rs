@@ -13,7 +13,7 @@ use rollnash_scenarios::{
 };
 
 fn realize(s: &Scenario) -> (Model, Realization) {
-    let (x, u) = closed_form_trim(&s.design, s.alpha_f_rad(), s.beta_rad());
+    let (x, u) = closed_form_trim(s.design_params().unwrap(), s.alpha_f_rad(), s.beta_rad());
     let plant = s.plant_model().unwrap();
     let real = s.realize(&x, &u, &x).unwrap();
     (plant, real)
@@ -47,7 +47,8 @@ fn trim_input_holds_the_trim_state() {
     let u_norm = (u_eq.iter().map(|v| v * v).sum::<f64>()).sqrt();
     assert!((r.metrics.effort - u_norm).abs() < 1e-12);
     // Each cable carries half the payload's weight along its direction: 2 T sin(beta) = m_P g.
-    let t_expected = s.design.m_p * s.design.g / (2.0 * s.beta_rad().sin());
+    let t_expected =
+        s.design_params().unwrap().m_p * s.design_params().unwrap().g / (2.0 * s.beta_rad().sin());
     assert!((r.metrics.min_tension_n - t_expected).abs() < 1e-9);
     assert!((r.metrics.max_tension_n - t_expected).abs() < 1e-9);
     assert_eq!(r.solve_time.count, 200);
@@ -59,7 +60,7 @@ fn trim_input_holds_the_trim_state() {
 fn linearize_trim_agrees_with_the_closed_form_and_prepare_runs() {
     let s = quiet(paper_scenario1(), 2.0);
     let p = s.prepare().unwrap();
-    let (x, u) = closed_form_trim(&s.design, 0.0, s.beta_rad());
+    let (x, u) = closed_form_trim(s.design_params().unwrap(), 0.0, s.beta_rad());
     for k in 0..NX {
         assert!((p.design_trim.x[k] - x[k]).abs() < 1e-10, "x[{k}]");
     }
@@ -170,7 +171,7 @@ fn runs_are_deterministic() {
 fn paper_scenario2_realization() {
     let s = paper_scenario2();
     let (_, real) = realize(&s);
-    let (xt, _) = closed_form_trim(&s.design, 0.0, s.beta_rad());
+    let (xt, _) = closed_form_trim(s.design_params().unwrap(), 0.0, s.beta_rad());
     assert_eq!(real.samples, 1500);
     assert_eq!(real.refs.len(), 1600);
     assert_eq!(real.w.len(), 1500);
@@ -241,10 +242,10 @@ fn scenario_rotates_with_the_formation() {
 #[test]
 fn plant_mismatch_starts_at_the_plant_trim() {
     let mut s = quiet(paper_scenario1(), 1.0);
-    s.plant = Some(Params {
+    s.plant = Some(rollnash_model::ModelParams::TwoDrone(Params {
         m_p: 0.3,
         ..Params::default()
-    });
+    }));
     let p = s.prepare().unwrap();
     assert!(
         p.plant_trim.x[pos(rollnash_model::index::THETA1)]

@@ -91,10 +91,7 @@ pub fn scenario_for(
         }
     }
     if c.payload_mass_factor != 1.0 || c.cable_length_factor != 1.0 {
-        let mut p = s.plant_params().clone();
-        p.m_p *= c.payload_mass_factor;
-        p.l_r *= c.cable_length_factor;
-        s.plant = Some(p);
+        s.scale_plant(c.payload_mass_factor, c.cable_length_factor);
     }
     if let Some(d) = spec.max_duration_s {
         s.duration_s = s.duration_s.min(d);
