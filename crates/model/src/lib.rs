@@ -20,6 +20,8 @@
 //! - [`fleet`]: the same physics for N >= 2 drones ([`Fleet`], [`FleetParams`]): per-drone masses,
 //!   inertias, cable lengths and formation azimuths, runtime sizes, closed form body by body,
 //!   cable tensions from each drone's own equation; equal to [`Model`] for N = 2 to round-off.
+//! - [`ModelParams`]: a parameter file of either model (the two-drone keys, or `m_p`, `g`, `f_s`
+//!   and a `drones` array with per-drone defaults), TOML/JSON, validation naming drone and field.
 //!
 //! What it does NOT do: no control, no trim computation and no linearization (those live in
 //! `rollnash-linearize`, which differentiates this crate's [`Model::dynamics`]), no scenarios.
@@ -35,6 +37,7 @@ pub mod integrate;
 mod linalg;
 mod model;
 mod params;
+mod params_file;
 
 pub use error::{ModelError, ParamError, fmt_num};
 pub use fleet::{
@@ -43,6 +46,7 @@ pub use fleet::{
 pub use model::{BodyPositions, BodyVelocities, Energy, Model};
 pub use num_dual;
 pub use params::{Params, toml_error_message};
+pub use params_file::{ModelParams, ModelParamsError};
 
 /// Number of generalized coordinates (q).
 pub const NQ: usize = 13;
