@@ -1,10 +1,12 @@
-//! `cargo xtask gains [--drones N] [--rho-w1 X] [--rho-w2 Y] [--rho-w J=X ...] [--coalition 1,2 ...]
-//! [--alpha-f DEG] [--json] [--export-game FILE]`: the rolling-Nash first-stage gains and the
-//! centralized LQR gain K at the paper's design point, with the spectral radius of each discrete
-//! closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. `--export-game` also
-//! writes the two-drone rolling-Nash game as a dgame JSON game file. With `--drones N` (N >= 3) or
-//! `--coalition`, the N-drone design of `rollnash_scenarios::fleet_design`.
+//! `cargo xtask gains [--drones N] [--params FILE] [--rho-w1 X] [--rho-w2 Y] [--rho-w J=X ...]
+//! [--coalition 1,2 ...] [--alpha-f DEG] [--json] [--export-game FILE]`: the rolling-Nash first-stage
+//! gains and the centralized LQR gain K at the paper's design point, with the spectral radius of each
+//! discrete closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. `--export-game`
+//! also writes the two-drone rolling-Nash game as a dgame JSON game file. With `--drones N` (N >= 3),
+//! `--coalition` or a `--params` file with a `drones` array, the N-drone design of
+//! `rollnash_scenarios::fleet_design`.
 
+use rollnash_model::{FleetParams, ModelParams};
 use rollnash_scenarios::builtin::paper_scenario1;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::controllers::Design;
@@ -32,9 +34,16 @@ pub struct Args {
     /// drones without coalitions).
     #[arg(long, value_name = "FILE")]
     export_game: Option<std::path::PathBuf>,
-    /// Number of drones N (2..=16; N >= 3: the N-drone model in a regular formation).
-    #[arg(long, default_value_t = 2, allow_negative_numbers = true)]
-    drones: usize,
+    /// Number of drones N (2..=16). With two-drone parameters, N >= 3 is the N-drone model in a
+    /// regular formation; with a `drones` array in --params, N is its length (this flag may be left
+    /// out; if given it must agree). Default 2.
+    #[arg(long, allow_negative_numbers = true)]
+    drones: Option<usize>,
+    /// Design parameter file (.toml or .json; missing fields take the Table 1 values): the
+    /// two-drone keys, or m_p, g, f_s and a `drones` array of {m_q, inertia_q, l_r, azimuth_deg}.
+    /// Default: Table 1.
+    #[arg(long, value_name = "FILE")]
+    params: Option<std::path::PathBuf>,
     /// rho_wJ = X for drone J (R_JJ = X diag(...)), repeatable; --rho-w1/--rho-w2 are J = 1, 2.
     #[arg(long = "rho-w", value_name = "J=X")]
     rho_w: Vec<String>,
@@ -44,9 +53,9 @@ pub struct Args {
     coalition: Vec<String>,
 }
 
-/// rho_wj for every drone from --rho-w1, --rho-w2 and --rho-w J=X (each drone at most once).
-fn rho_list(args: &Args) -> anyhow::Result<Vec<f64>> {
-    let n = args.drones;
+/// rho_wj for each of the `n` drones from --rho-w1, --rho-w2 and --rho-w J=X (each drone at most
+/// once).
+fn rho_list(args: &Args, n: usize) -> anyhow::Result<Vec<f64>> {
     let mut rho: Vec<Option<(f64, String)>> = vec![None; n];
     let mut set = |j: usize, x: f64, flag: String| -> anyhow::Result<()> {
         if j == 0 || j > n {
@@ -137,28 +146,47 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         check_rho("--rho-w2", x)?;
     }
     check_finite_flag("--alpha-f", args.alpha_f)?;
-    if !(2..=rollnash_model::MAX_DRONES).contains(&args.drones) {
-        anyhow::bail!(
-            "--drones = {}: must be in 2..={} (rollnash_model::MAX_DRONES)",
-            args.drones,
-            rollnash_model::MAX_DRONES
-        );
+    if let Some(n) = args.drones {
+        crate::linearize::check_drones(n)?;
     }
-    let rho = rho_list(&args)?;
+    let params = match &args.params {
+        Some(p) => crate::linearize::read_params(p)?,
+        None => ModelParams::default(),
+    };
+    let n = args.drones.unwrap_or(params.drones());
+    // A `drones` file and --drones must agree; checked before the weights, which are per drone.
+    let fleet_params = crate::linearize::fleet_params(&params, Some(n), args.params.as_deref())?;
+    let rho = rho_list(&args, n)?;
     let coalitions = coalitions(&args)?;
-    if args.drones > 2 || !coalitions.is_empty() {
-        if args.export_game.is_some() {
-            anyhow::bail!(
-                "--export-game writes the two-drone game: not with --drones N > 2 or --coalition"
-            );
+    let file = args.params.as_ref().map(|p| p.display().to_string());
+    let label = file.as_ref().map_or_else(
+        || "Table 1 parameters".to_string(),
+        |f| format!("parameters from {f}"),
+    );
+    let two_drone = match params {
+        ModelParams::TwoDrone(p) if n == 2 && coalitions.is_empty() => p,
+        params => {
+            if args.export_game.is_some() {
+                anyhow::bail!(
+                    "--export-game writes the two-drone game: not with --drones N > 2, --coalition \
+                     or a --params file with `drones`"
+                );
+            }
+            let label = match (&params, &file) {
+                (ModelParams::Fleet(_), Some(f)) => format!("{n} drones from {f}"),
+                _ => format!("{n} drones in a regular formation ({label})"),
+            };
+            return fleet(&args, &fleet_params, &label, rho, coalitions);
         }
-        return fleet(&args, rho, coalitions);
-    }
+    };
     let (rho_w1, rho_w2) = (rho[0], rho[1]);
     if let Some(path) = &args.export_game {
         crate::outdir::check_file("--export-game", path)?;
     }
     let mut s = paper_scenario1();
+    if args.params.is_some() {
+        s.design = two_drone;
+    }
     s.alpha_f_deg = args.alpha_f;
     s.controller.rho_w1 = rho_w1;
     s.controller.rho_w2 = rho_w2;
@@ -174,9 +202,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .ok_or(rollnash_scenarios::controllers::DesignError::NoController)?;
         let mut file = dgame::json::GameFile::from_game(controller.solver().game(), None);
         file.comment = Some(format!(
-            "The paper's rolling-Nash regulation game: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, \
+            "The paper's rolling-Nash regulation game: {}, alpha_F = {} deg, beta = 45 deg, \
              f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}; written by `cargo xtask gains --export-game`. \
              State order: {}. Inputs: Drone 1 (Fz, Mx, My, Mz), Drone 2 (same).",
+            label,
             args.alpha_f,
             s.design.f_s,
             s.controller.horizon_steps,
@@ -206,8 +235,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "design: Table 1 parameters, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}",
-        args.alpha_f, s.design.f_s, s.controller.horizon_steps, rho_w1, rho_w2
+        "design: {}, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}",
+        label, args.alpha_f, s.design.f_s, s.controller.horizon_steps, rho_w1, rho_w2
     );
     println!(
         "rolling Nash: closed-loop spectral radius {:.9}",
@@ -235,10 +264,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The N-drone design (`--drones N` with N >= 3, or `--coalition`).
-fn fleet(args: &Args, rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> anyhow::Result<()> {
+/// The N-drone design of `params` (`--drones N` with N >= 3, `--coalition`, or a `drones` file);
+/// `label` says where the drones came from.
+fn fleet(
+    args: &Args,
+    params: &FleetParams,
+    label: &str,
+    rho_w: Vec<f64>,
+    coalitions: Vec<Vec<usize>>,
+) -> anyhow::Result<()> {
     use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
-    let p = rollnash_model::Params::default();
     let spec = FleetDesignSpec {
         alpha_f_deg: args.alpha_f,
         beta_deg: 45.0,
@@ -246,14 +281,11 @@ fn fleet(args: &Args, rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> anyhow::R
         rho_w: rho_w.clone(),
         coalitions,
     };
-    let g = fleet_gains(
-        &rollnash_model::FleetParams::regular(args.drones, &p),
-        &spec,
-    )?;
+    let g = fleet_gains(params, &spec)?;
     let to_rows = rollnash_linearize::serde_rows::to_rows;
     if args.json {
         let out = json!({
-            "drones": args.drones,
+            "drones": params.drones(),
             "players": g.players,
             "nash": {
                 "H": g.nash.iter().map(to_rows).collect::<Vec<_>>(),
@@ -265,8 +297,8 @@ fn fleet(args: &Args, rho_w: Vec<f64>, coalitions: Vec<Vec<usize>>) -> anyhow::R
         return Ok(());
     }
     println!(
-        "design: {} drones in a regular formation (Table 1 parameters), alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w = {:?}",
-        args.drones, args.alpha_f, p.f_s, spec.horizon, rho_w
+        "design: {label}, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w = {:?}",
+        args.alpha_f, params.f_s, spec.horizon, rho_w
     );
     println!("players (coalitions of drones): {:?}", g.players);
     println!(

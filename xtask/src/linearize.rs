@@ -6,8 +6,8 @@
 
 use anyhow::Context;
 use rollnash_linearize::report::{FleetReport, Report};
-use rollnash_model::Params;
-use std::path::PathBuf;
+use rollnash_model::{ModelParams, Params};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask linearize`.
 #[derive(clap::Args)]
@@ -18,20 +18,23 @@ pub struct Args {
     /// Cable elevation beta at the trim (degrees, in (0, 90)).
     #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
     pub beta: f64,
-    /// Parameter file (.toml or .json; missing fields take the Table 1 values). Default: Table 1.
+    /// Parameter file (.toml or .json; missing fields take the Table 1 values): the two-drone keys,
+    /// or m_p, g, f_s and a `drones` array of {m_q, inertia_q, l_r, azimuth_deg} (N = its length).
+    /// Default: Table 1.
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// Sampling frequency of the zero-order hold (Hz). Default: the parameters' f_s (50 Hz).
     #[arg(long, allow_negative_numbers = true)]
     pub fs: Option<f64>,
-    /// Number of drones N (2..=16): N >= 3 linearizes the N-drone model in a regular formation
-    /// (gamma_j = 360 deg (j - 1)/N; Drone 1 with the parameters' m_q1, inertia_q1, the others with
-    /// m_q2, inertia_q2). Default 2, the paper's model.
-    #[arg(long, default_value_t = 2, allow_negative_numbers = true)]
-    pub drones: usize,
+    /// Number of drones N (2..=16). With two-drone parameters, N >= 3 linearizes the N-drone model
+    /// in a regular formation (gamma_j = 360 deg (j - 1)/N; Drone 1 with m_q1, inertia_q1, the
+    /// others with m_q2, inertia_q2). With a `drones` array in --params, N is its length (this flag
+    /// may be left out; if given it must agree). Default 2, the paper's model.
+    #[arg(long, allow_negative_numbers = true)]
+    pub drones: Option<usize>,
     /// Print one JSON object {"params", "state_names", "input_names", "trim": {"x", "u"},
-    /// "tensions", "A", "B_u", "B_w", "A_d", "B_ud", "B_wd"} (with N >= 3 also "drones") instead of
-    /// the summary.
+    /// "tensions", "A", "B_u", "B_w", "A_d", "B_ud", "B_wd"} (for the N-drone model, N >= 3 or a
+    /// `drones` file, also "drones") instead of the summary.
     #[arg(long)]
     pub json: bool,
 }
@@ -56,41 +59,80 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             rollnash_model::fmt_num(Params::F_S_MAX_HZ)
         );
     }
-    if !(2..=rollnash_model::MAX_DRONES).contains(&args.drones) {
-        anyhow::bail!(
-            "--drones = {}: must be in 2..={} (rollnash_model::MAX_DRONES)",
-            args.drones,
-            rollnash_model::MAX_DRONES
-        );
+    if let Some(n) = args.drones {
+        check_drones(n)?;
     }
     let mut params = match &args.params {
-        Some(p) => {
-            Params::from_path(p).with_context(|| format!("reading --params {}", p.display()))?
-        }
-        None => Params::default(),
+        Some(p) => read_params(p)?,
+        None => ModelParams::default(),
     };
     if let Some(fs) = args.fs {
-        params.f_s = fs;
+        params.set_f_s(fs);
     }
     let source = args.params.as_ref().map_or_else(
         || "Table 1 defaults".to_string(),
         |p| p.display().to_string(),
     );
-    if args.drones > 2 {
-        let fleet = rollnash_model::FleetParams::regular(args.drones, &params);
-        let report = FleetReport::compute(fleet, args.alpha_f, args.beta)?;
-        if args.json {
-            println!("{}", serde_json::to_string(&report.to_json())?);
-        } else {
+    match params {
+        ModelParams::TwoDrone(p) if args.drones.unwrap_or(2) == 2 => {
+            let report = Report::compute(p, args.alpha_f, args.beta)?;
+            if args.json {
+                println!("{}", serde_json::to_string(&report.to_json())?);
+                return Ok(());
+            }
             print!("{}", report.summary(&source)?);
         }
-        return Ok(());
+        params => {
+            let regular = matches!(params, ModelParams::TwoDrone(_));
+            let fleet = fleet_params(&params, args.drones, args.params.as_deref())?;
+            let report = FleetReport::compute(fleet, args.alpha_f, args.beta)?;
+            if args.json {
+                println!("{}", serde_json::to_string(&report.to_json())?);
+            } else if regular {
+                print!(
+                    "{}",
+                    report.summary(&format!("{source} (regular formation)"))?
+                );
+            } else {
+                print!(
+                    "{}",
+                    report.summary(&format!("{source} (its `drones` array)"))?
+                );
+            }
+        }
     }
-    let report = Report::compute(params, args.alpha_f, args.beta)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&report.to_json())?);
-        return Ok(());
-    }
-    print!("{}", report.summary(&source)?);
     Ok(())
+}
+
+/// Checks `--drones N` against 2..=[`rollnash_model::MAX_DRONES`].
+pub(crate) fn check_drones(n: usize) -> anyhow::Result<()> {
+    if !(2..=rollnash_model::MAX_DRONES).contains(&n) {
+        anyhow::bail!(
+            "--drones = {n}: must be in 2..={} (rollnash_model::MAX_DRONES)",
+            rollnash_model::MAX_DRONES
+        );
+    }
+    Ok(())
+}
+
+/// Reads and validates a `--params` file of either form; the error names the file.
+pub(crate) fn read_params(path: &Path) -> anyhow::Result<ModelParams> {
+    ModelParams::from_path(path).with_context(|| format!("reading --params {}", path.display()))
+}
+
+/// The N-drone parameters of `params` for `--drones` (checked first), naming the file and both
+/// numbers when a `drones` array disagrees with the flag.
+pub(crate) fn fleet_params(
+    params: &ModelParams,
+    drones: Option<usize>,
+    path: Option<&Path>,
+) -> anyhow::Result<rollnash_model::FleetParams> {
+    // Only a `drones` array can disagree, and it comes from a file.
+    params.fleet(drones).with_context(|| {
+        format!(
+            "--drones {} disagrees with --params {}",
+            drones.unwrap_or_default(),
+            path.map_or_else(String::new, |p| p.display().to_string())
+        )
+    })
 }

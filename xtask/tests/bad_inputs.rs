@@ -205,3 +205,71 @@ fn every_bad_input_is_rejected_as_documented() {
         failures.join("\n")
     );
 }
+
+/// The good case beside the table: a `--params` file with a `drones` array sets N (no `--drones`),
+/// every size of `linearize --json` is N's, the file's own drones are used, and `--drones N` and
+/// `--fs` agree with it.
+#[test]
+fn a_fleet_params_file_sets_the_number_of_drones() {
+    let dir = std::env::temp_dir().join(format!("rollnash-fleet-params-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("fleet.toml");
+    let text = "m_p = 0.3\n\n[[drones]]\nm_q = 0.6\ninertia_q = [0.003, 0.003, 0.005]\n\n\
+                [[drones]]\nazimuth_deg = 100\n\n[[drones]]\nl_r = 1.2\n\n[[drones]]\n";
+    std::fs::write(&file, text).expect("fleet file");
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["linearize", "--json", "--params"])
+            .arg(&file)
+            .args(extra)
+            .current_dir(repo_root())
+            .output()
+            .expect("run xtask");
+        assert!(
+            out.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("one JSON object")
+    };
+    let o = run(&[]);
+    let n = 4;
+    let (nx, nu) = (2 * (3 + 5 * n), 4 * n);
+    assert_eq!(o["drones"], n);
+    let len = |k: &str| o[k].as_array().map_or(0, Vec::len);
+    assert_eq!(len("state_names"), nx);
+    assert_eq!(len("input_names"), nu);
+    assert_eq!(len("tensions"), n);
+    assert_eq!(o["trim"]["x"].as_array().map(Vec::len), Some(nx));
+    assert_eq!(o["trim"]["u"].as_array().map(Vec::len), Some(nu));
+    for (key, cols) in [
+        ("A", nx),
+        ("B_u", nu),
+        ("B_w", 3),
+        ("A_d", nx),
+        ("B_ud", nu),
+    ] {
+        let rows = o[key].as_array().expect("rows");
+        assert_eq!(rows.len(), nx, "{key}");
+        assert!(
+            rows.iter()
+                .all(|r| r.as_array().map(Vec::len) == Some(cols)),
+            "{key}"
+        );
+    }
+    assert_eq!(o["input_names"][nu - 1], "Mz4");
+    // The file's drones, with their defaults: Drone 2 at the given azimuth, Drone 3 at the polygon's.
+    let d = &o["params"]["drones"];
+    assert_eq!(o["params"]["m_p"], 0.3);
+    assert_eq!(d[0]["m_q"], 0.6);
+    assert_eq!(d[0]["inertia_q"][1][1], 0.003);
+    assert_eq!(d[1]["azimuth_deg"], 100.0);
+    assert_eq!(d[2]["azimuth_deg"], 180.0);
+    assert_eq!(d[2]["l_r"], 1.2);
+    assert_eq!(d[3]["m_q"], 0.55);
+    // --drones 4 agrees; --fs overrides the file's f_s.
+    assert_eq!(run(&["--drones", "4"]), o);
+    assert_eq!(run(&["--fs", "40"])["params"]["f_s"], 40.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

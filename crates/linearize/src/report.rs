@@ -216,8 +216,8 @@ impl Report {
     }
 }
 
-/// The linearization report of N >= 2 drones ([`crate::fleet`]) at one design point, in a regular
-/// formation built from two-drone parameters (`FleetParams::regular`).
+/// The linearization report of N >= 2 drones ([`crate::fleet`]) at one design point, for any
+/// [`FleetParams`] (a regular formation from `FleetParams::regular`, or a parameter file's drones).
 #[derive(Clone, Debug)]
 pub struct FleetReport {
     /// The fleet's parameters.
@@ -282,7 +282,8 @@ impl FleetReport {
     }
 
     /// The readable summary: sizes, the trim of every drone, the tensions, the spectral radius of
-    /// A_d and the reachable dimension of (A_d, B_ud).
+    /// A_d and the reachable dimension of (A_d, B_ud); `source` says where the parameters came from
+    /// (and how the formation was built).
     ///
     /// # Errors
     /// [`FleetReportError::Analysis`] when an eigenvalue or rank computation fails.
@@ -293,7 +294,7 @@ impl FleetReport {
         let _ = writeln!(s, "rollnash linearize: {} drones", lay.drones());
         let _ = writeln!(
             s,
-            "  alpha_F = {} deg, beta = {} deg, f_s = {} Hz (dt = {} s), parameters: {} (regular formation)",
+            "  alpha_F = {} deg, beta = {} deg, f_s = {} Hz (dt = {} s), parameters: {}",
             self.alpha_f_deg, self.beta_deg, self.params.f_s, dis.dt, source
         );
         let _ = writeln!(
