@@ -316,3 +316,58 @@ fn bad_drones_and_coalitions_are_refused() {
     let e = run_fleet_scenario(&s, &s.load_files().unwrap()).unwrap_err();
     assert!(e.to_string().contains("no `drones` field"), "{e}");
 }
+
+/// Per-drone parameters in `[design]`/`[plant]` (`[[design.drones]]` tables): the drone count
+/// comes from the array, the tables' values reach the model, and the file round-trips.
+#[test]
+fn per_drone_tables_in_a_scenario_file() {
+    use rollnash_model::ModelParams;
+    let base = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/three-drone-disturbance.toml"),
+    )
+    .unwrap();
+    // Replace the two-drone [design] table by three drone tables (no `drones` key at the top).
+    let head = &base[..base.find("[design]").unwrap()];
+    let text = format!(
+        "{}[design]\nm_p = 0.2\nf_s = 50.0\n\n[[design.drones]]\n\n[[design.drones]]\nm_q = 0.6\nazimuth_deg = 100.0\n\n[[design.drones]]\ninertia_q = [0.0025, 0.0028, 0.0046]\nazimuth_deg = 250.0\n",
+        head.replace("drones = 3\n", "")
+            .replace("mode = \"resolve\"", "mode = \"cached\"")
+    );
+    let s = Scenario::from_toml_str(&text, None).unwrap();
+    assert_eq!(s.drones, None);
+    assert_eq!(s.drone_count(), Some(3));
+    let f = s.design_fleet(3).unwrap();
+    assert_eq!(f.drones[1].m_q, 0.6);
+    assert_eq!(f.drones[1].azimuth_deg, 100.0);
+    assert_eq!(f.drones[2].inertia_q[0][0], 0.0025);
+    assert_eq!(f.drones[0].azimuth_deg, 0.0);
+    assert!(s.design_params().is_err(), "no two-drone parameters");
+    let back = Scenario::from_toml_str(&s.to_toml_string().unwrap(), None).unwrap();
+    assert_eq!(back, s);
+    let r = run(&s);
+    assert!(r.run.metrics.flags.completed, "{:?}", r.run.metrics.flags);
+    // An irregular formation shares the payload unequally at the trim.
+    let t = &r.trajectory.tension[..3];
+    println!("irregular three-drone trim tensions at t = 0: {t:?}");
+    assert!((t[0] - t[1]).abs() > 1e-3);
+
+    // `drones` disagreeing with the array, and a plant array of another length.
+    let e = Scenario::from_toml_str(&format!("drones = 4\n{text}"), None).unwrap_err();
+    assert!(e.to_string().contains("design.drones"), "{e}");
+    assert!(e.to_string().contains("`drones` = 4"), "{e}");
+    let mut two = s.clone();
+    two.plant = Some(ModelParams::Fleet(rollnash_model::FleetParams::regular(
+        2,
+        &rollnash_model::Params::default(),
+    )));
+    let e = two.validate().unwrap_err();
+    assert!(e.to_string().contains("plant.drones"), "{e}");
+    // A drone with a bad mass names the drone.
+    let bad = text.replace("m_q = 0.6", "m_q = -0.6");
+    let e = Scenario::from_toml_str(&bad, None).unwrap_err().to_string();
+    assert!(
+        e.contains("design") && e.contains("drone 2") && e.contains("m_q"),
+        "{e}"
+    );
+}
