@@ -10,7 +10,8 @@
 //! ```
 //!
 //! The tensions are the smallest-norm solution of the payload's equation (unique for N <= 3 when
-//! the cables span it; for N >= 4 the one with the smallest sum of squared tensions, as the
+//! the cables span space; cables that do not, e.g. all in one vertical plane, get the smallest-norm
+//! solution through the pseudo-inverse; for N >= 4 the one with the smallest sum of squared tensions, as the
 //! conventions fix it): `T = (A^T A)^-1 A^T b` for N <= 3 and `T = A^T (A A^T)^-1 b` for N >= 4, with
 //! `A = [rho_1 .. rho_N]`, `b = m_P g e_z`. Then `Fz_j = |F_j|`, and the thrust direction
 //! `F_j / Fz_j = Rz(psi_j) [sin theta_j cos phi_j, -sin phi_j, cos theta_j cos phi_j]` gives roll and
@@ -139,22 +140,33 @@ pub fn fleet_trim(fleet: &Fleet, beta: f64) -> Result<FleetTrim, FleetTrimError>
     let a = DMatrix::from_fn(3, n, |i, j| rho[j][i]);
     let b = Vector3::new(0.0, 0.0, p.m_p * p.g);
     let undetermined = |residual| FleetTrimError::TensionsUndetermined { residual };
-    let t: DVector<f64> = if n <= 3 {
+    let spanning: Option<DVector<f64>> = if n <= 3 {
         let ata = a.transpose() * &a;
         let rhs = a.transpose() * b;
-        ata.cholesky()
-            .ok_or(undetermined(f64::INFINITY))?
-            .solve(&rhs)
+        ata.cholesky().map(|c| c.solve(&rhs))
     } else {
         let aat: Matrix3<f64> = (&a * a.transpose()).fixed_view::<3, 3>(0, 0).into_owned();
-        let y = aat.cholesky().ok_or(undetermined(f64::INFINITY))?.solve(&b);
-        a.transpose() * y
+        aat.cholesky().map(|c| a.transpose() * c.solve(&b))
     };
-    let residual = (&a * &t - DVector::from_column_slice(b.as_slice())).amax();
+    let bv = DVector::from_column_slice(b.as_slice());
+    let residual_of = |t: &DVector<f64>| (&a * t - &bv).amax();
     // NaN fails too.
-    if residual.is_nan() || residual > 1e-9 * b.amax() {
-        return Err(undetermined(residual));
-    }
+    let fits = |r: f64| !r.is_nan() && r <= 1e-9 * b.amax();
+    let t = match spanning {
+        Some(t) if fits(residual_of(&t)) => t,
+        // Cables that do not span space (e.g. all in one vertical plane): the normal equations are
+        // singular, and the smallest-norm tensions come from the pseudo-inverse instead.
+        _ => {
+            let svd = a.clone().svd(true, true);
+            let eps = 1e-12 * svd.singular_values.max();
+            let t = svd.solve(&bv, eps).map_err(|_| undetermined(f64::INFINITY))?;
+            let r = residual_of(&t);
+            if !fits(r) {
+                return Err(undetermined(r));
+            }
+            t
+        }
+    };
     let mut u = vec![0.0; lay.nu()];
     for (j, d) in p.drones.iter().enumerate() {
         if t[j].is_nan() || t[j] <= 0.0 {

@@ -163,3 +163,31 @@ fn errors_name_the_cause() {
         "{e}"
     );
 }
+
+/// Cables in one vertical plane (azimuths 0 and 180 deg only) do not span space: the normal
+/// equations are singular and the smallest-norm tensions come from the pseudo-inverse. By
+/// symmetry the drones on one side share their side's load equally.
+#[test]
+fn planar_formations_trim_with_the_smallest_norm_tensions() {
+    let p = Params::default();
+    let beta = 45f64.to_radians();
+    for (azimuths, expected) in [
+        // T1 = T2 + T3 (horizontal balance), T1 + T2 + T3 = m_P g / sin beta; smallest norm: T2 = T3.
+        (vec![0.0, 180.0, 180.0], vec![2.0, 1.0, 1.0]),
+        (vec![0.0, 0.0, 180.0, 180.0], vec![1.0, 1.0, 1.0, 1.0]),
+    ] {
+        let mut fp = FleetParams::regular(azimuths.len(), &p);
+        for (d, a) in fp.drones.iter_mut().zip(&azimuths) {
+            d.azimuth_deg = *a;
+        }
+        let fleet = Fleet::new(fp, 0.0).unwrap();
+        let t = fleet_trim(&fleet, beta).unwrap();
+        let unit = p.m_p * p.g / (beta.sin() * expected.iter().sum::<f64>());
+        println!("azimuths {azimuths:?}: tensions {:?}, residual {:.1e}", t.tensions, t.residual);
+        assert!(t.residual < 1e-12);
+        for (tj, e) in t.tensions.iter().zip(&expected) {
+            assert!((tj - e * unit).abs() < 1e-12 * unit, "{tj} vs {}", e * unit);
+        }
+        fleet_linearize(&fleet, &t).unwrap();
+    }
+}
