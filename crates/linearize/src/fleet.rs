@@ -159,7 +159,9 @@ pub fn fleet_trim(fleet: &Fleet, beta: f64) -> Result<FleetTrim, FleetTrimError>
         _ => {
             let svd = a.clone().svd(true, true);
             let eps = 1e-12 * svd.singular_values.max();
-            let t = svd.solve(&bv, eps).map_err(|_| undetermined(f64::INFINITY))?;
+            let t = svd
+                .solve(&bv, eps)
+                .map_err(|_| undetermined(f64::INFINITY))?;
             let r = residual_of(&t);
             if !fits(r) {
                 return Err(undetermined(r));

@@ -183,7 +183,10 @@ fn planar_formations_trim_with_the_smallest_norm_tensions() {
         let fleet = Fleet::new(fp, 0.0).unwrap();
         let t = fleet_trim(&fleet, beta).unwrap();
         let unit = p.m_p * p.g / (beta.sin() * expected.iter().sum::<f64>());
-        println!("azimuths {azimuths:?}: tensions {:?}, residual {:.1e}", t.tensions, t.residual);
+        println!(
+            "azimuths {azimuths:?}: tensions {:?}, residual {:.1e}",
+            t.tensions, t.residual
+        );
         assert!(t.residual < 1e-12);
         for (tj, e) in t.tensions.iter().zip(&expected) {
             assert!((tj - e * unit).abs() < 1e-12 * unit, "{tj} vs {}", e * unit);

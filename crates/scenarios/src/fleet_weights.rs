@@ -83,7 +83,7 @@ pub enum FleetWeightError {
         limit: usize,
     },
     /// A drone number outside 1..N (a coordinate's drone, or the follower asked for).
-    #[error("drone {drone} does not exist (the drones are 1..{drones}){}", if *.follower { "; followers are 2..N" } else { "" })]
+    #[error("{} {drone} does not exist (the {} are {}..{drones})", if *.follower { "follower" } else { "drone" }, if *.follower { "followers" } else { "drones" }, if *.follower { 2 } else { 1 })]
     DroneOutOfRange {
         /// The drone number given (1-based).
         drone: usize,
@@ -629,7 +629,7 @@ mod tests {
         );
         assert_eq!(
             e.to_string(),
-            "drone 1 does not exist (the drones are 1..3); followers are 2..N"
+            "follower 1 does not exist (the followers are 2..3)"
         );
         assert!(follower_q_diag(3, 4).is_err());
         assert!(q_diag(3, 0).is_err());
