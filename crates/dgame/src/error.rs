@@ -315,6 +315,16 @@ pub enum DgameError {
         /// The builder method that sets it.
         method: &'static str,
     },
+    /// Stage `stage`'s dynamics cannot be replaced (`Game::set_stage_dynamics`): the stage is out
+    /// of range, the game stores A, B or c once for every stage, the drift is given to a game
+    /// without one (or missing for a game with one), or the solver split the game into blocks.
+    #[error("stage {stage}: cannot replace the dynamics: {reason}")]
+    StageUpdate {
+        /// The stage k (0-based).
+        stage: usize,
+        /// Why.
+        reason: &'static str,
+    },
     /// A player index is out of range.
     #[error("player index {player} is out of range (the game has {players} players)")]
     PlayerIndex {

@@ -468,6 +468,95 @@ impl Game {
         })
     }
 
+    /// Replaces stage `k`'s dynamics in place: A\[k\] (n x n), the stacked
+    /// B\[k\] = \[B_1\[k\] | ... | B_P\[k\]\] (n x sum m_i) and, in a game with a drift, c\[k\]
+    /// (`c` must be given exactly when the game has one). Allocation-free: a receding-horizon
+    /// controller of a time-varying model shifts its window with it instead of building a new game.
+    ///
+    /// The game must store its dynamics per stage: built with [`StageData::Varying`] A, B_i (and
+    /// c), even if the values were equal at first.
+    ///
+    /// # Errors
+    /// [`DgameError::StageUpdate`] for a stage out of range, dynamics stored once for every stage
+    /// or a drift mismatch; [`DgameError::Shape`], [`DgameError::NonFinite`] for bad matrices
+    /// (named with the stage). Nothing is changed on an error.
+    pub fn set_stage_dynamics(
+        &mut self,
+        k: usize,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        c: Option<ColRef<'_, f64>>,
+    ) -> Result<(), DgameError> {
+        let update = |reason| DgameError::StageUpdate { stage: k, reason };
+        if k >= self.horizon {
+            return Err(update("the stage is not below the horizon"));
+        }
+        if self.a.is_invariant() || self.b.is_invariant() || self.bac.is_invariant() {
+            return Err(update(
+                "the game stores A and B once for every stage (build it with StageData::Varying)",
+            ));
+        }
+        match (&self.c, c) {
+            (Some(StageData::Invariant(_)), Some(_)) => {
+                return Err(update(
+                    "the game stores c once for every stage (build it with StageData::Varying)",
+                ));
+            }
+            (None, Some(_)) => return Err(update("the game has no drift c")),
+            (Some(_), None) => return Err(update("the game has a drift: give c[k]")),
+            _ => {}
+        }
+        let (n, mt) = (self.n, self.m_total);
+        check_mat(MatrixName::new(MatrixKind::A).stage(k), a, n, n)?;
+        check_mat(MatrixName::new(MatrixKind::B).stage(k), b, n, mt)?;
+        if let Some(c) = c {
+            let name = MatrixName::new(MatrixKind::C).stage(k);
+            if c.nrows() != n {
+                return Err(DgameError::Shape {
+                    matrix: name,
+                    expected_rows: n,
+                    expected_cols: 1,
+                    rows: c.nrows(),
+                    cols: 1,
+                });
+            }
+            if let Some(i) = (0..n).find(|&i| !c[i].is_finite()) {
+                return Err(DgameError::NonFinite {
+                    matrix: name,
+                    row: i,
+                    col: 0,
+                });
+            }
+        }
+        // Every copy the recursion reads: A, A^T, B, B^T and [B | A | c].
+        if let (
+            StageData::Varying(av),
+            StageData::Varying(atv),
+            StageData::Varying(bv),
+            StageData::Varying(btv),
+            StageData::Varying(bacv),
+        ) = (
+            &mut self.a,
+            &mut self.a_t,
+            &mut self.b,
+            &mut self.b_t,
+            &mut self.bac,
+        ) {
+            av[k].copy_from(a);
+            atv[k].copy_from(a.transpose());
+            bv[k].copy_from(b);
+            btv[k].copy_from(b.transpose());
+            let bac = &mut bacv[k];
+            bac.as_mut().subcols_mut(0, mt).copy_from(b);
+            bac.as_mut().subcols_mut(mt, n).copy_from(a);
+            if let (Some(c), Some(StageData::Varying(cv))) = (c, &mut self.c) {
+                cv[k].copy_from(c);
+                bac.as_mut().col_mut(mt + n).copy_from(c);
+            }
+        }
+        Ok(())
+    }
+
     /// True when the game keeps its stacked data per stage (A, a B_i or c varies); used for
     /// [`crate::limits::stored_values`].
     pub(crate) fn stores_per_stage(&self) -> bool {

@@ -171,6 +171,31 @@ impl Solver {
         self.mark_stale();
         &mut self.game
     }
+    /// Replaces stage `k`'s dynamics ([`Game::set_stage_dynamics`], allocation-free) and marks the
+    /// game unsolved: call [`Solver::solve`] before asking for a control.
+    ///
+    /// # Errors
+    /// As [`Game::set_stage_dynamics`]; also [`DgameError::StageUpdate`] when this solver split the
+    /// game into independent blocks (their structure came from the data it was built with: build
+    /// the solver with `decouple = false` to change the dynamics).
+    pub fn set_stage_dynamics(
+        &mut self,
+        k: usize,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        c: Option<faer::ColRef<'_, f64>>,
+    ) -> Result<(), DgameError> {
+        if self.blocks.len() > 1 {
+            return Err(DgameError::StageUpdate {
+                stage: k,
+                reason: "the solver split the game into independent blocks (build it with decouple = false)",
+            });
+        }
+        self.game.set_stage_dynamics(k, a, b, c)?;
+        self.state = State::Unsolved;
+        Ok(())
+    }
+
     /// Writable references of player i (n x (N+1), column k = r_i\[k\]; see [`Game::reference_mut`]).
     /// Marks the feedforward stale; allocation-free. The values are checked (finite) by the next
     /// [`Solver::update_feedforward`] or [`Solver::solve`].

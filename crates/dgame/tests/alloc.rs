@@ -110,3 +110,30 @@ fn hot_path_does_not_allocate() {
         }
     }
 }
+
+/// Replacing a stage's dynamics and solving again (the time-varying receding-horizon step)
+/// allocates nothing.
+#[test]
+fn stage_update_does_not_allocate() {
+    let rg = common::random_game(5, 8, &[2, 3], 20, true, true);
+    let game = Game::new(rg.spec.clone()).unwrap();
+    let mut solver = Solver::new(game, SolverSettings::default().with_decouple(false)).unwrap();
+    solver.solve().unwrap();
+    let a = rg.spec.a.at(3).clone();
+    let mut b = faer::Mat::<f64>::zeros(8, 5);
+    b.as_mut().subcols_mut(0, 2).copy_from(rg.spec.b[0].at(3));
+    b.as_mut().subcols_mut(2, 3).copy_from(rg.spec.b[1].at(3));
+    let c = rg.spec.c.as_ref().unwrap().at(3).clone();
+    let mut u = vec![0.0; 5];
+    let (r, n) = count(|| {
+        for k in 0..20 {
+            solver
+                .set_stage_dynamics(k, a.as_ref(), b.as_ref(), Some(c.as_ref()))
+                .unwrap();
+        }
+        solver.solve().unwrap();
+        solver.first_stage_input(&rg.x0, &mut u)
+    });
+    r.unwrap();
+    assert_eq!(n, 0, "{n} allocations");
+}

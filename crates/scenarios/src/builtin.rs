@@ -43,6 +43,7 @@ pub fn paper_scenario1() -> Scenario {
         disturbance: paper_disturbance(),
         controller: ControllerSpec::default(),
         design: ModelParams::default(),
+        schedule: None,
         plant: None,
     }
 }

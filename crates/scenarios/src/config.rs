@@ -73,6 +73,10 @@ pub struct Scenario {
     /// payload and a `drones` array (`rollnash_model::ModelParams`).
     #[serde(default)]
     pub design: ModelParams,
+    /// Parameters that change along the run (N-drone scenarios only): the plant's schedule and
+    /// what the design is told of it (`crate::schedule`; absent: nothing changes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<crate::schedule::ScheduleSpec>,
     /// Parameters of the simulated plant (default: the design parameters), in either form. Must
     /// have the design's f_s (and, with a `drones` array, its drone count).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -405,6 +409,33 @@ pub struct ControllerSpec {
     /// every drone alone (the Nash game).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub coalitions: Vec<Vec<usize>>,
+    /// How the controller follows a schedule (N-drone scenarios only; default `fixed`).
+    pub adaptation: Adaptation,
+}
+
+/// How a controller follows the design's schedule (docs/time-varying.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Adaptation {
+    /// Designed at t = 0 and never changed.
+    #[default]
+    Fixed,
+    /// At each sample, the time-invariant design at the current scheduled point.
+    Frozen,
+    /// At each sample, the rolling game (or the finite-horizon LQR) over the scheduled models of
+    /// the horizon.
+    Ltv,
+}
+
+impl Adaptation {
+    /// The name in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Adaptation::Fixed => "fixed",
+            Adaptation::Frozen => "frozen",
+            Adaptation::Ltv => "ltv",
+        }
+    }
 }
 
 impl Default for ControllerSpec {
@@ -417,6 +448,7 @@ impl Default for ControllerSpec {
             horizon_steps: 100,
             reference_preview: false,
             coalitions: Vec::new(),
+            adaptation: Adaptation::Fixed,
         }
     }
 }
@@ -682,6 +714,7 @@ impl Scenario {
             }
         }
         self.validate_drones()?;
+        self.validate_schedule()?;
         positive("controller.rho_w1", self.controller.rho_w1)?;
         positive("controller.rho_w2", self.controller.rho_w2)?;
         let n = self.controller.horizon_steps;
@@ -696,6 +729,65 @@ impl Scenario {
                     "must be <= {MAX_HORIZON_STEPS} (rollnash_scenarios::limits::MAX_HORIZON_STEPS)"
                 ),
             ));
+        }
+        Ok(())
+    }
+
+    /// Checks `[schedule]` and `controller.adaptation`.
+    fn validate_schedule(&self) -> Result<(), ScenarioError> {
+        use crate::schedule::DesignSchedule;
+        let adaptation = self.controller.adaptation;
+        let Some(spec) = &self.schedule else {
+            if adaptation != Adaptation::Fixed && self.drone_count().is_none() {
+                return Err(invalid(
+                    "controller.adaptation",
+                    format!("\"{}\"", adaptation.name()),
+                    "adaptation runs on the N-drone model: give `drones` (e.g. drones = 2)",
+                ));
+            }
+            return Ok(());
+        };
+        if self.drone_count().is_none() {
+            return Err(invalid(
+                "schedule",
+                "(a table)",
+                "schedules run on the N-drone model: give `drones` (drones = 2 gives the paper's two drones)",
+            ));
+        }
+        match (spec.design, &spec.design_own) {
+            (DesignSchedule::Own, None) => {
+                return Err(invalid(
+                    "schedule.design",
+                    "\"own\"",
+                    "needs a [schedule.design_own] table",
+                ));
+            }
+            (DesignSchedule::Plant | DesignSchedule::None, Some(_)) => {
+                return Err(invalid(
+                    "schedule.design_own",
+                    "(a table)",
+                    "is read only with schedule.design = \"own\"",
+                ));
+            }
+            _ => {}
+        }
+        for (side, set) in [
+            ("plant", Some(&spec.plant)),
+            ("design_own", spec.design_own.as_ref()),
+        ] {
+            let Some(set) = set else { continue };
+            if let Some(m) = &set.payload_kg {
+                let field = format!("schedule.{side}.payload_kg");
+                m.check()
+                    .map_err(|e| invalid(&field, "(breakpoints)", &e.to_string()))?;
+                if let Some((i, p)) = m.points().iter().enumerate().find(|(_, p)| p[1] <= 0.0) {
+                    return Err(invalid(
+                        &format!("{field}[{i}]"),
+                        format!("[{}, {}]", fmt_num(p[0]), fmt_num(p[1])),
+                        "a payload mass must be > 0 kg",
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -61,6 +61,7 @@ pub mod output;
 pub mod paper;
 pub mod realize;
 pub mod reference;
+pub mod schedule;
 pub mod sim;
 pub mod trajectory;
 pub mod weights;
