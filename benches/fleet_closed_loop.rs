@@ -48,7 +48,7 @@ fn bench(c: &mut Criterion) {
         let mut traj = FleetTrajectory::default();
         group.bench_with_input(BenchmarkId::new("n_drones", n), &n, |b, _| {
             b.iter(|| {
-                let mut control = fleet_controller(&sn, &setup.design).expect("controller");
+                let mut control = fleet_controller(&sn, &setup).expect("controller");
                 let r = run_fleet(
                     &setup.plant,
                     &setup.plant_trim,

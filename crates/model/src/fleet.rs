@@ -396,6 +396,26 @@ impl Fleet {
         &self.params
     }
 
+    /// Changes the payload mass m_P (kg) in place, allocation-free: a payload picked up or
+    /// released during a run. The state is unchanged, so the payload's position and velocity are
+    /// continuous across the change (the added mass takes on the payload's velocity).
+    ///
+    /// # Errors
+    /// [`FleetError::Param`] for a mass that is not finite and > 0 (nothing is changed).
+    pub fn set_payload_mass(&mut self, m_p: f64) -> Result<(), FleetError> {
+        if !(m_p.is_finite() && m_p > 0.0) {
+            return Err(FleetError::Param {
+                drone: None,
+                error: ParamError::NonPositive {
+                    field: "m_p",
+                    value: m_p,
+                },
+            });
+        }
+        self.params.m_p = m_p;
+        Ok(())
+    }
+
     /// The formation angle alpha_F (radians).
     pub fn alpha_f(&self) -> f64 {
         self.alpha_f

@@ -737,22 +737,6 @@ impl Scenario {
     fn validate_schedule(&self) -> Result<(), ScenarioError> {
         use crate::schedule::DesignSchedule;
         let adaptation = self.controller.adaptation;
-        // The closed loops do not follow schedules yet: refuse rather than ignore them.
-        if self.schedule.is_some() || adaptation != Adaptation::Fixed {
-            return Err(invalid(
-                if self.schedule.is_some() {
-                    "schedule"
-                } else {
-                    "controller.adaptation"
-                },
-                if self.schedule.is_some() {
-                    "(a table)".to_string()
-                } else {
-                    format!("\"{}\"", adaptation.name())
-                },
-                "time-varying runs are not implemented yet (issue 13): the closed loop would ignore it",
-            ));
-        }
         let Some(spec) = &self.schedule else {
             if adaptation != Adaptation::Fixed && self.drone_count().is_none() {
                 return Err(invalid(

@@ -7,9 +7,10 @@
 //! the plant (the design model unless the scenario has a `[plant]`), over the scenario's
 //! [`LeaderSamples`].
 
-use crate::config::{ControllerKind, ControllerMode, Scenario};
+use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
+use crate::fleet_schedule::{FleetSchedule, LtvNash};
 use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet};
 use crate::inputs::ScenarioFiles;
 use crate::realize::LeaderSamples;
@@ -17,6 +18,7 @@ use rollnash_linearize::{FleetTrim, FleetTrimError, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
 use rollnash_rhc::{RhcError, RhcSettings};
 use serde::Serialize;
+use std::sync::Arc;
 
 /// Why a scenario could not be run with N drones.
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +39,14 @@ pub enum FleetRunError {
     /// The model refused the run's data.
     #[error("N-drone model: {0}")]
     Model(#[from] FleetError),
+    /// The scenario asks for something the N-drone runs do not do yet.
+    #[error("scenario {scenario}: {what} is not supported yet")]
+    Unsupported {
+        /// The scenario's name.
+        scenario: String,
+        /// What.
+        what: &'static str,
+    },
     /// The scenario has no drone count: it is a two-drone scenario for the paper's pipeline.
     #[error(
         "scenario {scenario}: it has no `drones` field, so it is run by the two-drone pipeline"
@@ -56,8 +66,10 @@ pub struct FleetSetup {
     pub plant: Fleet,
     /// Its trim (the start state before Drone 1 is moved to the start position).
     pub plant_trim: FleetTrim,
-    /// The scenario's leader reference, start and disturbance.
+    /// The scenario's leader reference, start and disturbance (and the plant's payload schedule).
     pub leader: LeaderSamples,
+    /// The designs at every scheduled point, for an adaptive controller (`frozen`, `ltv`).
+    pub schedule: Option<Arc<FleetSchedule>>,
 }
 
 /// The design and plant parameters of `scenario` with `drones` drones (their `drones` arrays, or
@@ -89,7 +101,20 @@ pub fn prepare_fleet(
     checked.controller.coalitions = coalitions.to_vec();
     checked.validate()?;
     let leader = checked.leader_samples(files)?;
-    let (design_params, plant_params) = fleet_params(scenario, drones)?;
+    let (mut design_params, mut plant_params) = fleet_params(scenario, drones)?;
+    // A payload schedule sets its side's m_P, from t = 0 on.
+    let design_schedule = scenario.schedule.as_ref().map(|s| s.design_set());
+    let design_payload = design_schedule.as_ref().and_then(|s| s.payload_kg.as_ref());
+    if let Some(m) = design_payload {
+        design_params.m_p = m.at(0.0);
+    }
+    if let Some(m) = scenario
+        .schedule
+        .as_ref()
+        .and_then(|s| s.plant.payload_kg.as_ref())
+    {
+        plant_params.m_p = m.at(0.0);
+    }
     let c = &scenario.controller;
     let mut rho_w = vec![c.rho_w2; drones];
     rho_w[0] = c.rho_w1;
@@ -102,6 +127,15 @@ pub fn prepare_fleet(
         reference_preview: c.reference_preview,
     };
     let design = fleet_gains(&design_params, &spec)?;
+    let schedule = match c.adaptation {
+        Adaptation::Fixed => None,
+        Adaptation::Frozen | Adaptation::Ltv => Some(Arc::new(FleetSchedule::build(
+            &design_params,
+            &spec,
+            design_payload,
+            leader.refs.len(),
+        )?)),
+    };
     let (plant, plant_trim) = if plant_params == design_params {
         (design.fleet.clone(), design.trim.clone())
     } else {
@@ -114,30 +148,66 @@ pub fn prepare_fleet(
         plant,
         plant_trim,
         leader,
+        schedule,
     })
 }
 
-/// The controller a scenario's `[controller]` asks for, from `design`: the LQR gain; the rolling
-/// Nash first-stage gain in `cached` mode without reference preview; else the rolling Nash
-/// controller itself (re-solving at every sample in `resolve` mode).
+/// The controller a scenario's `[controller]` asks for, from `setup`: with `adaptation = "fixed"`
+/// the LQR gain, the rolling Nash first-stage gain in `cached` mode without reference preview, else
+/// the rolling Nash controller itself (re-solving at every sample in `resolve` mode); with
+/// `"frozen"` the gain of the current scheduled point; with `"ltv"` the rolling Nash controller
+/// over the scheduled models of the horizon.
 ///
 /// # Errors
-/// [`FleetRunError::Nash`] when the game has no Nash solution.
+/// [`FleetRunError::Nash`] when a game has no Nash solution; [`FleetRunError::Unsupported`] for
+/// `ltv` with the LQR or with reference preview.
 pub fn fleet_controller(
     scenario: &Scenario,
-    design: &FleetGains,
+    setup: &FleetSetup,
 ) -> Result<FleetControl, FleetRunError> {
     let c = &scenario.controller;
-    Ok(match c.kind {
-        ControllerKind::Lqr => FleetControl::Feedback {
+    let design = &setup.design;
+    let unsupported = |what| FleetRunError::Unsupported {
+        scenario: scenario.name.clone(),
+        what,
+    };
+    let schedule = || {
+        setup.schedule.clone().ok_or(unsupported(
+            "an adaptive controller without its scheduled designs (prepare_fleet builds them)",
+        ))
+    };
+    Ok(match (c.adaptation, c.kind) {
+        (Adaptation::Frozen, kind) => FleetControl::Frozen {
+            schedule: schedule()?,
+            lqr: kind == ControllerKind::Lqr,
+        },
+        (Adaptation::Ltv, ControllerKind::Lqr) => {
+            return Err(unsupported(
+                "controller.adaptation = \"ltv\" with the LQR (the time-varying finite-horizon LQR)",
+            ));
+        }
+        (Adaptation::Ltv, ControllerKind::Nash) => {
+            if c.reference_preview {
+                return Err(unsupported(
+                    "controller.adaptation = \"ltv\" with controller.reference_preview",
+                ));
+            }
+            FleetControl::Ltv(Box::new(
+                LtvNash::new(schedule()?, c.mode == ControllerMode::Resolve)
+                    .map_err(|e| FleetRunError::Design(FleetDesignError::Game(e)))?,
+            ))
+        }
+        (Adaptation::Fixed, ControllerKind::Lqr) => FleetControl::Feedback {
             gain: design.lqr.clone(),
         },
-        ControllerKind::Nash if c.mode == ControllerMode::Cached && !c.reference_preview => {
+        (Adaptation::Fixed, ControllerKind::Nash)
+            if c.mode == ControllerMode::Cached && !c.reference_preview =>
+        {
             FleetControl::Feedback {
                 gain: design.nash_drone_order.clone(),
             }
         }
-        ControllerKind::Nash => FleetControl::rolling(
+        (Adaptation::Fixed, ControllerKind::Nash) => FleetControl::rolling(
             design,
             RhcSettings::default()
                 .with_mode(c.mode)
@@ -185,7 +255,7 @@ pub fn run_fleet_scenario(
             scenario: scenario.name.clone(),
         })?;
     let setup = prepare_fleet(scenario, files, drones, &scenario.controller.coalitions)?;
-    let mut control = fleet_controller(scenario, &setup.design)?;
+    let mut control = fleet_controller(scenario, &setup)?;
     let mut trajectory = FleetTrajectory::default();
     let run = run_fleet(
         &setup.plant,
@@ -268,10 +338,10 @@ pub fn run_scenario_with_drones(
             None,
         )
     };
-    let nash = run(&mut fleet_controller(&s, &setup.design)?)?;
+    let nash = run(&mut fleet_controller(&s, &setup)?)?;
     let lqr = if with_lqr {
         s.controller.kind = ControllerKind::Lqr;
-        Some(run(&mut fleet_controller(&s, &setup.design)?)?)
+        Some(run(&mut fleet_controller(&s, &setup)?)?)
     } else {
         None
     };

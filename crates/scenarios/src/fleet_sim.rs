@@ -18,6 +18,7 @@
 //! flags. A run that diverges, or whose controller fails, stops and is flagged.
 
 use crate::fleet_design::FleetGains;
+use crate::fleet_schedule::{FleetSchedule, LtvNash};
 use crate::metrics::Metrics;
 use crate::realize::LeaderSamples;
 use crate::sim::SolveTimeStats;
@@ -28,6 +29,7 @@ use rollnash_linearize::FleetTrim;
 use rollnash_model::{Fleet, FleetError};
 use rollnash_rhc::{RhcError, RollingNash};
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The controller of an N-drone closed loop.
@@ -46,6 +48,16 @@ pub enum FleetControl {
         /// `rows[r]` is the drone-order input of the game's input r.
         rows: Vec<usize>,
     },
+    /// `frozen`: at each sample the time-invariant gain and trim of the current scheduled point
+    /// (`crate::fleet_schedule`).
+    Frozen {
+        /// The scheduled designs.
+        schedule: Arc<FleetSchedule>,
+        /// The LQR gain (true) or the rolling Nash first-stage gain (false).
+        lqr: bool,
+    },
+    /// `ltv`: the rolling Nash controller over the scheduled models of the horizon.
+    Ltv(Box<LtvNash>),
 }
 
 impl FleetControl {
@@ -68,7 +80,7 @@ impl FleetControl {
     /// preview).
     fn window(&self) -> usize {
         match self {
-            FleetControl::Feedback { .. } => 1,
+            FleetControl::Feedback { .. } | FleetControl::Frozen { .. } | FleetControl::Ltv(_) => 1,
             FleetControl::Rolling { nash, .. } => {
                 if nash.settings().reference_preview {
                     nash.horizon() + 1
@@ -206,6 +218,18 @@ pub fn run_fleet(
             sizes.push(("controller input", nu, nash.input_dim()));
             sizes.push(("controller input order", nu, rows.len()));
         }
+        FleetControl::Frozen { schedule, .. } => {
+            for d in &schedule.designs {
+                sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
+            }
+        }
+        FleetControl::Ltv(l) => {
+            sizes.push(("controller state", nx, l.solver.game().state_dim()));
+            sizes.push(("controller input order", nu, l.rows.len()));
+            for d in &l.schedule.designs {
+                sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
+            }
+        }
     }
     for (what, expected, found) in sizes {
         if expected != found {
@@ -216,7 +240,12 @@ pub fn run_fleet(
             });
         }
     }
-    if let FleetControl::Rolling { rows, .. } = control
+    let rows_of: Option<&Vec<usize>> = match &*control {
+        FleetControl::Rolling { rows, .. } => Some(rows),
+        FleetControl::Ltv(l) => Some(&l.rows),
+        _ => None,
+    };
+    if let Some(rows) = rows_of
         && let Some(&found) = rows.iter().find(|&&r| r >= nu)
     {
         return Err(FleetError::Length {
@@ -236,6 +265,15 @@ pub fn run_fleet(
         .collect();
     let refs = reference_columns(trim, leader);
     let window = control.window();
+    // The scheduled designs an adaptive controller follows (an Arc clone, not a copy).
+    let schedule: Option<Arc<FleetSchedule>> = match control {
+        FleetControl::Frozen { schedule, .. } => Some(schedule.clone()),
+        FleetControl::Ltv(l) => Some(l.schedule.clone()),
+        _ => None,
+    };
+    // The plant's payload may change along the run (a schedule): a copy of its own.
+    let mut plant = plant.clone();
+    let plant_payload = leader.plant_payload_kg.as_deref();
     let mut x = plant_trim.x.clone();
     for i in 0..3 {
         x[2 * i] = leader.start_m[i];
@@ -289,8 +327,19 @@ pub fn run_fleet(
     };
     for j in 0..samples {
         let t = j as f64 / leader.f_s;
+        // The trim the controller regulates to at this sample: its scheduled point's, or the design's.
+        let base = schedule
+            .as_ref()
+            .map_or(trim, |s| &s.designs[s.point_at(j)].trim);
         for (i, v) in x_ref.iter_mut().enumerate() {
-            *v = refs[(i, j)];
+            *v = if i < 6 { refs[(i, j)] } else { base.x[i] };
+        }
+        if let Some(m) = plant_payload.and_then(|m| m.get(j))
+            && plant.params().m_p != *m
+            && let Err(e) = plant.set_payload_mass(*m)
+        {
+            flags.diverged = event(t, j, format!("plant payload mass: {e}"));
+            break;
         }
         let w = leader.w[j];
         // Divergence checks on the measured state.
@@ -338,6 +387,33 @@ pub fn run_fleet(
                 }
                 for (r, &d) in rows.iter().enumerate() {
                     u[d] = u_game[r];
+                }
+            }
+            FleetControl::Frozen { schedule, lqr } => {
+                let d = &schedule.designs[schedule.point_at(j)];
+                let gain = if *lqr { &d.lqr } else { &d.nash_drone_order };
+                for r in 0..nu {
+                    let mut acc = 0.0;
+                    for c in 0..nx {
+                        acc += gain[(r, c)] * (x[c] - x_ref[c]);
+                    }
+                    u[r] = d.trim.u[r] - acc;
+                }
+            }
+            FleetControl::Ltv(l) => {
+                if let Err(e) = l.advance(j) {
+                    flags.controller_error = event(t, j, e.to_string());
+                    break;
+                }
+                for i in 0..nx {
+                    l.x_delta[i] = x[i] - x_ref[i];
+                }
+                if let Err(e) = l.solver.first_stage_input(&l.x_delta, &mut l.du) {
+                    flags.controller_error = event(t, j, e.to_string());
+                    break;
+                }
+                for (r, &d) in l.rows.iter().enumerate() {
+                    u[d] = base.u[d] + l.du[r];
                 }
             }
         }

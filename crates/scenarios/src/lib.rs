@@ -52,6 +52,7 @@ pub mod disturbance;
 pub mod error;
 pub mod fleet_design;
 pub mod fleet_scenario;
+pub mod fleet_schedule;
 pub mod fleet_sim;
 pub mod fleet_weights;
 pub mod inputs;

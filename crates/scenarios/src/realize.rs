@@ -61,6 +61,8 @@ pub struct LeaderSamples {
     pub refs: Vec<LeaderReference>,
     /// Disturbance w[j] = [FxP, FyP, FzP] (N), j = 0..M-1.
     pub w: Vec<[f64; NW]>,
+    /// The plant's payload mass m_P(t_j) (kg), j = 0..M-1, when the scenario schedules it.
+    pub plant_payload_kg: Option<Vec<f64>>,
 }
 
 /// A scenario sampled at f_s: everything a closed-loop run needs besides the plant and the controller.
@@ -333,6 +335,11 @@ impl Scenario {
                 w.iter().map(|&f| rz(angle, f)).collect()
             }
         };
+        let plant_payload_kg = self
+            .schedule
+            .as_ref()
+            .and_then(|s| s.plant.payload_kg.as_ref())
+            .map(|s| (0..m).map(|j| s.at(j as f64 / f_s)).collect());
         Ok(LeaderSamples {
             f_s,
             samples: m,
@@ -340,6 +347,7 @@ impl Scenario {
             start_m: p0,
             refs,
             w,
+            plant_payload_kg,
         })
     }
 }

@@ -74,8 +74,8 @@ fn a_scenario_with_a_schedule_is_refused_until_runs_follow_it() {
         e.contains("schedule") && e.contains("not implemented yet"),
         "{e}"
     );
-    let text = format!("drones = 2\n{base}")
-        .replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
+    let text =
+        format!("drones = 2\n{base}").replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
     let e = Scenario::from_toml_str(&text, None)
         .unwrap_err()
         .to_string();

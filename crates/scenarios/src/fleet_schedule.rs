@@ -1,0 +1,202 @@
+//! The design side of a scheduled N-drone run (issue 13, docs/time-varying.md): the design at
+//! every distinct scheduled point, which point every sample sees, and the controllers that follow
+//! the schedule.
+//!
+//! A scheduled point is the design parameters with the design schedule's payload mass m_P(t_j)
+//! (t_j = j / f_s). Each distinct point is designed once per run ([`crate::fleet_design::fleet_gains`]:
+//! trim, exact linearization, zero-order hold, the Nash first-stage gain and the LQR), so the
+//! per-sample cost of an adaptive controller is its game solve or a lookup.
+//!
+//! - `frozen`: at sample j, `u = u_eq[p] - K[p] (x - x_ref[p])` with the point p of t_j, its trim
+//!   (x_ref[p]: the point's trim with Drone 1's reference) and its time-invariant gain (rolling Nash
+//!   first-stage gain, or the DARE gain).
+//! - `ltv` (rolling Nash): at sample j, the game over the horizon with the scheduled models of
+//!   t_{j+k}, k = 0..N-1, in coordinates relative to each stage's own reference
+//!   `dx[k] = x[k] - x_ref[k]`. Each scheduled point is a hover trim the discrete model keeps in
+//!   place, `x_eq = A_d x_eq + B_d u_eq` in absolute terms (the ZOH of f(x_eq, u_eq) = 0), so
+//!   `x[k+1] - x_ref[k+1] = A[k] dx[k] + B[k] du[k] + c[k]` with `du[k] = u[k] - u_eq[k]` and the
+//!   drift `c[k] = x_ref[k] - x_ref[k+1]`: the difference of the two stages' trims (their Drone 1
+//!   parts are the same held reference and cancel). The game is solved again whenever its window
+//!   changes (and at every sample in `resolve` mode); the control is `u = u_eq[0] + du[0]`.
+
+use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
+use crate::schedule::Schedule;
+use dgame::{DgameError, Game, Solver, SolverSettings, StageData};
+use faer::{Col, Mat};
+use rollnash_linalg::to_faer;
+use rollnash_model::FleetParams;
+use std::sync::Arc;
+
+/// The designs of a scheduled run and which one each sample sees.
+#[derive(Clone, Debug)]
+pub struct FleetSchedule {
+    /// The design at every distinct scheduled point, the point of t = 0 first.
+    pub designs: Vec<FleetGains>,
+    /// The design payload mass of each point (kg).
+    pub payload_kg: Vec<f64>,
+    /// `point[j]`: the point of sample j, j = 0..M-1+N (the horizon past the run repeats the last).
+    pub point: Vec<usize>,
+}
+
+impl FleetSchedule {
+    /// Designs every distinct point of `payload` (the design's payload schedule; None: the
+    /// parameters' own m_P throughout) over samples j = 0..len-1 at f_s = `params.f_s`.
+    ///
+    /// # Errors
+    /// The first point's [`FleetDesignError`].
+    pub fn build(
+        params: &FleetParams,
+        spec: &FleetDesignSpec,
+        payload: Option<&Schedule>,
+        len: usize,
+    ) -> Result<Self, FleetDesignError> {
+        let mut designs = Vec::new();
+        let mut payload_kg: Vec<f64> = Vec::new();
+        let mut point = Vec::with_capacity(len);
+        for j in 0..len.max(1) {
+            let m = payload.map_or(params.m_p, |s| s.at(j as f64 / params.f_s));
+            // Points are few (a step has two): a linear search keeps them in time order.
+            let p = match payload_kg.iter().position(|&v| v.to_bits() == m.to_bits()) {
+                Some(p) => p,
+                None => {
+                    let mut at = params.clone();
+                    at.m_p = m;
+                    designs.push(fleet_gains(&at, spec)?);
+                    payload_kg.push(m);
+                    payload_kg.len() - 1
+                }
+            };
+            point.push(p);
+        }
+        Ok(Self {
+            designs,
+            payload_kg,
+            point,
+        })
+    }
+
+    /// The point of sample `j` (the last one past the end).
+    pub fn point_at(&self, j: usize) -> usize {
+        self.point[j.min(self.point.len() - 1)]
+    }
+
+    /// True when every sample sees the same point.
+    pub fn is_constant(&self) -> bool {
+        self.designs.len() == 1
+    }
+}
+
+/// The rolling Nash controller of a time-varying game (`ltv`): the game over the horizon with the
+/// scheduled models, its stages replaced in place as the window moves.
+#[derive(Debug)]
+pub struct LtvNash {
+    pub(crate) schedule: Arc<FleetSchedule>,
+    pub(crate) solver: Solver,
+    /// `rows[r]`: the drone-order input of the game's input r.
+    pub(crate) rows: Vec<usize>,
+    /// A_d and B_d (columns in game input order) per point.
+    a: Vec<Mat<f64>>,
+    b: Vec<Mat<f64>>,
+    /// The (point, next point) each stage holds (None: not set yet).
+    stages: Vec<Option<(usize, usize)>>,
+    /// Solve at every sample even when the window did not change.
+    pub(crate) resolve_always: bool,
+    c: Col<f64>,
+    pub(crate) x_delta: Vec<f64>,
+    pub(crate) du: Vec<f64>,
+}
+
+impl LtvNash {
+    /// The controller for `schedule` (its first design's players and weights over the horizon).
+    ///
+    /// # Errors
+    /// [`DgameError`] when the game cannot be built.
+    pub fn new(schedule: Arc<FleetSchedule>, resolve_always: bool) -> Result<Self, DgameError> {
+        let first = &schedule.designs[0];
+        let rows = first.game_input_rows.clone();
+        let horizon = first.game.horizon();
+        let mut spec = first.game.to_spec();
+        let n = first.game.state_dim();
+        // Per-stage storage, so the stages can be replaced in place.
+        spec.a = StageData::Varying(vec![spec.a.at(0).clone(); horizon]);
+        for b in &mut spec.b {
+            *b = StageData::Varying(vec![b.at(0).clone(); horizon]);
+        }
+        spec.c = Some(StageData::Varying(vec![Col::zeros(n); horizon]));
+        let solver = Solver::new(
+            Game::new(spec)?,
+            SolverSettings::default().with_decouple(false),
+        )?;
+        let a = schedule
+            .designs
+            .iter()
+            .map(|d| to_faer(&d.discrete.a_d))
+            .collect();
+        let b = schedule
+            .designs
+            .iter()
+            .map(|d| Mat::from_fn(n, rows.len(), |i, r| d.discrete.b_ud[(i, rows[r])]))
+            .collect();
+        let m = rows.len();
+        Ok(Self {
+            schedule,
+            solver,
+            rows,
+            a,
+            b,
+            stages: vec![None; horizon],
+            resolve_always,
+            c: Col::zeros(n),
+            x_delta: vec![0.0; n],
+            du: vec![0.0; m],
+        })
+    }
+
+    /// Moves the window to sample `j` (stages k = 0..N-1 hold the points of samples j + k and
+    /// their drifts) and solves the game if it changed (or always, with `resolve_always`).
+    /// Allocation-free.
+    ///
+    /// # Errors
+    /// [`DgameError`] when a stage cannot be set or the game has no Nash solution.
+    pub fn advance(&mut self, j: usize) -> Result<(), DgameError> {
+        let mut changed = false;
+        for k in 0..self.stages.len() {
+            let (p, next) = (
+                self.schedule.point_at(j + k),
+                self.schedule.point_at(j + k + 1),
+            );
+            if self.stages[k] == Some((p, next)) {
+                continue;
+            }
+            let (xp, xn) = (
+                &self.schedule.designs[p].trim.x,
+                &self.schedule.designs[next].trim.x,
+            );
+            for i in 0..self.c.nrows() {
+                // Drone 1's position and velocity are the held reference in both: no drift there.
+                self.c[i] = if i < 6 { 0.0 } else { xp[i] - xn[i] };
+            }
+            self.solver.set_stage_dynamics(
+                k,
+                self.a[p].as_ref(),
+                self.b[p].as_ref(),
+                Some(self.c.as_ref()),
+            )?;
+            self.stages[k] = Some((p, next));
+            changed = true;
+        }
+        if changed || self.resolve_always {
+            self.solver.solve()?;
+        }
+        Ok(())
+    }
+
+    /// dgame's best-response certificate of the current window's equilibrium from the state
+    /// deviation `x_delta0` (allocates: a diagnostic).
+    ///
+    /// # Errors
+    /// [`DgameError`] before a solve, or when a best response is not defined.
+    pub fn certificate(&mut self, x_delta0: &[f64]) -> Result<dgame::NashCertificate, DgameError> {
+        self.solver.certificate(x_delta0)
+    }
+}

@@ -1,0 +1,171 @@
+//! Scheduled N-drone runs (issue 13): adaptations `fixed`, `frozen`, `ltv` on the payload-mass
+//! schedule of the plant and of the design.
+
+use rollnash_scenarios::config::{Adaptation, ControllerKind, ControllerMode};
+use rollnash_scenarios::fleet_scenario::{FleetResult, prepare_fleet, run_fleet_scenario};
+use rollnash_scenarios::fleet_schedule::{FleetSchedule, LtvNash};
+use rollnash_scenarios::schedule::{DesignSchedule, Schedule, ScheduleSet, ScheduleSpec};
+use rollnash_scenarios::{Scenario, paper_scenario1, paper_scenario2};
+use std::sync::Arc;
+
+fn run(s: &Scenario) -> FleetResult {
+    run_fleet_scenario(s, &s.load_files().unwrap()).unwrap()
+}
+
+fn with(s: &Scenario, kind: ControllerKind, adaptation: Adaptation) -> Scenario {
+    let mut s = s.clone();
+    s.controller.kind = kind;
+    s.controller.adaptation = adaptation;
+    s
+}
+
+fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0, f64::max)
+}
+
+fn pickup(known: bool) -> Scenario {
+    let mut s = paper_scenario1();
+    s.drones = Some(3);
+    s.duration_s = 6.0;
+    s.controller.mode = ControllerMode::Cached;
+    s.schedule = Some(ScheduleSpec {
+        plant: ScheduleSet {
+            payload_kg: Some(Schedule::new(vec![[0.0, 0.2], [2.0, 0.2], [2.0, 0.35]]).unwrap()),
+        },
+        design: if known {
+            DesignSchedule::Plant
+        } else {
+            DesignSchedule::None
+        },
+        design_own: None,
+    });
+    s
+}
+
+/// A constant schedule: `frozen` and `ltv` give the `fixed` controls (1e-12), for two and three
+/// drones; `ltv` in `resolve` mode too.
+#[test]
+fn constant_schedule_gives_the_fixed_controls() {
+    for n in [2, 3] {
+        let mut s = paper_scenario2();
+        s.drones = Some(n);
+        s.duration_s = 3.0;
+        s.controller.mode = ControllerMode::Cached;
+        for kind in [ControllerKind::Nash, ControllerKind::Lqr] {
+            let fixed = run(&with(&s, kind, Adaptation::Fixed));
+            let mut cases = vec![Adaptation::Frozen];
+            if kind == ControllerKind::Nash {
+                cases.push(Adaptation::Ltv);
+            }
+            for a in cases {
+                let r = run(&with(&s, kind, a));
+                let d = max_rel(&r.trajectory.u, &fixed.trajectory.u);
+                println!("N = {n} {kind:?} {a:?} vs fixed: max relative input difference {d:.1e}");
+                assert!(d <= 1e-12, "{d:e}");
+                assert_eq!(r.run.metrics.flags, fixed.run.metrics.flags);
+            }
+        }
+        let mut resolve = with(&s, ControllerKind::Nash, Adaptation::Ltv);
+        resolve.controller.mode = ControllerMode::Resolve;
+        resolve.duration_s = 1.0;
+        let mut fixed = with(&s, ControllerKind::Nash, Adaptation::Fixed);
+        fixed.duration_s = 1.0;
+        let d = max_rel(&run(&resolve).trajectory.u, &run(&fixed).trajectory.u);
+        assert!(d <= 1e-12, "resolve ltv: {d:e}");
+    }
+}
+
+/// Each distinct scheduled point is designed once, and its model is the linearization at it.
+#[test]
+fn scheduled_points_are_designed_once_at_their_parameters() {
+    let s = pickup(true);
+    let mut sa = s.clone();
+    sa.controller.adaptation = Adaptation::Frozen;
+    let setup = prepare_fleet(&sa, &sa.load_files().unwrap(), 3, &[]).unwrap();
+    let sched = setup.schedule.expect("frozen builds the schedule");
+    assert_eq!(sched.payload_kg, vec![0.2, 0.35]);
+    assert_eq!(sched.point.len(), s.samples() + s.controller.horizon_steps);
+    // The step at t = 2 s is sample 100 at 50 Hz.
+    assert!(sched.point[..100].iter().all(|&p| p == 0));
+    assert!(sched.point[100..].iter().all(|&p| p == 1));
+    // The point's model is the one of its parameters.
+    let mut params = s.design_fleet(3).unwrap();
+    params.m_p = 0.35;
+    let fleet = rollnash_model::Fleet::new(params, 0.0).unwrap();
+    let trim = rollnash_linearize::fleet_trim(&fleet, s.beta_rad()).unwrap();
+    let d = rollnash_linearize::fleet_linearize(&fleet, &trim)
+        .unwrap()
+        .discretize(50.0)
+        .unwrap();
+    assert_eq!(sched.designs[1].discrete.a_d, d.a_d);
+    assert_eq!(sched.designs[1].discrete.b_ud, d.b_ud);
+    assert_eq!(sched.designs[1].trim.u, trim.u);
+}
+
+/// The time-varying game of a window that straddles the step (stages on both points, with the
+/// drift between them) is a Nash equilibrium by dgame's independent best-response certificate.
+#[test]
+fn ltv_game_across_the_step_is_certified() {
+    let mut s = pickup(true);
+    s.controller.adaptation = Adaptation::Ltv;
+    let setup = prepare_fleet(&s, &s.load_files().unwrap(), 3, &[]).unwrap();
+    let sched: Arc<FleetSchedule> = setup.schedule.unwrap();
+    let mut ltv = LtvNash::new(sched, false).unwrap();
+    // Window starting 40 samples before the step: 40 stages at 0.2 kg, 60 at 0.35 kg.
+    ltv.advance(60).unwrap();
+    let x0: Vec<f64> = (0..36).map(|i| 0.01 * ((i % 7) as f64 - 3.0)).collect();
+    let cert = ltv.certificate(&x0).unwrap();
+    println!(
+        "ltv window across the step: max input gap {:.1e}, max cost improvement {:.1e}",
+        cert.max_input_gap_rel(),
+        cert.max_cost_improvement_rel()
+    );
+    assert!(cert.max_input_gap_rel() < 1e-9);
+    assert!(cert.max_cost_improvement_rel() < 1e-9);
+}
+
+/// The payload pickup with three drones: every adaptation completes with taut cables, whether
+/// the design knows the schedule or not; with an unknown schedule the adaptations equal the fixed
+/// design (they have nothing to follow, 1e-12); with a known one they track better than it.
+#[test]
+fn payload_pickup_runs_for_every_adaptation() {
+    for known in [true, false] {
+        let s = pickup(known);
+        let fixed = run(&with(&s, ControllerKind::Nash, Adaptation::Fixed));
+        let fixed_lqr = run(&with(&s, ControllerKind::Lqr, Adaptation::Fixed));
+        for (kind, a) in [
+            (ControllerKind::Nash, Adaptation::Fixed),
+            (ControllerKind::Nash, Adaptation::Frozen),
+            (ControllerKind::Nash, Adaptation::Ltv),
+            (ControllerKind::Lqr, Adaptation::Fixed),
+            (ControllerKind::Lqr, Adaptation::Frozen),
+        ] {
+            let r = run(&with(&s, kind, a));
+            let m = &r.run.metrics;
+            println!(
+                "pickup known={known} {kind:?} {a:?}: pos {:.5} m, swing {:.4} deg, min tension {:.3} N",
+                m.pos_rmse_m, m.swing_rmse_deg, m.min_tension_n
+            );
+            assert!(m.flags.ok(), "{:?}", m.flags);
+            let base = if kind == ControllerKind::Nash {
+                &fixed
+            } else {
+                &fixed_lqr
+            };
+            if known && a != Adaptation::Fixed {
+                assert!(
+                    m.pos_rmse_m < base.run.metrics.pos_rmse_m,
+                    "{kind:?} {a:?} does not track better than fixed"
+                );
+            }
+            if !known && kind == ControllerKind::Nash {
+                let d = max_rel(&r.trajectory.u, &fixed.trajectory.u);
+                assert!(d <= 1e-12, "unknown schedule, {a:?} vs fixed: {d:e}");
+            }
+        }
+    }
+}
