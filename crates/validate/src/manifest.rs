@@ -369,6 +369,17 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<Merged, MergeError> {
                     ),
                 ));
             }
+            // Equal keys, but a configuration written another way (coalitions out of canonical
+            // order, a drone alone listed) is not what the run list holds.
+            if want.config != r.config {
+                return Err(bad(
+                    "config",
+                    format!(
+                        "run {} has the key `{}` but a configuration written differently from the spec's (coalitions must be in canonical form)",
+                        r.id, r.key
+                    ),
+                ));
+            }
             if want.blocks != r.blocks {
                 return Err(bad(
                     "blocks",

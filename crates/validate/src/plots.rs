@@ -339,11 +339,21 @@ where
     Ok(())
 }
 
+/// An axis that counts for the plots' choice: not the controller, the scenario or the seed, over
+/// which every plot is drawn or pooled.
+fn is_other(a: Axis) -> bool {
+    !matches!(a, Axis::Controller | Axis::Scenario | Axis::Seed)
+}
+
 fn real(v: &AxisValue) -> f64 {
     match v {
         AxisValue::Real(x) => *x,
         AxisValue::Seed(s) => *s as f64,
-        AxisValue::Name(_) | AxisValue::Controller(_) => f64::NAN,
+        AxisValue::Drones(Some(n)) => *n as f64,
+        AxisValue::Drones(None)
+        | AxisValue::Coalitions(_)
+        | AxisValue::Name(_)
+        | AxisValue::Controller(_) => f64::NAN,
     }
 }
 
@@ -354,7 +364,7 @@ pub fn file_names(spec: &Spec) -> Vec<String> {
     let mut v = Vec::new();
     for b in &spec.blocks {
         let varied = spec.varied_axes(&b.name);
-        let others = varied.iter().filter(|a| a.real_index().is_some()).count();
+        let others = varied.iter().filter(|a| is_other(**a)).count();
         for sc in spec.block_values(&b.name, Axis::Scenario) {
             let stem = format!("{}_{}", file_part(&b.name), file_part(&sc.to_string()));
             let mut bases = Vec::new();
@@ -382,11 +392,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
     let [num, den] = &spec.summary.ratio;
     for b in &spec.blocks {
         let varied = spec.varied_axes(&b.name);
-        let others: Vec<Axis> = varied
-            .iter()
-            .copied()
-            .filter(|a| a.real_index().is_some())
-            .collect();
+        let others: Vec<Axis> = varied.iter().copied().filter(|a| is_other(*a)).collect();
         let scenarios = spec.block_values(&b.name, Axis::Scenario);
         // Heat map over the rho grid.
         if varied.contains(&Axis::RhoW1)
@@ -411,11 +417,12 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                     if &c.get(Axis::Scenario) != sc || &c.controller != num {
                         continue;
                     }
-                    // Other varied axes (if any) at the nominal value only.
+                    // Other varied axes (if any) at the nominal value only; drones and
+                    // coalitions, which have no [nominal] entry, at the block's first value.
                     let nominal_ok = others.iter().all(|a| match a.real_index() {
                         Some(_) if matches!(a, Axis::RhoW1 | Axis::RhoW2) => true,
                         Some(i) => c.reals()[i] == spec.nominal.reals()[i],
-                        None => true,
+                        None => spec.block_values(&b.name, *a).first() == Some(&c.get(*a)),
                     });
                     if !nominal_ok {
                         continue;

@@ -26,6 +26,12 @@ pub enum Axis {
     Controller,
     /// The scenario (built in, or a key of `[scenarios]`).
     Scenario,
+    /// The number of drones N (2..=[`rollnash_model::MAX_DRONES`]); nominal: the base scenario's
+    /// own count.
+    Drones,
+    /// The coalition structure of the rolling Nash game (1-based drone lists); nominal: every
+    /// drone alone.
+    Coalitions,
     /// rho_w1, the factor of R_11.
     RhoW1,
     /// rho_w2, the factor of R_22.
@@ -44,9 +50,11 @@ pub enum Axis {
 
 impl Axis {
     /// Every axis, in expansion order (the last varies fastest).
-    pub const ALL: [Axis; 9] = [
+    pub const ALL: [Axis; 11] = [
         Axis::Controller,
         Axis::Scenario,
+        Axis::Drones,
+        Axis::Coalitions,
         Axis::RhoW1,
         Axis::RhoW2,
         Axis::AlphaFDeg,
@@ -71,6 +79,8 @@ impl Axis {
         match self {
             Axis::Controller => "controller",
             Axis::Scenario => "scenario",
+            Axis::Drones => "drones",
+            Axis::Coalitions => "coalitions",
             Axis::RhoW1 => "rho_w1",
             Axis::RhoW2 => "rho_w2",
             Axis::AlphaFDeg => "alpha_f_deg",
@@ -86,7 +96,8 @@ impl Axis {
         Axis::ALL.into_iter().find(|a| a.name() == name)
     }
 
-    /// The position among [`Axis::REALS`] (None for controller, scenario and seed).
+    /// The position among [`Axis::REALS`] (None for controller, scenario, drones, coalitions and
+    /// seed).
     pub(crate) fn real_index(self) -> Option<usize> {
         Axis::REALS.iter().position(|a| *a == self)
     }
@@ -288,6 +299,115 @@ fn de_count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
     Ok(usize::try_from(Seed::deserialize(d)?.0).unwrap_or(usize::MAX))
 }
 
+/// What a drone field holds, for the parser's message.
+#[derive(Clone, Copy)]
+enum DroneField {
+    /// A drone count N (the `drones` axis).
+    Count,
+    /// A 1-based drone number (a member of a coalition).
+    Number,
+}
+
+/// An integer >= 0 for a drone field; its range is checked by [`Spec::validate`], which names the
+/// field, the value and the limit.
+struct DroneVisitor(DroneField);
+
+impl Visitor<'_> for DroneVisitor {
+    type Value = usize;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let max = rollnash_model::MAX_DRONES;
+        match self.0 {
+            DroneField::Count => write!(f, "a drone count: an integer in 2..={max}"),
+            DroneField::Number => write!(f, "a drone number: an integer in 1..={max}"),
+        }
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<usize, E> {
+        u64::try_from(v)
+            .map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+            .and_then(|v| self.visit_u64(v))
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<usize, E> {
+        // Above usize (64-bit: never) saturates; the range check then names the value.
+        Ok(usize::try_from(v).unwrap_or(usize::MAX))
+    }
+}
+
+/// A drone count N of the `drones` axis.
+struct DroneCount(usize);
+
+impl<'de> Deserialize<'de> for DroneCount {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(DroneVisitor(DroneField::Count))
+            .map(DroneCount)
+    }
+}
+
+/// A 1-based drone number in a coalition.
+struct DroneNumber(usize);
+
+impl<'de> Deserialize<'de> for DroneNumber {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(DroneVisitor(DroneField::Number))
+            .map(DroneNumber)
+    }
+}
+
+fn de_drones<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<usize>>, D::Error> {
+    let v: Option<Vec<DroneCount>> = Option::deserialize(d)?;
+    Ok(v.map(|v| v.into_iter().map(|n| n.0).collect()))
+}
+
+/// A list of coalition structures: each structure a list of coalitions, each a list of drones.
+type Structures = Vec<Vec<Vec<usize>>>;
+
+fn de_coalitions<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Structures>, D::Error> {
+    let v: Option<Vec<Vec<Vec<DroneNumber>>>> = Option::deserialize(d)?;
+    Ok(v.map(|v| {
+        v.into_iter()
+            .map(|s| {
+                s.into_iter()
+                    .map(|c| c.into_iter().map(|n| n.0).collect())
+                    .collect()
+            })
+            .collect()
+    }))
+}
+
+/// The canonical form of a coalition structure (1-based drone lists): each coalition's drones
+/// sorted, coalitions of one drone left out (a drone alone is its own player either way), the rest
+/// sorted. Equal structures have equal forms, and the N-drone design gives them the same players
+/// (`rollnash_scenarios::fleet_design`: every unlisted drone alone, players ordered by their
+/// smallest drone). `[]` is every drone alone.
+pub fn canonical_coalitions(structure: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    let mut v: Vec<Vec<usize>> = structure
+        .iter()
+        .filter(|c| c.len() > 1)
+        .map(|c| {
+            let mut c = c.clone();
+            c.sort_unstable();
+            c
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// A coalition structure as text (keys, summaries, plots): `none` when every drone is alone, else
+/// each coalition of two or more drones in braces, in canonical order, e.g. `{1,2}` or
+/// `{1,2}{3,4}`.
+pub fn coalitions_text(structure: &[Vec<usize>]) -> String {
+    let c = canonical_coalitions(structure);
+    if c.is_empty() {
+        return "none".into();
+    }
+    c.iter()
+        .map(|m| {
+            let d: Vec<String> = m.iter().map(|d| d.to_string()).collect();
+            format!("{{{}}}", d.join(","))
+        })
+        .collect()
+}
+
 /// Seeds: a list, or an inclusive range `{ from = 1, to = 10 }`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
@@ -364,6 +484,10 @@ impl SeedAxis {
 }
 
 /// The axis values of the runs a block does not vary (defaults: the paper's configuration).
+///
+/// `drones` and `coalitions` have no entry here: a block that does not list them runs the base
+/// scenario's own drone count (its `drones`, or the paper's two-drone pipeline without it) with
+/// every drone alone.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Nominal {
@@ -436,6 +560,21 @@ pub struct Block {
     /// Scenario names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<Vec<String>>,
+    /// Drone counts N (2..=[`rollnash_model::MAX_DRONES`]).
+    #[serde(
+        default,
+        deserialize_with = "de_drones",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub drones: Option<Vec<usize>>,
+    /// Coalition structures, each a list of coalitions of 1-based drones (`[]`: every drone
+    /// alone).
+    #[serde(
+        default,
+        deserialize_with = "de_coalitions",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub coalitions: Option<Vec<Vec<Vec<usize>>>>,
     /// rho_w1 values.
     #[serde(
         default,
@@ -525,6 +664,22 @@ pub struct Where {
     /// Scenario names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<Vec<String>>,
+    /// Drone counts N (2..=[`rollnash_model::MAX_DRONES`]): runs whose block lists one of them
+    /// (a run at the base scenario's own count has no `drones` value and is not selected).
+    #[serde(
+        default,
+        deserialize_with = "de_drones",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub drones: Option<Vec<usize>>,
+    /// Coalition structures (compared in canonical form; `[]` selects the runs where every drone
+    /// is alone, the LQR's included).
+    #[serde(
+        default,
+        deserialize_with = "de_coalitions",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub coalitions: Option<Vec<Vec<Vec<usize>>>>,
     /// rho_w1 values.
     #[serde(
         default,
@@ -665,6 +820,15 @@ pub struct RunConfig {
     pub controller: Controller,
     /// Scenario name.
     pub scenario: String,
+    /// Drones N; None (absent in JSON, left out of the key): the base scenario's own count, 2 for
+    /// a scenario without `drones`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drones: Option<usize>,
+    /// The coalitions of the rolling Nash game in canonical form ([`canonical_coalitions`]);
+    /// empty (absent in JSON, left out of the key): every drone alone. Always empty for the LQR,
+    /// which has no players ([`RunConfig::normalize`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coalitions: Vec<Vec<usize>>,
     /// rho_w1.
     pub rho_w1: f64,
     /// rho_w2.
@@ -688,6 +852,10 @@ pub enum AxisValue {
     Controller(Controller),
     /// A scenario name.
     Name(String),
+    /// A drone count (None: the base scenario's own, shown empty).
+    Drones(Option<usize>),
+    /// A coalition structure, canonical (shown as [`coalitions_text`] gives it).
+    Coalitions(Vec<Vec<usize>>),
     /// A real value.
     Real(f64),
     /// A seed.
@@ -699,6 +867,9 @@ impl fmt::Display for AxisValue {
         match self {
             AxisValue::Controller(c) => write!(f, "{c}"),
             AxisValue::Name(s) => write!(f, "{s}"),
+            AxisValue::Drones(Some(n)) => write!(f, "{n}"),
+            AxisValue::Drones(None) => Ok(()),
+            AxisValue::Coalitions(c) => f.write_str(&coalitions_text(c)),
             AxisValue::Real(v) => write!(f, "{v}"),
             AxisValue::Seed(s) => write!(f, "{s}"),
         }
@@ -711,6 +882,8 @@ impl RunConfig {
         match axis {
             Axis::Controller => AxisValue::Controller(self.controller),
             Axis::Scenario => AxisValue::Name(self.scenario.clone()),
+            Axis::Drones => AxisValue::Drones(self.drones),
+            Axis::Coalitions => AxisValue::Coalitions(self.coalitions.clone()),
             Axis::RhoW1 => AxisValue::Real(self.rho_w1),
             Axis::RhoW2 => AxisValue::Real(self.rho_w2),
             Axis::AlphaFDeg => AxisValue::Real(self.alpha_f_deg),
@@ -733,8 +906,21 @@ impl RunConfig {
         ]
     }
 
+    /// Brings the configuration to the form the run list uses: coalitions in canonical form, and
+    /// none for the LQR (the centralized controller has no players, so its runs over coalition
+    /// structures are one run, and a Nash run of any structure pairs with it in the ratios).
+    pub fn normalize(&mut self) {
+        if self.controller == Controller::Lqr {
+            self.coalitions.clear();
+        } else {
+            self.coalitions = canonical_coalitions(&self.coalitions);
+        }
+    }
+
     /// The canonical key `axis=value,...` in [`Axis::ALL`] order (values in Rust's shortest
-    /// round-trip form, so equal keys mean bit-equal configurations).
+    /// round-trip form, so equal keys mean bit-equal configurations). `drones` appears only when
+    /// the run sets it, `coalitions` only when some drones form a coalition (e.g.
+    /// `coalitions={1,2}`), so the keys of specs without these axes are what they always were.
     pub fn key(&self) -> String {
         self.key_without(&[])
     }
@@ -743,7 +929,12 @@ impl RunConfig {
     pub fn key_without(&self, skip: &[Axis]) -> String {
         let mut s = String::new();
         for a in Axis::ALL {
-            if skip.contains(&a) {
+            let nominal = match a {
+                Axis::Drones => self.drones.is_none(),
+                Axis::Coalitions => self.coalitions.is_empty(),
+                _ => false,
+            };
+            if nominal || skip.contains(&a) {
                 continue;
             }
             if !s.is_empty() {
@@ -903,9 +1094,84 @@ fn check_seeds(field: &str, ctx: &str, seed: &SeedAxis) -> Result<(), SpecError>
     }
 }
 
+/// Checks the drone counts of a `drones` grid (2..=MAX_DRONES, none twice).
+fn check_drones(field: &str, ctx: &str, list: &[usize]) -> Result<(), SpecError> {
+    let max = rollnash_model::MAX_DRONES;
+    for (i, &n) in list.iter().enumerate() {
+        if !(2..=max).contains(&n) {
+            return Err(field_err(
+                format!("{field}[{i}]"),
+                ctx,
+                format!(
+                    "{n} drones: the N-drone model takes 2..={max} drones (rollnash_model::MAX_DRONES)"
+                ),
+            ));
+        }
+    }
+    check_list(field, ctx, list, |n| *n, |n| n.to_string())
+}
+
+/// Checks what a coalition structure is on its own (no empty coalition, drones numbered
+/// 1..=MAX_DRONES, no drone twice) and that a grid lists no structure twice (equal canonical
+/// forms). Whether a structure fits a run's drone count is checked with the scenarios
+/// (`backend::check_blocks`, by the scenario's own validation).
+fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<(), SpecError> {
+    let max = rollnash_model::MAX_DRONES;
+    for (i, structure) in list.iter().enumerate() {
+        let mut seen: Vec<Option<usize>> = vec![None; max + 1];
+        for (c, members) in structure.iter().enumerate() {
+            let at = format!("{field}[{i}][{c}]");
+            if members.is_empty() {
+                return Err(field_err(
+                    at,
+                    ctx,
+                    "the coalition [] is empty: a coalition needs at least one drone (write the                      structure as [] for every drone alone)",
+                ));
+            }
+            for &d in members {
+                if d == 0 || d > max {
+                    return Err(field_err(
+                        at,
+                        ctx,
+                        format!(
+                            "{members:?} names drone {d}: drones are numbered from 1, and no run has                              more than {max} (rollnash_model::MAX_DRONES)"
+                        ),
+                    ));
+                }
+                if let Some(other) = seen[d] {
+                    let where_ = if other == c {
+                        "twice in this coalition".to_string()
+                    } else {
+                        format!("already in {field}[{i}][{other}]")
+                    };
+                    return Err(field_err(
+                        at,
+                        ctx,
+                        format!(
+                            "{members:?} names drone {d}, {where_} (a drone belongs to one coalition)"
+                        ),
+                    ));
+                }
+                seen[d] = Some(c);
+            }
+        }
+    }
+    check_list(
+        field,
+        ctx,
+        list,
+        |s| canonical_coalitions(s),
+        |s| format!("`{}`", coalitions_text(s)),
+    )
+}
+
 struct Lists {
     controller: Vec<Controller>,
     scenario: Vec<String>,
+    /// None: the base scenario's own count.
+    drones: Vec<Option<usize>>,
+    /// Canonical structures.
+    coalitions: Vec<Vec<Vec<usize>>>,
     reals: [Vec<f64>; 6],
     seed: Vec<u64>,
 }
@@ -1175,6 +1441,12 @@ impl Spec {
                 &|i| format!("block[{bi}].scenario[{i}]"),
                 b.scenario.as_deref().unwrap_or(&[]),
             )?;
+            if let Some(d) = &b.drones {
+                check_drones(&at("drones"), &ctx, d)?;
+            }
+            if let Some(c) = &b.coalitions {
+                check_coalitions(&at("coalitions"), &ctx, c)?;
+            }
             for (axis, list) in Axis::REALS.into_iter().zip(block_reals(b)) {
                 if let Some(list) = list {
                     check_reals(&at(axis.name()), &ctx, axis, list)?;
@@ -1227,6 +1499,12 @@ impl Spec {
                 &|i| format!("criterion[{ci}].where.scenario[{i}]"),
                 w.scenario.as_deref().unwrap_or(&[]),
             )?;
+            if let Some(d) = &w.drones {
+                check_drones(&at("drones"), &ctx, d)?;
+            }
+            if let Some(c) = &w.coalitions {
+                check_coalitions(&at("coalitions"), &ctx, c)?;
+            }
             for (axis, list) in Axis::REALS.into_iter().zip(where_reals(w)) {
                 if let Some(list) = list {
                     check_reals(&at(axis.name()), &ctx, axis, list)?;
@@ -1258,6 +1536,16 @@ impl Spec {
                 .scenario
                 .clone()
                 .unwrap_or_else(|| vec![n.scenario.clone()]),
+            drones: b
+                .drones
+                .as_ref()
+                .map(|v| v.iter().copied().map(Some).collect())
+                .unwrap_or_else(|| vec![None]),
+            coalitions: b
+                .coalitions
+                .as_ref()
+                .map(|v| v.iter().map(|s| canonical_coalitions(s)).collect())
+                .unwrap_or_else(|| vec![Vec::new()]),
             reals: std::array::from_fn(|i| {
                 br[i].cloned().unwrap_or_else(|| vec![nominal_reals[i]])
             }),
@@ -1274,6 +1562,8 @@ impl Spec {
         let mut sizes: Vec<u128> = vec![
             b.controller.as_ref().map_or(1, |v| v.len() as u128),
             b.scenario.as_ref().map_or(1, |v| v.len() as u128),
+            b.drones.as_ref().map_or(1, |v| v.len() as u128),
+            b.coalitions.as_ref().map_or(1, |v| v.len() as u128),
         ];
         sizes.extend(
             block_reals(b)
@@ -1296,6 +1586,12 @@ impl Spec {
         }
         if l.scenario.len() > 1 {
             out.push(Axis::Scenario);
+        }
+        if l.drones.len() > 1 {
+            out.push(Axis::Drones);
+        }
+        if l.coalitions.len() > 1 {
+            out.push(Axis::Coalitions);
         }
         for (i, a) in Axis::REALS.into_iter().enumerate() {
             if l.reals[i].len() > 1 {
@@ -1321,6 +1617,12 @@ impl Spec {
                 .map(AxisValue::Controller)
                 .collect(),
             Axis::Scenario => l.scenario.into_iter().map(AxisValue::Name).collect(),
+            Axis::Drones => l.drones.into_iter().map(AxisValue::Drones).collect(),
+            Axis::Coalitions => l
+                .coalitions
+                .into_iter()
+                .map(AxisValue::Coalitions)
+                .collect(),
             Axis::Seed => l.seed.into_iter().map(AxisValue::Seed).collect(),
             real => match real.real_index() {
                 Some(i) => l.reals[i].iter().map(|&v| AxisValue::Real(v)).collect(),
@@ -1329,56 +1631,77 @@ impl Spec {
         }
     }
 
-    /// The full, ordered, de-duplicated run list (module docs).
+    /// The full, ordered, de-duplicated run list (module docs). Each configuration is
+    /// [normalized](RunConfig::normalize) before it is looked up, so an LQR run listed with several
+    /// coalition structures is one run.
     pub fn expand(&self) -> Vec<PlannedRun> {
         let mut runs: Vec<PlannedRun> = Vec::new();
         let mut index: HashMap<String, usize> = HashMap::new();
         for b in &self.blocks {
             let l = self.lists(b);
-            for c in &l.controller {
-                for s in &l.scenario {
-                    for &r1 in &l.reals[0] {
-                        for &r2 in &l.reals[1] {
-                            for &af in &l.reals[2] {
-                                for &d in &l.reals[3] {
-                                    for &mf in &l.reals[4] {
-                                        for &lf in &l.reals[5] {
-                                            for &seed in &l.seed {
-                                                let config = RunConfig {
-                                                    controller: *c,
-                                                    scenario: s.clone(),
-                                                    rho_w1: r1,
-                                                    rho_w2: r2,
-                                                    alpha_f_deg: af,
-                                                    disturbance_n: d,
-                                                    payload_mass_factor: mf,
-                                                    cable_length_factor: lf,
-                                                    seed,
-                                                };
-                                                let key = config.key();
-                                                match index.get(&key) {
-                                                    Some(&i) => {
-                                                        if !runs[i].blocks.contains(&b.name) {
-                                                            runs[i].blocks.push(b.name.clone());
-                                                        }
-                                                    }
-                                                    None => {
-                                                        index.insert(key.clone(), runs.len());
-                                                        runs.push(PlannedRun {
-                                                            id: runs.len(),
-                                                            key,
-                                                            blocks: vec![b.name.clone()],
-                                                            config,
-                                                        });
-                                                    }
-                                                }
-                                            }
-                                        }
-                                    }
-                                }
-                            }
+            // One digit per axis in Axis::ALL order; the last (seed) turns fastest.
+            let sizes = [
+                l.controller.len(),
+                l.scenario.len(),
+                l.drones.len(),
+                l.coalitions.len(),
+                l.reals[0].len(),
+                l.reals[1].len(),
+                l.reals[2].len(),
+                l.reals[3].len(),
+                l.reals[4].len(),
+                l.reals[5].len(),
+                l.seed.len(),
+            ];
+            if sizes.contains(&0) {
+                continue;
+            }
+            let mut at = [0usize; Axis::ALL.len()];
+            'block: loop {
+                let mut config = RunConfig {
+                    controller: l.controller[at[0]],
+                    scenario: l.scenario[at[1]].clone(),
+                    drones: l.drones[at[2]],
+                    coalitions: l.coalitions[at[3]].clone(),
+                    rho_w1: l.reals[0][at[4]],
+                    rho_w2: l.reals[1][at[5]],
+                    alpha_f_deg: l.reals[2][at[6]],
+                    disturbance_n: l.reals[3][at[7]],
+                    payload_mass_factor: l.reals[4][at[8]],
+                    cable_length_factor: l.reals[5][at[9]],
+                    seed: l.seed[at[10]],
+                };
+                config.normalize();
+                let key = config.key();
+                match index.get(&key) {
+                    Some(&i) => {
+                        if !runs[i].blocks.contains(&b.name) {
+                            runs[i].blocks.push(b.name.clone());
                         }
                     }
+                    None => {
+                        index.insert(key.clone(), runs.len());
+                        runs.push(PlannedRun {
+                            id: runs.len(),
+                            key,
+                            blocks: vec![b.name.clone()],
+                            config,
+                        });
+                    }
+                }
+                // The next combination: the last digit that can still turn turns, those after it
+                // start over.
+                let mut k = sizes.len();
+                loop {
+                    if k == 0 {
+                        break 'block;
+                    }
+                    k -= 1;
+                    at[k] += 1;
+                    if at[k] < sizes[k] {
+                        break;
+                    }
+                    at[k] = 0;
                 }
             }
         }
@@ -1447,6 +1770,17 @@ impl Where {
         }
         if let Some(v) = &self.scenario
             && !v.contains(&c.scenario)
+        {
+            return false;
+        }
+        // A run at the base scenario's own drone count has no `drones` value to match.
+        if let Some(v) = &self.drones
+            && !c.drones.is_some_and(|n| v.contains(&n))
+        {
+            return false;
+        }
+        if let Some(v) = &self.coalitions
+            && !v.iter().any(|s| canonical_coalitions(s) == c.coalitions)
         {
             return false;
         }

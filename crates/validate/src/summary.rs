@@ -332,6 +332,9 @@ pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
         }
         let mut other = rep.clone();
         other.controller = *den;
+        // As the run list has it: an LQR denominator has no coalitions, so every coalition
+        // structure of the numerator pairs with the block's one LQR run.
+        other.normalize();
         let Some(&dj) = by_key.get(&(g.block.clone(), other.key_without(&[Axis::Seed]))) else {
             continue;
         };
