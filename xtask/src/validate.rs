@@ -171,8 +171,10 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
         all.len(),
         runs.len()
     );
-    // Every [scenarios] entry loads (used or not) before anything else happens.
-    backend::load_scenarios(&spec).map_err(|e| e.in_origin(&origin))?;
+    // Every [scenarios] entry loads (used or not), and every block's drone counts and coalitions
+    // fit its scenarios, before anything else happens.
+    let bases = backend::load_scenarios(&spec).map_err(|e| e.in_origin(&origin))?;
+    backend::check_blocks(&spec, &bases).map_err(|e| e.in_origin(&origin))?;
     if a.dry_run {
         for p in &runs {
             println!("{}\t{}\t{}", p.id, p.blocks.join("+"), p.key);

@@ -210,3 +210,69 @@ require = ["stable", "no_divergence", "no_controller_error", "completed", "desig
     assert!(out.join("manifest.json").exists() && out.join("summary.csv").exists());
     std::fs::remove_dir_all(&r).ok();
 }
+
+#[test]
+fn the_multi_drone_example_runs_with_its_axes_in_keys_and_summaries() {
+    // docs/examples/multi-drone-matrix.toml: drones 2, 3, 4 x nash, lqr; the coalition structures
+    // of three drones; a shipped three-drone scenario file through [scenarios].
+    let spec =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/examples/multi-drone-matrix.toml");
+    let r = root("multi-drone");
+    let out = r.join("out");
+    let run = ok(&["validate", s(&spec), "--out", s(&out), "--threads", "2"]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("12 runs in the matrix") && err.contains("10 N-drone runs"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&run.stdout).contains("criterion PASS stable-taut"));
+    let lines: Vec<String> = read(&out.join("runs.jsonl"))
+        .lines()
+        .map(String::from)
+        .collect();
+    assert_eq!(lines.len(), 12);
+    let recs: Vec<serde_json::Value> = lines
+        .iter()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let keys: Vec<&str> = recs.iter().map(|r| r["key"].as_str().unwrap()).collect();
+    assert!(
+        keys.iter()
+            .any(|k| k.contains("scenario=paper-scenario1,drones=4,rho_w1=1"))
+    );
+    assert!(
+        keys.iter()
+            .any(|k| k.contains("drones=3,coalitions={1,2,3},"))
+    );
+    assert!(
+        keys.iter()
+            .any(|k| k.starts_with("controller=lqr,scenario=three-drone-star,rho_w1"))
+    );
+    for r in &recs {
+        assert_eq!(r["status"], "ok", "{r}");
+        assert_eq!(r["metrics"]["flags"]["samples"], 100, "{r}");
+    }
+    let csv = read(&out.join("summary.csv"));
+    assert!(
+        csv.starts_with("block,controller,scenario,drones,coalitions,rho_w1"),
+        "{csv}"
+    );
+    let md = read(&out.join("summary.md"));
+    assert!(
+        md.contains("| drones | 4 | lqr | 1 |") && md.contains("| coalitions | {2,3} | nash | 1 |"),
+        "{md}"
+    );
+    for f in [
+        "box_drones_paper-scenario1_pos_rmse_m.svg",
+        "box_coalitions_paper-scenario1_swing_rmse_deg.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // The dry run lists the same keys.
+    let dry = ok(&["validate", s(&spec), "--dry-run"]);
+    let listed = String::from_utf8_lossy(&dry.stdout);
+    for k in &keys {
+        assert!(listed.contains(k), "{k}");
+    }
+    std::fs::remove_dir_all(&r).ok();
+}

@@ -2,17 +2,25 @@
 //! [`RunConfig`], the key that says which runs share a design, the design itself and one closed-loop
 //! run.
 //!
-//! Designs and runs are the scenarios crate's (`rollnash_scenarios::controllers`): for `cached` Nash
-//! (the first-stage gain of the regulation game, exact for the time-invariant design model) and LQR
-//! the input is `u = u_eq - K (x - x_ref)`, so one design is an 8x26 gain and `u_eq` shared by every
-//! run that uses it.
+//! Two-drone designs and runs are the scenarios crate's (`rollnash_scenarios::controllers`): for
+//! `cached` Nash (the first-stage gain of the regulation game, exact for the time-invariant design
+//! model) and LQR the input is `u = u_eq - K (x - x_ref)`, so one design is an 8x26 gain and `u_eq`
+//! shared by every run that uses it.
+//!
+//! A run on the N-drone model (its scenario has `drones`: see [`scenario_for`]) is
+//! `rollnash_scenarios::fleet_scenario`'s: [`run_fleet`] designs it (trim, game between the drones
+//! or coalitions, gains, plant) and runs `fleet_sim::run_fleet`, one design per run.
 
-use crate::spec::{RunConfig, Spec, SpecError};
+use crate::spec::{Axis, AxisValue, Controller, RunConfig, Spec, SpecError, coalitions_text};
+use rollnash_scenarios::fleet_scenario::{FleetRunError, fleet_controller, prepare_fleet};
+use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory};
 use rollnash_scenarios::{
-    DisturbanceSpec, Scenario, SimOptions, SimResult, SquareWaveSpec, controllers,
+    ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions, SimResult,
+    SquareWaveSpec, controllers,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::time::Instant;
 
 /// The base scenarios by name, loaded once before any run: the built-ins the spec uses and every
 /// entry of `[scenarios]`, used or not (a listed file that is missing or invalid is an error before
@@ -55,6 +63,19 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
                     .into(),
             ));
         }
+        // The coalitions are an axis of the matrix with every drone alone as its nominal value:
+        // a file's own would be replaced without a word, so it is refused instead.
+        if !s.controller.coalitions.is_empty() {
+            return Err(err(
+                &name,
+                format!(
+                    "the matrix sets the coalitions (axis `coalitions`, nominal: every drone \
+                     alone), so the scenario file must not list controller.coalitions (it lists \
+                     `{}`); list them in a block's `coalitions` instead",
+                    coalitions_text(&s.controller.coalitions)
+                ),
+            ));
+        }
         out.insert(name, s);
     }
     Ok(out)
@@ -62,7 +83,13 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
 
 /// The scenario of one run: the base scenario with the run's axis values applied.
 ///
-/// - controller kind, rho_w1, rho_w2 and the spec's mode into `controller`;
+/// - the drone count and the coalitions: the run's `drones` (else the base scenario's own, else
+///   2) and `coalitions` go into `drones` and `controller.coalitions`, so that the scenario runs on
+///   the N-drone model ([`run_fleet`]); except that two drones without coalitions on a base
+///   scenario without `drones` keep `drones` absent, the paper's two-drone pipeline (the same
+///   numbers to round-off, `tests/multi_drone.rs`), so every two-drone spec keeps its numbers;
+/// - controller kind, rho_w1 (Drone 1), rho_w2 (every other drone) and the spec's mode into
+///   `controller`;
 /// - `alpha_f_deg` (the design is linearized at it, the path and disturbance rotate with it);
 /// - the square-wave amplitude (a scenario without a square wave gets the conventions' one) and the
 ///   noise seed (when the scenario has noise);
@@ -73,10 +100,23 @@ pub fn scenario_for(
     bases: &BTreeMap<String, Scenario>,
     c: &RunConfig,
 ) -> Result<Scenario, String> {
-    let mut s = bases
+    let s = bases
         .get(&c.scenario)
-        .ok_or_else(|| format!("scenario `{}` not loaded", c.scenario))?
-        .clone();
+        .ok_or_else(|| format!("scenario `{}` not loaded", c.scenario))?;
+    scenario_of(spec, s, c).map_err(|e| e.to_string())
+}
+
+/// [`scenario_for`] on its base scenario, with the scenario crate's error.
+fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, ScenarioError> {
+    let mut s = base.clone();
+    let drones = c.drones.or(base.drones).unwrap_or(2);
+    let fleet = base.drones.is_some() || drones != 2 || !c.coalitions.is_empty();
+    s.drones = fleet.then_some(drones);
+    s.controller.coalitions = if fleet {
+        c.coalitions.clone()
+    } else {
+        Vec::new()
+    };
     s.controller.kind = c.controller.kind();
     s.controller.rho_w1 = c.rho_w1;
     s.controller.rho_w2 = c.rho_w2;
@@ -100,8 +140,104 @@ pub fn scenario_for(
         s.duration_s = s.duration_s.min(d);
     }
     s.name = c.scenario.clone();
-    s.validate().map_err(|e| e.to_string())?;
+    s.validate()?;
     Ok(s)
+}
+
+/// True when the run of scenario `s` (from [`scenario_for`]) is on the N-drone model.
+pub fn is_fleet(s: &Scenario) -> bool {
+    s.drones.is_some()
+}
+
+/// Checks, before any run, that every block's drone counts and coalition structures fit every
+/// scenario of the block: each (scenario, drones, coalitions) of a block, with the other axes at
+/// their first value, goes through [`scenario_for`] and so through the scenario's own validation
+/// (`Scenario::validate`: a coalition naming a drone above N, ...). The error names the block, the
+/// axis, the value, the drone count and the scenario's reason, e.g.
+/// `` `block[1].coalitions[2]` (block "c"): `{1,4}` with 3 drones (...): names drone 4, but the
+/// drones are 1..3 ``.
+pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(), SpecError> {
+    let n = &spec.nominal;
+    for (bi, b) in spec.blocks.iter().enumerate() {
+        let ctx = format!(" (block \"{}\")", b.name);
+        let values = |axis| spec.block_values(&b.name, axis);
+        let first_real = |axis| match values(axis).first() {
+            Some(AxisValue::Real(v)) => *v,
+            _ => f64::NAN,
+        };
+        for sc in values(Axis::Scenario) {
+            let AxisValue::Name(scenario) = sc else {
+                continue;
+            };
+            let Some(base) = bases.get(&scenario) else {
+                return Err(SpecError::Scenario {
+                    origin: String::new(),
+                    name: scenario,
+                    reason: "not loaded (internal: load_scenarios first)".into(),
+                });
+            };
+            for (di, dv) in values(Axis::Drones).into_iter().enumerate() {
+                let AxisValue::Drones(drones) = dv else {
+                    continue;
+                };
+                for (ci, cv) in values(Axis::Coalitions).into_iter().enumerate() {
+                    let AxisValue::Coalitions(coalitions) = cv else {
+                        continue;
+                    };
+                    // Nash, so that the coalitions apply (the LQR ignores them, but a structure
+                    // that cannot be formed is an error in any block).
+                    let probe = RunConfig {
+                        controller: Controller::Nash,
+                        scenario: scenario.clone(),
+                        drones,
+                        coalitions: coalitions.clone(),
+                        rho_w1: first_real(Axis::RhoW1),
+                        rho_w2: first_real(Axis::RhoW2),
+                        alpha_f_deg: first_real(Axis::AlphaFDeg),
+                        disturbance_n: first_real(Axis::DisturbanceN),
+                        payload_mass_factor: first_real(Axis::PayloadMassFactor),
+                        cable_length_factor: first_real(Axis::CableLengthFactor),
+                        seed: n.seed,
+                    };
+                    let Err(e) = scenario_of(spec, base, &probe) else {
+                        continue;
+                    };
+                    let count = drones.or(base.drones).unwrap_or(2);
+                    let from = match drones {
+                        Some(_) => format!("`block[{bi}].drones[{di}]`"),
+                        None => format!("scenario `{scenario}`'s own count"),
+                    };
+                    // Only the drone count and the coalitions are judged here; another field's
+                    // error (e.g. a plant factor) is the run's, reported when execute builds it.
+                    let ScenarioError::InvalidField { field, reason, .. } = &e else {
+                        continue;
+                    };
+                    let (field, what) = if field.starts_with("controller.coalitions") {
+                        (
+                            format!("block[{bi}].coalitions[{ci}]"),
+                            format!("`{}`", coalitions_text(&coalitions)),
+                        )
+                    } else if field == "drones" {
+                        (
+                            format!("block[{bi}].drones[{di}]"),
+                            format!("{count} drones"),
+                        )
+                    } else {
+                        continue;
+                    };
+                    return Err(SpecError::Field {
+                        origin: String::new(),
+                        field,
+                        context: ctx,
+                        reason: format!(
+                            "{what} with {count} drones ({from}) on scenario `{scenario}`: {reason}"
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What determines a design (the scenarios crate's key: controller, weights, mode, horizon,
@@ -148,4 +284,108 @@ pub fn design_for(s: &Scenario) -> Result<Design, String> {
 /// closed loop with a fresh controller of the design.
 pub fn run(s: &Scenario, d: &Design) -> Result<SimResult, String> {
     controllers::run_with(s, d, &SimOptions::default()).map_err(|e| e.to_string())
+}
+
+/// An N-drone run of the matrix ([`run_fleet`]): its design and its closed loop.
+#[derive(Clone, Debug)]
+pub struct FleetOutcome {
+    /// Wall time of the design (trim, game, gains, plant and its trim, controller) (s).
+    pub design_s: f64,
+    /// The design's statistics (the spectral radius of the run's controller); None when the
+    /// design or the set-up failed before the design was complete.
+    pub design: Option<DesignInfo>,
+    /// The closed loop (which may have diverged: see its flags), or why there is none.
+    pub result: Result<FleetDone, FleetFailure>,
+}
+
+/// Why an N-drone run has no closed loop.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum FleetFailure {
+    /// The design does not exist (no trim of the design model, a game without a Nash solution,
+    /// no stabilizing DARE solution, ...): the error text.
+    Design(String),
+    /// The run could not be set up (scenario data, the plant or its trim, the model): the error
+    /// text.
+    SetUp(String),
+}
+
+/// A completed N-drone closed loop.
+#[derive(Clone, Debug)]
+pub struct FleetDone {
+    /// Metrics, flags and control-call times.
+    pub run: FleetRun,
+    /// Every sample.
+    pub trajectory: FleetTrajectory,
+    /// The design trim's state (the cable angles' reference of the swing statistics).
+    pub trim_x: Vec<f64>,
+}
+
+/// The failure class of an N-drone error: the design's own steps (game, gains, rolling Nash
+/// controller) are design errors, as for two drones; the rest (scenario data, plant, model) set-up
+/// errors.
+fn failure(e: &FleetRunError) -> FleetFailure {
+    let msg = e.to_string();
+    match e {
+        FleetRunError::Design(_) | FleetRunError::Nash(_) => FleetFailure::Design(msg),
+        _ => FleetFailure::SetUp(msg),
+    }
+}
+
+/// Designs and runs an N-drone scenario (from [`scenario_for`], with `drones`):
+/// `fleet_scenario::prepare_fleet` (design at the scenario's alpha_F, beta, f_s, horizon and
+/// weights, rho_w1 for Drone 1 and rho_w2 for every follower, its coalitions; plant from the
+/// scenario's plant parameters), `fleet_controller` (the LQR, the cached first-stage gain, or the
+/// rolling Nash controller in `resolve` mode) and `fleet_sim::run_fleet` with the two-drone loop's
+/// sub-steps, recording the trajectory.
+pub fn run_fleet(s: &Scenario) -> FleetOutcome {
+    let t = Instant::now();
+    let fail = |e: FleetRunError| FleetOutcome {
+        design_s: t.elapsed().as_secs_f64(),
+        design: None,
+        result: Err(failure(&e)),
+    };
+    let Some(drones) = s.drones else {
+        return fail(FleetRunError::NotFleet {
+            scenario: s.name.clone(),
+        });
+    };
+    let files = match s.load_files() {
+        Ok(f) => f,
+        Err(e) => return fail(e.into()),
+    };
+    let setup = match prepare_fleet(s, &files, drones, &s.controller.coalitions) {
+        Ok(x) => x,
+        Err(e) => return fail(e),
+    };
+    let mut control = match fleet_controller(s, &setup.design) {
+        Ok(c) => c,
+        Err(e) => return fail(e),
+    };
+    let design_s = t.elapsed().as_secs_f64();
+    let spectral_radius = match s.controller.kind {
+        ControllerKind::Lqr => setup.design.lqr_spectral_radius,
+        ControllerKind::Nash => setup.design.nash_spectral_radius,
+    };
+    let mut trajectory = FleetTrajectory::default();
+    let run = rollnash_scenarios::fleet_sim::run_fleet(
+        &setup.plant,
+        &setup.plant_trim,
+        &setup.design,
+        &mut control,
+        &setup.leader,
+        SimOptions::default().substeps,
+        Some(&mut trajectory),
+    );
+    FleetOutcome {
+        design_s,
+        design: Some(DesignInfo { spectral_radius }),
+        result: run
+            .map(|run| FleetDone {
+                run,
+                trajectory,
+                trim_x: setup.design.trim.x.clone(),
+            })
+            .map_err(|e| failure(&FleetRunError::Model(e))),
+    }
 }

@@ -1,13 +1,14 @@
-//! Executing a run list: designs once per distinct design (in parallel, shared through `Arc`), then
-//! every run in parallel on the current rayon pool, results collected in run order (so the records
-//! do not depend on the thread count). Progress goes to a [`Progress`] the caller supplies (the
-//! command line draws bars; a test passes [`NoProgress`]).
+//! Executing a run list: two-drone designs once per distinct design (in parallel, shared through
+//! `Arc`), then every run in parallel on the current rayon pool, results collected in run order (so
+//! the records do not depend on the thread count). An N-drone run computes its own design in the run
+//! phase ([`backend::run_fleet`]). Progress goes to a [`Progress`] the caller supplies (the command
+//! line draws bars; a test passes [`NoProgress`]).
 
-use crate::backend::{self, Design, DesignKey};
-use crate::record::{Record, Status, Timing, extra_of, status_of};
+use crate::backend::{self, Design, DesignInfo, DesignKey, FleetFailure, FleetOutcome};
+use crate::record::{Extra, Record, Status, Timing, extra_of, extra_of_fleet, status_of};
 use crate::spec::{PlannedRun, Spec, SpecError};
 use rayon::prelude::*;
-use rollnash_scenarios::{Scenario, SimResult};
+use rollnash_scenarios::{Metrics, Scenario, SimResult, SolveTimeStats};
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
@@ -52,12 +53,54 @@ impl Progress for NoProgress {
     fn finish(&self) {}
 }
 
-fn record_of(
-    p: &PlannedRun,
-    design: &DesignResult,
-    out: Result<SimResult, String>,
-    run_s: f64,
-) -> Record {
+/// What a run gave, from either pipeline, for its record.
+struct Outcome {
+    /// Wall time of the run's design (s; a two-drone design's is shared with its other runs).
+    design_s: f64,
+    /// The design's statistics, or the design error.
+    design: Result<Option<DesignInfo>, String>,
+    /// Metrics, control-call times and the extra statistics, or the set-up error.
+    run: Result<(Metrics, SolveTimeStats, Extra), String>,
+}
+
+impl Outcome {
+    /// A two-drone run with its shared design.
+    fn pair(design: &DesignResult, out: Result<SimResult, String>) -> Self {
+        Outcome {
+            design_s: design.wall_s,
+            design: match &design.design {
+                Ok(d) => Ok(Some(backend::design_info(d))),
+                Err(e) => Err(e.clone()),
+            },
+            run: out.map(|r| {
+                let extra = extra_of(&r);
+                (r.metrics, r.solve_time, extra)
+            }),
+        }
+    }
+
+    /// An N-drone run.
+    fn fleet(o: FleetOutcome) -> Self {
+        let (design, run) = match o.result {
+            Ok(done) => {
+                let extra = extra_of_fleet(&done.trajectory, &done.trim_x);
+                (
+                    Ok(o.design),
+                    Ok((done.run.metrics, done.run.solve_time, extra)),
+                )
+            }
+            Err(FleetFailure::Design(e)) => (Err(e), Err(String::new())),
+            Err(FleetFailure::SetUp(e)) => (Ok(o.design), Err(e)),
+        };
+        Outcome {
+            design_s: o.design_s,
+            design,
+            run,
+        }
+    }
+}
+
+fn record_of(p: &PlannedRun, o: Outcome, run_s: f64) -> Record {
     let mut rec = Record {
         id: p.id,
         key: p.key.clone(),
@@ -71,29 +114,28 @@ fn record_of(
         design: None,
         timing: Timing {
             run_s,
-            design_s: design.wall_s,
+            design_s: o.design_s,
             solve: None,
         },
     };
-    let d = match &design.design {
-        Ok(d) => d,
+    match o.design {
+        Ok(d) => rec.design = d,
         Err(e) => {
             rec.error = Some(format!("design: {e}"));
             return rec;
         }
-    };
-    rec.design = Some(backend::design_info(d));
-    match out {
+    }
+    match o.run {
         Err(e) => {
             rec.status = Status::RunError;
             rec.error = Some(e);
         }
-        Ok(r) => {
-            rec.status = status_of(&r.metrics);
+        Ok((metrics, solve, extra)) => {
+            rec.status = status_of(&metrics);
             rec.stable = matches!(rec.status, Status::Ok | Status::Slack);
-            rec.extra = Some(extra_of(&r));
-            rec.timing.solve = Some(r.solve_time.clone());
-            rec.metrics = Some(r.metrics);
+            rec.extra = Some(extra);
+            rec.timing.solve = Some(solve);
+            rec.metrics = Some(metrics);
         }
     }
     rec
@@ -107,9 +149,11 @@ struct DesignResult {
 /// Statistics of an execution.
 #[derive(Clone, Debug, Default)]
 pub struct ExecStats {
-    /// Distinct designs computed.
+    /// Distinct two-drone designs computed (in the design phase).
     pub designs: usize,
-    /// Wall time of the design phase (s).
+    /// N-drone runs; each computes its own design, in the run phase.
+    pub fleet_runs: usize,
+    /// Wall time of the design phase (s; the two-drone designs).
     pub design_s: f64,
     /// Wall time of the run phase (s).
     pub run_s: f64,
@@ -129,10 +173,17 @@ impl ExecStats {
         } else {
             f64::INFINITY
         };
-        let mut lines = vec![format!(
+        let mut first = format!(
             "{} designs in {:.2} s, {runs} runs in {:.2} s ({rate:.0} runs/min) on {threads} threads",
             self.designs, self.design_s, self.run_s
-        )];
+        );
+        if self.fleet_runs > 0 {
+            first.push_str(&format!(
+                "; {} N-drone runs, each with its own design (in the run phase)",
+                self.fleet_runs
+            ));
+        }
+        let mut lines = vec![first];
         let cpu = &self.worker_cpu_s;
         let (sum, max) = (
             cpu.iter().sum::<f64>(),
@@ -165,15 +216,17 @@ fn pool_cpu_s() -> Option<Vec<f64>> {
     rayon::broadcast(|_| thread_cpu_s()).into_iter().collect()
 }
 
-/// Builds every run's scenario (so that a bad combination fails before any run), computes each
-/// distinct design once, runs everything on the current rayon pool and returns the records in the
-/// order of `runs`.
+/// Checks every block's drone counts and coalitions against its scenarios
+/// ([`backend::check_blocks`]) and builds every run's scenario (so that a bad combination fails
+/// before any run), computes each distinct two-drone design once, runs everything on the current
+/// rayon pool and returns the records in the order of `runs`.
 pub fn execute(
     spec: &Spec,
     runs: &[PlannedRun],
     progress: &dyn Progress,
 ) -> Result<(Vec<Record>, ExecStats), SpecError> {
     let bases = backend::load_scenarios(spec)?;
+    backend::check_blocks(spec, &bases)?;
     let mut scenarios: Vec<Scenario> = Vec::with_capacity(runs.len());
     for p in runs {
         let s =
@@ -185,20 +238,27 @@ pub fn execute(
             })?;
         scenarios.push(s);
     }
-    // Distinct designs in first-use order (the order does not matter for the results).
+    // Distinct two-drone designs in first-use order (the order does not matter for the results);
+    // None for an N-drone run, which designs in the run phase.
     let mut keys: Vec<DesignKey> = Vec::new();
     let mut first_use: HashMap<DesignKey, usize> = HashMap::new();
-    let mut run_design: Vec<usize> = Vec::with_capacity(runs.len());
+    let mut run_design: Vec<Option<usize>> = Vec::with_capacity(runs.len());
     for (i, s) in scenarios.iter().enumerate() {
+        if backend::is_fleet(s) {
+            run_design.push(None);
+            continue;
+        }
         let k = backend::design_key(s);
         let idx = *first_use.entry(k.clone()).or_insert_with(|| {
             keys.push(k);
             i
         });
-        run_design.push(idx);
+        run_design.push(Some(idx));
     }
+    let fleet_runs = run_design.iter().filter(|d| d.is_none()).count();
     let mut stats = ExecStats {
         designs: keys.len(),
+        fleet_runs,
         ..ExecStats::default()
     };
     let t0 = Instant::now();
@@ -236,24 +296,29 @@ pub fn execute(
         .zip(run_design.par_iter())
         .map(|((p, s), di)| {
             let t = Instant::now();
-            // Every run's design index is a key of `designs` by construction.
-            let rec = match designs.get(di) {
-                Some(d) => {
-                    let out = match &d.design {
-                        Ok(design) => backend::run(s, design),
-                        Err(_) => Err(String::new()),
-                    };
-                    record_of(p, d, out, t.elapsed().as_secs_f64())
+            let rec = match di {
+                // An N-drone run: its design and closed loop here (run_s includes the design).
+                None => {
+                    let o = Outcome::fleet(backend::run_fleet(s));
+                    record_of(p, o, t.elapsed().as_secs_f64())
                 }
-                None => record_of(
-                    p,
-                    &DesignResult {
-                        design: Err("internal: design missing".into()),
-                        wall_s: 0.0,
-                    },
-                    Err(String::new()),
-                    0.0,
-                ),
+                // Every two-drone run's design index is a key of `designs` by construction.
+                Some(di) => match designs.get(di) {
+                    Some(d) => {
+                        let out = match &d.design {
+                            Ok(design) => backend::run(s, design),
+                            Err(_) => Err(String::new()),
+                        };
+                        record_of(p, Outcome::pair(d, out), t.elapsed().as_secs_f64())
+                    }
+                    None => {
+                        let missing = DesignResult {
+                            design: Err("internal: design missing".into()),
+                            wall_s: 0.0,
+                        };
+                        record_of(p, Outcome::pair(&missing, Err(String::new())), 0.0)
+                    }
+                },
             };
             progress.inc();
             rec

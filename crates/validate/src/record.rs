@@ -4,7 +4,9 @@
 use crate::backend::DesignInfo;
 use crate::limits::num;
 use crate::spec::RunConfig;
+use rollnash_model::FleetLayout;
 use rollnash_model::index::{CABLE_ANGLES, pos};
+use rollnash_scenarios::fleet_sim::FleetTrajectory;
 use rollnash_scenarios::{Metric, Metrics, SimResult, SolveTimeStats};
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +36,7 @@ fn f64_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
 }
 
 /// Quantities of the trajectory beyond the Table 2 metrics (NaN, written `null`, when no sample
-/// was recorded).
+/// was recorded). With N drones: Drone 1's position error, and the swing over all 2N cable angles.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Extra {
     /// |xi_Q1 - r| at the last recorded sample (m).
@@ -126,27 +128,78 @@ pub(crate) fn status_of(m: &Metrics) -> Status {
 
 pub(crate) fn extra_of(r: &SimResult) -> Extra {
     let t = &r.trajectory;
+    extra_from(
+        t.len(),
+        |j| {
+            let (b, xr) = (&t.bodies[j], &t.x_ref[j]);
+            (0..3)
+                .map(|i| (b.drone1[i] - xr[pos(i)]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        },
+        |j| {
+            CABLE_ANGLES
+                .iter()
+                .map(|&c| {
+                    (t.x[j][pos(c)] - r.design.x_trim[pos(c)])
+                        .to_degrees()
+                        .abs()
+                })
+                .fold(0.0, f64::max)
+        },
+    )
+}
+
+/// [`Extra`] of an N-drone run with the same definitions as [`extra_of`]: Drone 1's distance to
+/// its reference, and the largest deviation of the 2N cable angles (alpha_j, beta_j) from the
+/// design trim `trim_x`.
+pub(crate) fn extra_of_fleet(t: &FleetTrajectory, trim_x: &[f64]) -> Extra {
+    let lay = FleetLayout::new(t.drones);
+    let nx = lay.nx();
+    // State index of every cable angle: coordinate c sits at state 2c.
+    let angles: Vec<usize> = (0..t.drones)
+        .flat_map(|d| {
+            let c = lay.cable(d);
+            [2 * c, 2 * (c + 1)]
+        })
+        .collect();
+    // A trajectory whose buffers do not have the layout's sizes gives NaN, not a panic.
+    let whole = t.x.len() == t.len() * nx
+        && t.x_ref.len() == t.len() * nx
+        && t.bodies.len() == t.len() * (t.drones + 1)
+        && trim_x.len() == nx;
+    extra_from(
+        if whole { t.len() } else { 0 },
+        |j| {
+            // bodies: payload, then Drone 1..N; x_ref: Drone 1's position at states 0, 2, 4.
+            let b = &t.bodies[j * (t.drones + 1) + 1];
+            let xr = &t.x_ref[j * nx..(j + 1) * nx];
+            (0..3)
+                .map(|i| (b[i] - xr[2 * i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        },
+        |j| {
+            let x = &t.x[j * nx..(j + 1) * nx];
+            angles
+                .iter()
+                .map(|&i| (x[i] - trim_x[i]).to_degrees().abs())
+                .fold(0.0, f64::max)
+        },
+    )
+}
+
+/// The extra statistics over `len` samples from the position error `pos_err(j)` and the largest
+/// swing `swing(j)` of sample j.
+fn extra_from(len: usize, pos_err: impl Fn(usize) -> f64, swing: impl Fn(usize) -> f64) -> Extra {
     let mut e = Extra {
         final_pos_error_m: f64::NAN,
         max_pos_error_m: f64::NAN,
         max_swing_deg: f64::NAN,
         final_swing_deg: f64::NAN,
     };
-    for j in 0..t.len() {
-        let b = &t.bodies[j];
-        let xr = &t.x_ref[j];
-        let d = (0..3)
-            .map(|i| (b.drone1[i] - xr[pos(i)]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let s = CABLE_ANGLES
-            .iter()
-            .map(|&c| {
-                (t.x[j][pos(c)] - r.design.x_trim[pos(c)])
-                    .to_degrees()
-                    .abs()
-            })
-            .fold(0.0, f64::max);
+    for j in 0..len {
+        let (d, s) = (pos_err(j), swing(j));
         // NaN-propagating max: a NaN sample makes the statistic NaN rather than vanish.
         let nan_max = |acc: f64, v: f64| {
             if j > 0 && acc.is_nan() {

@@ -1,6 +1,6 @@
 //! Property tests of the spec parser, its validation and its expansion (the matrix is never
-//! run): random and mutated spec TOML, starting from the shipped validation/quick.toml and
-//! validation/default.toml, with keys deleted, duplicated, retyped and renamed, huge numbers and
+//! run): random and mutated spec TOML, starting from the shipped validation/quick.toml,
+//! validation/default.toml and docs/examples/multi-drone-matrix.toml, with keys deleted, duplicated, retyped and renamed, huge numbers and
 //! huge seed ranges, and raw byte edits. No input may panic, and an accepted spec's run count is
 //! bounded by [`MAX_RUNS`] before its run list is built (so nothing huge is allocated).
 
@@ -79,7 +79,7 @@ fn odd_value(i: usize) -> Value {
     }
 }
 
-const NAMES: [&str; 12] = [
+const NAMES: [&str; 14] = [
     "name",
     "seed",
     "rho_w1",
@@ -92,6 +92,8 @@ const NAMES: [&str; 12] = [
     "scenarios",
     "Name",
     "disturbance_n",
+    "drones",
+    "coalitions",
 ];
 
 /// One mutation: (kind, which path, which value or name).
@@ -183,10 +185,12 @@ proptest! {
 
     #[test]
     fn mutated_shipped_specs_never_panic(
-        default in any::<bool>(),
+        which in 0usize..3,
         muts in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..6),
     ) {
-        let text = shipped(if default { "validation/default.toml" } else { "validation/quick.toml" });
+        let text = shipped(
+            ["validation/default.toml", "validation/quick.toml", "docs/examples/multi-drone-matrix.toml"][which],
+        );
         let mut v: Value = toml::from_str(&text).expect("shipped spec is TOML");
         for m in muts {
             mutate(&mut v, m);
