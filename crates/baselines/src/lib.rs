@@ -1,4 +1,5 @@
-//! rollnash-baselines: the centralized infinite-horizon discrete LQR baseline of the paper.
+//! rollnash-baselines: the centralized LQR baselines of the paper, infinite-horizon and
+//! time-varying finite-horizon.
 //!
 //! The paper compares its rolling Nash controller with "a centralized LQR controller designed by
 //! combining cost functions: Q~ = Q_1 + Q_2 and R~ = diag(R_11, R_22)". This crate provides
@@ -10,21 +11,36 @@
 //! * [`lqr`]: the infinite-horizon LQR gain `K = (R + B^T P B)^{-1} B^T P A` with the paper's sign
 //!   `u - u_eq = -K x_delta`, the closed-loop spectral radius `rho(A - B K)` and an allocation-free
 //!   control law;
+//! * [`tvlqr`]: the time-varying finite-horizon LQR with drift and references,
+//!   `x[k+1] = A[k] x[k] + B[k] u[k] + c[k]`, cost
+//!   `sum_{k<N} (x[k]-r[k])^T Q[k] (x[k]-r[k]) + u[k]^T R[k] u[k] + (x[N]-r[N])^T S (x[N]-r[N])`,
+//!   solved by the backward Riccati recursion with affine terms (`u[k] = -K[k] x[k] - kff[k]`):
+//!   [`TvLqr`] allocates its buffers once and solves allocation-free with faer's Cholesky
+//!   factorization, the data ([`TvLqrProblem`]) is borrowed and validated before the recursion, the
+//!   errors ([`TvLqrError`]) name the matrix and the stage. It is the LQR counterpart of a rolling
+//!   game over scheduled time-varying models (issue 13);
 //! * [`centralized_weights`]: the paper's centralized weights `Q~ = Q_1 + Q_2`,
 //!   `R~ = blkdiag(R_11, R_22)`, for any number of players (`Q~ = sum_i Q_i`,
 //!   `R~ = blkdiag(R_11, ..., R_PP)`).
 //!
-//! What it does NOT do: it knows nothing about the quadrotor model, the trim or the paper's numeric
-//! weights (those live in `rollnash-linearize` and `rollnash_scenarios::weights`), it does not simulate,
-//! and it solves only time-invariant infinite-horizon problems (finite-horizon games are `dgame`'s).
+//! The infinite-horizon part takes nalgebra `DMatrix<f64>`; [`tvlqr`] takes and returns faer
+//! matrices (the workspace's `faer`, 0.24), like dgame.
+//!
+//! What it does NOT do: it knows nothing about the quadrotor model, the trim, the schedules or the
+//! paper's numeric weights (those live in `rollnash-linearize` and `rollnash_scenarios::weights`),
+//! it does not simulate, it has no constraints, and it solves no games (those are `dgame`'s). Its
+//! finite-horizon problems are single-controller LQ problems; the infinite-horizon ones are
+//! time-invariant.
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
 pub mod dare;
 pub mod lqr;
+pub mod tvlqr;
 
 pub use dare::{DareError, DareSettings, DareSolution, solve_dare};
 pub use lqr::Lqr;
+pub use tvlqr::{CostToGo, MatrixName, StageVectors, Stages, TvLqr, TvLqrError, TvLqrProblem};
 
 use nalgebra::DMatrix;
 
