@@ -125,6 +125,8 @@ pub struct FleetGains {
     pub game_input_rows: Vec<usize>,
     /// The LQR gain K (4N x n).
     pub lqr: DMatrix<f64>,
+    /// The LQR's weights `Q~ = sum_j Q_j` (n x n) and `R~ = blkdiag(R_jj)` (4N x 4N).
+    pub lqr_weights: (DMatrix<f64>, DMatrix<f64>),
     /// Spectral radius of `A_d - B_ud K`.
     pub lqr_spectral_radius: f64,
 }
@@ -276,6 +278,7 @@ pub fn fleet_gains(
     let lqr = Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r)
         .map_err(FleetDesignError::Lqr)?
         .k;
+    let lqr_weights = (q, r);
     let lqr_spectral_radius = radius("LQR", &lqr)?;
     Ok(FleetGains {
         fleet,
@@ -291,6 +294,7 @@ pub fn fleet_gains(
         game,
         game_input_rows: rows,
         lqr,
+        lqr_weights,
         lqr_spectral_radius,
     })
 }

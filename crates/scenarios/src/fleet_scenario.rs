@@ -10,7 +10,7 @@
 use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
-use crate::fleet_schedule::{FleetSchedule, LtvNash};
+use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash};
 use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet};
 use crate::inputs::ScenarioFiles;
 use crate::realize::LeaderSamples;
@@ -36,6 +36,9 @@ pub enum FleetRunError {
     /// The rolling Nash controller could not be built.
     #[error("rolling Nash design: {0}")]
     Nash(RhcError),
+    /// The time-varying LQR could not be set up.
+    #[error("LQR design (ltv): {0}")]
+    Lqr(rollnash_baselines::TvLqrError),
     /// The model refused the run's data.
     #[error("N-drone model: {0}")]
     Model(#[from] FleetError),
@@ -160,7 +163,7 @@ pub fn prepare_fleet(
 ///
 /// # Errors
 /// [`FleetRunError::Nash`] when a game has no Nash solution; [`FleetRunError::Unsupported`] for
-/// `ltv` with the LQR or with reference preview.
+/// `ltv` with reference preview.
 pub fn fleet_controller(
     scenario: &Scenario,
     setup: &FleetSetup,
@@ -181,11 +184,14 @@ pub fn fleet_controller(
             schedule: schedule()?,
             lqr: kind == ControllerKind::Lqr,
         },
-        (Adaptation::Ltv, ControllerKind::Lqr) => {
-            return Err(unsupported(
-                "controller.adaptation = \"ltv\" with the LQR (the time-varying finite-horizon LQR)",
-            ));
-        }
+        (Adaptation::Ltv, ControllerKind::Lqr) => FleetControl::LtvLqr(Box::new(
+            LtvLqr::new(
+                schedule()?,
+                c.horizon_steps,
+                c.mode == ControllerMode::Resolve,
+            )
+            .map_err(FleetRunError::Lqr)?,
+        )),
         (Adaptation::Ltv, ControllerKind::Nash) => {
             if c.reference_preview {
                 return Err(unsupported(

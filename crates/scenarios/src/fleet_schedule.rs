@@ -18,11 +18,18 @@
 //!   drift `c[k] = x_ref[k] - x_ref[k+1]`: the difference of the two stages' trims (their Drone 1
 //!   parts are the same held reference and cancel). The game is solved again whenever its window
 //!   changes (and at every sample in `resolve` mode); the control is `u = u_eq[0] + du[0]`.
+//! - `ltv` (LQR): the time-varying finite-horizon LQR (`rollnash_baselines::tvlqr`) on the same
+//!   models and drifts over the same horizon, with the centralized weights `Q~ = sum_j Q_j`,
+//!   `R~ = blkdiag(R_jj)` and `S = Q~`: the grand coalition's problem, solved by a Riccati
+//!   recursion instead of the game recursion. For a constant schedule it is the finite-horizon
+//!   LQR, not the infinite-horizon DARE gain of `fixed` and `frozen`.
 
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
 use crate::schedule::Schedule;
 use dgame::{DgameError, Game, Solver, SolverSettings, StageData};
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::{Col, Mat};
+use rollnash_baselines::{StageVectors, Stages, TvLqr, TvLqrError, TvLqrProblem};
 use rollnash_linalg::to_faer;
 use rollnash_model::FleetParams;
 use std::sync::Arc;
@@ -198,5 +205,123 @@ impl LtvNash {
     /// [`DgameError`] before a solve, or when a best response is not defined.
     pub fn certificate(&mut self, x_delta0: &[f64]) -> Result<dgame::NashCertificate, DgameError> {
         self.solver.certificate(x_delta0)
+    }
+}
+
+/// The time-varying finite-horizon LQR over the scheduled models of the horizon (`ltv` with the
+/// LQR; module docs).
+pub struct LtvLqr {
+    pub(crate) schedule: Arc<FleetSchedule>,
+    lqr: TvLqr,
+    /// The window's A[k], B[k] (drone order) and drifts (column k).
+    a: Vec<Mat<f64>>,
+    b: Vec<Mat<f64>>,
+    c: Mat<f64>,
+    q: Mat<f64>,
+    r: Mat<f64>,
+    stages: Vec<Option<(usize, usize)>>,
+    solved: bool,
+    resolve_always: bool,
+    mem: MemBuffer,
+    pub(crate) x_delta: Vec<f64>,
+    pub(crate) du: Vec<f64>,
+}
+
+impl std::fmt::Debug for LtvLqr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LtvLqr")
+            .field("horizon", &self.stages.len())
+            .field("solved", &self.solved)
+            .finish_non_exhaustive()
+    }
+}
+
+impl LtvLqr {
+    /// The controller for `schedule` over `horizon` steps (its first design's LQR weights).
+    ///
+    /// # Errors
+    /// [`TvLqrError`] for sizes over its limits.
+    pub fn new(
+        schedule: Arc<FleetSchedule>,
+        horizon: usize,
+        resolve_always: bool,
+    ) -> Result<Self, TvLqrError> {
+        let first = &schedule.designs[0];
+        let (n, m) = (first.discrete.a_d.nrows(), first.discrete.b_ud.ncols());
+        let lqr = TvLqr::new(n, m, horizon)?;
+        Ok(Self {
+            lqr,
+            a: vec![Mat::zeros(n, n); horizon],
+            b: vec![Mat::zeros(n, m); horizon],
+            c: Mat::zeros(n, horizon),
+            q: to_faer(&first.lqr_weights.0),
+            r: to_faer(&first.lqr_weights.1),
+            stages: vec![None; horizon],
+            solved: false,
+            resolve_always,
+            mem: MemBuffer::new(TvLqr::solve_scratch(n, m)),
+            x_delta: vec![0.0; n],
+            du: vec![0.0; m],
+            schedule,
+        })
+    }
+
+    /// Moves the window to sample `j` and solves the recursion if it changed (or always, with
+    /// `resolve_always`). Allocation-free.
+    ///
+    /// # Errors
+    /// [`TvLqrError`] when the recursion fails (e.g. a stage not convex).
+    pub fn advance(&mut self, j: usize) -> Result<(), TvLqrError> {
+        let mut changed = false;
+        for k in 0..self.stages.len() {
+            let (p, next) = (
+                self.schedule.point_at(j + k),
+                self.schedule.point_at(j + k + 1),
+            );
+            if self.stages[k] == Some((p, next)) {
+                continue;
+            }
+            let (dp, dn) = (&self.schedule.designs[p], &self.schedule.designs[next]);
+            let (a, b) = (&dp.discrete.a_d, &dp.discrete.b_ud);
+            let (ak, bk) = (&mut self.a[k], &mut self.b[k]);
+            for jj in 0..a.ncols() {
+                for i in 0..a.nrows() {
+                    ak[(i, jj)] = a[(i, jj)];
+                }
+            }
+            for jj in 0..b.ncols() {
+                for i in 0..b.nrows() {
+                    bk[(i, jj)] = b[(i, jj)];
+                }
+            }
+            for i in 0..self.c.nrows() {
+                self.c[(i, k)] = if i < 6 {
+                    0.0
+                } else {
+                    dp.trim.x[i] - dn.trim.x[i]
+                };
+            }
+            self.stages[k] = Some((p, next));
+            changed = true;
+        }
+        if changed || self.resolve_always || !self.solved {
+            let problem = TvLqrProblem::new(
+                Stages::Varying(&self.a),
+                Stages::Varying(&self.b),
+                Stages::Invariant(&self.q),
+                Stages::Invariant(&self.r),
+                &self.q,
+            )
+            .with_drift(StageVectors::Varying(self.c.as_ref()));
+            self.solved = false;
+            self.lqr.solve(&problem, MemStack::new(&mut self.mem))?;
+            self.solved = true;
+        }
+        Ok(())
+    }
+
+    /// The first input deviation `du = -K[0] x_delta - kff[0]` for `self.x_delta` into `self.du`.
+    pub(crate) fn first_input(&mut self) -> Result<(), TvLqrError> {
+        self.lqr.first_input(&self.x_delta, &mut self.du)
     }
 }

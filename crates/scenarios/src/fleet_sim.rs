@@ -18,7 +18,7 @@
 //! flags. A run that diverges, or whose controller fails, stops and is flagged.
 
 use crate::fleet_design::FleetGains;
-use crate::fleet_schedule::{FleetSchedule, LtvNash};
+use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash};
 use crate::metrics::Metrics;
 use crate::realize::LeaderSamples;
 use crate::sim::SolveTimeStats;
@@ -58,6 +58,8 @@ pub enum FleetControl {
     },
     /// `ltv`: the rolling Nash controller over the scheduled models of the horizon.
     Ltv(Box<LtvNash>),
+    /// `ltv` with the LQR: the time-varying finite-horizon LQR over the scheduled models.
+    LtvLqr(Box<LtvLqr>),
 }
 
 impl FleetControl {
@@ -80,7 +82,10 @@ impl FleetControl {
     /// preview).
     fn window(&self) -> usize {
         match self {
-            FleetControl::Feedback { .. } | FleetControl::Frozen { .. } | FleetControl::Ltv(_) => 1,
+            FleetControl::Feedback { .. }
+            | FleetControl::Frozen { .. }
+            | FleetControl::Ltv(_)
+            | FleetControl::LtvLqr(_) => 1,
             FleetControl::Rolling { nash, .. } => {
                 if nash.settings().reference_preview {
                     nash.horizon() + 1
@@ -223,6 +228,13 @@ pub fn run_fleet(
                 sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
             }
         }
+        FleetControl::LtvLqr(l) => {
+            sizes.push(("controller state", nx, l.x_delta.len()));
+            sizes.push(("controller input", nu, l.du.len()));
+            for d in &l.schedule.designs {
+                sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
+            }
+        }
         FleetControl::Ltv(l) => {
             sizes.push(("controller state", nx, l.solver.game().state_dim()));
             sizes.push(("controller input order", nu, l.rows.len()));
@@ -269,6 +281,7 @@ pub fn run_fleet(
     let schedule: Option<Arc<FleetSchedule>> = match control {
         FleetControl::Frozen { schedule, .. } => Some(schedule.clone()),
         FleetControl::Ltv(l) => Some(l.schedule.clone()),
+        FleetControl::LtvLqr(l) => Some(l.schedule.clone()),
         _ => None,
     };
     // The plant's payload may change along the run (a schedule): a copy of its own.
@@ -414,6 +427,22 @@ pub fn run_fleet(
                 }
                 for (r, &d) in l.rows.iter().enumerate() {
                     u[d] = base.u[d] + l.du[r];
+                }
+            }
+            FleetControl::LtvLqr(l) => {
+                if let Err(e) = l.advance(j) {
+                    flags.controller_error = event(t, j, e.to_string());
+                    break;
+                }
+                for i in 0..nx {
+                    l.x_delta[i] = x[i] - x_ref[i];
+                }
+                if let Err(e) = l.first_input() {
+                    flags.controller_error = event(t, j, e.to_string());
+                    break;
+                }
+                for r in 0..nu {
+                    u[r] = base.u[r] + l.du[r];
                 }
             }
         }

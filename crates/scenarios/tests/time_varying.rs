@@ -143,6 +143,7 @@ fn payload_pickup_runs_for_every_adaptation() {
             (ControllerKind::Nash, Adaptation::Ltv),
             (ControllerKind::Lqr, Adaptation::Fixed),
             (ControllerKind::Lqr, Adaptation::Frozen),
+            (ControllerKind::Lqr, Adaptation::Ltv),
         ] {
             let r = run(&with(&s, kind, a));
             let m = &r.run.metrics;
@@ -168,4 +169,21 @@ fn payload_pickup_runs_for_every_adaptation() {
             }
         }
     }
+}
+
+/// `ltv` with the LQR is the grand coalition's problem: on the pickup (time-varying models and
+/// drifts across the step) the Riccati recursion of `rollnash_baselines::tvlqr` and the game
+/// recursion of dgame with every drone in one coalition give the same inputs.
+#[test]
+fn ltv_lqr_equals_the_grand_coalition_ltv_game() {
+    let s = pickup(true);
+    let lqr = run(&with(&s, ControllerKind::Lqr, Adaptation::Ltv));
+    let mut grand = with(&s, ControllerKind::Nash, Adaptation::Ltv);
+    grand.controller.coalitions = vec![vec![1, 2, 3]];
+    let game = run(&grand);
+    let d = max_rel(&lqr.trajectory.u, &game.trajectory.u);
+    println!(
+        "pickup, ltv: time-varying LQR vs grand-coalition game, max relative input difference {d:.1e}"
+    );
+    assert!(d < 1e-9, "{d:e}");
 }
