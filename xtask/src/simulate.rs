@@ -1,12 +1,12 @@
 //! `cargo xtask simulate FILE.toml [--controller nash|lqr] [--rho-w1 X] [--rho-w2 Y]
-//! [--mode resolve|cached] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
+//! [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
 //! DIR/trajectory.csv and DIR/metrics.json. A scenario with `drones = N` runs the N-drone model
 //! (`rollnash_scenarios::fleet_scenario`); its files have columns and keys for every drone.
 
 use crate::outdir;
 use anyhow::Context;
 use rollnash_scenarios::ScenarioFiles;
-use rollnash_scenarios::config::{ControllerKind, ControllerMode, DisturbanceSpec};
+use rollnash_scenarios::config::{Adaptation, ControllerKind, ControllerMode, DisturbanceSpec};
 use rollnash_scenarios::fleet_scenario::{flags_text, run_fleet_scenario};
 use rollnash_scenarios::output::{
     OUTPUT_FILES, fleet_run_summary, run_summary, write_fleet_metrics_json,
@@ -32,6 +32,11 @@ pub struct Args {
     /// Override the Nash solve mode.
     #[arg(long, value_parser = crate::solve_mode_parser())]
     mode: Option<ControllerMode>,
+    /// Override how the controller follows the scenario's schedule (N-drone scenarios): fixed
+    /// (designed at t = 0), frozen (the design at the current scheduled point) or ltv (the rolling
+    /// game, or finite-horizon LQR, over the scheduled models of the horizon).
+    #[arg(long, value_enum)]
+    adaptation: Option<AdaptationArg>,
     /// Replace the generated disturbance by a recorded one (header t,Fx,Fy,Fz; one row per sample).
     #[arg(long)]
     disturbance_csv: Option<PathBuf>,
@@ -44,6 +49,13 @@ pub struct Args {
 enum Kind {
     Nash,
     Lqr,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum AdaptationArg {
+    Fixed,
+    Frozen,
+    Ltv,
 }
 
 /// Runs `cargo xtask simulate`.
@@ -66,6 +78,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(m) = args.mode {
         scenario.controller.mode = m;
+    }
+    if let Some(a) = args.adaptation {
+        scenario.controller.adaptation = match a {
+            AdaptationArg::Fixed => Adaptation::Fixed,
+            AdaptationArg::Frozen => Adaptation::Frozen,
+            AdaptationArg::Ltv => Adaptation::Ltv,
+        };
     }
     if let Some(file) = &args.disturbance_csv {
         scenario.disturbance = DisturbanceSpec::Csv { file: file.clone() };

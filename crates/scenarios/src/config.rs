@@ -737,6 +737,13 @@ impl Scenario {
     fn validate_schedule(&self) -> Result<(), ScenarioError> {
         use crate::schedule::DesignSchedule;
         let adaptation = self.controller.adaptation;
+        if adaptation == Adaptation::Ltv && self.controller.reference_preview {
+            return Err(invalid(
+                "controller.adaptation",
+                "\"ltv\"",
+                "is not supported with controller.reference_preview = true yet",
+            ));
+        }
         let Some(spec) = &self.schedule else {
             if adaptation != Adaptation::Fixed && self.drone_count().is_none() {
                 return Err(invalid(

@@ -187,3 +187,33 @@ fn ltv_lqr_equals_the_grand_coalition_ltv_game() {
     );
     assert!(d < 1e-9, "{d:e}");
 }
+
+/// The shipped `scenarios/payload-pickup.toml` runs for every adaptation of both controllers with
+/// taut cables, known and unknown to the design (cached mode keeps the test quick: the controls
+/// differ from `resolve` only by when an unchanged game is solved again).
+#[test]
+fn shipped_payload_pickup_runs_taut_for_every_adaptation() {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/payload-pickup.toml");
+    let s0 = Scenario::from_path(&path).unwrap();
+    assert_eq!(s0.controller.adaptation, Adaptation::Ltv);
+    for design in [DesignSchedule::Plant, DesignSchedule::None] {
+        let mut s = s0.clone();
+        s.controller.mode = ControllerMode::Cached;
+        if let Some(sc) = &mut s.schedule {
+            sc.design = design;
+        }
+        for kind in [ControllerKind::Nash, ControllerKind::Lqr] {
+            for a in [Adaptation::Fixed, Adaptation::Frozen, Adaptation::Ltv] {
+                let r = run(&with(&s, kind, a));
+                let m = &r.run.metrics;
+                println!(
+                    "payload-pickup {design:?} {kind:?} {a:?}: pos {:.4} m, min tension {:.3} N",
+                    m.pos_rmse_m, m.min_tension_n
+                );
+                assert!(m.flags.ok(), "{design:?} {kind:?} {a:?}: {:?}", m.flags);
+                assert_eq!(m.flags.samples, 1750);
+            }
+        }
+    }
+}
