@@ -341,6 +341,8 @@ pub struct FleetWork<T> {
     ht: Vec<T>,
     /// f_b - m_b c_b per drone j >= 2 (payload side), and the sum below cable 1.
     f_follow: Vec<V3<T>>,
+    /// Each drone's thrust direction R_j e_3 (computed with its attitude, once per evaluation).
+    thrust: Vec<V3<T>>,
     q: Vec<T>,
     dq: Vec<T>,
     ddq: Vec<T>,
@@ -444,6 +446,7 @@ impl Fleet {
             mt: vec![z; nt * nt],
             ht: vec![z; nt],
             f_follow: vec![[z; 3]; n],
+            thrust: vec![[z; 3]; n],
             q: vec![z; nq],
             dq: vec![z; nq],
             ddq: vec![z; nq],
@@ -573,14 +576,8 @@ impl Fleet {
         // Right-hand side: J_b^T (F_b - m_b g e_z - m_b c_b), with c_Q1 = 0,
         // c_P = -L_1 vp_1 and c_Qj = c_P + L_j vp_j.
         let thrust = |j: usize| {
-            let a = self.layout.attitude(j);
-            let att = attitude([q[a], q[a + 1], q[a + 2]], [zero; 3]);
-            let fz = u[4 * j];
-            [
-                att.thrust_dir[0] * fz,
-                att.thrust_dir[1] * fz,
-                att.thrust_dir[2] * fz,
-            ]
+            let (d, fz) = (work.thrust[j], u[4 * j]);
+            [d[0] * fz, d[1] * fz, d[2] * fz]
         };
         let mut f_q1 = thrust(0);
         f_q1[2] -= p.drones[0].m_q * p.g;
@@ -612,15 +609,48 @@ impl Fleet {
         }
     }
 
-    /// Solves the translation block in place by LDL^T (square-root free, the pivots of the
-    /// Cholesky factorization); fails with the translation index of a pivot that is not > 1e-14
-    /// times the largest diagonal entry.
+    /// Solves the translation block in place, using its arrowhead structure: the head (Drone 1's
+    /// position and cable 1's two angles, 5 coordinates) couples with everything, while the
+    /// followers' cable angles couple with the head only (two followers' cables share no term, and
+    /// a cable's two angles are orthogonal: `ra . rb = 0`), so their block is diagonal. With
+    /// `G = [H C; C^T D]`, the tail is eliminated first (`S = H - C D^-1 C^T`, the head's right-hand
+    /// side likewise), the 5 x 5 Schur complement is solved by LDL^T, then the tail: O(N) work
+    /// instead of the O(N^3) of a dense factorization. Fails with the translation index of a pivot
+    /// (a tail diagonal entry, or a pivot of S) that is not > 1e-14 times the largest diagonal
+    /// entry: G is positive definite exactly when D and S are.
     fn translation_solve<T: Scalar>(work: &mut FleetWork<T>) -> Result<(), (usize, f64)> {
+        const HEAD: usize = 5;
         let nt = work.ht.len();
         let a = &mut work.mt;
+        let b = &mut work.ht;
         let scale = (0..nt).fold(0.0_f64, |m, j| m.max(a[j * nt + j].re().abs()));
-        // Lower triangle: l[i][j] (j < i) over d[j]; a[j][j] holds d[j].
-        for j in 0..nt {
+        // The tail's diagonal entries are its pivots; each is replaced by its inverse (one
+        // division per tail coordinate).
+        for t in HEAD..nt {
+            check_pivot(t, a[t * nt + t].re(), scale)?;
+            a[t * nt + t] = a[t * nt + t].recip();
+        }
+        // Schur complement into the head block (upper triangle and diagonal), and the head's
+        // right-hand side.
+        for i in 0..HEAD {
+            for t in HEAD..nt {
+                let w = a[i * nt + t] * a[t * nt + t];
+                for kk in i..HEAD {
+                    let v = w * a[kk * nt + t];
+                    a[i * nt + kk] -= v;
+                }
+                let v = w * b[t];
+                b[i] -= v;
+            }
+        }
+        // LDL^T of the 5 x 5 complement (its upper triangle holds it; l[i][j] is stored at
+        // [i][j] for j < i, d[j] at [j][j]).
+        for i in 0..HEAD {
+            for kk in (i + 1)..HEAD {
+                a[kk * nt + i] = a[i * nt + kk];
+            }
+        }
+        for j in 0..HEAD {
             let mut d = a[j * nt + j];
             for m in 0..j {
                 d -= a[j * nt + m] * a[j * nt + m] * a[m * nt + m];
@@ -628,7 +658,7 @@ impl Fleet {
             check_pivot(j, d.re(), scale)?;
             a[j * nt + j] = d;
             let inv = d.recip();
-            for i in (j + 1)..nt {
+            for i in (j + 1)..HEAD {
                 let mut s = a[i * nt + j];
                 for m in 0..j {
                     s -= a[i * nt + m] * a[j * nt + m] * a[m * nt + m];
@@ -636,21 +666,28 @@ impl Fleet {
                 a[i * nt + j] = s * inv;
             }
         }
-        let b = &mut work.ht;
-        for i in 0..nt {
+        for i in 0..HEAD {
             for m in 0..i {
                 let v = a[i * nt + m] * b[m];
                 b[i] -= v;
             }
         }
-        for i in 0..nt {
+        for i in 0..HEAD {
             b[i] /= a[i * nt + i];
         }
-        for i in (0..nt).rev() {
-            for m in (i + 1)..nt {
+        for i in (0..HEAD).rev() {
+            for m in (i + 1)..HEAD {
                 let v = a[m * nt + i] * b[m];
                 b[i] -= v;
             }
+        }
+        // The tail: x_t = (b_t - C^T x_head) / D_t (C still in the head rows' tail columns).
+        for t in HEAD..nt {
+            let mut s = b[t];
+            for i in 0..HEAD {
+                s -= a[i * nt + t] * b[i];
+            }
+            b[t] = s * a[t * nt + t];
         }
         Ok(())
     }
@@ -682,14 +719,12 @@ impl Fleet {
             coordinate: lay.coord_names()[index].clone(),
             value,
         };
-        self.translation(q, dq, u, w, work);
-        Self::translation_solve(work).map_err(|(t, v)| fail(lay.translation(t), v))?;
-        for t in 0..work.ht.len() {
-            ddq[lay.translation(t)] = work.ht[t];
-        }
+        // Attitudes first: each drone's rotation is solved here, and its thrust direction kept for
+        // the translation block (one set of sines and cosines per drone).
         for (j, d) in self.params.drones.iter().enumerate() {
             let a = lay.attitude(j);
             let att = attitude([q[a], q[a + 1], q[a + 2]], [dq[a], dq[a + 1], dq[a + 2]]);
+            work.thrust[j] = att.thrust_dir;
             let g = Model::attitude_mass(&d.inertia_q, &att);
             let h = Model::attitude_rhs(
                 &d.inertia_q,
@@ -699,6 +734,11 @@ impl Fleet {
             let scale = (0..3).fold(0.0_f64, |m, i| m.max(g[i][i].re().abs()));
             let dd = ldl_solve(&g, &h, scale).map_err(|(i, v)| fail(a + i, v))?;
             ddq[a..a + 3].copy_from_slice(&dd);
+        }
+        self.translation(q, dq, u, w, work);
+        Self::translation_solve(work).map_err(|(t, v)| fail(lay.translation(t), v))?;
+        for t in 0..work.ht.len() {
+            ddq[lay.translation(t)] = work.ht[t];
         }
         Ok(())
     }
