@@ -31,6 +31,9 @@
 //!   centralized LQR weights.
 //! - [`controllers`]: a scenario's controller design (trim, model, game solved once or LQR) and
 //!   the adapters that run it in the closed loop.
+//! - [`time_varying`]: the payload-pickup table of docs/time-varying.md (schedule known and
+//!   unknown, rolling Nash and LQR, adaptations `fixed`, `frozen`, `ltv`; `cargo xtask
+//!   time-varying`).
 //! - [`trajectory`]: what a run records (the samples) and how it ended (the flags).
 //! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions, and
 //!   [`Metric`], which names them (key, unit, description) for every table, CSV and plot.
@@ -64,6 +67,7 @@ pub mod realize;
 pub mod reference;
 pub mod schedule;
 pub mod sim;
+pub mod time_varying;
 pub mod trajectory;
 pub mod weights;
 
