@@ -535,6 +535,246 @@ fn draw_multi_star<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The files [`payload_pickup`] writes.
+pub const PAYLOAD_PICKUP_FIGURE_FILES: [&str; 2] =
+    ["fig_payload_pickup.svg", "fig_payload_pickup.png"];
+
+/// A change of the plant's payload mass along a run: samples `first..=last` differ from their
+/// predecessors (one sample: a step; more: a ramp), from `before` to `after` kg.
+#[derive(Debug, PartialEq)]
+struct MassChange {
+    first: usize,
+    last: usize,
+    before: f64,
+    after: f64,
+}
+
+/// The changes of a sampled payload mass, each maximal run of consecutive changing samples one.
+fn mass_changes(m: &[f64]) -> Vec<MassChange> {
+    let mut out: Vec<MassChange> = Vec::new();
+    for j in 1..m.len() {
+        if m[j] == m[j - 1] {
+            continue;
+        }
+        match out.last_mut() {
+            Some(c) if c.last + 1 == j => {
+                c.last = j;
+                c.after = m[j];
+            }
+            _ => out.push(MassChange {
+                first: j,
+                last: j,
+                before: m[j - 1],
+                after: m[j],
+            }),
+        }
+    }
+    out
+}
+
+/// A mass in kg as written in a scenario file: up to 3 decimals, no trailing zeros.
+fn kg(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+/// " (slack from t = ... s)" and the like for a flagged run, empty for a clean one.
+fn fleet_flag_note(run: &rollnash_scenarios::fleet_sim::FleetRun, f_s: f64) -> String {
+    let f = &run.metrics.flags;
+    let mut s = String::new();
+    if let Some(sl) = &f.slack {
+        s.push_str(&format!(
+            " (cable {} slack from t = {:.2} s)",
+            sl.first_cable, sl.first_t_s
+        ));
+    }
+    if let Some(e) = f.diverged.as_ref().or(f.controller_error.as_ref()) {
+        s.push_str(&format!(" (stopped at t = {:.2} s: {})", e.t_s, e.reason));
+    } else if !f.completed {
+        s.push_str(&format!(
+            " (stopped at t = {:.2} s)",
+            f.samples as f64 / f_s
+        ));
+    }
+    s
+}
+
+/// The payload pickup's transient (docs/time-varying.md): |Drone 1's position error| (m) against
+/// time (s), one panel per controller (rolling Nash above the LQR, on one y scale), one line per
+/// adaptation (`fixed`, `frozen`, `ltv`) with the schedule known to the design and the `fixed`
+/// run of the unknown schedule dashed; the plant's payload-mass changes, as its schedule was
+/// sampled in the runs, are marked (a step by a vertical line, a ramp by a band) and labelled
+/// with the masses. `rows` are the rows of `rollnash_scenarios::time_varying::pickup_table`.
+///
+/// # Errors
+/// [`PlotError::Data`] when one of the eight runs drawn is missing or its samples cannot be put
+/// on a time axis; else a font, drawing or IO error.
+pub fn payload_pickup(
+    out_dir: &Path,
+    rows: &[rollnash_scenarios::time_varying::TimeVaryingRow],
+) -> Result<Vec<PathBuf>> {
+    use rollnash_scenarios::config::Adaptation;
+    use rollnash_scenarios::time_varying::Knowledge;
+    let find = |schedule: Knowledge, controller: &str, adaptation: Adaptation| {
+        rows.iter()
+            .find(|r| {
+                r.schedule == schedule && r.controller == controller && r.adaptation == adaptation
+            })
+            .ok_or_else(|| {
+                PlotError::Data(format!(
+                    "fig_payload_pickup: no run with the schedule {}, {controller}, {}",
+                    schedule.name(),
+                    adaptation.name()
+                ))
+            })
+    };
+    let mut panels = Vec::new();
+    for controller in ["nash", "lqr"] {
+        let mut runs = Vec::new();
+        for a in [Adaptation::Fixed, Adaptation::Frozen, Adaptation::Ltv] {
+            runs.push(find(Knowledge::Known, controller, a)?);
+        }
+        runs.push(find(Knowledge::Unknown, controller, Adaptation::Fixed)?);
+        panels.push(runs);
+    }
+    for r in panels.iter().flatten() {
+        let f_s = r.transient.f_s;
+        if !(f_s.is_finite() && f_s > 0.0) {
+            return Err(PlotError::Data(format!(
+                "fig_payload_pickup: the run {} {} {} has the sampling rate {f_s} Hz",
+                r.schedule.name(),
+                r.controller,
+                r.adaptation.name()
+            )));
+        }
+    }
+    svg_and_png!(out_dir, "fig_payload_pickup", (1200, 1000), |root| {
+        draw_payload_pickup(&root, &panels)
+    })
+}
+
+fn draw_payload_pickup<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[Vec<&rollnash_scenarios::time_varying::TimeVaryingRow>],
+) -> Result<()> {
+    let scenario = panels
+        .first()
+        .and_then(|p| p.first())
+        .map_or("", |r| r.scenario.as_str());
+    let root = titled(
+        root,
+        &format!("Payload pickup: Drone 1's position error (scenario {scenario})"),
+    )?;
+    let all = || panels.iter().flatten();
+    let t_end = all()
+        .map(|r| r.transient.time(r.transient.leader_error_m.len()))
+        .fold(1e-3, f64::max);
+    let e_max = all()
+        .flat_map(|r| r.transient.leader_error_m.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let y_top = if e_max > 0.0 { 1.08 * e_max } else { 1.0 };
+    // The plant's schedule is the same in every row (only the design's knowledge changes): the
+    // longest recorded series has every change the runs met.
+    let mass = all()
+        .max_by_key(|r| r.transient.plant_payload_kg.len())
+        .map(|r| &r.transient);
+    let changes = mass.map_or_else(Vec::new, |t| mass_changes(&t.plant_payload_kg));
+    // Known schedule: one colour per adaptation; the unknown schedule's `fixed` run dashed black.
+    // `fixed` and `frozen` are drawn wide so that a run drawn after them on the same curve (the
+    // unknown `fixed` run is the known one when the design never reads its schedule; `ltv` is
+    // close to `frozen`) leaves them visible at its edges.
+    let styles: [(&str, RGBColor, u32); 3] = [
+        ("fixed", RGBColor(31, 119, 180), 4),
+        ("frozen", RGBColor(255, 127, 14), 4),
+        ("ltv", RGBColor(44, 160, 44), 2),
+    ];
+    let mark = RGBColor(120, 120, 120);
+    let areas = root.split_evenly((2, 1));
+    for (area, (title, runs)) in areas
+        .iter()
+        .zip(["Rolling Nash", "LQR"].into_iter().zip(panels))
+    {
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, caption_font(22))
+            .margin(12)
+            // Room for the last tick label of the time axis, centred on the right edge.
+            .margin_right(30)
+            .x_label_area_size(55)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..t_end, 0.0..y_top)
+            .map_err(de)?;
+        draw_mesh(&mut chart, "time t (s)", "|Drone 1 position error| (m)", 18)?;
+        if let Some(tr) = mass {
+            for c in &changes {
+                let label = format!("m_P {} → {} kg", kg(c.before), kg(c.after));
+                let t0 = tr.time(c.first);
+                if c.first == c.last {
+                    chart
+                        .draw_series(LineSeries::new(
+                            [(t0, 0.0), (t0, y_top)],
+                            mark.stroke_width(2),
+                        ))
+                        .map_err(de)?;
+                } else {
+                    // The mass changes over the periods from the sample before the first change
+                    // to the last one.
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(tr.time(c.first - 1), 0.0), (tr.time(c.last), y_top)],
+                            mark.mix(0.2).filled(),
+                        )))
+                        .map_err(de)?;
+                }
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at((t0, y_top)) + Text::new(label, (6, 6), caption_font(19)),
+                    ))
+                    .map_err(de)?;
+            }
+        }
+        for (&r, (name, color, width)) in runs.iter().zip(styles) {
+            let pts = r
+                .transient
+                .leader_error_m
+                .iter()
+                .enumerate()
+                .map(|(j, &e)| (r.transient.time(j), e));
+            chart
+                .draw_series(LineSeries::new(pts, color.stroke_width(width)))
+                .map_err(de)?
+                .label(format!(
+                    "{name}, schedule known{}",
+                    fleet_flag_note(&r.run, r.transient.f_s)
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(width))
+                });
+        }
+        if let Some(&r) = runs.get(3) {
+            let pts = r
+                .transient
+                .leader_error_m
+                .iter()
+                .enumerate()
+                .map(|(j, &e)| (r.transient.time(j), e));
+            chart
+                .draw_series(DashedLineSeries::new(pts, 8, 6, BLACK.stroke_width(2)))
+                .map_err(de)?
+                .label(format!(
+                    "fixed, schedule unknown{}",
+                    fleet_flag_note(&r.run, r.transient.f_s)
+                ))
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 10, y)], BLACK.stroke_width(2))
+                });
+        }
+        draw_legend(&mut chart, 18, SeriesLabelPosition::UpperRight)?;
+    }
+    Ok(())
+}
+
 /// The files [`paper_figures`] writes, each figure as SVG and PNG, in its order.
 pub const PAPER_FIGURE_FILES: [&str; 8] = [
     "fig3_disturbance.svg",
@@ -612,6 +852,121 @@ mod tests {
             ..SimOptions::default()
         };
         simulate(&p.plant_model, &p.realization, &mut c, &opts)
+    }
+
+    #[test]
+    fn mass_changes_are_steps_and_ramps() {
+        assert_eq!(mass_changes(&[0.2, 0.2, 0.2]), vec![]);
+        assert_eq!(mass_changes(&[]), vec![]);
+        assert_eq!(
+            mass_changes(&[0.2, 0.2, 0.35, 0.35, 0.3, 0.25, 0.2, 0.2]),
+            vec![
+                MassChange {
+                    first: 2,
+                    last: 2,
+                    before: 0.2,
+                    after: 0.35
+                },
+                MassChange {
+                    first: 4,
+                    last: 6,
+                    before: 0.35,
+                    after: 0.2
+                },
+            ]
+        );
+        assert_eq!(kg(0.35), "0.35");
+        assert_eq!(kg(0.2), "0.2");
+        assert_eq!(kg(1.0), "1");
+        assert_eq!(kg(0.27500000001), "0.275");
+    }
+
+    #[test]
+    fn the_payload_pickup_figure_is_written_and_needs_its_runs() {
+        use rollnash_scenarios::config::Adaptation;
+        use rollnash_scenarios::fleet_sim::FleetRun;
+        use rollnash_scenarios::time_varying::{Knowledge, TimeVaryingRow, Transient};
+        let f_s = 50.0;
+        let mut rows = Vec::new();
+        for (schedule, controller, adaptation, gain) in [
+            (Knowledge::Known, "nash", Adaptation::Fixed, 1.0),
+            (Knowledge::Known, "nash", Adaptation::Frozen, 0.4),
+            (Knowledge::Known, "nash", Adaptation::Ltv, 0.3),
+            (Knowledge::Unknown, "nash", Adaptation::Fixed, 1.0),
+            (Knowledge::Known, "lqr", Adaptation::Fixed, 1.2),
+            (Knowledge::Known, "lqr", Adaptation::Frozen, 0.7),
+            (Knowledge::Known, "lqr", Adaptation::Ltv, 0.6),
+            (Knowledge::Unknown, "lqr", Adaptation::Fixed, 1.2),
+        ] {
+            let m = 500;
+            let leader_error_m = (0..m)
+                .map(|j| {
+                    let t = j as f64 / f_s;
+                    if t < 5.0 {
+                        0.01
+                    } else {
+                        0.2 * gain * (-(t - 5.0)).exp() + 0.01
+                    }
+                })
+                .collect();
+            let plant_payload_kg = (0..m).map(|j| if j < 250 { 0.2 } else { 0.35 }).collect();
+            let metrics = rollnash_scenarios::Metrics {
+                pos_rmse_m: 0.1,
+                swing_rmse_deg: 1.0,
+                effort: 20.0,
+                effort_delta: 1.0,
+                formation_rmse_m: 0.1,
+                min_tension_n: 1.0,
+                max_tension_n: 3.0,
+                flags: rollnash_scenarios::Flags {
+                    completed: true,
+                    samples: m,
+                    ..Default::default()
+                },
+            };
+            rows.push(TimeVaryingRow {
+                scenario: "pickup".into(),
+                schedule,
+                controller,
+                adaptation,
+                players: vec![],
+                spectral_radius: 0.9,
+                run: FleetRun {
+                    drones: 2,
+                    metrics,
+                    solve_time: Default::default(),
+                    leader_path: vec![],
+                    reference_path: vec![],
+                },
+                transient: Transient {
+                    f_s,
+                    leader_error_m,
+                    plant_payload_kg,
+                },
+            });
+        }
+        let dir = std::env::temp_dir().join(format!("rollnash-pickup-fig-{}", std::process::id()));
+        let files = payload_pickup(&dir, &rows).unwrap();
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(names, PAYLOAD_PICKUP_FIGURE_FILES);
+        let svg = std::fs::read_to_string(&files[0]).unwrap();
+        for text in [
+            "Rolling Nash",
+            "LQR",
+            "m_P 0.2 → 0.35 kg",
+            "fixed, schedule unknown",
+            "time t (s)",
+        ] {
+            assert!(svg.contains(text), "the SVG lacks {text:?}");
+        }
+        assert!(std::fs::metadata(&files[1]).unwrap().len() > 1000);
+        rows.retain(|r| !(r.controller == "lqr" && r.adaptation == Adaptation::Ltv));
+        let e = payload_pickup(&dir, &rows).unwrap_err().to_string();
+        assert!(e.contains("known, lqr, ltv"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
