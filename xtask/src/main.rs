@@ -15,6 +15,7 @@ mod outdir;
 mod reproduce;
 mod simulate;
 mod solve_game;
+mod time_varying;
 mod validate;
 
 /// rollnash tasks: reproduce the paper, inspect the model, solve games, run the validation matrix.
@@ -41,6 +42,9 @@ enum Command {
     Validate(validate::Args),
     /// Fly the paper's scenarios with N drones and coalitions (the table of docs/multi-drone.md).
     MultiDrone(multi_drone::Args),
+    /// Run a payload pickup with the schedule known and unknown, both controllers and every
+    /// adaptation (the table and figure of docs/time-varying.md).
+    TimeVarying(time_varying::Args),
 }
 
 /// Exit statuses of every subcommand (README, "Errors and exit statuses").
@@ -82,6 +86,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a),
         Command::Gains(a) => gains::run(a),
         Command::MultiDrone(a) => multi_drone::run(a),
+        Command::TimeVarying(a) => time_varying::run(a),
         Command::Validate(a) => validate::run(a),
     };
     match result {

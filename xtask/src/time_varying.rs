@@ -1,0 +1,114 @@
+//! `cargo xtask time-varying [FILE.toml] [--json] [--out DIR]`: a scenario with a payload-mass
+//! schedule (default scenarios/payload-pickup.toml) run with the schedule known and unknown to the
+//! design, rolling Nash and LQR, each `fixed`, `frozen` and `ltv`; the table of
+//! docs/time-varying.md and the figure of the pickup transient. The work is
+//! `rollnash_scenarios::time_varying::pickup_table`'s.
+
+use anyhow::Context;
+use rollnash_scenarios::Scenario;
+use rollnash_scenarios::time_varying::{
+    pickup_table, pickup_variants, row_flags, time_varying_markdown,
+};
+use rollnash_validate::figures::{PAYLOAD_PICKUP_FIGURE_FILES, payload_pickup};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `cargo xtask time-varying`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML) with `drones` and a `[schedule.plant]` payload_kg schedule; its
+    /// `schedule.design` and `[controller]` kind and adaptation are replaced by each row's.
+    #[arg(
+        default_value = "scenarios/payload-pickup.toml",
+        value_name = "FILE.toml"
+    )]
+    scenario: PathBuf,
+    /// Print the rows as one JSON array instead of the Markdown table.
+    #[arg(long)]
+    json: bool,
+    /// Also write table.md, rows.json and the figure fig_payload_pickup (.svg, .png: Drone 1's
+    /// position error over time, rolling Nash above LQR, one line per adaptation) into this
+    /// directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let file = &args.scenario;
+    let scenario =
+        Scenario::from_path(file).with_context(|| format!("loading {}", file.display()))?;
+    // Every row's scenario and the CSV files are checked before --out is touched and before any
+    // run, so that a bad input costs nothing and writes nothing.
+    pickup_variants(&scenario)
+        .with_context(|| format!("{}: not a pickup scenario", file.display()))?;
+    scenario
+        .check_files()
+        .with_context(|| format!("loading {}", file.display()))?;
+    const TABLE: &str = "table.md";
+    const ROWS: &str = "rows.json";
+    let mut planned = vec![TABLE, ROWS];
+    planned.extend(PAYLOAD_PICKUP_FIGURE_FILES);
+    let mut inputs: Vec<&Path> = vec![file.as_path()];
+    inputs.extend(scenario.file_paths());
+    let mut out = match &args.out {
+        Some(dir) => Some(crate::outdir::prepare(dir, &inputs, &planned)?),
+        None => None,
+    };
+    let rows = pickup_table(&scenario).with_context(|| format!("running {}", file.display()))?;
+    if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
+        o.write(TABLE, time_varying_markdown(&rows))?;
+        o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
+        // Drawn in a private directory beside the outputs, then joined to the set.
+        let tmp = tempfile::Builder::new()
+            .prefix(".tmp-figures-")
+            .tempdir_in(dir)
+            .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
+        for f in payload_pickup(tmp.path(), &rows)? {
+            let name = f.file_name().context("figure without a file name")?;
+            let staged = o.stage(name)?;
+            std::fs::rename(&f, &staged)
+                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
+        }
+    }
+    if let Some(o) = out {
+        crate::outdir::commit(
+            o,
+            serde_json::json!({
+                "table": "time-varying",
+                "scenario": scenario.name,
+                "file": file.display().to_string(),
+            }),
+        )?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&rows)?);
+    } else {
+        print!("{}", time_varying_markdown(&rows));
+    }
+    // A slack cable or a diverged run is a result, printed in the table, and flagged (status 3).
+    let flagged: Vec<String> = rows
+        .iter()
+        .filter(|r| !r.run.metrics.flags.ok())
+        .map(|r| {
+            format!(
+                "{} {} {} ({})",
+                r.schedule.name(),
+                r.controller,
+                r.adaptation.name(),
+                row_flags(&r.run).unwrap_or_default()
+            )
+        })
+        .collect();
+    if flagged.is_empty() {
+        Ok(())
+    } else {
+        Err(crate::Flagged(format!(
+            "{} of {} runs of {} went slack, diverged or did not complete: {}",
+            flagged.len(),
+            rows.len(),
+            file.display(),
+            flagged.join(", ")
+        ))
+        .into())
+    }
+}
