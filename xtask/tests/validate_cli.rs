@@ -254,7 +254,7 @@ fn the_multi_drone_example_runs_with_its_axes_in_keys_and_summaries() {
     }
     let csv = read(&out.join("summary.csv"));
     assert!(
-        csv.starts_with("block,controller,scenario,drones,coalitions,rho_w1"),
+        csv.starts_with("block,controller,scenario,drones,coalitions,adaptation,schedule,rho_w1"),
         "{csv}"
     );
     let md = read(&out.join("summary.md"));

@@ -11,7 +11,9 @@
 //! `rollnash_scenarios::fleet_scenario`'s: [`run_fleet`] designs it (trim, game between the drones
 //! or coalitions, gains, plant) and runs `fleet_sim::run_fleet`, one design per run.
 
-use crate::spec::{Axis, AxisValue, Controller, RunConfig, Spec, SpecError, coalitions_text};
+use crate::spec::{
+    Axis, AxisValue, Controller, RunConfig, ScheduleKnowledge, Spec, SpecError, coalitions_text,
+};
 use rollnash_scenarios::fleet_scenario::{FleetRunError, fleet_controller, prepare_fleet};
 use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory};
 use rollnash_scenarios::{
@@ -89,7 +91,10 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
 ///   scenario without `drones` keep `drones` absent, the paper's two-drone pipeline (the same
 ///   numbers to round-off, `tests/multi_drone.rs`), so every two-drone spec keeps its numbers;
 /// - controller kind, rho_w1 (Drone 1), rho_w2 (every other drone) and the spec's mode into
-///   `controller`;
+///   `controller`, and the run's `adaptation` (when it sets one) into `controller.adaptation`;
+/// - the run's `schedule` (when it sets one) into `schedule.design`: `"plant"` (known) or
+///   `"none"` (unknown), the plant's schedule unchanged; a base scenario without `[schedule]` has
+///   nothing to set, which is an error ([`check_blocks`] reports it first, naming the block);
 /// - `alpha_f_deg` (the design is linearized at it, the path and disturbance rotate with it);
 /// - the square-wave amplitude (a scenario without a square wave gets the conventions' one) and the
 ///   noise seed (when the scenario has noise);
@@ -121,6 +126,22 @@ fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, 
     s.controller.rho_w1 = c.rho_w1;
     s.controller.rho_w2 = c.rho_w2;
     s.controller.mode = spec.mode;
+    if let Some(a) = c.adaptation {
+        s.controller.adaptation = a;
+    }
+    if let Some(k) = c.schedule {
+        let Some(sched) = &mut s.schedule else {
+            return Err(ScenarioError::InvalidField {
+                field: "schedule".into(),
+                value: format!("`{k}` (axis `schedule`)"),
+                reason: NO_SCHEDULE.into(),
+            });
+        };
+        sched.design = k.design_schedule();
+        // A base scenario's `design = "own"` table is read only with "own" (the scenario's
+        // validation refuses it otherwise); known and unknown do not use it.
+        sched.design_own = None;
+    }
     s.alpha_f_deg = c.alpha_f_deg;
     if let DisturbanceSpec::Generated { square, noise, .. } = &mut s.disturbance {
         square
@@ -141,15 +162,26 @@ fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, 
     Ok(s)
 }
 
+/// Why a run cannot set the `schedule` axis on its base scenario.
+const NO_SCHEDULE: &str = "the scenario has no [schedule] table, so there is no schedule for the \
+     design to know or not know: list `schedule` only in blocks whose scenarios have a [schedule]";
+
+/// What the matrix adds to the scenario's words on an adaptation off the N-drone model.
+const ADAPTATION_HINT: &str = " (in the matrix, a run is on the N-drone model when its base \
+     scenario has `drones`, or with 3 or more drones or a coalition: docs/validate.md, \"Drones \
+     and coalitions\")";
+
 /// True when the run of scenario `s` (from [`scenario_for`]) is on the N-drone model.
 pub fn is_fleet(s: &Scenario) -> bool {
     s.drones.is_some()
 }
 
-/// Checks, before any run, that every block's drone counts and coalition structures fit every
-/// scenario of the block: each (scenario, drones, coalitions) of a block, with the other axes at
-/// their first value, goes through [`scenario_for`] and so through the scenario's own validation
-/// (`Scenario::validate`: a coalition naming a drone above N, ...). The error names the block, the
+/// Checks, before any run, that every block's drone counts, coalition structures, adaptations and
+/// schedule values fit every scenario of the block: a `schedule` value needs a base scenario
+/// with a `[schedule]`; then each (scenario, drones, coalitions, adaptation, schedule) of a block,
+/// with the other axes at their first value, goes through [`scenario_for`] and so through the
+/// scenario's own validation (`Scenario::validate`: a coalition naming a drone above N, an
+/// adaptation other than `fixed` on the two-drone pipeline, ...). The error names the block, the
 /// axis, the value, the drone count and the scenario's reason, e.g.
 /// `` `block[1].coalitions[2]` (block "c"): `{1,4}` with 3 drones (...): names drone 4, but the
 /// drones are 1..3 ``.
@@ -173,6 +205,33 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                     reason: "not loaded (internal: load_scenarios first)".into(),
                 });
             };
+            // The schedule axis changes the base scenario's [schedule]: without one it has
+            // nothing to change (the scenario's validation cannot say so: nothing is set).
+            if base.schedule.is_none()
+                && let Some((si, k)) =
+                    values(Axis::Schedule)
+                        .into_iter()
+                        .enumerate()
+                        .find_map(|(i, v)| match v {
+                            AxisValue::Schedule(Some(k)) => Some((i, k)),
+                            _ => None,
+                        })
+            {
+                return Err(SpecError::Field {
+                    origin: String::new(),
+                    field: format!("block[{bi}].schedule[{si}]"),
+                    context: ctx,
+                    reason: format!("`{k}` on scenario `{scenario}`: {NO_SCHEDULE}"),
+                });
+            }
+            let adaptations = values(Axis::Adaptation);
+            let schedules: Vec<Option<ScheduleKnowledge>> = values(Axis::Schedule)
+                .into_iter()
+                .filter_map(|v| match v {
+                    AxisValue::Schedule(k) => Some(k),
+                    _ => None,
+                })
+                .collect();
             for (di, dv) in values(Axis::Drones).into_iter().enumerate() {
                 let AxisValue::Drones(drones) = dv else {
                     continue;
@@ -181,55 +240,79 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                     let AxisValue::Coalitions(coalitions) = cv else {
                         continue;
                     };
-                    // Nash, so that the coalitions apply (the LQR ignores them, but a structure
-                    // that cannot be formed is an error in any block).
-                    let probe = RunConfig {
-                        controller: Controller::Nash,
-                        scenario: scenario.clone(),
-                        drones,
-                        coalitions: coalitions.clone(),
-                        rho_w1: first_real(Axis::RhoW1),
-                        rho_w2: first_real(Axis::RhoW2),
-                        alpha_f_deg: first_real(Axis::AlphaFDeg),
-                        disturbance_n: first_real(Axis::DisturbanceN),
-                        payload_mass_factor: first_real(Axis::PayloadMassFactor),
-                        cable_length_factor: first_real(Axis::CableLengthFactor),
-                        seed: n.seed,
-                    };
-                    let Err(e) = scenario_of(spec, base, &probe) else {
-                        continue;
-                    };
-                    let count = drones.or(base.drones).unwrap_or(2);
-                    let from = match drones {
-                        Some(_) => format!("`block[{bi}].drones[{di}]`"),
-                        None => format!("scenario `{scenario}`'s own count"),
-                    };
-                    // Only the drone count and the coalitions are judged here; another field's
-                    // error (e.g. a plant factor) is the run's, reported when execute builds it.
-                    let ScenarioError::InvalidField { field, reason, .. } = &e else {
-                        continue;
-                    };
-                    let (field, what) = if field.starts_with("controller.coalitions") {
-                        (
-                            format!("block[{bi}].coalitions[{ci}]"),
-                            format!("`{}`", coalitions_text(&coalitions)),
-                        )
-                    } else if field == "drones" {
-                        (
-                            format!("block[{bi}].drones[{di}]"),
-                            format!("{count} drones"),
-                        )
-                    } else {
-                        continue;
-                    };
-                    return Err(SpecError::Field {
-                        origin: String::new(),
-                        field,
-                        context: ctx,
-                        reason: format!(
-                            "{what} with {count} drones ({from}) on scenario `{scenario}`: {reason}"
-                        ),
-                    });
+                    for (ai, av) in adaptations.iter().enumerate() {
+                        let AxisValue::Adaptation(adaptation) = *av else {
+                            continue;
+                        };
+                        for &schedule in &schedules {
+                            // Nash, so that the coalitions apply (the LQR ignores them, but a
+                            // structure that cannot be formed is an error in any block).
+                            let probe = RunConfig {
+                                controller: Controller::Nash,
+                                scenario: scenario.clone(),
+                                drones,
+                                coalitions: coalitions.clone(),
+                                adaptation,
+                                schedule,
+                                rho_w1: first_real(Axis::RhoW1),
+                                rho_w2: first_real(Axis::RhoW2),
+                                alpha_f_deg: first_real(Axis::AlphaFDeg),
+                                disturbance_n: first_real(Axis::DisturbanceN),
+                                payload_mass_factor: first_real(Axis::PayloadMassFactor),
+                                cable_length_factor: first_real(Axis::CableLengthFactor),
+                                seed: n.seed,
+                            };
+                            let Err(e) = scenario_of(spec, base, &probe) else {
+                                continue;
+                            };
+                            let count = drones.or(base.drones).unwrap_or(2);
+                            let from = match drones {
+                                Some(_) => format!("`block[{bi}].drones[{di}]`"),
+                                None => format!("scenario `{scenario}`'s own count"),
+                            };
+                            // Only the drone count, the coalitions and the adaptation are judged
+                            // here; another field's error (e.g. a plant factor) is the run's,
+                            // reported when execute builds it.
+                            let ScenarioError::InvalidField { field, reason, .. } = &e else {
+                                continue;
+                            };
+                            let (field, what, hint) = if field.starts_with("controller.coalitions")
+                            {
+                                (
+                                    format!("block[{bi}].coalitions[{ci}]"),
+                                    format!("`{}`", coalitions_text(&coalitions)),
+                                    "",
+                                )
+                            } else if field == "drones" {
+                                (
+                                    format!("block[{bi}].drones[{di}]"),
+                                    format!("{count} drones"),
+                                    "",
+                                )
+                            } else if let ("controller.adaptation", Some(a)) =
+                                (field.as_str(), adaptation)
+                            {
+                                (
+                                    format!("block[{bi}].adaptation[{ai}]"),
+                                    format!("`{}`", a.name()),
+                                    // The scenario's advice (give `drones`) is about its file;
+                                    // in the matrix, `drones = [2]` alone keeps a two-drone
+                                    // scenario on the paper's pipeline.
+                                    ADAPTATION_HINT,
+                                )
+                            } else {
+                                continue;
+                            };
+                            return Err(SpecError::Field {
+                                origin: String::new(),
+                                field,
+                                context: ctx,
+                                reason: format!(
+                                    "{what} with {count} drones ({from}) on scenario `{scenario}`: {reason}{hint}"
+                                ),
+                            });
+                        }
+                    }
                 }
             }
         }

@@ -352,6 +352,8 @@ fn real(v: &AxisValue) -> f64 {
         AxisValue::Drones(Some(n)) => *n as f64,
         AxisValue::Drones(None)
         | AxisValue::Coalitions(_)
+        | AxisValue::Adaptation(_)
+        | AxisValue::Schedule(_)
         | AxisValue::Name(_)
         | AxisValue::Controller(_) => f64::NAN,
     }

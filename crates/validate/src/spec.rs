@@ -9,6 +9,8 @@
 use crate::limits::{
     MAX_BOOTSTRAP_RESAMPLES, MAX_DURATION_S, MAX_RUNS, MIN_BOOTSTRAP_RESAMPLES, num,
 };
+pub use rollnash_scenarios::config::Adaptation;
+use rollnash_scenarios::schedule::DesignSchedule;
 use rollnash_scenarios::{ControllerKind, ControllerMode};
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
@@ -32,6 +34,12 @@ pub enum Axis {
     /// The coalition structure of the rolling Nash game (1-based drone lists); nominal: every
     /// drone alone.
     Coalitions,
+    /// How the controller follows the design's schedule (`controller.adaptation`:
+    /// [`Adaptation`]); nominal: the base scenario's own.
+    Adaptation,
+    /// Whether the design knows the plant's schedule ([`ScheduleKnowledge`]: `schedule.design`
+    /// = `"plant"` or `"none"`); nominal: the base scenario's own.
+    Schedule,
     /// rho_w1, the factor of R_11.
     RhoW1,
     /// rho_w2, the factor of R_22.
@@ -50,11 +58,13 @@ pub enum Axis {
 
 impl Axis {
     /// Every axis, in expansion order (the last varies fastest).
-    pub const ALL: [Axis; 11] = [
+    pub const ALL: [Axis; 13] = [
         Axis::Controller,
         Axis::Scenario,
         Axis::Drones,
         Axis::Coalitions,
+        Axis::Adaptation,
+        Axis::Schedule,
         Axis::RhoW1,
         Axis::RhoW2,
         Axis::AlphaFDeg,
@@ -81,6 +91,8 @@ impl Axis {
             Axis::Scenario => "scenario",
             Axis::Drones => "drones",
             Axis::Coalitions => "coalitions",
+            Axis::Adaptation => "adaptation",
+            Axis::Schedule => "schedule",
             Axis::RhoW1 => "rho_w1",
             Axis::RhoW2 => "rho_w2",
             Axis::AlphaFDeg => "alpha_f_deg",
@@ -96,8 +108,8 @@ impl Axis {
         Axis::ALL.into_iter().find(|a| a.name() == name)
     }
 
-    /// The position among [`Axis::REALS`] (None for controller, scenario, drones, coalitions and
-    /// seed).
+    /// The position among [`Axis::REALS`] (None for controller, scenario, drones, coalitions,
+    /// adaptation, schedule and seed).
     pub(crate) fn real_index(self) -> Option<usize> {
         Axis::REALS.iter().position(|a| *a == self)
     }
@@ -143,6 +155,47 @@ impl Controller {
 }
 
 impl fmt::Display for Controller {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A value of the `schedule` axis: whether the controller's design is told the plant's schedule.
+/// Written in the spec by its name (`known`, `unknown`); an unknown name is a parse error that
+/// lists the known ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum ScheduleKnowledge {
+    /// The design knows the plant's schedule: `schedule.design = "plant"`.
+    Known,
+    /// The change is unknown to the design, which stays at its `[design]` parameters:
+    /// `schedule.design = "none"`.
+    Unknown,
+}
+
+impl ScheduleKnowledge {
+    /// Both values.
+    pub const ALL: [ScheduleKnowledge; 2] = [ScheduleKnowledge::Known, ScheduleKnowledge::Unknown];
+
+    /// The name in the spec, the keys and the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScheduleKnowledge::Known => "known",
+            ScheduleKnowledge::Unknown => "unknown",
+        }
+    }
+
+    /// The scenario's `schedule.design` of this value.
+    pub fn design_schedule(self) -> DesignSchedule {
+        match self {
+            ScheduleKnowledge::Known => DesignSchedule::Plant,
+            ScheduleKnowledge::Unknown => DesignSchedule::None,
+        }
+    }
+}
+
+impl fmt::Display for ScheduleKnowledge {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
     }
@@ -487,7 +540,8 @@ impl SeedAxis {
 ///
 /// `drones` and `coalitions` have no entry here: a block that does not list them runs the base
 /// scenario's own drone count (its `drones`, or the paper's two-drone pipeline without it) with
-/// every drone alone.
+/// every drone alone. Nor have `adaptation` and `schedule`: a block that does not list them runs
+/// the base scenario's own `controller.adaptation` and `schedule.design`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Nominal {
@@ -575,6 +629,13 @@ pub struct Block {
         skip_serializing_if = "Option::is_none"
     )]
     pub coalitions: Option<Vec<Vec<Vec<usize>>>>,
+    /// Adaptations (`fixed`, `frozen`, `ltv`); anything but `fixed` needs a run on the N-drone
+    /// model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptation: Option<Vec<Adaptation>>,
+    /// Schedule knowledge (`known`, `unknown`); only for base scenarios with a `[schedule]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<Vec<ScheduleKnowledge>>,
     /// rho_w1 values.
     #[serde(
         default,
@@ -680,6 +741,13 @@ pub struct Where {
         skip_serializing_if = "Option::is_none"
     )]
     pub coalitions: Option<Vec<Vec<Vec<usize>>>>,
+    /// Adaptations: runs whose block lists one of them (a run at the base scenario's own
+    /// adaptation has no `adaptation` value and is not selected).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptation: Option<Vec<Adaptation>>,
+    /// Schedule knowledge: runs whose block lists one of them (as for `adaptation`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<Vec<ScheduleKnowledge>>,
     /// rho_w1 values.
     #[serde(
         default,
@@ -829,6 +897,14 @@ pub struct RunConfig {
     /// which has no players ([`RunConfig::normalize`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub coalitions: Vec<Vec<usize>>,
+    /// The controller's adaptation; None (absent in JSON, left out of the key): the base
+    /// scenario's own `controller.adaptation`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptation: Option<Adaptation>,
+    /// Whether the design knows the plant's schedule; None (absent in JSON, left out of the key):
+    /// the base scenario's own `schedule.design`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<ScheduleKnowledge>,
     /// rho_w1.
     pub rho_w1: f64,
     /// rho_w2.
@@ -856,6 +932,10 @@ pub enum AxisValue {
     Drones(Option<usize>),
     /// A coalition structure, canonical (shown as [`coalitions_text`] gives it).
     Coalitions(Vec<Vec<usize>>),
+    /// An adaptation (None: the base scenario's own, shown empty).
+    Adaptation(Option<Adaptation>),
+    /// Schedule knowledge (None: the base scenario's own, shown empty).
+    Schedule(Option<ScheduleKnowledge>),
     /// A real value.
     Real(f64),
     /// A seed.
@@ -870,6 +950,9 @@ impl fmt::Display for AxisValue {
             AxisValue::Drones(Some(n)) => write!(f, "{n}"),
             AxisValue::Drones(None) => Ok(()),
             AxisValue::Coalitions(c) => f.write_str(&coalitions_text(c)),
+            AxisValue::Adaptation(Some(a)) => f.write_str(a.name()),
+            AxisValue::Schedule(Some(k)) => f.write_str(k.name()),
+            AxisValue::Adaptation(None) | AxisValue::Schedule(None) => Ok(()),
             AxisValue::Real(v) => write!(f, "{v}"),
             AxisValue::Seed(s) => write!(f, "{s}"),
         }
@@ -884,6 +967,8 @@ impl RunConfig {
             Axis::Scenario => AxisValue::Name(self.scenario.clone()),
             Axis::Drones => AxisValue::Drones(self.drones),
             Axis::Coalitions => AxisValue::Coalitions(self.coalitions.clone()),
+            Axis::Adaptation => AxisValue::Adaptation(self.adaptation),
+            Axis::Schedule => AxisValue::Schedule(self.schedule),
             Axis::RhoW1 => AxisValue::Real(self.rho_w1),
             Axis::RhoW2 => AxisValue::Real(self.rho_w2),
             Axis::AlphaFDeg => AxisValue::Real(self.alpha_f_deg),
@@ -920,7 +1005,9 @@ impl RunConfig {
     /// The canonical key `axis=value,...` in [`Axis::ALL`] order (values in Rust's shortest
     /// round-trip form, so equal keys mean bit-equal configurations). `drones` appears only when
     /// the run sets it, `coalitions` only when some drones form a coalition (e.g.
-    /// `coalitions={1,2}`), so the keys of specs without these axes are what they always were.
+    /// `coalitions={1,2}`), `adaptation` and `schedule` only when the run sets them (e.g.
+    /// `adaptation=ltv,schedule=known`), so the keys of specs without these axes are what they
+    /// always were.
     pub fn key(&self) -> String {
         self.key_without(&[])
     }
@@ -932,6 +1019,8 @@ impl RunConfig {
             let nominal = match a {
                 Axis::Drones => self.drones.is_none(),
                 Axis::Coalitions => self.coalitions.is_empty(),
+                Axis::Adaptation => self.adaptation.is_none(),
+                Axis::Schedule => self.schedule.is_none(),
                 _ => false,
             };
             if nominal || skip.contains(&a) {
@@ -1172,6 +1261,10 @@ struct Lists {
     drones: Vec<Option<usize>>,
     /// Canonical structures.
     coalitions: Vec<Vec<Vec<usize>>>,
+    /// None: the base scenario's own.
+    adaptation: Vec<Option<Adaptation>>,
+    /// None: the base scenario's own.
+    schedule: Vec<Option<ScheduleKnowledge>>,
     reals: [Vec<f64>; 6],
     seed: Vec<u64>,
 }
@@ -1447,6 +1540,18 @@ impl Spec {
             if let Some(c) = &b.coalitions {
                 check_coalitions(&at("coalitions"), &ctx, c)?;
             }
+            if let Some(a) = &b.adaptation {
+                check_list(
+                    &at("adaptation"),
+                    &ctx,
+                    a,
+                    |a| *a,
+                    |a| format!("`{}`", a.name()),
+                )?;
+            }
+            if let Some(k) = &b.schedule {
+                check_names_list(&at("schedule"), &ctx, k)?;
+            }
             for (axis, list) in Axis::REALS.into_iter().zip(block_reals(b)) {
                 if let Some(list) = list {
                     check_reals(&at(axis.name()), &ctx, axis, list)?;
@@ -1505,6 +1610,18 @@ impl Spec {
             if let Some(c) = &w.coalitions {
                 check_coalitions(&at("coalitions"), &ctx, c)?;
             }
+            if let Some(a) = &w.adaptation {
+                check_list(
+                    &at("adaptation"),
+                    &ctx,
+                    a,
+                    |a| *a,
+                    |a| format!("`{}`", a.name()),
+                )?;
+            }
+            if let Some(k) = &w.schedule {
+                check_names_list(&at("schedule"), &ctx, k)?;
+            }
             for (axis, list) in Axis::REALS.into_iter().zip(where_reals(w)) {
                 if let Some(list) = list {
                     check_reals(&at(axis.name()), &ctx, axis, list)?;
@@ -1546,6 +1663,16 @@ impl Spec {
                 .as_ref()
                 .map(|v| v.iter().map(|s| canonical_coalitions(s)).collect())
                 .unwrap_or_else(|| vec![Vec::new()]),
+            adaptation: b
+                .adaptation
+                .as_ref()
+                .map(|v| v.iter().copied().map(Some).collect())
+                .unwrap_or_else(|| vec![None]),
+            schedule: b
+                .schedule
+                .as_ref()
+                .map(|v| v.iter().copied().map(Some).collect())
+                .unwrap_or_else(|| vec![None]),
             reals: std::array::from_fn(|i| {
                 br[i].cloned().unwrap_or_else(|| vec![nominal_reals[i]])
             }),
@@ -1564,6 +1691,8 @@ impl Spec {
             b.scenario.as_ref().map_or(1, |v| v.len() as u128),
             b.drones.as_ref().map_or(1, |v| v.len() as u128),
             b.coalitions.as_ref().map_or(1, |v| v.len() as u128),
+            b.adaptation.as_ref().map_or(1, |v| v.len() as u128),
+            b.schedule.as_ref().map_or(1, |v| v.len() as u128),
         ];
         sizes.extend(
             block_reals(b)
@@ -1592,6 +1721,12 @@ impl Spec {
         }
         if l.coalitions.len() > 1 {
             out.push(Axis::Coalitions);
+        }
+        if l.adaptation.len() > 1 {
+            out.push(Axis::Adaptation);
+        }
+        if l.schedule.len() > 1 {
+            out.push(Axis::Schedule);
         }
         for (i, a) in Axis::REALS.into_iter().enumerate() {
             if l.reals[i].len() > 1 {
@@ -1623,6 +1758,12 @@ impl Spec {
                 .into_iter()
                 .map(AxisValue::Coalitions)
                 .collect(),
+            Axis::Adaptation => l
+                .adaptation
+                .into_iter()
+                .map(AxisValue::Adaptation)
+                .collect(),
+            Axis::Schedule => l.schedule.into_iter().map(AxisValue::Schedule).collect(),
             Axis::Seed => l.seed.into_iter().map(AxisValue::Seed).collect(),
             real => match real.real_index() {
                 Some(i) => l.reals[i].iter().map(|&v| AxisValue::Real(v)).collect(),
@@ -1645,6 +1786,8 @@ impl Spec {
                 l.scenario.len(),
                 l.drones.len(),
                 l.coalitions.len(),
+                l.adaptation.len(),
+                l.schedule.len(),
                 l.reals[0].len(),
                 l.reals[1].len(),
                 l.reals[2].len(),
@@ -1663,13 +1806,15 @@ impl Spec {
                     scenario: l.scenario[at[1]].clone(),
                     drones: l.drones[at[2]],
                     coalitions: l.coalitions[at[3]].clone(),
-                    rho_w1: l.reals[0][at[4]],
-                    rho_w2: l.reals[1][at[5]],
-                    alpha_f_deg: l.reals[2][at[6]],
-                    disturbance_n: l.reals[3][at[7]],
-                    payload_mass_factor: l.reals[4][at[8]],
-                    cable_length_factor: l.reals[5][at[9]],
-                    seed: l.seed[at[10]],
+                    adaptation: l.adaptation[at[4]],
+                    schedule: l.schedule[at[5]],
+                    rho_w1: l.reals[0][at[6]],
+                    rho_w2: l.reals[1][at[7]],
+                    alpha_f_deg: l.reals[2][at[8]],
+                    disturbance_n: l.reals[3][at[9]],
+                    payload_mass_factor: l.reals[4][at[10]],
+                    cable_length_factor: l.reals[5][at[11]],
+                    seed: l.seed[at[12]],
                 };
                 config.normalize();
                 let key = config.key();
@@ -1781,6 +1926,17 @@ impl Where {
         }
         if let Some(v) = &self.coalitions
             && !v.iter().any(|s| canonical_coalitions(s) == c.coalitions)
+        {
+            return false;
+        }
+        // As for `drones`: a run at the base scenario's own value has none to match.
+        if let Some(v) = &self.adaptation
+            && !c.adaptation.is_some_and(|a| v.contains(&a))
+        {
+            return false;
+        }
+        if let Some(v) = &self.schedule
+            && !c.schedule.is_some_and(|k| v.contains(&k))
         {
             return false;
         }

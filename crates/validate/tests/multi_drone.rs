@@ -544,14 +544,15 @@ fn n_drone_runs_complete_and_two_drones_match_the_paper_pipeline() {
     let csv = summary::csv(&sum).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header.starts_with("block,controller,scenario,drones,coalitions,rho_w1,"),
+        header
+            .starts_with("block,controller,scenario,drones,coalitions,adaptation,schedule,rho_w1,"),
         "{header}"
     );
     assert!(
-        csv.contains("three,nash,paper-scenario1,3,\"{1,2}\",1,"),
+        csv.contains("three,nash,paper-scenario1,3,\"{1,2}\",,,1,"),
         "{csv}"
     );
-    assert!(csv.contains("pair,nash,fleet2,,none,1,"), "{csv}");
+    assert!(csv.contains("pair,nash,fleet2,,none,,,1,"), "{csv}");
     assert!(summary::criteria_report(&sum).contains("PASS stable"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,6 +1,7 @@
 //! Property tests of the spec parser, its validation and its expansion (the matrix is never
 //! run): random and mutated spec TOML, starting from the shipped validation/quick.toml,
-//! validation/default.toml and docs/examples/multi-drone-matrix.toml, with keys deleted, duplicated, retyped and renamed, huge numbers and
+//! validation/default.toml, validation/time-varying.toml and docs/examples/multi-drone-matrix.toml,
+//! with keys deleted, duplicated, retyped and renamed, huge numbers and
 //! huge seed ranges, and raw byte edits. No input may panic, and an accepted spec's run count is
 //! bounded by [`MAX_RUNS`] before its run list is built (so nothing huge is allocated).
 
@@ -79,7 +80,7 @@ fn odd_value(i: usize) -> Value {
     }
 }
 
-const NAMES: [&str; 14] = [
+const NAMES: [&str; 16] = [
     "name",
     "seed",
     "rho_w1",
@@ -94,6 +95,8 @@ const NAMES: [&str; 14] = [
     "disturbance_n",
     "drones",
     "coalitions",
+    "adaptation",
+    "schedule",
 ];
 
 /// One mutation: (kind, which path, which value or name).
@@ -185,11 +188,16 @@ proptest! {
 
     #[test]
     fn mutated_shipped_specs_never_panic(
-        which in 0usize..3,
+        which in 0usize..4,
         muts in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..6),
     ) {
         let text = shipped(
-            ["validation/default.toml", "validation/quick.toml", "docs/examples/multi-drone-matrix.toml"][which],
+            [
+                "validation/default.toml",
+                "validation/quick.toml",
+                "docs/examples/multi-drone-matrix.toml",
+                "validation/time-varying.toml",
+            ][which],
         );
         let mut v: Value = toml::from_str(&text).expect("shipped spec is TOML");
         for m in muts {
