@@ -491,6 +491,25 @@ fn axis_label(v: &AxisValue) -> String {
     v.to_string()
 }
 
+/// The flags of a group's runs: `ok` when every run is, else the count of each other status in
+/// the order of `statuses` (names as in runs.jsonl), e.g. `slack 3, diverged 1`.
+fn flags_cell(runs: &[&Record], statuses: &[Status]) -> String {
+    let parts: Vec<String> = statuses
+        .iter()
+        .filter(|st| **st != Status::Ok)
+        .filter_map(|st| {
+            let n = runs.iter().filter(|r| r.status == *st).count();
+            let name = serde_json::to_value(st).ok()?.as_str()?.to_string();
+            (n > 0).then(|| format!("{name} {n}"))
+        })
+        .collect();
+    if parts.is_empty() {
+        "ok".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
 /// The text of summary.md.
 pub fn markdown(s: &Summary, spec: &Spec) -> String {
     let [num, den] = &spec.summary.ratio;
@@ -648,6 +667,62 @@ pub fn markdown(s: &Summary, spec: &Spec) -> String {
                         cells.join(" | ")
                     );
                 }
+            }
+        }
+        // By configuration: a block that varies two or more axes besides the controller and the
+        // seed has by-axis-value rows pooled over the other axes; these rows are not pooled.
+        let others = spec
+            .varied_axes(&b.name)
+            .into_iter()
+            .filter(|a| !matches!(a, Axis::Controller | Axis::Seed))
+            .count();
+        if others >= 2 {
+            let _ = writeln!(md, "\n### By configuration\n");
+            let _ = writeln!(
+                md,
+                "One row per configuration (every axis but the seed). Metric cells: median [first quartile, \
+                 third quartile] over the completed seeds; `{}`: each run's smallest cable tension (N); \
+                 flags: the runs whose status is not `ok`, by status.\n",
+                Metric::MinTension.name()
+            );
+            let _ = writeln!(
+                md,
+                "| {} | controller | runs | stable | {} | {} | flags |",
+                names(&axes).join(" | "),
+                METRICS.map(Metric::name).join(" | "),
+                Metric::MinTension.name()
+            );
+            let _ = writeln!(
+                md,
+                "|{}---|---|---|{}---|---|",
+                "---|".repeat(axes.len()),
+                "---|".repeat(METRICS.len())
+            );
+            for g in &gs {
+                let rep = &s.records[g.first].config;
+                let vals: Vec<String> = axes.iter().map(|a| axis_label(&rep.get(*a))).collect();
+                let runs: Vec<&Record> = g.runs.iter().map(|&i| &s.records[i]).collect();
+                let tension: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| completed(r))
+                    .map(|r| metric(r, Metric::MinTension))
+                    .collect();
+                let cells: Vec<String> = g
+                    .dists
+                    .iter()
+                    .chain(std::iter::once(&Dist::of(&tension)))
+                    .map(|d| format!("{} [{}, {}]", fmt(d.median), fmt(d.q1), fmt(d.q3)))
+                    .collect();
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.0} % | {} | {} |",
+                    vals.join(" | "),
+                    rep.controller,
+                    g.runs.len(),
+                    100.0 * g.stable as f64 / g.runs.len().max(1) as f64,
+                    cells.join(" | "),
+                    flags_cell(&runs, &statuses)
+                );
             }
         }
         // Ratios.

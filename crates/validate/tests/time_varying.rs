@@ -459,6 +459,23 @@ fn pickup_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
         .filter(|g| g.block == "pickup" && g.ratios.as_ref().is_some_and(|r| r[0].n == 1))
         .count();
     assert_eq!(ratios, 6);
+    let md = summary::markdown(&sum, &s);
+    assert!(md.contains("### By configuration"), "{md}");
+    assert!(
+        md.contains(
+            "| scenario | adaptation | schedule | controller | runs | stable | pos_rmse_m |"
+        ),
+        "{md}"
+    );
+    assert!(
+        md.contains("| pickup | ltv | unknown | lqr | 1 | 100 % |"),
+        "{md}"
+    );
+    assert!(md.contains("min_tension_n | flags |"), "{md}");
+    // The flat block varies one axis besides the controller: no configuration table of its own.
+    let flat_section = md.split("## Block `flat`").nth(1).unwrap();
+    let flat_section = flat_section.split("## Block `pickup`").next().unwrap();
+    assert!(!flat_section.contains("### By configuration"), "{md}");
     let csv = summary::csv(&sum).unwrap();
     assert!(
         csv.starts_with("block,controller,scenario,drones,coalitions,adaptation,schedule,rho_w1"),
