@@ -171,8 +171,8 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
         all.len(),
         runs.len()
     );
-    // Every [scenarios] entry loads (used or not), and every block's drone counts and coalitions
-    // fit its scenarios, before anything else happens.
+    // Every [scenarios] entry loads (used or not), and every block's drone counts, coalitions,
+    // adaptations and schedule values fit its scenarios, before anything else happens.
     let bases = backend::load_scenarios(&spec).map_err(|e| e.in_origin(&origin))?;
     backend::check_blocks(&spec, &bases).map_err(|e| e.in_origin(&origin))?;
     if a.dry_run {

@@ -276,3 +276,91 @@ fn the_multi_drone_example_runs_with_its_axes_in_keys_and_summaries() {
     }
     std::fs::remove_dir_all(&r).ok();
 }
+
+#[test]
+fn a_tiny_time_varying_spec_runs_with_its_axes_in_keys_and_summaries() {
+    // The shipped payload pickup (two drones on the N-drone model), cut to 6 s (past the step at
+    // t = 5 s): nash, lqr x fixed, frozen, ltv x known, unknown, one seed.
+    let pickup = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/payload-pickup.toml");
+    let r = root("time-varying");
+    let spec = r.join("tv.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            r#"name = "tv"
+mode = "cached"
+max_duration_s = 6.0
+[scenarios]
+pickup = {:?}
+[nominal]
+scenario = "pickup"
+[[block]]
+name = "pickup"
+controller = ["nash", "lqr"]
+adaptation = ["fixed", "frozen", "ltv"]
+schedule = ["known", "unknown"]
+[[criterion]]
+name = "stable-taut"
+require = ["stable", "no_slack"]
+"#,
+            s(&pickup)
+        ),
+    )
+    .unwrap();
+    let out = r.join("out");
+    let run = ok(&["validate", s(&spec), "--out", s(&out), "--threads", "2"]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("12 runs in the matrix") && err.contains("12 N-drone runs"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&run.stdout).contains("criterion PASS stable-taut"));
+    let recs: Vec<serde_json::Value> = read(&out.join("runs.jsonl"))
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(recs.len(), 12);
+    // Run order: controller, then adaptation, then schedule.
+    let keys: Vec<&str> = recs.iter().map(|r| r["key"].as_str().unwrap()).collect();
+    assert!(
+        keys[0].starts_with(
+            "controller=nash,scenario=pickup,adaptation=fixed,schedule=known,rho_w1=1,"
+        ),
+        "{keys:#?}"
+    );
+    assert!(
+        keys[11].starts_with("controller=lqr,scenario=pickup,adaptation=ltv,schedule=unknown,"),
+        "{keys:#?}"
+    );
+    for r in &recs {
+        assert_eq!(r["status"], "ok", "{r}");
+        assert_eq!(r["metrics"]["flags"]["samples"], 300, "{r}");
+        assert!(r["config"]["adaptation"].is_string() && r["config"]["schedule"].is_string());
+    }
+    // frozen follows the step when it is known, not when it is unknown.
+    let pos = |i: usize| recs[i]["metrics"]["pos_rmse_m"].as_f64().unwrap();
+    assert_ne!(pos(2), pos(3), "{} / {}", keys[2], keys[3]);
+    let csv = read(&out.join("summary.csv"));
+    assert!(
+        csv.contains("\npickup,nash,pickup,,none,ltv,unknown,1,"),
+        "{csv}"
+    );
+    let md = read(&out.join("summary.md"));
+    assert!(
+        md.contains("### By configuration")
+            && md.contains("| pickup | frozen | known | nash | 1 | 100 % |")
+            && md.contains("| adaptation | ltv | lqr | 2 |")
+            && md.contains("| schedule | unknown | nash | 3 |"),
+        "{md}"
+    );
+    // The dry run lists the same keys, and --dry-run of the shipped spec its 120 runs.
+    let dry = ok(&["validate", s(&spec), "--dry-run"]);
+    let listed = String::from_utf8_lossy(&dry.stdout);
+    for k in &keys {
+        assert!(listed.contains(k), "{k}");
+    }
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../validation/time-varying.toml");
+    let dry = ok(&["validate", s(&shipped), "--dry-run"]);
+    assert_eq!(String::from_utf8_lossy(&dry.stdout).lines().count(), 120);
+    std::fs::remove_dir_all(&r).ok();
+}
