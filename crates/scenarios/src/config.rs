@@ -783,6 +783,22 @@ impl Scenario {
             ("design_own", spec.design_own.as_ref()),
         ] {
             let Some(set) = set else { continue };
+            if let Some(a) = &set.alpha_f_deg {
+                let field = format!("schedule.{side}.alpha_f_deg");
+                a.check()
+                    .map_err(|e| invalid(&field, "(breakpoints)", &e.to_string()))?;
+                // Plant and design coordinates agree at t = 0 only if both start at alpha_f_deg.
+                if a.at(0.0) != self.alpha_f_deg {
+                    return Err(invalid(
+                        &field,
+                        format!("{} deg at t = 0", fmt_num(a.at(0.0))),
+                        &format!(
+                            "must start at the scenario's alpha_f_deg = {} deg",
+                            fmt_num(self.alpha_f_deg)
+                        ),
+                    ));
+                }
+            }
             if let Some(m) = &set.payload_kg {
                 let field = format!("schedule.{side}.payload_kg");
                 m.check()

@@ -10,7 +10,7 @@
 use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
-use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash};
+use crate::fleet_schedule::{FleetSchedule, FormationReference, LtvLqr, LtvNash};
 use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet};
 use crate::inputs::ScenarioFiles;
 use crate::realize::LeaderSamples;
@@ -130,15 +130,34 @@ pub fn prepare_fleet(
         reference_preview: c.reference_preview,
     };
     let design = fleet_gains(&design_params, &spec)?;
+    let design_alpha = design_schedule
+        .as_ref()
+        .and_then(|s| s.alpha_f_deg.as_ref());
     let schedule = match c.adaptation {
         Adaptation::Fixed => None,
         Adaptation::Frozen | Adaptation::Ltv => Some(Arc::new(FleetSchedule::build(
             &design_params,
             &spec,
             design_payload,
+            design_alpha,
             leader.refs.len(),
         )?)),
     };
+    // The formation the reference asks for, when the plant's schedule turns it.
+    let mut leader = leader;
+    if let Some(a) = scenario
+        .schedule
+        .as_ref()
+        .and_then(|s| s.plant.alpha_f_deg.as_ref())
+    {
+        leader.formation = Some(Arc::new(FormationReference::build(
+            &design_params,
+            a,
+            scenario.alpha_f_deg,
+            scenario.beta_rad(),
+            leader.refs.len(),
+        )?));
+    }
     let (plant, plant_trim) = if plant_params == design_params {
         (design.fleet.clone(), design.trim.clone())
     } else {

@@ -31,8 +31,96 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::{Col, Mat};
 use rollnash_baselines::{StageVectors, Stages, TvLqr, TvLqrError, TvLqrProblem};
 use rollnash_linalg::to_faer;
-use rollnash_model::FleetParams;
+use rollnash_linearize::fleet_trim;
+use rollnash_model::{Fleet, FleetParams};
 use std::sync::Arc;
+
+/// Shifts a trim of the model at formation angle `alpha` (deg) into the coordinates of the model at
+/// `alpha0` (deg): the N-drone model at alpha_F with cable angles alpha_j is the model at alpha_F0
+/// with alpha_j + (alpha_F - alpha_F0) (both rotate every cable about the vertical), and every other
+/// coordinate is in the ground frame. Jacobians are unchanged by the shift.
+fn shift_cable_azimuths(x: &mut [f64], drones: usize, alpha: f64, alpha0: f64) {
+    let lay = rollnash_model::FleetLayout::new(drones);
+    let d = (alpha - alpha0).to_radians();
+    if d != 0.0 {
+        for j in 0..drones {
+            x[2 * lay.cable(j)] += d;
+        }
+    }
+}
+
+/// The formation a scheduled alpha_F(t) asks for (the plant's schedule), in the coordinates of the
+/// run's model (at the scenario's alpha_F): per distinct angle the design model's trim and the
+/// followers' positions relative to Drone 1 there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FormationReference {
+    /// The distinct angles (deg).
+    pub alpha_f_deg: Vec<f64>,
+    /// The trim state at each angle, cable azimuths shifted into the run's coordinates.
+    pub x: Vec<Vec<f64>>,
+    /// Each drone's position relative to Drone 1 at that trim (m), Drone 1 first (zero).
+    pub offsets: Vec<Vec<[f64; 3]>>,
+    /// `point[j]`: the angle of sample j, j = 0..M-1+N.
+    pub point: Vec<usize>,
+}
+
+impl FormationReference {
+    /// The formation of `schedule` (deg) over samples j = 0..len-1 at f_s = `params.f_s`, for the
+    /// model of `params` at cable elevation `beta` (rad); coordinates of the model at `alpha0` (deg).
+    ///
+    /// # Errors
+    /// A trim that fails at some angle.
+    pub fn build(
+        params: &FleetParams,
+        schedule: &Schedule,
+        alpha0: f64,
+        beta: f64,
+        len: usize,
+    ) -> Result<Self, FleetDesignError> {
+        let n = params.drones.len();
+        let (mut angles, mut xs, mut offsets) = (Vec::new(), Vec::new(), Vec::new());
+        let mut point = Vec::with_capacity(len);
+        for j in 0..len.max(1) {
+            let a = schedule.at(j as f64 / params.f_s);
+            let p = match angles
+                .iter()
+                .position(|&v: &f64| v.to_bits() == a.to_bits())
+            {
+                Some(p) => p,
+                None => {
+                    let fleet = Fleet::new(params.clone(), a.to_radians())
+                        .map_err(FleetDesignError::Model)?;
+                    let trim = fleet_trim(&fleet, beta).map_err(FleetDesignError::Trim)?;
+                    let q: Vec<f64> = (0..fleet.layout().nq()).map(|i| trim.x[2 * i]).collect();
+                    let pos = fleet.positions(&q).map_err(FleetDesignError::Model)?;
+                    offsets.push(
+                        pos.drones
+                            .iter()
+                            .map(|d| std::array::from_fn(|i| d[i] - pos.drones[0][i]))
+                            .collect(),
+                    );
+                    let mut x = trim.x;
+                    shift_cable_azimuths(&mut x, n, a, alpha0);
+                    xs.push(x);
+                    angles.push(a);
+                    angles.len() - 1
+                }
+            };
+            point.push(p);
+        }
+        Ok(Self {
+            alpha_f_deg: angles,
+            x: xs,
+            offsets,
+            point,
+        })
+    }
+
+    /// The angle index of sample `j` (the last one past the end).
+    pub fn point_at(&self, j: usize) -> usize {
+        self.point[j.min(self.point.len() - 1)]
+    }
+}
 
 /// The designs of a scheduled run and which one each sample sees.
 #[derive(Clone, Debug)]
@@ -41,6 +129,9 @@ pub struct FleetSchedule {
     pub designs: Vec<FleetGains>,
     /// The design payload mass of each point (kg).
     pub payload_kg: Vec<f64>,
+    /// The design formation angle of each point (deg); its trim is shifted into the run's
+    /// coordinates (those of the model at the scenario's alpha_F).
+    pub alpha_f_deg: Vec<f64>,
     /// `point[j]`: the point of sample j, j = 0..M-1+N (the horizon past the run repeats the last).
     pub point: Vec<usize>,
 }
@@ -55,22 +146,39 @@ impl FleetSchedule {
         params: &FleetParams,
         spec: &FleetDesignSpec,
         payload: Option<&Schedule>,
+        alpha_f_deg: Option<&Schedule>,
         len: usize,
     ) -> Result<Self, FleetDesignError> {
+        let n = params.drones.len();
         let mut designs = Vec::new();
         let mut payload_kg: Vec<f64> = Vec::new();
+        let mut angles: Vec<f64> = Vec::new();
         let mut point = Vec::with_capacity(len);
         for j in 0..len.max(1) {
-            let m = payload.map_or(params.m_p, |s| s.at(j as f64 / params.f_s));
-            // Points are few (a step has two): a linear search keeps them in time order.
-            let p = match payload_kg.iter().position(|&v| v.to_bits() == m.to_bits()) {
+            let t = j as f64 / params.f_s;
+            let m = payload.map_or(params.m_p, |s| s.at(t));
+            let a = alpha_f_deg.map_or(spec.alpha_f_deg, |s| s.at(t));
+            // Points are few for steps: a linear search keeps them in time order.
+            let known = (0..designs.len()).find(|&p| {
+                payload_kg[p].to_bits() == m.to_bits() && angles[p].to_bits() == a.to_bits()
+            });
+            let p = match known {
                 Some(p) => p,
                 None => {
                     let mut at = params.clone();
                     at.m_p = m;
-                    designs.push(fleet_gains(&at, spec)?);
+                    let mut d = fleet_gains(
+                        &at,
+                        &FleetDesignSpec {
+                            alpha_f_deg: a,
+                            ..spec.clone()
+                        },
+                    )?;
+                    shift_cable_azimuths(&mut d.trim.x, n, a, spec.alpha_f_deg);
+                    designs.push(d);
                     payload_kg.push(m);
-                    payload_kg.len() - 1
+                    angles.push(a);
+                    designs.len() - 1
                 }
             };
             point.push(p);
@@ -78,6 +186,7 @@ impl FleetSchedule {
         Ok(Self {
             designs,
             payload_kg,
+            alpha_f_deg: angles,
             point,
         })
     }

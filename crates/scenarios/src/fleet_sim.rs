@@ -344,8 +344,12 @@ pub fn run_fleet(
         let base = schedule
             .as_ref()
             .map_or(trim, |s| &s.designs[s.point_at(j)].trim);
+        // The formation a turning schedule asks for replaces the controller's own trim there.
+        let formation_point = leader.formation.as_ref().map(|f| (f, f.point_at(j)));
+        let ref_x = formation_point.map_or(&base.x, |(f, p)| &f.x[p]);
+        let ref_offsets = formation_point.map_or(&offsets, |(f, p)| &f.offsets[p]);
         for (i, v) in x_ref.iter_mut().enumerate() {
-            *v = if i < 6 { refs[(i, j)] } else { base.x[i] };
+            *v = if i < 6 { refs[(i, j)] } else { ref_x[i] };
         }
         if let Some(m) = plant_payload.and_then(|m| m.get(j))
             && plant.params().m_p != *m
@@ -455,7 +459,8 @@ pub fn run_fleet(
         for jj in 0..n {
             let c = lay.cable(jj);
             for a in [c, c + 1] {
-                let d = (x[2 * a] - trim.x[2 * a]).to_degrees();
+                // Against the reference's cable angles: the design trim's, or the turned formation's.
+                let d = (x[2 * a] - x_ref[2 * a]).to_degrees();
                 s_swing += d * d;
             }
         }
@@ -470,7 +475,7 @@ pub fn run_fleet(
         let payload = plant.positions_into(&q, &mut drone_pos)?;
         for jj in 1..n {
             for i in 0..3 {
-                let d = drone_pos[jj][i] - drone_pos[0][i] - offsets[jj][i];
+                let d = drone_pos[jj][i] - drone_pos[0][i] - ref_offsets[jj][i];
                 s_form += d * d;
             }
         }

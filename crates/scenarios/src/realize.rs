@@ -63,6 +63,10 @@ pub struct LeaderSamples {
     pub w: Vec<[f64; NW]>,
     /// The plant's payload mass m_P(t_j) (kg), j = 0..M-1, when the scenario schedules it.
     pub plant_payload_kg: Option<Vec<f64>>,
+    /// The formation the reference asks for at every sample, when the scenario schedules alpha_F
+    /// (built from the design model by `fleet_scenario::prepare_fleet`; None from
+    /// [`Scenario::leader_samples`]).
+    pub formation: Option<std::sync::Arc<crate::fleet_schedule::FormationReference>>,
 }
 
 /// A scenario sampled at f_s: everything a closed-loop run needs besides the plant and the controller.
@@ -348,6 +352,7 @@ impl Scenario {
             refs,
             w,
             plant_payload_kg,
+            formation: None,
         })
     }
 }

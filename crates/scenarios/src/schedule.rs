@@ -153,6 +153,11 @@ pub struct ScheduleSet {
     /// Payload mass m_P(t) (kg), > 0 at every breakpoint.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub payload_kg: Option<Schedule>,
+    /// Formation angle alpha_F(t) (degrees); its value at t = 0 must be the scenario's
+    /// `alpha_f_deg`. The plant's is the formation the reference asks for (followers rotate about
+    /// Drone 1, every yaw psi_j = alpha_F); the design's is the model the controller assumes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_f_deg: Option<Schedule>,
 }
 
 /// What the design is told about the plant's schedule (`schedule.design`).

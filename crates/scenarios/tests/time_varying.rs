@@ -35,6 +35,7 @@ fn pickup(known: bool) -> Scenario {
     s.schedule = Some(ScheduleSpec {
         plant: ScheduleSet {
             payload_kg: Some(Schedule::new(vec![[0.0, 0.2], [2.0, 0.2], [2.0, 0.35]]).unwrap()),
+            alpha_f_deg: None,
         },
         design: if known {
             DesignSchedule::Plant
@@ -215,5 +216,101 @@ fn shipped_payload_pickup_runs_taut_for_every_adaptation() {
                 assert_eq!(m.flags.samples, 1750);
             }
         }
+    }
+}
+
+/// The coordinates of a turned formation: the N-drone model at alpha_F with cable azimuths
+/// alpha_j is the model at 0 with alpha_j + alpha_F. So the trim at 90 deg, shifted into the
+/// 0-deg model's coordinates, is an equilibrium of that model with the same Jacobians.
+#[test]
+fn a_turned_trim_in_the_runs_coordinates_is_an_equilibrium_with_the_same_jacobians() {
+    use rollnash_linearize::{FleetTrim, fleet_linearize, fleet_trim};
+    use rollnash_model::{Fleet, FleetLayout, FleetParams, Params};
+    let p = FleetParams::regular(3, &Params::default());
+    let beta = 45f64.to_radians();
+    let turned = Fleet::new(p.clone(), 90f64.to_radians()).unwrap();
+    let base = Fleet::new(p, 0.0).unwrap();
+    let t90 = fleet_trim(&turned, beta).unwrap();
+    let mut x = t90.x.clone();
+    let lay = FleetLayout::new(3);
+    for j in 0..3 {
+        x[2 * lay.cable(j)] += 90f64.to_radians();
+    }
+    let mut dx = vec![0.0; x.len()];
+    let mut work = base.workspace::<f64>();
+    base.dynamics(&x, &t90.u, &[0.0; 3], &mut work, &mut dx)
+        .unwrap();
+    let residual = dx.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let shifted = FleetTrim { x, ..t90.clone() };
+    let (l90, l0) = (
+        fleet_linearize(&turned, &t90).unwrap(),
+        fleet_linearize(&base, &shifted).unwrap(),
+    );
+    let rel = |a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>| (a - b).amax() / b.amax();
+    let (ea, eb) = (rel(&l0.a, &l90.a), rel(&l0.b_u, &l90.b_u));
+    println!("turned trim in 0-deg coordinates: residual {residual:.1e}, A {ea:.1e}, B_u {eb:.1e}");
+    assert!(residual < 1e-12);
+    assert!(ea < 1e-12 && eb < 1e-12, "{ea:e} {eb:e}");
+}
+
+/// A constant formation-angle schedule changes nothing, for every adaptation.
+#[test]
+fn constant_alpha_schedule_changes_nothing() {
+    let mut s = paper_scenario2();
+    s.drones = Some(2);
+    s.duration_s = 2.0;
+    s.controller.mode = ControllerMode::Cached;
+    for a in [Adaptation::Fixed, Adaptation::Frozen, Adaptation::Ltv] {
+        let plain = run(&with(&s, ControllerKind::Nash, a));
+        let mut sc = with(&s, ControllerKind::Nash, a);
+        sc.schedule = Some(ScheduleSpec {
+            plant: ScheduleSet {
+                payload_kg: None,
+                alpha_f_deg: Some(Schedule::constant(0.0)),
+            },
+            design: DesignSchedule::Plant,
+            design_own: None,
+        });
+        let r = run(&sc);
+        let d = max_rel(&r.trajectory.u, &plain.trajectory.u);
+        assert!(d <= 1e-12, "{a:?}: {d:e}");
+        assert_eq!(r.run.metrics.pos_rmse_m, plain.run.metrics.pos_rmse_m);
+    }
+}
+
+/// The shipped turning star (the formation turns by 90 deg and back during scenario 2): the fixed
+/// designs diverge, flagged with the time and the angle; `frozen` and `ltv` complete with taut
+/// cables, and `ltv`, which sees the turn coming over its horizon, keeps the formation better.
+#[test]
+fn shipped_turning_star() {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/turning-formation-star.toml");
+    let mut s = Scenario::from_path(&path).unwrap();
+    s.controller.mode = ControllerMode::Cached;
+    for kind in [ControllerKind::Nash, ControllerKind::Lqr] {
+        let fixed = run(&with(&s, kind, Adaptation::Fixed));
+        let d = fixed
+            .run
+            .metrics
+            .flags
+            .diverged
+            .clone()
+            .expect("the fixed design diverges");
+        println!(
+            "turning star {kind:?} fixed: diverged at t = {} s: {}",
+            d.t_s, d.reason
+        );
+        assert!(d.t_s > 5.0 && d.reason.contains("beyond 80 deg"), "{d:?}");
+        let frozen = run(&with(&s, kind, Adaptation::Frozen));
+        let ltv = run(&with(&s, kind, Adaptation::Ltv));
+        for (a, r) in [("frozen", &frozen), ("ltv", &ltv)] {
+            let m = &r.run.metrics;
+            println!(
+                "turning star {kind:?} {a}: pos {:.4} m, formation {:.4} m, swing {:.3} deg, min tension {:.3} N",
+                m.pos_rmse_m, m.formation_rmse_m, m.swing_rmse_deg, m.min_tension_n
+            );
+            assert!(m.flags.ok(), "{kind:?} {a}: {:?}", m.flags);
+        }
+        assert!(ltv.run.metrics.formation_rmse_m < frozen.run.metrics.formation_rmse_m);
     }
 }
