@@ -3,7 +3,8 @@
 //! two-drone paper pipeline measured in the same run (issue 12's target: four drones within four
 //! times the two-drone run).
 //!
-//! Designs are computed once outside the timed loop, as in `closed_loop`.
+//! Designs are computed once outside the timed loop, as in `closed_loop`. A second group times
+//! the scheduled designs of the time-varying scenarios (issue 13).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rollnash_scenarios::config::ControllerMode;
@@ -61,6 +62,32 @@ fn bench(c: &mut Criterion) {
                 .expect("sizes agree");
                 assert!(r.metrics.flags.completed);
                 black_box(r.metrics.pos_rmse_m)
+            })
+        });
+    }
+    group.finish();
+
+    // The scheduled designs of a run (issue 13): every distinct scheduled point designed once
+    // (trim, linearization, ZOH, Nash gain, DARE) for `frozen` and `ltv`. The pickup has 2 points;
+    // the turning star one per distinct angle of its ramps.
+    let mut group = c.benchmark_group("fleet_schedule_build");
+    group.sample_size(10).measurement_time(Duration::from_secs(10));
+    for file in ["payload-pickup.toml", "turning-formation-star.toml"] {
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(file);
+        let mut sc = rollnash_scenarios::Scenario::from_path(&path).expect("shipped scenario");
+        sc.controller.adaptation = rollnash_scenarios::config::Adaptation::Frozen;
+        let files = sc.load_files().expect("its files");
+        let n = sc.drone_count().expect("an N-drone scenario");
+        let points = prepare_fleet(&sc, &files, n, &[])
+            .expect("designs")
+            .schedule
+            .map_or(0, |s| s.designs.len());
+        group.bench_function(format!("{file} ({points} points)"), |b| {
+            b.iter(|| {
+                let setup = prepare_fleet(black_box(&sc), &files, n, &[]).expect("designs");
+                black_box(setup.schedule.map_or(0, |s| s.designs.len()))
             })
         });
     }
