@@ -71,7 +71,9 @@ fn bench(c: &mut Criterion) {
     // (trim, linearization, ZOH, Nash gain, DARE) for `frozen` and `ltv`. The pickup has 2 points;
     // the turning star one per distinct angle of its ramps.
     let mut group = c.benchmark_group("fleet_schedule_build");
-    group.sample_size(10).measurement_time(Duration::from_secs(10));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
     for file in ["payload-pickup.toml", "turning-formation-star.toml"] {
         let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios")
