@@ -10,7 +10,9 @@
 //! the directory of the scenario file.
 
 use crate::error::{ScenarioError, fmt_num};
-use crate::limits::{MAX_HORIZON_STEPS, MAX_SAMPLES, MAX_WAVE_SAMPLES, checked_samples};
+use crate::limits::{
+    MAX_HORIZON_STEPS, MAX_SAMPLES, MAX_SCHEDULE_POINTS, MAX_WAVE_SAMPLES, checked_samples,
+};
 use rollnash_model::{FleetParams, Model, ModelParams, Params, toml_error_message};
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
@@ -737,10 +739,10 @@ impl Scenario {
     fn validate_schedule(&self) -> Result<(), ScenarioError> {
         use crate::schedule::DesignSchedule;
         let adaptation = self.controller.adaptation;
-        if adaptation == Adaptation::Ltv && self.controller.reference_preview {
+        if adaptation != Adaptation::Fixed && self.controller.reference_preview {
             return Err(invalid(
                 "controller.adaptation",
-                "\"ltv\"",
+                format!("\"{}\"", adaptation.name()),
                 "is not supported with controller.reference_preview = true yet",
             ));
         }
@@ -783,6 +785,13 @@ impl Scenario {
             ("design_own", spec.design_own.as_ref()),
         ] {
             let Some(set) = set else { continue };
+            if set.payload_kg.is_some() && set.alpha_f_deg.is_some() {
+                return Err(invalid(
+                    &format!("schedule.{side}"),
+                    "(payload_kg and alpha_f_deg)",
+                    "a payload schedule and a formation-angle schedule together are not supported yet (the turned formation's reference is trimmed at the payload mass of t = 0)",
+                ));
+            }
             if let Some(a) = &set.alpha_f_deg {
                 let field = format!("schedule.{side}.alpha_f_deg");
                 a.check()
@@ -812,6 +821,53 @@ impl Scenario {
                 }
             }
         }
+        // The distinct scheduled points over the samples, counted before any is designed.
+        let len = self.samples().saturating_add(self.controller.horizon_steps);
+        let design = spec.design_set();
+        let plant_alpha = spec.plant.alpha_f_deg.as_ref();
+        let count_points = |f: &dyn Fn(f64) -> (u64, u64)| {
+            let mut seen = std::collections::HashSet::new();
+            for jj in 0..len {
+                seen.insert(f(jj as f64 / self.f_s()));
+                if seen.len() > MAX_SCHEDULE_POINTS {
+                    break;
+                }
+            }
+            seen.len()
+        };
+        let mut counts = vec![(
+            "schedule.plant.alpha_f_deg",
+            plant_alpha.map_or(0, |a| count_points(&|t| (a.at(t).to_bits(), 0))),
+        )];
+        if adaptation != Adaptation::Fixed {
+            let field = if spec.design == crate::schedule::DesignSchedule::Own {
+                "schedule.design_own"
+            } else {
+                "schedule.plant"
+            };
+            counts.push((
+                field,
+                count_points(&|t| {
+                    (
+                        design.payload_kg.as_ref().map_or(0, |m| m.at(t).to_bits()),
+                        design.alpha_f_deg.as_ref().map_or(0, |a| a.at(t).to_bits()),
+                    )
+                }),
+            ));
+        }
+        for (field, points) in counts {
+            if points > MAX_SCHEDULE_POINTS {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "more than {MAX_SCHEDULE_POINTS} distinct values over the run's samples"
+                    ),
+                    &format!(
+                        "each distinct scheduled point is designed once: at most {MAX_SCHEDULE_POINTS} (rollnash_scenarios::limits::MAX_SCHEDULE_POINTS); use steps or a slower ramp"
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -823,7 +879,7 @@ impl Scenario {
             ("plant", self.plant.as_ref()),
         ] {
             if let Some(ModelParams::Fleet(f)) = p {
-                let count = self.drones.unwrap_or_else(|| self.design.drones());
+                let count = self.drone_count().unwrap_or(2);
                 if f.drones() != count {
                     return Err(invalid(
                         &format!("{field}.drones"),
@@ -831,7 +887,9 @@ impl Scenario {
                         &if self.drones.is_some() {
                             format!("must have `drones` = {count} entries, one per drone")
                         } else {
-                            format!("must have as many entries as design.drones ({count})")
+                            format!(
+                                "must have as many entries as the scenario has drones ({count}, from its first drones array)"
+                            )
                         },
                     ));
                 }

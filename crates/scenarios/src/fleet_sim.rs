@@ -71,7 +71,15 @@ impl FleetControl {
         design: &FleetGains,
         settings: rollnash_rhc::RhcSettings,
     ) -> Result<Self, RhcError> {
-        let nash = RollingNash::new(design.game.clone(), &design.trim.u, settings)?;
+        // RollingNash adds u_eq in the game's input order (players by smallest drone, each
+        // coalition's drones in drone order), which differs from drone order for a coalition
+        // such as {1, 3}.
+        let u_eq: Vec<f64> = design
+            .game_input_rows
+            .iter()
+            .map(|&d| design.trim.u.get(d).copied().unwrap_or(f64::NAN))
+            .collect();
+        let nash = RollingNash::new(design.game.clone(), &u_eq, settings)?;
         Ok(FleetControl::Rolling {
             nash: Box::new(nash),
             rows: design.game_input_rows.clone(),
@@ -173,6 +181,8 @@ const MAX_ANGLE_ERROR_DEG: f64 = 80.0;
 
 /// The reference states x_ref[j], j = 0..M-1+N, as columns: the design trim with Drone 1's
 /// position and velocity replaced by the leader's.
+/// With a scheduled formation (`leader.formation`), the states past Drone 1's are the turned
+/// formation's at each sample instead.
 fn reference_columns(trim: &FleetTrim, leader: &LeaderSamples) -> Mat<f64> {
     let nx = trim.x.len();
     Mat::from_fn(nx, leader.refs.len(), |i, j| {
@@ -180,7 +190,10 @@ fn reference_columns(trim: &FleetTrim, leader: &LeaderSamples) -> Mat<f64> {
         match i {
             0 | 2 | 4 => r.position_m[i / 2],
             1 | 3 | 5 => r.velocity_m_s[i / 2],
-            _ => trim.x[i],
+            _ => match &leader.formation {
+                Some(f) => f.x[f.point_at(j)][i],
+                None => trim.x[i],
+            },
         }
     })
 }
@@ -241,6 +254,48 @@ pub fn run_fleet(
             for d in &l.schedule.designs {
                 sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
             }
+        }
+    }
+    if let Some(f) = &leader.formation {
+        if f.point.is_empty() || f.x.is_empty() {
+            return Err(FleetError::Length {
+                what: "formation reference samples",
+                expected: leader.refs.len(),
+                found: f.point.len(),
+            });
+        }
+        for (x, o) in f.x.iter().zip(&f.offsets) {
+            sizes.push(("formation reference state", nx, x.len()));
+            sizes.push(("formation reference drones", n, o.len()));
+        }
+        if let Some(&p) = f
+            .point
+            .iter()
+            .find(|&&p| p >= f.x.len() || p >= f.offsets.len())
+        {
+            sizes.push(("formation reference point", f.x.len(), p));
+        }
+    }
+    let scheduled = match &*control {
+        FleetControl::Frozen { schedule, .. } => Some(schedule),
+        FleetControl::Ltv(l) => Some(&l.schedule),
+        FleetControl::LtvLqr(l) => Some(&l.schedule),
+        _ => None,
+    };
+    if let Some(sch) = scheduled {
+        if sch.point.is_empty() || sch.designs.is_empty() {
+            return Err(FleetError::Length {
+                what: "scheduled design samples",
+                expected: leader.refs.len(),
+                found: sch.point.len(),
+            });
+        }
+        if let Some(&p) = sch.point.iter().find(|&&p| p >= sch.designs.len()) {
+            sizes.push(("scheduled design point", sch.designs.len(), p));
+        }
+        for d in &sch.designs {
+            sizes.push(("scheduled trim x", nx, d.trim.x.len()));
+            sizes.push(("scheduled trim u", nu, d.trim.u.len()));
         }
     }
     for (what, expected, found) in sizes {

@@ -14,6 +14,13 @@ pub const MAX_SAMPLES: usize = 1_000_000;
 /// Largest `controller.horizon_steps` N (100 times the paper's 100).
 pub const MAX_HORIZON_STEPS: usize = 10_000;
 
+/// Largest number of distinct scheduled points of a run (`[schedule]`): the design points an
+/// adaptive controller (`frozen`, `ltv`) designs, and the turned formations of a plant's
+/// alpha_F schedule, each counted over the samples j = 0..M-1+N. Each design point is a full
+/// design (about 3 ms and 8 n x n matrices at two drones; docs/performance.md), so a ramp over
+/// many samples is what this bounds: 1000 points of the turning star's 442 fit.
+pub const MAX_SCHEDULE_POINTS: usize = 1000;
+
 /// Largest number of data rows of a waypoint CSV (`reference.file`).
 pub const MAX_WAYPOINTS: usize = 1_000_000;
 

@@ -371,3 +371,39 @@ fn per_drone_tables_in_a_scenario_file() {
         "{e}"
     );
 }
+
+/// A coalition that reorders the inputs ({1, 3} before {2}) with unequal followers: `resolve`
+/// (the rolling controller, whose inputs and trim are in the game's order) and `cached` (the
+/// first-stage gain in drone order) give the same controls.
+#[test]
+fn reordering_coalition_with_unequal_followers_resolve_equals_cached() {
+    let base = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/three-drone-disturbance.toml"),
+    )
+    .unwrap();
+    let head = &base[..base.find("[design]").unwrap()];
+    let text = format!(
+        "{}[design]\nm_p = 0.2\nf_s = 50.0\n\n[[design.drones]]\n\n[[design.drones]]\nm_q = 0.7\n\n[[design.drones]]\nm_q = 0.5\n",
+        head.replace("drones = 3\n", "").replace(
+            "reference_preview = false",
+            "reference_preview = false\ncoalitions = [[1, 3]]"
+        )
+    );
+    let mut s = Scenario::from_toml_str(&text, None).unwrap();
+    s.duration_s = 2.0;
+    let resolve = run(&with(&s, ControllerKind::Nash, ControllerMode::Resolve));
+    let cached = run(&with(&s, ControllerKind::Nash, ControllerMode::Cached));
+    assert_eq!(resolve.players, vec![vec![1, 3], vec![2]]);
+    let worst = resolve
+        .trajectory
+        .u
+        .iter()
+        .zip(&cached.trajectory.u)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0_f64, f64::max);
+    println!(
+        "coalition {{1,3}}, unequal followers: resolve vs cached, max relative input difference {worst:.1e}"
+    );
+    assert!(worst < 1e-9, "{worst:e}");
+}

@@ -314,3 +314,65 @@ fn shipped_turning_star() {
         assert!(ltv.run.metrics.formation_rmse_m < frozen.run.metrics.formation_rmse_m);
     }
 }
+
+/// The rolling controller in `resolve` mode regulates to the turned formation too: the `fixed`
+/// design's controls in `resolve` equal its `cached` ones through the turn, until it diverges.
+#[test]
+fn turning_star_fixed_resolve_equals_cached() {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/turning-formation-star.toml");
+    let mut s = Scenario::from_path(&path).unwrap();
+    s.duration_s = 11.0;
+    s.controller.adaptation = Adaptation::Fixed;
+    s.controller.mode = ControllerMode::Resolve;
+    let resolve = run(&s);
+    s.controller.mode = ControllerMode::Cached;
+    let cached = run(&s);
+    let d = max_rel(&resolve.trajectory.u, &cached.trajectory.u);
+    println!(
+        "turning star, fixed: resolve vs cached over 11 s, max relative input difference {d:.1e}"
+    );
+    assert!(d < 1e-9, "{d:e}");
+}
+
+/// Combinations the runs do not support are refused, and so is a schedule with more distinct
+/// points than the limit.
+#[test]
+fn unsupported_schedules_are_refused() {
+    let base = paper_scenario2().to_toml_string().unwrap();
+    let refused = |extra: &str, adaptation: &str, preview: bool| {
+        let text = format!("drones = 2\n{base}\n{extra}")
+            .replace(
+                "adaptation = \"fixed\"",
+                &format!("adaptation = \"{adaptation}\""),
+            )
+            .replace(
+                "reference_preview = false",
+                &format!("reference_preview = {preview}"),
+            );
+        Scenario::from_toml_str(&text, None)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = refused("", "frozen", true);
+    assert!(
+        e.contains("controller.adaptation") && e.contains("reference_preview"),
+        "{e}"
+    );
+    let e = refused(
+        "[schedule.plant]\npayload_kg = [[0.0, 0.2]]\nalpha_f_deg = [[0.0, 0.0]]\n",
+        "fixed",
+        false,
+    );
+    assert!(
+        e.contains("`schedule.plant`") && e.contains("together"),
+        "{e}"
+    );
+    // A 30 s ramp at 50 Hz: 1500 + 100 distinct angles.
+    let e = refused(
+        "[schedule.plant]\nalpha_f_deg = [[0.0, 0.0], [40.0, 90.0]]\n",
+        "fixed",
+        false,
+    );
+    assert!(e.contains("MAX_SCHEDULE_POINTS"), "{e}");
+}

@@ -114,8 +114,8 @@ pub fn scenario_for(
 /// [`scenario_for`] on its base scenario, with the scenario crate's error.
 fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, ScenarioError> {
     let mut s = base.clone();
-    let drones = c.drones.or(base.drones).unwrap_or(2);
-    let fleet = base.drones.is_some() || drones != 2 || !c.coalitions.is_empty();
+    let drones = c.drones.or(base.drone_count()).unwrap_or(2);
+    let fleet = base.drone_count().is_some() || drones != 2 || !c.coalitions.is_empty();
     s.drones = fleet.then_some(drones);
     s.controller.coalitions = if fleet {
         c.coalitions.clone()
@@ -265,7 +265,7 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                             let Err(e) = scenario_of(spec, base, &probe) else {
                                 continue;
                             };
-                            let count = drones.or(base.drones).unwrap_or(2);
+                            let count = drones.or(base.drone_count()).unwrap_or(2);
                             let from = match drones {
                                 Some(_) => format!("`block[{bi}].drones[{di}]`"),
                                 None => format!("scenario `{scenario}`'s own count"),

@@ -152,7 +152,8 @@ pub(crate) fn extra_of(r: &SimResult) -> Extra {
 
 /// [`Extra`] of an N-drone run with the same definitions as [`extra_of`]: Drone 1's distance to
 /// its reference, and the largest deviation of the 2N cable angles (alpha_j, beta_j) from the
-/// design trim `trim_x`.
+/// reference's (the design trim `trim_x`'s, or a scheduled formation's: both are in `x_ref`, so
+/// `trim_x` only sizes the check).
 pub(crate) fn extra_of_fleet(t: &FleetTrajectory, trim_x: &[f64]) -> Extra {
     let lay = FleetLayout::new(t.drones);
     let nx = lay.nx();
@@ -181,9 +182,10 @@ pub(crate) fn extra_of_fleet(t: &FleetTrajectory, trim_x: &[f64]) -> Extra {
         },
         |j| {
             let x = &t.x[j * nx..(j + 1) * nx];
+            let xr = &t.x_ref[j * nx..(j + 1) * nx];
             angles
                 .iter()
-                .map(|&i| (x[i] - trim_x[i]).to_degrees().abs())
+                .map(|&i| (x[i] - xr[i]).to_degrees().abs())
                 .fold(0.0, f64::max)
         },
     )

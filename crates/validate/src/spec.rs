@@ -1214,7 +1214,7 @@ fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<
                 return Err(field_err(
                     at,
                     ctx,
-                    "the coalition [] is empty: a coalition needs at least one drone (write the                      structure as [] for every drone alone)",
+                    "the coalition [] is empty: a coalition needs at least one drone (write the structure as [] for every drone alone)",
                 ));
             }
             for &d in members {
@@ -1223,7 +1223,7 @@ fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<
                         at,
                         ctx,
                         format!(
-                            "{members:?} names drone {d}: drones are numbered from 1, and no run has                              more than {max} (rollnash_model::MAX_DRONES)"
+                            "{members:?} names drone {d}: drones are numbered from 1, and no run has more than {max} (rollnash_model::MAX_DRONES)"
                         ),
                     ));
                 }
