@@ -1,21 +1,23 @@
-//! The payload-pickup comparison of docs/time-varying.md (`cargo xtask time-varying`): one N-drone
-//! scenario with a payload-mass schedule, run for every combination of what the design is told
-//! (the schedule known, `schedule.design = "plant"`, or unknown, `"none"`), the controller
-//! (rolling Nash, LQR) and its adaptation (`fixed`, `frozen`, `ltv`): 12 runs of
-//! [`run_fleet_scenario`], in the order of the table.
+//! The time-varying comparison of docs/time-varying.md (`cargo xtask time-varying`): one N-drone
+//! scenario whose plant has a schedule (the payload mass, the formation angle or both), run for
+//! every combination of what the design is told (the schedule known, `schedule.design =
+//! "plant"`, or unknown, `"none"`), the controller (rolling Nash, LQR) and its adaptation
+//! (`fixed`, `frozen`, `ltv`): 12 runs of [`run_fleet_scenario`], in the order of the table.
 //!
-//! Each [`TimeVaryingRow`] keeps the run's metrics and control-call times and, for the figure of
-//! the transient (`rollnash_validate::figures::payload_pickup`), Drone 1's position error norm
-//! and the plant's payload mass at every sample.
+//! Each [`TimeVaryingRow`] keeps the run's metrics and control-call times and, for the figures of
+//! the transient (`rollnash_validate::figures::payload_pickup` and `turning_star`), Drone 1's
+//! position error norm, the formation error and the plant's payload mass and formation angle at
+//! every sample.
 //!
 //! What this module does not do: run seeds or spreads (one run per row, the scenario's own noise
-//! seed), or draw the figure.
+//! seed), or draw the figures.
 
 use crate::config::{Adaptation, ControllerKind, Scenario};
 use crate::error::ScenarioError;
 use crate::fleet_scenario::{FleetResult, FleetRunError, flags_text, run_fleet_scenario};
 use crate::fleet_sim::FleetRun;
-use crate::schedule::{DesignSchedule, Schedule};
+use crate::schedule::{DesignSchedule, Schedule, ScheduleSet};
+use rollnash_model::Fleet;
 use serde::Serialize;
 
 /// What the design is told of the plant's schedule in a row.
@@ -53,9 +55,17 @@ pub struct Transient {
     pub f_s: f64,
     /// |Drone 1's position - its reference| (m) at each sample (x, y and z, as `pos_rmse_m`).
     pub leader_error_m: Vec<f64>,
+    /// The formation error (m) at each sample: the norm, over the followers j = 2..N together, of
+    /// (Drone j's position - Drone 1's) - the reference's offset of Drone j (the design trim's,
+    /// or the turned formation's at alpha_F(t_j)); its mean square over the samples and the
+    /// N - 1 followers is `formation_rmse_m`'s square.
+    pub formation_error_m: Vec<f64>,
     /// The plant's payload mass m_P(t_j) (kg) at each sample: the mass the plant was simulated
-    /// with over the period starting at t_j.
+    /// with over the period starting at t_j. Empty without a payload schedule.
     pub plant_payload_kg: Vec<f64>,
+    /// The plant's formation angle alpha_F(t_j) (deg) at each sample: the formation the reference
+    /// asks for. Empty without a formation-angle schedule.
+    pub plant_alpha_f_deg: Vec<f64>,
 }
 
 impl Transient {
@@ -89,15 +99,21 @@ pub struct TimeVaryingRow {
 }
 
 impl TimeVaryingRow {
-    /// The row of `result`, a run of the scenario with the plant's payload schedule
-    /// `plant_payload` (None: the plant's mass does not change), the design told `schedule` of it
-    /// and the controller's `adaptation`.
+    /// The row of `result`, a run of the scenario with the plant's schedules `plant` (None: the
+    /// plant does not change), the design told `schedule` of them and the controller's
+    /// `adaptation`. `design` is the design model in the run's coordinates (the scenario's
+    /// `alpha_f_deg`): the reference's formation offsets are its drone positions at the recorded
+    /// reference state.
+    ///
+    /// # Errors
+    /// A trajectory whose drone count or state length is not `design`'s.
     pub fn from_result(
         schedule: Knowledge,
         adaptation: Adaptation,
-        plant_payload: Option<&Schedule>,
+        plant: Option<&ScheduleSet>,
+        design: &Fleet,
         result: FleetResult,
-    ) -> Self {
+    ) -> Result<Self, FleetRunError> {
         let tr = &result.trajectory;
         // Every sample's state has the same length (n = 6 + 10N).
         let nx = if tr.is_empty() {
@@ -116,18 +132,41 @@ impl TimeVaryingRow {
                     .sqrt()
             })
             .collect();
-        // The plant samples its schedule at t_j as the run does (`crate::realize`); without one it
-        // keeps its parameters' mass, which a figure does not mark.
-        let plant_payload_kg = match plant_payload {
+        // The drones' positions are the recorded ones (payload first, then Drone 1..N); the
+        // reference's are the design model's at x_ref[j], as the run's offsets are.
+        let n = tr.drones;
+        let mut q = vec![0.0; nx / 2];
+        let mut reference = vec![[0.0; 3]; n];
+        let mut formation_error_m = Vec::with_capacity(tr.len());
+        for j in 0..tr.len() {
+            for (i, v) in q.iter_mut().enumerate() {
+                *v = tr.x_ref[j * nx + 2 * i];
+            }
+            design.positions_into(&q, &mut reference)?;
+            let bodies = &tr.bodies[j * (n + 1) + 1..(j + 1) * (n + 1)];
+            let mut s = 0.0;
+            for k in 1..n {
+                for i in 0..3 {
+                    let d = (bodies[k][i] - bodies[0][i]) - (reference[k][i] - reference[0][i]);
+                    s += d * d;
+                }
+            }
+            formation_error_m.push(s.sqrt());
+        }
+        // The plant samples its schedules at t_j as the run does (`crate::realize`); without one
+        // it keeps its parameters' value, which a figure does not mark.
+        let sampled = |s: Option<&Schedule>| match s {
             Some(s) => (0..tr.len()).map(|j| s.at(tr.time(j))).collect(),
             None => Vec::new(),
         };
         let transient = Transient {
             f_s: tr.f_s,
             leader_error_m,
-            plant_payload_kg,
+            formation_error_m,
+            plant_payload_kg: sampled(plant.and_then(|p| p.payload_kg.as_ref())),
+            plant_alpha_f_deg: sampled(plant.and_then(|p| p.alpha_f_deg.as_ref())),
         };
-        Self {
+        Ok(Self {
             scenario: result.scenario,
             schedule,
             controller: result.controller,
@@ -136,7 +175,7 @@ impl TimeVaryingRow {
             spectral_radius: result.spectral_radius,
             run: result.run,
             transient,
-        }
+        })
     }
 }
 
@@ -153,14 +192,15 @@ fn cases() -> Vec<(Knowledge, ControllerKind, Adaptation)> {
     cases
 }
 
-/// The 12 variants of `scenario` that [`pickup_table`] runs, each validated, with what they are.
+/// The 12 variants of `scenario` that [`schedule_table`] runs, each validated, with what they
+/// are.
 ///
 /// # Errors
 /// [`FleetRunError::NotFleet`] for a scenario without `drones` (the two-drone pipeline has no
-/// schedules); [`FleetRunError::Scenario`] naming `schedule.plant.payload_kg` when the plant has
-/// no payload-mass schedule, or the field a variant fails on (e.g. `controller.adaptation` with
-/// reference preview).
-pub fn pickup_variants(
+/// schedules); [`FleetRunError::Scenario`] naming `schedule.plant` when the plant has neither a
+/// payload-mass nor a formation-angle schedule, or the field a variant fails on (e.g.
+/// `controller.adaptation` with reference preview).
+pub fn schedule_variants(
     scenario: &Scenario,
 ) -> Result<Vec<(Knowledge, Adaptation, Scenario)>, FleetRunError> {
     if scenario.drone_count().is_none() {
@@ -168,17 +208,14 @@ pub fn pickup_variants(
             scenario: scenario.name.clone(),
         });
     }
-    if scenario
-        .schedule
-        .as_ref()
-        .and_then(|s| s.plant.payload_kg.as_ref())
-        .is_none()
-    {
+    let plant = scenario.schedule.as_ref().map(|s| &s.plant);
+    if plant.is_none_or(|p| p.payload_kg.is_none() && p.alpha_f_deg.is_none()) {
         return Err(FleetRunError::Scenario(ScenarioError::InvalidField {
-            field: "schedule.plant.payload_kg".into(),
-            value: "(absent)".into(),
-            reason: "the time-varying table needs the plant's payload-mass schedule, e.g. \
-                     payload_kg = [[0.0, 0.2], [5.0, 0.2], [5.0, 0.35]] in [schedule.plant]"
+            field: "schedule.plant".into(),
+            value: "(no payload_kg or alpha_f_deg)".into(),
+            reason: "the time-varying table needs a plant schedule, e.g. payload_kg = [[0.0, \
+                     0.2], [5.0, 0.2], [5.0, 0.35]] or alpha_f_deg = [[0.0, 0.0], [5.0, 90.0]] in \
+                     [schedule.plant]"
                 .into(),
         }));
     }
@@ -200,34 +237,45 @@ pub fn pickup_variants(
         .collect()
 }
 
-/// Runs `scenario` (an N-drone scenario whose plant has a payload-mass schedule) for the schedule
-/// known and unknown to the design, rolling Nash and LQR, each with `fixed`, `frozen` and `ltv`:
-/// 12 runs, one after the other (so that the control-call times are not measured against each
-/// other), in the order of docs/time-varying.md's table. Everything else (horizon, mode,
-/// coalitions, weights, disturbance) is the scenario's.
+/// Runs `scenario` (an N-drone scenario whose plant has a payload-mass or formation-angle
+/// schedule) for the schedule known and unknown to the design, rolling Nash and LQR, each with
+/// `fixed`, `frozen` and `ltv`: 12 runs, one after the other (so that the control-call times are
+/// not measured against each other), in the order of docs/time-varying.md's table. Everything
+/// else (horizon, mode, coalitions, weights, disturbance) is the scenario's.
 ///
 /// # Errors
-/// What [`pickup_variants`] refuses, the scenario's CSV files, then the first
+/// What [`schedule_variants`] refuses, the scenario's CSV files and design model, then the first
 /// [`run_fleet_scenario`] error. A flagged run (slack cable, divergence) is a row, not an error.
-pub fn pickup_table(scenario: &Scenario) -> Result<Vec<TimeVaryingRow>, FleetRunError> {
-    let variants = pickup_variants(scenario)?;
+pub fn schedule_table(scenario: &Scenario) -> Result<Vec<TimeVaryingRow>, FleetRunError> {
+    let variants = schedule_variants(scenario)?;
     let files = scenario.load_files()?;
-    let plant_payload = scenario
-        .schedule
-        .as_ref()
-        .and_then(|s| s.plant.payload_kg.as_ref());
+    let plant = scenario.schedule.as_ref().map(|s| &s.plant);
+    let design = design_model(scenario)?;
     variants
         .into_iter()
         .map(|(knowledge, adaptation, s)| {
             let result = run_fleet_scenario(&s, &files)?;
-            Ok(TimeVaryingRow::from_result(
-                knowledge,
-                adaptation,
-                plant_payload,
-                result,
-            ))
+            TimeVaryingRow::from_result(knowledge, adaptation, plant, &design, result)
         })
         .collect()
+}
+
+/// The design model of an N-drone `scenario` in its runs' coordinates (at its `alpha_f_deg`),
+/// for [`TimeVaryingRow::from_result`]. Its payload mass is the `[design]` one: the drones'
+/// positions do not depend on it.
+///
+/// # Errors
+/// [`FleetRunError::NotFleet`] without `drones`; the design's parameters or model failing.
+pub fn design_model(scenario: &Scenario) -> Result<Fleet, FleetRunError> {
+    let drones = scenario
+        .drone_count()
+        .ok_or_else(|| FleetRunError::NotFleet {
+            scenario: scenario.name.clone(),
+        })?;
+    Ok(Fleet::new(
+        scenario.design_fleet(drones)?,
+        scenario.alpha_f_rad(),
+    )?)
 }
 
 /// What the flags column of a row says: the slack, divergence and controller flags, or the
@@ -373,17 +421,21 @@ mod tests {
 
     #[test]
     fn variants_refuse_what_the_table_cannot_run() {
-        let e = pickup_variants(&hover("")).unwrap_err().to_string();
-        assert!(e.contains("`schedule.plant.payload_kg`"), "{e}");
+        let e = schedule_variants(&hover("")).unwrap_err().to_string();
+        assert!(e.contains("`schedule.plant`"), "{e}");
+        let e = schedule_variants(&hover("[schedule]\ndesign = \"plant\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`schedule.plant`"), "{e}");
         let mut two = hover("");
         two.drones = None;
-        let e = pickup_variants(&two).unwrap_err().to_string();
+        let e = schedule_variants(&two).unwrap_err().to_string();
         assert!(e.contains("`drones`"), "{e}");
         let own = hover(
             "[schedule]\ndesign = \"own\"\n[schedule.plant]\npayload_kg = [[0.0, 0.2]]\n\
              [schedule.design_own]\npayload_kg = [[0.0, 0.3]]\n",
         );
-        let v = pickup_variants(&own).unwrap();
+        let v = schedule_variants(&own).unwrap();
         assert_eq!(v.len(), 12);
         for (k, a, s) in &v {
             let spec = s.schedule.as_ref().unwrap();
@@ -391,25 +443,75 @@ mod tests {
             assert!(spec.design_own.is_none());
             assert_eq!(s.controller.adaptation, *a);
         }
+        let turn = hover("[schedule.plant]\nalpha_f_deg = [[0.0, 0.0], [1.0, 90.0]]\n");
+        assert_eq!(schedule_variants(&turn).unwrap().len(), 12);
+    }
+
+    /// sqrt of the mean square of `e` over its samples and `followers`.
+    fn rms(e: &[f64], followers: usize) -> f64 {
+        (e.iter().map(|e| e * e).sum::<f64>() / (e.len() * followers) as f64).sqrt()
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1e-12)
     }
 
     #[test]
     fn a_row_keeps_the_leader_error_and_the_plant_mass() {
         let s = hover("[schedule.plant]\npayload_kg = [[0.0, 0.2], [0.1, 0.2], [0.1, 0.25]]\n");
-        let rows = pickup_table(&s).unwrap();
+        let rows = schedule_table(&s).unwrap();
         assert_eq!(rows.len(), 12);
         for r in &rows {
             let t = &r.transient;
             assert_eq!(t.leader_error_m.len(), 10);
             assert_eq!(t.plant_payload_kg[..5], [0.2; 5]);
             assert_eq!(t.plant_payload_kg[5..], [0.25; 5]);
-            // The error norm's mean square is pos_rmse_m's.
-            let ms = t.leader_error_m.iter().map(|e| e * e).sum::<f64>() / 10.0;
-            let rmse = r.run.metrics.pos_rmse_m;
+            assert!(t.plant_alpha_f_deg.is_empty());
+            // The error norms' mean squares are pos_rmse_m's and formation_rmse_m's.
+            let m = &r.run.metrics;
+            let rmse = rms(&t.leader_error_m, 1);
+            assert!(close(rmse, m.pos_rmse_m), "{rmse} {}", m.pos_rmse_m);
+            assert_eq!(t.formation_error_m.len(), 10);
+            let f = rms(&t.formation_error_m, 1);
             assert!(
-                (ms.sqrt() - rmse).abs() <= 1e-12 * rmse.max(1e-12),
-                "{ms} {rmse}"
+                (f - m.formation_rmse_m).abs() <= 1e-9 * m.formation_rmse_m.max(1e-9),
+                "{f} {}",
+                m.formation_rmse_m
             );
+        }
+    }
+
+    #[test]
+    fn a_row_of_a_turn_keeps_the_formation_error_and_the_angle() {
+        // Three drones (two followers), a quick turn while hovering: the reference's offsets
+        // turn with alpha_F, so the formation error grows while the drones lag the turn.
+        let mut s =
+            hover("[schedule.plant]\nalpha_f_deg = [[0.0, 0.0], [0.04, 0.0], [0.16, 30.0]]\n");
+        s.drones = Some(3);
+        s.validate().unwrap();
+        let v = schedule_variants(&s).unwrap();
+        let files = s.load_files().unwrap();
+        let design = design_model(&s).unwrap();
+        let plant = s.schedule.as_ref().map(|p| &p.plant);
+        // One row of each controller is enough here (the 12 are the xtask test's).
+        for (k, a, variant) in v.into_iter().filter(|(_, a, _)| *a == Adaptation::Ltv) {
+            let result = run_fleet_scenario(&variant, &files).unwrap();
+            let r = TimeVaryingRow::from_result(k, a, plant, &design, result).unwrap();
+            let t = &r.transient;
+            assert_eq!(t.formation_error_m.len(), 10);
+            assert!(t.plant_payload_kg.is_empty());
+            assert_eq!(t.plant_alpha_f_deg[..3], [0.0; 3]);
+            assert!((t.plant_alpha_f_deg[5] - 15.0).abs() < 1e-12);
+            assert_eq!(t.plant_alpha_f_deg[9], 30.0);
+            let m = &r.run.metrics;
+            let f = rms(&t.formation_error_m, 2);
+            assert!(
+                (f - m.formation_rmse_m).abs() <= 1e-9 * m.formation_rmse_m,
+                "{k:?} {}: {f} {}",
+                r.controller,
+                m.formation_rmse_m
+            );
+            assert!(t.formation_error_m[9] > t.formation_error_m[0]);
         }
     }
 }
