@@ -42,8 +42,9 @@ enum Command {
     Validate(validate::Args),
     /// Fly the paper's scenarios with N drones and coalitions (the table of docs/multi-drone.md).
     MultiDrone(multi_drone::Args),
-    /// Run a payload pickup with the schedule known and unknown, both controllers and every
-    /// adaptation (the table and figure of docs/time-varying.md).
+    /// Run a scheduled scenario (payload pickup, turning formation) with the schedule known and
+    /// unknown, both controllers and every adaptation (the tables and figures of
+    /// docs/time-varying.md).
     TimeVarying(time_varying::Args),
 }
 

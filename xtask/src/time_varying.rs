@@ -1,22 +1,26 @@
-//! `cargo xtask time-varying [FILE.toml] [--json] [--out DIR]`: a scenario with a payload-mass
-//! schedule (default scenarios/payload-pickup.toml) run with the schedule known and unknown to the
-//! design, rolling Nash and LQR, each `fixed`, `frozen` and `ltv`; the table of
-//! docs/time-varying.md and the figure of the pickup transient. The work is
-//! `rollnash_scenarios::time_varying::pickup_table`'s.
+//! `cargo xtask time-varying [FILE.toml] [--json] [--out DIR]`: a scenario with a plant schedule
+//! (default scenarios/payload-pickup.toml; scenarios/turning-formation-star.toml turns the
+//! formation) run with the schedule known and unknown to the design, rolling Nash and LQR, each
+//! `fixed`, `frozen` and `ltv`; the table of docs/time-varying.md and the figure of the transient:
+//! the turning star's when the plant schedules alpha_F, else the pickup's. The work is
+//! `rollnash_scenarios::time_varying::schedule_table`'s.
 
 use anyhow::Context;
 use rollnash_scenarios::Scenario;
 use rollnash_scenarios::time_varying::{
-    pickup_table, pickup_variants, row_flags, time_varying_markdown,
+    row_flags, schedule_table, schedule_variants, time_varying_markdown,
 };
-use rollnash_validate::figures::{PAYLOAD_PICKUP_FIGURE_FILES, payload_pickup};
+use rollnash_validate::figures::{
+    PAYLOAD_PICKUP_FIGURE_FILES, TURNING_STAR_FIGURE_FILES, payload_pickup, turning_star,
+};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask time-varying`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML) with `drones` and a `[schedule.plant]` payload_kg schedule; its
-    /// `schedule.design` and `[controller]` kind and adaptation are replaced by each row's.
+    /// Scenario file (TOML) with `drones` and a `[schedule.plant]` payload_kg or alpha_f_deg
+    /// schedule; its `schedule.design` and `[controller]` kind and adaptation are replaced by each
+    /// row's.
     #[arg(
         default_value = "scenarios/payload-pickup.toml",
         value_name = "FILE.toml"
@@ -25,9 +29,10 @@ pub struct Args {
     /// Print the rows as one JSON array instead of the Markdown table.
     #[arg(long)]
     json: bool,
-    /// Also write table.md, rows.json and the figure fig_payload_pickup (.svg, .png: Drone 1's
-    /// position error over time, rolling Nash above LQR, one line per adaptation) into this
-    /// directory.
+    /// Also write table.md, rows.json and the figure into this directory (.svg, .png, rolling
+    /// Nash above LQR, one line per adaptation): fig_turning_star (the formation error over time,
+    /// the turns shaded) when the plant schedules alpha_F, else fig_payload_pickup (Drone 1's
+    /// position error over time).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -39,22 +44,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Scenario::from_path(file).with_context(|| format!("loading {}", file.display()))?;
     // Every row's scenario and the CSV files are checked before --out is touched and before any
     // run, so that a bad input costs nothing and writes nothing.
-    pickup_variants(&scenario)
-        .with_context(|| format!("{}: not a pickup scenario", file.display()))?;
+    schedule_variants(&scenario)
+        .with_context(|| format!("{}: not a time-varying scenario", file.display()))?;
     scenario
         .check_files()
         .with_context(|| format!("loading {}", file.display()))?;
     const TABLE: &str = "table.md";
     const ROWS: &str = "rows.json";
+    // The turning formation's figure when the plant turns, the pickup's otherwise.
+    let turning = scenario
+        .schedule
+        .as_ref()
+        .is_some_and(|s| s.plant.alpha_f_deg.is_some());
     let mut planned = vec![TABLE, ROWS];
-    planned.extend(PAYLOAD_PICKUP_FIGURE_FILES);
+    planned.extend(if turning {
+        TURNING_STAR_FIGURE_FILES
+    } else {
+        PAYLOAD_PICKUP_FIGURE_FILES
+    });
     let mut inputs: Vec<&Path> = vec![file.as_path()];
     inputs.extend(scenario.file_paths());
     let mut out = match &args.out {
         Some(dir) => Some(crate::outdir::prepare(dir, &inputs, &planned)?),
         None => None,
     };
-    let rows = pickup_table(&scenario).with_context(|| format!("running {}", file.display()))?;
+    let rows = schedule_table(&scenario).with_context(|| format!("running {}", file.display()))?;
     if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
         o.write(TABLE, time_varying_markdown(&rows))?;
         o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
@@ -63,7 +77,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .prefix(".tmp-figures-")
             .tempdir_in(dir)
             .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
-        for f in payload_pickup(tmp.path(), &rows)? {
+        let figures = if turning {
+            turning_star(tmp.path(), &rows)?
+        } else {
+            payload_pickup(tmp.path(), &rows)?
+        };
+        for f in figures {
             let name = f.file_name().context("figure without a file name")?;
             let staged = o.stage(name)?;
             std::fs::rename(&f, &staged)

@@ -10,6 +10,7 @@
 //! - [`fig5_y_errors`]: y-position errors of Drone 1, the payload and Drone 2 against their reference
 //!   positions (Drone 1's reference plus the design-trim offset), Nash and LQR;
 //! - [`fig6_star`]: Drone 1's star tracking with the reference, Nash beside LQR;
+//! - [`payload_pickup`], [`turning_star`]: the transients of docs/time-varying.md;
 //! - [`paper_figures`]: all four from the four runs of the paper's Table 2.
 //!
 //! A run that stopped early (divergence, controller failure) is drawn as far as it was recorded, and
@@ -775,6 +776,190 @@ fn draw_payload_pickup<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The files [`turning_star`] writes.
+pub const TURNING_STAR_FIGURE_FILES: [&str; 2] = ["fig_turning_star.svg", "fig_turning_star.png"];
+
+/// An angle in degrees as written in a scenario file: up to 1 decimal, no trailing zero.
+fn deg(v: f64) -> String {
+    let s = format!("{v:.1}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+/// The turning star (docs/time-varying.md): the formation error (m) against time (s), one panel
+/// per controller (rolling Nash above the LQR, on one y scale), one line per adaptation
+/// (`fixed`, `frozen`, `ltv`) with the schedule known to the design. A run that diverged or
+/// stopped ends where it was last recorded, marked with an x and "diverged" (or "stopped"). The
+/// plant's formation-angle turns, as its schedule was sampled in the runs, are shaded and
+/// labelled "alpha_F a -> b deg". `rows` are the rows of
+/// `rollnash_scenarios::time_varying::schedule_table`.
+///
+/// # Errors
+/// [`PlotError::Data`] when one of the six runs drawn is missing or its samples cannot be put on
+/// a time axis; else a font, drawing or IO error.
+pub fn turning_star(
+    out_dir: &Path,
+    rows: &[rollnash_scenarios::time_varying::TimeVaryingRow],
+) -> Result<Vec<PathBuf>> {
+    use rollnash_scenarios::config::Adaptation;
+    use rollnash_scenarios::time_varying::Knowledge;
+    let mut panels = Vec::new();
+    for controller in ["nash", "lqr"] {
+        let mut runs = Vec::new();
+        for a in [Adaptation::Fixed, Adaptation::Frozen, Adaptation::Ltv] {
+            let r = rows
+                .iter()
+                .find(|r| {
+                    r.schedule == Knowledge::Known
+                        && r.controller == controller
+                        && r.adaptation == a
+                })
+                .ok_or_else(|| {
+                    PlotError::Data(format!(
+                        "fig_turning_star: no run with the schedule known, {controller}, {}",
+                        a.name()
+                    ))
+                })?;
+            let f_s = r.transient.f_s;
+            if !(f_s.is_finite() && f_s > 0.0) {
+                return Err(PlotError::Data(format!(
+                    "fig_turning_star: the run known {controller} {} has the sampling rate {f_s} Hz",
+                    a.name()
+                )));
+            }
+            runs.push(r);
+        }
+        panels.push(runs);
+    }
+    svg_and_png!(out_dir, "fig_turning_star", (1200, 1000), |root| {
+        draw_turning_star(&root, &panels)
+    })
+}
+
+fn draw_turning_star<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[Vec<&rollnash_scenarios::time_varying::TimeVaryingRow>],
+) -> Result<()> {
+    let scenario = panels
+        .first()
+        .and_then(|p| p.first())
+        .map_or("", |r| r.scenario.as_str());
+    let root = titled(
+        root,
+        &format!("Turning formation: formation error, schedule known (scenario {scenario})"),
+    )?;
+    let all = || panels.iter().flatten();
+    // The time axis spans the planned run (the longest schedule sampled), not only what the
+    // diverged runs recorded.
+    let t_end = all()
+        .map(|r| {
+            let t = &r.transient;
+            t.time(t.formation_error_m.len().max(t.plant_alpha_f_deg.len()))
+        })
+        .fold(1e-3, f64::max);
+    let e_max = all()
+        .flat_map(|r| r.transient.formation_error_m.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let y_top = if e_max > 0.0 { 1.12 * e_max } else { 1.0 };
+    // The plant's schedule is the same in every row: the longest sampled series has every turn.
+    let angle = all()
+        .max_by_key(|r| r.transient.plant_alpha_f_deg.len())
+        .map(|r| &r.transient);
+    // The turns are found as the payload's changes are: maximal runs of changing samples.
+    let turns = angle.map_or_else(Vec::new, |t| mass_changes(&t.plant_alpha_f_deg));
+    let styles: [(&str, RGBColor, u32); 3] = [
+        ("fixed", RGBColor(31, 119, 180), 3),
+        ("frozen", RGBColor(255, 127, 14), 3),
+        ("ltv", RGBColor(44, 160, 44), 2),
+    ];
+    let mark = RGBColor(120, 120, 120);
+    let areas = root.split_evenly((2, 1));
+    for (area, (title, runs)) in areas
+        .iter()
+        .zip(["Rolling Nash", "LQR"].into_iter().zip(panels))
+    {
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, caption_font(22))
+            .margin(12)
+            .margin_right(30)
+            .x_label_area_size(55)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..t_end, 0.0..y_top)
+            .map_err(de)?;
+        draw_mesh(&mut chart, "time t (s)", "formation error (m)", 18)?;
+        if let Some(tr) = angle {
+            for c in &turns {
+                // The angle changes over the periods from the sample before the first change to
+                // the last one (a step: one period).
+                let (t0, t1) = (tr.time(c.first - 1), tr.time(c.last));
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(t0, 0.0), (t1, y_top)],
+                        mark.mix(0.2).filled(),
+                    )))
+                    .map_err(de)?;
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at((t0, y_top))
+                            + Text::new(
+                                format!("alpha_F {} → {} deg", deg(c.before), deg(c.after)),
+                                (6, 6),
+                                caption_font(17),
+                            ),
+                    ))
+                    .map_err(de)?;
+            }
+        }
+        for (&r, (name, color, width)) in runs.iter().zip(styles) {
+            let t = &r.transient;
+            let pts: Vec<(f64, f64)> = t
+                .formation_error_m
+                .iter()
+                .enumerate()
+                .map(|(j, &e)| (t.time(j), e))
+                .collect();
+            let f = &r.run.metrics.flags;
+            let end = if f.diverged.is_some() {
+                Some("diverged")
+            } else if !f.completed {
+                Some("stopped")
+            } else {
+                None
+            };
+            let label = match (end, f.diverged.as_ref().or(f.controller_error.as_ref())) {
+                (Some(what), Some(e)) => format!("{name} ({what} at t = {:.2} s)", e.t_s),
+                (Some(what), None) => format!("{name} ({what})"),
+                (None, _) => name.to_string(),
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().copied(),
+                    color.stroke_width(width),
+                ))
+                .map_err(de)?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(width))
+                });
+            if let (Some(what), Some(&(tl, el))) = (end, pts.last()) {
+                // Clipped to the panel: a diverging error may leave it.
+                let el = el.min(y_top);
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at((tl, el))
+                            + Cross::new((0, 0), 8, color.stroke_width(3))
+                            + Text::new(what.to_string(), (-70, -22), caption_font(17)),
+                    ))
+                    .map_err(de)?;
+            }
+        }
+        // Between the turns' labels, above the hold at the turned angle.
+        draw_legend(&mut chart, 18, SeriesLabelPosition::UpperMiddle)?;
+    }
+    Ok(())
+}
+
 /// The files [`paper_figures`] writes, each figure as SVG and PNG, in its order.
 pub const PAPER_FIGURE_FILES: [&str; 8] = [
     "fig3_disturbance.svg",
@@ -942,6 +1127,7 @@ mod tests {
                     f_s,
                     leader_error_m,
                     plant_payload_kg,
+                    ..Transient::default()
                 },
             });
         }
@@ -966,6 +1152,109 @@ mod tests {
         rows.retain(|r| !(r.controller == "lqr" && r.adaptation == Adaptation::Ltv));
         let e = payload_pickup(&dir, &rows).unwrap_err().to_string();
         assert!(e.contains("known, lqr, ltv"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn the_turning_star_figure_is_written_and_marks_a_divergence() {
+        use rollnash_scenarios::EventFlag;
+        use rollnash_scenarios::config::Adaptation;
+        use rollnash_scenarios::fleet_sim::FleetRun;
+        use rollnash_scenarios::time_varying::{Knowledge, TimeVaryingRow, Transient};
+        let f_s = 50.0;
+        let m = 1500;
+        // 0 deg for 5 s, to 90 deg over 5 s, held, back over 20-25 s.
+        let alpha = |t: f64| match t {
+            t if t < 5.0 => 0.0,
+            t if t < 10.0 => 18.0 * (t - 5.0),
+            t if t < 20.0 => 90.0,
+            t if t < 25.0 => 90.0 - 18.0 * (t - 20.0),
+            _ => 0.0,
+        };
+        let mut rows = Vec::new();
+        for controller in ["nash", "lqr"] {
+            for (adaptation, gain) in [
+                (Adaptation::Fixed, 1.0),
+                (Adaptation::Frozen, 0.5),
+                (Adaptation::Ltv, 0.3),
+            ] {
+                // The fixed run diverges at t = 13 s.
+                let samples = if adaptation == Adaptation::Fixed {
+                    650
+                } else {
+                    m
+                };
+                let formation_error_m = (0..samples)
+                    .map(|j| 0.02 + gain * alpha(j as f64 / f_s) / 300.0)
+                    .collect();
+                let mut flags = rollnash_scenarios::Flags {
+                    completed: samples == m,
+                    samples,
+                    ..Default::default()
+                };
+                if samples < m {
+                    flags.diverged = Some(EventFlag {
+                        t_s: 13.0,
+                        sample: samples,
+                        reason: "Drone 1 5.0 m from its reference".into(),
+                    });
+                }
+                rows.push(TimeVaryingRow {
+                    scenario: "turning-formation-star".into(),
+                    schedule: Knowledge::Known,
+                    controller,
+                    adaptation,
+                    players: vec![],
+                    spectral_radius: 0.9,
+                    run: FleetRun {
+                        drones: 2,
+                        metrics: rollnash_scenarios::Metrics {
+                            pos_rmse_m: 0.1,
+                            swing_rmse_deg: 1.0,
+                            effort: 20.0,
+                            effort_delta: 1.0,
+                            formation_rmse_m: 0.1,
+                            min_tension_n: 1.0,
+                            max_tension_n: 3.0,
+                            flags,
+                        },
+                        solve_time: Default::default(),
+                        leader_path: vec![],
+                        reference_path: vec![],
+                    },
+                    transient: Transient {
+                        f_s,
+                        formation_error_m,
+                        plant_alpha_f_deg: (0..samples).map(|j| alpha(j as f64 / f_s)).collect(),
+                        ..Transient::default()
+                    },
+                });
+            }
+        }
+        let dir = std::env::temp_dir().join(format!("rollnash-turning-fig-{}", std::process::id()));
+        let files = turning_star(&dir, &rows).unwrap();
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(names, TURNING_STAR_FIGURE_FILES);
+        let svg = std::fs::read_to_string(&files[0]).unwrap();
+        for text in [
+            "Rolling Nash",
+            "LQR",
+            "alpha_F 0 → 90 deg",
+            "alpha_F 90 → 0 deg",
+            "fixed (diverged at t = 13.00 s)",
+            "formation error (m)",
+        ] {
+            assert!(svg.contains(text), "the SVG lacks {text:?}");
+        }
+        let marks = svg.lines().filter(|l| l.trim() == "diverged").count();
+        assert_eq!(marks, 2, "one mark per panel");
+        assert!(std::fs::metadata(&files[1]).unwrap().len() > 1000);
+        rows.retain(|r| !(r.controller == "nash" && r.adaptation == Adaptation::Frozen));
+        let e = turning_star(&dir, &rows).unwrap_err().to_string();
+        assert!(e.contains("known, nash, frozen"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 
