@@ -183,12 +183,12 @@ fn a_turning_formation_draws_its_figure_and_flags_its_diverged_runs() {
     let _ = std::fs::remove_dir_all(&root);
     std::fs::create_dir_all(&root).unwrap();
     let text = std::fs::read_to_string(repo.join("scenarios/turning-formation-star.toml")).unwrap();
-    let short = text.replace("duration_s = 30.0", "duration_s = 12.0");
+    let short = text.replace("duration_s = 30.0", "duration_s = 12.5");
     assert!(
-        short.contains("duration_s = 12.0"),
+        short.contains("duration_s = 12.5"),
         "scenarios/turning-formation-star.toml changed: update this test's edit"
     );
-    let file = root.join("turning-12s.toml");
+    let file = root.join("turning-12.5s.toml");
     std::fs::write(&file, short).unwrap();
     let out = root.join("out");
     let r = Command::new(env!("CARGO_BIN_EXE_xtask"))
@@ -200,12 +200,13 @@ fn a_turning_formation_draws_its_figure_and_flags_its_diverged_runs() {
         .output()
         .expect("run xtask");
     let stderr = String::from_utf8_lossy(&r.stderr);
-    // The rolling Nash `fixed` runs (schedule known and unknown: the same design) diverge during
-    // the turn; the LQR's `fixed` run would at 12.24 s, after the end. Status 3, after every file.
+    // The LQR designs that do not follow the turn (`fixed`, and every adaptation when the turn is
+    // unknown) diverge at 12.24-12.34 s, before the end; the rolling Nash ones would at 13.94 s,
+    // after it. Status 3, after every file.
     assert_eq!(r.status.code(), Some(3), "{stderr}");
     assert!(
-        stderr.contains("2 of 12 runs")
-            && stderr.contains("known nash fixed (diverged at t = 9.18 s"),
+        stderr.contains("4 of 12 runs")
+            && stderr.contains("known lqr fixed (diverged at t = 12.24 s"),
         "{stderr}"
     );
     let names = [
@@ -238,8 +239,10 @@ fn a_turning_formation_draws_its_figure_and_flags_its_diverged_runs() {
     assert_eq!(
         flagged,
         [
-            "\"known\" \"nash\" \"fixed\"",
-            "\"unknown\" \"nash\" \"fixed\""
+            "\"known\" \"lqr\" \"fixed\"",
+            "\"unknown\" \"lqr\" \"fixed\"",
+            "\"unknown\" \"lqr\" \"frozen\"",
+            "\"unknown\" \"lqr\" \"ltv\""
         ]
     );
     for r in rows {
