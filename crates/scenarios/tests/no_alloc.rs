@@ -141,3 +141,61 @@ fn fleet_resolve_run_with_trajectory_allocations_do_not_grow() {
     println!("N-drone resolve run allocations: {a20} for 20 samples, {a200} for 200");
     assert_eq!(a20, a200);
 }
+
+/// The adaptive controllers (`frozen`, `ltv` for rolling Nash and the LQR) on a payload step,
+/// recording the trajectory: the allocations of a run do not grow with its length (the window
+/// shift, the re-solves and the plant's mass change allocate nothing).
+#[test]
+fn adaptive_runs_allocations_do_not_grow() {
+    use rollnash_scenarios::config::{Adaptation, ControllerKind, ControllerMode};
+    use rollnash_scenarios::fleet_scenario::{fleet_controller, prepare_fleet};
+    use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet};
+    use rollnash_scenarios::schedule::{DesignSchedule, Schedule, ScheduleSet, ScheduleSpec};
+    let mut s = rollnash_scenarios::paper_scenario1();
+    s.drones = Some(2);
+    s.duration_s = 6.0;
+    s.controller.mode = ControllerMode::Resolve;
+    // A short horizon keeps the re-solves quick; the step at 1 s is inside both runs' windows.
+    s.controller.horizon_steps = 10;
+    s.schedule = Some(ScheduleSpec {
+        plant: ScheduleSet {
+            payload_kg: Some(Schedule::new(vec![[0.0, 0.2], [1.0, 0.2], [1.0, 0.3]]).unwrap()),
+            alpha_f_deg: None,
+        },
+        design: DesignSchedule::Plant,
+        design_own: None,
+    });
+    for (kind, a) in [
+        (ControllerKind::Nash, Adaptation::Frozen),
+        (ControllerKind::Nash, Adaptation::Ltv),
+        (ControllerKind::Lqr, Adaptation::Ltv),
+    ] {
+        let mut sc = s.clone();
+        sc.controller.kind = kind;
+        sc.controller.adaptation = a;
+        let files = sc.load_files().unwrap();
+        let setup = prepare_fleet(&sc, &files, 2, &[]).unwrap();
+        let count = |samples: usize| {
+            let mut leader = setup.leader.clone();
+            leader.samples = samples;
+            let mut control = fleet_controller(&sc, &setup).unwrap();
+            let mut traj = FleetTrajectory::default();
+            let before = allocations();
+            let run = run_fleet(
+                &setup.plant,
+                &setup.plant_trim,
+                &setup.design,
+                &mut control,
+                &leader,
+                20,
+                Some(&mut traj),
+            )
+            .unwrap();
+            assert!(run.metrics.flags.completed, "{:?}", run.metrics.flags);
+            allocations() - before
+        };
+        let (a100, a300) = (count(100), count(300));
+        println!("{kind:?} {a:?}: {a100} allocations for 100 samples, {a300} for 300");
+        assert_eq!(a100, a300, "{kind:?} {a:?}");
+    }
+}
