@@ -62,7 +62,7 @@ fn rho_list(args: &Args, n: usize) -> anyhow::Result<Vec<f64>> {
             anyhow::bail!("{flag}: drone {j} does not exist (the drones are 1..{n})");
         }
         if flag.starts_with("--rho-w ") {
-            check_rho(&format!("rho_w{j} ({flag})"), x)?;
+            crate::flags::check_rho(&format!("rho_w{j} ({flag})"), x)?;
         }
         if let Some((_, first)) = &rho[j - 1] {
             anyhow::bail!("{flag}: rho_w{j} is already given by {first}");
@@ -115,47 +115,25 @@ fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
     g[r].iter().map(|row| row.to_vec()).collect()
 }
 
-/// Checks a weight given on the command line (`--rho-w1`, `--rho-w2`, also used by `simulate`):
-/// the error names the flag, not the scenario field it overrides.
-pub(crate) fn check_rho(flag: &str, v: f64) -> anyhow::Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        anyhow::bail!(
-            "{flag} = {}: must be finite and > 0 (it scales a control weight R_ii)",
-            rollnash_model::fmt_num(v)
-        )
-    }
-}
-
-/// Checks an angle given on the command line (degrees): finite.
-pub(crate) fn check_finite_flag(flag: &str, v: f64) -> anyhow::Result<()> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        anyhow::bail!("{flag} = {}: must be finite", rollnash_model::fmt_num(v))
-    }
-}
-
 /// Runs `cargo xtask gains`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(x) = args.rho_w1 {
-        check_rho("--rho-w1", x)?;
+        crate::flags::check_rho("--rho-w1", x)?;
     }
     if let Some(x) = args.rho_w2 {
-        check_rho("--rho-w2", x)?;
+        crate::flags::check_rho("--rho-w2", x)?;
     }
-    check_finite_flag("--alpha-f", args.alpha_f)?;
+    crate::flags::check_finite_flag("--alpha-f", args.alpha_f)?;
     if let Some(n) = args.drones {
-        crate::linearize::check_drones(n)?;
+        crate::flags::check_drones(n)?;
     }
     let params = match &args.params {
-        Some(p) => crate::linearize::read_params(p)?,
+        Some(p) => crate::flags::read_params(p)?,
         None => ModelParams::default(),
     };
     let n = args.drones.unwrap_or(params.drones());
     // A `drones` file and --drones must agree; checked before the weights, which are per drone.
-    let fleet_params = crate::linearize::fleet_params(&params, Some(n), args.params.as_deref())?;
+    let fleet_params = crate::flags::fleet_params(&params, Some(n), args.params.as_deref())?;
     let rho = rho_list(&args, n)?;
     let coalitions = coalitions(&args)?;
     let file = args.params.as_ref().map(|p| p.display().to_string());

@@ -4,10 +4,9 @@
 //!
 //! The work and the text are [`rollnash_linearize::report`]'s; this module checks the flags.
 
-use anyhow::Context;
 use rollnash_linearize::report::{FleetReport, Report};
 use rollnash_model::{ModelParams, Params};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `cargo xtask linearize`.
 #[derive(clap::Args)]
@@ -42,7 +41,7 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Flags first, each named as given (not as the parameter it sets).
-    crate::gains::check_finite_flag("--alpha-f", args.alpha_f)?;
+    crate::flags::check_finite_flag("--alpha-f", args.alpha_f)?;
     if !(args.beta.is_finite() && args.beta > 0.0 && args.beta < 90.0) {
         anyhow::bail!(
             "--beta = {}: must be in (0, 90) degrees",
@@ -60,10 +59,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     if let Some(n) = args.drones {
-        check_drones(n)?;
+        crate::flags::check_drones(n)?;
     }
     let mut params = match &args.params {
-        Some(p) => read_params(p)?,
+        Some(p) => crate::flags::read_params(p)?,
         None => ModelParams::default(),
     };
     if let Some(fs) = args.fs {
@@ -84,7 +83,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         params => {
             let regular = matches!(params, ModelParams::TwoDrone(_));
-            let fleet = fleet_params(&params, args.drones, args.params.as_deref())?;
+            let fleet = crate::flags::fleet_params(&params, args.drones, args.params.as_deref())?;
             let report = FleetReport::compute(fleet, args.alpha_f, args.beta)?;
             if args.json {
                 println!("{}", serde_json::to_string(&report.to_json())?);
@@ -102,37 +101,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// Checks `--drones N` against 2..=[`rollnash_model::MAX_DRONES`].
-pub(crate) fn check_drones(n: usize) -> anyhow::Result<()> {
-    if !(2..=rollnash_model::MAX_DRONES).contains(&n) {
-        anyhow::bail!(
-            "--drones = {n}: must be in 2..={} (rollnash_model::MAX_DRONES)",
-            rollnash_model::MAX_DRONES
-        );
-    }
-    Ok(())
-}
-
-/// Reads and validates a `--params` file of either form; the error names the file.
-pub(crate) fn read_params(path: &Path) -> anyhow::Result<ModelParams> {
-    ModelParams::from_path(path).with_context(|| format!("reading --params {}", path.display()))
-}
-
-/// The N-drone parameters of `params` for `--drones` (checked first), naming the file and both
-/// numbers when a `drones` array disagrees with the flag.
-pub(crate) fn fleet_params(
-    params: &ModelParams,
-    drones: Option<usize>,
-    path: Option<&Path>,
-) -> anyhow::Result<rollnash_model::FleetParams> {
-    // Only a `drones` array can disagree, and it comes from a file.
-    params.fleet(drones).with_context(|| {
-        format!(
-            "--drones {} disagrees with --params {}",
-            drones.unwrap_or_default(),
-            path.map_or_else(String::new, |p| p.display().to_string())
-        )
-    })
 }

@@ -8,6 +8,7 @@ use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod flags;
 mod gains;
 mod linearize;
 mod multi_drone;

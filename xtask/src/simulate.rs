@@ -69,11 +69,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
     }
     if let Some(r) = args.rho_w1 {
-        crate::gains::check_rho("--rho-w1", r)?;
+        crate::flags::check_rho("--rho-w1", r)?;
         scenario.controller.rho_w1 = r;
     }
     if let Some(r) = args.rho_w2 {
-        crate::gains::check_rho("--rho-w2", r)?;
+        crate::flags::check_rho("--rho-w2", r)?;
         scenario.controller.rho_w2 = r;
     }
     if let Some(m) = args.mode {
