@@ -353,7 +353,7 @@ require = ["stable", "no_slack"]
             && md.contains("| schedule | unknown | nash | 3 |"),
         "{md}"
     );
-    // The dry run lists the same keys, and --dry-run of the shipped spec its 120 runs.
+    // The dry run lists the same keys, and --dry-run of the shipped spec its 240 runs.
     let dry = ok(&["validate", s(&spec), "--dry-run"]);
     let listed = String::from_utf8_lossy(&dry.stdout);
     for k in &keys {
@@ -361,6 +361,6 @@ require = ["stable", "no_slack"]
     }
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../validation/time-varying.toml");
     let dry = ok(&["validate", s(&shipped), "--dry-run"]);
-    assert_eq!(String::from_utf8_lossy(&dry.stdout).lines().count(), 120);
+    assert_eq!(String::from_utf8_lossy(&dry.stdout).lines().count(), 240);
     std::fs::remove_dir_all(&r).ok();
 }

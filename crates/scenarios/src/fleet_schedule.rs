@@ -196,6 +196,24 @@ impl FleetSchedule {
         self.point[j.min(self.point.len() - 1)]
     }
 
+    /// The (point, next point) of a window stage that starts at sample `j`, when it differs from
+    /// what the stage holds (`held`); None when the stage is current.
+    fn stage_change(&self, held: Option<(usize, usize)>, j: usize) -> Option<(usize, usize)> {
+        let now = (self.point_at(j), self.point_at(j + 1));
+        (held != Some(now)).then_some(now)
+    }
+
+    /// Entry `i` of the drift between the stage trims of points `p` and `next`,
+    /// `c = x_ref[k] - x_ref[k+1]`: zero for Drone 1's position and velocity, the held reference
+    /// of both stages.
+    fn drift(&self, p: usize, next: usize, i: usize) -> f64 {
+        if i < 6 {
+            0.0
+        } else {
+            self.designs[p].trim.x[i] - self.designs[next].trim.x[i]
+        }
+    }
+
     /// True when every sample sees the same point.
     pub fn is_constant(&self) -> bool {
         self.designs.len() == 1
@@ -277,20 +295,11 @@ impl LtvNash {
     pub fn advance(&mut self, j: usize) -> Result<(), DgameError> {
         let mut changed = false;
         for k in 0..self.stages.len() {
-            let (p, next) = (
-                self.schedule.point_at(j + k),
-                self.schedule.point_at(j + k + 1),
-            );
-            if self.stages[k] == Some((p, next)) {
+            let Some((p, next)) = self.schedule.stage_change(self.stages[k], j + k) else {
                 continue;
-            }
-            let (xp, xn) = (
-                &self.schedule.designs[p].trim.x,
-                &self.schedule.designs[next].trim.x,
-            );
+            };
             for i in 0..self.c.nrows() {
-                // Drone 1's position and velocity are the held reference in both: no drift there.
-                self.c[i] = if i < 6 { 0.0 } else { xp[i] - xn[i] };
+                self.c[i] = self.schedule.drift(p, next, i);
             }
             self.solver.set_stage_dynamics(
                 k,
@@ -383,14 +392,10 @@ impl LtvLqr {
     pub fn advance(&mut self, j: usize) -> Result<(), TvLqrError> {
         let mut changed = false;
         for k in 0..self.stages.len() {
-            let (p, next) = (
-                self.schedule.point_at(j + k),
-                self.schedule.point_at(j + k + 1),
-            );
-            if self.stages[k] == Some((p, next)) {
+            let Some((p, next)) = self.schedule.stage_change(self.stages[k], j + k) else {
                 continue;
-            }
-            let (dp, dn) = (&self.schedule.designs[p], &self.schedule.designs[next]);
+            };
+            let dp = &self.schedule.designs[p];
             let (a, b) = (&dp.discrete.a_d, &dp.discrete.b_ud);
             let (ak, bk) = (&mut self.a[k], &mut self.b[k]);
             for jj in 0..a.ncols() {
@@ -404,11 +409,7 @@ impl LtvLqr {
                 }
             }
             for i in 0..self.c.nrows() {
-                self.c[(i, k)] = if i < 6 {
-                    0.0
-                } else {
-                    dp.trim.x[i] - dn.trim.x[i]
-                };
+                self.c[(i, k)] = self.schedule.drift(p, next, i);
             }
             self.stages[k] = Some((p, next));
             changed = true;

@@ -59,28 +59,34 @@ fn bad_breakpoints_are_named() {
     assert!(e.to_string().contains("a step is exactly two"), "{e}");
 }
 
+/// Schedules and adaptations run on the N-drone model only: a two-drone scenario with either is
+/// refused, naming the field and what to add.
 #[test]
-fn a_scenario_with_a_schedule_is_refused_until_runs_follow_it() {
+fn schedules_need_the_n_drone_model() {
     let base = rollnash_scenarios::paper_scenario1()
         .to_toml_string()
         .unwrap();
+    let text =
+        format!("{base}\n[schedule.plant]\npayload_kg = [[0.0, 0.2], [5.0, 0.2], [5.0, 0.35]]\n");
+    let e = Scenario::from_toml_str(&text, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`schedule`") && e.contains("give `drones`"),
+        "{e}"
+    );
+    let text = base.replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
+    let e = Scenario::from_toml_str(&text, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("controller.adaptation") && e.contains("give `drones`"),
+        "{e}"
+    );
+    // With `drones` both are accepted.
     let text = format!(
         "drones = 2\n{base}\n[schedule.plant]\npayload_kg = [[0.0, 0.2], [5.0, 0.2], [5.0, 0.35]]\n"
-    );
-    let e = Scenario::from_toml_str(&text, None)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("schedule") && e.contains("not implemented yet"),
-        "{e}"
-    );
-    let text =
-        format!("drones = 2\n{base}").replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
-    let e = Scenario::from_toml_str(&text, None)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("controller.adaptation") && e.contains("not implemented yet"),
-        "{e}"
-    );
+    )
+    .replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
+    Scenario::from_toml_str(&text, None).unwrap();
 }

@@ -498,17 +498,19 @@ fn the_shipped_spec_expands_to_every_combination() {
     let bases = backend::load_scenarios(&s).unwrap_or_else(|e| panic!("{e}"));
     backend::check_blocks(&s, &bases).unwrap_or_else(|e| panic!("{e}"));
     let runs = s.expand();
-    // nash, lqr x fixed, frozen, ltv x known, unknown x 10 seeds.
-    assert_eq!(runs.len(), 2 * 3 * 2 * 10);
+    // Two scenarios x nash, lqr x fixed, frozen, ltv x known, unknown x 10 seeds.
+    assert_eq!(runs.len(), 2 * 2 * 3 * 2 * 10);
     assert_eq!(s.mode, rollnash_scenarios::ControllerMode::Cached);
     assert!(s.max_duration_s.is_none());
     for c in ["nash", "lqr"] {
         for a in ["fixed", "frozen", "ltv"] {
             for k in ["known", "unknown"] {
-                let want =
-                    format!("controller={c},scenario=payload-pickup,adaptation={a},schedule={k},");
-                let n = runs.iter().filter(|r| r.key.starts_with(&want)).count();
-                assert_eq!(n, 10, "{want}");
+                for scenario in ["payload-pickup", "turning-formation-star"] {
+                    let want =
+                        format!("controller={c},scenario={scenario},adaptation={a},schedule={k},");
+                    let n = runs.iter().filter(|r| r.key.starts_with(&want)).count();
+                    assert_eq!(n, 10, "{want}");
+                }
             }
         }
     }
