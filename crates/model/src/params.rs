@@ -173,62 +173,23 @@ impl Params {
     /// Parses TOML text (fields as in this struct) and validates it. A parse error names the line,
     /// the column and the field.
     pub fn from_toml_str(s: &str) -> Result<Self, ParamError> {
-        let parse_err = |message: String| ParamError::Parse {
-            format: "TOML",
-            message,
-        };
-        let de =
-            toml::Deserializer::parse(s).map_err(|e| parse_err(toml_error_message(s, "", &e)))?;
-        let p: Params = serde_path_to_error::deserialize(de)
-            .map_err(|e| parse_err(toml_error_message(s, &e.path().to_string(), e.inner())))?;
+        let p: Params = parse_toml(s)?;
         p.validate()?;
         Ok(p)
     }
 
     /// Parses JSON text and validates it. A parse error names the field, the line and the column.
     pub fn from_json_str(s: &str) -> Result<Self, ParamError> {
-        let parse_err = |message: String| ParamError::Parse {
-            format: "JSON",
-            message,
-        };
-        let mut de = serde_json::Deserializer::from_str(s);
-        let p: Params = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            parse_err(if path.is_empty() || path == "." {
-                e.inner().to_string()
-            } else {
-                format!("field `{path}`: {}", e.inner())
-            })
-        })?;
-        // Trailing characters after the object.
-        de.end().map_err(|e| parse_err(e.to_string()))?;
+        let p: Params = parse_json(s)?;
         p.validate()?;
         Ok(p)
     }
 
     /// Reads a `.toml` or `.json` file (chosen by extension, case-insensitive) and validates it.
     pub fn from_path(path: &Path) -> Result<Self, ParamError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
-        let is_toml = match ext.as_deref() {
-            Some("toml") => true,
-            Some("json") => false,
-            _ => {
-                return Err(ParamError::UnsupportedExtension {
-                    path: path.to_path_buf(),
-                });
-            }
-        };
-        let text = std::fs::read_to_string(path).map_err(|error| ParamError::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        if is_toml {
-            Self::from_toml_str(&text)
-        } else {
-            Self::from_json_str(&text)
+        match read_param_file(path)? {
+            (text, true) => Self::from_toml_str(&text),
+            (text, false) => Self::from_json_str(&text),
         }
     }
 
@@ -244,4 +205,60 @@ impl Params {
         serde_json::to_string_pretty(self)
             .unwrap_or_else(|e| format!("\"serialisation failed: {e}\""))
     }
+}
+
+/// Deserializes TOML text into `T`; a parse error names the line, the column and the dotted field
+/// (the parameter files of both models share it).
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, ParamError> {
+    let parse_err = |message: String| ParamError::Parse {
+        format: "TOML",
+        message,
+    };
+    let de = toml::Deserializer::parse(s).map_err(|e| parse_err(toml_error_message(s, "", &e)))?;
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| parse_err(toml_error_message(s, &e.path().to_string(), e.inner())))
+}
+
+/// Deserializes JSON text into `T` (nothing may follow the value); a parse error names the field,
+/// the line and the column.
+pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, ParamError> {
+    let parse_err = |message: String| ParamError::Parse {
+        format: "JSON",
+        message,
+    };
+    let mut de = serde_json::Deserializer::from_str(s);
+    let v: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        parse_err(if path.is_empty() || path == "." {
+            e.inner().to_string()
+        } else {
+            format!("field `{path}`: {}", e.inner())
+        })
+    })?;
+    // Trailing characters after the object.
+    de.end().map_err(|e| parse_err(e.to_string()))?;
+    Ok(v)
+}
+
+/// The text of a parameter file and whether it is TOML (true) or JSON (false), chosen by its
+/// extension (case-insensitive).
+pub(crate) fn read_param_file(path: &Path) -> Result<(String, bool), ParamError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let is_toml = match ext.as_deref() {
+        Some("toml") => true,
+        Some("json") => false,
+        _ => {
+            return Err(ParamError::UnsupportedExtension {
+                path: path.to_path_buf(),
+            });
+        }
+    };
+    let text = std::fs::read_to_string(path).map_err(|error| ParamError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    Ok((text, is_toml))
 }

@@ -20,7 +20,7 @@
 
 use crate::error::ParamError;
 use crate::fleet::{DroneParams, FleetError, FleetParams, MAX_DRONES};
-use crate::params::{Params, toml_error_message};
+use crate::params::Params;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -138,14 +138,7 @@ impl ModelParams {
     /// Parses TOML text (either form) and validates it. A parse error names the line, the column
     /// and the field, as [`Params::from_toml_str`]'s.
     pub fn from_toml_str(s: &str) -> Result<Self, ModelParamsError> {
-        let parse_err = |message: String| ParamError::Parse {
-            format: "TOML",
-            message,
-        };
-        let de =
-            toml::Deserializer::parse(s).map_err(|e| parse_err(toml_error_message(s, "", &e)))?;
-        let p: ModelParams = serde_path_to_error::deserialize(de)
-            .map_err(|e| parse_err(toml_error_message(s, &e.path().to_string(), e.inner())))?;
+        let p: ModelParams = crate::params::parse_toml(s)?;
         p.validate()?;
         Ok(p)
     }
@@ -153,48 +146,16 @@ impl ModelParams {
     /// Parses JSON text (either form) and validates it. A parse error names the field, the line
     /// and the column, as [`Params::from_json_str`]'s.
     pub fn from_json_str(s: &str) -> Result<Self, ModelParamsError> {
-        let parse_err = |message: String| ParamError::Parse {
-            format: "JSON",
-            message,
-        };
-        let mut de = serde_json::Deserializer::from_str(s);
-        let p: ModelParams = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            parse_err(if path.is_empty() || path == "." {
-                e.inner().to_string()
-            } else {
-                format!("field `{path}`: {}", e.inner())
-            })
-        })?;
-        de.end().map_err(|e| parse_err(e.to_string()))?;
+        let p: ModelParams = crate::params::parse_json(s)?;
         p.validate()?;
         Ok(p)
     }
 
     /// Reads a `.toml` or `.json` file (chosen by extension, case-insensitive) and validates it.
     pub fn from_path(path: &Path) -> Result<Self, ModelParamsError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
-        let is_toml = match ext.as_deref() {
-            Some("toml") => true,
-            Some("json") => false,
-            _ => {
-                return Err(ParamError::UnsupportedExtension {
-                    path: path.to_path_buf(),
-                }
-                .into());
-            }
-        };
-        let text = std::fs::read_to_string(path).map_err(|error| ParamError::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        if is_toml {
-            Self::from_toml_str(&text)
-        } else {
-            Self::from_json_str(&text)
+        match crate::params::read_param_file(path)? {
+            (text, true) => Self::from_toml_str(&text),
+            (text, false) => Self::from_json_str(&text),
         }
     }
 
