@@ -396,18 +396,9 @@ impl LtvLqr {
                 continue;
             };
             let dp = &self.schedule.designs[p];
-            let (a, b) = (&dp.discrete.a_d, &dp.discrete.b_ud);
-            let (ak, bk) = (&mut self.a[k], &mut self.b[k]);
-            for jj in 0..a.ncols() {
-                for i in 0..a.nrows() {
-                    ak[(i, jj)] = a[(i, jj)];
-                }
-            }
-            for jj in 0..b.ncols() {
-                for i in 0..b.nrows() {
-                    bk[(i, jj)] = b[(i, jj)];
-                }
-            }
+            // nalgebra stores column-major, as faer reads it: a view, no copy until copy_from.
+            self.a[k].copy_from(column_major_view(&dp.discrete.a_d));
+            self.b[k].copy_from(column_major_view(&dp.discrete.b_ud));
             for i in 0..self.c.nrows() {
                 self.c[(i, k)] = self.schedule.drift(p, next, i);
             }
@@ -434,4 +425,9 @@ impl LtvLqr {
     pub(crate) fn first_input(&mut self) -> Result<(), TvLqrError> {
         self.lqr.first_input(&self.x_delta, &mut self.du)
     }
+}
+
+/// A faer view of a nalgebra matrix (both column-major): no copy.
+fn column_major_view(m: &nalgebra::DMatrix<f64>) -> faer::MatRef<'_, f64> {
+    faer::MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
 }

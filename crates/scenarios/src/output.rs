@@ -44,43 +44,58 @@ pub fn write_trajectory_csv(path: &Path, traj: &Trajectory) -> Result<(), Output
             reason: format!("{n} states but u, w, x_ref, tension, bodies have lengths {lens:?}"),
         });
     }
+    write_csv_rows(path, trajectory_header(), n, |j| {
+        let b = &traj.bodies[j];
+        std::iter::once(traj.time(j))
+            .chain(traj.x[j])
+            .chain(traj.u[j])
+            .chain(traj.w[j])
+            .chain(traj.x_ref[j])
+            .chain(traj.tension[j])
+            .chain(b.payload)
+            .chain(b.drone2)
+    })
+}
+
+/// Writes a CSV file of `header` and `rows` rows, row j's numbers from `row(j)` (shortest
+/// round-trip formatting, so they parse back to the same f64): the one CSV writer of the run
+/// outputs.
+fn write_csv_rows<I: Iterator<Item = f64>>(
+    path: &Path,
+    header: Vec<String>,
+    rows: usize,
+    mut row: impl FnMut(usize) -> I,
+) -> Result<(), OutputError> {
     let cerr = |source| OutputError::Csv {
         path: path.to_path_buf(),
         source,
     };
     let mut wtr = csv::Writer::from_path(path).map_err(cerr)?;
-    wtr.write_record(trajectory_header()).map_err(cerr)?;
+    wtr.write_record(header).map_err(cerr)?;
     let mut buf = String::new();
-    let mut field = |wtr: &mut csv::Writer<std::fs::File>, v: f64| {
-        buf.clear();
-        // Writing to a String cannot fail.
-        let _ = write!(buf, "{v}");
-        wtr.write_field(buf.as_bytes())
-    };
-    for j in 0..n {
-        field(&mut wtr, traj.time(j)).map_err(cerr)?;
-        for &v in traj.x[j].iter() {
-            field(&mut wtr, v).map_err(cerr)?;
-        }
-        for &v in traj.u[j].iter() {
-            field(&mut wtr, v).map_err(cerr)?;
-        }
-        for &v in traj.w[j].iter() {
-            field(&mut wtr, v).map_err(cerr)?;
-        }
-        for &v in traj.x_ref[j].iter() {
-            field(&mut wtr, v).map_err(cerr)?;
-        }
-        for &v in traj.tension[j].iter() {
-            field(&mut wtr, v).map_err(cerr)?;
-        }
-        let b = &traj.bodies[j];
-        for &v in b.payload.iter().chain(b.drone2.iter()) {
-            field(&mut wtr, v).map_err(cerr)?;
+    for j in 0..rows {
+        for v in row(j) {
+            buf.clear();
+            // Writing to a String cannot fail.
+            let _ = write!(buf, "{v}");
+            wtr.write_field(buf.as_bytes()).map_err(cerr)?;
         }
         wtr.write_record(None::<&[u8]>).map_err(cerr)?;
     }
     wtr.flush().map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Writes `value` as pretty-printed JSON with a final newline: the one JSON writer of the run
+/// outputs.
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), OutputError> {
+    let text = serde_json::to_string_pretty(value).map_err(|source| OutputError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::write(path, text + "\n").map_err(|source| OutputError::Io {
         path: path.to_path_buf(),
         source,
     })
@@ -111,14 +126,7 @@ pub fn write_metrics_json(path: &Path, result: &SimResult) -> Result<(), OutputE
         metrics: &result.metrics,
         solve_time: &result.solve_time,
     };
-    let text = serde_json::to_string_pretty(&file).map_err(|source| OutputError::Json {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    std::fs::write(path, text + "\n").map_err(|source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    write_json(path, &file)
 }
 
 /// A run's summary as `cargo xtask simulate` prints it (four lines, no final newline): samples and
@@ -212,39 +220,17 @@ pub fn write_fleet_trajectory_csv(
             ),
         });
     }
-    let cerr = |source| OutputError::Csv {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut wtr = csv::Writer::from_path(path).map_err(cerr)?;
-    wtr.write_record(fleet_trajectory_header(n)).map_err(cerr)?;
-    let mut buf = String::new();
-    let mut field = |wtr: &mut csv::Writer<std::fs::File>, v: f64| {
-        buf.clear();
-        // Writing to a String cannot fail.
-        let _ = write!(buf, "{v}");
-        wtr.write_field(buf.as_bytes())
-    };
-    for j in 0..len {
-        field(&mut wtr, traj.time(j)).map_err(cerr)?;
+    write_csv_rows(path, fleet_trajectory_header(n), len, |j| {
         let bodies = &traj.bodies[j * (n + 1)..(j + 1) * (n + 1)];
-        let values = traj.x[j * nx..(j + 1) * nx]
-            .iter()
-            .chain(&traj.u[j * nu..(j + 1) * nu])
-            .chain(&traj.w[j])
-            .chain(&traj.x_ref[j * nx..(j + 1) * nx])
-            .chain(&traj.tension[j * n..(j + 1) * n])
+        std::iter::once(traj.time(j))
+            .chain(traj.x[j * nx..(j + 1) * nx].iter().copied())
+            .chain(traj.u[j * nu..(j + 1) * nu].iter().copied())
+            .chain(traj.w[j])
+            .chain(traj.x_ref[j * nx..(j + 1) * nx].iter().copied())
+            .chain(traj.tension[j * n..(j + 1) * n].iter().copied())
             // The payload, then the followers (Drone 1's position is in the state).
-            .chain(bodies[0].iter())
-            .chain(bodies[2..].iter().flatten());
-        for &v in values {
-            field(&mut wtr, v).map_err(cerr)?;
-        }
-        wtr.write_record(None::<&[u8]>).map_err(cerr)?;
-    }
-    wtr.flush().map_err(|source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
+            .chain(bodies[0])
+            .chain(bodies[2..].iter().flatten().copied())
     })
 }
 
@@ -286,14 +272,7 @@ pub fn write_fleet_metrics_json(
         metrics: &result.run.metrics,
         solve_time: &result.run.solve_time,
     };
-    let text = serde_json::to_string_pretty(&file).map_err(|source| OutputError::Json {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    std::fs::write(path, text + "\n").map_err(|source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    write_json(path, &file)
 }
 
 /// An N-drone run's summary as `cargo xtask simulate` prints it (four lines, no final newline).
