@@ -45,6 +45,10 @@ pub fn paper_scenario1() -> Scenario {
         design: ModelParams::default(),
         schedule: None,
         plant: None,
+        sensors: None,
+        communication: None,
+        actuators: None,
+        wind: None,
     }
 }
 

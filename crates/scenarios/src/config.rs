@@ -83,6 +83,20 @@ pub struct Scenario {
     /// have the design's f_s (and, with a `drones` array, its drone count).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plant: Option<ModelParams>,
+    /// Sensor noise, bias and the estimator (absent: the controllers see the true state;
+    /// `crate::practical::SensorSpec`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<crate::practical::SensorSpec>,
+    /// Communication delay and packet loss between the drones (absent: ideal;
+    /// `crate::practical::CommSpec`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub communication: Option<crate::practical::CommSpec>,
+    /// Thrust and moment limits in the plant (absent: none; `crate::practical::ActuatorSpec`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<crate::practical::ActuatorSpec>,
+    /// Wind and drag (absent: still air, no drag; `crate::practical::WindSpec`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<crate::practical::WindSpec>,
 }
 
 /// The start of a run.
@@ -413,6 +427,28 @@ pub struct ControllerSpec {
     pub coalitions: Vec<Vec<usize>>,
     /// How the controller follows a schedule (N-drone scenarios only; default `fixed`).
     pub adaptation: Adaptation,
+    /// Where the controller runs (`crate::practical::Execution`): `distributed` (every drone runs
+    /// it on its own information; the default for nash) or `central` (the default for lqr).
+    /// It matters only with a `[communication]` table.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub execution: Option<crate::practical::Execution>,
+    /// Where a central controller runs: `drone1` (default) or `ground`.
+    #[serde(skip_serializing_if = "is_default_station")]
+    pub station: crate::practical::Station,
+}
+
+fn is_default_station(s: &crate::practical::Station) -> bool {
+    *s == crate::practical::Station::default()
+}
+
+impl ControllerSpec {
+    /// The execution in effect: `execution`, else distributed for nash and central for lqr.
+    pub fn execution(&self) -> crate::practical::Execution {
+        self.execution.unwrap_or(match self.kind {
+            ControllerKind::Nash => crate::practical::Execution::Distributed,
+            ControllerKind::Lqr => crate::practical::Execution::Central,
+        })
+    }
 }
 
 /// How a controller follows the design's schedule (docs/time-varying.md).
@@ -451,6 +487,8 @@ impl Default for ControllerSpec {
             reference_preview: false,
             coalitions: Vec::new(),
             adaptation: Adaptation::Fixed,
+            execution: None,
+            station: crate::practical::Station::Drone1,
         }
     }
 }
@@ -717,6 +755,7 @@ impl Scenario {
         }
         self.validate_drones()?;
         self.validate_schedule()?;
+        self.validate_practical()?;
         positive("controller.rho_w1", self.controller.rho_w1)?;
         positive("controller.rho_w2", self.controller.rho_w2)?;
         let n = self.controller.horizon_steps;
@@ -733,6 +772,57 @@ impl Scenario {
             ));
         }
         Ok(())
+    }
+
+    /// Checks `[sensors]`, `[communication]`, `[actuators]`, `[wind]` and the execution fields.
+    fn validate_practical(&self) -> Result<(), ScenarioError> {
+        if let Some(s) = &self.sensors {
+            s.validate()?;
+        }
+        if let Some(c) = &self.communication {
+            c.validate()?;
+        }
+        if let Some(a) = &self.actuators {
+            a.validate()?;
+        }
+        if let Some(w) = &self.wind {
+            w.validate()?;
+        }
+        let c = &self.controller;
+        if c.execution() == crate::practical::Execution::Distributed
+            && c.station != crate::practical::Station::default()
+        {
+            return Err(invalid(
+                "controller.station",
+                format!("\"{}\"", c.station.name()),
+                "applies to a central controller only: set controller.execution = \"central\"",
+            ));
+        }
+        let adaptive = c.adaptation != Adaptation::Fixed;
+        if adaptive
+            && let Some(s) = &self.sensors
+            && s.estimator == crate::practical::EstimatorKind::Kalman
+        {
+            return Err(invalid(
+                "sensors.estimator",
+                "\"kalman\"",
+                &format!(
+                    "the filter runs on the fixed design model; with controller.adaptation = \"{}\" it would need the scheduled models (not supported: use estimator = \"none\" or adaptation = \"fixed\")",
+                    c.adaptation.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// True when any practical constraint is on (a `[sensors]`, `[communication]`, `[actuators]`
+    /// or `[wind]` table): such a run goes through the N-drone closed loop (for two drones the
+    /// paper's model to round-off; docs/robustness.md).
+    pub fn has_practical(&self) -> bool {
+        self.sensors.is_some()
+            || self.communication.is_some()
+            || self.actuators.is_some()
+            || self.wind.is_some()
     }
 
     /// Checks `[schedule]` and `controller.adaptation`.

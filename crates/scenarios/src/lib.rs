@@ -63,6 +63,7 @@ pub mod limits;
 pub mod metrics;
 pub mod output;
 pub mod paper;
+pub mod practical;
 pub mod realize;
 pub mod reference;
 pub mod schedule;
