@@ -99,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
     inputs.extend(scenario.file_paths());
     let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
-    if scenario.drone_count().is_some() {
+    if rollnash_scenarios::fleet_scenario::fleet_drones(&scenario).is_some() {
         return fleet(&scenario, &files, out, &args.out);
     }
     let (design, result) = controllers::run_designed(&scenario, &files)?;

@@ -8,12 +8,16 @@
 //! [`LeaderSamples`].
 
 use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
+use crate::constraints::{Constraints, Links};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
 use crate::fleet_schedule::{FleetSchedule, FormationReference, LtvLqr, LtvNash};
-use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet};
+use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet, run_fleet_with};
 use crate::inputs::ScenarioFiles;
+use crate::network::{CommandLink, Network};
+use crate::practical::{Execution, Station};
 use crate::realize::LeaderSamples;
+use crate::sensors::SensorNoise;
 use rollnash_linearize::{FleetTrim, FleetTrimError, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
 use rollnash_rhc::{RhcError, RhcSettings};
@@ -242,6 +246,50 @@ pub fn fleet_controller(
     })
 }
 
+/// The practical constraints `scenario` asks for (its `[sensors]`, `[communication]`,
+/// `[actuators]` and `[wind]` tables and `controller.execution`/`station`), for `setup`'s fleet;
+/// [`Constraints::none`] when it has none.
+///
+/// # Errors
+/// [`FleetRunError::Scenario`] for a table that does not fit the run.
+pub fn constraints_for(
+    scenario: &Scenario,
+    setup: &FleetSetup,
+) -> Result<Constraints, FleetRunError> {
+    if !scenario.has_practical() {
+        return Ok(Constraints::none());
+    }
+    let layout = setup.design.fleet.layout();
+    let sensors = scenario
+        .sensors
+        .as_ref()
+        .map(|s| SensorNoise::new(s, &layout));
+    let c = &scenario.controller;
+    let links = scenario.communication.as_ref().map(|comm| {
+        let execution = c.execution();
+        let ground = execution == Execution::Central && c.station == Station::Ground;
+        let local = (c.station == Station::Drone1).then_some(0);
+        Links {
+            network: Network::new(comm, &layout, ground),
+            execution,
+            station: c.station,
+            commands: (execution == Execution::Central)
+                .then(|| CommandLink::new(comm, &layout, local, &setup.design.trim.u)),
+        }
+    });
+    Ok(Constraints::new(&layout, sensors, links))
+}
+
+/// The drone count a scenario runs with on the N-drone path: `drones` (or a `drones` array), or 2
+/// for a two-drone scenario with practical constraints (they are modelled on the N-drone closed
+/// loop only, which for two drones is the paper's model to round-off); None for the paper's
+/// two-drone pipeline.
+pub fn fleet_drones(scenario: &Scenario) -> Option<usize> {
+    scenario
+        .drone_count()
+        .or(scenario.has_practical().then_some(2))
+}
+
 /// One N-drone run of a scenario file: what `cargo xtask simulate` writes.
 #[derive(Clone, Debug)]
 pub struct FleetResult {
@@ -274,21 +322,21 @@ pub fn run_fleet_scenario(
     scenario: &Scenario,
     files: &ScenarioFiles,
 ) -> Result<FleetResult, FleetRunError> {
-    let drones = scenario
-        .drone_count()
-        .ok_or_else(|| FleetRunError::NotFleet {
-            scenario: scenario.name.clone(),
-        })?;
+    let drones = fleet_drones(scenario).ok_or_else(|| FleetRunError::NotFleet {
+        scenario: scenario.name.clone(),
+    })?;
     let setup = prepare_fleet(scenario, files, drones, &scenario.controller.coalitions)?;
     let mut control = fleet_controller(scenario, &setup)?;
+    let mut constraints = constraints_for(scenario, &setup)?;
     let mut trajectory = FleetTrajectory::default();
-    let run = run_fleet(
+    let run = run_fleet_with(
         &setup.plant,
         &setup.plant_trim,
         &setup.design,
         &mut control,
         &setup.leader,
         substeps(),
+        Some(&mut constraints),
         Some(&mut trajectory),
     )?;
     let (controller, players, spectral_radius) = match scenario.controller.kind {

@@ -17,6 +17,7 @@
 //! vector; tensions from each drone's own equation, with the first slack cable and its time in the
 //! flags. A run that diverges, or whose controller fails, stops and is flagged.
 
+use crate::constraints::Constraints;
 use crate::fleet_design::FleetGains;
 use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash};
 use crate::metrics::Metrics;
@@ -198,6 +199,84 @@ fn reference_columns(trim: &FleetTrim, leader: &LeaderSamples) -> Mat<f64> {
     })
 }
 
+/// The per-sample state of an adaptive controller: its scheduled point and horizon at sample j.
+fn advance(control: &mut FleetControl, j: usize) -> Result<(), String> {
+    match control {
+        FleetControl::Ltv(l) => l.advance(j).map_err(|e| e.to_string()),
+        FleetControl::LtvLqr(l) => l.advance(j).map_err(|e| e.to_string()),
+        _ => Ok(()),
+    }
+}
+
+/// The control law at sample j from the state `x` the controller sees, into `u` (drone order,
+/// trim included). Pure in `x` once [`advance`] has run for j, so that every drone of a
+/// distributed execution can evaluate it on its own information.
+fn control_law(
+    control: &mut FleetControl,
+    j: usize,
+    x: &[f64],
+    x_ref: &[f64],
+    base: &FleetTrim,
+    trim: &FleetTrim,
+    refs: &Mat<f64>,
+    window: usize,
+    u_game: &mut [f64],
+    u: &mut [f64],
+) -> Result<(), String> {
+    let (nu, nx) = (u.len(), x.len());
+    match control {
+        FleetControl::Feedback { gain } => {
+            for r in 0..nu {
+                let mut acc = 0.0;
+                for c in 0..nx {
+                    acc += gain[(r, c)] * (x[c] - x_ref[c]);
+                }
+                u[r] = trim.u[r] - acc;
+            }
+        }
+        FleetControl::Rolling { nash, rows } => {
+            let k = window.min(refs.ncols() - j);
+            nash.control(x, refs.subcols(j, k), u_game)
+                .map_err(|e| e.to_string())?;
+            for (r, &d) in rows.iter().enumerate() {
+                u[d] = u_game[r];
+            }
+        }
+        FleetControl::Frozen { schedule, lqr } => {
+            let d = &schedule.designs[schedule.point_at(j)];
+            let gain = if *lqr { &d.lqr } else { &d.nash_drone_order };
+            for r in 0..nu {
+                let mut acc = 0.0;
+                for c in 0..nx {
+                    acc += gain[(r, c)] * (x[c] - x_ref[c]);
+                }
+                u[r] = d.trim.u[r] - acc;
+            }
+        }
+        FleetControl::Ltv(l) => {
+            for i in 0..nx {
+                l.x_delta[i] = x[i] - x_ref[i];
+            }
+            l.solver
+                .first_stage_input(&l.x_delta, &mut l.du)
+                .map_err(|e| e.to_string())?;
+            for (r, &d) in l.rows.iter().enumerate() {
+                u[d] = base.u[d] + l.du[r];
+            }
+        }
+        FleetControl::LtvLqr(l) => {
+            for i in 0..nx {
+                l.x_delta[i] = x[i] - x_ref[i];
+            }
+            l.first_input().map_err(|e| e.to_string())?;
+            for r in 0..nu {
+                u[r] = base.u[r] + l.du[r];
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs the closed loop of the `plant` started at its trim `plant_trim` (Drone 1 moved to the
 /// leader's start, at rest) with `control` designed at `design`, over `leader`'s samples, with
 /// `substeps` RK4 steps per period. When `trajectory` is given, every sample is recorded into it
@@ -215,8 +294,30 @@ pub fn run_fleet(
     control: &mut FleetControl,
     leader: &LeaderSamples,
     substeps: usize,
+    trajectory: Option<&mut FleetTrajectory>,
+) -> Result<FleetRun, FleetError> {
+    run_fleet_with(
+        plant, plant_trim, design, control, leader, substeps, None, trajectory,
+    )
+}
+
+/// [`run_fleet`] with the practical constraints of `constraints` between the plant and the
+/// controller (`crate::constraints`; None, or [`Constraints::none`], runs exactly as
+/// [`run_fleet`]).
+///
+/// # Errors
+/// As [`run_fleet`].
+pub fn run_fleet_with(
+    plant: &Fleet,
+    plant_trim: &FleetTrim,
+    design: &FleetGains,
+    control: &mut FleetControl,
+    leader: &LeaderSamples,
+    substeps: usize,
+    constraints: Option<&mut Constraints>,
     mut trajectory: Option<&mut FleetTrajectory>,
 ) -> Result<FleetRun, FleetError> {
+    let mut constraints = constraints.filter(|c| !c.is_none());
     let lay = plant.layout();
     let (n, nx, nu) = (lay.drones(), lay.nx(), lay.nu());
     let trim = &design.trim;
@@ -439,71 +540,33 @@ pub fn run_fleet(
             );
             break;
         }
-        // Control.
+        // Control: the stateful part once per sample, then the law on what each controller sees.
         let start = Instant::now();
-        match control {
-            FleetControl::Feedback { gain } => {
-                for r in 0..nu {
-                    let mut acc = 0.0;
-                    for c in 0..nx {
-                        acc += gain[(r, c)] * (x[c] - x_ref[c]);
-                    }
-                    u[r] = trim.u[r] - acc;
-                }
-            }
-            FleetControl::Rolling { nash, rows } => {
-                let k = window.min(refs.ncols() - j);
-                if let Err(e) = nash.control(&x, refs.subcols(j, k), &mut u_game) {
-                    flags.controller_error = event(t, j, e.to_string());
-                    break;
-                }
-                for (r, &d) in rows.iter().enumerate() {
-                    u[d] = u_game[r];
-                }
-            }
-            FleetControl::Frozen { schedule, lqr } => {
-                let d = &schedule.designs[schedule.point_at(j)];
-                let gain = if *lqr { &d.lqr } else { &d.nash_drone_order };
-                for r in 0..nu {
-                    let mut acc = 0.0;
-                    for c in 0..nx {
-                        acc += gain[(r, c)] * (x[c] - x_ref[c]);
-                    }
-                    u[r] = d.trim.u[r] - acc;
-                }
-            }
-            FleetControl::Ltv(l) => {
-                if let Err(e) = l.advance(j) {
-                    flags.controller_error = event(t, j, e.to_string());
-                    break;
-                }
-                for i in 0..nx {
-                    l.x_delta[i] = x[i] - x_ref[i];
-                }
-                if let Err(e) = l.solver.first_stage_input(&l.x_delta, &mut l.du) {
-                    flags.controller_error = event(t, j, e.to_string());
-                    break;
-                }
-                for (r, &d) in l.rows.iter().enumerate() {
-                    u[d] = base.u[d] + l.du[r];
-                }
-            }
-            FleetControl::LtvLqr(l) => {
-                if let Err(e) = l.advance(j) {
-                    flags.controller_error = event(t, j, e.to_string());
-                    break;
-                }
-                for i in 0..nx {
-                    l.x_delta[i] = x[i] - x_ref[i];
-                }
-                if let Err(e) = l.first_input() {
-                    flags.controller_error = event(t, j, e.to_string());
-                    break;
-                }
-                for r in 0..nu {
-                    u[r] = base.u[r] + l.du[r];
-                }
-            }
+        if let Err(e) = advance(control, j) {
+            flags.controller_error = event(t, j, e);
+            break;
+        }
+        let mut law = |x_in: &[f64], out: &mut [f64]| {
+            control_law(
+                control,
+                j,
+                x_in,
+                &x_ref,
+                base,
+                trim,
+                &refs,
+                window,
+                &mut u_game,
+                out,
+            )
+        };
+        let decided = match constraints.as_deref_mut() {
+            None => law(&x, &mut u),
+            Some(c) => c.decide(&x, &mut law, &mut u),
+        };
+        if let Err(e) = decided {
+            flags.controller_error = event(t, j, e);
+            break;
         }
         let elapsed = start.elapsed().as_secs_f64();
         solve_s.push(elapsed);

@@ -49,6 +49,7 @@
 
 pub mod builtin;
 pub mod config;
+pub mod constraints;
 pub mod controller;
 pub mod controllers;
 pub mod disturbance;

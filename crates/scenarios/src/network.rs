@@ -137,7 +137,12 @@ impl CommandLink {
     /// The links of a validated `spec` for 4 inputs per drone of `layout`, the station's own
     /// drone `local` (0-based; None for a ground station) and the trim input `u_trim` every
     /// drone applies before its first command arrives.
-    pub fn new(spec: &CommSpec, layout: &FleetLayout, local: Option<usize>, u_trim: &[f64]) -> Self {
+    pub fn new(
+        spec: &CommSpec,
+        layout: &FleetLayout,
+        local: Option<usize>,
+        u_trim: &[f64],
+    ) -> Self {
         let nu = layout.nu();
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
         rng.set_stream(1);
@@ -231,7 +236,11 @@ mod tests {
             net.exchange(&y(k, lay.nx()));
             for r in 0..2 {
                 for i in 0..lay.nx() {
-                    let expect = if owner[i] == r { y(k, lay.nx())[i] } else { y(0, lay.nx())[i] };
+                    let expect = if owner[i] == r {
+                        y(k, lay.nx())[i]
+                    } else {
+                        y(0, lay.nx())[i]
+                    };
                     assert_eq!(net.view(r)[i], expect);
                 }
             }

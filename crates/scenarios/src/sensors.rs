@@ -42,10 +42,7 @@ impl SensorNoise {
         let group = state_group(layout);
         let (sigma, bias) = (si(&spec.sigma), si(&spec.bias));
         Self {
-            sigma: group
-                .iter()
-                .map(|&g| spec.noise_scale * sigma[g])
-                .collect(),
+            sigma: group.iter().map(|&g| spec.noise_scale * sigma[g]).collect(),
             bias: group.iter().map(|&g| bias[g]).collect(),
             rng: ChaCha8Rng::seed_from_u64(spec.seed),
         }
@@ -120,7 +117,11 @@ mod tests {
                 &lay,
             ),
         );
-        let (mut yb, mut yc, mut yb2) = (vec![0.0; lay.nx()], vec![0.0; lay.nx()], vec![0.0; lay.nx()]);
+        let (mut yb, mut yc, mut yb2) = (
+            vec![0.0; lay.nx()],
+            vec![0.0; lay.nx()],
+            vec![0.0; lay.nx()],
+        );
         b.measure(&x, &mut yb);
         c.measure(&x, &mut yc);
         SensorNoise::new(&spec, &lay).measure(&x, &mut yb2);

@@ -1,0 +1,130 @@
+//! The practical constraints of one N-drone run at run time (docs/robustness.md): between the
+//! plant's true state and the inputs the plant receives, in this order at every control sample:
+//!
+//! 1. sensors ([`crate::sensors`]): y = x + bias + noise;
+//! 2. estimator: the measurement itself, or a Kalman filter's estimate on the design's discrete
+//!    linear model (`rollnash_estimation`), updated with y;
+//! 3. communication ([`crate::network`]): each receiver's view of that estimate (own states at once,
+//!    the others delayed and lossy);
+//! 4. execution: `distributed`, every drone evaluates the whole control law on its own view and
+//!    keeps its own inputs; `central`, the station (drone 1 or the ground) evaluates it on its
+//!    view and sends every other drone its inputs over the command links;
+//! 5. actuators ([`crate::actuators`]): the commanded inputs clamped into the limits (the
+//!    controllers do not know them); the filter's time update uses the commanded inputs.
+//!
+//! Wind acts in the plant itself ([`crate::fleet_sim`] adds the drag at every RK4 stage).
+//!
+//! [`Constraints::none`] changes nothing: the closed loop then takes exactly the arithmetic of a run
+//! without constraints.
+
+use crate::network::{CommandLink, Network};
+use crate::practical::{Execution, Station};
+use crate::sensors::SensorNoise;
+
+/// How the controllers are connected to the drones (step 3 and 4 of the module docs).
+#[derive(Clone, Debug)]
+pub struct Links {
+    /// The state links.
+    pub network: Network,
+    /// Where the controller runs.
+    pub execution: Execution,
+    /// The station of a central controller.
+    pub station: Station,
+    /// The command links of a central controller.
+    pub commands: Option<CommandLink>,
+}
+
+/// The runtime state of a run's practical constraints (module docs). Allocation-free per sample.
+#[derive(Clone, Debug, Default)]
+pub struct Constraints {
+    /// Sensor noise, if any.
+    pub sensors: Option<SensorNoise>,
+    /// The links, if communication is modelled.
+    pub links: Option<Links>,
+    drones: usize,
+    y: Vec<f64>,
+    u_tmp: Vec<f64>,
+    u_cmd: Vec<f64>,
+}
+
+impl Constraints {
+    /// No constraint: the closed loop runs exactly as without.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// The constraints of `sensors` and `links` for `drones` drones (n states, 4N inputs).
+    pub fn new(
+        layout: &rollnash_model::FleetLayout,
+        sensors: Option<SensorNoise>,
+        links: Option<Links>,
+    ) -> Self {
+        Self {
+            sensors,
+            links,
+            drones: layout.drones(),
+            y: vec![0.0; layout.nx()],
+            u_tmp: vec![0.0; layout.nu()],
+            u_cmd: vec![0.0; layout.nu()],
+        }
+    }
+
+    /// True when nothing is modelled.
+    pub fn is_none(&self) -> bool {
+        self.sensors.is_none() && self.links.is_none()
+    }
+
+    /// The inputs the plant receives at this sample, into `u`, from the true state `x` through the
+    /// pipeline of the module docs; `law(x_seen, out)` is the control law.
+    ///
+    /// # Errors
+    /// The control law's error.
+    pub fn decide(
+        &mut self,
+        x: &[f64],
+        law: &mut impl FnMut(&[f64], &mut [f64]) -> Result<(), String>,
+        u: &mut [f64],
+    ) -> Result<(), String> {
+        if self.y.len() != x.len() || self.u_cmd.len() != u.len() {
+            return Err(format!(
+                "constraints sized for {} states and {} inputs, the run has {} and {}",
+                self.y.len(),
+                self.u_cmd.len(),
+                x.len(),
+                u.len()
+            ));
+        }
+        match &mut self.sensors {
+            Some(s) => s.measure(x, &mut self.y),
+            None => self.y.copy_from_slice(x),
+        }
+        match &mut self.links {
+            None => law(&self.y, &mut self.u_cmd)?,
+            Some(l) => {
+                l.network.exchange(&self.y);
+                match l.execution {
+                    Execution::Distributed => {
+                        for i in 0..self.drones {
+                            law(l.network.view(i), &mut self.u_tmp)?;
+                            self.u_cmd[4 * i..4 * i + 4]
+                                .copy_from_slice(&self.u_tmp[4 * i..4 * i + 4]);
+                        }
+                    }
+                    Execution::Central => {
+                        let r = match l.station {
+                            Station::Drone1 => 0,
+                            Station::Ground => self.drones,
+                        };
+                        law(l.network.view(r), &mut self.u_tmp)?;
+                        match &mut l.commands {
+                            Some(c) => c.send(&self.u_tmp, &mut self.u_cmd),
+                            None => self.u_cmd.copy_from_slice(&self.u_tmp),
+                        }
+                    }
+                }
+            }
+        }
+        u.copy_from_slice(&self.u_cmd);
+        Ok(())
+    }
+}
