@@ -42,6 +42,7 @@ pub struct Constraints {
     /// The links, if communication is modelled.
     pub links: Option<Links>,
     drones: usize,
+    /// The measurement (or the estimate) of the last sample: what the links carry.
     y: Vec<f64>,
     u_tmp: Vec<f64>,
     u_cmd: Vec<f64>,
@@ -67,6 +68,17 @@ impl Constraints {
             u_tmp: vec![0.0; layout.nu()],
             u_cmd: vec![0.0; layout.nu()],
         }
+    }
+
+    /// What the sensors (and the estimator) gave at the last sample: the state the links carry
+    /// (the true state when there are no sensors).
+    pub fn estimate(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The inputs the controllers commanded at the last sample, before the actuator limits.
+    pub fn commanded(&self) -> &[f64] {
+        &self.u_cmd
     }
 
     /// True when nothing is modelled.

@@ -128,6 +128,16 @@ pub struct FleetTrajectory {
     pub bodies: Vec<[f64; 3]>,
     /// Wall time of each control call (s); statistics only.
     pub solve_s: Vec<f64>,
+    /// With sensors: the measured (or estimated) state the links carry (n each); else empty.
+    pub estimate: Vec<f64>,
+    /// With actuator limits: the commanded inputs before the limits (4N each); else empty (the
+    /// plant's inputs are `u`).
+    pub command: Vec<f64>,
+    /// With wind: the air velocity held over the sample (m/s, ground frame); else empty.
+    pub air: Vec<[f64; 3]>,
+    /// With wind: the drag at x[j] on the payload, then on Drone 1..N (N + 1 each, N, ground
+    /// frame); else empty.
+    pub drag: Vec<[f64; 3]>,
 }
 
 impl FleetTrajectory {
@@ -485,7 +495,16 @@ pub fn run_fleet_with(
         t.tension.clear();
         t.bodies.clear();
         t.solve_s.clear();
+        t.estimate.clear();
+        t.command.clear();
+        t.air.clear();
+        t.drag.clear();
         t.reserve(samples, n);
+        if let Some(c) = constraints.as_deref() {
+            if c.sensors.is_some() {
+                t.estimate.reserve(samples * nx);
+            }
+        }
     }
     let event = |t_s: f64, sample: usize, reason: String| {
         Some(EventFlag {
@@ -635,6 +654,11 @@ pub fn run_fleet_with(
             tr.bodies.push(payload);
             tr.bodies.extend_from_slice(&drone_pos);
             tr.solve_s.push(elapsed);
+            if let Some(c) = constraints.as_deref()
+                && c.sensors.is_some()
+            {
+                tr.estimate.extend_from_slice(c.estimate());
+            }
         }
         done = j + 1;
         // RK4 over the period, u and w held.

@@ -181,6 +181,35 @@ pub fn write_outputs(dir: &Path, result: &SimResult) -> Result<(), OutputError> 
 /// state names, `T1..TN`, then the payload's and the followers' positions `xP,yP,zP`,
 /// `xQ2,yQ2,zQ2`, ..., `xQN,yQN,zQN` (m). For N = 2 these are the two-drone file's columns.
 pub fn fleet_trajectory_header(drones: usize) -> Vec<String> {
+    fleet_trajectory_columns(drones, Extras::default())
+}
+
+/// Which optional column groups an N-drone trajectory.csv has (each present only when its
+/// practical constraint is on, so that a run without constraints has the plain header).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Extras {
+    /// `est_` + the state names: what the sensors (and the estimator) gave.
+    pub estimate: bool,
+    /// `cmd_` + the input names: the commanded inputs before the actuator limits.
+    pub command: bool,
+    /// `wind_x,wind_y,wind_z` (m/s), then the drag `FdP_x,FdP_y,FdP_z`, `FdQ1_x`, ... (N).
+    pub wind: bool,
+}
+
+impl Extras {
+    /// The groups a trajectory holds (a non-empty buffer).
+    pub fn of(traj: &crate::fleet_sim::FleetTrajectory) -> Self {
+        Self {
+            estimate: !traj.estimate.is_empty(),
+            command: !traj.command.is_empty(),
+            wind: !traj.air.is_empty(),
+        }
+    }
+}
+
+/// [`fleet_trajectory_header`] followed by the `extras` groups, in the order of [`Extras`]'s
+/// fields.
+pub fn fleet_trajectory_columns(drones: usize, extras: Extras) -> Vec<String> {
     let lay = rollnash_model::FleetLayout::new(drones);
     let states = lay.state_names();
     let mut h = vec!["t".to_string()];
@@ -192,6 +221,19 @@ pub fn fleet_trajectory_header(drones: usize) -> Vec<String> {
     h.extend(["xP", "yP", "zP"].map(String::from));
     for j in 2..=drones {
         h.extend([format!("xQ{j}"), format!("yQ{j}"), format!("zQ{j}")]);
+    }
+    if extras.estimate {
+        h.extend(states.iter().map(|s| format!("est_{s}")));
+    }
+    if extras.command {
+        h.extend(lay.input_names().iter().map(|s| format!("cmd_{s}")));
+    }
+    if extras.wind {
+        h.extend(["wind_x", "wind_y", "wind_z"].map(String::from));
+        let bodies = std::iter::once("P".to_string()).chain((1..=drones).map(|j| format!("Q{j}")));
+        for b in bodies {
+            h.extend(["x", "y", "z"].map(|a| format!("Fd{b}_{a}")));
+        }
     }
     h
 }
@@ -211,6 +253,21 @@ pub fn write_fleet_trajectory_csv(
         (traj.tension.len(), len * n),
         (traj.bodies.len(), len * (n + 1)),
     ];
+    let extras = Extras::of(traj);
+    let optional = [
+        (extras.estimate, traj.estimate.len(), len * nx),
+        (extras.command, traj.command.len(), len * nu),
+        (extras.wind, traj.air.len(), len),
+        (extras.wind, traj.drag.len(), len * (n + 1)),
+    ];
+    if let Some((_, found, expected)) = optional.iter().find(|(on, a, b)| *on && a != b) {
+        return Err(OutputError::Inconsistent {
+            path: path.to_path_buf(),
+            reason: format!(
+                "{len} samples of {n} drones but an optional column group has {found} values, expected {expected}"
+            ),
+        });
+    }
     if n < 2 || lens.iter().any(|(a, b)| a != b) {
         return Err(OutputError::Inconsistent {
             path: path.to_path_buf(),
@@ -220,8 +277,21 @@ pub fn write_fleet_trajectory_csv(
             ),
         });
     }
-    write_csv_rows(path, fleet_trajectory_header(n), len, |j| {
+    fn part(v: &[f64], on: bool, j: usize, k: usize) -> &[f64] {
+        if on { &v[j * k..(j + 1) * k] } else { &v[0..0] }
+    }
+    write_csv_rows(path, fleet_trajectory_columns(n, extras), len, |j| {
         let bodies = &traj.bodies[j * (n + 1)..(j + 1) * (n + 1)];
+        let drag: &[[f64; 3]] = if extras.wind {
+            &traj.drag[j * (n + 1)..(j + 1) * (n + 1)]
+        } else {
+            &[]
+        };
+        let air: &[[f64; 3]] = if extras.wind {
+            &traj.air[j..j + 1]
+        } else {
+            &[]
+        };
         std::iter::once(traj.time(j))
             .chain(traj.x[j * nx..(j + 1) * nx].iter().copied())
             .chain(traj.u[j * nu..(j + 1) * nu].iter().copied())
@@ -231,6 +301,10 @@ pub fn write_fleet_trajectory_csv(
             // The payload, then the followers (Drone 1's position is in the state).
             .chain(bodies[0])
             .chain(bodies[2..].iter().flatten().copied())
+            .chain(part(&traj.estimate, extras.estimate, j, nx).iter().copied())
+            .chain(part(&traj.command, extras.command, j, nu).iter().copied())
+            .chain(air.iter().flatten().copied())
+            .chain(drag.iter().flatten().copied())
     })
 }
 
