@@ -29,6 +29,10 @@
 //! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
 //!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
 //!   centralized LQR weights.
+//! - [`actuators`]: the actuator limits of a scenario's rotor model at the trim, and the plant's
+//!   allocation-free input clamp that counts the clamped samples per input.
+//! - [`delay_margin`]: the spectral radius of the linear closed loop under a communication delay
+//!   of d samples (distributed, central on drone 1, central on the ground) and the delay margin.
 //! - [`controllers`]: a scenario's controller design (trim, model, game solved once or LQR) and
 //!   the adapters that run it in the closed loop.
 //! - [`time_varying`]: the payload-pickup table of docs/time-varying.md (schedule known and
@@ -47,10 +51,12 @@
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
+pub mod actuators;
 pub mod builtin;
 pub mod config;
 pub mod controller;
 pub mod controllers;
+pub mod delay_margin;
 pub mod disturbance;
 pub mod error;
 pub mod fleet_design;
