@@ -17,9 +17,11 @@
 //! [`Constraints::none`] changes nothing: the closed loop then takes exactly the arithmetic of a run
 //! without constraints.
 
+use crate::actuators::Saturation;
 use crate::network::{CommandLink, Network};
 use crate::practical::{Execution, Station};
 use crate::sensors::SensorNoise;
+use serde::Serialize;
 
 /// How the controllers are connected to the drones (step 3 and 4 of the module docs).
 #[derive(Clone, Debug)]
@@ -41,6 +43,8 @@ pub struct Constraints {
     pub sensors: Option<SensorNoise>,
     /// The links, if communication is modelled.
     pub links: Option<Links>,
+    /// The actuator limits, if any.
+    pub saturation: Option<Saturation>,
     drones: usize,
     /// The measurement (or the estimate) of the last sample: what the links carry.
     y: Vec<f64>,
@@ -59,10 +63,12 @@ impl Constraints {
         layout: &rollnash_model::FleetLayout,
         sensors: Option<SensorNoise>,
         links: Option<Links>,
+        saturation: Option<Saturation>,
     ) -> Self {
         Self {
             sensors,
             links,
+            saturation,
             drones: layout.drones(),
             y: vec![0.0; layout.nx()],
             u_tmp: vec![0.0; layout.nu()],
@@ -83,7 +89,15 @@ impl Constraints {
 
     /// True when nothing is modelled.
     pub fn is_none(&self) -> bool {
-        self.sensors.is_none() && self.links.is_none()
+        self.sensors.is_none() && self.links.is_none() && self.saturation.is_none()
+    }
+
+    /// What the run's constraints measured: the fraction of samples each input was clamped, the
+    /// filter's innovation statistics.
+    pub fn report(&self) -> ConstraintsReport {
+        ConstraintsReport {
+            saturated_fraction: self.saturation.as_ref().map(Saturation::fractions),
+        }
     }
 
     /// The inputs the plant receives at this sample, into `u`, from the true state `x` through the
@@ -136,7 +150,19 @@ impl Constraints {
                 }
             }
         }
-        u.copy_from_slice(&self.u_cmd);
+        match &mut self.saturation {
+            Some(sat) => sat.apply(&self.u_cmd, u),
+            None => u.copy_from_slice(&self.u_cmd),
+        }
         Ok(())
     }
+}
+
+/// What a run's constraints measured (metrics.json's `constraints`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ConstraintsReport {
+    /// With actuator limits: per input (drone order), the fraction of the samples at which the
+    /// commanded value was outside its limits and was clamped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saturated_fraction: Option<Vec<f64>>,
 }

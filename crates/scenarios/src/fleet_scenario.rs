@@ -7,6 +7,7 @@
 //! the plant (the design model unless the scenario has a `[plant]`), over the scenario's
 //! [`LeaderSamples`].
 
+use crate::actuators::{ActuatorLimits, Saturation};
 use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
 use crate::constraints::{Constraints, Links};
 use crate::error::ScenarioError;
@@ -277,7 +278,14 @@ pub fn constraints_for(
                 .then(|| CommandLink::new(comm, &layout, local, &setup.design.trim.u)),
         }
     });
-    Ok(Constraints::new(&layout, sensors, links))
+    let saturation = match &scenario.actuators {
+        Some(a) => Some(Saturation::new(ActuatorLimits::from_spec(
+            a,
+            &setup.plant_trim.u,
+        )?)),
+        None => None,
+    };
+    Ok(Constraints::new(&layout, sensors, links, saturation))
 }
 
 /// The drone count a scenario runs with on the N-drone path: `drones` (or a `drones` array), or 2

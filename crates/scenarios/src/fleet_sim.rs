@@ -17,7 +17,7 @@
 //! vector; tensions from each drone's own equation, with the first slack cable and its time in the
 //! flags. A run that diverges, or whose controller fails, stops and is flagged.
 
-use crate::constraints::Constraints;
+use crate::constraints::{Constraints, ConstraintsReport};
 use crate::fleet_design::FleetGains;
 use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash};
 use crate::metrics::Metrics;
@@ -178,6 +178,9 @@ pub struct FleetRun {
     pub metrics: Metrics,
     /// Wall-time statistics of the control calls (not deterministic).
     pub solve_time: SolveTimeStats,
+    /// What the practical constraints measured (None without constraints).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<ConstraintsReport>,
     /// Drone 1's horizontal position (x, y) at every completed sample (m), for figures.
     #[serde(skip)]
     pub leader_path: Vec<[f64; 2]>,
@@ -504,6 +507,9 @@ pub fn run_fleet_with(
             if c.sensors.is_some() {
                 t.estimate.reserve(samples * nx);
             }
+            if c.saturation.is_some() {
+                t.command.reserve(samples * nu);
+            }
         }
     }
     let event = |t_s: f64, sample: usize, reason: String| {
@@ -654,10 +660,13 @@ pub fn run_fleet_with(
             tr.bodies.push(payload);
             tr.bodies.extend_from_slice(&drone_pos);
             tr.solve_s.push(elapsed);
-            if let Some(c) = constraints.as_deref()
-                && c.sensors.is_some()
-            {
-                tr.estimate.extend_from_slice(c.estimate());
+            if let Some(c) = constraints.as_deref() {
+                if c.sensors.is_some() {
+                    tr.estimate.extend_from_slice(c.estimate());
+                }
+                if c.saturation.is_some() {
+                    tr.command.extend_from_slice(c.commanded());
+                }
             }
         }
         done = j + 1;
@@ -723,6 +732,7 @@ pub fn run_fleet_with(
             flags,
         },
         solve_time: SolveTimeStats::from_times(&solve_s, dt),
+        constraints: constraints.as_deref().map(Constraints::report),
         leader_path,
         reference_path,
     })

@@ -159,6 +159,34 @@ pub fn run_summary(result: &SimResult, spectral_radius: f64) -> String {
     )
 }
 
+/// The constraints' line of the summary (with its leading newline; empty when there is nothing to
+/// say): the largest saturated fraction and its input, the filter's mean NIS.
+fn constraints_text(c: &crate::constraints::ConstraintsReport) -> String {
+    let mut parts = Vec::new();
+    if let Some(f) = &c.saturated_fraction {
+        let (i, v) =
+            f.iter().enumerate().fold(
+                (0, 0.0_f64),
+                |(bi, bv), (i, &v)| if v > bv { (i, v) } else { (bi, bv) },
+            );
+        let drones = f.len() / 4;
+        let name = rollnash_model::FleetLayout::new(drones.max(2))
+            .input_names()
+            .get(i)
+            .cloned()
+            .unwrap_or_default();
+        parts.push(format!(
+            "saturated: {:.1} % of the samples at most ({name})",
+            100.0 * v
+        ));
+    }
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!("\n{}", parts.join("; "))
+    }
+}
+
 /// The names of the files [`write_outputs`] writes, in its order.
 pub const OUTPUT_FILES: [&str; 2] = ["trajectory.csv", "metrics.json"];
 
@@ -329,6 +357,9 @@ pub struct FleetMetricsFile<'a> {
     pub metrics: &'a Metrics,
     /// Wall-time statistics of the control calls.
     pub solve_time: &'a SolveTimeStats,
+    /// What the practical constraints measured (absent without constraints).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<&'a crate::constraints::ConstraintsReport>,
 }
 
 /// Writes metrics.json of an N-drone run to `path` (pretty-printed).
@@ -345,6 +376,7 @@ pub fn write_fleet_metrics_json(
         spectral_radius: result.spectral_radius,
         metrics: &result.run.metrics,
         solve_time: &result.run.solve_time,
+        constraints: result.run.constraints.as_ref(),
     };
     write_json(path, &file)
 }
@@ -358,7 +390,7 @@ pub fn fleet_run_summary(result: &crate::fleet_scenario::FleetResult) -> String 
         "{} with {} ({} drones, players {}): {} samples, closed-loop spectral radius {:.6}\n\
          pos_rmse_m {:.6}  swing_rmse_deg {:.6}  effort {:.6}  effort_delta {:.6}  formation_rmse_m {:.6}\n\
          tension min {:.6} N, max {:.6} N; flags: {flags}\n\
-         control call: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget",
+         control call: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget{}",
         result.scenario,
         result.controller,
         result.run.drones,
@@ -376,6 +408,12 @@ pub fn fleet_run_summary(result: &crate::fleet_scenario::FleetResult) -> String 
         st.p99_s * 1e3,
         st.max_s * 1e3,
         st.over_budget,
-        st.budget_s * 1e3
+        st.budget_s * 1e3,
+        result
+            .run
+            .constraints
+            .as_ref()
+            .map(constraints_text)
+            .unwrap_or_default()
     )
 }
