@@ -159,7 +159,8 @@ pub enum FleetError {
     /// A vector has the wrong length for this number of drones.
     #[error("{what} has length {found}, expected {expected}")]
     Length {
-        /// `"q"`, `"dq"`, `"x"`, `"u"`, `"w"`, `"ddq"` or `"dx"`.
+        /// `"q"`, `"dq"`, `"x"`, `"u"`, `"w"`, `"ddq"`, `"dx"`, `"drones"`, `"tensions"`,
+        /// `"workspace"` or `"drone forces"`.
         what: &'static str,
         /// The length N drones need.
         expected: usize,
@@ -169,7 +170,7 @@ pub enum FleetError {
     /// An entry of the state, the input or the disturbance is NaN or infinite.
     #[error("{what} entry `{name}` (index {index}) is not finite")]
     NonFinite {
-        /// `"state"`, `"input"` or `"disturbance"`.
+        /// `"state"`, `"input"`, `"disturbance"` or `"drone force"`.
         what: &'static str,
         /// Index in its vector.
         index: usize,
@@ -346,6 +347,51 @@ pub struct FleetWork<T> {
     q: Vec<T>,
     dq: Vec<T>,
     ddq: Vec<T>,
+    /// External force on each drone (ground frame, N), e.g. wind drag; read only when
+    /// `drone_forces_set` (so that without forces every operation is the one of an unloaded
+    /// model, bit for bit).
+    drone_forces: Vec<[f64; 3]>,
+    drone_forces_set: bool,
+}
+
+impl<T> FleetWork<T> {
+    /// Sets the external force F_j on every drone (ground frame, N, Drone 1 first), used by every
+    /// later evaluation with this workspace until [`FleetWork::clear_drone_forces`]. F_j acts at
+    /// drone j's centre of mass, so it enters exactly where its thrust R_j [0, 0, Fz_j] does: the
+    /// generalized force J_Qj^T F_j of [`Fleet::accelerations`] and drone j's Newton equation in
+    /// [`Fleet::cable_tensions_into`]. Copies into a buffer sized at setup: allocation-free.
+    ///
+    /// # Errors
+    /// [`FleetError::Length`] (`"drone forces"`) unless there is one force per drone of the
+    /// workspace; [`FleetError::NonFinite`] (`"drone force"`, index 3 j + axis, named `F<j+1>.x`
+    /// etc.) for a NaN or infinite entry. Nothing is changed on error.
+    pub fn set_drone_forces(&mut self, forces: &[[f64; 3]]) -> Result<(), FleetError> {
+        Fleet::check_len("drone forces", self.drone_forces.len(), forces.len())?;
+        for (j, f) in forces.iter().enumerate() {
+            if let Some(i) = f.iter().position(|v| !v.is_finite()) {
+                return Err(FleetError::NonFinite {
+                    what: "drone force",
+                    index: 3 * j + i,
+                    name: format!("F{}.{}", j + 1, ["x", "y", "z"][i]),
+                });
+            }
+        }
+        self.drone_forces.copy_from_slice(forces);
+        self.drone_forces_set = true;
+        Ok(())
+    }
+
+    /// Removes the external drone forces: evaluations are again those of the unloaded model, bit
+    /// for bit (the default of a new workspace).
+    pub fn clear_drone_forces(&mut self) {
+        self.drone_forces_set = false;
+        self.drone_forces.iter_mut().for_each(|f| *f = [0.0; 3]);
+    }
+
+    /// The external drone forces in use (ground frame, N), or `None` when none are set.
+    pub fn drone_forces(&self) -> Option<&[[f64; 3]]> {
+        self.drone_forces_set.then_some(&self.drone_forces[..])
+    }
 }
 
 /// The model of N >= 2 drones and a payload (see the module docs).
@@ -450,6 +496,8 @@ impl Fleet {
             q: vec![z; nq],
             dq: vec![z; nq],
             ddq: vec![z; nq],
+            drone_forces: vec![[0.0; 3]; n],
+            drone_forces_set: false,
         }
     }
 
@@ -574,10 +622,16 @@ impl Fleet {
             }
         }
         // Right-hand side: J_b^T (F_b - m_b g e_z - m_b c_b), with c_Q1 = 0,
-        // c_P = -L_1 vp_1 and c_Qj = c_P + L_j vp_j.
+        // c_P = -L_1 vp_1 and c_Qj = c_P + L_j vp_j. A drone's F_b is its thrust plus, when set,
+        // its external force (branching on the flag keeps the unloaded arithmetic bit for bit).
+        let forces = work.drone_forces_set.then_some(&work.drone_forces);
         let thrust = |j: usize| {
             let (d, fz) = (work.thrust[j], u[4 * j]);
-            [d[0] * fz, d[1] * fz, d[2] * fz]
+            let t = [d[0] * fz, d[1] * fz, d[2] * fz];
+            match forces {
+                Some(f) => [t[0] + f[j][0], t[1] + f[j][1], t[2] + f[j][2]],
+                None => t,
+            }
         };
         let mut f_q1 = thrust(0);
         f_q1[2] -= p.drones[0].m_q * p.g;
@@ -890,8 +944,27 @@ impl Fleet {
     /// # Errors
     /// [`FleetError::Length`] for an `x` of the wrong length.
     pub fn velocities(&self, x: &[f64]) -> Result<FleetPositions, FleetError> {
+        let mut drones = vec![[0.0; 3]; self.layout.drones()];
+        let payload = self.velocities_into(x, &mut drones)?;
+        Ok(FleetPositions { payload, drones })
+    }
+
+    /// The drones' velocities at state `x` into `drones` (length N, Drone 1 first); returns the
+    /// payload's: v_Q1 = dxi_Q1, v_P = v_Q1 - L_1 (d rho_1/dalpha_1 dalpha_1 + d rho_1/dbeta_1
+    /// dbeta_1), v_Qj = v_P + L_j (d rho_j/dalpha_j dalpha_j + d rho_j/dbeta_j dbeta_j).
+    /// Allocation-free (the twin of [`Fleet::velocities`], as [`Fleet::positions_into`] is of
+    /// [`Fleet::positions`]).
+    ///
+    /// # Errors
+    /// [`FleetError::Length`] for an `x` or `drones` of the wrong length.
+    pub fn velocities_into(
+        &self,
+        x: &[f64],
+        drones: &mut [[f64; 3]],
+    ) -> Result<[f64; 3], FleetError> {
         let lay = self.layout;
         Self::check_len("x", lay.nx(), x.len())?;
+        Self::check_len("drones", lay.drones(), drones.len())?;
         let p = &self.params;
         let (q, dq) = (|i: usize| x[2 * i], |i: usize| x[2 * i + 1]);
         let cable = |j: usize| {
@@ -906,17 +979,18 @@ impl Fleet {
         let v1 = [dq(0), dq(1), dq(2)];
         let r1 = rate(0, &cable(0));
         let payload: [f64; 3] = core::array::from_fn(|i| v1[i] - r1[i]);
-        let mut drones = vec![v1];
+        drones[0] = v1;
         for j in 1..lay.drones() {
             let rj = rate(j, &cable(j));
-            drones.push(core::array::from_fn(|i| payload[i] + rj[i]));
+            drones[j] = core::array::from_fn(|i| payload[i] + rj[i]);
         }
-        Ok(FleetPositions { payload, drones })
+        Ok(payload)
     }
 
     /// Cable tensions T_j (N, > 0 when taut), one per drone, from each drone's own Newton equation
     /// along its cable: T_j = rho_j . (R_j [0, 0, Fz_j] - m_Qj g e_z - m_Qj ddxi_Qj) (the
-    /// conventions: for N >= 4 the payload's equation alone does not fix them).
+    /// conventions: for N >= 4 the payload's equation alone does not fix them). Without external
+    /// drone forces (a fresh workspace); see [`Fleet::cable_tensions_into`] for them.
     ///
     /// # Errors
     /// As [`Fleet::accelerations`].
@@ -926,7 +1000,10 @@ impl Fleet {
         Ok(out)
     }
 
-    /// [`Fleet::cable_tensions`] into `out` (length N) with a workspace: allocation-free.
+    /// [`Fleet::cable_tensions`] into `out` (length N) with a workspace: allocation-free. With
+    /// external drone forces F_j set on the workspace ([`FleetWork::set_drone_forces`]) they act
+    /// in the accelerations and in each drone's equation:
+    /// T_j = rho_j . (R_j [0, 0, Fz_j] + F_j - m_Qj g e_z - m_Qj ddxi_Qj).
     ///
     /// # Errors
     /// As [`Fleet::accelerations`]; [`FleetError::Length`] for an `out` of the wrong length.
@@ -964,11 +1041,18 @@ impl Fleet {
                 };
                 let at = lay.attitude(j);
                 let att = attitude([q[at], q[at + 1], q[at + 2]], [0.0; 3]);
-                let f: [f64; 3] = core::array::from_fn(|i| {
-                    att.thrust_dir[i] * u[4 * j]
-                        - d.m_q * a_j[i]
-                        - if i == 2 { d.m_q * p.g } else { 0.0 }
-                });
+                let f: [f64; 3] = match work.drone_forces() {
+                    None => core::array::from_fn(|i| {
+                        att.thrust_dir[i] * u[4 * j]
+                            - d.m_q * a_j[i]
+                            - if i == 2 { d.m_q * p.g } else { 0.0 }
+                    }),
+                    Some(ext) => core::array::from_fn(|i| {
+                        att.thrust_dir[i] * u[4 * j] + ext[j][i]
+                            - d.m_q * a_j[i]
+                            - if i == 2 { d.m_q * p.g } else { 0.0 }
+                    }),
+                };
                 out[j] = dot(&work.cables[j].rho, &f);
             }
         })
