@@ -24,6 +24,11 @@
 //!
 //! Sizes are runtime values; the hot path ([`Fleet::dynamics`] with a [`FleetWork`]) allocates
 //! nothing.
+//!
+//! External forces on the drones (wind drag: ground frame, at each centre of mass) are set on the
+//! workspace ([`FleetWork::set_drone_forces`]) and add to each drone's thrust, the generalized
+//! force J_Qj^T F_j; the payload's force is w. Without them every result is bit for bit the one
+//! of the unloaded model.
 
 use crate::error::{ParamError, fmt_num};
 use crate::linalg::{check_pivot, ldl_solve};

@@ -38,6 +38,8 @@
 //! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions, and
 //!   [`Metric`], which names them (key, unit, description) for every table, CSV and plot.
 //! - [`output`]: `trajectory.csv` and `metrics.json`.
+//! - [`wind`]: the air velocity of a `[wind]` table (steady, 1-cosine gust, Dryden turbulence
+//!   discretized exactly at the control period) and the quadratic drag on the payload and drones.
 //!
 //! What it does NOT do: it implements no controller and no solver (the rolling Nash controller
 //! lives in `rollnash-rhc`, the game solver in `dgame`, the LQR in `rollnash-baselines`; this crate
@@ -71,6 +73,7 @@ pub mod sim;
 pub mod time_varying;
 pub mod trajectory;
 pub mod weights;
+pub mod wind;
 
 pub use builtin::{paper_scenario1, paper_scenario2};
 pub use config::{
