@@ -21,6 +21,8 @@ use crate::actuators::Saturation;
 use crate::network::{CommandLink, Network};
 use crate::practical::{Execution, Station};
 use crate::sensors::SensorNoise;
+use crate::wind::Drag;
+use rollnash_model::{Fleet, FleetError, FleetWork};
 use serde::Serialize;
 
 /// How the controllers are connected to the drones (step 3 and 4 of the module docs).
@@ -45,6 +47,8 @@ pub struct Constraints {
     pub links: Option<Links>,
     /// The actuator limits, if any.
     pub saturation: Option<Saturation>,
+    /// The wind, if any (applied by the plant integration, not by [`Constraints::decide`]).
+    pub wind: Option<WindLoad>,
     drones: usize,
     /// The measurement (or the estimate) of the last sample: what the links carry.
     y: Vec<f64>,
@@ -64,11 +68,13 @@ impl Constraints {
         sensors: Option<SensorNoise>,
         links: Option<Links>,
         saturation: Option<Saturation>,
+        wind: Option<WindLoad>,
     ) -> Self {
         Self {
             sensors,
             links,
             saturation,
+            wind,
             drones: layout.drones(),
             y: vec![0.0; layout.nx()],
             u_tmp: vec![0.0; layout.nu()],
@@ -89,7 +95,10 @@ impl Constraints {
 
     /// True when nothing is modelled.
     pub fn is_none(&self) -> bool {
-        self.sensors.is_none() && self.links.is_none() && self.saturation.is_none()
+        self.sensors.is_none()
+            && self.links.is_none()
+            && self.saturation.is_none()
+            && self.wind.is_none()
     }
 
     /// What the run's constraints measured: the fraction of samples each input was clamped, the
@@ -155,6 +164,53 @@ impl Constraints {
             None => u.copy_from_slice(&self.u_cmd),
         }
         Ok(())
+    }
+}
+
+/// The wind of a run: the air velocity of every sample and the drag model, with the forces of the
+/// last evaluation.
+#[derive(Clone, Debug)]
+pub struct WindLoad {
+    /// The air velocity held over each sample (m/s, ground frame).
+    pub air: Vec<[f64; 3]>,
+    drag: Drag,
+    /// The drag on the payload at the last evaluation (N).
+    pub payload: [f64; 3],
+    /// The drag on each drone at the last evaluation (N).
+    pub drones: Vec<[f64; 3]>,
+}
+
+impl WindLoad {
+    /// The wind of `air` (one value per sample) with the drag model of `spec` for `drones` drones.
+    pub fn new(air: Vec<[f64; 3]>, spec: &crate::practical::DragSpec, drones: usize) -> Self {
+        Self {
+            air,
+            drag: Drag::new(spec, drones),
+            payload: [0.0; 3],
+            drones: vec![[0.0; 3]; drones],
+        }
+    }
+
+    /// Evaluates the drag at state `x` in sample j's air and sets the drones' forces in `work`
+    /// (the payload's is in [`WindLoad::payload`], for the caller to add to w).
+    ///
+    /// # Errors
+    /// The model's [`FleetError`] (sizes, a non-finite value), or a sample past the wind's end.
+    pub fn load(
+        &mut self,
+        plant: &Fleet,
+        x: &[f64],
+        j: usize,
+        work: &mut FleetWork<f64>,
+    ) -> Result<(), FleetError> {
+        let air = *self.air.get(j).ok_or(FleetError::Length {
+            what: "wind samples",
+            expected: j + 1,
+            found: self.air.len(),
+        })?;
+        self.drag
+            .forces(plant, x, &air, &mut self.payload, &mut self.drones)?;
+        work.set_drone_forces(&self.drones)
     }
 }
 

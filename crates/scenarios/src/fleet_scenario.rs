@@ -9,7 +9,7 @@
 
 use crate::actuators::{ActuatorLimits, Saturation};
 use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
-use crate::constraints::{Constraints, Links};
+use crate::constraints::{Constraints, Links, WindLoad};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
 use crate::fleet_schedule::{FleetSchedule, FormationReference, LtvLqr, LtvNash};
@@ -19,6 +19,7 @@ use crate::network::{CommandLink, Network};
 use crate::practical::{Execution, Station};
 use crate::realize::LeaderSamples;
 use crate::sensors::SensorNoise;
+use crate::wind::air_velocity;
 use rollnash_linearize::{FleetTrim, FleetTrimError, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
 use rollnash_rhc::{RhcError, RhcSettings};
@@ -285,7 +286,15 @@ pub fn constraints_for(
         )?)),
         None => None,
     };
-    Ok(Constraints::new(&layout, sensors, links, saturation))
+    let wind = match &scenario.wind {
+        Some(w) => Some(WindLoad::new(
+            air_velocity(w, scenario.f_s(), setup.leader.samples)?,
+            &w.drag,
+            layout.drones(),
+        )),
+        None => None,
+    };
+    Ok(Constraints::new(&layout, sensors, links, saturation, wind))
 }
 
 /// The drone count a scenario runs with on the N-drone path: `drones` (or a `drones` array), or 2

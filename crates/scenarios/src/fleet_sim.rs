@@ -510,6 +510,10 @@ pub fn run_fleet_with(
             if c.saturation.is_some() {
                 t.command.reserve(samples * nu);
             }
+            if c.wind.is_some() {
+                t.air.reserve(samples);
+                t.drag.reserve(samples * (n + 1));
+            }
         }
     }
     let event = |t_s: f64, sample: usize, reason: String| {
@@ -622,7 +626,18 @@ pub fn run_fleet_with(
                 s_form += d * d;
             }
         }
-        if let Err(e) = plant.cable_tensions_into(&x, &u, &w, &mut work, &mut tensions) {
+        // Wind: the drag at x[j] enters the tensions (and is recorded) as it enters the dynamics.
+        let mut w_total = w;
+        if let Some(wl) = constraints.as_deref_mut().and_then(|c| c.wind.as_mut()) {
+            if let Err(e) = wl.load(&plant, &x, j, &mut work) {
+                flags.diverged = event(t, j, format!("wind drag: {e}"));
+                break;
+            }
+            for i in 0..3 {
+                w_total[i] += wl.payload[i];
+            }
+        }
+        if let Err(e) = plant.cable_tensions_into(&x, &u, &w_total, &mut work, &mut tensions) {
             flags.diverged = event(t, j, format!("cable tensions: {e}"));
             break;
         }
@@ -661,6 +676,11 @@ pub fn run_fleet_with(
             tr.bodies.extend_from_slice(&drone_pos);
             tr.solve_s.push(elapsed);
             if let Some(c) = constraints.as_deref() {
+                if let Some(wl) = &c.wind {
+                    tr.air.push(wl.air.get(j).copied().unwrap_or([f64::NAN; 3]));
+                    tr.drag.push(wl.payload);
+                    tr.drag.extend_from_slice(&wl.drones);
+                }
                 if c.sensors.is_some() {
                     tr.estimate.extend_from_slice(c.estimate());
                 }
@@ -671,21 +691,33 @@ pub fn run_fleet_with(
         }
         done = j + 1;
         // RK4 over the period, u and w held.
+        let mut wind = constraints.as_deref_mut().and_then(|c| c.wind.as_mut());
         let mut step = || -> Result<(), FleetError> {
+            // With wind, the drag of each RK4 stage's own state; without, the plain dynamics.
+            let mut f = |s: &[f64], out: &mut [f64]| -> Result<(), FleetError> {
+                match wind.as_deref_mut() {
+                    None => plant.dynamics(s, &u, &w, &mut work, out),
+                    Some(wl) => {
+                        wl.load(&plant, s, j, &mut work)?;
+                        let ws: [f64; 3] = std::array::from_fn(|i| w[i] + wl.payload[i]);
+                        plant.dynamics(s, &u, &ws, &mut work, out)
+                    }
+                }
+            };
             for _ in 0..substeps.max(1) {
-                plant.dynamics(&x, &u, &w, &mut work, &mut k1)?;
+                f(&x, &mut k1)?;
                 for i in 0..nx {
                     tmp[i] = x[i] + 0.5 * h * k1[i];
                 }
-                plant.dynamics(&tmp, &u, &w, &mut work, &mut k2)?;
+                f(&tmp, &mut k2)?;
                 for i in 0..nx {
                     tmp[i] = x[i] + 0.5 * h * k2[i];
                 }
-                plant.dynamics(&tmp, &u, &w, &mut work, &mut k3)?;
+                f(&tmp, &mut k3)?;
                 for i in 0..nx {
                     tmp[i] = x[i] + h * k3[i];
                 }
-                plant.dynamics(&tmp, &u, &w, &mut work, &mut k4)?;
+                f(&tmp, &mut k4)?;
                 for i in 0..nx {
                     x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
                 }
