@@ -14,6 +14,7 @@ mod linearize;
 mod multi_drone;
 mod outdir;
 mod reproduce;
+mod robustness;
 mod simulate;
 mod solve_game;
 mod time_varying;
@@ -47,6 +48,9 @@ enum Command {
     /// unknown, both controllers and every adaptation (the tables and figures of
     /// docs/time-varying.md).
     TimeVarying(time_varying::Args),
+    /// The linear delay margins of each controller and execution, and the gust response figure
+    /// (docs/robustness.md).
+    Robustness(robustness::Args),
 }
 
 /// Exit statuses of every subcommand (README, "Errors and exit statuses").
@@ -89,6 +93,7 @@ fn main() -> ExitCode {
         Command::Gains(a) => gains::run(a),
         Command::MultiDrone(a) => multi_drone::run(a),
         Command::TimeVarying(a) => time_varying::run(a),
+        Command::Robustness(a) => robustness::run(a),
         Command::Validate(a) => validate::run(a),
     };
     match result {

@@ -76,6 +76,7 @@ pub mod paper;
 pub mod practical;
 pub mod realize;
 pub mod reference;
+pub mod robustness;
 pub mod schedule;
 pub mod sensors;
 pub mod sim;
