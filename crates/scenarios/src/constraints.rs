@@ -22,6 +22,7 @@ use crate::network::{CommandLink, Network};
 use crate::practical::{Execution, Station};
 use crate::sensors::SensorNoise;
 use crate::wind::Drag;
+use rollnash_estimation::{InnovationStats, KalmanFilter};
 use rollnash_model::{Fleet, FleetError, FleetWork};
 use serde::Serialize;
 
@@ -43,6 +44,8 @@ pub struct Links {
 pub struct Constraints {
     /// Sensor noise, if any.
     pub sensors: Option<SensorNoise>,
+    /// The Kalman filter, if the sensors have one.
+    pub estimator: Option<Estimator>,
     /// The links, if communication is modelled.
     pub links: Option<Links>,
     /// The actuator limits, if any.
@@ -66,12 +69,14 @@ impl Constraints {
     pub fn new(
         layout: &rollnash_model::FleetLayout,
         sensors: Option<SensorNoise>,
+        estimator: Option<Estimator>,
         links: Option<Links>,
         saturation: Option<Saturation>,
         wind: Option<WindLoad>,
     ) -> Self {
         Self {
             sensors,
+            estimator,
             links,
             saturation,
             wind,
@@ -106,6 +111,7 @@ impl Constraints {
     pub fn report(&self) -> ConstraintsReport {
         ConstraintsReport {
             saturated_fraction: self.saturation.as_ref().map(Saturation::fractions),
+            innovation: self.estimator.as_ref().map(|e| e.filter.innovation_stats()),
         }
     }
 
@@ -132,6 +138,9 @@ impl Constraints {
         match &mut self.sensors {
             Some(s) => s.measure(x, &mut self.y),
             None => self.y.copy_from_slice(x),
+        }
+        if let Some(e) = &mut self.estimator {
+            e.update(&mut self.y)?;
         }
         match &mut self.links {
             None => law(&self.y, &mut self.u_cmd)?,
@@ -162,6 +171,9 @@ impl Constraints {
         match &mut self.saturation {
             Some(sat) => sat.apply(&self.u_cmd, u),
             None => u.copy_from_slice(&self.u_cmd),
+        }
+        if let Some(e) = &mut self.estimator {
+            e.predict(&self.u_cmd)?;
         }
         Ok(())
     }
@@ -214,6 +226,64 @@ impl WindLoad {
     }
 }
 
+/// The Kalman filter of a run, about the design trim: it filters z = y - x_trim with the design's
+/// discrete model and its time update uses the commanded v = u - u_trim.
+#[derive(Clone, Debug)]
+pub struct Estimator {
+    /// The filter.
+    pub filter: KalmanFilter,
+    trim_x: Vec<f64>,
+    trim_u: Vec<f64>,
+    z_meas: Vec<f64>,
+    z: Vec<f64>,
+    v: Vec<f64>,
+    started: bool,
+}
+
+impl Estimator {
+    /// The filter `filter` about the trim (`trim_x`, `trim_u`).
+    pub fn new(filter: KalmanFilter, trim_x: &[f64], trim_u: &[f64]) -> Self {
+        Self {
+            filter,
+            trim_x: trim_x.to_vec(),
+            trim_u: trim_u.to_vec(),
+            z_meas: vec![0.0; trim_x.len()],
+            z: vec![0.0; trim_x.len()],
+            v: vec![0.0; trim_u.len()],
+            started: false,
+        }
+    }
+
+    /// Replaces the measurement `y` by the filter's estimate (the first measurement is also the
+    /// prior: the drones start at rest where they are measured).
+    fn update(&mut self, y: &mut [f64]) -> Result<(), String> {
+        for i in 0..y.len() {
+            self.z_meas[i] = y[i] - self.trim_x[i];
+        }
+        let fail = |e: rollnash_estimation::EstimationError| format!("Kalman filter: {e}");
+        if !self.started {
+            self.filter.reset(&self.z_meas).map_err(fail)?;
+            self.started = true;
+        }
+        self.filter
+            .update(&self.z_meas, &mut self.z)
+            .map_err(fail)?;
+        for i in 0..y.len() {
+            y[i] = self.z[i] + self.trim_x[i];
+        }
+        Ok(())
+    }
+
+    fn predict(&mut self, u_cmd: &[f64]) -> Result<(), String> {
+        for i in 0..self.v.len() {
+            self.v[i] = u_cmd[i] - self.trim_u[i];
+        }
+        self.filter
+            .predict(&self.v)
+            .map_err(|e| format!("Kalman filter: {e}"))
+    }
+}
+
 /// What a run's constraints measured (metrics.json's `constraints`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ConstraintsReport {
@@ -221,4 +291,8 @@ pub struct ConstraintsReport {
     /// commanded value was outside its limits and was clamped.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub saturated_fraction: Option<Vec<f64>>,
+    /// With the Kalman filter: its innovation statistics (the mean normalized innovation squared
+    /// is the number of states for a consistent filter).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub innovation: Option<InnovationStats>,
 }

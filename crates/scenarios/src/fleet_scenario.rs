@@ -9,17 +9,19 @@
 
 use crate::actuators::{ActuatorLimits, Saturation};
 use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
-use crate::constraints::{Constraints, Links, WindLoad};
+use crate::constraints::{Constraints, Estimator, Links, WindLoad};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
 use crate::fleet_schedule::{FleetSchedule, FormationReference, LtvLqr, LtvNash};
 use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet, run_fleet_with};
 use crate::inputs::ScenarioFiles;
 use crate::network::{CommandLink, Network};
+use crate::practical::EstimatorKind;
 use crate::practical::{Execution, Station};
 use crate::realize::LeaderSamples;
 use crate::sensors::SensorNoise;
 use crate::wind::air_velocity;
+use rollnash_estimation::{KalmanFilter, KalmanSettings};
 use rollnash_linearize::{FleetTrim, FleetTrimError, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
 use rollnash_rhc::{RhcError, RhcSettings};
@@ -266,6 +268,12 @@ pub fn constraints_for(
         .sensors
         .as_ref()
         .map(|s| SensorNoise::new(s, &layout));
+    let estimator = match (&scenario.sensors, &sensors) {
+        (Some(spec), Some(noise)) if spec.estimator == EstimatorKind::Kalman => {
+            Some(kalman_for(scenario, setup, spec, noise)?)
+        }
+        _ => None,
+    };
     let c = &scenario.controller;
     let links = scenario.communication.as_ref().map(|comm| {
         let execution = c.execution();
@@ -294,7 +302,100 @@ pub fn constraints_for(
         )),
         None => None,
     };
-    Ok(Constraints::new(&layout, sensors, links, saturation, wind))
+    Ok(Constraints::new(
+        &layout, sensors, estimator, links, saturation, wind,
+    ))
+}
+
+/// The covariance (N^2, ground frame, 3 x 3) of the payload force the filter models: for a
+/// generated disturbance along its (rotated) axis, sigma_n^2 + A^2 duty (1 - duty) (the square
+/// wave's variance: its unknown level is treated as noise of the same variance); for a recorded
+/// one, the sample covariance of the recorded samples; none: 0.
+fn disturbance_covariance(scenario: &Scenario, setup: &FleetSetup) -> [[f64; 3]; 3] {
+    use crate::config::DisturbanceSpec;
+    let mut cov = [[0.0; 3]; 3];
+    match &scenario.disturbance {
+        DisturbanceSpec::None => {}
+        DisturbanceSpec::Generated {
+            axis,
+            square,
+            noise,
+        } => {
+            let var = noise.as_ref().map_or(0.0, |n| n.sigma_n * n.sigma_n)
+                + square.as_ref().map_or(0.0, |q| {
+                    q.amplitude_n * q.amplitude_n * q.duty * (1.0 - q.duty)
+                });
+            let a = if scenario.rotate_with_formation {
+                scenario.alpha_f_rad()
+            } else {
+                0.0
+            };
+            let e = axis.unit();
+            let (sn, cs) = a.sin_cos();
+            let d = [cs * e[0] - sn * e[1], sn * e[0] + cs * e[1], e[2]];
+            for i in 0..3 {
+                for k in 0..3 {
+                    cov[i][k] = var * d[i] * d[k];
+                }
+            }
+        }
+        DisturbanceSpec::Csv { .. } => {
+            let w = &setup.leader.w;
+            let m = w.len().max(1) as f64;
+            let mean: [f64; 3] = std::array::from_fn(|i| w.iter().map(|v| v[i]).sum::<f64>() / m);
+            for v in w {
+                for i in 0..3 {
+                    for k in 0..3 {
+                        cov[i][k] += (v[i] - mean[i]) * (v[k] - mean[k]) / m;
+                    }
+                }
+            }
+        }
+    }
+    cov
+}
+
+/// The steady-state Kalman filter of `scenario`'s sensors on `setup`'s design (docs/robustness.md,
+/// "Estimation"): A, B the design's discrete model, C = I, R = diag(sigma^2) of the sensors,
+/// Q = B_w Sigma_w B_w^T + floor^2 I.
+fn kalman_for(
+    scenario: &Scenario,
+    setup: &FleetSetup,
+    spec: &crate::practical::SensorSpec,
+    noise: &SensorNoise,
+) -> Result<Estimator, FleetRunError> {
+    use nalgebra::DMatrix;
+    let d = &setup.design.discrete;
+    let n = d.a_d.nrows();
+    let sw = disturbance_covariance(scenario, setup);
+    let sigma_w = DMatrix::from_fn(3, 3, |i, k| sw[i][k]);
+    let floor = spec.process_noise_floor;
+    let mut q = &d.b_wd * sigma_w * d.b_wd.transpose();
+    for i in 0..n {
+        q[(i, i)] += floor * floor;
+    }
+    q = 0.5 * (&q + q.transpose());
+    let r = DMatrix::from_fn(n, n, |i, k| {
+        if i == k {
+            noise.sigma()[i] * noise.sigma()[i]
+        } else {
+            0.0
+        }
+    });
+    let c = DMatrix::identity(n, n);
+    let filter = KalmanFilter::steady(&d.a_d, &d.b_ud, &c, &q, &r, &KalmanSettings::default())
+        .map_err(|error| {
+            FleetRunError::Scenario(ScenarioError::InvalidField {
+                field: "sensors.estimator".into(),
+                value: "\"kalman\"".into(),
+                reason: format!("the steady-state filter of the design model failed: {error}"),
+            })
+        })?;
+    Ok(Estimator::new(
+        filter,
+        &setup.design.trim.x,
+        &setup.design.trim.u,
+    ))
 }
 
 /// The drone count a scenario runs with on the N-drone path: `drones` (or a `drones` array), or 2

@@ -180,6 +180,12 @@ fn constraints_text(c: &crate::constraints::ConstraintsReport) -> String {
             100.0 * v
         ));
     }
+    if let Some(i) = &c.innovation {
+        parts.push(format!(
+            "Kalman filter: mean NIS {:.1} over {} samples ({} for a consistent filter)",
+            i.mean_nis, i.count, i.expected_nis
+        ));
+    }
     if parts.is_empty() {
         String::new()
     } else {

@@ -153,6 +153,16 @@ pub struct SensorSpec {
     /// seed does not change it.
     #[serde(default = "seed_sensors")]
     pub seed: u64,
+    /// The Kalman filter's model-error floor: a process noise of this standard deviation per
+    /// sample on every state (state units: m, m/s, rad, rad/s; default 1e-4), added to the
+    /// disturbance's. It sets how fast the filter follows what its model does not predict (the
+    /// positions and yaws are integrators the payload force does not excite).
+    #[serde(default = "default_floor")]
+    pub process_noise_floor: f64,
+}
+
+fn default_floor() -> f64 {
+    1e-4
 }
 
 impl Default for SensorSpec {
@@ -163,6 +173,7 @@ impl Default for SensorSpec {
             bias: SensorGroups::ZERO,
             estimator: EstimatorKind::None,
             seed: seed_sensors(),
+            process_noise_floor: default_floor(),
         }
     }
 }
@@ -190,6 +201,12 @@ impl SensorSpec {
         for (name, v) in self.bias.named() {
             check(&format!("sensors.bias.{name}"), v, true, "must be finite")?;
         }
+        check(
+            "sensors.process_noise_floor",
+            self.process_noise_floor,
+            self.process_noise_floor > 0.0,
+            "must be finite and > 0",
+        )?;
         if self.estimator == EstimatorKind::Kalman {
             for (name, v) in self.sigma.named() {
                 if v * self.noise_scale <= 0.0 {

@@ -216,3 +216,69 @@ fn bad_practical_tables_are_refused() {
         assert!(e.contains(field), "{extra}: {e}");
     }
 }
+
+/// The random streams are independent: the disturbance's seed changes neither the measurement
+/// noise nor the packet losses, and the sensors' seed does not change the losses.
+#[test]
+fn random_streams_are_independent() {
+    use rollnash_scenarios::config::DisturbanceSpec;
+    let mut s = cached(paper_scenario1(), ControllerKind::Nash);
+    s.sensors = Some(SensorSpec::default());
+    s.communication = comm(1, 0.5);
+    let noise = |r: &FleetResult| -> Vec<f64> {
+        let t = &r.trajectory;
+        t.estimate.iter().zip(&t.x).map(|(e, x)| e - x).collect()
+    };
+    let a = run(&s);
+    let mut other = s.clone();
+    if let DisturbanceSpec::Generated { noise: Some(n), .. } = &mut other.disturbance {
+        n.seed += 17;
+    } else {
+        panic!("scenario 1 has generated noise");
+    }
+    let b = run(&other);
+    assert_ne!(a.trajectory.w, b.trajectory.w, "the disturbance changed");
+    // The same noise draws on other states: equal to round-off of the subtraction.
+    for (na, nb) in noise(&a).iter().zip(noise(&b)) {
+        assert!((na - nb).abs() <= 1e-12 * (1.0 + na.abs()), "{na} vs {nb}");
+    }
+}
+
+/// Actuator limits: a thrust limit below what the star asks for is reported, the plant never
+/// receives more than the limits, and the commanded inputs are recorded beside.
+#[test]
+fn saturation_is_reported_and_enforced() {
+    use rollnash_scenarios::practical::ActuatorSpec;
+    let mut s = cached(paper_scenario2(), ControllerKind::Nash);
+    s.actuators = Some(ActuatorSpec {
+        fz_max_n: Some(6.5),
+        ..ActuatorSpec::default()
+    });
+    let r = run(&s);
+    let t = &r.trajectory;
+    let nu = 8;
+    assert_eq!(t.command.len(), t.u.len());
+    let fractions = r
+        .run
+        .constraints
+        .as_ref()
+        .and_then(|c| c.saturated_fraction.clone())
+        .expect("a saturation report");
+    println!("saturated fractions {fractions:?}");
+    let mut clamped = 0;
+    for k in 0..t.len() {
+        for d in 0..2 {
+            let (u, cmd) = (t.u[k * nu + 4 * d], t.command[k * nu + 4 * d]);
+            assert!(u <= 6.5, "k = {k}: Fz{} = {u}", d + 1);
+            if cmd > 6.5 {
+                clamped += 1;
+                assert_eq!(u, 6.5);
+            } else {
+                assert_eq!(u, cmd);
+            }
+        }
+    }
+    assert!(clamped > 0, "the limit never bound");
+    let counted: f64 = (fractions[0] + fractions[4]) * t.len() as f64;
+    assert_eq!(counted.round() as usize, clamped);
+}
