@@ -347,6 +347,7 @@ mod tests {
                         ..Flags::default()
                     },
                 },
+                constraints: None,
                 solve_time: SolveTimeStats {
                     count: 1750,
                     median_s: 1e-4,

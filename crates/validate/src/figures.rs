@@ -1000,6 +1000,147 @@ pub fn paper_figures(dir: &Path, results: &[SimResult]) -> Result<Vec<PathBuf>> 
     Ok(files)
 }
 
+/// The files [`gust_response`] writes.
+pub const GUST_FIGURE_FILES: [&str; 2] = ["fig_gust.svg", "fig_gust.png"];
+
+/// The gust response of docs/robustness.md: the air velocity across the formation (m/s), the
+/// payload's lateral displacement from its start (m) and the swing (the root mean square over
+/// the cables of the cable angles' deviation from the reference, deg), against time (s); one line
+/// per run of `runs` (`rollnash_scenarios::robustness::gust_runs`): solid at no delay, dashed
+/// with one. A run that stopped is drawn as far as it went, its legend says so.
+///
+/// # Errors
+/// [`PlotError::Data`] for no run, a run without wind columns or a bad sampling rate; else a font,
+/// drawing or IO error.
+pub fn gust_response(
+    out_dir: &Path,
+    runs: &[rollnash_scenarios::robustness::GustRun],
+) -> Result<Vec<PathBuf>> {
+    if runs.is_empty() {
+        return Err(PlotError::Data("fig_gust: no run".into()));
+    }
+    for r in runs {
+        let t = &r.result.trajectory;
+        if t.air.len() != t.len() || !(t.f_s.is_finite() && t.f_s > 0.0) {
+            return Err(PlotError::Data(format!(
+                "fig_gust: the run {} has no wind columns or a bad sampling rate ({} Hz)",
+                r.label, t.f_s
+            )));
+        }
+    }
+    svg_and_png!(out_dir, "fig_gust", (1200, 1250), |root| {
+        draw_gust(&root, runs)
+    })
+}
+
+/// One sample of the gust figure: (t, wind_y, payload y - its start, swing rms deg).
+type GustSample = (f64, f64, f64, f64);
+
+/// A panel of the gust figure: its axis description and the value it draws.
+type GustPanel = (&'static str, fn(&GustSample) -> f64);
+
+/// Per sample: (t, wind_y, payload y - its start, swing rms deg) of one run.
+fn gust_series(r: &rollnash_scenarios::robustness::GustRun) -> Vec<GustSample> {
+    let t = &r.result.trajectory;
+    let n = t.drones;
+    let lay = rollnash_model::FleetLayout::new(n.max(2));
+    let nx = lay.nx();
+    let y0 = t.bodies.first().map_or(0.0, |p| p[1]);
+    (0..t.len())
+        .map(|j| {
+            let x = &t.x[j * nx..(j + 1) * nx];
+            let xr = &t.x_ref[j * nx..(j + 1) * nx];
+            let mut s2 = 0.0;
+            for c in 0..n {
+                let k = lay.cable(c);
+                for a in [k, k + 1] {
+                    let d = (x[2 * a] - xr[2 * a]).to_degrees();
+                    s2 += d * d;
+                }
+            }
+            (
+                t.time(j),
+                t.air[j][1],
+                t.bodies[j * (n + 1)][1] - y0,
+                (s2 / (2 * n) as f64).sqrt(),
+            )
+        })
+        .collect()
+}
+
+fn draw_gust<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    runs: &[rollnash_scenarios::robustness::GustRun],
+) -> Result<()> {
+    let scenario = &runs[0].result.scenario;
+    let root = titled(root, &format!("Gust response ({scenario})"))?;
+    let series: Vec<_> = runs.iter().map(gust_series).collect();
+    let t_end = series
+        .iter()
+        .filter_map(|s| s.last().map(|p| p.0))
+        .fold(1e-3, f64::max);
+    let colors = [NASH_COLOR, LQR_COLOR, PAYLOAD_COLOR, DRONE2_COLOR];
+    let areas = root.split_evenly((3, 1));
+    let panels: [GustPanel; 3] = [
+        ("air velocity y (m/s)", |p| p.1),
+        ("payload y - start (m)", |p| p.2),
+        ("swing rms (deg)", |p| p.3),
+    ];
+    for (i, (area, (desc, pick))) in areas.iter().zip(panels).enumerate() {
+        let values = series.iter().flatten().map(pick);
+        let (lo, hi) = padded_range(values, 1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .margin(12)
+            .margin_right(30)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..t_end, lo..hi)
+            .map_err(de)?;
+        draw_mesh(&mut chart, "time t (s)", desc, 18)?;
+        if i == 0 {
+            // The air velocity is the same in every run: one line.
+            let pts = series[0].iter().map(|p| (p.0, pick(p)));
+            chart
+                .draw_series(LineSeries::new(pts, BLACK.stroke_width(2)))
+                .map_err(de)?;
+            continue;
+        }
+        // Colours by controller and execution (the runs come delay by delay in the same order).
+        let per_delay = runs
+            .iter()
+            .filter(|r| r.delay == runs[0].delay)
+            .count()
+            .max(1);
+        for (k, (r, s)) in runs.iter().zip(&series).enumerate() {
+            let color = colors[(k % per_delay) % colors.len()];
+            let pts: Vec<(f64, f64)> = s.iter().map(|p| (p.0, pick(p))).collect();
+            let note = fleet_flag_note(&r.result.run, r.result.trajectory.f_s);
+            let label = format!("{}{note}", r.label);
+            if r.delay == 0 {
+                chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .map_err(de)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
+                    });
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(2)))
+                    .map_err(de)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 10, y)], color.stroke_width(2))
+                    });
+            }
+        }
+        if i == 1 {
+            draw_legend(&mut chart, 16, SeriesLabelPosition::UpperRight)?;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1119,6 +1260,7 @@ mod tests {
                 run: FleetRun {
                     drones: 2,
                     metrics,
+                    constraints: None,
                     solve_time: Default::default(),
                     leader_path: vec![],
                     reference_path: vec![],
@@ -1218,6 +1360,7 @@ mod tests {
                             max_tension_n: 3.0,
                             flags,
                         },
+                        constraints: None,
                         solve_time: Default::default(),
                         leader_path: vec![],
                         reference_path: vec![],
@@ -1289,139 +1432,4 @@ mod tests {
         assert!(fig3_disturbance(&dir, &t[..1], &d[..1]).is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
-}
-
-/// The files [`gust_response`] writes.
-pub const GUST_FIGURE_FILES: [&str; 2] = ["fig_gust.svg", "fig_gust.png"];
-
-/// The gust response of docs/robustness.md: the air velocity across the formation (m/s), the
-/// payload's lateral displacement from its start (m) and the swing (the root mean square over
-/// the cables of the cable angles' deviation from the reference, deg), against time (s); one line
-/// per run of `runs` (`rollnash_scenarios::robustness::gust_runs`): solid at no delay, dashed
-/// with one. A run that stopped is drawn as far as it went, its legend says so.
-///
-/// # Errors
-/// [`PlotError::Data`] for no run, a run without wind columns or a bad sampling rate; else a font,
-/// drawing or IO error.
-pub fn gust_response(
-    out_dir: &Path,
-    runs: &[rollnash_scenarios::robustness::GustRun],
-) -> Result<Vec<PathBuf>> {
-    if runs.is_empty() {
-        return Err(PlotError::Data("fig_gust: no run".into()));
-    }
-    for r in runs {
-        let t = &r.result.trajectory;
-        if t.air.len() != t.len() || !(t.f_s.is_finite() && t.f_s > 0.0) {
-            return Err(PlotError::Data(format!(
-                "fig_gust: the run {} has no wind columns or a bad sampling rate ({} Hz)",
-                r.label, t.f_s
-            )));
-        }
-    }
-    svg_and_png!(out_dir, "fig_gust", (1200, 1250), |root| {
-        draw_gust(&root, runs)
-    })
-}
-
-/// Per sample: (t, wind_y, payload y - its start, swing rms deg) of one run.
-fn gust_series(r: &rollnash_scenarios::robustness::GustRun) -> Vec<(f64, f64, f64, f64)> {
-    let t = &r.result.trajectory;
-    let n = t.drones;
-    let lay = rollnash_model::FleetLayout::new(n.max(2));
-    let nx = lay.nx();
-    let y0 = t.bodies.first().map_or(0.0, |p| p[1]);
-    (0..t.len())
-        .map(|j| {
-            let x = &t.x[j * nx..(j + 1) * nx];
-            let xr = &t.x_ref[j * nx..(j + 1) * nx];
-            let mut s2 = 0.0;
-            for c in 0..n {
-                let k = lay.cable(c);
-                for a in [k, k + 1] {
-                    let d = (x[2 * a] - xr[2 * a]).to_degrees();
-                    s2 += d * d;
-                }
-            }
-            (
-                t.time(j),
-                t.air[j][1],
-                t.bodies[j * (n + 1)][1] - y0,
-                (s2 / (2 * n) as f64).sqrt(),
-            )
-        })
-        .collect()
-}
-
-fn draw_gust<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    runs: &[rollnash_scenarios::robustness::GustRun],
-) -> Result<()> {
-    let scenario = &runs[0].result.scenario;
-    let root = titled(root, &format!("Gust response ({scenario})"))?;
-    let series: Vec<_> = runs.iter().map(gust_series).collect();
-    let t_end = series
-        .iter()
-        .filter_map(|s| s.last().map(|p| p.0))
-        .fold(1e-3, f64::max);
-    let colors = [NASH_COLOR, LQR_COLOR, PAYLOAD_COLOR, DRONE2_COLOR];
-    let areas = root.split_evenly((3, 1));
-    let panels: [(&str, fn(&(f64, f64, f64, f64)) -> f64); 3] = [
-        ("air velocity y (m/s)", |p| p.1),
-        ("payload y - start (m)", |p| p.2),
-        ("swing rms (deg)", |p| p.3),
-    ];
-    for (i, (area, (desc, pick))) in areas.iter().zip(panels).enumerate() {
-        let values = series.iter().flatten().map(pick);
-        let (lo, hi) = padded_range(values, 1e-3);
-        let mut chart = ChartBuilder::on(area)
-            .margin(12)
-            .margin_right(30)
-            .x_label_area_size(50)
-            .y_label_area_size(90)
-            .build_cartesian_2d(0.0..t_end, lo..hi)
-            .map_err(de)?;
-        draw_mesh(&mut chart, "time t (s)", desc, 18)?;
-        if i == 0 {
-            // The air velocity is the same in every run: one line.
-            let pts = series[0].iter().map(|p| (p.0, pick(p)));
-            chart
-                .draw_series(LineSeries::new(pts, BLACK.stroke_width(2)))
-                .map_err(de)?;
-            continue;
-        }
-        // Colours by controller and execution (the runs come delay by delay in the same order).
-        let per_delay = runs
-            .iter()
-            .filter(|r| r.delay == runs[0].delay)
-            .count()
-            .max(1);
-        for (k, (r, s)) in runs.iter().zip(&series).enumerate() {
-            let color = colors[(k % per_delay) % colors.len()];
-            let pts: Vec<(f64, f64)> = s.iter().map(|p| (p.0, pick(p))).collect();
-            let note = fleet_flag_note(&r.result.run, r.result.trajectory.f_s);
-            let label = format!("{}{note}", r.label);
-            if r.delay == 0 {
-                chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(de)?
-                    .label(label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
-                    });
-            } else {
-                chart
-                    .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(2)))
-                    .map_err(de)?
-                    .label(label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 10, y)], color.stroke_width(2))
-                    });
-            }
-        }
-        if i == 1 {
-            draw_legend(&mut chart, 16, SeriesLabelPosition::UpperRight)?;
-        }
-    }
-    Ok(())
 }
