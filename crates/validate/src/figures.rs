@@ -1113,24 +1113,27 @@ fn draw_gust<DB: DrawingBackend>(
             .max(1);
         for (k, (r, s)) in runs.iter().zip(&series).enumerate() {
             let color = colors[(k % per_delay) % colors.len()];
+            // Earlier runs of a delay are drawn wider, so that a later run on the same curve
+            // (central and distributed execution coincide without delay) leaves them visible.
+            let width = 2 + 2 * (per_delay - 1 - k % per_delay) as u32;
             let pts: Vec<(f64, f64)> = s.iter().map(|p| (p.0, pick(p))).collect();
             let note = fleet_flag_note(&r.result.run, r.result.trajectory.f_s);
             let label = format!("{}{note}", r.label);
             if r.delay == 0 {
                 chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .draw_series(LineSeries::new(pts, color.stroke_width(width)))
                     .map_err(de)?
                     .label(label)
                     .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
+                        PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(width))
                     });
             } else {
                 chart
-                    .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(2)))
+                    .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(width)))
                     .map_err(de)?
                     .label(label)
                     .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 10, y)], color.stroke_width(2))
+                        PathElement::new(vec![(x, y), (x + 10, y)], color.stroke_width(width))
                     });
             }
         }
