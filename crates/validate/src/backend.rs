@@ -7,15 +7,20 @@
 //! model) and LQR the input is `u = u_eq - K (x - x_ref)`, so one design is an 8x26 gain and `u_eq`
 //! shared by every run that uses it.
 //!
-//! A run on the N-drone model (its scenario has `drones`: see [`scenario_for`]) is
-//! `rollnash_scenarios::fleet_scenario`'s: [`run_fleet`] designs it (trim, game between the drones
-//! or coalitions, gains, plant) and runs `fleet_sim::run_fleet`, one design per run.
+//! A run on the N-drone model (its scenario has `drones` or a practical table: see
+//! [`scenario_for`]) is `rollnash_scenarios::fleet_scenario`'s: [`run_fleet`] designs it (trim,
+//! game between the drones or coalitions, gains, plant) and runs `fleet_sim::run_fleet_with` with
+//! the scenario's practical constraints, one design per run.
 
 use crate::spec::{
-    Axis, AxisValue, Controller, RunConfig, ScheduleKnowledge, Spec, SpecError, coalitions_text,
+    Axis, AxisValue, Controller, RunConfig, ScheduleKnowledge, Spec, SpecError, Stream,
+    coalitions_text, stream_seed,
 };
-use rollnash_scenarios::fleet_scenario::{FleetRunError, fleet_controller, prepare_fleet};
-use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory};
+use rollnash_scenarios::fleet_scenario::{
+    FleetRunError, constraints_for, fleet_controller, fleet_drones, prepare_fleet,
+};
+use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory, run_fleet_with};
+use rollnash_scenarios::practical::{CommSpec, SensorSpec, WindSpec};
 use rollnash_scenarios::{
     ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions, SimResult,
     SquareWaveSpec, controllers,
@@ -87,9 +92,10 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
 ///
 /// - the drone count and the coalitions: the run's `drones` (else the base scenario's own, else
 ///   2) and `coalitions` go into `drones` and `controller.coalitions`, so that the scenario runs on
-///   the N-drone model ([`run_fleet`]); except that two drones without coalitions on a base
-///   scenario without `drones` keep `drones` absent, the paper's two-drone pipeline (the same
-///   numbers to round-off, `tests/multi_drone.rs`), so every two-drone spec keeps its numbers;
+///   the N-drone model ([`run_fleet`]); except that two drones without coalitions or practical
+///   tables on a base scenario without `drones` keep `drones` absent, the paper's two-drone
+///   pipeline (the same numbers to round-off, `tests/multi_drone.rs`), so every two-drone spec
+///   keeps its numbers;
 /// - controller kind, rho_w1 (Drone 1), rho_w2 (every other drone) and the spec's mode into
 ///   `controller`, and the run's `adaptation` (when it sets one) into `controller.adaptation`;
 /// - the run's `schedule` (when it sets one) into `schedule.design`: `"plant"` (known) or
@@ -99,6 +105,8 @@ pub fn load_scenarios(spec: &Spec) -> Result<BTreeMap<String, Scenario>, SpecErr
 /// - the square-wave amplitude (a scenario without a square wave gets the conventions' one) and the
 ///   noise seed (when the scenario has noise);
 /// - the plant: the design parameters (or the scenario's plant) with m_P and L_r scaled;
+/// - the practical axes ([`apply_practical`]): a run with a practical table (the axes' or its base
+///   scenario's own) runs on the N-drone model, with two drones for a two-drone scenario;
 /// - the duration capped at `max_duration_s`.
 pub fn scenario_for(
     spec: &Spec,
@@ -114,8 +122,12 @@ pub fn scenario_for(
 /// [`scenario_for`] on its base scenario, with the scenario crate's error.
 fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, ScenarioError> {
     let mut s = base.clone();
+    apply_practical(&mut s, c);
     let drones = c.drones.or(base.drone_count()).unwrap_or(2);
-    let fleet = base.drone_count().is_some() || drones != 2 || !c.coalitions.is_empty();
+    let fleet = base.drone_count().is_some()
+        || drones != 2
+        || !c.coalitions.is_empty()
+        || s.has_practical();
     s.drones = fleet.then_some(drones);
     s.controller.coalitions = if fleet {
         c.coalitions.clone()
@@ -162,18 +174,85 @@ fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, 
     Ok(s)
 }
 
+/// The practical axes of run `c` applied to its scenario `s` (docs/robustness.md):
+///
+/// - `execution` into `controller.execution`, `station` into `controller.station`;
+/// - `delay` and `loss` into `[communication]` (`delay_samples`, `loss`), created at its defaults
+///   (no delay, no loss) when the scenario has none;
+/// - `noise_scale` and `estimator` into `[sensors]`, created at its defaults (the stated sensor
+///   suite at scale 1, no bias, no estimator) when the scenario has none;
+/// - `turbulence` into `wind.turbulence` (None for `none`, else [`TurbulenceLevel::spec`]), with a
+///   `[wind]` table at its defaults (no steady wind, no gust, the default drag) when the scenario
+///   has none, so every level of a block has the same drag;
+/// - `saturation` into `[actuators]`: None (`off`) or the default rotor model (`on`);
+/// - a run that sets any practical axis ([`RunConfig::is_practical`]) and still has no practical
+///   table gets `[communication]` at its defaults (delay 0, no loss: it changes nothing but the
+///   path), so that every run of a block listing a practical axis runs on the N-drone closed loop
+///   and a block compares like with like (`saturation = "off"` against `"on"`, for instance);
+/// - the run's seed into every random stream the scenario then has ([`stream_seed`]):
+///   `sensors.seed`, `communication.seed` and `wind.turbulence.seed` (the disturbance's noise seed
+///   is set by [`scenario_for`] itself).
+///
+/// [`TurbulenceLevel::spec`]: crate::spec::TurbulenceLevel::spec
+pub fn apply_practical(s: &mut Scenario, c: &RunConfig) {
+    if let Some(e) = c.execution {
+        s.controller.execution = Some(e);
+    }
+    if let Some(st) = c.station {
+        s.controller.station = st;
+    }
+    if c.delay.is_some() || c.loss.is_some() {
+        let comm = s.communication.get_or_insert_with(CommSpec::default);
+        if let Some(d) = c.delay {
+            comm.delay_samples = d;
+        }
+        if let Some(p) = c.loss {
+            comm.loss = p;
+        }
+    }
+    if c.noise_scale.is_some() || c.estimator.is_some() {
+        let sensors = s.sensors.get_or_insert_with(SensorSpec::default);
+        if let Some(k) = c.noise_scale {
+            sensors.noise_scale = k;
+        }
+        if let Some(e) = c.estimator {
+            sensors.estimator = e;
+        }
+    }
+    if let Some(t) = c.turbulence {
+        s.wind.get_or_insert_with(WindSpec::default).turbulence = t.spec();
+    }
+    if let Some(x) = c.saturation {
+        s.actuators = x.spec();
+    }
+    if c.is_practical() && !s.has_practical() {
+        s.communication = Some(CommSpec::default());
+    }
+    if let Some(x) = &mut s.sensors {
+        x.seed = stream_seed(c.seed, Stream::Sensors);
+    }
+    if let Some(x) = &mut s.communication {
+        x.seed = stream_seed(c.seed, Stream::Communication);
+    }
+    if let Some(t) = s.wind.as_mut().and_then(|w| w.turbulence.as_mut()) {
+        t.seed = stream_seed(c.seed, Stream::Turbulence);
+    }
+}
+
 /// Why a run cannot set the `schedule` axis on its base scenario.
 const NO_SCHEDULE: &str = "the scenario has no [schedule] table, so there is no schedule for the \
      design to know or not know: list `schedule` only in blocks whose scenarios have a [schedule]";
 
 /// What the matrix adds to the scenario's words on an adaptation off the N-drone model.
 const ADAPTATION_HINT: &str = " (in the matrix, a run is on the N-drone model when its base \
-     scenario has `drones`, or with 3 or more drones or a coalition: docs/validate.md, \"Drones \
-     and coalitions\")";
+     scenario has `drones`, or with 3 or more drones, a coalition or a practical axis: \
+     docs/validate.md, \"Drones and coalitions\")";
 
-/// True when the run of scenario `s` (from [`scenario_for`]) is on the N-drone model.
+/// True when the run of scenario `s` (from [`scenario_for`]) is on the N-drone model: it has
+/// `drones` (or a `drones` array), or a practical table
+/// (`rollnash_scenarios::fleet_scenario::fleet_drones`).
 pub fn is_fleet(s: &Scenario) -> bool {
-    s.drones.is_some()
+    fleet_drones(s).is_some()
 }
 
 /// Checks, before any run, that every block's drone counts, coalition structures, adaptations and
@@ -181,8 +260,10 @@ pub fn is_fleet(s: &Scenario) -> bool {
 /// with a `[schedule]`; then each (scenario, drones, coalitions, adaptation, schedule) of a block,
 /// with the other axes at their first value, goes through [`scenario_for`] and so through the
 /// scenario's own validation (`Scenario::validate`: a coalition naming a drone above N, an
-/// adaptation other than `fixed` on the two-drone pipeline, ...). The error names the block, the
-/// axis, the value, the drone count and the scenario's reason, e.g.
+/// adaptation other than `fixed` on the two-drone pipeline, ...), and each (estimator, noise
+/// scale, adaptation) likewise (a Kalman filter needs noise in every group and a fixed design).
+/// The error names the block, the axis, the value, the drone count and the
+/// scenario's reason, e.g.
 /// `` `block[1].coalitions[2]` (block "c"): `{1,4}` with 3 drones (...): names drone 4, but the
 /// drones are 1..3 ``.
 pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(), SpecError> {
@@ -224,7 +305,52 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                     reason: format!("`{k}` on scenario `{scenario}`: {NO_SCHEDULE}"),
                 });
             }
+            // Every other axis at the block's first value (the practical ones too, so that the
+            // probe takes the runs' path). Nash, so that the coalitions apply (the LQR ignores
+            // them, but a structure that cannot be formed is an error in any block).
+            let template = RunConfig {
+                controller: Controller::Nash,
+                scenario: scenario.clone(),
+                drones: match values(Axis::Drones).first() {
+                    Some(AxisValue::Drones(d)) => *d,
+                    _ => None,
+                },
+                coalitions: Vec::new(),
+                adaptation: None,
+                schedule: None,
+                rho_w1: first_real(Axis::RhoW1),
+                rho_w2: first_real(Axis::RhoW2),
+                alpha_f_deg: first_real(Axis::AlphaFDeg),
+                disturbance_n: first_real(Axis::DisturbanceN),
+                payload_mass_factor: first_real(Axis::PayloadMassFactor),
+                cable_length_factor: first_real(Axis::CableLengthFactor),
+                execution: match values(Axis::Execution).first() {
+                    Some(AxisValue::Execution(e)) => *e,
+                    _ => None,
+                },
+                station: None,
+                delay: match values(Axis::Delay).first() {
+                    Some(AxisValue::Delay(d)) => *d,
+                    _ => None,
+                },
+                loss: match values(Axis::Loss).first() {
+                    Some(AxisValue::OptReal(v)) => *v,
+                    _ => None,
+                },
+                noise_scale: None,
+                estimator: None,
+                turbulence: match values(Axis::Turbulence).first() {
+                    Some(AxisValue::Turbulence(t)) => *t,
+                    _ => None,
+                },
+                saturation: match values(Axis::Saturation).first() {
+                    Some(AxisValue::Saturation(x)) => *x,
+                    _ => None,
+                },
+                seed: n.seed,
+            };
             let adaptations = values(Axis::Adaptation);
+            check_sensors(spec, bi, &ctx, base, &template, &adaptations)?;
             let schedules: Vec<Option<ScheduleKnowledge>> = values(Axis::Schedule)
                 .into_iter()
                 .filter_map(|v| match v {
@@ -245,22 +371,12 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                             continue;
                         };
                         for &schedule in &schedules {
-                            // Nash, so that the coalitions apply (the LQR ignores them, but a
-                            // structure that cannot be formed is an error in any block).
                             let probe = RunConfig {
-                                controller: Controller::Nash,
-                                scenario: scenario.clone(),
                                 drones,
                                 coalitions: coalitions.clone(),
                                 adaptation,
                                 schedule,
-                                rho_w1: first_real(Axis::RhoW1),
-                                rho_w2: first_real(Axis::RhoW2),
-                                alpha_f_deg: first_real(Axis::AlphaFDeg),
-                                disturbance_n: first_real(Axis::DisturbanceN),
-                                payload_mass_factor: first_real(Axis::PayloadMassFactor),
-                                cable_length_factor: first_real(Axis::CableLengthFactor),
-                                seed: n.seed,
+                                ..template.clone()
                             };
                             let Err(e) = scenario_of(spec, base, &probe) else {
                                 continue;
@@ -314,6 +430,79 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                         }
                     }
                 }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks every (estimator, noise scale, adaptation) of block `bi` on `base` (other axes as in
+/// `template`): the scenario refuses a Kalman filter where some group has no noise (its
+/// measurement covariance would be singular, e.g. `noise_scale = 0`) or on an adaptive
+/// controller. The error names the estimator value (else the noise scale's, else the
+/// adaptation's), the other two values, the scenario and its reason.
+fn check_sensors(
+    spec: &Spec,
+    bi: usize,
+    ctx: &str,
+    base: &Scenario,
+    template: &RunConfig,
+    adaptations: &[AxisValue],
+) -> Result<(), SpecError> {
+    let Some(b) = spec.blocks.get(bi) else {
+        return Ok(());
+    };
+    let estimators = spec.block_values(&b.name, Axis::Estimator);
+    let noises = spec.block_values(&b.name, Axis::NoiseScale);
+    for (ei, ev) in estimators.iter().enumerate() {
+        let AxisValue::Estimator(estimator) = *ev else {
+            continue;
+        };
+        for (ni, nv) in noises.iter().enumerate() {
+            let AxisValue::OptReal(noise_scale) = *nv else {
+                continue;
+            };
+            for (ai, av) in adaptations.iter().enumerate() {
+                let AxisValue::Adaptation(adaptation) = *av else {
+                    continue;
+                };
+                let probe = RunConfig {
+                    estimator,
+                    noise_scale,
+                    adaptation,
+                    ..template.clone()
+                };
+                let Err(ScenarioError::InvalidField { field, reason, .. }) =
+                    scenario_of(spec, base, &probe)
+                else {
+                    continue;
+                };
+                if !field.starts_with("sensors.") {
+                    continue;
+                }
+                let show = |v: &AxisValue, own: &str| {
+                    let t = v.to_string();
+                    if t.is_empty() { own.to_string() } else { t }
+                };
+                let at = if estimator.is_some() {
+                    format!("block[{bi}].estimator[{ei}]")
+                } else if noise_scale.is_some() {
+                    format!("block[{bi}].noise_scale[{ni}]")
+                } else {
+                    format!("block[{bi}].adaptation[{ai}]")
+                };
+                return Err(SpecError::Field {
+                    origin: String::new(),
+                    field: at,
+                    context: ctx.to_string(),
+                    reason: format!(
+                        "estimator `{}` with noise_scale {} and adaptation `{}` on scenario `{}`: `{field}`: {reason}",
+                        show(ev, "the scenario's own"),
+                        show(nv, "the scenario's own"),
+                        show(av, "the scenario's own"),
+                        template.scenario
+                    ),
+                });
             }
         }
     }
@@ -416,8 +605,9 @@ fn failure(e: &FleetRunError) -> FleetFailure {
 /// `fleet_scenario::prepare_fleet` (design at the scenario's alpha_F, beta, f_s, horizon and
 /// weights, rho_w1 for Drone 1 and rho_w2 for every follower, its coalitions; plant from the
 /// scenario's plant parameters), `fleet_controller` (the LQR, the cached first-stage gain, or the
-/// rolling Nash controller in `resolve` mode) and `fleet_sim::run_fleet` with the two-drone loop's
-/// sub-steps, recording the trajectory.
+/// rolling Nash controller in `resolve` mode), `fleet_scenario::constraints_for` (the scenario's
+/// practical constraints; none without a practical table) and `fleet_sim::run_fleet_with` with
+/// the two-drone loop's sub-steps, recording the trajectory.
 pub fn run_fleet(s: &Scenario) -> FleetOutcome {
     let t = Instant::now();
     let fail = |e: FleetRunError| FleetOutcome {
@@ -425,7 +615,7 @@ pub fn run_fleet(s: &Scenario) -> FleetOutcome {
         design: None,
         result: Err(failure(&e)),
     };
-    let Some(drones) = s.drones else {
+    let Some(drones) = fleet_drones(s) else {
         return fail(FleetRunError::NotFleet {
             scenario: s.name.clone(),
         });
@@ -447,14 +637,20 @@ pub fn run_fleet(s: &Scenario) -> FleetOutcome {
         ControllerKind::Lqr => setup.design.lqr_spectral_radius,
         ControllerKind::Nash => setup.design.nash_spectral_radius,
     };
+    // No practical table: Constraints::none(), the arithmetic of a run without constraints.
+    let mut constraints = match constraints_for(s, &setup) {
+        Ok(c) => c,
+        Err(e) => return fail(e),
+    };
     let mut trajectory = FleetTrajectory::default();
-    let run = rollnash_scenarios::fleet_sim::run_fleet(
+    let run = run_fleet_with(
         &setup.plant,
         &setup.plant_trim,
         &setup.design,
         &mut control,
         &setup.leader,
         SimOptions::default().substeps,
+        Some(&mut constraints),
         Some(&mut trajectory),
     );
     FleetOutcome {

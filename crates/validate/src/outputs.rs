@@ -7,7 +7,7 @@
 
 use crate::manifest::{self, MANIFEST_FILE, MergeError, RUNS_FILE, SUMMARY_FILES};
 use crate::spec::Spec;
-use crate::summary::{self, ReportError, Summary};
+use crate::summary::{self, ReportError, Summary, SummaryHooks};
 use std::path::{Path, PathBuf};
 
 /// Why the summary of a complete run list cannot be computed.
@@ -73,9 +73,20 @@ impl Finished {
 /// Parses a complete run list's record `lines` (read from, or written to, `runs_path`, which the
 /// messages name) and summarizes them: statistics, criteria, summary.md and summary.csv.
 pub fn finish(spec: &Spec, lines: &[String], runs_path: &Path) -> Result<Finished, FinishError> {
+    finish_with(spec, lines, runs_path, &SummaryHooks::default())
+}
+
+/// [`finish`] with what `hooks` adds to summary.md ([`summary::markdown_with`]: a linear
+/// delay-margin column).
+pub fn finish_with(
+    spec: &Spec,
+    lines: &[String],
+    runs_path: &Path,
+    hooks: &SummaryHooks<'_>,
+) -> Result<Finished, FinishError> {
     let records = manifest::parse_lines(lines, runs_path)?;
     let summary = summary::summarize(spec, &records);
-    let markdown = summary::markdown(&summary, spec);
+    let markdown = summary::markdown_with(&summary, spec, hooks);
     let csv = summary::csv(&summary)?;
     Ok(Finished {
         summary,

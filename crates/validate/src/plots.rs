@@ -6,12 +6,19 @@
 //!   (light: smallest, dark: largest; the range is in the title);
 //! - `box_<block>_<scenario>_<metric>.{svg,png}`: for a block that varies one axis besides
 //!   controller, scenario and seed, boxes over seeds per axis value and controller (box: quartiles,
-//!   line: median, whiskers: min and max of the completed runs).
+//!   line: median, whiskers: min and max of the completed runs);
+//! - `line_<axis>_<scenario>_<metric>.{svg,png}`: for each robustness axis (`delay`, `loss`,
+//!   `noise_scale`, `turbulence`) that some block varies, each Table 2 metric against the axis
+//!   value over the runs of those blocks, one line per controller variant (controller, execution,
+//!   station, and any other axis that tells the lines apart), per scenario: the median over the
+//!   completed seeds with a bar from the first to the third quartile; a cross marks a value with
+//!   runs that did not complete taut, labelled `k/n` (k of the n runs there are not `ok`), drawn
+//!   at the top of the plot when none of them completed.
 
 use crate::font::FAMILY;
 use crate::record::Status;
-use crate::spec::{Axis, AxisValue, Spec};
-use crate::summary::{Dist, METRICS, Summary, metric};
+use crate::spec::{Axis, AxisValue, Spec, TurbulenceLevel};
+use crate::summary::{Dist, METRICS, Summary, metric, survived, variant_text};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -280,16 +287,10 @@ where
         .label_style((FAMILY, 14))
         .draw()
         .map_err(e)?;
-    let palette = [
-        RGBColor(33, 102, 172),
-        RGBColor(178, 24, 43),
-        RGBColor(27, 120, 55),
-        RGBColor(118, 42, 131),
-    ];
     let nk = b.controllers.len().max(1) as f64;
     let w = 0.7 / nk;
     for (k, name) in b.controllers.iter().enumerate() {
-        let col = palette[k % palette.len()];
+        let col = PALETTE[k % 4];
         let mut first = true;
         for (c, row) in b.dist.iter().enumerate() {
             let d = row[k];
@@ -339,6 +340,341 @@ where
     Ok(())
 }
 
+/// The axes that get line plots against their value (docs/robustness.md).
+pub const LINE_AXES: [Axis; 4] = [Axis::Delay, Axis::Loss, Axis::NoiseScale, Axis::Turbulence];
+
+/// The metrics of the line plots: Table 2's.
+pub const LINE_METRICS: [Metric; 4] = [
+    Metric::PosRmse,
+    Metric::SwingRmse,
+    Metric::FormationRmse,
+    Metric::EffortDelta,
+];
+
+/// One point of a line: the runs of one line at one axis value.
+struct LinePoint {
+    /// Position on the x axis (the value, or the category's index).
+    x: f64,
+    /// The metric over the completed runs.
+    dist: Dist,
+    /// Runs at this value.
+    runs: usize,
+    /// Of which not `ok` (slack, diverged, controller error, design or set-up error).
+    not_ok: usize,
+}
+
+/// One line of a line plot.
+struct Line {
+    label: String,
+    /// Ascending x.
+    points: Vec<LinePoint>,
+}
+
+/// A line plot's data.
+struct Lines {
+    title: String,
+    x_name: String,
+    y_name: String,
+    /// The category names of a categorical axis (x = index), None for a numeric one.
+    categories: Option<Vec<String>>,
+    /// The numeric axis takes whole numbers only (ticks only there).
+    integer_x: bool,
+    lines: Vec<Line>,
+}
+
+/// The blocks whose runs a line plot of `axis` shows: those that vary it.
+fn line_blocks(spec: &Spec, axis: Axis) -> Vec<String> {
+    spec.blocks
+        .iter()
+        .filter(|b| spec.varied_axes(&b.name).contains(&axis))
+        .map(|b| b.name.clone())
+        .collect()
+}
+
+/// The scenarios of the blocks of [`line_blocks`], in first-appearance order.
+fn line_scenarios(spec: &Spec, blocks: &[String]) -> Vec<AxisValue> {
+    let mut v: Vec<AxisValue> = Vec::new();
+    for b in blocks {
+        for sc in spec.block_values(b, Axis::Scenario) {
+            if !v.contains(&sc) {
+                v.push(sc);
+            }
+        }
+    }
+    v
+}
+
+/// The line plot of `m` against `axis` on scenario `sc` over the runs of `blocks`; None when no
+/// run has data.
+fn line_data(
+    s: &Summary,
+    axis: Axis,
+    blocks: &[String],
+    sc: &AxisValue,
+    m: Metric,
+) -> Option<Lines> {
+    let recs: Vec<&crate::record::Record> = s
+        .records
+        .iter()
+        .filter(|r| r.blocks.iter().any(|b| blocks.contains(b)))
+        .filter(|r| &r.config.get(Axis::Scenario) == sc && r.config.sets(axis))
+        .collect();
+    if recs.is_empty() {
+        return None;
+    }
+    // A categorical axis (the turbulence level): the levels present, mildest first.
+    let categories: Option<Vec<AxisValue>> = (axis == Axis::Turbulence).then(|| {
+        TurbulenceLevel::ALL
+            .into_iter()
+            .map(|t| AxisValue::Turbulence(Some(t)))
+            .filter(|v| recs.iter().any(|r| &r.config.get(axis) == v))
+            .collect()
+    });
+    let x_of = |r: &crate::record::Record| -> Option<f64> {
+        match &categories {
+            Some(c) => c
+                .iter()
+                .position(|v| v == &r.config.get(axis))
+                .map(|i| i as f64),
+            None => r.config.number(axis),
+        }
+    };
+    // One line per configuration without the seed, the axis and the scenario.
+    let skip = [Axis::Seed, axis, Axis::Scenario];
+    let mut keys: Vec<String> = Vec::new();
+    let mut members: Vec<Vec<&crate::record::Record>> = Vec::new();
+    for r in &recs {
+        let k = r.config.key_without(&skip);
+        match keys.iter().position(|x| *x == k) {
+            Some(i) => members[i].push(r),
+            None => {
+                keys.push(k);
+                members.push(vec![r]);
+            }
+        }
+    }
+    // Axes besides the variant that tell the lines apart go into their labels.
+    let apart: Vec<Axis> = Axis::ALL
+        .into_iter()
+        .filter(|a| {
+            !skip.contains(a) && !matches!(a, Axis::Controller | Axis::Execution | Axis::Station)
+        })
+        .filter(|a| {
+            let v0 = members[0][0].config.get(*a);
+            members.iter().any(|g| g[0].config.get(*a) != v0)
+        })
+        .collect();
+    let lines = members
+        .iter()
+        .map(|g| {
+            let c = &g[0].config;
+            let mut label = variant_text(c);
+            for a in &apart {
+                label.push_str(&format!(", {a}={}", c.get(*a)));
+            }
+            let mut xs: Vec<f64> = g.iter().filter_map(|r| x_of(r)).collect();
+            xs.sort_by(f64::total_cmp);
+            xs.dedup();
+            let points = xs
+                .into_iter()
+                .map(|x| {
+                    let at: Vec<&&crate::record::Record> =
+                        g.iter().filter(|r| x_of(r) == Some(x)).collect();
+                    let vals: Vec<f64> = at
+                        .iter()
+                        .filter(|r| matches!(r.status, Status::Ok | Status::Slack))
+                        .map(|r| metric(r, m))
+                        .collect();
+                    LinePoint {
+                        x,
+                        dist: Dist::of(&vals),
+                        runs: at.len(),
+                        not_ok: at.iter().filter(|r| !survived(r)).count(),
+                    }
+                })
+                .collect();
+            Line { label, points }
+        })
+        .collect();
+    Some(Lines {
+        title: format!("{m} vs {axis} ({sc}): median over seeds, bars: quartiles"),
+        x_name: match axis {
+            Axis::Delay => "delay (control samples)".into(),
+            Axis::Loss => "packet-loss probability".into(),
+            Axis::NoiseScale => "sensor noise scale".into(),
+            _ => axis.to_string(),
+        },
+        y_name: if m.unit().is_empty() {
+            m.to_string()
+        } else {
+            format!("{m} ({})", m.unit())
+        },
+        categories: categories.map(|c| c.iter().map(|v| v.to_string()).collect()),
+        integer_x: axis == Axis::Delay,
+        lines,
+    })
+}
+
+fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, l: &Lines) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(e)?;
+    // The legend in a strip of its own on the right, so that it hides no point.
+    let (w, _) = root.dim_in_pixel();
+    let (plot, legend) = root.split_horizontally(w.saturating_sub(LEGEND_W));
+    let pts = l.lines.iter().flat_map(|k| k.points.iter());
+    let hi = pts
+        .clone()
+        .filter(|p| p.dist.n > 0)
+        .flat_map(|p| [p.dist.q3, p.dist.median])
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, f64::max);
+    let y1 = if hi > 0.0 { hi * 1.15 } else { 1.0 };
+    let (x0, x1) = match &l.categories {
+        Some(c) => (-0.5, c.len().max(1) as f64 - 0.5),
+        None => {
+            let lo = pts.clone().map(|p| p.x).fold(f64::INFINITY, f64::min);
+            let hi = pts.map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
+            if !lo.is_finite() {
+                (0.0, 1.0)
+            } else {
+                let pad = ((hi - lo) * 0.06).max(if hi > lo { 0.0 } else { 0.5 });
+                (lo - pad, hi + pad)
+            }
+        }
+    };
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&l.title, (FAMILY, 16))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, 0.0..y1)
+        .map_err(e)?;
+    let cats = l.categories.clone();
+    let integers = l.integer_x;
+    let fx = move |x: &f64| {
+        let i = x.round();
+        let whole = (x - i).abs() < 1e-6;
+        match &cats {
+            Some(c) if whole && i >= 0.0 => c.get(i as usize).cloned().unwrap_or_default(),
+            Some(_) => String::new(),
+            // A delay is a whole number of samples: no tick between.
+            None if integers && !whole => String::new(),
+            // Six decimals at most: 0.6, not 0.6000000000000001.
+            None => format!("{}", (x * 1e6).round() / 1e6),
+        }
+    };
+    let mut mesh = chart.configure_mesh();
+    mesh.x_label_formatter(&fx)
+        .x_desc(&l.x_name)
+        .y_desc(&l.y_name)
+        .label_style((FAMILY, 14));
+    if let Some(c) = &l.categories {
+        mesh.disable_x_mesh().x_labels(c.len().max(2) * 2 + 1);
+    }
+    mesh.draw().map_err(e)?;
+    let nk = l.lines.len().max(1) as f64;
+    // Lines side by side: a small offset each, so that equal values stay readable.
+    let step = 0.012 * (x1 - x0);
+    for (k, line) in l.lines.iter().enumerate() {
+        let col = PALETTE[k % PALETTE.len()];
+        let dx = (k as f64 - (nk - 1.0) / 2.0) * step;
+        let done: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .filter(|p| p.dist.n > 0)
+            .map(|p| (p.x + dx, p.dist.median))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(done.clone(), col.stroke_width(2)))
+            .map_err(e)?;
+        chart
+            .draw_series(
+                done.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 4, col.filled())),
+            )
+            .map_err(e)?;
+        for p in line.points.iter().filter(|p| p.dist.n > 0) {
+            let x = p.x + dx;
+            let cap = 0.3 * step;
+            for pts in [
+                vec![(x, p.dist.q1), (x, p.dist.q3)],
+                vec![(x - cap, p.dist.q1), (x + cap, p.dist.q1)],
+                vec![(x - cap, p.dist.q3), (x + cap, p.dist.q3)],
+            ] {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(pts, col.stroke_width(1))))
+                    .map_err(e)?;
+            }
+        }
+        // Runs that did not complete taut: a cross at the median of the completed ones, or at
+        // the top when none completed, with k/n.
+        for p in line.points.iter().filter(|p| p.not_ok > 0) {
+            let x = p.x + dx;
+            let y = if p.dist.n > 0 {
+                p.dist.median
+            } else {
+                0.96 * y1
+            };
+            chart
+                .draw_series(std::iter::once(Cross::new((x, y), 7, col.stroke_width(2))))
+                .map_err(e)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{}/{}", p.not_ok, p.runs),
+                    (x + 0.6 * step, y),
+                    (FAMILY, 12)
+                        .into_font()
+                        .color(&col)
+                        .pos(Pos::new(HPos::Left, VPos::Bottom)),
+                )))
+                .map_err(e)?;
+        }
+    }
+    let font = (FAMILY, 13)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let mut y = 50;
+    for (k, line) in l.lines.iter().enumerate() {
+        let col = PALETTE[k % PALETTE.len()];
+        legend
+            .draw(&PathElement::new(
+                vec![(8, y), (28, y)],
+                col.stroke_width(2),
+            ))
+            .map_err(e)?;
+        legend
+            .draw(&Circle::new((18, y), 4, col.filled()))
+            .map_err(e)?;
+        legend
+            .draw(&Text::new(line.label.clone(), (34, y), font.clone()))
+            .map_err(e)?;
+        y += 22;
+    }
+    legend
+        .draw(&Cross::new((18, y + 6), 6, BLACK.stroke_width(2)))
+        .map_err(e)?;
+    legend
+        .draw(&Text::new("k/n: runs not ok", (34, y + 6), font))
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Width of the line plots' legend strip (pixels).
+const LEGEND_W: u32 = 290;
+
+/// The line colours (and the box plots').
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(33, 102, 172),
+    RGBColor(178, 24, 43),
+    RGBColor(27, 120, 55),
+    RGBColor(118, 42, 131),
+    RGBColor(224, 130, 20),
+    RGBColor(90, 90, 90),
+];
+
 /// An axis that counts for the plots' choice: not the controller, the scenario or the seed, over
 /// which every plot is drawn or pooled.
 fn is_other(a: Axis) -> bool {
@@ -350,7 +686,16 @@ fn real(v: &AxisValue) -> f64 {
         AxisValue::Real(x) => *x,
         AxisValue::Seed(s) => *s as f64,
         AxisValue::Drones(Some(n)) => *n as f64,
-        AxisValue::Drones(None)
+        AxisValue::Delay(Some(d)) => *d as f64,
+        AxisValue::OptReal(Some(v)) => *v,
+        AxisValue::Delay(None)
+        | AxisValue::OptReal(None)
+        | AxisValue::Execution(_)
+        | AxisValue::Station(_)
+        | AxisValue::Estimator(_)
+        | AxisValue::Turbulence(_)
+        | AxisValue::Saturation(_)
+        | AxisValue::Drones(None)
         | AxisValue::Coalitions(_)
         | AxisValue::Adaptation(_)
         | AxisValue::Schedule(_)
@@ -360,8 +705,9 @@ fn real(v: &AxisValue) -> f64 {
 }
 
 /// The names of every plot file the spec can give ([`draw_all`] draws those whose data exist): a
-/// heat map per scenario of a block varying rho_w1 and rho_w2, and two box plots per scenario of
-/// a block varying one other axis; each as SVG and PNG.
+/// heat map per scenario of a block varying rho_w1 and rho_w2, two box plots per scenario of a
+/// block varying one other axis, and a line plot per robustness axis some block varies
+/// ([`LINE_AXES`]), scenario of those blocks and metric ([`LINE_METRICS`]); each as SVG and PNG.
 pub fn file_names(spec: &Spec) -> Vec<String> {
     let mut v = Vec::new();
     for b in &spec.blocks {
@@ -384,7 +730,22 @@ pub fn file_names(spec: &Spec) -> Vec<String> {
             }
         }
     }
+    for axis in LINE_AXES {
+        let blocks = line_blocks(spec, axis);
+        for sc in line_scenarios(spec, &blocks) {
+            for m in LINE_METRICS {
+                let base = line_base(axis, &sc, m);
+                v.push(format!("{base}.svg"));
+                v.push(format!("{base}.png"));
+            }
+        }
+    }
     v
+}
+
+/// The file stem of a line plot.
+fn line_base(axis: Axis, sc: &AxisValue, m: Metric) -> String {
+    format!("line_{axis}_{}_{m}", file_part(&sc.to_string()))
 }
 
 /// Draws every plot of the summary into `out`; returns the files written.
@@ -529,6 +890,25 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                         &mut files,
                     )?;
                 }
+            }
+        }
+    }
+    // Line plots against the robustness axes, over every block that varies the axis.
+    for axis in LINE_AXES {
+        let blocks = line_blocks(spec, axis);
+        for sc in line_scenarios(spec, &blocks) {
+            for m in LINE_METRICS {
+                let Some(l) = line_data(s, axis, &blocks, &sc, m) else {
+                    continue;
+                };
+                let base = out.join(line_base(axis, &sc, m));
+                both(
+                    &base,
+                    (1190, 600),
+                    &|r| draw_lines(r, &l),
+                    &|r| draw_lines(r, &l),
+                    &mut files,
+                )?;
             }
         }
     }

@@ -10,6 +10,8 @@ use crate::limits::{
     MAX_BOOTSTRAP_RESAMPLES, MAX_DURATION_S, MAX_RUNS, MIN_BOOTSTRAP_RESAMPLES, num,
 };
 pub use rollnash_scenarios::config::Adaptation;
+use rollnash_scenarios::practical::{ActuatorSpec, Intensity, TurbulenceSpec};
+pub use rollnash_scenarios::practical::{EstimatorKind, Execution, MAX_DELAY_SAMPLES, Station};
 use rollnash_scenarios::schedule::DesignSchedule;
 use rollnash_scenarios::{ControllerKind, ControllerMode};
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
@@ -52,13 +54,38 @@ pub enum Axis {
     PayloadMassFactor,
     /// Plant cable length / design cable length.
     CableLengthFactor,
-    /// The noise seed.
+    /// Where the controller runs (`controller.execution`: [`Execution`]); nominal: the base
+    /// scenario's own (rolling Nash distributed, the LQR central).
+    Execution,
+    /// Where a central controller runs (`controller.station`: [`Station`]); nominal: the base
+    /// scenario's own. A distributed run has none ([`RunConfig::normalize`]).
+    Station,
+    /// The communication delay in control samples (`communication.delay_samples`, at most
+    /// [`MAX_DELAY_SAMPLES`]); nominal: the base scenario's own.
+    Delay,
+    /// The packet-loss probability (`communication.loss`, in [0, 1]); nominal: the base
+    /// scenario's own.
+    Loss,
+    /// The factor of every sensor noise sigma (`sensors.noise_scale`, >= 0); nominal: the base
+    /// scenario's own.
+    NoiseScale,
+    /// What the controllers get (`sensors.estimator`: [`EstimatorKind`]); nominal: the base
+    /// scenario's own.
+    Estimator,
+    /// Dryden turbulence of a named intensity ([`TurbulenceLevel`]: `wind.turbulence`);
+    /// nominal: the base scenario's own.
+    Turbulence,
+    /// The rotor-model input limits on or off ([`Saturation`]: `[actuators]`); nominal: the base
+    /// scenario's own.
+    Saturation,
+    /// The noise seed (of the disturbance, and of the sensors, the links and the turbulence:
+    /// [`stream_seed`]).
     Seed,
 }
 
 impl Axis {
     /// Every axis, in expansion order (the last varies fastest).
-    pub const ALL: [Axis; 13] = [
+    pub const ALL: [Axis; 21] = [
         Axis::Controller,
         Axis::Scenario,
         Axis::Drones,
@@ -71,7 +98,29 @@ impl Axis {
         Axis::DisturbanceN,
         Axis::PayloadMassFactor,
         Axis::CableLengthFactor,
+        Axis::Execution,
+        Axis::Station,
+        Axis::Delay,
+        Axis::Loss,
+        Axis::NoiseScale,
+        Axis::Estimator,
+        Axis::Turbulence,
+        Axis::Saturation,
         Axis::Seed,
+    ];
+
+    /// The axes of the practical constraints (issue 14, docs/robustness.md), in expansion order: a
+    /// run whose block lists any of them runs on the N-drone closed loop with its constraints
+    /// ([`RunConfig::is_practical`]).
+    pub const PRACTICAL: [Axis; 8] = [
+        Axis::Execution,
+        Axis::Station,
+        Axis::Delay,
+        Axis::Loss,
+        Axis::NoiseScale,
+        Axis::Estimator,
+        Axis::Turbulence,
+        Axis::Saturation,
     ];
 
     /// The real-valued axes, in expansion order.
@@ -99,6 +148,14 @@ impl Axis {
             Axis::DisturbanceN => "disturbance_n",
             Axis::PayloadMassFactor => "payload_mass_factor",
             Axis::CableLengthFactor => "cable_length_factor",
+            Axis::Execution => "execution",
+            Axis::Station => "station",
+            Axis::Delay => "delay",
+            Axis::Loss => "loss",
+            Axis::NoiseScale => "noise_scale",
+            Axis::Estimator => "estimator",
+            Axis::Turbulence => "turbulence",
+            Axis::Saturation => "saturation",
             Axis::Seed => "seed",
         }
     }
@@ -109,7 +166,7 @@ impl Axis {
     }
 
     /// The position among [`Axis::REALS`] (None for controller, scenario, drones, coalitions,
-    /// adaptation, schedule and seed).
+    /// adaptation, schedule, the practical axes and seed).
     pub(crate) fn real_index(self) -> Option<usize> {
         Axis::REALS.iter().position(|a| *a == self)
     }
@@ -199,6 +256,136 @@ impl fmt::Display for ScheduleKnowledge {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
     }
+}
+
+/// A value of the `turbulence` axis: no turbulence, or Dryden turbulence of one of
+/// MIL-HDBK-1797's low-altitude intensities (`rollnash_scenarios::practical::Intensity`: wind
+/// speed at 6 m of 15, 30 and 45 knots) with the other turbulence fields at their defaults
+/// ([`TurbulenceSpec::of`]). Written in the spec by its name; an unknown name is a parse error
+/// that lists the known ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum TurbulenceLevel {
+    /// `wind.turbulence` absent (the `[wind]` table, with its drag, is still there).
+    None,
+    /// W20 = 15 knots.
+    Light,
+    /// W20 = 30 knots.
+    Moderate,
+    /// W20 = 45 knots.
+    Severe,
+}
+
+impl TurbulenceLevel {
+    /// Every level, mildest first.
+    pub const ALL: [TurbulenceLevel; 4] = [
+        TurbulenceLevel::None,
+        TurbulenceLevel::Light,
+        TurbulenceLevel::Moderate,
+        TurbulenceLevel::Severe,
+    ];
+
+    /// The name in the spec, the keys and the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            TurbulenceLevel::None => "none",
+            TurbulenceLevel::Light => "light",
+            TurbulenceLevel::Moderate => "moderate",
+            TurbulenceLevel::Severe => "severe",
+        }
+    }
+
+    /// The intensity (None for no turbulence).
+    pub fn intensity(self) -> Option<Intensity> {
+        match self {
+            TurbulenceLevel::None => None,
+            TurbulenceLevel::Light => Some(Intensity::Light),
+            TurbulenceLevel::Moderate => Some(Intensity::Moderate),
+            TurbulenceLevel::Severe => Some(Intensity::Severe),
+        }
+    }
+
+    /// The scenario's `wind.turbulence` of this level.
+    pub fn spec(self) -> Option<TurbulenceSpec> {
+        self.intensity().map(TurbulenceSpec::of)
+    }
+}
+
+impl fmt::Display for TurbulenceLevel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A value of the `saturation` axis: the plant's input limits of the rotor model
+/// (`rollnash_scenarios::practical::ActuatorSpec`) off or on. Written in the spec by its name;
+/// an unknown name is a parse error that lists the known ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Saturation {
+    /// No `[actuators]` table: the plant applies every commanded input.
+    Off,
+    /// `[actuators]` at its defaults ([`ActuatorSpec::default`]: four 4 N rotors on 0.12 m arms).
+    On,
+}
+
+impl Saturation {
+    /// Both values.
+    pub const ALL: [Saturation; 2] = [Saturation::Off, Saturation::On];
+
+    /// The name in the spec, the keys and the outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Saturation::Off => "off",
+            Saturation::On => "on",
+        }
+    }
+
+    /// The scenario's `[actuators]` of this value.
+    pub fn spec(self) -> Option<ActuatorSpec> {
+        match self {
+            Saturation::Off => None,
+            Saturation::On => Some(ActuatorSpec::default()),
+        }
+    }
+}
+
+impl fmt::Display for Saturation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A random stream of a run besides the disturbance noise (whose seed is the run's seed).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stream {
+    /// The measurement noise (`sensors.seed`).
+    Sensors,
+    /// The packet losses (`communication.seed`).
+    Communication,
+    /// The Dryden turbulence (`wind.turbulence.seed`).
+    Turbulence,
+}
+
+/// Offset between the seeds of two streams of one run ([`stream_seed`]).
+pub const STREAM_SEED_STRIDE: u64 = 1_000_000;
+
+/// The seed of `stream` in a run of seed `seed`: `seed + k * 1_000_000` (wrapping), k = 1 for the
+/// sensors, 2 for the communication, 3 for the turbulence. Each stream is
+/// `ChaCha8Rng::seed_from_u64` of its seed, so equal seeds would give equal draws: the offsets
+/// keep the four streams of a run (the disturbance's has the run's seed itself) apart, and a seed
+/// axis of n seeds gives n independent realizations of every stream (a stream of one run meets a
+/// stream of another only when their seeds differ by a multiple of 1_000_000: never within a
+/// seed range of fewer than 1_000_000 seeds).
+pub fn stream_seed(seed: u64, stream: Stream) -> u64 {
+    let k = match stream {
+        Stream::Sensors => 1,
+        Stream::Communication => 2,
+        Stream::Turbulence => 3,
+    };
+    seed.wrapping_add(k * STREAM_SEED_STRIDE)
 }
 
 /// The built-in scenario names (the paper's two), from `rollnash_scenarios::builtin`.
@@ -385,6 +572,40 @@ impl Visitor<'_> for DroneVisitor {
     }
 }
 
+/// A communication delay (control samples) of the `delay` axis; its limit is checked by
+/// [`Spec::validate`], which names the field, the value and the limit.
+struct Delay(usize);
+
+impl<'de> Deserialize<'de> for Delay {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = usize;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(
+                    f,
+                    "a delay in control samples: an integer in 0..={MAX_DELAY_SAMPLES}"
+                )
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<usize, E> {
+                u64::try_from(v)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+                    .and_then(|v| self.visit_u64(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<usize, E> {
+                // Above usize (64-bit: never) saturates; the limit check then names the value.
+                Ok(usize::try_from(v).unwrap_or(usize::MAX))
+            }
+        }
+        d.deserialize_any(V).map(Delay)
+    }
+}
+
+fn de_delays<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<usize>>, D::Error> {
+    let v: Option<Vec<Delay>> = Option::deserialize(d)?;
+    Ok(v.map(|v| v.into_iter().map(|n| n.0).collect()))
+}
+
 /// A drone count N of the `drones` axis.
 struct DroneCount(usize);
 
@@ -541,7 +762,9 @@ impl SeedAxis {
 /// `drones` and `coalitions` have no entry here: a block that does not list them runs the base
 /// scenario's own drone count (its `drones`, or the paper's two-drone pipeline without it) with
 /// every drone alone. Nor have `adaptation` and `schedule`: a block that does not list them runs
-/// the base scenario's own `controller.adaptation` and `schedule.design`.
+/// the base scenario's own `controller.adaptation` and `schedule.design`. Nor have the practical
+/// axes ([`Axis::PRACTICAL`]): a block that does not list them runs the base scenario's own
+/// `[sensors]`, `[communication]`, `[actuators]`, `[wind]` and `controller.execution`/`station`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Nominal {
@@ -678,9 +901,75 @@ pub struct Block {
         skip_serializing_if = "Option::is_none"
     )]
     pub cable_length_factor: Option<Vec<f64>>,
+    /// Executions (`distributed`, `central`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<Vec<Execution>>,
+    /// Stations of a central controller (`drone1`, `ground`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub station: Option<Vec<Station>>,
+    /// Communication delays (control samples, at most [`MAX_DELAY_SAMPLES`]).
+    #[serde(
+        default,
+        deserialize_with = "de_delays",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub delay: Option<Vec<usize>>,
+    /// Packet-loss probabilities, in [0, 1].
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub loss: Option<Vec<f64>>,
+    /// Sensor noise scales (>= 0).
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub noise_scale: Option<Vec<f64>>,
+    /// Estimators (`none`, `kalman`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<Vec<EstimatorKind>>,
+    /// Turbulence levels (`none`, `light`, `moderate`, `severe`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turbulence: Option<Vec<TurbulenceLevel>>,
+    /// Input saturation (`off`, `on`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saturation: Option<Vec<Saturation>>,
     /// Noise seeds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<SeedAxis>,
+}
+
+impl Block {
+    /// True when the block lists axis `axis` (has its field): for an axis without a `[nominal]`
+    /// entry, exactly when its runs set the axis ([`RunConfig::sets`]).
+    pub fn lists(&self, axis: Axis) -> bool {
+        match axis {
+            Axis::Controller => self.controller.is_some(),
+            Axis::Scenario => self.scenario.is_some(),
+            Axis::Drones => self.drones.is_some(),
+            Axis::Coalitions => self.coalitions.is_some(),
+            Axis::Adaptation => self.adaptation.is_some(),
+            Axis::Schedule => self.schedule.is_some(),
+            Axis::RhoW1 => self.rho_w1.is_some(),
+            Axis::RhoW2 => self.rho_w2.is_some(),
+            Axis::AlphaFDeg => self.alpha_f_deg.is_some(),
+            Axis::DisturbanceN => self.disturbance_n.is_some(),
+            Axis::PayloadMassFactor => self.payload_mass_factor.is_some(),
+            Axis::CableLengthFactor => self.cable_length_factor.is_some(),
+            Axis::Execution => self.execution.is_some(),
+            Axis::Station => self.station.is_some(),
+            Axis::Delay => self.delay.is_some(),
+            Axis::Loss => self.loss.is_some(),
+            Axis::NoiseScale => self.noise_scale.is_some(),
+            Axis::Estimator => self.estimator.is_some(),
+            Axis::Turbulence => self.turbulence.is_some(),
+            Axis::Saturation => self.saturation.is_some(),
+            Axis::Seed => self.seed.is_some(),
+        }
+    }
 }
 
 /// A condition every selected run must meet.
@@ -790,6 +1079,43 @@ pub struct Where {
         skip_serializing_if = "Option::is_none"
     )]
     pub cable_length_factor: Option<Vec<f64>>,
+    /// Executions: runs whose block lists one of them (as for `adaptation`; so for every practical
+    /// axis below).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<Vec<Execution>>,
+    /// Stations of a central controller (`drone1`, `ground`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub station: Option<Vec<Station>>,
+    /// Communication delays (control samples, at most [`MAX_DELAY_SAMPLES`]).
+    #[serde(
+        default,
+        deserialize_with = "de_delays",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub delay: Option<Vec<usize>>,
+    /// Packet-loss probabilities, in [0, 1].
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub loss: Option<Vec<f64>>,
+    /// Sensor noise scales (>= 0).
+    #[serde(
+        default,
+        deserialize_with = "de_f64_list",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub noise_scale: Option<Vec<f64>>,
+    /// Estimators (`none`, `kalman`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<Vec<EstimatorKind>>,
+    /// Turbulence levels (`none`, `light`, `moderate`, `severe`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turbulence: Option<Vec<TurbulenceLevel>>,
+    /// Input saturation (`off`, `on`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saturation: Option<Vec<Saturation>>,
     /// Seeds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<SeedAxis>,
@@ -917,6 +1243,31 @@ pub struct RunConfig {
     pub payload_mass_factor: f64,
     /// Plant cable length factor.
     pub cable_length_factor: f64,
+    /// `controller.execution`; None (absent in JSON, left out of the key, as for every practical
+    /// axis below): the base scenario's own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<Execution>,
+    /// `controller.station`; always None for a distributed run ([`RunConfig::normalize`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub station: Option<Station>,
+    /// `communication.delay_samples`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay: Option<usize>,
+    /// `communication.loss`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loss: Option<f64>,
+    /// `sensors.noise_scale`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_scale: Option<f64>,
+    /// `sensors.estimator`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<EstimatorKind>,
+    /// `wind.turbulence`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turbulence: Option<TurbulenceLevel>,
+    /// `[actuators]` off or on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saturation: Option<Saturation>,
     /// Noise seed.
     pub seed: u64,
 }
@@ -938,6 +1289,20 @@ pub enum AxisValue {
     Schedule(Option<ScheduleKnowledge>),
     /// A real value.
     Real(f64),
+    /// An execution (None: the base scenario's own, shown empty; so for the values below).
+    Execution(Option<Execution>),
+    /// A station.
+    Station(Option<Station>),
+    /// A communication delay (control samples).
+    Delay(Option<usize>),
+    /// A real value of an axis without a `[nominal]` entry (`loss`, `noise_scale`).
+    OptReal(Option<f64>),
+    /// An estimator.
+    Estimator(Option<EstimatorKind>),
+    /// A turbulence level.
+    Turbulence(Option<TurbulenceLevel>),
+    /// Saturation off or on.
+    Saturation(Option<Saturation>),
     /// A seed.
     Seed(u64),
 }
@@ -954,6 +1319,20 @@ impl fmt::Display for AxisValue {
             AxisValue::Schedule(Some(k)) => f.write_str(k.name()),
             AxisValue::Adaptation(None) | AxisValue::Schedule(None) => Ok(()),
             AxisValue::Real(v) => write!(f, "{v}"),
+            AxisValue::Execution(Some(e)) => f.write_str(e.name()),
+            AxisValue::Station(Some(st)) => f.write_str(st.name()),
+            AxisValue::Delay(Some(d)) => write!(f, "{d}"),
+            AxisValue::OptReal(Some(v)) => write!(f, "{v}"),
+            AxisValue::Estimator(Some(e)) => f.write_str(e.name()),
+            AxisValue::Turbulence(Some(t)) => f.write_str(t.name()),
+            AxisValue::Saturation(Some(x)) => f.write_str(x.name()),
+            AxisValue::Execution(None)
+            | AxisValue::Station(None)
+            | AxisValue::Delay(None)
+            | AxisValue::OptReal(None)
+            | AxisValue::Estimator(None)
+            | AxisValue::Turbulence(None)
+            | AxisValue::Saturation(None) => Ok(()),
             AxisValue::Seed(s) => write!(f, "{s}"),
         }
     }
@@ -975,8 +1354,67 @@ impl RunConfig {
             Axis::DisturbanceN => AxisValue::Real(self.disturbance_n),
             Axis::PayloadMassFactor => AxisValue::Real(self.payload_mass_factor),
             Axis::CableLengthFactor => AxisValue::Real(self.cable_length_factor),
+            Axis::Execution => AxisValue::Execution(self.execution),
+            Axis::Station => AxisValue::Station(self.station),
+            Axis::Delay => AxisValue::Delay(self.delay),
+            Axis::Loss => AxisValue::OptReal(self.loss),
+            Axis::NoiseScale => AxisValue::OptReal(self.noise_scale),
+            Axis::Estimator => AxisValue::Estimator(self.estimator),
+            Axis::Turbulence => AxisValue::Turbulence(self.turbulence),
+            Axis::Saturation => AxisValue::Saturation(self.saturation),
             Axis::Seed => AxisValue::Seed(self.seed),
         }
+    }
+
+    /// True when the run sets axis `axis` (false for an axis whose value is the base scenario's
+    /// own: `drones`, `adaptation`, `schedule`, the practical axes when None, `coalitions` when
+    /// every drone is alone); the key shows exactly these axes and the always-set ones.
+    pub fn sets(&self, axis: Axis) -> bool {
+        match axis {
+            Axis::Drones => self.drones.is_some(),
+            Axis::Coalitions => !self.coalitions.is_empty(),
+            Axis::Adaptation => self.adaptation.is_some(),
+            Axis::Schedule => self.schedule.is_some(),
+            Axis::Execution => self.execution.is_some(),
+            Axis::Station => self.station.is_some(),
+            Axis::Delay => self.delay.is_some(),
+            Axis::Loss => self.loss.is_some(),
+            Axis::NoiseScale => self.noise_scale.is_some(),
+            Axis::Estimator => self.estimator.is_some(),
+            Axis::Turbulence => self.turbulence.is_some(),
+            Axis::Saturation => self.saturation.is_some(),
+            _ => true,
+        }
+    }
+
+    /// True when the run sets a practical axis ([`Axis::PRACTICAL`]): it runs on the N-drone
+    /// closed loop with its constraints (`backend::scenario_for` gives it a practical table in
+    /// any case, so that every run of its block takes the same path).
+    pub fn is_practical(&self) -> bool {
+        Axis::PRACTICAL.iter().any(|a| self.sets(*a))
+    }
+
+    /// The value of a numeric axis (the real axes, `drones`, `delay`, `loss`, `noise_scale`,
+    /// `seed`), None for another axis or an axis the run does not set.
+    pub fn number(&self, axis: Axis) -> Option<f64> {
+        match axis {
+            Axis::Drones => self.drones.map(|n| n as f64),
+            Axis::Delay => self.delay.map(|d| d as f64),
+            Axis::Loss => self.loss,
+            Axis::NoiseScale => self.noise_scale,
+            Axis::Seed => Some(self.seed as f64),
+            a => a.real_index().map(|i| self.reals()[i]),
+        }
+    }
+
+    /// The execution in effect as far as the configuration says: its `execution`, else the
+    /// scenarios crate's default for its controller (rolling Nash distributed, the LQR central;
+    /// a base scenario file's own `controller.execution` is not known here).
+    pub fn execution_or_default(&self) -> Execution {
+        self.execution.unwrap_or(match self.controller {
+            Controller::Nash => Execution::Distributed,
+            Controller::Lqr => Execution::Central,
+        })
     }
 
     /// The values of the real axes, in [`Axis::REALS`] order.
@@ -994,11 +1432,29 @@ impl RunConfig {
     /// Brings the configuration to the form the run list uses: coalitions in canonical form, and
     /// none for the LQR (the centralized controller has no players, so its runs over coalition
     /// structures are one run, and a Nash run of any structure pairs with it in the ratios).
+    ///
+    /// Likewise a distributed run has no station (`controller.station` applies to a central
+    /// controller only): a station on a run whose execution is distributed
+    /// ([`RunConfig::execution_or_default`]) is dropped and the execution written out instead, so
+    /// the run keeps a practical axis and its block's path ([`RunConfig::is_practical`]), and its
+    /// runs over stations are one run. A loss or noise scale of -0 is written 0 (the same value).
     pub fn normalize(&mut self) {
         if self.controller == Controller::Lqr {
             self.coalitions.clear();
         } else {
             self.coalitions = canonical_coalitions(&self.coalitions);
+        }
+        if self.station.is_some() && self.execution_or_default() == Execution::Distributed {
+            self.station = None;
+            self.execution = Some(Execution::Distributed);
+        }
+        for v in [&mut self.loss, &mut self.noise_scale]
+            .into_iter()
+            .flatten()
+        {
+            if *v == 0.0 {
+                *v = 0.0;
+            }
         }
     }
 
@@ -1006,8 +1462,8 @@ impl RunConfig {
     /// round-trip form, so equal keys mean bit-equal configurations). `drones` appears only when
     /// the run sets it, `coalitions` only when some drones form a coalition (e.g.
     /// `coalitions={1,2}`), `adaptation` and `schedule` only when the run sets them (e.g.
-    /// `adaptation=ltv,schedule=known`), so the keys of specs without these axes are what they
-    /// always were.
+    /// `adaptation=ltv,schedule=known`), and so every practical axis (e.g. `delay=2,loss=0.1`),
+    /// so the keys of specs without these axes are what they always were.
     pub fn key(&self) -> String {
         self.key_without(&[])
     }
@@ -1016,14 +1472,7 @@ impl RunConfig {
     pub fn key_without(&self, skip: &[Axis]) -> String {
         let mut s = String::new();
         for a in Axis::ALL {
-            let nominal = match a {
-                Axis::Drones => self.drones.is_none(),
-                Axis::Coalitions => self.coalitions.is_empty(),
-                Axis::Adaptation => self.adaptation.is_none(),
-                Axis::Schedule => self.schedule.is_none(),
-                _ => false,
-            };
-            if nominal || skip.contains(&a) {
+            if !self.sets(a) || skip.contains(&a) {
                 continue;
             }
             if !s.is_empty() {
@@ -1118,8 +1567,104 @@ fn check_real(field: &str, ctx: &str, axis: Axis, v: f64) -> Result<(), SpecErro
             bad("must be > 0")
         }
         Axis::DisturbanceN if v < 0.0 => bad("must be >= 0 (the sign is the axis direction)"),
+        Axis::Loss if !(0.0..=1.0).contains(&v) => {
+            bad("must be a packet-loss probability in [0, 1]")
+        }
+        Axis::NoiseScale if v < 0.0 => bad("must be >= 0 (it multiplies every sensor sigma)"),
         _ => Ok(()),
     }
+}
+
+/// The practical axes' lists of a block or of a criterion's `where`.
+struct PracticalLists<'a> {
+    execution: Option<&'a Vec<Execution>>,
+    station: Option<&'a Vec<Station>>,
+    delay: Option<&'a Vec<usize>>,
+    loss: Option<&'a Vec<f64>>,
+    noise_scale: Option<&'a Vec<f64>>,
+    estimator: Option<&'a Vec<EstimatorKind>>,
+    turbulence: Option<&'a Vec<TurbulenceLevel>>,
+    saturation: Option<&'a Vec<Saturation>>,
+}
+
+macro_rules! practical_lists {
+    ($x:expr) => {
+        PracticalLists {
+            execution: $x.execution.as_ref(),
+            station: $x.station.as_ref(),
+            delay: $x.delay.as_ref(),
+            loss: $x.loss.as_ref(),
+            noise_scale: $x.noise_scale.as_ref(),
+            estimator: $x.estimator.as_ref(),
+            turbulence: $x.turbulence.as_ref(),
+            saturation: $x.saturation.as_ref(),
+        }
+    };
+}
+
+/// Checks the practical axes' lists: none empty or with a value twice, delays at most
+/// [`MAX_DELAY_SAMPLES`], losses in [0, 1], noise scales >= 0 (every value finite); `at(axis)` is
+/// the dotted path of the list.
+fn check_practical(
+    at: &dyn Fn(&str) -> String,
+    ctx: &str,
+    p: &PracticalLists<'_>,
+) -> Result<(), SpecError> {
+    if let Some(v) = p.execution {
+        check_list(
+            &at("execution"),
+            ctx,
+            v,
+            |e| *e,
+            |e| format!("`{}`", e.name()),
+        )?;
+    }
+    if let Some(v) = p.station {
+        check_list(
+            &at("station"),
+            ctx,
+            v,
+            |e| *e,
+            |e| format!("`{}`", e.name()),
+        )?;
+    }
+    if let Some(v) = p.delay {
+        let field = at("delay");
+        for (i, &d) in v.iter().enumerate() {
+            if d > MAX_DELAY_SAMPLES {
+                return Err(field_err(
+                    format!("{field}[{i}]"),
+                    ctx,
+                    format!(
+                        "{d} samples is more than the limit of {MAX_DELAY_SAMPLES} samples (rollnash_scenarios::practical::MAX_DELAY_SAMPLES)"
+                    ),
+                ));
+            }
+        }
+        check_list(&field, ctx, v, |d| *d, |d| d.to_string())?;
+    }
+    if let Some(v) = p.loss {
+        check_reals(&at("loss"), ctx, Axis::Loss, v)?;
+    }
+    if let Some(v) = p.noise_scale {
+        check_reals(&at("noise_scale"), ctx, Axis::NoiseScale, v)?;
+    }
+    if let Some(v) = p.estimator {
+        check_list(
+            &at("estimator"),
+            ctx,
+            v,
+            |e| *e,
+            |e| format!("`{}`", e.name()),
+        )?;
+    }
+    if let Some(v) = p.turbulence {
+        check_list(&at("turbulence"), ctx, v, |e| *e, |e| format!("`{e}`"))?;
+    }
+    if let Some(v) = p.saturation {
+        check_list(&at("saturation"), ctx, v, |e| *e, |e| format!("`{e}`"))?;
+    }
+    Ok(())
 }
 
 /// A grid must list at least one value and none twice (`key` identifies equal values; hashing
@@ -1266,7 +1811,40 @@ struct Lists {
     /// None: the base scenario's own.
     schedule: Vec<Option<ScheduleKnowledge>>,
     reals: [Vec<f64>; 6],
+    /// The practical axes; None: the base scenario's own.
+    execution: Vec<Option<Execution>>,
+    station: Vec<Option<Station>>,
+    delay: Vec<Option<usize>>,
+    loss: Vec<Option<f64>>,
+    noise_scale: Vec<Option<f64>>,
+    estimator: Vec<Option<EstimatorKind>>,
+    turbulence: Vec<Option<TurbulenceLevel>>,
+    saturation: Vec<Option<Saturation>>,
     seed: Vec<u64>,
+}
+
+impl Lists {
+    /// The sizes of the practical axes' lists, in [`Axis::PRACTICAL`] order.
+    fn practical_sizes(&self) -> [usize; 8] {
+        [
+            self.execution.len(),
+            self.station.len(),
+            self.delay.len(),
+            self.loss.len(),
+            self.noise_scale.len(),
+            self.estimator.len(),
+            self.turbulence.len(),
+            self.saturation.len(),
+        ]
+    }
+}
+
+/// A block's list of an axis without a `[nominal]` entry: its values, or the one value None (the
+/// base scenario's own) when the block does not list it.
+fn own_or<T: Clone>(list: &Option<Vec<T>>) -> Vec<Option<T>> {
+    list.as_ref()
+        .map(|v| v.iter().cloned().map(Some).collect())
+        .unwrap_or_else(|| vec![None])
 }
 
 /// 1-based line of byte offset `at` in `text`.
@@ -1557,6 +2135,7 @@ impl Spec {
                     check_reals(&at(axis.name()), &ctx, axis, list)?;
                 }
             }
+            check_practical(&at, &ctx, &practical_lists!(b))?;
             if let Some(seed) = &b.seed {
                 check_seeds(&at("seed"), &ctx, seed)?;
             }
@@ -1627,6 +2206,7 @@ impl Spec {
                     check_reals(&at(axis.name()), &ctx, axis, list)?;
                 }
             }
+            check_practical(&at, &ctx, &practical_lists!(w))?;
             if let Some(seed) = &w.seed {
                 check_seeds(&at("seed"), &ctx, seed)?;
             }
@@ -1676,6 +2256,14 @@ impl Spec {
             reals: std::array::from_fn(|i| {
                 br[i].cloned().unwrap_or_else(|| vec![nominal_reals[i]])
             }),
+            execution: own_or(&b.execution),
+            station: own_or(&b.station),
+            delay: own_or(&b.delay),
+            loss: own_or(&b.loss),
+            noise_scale: own_or(&b.noise_scale),
+            estimator: own_or(&b.estimator),
+            turbulence: own_or(&b.turbulence),
+            saturation: own_or(&b.saturation),
             seed: b
                 .seed
                 .as_ref()
@@ -1699,6 +2287,16 @@ impl Spec {
                 .iter()
                 .map(|l| l.map_or(1, |v| v.len() as u128)),
         );
+        sizes.extend([
+            b.execution.as_ref().map_or(1, |v| v.len() as u128),
+            b.station.as_ref().map_or(1, |v| v.len() as u128),
+            b.delay.as_ref().map_or(1, |v| v.len() as u128),
+            b.loss.as_ref().map_or(1, |v| v.len() as u128),
+            b.noise_scale.as_ref().map_or(1, |v| v.len() as u128),
+            b.estimator.as_ref().map_or(1, |v| v.len() as u128),
+            b.turbulence.as_ref().map_or(1, |v| v.len() as u128),
+            b.saturation.as_ref().map_or(1, |v| v.len() as u128),
+        ]);
         sizes.push(b.seed.as_ref().map_or(1, |s| s.len()));
         sizes.into_iter().try_fold(1u128, u128::checked_mul)
     }
@@ -1733,10 +2331,20 @@ impl Spec {
                 out.push(a);
             }
         }
+        for (a, n) in Axis::PRACTICAL.into_iter().zip(l.practical_sizes()) {
+            if n > 1 {
+                out.push(a);
+            }
+        }
         if l.seed.len() > 1 {
             out.push(Axis::Seed);
         }
         out
+    }
+
+    /// True when some block lists axis `axis` ([`Block::lists`]).
+    pub fn lists_axis(&self, axis: Axis) -> bool {
+        self.blocks.iter().any(|b| b.lists(axis))
     }
 
     /// The values block `block` lists for `axis` (the nominal value when it does not list it).
@@ -1764,6 +2372,22 @@ impl Spec {
                 .map(AxisValue::Adaptation)
                 .collect(),
             Axis::Schedule => l.schedule.into_iter().map(AxisValue::Schedule).collect(),
+            Axis::Execution => l.execution.into_iter().map(AxisValue::Execution).collect(),
+            Axis::Station => l.station.into_iter().map(AxisValue::Station).collect(),
+            Axis::Delay => l.delay.into_iter().map(AxisValue::Delay).collect(),
+            Axis::Loss => l.loss.into_iter().map(AxisValue::OptReal).collect(),
+            Axis::NoiseScale => l.noise_scale.into_iter().map(AxisValue::OptReal).collect(),
+            Axis::Estimator => l.estimator.into_iter().map(AxisValue::Estimator).collect(),
+            Axis::Turbulence => l
+                .turbulence
+                .into_iter()
+                .map(AxisValue::Turbulence)
+                .collect(),
+            Axis::Saturation => l
+                .saturation
+                .into_iter()
+                .map(AxisValue::Saturation)
+                .collect(),
             Axis::Seed => l.seed.into_iter().map(AxisValue::Seed).collect(),
             real => match real.real_index() {
                 Some(i) => l.reals[i].iter().map(|&v| AxisValue::Real(v)).collect(),
@@ -1781,6 +2405,7 @@ impl Spec {
         for b in &self.blocks {
             let l = self.lists(b);
             // One digit per axis in Axis::ALL order; the last (seed) turns fastest.
+            let [ex, st, de, lo, no, es, tu, sa] = l.practical_sizes();
             let sizes = [
                 l.controller.len(),
                 l.scenario.len(),
@@ -1794,6 +2419,14 @@ impl Spec {
                 l.reals[3].len(),
                 l.reals[4].len(),
                 l.reals[5].len(),
+                ex,
+                st,
+                de,
+                lo,
+                no,
+                es,
+                tu,
+                sa,
                 l.seed.len(),
             ];
             if sizes.contains(&0) {
@@ -1814,7 +2447,15 @@ impl Spec {
                     disturbance_n: l.reals[3][at[9]],
                     payload_mass_factor: l.reals[4][at[10]],
                     cable_length_factor: l.reals[5][at[11]],
-                    seed: l.seed[at[12]],
+                    execution: l.execution[at[12]],
+                    station: l.station[at[13]],
+                    delay: l.delay[at[14]],
+                    loss: l.loss[at[15]],
+                    noise_scale: l.noise_scale[at[16]],
+                    estimator: l.estimator[at[17]],
+                    turbulence: l.turbulence[at[18]],
+                    saturation: l.saturation[at[19]],
+                    seed: l.seed[at[20]],
                 };
                 config.normalize();
                 let key = config.key();
@@ -1946,6 +2587,24 @@ impl Where {
             {
                 return false;
             }
+        }
+        // As for `adaptation`: a run at the base scenario's own value has none to match.
+        fn selects<T: PartialEq>(list: &Option<Vec<T>>, v: &Option<T>) -> bool {
+            match list {
+                Some(l) => v.as_ref().is_some_and(|v| l.contains(v)),
+                None => true,
+            }
+        }
+        if !(selects(&self.execution, &c.execution)
+            && selects(&self.station, &c.station)
+            && selects(&self.delay, &c.delay)
+            && selects(&self.loss, &c.loss)
+            && selects(&self.noise_scale, &c.noise_scale)
+            && selects(&self.estimator, &c.estimator)
+            && selects(&self.turbulence, &c.turbulence)
+            && selects(&self.saturation, &c.saturation))
+        {
+            return false;
         }
         if let Some(s) = &self.seed {
             let ok = match s {

@@ -9,7 +9,7 @@
 //! median over seeds of the per-seed ratio, its interval the percentile bootstrap of that median.
 
 use crate::record::{Record, Status};
-use crate::spec::{Axis, AxisValue, Requirement, Spec, fnv1a};
+use crate::spec::{Axis, AxisValue, Execution, Requirement, RunConfig, Spec, Station, fnv1a};
 use rollnash_scenarios::Metric;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
@@ -416,6 +416,326 @@ pub fn summarize(spec: &Spec, records: &[Record]) -> Summary {
     }
 }
 
+/// The runs of one margin group at one value of the margin's axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarginLevel {
+    /// The axis value (a delay in samples, a loss probability).
+    pub value: f64,
+    /// Record indices of the group's runs at this value, in run order.
+    pub runs: Vec<usize>,
+    /// How many of them survived ([`survived`]).
+    pub survived: usize,
+}
+
+/// A margin over one axis for one group of runs: the runs that differ only in the seed and in
+/// that axis ([`margins`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Margin {
+    /// The axis (`delay`, `loss`).
+    pub axis: Axis,
+    /// The group's key: the configuration without the seed and `axis`.
+    pub key: String,
+    /// Index of the group's first record (for its axis values).
+    pub first: usize,
+    /// The tested values, ascending.
+    pub levels: Vec<MarginLevel>,
+    /// The largest tested value v such that every run at every tested value <= v survived; None
+    /// when a run at the smallest tested value did not.
+    pub margin: Option<f64>,
+}
+
+impl Margin {
+    /// The first level at which some run did not survive (None: every run survived).
+    pub fn first_failure(&self) -> Option<&MarginLevel> {
+        self.levels.iter().find(|l| l.survived < l.runs.len())
+    }
+}
+
+/// True when a run survived, for the margins: it completed with taut cables (status `ok`: no
+/// slack sample, no divergence, no controller error, no design or set-up error).
+pub fn survived(r: &Record) -> bool {
+    r.status == Status::Ok
+}
+
+/// The margins over numeric axis `axis` ([`RunConfig::number`]: `delay`, `loss`, ...) of the
+/// records that set it: the records are grouped by their configuration without the seed and
+/// `axis` (scenario, controller, execution, station and every other axis: the loss for a delay
+/// margin, the delay for a loss margin), groups in first-appearance order; per group, the tested
+/// values ascending with their runs, and the margin: the largest tested value v such that every
+/// run (every seed) at every tested value <= v survived ([`survived`]), None when the smallest
+/// tested value already fails. A run of several blocks is one record, so the groups pool the
+/// blocks. Records whose axis value is not finite are left out.
+///
+/// [`RunConfig::number`]: crate::spec::RunConfig::number
+pub fn margins(records: &[Record], axis: Axis) -> Vec<Margin> {
+    let mut out: Vec<Margin> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    for (i, r) in records.iter().enumerate() {
+        let Some(v) = r.config.number(axis).filter(|v| v.is_finite()) else {
+            continue;
+        };
+        let key = r.config.key_without(&[Axis::Seed, axis]);
+        let gi = *index.entry(key.clone()).or_insert_with(|| {
+            out.push(Margin {
+                axis,
+                key,
+                first: i,
+                levels: Vec::new(),
+                margin: None,
+            });
+            out.len() - 1
+        });
+        let g = &mut out[gi];
+        let level = match g.levels.iter().position(|l| l.value == v) {
+            Some(li) => &mut g.levels[li],
+            None => {
+                g.levels.push(MarginLevel {
+                    value: v,
+                    runs: Vec::new(),
+                    survived: 0,
+                });
+                let last = g.levels.len() - 1;
+                &mut g.levels[last]
+            }
+        };
+        level.runs.push(i);
+        level.survived += survived(r) as usize;
+    }
+    for g in out.iter_mut() {
+        g.levels.sort_by(|a, b| a.value.total_cmp(&b.value));
+        g.margin = g
+            .levels
+            .iter()
+            .take_while(|l| l.survived == l.runs.len())
+            .last()
+            .map(|l| l.value);
+    }
+    out
+}
+
+/// The linear delay margin of a group (the "linear margin" column of summary.md's delay-margin
+/// table), from the spectral radius of the delay-augmented linear closed loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinearMargin {
+    /// Stable at every delay up to and including this many samples, unstable at the next.
+    Samples(usize),
+    /// Unstable already without delay.
+    None,
+    /// Stable at every delay checked, up to and including this many samples.
+    AtLeast(usize),
+}
+
+impl std::fmt::Display for LinearMargin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LinearMargin::Samples(d) => write!(f, "{d}"),
+            LinearMargin::None => f.write_str("none"),
+            LinearMargin::AtLeast(d) => write!(f, ">= {d}"),
+        }
+    }
+}
+
+/// Computes a group's linear delay margin from its configuration (the group's first run's, with
+/// `delay` None: the hook chooses the delays it checks); None leaves the cell empty (`-`).
+pub type LinearMarginFn<'a> = dyn Fn(&RunConfig) -> Option<LinearMargin> + 'a;
+
+/// What [`markdown_with`] can add to summary.md beyond the records' own statistics.
+#[derive(Clone, Copy, Default)]
+pub struct SummaryHooks<'a> {
+    /// When set, the delay-margin table gets a "linear margin (samples)" column from it (the
+    /// spectral radius of the delay-augmented linear loop; `rollnash_scenarios::delay_margin`).
+    pub linear_delay_margin: Option<&'a LinearMarginFn<'a>>,
+}
+
+impl std::fmt::Debug for SummaryHooks<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SummaryHooks")
+            .field("linear_delay_margin", &self.linear_delay_margin.is_some())
+            .finish()
+    }
+}
+
+/// The execution of a run as the margin tables and the plots show it: the run's own, else the
+/// controller's default marked `(default)` when `mark`.
+fn execution_text(c: &RunConfig, mark: bool) -> String {
+    let e = c.execution_or_default().name();
+    if c.execution.is_none() && mark {
+        format!("{e} (default)")
+    } else {
+        e.to_string()
+    }
+}
+
+/// The station of a run as the margin tables and the plots show it: `-` for a distributed run,
+/// else the run's own or the default `drone1`, marked `(default)` when `mark`.
+fn station_text(c: &RunConfig, mark: bool) -> String {
+    if c.execution_or_default() == Execution::Distributed {
+        return "-".into();
+    }
+    match c.station {
+        Some(s) => s.name().to_string(),
+        None if mark => format!("{} (default)", Station::default().name()),
+        None => Station::default().name().to_string(),
+    }
+}
+
+/// The controller variant of a run: controller, execution and (central) station, e.g.
+/// `lqr central@drone1`, `nash distributed`.
+pub fn variant_text(c: &RunConfig) -> String {
+    let mut v = format!("{} {}", c.controller, execution_text(c, false));
+    if c.execution_or_default() == Execution::Central {
+        v.push('@');
+        v.push_str(&station_text(c, false));
+    }
+    v
+}
+
+/// The axes shown as columns of a margin table besides scenario, controller, execution and
+/// station: those whose value differs between the groups (never the seed or the margin's axis).
+fn margin_columns(records: &[Record], ms: &[Margin], axis: Axis) -> Vec<Axis> {
+    Axis::ALL
+        .into_iter()
+        .filter(|a| {
+            !matches!(
+                a,
+                Axis::Scenario | Axis::Controller | Axis::Execution | Axis::Station | Axis::Seed
+            ) && *a != axis
+        })
+        .filter(|a| {
+            let mut vals = ms.iter().map(|m| records[m.first].config.get(*a));
+            let Some(v0) = vals.next() else {
+                return false;
+            };
+            vals.any(|v| v != v0)
+        })
+        .collect()
+}
+
+/// The margin table of `axis` as Markdown (a `## Delay margin` or `## Loss margin` section, or
+/// `## <axis> margin`): one row per group of [`margins`], with the tested values, the margin
+/// (`none` when the smallest tested value fails) and the first failing value with its failing runs
+/// by status; for `delay`, a "linear margin" column when `linear` is given.
+pub fn margin_markdown(
+    records: &[Record],
+    axis: Axis,
+    linear: Option<&LinearMarginFn<'_>>,
+) -> String {
+    let all = margins(records, axis);
+    // A group that tests one value only (e.g. a loss block's runs at one delay) bounds nothing.
+    let single = all.iter().filter(|m| m.levels.len() < 2).count();
+    let ms: Vec<Margin> = all.into_iter().filter(|m| m.levels.len() >= 2).collect();
+    let (title, unit) = match axis {
+        Axis::Delay => ("Delay margin", " (samples)"),
+        Axis::Loss => ("Loss margin", " (probability)"),
+        _ => ("", ""),
+    };
+    let title = if title.is_empty() {
+        format!("{axis} margin")
+    } else {
+        title.to_string()
+    };
+    let linear = linear.filter(|_| axis == Axis::Delay);
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "
+## {title}
+"
+    );
+    let single_note = |md: &mut String| {
+        if single > 0 {
+            let _ = writeln!(
+                md,
+                "\n{single} group(s) of runs test a single `{axis}` value (e.g. another axis's block at one \
+                 `{axis}`) and are left out of this table; their runs are in their blocks' tables."
+            );
+        }
+    };
+    if ms.is_empty() {
+        let _ = writeln!(md, "No group of runs tests two or more values of `{axis}`.");
+        single_note(&mut md);
+        return md;
+    }
+    let _ = writeln!(
+        md,
+        "Per group of runs that differ only in the seed and in `{axis}` (over every block): the \
+         largest tested `{axis}` such that every run at it and at every smaller tested value \
+         completed with taut cables (status `ok`: no slack, no divergence, no controller, design or \
+         set-up error); `none` when the smallest tested value already fails. First failure: the \
+         smallest tested value with a run that is not `ok`, and how many of the runs there are not, \
+         by status. `-`: the run does not set the axis (the base scenario's own); `(default)`: the \
+         run does not set it, so the controller's default applies (rolling Nash distributed, the \
+         LQR central at drone1) unless the base scenario file sets its own.\n"
+    );
+    let cols = margin_columns(records, &ms, axis);
+    let mut head = vec![
+        "scenario".to_string(),
+        "controller".into(),
+        "execution".into(),
+        "station".into(),
+    ];
+    head.extend(cols.iter().map(|a| a.to_string()));
+    head.push(format!("{axis} tested"));
+    head.push(format!("margin{unit}"));
+    head.push("first failure".into());
+    if linear.is_some() {
+        head.push("linear margin (samples)".into());
+    }
+    let _ = writeln!(md, "| {} |", head.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(head.len()));
+    let statuses = [
+        Status::Slack,
+        Status::Diverged,
+        Status::ControllerError,
+        Status::Incomplete,
+        Status::RunError,
+        Status::DesignError,
+    ];
+    for m in &ms {
+        let c = &records[m.first].config;
+        let mut row = vec![
+            c.scenario.clone(),
+            c.controller.to_string(),
+            execution_text(c, true),
+            station_text(c, true),
+        ];
+        row.extend(cols.iter().map(|a| {
+            let v = axis_label(&c.get(*a));
+            if v.is_empty() { "-".to_string() } else { v }
+        }));
+        row.push(
+            m.levels
+                .iter()
+                .map(|l| format!("{}", l.value))
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
+        row.push(m.margin.map_or("none".into(), |v| format!("{v}")));
+        row.push(match m.first_failure() {
+            None => "-".into(),
+            Some(l) => {
+                let runs: Vec<&Record> = l.runs.iter().map(|&i| &records[i]).collect();
+                format!(
+                    "{} = {}: {} of {} ({})",
+                    axis,
+                    l.value,
+                    l.runs.len() - l.survived,
+                    l.runs.len(),
+                    flags_cell(&runs, &statuses)
+                )
+            }
+        });
+        if let Some(f) = linear {
+            let mut probe = c.clone();
+            probe.delay = None;
+            row.push(f(&probe).map_or("-".into(), |v| v.to_string()));
+        }
+        let _ = writeln!(md, "| {} |", row.join(" | "));
+    }
+    single_note(&mut md);
+    md
+}
+
 /// The criteria as text (printed at the end of a run): one line per criterion, the failing runs
 /// below it (at most 20 each).
 pub fn criteria_report(s: &Summary) -> String {
@@ -510,8 +830,13 @@ fn flags_cell(runs: &[&Record], statuses: &[Status]) -> String {
     }
 }
 
-/// The text of summary.md.
+/// The text of summary.md ([`markdown_with`] without hooks).
 pub fn markdown(s: &Summary, spec: &Spec) -> String {
+    markdown_with(s, spec, &SummaryHooks::default())
+}
+
+/// The text of summary.md, with what `hooks` adds (a linear delay-margin column).
+pub fn markdown_with(s: &Summary, spec: &Spec, hooks: &SummaryHooks<'_>) -> String {
     let [num, den] = &spec.summary.ratio;
     let conf = (spec.summary.confidence * 100.0).round();
     let mut md = String::new();
@@ -606,6 +931,17 @@ pub fn markdown(s: &Summary, spec: &Spec) -> String {
                 }
             }
         }
+    }
+    // The margins pool every block, after the criteria and before the blocks.
+    if spec.lists_axis(Axis::Delay) {
+        md.push_str(&margin_markdown(
+            &s.records,
+            Axis::Delay,
+            hooks.linear_delay_margin,
+        ));
+    }
+    if spec.lists_axis(Axis::Loss) {
+        md.push_str(&margin_markdown(&s.records, Axis::Loss, None));
     }
     for b in &spec.blocks {
         let axes = table_axes(spec, &b.name);
@@ -870,6 +1206,232 @@ mod tests {
         let k = bootstrap_median(&[2.0; 5], 500, 0.9, 1);
         assert_eq!((k.lo, k.median, k.hi), (2.0, 2.0, 2.0));
         assert_eq!(bootstrap_median(&[], 500, 0.9, 1).n, 0);
+    }
+
+    use crate::record::Timing;
+    use crate::spec::Controller;
+
+    /// A hand-made record: `status`, no metrics (the margins read the status only).
+    fn rec(id: usize, f: impl Fn(&mut RunConfig), status: Status) -> Record {
+        let mut config = Spec::from_toml_str("name = \"t\"\n[[block]]\nname = \"b\"\n", "t")
+            .unwrap()
+            .expand()
+            .swap_remove(0)
+            .config;
+        f(&mut config);
+        Record {
+            id,
+            key: config.key(),
+            blocks: vec!["b".into()],
+            config,
+            status,
+            stable: matches!(status, Status::Ok | Status::Slack),
+            error: None,
+            metrics: None,
+            extra: None,
+            design: None,
+            timing: Timing::default(),
+        }
+    }
+
+    #[test]
+    fn margins_group_by_everything_but_seed_and_axis() {
+        use Status::{Diverged, Ok, Slack};
+        /// (scenario, controller, execution, loss, delay, seed, status)
+        type Case = (
+            &'static str,
+            Controller,
+            Option<Execution>,
+            Option<f64>,
+            usize,
+            u64,
+            Status,
+        );
+        let cases: &[Case] = &[
+            // Nash: every run ok up to 5, one seed slack at 10: margin 5.
+            ("s1", Controller::Nash, None, None, 10, 1, Slack),
+            ("s1", Controller::Nash, None, None, 0, 1, Ok),
+            ("s1", Controller::Nash, None, None, 0, 2, Ok),
+            ("s1", Controller::Nash, None, None, 5, 1, Ok),
+            ("s1", Controller::Nash, None, None, 5, 2, Ok),
+            ("s1", Controller::Nash, None, None, 10, 2, Ok),
+            // LQR central: fails at 2, survives at 5 again: the margin stays 1 (every delay up
+            // to the margin survives).
+            ("s1", Controller::Lqr, None, None, 0, 1, Ok),
+            ("s1", Controller::Lqr, None, None, 1, 1, Ok),
+            ("s1", Controller::Lqr, None, None, 2, 1, Diverged),
+            ("s1", Controller::Lqr, None, None, 5, 1, Ok),
+            // LQR distributed is its own group: fails at 0 already.
+            (
+                "s1",
+                Controller::Lqr,
+                Some(Execution::Distributed),
+                None,
+                0,
+                1,
+                Slack,
+            ),
+            (
+                "s1",
+                Controller::Lqr,
+                Some(Execution::Distributed),
+                None,
+                1,
+                1,
+                Ok,
+            ),
+            // Another scenario is another group.
+            ("s2", Controller::Nash, None, None, 0, 1, Ok),
+            ("s2", Controller::Nash, None, None, 3, 1, Ok),
+            // The loss is part of the group of a delay margin.
+            ("s1", Controller::Nash, None, Some(0.1), 0, 1, Ok),
+            ("s1", Controller::Nash, None, Some(0.1), 1, 1, Diverged),
+        ];
+        let mut records: Vec<Record> = cases
+            .iter()
+            .enumerate()
+            .map(|(i, &(sc, c, e, loss, d, seed, st))| {
+                rec(
+                    i,
+                    |x| {
+                        x.scenario = sc.into();
+                        x.controller = c;
+                        x.execution = e;
+                        x.loss = loss;
+                        x.delay = Some(d);
+                        x.seed = seed;
+                    },
+                    st,
+                )
+            })
+            .collect();
+        // A run without a delay is in no delay group.
+        records.push(rec(99, |x| x.noise_scale = Some(1.0), Diverged));
+        let ms = margins(&records, Axis::Delay);
+        let got: Vec<(String, Vec<f64>, Option<f64>)> = ms
+            .iter()
+            .map(|m| {
+                let c = &records[m.first].config;
+                (
+                    format!(
+                        "{} {} {:?} {:?}",
+                        c.scenario, c.controller, c.execution, c.loss
+                    ),
+                    m.levels.iter().map(|l| l.value).collect(),
+                    m.margin,
+                )
+            })
+            .collect();
+        let want: Vec<(String, Vec<f64>, Option<f64>)> = vec![
+            ("s1 nash None None".into(), vec![0.0, 5.0, 10.0], Some(5.0)),
+            (
+                "s1 lqr None None".into(),
+                vec![0.0, 1.0, 2.0, 5.0],
+                Some(1.0),
+            ),
+            ("s1 lqr Some(Distributed) None".into(), vec![0.0, 1.0], None),
+            ("s2 nash None None".into(), vec![0.0, 3.0], Some(3.0)),
+            ("s1 nash None Some(0.1)".into(), vec![0.0, 1.0], Some(0.0)),
+        ];
+        assert_eq!(got, want);
+        // Seeds pool into a level; the first failure names its value and counts.
+        let nash = &ms[0];
+        assert_eq!(nash.levels[2].runs.len(), 2);
+        assert_eq!(nash.levels[2].survived, 1);
+        assert_eq!(nash.first_failure().map(|l| l.value), Some(10.0));
+        assert!(ms[3].first_failure().is_none());
+        assert!(
+            ms.iter()
+                .all(|m| m.axis == Axis::Delay && !m.key.contains("delay="))
+        );
+        assert!(ms.iter().all(|m| !m.key.contains("seed=")));
+        // A loss margin groups by the delay instead: (s1, nash, delay 0) and (delay 1) each test
+        // the one loss 0.1.
+        let lm = margins(&records, Axis::Loss);
+        assert_eq!(lm.len(), 2);
+        assert_eq!(lm[0].margin, Some(0.1));
+        assert_eq!(lm[1].margin, None);
+        assert!(lm[0].key.contains("delay=0") && lm[1].key.contains("delay=1"));
+        // Input order does not matter for the levels.
+        let mut rev = records.clone();
+        rev.reverse();
+        let again = margins(&rev, Axis::Delay);
+        let nash_rev = again.iter().find(|m| m.key == nash.key).unwrap();
+        assert_eq!(nash_rev.margin, Some(5.0));
+        assert_eq!(
+            nash_rev.levels.iter().map(|l| l.value).collect::<Vec<_>>(),
+            vec![0.0, 5.0, 10.0]
+        );
+    }
+
+    #[test]
+    fn margin_table_text_and_the_linear_hook() {
+        let mut records = Vec::new();
+        for (i, (d, st)) in [(0, Status::Ok), (2, Status::Ok), (5, Status::Diverged)]
+            .into_iter()
+            .enumerate()
+        {
+            records.push(rec(i, |x| x.delay = Some(d), st));
+            records.push(rec(
+                10 + i,
+                |x| {
+                    x.controller = Controller::Lqr;
+                    x.delay = Some(d);
+                },
+                if d == 0 { Status::Slack } else { Status::Ok },
+            ));
+        }
+        // A loss block's runs at one delay: left out of the delay table.
+        records.push(rec(
+            20,
+            |x| {
+                x.delay = Some(1);
+                x.loss = Some(0.3);
+            },
+            Status::Ok,
+        ));
+        let md = margin_markdown(&records, Axis::Delay, None);
+        assert!(md.contains("## Delay margin"), "{md}");
+        assert!(
+            md.contains("| scenario | controller | execution | station | delay tested | margin (samples) | first failure |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| paper-scenario1 | nash | distributed (default) | - | 0, 2, 5 | 2 | delay = 5: 1 of 1 (diverged 1) |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| paper-scenario1 | lqr | central (default) | drone1 (default) | 0, 2, 5 | none | delay = 0: 1 of 1 (slack 1) |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("1 group(s) of runs test a single `delay` value"),
+            "{md}"
+        );
+        assert!(!md.contains("linear margin"), "{md}");
+        // The hook adds the column, called with each group's configuration without its delay.
+        let hook = |c: &RunConfig| {
+            assert_eq!(c.delay, None);
+            match c.controller {
+                Controller::Nash => Some(LinearMargin::Samples(3)),
+                Controller::Lqr => Some(LinearMargin::None),
+            }
+        };
+        let md = margin_markdown(&records, Axis::Delay, Some(&hook));
+        assert!(
+            md.contains("| first failure | linear margin (samples) |"),
+            "{md}"
+        );
+        assert!(md.contains("(diverged 1) | 3 |"), "{md}");
+        assert!(md.contains("(slack 1) | none |"), "{md}");
+        assert_eq!(LinearMargin::AtLeast(500).to_string(), ">= 500");
+        // The loss table never gets it.
+        let md = margin_markdown(&records, Axis::Loss, Some(&hook));
+        assert!(!md.contains("linear margin"), "{md}");
+        assert!(
+            md.contains("No group of runs tests two or more values of `loss`."),
+            "{md}"
+        );
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Property tests of the spec parser, its validation and its expansion (the matrix is never
 //! run): random and mutated spec TOML, starting from the shipped validation/quick.toml,
-//! validation/default.toml, validation/time-varying.toml and docs/examples/multi-drone-matrix.toml,
+//! validation/default.toml, validation/time-varying.toml, docs/examples/multi-drone-matrix.toml,
+//! validation/robustness.toml and validation/robustness-quick.toml,
 //! with keys deleted, duplicated, retyped and renamed, huge numbers and
 //! huge seed ranges, and raw byte edits. No input may panic, and an accepted spec's run count is
 //! bounded by [`MAX_RUNS`] before its run list is built (so nothing huge is allocated).
@@ -188,7 +189,7 @@ proptest! {
 
     #[test]
     fn mutated_shipped_specs_never_panic(
-        which in 0usize..4,
+        which in 0usize..6,
         muts in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..6),
     ) {
         let text = shipped(
@@ -197,6 +198,8 @@ proptest! {
                 "validation/quick.toml",
                 "docs/examples/multi-drone-matrix.toml",
                 "validation/time-varying.toml",
+                "validation/robustness.toml",
+                "validation/robustness-quick.toml",
             ][which],
         );
         let mut v: Value = toml::from_str(&text).expect("shipped spec is TOML");
