@@ -286,6 +286,23 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                     reason: "not loaded (internal: load_scenarios first)".into(),
                 });
             };
+            // The matrix tells a distributed run (which has no station) from a central one by
+            // the run's execution or its controller's default: a base scenario with an execution
+            // of its own would be misread, so a block listing `station` must list `execution`.
+            if b.station.is_some()
+                && b.execution.is_none()
+                && let Some(e) = base.controller.execution
+            {
+                return Err(SpecError::Field {
+                    origin: String::new(),
+                    field: format!("block[{bi}].station"),
+                    context: ctx,
+                    reason: format!(
+                        "scenario `{scenario}` sets controller.execution = \"{}\" itself, and the matrix decides which runs have a station from the block's `execution`: list `execution` in the block too",
+                        e.name()
+                    ),
+                });
+            }
             // The schedule axis changes the base scenario's [schedule]: without one it has
             // nothing to change (the scenario's validation cannot say so: nothing is set).
             if base.schedule.is_none()

@@ -2136,6 +2136,33 @@ impl Spec {
                 }
             }
             check_practical(&at, &ctx, &practical_lists!(b))?;
+            // A station applies to a central controller only: a block whose every run is
+            // distributed would drop it from every run (RunConfig::normalize) without a word.
+            if b.station.is_some() {
+                let controllers = b.controller.clone().unwrap_or_else(|| vec![n.controller]);
+                let central = controllers.iter().any(|&c| {
+                    let probe = |execution| {
+                        RunConfig {
+                            controller: c,
+                            execution,
+                            ..self.expand_probe()
+                        }
+                        .execution_or_default()
+                            == Execution::Central
+                    };
+                    match &b.execution {
+                        Some(v) => v.iter().any(|e| probe(Some(*e))),
+                        None => probe(None),
+                    }
+                });
+                if !central {
+                    return Err(field_err(
+                        at("station"),
+                        &ctx,
+                        "every run of the block is distributed (rolling Nash is by default), and a station applies to a central controller only: list execution = [\"central\"] (or the LQR) in the block, or drop `station`",
+                    ));
+                }
+            }
             if let Some(seed) = &b.seed {
                 check_seeds(&at("seed"), &ctx, seed)?;
             }
@@ -2212,6 +2239,35 @@ impl Spec {
             }
         }
         Ok(())
+    }
+
+    /// A configuration of the nominal values (every axis without a `[nominal]` entry at the base
+    /// scenario's own), for checks that need one.
+    fn expand_probe(&self) -> RunConfig {
+        let n = &self.nominal;
+        RunConfig {
+            controller: n.controller,
+            scenario: n.scenario.clone(),
+            drones: None,
+            coalitions: Vec::new(),
+            adaptation: None,
+            schedule: None,
+            rho_w1: n.rho_w1,
+            rho_w2: n.rho_w2,
+            alpha_f_deg: n.alpha_f_deg,
+            disturbance_n: n.disturbance_n,
+            payload_mass_factor: n.payload_mass_factor,
+            cable_length_factor: n.cable_length_factor,
+            execution: None,
+            station: None,
+            delay: None,
+            loss: None,
+            noise_scale: None,
+            estimator: None,
+            turbulence: None,
+            saturation: None,
+            seed: n.seed,
+        }
     }
 
     /// An upper bound of the run count ([`Spec::expand`] removes duplicates): the sum over the

@@ -304,6 +304,24 @@ fn spec_errors_name_block_axis_and_value() {
             "name = \"t\"\n[nominal]\ndelay = 1\n[[block]]\nname = \"b\"\n".to_string(),
             &["nominal.delay", "unknown field `delay`"],
         ),
+        // A station where every run is distributed would be dropped from every run.
+        (
+            block("station = [\"ground\"]"),
+            &[
+                "`block[0].station` (block \"b\")",
+                "every run of the block is distributed",
+                "list execution = [\"central\"]",
+            ],
+        ),
+        (
+            block(
+                "controller = [\"nash\", \"lqr\"]\nexecution = [\"distributed\"]\nstation = [\"ground\"]",
+            ),
+            &[
+                "`block[0].station`",
+                "every run of the block is distributed",
+            ],
+        ),
     ] {
         let e = err(&text);
         for w in want {
@@ -356,6 +374,39 @@ fn combinations_the_scenarios_cannot_run_are_refused_before_any_run() {
     ] {
         assert!(e.contains(w), "`{w}` not in: {e}");
     }
+    // A base scenario with its own execution and a block listing stations without executions.
+    let dir = std::env::temp_dir().join(format!("rollnash-validate-rob-ex-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text =
+        std::fs::read_to_string(repo_path("scenarios/three-drone-disturbance.toml")).unwrap();
+    let central = text.replace(
+        "kind = \"nash\"\n",
+        "kind = \"nash\"\nexecution = \"central\"\n",
+    );
+    assert_ne!(central, text);
+    let file = dir.join("central.toml");
+    std::fs::write(&file, central).unwrap();
+    let with_file = |block: &str| {
+        format!(
+            "name = \"t\"\n[scenarios]\ncentral = {:?}\n[[block]]\nname = \"s\"\nscenario = [\"central\"]\ncontroller = [\"nash\", \"lqr\"]\n{block}\n",
+            file.display().to_string()
+        )
+    };
+    let e = block_err(&with_file("station = [\"drone1\", \"ground\"]"));
+    for w in [
+        "`block[0].station` (block \"s\")",
+        "scenario `central` sets controller.execution = \"central\" itself",
+        "list `execution` in the block too",
+    ] {
+        assert!(e.contains(w), "`{w}` not in: {e}");
+    }
+    let s = spec(&with_file(
+        "execution = [\"central\"]\nstation = [\"drone1\", \"ground\"]",
+    ));
+    let bases = backend::load_scenarios(&s).unwrap();
+    backend::check_blocks(&s, &bases).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&dir).ok();
     // A practical axis puts a two-drone scenario on the N-drone model, where adaptations run.
     let s = spec(
         "name = \"t\"\n[[block]]\nname = \"a\"\nadaptation = [\"fixed\", \"frozen\"]\ndelay = [1]\nnoise_scale = [0, 1]\n",
