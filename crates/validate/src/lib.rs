@@ -1,7 +1,9 @@
 //! # rollnash-validate
 //!
 //! The validation matrix of rollnash and its reports: every controller on every scenario across
-//! weights, formation angles, disturbance strengths, noise seeds and plant mismatch, as a library
+//! weights, formation angles, disturbance strengths, noise seeds, plant mismatch and the practical
+//! constraints (delay, packet loss, sensor noise and estimator, turbulence, saturation, execution;
+//! their delay and loss margins), as a library
 //! (`cargo xtask validate` is its command line; docs/validate.md describes both). Also the
 //! paper's Table 2 report text and Figures 3-6.
 //!

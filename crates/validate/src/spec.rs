@@ -2145,7 +2145,7 @@ impl Spec {
                         RunConfig {
                             controller: c,
                             execution,
-                            ..self.expand_probe()
+                            ..self.nominal_config()
                         }
                         .execution_or_default()
                             == Execution::Central
@@ -2243,7 +2243,7 @@ impl Spec {
 
     /// A configuration of the nominal values (every axis without a `[nominal]` entry at the base
     /// scenario's own), for checks that need one.
-    fn expand_probe(&self) -> RunConfig {
+    fn nominal_config(&self) -> RunConfig {
         let n = &self.nominal;
         RunConfig {
             controller: n.controller,
