@@ -16,6 +16,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_validate::exec::{self, Phase, Progress};
 use rollnash_validate::limits::MAX_THREADS;
 use rollnash_validate::manifest::{self, Manifest, RUNS_FILE, SUMMARY_FILES};
+use rollnash_validate::summary::{LinearMargin, SummaryHooks};
 use rollnash_validate::{Shard, Spec, backend, outputs, spec};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -217,6 +218,9 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     finish(&spec, &lines, dir, &a.out, &m, !a.no_plots)
 }
 
+/// The largest delay (samples) the linear margins of summary.md check.
+const LINEAR_MARGIN_MAX_DELAY: usize = 20;
+
 /// Stages the summaries and plots of a complete run list ([`outputs::finish`],
 /// [`outputs::plot_files`]), commits the set with `manifest` and then judges the criteria: failed
 /// criteria give a [`crate::Flagged`] error (exit status 3) with every file written.
@@ -228,7 +232,23 @@ fn finish(
     manifest: &Manifest,
     plots: bool,
 ) -> anyhow::Result<()> {
-    let done = outputs::finish(spec, lines, &out.join(RUNS_FILE))?;
+    // The delay-margin table's linear column: the delay-augmented linear loop of each group's
+    // design, controller and execution (docs/robustness.md).
+    let bases = backend::load_scenarios(spec).ok();
+    let linear = |c: &rollnash_validate::spec::RunConfig| {
+        let s = backend::scenario_for(spec, bases.as_ref()?, c).ok()?;
+        let m =
+            rollnash_scenarios::robustness::linear_margin_of(&s, LINEAR_MARGIN_MAX_DELAY).ok()?;
+        Some(match m.margin {
+            None => LinearMargin::None,
+            Some(d) if d == LINEAR_MARGIN_MAX_DELAY => LinearMargin::AtLeast(d),
+            Some(d) => LinearMargin::Samples(d),
+        })
+    };
+    let hooks = SummaryHooks {
+        linear_delay_margin: Some(&linear),
+    };
+    let done = outputs::finish_with(spec, lines, &out.join(RUNS_FILE), &hooks)?;
     dir.write(SUMMARY_FILES[0], &done.markdown)?;
     dir.write(SUMMARY_FILES[1], &done.csv)?;
     if plots {

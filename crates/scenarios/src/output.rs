@@ -175,10 +175,14 @@ fn constraints_text(c: &crate::constraints::ConstraintsReport) -> String {
             .get(i)
             .cloned()
             .unwrap_or_default();
-        parts.push(format!(
-            "saturated: {:.1} % of the samples at most ({name})",
-            100.0 * v
-        ));
+        parts.push(if v > 0.0 {
+            format!(
+                "saturated: {:.1} % of the samples at most ({name})",
+                100.0 * v
+            )
+        } else {
+            "saturated: never (no input reached its limit)".to_string()
+        });
     }
     if let Some(i) = &c.innovation {
         parts.push(format!(

@@ -156,6 +156,43 @@ pub fn linear_margins(
         .collect()
 }
 
+/// The linear delay margin of `scenario`'s own controller and execution (`controller.kind`,
+/// `controller.execution`, `controller.station`) on its design, with its drone count (2 for a
+/// two-drone scenario), for delays 0..=`max_delay` samples and no loss.
+///
+/// # Errors
+/// [`RobustnessError`].
+pub fn linear_margin_of(
+    scenario: &Scenario,
+    max_delay: usize,
+) -> Result<DelayMargin, RobustnessError> {
+    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
+    let files = scenario.load_files().map_err(FleetRunError::from)?;
+    let setup = prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?;
+    let d = &setup.design;
+    let layout = d.fleet.layout();
+    let c = &scenario.controller;
+    let v = Variant::new(c.kind, c.execution(), c.station);
+    let gain = match v.kind {
+        ControllerKind::Nash => &d.nash_drone_order,
+        ControllerKind::Lqr => &d.lqr,
+    };
+    let input_owner: Vec<usize> = (0..layout.nu()).map(|r| r / 4).collect();
+    delay_margin(
+        &d.discrete.a_d,
+        &d.discrete.b_ud,
+        gain,
+        &state_owner(&layout),
+        &input_owner,
+        v.loop_execution(),
+        max_delay,
+    )
+    .map_err(|error| RobustnessError::Margin {
+        label: v.label(),
+        error,
+    })
+}
+
 /// The margins as Markdown: one line per row, the margin and the radius at a few delays.
 pub fn linear_margins_markdown(rows: &[LinearMarginRow], at: &[usize]) -> String {
     use std::fmt::Write as _;
