@@ -357,9 +357,75 @@ pub struct FleetWork<T> {
     /// model, bit for bit).
     drone_forces: Vec<[f64; 3]>,
     drone_forces_set: bool,
+    /// Quadratic air drag (see [`FleetWork::set_air_drag`]), when set.
+    air_drag: Option<AirDrag>,
+    /// The drag of the last evaluation with `air_drag` set: the payload, then Drone 1..N (N).
+    drag: Vec<V3<T>>,
+}
+
+/// Quadratic air drag on every body: F = k |v_air - v| (v_air - v), k = 1/2 rho_air C_D A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct AirDrag {
+    air: [f64; 3],
+    k_payload: f64,
+    k_drone: f64,
 }
 
 impl<T> FleetWork<T> {
+    /// Sets the air velocity `air` (ground frame, m/s) and the drag factors k = 1/2 rho_air C_D A
+    /// (kg/m) of the payload and of every drone, used by every later evaluation with this
+    /// workspace until [`FleetWork::clear_air_drag`]: each body b feels
+    /// F_b = k_b |air - v_b| (air - v_b) at the evaluated state's own velocity v_b, the payload's
+    /// added to the payload force w and each drone's to its thrust (and to its tension's Newton
+    /// equation), like [`FleetWork::set_drone_forces`]. Computed inside the model from the cable
+    /// directions it evaluates anyway, so an RK4 stage costs a few products more.
+    ///
+    /// # Errors
+    /// [`FleetError::NonFinite`] (`"air velocity"` or `"drag factor"`) for a NaN or infinite
+    /// entry, or a negative factor; nothing is changed on error.
+    pub fn set_air_drag(
+        &mut self,
+        air: [f64; 3],
+        k_payload: f64,
+        k_drone: f64,
+    ) -> Result<(), FleetError> {
+        if let Some(i) = air.iter().position(|v| !v.is_finite()) {
+            return Err(FleetError::NonFinite {
+                what: "air velocity",
+                index: i,
+                name: format!("v_air.{}", ["x", "y", "z"][i]),
+            });
+        }
+        for (i, (name, v)) in [("k_payload", k_payload), ("k_drone", k_drone)]
+            .into_iter()
+            .enumerate()
+        {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(FleetError::NonFinite {
+                    what: "drag factor",
+                    index: i,
+                    name: name.to_string(),
+                });
+            }
+        }
+        self.air_drag = Some(AirDrag {
+            air,
+            k_payload,
+            k_drone,
+        });
+        Ok(())
+    }
+
+    /// Removes the air drag: evaluations are again those without it, bit for bit.
+    pub fn clear_air_drag(&mut self) {
+        self.air_drag = None;
+    }
+
+    /// The drag of the last evaluation (ground frame, N): the payload, then Drone 1..N; `None`
+    /// when no air drag is set.
+    pub fn drag(&self) -> Option<&[V3<T>]> {
+        self.air_drag.map(|_| &self.drag[..])
+    }
     /// Sets the external force F_j on every drone (ground frame, N, Drone 1 first), used by every
     /// later evaluation with this workspace until [`FleetWork::clear_drone_forces`]. F_j acts at
     /// drone j's centre of mass, so it enters exactly where its thrust R_j [0, 0, Fz_j] does: the
@@ -503,6 +569,8 @@ impl Fleet {
             ddq: vec![z; nq],
             drone_forces: vec![[0.0; 3]; n],
             drone_forces_set: false,
+            air_drag: None,
+            drag: vec![[z; 3]; n + 1],
         }
     }
 
@@ -629,18 +697,51 @@ impl Fleet {
         // Right-hand side: J_b^T (F_b - m_b g e_z - m_b c_b), with c_Q1 = 0,
         // c_P = -L_1 vp_1 and c_Qj = c_P + L_j vp_j. A drone's F_b is its thrust plus, when set,
         // its external force (branching on the flag keeps the unloaded arithmetic bit for bit).
+        if let Some(air) = work.air_drag {
+            // Body velocities from the cable directions just evaluated: v_Q1 = dq[0..3],
+            // v_P = v_Q1 - L_1 (ra_1 dalpha_1 + rb_1 dbeta_1), v_Qj = v_P + L_j (ra_j ... ).
+            let rate = |j: usize| {
+                let c = self.layout.cable(j);
+                let cj = &work.cables[j];
+                let l = p.drones[j].l_r;
+                core::array::from_fn::<T, 3, _>(|i| (cj.ra[i] * dq[c] + cj.rb[i] * dq[c + 1]) * l)
+            };
+            let drag = |kb: f64, v: &V3<T>| -> V3<T> {
+                let r: V3<T> = core::array::from_fn(|i| -v[i] + air.air[i]);
+                let speed = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                core::array::from_fn(|i| r[i] * speed * kb)
+            };
+            let v1 = [dq[0], dq[1], dq[2]];
+            let r1 = rate(0);
+            let vp: V3<T> = core::array::from_fn(|i| v1[i] - r1[i]);
+            work.drag[0] = drag(air.k_payload, &vp);
+            work.drag[1] = drag(air.k_drone, &v1);
+            for j in 1..n {
+                let rj = rate(j);
+                let vj: V3<T> = core::array::from_fn(|i| vp[i] + rj[i]);
+                work.drag[j + 1] = drag(air.k_drone, &vj);
+            }
+        }
         let forces = work.drone_forces_set.then_some(&work.drone_forces);
+        let drag = work.air_drag.map(|_| &work.drag);
         let thrust = |j: usize| {
             let (d, fz) = (work.thrust[j], u[4 * j]);
             let t = [d[0] * fz, d[1] * fz, d[2] * fz];
-            match forces {
+            let t = match forces {
                 Some(f) => [t[0] + f[j][0], t[1] + f[j][1], t[2] + f[j][2]],
+                None => t,
+            };
+            match drag {
+                Some(g) => [t[0] + g[j + 1][0], t[1] + g[j + 1][1], t[2] + g[j + 1][2]],
                 None => t,
             }
         };
         let mut f_q1 = thrust(0);
         f_q1[2] -= p.drones[0].m_q * p.g;
-        let mut below1 = [w[0], w[1], w[2]];
+        let mut below1 = match drag {
+            Some(g) => [g[0][0] + w[0], g[0][1] + w[1], g[0][2] + w[2]],
+            None => [w[0], w[1], w[2]],
+        };
         below1[2] -= p.m_p * p.g;
         for i in 0..3 {
             below1[i] += c1.vp[i] * (p.m_p * l1);
@@ -1046,7 +1147,7 @@ impl Fleet {
                 };
                 let at = lay.attitude(j);
                 let att = attitude([q[at], q[at + 1], q[at + 2]], [0.0; 3]);
-                let f: [f64; 3] = match work.drone_forces() {
+                let mut f: [f64; 3] = match work.drone_forces() {
                     None => core::array::from_fn(|i| {
                         att.thrust_dir[i] * u[4 * j]
                             - d.m_q * a_j[i]
@@ -1058,6 +1159,11 @@ impl Fleet {
                             - if i == 2 { d.m_q * p.g } else { 0.0 }
                     }),
                 };
+                if let Some(g) = work.drag() {
+                    for i in 0..3 {
+                        f[i] += g[j + 1][i];
+                    }
+                }
                 out[j] = dot(&work.cables[j].rho, &f);
             }
         })

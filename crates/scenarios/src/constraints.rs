@@ -21,9 +21,8 @@ use crate::actuators::Saturation;
 use crate::network::{CommandLink, Network};
 use crate::practical::{Execution, Station};
 use crate::sensors::SensorNoise;
-use crate::wind::Drag;
 use rollnash_estimation::{InnovationStats, KalmanFilter};
-use rollnash_model::{Fleet, FleetError, FleetWork};
+use rollnash_model::{FleetError, FleetWork};
 use serde::Serialize;
 
 /// How the controllers are connected to the drones (step 3 and 4 of the module docs).
@@ -179,50 +178,56 @@ impl Constraints {
     }
 }
 
-/// The wind of a run: the air velocity of every sample and the drag model, with the forces of the
-/// last evaluation.
+/// The wind of a run: the air velocity of every sample and the drag factors, with the drag of the
+/// last evaluation at a control sample.
 #[derive(Clone, Debug)]
 pub struct WindLoad {
     /// The air velocity held over each sample (m/s, ground frame).
     pub air: Vec<[f64; 3]>,
-    drag: Drag,
-    /// The drag on the payload at the last evaluation (N).
+    /// 1/2 rho_air C_D A of the payload and of each drone (kg/m).
+    k_payload: f64,
+    k_drone: f64,
+    /// The drag on the payload at the last recorded state (N).
     pub payload: [f64; 3],
-    /// The drag on each drone at the last evaluation (N).
+    /// The drag on each drone at the last recorded state (N).
     pub drones: Vec<[f64; 3]>,
 }
 
 impl WindLoad {
     /// The wind of `air` (one value per sample) with the drag model of `spec` for `drones` drones.
     pub fn new(air: Vec<[f64; 3]>, spec: &crate::practical::DragSpec, drones: usize) -> Self {
+        let k = |cda: f64| 0.5 * spec.air_density_kg_m3 * cda;
         Self {
             air,
-            drag: Drag::new(spec, drones),
+            k_payload: k(spec.payload_cd_area_m2),
+            k_drone: k(spec.drone_cd_area_m2),
             payload: [0.0; 3],
             drones: vec![[0.0; 3]; drones],
         }
     }
 
-    /// Evaluates the drag at state `x` in sample j's air and sets the drones' forces in `work`
-    /// (the payload's is in [`WindLoad::payload`], for the caller to add to w).
+    /// Sets sample j's air on the model's workspace: every evaluation of the period (each RK4
+    /// stage) then adds the drag at its own state (`rollnash_model::FleetWork::set_air_drag`).
     ///
     /// # Errors
-    /// The model's [`FleetError`] (sizes, a non-finite value), or a sample past the wind's end.
-    pub fn load(
-        &mut self,
-        plant: &Fleet,
-        x: &[f64],
-        j: usize,
-        work: &mut FleetWork<f64>,
-    ) -> Result<(), FleetError> {
+    /// The model's [`FleetError`] for a non-finite value, or a sample past the wind's end.
+    pub fn set(&self, j: usize, work: &mut FleetWork<f64>) -> Result<(), FleetError> {
         let air = *self.air.get(j).ok_or(FleetError::Length {
             what: "wind samples",
             expected: j + 1,
             found: self.air.len(),
         })?;
-        self.drag
-            .forces(plant, x, &air, &mut self.payload, &mut self.drones)?;
-        work.set_drone_forces(&self.drones)
+        work.set_air_drag(air, self.k_payload, self.k_drone)
+    }
+
+    /// Keeps the drag of the workspace's last evaluation (for the trajectory).
+    pub fn record(&mut self, work: &FleetWork<f64>) {
+        if let Some(d) = work.drag() {
+            self.payload = d[0];
+            for (out, v) in self.drones.iter_mut().zip(&d[1..]) {
+                *out = *v;
+            }
+        }
     }
 }
 

@@ -626,18 +626,15 @@ pub fn run_fleet_with(
                 s_form += d * d;
             }
         }
-        // Wind: the drag at x[j] enters the tensions (and is recorded) as it enters the dynamics.
-        let mut w_total = w;
-        if let Some(wl) = constraints.as_deref_mut().and_then(|c| c.wind.as_mut()) {
-            if let Err(e) = wl.load(&plant, &x, j, &mut work) {
-                flags.diverged = event(t, j, format!("wind drag: {e}"));
-                break;
-            }
-            for i in 0..3 {
-                w_total[i] += wl.payload[i];
-            }
+        // Wind: sample j's air on the workspace; the model adds the drag at every evaluation's own
+        // state (the tensions at x[j] here, every RK4 stage below).
+        if let Some(wl) = constraints.as_deref().and_then(|c| c.wind.as_ref())
+            && let Err(e) = wl.set(j, &mut work)
+        {
+            flags.diverged = event(t, j, format!("wind: {e}"));
+            break;
         }
-        if let Err(e) = plant.cable_tensions_into(&x, &u, &w_total, &mut work, &mut tensions) {
+        if let Err(e) = plant.cable_tensions_into(&x, &u, &w, &mut work, &mut tensions) {
             flags.diverged = event(t, j, format!("cable tensions: {e}"));
             break;
         }
@@ -675,6 +672,9 @@ pub fn run_fleet_with(
             tr.bodies.push(payload);
             tr.bodies.extend_from_slice(&drone_pos);
             tr.solve_s.push(elapsed);
+            if let Some(wl) = constraints.as_deref_mut().and_then(|c| c.wind.as_mut()) {
+                wl.record(&work);
+            }
             if let Some(c) = constraints.as_deref() {
                 if let Some(wl) = &c.wind {
                     tr.air.push(wl.air.get(j).copied().unwrap_or([f64::NAN; 3]));
@@ -691,19 +691,8 @@ pub fn run_fleet_with(
         }
         done = j + 1;
         // RK4 over the period, u and w held.
-        let mut wind = constraints.as_deref_mut().and_then(|c| c.wind.as_mut());
         let mut step = || -> Result<(), FleetError> {
-            // With wind, the drag of each RK4 stage's own state; without, the plain dynamics.
-            let mut f = |s: &[f64], out: &mut [f64]| -> Result<(), FleetError> {
-                match wind.as_deref_mut() {
-                    None => plant.dynamics(s, &u, &w, &mut work, out),
-                    Some(wl) => {
-                        wl.load(&plant, s, j, &mut work)?;
-                        let ws: [f64; 3] = std::array::from_fn(|i| w[i] + wl.payload[i]);
-                        plant.dynamics(s, &u, &ws, &mut work, out)
-                    }
-                }
-            };
+            let mut f = |s: &[f64], out: &mut [f64]| plant.dynamics(s, &u, &w, &mut work, out);
             for _ in 0..substeps.max(1) {
                 f(&x, &mut k1)?;
                 for i in 0..nx {

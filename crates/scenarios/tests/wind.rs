@@ -681,3 +681,68 @@ fn drag_on_the_fleet_uses_each_bodys_velocity() {
         assert!(e.to_string().contains("v_air.y"), "{e}");
     }
 }
+
+/// The model's own air drag (`FleetWork::set_air_drag`, what the closed loop uses) equals the
+/// drag of `Drag::forces` at the bodies' velocities applied as external forces (drones) and added
+/// to w (payload), in the accelerations and the tensions, for 2 to 4 drones at moving states.
+#[test]
+fn model_air_drag_equals_external_drag_forces() {
+    let spec = DragSpec::default();
+    let air = [2.0, -5.0, 1.0];
+    let k = |cda: f64| 0.5 * spec.air_density_kg_m3 * cda;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let normal = Normal::new(0.0, 0.3).unwrap();
+    for n in 2..=4 {
+        let fleet = Fleet::new(FleetParams::regular(n, &Params::default()), 0.3).unwrap();
+        let lay = fleet.layout();
+        let mut x: Vec<f64> = (0..lay.nx()).map(|_| normal.sample(&mut rng)).collect();
+        // Elevations near the trim's 45 deg.
+        for j in 0..n {
+            let c = lay.cable(j);
+            x[2 * (c + 1)] += std::f64::consts::FRAC_PI_4;
+        }
+        let u: Vec<f64> = (0..lay.nu())
+            .map(|r| if r % 4 == 0 { 6.5 } else { 0.01 })
+            .collect();
+        let w = [0.1, 0.2, -0.1];
+        // (a) inside the model.
+        let mut wa = fleet.workspace::<f64>();
+        wa.set_air_drag(air, k(spec.payload_cd_area_m2), k(spec.drone_cd_area_m2))
+            .unwrap();
+        let (mut da, mut ta) = (vec![0.0; lay.nx()], vec![0.0; n]);
+        fleet.dynamics(&x, &u, &w, &mut wa, &mut da).unwrap();
+        fleet
+            .cable_tensions_into(&x, &u, &w, &mut wa, &mut ta)
+            .unwrap();
+        // (b) the external forces of Drag::forces.
+        let mut drag = Drag::new(&spec, n);
+        let (mut fp, mut fd) = ([0.0; 3], vec![[0.0; 3]; n]);
+        drag.forces(&fleet, &x, &air, &mut fp, &mut fd).unwrap();
+        let mut wb = fleet.workspace::<f64>();
+        wb.set_drone_forces(&fd).unwrap();
+        let w2: Vec<f64> = (0..3).map(|i| w[i] + fp[i]).collect();
+        let (mut db, mut tb) = (vec![0.0; lay.nx()], vec![0.0; n]);
+        fleet.dynamics(&x, &u, &w2, &mut wb, &mut db).unwrap();
+        fleet
+            .cable_tensions_into(&x, &u, &w2, &mut wb, &mut tb)
+            .unwrap();
+        // Round-off of a few products in another order: 1e-12 relative.
+        for (a, b) in da.iter().zip(&db).chain(ta.iter().zip(&tb)) {
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "N = {n}: {a} vs {b}"
+            );
+        }
+        let g = wa.drag().unwrap();
+        assert!((g[0][1] - fp[1]).abs() < 1e-15 && (g[n][0] - fd[n - 1][0]).abs() < 1e-15);
+        // Cleared: the plain model again, bit for bit.
+        wa.clear_air_drag();
+        let mut dc = vec![0.0; lay.nx()];
+        fleet.dynamics(&x, &u, &w, &mut wa, &mut dc).unwrap();
+        let mut dp = vec![0.0; lay.nx()];
+        fleet
+            .dynamics(&x, &u, &w, &mut fleet.workspace(), &mut dp)
+            .unwrap();
+        assert_eq!(dc, dp);
+    }
+}
