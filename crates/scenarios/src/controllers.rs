@@ -345,10 +345,31 @@ pub fn run(scenario: &Scenario) -> Result<(Design, SimResult), DesignError> {
 }
 
 /// [`run`] on a scenario whose files are already loaded.
+///
+/// # Errors
+/// [`DesignError::Scenario`] also for a scenario with practical constraints (`[sensors]`,
+/// `[communication]`, `[actuators]`, `[wind]`): the paper's two-drone pipeline does not model them;
+/// `crate::fleet_scenario::run_fleet_scenario` runs such a scenario on the N-drone closed loop.
 pub fn run_designed(
     scenario: &Scenario,
     files: &ScenarioFiles,
 ) -> Result<(Design, SimResult), DesignError> {
+    if scenario.has_practical() {
+        let field = [
+            ("sensors", scenario.sensors.is_some()),
+            ("communication", scenario.communication.is_some()),
+            ("actuators", scenario.actuators.is_some()),
+            ("wind", scenario.wind.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(f, on)| on.then_some(f))
+        .unwrap_or("sensors");
+        return Err(DesignError::Scenario(ScenarioError::InvalidField {
+            field: field.into(),
+            value: "(a table)".into(),
+            reason: "practical constraints run on the N-drone closed loop (rollnash_scenarios::fleet_scenario::run_fleet_scenario), not on the paper's two-drone pipeline".into(),
+        }));
+    }
     let design = Design::for_scenario(scenario)?;
     let result = run_loaded(scenario, files, &design, &SimOptions::default())?;
     Ok((design, result))

@@ -17,9 +17,10 @@
 //! Randomness: the state packets draw from `ChaCha8Rng::seed_from_u64(seed)` on stream 0 and the
 //! command packets on stream 1 (`set_stream`), one uniform in [0, 1) per packet in a fixed order
 //! (sample by sample; receivers in order, drones then the ground station; senders in drone
-//! order), drawn whether or not the packet could arrive yet, so that the losses of one link do not
-//! depend on the delay or the other links. A packet is lost when its uniform is below p, so p = 0
-//! loses none and p = 1 loses all.
+//! order), drawn whether or not the packet could arrive yet, so that the losses do not depend on
+//! the delay (a ground station's links take their draws in the same sequence, so adding one
+//! changes the drones' draws; in a ground-station run the drones' views are not used). A packet
+//! is lost when its uniform is below p, so p = 0 loses none and p = 1 loses all.
 
 use crate::practical::{CommSpec, state_owner};
 use rand::{RngExt, SeedableRng};
@@ -73,6 +74,10 @@ impl Network {
     /// is sample 0 and sets every view to `y`.
     pub fn exchange(&mut self, y: &[f64]) {
         let (nx, d) = (self.nx, self.delay);
+        if y.len() < nx {
+            // A short vector is a caller's bug; nothing is exchanged rather than a panic.
+            return;
+        }
         let slot = self.k % (d + 1);
         self.history[slot * nx..(slot + 1) * nx].copy_from_slice(&y[..nx]);
         if self.k == 0 {
@@ -111,9 +116,11 @@ impl Network {
     }
 
     /// Receiver r's information at the last exchanged sample (drones 0..N-1, then the ground
-    /// station).
+    /// station); empty for a receiver that does not exist.
     pub fn view(&self, r: usize) -> &[f64] {
-        &self.views[r * self.nx..(r + 1) * self.nx]
+        self.views
+            .get(r * self.nx..(r + 1) * self.nx)
+            .unwrap_or(&[])
     }
 }
 
@@ -166,6 +173,10 @@ impl CommandLink {
     /// `applied`.
     pub fn send(&mut self, u: &[f64], applied: &mut [f64]) {
         let (nu, d) = (self.nu, self.delay);
+        if u.len() < nu || applied.len() < nu {
+            // Short vectors are a caller's bug; nothing is sent rather than a panic.
+            return;
+        }
         let slot = self.k % (d + 1);
         self.history[slot * nu..(slot + 1) * nu].copy_from_slice(&u[..nu]);
         let old = self.k.checked_sub(d).map(|s| s % (d + 1));

@@ -135,6 +135,11 @@ fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, 
         Vec::new()
     };
     s.controller.kind = c.controller.kind();
+    // A station means something for a central controller only: a run that ends up distributed
+    // (its execution, or its controller's default) drops a station the base file set.
+    if s.controller.execution() == rollnash_scenarios::practical::Execution::Distributed {
+        s.controller.station = rollnash_scenarios::practical::Station::default();
+    }
     s.controller.rho_w1 = c.rho_w1;
     s.controller.rho_w2 = c.rho_w2;
     s.controller.mode = spec.mode;
@@ -201,6 +206,7 @@ pub fn apply_practical(s: &mut Scenario, c: &RunConfig) {
     if let Some(st) = c.station {
         s.controller.station = st;
     }
+
     if c.delay.is_some() || c.loss.is_some() {
         let comm = s.communication.get_or_insert_with(CommSpec::default);
         if let Some(d) = c.delay {

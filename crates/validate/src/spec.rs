@@ -1749,6 +1749,18 @@ fn check_drones(field: &str, ctx: &str, list: &[usize]) -> Result<(), SpecError>
 /// 1..=MAX_DRONES, no drone twice) and that a grid lists no structure twice (equal canonical
 /// forms). Whether a structure fits a run's drone count is checked with the scenarios
 /// (`backend::check_blocks`, by the scenario's own validation).
+/// A coalition as an error message shows it: at most 20 drones, then how many more (a long
+/// list would make the message unreadable).
+fn members_text(members: &[usize]) -> String {
+    const SHOWN: usize = 20;
+    if members.len() <= SHOWN {
+        format!("{members:?}")
+    } else {
+        let head: Vec<String> = members[..SHOWN].iter().map(|d| d.to_string()).collect();
+        format!("[{}, ... ({} drones)]", head.join(", "), members.len())
+    }
+}
+
 fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<(), SpecError> {
     let max = rollnash_model::MAX_DRONES;
     for (i, structure) in list.iter().enumerate() {
@@ -1768,7 +1780,8 @@ fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<
                         at,
                         ctx,
                         format!(
-                            "{members:?} names drone {d}: drones are numbered from 1, and no run has more than {max} (rollnash_model::MAX_DRONES)"
+                            "{} names drone {d}: drones are numbered from 1, and no run has more than {max} (rollnash_model::MAX_DRONES)",
+                            members_text(members)
                         ),
                     ));
                 }
@@ -1782,7 +1795,8 @@ fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<
                         at,
                         ctx,
                         format!(
-                            "{members:?} names drone {d}, {where_} (a drone belongs to one coalition)"
+                            "{} names drone {d}, {where_} (a drone belongs to one coalition)",
+                            members_text(members)
                         ),
                     ));
                 }

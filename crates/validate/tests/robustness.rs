@@ -752,9 +752,9 @@ fn the_shipped_specs_expand_as_documented() {
     let bases = backend::load_scenarios(&s).unwrap_or_else(|e| panic!("{e}"));
     backend::check_blocks(&s, &bases).unwrap_or_else(|e| panic!("{e}"));
     let runs = s.expand();
-    // 3 scenarios x 10 seeds x (delay: 3 variants x 5 + loss: 3 x 3 + noise: 2 x 3 + Kalman: 2 x 2
+    // 3 scenarios x 10 seeds x (delay: 3 variants x 8 + loss: 3 x 3 + noise: 2 x 3 + Kalman: 2 x 2
     // + turbulence: 2 x 4 + saturation: 2 x 2).
-    assert_eq!(runs.len(), 3 * 10 * (15 + 9 + 6 + 4 + 8 + 4));
+    assert_eq!(runs.len(), 3 * 10 * (24 + 9 + 6 + 4 + 8 + 4));
     assert_eq!(s.mode, rollnash_scenarios::ControllerMode::Cached);
     assert!(s.max_duration_s.is_none());
     let variants = |block: &str| {
@@ -789,7 +789,10 @@ fn the_shipped_specs_expand_as_documented() {
         v.dedup();
         v
     };
-    assert_eq!(values(Axis::Delay), ["0", "1", "10", "2", "5"]);
+    assert_eq!(
+        values(Axis::Delay),
+        ["0", "1", "10", "15", "2", "20", "30", "5"]
+    );
     assert_eq!(values(Axis::Loss), ["0", "0.1", "0.3"]);
     assert_eq!(values(Axis::NoiseScale), ["0", "1", "3"]);
     assert_eq!(values(Axis::Estimator), ["kalman", "none"]);
