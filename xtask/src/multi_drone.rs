@@ -2,7 +2,6 @@
 //! (rolling Nash and LQR) and, with three drones, every coalition structure; the table of
 //! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
 
-use anyhow::Context;
 use rollnash_scenarios::fleet_scenario::{multi_drone_markdown, multi_drone_table};
 use rollnash_validate::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
 
@@ -75,17 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 )
             })
             .collect();
-        // Drawn in a private directory beside the outputs, then joined to the set.
-        let tmp = tempfile::Builder::new()
-            .prefix(".tmp-figures-")
-            .tempdir_in(dir)
-            .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
-        for f in multi_drone_star(tmp.path(), &star)? {
-            let name = f.file_name().context("figure without a file name")?;
-            let staged = o.stage(name)?;
-            std::fs::rename(&f, &staged)
-                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
-        }
+        crate::outdir::stage_figures(o, dir, |tmp| multi_drone_star(tmp, &star))?;
     }
     if let Some(o) = out {
         crate::outdir::commit(

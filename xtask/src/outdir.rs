@@ -15,3 +15,27 @@ pub fn commit(dir: OutDir, extra: serde_json::Value) -> anyhow::Result<()> {
     dir.commit(extra, &command)?;
     Ok(())
 }
+
+/// Draws figures with `draw` into a private directory beside the outputs in `dir` and joins the
+/// files it returns to `out`'s staged set (so that a failed drawing leaves nothing half-written).
+pub fn stage_figures<E>(
+    out: &mut OutDir,
+    dir: &Path,
+    draw: impl FnOnce(&Path) -> Result<Vec<std::path::PathBuf>, E>,
+) -> anyhow::Result<()>
+where
+    anyhow::Error: From<E>,
+{
+    use anyhow::Context as _;
+    let tmp = tempfile::Builder::new()
+        .prefix(".tmp-figures-")
+        .tempdir_in(dir)
+        .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
+    for f in draw(tmp.path())? {
+        let name = f.file_name().context("figure without a file name")?;
+        let staged = out.stage(name)?;
+        std::fs::rename(&f, &staged)
+            .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
+    }
+    Ok(())
+}

@@ -79,16 +79,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
         o.write(TABLE, table.clone())?;
         o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
-        let tmp = tempfile::Builder::new()
-            .prefix(".tmp-figures-")
-            .tempdir_in(dir)
-            .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
-        for f in gust_response(tmp.path(), &runs)? {
-            let name = f.file_name().context("figure without a file name")?;
-            let staged = o.stage(name)?;
-            std::fs::rename(&f, &staged)
-                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
-        }
+        crate::outdir::stage_figures(o, dir, |tmp| gust_response(tmp, &runs))?;
     }
     if let Some(o) = out {
         crate::outdir::commit(

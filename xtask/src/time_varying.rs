@@ -72,22 +72,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
         o.write(TABLE, time_varying_markdown(&rows))?;
         o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
-        // Drawn in a private directory beside the outputs, then joined to the set.
-        let tmp = tempfile::Builder::new()
-            .prefix(".tmp-figures-")
-            .tempdir_in(dir)
-            .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
-        let figures = if turning {
-            turning_star(tmp.path(), &rows)?
-        } else {
-            payload_pickup(tmp.path(), &rows)?
-        };
-        for f in figures {
-            let name = f.file_name().context("figure without a file name")?;
-            let staged = o.stage(name)?;
-            std::fs::rename(&f, &staged)
-                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
-        }
+        crate::outdir::stage_figures(o, dir, |tmp| {
+            if turning {
+                turning_star(tmp, &rows)
+            } else {
+                payload_pickup(tmp, &rows)
+            }
+        })?;
     }
     if let Some(o) = out {
         crate::outdir::commit(
