@@ -438,4 +438,73 @@ pub enum DgameError {
         /// Length given.
         found: usize,
     },
+    /// The stationary feedback solve ([`crate::stationary_feedback_nash`]) needs a time-invariant
+    /// game: A, every B_i, Q_i and R_ij (and c) the same at every stage.
+    #[error(
+        "the stationary feedback equilibrium needs a time-invariant game (A, B_i, Q_i, R_ij and c \
+         given once for every stage)"
+    )]
+    NotTimeInvariant,
+    /// An iteration to a fixed point (the stationary feedback Nash gains, or a player's algebraic
+    /// Riccati equation in [`crate::certify_stationary`]) did not reach its tolerance.
+    #[error(
+        "the stationary iteration did not converge: relative residual {} after {iterations} \
+         iterations (tolerance {}; an infinite residual means the iterates overflowed, e.g. an \
+         unstabilizable game); raise FeedbackSettings::max_iterations or check the game",
+        num(.residual),
+        num(.tolerance)
+    )]
+    NotConverged {
+        /// Iterations taken.
+        iterations: usize,
+        /// The last relative change max_i ||P_i^(t+1) - P_i^(t)||_max / max(1, ||P_i^(t+1)||_max)
+        /// (infinite when the iterates overflowed f64).
+        residual: f64,
+        /// The tolerance asked for ([`crate::FeedbackSettings::tolerance`]).
+        tolerance: f64,
+    },
+    /// The stationary feedback gains were found, but the closed loop A - sum_j B_j H_j is not
+    /// Schur stable (spectral radius at or above 1), so they are no infinite-horizon equilibrium.
+    #[error(
+        "the stationary feedback closed loop A - sum_j B_j H_j is not Schur stable (spectral \
+         radius {} >= 1)",
+        num(.spectral_radius)
+    )]
+    UnstableClosedLoop {
+        /// Largest |eigenvalue| of the closed loop.
+        spectral_radius: f64,
+    },
+    /// The stage system of iteration `iteration` (0-based) of the stationary feedback solve is
+    /// singular or ill-conditioned (the same test as [`DgameError::SingularStage`]).
+    #[error(
+        "stationary feedback iteration {iteration}: the stage system is singular or \
+         ill-conditioned (players {players}): smallest/largest |pivot| = {}, reciprocal condition \
+         number = {}",
+        num(.pivot_ratio),
+        num(.rcond)
+    )]
+    SingularIteration {
+        /// The iteration (0-based).
+        iteration: usize,
+        /// The players (0-based) whose inputs span the (near) null space.
+        players: Players,
+        /// Smallest |U_jj| over largest |U_jj| of the LU factor.
+        pivot_ratio: f64,
+        /// 1 / (||K||_1 ||K^{-1}||_1) (0 when a pivot is zero or not finite).
+        rcond: f64,
+    },
+    /// faer's eigenvalue iteration failed on the closed-loop matrix (its spectral radius is unknown).
+    #[error("the eigenvalues of the closed loop could not be computed (faer's iteration failed)")]
+    EigenvaluesFailed,
+    /// Player `player`'s feedback certificate (its best response to the others' laws) is not
+    /// finite: its Riccati recursion overflows f64.
+    #[error(
+        "player {}'s feedback certificate is not finite (its best-response Riccati recursion \
+         overflows f64)",
+        .player + 1
+    )]
+    NonFiniteFeedbackCertificate {
+        /// The player (0-based).
+        player: usize,
+    },
 }

@@ -101,6 +101,7 @@ mod cost;
 pub mod decouple;
 mod equilibrium;
 pub mod error;
+pub mod feedback;
 pub mod game;
 #[cfg(feature = "serde")]
 pub mod json;
@@ -121,6 +122,10 @@ pub use coalition::{CoalitionError, Partition, coalition_game, coalition_game_of
 pub use decouple::{Block, decoupled_blocks};
 pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
+pub use feedback::{
+    FeedbackCertificate, FeedbackPlayerGap, FeedbackSettings, FeedbackSolution, FeedbackSolver,
+    StationaryFeedback, certify_feedback, certify_stationary, stationary_feedback_nash,
+};
 pub use game::{Game, GameSpec, StageData};
 pub use recursion::solve_flops;
 pub use report::SolveReport;

@@ -1,0 +1,799 @@
+//! Feedback Nash equilibria: against an independent finite-horizon LQR (P = 1), an independent
+//! stacked formulation of Basar and Olsder's coupled recursion (P = 2), the per-player certificate
+//! (P = 2..4), the effect of the cross weights R_ij, the existence and convergence errors, the
+//! stationary solve (against a doubling DARE solver for P = 1 and a long horizon for P > 1), the
+//! JSON forms and the allocation-free hot path.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::random_game;
+use dgame::faer::{Col, Mat, MatRef};
+use dgame::feedback::{FeedbackFile, StationaryFile};
+use dgame::{
+    DgameError, FeedbackSettings, FeedbackSolver, Game, GameSpec, Player, Players, Solver,
+    SolverSettings, StageData, certify_stationary, stationary_feedback_nash,
+};
+use faer::linalg::solvers::Solve;
+
+// ---- counting allocator (as tests/alloc.rs) ----
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note_allocation() {
+    let _ = ARMED.try_with(|armed| {
+        if armed.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        // SAFETY: forwarding to the system allocator with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: ptr came from System.alloc with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note_allocation();
+        // SAFETY: forwarding to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    let r = f();
+    ARMED.with(|a| a.set(false));
+    (r, COUNT.with(Cell::get))
+}
+
+// ---- helpers ----
+
+fn max_abs(m: MatRef<'_, f64>) -> f64 {
+    let mut v = 0.0f64;
+    for c in 0..m.ncols() {
+        for r in 0..m.nrows() {
+            v = v.max(m[(r, c)].abs());
+        }
+    }
+    v
+}
+
+/// max |a - b| / max(1, max |b|).
+fn rel(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+    assert_eq!((a.nrows(), a.ncols()), (b.nrows(), b.ncols()));
+    let d = Mat::from_fn(a.nrows(), a.ncols(), |r, c| a[(r, c)] - b[(r, c)]);
+    max_abs(d.as_ref()) / max_abs(b).max(1.0)
+}
+
+fn solve_lin(m: &Mat<f64>, rhs: &Mat<f64>) -> Mat<f64> {
+    // Full pivoting: a different factorization from the solver's partial-pivot kernel.
+    m.full_piv_lu().solve(rhs)
+}
+
+fn scalar(v: f64) -> Mat<f64> {
+    Mat::from_fn(1, 1, |_, _| v)
+}
+
+fn feedback(game: Game) -> FeedbackSolver {
+    let mut s = FeedbackSolver::new(game, FeedbackSettings::default()).unwrap();
+    s.solve().unwrap();
+    s
+}
+
+/// The stage data of a game seen through the public accessors.
+struct Stage {
+    a: Mat<f64>,
+    c: Col<f64>,
+}
+
+fn stage(g: &Game, k: usize) -> Stage {
+    let n = g.state_dim();
+    Stage {
+        a: g.a(k).to_owned(),
+        c: g.c(k).map_or_else(|| Col::zeros(n), |c| c.to_owned()),
+    }
+}
+
+/// Independent finite-horizon LQ tracking (P = 1) by the textbook Riccati recursion:
+/// returns per stage (L[k], l[k], V[k]) with u = -L x - l and V[N] = S.
+fn lqr(g: &Game) -> (Vec<Mat<f64>>, Vec<Col<f64>>, Vec<Mat<f64>>) {
+    let nh = g.horizon();
+    let mut v = g.s(0).to_owned();
+    let mut vv: Col<f64> = -(g.s(0) * g.reference(0).col(nh));
+    let (mut ls, mut lfs, mut vs) = (vec![], vec![], vec![v.clone()]);
+    for k in (0..nh).rev() {
+        let st = stage(g, k);
+        let b = g.b_i(0, k);
+        let r = g.r(0, 0, k).unwrap();
+        let gm = r + b.transpose() * &v * b;
+        let l = solve_lin(&gm, &(b.transpose() * &v * &st.a));
+        let rhs = b.transpose() * (&v * &st.c + &vv);
+        let lf = solve_lin(&gm, &rhs.as_mat().to_owned());
+        let lf = lf.col(0).to_owned();
+        let acl = &st.a - b * &l;
+        let v_new = g.q(0, k) + st.a.transpose() * &v * &acl;
+        vv = st.a.transpose() * (&v * (&st.c - b * &lf) + &vv) - g.q(0, k) * g.reference(0).col(k);
+        v = Mat::from_fn(v_new.nrows(), v_new.ncols(), |i, j| {
+            0.5 * (v_new[(i, j)] + v_new[(j, i)])
+        });
+        ls.push(l);
+        lfs.push(lf);
+        vs.push(v.clone());
+    }
+    ls.reverse();
+    lfs.reverse();
+    vs.reverse();
+    (ls, lfs, vs)
+}
+
+/// The coupled feedback recursion of Basar and Olsder (1999, Cor. 6.1) with affine terms, written
+/// independently: every player's best-response condition
+/// K_i = G_i^{-1} B_i^T Z_i (A - sum_{j != i} B_j K_j) (and its affine analogue) stacked into one
+/// system [I + G^{-1} C] [K | k] = G^{-1} [B^T Z A | B^T (Z c - z)] (a different matrix from the
+/// solver's, row-scaled by G_i^{-1}), solved by full-pivot LU; then
+/// Z_i <- Q_i + sum_j K_j^T R_ij K_j + F^T Z_i F and the linear term by its own formula.
+/// Returns per stage the stacked [K | k] and per player P_i[k], p_i[k].
+#[allow(clippy::type_complexity)]
+fn coupled_reference(g: &Game) -> (Vec<Mat<f64>>, Vec<Vec<Mat<f64>>>, Vec<Vec<Col<f64>>>) {
+    let (n, np, nh, mt) = (g.state_dim(), g.players(), g.horizon(), g.total_inputs());
+    let off = g.input_offsets().to_vec();
+    let dims = g.input_dims().to_vec();
+    let mut z: Vec<Mat<f64>> = (0..np).map(|i| g.s(i).to_owned()).collect();
+    let mut zl: Vec<Col<f64>> = (0..np).map(|i| g.s(i) * g.reference(i).col(nh)).collect();
+    let mut gains = vec![Mat::<f64>::zeros(mt, n + 1); nh];
+    let mut ps = vec![z.clone()];
+    let mut pls = vec![zl.clone()];
+    for k in (0..nh).rev() {
+        let st = stage(g, k);
+        let mut big = Mat::<f64>::identity(mt, mt);
+        let mut rhs = Mat::<f64>::zeros(mt, n + 1);
+        for i in 0..np {
+            let bi = g.b_i(i, k);
+            let gi = g.r(i, i, k).unwrap() + bi.transpose() * &z[i] * bi;
+            for j in (0..np).filter(|&j| j != i) {
+                let blk = solve_lin(&gi, &(bi.transpose() * &z[i] * g.b_i(j, k)));
+                big.as_mut()
+                    .submatrix_mut(off[i], off[j], dims[i], dims[j])
+                    .copy_from(&blk);
+            }
+            let mut ri = Mat::<f64>::zeros(n, n + 1);
+            ri.as_mut().subcols_mut(0, n).copy_from(&z[i] * &st.a);
+            let aff = &z[i] * &st.c - &zl[i];
+            ri.as_mut().col_mut(n).copy_from(&aff);
+            let ri = solve_lin(&gi, &(bi.transpose() * &ri));
+            rhs.as_mut().subrows_mut(off[i], dims[i]).copy_from(&ri);
+        }
+        let gk = solve_lin(&big, &rhs);
+        let kk = gk.as_ref().subcols(0, n);
+        let kf = gk.col(n);
+        let f = &st.a - g.b(k) * kk;
+        let d = &st.c - g.b(k) * kf;
+        let mut z_new = Vec::with_capacity(np);
+        let mut zl_new = Vec::with_capacity(np);
+        for i in 0..np {
+            let mut p = g.q(i, k) + f.transpose() * &z[i] * &f;
+            let mut pl: Col<f64> =
+                g.q(i, k) * g.reference(i).col(k) + f.transpose() * (&zl[i] - &z[i] * &d);
+            for j in 0..np {
+                if let Some(rij) = g.r(i, j, k) {
+                    let kj = kk.subrows(off[j], dims[j]);
+                    let fj = kf.subrows(off[j], dims[j]);
+                    p += kj.transpose() * rij * kj;
+                    pl -= kj.transpose() * (rij * fj);
+                }
+            }
+            z_new.push(p);
+            zl_new.push(pl);
+        }
+        z = z_new;
+        zl = zl_new;
+        gains[k] = gk;
+        ps.push(z.clone());
+        pls.push(zl.clone());
+    }
+    ps.reverse();
+    pls.reverse();
+    // Regroup per player: ps[k][i] -> out[i][k].
+    let p_out = (0..np)
+        .map(|i| ps.iter().map(|pk| pk[i].clone()).collect())
+        .collect();
+    let l_out = (0..np)
+        .map(|i| pls.iter().map(|lk| lk[i].clone()).collect())
+        .collect();
+    (gains, p_out, l_out)
+}
+
+// ---- P = 1 ----
+
+#[test]
+fn single_player_feedback_equals_open_loop_equals_lqr() {
+    for (seed, tv, affine) in [
+        (1, false, false),
+        (2, true, false),
+        (3, true, true),
+        (4, false, true),
+    ] {
+        let rg = random_game(seed, 5, &[2], 15, tv, affine);
+        let game = Game::new(rg.spec.clone()).unwrap();
+        let mut fb = feedback(game.clone());
+        let mut ol = Solver::new(game.clone(), SolverSettings::default()).unwrap();
+        ol.solve().unwrap();
+        let (ls, lfs, vs) = lqr(&game);
+        let (mut wg, mut wf, mut wp, mut wo) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        {
+            let sol = fb.solution().unwrap();
+            let osol = ol.solution().unwrap();
+            for k in 0..game.horizon() {
+                wg = wg.max(rel(sol.gain(0, k), ls[k].as_ref()));
+                wf = wf.max(rel(sol.feedforward(0, k).as_mat(), lfs[k].as_mat()));
+                wp = wp.max(rel(sol.cost_to_go(0, k), vs[k].as_ref()));
+                wo = wo.max(rel(sol.gain(0, k), osol.gain(0, k)));
+                wo = wo.max(rel(
+                    sol.feedforward(0, k).as_mat(),
+                    osol.feedforward(0, k).as_mat(),
+                ));
+            }
+        }
+        let x_fb = fb.equilibrium(&rg.x0).unwrap().clone();
+        let x_ol = ol.equilibrium(&rg.x0).unwrap();
+        let wx = rel(x_fb.states(), x_ol.states());
+        let wc = (x_fb.costs()[0] - x_ol.costs()[0]).abs() / x_ol.costs()[0].abs().max(1.0);
+        println!(
+            "P=1 seed {seed} tv {tv} affine {affine}: gain {wg:.2e} ff {wf:.2e} P {wp:.2e} vs open-loop {wo:.2e} x {wx:.2e} cost {wc:.2e}"
+        );
+        // 1e-10: both sides are backward-stable recursions over 15 stages with well-conditioned
+        // (R >= 0.5 I) systems; observed errors are ~1e-14.
+        for (what, e) in [
+            ("gain", wg),
+            ("ff", wf),
+            ("P", wp),
+            ("open-loop", wo),
+            ("x", wx),
+            ("cost", wc),
+        ] {
+            assert!(e < 1e-10, "{what}: {e:e}");
+        }
+    }
+}
+
+/// Stabilizing DARE solution by the structured doubling algorithm (Chu, Fan, Lin, Wang 2004):
+/// A_{t+1} = A_t W^{-1} A_t, G_{t+1} = G_t + A_t W^{-1} G_t A_t^T, H_{t+1} = H_t + A_t^T H_t W^{-1} A_t,
+/// W = I + G_t H_t, from (A, B R^{-1} B^T, Q); H_t -> P quadratically. Independent of the
+/// fixed-point iteration under test.
+fn dare_sda(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Mat<f64> {
+    let n = a.nrows();
+    let mut ak = a.to_owned();
+    let mut gk = b * solve_lin(&r.to_owned(), &b.transpose().to_owned());
+    let mut hk = q.to_owned();
+    for _ in 0..60 {
+        let w = Mat::<f64>::identity(n, n) + &gk * &hk;
+        let lu = w.full_piv_lu();
+        let wa = lu.solve(&ak);
+        let wg = lu.solve(&gk);
+        let h_new = &hk + ak.transpose() * &hk * &wa;
+        let g_new = &gk + &ak * &wg * ak.transpose();
+        let a_new = &ak * &wa;
+        let change = rel(h_new.as_ref(), hk.as_ref());
+        hk = h_new;
+        gk = g_new;
+        ak = a_new;
+        if change < 1e-16 {
+            break;
+        }
+    }
+    hk
+}
+
+#[test]
+fn single_player_stationary_equals_dare() {
+    for seed in [11, 12, 13] {
+        let rg = random_game(seed, 6, &[2], 10, false, false);
+        let game = Game::new(rg.spec.clone()).unwrap();
+        let settings = FeedbackSettings::default().with_tolerance(1e-14);
+        let st = stationary_feedback_nash(&game, settings).unwrap();
+        let p = dare_sda(
+            game.a(0),
+            game.b_i(0, 0),
+            game.q(0, 0),
+            game.r(0, 0, 0).unwrap(),
+        );
+        let b = game.b_i(0, 0);
+        let gm = game.r(0, 0, 0).unwrap() + b.transpose() * &p * b;
+        let h = solve_lin(&gm, &(b.transpose() * &p * game.a(0)));
+        let ep = rel(st.cost_to_go[0].as_ref(), p.as_ref());
+        let eh = rel(st.gains[0].as_ref(), h.as_ref());
+        println!(
+            "stationary P=1 seed {seed}: {} iterations, residual {:.2e}, rho {:.4}, |P - P_dare| {ep:.2e}, |H - H_dare| {eh:.2e}",
+            st.iterations, st.residual, st.spectral_radius
+        );
+        // Iteration stopped at a relative change of 1e-14; with rho(F) < 1 the distance to the fixed
+        // point is at most change / (1 - rho^2), well below 1e-10.
+        assert!(ep < 1e-10 && eh < 1e-10, "{ep:e} {eh:e}");
+        assert!(st.spectral_radius < 1.0 && st.residual <= 1e-14);
+    }
+}
+
+// ---- P = 2 against the independent coupled recursion ----
+
+#[test]
+fn two_players_match_the_independent_coupled_recursion() {
+    for (seed, tv, affine) in [
+        (21, false, false),
+        (22, true, false),
+        (23, true, true),
+        (24, false, true),
+        (25, true, true),
+    ] {
+        let rg = random_game(seed, 6, &[2, 3], 12, tv, affine);
+        let game = Game::new(rg.spec.clone()).unwrap();
+        let mut fb = feedback(game.clone());
+        let (gains, ps, pls) = coupled_reference(&game);
+        let sol = fb.solution().unwrap();
+        let (mut wg, mut wp, mut wl) = (0.0f64, 0.0f64, 0.0f64);
+        for k in 0..game.horizon() {
+            let mut mine = Mat::<f64>::zeros(game.total_inputs(), game.state_dim() + 1);
+            mine.as_mut()
+                .subcols_mut(0, game.state_dim())
+                .copy_from(sol.gain_stacked(k));
+            mine.as_mut()
+                .col_mut(game.state_dim())
+                .copy_from(sol.feedforward_stacked(k));
+            wg = wg.max(rel(mine.as_ref(), gains[k].as_ref()));
+        }
+        for i in 0..2 {
+            for k in 0..=game.horizon() {
+                wp = wp.max(rel(sol.cost_to_go(i, k), ps[i][k].as_ref()));
+                wl = wl.max(rel(sol.value_offset(i, k).as_mat(), pls[i][k].as_mat()));
+            }
+        }
+        // The value functions give the equilibrium costs: V_i[0](x0) = Gamma_i.
+        let v: Vec<f64> = (0..2).map(|i| sol.value(i, 0, &rg.x0).unwrap()).collect();
+        let costs = fb.equilibrium(&rg.x0).unwrap().costs().to_vec();
+        let wv = (0..2)
+            .map(|i| (v[i] - costs[i]).abs() / costs[i].abs().max(1.0))
+            .fold(0.0, f64::max);
+        println!(
+            "P=2 seed {seed} tv {tv} affine {affine}: [K|k] {wg:.2e} P {wp:.2e} p {wl:.2e} V(x0) vs Gamma {wv:.2e}"
+        );
+        // 1e-9 (the brief's tolerance): two different factorizations of well-conditioned stage
+        // systems over 12 stages; observed ~1e-14.
+        for (what, e) in [("gains", wg), ("P", wp), ("p", wl), ("value", wv)] {
+            assert!(e < 1e-9, "{what}: {e:e}");
+        }
+    }
+}
+
+// ---- certificate and cross weights ----
+
+#[test]
+fn certificate_is_tight_for_random_games() {
+    for (seed, m) in [
+        (31u64, vec![2, 2]),
+        (32, vec![1, 2, 3]),
+        (33, vec![2, 1, 2, 1]),
+    ] {
+        for (tv, affine) in [(false, false), (true, true)] {
+            let rg = random_game(seed, 6, &m, 15, tv, affine);
+            let fb = feedback(Game::new(rg.spec).unwrap());
+            let c = fb.certificate().unwrap();
+            println!(
+                "certificate P={} tv {tv} affine {affine}: gain {:.2e} ff {:.2e} value {:.2e}",
+                m.len(),
+                c.max_gain_gap_rel(),
+                c.max_feedforward_gap_rel(),
+                c.max_value_gap_rel()
+            );
+            // 1e-9 (the brief's bound); the best response is an independent Cholesky-based Riccati
+            // recursion, observed ~1e-14.
+            assert!(
+                c.max_gap_rel() < 1e-9 && c.max_value_gap_rel() < 1e-9,
+                "{c:?}"
+            );
+            assert_eq!(c.players.len(), m.len());
+        }
+    }
+}
+
+#[test]
+fn certificate_detects_a_wrong_law() {
+    // The certificate can fail: the open-loop equilibrium's laws are not feedback best responses.
+    let rg = random_game(34, 6, &[2, 2], 15, false, true);
+    let game = Game::new(rg.spec).unwrap();
+    let fb = feedback(game.clone());
+    let mut ol = Solver::new(game.clone(), SolverSettings::default()).unwrap();
+    ol.solve().unwrap();
+    let fg = rel(
+        fb.solution().unwrap().gain_stacked(0),
+        ol.solution().unwrap().gain_stacked(0),
+    );
+    println!("open-loop vs feedback first-stage gain: {fg:.3e}");
+    assert!(fg > 1e-3, "open-loop and feedback gains coincide ({fg:e})");
+}
+
+fn without_cross_weights(spec: &GameSpec) -> GameSpec {
+    let mut s = spec.clone();
+    for (i, row) in s.r.iter_mut().enumerate() {
+        for (j, e) in row.iter_mut().enumerate() {
+            if i != j {
+                *e = None;
+            }
+        }
+    }
+    s
+}
+
+#[test]
+fn cross_weights_change_feedback_but_not_open_loop() {
+    for (seed, m) in [
+        (41u64, vec![2, 2]),
+        (42, vec![1, 2, 2]),
+        (43, vec![1, 1, 1, 1]),
+    ] {
+        let rg = random_game(seed, 5, &m, 12, true, true);
+        assert!(
+            rg.spec
+                .r
+                .iter()
+                .enumerate()
+                .any(|(i, row)| row.iter().enumerate().any(|(j, e)| i != j && e.is_some())),
+            "the random game has cross weights"
+        );
+        let with = Game::new(rg.spec.clone()).unwrap();
+        let without = Game::new(without_cross_weights(&rg.spec)).unwrap();
+        let fa = feedback(with.clone());
+        let fbb = feedback(without.clone());
+        let mut oa = Solver::new(with, SolverSettings::default()).unwrap();
+        let mut ob = Solver::new(without, SolverSettings::default()).unwrap();
+        oa.solve().unwrap();
+        ob.solve().unwrap();
+        let (mut dfb, mut dol) = (0.0f64, 0.0f64);
+        for k in 0..12 {
+            dfb = dfb.max(rel(
+                fa.solution().unwrap().gain_stacked(k),
+                fbb.solution().unwrap().gain_stacked(k),
+            ));
+            dol = dol.max(rel(
+                oa.solution().unwrap().gain_stacked(k),
+                ob.solution().unwrap().gain_stacked(k),
+            ));
+            dol = dol.max(rel(
+                oa.solution().unwrap().feedforward_stacked(k).as_mat(),
+                ob.solution().unwrap().feedforward_stacked(k).as_mat(),
+            ));
+        }
+        println!(
+            "P={}: R_ij changes the feedback gains by {dfb:.3e}, the open-loop ones by {dol:e}",
+            m.len()
+        );
+        // Open loop: R_ij never enters the recursion, so the gains are bit-identical.
+        assert_eq!(dol, 0.0);
+        // Feedback: R_ij enters P_i; the random R_ij are O(1), so the change is O(1e-2) or more.
+        assert!(dfb > 1e-4, "{dfb:e}");
+        // The last stage does not see R_ij yet (P_i[N] = S_i): K[N-1] is the same.
+        let last = rel(
+            fa.solution().unwrap().gain_stacked(11),
+            fbb.solution().unwrap().gain_stacked(11),
+        );
+        assert_eq!(last, 0.0);
+    }
+}
+
+// ---- existence and convergence errors ----
+
+fn coupled_scalar_game(eps: f64, horizon: usize) -> Game {
+    let player = || {
+        Player::new(scalar(1.0))
+            .state_weight(scalar(0.0))
+            .terminal_weight(scalar(1.0))
+            .input_weight(scalar(eps))
+    };
+    Game::builder(horizon)
+        .dynamics(scalar(1.0))
+        .player(player())
+        .player(player())
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn singular_stage_system_names_the_stage() {
+    // K[N-1] = [[eps + 1, 1], [1, 1 + eps]] is singular for eps = 0.
+    let mut s =
+        FeedbackSolver::new(coupled_scalar_game(0.0, 5), FeedbackSettings::default()).unwrap();
+    match s.solve() {
+        Err(DgameError::SingularStage {
+            stage,
+            players,
+            pivot_ratio,
+            ..
+        }) => {
+            assert_eq!(stage, 4);
+            assert_eq!(players, Players(vec![0, 1]));
+            assert!(pivot_ratio < 1e-14);
+        }
+        other => panic!("expected SingularStage, got {other:?}"),
+    }
+    assert_eq!(s.solution().unwrap_err(), DgameError::NotSolved);
+    assert_eq!(s.equilibrium(&[1.0]).unwrap_err(), DgameError::NotSolved);
+    // A player without influence (B_1 = 0) whose R_11[2] = 0: only stage 2's system is singular.
+    let r11: Vec<Mat<f64>> = (0..6)
+        .map(|k| scalar(if k == 2 { 0.0 } else { 1.0 }))
+        .collect();
+    let game = Game::builder(6)
+        .dynamics(scalar(0.9))
+        .player(
+            Player::new(scalar(0.0))
+                .state_weight(scalar(1.0))
+                .terminal_weight(scalar(1.0))
+                .input_weight(r11),
+        )
+        .player(
+            Player::new(scalar(1.0))
+                .state_weight(scalar(1.0))
+                .terminal_weight(scalar(1.0))
+                .input_weight(scalar(1.0)),
+        )
+        .build()
+        .unwrap();
+    let mut s = FeedbackSolver::new(game, FeedbackSettings::default()).unwrap();
+    let e = s.solve().unwrap_err();
+    println!("{e}");
+    match e {
+        DgameError::SingularStage { stage, players, .. } => {
+            // The stage is named exactly; an exactly zero pivot column makes faer's LU produce NaN
+            // further down, so the kernel (crate::stage) names every player instead of player 1.
+            assert_eq!(stage, 2);
+            assert!(players.0.contains(&0), "{players:?}");
+        }
+        other => panic!("expected SingularStage, got {other:?}"),
+    }
+    // The stationary iteration of the first game fails at its first stage system.
+    let e = stationary_feedback_nash(&coupled_scalar_game(0.0, 5), FeedbackSettings::default())
+        .unwrap_err();
+    assert!(
+        matches!(e, DgameError::SingularIteration { iteration: 0, .. }),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn stationary_errors() {
+    // Unstabilizable: A = 1.5, B_i = 0, Q_i = 1: P_i grows like 2.25^t and overflows.
+    let p = || {
+        Player::new(scalar(0.0))
+            .state_weight(scalar(1.0))
+            .terminal_weight(scalar(1.0))
+            .input_weight(scalar(1.0))
+    };
+    let game = Game::builder(10)
+        .dynamics(scalar(1.5))
+        .player(p())
+        .player(p())
+        .build()
+        .unwrap();
+    let e = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    println!("{e}");
+    match e {
+        DgameError::NotConverged {
+            residual,
+            iterations,
+            ..
+        } => {
+            assert!(residual.is_infinite() && iterations > 100 && iterations < 100_000);
+        }
+        other => panic!("expected NotConverged, got {other:?}"),
+    }
+    // An iteration limit of 1 on a good game.
+    let good = Game::new(random_game(51, 4, &[1, 2], 10, false, false).spec).unwrap();
+    let e = stationary_feedback_nash(&good, FeedbackSettings::default().with_max_iterations(1))
+        .unwrap_err();
+    assert!(
+        matches!(e, DgameError::NotConverged { iterations: 1, residual, .. } if residual > 1e-12),
+        "{e:?}"
+    );
+    // Converges, but an unweighted unstable mode stays: A = diag(0.5, 1.5), B = e_1, Q = S = e_1 e_1^T.
+    let a = Mat::from_fn(2, 2, |i, j| {
+        if i != j {
+            0.0
+        } else if i == 0 {
+            0.5
+        } else {
+            1.5
+        }
+    });
+    let b = Mat::from_fn(2, 1, |i, _| if i == 0 { 1.0 } else { 0.0 });
+    let q = Mat::from_fn(2, 2, |i, j| if i == 0 && j == 0 { 1.0 } else { 0.0 });
+    let p = || {
+        Player::new(b.clone())
+            .state_weight(q.clone())
+            .terminal_weight(q.clone())
+            .input_weight(scalar(1.0))
+    };
+    let game = Game::builder(10)
+        .dynamics(a)
+        .player(p())
+        .player(p())
+        .build()
+        .unwrap();
+    let e = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    match e {
+        DgameError::UnstableClosedLoop { spectral_radius } => {
+            assert!((spectral_radius - 1.5).abs() < 1e-12, "{spectral_radius}")
+        }
+        other => panic!("expected UnstableClosedLoop, got {other:?}"),
+    }
+    // Time-varying data.
+    let tv = Game::new(random_game(52, 4, &[1, 2], 10, true, false).spec).unwrap();
+    assert_eq!(
+        stationary_feedback_nash(&tv, FeedbackSettings::default()).unwrap_err(),
+        DgameError::NotTimeInvariant
+    );
+    // Settings are validated and name the field.
+    match FeedbackSettings::default().with_tolerance(0.0).validate() {
+        Err(DgameError::InvalidSetting {
+            field: "tolerance", ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+    match FeedbackSolver::new(
+        good,
+        FeedbackSettings::default().with_rcond_tolerance(f64::NAN),
+    ) {
+        Err(DgameError::InvalidSetting {
+            field: "rcond_tolerance",
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+}
+
+// ---- stationary, P > 1 ----
+
+#[test]
+fn stationary_is_the_long_horizon_limit_and_certified() {
+    for (seed, m) in [(61u64, vec![2, 2]), (62, vec![1, 2, 1])] {
+        let mut rg = random_game(seed, 5, &m, 300, false, false);
+        let game = Game::new(rg.spec.clone()).unwrap();
+        let st = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap();
+        let fb = feedback(game.clone());
+        let e0 = rel(fb.first_stage_gain().unwrap(), st.gain_stacked().as_ref());
+        let cert = certify_stationary(&game, &st, FeedbackSettings::default()).unwrap();
+        println!(
+            "stationary P={}: {} iterations, residual {:.2e}, rho {:.4}; |K[0] (N = 300) - H| {e0:.2e}; certificate gain {:.2e} value {:.2e}",
+            m.len(),
+            st.iterations,
+            st.residual,
+            st.spectral_radius,
+            cert.max_gain_gap_rel(),
+            cert.max_value_gap_rel()
+        );
+        // 300 stages with rho(F) < 1: the finite-horizon gain has converged to rounding.
+        assert!(e0 < 1e-9, "{e0:e}");
+        // The certificate's own iteration stops at 1e-12 relative change: 1e-9 leaves margin for
+        // the 1 / (1 - rho^2) amplification.
+        assert!(
+            cert.max_gap_rel() < 1e-9 && cert.max_value_gap_rel() < 1e-9,
+            "{cert:?}"
+        );
+        assert!(st.spectral_radius < 1.0 && st.residual <= 1e-12);
+        // The certificate fails for a law that is not the equilibrium's.
+        let mut wrong = st.clone();
+        wrong.gains[0][(0, 0)] += 0.1;
+        let bad = certify_stationary(&game, &wrong, FeedbackSettings::default()).unwrap();
+        assert!(bad.max_gap_rel() > 1e-3);
+        // Drift and references do not change the stationary gains.
+        rg.spec.c = Some(StageData::Invariant(Col::from_fn(5, |i| i as f64)));
+        let affine = Game::new(rg.spec).unwrap();
+        let st2 = stationary_feedback_nash(&affine, FeedbackSettings::default()).unwrap();
+        assert_eq!(st2.gains, st.gains);
+    }
+}
+
+// ---- JSON, clone, allocation ----
+
+#[test]
+fn json_forms_have_the_documented_keys() {
+    let rg = random_game(71, 4, &[1, 2], 8, false, true);
+    let game = Game::new(rg.spec).unwrap();
+    let mut fb = feedback(game.clone());
+    let cert = fb.certificate().unwrap();
+    let eq = fb.equilibrium(&rg.x0).unwrap().clone();
+    let file = FeedbackFile::new(fb.solution().unwrap(), Some(&eq), Some(&cert), false);
+    let v = serde_json::to_value(&file).unwrap();
+    for key in ["H0", "u", "x", "costs", "certificate"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["certificate"]["available"], true);
+    assert_eq!(v["H0"][1].as_array().unwrap().len(), 2);
+    let back: FeedbackFile = serde_json::from_value(v).unwrap();
+    assert_eq!(back, file);
+    let st = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap();
+    let sf = StationaryFile::new(&st, None);
+    let v = serde_json::to_value(&sf).unwrap();
+    for key in ["H", "iterations", "residual", "spectral_radius"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["certificate"]["available"], false);
+}
+
+#[test]
+fn try_clone_and_first_stage_law() {
+    let rg = random_game(81, 5, &[2, 1], 10, true, true);
+    let fb = feedback(Game::new(rg.spec).unwrap());
+    let c = fb.try_clone().unwrap();
+    let (mut u1, mut u2) = (vec![0.0; 3], vec![0.0; 3]);
+    fb.first_stage_input(&rg.x0, &mut u1).unwrap();
+    c.first_stage_input(&rg.x0, &mut u2).unwrap();
+    assert_eq!(u1, u2);
+    // u[0] = -K[0] x0 - k[0].
+    let k0 = fb.first_stage_gain().unwrap();
+    let kf = fb.solution().unwrap().feedforward_stacked(0);
+    for r in 0..3 {
+        let mut acc = kf[r];
+        for j in 0..5 {
+            acc += k0[(r, j)] * rg.x0[j];
+        }
+        assert_eq!(u1[r], -acc);
+    }
+    assert!(matches!(
+        fb.first_stage_input(&rg.x0[..4], &mut u1),
+        Err(DgameError::Length {
+            expected: 5,
+            found: 4,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn hot_path_does_not_allocate() {
+    let (v, c) = count(|| vec![1.0f64; 8]);
+    assert_eq!((v.len(), c), (8, 1));
+    for (n, m, nh, tv, affine) in [
+        (26, vec![4, 4], 100, false, false),
+        (26, vec![4, 4], 100, false, true),
+        (12, vec![2, 3, 1], 30, true, true),
+    ] {
+        let rg = random_game(3, n, &m, nh, tv, affine);
+        let mut s =
+            FeedbackSolver::new(Game::new(rg.spec).unwrap(), FeedbackSettings::default()).unwrap();
+        let mut u0 = vec![0.0; m.iter().sum()];
+        for rep in 0..3 {
+            let (r, c) = count(|| s.solve().map(|_| ()));
+            r.unwrap();
+            assert_eq!(
+                c, 0,
+                "solve() allocated {c} times (n {n}, repetition {rep})"
+            );
+            let (r, c) = count(|| s.equilibrium(&rg.x0).map(|_| ()));
+            r.unwrap();
+            assert_eq!(c, 0, "equilibrium() allocated {c} times");
+            let (r, c) = count(|| s.first_stage_input(&rg.x0, &mut u0));
+            r.unwrap();
+            assert_eq!(c, 0, "first_stage_input() allocated {c} times");
+        }
+    }
+}
