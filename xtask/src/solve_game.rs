@@ -42,13 +42,42 @@ pub struct Args {
     #[arg(long, default_value_t = SolverSettings::default().rcond_tolerance)]
     pub rcond_tolerance: f64,
     /// Solve the full recursion even when the game splits into independent sub-games
-    /// (docs/dgame.md, "Decoupled games"); for comparing the two.
+    /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop only.
     #[arg(long)]
     pub no_decouple: bool,
+    /// The information structure: `open-loop` (default; every player knows x0 only) or
+    /// `feedback` (stagewise, Markov-perfect: each player's law reacts to the state; docs/dgame.md,
+    /// "Feedback Nash equilibria").
+    #[arg(long, value_enum, default_value_t = Equilibrium::OpenLoop)]
+    pub equilibrium: Equilibrium,
+    /// With `--equilibrium feedback`: the stationary (infinite-horizon) equilibrium of a
+    /// time-invariant game instead of the finite-horizon one.
+    #[arg(long)]
+    pub stationary: bool,
+}
+
+/// `--equilibrium`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Equilibrium {
+    /// Open-loop Nash (dgame::Solver).
+    OpenLoop,
+    /// Feedback Nash (dgame::FeedbackSolver, dgame::stationary_feedback_nash).
+    Feedback,
 }
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.stationary && args.equilibrium != Equilibrium::Feedback {
+        anyhow::bail!("--stationary needs --equilibrium feedback");
+    }
+    if args.equilibrium == Equilibrium::Feedback && args.no_decouple {
+        anyhow::bail!(
+            "--no-decouple applies to the open-loop solver only (the feedback solver does not split games)"
+        );
+    }
+    if args.stationary && (args.all_stages || args.repeat.is_some()) {
+        anyhow::bail!("--all-stages and --repeat do not apply to --stationary");
+    }
     let text = dgame::json::read_game_text(&args.file)?;
     let file: GameFile = serde_json::from_str(&text)
         .with_context(|| format!("parsing {} as a game", args.file.display()))?;
@@ -72,6 +101,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 dgame::Num(MAX_REPEAT_FLOPS)
             );
         }
+    }
+    if args.equilibrium == Equilibrium::Feedback {
+        return feedback(&args, game, &x0);
     }
     let mut solver = Solver::new(game, settings)
         .with_context(|| format!("setting up the solver for {}", args.file.display()))?;
@@ -131,4 +163,118 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// `--equilibrium feedback` (finite horizon, or `--stationary`).
+fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
+    use dgame::feedback::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
+    use dgame::{FeedbackSettings, FeedbackSolver, certify_stationary, stationary_feedback_nash};
+    let name = args.file.display().to_string();
+    let settings = FeedbackSettings::default().with_rcond_tolerance(args.rcond_tolerance);
+    if args.stationary {
+        let st = stationary_feedback_nash(&game, settings.clone())
+            .with_context(|| format!("the stationary feedback Nash equilibrium of {name}"))?;
+        let cert = certify_stationary(&game, &st, settings);
+        if args.json {
+            let mut out = StationaryFile::new(&st, cert.as_ref().ok());
+            if let Err(e) = &cert {
+                out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
+            }
+            println!("{}", serde_json::to_string(&out)?);
+            return Ok(());
+        }
+        println!(
+            "{name}: stationary feedback Nash equilibrium of {} players, n = {}",
+            game.players(),
+            game.state_dim()
+        );
+        println!(
+            "coupled Riccati iteration: {} steps, relative residual {:.3e}, closed-loop spectral radius {:.6}",
+            st.iterations, st.residual, st.spectral_radius
+        );
+        for (i, h) in st.gains.iter().enumerate() {
+            println!(
+                "player {}: H_{} is {}x{}, max |entry| {:.6e}",
+                i + 1,
+                i + 1,
+                h.nrows(),
+                h.ncols(),
+                h.col_iter()
+                    .flat_map(|c| c.iter().copied().collect::<Vec<_>>())
+                    .fold(0.0_f64, |m, v| m.max(v.abs()))
+            );
+        }
+        print_certificate(cert.as_ref().map_err(|e| e.to_string()));
+        return Ok(());
+    }
+    let mut solver = FeedbackSolver::new(game, settings)
+        .with_context(|| format!("setting up the feedback solver for {name}"))?;
+    solver.solve().context("solving the feedback game")?;
+    let timing = match args.repeat {
+        Some(k) => {
+            let mut times = Vec::with_capacity(k as usize);
+            for _ in 0..k {
+                let t = std::time::Instant::now();
+                solver.solve().context("solving the feedback game")?;
+                times.push(t.elapsed().as_secs_f64());
+            }
+            times.sort_unstable_by(f64::total_cmp);
+            Some((k, times[times.len() / 2]))
+        }
+        None => None,
+    };
+    let eq = solver
+        .equilibrium(x0)
+        .with_context(|| format!("the feedback equilibrium of {name} for its x0"))?
+        .clone();
+    let cert = solver.certificate();
+    let sol = solver.solution().context("solution missing after solve")?;
+    if args.json {
+        let mut out = FeedbackFile::new(sol, Some(&eq), cert.as_ref().ok(), args.all_stages);
+        if let Err(e) = &cert {
+            out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
+        }
+        let mut value = serde_json::to_value(&out)?;
+        if let serde_json::Value::Object(map) = &mut value {
+            map.insert("x0".into(), serde_json::json!(x0));
+            if let Some((k, med)) = timing {
+                map.insert(
+                    "timing".into(),
+                    serde_json::json!({"repeat": k, "median_solve_seconds": med}),
+                );
+            }
+        }
+        println!("{}", serde_json::to_string(&value)?);
+        return Ok(());
+    }
+    let g = solver.game();
+    println!(
+        "{name}: feedback Nash equilibrium of {} players, n = {}, horizon {}",
+        g.players(),
+        g.state_dim(),
+        g.horizon()
+    );
+    for (i, c) in eq.costs().iter().enumerate() {
+        println!("player {}: cost Gamma_{} = {c:.9e}", i + 1, i + 1);
+    }
+    print_certificate(cert.as_ref().map_err(|e| e.to_string()));
+    if let Some((k, med)) = timing {
+        println!(
+            "median wall time of one solve over {k} solves: {:.1} us",
+            med * 1e6
+        );
+    }
+    Ok(())
+}
+
+/// The certificate's line of the text output.
+fn print_certificate(cert: Result<&dgame::FeedbackCertificate, String>) {
+    match cert {
+        Ok(c) => println!(
+            "certificate: largest relative gap of a player's best response to the others' laws: gain {:.3e}, feedforward {:.3e}",
+            c.max_gain_gap_rel(),
+            c.max_feedforward_gap_rel()
+        ),
+        Err(e) => println!("certificate unavailable: {e}"),
+    }
 }

@@ -1,0 +1,97 @@
+//! `cargo xtask solve-game --equilibrium feedback [--stationary] [--json]` on the shipped example
+//! game: the keys the issue names, a certificate that holds, and refused flag combinations.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask/ has a parent")
+        .to_path_buf()
+}
+
+fn xtask(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .current_dir(repo())
+        .stdin(Stdio::null())
+        .output()
+        .expect("run xtask")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let o = xtask(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+const GAME: &str = "docs/examples/two_player_game.json";
+
+#[test]
+fn feedback_json_has_the_open_loop_keys_and_a_certificate() {
+    let o = json(&["solve-game", GAME, "--equilibrium", "feedback", "--json"]);
+    for k in ["H0", "u", "x", "costs", "certificate"] {
+        assert!(o.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(o["equilibrium"], "feedback");
+    let c = &o["certificate"];
+    assert_eq!(c["available"], true, "{c}");
+    // Every player's best response to the others' laws is its own law (round-off).
+    for p in c["players"].as_array().expect("players") {
+        let gap = p["gain_gap_rel"].as_f64().expect("gain_gap_rel");
+        assert!(gap < 1e-9, "{p}");
+    }
+    // The open-loop solve of the same game has the same keys (the default equilibrium).
+    let ol = json(&["solve-game", GAME, "--json"]);
+    assert!(ol.get("H0").is_some() && ol.get("costs").is_some());
+}
+
+#[test]
+fn stationary_json_has_the_gains_and_the_iteration() {
+    let o = json(&[
+        "solve-game",
+        GAME,
+        "--equilibrium",
+        "feedback",
+        "--stationary",
+        "--json",
+    ]);
+    for k in ["H", "iterations", "residual", "spectral_radius"] {
+        assert!(o.get(k).is_some(), "missing {k}");
+    }
+    let rho = o["spectral_radius"].as_f64().unwrap();
+    assert!(rho > 0.0 && rho < 1.0, "{rho}");
+    assert!(o["residual"].as_f64().unwrap() < 1e-9);
+    assert_eq!(o["H"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn refused_flag_combinations_name_the_flag() {
+    for (args, word) in [
+        (vec!["solve-game", GAME, "--stationary"], "--stationary"),
+        (
+            vec![
+                "solve-game",
+                GAME,
+                "--equilibrium",
+                "feedback",
+                "--no-decouple",
+            ],
+            "--no-decouple",
+        ),
+        (
+            vec!["solve-game", GAME, "--equilibrium", "nash"],
+            "--equilibrium",
+        ),
+    ] {
+        let o = xtask(&args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(word), "{args:?}: {err}");
+    }
+}
