@@ -376,8 +376,8 @@ impl FeedbackSolver {
         &self.settings
     }
 
-    /// Scratch memory of one stage system's LU ([`crate::stage`]), for a game with `m_total`
-    /// stacked inputs; [`FeedbackSolver::new`] allocates it once.
+    /// Scratch memory of one stage system's partial-pivot LU (faer's `lu_in_place_scratch`), for
+    /// a game with `m_total` stacked inputs; [`FeedbackSolver::new`] allocates it once.
     pub fn stage_scratch(m_total: usize, par: Par) -> faer::dyn_stack::StackReq {
         crate::stage::stage_scratch(m_total, par)
     }

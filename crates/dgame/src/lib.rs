@@ -1,4 +1,4 @@
-//! # dgame: open-loop Nash equilibria of N-player discrete-time linear-quadratic games
+//! # dgame: open-loop and feedback Nash equilibria of N-player discrete-time linear-quadratic games
 //!
 //! Players i = 1..P (0-based `0..P` in the API) with inputs u_i in R^{m_i} share the dynamics
 //!
@@ -53,13 +53,20 @@
 //!   with different references ([`CoalitionError`]).
 //! - [`report`]: a solved game as readable text ([`SolveReport`]) and the median time of repeated
 //!   solves.
+//! - [`feedback`]: feedback (stagewise, Markov-perfect) Nash equilibria of the same games:
+//!   [`FeedbackSolver`] (finite horizon, affine laws u_i = -K_i\[k\] x - k_i\[k\] with the value
+//!   functions, allocation-free after construction; the cross weights R_ij do change this
+//!   equilibrium), [`stationary_feedback_nash`] (the coupled algebraic Riccati equations of a
+//!   time-invariant game by fixed-point iteration, with the closed loop's spectral radius) and the
+//!   best-response certificates [`certify_feedback`], [`certify_stationary`].
 //! - `serde` feature (default): JSON forms of games and solutions, and the size-limited reading of a
 //!   game file ([`json`]). `bench-internals`
 //!   feature: makes the stage-system kernel (`dgame::stage`) public for the `components` bench; not
 //!   part of the supported API.
 //!
 //! ## What it does not do
-//! Feedback (closed-loop / Markov) Nash equilibria, Stackelberg games, constraints, nonlinear dynamics,
+//! Stackelberg games, feedback equilibria with nonlinear laws or of the decoupled sub-games one by one
+//! (the feedback solve is always dense), constraints, nonlinear dynamics,
 //! cooperative solution concepts beyond [`coalition`]'s (no bargaining, no side payments, no core).
 //! Nothing in it is specific to any application.
 //!

@@ -114,6 +114,7 @@ fn stage(g: &Game, k: usize) -> Stage {
 
 /// Independent finite-horizon LQ tracking (P = 1) by the textbook Riccati recursion:
 /// returns per stage (L[k], l[k], V[k]) with u = -L x - l and V[N] = S.
+#[allow(clippy::type_complexity)]
 fn lqr(g: &Game) -> (Vec<Mat<f64>>, Vec<Col<f64>>, Vec<Mat<f64>>) {
     let nh = g.horizon();
     let mut v = g.s(0).to_owned();

@@ -129,6 +129,9 @@ fn others_loop(
     (at, et, qt, qlin)
 }
 
+/// (V, v, L, l) of one Riccati step.
+type RiccatiStep = (Mat<f64>, Col<f64>, Mat<f64>, Col<f64>);
+
 /// One step of player i's Riccati recursion: (V, v, L, l) from (V', v').
 fn riccati_step(
     game: &Game,
@@ -137,7 +140,7 @@ fn riccati_step(
     gains: MatRef<'_, f64>,
     v: &Mat<f64>,
     vv: &Col<f64>,
-) -> Result<(Mat<f64>, Col<f64>, Mat<f64>, Col<f64>), DgameError> {
+) -> Result<RiccatiStep, DgameError> {
     let (at, et, qt, qlin) = others_loop(game, i, k, gains);
     let bi = game.b_i(i, k);
     let rii = game

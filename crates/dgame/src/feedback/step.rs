@@ -8,8 +8,8 @@
 //! 2. M = T B + blockdiag(R_ii), right-hand side [T A | T c - (B_i^T z_i)_i];
 //! 3. factor M, check its conditioning, form M^{-1} ([`crate::stage`]);
 //! 4. [K | k] = M^{-1} [T A | T c - B^T z] and [F | d] = [A | c] - B [K | k];
-//! 5. Y_i = Z_i [F | d], W_ij = R_ij [K_j | k_j] and
-//!    E_i = F^T [Y_i\[:, :n\] | Y_i\[:, n\] - z_i] + sum_j K_j^T W_ij (n x (n+1));
+//! 5. with G = [F; K] and R_i = blockdiag_j R_ij, one product per player
+//!    E_i = G^T [Z_i F, Z_i d - z_i; R_i K, R_i k] = [F^T Z_i F + sum_j K_j^T R_ij K_j | ...] (n x (n+1));
 //!    P_i\[k\] = sym(Q_i + E_i\[:, :n\]), p_i\[k\] = Q_i r_i - E_i\[:, n\] and
 //!    const_i\[k\] = const_i\[k+1\] + 1/2 r_i^T Q_i r_i + 1/2 sum_j k_j^T R_ij k_j + 1/2 d^T Z_i d - z_i^T d.
 
@@ -66,32 +66,31 @@ pub(crate) struct Step {
     lu: Mat<f64>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
-    /// Y = [Z_1; ...; Z_P] [F | d] ((P n) x (n+1)).
-    y: Mat<f64>,
-    /// F^T (n x n), stored so that the products read contiguous columns.
-    ft: Mat<f64>,
+    /// G^T = [F^T | K^T] (n x (n+M)), stored so that the product reads contiguous columns.
+    gt: Mat<f64>,
+    /// X_i = [Z_i [F | d]; R_i [K | k]] ((n+M) x (n+1)), one player at a time.
+    x: Mat<f64>,
+    /// R_i = blockdiag_j R_ij\[k\] (M x M; zero blocks for absent R_ij).
+    rblk: Mat<f64>,
     /// E_i (n x (n+1)).
     e: Mat<f64>,
-    /// W_ij = R_ij [K_j | k_j] (max m_j x (n+1)).
-    w: Mat<f64>,
     mem: MemBuffer,
 }
 
 impl Step {
     /// Buffers for `game`.
     pub(crate) fn new(game: &Game, par: Par) -> Self {
-        let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
-        let m_max = game.input_dims().iter().copied().max().unwrap_or(0);
+        let (n, mt) = (game.state_dim(), game.total_inputs());
         Step {
             t: Mat::zeros(mt, n),
             tk: Mat::zeros(mt, mt + n + 1),
             lu: Mat::zeros(mt, mt),
             perm: vec![0; mt],
             perm_inv: vec![0; mt],
-            y: Mat::zeros(np * n, n + 1),
-            ft: Mat::zeros(n, n),
+            gt: Mat::zeros(n, n + mt),
+            x: Mat::zeros(n + mt, n + 1),
+            rblk: Mat::zeros(mt, mt),
             e: Mat::zeros(n, n + 1),
-            w: Mat::zeros(m_max, n + 1),
             mem: MemBuffer::new(stage::stage_scratch(mt, par)),
         }
     }
@@ -197,57 +196,66 @@ impl Step {
             -1.0,
             par,
         );
-        // 5. Y = Z [F | d], then E_i, P_i[k], p_i[k] and the constants.
-        matmul(
-            self.y.as_mut(),
-            Accum::Replace,
-            next.p,
-            out.phi.rb(),
-            1.0,
-            par,
-        );
-        self.ft.copy_from(out.phi.rb().subcols(0, n).transpose());
+        // 5. G^T = [F^T | K^T]; per player X_i = [Z_i [F | d]; R_i [K | k]] (R_i = blockdiag_j R_ij)
+        //    and E_i = G^T X_i: the quadratic, cross-weight and linear terms in one product.
+        self.gt
+            .as_mut()
+            .subcols_mut(0, n)
+            .copy_from(out.phi.rb().subcols(0, n).transpose());
+        self.gt
+            .as_mut()
+            .subcols_mut(n, mt)
+            .copy_from(out.gains.rb().subcols(0, n).transpose());
         for i in 0..np {
-            let mut yi = self.y.as_mut().subrows_mut(i * n, n);
+            let (mut xz, mut xw) = self.x.as_mut().split_at_row_mut(n);
+            matmul(
+                xz.rb_mut(),
+                Accum::Replace,
+                next.p.subrows(i * n, n),
+                out.phi.rb(),
+                1.0,
+                par,
+            );
+            self.rblk.fill(0.0);
+            for j in 0..np {
+                if let Some(rij) = g.r(i, j, k) {
+                    let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
+                    self.rblk
+                        .as_mut()
+                        .submatrix_mut(off, off, mj, mj)
+                        .copy_from(rij);
+                }
+            }
+            matmul(
+                xw.rb_mut(),
+                Accum::Replace,
+                self.rblk.as_ref(),
+                out.gains.rb(),
+                1.0,
+                par,
+            );
             let mut cst = 0.0;
             if affine {
-                // 1/2 d^T Z_i d - z_i^T d, then Y_i[:, n] <- Z_i d - z_i.
+                // 1/2 d^T Z_i d - z_i^T d + 1/2 k^T R_i k, then X_i[:n, n] <- Z_i d - z_i.
                 let d = out.phi.rb().col(n);
                 let zl = next.lin.col(i);
                 for r in 0..n {
-                    cst += d[r] * (0.5 * yi[(r, n)] - zl[r]);
-                    yi[(r, n)] -= zl[r];
+                    cst += d[r] * (0.5 * xz[(r, n)] - zl[r]);
+                    xz[(r, n)] -= zl[r];
+                }
+                let kf = out.gains.rb().col(n);
+                for r in 0..mt {
+                    cst += 0.5 * kf[r] * xw[(r, n)];
                 }
             }
             matmul(
                 self.e.as_mut(),
                 Accum::Replace,
-                self.ft.as_ref(),
-                yi.rb(),
+                self.gt.as_ref(),
+                self.x.as_ref(),
                 1.0,
                 par,
             );
-            for j in 0..np {
-                let Some(rij) = g.r(i, j, k) else { continue };
-                let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
-                let gj = out.gains.rb().subrows(off, mj);
-                let mut w = self.w.as_mut().subrows_mut(0, mj);
-                matmul(w.rb_mut(), Accum::Replace, rij, gj, 1.0, par);
-                matmul(
-                    self.e.as_mut(),
-                    Accum::Add,
-                    gj.subcols(0, n).transpose(),
-                    w.rb(),
-                    1.0,
-                    par,
-                );
-                if affine {
-                    let kj = gj.col(n);
-                    for r in 0..mj {
-                        cst += 0.5 * kj[r] * w[(r, n)];
-                    }
-                }
-            }
             // P_i[k] = sym(Q_i + E_i[:, :n]): exactly symmetric, whatever the rounding of E_i.
             let q = g.q(i, k);
             let mut pk = out.p.rb_mut().subrows_mut(i * n, n);
