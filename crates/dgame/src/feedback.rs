@@ -3,7 +3,8 @@
 //! In the feedback information structure every player observes the state x\[k\] at every stage and
 //! plays a law of it; a feedback Nash equilibrium is a set of laws u_i\[k\] = -K_i\[k\] x - k_i\[k\]
 //! from which no player gains by deviating at any stage and state (Basar and Olsder, *Dynamic
-//! Noncooperative Game Theory*, 2nd ed., SIAM 1999, Thm. 6.6 and Cor. 6.1). The value functions
+//! Noncooperative Game Theory*, 2nd ed., SIAM 1999, Ch. 6: the feedback Nash equilibrium of
+//! affine-quadratic difference games, derived by dynamic programming). The value functions
 //! are V_i\[k\](x) = 1/2 x^T P_i\[k\] x - p_i\[k\]^T x + const_i\[k\], from V_i\[N\](x) =
 //! 1/2 (x - r_i\[N\])^T S_i (x - r_i\[N\]), and at every stage k, with Z_i = P_i\[k+1\], z_i = p_i\[k+1\],
 //! the first-order conditions of all players together are one linear system for all gains,
@@ -29,7 +30,7 @@
 //!   equilibrium for an x\[0\], the first-stage law for receding-horizon use).
 //! - [`stationary_feedback_nash`]: the stationary (infinite-horizon) feedback Nash gains of a
 //!   time-invariant game by iterating the same recursion to a fixed point (the coupled Riccati
-//!   iteration, Engwerda, *LQ Dynamic Optimization and Differential Games*, Wiley 2005, Ch. 8), with
+//!   iteration; Engwerda, *LQ Dynamic Optimization and Differential Games*, Wiley 2005), with
 //!   the closed loop's spectral radius.
 //! - [`certify_feedback`], [`certify_stationary`]: each player's best response (a Riccati recursion on
 //!   the others' closed loop) against its equilibrium law.

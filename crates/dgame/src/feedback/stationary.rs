@@ -6,8 +6,8 @@
 //!
 //! solved by iterating the finite-horizon recursion ([`super::step`]) from P_i^(0) = S_i to a fixed
 //! point (the coupled Riccati iteration; Engwerda, *LQ Dynamic Optimization and Differential Games*,
-//! Wiley 2005, Ch. 8; Basar and Olsder 1999, Sec. 6.2.3, for the limit of the finite-horizon
-//! equilibrium). The coupled equations can have several solutions; the iteration finds the limit of
+//! Wiley 2005; Basar and Olsder 1999, Ch. 6, for the finite-horizon equilibrium whose limit this
+//! is). The coupled equations can have several solutions; the iteration finds the limit of
 //! the finite-horizon equilibria with terminal weights S_i, when that limit exists. It is accepted
 //! only when the closed loop F is Schur stable (spectral radius < 1).
 
