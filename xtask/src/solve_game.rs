@@ -172,7 +172,7 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
     let name = args.file.display().to_string();
     let settings = FeedbackSettings::default().with_rcond_tolerance(args.rcond_tolerance);
     if args.stationary {
-        let st = stationary_feedback_nash(&game, settings.clone())
+        let st = stationary_feedback_nash(&game, settings)
             .with_context(|| format!("the stationary feedback Nash equilibrium of {name}"))?;
         let cert = certify_stationary(&game, &st, settings);
         if args.json {
