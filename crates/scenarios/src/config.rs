@@ -501,6 +501,18 @@ fn invalid(field: &str, value: impl std::fmt::Display, reason: &str) -> Scenario
     }
 }
 
+/// A coalition as an error message shows it: at most 20 drones, then how many there are (a long
+/// list would bury the message).
+fn members_text(members: &[usize]) -> String {
+    const SHOWN: usize = 20;
+    if members.len() <= SHOWN {
+        format!("{members:?}")
+    } else {
+        let head: Vec<String> = members[..SHOWN].iter().map(|d| d.to_string()).collect();
+        format!("[{}, ... ({} drones)]", head.join(", "), members.len())
+    }
+}
+
 fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() {
         Ok(())
@@ -1017,14 +1029,14 @@ impl Scenario {
                 if !(1..=n).contains(&d) {
                     return Err(invalid(
                         &field,
-                        format!("{members:?}"),
+                        members_text(members),
                         &format!("names drone {d}, but the drones are 1..{n} (`drones` = {n})"),
                     ));
                 }
                 if let Some(other) = seen[d] {
                     return Err(invalid(
                         &field,
-                        format!("{members:?}"),
+                        members_text(members),
                         &format!(
                             "names drone {d}, which is already in controller.coalitions[{other}]"
                         ),

@@ -228,3 +228,22 @@ fn csv_paths_resolve_relative_to_the_scenario_file() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A long coalition list in an error is cut to its first 20 drones and its length, so the message
+/// stays readable (a 2999-drone list made a 15 kB one).
+#[test]
+fn long_coalitions_are_cut_in_errors() {
+    let list: Vec<String> = (1..3000).map(|d| d.to_string()).collect();
+    let text = format!(
+        "name = \"t\"\ndrones = 3\nduration_s = 1\n[reference]\nkind = \"hover\"\n[disturbance]\nkind = \"none\"\n[controller]\ncoalitions = [[{}]]\n",
+        list.join(", ")
+    );
+    let e = rollnash_scenarios::Scenario::from_toml_str(&text, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("controller.coalitions[0]") && e.contains("(2999 drones)"),
+        "{e}"
+    );
+    assert!(e.len() < 400, "{} bytes: {e}", e.len());
+}
