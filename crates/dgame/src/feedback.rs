@@ -138,18 +138,7 @@ impl FeedbackSettings {
     }
     /// Checks every field's range ([`DgameError::InvalidSetting`] names the field).
     pub fn validate(&self) -> Result<(), DgameError> {
-        for (field, value) in [
-            ("pivot_tolerance", self.pivot_tolerance),
-            ("rcond_tolerance", self.rcond_tolerance),
-        ] {
-            if !(value.is_finite() && (0.0..1.0).contains(&value)) {
-                return Err(DgameError::InvalidSetting {
-                    field,
-                    value,
-                    reason: "must be finite and in [0, 1)",
-                });
-            }
-        }
+        crate::settings::check_stage_tolerances(self.pivot_tolerance, self.rcond_tolerance)?;
         if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
             return Err(DgameError::InvalidSetting {
                 field: "tolerance",

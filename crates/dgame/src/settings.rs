@@ -83,18 +83,21 @@ impl SolverSettings {
 
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), DgameError> {
-        for (field, value) in [
-            ("pivot_tolerance", self.pivot_tolerance),
-            ("rcond_tolerance", self.rcond_tolerance),
-        ] {
-            if !(value.is_finite() && (0.0..1.0).contains(&value)) {
-                return Err(DgameError::InvalidSetting {
-                    field,
-                    value,
-                    reason: "must be finite and in [0, 1)",
-                });
-            }
-        }
-        Ok(())
+        check_stage_tolerances(self.pivot_tolerance, self.rcond_tolerance)
     }
+}
+
+/// The range check of the stage-system tolerances that the open-loop and the feedback settings
+/// share: each finite and in [0, 1) ([`DgameError::InvalidSetting`] names the field).
+pub(crate) fn check_stage_tolerances(pivot: f64, rcond: f64) -> Result<(), DgameError> {
+    for (field, value) in [("pivot_tolerance", pivot), ("rcond_tolerance", rcond)] {
+        if !(value.is_finite() && (0.0..1.0).contains(&value)) {
+            return Err(DgameError::InvalidSetting {
+                field,
+                value,
+                reason: "must be finite and in [0, 1)",
+            });
+        }
+    }
+    Ok(())
 }

@@ -387,6 +387,20 @@ pub fn delayed_spectral_radius(
     d: usize,
 ) -> Result<f64, DelayMarginError> {
     validate(a, b, k, owner, input_owner, d)?;
+    radius_unchecked(a, b, k, owner, input_owner, exec, d)
+}
+
+/// [`delayed_spectral_radius`] on arguments already validated (for the largest delay, which
+/// covers every smaller one).
+fn radius_unchecked(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    owner: &[usize],
+    input_owner: &[usize],
+    exec: LoopExecution,
+    d: usize,
+) -> Result<f64, DelayMarginError> {
     let m = compact_closed_loop(a, b, k, owner, input_owner, exec, d);
     spectral_radius("the delay-augmented closed loop", &m)
         .map_err(|error| DelayMarginError::Eigen { delay: d, error })
@@ -408,7 +422,7 @@ pub fn delay_margin(
 ) -> Result<DelayMargin, DelayMarginError> {
     validate(a, b, k, owner, input_owner, max_delay)?;
     let radius = (0..=max_delay)
-        .map(|d| delayed_spectral_radius(a, b, k, owner, input_owner, exec, d))
+        .map(|d| radius_unchecked(a, b, k, owner, input_owner, exec, d))
         .collect::<Result<Vec<f64>, _>>()?;
     let stable = radius.iter().take_while(|&&r| r < 1.0).count();
     Ok(DelayMargin {

@@ -109,70 +109,13 @@ pub enum RobustnessError {
     },
 }
 
-/// The linear delay margins of every [`Variant`] of `scenario`'s design with `drones` drones, for
-/// delays 0..=`max_delay` samples (at most [`crate::delay_margin::MAX_MARGIN_DELAY`]).
-///
-/// # Errors
-/// [`RobustnessError`].
-pub fn linear_margins(
-    scenario: &Scenario,
-    drones: usize,
-    max_delay: usize,
-) -> Result<Vec<LinearMarginRow>, RobustnessError> {
-    let files = scenario.load_files().map_err(FleetRunError::from)?;
-    let setup = prepare_fleet(scenario, &files, drones, &[])?;
-    let d = &setup.design;
-    let layout = d.fleet.layout();
-    let owner = state_owner(&layout);
-    let input_owner: Vec<usize> = (0..layout.nu()).map(|r| r / 4).collect();
-    Variant::ALL
-        .iter()
-        .map(|v| {
-            let gain = match v.kind {
-                ControllerKind::Nash => &d.nash_drone_order,
-                ControllerKind::Lqr => &d.lqr,
-            };
-            let margin = delay_margin(
-                &d.discrete.a_d,
-                &d.discrete.b_ud,
-                gain,
-                &owner,
-                &input_owner,
-                v.loop_execution(),
-                max_delay,
-            )
-            .map_err(|error| RobustnessError::Margin {
-                label: v.label(),
-                error,
-            })?;
-            Ok(LinearMarginRow {
-                scenario: scenario.name.clone(),
-                drones,
-                variant: *v,
-                label: v.label(),
-                margin,
-            })
-        })
-        .collect()
-}
-
-/// The linear delay margin of `scenario`'s own controller and execution (`controller.kind`,
-/// `controller.execution`, `controller.station`) on its design, with its drone count (2 for a
-/// two-drone scenario), for delays 0..=`max_delay` samples and no loss.
-///
-/// # Errors
-/// [`RobustnessError`].
-pub fn linear_margin_of(
-    scenario: &Scenario,
+/// The linear delay margin of `v` on the design `d` for delays 0..=`max_delay`.
+fn margin_on(
+    d: &crate::fleet_design::FleetGains,
+    v: Variant,
     max_delay: usize,
 ) -> Result<DelayMargin, RobustnessError> {
-    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
-    let files = scenario.load_files().map_err(FleetRunError::from)?;
-    let setup = prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?;
-    let d = &setup.design;
     let layout = d.fleet.layout();
-    let c = &scenario.controller;
-    let v = Variant::new(c.kind, c.execution(), c.station);
     let gain = match v.kind {
         ControllerKind::Nash => &d.nash_drone_order,
         ControllerKind::Lqr => &d.lqr,
@@ -191,6 +134,53 @@ pub fn linear_margin_of(
         label: v.label(),
         error,
     })
+}
+
+/// The linear delay margins of every [`Variant`] of `scenario`'s design with `drones` drones, for
+/// delays 0..=`max_delay` samples (at most [`crate::delay_margin::MAX_MARGIN_DELAY`]).
+///
+/// # Errors
+/// [`RobustnessError`].
+pub fn linear_margins(
+    scenario: &Scenario,
+    drones: usize,
+    max_delay: usize,
+) -> Result<Vec<LinearMarginRow>, RobustnessError> {
+    let files = scenario.load_files().map_err(FleetRunError::from)?;
+    let setup = prepare_fleet(scenario, &files, drones, &[])?;
+    Variant::ALL
+        .iter()
+        .map(|&v| {
+            Ok(LinearMarginRow {
+                scenario: scenario.name.clone(),
+                drones,
+                variant: v,
+                label: v.label(),
+                margin: margin_on(&setup.design, v, max_delay)?,
+            })
+        })
+        .collect()
+}
+
+/// The linear delay margin of `scenario`'s own controller and execution (`controller.kind`,
+/// `controller.execution`, `controller.station`) on its design, with its drone count (2 for a
+/// two-drone scenario), for delays 0..=`max_delay` samples and no loss.
+///
+/// # Errors
+/// [`RobustnessError`].
+pub fn linear_margin_of(
+    scenario: &Scenario,
+    max_delay: usize,
+) -> Result<DelayMargin, RobustnessError> {
+    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
+    let files = scenario.load_files().map_err(FleetRunError::from)?;
+    let setup = prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?;
+    let c = &scenario.controller;
+    margin_on(
+        &setup.design,
+        Variant::new(c.kind, c.execution(), c.station),
+        max_delay,
+    )
 }
 
 /// The margins as Markdown: one line per row, the margin and the radius at a few delays.
