@@ -46,7 +46,7 @@ mod json;
 mod stationary;
 mod step;
 
-use faer::{ColRef, Mat, MatRef, Par};
+use faer::{ColRef, Mat, MatMut, MatRef, Par};
 
 use crate::equilibrium::Equilibrium;
 use crate::error::{DgameError, MatrixKind, MatrixName};
@@ -433,6 +433,20 @@ impl FeedbackSolver {
         s.inner.diagnostics = diag;
         self.solved = true;
         Ok(&self.sol)
+    }
+
+    /// Writable references of player i (n x (N+1), column k = r_i\[k\]; see [`Game::reference_mut`]).
+    /// Marks the solution unsolved until the next [`FeedbackSolver::update_feedforward`] or
+    /// [`FeedbackSolver::solve`]; allocation-free. The values are checked (finite) by those calls.
+    pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, DgameError> {
+        self.solved = false;
+        self.game.reference_mut(i)
+    }
+
+    /// Recomputes the solution for the current references and drift. The gains K_i\[k\] and
+    /// P_i\[k\] do not depend on them; this call currently runs the full [`FeedbackSolver::solve`].
+    pub fn update_feedforward(&mut self) -> Result<&FeedbackSolution, DgameError> {
+        self.solve()
     }
 
     /// The last solution ([`DgameError::NotSolved`] before a successful [`FeedbackSolver::solve`]).
