@@ -14,7 +14,8 @@ const REL_TOL: f64 = 1e-6;
 #[test]
 fn table2_matches_the_golden_file() {
     let golden: Table2 = serde_json::from_str(GOLDEN).expect("tests/golden/table2.json parses");
-    let (table, _) = run_table2(ControllerMode::Resolve, |_| {}).expect("the paper's runs set up");
+    let (table, _) = run_table2(ControllerMode::Resolve, Default::default(), |_| {})
+        .expect("the paper's runs set up");
     assert_eq!(table.entries.len(), 4);
     let diffs = compare_with_golden(&table, &golden, REL_TOL);
     assert!(

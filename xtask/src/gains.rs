@@ -1,6 +1,7 @@
 //! `cargo xtask gains [--drones N] [--params FILE] [--rho-w1 X] [--rho-w2 Y] [--rho-w J=X ...]
-//! [--coalition 1,2 ...] [--alpha-f DEG] [--json] [--export-game FILE]`: the rolling-Nash first-stage
-//! gains and the centralized LQR gain K at the paper's design point, with the spectral radius of each
+//! [--coalition 1,2 ...] [--alpha-f DEG] [--equilibrium open-loop|feedback] [--json]
+//! [--export-game FILE]`: the rolling-Nash first-stage gains (of the open-loop or feedback Nash
+//! equilibrium) and the centralized LQR gain K at the paper's design point, with the spectral radius of each
 //! discrete closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. `--export-game`
 //! also writes the two-drone rolling-Nash game as a dgame JSON game file. With `--drones N` (N >= 3),
 //! `--coalition` or a `--params` file with a `drones` array, the N-drone design of
@@ -51,6 +52,11 @@ pub struct Args {
     /// alone. The players are ordered by their smallest drone.
     #[arg(long, value_name = "J,K,...")]
     coalition: Vec<String>,
+    /// The rolling Nash controller's equilibrium: `open-loop` (default, the paper) or `feedback`
+    /// (the first stage of the feedback Nash equilibrium of the same game). The LQR and the
+    /// exported game do not depend on it.
+    #[arg(long, value_parser = crate::equilibrium_parser(), default_value = "open-loop")]
+    equilibrium: rollnash_rhc::InformationStructure,
 }
 
 /// rho_wj for each of the `n` drones from --rho-w1, --rho-w2 and --rho-w J=X (each drone at most
@@ -171,14 +177,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     s.controller.mode = ControllerMode::Cached;
     s.validate()?;
     s.controller.kind = ControllerKind::Nash;
+    s.controller.equilibrium = args.equilibrium;
     let nash = Design::for_scenario(&s)?;
     s.controller.kind = ControllerKind::Lqr;
+    s.controller.equilibrium = rollnash_rhc::InformationStructure::OpenLoop;
     let lqr = Design::for_scenario(&s)?;
     if let Some(path) = &args.export_game {
         let controller = nash
             .rolling_nash()
             .ok_or(rollnash_scenarios::controllers::DesignError::NoController)?;
-        let mut file = dgame::json::GameFile::from_game(controller.solver().game(), None);
+        let mut file = dgame::json::GameFile::from_game(controller.game(), None);
         file.comment = Some(format!(
             "The paper's rolling-Nash regulation game: {}, alpha_F = {} deg, beta = 45 deg, \
              f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}; written by `cargo xtask gains --export-game`. \
@@ -198,6 +206,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         let out = json!({
             "players": [[1], [2]],
+            "equilibrium": args.equilibrium.name(),
             "nash": {
                 "H": [rows(&nash.gain[..], 0..4), rows(&nash.gain[..], 4..8)],
                 "H_u1": rows(&nash.gain[..], 0..4),
@@ -222,8 +231,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rho_w2
     );
     println!(
-        "rolling Nash: closed-loop spectral radius {:.9}",
-        nash.spectral_radius
+        "rolling Nash ({}): closed-loop spectral radius {:.9}",
+        args.equilibrium, nash.spectral_radius
     );
     println!(
         "LQR:          closed-loop spectral radius {:.9}",
@@ -231,7 +240,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let names = rollnash_model::index::STATE_NAMES;
     let inputs = rollnash_model::index::INPUT_NAMES;
-    for (title, g) in [("H[0] (Nash)", &nash.gain), ("K (LQR)", &lqr.gain)] {
+    let nash_title = match args.equilibrium {
+        rollnash_rhc::InformationStructure::OpenLoop => "H[0] (open-loop Nash)",
+        rollnash_rhc::InformationStructure::Feedback => "K[0] (feedback Nash)",
+    };
+    for (title, g) in [(nash_title, &nash.gain), ("K (LQR)", &lqr.gain)] {
         println!("\n{title}: largest |entry| per input");
         for (r, row) in g.iter().enumerate() {
             let (c, v) = row
@@ -264,6 +277,7 @@ fn fleet(
         rho_w: rho_w.clone(),
         coalitions,
         reference_preview: false,
+        equilibrium: args.equilibrium,
     };
     let g = fleet_gains(params, &spec)?;
     let to_rows = rollnash_linearize::serde_rows::to_rows;
@@ -271,6 +285,7 @@ fn fleet(
         let out = json!({
             "drones": params.drones(),
             "players": g.players,
+            "equilibrium": args.equilibrium.name(),
             "nash": {
                 "H": g.nash.iter().map(to_rows).collect::<Vec<_>>(),
                 "spectral_radius": g.nash_spectral_radius,
@@ -286,8 +301,8 @@ fn fleet(
     );
     println!("players (coalitions of drones): {:?}", g.players);
     println!(
-        "rolling Nash: closed-loop spectral radius {:.9}",
-        g.nash_spectral_radius
+        "rolling Nash ({}): closed-loop spectral radius {:.9}",
+        args.equilibrium, g.nash_spectral_radius
     );
     println!(
         "LQR:          closed-loop spectral radius {:.9}",

@@ -74,6 +74,14 @@ fn solve_mode_parser() -> impl clap::builder::TypedValueParser<Value = rollnash_
         .try_map(|name| name.parse::<rollnash_rhc::SolveMode>())
 }
 
+/// The `--equilibrium` flag's parser (`open-loop` or `feedback`, the one type
+/// [`rollnash_rhc::InformationStructure`]), shared by every subcommand that takes it.
+fn equilibrium_parser()
+-> impl clap::builder::TypedValueParser<Value = rollnash_rhc::InformationStructure> {
+    clap::builder::PossibleValuesParser::new(rollnash_rhc::InformationStructure::NAMES)
+        .try_map(|name| name.parse::<rollnash_rhc::InformationStructure>())
+}
+
 /// A command that completed and wrote its outputs, but whose result is flagged: the process exits
 /// with [`status::FLAGGED`] and prints this one-line summary on stderr.
 #[derive(Debug, thiserror::Error)]

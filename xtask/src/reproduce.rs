@@ -1,5 +1,6 @@
-//! `cargo xtask reproduce-paper [--out DIR] [--mode resolve|cached] [--bless]`: both paper scenarios
-//! with the rolling Nash controller and the LQR baseline on the nonlinear plant; prints Table 2 with
+//! `cargo xtask reproduce-paper [--out DIR] [--mode resolve|cached]
+//! [--equilibrium open-loop|feedback] [--bless]`: both paper scenarios with the rolling Nash
+//! controller (open-loop, the paper's, by default; or feedback Nash) and the LQR baseline on the nonlinear plant; prints Table 2 with
 //! the paper's values beside ours and the Nash/LQR ratios, writes DIR/table2.json, DIR/table2.md,
 //! each run's trajectory.csv and metrics.json, and Figures 3-6 (SVG and PNG) under DIR/figures.
 //!
@@ -34,7 +35,12 @@ pub struct Args {
     /// Nash solve mode: `resolve` (the paper's algorithm, default) or `cached`.
     #[arg(long, value_parser = crate::solve_mode_parser(), default_value = "resolve")]
     mode: ControllerMode,
-    /// Rewrite tests/golden/table2.json with the computed metrics.
+    /// The rolling Nash controller's equilibrium: `open-loop` (default, the paper's: Table 2 and
+    /// the golden check) or `feedback` (the same runs with feedback Nash; the golden file, which
+    /// holds the open-loop table, is then not compared).
+    #[arg(long, value_parser = crate::equilibrium_parser(), default_value = "open-loop")]
+    equilibrium: rollnash_rhc::InformationStructure,
+    /// Rewrite tests/golden/table2.json with the computed metrics (open-loop only).
     #[arg(long)]
     bless: bool,
     /// Skip the figures (the table and the runs' files are still written).
@@ -73,13 +79,19 @@ fn progress(len: u64) -> ProgressBar {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let mode = args.mode;
-    let planned = paper::output_files(!args.no_figures);
+    let feedback = args.equilibrium == rollnash_rhc::InformationStructure::Feedback;
+    if feedback && args.bless {
+        anyhow::bail!(
+            "--bless rewrites the golden open-loop Table 2: not with --equilibrium feedback"
+        );
+    }
+    let planned = paper::output_files(!args.no_figures, args.equilibrium);
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let golden_path = workspace_root().join(GOLDEN);
     // Checked before any run: a bad --out fails at once, not after the simulations.
     let mut out = outdir::prepare(&args.out, &[golden_path.as_path()], &planned_refs)?;
     let bar = progress(4);
-    let (table, results) = run_table2(mode, |label| {
+    let (table, results) = run_table2(mode, args.equilibrium, |label| {
         bar.set_message(label.to_string());
         bar.inc(1);
     })
@@ -134,7 +146,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.out.join("figures").display()
         );
     }
-    let fields = serde_json::json!({"table": "paper Table 2", "mode": format!("{mode:?}")});
+    let fields = serde_json::json!({
+        "table": "paper Table 2",
+        "mode": format!("{mode:?}"),
+        "equilibrium": args.equilibrium.name(),
+    });
     outdir::commit(out, fields)?;
     let mut problems = paper::flagged_runs(&results);
 
@@ -145,6 +161,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             serde_json::to_string_pretty(&table.without_timing())? + "\n",
         )?;
         println!("blessed {}", golden_path.display());
+    } else if feedback {
+        println!("golden check: not run ({GOLDEN} holds the open-loop table)");
     } else if let Ok(text) = std::fs::read_to_string(&golden_path) {
         let golden: Table2 = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", golden_path.display()))?;

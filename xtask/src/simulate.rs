@@ -1,5 +1,5 @@
-//! `cargo xtask simulate FILE.toml [--controller nash|lqr] [--rho-w1 X] [--rho-w2 Y]
-//! [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
+//! `cargo xtask simulate FILE.toml [--controller nash|lqr] [--equilibrium open-loop|feedback]
+//! [--rho-w1 X] [--rho-w2 Y] [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
 //! DIR/trajectory.csv and DIR/metrics.json. A scenario with `drones = N` runs the N-drone model
 //! (`rollnash_scenarios::fleet_scenario`); its files have columns and keys for every drone.
 
@@ -29,6 +29,10 @@ pub struct Args {
     /// Override rho_w2 (R_22 = rho_w2 I_4), finite and > 0.
     #[arg(long, allow_negative_numbers = true)]
     rho_w2: Option<f64>,
+    /// Override the rolling Nash controller's equilibrium (`controller.equilibrium`): open-loop
+    /// (the paper) or feedback. Nash only.
+    #[arg(long, value_parser = crate::equilibrium_parser())]
+    equilibrium: Option<rollnash_rhc::InformationStructure>,
     /// Override the Nash solve mode.
     #[arg(long, value_parser = crate::solve_mode_parser())]
     mode: Option<ControllerMode>,
@@ -78,6 +82,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(m) = args.mode {
         scenario.controller.mode = m;
+    }
+    if let Some(e) = args.equilibrium {
+        if scenario.controller.kind == ControllerKind::Lqr {
+            anyhow::bail!(
+                "--equilibrium {e} applies to the Nash controller only (the scenario or \
+                 --controller selects lqr, the one-player game whose equilibria coincide)"
+            );
+        }
+        scenario.controller.equilibrium = e;
     }
     if let Some(a) = args.adaptation {
         scenario.controller.adaptation = match a {

@@ -48,7 +48,7 @@ pub struct Args {
     /// The information structure: `open-loop` (default; every player knows x0 only) or
     /// `feedback` (stagewise, Markov-perfect: each player's law reacts to the state; docs/dgame.md,
     /// "Feedback Nash equilibria").
-    #[arg(long, value_enum, default_value_t = Equilibrium::OpenLoop)]
+    #[arg(long, value_parser = crate::equilibrium_parser(), default_value = "open-loop")]
     pub equilibrium: Equilibrium,
     /// With `--equilibrium feedback`: the stationary (infinite-horizon) equilibrium of a
     /// time-invariant game instead of the finite-horizon one.
@@ -56,14 +56,9 @@ pub struct Args {
     pub stationary: bool,
 }
 
-/// `--equilibrium`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Equilibrium {
-    /// Open-loop Nash (dgame::Solver).
-    OpenLoop,
-    /// Feedback Nash (dgame::FeedbackSolver, dgame::stationary_feedback_nash).
-    Feedback,
-}
+/// `--equilibrium`: open-loop Nash (dgame::Solver) or feedback Nash (dgame::FeedbackSolver,
+/// dgame::stationary_feedback_nash).
+use rollnash_rhc::InformationStructure as Equilibrium;
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -401,6 +401,7 @@ pub enum ControllerKind {
 
 /// How the rolling Nash controller computes its gain: `rollnash_rhc::SolveMode` (`"resolve"`, the
 /// paper's algorithm, or `"cached"`), under the name scenario files have always used.
+pub use rollnash_rhc::InformationStructure;
 pub use rollnash_rhc::SolveMode as ControllerMode;
 
 /// Controller selection and weights (R_11 = rho_w1 diag(20,100,100,100), R_22 = rho_w2 I_4).
@@ -415,6 +416,10 @@ pub struct ControllerSpec {
     pub rho_w2: f64,
     /// resolve (default) or cached (Nash only).
     pub mode: ControllerMode,
+    /// The rolling Nash controller's equilibrium: `open-loop` (default, the paper) or `feedback`
+    /// (Nash only: the LQR is the one-player game, whose two equilibria coincide).
+    #[serde(skip_serializing_if = "is_open_loop")]
+    pub equilibrium: InformationStructure,
     /// Horizon N in steps (default 100 = T_N f_s), 1..=[`crate::limits::MAX_HORIZON_STEPS`]; also the
     /// length of the reference padding.
     pub horizon_steps: usize,
@@ -437,11 +442,33 @@ pub struct ControllerSpec {
     pub station: crate::practical::Station,
 }
 
+/// The rolling Nash controller's name in outputs for its equilibrium: `"nash"` (open-loop) or
+/// `"nash_feedback"`.
+pub fn nash_output_name(equilibrium: InformationStructure) -> &'static str {
+    match equilibrium {
+        InformationStructure::OpenLoop => "nash",
+        InformationStructure::Feedback => "nash_feedback",
+    }
+}
+
+fn is_open_loop(e: &InformationStructure) -> bool {
+    *e == InformationStructure::OpenLoop
+}
+
 fn is_default_station(s: &crate::practical::Station) -> bool {
     *s == crate::practical::Station::default()
 }
 
 impl ControllerSpec {
+    /// The controller's name in outputs (metrics.json's `controller`, the manifest, tables):
+    /// `"nash"` (rolling open-loop Nash), `"nash_feedback"` (rolling feedback Nash) or `"lqr"`.
+    pub fn output_name(&self) -> &'static str {
+        match self.kind {
+            ControllerKind::Lqr => "lqr",
+            ControllerKind::Nash => nash_output_name(self.equilibrium),
+        }
+    }
+
     /// The execution in effect: `execution`, else distributed for nash and central for lqr.
     pub fn execution(&self) -> crate::practical::Execution {
         self.execution.unwrap_or(match self.kind {
@@ -483,6 +510,7 @@ impl Default for ControllerSpec {
             rho_w1: 1.0,
             rho_w2: 1.0,
             mode: ControllerMode::Resolve,
+            equilibrium: InformationStructure::OpenLoop,
             horizon_steps: 100,
             reference_preview: false,
             coalitions: Vec::new(),
@@ -782,6 +810,22 @@ impl Scenario {
                     "must be <= {MAX_HORIZON_STEPS} (rollnash_scenarios::limits::MAX_HORIZON_STEPS)"
                 ),
             ));
+        }
+        if self.controller.equilibrium == InformationStructure::Feedback {
+            if self.controller.kind == ControllerKind::Lqr {
+                return Err(invalid(
+                    "controller.equilibrium",
+                    "\"feedback\"",
+                    "applies to kind = \"nash\" only (the LQR is the one-player game, whose feedback and open-loop laws coincide)",
+                ));
+            }
+            if self.controller.adaptation == Adaptation::Ltv {
+                return Err(invalid(
+                    "controller.equilibrium",
+                    "\"feedback\"",
+                    "is not available with controller.adaptation = \"ltv\" (the time-varying rolling game is solved open-loop only); use \"fixed\" or \"frozen\"",
+                ));
+            }
         }
         Ok(())
     }

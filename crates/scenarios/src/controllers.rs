@@ -86,6 +86,7 @@ impl From<LinearizeError> for DesignError {
 pub struct DesignKey {
     kind: ControllerKind,
     mode: ControllerMode,
+    equilibrium: rollnash_rhc::InformationStructure,
     preview: bool,
     horizon: usize,
     /// rho_w1, rho_w2, alpha_F (deg), beta (deg), then the design parameters, as bits.
@@ -115,6 +116,7 @@ impl DesignKey {
         Self {
             kind: c.kind,
             mode: c.mode,
+            equilibrium: c.equilibrium,
             preview: c.reference_preview,
             horizon: c.horizon_steps,
             numbers: numbers.into_iter().map(f64::to_bits).collect(),
@@ -160,7 +162,8 @@ impl Design {
         let weights = PaperWeights::new(c.rho_w1, c.rho_w2);
         let rhc = RhcSettings::default()
             .with_mode(c.mode)
-            .with_reference_preview(c.reference_preview);
+            .with_reference_preview(c.reference_preview)
+            .with_equilibrium(c.equilibrium);
         let (gain, nash, controller) = match c.kind {
             ControllerKind::Nash => {
                 weights.validate().map_err(DesignError::NashWeights)?;
@@ -217,11 +220,11 @@ impl Design {
             (_, ControllerKind::Nash)
                 if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
             {
-                Box::new(fixed("nash"))
+                Box::new(fixed(crate::config::nash_output_name(self.rhc.equilibrium)))
             }
-            (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter {
-                inner: nash.try_clone().map_err(DesignError::Nash)?,
-            }),
+            (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter::new(
+                nash.try_clone().map_err(DesignError::Nash)?,
+            )),
         })
     }
 }
@@ -283,7 +286,7 @@ impl NashAdapter {
 
 impl Controller for NashAdapter {
     fn name(&self) -> &str {
-        "nash"
+        crate::config::nash_output_name(self.inner.settings().equilibrium)
     }
 
     fn control(

@@ -39,6 +39,8 @@ pub struct FleetDesignSpec {
     /// Give every player a reference over the horizon (zero at the design; a rolling controller
     /// with reference preview writes it at every sample). The gains do not depend on it.
     pub reference_preview: bool,
+    /// The equilibrium of the Nash design: open-loop (the paper) or feedback.
+    pub equilibrium: rollnash_rhc::InformationStructure,
 }
 
 impl FleetDesignSpec {
@@ -52,6 +54,7 @@ impl FleetDesignSpec {
             rho_w: vec![1.0; drones],
             coalitions: Vec::new(),
             reference_preview: false,
+            equilibrium: rollnash_rhc::InformationStructure::OpenLoop,
         }
     }
 }
@@ -234,6 +237,27 @@ pub fn fleet_game(
     })
 }
 
+/// The first-stage gain H\[0\] (stacked, game input order) of `game`'s open-loop or feedback Nash
+/// equilibrium.
+pub(crate) fn first_stage_gain(
+    game: &Game,
+    equilibrium: rollnash_rhc::InformationStructure,
+) -> Result<DMatrix<f64>, dgame::DgameError> {
+    Ok(match equilibrium {
+        rollnash_rhc::InformationStructure::OpenLoop => {
+            let mut solver = Solver::new(game.clone(), SolverSettings::default())?;
+            solver.solve()?;
+            to_nalgebra(solver.first_stage_gain()?)
+        }
+        rollnash_rhc::InformationStructure::Feedback => {
+            let mut solver =
+                dgame::FeedbackSolver::new(game.clone(), dgame::FeedbackSettings::default())?;
+            solver.solve()?;
+            to_nalgebra(solver.first_stage_gain()?)
+        }
+    })
+}
+
 /// The N-drone design of `params` (N = `params.drones.len()`) at `spec`: [`fleet_game`], solved
 /// once, and the LQR.
 ///
@@ -253,11 +277,8 @@ pub fn fleet_gains(
         players,
         partition,
     } = fleet_game(params, spec)?;
-    let mut solver =
-        Solver::new(game.clone(), SolverSettings::default()).map_err(FleetDesignError::Game)?;
-    solver.solve().map_err(FleetDesignError::Game)?;
-    let h = to_nalgebra(solver.first_stage_gain().map_err(FleetDesignError::Game)?);
-    let g = solver.game();
+    let h = first_stage_gain(&game, spec.equilibrium).map_err(FleetDesignError::Game)?;
+    let g = &game;
     let nash: Vec<DMatrix<f64>> = (0..g.players())
         .map(|i| h.rows(g.input_offsets()[i], g.input_dims()[i]).into_owned())
         .collect();

@@ -136,6 +136,7 @@ pub fn prepare_fleet(
         rho_w,
         coalitions: coalitions.to_vec(),
         reference_preview: c.reference_preview,
+        equilibrium: c.equilibrium,
     };
     let design = fleet_gains(&design_params, &spec)?;
     let design_alpha = design_schedule
@@ -244,7 +245,8 @@ pub fn fleet_controller(
             design,
             RhcSettings::default()
                 .with_mode(c.mode)
-                .with_reference_preview(c.reference_preview),
+                .with_reference_preview(c.reference_preview)
+                .with_equilibrium(c.equilibrium),
         )
         .map_err(FleetRunError::Nash)?,
     })
@@ -459,7 +461,7 @@ pub fn run_fleet_scenario(
     )?;
     let (controller, players, spectral_radius) = match scenario.controller.kind {
         ControllerKind::Nash => (
-            "nash",
+            scenario.controller.output_name(),
             setup.design.players.clone(),
             setup.design.nash_spectral_radius,
         ),

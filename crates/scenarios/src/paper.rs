@@ -7,7 +7,7 @@
 //! values beside each.
 
 use crate::builtin::{paper_scenario1, paper_scenario2};
-use crate::config::{ControllerKind, ControllerMode, Scenario};
+use crate::config::{ControllerKind, ControllerMode, InformationStructure, Scenario};
 use crate::controllers::{Design, DesignError, run_with};
 use crate::metrics::{Metric, Metrics};
 use crate::sim::{SimOptions, SimResult, SolveTimeStats};
@@ -72,11 +72,23 @@ pub struct Table2Entry {
 pub struct Table2 {
     /// What produced it (command and settings), for the reader of the JSON.
     pub produced_by: String,
+    /// The rolling Nash controller's equilibrium (absent in JSON: open-loop, the paper's).
+    #[serde(default, skip_serializing_if = "is_open_loop")]
+    pub equilibrium: InformationStructure,
     /// The runs, scenario 1 then 2, Nash then LQR.
     pub entries: Vec<Table2Entry>,
 }
 
+fn is_open_loop(e: &InformationStructure) -> bool {
+    *e == InformationStructure::OpenLoop
+}
+
 impl Table2 {
+    /// The output name of the table's Nash controller: `nash` or `nash_feedback`.
+    pub fn nash_controller(&self) -> &'static str {
+        crate::config::nash_output_name(self.equilibrium)
+    }
+
     /// The entry of a scenario and controller.
     pub fn entry(&self, scenario: &str, controller: &str) -> Option<&Table2Entry> {
         self.entries
@@ -104,10 +116,14 @@ pub fn run_entry(
     scenario: &Scenario,
     kind: ControllerKind,
     mode: ControllerMode,
+    equilibrium: InformationStructure,
 ) -> Result<(Table2Entry, SimResult), DesignError> {
     let mut s = scenario.clone();
     s.controller.kind = kind;
     s.controller.mode = mode;
+    if kind == ControllerKind::Nash {
+        s.controller.equilibrium = equilibrium;
+    }
     let design = Design::for_scenario(&s)?;
     let result = run_with(&s, &design, &SimOptions::default())?;
     let entry = Table2Entry {
@@ -178,6 +194,7 @@ pub fn compare_with_golden(got: &Table2, golden: &Table2, rel_tol: f64) -> Vec<S
 /// `on_run` is called before each run with its label (for a progress display).
 pub fn run_table2(
     mode: ControllerMode,
+    equilibrium: InformationStructure,
     mut on_run: impl FnMut(&str),
 ) -> Result<(Table2, Vec<SimResult>), DesignError> {
     let mut entries = Vec::new();
@@ -185,7 +202,7 @@ pub fn run_table2(
     for scenario in paper_scenarios() {
         for kind in [ControllerKind::Nash, ControllerKind::Lqr] {
             on_run(&format!("{} / {kind:?}", scenario.name));
-            let (entry, result) = run_entry(&scenario, kind, mode)?;
+            let (entry, result) = run_entry(&scenario, kind, mode, equilibrium)?;
             entries.push(entry);
             results.push(result);
         }
@@ -197,8 +214,13 @@ pub fn run_table2(
     Ok((
         Table2 {
             produced_by: format!(
-                "cargo xtask reproduce-paper (rolling Nash in {mode_name} mode; conventions.md; nonlinear plant, RK4 with 20 sub-steps per period)"
+                "cargo xtask reproduce-paper (rolling {}Nash in {mode_name} mode; conventions.md; nonlinear plant, RK4 with 20 sub-steps per period)",
+                match equilibrium {
+                    InformationStructure::OpenLoop => "",
+                    InformationStructure::Feedback => "feedback ",
+                }
             ),
+            equilibrium,
             entries,
         },
         results,

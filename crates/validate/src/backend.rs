@@ -135,6 +135,7 @@ fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, 
         Vec::new()
     };
     s.controller.kind = c.controller.kind();
+    s.controller.equilibrium = c.controller.equilibrium();
     // A station means something for a central controller only: a run that ends up distributed
     // (its execution, or its controller's default) drops a station the base file set.
     if s.controller.execution() == rollnash_scenarios::practical::Execution::Distributed {

@@ -226,7 +226,10 @@ fn draw_fig4<DB: DrawingBackend>(
     let xr = padded_range(all(|p| p[0]).into_iter(), 0.2);
     let yr = padded_range(all(|p| p[1]).into_iter(), 0.02);
     let panels = root.split_evenly((1, 2));
-    for (area, (label, r)) in panels.iter().zip([("Rolling Nash", nash), ("LQR", lqr)]) {
+    for (area, (label, r)) in panels
+        .iter()
+        .zip([(controller_label(&nash.controller), nash), ("LQR", lqr)])
+    {
         let mut chart = ChartBuilder::on(area)
             .caption(panel_title(label, r), caption_font(20))
             .margin(12)
@@ -336,7 +339,7 @@ fn draw_fig5<DB: DrawingBackend>(
             .map_err(de)?;
         draw_mesh(&mut chart, "time t (s)", "y error (m)", 13)?;
         for (label, r, pts, color) in [
-            ("Rolling Nash", nash, &en[k], NASH_COLOR),
+            (controller_label(&nash.controller), nash, &en[k], NASH_COLOR),
             ("LQR", lqr, &el[k], LQR_COLOR),
         ] {
             chart
@@ -396,7 +399,13 @@ fn draw_fig6<DB: DrawingBackend>(
     );
     let panels = root.split_evenly((1, 2));
     for (area, (label, r, p, rf, color)) in panels.iter().zip([
-        ("Rolling Nash", nash, &pn, &rn, NASH_COLOR),
+        (
+            controller_label(&nash.controller),
+            nash,
+            &pn,
+            &rn,
+            NASH_COLOR,
+        ),
         ("LQR", lqr, &pl, &rl, LQR_COLOR),
     ]) {
         let mut chart = ChartBuilder::on(area)
@@ -972,8 +981,19 @@ pub const PAPER_FIGURE_FILES: [&str; 8] = [
     "fig6_star.png",
 ];
 
+/// The legend label of a controller output name: "Rolling Nash" (`nash`), "Rolling feedback
+/// Nash" (`nash_feedback`), "LQR" (`lqr`), else the name itself.
+fn controller_label(name: &str) -> &str {
+    match name {
+        "nash" => "Rolling Nash",
+        "nash_feedback" => "Rolling feedback Nash",
+        "lqr" => "LQR",
+        other => other,
+    }
+}
+
 /// Figures 3-6 from the runs of the paper's Table 2 (`results` holds scenario 1 and 2 with the
-/// controllers `nash` and `lqr`): Fig. 3 is scenario 1's disturbance (its y component), Figs. 4
+/// controllers `nash` (or `nash_feedback`) and `lqr`): Fig. 3 is scenario 1's disturbance (its y component), Figs. 4
 /// and 5 scenario 1, Fig. 6 scenario 2. Returns the files written into `dir`.
 pub fn paper_figures(dir: &Path, results: &[SimResult]) -> Result<Vec<PathBuf>> {
     let find = |scenario: &str, controller: &str| {
@@ -982,12 +1002,16 @@ pub fn paper_figures(dir: &Path, results: &[SimResult]) -> Result<Vec<PathBuf>> 
             .find(|r| r.scenario == scenario && r.controller == controller)
             .ok_or_else(|| PlotError::Data(format!("missing run {scenario} / {controller}")))
     };
+    // The Nash run is the open-loop one or, for `reproduce-paper --equilibrium feedback`, the
+    // feedback one: whichever of the two the results hold.
+    let find_nash =
+        |scenario: &str| find(scenario, "nash").or_else(|_| find(scenario, "nash_feedback"));
     let (s1n, s1l) = (
-        find("paper-scenario1", "nash")?,
+        find_nash("paper-scenario1")?,
         find("paper-scenario1", "lqr")?,
     );
     let (s2n, s2l) = (
-        find("paper-scenario2", "nash")?,
+        find_nash("paper-scenario2")?,
         find("paper-scenario2", "lqr")?,
     );
     let tr = &s1n.trajectory;

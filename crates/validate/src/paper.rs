@@ -47,7 +47,9 @@ pub fn markdown(table: &Table2) -> String {
             None => line.push_str(" - | - | - |"),
         }
         for sc in scen {
-            let n = table.entry(sc, "nash").map(|e| metric.value(&e.metrics));
+            let n = table
+                .entry(sc, table.nash_controller())
+                .map(|e| metric.value(&e.metrics));
             let l = table.entry(sc, "lqr").map(|e| metric.value(&e.metrics));
             match (n, l) {
                 (Some(n), Some(l)) => {
@@ -95,7 +97,9 @@ pub fn claims(table: &Table2) -> String {
     for (metric, text, nash_lower) in claims {
         for sc in ["paper-scenario1", "paper-scenario2"] {
             let (Some(n), Some(l)) = (
-                table.entry(sc, "nash").map(|e| metric.value(&e.metrics)),
+                table
+                    .entry(sc, table.nash_controller())
+                    .map(|e| metric.value(&e.metrics)),
                 table.entry(sc, "lqr").map(|e| metric.value(&e.metrics)),
             ) else {
                 continue;
@@ -182,15 +186,21 @@ pub fn run_dir(scenario: &str, controller: &str) -> String {
 }
 
 /// Every file the paper's report writes besides its manifest, relative to the output directory:
-/// [`TABLE_FILES`], each built-in scenario's rolling-Nash and LQR run files
+/// [`TABLE_FILES`], each built-in scenario's rolling-Nash (of `equilibrium`) and LQR run files
 /// ([`rollnash_scenarios::output::OUTPUT_FILES`] under [`run_dir`]) and, with `figures` (and the
 /// `plots` feature), the figures under `figures/`
 /// ([`crate::figures::PAPER_FIGURE_FILES`]). A caller checks these before the runs start.
-pub fn output_files(figures: bool) -> Vec<String> {
+pub fn output_files(
+    figures: bool,
+    equilibrium: rollnash_scenarios::config::InformationStructure,
+) -> Vec<String> {
     use rollnash_scenarios::output::OUTPUT_FILES;
     let mut files: Vec<String> = TABLE_FILES.map(String::from).to_vec();
     for sc in rollnash_scenarios::builtin::BUILTIN_NAMES {
-        for c in ["nash", "lqr"] {
+        for c in [
+            rollnash_scenarios::config::nash_output_name(equilibrium),
+            "lqr",
+        ] {
             let run = run_dir(sc, c);
             files.extend(OUTPUT_FILES.iter().map(|f| format!("{run}/{f}")));
         }

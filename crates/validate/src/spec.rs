@@ -178,35 +178,49 @@ impl fmt::Display for Axis {
     }
 }
 
-/// A controller of the matrix, written in the spec by its name (`nash`, `lqr`); an unknown name
-/// is a parse error that lists the known ones.
+/// A controller of the matrix, written in the spec by its name (`nash`, `nash_feedback`, `lqr`); an
+/// unknown name is a parse error that lists the known ones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum Controller {
-    /// The rolling open-loop Nash controller.
+    /// The rolling open-loop Nash controller (the paper's).
     Nash,
     /// The centralized LQR baseline.
     Lqr,
+    /// The rolling feedback Nash controller (`controller.equilibrium = "feedback"`).
+    NashFeedback,
 }
 
 impl Controller {
     /// Every controller.
-    pub const ALL: [Controller; 2] = [Controller::Nash, Controller::Lqr];
+    pub const ALL: [Controller; 3] = [Controller::Nash, Controller::Lqr, Controller::NashFeedback];
 
-    /// The name in the spec, the keys and the outputs.
+    /// The name in the spec, the keys and the outputs (the scenarios crate's
+    /// `ControllerSpec::output_name`).
     pub fn name(self) -> &'static str {
         match self {
             Controller::Nash => "nash",
             Controller::Lqr => "lqr",
+            Controller::NashFeedback => "nash_feedback",
         }
     }
 
     /// The scenarios crate's controller kind.
     pub fn kind(self) -> ControllerKind {
         match self {
-            Controller::Nash => ControllerKind::Nash,
+            Controller::Nash | Controller::NashFeedback => ControllerKind::Nash,
             Controller::Lqr => ControllerKind::Lqr,
+        }
+    }
+
+    /// The equilibrium of a Nash controller (open-loop for the LQR, which has one player).
+    pub fn equilibrium(self) -> rollnash_scenarios::config::InformationStructure {
+        match self {
+            Controller::NashFeedback => rollnash_scenarios::config::InformationStructure::Feedback,
+            Controller::Nash | Controller::Lqr => {
+                rollnash_scenarios::config::InformationStructure::OpenLoop
+            }
         }
     }
 }
@@ -1412,7 +1426,7 @@ impl RunConfig {
     /// a base scenario file's own `controller.execution` is not known here).
     pub fn execution_or_default(&self) -> Execution {
         self.execution.unwrap_or(match self.controller {
-            Controller::Nash => Execution::Distributed,
+            Controller::Nash | Controller::NashFeedback => Execution::Distributed,
             Controller::Lqr => Execution::Central,
         })
     }

@@ -1413,7 +1413,7 @@ mod tests {
         let hook = |c: &RunConfig| {
             assert_eq!(c.delay, None);
             match c.controller {
-                Controller::Nash => Some(LinearMargin::Samples(3)),
+                Controller::Nash | Controller::NashFeedback => Some(LinearMargin::Samples(3)),
                 Controller::Lqr => Some(LinearMargin::None),
             }
         };

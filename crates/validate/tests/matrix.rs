@@ -259,7 +259,7 @@ seed = [1, 2]
             .find(|r| r.config.controller == c && r.config.scenario == sc && r.config.seed == seed)
             .unwrap()
     };
-    for c in Controller::ALL {
+    for c in [Controller::Nash, Controller::Lqr] {
         for seed in [1, 2] {
             let a = by(c, "paper-scenario1", seed);
             let b = by(c, "from-file", seed);

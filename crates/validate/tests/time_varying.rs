@@ -418,7 +418,7 @@ fn pickup_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
         Some(ScheduleKnowledge::Known),
         Some(ScheduleKnowledge::Unknown),
     );
-    for c in Controller::ALL {
+    for c in [Controller::Nash, Controller::Lqr] {
         // A constant schedule: `frozen` is the `fixed` design at every sample, bit for bit.
         let fixed = metrics(find("flat", c, Adaptation::Fixed, None));
         let frozen = metrics(find("flat", c, Adaptation::Frozen, None));
