@@ -18,6 +18,7 @@ mod robustness;
 mod simulate;
 mod solve_game;
 mod time_varying;
+mod tune;
 mod validate;
 
 /// rollnash tasks: reproduce the paper, inspect the model, solve games, run the validation matrix.
@@ -51,6 +52,9 @@ enum Command {
     /// The linear delay margins of each controller and execution, and the gust response figure
     /// (docs/robustness.md).
     Robustness(robustness::Args),
+    /// Search the weights of rolling Nash and LQR for Pareto fronts of Table 2 metrics
+    /// (docs/tuning.md).
+    Tune(tune::Args),
 }
 
 /// Exit statuses of every subcommand (README, "Errors and exit statuses").
@@ -95,6 +99,7 @@ fn main() -> ExitCode {
         Command::TimeVarying(a) => time_varying::run(a),
         Command::Robustness(a) => robustness::run(a),
         Command::Validate(a) => validate::run(a),
+        Command::Tune(a) => tune::run(a),
     };
     match result {
         Ok(()) => ExitCode::from(status::OK),

@@ -435,6 +435,11 @@ pub struct ControllerSpec {
     /// Where a central controller runs: `drone1` (default) or `ground`.
     #[serde(skip_serializing_if = "is_default_station")]
     pub station: crate::practical::Station,
+    /// Per-block scalings of `Q_1` and `Q_2` (`[controller.q_scaling.q1]`, `.q2`; two-drone
+    /// scenarios only; every factor finite and > 0, default 1): the designs that
+    /// `cargo xtask tune` finds (docs/tuning.md). [`crate::weights::QScaling`] names the blocks.
+    #[serde(skip_serializing_if = "crate::weights::QScaling::is_identity")]
+    pub q_scaling: crate::weights::QScaling,
 }
 
 fn is_default_station(s: &crate::practical::Station) -> bool {
@@ -489,6 +494,7 @@ impl Default for ControllerSpec {
             adaptation: Adaptation::Fixed,
             execution: None,
             station: crate::practical::Station::Drone1,
+            q_scaling: crate::weights::QScaling::default(),
         }
     }
 }
@@ -770,6 +776,20 @@ impl Scenario {
         self.validate_practical()?;
         positive("controller.rho_w1", self.controller.rho_w1)?;
         positive("controller.rho_w2", self.controller.rho_w2)?;
+        if let Some((field, v)) = self.controller.q_scaling.first_invalid() {
+            return Err(invalid(
+                &format!("controller.q_scaling.{field}"),
+                fmt_num(v),
+                "must be finite and > 0",
+            ));
+        }
+        if !self.controller.q_scaling.is_identity() && self.drone_count().is_some() {
+            return Err(invalid(
+                "controller.q_scaling",
+                "(set)",
+                "applies to the two-drone weights only (an N-drone scenario has none)",
+            ));
+        }
         let n = self.controller.horizon_steps;
         if n == 0 {
             return Err(invalid("controller.horizon_steps", 0, "must be >= 1"));

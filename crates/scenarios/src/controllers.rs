@@ -88,7 +88,8 @@ pub struct DesignKey {
     mode: ControllerMode,
     preview: bool,
     horizon: usize,
-    /// rho_w1, rho_w2, alpha_F (deg), beta (deg), then the design parameters, as bits.
+    /// rho_w1, rho_w2, alpha_F (deg), beta (deg), the Q scalings (q1 then q2), then the design
+    /// parameters, as bits.
     numbers: Vec<u64>,
 }
 
@@ -97,6 +98,8 @@ impl DesignKey {
     pub fn of(scenario: &Scenario) -> Self {
         let c = &scenario.controller;
         let mut numbers = vec![c.rho_w1, c.rho_w2, scenario.alpha_f_deg, scenario.beta_deg];
+        numbers.extend(c.q_scaling.q1.factors());
+        numbers.extend(c.q_scaling.q2.factors());
         match &scenario.design {
             ModelParams::TwoDrone(p) => {
                 numbers.extend([p.m_q1, p.m_q2, p.m_p, p.l_r, p.g, p.f_s]);
@@ -131,7 +134,7 @@ pub struct Design {
     pub trim: Trim,
     /// The zero-order-hold model at the design trim.
     pub discrete: Arc<DiscreteModel>,
-    /// The weights (paper's, with the scenario's rho_w1, rho_w2).
+    /// The weights (paper's, with the scenario's rho_w1, rho_w2 and Q scalings).
     pub weights: PaperWeights,
     /// The rolling Nash horizon N (samples).
     pub horizon: usize,
@@ -157,7 +160,7 @@ impl Design {
         let model = scenario.design_model()?;
         let (trim, _lin, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())?;
         let c = &scenario.controller;
-        let weights = PaperWeights::new(c.rho_w1, c.rho_w2);
+        let weights = PaperWeights::new(c.rho_w1, c.rho_w2).scaled(&c.q_scaling);
         let rhc = RhcSettings::default()
             .with_mode(c.mode)
             .with_reference_preview(c.reference_preview);

@@ -6,7 +6,11 @@
 //!   `R_12 = R_21 = 0` ([`PaperWeights::nash_game`]);
 //! - the centralized LQR minimizes `sum_k x^T Q~ x + u^T R~ u` with `Q~ = Q_1 + Q_2` and
 //!   `R~ = blkdiag(R_11, R_22)` ([`PaperWeights::lqr_weights`]);
-//! - `R_11 = rho_w1 diag(20, 100, 100, 100)` and `R_22 = rho_w2 I_4` ([`PaperWeights::new`]).
+//! - `R_11 = rho_w1 diag(20, 100, 100, 100)` and `R_22 = rho_w2 I_4` ([`PaperWeights::new`]);
+//! - optionally, per-block scalings of `Q_1` and `Q_2` ([`QScaling`], [`PaperWeights::scaled`]):
+//!   the weight search of `cargo xtask tune` (docs/tuning.md) moves whole blocks of the printed
+//!   diagonals. Every factor defaults to 1, and `x * 1.0 == x` exactly, so the default designs
+//!   are bit-identical to the unscaled ones.
 //!
 //! The printed diagonals of `Q_1`, `Q_2` apply entry by entry to the state order of
 //! `rollnash_model::index` (each coordinate of `q` followed by its rate); docs/conventions.md says
@@ -17,6 +21,7 @@ use nalgebra::{DMatrix, DVector};
 use rollnash_baselines::DareError;
 use rollnash_linalg::{diagonal, to_faer};
 use rollnash_linearize::DiscreteModel;
+use rollnash_model::index as idx;
 use rollnash_model::{NU, NX};
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +46,138 @@ pub const R11_DIAG: [f64; INPUTS_PER_DRONE] = [20.0, 100.0, 100.0, 100.0];
 
 /// Diagonal of `R_22 / rho_w2`.
 pub const R22_DIAG: [f64; INPUTS_PER_DRONE] = [1.0, 1.0, 1.0, 1.0];
+
+/// Scalings of the blocks of one drone's state weight `Q_j` (every factor multiplies the printed
+/// entries of its block; 1 leaves them). The blocks partition the 26 states of
+/// `rollnash_model::index`:
+///
+/// - `position`: Drone 1's `x1, y1, z1` (the states `pos(X1..=Z1)`);
+/// - `velocity`: their rates;
+/// - `own_attitude`: the drone's own `phi, theta, psi` and their rates;
+/// - `cables`: `alpha1, beta1, alpha2, beta2` and their rates;
+/// - `others_attitude`: the other drone's `phi, theta, psi` and their rates.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BlockScaling {
+    /// Factor on the position weights.
+    pub position: f64,
+    /// Factor on the velocity weights.
+    pub velocity: f64,
+    /// Factor on the drone's own attitude (and attitude-rate) weights.
+    pub own_attitude: f64,
+    /// Factor on the cable-angle (and rate) weights.
+    pub cables: f64,
+    /// Factor on the other drone's attitude (and rate) weights.
+    pub others_attitude: f64,
+}
+
+impl Default for BlockScaling {
+    fn default() -> Self {
+        Self {
+            position: 1.0,
+            velocity: 1.0,
+            own_attitude: 1.0,
+            cables: 1.0,
+            others_attitude: 1.0,
+        }
+    }
+}
+
+/// The names of [`BlockScaling`]'s fields, in declaration order (scenario TOML and tuning specs).
+pub const BLOCK_NAMES: [&str; 5] = [
+    "position",
+    "velocity",
+    "own_attitude",
+    "cables",
+    "others_attitude",
+];
+
+impl BlockScaling {
+    /// The factors in the order of [`BLOCK_NAMES`].
+    pub fn factors(&self) -> [f64; 5] {
+        [
+            self.position,
+            self.velocity,
+            self.own_attitude,
+            self.cables,
+            self.others_attitude,
+        ]
+    }
+
+    /// Sets the factor named `name` (one of [`BLOCK_NAMES`]); `false` for an unknown name.
+    pub fn set(&mut self, name: &str, value: f64) -> bool {
+        let slot = match name {
+            "position" => &mut self.position,
+            "velocity" => &mut self.velocity,
+            "own_attitude" => &mut self.own_attitude,
+            "cables" => &mut self.cables,
+            "others_attitude" => &mut self.others_attitude,
+            _ => return false,
+        };
+        *slot = value;
+        true
+    }
+
+    /// True when every factor is exactly 1.
+    pub fn is_identity(&self) -> bool {
+        self.factors().iter().all(|&f| f == 1.0)
+    }
+
+    /// The factor of every state for drone `own` (1 or 2): the block map above.
+    fn per_state(&self, own: usize) -> [f64; NX] {
+        let (own_att, other_att) = if own == 1 {
+            ([idx::PHI1, idx::THETA1, idx::PSI1], [idx::PHI2, idx::THETA2, idx::PSI2])
+        } else {
+            ([idx::PHI2, idx::THETA2, idx::PSI2], [idx::PHI1, idx::THETA1, idx::PSI1])
+        };
+        let mut f = [1.0; NX];
+        for c in [idx::X1, idx::Y1, idx::Z1] {
+            f[idx::pos(c)] = self.position;
+            f[idx::vel(c)] = self.velocity;
+        }
+        let mut both = |coords: &[usize], v: f64| {
+            for &c in coords {
+                f[idx::pos(c)] = v;
+                f[idx::vel(c)] = v;
+            }
+        };
+        both(&own_att, self.own_attitude);
+        both(&[idx::ALPHA1, idx::BETA1, idx::ALPHA2, idx::BETA2], self.cables);
+        both(&other_att, self.others_attitude);
+        f
+    }
+}
+
+/// Per-block scalings of both drones' state weights (`[controller.q_scaling]` in a scenario):
+/// `q1` scales `Q_1`, `q2` scales `Q_2`. Default: every factor 1.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QScaling {
+    /// Scalings of Drone 1's `Q_1`.
+    pub q1: BlockScaling,
+    /// Scalings of Drone 2's `Q_2`.
+    pub q2: BlockScaling,
+}
+
+impl QScaling {
+    /// True when every factor is exactly 1 (the paper's weights).
+    pub fn is_identity(&self) -> bool {
+        self.q1.is_identity() && self.q2.is_identity()
+    }
+
+    /// The first factor that is not finite and > 0, as `(field, value)` with the field named as
+    /// in a scenario file (`"q1.position"`).
+    pub fn first_invalid(&self) -> Option<(String, f64)> {
+        for (drone, b) in [("q1", &self.q1), ("q2", &self.q2)] {
+            for (name, v) in BLOCK_NAMES.iter().zip(b.factors()) {
+                if !(v.is_finite() && v > 0.0) {
+                    return Some((format!("{drone}.{name}"), v));
+                }
+            }
+        }
+        None
+    }
+}
 
 /// A weight that cannot be used: non-finite, negative, or zero where it must be positive.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -103,6 +240,21 @@ impl PaperWeights {
             q2: Q2_DIAG,
             r11: R11_DIAG.map(|r| rho_w1 * r),
             r22: R22_DIAG.map(|r| rho_w2 * r),
+        }
+    }
+
+    /// These weights with the blocks of `Q_1` and `Q_2` multiplied by `scaling`'s factors
+    /// ([`BlockScaling`] names the blocks). With every factor 1 the result equals `self` bit for
+    /// bit. Not validated here ([`PaperWeights::validate`] catches a non-finite or negative
+    /// product).
+    pub fn scaled(&self, scaling: &QScaling) -> Self {
+        let f1 = scaling.q1.per_state(1);
+        let f2 = scaling.q2.per_state(2);
+        Self {
+            q1: std::array::from_fn(|i| self.q1[i] * f1[i]),
+            q2: std::array::from_fn(|i| self.q2[i] * f2[i]),
+            r11: self.r11,
+            r22: self.r22,
         }
     }
 
@@ -212,6 +364,68 @@ mod tests {
         assert_eq!(w.validate().unwrap_err().matrix, "Q_2");
         w = PaperWeights::new(1.0, 0.0);
         assert_eq!(w.validate().unwrap_err().matrix, "R_22");
+    }
+
+    #[test]
+    fn identity_scaling_is_bit_identical() {
+        let w = PaperWeights::new(0.3, 7.0);
+        let s = w.scaled(&QScaling::default());
+        assert_eq!(s, w);
+        for i in 0..NX {
+            assert_eq!(s.q1[i].to_bits(), w.q1[i].to_bits());
+            assert_eq!(s.q2[i].to_bits(), w.q2[i].to_bits());
+        }
+        assert!(QScaling::default().is_identity());
+        assert_eq!(QScaling::default().first_invalid(), None);
+    }
+
+    #[test]
+    fn every_block_scales_its_states_only() {
+        // Distinct powers of two per block: each state's factor tells which block it fell in,
+        // and the products are exact.
+        let factors = [2.0, 4.0, 8.0, 16.0, 32.0];
+        let block = |f: [f64; 5]| BlockScaling {
+            position: f[0],
+            velocity: f[1],
+            own_attitude: f[2],
+            cables: f[3],
+            others_attitude: f[4],
+        };
+        let s = QScaling {
+            q1: block(factors),
+            q2: block(factors.map(|f| 1.0 / f)),
+        };
+        let w = PaperWeights::default().scaled(&s);
+        let ratio1: Vec<f64> = (0..NX).map(|i| w.q1[i] / Q1_DIAG[i]).collect();
+        let ratio2: Vec<f64> = (0..NX).map(|i| Q2_DIAG[i] / w.q2[i]).collect();
+        let expect = |own: [usize; 3], other: [usize; 3]| {
+            let mut e = [0.0; NX];
+            for c in 0..rollnash_model::NQ {
+                let (p, v) = if [idx::X1, idx::Y1, idx::Z1].contains(&c) {
+                    (2.0, 4.0)
+                } else if own.contains(&c) {
+                    (8.0, 8.0)
+                } else if other.contains(&c) {
+                    (32.0, 32.0)
+                } else {
+                    (16.0, 16.0)
+                };
+                e[idx::pos(c)] = p;
+                e[idx::vel(c)] = v;
+            }
+            e.to_vec()
+        };
+        let d1 = [idx::PHI1, idx::THETA1, idx::PSI1];
+        let d2 = [idx::PHI2, idx::THETA2, idx::PSI2];
+        assert_eq!(ratio1, expect(d1, d2));
+        assert_eq!(ratio2, expect(d2, d1));
+        assert_eq!(w.r11, PaperWeights::default().r11);
+        let mut bad = s;
+        bad.q2.cables = 0.0;
+        assert_eq!(bad.first_invalid(), Some(("q2.cables".to_string(), 0.0)));
+        let mut b = BlockScaling::default();
+        assert!(b.set("others_attitude", 3.0) && !b.set("yaw", 1.0));
+        assert_eq!(b.others_attitude, 3.0);
     }
 
     #[test]

@@ -247,3 +247,27 @@ fn long_coalitions_are_cut_in_errors() {
     );
     assert!(e.len() < 400, "{} bytes: {e}", e.len());
 }
+
+#[test]
+fn q_scaling_is_read_validated_and_round_trips() {
+    let base = std::fs::read_to_string(repo_file("scenarios/paper-scenario2.toml")).unwrap();
+    let text = format!(
+        "{base}\n[controller.q_scaling.q1]\nposition = 2.5\ncables = 0.5\n[controller.q_scaling.q2]\nothers_attitude = 3.0\n"
+    );
+    let s = Scenario::from_toml_str(&text, None).unwrap();
+    let q = s.controller.q_scaling;
+    assert_eq!((q.q1.position, q.q1.cables, q.q1.velocity), (2.5, 0.5, 1.0));
+    assert_eq!(q.q2.others_attitude, 3.0);
+    let back = Scenario::from_toml_str(&s.to_toml_string().unwrap(), None).unwrap();
+    assert_eq!(back, s);
+    // The default scaling is not written, so existing files keep their text.
+    assert!(!paper_scenario2().to_toml_string().unwrap().contains("q_scaling"));
+
+    let bad = format!("{base}\n[controller.q_scaling.q2]\ncables = -1.0\n");
+    let e = Scenario::from_toml_str(&bad, None).unwrap_err().to_string();
+    assert!(e.contains("controller.q_scaling.q2.cables"), "{e}");
+    assert!(e.contains("finite and > 0"), "{e}");
+    let unknown = format!("{base}\n[controller.q_scaling.q1]\nyaw = 1.0\n");
+    let e = Scenario::from_toml_str(&unknown, None).unwrap_err().to_string();
+    assert!(e.contains("yaw"), "{e}");
+}

@@ -1,0 +1,215 @@
+//! The figures of a tuning run (plotters, svg + png, text in the shipped font of
+//! `rollnash_validate::font`): every pair of objectives with both controllers' fronts on the same
+//! axes (all feasible designs faint, fronts solid), and a parallel-coordinates plot of both fronts
+//! (each objective divided by the common reference point).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// A plot that could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("plot: {0}")]
+pub struct PlotError(pub String);
+
+fn e<E: std::fmt::Display>(x: E) -> PlotError {
+    PlotError(x.to_string())
+}
+
+/// One controller's points for the figures.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// The label (`nash`, `lqr`).
+    pub label: String,
+    /// Every feasible design's objectives.
+    pub feasible: Vec<Vec<f64>>,
+    /// The front's objectives.
+    pub front: Vec<Vec<f64>>,
+}
+
+const COLORS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
+const FONT: &str = rollnash_validate::font::FAMILY;
+
+fn range(series: &[Series], k: usize) -> (f64, f64) {
+    let vals = series
+        .iter()
+        .flat_map(|s| s.feasible.iter().chain(&s.front))
+        .map(|p| p[k]);
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-12);
+    (lo - pad, hi + pad)
+}
+
+fn pairs<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &[Series],
+    names: &[String],
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(e)?;
+    let n = names.len();
+    let pairs: Vec<(usize, usize)> = (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .collect();
+    let cols = pairs.len().clamp(1, 3);
+    let rows = pairs.len().div_ceil(cols).max(1);
+    let areas = root.split_evenly((rows, cols));
+    for (area, &(i, j)) in areas.iter().zip(&pairs) {
+        let (x0, x1) = range(series, i);
+        let (y0, y1) = range(series, j);
+        let mut chart = ChartBuilder::on(area)
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(names[i].as_str())
+            .y_desc(names[j].as_str())
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 13))
+            .x_labels(5)
+            .y_labels(5)
+            .draw()
+            .map_err(e)?;
+        for (s, c) in series.iter().zip(COLORS.iter().cycle()) {
+            chart
+                .draw_series(
+                    s.feasible
+                        .iter()
+                        .map(|p| Circle::new((p[i], p[j]), 2, c.mix(0.2).filled())),
+                )
+                .map_err(e)?;
+            let mut front: Vec<(f64, f64)> = s.front.iter().map(|p| (p[i], p[j])).collect();
+            front.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(front.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                .map_err(e)?
+                .label(format!("{} front", s.label))
+                .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 12))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+fn parallel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &[Series],
+    names: &[String],
+    reference: &[f64],
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(e)?;
+    let n = names.len();
+    let top = series
+        .iter()
+        .flat_map(|s| &s.front)
+        .flat_map(|p| p.iter().zip(reference).map(|(x, r)| x / r))
+        .fold(1.0f64, f64::max);
+    let mut chart = ChartBuilder::on(root)
+        .margin(16)
+        .caption("Fronts, each objective / reference point", (FONT, 18))
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..(n as f64 - 1.0), 0.0..top * 1.05)
+        .map_err(e)?;
+    let labels = names.to_vec();
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let k = x.round() as usize;
+            labels.get(k).cloned().unwrap_or_default()
+        })
+        .y_desc("objective / reference")
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()
+        .map_err(e)?;
+    for (s, c) in series.iter().zip(COLORS.iter().cycle()) {
+        let mut first = true;
+        for p in &s.front {
+            let line: Vec<(f64, f64)> = p
+                .iter()
+                .zip(reference)
+                .enumerate()
+                .map(|(k, (x, r))| (k as f64, x / r))
+                .collect();
+            let drawn = chart
+                .draw_series(LineSeries::new(line, c.mix(0.6).stroke_width(1)))
+                .map_err(e)?;
+            if first {
+                drawn
+                    .label(format!("{} front", s.label))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+                first = false;
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Draws `fronts_pairs.{svg,png}` and `fronts_parallel.{svg,png}` into `dir`; returns the files.
+///
+/// # Errors
+/// [`PlotError`]: the font or a backend failed.
+pub fn draw_all(
+    dir: &Path,
+    series: &[Series],
+    names: &[String],
+    reference: &[f64],
+) -> Result<Vec<PathBuf>, PlotError> {
+    rollnash_validate::font::register().map_err(PlotError)?;
+    let mut out = Vec::new();
+    let n_pairs = names.len() * names.len().saturating_sub(1) / 2;
+    let cols = n_pairs.clamp(1, 3) as u32;
+    let rows = n_pairs.div_ceil(3).max(1) as u32;
+    let size = (420 * cols, 360 * rows);
+    let base = dir.join("fronts_pairs");
+    let svg = base.with_extension("svg");
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        pairs(&root, series, names)?;
+        root.present().map_err(e)?;
+    }
+    let png = base.with_extension("png");
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        pairs(&root, series, names)?;
+        root.present().map_err(e)?;
+    }
+    out.extend([svg, png]);
+    let base = dir.join("fronts_parallel");
+    let svg = base.with_extension("svg");
+    {
+        let root = SVGBackend::new(&svg, (900, 480)).into_drawing_area();
+        parallel(&root, series, names, reference)?;
+        root.present().map_err(e)?;
+    }
+    let png = base.with_extension("png");
+    {
+        let root = BitMapBackend::new(&png, (900, 480)).into_drawing_area();
+        parallel(&root, series, names, reference)?;
+        root.present().map_err(e)?;
+    }
+    out.extend([svg, png]);
+    Ok(out)
+}

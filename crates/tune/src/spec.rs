@@ -1,0 +1,398 @@
+//! The tuning spec (TOML): scenarios, seeds, objectives, parameters and their log-scaled ranges,
+//! the budgets. Every field is checked before any work starts; errors name the file and field.
+//!
+//! ```toml
+//! name = "paper-scenario2"
+//! seed = 1                       # the search RNG (moors' StdRng), same for both controllers
+//! controllers = ["nash", "lqr"]
+//! scenarios = ["../scenarios/paper-scenario1.toml", "../scenarios/paper-scenario2.toml"]
+//! noise_seeds = [1, 2, 3]        # objective = median over these seeds
+//! objectives = ["pos_rmse_m", "swing_rmse_deg", "formation_rmse_m", "effort_delta"]
+//! nash_mode = "cached"           # or "resolve"
+//!
+//! [[parameter]]
+//! name = "rho_w1"                # rho_w1, rho_w2, q1.<block>, q2.<block>
+//! min = 0.1                      # log-scaled range [min, max], 0 < min < max
+//! max = 10.0
+//!
+//! [search]
+//! population = 24
+//! generations = 10
+//!
+//! [quick]                        # --quick
+//! population = 6
+//! generations = 1
+//! max_duration_s = 4.0
+//! ```
+
+use crate::search::Budget;
+use rollnash_scenarios::Metric;
+use rollnash_scenarios::config::{ControllerKind, ControllerMode};
+use rollnash_scenarios::weights::BLOCK_NAMES;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Largest population or offspring count accepted.
+pub const MAX_POPULATION: usize = 1000;
+/// Largest generation count accepted.
+pub const MAX_GENERATIONS: usize = 1000;
+/// Largest number of objectives (the exact hypervolume is exponential in it).
+pub const MAX_OBJECTIVES: usize = 5;
+/// Largest number of noise seeds.
+pub const MAX_SEEDS: usize = 64;
+
+/// A spec that cannot be used: the file, the field and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TuneSpecError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        /// The spec file.
+        path: PathBuf,
+        /// The IO error.
+        source: std::io::Error,
+    },
+    /// The TOML does not parse or has an unknown or mistyped field.
+    #[error("{path}: {message}")]
+    Toml {
+        /// The spec file.
+        path: PathBuf,
+        /// toml's message (it names the field).
+        message: String,
+    },
+    /// A field has a value outside its limits.
+    #[error("{path}: {field} = {value}: {reason}")]
+    Field {
+        /// The spec file.
+        path: PathBuf,
+        /// The field.
+        field: String,
+        /// The value found.
+        value: String,
+        /// The limit it breaks.
+        reason: String,
+    },
+    /// A scenario file is unusable.
+    #[error("{path}: scenarios[{index}] = {file}: {message}")]
+    Scenario {
+        /// The spec file.
+        path: PathBuf,
+        /// Index in `scenarios`.
+        index: usize,
+        /// The scenario file.
+        file: PathBuf,
+        /// The scenario crate's error.
+        message: String,
+    },
+}
+
+/// One tuned parameter with its log-scaled range.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Parameter {
+    /// `rho_w1`, `rho_w2`, or `q1.<block>` / `q2.<block>` with a block of
+    /// `rollnash_scenarios::weights::BLOCK_NAMES`.
+    pub name: String,
+    /// Lower end (> 0).
+    pub min: f64,
+    /// Upper end (> min).
+    pub max: f64,
+}
+
+impl Parameter {
+    /// The value at normalized position `u` in `[0, 1]`: `min (max/min)^u` (log scale).
+    pub fn value(&self, u: f64) -> f64 {
+        let (lo, hi) = (self.min.log10(), self.max.log10());
+        10f64.powf(lo + u.clamp(0.0, 1.0) * (hi - lo))
+    }
+
+    /// The normalized position of `v` (inverse of [`Parameter::value`]).
+    pub fn position(&self, v: f64) -> f64 {
+        let (lo, hi) = (self.min.log10(), self.max.log10());
+        ((v.log10() - lo) / (hi - lo)).clamp(0.0, 1.0)
+    }
+}
+
+/// A budget with its optional duration cap (`[search]`, `[quick]`).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetSpec {
+    /// Population size.
+    pub population: usize,
+    /// Generations after the initial population.
+    pub generations: usize,
+    /// Offspring per generation (default: the population).
+    #[serde(default)]
+    pub offspring: Option<usize>,
+    /// Cap on every scenario's duration (s), e.g. for `--quick`.
+    #[serde(default)]
+    pub max_duration_s: Option<f64>,
+}
+
+impl BudgetSpec {
+    /// The search budget.
+    pub fn budget(&self) -> Budget {
+        Budget {
+            population: self.population,
+            generations: self.generations,
+            offspring: self.offspring,
+        }
+    }
+}
+
+fn default_controllers() -> Vec<ControllerKind> {
+    vec![ControllerKind::Nash, ControllerKind::Lqr]
+}
+fn default_seeds() -> Vec<u64> {
+    vec![1]
+}
+fn default_one() -> u64 {
+    1
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpecFile {
+    name: String,
+    #[serde(default = "default_one")]
+    seed: u64,
+    #[serde(default = "default_controllers")]
+    controllers: Vec<ControllerKind>,
+    scenarios: Vec<PathBuf>,
+    #[serde(default = "default_seeds")]
+    noise_seeds: Vec<u64>,
+    objectives: Vec<String>,
+    #[serde(default)]
+    nash_mode: Option<ControllerMode>,
+    #[serde(rename = "parameter")]
+    parameters: Vec<Parameter>,
+    search: BudgetSpec,
+    quick: BudgetSpec,
+    #[serde(default)]
+    reference: Option<Vec<f64>>,
+}
+
+/// A checked tuning spec.
+#[derive(Clone, Debug)]
+pub struct TuneSpec {
+    /// The spec's name.
+    pub name: String,
+    /// The spec file.
+    pub path: PathBuf,
+    /// The spec's text (fingerprinted into every record).
+    pub text: String,
+    /// Seed of the search RNG.
+    pub seed: u64,
+    /// The controllers searched, each with the same budget and seed.
+    pub controllers: Vec<ControllerKind>,
+    /// The scenario files (resolved against the spec's directory) and their loaded scenarios.
+    pub scenarios: Vec<(PathBuf, rollnash_scenarios::Scenario)>,
+    /// The disturbance noise seeds; each objective is the median over them.
+    pub noise_seeds: Vec<u64>,
+    /// The objectives (minimized), each the mean over the scenarios of the median over seeds.
+    pub objectives: Vec<Metric>,
+    /// The rolling Nash mode (default cached: the same controls as resolve for these
+    /// time-invariant games, docs/conventions.md section 8).
+    pub nash_mode: ControllerMode,
+    /// The parameters.
+    pub parameters: Vec<Parameter>,
+    /// The full budget.
+    pub search: BudgetSpec,
+    /// The `--quick` budget.
+    pub quick: BudgetSpec,
+    /// The common hypervolume reference point, if given (else 1.1 x the nadir of both fronts).
+    pub reference: Option<Vec<f64>>,
+}
+
+/// Whether `name` is a tunable parameter.
+pub fn is_parameter(name: &str) -> bool {
+    if name == "rho_w1" || name == "rho_w2" {
+        return true;
+    }
+    match name.split_once('.') {
+        Some(("q1" | "q2", block)) => BLOCK_NAMES.contains(&block),
+        _ => false,
+    }
+}
+
+impl TuneSpec {
+    /// Reads and checks a spec file (and loads its scenarios).
+    ///
+    /// # Errors
+    /// [`TuneSpecError`], naming the file and the field.
+    pub fn from_path(path: &Path) -> Result<Self, TuneSpecError> {
+        let text = std::fs::read_to_string(path).map_err(|source| TuneSpecError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parses and checks a spec's text; `path` names it in errors and resolves the scenarios.
+    ///
+    /// # Errors
+    /// [`TuneSpecError`], naming the file and the field.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, TuneSpecError> {
+        let f: SpecFile = toml::from_str(text).map_err(|e| TuneSpecError::Toml {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let field = |field: &str, value: String, reason: &str| TuneSpecError::Field {
+            path: path.to_path_buf(),
+            field: field.to_string(),
+            value,
+            reason: reason.to_string(),
+        };
+        if f.name.trim().is_empty() {
+            return Err(field("name", "\"\"".into(), "must not be empty"));
+        }
+        if f.controllers.is_empty() {
+            return Err(field("controllers", "[]".into(), "must list nash and/or lqr"));
+        }
+        for (i, c) in f.controllers.iter().enumerate() {
+            if f.controllers[..i].contains(c) {
+                return Err(field(
+                    "controllers",
+                    format!("{c:?}"),
+                    "lists a controller twice",
+                ));
+            }
+        }
+        if f.scenarios.is_empty() {
+            return Err(field("scenarios", "[]".into(), "must list at least one scenario file"));
+        }
+        if f.noise_seeds.is_empty() || f.noise_seeds.len() > MAX_SEEDS {
+            return Err(field(
+                "noise_seeds",
+                format!("{} seeds", f.noise_seeds.len()),
+                &format!("must list 1..={MAX_SEEDS} seeds"),
+            ));
+        }
+        if !(2..=MAX_OBJECTIVES).contains(&f.objectives.len()) {
+            return Err(field(
+                "objectives",
+                format!("{} objectives", f.objectives.len()),
+                &format!("must list 2..={MAX_OBJECTIVES} metrics (a Pareto front needs two)"),
+            ));
+        }
+        let mut objectives = Vec::new();
+        for (i, o) in f.objectives.iter().enumerate() {
+            let m: Metric = o
+                .parse()
+                .map_err(|e: rollnash_scenarios::UnknownMetric| {
+                    field(&format!("objectives[{i}]"), format!("\"{o}\""), &e.to_string())
+                })?;
+            if !m.is_rms() {
+                return Err(field(
+                    &format!("objectives[{i}]"),
+                    format!("\"{o}\""),
+                    "must be a minimized RMS metric (pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m)",
+                ));
+            }
+            if objectives.contains(&m) {
+                return Err(field(&format!("objectives[{i}]"), format!("\"{o}\""), "is listed twice"));
+            }
+            objectives.push(m);
+        }
+        if f.parameters.is_empty() {
+            return Err(field("parameter", "[]".into(), "must list at least one [[parameter]]"));
+        }
+        for (i, p) in f.parameters.iter().enumerate() {
+            let at = |k: &str| format!("parameter[{i}].{k}");
+            if !is_parameter(&p.name) {
+                return Err(field(
+                    &at("name"),
+                    format!("\"{}\"", p.name),
+                    &format!("must be rho_w1, rho_w2, or q1.<block> / q2.<block> with a block of {}", BLOCK_NAMES.join(", ")),
+                ));
+            }
+            if f.parameters[..i].iter().any(|q| q.name == p.name) {
+                return Err(field(&at("name"), format!("\"{}\"", p.name), "is listed twice"));
+            }
+            if !(p.min.is_finite() && p.min > 0.0) {
+                return Err(field(&at("min"), p.min.to_string(), "must be finite and > 0 (log scale)"));
+            }
+            if !(p.max.is_finite() && p.max > p.min) {
+                return Err(field(&at("max"), p.max.to_string(), "must be finite and > min"));
+            }
+        }
+        for (name, b) in [("search", &f.search), ("quick", &f.quick)] {
+            if !(4..=MAX_POPULATION).contains(&b.population) {
+                return Err(field(
+                    &format!("{name}.population"),
+                    b.population.to_string(),
+                    &format!("must be 4..={MAX_POPULATION} (NSGA-II selects by binary tournaments)"),
+                ));
+            }
+            if let Some(o) = b.offspring
+                && !(2..=MAX_POPULATION).contains(&o)
+            {
+                return Err(field(&format!("{name}.offspring"), o.to_string(), &format!("must be 2..={MAX_POPULATION}")));
+            }
+            if b.generations > MAX_GENERATIONS {
+                return Err(field(&format!("{name}.generations"), b.generations.to_string(), &format!("must be <= {MAX_GENERATIONS}")));
+            }
+            if let Some(d) = b.max_duration_s
+                && !(d.is_finite() && d > 0.0)
+            {
+                return Err(field(&format!("{name}.max_duration_s"), d.to_string(), "must be finite and > 0"));
+            }
+        }
+        if let Some(r) = &f.reference {
+            if r.len() != objectives.len() {
+                return Err(field("reference", format!("{} values", r.len()), "must have one value per objective"));
+            }
+            if let Some(v) = r.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(field("reference", v.to_string(), "must be finite and > 0"));
+            }
+        }
+        let base = path.parent().unwrap_or(Path::new("."));
+        let mut scenarios = Vec::new();
+        for (index, file) in f.scenarios.iter().enumerate() {
+            let full = base.join(file);
+            let s = rollnash_scenarios::Scenario::from_path(&full).map_err(|e| {
+                TuneSpecError::Scenario {
+                    path: path.to_path_buf(),
+                    index,
+                    file: full.clone(),
+                    message: e.to_string(),
+                }
+            })?;
+            if s.drone_count().is_some() {
+                return Err(TuneSpecError::Scenario {
+                    path: path.to_path_buf(),
+                    index,
+                    file: full,
+                    message: "an N-drone scenario: the tuned weights are the two-drone ones".into(),
+                });
+            }
+            scenarios.push((full, s));
+        }
+        Ok(TuneSpec {
+            name: f.name,
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            seed: f.seed,
+            controllers: f.controllers,
+            scenarios,
+            noise_seeds: f.noise_seeds,
+            objectives,
+            nash_mode: f.nash_mode.unwrap_or(ControllerMode::Cached),
+            parameters: f.parameters,
+            search: f.search,
+            quick: f.quick,
+            reference: f.reference,
+        })
+    }
+
+    /// A fingerprint of the spec text (FNV-1a 64): records from another spec are refused.
+    pub fn fingerprint(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
