@@ -97,7 +97,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             bail!("--threads {t}: must be 1..={MAX_THREADS}");
         }
         // A pool built already (a second call) keeps its size: the error is ignored on purpose.
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global();
     }
     let budget_spec = if a.quick { spec.quick } else { spec.search };
     let budget = budget_spec.budget();
@@ -154,7 +156,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         budget.max_evaluations(),
         spec.scenarios.len(),
         spec.noise_seeds.len(),
-        mine.iter().map(|c| kind_name(*c)).collect::<Vec<_>>().join(", "),
+        mine.iter()
+            .map(|c| kind_name(*c))
+            .collect::<Vec<_>>()
+            .join(", "),
         pre.len()
     );
     let ck_path = a.out.join(CHECKPOINT);
@@ -211,7 +216,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let t0 = std::time::Instant::now();
         nsga2(&problem, &budget, spec.seed, &mut archive, &mut sink)?;
         bar.finish_and_clear();
-        let feasible = archive.items().iter().filter(|e| e.outcome.feasible).count();
+        let feasible = archive
+            .items()
+            .iter()
+            .filter(|e| e.outcome.feasible)
+            .count();
         eprintln!(
             "tune: {name}: {} designs ({} preloaded, {} infeasible), front of {}, {:.1} s",
             archive.items().len(),
@@ -278,14 +287,21 @@ fn write_report(
     dir: &mut outdir::OutDir,
     out: &Path,
 ) -> anyhow::Result<Report> {
-    let names: Vec<String> = spec.objectives.iter().map(|m| m.name().to_string()).collect();
+    let names: Vec<String> = spec
+        .objectives
+        .iter()
+        .map(|m| m.name().to_string())
+        .collect();
     let params: Vec<String> = spec.parameters.iter().map(|p| p.name.clone()).collect();
     let fronts: Vec<(&str, Vec<Vec<f64>>)> = archives
         .iter()
         .map(|(n, a)| {
             (
                 *n,
-                report::front_points(a).into_iter().map(|(_, p)| p).collect(),
+                report::front_points(a)
+                    .into_iter()
+                    .map(|(_, p)| p)
+                    .collect(),
             )
         })
         .collect();
@@ -307,13 +323,18 @@ fn write_report(
     let _ = writeln!(
         md,
         "Common reference point: [{}].\n",
-        reference.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(", ")
+        reference
+            .iter()
+            .map(|v| fmt(*v))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let _ = writeln!(
         md,
         "| controller | designs | infeasible | front | hypervolume (normalized) |\n|---|---:|---:|---:|---:|"
     );
-    let mut json = serde_json::json!({"reference": reference, "objectives": names, "controllers": {}});
+    let mut json =
+        serde_json::json!({"reference": reference, "objectives": names, "controllers": {}});
     let mut flag = None;
     for ((name, a), (_, f)) in archives.iter().zip(&fronts) {
         let hv = report::normalized_hypervolume(f, &reference);
@@ -331,7 +352,10 @@ fn write_report(
         if f.is_empty() {
             flag = Some(format!("{name}: no feasible design"));
         }
-        dir.write(format!("front_{name}.csv"), report::front_csv(a, &names, &params))?;
+        dir.write(
+            format!("front_{name}.csv"),
+            report::front_csv(a, &names, &params),
+        )?;
     }
     // Failure reasons, by their kind (the text before the first number).
     let _ = writeln!(md, "\nInfeasible designs by reason (first failure):\n");
@@ -368,20 +392,52 @@ fn write_report(
             "\n## Is there a Nash weighting at least as good as the best LQR weighting on every objective?\n\n**{verdict}** (gap max_k N_k / B_k = {:.4}). Nash designs weakly dominate {} of the {} LQR front points.\n",
             ans.gap, ans.lqr_front_covered, ans.lqr_front_len
         );
-        let _ = writeln!(md, "| design | controller | {} | {} |", params.join(" | "), names.join(" | "));
-        let _ = writeln!(md, "|---|---|{}{}", "---:|".repeat(params.len()), "---:|".repeat(names.len()));
+        let _ = writeln!(
+            md,
+            "| design | controller | {} | {} |",
+            params.join(" | "),
+            names.join(" | ")
+        );
+        let _ = writeln!(
+            md,
+            "|---|---|{}{}",
+            "---:|".repeat(params.len()),
+            "---:|".repeat(names.len())
+        );
         let mut designs = serde_json::Map::new();
         for (label, ctl, arch, idx, obj) in [
-            ("best LQR", ControllerKind::Lqr, l, ans.best_lqr, &ans.best_lqr_objectives),
-            ("closest Nash", ControllerKind::Nash, n, ans.closest_nash, &ans.closest_nash_objectives),
+            (
+                "best LQR",
+                ControllerKind::Lqr,
+                l,
+                ans.best_lqr,
+                &ans.best_lqr_objectives,
+            ),
+            (
+                "closest Nash",
+                ControllerKind::Nash,
+                n,
+                ans.closest_nash,
+                &ans.closest_nash_objectives,
+            ),
         ] {
-            let Some(e) = arch.items().get(idx) else { continue };
+            let Some(e) = arch.items().get(idx) else {
+                continue;
+            };
             let Some(d) = report::detail(e) else { continue };
             let _ = writeln!(
                 md,
                 "| {label} (#{idx}) | {} | {} | {} |",
                 kind_name(ctl),
-                params.iter().map(|p| d.params.get(p).map(|v| format!("{v:.4}")).unwrap_or_default()).collect::<Vec<_>>().join(" | "),
+                params
+                    .iter()
+                    .map(|p| d
+                        .params
+                        .get(p)
+                        .map(|v| format!("{v:.4}"))
+                        .unwrap_or_default())
+                    .collect::<Vec<_>>()
+                    .join(" | "),
                 obj.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" | ")
             );
             designs.insert(label.to_string(), serde_json::json!({"controller": kind_name(ctl), "index": idx, "params": d.params, "objectives": obj, "scenarios": d.scenarios}));
@@ -402,7 +458,15 @@ fn write_report(
             }
         }
         let _ = writeln!(md, "\nTable 2 rows of these designs (median over seeds):\n");
-        let _ = writeln!(md, "| design | scenario | {} |", TABLE2.iter().map(|m| m.name()).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(
+            md,
+            "| design | scenario | {} |",
+            TABLE2
+                .iter()
+                .map(|m| m.name())
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
         let _ = writeln!(md, "|---|---|{}", "---:|".repeat(TABLE2.len()));
         for (label, v) in &designs {
             if let Some(sc) = v["scenarios"].as_array() {
@@ -411,7 +475,11 @@ fn write_report(
                         md,
                         "| {label} | {} | {} |",
                         s["scenario"].as_str().unwrap_or(""),
-                        TABLE2.iter().map(|m| s["median"][m.name()].as_f64().map(fmt).unwrap_or_default()).collect::<Vec<_>>().join(" | ")
+                        TABLE2
+                            .iter()
+                            .map(|m| s["median"][m.name()].as_f64().map(fmt).unwrap_or_default())
+                            .collect::<Vec<_>>()
+                            .join(" | ")
                     );
                 }
             }

@@ -126,9 +126,15 @@ impl BlockScaling {
     /// The factor of every state for drone `own` (1 or 2): the block map above.
     fn per_state(&self, own: usize) -> [f64; NX] {
         let (own_att, other_att) = if own == 1 {
-            ([idx::PHI1, idx::THETA1, idx::PSI1], [idx::PHI2, idx::THETA2, idx::PSI2])
+            (
+                [idx::PHI1, idx::THETA1, idx::PSI1],
+                [idx::PHI2, idx::THETA2, idx::PSI2],
+            )
         } else {
-            ([idx::PHI2, idx::THETA2, idx::PSI2], [idx::PHI1, idx::THETA1, idx::PSI1])
+            (
+                [idx::PHI2, idx::THETA2, idx::PSI2],
+                [idx::PHI1, idx::THETA1, idx::PSI1],
+            )
         };
         let mut f = [1.0; NX];
         for c in [idx::X1, idx::Y1, idx::Z1] {
@@ -142,7 +148,10 @@ impl BlockScaling {
             }
         };
         both(&own_att, self.own_attitude);
-        both(&[idx::ALPHA1, idx::BETA1, idx::ALPHA2, idx::BETA2], self.cables);
+        both(
+            &[idx::ALPHA1, idx::BETA1, idx::ALPHA2, idx::BETA2],
+            self.cables,
+        );
         both(&other_att, self.others_attitude);
         f
     }

@@ -261,13 +261,20 @@ fn q_scaling_is_read_validated_and_round_trips() {
     let back = Scenario::from_toml_str(&s.to_toml_string().unwrap(), None).unwrap();
     assert_eq!(back, s);
     // The default scaling is not written, so existing files keep their text.
-    assert!(!paper_scenario2().to_toml_string().unwrap().contains("q_scaling"));
+    assert!(
+        !paper_scenario2()
+            .to_toml_string()
+            .unwrap()
+            .contains("q_scaling")
+    );
 
     let bad = format!("{base}\n[controller.q_scaling.q2]\ncables = -1.0\n");
     let e = Scenario::from_toml_str(&bad, None).unwrap_err().to_string();
     assert!(e.contains("controller.q_scaling.q2.cables"), "{e}");
     assert!(e.contains("finite and > 0"), "{e}");
     let unknown = format!("{base}\n[controller.q_scaling.q1]\nyaw = 1.0\n");
-    let e = Scenario::from_toml_str(&unknown, None).unwrap_err().to_string();
+    let e = Scenario::from_toml_str(&unknown, None)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("yaw"), "{e}");
 }

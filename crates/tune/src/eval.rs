@@ -123,7 +123,11 @@ impl WeightProblem {
         s.controller.q_scaling = q;
     }
 
-    fn scenario_result(&self, base: &Scenario, values: &BTreeMap<String, f64>) -> Result<ScenarioResult, String> {
+    fn scenario_result(
+        &self,
+        base: &Scenario,
+        values: &BTreeMap<String, f64>,
+    ) -> Result<ScenarioResult, String> {
         let mut s = base.clone();
         Self::apply(values, &mut s);
         s.validate().map_err(|e| format!("{}: {e}", s.name))?;

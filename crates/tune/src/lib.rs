@@ -26,4 +26,3 @@ pub mod plots;
 pub mod report;
 pub mod search;
 pub mod spec;
-

@@ -5,8 +5,8 @@
 //!   `{ y : some point p of the set has p <= y <= r }` (Zitzler and Thiele, 1998). It is computed
 //!   exactly by slicing along the last objective (the HSO scheme of While et al., 2006): sort by the
 //!   last objective, and sum slab height times the (d-1)-dimensional hypervolume of the points at
-//!   or below the slab. Exponential in d, fine for the few objectives and the few hundred points of
-//!   a tuning front.
+//!   or below the slab; two objectives by a sweep. About `n^(d-1) log n` operations for n points:
+//!   fine for the few objectives and the few hundred points of a tuning front.
 
 /// True when `a` dominates `b` (both minimized; same length).
 pub fn dominates(a: &[f64], b: &[f64]) -> bool {
@@ -59,21 +59,34 @@ fn hso(mut pts: Vec<Vec<f64>>, r: &[f64]) -> f64 {
         let best = pts.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
         return (r[0] - best).max(0.0);
     }
+    if d == 2 {
+        // Sweep along the first objective, the best second objective so far bounding each strip.
+        pts.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        let mut area = 0.0;
+        let mut best_y = r[1];
+        for i in 0..pts.len() {
+            best_y = best_y.min(pts[i][1]);
+            let next_x = pts.get(i + 1).map_or(r[0], |p| p[0]);
+            area += (next_x - pts[i][0]) * (r[1] - best_y);
+        }
+        return area;
+    }
     let last = d - 1;
     pts.sort_by(|a, b| a[last].total_cmp(&b[last]));
     let mut total = 0.0;
+    // The points at or below the current slab, projected (dominated ones are dropped from 4-D on,
+    // where the lower levels cost more than the filter; they never change the volume).
+    let mut below: Vec<Vec<f64>> = Vec::new();
     for i in 0..pts.len() {
-        let top = if i + 1 < pts.len() {
-            pts[i + 1][last]
-        } else {
-            r[last]
-        };
+        below.push(pts[i][..last].to_vec());
+        let top = pts.get(i + 1).map_or(r[last], |p| p[last]);
         let h = top - pts[i][last];
         if h > 0.0 {
-            let slice: Vec<Vec<f64>> = pts[..=i].iter().map(|p| p[..last].to_vec()).collect();
-            let keep = non_dominated(&slice);
-            let slice = keep.into_iter().map(|k| slice[k].clone()).collect();
-            total += h * hso(slice, &r[..last]);
+            if d >= 4 {
+                let keep = non_dominated(&below);
+                below = keep.into_iter().map(|k| below[k].clone()).collect();
+            }
+            total += h * hso(below.clone(), &r[..last]);
         }
     }
     total
@@ -109,6 +122,27 @@ mod tests {
         // Two overlapping 3-D boxes: 2*1*2 + 1*2*2 - 1*1*2 (their intersection) = 6.
         let two = vec![vec![0.0, 1.0, 0.0], vec![1.0, 0.0, 0.0]];
         assert_eq!(hypervolume(&two, &[2.0, 2.0, 2.0]), 6.0);
+        // A 4-D check against inclusion-exclusion: two unit-offset boxes in [0, 2]^4.
+        let four = vec![vec![0.0, 1.0, 0.0, 1.0], vec![1.0, 0.0, 1.0, 0.0]];
+        assert_eq!(hypervolume(&four, &[2.0; 4]), 4.0 + 4.0 - 1.0);
+        // Integer points in [0, 4)^4 against (4, 4, 4, 4): the volume is the number of unit cells
+        // whose lower corner some point weakly dominates (an exact count, no tolerance).
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) % 4) as f64
+        };
+        let pts4: Vec<Vec<f64>> = (0..25).map(|_| (0..4).map(|_| next()).collect()).collect();
+        let mut cells = 0.0;
+        for c in 0..256usize {
+            let corner: Vec<f64> = (0..4).map(|k| ((c >> (2 * k)) & 3) as f64).collect();
+            if pts4.iter().any(|p| weakly_dominates(p, &corner)) {
+                cells += 1.0;
+            }
+        }
+        assert_eq!(hypervolume(&pts4, &[4.0; 4]), cells);
         // Dominated points change nothing.
         let mut more = pts.clone();
         more.push(vec![3.5, 3.5]);

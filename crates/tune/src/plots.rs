@@ -119,6 +119,7 @@ fn parallel<DB: DrawingBackend>(
         .fold(1.0f64, f64::max);
     let mut chart = ChartBuilder::on(root)
         .margin(16)
+        .margin_right(70)
         .caption("Fronts, each objective / reference point", (FONT, 18))
         .x_label_area_size(40)
         .y_label_area_size(56)

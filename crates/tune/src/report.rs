@@ -173,7 +173,10 @@ pub fn answer(nash: &Archive, lqr: &Archive) -> Option<Answer> {
     let (gap, worst) = ratio(&np, &bp);
     let covered = lf
         .iter()
-        .filter(|(_, l)| nf.iter().any(|(_, n)| crate::pareto::weakly_dominates(n, l)))
+        .filter(|(_, l)| {
+            nf.iter()
+                .any(|(_, n)| crate::pareto::weakly_dominates(n, l))
+        })
         .count();
     Some(Answer {
         best_lqr: bi,

@@ -115,7 +115,8 @@ impl Archive {
             .filter(|(_, e)| e.outcome.feasible)
             .filter_map(|(i, e)| {
                 let o: Option<Vec<f64>> = e.outcome.objectives.iter().copied().collect();
-                o.filter(|v| v.iter().all(|x| x.is_finite())).map(|v| (i, v))
+                o.filter(|v| v.iter().all(|x| x.is_finite()))
+                    .map(|v| (i, v))
             })
             .collect();
         let pts: Vec<Vec<f64>> = feasible.iter().map(|(_, v)| v.clone()).collect();

@@ -248,7 +248,11 @@ impl TuneSpec {
             return Err(field("name", "\"\"".into(), "must not be empty"));
         }
         if f.controllers.is_empty() {
-            return Err(field("controllers", "[]".into(), "must list nash and/or lqr"));
+            return Err(field(
+                "controllers",
+                "[]".into(),
+                "must list nash and/or lqr",
+            ));
         }
         for (i, c) in f.controllers.iter().enumerate() {
             if f.controllers[..i].contains(c) {
@@ -260,7 +264,11 @@ impl TuneSpec {
             }
         }
         if f.scenarios.is_empty() {
-            return Err(field("scenarios", "[]".into(), "must list at least one scenario file"));
+            return Err(field(
+                "scenarios",
+                "[]".into(),
+                "must list at least one scenario file",
+            ));
         }
         if f.noise_seeds.is_empty() || f.noise_seeds.len() > MAX_SEEDS {
             return Err(field(
@@ -278,11 +286,13 @@ impl TuneSpec {
         }
         let mut objectives = Vec::new();
         for (i, o) in f.objectives.iter().enumerate() {
-            let m: Metric = o
-                .parse()
-                .map_err(|e: rollnash_scenarios::UnknownMetric| {
-                    field(&format!("objectives[{i}]"), format!("\"{o}\""), &e.to_string())
-                })?;
+            let m: Metric = o.parse().map_err(|e: rollnash_scenarios::UnknownMetric| {
+                field(
+                    &format!("objectives[{i}]"),
+                    format!("\"{o}\""),
+                    &e.to_string(),
+                )
+            })?;
             if !m.is_rms() {
                 return Err(field(
                     &format!("objectives[{i}]"),
@@ -291,12 +301,20 @@ impl TuneSpec {
                 ));
             }
             if objectives.contains(&m) {
-                return Err(field(&format!("objectives[{i}]"), format!("\"{o}\""), "is listed twice"));
+                return Err(field(
+                    &format!("objectives[{i}]"),
+                    format!("\"{o}\""),
+                    "is listed twice",
+                ));
             }
             objectives.push(m);
         }
         if f.parameters.is_empty() {
-            return Err(field("parameter", "[]".into(), "must list at least one [[parameter]]"));
+            return Err(field(
+                "parameter",
+                "[]".into(),
+                "must list at least one [[parameter]]",
+            ));
         }
         for (i, p) in f.parameters.iter().enumerate() {
             let at = |k: &str| format!("parameter[{i}].{k}");
@@ -304,17 +322,32 @@ impl TuneSpec {
                 return Err(field(
                     &at("name"),
                     format!("\"{}\"", p.name),
-                    &format!("must be rho_w1, rho_w2, or q1.<block> / q2.<block> with a block of {}", BLOCK_NAMES.join(", ")),
+                    &format!(
+                        "must be rho_w1, rho_w2, or q1.<block> / q2.<block> with a block of {}",
+                        BLOCK_NAMES.join(", ")
+                    ),
                 ));
             }
             if f.parameters[..i].iter().any(|q| q.name == p.name) {
-                return Err(field(&at("name"), format!("\"{}\"", p.name), "is listed twice"));
+                return Err(field(
+                    &at("name"),
+                    format!("\"{}\"", p.name),
+                    "is listed twice",
+                ));
             }
             if !(p.min.is_finite() && p.min > 0.0) {
-                return Err(field(&at("min"), p.min.to_string(), "must be finite and > 0 (log scale)"));
+                return Err(field(
+                    &at("min"),
+                    p.min.to_string(),
+                    "must be finite and > 0 (log scale)",
+                ));
             }
             if !(p.max.is_finite() && p.max > p.min) {
-                return Err(field(&at("max"), p.max.to_string(), "must be finite and > min"));
+                return Err(field(
+                    &at("max"),
+                    p.max.to_string(),
+                    "must be finite and > min",
+                ));
             }
         }
         for (name, b) in [("search", &f.search), ("quick", &f.quick)] {
@@ -322,26 +355,44 @@ impl TuneSpec {
                 return Err(field(
                     &format!("{name}.population"),
                     b.population.to_string(),
-                    &format!("must be 4..={MAX_POPULATION} (NSGA-II selects by binary tournaments)"),
+                    &format!(
+                        "must be 4..={MAX_POPULATION} (NSGA-II selects by binary tournaments)"
+                    ),
                 ));
             }
             if let Some(o) = b.offspring
                 && !(2..=MAX_POPULATION).contains(&o)
             {
-                return Err(field(&format!("{name}.offspring"), o.to_string(), &format!("must be 2..={MAX_POPULATION}")));
+                return Err(field(
+                    &format!("{name}.offspring"),
+                    o.to_string(),
+                    &format!("must be 2..={MAX_POPULATION}"),
+                ));
             }
             if b.generations > MAX_GENERATIONS {
-                return Err(field(&format!("{name}.generations"), b.generations.to_string(), &format!("must be <= {MAX_GENERATIONS}")));
+                return Err(field(
+                    &format!("{name}.generations"),
+                    b.generations.to_string(),
+                    &format!("must be <= {MAX_GENERATIONS}"),
+                ));
             }
             if let Some(d) = b.max_duration_s
                 && !(d.is_finite() && d > 0.0)
             {
-                return Err(field(&format!("{name}.max_duration_s"), d.to_string(), "must be finite and > 0"));
+                return Err(field(
+                    &format!("{name}.max_duration_s"),
+                    d.to_string(),
+                    "must be finite and > 0",
+                ));
             }
         }
         if let Some(r) = &f.reference {
             if r.len() != objectives.len() {
-                return Err(field("reference", format!("{} values", r.len()), "must have one value per objective"));
+                return Err(field(
+                    "reference",
+                    format!("{} values", r.len()),
+                    "must have one value per objective",
+                ));
             }
             if let Some(v) = r.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
                 return Err(field("reference", v.to_string(), "must be finite and > 0"));

@@ -33,7 +33,13 @@ impl Problem for Zdt1 {
     }
 }
 
-fn run(p: &Zdt1, budget: &Budget, seed: u64, threads: usize, pre: Vec<Evaluated>) -> (Archive, usize) {
+fn run(
+    p: &Zdt1,
+    budget: &Budget,
+    seed: u64,
+    threads: usize,
+    pre: Vec<Evaluated>,
+) -> (Archive, usize) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -84,11 +90,17 @@ const BUDGET: Budget = Budget {
 
 #[test]
 fn zdt1_front_is_reached() {
-    let p = Zdt1 { n: 5, forbid_below: 0.0 };
+    let p = Zdt1 {
+        n: 5,
+        forbid_below: 0.0,
+    };
     let (a, new) = run(&p, &BUDGET, 7, 2, Vec::new());
     assert!(new <= BUDGET.max_evaluations(), "{new} evaluations");
     let front = front_of(&a);
-    let gd = front.iter().map(|q| distance_to_front(q)).fold(0.0, f64::max);
+    let gd = front
+        .iter()
+        .map(|q| distance_to_front(q))
+        .fold(0.0, f64::max);
     let spread = front.iter().map(|q| q[0]).fold(0.0, f64::max)
         - front.iter().map(|q| q[0]).fold(1.0, f64::min);
     println!(
@@ -109,7 +121,10 @@ fn zdt1_front_is_reached() {
 
 #[test]
 fn same_seed_same_archive_for_1_and_2_threads() {
-    let p = Zdt1 { n: 4, forbid_below: 0.1 };
+    let p = Zdt1 {
+        n: 4,
+        forbid_below: 0.1,
+    };
     let b = Budget {
         population: 16,
         generations: 6,
@@ -125,7 +140,10 @@ fn same_seed_same_archive_for_1_and_2_threads() {
 
 #[test]
 fn resumed_equals_uninterrupted() {
-    let p = Zdt1 { n: 4, forbid_below: 0.0 };
+    let p = Zdt1 {
+        n: 4,
+        forbid_below: 0.0,
+    };
     let b = Budget {
         population: 16,
         generations: 6,
@@ -145,7 +163,10 @@ fn resumed_equals_uninterrupted() {
 
 #[test]
 fn infeasible_designs_are_recorded_and_never_in_the_front() {
-    let p = Zdt1 { n: 4, forbid_below: 0.3 };
+    let p = Zdt1 {
+        n: 4,
+        forbid_below: 0.3,
+    };
     let b = Budget {
         population: 20,
         generations: 10,
@@ -153,8 +174,16 @@ fn infeasible_designs_are_recorded_and_never_in_the_front() {
     };
     let (a, _) = run(&p, &b, 5, 2, Vec::new());
     let infeasible: Vec<&Evaluated> = a.items().iter().filter(|e| !e.outcome.feasible).collect();
-    assert!(!infeasible.is_empty(), "the random start has x1 < 0.3 designs");
-    assert!(infeasible.iter().all(|e| e.outcome.reason.as_deref().is_some_and(|r| r.contains("< 0.3"))));
+    assert!(
+        !infeasible.is_empty(),
+        "the random start has x1 < 0.3 designs"
+    );
+    assert!(infeasible.iter().all(|e| {
+        e.outcome
+            .reason
+            .as_deref()
+            .is_some_and(|r| r.contains("< 0.3"))
+    }));
     let front = a.front();
     assert!(!front.is_empty());
     for i in front {

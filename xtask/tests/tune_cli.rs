@@ -1,0 +1,212 @@
+//! `cargo xtask tune` as a user runs it, on a tiny budget of real runs: the same records and fronts
+//! for 1 and 2 threads, a resumed search equal to an uninterrupted one, shards merged by `--from`,
+//! errors that name the file and field, records of another spec refused. The search itself is
+//! tested in crates/tune/tests.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn repo(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+/// Both paper scenarios cut to 1 s, two seeds, three parameters, 4 + 4 designs per controller.
+fn spec() -> String {
+    format!(
+        r#"name = "tiny"
+seed = 5
+scenarios = ["{}", "{}"]
+noise_seeds = [1, 2]
+objectives = ["pos_rmse_m", "swing_rmse_deg", "effort_delta"]
+[[parameter]]
+name = "rho_w1"
+min = 0.1
+max = 10.0
+[[parameter]]
+name = "q1.position"
+min = 0.3
+max = 3.0
+[[parameter]]
+name = "q2.cables"
+min = 0.3
+max = 3.0
+[search]
+population = 4
+generations = 1
+max_duration_s = 1.0
+[quick]
+population = 4
+generations = 1
+max_duration_s = 0.5
+"#,
+        repo("scenarios/paper-scenario1.toml"),
+        repo("scenarios/paper-scenario2.toml")
+    )
+}
+
+fn xtask(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .current_dir(repo(""))
+        .env_remove("RUST_BACKTRACE")
+        .stdin(Stdio::null())
+        .output()
+        .expect("run xtask")
+}
+
+fn ok(args: &[&str]) -> Output {
+    let r = xtask(args);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{args:?}\nstderr: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    r
+}
+
+fn read(d: &Path, f: &str) -> String {
+    std::fs::read_to_string(d.join(f)).unwrap_or_else(|e| panic!("{}: {e}", d.join(f).display()))
+}
+
+fn setup() -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = tmp.path().join("tiny.toml");
+    std::fs::write(&s, spec()).unwrap();
+    (tmp, s)
+}
+
+#[test]
+fn threads_resume_and_shards_give_the_same_records() {
+    let (tmp, s) = setup();
+    let s = s.to_str().unwrap();
+    let dir = |n: &str| tmp.path().join(n);
+    let d = |n: &str| dir(n).display().to_string();
+    ok(&["tune", s, "--threads", "1", "--out", &d("t1")]);
+    ok(&["tune", s, "--threads", "2", "--out", &d("t2")]);
+    let rec = read(&dir("t1"), "evaluations.jsonl");
+    assert!(rec.lines().count() >= 8, "{rec}");
+    assert_eq!(rec, read(&dir("t2"), "evaluations.jsonl"));
+    for f in ["front_nash.csv", "front_lqr.csv", "summary.json"] {
+        assert_eq!(read(&dir("t1"), f), read(&dir("t2"), f), "{f}");
+    }
+    for f in [
+        "fronts_pairs.png",
+        "fronts_parallel.svg",
+        "tuned-lqr-paper-scenario2.toml",
+    ] {
+        assert!(dir("t1").join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+
+    // Interrupted: only the first 5 records reached the checkpoint (the last one half-written).
+    std::fs::create_dir_all(dir("r")).unwrap();
+    let lines: Vec<&str> = rec.lines().collect();
+    let mut part = lines[..5].join("\n");
+    part.push('\n');
+    part.push_str(&lines[5][..20]);
+    std::fs::write(dir("r").join("checkpoint.jsonl"), part).unwrap();
+    let r = ok(&["tune", s, "--out", &d("r")]);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("5 records preloaded"));
+    assert_eq!(read(&dir("r"), "evaluations.jsonl"), rec);
+    assert!(!dir("r").join("checkpoint.jsonl").exists());
+    // Again into the same directory: everything preloaded, nothing changes.
+    let r = ok(&["tune", s, "--out", &d("r")]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!("{} records preloaded", lines.len())),
+        "{err}"
+    );
+    assert_eq!(read(&dir("r"), "evaluations.jsonl"), rec);
+
+    // Shards, then the whole spec from their records: the same records, nothing re-run.
+    ok(&["tune", s, "--shard", "1/2", "--out", &d("s1")]);
+    ok(&["tune", s, "--shard", "2/2", "--out", &d("s2")]);
+    assert!(!dir("s1").join("summary.md").exists());
+    ok(&[
+        "tune",
+        s,
+        "--from",
+        &d("s1"),
+        "--from",
+        &d("s2"),
+        "--out",
+        &d("m"),
+    ]);
+    assert_eq!(read(&dir("m"), "evaluations.jsonl"), rec);
+
+    // The quick budget is another fingerprint: its records are refused in t1.
+    let r = xtask(&["tune", s, "--quick", "--out", &d("t1")]);
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("records of another spec or budget"), "{err}");
+}
+
+#[test]
+fn bad_specs_name_the_file_and_field() {
+    let (tmp, s) = setup();
+    let text = spec();
+    for (from, to, expect) in [
+        (
+            "name = \"q2.cables\"",
+            "name = \"q3.cables\"",
+            "parameter[2].name",
+        ),
+        ("min = 0.1", "min = 0.0", "parameter[0].min"),
+        ("\"effort_delta\"]", "\"min_tension_n\"]", "objectives[2]"),
+        (
+            "population = 4\ngenerations = 1\nmax_duration_s = 1.0",
+            "population = 2\ngenerations = 1",
+            "search.population",
+        ),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        assert_ne!(bad, text, "{from}");
+        std::fs::write(&s, &bad).unwrap();
+        let r = xtask(&[
+            "tune",
+            s.to_str().unwrap(),
+            "--out",
+            &tmp.path().join("o").display().to_string(),
+        ]);
+        assert_eq!(r.status.code(), Some(1), "{to}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            err.contains("tiny.toml") && err.contains(expect),
+            "{expect}: {err}"
+        );
+        assert!(!tmp.path().join("o").join("evaluations.jsonl").exists());
+    }
+}
+
+#[test]
+fn shipped_tuned_designs_parse_with_their_weights() {
+    use rollnash_scenarios::config::{ControllerKind, Scenario};
+    for (file, kind) in [
+        (
+            "scenarios/tuned-nash-paper-scenario1.toml",
+            ControllerKind::Nash,
+        ),
+        (
+            "scenarios/tuned-nash-paper-scenario2.toml",
+            ControllerKind::Nash,
+        ),
+        (
+            "scenarios/tuned-lqr-paper-scenario1.toml",
+            ControllerKind::Lqr,
+        ),
+        (
+            "scenarios/tuned-lqr-paper-scenario2.toml",
+            ControllerKind::Lqr,
+        ),
+    ] {
+        let s =
+            Scenario::from_path(Path::new(&repo(file))).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(s.controller.kind, kind, "{file}");
+        assert!(!s.controller.q_scaling.is_identity(), "{file}");
+        assert!(s.name.starts_with("tuned-"), "{file}");
+    }
+}
