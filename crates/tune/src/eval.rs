@@ -132,7 +132,7 @@ impl WeightProblem {
         Self::apply(values, &mut s);
         s.validate().map_err(|e| format!("{}: {e}", s.name))?;
         let design = Design::for_scenario(&s).map_err(|e| format!("{}: design: {e}", s.name))?;
-        if !(design.spectral_radius < 1.0) {
+        if design.spectral_radius.is_nan() || design.spectral_radius >= 1.0 {
             return Err(format!(
                 "{}: unstable linear closed loop (spectral radius {})",
                 s.name, design.spectral_radius
