@@ -90,6 +90,11 @@ pub struct FeedbackSettings {
     /// Stationary iteration: most iterations (stages) before [`DgameError::NotConverged`].
     /// Default 100 000. Must be in 1..=[`MAX_ITERATIONS`].
     pub max_iterations: usize,
+    /// Solve a game that splits exactly into independent sub-games one sub-game at a time (see
+    /// [`crate::decouple::feedback_decoupled_blocks`]: unlike the open-loop split, the cross
+    /// weights R_ij couple inputs too). Same equilibrium up to rounding. Default true (as
+    /// [`crate::SolverSettings::decouple`]).
+    pub decouple: bool,
     /// faer parallelism for the dense kernels. Default `Par::Seq`.
     pub par: Par,
 }
@@ -101,6 +106,7 @@ impl Default for FeedbackSettings {
             rcond_tolerance: 1e-12,
             tolerance: 1e-12,
             max_iterations: 100_000,
+            decouple: true,
             par: Par::Seq,
         }
     }
@@ -129,6 +135,11 @@ impl FeedbackSettings {
     /// With [`FeedbackSettings::max_iterations`] set.
     pub fn with_max_iterations(mut self, v: usize) -> Self {
         self.max_iterations = v;
+        self
+    }
+    /// With [`FeedbackSettings::decouple`] set.
+    pub fn with_decouple(mut self, decouple: bool) -> Self {
+        self.decouple = decouple;
         self
     }
     /// With [`FeedbackSettings::par`] set.
@@ -301,11 +312,24 @@ pub struct FeedbackSolver {
     settings: FeedbackSettings,
     sol: FeedbackSolution,
     eq: Equilibrium,
-    solved: bool,
+    state: State,
     step: Step,
-    /// n x 2 and max m_i x 1 work columns of the forward pass.
+    /// n x 3 and M x 3 work columns of the feedforward update and the forward pass.
     vx: Mat<f64>,
     vu: Mat<f64>,
+}
+
+/// Whether the solution buffers hold a valid solution of the current game (as the open-loop
+/// [`crate::Solver`]'s).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum State {
+    /// No successful solve yet, or the last one failed.
+    Unsolved,
+    /// Gains, value functions and feedforward terms match the game.
+    Solved,
+    /// The gains K_i\[k\] and P_i\[k\] match the game, but the references changed since the
+    /// feedforward terms (k_i, d, p_i, const_i) were computed.
+    FeedforwardStale,
 }
 
 impl core::fmt::Debug for FeedbackSolver {
@@ -313,7 +337,7 @@ impl core::fmt::Debug for FeedbackSolver {
         f.debug_struct("FeedbackSolver")
             .field("game", &self.game)
             .field("settings", &self.settings)
-            .field("solved", &self.solved)
+            .field("state", &self.state)
             .finish_non_exhaustive()
     }
 }
@@ -334,14 +358,13 @@ impl FeedbackSolver {
         let sol = FeedbackSolution::zeros(&game);
         let eq = Equilibrium::zeros(&game);
         let step = Step::new(&game, settings.par);
-        let m_max = game.input_dims().iter().copied().max().unwrap_or(0);
         Ok(FeedbackSolver {
             sol,
             eq,
-            solved: false,
+            state: State::Unsolved,
             step,
-            vx: Mat::zeros(n, 2),
-            vu: Mat::zeros(m_max.max(1), 1),
+            vx: Mat::zeros(n, 3),
+            vu: Mat::zeros(mt, 3),
             game,
             settings,
         })
@@ -353,7 +376,7 @@ impl FeedbackSolver {
         let mut s = FeedbackSolver::new(self.game.clone(), self.settings)?;
         s.sol.copy_from(&self.sol);
         s.eq.copy_from(&self.eq);
-        s.solved = self.solved;
+        s.state = self.state;
         Ok(s)
     }
 
@@ -377,7 +400,7 @@ impl FeedbackSolver {
     /// whose system is singular or ill-conditioned, with [`DgameError::NonFiniteSolution`] on
     /// overflow and with [`DgameError::NonFinite`] for a non-finite reference.
     pub fn solve(&mut self) -> Result<&FeedbackSolution, DgameError> {
-        self.solved = false;
+        self.state = State::Unsolved;
         self.game.check_references()?;
         let g = &self.game;
         let (np, nh) = (g.players(), g.horizon());
@@ -431,47 +454,83 @@ impl FeedbackSolver {
             });
         }
         s.inner.diagnostics = diag;
-        self.solved = true;
+        self.state = State::Solved;
         Ok(&self.sol)
     }
 
     /// Writable references of player i (n x (N+1), column k = r_i\[k\]; see [`Game::reference_mut`]).
-    /// Marks the solution unsolved until the next [`FeedbackSolver::update_feedforward`] or
-    /// [`FeedbackSolver::solve`]; allocation-free. The values are checked (finite) by those calls.
+    /// Marks the feedforward stale (as [`crate::Solver::reference_mut`]): until
+    /// [`FeedbackSolver::update_feedforward`] (cheap) or [`FeedbackSolver::solve`] runs,
+    /// [`FeedbackSolver::solution`], [`FeedbackSolver::equilibrium`],
+    /// [`FeedbackSolver::first_stage_input`] and [`FeedbackSolver::certificate`] fail with
+    /// [`DgameError::FeedforwardStale`]; [`FeedbackSolver::first_stage_gain`] stays valid.
+    /// Allocation-free. The values are checked (finite) by those calls.
     pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, DgameError> {
-        self.solved = false;
+        if self.state == State::Solved {
+            self.state = State::FeedforwardStale;
+        }
         self.game.reference_mut(i)
     }
 
-    /// Recomputes the solution for the current references and drift. The gains K_i\[k\] and
-    /// P_i\[k\] do not depend on them; this call currently runs the full [`FeedbackSolver::solve`].
+    /// Recomputes only the affine terms for the current drift and references: k_i\[k\], d\[k\],
+    /// p_i\[k\] and const_i\[k\], reusing the stage systems' inverses, the gains K_i\[k\] and the
+    /// P_i\[k\] of the last [`FeedbackSolver::solve`] (which do not depend on c or r_i). Per stage,
+    /// from Z_i = P_i\[k+1\], z_i = p_i\[k+1\]:
+    ///
+    /// k = M^{-1} f with f_i = B_i^T (Z_i c - z_i); d = c - B k; y_i = Z_i d - z_i;
+    /// p_i\[k\] = Q_i r_i - F^T y_i - K^T R_i k (R_i = blockdiag_j R_ij);
+    /// const_i\[k\] = const_i\[k+1\] + 1/2 r_i^T Q_i r_i + 1/2 k^T R_i k + 1/2 d^T Z_i d - z_i^T d.
+    ///
+    /// About P (6 n^2 + 2 n M) + 4 n M flops per stage; allocation-free. Clears the stale mark;
+    /// fails with [`DgameError::NotSolved`] before a successful solve, with
+    /// [`DgameError::NonFinite`] on a non-finite reference and with
+    /// [`DgameError::NonFiniteSolution`] on overflow (the feedforward then stays stale).
     pub fn update_feedforward(&mut self) -> Result<&FeedbackSolution, DgameError> {
-        self.solve()
-    }
-
-    /// The last solution ([`DgameError::NotSolved`] before a successful [`FeedbackSolver::solve`]).
-    pub fn solution(&self) -> Result<&FeedbackSolution, DgameError> {
-        self.check_solved()?;
+        if self.state == State::Unsolved {
+            return Err(DgameError::NotSolved);
+        }
+        self.state = State::FeedforwardStale;
+        self.game.check_references()?;
+        feedforward(
+            &self.game,
+            &mut self.sol,
+            self.vx.as_mut(),
+            self.vu.as_mut(),
+            self.settings.par,
+        )?;
+        self.state = State::Solved;
         Ok(&self.sol)
     }
-    fn check_solved(&self) -> Result<(), DgameError> {
-        if self.solved {
-            Ok(())
-        } else {
-            Err(DgameError::NotSolved)
+
+    /// The last solution: [`DgameError::NotSolved`] before a successful [`FeedbackSolver::solve`],
+    /// [`DgameError::FeedforwardStale`] after a reference change not yet followed by
+    /// [`FeedbackSolver::update_feedforward`] or [`FeedbackSolver::solve`].
+    pub fn solution(&self) -> Result<&FeedbackSolution, DgameError> {
+        self.check_current()?;
+        Ok(&self.sol)
+    }
+    fn check_current(&self) -> Result<(), DgameError> {
+        match self.state {
+            State::Solved => Ok(()),
+            State::Unsolved => Err(DgameError::NotSolved),
+            State::FeedforwardStale => Err(DgameError::FeedforwardStale),
         }
     }
 
     /// Stacked first-stage gain K\[0\] (sum m_i x n): the receding-horizon law is
-    /// u\[0\] = -K\[0\] x0 - k\[0\].
+    /// u\[0\] = -K\[0\] x0 - k\[0\]. K\[0\] does not depend on x0, the drift or the references,
+    /// so it stays valid while the feedforward is stale ([`DgameError::NotSolved`] only before a
+    /// successful solve).
     pub fn first_stage_gain(&self) -> Result<MatRef<'_, f64>, DgameError> {
-        self.check_solved()?;
+        if self.state == State::Unsolved {
+            return Err(DgameError::NotSolved);
+        }
         Ok(self.sol.gain_stacked(0))
     }
 
     /// Writes u\[0\] = -K\[0\] x0 - k\[0\] (stacked, sum m_i) into `u`. Allocation-free.
     pub fn first_stage_input(&self, x0: &[f64], u: &mut [f64]) -> Result<(), DgameError> {
-        self.check_solved()?;
+        self.check_current()?;
         let (n, mt) = (self.game.state_dim(), self.game.total_inputs());
         check_len(MatrixKind::X0, n, x0.len())?;
         check_len(MatrixKind::U, mt, u.len())?;
@@ -490,7 +549,7 @@ impl FeedbackSolver {
     /// u\[k\] = -K\[k\] x\[k\] - k\[k\], and the costs Gamma_i. Allocation-free. Fails with
     /// [`DgameError::NonFiniteEquilibrium`] on overflow.
     pub fn equilibrium(&mut self, x0: &[f64]) -> Result<&Equilibrium, DgameError> {
-        self.check_solved()?;
+        self.check_current()?;
         check_len(MatrixKind::X0, self.game.state_dim(), x0.len())?;
         self.eq.compute(
             &self.game,
@@ -505,7 +564,7 @@ impl FeedbackSolver {
 
     /// The [`certify_feedback`] certificate of the last solution (allocates; a diagnostic).
     pub fn certificate(&self) -> Result<FeedbackCertificate, DgameError> {
-        self.check_solved()?;
+        self.check_current()?;
         certify_feedback(&self.game, &self.sol)
     }
 }
@@ -516,6 +575,179 @@ fn check_len(kind: MatrixKind, expected: usize, found: usize) -> Result<(), Dgam
             matrix: MatrixName::new(kind),
             expected,
             found,
+        });
+    }
+    Ok(())
+}
+
+/// The affine part of the feedback recursion alone (see [`FeedbackSolver::update_feedforward`]),
+/// reusing M\[k\]^{-1}, [K | .], [F | .] and P_i\[k\] already in `s`. `vx` is n x 3, `vu` is
+/// M x 3. Allocation-free.
+fn feedforward(
+    g: &Game,
+    s: &mut FeedbackSolution,
+    mut vx: MatMut<'_, f64>,
+    mut vu: MatMut<'_, f64>,
+    par: Par,
+) -> Result<(), DgameError> {
+    use faer::linalg::matmul::matmul;
+    use faer::reborrow::{Reborrow, ReborrowMut};
+    use faer::Accum;
+    let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
+    let (off, dims) = (g.input_offsets(), g.input_dims());
+    step::terminal(
+        g,
+        s.inner.p[nh].as_mut(),
+        s.lin[nh].as_mut(),
+        &mut s.consts[nh * np..],
+        par,
+    );
+    for k in (0..nh).rev() {
+        let (l_lo, l_hi) = s.lin.split_at_mut(k + 1);
+        let (c_lo, c_hi) = s.consts.split_at_mut((k + 1) * np);
+        let (zl_next, c_next) = (l_hi[0].as_ref(), &c_hi[..np]);
+        let (lin_k, c_k) = (&mut l_lo[k], &mut c_lo[k * np..(k + 1) * np]);
+        let z_next = s.inner.p[k + 1].as_ref();
+        let (mut f, rest) = vu.rb_mut().split_at_col_mut(1);
+        let (mut kf, mut rk) = rest.split_at_col_mut(1);
+        // f_i = B_i^T (Z_i c - z_i).
+        for i in 0..np {
+            let mut w = vx.rb_mut().col_mut(0);
+            for (wr, zr) in w.rb_mut().iter_mut().zip(zl_next.col(i).iter()) {
+                *wr = -zr;
+            }
+            if let Some(c) = g.c(k) {
+                matmul(
+                    w.rb_mut().as_mat_mut(),
+                    Accum::Add,
+                    z_next.subrows(i * n, n),
+                    c.as_mat(),
+                    1.0,
+                    par,
+                );
+            }
+            matmul(
+                f.rb_mut().subrows_mut(off[i], dims[i]),
+                Accum::Replace,
+                g.b_transpose(k).subrows(off[i], dims[i]),
+                w.as_mat(),
+                1.0,
+                par,
+            );
+        }
+        // k = M^{-1} f.
+        matmul(
+            kf.rb_mut(),
+            Accum::Replace,
+            s.inner.kinv[k].as_ref(),
+            f.rb(),
+            1.0,
+            par,
+        );
+        if !kf.rb().is_all_finite() {
+            return Err(DgameError::NonFiniteSolution {
+                quantity: "feedback gains [K | k]",
+                stage: k,
+            });
+        }
+        s.inner.gains[k].as_mut().col_mut(n).copy_from(kf.rb().col(0));
+        // d = c - B k.
+        let phi = &mut s.inner.phi[k];
+        {
+            let mut d = phi.as_mut().col_mut(n);
+            match g.c(k) {
+                Some(c) => d.copy_from(c),
+                None => d.fill(0.0),
+            }
+            matmul(
+                d.as_mat_mut(),
+                Accum::Add,
+                g.b(k),
+                kf.rb(),
+                -1.0,
+                par,
+            );
+        }
+        let phi = phi.as_ref();
+        let d = phi.col(n);
+        let kk = s.inner.gains[k].as_ref().subcols(0, n);
+        for i in 0..np {
+            // rk = R_i k (block j: R_ij k_j; zero for an absent R_ij).
+            for j in 0..np {
+                let mut blk = rk.rb_mut().subrows_mut(off[j], dims[j]);
+                match g.r(i, j, k) {
+                    Some(rij) => matmul(
+                        blk.rb_mut(),
+                        Accum::Replace,
+                        rij,
+                        kf.rb().subrows(off[j], dims[j]),
+                        1.0,
+                        par,
+                    ),
+                    None => blk.fill(0.0),
+                }
+            }
+            let (mut y, mut qr) = vx.rb_mut().split_at_col_mut(1);
+            let mut y = y.rb_mut().col_mut(0);
+            // y = Z_i d - z_i; const terms 1/2 d^T Z_i d - z_i^T d = 1/2 d^T (y - z_i).
+            matmul(
+                y.rb_mut().as_mat_mut(),
+                Accum::Replace,
+                z_next.subrows(i * n, n),
+                d.as_mat(),
+                1.0,
+                par,
+            );
+            let zi = zl_next.col(i);
+            let mut cst = 0.0;
+            for r in 0..n {
+                y[r] -= zi[r];
+                cst += 0.5 * d[r] * (y[r] - zi[r]);
+            }
+            for r in 0..kf.nrows() {
+                cst += 0.5 * kf[(r, 0)] * rk[(r, 0)];
+            }
+            // p_i = Q_i r_i - F^T y - K^T R_i k.
+            let mut lin = lin_k.as_mut().col_mut(i);
+            matmul(
+                lin.rb_mut().as_mat_mut(),
+                Accum::Replace,
+                phi.subcols(0, n).transpose(),
+                y.rb().as_mat(),
+                -1.0,
+                par,
+            );
+            matmul(
+                lin.rb_mut().as_mat_mut(),
+                Accum::Add,
+                kk.transpose(),
+                rk.rb(),
+                -1.0,
+                par,
+            );
+            if g.has_reference(i) {
+                let rr = g.reference(i).col(k);
+                let mut qr = qr.rb_mut().col_mut(0);
+                matmul(
+                    qr.rb_mut().as_mat_mut(),
+                    Accum::Replace,
+                    g.q(i, k),
+                    rr.as_mat(),
+                    1.0,
+                    par,
+                );
+                for r in 0..n {
+                    lin[r] += qr[r];
+                    cst += 0.5 * rr[r] * qr[r];
+                }
+            }
+            c_k[i] = c_next[i] + cst;
+        }
+    }
+    if !s.lin[0].as_ref().is_all_finite() || !s.consts[..np].iter().all(|c| c.is_finite()) {
+        return Err(DgameError::NonFiniteSolution {
+            quantity: "value offsets p_i",
+            stage: 0,
         });
     }
     Ok(())

@@ -789,6 +789,12 @@ fn hot_path_does_not_allocate() {
                 c, 0,
                 "solve() allocated {c} times (n {n}, repetition {rep})"
             );
+            let (r, c) = count(|| {
+                s.reference_mut(0).unwrap()[(0, 2)] = 0.2 * rep as f64;
+                s.update_feedforward().map(|_| ())
+            });
+            r.unwrap();
+            assert_eq!(c, 0, "update_feedforward() allocated {c} times");
             let (r, c) = count(|| s.equilibrium(&rg.x0).map(|_| ()));
             r.unwrap();
             assert_eq!(c, 0, "equilibrium() allocated {c} times");
@@ -796,5 +802,116 @@ fn hot_path_does_not_allocate() {
             r.unwrap();
             assert_eq!(c, 0, "first_stage_input() allocated {c} times");
         }
+    }
+}
+
+// ---- feedforward-only update ----
+
+/// Writes new random references (all players) into `s` through `reference_mut`.
+fn perturb_references(s: &mut FeedbackSolver, seed: u64) {
+    use rand::RngExt;
+    let mut g = common::rng(seed);
+    for i in 0..s.game().players() {
+        let mut r = s.reference_mut(i).unwrap();
+        for c in 0..r.ncols() {
+            for row in 0..r.nrows() {
+                r[(row, c)] = g.random_range(-1.0..1.0);
+            }
+        }
+    }
+}
+
+/// The largest relative difference of two solutions' gains, feedforward, transitions, value
+/// matrices, offsets and constants.
+fn solution_gap(a: &dgame::FeedbackSolution, b: &dgame::FeedbackSolution) -> f64 {
+    let (np, nh) = (a.players(), a.horizon());
+    let mut w = 0.0f64;
+    for k in 0..nh {
+        w = w.max(rel(a.gain_stacked(k), b.gain_stacked(k)));
+        w = w.max(rel(
+            a.feedforward_stacked(k).as_mat(),
+            b.feedforward_stacked(k).as_mat(),
+        ));
+        w = w.max(rel(a.transition(k), b.transition(k)));
+        w = w.max(rel(
+            a.transition_offset(k).as_mat(),
+            b.transition_offset(k).as_mat(),
+        ));
+    }
+    for k in 0..=nh {
+        for i in 0..np {
+            w = w.max(rel(a.cost_to_go(i, k), b.cost_to_go(i, k)));
+            w = w.max(rel(
+                a.value_offset(i, k).as_mat(),
+                b.value_offset(i, k).as_mat(),
+            ));
+            let (ca, cb) = (a.value_constant(i, k), b.value_constant(i, k));
+            w = w.max((ca - cb).abs() / cb.abs().max(1.0));
+        }
+    }
+    w
+}
+
+#[test]
+fn update_feedforward_equals_a_fresh_solve() {
+    for (seed, m, tv, affine, decouple) in [
+        (61u64, vec![2, 3], false, true, true),
+        (62, vec![2, 3], true, true, false),
+        (63, vec![1, 2, 2], true, false, true),
+        (64, vec![3, 1, 2], false, false, false),
+    ] {
+        let rg = random_game(seed, 7, &m, 15, tv, affine);
+        let settings = FeedbackSettings::default().with_decouple(decouple);
+        let mut s = FeedbackSolver::new(Game::new(rg.spec).unwrap(), settings).unwrap();
+        assert_eq!(s.update_feedforward().unwrap_err(), DgameError::NotSolved);
+        s.solve().unwrap();
+        let k0 = s.first_stage_gain().unwrap().to_owned();
+        perturb_references(&mut s, seed + 100);
+        // Stale: the feedforward-dependent accessors refuse, the gain stays available.
+        assert_eq!(s.solution().unwrap_err(), DgameError::FeedforwardStale);
+        assert_eq!(
+            s.equilibrium(&rg.x0).unwrap_err(),
+            DgameError::FeedforwardStale
+        );
+        let mut u = vec![0.0; m.iter().sum()];
+        assert_eq!(
+            s.first_stage_input(&rg.x0, &mut u).unwrap_err(),
+            DgameError::FeedforwardStale
+        );
+        assert_eq!(s.certificate().unwrap_err(), DgameError::FeedforwardStale);
+        assert_eq!(rel(s.first_stage_gain().unwrap(), k0.as_ref()), 0.0);
+        s.update_feedforward().unwrap();
+        let mut fresh = FeedbackSolver::new(s.game().clone(), settings).unwrap();
+        fresh.solve().unwrap();
+        let gap = solution_gap(s.solution().unwrap(), fresh.solution().unwrap());
+        // Twice more (the update reads only what solve() left and its own previous output).
+        perturb_references(&mut s, seed + 200);
+        s.update_feedforward().unwrap();
+        let mut fresh2 = FeedbackSolver::new(s.game().clone(), settings).unwrap();
+        fresh2.solve().unwrap();
+        let gap2 = solution_gap(s.solution().unwrap(), fresh2.solution().unwrap());
+        let cost = s.equilibrium(&rg.x0).unwrap().costs().to_vec();
+        let cost_f = fresh2.equilibrium(&rg.x0).unwrap().costs().to_vec();
+        let gc = cost
+            .iter()
+            .zip(&cost_f)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+            .fold(0.0, f64::max);
+        println!(
+            "update_feedforward vs fresh solve (seed {seed}, P {}, decouple {decouple}): {gap:.2e}, {gap2:.2e}, costs {gc:.2e}",
+            m.len()
+        );
+        // 1e-12 relative (the brief's bound): the same quantities from the same P_i and M^{-1},
+        // summed in a different order (B^T (Z c - z) against T c - B^T z); observed ~1e-15.
+        for e in [gap, gap2, gc] {
+            assert!(e < 1e-12, "{e:e}");
+        }
+        // A non-finite reference is refused by name and leaves the feedforward stale.
+        s.reference_mut(0).unwrap()[(0, 3)] = f64::NAN;
+        assert!(matches!(
+            s.update_feedforward(),
+            Err(DgameError::NonFinite { .. })
+        ));
+        assert_eq!(s.solution().unwrap_err(), DgameError::FeedforwardStale);
     }
 }
