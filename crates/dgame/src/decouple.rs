@@ -13,8 +13,11 @@
 //! 26^3 = 17576.
 //!
 //! The drift c\[k\] and the references r_i\[k\] never couple anything (they are vectors: each entry
-//! belongs to its state's group), and neither does R_ij with i != j, which does not enter the
-//! recursion (see the crate docs). The test is structural (exact zeros, no threshold), so a game
+//! belongs to its state's group), and in the open-loop recursion neither does R_ij with i != j,
+//! which does not enter it (see the crate docs). The feedback recursion ([`crate::FeedbackSolver`])
+//! is different: there R_ij enters P_i, so [`feedback_decoupled_blocks`] also links inputs u, v of
+//! player j when (R_ij)\_uv != 0; a game whose only coupling is a cross weight splits for the
+//! open-loop solver and not for the feedback one. The test is structural (exact zeros, no threshold), so a game
 //! with any non-zero coupling, however small, is solved densely.
 //!
 //! Every group must contain states and at least one input of every player (a sub-game is a
@@ -40,7 +43,7 @@ use crate::game::{Game, GameSpec, StageData};
 use crate::recursion::Dense;
 use crate::settings::SolverSettings;
 use crate::solution::{Diagnostics, Solution};
-use crate::stage::{self, StageConditioning, StageNorms};
+use crate::stage::{self, StageConditioning, StageNorms, StageTolerances};
 
 /// One group of an exact decoupling: the states and stacked inputs of an independent sub-game.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -83,8 +86,25 @@ impl Sets {
 /// An exact decoupling of `game` into independent sub-games in which every group has states and at
 /// least one input of every player: the connected components of the coupling graph, with those that
 /// lack something merged greedily (see the module docs), in order of their smallest state index. One
-/// block holding everything means the game does not decouple.
+/// block holding everything means the game does not decouple. This is the open-loop split
+/// ([`crate::Solver`]): the cross weights R_ij (i != j) do not couple anything.
 pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
+    blocks(game, false)
+}
+
+/// The exact decoupling for the feedback recursion ([`crate::FeedbackSolver`]): as
+/// [`decoupled_blocks`], with one more set of edges, since there R_ij (i != j) enters P_i
+/// (P_i = Q_i + sum_j K_j^T R_ij K_j + F^T Z_i F): inputs u, v of player j are coupled when
+/// (R_ij\[k\])\_uv != 0 for some i != j and some stage k. With those edges every R_ij is block
+/// diagonal after the permutation too, and the induction of the module docs goes through for the
+/// feedback P_i, K\[k\] and F\[k\]. Every group of this split is a union of groups of
+/// [`decoupled_blocks`] (more edges, coarser components).
+pub fn feedback_decoupled_blocks(game: &Game) -> Vec<Block> {
+    blocks(game, true)
+}
+
+/// The coupling graph's groups; `cross_weights`: R_ij (i != j) add edges (the feedback recursion).
+fn blocks(game: &Game, cross_weights: bool) -> Vec<Block> {
     let (n, nh, np) = (game.state_dim(), game.horizon(), game.players());
     let mt = game.total_inputs();
     let mut sets = Sets((0..n + mt).collect());
@@ -105,6 +125,12 @@ pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
             couple_square(&mut sets, game.q(i, k), 0);
             if let Some(rii) = game.r(i, i, k) {
                 couple_square(&mut sets, rii, n + game.input_offsets()[i]);
+            }
+            // R_ij weighs player j's inputs, so its entries couple inputs of player j.
+            for j in (0..np).filter(|&j| cross_weights && j != i) {
+                if let Some(rij) = game.r(i, j, k) {
+                    couple_square(&mut sets, rij, n + game.input_offsets()[j]);
+                }
             }
         }
         let b = game.b(k);
@@ -178,6 +204,130 @@ pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
     groups
 }
 
+
+/// The sub-game of `game` (whose [`Game::to_spec`] is `spec`) on `block`, without references
+/// (they are copied in at every solve, [`copy_references`]). `cross_weights`: keep the R_ij
+/// (i != j) restricted to the block (the feedback recursion needs them; the open-loop one does
+/// not, and its costs are evaluated on the full game). `None` when the sub-game fails
+/// [`Game::new`]'s checks although the full game passed them (the relative symmetry test: a block
+/// may not contain a matrix's largest entry): the caller then solves densely.
+pub(crate) fn sub_game(
+    game: &Game,
+    spec: &GameSpec,
+    block: &Block,
+    cross_weights: bool,
+) -> Option<Game> {
+    let np = game.players();
+    let st = &block.states;
+    // Player i's inputs in this block, as indices into u_i.
+    let local: Vec<Vec<usize>> = (0..np)
+        .map(|i| {
+            let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
+            block
+                .inputs
+                .iter()
+                .filter(|&&u| u >= off && u < off + mi)
+                .map(|&u| u - off)
+                .collect()
+        })
+        .collect();
+    let sub = GameSpec {
+        horizon: spec.horizon,
+        a: map_stages(&spec.a, |m| sub_mat(m, st, st)),
+        b: (0..np)
+            .map(|i| map_stages(&spec.b[i], |m| sub_mat(m, st, &local[i])))
+            .collect(),
+        c: spec
+            .c
+            .as_ref()
+            .map(|c| map_stages(c, |v| Col::from_fn(st.len(), |r| v[st[r]]))),
+        q: (0..np)
+            .map(|i| map_stages(&spec.q[i], |m| sub_mat(m, st, st)))
+            .collect(),
+        s: (0..np).map(|i| sub_mat(&spec.s[i], st, st)).collect(),
+        // R_ij weighs u_j: its block is R_ij restricted to player j's local inputs.
+        r: (0..np)
+            .map(|i| {
+                (0..np)
+                    .map(|j| {
+                        if i != j && !cross_weights {
+                            return None;
+                        }
+                        spec.r[i][j].as_ref().map(|rij| {
+                            map_stages(rij, |m| sub_mat(m, &local[j], &local[j]))
+                        })
+                    })
+                    .collect()
+            })
+            .collect(),
+        references: Vec::new(),
+    };
+    Game::new(sub).ok()
+}
+
+/// Copies the full game's references, restricted to the block's states, into the sub-game
+/// (clearing those of players without one). Allocation-free.
+pub(crate) fn copy_references(game: &Game, block: &Block, sub: &mut Game) -> Result<(), DgameError> {
+    let nh = game.horizon();
+    sub.clear_references();
+    for i in (0..game.players()).filter(|&i| game.has_reference(i)) {
+        let full = game.reference(i);
+        let mut r = sub.reference_mut(i)?;
+        for k in 0..=nh {
+            for (row, &s) in block.states.iter().enumerate() {
+                r[(row, k)] = full[(s, k)];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The conditioning of the full stage system at stage `k` from its blocks' pivots and norms
+/// (pivot ratio min/max over all blocks, rcond 1 / (max ||K_b||_1 max ||K_b^{-1}||_1), equal to the
+/// dense values up to rounding), checked against the tolerances. `kinv` is the full (block
+/// diagonal) inverse, used to name the players of the near-null direction on failure, as the dense
+/// path does.
+pub(crate) fn full_stage_conditioning(
+    game: &Game,
+    k: usize,
+    blocks: impl Iterator<Item = StageNorms>,
+    kinv: faer::MatRef<'_, f64>,
+    tol: StageTolerances,
+) -> Result<(StageNorms, StageConditioning), DgameError> {
+    let mut all = StageNorms {
+        pivot_min: f64::INFINITY,
+        ..StageNorms::default()
+    };
+    for b in blocks {
+        all.pivot_min = all.pivot_min.min(b.pivot_min);
+        all.pivot_max = all.pivot_max.max(b.pivot_max);
+        all.norm = all.norm.max(b.norm);
+        all.inv_norm = all.inv_norm.max(b.inv_norm);
+    }
+    let cond = StageConditioning {
+        pivot_ratio: all.pivot_min / all.pivot_max,
+        rcond: 1.0 / (all.norm * all.inv_norm),
+    };
+    let bad_pivot = cond.pivot_ratio <= tol.pivot;
+    if bad_pivot || cond.rcond <= tol.rcond {
+        // Each block passed on its own: the blocks are scaled too differently for the full
+        // system. Name the players of the near-null direction, as the dense path does.
+        let (_, col) = stage::largest_column(kinv);
+        let v: Vec<f64> = kinv.col(col).iter().copied().collect();
+        let mut players = stage::players_of(&v, game.input_offsets(), game.input_dims());
+        if players.is_empty() || bad_pivot {
+            players = (0..game.players()).collect();
+        }
+        return Err(DgameError::SingularStage {
+            stage: k,
+            players: Players(players),
+            pivot_ratio: cond.pivot_ratio,
+            rcond: if bad_pivot { 0.0 } else { cond.rcond },
+        });
+    }
+    Ok((all, cond))
+}
+
 fn sub_mat(m: &Mat<f64>, rows: &[usize], cols: &[usize]) -> Mat<f64> {
     Mat::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
 }
@@ -213,56 +363,9 @@ impl Decoupled {
             return Ok(None);
         }
         let spec = game.to_spec();
-        let np = game.players();
         let mut parts = Vec::with_capacity(blocks.len());
         for block in blocks {
-            let st = &block.states;
-            // Player i's inputs in this block, as indices into u_i.
-            let local: Vec<Vec<usize>> = (0..np)
-                .map(|i| {
-                    let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
-                    block
-                        .inputs
-                        .iter()
-                        .filter(|&&u| u >= off && u < off + mi)
-                        .map(|&u| u - off)
-                        .collect()
-                })
-                .collect();
-            let sub = GameSpec {
-                horizon: spec.horizon,
-                a: map_stages(&spec.a, |m| sub_mat(m, st, st)),
-                b: (0..np)
-                    .map(|i| map_stages(&spec.b[i], |m| sub_mat(m, st, &local[i])))
-                    .collect(),
-                c: spec
-                    .c
-                    .as_ref()
-                    .map(|c| map_stages(c, |v| Col::from_fn(st.len(), |r| v[st[r]]))),
-                q: (0..np)
-                    .map(|i| map_stages(&spec.q[i], |m| sub_mat(m, st, st)))
-                    .collect(),
-                s: (0..np).map(|i| sub_mat(&spec.s[i], st, st)).collect(),
-                // R_ij (i != j) does not enter the recursion; the costs are evaluated on the full game.
-                r: (0..np)
-                    .map(|i| {
-                        (0..np)
-                            .map(|j| {
-                                (i == j).then(|| {
-                                    map_stages(spec.r[i][i].as_ref().expect("validated"), |m| {
-                                        sub_mat(m, &local[i], &local[i])
-                                    })
-                                })
-                            })
-                            .collect()
-                    })
-                    .collect(),
-                // References are copied in at every solve (they may change through `game_mut`).
-                references: Vec::new(),
-            };
-            // The full game passed validation; a block can still fail the relative symmetry test
-            // (its largest entry may be smaller than the full matrix's): then solve densely.
-            let Ok(sub_game) = Game::new(sub) else {
+            let Some(sub_game) = sub_game(game, &spec, &block, false) else {
                 return Ok(None);
             };
             parts.push(Part {
@@ -292,18 +395,7 @@ impl Decoupled {
         // The failure at the largest stage, with that stage.
         let mut failure: Option<(usize, DgameError)> = None;
         for part in &mut self.parts {
-            let st = &part.block.states;
-            let sg = &mut part.game;
-            sg.clear_references();
-            for i in (0..np).filter(|&i| game.has_reference(i)) {
-                let full = game.reference(i);
-                let mut r = sg.reference_mut(i)?;
-                for k in 0..=nh {
-                    for (row, &s) in st.iter().enumerate() {
-                        r[(row, k)] = full[(s, k)];
-                    }
-                }
-            }
+            copy_references(game, &part.block, &mut part.game)?;
             match part.dense.solve(&part.game, settings, &mut part.sol) {
                 Ok(_) => {}
                 Err(e @ DgameError::SingularStage { stage, .. }) => {
@@ -323,41 +415,20 @@ impl Decoupled {
             scatter(part, n, np, nh, first_valid, psi, sol);
         }
         let mut diag = Diagnostics::none();
+        let tol = StageTolerances {
+            pivot: settings.pivot_tolerance,
+            rcond: settings.rcond_tolerance,
+        };
         for k in (first_valid..nh).rev() {
-            let mut all = StageNorms {
-                pivot_min: f64::INFINITY,
-                ..StageNorms::default()
-            };
-            for part in &self.parts {
-                let b = part.sol.norms[k];
-                all.pivot_min = all.pivot_min.min(b.pivot_min);
-                all.pivot_max = all.pivot_max.max(b.pivot_max);
-                all.norm = all.norm.max(b.norm);
-                all.inv_norm = all.inv_norm.max(b.inv_norm);
-            }
-            let cond = StageConditioning {
-                pivot_ratio: all.pivot_min / all.pivot_max,
-                rcond: 1.0 / (all.norm * all.inv_norm),
-            };
+            let (all, cond) = full_stage_conditioning(
+                game,
+                k,
+                self.parts.iter().map(|p| p.sol.norms[k]),
+                sol.kinv[k].as_ref(),
+                tol,
+            )?;
             sol.norms[k] = all;
             sol.conditioning[k] = cond;
-            let bad_pivot = cond.pivot_ratio <= settings.pivot_tolerance;
-            if bad_pivot || cond.rcond <= settings.rcond_tolerance {
-                // Each block passed on its own: the blocks are scaled too differently for the full
-                // system. Name the players of the near-null direction, as the dense path does.
-                let (_, col) = stage::largest_column(sol.kinv[k].as_ref());
-                let v: Vec<f64> = sol.kinv[k].col(col).iter().copied().collect();
-                let mut players = stage::players_of(&v, game.input_offsets(), game.input_dims());
-                if players.is_empty() || bad_pivot {
-                    players = (0..np).collect();
-                }
-                return Err(DgameError::SingularStage {
-                    stage: k,
-                    players: Players(players),
-                    pivot_ratio: cond.pivot_ratio,
-                    rcond: if bad_pivot { 0.0 } else { cond.rcond },
-                });
-            }
             diag.record(k, cond);
         }
         if let Some((_, e)) = failure {
@@ -370,7 +441,7 @@ impl Decoupled {
 
 /// `dst[rows[r] + shift, cols[c]] = src[r + src_shift, c]`, through column slices: indexed element
 /// access costs several times more, and this runs for ~10^5 entries per solve.
-fn scatter_block(
+pub(crate) fn scatter_block(
     dst: &mut Mat<f64>,
     src: &Mat<f64>,
     rows: &[usize],
@@ -425,7 +496,7 @@ fn scatter(
 }
 
 /// `dst[rows[r], dst_col] = src[r, src_col]`.
-fn scatter_col(dst: &mut Mat<f64>, dst_col: usize, src: &Mat<f64>, src_col: usize, rows: &[usize]) {
+pub(crate) fn scatter_col(dst: &mut Mat<f64>, dst_col: usize, src: &Mat<f64>, src_col: usize, rows: &[usize]) {
     let (s, d) = (src.col_as_slice(src_col), dst.col_as_slice_mut(dst_col));
     for (&r, &v) in rows.iter().zip(s) {
         d[r] = v;

@@ -36,11 +36,18 @@
 //!   the others' closed loop) against its equilibrium law.
 //! - `serde` feature: [`FeedbackFile`] and [`StationaryFile`], the JSON output forms.
 //!
-//! Not done: the exact decoupling of [`crate::decouple`] (the feedback solve is always dense), an
-//! allocation-free feedforward-only update for new references (call [`FeedbackSolver::solve`]
-//! again), and a stationary feedforward (the stationary gains do not depend on c or r_i).
+//! Exact decoupling: a game that splits into independent sub-games is solved one sub-game at a
+//! time ([`FeedbackSettings::decouple`], on by default). The split is
+//! [`crate::decouple::feedback_decoupled_blocks`], which also links the inputs that a cross weight
+//! R_ij couples (R_ij enters P_i here); the paper's game, whose R_ij are diagonal, splits into the
+//! same longitudinal (12 states) and lateral (14 states) blocks as for the open-loop solver.
+//! [`FeedbackSolver::update_feedforward`] recomputes only the affine terms for new references.
+//!
+//! Not done: the decoupling of [`stationary_feedback_nash`] (always dense), and a stationary
+//! feedforward (the stationary gains do not depend on c or r_i).
 
 mod certificate;
+mod decoupled;
 #[cfg(feature = "serde")]
 mod json;
 mod stationary;
@@ -48,6 +55,7 @@ mod step;
 
 use faer::{ColRef, Mat, MatMut, MatRef, Par};
 
+use crate::decouple::Block;
 use crate::equilibrium::Equilibrium;
 use crate::error::{DgameError, MatrixKind, MatrixName};
 use crate::game::Game;
@@ -283,8 +291,10 @@ impl FeedbackSolution {
 }
 
 /// Owns a [`Game`] and every buffer of the feedback recursion: after [`FeedbackSolver::new`],
-/// [`FeedbackSolver::solve`], [`FeedbackSolver::equilibrium`] and
-/// [`FeedbackSolver::first_stage_input`] do not allocate.
+/// [`FeedbackSolver::solve`], [`FeedbackSolver::update_feedforward`],
+/// [`FeedbackSolver::equilibrium`] and [`FeedbackSolver::first_stage_input`] do not allocate.
+/// Mirrors the open-loop [`crate::Solver`]: the same decoupling (with the cross weights as extra
+/// couplings), the same stale-feedforward rule after [`FeedbackSolver::reference_mut`].
 ///
 /// ```
 /// use dgame::faer::Mat;
@@ -313,10 +323,20 @@ pub struct FeedbackSolver {
     sol: FeedbackSolution,
     eq: Equilibrium,
     state: State,
-    step: Step,
+    /// The groups solved independently (one group holding everything: the dense recursion).
+    blocks: Vec<Block>,
+    engine: Engine,
     /// n x 3 and M x 3 work columns of the feedforward update and the forward pass.
     vx: Mat<f64>,
     vu: Mat<f64>,
+}
+
+/// Which recursion solves the game.
+enum Engine {
+    /// The whole game at once.
+    Dense(Box<Step>),
+    /// Two or more independent sub-games.
+    Decoupled(Box<decoupled::Decoupled>),
 }
 
 /// Whether the solution buffers hold a valid solution of the current game (as the open-loop
@@ -357,12 +377,30 @@ impl FeedbackSolver {
         )?;
         let sol = FeedbackSolution::zeros(&game);
         let eq = Equilibrium::zeros(&game);
-        let step = Step::new(&game, settings.par);
+        let decoupled = if settings.decouple {
+            decoupled::Decoupled::new(&game, &settings)?
+        } else {
+            None
+        };
+        let (blocks, engine) = match decoupled {
+            Some(d) => (
+                d.blocks().cloned().collect(),
+                Engine::Decoupled(Box::new(d)),
+            ),
+            None => (
+                vec![Block {
+                    states: (0..n).collect(),
+                    inputs: (0..mt).collect(),
+                }],
+                Engine::Dense(Box::new(Step::new(&game, settings.par))),
+            ),
+        };
         Ok(FeedbackSolver {
             sol,
             eq,
             state: State::Unsolved,
-            step,
+            blocks,
+            engine,
             vx: Mat::zeros(n, 3),
             vu: Mat::zeros(mt, 3),
             game,
@@ -402,60 +440,20 @@ impl FeedbackSolver {
     pub fn solve(&mut self) -> Result<&FeedbackSolution, DgameError> {
         self.state = State::Unsolved;
         self.game.check_references()?;
-        let g = &self.game;
-        let (np, nh) = (g.players(), g.horizon());
-        let affine = g.is_affine();
-        let par = self.settings.par;
-        let tol = self.settings.stage_tolerances();
-        let s = &mut self.sol;
-        step::terminal(
-            g,
-            s.inner.p[nh].as_mut(),
-            s.lin[nh].as_mut(),
-            &mut s.consts[nh * np..],
-            par,
-        );
-        let mut diag = Diagnostics::none();
-        for k in (0..nh).rev() {
-            let (p_lo, p_hi) = s.inner.p.split_at_mut(k + 1);
-            let (l_lo, l_hi) = s.lin.split_at_mut(k + 1);
-            let (c_lo, c_hi) = s.consts.split_at_mut((k + 1) * np);
-            let next = Next {
-                p: p_hi[0].as_ref(),
-                lin: l_hi[0].as_ref(),
-                consts: &c_hi[..np],
-            };
-            let out = Out {
-                kinv: s.inner.kinv[k].as_mut(),
-                gains: s.inner.gains[k].as_mut(),
-                phi: s.inner.phi[k].as_mut(),
-                p: p_lo[k].as_mut(),
-                lin: l_lo[k].as_mut(),
-                consts: &mut c_lo[k * np..],
-            };
-            let (cond, norms) = self
-                .step
-                .run(g, k, affine, next, out, tol, par)
-                .map_err(|e| step::stage_error(e, k))?;
-            s.inner.conditioning[k] = cond;
-            s.inner.norms[k] = norms;
-            diag.record(k, cond);
+        match &mut self.engine {
+            Engine::Dense(step) => backward(&self.game, step, &mut self.sol, &self.settings)?,
+            Engine::Decoupled(d) => d.solve(&self.game, &self.settings, &mut self.sol)?,
         }
-        if !s.inner.p[0].as_ref().is_all_finite() {
-            return Err(DgameError::NonFiniteSolution {
-                quantity: "cost-to-go P_i",
-                stage: 0,
-            });
-        }
-        if !s.lin[0].as_ref().is_all_finite() || !s.consts[..np].iter().all(|c| c.is_finite()) {
-            return Err(DgameError::NonFiniteSolution {
-                quantity: "value offsets p_i",
-                stage: 0,
-            });
-        }
-        s.inner.diagnostics = diag;
         self.state = State::Solved;
         Ok(&self.sol)
+    }
+
+    /// The independent sub-games this solver solves one by one: the exact feedback decoupling of
+    /// the game ([`crate::decouple::feedback_decoupled_blocks`]) when
+    /// [`FeedbackSettings::decouple`] is set, else (or when the game does not split) one block
+    /// holding every state and input (the dense recursion).
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
     }
 
     /// Writable references of player i (n x (N+1), column k = r_i\[k\]; see [`Game::reference_mut`]).
@@ -567,6 +565,67 @@ impl FeedbackSolver {
         self.check_current()?;
         certify_feedback(&self.game, &self.sol)
     }
+}
+
+/// The dense backward recursion of `g` into `s` (the whole game, or one sub-game of a decoupled
+/// one). Allocation-free. Fails with [`DgameError::SingularStage`] at the first (largest) failing
+/// stage and with [`DgameError::NonFiniteSolution`] on overflow.
+fn backward(
+    g: &Game,
+    step: &mut Step,
+    s: &mut FeedbackSolution,
+    settings: &FeedbackSettings,
+) -> Result<(), DgameError> {
+    let (np, nh) = (g.players(), g.horizon());
+    let affine = g.is_affine();
+    let par = settings.par;
+    let tol = settings.stage_tolerances();
+    step::terminal(
+        g,
+        s.inner.p[nh].as_mut(),
+        s.lin[nh].as_mut(),
+        &mut s.consts[nh * np..],
+        par,
+    );
+    let mut diag = Diagnostics::none();
+    for k in (0..nh).rev() {
+        let (p_lo, p_hi) = s.inner.p.split_at_mut(k + 1);
+        let (l_lo, l_hi) = s.lin.split_at_mut(k + 1);
+        let (c_lo, c_hi) = s.consts.split_at_mut((k + 1) * np);
+        let next = Next {
+            p: p_hi[0].as_ref(),
+            lin: l_hi[0].as_ref(),
+            consts: &c_hi[..np],
+        };
+        let out = Out {
+            kinv: s.inner.kinv[k].as_mut(),
+            gains: s.inner.gains[k].as_mut(),
+            phi: s.inner.phi[k].as_mut(),
+            p: p_lo[k].as_mut(),
+            lin: l_lo[k].as_mut(),
+            consts: &mut c_lo[k * np..],
+        };
+        let (cond, norms) = step
+            .run(g, k, affine, next, out, tol, par)
+            .map_err(|e| step::stage_error(e, k))?;
+        s.inner.conditioning[k] = cond;
+        s.inner.norms[k] = norms;
+        diag.record(k, cond);
+    }
+    if !s.inner.p[0].as_ref().is_all_finite() {
+        return Err(DgameError::NonFiniteSolution {
+            quantity: "cost-to-go P_i",
+            stage: 0,
+        });
+    }
+    if !s.lin[0].as_ref().is_all_finite() || !s.consts[..np].iter().all(|c| c.is_finite()) {
+        return Err(DgameError::NonFiniteSolution {
+            quantity: "value offsets p_i",
+            stage: 0,
+        });
+    }
+    s.inner.diagnostics = diag;
+    Ok(())
 }
 
 fn check_len(kind: MatrixKind, expected: usize, found: usize) -> Result<(), DgameError> {

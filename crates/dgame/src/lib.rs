@@ -126,7 +126,7 @@ mod stage;
 pub use builder::{GameBuilder, Player};
 pub use certificate::{NashCertificate, PlayerGap, certify};
 pub use coalition::{CoalitionError, Partition, coalition_game, coalition_game_of};
-pub use decouple::{Block, decoupled_blocks};
+pub use decouple::{Block, decoupled_blocks, feedback_decoupled_blocks};
 pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
 pub use feedback::{

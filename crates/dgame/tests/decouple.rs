@@ -219,6 +219,7 @@ fn scaled_apart() -> common::Planted {
         tv: false,
         affine: false,
         r_scale: vec![1e8, 1e-8],
+        cross_in_blocks: false,
     };
     planted(21, &blocks, 10, &opts)
 }

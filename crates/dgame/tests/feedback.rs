@@ -773,14 +773,27 @@ fn try_clone_and_first_stage_law() {
 fn hot_path_does_not_allocate() {
     let (v, c) = count(|| vec![1.0f64; 8]);
     assert_eq!((v.len(), c), (8, 1));
-    for (n, m, nh, tv, affine) in [
-        (26, vec![4, 4], 100, false, false),
-        (26, vec![4, 4], 100, false, true),
-        (12, vec![2, 3, 1], 30, true, true),
+    // The last game decouples (paper-like blocks, 12 + 14 states): the split path too.
+    let mut o = common::Opts::new(false, true);
+    o.cross_in_blocks = true;
+    let split = common::planted(3, &[(12, vec![2, 2]), (14, vec![2, 2])], 100, &o);
+    for (n, m, nh, tv, affine, blocks) in [
+        (26, vec![4, 4], 100, false, false, 1),
+        (26, vec![4, 4], 100, false, true, 1),
+        (12, vec![2, 3, 1], 30, true, true, 1),
+        (26, vec![4, 4], 100, false, true, 2),
     ] {
-        let rg = random_game(3, n, &m, nh, tv, affine);
+        let rg = if blocks == 1 {
+            random_game(3, n, &m, nh, tv, affine)
+        } else {
+            common::RandomGame {
+                spec: split.spec.clone(),
+                x0: split.x0.clone(),
+            }
+        };
         let mut s =
             FeedbackSolver::new(Game::new(rg.spec).unwrap(), FeedbackSettings::default()).unwrap();
+        assert_eq!(s.blocks().len(), blocks);
         let mut u0 = vec![0.0; m.iter().sum()];
         for rep in 0..3 {
             let (r, c) = count(|| s.solve().map(|_| ()));
@@ -914,4 +927,157 @@ fn update_feedforward_equals_a_fresh_solve() {
         ));
         assert_eq!(s.solution().unwrap_err(), DgameError::FeedforwardStale);
     }
+}
+
+// ---- exact decoupling ----
+
+fn both_ways(spec: GameSpec) -> (FeedbackSolver, FeedbackSolver) {
+    let game = Game::new(spec).unwrap();
+    let mut split = FeedbackSolver::new(game.clone(), FeedbackSettings::default()).unwrap();
+    let mut dense =
+        FeedbackSolver::new(game, FeedbackSettings::default().with_decouple(false)).unwrap();
+    split.solve().unwrap();
+    dense.solve().unwrap();
+    assert_eq!(dense.blocks().len(), 1);
+    (split, dense)
+}
+
+#[test]
+fn decoupled_feedback_equals_dense() {
+    let two = vec![(5, vec![1, 2]), (7, vec![2, 1])];
+    let three = vec![(4, vec![1, 1, 1]), (6, vec![2, 1, 1]), (3, vec![1, 1, 1])];
+    for (seed, blocks, tv, affine) in [
+        (71u64, &two, false, false),
+        (72, &two, true, true),
+        (73, &three, false, true),
+        (74, &three, true, false),
+    ] {
+        let mut o = common::Opts::new(tv, affine);
+        o.cross_in_blocks = true;
+        let pl = common::planted(seed, blocks, 20, &o);
+        let (mut split, mut dense) = both_ways(pl.spec.clone());
+        let got: Vec<(Vec<usize>, Vec<usize>)> = split
+            .blocks()
+            .iter()
+            .map(|b| (b.states().to_vec(), b.inputs().to_vec()))
+            .collect();
+        let mut want = pl.groups.clone();
+        want.sort();
+        assert_eq!(got, want, "seed {seed}: the planted blocks (by smallest state)");
+        let gap = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
+        let (cs, cd) = (
+            split.equilibrium(&pl.x0).unwrap().costs().to_vec(),
+            dense.equilibrium(&pl.x0).unwrap().costs().to_vec(),
+        );
+        let gc = cs
+            .iter()
+            .zip(&cd)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+            .fold(0.0, f64::max);
+        let (ds, dd) = (
+            split.solution().unwrap().diagnostics(),
+            dense.solution().unwrap().diagnostics(),
+        );
+        let gr = (ds.min_rcond - dd.min_rcond).abs() / dd.min_rcond;
+        // Feedforward update on the split solver against the dense solve of the same references.
+        perturb_references(&mut split, seed + 7);
+        split.update_feedforward().unwrap();
+        perturb_references(&mut dense, seed + 7);
+        dense.solve().unwrap();
+        let gu = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
+        let cert = split.certificate().unwrap().max_gap_rel();
+        println!(
+            "decoupled vs dense feedback (seed {seed}, P {}, {} blocks): solution {gap:.2e}, costs {gc:.2e}, rcond {gr:.2e}, after update_feedforward {gu:.2e}, certificate {cert:.2e}",
+            blocks[0].1.len(),
+            blocks.len()
+        );
+        // 1e-12 (the brief's bound): the same recursion with the additions of exact zeros left out;
+        // observed ~1e-15. The rcond is formed from the blocks' norms: equal up to rounding.
+        for e in [gap, gc, gu, gr] {
+            assert!(e < 1e-12, "seed {seed}: {e:e}");
+        }
+        assert!(cert < 1e-9, "{cert:e}");
+    }
+}
+
+#[test]
+fn a_cross_weight_alone_couples_the_feedback_game() {
+    // Two planted blocks whose only link is R_12 (player 1's weight on player 2's inputs), dense
+    // across the blocks: the open-loop split ignores it (R_ij does not enter that recursion), the
+    // feedback one must not.
+    let blocks = vec![(5, vec![1, 2]), (6, vec![2, 1])];
+    let mut o = common::Opts::new(false, true);
+    o.cross_in_blocks = true;
+    let pl = common::planted(81, &blocks, 20, &o);
+    let mut spec = pl.spec.clone();
+    let block_diag_r12 = match &spec.r[0][1] {
+        Some(StageData::Invariant(m)) => m.clone(),
+        _ => unreachable!("planted writes invariant R_ij"),
+    };
+    let mut g = common::rng(82);
+    let dense_r12 = common::spd(&mut g, 3, 0.5);
+    spec.r[0][1] = Some(StageData::Invariant(dense_r12.clone()));
+    let game = Game::new(spec.clone()).unwrap();
+    assert_eq!(dgame::decoupled_blocks(&game).len(), 2);
+    assert_eq!(dgame::feedback_decoupled_blocks(&game).len(), 1);
+    let ol = Solver::new(game.clone(), SolverSettings::default()).unwrap();
+    assert_eq!(ol.blocks().len(), 2);
+    let (split, dense) = both_ways(spec.clone());
+    assert_eq!(split.blocks().len(), 1, "R_12 couples the blocks");
+    let gap = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
+    assert_eq!(gap, 0.0, "one block is the dense recursion");
+    // Splitting anyway (keeping only R_12's diagonal blocks, as a split that ignored the cross
+    // weights would) gives a different equilibrium: the test above is not vacuous.
+    let mut wrong = spec;
+    let mut r12 = dense_r12;
+    let groups: Vec<Vec<usize>> = pl
+        .groups
+        .iter()
+        .map(|(_, inp)| inp.iter().filter(|&&u| u >= 3).map(|&u| u - 3).collect())
+        .collect();
+    for a in 0..3 {
+        for b in 0..3 {
+            if !groups.iter().any(|gr| gr.contains(&a) && gr.contains(&b)) {
+                r12[(a, b)] = 0.0;
+            }
+        }
+    }
+    assert!(r12 != block_diag_r12);
+    wrong.r[0][1] = Some(StageData::Invariant(r12));
+    let (wrong_split, _) = both_ways(wrong);
+    assert_eq!(wrong_split.blocks().len(), 2);
+    let d = rel(
+        wrong_split.solution().unwrap().gain_stacked(0),
+        split.solution().unwrap().gain_stacked(0),
+    );
+    println!("cross-weight coupling: dropping R_12's off-block entries moves K[0] by {d:.3e}");
+    assert!(d > 1e-6, "{d:e}");
+}
+
+/// The paper's two-drone game (`cargo xtask gains --export-game`, copied into benches/data).
+fn paper_game() -> Game {
+    let text = include_str!("../benches/data/paper_game.json");
+    let file: dgame::json::GameFile = serde_json::from_str(text).unwrap();
+    file.to_game().unwrap().0
+}
+
+#[test]
+fn paper_game_splits_for_feedback_as_for_open_loop() {
+    let game = paper_game();
+    let fb_blocks = dgame::feedback_decoupled_blocks(&game);
+    let ol_blocks = dgame::decoupled_blocks(&game);
+    let sizes: Vec<(usize, usize)> = fb_blocks
+        .iter()
+        .map(|b| (b.states().len(), b.inputs().len()))
+        .collect();
+    println!("paper game: feedback blocks (states, inputs) {sizes:?}");
+    // The paper's R_ij are diagonal: the feedback split is the open-loop one, longitudinal
+    // (12 states, 2 + 2 inputs) and lateral (14 states, 2 + 2 inputs).
+    assert_eq!(fb_blocks, ol_blocks);
+    assert_eq!(sizes, vec![(12, 4), (14, 4)]);
+    let (split, dense) = both_ways(game.to_spec());
+    assert_eq!(split.blocks().len(), 2);
+    let gap = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
+    println!("paper game: decoupled vs dense feedback solution {gap:.2e}");
+    assert!(gap < 1e-12, "{gap:e}");
 }

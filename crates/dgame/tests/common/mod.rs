@@ -151,6 +151,9 @@ pub struct Opts {
     pub affine: bool,
     /// Scale of each block's R_ii (1 by default).
     pub r_scale: Vec<f64>,
+    /// R_ij (i != j) block diagonal like R_jj (so the feedback recursion decouples too) instead of
+    /// dense across blocks (false by default).
+    pub cross_in_blocks: bool,
 }
 
 impl Opts {
@@ -160,6 +163,7 @@ impl Opts {
             tv,
             affine,
             r_scale: Vec::new(),
+            cross_in_blocks: false,
         }
     }
 }
@@ -196,7 +200,10 @@ pub fn planted(seed: u64, blocks: &[(usize, Vec<usize>)], horizon: usize, o: &Op
         .collect();
     let (mut s0, mut u0) = (0, vec![0usize; np]);
     let mut groups = Vec::new();
+    // Player j's input columns in each block.
+    let mut cols: Vec<Vec<Vec<usize>>> = Vec::new();
     for (bi, (nb, mb)) in blocks.iter().enumerate() {
+        cols.push((0..np).map(|j| (0..mb[j]).map(|l| ip[j][u0[j] + l]).collect()).collect());
         let st: Vec<usize> = (s0..s0 + nb).map(|x| sp[x]).collect();
         let scale = o.r_scale.get(bi).copied().unwrap_or(1.0);
         for k in 0..stages {
@@ -260,6 +267,17 @@ pub fn planted(seed: u64, blocks: &[(usize, Vec<usize>)], horizon: usize, o: &Op
                 .map(|j| {
                     if i == j {
                         Some(wrap(r[i].clone()))
+                    } else if o.cross_in_blocks {
+                        let mut rij = Mat::<f64>::zeros(m[j], m[j]);
+                        for cb in &cols {
+                            let blk = spd(&mut g, cb[j].len(), 0.0);
+                            for (a, &ca) in cb[j].iter().enumerate() {
+                                for (b2, &cb2) in cb[j].iter().enumerate() {
+                                    rij[(ca, cb2)] = blk[(a, b2)];
+                                }
+                            }
+                        }
+                        Some(StageData::Invariant(rij))
                     } else {
                         // Dense across blocks: R_ij (i != j) only changes the cost values.
                         Some(StageData::Invariant(spd(&mut g, m[j], 0.0)))
