@@ -1,7 +1,10 @@
-//! Feedback against open-loop solve at the paper's size (N = 100, n = 26, P = 2, m = 4 + 4, random
-//! well-conditioned data as in the `dgame` bench), in the same run: criterion's wall-clock medians,
-//! then the CPU time per solve of this thread (`/proc/thread-self/schedstat`, as the `cpu_time`
-//! bench), which stays meaningful when other processes load the machine.
+//! Feedback against open-loop solve at the paper's size (N = 100, n = 26, P = 2, m = 4 + 4), in the
+//! same run, on two games: the paper's own (`data/paper_game.json`, written by
+//! `cargo xtask gains --export-game`; both solvers split it into its 12- and 14-state blocks) and a
+//! random dense one (well-conditioned data as in the `dgame` bench; no split). Criterion's
+//! wall-clock medians, then the CPU time per solve of this thread (`/proc/thread-self/schedstat`, as
+//! the `cpu_time` bench), which stays meaningful when other processes load the machine, and the
+//! stationary feedback solve of the paper game (iterations, time).
 //!
 //! `cargo bench -p dgame --bench feedback`
 
@@ -13,9 +16,30 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group};
 use dgame::{FeedbackSettings, FeedbackSolver, Game, Solver, SolverSettings};
 
-fn solvers(affine: bool) -> (Solver, FeedbackSolver) {
+/// The paper's game (regulation: no references; `affine` adds a constant reference per player).
+fn paper_game(affine: bool) -> Game {
+    let file: dgame::json::GameFile =
+        serde_json::from_str(include_str!("data/paper_game.json")).expect("paper game JSON");
+    let mut game = file.to_game().expect("valid game").0;
+    if affine {
+        for i in 0..game.players() {
+            let mut r = game.reference_mut(i).expect("player");
+            for k in 0..r.ncols() {
+                r[(0, k)] = 0.5 + 0.1 * i as f64;
+                r[(4, k)] = -0.3;
+            }
+        }
+    }
+    game
+}
+
+/// The random dense game of the paper's size.
+fn random_game(affine: bool) -> Game {
     let rg = common::random_game(7, 26, &[4, 4], 100, false, affine);
-    let game = Game::new(rg.spec).expect("valid game");
+    Game::new(rg.spec).expect("valid game")
+}
+
+fn solvers(game: Game) -> (Solver, FeedbackSolver) {
     let mut ol = Solver::new(game.clone(), SolverSettings::default()).expect("settings");
     ol.solve().expect("solvable");
     let mut fb = FeedbackSolver::new(game, FeedbackSettings::default()).expect("settings");
@@ -28,9 +52,19 @@ fn paper(c: &mut Criterion) {
     g.sample_size(30)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
-    for affine in [false, true] {
-        let (mut ol, mut fb) = solvers(affine);
-        let tag = if affine { "_affine" } else { "" };
+    for (name, affine) in [
+        ("paper", false),
+        ("paper", true),
+        ("random", false),
+        ("random", true),
+    ] {
+        let game = if name == "paper" {
+            paper_game(affine)
+        } else {
+            random_game(affine)
+        };
+        let (mut ol, mut fb) = solvers(game);
+        let tag = format!("_{name}{}", if affine { "_affine" } else { "" });
         g.bench_function(format!("open_loop_solve{tag}"), |b| {
             b.iter(|| ol.solve().map(|_| ()).expect("solve"))
         });
@@ -47,44 +81,84 @@ fn cpu_ns() -> Option<u64> {
     s.split_whitespace().next()?.parse().ok()
 }
 
-/// Median CPU seconds per call of `f` over 7 batches of 100 calls.
-fn per_call(mut f: impl FnMut()) -> Option<f64> {
+/// CPU seconds per call of `a` and of `b`: the fastest of 15 interleaved batches of 50 calls each
+/// (the minimum, not the median: on a shared machine a batch can only be slowed down, by the
+/// other processes' use of the caches and the core's other hyperthread).
+fn per_call_pair(mut a: impl FnMut(), mut b: impl FnMut()) -> Option<(f64, f64)> {
     for _ in 0..20 {
-        f();
+        a();
+        b();
     }
-    let mut batches = Vec::with_capacity(7);
-    for _ in 0..7 {
+    let (mut ta, mut tb) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..15 {
         let t0 = cpu_ns()?;
-        for _ in 0..100 {
-            f();
+        for _ in 0..50 {
+            a();
         }
-        batches.push((cpu_ns()? - t0) as f64 * 1e-9 / 100.0);
+        let t1 = cpu_ns()?;
+        for _ in 0..50 {
+            b();
+        }
+        let t2 = cpu_ns()?;
+        ta = ta.min((t1 - t0) as f64 * 1e-9 / 50.0);
+        tb = tb.min((t2 - t1) as f64 * 1e-9 / 50.0);
     }
-    batches.sort_by(f64::total_cmp);
-    Some(batches[batches.len() / 2])
+    Some((ta, tb))
 }
 
 fn cpu_times() {
     if let Ok(l) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average: {}", l.trim());
     }
-    for affine in [false, true] {
-        let (mut ol, mut fb) = solvers(affine);
-        let t_ol = per_call(|| {
-            ol.solve().expect("solve");
-        });
-        let t_fb = per_call(|| {
-            fb.solve().expect("solve");
-        });
-        match (t_ol, t_fb) {
-            (Some(a), Some(b)) => println!(
-                "CPU time per solve (affine {affine}): open-loop {:.1} us, feedback {:.1} us, ratio {:.3}",
+    for (name, affine) in [
+        ("paper", false),
+        ("paper", true),
+        ("random", false),
+        ("random", true),
+    ] {
+        let game = if name == "paper" {
+            paper_game(affine)
+        } else {
+            random_game(affine)
+        };
+        let (mut ol, mut fb) = solvers(game);
+        let blocks = (ol.blocks().len(), fb.blocks().len());
+        let t = per_call_pair(
+            || {
+                ol.solve().expect("solve");
+            },
+            || {
+                fb.solve().expect("solve");
+            },
+        );
+        match t {
+            Some((a, b)) => println!(
+                "CPU time per solve ({name}, affine {affine}, blocks open-loop/feedback {blocks:?}): open-loop {:.1} us, feedback {:.1} us, ratio {:.3}",
                 a * 1e6,
                 b * 1e6,
                 b / a
             ),
             _ => println!("(no /proc/thread-self/schedstat)"),
         }
+    }
+    // The stationary feedback Nash gains of the paper game (coupled Riccati iteration).
+    let game = paper_game(false);
+    let st = dgame::stationary_feedback_nash(&game, FeedbackSettings::default()).expect("converges");
+    let t = per_call_pair(
+        || {},
+        || {
+            dgame::stationary_feedback_nash(&game, FeedbackSettings::default()).expect("converges");
+        },
+    )
+    .map(|(_, t)| t);
+    if let Some(t) = t {
+        println!(
+            "stationary feedback Nash (paper game): {} iterations, residual {:.2e}, spectral radius {:.6}, CPU {:.2} ms",
+            st.iterations,
+            st.residual,
+            st.spectral_radius,
+            t * 1e3
+        );
     }
 }
 

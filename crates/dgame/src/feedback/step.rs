@@ -15,6 +15,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
@@ -70,8 +71,6 @@ pub(crate) struct Step {
     gt: Mat<f64>,
     /// X_i = [Z_i [F | d]; R_i [K | k]] ((n+M) x (n+1)), one player at a time.
     x: Mat<f64>,
-    /// R_i = blockdiag_j R_ij\[k\] (M x M; zero blocks for absent R_ij).
-    rblk: Mat<f64>,
     /// E_i (n x (n+1)).
     e: Mat<f64>,
     mem: MemBuffer,
@@ -89,7 +88,6 @@ impl Step {
             perm_inv: vec![0; mt],
             gt: Mat::zeros(n, n + mt),
             x: Mat::zeros(n + mt, n + 1),
-            rblk: Mat::zeros(mt, mt),
             e: Mat::zeros(n, n + 1),
             mem: MemBuffer::new(stage::stage_scratch(mt, par)),
         }
@@ -143,19 +141,19 @@ impl Step {
                 }
             }
         }
-        // Right-hand side of the feedforward: T c - B_i^T z_i.
+        // Right-hand side of the feedforward: T c - B_i^T z_i. Written out (M n multiply-adds):
+        // a kernel call per player costs more than the work at the paper's block sizes.
         if affine {
             let mut rc = self.tk.as_mut().col_mut(mt + n);
             for i in 0..np {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
-                matmul(
-                    rc.rb_mut().subrows_mut(off, mi).as_mat_mut(),
-                    Accum::Add,
-                    bt.subrows(off, mi),
-                    next.lin.col(i).as_mat(),
-                    -1.0,
-                    par,
-                );
+                let z = next.lin.col(i);
+                for a in 0..n {
+                    let za = z[a];
+                    for r in off..off + mi {
+                        rc[r] -= bt[(r, a)] * za;
+                    }
+                }
             }
         }
         // 3. Factor and certify M.
@@ -216,24 +214,27 @@ impl Step {
                 1.0,
                 par,
             );
-            self.rblk.fill(0.0);
+            // R_i [K | k], block j = R_ij [K_j | k_j] (R_i is block diagonal: no M x M product).
+            // Written out (sum_j m_j^2 (n+1) multiply-adds): P^2 tiny kernel calls cost more.
+            let gk = out.gains.rb();
             for j in 0..np {
-                if let Some(rij) = g.r(i, j, k) {
-                    let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
-                    self.rblk
-                        .as_mut()
-                        .submatrix_mut(off, off, mj, mj)
-                        .copy_from(rij);
+                let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
+                let mut blk = xw.rb_mut().subrows_mut(off, mj);
+                match g.r(i, j, k) {
+                    Some(rij) => {
+                        for c in 0..=n {
+                            for rr in 0..mj {
+                                let mut acc = 0.0;
+                                for l in 0..mj {
+                                    acc += rij[(rr, l)] * gk[(off + l, c)];
+                                }
+                                blk[(rr, c)] = acc;
+                            }
+                        }
+                    }
+                    None => blk.fill(0.0),
                 }
             }
-            matmul(
-                xw.rb_mut(),
-                Accum::Replace,
-                self.rblk.as_ref(),
-                out.gains.rb(),
-                1.0,
-                par,
-            );
             let mut cst = 0.0;
             if affine {
                 // 1/2 d^T Z_i d - z_i^T d + 1/2 k^T R_i k, then X_i[:n, n] <- Z_i d - z_i.
@@ -248,20 +249,35 @@ impl Step {
                     cst += 0.5 * kf[r] * xw[(r, n)];
                 }
             }
-            matmul(
-                self.e.as_mut(),
+            // E_i[:, :n] = G^T X_i[:, :n] is symmetric: only its lower triangle is formed (half the
+            // flops of the largest product of the stage), then mirrored below.
+            triangular::matmul(
+                self.e.as_mut().subcols_mut(0, n),
+                BlockStructure::TriangularLower,
                 Accum::Replace,
                 self.gt.as_ref(),
-                self.x.as_ref(),
+                BlockStructure::Rectangular,
+                self.x.as_ref().subcols(0, n),
+                BlockStructure::Rectangular,
                 1.0,
                 par,
             );
+            if affine {
+                matmul(
+                    self.e.as_mut().subcols_mut(n, 1),
+                    Accum::Replace,
+                    self.gt.as_ref(),
+                    self.x.as_ref().subcols(n, 1),
+                    1.0,
+                    par,
+                );
+            }
             // P_i[k] = sym(Q_i + E_i[:, :n]): exactly symmetric, whatever the rounding of E_i.
             let q = g.q(i, k);
             let mut pk = out.p.rb_mut().subrows_mut(i * n, n);
             for c in 0..n {
                 for r in c..n {
-                    let v = 0.5 * (q[(r, c)] + q[(c, r)] + self.e[(r, c)] + self.e[(c, r)]);
+                    let v = 0.5 * (q[(r, c)] + q[(c, r)]) + self.e[(r, c)];
                     pk[(r, c)] = v;
                     pk[(c, r)] = v;
                 }
