@@ -143,7 +143,8 @@ fn cpu_times() {
     }
     // The stationary feedback Nash gains of the paper game (coupled Riccati iteration).
     let game = paper_game(false);
-    let st = dgame::stationary_feedback_nash(&game, FeedbackSettings::default()).expect("converges");
+    let st =
+        dgame::stationary_feedback_nash(&game, FeedbackSettings::default()).expect("converges");
     let t = per_call_pair(
         || {},
         || {

@@ -204,7 +204,6 @@ fn blocks(game: &Game, cross_weights: bool) -> Vec<Block> {
     groups
 }
 
-
 /// The sub-game of `game` (whose [`Game::to_spec`] is `spec`) on `block`, without references
 /// (they are copied in at every solve, [`copy_references`]). `cross_weights`: keep the R_ij
 /// (i != j) restricted to the block (the feedback recursion needs them; the open-loop one does
@@ -253,9 +252,9 @@ pub(crate) fn sub_game(
                         if i != j && !cross_weights {
                             return None;
                         }
-                        spec.r[i][j].as_ref().map(|rij| {
-                            map_stages(rij, |m| sub_mat(m, &local[j], &local[j]))
-                        })
+                        spec.r[i][j]
+                            .as_ref()
+                            .map(|rij| map_stages(rij, |m| sub_mat(m, &local[j], &local[j])))
                     })
                     .collect()
             })
@@ -267,7 +266,11 @@ pub(crate) fn sub_game(
 
 /// Copies the full game's references, restricted to the block's states, into the sub-game
 /// (clearing those of players without one). Allocation-free.
-pub(crate) fn copy_references(game: &Game, block: &Block, sub: &mut Game) -> Result<(), DgameError> {
+pub(crate) fn copy_references(
+    game: &Game,
+    block: &Block,
+    sub: &mut Game,
+) -> Result<(), DgameError> {
     let nh = game.horizon();
     sub.clear_references();
     for i in (0..game.players()).filter(|&i| game.has_reference(i)) {
@@ -496,7 +499,13 @@ fn scatter(
 }
 
 /// `dst[rows[r], dst_col] = src[r, src_col]`.
-pub(crate) fn scatter_col(dst: &mut Mat<f64>, dst_col: usize, src: &Mat<f64>, src_col: usize, rows: &[usize]) {
+pub(crate) fn scatter_col(
+    dst: &mut Mat<f64>,
+    dst_col: usize,
+    src: &Mat<f64>,
+    src_col: usize,
+    rows: &[usize],
+) {
     let (s, d) = (src.col_as_slice(src_col), dst.col_as_slice_mut(dst_col));
     for (&r, &v) in rows.iter().zip(s) {
         d[r] = v;

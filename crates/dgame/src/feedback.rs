@@ -649,9 +649,9 @@ fn feedforward(
     mut vu: MatMut<'_, f64>,
     par: Par,
 ) -> Result<(), DgameError> {
+    use faer::Accum;
     use faer::linalg::matmul::matmul;
     use faer::reborrow::{Reborrow, ReborrowMut};
-    use faer::Accum;
     let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
     let (off, dims) = (g.input_offsets(), g.input_dims());
     step::terminal(
@@ -709,7 +709,10 @@ fn feedforward(
                 stage: k,
             });
         }
-        s.inner.gains[k].as_mut().col_mut(n).copy_from(kf.rb().col(0));
+        s.inner.gains[k]
+            .as_mut()
+            .col_mut(n)
+            .copy_from(kf.rb().col(0));
         // d = c - B k.
         let phi = &mut s.inner.phi[k];
         {
@@ -718,14 +721,7 @@ fn feedforward(
                 Some(c) => d.copy_from(c),
                 None => d.fill(0.0),
             }
-            matmul(
-                d.as_mat_mut(),
-                Accum::Add,
-                g.b(k),
-                kf.rb(),
-                -1.0,
-                par,
-            );
+            matmul(d.as_mat_mut(), Accum::Add, g.b(k), kf.rb(), -1.0, par);
         }
         let phi = phi.as_ref();
         let d = phi.col(n);

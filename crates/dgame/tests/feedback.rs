@@ -963,7 +963,10 @@ fn decoupled_feedback_equals_dense() {
             .collect();
         let mut want = pl.groups.clone();
         want.sort();
-        assert_eq!(got, want, "seed {seed}: the planted blocks (by smallest state)");
+        assert_eq!(
+            got, want,
+            "seed {seed}: the planted blocks (by smallest state)"
+        );
         let gap = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
         let (cs, cd) = (
             split.equilibrium(&pl.x0).unwrap().costs().to_vec(),

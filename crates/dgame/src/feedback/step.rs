@@ -15,9 +15,8 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
-use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{Accum, Mat, MatMut, MatRef, Par};
+use faer::{Accum, Mat, MatMut, MatRef, Par, unzip, zip};
 
 use crate::error::DgameError;
 use crate::game::Game;
@@ -73,6 +72,8 @@ pub(crate) struct Step {
     x: Mat<f64>,
     /// E_i (n x (n+1)).
     e: Mat<f64>,
+    /// Y = [Z_1; ...; Z_P] [F | d] ((P n) x (n+1)).
+    y: Mat<f64>,
     mem: MemBuffer,
 }
 
@@ -89,6 +90,7 @@ impl Step {
             gt: Mat::zeros(n, n + mt),
             x: Mat::zeros(n + mt, n + 1),
             e: Mat::zeros(n, n + 1),
+            y: Mat::zeros(game.players() * n, n + 1),
             mem: MemBuffer::new(stage::stage_scratch(mt, par)),
         }
     }
@@ -204,16 +206,18 @@ impl Step {
             .as_mut()
             .subcols_mut(n, mt)
             .copy_from(out.gains.rb().subcols(0, n).transpose());
+        // Y = [Z_1; ...; Z_P] [F | d] in one product (one kernel call instead of P).
+        matmul(
+            self.y.as_mut(),
+            Accum::Replace,
+            next.p,
+            out.phi.rb(),
+            1.0,
+            par,
+        );
         for i in 0..np {
             let (mut xz, mut xw) = self.x.as_mut().split_at_row_mut(n);
-            matmul(
-                xz.rb_mut(),
-                Accum::Replace,
-                next.p.subrows(i * n, n),
-                out.phi.rb(),
-                1.0,
-                par,
-            );
+            xz.copy_from(self.y.as_ref().subrows(i * n, n));
             // R_i [K | k], block j = R_ij [K_j | k_j] (R_i is block diagonal: no M x M product).
             // Written out (sum_j m_j^2 (n+1) multiply-adds): P^2 tiny kernel calls cost more.
             let gk = out.gains.rb();
@@ -249,39 +253,25 @@ impl Step {
                     cst += 0.5 * kf[r] * xw[(r, n)];
                 }
             }
-            // E_i[:, :n] = G^T X_i[:, :n] is symmetric: only its lower triangle is formed (half the
-            // flops of the largest product of the stage), then mirrored below.
-            triangular::matmul(
-                self.e.as_mut().subcols_mut(0, n),
-                BlockStructure::TriangularLower,
+            // E_i = G^T X_i. (E_i[:, :n] is symmetric, but faer's lower-triangular product was slower
+            // than the full one at the paper's block sizes, 12-14 states: measured, feedback bench.)
+            matmul(
+                self.e.as_mut(),
                 Accum::Replace,
                 self.gt.as_ref(),
-                BlockStructure::Rectangular,
-                self.x.as_ref().subcols(0, n),
-                BlockStructure::Rectangular,
+                self.x.as_ref(),
                 1.0,
                 par,
             );
-            if affine {
-                matmul(
-                    self.e.as_mut().subcols_mut(n, 1),
-                    Accum::Replace,
-                    self.gt.as_ref(),
-                    self.x.as_ref().subcols(n, 1),
-                    1.0,
-                    par,
-                );
-            }
             // P_i[k] = sym(Q_i + E_i[:, :n]): exactly symmetric, whatever the rounding of E_i.
+            // (zip! rather than indexed loops: element indexing costs more than the arithmetic.)
             let q = g.q(i, k);
-            let mut pk = out.p.rb_mut().subrows_mut(i * n, n);
-            for c in 0..n {
-                for r in c..n {
-                    let v = 0.5 * (q[(r, c)] + q[(c, r)]) + self.e[(r, c)];
-                    pk[(r, c)] = v;
-                    pk[(c, r)] = v;
-                }
-            }
+            let mut eq = self.e.as_mut().subcols_mut(0, n);
+            zip!(eq.rb_mut(), q).for_each(|unzip!(e, q)| *e += *q);
+            let eq = eq.rb();
+            // p_rc = (s_rc + s_cr) / 2 = p_cr exactly (IEEE addition commutes).
+            zip!(out.p.rb_mut().subrows_mut(i * n, n), eq, eq.transpose())
+                .for_each(|unzip!(p, a, b)| *p = 0.5 * (*a + *b));
             let mut lin = out.lin.rb_mut().col_mut(i);
             if affine {
                 // p_i[k] = Q_i r_i - E_i[:, n]; const += 1/2 r^T Q r.

@@ -203,7 +203,11 @@ pub fn planted(seed: u64, blocks: &[(usize, Vec<usize>)], horizon: usize, o: &Op
     // Player j's input columns in each block.
     let mut cols: Vec<Vec<Vec<usize>>> = Vec::new();
     for (bi, (nb, mb)) in blocks.iter().enumerate() {
-        cols.push((0..np).map(|j| (0..mb[j]).map(|l| ip[j][u0[j] + l]).collect()).collect());
+        cols.push(
+            (0..np)
+                .map(|j| (0..mb[j]).map(|l| ip[j][u0[j] + l]).collect())
+                .collect(),
+        );
         let st: Vec<usize> = (s0..s0 + nb).map(|x| sp[x]).collect();
         let scale = o.r_scale.get(bi).copied().unwrap_or(1.0);
         for k in 0..stages {
