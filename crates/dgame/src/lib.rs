@@ -56,7 +56,9 @@
 //! - [`feedback`]: feedback (stagewise, Markov-perfect) Nash equilibria of the same games:
 //!   [`FeedbackSolver`] (finite horizon, affine laws u_i = -K_i\[k\] x - k_i\[k\] with the value
 //!   functions, allocation-free after construction; the cross weights R_ij do change this
-//!   equilibrium), [`stationary_feedback_nash`] (the coupled algebraic Riccati equations of a
+//!   equilibrium; split into independent sub-games by [`feedback_decoupled_blocks`], where R_ij
+//!   couple inputs too; [`FeedbackSolver::update_feedforward`] for new references),
+//!   [`stationary_feedback_nash`] (the coupled algebraic Riccati equations of a
 //!   time-invariant game by fixed-point iteration, with the closed loop's spectral radius) and the
 //!   best-response certificates [`certify_feedback`], [`certify_stationary`].
 //! - `serde` feature (default): JSON forms of games and solutions, and the size-limited reading of a
@@ -65,8 +67,8 @@
 //!   part of the supported API.
 //!
 //! ## What it does not do
-//! Stackelberg games, feedback equilibria with nonlinear laws or of the decoupled sub-games one by one
-//! (the feedback solve is always dense), constraints, nonlinear dynamics,
+//! Stackelberg games, feedback equilibria with nonlinear laws, a decoupled stationary feedback solve
+//! ([`stationary_feedback_nash`] is always dense), constraints, nonlinear dynamics,
 //! cooperative solution concepts beyond [`coalition`]'s (no bargaining, no side payments, no core).
 //! Nothing in it is specific to any application.
 //!

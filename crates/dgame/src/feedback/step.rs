@@ -16,7 +16,7 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{Accum, Mat, MatMut, MatRef, Par, unzip, zip};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::error::DgameError;
 use crate::game::Game;
@@ -70,10 +70,10 @@ pub(crate) struct Step {
     gt: Mat<f64>,
     /// X_i = [Z_i [F | d]; R_i [K | k]] ((n+M) x (n+1)), one player at a time.
     x: Mat<f64>,
+    /// R_i = blockdiag_j R_ij\[k\] (M x M; zero blocks for absent R_ij).
+    rblk: Mat<f64>,
     /// E_i (n x (n+1)).
     e: Mat<f64>,
-    /// Y = [Z_1; ...; Z_P] [F | d] ((P n) x (n+1)).
-    y: Mat<f64>,
     mem: MemBuffer,
 }
 
@@ -89,8 +89,8 @@ impl Step {
             perm_inv: vec![0; mt],
             gt: Mat::zeros(n, n + mt),
             x: Mat::zeros(n + mt, n + 1),
+            rblk: Mat::zeros(mt, mt),
             e: Mat::zeros(n, n + 1),
-            y: Mat::zeros(game.players() * n, n + 1),
             mem: MemBuffer::new(stage::stage_scratch(mt, par)),
         }
     }
@@ -143,19 +143,19 @@ impl Step {
                 }
             }
         }
-        // Right-hand side of the feedforward: T c - B_i^T z_i. Written out (M n multiply-adds):
-        // a kernel call per player costs more than the work at the paper's block sizes.
+        // Right-hand side of the feedforward: T c - B_i^T z_i.
         if affine {
             let mut rc = self.tk.as_mut().col_mut(mt + n);
             for i in 0..np {
                 let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
-                let z = next.lin.col(i);
-                for a in 0..n {
-                    let za = z[a];
-                    for r in off..off + mi {
-                        rc[r] -= bt[(r, a)] * za;
-                    }
-                }
+                matmul(
+                    rc.rb_mut().subrows_mut(off, mi).as_mat_mut(),
+                    Accum::Add,
+                    bt.subrows(off, mi),
+                    next.lin.col(i).as_mat(),
+                    -1.0,
+                    par,
+                );
             }
         }
         // 3. Factor and certify M.
@@ -206,39 +206,34 @@ impl Step {
             .as_mut()
             .subcols_mut(n, mt)
             .copy_from(out.gains.rb().subcols(0, n).transpose());
-        // Y = [Z_1; ...; Z_P] [F | d] in one product (one kernel call instead of P).
-        matmul(
-            self.y.as_mut(),
-            Accum::Replace,
-            next.p,
-            out.phi.rb(),
-            1.0,
-            par,
-        );
         for i in 0..np {
             let (mut xz, mut xw) = self.x.as_mut().split_at_row_mut(n);
-            xz.copy_from(self.y.as_ref().subrows(i * n, n));
-            // R_i [K | k], block j = R_ij [K_j | k_j] (R_i is block diagonal: no M x M product).
-            // Written out (sum_j m_j^2 (n+1) multiply-adds): P^2 tiny kernel calls cost more.
-            let gk = out.gains.rb();
+            matmul(
+                xz.rb_mut(),
+                Accum::Replace,
+                next.p.subrows(i * n, n),
+                out.phi.rb(),
+                1.0,
+                par,
+            );
+            self.rblk.fill(0.0);
             for j in 0..np {
-                let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
-                let mut blk = xw.rb_mut().subrows_mut(off, mj);
-                match g.r(i, j, k) {
-                    Some(rij) => {
-                        for c in 0..=n {
-                            for rr in 0..mj {
-                                let mut acc = 0.0;
-                                for l in 0..mj {
-                                    acc += rij[(rr, l)] * gk[(off + l, c)];
-                                }
-                                blk[(rr, c)] = acc;
-                            }
-                        }
-                    }
-                    None => blk.fill(0.0),
+                if let Some(rij) = g.r(i, j, k) {
+                    let (off, mj) = (g.input_offsets()[j], g.input_dims()[j]);
+                    self.rblk
+                        .as_mut()
+                        .submatrix_mut(off, off, mj, mj)
+                        .copy_from(rij);
                 }
             }
+            matmul(
+                xw.rb_mut(),
+                Accum::Replace,
+                self.rblk.as_ref(),
+                out.gains.rb(),
+                1.0,
+                par,
+            );
             let mut cst = 0.0;
             if affine {
                 // 1/2 d^T Z_i d - z_i^T d + 1/2 k^T R_i k, then X_i[:n, n] <- Z_i d - z_i.
@@ -253,8 +248,6 @@ impl Step {
                     cst += 0.5 * kf[r] * xw[(r, n)];
                 }
             }
-            // E_i = G^T X_i. (E_i[:, :n] is symmetric, but faer's lower-triangular product was slower
-            // than the full one at the paper's block sizes, 12-14 states: measured, feedback bench.)
             matmul(
                 self.e.as_mut(),
                 Accum::Replace,
@@ -264,14 +257,15 @@ impl Step {
                 par,
             );
             // P_i[k] = sym(Q_i + E_i[:, :n]): exactly symmetric, whatever the rounding of E_i.
-            // (zip! rather than indexed loops: element indexing costs more than the arithmetic.)
             let q = g.q(i, k);
-            let mut eq = self.e.as_mut().subcols_mut(0, n);
-            zip!(eq.rb_mut(), q).for_each(|unzip!(e, q)| *e += *q);
-            let eq = eq.rb();
-            // p_rc = (s_rc + s_cr) / 2 = p_cr exactly (IEEE addition commutes).
-            zip!(out.p.rb_mut().subrows_mut(i * n, n), eq, eq.transpose())
-                .for_each(|unzip!(p, a, b)| *p = 0.5 * (*a + *b));
+            let mut pk = out.p.rb_mut().subrows_mut(i * n, n);
+            for c in 0..n {
+                for r in c..n {
+                    let v = 0.5 * (q[(r, c)] + q[(c, r)] + self.e[(r, c)] + self.e[(c, r)]);
+                    pk[(r, c)] = v;
+                    pk[(c, r)] = v;
+                }
+            }
             let mut lin = out.lin.rb_mut().col_mut(i);
             if affine {
                 // p_i[k] = Q_i r_i - E_i[:, n]; const += 1/2 r^T Q r.
