@@ -42,7 +42,8 @@ pub struct Args {
     #[arg(long, default_value_t = SolverSettings::default().rcond_tolerance)]
     pub rcond_tolerance: f64,
     /// Solve the full recursion even when the game splits into independent sub-games
-    /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop only.
+    /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop and finite-horizon
+    /// feedback (the stationary solve is never split).
     #[arg(long)]
     pub no_decouple: bool,
     /// The information structure: `open-loop` (default; every player knows x0 only) or
@@ -65,9 +66,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.stationary && args.equilibrium != Equilibrium::Feedback {
         anyhow::bail!("--stationary needs --equilibrium feedback");
     }
-    if args.equilibrium == Equilibrium::Feedback && args.no_decouple {
+    if args.stationary && args.no_decouple {
         anyhow::bail!(
-            "--no-decouple applies to the open-loop solver only (the feedback solver does not split games)"
+            "--no-decouple does not apply to --stationary (the stationary feedback solve is never split)"
         );
     }
     if args.stationary && (args.all_stages || args.repeat.is_some()) {
@@ -165,7 +166,9 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
     use dgame::feedback::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
     use dgame::{FeedbackSettings, FeedbackSolver, certify_stationary, stationary_feedback_nash};
     let name = args.file.display().to_string();
-    let settings = FeedbackSettings::default().with_rcond_tolerance(args.rcond_tolerance);
+    let settings = FeedbackSettings::default()
+        .with_rcond_tolerance(args.rcond_tolerance)
+        .with_decouple(!args.no_decouple);
     if args.stationary {
         let st = stationary_feedback_nash(&game, settings)
             .with_context(|| format!("the stationary feedback Nash equilibrium of {name}"))?;
@@ -249,6 +252,18 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         g.state_dim(),
         g.horizon()
     );
+    let blocks = solver.blocks();
+    if blocks.len() > 1 {
+        let sizes: Vec<String> = blocks
+            .iter()
+            .map(|b| format!("{} states + {} inputs", b.states().len(), b.inputs().len()))
+            .collect();
+        println!(
+            "  decouples into {} independent sub-games: {}",
+            blocks.len(),
+            sizes.join(", ")
+        );
+    }
     for (i, c) in eq.costs().iter().enumerate() {
         println!("player {}: cost Gamma_{} = {c:.9e}", i + 1, i + 1);
     }

@@ -80,6 +80,7 @@ fn refused_flag_combinations_name_the_flag() {
                 GAME,
                 "--equilibrium",
                 "feedback",
+                "--stationary",
                 "--no-decouple",
             ],
             "--no-decouple",
@@ -94,4 +95,53 @@ fn refused_flag_combinations_name_the_flag() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(word), "{args:?}: {err}");
     }
+}
+
+/// The exported paper game splits for the feedback solver as for the open-loop one, and
+/// `--no-decouple` gives the same equilibrium from the dense solve.
+#[test]
+fn feedback_splits_the_paper_game_and_no_decouple_agrees() {
+    let game = "crates/dgame/benches/data/paper_game.json";
+    let o = xtask(&["solve-game", game, "--equilibrium", "feedback"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(
+            "decouples into 2 independent sub-games: 12 states + 4 inputs, 14 states + 4 inputs"
+        ),
+        "{text}"
+    );
+    let split = json(&["solve-game", game, "--equilibrium", "feedback", "--json"]);
+    let dense = json(&[
+        "solve-game",
+        game,
+        "--equilibrium",
+        "feedback",
+        "--no-decouple",
+        "--json",
+    ]);
+    let flat = |v: &serde_json::Value| -> Vec<f64> {
+        // Any nesting (per player, rows): every number in order.
+        fn walk(v: &serde_json::Value, out: &mut Vec<f64>) {
+            match v {
+                serde_json::Value::Array(a) => a.iter().for_each(|x| walk(x, out)),
+                x => out.push(x.as_f64().expect("a number")),
+            }
+        }
+        let mut out = Vec::new();
+        walk(&v["H0"], &mut out);
+        out
+    };
+    let (a, b) = (flat(&split), flat(&dense));
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .iter()
+        .zip(&b)
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+    // The split changes only the order of the additions (dgame's decoupling tests: 0 to 1e-15).
+    assert!(
+        diff <= 1e-12 * scale,
+        "split vs dense H0 differ by {diff:e}"
+    );
 }
