@@ -8,11 +8,13 @@ use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod animate;
 mod flags;
 mod gains;
 mod linearize;
 mod multi_drone;
 mod outdir;
+mod plot;
 mod reproduce;
 mod robustness;
 mod simulate;
@@ -51,6 +53,10 @@ enum Command {
     /// The linear delay margins of each controller and execution, and the gust response figure
     /// (docs/robustness.md).
     Robustness(robustness::Args),
+    /// The standard figures of one or more runs (SVG and PNG), several runs overlaid.
+    Plot(plot::Args),
+    /// A GIF of one run's flight (two runs side by side), or one frame as PNG.
+    Animate(animate::Args),
 }
 
 /// Exit statuses of every subcommand (README, "Errors and exit statuses").
@@ -95,6 +101,8 @@ fn main() -> ExitCode {
         Command::TimeVarying(a) => time_varying::run(a),
         Command::Robustness(a) => robustness::run(a),
         Command::Validate(a) => validate::run(a),
+        Command::Plot(a) => plot::run(a),
+        Command::Animate(a) => animate::run(a),
     };
     match result {
         Ok(()) => ExitCode::from(status::OK),

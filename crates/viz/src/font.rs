@@ -1,0 +1,28 @@
+//! The one font loader of the plots and figures: the shipped DejaVu Sans
+//! (`assets/fonts/DejaVuSans.ttf`, Bitstream Vera license in `assets/fonts/DejaVuSans-LICENSE.txt`),
+//! embedded in the binary and registered once per process as plotters' `sans-serif` family
+//! (normal and bold), so no system font and no file at run time is needed.
+
+use plotters::style::FontStyle;
+use std::sync::OnceLock;
+
+/// The family name every plot and figure draws its text with.
+pub const FAMILY: &str = "sans-serif";
+
+/// The shipped font (DejaVu Sans).
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the shipped font for [`FAMILY`] (once per process; later calls return the first
+/// result). The error says why the font is unusable.
+pub fn register() -> Result<(), String> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold] {
+            plotters::style::register_font(FAMILY, style, FONT).map_err(|_| {
+                "the shipped font assets/fonts/DejaVuSans.ttf is not a valid font".to_string()
+            })?;
+        }
+        Ok(())
+    })
+    .clone()
+}

@@ -1,0 +1,36 @@
+//! # rollnash-viz
+//!
+//! Seeing a flight: what a person looks at before the numbers of a run.
+//!
+//! - [`run`]: a run read back from its directory (trajectory.csv by column name, any number of
+//!   drones; metrics.json's metrics and flags), with errors that name the file, the line and the
+//!   column ([`VizError`]).
+//! - [`geometry`]: a drone's X frame tilted by its attitude (the conventions' ZYX Euler angles, as
+//!   in `rollnash_model`), the perspective camera and the top view of the animation.
+//! - [`plot`]: the standard figures of one or more runs (paths, position errors, cable angles,
+//!   tensions with the slack line, inputs about the trim, disturbance and wind), SVG and PNG;
+//!   several runs overlaid with a legend.
+//! - [`animate`]: a GIF of the flight, a 3-D perspective view beside a top view per run (two runs
+//!   side by side), slack cables and divergence in red when they happen; frames drawn in parallel,
+//!   the same bytes whatever the thread count.
+//! - [`report`]: the self-contained HTML page (`index.html`) of a run directory: inline SVG,
+//!   tables, the animation, links to the files; no script, no network.
+//! - [`font`]: the shipped font every plot and figure of the workspace draws its text with.
+//!
+//! What it does NOT do: it runs no simulation and computes no metric (it draws what a run wrote);
+//! it does not write output directories as a set (the caller stages the files it returns, see
+//! `rollnash-outdir`); the drone arms are drawn at a fixed length, the model has none.
+
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
+pub mod animate;
+mod error;
+pub mod font;
+pub mod geometry;
+pub mod plot;
+pub mod report;
+pub mod run;
+mod style;
+
+pub use error::VizError;
+pub use run::Run;

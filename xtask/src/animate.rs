@@ -1,0 +1,97 @@
+//! `cargo xtask animate RUN_DIR... [--out FILE] [--fps F] [--speed X] [--at T]`: the animation of
+//! one run, or of two side by side (`rollnash_viz::animate`), as a GIF; with `--out FILE.png` one
+//! frame, at time `--at` (the README's still).
+
+use crate::outdir;
+use anyhow::bail;
+use rollnash_viz::Run;
+use rollnash_viz::animate::{self, Options};
+use std::path::PathBuf;
+
+/// Arguments of `cargo xtask animate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// One or two run directories (each with trajectory.csv and metrics.json).
+    #[arg(required = true, num_args = 1..=animate::MAX_RUNS)]
+    runs: Vec<PathBuf>,
+    /// Output file: .gif (the animation) or .png (one frame at --at). Default:
+    /// RUN_DIR/animation.gif of the first run.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Frames per second, in (0, 50].
+    #[arg(long, default_value_t = 25.0)]
+    fps: f64,
+    /// Simulated seconds per second of animation, in (0, 100].
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// The time (s) of the frame a .png output shows (default: the middle of the first run).
+    #[arg(long)]
+    at: Option<f64>,
+}
+
+/// Runs `cargo xtask animate`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let start = std::time::Instant::now();
+    let opts = Options {
+        fps: args.fps,
+        speed: args.speed,
+    };
+    opts.check()?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.runs[0].join("animation.gif"));
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let png = match ext.as_deref() {
+        Some("gif") => false,
+        Some("png") => true,
+        _ => bail!(
+            "--out {}: the file must end in .gif (the animation) or .png (one frame)",
+            out.display()
+        ),
+    };
+    if args.at.is_some() && !png {
+        bail!("--at is the time of a single frame: give --out FILE.png with it");
+    }
+    let runs = args
+        .runs
+        .iter()
+        .map(|d| Run::load(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    outdir::check_file("--out", &out)?;
+    if png {
+        let end = runs[0].t.last().copied().unwrap_or(0.0);
+        let t = args.at.unwrap_or(0.5 * end);
+        if !t.is_finite() || t < 0.0 {
+            bail!("--at {t}: must be a time >= 0 s");
+        }
+        let tmp = tempfile::Builder::new()
+            .prefix(".tmp-frame-")
+            .suffix(".png")
+            .tempfile_in(out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(".".as_ref()))?
+            .into_temp_path();
+        animate::write_frame_png(&runs, t, &tmp)?;
+        tmp.persist(&out)?;
+        println!(
+            "animate: frame at t = {t:.2} s written to {} ({:.2} s)",
+            out.display(),
+            start.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
+    let frames = animate::frame_count(&runs, &opts);
+    let bytes = animate::gif(&runs, &opts)?;
+    outdir::write_file(&out, &bytes)?;
+    println!(
+        "animate: {frames} frames at {} fps ({}x) written to {} ({:.1} MB) in {:.2} s",
+        opts.fps,
+        opts.speed,
+        out.display(),
+        bytes.len() as f64 / 1e6,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
