@@ -1,7 +1,8 @@
 //! `cargo xtask reproduce-paper [--out DIR] [--mode resolve|cached] [--bless]`: both paper scenarios
 //! with the rolling Nash controller and the LQR baseline on the nonlinear plant; prints Table 2 with
 //! the paper's values beside ours and the Nash/LQR ratios, writes DIR/table2.json, DIR/table2.md,
-//! each run's trajectory.csv and metrics.json, and Figures 3-6 (SVG and PNG) under DIR/figures.
+//! each run's trajectory.csv and metrics.json, Figures 3-6 (SVG and PNG) under DIR/figures, and the
+//! report DIR/index.html with the star flight's animation DIR/star.gif (`rollnash_viz::report`).
 //!
 //! `--bless` also rewrites the golden file tests/golden/table2.json that the test suite compares
 //! against (use it only for an intended change of the numbers, and say why in the commit).
@@ -15,6 +16,7 @@ use rollnash_scenarios::paper::{Table2, compare_with_golden, run_table2};
 use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
 use rollnash_validate::figures;
 use rollnash_validate::paper;
+use rollnash_viz::report::{INDEX, STAR_ANIMATION, StagedRun, stage_paper_report};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -73,7 +75,8 @@ fn progress(len: u64) -> ProgressBar {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let mode = args.mode;
-    let planned = paper::output_files(!args.no_figures);
+    let mut planned = paper::output_files(!args.no_figures);
+    planned.extend([INDEX, STAR_ANIMATION].map(String::from));
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let golden_path = workspace_root().join(GOLDEN);
     // Checked before any run: a bad --out fails at once, not after the simulations.
@@ -87,13 +90,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let compute_s = start.elapsed().as_secs_f64();
 
+    let mut staged_runs = Vec::new();
     for r in &results {
         let run = paper::run_dir(&r.scenario, &r.controller);
-        write_trajectory_csv(
-            &out.stage(format!("{run}/{}", OUTPUT_FILES[0]))?,
-            &r.trajectory,
-        )?;
-        write_metrics_json(&out.stage(format!("{run}/{}", OUTPUT_FILES[1]))?, r)?;
+        let csv = out.stage(format!("{run}/{}", OUTPUT_FILES[0]))?;
+        write_trajectory_csv(&csv, &r.trajectory)?;
+        let json = out.stage(format!("{run}/{}", OUTPUT_FILES[1]))?;
+        write_metrics_json(&json, r)?;
+        staged_runs.push((run, csv, json));
     }
     let [json_file, md_file] = paper::TABLE_FILES;
     out.write(md_file, paper::report(&table))?;
@@ -109,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         paper::timing(&table)
     );
 
+    let mut svgs = Vec::new();
     if !args.no_figures {
         // The figures are drawn into a private directory beside the outputs, then joined to the
         // set, so a failed drawing leaves the previous figures in place.
@@ -127,6 +132,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let staged = out.stage(Path::new("figures").join(name))?;
             std::fs::rename(f, &staged)
                 .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
+            if f.extension().is_some_and(|e| e == "svg") {
+                svgs.push((format!("figures/{}", name.to_string_lossy()), staged));
+            }
         }
         println!(
             "figures: {} files in {}",
@@ -134,6 +142,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.out.join("figures").display()
         );
     }
+    // index.html (and the star flight's animation with the figures): rollnash_viz::report.
+    let runs: Vec<_> = (staged_runs.iter())
+        .map(|(dir, csv, json)| StagedRun { dir, csv, json })
+        .collect();
+    let svg_refs: Vec<_> = svgs.iter().map(|(n, p)| (n.clone(), p.as_path())).collect();
+    let md = paper::report(&table);
+    stage_paper_report(&mut out, &md, &svg_refs, &runs, !args.no_figures)?;
     let fields = serde_json::json!({"table": "paper Table 2", "mode": format!("{mode:?}")});
     outdir::commit(out, fields)?;
     let mut problems = paper::flagged_runs(&results);

@@ -1,6 +1,7 @@
 //! `cargo xtask simulate FILE.toml [--controller nash|lqr] [--rho-w1 X] [--rho-w2 Y]
 //! [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
-//! DIR/trajectory.csv and DIR/metrics.json. A scenario with `drones = N` runs the N-drone model
+//! DIR/trajectory.csv and DIR/metrics.json, with the run's report DIR/index.html and its
+//! animation DIR/animation.gif (`rollnash_viz::report`). A scenario with `drones = N` runs the N-drone model
 //! (`rollnash_scenarios::fleet_scenario`); its files have columns and keys for every drone.
 
 use crate::outdir;
@@ -98,18 +99,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })?;
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
     inputs.extend(scenario.file_paths());
-    let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
+    let [csv, json] = OUTPUT_FILES;
+    let planned = [csv, json, rollnash_viz::report::INDEX, rollnash_viz::report::ANIMATION];
+    let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
     if rollnash_scenarios::fleet_scenario::fleet_drones(&scenario).is_some() {
         return fleet(&scenario, &files, out, &args.out);
     }
     let (design, result) = controllers::run_designed(&scenario, &files)?;
-    write_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
-    write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
+    let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
+    write_trajectory_csv(&csv, &result.trajectory)?;
+    write_metrics_json(&json, &result)?;
+    rollnash_viz::report::stage_run_report(&mut out, &csv, &json)?;
     let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
     outdir::commit(out, fields)?;
     println!("{}", run_summary(&result, design.spectral_radius));
     println!(
-        "wrote {}/trajectory.csv, metrics.json and manifest.json",
+        "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
         args.out.display()
     );
     match result.metrics.flags.summary() {
@@ -132,8 +137,10 @@ fn fleet(
     dir: &Path,
 ) -> anyhow::Result<()> {
     let result = run_fleet_scenario(scenario, files)?;
-    write_fleet_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
-    write_fleet_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
+    let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
+    write_fleet_trajectory_csv(&csv, &result.trajectory)?;
+    write_fleet_metrics_json(&json, &result)?;
+    rollnash_viz::report::stage_run_report(&mut out, &csv, &json)?;
     let fields = serde_json::json!({
         "scenario": result.scenario,
         "controller": result.controller,
@@ -143,7 +150,7 @@ fn fleet(
     outdir::commit(out, fields)?;
     println!("{}", fleet_run_summary(&result));
     println!(
-        "wrote {}/trajectory.csv, metrics.json and manifest.json",
+        "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
         dir.display()
     );
     match flags_text(&result.run.metrics.flags) {

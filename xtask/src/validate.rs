@@ -187,6 +187,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     let mut planned = manifest::output_files(&spec, whole, !a.no_plots);
     planned.insert(1, MANIFEST.into());
+    planned.push(rollnash_viz::report::INDEX.into());
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let mut dir = outdir::prepare(&a.out, &input_refs, &planned_refs)?;
     let pool = {
@@ -251,12 +252,17 @@ fn finish(
     let done = outputs::finish_with(spec, lines, &out.join(RUNS_FILE), &hooks)?;
     dir.write(SUMMARY_FILES[0], &done.markdown)?;
     dir.write(SUMMARY_FILES[1], &done.csv)?;
+    let mut svgs = Vec::new();
     if plots {
         // A plot that fails leaves the plots out of the set, with a warning.
         match outputs::plot_files(&done.summary, spec) {
             Ok(files) => {
                 let n = files.len();
                 for (name, bytes) in files {
+                    if name.extension().is_some_and(|e| e == "svg") {
+                        let svg = String::from_utf8_lossy(&bytes).into_owned();
+                        svgs.push((name.to_string_lossy().into_owned(), svg));
+                    }
                     dir.write(name, bytes)?;
                 }
                 eprintln!("validate: {n} plot files in {}", out.display());
@@ -264,6 +270,9 @@ fn finish(
             Err(e) => eprintln!("validate: plots not drawn: {:#}", anyhow::Error::from(e)),
         }
     }
+    // index.html: the summary and the plots in one page (rollnash_viz::report).
+    let (failed, listed) = (done.failed_criteria(), [RUNS_FILE, SUMMARY_FILES[0], SUMMARY_FILES[1]]);
+    rollnash_viz::report::stage_validate_report(&mut dir, &done.markdown, &svgs, &failed, &listed)?;
     outdir::commit(dir, manifest.to_json())?;
     println!("{}", done.criteria_report());
     let summary_md = out.join(SUMMARY_FILES[0]);

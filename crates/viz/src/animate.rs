@@ -91,7 +91,7 @@ pub struct Views {
 fn bounds(runs: &[Run]) -> (P3, P3) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    let mut add = |p: &P3, lo: &mut P3, hi: &mut P3| {
+    let add = |p: &P3, lo: &mut P3, hi: &mut P3| {
         if p.iter().all(|v| v.is_finite()) {
             for a in 0..3 {
                 lo[a] = lo[a].min(p[a]);

@@ -93,6 +93,9 @@ pub enum VizError {
         /// The range it must be in.
         reason: &'static str,
     },
+    /// Staging a report's file in its output directory failed.
+    #[error(transparent)]
+    OutDir(#[from] rollnash_outdir::OutDirError),
     /// plotters or the GIF encoder failed.
     #[error("drawing {}: {reason}", path.display())]
     Draw {
