@@ -68,13 +68,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if !t.is_finite() || t < 0.0 {
             bail!("--at {t}: must be a time >= 0 s");
         }
-        let tmp = tempfile::Builder::new()
-            .prefix(".tmp-frame-")
-            .suffix(".png")
-            .tempfile_in(out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(".".as_ref()))?
-            .into_temp_path();
+        // Drawn into a scratch directory, then written by the checked writer (a temporary name
+        // and a rename, the usual permissions).
+        let scratch = tempfile::tempdir()?;
+        let tmp = scratch.path().join("frame.png");
         animate::write_frame_png(&runs, t, &tmp)?;
-        tmp.persist(&out)?;
+        outdir::write_file(&out, std::fs::read(&tmp)?)?;
         println!(
             "animate: frame at t = {t:.2} s written to {} ({:.2} s)",
             out.display(),

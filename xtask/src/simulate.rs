@@ -100,7 +100,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
     inputs.extend(scenario.file_paths());
     let [csv, json] = OUTPUT_FILES;
-    let planned = [csv, json, rollnash_viz::report::INDEX, rollnash_viz::report::ANIMATION];
+    let planned = [
+        csv,
+        json,
+        rollnash_viz::report::INDEX,
+        rollnash_viz::report::ANIMATION,
+    ];
     let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
     if rollnash_scenarios::fleet_scenario::fleet_drones(&scenario).is_some() {
         return fleet(&scenario, &files, out, &args.out);

@@ -271,7 +271,10 @@ fn finish(
         }
     }
     // index.html: the summary and the plots in one page (rollnash_viz::report).
-    let (failed, listed) = (done.failed_criteria(), [RUNS_FILE, SUMMARY_FILES[0], SUMMARY_FILES[1]]);
+    let (failed, listed) = (
+        done.failed_criteria(),
+        [RUNS_FILE, SUMMARY_FILES[0], SUMMARY_FILES[1]],
+    );
     rollnash_viz::report::stage_validate_report(&mut dir, &done.markdown, &svgs, &failed, &listed)?;
     outdir::commit(dir, manifest.to_json())?;
     println!("{}", done.criteria_report());

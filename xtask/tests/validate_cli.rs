@@ -159,7 +159,10 @@ fn merged_shards_equal_the_unsharded_run() {
         .iter()
         .map(|f| f["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, vec!["runs.jsonl", "summary.md", "summary.csv"]);
+    assert_eq!(
+        names,
+        vec!["runs.jsonl", "summary.md", "summary.csv", "index.html"]
+    );
     let m: serde_json::Value = serde_json::from_str(&read(&dirs[1].join("manifest.json"))).unwrap();
     assert_eq!(m["shard"], serde_json::json!({"k": 2, "n": 3}));
     assert_eq!(m["spec_toml"], SPEC);

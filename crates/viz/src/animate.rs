@@ -299,8 +299,16 @@ fn draw_view<DB: DrawingBackend>(
     }
     for (j, r) in sc.rotors.iter().enumerate() {
         let c = style::drone(j);
-        polyline(area, [proj(r[0]), proj(r[2])].into_iter(), c.stroke_width(3))?;
-        polyline(area, [proj(r[1]), proj(r[3])].into_iter(), c.stroke_width(3))?;
+        polyline(
+            area,
+            [proj(r[0]), proj(r[2])].into_iter(),
+            c.stroke_width(3),
+        )?;
+        polyline(
+            area,
+            [proj(r[1]), proj(r[3])].into_iter(),
+            c.stroke_width(3),
+        )?;
         for p in r {
             if let Some(q) = proj(*p) {
                 area.draw(&Circle::new(px(q), 4, c.stroke_width(1)))
@@ -346,8 +354,12 @@ pub fn draw_frame<DB: DrawingBackend>(
         }
         let top = views.top;
         draw_view(&vt, run, k, &|p| top.project(p), &[])?;
-        v3.draw(&Text::new("3-D view", (VIEW3D.0 as i32 - 80, 8), font(13, BLACK)))
-            .map_err(de)?;
+        v3.draw(&Text::new(
+            "3-D view",
+            (VIEW3D.0 as i32 - 80, 8),
+            font(13, BLACK),
+        ))
+        .map_err(de)?;
         vt.draw(&Text::new(
             "top view (x right, y up)",
             (TOP.0 as i32 - 170, 8),
@@ -368,11 +380,7 @@ pub fn draw_frame<DB: DrawingBackend>(
         let mut lines = vec![
             (format!("t = {:6.2} s", t.min(now.max(t))), 16, BLACK),
             (run.label(), 13, BLACK),
-            (
-                format!("|e1| = {e1:.3} m   T min = {tmin:.2} N"),
-                13,
-                BLACK,
-            ),
+            (format!("|e1| = {e1:.3} m   T min = {tmin:.2} N"), 13, BLACK),
         ];
         if let Some(v) = run.metrics.get("pos_rmse_m") {
             lines.push((format!("run pos RMSE {v:.3} m"), 13, BLACK));
@@ -494,7 +502,13 @@ fn palette() -> Vec<u8> {
 
 /// Frame `cur` as a GIF frame over `prev`: the rectangle of the pixels that changed, the others
 /// transparent (an unchanged frame is one transparent pixel).
-fn delta_frame(prev: Option<&[u8]>, cur: &[u8], w: usize, h: usize, delay: u16) -> gif::Frame<'static> {
+fn delta_frame(
+    prev: Option<&[u8]>,
+    cur: &[u8],
+    w: usize,
+    h: usize,
+    delay: u16,
+) -> gif::Frame<'static> {
     let full = |buf: Vec<u8>, left: usize, top: usize, fw: usize, fh: usize, tr| gif::Frame {
         delay,
         dispose: gif::DisposalMethod::Keep,
@@ -516,7 +530,13 @@ fn delta_frame(prev: Option<&[u8]>, cur: &[u8], w: usize, h: usize, delay: u16) 
             continue;
         }
         let first = a.iter().zip(b).position(|(p, q)| p != q).unwrap_or(0);
-        let last = w - 1 - a.iter().rev().zip(b.iter().rev()).position(|(p, q)| p != q).unwrap_or(0);
+        let last = w
+            - 1
+            - a.iter()
+                .rev()
+                .zip(b.iter().rev())
+                .position(|(p, q)| p != q)
+                .unwrap_or(0);
         x0 = x0.min(first);
         x1 = x1.max(last);
         y0 = y0.min(y);
@@ -530,7 +550,11 @@ fn delta_frame(prev: Option<&[u8]>, cur: &[u8], w: usize, h: usize, delay: u16) 
     for y in y0..=y1 {
         for x in x0..=x1 {
             let i = y * w + x;
-            buf.push(if prev[i] == cur[i] { TRANSPARENT } else { cur[i] });
+            buf.push(if prev[i] == cur[i] {
+                TRANSPARENT
+            } else {
+                cur[i]
+            });
         }
     }
     full(buf, x0, y0, fw, fh, Some(TRANSPARENT))
@@ -586,7 +610,11 @@ pub fn gif(runs: &[Run], opts: &Options) -> Result<Vec<u8>, VizError> {
             let encoded: Vec<gif::Frame<'static>> = (0..indexed.len())
                 .into_par_iter()
                 .map(|i| {
-                    let p = if i == 0 { prev.as_deref() } else { Some(indexed[i - 1].as_slice()) };
+                    let p = if i == 0 {
+                        prev.as_deref()
+                    } else {
+                        Some(indexed[i - 1].as_slice())
+                    };
                     let mut fr = delta_frame(p, &indexed[i], wu, hu, delay);
                     fr.make_lzw_pre_encoded();
                     fr
@@ -609,10 +637,13 @@ mod tests {
     #[test]
     fn palette_holds_the_style_colours_exactly() {
         let p = palette();
-        for c in style::DRONES
-            .iter()
-            .chain([&style::PAYLOAD, &style::REFERENCE, &style::ALARM, &style::CABLE, &style::GRID])
-        {
+        for c in style::DRONES.iter().chain([
+            &style::PAYLOAD,
+            &style::REFERENCE,
+            &style::ALARM,
+            &style::CABLE,
+            &style::GRID,
+        ]) {
             let mut idx = Vec::new();
             quantize(&[c.0, c.1, c.2], &mut idx);
             let i = idx[0] as usize;

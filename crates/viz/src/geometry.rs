@@ -331,7 +331,11 @@ mod tests {
         // Cable 2 has T < 0: slack. Its end is Drone 2 at screen x 300 - 141.42.
         let (_, b2, slack2) = segs[5];
         assert!(slack2);
-        assert_abs_diff_eq!(top.project(b2).unwrap().0, 300.0 - 100.0 * s2, epsilon = 1e-9);
+        assert_abs_diff_eq!(
+            top.project(b2).unwrap().0,
+            300.0 - 100.0 * s2,
+            epsilon = 1e-9
+        );
         // Drone 1's diagonal rotor 1 -> rotor 3 in the top view: +-17.47 px in x, +-17.68 px in y.
         let (r1, r3, _) = segs[0];
         let (p1, p3) = (top.project(r1).unwrap(), top.project(r3).unwrap());

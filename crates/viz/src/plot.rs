@@ -132,7 +132,10 @@ fn time_series(
                 label: label + &run_suffix(runs, r),
                 color,
                 run: r,
-                points: (0..run.len()).step_by(s).map(|k| (run.t[k], f(k))).collect(),
+                points: (0..run.len())
+                    .step_by(s)
+                    .map(|k| (run.t[k], f(k)))
+                    .collect(),
             });
         }
     }
@@ -212,10 +215,13 @@ fn draw_lines<'a, DB: DrawingBackend + 'a>(
                     let st = color.stroke_width(2);
                     match run {
                         0 => PathElement::new(vec![(x, y), (x + 24, y)], st).into_dyn(),
-                        _ => {
-                            plotters::element::DashedPathElement::new(vec![(x, y), (x + 24, y)], 5, 3, st)
-                                .into_dyn()
-                        }
+                        _ => plotters::element::DashedPathElement::new(
+                            vec![(x, y), (x + 24, y)],
+                            5,
+                            3,
+                            st,
+                        )
+                        .into_dyn(),
                     }
                 });
                 first = false;
@@ -262,7 +268,10 @@ fn panel<DB: DrawingBackend>(
         .map_err(de(path))?;
     if let Some(h) = hline {
         chart
-            .draw_series(LineSeries::new([(x0, h), (x1, h)], style::ALARM.stroke_width(1)))
+            .draw_series(LineSeries::new(
+                [(x0, h), (x1, h)],
+                style::ALARM.stroke_width(1),
+            ))
             .map_err(de(path))?
             .label("slack line T = 0")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style::ALARM));
@@ -444,8 +453,7 @@ fn draw<DB: DrawingBackend>(
                     // The trim inputs do not depend on the formation angle (a turn of the whole
                     // formation about z), so alpha_F = 0.
                     let trim = nominal_trim(run.drones, 0.0);
-                    let mut v: Vec<(String, RGBColor, Box<dyn Fn(usize) -> f64 + '_>)> =
-                        Vec::new();
+                    let mut v: Vec<(String, RGBColor, Box<dyn Fn(usize) -> f64 + '_>)> = Vec::new();
                     for j in 0..run.drones {
                         let tr = trim
                             .as_ref()
@@ -491,11 +499,7 @@ fn draw<DB: DrawingBackend>(
                     .map(|a| {
                         let f: Box<dyn Fn(usize) -> f64 + '_> =
                             Box::new(move |k| run.disturbance[k][a]);
-                        (
-                            format!("F{}P", ["x", "y", "z"][a]),
-                            style::drone(a),
-                            f,
-                        )
+                        (format!("F{}P", ["x", "y", "z"][a]), style::drone(a), f)
                     })
                     .collect()
             });
@@ -514,11 +518,7 @@ fn draw<DB: DrawingBackend>(
                     Some(w) => (0..3)
                         .map(|a| {
                             let f: Box<dyn Fn(usize) -> f64 + '_> = Box::new(move |k| w[k][a]);
-                            (
-                                format!("wind_{}", ["x", "y", "z"][a]),
-                                style::drone(a),
-                                f,
-                            )
+                            (format!("wind_{}", ["x", "y", "z"][a]), style::drone(a), f)
                         })
                         .collect(),
                     None => Vec::new(),

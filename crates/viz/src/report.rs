@@ -244,7 +244,10 @@ pub fn run_page(run: &Run, animation: Option<&str>) -> Result<String, VizError> 
     p.links(&[
         (TRAJECTORY.into(), format!("{TRAJECTORY} (every sample)")),
         (METRICS.into(), format!("{METRICS} (metrics and flags)")),
-        (MANIFEST.into(), format!("{MANIFEST} (the files of this set)")),
+        (
+            MANIFEST.into(),
+            format!("{MANIFEST} (the files of this set)"),
+        ),
     ]);
     Ok(p.html())
 }
@@ -363,7 +366,13 @@ pub fn stage_paper_report(
         })
         .collect();
     p.table(
-        &["run", "pos_rmse_m", "swing_rmse_deg", "min_tension_n", "flags"],
+        &[
+            "run",
+            "pos_rmse_m",
+            "swing_rmse_deg",
+            "min_tension_n",
+            "flags",
+        ],
         &rows,
     );
     let mut links: Vec<(String, String)> = vec![
@@ -406,8 +415,10 @@ pub fn stage_validate_report(
         }
     }
     p.heading("Files");
-    let mut links: Vec<(String, String)> =
-        files.iter().map(|f| (f.to_string(), f.to_string())).collect();
+    let mut links: Vec<(String, String)> = files
+        .iter()
+        .map(|f| (f.to_string(), f.to_string()))
+        .collect();
     links.push((MANIFEST.into(), MANIFEST.into()));
     p.links(&links);
     out.write(INDEX, p.html())?;

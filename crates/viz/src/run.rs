@@ -235,16 +235,19 @@ fn read_metrics(path: &Path) -> Result<(String, String, RunMetrics, Option<usize
     };
     m.diverged = event("diverged");
     m.controller_error = event("controller_error");
-    m.slack = flags.get("slack").and_then(|s| s.as_object()).map(|s| Event {
-        t_s: s
-            .get("first_t_s")
-            .and_then(|t| t.as_f64())
-            .unwrap_or(f64::NAN),
-        reason: format!(
-            "cable {}",
-            s.get("first_cable").and_then(|c| c.as_u64()).unwrap_or(0)
-        ),
-    });
+    m.slack = flags
+        .get("slack")
+        .and_then(|s| s.as_object())
+        .map(|s| Event {
+            t_s: s
+                .get("first_t_s")
+                .and_then(|t| t.as_f64())
+                .unwrap_or(f64::NAN),
+            reason: format!(
+                "cable {}",
+                s.get("first_cable").and_then(|c| c.as_u64()).unwrap_or(0)
+            ),
+        });
     let samples = flags
         .get("samples")
         .and_then(|s| s.as_u64())
@@ -269,7 +272,11 @@ impl Columns<'_> {
             })
     }
     fn three(&self, names: [String; 3]) -> Result<[usize; 3], VizError> {
-        Ok([self.get(&names[0])?, self.get(&names[1])?, self.get(&names[2])?])
+        Ok([
+            self.get(&names[0])?,
+            self.get(&names[1])?,
+            self.get(&names[2])?,
+        ])
     }
 }
 
@@ -279,7 +286,9 @@ fn read_csv(path: &Path) -> Result<Run, VizError> {
         reason,
     };
     let file = std::fs::File::open(path).map_err(io(path))?;
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(file);
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(file);
     let header = rdr
         .headers()
         .map_err(|e| cerr(format!("cannot read the header: {e}")))?
@@ -319,7 +328,12 @@ fn read_csv(path: &Path) -> Result<Run, VizError> {
         .map(|j| cols.three(["phi", "theta", "psi"].map(|a| format!("{a}{j}"))))
         .collect::<Result<Vec<_>, _>>()?;
     let cable_cols = (1..=drones)
-        .map(|j| Ok([cols.get(&format!("alpha{j}"))?, cols.get(&format!("beta{j}"))?]))
+        .map(|j| {
+            Ok([
+                cols.get(&format!("alpha{j}"))?,
+                cols.get(&format!("beta{j}"))?,
+            ])
+        })
         .collect::<Result<Vec<_>, VizError>>()?;
     let tension_cols = (1..=drones)
         .map(|j| cols.get(&format!("T{j}")))
@@ -337,7 +351,9 @@ fn read_csv(path: &Path) -> Result<Run, VizError> {
     let payload_cols = cols.three(["xP", "yP", "zP"].map(String::from))?;
     let ref_cols = cols.three(["ref_x1", "ref_y1", "ref_z1"].map(String::from))?;
     let dist_cols = cols.three(["FxP", "FyP", "FzP"].map(String::from))?;
-    let wind_cols = cols.three(["wind_x", "wind_y", "wind_z"].map(String::from)).ok();
+    let wind_cols = cols
+        .three(["wind_x", "wind_y", "wind_z"].map(String::from))
+        .ok();
 
     let mut run = Run {
         dir: PathBuf::new(),
