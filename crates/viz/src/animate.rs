@@ -378,7 +378,7 @@ pub fn draw_frame<DB: DrawingBackend>(
             .map(|tj| tj[k])
             .fold(f64::INFINITY, f64::min);
         let mut lines = vec![
-            (format!("t = {:6.2} s", t.min(now.max(t))), 16, BLACK),
+            (format!("t = {t:6.2} s"), 16, BLACK),
             (run.label(), 13, BLACK),
             (format!("|e1| = {e1:.3} m   T min = {tmin:.2} N"), 13, BLACK),
         ];
@@ -656,7 +656,7 @@ mod tests {
     fn delta_frame_is_the_changed_rectangle() {
         let prev = vec![0u8; 4 * 3];
         let mut cur = prev.clone();
-        cur[1 * 4 + 2] = 7;
+        cur[4 + 2] = 7; // row 1, column 2 of a 4-wide frame
         cur[2 * 4 + 1] = 9;
         let f = delta_frame(Some(&prev), &cur, 4, 3, 4);
         assert_eq!((f.left, f.top, f.width, f.height), (1, 1, 2, 2));

@@ -118,7 +118,10 @@ impl Camera {
     pub fn project(&self, p: P3) -> Option<(f64, f64)> {
         let c = sub(p, self.eye);
         let d = dot(c, self.forward);
-        if !(d > 1e-9) || !p.iter().all(|v| v.is_finite()) {
+        // A NaN depth fails `d > 1e-9` too.
+        if d.partial_cmp(&1e-9) != Some(std::cmp::Ordering::Greater)
+            || !p.iter().all(|v| v.is_finite())
+        {
             return None;
         }
         Some((
@@ -183,7 +186,8 @@ impl Scene {
 
     /// True when cable j is slack (T_j <= 0, or not finite) at this sample.
     pub fn slack(&self, j: usize) -> bool {
-        self.tension.get(j).is_none_or(|t| !(*t > 0.0))
+        // A NaN tension counts as slack (`T > 0` is false).
+        !self.tension.get(j).is_some_and(|t| *t > 0.0)
     }
 
     /// The segments drawn for the scene, in ground coordinates: per drone its two diagonals

@@ -119,11 +119,11 @@ fn run_suffix(runs: &[Run], r: usize) -> String {
     }
 }
 
+/// One time series of a run: its label, colour and the value of sample k.
+type Item<'a> = (String, RGBColor, Box<dyn Fn(usize) -> f64 + 'a>);
+
 /// Time series `f(run, k)` of every run, one per `items` entry (label, colour, value of sample k).
-fn time_series(
-    runs: &[Run],
-    items: impl Fn(&Run) -> Vec<(String, RGBColor, Box<dyn Fn(usize) -> f64 + '_>)>,
-) -> Vec<Series> {
+fn time_series(runs: &[Run], items: impl Fn(&Run) -> Vec<Item<'_>>) -> Vec<Series> {
     let mut out = Vec::new();
     for (r, run) in runs.iter().enumerate() {
         let s = stride(run);
@@ -453,7 +453,7 @@ fn draw<DB: DrawingBackend>(
                     // The trim inputs do not depend on the formation angle (a turn of the whole
                     // formation about z), so alpha_F = 0.
                     let trim = nominal_trim(run.drones, 0.0);
-                    let mut v: Vec<(String, RGBColor, Box<dyn Fn(usize) -> f64 + '_>)> = Vec::new();
+                    let mut v: Vec<Item<'_>> = Vec::new();
                     for j in 0..run.drones {
                         let tr = trim
                             .as_ref()

@@ -77,25 +77,25 @@ impl Page {
 
     /// A section heading.
     pub fn heading(&mut self, text: &str) -> &mut Self {
-        let _ = write!(self.body, "<h2>{}</h2>\n", escape(text));
+        let _ = writeln!(self.body, "<h2>{}</h2>", escape(text));
         self
     }
 
     /// A paragraph of plain text.
     pub fn text(&mut self, text: &str) -> &mut Self {
-        let _ = write!(self.body, "<p>{}</p>\n", escape(text));
+        let _ = writeln!(self.body, "<p>{}</p>", escape(text));
         self
     }
 
     /// A red box (a flagged run, a failed criterion).
     pub fn alert(&mut self, text: &str) -> &mut Self {
-        let _ = write!(self.body, "<p class=\"alert\">{}</p>\n", escape(text));
+        let _ = writeln!(self.body, "<p class=\"alert\">{}</p>", escape(text));
         self
     }
 
     /// A green box (a clean run).
     pub fn ok(&mut self, text: &str) -> &mut Self {
-        let _ = write!(self.body, "<p class=\"ok\">{}</p>\n", escape(text));
+        let _ = writeln!(self.body, "<p class=\"ok\">{}</p>", escape(text));
         self
     }
 
@@ -123,9 +123,9 @@ impl Page {
             Some(i) => &svg[i..],
             None => svg,
         };
-        let _ = write!(
+        let _ = writeln!(
             self.body,
-            "<figure>{}\n<figcaption>{}</figcaption></figure>\n",
+            "<figure>{}\n<figcaption>{}</figcaption></figure>",
             svg.trim_end(),
             escape(caption)
         );
@@ -134,9 +134,9 @@ impl Page {
 
     /// An image file (relative `src`) with a caption and alternative text.
     pub fn image(&mut self, src: &str, alt: &str, caption: &str) -> &mut Self {
-        let _ = write!(
+        let _ = writeln!(
             self.body,
-            "<figure><img src=\"{}\" alt=\"{}\">\n<figcaption>{}</figcaption></figure>\n",
+            "<figure><img src=\"{}\" alt=\"{}\">\n<figcaption>{}</figcaption></figure>",
             escape(src),
             escape(alt),
             escape(caption)
@@ -148,9 +148,9 @@ impl Page {
     pub fn links(&mut self, items: &[(String, String)]) -> &mut Self {
         self.body.push_str("<ul class=\"links\">\n");
         for (href, text) in items {
-            let _ = write!(
+            let _ = writeln!(
                 self.body,
-                "<li><a href=\"{}\">{}</a></li>\n",
+                "<li><a href=\"{}\">{}</a></li>",
                 escape(href),
                 escape(text)
             );
