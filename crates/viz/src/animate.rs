@@ -115,7 +115,9 @@ fn bounds(runs: &[Run]) -> (P3, P3) {
             add(&c, &mut lo, &mut hi);
         }
     }
-    (lo, hi)
+    // Room for the rotors around the centres.
+    let pad = crate::geometry::ARM_M + 0.05;
+    (lo.map(|v| v - pad), hi.map(|v| v + pad))
 }
 
 impl Views {

@@ -194,7 +194,8 @@ impl Page {
 
 /// Formats a metric for the tables: 6 significant digits, or the value as written.
 pub fn number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
+    if v == 0.0 || !v.is_finite() || (v.fract() == 0.0 && v.abs() < 1e9) {
+        // Counts (drones, samples) and zero as written.
         return format!("{v}");
     }
     let mag = v.abs().log10().floor() as i32;
