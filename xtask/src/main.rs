@@ -8,11 +8,13 @@ use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod animate;
 mod flags;
 mod gains;
 mod linearize;
 mod multi_drone;
 mod outdir;
+mod plot;
 mod reproduce;
 mod robustness;
 mod simulate;
@@ -55,6 +57,10 @@ enum Command {
     /// Search the weights of rolling Nash and LQR for Pareto fronts of Table 2 metrics
     /// (docs/tuning.md).
     Tune(tune::Args),
+    /// The standard figures of one or more runs (SVG and PNG), several runs overlaid.
+    Plot(plot::Args),
+    /// A GIF of one run's flight (two runs side by side), or one frame as PNG.
+    Animate(animate::Args),
 }
 
 /// Exit statuses of every subcommand (README, "Errors and exit statuses").
@@ -108,6 +114,8 @@ fn main() -> ExitCode {
         Command::Robustness(a) => robustness::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Tune(a) => tune::run(a),
+        Command::Plot(a) => plot::run(a),
+        Command::Animate(a) => animate::run(a),
     };
     match result {
         Ok(()) => ExitCode::from(status::OK),
