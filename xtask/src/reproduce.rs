@@ -29,7 +29,9 @@ pub const GOLDEN_REL_TOL: f64 = 1e-6;
 /// Arguments of `cargo xtask reproduce-paper`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output directory.
+    /// Output directory. Default `results`, relative to the directory the command runs in: with
+    /// `cargo xtask` from the repository that is `results/` inside the repository (ignored by git);
+    /// give `--out DIR` to write elsewhere.
     #[arg(long, default_value = "results")]
     out: PathBuf,
     /// Nash solve mode: `resolve` (the paper's algorithm, default) or `cached`.

@@ -1,28 +1,48 @@
-//! `cargo xtask simulate FILE.toml [--controller nash|lqr] [--equilibrium open-loop|feedback]
-//! [--rho-w1 X] [--rho-w2 Y] [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`: one closed-loop run, written to
-//! DIR/trajectory.csv and DIR/metrics.json. A scenario with `drones = N` runs the N-drone model
-//! (`rollnash_scenarios::fleet_scenario`); its files have columns and keys for every drone.
+//! `cargo xtask simulate FILE.toml [--controller nash|lqr|nash_feedback[,...]] [--equilibrium open-loop|feedback]
+//! [--rho-w1 X] [--rho-w2 Y] [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`:
+//! closed-loop runs of one scenario. With one controller (or none: the scenario's own) the run is
+//! written to DIR/trajectory.csv and DIR/metrics.json, as always. With a list
+//! (`--controller nash,lqr`) each run is written to its own subdirectory DIR/{controller}/ and
+//! one comparison table (each metric per controller and its ratio to the first) is printed and
+//! written as DIR/comparison.md and DIR/comparison.csv, with one manifest for the whole directory.
+//! A scenario with `drones = N` runs the N-drone model (`rollnash_scenarios::fleet_scenario`); its
+//! files have columns and keys for every drone.
+//!
+//! Before the runs the set-up is printed (`rollnash_scenarios::output::setup_text`: what absent
+//! optional tables mean). After a two-drone run the linear closed loop's spectral radius is
+//! printed for the design loop and, under plant mismatch, for the design controller on the plant
+//! model linearized at the plant's own trim
+//! (`rollnash_scenarios::controllers::plant_loop_spectral_radius`).
 
 use crate::outdir;
 use anyhow::Context;
 use rollnash_scenarios::ScenarioFiles;
-use rollnash_scenarios::config::{Adaptation, ControllerKind, ControllerMode, DisturbanceSpec};
+use rollnash_scenarios::config::{
+    Adaptation, ControllerKind, ControllerMode, DisturbanceSpec, InformationStructure,
+};
 use rollnash_scenarios::fleet_scenario::{flags_text, run_fleet_scenario};
 use rollnash_scenarios::output::{
-    OUTPUT_FILES, fleet_run_summary, run_summary, write_fleet_metrics_json,
-    write_fleet_trajectory_csv,
+    ComparisonRun, OUTPUT_FILES, comparison_csv, comparison_markdown, fleet_run_summary,
+    run_summary, setup_text, write_fleet_metrics_json, write_fleet_trajectory_csv,
 };
 use rollnash_scenarios::{Scenario, controllers, write_metrics_json, write_trajectory_csv};
 use std::path::{Path, PathBuf};
+
+/// The comparison's files in the output directory (with a list of controllers).
+pub const COMPARISON_FILES: [&str; 2] = ["comparison.md", "comparison.csv"];
 
 /// Arguments of `cargo xtask simulate`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Scenario file (TOML), e.g. scenarios/paper-scenario1.toml.
     scenario: PathBuf,
-    /// Override the scenario's controller.
-    #[arg(long, value_enum)]
-    controller: Option<Kind>,
+    /// The controller, or a comma-separated list to compare (`nash,lqr`, `nash,nash_feedback,lqr`):
+    /// nash (rolling Nash, the scenario's or --equilibrium's equilibrium), nash_feedback (rolling
+    /// feedback Nash), lqr. One controller writes its files in --out; a list writes each run in
+    /// --out/{controller}/ and the comparison table as comparison.md and comparison.csv. Default:
+    /// the scenario's controller.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1)]
+    controller: Vec<Kind>,
     /// Override rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0.
     #[arg(long, allow_negative_numbers = true)]
     rho_w1: Option<f64>,
@@ -30,7 +50,8 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     rho_w2: Option<f64>,
     /// Override the rolling Nash controller's equilibrium (`controller.equilibrium`): open-loop
-    /// (the paper) or feedback. Nash only.
+    /// (the paper) or feedback. Applies to the `nash` entries of --controller (an error without
+    /// one).
     #[arg(long, value_parser = crate::equilibrium_parser())]
     equilibrium: Option<rollnash_rhc::InformationStructure>,
     /// Override the Nash solve mode.
@@ -49,10 +70,16 @@ pub struct Args {
     out: PathBuf,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+/// One entry of `--controller`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Kind {
+    /// Rolling Nash (the scenario's equilibrium, or --equilibrium's).
     Nash,
+    /// The LQR baseline.
     Lqr,
+    /// Rolling feedback Nash.
+    #[value(name = "nash_feedback", alias = "nash-feedback")]
+    NashFeedback,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -62,65 +89,121 @@ enum AdaptationArg {
     Ltv,
 }
 
-/// Runs `cargo xtask simulate`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut scenario = Scenario::from_path(&args.scenario)
+/// The scenario of each listed controller (the scenario's own without a list), validated, with
+/// the overrides of `args` applied.
+fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
+    let mut base = Scenario::from_path(&args.scenario)
         .with_context(|| format!("loading {}", args.scenario.display()))?;
-    if let Some(k) = args.controller {
-        scenario.controller.kind = match k {
-            Kind::Nash => ControllerKind::Nash,
-            Kind::Lqr => ControllerKind::Lqr,
-        };
-    }
     if let Some(r) = args.rho_w1 {
         crate::flags::check_rho("--rho-w1", r)?;
-        scenario.controller.rho_w1 = r;
+        base.controller.rho_w1 = r;
     }
     if let Some(r) = args.rho_w2 {
         crate::flags::check_rho("--rho-w2", r)?;
-        scenario.controller.rho_w2 = r;
+        base.controller.rho_w2 = r;
     }
     if let Some(m) = args.mode {
-        scenario.controller.mode = m;
-    }
-    if let Some(e) = args.equilibrium {
-        if scenario.controller.kind == ControllerKind::Lqr {
-            anyhow::bail!(
-                "--equilibrium {e} applies to the Nash controller only (the scenario or \
-                 --controller selects lqr, the one-player game whose equilibria coincide)"
-            );
-        }
-        scenario.controller.equilibrium = e;
+        base.controller.mode = m;
     }
     if let Some(a) = args.adaptation {
-        scenario.controller.adaptation = match a {
+        base.controller.adaptation = match a {
             AdaptationArg::Fixed => Adaptation::Fixed,
             AdaptationArg::Frozen => Adaptation::Frozen,
             AdaptationArg::Ltv => Adaptation::Ltv,
         };
     }
     if let Some(file) = &args.disturbance_csv {
-        scenario.disturbance = DisturbanceSpec::Csv { file: file.clone() };
+        base.disturbance = DisturbanceSpec::Csv { file: file.clone() };
     }
-    scenario.validate()?;
-    let files = scenario
+    let kinds = if args.controller.is_empty() {
+        vec![match base.controller.kind {
+            ControllerKind::Nash => Kind::Nash,
+            ControllerKind::Lqr => Kind::Lqr,
+        }]
+    } else {
+        args.controller.clone()
+    };
+    if let Some(e) = args.equilibrium
+        && !kinds.contains(&Kind::Nash)
+    {
+        anyhow::bail!(
+            "--equilibrium {e} applies to the nash entries of --controller only (the scenario or \
+             --controller selects {}; lqr is the one-player game whose equilibria coincide, and \
+             nash_feedback is always the feedback equilibrium)",
+            kinds
+                .iter()
+                .map(|k| kind_name(*k))
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+    }
+    let mut out: Vec<Scenario> = Vec::with_capacity(kinds.len());
+    for k in kinds {
+        let mut s = base.clone();
+        match k {
+            Kind::Nash => {
+                s.controller.kind = ControllerKind::Nash;
+                if let Some(e) = args.equilibrium {
+                    s.controller.equilibrium = e;
+                }
+            }
+            Kind::NashFeedback => {
+                s.controller.kind = ControllerKind::Nash;
+                s.controller.equilibrium = InformationStructure::Feedback;
+            }
+            Kind::Lqr => s.controller.kind = ControllerKind::Lqr,
+        }
+        let name = s.controller.output_name();
+        if out.iter().any(|o| o.controller.output_name() == name) {
+            anyhow::bail!(
+                "--controller lists {name} twice (each controller's run goes to --out/{name}/); \
+                 `nash` is {name} with this scenario's equilibrium"
+            );
+        }
+        s.validate()
+            .with_context(|| format!("{} with {name}", args.scenario.display()))?;
+        out.push(s);
+    }
+    Ok(out)
+}
+
+fn kind_name(k: Kind) -> &'static str {
+    match k {
+        Kind::Nash => "nash",
+        Kind::Lqr => "lqr",
+        Kind::NashFeedback => "nash_feedback",
+    }
+}
+
+/// Runs `cargo xtask simulate`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let variants = variants(&args)?;
+    let Some(first) = variants.first() else {
+        anyhow::bail!("--controller lists no controller");
+    };
+    let files = first
         .load_files()
         .with_context(|| match &args.disturbance_csv {
             Some(f) => format!("checking --disturbance-csv {}", f.display()),
             None => format!("loading {}", args.scenario.display()),
         })?;
     let mut inputs: Vec<&Path> = vec![args.scenario.as_path()];
-    inputs.extend(scenario.file_paths());
-    let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
-    if rollnash_scenarios::fleet_scenario::fleet_drones(&scenario).is_some() {
-        return fleet(&scenario, &files, out, &args.out);
+    inputs.extend(first.file_paths());
+    if variants.len() > 1 {
+        return compare(&variants, &files, &inputs, &args.out);
     }
-    let (design, result) = controllers::run_designed(&scenario, &files)?;
+    let scenario = first;
+    let mut out = outdir::prepare(&args.out, &inputs, &OUTPUT_FILES)?;
+    println!("{}", setup_text(scenario));
+    if rollnash_scenarios::fleet_scenario::fleet_drones(scenario).is_some() {
+        return fleet(scenario, &files, out, &args.out);
+    }
+    let (design, result) = controllers::run_designed(scenario, &files)?;
     write_trajectory_csv(&out.stage(OUTPUT_FILES[0])?, &result.trajectory)?;
     write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
     let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
     outdir::commit(out, fields)?;
-    println!("{}", run_summary(&result, design.spectral_radius));
+    println!("{}", run_summary(&result, design.spectral_radius, plant_rho(scenario, &design)?));
     println!(
         "wrote {}/trajectory.csv, metrics.json and manifest.json",
         args.out.display()
@@ -134,6 +217,96 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ))
         .into()),
         None => Ok(()),
+    }
+}
+
+/// The plant loop's spectral radius when the plant differs from the design (`None` otherwise).
+fn plant_rho(scenario: &Scenario, design: &controllers::Design) -> anyhow::Result<Option<f64>> {
+    match &scenario.plant {
+        Some(p) if *p != scenario.design => Ok(Some(
+            controllers::plant_loop_spectral_radius(scenario, design)
+                .context("the design controller's linear loop on the plant model")?,
+        )),
+        _ => Ok(None),
+    }
+}
+
+/// Several controllers' runs of one scenario: each in `dir/{controller}/`, then the comparison.
+fn compare(
+    variants: &[Scenario],
+    files: &ScenarioFiles,
+    inputs: &[&Path],
+    dir: &Path,
+) -> anyhow::Result<()> {
+    let names: Vec<&str> = variants.iter().map(|v| v.controller.output_name()).collect();
+    let mut planned: Vec<String> = COMPARISON_FILES.map(String::from).to_vec();
+    for n in &names {
+        planned.extend(OUTPUT_FILES.iter().map(|f| format!("{n}/{f}")));
+    }
+    let planned_ref: Vec<&str> = planned.iter().map(String::as_str).collect();
+    let mut out = outdir::prepare(dir, inputs, &planned_ref)?;
+    if let Some(first) = variants.first() {
+        println!("{}", setup_text(first));
+    }
+    let mut runs: Vec<ComparisonRun> = Vec::with_capacity(variants.len());
+    let mut problems: Vec<String> = Vec::new();
+    for (scenario, name) in variants.iter().zip(&names) {
+        let traj_path = out.stage(format!("{name}/{}", OUTPUT_FILES[0]))?;
+        let metrics_path = out.stage(format!("{name}/{}", OUTPUT_FILES[1]))?;
+        if rollnash_scenarios::fleet_scenario::fleet_drones(scenario).is_some() {
+            let result = run_fleet_scenario(scenario, files)?;
+            write_fleet_trajectory_csv(&traj_path, &result.trajectory)?;
+            write_fleet_metrics_json(&metrics_path, &result)?;
+            println!("{}", fleet_run_summary(&result));
+            let m = &result.run.metrics;
+            if let Some(s) = flags_text(&m.flags) {
+                problems.push(format!("{name}: {s}"));
+            } else if !m.flags.completed {
+                problems.push(format!("{name}: stopped after {} samples", m.flags.samples));
+            }
+        } else {
+            let (design, result) = controllers::run_designed(scenario, files)?;
+            write_trajectory_csv(&traj_path, &result.trajectory)?;
+            write_metrics_json(&metrics_path, &result)?;
+            println!(
+                "{}",
+                run_summary(&result, design.spectral_radius, plant_rho(scenario, &design)?)
+            );
+            if let Some(s) = result.metrics.flags.summary() {
+                problems.push(format!("{name}: {s}"));
+            }
+        }
+        // The table reads back the file just written, so it shows exactly metrics.json's numbers.
+        let text = std::fs::read_to_string(&metrics_path)
+            .with_context(|| format!("reading back {}", metrics_path.display()))?;
+        let metrics: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("parsing {}", metrics_path.display()))?;
+        runs.push(ComparisonRun {
+            controller: (*name).to_string(),
+            metrics,
+        });
+    }
+    let scenario_name = variants.first().map_or("", |v| v.name.as_str());
+    let md = comparison_markdown(scenario_name, &runs);
+    out.write(COMPARISON_FILES[0], &md)?;
+    out.write(COMPARISON_FILES[1], comparison_csv(&runs))?;
+    let fields = serde_json::json!({"scenario": scenario_name, "controllers": names});
+    outdir::commit(out, fields)?;
+    println!("\n{md}");
+    println!(
+        "wrote {}/{{{}}}/trajectory.csv and metrics.json, comparison.md, comparison.csv and manifest.json",
+        dir.display(),
+        names.join(",")
+    );
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(crate::Flagged(format!(
+            "{scenario_name}: {} (files written to {})",
+            problems.join("; "),
+            dir.display()
+        ))
+        .into())
     }
 }
 

@@ -1,11 +1,18 @@
 //! `cargo xtask solve-game FILE.json [--repeat K] [--json] [--all-stages] [--no-decouple]`: solve an
 //! N-player open-loop LQ game read from JSON (schema in docs/dgame.md) and print the solution.
 //!
-//! Exit statuses (docs/dgame.md, "Errors and limits"): 0 solved (also when the certificate is
-//! unavailable, e.g. for a non-convex game: the JSON's `certificate` then says
-//! `{"available": false, "reason": ...}`); 1 a bad game file, a size over a limit, no equilibrium
-//! (singular stage) or a non-finite equilibrium; 2 a usage error (e.g. `--all-stages` without
-//! `--json`, `--repeat 0`).
+//! Every solve ends with a verdict line, `Nash equilibrium: verified (gap G <= tol T)` or
+//! `Nash equilibrium: NOT verified (...)` with the reason, and `--json` has `certificate.verified`
+//! (and `certificate.tolerance`, `certificate.gap`). The gap is the certificate's largest relative
+//! gap over the players: open-loop max(input_gap_rel, |cost_improvement_rel|), feedback
+//! max(gain_gap_rel, feedforward_gap_rel). Players are numbered 1..P in the text and in the JSON.
+//!
+//! Exit statuses (docs/dgame.md, "Errors and limits"): 0 solved and verified; 1 a bad game file, a
+//! size over a limit, no equilibrium (singular stage) or a non-finite equilibrium; 2 a usage error
+//! (e.g. `--all-stages` without `--json`, `--repeat 0`); 3 solved and printed, but not verified: the
+//! certificate's gap is over `--certificate-tol` or the certificate is unavailable (a non-convex
+//! game, e.g. a negative R_ii: the "equilibrium" solves the first-order conditions but need not be
+//! anyone's minimum).
 //!
 //! Reading the file, the solve, its timing and the summary text are dgame's
 //! ([`dgame::json::read_game_text`], [`dgame::report`]); this module checks the flags and prints.
@@ -22,6 +29,12 @@ pub const MAX_REPEAT: u64 = 100_000;
 /// Largest total work of `--repeat K`: K times the flops of one solve ([`dgame::solve_flops`]),
 /// about ten minutes on the project's machine.
 pub const MAX_REPEAT_FLOPS: f64 = 1e13;
+
+/// Default `--certificate-tol`: the largest relative best-response gap accepted as "verified".
+/// Round-off gaps are around 1e-15 for the shipped examples and 1e-12 for the stationary
+/// iteration (docs/dgame.md); 1e-8 leaves four orders of magnitude for ill-conditioned games and is
+/// still far below any gap a wrong equilibrium gives.
+pub const DEFAULT_CERTIFICATE_TOL: f64 = 1e-8;
 
 /// Arguments of `solve-game`.
 #[derive(clap::Args)]
@@ -41,6 +54,10 @@ pub struct Args {
     /// Reject a stage system whose reciprocal 1-norm condition number is at or below this.
     #[arg(long, default_value_t = SolverSettings::default().rcond_tolerance)]
     pub rcond_tolerance: f64,
+    /// Largest relative certificate gap for the verdict "verified" (finite, >= 0). A gap over it,
+    /// or an unavailable certificate, exits with status 3 after printing everything.
+    #[arg(long, value_name = "TOL", default_value_t = DEFAULT_CERTIFICATE_TOL, value_parser = parse_tol)]
+    pub certificate_tol: f64,
     /// Solve the full recursion even when the game splits into independent sub-games
     /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop only.
     #[arg(long)]
@@ -59,6 +76,104 @@ pub struct Args {
 /// `--equilibrium`: open-loop Nash (dgame::Solver) or feedback Nash (dgame::FeedbackSolver,
 /// dgame::stationary_feedback_nash).
 use rollnash_rhc::InformationStructure as Equilibrium;
+
+fn parse_tol(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} is not a finite number >= 0"))
+    }
+}
+
+/// The certificate's verdict: the largest relative gap checked against the tolerance, or why
+/// there is no certificate.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    /// gap <= tol.
+    Verified {
+        /// The largest relative gap.
+        gap: f64,
+        /// `--certificate-tol`.
+        tol: f64,
+    },
+    /// gap > tol (or NaN).
+    GapTooLarge {
+        /// The largest relative gap.
+        gap: f64,
+        /// `--certificate-tol`.
+        tol: f64,
+    },
+    /// No certificate (a non-convex game, an overflowing best response).
+    Unavailable(String),
+}
+
+impl Verdict {
+    /// The verdict of a certificate with largest relative gap `gap`, or of its error.
+    pub fn of(gap: Result<f64, String>, tol: f64) -> Self {
+        match gap {
+            Ok(gap) if gap <= tol => Verdict::Verified { gap, tol },
+            Ok(gap) => Verdict::GapTooLarge { gap, tol },
+            Err(e) => Verdict::Unavailable(e),
+        }
+    }
+
+    /// Whether the equilibrium is verified.
+    pub fn verified(&self) -> bool {
+        matches!(self, Verdict::Verified { .. })
+    }
+
+    /// The verdict line of the text output.
+    pub fn line(&self) -> String {
+        match self {
+            Verdict::Verified { gap, tol } => {
+                format!("Nash equilibrium: verified (gap {gap:.3e} <= tol {tol:e})")
+            }
+            Verdict::GapTooLarge { gap, tol } => format!(
+                "Nash equilibrium: NOT verified (certificate gap {gap:.3e} > tol {tol:e}; a player's \
+                 best response differs from its equilibrium strategy)"
+            ),
+            Verdict::Unavailable(e) => format!(
+                "Nash equilibrium: NOT verified (certificate unavailable: {e}; the printed \
+                 solution solves the first-order conditions but need not be an equilibrium)"
+            ),
+        }
+    }
+
+    /// `Ok` when verified; otherwise the [`crate::Flagged`] error of exit status 3.
+    fn result(&self, name: &str) -> anyhow::Result<()> {
+        if self.verified() {
+            Ok(())
+        } else {
+            Err(crate::Flagged(format!("{name}: {}", self.line())).into())
+        }
+    }
+
+    /// Adds `verified`, `tolerance` and `gap` to a JSON `certificate` object and numbers its
+    /// `players[].player` 1..P (the text's numbering).
+    fn annotate(&self, cert: &mut serde_json::Value, tol: f64) {
+        let Some(map) = cert.as_object_mut() else {
+            return;
+        };
+        map.insert("verified".into(), serde_json::json!(self.verified()));
+        map.insert("tolerance".into(), serde_json::json!(tol));
+        if let Verdict::Verified { gap, .. } | Verdict::GapTooLarge { gap, .. } = self {
+            map.insert("gap".into(), serde_json::json!(gap));
+        }
+        if let Some(players) = map.get_mut("players").and_then(|p| p.as_array_mut()) {
+            for p in players {
+                if let Some(n) = p.get("player").and_then(serde_json::Value::as_u64) {
+                    p["player"] = serde_json::json!(n + 1);
+                }
+            }
+        }
+    }
+}
+
+/// The open-loop certificate's largest relative gap.
+fn open_loop_gap(c: &dgame::NashCertificate) -> f64 {
+    c.max_input_gap_rel().max(c.max_cost_improvement_rel())
+}
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -112,6 +227,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("the equilibrium of {} for its x0", args.file.display()))?
         .clone();
     let certificate = solver.certificate(&x0);
+    let verdict = Verdict::of(
+        certificate
+            .as_ref()
+            .map(open_loop_gap)
+            .map_err(|e| e.to_string()),
+        args.certificate_tol,
+    );
+    let name = args.file.display().to_string();
     let sol = solver.solution().context("solution missing after solve")?;
     if args.json {
         let mut out = SolutionFile::new(sol, Some(&eq), certificate.as_ref().ok(), args.all_stages);
@@ -119,6 +242,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out.diagnostics.certificate = CertificateJson::unavailable(e.to_string());
         }
         let mut value = serde_json::to_value(&out)?;
+        verdict.annotate(&mut value["diagnostics"]["certificate"], args.certificate_tol);
         if let serde_json::Value::Object(map) = &mut value {
             map.insert("x0".into(), serde_json::json!(x0));
             let blocks: Vec<_> = solver
@@ -138,9 +262,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
         println!("{}", serde_json::to_string(&value)?);
-        return Ok(());
+        return verdict.result(&name);
     }
-    let name = args.file.display().to_string();
     let report = SolveReport {
         name: &name,
         game: solver.game(),
@@ -151,13 +274,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         x0_given,
     };
     print!("{report}");
+    println!("{}", verdict.line());
     if let Some((k, med)) = timing {
         println!(
             "median wall time of one solve over {k} solves: {:.1} us",
             med * 1e6
         );
     }
-    Ok(())
+    verdict.result(&name)
 }
 
 /// `--equilibrium feedback` (finite horizon, or `--stationary`).
@@ -170,13 +294,16 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         let st = stationary_feedback_nash(&game, settings)
             .with_context(|| format!("the stationary feedback Nash equilibrium of {name}"))?;
         let cert = certify_stationary(&game, &st, settings);
+        let verdict = feedback_verdict(cert.as_ref(), args.certificate_tol);
         if args.json {
             let mut out = StationaryFile::new(&st, cert.as_ref().ok());
             if let Err(e) = &cert {
                 out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
             }
-            println!("{}", serde_json::to_string(&out)?);
-            return Ok(());
+            let mut value = serde_json::to_value(&out)?;
+            verdict.annotate(&mut value["certificate"], args.certificate_tol);
+            println!("{}", serde_json::to_string(&value)?);
+            return verdict.result(&name);
         }
         println!(
             "{name}: stationary feedback Nash equilibrium of {} players, n = {}",
@@ -200,7 +327,8 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
             );
         }
         print_certificate(cert.as_ref().map_err(|e| e.to_string()));
-        return Ok(());
+        println!("{}", verdict.line());
+        return verdict.result(&name);
     }
     let mut solver = FeedbackSolver::new(game, settings)
         .with_context(|| format!("setting up the feedback solver for {name}"))?;
@@ -223,6 +351,7 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         .with_context(|| format!("the feedback equilibrium of {name} for its x0"))?
         .clone();
     let cert = solver.certificate();
+    let verdict = feedback_verdict(cert.as_ref(), args.certificate_tol);
     let sol = solver.solution().context("solution missing after solve")?;
     if args.json {
         let mut out = FeedbackFile::new(sol, Some(&eq), cert.as_ref().ok(), args.all_stages);
@@ -230,6 +359,7 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
             out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
         }
         let mut value = serde_json::to_value(&out)?;
+        verdict.annotate(&mut value["certificate"], args.certificate_tol);
         if let serde_json::Value::Object(map) = &mut value {
             map.insert("x0".into(), serde_json::json!(x0));
             if let Some((k, med)) = timing {
@@ -240,7 +370,7 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
             }
         }
         println!("{}", serde_json::to_string(&value)?);
-        return Ok(());
+        return verdict.result(&name);
     }
     let g = solver.game();
     println!(
@@ -253,13 +383,26 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         println!("player {}: cost Gamma_{} = {c:.9e}", i + 1, i + 1);
     }
     print_certificate(cert.as_ref().map_err(|e| e.to_string()));
+    println!("{}", verdict.line());
     if let Some((k, med)) = timing {
         println!(
             "median wall time of one solve over {k} solves: {:.1} us",
             med * 1e6
         );
     }
-    Ok(())
+    verdict.result(&name)
+}
+
+/// The verdict of a feedback certificate (largest relative gain or feedforward gap).
+fn feedback_verdict(
+    cert: Result<&dgame::FeedbackCertificate, &dgame::DgameError>,
+    tol: f64,
+) -> Verdict {
+    Verdict::of(
+        cert.map(dgame::FeedbackCertificate::max_gap_rel)
+            .map_err(|e| e.to_string()),
+        tol,
+    )
 }
 
 /// The certificate's line of the text output.

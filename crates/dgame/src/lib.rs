@@ -70,13 +70,54 @@
 //! cooperative solution concepts beyond [`coalition`]'s (no bargaining, no side payments, no core).
 //! Nothing in it is specific to any application.
 //!
-//! ## Dependency
-//! The matrices are [faer](https://docs.rs/faer)'s; dgame re-exports the faer it is built with
-//! ([`faer`], `dgame::faer::Mat`), so one line in `Cargo.toml` is enough (inside this workspace
-//! `dgame.workspace = true`, elsewhere `dgame = { path = "crates/dgame" }` with the path to this
-//! crate).
+//! ## Quick start (dependency and example)
+//! dgame is not published on crates.io. In a new Cargo project add one line to `Cargo.toml`,
+//! with the path to this crate in a clone of the repository (inside this workspace
+//! `dgame.workspace = true`):
 //!
-//! ## Example
+//! ```toml
+//! [dependencies]
+//! dgame = { path = "../rollnash/crates/dgame" }
+//! ```
+//!
+//! dgame re-exports the faer it is built with ([`faer`], `dgame::faer::{Mat, Col, MatRef}`), so no
+//! separate faer line is needed (and no version can disagree). A game with a drift and a reference
+//! per player, built with [`Game::builder`], solved, and its gains and trajectories copied into
+//! plain `Vec<Vec<f64>>` (rows) for code that does not use faer:
+//!
+//! ```
+//! use dgame::faer::{Col, Mat, MatRef};
+//! use dgame::{Game, Player, Solver, SolverSettings};
+//! // One mass on a line (state [p, v], dt = 0.1) pushed by two players who want it at 1 and at 2.
+//! let a = Mat::from_fn(2, 2, |i, j| [[1.0, 0.1], [0.0, 1.0]][i][j]);
+//! let b = Mat::from_fn(2, 1, |i, _| [0.0, 0.1][i]);
+//! let q = Mat::from_fn(2, 2, |i, j| if i == j { [1.0, 0.1][i] } else { 0.0 });
+//! let player = |r_ii: f64, target: f64| Player::new(b.clone()).state_weight(q.clone())
+//!     .terminal_weight(q.clone()).input_weight(Mat::from_fn(1, 1, |_, _| r_ii))
+//!     .reference(Col::from_fn(2, |i| [target, 0.0][i])); // r_i, the same at every stage
+//! let game = Game::builder(50).dynamics(a).drift(Col::from_fn(2, |i| [0.0, -0.05][i])) // c
+//!     .player(player(0.1, 1.0)).player(player(0.2, 2.0)).build()?;
+//! let mut solver = Solver::new(game, SolverSettings::default())?;
+//! solver.solve()?;
+//! // faer -> Vec<Vec<f64>>, one inner Vec per row (for nalgebra:
+//! // DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])).
+//! let rows = |m: MatRef<'_, f64>| -> Vec<Vec<f64>> {
+//!     (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+//! };
+//! let sol = solver.solution()?;
+//! let gains: Vec<Vec<Vec<f64>>> = (0..2).map(|i| rows(sol.gain(i, 0))).collect(); // H_i[0]
+//! let ff: Vec<Vec<f64>> = (0..2).map(|i| sol.feedforward(i, 0).iter().copied().collect()).collect();
+//! println!("H_1[0] = {:?}, H_2[0] = {:?}, h[0] = {ff:?}", gains[0], gains[1]);
+//! let eq = solver.equilibrium(&[0.0, 0.0])?; // u_i[0] = -H_i[0] x0 - h_i[0]
+//! let u1: Vec<f64> = eq.input(0).row(0).iter().copied().collect(); // u_1[k], k = 0..N-1
+//! let x: Vec<Vec<f64>> = rows(eq.states().transpose()); // row k = x[k], k = 0..N
+//! println!("u_1[0] = {}, x[N] = {:?}, costs {:?}", u1[0], x[50], eq.costs());
+//! assert_eq!((gains[0].len(), gains[0][0].len(), u1.len(), x.len()), (1, 2, 50, 51));
+//! assert!((u1[0] + ff[0][0]).abs() < 1e-12); // x0 = 0: only the feedforward acts
+//! # Ok::<(), dgame::DgameError>(())
+//! ```
+//!
+//! ## Example (no drift, no references)
 //! ```
 //! use dgame::faer::Mat;
 //! use dgame::{Game, Player, Solver, SolverSettings};

@@ -18,6 +18,8 @@ use crate::config::{ControllerKind, ControllerMode, Scenario};
 use crate::controller::{Controller, ControllerError};
 use crate::error::ScenarioError;
 use crate::inputs::ScenarioFiles;
+use crate::metrics::compute_plant_trim_metrics;
+use crate::realize::{DesignReference, Prepared};
 use crate::sim::{SimOptions, SimResult, simulate};
 use crate::weights::{PaperGameError, PaperWeights, WeightError};
 use faer::MatRef;
@@ -25,7 +27,7 @@ use nalgebra::DMatrix;
 use rollnash_baselines::{DareError, Lqr};
 use rollnash_linalg::EigenError;
 use rollnash_linearize::{DiscreteModel, LinearizeError, Trim, design_point};
-use rollnash_model::{ModelParams, NU, NX};
+use rollnash_model::{ModelParams, NU, NX, split_state};
 use rollnash_rhc::{RhcError, RhcSettings, RollingNash, SolveMode};
 use std::sync::Arc;
 
@@ -40,6 +42,10 @@ pub enum DesignError {
     /// Trim, linearization or discretization of the design model failed.
     #[error("design model: {0}")]
     Linearize(LinearizeError),
+    /// Trim, linearization or discretization of the plant model failed (for the plant loop's
+    /// spectral radius, [`plant_loop_spectral_radius`]).
+    #[error("plant model: {0}")]
+    PlantLinearize(LinearizeError),
     /// A weight of the rolling Nash game is unusable.
     #[error("rolling Nash design: {0}")]
     NashWeights(WeightError),
@@ -333,12 +339,56 @@ pub fn run_loaded(
 ) -> Result<SimResult, DesignError> {
     let prepared = scenario.prepare_with(files)?;
     let mut controller = design.controller()?;
-    Ok(simulate(
+    let mut result = simulate(
         &prepared.plant_model,
         &prepared.realization,
         controller.as_mut(),
         opts,
-    ))
+    );
+    let plant = plant_reference(&prepared);
+    result.plant_trim = Some(compute_plant_trim_metrics(&result.trajectory, &plant));
+    Ok(result)
+}
+
+/// The plant's trim as the metrics use it (x_eq, u_eq, payload and Drone 2 relative to Drone 1):
+/// what [`crate::realize::DesignReference`] is for the design, here of the plant model at its own
+/// trim. Equal to `prepared.realization.design` when the plant is the design.
+pub fn plant_reference(prepared: &Prepared) -> DesignReference {
+    let (q, _) = split_state(&prepared.plant_trim.x);
+    let bodies = prepared.plant_model.positions(&q);
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    DesignReference {
+        x_trim: prepared.plant_trim.x,
+        u_eq: prepared.plant_trim.u,
+        payload_offset: sub(bodies.payload, bodies.drone1),
+        drone2_offset: sub(bodies.drone2, bodies.drone1),
+    }
+}
+
+/// The design controller's first-stage gain on the plant: the spectral radius of
+/// `A_p - B_p gain`, with (A_p, B_p) the zero-order-hold linearization of the **plant** model at
+/// the **plant's** own trim (scenario's beta and f_s). The gain acts on x - x_ref with the
+/// design's reference, so the loop's offsets (u_eq - u_eq,plant, x_eq,plant - x_eq) are constant
+/// inputs of this linear loop and do not change its eigenvalues. With the plant equal to the
+/// design this is [`Design::spectral_radius`] (computed again, the same numbers). For the rolling
+/// Nash controller in resolve mode the first-stage gain is the same at every sample (the game is
+/// time-invariant), so this is its linear loop too.
+pub fn plant_loop_spectral_radius(
+    scenario: &Scenario,
+    design: &Design,
+) -> Result<f64, DesignError> {
+    let model = scenario.plant_model()?;
+    let (_, _, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())
+        .map_err(DesignError::PlantLinearize)?;
+    let gain = DMatrix::from_fn(NU, NX, |r, c| design.gain[r][c]);
+    rollnash_linalg::spectral_radius(
+        "A_p - B_p gain",
+        &(&discrete.a_d - &discrete.b_ud * &gain),
+    )
+    .map_err(|error| DesignError::ClosedLoop {
+        controller: "design controller on the plant model",
+        error,
+    })
 }
 
 /// Designs the scenario's controller and runs it with the default [`SimOptions`].

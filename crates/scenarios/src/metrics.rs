@@ -10,6 +10,17 @@
 //! - formation_rmse_m = sqrt(1/M sum_j |(xi_Q2[j] - xi_Q1[j]) - d_trim|^2);
 //! - min_tension_n, max_tension_n: the extremes of T_1[j], T_2[j] over the samples.
 //!
+//! Under plant mismatch (`[plant]` differs from `[design]`) the plant settles at its own trim, not
+//! the design's: with 1.5 m cables in the plant the trim separation is 2.12 m against the
+//! design's 1.41 m, so `formation_rmse_m` then mostly measures the mismatch itself. The
+//! [`PlantTrimMetrics`] measure the same two quantities against the plant's trim
+//! (d_trim and the cable angles of the plant's trim at the scenario's beta):
+//! - formation_rmse_plant_trim_m = sqrt(1/M sum_j |(xi_Q2[j] - xi_Q1[j]) - d_trim,plant|^2);
+//! - swing_rmse_plant_trim_deg = sqrt(1/(4M) sum_j sum_a (a[j] - a_eq,plant)^2), degrees.
+//!
+//! With the plant equal to the design they equal `formation_rmse_m` and `swing_rmse_deg` bit for
+//! bit (the same sums over the same trim). The Table 2 keys keep their meaning (design trim).
+//!
 //! If a run stopped early (divergence, controller error), the metrics cover the samples recorded
 //! before the stop and [`Flags::completed`] is false. With no sample at all the metrics are NaN
 //! (serialized as JSON `null`).
@@ -196,29 +207,80 @@ impl<'de> Deserialize<'de> for Metric {
     }
 }
 
+/// Formation and swing of a run against the plant's own trim (module docs): the mismatch-aware
+/// companions of [`Metrics::formation_rmse_m`] and [`Metrics::swing_rmse_deg`], written to
+/// metrics.json beside them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantTrimMetrics {
+    /// RMSE of Drone 2's position relative to Drone 1 against the plant trim's relative
+    /// position (m).
+    #[serde(deserialize_with = "f64_or_null")]
+    pub formation_rmse_plant_trim_m: f64,
+    /// RMS deviation of the four cable angles from the plant trim's angles (deg).
+    #[serde(deserialize_with = "f64_or_null")]
+    pub swing_rmse_plant_trim_deg: f64,
+}
+
+/// Sum over the samples of |(xi_Q2 - xi_Q1) - offset|^2 (one order of summation for both trims).
+fn formation_sum(traj: &Trajectory, offset: &[f64; 3]) -> f64 {
+    let mut formation = 0.0;
+    for b in traj.bodies.iter().take(traj.len()) {
+        for i in 0..3 {
+            let f = (b.drone2[i] - b.drone1[i]) - offset[i];
+            formation += f * f;
+        }
+    }
+    formation
+}
+
+/// Sum over the samples and the four cable angles of (a - a_trim)^2 in degrees^2.
+fn swing_sum(traj: &Trajectory, x_trim: &[f64]) -> f64 {
+    let mut swing = 0.0;
+    for x in traj.x.iter().take(traj.len()) {
+        for &c in CABLE_ANGLES.iter() {
+            let e = (x[pos(c)] - x_trim[pos(c)]).to_degrees();
+            swing += e * e;
+        }
+    }
+    swing
+}
+
+/// 1/M, NaN without samples.
+fn inv_len(traj: &Trajectory) -> f64 {
+    match traj.len() {
+        0 => f64::NAN,
+        m => 1.0 / m as f64,
+    }
+}
+
+/// Formation and swing of `traj` against `plant`, the plant's trim (module docs).
+pub fn compute_plant_trim_metrics(traj: &Trajectory, plant: &DesignReference) -> PlantTrimMetrics {
+    let mean = inv_len(traj);
+    PlantTrimMetrics {
+        formation_rmse_plant_trim_m: (formation_sum(traj, &plant.drone2_offset) * mean).sqrt(),
+        swing_rmse_plant_trim_deg: (swing_sum(traj, &plant.x_trim) * mean
+            / CABLE_ANGLES.len() as f64)
+            .sqrt(),
+    }
+}
+
 /// Computes the metrics over the recorded samples of `traj` (module docs give the formulas).
 pub fn compute_metrics(traj: &Trajectory, design: &DesignReference, flags: Flags) -> Metrics {
     let m = traj.len();
     let mut pos_sq = 0.0;
-    let mut swing = 0.0;
     let mut effort = 0.0;
     let mut effort_delta = 0.0;
-    let mut formation = 0.0;
     let mut t_min = f64::INFINITY;
     let mut t_max = f64::NEG_INFINITY;
+    // The same sums as the plant-trim metrics' (so equal trims give equal bits).
+    let formation = formation_sum(traj, &design.drone2_offset);
+    let swing = swing_sum(traj, &design.x_trim);
     for j in 0..m {
-        let x = &traj.x[j];
         let r = &traj.x_ref[j];
         let b = &traj.bodies[j];
         for i in 0..3 {
             let e = b.drone1[i] - r[pos(i)];
             pos_sq += e * e;
-            let f = (b.drone2[i] - b.drone1[i]) - design.drone2_offset[i];
-            formation += f * f;
-        }
-        for &c in CABLE_ANGLES.iter() {
-            let e = (x[pos(c)] - design.x_trim[pos(c)]).to_degrees();
-            swing += e * e;
         }
         for (k, &uk) in traj.u[j].iter().enumerate() {
             effort += uk * uk;
@@ -230,7 +292,7 @@ pub fn compute_metrics(traj: &Trajectory, design: &DesignReference, flags: Flags
             t_max = t_max.max(t);
         }
     }
-    let mean = if m == 0 { f64::NAN } else { 1.0 / m as f64 };
+    let mean = inv_len(traj);
     if m == 0 {
         t_min = f64::NAN;
         t_max = f64::NAN;

@@ -7,7 +7,13 @@
 //!
 //! metrics.json holds the scenario and controller names, f_s, the [`crate::Metrics`] fields
 //! (pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, min_tension_n, max_tension_n,
-//! flags) at the top level and `solve_time` (wall-time statistics, which vary between runs).
+//! flags) at the top level, for the scenario runs also the plant-trim metrics
+//! (formation_rmse_plant_trim_m, swing_rmse_plant_trim_deg; [`crate::metrics::PlantTrimMetrics`]),
+//! and `solve_time` (wall-time statistics, which vary between runs).
+//!
+//! [`comparison_markdown`] and [`comparison_csv`] are the table of several controllers' runs of one
+//! scenario (`cargo xtask simulate FILE --controller nash,lqr`): each metric per controller and its
+//! ratio to the first controller's.
 
 use crate::error::OutputError;
 use crate::metrics::Metrics;
@@ -113,6 +119,9 @@ pub struct MetricsFile<'a> {
     /// The metrics and flags, flattened to the top level.
     #[serde(flatten)]
     pub metrics: &'a Metrics,
+    /// Formation and swing against the plant's own trim, flattened (absent when not computed).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub plant_trim: Option<&'a crate::metrics::PlantTrimMetrics>,
     /// Wall-time statistics of the control calls.
     pub solve_time: &'a SolveTimeStats,
 }
@@ -124,23 +133,52 @@ pub fn write_metrics_json(path: &Path, result: &SimResult) -> Result<(), OutputE
         controller: &result.controller,
         f_s: result.trajectory.f_s,
         metrics: &result.metrics,
+        plant_trim: result.plant_trim.as_ref(),
         solve_time: &result.solve_time,
     };
     write_json(path, &file)
 }
 
-/// A run's summary as `cargo xtask simulate` prints it (four lines, no final newline): samples and
-/// the design's closed-loop `spectral_radius`, the Table 2 metrics, the tensions and flags (as
-/// JSON), and the control-call wall times against their budget.
-pub fn run_summary(result: &SimResult, spectral_radius: f64) -> String {
+/// A run's summary as `cargo xtask simulate` prints it (four lines, no final newline; five, and a
+/// longer first line, under plant mismatch): samples and the **design** loop's linear
+/// spectral radius `design_rho` (the controller on its design model at the design trim), with
+/// `plant_rho` = `Some(rho(A_p - B_p K))` (the design controller on the plant model linearized at
+/// the plant's trim, [`crate::controllers::plant_loop_spectral_radius`]) when the plant differs;
+/// the Table 2 metrics, the plant-trim metrics under mismatch, the tensions and flags (as JSON),
+/// and the control-call wall times against their budget.
+pub fn run_summary(result: &SimResult, design_rho: f64, plant_rho: Option<f64>) -> String {
     let m = &result.metrics;
     // Flags serialize to JSON infallibly (plain fields; non-finite numbers become null).
     let flags = serde_json::to_string(&m.flags).unwrap_or_else(|e| format!("<{e}>"));
     let st = &result.solve_time;
+    let (rho, mismatch) = match plant_rho {
+        Some(p) => (
+            format!(
+                "linear closed-loop spectral radius {design_rho:.6} (design loop: the controller on \
+                 its design model), {p:.6} (the design controller on the plant model, linearized at \
+                 the plant's trim)"
+            ),
+            match &result.plant_trim {
+                Some(pt) => format!(
+                    "against the plant's own trim: formation_rmse_plant_trim_m {:.6}  \
+                     swing_rmse_plant_trim_deg {:.6}\n",
+                    pt.formation_rmse_plant_trim_m, pt.swing_rmse_plant_trim_deg
+                ),
+                None => String::new(),
+            },
+        ),
+        None => (
+            format!(
+                "linear closed-loop spectral radius {design_rho:.6} (design loop; the plant is the \
+                 design)"
+            ),
+            String::new(),
+        ),
+    };
     format!(
-        "{} with {}: {} samples, closed-loop spectral radius {spectral_radius:.6}\n\
+        "{} with {}: {} samples, {rho}\n\
          pos_rmse_m {:.6}  swing_rmse_deg {:.6}  effort {:.6}  effort_delta {:.6}  formation_rmse_m {:.6}\n\
-         tension min {:.6} N, max {:.6} N; flags: {flags}\n\
+         {mismatch}tension min {:.6} N, max {:.6} N; flags: {flags}\n\
          control call: median {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget",
         result.scenario,
         result.controller,
@@ -426,4 +464,195 @@ pub fn fleet_run_summary(result: &crate::fleet_scenario::FleetResult) -> String 
             .map(constraints_text)
             .unwrap_or_default()
     )
+}
+
+/// One run of a controller comparison: the controller's output name (`nash`, `nash_feedback`,
+/// `lqr`) and the run's metrics.json as written (so the table shows exactly the file's numbers).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComparisonRun {
+    /// The controller's output name (its subdirectory).
+    pub controller: String,
+    /// The run's metrics.json.
+    pub metrics: serde_json::Value,
+}
+
+/// The plant-trim metrics' keys and row labels (present in two-drone scenario runs).
+const PLANT_TRIM_ROWS: [(&str, &str); 2] = [
+    (
+        "formation_rmse_plant_trim_m",
+        "Formation error against the plant's trim (m)",
+    ),
+    (
+        "swing_rmse_plant_trim_deg",
+        "RMSE of payload swing against the plant's trim (deg)",
+    ),
+];
+
+/// The comparison's rows, as (metrics.json key, label): every [`crate::Metric`] in Table 2 order,
+/// then the plant-trim metrics when the first run has them.
+pub fn comparison_rows(runs: &[ComparisonRun]) -> Vec<(&'static str, &'static str)> {
+    let mut rows: Vec<(&str, &str)> = crate::Metric::ALL
+        .iter()
+        .map(|m| (m.name(), m.description()))
+        .collect();
+    if let Some(first) = runs.first() {
+        rows.extend(
+            PLANT_TRIM_ROWS
+                .iter()
+                .filter(|(k, _)| first.metrics.get(k).is_some()),
+        );
+    }
+    rows
+}
+
+/// The number under `key` in a run's metrics.json; NaN when absent or `null` (a run without
+/// samples).
+pub fn comparison_value(run: &ComparisonRun, key: &str) -> f64 {
+    run.metrics
+        .get(key)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or(f64::NAN)
+}
+
+/// A value as the tables print it: four decimals (as the Table 2 report), `n/a` when not finite.
+fn table_value(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4}")
+    } else {
+        "n/a".into()
+    }
+}
+
+/// The comparison table (markdown): one row per metric ([`comparison_rows`]), one column per
+/// run, and after each run but the first its ratio to the first run (value / first value; `n/a`
+/// when either is not finite or the first is 0).
+pub fn comparison_markdown(scenario: &str, runs: &[ComparisonRun]) -> String {
+    let mut s = String::new();
+    let first = runs.first().map_or("", |r| r.controller.as_str());
+    let _ = writeln!(s, "# {scenario}: controllers compared\n");
+    let mut head = String::from("| Metric | key |");
+    let mut rule = String::from("|---|---|");
+    for (i, r) in runs.iter().enumerate() {
+        let _ = write!(head, " {} |", r.controller);
+        rule.push_str("---:|");
+        if i > 0 {
+            let _ = write!(head, " {} / {first} |", r.controller);
+            rule.push_str("---:|");
+        }
+    }
+    let _ = writeln!(s, "{head}\n{rule}");
+    for (key, label) in comparison_rows(runs) {
+        let mut line = format!("| {label} | `{key}` |");
+        let base = runs.first().map_or(f64::NAN, |r| comparison_value(r, key));
+        for (i, r) in runs.iter().enumerate() {
+            let v = comparison_value(r, key);
+            let _ = write!(line, " {} |", table_value(v));
+            if i > 0 {
+                let ratio = v / base;
+                if ratio.is_finite() {
+                    let _ = write!(line, " {ratio:.3} |");
+                } else {
+                    line.push_str(" n/a |");
+                }
+            }
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    let _ = writeln!(
+        s,
+        "\nEach run's files are in its subdirectory (`{first}/metrics.json`, ...); ratios are to {first}."
+    );
+    s
+}
+
+/// The comparison as CSV, one row per metric and run: `metric,controller,value,ratio_to_first`,
+/// values with Rust's shortest round-trip formatting (the metrics.json numbers exactly), empty for a
+/// missing or non-finite value.
+pub fn comparison_csv(runs: &[ComparisonRun]) -> String {
+    let mut s = String::from("metric,controller,value,ratio_to_first\n");
+    let cell = |v: f64| {
+        if v.is_finite() {
+            format!("{v}")
+        } else {
+            String::new()
+        }
+    };
+    for (key, _) in comparison_rows(runs) {
+        let base = runs.first().map_or(f64::NAN, |r| comparison_value(r, key));
+        for r in runs {
+            let v = comparison_value(r, key);
+            let _ = writeln!(s, "{key},{},{},{}", r.controller, cell(v), cell(v / base));
+        }
+    }
+    s
+}
+
+/// The run's set-up as `cargo xtask simulate` prints it before the runs (three lines, no final
+/// newline): length and sampling, the disturbance with what each absent optional table means (an
+/// absent table is its documented default, for `[disturbance.square]` and
+/// `[disturbance.noise]` "none"; an empty table is the table with every field at its default,
+/// the paper's values), and whether the plant differs from the design.
+pub fn setup_text(scenario: &crate::Scenario) -> String {
+    use crate::config::DisturbanceSpec;
+    let d = NoiseDefaults::paper();
+    let disturbance = match &scenario.disturbance {
+        DisturbanceSpec::None => "none (kind = \"none\")".to_string(),
+        DisturbanceSpec::Generated {
+            axis,
+            square,
+            noise,
+        } => {
+            let square = match square {
+                Some(s) => format!(
+                    "square wave {} N, period {} s, duty {}, from {} s",
+                    s.amplitude_n, s.period_s, s.duty, s.start_s
+                ),
+                None => format!(
+                    "no square wave ([disturbance.square] absent; an empty table gives the paper's \
+                     {} N, period {} s, duty {}, from {} s)",
+                    d.square.amplitude_n, d.square.period_s, d.square.duty, d.square.start_s
+                ),
+            };
+            let noise = match noise {
+                Some(n) => format!("white noise sigma_n {} N, seed {}", n.sigma_n, n.seed),
+                None => format!(
+                    "no noise ([disturbance.noise] absent; an empty table gives the paper's \
+                     sigma_n = {} N, seed {})",
+                    d.noise.sigma_n, d.noise.seed
+                ),
+            };
+            let axis = format!("{axis:?}").to_lowercase();
+            format!("along {axis}: {square}; {noise}")
+        }
+        DisturbanceSpec::Csv { file } => format!("recorded, {}", file.display()),
+    };
+    let plant = match &scenario.plant {
+        Some(p) if *p != scenario.design => {
+            "differs from [design] (model mismatch): formation and swing are reported against \
+             the design's trim (Table 2 keys) and the plant's own trim (*_plant_trim_* keys)"
+        }
+        _ => "= design ([plant] absent or equal)",
+    };
+    format!(
+        "set-up: {}, {} s at f_s {} Hz ({} samples)\ndisturbance: {disturbance}\nplant: {plant}",
+        scenario.name,
+        scenario.duration_s,
+        scenario.f_s(),
+        scenario.samples()
+    )
+}
+
+/// The defaults of an empty disturbance table (the paper's values).
+struct NoiseDefaults {
+    square: crate::config::SquareWaveSpec,
+    noise: crate::config::NoiseSpec,
+}
+
+impl NoiseDefaults {
+    fn paper() -> Self {
+        Self {
+            square: Default::default(),
+            noise: Default::default(),
+        }
+    }
 }

@@ -112,6 +112,10 @@ pub struct SimResult {
     pub design: DesignReference,
     /// Table 2 metrics and the failure flags.
     pub metrics: Metrics,
+    /// Formation and swing against the plant's own trim ([`crate::metrics::PlantTrimMetrics`]):
+    /// set by the scenario runs ([`crate::controllers::run_loaded`]), which know the plant's
+    /// trim; `None` from [`simulate`] itself, which is given only the design's.
+    pub plant_trim: Option<crate::metrics::PlantTrimMetrics>,
     /// Wall-time statistics of the control calls (not deterministic; not part of the metrics).
     pub solve_time: SolveTimeStats,
 }
@@ -297,6 +301,7 @@ pub fn simulate_into<C: Controller + ?Sized>(
         trajectory: buffer,
         design: real.design,
         metrics,
+        plant_trim: None,
         solve_time,
     }
 }
