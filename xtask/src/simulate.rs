@@ -203,7 +203,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write_metrics_json(&out.stage(OUTPUT_FILES[1])?, &result)?;
     let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
     outdir::commit(out, fields)?;
-    println!("{}", run_summary(&result, design.spectral_radius, plant_rho(scenario, &design)?));
+    println!(
+        "{}",
+        run_summary(
+            &result,
+            design.spectral_radius,
+            plant_rho(scenario, &design)?
+        )
+    );
     println!(
         "wrote {}/trajectory.csv, metrics.json and manifest.json",
         args.out.display()
@@ -238,7 +245,10 @@ fn compare(
     inputs: &[&Path],
     dir: &Path,
 ) -> anyhow::Result<()> {
-    let names: Vec<&str> = variants.iter().map(|v| v.controller.output_name()).collect();
+    let names: Vec<&str> = variants
+        .iter()
+        .map(|v| v.controller.output_name())
+        .collect();
     let mut planned: Vec<String> = COMPARISON_FILES.map(String::from).to_vec();
     for n in &names {
         planned.extend(OUTPUT_FILES.iter().map(|f| format!("{n}/{f}")));
@@ -270,7 +280,11 @@ fn compare(
             write_metrics_json(&metrics_path, &result)?;
             println!(
                 "{}",
-                run_summary(&result, design.spectral_radius, plant_rho(scenario, &design)?)
+                run_summary(
+                    &result,
+                    design.spectral_radius,
+                    plant_rho(scenario, &design)?
+                )
             );
             if let Some(s) = result.metrics.flags.summary() {
                 problems.push(format!("{name}: {s}"));

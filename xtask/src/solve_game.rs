@@ -242,7 +242,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out.diagnostics.certificate = CertificateJson::unavailable(e.to_string());
         }
         let mut value = serde_json::to_value(&out)?;
-        verdict.annotate(&mut value["diagnostics"]["certificate"], args.certificate_tol);
+        verdict.annotate(
+            &mut value["diagnostics"]["certificate"],
+            args.certificate_tol,
+        );
         if let serde_json::Value::Object(map) = &mut value {
             map.insert("x0".into(), serde_json::json!(x0));
             let blocks: Vec<_> = solver

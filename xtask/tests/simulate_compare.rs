@@ -75,7 +75,10 @@ fn the_comparison_table_holds_each_runs_metrics() {
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
-    assert!(!out.join("metrics.json").exists(), "a list writes no top-level run");
+    assert!(
+        !out.join("metrics.json").exists(),
+        "a list writes no top-level run"
+    );
     let runs = [
         ("nash", metrics(&out.join("nash/metrics.json"))),
         ("lqr", metrics(&out.join("lqr/metrics.json"))),
@@ -92,7 +95,9 @@ fn the_comparison_table_holds_each_runs_metrics() {
         assert_eq!(cells.len(), 4, "{line}");
         let (key, controller) = (cells[0], cells[1]);
         let run = &runs.iter().find(|(c, _)| *c == controller).expect(line).1;
-        let want = run[key].as_f64().unwrap_or_else(|| panic!("{key} in metrics.json"));
+        let want = run[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} in metrics.json"));
         let got: f64 = cells[2].parse().unwrap();
         assert_eq!(got.to_bits(), want.to_bits(), "{line}");
         let base = runs[0].1[key].as_f64().unwrap();
@@ -144,9 +149,15 @@ fn one_controller_keeps_the_old_layout_and_a_repeated_one_is_refused() {
     assert!(out.join("metrics.json").is_file() && !out.join("comparison.csv").exists());
     let stdout = String::from_utf8_lossy(&o.stdout);
     // The set-up says what the absent tables mean; the spectral radius says whose loop it is.
-    assert!(stdout.contains("disturbance: along y: square wave 0.5 N"), "{stdout}");
+    assert!(
+        stdout.contains("disturbance: along y: square wave 0.5 N"),
+        "{stdout}"
+    );
     assert!(stdout.contains("plant: = design"), "{stdout}");
-    assert!(stdout.contains("(design loop; the plant is the design)"), "{stdout}");
+    assert!(
+        stdout.contains("(design loop; the plant is the design)"),
+        "{stdout}"
+    );
 
     let twice = root.join("twice");
     let o = xtask(&[

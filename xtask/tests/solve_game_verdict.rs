@@ -86,7 +86,10 @@ fn a_tolerance_below_the_gap_fails_with_status_3() {
     let o = xtask(&["solve-game", GAME, "--certificate-tol", "0"]);
     assert_eq!(o.status.code(), Some(3), "{}", out(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("Nash equilibrium: NOT verified (certificate gap "), "{text}");
+    assert!(
+        text.contains("Nash equilibrium: NOT verified (certificate gap "),
+        "{text}"
+    );
     assert!(String::from_utf8_lossy(&o.stderr).starts_with("flagged: "));
     // A negative or non-finite tolerance is a usage error.
     for bad in ["-1", "nan", "inf"] {
@@ -112,7 +115,10 @@ fn a_non_convex_game_is_not_verified_and_exits_3() {
     let cert = &v["diagnostics"]["certificate"];
     assert_eq!(cert["available"], false, "{cert}");
     assert_eq!(cert["verified"], false, "{cert}");
-    assert!(cert["reason"].as_str().unwrap().contains("convex"), "{cert}");
+    assert!(
+        cert["reason"].as_str().unwrap().contains("convex"),
+        "{cert}"
+    );
     let _ = std::fs::remove_file(&game);
 }
 
@@ -161,7 +167,11 @@ fn docs_dgame_md_shows_the_real_json_layout() {
             .chain(args.split_whitespace())
             .collect();
         let o = xtask(&argv);
-        assert!(matches!(o.status.code(), Some(0 | 3)), "{args}: {}", out(&o));
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{args}: {}",
+            out(&o)
+        );
         let real: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(
             shape(doc),

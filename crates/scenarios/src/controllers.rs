@@ -381,14 +381,11 @@ pub fn plant_loop_spectral_radius(
     let (_, _, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())
         .map_err(DesignError::PlantLinearize)?;
     let gain = DMatrix::from_fn(NU, NX, |r, c| design.gain[r][c]);
-    rollnash_linalg::spectral_radius(
-        "A_p - B_p gain",
-        &(&discrete.a_d - &discrete.b_ud * &gain),
-    )
-    .map_err(|error| DesignError::ClosedLoop {
-        controller: "design controller on the plant model",
-        error,
-    })
+    rollnash_linalg::spectral_radius("A_p - B_p gain", &(&discrete.a_d - &discrete.b_ud * &gain))
+        .map_err(|error| DesignError::ClosedLoop {
+            controller: "design controller on the plant model",
+            error,
+        })
 }
 
 /// Designs the scenario's controller and runs it with the default [`SimOptions`].

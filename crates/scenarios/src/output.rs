@@ -154,8 +154,8 @@ pub fn run_summary(result: &SimResult, design_rho: f64, plant_rho: Option<f64>) 
     let (rho, mismatch) = match plant_rho {
         Some(p) => (
             format!(
-                "linear closed-loop spectral radius {design_rho:.6} (design loop: the controller on \
-                 its design model), {p:.6} (the design controller on the plant model, linearized at \
+                "linear closed-loop spectral radius {design_rho:.9} (design loop: the controller on \
+                 its design model), {p:.9} (the design controller on the plant model, linearized at \
                  the plant's trim)"
             ),
             match &result.plant_trim {

@@ -2,6 +2,7 @@
 //! (`formation_rmse_plant_trim_m`, `swing_rmse_plant_trim_deg`) beside the Table 2 keys (design
 //! trim), and the plant loop's spectral radius.
 
+use rollnash_model::ModelParams;
 use rollnash_scenarios::config::{ControllerKind, DisturbanceSpec};
 use rollnash_scenarios::{Scenario, controllers};
 use std::path::{Path, PathBuf};
@@ -51,7 +52,10 @@ fn long_cables_in_the_plant_separate_the_two_formation_metrics() {
     let mut s = scenario(2.0);
     s.disturbance = DisturbanceSpec::None;
     let mut plant = s.design.clone();
-    plant.l_r = 1.5;
+    match &mut plant {
+        ModelParams::TwoDrone(p) => p.l_r = 1.5,
+        other => panic!("paper scenario 1 is a two-drone scenario: {other:?}"),
+    }
     s.plant = Some(plant);
     let (design, r) = controllers::run(&s).unwrap();
     assert!(r.metrics.flags.ok(), "{:?}", r.metrics.flags);
@@ -85,7 +89,10 @@ fn long_cables_in_the_plant_separate_the_two_formation_metrics() {
     // The design controller stays stable on the longer-cable plant's linearization, and that
     // loop is not the design loop.
     let rho = controllers::plant_loop_spectral_radius(&s, &design).unwrap();
-    println!("spectral radius: design loop {:.6}, plant loop {rho:.6}", design.spectral_radius);
+    println!(
+        "spectral radius: design loop {:.6}, plant loop {rho:.6}",
+        design.spectral_radius
+    );
     assert!(rho < 1.0, "{rho}");
     assert_ne!(rho.to_bits(), design.spectral_radius.to_bits());
 }
