@@ -127,9 +127,9 @@ fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
         && !kinds.contains(&Kind::Nash)
     {
         anyhow::bail!(
-            "--equilibrium {e} applies to the nash entries of --controller only (the scenario or \
-             --controller selects {}; lqr is the one-player game whose equilibria coincide, and \
-             nash_feedback is always the feedback equilibrium)",
+            "--equilibrium {e} applies to the Nash controller only, the `nash` entries of \
+             --controller (the scenario or --controller selects {}; lqr is the one-player game \
+             whose equilibria coincide, and nash_feedback is always the feedback equilibrium)",
             kinds
                 .iter()
                 .map(|k| kind_name(*k))

@@ -30,12 +30,6 @@ pub const MAX_REPEAT: u64 = 100_000;
 /// about ten minutes on the project's machine.
 pub const MAX_REPEAT_FLOPS: f64 = 1e13;
 
-/// Default `--certificate-tol`: the largest relative best-response gap accepted as "verified".
-/// Round-off gaps are around 1e-15 for the shipped examples and 1e-12 for the stationary
-/// iteration (docs/dgame.md); 1e-8 leaves four orders of magnitude for ill-conditioned games and is
-/// still far below any gap a wrong equilibrium gives.
-pub const DEFAULT_CERTIFICATE_TOL: f64 = 1e-8;
-
 /// Arguments of `solve-game`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -56,7 +50,11 @@ pub struct Args {
     pub rcond_tolerance: f64,
     /// Largest relative certificate gap for the verdict "verified" (finite, >= 0). A gap over it,
     /// or an unavailable certificate, exits with status 3 after printing everything.
-    #[arg(long, value_name = "TOL", default_value_t = DEFAULT_CERTIFICATE_TOL, value_parser = parse_tol)]
+    // Default 1e-8: round-off gaps are about 1e-15 for the shipped example and 4e-12 for its
+    // stationary iteration (docs/dgame.md), so 1e-8 leaves four orders of magnitude for
+    // ill-conditioned games and is far below the gap of anything that is not an equilibrium.
+    // Given as text: clap would print the f64 as 0.00000001.
+    #[arg(long, value_name = "TOL", default_value = "1e-8", value_parser = parse_tol)]
     pub certificate_tol: f64,
     /// Solve the full recursion even when the game splits into independent sub-games
     /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop only.

@@ -185,7 +185,8 @@ fn one_controller_keeps_the_old_layout_and_a_repeated_one_is_refused() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("applies to the nash entries"),
+        String::from_utf8_lossy(&o.stderr)
+            .contains("applies to the Nash controller only, the `nash` entries"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

@@ -435,7 +435,8 @@ pub fn fleet_run_summary(result: &crate::fleet_scenario::FleetResult) -> String 
     let st = &result.run.solve_time;
     let flags = crate::fleet_scenario::flags_text(&m.flags).unwrap_or_else(|| "ok".to_string());
     format!(
-        "{} with {} ({} drones, players {}): {} samples, closed-loop spectral radius {:.6}\n\
+        "{} with {} ({} drones, players {}): {} samples, linear closed-loop spectral radius {:.6} \
+         (design loop: the controller on its design model)\n\
          pos_rmse_m {:.6}  swing_rmse_deg {:.6}  effort {:.6}  effort_delta {:.6}  formation_rmse_m {:.6}\n\
          tension min {:.6} N, max {:.6} N; flags: {flags}\n\
          control call: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {} over the {:.0} ms budget{}",
