@@ -152,7 +152,12 @@ fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
                 s.controller.kind = ControllerKind::Nash;
                 s.controller.equilibrium = InformationStructure::Feedback;
             }
-            Kind::Lqr => s.controller.kind = ControllerKind::Lqr,
+            Kind::Lqr => {
+                // The LQR has one equilibrium: a file's `equilibrium = "feedback"` is its Nash
+                // controller's, not the LQR's.
+                s.controller.kind = ControllerKind::Lqr;
+                s.controller.equilibrium = InformationStructure::OpenLoop;
+            }
         }
         let name = s.controller.output_name();
         if out.iter().any(|o| o.controller.output_name() == name) {
@@ -211,15 +216,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write_trajectory_csv(&csv, &result.trajectory)?;
     write_metrics_json(&json, &result)?;
     rollnash_viz::report::stage_run_report(&mut out, &csv, &json)?;
+    // Before the commit: a failure here leaves the previous set in place.
+    let plant_radius = plant_rho(scenario, &design)?;
     let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
     outdir::commit(out, fields)?;
     println!(
         "{}",
-        run_summary(
-            &result,
-            design.spectral_radius,
-            plant_rho(scenario, &design)?
-        )
+        run_summary(&result, design.spectral_radius, plant_radius)
     );
     println!(
         "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",

@@ -163,6 +163,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         pre.len()
     );
     let ck_path = a.out.join(CHECKPOINT);
+    // A run killed mid-write leaves a cut last line: cut it off before appending, so that the
+    // next record starts a line of its own (the reader forgives only a bad last line).
+    if let Ok(bytes) = std::fs::read(&ck_path) {
+        let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        if keep < bytes.len() {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(&ck_path)
+                .and_then(|f| f.set_len(keep as u64))
+                .with_context(|| {
+                    format!("cannot cut the partial last line of {}", ck_path.display())
+                })?;
+        }
+    }
     let mut ck = std::fs::OpenOptions::new()
         .create(true)
         .append(true)

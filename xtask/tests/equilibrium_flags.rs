@@ -138,3 +138,44 @@ fn bad_combinations_are_refused_before_any_work() {
     assert!(stderr(&o).contains("--bless"), "{}", stderr(&o));
     assert!(!out.exists(), "nothing is written");
 }
+
+/// A scenario file whose Nash controller plays feedback Nash still runs the LQR from
+/// `--controller lqr` and in a list (the LQR has one equilibrium).
+#[test]
+fn a_feedback_scenario_file_still_runs_the_lqr() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("scenarios/paper-scenario1.toml"))
+        .unwrap()
+        .replace("duration_s = 8.0", "duration_s = 1.0")
+        .replace(
+            "[controller]\n",
+            "[controller]\nequilibrium = \"feedback\"\n",
+        );
+    assert!(text.contains("equilibrium = \"feedback\""));
+    let file = dir.path().join("fb.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("lqr");
+    let o = xtask(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--controller",
+        "lqr",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let both = dir.path().join("both");
+    let o = xtask(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--controller",
+        "nash,lqr",
+        "--out",
+        both.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The file's `nash` is its feedback controller.
+    assert!(
+        both.join("nash_feedback/metrics.json").exists() && both.join("lqr/metrics.json").exists()
+    );
+}

@@ -210,3 +210,47 @@ fn shipped_tuned_designs_parse_with_their_weights() {
         assert!(s.name.starts_with("tuned-"), "{file}");
     }
 }
+
+/// A base scenario that sets the controller's equilibrium or its own Q scalings is refused
+/// before any run (the search sets the weights, and tunes the open-loop rolling Nash), naming
+/// the scenario file.
+#[test]
+fn base_scenarios_with_their_own_equilibrium_or_scalings_are_refused() {
+    let (tmp, s) = setup();
+    let base = std::fs::read_to_string(repo("scenarios/paper-scenario1.toml")).unwrap();
+    for (extra, expect) in [
+        ("equilibrium = \"feedback\"\n", "controller.equilibrium"),
+        (
+            "[controller.q_scaling.q1]\ncables = 2.0\n",
+            "controller.q_scaling",
+        ),
+    ] {
+        let text = if extra.starts_with('[') {
+            format!("{base}\n{extra}")
+        } else {
+            base.replace("[controller]\n", &format!("[controller]\n{extra}"))
+        };
+        let file = tmp.path().join("own.toml");
+        std::fs::write(&file, text).unwrap();
+        let spec_text = spec().replacen(
+            &repo("scenarios/paper-scenario1.toml").replace('\\', "/"),
+            &file.display().to_string(),
+            1,
+        );
+        std::fs::write(&s, &spec_text).unwrap();
+        let out = tmp.path().join("o2");
+        let r = xtask(&[
+            "tune",
+            s.to_str().unwrap(),
+            "--out",
+            &out.display().to_string(),
+        ]);
+        assert_eq!(r.status.code(), Some(1), "{expect}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            err.contains("own.toml") && err.contains(expect),
+            "{expect}: {err}"
+        );
+        assert!(!out.join("evaluations.jsonl").exists());
+    }
+}

@@ -81,6 +81,10 @@ impl WeightProblem {
                 if controller == ControllerKind::Nash {
                     s.controller.mode = spec.nash_mode;
                 }
+                // TuneSpec refuses base scenarios with another equilibrium (the search is of the
+                // open-loop rolling Nash and the LQR); kept explicit for the LQR's validation.
+                s.controller.equilibrium =
+                    rollnash_scenarios::config::InformationStructure::OpenLoop;
                 if let Some(d) = max_duration_s {
                     s.duration_s = s.duration_s.min(d);
                 }

@@ -418,6 +418,26 @@ impl TuneSpec {
                     message: "an N-drone scenario: the tuned weights are the two-drone ones".into(),
                 });
             }
+            let own = &s.controller;
+            let reason = if own.equilibrium
+                != rollnash_scenarios::config::InformationStructure::OpenLoop
+            {
+                Some(
+                    "sets controller.equilibrium: the search tunes the open-loop rolling Nash and the LQR; remove it",
+                )
+            } else if own.q_scaling != rollnash_scenarios::weights::QScaling::default() {
+                Some("sets controller.q_scaling: the search sets the Q scalings itself; remove it")
+            } else {
+                None
+            };
+            if let Some(message) = reason {
+                return Err(TuneSpecError::Scenario {
+                    path: path.to_path_buf(),
+                    index,
+                    file: full,
+                    message: message.into(),
+                });
+            }
             scenarios.push((full, s));
         }
         Ok(TuneSpec {
@@ -437,12 +457,23 @@ impl TuneSpec {
         })
     }
 
-    /// A fingerprint of the spec text (FNV-1a 64): records from another spec are refused.
+    /// A fingerprint of the spec text and of every scenario it loads (FNV-1a 64, the scenarios as
+    /// their TOML): records of another spec, or of the same spec over edited scenario files, are
+    /// refused.
     pub fn fingerprint(&self) -> String {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in self.text.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        let mut eat = |bytes: &[u8]| {
+            for &b in bytes {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(self.text.as_bytes());
+        for (_, s) in &self.scenarios {
+            // A scenario that cannot be written as TOML still counts by its name.
+            let t = s.to_toml_string().unwrap_or_else(|_| s.name.clone());
+            eat(&[0]);
+            eat(t.as_bytes());
         }
         format!("{h:016x}")
     }

@@ -174,19 +174,28 @@ impl Views {
             center: (0.5 * TOP.0 as f64, 0.5 * TOP.1 as f64 + 10.0),
         };
         // The floor grid: 1 m lines over the box (0.5 m when the box is small).
-        let step = if span < 3.0 { 0.5 } else { 1.0 };
-        let (gx0, gx1) = ((lo[0] / step).floor() * step, (hi[0] / step).ceil() * step);
-        let (gy0, gy1) = ((lo[1] / step).floor() * step, (hi[1] / step).ceil() * step);
+        // A box spanning more than 40 lines (a foreign or hand-edited file) gets a coarser step,
+        // so the grid stays at most 41 lines per axis whatever the coordinates.
+        let base_step = if span < 3.0 { 0.5 } else { 1.0 };
+        let step = if span.is_finite() {
+            base_step * (span / (40.0 * base_step)).ceil().max(1.0)
+        } else {
+            f64::INFINITY
+        };
         let mut grid = Vec::new();
-        let mut x = gx0;
-        while x <= gx1 + 1e-9 {
-            grid.push(([x, gy0, floor_z], [x, gy1, floor_z]));
-            x += step;
-        }
-        let mut y = gy0;
-        while y <= gy1 + 1e-9 {
-            grid.push(([gx0, y, floor_z], [gx1, y, floor_z]));
-            y += step;
+        if step.is_finite() {
+            let (gx0, gx1) = ((lo[0] / step).floor() * step, (hi[0] / step).ceil() * step);
+            let (gy0, gy1) = ((lo[1] / step).floor() * step, (hi[1] / step).ceil() * step);
+            // Counted, not accumulated: x + step == x for huge coordinates.
+            let lines = |a: f64, b: f64| (((b - a) / step).round() as usize).min(80);
+            for i in 0..=lines(gx0, gx1) {
+                let x = gx0 + i as f64 * step;
+                grid.push(([x, gy0, floor_z], [x, gy1, floor_z]));
+            }
+            for i in 0..=lines(gy0, gy1) {
+                let y = gy0 + i as f64 * step;
+                grid.push(([gx0, y, floor_z], [gx1, y, floor_z]));
+            }
         }
         let rows = runs.len().max(1) as u32;
         Self {
@@ -472,7 +481,14 @@ pub fn frame_count(runs: &[Run], opts: &Options) -> usize {
         .iter()
         .filter_map(|r| r.t.last().copied())
         .fold(0.0_f64, f64::max);
-    (end / opts.speed * opts.fps).floor() as usize + 1
+    let frames = (end / opts.speed * opts.fps).floor();
+    // Saturates instead of overflowing for a non-finite or huge end time (a foreign file); the
+    // frame limit of `gif` then refuses it.
+    if frames.is_finite() && frames >= 0.0 && frames < (usize::MAX / 2) as f64 {
+        frames as usize + 1
+    } else {
+        usize::MAX
+    }
 }
 
 /// The palette index of each channel value: the nearest of 0, 51, ..., 255.

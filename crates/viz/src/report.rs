@@ -20,7 +20,8 @@ use std::path::Path;
 pub const INDEX: &str = "index.html";
 /// The animation a run's report shows.
 pub const ANIMATION: &str = "animation.gif";
-/// Frames per second of a report's animation (a tenth of a run's 50 Hz samples: small files).
+/// Frames per second of a report's animation (one frame per five of a run's 50 Hz samples: small
+/// files).
 pub const REPORT_FPS: f64 = 10.0;
 /// The longest animation of a report, in GIF seconds: a longer run plays faster.
 pub const REPORT_MAX_S: f64 = 30.0;
@@ -101,9 +102,37 @@ impl Page {
 
     /// Markdown (CommonMark with tables) rendered to HTML; raw HTML in it is shown as text.
     pub fn markdown(&mut self, md: &str) -> &mut Self {
-        use pulldown_cmark::{Event, Options, Parser, html};
+        use pulldown_cmark::{CowStr, Event, Options, Parser, Tag, html};
+        // Only relative links and images: no script (`javascript:`), no network (`https:`,
+        // `//host`); any other target becomes "#".
+        let relative = |u: &str| {
+            let head = u.split(['/', '?', '#']).next().unwrap_or("");
+            !u.starts_with("//") && !head.contains(':')
+        };
         let events = Parser::new_ext(md, Options::ENABLE_TABLES).map(|e| match e {
             Event::Html(t) | Event::InlineHtml(t) => Event::Text(t),
+            Event::Start(Tag::Link {
+                link_type,
+                dest_url,
+                title,
+                id,
+            }) if !relative(&dest_url) => Event::Start(Tag::Link {
+                link_type,
+                dest_url: CowStr::Borrowed("#"),
+                title,
+                id,
+            }),
+            Event::Start(Tag::Image {
+                link_type,
+                dest_url,
+                title,
+                id,
+            }) if !relative(&dest_url) => Event::Start(Tag::Image {
+                link_type,
+                dest_url: CowStr::Borrowed("#"),
+                title,
+                id,
+            }),
             e => e,
         });
         let mut out = String::new();

@@ -426,3 +426,29 @@ fn the_animation_does_not_depend_on_the_thread_count() {
     assert_eq!(on(1), on(3));
     let _: PathBuf = dir;
 }
+
+/// Markdown that reaches a report (scenario names from user files end up in summary.md and
+/// table2.md) cannot add a script or a network request: raw HTML is shown as text and only
+/// relative link and image targets survive.
+#[test]
+fn report_markdown_keeps_only_relative_targets() {
+    let mut p = report::Page::new("t");
+    p.markdown(
+        "[a](javascript:alert(1)) [b](https://example.org/x) [c](//host/y) \
+         ![d](http://host/z.png) [e](runs/metrics.json) [f](#top) <script>x</script>",
+    );
+    let html = p.html();
+    for bad in [
+        "javascript:",
+        "https://example.org",
+        "//host/y",
+        "http://host",
+        "<script>",
+    ] {
+        assert!(!html.contains(bad), "{bad} survived: {html}");
+    }
+    assert!(
+        html.contains("href=\"runs/metrics.json\"") && html.contains("href=\"#top\""),
+        "{html}"
+    );
+}
