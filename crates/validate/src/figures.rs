@@ -22,6 +22,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rollnash_model::index::{X1, Y1, pos};
 use rollnash_scenarios::SimResult;
+use rollnash_viz::plot::padded_range;
 use std::path::{Path, PathBuf};
 
 type Result<T> = std::result::Result<T, PlotError>;
@@ -59,21 +60,6 @@ macro_rules! svg_and_png {
         }
         Ok(vec![svg, png])
     }};
-}
-
-/// [min, max] of the finite values, padded by 5 % (at least `min_span` wide).
-fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let span = (hi - lo).max(min_span);
-    let mid = 0.5 * (lo + hi);
-    (mid - 0.55 * span, mid + 0.55 * span)
 }
 
 fn panel_title(label: &str, r: &SimResult) -> String {

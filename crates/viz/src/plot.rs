@@ -156,8 +156,10 @@ fn markers(runs: &[Run]) -> Vec<Marker> {
         .collect()
 }
 
-/// [min, max] of the finite values, padded by 5 % (at least `min_span` wide).
-fn range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
+/// [min, max] of the finite values, padded by 5 % on each side (at least `min_span` wide);
+/// (-1, 1) when there is none. The axis range of every plot of the workspace (the paper's figures
+/// in `rollnash-validate` too).
+pub fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -248,8 +250,8 @@ fn panel<DB: DrawingBackend>(
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.1))
         .chain(hline);
-    let (x0, x1) = range(xs, 1e-3);
-    let (y0, y1) = range(ys, 1e-3);
+    let (x0, x1) = padded_range(xs, 1e-3);
+    let (y0, y1) = padded_range(ys, 1e-3);
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FAMILY, 17))
         .margin(10)
