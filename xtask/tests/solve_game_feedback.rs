@@ -1,24 +1,8 @@
 //! `cargo xtask solve-game --equilibrium feedback [--stationary] [--json]` on the shipped example
 //! game: the keys the issue names, a certificate that holds, and refused flag combinations.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask/ has a parent")
-        .to_path_buf()
-}
-
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .current_dir(repo())
-        .stdin(Stdio::null())
-        .output()
-        .expect("run xtask")
-}
+mod common;
+use common::xtask;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let o = xtask(args);
