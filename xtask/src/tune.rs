@@ -11,11 +11,13 @@ use crate::outdir;
 use anyhow::{Context as _, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerKind;
+use rollnash_tune::bayes::{Scalarizer, bayes};
 use rollnash_tune::eval::{TABLE2, WeightProblem};
 use rollnash_tune::plots::Series;
+use rollnash_tune::report::Method;
 use rollnash_tune::report::{self, Record};
-use rollnash_tune::search::{Archive, Evaluated, nsga2};
-use rollnash_tune::spec::TuneSpec;
+use rollnash_tune::search::{Archive, Evaluated, Problem as _, SearchError, nsga2};
+use rollnash_tune::spec::{Scale, TuneSpec};
 use rollnash_validate::Shard;
 use rollnash_validate::limits::MAX_THREADS;
 use std::collections::BTreeMap;
@@ -88,6 +90,53 @@ fn read_dir_records(dir: &Path, fingerprint: &str) -> anyhow::Result<Vec<Record>
     Ok(out)
 }
 
+/// Appends records to the checkpoint as their batch is done.
+struct Appender<'a> {
+    file: &'a mut std::fs::File,
+    path: &'a Path,
+    fingerprint: &'a str,
+}
+
+impl Appender<'_> {
+    fn append(
+        &mut self,
+        controller: &str,
+        search: Method,
+        first_index: usize,
+        batch: &[Evaluated],
+    ) -> anyhow::Result<()> {
+        let mut text = String::new();
+        for (k, e) in batch.iter().enumerate() {
+            let r = Record {
+                fingerprint: self.fingerprint.to_string(),
+                controller: controller.to_string(),
+                search,
+                index: first_index + k,
+                evaluated: e.clone(),
+            };
+            let _ = writeln!(text, "{}", serde_json::to_string(&r)?);
+        }
+        self.file
+            .write_all(text.as_bytes())
+            .and_then(|()| self.file.flush())
+            .with_context(|| format!("cannot append to {}", self.path.display()))
+    }
+}
+
+/// One controller's Bayesian optimization.
+struct BayesRun {
+    archive: Archive,
+    /// Why egobox stopped early, if it did.
+    error: Option<String>,
+}
+
+/// What the report needs of the Bayesian optimizations.
+struct BayesContext<'a> {
+    scalarizer: &'a Scalarizer,
+    runs: &'a BTreeMap<&'static str, BayesRun>,
+    baseline: Option<&'a Evaluated>,
+}
+
 /// Runs the subcommand.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
@@ -130,10 +179,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             ]
             .map(String::from),
         );
+        if spec.bayes.is_some() {
+            planned.extend(["bayes_convergence.svg", "bayes_convergence.png"].map(String::from));
+        }
         for c in &mine {
             planned.push(format!("front_{}.csv", kind_name(*c)));
             for (_, s) in &spec.scenarios {
                 planned.push(format!("tuned-{}-{}.toml", kind_name(*c), s.name));
+                if spec.bayes.is_some() {
+                    planned.push(format!("bayes-{}-{}.toml", kind_name(*c), s.name));
+                }
+            }
+            if spec.bayes.is_some() {
+                planned.push(format!("bayes_{}.csv", kind_name(*c)));
             }
         }
     }
@@ -147,13 +205,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         pre.extend(read_dir_records(d, &fingerprint)?);
     }
     eprintln!(
-        "tune: spec `{}` ({}), {} budget: population {}, {} generations (at most {} designs per controller), {} scenario(s) x {} seed(s), controllers {}, {} records preloaded",
+        "tune: spec `{}` ({}), {} budget: NSGA-II population {}, {} generations (at most {} designs per controller){}, {} scenario(s) x {} seed(s), controllers {}, {} records preloaded",
         spec.name,
         a.spec.display(),
         if a.quick { "quick" } else { "full" },
         budget.population,
         budget.generations,
         budget.max_evaluations(),
+        match (&spec.bayes, budget_spec.bayes) {
+            (Some(b), Some(bb)) => format!(
+                "; Bayesian optimization of the {} scalarization: {} designs ({} initial, {} per iteration)",
+                b.scalarization.name(),
+                bb.max_evaluations(),
+                bb.initial,
+                bb.batch
+            ),
+            _ => String::new(),
+        },
         spec.scenarios.len(),
         spec.noise_seeds.len(),
         mine.iter()
@@ -183,75 +251,194 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .open(&ck_path)
         .with_context(|| format!("cannot open {}", ck_path.display()))?;
 
+    // egobox installs a Ctrl-C handler that only asks its optimizer to stop; ours comes first,
+    // so Ctrl-C ends the whole command at any point, as before (the checkpoint keeps the
+    // records: a cut last line is dropped on resume).
+    let ck_shown = ck_path.display().to_string();
+    let _ = ctrlc::set_handler(move || {
+        eprintln!(
+            "\ntune: interrupted; the records so far are in {ck_shown}: run the same command to resume"
+        );
+        std::process::exit(130);
+    });
+    let mut appender = Appender {
+        file: &mut ck,
+        path: &ck_path,
+        fingerprint: &fingerprint,
+    };
+
+    // The Bayesian optimization's scale, when it is the base LQR's objectives: evaluated first
+    // (a handful of runs), so that a baseline that fails stops the command before the searches.
+    let baseline = match &spec.bayes {
+        Some(b) if b.scale == Scale::BaseLqr => {
+            let found = pre
+                .iter()
+                .find(|r| r.search == Method::Baseline && r.controller == "lqr")
+                .map(|r| r.evaluated.clone());
+            let e = match found {
+                Some(e) => e,
+                None => {
+                    let mut p =
+                        WeightProblem::new(&spec, ControllerKind::Lqr, budget_spec.max_duration_s);
+                    p.parameters.clear();
+                    let e = Evaluated {
+                        x: Vec::new(),
+                        outcome: p.evaluate(&[]),
+                    };
+                    appender.append("lqr", Method::Baseline, 0, std::slice::from_ref(&e))?;
+                    e
+                }
+            };
+            if !e.outcome.feasible {
+                bail!(
+                    "{}: bayes.scale = \"base-lqr\": the LQR with the base scenarios' own weights is infeasible ({}); give bayes.scale one value per objective",
+                    a.spec.display(),
+                    e.outcome.reason.clone().unwrap_or_default()
+                );
+            }
+            Some(e)
+        }
+        _ => None,
+    };
+    let scalarizer = match (&spec.bayes, &baseline) {
+        (Some(b), Some(base)) => Some(Scalarizer {
+            kind: b.scalarization,
+            weights: b.weights.clone(),
+            scale: base
+                .outcome
+                .objectives
+                .iter()
+                .map(|v| v.unwrap_or(f64::NAN))
+                .collect(),
+        }),
+        (Some(b), None) => match &b.scale {
+            Scale::Values(v) => Some(Scalarizer {
+                kind: b.scalarization,
+                weights: b.weights.clone(),
+                scale: v.clone(),
+            }),
+            Scale::BaseLqr => None,
+        },
+        _ => None,
+    };
+    let bayes_budget = budget_spec.bayes.filter(|_| scalarizer.is_some());
+
     let mut archives: BTreeMap<&'static str, Archive> = BTreeMap::new();
+    let mut bayes_runs: BTreeMap<&'static str, BayesRun> = BTreeMap::new();
     for &c in &mine {
         let name = kind_name(c);
-        let mut mine_pre: Vec<&Record> = pre.iter().filter(|r| r.controller == name).collect();
-        mine_pre.sort_by_key(|r| r.index);
-        let mut archive =
-            Archive::preloaded(mine_pre.iter().map(|r| r.evaluated.clone()).collect());
+        let preloaded = |method: Method| -> Archive {
+            let mut mine_pre: Vec<&Record> = pre
+                .iter()
+                .filter(|r| r.controller == name && r.search == method)
+                .collect();
+            mine_pre.sort_by_key(|r| r.index);
+            Archive::preloaded(mine_pre.iter().map(|r| r.evaluated.clone()).collect())
+        };
+        let mut archive = preloaded(Method::Nsga2);
+        let mut bayes_archive = preloaded(Method::Bayes);
         let problem = WeightProblem::new(&spec, c, budget_spec.max_duration_s);
+        let total = budget.max_evaluations() + bayes_budget.map_or(0, |b| b.max_evaluations());
         let bar = if show_bar() {
-            ProgressBar::with_draw_target(
-                Some(budget.max_evaluations() as u64),
-                ProgressDrawTarget::stderr(),
-            )
+            ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
         } else {
             ProgressBar::hidden()
         };
         if let Ok(style) = ProgressStyle::with_template(
-            "{msg:>5} [{elapsed_precise}] {wide_bar} {pos}/{len} designs (ETA {eta})",
+            "{msg:>11} [{elapsed_precise}] {wide_bar} {pos}/{len} designs (ETA {eta})",
         ) {
             bar.set_style(style);
         }
-        bar.set_message(name);
-        bar.set_position(archive.items().len() as u64);
-        let mut next = archive.items().len();
-        let fp = fingerprint.clone();
-        let mut sink = |batch: &[Evaluated]| -> Result<(), String> {
-            let mut text = String::new();
-            for e in batch {
-                let r = Record {
-                    fingerprint: fp.clone(),
-                    controller: name.to_string(),
-                    index: next,
-                    evaluated: e.clone(),
-                };
-                next += 1;
-                let line = serde_json::to_string(&r).map_err(|e| e.to_string())?;
-                let _ = writeln!(text, "{line}");
-            }
-            ck.write_all(text.as_bytes())
-                .and_then(|()| ck.flush())
-                .map_err(|e| format!("{}: {e}", ck_path.display()))?;
-            bar.inc(batch.len() as u64);
-            Ok(())
-        };
+        bar.set_message(format!("{name} nsga2"));
+        bar.set_position((archive.items().len() + bayes_archive.items().len()) as u64);
         let t0 = std::time::Instant::now();
-        nsga2(&problem, &budget, spec.seed, &mut archive, &mut sink)?;
-        bar.finish_and_clear();
+        {
+            let mut next = archive.items().len();
+            let mut sink = |batch: &[Evaluated]| -> Result<(), String> {
+                appender
+                    .append(name, Method::Nsga2, next, batch)
+                    .map_err(|e| e.to_string())?;
+                next += batch.len();
+                bar.inc(batch.len() as u64);
+                Ok(())
+            };
+            nsga2(&problem, &budget, spec.seed, &mut archive, &mut sink)?;
+        }
         let feasible = archive
             .items()
             .iter()
             .filter(|e| e.outcome.feasible)
             .count();
-        eprintln!(
-            "tune: {name}: {} designs ({} preloaded, {} infeasible), front of {}, {:.1} s",
-            archive.items().len(),
-            archive.preloaded_count(),
-            archive.items().len() - feasible,
-            archive.front().len(),
-            t0.elapsed().as_secs_f64()
-        );
+        bar.suspend(|| {
+            eprintln!(
+                "tune: {name}: NSGA-II: {} designs ({} preloaded, {} infeasible), front of {}, {:.1} s",
+                archive.items().len(),
+                archive.preloaded_count(),
+                archive.items().len() - feasible,
+                archive.front().len(),
+                t0.elapsed().as_secs_f64()
+            );
+        });
+        if let (Some(sc), Some(bb)) = (&scalarizer, &bayes_budget) {
+            bar.set_message(format!("{name} bayes"));
+            let t1 = std::time::Instant::now();
+            let mut next = bayes_archive.items().len();
+            let mut sink = |batch: &[Evaluated]| -> Result<(), String> {
+                appender
+                    .append(name, Method::Bayes, next, batch)
+                    .map_err(|e| e.to_string())?;
+                next += batch.len();
+                bar.inc(batch.len() as u64);
+                Ok(())
+            };
+            let error = match bayes(&problem, sc, bb, spec.seed, &mut bayes_archive, &mut sink) {
+                Ok(()) => None,
+                // A failing sink (the checkpoint) stops the command; egobox's own stop is
+                // reported with the records it left.
+                Err(e @ SearchError::Sink(_)) => return Err(e.into()),
+                Err(e) => Some(e.to_string()),
+            };
+            let best = rollnash_tune::bayes::best(&bayes_archive, sc);
+            bar.suspend(|| {
+                eprintln!(
+                    "tune: {name}: Bayesian optimization: {} designs ({} preloaded), best J {}, {:.1} s{}",
+                    bayes_archive.items().len(),
+                    bayes_archive.preloaded_count(),
+                    best.map_or("none".to_string(), |(i, j)| format!("{j:.4} (#{i})")),
+                    t1.elapsed().as_secs_f64(),
+                    error.as_ref().map(|e| format!("; stopped: {e}")).unwrap_or_default()
+                );
+            });
+            bayes_runs.insert(
+                name,
+                BayesRun {
+                    archive: bayes_archive,
+                    error,
+                },
+            );
+        }
+        bar.finish_and_clear();
         archives.insert(name, archive);
     }
 
     let mut lines = String::new();
+    let mut all: Vec<(&str, Method, &Archive)> = Vec::new();
     for (name, arch) in &archives {
+        all.push((name, Method::Nsga2, arch));
+        if let Some(b) = bayes_runs.get(name) {
+            all.push((name, Method::Bayes, &b.archive));
+        }
+    }
+    let base_archive = baseline.clone().map(|e| Archive::preloaded(vec![e]));
+    if let Some(b) = &base_archive {
+        all.push(("lqr", Method::Baseline, b));
+    }
+    for (name, method, arch) in all {
         for (index, e) in arch.items().iter().enumerate() {
             let r = Record {
                 fingerprint: fingerprint.clone(),
                 controller: name.to_string(),
+                search: method,
                 index,
                 evaluated: e.clone(),
             };
@@ -269,7 +456,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     });
     let mut flagged = None;
     if whole {
-        let (summary, json, flag) = write_report(&spec, &archives, &mut dir, &a.out)?;
+        let bayes_ctx = scalarizer.as_ref().map(|sc| BayesContext {
+            scalarizer: sc,
+            runs: &bayes_runs,
+            baseline: baseline.as_ref(),
+        });
+        let (summary, json, flag) =
+            write_report(&spec, &archives, bayes_ctx.as_ref(), &mut dir, &a.out)?;
         dir.write("summary.md", &summary)?;
         dir.write("summary.json", serde_json::to_string_pretty(&json)?)?;
         extra["summary"] = json;
@@ -298,6 +491,7 @@ type Report = (String, serde_json::Value, Option<String>);
 fn write_report(
     spec: &TuneSpec,
     archives: &BTreeMap<&'static str, Archive>,
+    bayes: Option<&BayesContext>,
     dir: &mut outdir::OutDir,
     out: &Path,
 ) -> anyhow::Result<Report> {
@@ -455,21 +649,7 @@ fn write_report(
                 obj.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" | ")
             );
             designs.insert(label.to_string(), serde_json::json!({"controller": kind_name(ctl), "index": idx, "params": d.params, "objectives": obj, "scenarios": d.scenarios}));
-            // The named design files: the spec's scenarios (full duration) with the weights.
-            for (_, base) in &spec.scenarios {
-                let mut s = base.clone();
-                s.controller.kind = ctl;
-                WeightProblem::apply(&d.params, &mut s);
-                s.name = format!("tuned-{}-{}", kind_name(ctl), base.name);
-                s.validate()?;
-                let text = format!(
-                    "# {label} weighting of `cargo xtask tune {}` (docs/tuning.md), on {}.\n{}",
-                    spec.path.display(),
-                    base.name,
-                    s.to_toml_string()?
-                );
-                dir.write(format!("tuned-{}-{}.toml", kind_name(ctl), base.name), text)?;
-            }
+            write_design_files(dir, spec, label, ctl, &d.params, "tuned")?;
         }
         let _ = writeln!(md, "\nTable 2 rows of these designs (median over seeds):\n");
         let _ = writeln!(
@@ -515,8 +695,325 @@ fn write_report(
             front: f.clone(),
         })
         .collect();
+    let mut convergence = Vec::new();
+    if let Some(b) = bayes {
+        let (section, bjson, bflag, conv) = bayes_report(spec, archives, b, dir, &names, &params)?;
+        md.push_str(&section);
+        json["bayes"] = bjson;
+        flag = flag.or(bflag);
+        convergence = conv;
+    }
     outdir::stage_figures(dir, out, |tmp| {
-        rollnash_tune::plots::draw_all(tmp, &series, &names, &reference)
+        let mut files = rollnash_tune::plots::draw_all(tmp, &series, &names, &reference)?;
+        if bayes.is_some() {
+            files.extend(rollnash_tune::plots::draw_convergence(
+                tmp,
+                &convergence,
+                "scalarized objective J",
+            )?);
+        }
+        Ok::<_, rollnash_tune::plots::PlotError>(files)
     })?;
     Ok((md, json, flag))
+}
+
+/// Writes `<prefix>-<controller>-<scenario>.toml` for every scenario of the spec: the scenario
+/// (full duration) with the design's weights.
+fn write_design_files(
+    dir: &mut outdir::OutDir,
+    spec: &TuneSpec,
+    label: &str,
+    ctl: ControllerKind,
+    params: &BTreeMap<String, f64>,
+    prefix: &str,
+) -> anyhow::Result<()> {
+    for (_, base) in &spec.scenarios {
+        let mut s = base.clone();
+        s.controller.kind = ctl;
+        WeightProblem::apply(params, &mut s);
+        s.name = format!("{prefix}-{}-{}", kind_name(ctl), base.name);
+        s.validate()?;
+        let text = format!(
+            "# {label} weighting of `cargo xtask tune {}` (docs/tuning.md), on {}.\n{}",
+            spec.path.display(),
+            base.name,
+            s.to_toml_string()?
+        );
+        dir.write(format!("{}.toml", s.name), text)?;
+    }
+    Ok(())
+}
+
+type BayesReport = (
+    String,
+    serde_json::Value,
+    Option<String>,
+    Vec<rollnash_tune::plots::Convergence>,
+);
+
+/// The Bayesian optimization's section of summary.md, its JSON, its flag (a controller whose
+/// search stopped early or found nothing feasible), the convergence series; writes
+/// `bayes_<controller>.csv` and the best designs' scenario files.
+fn bayes_report(
+    spec: &TuneSpec,
+    archives: &BTreeMap<&'static str, Archive>,
+    b: &BayesContext,
+    dir: &mut outdir::OutDir,
+    names: &[String],
+    params: &[String],
+) -> anyhow::Result<BayesReport> {
+    use rollnash_tune::bayes::Scalarization;
+    use rollnash_tune::bayes::{best_of, best_so_far};
+    let sc = b.scalarizer;
+    let mut md = String::new();
+    let formula = match sc.kind {
+        Scalarization::Chebyshev => "J = max_k w_k f_k / s_k (Chebyshev)",
+        Scalarization::WeightedSum => "J = (sum_k w_k f_k / s_k) / (sum_k w_k) (weighted sum)",
+    };
+    let scale_from = if b.baseline.is_some() {
+        "the objectives of the LQR with the base scenarios' own weights"
+    } else {
+        "the spec's `bayes.scale`"
+    };
+    let budget = if let Some((_, r)) = b.runs.iter().next() {
+        r.archive.items().len()
+    } else {
+        0
+    };
+    let _ = writeln!(
+        md,
+        "\n## Bayesian optimization of one scalarized objective\n\n{formula} over the objectives f = ({}), weights w = ({}), scales s = ({}): {scale_from}. Search seed {}.\n",
+        names.join(", "),
+        sc.weights
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        sc.scale
+            .iter()
+            .map(|v| fmt(*v))
+            .collect::<Vec<_>>()
+            .join(", "),
+        spec.seed
+    );
+    let _ = writeln!(
+        md,
+        "| controller | evaluations | infeasible | best J (design) | NSGA-II best J, same number of evaluations | NSGA-II best J, all evaluations |\n|---|---:|---:|---:|---:|---:|"
+    );
+    let mut json = serde_json::json!({
+        "scalarization": sc.kind.name(), "weights": sc.weights, "scale": sc.scale,
+        "scale_from": if b.baseline.is_some() { "base-lqr" } else { "spec" },
+        "controllers": {},
+    });
+    let mut flag = None;
+    let mut conv = Vec::new();
+    let mut best_designs = Vec::new();
+    for (name, run) in b.runs {
+        let items = run.archive.items();
+        let best = best_of(items, sc);
+        let nsga = archives.get(name).map(|a| a.items()).unwrap_or(&[]);
+        let same = best_of(&nsga[..items.len().min(nsga.len())], sc).map(|(_, j)| j);
+        let all_nsga = best_of(nsga, sc);
+        let infeasible = items.iter().filter(|e| !e.outcome.feasible).count();
+        let show = |v: Option<f64>| v.map(fmt).unwrap_or_else(|| "none".into());
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {infeasible} | {} | {} | {} |",
+            items.len(),
+            best.map(|(i, j)| format!("{} (#{i})", fmt(j)))
+                .unwrap_or_else(|| "none".into()),
+            show(same),
+            all_nsga
+                .map(|(i, j)| format!("{} (#{i} of {})", fmt(j), nsga.len()))
+                .unwrap_or_else(|| "none".into())
+        );
+        json["controllers"][*name] = serde_json::json!({
+            "evaluations": items.len(), "infeasible": infeasible,
+            "best": best.map(|(i, j)| serde_json::json!({"index": i, "j": j})),
+            "nsga2_same_budget_j": same,
+            "nsga2_all": all_nsga.map(|(i, j)| serde_json::json!({"index": i, "j": j, "evaluations": nsga.len()})),
+            "stopped": run.error,
+        });
+        if let Some(e) = &run.error {
+            flag = Some(format!("{name}: Bayesian optimization stopped: {e}"));
+        } else if best.is_none() {
+            flag = Some(format!(
+                "{name}: Bayesian optimization found no feasible design"
+            ));
+        }
+        // The records as CSV: J, the best so far, the parameters and objectives.
+        let bsf = best_so_far(items, sc);
+        let mut csv = format!(
+            "index,feasible,j,best_so_far,{},{},reason\n",
+            params.join(","),
+            names.join(",")
+        );
+        for (i, e) in items.iter().enumerate() {
+            let d = report::detail(e);
+            let p: Vec<String> = params
+                .iter()
+                .map(|p| {
+                    d.as_ref()
+                        .and_then(|d| d.params.get(p))
+                        .map(|v| format!("{v:.6e}"))
+                        .unwrap_or_default()
+                })
+                .collect();
+            let o: Vec<String> = e
+                .outcome
+                .objectives
+                .iter()
+                .map(|v| v.map(|v| format!("{v:.9e}")).unwrap_or_default())
+                .collect();
+            let reason = e
+                .outcome
+                .reason
+                .clone()
+                .unwrap_or_default()
+                .replace('"', "'");
+            let _ = writeln!(
+                csv,
+                "{i},{},{},{},{},{},\"{reason}\"",
+                e.outcome.feasible,
+                sc.of(&e.outcome)
+                    .map(|v| format!("{v:.9e}"))
+                    .unwrap_or_default(),
+                bsf[i].map(|v| format!("{v:.9e}")).unwrap_or_default(),
+                p.join(","),
+                o.join(",")
+            );
+        }
+        dir.write(format!("bayes_{name}.csv"), csv)?;
+        conv.push(rollnash_tune::plots::Convergence {
+            label: name.to_string(),
+            values: items.iter().map(|e| sc.of(&e.outcome)).collect(),
+            nsga2_same_budget: same,
+        });
+        if let Some((i, j)) = best
+            && let Some(e) = items.get(i)
+            && let Some(d) = report::detail(e)
+        {
+            best_designs.push((*name, i, j, e.clone(), d));
+        }
+    }
+    let _ = budget;
+    if sc.kind == Scalarization::Chebyshev
+        && b.baseline.is_some()
+        && sc.weights.iter().all(|w| *w == 1.0)
+    {
+        let _ = writeln!(
+            md,
+            "\nWith these scales and unit weights, J < 1 means better than the LQR with the base weights on every objective at once, and J - 1 is how much worse the design is on its worst objective otherwise.\n"
+        );
+        for (name, i, j, _, _) in &best_designs {
+            let verdict = if *j < 1.0 {
+                format!(
+                    "beats it on every objective, by {:.1} % on the tightest",
+                    100.0 * (1.0 - j)
+                )
+            } else {
+                format!(
+                    "does not beat it on every objective: {:.1} % worse on its worst",
+                    100.0 * (j - 1.0)
+                )
+            };
+            let _ = writeln!(
+                md,
+                "- {name}: the best design (#{i}, J = {}) {verdict}.",
+                fmt(*j)
+            );
+        }
+    }
+    if let Some(base) = b.baseline {
+        let o: Vec<String> = base
+            .outcome
+            .objectives
+            .iter()
+            .map(|v| v.map(fmt).unwrap_or_default())
+            .collect();
+        let _ = writeln!(
+            md,
+            "\nThe base LQR (every factor 1): {}.\n",
+            names
+                .iter()
+                .zip(&o)
+                .map(|(n, v)| format!("{n} {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if !best_designs.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n| best design | J | {} | {} |\n|---|---:|{}{}",
+            params.join(" | "),
+            names.join(" | "),
+            "---:|".repeat(params.len()),
+            "---:|".repeat(names.len())
+        );
+        for (name, i, j, e, d) in &best_designs {
+            let _ = writeln!(
+                md,
+                "| {name} (#{i}) | {} | {} | {} |",
+                fmt(*j),
+                params
+                    .iter()
+                    .map(|p| d
+                        .params
+                        .get(p)
+                        .map(|v| format!("{v:.4}"))
+                        .unwrap_or_default())
+                    .collect::<Vec<_>>()
+                    .join(" | "),
+                e.outcome
+                    .objectives
+                    .iter()
+                    .map(|v| v.map(fmt).unwrap_or_default())
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            );
+        }
+        let _ = writeln!(md, "\nTheir Table 2 rows (median over seeds):\n");
+        let _ = writeln!(
+            md,
+            "| best design | scenario | {} |\n|---|---|{}",
+            TABLE2
+                .iter()
+                .map(|m| m.name())
+                .collect::<Vec<_>>()
+                .join(" | "),
+            "---:|".repeat(TABLE2.len())
+        );
+        for (name, i, _, _, d) in &best_designs {
+            for s in &d.scenarios {
+                let _ = writeln!(
+                    md,
+                    "| {name} (#{i}) | {} | {} |",
+                    s.scenario,
+                    TABLE2
+                        .iter()
+                        .map(|m| s.median.get(m.name()).map(|v| fmt(*v)).unwrap_or_default())
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                );
+            }
+            let ctl = if *name == "nash" {
+                ControllerKind::Nash
+            } else {
+                ControllerKind::Lqr
+            };
+            write_design_files(
+                dir,
+                spec,
+                "Bayesian optimization's best",
+                ctl,
+                &d.params,
+                "bayes",
+            )?;
+            json["controllers"][*name]["params"] = serde_json::to_value(&d.params)?;
+            json["controllers"][*name]["scenarios"] = serde_json::to_value(&d.scenarios)?;
+        }
+    }
+    let _ = writeln!(md, "\n![Convergence](bayes_convergence.svg)");
+    Ok((md, json, flag, conv))
 }

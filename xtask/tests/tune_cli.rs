@@ -14,7 +14,8 @@ fn repo(rel: &str) -> String {
         .to_string()
 }
 
-/// Both paper scenarios cut to 1 s, two seeds, three parameters, 4 + 4 designs per controller.
+/// Both paper scenarios cut to 1 s, two seeds, three parameters, 4 + 4 NSGA-II designs and 4
+/// Bayesian-optimization designs per controller.
 fn spec() -> String {
     format!(
         r#"name = "tiny"
@@ -34,14 +35,18 @@ max = 3.0
 name = "q2.cables"
 min = 0.3
 max = 3.0
+[bayes]
+scale = "base-lqr"
 [search]
 population = 4
 generations = 1
 max_duration_s = 1.0
+bayes = {{ evaluations = 4, initial = 3 }}
 [quick]
 population = 4
 generations = 1
 max_duration_s = 0.5
+bayes = {{ evaluations = 3, initial = 2 }}
 "#,
         repo("scenarios/paper-scenario1.toml"),
         repo("scenarios/paper-scenario2.toml")
@@ -91,13 +96,23 @@ fn threads_resume_and_shards_give_the_same_records() {
     let rec = read(&dir("t1"), "evaluations.jsonl");
     assert!(rec.lines().count() >= 8, "{rec}");
     assert_eq!(rec, read(&dir("t2"), "evaluations.jsonl"));
-    for f in ["front_nash.csv", "front_lqr.csv", "summary.json"] {
+    assert!(rec.contains("\"search\":\"bayes\"") && rec.contains("\"search\":\"baseline\""));
+    assert!(read(&dir("t1"), "summary.md").contains("## Bayesian optimization"));
+    for f in [
+        "front_nash.csv",
+        "front_lqr.csv",
+        "summary.json",
+        "bayes_nash.csv",
+        "bayes_lqr.csv",
+    ] {
         assert_eq!(read(&dir("t1"), f), read(&dir("t2"), f), "{f}");
     }
     for f in [
         "fronts_pairs.png",
         "fronts_parallel.svg",
         "tuned-lqr-paper-scenario2.toml",
+        "bayes_convergence.png",
+        "bayes-nash-paper-scenario1.toml",
     ] {
         assert!(dir("t1").join(f).metadata().unwrap().len() > 0, "{f}");
     }
@@ -161,6 +176,27 @@ fn bad_specs_name_the_file_and_field() {
             "population = 4\ngenerations = 1\nmax_duration_s = 1.0",
             "population = 2\ngenerations = 1",
             "search.population",
+        ),
+        (
+            "bayes = { evaluations = 4, initial = 3 }",
+            "bayes = { evaluations = 4, initial = 4 }",
+            "search.bayes.initial",
+        ),
+        (
+            "bayes = { evaluations = 3, initial = 2 }\n",
+            "\n",
+            "quick.bayes",
+        ),
+        ("scale = \"base-lqr\"", "scale = \"paper\"", "bayes.scale"),
+        (
+            "scale = \"base-lqr\"",
+            "scale = [1.0, 0.0, 1.0]",
+            "bayes.scale[1]",
+        ),
+        (
+            "scale = \"base-lqr\"",
+            "weights = [1.0, 2.0]",
+            "bayes.weights",
         ),
     ] {
         let bad = text.replacen(from, to, 1);

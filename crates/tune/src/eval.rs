@@ -8,9 +8,13 @@
 //! infeasible, with the first failure as its reason.
 //!
 //! Objective k = mean over the scenarios of the median over the noise seeds of metric k.
+//!
+//! The scenarios and seeds of a design run in parallel on the current rayon pool; the results
+//! are collected in order, so a record does not depend on the thread count.
 
 use crate::search::{Outcome, Problem};
 use crate::spec::{Parameter, TuneSpec};
+use rayon::prelude::*;
 use rollnash_scenarios::config::{ControllerKind, DisturbanceSpec};
 use rollnash_scenarios::controllers::{Design, run_with};
 use rollnash_scenarios::weights::QScaling;
@@ -142,18 +146,29 @@ impl WeightProblem {
                 s.name, design.spectral_radius
             ));
         }
+        // The seeds' runs in parallel (a Bayesian optimization evaluates one design at a time);
+        // collected in seed order, so the first failure and the medians do not depend on the
+        // thread count.
+        let runs: Vec<Result<rollnash_scenarios::SimResult, String>> = self
+            .seeds
+            .par_iter()
+            .map(|&seed| {
+                let mut r = s.clone();
+                if let DisturbanceSpec::Generated { noise: Some(n), .. } = &mut r.disturbance {
+                    n.seed = seed;
+                }
+                let out = run_with(&r, &design, &SimOptions::default())
+                    .map_err(|e| format!("{} seed {seed}: {e}", s.name))?;
+                if let Some(why) = out.metrics.flags.summary() {
+                    return Err(format!("{} seed {seed}: {why}", s.name));
+                }
+                Ok(out)
+            })
+            .collect();
         let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); TABLE2.len()];
         let mut min_t = f64::INFINITY;
-        for &seed in &self.seeds {
-            let mut r = s.clone();
-            if let DisturbanceSpec::Generated { noise: Some(n), .. } = &mut r.disturbance {
-                n.seed = seed;
-            }
-            let out = run_with(&r, &design, &SimOptions::default())
-                .map_err(|e| format!("{} seed {seed}: {e}", s.name))?;
-            if let Some(why) = out.metrics.flags.summary() {
-                return Err(format!("{} seed {seed}: {why}", s.name));
-            }
+        for out in runs {
+            let out = out?;
             for (k, m) in TABLE2.iter().enumerate() {
                 per_metric[k].push(m.value(&out.metrics));
             }
@@ -194,8 +209,13 @@ impl Problem for WeightProblem {
         let params = self.values(x);
         let mut results = Vec::new();
         let mut reason = None;
-        for s in &self.scenarios {
-            match self.scenario_result(s, &params) {
+        let each: Vec<Result<ScenarioResult, String>> = self
+            .scenarios
+            .par_iter()
+            .map(|s| self.scenario_result(s, &params))
+            .collect();
+        for r in each {
+            match r {
                 Ok(r) => results.push(r),
                 Err(e) => {
                     reason = Some(e);

@@ -214,3 +214,137 @@ pub fn draw_all(
     out.extend([svg, png]);
     Ok(out)
 }
+
+/// One controller's Bayesian optimization for the convergence figure.
+#[derive(Clone, Debug)]
+pub struct Convergence {
+    /// The label (`nash`, `lqr`).
+    pub label: String,
+    /// The scalarized objective of each evaluation, in order (None: infeasible).
+    pub values: Vec<Option<f64>>,
+    /// The best scalarized objective of the NSGA-II search over the same number of evaluations
+    /// (its first ones), if it ran.
+    pub nsga2_same_budget: Option<f64>,
+}
+
+fn convergence<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &[Convergence],
+    ylabel: &str,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(e)?;
+    let n = series
+        .iter()
+        .map(|s| s.values.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    let all = series.iter().flat_map(|s| {
+        s.values
+            .iter()
+            .flatten()
+            .copied()
+            .chain(s.nsga2_same_budget)
+    });
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    let (lo, hi) = if lo.is_finite() {
+        let pad = ((hi - lo) * 0.05).max(1e-9);
+        (lo - pad, hi + pad)
+    } else {
+        (0.0, 1.0)
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "Bayesian optimization: each evaluation (dots) and the best so far (line)",
+            (FONT, 16),
+        )
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.5..(n as f64 + 0.5), lo..hi)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("evaluation")
+        .y_desc(ylabel)
+        .label_style((FONT, 12))
+        .draw()
+        .map_err(e)?;
+    for (si, s) in series.iter().enumerate() {
+        let c = COLORS[si % COLORS.len()];
+        chart
+            .draw_series(s.values.iter().enumerate().filter_map(|(i, v)| {
+                v.map(|v| Circle::new(((i + 1) as f64, v), 2, c.mix(0.35).filled()))
+            }))
+            .map_err(e)?;
+        let mut best: Option<f64> = None;
+        let line: Vec<(f64, f64)> = s
+            .values
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| {
+                if let Some(v) = v {
+                    best = Some(best.map_or(*v, |b| b.min(*v)));
+                }
+                best.map(|b| ((i + 1) as f64, b))
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line, c.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("{} (Bayesian optimization)", s.label))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2)));
+        if let Some(v) = s.nsga2_same_budget {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.5, v), (n as f64 + 0.5, v)],
+                    6,
+                    4,
+                    c.stroke_width(1),
+                ))
+                .map_err(e)?
+                .label(format!(
+                    "{}: best of NSGA-II's first {} evaluations",
+                    s.label,
+                    s.values.len()
+                ))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(1)));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Draws `bayes_convergence.{svg,png}` into `dir`; returns the files.
+///
+/// # Errors
+/// [`PlotError`]: the font or a backend failed.
+pub fn draw_convergence(
+    dir: &Path,
+    series: &[Convergence],
+    ylabel: &str,
+) -> Result<Vec<PathBuf>, PlotError> {
+    rollnash_validate::font::register().map_err(PlotError)?;
+    let base = dir.join("bayes_convergence");
+    let svg = base.with_extension("svg");
+    {
+        let root = SVGBackend::new(&svg, (900, 480)).into_drawing_area();
+        convergence(&root, series, ylabel)?;
+        root.present().map_err(e)?;
+    }
+    let png = base.with_extension("png");
+    {
+        let root = BitMapBackend::new(&png, (900, 480)).into_drawing_area();
+        convergence(&root, series, ylabel)?;
+        root.present().map_err(e)?;
+    }
+    Ok(vec![svg, png])
+}

@@ -17,6 +17,30 @@ use crate::search::{Archive, Evaluated};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
+/// Which search evaluated a record.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// NSGA-II ([`crate::search::nsga2`]).
+    #[default]
+    Nsga2,
+    /// Bayesian optimization ([`crate::bayes::bayes`]).
+    Bayes,
+    /// The baseline that scales the Bayesian optimization's objective (`scale = "base-lqr"`).
+    Baseline,
+}
+
+impl Method {
+    /// The name in records and file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Nsga2 => "nsga2",
+            Method::Bayes => "bayes",
+            Method::Baseline => "baseline",
+        }
+    }
+}
+
 /// One line of evaluations.jsonl.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Record {
@@ -25,6 +49,10 @@ pub struct Record {
     pub fingerprint: String,
     /// `nash` or `lqr`.
     pub controller: String,
+    /// The search that evaluated it (absent: `nsga2`); `index` counts within a controller's
+    /// search.
+    #[serde(default)]
+    pub search: Method,
     /// Position in the controller's evaluation order (0-based).
     pub index: usize,
     /// The design and what it gave.

@@ -82,7 +82,7 @@ impl Archive {
         a
     }
 
-    fn insert(&mut self, e: Evaluated) {
+    pub(crate) fn insert(&mut self, e: Evaluated) {
         let k = key(&e.x);
         if !self.index.contains_key(&k) {
             self.index.insert(k, self.items.len());
@@ -158,6 +158,9 @@ pub enum SearchError {
     /// moors stopped with an error.
     #[error("NSGA-II (moors) run: {0}")]
     Run(String),
+    /// egobox refused the Bayesian optimization's configuration or stopped (its message).
+    #[error("Bayesian optimization (egobox): {0}")]
+    Egor(String),
     /// The callback for new evaluations failed (e.g. appending records).
     #[error("{0}")]
     Sink(String),

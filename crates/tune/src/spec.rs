@@ -15,16 +15,24 @@
 //! min = 0.1                      # log-scaled range [min, max], 0 < min < max
 //! max = 10.0
 //!
+//! [bayes]                        # optional: Bayesian optimization of a scalarization too
+//! scalarization = "chebyshev"    # or "weighted-sum"
+//! scale = "base-lqr"             # or one value per objective
+//! weights = [1.0, 1.0, 1.0, 1.0] # optional, default 1 each
+//!
 //! [search]
 //! population = 24
 //! generations = 10
+//! bayes = { evaluations = 40, initial = 16 }   # with [bayes] only; batch = 1 by default
 //!
 //! [quick]                        # --quick
 //! population = 6
 //! generations = 1
 //! max_duration_s = 4.0
+//! bayes = { evaluations = 8, initial = 5 }
 //! ```
 
+use crate::bayes::{BayesBudget, Scalarization};
 use crate::search::Budget;
 use rollnash_scenarios::Metric;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
@@ -40,6 +48,10 @@ pub const MAX_GENERATIONS: usize = 1000;
 pub const MAX_OBJECTIVES: usize = 5;
 /// Largest number of noise seeds.
 pub const MAX_SEEDS: usize = 64;
+/// Largest Bayesian-optimization budget (each GP fit is cubic in the designs evaluated).
+pub const MAX_BAYES_EVALUATIONS: usize = 400;
+/// Largest Bayesian-optimization batch (designs per iteration).
+pub const MAX_BAYES_BATCH: usize = 16;
 
 /// A spec that cannot be used: the file, the field and what is wrong.
 #[derive(Debug, thiserror::Error)]
@@ -128,6 +140,9 @@ pub struct BudgetSpec {
     /// Cap on every scenario's duration (s), e.g. for `--quick`.
     #[serde(default)]
     pub max_duration_s: Option<f64>,
+    /// The Bayesian optimization's budget (required with a `[bayes]` table, refused without).
+    #[serde(default)]
+    pub bayes: Option<BayesBudget>,
 }
 
 impl BudgetSpec {
@@ -139,6 +154,47 @@ impl BudgetSpec {
             offspring: self.offspring,
         }
     }
+}
+
+/// What the Bayesian optimization divides each objective by.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Scale {
+    /// `"base-lqr"`: the objectives of the LQR with the base scenarios' own weights (every
+    /// tuned factor at 1), evaluated once before the search.
+    BaseLqr,
+    /// One value per objective.
+    Values(Vec<f64>),
+}
+
+/// The `[bayes]` table as written.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ScaleFile {
+    Named(String),
+    Values(Vec<f64>),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BayesFile {
+    #[serde(default)]
+    scalarization: Scalarization,
+    #[serde(default)]
+    weights: Option<Vec<f64>>,
+    #[serde(default)]
+    scale: Option<ScaleFile>,
+}
+
+/// The checked `[bayes]` table: what the Bayesian optimization minimizes
+/// ([`crate::bayes::Scalarizer`] once the scale is known).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BayesSettings {
+    /// Chebyshev or weighted sum.
+    pub scalarization: Scalarization,
+    /// One weight per objective (default 1 each).
+    pub weights: Vec<f64>,
+    /// The scales (default `base-lqr`).
+    pub scale: Scale,
 }
 
 fn default_controllers() -> Vec<ControllerKind> {
@@ -171,6 +227,8 @@ struct SpecFile {
     quick: BudgetSpec,
     #[serde(default)]
     reference: Option<Vec<f64>>,
+    #[serde(default)]
+    bayes: Option<BayesFile>,
 }
 
 /// A checked tuning spec.
@@ -203,6 +261,110 @@ pub struct TuneSpec {
     pub quick: BudgetSpec,
     /// The common hypervolume reference point, if given (else 1.1 x the nadir of both fronts).
     pub reference: Option<Vec<f64>>,
+    /// The Bayesian optimization's objective (`[bayes]`), if it runs; its budgets are
+    /// `search.bayes` and `quick.bayes`.
+    pub bayes: Option<BayesSettings>,
+}
+
+fn positive_list(
+    v: &[f64],
+    n: usize,
+    name: &str,
+    field: &impl Fn(&str, String, &str) -> TuneSpecError,
+) -> Result<(), TuneSpecError> {
+    if v.len() != n {
+        return Err(field(
+            name,
+            format!("{} values", v.len()),
+            &format!("must have one value per objective ({n})"),
+        ));
+    }
+    if let Some((i, x)) = v
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !(x.is_finite() && **x > 0.0))
+    {
+        return Err(field(
+            &format!("{name}[{i}]"),
+            x.to_string(),
+            "must be finite and > 0",
+        ));
+    }
+    Ok(())
+}
+
+/// Checks `[bayes]` against `search.bayes` / `quick.bayes` (both required with it, refused
+/// without it) and the budgets' limits.
+fn check_bayes(
+    f: &SpecFile,
+    n_obj: usize,
+    field: &impl Fn(&str, String, &str) -> TuneSpecError,
+) -> Result<Option<BayesSettings>, TuneSpecError> {
+    let Some(b) = &f.bayes else {
+        for (name, budget) in [("search", &f.search), ("quick", &f.quick)] {
+            if budget.bayes.is_some() {
+                return Err(field(
+                    &format!("{name}.bayes"),
+                    "{ ... }".into(),
+                    "a Bayesian-optimization budget needs a [bayes] table (what it minimizes)",
+                ));
+            }
+        }
+        return Ok(None);
+    };
+    for (name, budget) in [("search", &f.search), ("quick", &f.quick)] {
+        let Some(bb) = &budget.bayes else {
+            return Err(field(
+                &format!("{name}.bayes"),
+                "(absent)".into(),
+                "required with a [bayes] table, e.g. bayes = { evaluations = 40, initial = 16 }",
+            ));
+        };
+        let at = |k: &str| format!("{name}.bayes.{k}");
+        if !(3..=MAX_BAYES_EVALUATIONS).contains(&bb.evaluations) {
+            return Err(field(
+                &at("evaluations"),
+                bb.evaluations.to_string(),
+                &format!("must be 3..={MAX_BAYES_EVALUATIONS}"),
+            ));
+        }
+        if !(2..bb.evaluations).contains(&bb.initial) {
+            return Err(field(
+                &at("initial"),
+                bb.initial.to_string(),
+                "must be >= 2 and < evaluations (at least one design chosen by the surrogate)",
+            ));
+        }
+        if !(1..=MAX_BAYES_BATCH).contains(&bb.batch) {
+            return Err(field(
+                &at("batch"),
+                bb.batch.to_string(),
+                &format!("must be 1..={MAX_BAYES_BATCH}"),
+            ));
+        }
+    }
+    let weights = b.weights.clone().unwrap_or_else(|| vec![1.0; n_obj]);
+    positive_list(&weights, n_obj, "bayes.weights", field)?;
+    let scale = match &b.scale {
+        None => Scale::BaseLqr,
+        Some(ScaleFile::Named(s)) if s == "base-lqr" => Scale::BaseLqr,
+        Some(ScaleFile::Named(s)) => {
+            return Err(field(
+                "bayes.scale",
+                format!("\"{s}\""),
+                "must be \"base-lqr\" or one value per objective",
+            ));
+        }
+        Some(ScaleFile::Values(v)) => {
+            positive_list(v, n_obj, "bayes.scale", field)?;
+            Scale::Values(v.clone())
+        }
+    };
+    Ok(Some(BayesSettings {
+        scalarization: b.scalarization,
+        weights,
+        scale,
+    }))
 }
 
 /// Whether `name` is a tunable parameter.
@@ -386,6 +548,7 @@ impl TuneSpec {
                 ));
             }
         }
+        let bayes = check_bayes(&f, objectives.len(), &field)?;
         if let Some(r) = &f.reference {
             if r.len() != objectives.len() {
                 return Err(field(
@@ -454,6 +617,7 @@ impl TuneSpec {
             search: f.search,
             quick: f.quick,
             reference: f.reference,
+            bayes,
         })
     }
 
