@@ -1,19 +1,23 @@
 //! `cargo xtask reproduce-paper [--out DIR] [--mode resolve|cached]
-//! [--equilibrium open-loop|feedback] [--bless]`: both paper scenarios with the rolling Nash
+//! [--equilibrium open-loop|feedback] [--design paper|tuned|DIR|DIR/PREFIX] [--bless]`: both
+//! paper scenarios (with the paper's weights, or tuned ones) with the rolling Nash
 //! controller (open-loop, the paper's, by default; or feedback Nash) and the LQR baseline on the nonlinear plant; prints Table 2 with
 //! the paper's values beside ours and the Nash/LQR ratios, writes DIR/table2.json, DIR/table2.md,
 //! each run's trajectory.csv and metrics.json, Figures 3-6 (SVG and PNG) under DIR/figures, and the
 //! report DIR/index.html with the star flight's animation DIR/star.gif (`rollnash_viz::report`).
 //!
-//! `--bless` also rewrites the golden file tests/golden/table2.json that the test suite compares
-//! against (use it only for an intended change of the numbers, and say why in the commit).
+//! `--bless` also rewrites the golden file tests/golden/table2.json (or, with `--design tuned`,
+//! tests/golden/table2-tuned.json) that the test suite compares against (use it only for an
+//! intended change of the numbers, and say why in the commit).
 
 use crate::outdir;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::output::OUTPUT_FILES;
-use rollnash_scenarios::paper::{Table2, compare_with_golden, run_table2};
+use rollnash_scenarios::paper::{
+    DesignSet, DesignSetError, PAPER_DESIGN, Table2, compare_with_golden, run_table2_with,
+};
 use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
 use rollnash_validate::figures;
 use rollnash_validate::paper;
@@ -24,6 +28,9 @@ use std::time::Instant;
 
 /// Where the golden Table 2 lives, relative to the workspace root.
 pub const GOLDEN: &str = "tests/golden/table2.json";
+
+/// The golden Table 2 of `--design tuned`, relative to the workspace root.
+pub const GOLDEN_TUNED: &str = "tests/golden/table2-tuned.json";
 
 /// Relative tolerance of the golden comparison.
 pub const GOLDEN_REL_TOL: f64 = 1e-6;
@@ -44,7 +51,20 @@ pub struct Args {
     /// holds the open-loop table, is then not compared).
     #[arg(long, value_parser = crate::equilibrium_parser(), default_value = "open-loop")]
     equilibrium: rollnash_rhc::InformationStructure,
-    /// Rewrite tests/golden/table2.json with the computed metrics (open-loop only).
+    /// The weights of the four runs: `paper` (default, the paper's; golden file
+    /// tests/golden/table2.json), `tuned` (the weightings found by `cargo xtask tune`,
+    /// scenarios/tuned-{nash,lqr}-paper-scenario{1,2}.toml, docs/tuning.md; golden file
+    /// tests/golden/table2-tuned.json), a directory holding such `tuned-*` files (a `tune`
+    /// output), or DIR/PREFIX for the files DIR/PREFIX-{nash,lqr}-paper-scenario{1,2}.toml
+    /// (e.g. results/tune/bayes). Each file may change only the weights of the paper scenario.
+    #[arg(
+        long,
+        default_value = "paper",
+        value_name = "paper|tuned|DIR|DIR/PREFIX"
+    )]
+    design: String,
+    /// Rewrite the design's golden file (tests/golden/table2.json, or table2-tuned.json with
+    /// `--design tuned`) with the computed metrics (open-loop only).
     #[arg(long)]
     bless: bool,
     /// Skip the figures (the table and the runs' files are still written).
@@ -79,6 +99,52 @@ fn progress(len: u64) -> ProgressBar {
     bar
 }
 
+/// The design set of `--design` and its golden file (paper and tuned only).
+fn resolve_design(value: &str) -> anyhow::Result<(DesignSet, Option<&'static str>)> {
+    let root = workspace_root();
+    let named = |e: DesignSetError| anyhow::anyhow!("--design {value}: {e}");
+    match value {
+        PAPER_DESIGN => Ok((DesignSet::paper(), Some(GOLDEN))),
+        "tuned" => Ok((
+            DesignSet::from_files("tuned", &root.join("scenarios"), "tuned").map_err(named)?,
+            Some(GOLDEN_TUNED),
+        )),
+        _ => {
+            let p = Path::new(value);
+            let (dir, prefix) = if p.is_dir() {
+                (p.to_path_buf(), "tuned".to_string())
+            } else {
+                let prefix = p
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .filter(|f| !f.is_empty())
+                    .ok_or_else(|| {
+                        anyhow::anyhow!(
+                            "--design {value}: must be paper, tuned, a directory of tuned-* design files, or DIR/PREFIX"
+                        )
+                    })?;
+                let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+                let dir = if dir.as_os_str().is_empty() {
+                    PathBuf::from(".")
+                } else {
+                    dir
+                };
+                if !dir.is_dir() {
+                    anyhow::bail!(
+                        "--design {value}: {} is not a directory (give paper, tuned, a directory of tuned-* design files, or DIR/PREFIX)",
+                        dir.display()
+                    );
+                }
+                (dir, prefix)
+            };
+            Ok((
+                DesignSet::from_files(value, &dir, &prefix).map_err(named)?,
+                None,
+            ))
+        }
+    }
+}
+
 /// Runs `cargo xtask reproduce-paper`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
@@ -89,14 +155,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--bless rewrites the golden open-loop Table 2: not with --equilibrium feedback"
         );
     }
+    // Checked before any run: a design that is not the paper's scenarios with other weights.
+    let (designs, golden) = resolve_design(&args.design)?;
+    if args.bless && golden.is_none() {
+        anyhow::bail!(
+            "--bless: --design {} has no golden file (only paper and tuned have one)",
+            args.design
+        );
+    }
+    let golden_rel = golden.unwrap_or(GOLDEN);
     let mut planned = paper::output_files(!args.no_figures, args.equilibrium);
     planned.extend([INDEX, STAR_ANIMATION].map(String::from));
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
-    let golden_path = workspace_root().join(GOLDEN);
+    let golden_path = workspace_root().join(golden_rel);
+    let mut inputs: Vec<&Path> = vec![golden_path.as_path()];
+    inputs.extend(designs.files.iter().map(PathBuf::as_path));
     // Checked before any run: a bad --out fails at once, not after the simulations.
-    let mut out = outdir::prepare(&args.out, &[golden_path.as_path()], &planned_refs)?;
+    let mut out = outdir::prepare(&args.out, &inputs, &planned_refs)?;
+    if designs.name != PAPER_DESIGN {
+        println!(
+            "design {}: {}",
+            designs.name,
+            designs
+                .files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let bar = progress(4);
-    let (table, results) = run_table2(mode, args.equilibrium, |label| {
+    let (table, results) = run_table2_with(&designs, mode, args.equilibrium, |label| {
         bar.set_message(label.to_string());
         bar.inc(1);
     })
@@ -167,6 +256,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "table": "paper Table 2",
         "mode": format!("{mode:?}"),
         "equilibrium": args.equilibrium.name(),
+        "design": designs.name,
     });
     outdir::commit(out, fields)?;
     let mut problems = paper::flagged_runs(&results);
@@ -179,19 +269,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
         println!("blessed {}", golden_path.display());
     } else if feedback {
-        println!("golden check: not run ({GOLDEN} holds the open-loop table)");
+        println!("golden check: not run ({golden_rel} holds the open-loop table)");
+    } else if golden.is_none() {
+        println!(
+            "golden check: not run (no golden file for --design {})",
+            args.design
+        );
     } else if let Ok(text) = std::fs::read_to_string(&golden_path) {
         let golden: Table2 = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", golden_path.display()))?;
         let diffs = compare_with_golden(&table, &golden, GOLDEN_REL_TOL);
         if diffs.is_empty() {
-            println!("golden check: all metrics within {GOLDEN_REL_TOL:e} relative of {GOLDEN}");
+            println!(
+                "golden check: all metrics within {GOLDEN_REL_TOL:e} relative of {golden_rel}"
+            );
         } else {
             for d in &diffs {
                 eprintln!("golden mismatch: {d}");
             }
             problems.push(format!(
-                "{} metric(s) differ from {GOLDEN}; if the change is intended, rerun with --bless",
+                "{} metric(s) differ from {golden_rel}; if the change is intended, rerun with --bless",
                 diffs.len()
             ));
         }

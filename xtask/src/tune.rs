@@ -706,10 +706,17 @@ fn write_report(
     outdir::stage_figures(dir, out, |tmp| {
         let mut files = rollnash_tune::plots::draw_all(tmp, &series, &names, &reference)?;
         if bayes.is_some() {
+            let level = bayes
+                .and_then(|b| b.baseline)
+                .map(|_| rollnash_tune::plots::Level {
+                    value: 1.0,
+                    label: "J = 1: the LQR with the base weights".into(),
+                });
             files.extend(rollnash_tune::plots::draw_convergence(
                 tmp,
                 &convergence,
                 "scalarized objective J",
+                level.as_ref(),
             )?);
         }
         Ok::<_, rollnash_tune::plots::PlotError>(files)

@@ -11,7 +11,9 @@ use crate::config::{ControllerKind, ControllerMode, InformationStructure, Scenar
 use crate::controllers::{Design, DesignError, run_with};
 use crate::metrics::{Metric, Metrics};
 use crate::sim::{SimOptions, SimResult, SolveTimeStats};
+use crate::weights::QScaling;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// One metric of Table 2 as the paper prints it (its row label is [`Metric::description`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -72,11 +74,22 @@ pub struct Table2Entry {
 pub struct Table2 {
     /// What produced it (command and settings), for the reader of the JSON.
     pub produced_by: String,
+    /// The weights' design set ([`DesignSet::name`]; absent in JSON: `paper`, the paper's).
+    #[serde(default = "paper_name", skip_serializing_if = "is_paper")]
+    pub design: String,
     /// The rolling Nash controller's equilibrium (absent in JSON: open-loop, the paper's).
     #[serde(default, skip_serializing_if = "is_open_loop")]
     pub equilibrium: InformationStructure,
     /// The runs, scenario 1 then 2, Nash then LQR.
     pub entries: Vec<Table2Entry>,
+}
+
+fn paper_name() -> String {
+    PAPER_DESIGN.to_string()
+}
+
+fn is_paper(d: &String) -> bool {
+    d == PAPER_DESIGN
 }
 
 fn is_open_loop(e: &InformationStructure) -> bool {
@@ -109,6 +122,189 @@ impl Table2 {
 /// The two paper scenarios with the given controller and Nash mode.
 pub fn paper_scenarios() -> [Scenario; 2] {
     [paper_scenario1(), paper_scenario2()]
+}
+
+/// The name of the paper's own weights ([`DesignSet::paper`]).
+pub const PAPER_DESIGN: &str = "paper";
+
+/// The weights of one controller in one scenario: what a design set may change.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Weights {
+    /// rho_w1.
+    pub rho_w1: f64,
+    /// rho_w2.
+    pub rho_w2: f64,
+    /// The per-block scalings of Q_1 and Q_2.
+    pub q_scaling: QScaling,
+}
+
+impl Weights {
+    /// The weights of a scenario's controller.
+    pub fn of(s: &Scenario) -> Self {
+        Weights {
+            rho_w1: s.controller.rho_w1,
+            rho_w2: s.controller.rho_w2,
+            q_scaling: s.controller.q_scaling,
+        }
+    }
+
+    fn apply(&self, s: &mut Scenario) {
+        s.controller.rho_w1 = self.rho_w1;
+        s.controller.rho_w2 = self.rho_w2;
+        s.controller.q_scaling = self.q_scaling;
+    }
+}
+
+/// The weights of the four Table 2 runs: the paper's, or designs read from scenario files
+/// (e.g. those `cargo xtask tune` writes), `reproduce-paper --design`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignSet {
+    /// `paper`, or what names the files (e.g. `tuned`).
+    pub name: String,
+    /// `weights[scenario][controller]`: scenario 1 and 2, rolling Nash then LQR.
+    pub weights: [[Weights; 2]; 2],
+    /// The files read (empty for the paper's).
+    pub files: Vec<PathBuf>,
+}
+
+/// A design file that cannot stand for a paper scenario's weights.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DesignSetError {
+    /// The file is missing or is not a valid scenario.
+    #[error("{path}: {message}")]
+    File {
+        /// The design file.
+        path: PathBuf,
+        /// What is wrong (the scenario crate's error).
+        message: String,
+    },
+    /// The file is for the other controller.
+    #[error("{path}: controller.kind = {found:?}: this file must hold the {expected:?} design")]
+    Kind {
+        /// The design file.
+        path: PathBuf,
+        /// The kind the file name says.
+        expected: ControllerKind,
+        /// The kind it holds.
+        found: ControllerKind,
+    },
+    /// The file changes more of the scenario than the weights.
+    #[error(
+        "{path}: `{field}` differs from {scenario}: a design file may change only the name, controller.kind, mode, rho_w1, rho_w2 and q_scaling"
+    )]
+    Differs {
+        /// The design file.
+        path: PathBuf,
+        /// The paper scenario it stands for.
+        scenario: String,
+        /// The first differing field (dotted path).
+        field: String,
+    },
+}
+
+/// The first dotted path at which two TOML values differ.
+fn first_difference(a: &toml::Value, b: &toml::Value, at: &str) -> Option<String> {
+    match (a, b) {
+        (toml::Value::Table(x), toml::Value::Table(y)) => {
+            let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            keys.into_iter().find_map(|k| {
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => first_difference(u, v, &path),
+                    _ => Some(path),
+                }
+            })
+        }
+        _ => (a != b).then(|| at.to_string()),
+    }
+}
+
+impl DesignSet {
+    /// The paper's weights (those of the built-in scenarios).
+    pub fn paper() -> Self {
+        let [s1, s2] = paper_scenarios();
+        let (w1, w2) = (Weights::of(&s1), Weights::of(&s2));
+        DesignSet {
+            name: PAPER_DESIGN.into(),
+            weights: [[w1.clone(), w1], [w2.clone(), w2]],
+            files: Vec::new(),
+        }
+    }
+
+    /// The file names of a set: `{prefix}-{nash|lqr}-paper-scenario{1|2}.toml`, as
+    /// `[scenario][controller]`.
+    pub fn file_names(prefix: &str) -> [[String; 2]; 2] {
+        [1, 2].map(|i| ["nash", "lqr"].map(|c| format!("{prefix}-{c}-paper-scenario{i}.toml")))
+    }
+
+    /// Reads the four design files `dir/{prefix}-{nash|lqr}-paper-scenario{1|2}.toml`. Each must
+    /// be the paper scenario it names with only the name, the controller's kind (the one its
+    /// name says), mode and weights changed: anything else is refused, naming the field.
+    ///
+    /// # Errors
+    /// [`DesignSetError`] for the first file that is missing, unparsable, of the other
+    /// controller, or changes more than the weights.
+    pub fn from_files(name: &str, dir: &Path, prefix: &str) -> Result<Self, DesignSetError> {
+        let papers = paper_scenarios();
+        let names = Self::file_names(prefix);
+        let mut files = Vec::new();
+        let mut weights = Self::paper().weights;
+        for (si, paper) in papers.iter().enumerate() {
+            for (ci, kind) in [ControllerKind::Nash, ControllerKind::Lqr]
+                .into_iter()
+                .enumerate()
+            {
+                let path = dir.join(&names[si][ci]);
+                let f = Scenario::from_path(&path).map_err(|e| DesignSetError::File {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })?;
+                if f.controller.kind != kind {
+                    return Err(DesignSetError::Kind {
+                        path,
+                        expected: kind,
+                        found: f.controller.kind,
+                    });
+                }
+                let w = Weights::of(&f);
+                let mut same = f.clone();
+                same.name = paper.name.clone();
+                same.controller.kind = paper.controller.kind;
+                same.controller.mode = paper.controller.mode;
+                Weights::of(paper).apply(&mut same);
+                if &same != paper {
+                    let text = |s: &Scenario| {
+                        s.to_toml_string()
+                            .ok()
+                            .and_then(|t| t.parse::<toml::Table>().ok())
+                            .map(toml::Value::Table)
+                    };
+                    let field = match (text(&same), text(paper)) {
+                        (Some(a), Some(b)) => first_difference(&a, &b, ""),
+                        _ => None,
+                    }
+                    .unwrap_or_else(|| "a field".into());
+                    return Err(DesignSetError::Differs {
+                        path,
+                        scenario: paper.name.clone(),
+                        field,
+                    });
+                }
+                weights[si][ci] = w;
+                files.push(path);
+            }
+        }
+        Ok(DesignSet {
+            name: name.to_string(),
+            weights,
+            files,
+        })
+    }
 }
 
 /// Runs one (scenario, controller) pair of Table 2.
@@ -195,14 +391,29 @@ pub fn compare_with_golden(got: &Table2, golden: &Table2, rel_tol: f64) -> Vec<S
 pub fn run_table2(
     mode: ControllerMode,
     equilibrium: InformationStructure,
+    on_run: impl FnMut(&str),
+) -> Result<(Table2, Vec<SimResult>), DesignError> {
+    run_table2_with(&DesignSet::paper(), mode, equilibrium, on_run)
+}
+
+/// [`run_table2`] with the weights of `designs` (`reproduce-paper --design`).
+pub fn run_table2_with(
+    designs: &DesignSet,
+    mode: ControllerMode,
+    equilibrium: InformationStructure,
     mut on_run: impl FnMut(&str),
 ) -> Result<(Table2, Vec<SimResult>), DesignError> {
     let mut entries = Vec::new();
     let mut results = Vec::new();
-    for scenario in paper_scenarios() {
-        for kind in [ControllerKind::Nash, ControllerKind::Lqr] {
+    for (si, scenario) in paper_scenarios().into_iter().enumerate() {
+        for (ci, kind) in [ControllerKind::Nash, ControllerKind::Lqr]
+            .into_iter()
+            .enumerate()
+        {
             on_run(&format!("{} / {kind:?}", scenario.name));
-            let (entry, result) = run_entry(&scenario, kind, mode, equilibrium)?;
+            let mut s = scenario.clone();
+            designs.weights[si][ci].apply(&mut s);
+            let (entry, result) = run_entry(&s, kind, mode, equilibrium)?;
             entries.push(entry);
             results.push(result);
         }
@@ -214,12 +425,32 @@ pub fn run_table2(
     Ok((
         Table2 {
             produced_by: format!(
-                "cargo xtask reproduce-paper (rolling {}Nash in {mode_name} mode; conventions.md; nonlinear plant, RK4 with 20 sub-steps per period)",
+                "cargo xtask reproduce-paper{} (rolling {}Nash in {mode_name} mode; conventions.md; nonlinear plant, RK4 with 20 sub-steps per period{})",
+                if designs.name == PAPER_DESIGN {
+                    String::new()
+                } else {
+                    format!(" --design {}", designs.name)
+                },
                 match equilibrium {
                     InformationStructure::OpenLoop => "",
                     InformationStructure::Feedback => "feedback ",
+                },
+                if designs.files.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; weights of {}",
+                        designs
+                            .files
+                            .iter()
+                            .filter_map(|f| f.file_name())
+                            .map(|f| f.to_string_lossy().into_owned())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
                 }
             ),
+            design: designs.name.clone(),
             equilibrium,
             entries,
         },

@@ -227,10 +227,20 @@ pub struct Convergence {
     pub nsga2_same_budget: Option<f64>,
 }
 
+/// A labelled horizontal line of the convergence figure (e.g. J = 1 for the baseline).
+#[derive(Clone, Debug)]
+pub struct Level {
+    /// The value.
+    pub value: f64,
+    /// The legend text.
+    pub label: String,
+}
+
 fn convergence<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     series: &[Convergence],
     ylabel: &str,
+    level: Option<&Level>,
 ) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(e)?;
     let n = series
@@ -245,6 +255,7 @@ fn convergence<DB: DrawingBackend>(
             .flatten()
             .copied()
             .chain(s.nsga2_same_budget)
+            .chain(level.map(|l| l.value))
     });
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
@@ -269,9 +280,20 @@ fn convergence<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("evaluation")
         .y_desc(ylabel)
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .label_style((FONT, 12))
         .draw()
         .map_err(e)?;
+    if let Some(l) = level {
+        chart
+            .draw_series(LineSeries::new(
+                [(0.5, l.value), (n as f64 + 0.5, l.value)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(e)?
+            .label(l.label.clone())
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(1)));
+    }
     for (si, s) in series.iter().enumerate() {
         let c = COLORS[si % COLORS.len()];
         chart
@@ -331,19 +353,20 @@ pub fn draw_convergence(
     dir: &Path,
     series: &[Convergence],
     ylabel: &str,
+    level: Option<&Level>,
 ) -> Result<Vec<PathBuf>, PlotError> {
     rollnash_validate::font::register().map_err(PlotError)?;
     let base = dir.join("bayes_convergence");
     let svg = base.with_extension("svg");
     {
         let root = SVGBackend::new(&svg, (900, 480)).into_drawing_area();
-        convergence(&root, series, ylabel)?;
+        convergence(&root, series, ylabel, level)?;
         root.present().map_err(e)?;
     }
     let png = base.with_extension("png");
     {
         let root = BitMapBackend::new(&png, (900, 480)).into_drawing_area();
-        convergence(&root, series, ylabel)?;
+        convergence(&root, series, ylabel, level)?;
         root.present().map_err(e)?;
     }
     Ok(vec![svg, png])
