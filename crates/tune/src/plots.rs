@@ -236,40 +236,61 @@ pub struct Level {
     pub label: String,
 }
 
+/// The y range of the convergence panels: every value (`zoom` false), or from the best value to
+/// 20 % above the best of the NSGA-II lines and the level (`zoom` true), padded by 5 %.
+fn convergence_range(series: &[Convergence], level: Option<&Level>, zoom: bool) -> (f64, f64) {
+    let all: Vec<f64> = series
+        .iter()
+        .flat_map(|s| {
+            s.values
+                .iter()
+                .flatten()
+                .copied()
+                .chain(s.nsga2_same_budget)
+        })
+        .chain(level.map(|l| l.value))
+        .filter(|v| v.is_finite())
+        .collect();
+    let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if zoom {
+        let anchor = series
+            .iter()
+            .filter_map(|s| s.nsga2_same_budget)
+            .chain(level.map(|l| l.value))
+            .fold(lo, f64::max);
+        hi = hi.min(anchor + 0.2 * (anchor - lo).max(0.05 * lo.abs()));
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
 fn convergence<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     series: &[Convergence],
     ylabel: &str,
     level: Option<&Level>,
+    zoom: bool,
 ) -> Result<(), PlotError> {
-    root.fill(&WHITE).map_err(e)?;
     let n = series
         .iter()
         .map(|s| s.values.len())
         .max()
         .unwrap_or(1)
         .max(2);
-    let all = series.iter().flat_map(|s| {
-        s.values
-            .iter()
-            .flatten()
-            .copied()
-            .chain(s.nsga2_same_budget)
-            .chain(level.map(|l| l.value))
-    });
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-        (a.min(v), b.max(v))
-    });
-    let (lo, hi) = if lo.is_finite() {
-        let pad = ((hi - lo) * 0.05).max(1e-9);
-        (lo - pad, hi + pad)
-    } else {
-        (0.0, 1.0)
-    };
+    let (lo, hi) = convergence_range(series, level, zoom);
+    let inside = move |v: f64| (lo..=hi).contains(&v);
     let mut chart = ChartBuilder::on(root)
         .caption(
-            "Bayesian optimization: each evaluation (dots) and the best so far (line)",
-            (FONT, 16),
+            if zoom {
+                "near the best"
+            } else {
+                "each evaluation (dots) and the best so far (line)"
+            },
+            (FONT, 15),
         )
         .margin(12)
         .x_label_area_size(36)
@@ -298,7 +319,8 @@ fn convergence<DB: DrawingBackend>(
         let c = COLORS[si % COLORS.len()];
         chart
             .draw_series(s.values.iter().enumerate().filter_map(|(i, v)| {
-                v.map(|v| Circle::new(((i + 1) as f64, v), 2, c.mix(0.35).filled()))
+                v.filter(|v| inside(*v))
+                    .map(|v| Circle::new(((i + 1) as f64, v), 2, c.mix(0.35).filled()))
             }))
             .map_err(e)?;
         let mut best: Option<f64> = None;
@@ -310,7 +332,7 @@ fn convergence<DB: DrawingBackend>(
                 if let Some(v) = v {
                     best = Some(best.map_or(*v, |b| b.min(*v)));
                 }
-                best.map(|b| ((i + 1) as f64, b))
+                best.map(|b| ((i + 1) as f64, b.min(hi)))
             })
             .collect();
         chart
@@ -335,14 +357,34 @@ fn convergence<DB: DrawingBackend>(
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(1)));
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    if zoom {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 12))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
+    }
     Ok(())
+}
+
+fn convergence_panels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &[Convergence],
+    ylabel: &str,
+    level: Option<&Level>,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(e)?;
+    let root = root
+        .titled(
+            "Bayesian optimization of the scalarized objective",
+            (FONT, 17),
+        )
+        .map_err(e)?;
+    let (left, right) = root.split_horizontally(520);
+    convergence(&left, series, ylabel, level, false)?;
+    convergence(&right, series, ylabel, level, true)
 }
 
 /// Draws `bayes_convergence.{svg,png}` into `dir`; returns the files.
@@ -359,14 +401,14 @@ pub fn draw_convergence(
     let base = dir.join("bayes_convergence");
     let svg = base.with_extension("svg");
     {
-        let root = SVGBackend::new(&svg, (900, 480)).into_drawing_area();
-        convergence(&root, series, ylabel, level)?;
+        let root = SVGBackend::new(&svg, (1200, 500)).into_drawing_area();
+        convergence_panels(&root, series, ylabel, level)?;
         root.present().map_err(e)?;
     }
     let png = base.with_extension("png");
     {
-        let root = BitMapBackend::new(&png, (900, 480)).into_drawing_area();
-        convergence(&root, series, ylabel, level)?;
+        let root = BitMapBackend::new(&png, (1200, 500)).into_drawing_area();
+        convergence_panels(&root, series, ylabel, level)?;
         root.present().map_err(e)?;
     }
     Ok(vec![svg, png])
