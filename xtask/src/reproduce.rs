@@ -56,7 +56,9 @@ pub struct Args {
     /// scenarios/tuned-{nash,lqr}-paper-scenario{1,2}.toml, docs/tuning.md; golden file
     /// tests/golden/table2-tuned.json), a directory holding such `tuned-*` files (a `tune`
     /// output), or DIR/PREFIX for the files DIR/PREFIX-{nash,lqr}-paper-scenario{1,2}.toml
-    /// (e.g. results/tune/bayes). Each file may change only the weights of the paper scenario.
+    /// (e.g. results/tune/bayes). Each file may change only the weights of the paper scenario;
+    /// its `mode` is not used (`--mode` sets it). A directory named `paper` or `tuned` is
+    /// given as `./paper` or `./tuned`.
     #[arg(
         long,
         default_value = "paper",

@@ -1,5 +1,7 @@
 //! `cargo xtask tune SPEC.toml [--quick] [--out DIR] [--threads N] [--shard K/N] [--from DIR]...`:
-//! the weight search of rollnash-tune for each controller of the spec (docs/tuning.md).
+//! the weight search of rollnash-tune for each controller of the spec (docs/tuning.md): NSGA-II,
+//! then, with a `[bayes]` table, Bayesian optimization of its scalarization (with
+//! `scale = "base-lqr"`, the base LQR is evaluated first and recorded as the `baseline`).
 //!
 //! Records: every new evaluation is appended to `DIR/checkpoint.jsonl` as soon as its batch is
 //! done; a later run with the same spec and budget into the same DIR (or with `--from` naming
@@ -270,7 +272,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // The Bayesian optimization's scale, when it is the base LQR's objectives: evaluated first
     // (a handful of runs), so that a baseline that fails stops the command before the searches.
     let baseline = match &spec.bayes {
-        Some(b) if b.scale == Scale::BaseLqr => {
+        // A shard with no controller has nothing to scale.
+        Some(b) if b.scale == Scale::BaseLqr && !mine.is_empty() => {
             let found = pre
                 .iter()
                 .find(|r| r.search == Method::Baseline && r.controller == "lqr")
@@ -295,6 +298,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     a.spec.display(),
                     e.outcome.reason.clone().unwrap_or_default()
                 );
+            }
+            for (m, v) in spec.objectives.iter().zip(&e.outcome.objectives) {
+                if !v.is_some_and(|v| v.is_finite() && v > 0.0) {
+                    bail!(
+                        "{}: bayes.scale = \"base-lqr\": the LQR with the base scenarios' own weights has {} = {}, and a scale must be finite and > 0; give bayes.scale one value per objective",
+                        a.spec.display(),
+                        m.name(),
+                        v.map_or("none".to_string(), |v| v.to_string())
+                    );
+                }
             }
             Some(e)
         }
@@ -782,11 +795,6 @@ fn bayes_report(
     } else {
         "the spec's `bayes.scale`"
     };
-    let budget = if let Some((_, r)) = b.runs.iter().next() {
-        r.archive.items().len()
-    } else {
-        0
-    };
     let _ = writeln!(
         md,
         "\n## Bayesian optimization of one scalarized objective\n\n{formula} over the objectives f = ({}), weights w = ({}), scales s = ({}): {scale_from}. Search seed {}.\n",
@@ -805,7 +813,7 @@ fn bayes_report(
     );
     let _ = writeln!(
         md,
-        "| controller | evaluations | infeasible | best J (design) | NSGA-II best J, same number of evaluations | NSGA-II best J, all evaluations |\n|---|---:|---:|---:|---:|---:|"
+        "| controller | evaluations | infeasible | best J (design) | NSGA-II best J, its first designs (as many) | NSGA-II best J, all evaluations |\n|---|---:|---:|---:|---:|---:|"
     );
     let mut json = serde_json::json!({
         "scalarization": sc.kind.name(), "weights": sc.weights, "scale": sc.scale,
@@ -819,13 +827,14 @@ fn bayes_report(
         let items = run.archive.items();
         let best = best_of(items, sc);
         let nsga = archives.get(name).map(|a| a.items()).unwrap_or(&[]);
-        let same = best_of(&nsga[..items.len().min(nsga.len())], sc).map(|(_, j)| j);
+        let first = items.len().min(nsga.len());
+        let same = best_of(&nsga[..first], sc).map(|(_, j)| j);
         let all_nsga = best_of(nsga, sc);
         let infeasible = items.iter().filter(|e| !e.outcome.feasible).count();
         let show = |v: Option<f64>| v.map(fmt).unwrap_or_else(|| "none".into());
         let _ = writeln!(
             md,
-            "| {name} | {} | {infeasible} | {} | {} | {} |",
+            "| {name} | {} | {infeasible} | {} | {} ({first}) | {} |",
             items.len(),
             best.map(|(i, j)| format!("{} (#{i})", fmt(j)))
                 .unwrap_or_else(|| "none".into()),
@@ -837,7 +846,7 @@ fn bayes_report(
         json["controllers"][*name] = serde_json::json!({
             "evaluations": items.len(), "infeasible": infeasible,
             "best": best.map(|(i, j)| serde_json::json!({"index": i, "j": j})),
-            "nsga2_same_budget_j": same,
+            "nsga2_same_budget_j": same, "nsga2_same_budget_designs": first,
             "nsga2_all": all_nsga.map(|(i, j)| serde_json::json!({"index": i, "j": j, "evaluations": nsga.len()})),
             "stopped": run.error,
         });
@@ -894,7 +903,7 @@ fn bayes_report(
         conv.push(rollnash_tune::plots::Convergence {
             label: name.to_string(),
             values: items.iter().map(|e| sc.of(&e.outcome)).collect(),
-            nsga2_same_budget: same,
+            nsga2_same_budget: same.map(|j| (j, first)),
         });
         if let Some((i, j)) = best
             && let Some(e) = items.get(i)
@@ -903,7 +912,6 @@ fn bayes_report(
             best_designs.push((*name, i, j, e.clone(), d));
         }
     }
-    let _ = budget;
     if sc.kind == Scalarization::Chebyshev
         && b.baseline.is_some()
         && sc.weights.iter().all(|w| *w == 1.0)

@@ -198,6 +198,16 @@ fn bad_specs_name_the_file_and_field() {
             "weights = [1.0, 2.0]",
             "bayes.weights",
         ),
+        (
+            "bayes = { evaluations = 4, initial = 3 }",
+            "bayes = { evaluations = 6, initial = 2, batch = 3 }",
+            "search.bayes.batch = 3: must divide evaluations - initial = 4",
+        ),
+        (
+            "scale = \"base-lqr\"",
+            "scale = 1.5",
+            "bayes.scale = 1.5: must be \"base-lqr\" or a list",
+        ),
     ] {
         let bad = text.replacen(from, to, 1);
         assert_ne!(bad, text, "{from}");

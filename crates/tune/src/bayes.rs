@@ -89,7 +89,8 @@ impl Scalarizer {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BayesBudget {
-    /// Designs evaluated in all, the initial ones included.
+    /// Designs evaluated in all, the initial ones included (at most: a proposal that repeats an
+    /// evaluated design is not evaluated again). `evaluations - initial` is a multiple of `batch`.
     pub evaluations: usize,
     /// Designs of the initial Latin hypercube.
     pub initial: usize,
@@ -149,14 +150,17 @@ pub fn best_so_far(items: &[Evaluated], s: &Scalarizer) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// The unwinding payload that stops egobox after the sink failed.
+struct SinkStop;
+
 /// Runs EGO on `problem`, minimizing `scalarizer`'s `J` over `[0, 1]^n` with `budget` and
 /// `seed`, evaluating through `archive` (designs already in it are not evaluated again, so a
 /// preloaded archive replays a search). `sink` gets each batch of new evaluations, in order, as
 /// soon as it is done; its error stops the search.
 ///
 /// # Errors
-/// [`SearchError::Egor`]: egobox refused the configuration or stopped; [`SearchError::Sink`]:
-/// the sink's error.
+/// [`SearchError::Egor`]: egobox refused the configuration, stopped, or panicked (the archive
+/// keeps what was evaluated); [`SearchError::Sink`]: the sink's error (the search stops at once).
 pub fn bayes<P: Problem>(
     problem: &P,
     scalarizer: &Scalarizer,
@@ -189,11 +193,16 @@ pub fn bayes<P: Problem>(
                     outcome: problem.evaluate(x),
                 })
                 .collect();
-            if let Err(e) = sink(&done) {
-                *failed = Some(e);
-            }
+            let sink_failed = sink(&done).err();
             for e in done {
                 arch.insert(e);
+            }
+            if let Some(e) = sink_failed {
+                *failed = Some(e);
+                drop(guard);
+                // Stop egobox at once (it would go on fitting GPs to NaNs); caught below.
+                // resume_unwind does not run the panic hook: nothing is printed.
+                std::panic::resume_unwind(Box::new(SinkStop));
             }
         }
         let mut y = Array2::from_elem((rows.len(), 1), f64::NAN);
@@ -207,17 +216,29 @@ pub fn bayes<P: Problem>(
     let mut xlimits = Array2::zeros((n, 2));
     xlimits.column_mut(1).fill(1.0);
     let batch = budget.batch.max(1);
-    let run = EgorBuilder::optimize(objective)
-        .configure(|c| {
-            c.n_doe(budget.initial)
-                .max_iters(budget.iterations())
-                .configure_qei(|q| q.batch(batch))
-                .failsafe_strategy(FailsafeStrategy::Viability)
-                .seed(seed)
-        })
-        .min_within(&xlimits)
-        .map_err(|e| SearchError::Egor(e.to_string()))
-        .and_then(|egor| egor.run().map_err(|e| SearchError::Egor(e.to_string())));
+    // egobox has `expect`s on paths a search can reach (a surrogate that cannot be trained); a
+    // panic there becomes an error, and the archive (with every evaluation) is kept.
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        EgorBuilder::optimize(objective)
+            .configure(|c| {
+                c.n_doe(budget.initial)
+                    .max_iters(budget.iterations())
+                    .configure_qei(|q| q.batch(batch))
+                    .failsafe_strategy(FailsafeStrategy::Viability)
+                    .seed(seed)
+            })
+            .min_within(&xlimits)
+            .map_err(|e| SearchError::Egor(e.to_string()))
+            .and_then(|egor| egor.run().map_err(|e| SearchError::Egor(e.to_string())))
+    }))
+    .unwrap_or_else(|payload| {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "stopped".into());
+        Err(SearchError::Egor(format!("egobox panicked: {message}")))
+    });
     let (arch, _, failed) = state.into_inner().unwrap_or_else(|p| p.into_inner());
     *archive = arch;
     if let Some(e) = failed {

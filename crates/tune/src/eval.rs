@@ -146,7 +146,8 @@ impl WeightProblem {
                 s.name, design.spectral_radius
             ));
         }
-        // The seeds' runs in parallel (a Bayesian optimization evaluates one design at a time);
+        // The seeds' runs in parallel (a Bayesian optimization often evaluates one design at a
+        // time); every run goes, even after a failure, so that the first failure is the same one;
         // collected in seed order, so the first failure and the medians do not depend on the
         // thread count.
         let runs: Vec<Result<rollnash_scenarios::SimResult, String>> = self

@@ -1,11 +1,13 @@
 //! # rollnash-tune
 //!
-//! Multi-objective tuning of the cost weights of rolling Nash and of the LQR baseline
-//! (`cargo xtask tune`, docs/tuning.md): the tuning factors `rho_wj` and per-block scalings of
-//! `Q_1`, `Q_2` (`rollnash_scenarios::weights::QScaling`), searched on log scales by NSGA-II
-//! (the `moors` crate), and a scalarization of them by Bayesian optimization (`egobox-ego`), with the same budget and seed for both controllers; objectives are Table 2
-//! metrics over scenarios and noise seeds; infeasible designs (unstable, slack cable, no game) are
-//! recorded with their reason and never enter a front.
+//! Tuning of the cost weights of rolling Nash and of the LQR baseline (`cargo xtask tune`,
+//! docs/tuning.md): the tuning factors `rho_wj` and per-block scalings of `Q_1`, `Q_2`
+//! (`rollnash_scenarios::weights::QScaling`) on log scales, with the same budget and seed for
+//! both controllers. NSGA-II (the `moors` crate) finds the Pareto fronts of the objectives (Table 2
+//! metrics over scenarios and noise seeds); Bayesian optimization (`egobox-ego`) minimizes one
+//! scalarization of them (Chebyshev or weighted sum) with a small budget. Infeasible designs
+//! (unstable, slack cable, no game) are recorded with their reason and never enter a front or
+//! count as best.
 //!
 //! - [`spec`]: the TOML spec, checked before any work;
 //! - [`bayes`]: Bayesian optimization (EGO with a GP surrogate, the `egobox-ego` crate) of a
@@ -15,7 +17,8 @@
 //! - [`eval`]: one design on the scenarios and seeds (the validation backend's design and run);
 //! - [`pareto`]: non-dominated sets and the exact hypervolume;
 //! - [`report`]: records (JSONL), fronts (CSV), hypervolumes, the Nash-versus-LQR answer;
-//! - [`plots`]: the pairwise front plots and the parallel-coordinates plot (svg + png).
+//! - [`plots`]: the pairwise front plots, the parallel-coordinates plot and the Bayesian
+//!   optimization's convergence (svg + png).
 //!
 //! What it does NOT do: no command line, progress bar or output-directory discipline (the xtask
 //! binary has them); no N-drone weights; no multi-objective Bayesian optimization (the fronts are NSGA-II's).

@@ -1,7 +1,9 @@
 //! The figures of a tuning run (plotters, svg + png, text in the shipped font of
 //! `rollnash_validate::font`): every pair of objectives with both controllers' fronts on the same
-//! axes (all feasible designs faint, fronts solid), and a parallel-coordinates plot of both fronts
-//! (each objective divided by the common reference point).
+//! axes (all feasible designs faint, fronts solid), a parallel-coordinates plot of both fronts
+//! (each objective divided by the common reference point), and the Bayesian optimization's
+//! convergence (every evaluation's scalarized objective and the best so far, with NSGA-II's best
+//! over as many designs; a second panel near the best).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -222,9 +224,9 @@ pub struct Convergence {
     pub label: String,
     /// The scalarized objective of each evaluation, in order (None: infeasible).
     pub values: Vec<Option<f64>>,
-    /// The best scalarized objective of the NSGA-II search over the same number of evaluations
-    /// (its first ones), if it ran.
-    pub nsga2_same_budget: Option<f64>,
+    /// The best scalarized objective of the NSGA-II search over its first designs, as many as
+    /// the Bayesian optimization's (or all, if fewer), and that count, if it ran.
+    pub nsga2_same_budget: Option<(f64, usize)>,
 }
 
 /// A labelled horizontal line of the convergence figure (e.g. J = 1 for the baseline).
@@ -246,7 +248,7 @@ fn convergence_range(series: &[Convergence], level: Option<&Level>, zoom: bool) 
                 .iter()
                 .flatten()
                 .copied()
-                .chain(s.nsga2_same_budget)
+                .chain(s.nsga2_same_budget.map(|(j, _)| j))
         })
         .chain(level.map(|l| l.value))
         .filter(|v| v.is_finite())
@@ -256,7 +258,7 @@ fn convergence_range(series: &[Convergence], level: Option<&Level>, zoom: bool) 
     if zoom {
         let anchor = series
             .iter()
-            .filter_map(|s| s.nsga2_same_budget)
+            .filter_map(|s| s.nsga2_same_budget.map(|(j, _)| j))
             .chain(level.map(|l| l.value))
             .fold(lo, f64::max);
         hi = hi.min(anchor + 0.2 * (anchor - lo).max(0.05 * lo.abs()));
@@ -340,7 +342,7 @@ fn convergence<DB: DrawingBackend>(
             .map_err(e)?
             .label(format!("{} (Bayesian optimization)", s.label))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2)));
-        if let Some(v) = s.nsga2_same_budget {
+        if let Some((v, count)) = s.nsga2_same_budget {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(0.5, v), (n as f64 + 0.5, v)],
@@ -350,9 +352,8 @@ fn convergence<DB: DrawingBackend>(
                 ))
                 .map_err(e)?
                 .label(format!(
-                    "{}: best of NSGA-II's first {} evaluations",
-                    s.label,
-                    s.values.len()
+                    "{}: best of NSGA-II's first {count} designs",
+                    s.label
                 ))
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(1)));
         }

@@ -53,7 +53,8 @@ pub struct Record {
     /// search.
     #[serde(default)]
     pub search: Method,
-    /// Position in the controller's evaluation order (0-based).
+    /// Position in the evaluation order of the controller's search (`search`), 0-based: each
+    /// (controller, search) pair counts on its own.
     pub index: usize,
     /// The design and what it gave.
     #[serde(flatten)]

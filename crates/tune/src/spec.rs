@@ -166,14 +166,6 @@ pub enum Scale {
     Values(Vec<f64>),
 }
 
-/// The `[bayes]` table as written.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum ScaleFile {
-    Named(String),
-    Values(Vec<f64>),
-}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BayesFile {
@@ -181,8 +173,9 @@ struct BayesFile {
     scalarization: Scalarization,
     #[serde(default)]
     weights: Option<Vec<f64>>,
+    /// `"base-lqr"` or one number per objective (read by hand for a clear error).
     #[serde(default)]
-    scale: Option<ScaleFile>,
+    scale: Option<toml::Value>,
 }
 
 /// The checked `[bayes]` table: what the Bayesian optimization minimizes
@@ -342,23 +335,48 @@ fn check_bayes(
                 &format!("must be 1..={MAX_BAYES_BATCH}"),
             ));
         }
+        if (bb.evaluations - bb.initial) % bb.batch != 0 {
+            return Err(field(
+                &at("batch"),
+                bb.batch.to_string(),
+                &format!(
+                    "must divide evaluations - initial = {} (every iteration adds a whole batch)",
+                    bb.evaluations - bb.initial
+                ),
+            ));
+        }
     }
     let weights = b.weights.clone().unwrap_or_else(|| vec![1.0; n_obj]);
     positive_list(&weights, n_obj, "bayes.weights", field)?;
+    let wrong = |v: &toml::Value| {
+        field(
+            "bayes.scale",
+            v.to_string(),
+            "must be \"base-lqr\" or a list of one number per objective",
+        )
+    };
     let scale = match &b.scale {
         None => Scale::BaseLqr,
-        Some(ScaleFile::Named(s)) if s == "base-lqr" => Scale::BaseLqr,
-        Some(ScaleFile::Named(s)) => {
-            return Err(field(
-                "bayes.scale",
-                format!("\"{s}\""),
-                "must be \"base-lqr\" or one value per objective",
-            ));
+        Some(toml::Value::String(s)) if s == "base-lqr" => Scale::BaseLqr,
+        Some(toml::Value::Array(items)) => {
+            let mut v = Vec::new();
+            for (i, x) in items.iter().enumerate() {
+                match x {
+                    toml::Value::Float(f) => v.push(*f),
+                    toml::Value::Integer(k) => v.push(*k as f64),
+                    other => {
+                        return Err(field(
+                            &format!("bayes.scale[{i}]"),
+                            other.to_string(),
+                            "must be a number",
+                        ));
+                    }
+                }
+            }
+            positive_list(&v, n_obj, "bayes.scale", field)?;
+            Scale::Values(v)
         }
-        Some(ScaleFile::Values(v)) => {
-            positive_list(v, n_obj, "bayes.scale", field)?;
-            Scale::Values(v.clone())
-        }
+        Some(other) => return Err(wrong(other)),
     };
     Ok(Some(BayesSettings {
         scalarization: b.scalarization,

@@ -207,3 +207,49 @@ fn scalarizations() {
     };
     assert_eq!(c.of(&infeasible), None);
 }
+
+#[test]
+fn batches_stay_within_budget_and_deterministic() {
+    let p = Branin { forbid_above: 1.0 };
+    let budget = BayesBudget {
+        evaluations: 20,
+        initial: 8,
+        batch: 3,
+    };
+    assert_eq!(budget.iterations(), 4);
+    assert_eq!(budget.max_evaluations(), 20);
+    let (a1, _) = run(&p, &identity(), &budget, 1, Vec::new());
+    let (a2, _) = run(&p, &identity(), &budget, 2, Vec::new());
+    assert_eq!(bits(&a1), bits(&a2));
+    assert!(a1.items().len() <= 20 && a1.items().len() > budget.initial);
+    let j = best(&a1, &identity()).unwrap().1;
+    println!(
+        "batches of 3: {} evaluations, best {j:.6}",
+        a1.items().len()
+    );
+    assert!(j - BRANIN_MIN < 0.1, "best {j}");
+}
+
+#[test]
+fn a_failing_sink_stops_the_search_at_once_and_keeps_the_batch() {
+    let p = Branin { forbid_above: 1.0 };
+    let mut archive = Archive::default();
+    let mut calls = 0usize;
+    let r = bayes(
+        &p,
+        &identity(),
+        &BUDGET,
+        7,
+        &mut archive,
+        &mut |_: &[Evaluated]| {
+            calls += 1;
+            Err("disk full".to_string())
+        },
+    );
+    match r {
+        Err(rollnash_tune::search::SearchError::Sink(m)) => assert_eq!(m, "disk full"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(calls, 1);
+    assert_eq!(archive.items().len(), BUDGET.initial);
+}
