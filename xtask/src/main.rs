@@ -4,6 +4,10 @@
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
+// Feature pins only (xtask/Cargo.toml, docs/decisions.md B4): not used in code.
+use itertools as _;
+use zerocopy as _;
+
 use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

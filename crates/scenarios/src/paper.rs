@@ -172,11 +172,11 @@ pub struct DesignSet {
 #[non_exhaustive]
 pub enum DesignSetError {
     /// The file is missing or is not a valid scenario.
-    #[error("{path}: {message}")]
+    #[error("{message}")]
     File {
         /// The design file.
         path: PathBuf,
-        /// What is wrong (the scenario crate's error).
+        /// What is wrong (the scenario crate's error, which names the file).
         message: String,
     },
     /// The file is for the other controller.
