@@ -100,6 +100,24 @@ struct Appender<'a> {
 }
 
 impl Appender<'_> {
+    /// A search's sink: appends each batch as the records of (`controller`, `search`) from index
+    /// `next` on, and advances `bar`.
+    fn sink<'s>(
+        &'s mut self,
+        controller: &'s str,
+        search: Method,
+        mut next: usize,
+        bar: &'s ProgressBar,
+    ) -> impl FnMut(&[Evaluated]) -> Result<(), String> + Send + 's {
+        move |batch| {
+            self.append(controller, search, next, batch)
+                .map_err(|e| e.to_string())?;
+            next += batch.len();
+            bar.inc(batch.len() as u64);
+            Ok(())
+        }
+    }
+
     fn append(
         &mut self,
         controller: &str,
@@ -366,15 +384,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         bar.set_position((archive.items().len() + bayes_archive.items().len()) as u64);
         let t0 = std::time::Instant::now();
         {
-            let mut next = archive.items().len();
-            let mut sink = |batch: &[Evaluated]| -> Result<(), String> {
-                appender
-                    .append(name, Method::Nsga2, next, batch)
-                    .map_err(|e| e.to_string())?;
-                next += batch.len();
-                bar.inc(batch.len() as u64);
-                Ok(())
-            };
+            let next = archive.items().len();
+            let mut sink = appender.sink(name, Method::Nsga2, next, &bar);
             nsga2(&problem, &budget, spec.seed, &mut archive, &mut sink)?;
         }
         let feasible = archive
@@ -395,15 +406,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         if let (Some(sc), Some(bb)) = (&scalarizer, &bayes_budget) {
             bar.set_message(format!("{name} bayes"));
             let t1 = std::time::Instant::now();
-            let mut next = bayes_archive.items().len();
-            let mut sink = |batch: &[Evaluated]| -> Result<(), String> {
-                appender
-                    .append(name, Method::Bayes, next, batch)
-                    .map_err(|e| e.to_string())?;
-                next += batch.len();
-                bar.inc(batch.len() as u64);
-                Ok(())
-            };
+            let next = bayes_archive.items().len();
+            let mut sink = appender.sink(name, Method::Bayes, next, &bar);
             let error = match bayes(&problem, sc, bb, spec.seed, &mut bayes_archive, &mut sink) {
                 Ok(()) => None,
                 // A failing sink (the checkpoint) stops the command; egobox's own stop is

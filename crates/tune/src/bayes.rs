@@ -21,10 +21,11 @@
 //! `Viability` failsafe models the probability that a design succeeds and steers away from
 //! failures; they stay in the [`Archive`] with their reason and never count as best.
 
-use crate::search::{Archive, Evaluated, Outcome, Problem, SearchError};
+use crate::search::{
+    Archive, Evaluated, Outcome, Problem, SearchError, clamped_rows, evaluate_new,
+};
 use egobox_ego::{EgorBuilder, FailsafeStrategy};
 use ndarray::{Array2, ArrayView2};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -172,38 +173,17 @@ pub fn bayes<P: Problem>(
     let n = problem.variables();
     let state = Mutex::new((std::mem::take(archive), sink, None::<String>));
     let objective = |x: &ArrayView2<f64>| -> Array2<f64> {
-        let rows: Vec<Vec<f64>> = x
-            .rows()
-            .into_iter()
-            .map(|r| r.iter().map(|v| v.clamp(0.0, 1.0)).collect())
-            .collect();
+        let rows = clamped_rows(x.view());
         let mut guard = state.lock().unwrap_or_else(|p| p.into_inner());
         let (arch, sink, failed) = &mut *guard;
-        let mut missing: Vec<Vec<f64>> = Vec::new();
-        for r in &rows {
-            if arch.get(r).is_none() && !missing.contains(r) {
-                missing.push(r.clone());
-            }
-        }
-        if !missing.is_empty() && failed.is_none() {
-            let done: Vec<Evaluated> = missing
-                .par_iter()
-                .map(|x| Evaluated {
-                    x: x.clone(),
-                    outcome: problem.evaluate(x),
-                })
-                .collect();
-            let sink_failed = sink(&done).err();
-            for e in done {
-                arch.insert(e);
-            }
-            if let Some(e) = sink_failed {
-                *failed = Some(e);
-                drop(guard);
-                // Stop egobox at once (it would go on fitting GPs to NaNs); caught below.
-                // resume_unwind does not run the panic hook: nothing is printed.
-                std::panic::resume_unwind(Box::new(SinkStop));
-            }
+        if failed.is_none()
+            && let Err(e) = evaluate_new(problem, &rows, arch, &mut **sink)
+        {
+            *failed = Some(e);
+            drop(guard);
+            // Stop egobox at once (it would go on fitting GPs to NaNs); caught below.
+            // resume_unwind does not run the panic hook: nothing is printed.
+            std::panic::resume_unwind(Box::new(SinkStop));
         }
         let mut y = Array2::from_elem((rows.len(), 1), f64::NAN);
         for (i, r) in rows.iter().enumerate() {

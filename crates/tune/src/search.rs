@@ -127,6 +127,48 @@ impl Archive {
     }
 }
 
+/// The rows of `genes`, each clamped to `[0, 1]` (the searches' normalized design space).
+pub(crate) fn clamped_rows(genes: ndarray::ArrayView2<f64>) -> Vec<Vec<f64>> {
+    genes
+        .rows()
+        .into_iter()
+        .map(|r| r.iter().map(|v| v.clamp(0.0, 1.0)).collect())
+        .collect()
+}
+
+/// Evaluates the designs of `rows` that `archive` lacks (each distinct one once) in parallel on
+/// the current rayon pool, collected in row order so the result does not depend on the thread
+/// count; hands them to `sink` and adds them to the archive (also when the sink fails, whose error
+/// is returned).
+pub(crate) fn evaluate_new<P: Problem>(
+    problem: &P,
+    rows: &[Vec<f64>],
+    archive: &mut Archive,
+    sink: &mut (dyn FnMut(&[Evaluated]) -> Result<(), String> + Send),
+) -> Result<(), String> {
+    let mut missing: Vec<&Vec<f64>> = Vec::new();
+    for r in rows {
+        if archive.get(r).is_none() && !missing.contains(&r) {
+            missing.push(r);
+        }
+    }
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let done: Vec<Evaluated> = missing
+        .par_iter()
+        .map(|x| Evaluated {
+            x: x.to_vec(),
+            outcome: problem.evaluate(x),
+        })
+        .collect();
+    let result = sink(&done);
+    for e in done {
+        archive.insert(e);
+    }
+    result
+}
+
 /// The budget and operators of one NSGA-II search.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -183,33 +225,13 @@ pub fn nsga2<P: Problem>(
     let n_obj = problem.objectives();
     let state = Mutex::new((std::mem::take(archive), sink, None::<String>));
     let evaluate_rows = |genes: &Array2<f64>| -> Vec<Evaluated> {
-        let rows: Vec<Vec<f64>> = genes
-            .rows()
-            .into_iter()
-            .map(|r| r.iter().map(|v| v.clamp(0.0, 1.0)).collect())
-            .collect();
+        let rows = clamped_rows(genes.view());
         let mut guard = state.lock().unwrap_or_else(|p| p.into_inner());
         let (arch, sink, failed) = &mut *guard;
-        let mut missing: Vec<Vec<f64>> = Vec::new();
-        for r in &rows {
-            if arch.get(r).is_none() && !missing.contains(r) {
-                missing.push(r.clone());
-            }
-        }
-        if !missing.is_empty() && failed.is_none() {
-            let done: Vec<Evaluated> = missing
-                .par_iter()
-                .map(|x| Evaluated {
-                    x: x.clone(),
-                    outcome: problem.evaluate(x),
-                })
-                .collect();
-            if let Err(e) = sink(&done) {
-                *failed = Some(e);
-            }
-            for e in done {
-                arch.insert(e);
-            }
+        if failed.is_none()
+            && let Err(e) = evaluate_new(problem, &rows, arch, &mut **sink)
+        {
+            *failed = Some(e);
         }
         rows.iter()
             .map(|r| {
