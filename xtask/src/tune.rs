@@ -503,6 +503,15 @@ fn fmt(v: f64) -> String {
     format!("{v:.4}")
 }
 
+/// A design's parameter values as Markdown cells in the spec's order (4 decimals).
+fn param_cells(params: &[String], values: &BTreeMap<String, f64>) -> String {
+    params
+        .iter()
+        .map(|p| values.get(p).map(|v| format!("{v:.4}")).unwrap_or_default())
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
 type Report = (String, serde_json::Value, Option<String>);
 
 fn write_report(
@@ -654,15 +663,7 @@ fn write_report(
                 md,
                 "| {label} (#{idx}) | {} | {} | {} |",
                 kind_name(ctl),
-                params
-                    .iter()
-                    .map(|p| d
-                        .params
-                        .get(p)
-                        .map(|v| format!("{v:.4}"))
-                        .unwrap_or_default())
-                    .collect::<Vec<_>>()
-                    .join(" | "),
+                param_cells(&params, &d.params),
                 obj.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" | ")
             );
             designs.insert(label.to_string(), serde_json::json!({"controller": kind_name(ctl), "index": idx, "params": d.params, "objectives": obj, "scenarios": d.scenarios}));
@@ -975,15 +976,7 @@ fn bayes_report(
                 md,
                 "| {name} (#{i}) | {} | {} | {} |",
                 fmt(*j),
-                params
-                    .iter()
-                    .map(|p| d
-                        .params
-                        .get(p)
-                        .map(|v| format!("{v:.4}"))
-                        .unwrap_or_default())
-                    .collect::<Vec<_>>()
-                    .join(" | "),
+                param_cells(params, &d.params),
                 e.outcome
                     .objectives
                     .iter()
