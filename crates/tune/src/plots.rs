@@ -6,6 +6,7 @@
 //! over as many designs; a second panel near the best).
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -31,6 +32,22 @@ pub struct Series {
 
 const COLORS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
 const FONT: &str = rollnash_validate::font::FAMILY;
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The legend of a chart, in the house style (white box, black border, `size` pt text).
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    size: u32,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, size))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)
+}
 
 fn range(series: &[Series], k: usize) -> (f64, f64) {
     let vals = series
@@ -95,13 +112,7 @@ fn pairs<DB: DrawingBackend>(
                 .label(format!("{} front", s.label))
                 .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 12))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
+        legend(&mut chart, 12)?;
     }
     Ok(())
 }
@@ -160,13 +171,7 @@ fn parallel<DB: DrawingBackend>(
             }
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    legend(&mut chart, 13)?;
     Ok(())
 }
 
@@ -359,13 +364,7 @@ fn convergence<DB: DrawingBackend>(
         }
     }
     if zoom {
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 12))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
+        legend(&mut chart, 12)?;
     }
     Ok(())
 }
