@@ -54,19 +54,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     if args.at.is_some() && !png {
-        bail!("--at is the time of a single frame: give --out FILE.png with it");
+        crate::usage!("--at is the time of a single frame: give --out FILE.png with it");
     }
+    if let Some(t) = args.at
+        && (!t.is_finite() || t < 0.0)
+    {
+        bail!("--at {}: must be a time >= 0 s", rollnash_model::fmt_num(t));
+    }
+    outdir::check_file("--out", &out)?;
     let runs = args
         .runs
         .iter()
         .map(|d| Run::load(d))
         .collect::<Result<Vec<_>, _>>()?;
-    outdir::check_file("--out", &out)?;
     if png {
+        let start_t = runs[0].t.first().copied().unwrap_or(0.0);
         let end = runs[0].t.last().copied().unwrap_or(0.0);
         let t = args.at.unwrap_or(0.5 * end);
-        if !t.is_finite() || t < 0.0 {
-            bail!("--at {t}: must be a time >= 0 s");
+        if t < start_t || t > end {
+            bail!(
+                "--at {}: outside the run {} ({} s to {} s)",
+                rollnash_model::fmt_num(t),
+                args.runs[0].display(),
+                rollnash_model::fmt_num(start_t),
+                rollnash_model::fmt_num(end)
+            );
         }
         // Drawn into a scratch directory, then written by the checked writer (a temporary name
         // and a rename, the usual permissions).

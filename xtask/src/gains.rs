@@ -85,17 +85,15 @@ fn rho_list(args: &Args, n: usize) -> anyhow::Result<Vec<f64>> {
     }
     for v in &args.rho_w {
         let flag = format!("--rho-w {v}");
-        let (j, x) = v
-            .split_once('=')
-            .ok_or_else(|| anyhow::anyhow!("{flag}: expected J=X, e.g. --rho-w 3=2.5"))?;
-        let j: usize = j
-            .trim()
-            .parse()
-            .map_err(|_| anyhow::anyhow!("{flag}: J = `{j}` is not a drone number"))?;
-        let x: f64 = x
-            .trim()
-            .parse()
-            .map_err(|_| anyhow::anyhow!("{flag}: X = `{x}` is not a number"))?;
+        let Some((j, x)) = v.split_once('=') else {
+            crate::usage!("{flag}: expected J=X, e.g. --rho-w 3=2.5");
+        };
+        let Ok(j) = j.trim().parse::<usize>() else {
+            crate::usage!("{flag}: J = `{j}` is not a drone number");
+        };
+        let Ok(x) = x.trim().parse::<f64>() else {
+            crate::usage!("{flag}: X = `{x}` is not a number");
+        };
         set(j, x, flag)?;
     }
     Ok(rho.into_iter().map(|r| r.map_or(1.0, |(x, _)| x)).collect())
@@ -109,7 +107,9 @@ fn coalitions(args: &Args) -> anyhow::Result<Vec<Vec<usize>>> {
             c.split(',')
                 .map(|d| {
                     d.trim().parse::<usize>().map_err(|_| {
-                        anyhow::anyhow!("--coalition {c}: `{d}` is not a drone number (1-based)")
+                        anyhow::Error::new(crate::Usage(format!(
+                            "--coalition {c}: `{d}` is not a drone number (1-based)"
+                        )))
                     })
                 })
                 .collect()

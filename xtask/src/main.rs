@@ -15,6 +15,7 @@ use std::process::ExitCode;
 mod animate;
 mod flags;
 mod gains;
+mod interrupt;
 mod linearize;
 mod multi_drone;
 mod outdir;
@@ -96,6 +97,21 @@ fn equilibrium_parser()
         .try_map(|name| name.parse::<rollnash_rhc::InformationStructure>())
 }
 
+/// A usage error that the argument parser cannot see (a malformed value of a flag parsed by the
+/// subcommand, such as `--rho-w 1=`, or a combination of flags that does not apply): the process
+/// exits with [`status::USAGE`], as for clap's own usage errors.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Usage(pub String);
+
+/// Returns early from a subcommand with a [`Usage`] error (exit status 2).
+#[macro_export]
+macro_rules! usage {
+    ($($arg:tt)*) => {
+        return Err(anyhow::Error::new($crate::Usage(format!($($arg)*))))
+    };
+}
+
 /// A command that completed and wrote its outputs, but whose result is flagged: the process exits
 /// with [`status::FLAGGED`] and prints this one-line summary on stderr.
 #[derive(Debug, thiserror::Error)]
@@ -106,6 +122,7 @@ fn main() -> ExitCode {
     // Writing to a closed pipe (`cargo xtask linearize | head -1`) ends the process quietly by
     // SIGPIPE, as it does for cat or grep, instead of a panic in println!.
     sigpipe::reset();
+    interrupt::install();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::ReproducePaper(a) => reproduce::run(a),
@@ -127,6 +144,10 @@ fn main() -> ExitCode {
             if let Some(flagged) = e.downcast_ref::<Flagged>() {
                 eprintln!("flagged: {flagged}");
                 return ExitCode::from(status::FLAGGED);
+            }
+            if let Some(usage) = e.downcast_ref::<Usage>() {
+                eprintln!("error: {usage}\n\nFor more information, try '--help'.");
+                return ExitCode::from(status::USAGE);
             }
             // The error chain, one cause a line; never the backtrace anyhow may have captured
             // (RUST_BACKTRACE is for bugs, which panic and keep theirs).

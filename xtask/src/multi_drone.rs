@@ -26,9 +26,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .drones
         .split(',')
         .map(|d| {
-            let n: usize = d.trim().parse().map_err(|_| {
-                anyhow::anyhow!("--drones {}: `{d}` is not a drone count", args.drones)
-            })?;
+            let Ok(n) = d.trim().parse::<usize>() else {
+                crate::usage!("--drones {}: `{d}` is not a drone count", args.drones);
+            };
             if !(2..=rollnash_model::MAX_DRONES).contains(&n) {
                 anyhow::bail!(
                     "--drones {}: {n} must be in 2..={} (rollnash_model::MAX_DRONES)",

@@ -10,10 +10,34 @@ pub fn prepare(dir: &Path, inputs: &[&Path], planned: &[&str]) -> anyhow::Result
 }
 
 /// [`OutDir::commit`] recording this process's arguments (after the program name) as `command`.
-pub fn commit(dir: OutDir, extra: serde_json::Value) -> anyhow::Result<()> {
-    let command: Vec<String> = std::env::args().skip(1).collect();
+/// An argument that is not UTF-8 (a path the OS allows) is recorded lossily, with U+FFFD in
+/// place of each bad byte, and the manifest says so in `command_lossy`.
+pub fn commit(dir: OutDir, mut extra: serde_json::Value) -> anyhow::Result<()> {
+    let args: Vec<std::ffi::OsString> = std::env::args_os().skip(1).collect();
+    let command: Vec<String> = args
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    if args.iter().any(|a| a.to_str().is_none()) {
+        if extra.is_null() {
+            extra = serde_json::json!({});
+        }
+        if let Some(m) = extra.as_object_mut() {
+            m.insert(
+                "command_lossy".into(),
+                "some arguments are not UTF-8: `command` shows U+FFFD in place of their bad bytes"
+                    .into(),
+            );
+        }
+    }
     dir.commit(extra, &command)?;
     Ok(())
+}
+
+/// A scratch directory for figures inside the output directory (removed when dropped and on
+/// Ctrl-C), its files then staged into the set.
+pub fn scratch_dir(dir: &Path) -> anyhow::Result<rollnash_outdir::ScratchDir> {
+    Ok(rollnash_outdir::scratch_dir(dir)?)
 }
 
 /// Draws figures with `draw` into a private directory beside the outputs in `dir` and joins the
@@ -27,10 +51,7 @@ where
     anyhow::Error: From<E>,
 {
     use anyhow::Context as _;
-    let tmp = tempfile::Builder::new()
-        .prefix(".tmp-figures-")
-        .tempdir_in(dir)
-        .with_context(|| format!("cannot create a temporary directory in {}", dir.display()))?;
+    let tmp = scratch_dir(dir)?;
     for f in draw(tmp.path())? {
         let name = f.file_name().context("figure without a file name")?;
         let staged = out.stage(name)?;

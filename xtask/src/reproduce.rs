@@ -222,15 +222,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.no_figures {
         // The figures are drawn into a private directory beside the outputs, then joined to the
         // set, so a failed drawing leaves the previous figures in place.
-        let tmp = tempfile::Builder::new()
-            .prefix(".tmp-figures-")
-            .tempdir_in(&args.out)
-            .with_context(|| {
-                format!(
-                    "cannot create a temporary directory in {}",
-                    args.out.display()
-                )
-            })?;
+        let tmp = outdir::scratch_dir(&args.out)?;
         let files = figures::paper_figures(tmp.path(), &results)?;
         for f in &files {
             let name = f.file_name().context("figure without a file name")?;
@@ -277,7 +269,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "golden check: not run (no golden file for --design {})",
             args.design
         );
-    } else if let Ok(text) = std::fs::read_to_string(&golden_path) {
+    } else if let Ok(text) = rollnash_infile::read_text(&golden_path, rollnash_infile::TEXT_LIMIT) {
         let golden: Table2 = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", golden_path.display()))?;
         let diffs = compare_with_golden(&table, &golden, GOLDEN_REL_TOL);

@@ -215,7 +215,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
     write_trajectory_csv(&csv, &result.trajectory)?;
     write_metrics_json(&json, &result)?;
-    rollnash_viz::report::stage_run_report(&mut out, &csv, &json)?;
+    // A report that cannot be drawn does not lose the run: its files are committed all the same.
+    let report = rollnash_viz::report::stage_run_report(&mut out, &csv, &json);
     // Before the commit: a failure here leaves the previous set in place.
     let plant_radius = plant_rho(scenario, &design)?;
     let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
@@ -224,20 +225,47 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "{}",
         run_summary(&result, design.spectral_radius, plant_radius)
     );
-    println!(
-        "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
-        args.out.display()
-    );
-    match result.metrics.flags.summary() {
-        Some(s) => Err(crate::Flagged(format!(
-            "{} with {}: {s} (files written to {})",
-            result.scenario,
-            result.controller,
-            args.out.display()
-        ))
-        .into()),
-        None => Ok(()),
+    finish_single(
+        &args.out,
+        &format!("{} with {}", result.scenario, result.controller),
+        result.metrics.flags.summary(),
+        report,
+    )
+}
+
+/// The end of a single run: what was written, and the flagged status (exit 3) when the run is
+/// flagged (`flag`) or its report could not be drawn (`report`).
+fn finish_single(
+    dir: &Path,
+    what: &str,
+    flag: Option<String>,
+    report: Result<(), rollnash_viz::VizError>,
+) -> anyhow::Result<()> {
+    let mut problems: Vec<String> = flag.into_iter().collect();
+    match report {
+        Ok(()) => println!(
+            "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
+            dir.display()
+        ),
+        Err(e) => {
+            println!(
+                "wrote {}/trajectory.csv, metrics.json and manifest.json (no report)",
+                dir.display()
+            );
+            problems.push(format!(
+                "the run's report (index.html, animation.gif) could not be drawn: {e}"
+            ));
+        }
     }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    Err(crate::Flagged(format!(
+        "{what}: {} (files written to {})",
+        problems.join("; "),
+        dir.display()
+    ))
+    .into())
 }
 
 /// The plant loop's spectral radius when the plant differs from the design (`None` otherwise).
@@ -348,7 +376,7 @@ fn fleet(
     let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
     write_fleet_trajectory_csv(&csv, &result.trajectory)?;
     write_fleet_metrics_json(&json, &result)?;
-    rollnash_viz::report::stage_run_report(&mut out, &csv, &json)?;
+    let report = rollnash_viz::report::stage_run_report(&mut out, &csv, &json);
     let fields = serde_json::json!({
         "scenario": result.scenario,
         "controller": result.controller,
@@ -357,27 +385,16 @@ fn fleet(
     });
     outdir::commit(out, fields)?;
     println!("{}", fleet_run_summary(&result));
-    println!(
-        "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
-        dir.display()
-    );
-    match flags_text(&result.run.metrics.flags) {
-        Some(s) => Err(crate::Flagged(format!(
-            "{} with {} ({} drones): {s} (files written to {})",
-            result.scenario,
-            result.controller,
-            result.run.drones,
-            dir.display()
-        ))
-        .into()),
-        None if !result.run.metrics.flags.completed => Err(crate::Flagged(format!(
-            "{} with {}: stopped after {} samples (files written to {})",
-            result.scenario,
-            result.controller,
-            result.run.metrics.flags.samples,
-            dir.display()
-        ))
-        .into()),
-        None => Ok(()),
-    }
+    let flags = &result.run.metrics.flags;
+    let flag = flags_text(flags)
+        .or_else(|| (!flags.completed).then(|| format!("stopped after {} samples", flags.samples)));
+    finish_single(
+        dir,
+        &format!(
+            "{} with {} ({} drones)",
+            result.scenario, result.controller, result.run.drones
+        ),
+        flag,
+        report,
+    )
 }

@@ -177,15 +177,15 @@ fn open_loop_gap(c: &dgame::NashCertificate) -> f64 {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.stationary && args.equilibrium != Equilibrium::Feedback {
-        anyhow::bail!("--stationary needs --equilibrium feedback");
+        crate::usage!("--stationary needs --equilibrium feedback");
     }
     if args.stationary && args.no_decouple {
-        anyhow::bail!(
+        crate::usage!(
             "--no-decouple does not apply to --stationary (the stationary feedback solve is never split)"
         );
     }
     if args.stationary && (args.all_stages || args.repeat.is_some()) {
-        anyhow::bail!("--all-stages and --repeat do not apply to --stationary");
+        crate::usage!("--all-stages and --repeat do not apply to --stationary");
     }
     let text = dgame::json::read_game_text(&args.file)?;
     let file: GameFile = serde_json::from_str(&text)

@@ -76,8 +76,7 @@ fn read_dir_records(dir: &Path, fingerprint: &str) -> anyhow::Result<Vec<Record>
         if !f.exists() {
             continue;
         }
-        let text =
-            std::fs::read_to_string(&f).with_context(|| format!("cannot read {}", f.display()))?;
+        let text = rollnash_infile::read_text(&f, rollnash_infile::DATA_LIMIT)?;
         for r in report::parse_records(&text, &f.display().to_string())? {
             if r.fingerprint != fingerprint {
                 bail!(
@@ -253,7 +252,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let ck_path = a.out.join(CHECKPOINT);
     // A run killed mid-write leaves a cut last line: cut it off before appending, so that the
     // next record starts a line of its own (the reader forgives only a bad last line).
-    if let Ok(bytes) = std::fs::read(&ck_path) {
+    if let Ok(bytes) = rollnash_infile::read_bytes(&ck_path, rollnash_infile::DATA_LIMIT) {
         let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
         if keep < bytes.len() {
             std::fs::OpenOptions::new()
@@ -275,12 +274,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // so Ctrl-C ends the whole command at any point, as before (the checkpoint keeps the
     // records: a cut last line is dropped on resume).
     let ck_shown = ck_path.display().to_string();
-    let _ = ctrlc::set_handler(move || {
-        eprintln!(
-            "\ntune: interrupted; the records so far are in {ck_shown}: run the same command to resume"
-        );
-        std::process::exit(130);
-    });
+    crate::interrupt::on_interrupt(format!(
+        "tune: interrupted; the records so far are in {ck_shown}: run the same command to resume"
+    ));
     let mut appender = Appender {
         file: &mut ck,
         path: &ck_path,

@@ -411,7 +411,7 @@ pub enum ReadError {
         source: std::io::Error,
     },
     /// The file is longer than [`MAX_GAME_FILE_BYTES`].
-    #[error("{} is larger than the limit of {limit} bytes (256 MiB) for a game file", path.display())]
+    #[error("{}: file too large (limit {limit} bytes, 256 MiB, for a game file)", path.display())]
     TooLarge {
         /// The file.
         path: std::path::PathBuf,

@@ -22,6 +22,9 @@ pub fn fmt_num(v: f64) -> String {
 /// Every variant names the offending field (the serde name in [`crate::Params`]) or file.
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
+    /// The parameter file is too large (an endless input such as /dev/zero) or not UTF-8.
+    #[error(transparent)]
+    Read(rollnash_infile::ReadError),
     /// A scalar parameter (or an inertia entry) is NaN or infinite.
     #[error("parameter `{field}` is not finite (got {})", fmt_num(*.value))]
     NonFinite {
@@ -133,7 +136,8 @@ impl ParamError {
             | ParamError::InertiaNotPositiveDefinite { field, .. }
             | ParamError::OutOfRange { field, .. } => Some(field),
             ParamError::NonFiniteFormationAngle { .. } => Some("alpha_f"),
-            ParamError::Parse { .. }
+            ParamError::Read(_)
+            | ParamError::Parse { .. }
             | ParamError::Io { .. }
             | ParamError::UnsupportedExtension { .. } => None,
         }

@@ -256,9 +256,13 @@ pub(crate) fn read_param_file(path: &Path) -> Result<(String, bool), ParamError>
             });
         }
     };
-    let text = std::fs::read_to_string(path).map_err(|error| ParamError::Io {
-        path: path.to_path_buf(),
-        error,
-    })?;
+    let text =
+        rollnash_infile::read_text(path, rollnash_infile::TEXT_LIMIT).map_err(|e| match e {
+            rollnash_infile::ReadError::Io { path, source } => ParamError::Io {
+                path,
+                error: source,
+            },
+            other => ParamError::Read(other),
+        })?;
     Ok((text, is_toml))
 }

@@ -17,12 +17,29 @@ pub enum OutDirError {
         flag: String,
     },
     /// The output directory exists and is a file (or something else that is not a directory).
-    #[error("{flag} {}: exists and is not a directory", dir.display())]
+    #[error("{flag} {}: exists and is not a directory (it is {kind})", dir.display())]
     NotADirectory {
         /// The flag that named the directory.
         flag: String,
         /// The directory as given.
         dir: PathBuf,
+        /// What it is ("a regular file", "a FIFO", ...).
+        kind: &'static str,
+    },
+    /// The output directory is a symbolic link: it is not followed, so nothing is written where
+    /// the link points.
+    #[error(
+        "{flag} {}: is a symbolic link (to {}); it is not followed: give the directory it points to, or another one",
+        dir.display(),
+        target.display()
+    )]
+    DirIsSymlink {
+        /// The flag that named the directory.
+        flag: String,
+        /// The directory as given.
+        dir: PathBuf,
+        /// Where the link points (as stored in the link).
+        target: PathBuf,
     },
     /// The output directory is one of the command's inputs.
     #[error(
@@ -92,9 +109,9 @@ pub enum OutDirError {
         /// The output file's path.
         target: PathBuf,
     },
-    /// A directory on an output file's path exists as a file.
+    /// A directory on an output file's path exists as a file (or a link, a FIFO, ...).
     #[error(
-        "{flag} {}: {} is a file, where this command needs a directory",
+        "{flag} {}: {} is {kind}, where this command needs a directory",
         dir.display(),
         path.display()
     )]
@@ -103,8 +120,27 @@ pub enum OutDirError {
         flag: String,
         /// The output directory as given.
         dir: PathBuf,
-        /// The path that is a file.
+        /// The path that is not a directory.
         path: PathBuf,
+        /// What it is ("a file", "a symbolic link", ...).
+        kind: &'static str,
+    },
+    /// An output file's path exists and is not a regular file (a symbolic link, a FIFO, a socket,
+    /// a device): it is neither replaced nor followed.
+    #[error(
+        "{flag} {}: {} exists and is {kind}, where this command writes a regular file; it is not replaced: remove it or choose another directory",
+        dir.display(),
+        target.display()
+    )]
+    TargetNotRegular {
+        /// The flag that named the directory.
+        flag: String,
+        /// The output directory as given.
+        dir: PathBuf,
+        /// The output file's path.
+        target: PathBuf,
+        /// What it is.
+        kind: &'static str,
     },
     /// The same output file was staged twice in one set.
     #[error("output file {} staged twice", name.display())]
@@ -181,6 +217,27 @@ pub enum OutDirError {
         flag: String,
         /// The file as given.
         path: PathBuf,
+    },
+    /// A single output file's path exists and is not a regular file (a symbolic link, a FIFO, a
+    /// socket, a device; [`crate::check_file`], [`crate::write_file`]): it is neither replaced
+    /// nor followed.
+    #[error(
+        "{flag} {}: exists and is {kind}, not a regular file; it is not replaced: remove it or choose another path",
+        path.display()
+    )]
+    FileNotRegular {
+        /// The flag that named the file.
+        flag: String,
+        /// The file as given.
+        path: PathBuf,
+        /// What it is.
+        kind: &'static str,
+    },
+    /// A single output file is the empty path ([`crate::check_file`]).
+    #[error("{flag}: the output file is an empty path")]
+    EmptyFile {
+        /// The flag that named the file.
+        flag: String,
     },
     /// A single output file's directory exists and is not a directory ([`crate::check_file`]).
     #[error("{flag} {}: {} is not a directory", path.display(), parent.display())]

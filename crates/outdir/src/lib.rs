@@ -15,11 +15,21 @@
 //!   does not hold are removed, so no stale file from an earlier run stays beside the new ones.
 //! - [`check_file`] and [`write_file`] do the same for a single output file (checked first, then
 //!   written by a temporary name and a rename).
+//! - Nothing is written through what is not a regular file: an output path (the directory, a file
+//!   of the set, a single output file) that exists as a symbolic link, a FIFO, a socket or a
+//!   device is refused before any work, naming the path and what it is ([`OutDirError`]); it is
+//!   neither replaced nor followed.
+//! - Interrupted runs leave nothing behind: [`OutDir::prepare`] removes the stale temporary files
+//!   of an earlier, killed run that this scheme recognises (`.tmp-XXXXXX-<name>` for a file of the
+//!   set or of the manifest, `.tmp-probe-XXXXXX`, `.tmp-figures-XXXXXX`), and
+//!   [`remove_temporaries`] removes every temporary file this process has open, for a Ctrl-C
+//!   handler that then exits.
 //!
 //! What it does NOT do: it knows nothing of the files' contents or of any command line. The
 //! caller passes the flag that named the directory (for the messages, [`OutDirError`]) and the
 //! command line recorded in the manifest; it does not lock the directory against a concurrent
-//! writer, and a rename is atomic per file, not for the set (a crash between two renames leaves a
+//! writer (a second command started into the same directory removes the first one's temporary
+//! files as stale), and a rename is atomic per file, not for the set (a crash between two renames leaves a
 //! mixed set, which the manifest, written last, does not yet describe).
 //!
 //! ```
@@ -49,9 +59,202 @@ pub type Result<T> = std::result::Result<T, OutDirError>;
 /// The name of the manifest that [`OutDir::commit`] writes.
 pub const MANIFEST: &str = "manifest.json";
 
+/// The temporary files and directories this process has created and not yet renamed into place
+/// or removed: what [`remove_temporaries`] removes.
+static LIVE: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A panic while the lock was held leaves the list itself intact.
+    LIVE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn track(path: &Path) {
+    live().push(path.to_path_buf());
+}
+
+fn untrack(path: &Path) {
+    let mut l = live();
+    if let Some(i) = l.iter().rposition(|p| p == path) {
+        l.swap_remove(i);
+    }
+}
+
+/// Removes every temporary file and directory this process has created through this crate and not
+/// yet renamed into place (the staged files of every [`OutDir`], the files of [`write_file`], the
+/// directories of [`scratch_dir`]); returns how many it removed.
+///
+/// For a Ctrl-C (SIGINT) handler that exits at once, so that no destructor runs: after it the
+/// output directories hold their previous sets and no `.tmp-*` file. It takes a lock that is held
+/// only for list updates, never across IO.
+pub fn remove_temporaries() -> usize {
+    let paths = std::mem::take(&mut *live());
+    let mut removed = 0;
+    for p in paths {
+        let gone = match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.is_dir() => std::fs::remove_dir_all(&p).is_ok(),
+            Ok(_) => std::fs::remove_file(&p).is_ok(),
+            Err(_) => false,
+        };
+        removed += usize::from(gone);
+    }
+    removed
+}
+
+/// A temporary file of this crate: removed when dropped, listed for [`remove_temporaries`] while
+/// it lives.
+struct Temp(Option<tempfile::TempPath>);
+
+impl Temp {
+    fn new(tmp: tempfile::TempPath) -> Self {
+        track(&tmp);
+        Self(Some(tmp))
+    }
+
+    fn path(&self) -> &Path {
+        self.0.as_deref().unwrap_or(Path::new(""))
+    }
+
+    /// Renames the file to `target` (replacing a regular file there).
+    fn persist(mut self, target: &Path) -> Result<()> {
+        let Some(tmp) = self.0.take() else {
+            return Ok(());
+        };
+        untrack(&tmp);
+        tmp.persist(target).map_err(|source| OutDirError::Persist {
+            path: target.to_path_buf(),
+            source,
+        })
+    }
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        if let Some(tmp) = self.0.take() {
+            untrack(&tmp);
+            drop(tmp); // tempfile removes the file
+        }
+    }
+}
+
+/// A scratch directory `.tmp-figures-XXXXXX` inside an output directory, for writers that produce
+/// several files at once (the figures); removed when dropped, and by [`remove_temporaries`].
+pub struct ScratchDir(Option<tempfile::TempDir>);
+
+impl ScratchDir {
+    /// The directory's path.
+    pub fn path(&self) -> &Path {
+        self.0.as_ref().map_or(Path::new(""), |d| d.path())
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        if let Some(d) = self.0.take() {
+            untrack(d.path());
+            drop(d);
+        }
+    }
+}
+
+/// Creates a [`ScratchDir`] in `dir` (an output directory already prepared).
+pub fn scratch_dir(dir: &Path) -> Result<ScratchDir> {
+    match tempfile::Builder::new()
+        .prefix(FIGURES_PREFIX)
+        .tempdir_in(dir)
+    {
+        Ok(d) => {
+            track(d.path());
+            Ok(ScratchDir(Some(d)))
+        }
+        Err(source) => Err(OutDirError::CreateTemp {
+            dir: dir.to_path_buf(),
+            source,
+        }),
+    }
+}
+
+const PROBE_PREFIX: &str = ".tmp-probe-";
+const FIGURES_PREFIX: &str = ".tmp-figures-";
+/// The random part of tempfile's names (its default length).
+const RANDOM_CHARS: usize = 6;
+
+/// What a path that is not a regular file is, for the messages (`None`: a regular file).
+fn special_kind(meta: &std::fs::Metadata) -> Option<&'static str> {
+    let t = meta.file_type();
+    if t.is_file() {
+        return None;
+    }
+    if t.is_symlink() {
+        return Some("a symbolic link");
+    }
+    if t.is_dir() {
+        return Some("a directory");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a FIFO (named pipe)");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+        if t.is_char_device() {
+            return Some("a character device");
+        }
+        if t.is_block_device() {
+            return Some("a block device");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Whether `name` is `<prefix><6 random characters><rest>` with `rest` accepted by `rest_ok`.
+fn is_temp_name(name: &str, prefix: &str, rest_ok: impl Fn(&str) -> bool) -> bool {
+    let Some(tail) = name.strip_prefix(prefix) else {
+        return false;
+    };
+    let Some(random) = tail.get(..RANDOM_CHARS) else {
+        return false;
+    };
+    random.chars().all(|c| c.is_ascii_alphanumeric()) && rest_ok(&tail[RANDOM_CHARS..])
+}
+
+/// Removes, in `dir`, the temporary files an interrupted run of this scheme left: staged files of
+/// the names in `names` (file names, no directories), of the manifest, probes, and (with
+/// `figures`) figure scratch directories. Only regular files and real directories are removed;
+/// what cannot be removed is left (the next commit does not depend on it).
+fn remove_stale_temporaries(dir: &Path, names: &[String], figures: bool) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else {
+            continue;
+        };
+        let Ok(meta) = std::fs::symlink_metadata(e.path()) else {
+            continue;
+        };
+        let staged = |rest: &str| {
+            rest.strip_prefix('-')
+                .is_some_and(|n| n == MANIFEST || names.iter().any(|m| m == n))
+        };
+        if meta.is_file()
+            && (is_temp_name(name, ".tmp-", staged)
+                || is_temp_name(name, PROBE_PREFIX, str::is_empty))
+        {
+            let _ = std::fs::remove_file(e.path());
+        } else if figures && meta.is_dir() && is_temp_name(name, FIGURES_PREFIX, str::is_empty) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 struct Staged {
     name: PathBuf,
-    tmp: tempfile::TempPath,
+    tmp: Temp,
 }
 
 /// A checked output directory whose files are replaced as a set (crate docs).
@@ -89,9 +292,17 @@ impl OutDir {
         if dir.as_os_str().is_empty() {
             return Err(OutDirError::EmptyPath { flag });
         }
-        if dir.exists() && !dir.is_dir() {
-            let dir = dir.to_path_buf();
-            return Err(OutDirError::NotADirectory { flag, dir });
+        if let Ok(meta) = std::fs::symlink_metadata(dir) {
+            if meta.file_type().is_symlink() {
+                let target = std::fs::read_link(dir).unwrap_or_default();
+                let dir = dir.to_path_buf();
+                return Err(OutDirError::DirIsSymlink { flag, dir, target });
+            }
+            if !meta.is_dir() {
+                let dir = dir.to_path_buf();
+                let kind = special_kind(&meta).unwrap_or("a regular file");
+                return Err(OutDirError::NotADirectory { flag, dir, kind });
+            }
         }
         let inputs: Vec<PathBuf> = inputs.iter().map(|p| resolved(p)).collect();
         let abs = resolved(dir);
@@ -105,7 +316,7 @@ impl OutDir {
         }
         // Writable: a probe file in the directory itself, removed at once (dropped).
         if let Err(source) = tempfile::Builder::new()
-            .prefix(".tmp-probe-")
+            .prefix(PROBE_PREFIX)
             .tempfile_in(dir)
         {
             let dir = dir.to_path_buf();
@@ -120,7 +331,39 @@ impl OutDir {
         for name in planned {
             out.check_target(Path::new(name))?;
         }
+        out.remove_stale(planned);
         Ok(out)
+    }
+
+    /// Removes the temporary files that an interrupted earlier run left beside the files of this
+    /// set (`planned`) and of the previous manifest, in the directory and in the sub-directories
+    /// those files live in.
+    fn remove_stale(&self, planned: &[&str]) {
+        let mut all: Vec<String> = planned.iter().map(|s| s.to_string()).collect();
+        all.extend(previous_files(&self.dir));
+        let mut dirs: Vec<(PathBuf, Vec<String>)> = vec![(PathBuf::new(), Vec::new())];
+        for name in &all {
+            let p = Path::new(name);
+            let (Some(file), parent) = (p.file_name(), p.parent().unwrap_or(Path::new(""))) else {
+                continue;
+            };
+            if self.check_plain(p).is_err() {
+                continue;
+            }
+            let file = file.to_string_lossy().to_string();
+            match dirs.iter_mut().find(|(d, _)| d == parent) {
+                Some((_, names)) => names.push(file),
+                None => dirs.push((parent.to_path_buf(), vec![file])),
+            }
+        }
+        for (sub, names) in &dirs {
+            let top = sub.as_os_str().is_empty();
+            let d = self.dir.join(sub);
+            // Only real directories below the output directory (no link is followed).
+            if top || std::fs::symlink_metadata(&d).is_ok_and(|m| m.is_dir()) {
+                remove_stale_temporaries(&d, names, top);
+            }
+        }
     }
 
     /// The directory as given to [`OutDir::prepare`].
@@ -133,8 +376,36 @@ impl OutDir {
     /// after preparing (a merge learns its plots' names from the shards it reads).
     pub fn check_not_directory(&self, name: impl AsRef<Path>) -> Result<()> {
         let target = self.dir.join(name);
-        if target.is_dir() {
-            return Err(self.target_is_directory(target));
+        self.check_regular(target).map(|_| ())
+    }
+
+    /// `target` is missing or a regular file; a directory, link, FIFO, socket or device is refused.
+    fn check_regular(&self, target: PathBuf) -> Result<PathBuf> {
+        if let Ok(meta) = std::fs::symlink_metadata(&target) {
+            if meta.is_dir() {
+                return Err(self.target_is_directory(target));
+            }
+            if let Some(kind) = special_kind(&meta) {
+                return Err(OutDirError::TargetNotRegular {
+                    flag: self.flag.clone(),
+                    dir: self.dir.clone(),
+                    target,
+                    kind,
+                });
+            }
+        }
+        Ok(target)
+    }
+
+    fn check_plain(&self, name: &Path) -> Result<()> {
+        if name.is_absolute()
+            || name.as_os_str().is_empty()
+            || name
+                .components()
+                .any(|c| !matches!(c, std::path::Component::Normal(_)))
+        {
+            let name = name.to_path_buf();
+            return Err(OutDirError::NotPlainName { name });
         }
         Ok(())
     }
@@ -148,18 +419,8 @@ impl OutDir {
     }
 
     fn check_target(&self, name: &Path) -> Result<PathBuf> {
-        if name.is_absolute()
-            || name
-                .components()
-                .any(|c| !matches!(c, std::path::Component::Normal(_)))
-        {
-            let name = name.to_path_buf();
-            return Err(OutDirError::NotPlainName { name });
-        }
-        let target = self.dir.join(name);
-        if target.is_dir() {
-            return Err(self.target_is_directory(target));
-        }
+        self.check_plain(name)?;
+        let target = self.check_regular(self.dir.join(name))?;
         let abs = resolved(&target);
         if self.inputs.contains(&abs) {
             return Err(OutDirError::OverwritesInput {
@@ -168,15 +429,21 @@ impl OutDir {
                 target,
             });
         }
-        // A path component that exists as a file makes the target unreachable.
+        // A path component that exists as a file makes the target unreachable; one that is a
+        // link would be followed out of the directory.
         let mut p = self.dir.clone();
         for c in name.parent().into_iter().flat_map(|p| p.components()) {
             p.push(c);
-            if p.exists() && !p.is_dir() {
+            let Ok(meta) = std::fs::symlink_metadata(&p) else {
+                continue;
+            };
+            if !meta.is_dir() {
+                let kind = special_kind(&meta).unwrap_or("a file");
                 return Err(OutDirError::ComponentIsFile {
                     flag: self.flag.clone(),
                     dir: self.dir.clone(),
                     path: p,
+                    kind,
                 });
             }
         }
@@ -205,7 +472,7 @@ impl OutDir {
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
         let tmp = temp_in(&parent, &file_name)?;
-        let path = tmp.to_path_buf();
+        let path = tmp.path().to_path_buf();
         self.staged.push(Staged {
             name: name.to_path_buf(),
             tmp,
@@ -241,9 +508,12 @@ impl OutDir {
         let mut written = Vec::new();
         let staged = std::mem::take(&mut self.staged);
         for s in staged {
-            let target = self.dir.join(&s.name);
-            let bytes = std::fs::metadata(&s.tmp).map(|m| m.len()).unwrap_or(0);
-            persist(s.tmp, &target)?;
+            // Checked again: the path may have become a link or a FIFO during the run.
+            let target = self.check_regular(self.dir.join(&s.name))?;
+            let bytes = std::fs::metadata(s.tmp.path())
+                .map(|m| m.len())
+                .unwrap_or(0);
+            s.tmp.persist(&target)?;
             files.push(json!({"name": path_str(&s.name), "bytes": bytes}));
             written.push(target);
         }
@@ -254,8 +524,9 @@ impl OutDir {
         for old in previous {
             if old != MANIFEST && !names.contains(&old) {
                 let p = self.dir.join(&old);
-                // Only plain files this command wrote before; a missing one is already gone.
-                if p.is_file()
+                // Only regular files this command wrote before (never a link, a FIFO or what a
+                // link points to); a missing one is already gone.
+                if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file())
                     && self.check_target(Path::new(&old)).is_ok()
                     && let Err(source) = std::fs::remove_file(&p)
                 {
@@ -270,7 +541,7 @@ impl OutDir {
         manifest.insert("files".into(), Value::Array(files));
         manifest.insert("written_at_unix_s".into(), json!(when));
         manifest.insert("command".into(), json!(command));
-        let target = self.dir.join(MANIFEST);
+        let target = self.check_regular(self.dir.join(MANIFEST))?;
         let text = serde_json::to_string_pretty(&Value::Object(manifest)).map_err(|source| {
             OutDirError::Serialize {
                 path: target.clone(),
@@ -278,31 +549,44 @@ impl OutDir {
             }
         })? + "\n";
         let tmp = match builder("-manifest.json").tempfile_in(&self.dir) {
-            Ok(f) => f.into_temp_path(),
+            Ok(f) => Temp::new(f.into_temp_path()),
             Err(source) => {
                 let dir = self.dir.clone();
                 return Err(OutDirError::ManifestTemp { dir, source });
             }
         };
-        if let Err(source) = std::fs::write(&tmp, text) {
+        if let Err(source) = std::fs::write(tmp.path(), text) {
             return Err(OutDirError::Write {
                 path: target,
                 source,
             });
         }
-        persist(tmp, &target)?;
+        tmp.persist(&target)?;
         written.push(target);
         Ok(written)
     }
 }
 
 /// Checks, before any work, that a single output file (a `--export-game FILE`, say) can be
-/// written at `path`: not a directory, and its directory exists or can be created.
-/// `flag` is the command-line flag that named the file, for the messages.
+/// written at `path`: missing or a regular file (not a directory, a symbolic link, a FIFO, a
+/// socket or a device, which are refused naming what they are), and its directory exists or can be
+/// created. `flag` is the command-line flag that named the file, for the messages.
 pub fn check_file(flag: &str, path: &Path) -> Result<()> {
     let (flag, file) = (flag.to_string(), path.to_path_buf());
-    if path.is_dir() {
-        return Err(OutDirError::FileIsDirectory { flag, path: file });
+    if path.as_os_str().is_empty() {
+        return Err(OutDirError::EmptyFile { flag });
+    }
+    if let Ok(meta) = std::fs::symlink_metadata(path) {
+        if meta.is_dir() {
+            return Err(OutDirError::FileIsDirectory { flag, path: file });
+        }
+        if let Some(kind) = special_kind(&meta) {
+            return Err(OutDirError::FileNotRegular {
+                flag,
+                path: file,
+                kind,
+            });
+        }
     }
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -327,8 +611,15 @@ pub fn check_file(flag: &str, path: &Path) -> Result<()> {
 }
 
 /// Writes one file by a temporary name in its directory and a rename, so a reader never sees
-/// it half-written and a failure leaves the previous file intact.
+/// it half-written and a failure leaves the previous file intact. A path that exists and is not a
+/// regular file is refused as by [`check_file`] (named by the flag `"output"`), never replaced.
 pub fn write_file(path: &Path, content: impl AsRef<[u8]>) -> Result<()> {
+    if let Ok(meta) = std::fs::symlink_metadata(path)
+        && let Some(kind) = special_kind(&meta)
+    {
+        let (flag, path) = ("output".to_string(), path.to_path_buf());
+        return Err(OutDirError::FileNotRegular { flag, path, kind });
+    }
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -338,30 +629,22 @@ pub fn write_file(path: &Path, content: impl AsRef<[u8]>) -> Result<()> {
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     let tmp = temp_in(parent, &name)?;
-    if let Err(source) = std::fs::write(&tmp, content) {
+    if let Err(source) = std::fs::write(tmp.path(), content) {
         let path = path.to_path_buf();
         return Err(OutDirError::Write { path, source });
     }
-    persist(tmp, path)
+    tmp.persist(path)
 }
 
 /// A temporary file `.tmp-XXXXXX-<name>` in `dir` (see [`builder`]).
-fn temp_in(dir: &Path, name: &str) -> Result<tempfile::TempPath> {
+fn temp_in(dir: &Path, name: &str) -> Result<Temp> {
     match builder(&format!("-{name}")).tempfile_in(dir) {
-        Ok(f) => Ok(f.into_temp_path()),
+        Ok(f) => Ok(Temp::new(f.into_temp_path())),
         Err(source) => Err(OutDirError::CreateTemp {
             dir: dir.to_path_buf(),
             source,
         }),
     }
-}
-
-/// Renames a temporary file to `target` (replacing it).
-fn persist(tmp: tempfile::TempPath, target: &Path) -> Result<()> {
-    tmp.persist(target).map_err(|source| OutDirError::Persist {
-        path: target.to_path_buf(),
-        source,
-    })
 }
 
 /// Temporary files named `.tmp-XXXXXX<suffix>`, created with the mode of an ordinary new file
@@ -384,11 +667,22 @@ fn path_str(p: &Path) -> String {
         .join("/")
 }
 
-/// The file names the directory's current manifest lists (none if it has no readable manifest).
+/// The file names the directory's current manifest lists (none if it has no readable manifest,
+/// or one over 16 MiB: a manifest of this crate is a few kilobytes).
 fn previous_files(dir: &Path) -> Vec<String> {
-    let Ok(text) = std::fs::read_to_string(dir.join(MANIFEST)) else {
+    use std::io::Read as _;
+    let path = dir.join(MANIFEST);
+    if !std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+        return Vec::new();
+    }
+    let mut text = String::new();
+    let Ok(f) = std::fs::File::open(&path) else {
         return Vec::new();
     };
+    const LIMIT: u64 = 16 << 20;
+    if f.take(LIMIT + 1).read_to_string(&mut text).is_err() || text.len() as u64 > LIMIT {
+        return Vec::new();
+    }
     let Ok(v) = serde_json::from_str::<Value>(&text) else {
         return Vec::new();
     };

@@ -630,11 +630,8 @@ impl Scenario {
 
     /// Reads, parses and validates a scenario file; relative CSV paths are taken relative to it.
     pub fn from_path(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
-            field: "scenario",
-            path: path.to_path_buf(),
-            error,
-        })?;
+        let text = rollnash_infile::read_text(path, rollnash_infile::TEXT_LIMIT)
+            .map_err(|e| ScenarioError::read("scenario", e))?;
         Self::parse(&text, &path.display().to_string(), path.parent())
     }
 

@@ -25,6 +25,18 @@ fn params_message(table: &str, error: &rollnash_model::ParamError) -> String {
 }
 
 impl ScenarioError {
+    /// The error of reading the file of scenario field `field` (IO errors as [`Self::Io`]).
+    pub(crate) fn read(field: &'static str, e: rollnash_infile::ReadError) -> Self {
+        match e {
+            rollnash_infile::ReadError::Io { path, source } => Self::Io {
+                field,
+                path,
+                error: source,
+            },
+            source => Self::Read { field, source },
+        }
+    }
+
     /// The error of a `design`/`plant` table: a two-drone parameter as [`ScenarioError::Params`]
     /// (its message names the dotted field), the per-drone form as
     /// [`ScenarioError::FleetParams`].
@@ -66,6 +78,16 @@ pub enum ScenarioError {
         path: PathBuf,
         /// The underlying IO error.
         error: std::io::Error,
+    },
+    /// A file named by the scenario (the scenario itself or a CSV it refers to) is larger than
+    /// its limit (counted on the bytes read: an endless input such as /dev/zero stops there) or
+    /// is not UTF-8.
+    #[error("`{field}` file {source}")]
+    Read {
+        /// The scenario field holding the path, or "scenario" for the scenario file itself.
+        field: &'static str,
+        /// The reader's error, naming the file and the limit.
+        source: rollnash_infile::ReadError,
     },
     /// A field has a value outside its domain or above a documented limit ([`crate::limits`]).
     #[error("scenario field `{field}` = {value}: {reason}")]

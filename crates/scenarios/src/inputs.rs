@@ -127,18 +127,15 @@ fn open_csv(
     path: &Path,
     field: &'static str,
     header: &[&str],
-) -> Result<csv::Reader<std::fs::File>, ScenarioError> {
+) -> Result<csv::Reader<rollnash_infile::Limited<std::fs::File>>, ScenarioError> {
     let err = |reason: String| ScenarioError::Csv {
         field,
         path: path.to_path_buf(),
         row: 0,
         reason,
     };
-    let file = std::fs::File::open(path).map_err(|error| ScenarioError::Io {
-        field,
-        path: path.to_path_buf(),
-        error,
-    })?;
+    let file = rollnash_infile::open(path, rollnash_infile::DATA_LIMIT)
+        .map_err(|e| ScenarioError::read(field, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)

@@ -57,14 +57,10 @@ pub const MAX_BAYES_BATCH: usize = 16;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum TuneSpecError {
-    /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        /// The spec file.
-        path: PathBuf,
-        /// The IO error.
-        source: std::io::Error,
-    },
+    /// The file could not be read, is larger than its limit (an endless input such as
+    /// /dev/zero) or is not UTF-8.
+    #[error(transparent)]
+    Read(rollnash_infile::ReadError),
     /// The TOML does not parse or has an unknown or mistyped field.
     #[error("{path}: {message}")]
     Toml {
@@ -402,10 +398,8 @@ impl TuneSpec {
     /// # Errors
     /// [`TuneSpecError`], naming the file and the field.
     pub fn from_path(path: &Path) -> Result<Self, TuneSpecError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TuneSpecError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = rollnash_infile::read_text(path, rollnash_infile::TEXT_LIMIT)
+            .map_err(TuneSpecError::Read)?;
         Self::from_toml_str(&text, path)
     }
 

@@ -27,6 +27,9 @@ pub const SUMMARY_FILES: [&str; 2] = ["summary.md", "summary.csv"];
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MergeError {
+    /// A file is larger than its limit (an endless input such as /dev/zero) or is not UTF-8.
+    #[error(transparent)]
+    Read(rollnash_infile::ReadError),
     /// A file could not be read.
     #[error("cannot read {}", path.display())]
     Io {
@@ -236,9 +239,9 @@ pub struct Merged {
 }
 
 fn read(path: &Path) -> Result<String, MergeError> {
-    std::fs::read_to_string(path).map_err(|source| MergeError::Io {
-        path: path.to_path_buf(),
-        source,
+    rollnash_infile::read_text(path, rollnash_infile::DATA_LIMIT).map_err(|e| match e {
+        rollnash_infile::ReadError::Io { path, source } => MergeError::Io { path, source },
+        other => MergeError::Read(other),
     })
 }
 

@@ -419,15 +419,12 @@ pub enum SpecError {
         #[source]
         source: std::io::Error,
     },
-    /// The spec file is larger than [`crate::limits::MAX_SPEC_BYTES`].
-    #[error("spec {}: {bytes} bytes, more than the limit of {limit} bytes for a spec file", path.display())]
-    TooLarge {
-        /// The spec path.
-        path: PathBuf,
-        /// Its size.
-        bytes: u64,
-        /// The limit.
-        limit: u64,
+    /// The spec file is larger than [`crate::limits::MAX_SPEC_BYTES`] (counted on the bytes
+    /// read: an endless input such as /dev/zero stops there) or is not UTF-8.
+    #[error("spec {source}")]
+    Read {
+        /// The reader's error, naming the file and the limit.
+        source: rollnash_infile::ReadError,
     },
     /// Malformed TOML, an unknown field, or a value of the wrong type: the line, the dotted path of
     /// the field (where the parser locates it) and what is accepted.
@@ -475,7 +472,7 @@ impl SpecError {
             SpecError::Parse { origin, .. }
             | SpecError::Field { origin, .. }
             | SpecError::Scenario { origin, .. } => *origin = from.to_string(),
-            SpecError::Io { .. } | SpecError::TooLarge { .. } => {}
+            SpecError::Io { .. } | SpecError::Read { .. } => {}
         }
         self
     }
@@ -1945,19 +1942,10 @@ fn path_at(text: &str, span: std::ops::Range<usize>) -> String {
 /// is checked before the file is read).
 pub fn read_file(path: &std::path::Path) -> Result<String, SpecError> {
     use crate::limits::MAX_SPEC_BYTES;
-    let io = |source| SpecError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let bytes = std::fs::metadata(path).map_err(io)?.len();
-    if bytes > MAX_SPEC_BYTES {
-        return Err(SpecError::TooLarge {
-            path: path.to_path_buf(),
-            bytes,
-            limit: MAX_SPEC_BYTES,
-        });
-    }
-    std::fs::read_to_string(path).map_err(io)
+    rollnash_infile::read_text(path, MAX_SPEC_BYTES).map_err(|e| match e {
+        rollnash_infile::ReadError::Io { path, source } => SpecError::Io { path, source },
+        source => SpecError::Read { source },
+    })
 }
 
 impl Spec {

@@ -26,6 +26,10 @@ use std::path::Path;
 pub const TRAIL_S: f64 = 4.0;
 /// The most frames of one animation.
 pub const MAX_FRAMES: usize = 6000;
+/// The fastest playback ([`Options::check`]): simulated seconds per second of animation.
+pub const MAX_SPEED: f64 = 100.0;
+/// The highest frame rate ([`Options::check`]).
+pub const MAX_FPS: f64 = 50.0;
 /// The most runs side by side.
 pub const MAX_RUNS: usize = 2;
 /// Width and height of the 3-D panel (px).
@@ -58,14 +62,14 @@ impl Default for Options {
 impl Options {
     /// Checks the ranges.
     pub fn check(&self) -> Result<(), VizError> {
-        if !(self.fps > 0.0 && self.fps <= 50.0) {
+        if !(self.fps > 0.0 && self.fps <= MAX_FPS) {
             return Err(VizError::BadArgument {
                 name: "fps",
                 value: self.fps,
                 reason: "must be in (0, 50] frames per second",
             });
         }
-        if !(self.speed > 0.0 && self.speed <= 100.0) {
+        if !(self.speed > 0.0 && self.speed <= MAX_SPEED) {
             return Err(VizError::BadArgument {
                 name: "speed",
                 value: self.speed,

@@ -22,6 +22,10 @@ pub enum VizError {
         /// The directory given.
         dir: PathBuf,
     },
+    /// An input file is larger than its limit (an endless input such as /dev/zero) or is not
+    /// UTF-8.
+    #[error(transparent)]
+    Read(rollnash_infile::ReadError),
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -104,4 +108,13 @@ pub enum VizError {
         /// The backend's message.
         reason: String,
     },
+}
+
+impl From<rollnash_infile::ReadError> for VizError {
+    fn from(e: rollnash_infile::ReadError) -> Self {
+        match e {
+            rollnash_infile::ReadError::Io { path, source } => Self::Io { path, source },
+            other => Self::Read(other),
+        }
+    }
 }

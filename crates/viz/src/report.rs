@@ -283,12 +283,25 @@ pub fn run_page(run: &Run, animation: Option<&str>) -> Result<String, VizError> 
 }
 
 /// The options of a report's animation of a run lasting `duration` s: [`REPORT_FPS`] frames per
-/// second, at real time up to [`REPORT_MAX_S`] s and faster for a longer run.
+/// second, at real time up to [`REPORT_MAX_S`] s and faster for a longer run. Both adapt so that
+/// they stay in their ranges ([`Options::check`]) for any duration: the speed is at most
+/// [`animate::MAX_SPEED`], and where that still gives more than [`animate::MAX_FRAMES`] frames
+/// the frame rate is lowered (a 1,000,000 s run plays at 100x and 0.6 frames per second).
 pub fn report_options(duration: f64) -> Options {
-    Options {
-        fps: REPORT_FPS,
-        speed: (duration / REPORT_MAX_S).max(1.0),
-    }
+    let duration = if duration.is_finite() {
+        duration.max(0.0)
+    } else {
+        0.0
+    };
+    let speed = (duration / REPORT_MAX_S).clamp(1.0, animate::MAX_SPEED);
+    // Frames are floor(duration / speed * fps) + 1: keep one under the limit.
+    let span = duration / speed;
+    let fps = if span * REPORT_FPS < (animate::MAX_FRAMES - 1) as f64 {
+        REPORT_FPS
+    } else {
+        (animate::MAX_FRAMES - 1) as f64 / span
+    };
+    Options { fps, speed }
 }
 
 /// Stages a run's report in `out`: reads the run from its staged `csv` and `json` files, then

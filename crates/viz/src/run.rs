@@ -107,13 +107,6 @@ pub struct Run {
     pub metrics: RunMetrics,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> VizError + '_ {
-    move |source| VizError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 impl Run {
     /// Reads the run in `dir` (its trajectory.csv and metrics.json).
     pub fn load(dir: &Path) -> Result<Self, VizError> {
@@ -190,7 +183,8 @@ impl Run {
 
 /// (scenario, controller, metrics, recorded samples) of metrics.json.
 fn read_metrics(path: &Path) -> Result<(String, String, RunMetrics, Option<usize>), VizError> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    let text =
+        rollnash_infile::read_text(path, rollnash_infile::TEXT_LIMIT).map_err(VizError::from)?;
     let jerr = |reason: String| VizError::Json {
         path: path.to_path_buf(),
         reason,
@@ -285,7 +279,7 @@ fn read_csv(path: &Path) -> Result<Run, VizError> {
         path: path.to_path_buf(),
         reason,
     };
-    let file = std::fs::File::open(path).map_err(io(path))?;
+    let file = rollnash_infile::open(path, rollnash_infile::DATA_LIMIT).map_err(VizError::from)?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(file);
