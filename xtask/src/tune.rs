@@ -46,7 +46,9 @@ pub struct Args {
     #[arg(long, value_parser = Shard::parse)]
     shard: Option<Shard>,
     /// Preload the records (evaluations.jsonl, checkpoint.jsonl) of another output directory of
-    /// the same spec and budget (repeatable).
+    /// the same spec and budget (repeatable). Checked before any output is written: a missing
+    /// path, a file, a directory without records and records of another spec or budget are
+    /// refused.
     #[arg(long)]
     from: Vec<PathBuf>,
 }
@@ -89,6 +91,135 @@ fn read_dir_records(dir: &Path, fingerprint: &str) -> anyhow::Result<Vec<Record>
         }
     }
     Ok(out)
+}
+
+/// Why records of `theirs` (a record's fingerprint) cannot be used by this run (`ours`): another
+/// budget of this spec (the fingerprints differ only in their `-quick` / `-full` ending), or
+/// another spec (or this spec over edited scenario files).
+fn foreign_records(flag: &str, dir: &Path, file: &Path, theirs: &str, ours: &str) -> String {
+    let (their_spec, their_budget) = theirs.rsplit_once('-').unwrap_or((theirs, ""));
+    let (our_spec, our_budget) = ours.rsplit_once('-').unwrap_or((ours, ""));
+    if their_spec == our_spec && their_budget != our_budget {
+        let hint = if their_budget == "quick" {
+            "run with --quick to use them"
+        } else {
+            "run without --quick to use them"
+        };
+        format!(
+            "{flag} {}: {} holds records of this spec's {their_budget} budget, and this run is of its {our_budget} budget (fingerprint {theirs}, this run {ours}): {hint}, or give another {flag}",
+            dir.display(),
+            file.display()
+        )
+    } else {
+        format!(
+            "{flag} {}: {} holds records of another spec, or of this spec over edited scenario files (fingerprint {theirs}, this run {ours}): give the --out directory of a run of this spec",
+            dir.display(),
+            file.display()
+        )
+    }
+}
+
+/// The fingerprint in `dir/manifest.json` when it is the manifest of a `tune` run.
+fn manifest_fingerprint(dir: &Path) -> Option<String> {
+    let text = rollnash_infile::read_text(&dir.join(outdir::MANIFEST), rollnash_infile::TEXT_LIMIT)
+        .ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    if v["kind"].as_str() != Some("tune") {
+        return None;
+    }
+    v["fingerprint"].as_str().map(str::to_string)
+}
+
+/// The records of `--from DIR`, checked before any output is written: DIR must be a directory
+/// holding records of this spec and budget (evaluations.jsonl, checkpoint.jsonl), or the output
+/// of a shard of this spec that searched no controller (empty evaluations.jsonl, a manifest of this
+/// fingerprint). A missing path, a file, a directory without records and records of another spec
+/// or budget are refused, each with its own message naming `--from` and the path.
+fn read_from_records(dir: &Path, fingerprint: &str) -> anyhow::Result<Vec<Record>> {
+    let shown = dir.display();
+    let wanted = format!(
+        "give the --out directory of an earlier run of this spec (it holds {RECORDS} or {CHECKPOINT})"
+    );
+    let meta = match std::fs::metadata(dir) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            bail!("--from {shown}: no such file or directory: {wanted}")
+        }
+        Err(e) => bail!("--from {shown}: cannot read it ({e}): {wanted}"),
+    };
+    if !meta.is_dir() {
+        let what = if meta.is_file() {
+            "a file"
+        } else {
+            "a special file"
+        };
+        let records_file = dir
+            .file_name()
+            .is_some_and(|n| n == RECORDS || n == CHECKPOINT);
+        let hint = match dir.parent() {
+            Some(p) if records_file => format!(
+                ": give the directory that holds it, --from {}",
+                if p.as_os_str().is_empty() {
+                    Path::new(".").display()
+                } else {
+                    p.display()
+                }
+            ),
+            _ => format!(": {wanted}"),
+        };
+        bail!("--from {shown}: is {what}, not a directory{hint}");
+    }
+    let mut out = Vec::new();
+    let mut found: Vec<&str> = Vec::new();
+    for name in [RECORDS, CHECKPOINT] {
+        let f = dir.join(name);
+        if !f.exists() {
+            continue;
+        }
+        found.push(name);
+        let text = rollnash_infile::read_text(&f, rollnash_infile::DATA_LIMIT)
+            .with_context(|| format!("--from {shown}"))?;
+        let records = report::parse_records(&text, &f.display().to_string())
+            .with_context(|| format!("--from {shown}"))?;
+        for r in records {
+            if r.fingerprint != fingerprint {
+                bail!(foreign_records(
+                    "--from",
+                    dir,
+                    &f,
+                    &r.fingerprint,
+                    fingerprint
+                ));
+            }
+            out.push(r);
+        }
+    }
+    if !out.is_empty() {
+        return Ok(out);
+    }
+    match manifest_fingerprint(dir) {
+        // A shard that searched no controller (more shards than controllers): nothing to merge.
+        Some(fp) if fp == fingerprint && found.contains(&RECORDS) => return Ok(out),
+        Some(fp) if fp != fingerprint => bail!(foreign_records(
+            "--from",
+            dir,
+            &dir.join(outdir::MANIFEST),
+            &fp,
+            fingerprint
+        )),
+        _ => {}
+    }
+    if found.is_empty() {
+        bail!("--from {shown}: holds no records (neither {RECORDS} nor {CHECKPOINT}): {wanted}");
+    }
+    bail!(
+        "--from {shown}: holds no records ({} empty): {wanted}",
+        found
+            .iter()
+            .map(|n| format!("{n} is"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
 }
 
 /// Appends records to the checkpoint as their batch is done.
@@ -217,12 +348,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let mut inputs: Vec<&Path> = vec![a.spec.as_path()];
     inputs.extend(spec.scenarios.iter().map(|(p, _)| p.as_path()));
-    let mut dir = outdir::prepare(&a.out, &inputs, &planned_refs)?;
-
-    let mut pre: Vec<Record> = read_dir_records(&a.out, &fingerprint)?;
+    // Every input is checked before the output directory is touched: the records of --out (when
+    // it is a directory already; anything else is for prepare to judge), then those of --from.
+    let mut pre: Vec<Record> = if std::fs::symlink_metadata(&a.out).is_ok_and(|m| m.is_dir()) {
+        read_dir_records(&a.out, &fingerprint)?
+    } else {
+        Vec::new()
+    };
     for d in &a.from {
-        pre.extend(read_dir_records(d, &fingerprint)?);
+        pre.extend(read_from_records(d, &fingerprint)?);
     }
+    let mut dir = outdir::prepare(&a.out, &inputs, &planned_refs)?;
     eprintln!(
         "tune: spec `{}` ({}), {} budget: NSGA-II population {}, {} generations (at most {} designs per controller){}, {} scenario(s) x {} seed(s), controllers {}, {} records preloaded",
         spec.name,

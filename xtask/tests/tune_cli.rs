@@ -300,3 +300,97 @@ fn base_scenarios_with_their_own_equilibrium_or_scalings_are_refused() {
         assert!(!out.join("evaluations.jsonl").exists());
     }
 }
+
+/// `--from` must name a directory holding this spec's records: an empty directory, an empty
+/// checkpoint and the records of this spec's other budget are refused before any output is
+/// written, each with its own message naming `--from` and the path; the output of a shard that
+/// searched no controller (more shards than controllers) is accepted. (The missing path, a file
+/// and another spec's records are cases of tests/bad-inputs/tune-from-*.toml.)
+#[test]
+fn from_must_name_a_directory_of_this_specs_records() {
+    let (tmp, s) = setup();
+    let sp = s.to_str().unwrap();
+    let dir = |n: &str| tmp.path().join(n);
+    let d = |n: &str| dir(n).display().to_string();
+    let fp = rollnash_tune::spec::TuneSpec::from_path(&s)
+        .unwrap()
+        .fingerprint();
+    let record = |budget: &str| {
+        format!(
+            "{{\"fingerprint\":\"{fp}-{budget}\",\"controller\":\"nash\",\"search\":\"nsga2\",\"index\":0,\"x\":[0.5,0.5,0.5],\"outcome\":{{\"feasible\":false,\"reason\":\"r\",\"objectives\":[null,null,null],\"detail\":null}}}}\n"
+        )
+    };
+    for (name, file, text) in [
+        ("empty", None, String::new()),
+        ("cut", Some("checkpoint.jsonl"), String::new()),
+        ("q", Some("evaluations.jsonl"), record("quick")),
+        ("f", Some("checkpoint.jsonl"), record("full")),
+    ] {
+        std::fs::create_dir(dir(name)).unwrap();
+        if let Some(f) = file {
+            std::fs::write(dir(name).join(f), text).unwrap();
+        }
+    }
+    let from_q = format!("--from {}: ", d("q"));
+    let from_f = format!("--from {}: ", d("f"));
+    let empty = format!(
+        "--from {}: holds no records (neither evaluations.jsonl nor checkpoint.jsonl)",
+        d("empty")
+    );
+    let cut = format!(
+        "--from {}: holds no records (checkpoint.jsonl is empty)",
+        d("cut")
+    );
+    for (from, quick, expect) in [
+        ("empty", false, vec![empty.as_str()]),
+        ("cut", false, vec![cut.as_str()]),
+        (
+            "q",
+            false,
+            vec![
+                from_q.as_str(),
+                "holds records of this spec's quick budget, and this run is of its full budget",
+                "run with --quick to use them",
+            ],
+        ),
+        (
+            "f",
+            true,
+            vec![
+                from_f.as_str(),
+                "holds records of this spec's full budget, and this run is of its quick budget",
+                "run without --quick to use them",
+            ],
+        ),
+    ] {
+        let out = d("o");
+        let from = d(from);
+        let mut args = vec!["tune", sp, "--from", &from, "--out", &out];
+        if quick {
+            args.push("--quick");
+        }
+        let r = xtask(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
+        for e in expect {
+            assert!(err.contains(e), "{args:?}: lacks {e:?}: {err}");
+        }
+        assert!(
+            !dir("o").exists(),
+            "{args:?}: the output directory was created"
+        );
+    }
+    // Shard 3 of 3 has no controller of the two: its empty records merge.
+    ok(&["tune", sp, "--shard", "3/3", "--out", &d("s3")]);
+    assert_eq!(read(&dir("s3"), "evaluations.jsonl"), "");
+    ok(&[
+        "tune",
+        sp,
+        "--shard",
+        "3/3",
+        "--from",
+        &d("s3"),
+        "--out",
+        &d("s3b"),
+    ]);
+}

@@ -1,5 +1,10 @@
 //! The tuning spec (TOML): scenarios, seeds, objectives, parameters and their log-scaled ranges,
 //! the budgets. Every field is checked before any work starts; errors name the file and field.
+//! Beyond each field's own limits, a spec is refused when it lists a scenario twice (the same file,
+//! or two files of the same scenario name), or when a scenario, as the searches run it (each
+//! budget's `max_duration_s` applied), fails the checks every run makes first (no control sample
+//! left, a recorded disturbance whose rows no longer match the samples, an unreadable CSV): every
+//! design would be infeasible, whatever its weights.
 //!
 //! ```toml
 //! name = "paper-scenario2"
@@ -33,9 +38,12 @@
 //! ```
 
 use crate::bayes::{BayesBudget, Scalarization};
+use crate::eval::WeightProblem;
 use crate::search::Budget;
 use rollnash_scenarios::Metric;
+use rollnash_scenarios::config::DisturbanceSpec;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
+use rollnash_scenarios::error::fmt_num;
 use rollnash_scenarios::weights::BLOCK_NAMES;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -128,12 +136,13 @@ impl Parameter {
 pub struct BudgetSpec {
     /// Population size.
     pub population: usize,
-    /// Generations after the initial population.
+    /// Generations after the initial population (1 to [`MAX_GENERATIONS`]).
     pub generations: usize,
     /// Offspring per generation (default: the population).
     #[serde(default)]
     pub offspring: Option<usize>,
-    /// Cap on every scenario's duration (s), e.g. for `--quick`.
+    /// Cap on every scenario's duration (s), e.g. for `--quick`; it must leave every scenario at
+    /// least one control sample (and a scenario with a recorded disturbance uncut).
     #[serde(default)]
     pub max_duration_s: Option<f64>,
     /// The Bayesian optimization's budget (required with a `[bayes]` table, refused without).
@@ -275,7 +284,7 @@ fn positive_list(
     {
         return Err(field(
             &format!("{name}[{i}]"),
-            x.to_string(),
+            fmt_num(*x),
             "must be finite and > 0",
         ));
     }
@@ -512,14 +521,14 @@ impl TuneSpec {
             if !(p.min.is_finite() && p.min > 0.0) {
                 return Err(field(
                     &at("min"),
-                    p.min.to_string(),
+                    fmt_num(p.min),
                     "must be finite and > 0 (log scale)",
                 ));
             }
             if !(p.max.is_finite() && p.max > p.min) {
                 return Err(field(
                     &at("max"),
-                    p.max.to_string(),
+                    fmt_num(p.max),
                     "must be finite and > min",
                 ));
             }
@@ -543,11 +552,13 @@ impl TuneSpec {
                     &format!("must be 2..={MAX_POPULATION}"),
                 ));
             }
-            if b.generations > MAX_GENERATIONS {
+            if !(1..=MAX_GENERATIONS).contains(&b.generations) {
                 return Err(field(
                     &format!("{name}.generations"),
                     b.generations.to_string(),
-                    &format!("must be <= {MAX_GENERATIONS}"),
+                    &format!(
+                        "must be 1..={MAX_GENERATIONS} (NSGA-II runs at least one generation after the initial population; moors refuses 0)"
+                    ),
                 ));
             }
             if let Some(d) = b.max_duration_s
@@ -555,7 +566,7 @@ impl TuneSpec {
             {
                 return Err(field(
                     &format!("{name}.max_duration_s"),
-                    d.to_string(),
+                    fmt_num(d),
                     "must be finite and > 0",
                 ));
             }
@@ -570,11 +581,13 @@ impl TuneSpec {
                 ));
             }
             if let Some(v) = r.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(field("reference", v.to_string(), "must be finite and > 0"));
+                return Err(field("reference", fmt_num(*v), "must be finite and > 0"));
             }
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        let mut scenarios = Vec::new();
+        let mut scenarios: Vec<(PathBuf, rollnash_scenarios::Scenario)> = Vec::new();
+        // The resolved files so far (symbolic links and `..` followed), for duplicates.
+        let mut seen: Vec<PathBuf> = Vec::new();
         for (index, file) in f.scenarios.iter().enumerate() {
             let full = base.join(file);
             let s = rollnash_scenarios::Scenario::from_path(&full).map_err(|e| {
@@ -613,9 +626,39 @@ impl TuneSpec {
                     message: message.into(),
                 });
             }
+            // The same scenario twice would count twice in every objective's mean and write its
+            // tuned-<controller>-<name>.toml twice: refused, naming both entries.
+            let resolved = std::fs::canonicalize(&full).unwrap_or_else(|_| full.clone());
+            if let Some(first) = seen.iter().position(|p| *p == resolved) {
+                return Err(field(
+                    &format!("scenarios[{index}]"),
+                    format!("\"{}\"", file.display()),
+                    &format!(
+                        "is the same file as scenarios[{first}] = \"{}\" (entries {} and {} of the list): list each scenario once",
+                        f.scenarios[first].display(),
+                        first + 1,
+                        index + 1
+                    ),
+                ));
+            }
+            if let Some(first) = scenarios.iter().position(|(_, t)| t.name == s.name) {
+                return Err(field(
+                    &format!("scenarios[{index}]"),
+                    format!("\"{}\"", file.display()),
+                    &format!(
+                        "has the same scenario name \"{}\" as scenarios[{first}] = \"{}\" (entries {} and {} of the list): the results and the tuned-<controller>-{}.toml files are named by it; list each scenario once, or give each its own name",
+                        s.name,
+                        f.scenarios[first].display(),
+                        first + 1,
+                        index + 1,
+                        s.name
+                    ),
+                ));
+            }
+            seen.push(resolved);
             scenarios.push((full, s));
         }
-        Ok(TuneSpec {
+        let spec = TuneSpec {
             name: f.name,
             path: path.to_path_buf(),
             text: text.to_string(),
@@ -630,7 +673,100 @@ impl TuneSpec {
             quick: f.quick,
             reference: f.reference,
             bayes,
-        })
+        };
+        spec.check_runs()?;
+        Ok(spec)
+    }
+
+    /// Checks every scenario as the searches run it (each controller's kind, the Nash mode, the
+    /// duration cap of each budget), with the checks every run makes before it starts (the
+    /// scenario's fields and its CSV files). A scenario that fails them fails them for every
+    /// design, whatever its weights: the search would only record infeasible designs, so the spec
+    /// is refused before any work, naming the scenario or the budget's `max_duration_s`.
+    fn check_runs(&self) -> Result<(), TuneSpecError> {
+        let caps = [
+            (None, None),
+            (Some("search"), self.search.max_duration_s),
+            (Some("quick"), self.quick.max_duration_s),
+        ];
+        for (budget, cap) in caps {
+            if budget.is_some() && cap.is_none() {
+                continue;
+            }
+            let problems: Vec<WeightProblem> = self
+                .controllers
+                .iter()
+                .map(|c| WeightProblem::new(self, *c, cap))
+                .collect();
+            for (index, (file, base)) in self.scenarios.iter().enumerate() {
+                let Some(run) = problems.first().and_then(|p| p.scenarios.get(index)) else {
+                    continue;
+                };
+                // Each controller's scenario validated; the files once (they do not depend on it).
+                let checked = || {
+                    problems
+                        .iter()
+                        .filter_map(|p| p.scenarios.get(index))
+                        .try_for_each(|s| s.validate())
+                        .and_then(|()| run.check_files())
+                };
+                let (Some(budget), Some(cap)) = (budget, cap) else {
+                    if let Err(e) = checked() {
+                        return Err(TuneSpecError::Scenario {
+                            path: self.path.clone(),
+                            index,
+                            file: file.clone(),
+                            message: format!(
+                                "{e}: every design would be infeasible (every run checks it first)"
+                            ),
+                        });
+                    }
+                    continue;
+                };
+                if run.duration_s >= base.duration_s {
+                    // Not cut: the uncapped check above holds for it.
+                    continue;
+                }
+                let field = format!("{budget}.max_duration_s");
+                let cut = format!(
+                    "cuts scenarios[{index}] ({}) from duration_s = {} s to {} s",
+                    file.display(),
+                    fmt_num(base.duration_s),
+                    fmt_num(run.duration_s)
+                );
+                let refuse = |reason: String| TuneSpecError::Field {
+                    path: self.path.clone(),
+                    field: field.clone(),
+                    value: fmt_num(cap),
+                    reason,
+                };
+                let f_s = run.f_s();
+                if run.samples() == 0 {
+                    return Err(refuse(format!(
+                        "{cut}, which gives no control sample at f_s = {} Hz (round(duration_s * f_s) = 0): every design would be infeasible; must give at least one sample (max_duration_s * f_s >= 0.5, e.g. {} s, one control period)",
+                        fmt_num(f_s),
+                        fmt_num(1.0 / f_s)
+                    )));
+                }
+                if let DisturbanceSpec::Csv { file: csv } = &run.disturbance
+                    && run.samples() != base.samples()
+                {
+                    return Err(refuse(format!(
+                        "{cut} ({} control samples instead of {}), but its recorded disturbance (disturbance.file = {}) has one row per control sample of the whole run: every design would be infeasible; remove {field} or make it >= {} (the scenario's duration_s)",
+                        run.samples(),
+                        base.samples(),
+                        csv.display(),
+                        fmt_num(base.duration_s)
+                    )));
+                }
+                if let Err(e) = checked() {
+                    return Err(refuse(format!(
+                        "{cut}, where it is refused ({e}): every design would be infeasible"
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A fingerprint of the spec text and of every scenario it loads (FNV-1a 64, the scenarios as

@@ -26,10 +26,10 @@ min = 0.1
 max = 1.0
 [search]
 population = 4
-generations = 0
+generations = 1
 [quick]
 population = 4
-generations = 0
+generations = 1
 "#,
         dir.join("scenarios/paper-scenario2.toml").display()
     );
