@@ -216,7 +216,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write_trajectory_csv(&csv, &result.trajectory)?;
     write_metrics_json(&json, &result)?;
     // A report that cannot be drawn does not lose the run: its files are committed all the same.
-    let report = rollnash_viz::report::stage_run_report(&mut out, &csv, &json);
+    let report = stage_report(&mut out, &csv, &json, result.trajectory.len());
     // Before the commit: a failure here leaves the previous set in place.
     let plant_radius = plant_rho(scenario, &design)?;
     let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
@@ -233,13 +233,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )
 }
 
+/// Stages the run's report (index.html, animation.gif) beside its files; the error says why it
+/// could not be drawn (a run that stopped at t = 0 has no sample to draw).
+fn stage_report(
+    out: &mut outdir::OutDir,
+    csv: &Path,
+    json: &Path,
+    samples: usize,
+) -> Result<(), String> {
+    if samples == 0 {
+        return Err("the run stopped before its first sample, so there is nothing to draw".into());
+    }
+    rollnash_viz::report::stage_run_report(out, csv, json).map_err(|e| e.to_string())
+}
+
 /// The end of a single run: what was written, and the flagged status (exit 3) when the run is
 /// flagged (`flag`) or its report could not be drawn (`report`).
 fn finish_single(
     dir: &Path,
     what: &str,
     flag: Option<String>,
-    report: Result<(), rollnash_viz::VizError>,
+    report: Result<(), String>,
 ) -> anyhow::Result<()> {
     let mut problems: Vec<String> = flag.into_iter().collect();
     match report {
@@ -376,7 +390,7 @@ fn fleet(
     let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
     write_fleet_trajectory_csv(&csv, &result.trajectory)?;
     write_fleet_metrics_json(&json, &result)?;
-    let report = rollnash_viz::report::stage_run_report(&mut out, &csv, &json);
+    let report = stage_report(&mut out, &csv, &json, result.run.metrics.flags.samples);
     let fields = serde_json::json!({
         "scenario": result.scenario,
         "controller": result.controller,

@@ -78,7 +78,7 @@ fn read_dir_records(dir: &Path, fingerprint: &str) -> anyhow::Result<Vec<Record>
         if !f.exists() {
             continue;
         }
-        let text = rollnash_infile::read_text(&f, rollnash_infile::DATA_LIMIT)?;
+        let text = rollnash_infile::read_text_lines(&f, rollnash_infile::DATA_LIMIT)?;
         for r in report::parse_records(&text, &f.display().to_string())? {
             if r.fingerprint != fingerprint {
                 bail!(
@@ -177,7 +177,7 @@ fn read_from_records(dir: &Path, fingerprint: &str) -> anyhow::Result<Vec<Record
             continue;
         }
         found.push(name);
-        let text = rollnash_infile::read_text(&f, rollnash_infile::DATA_LIMIT)
+        let text = rollnash_infile::read_text_lines(&f, rollnash_infile::DATA_LIMIT)
             .with_context(|| format!("--from {shown}"))?;
         let records = report::parse_records(&text, &f.display().to_string())
             .with_context(|| format!("--from {shown}"))?;
@@ -388,7 +388,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let ck_path = a.out.join(CHECKPOINT);
     // A run killed mid-write leaves a cut last line: cut it off before appending, so that the
     // next record starts a line of its own (the reader forgives only a bad last line).
-    if let Ok(bytes) = rollnash_infile::read_bytes(&ck_path, rollnash_infile::DATA_LIMIT) {
+    let mut bytes = Vec::new();
+    let read = rollnash_infile::open_lines(&ck_path, rollnash_infile::DATA_LIMIT)
+        .map(|mut r| std::io::Read::read_to_end(&mut r, &mut bytes).is_ok());
+    if read.unwrap_or(false) {
         let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
         if keep < bytes.len() {
             std::fs::OpenOptions::new()

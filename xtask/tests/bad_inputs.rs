@@ -13,6 +13,8 @@
 //! stdout_absent = []                           # fragments that must not appear on stdout (optional)
 //! env = { RUST_BACKTRACE = "1" }               # extra environment (optional)
 //! absent = ["{case}/out"]                      # paths that must not exist afterwards (optional)
+//! present = ["{case}/out/metrics.json"]        # paths that must exist afterwards (optional; a
+//!                                              # flagged run, status 3, still writes its files)
 //! [files]                                      # input files written into {case} first (optional)
 //! "scenario.toml" = """ ... """
 //! ```
@@ -48,6 +50,8 @@ struct Case {
     env: BTreeMap<String, String>,
     #[serde(default)]
     absent: Vec<String>,
+    #[serde(default)]
+    present: Vec<String>,
     #[serde(default)]
     files: BTreeMap<String, String>,
 }
@@ -148,6 +152,12 @@ fn run_case(name: &str, case: &Case, repo: &Path) -> Vec<String> {
         let p = expand(p, &dir, repo);
         if Path::new(&p).exists() {
             problems.push(format!("{p} exists afterwards"));
+        }
+    }
+    for p in &case.present {
+        let p = expand(p, &dir, repo);
+        if !Path::new(&p).exists() {
+            problems.push(format!("{p} does not exist afterwards"));
         }
     }
     if !problems.is_empty() {

@@ -50,6 +50,7 @@ pub struct DroneParams {
     /// Mass m_Qj (kg), > 0.
     pub m_q: f64,
     /// Inertia I_Qj in the body frame (kg m^2), symmetric positive definite.
+    #[serde(deserialize_with = "rollnash_infile::strict::matrix")]
     pub inertia_q: [[f64; 3]; 3],
     /// Cable length L_j (m), > 0.
     pub l_r: f64,

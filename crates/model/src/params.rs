@@ -20,8 +20,10 @@ pub struct Params {
     /// L_r: cable length (m), both cables.
     pub l_r: f64,
     /// I_Q1: Drone 1's inertia in its body frame (kg m^2), symmetric positive definite.
+    #[serde(deserialize_with = "rollnash_infile::strict::matrix")]
     pub inertia_q1: [[f64; 3]; 3],
     /// I_Q2: Drone 2's inertia in its body frame (kg m^2).
+    #[serde(deserialize_with = "rollnash_infile::strict::matrix")]
     pub inertia_q2: [[f64; 3]; 3],
     /// g: gravity acceleration (m/s^2), acting along ground -z.
     pub g: f64,

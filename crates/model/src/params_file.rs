@@ -178,6 +178,12 @@ fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Optio
     T::deserialize(d).map(Some)
 }
 
+/// [`present`] for a 3x3 matrix, read strictly: a fourth row or entry is refused as a missing
+/// one is ([`rollnash_infile::strict`]).
+fn present_matrix<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[[f64; 3]; 3]>, D::Error> {
+    rollnash_infile::strict::matrix(d).map(Some)
+}
+
 /// What a file says, before the defaults and the choice of form. The order of the fields is the
 /// order of an unknown-field message's list.
 #[derive(Deserialize)]
@@ -191,9 +197,9 @@ struct RawParams {
     m_p: Option<f64>,
     #[serde(default, deserialize_with = "present")]
     l_r: Option<f64>,
-    #[serde(default, deserialize_with = "present")]
+    #[serde(default, deserialize_with = "present_matrix")]
     inertia_q1: Option<[[f64; 3]; 3]>,
-    #[serde(default, deserialize_with = "present")]
+    #[serde(default, deserialize_with = "present_matrix")]
     inertia_q2: Option<[[f64; 3]; 3]>,
     #[serde(default, deserialize_with = "present")]
     g: Option<f64>,

@@ -104,6 +104,7 @@ pub struct Scenario {
 #[serde(deny_unknown_fields, default)]
 pub struct StartSpec {
     /// Drone 1's start position in the ground frame (m); every other state is the plant's trim.
+    #[serde(deserialize_with = "rollnash_infile::strict::array")]
     pub position_m: [f64; 3],
 }
 

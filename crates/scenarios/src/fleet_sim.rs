@@ -549,13 +549,20 @@ pub fn run_fleet_with(
             flags.diverged = event(t, j, format!("non-finite state {}", lay.state_names()[i]));
             break;
         }
+        if let Some(reason) = crate::sim::position_beyond_range([x[0], x[2], x[4]]) {
+            flags.diverged = event(t, j, reason);
+            break;
+        }
         let e: [f64; 3] = std::array::from_fn(|i| x[2 * i] - x_ref[2 * i]);
         let e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
         if e2.sqrt() > MAX_POSITION_ERROR_M {
             flags.diverged = event(
                 t,
                 j,
-                format!("Drone 1 {:.1} m from its reference", e2.sqrt()),
+                format!(
+                    "Drone 1 {} m from its reference",
+                    crate::sim::fmt_fixed(e2.sqrt(), 1)
+                ),
             );
             break;
         }

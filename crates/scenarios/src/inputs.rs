@@ -134,7 +134,7 @@ fn open_csv(
         row: 0,
         reason,
     };
-    let file = rollnash_infile::open(path, rollnash_infile::DATA_LIMIT)
+    let file = rollnash_infile::open_lines(path, rollnash_infile::DATA_LIMIT)
         .map_err(|e| ScenarioError::read(field, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)

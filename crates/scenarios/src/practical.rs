@@ -360,7 +360,11 @@ pub struct ActuatorSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fz_max_n: Option<f64>,
     /// Explicit moment limits |Mx|, |My|, |Mz| (N m) for every drone.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "rollnash_infile::strict::option_array"
+    )]
     pub moment_max_nm: Option<[f64; 3]>,
 }
 
@@ -448,7 +452,7 @@ impl ActuatorSpec {
 #[serde(deny_unknown_fields)]
 pub struct WindSpec {
     /// Steady wind (m/s, ground frame; default 0).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "rollnash_infile::strict::array")]
     pub steady_m_s: [f64; 3],
     /// A 1-cosine discrete gust (absent: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -474,7 +478,10 @@ pub struct GustSpec {
     #[serde(default = "one")]
     pub gradient_s: f64,
     /// Peak air velocity (m/s, ground frame; default [0, 3, 0]).
-    #[serde(default = "default_gust")]
+    #[serde(
+        default = "default_gust",
+        deserialize_with = "rollnash_infile::strict::array"
+    )]
     pub amplitude_m_s: [f64; 3],
 }
 

@@ -27,7 +27,7 @@ pub use crate::trajectory::Trajectory;
 use crate::trajectory::{EventFlag, Flags, SlackFlag};
 use rollnash_model::index::{PHI1, PSI2, X1, Y1, Z1, pos};
 use rollnash_model::integrate::rk4;
-use rollnash_model::{Model, NX, split_state};
+use rollnash_model::{Model, NX, fmt_num, split_state};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -136,9 +136,46 @@ pub fn simulate<C: Controller + ?Sized>(
     )
 }
 
+/// The largest |coordinate| (m) of Drone 1's position a run accepts. The state holds absolute
+/// positions, so far from the origin double precision (relative 2.2e-16) cannot resolve the
+/// formation: at 1e6 m a position is resolved to 2e-10 m, at 1e16 m not to the 1 m of a cable,
+/// and a start at 1e300 m would report a perfect run of a formation that no longer exists.
+pub const MAX_ABS_POSITION_M: f64 = 1e6;
+
+/// Why Drone 1's position `p` is beyond [`MAX_ABS_POSITION_M`], or None.
+pub(crate) fn position_beyond_range(p: [f64; 3]) -> Option<String> {
+    let (axis, v) = ["x", "y", "z"]
+        .into_iter()
+        .zip(p)
+        .find(|(_, v)| v.abs() > MAX_ABS_POSITION_M)?;
+    Some(format!(
+        "Drone 1's {axis} = {} m is beyond the +-{} m a run resolves (double precision loses the formation's geometry there)",
+        fmt_num(v),
+        fmt_num(MAX_ABS_POSITION_M)
+    ))
+}
+
+/// `v` with `digits` decimals when that is short (|v| < 1e6), else as [`fmt_num`] (1e300, not
+/// 300 digits).
+pub(crate) fn fmt_fixed(v: f64, digits: usize) -> String {
+    if v.is_finite() && v.abs() < 1e6 {
+        format!("{v:.digits$}")
+    } else {
+        fmt_num(v)
+    }
+}
+
+/// A distance (m) in a divergence message: millimetres.
+fn fmt_m(v: f64) -> String {
+    fmt_fixed(v, 3)
+}
+
 fn out_of_bounds(x: &[f64; NX], xr: &[f64; NX], opts: &SimOptions) -> Option<String> {
     if let Some(k) = x.iter().position(|v| !v.is_finite()) {
         return Some(format!("non-finite state x[{k}] = {}", x[k]));
+    }
+    if let Some(reason) = position_beyond_range([x[pos(X1)], x[pos(Y1)], x[pos(Z1)]]) {
+        return Some(reason);
     }
     let mut d2 = 0.0;
     for c in [X1, Y1, Z1] {
@@ -147,9 +184,9 @@ fn out_of_bounds(x: &[f64; NX], xr: &[f64; NX], opts: &SimOptions) -> Option<Str
     }
     if d2.sqrt() > opts.max_position_error_m {
         return Some(format!(
-            "Drone 1 is {:.3} m from its reference (bound {} m)",
-            d2.sqrt(),
-            opts.max_position_error_m
+            "Drone 1 is {} m from its reference (bound {} m)",
+            fmt_m(d2.sqrt()),
+            fmt_num(opts.max_position_error_m)
         ));
     }
     let bound = opts.max_angle_error_deg.to_radians();
@@ -157,10 +194,10 @@ fn out_of_bounds(x: &[f64; NX], xr: &[f64; NX], opts: &SimOptions) -> Option<Str
         let e = x[pos(c)] - xr[pos(c)];
         if e.abs() > bound {
             return Some(format!(
-                "{} is {:.1} deg from its reference (bound {} deg)",
+                "{} is {} deg from its reference (bound {} deg)",
                 rollnash_model::index::COORD_NAMES[c],
-                e.to_degrees(),
-                opts.max_angle_error_deg
+                fmt_fixed(e.to_degrees(), 1),
+                fmt_num(opts.max_angle_error_deg)
             ));
         }
     }

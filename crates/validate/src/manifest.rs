@@ -239,7 +239,7 @@ pub struct Merged {
 }
 
 fn read(path: &Path) -> Result<String, MergeError> {
-    rollnash_infile::read_text(path, rollnash_infile::DATA_LIMIT).map_err(|e| match e {
+    rollnash_infile::read_text_lines(path, rollnash_infile::DATA_LIMIT).map_err(|e| match e {
         rollnash_infile::ReadError::Io { path, source } => MergeError::Io { path, source },
         other => MergeError::Read(other),
     })

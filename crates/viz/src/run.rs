@@ -116,7 +116,8 @@ impl Run {
             });
         }
         let csv = dir.join(TRAJECTORY);
-        if !csv.is_file() {
+        // exists, not is_file: a FIFO or a link to one is a fine input (read with a limit).
+        if !csv.exists() {
             return Err(VizError::NotARun {
                 dir: dir.to_path_buf(),
             });
@@ -279,7 +280,8 @@ fn read_csv(path: &Path) -> Result<Run, VizError> {
         path: path.to_path_buf(),
         reason,
     };
-    let file = rollnash_infile::open(path, rollnash_infile::DATA_LIMIT).map_err(VizError::from)?;
+    let file =
+        rollnash_infile::open_lines(path, rollnash_infile::DATA_LIMIT).map_err(VizError::from)?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(file);

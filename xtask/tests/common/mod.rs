@@ -12,9 +12,18 @@ pub fn repo() -> PathBuf {
         .to_path_buf()
 }
 
+/// The binary under test: the one cargo built, or the one `ROLLNASH_XTASK_BIN` names (to check
+/// that a test fails on an older build).
+#[allow(dead_code)] // not every test file spawns the binary itself
+pub fn binary() -> PathBuf {
+    std::env::var_os("ROLLNASH_XTASK_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_xtask")))
+}
+
 /// Runs `cargo xtask ARGS` (the built binary) in the workspace root.
 pub fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
+    Command::new(binary())
         .args(args)
         .current_dir(repo())
         .env_remove("RUST_BACKTRACE")
