@@ -41,12 +41,16 @@ pub(crate) fn fleet_params(
 /// Checks a weight given on the command line (`--rho-w1`, `--rho-w2`, also used by `simulate`):
 /// the error names the flag, not the scenario field it overrides.
 pub(crate) fn check_rho(flag: &str, v: f64) -> anyhow::Result<()> {
-    if v.is_finite() && v > 0.0 {
+    use rollnash_scenarios::limits::{WEIGHT_FACTOR_MAX, WEIGHT_FACTOR_MIN};
+    if v.is_finite() && (WEIGHT_FACTOR_MIN..=WEIGHT_FACTOR_MAX).contains(&v) {
         Ok(())
     } else {
+        use rollnash_model::fmt_num;
         anyhow::bail!(
-            "{flag} = {}: must be finite and > 0 (it scales a control weight R_ii)",
-            rollnash_model::fmt_num(v)
+            "{flag} = {}: must be in [{}, {}] (it scales a control weight R_ii; WEIGHT_FACTOR_MIN, WEIGHT_FACTOR_MAX)",
+            fmt_num(v),
+            fmt_num(WEIGHT_FACTOR_MIN),
+            fmt_num(WEIGHT_FACTOR_MAX)
         )
     }
 }

@@ -16,10 +16,10 @@ use serde_json::json;
 /// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0; default 1. Same as --rho-w 1=X.
+    /// rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), in [1e-6, 1e6]; default 1. Same as --rho-w 1=X.
     #[arg(long, allow_negative_numbers = true)]
     rho_w1: Option<f64>,
-    /// rho_w2 (R_22 = rho_w2 I_4) of Drone 2 only, finite and > 0; default 1. Same as --rho-w 2=X.
+    /// rho_w2 (R_22 = rho_w2 I_4) of Drone 2 only, in [1e-6, 1e6]; default 1. Same as --rho-w 2=X.
     #[arg(long, allow_negative_numbers = true)]
     rho_w2: Option<f64>,
     /// Formation angle alpha_F (degrees), finite.

@@ -44,10 +44,10 @@ pub struct Args {
     /// the scenario's controller.
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1)]
     controller: Vec<Kind>,
-    /// Override rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), finite and > 0.
+    /// Override rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), in [1e-6, 1e6].
     #[arg(long, allow_negative_numbers = true)]
     rho_w1: Option<f64>,
-    /// Override rho_w2 (R_22 = rho_w2 I_4), finite and > 0.
+    /// Override rho_w2 (R_22 = rho_w2 I_4), in [1e-6, 1e6].
     #[arg(long, allow_negative_numbers = true)]
     rho_w2: Option<f64>,
     /// Override the rolling Nash controller's equilibrium (`controller.equilibrium`): open-loop

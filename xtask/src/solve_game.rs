@@ -188,8 +188,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::usage!("--all-stages and --repeat do not apply to --stationary");
     }
     let text = dgame::json::read_game_text(&args.file)?;
-    let file: GameFile = serde_json::from_str(&text)
-        .with_context(|| format!("parsing {} as a game", args.file.display()))?;
+    // The error names the element (`A[0][0]`, `x0[1]`) as well as the line and column.
+    let file: GameFile =
+        serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
+            .map_err(|e| {
+                let path = e.path().to_string();
+                anyhow::anyhow!("field `{path}`: {}", e.into_inner())
+            })
+            .with_context(|| format!("parsing {} as a game", args.file.display()))?;
     let (game, x0) = file
         .to_game()
         .with_context(|| format!("invalid game in {}", args.file.display()))?;

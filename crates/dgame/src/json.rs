@@ -23,7 +23,11 @@ use crate::solution::{Diagnostics, Solution};
 pub type Rows = Vec<Vec<f64>>;
 
 /// A value that is either the same at every stage or listed per stage (`{"stages": [...]}`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Read by the shape of the JSON value (an array, or an object with `stages`), not by serde's
+/// `untagged` trial, so that an error inside names its element (`A[0][0]: invalid type: string
+/// "NaN", expected f64`) instead of "did not match any variant".
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 #[non_exhaustive]
 pub enum StageJson<T> {
@@ -34,6 +38,39 @@ pub enum StageJson<T> {
         /// `stages[k]` is the value at stage k.
         stages: Vec<T>,
     },
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for StageJson<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{self, MapAccess, SeqAccess, Visitor};
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+            type Value = StageJson<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "an array (the same at every stage) or {\"stages\": [...]} (one per stage)",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+                T::deserialize(de::value::SeqAccessDeserializer::new(seq)).map(StageJson::Invariant)
+            }
+            fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<Self::Value, M::Error> {
+                let mut stages = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key != "stages" {
+                        return Err(de::Error::unknown_field(&key, &["stages"]));
+                    }
+                    if stages.is_some() {
+                        return Err(de::Error::duplicate_field("stages"));
+                    }
+                    stages = Some(map.next_value::<Vec<T>>()?);
+                }
+                let stages = stages.ok_or_else(|| de::Error::missing_field("stages"))?;
+                Ok(StageJson::Varying { stages })
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
+    }
 }
 
 /// The JSON form of a game (plus an optional initial state). Unknown keys are rejected (a

@@ -121,13 +121,19 @@ pub struct FleetDiscrete {
 ///
 /// # Errors
 /// [`FleetTrimError::InvalidBeta`], [`FleetTrimError::TensionsUndetermined`],
-/// [`FleetTrimError::SlackCable`], [`FleetTrimError::Model`], [`FleetTrimError::Residual`].
+/// [`FleetTrimError::SlackCable`], [`FleetTrimError::Model`] (also for a formation that cannot
+/// hang at rest, [`rollnash_model::FleetParams::check_formation`]), [`FleetTrimError::Residual`].
 pub fn fleet_trim(fleet: &Fleet, beta: f64) -> Result<FleetTrim, FleetTrimError> {
     if !(beta.is_finite() && beta > 0.0 && beta < std::f64::consts::FRAC_PI_2) {
         return Err(FleetTrimError::InvalidBeta {
             beta_deg: beta.to_degrees(),
         });
     }
+    // A formation that cannot hang at rest is named by its azimuths, not by the solve's residual.
+    fleet
+        .params()
+        .check_formation()
+        .map_err(FleetTrimError::Model)?;
     let lay = fleet.layout();
     let (n, p) = (lay.drones(), fleet.params());
     let alpha_f = fleet.alpha_f();

@@ -148,25 +148,43 @@ fn errors_name_the_cause() {
         ));
     }
     // Two drones at azimuths 0 and 90 deg cannot hold the payload still: their cables' horizontal
-    // pulls do not cancel.
+    // pulls do not cancel. The formation check names the azimuths before any solve.
     let mut fp = FleetParams::regular(2, &Params::default());
     fp.drones[1].azimuth_deg = 90.0;
     let fleet = Fleet::new(fp, 0.0).unwrap();
     let e = fleet_trim(&fleet, 45f64.to_radians()).unwrap_err();
     assert!(
-        matches!(e, FleetTrimError::TensionsUndetermined { .. }),
+        matches!(
+            e,
+            FleetTrimError::Model(rollnash_model::FleetError::OneSided { .. })
+        ),
         "{e}"
     );
+    assert_eq!(
+        e.to_string(),
+        "no trim: drone azimuths (azimuth_deg) [0, 90] leave a gap of 270 deg between neighbours, \
+         more than 180 deg: the drones must surround the payload, or their cables cannot hold it"
+    );
+    // Three drones at one azimuth: one place.
+    let mut fp = FleetParams::regular(3, &Params::default());
+    for d in &mut fp.drones {
+        d.azimuth_deg = 30.0;
+    }
+    let e = fleet_trim(&Fleet::new(fp, 0.0).unwrap(), 45f64.to_radians()).unwrap_err();
     assert!(
-        e.to_string()
-            .starts_with("no trim: the cables cannot hold the payload"),
+        e.to_string().starts_with(
+            "no trim: drones 1 and 2 are at the same place: azimuth_deg = 30 and l_r = 1 m"
+        ),
         "{e}"
     );
+    // A gap of exactly 180 deg is the paper's pair, which hangs.
+    let fp = FleetParams::regular(2, &Params::default());
+    assert!(fp.check_formation().is_ok());
 }
 
 /// Cables in one vertical plane (azimuths 0 and 180 deg only) do not span space: the normal
 /// equations are singular and the smallest-norm tensions come from the pseudo-inverse. By
-/// symmetry the drones on one side share their side's load equally.
+/// symmetry the drones on one side share their side's load equally (whatever their cable lengths).
 #[test]
 fn planar_formations_trim_with_the_smallest_norm_tensions() {
     let p = Params::default();
@@ -177,8 +195,11 @@ fn planar_formations_trim_with_the_smallest_norm_tensions() {
         (vec![0.0, 0.0, 180.0, 180.0], vec![1.0, 1.0, 1.0, 1.0]),
     ] {
         let mut fp = FleetParams::regular(azimuths.len(), &p);
-        for (d, a) in fp.drones.iter_mut().zip(&azimuths) {
+        for (j, (d, a)) in fp.drones.iter_mut().zip(&azimuths).enumerate() {
             d.azimuth_deg = *a;
+            // Drones on one azimuth need their own cable lengths, or they would be one point
+            // (`check_formation`); the tensions depend on the cable directions only.
+            d.l_r = 1.0 + 0.1 * j as f64;
         }
         let fleet = Fleet::new(fp, 0.0).unwrap();
         let t = fleet_trim(&fleet, beta).unwrap();

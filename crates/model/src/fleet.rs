@@ -113,8 +113,8 @@ impl FleetParams {
             drone: None,
             error: e,
         };
-        positive("m_p", self.m_p).map_err(common)?;
-        positive("g", self.g).map_err(common)?;
+        Params::check_mass("m_p", self.m_p).map_err(common)?;
+        Params::check_g(self.g).map_err(common)?;
         positive("f_s", self.f_s).map_err(common)?;
         if !(Params::F_S_MIN_HZ..=Params::F_S_MAX_HZ).contains(&self.f_s) {
             return Err(common(ParamError::OutOfRange {
@@ -130,8 +130,8 @@ impl FleetParams {
                 drone: Some(j + 1),
                 error: e,
             };
-            positive("m_q", d.m_q).map_err(drone)?;
-            positive("l_r", d.l_r).map_err(drone)?;
+            Params::check_mass("m_q", d.m_q).map_err(drone)?;
+            Params::check_cable("l_r", d.l_r).map_err(drone)?;
             check_inertia("inertia_q", &d.inertia_q).map_err(drone)?;
             if !d.azimuth_deg.is_finite() {
                 return Err(drone(ParamError::NonFinite {
@@ -139,6 +139,54 @@ impl FleetParams {
                     value: d.azimuth_deg,
                 }));
             }
+        }
+        Ok(())
+    }
+
+    /// Whether the formation can hang at rest (checked by the trim, not by [`Self::validate`]: the
+    /// dynamics of any formation are defined): the drones must be at distinct places around the
+    /// payload and surround it. Two drones with the same azimuth (mod 360 deg) and cable length
+    /// would be one point ([`FleetError::SamePlace`]), and azimuths that all lie in an open
+    /// half-plane (a gap of more than 180 deg between neighbours) leave the cables' horizontal
+    /// pulls unbalanced at a common elevation, so no trim exists ([`FleetError::OneSided`]).
+    pub fn check_formation(&self) -> Result<(), FleetError> {
+        let az: Vec<f64> = self
+            .drones
+            .iter()
+            .map(|d| d.azimuth_deg.rem_euclid(360.0))
+            .collect();
+        for j in 0..az.len() {
+            for k in j + 1..az.len() {
+                let apart = (az[j] - az[k]).abs();
+                if apart.min(360.0 - apart) <= AZIMUTH_TOL_DEG
+                    && self.drones[j].l_r == self.drones[k].l_r
+                {
+                    return Err(FleetError::SamePlace {
+                        first: j + 1,
+                        second: k + 1,
+                        azimuth_deg: self.drones[j].azimuth_deg,
+                        l_r: self.drones[j].l_r,
+                    });
+                }
+            }
+        }
+        let mut sorted = az.clone();
+        sorted.sort_by(f64::total_cmp);
+        let gap = sorted
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .chain(
+                sorted
+                    .first()
+                    .zip(sorted.last())
+                    .map(|(a, b)| a + 360.0 - b),
+            )
+            .fold(0.0, f64::max);
+        if gap > 180.0 + AZIMUTH_TOL_DEG {
+            return Err(FleetError::OneSided {
+                azimuths_deg: self.drones.iter().map(|d| d.azimuth_deg).collect(),
+                gap_deg: gap,
+            });
         }
         Ok(())
     }
@@ -161,6 +209,35 @@ pub enum FleetError {
         drone: Option<usize>,
         /// What is wrong, naming the field.
         error: ParamError,
+    },
+    /// Two drones have the same azimuth and cable length: they would be at one place.
+    #[error(
+        "drones {first} and {second} are at the same place: azimuth_deg = {} and l_r = {} m for both; give each drone its own azimuth (or cable length)",
+        fmt_num(*.azimuth_deg),
+        fmt_num(*.l_r)
+    )]
+    SamePlace {
+        /// The first drone (1-based).
+        first: usize,
+        /// The second drone (1-based).
+        second: usize,
+        /// Their azimuth (deg, as given for the first).
+        azimuth_deg: f64,
+        /// Their cable length (m).
+        l_r: f64,
+    },
+    /// The drones' azimuths all lie within an open half-plane (a gap of more than 180 deg between
+    /// neighbours): the cables cannot balance the payload horizontally, so there is no trim.
+    #[error(
+        "drone azimuths (azimuth_deg) {} leave a gap of {} deg between neighbours, more than 180 deg: the drones must surround the payload, or their cables cannot hold it",
+        fmt_list(azimuths_deg),
+        fmt_num(*.gap_deg)
+    )]
+    OneSided {
+        /// The azimuths as given (deg).
+        azimuths_deg: Vec<f64>,
+        /// The largest gap between neighbouring azimuths (deg).
+        gap_deg: f64,
     },
     /// A vector has the wrong length for this number of drones.
     #[error("{what} has length {found}, expected {expected}")]
@@ -197,6 +274,15 @@ pub enum FleetError {
         /// The pivot value.
         value: f64,
     },
+}
+
+/// Azimuths this close (deg) count as equal, and a gap this much over 180 deg as over it.
+const AZIMUTH_TOL_DEG: f64 = 1e-9;
+
+/// `[a, b, c]` with [`fmt_num`] entries.
+fn fmt_list(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| fmt_num(*x)).collect();
+    format!("[{}]", items.join(", "))
 }
 
 /// Where each coordinate, state and input of N drones sits (the conventions' order).

@@ -61,6 +61,27 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ParamError
     Ok(())
 }
 
+/// Finite, > 0 and in [`min`, `max`] (`unit` for the message).
+pub(crate) fn in_range(
+    field: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+    unit: &'static str,
+) -> Result<(), ParamError> {
+    positive(field, value)?;
+    if !(min..=max).contains(&value) {
+        return Err(ParamError::OutOfRange {
+            field,
+            value,
+            min,
+            max,
+            unit,
+        });
+    }
+    Ok(())
+}
+
 /// Symmetric and positive definite (Cholesky: every pivot > 0), all entries finite.
 pub(crate) fn check_inertia(field: &'static str, m: &[[f64; 3]; 3]) -> Result<(), ParamError> {
     let mut scale = 0.0_f64;
@@ -147,18 +168,47 @@ impl Params {
     /// scenario limit on samples (`rollnash_scenarios::limits::MAX_SAMPLES`) it bounds the work and
     /// memory of a run; the plant integrator takes 20 RK4 sub-steps per period at any f_s.
     pub const F_S_MAX_HZ: f64 = 100_000.0;
+    /// Smallest accepted mass (kg) of a drone or the payload: 1 g.
+    pub const MASS_MIN_KG: f64 = 1e-3;
+    /// Largest accepted mass (kg): 10 t. Beyond the mass ratios this allows the trim's
+    /// Gauss-Newton Jacobian is singular in double precision (m_P = 1e6 kg beside the paper's
+    /// 0.55 kg drones already is), so the design fails with no word of the mass.
+    pub const MASS_MAX_KG: f64 = 1e4;
+    /// Smallest accepted cable length L_r (m): 1 mm.
+    pub const L_R_MIN_M: f64 = 1e-3;
+    /// Largest accepted cable length L_r (m): 1 km.
+    pub const L_R_MAX_M: f64 = 1e3;
+    /// Smallest accepted gravity g (m/s^2).
+    pub const G_MIN_M_S2: f64 = 1e-3;
+    /// Largest accepted gravity g (m/s^2): a hundred times the Earth's.
+    pub const G_MAX_M_S2: f64 = 1e3;
+
+    /// [`in_range`] for a mass field.
+    pub(crate) fn check_mass(field: &'static str, value: f64) -> Result<(), ParamError> {
+        in_range(field, value, Self::MASS_MIN_KG, Self::MASS_MAX_KG, "kg")
+    }
+
+    /// [`in_range`] for a cable length field.
+    pub(crate) fn check_cable(field: &'static str, value: f64) -> Result<(), ParamError> {
+        in_range(field, value, Self::L_R_MIN_M, Self::L_R_MAX_M, "m")
+    }
+
+    /// [`in_range`] for g.
+    pub(crate) fn check_g(value: f64) -> Result<(), ParamError> {
+        in_range("g", value, Self::G_MIN_M_S2, Self::G_MAX_M_S2, "m/s^2")
+    }
 
     /// Checks every field: masses, cable length and g finite and > 0; f_s in
     /// [[`Params::F_S_MIN_HZ`], [`Params::F_S_MAX_HZ`]]; inertias finite, symmetric and positive
     /// definite. The error names the first failing field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("m_q1", self.m_q1)?;
-        positive("m_q2", self.m_q2)?;
-        positive("m_p", self.m_p)?;
-        positive("l_r", self.l_r)?;
+        Self::check_mass("m_q1", self.m_q1)?;
+        Self::check_mass("m_q2", self.m_q2)?;
+        Self::check_mass("m_p", self.m_p)?;
+        Self::check_cable("l_r", self.l_r)?;
         check_inertia("inertia_q1", &self.inertia_q1)?;
         check_inertia("inertia_q2", &self.inertia_q2)?;
-        positive("g", self.g)?;
+        Self::check_g(self.g)?;
         positive("f_s", self.f_s)?;
         if !(Self::F_S_MIN_HZ..=Self::F_S_MAX_HZ).contains(&self.f_s) {
             return Err(ParamError::OutOfRange {

@@ -11,7 +11,8 @@
 
 use crate::error::{ScenarioError, fmt_num};
 use crate::limits::{
-    MAX_HORIZON_STEPS, MAX_SAMPLES, MAX_SCHEDULE_POINTS, MAX_WAVE_SAMPLES, checked_samples,
+    MAX_HORIZON_STEPS, MAX_SAMPLES, MAX_SCHEDULE_POINTS, MAX_WAVE_SAMPLES, WEIGHT_FACTOR_MAX,
+    WEIGHT_FACTOR_MIN, checked_samples,
 };
 use rollnash_model::{FleetParams, Model, ModelParams, Params, toml_error_message};
 use serde::de::Error as _;
@@ -564,6 +565,23 @@ fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     }
 }
 
+/// A weight factor: finite and in [`WEIGHT_FACTOR_MIN`], [`WEIGHT_FACTOR_MAX`]].
+pub(crate) fn weight_factor(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && (WEIGHT_FACTOR_MIN..=WEIGHT_FACTOR_MAX).contains(&v) {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            fmt_num(v),
+            &format!(
+                "must be in [{}, {}] (WEIGHT_FACTOR_MIN, WEIGHT_FACTOR_MAX: beyond them the game's stage systems are singular in double precision)",
+                fmt_num(WEIGHT_FACTOR_MIN),
+                fmt_num(WEIGHT_FACTOR_MAX)
+            ),
+        ))
+    }
+}
+
 /// round(seconds * f_s) as a sample count, at most `max` (`limit` names the constant in errors).
 fn samples_within(
     field: &str,
@@ -800,14 +818,10 @@ impl Scenario {
         self.validate_drones()?;
         self.validate_schedule()?;
         self.validate_practical()?;
-        positive("controller.rho_w1", self.controller.rho_w1)?;
-        positive("controller.rho_w2", self.controller.rho_w2)?;
+        weight_factor("controller.rho_w1", self.controller.rho_w1)?;
+        weight_factor("controller.rho_w2", self.controller.rho_w2)?;
         if let Some((field, v)) = self.controller.q_scaling.first_invalid() {
-            return Err(invalid(
-                &format!("controller.q_scaling.{field}"),
-                fmt_num(v),
-                "must be finite and > 0",
-            ));
+            weight_factor(&format!("controller.q_scaling.{field}"), v)?;
         }
         if !self.controller.q_scaling.is_identity() && self.drone_count().is_some() {
             return Err(invalid(
@@ -1055,6 +1069,15 @@ impl Scenario {
                                 "must have as many entries as the scenario has drones ({count}, from its first drones array)"
                             )
                         },
+                    ));
+                }
+                // A formation that cannot hang at rest, named here rather than by the trim.
+                if let Err(e) = f.check_formation() {
+                    let az: Vec<String> = f.drones.iter().map(|d| fmt_num(d.azimuth_deg)).collect();
+                    return Err(invalid(
+                        &format!("{field}.drones"),
+                        format!("azimuth_deg [{}]", az.join(", ")),
+                        &e.to_string(),
                     ));
                 }
             }

@@ -34,6 +34,23 @@ pub const F_S_MIN_HZ: f64 = rollnash_model::Params::F_S_MIN_HZ;
 /// Largest control frequency f_s (Hz) ([`rollnash_model::Params::F_S_MAX_HZ`]).
 pub const F_S_MAX_HZ: f64 = rollnash_model::Params::F_S_MAX_HZ;
 
+/// Smallest weight factor: `controller.rho_w1`, `controller.rho_w2` and every
+/// `controller.q_scaling` factor (and a tuning spec's parameter ranges, `--rho-w`).
+pub const WEIGHT_FACTOR_MIN: f64 = 1e-6;
+
+/// Largest weight factor. Far beyond it a stage system of the game is singular in double
+/// precision (rho_w1 = 1e300 gives "no Nash solution at stage 99"); 1e8 still designs, so the
+/// range leaves a margin of 100 either side of 1e-6..=1e6.
+pub const WEIGHT_FACTOR_MAX: f64 = 1e6;
+
+/// Smallest `sensors.process_noise_floor` (a standard deviation per sample, state units): its
+/// square, the filter's variance, stays far above f64's smallest normal number.
+pub const PROCESS_NOISE_FLOOR_MIN: f64 = 1e-12;
+
+/// Largest `sensors.process_noise_floor`: 1 km (or rad) per sample, a filter that trusts nothing;
+/// its square (1e6) keeps the filter's covariance finite (1e300 overflowed it to inf).
+pub const PROCESS_NOISE_FLOOR_MAX: f64 = 1e3;
+
 /// `round(v)` as a sample count or index when it is finite, >= 0 and <= `max`; None otherwise.
 /// The one float-to-integer conversion of the crate (no unchecked `as usize`).
 pub fn checked_samples(v: f64, max: usize) -> Option<usize> {

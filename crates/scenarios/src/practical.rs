@@ -201,11 +201,16 @@ impl SensorSpec {
         for (name, v) in self.bias.named() {
             check(&format!("sensors.bias.{name}"), v, true, "must be finite")?;
         }
+        use crate::limits::{PROCESS_NOISE_FLOOR_MAX, PROCESS_NOISE_FLOOR_MIN};
         check(
             "sensors.process_noise_floor",
             self.process_noise_floor,
-            self.process_noise_floor > 0.0,
-            "must be finite and > 0",
+            (PROCESS_NOISE_FLOOR_MIN..=PROCESS_NOISE_FLOOR_MAX).contains(&self.process_noise_floor),
+            &format!(
+                "must be in [{}, {}] (PROCESS_NOISE_FLOOR_MIN, PROCESS_NOISE_FLOOR_MAX; a standard deviation per sample, whose square the filter keeps)",
+                fmt_num(PROCESS_NOISE_FLOOR_MIN),
+                fmt_num(PROCESS_NOISE_FLOOR_MAX)
+            ),
         )?;
         if self.estimator == EstimatorKind::Kalman {
             for (name, v) in self.sigma.named() {

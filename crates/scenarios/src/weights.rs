@@ -174,12 +174,14 @@ impl QScaling {
         self.q1.is_identity() && self.q2.is_identity()
     }
 
-    /// The first factor that is not finite and > 0, as `(field, value)` with the field named as
-    /// in a scenario file (`"q1.position"`).
+    /// The first factor that is not finite and in [`crate::limits::WEIGHT_FACTOR_MIN`],
+    /// [`crate::limits::WEIGHT_FACTOR_MAX`]], as `(field, value)` with the field named as in a
+    /// scenario file (`"q1.position"`).
     pub fn first_invalid(&self) -> Option<(String, f64)> {
+        use crate::limits::{WEIGHT_FACTOR_MAX, WEIGHT_FACTOR_MIN};
         for (drone, b) in [("q1", &self.q1), ("q2", &self.q2)] {
             for (name, v) in BLOCK_NAMES.iter().zip(b.factors()) {
-                if !(v.is_finite() && v > 0.0) {
+                if !(v.is_finite() && (WEIGHT_FACTOR_MIN..=WEIGHT_FACTOR_MAX).contains(&v)) {
                     return Some((format!("{drone}.{name}"), v));
                 }
             }

@@ -271,7 +271,16 @@ fn q_scaling_is_read_validated_and_round_trips() {
     let bad = format!("{base}\n[controller.q_scaling.q2]\ncables = -1.0\n");
     let e = Scenario::from_toml_str(&bad, None).unwrap_err().to_string();
     assert!(e.contains("controller.q_scaling.q2.cables"), "{e}");
-    assert!(e.contains("finite and > 0"), "{e}");
+    assert!(e.contains("must be in [1e-6, 1000000]"), "{e}");
+    // Beyond the weight range the game's stages are singular: refused naming the field.
+    let huge = format!("{base}\n[controller.q_scaling.q1]\nposition = 1e300\n");
+    let e = Scenario::from_toml_str(&huge, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("controller.q_scaling.q1.position` = 1e300: must be in [1e-6, 1000000]"),
+        "{e}"
+    );
     let unknown = format!("{base}\n[controller.q_scaling.q1]\nyaw = 1.0\n");
     let e = Scenario::from_toml_str(&unknown, None)
         .unwrap_err()

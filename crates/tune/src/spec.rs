@@ -518,18 +518,25 @@ impl TuneSpec {
                     "is listed twice",
                 ));
             }
-            if !(p.min.is_finite() && p.min > 0.0) {
+            use rollnash_scenarios::limits::{WEIGHT_FACTOR_MAX, WEIGHT_FACTOR_MIN};
+            if !(p.min.is_finite() && p.min >= WEIGHT_FACTOR_MIN) {
                 return Err(field(
                     &at("min"),
                     fmt_num(p.min),
-                    "must be finite and > 0 (log scale)",
+                    &format!(
+                        "must be finite and >= {} (log scale; WEIGHT_FACTOR_MIN, the scenarios' smallest weight factor)",
+                        fmt_num(WEIGHT_FACTOR_MIN)
+                    ),
                 ));
             }
-            if !(p.max.is_finite() && p.max > p.min) {
+            if !(p.max.is_finite() && p.max > p.min && p.max <= WEIGHT_FACTOR_MAX) {
                 return Err(field(
                     &at("max"),
                     fmt_num(p.max),
-                    "must be finite and > min",
+                    &format!(
+                        "must be finite, > min and <= {} (WEIGHT_FACTOR_MAX, the scenarios' largest weight factor)",
+                        fmt_num(WEIGHT_FACTOR_MAX)
+                    ),
                 ));
             }
         }
