@@ -247,3 +247,34 @@ fn the_reproduce_paper_report_is_valid_html_with_the_star_animation() {
         "{names:?}"
     );
 }
+
+#[test]
+fn animate_at_outside_the_run_is_refused_before_any_frame_is_drawn() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let o = xtask(&[
+        "simulate",
+        "scenarios/paper-scenario1.toml",
+        "--controller",
+        "lqr",
+        "--out",
+        s(&run),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let png = tmp.path().join("frame.png");
+    let o = xtask(&["animate", s(&run), "--out", s(&png), "--at", "100"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("--at 100: outside the run"), "{}", text(&o));
+    assert!(text(&o).contains("(0 s to "), "{}", text(&o));
+    let o = xtask(&["animate", s(&run), "--out", s(&png), "--at", "1e300"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("--at 1e300: outside the run"), "{}", text(&o));
+    let o = xtask(&["animate", s(&run), "--out", s(&png), "--at=-1"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("--at -1: must be a time >= 0 s"), "{}", text(&o));
+    // --at belongs to a single frame: a usage error with a .gif.
+    let gif = tmp.path().join("a.gif");
+    let o = xtask(&["animate", s(&run), "--out", s(&gif), "--at", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!png.exists() && !gif.exists());
+}
