@@ -1552,6 +1552,36 @@ impl fmt::Display for Shard {
     }
 }
 
+/// Controllers as text for messages: "`nash`, `lqr`" (or "no controller").
+fn controller_list(controllers: &[Controller]) -> String {
+    if controllers.is_empty() {
+        return "no controller".into();
+    }
+    controllers
+        .iter()
+        .map(|c| format!("`{}`", c.name()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Whether the spec text sets `summary.ratio` itself (its value was parsed with the spec).
+fn ratio_given(text: &str) -> bool {
+    #[derive(Deserialize)]
+    struct Probe {
+        #[serde(default)]
+        summary: Option<SummaryProbe>,
+    }
+    #[derive(Deserialize)]
+    struct SummaryProbe {
+        #[serde(default)]
+        ratio: Option<de::IgnoredAny>,
+    }
+    toml::from_str::<Probe>(text)
+        .ok()
+        .and_then(|p| p.summary)
+        .is_some_and(|s| s.ratio.is_some())
+}
+
 fn field_err(
     field: impl Into<String>,
     context: impl Into<String>,
@@ -1965,7 +1995,47 @@ impl Spec {
             }
         })?;
         spec.validate().map_err(|e| e.in_origin(origin))?;
+        if ratio_given(text) {
+            spec.check_ratio_run().map_err(|e| e.in_origin(origin))?;
+        }
         Ok(spec)
+    }
+
+    /// The controllers the matrix runs, in [`Controller::ALL`] order: every block's `controller`
+    /// list, and the nominal controller for a block that lists none.
+    pub fn controllers_run(&self) -> Vec<Controller> {
+        Controller::ALL
+            .into_iter()
+            .filter(|c| {
+                self.blocks.iter().any(|b| match &b.controller {
+                    Some(list) => list.contains(c),
+                    None => self.nominal.controller == *c,
+                })
+            })
+            .collect()
+    }
+
+    /// A given `summary.ratio` must name two controllers the matrix runs
+    /// ([`Spec::controllers_run`]): a ratio of a controller that no block runs pairs no run, and
+    /// its table would be empty without a word. The default (nash / lqr) is not checked, so a
+    /// matrix of one controller needs no `[summary]`.
+    fn check_ratio_run(&self) -> Result<(), SpecError> {
+        let run = self.controllers_run();
+        for (c, role) in self.summary.ratio.iter().zip(["numerator", "denominator"]) {
+            if !run.contains(c) {
+                return Err(field_err(
+                    "summary.ratio",
+                    "",
+                    format!(
+                        "the {role} `{}` is a controller the matrix does not run (its blocks run {}): name two of those, or add `{}` to a block's `controller`",
+                        c.name(),
+                        controller_list(&run),
+                        c.name()
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The path of scenario file `name` of `[scenarios]`, resolved against the spec's directory.
@@ -2057,7 +2127,11 @@ impl Spec {
             return Err(field_err(
                 "summary.ratio",
                 "",
-                "numerator and denominator must differ",
+                format!(
+                    "numerator and denominator are both `{}`; they must differ (the matrix runs {})",
+                    s.ratio[0].name(),
+                    controller_list(&self.controllers_run())
+                ),
             ));
         }
         if !(MIN_BOOTSTRAP_RESAMPLES..=MAX_BOOTSTRAP_RESAMPLES).contains(&s.bootstrap_resamples) {
@@ -2708,6 +2782,74 @@ controller = ["nash"]
 alpha_f_deg = [0, 90]
 seed = [1, 2]
 "#;
+
+    /// `summary.ratio` names two different controllers that the matrix runs; the error names the
+    /// spec, the field and the controllers the blocks run.
+    #[test]
+    fn ratio_names_two_controllers_the_matrix_runs() {
+        let spec = |summary: &str, blocks: &str| {
+            Spec::from_toml_str(
+                &format!("name = \"t\"\n{summary}{blocks}"),
+                "validation/r.toml",
+            )
+        };
+        let two = "[[block]]\nname = \"a\"\ncontroller = [\"nash\", \"lqr\"]\n";
+        // Given and both run; the controllers of several blocks count together.
+        assert!(spec("[summary]\nratio = [\"lqr\", \"nash\"]\n", two).is_ok());
+        let split =
+            "[[block]]\nname = \"a\"\ncontroller = [\"nash_feedback\"]\n[[block]]\nname = \"b\"\n";
+        let s = spec("[summary]\nratio = [\"nash_feedback\", \"nash\"]\n", split).unwrap();
+        assert_eq!(
+            s.controllers_run(),
+            [Controller::Nash, Controller::NashFeedback]
+        );
+        // The default ratio is not checked: a one-controller matrix needs no [summary].
+        let lqr_only = "[[block]]\nname = \"a\"\ncontroller = [\"lqr\"]\n";
+        assert!(spec("", lqr_only).is_ok());
+        assert!(spec("[summary]\nbootstrap_resamples = 500\n", lqr_only).is_ok());
+        // A controller no block runs: the numerator, then the denominator (the nominal controller
+        // of a block without a list is what it runs).
+        for (summary, blocks, named, runs) in [
+            (
+                "[summary]\nratio = [\"nash_feedback\", \"lqr\"]\n",
+                two,
+                "numerator `nash_feedback`",
+                "`nash`, `lqr`",
+            ),
+            (
+                "[summary]\nratio = [\"nash\", \"lqr\"]\n",
+                "[[block]]\nname = \"a\"\n",
+                "denominator `lqr`",
+                "its blocks run `nash`)",
+            ),
+            (
+                "[summary]\nratio = [\"nash\", \"lqr\"]\n",
+                "[nominal]\ncontroller = \"lqr\"\n[[block]]\nname = \"a\"\ncontroller = [\"nash_feedback\", \"lqr\"]\n",
+                "numerator `nash`",
+                "`lqr`, `nash_feedback`",
+            ),
+        ] {
+            let e = spec(summary, blocks).unwrap_err().to_string();
+            assert!(
+                e.starts_with("spec validation/r.toml: `summary.ratio`: ")
+                    && e.contains(named)
+                    && e.contains("the matrix does not run")
+                    && e.contains(runs),
+                "{e}"
+            );
+        }
+        // The same controller twice.
+        let e = spec("[summary]\nratio = [\"lqr\", \"lqr\"]\n", two)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("spec validation/r.toml: `summary.ratio`: ")
+                && e.contains("both `lqr`")
+                && e.contains("must differ")
+                && e.contains("the matrix runs `nash`, `lqr`"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn expansion_order_dedup_and_ids() {
