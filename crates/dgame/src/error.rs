@@ -132,6 +132,24 @@ fn num(v: &f64) -> Num {
     Num(*v)
 }
 
+/// An estimate printed to three significant digits (`1.24e12`).
+fn approx(v: f64) -> Num {
+    Num(format!("{v:.2e}").parse().unwrap_or(v))
+}
+
+/// The way out of a [`DgameError::TooMuchWork`]: the largest iteration count that fits.
+fn work_advice(limit: f64, per_iteration: f64) -> String {
+    let fits = (limit / per_iteration).floor();
+    if fits >= 1.0 {
+        format!(
+            "lower max_iterations to at most {} or shrink the game",
+            Num(fits)
+        )
+    } else {
+        "even one iteration is over it: shrink the game".into()
+    }
+}
+
 /// What a [`DgameError::NonFiniteEquilibrium`] is about.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -462,6 +480,41 @@ pub enum DgameError {
         residual: f64,
         /// The tolerance asked for ([`crate::FeedbackSettings::tolerance`]).
         tolerance: f64,
+    },
+    /// The stationary feedback iteration ([`crate::stationary_feedback_nash`]) or its certificate
+    /// ([`crate::certify_stationary`]) could do more floating-point operations than
+    /// [`crate::feedback::MAX_STATIONARY_FLOPS`]: [`crate::FeedbackSettings::max_iterations`]
+    /// times the flops of one iteration for a game of this size
+    /// ([`crate::feedback::stationary_iteration_flops`],
+    /// [`crate::feedback::stationary_certificate_iteration_flops`]). Checked before the first
+    /// iteration, so a large game that does not converge is refused at once instead of running
+    /// for minutes.
+    #[error(
+        "the {what} could take {} flops for a game with n = {n}, sum m_i = {m_total}, P = {players}: \
+         up to FeedbackSettings::max_iterations = {iterations} iterations of {} flops each, over \
+         the limit {} flops (dgame::feedback::MAX_STATIONARY_FLOPS); {}",
+        approx(*.flops),
+        approx(*.per_iteration),
+        num(.limit),
+        work_advice(*.limit, *.per_iteration)
+    )]
+    TooMuchWork {
+        /// Which iteration: "stationary feedback iteration" or "stationary feedback certificate".
+        what: &'static str,
+        /// State dimension n.
+        n: usize,
+        /// Total input dimension sum m_i.
+        m_total: usize,
+        /// Number of players P.
+        players: usize,
+        /// The iteration limit asked for ([`crate::FeedbackSettings::max_iterations`]).
+        iterations: usize,
+        /// Flops of one iteration.
+        per_iteration: f64,
+        /// `iterations * per_iteration`.
+        flops: f64,
+        /// The limit ([`crate::feedback::MAX_STATIONARY_FLOPS`]).
+        limit: f64,
     },
     /// The stationary feedback gains were found, but the closed loop A - sum_j B_j H_j is not
     /// Schur stable (spectral radius at or above 1), so they are no infinite-horizon equilibrium.

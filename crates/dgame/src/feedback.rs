@@ -68,7 +68,10 @@ pub use certificate::{
 };
 #[cfg(feature = "serde")]
 pub use json::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
-pub use stationary::{StationaryFeedback, stationary_feedback_nash};
+pub use stationary::{
+    MAX_STATIONARY_FLOPS, StationaryFeedback, stationary_certificate_iteration_flops,
+    stationary_feedback_nash, stationary_iteration_flops,
+};
 
 /// Largest [`FeedbackSettings::max_iterations`].
 pub const MAX_ITERATIONS: usize = 100_000_000;
@@ -96,7 +99,9 @@ pub struct FeedbackSettings {
     /// is at or below this. Default 1e-12. Must be finite and in (0, 1).
     pub tolerance: f64,
     /// Stationary iteration: most iterations (stages) before [`DgameError::NotConverged`].
-    /// Default 100 000. Must be in 1..=[`MAX_ITERATIONS`].
+    /// Default 100 000. Must be in 1..=[`MAX_ITERATIONS`], and the iterations' work at most
+    /// [`MAX_STATIONARY_FLOPS`] for the game ([`DgameError::TooMuchWork`], checked by
+    /// [`stationary_feedback_nash`] and [`certify_stationary`] before the first iteration).
     pub max_iterations: usize,
     /// Solve a game that splits exactly into independent sub-games one sub-game at a time (see
     /// [`crate::decouple::feedback_decoupled_blocks`]: unlike the open-loop split, the cross

@@ -671,6 +671,136 @@ fn stationary_errors() {
     }
 }
 
+/// The game of tests/bad-inputs/solve-game-stationary-work-limit.toml: n = 2, eight players of 20
+/// inputs each (sum m_i = 160), A = I, B_i = 0, Q_i = S_i = I, R_ii = I. P_i grows by Q_i every
+/// iteration and never settles, so the iteration runs to max_iterations (100 000 by default,
+/// 1.25e7 flops each: minutes before the work limit).
+fn non_convergent_wide_game() -> Game {
+    let eye = |k: usize| Mat::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 });
+    let mut b = Game::builder(1).dynamics(eye(2));
+    for _ in 0..8 {
+        b = b.player(
+            Player::new(Mat::zeros(2, 20))
+                .state_weight(eye(2))
+                .terminal_weight(eye(2))
+                .input_weight(eye(20)),
+        );
+    }
+    b.build().unwrap()
+}
+
+#[test]
+fn stationary_work_is_bounded_before_the_first_iteration() {
+    use dgame::feedback::{
+        MAX_ITERATIONS, MAX_STATIONARY_FLOPS, stationary_certificate_iteration_flops,
+        stationary_iteration_flops,
+    };
+    // The paper's game (n = 26, sum m_i = 8, P = 2) at the default 100 000 iterations fits, with
+    // the certificate; a 2-state game of sum m_i = 160 does not.
+    let default_iterations = FeedbackSettings::default().max_iterations as f64;
+    assert!(
+        default_iterations * stationary_iteration_flops(26, 8, 2) < 0.25 * MAX_STATIONARY_FLOPS
+    );
+    assert!(
+        default_iterations * stationary_certificate_iteration_flops(26, 8, 2)
+            < 0.5 * MAX_STATIONARY_FLOPS
+    );
+    // The leading terms: 4 P n^3 and 6 P n^3 for n >> M, (8/3) M^3 for M >> n.
+    let r = stationary_iteration_flops(1000, 1, 2) / (4.0 * 2.0 * 1e9);
+    assert!((r - 1.0).abs() < 0.01, "{r}");
+    let r = stationary_certificate_iteration_flops(1000, 1, 2) / (6.0 * 2.0 * 1e9);
+    assert!((r - 1.0).abs() < 0.01, "{r}");
+    let r = stationary_iteration_flops(1, 1000, 1) / (8.0 / 3.0 * 1e9);
+    assert!((r - 1.0).abs() < 0.01, "{r}");
+
+    let game = non_convergent_wide_game();
+    let per = stationary_iteration_flops(2, 160, 8);
+    let t = std::time::Instant::now();
+    let e = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    let took = t.elapsed().as_secs_f64();
+    let text = e.to_string();
+    println!("{text} ({took:.3} s)");
+    assert_eq!(
+        e,
+        DgameError::TooMuchWork {
+            what: "stationary feedback iteration",
+            n: 2,
+            m_total: 160,
+            players: 8,
+            iterations: 100_000,
+            per_iteration: per,
+            flops: 1e5 * per,
+            limit: 1e11,
+        }
+    );
+    // Refused before the first iteration (one takes about 1 ms), and readable.
+    assert!(took < 0.5, "{took} s");
+    let fits = (MAX_STATIONARY_FLOPS / per).floor();
+    for part in [
+        "the stationary feedback iteration could take 1.24e12 flops",
+        "iterations of 1.24e7 flops each",
+        "n = 2, sum m_i = 160, P = 8",
+        "max_iterations = 100000 iterations",
+        "over the limit 1e11 flops (dgame::feedback::MAX_STATIONARY_FLOPS)",
+        &format!("lower max_iterations to at most {fits}"),
+    ] {
+        assert!(text.contains(part), "{part:?} not in {text}");
+    }
+    // Within the limit it runs (and stops at max_iterations: the game does not converge).
+    let e = stationary_feedback_nash(&game, FeedbackSettings::default().with_max_iterations(20))
+        .unwrap_err();
+    assert!(
+        matches!(e, DgameError::NotConverged { iterations: 20, .. }),
+        "{e:?}"
+    );
+    // The certificate is bounded the same way, before it looks at the equilibrium it is given.
+    let small = Game::new(random_game(51, 4, &[1, 2], 10, false, false).spec).unwrap();
+    let st = stationary_feedback_nash(&small, FeedbackSettings::default()).unwrap();
+    match certify_stationary(&game, &st, FeedbackSettings::default()) {
+        Err(DgameError::TooMuchWork {
+            what: "stationary feedback certificate",
+            iterations: 100_000,
+            flops,
+            ..
+        }) => assert!(flops > MAX_STATIONARY_FLOPS, "{flops:e}"),
+        other => panic!("expected TooMuchWork, got {other:?}"),
+    }
+    // A game whose one iteration is over the limit: no iteration count fits.
+    let e = DgameError::TooMuchWork {
+        what: "stationary feedback iteration",
+        n: 4096,
+        m_total: 4096,
+        players: 64,
+        iterations: 1,
+        per_iteration: 2e14,
+        flops: 2e14,
+        limit: MAX_STATIONARY_FLOPS,
+    };
+    assert!(
+        e.to_string()
+            .ends_with("even one iteration is over it: shrink the game"),
+        "{e}"
+    );
+    // max_iterations itself has a limit, named with the field.
+    let e = stationary_feedback_nash(
+        &small,
+        FeedbackSettings::default().with_max_iterations(MAX_ITERATIONS + 1),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DgameError::InvalidSetting {
+                field: "max_iterations",
+                ..
+            }
+        ) && e
+            .to_string()
+            .contains("100000000 (dgame::feedback::MAX_ITERATIONS)"),
+        "{e}"
+    );
+}
+
 // ---- stationary, P > 1 ----
 
 #[test]

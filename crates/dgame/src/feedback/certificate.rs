@@ -22,7 +22,9 @@
 use faer::linalg::solvers::Solve;
 use faer::{Col, Mat, MatRef, Side};
 
-use super::stationary::{StationaryFeedback, relative_change};
+use super::stationary::{
+    StationaryFeedback, check_work, relative_change, stationary_certificate_iteration_flops,
+};
 use super::{FeedbackSettings, FeedbackSolution};
 use crate::error::DgameError;
 use crate::game::Game;
@@ -213,7 +215,9 @@ pub fn certify_feedback(
 /// # Errors
 /// [`DgameError::NotTimeInvariant`], [`DgameError::NotConvex`] (stage = the iteration),
 /// [`DgameError::NotConverged`], [`DgameError::NonFiniteFeedbackCertificate`],
-/// [`DgameError::PlayerCount`] / [`DgameError::Shape`] when `stationary` does not fit the game.
+/// [`DgameError::PlayerCount`] / [`DgameError::Shape`] when `stationary` does not fit the game;
+/// [`DgameError::TooMuchWork`], before the first step, when `settings.max_iterations` steps of
+/// every player would take more than [`super::MAX_STATIONARY_FLOPS`].
 pub fn certify_stationary(
     game: &Game,
     stationary: &StationaryFeedback,
@@ -224,6 +228,12 @@ pub fn certify_stationary(
         return Err(DgameError::NotTimeInvariant);
     }
     let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
+    check_work(
+        "stationary feedback certificate",
+        game,
+        settings.max_iterations,
+        stationary_certificate_iteration_flops(n, mt, np),
+    )?;
     if stationary.gains.len() != np {
         return Err(DgameError::PlayerCount {
             what: "H",

@@ -18,6 +18,67 @@ use super::step::{Next, Out, Step, StepError};
 use crate::error::{DgameError, Players};
 use crate::game::Game;
 
+/// Largest total work of [`stationary_feedback_nash`], and of [`super::certify_stationary`]:
+/// [`FeedbackSettings::max_iterations`] times the flops of one iteration
+/// ([`stationary_iteration_flops`], [`stationary_certificate_iteration_flops`]) at most 1e11
+/// flops, about ten seconds on the project's machine (the iteration ran at about 1e10 flop/s for
+/// n = 40). Checked before the first iteration ([`DgameError::TooMuchWork`]). The paper's game
+/// (n = 26, sum m_i = 8, P = 2) at the default 100 000 iterations needs 2.2e10 (the certificate
+/// 3.3e10).
+pub const MAX_STATIONARY_FLOPS: f64 = 1e11;
+
+/// Floating-point operations of one iteration of [`stationary_feedback_nash`] for a game with `n`
+/// states, `m_total` = sum m_i inputs and `players` players (multiply-add = 2 flops; M = sum
+/// m_i): 2 n^2 M (T_i = B_i^T P_i), 2 n M (M + n + 1) (T [B | A | c]), (8/3) M^3 (LU and the
+/// inverse), 2 M^2 (n + 1) (the gains), 2 n M (n + 1) (the closed loop), and per player
+/// 2 (n + 1) (2 n^2 + n M + M^2) (P_i with the cross weights) and n^2 (the residual): about
+/// 4 P n^3 for n >> M.
+pub fn stationary_iteration_flops(n: usize, m_total: usize, players: usize) -> f64 {
+    let (n, m, p) = (n as f64, m_total as f64, players as f64);
+    2.0 * n * n * m
+        + 2.0 * n * m * (m + n + 1.0)
+        + 8.0 / 3.0 * m * m * m
+        + 2.0 * m * m * (n + 1.0)
+        + 2.0 * n * m * (n + 1.0)
+        + p * (2.0 * (n + 1.0) * (2.0 * n * n + n * m + m * m) + n * n)
+}
+
+/// Floating-point operations of one step of every player's algebraic Riccati iteration in
+/// [`super::certify_stationary`] (an upper bound, with m_i <= M): per player 6 n^3 (the
+/// products with the others' closed loop), 4 n^2 M + 2 n M^2 (that closed loop and its state
+/// cost) and 8 n^2, and over the players 10 n^2 M + 4 n M^2 + M^3 / 3 (B_i^T V B_i, the gains and
+/// the Cholesky factors): about 6 P n^3 for n >> M.
+pub fn stationary_certificate_iteration_flops(n: usize, m_total: usize, players: usize) -> f64 {
+    let (n, m, p) = (n as f64, m_total as f64, players as f64);
+    p * (6.0 * n * n * n + 4.0 * n * n * m + 2.0 * n * m * m + 8.0 * n * n)
+        + 10.0 * n * n * m
+        + 4.0 * n * m * m
+        + m * m * m / 3.0
+}
+
+/// Refuses `iterations` iterations of `per_iteration` flops each over [`MAX_STATIONARY_FLOPS`].
+pub(crate) fn check_work(
+    what: &'static str,
+    game: &Game,
+    iterations: usize,
+    per_iteration: f64,
+) -> Result<(), DgameError> {
+    let flops = iterations as f64 * per_iteration;
+    if flops > MAX_STATIONARY_FLOPS {
+        return Err(DgameError::TooMuchWork {
+            what,
+            n: game.state_dim(),
+            m_total: game.total_inputs(),
+            players: game.players(),
+            iterations,
+            per_iteration,
+            flops,
+            limit: MAX_STATIONARY_FLOPS,
+        });
+    }
+    Ok(())
+}
+
 /// The stationary feedback Nash equilibrium: u_i = -H_i x.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
@@ -67,7 +128,8 @@ pub(crate) fn spectral_radius(m: faer::MatRef<'_, f64>) -> Result<f64, DgameErro
 /// Q_i or R_ij varies; [`DgameError::SingularIteration`] when a stage system of the iteration is
 /// singular or ill-conditioned; [`DgameError::NotConverged`] when the iteration does not reach
 /// `settings.tolerance` within `settings.max_iterations` steps (residual infinite when the iterates
-/// overflowed: an unstabilizable game); [`DgameError::UnstableClosedLoop`] when the fixed point's
+/// overflowed: an unstabilizable game); [`DgameError::TooMuchWork`], before the first iteration,
+/// when `settings.max_iterations` iterations would take more than [`MAX_STATIONARY_FLOPS`]; [`DgameError::UnstableClosedLoop`] when the fixed point's
 /// closed loop is not Schur stable; [`DgameError::EigenvaluesFailed`] if faer's eigenvalue
 /// iteration fails.
 pub fn stationary_feedback_nash(
@@ -79,6 +141,12 @@ pub fn stationary_feedback_nash(
         return Err(DgameError::NotTimeInvariant);
     }
     let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
+    check_work(
+        "stationary feedback iteration",
+        game,
+        settings.max_iterations,
+        stationary_iteration_flops(n, mt, np),
+    )?;
     let par = settings.par;
     let tol = settings.stage_tolerances();
     let mut work = Step::new(game, par);
