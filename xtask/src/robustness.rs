@@ -4,11 +4,19 @@
 //! the same for both paper scenarios) and the gust response figure. The work is
 //! `rollnash_scenarios::robustness`'s; the nonlinear margins come from
 //! `cargo xtask validate validation/robustness.toml`.
+//!
+//! Before the work it says on stderr how much it will do (the spectral radii of the margins, the
+//! gust runs and their samples), then prints one stderr line per finished step (12: the margins
+//! of each drone count and controller, the gust runs of each delay); stdout and the files are the
+//! results only. `--max-delay` and `--gust-delay` are checked first: a value that is not a whole
+//! number is a usage error (exit 2), one over its limit an error naming it (exit 1).
 
 use anyhow::Context;
 use rollnash_scenarios::Scenario;
 use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
-use rollnash_scenarios::robustness::{gust_runs, linear_margins, linear_margins_markdown};
+use rollnash_scenarios::robustness::{
+    LinearMarginRow, Variant, gust_runs, linear_margin_of, linear_margins_markdown,
+};
 use rollnash_validate::figures::{GUST_FIGURE_FILES, gust_response};
 use std::path::{Path, PathBuf};
 
@@ -22,35 +30,81 @@ pub struct Args {
         value_name = "FILE.toml"
     )]
     gust: PathBuf,
-    /// Largest delay (samples) of the linear margins, at most 100.
-    #[arg(long, default_value_t = 20, value_name = "D")]
-    max_delay: usize,
-    /// The delay (samples) of the dashed gust runs (the solid ones have none).
-    #[arg(long, default_value_t = 3, value_name = "D")]
-    gust_delay: usize,
+    /// Largest delay (samples) of the linear margins, 0 to 100 (MAX_MARGIN_DELAY).
+    // Text, checked by the subcommand: a malformed value is a usage error (exit 2) and one over
+    // the limit, also one too large for an integer, an error naming the limit (exit 1).
+    #[arg(long, default_value = "20", value_name = "D")]
+    max_delay: String,
+    /// The delay (samples) of the dashed gust runs (the solid ones have none), 0 to 500
+    /// (MAX_DELAY_SAMPLES).
+    #[arg(long, default_value = "3", value_name = "D")]
+    gust_delay: String,
     /// Also write margins.md, margins.json and fig_gust (.svg, .png) into this directory.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
 
+/// Runs per delay of `rollnash_scenarios::robustness::gust_runs` (rolling Nash distributed, the LQR
+/// central on drone 1 and distributed).
+const GUST_VARIANTS: usize = 3;
+
 /// The delays at which the table shows the spectral radius.
 const SHOWN: [usize; 4] = [0, 1, 5, 10];
 
+/// The value of a delay flag (samples): a whole number, at most `limit`. A malformed value is a
+/// usage error ([`crate::Usage`], exit 2), a number over the limit (also one that overflows an
+/// integer) an error naming the limit (exit 1); both before any work.
+fn delay_flag(flag: &str, text: &str, limit: usize, constant: &str) -> anyhow::Result<usize> {
+    // A 300-digit value is named by its length, not echoed.
+    let shown = if text.chars().count() > 24 {
+        format!("(a value of {} characters)", text.chars().count())
+    } else {
+        text.to_string()
+    };
+    if text.is_empty() || !text.bytes().all(|b| b.is_ascii_digit()) {
+        crate::usage!("{flag} {shown}: not a whole number of samples (0 to {limit}, {constant})");
+    }
+    match text.parse::<usize>() {
+        Ok(d) if d <= limit => Ok(d),
+        _ => anyhow::bail!("{flag} {shown}: at most {limit} samples ({constant})"),
+    }
+}
+
+/// One line per finished step on stderr (the margins of one drone count and variant, the gust
+/// runs of one delay), with the steps done and the time since the start; stdout keeps only the
+/// results.
+struct Progress {
+    start: std::time::Instant,
+    done: usize,
+    total: usize,
+}
+
+impl Progress {
+    fn step(&mut self, what: &str) {
+        self.done += 1;
+        eprintln!(
+            "robustness: [{}/{}] {what} done; {:.1} s elapsed",
+            self.done,
+            self.total,
+            self.start.elapsed().as_secs_f64()
+        );
+    }
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.max_delay > MAX_MARGIN_DELAY {
-        anyhow::bail!(
-            "--max-delay {}: at most {MAX_MARGIN_DELAY} (rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY)",
-            args.max_delay
-        );
-    }
-    let limit = rollnash_scenarios::practical::MAX_DELAY_SAMPLES;
-    if args.gust_delay > limit {
-        anyhow::bail!(
-            "--gust-delay {}: at most {limit} (MAX_DELAY_SAMPLES)",
-            args.gust_delay
-        );
-    }
+    let max_delay = delay_flag(
+        "--max-delay",
+        &args.max_delay,
+        MAX_MARGIN_DELAY,
+        "rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY",
+    )?;
+    let gust_delay = delay_flag(
+        "--gust-delay",
+        &args.gust_delay,
+        rollnash_scenarios::practical::MAX_DELAY_SAMPLES,
+        "MAX_DELAY_SAMPLES",
+    )?;
     let file = &args.gust;
     let gust = Scenario::from_path(file).with_context(|| format!("loading {}", file.display()))?;
     if gust.wind.as_ref().and_then(|w| w.gust.as_ref()).is_none() {
@@ -71,11 +125,53 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => None,
     };
     let paper = rollnash_scenarios::paper_scenario1();
-    let mut rows = linear_margins(&paper, 2, args.max_delay)?;
-    rows.extend(linear_margins(&paper, 3, args.max_delay)?);
-    let shown: Vec<usize> = SHOWN.into_iter().filter(|&d| d <= args.max_delay).collect();
+    // The work, said before it starts: one spectral radius per fleet, variant and delay, then the
+    // gust runs (each a full closed-loop run of the scenario).
+    let fleets = [2usize, 3];
+    let radii = fleets.len() * Variant::ALL.len() * (max_delay + 1);
+    let gust_delays = [0, gust_delay];
+    let gust_runs_count = gust_delays.len() * GUST_VARIANTS;
+    eprintln!(
+        "robustness: {radii} spectral radii ({} drone counts x {} controllers and executions x \
+         delays 0..={max_delay}), then {gust_runs_count} gust runs of {} samples ({}, d = 0 and \
+         d = {gust_delay})",
+        fleets.len(),
+        Variant::ALL.len(),
+        gust.samples(),
+        gust.name
+    );
+    let mut progress = Progress {
+        start: std::time::Instant::now(),
+        done: 0,
+        total: fleets.len() * Variant::ALL.len() + gust_delays.len(),
+    };
+    // One variant at a time (the rows of `linear_margins`, in its order) for the progress lines.
+    let mut rows = Vec::new();
+    for drones in fleets {
+        let mut fleet = paper.clone();
+        fleet.drones = Some(drones);
+        for v in Variant::ALL {
+            let margin = linear_margin_of(&v.apply(&fleet), max_delay)?;
+            progress.step(&format!(
+                "linear delay margin of {drones} drones, {}, delays 0..={max_delay},",
+                v.label()
+            ));
+            rows.push(LinearMarginRow {
+                scenario: paper.name.clone(),
+                drones,
+                variant: v,
+                label: v.label(),
+                margin,
+            });
+        }
+    }
+    let shown: Vec<usize> = SHOWN.into_iter().filter(|&d| d <= max_delay).collect();
     let table = linear_margins_markdown(&rows, &shown);
-    let runs = gust_runs(&gust, &[0, args.gust_delay])?;
+    let mut runs = Vec::new();
+    for d in gust_delays {
+        runs.extend(gust_runs(&gust, &[d])?);
+        progress.step(&format!("gust runs at d = {d}"));
+    }
     if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
         o.write(TABLE, table.clone())?;
         o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
