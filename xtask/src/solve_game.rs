@@ -301,8 +301,39 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         .with_rcond_tolerance(args.rcond_tolerance)
         .with_decouple(!args.no_decouple);
     if args.stationary {
-        let st = stationary_feedback_nash(&game, settings)
-            .with_context(|| format!("the stationary feedback Nash equilibrium of {name}"))?;
+        // The iteration count is capped so the solve and its certificate fit the work limit:
+        // a large game that converges in a few hundred steps still solves, and one that does
+        // not converge stops within seconds ("did not converge after K iterations").
+        use dgame::feedback::{
+            MAX_STATIONARY_FLOPS, stationary_certificate_iteration_flops,
+            stationary_iteration_flops,
+        };
+        let (n, m, p) = (game.state_dim(), game.total_inputs(), game.players());
+        let per = stationary_iteration_flops(n, m, p)
+            .max(stationary_certificate_iteration_flops(n, m, p));
+        let fits = (MAX_STATIONARY_FLOPS / per).floor();
+        let capped = fits >= 1.0 && fits < settings.max_iterations as f64;
+        let settings = if capped {
+            let k = fits as usize;
+            eprintln!(
+                "solve-game: at most {k} iterations (not {}): {k} iterations of {:.3e} flops fit the work limit {:.0e} flops (dgame::feedback::MAX_STATIONARY_FLOPS)",
+                settings.max_iterations, per, MAX_STATIONARY_FLOPS
+            );
+            settings.with_max_iterations(k)
+        } else {
+            settings
+        };
+        let st = stationary_feedback_nash(&game, settings).with_context(|| {
+            let cap = if capped {
+                format!(
+                    " (iterations capped at {} by the work limit)",
+                    settings.max_iterations
+                )
+            } else {
+                String::new()
+            };
+            format!("the stationary feedback Nash equilibrium of {name}{cap}")
+        })?;
         let cert = certify_stationary(&game, &st, settings);
         let verdict = feedback_verdict(cert.as_ref(), args.certificate_tol);
         if args.json {

@@ -264,14 +264,26 @@ fn animate_at_outside_the_run_is_refused_before_any_frame_is_drawn() {
     let png = tmp.path().join("frame.png");
     let o = xtask(&["animate", s(&run), "--out", s(&png), "--at", "100"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(text(&o).contains("--at 100: outside the run"), "{}", text(&o));
+    assert!(
+        text(&o).contains("--at 100: outside the run"),
+        "{}",
+        text(&o)
+    );
     assert!(text(&o).contains("(0 s to "), "{}", text(&o));
     let o = xtask(&["animate", s(&run), "--out", s(&png), "--at", "1e300"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(text(&o).contains("--at 1e300: outside the run"), "{}", text(&o));
+    assert!(
+        text(&o).contains("--at 1e300: outside the run"),
+        "{}",
+        text(&o)
+    );
     let o = xtask(&["animate", s(&run), "--out", s(&png), "--at=-1"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(text(&o).contains("--at -1: must be a time >= 0 s"), "{}", text(&o));
+    assert!(
+        text(&o).contains("--at -1: must be a time >= 0 s"),
+        "{}",
+        text(&o)
+    );
     // --at belongs to a single frame: a usage error with a .gif.
     let gif = tmp.path().join("a.gif");
     let o = xtask(&["animate", s(&run), "--out", s(&gif), "--at", "1"]);

@@ -2161,9 +2161,12 @@ impl Spec {
             match size.and_then(|s| total.checked_add(s)) {
                 Some(t) if t <= MAX_RUNS as u128 => total = t,
                 _ => {
-                    let n = size
-                        .map(|s| format!("{}", total.saturating_add(s)))
-                        .unwrap_or_else(|| "more than 2^128".into());
+                    // Exact below 1e15, else in exponent form; never a saturated count.
+                    let n = match size.and_then(|s| total.checked_add(s)) {
+                        Some(t) if t < 1_000_000_000_000_000 => t.to_string(),
+                        Some(t) => format!("about {}", num(t as f64)),
+                        None => "more than 2^128".into(),
+                    };
                     return Err(field_err(
                         format!("block[{bi}]"),
                         format!(" (block \"{}\")", b.name),
