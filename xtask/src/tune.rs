@@ -386,6 +386,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         pre.len()
     );
     let ck_path = a.out.join(CHECKPOINT);
+    // The checkpoint is appended in place, not staged: never through a link or a special file.
+    outdir::check_file("--out", &ck_path)?;
     // A run killed mid-write leaves a cut last line: cut it off before appending, so that the
     // next record starts a line of its own (the reader forgives only a bad last line).
     let mut bytes = Vec::new();

@@ -382,3 +382,31 @@ fn endless_inputs_are_refused_at_their_limit_with_bounded_memory() {
     }
     assert!(!out.exists(), "an output directory was created");
 }
+
+#[test]
+fn tune_refuses_a_checkpoint_that_is_a_symlink_and_appends_nothing_through_it() {
+    let root = temp_dir("tune-checkpoint");
+    let out = root.join("out");
+    std::fs::create_dir(&out).unwrap();
+    let outside = root.join("outside.jsonl");
+    std::fs::write(&outside, "").unwrap();
+    std::os::unix::fs::symlink(&outside, out.join("checkpoint.jsonl")).unwrap();
+    let o = xtask(&[
+        "tune",
+        "tuning/paper-scenario2.toml",
+        "--quick",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("checkpoint.jsonl: exists and is a symbolic link"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&outside).unwrap(),
+        b"",
+        "appended through the link"
+    );
+}

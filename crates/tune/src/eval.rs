@@ -76,25 +76,7 @@ pub fn median(v: &mut [f64]) -> f64 {
 impl WeightProblem {
     /// The problem of `controller` under `spec`, scenarios capped at `max_duration_s`.
     pub fn new(spec: &TuneSpec, controller: ControllerKind, max_duration_s: Option<f64>) -> Self {
-        let scenarios = spec
-            .scenarios
-            .iter()
-            .map(|(_, s)| {
-                let mut s = s.clone();
-                s.controller.kind = controller;
-                if controller == ControllerKind::Nash {
-                    s.controller.mode = spec.nash_mode;
-                }
-                // TuneSpec refuses base scenarios with another equilibrium (the search is of the
-                // open-loop rolling Nash and the LQR); kept explicit for the LQR's validation.
-                s.controller.equilibrium =
-                    rollnash_scenarios::config::InformationStructure::OpenLoop;
-                if let Some(d) = max_duration_s {
-                    s.duration_s = s.duration_s.min(d);
-                }
-                s
-            })
-            .collect();
+        let scenarios = spec.run_scenarios(controller, max_duration_s);
         Self {
             controller,
             scenarios,

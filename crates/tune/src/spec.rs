@@ -38,13 +38,12 @@
 //! ```
 
 use crate::bayes::{BayesBudget, Scalarization};
-use crate::eval::WeightProblem;
 use crate::search::Budget;
-use rollnash_scenarios::Metric;
 use rollnash_scenarios::config::DisturbanceSpec;
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::error::fmt_num;
 use rollnash_scenarios::weights::BLOCK_NAMES;
+use rollnash_scenarios::{Metric, Scenario};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -690,6 +689,34 @@ impl TuneSpec {
     /// scenario's fields and its CSV files). A scenario that fails them fails them for every
     /// design, whatever its weights: the search would only record infeasible designs, so the spec
     /// is refused before any work, naming the scenario or the budget's `max_duration_s`.
+    /// The base scenarios as a search of `controller` runs them: its kind, the spec's Nash mode,
+    /// the open-loop equilibrium, and durations capped at `max_duration_s`
+    /// ([`crate::eval::WeightProblem`]'s scenarios).
+    pub fn run_scenarios(
+        &self,
+        controller: ControllerKind,
+        max_duration_s: Option<f64>,
+    ) -> Vec<Scenario> {
+        self.scenarios
+            .iter()
+            .map(|(_, s)| {
+                let mut s = s.clone();
+                s.controller.kind = controller;
+                if controller == ControllerKind::Nash {
+                    s.controller.mode = self.nash_mode;
+                }
+                // TuneSpec refuses base scenarios with another equilibrium (the search is of the
+                // open-loop rolling Nash and the LQR); kept explicit for the LQR's validation.
+                s.controller.equilibrium =
+                    rollnash_scenarios::config::InformationStructure::OpenLoop;
+                if let Some(d) = max_duration_s {
+                    s.duration_s = s.duration_s.min(d);
+                }
+                s
+            })
+            .collect()
+    }
+
     fn check_runs(&self) -> Result<(), TuneSpecError> {
         let caps = [
             (None, None),
@@ -700,20 +727,19 @@ impl TuneSpec {
             if budget.is_some() && cap.is_none() {
                 continue;
             }
-            let problems: Vec<WeightProblem> = self
+            let runs: Vec<Vec<Scenario>> = self
                 .controllers
                 .iter()
-                .map(|c| WeightProblem::new(self, *c, cap))
+                .map(|c| self.run_scenarios(*c, cap))
                 .collect();
             for (index, (file, base)) in self.scenarios.iter().enumerate() {
-                let Some(run) = problems.first().and_then(|p| p.scenarios.get(index)) else {
+                let Some(run) = runs.first().and_then(|r| r.get(index)) else {
                     continue;
                 };
                 // Each controller's scenario validated; the files once (they do not depend on it).
                 let checked = || {
-                    problems
-                        .iter()
-                        .filter_map(|p| p.scenarios.get(index))
+                    runs.iter()
+                        .filter_map(|r| r.get(index))
                         .try_for_each(|s| s.validate())
                         .and_then(|()| run.check_files())
                 };
