@@ -43,6 +43,14 @@ fn temporaries(dir: &Path) -> Vec<String> {
     v
 }
 
+/// `cargo xtask simulate SCENARIO EXTRA... --out OUT`.
+fn simulate(scenario: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["simulate", scenario.to_str().unwrap()];
+    args.extend(extra);
+    args.extend(["--out", out.to_str().unwrap()]);
+    xtask(&args)
+}
+
 /// A hover scenario of `duration_s` seconds, written into `dir`.
 fn hover(dir: &Path, duration_s: f64) -> PathBuf {
     let p = dir.join("hover.toml");
@@ -98,12 +106,7 @@ fn simulate_refuses_a_symlinked_output_directory_and_a_symlinked_output_file() {
     std::fs::create_dir(&real).unwrap();
     let link = root.join("results");
     std::os::unix::fs::symlink(&real, &link).unwrap();
-    let out = xtask(&[
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        link.to_str().unwrap(),
-    ]);
+    let out = simulate(&scenario, &link, &[]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -122,12 +125,7 @@ fn simulate_refuses_a_symlinked_output_directory_and_a_symlinked_output_file() {
     let outside = root.join("outside.csv");
     std::fs::write(&outside, "mine\n").unwrap();
     std::os::unix::fs::symlink(&outside, dir.join("trajectory.csv")).unwrap();
-    let out = xtask(&[
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let out = simulate(&scenario, &dir, &[]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -148,16 +146,7 @@ fn the_next_run_removes_the_staging_files_a_killed_run_left() {
     let root = temp_dir("stale");
     let scenario = hover(&root, 0.2);
     let dir = root.join("out");
-    let run = || {
-        xtask(&[
-            "simulate",
-            scenario.to_str().unwrap(),
-            "--controller",
-            "lqr",
-            "--out",
-            dir.to_str().unwrap(),
-        ])
-    };
+    let run = || simulate(&scenario, &dir, &["--controller", "lqr"]);
     let first = run();
     assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
     // What a kill during staging leaves: this scheme's temporaries of planned or listed names...
@@ -306,14 +295,7 @@ fn endless_inputs_are_refused_at_their_limit_with_bounded_memory() {
     .unwrap();
     let run = root.join("run");
     let hover = hover(&root, 0.2);
-    let made = xtask(&[
-        "simulate",
-        hover.to_str().unwrap(),
-        "--controller",
-        "lqr",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
+    let made = simulate(&hover, &run, &["--controller", "lqr"]);
     assert_eq!(made.status.code(), Some(0), "{}", stderr(&made));
     std::fs::remove_file(run.join("trajectory.csv")).unwrap();
     std::os::unix::fs::symlink(zero, run.join("trajectory.csv")).unwrap();

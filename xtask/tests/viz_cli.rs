@@ -19,6 +19,18 @@ fn text(o: &Output) -> String {
     )
 }
 
+/// `cargo xtask simulate scenarios/paper-scenario1.toml --controller lqr --out DIR`.
+fn simulate_lqr(dir: &Path) -> Output {
+    xtask(&[
+        "simulate",
+        "scenarios/paper-scenario1.toml",
+        "--controller",
+        "lqr",
+        "--out",
+        s(dir),
+    ])
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
@@ -89,14 +101,7 @@ fn plot_and_animate(run: &Path, frames: usize) {
 fn plot_animate_and_the_run_report_for_2_3_and_4_drones_and_a_slack_cable() {
     let tmp = tempfile::tempdir().unwrap();
     let two = tmp.path().join("two");
-    let o = xtask(&[
-        "simulate",
-        "scenarios/paper-scenario1.toml",
-        "--controller",
-        "lqr",
-        "--out",
-        s(&two),
-    ]);
+    let o = simulate_lqr(&two);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let refs = check_report(&two);
     assert!(refs.contains(&"animation.gif".to_string()), "{refs:?}");
@@ -252,14 +257,7 @@ fn the_reproduce_paper_report_is_valid_html_with_the_star_animation() {
 fn animate_at_outside_the_run_is_refused_before_any_frame_is_drawn() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
-    let o = xtask(&[
-        "simulate",
-        "scenarios/paper-scenario1.toml",
-        "--controller",
-        "lqr",
-        "--out",
-        s(&run),
-    ]);
+    let o = simulate_lqr(&run);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let png = tmp.path().join("frame.png");
     let o = xtask(&["animate", s(&run), "--out", s(&png), "--at", "100"]);
