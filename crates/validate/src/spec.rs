@@ -2164,7 +2164,11 @@ impl Spec {
                     // Exact below 1e15, else in exponent form; never a saturated count.
                     let n = match size.and_then(|s| total.checked_add(s)) {
                         Some(t) if t < 1_000_000_000_000_000 => t.to_string(),
-                        Some(t) => format!("about {}", num(t as f64)),
+                        // Three significant digits: `about 2.77e19`.
+                        Some(t) => {
+                            let r = format!("{:.2e}", t as f64).parse().unwrap_or(t as f64);
+                            format!("about {}", num(r))
+                        }
                         None => "more than 2^128".into(),
                     };
                     return Err(field_err(
