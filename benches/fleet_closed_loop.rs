@@ -1,16 +1,17 @@
 //! Closed-loop cost of the paper's scenario 2 (1500 control samples, 30,000 RK4 steps, tensions,
 //! recording and metrics) with N drones, `cached` rolling Nash (the first-stage gain), against the
-//! two-drone paper pipeline measured in the same run (issue 12's target: four drones within four
-//! times the two-drone run).
+//! two-drone paper pipeline measured in the same run (targets in docs/performance.md). For two
+//! drones the loop integrates the closed-form model; `n_drone_model_2_drones` times the same loop
+//! on the N-drone model.
 //!
 //! Designs are computed once outside the timed loop, as in `closed_loop`. A second group times
-//! the scheduled designs of the time-varying scenarios (issue 13).
+//! the scheduled designs of the time-varying scenarios.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::controllers::Design;
 use rollnash_scenarios::fleet_scenario::{fleet_controller, prepare_fleet};
-use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet};
+use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet, run_plant};
 use rollnash_scenarios::{SimOptions, paper_scenario2, simulate};
 use std::hint::black_box;
 use std::time::Duration;
@@ -42,6 +43,32 @@ fn bench(c: &mut Criterion) {
     });
 
     let files = s.load_files().expect("no files");
+    // Two drones on the N-drone model itself (what the loop integrated for every N before it took
+    // the closed form for two drones): the price of the general model.
+    {
+        let mut s2 = s.clone();
+        s2.drones = Some(2);
+        let setup = prepare_fleet(&s2, &files, 2, &[]).expect("N-drone design");
+        let mut traj = FleetTrajectory::default();
+        group.bench_function("n_drone_model_2_drones", |b| {
+            b.iter(|| {
+                let mut control = fleet_controller(&s2, &setup).expect("controller");
+                let r = run_plant(
+                    &setup.plant,
+                    &setup.plant_trim,
+                    &setup.design,
+                    &mut control,
+                    black_box(&setup.leader),
+                    opts.substeps,
+                    None,
+                    Some(&mut traj),
+                )
+                .expect("sizes agree");
+                assert!(r.metrics.flags.completed);
+                black_box(r.metrics.pos_rmse_m)
+            })
+        });
+    }
     for n in [2, 3, 4, 6] {
         let mut sn = s.clone();
         sn.drones = Some(n);
@@ -67,7 +94,7 @@ fn bench(c: &mut Criterion) {
     }
     group.finish();
 
-    // The scheduled designs of a run (issue 13): every distinct scheduled point designed once
+    // The scheduled designs of a run: every distinct scheduled point designed once
     // (trim, linearization, ZOH, Nash gain, DARE) for `frozen` and `ltv`. The pickup has 2 points;
     // the turning star one per distinct angle of its ramps.
     let mut group = c.benchmark_group("fleet_schedule_build");

@@ -1,7 +1,7 @@
-//! Closed-loop cost of the practical constraints (issue 14's target: every feature on adds at most
-//! 30 % to a scenario-2 run in `cached` mode): the paper's scenario 2 (1500 control samples, 30,000
-//! RK4 steps) with rolling Nash's first-stage gain, against the two-drone paper pipeline and the
-//! N-drone loop without constraints measured in the same run.
+//! Closed-loop cost of the practical constraints (targets in docs/performance.md): the paper's
+//! scenario 2 (1500 control samples, 30,000 RK4 steps) with rolling Nash's first-stage gain, on
+//! the one closed loop with two drones (the closed-form plant; the N-drone model under wind),
+//! against the two-drone paper pipeline measured in the same run.
 //!
 //! Designs, the Kalman filter's DARE and the wind field are computed once outside the timed loop
 //! (each iteration runs on a fresh copy of the constraints, so that every run draws the same
@@ -42,6 +42,11 @@ fn variants(s: &Scenario) -> Vec<(&'static str, Scenario)> {
     };
     vec![
         ("n_drone_loop_no_constraints", with(&|_| {})),
+        // A table at its neutral value: the links run (and cost) but delay and lose nothing.
+        (
+            "neutral_communication",
+            with(&|v| v.communication = Some(CommSpec::default())),
+        ),
         ("sensor_noise", with(&|v| v.sensors = Some(sensors.clone()))),
         (
             "sensor_noise_kalman",

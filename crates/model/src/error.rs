@@ -196,4 +196,22 @@ pub enum ModelError {
         /// rho1 . rho2.
         cosine: f64,
     },
+    /// A slice given to the [`crate::Plant`] interface has the wrong length (the closed-form
+    /// model has fixed sizes: 26 states, 8 inputs, 13 coordinates, 2 drones).
+    #[error("{what}: expected {expected} entries, found {found}")]
+    Length {
+        /// Which slice (e.g. "state", "input", "tensions").
+        what: &'static str,
+        /// The length the model needs.
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
+    /// A parameter change refused (e.g. a payload mass that is not finite and > 0).
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// Air drag was asked of the closed-form two-drone model, which has none: wind runs on the
+    /// N-drone model ([`crate::Fleet`]), which adds the drag at every evaluation.
+    #[error("the closed-form two-drone model has no air drag (wind runs on the N-drone model)")]
+    NoAirDrag,
 }

@@ -20,6 +20,9 @@
 //! - [`fleet`]: the same physics for N >= 2 drones ([`Fleet`], [`FleetParams`]): per-drone masses,
 //!   inertias, cable lengths and formation azimuths, runtime sizes, closed form body by body,
 //!   cable tensions from each drone's own equation; equal to [`Model`] for N = 2 to round-off.
+//! - [`Plant`]: the one interface the closed loop integrates (state derivative, tensions, body
+//!   positions over slices), implemented by both models; [`two_drone_params`] says when an
+//!   N-drone parameter set is exactly the closed-form two-drone model.
 //! - [`ModelParams`]: a parameter file of either model (the two-drone keys, or `m_p`, `g`, `f_s`
 //!   and a `drones` array with per-drone defaults), TOML/JSON, validation naming drone and field.
 //!
@@ -38,6 +41,7 @@ mod linalg;
 mod model;
 mod params;
 mod params_file;
+pub mod plant;
 
 pub use error::{ModelError, ParamError, fmt_num};
 pub use fleet::{
@@ -47,6 +51,7 @@ pub use model::{BodyPositions, BodyVelocities, Energy, Model};
 pub use num_dual;
 pub use params::{Params, toml_error_message};
 pub use params_file::{ModelParams, ModelParamsError};
+pub use plant::{Plant, two_drone_params};
 
 /// Number of generalized coordinates (q).
 pub const NQ: usize = 13;

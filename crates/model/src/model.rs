@@ -235,6 +235,23 @@ impl Model {
         &self.params
     }
 
+    /// Changes the payload mass m_P (kg) in place, allocation-free (a payload picked up or
+    /// released during a run; the state is unchanged, as [`crate::Fleet::set_payload_mass`]).
+    ///
+    /// # Errors
+    /// [`ParamError::NonPositive`] for a mass that is not finite and > 0 (nothing is changed).
+    pub fn set_payload_mass(&mut self, m_p: f64) -> Result<(), ParamError> {
+        if !(m_p.is_finite() && m_p > 0.0) {
+            return Err(ParamError::NonPositive {
+                field: "m_p",
+                value: m_p,
+            });
+        }
+        self.params.m_p = m_p;
+        self.tc = TranslationConsts::new(&self.params);
+        Ok(())
+    }
+
     /// The formation angle alpha_F (rad).
     pub fn alpha_f(&self) -> f64 {
         self.alpha_f

@@ -823,11 +823,15 @@ impl Scenario {
         if let Some((field, v)) = self.controller.q_scaling.first_invalid() {
             weight_factor(&format!("controller.q_scaling.{field}"), v)?;
         }
-        if !self.controller.q_scaling.is_identity() && self.drone_count().is_some() {
+        if !self.controller.q_scaling.is_identity() && self.fleet_drone_count().is_some() {
             return Err(invalid(
                 "controller.q_scaling",
                 "(set)",
-                "applies to the two-drone weights only (an N-drone scenario has none)",
+                if self.drone_count().is_some() {
+                    "applies to the two-drone weights only (an N-drone scenario has none)"
+                } else {
+                    "applies to the paper's two-drone weights only, which a scenario with a practical table, a schedule, an adaptation or coalitions does not use (it runs on the N-drone loop)"
+                },
             ));
         }
         let n = self.controller.horizon_steps;
@@ -924,23 +928,11 @@ impl Scenario {
                 "is not supported with controller.reference_preview = true yet",
             ));
         }
+        // Without `drones` an adaptation or a schedule runs on the N-drone loop with two drones
+        // (`fleet_drone_count`).
         let Some(spec) = &self.schedule else {
-            if adaptation != Adaptation::Fixed && self.drone_count().is_none() {
-                return Err(invalid(
-                    "controller.adaptation",
-                    format!("\"{}\"", adaptation.name()),
-                    "adaptation runs on the N-drone model: give `drones` (e.g. drones = 2)",
-                ));
-            }
             return Ok(());
         };
-        if self.drone_count().is_none() {
-            return Err(invalid(
-                "schedule",
-                "(a table)",
-                "schedules run on the N-drone model: give `drones` (drones = 2 gives the paper's two drones)",
-            ));
-        }
         match (spec.design, &spec.design_own) {
             (DesignSchedule::Own, None) => {
                 return Err(invalid(
@@ -1082,14 +1074,7 @@ impl Scenario {
                 }
             }
         }
-        let Some(n) = self.drone_count() else {
-            if !coalitions.is_empty() {
-                return Err(invalid(
-                    "controller.coalitions",
-                    format!("{coalitions:?}"),
-                    "coalitions need the N-drone model: give `drones` (e.g. drones = 3)",
-                ));
-            }
+        let Some(n) = self.fleet_drone_count() else {
             return Ok(());
         };
         let max = rollnash_model::MAX_DRONES;
@@ -1143,6 +1128,18 @@ impl Scenario {
         self.drones
             .or_else(|| array(Some(&self.design)))
             .or_else(|| array(self.plant.as_ref()))
+    }
+
+    /// The drone count of the N-drone closed loop: [`Scenario::drone_count`], or 2 for a
+    /// two-drone scenario that asks for what only that loop runs (a practical table, a
+    /// `[schedule]`, an adaptation other than `fixed`, coalitions); None for the paper's
+    /// two-drone pipeline. So no feature needs `drones = 2` in a file.
+    pub fn fleet_drone_count(&self) -> Option<usize> {
+        let needs_fleet = self.has_practical()
+            || self.schedule.is_some()
+            || self.controller.adaptation != Adaptation::Fixed
+            || !self.controller.coalitions.is_empty();
+        self.drone_count().or(needs_fleet.then_some(2))
     }
 
     /// Control (sampling) frequency f_s (Hz): the design parameters' `f_s`.

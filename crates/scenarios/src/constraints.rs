@@ -22,7 +22,7 @@ use crate::network::{CommandLink, Network};
 use crate::practical::{Execution, Station};
 use crate::sensors::SensorNoise;
 use rollnash_estimation::{InnovationStats, KalmanFilter};
-use rollnash_model::{FleetError, FleetWork};
+use rollnash_model::{FleetError, Plant};
 use serde::Serialize;
 
 /// How the controllers are connected to the drones (step 3 and 4 of the module docs).
@@ -206,25 +206,36 @@ impl WindLoad {
         }
     }
 
-    /// Sets sample j's air on the model's workspace: every evaluation of the period (each RK4
-    /// stage) then adds the drag at its own state (`rollnash_model::FleetWork::set_air_drag`).
+    /// Sets sample j's air on the plant's workspace: every evaluation of the period (each RK4
+    /// stage) then adds the drag at its own state ([`Plant::set_air_drag`]).
     ///
     /// # Errors
-    /// The model's [`FleetError`] for a non-finite value, or a sample past the wind's end.
-    pub fn set(&self, j: usize, work: &mut FleetWork<f64>) -> Result<(), FleetError> {
-        let air = *self.air.get(j).ok_or(FleetError::Length {
-            what: "wind samples",
-            expected: j + 1,
-            found: self.air.len(),
-        })?;
-        work.set_air_drag(air, self.k_payload, self.k_drone)
+    /// A sample past the wind's end, or the plant's error (a non-finite value; a plant without
+    /// air drag), as the text of a divergence flag.
+    pub fn set<P: Plant>(
+        &self,
+        plant: &P,
+        j: usize,
+        work: &mut P::Workspace,
+    ) -> Result<(), String> {
+        let Some(&air) = self.air.get(j) else {
+            return Err(FleetError::Length {
+                what: "wind samples",
+                expected: j + 1,
+                found: self.air.len(),
+            }
+            .to_string());
+        };
+        plant
+            .set_air_drag(work, air, self.k_payload, self.k_drone)
+            .map_err(|e| e.to_string())
     }
 
-    /// Keeps the drag of the workspace's last evaluation (for the trajectory).
-    pub fn record(&mut self, work: &FleetWork<f64>) {
-        if let Some(d) = work.drag() {
-            self.payload = d[0];
-            for (out, v) in self.drones.iter_mut().zip(&d[1..]) {
+    /// Keeps the drag of the plant's last evaluation ([`Plant::drag`]) for the trajectory.
+    pub fn record(&mut self, drag: Option<&[[f64; 3]]>) {
+        if let Some((payload, drones)) = drag.and_then(|d| d.split_first()) {
+            self.payload = *payload;
+            for (out, v) in self.drones.iter_mut().zip(drones) {
                 *out = *v;
             }
         }

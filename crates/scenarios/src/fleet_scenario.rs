@@ -400,14 +400,12 @@ fn kalman_for(
     ))
 }
 
-/// The drone count a scenario runs with on the N-drone path: `drones` (or a `drones` array), or 2
-/// for a two-drone scenario with practical constraints (they are modelled on the N-drone closed
-/// loop only, which for two drones is the paper's model to round-off); None for the paper's
-/// two-drone pipeline.
+/// The drone count a scenario runs with on the N-drone path ([`Scenario::fleet_drone_count`]):
+/// `drones` (or a `drones` array), or 2 for a two-drone scenario with a practical table, a
+/// schedule, an adaptation or coalitions (for two drones the loop integrates the paper's closed-form
+/// model); None for the paper's two-drone pipeline.
 pub fn fleet_drones(scenario: &Scenario) -> Option<usize> {
-    scenario
-        .drone_count()
-        .or(scenario.has_practical().then_some(2))
+    scenario.fleet_drone_count()
 }
 
 /// One N-drone run of a scenario file: what `cargo xtask simulate` writes.

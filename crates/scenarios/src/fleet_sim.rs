@@ -27,7 +27,7 @@ use crate::trajectory::{EventFlag, Flags, SlackFlag};
 use faer::Mat;
 use nalgebra::DMatrix;
 use rollnash_linearize::FleetTrim;
-use rollnash_model::{Fleet, FleetError};
+use rollnash_model::{Fleet, FleetError, Model, Plant, two_drone_params};
 use rollnash_rhc::{RhcError, RollingNash};
 use serde::Serialize;
 use std::sync::Arc;
@@ -318,10 +318,57 @@ pub fn run_fleet(
 /// controller (`crate::constraints`; None, or [`Constraints::none`], runs exactly as
 /// [`run_fleet`]).
 ///
+/// The plant is integrated in closed form ([`rollnash_model::Model`]) when `plant` is exactly
+/// the two-drone model ([`two_drone_params`]: two drones at azimuths 0 and 180 deg on equal
+/// cables) and the run has no wind (the closed form has no air drag); otherwise by the N-drone
+/// model itself. Both run the one loop of [`run_plant`].
+///
 /// # Errors
 /// As [`run_fleet`].
 pub fn run_fleet_with(
     plant: &Fleet,
+    plant_trim: &FleetTrim,
+    design: &FleetGains,
+    control: &mut FleetControl,
+    leader: &LeaderSamples,
+    substeps: usize,
+    constraints: Option<&mut Constraints>,
+    trajectory: Option<&mut FleetTrajectory>,
+) -> Result<FleetRun, FleetError> {
+    let windy = constraints.as_deref().is_some_and(|c| c.wind.is_some());
+    let closed_form = two_drone_params(plant.params())
+        .filter(|_| !windy)
+        .and_then(|p| Model::new(p, plant.alpha_f()).ok());
+    match closed_form {
+        Some(model) => run_plant(
+            &model,
+            plant_trim,
+            design,
+            control,
+            leader,
+            substeps,
+            constraints,
+            trajectory,
+        ),
+        None => run_plant(
+            plant,
+            plant_trim,
+            design,
+            control,
+            leader,
+            substeps,
+            constraints,
+            trajectory,
+        ),
+    }
+}
+
+/// The closed loop on any [`Plant`] (module docs; [`run_fleet_with`] picks the plant model).
+///
+/// # Errors
+/// As [`run_fleet`].
+pub fn run_plant<P: Plant>(
+    plant: &P,
     plant_trim: &FleetTrim,
     design: &FleetGains,
     control: &mut FleetControl,
@@ -471,7 +518,7 @@ pub fn run_fleet_with(
         vec![0.0; nx],
         vec![0.0; nx],
     );
-    let mut work = plant.workspace::<f64>();
+    let mut work = plant.workspace();
     let dt = 1.0 / leader.f_s;
     let h = dt / substeps.max(1) as f64;
     let mut q = vec![0.0; lay.nq()];
@@ -537,7 +584,7 @@ pub fn run_fleet_with(
             *v = if i < 6 { refs[(i, j)] } else { ref_x[i] };
         }
         if let Some(m) = plant_payload.and_then(|m| m.get(j))
-            && plant.params().m_p != *m
+            && plant.payload_mass() != *m
             && let Err(e) = plant.set_payload_mass(*m)
         {
             flags.diverged = event(t, j, format!("plant payload mass: {e}"));
@@ -626,7 +673,13 @@ pub fn run_fleet_with(
         for (i, v) in q.iter_mut().enumerate() {
             *v = x[2 * i];
         }
-        let payload = plant.positions_into(&q, &mut drone_pos)?;
+        let payload = match plant.positions(&q, &mut drone_pos) {
+            Ok(p) => p,
+            Err(e) => {
+                flags.diverged = event(t, j, format!("body positions: {e}"));
+                break;
+            }
+        };
         for jj in 1..n {
             for i in 0..3 {
                 let d = drone_pos[jj][i] - drone_pos[0][i] - ref_offsets[jj][i];
@@ -636,12 +689,12 @@ pub fn run_fleet_with(
         // Wind: sample j's air on the workspace; the model adds the drag at every evaluation's own
         // state (the tensions at x[j] here, every RK4 stage below).
         if let Some(wl) = constraints.as_deref().and_then(|c| c.wind.as_ref())
-            && let Err(e) = wl.set(j, &mut work)
+            && let Err(e) = wl.set(&plant, j, &mut work)
         {
             flags.diverged = event(t, j, format!("wind: {e}"));
             break;
         }
-        if let Err(e) = plant.cable_tensions_into(&x, &u, &w, &mut work, &mut tensions) {
+        if let Err(e) = plant.cable_tensions(&x, &u, &w, &mut work, &mut tensions) {
             flags.diverged = event(t, j, format!("cable tensions: {e}"));
             break;
         }
@@ -680,7 +733,7 @@ pub fn run_fleet_with(
             tr.bodies.extend_from_slice(&drone_pos);
             tr.solve_s.push(elapsed);
             if let Some(wl) = constraints.as_deref_mut().and_then(|c| c.wind.as_mut()) {
-                wl.record(&work);
+                wl.record(P::drag(&work));
             }
             if let Some(c) = constraints.as_deref() {
                 if let Some(wl) = &c.wind {
@@ -698,7 +751,7 @@ pub fn run_fleet_with(
         }
         done = j + 1;
         // RK4 over the period, u and w held.
-        let mut step = || -> Result<(), FleetError> {
+        let mut step = || -> Result<(), P::Error> {
             let mut f = |s: &[f64], out: &mut [f64]| plant.dynamics(s, &u, &w, &mut work, out);
             for _ in 0..substeps.max(1) {
                 f(&x, &mut k1)?;

@@ -203,7 +203,7 @@ fn cases() -> Vec<(Knowledge, ControllerKind, Adaptation)> {
 pub fn schedule_variants(
     scenario: &Scenario,
 ) -> Result<Vec<(Knowledge, Adaptation, Scenario)>, FleetRunError> {
-    if scenario.drone_count().is_none() {
+    if scenario.fleet_drone_count().is_none() {
         return Err(FleetRunError::NotFleet {
             scenario: scenario.name.clone(),
         });
@@ -268,7 +268,7 @@ pub fn schedule_table(scenario: &Scenario) -> Result<Vec<TimeVaryingRow>, FleetR
 /// [`FleetRunError::NotFleet`] without `drones`; the design's parameters or model failing.
 pub fn design_model(scenario: &Scenario) -> Result<Fleet, FleetRunError> {
     let drones = scenario
-        .drone_count()
+        .fleet_drone_count()
         .ok_or_else(|| FleetRunError::NotFleet {
             scenario: scenario.name.clone(),
         })?;

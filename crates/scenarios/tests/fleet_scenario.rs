@@ -283,9 +283,9 @@ fn bad_drones_and_coalitions_are_refused() {
         (with_top("drones = 1"), "drones", "must be in 2..=16"),
         (with_top("drones = 17"), "drones", "must be in 2..=16"),
         (
-            with_ctrl("coalitions = [[1, 2]]"),
-            "controller.coalitions",
-            "give `drones`",
+            with_ctrl("coalitions = [[1, 3]]"),
+            "controller.coalitions[0]",
+            "names drone 3, but the drones are 1..2",
         ),
         (
             with_top("drones = 3")
@@ -406,4 +406,47 @@ fn reordering_coalition_with_unequal_followers_resolve_equals_cached() {
         "coalition {{1,3}}, unequal followers: resolve vs cached, max relative input difference {worst:.1e}"
     );
     assert!(worst < 1e-9, "{worst:e}");
+}
+
+/// A two-drone scenario reaches the N-drone loop's features without a `drones` field: `frozen` on
+/// a scenario without a schedule runs with two drones (on the closed-form model) and gives the
+/// paper pipeline's run to round-off, as `fixed` on the same loop does.
+#[test]
+fn adaptation_without_a_drones_field_runs_the_two_drone_loop() {
+    use rollnash_scenarios::config::Adaptation;
+    let mut s = with(
+        &paper_scenario2(),
+        ControllerKind::Nash,
+        ControllerMode::Cached,
+    );
+    s.duration_s = 4.0;
+    let (_, paper) = rollnash_scenarios::controllers::run(&s).unwrap();
+    let mut frozen = s.clone();
+    frozen.controller.adaptation = Adaptation::Frozen;
+    frozen.validate().unwrap();
+    assert_eq!(frozen.fleet_drone_count(), Some(2));
+    let r = run(&frozen);
+    let m = &r.run.metrics;
+    assert!(m.flags.completed, "{:?}", m.flags);
+    assert_eq!(m.flags.samples, paper.metrics.flags.samples);
+    for (name, a, b) in [
+        ("pos_rmse_m", m.pos_rmse_m, paper.metrics.pos_rmse_m),
+        (
+            "swing_rmse_deg",
+            m.swing_rmse_deg,
+            paper.metrics.swing_rmse_deg,
+        ),
+        ("effort", m.effort, paper.metrics.effort),
+        ("effort_delta", m.effort_delta, paper.metrics.effort_delta),
+        (
+            "formation_rmse_m",
+            m.formation_rmse_m,
+            paper.metrics.formation_rmse_m,
+        ),
+    ] {
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs(),
+            "{name}: frozen {a} paper {b}"
+        );
+    }
 }

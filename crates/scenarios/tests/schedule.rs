@@ -59,34 +59,37 @@ fn bad_breakpoints_are_named() {
     assert!(e.to_string().contains("a step is exactly two"), "{e}");
 }
 
-/// Schedules and adaptations run on the N-drone model only: a two-drone scenario with either is
-/// refused, naming the field and what to add.
+/// Schedules and adaptations run on the N-drone loop: a two-drone scenario with either needs no
+/// `drones` field, it runs with two drones (on the closed-form two-drone model).
 #[test]
-fn schedules_need_the_n_drone_model() {
+fn schedules_run_without_a_drones_field() {
     let base = rollnash_scenarios::paper_scenario1()
         .to_toml_string()
         .unwrap();
+    assert_eq!(
+        Scenario::from_toml_str(&base, None)
+            .unwrap()
+            .fleet_drone_count(),
+        None
+    );
     let text =
         format!("{base}\n[schedule.plant]\npayload_kg = [[0.0, 0.2], [5.0, 0.2], [5.0, 0.35]]\n");
-    let e = Scenario::from_toml_str(&text, None)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("`schedule`") && e.contains("give `drones`"),
-        "{e}"
-    );
+    let s = Scenario::from_toml_str(&text, None).unwrap();
+    assert_eq!(s.fleet_drone_count(), Some(2));
     let text = base.replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
+    let s = Scenario::from_toml_str(&text, None).unwrap();
+    assert_eq!(s.fleet_drone_count(), Some(2));
+    // q_scaling shapes the paper's two-drone weights only, which the N-drone loop does not use:
+    // refused rather than ignored.
+    let text = text.replace(
+        "[controller]\n",
+        "[controller]\nq_scaling = { q1 = { position = 2.0 } }\n",
+    );
     let e = Scenario::from_toml_str(&text, None)
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("controller.adaptation") && e.contains("give `drones`"),
+        e.contains("controller.q_scaling") && e.contains("N-drone loop"),
         "{e}"
     );
-    // With `drones` both are accepted.
-    let text = format!(
-        "drones = 2\n{base}\n[schedule.plant]\npayload_kg = [[0.0, 0.2], [5.0, 0.2], [5.0, 0.35]]\n"
-    )
-    .replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
-    Scenario::from_toml_str(&text, None).unwrap();
 }
