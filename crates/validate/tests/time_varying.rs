@@ -275,27 +275,21 @@ fn combinations_the_scenarios_cannot_run_are_refused_before_any_run() {
         e.contains("`block[0].schedule[0]`") && e.contains("`unknown` on scenario `star`"),
         "{e}"
     );
-    // An adaptation other than `fixed` on the two-drone pipeline: the scenario's own words.
-    let e = block_err(
+    // An adaptation other than `fixed` needs no `drones`: on a two-drone scenario (and with
+    // `drones = [2]`) it runs on the N-drone loop with two drones, checked like any other run.
+    for text in [
         "name = \"t\"\n[[block]]\nname = \"a\"\ncontroller = [\"nash\", \"lqr\"]\nadaptation = [\"fixed\", \"frozen\"]\n",
-    );
-    for w in [
-        "spec t.toml: `block[0].adaptation[1]` (block \"a\")",
-        "`frozen` with 2 drones (scenario `paper-scenario1`'s own count) on scenario `paper-scenario1`",
-        "adaptation runs on the N-drone model",
-        "in the matrix, a run is on the N-drone model when",
-    ] {
-        assert!(e.contains(w), "`{w}` not in: {e}");
-    }
-    // drones = [2] keeps the paper's pipeline, so it is refused there too, naming the entry.
-    let e = block_err(
         "name = \"t\"\n[[block]]\nname = \"a\"\ndrones = [3, 2]\nadaptation = [\"ltv\"]\n",
-    );
-    assert!(
-        e.contains("`block[0].adaptation[0]`")
-            && e.contains("with 2 drones (`block[0].drones[1]`)"),
-        "{e}"
-    );
+    ] {
+        let s = spec(text);
+        let bases = backend::load_scenarios(&s).unwrap();
+        backend::check_blocks(&s, &bases).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        for run in s.expand() {
+            let sc = backend::scenario_for(&s, &bases, &run.config).unwrap();
+            let adaptive = sc.controller.adaptation.name() != "fixed";
+            assert!(!adaptive || backend::is_fleet(&sc), "{:?}", run.config);
+        }
+    }
     // ... and accepted on the N-drone model (three drones; the pickup has `drones = 2`).
     for text in [
         "name = \"t\"\n[[block]]\nname = \"a\"\ndrones = [3]\nadaptation = [\"fixed\", \"frozen\", \"ltv\"]\n"
