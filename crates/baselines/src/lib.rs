@@ -18,7 +18,7 @@
 //!   [`TvLqr`] allocates its buffers once and solves allocation-free with faer's Cholesky
 //!   factorization, the data ([`TvLqrProblem`]) is borrowed and validated before the recursion, the
 //!   errors ([`TvLqrError`]) name the matrix and the stage. It is the LQR counterpart of a rolling
-//!   game over scheduled time-varying models (issue 13);
+//!   game over scheduled time-varying models (`adaptation = "ltv"`, docs/time-varying.md);
 //! * [`centralized_weights`]: the paper's centralized weights `Q~ = Q_1 + Q_2`,
 //!   `R~ = blkdiag(R_11, R_22)`, for any number of players (`Q~ = sum_i Q_i`,
 //!   `R~ = blkdiag(R_11, ..., R_PP)`).

@@ -12,6 +12,10 @@
 //!   `dx_delta = A x_delta + B_u u_delta + B_w w` with `x_delta = x - x_eq`, `u_delta = u - u_eq`;
 //! - [`LinearModel::discretize`]: the exact zero-order hold at f_s,
 //!   `x[k+1] = A_d x[k] + B_ud u[k] + B_wd w[k]`, through the matrix exponential ([`zoh`]);
+//! - [`design_point`]: the three steps at once (trim, linearization, zero-order hold), what every
+//!   two-drone design starts from;
+//! - [`ad`]: the forward-mode Jacobian of any function written generically over the scalar type,
+//!   which [`trim`](trim::trim) and [`linearize`] use;
 //! - the partition `B_u = [B_u1 | B_u2]` by drone (columns 0..4 and 4..8);
 //! - serde types whose matrices are written as arrays of rows ([`serde_rows`]);
 //! - [`fleet`]: trim (closed form, smallest-norm tensions), exact linearization and ZOH of the

@@ -17,9 +17,15 @@
 //! - Derived quantities: body positions and velocities, cable tensions T_1, T_2 (slack detection),
 //!   energy.
 //! - [`integrate::rk4`]: fixed-step RK4 with sub-stepping for any state length.
+//! - [`index`]: the named indices of q, x, u and w, the one definition of their order.
 //! - [`fleet`]: the same physics for N >= 2 drones ([`Fleet`], [`FleetParams`]): per-drone masses,
-//!   inertias, cable lengths and formation azimuths, runtime sizes, closed form body by body,
-//!   cable tensions from each drone's own equation; equal to [`Model`] for N = 2 to round-off.
+//!   inertias, cable lengths and formation azimuths, runtime sizes, closed form body by body
+//!   (the translation block solved through its arrowhead structure, O(N)), cable tensions from
+//!   each drone's own equation; equal to [`Model`] for N = 2 to round-off. Its workspace
+//!   [`FleetWork`] also carries what the practical constraints put on the bodies: the quadratic
+//!   air drag `F_b = k_b |v_air - v_b| (v_air - v_b)` on the payload and every drone
+//!   ([`FleetWork::set_air_drag`], computed from the cable directions the model evaluates anyway)
+//!   and external forces on the drones ([`FleetWork::set_drone_forces`]).
 //! - [`Plant`]: the one interface the closed loop integrates (state derivative, tensions, body
 //!   positions over slices), implemented by both models; [`two_drone_params`] says when an
 //!   N-drone parameter set is exactly the closed-form two-drone model.
@@ -27,7 +33,8 @@
 //!   and a `drones` array with per-drone defaults), TOML/JSON, validation naming drone and field.
 //!
 //! What it does NOT do: no control, no trim computation and no linearization (those live in
-//! `rollnash-linearize`, which differentiates this crate's [`Model::dynamics`]), no scenarios.
+//! `rollnash-linearize`, which differentiates this crate's [`Model::dynamics`]), no scenarios and
+//! no wind field (the air velocity comes from `rollnash_scenarios::wind`).
 //! It assumes taut cables; [`Model::cable_tensions`] reports when that assumption breaks
 //! (a tension <= 0), it does not switch to a slack-cable model.
 
