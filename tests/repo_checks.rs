@@ -197,3 +197,137 @@ fn no_import_loops_inside_any_crate() {
         loops.join("\n")
     );
 }
+
+/// Absolute paths that every Linux machine has (kernel interfaces, standard programs such as
+/// `/usr/bin/time`): naming them is not naming one machine's file system.
+const SYSTEM_PATHS: [&str; 4] = ["/proc/", "/sys/", "/dev/", "/usr/bin/"];
+
+/// The problems of a page meant to outlive the machine and the tracker it was written with: an
+/// absolute path of one machine (`/work/...`, `/tmp/...`, `~/...`) or an issue tag (`issue 12`,
+/// `issues 3`, `#14`), each as "line N: what `token`: the line".
+fn machine_paths_and_issue_tags(text: &str) -> Vec<String> {
+    // A token starts after a space or an opening delimiter (so `https://`, `1/f_s` and `m/s` are
+    // not paths, and `a/#1` is not a tag).
+    let starts_token =
+        |prev: Option<char>| prev.is_none_or(|c| c.is_whitespace() || "([{`'\"=<,;".contains(c));
+    let token_at = |line: &str, i: usize| -> String {
+        line[i..]
+            .chars()
+            .take_while(|c| !c.is_whitespace() && !")]}`'\",;".contains(*c))
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut problems: Vec<String> = Vec::new();
+        // `issue 12`, `issues 3`, `issue #4`, `(issue N)`: the word, blanks, an optional `#`, a
+        // digit. ASCII lowercase keeps every byte offset of `line`.
+        let lower = line.to_ascii_lowercase();
+        let mut tagged = Vec::new();
+        let mut from = 0;
+        while let Some(k) = lower[from..].find("issue") {
+            let at = from + k;
+            from = at + "issue".len();
+            if lower[..at]
+                .chars()
+                .next_back()
+                .is_some_and(char::is_alphanumeric)
+            {
+                continue;
+            }
+            let rest = lower[from..].strip_prefix('s').unwrap_or(&lower[from..]);
+            let trimmed = rest.trim_start();
+            if trimmed.len() == rest.len() {
+                continue; // no blank after the word: `issue's`, `issued`
+            }
+            let number = trimmed.strip_prefix('#').unwrap_or(trimmed);
+            if number.starts_with(|d: char| d.is_ascii_digit()) {
+                let end = lower.len() - number.len()
+                    + number.chars().take_while(char::is_ascii_digit).count();
+                problems.push(format!("issue tag `{}`", &line[at..end]));
+                tagged.push(at..end);
+            }
+        }
+        for (i, c) in line.char_indices() {
+            let prev = line[..i].chars().next_back();
+            let next = line[i + c.len_utf8()..].chars().next();
+            if !starts_token(prev) {
+                continue;
+            }
+            let path_start = match c {
+                '/' => next.is_some_and(|d| d.is_alphanumeric() || "._~".contains(d)),
+                '~' => next == Some('/'),
+                _ => false,
+            };
+            if path_start {
+                let token = token_at(line, i);
+                if !SYSTEM_PATHS.iter().any(|p| token.starts_with(p)) {
+                    problems.push(format!("absolute path of a machine `{token}`"));
+                }
+            }
+            if c == '#' && !tagged.iter().any(|r| r.contains(&i)) {
+                let digits: String = line[i + 1..]
+                    .chars()
+                    .take_while(char::is_ascii_digit)
+                    .collect();
+                let after = line[i + 1 + digits.len()..].chars().next();
+                if !digits.is_empty() && after.is_none_or(|d| !d.is_alphanumeric()) {
+                    problems.push(format!("issue tag `#{digits}`"));
+                }
+            }
+        }
+        for p in problems {
+            out.push(format!("line {}: {p}: {line}", n + 1));
+        }
+    }
+    out
+}
+
+/// docs/performance.md is read on other machines, long after the work that produced a figure:
+/// a path of the machine it was measured on, or an issue number, tells that reader nothing.
+#[test]
+fn performance_doc_names_no_machine_path_and_no_issue() {
+    let text = std::fs::read_to_string(root().join("docs/performance.md")).expect("performance.md");
+    let problems = machine_paths_and_issue_tags(&text);
+    assert!(
+        problems.is_empty(),
+        "docs/performance.md (describe the machine and the command instead):\n{}",
+        problems.join("\n")
+    );
+}
+
+/// The check above finds what it is for and nothing else.
+#[test]
+fn machine_path_and_issue_check_finds_them() {
+    let bad = [
+        "CARGO_TARGET_DIR=/work/target-mperf",
+        "--out /tmp/perf1 --no-plots",
+        "(/var/log/apt/history.log: 00:14)",
+        "`~/rollnash/target`",
+        "met (issue 12)",
+        "Issues 3 and 4",
+        "the issue #15 target",
+        "a target (#14)",
+    ];
+    for line in bad {
+        assert_eq!(machine_paths_and_issue_tags(line).len(), 1, "{line}");
+    }
+    let problem = &machine_paths_and_issue_tags("x\n--out /tmp/perf1 --no-plots")[0];
+    assert_eq!(
+        problem,
+        "line 2: absolute path of a machine `/tmp/perf1`: --out /tmp/perf1 --no-plots"
+    );
+    let good = [
+        "`/usr/bin/time cargo xtask reproduce-paper`",
+        "from `/proc/thread-self/schedstat`, 20 ms at 1/f_s, 23.7 GFLOP/s",
+        "https://example.invalid/rollnash and docs/performance.md",
+        "the issue's target; the paper's issue; ## 12. Heading; colour #1f77b4",
+        "`target/release/xtask validate validation/perf.toml --out DIR1`",
+    ];
+    for line in good {
+        assert_eq!(
+            machine_paths_and_issue_tags(line),
+            Vec::<String>::new(),
+            "{line}"
+        );
+    }
+}
