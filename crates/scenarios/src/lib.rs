@@ -9,11 +9,12 @@
 //! docs/multi-drone.md, docs/time-varying.md and docs/robustness.md the N-drone runs, the schedules
 //! and the practical constraints.
 //!
-//! Two closed loops: a scenario without `drones` and without practical tables runs on the paper's
-//! two-drone pipeline ([`sim`], the closed-form two-drone model); a scenario with `drones = N` (or
-//! a `drones` array; schedules, adaptations and coalitions need it), and a two-drone scenario with
-//! any practical table (as N = 2), runs on the N-drone loop ([`fleet_sim`], through
-//! [`fleet_scenario`]; [`fleet_scenario::fleet_drones`] decides).
+//! Two closed loops: a two-drone scenario that asks for nothing more runs on the paper's pipeline
+//! ([`sim`], the closed-form two-drone model); a scenario with `drones = N` (or a `drones` array),
+//! and a two-drone scenario with a practical table, a schedule, an adaptation other than `fixed`
+//! or coalitions (as N = 2, no `drones` field needed), runs on the N-drone loop ([`fleet_sim`],
+//! through [`fleet_scenario`]), which integrates any [`rollnash_model::Plant`] (two drones in
+//! closed form unless the run has wind). [`Scenario::fleet_drone_count`] decides.
 //!
 //! What it does, by job:
 //!
