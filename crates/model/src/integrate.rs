@@ -36,6 +36,71 @@ pub fn rk4<const N: usize, E>(
     Ok(x)
 }
 
+/// The stage buffers of [`rk4_slice`] for states of one length (made once, before a run).
+#[derive(Clone, Debug)]
+pub struct Rk4Scratch {
+    k: [Vec<f64>; 4],
+    tmp: Vec<f64>,
+}
+
+impl Rk4Scratch {
+    /// Buffers for states of length `n`.
+    pub fn new(n: usize) -> Self {
+        Self {
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            tmp: vec![0.0; n],
+        }
+    }
+
+    /// The state length the buffers are for.
+    pub fn len(&self) -> usize {
+        self.tmp.len()
+    }
+
+    /// True for buffers of length 0.
+    pub fn is_empty(&self) -> bool {
+        self.tmp.is_empty()
+    }
+}
+
+/// [`rk4`] on a state of run-time length, in place, with the same arithmetic (the same
+/// operations in the same order, so the same bits): `f(x, dx)` writes the derivative at `x`.
+/// Allocation-free with `scratch` of `x`'s length; a scratch of another length integrates the
+/// common leading entries only (the caller sizes it, [`Rk4Scratch::new`]).
+pub fn rk4_slice<E>(
+    mut f: impl FnMut(&[f64], &mut [f64]) -> Result<(), E>,
+    x: &mut [f64],
+    dt: f64,
+    substeps: usize,
+    scratch: &mut Rk4Scratch,
+) -> Result<(), E> {
+    let n = substeps.max(1);
+    let h = dt / n as f64;
+    let Rk4Scratch {
+        k: [k1, k2, k3, k4],
+        tmp,
+    } = scratch;
+    for _ in 0..n {
+        f(x, k1)?;
+        for ((t, xi), k) in tmp.iter_mut().zip(x.iter()).zip(k1.iter()) {
+            *t = xi + 0.5 * h * k;
+        }
+        f(tmp, k2)?;
+        for ((t, xi), k) in tmp.iter_mut().zip(x.iter()).zip(k2.iter()) {
+            *t = xi + 0.5 * h * k;
+        }
+        f(tmp, k3)?;
+        for ((t, xi), k) in tmp.iter_mut().zip(x.iter()).zip(k3.iter()) {
+            *t = xi + h * k;
+        }
+        f(tmp, k4)?;
+        for (i, xi) in x.iter_mut().enumerate().take(tmp.len()) {
+            *xi += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,6 +116,29 @@ mod tests {
         let ratio = e1 / e2;
         assert!((ratio - 16.0).abs() < 1.5, "ratio {ratio}");
         assert!(e2 < 1e-6);
+    }
+
+    #[test]
+    fn rk4_slice_gives_rk4_bits() {
+        let f = |x: &[f64; 3]| -> Result<[f64; 3], ()> {
+            Ok([x[1], -x[0] + 0.3 * x[2], (x[0] * x[1]).sin()])
+        };
+        let x0 = [0.7, -0.2, 0.4];
+        let a = rk4(f, &x0, 0.02, 20).unwrap();
+        let mut b = x0.to_vec();
+        let mut scratch = Rk4Scratch::new(3);
+        rk4_slice(
+            |x: &[f64], dx: &mut [f64]| {
+                dx.copy_from_slice(&f(&[x[0], x[1], x[2]])?);
+                Ok::<(), ()>(())
+            },
+            &mut b,
+            0.02,
+            20,
+            &mut scratch,
+        )
+        .unwrap();
+        assert_eq!(a.to_vec(), b);
     }
 
     #[test]

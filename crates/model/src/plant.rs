@@ -14,6 +14,7 @@
 //! ([`Plant::set_air_drag`] returns [`ModelError::NoAirDrag`]): a wind run takes the N-drone model.
 
 use crate::fleet::{Fleet, FleetError, FleetLayout, FleetParams, FleetWork};
+use crate::integrate::{Rk4Scratch, rk4_slice};
 use crate::model::Model;
 use crate::{ModelError, NQ, NU, NW, NX, Params};
 
@@ -82,6 +83,32 @@ pub trait Plant: Clone + Send + Sync {
     /// The drag of the last evaluation with `work` (N, ground frame): the payload's, then Drone
     /// 1..N's; `None` without air drag.
     fn drag(work: &Self::Workspace) -> Option<&[[f64; 3]]>;
+
+    /// Integrates `x` over one control period `dt` with `u` and `w` held: classical RK4 in
+    /// `substeps` equal steps ([`rk4_slice`]; the closed form overrides it with the fixed-size
+    /// [`crate::integrate::rk4`], the same arithmetic on stack arrays).
+    ///
+    /// # Errors
+    /// The first failing evaluation's error (the state is then partly advanced).
+    #[allow(clippy::too_many_arguments)]
+    fn rk4(
+        &self,
+        x: &mut [f64],
+        u: &[f64],
+        w: &[f64; NW],
+        dt: f64,
+        substeps: usize,
+        work: &mut Self::Workspace,
+        scratch: &mut Rk4Scratch,
+    ) -> Result<(), Self::Error> {
+        rk4_slice(
+            |s, dx| self.dynamics(s, u, w, work, dx),
+            x,
+            dt,
+            substeps,
+            scratch,
+        )
+    }
 }
 
 /// The two-drone parameters that give exactly `p`'s physics in closed form, or `None` when the
@@ -191,6 +218,27 @@ impl Plant for Model {
 
     fn drag(_work: &()) -> Option<&[[f64; 3]]> {
         None
+    }
+
+    fn rk4(
+        &self,
+        x: &mut [f64],
+        u: &[f64],
+        w: &[f64; NW],
+        dt: f64,
+        substeps: usize,
+        _work: &mut (),
+        _scratch: &mut Rk4Scratch,
+    ) -> Result<(), Self::Error> {
+        let u = sized::<NU>(u, "input")?;
+        let next = crate::integrate::rk4(
+            |s| Model::dynamics(self, s, u, w),
+            sized::<NX>(x, "state")?,
+            dt,
+            substeps,
+        )?;
+        x.copy_from_slice(&next);
+        Ok(())
     }
 }
 

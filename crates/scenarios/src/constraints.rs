@@ -38,6 +38,18 @@ pub struct Links {
     pub commands: Option<CommandLink>,
 }
 
+impl Links {
+    /// True when the state links and the command links (if any) are transparent
+    /// ([`Network::is_transparent`], [`CommandLink::is_transparent`]).
+    pub fn is_transparent(&self) -> bool {
+        self.network.is_transparent()
+            && self
+                .commands
+                .as_ref()
+                .is_none_or(CommandLink::is_transparent)
+    }
+}
+
 /// The runtime state of a run's practical constraints (module docs). Allocation-free per sample.
 #[derive(Clone, Debug, Default)]
 pub struct Constraints {
@@ -142,7 +154,12 @@ impl Constraints {
             e.update(&mut self.y)?;
         }
         match &mut self.links {
+            // Links that neither delay nor lose (a `[communication]` table at its neutral
+            // value) give every drone and station the sent state and every drone the sent
+            // command: the law once on it is what each would compute (the same bits), at the
+            // cost of no link.
             None => law(&self.y, &mut self.u_cmd)?,
+            Some(l) if l.is_transparent() => law(&self.y, &mut self.u_cmd)?,
             Some(l) => {
                 l.network.exchange(&self.y);
                 match l.execution {

@@ -27,6 +27,7 @@ use crate::trajectory::{EventFlag, Flags, SlackFlag};
 use faer::Mat;
 use nalgebra::DMatrix;
 use rollnash_linearize::FleetTrim;
+use rollnash_model::integrate::Rk4Scratch;
 use rollnash_model::{Fleet, FleetError, Model, Plant, two_drone_params};
 use rollnash_rhc::{RhcError, RollingNash};
 use serde::Serialize;
@@ -511,16 +512,9 @@ pub fn run_plant<P: Plant>(
     let mut x_ref = trim.x.clone();
     let mut u = vec![0.0; nu];
     let mut u_game = vec![0.0; nu];
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
-        vec![0.0; nx],
-        vec![0.0; nx],
-        vec![0.0; nx],
-        vec![0.0; nx],
-        vec![0.0; nx],
-    );
+    let mut rk4_scratch = Rk4Scratch::new(nx);
     let mut work = plant.workspace();
     let dt = 1.0 / leader.f_s;
-    let h = dt / substeps.max(1) as f64;
     let mut q = vec![0.0; lay.nq()];
     let mut tensions = vec![0.0; n];
     let mut drone_pos = vec![[0.0; 3]; n];
@@ -751,29 +745,8 @@ pub fn run_plant<P: Plant>(
         }
         done = j + 1;
         // RK4 over the period, u and w held.
-        let mut step = || -> Result<(), P::Error> {
-            let mut f = |s: &[f64], out: &mut [f64]| plant.dynamics(s, &u, &w, &mut work, out);
-            for _ in 0..substeps.max(1) {
-                f(&x, &mut k1)?;
-                for i in 0..nx {
-                    tmp[i] = x[i] + 0.5 * h * k1[i];
-                }
-                f(&tmp, &mut k2)?;
-                for i in 0..nx {
-                    tmp[i] = x[i] + 0.5 * h * k2[i];
-                }
-                f(&tmp, &mut k3)?;
-                for i in 0..nx {
-                    tmp[i] = x[i] + h * k3[i];
-                }
-                f(&tmp, &mut k4)?;
-                for i in 0..nx {
-                    x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-                }
-            }
-            Ok(())
-        };
-        if let Err(e) = step() {
+        let step = plant.rk4(&mut x, &u, &w, dt, substeps, &mut work, &mut rk4_scratch);
+        if let Err(e) = step {
             flags.diverged = event((j + 1) as f64 / leader.f_s, j + 1, e.to_string());
             break;
         }

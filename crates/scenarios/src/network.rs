@@ -69,6 +69,12 @@ impl Network {
         self.views.len() / self.nx.max(1)
     }
 
+    /// True when the links neither delay nor lose anything (delay 0, loss 0): every receiver's
+    /// view is then the sent vector itself at every sample.
+    pub fn is_transparent(&self) -> bool {
+        self.delay == 0 && self.loss == 0.0
+    }
+
     /// Exchanges the sample-k vector `y` (what every drone knows of its own states; length nx):
     /// afterwards [`Network::view`] gives each receiver's information at sample k. The first call
     /// is sample 0 and sets every view to `y`.
@@ -167,6 +173,12 @@ impl CommandLink {
             nu,
             k: 0,
         }
+    }
+
+    /// True when the command links neither delay nor lose anything: every drone applies the
+    /// command sent at the same sample.
+    pub fn is_transparent(&self) -> bool {
+        self.delay == 0 && self.loss == 0.0
     }
 
     /// Sends the sample-k command `u` (length nu) and writes what every drone applies at k into
