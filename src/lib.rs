@@ -13,7 +13,7 @@
 //! - [`scenarios`]: the paper's scenarios, its weights and game, the closed-loop nonlinear
 //!   simulation and the Table 2 metrics.
 //! - [`validate`]: the validation matrix (spec, shards, parallel executor, statistics, summary,
-//!   merge) and the paper's Table 2 report text (its plots and figures behind the `plots` feature).
+//!   merge) and the paper's Table 2 report text (its plots and figures are `rollnash-viz`'s).
 //!
 //! This crate adds no code of its own; it exists so that workspace-level `tests/` and `benches/`
 //! can exercise the crates together.

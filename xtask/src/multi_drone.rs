@@ -3,7 +3,7 @@
 //! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
 
 use rollnash_scenarios::fleet_scenario::{multi_drone_markdown, multi_drone_table};
-use rollnash_validate::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
+use rollnash_viz::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
 
 /// Arguments of `cargo xtask multi-drone`.
 #[derive(clap::Args)]

@@ -19,8 +19,8 @@ use rollnash_scenarios::paper::{
     DesignSet, DesignSetError, PAPER_DESIGN, Table2, compare_with_golden, run_table2_with,
 };
 use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
-use rollnash_validate::figures;
 use rollnash_validate::paper;
+use rollnash_viz::figures;
 use rollnash_viz::report::{INDEX, STAR_ANIMATION, StagedRun, stage_paper_report};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

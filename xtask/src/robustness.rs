@@ -17,7 +17,7 @@ use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
 use rollnash_scenarios::robustness::{
     LinearMarginRow, Variant, gust_runs, linear_margin_of, linear_margins_markdown,
 };
-use rollnash_validate::figures::{GUST_FIGURE_FILES, gust_response};
+use rollnash_viz::figures::{GUST_FIGURE_FILES, gust_response};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask robustness`.

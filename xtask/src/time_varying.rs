@@ -10,7 +10,7 @@ use rollnash_scenarios::Scenario;
 use rollnash_scenarios::time_varying::{
     row_flags, schedule_table, schedule_variants, time_varying_markdown,
 };
-use rollnash_validate::figures::{
+use rollnash_viz::figures::{
     PAYLOAD_PICKUP_FIGURE_FILES, TURNING_STAR_FIGURE_FILES, payload_pickup, turning_star,
 };
 use std::path::{Path, PathBuf};

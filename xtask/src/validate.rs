@@ -223,7 +223,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
 const LINEAR_MARGIN_MAX_DELAY: usize = 20;
 
 /// Stages the summaries and plots of a complete run list ([`outputs::finish`],
-/// [`outputs::plot_files`]), commits the set with `manifest` and then judges the criteria: failed
+/// [`rollnash_viz::matrix::plot_files`]), commits the set with `manifest` and then judges the criteria: failed
 /// criteria give a [`crate::Flagged`] error (exit status 3) with every file written.
 fn finish(
     spec: &Spec,
@@ -255,7 +255,7 @@ fn finish(
     let mut svgs = Vec::new();
     if plots {
         // A plot that fails leaves the plots out of the set, with a warning.
-        match outputs::plot_files(&done.summary, spec) {
+        match rollnash_viz::matrix::plot_files(&done.summary, spec) {
             Ok(files) => {
                 let n = files.len();
                 for (name, bytes) in files {

@@ -48,8 +48,8 @@
 //! What it does NOT do: it implements no controller and no solver (the rolling Nash controller
 //! lives in `rollnash-rhc`, the game solver in `dgame`, the LQR in `rollnash-baselines`; this crate
 //! only builds the paper's game and weights for them, in [`weights`], and plugs them in through
-//! [`Controller`]), no plotting and no parallel sweeps (`rollnash-validate` draws the figures and runs many of these
-//! closed loops on rayon; every type here that a run needs is `Send`, and a run is deterministic).
+//! [`Controller`]), no plotting and no parallel sweeps (`rollnash-viz` draws the figures,
+//! `rollnash-validate` runs many of these closed loops on rayon; every type here that a run needs is `Send`, and a run is deterministic).
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 

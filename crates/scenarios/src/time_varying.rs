@@ -5,7 +5,7 @@
 //! (`fixed`, `frozen`, `ltv`): 12 runs of [`run_fleet_scenario`], in the order of the table.
 //!
 //! Each [`TimeVaryingRow`] keeps the run's metrics and control-call times and, for the figures of
-//! the transient (`rollnash_validate::figures::payload_pickup` and `turning_star`), Drone 1's
+//! the transient (`rollnash_viz::figures::payload_pickup` and `turning_star`), Drone 1's
 //! position error norm, the formation error and the plant's payload mass and formation angle at
 //! every sample.
 //!

@@ -14,14 +14,17 @@
 //!   scalarized objective with a small evaluation budget, through the same archive;
 //! - [`search`]: the NSGA-II driver, its archive of distinct designs (parallel, deterministic for
 //!   a seed whatever the thread count, replayable from records);
-//! - [`eval`]: one design on the scenarios and seeds (the validation backend's design and run);
+//! - [`eval`]: one design on the scenarios and seeds (the scenarios crate's design and run);
 //! - [`pareto`]: non-dominated sets and the exact hypervolume;
 //! - [`report`]: records (JSONL), fronts (CSV), hypervolumes, the Nash-versus-LQR answer;
 //! - [`plots`]: the pairwise front plots, the parallel-coordinates plot and the Bayesian
-//!   optimization's convergence (svg + png).
+//!   optimization's convergence (svg + png, plotters, in the shipped font of
+//!   `rollnash_viz::font`).
 //!
 //! What it does NOT do: no command line, progress bar or output-directory discipline (the xtask
-//! binary has them); no N-drone weights; no multi-objective Bayesian optimization (the fronts are NSGA-II's).
+//! binary has them); no N-drone weights; no multi-objective Bayesian optimization (the fronts are
+//! NSGA-II's); no validation matrix (it runs its own designs, not `rollnash-validate`'s) and no
+//! other report's figures (those are `rollnash-viz`'s).
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 

@@ -1,5 +1,5 @@
 //! The figures of a tuning run (plotters, svg + png, text in the shipped font of
-//! `rollnash_validate::font`): every pair of objectives with both controllers' fronts on the same
+//! `rollnash_viz::font`, the workspace's one loader): every pair of objectives with both controllers' fronts on the same
 //! axes (all feasible designs faint, fronts solid), a parallel-coordinates plot of both fronts
 //! (each objective divided by the common reference point), and the Bayesian optimization's
 //! convergence (every evaluation's scalarized objective and the best so far, with NSGA-II's best
@@ -12,11 +12,18 @@ use std::path::{Path, PathBuf};
 
 /// A plot that could not be drawn.
 #[derive(Debug, thiserror::Error)]
-#[error("plot: {0}")]
-pub struct PlotError(pub String);
+#[non_exhaustive]
+pub enum PlotError {
+    /// The shipped font could not be registered.
+    #[error("plot: {0}")]
+    Font(rollnash_viz::font::FontError),
+    /// plotters failed to draw or to write a file (its message).
+    #[error("plot: {0}")]
+    Draw(String),
+}
 
 fn e<E: std::fmt::Display>(x: E) -> PlotError {
-    PlotError(x.to_string())
+    PlotError::Draw(x.to_string())
 }
 
 /// One controller's points for the figures.
@@ -31,7 +38,7 @@ pub struct Series {
 }
 
 const COLORS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
-const FONT: &str = rollnash_validate::font::FAMILY;
+const FONT: &str = rollnash_viz::font::FAMILY;
 
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
@@ -185,7 +192,7 @@ pub fn draw_all(
     names: &[String],
     reference: &[f64],
 ) -> Result<Vec<PathBuf>, PlotError> {
-    rollnash_validate::font::register().map_err(PlotError)?;
+    rollnash_viz::font::register().map_err(PlotError::Font)?;
     let mut out = Vec::new();
     let n_pairs = names.len() * names.len().saturating_sub(1) / 2;
     let cols = n_pairs.clamp(1, 3) as u32;
@@ -397,7 +404,7 @@ pub fn draw_convergence(
     ylabel: &str,
     level: Option<&Level>,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    rollnash_validate::font::register().map_err(PlotError)?;
+    rollnash_viz::font::register().map_err(PlotError::Font)?;
     let base = dir.join("bayes_convergence");
     let svg = base.with_extension("svg");
     {

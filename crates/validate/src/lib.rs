@@ -5,7 +5,7 @@
 //! constraints (delay, packet loss, sensor noise and estimator, turbulence, saturation, execution;
 //! their delay and loss margins), as a library
 //! (`cargo xtask validate` is its command line; docs/validate.md describes both). Also the
-//! paper's Table 2 report text and Figures 3-6.
+//! paper's Table 2 report text.
 //!
 //! What it does, one module a step:
 //! - [`spec`]: the TOML spec with typed [`Axis`] and controller values, its validation (every
@@ -18,17 +18,20 @@
 //! - [`record`]: one line of runs.jsonl and the check that a record read back is possible;
 //! - [`manifest`]: what a run directory holds besides its records, and the merge of shard
 //!   directories back into the whole matrix;
-//! - [`outputs`]: the inputs a run or a merge reads, the summaries and criteria of a complete run
-//!   list, and the plots as bytes, for the caller to stage;
+//! - [`plot_names`]: the names of the plot files a spec yields (the planned files of a run
+//!   directory), which `rollnash_viz::matrix` draws;
+//! - [`outputs`]: the inputs a run or a merge reads and the summaries and criteria of a complete
+//!   run list, for the caller to stage;
 //! - [`summary`]: statistics, paired ratios with bootstrap intervals, criteria, summary.md and
 //!   summary.csv as text;
-//! - [`paper`]: the text of the paper's Table 2 report (markdown table, claims, runs, timing);
-//! - `plots`, `figures`, `font` (feature `plots`, default on): the summary's heat maps and box
-//!   plots, the paper's Figures 3-6, and the one loader of the shipped font.
+//! - [`paper`]: the text of the paper's Table 2 report (markdown table, claims, runs, timing) and
+//!   the names of its figure files.
 //!
-//! What it does NOT do: no command line, no progress bars, no output-directory discipline.
-//! Functions return text or records, or draw into a directory the caller names; the caller (the
-//! `xtask` binary) stages the files, renames them as a set and writes manifest.json.
+//! What it does NOT do: no drawing (the summary's plots and the paper's figures are
+//! `rollnash_viz::matrix` and `rollnash_viz::figures`, which read this crate's summary; this
+//! crate depends on no plotting library); no command line, no progress bars, no output-directory
+//! discipline. Functions return text or records; the caller (the `xtask` binary) stages the
+//! files, renames them as a set and writes manifest.json.
 //!
 //! ```
 //! use rollnash_validate::{Axis, Shard, Spec};
@@ -49,24 +52,17 @@
 
 pub mod backend;
 pub mod exec;
-#[cfg(feature = "plots")]
-pub mod figures;
-#[cfg(feature = "plots")]
-pub mod font;
 pub mod limits;
 pub mod manifest;
 pub mod outputs;
 pub mod paper;
-#[cfg(feature = "plots")]
-pub mod plots;
+pub mod plot_names;
 pub mod record;
 pub mod spec;
 pub mod summary;
 
 pub use exec::{ExecStats, Progress, execute};
 pub use manifest::{Manifest, MergeError, Merged};
-#[cfg(feature = "plots")]
-pub use plots::PlotError;
 pub use record::{Record, Status};
 pub use spec::{Axis, Controller, PlannedRun, RunConfig, Shard, Spec, SpecError};
 pub use summary::{ReportError, Summary};

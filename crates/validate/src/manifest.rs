@@ -179,18 +179,15 @@ impl Manifest {
 }
 
 /// The files a run directory gets besides manifest.json: runs.jsonl, and for the whole matrix the
-/// summaries and (with `plots`) the plots the spec can give.
+/// summaries and (with `plots`) the plots the spec can give ([`crate::plot_names::file_names`]).
 pub fn output_files(spec: &Spec, whole: bool, plots: bool) -> Vec<String> {
     let mut v: Vec<String> = vec![RUNS_FILE.into()];
     if whole {
         v.extend(SUMMARY_FILES.map(String::from));
-        #[cfg(feature = "plots")]
         if plots {
-            v.extend(crate::plots::file_names(spec));
+            v.extend(crate::plot_names::file_names(spec));
         }
     }
-    #[cfg(not(feature = "plots"))]
-    let _ = (spec, plots);
     v
 }
 

@@ -1,6 +1,6 @@
 //! The files of a run directory as the library computes them, for the caller to stage: the inputs
-//! a run or a merge reads (which its output directory must not overwrite), the summaries and
-//! criteria of a complete run list, and (feature `plots`) the plots as bytes.
+//! a run or a merge reads (which its output directory must not overwrite), and the summaries and
+//! criteria of a complete run list (`rollnash_viz::matrix::plot_files` draws its plots).
 //!
 //! An unsharded run and a merge of its shards hold the same record lines, so [`finish`] gives them
 //! the same summary.
@@ -93,46 +93,4 @@ pub fn finish_with(
         markdown,
         csv,
     })
-}
-
-/// Why the plots could not be drawn into memory.
-#[cfg(feature = "plots")]
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PlotFilesError {
-    /// The scratch directory the plots are drawn into could not be created.
-    #[error("cannot create a scratch directory for the plots")]
-    Scratch(#[source] std::io::Error),
-    /// A plot could not be drawn.
-    #[error(transparent)]
-    Draw(#[from] crate::plots::PlotError),
-    /// A drawn plot could not be read back.
-    #[error("cannot read {}", path.display())]
-    Read {
-        /// The drawn file (in the scratch directory).
-        path: PathBuf,
-        /// The IO error.
-        #[source]
-        source: std::io::Error,
-    },
-}
-
-/// Draws every plot of the summary ([`crate::plots::draw_all`]) into a scratch directory and
-/// returns each file's name (relative to the run directory) and bytes: all of them or an error,
-/// so a plot that fails leaves no half-drawn file to stage.
-#[cfg(feature = "plots")]
-pub fn plot_files(s: &Summary, spec: &Spec) -> Result<Vec<(PathBuf, Vec<u8>)>, PlotFilesError> {
-    let tmp = tempfile::tempdir().map_err(PlotFilesError::Scratch)?;
-    let files = crate::plots::draw_all(s, spec, tmp.path())?;
-    files
-        .iter()
-        .map(|f| {
-            let name = f.strip_prefix(tmp.path()).unwrap_or(f).to_path_buf();
-            let bytes = std::fs::read(f).map_err(|source| PlotFilesError::Read {
-                path: f.clone(),
-                source,
-            })?;
-            Ok((name, bytes))
-        })
-        .collect()
 }

@@ -179,6 +179,19 @@ pub fn report(table: &Table2) -> String {
 /// The report's table files, written beside the runs: the Table 2 JSON and [`report`]'s markdown.
 pub const TABLE_FILES: [&str; 2] = ["table2.json", "table2.md"];
 
+/// The files of the paper's Figures 3-6 (`rollnash_viz::figures::paper_figures` draws them), each
+/// figure as SVG and PNG, in drawing order.
+pub const PAPER_FIGURE_FILES: [&str; 8] = [
+    "fig3_disturbance.svg",
+    "fig3_disturbance.png",
+    "fig4_planar.svg",
+    "fig4_planar.png",
+    "fig5_y_errors.svg",
+    "fig5_y_errors.png",
+    "fig6_star.svg",
+    "fig6_star.png",
+];
+
 /// The directory of one run of the report (relative to the output directory):
 /// `{scenario}-{controller}`, e.g. `paper-scenario1-nash`.
 pub fn run_dir(scenario: &str, controller: &str) -> String {
@@ -187,9 +200,8 @@ pub fn run_dir(scenario: &str, controller: &str) -> String {
 
 /// Every file the paper's report writes besides its manifest, relative to the output directory:
 /// [`TABLE_FILES`], each built-in scenario's rolling-Nash (of `equilibrium`) and LQR run files
-/// ([`rollnash_scenarios::output::OUTPUT_FILES`] under [`run_dir`]) and, with `figures` (and the
-/// `plots` feature), the figures under `figures/`
-/// ([`crate::figures::PAPER_FIGURE_FILES`]). A caller checks these before the runs start.
+/// ([`rollnash_scenarios::output::OUTPUT_FILES`] under [`run_dir`]) and, with `figures`, the
+/// figures under `figures/` ([`PAPER_FIGURE_FILES`]). A caller checks these before the runs start.
 pub fn output_files(
     figures: bool,
     equilibrium: rollnash_scenarios::config::InformationStructure,
@@ -205,13 +217,10 @@ pub fn output_files(
             files.extend(OUTPUT_FILES.iter().map(|f| format!("{run}/{f}")));
         }
     }
-    #[cfg(feature = "plots")]
     if figures {
-        let figs = crate::figures::PAPER_FIGURE_FILES.iter();
+        let figs = PAPER_FIGURE_FILES.iter();
         files.extend(figs.map(|f| format!("figures/{f}")));
     }
-    #[cfg(not(feature = "plots"))]
-    let _ = figures;
     files
 }
 

@@ -4,7 +4,7 @@
 //! runs' combinations, what each axis sets in the run's scenario (the tables created, the path
 //! table, the seeds of every stream), and short real runs on the N-drone closed loop with a delay
 //! (delay 0 is the unconstrained loop bit for bit, a delay changes the run, the records do not
-//! depend on the thread count, the summary's margin tables and the line plots).
+//! depend on the thread count, the summary's margin tables and the line plots' names).
 
 use rollnash_validate::exec::{NoProgress, execute};
 use rollnash_validate::record::{Record, Status};
@@ -701,8 +701,9 @@ fn delayed_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
         csv.contains("\ndelay-lqr,lqr,paper-scenario1,,none,,,1,1,0,0.5,1,1,central,,4,,,,,,2,"),
         "{csv}"
     );
-    // The line plots: one per axis the blocks vary, scenario and metric, drawn and named alike.
-    let names = rollnash_validate::plots::file_names(&s);
+    // The line plots: one per axis the blocks vary, scenario and metric (rollnash-viz's
+    // tests/matrix.rs draws them under these names).
+    let names = rollnash_validate::plot_names::file_names(&s);
     for axis in ["delay", "loss", "noise_scale"] {
         for m in [
             "pos_rmse_m",
@@ -717,30 +718,6 @@ fn delayed_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
         }
     }
     assert!(!names.iter().any(|n| n.starts_with("line_turbulence")));
-    let dir = std::env::temp_dir().join(format!("rollnash-validate-rob-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let drawn = rollnash_validate::plots::draw_all(&sum, &s, &dir).unwrap();
-    let drawn: Vec<String> = drawn
-        .iter()
-        .filter_map(|p| p.file_name()?.to_str().map(String::from))
-        .collect();
-    for d in &drawn {
-        assert!(names.contains(d), "{d} drawn but not named");
-    }
-    let svg =
-        std::fs::read_to_string(dir.join("line_delay_paper-scenario1_pos_rmse_m.svg")).unwrap();
-    for w in [
-        "pos_rmse_m vs delay (paper-scenario1)",
-        "nash distributed",
-        "lqr central@drone1",
-        "lqr distributed",
-        "k/n: runs not ok",
-        "delay (control samples)",
-    ] {
-        assert!(svg.contains(w), "`{w}` not in the delay plot");
-    }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

@@ -465,9 +465,9 @@ fn check_runs(runs: &[Run]) -> Result<(), VizError> {
 /// The frame at time `t` as a PNG file at `path` (the README's still of the star flight).
 pub fn write_frame_png(runs: &[Run], t: f64, path: &Path) -> Result<(), VizError> {
     check_runs(runs)?;
-    register().map_err(|reason| VizError::Draw {
+    register().map_err(|e| VizError::Draw {
         path: path.to_path_buf(),
-        reason,
+        reason: e.to_string(),
     })?;
     let views = Views::new(runs);
     let root = BitMapBackend::new(path, views.size()).into_drawing_area();
@@ -586,9 +586,9 @@ fn delta_frame(
 pub fn gif(runs: &[Run], opts: &Options) -> Result<Vec<u8>, VizError> {
     check_runs(runs)?;
     opts.check()?;
-    register().map_err(|reason| VizError::Draw {
+    register().map_err(|e| VizError::Draw {
         path: "animation".into(),
-        reason,
+        reason: e.to_string(),
     })?;
     let frames = frame_count(runs, opts);
     if frames > MAX_FRAMES {

@@ -118,3 +118,35 @@ impl From<rollnash_infile::ReadError> for VizError {
         }
     }
 }
+
+/// Why a figure ([`crate::figures`]) or a plot of a validation summary ([`crate::matrix`]) could
+/// not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlotError {
+    /// The shipped font could not be registered.
+    #[error("plot font: {0}")]
+    Font(crate::font::FontError),
+    /// plotters failed to draw or to write a file (the message names the file where known).
+    #[error("{0}")]
+    Draw(String),
+    /// The output directory could not be created.
+    #[error("creating {}", path.display())]
+    Io {
+        /// The directory.
+        path: PathBuf,
+        /// The IO error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The data cannot be drawn (too few samples, a missing run).
+    #[error("{0}")]
+    Data(String),
+}
+
+impl PlotError {
+    /// Registers the shipped font ([`crate::font::register`]) for a figure or a plot.
+    pub(crate) fn register_font() -> Result<(), PlotError> {
+        crate::font::register().map_err(PlotError::Font)
+    }
+}

@@ -12,17 +12,19 @@ pub const FAMILY: &str = "sans-serif";
 /// The shipped font (DejaVu Sans).
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
+/// Why the shipped font cannot be used: plotters does not take it as a font (a damaged asset).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the shipped font assets/fonts/DejaVuSans.ttf is not a valid font")]
+pub struct FontError;
+
 /// Registers the shipped font for [`FAMILY`] (once per process; later calls return the first
-/// result). The error says why the font is unusable.
-pub fn register() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
+/// result).
+pub fn register() -> Result<(), FontError> {
+    static DONE: OnceLock<Result<(), FontError>> = OnceLock::new();
+    *DONE.get_or_init(|| {
         for style in [FontStyle::Normal, FontStyle::Bold] {
-            plotters::style::register_font(FAMILY, style, FONT).map_err(|_| {
-                "the shipped font assets/fonts/DejaVuSans.ttf is not a valid font".to_string()
-            })?;
+            plotters::style::register_font(FAMILY, style, FONT).map_err(|_| FontError)?;
         }
         Ok(())
     })
-    .clone()
 }

@@ -1,6 +1,7 @@
 //! # rollnash-viz
 //!
-//! Seeing a flight: what a person looks at before the numbers of a run.
+//! Seeing a flight and its results: what a person looks at before the numbers of a run, and every
+//! figure and plot of the workspace's reports.
 //!
 //! - [`run`]: a run read back from its directory (trajectory.csv by column name, any number of
 //!   drones; metrics.json's metrics and flags), with errors that name the file, the line and the
@@ -15,22 +16,31 @@
 //!   the same bytes whatever the thread count.
 //! - [`report`]: the self-contained HTML page (`index.html`) of a run directory: inline SVG,
 //!   tables, the animation, links to the files; no script, no network.
-//! - [`font`]: the shipped font every plot and figure of the workspace draws its text with.
+//! - [`figures`]: the paper's Figures 3-6 and the figures of the time-varying, multi-drone and
+//!   gust studies, from the in-memory results of the scenarios crate's runs (SVG and PNG).
+//! - [`matrix`]: the plots of a validation summary (`rollnash_validate::Summary`): heat maps over
+//!   the rho grid, box plots over seeds, line plots against the robustness axes, under the file
+//!   names `rollnash_validate::plot_names` plans.
+//! - [`font`]: the shipped font every plot and figure of the workspace draws its text with (the
+//!   one loader; rollnash-tune's plots use it too).
 //!
-//! What it does NOT do: it runs no simulation and computes no metric (it draws what a run wrote);
-//! it does not write output directories as a set (the caller stages the files it returns, see
-//! `rollnash-outdir`); the drone arms are drawn at a fixed length, the model has none.
+//! What it does NOT do: it runs no simulation and computes no metric or statistic (it draws what
+//! a run wrote, what a run returned, or a summary validate computed); it does not write output
+//! directories as a set (the caller stages the files it returns, see `rollnash-outdir`); the
+//! drone arms are drawn at a fixed length, the model has none.
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
 pub mod animate;
 mod error;
+pub mod figures;
 pub mod font;
 pub mod geometry;
+pub mod matrix;
 pub mod plot;
 pub mod report;
 pub mod run;
 mod style;
 
-pub use error::VizError;
+pub use error::{PlotError, VizError};
 pub use run::Run;

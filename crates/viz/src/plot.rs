@@ -556,9 +556,9 @@ fn check_runs(runs: &[Run]) -> Result<(), VizError> {
 pub fn svg(fig: Figure, runs: &[Run]) -> Result<String, VizError> {
     check_runs(runs)?;
     let path = PathBuf::from(format!("{}.svg", fig.stem()));
-    register().map_err(|reason| VizError::Draw {
+    register().map_err(|e| VizError::Draw {
         path: path.clone(),
-        reason,
+        reason: e.to_string(),
     })?;
     let mut buf = String::new();
     {
@@ -572,9 +572,9 @@ pub fn svg(fig: Figure, runs: &[Run]) -> Result<String, VizError> {
 /// Draws the figure `fig` of `runs` as a PNG file at `path`.
 pub fn png(fig: Figure, runs: &[Run], path: &Path) -> Result<(), VizError> {
     check_runs(runs)?;
-    register().map_err(|reason| VizError::Draw {
+    register().map_err(|e| VizError::Draw {
         path: path.to_path_buf(),
-        reason,
+        reason: e.to_string(),
     })?;
     let root = BitMapBackend::new(path, fig.size()).into_drawing_area();
     draw(&root, fig, runs, path)?;

@@ -2,7 +2,9 @@
 //!
 //! Text is laid out with the shipped font of [`crate::font`] (DejaVu Sans, registered with plotters'
 //! ab_glyph backend), so no system font is needed (SVG viewers render the text with their own
-//! sans-serif font).
+//! sans-serif font). The figures draw the in-memory results of the scenarios crate's runs
+//! (`rollnash_scenarios::SimResult`, fleet runs, time-varying rows, gust runs), not run
+//! directories.
 //!
 //! Each function writes `<out_dir>/<stem>.svg` and `<out_dir>/<stem>.png` and returns both paths:
 //! - [`fig3_disturbance`]: the disturbance d(t) on the payload (held over each control period);
@@ -11,18 +13,20 @@
 //!   positions (Drone 1's reference plus the design-trim offset), Nash and LQR;
 //! - [`fig6_star`]: Drone 1's star tracking with the reference, Nash beside LQR;
 //! - [`payload_pickup`], [`turning_star`]: the transients of docs/time-varying.md;
-//! - [`paper_figures`]: all four from the four runs of the paper's Table 2.
+//! - [`multi_drone_star`]: the star flown by N drones (docs/multi-drone.md);
+//! - [`gust_response`]: the gust runs of docs/robustness.md;
+//! - [`paper_figures`]: Figures 3-6 from the four runs of the paper's Table 2.
 //!
 //! A run that stopped early (divergence, controller failure) is drawn as far as it was recorded, and
 //! its panel title says so.
 
+use crate::error::PlotError;
 use crate::font::FAMILY as FONT_NAME;
-use crate::plots::{PlotError, font};
+use crate::plot::padded_range;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rollnash_model::index::{X1, Y1, pos};
 use rollnash_scenarios::SimResult;
-use rollnash_viz::plot::padded_range;
 use std::path::{Path, PathBuf};
 
 type Result<T> = std::result::Result<T, PlotError>;
@@ -40,7 +44,7 @@ fn de<E: std::fmt::Display>(e: E) -> PlotError {
 /// Draws the same figure into an SVG and a PNG file.
 macro_rules! svg_and_png {
     ($dir:expr, $stem:expr, $size:expr, |$root:ident| $body:expr) => {{
-        font()?;
+        PlotError::register_font()?;
         let dir: &Path = $dir;
         std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
             path: dir.to_path_buf(),
@@ -955,17 +959,9 @@ fn draw_turning_star<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The files [`paper_figures`] writes, each figure as SVG and PNG, in its order.
-pub const PAPER_FIGURE_FILES: [&str; 8] = [
-    "fig3_disturbance.svg",
-    "fig3_disturbance.png",
-    "fig4_planar.svg",
-    "fig4_planar.png",
-    "fig5_y_errors.svg",
-    "fig5_y_errors.png",
-    "fig6_star.svg",
-    "fig6_star.png",
-];
+/// The files [`paper_figures`] writes, each figure as SVG and PNG, in its order (the names are
+/// validate's, which plans the paper report's files).
+pub use rollnash_validate::paper::PAPER_FIGURE_FILES;
 
 /// The legend label of a controller output name: "Rolling Nash" (`nash`), "Rolling feedback
 /// Nash" (`nash_feedback`), "LQR" (`lqr`), else the name itself.

@@ -1,4 +1,5 @@
-//! Plots of a summary (SVG and PNG, plotters, the shipped font of [`crate::font`]):
+//! The plots of a validation summary (`rollnash_validate::Summary`; SVG and PNG, plotters, the
+//! shipped font of [`crate::font`]), under the names of `rollnash_validate::plot_names`:
 //!
 //! - `heatmap_<block>_<scenario>.{svg,png}`: for a block that varies rho_w1 and rho_w2, the median
 //!   over seeds of the paired position-RMSE ratio (numerator / denominator controller) per grid cell,
@@ -14,63 +15,27 @@
 //!   completed seeds with a bar from the first to the third quartile; a cross marks a value with
 //!   runs that did not complete taut, labelled `k/n` (k of the n runs there are not `ok`), drawn
 //!   at the top of the plot when none of them completed.
+//!
+//! [`draw_all`] draws into a directory; [`plot_files`] returns the files as bytes for a caller
+//! that stages its outputs.
 
+use crate::error::PlotError;
 use crate::font::FAMILY;
-use crate::record::Status;
-use crate::spec::{Axis, AxisValue, Spec, TurbulenceLevel};
-use crate::summary::{Dist, METRICS, Summary, metric, survived, variant_text};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use rollnash_scenarios::Metric;
+use rollnash_validate::plot_names::{
+    BOX_METRICS, LINE_AXES, LINE_METRICS, box_base, heatmap_base, is_other, line_base, line_blocks,
+    line_scenarios,
+};
+use rollnash_validate::record::{Record, Status};
+use rollnash_validate::spec::{Axis, AxisValue, Spec, TurbulenceLevel};
+use rollnash_validate::summary::{Dist, METRICS, Summary, metric, survived, variant_text};
 use std::path::{Path, PathBuf};
 
 /// The metric whose paired ratio the heat maps show (one of [`METRICS`]).
 const HEAT_METRIC: Metric = Metric::PosRmse;
-
-/// The metrics a block varying one axis gets a box plot of.
-const BOX_METRICS: [Metric; 2] = [Metric::PosRmse, Metric::SwingRmse];
-
-/// Why a plot or a figure could not be drawn.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PlotError {
-    /// The shipped font could not be registered.
-    #[error("plot font: {0}")]
-    Font(String),
-    /// plotters failed to draw or to write a file (the message names the file where known).
-    #[error("{0}")]
-    Draw(String),
-    /// The output directory could not be created.
-    #[error("creating {}", path.display())]
-    Io {
-        /// The directory.
-        path: PathBuf,
-        /// The IO error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The data cannot be drawn (too few samples, a missing run).
-    #[error("{0}")]
-    Data(String),
-}
-
-/// Registers the shipped font (the one loader, [`crate::font::register`]).
-pub(crate) fn font() -> Result<(), PlotError> {
-    crate::font::register().map_err(PlotError::Font)
-}
-
-fn file_part(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
 
 /// Draws a plot into an SVG file.
 type SvgPainter<'a> =
@@ -340,17 +305,6 @@ where
     Ok(())
 }
 
-/// The axes that get line plots against their value (docs/robustness.md).
-pub const LINE_AXES: [Axis; 4] = [Axis::Delay, Axis::Loss, Axis::NoiseScale, Axis::Turbulence];
-
-/// The metrics of the line plots: Table 2's.
-pub const LINE_METRICS: [Metric; 4] = [
-    Metric::PosRmse,
-    Metric::SwingRmse,
-    Metric::FormationRmse,
-    Metric::EffortDelta,
-];
-
 /// One point of a line: the runs of one line at one axis value.
 struct LinePoint {
     /// Position on the x axis (the value, or the category's index).
@@ -382,28 +336,6 @@ struct Lines {
     lines: Vec<Line>,
 }
 
-/// The blocks whose runs a line plot of `axis` shows: those that vary it.
-fn line_blocks(spec: &Spec, axis: Axis) -> Vec<String> {
-    spec.blocks
-        .iter()
-        .filter(|b| spec.varied_axes(&b.name).contains(&axis))
-        .map(|b| b.name.clone())
-        .collect()
-}
-
-/// The scenarios of the blocks of [`line_blocks`], in first-appearance order.
-fn line_scenarios(spec: &Spec, blocks: &[String]) -> Vec<AxisValue> {
-    let mut v: Vec<AxisValue> = Vec::new();
-    for b in blocks {
-        for sc in spec.block_values(b, Axis::Scenario) {
-            if !v.contains(&sc) {
-                v.push(sc);
-            }
-        }
-    }
-    v
-}
-
 /// The line plot of `m` against `axis` on scenario `sc` over the runs of `blocks`; None when no
 /// run has data.
 fn line_data(
@@ -413,7 +345,7 @@ fn line_data(
     sc: &AxisValue,
     m: Metric,
 ) -> Option<Lines> {
-    let recs: Vec<&crate::record::Record> = s
+    let recs: Vec<&Record> = s
         .records
         .iter()
         .filter(|r| r.blocks.iter().any(|b| blocks.contains(b)))
@@ -430,7 +362,7 @@ fn line_data(
             .filter(|v| recs.iter().any(|r| &r.config.get(axis) == v))
             .collect()
     });
-    let x_of = |r: &crate::record::Record| -> Option<f64> {
+    let x_of = |r: &Record| -> Option<f64> {
         match &categories {
             Some(c) => c
                 .iter()
@@ -442,7 +374,7 @@ fn line_data(
     // One line per configuration without the seed, the axis and the scenario.
     let skip = [Axis::Seed, axis, Axis::Scenario];
     let mut keys: Vec<String> = Vec::new();
-    let mut members: Vec<Vec<&crate::record::Record>> = Vec::new();
+    let mut members: Vec<Vec<&Record>> = Vec::new();
     for r in &recs {
         let k = r.config.key_without(&skip);
         match keys.iter().position(|x| *x == k) {
@@ -478,8 +410,7 @@ fn line_data(
             let points = xs
                 .into_iter()
                 .map(|x| {
-                    let at: Vec<&&crate::record::Record> =
-                        g.iter().filter(|r| x_of(r) == Some(x)).collect();
+                    let at: Vec<&&Record> = g.iter().filter(|r| x_of(r) == Some(x)).collect();
                     let vals: Vec<f64> = at
                         .iter()
                         .filter(|r| matches!(r.status, Status::Ok | Status::Slack))
@@ -675,12 +606,6 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(90, 90, 90),
 ];
 
-/// An axis that counts for the plots' choice: not the controller, the scenario or the seed, over
-/// which every plot is drawn or pooled.
-fn is_other(a: Axis) -> bool {
-    !matches!(a, Axis::Controller | Axis::Scenario | Axis::Seed)
-}
-
 fn real(v: &AxisValue) -> f64 {
     match v {
         AxisValue::Real(x) => *x,
@@ -704,53 +629,10 @@ fn real(v: &AxisValue) -> f64 {
     }
 }
 
-/// The names of every plot file the spec can give ([`draw_all`] draws those whose data exist): a
-/// heat map per scenario of a block varying rho_w1 and rho_w2, two box plots per scenario of a
-/// block varying one other axis, and a line plot per robustness axis some block varies
-/// ([`LINE_AXES`]), scenario of those blocks and metric ([`LINE_METRICS`]); each as SVG and PNG.
-pub fn file_names(spec: &Spec) -> Vec<String> {
-    let mut v = Vec::new();
-    for b in &spec.blocks {
-        let varied = spec.varied_axes(&b.name);
-        let others = varied.iter().filter(|a| is_other(**a)).count();
-        for sc in spec.block_values(&b.name, Axis::Scenario) {
-            let stem = format!("{}_{}", file_part(&b.name), file_part(&sc.to_string()));
-            let mut bases = Vec::new();
-            if varied.contains(&Axis::RhoW1) && varied.contains(&Axis::RhoW2) {
-                bases.push(format!("heatmap_{stem}"));
-            }
-            if others == 1 {
-                for m in BOX_METRICS {
-                    bases.push(format!("box_{stem}_{m}"));
-                }
-            }
-            for base in bases {
-                v.push(format!("{base}.svg"));
-                v.push(format!("{base}.png"));
-            }
-        }
-    }
-    for axis in LINE_AXES {
-        let blocks = line_blocks(spec, axis);
-        for sc in line_scenarios(spec, &blocks) {
-            for m in LINE_METRICS {
-                let base = line_base(axis, &sc, m);
-                v.push(format!("{base}.svg"));
-                v.push(format!("{base}.png"));
-            }
-        }
-    }
-    v
-}
-
-/// The file stem of a line plot.
-fn line_base(axis: Axis, sc: &AxisValue, m: Metric) -> String {
-    format!("line_{axis}_{}_{m}", file_part(&sc.to_string()))
-}
-
-/// Draws every plot of the summary into `out`; returns the files written.
+/// Draws every plot of the summary into `out` (which must exist), under the names of
+/// `rollnash_validate::plot_names::file_names`, those whose data exist; returns the files written.
 pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, PlotError> {
-    font()?;
+    PlotError::register_font()?;
     let mut files = Vec::new();
     let [num, den] = &spec.summary.ratio;
     for b in &spec.blocks {
@@ -782,7 +664,8 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                     }
                     // Other varied axes (if any) at the nominal value only; drones and
                     // coalitions, which have no [nominal] entry, at the block's first value.
-                    let nominal_ok = others.iter().all(|a| match a.real_index() {
+                    let real_index = |a: &Axis| Axis::REALS.iter().position(|r| r == a);
+                    let nominal_ok = others.iter().all(|a| match real_index(a) {
                         Some(_) if matches!(a, Axis::RhoW1 | Axis::RhoW2) => true,
                         Some(i) => c.reals()[i] == spec.nominal.reals()[i],
                         None => spec.block_values(&b.name, *a).first() == Some(&c.get(*a)),
@@ -822,11 +705,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                     ys: ys.clone(),
                     cell,
                 };
-                let base = out.join(format!(
-                    "heatmap_{}_{}",
-                    file_part(&b.name),
-                    file_part(&sc.to_string())
-                ));
+                let base = out.join(heatmap_base(&b.name, sc));
                 both(
                     &base,
                     (800, 640),
@@ -876,12 +755,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                         controllers: controllers.clone(),
                         dist,
                     };
-                    let base = out.join(format!(
-                        "box_{}_{}_{}",
-                        file_part(&b.name),
-                        file_part(&sc.to_string()),
-                        m
-                    ));
+                    let base = out.join(box_base(&b.name, sc, m));
                     both(
                         &base,
                         (800, 560),
@@ -913,4 +787,44 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
         }
     }
     Ok(files)
+}
+
+/// Why the plots could not be drawn into memory.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlotFilesError {
+    /// The scratch directory the plots are drawn into could not be created.
+    #[error("cannot create a scratch directory for the plots")]
+    Scratch(#[source] std::io::Error),
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Draw(#[from] PlotError),
+    /// A drawn plot could not be read back.
+    #[error("cannot read {}", path.display())]
+    Read {
+        /// The drawn file (in the scratch directory).
+        path: PathBuf,
+        /// The IO error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Draws every plot of the summary ([`draw_all`]) into a scratch directory and returns each
+/// file's name (relative to the run directory) and bytes: all of them or an error, so a plot that
+/// fails leaves no half-drawn file to stage.
+pub fn plot_files(s: &Summary, spec: &Spec) -> Result<Vec<(PathBuf, Vec<u8>)>, PlotFilesError> {
+    let tmp = tempfile::tempdir().map_err(PlotFilesError::Scratch)?;
+    let files = draw_all(s, spec, tmp.path())?;
+    files
+        .iter()
+        .map(|f| {
+            let name = f.strip_prefix(tmp.path()).unwrap_or(f).to_path_buf();
+            let bytes = std::fs::read(f).map_err(|source| PlotFilesError::Read {
+                path: f.clone(),
+                source,
+            })?;
+            Ok((name, bytes))
+        })
+        .collect()
 }
