@@ -26,7 +26,7 @@
 //!   paper's Table 2 (docs/scenarios.md, docs/multi-drone.md, docs/time-varying.md,
 //!   docs/robustness.md; the conventions they follow in docs/conventions.md).
 //! - [`validate`]: the validation matrix (spec, shards, parallel executor, statistics, summary,
-//!   merge) and the paper's Table 2 report text (its plots and figures behind the `plots` feature)
+//!   merge) and the paper's Table 2 report text (its plots and figures are `rollnash-viz`'s)
 //!   (docs/validate.md).
 //!
 //! The other crates of the workspace are not re-exported here; they serve the ones above or the

@@ -85,8 +85,8 @@
 //! What it does NOT do: it implements no controller and no solver (the rolling Nash controller
 //! lives in `rollnash-rhc`, the game solver in `dgame`, the LQR in `rollnash-baselines`, the Kalman
 //! filter in `rollnash-estimation`; this crate builds the games and weights for them and plugs them
-//! in), no plotting and no parallel sweeps (`rollnash-validate` draws the figures and runs many of
-//! these closed loops on rayon; every type here that a run needs is `Send`, and a run is
+//! in), no plotting and no parallel sweeps (`rollnash-viz` draws the figures, `rollnash-validate`
+//! runs many of these closed loops on rayon; every type here that a run needs is `Send`, and a run is
 //! deterministic), no command line and no output-directory discipline (the `xtask` binary and
 //! `rollnash-outdir`).
 
