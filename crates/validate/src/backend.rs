@@ -13,17 +13,17 @@
 //! the scenario's practical constraints, one design per run.
 
 use crate::spec::{
-    Axis, AxisValue, Controller, RunConfig, ScheduleKnowledge, Spec, SpecError, Stream,
-    coalitions_text, stream_seed,
+    Axis, AxisValue, Controller, NO_SCHEDULE, RunConfig, ScheduleKnowledge, Spec, SpecError,
+    Stream, apply_axes, apply_practical_axes, coalitions_text, stream_seed,
 };
+use rollnash_scenarios::controllers::DesignError;
 use rollnash_scenarios::fleet_scenario::{
     FleetRunError, constraints_for, fleet_controller, fleet_drones, prepare_fleet,
 };
 use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory, run_fleet_with};
-use rollnash_scenarios::practical::{CommSpec, SensorSpec, WindSpec};
+use rollnash_scenarios::practical::CommSpec;
 use rollnash_scenarios::{
-    ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions, SimResult,
-    SquareWaveSpec, controllers,
+    ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions, SimResult, controllers,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -112,66 +112,53 @@ pub fn scenario_for(
     spec: &Spec,
     bases: &BTreeMap<String, Scenario>,
     c: &RunConfig,
-) -> Result<Scenario, String> {
+) -> Result<Scenario, ScenarioForError> {
     let s = bases
         .get(&c.scenario)
-        .ok_or_else(|| format!("scenario `{}` not loaded", c.scenario))?;
-    scenario_of(spec, s, c).map_err(|e| e.to_string())
+        .ok_or_else(|| ScenarioForError::NotLoaded {
+            scenario: c.scenario.clone(),
+        })?;
+    Ok(scenario_of(spec, s, c)?)
 }
 
-/// [`scenario_for`] on its base scenario, with the scenario crate's error.
+/// Why [`scenario_for`] gives no scenario.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioForError {
+    /// The run's base scenario (its `scenario` value) is not among the loaded ones
+    /// ([`load_scenarios`] loads every scenario the spec uses).
+    #[error("scenario `{scenario}` not loaded")]
+    NotLoaded {
+        /// The run's scenario name.
+        scenario: String,
+    },
+    /// The scenario with the run's axis values is not valid (the scenarios crate's error, which
+    /// names the field).
+    #[error("{0}")]
+    Scenario(#[from] ScenarioError),
+}
+
+/// [`scenario_for`] on its base scenario, with the scenario crate's error: every axis through
+/// the axis table ([`apply_axes`]), then what depends on several axes at once.
 fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, ScenarioError> {
     let mut s = base.clone();
-    apply_practical(&mut s, c);
+    apply_axes(&mut s, c)?;
+    practical_defaults(&mut s, c);
     let drones = c.drones.or(base.drone_count()).unwrap_or(2);
     let fleet = base.drone_count().is_some()
         || drones != 2
         || !c.coalitions.is_empty()
         || s.has_practical();
     s.drones = fleet.then_some(drones);
-    s.controller.coalitions = if fleet {
-        c.coalitions.clone()
-    } else {
-        Vec::new()
-    };
-    s.controller.kind = c.controller.kind();
-    s.controller.equilibrium = c.controller.equilibrium();
+    if !fleet {
+        s.controller.coalitions = Vec::new();
+    }
     // A station means something for a central controller only: a run that ends up distributed
     // (its execution, or its controller's default) drops a station the base file set.
     if s.controller.execution() == rollnash_scenarios::practical::Execution::Distributed {
         s.controller.station = rollnash_scenarios::practical::Station::default();
     }
-    s.controller.rho_w1 = c.rho_w1;
-    s.controller.rho_w2 = c.rho_w2;
     s.controller.mode = spec.mode;
-    if let Some(a) = c.adaptation {
-        s.controller.adaptation = a;
-    }
-    if let Some(k) = c.schedule {
-        let Some(sched) = &mut s.schedule else {
-            return Err(ScenarioError::InvalidField {
-                field: "schedule".into(),
-                value: format!("`{k}` (axis `schedule`)"),
-                reason: NO_SCHEDULE.into(),
-            });
-        };
-        sched.design = k.design_schedule();
-        // A base scenario's `design = "own"` table is read only with "own" (the scenario's
-        // validation refuses it otherwise); known and unknown do not use it.
-        sched.design_own = None;
-    }
-    s.alpha_f_deg = c.alpha_f_deg;
-    if let DisturbanceSpec::Generated { square, noise, .. } = &mut s.disturbance {
-        square
-            .get_or_insert_with(SquareWaveSpec::default)
-            .amplitude_n = c.disturbance_n;
-        if let Some(n) = noise {
-            n.seed = c.seed;
-        }
-    }
-    if c.payload_mass_factor != 1.0 || c.cable_length_factor != 1.0 {
-        s.scale_plant(c.payload_mass_factor, c.cable_length_factor);
-    }
     if let Some(d) = spec.max_duration_s {
         s.duration_s = s.duration_s.min(d);
     }
@@ -199,39 +186,18 @@ fn scenario_of(spec: &Spec, base: &Scenario, c: &RunConfig) -> Result<Scenario, 
 ///   `sensors.seed`, `communication.seed` and `wind.turbulence.seed` (the disturbance's noise seed
 ///   is set by [`scenario_for`] itself).
 ///
+/// The first five are the practical axes' rows of the axis table; [`scenario_for`] applies them
+/// with every other axis.
+///
 /// [`TurbulenceLevel::spec`]: crate::spec::TurbulenceLevel::spec
 pub fn apply_practical(s: &mut Scenario, c: &RunConfig) {
-    if let Some(e) = c.execution {
-        s.controller.execution = Some(e);
-    }
-    if let Some(st) = c.station {
-        s.controller.station = st;
-    }
+    apply_practical_axes(s, c);
+    practical_defaults(s, c);
+}
 
-    if c.delay.is_some() || c.loss.is_some() {
-        let comm = s.communication.get_or_insert_with(CommSpec::default);
-        if let Some(d) = c.delay {
-            comm.delay_samples = d;
-        }
-        if let Some(p) = c.loss {
-            comm.loss = p;
-        }
-    }
-    if c.noise_scale.is_some() || c.estimator.is_some() {
-        let sensors = s.sensors.get_or_insert_with(SensorSpec::default);
-        if let Some(k) = c.noise_scale {
-            sensors.noise_scale = k;
-        }
-        if let Some(e) = c.estimator {
-            sensors.estimator = e;
-        }
-    }
-    if let Some(t) = c.turbulence {
-        s.wind.get_or_insert_with(WindSpec::default).turbulence = t.spec();
-    }
-    if let Some(x) = c.saturation {
-        s.actuators = x.spec();
-    }
+/// After the axes: the default `[communication]` of a practical run without a practical table,
+/// and the run's seed into every random stream the scenario then has ([`apply_practical`]).
+fn practical_defaults(s: &mut Scenario, c: &RunConfig) {
     if c.is_practical() && !s.has_practical() {
         s.communication = Some(CommSpec::default());
     }
@@ -245,10 +211,6 @@ pub fn apply_practical(s: &mut Scenario, c: &RunConfig) {
         t.seed = stream_seed(c.seed, Stream::Turbulence);
     }
 }
-
-/// Why a run cannot set the `schedule` axis on its base scenario.
-const NO_SCHEDULE: &str = "the scenario has no [schedule] table, so there is no schedule for the \
-     design to know or not know: list `schedule` only in blocks whose scenarios have a [schedule]";
 
 /// What the matrix adds to the scenario's words on an adaptation off the N-drone model.
 const ADAPTATION_HINT: &str = " (in the matrix, a run is on the N-drone model when its base \
@@ -278,10 +240,6 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
     for (bi, b) in spec.blocks.iter().enumerate() {
         let ctx = format!(" (block \"{}\")", b.name);
         let values = |axis| spec.block_values(&b.name, axis);
-        let first_real = |axis| match values(axis).first() {
-            Some(AxisValue::Real(v)) => *v,
-            _ => f64::NAN,
-        };
         for sc in values(Axis::Scenario) {
             let AxisValue::Name(scenario) = sc else {
                 continue;
@@ -332,47 +290,24 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
             // Every other axis at the block's first value (the practical ones too, so that the
             // probe takes the runs' path). Nash, so that the coalitions apply (the LQR ignores
             // them, but a structure that cannot be formed is an error in any block).
-            let template = RunConfig {
-                controller: Controller::Nash,
-                scenario: scenario.clone(),
-                drones: match values(Axis::Drones).first() {
-                    Some(AxisValue::Drones(d)) => *d,
-                    _ => None,
-                },
-                coalitions: Vec::new(),
-                adaptation: None,
-                schedule: None,
-                rho_w1: first_real(Axis::RhoW1),
-                rho_w2: first_real(Axis::RhoW2),
-                alpha_f_deg: first_real(Axis::AlphaFDeg),
-                disturbance_n: first_real(Axis::DisturbanceN),
-                payload_mass_factor: first_real(Axis::PayloadMassFactor),
-                cable_length_factor: first_real(Axis::CableLengthFactor),
-                execution: match values(Axis::Execution).first() {
-                    Some(AxisValue::Execution(e)) => *e,
-                    _ => None,
-                },
-                station: None,
-                delay: match values(Axis::Delay).first() {
-                    Some(AxisValue::Delay(d)) => *d,
-                    _ => None,
-                },
-                loss: match values(Axis::Loss).first() {
-                    Some(AxisValue::OptReal(v)) => *v,
-                    _ => None,
-                },
-                noise_scale: None,
-                estimator: None,
-                turbulence: match values(Axis::Turbulence).first() {
-                    Some(AxisValue::Turbulence(t)) => *t,
-                    _ => None,
-                },
-                saturation: match values(Axis::Saturation).first() {
-                    Some(AxisValue::Saturation(x)) => *x,
-                    _ => None,
-                },
-                seed: n.seed,
-            };
+            // The template: every axis at the block's first value, then the ones the probes
+            // below vary (or that would refuse the probe for another reason) at the base
+            // scenario's own.
+            let mut template = RunConfig::default();
+            for a in Axis::ALL {
+                if let Some(v) = values(a).into_iter().next() {
+                    template.set_value(a, v);
+                }
+            }
+            template.controller = Controller::Nash;
+            template.scenario = scenario.clone();
+            template.coalitions = Vec::new();
+            template.adaptation = None;
+            template.schedule = None;
+            template.station = None;
+            template.noise_scale = None;
+            template.estimator = None;
+            template.seed = n.seed;
             let adaptations = values(Axis::Adaptation);
             check_sensors(spec, bi, &ctx, base, &template, &adaptations)?;
             let schedules: Vec<Option<ScheduleKnowledge>> = values(Axis::Schedule)
@@ -569,14 +504,21 @@ pub fn design_info(d: &Design) -> DesignInfo {
 
 /// Computes the design of a scenario (trim, linearization, ZOH, then the Nash first-stage gain or
 /// the LQR gain).
-pub fn design_for(s: &Scenario) -> Result<Design, String> {
-    Design::for_scenario(s).map_err(|e| e.to_string())
+///
+/// # Errors
+/// The scenarios crate's [`DesignError`] (no trim, no stabilizing DARE solution, no Nash
+/// solution, ...).
+pub fn design_for(s: &Scenario) -> Result<Design, DesignError> {
+    Design::for_scenario(s)
 }
 
 /// Realizes the scenario (design trim for the reference, plant trim for the start) and runs the
 /// closed loop with a fresh controller of the design.
-pub fn run(s: &Scenario, d: &Design) -> Result<SimResult, String> {
-    controllers::run_with(s, d, &SimOptions::default()).map_err(|e| e.to_string())
+///
+/// # Errors
+/// The scenarios crate's [`DesignError`] of the run (the scenario's data or files, the plant).
+pub fn run(s: &Scenario, d: &Design) -> Result<SimResult, DesignError> {
+    controllers::run_with(s, d, &SimOptions::default())
 }
 
 /// An N-drone run of the matrix ([`run_fleet`]): its design and its closed loop.

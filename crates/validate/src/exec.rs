@@ -8,6 +8,7 @@ use crate::backend::{self, Design, DesignInfo, DesignKey, FleetFailure, FleetOut
 use crate::record::{Extra, Record, Status, Timing, extra_of, extra_of_fleet, status_of};
 use crate::spec::{PlannedRun, Spec, SpecError};
 use rayon::prelude::*;
+use rollnash_scenarios::controllers::DesignError;
 use rollnash_scenarios::{Metrics, Scenario, SimResult, SolveTimeStats};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -53,24 +54,47 @@ impl Progress for NoProgress {
     fn finish(&self) {}
 }
 
+/// Why a run's record has no design or no closed loop: its text is the record's `error` (after
+/// `design: ` for a design failure).
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    /// A two-drone design failed (the scenarios crate's error, shared by every run of the design).
+    #[error("{0}")]
+    Design(Arc<DesignError>),
+    /// A two-drone closed loop could not be run (the scenarios crate's error).
+    #[error("{0}")]
+    Run(DesignError),
+    /// An N-drone design or set-up failed (the text of [`FleetFailure`]).
+    #[error("{0}")]
+    Fleet(String),
+    /// No closed loop because the design failed (the record shows the design's error only).
+    #[error("")]
+    NoDesign,
+    /// A two-drone run whose design is not among the computed ones (never: every design index
+    /// is computed).
+    #[error("internal: design missing")]
+    MissingDesign,
+}
+
 /// What a run gave, from either pipeline, for its record.
 struct Outcome {
     /// Wall time of the run's design (s; a two-drone design's is shared with its other runs).
     design_s: f64,
     /// The design's statistics, or the design error.
-    design: Result<Option<DesignInfo>, String>,
+    design: Result<Option<DesignInfo>, Failure>,
     /// Metrics, control-call times and the extra statistics, or the set-up error.
-    run: Result<(Metrics, SolveTimeStats, Extra), String>,
+    run: Result<(Metrics, SolveTimeStats, Extra), Failure>,
 }
 
 impl Outcome {
     /// A two-drone run with its shared design.
-    fn pair(design: &DesignResult, out: Result<SimResult, String>) -> Self {
+    fn pair(design: &DesignResult, out: Result<SimResult, Failure>) -> Self {
         Outcome {
             design_s: design.wall_s,
             design: match &design.design {
                 Ok(d) => Ok(Some(backend::design_info(d))),
-                Err(e) => Err(e.clone()),
+                Err(DesignFailure::Failed(e)) => Err(Failure::Design(Arc::clone(e))),
+                Err(DesignFailure::Missing) => Err(Failure::MissingDesign),
             },
             run: out.map(|r| {
                 let extra = extra_of(&r);
@@ -89,8 +113,8 @@ impl Outcome {
                     Ok((done.run.metrics, done.run.solve_time, extra)),
                 )
             }
-            Err(FleetFailure::Design(e)) => (Err(e), Err(String::new())),
-            Err(FleetFailure::SetUp(e)) => (Ok(o.design), Err(e)),
+            Err(FleetFailure::Design(e)) => (Err(Failure::Fleet(e)), Err(Failure::NoDesign)),
+            Err(FleetFailure::SetUp(e)) => (Ok(o.design), Err(Failure::Fleet(e))),
         };
         Outcome {
             design_s: o.design_s,
@@ -128,7 +152,7 @@ fn record_of(p: &PlannedRun, o: Outcome, run_s: f64) -> Record {
     match o.run {
         Err(e) => {
             rec.status = Status::RunError;
-            rec.error = Some(e);
+            rec.error = Some(e.to_string());
         }
         Ok((metrics, solve, extra)) => {
             rec.status = status_of(&metrics);
@@ -141,8 +165,16 @@ fn record_of(p: &PlannedRun, o: Outcome, run_s: f64) -> Record {
     rec
 }
 
+/// Why a two-drone run has no design to use.
+enum DesignFailure {
+    /// The design failed (shared by the runs of the design).
+    Failed(Arc<DesignError>),
+    /// The design was not computed (never: see [`Failure::MissingDesign`]).
+    Missing,
+}
+
 struct DesignResult {
-    design: Result<Arc<Design>, String>,
+    design: Result<Arc<Design>, DesignFailure>,
     wall_s: f64,
 }
 
@@ -229,13 +261,12 @@ pub fn execute(
     backend::check_blocks(spec, &bases)?;
     let mut scenarios: Vec<Scenario> = Vec::with_capacity(runs.len());
     for p in runs {
-        let s =
-            backend::scenario_for(spec, &bases, &p.config).map_err(|reason| SpecError::Field {
-                origin: String::new(),
-                field: format!("block \"{}\"", p.blocks.first().map_or("", String::as_str)),
-                context: format!(" (run {}, {})", p.id, p.key),
-                reason,
-            })?;
+        let s = backend::scenario_for(spec, &bases, &p.config).map_err(|e| SpecError::Field {
+            origin: String::new(),
+            field: format!("block \"{}\"", p.blocks.first().map_or("", String::as_str)),
+            context: format!(" (run {}, {})", p.id, p.key),
+            reason: e.to_string(),
+        })?;
         scenarios.push(s);
     }
     // Distinct two-drone designs in first-use order (the order does not matter for the results);
@@ -272,7 +303,9 @@ pub fn execute(
         .par_iter()
         .map(|&i| {
             let t = Instant::now();
-            let design = backend::design_for(&scenarios[i]).map(Arc::new);
+            let design = backend::design_for(&scenarios[i])
+                .map(Arc::new)
+                .map_err(|e| DesignFailure::Failed(Arc::new(e)));
             progress.inc();
             (
                 i,
@@ -306,17 +339,17 @@ pub fn execute(
                 Some(di) => match designs.get(di) {
                     Some(d) => {
                         let out = match &d.design {
-                            Ok(design) => backend::run(s, design),
-                            Err(_) => Err(String::new()),
+                            Ok(design) => backend::run(s, design).map_err(Failure::Run),
+                            Err(_) => Err(Failure::NoDesign),
                         };
                         record_of(p, Outcome::pair(d, out), t.elapsed().as_secs_f64())
                     }
                     None => {
                         let missing = DesignResult {
-                            design: Err("internal: design missing".into()),
+                            design: Err(DesignFailure::Missing),
                             wall_s: 0.0,
                         };
-                        record_of(p, Outcome::pair(&missing, Err(String::new())), 0.0)
+                        record_of(p, Outcome::pair(&missing, Err(Failure::NoDesign)), 0.0)
                     }
                 },
             };

@@ -68,5 +68,5 @@ pub use manifest::{Manifest, MergeError, Merged};
 #[cfg(feature = "plots")]
 pub use plots::PlotError;
 pub use record::{Record, Status};
-pub use spec::{Axis, Controller, PlannedRun, RunConfig, Shard, Spec, SpecError};
+pub use spec::{Axis, Controller, PlannedRun, RunConfig, Shard, ShardError, Spec, SpecError};
 pub use summary::{ReportError, Summary};
