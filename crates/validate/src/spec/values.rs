@@ -237,8 +237,6 @@ pub fn stream_seed(seed: u64, stream: Stream) -> u64 {
     seed.wrapping_add(k * STREAM_SEED_STRIDE)
 }
 
-/// The built-in scenario names (the paper's two), from `rollnash_scenarios::builtin`.
-
 /// The canonical form of a coalition structure (1-based drone lists): each coalition's drones
 /// sorted, coalitions of one drone left out (a drone alone is its own player either way), the rest
 /// sorted. Equal structures have equal forms, and the N-drone design gives them the same players
