@@ -664,8 +664,7 @@ pub fn draw_all(s: &Summary, spec: &Spec, out: &Path) -> Result<Vec<PathBuf>, Pl
                     }
                     // Other varied axes (if any) at the nominal value only; drones and
                     // coalitions, which have no [nominal] entry, at the block's first value.
-                    let real_index = |a: &Axis| Axis::REALS.iter().position(|r| r == a);
-                    let nominal_ok = others.iter().all(|a| match real_index(a) {
+                    let nominal_ok = others.iter().all(|a| match a.real_index() {
                         Some(_) if matches!(a, Axis::RhoW1 | Axis::RhoW2) => true,
                         Some(i) => c.reals()[i] == spec.nominal.reals()[i],
                         None => spec.block_values(&b.name, *a).first() == Some(&c.get(*a)),
