@@ -14,14 +14,16 @@
 //! game, e.g. a negative R_ii: the "equilibrium" solves the first-order conditions but need not be
 //! anyone's minimum).
 //!
-//! Reading the file, the solve, its timing and the summary text are dgame's
-//! ([`dgame::json::read_game_text`], [`dgame::report`]); this module checks the flags and prints.
+//! Reading the file and the solve are dgame's ([`dgame::json::read_game_text`]); the verdict, the
+//! texts, the JSON objects and the timing are [`rollnash_viz::game`]'s; this module checks the
+//! flags and prints.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use dgame::json::{CertificateJson, GameFile, SolutionFile};
-use dgame::{SolveReport, Solver, SolverSettings, solve_flops};
+use dgame::json::GameFile;
+use dgame::{Solver, SolverSettings, solve_flops};
+use rollnash_viz::game::{self as view, SolveReport, Verdict};
 
 /// Largest `--repeat K`.
 pub const MAX_REPEAT: u64 = 100_000;
@@ -85,93 +87,13 @@ fn parse_tol(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The certificate's verdict: the largest relative gap checked against the tolerance, or why
-/// there is no certificate.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Verdict {
-    /// gap <= tol.
-    Verified {
-        /// The largest relative gap.
-        gap: f64,
-        /// `--certificate-tol`.
-        tol: f64,
-    },
-    /// gap > tol (or NaN).
-    GapTooLarge {
-        /// The largest relative gap.
-        gap: f64,
-        /// `--certificate-tol`.
-        tol: f64,
-    },
-    /// No certificate (a non-convex game, an overflowing best response).
-    Unavailable(String),
-}
-
-impl Verdict {
-    /// The verdict of a certificate with largest relative gap `gap`, or of its error.
-    pub fn of(gap: Result<f64, String>, tol: f64) -> Self {
-        match gap {
-            Ok(gap) if gap <= tol => Verdict::Verified { gap, tol },
-            Ok(gap) => Verdict::GapTooLarge { gap, tol },
-            Err(e) => Verdict::Unavailable(e),
-        }
+/// `Ok` when verified; otherwise the [`crate::Flagged`] error of exit status 3.
+fn verdict_result(verdict: &Verdict, name: &str) -> anyhow::Result<()> {
+    if verdict.verified() {
+        Ok(())
+    } else {
+        Err(crate::Flagged(format!("{name}: {}", verdict.line())).into())
     }
-
-    /// Whether the equilibrium is verified.
-    pub fn verified(&self) -> bool {
-        matches!(self, Verdict::Verified { .. })
-    }
-
-    /// The verdict line of the text output.
-    pub fn line(&self) -> String {
-        match self {
-            Verdict::Verified { gap, tol } => {
-                format!("Nash equilibrium: verified (gap {gap:.3e} <= tol {tol:e})")
-            }
-            Verdict::GapTooLarge { gap, tol } => format!(
-                "Nash equilibrium: NOT verified (certificate gap {gap:.3e} > tol {tol:e}; a player's \
-                 best response differs from its equilibrium strategy)"
-            ),
-            Verdict::Unavailable(e) => format!(
-                "Nash equilibrium: NOT verified (certificate unavailable: {e}; the printed \
-                 solution solves the first-order conditions but need not be an equilibrium)"
-            ),
-        }
-    }
-
-    /// `Ok` when verified; otherwise the [`crate::Flagged`] error of exit status 3.
-    fn result(&self, name: &str) -> anyhow::Result<()> {
-        if self.verified() {
-            Ok(())
-        } else {
-            Err(crate::Flagged(format!("{name}: {}", self.line())).into())
-        }
-    }
-
-    /// Adds `verified`, `tolerance` and `gap` to a JSON `certificate` object and numbers its
-    /// `players[].player` 1..P (the text's numbering).
-    fn annotate(&self, cert: &mut serde_json::Value, tol: f64) {
-        let Some(map) = cert.as_object_mut() else {
-            return;
-        };
-        map.insert("verified".into(), serde_json::json!(self.verified()));
-        map.insert("tolerance".into(), serde_json::json!(tol));
-        if let Verdict::Verified { gap, .. } | Verdict::GapTooLarge { gap, .. } = self {
-            map.insert("gap".into(), serde_json::json!(gap));
-        }
-        if let Some(players) = map.get_mut("players").and_then(|p| p.as_array_mut()) {
-            for p in players {
-                if let Some(n) = p.get("player").and_then(serde_json::Value::as_u64) {
-                    p["player"] = serde_json::json!(n + 1);
-                }
-            }
-        }
-    }
-}
-
-/// The open-loop certificate's largest relative gap.
-fn open_loop_gap(c: &dgame::NashCertificate) -> f64 {
-    c.max_input_gap_rel().max(c.max_cost_improvement_rel())
 }
 
 /// Runs the subcommand.
@@ -224,7 +146,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("setting up the solver for {}", args.file.display()))?;
     solver.solve().context("solving the game")?;
     let timing = match args.repeat {
-        Some(k) => Some((k, dgame::report::median_solve_seconds(&mut solver, k)?)),
+        Some(k) => Some((k, view::median_solve_seconds(&mut solver, k)?)),
         None => None,
     };
     let eq = solver
@@ -232,45 +154,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("the equilibrium of {} for its x0", args.file.display()))?
         .clone();
     let certificate = solver.certificate(&x0);
-    let verdict = Verdict::of(
-        certificate
-            .as_ref()
-            .map(open_loop_gap)
-            .map_err(|e| e.to_string()),
-        args.certificate_tol,
-    );
+    let tol = args.certificate_tol;
+    let verdict = view::open_loop_verdict(&certificate, tol);
     let name = args.file.display().to_string();
     let sol = solver.solution().context("solution missing after solve")?;
     if args.json {
-        let mut out = SolutionFile::new(sol, Some(&eq), certificate.as_ref().ok(), args.all_stages);
-        if let Err(e) = &certificate {
-            out.diagnostics.certificate = CertificateJson::unavailable(e.to_string());
-        }
-        let mut value = serde_json::to_value(&out)?;
-        verdict.annotate(
-            &mut value["diagnostics"]["certificate"],
-            args.certificate_tol,
-        );
-        if let serde_json::Value::Object(map) = &mut value {
-            map.insert("x0".into(), serde_json::json!(x0));
-            let blocks: Vec<_> = solver
-                .blocks()
-                .iter()
-                .map(|b| serde_json::json!({"states": b.states(), "inputs": b.inputs()}))
-                .collect();
-            map.insert("blocks".into(), serde_json::json!(blocks));
-            if let Err(e) = &certificate {
-                map.insert("certificate_error".into(), serde_json::json!(e.to_string()));
-            }
-            if let Some((k, med)) = timing {
-                map.insert(
-                    "timing".into(),
-                    serde_json::json!({"repeat": k, "median_solve_seconds": med}),
-                );
-            }
-        }
+        let value = view::open_loop_json(
+            &solver,
+            sol,
+            &eq,
+            &certificate,
+            &verdict,
+            tol,
+            &x0,
+            args.all_stages,
+            timing,
+        )?;
         println!("{}", serde_json::to_string(&value)?);
-        return verdict.result(&name);
+        return verdict_result(&verdict, &name);
     }
     let report = SolveReport {
         name: &name,
@@ -284,19 +185,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print!("{report}");
     println!("{}", verdict.line());
     if let Some((k, med)) = timing {
-        println!(
-            "median wall time of one solve over {k} solves: {:.1} us",
-            med * 1e6
-        );
+        println!("{}", view::timing_line(k, med));
     }
-    verdict.result(&name)
+    verdict_result(&verdict, &name)
 }
 
 /// `--equilibrium feedback` (finite horizon, or `--stationary`).
 fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
-    use dgame::feedback::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
     use dgame::{FeedbackSettings, FeedbackSolver, certify_stationary, stationary_feedback_nash};
     let name = args.file.display().to_string();
+    let tol = args.certificate_tol;
     let settings = FeedbackSettings::default()
         .with_rcond_tolerance(args.rcond_tolerance)
         .with_decouple(!args.no_decouple);
@@ -304,87 +202,49 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         // The iteration count is capped so the solve and its certificate fit the work limit:
         // a large game that converges in a few hundred steps still solves, and one that does
         // not converge stops within seconds ("did not converge after K iterations").
-        use dgame::feedback::{
-            MAX_STATIONARY_FLOPS, stationary_certificate_iteration_flops,
-            stationary_iteration_flops,
-        };
+        use dgame::feedback::{stationary_iteration_cap, stationary_worst_iteration_flops};
         let (n, m, p) = (game.state_dim(), game.total_inputs(), game.players());
-        let per = stationary_iteration_flops(n, m, p)
-            .max(stationary_certificate_iteration_flops(n, m, p));
-        let fits = (MAX_STATIONARY_FLOPS / per).floor();
-        let capped = fits >= 1.0 && fits < settings.max_iterations as f64;
-        let settings = if capped {
-            let k = fits as usize;
-            eprintln!(
-                "solve-game: at most {k} iterations (not {}): {k} iterations of {:.3e} flops fit the work limit {:.0e} flops (dgame::feedback::MAX_STATIONARY_FLOPS)",
-                settings.max_iterations, per, MAX_STATIONARY_FLOPS
-            );
-            settings.with_max_iterations(k)
-        } else {
-            settings
+        let cap = stationary_iteration_cap(n, m, p, settings.max_iterations);
+        let settings = match cap {
+            Some(k) => {
+                let per = stationary_worst_iteration_flops(n, m, p);
+                eprintln!(
+                    "{}",
+                    view::stationary_cap_line(k, settings.max_iterations, per)
+                );
+                settings.with_max_iterations(k)
+            }
+            None => settings,
         };
         let st = stationary_feedback_nash(&game, settings).with_context(|| {
-            let cap = if capped {
-                format!(
-                    " (iterations capped at {} by the work limit)",
-                    settings.max_iterations
-                )
-            } else {
-                String::new()
+            let cap = match cap {
+                Some(k) => format!(" (iterations capped at {k} by the work limit)"),
+                None => String::new(),
             };
             format!("the stationary feedback Nash equilibrium of {name}{cap}")
         })?;
         let cert = certify_stationary(&game, &st, settings);
-        let verdict = feedback_verdict(cert.as_ref(), args.certificate_tol);
+        let verdict = view::feedback_verdict(cert.as_ref(), tol);
         if args.json {
-            let mut out = StationaryFile::new(&st, cert.as_ref().ok());
-            if let Err(e) = &cert {
-                out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
-            }
-            let mut value = serde_json::to_value(&out)?;
-            verdict.annotate(&mut value["certificate"], args.certificate_tol);
+            let value = view::stationary_json(&st, cert.as_ref(), &verdict, tol)?;
             println!("{}", serde_json::to_string(&value)?);
-            return verdict.result(&name);
-        }
-        println!(
-            "{name}: stationary feedback Nash equilibrium of {} players, n = {}",
-            game.players(),
-            game.state_dim()
-        );
-        println!(
-            "coupled Riccati iteration: {} steps, relative residual {:.3e}, closed-loop spectral radius {:.6}",
-            st.iterations, st.residual, st.spectral_radius
-        );
-        for (i, h) in st.gains.iter().enumerate() {
-            println!(
-                "player {}: H_{} is {}x{}, max |entry| {:.6e}",
-                i + 1,
-                i + 1,
-                h.nrows(),
-                h.ncols(),
-                h.col_iter()
-                    .flat_map(|c| c.iter().copied().collect::<Vec<_>>())
-                    .fold(0.0_f64, |m, v| m.max(v.abs()))
+        } else {
+            print!(
+                "{}",
+                view::stationary_text(&name, &game, &st, cert.as_ref(), &verdict)
             );
         }
-        print_certificate(cert.as_ref().map_err(|e| e.to_string()));
-        println!("{}", verdict.line());
-        return verdict.result(&name);
+        return verdict_result(&verdict, &name);
     }
     let mut solver = FeedbackSolver::new(game, settings)
         .with_context(|| format!("setting up the feedback solver for {name}"))?;
     solver.solve().context("solving the feedback game")?;
     let timing = match args.repeat {
-        Some(k) => {
-            let mut times = Vec::with_capacity(k as usize);
-            for _ in 0..k {
-                let t = std::time::Instant::now();
-                solver.solve().context("solving the feedback game")?;
-                times.push(t.elapsed().as_secs_f64());
-            }
-            times.sort_unstable_by(f64::total_cmp);
-            Some((k, times[times.len() / 2]))
-        }
+        Some(k) => Some((
+            k,
+            view::median_feedback_solve_seconds(&mut solver, k)
+                .context("solving the feedback game")?,
+        )),
         None => None,
     };
     let eq = solver
@@ -392,80 +252,25 @@ fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
         .with_context(|| format!("the feedback equilibrium of {name} for its x0"))?
         .clone();
     let cert = solver.certificate();
-    let verdict = feedback_verdict(cert.as_ref(), args.certificate_tol);
+    let verdict = view::feedback_verdict(cert.as_ref(), tol);
     let sol = solver.solution().context("solution missing after solve")?;
     if args.json {
-        let mut out = FeedbackFile::new(sol, Some(&eq), cert.as_ref().ok(), args.all_stages);
-        if let Err(e) = &cert {
-            out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
-        }
-        let mut value = serde_json::to_value(&out)?;
-        verdict.annotate(&mut value["certificate"], args.certificate_tol);
-        if let serde_json::Value::Object(map) = &mut value {
-            map.insert("x0".into(), serde_json::json!(x0));
-            if let Some((k, med)) = timing {
-                map.insert(
-                    "timing".into(),
-                    serde_json::json!({"repeat": k, "median_solve_seconds": med}),
-                );
-            }
-        }
+        let value = view::feedback_json(
+            sol,
+            &eq,
+            cert.as_ref(),
+            &verdict,
+            tol,
+            x0,
+            args.all_stages,
+            timing,
+        )?;
         println!("{}", serde_json::to_string(&value)?);
-        return verdict.result(&name);
-    }
-    let g = solver.game();
-    println!(
-        "{name}: feedback Nash equilibrium of {} players, n = {}, horizon {}",
-        g.players(),
-        g.state_dim(),
-        g.horizon()
-    );
-    let blocks = solver.blocks();
-    if blocks.len() > 1 {
-        let sizes: Vec<String> = blocks
-            .iter()
-            .map(|b| format!("{} states + {} inputs", b.states().len(), b.inputs().len()))
-            .collect();
-        println!(
-            "  decouples into {} independent sub-games: {}",
-            blocks.len(),
-            sizes.join(", ")
+    } else {
+        print!(
+            "{}",
+            view::feedback_text(&name, &solver, &eq, cert.as_ref(), &verdict, timing)
         );
     }
-    for (i, c) in eq.costs().iter().enumerate() {
-        println!("player {}: cost Gamma_{} = {c:.9e}", i + 1, i + 1);
-    }
-    print_certificate(cert.as_ref().map_err(|e| e.to_string()));
-    println!("{}", verdict.line());
-    if let Some((k, med)) = timing {
-        println!(
-            "median wall time of one solve over {k} solves: {:.1} us",
-            med * 1e6
-        );
-    }
-    verdict.result(&name)
-}
-
-/// The verdict of a feedback certificate (largest relative gain or feedforward gap).
-fn feedback_verdict(
-    cert: Result<&dgame::FeedbackCertificate, &dgame::DgameError>,
-    tol: f64,
-) -> Verdict {
-    Verdict::of(
-        cert.map(dgame::FeedbackCertificate::max_gap_rel)
-            .map_err(|e| e.to_string()),
-        tol,
-    )
-}
-
-/// The certificate's line of the text output.
-fn print_certificate(cert: Result<&dgame::FeedbackCertificate, String>) {
-    match cert {
-        Ok(c) => println!(
-            "certificate: largest relative gap of a player's best response to the others' laws: gain {:.3e}, feedforward {:.3e}",
-            c.max_gain_gap_rel(),
-            c.max_feedforward_gap_rel()
-        ),
-        Err(e) => println!("certificate unavailable: {e}"),
-    }
+    verdict_result(&verdict, &name)
 }

@@ -70,7 +70,8 @@ pub use certificate::{
 pub use json::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
 pub use stationary::{
     MAX_STATIONARY_FLOPS, StationaryFeedback, stationary_certificate_iteration_flops,
-    stationary_feedback_nash, stationary_iteration_flops,
+    stationary_feedback_nash, stationary_iteration_cap, stationary_iteration_flops,
+    stationary_worst_iteration_flops,
 };
 
 /// Largest [`FeedbackSettings::max_iterations`].

@@ -51,8 +51,6 @@
 //!   one player minimizing its members' summed cost (inputs stacked in the listed order, Q and S
 //!   summed, R block diagonal over the members), with typed errors for a bad partition or members
 //!   with different references ([`CoalitionError`]).
-//! - [`report`]: a solved game as readable text ([`SolveReport`]) and the median time of repeated
-//!   solves.
 //! - [`feedback`]: feedback (stagewise, Markov-perfect) Nash equilibria of the same games:
 //!   [`FeedbackSolver`] (finite horizon, affine laws u_i = -K_i\[k\] x - k_i\[k\] with the value
 //!   functions, allocation-free after construction; the cross weights R_ij do change this
@@ -157,7 +155,6 @@ pub mod game;
 pub mod json;
 pub mod limits;
 mod recursion;
-pub mod report;
 mod settings;
 mod solution;
 mod solver;
@@ -178,7 +175,6 @@ pub use feedback::{
 };
 pub use game::{Game, GameSpec, StageData};
 pub use recursion::solve_flops;
-pub use report::SolveReport;
 pub use settings::SolverSettings;
 pub use solution::{Diagnostics, Solution};
 pub use solver::Solver;

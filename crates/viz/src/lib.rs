@@ -16,8 +16,11 @@
 //! - [`report`]: the self-contained HTML page (`index.html`) of a run directory: inline SVG,
 //!   tables, the animation, links to the files; no script, no network.
 //! - [`font`]: the shipped font every plot and figure of the workspace draws its text with.
+//! - [`game`]: text reports of a solved game (`cargo xtask solve-game`): the open-loop, feedback
+//!   and stationary summaries, the certificate's verdict, the JSON objects, the solve timing.
 //!
-//! What it does NOT do: it runs no simulation and computes no metric (it draws what a run wrote);
+//! What it does NOT do: it runs no simulation and computes no metric (it draws what a run wrote;
+//! [`game`] only re-solves a game to time it);
 //! it does not write output directories as a set (the caller stages the files it returns, see
 //! `rollnash-outdir`); the drone arms are drawn at a fixed length, the model has none.
 
@@ -26,6 +29,7 @@
 pub mod animate;
 mod error;
 pub mod font;
+pub mod game;
 pub mod geometry;
 pub mod plot;
 pub mod report;

@@ -56,6 +56,31 @@ pub fn stationary_certificate_iteration_flops(n: usize, m_total: usize, players:
         + m * m * m / 3.0
 }
 
+/// Flops of one iteration of the costlier of the two stationary loops, the solve
+/// ([`stationary_iteration_flops`]) or its certificate ([`stationary_certificate_iteration_flops`]):
+/// what one iteration of [`FeedbackSettings::max_iterations`] may cost in both.
+pub fn stationary_worst_iteration_flops(n: usize, m_total: usize, players: usize) -> f64 {
+    stationary_iteration_flops(n, m_total, players)
+        .max(stationary_certificate_iteration_flops(n, m_total, players))
+}
+
+/// The iteration cap that fits the work limit: `Some(K)` with K = floor([`MAX_STATIONARY_FLOPS`]
+/// / w), w = [`stationary_worst_iteration_flops`], when 1 <= K < `max_iterations` (the solve and
+/// its certificate then stop within the limit after K iterations instead of being refused);
+/// `None` when `max_iterations` iterations already fit, or when not even one does (the solve
+/// then refuses the game with [`DgameError::TooMuchWork`]).
+pub fn stationary_iteration_cap(
+    n: usize,
+    m_total: usize,
+    players: usize,
+    max_iterations: usize,
+) -> Option<usize> {
+    let fits =
+        (MAX_STATIONARY_FLOPS / stationary_worst_iteration_flops(n, m_total, players)).floor();
+    // Bounded by max_iterations (a usize) when returned, so the cast is exact.
+    (fits >= 1.0 && fits < max_iterations as f64).then_some(fits as usize)
+}
+
 /// Refuses `iterations` iterations of `per_iteration` flops each over [`MAX_STATIONARY_FLOPS`].
 pub(crate) fn check_work(
     what: &'static str,
@@ -262,4 +287,28 @@ pub(crate) fn relative_change(
         }
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iteration_cap_fits_the_work_limit() {
+        // The paper's game at the default 100 000 iterations fits: no cap.
+        assert_eq!(stationary_iteration_cap(26, 8, 2, 100_000), None);
+        // A two-player n = 50 game does not: capped to the iterations that fit.
+        let per = stationary_worst_iteration_flops(50, 8, 2);
+        let k = stationary_iteration_cap(50, 8, 2, 100_000).expect("capped");
+        assert_eq!(k, (MAX_STATIONARY_FLOPS / per).floor() as usize);
+        assert!((1..100_000).contains(&k));
+        assert!(k as f64 * per <= MAX_STATIONARY_FLOPS);
+        assert!((k + 1) as f64 * per > MAX_STATIONARY_FLOPS);
+        // The worst loop is the certificate's for n >> M.
+        assert_eq!(per, stationary_certificate_iteration_flops(50, 8, 2));
+        // Not one iteration fits: no cap (the solve refuses the game).
+        assert_eq!(stationary_iteration_cap(100_000, 8, 2, 100_000), None);
+        // A cap never exceeds the requested count.
+        assert_eq!(stationary_iteration_cap(50, 8, 2, k), None);
+    }
 }
