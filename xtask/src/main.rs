@@ -20,6 +20,7 @@ mod linearize;
 mod multi_drone;
 mod outdir;
 mod plot;
+mod progress;
 mod reproduce;
 mod robustness;
 mod simulate;

@@ -12,15 +12,12 @@
 
 use crate::outdir::{self, MANIFEST, OutDir};
 use anyhow::{Context, bail};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rollnash_validate::exec::{self, Phase, Progress};
+use rollnash_validate::exec;
 use rollnash_validate::limits::MAX_THREADS;
 use rollnash_validate::manifest::{self, Manifest, RUNS_FILE, SUMMARY_FILES};
 use rollnash_validate::summary::{LinearMargin, SummaryHooks};
 use rollnash_validate::{Shard, Spec, backend, outputs, spec};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// `cargo xtask validate`: run the matrix (or a shard of it), or merge shards.
 #[derive(clap::Args)]
@@ -89,54 +86,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-/// Progress bars on stderr (hidden when stderr is not a terminal or under CI).
-struct Bars {
-    show: bool,
-    bar: Mutex<ProgressBar>,
-}
-
-impl Bars {
-    fn new() -> Self {
-        let show = std::io::stderr().is_terminal()
-            && std::env::var("CI")
-                .map(|v| v != "true" && v != "1")
-                .unwrap_or(true);
-        Self {
-            show,
-            bar: Mutex::new(ProgressBar::hidden()),
-        }
-    }
-
-    fn with(&self, f: impl FnOnce(&mut ProgressBar)) {
-        // A poisoned lock only loses the bar, never the run.
-        if let Ok(mut b) = self.bar.lock() {
-            f(&mut b);
-        }
-    }
-}
-
-impl Progress for Bars {
-    fn start(&self, phase: Phase, len: u64) {
-        let pb = if self.show {
-            ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr())
-        } else {
-            ProgressBar::hidden()
-        };
-        if let Ok(style) = ProgressStyle::with_template(
-            "{msg:>8} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})",
-        ) {
-            pb.set_style(style);
-        }
-        pb.set_message(phase.label());
-        self.with(|b| *b = pb);
-    }
-    fn inc(&self) {
-        self.with(|b| b.inc(1));
-    }
-    fn finish(&self) {
-        self.with(|b| b.finish_and_clear());
-    }
-}
+/// The progress bar of the designs and the runs.
+const BAR: &str = "{msg:>8} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})";
 
 fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     let path = match (&a.spec, a.quick) {
@@ -199,7 +150,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     };
     let threads = pool.current_num_threads();
     let (records, stats) = pool
-        .install(|| exec::execute(&spec, &runs, &Bars::new()))
+        .install(|| exec::execute(&spec, &runs, &crate::progress::Bar::new(BAR)))
         .map_err(|e| e.in_origin(&origin))?;
     for line in stats.report(records.len(), threads) {
         eprintln!("validate: {line}");

@@ -16,12 +16,20 @@
 //!   a seed whatever the thread count, replayable from records);
 //! - [`eval`]: one design on the scenarios and seeds (the validation backend's design and run);
 //! - [`pareto`]: non-dominated sets and the exact hypervolume;
-//! - [`report`]: records (JSONL), fronts (CSV), hypervolumes, the Nash-versus-LQR answer;
+//! - [`report`]: records (JSONL), fronts (CSV), hypervolumes, the Nash-versus-LQR answer, and the
+//!   report of a whole search ([`report::write_report`]: summary.md, summary.json, the design
+//!   files, the Bayesian optimization's section and files, the figures staged into the set);
+//! - [`records`]: the records on disk: reading back those of `--out` and of `--from DIR` (checked
+//!   before any output is written), the checkpoint appended to as batches finish, evaluations.jsonl;
+//! - [`run`]: one run's steps between the command line and the report: the planned files, the
+//!   fingerprint, the base LQR scale, the scalarization, each controller's searches with their
+//!   progress reported to the caller;
 //! - [`plots`]: the pairwise front plots, the parallel-coordinates plot and the Bayesian
 //!   optimization's convergence (svg + png).
 //!
-//! What it does NOT do: no command line, progress bar or output-directory discipline (the xtask
-//! binary has them); no N-drone weights; no multi-objective Bayesian optimization (the fronts are NSGA-II's).
+//! What it does NOT do: no command line, no progress bar and no printing (the xtask binary parses
+//! the flags, draws [`run::Progress`] and prints); it writes into an output directory the caller
+//! prepared and commits (`rollnash-outdir`); no N-drone weights; no multi-objective Bayesian optimization (the fronts are NSGA-II's).
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
@@ -29,6 +37,8 @@ pub mod bayes;
 pub mod eval;
 pub mod pareto;
 pub mod plots;
+pub mod records;
 pub mod report;
+pub mod run;
 pub mod search;
 pub mod spec;
