@@ -14,19 +14,22 @@
 //! printed for the design loop and, under plant mismatch, for the design controller on the plant
 //! model linearized at the plant's own trim
 //! (`rollnash_scenarios::controllers::plant_loop_spectral_radius`).
+//!
+//! The runs and their files are `rollnash_scenarios::run_output`'s, the report and the closing
+//! lines `rollnash_viz::staging`'s; this module checks the flags, prints and commits.
 
 use crate::outdir;
 use anyhow::Context;
+use rollnash_scenarios::Scenario;
 use rollnash_scenarios::ScenarioFiles;
 use rollnash_scenarios::config::{
     Adaptation, ControllerKind, ControllerMode, DisturbanceSpec, InformationStructure,
 };
-use rollnash_scenarios::fleet_scenario::{flags_text, run_fleet_scenario};
 use rollnash_scenarios::output::{
-    ComparisonRun, OUTPUT_FILES, comparison_csv, comparison_markdown, fleet_run_summary,
-    run_summary, setup_text, write_fleet_metrics_json, write_fleet_trajectory_csv,
+    ComparisonRun, OUTPUT_FILES, comparison_csv, comparison_markdown, setup_text,
 };
-use rollnash_scenarios::{Scenario, controllers, write_metrics_json, write_trajectory_csv};
+use rollnash_scenarios::run_output::run_to_files;
+use rollnash_viz::staging::{finish_single, stage_report};
 use std::path::{Path, PathBuf};
 
 /// The comparison's files in the output directory (with a list of controllers).
@@ -198,7 +201,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if variants.len() > 1 {
         return compare(&variants, &files, &inputs, &args.out);
     }
-    let scenario = first;
     let [csv, json] = OUTPUT_FILES;
     let planned = [
         csv,
@@ -207,89 +209,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rollnash_viz::report::ANIMATION,
     ];
     let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
-    println!("{}", setup_text(scenario));
-    if rollnash_scenarios::fleet_scenario::fleet_drones(scenario).is_some() {
-        return fleet(scenario, &files, out, &args.out);
-    }
-    let (design, result) = controllers::run_designed(scenario, &files)?;
-    let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
-    write_trajectory_csv(&csv, &result.trajectory)?;
-    write_metrics_json(&json, &result)?;
+    println!("{}", setup_text(first));
+    let (csv, json) = (out.stage(csv)?, out.stage(json)?);
+    let run = run_to_files(first, &files, &csv, &json)?;
     // A report that cannot be drawn does not lose the run: its files are committed all the same.
-    let report = stage_report(&mut out, &csv, &json, result.trajectory.len());
-    // Before the commit: a failure here leaves the previous set in place.
-    let plant_radius = plant_rho(scenario, &design)?;
-    let fields = serde_json::json!({"scenario": result.scenario, "controller": result.controller});
-    outdir::commit(out, fields)?;
-    println!(
-        "{}",
-        run_summary(&result, design.spectral_radius, plant_radius)
-    );
-    finish_single(
-        &args.out,
-        &format!("{} with {}", result.scenario, result.controller),
-        result.metrics.flags.summary(),
-        report,
-    )
-}
-
-/// Stages the run's report (index.html, animation.gif) beside its files; the error says why it
-/// could not be drawn (a run that stopped at t = 0 has no sample to draw).
-fn stage_report(
-    out: &mut outdir::OutDir,
-    csv: &Path,
-    json: &Path,
-    samples: usize,
-) -> Result<(), String> {
-    if samples == 0 {
-        return Err("the run stopped before its first sample, so there is nothing to draw".into());
-    }
-    rollnash_viz::report::stage_run_report(out, csv, json).map_err(|e| e.to_string())
-}
-
-/// The end of a single run: what was written, and the flagged status (exit 3) when the run is
-/// flagged (`flag`) or its report could not be drawn (`report`).
-fn finish_single(
-    dir: &Path,
-    what: &str,
-    flag: Option<String>,
-    report: Result<(), String>,
-) -> anyhow::Result<()> {
-    let mut problems: Vec<String> = flag.into_iter().collect();
-    match report {
-        Ok(()) => println!(
-            "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
-            dir.display()
-        ),
-        Err(e) => {
-            println!(
-                "wrote {}/trajectory.csv, metrics.json and manifest.json (no report)",
-                dir.display()
-            );
-            problems.push(format!(
-                "the run's report (index.html, animation.gif) could not be drawn: {e}"
-            ));
-        }
-    }
-    if problems.is_empty() {
-        return Ok(());
-    }
-    Err(crate::Flagged(format!(
-        "{what}: {} (files written to {})",
-        problems.join("; "),
-        dir.display()
-    ))
-    .into())
-}
-
-/// The plant loop's spectral radius when the plant differs from the design (`None` otherwise).
-fn plant_rho(scenario: &Scenario, design: &controllers::Design) -> anyhow::Result<Option<f64>> {
-    match &scenario.plant {
-        Some(p) if *p != scenario.design => Ok(Some(
-            controllers::plant_loop_spectral_radius(scenario, design)
-                .context("the design controller's linear loop on the plant model")?,
-        )),
-        _ => Ok(None),
+    let report = stage_report(&mut out, &csv, &json, run.samples);
+    outdir::commit(out, run.fields)?;
+    println!("{}", run.summary);
+    let end = finish_single(&args.out, &run.what, run.flag, report);
+    println!("{}", end.written);
+    match end.flag {
+        Some(f) => Err(crate::Flagged(f).into()),
+        None => Ok(()),
     }
 }
 
@@ -318,33 +249,9 @@ fn compare(
     for (scenario, name) in variants.iter().zip(&names) {
         let traj_path = out.stage(format!("{name}/{}", OUTPUT_FILES[0]))?;
         let metrics_path = out.stage(format!("{name}/{}", OUTPUT_FILES[1]))?;
-        if rollnash_scenarios::fleet_scenario::fleet_drones(scenario).is_some() {
-            let result = run_fleet_scenario(scenario, files)?;
-            write_fleet_trajectory_csv(&traj_path, &result.trajectory)?;
-            write_fleet_metrics_json(&metrics_path, &result)?;
-            println!("{}", fleet_run_summary(&result));
-            let m = &result.run.metrics;
-            if let Some(s) = flags_text(&m.flags) {
-                problems.push(format!("{name}: {s}"));
-            } else if !m.flags.completed {
-                problems.push(format!("{name}: stopped after {} samples", m.flags.samples));
-            }
-        } else {
-            let (design, result) = controllers::run_designed(scenario, files)?;
-            write_trajectory_csv(&traj_path, &result.trajectory)?;
-            write_metrics_json(&metrics_path, &result)?;
-            println!(
-                "{}",
-                run_summary(
-                    &result,
-                    design.spectral_radius,
-                    plant_rho(scenario, &design)?
-                )
-            );
-            if let Some(s) = result.metrics.flags.summary() {
-                problems.push(format!("{name}: {s}"));
-            }
-        }
+        let run = run_to_files(scenario, files, &traj_path, &metrics_path)?;
+        println!("{}", run.summary);
+        problems.extend(run.flag.map(|s| format!("{name}: {s}")));
         // The table reads back the file just written, so it shows exactly metrics.json's numbers.
         let text = std::fs::read_to_string(&metrics_path)
             .with_context(|| format!("reading back {}", metrics_path.display()))?;
@@ -377,38 +284,4 @@ fn compare(
         ))
         .into())
     }
-}
-
-/// The N-drone run of a scenario with `drones`.
-fn fleet(
-    scenario: &Scenario,
-    files: &ScenarioFiles,
-    mut out: crate::outdir::OutDir,
-    dir: &Path,
-) -> anyhow::Result<()> {
-    let result = run_fleet_scenario(scenario, files)?;
-    let (csv, json) = (out.stage(OUTPUT_FILES[0])?, out.stage(OUTPUT_FILES[1])?);
-    write_fleet_trajectory_csv(&csv, &result.trajectory)?;
-    write_fleet_metrics_json(&json, &result)?;
-    let report = stage_report(&mut out, &csv, &json, result.run.metrics.flags.samples);
-    let fields = serde_json::json!({
-        "scenario": result.scenario,
-        "controller": result.controller,
-        "drones": result.run.drones,
-        "players": result.players,
-    });
-    outdir::commit(out, fields)?;
-    println!("{}", fleet_run_summary(&result));
-    let flags = &result.run.metrics.flags;
-    let flag = flags_text(flags)
-        .or_else(|| (!flags.completed).then(|| format!("stopped after {} samples", flags.samples)));
-    finish_single(
-        dir,
-        &format!(
-            "{} with {} ({} drones)",
-            result.scenario, result.controller, result.run.drones
-        ),
-        flag,
-        report,
-    )
 }

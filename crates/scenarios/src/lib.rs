@@ -42,6 +42,8 @@
 //! - [`metrics`]: pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, tensions, and
 //!   [`Metric`], which names them (key, unit, description) for every table, CSV and plot.
 //! - [`output`]: `trajectory.csv` and `metrics.json`.
+//! - [`run_output`]: one run of a scenario on its loop (two drones or N) written to those two
+//!   files, with its summary, flag and manifest fields (`cargo xtask simulate`).
 //! - [`wind`]: the air velocity of a `[wind]` table (steady, 1-cosine gust, Dryden turbulence
 //!   discretized exactly at the control period) and the quadratic drag on the payload and drones.
 //!
@@ -77,6 +79,7 @@ pub mod practical;
 pub mod realize;
 pub mod reference;
 pub mod robustness;
+pub mod run_output;
 pub mod schedule;
 pub mod sensors;
 pub mod sim;

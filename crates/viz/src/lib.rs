@@ -18,6 +18,7 @@
 //! - [`font`]: the shipped font every plot and figure of the workspace draws its text with.
 //! - [`game`]: text reports of a solved game (`cargo xtask solve-game`): the open-loop, feedback
 //!   and stationary summaries, the certificate's verdict, the JSON objects, the solve timing.
+//! - [`staging`]: a simulated run's report staged beside its files, and the lines that end the run.
 //!
 //! What it does NOT do: it runs no simulation and computes no metric (it draws what a run wrote;
 //! [`game`] only re-solves a game to time it);
@@ -34,6 +35,7 @@ pub mod geometry;
 pub mod plot;
 pub mod report;
 pub mod run;
+pub mod staging;
 mod style;
 
 pub use error::VizError;

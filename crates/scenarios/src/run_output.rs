@@ -1,0 +1,111 @@
+//! One closed-loop run of a scenario written to its two files (`trajectory.csv`, `metrics.json`)
+//! with what is said about it afterwards (`cargo xtask simulate`): the two-drone loop
+//! ([`crate::controllers::run_designed`]) or, for a scenario with `drones` (or practical
+//! constraints), the N-drone loop ([`crate::fleet_scenario::run_fleet_scenario`]).
+
+use crate::controllers::{self, DesignError};
+use crate::fleet_scenario::{FleetRunError, flags_text, fleet_drones, run_fleet_scenario};
+use crate::output::{
+    fleet_run_summary, run_summary, write_fleet_metrics_json, write_fleet_trajectory_csv,
+};
+use crate::{OutputError, Scenario, ScenarioFiles, write_metrics_json, write_trajectory_csv};
+use std::path::Path;
+
+/// A run written to its files.
+#[derive(Clone, Debug)]
+pub struct WrittenRun {
+    /// The summary printed after the run ([`run_summary`] with the design loop's and, under plant
+    /// mismatch, the plant loop's spectral radius; [`fleet_run_summary`]).
+    pub summary: String,
+    /// Why the run is flagged (a slack cable, divergence, a controller failure, a run that did not
+    /// complete), `None` for a clean run.
+    pub flag: Option<String>,
+    /// The samples the run recorded (0: nothing to draw).
+    pub samples: usize,
+    /// The manifest's fields of the run: scenario and controller (and for N drones `drones` and
+    /// `players`).
+    pub fields: serde_json::Value,
+    /// The run named in a message: `{scenario} with {controller}` (and ` ({N} drones)`).
+    pub what: String,
+}
+
+/// Why a run could not be made or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunOutputError {
+    /// The two-drone design or run failed.
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    /// The N-drone run failed.
+    #[error(transparent)]
+    Fleet(#[from] FleetRunError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The design controller's linear loop on the plant model (plant mismatch) has no spectral
+    /// radius.
+    #[error("the design controller's linear loop on the plant model")]
+    PlantLoop(#[source] DesignError),
+}
+
+/// The plant loop's spectral radius when the plant differs from the design (`None` otherwise).
+fn plant_rho(
+    scenario: &Scenario,
+    design: &controllers::Design,
+) -> Result<Option<f64>, RunOutputError> {
+    match &scenario.plant {
+        Some(p) if *p != scenario.design => Ok(Some(
+            controllers::plant_loop_spectral_radius(scenario, design)
+                .map_err(RunOutputError::PlantLoop)?,
+        )),
+        _ => Ok(None),
+    }
+}
+
+/// Runs `scenario` (validated, with its `files`) on its loop and writes the trajectory to `csv`
+/// and the metrics to `json`.
+///
+/// # Errors
+/// [`RunOutputError`]: the design or run, a file that cannot be written, the plant loop.
+pub fn run_to_files(
+    scenario: &Scenario,
+    files: &ScenarioFiles,
+    csv: &Path,
+    json: &Path,
+) -> Result<WrittenRun, RunOutputError> {
+    if fleet_drones(scenario).is_some() {
+        let result = run_fleet_scenario(scenario, files)?;
+        write_fleet_trajectory_csv(csv, &result.trajectory)?;
+        write_fleet_metrics_json(json, &result)?;
+        let flags = &result.run.metrics.flags;
+        let flag = flags_text(flags).or_else(|| {
+            (!flags.completed).then(|| format!("stopped after {} samples", flags.samples))
+        });
+        return Ok(WrittenRun {
+            summary: fleet_run_summary(&result),
+            flag,
+            samples: flags.samples,
+            fields: serde_json::json!({
+                "scenario": result.scenario,
+                "controller": result.controller,
+                "drones": result.run.drones,
+                "players": result.players,
+            }),
+            what: format!(
+                "{} with {} ({} drones)",
+                result.scenario, result.controller, result.run.drones
+            ),
+        });
+    }
+    let (design, result) = controllers::run_designed(scenario, files)?;
+    write_trajectory_csv(csv, &result.trajectory)?;
+    write_metrics_json(json, &result)?;
+    let plant = plant_rho(scenario, &design)?;
+    Ok(WrittenRun {
+        summary: run_summary(&result, design.spectral_radius, plant),
+        flag: result.metrics.flags.summary(),
+        samples: result.trajectory.len(),
+        fields: serde_json::json!({"scenario": result.scenario, "controller": result.controller}),
+        what: format!("{} with {}", result.scenario, result.controller),
+    })
+}
