@@ -5,13 +5,12 @@
 //! discrete closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. `--export-game`
 //! also writes the two-drone rolling-Nash game as a dgame JSON game file. With `--drones N` (N >= 3),
 //! `--coalition` or a `--params` file with a `drones` array, the N-drone design of
-//! `rollnash_scenarios::fleet_design`.
+//! `rollnash_scenarios::fleet_design`. The designs and their text and JSON are
+//! `rollnash_scenarios::gains_report`'s; this module checks the flags and prints.
 
 use rollnash_model::{FleetParams, ModelParams};
 use rollnash_scenarios::builtin::paper_scenario1;
-use rollnash_scenarios::config::{ControllerKind, ControllerMode};
-use rollnash_scenarios::controllers::Design;
-use serde_json::json;
+use rollnash_scenarios::gains_report::{fleet_gains_json, fleet_gains_text, paper_gains};
 
 /// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
@@ -117,10 +116,6 @@ fn coalitions(args: &Args) -> anyhow::Result<Vec<Vec<usize>>> {
         .collect()
 }
 
-fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
-    g[r].iter().map(|row| row.to_vec()).collect()
-}
-
 /// Runs `cargo xtask gains`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(x) = args.rho_w1 {
@@ -163,100 +158,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return fleet(&args, &fleet_params, &label, rho, coalitions);
         }
     };
-    let (rho_w1, rho_w2) = (rho[0], rho[1]);
     if let Some(path) = &args.export_game {
         crate::outdir::check_file("--export-game", path)?;
     }
-    let mut s = paper_scenario1();
-    if args.params.is_some() {
-        s.design = rollnash_model::ModelParams::TwoDrone(two_drone);
-    }
-    s.alpha_f_deg = args.alpha_f;
-    s.controller.rho_w1 = rho_w1;
-    s.controller.rho_w2 = rho_w2;
-    s.controller.mode = ControllerMode::Cached;
-    s.validate()?;
-    s.controller.kind = ControllerKind::Nash;
-    s.controller.equilibrium = args.equilibrium;
-    let nash = Design::for_scenario(&s)?;
-    s.controller.kind = ControllerKind::Lqr;
-    s.controller.equilibrium = rollnash_rhc::InformationStructure::OpenLoop;
-    let lqr = Design::for_scenario(&s)?;
+    let params = args.params.is_some().then_some(two_drone);
+    let g = paper_gains(params, args.alpha_f, rho[0], rho[1], args.equilibrium)?;
     if let Some(path) = &args.export_game {
-        let controller = nash
-            .rolling_nash()
-            .ok_or(rollnash_scenarios::controllers::DesignError::NoController)?;
-        let mut file = dgame::json::GameFile::from_game(controller.game(), None);
-        file.comment = Some(format!(
-            "The paper's rolling-Nash regulation game: {}, alpha_F = {} deg, beta = 45 deg, \
-             f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}; written by `cargo xtask gains --export-game`. \
-             State order: {}. Inputs: Drone 1 (Fz, Mx, My, Mz), Drone 2 (same).",
-            label,
-            args.alpha_f,
-            s.f_s(),
-            s.controller.horizon_steps,
-            rho_w1,
-            rho_w2,
-            rollnash_model::index::STATE_NAMES.join(", ")
-        ));
-        let text = serde_json::to_string(&file)?;
+        let text = serde_json::to_string(&g.game_file(&label)?)?;
         crate::outdir::write_file(path, text + "\n")?;
         eprintln!("wrote {}", path.display());
     }
     if args.json {
-        let out = json!({
-            "players": [[1], [2]],
-            "equilibrium": args.equilibrium.name(),
-            "nash": {
-                "H": [rows(&nash.gain[..], 0..4), rows(&nash.gain[..], 4..8)],
-                "H_u1": rows(&nash.gain[..], 0..4),
-                "H_u2": rows(&nash.gain[..], 4..8),
-                "spectral_radius": nash.spectral_radius,
-            },
-            "lqr": {
-                "K": rows(&lqr.gain[..], 0..8),
-                "spectral_radius": lqr.spectral_radius,
-            },
-        });
-        println!("{}", serde_json::to_string(&out)?);
-        return Ok(());
+        println!("{}", serde_json::to_string(&g.json())?);
+    } else {
+        print!("{}", g.text(&label));
     }
-    println!(
-        "design: {}, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w1 = {}, rho_w2 = {}",
-        label,
-        args.alpha_f,
-        s.f_s(),
-        s.controller.horizon_steps,
-        rho_w1,
-        rho_w2
-    );
-    println!(
-        "rolling Nash ({}): closed-loop spectral radius {:.9}",
-        args.equilibrium, nash.spectral_radius
-    );
-    println!(
-        "LQR:          closed-loop spectral radius {:.9}",
-        lqr.spectral_radius
-    );
-    let names = rollnash_model::index::STATE_NAMES;
-    let inputs = rollnash_model::index::INPUT_NAMES;
-    let nash_title = match args.equilibrium {
-        rollnash_rhc::InformationStructure::OpenLoop => "H[0] (open-loop Nash)",
-        rollnash_rhc::InformationStructure::Feedback => "K[0] (feedback Nash)",
-    };
-    for (title, g) in [(nash_title, &nash.gain), ("K (LQR)", &lqr.gain)] {
-        println!("\n{title}: largest |entry| per input");
-        for (r, row) in g.iter().enumerate() {
-            let (c, v) = row
-                .iter()
-                .enumerate()
-                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-                .map(|(c, v)| (c, *v))
-                .unwrap_or((0, 0.0));
-            println!("  {:>4}: {:>12.5} on {}", inputs[r], v, names[c]);
-        }
-    }
-    println!("\n(--json prints the full matrices)");
     Ok(())
 }
 
@@ -274,40 +190,17 @@ fn fleet(
         alpha_f_deg: args.alpha_f,
         beta_deg: 45.0,
         horizon: paper_scenario1().controller.horizon_steps,
-        rho_w: rho_w.clone(),
+        rho_w,
         coalitions,
         reference_preview: false,
         equilibrium: args.equilibrium,
     };
     let g = fleet_gains(params, &spec)?;
-    let to_rows = rollnash_linearize::serde_rows::to_rows;
     if args.json {
-        let out = json!({
-            "drones": params.drones(),
-            "players": g.players,
-            "equilibrium": args.equilibrium.name(),
-            "nash": {
-                "H": g.nash.iter().map(to_rows).collect::<Vec<_>>(),
-                "spectral_radius": g.nash_spectral_radius,
-            },
-            "lqr": { "K": to_rows(&g.lqr), "spectral_radius": g.lqr_spectral_radius },
-        });
+        let out = fleet_gains_json(params, &g, args.equilibrium);
         println!("{}", serde_json::to_string(&out)?);
-        return Ok(());
+    } else {
+        print!("{}", fleet_gains_text(label, params, &spec, &g));
     }
-    println!(
-        "design: {label}, alpha_F = {} deg, beta = 45 deg, f_s = {} Hz, N = {}, rho_w = {:?}",
-        args.alpha_f, params.f_s, spec.horizon, rho_w
-    );
-    println!("players (coalitions of drones): {:?}", g.players);
-    println!(
-        "rolling Nash ({}): closed-loop spectral radius {:.9}",
-        args.equilibrium, g.nash_spectral_radius
-    );
-    println!(
-        "LQR:          closed-loop spectral radius {:.9}",
-        g.lqr_spectral_radius
-    );
-    println!("\n(--json prints the gains)");
     Ok(())
 }

@@ -2,7 +2,9 @@
 //! (rolling Nash and LQR) and, with three drones, every coalition structure; the table of
 //! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
 
-use rollnash_scenarios::fleet_scenario::{multi_drone_markdown, multi_drone_table};
+use rollnash_scenarios::fleet_scenario::{
+    multi_drone_flag, multi_drone_markdown, multi_drone_star_runs, multi_drone_table,
+};
 use rollnash_validate::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
 
 /// Arguments of `cargo xtask multi-drone`.
@@ -52,28 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
         o.write(TABLE, multi_drone_markdown(&rows))?;
         o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
-        let star: Vec<(String, &rollnash_scenarios::fleet_sim::FleetRun)> = rows
-            .iter()
-            // Nash (every drone alone) and LQR of each N: the coalition rows have no LQR twin.
-            .filter(|r| {
-                r.scenario == "paper-scenario2"
-                    && (r.controller == "lqr" || r.players.len() == r.drones)
-            })
-            .map(|r| {
-                (
-                    format!(
-                        "N = {}, {}",
-                        r.drones,
-                        if r.controller == "lqr" {
-                            "LQR"
-                        } else {
-                            "rolling Nash"
-                        }
-                    ),
-                    &r.run,
-                )
-            })
-            .collect();
+        let star = multi_drone_star_runs(&rows);
         crate::outdir::stage_figures(o, dir, |tmp| multi_drone_star(tmp, &star))?;
     }
     if let Some(o) = out {
@@ -88,20 +69,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", multi_drone_markdown(&rows));
     }
     // A slack cable or a diverged run is a result, printed in the table, and flagged (status 3).
-    let flagged: Vec<String> = rows
-        .iter()
-        .filter(|r| !r.run.metrics.flags.ok())
-        .map(|r| format!("{} with {} drones ({})", r.scenario, r.drones, r.controller))
-        .collect();
-    if flagged.is_empty() {
-        Ok(())
-    } else {
-        Err(crate::Flagged(format!(
-            "{} of {} runs went slack, diverged or did not complete: {}",
-            flagged.len(),
-            rows.len(),
-            flagged.join(", ")
-        ))
-        .into())
+    match multi_drone_flag(&rows) {
+        Some(f) => Err(crate::Flagged(f).into()),
+        None => Ok(()),
     }
 }

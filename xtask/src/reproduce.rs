@@ -16,7 +16,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::paper::{
-    DesignSet, DesignSetError, PAPER_DESIGN, Table2, compare_with_golden, run_table2_with,
+    DesignSet, PAPER_DESIGN, Table2, compare_with_golden, run_table2_with,
 };
 use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
 use rollnash_validate::figures;
@@ -103,48 +103,15 @@ fn progress(len: u64) -> ProgressBar {
 
 /// The design set of `--design` and its golden file (paper and tuned only).
 fn resolve_design(value: &str) -> anyhow::Result<(DesignSet, Option<&'static str>)> {
-    let root = workspace_root();
-    let named = |e: DesignSetError| anyhow::anyhow!("--design {value}: {e}");
-    match value {
-        PAPER_DESIGN => Ok((DesignSet::paper(), Some(GOLDEN))),
-        "tuned" => Ok((
-            DesignSet::from_files("tuned", &root.join("scenarios"), "tuned").map_err(named)?,
-            Some(GOLDEN_TUNED),
-        )),
-        _ => {
-            let p = Path::new(value);
-            let (dir, prefix) = if p.is_dir() {
-                (p.to_path_buf(), "tuned".to_string())
-            } else {
-                let prefix = p
-                    .file_name()
-                    .map(|f| f.to_string_lossy().into_owned())
-                    .filter(|f| !f.is_empty())
-                    .ok_or_else(|| {
-                        anyhow::anyhow!(
-                            "--design {value}: must be paper, tuned, a directory of tuned-* design files, or DIR/PREFIX"
-                        )
-                    })?;
-                let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
-                let dir = if dir.as_os_str().is_empty() {
-                    PathBuf::from(".")
-                } else {
-                    dir
-                };
-                if !dir.is_dir() {
-                    anyhow::bail!(
-                        "--design {value}: {} is not a directory (give paper, tuned, a directory of tuned-* design files, or DIR/PREFIX)",
-                        dir.display()
-                    );
-                }
-                (dir, prefix)
-            };
-            Ok((
-                DesignSet::from_files(value, &dir, &prefix).map_err(named)?,
-                None,
-            ))
-        }
-    }
+    let golden = match value {
+        PAPER_DESIGN => Some(GOLDEN),
+        "tuned" => Some(GOLDEN_TUNED),
+        _ => None,
+    };
+    Ok((
+        DesignSet::from_flag(value, &workspace_root().join("scenarios"))?,
+        golden,
+    ))
 }
 
 /// Runs `cargo xtask reproduce-paper`.

@@ -15,7 +15,7 @@ use anyhow::Context;
 use rollnash_scenarios::Scenario;
 use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
 use rollnash_scenarios::robustness::{
-    LinearMarginRow, Variant, gust_runs, linear_margin_of, linear_margins_markdown,
+    Variant, gust_response_text, gust_runs, linear_margin_table, linear_margins_markdown,
 };
 use rollnash_validate::figures::{GUST_FIGURE_FILES, gust_response};
 use std::path::{Path, PathBuf};
@@ -146,25 +146,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         total: fleets.len() * Variant::ALL.len() + gust_delays.len(),
     };
     // One variant at a time (the rows of `linear_margins`, in its order) for the progress lines.
-    let mut rows = Vec::new();
-    for drones in fleets {
-        let mut fleet = paper.clone();
-        fleet.drones = Some(drones);
-        for v in Variant::ALL {
-            let margin = linear_margin_of(&v.apply(&fleet), max_delay)?;
-            progress.step(&format!(
-                "linear delay margin of {drones} drones, {}, delays 0..={max_delay},",
-                v.label()
-            ));
-            rows.push(LinearMarginRow {
-                scenario: paper.name.clone(),
-                drones,
-                variant: v,
-                label: v.label(),
-                margin,
-            });
-        }
-    }
+    let rows = linear_margin_table(&paper, &fleets, max_delay, |what| progress.step(&what))?;
     let shown: Vec<usize> = SHOWN.into_iter().filter(|&d| d <= max_delay).collect();
     let table = linear_margins_markdown(&rows, &shown);
     let mut runs = Vec::new();
@@ -186,14 +168,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("Linear delay margins (design of {}):\n", paper.name);
     print!("{table}");
     println!("\nGust response ({}):", gust.name);
-    for r in &runs {
-        let m = &r.result.run.metrics;
-        let flags =
-            rollnash_scenarios::fleet_scenario::flags_text(&m.flags).unwrap_or_else(|| "ok".into());
-        println!(
-            "  {:<32} pos_rmse_m {:.4}  swing_rmse_deg {:.3}  formation_rmse_m {:.4}  min tension {:.3} N  {flags}",
-            r.label, m.pos_rmse_m, m.swing_rmse_deg, m.formation_rmse_m, m.min_tension_n
-        );
-    }
+    print!("{}", gust_response_text(&runs));
     Ok(())
 }

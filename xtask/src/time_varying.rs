@@ -8,7 +8,7 @@
 use anyhow::Context;
 use rollnash_scenarios::Scenario;
 use rollnash_scenarios::time_varying::{
-    row_flags, schedule_table, schedule_variants, time_varying_markdown,
+    schedule_table, schedule_variants, time_varying_flag, time_varying_markdown,
 };
 use rollnash_validate::figures::{
     PAYLOAD_PICKUP_FIGURE_FILES, TURNING_STAR_FIGURE_FILES, payload_pickup, turning_star,
@@ -96,29 +96,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", time_varying_markdown(&rows));
     }
     // A slack cable or a diverged run is a result, printed in the table, and flagged (status 3).
-    let flagged: Vec<String> = rows
-        .iter()
-        .filter(|r| !r.run.metrics.flags.ok())
-        .map(|r| {
-            format!(
-                "{} {} {} ({})",
-                r.schedule.name(),
-                r.controller,
-                r.adaptation.name(),
-                row_flags(&r.run).unwrap_or_default()
-            )
-        })
-        .collect();
-    if flagged.is_empty() {
-        Ok(())
-    } else {
-        Err(crate::Flagged(format!(
-            "{} of {} runs of {} went slack, diverged or did not complete: {}",
-            flagged.len(),
-            rows.len(),
-            file.display(),
-            flagged.join(", ")
-        ))
-        .into())
+    match time_varying_flag(&rows, file) {
+        Some(f) => Err(crate::Flagged(f).into()),
+        None => Ok(()),
     }
 }

@@ -697,3 +697,41 @@ pub fn flags_text(f: &crate::trajectory::Flags) -> Option<String> {
     }
     (!flags.is_empty()).then(|| flags.join("; "))
 }
+
+/// The runs of the multi-drone figure: paper scenario 2, rolling Nash with every drone alone and
+/// the LQR of each drone count (the coalition rows have no LQR twin), labelled `N = n, rolling
+/// Nash` or `N = n, LQR`.
+pub fn multi_drone_star_runs(rows: &[FleetTableRow]) -> Vec<(String, &FleetRun)> {
+    rows.iter()
+        .filter(|r| {
+            r.scenario == "paper-scenario2"
+                && (r.controller == "lqr" || r.players.len() == r.drones)
+        })
+        .map(|r| {
+            let controller = if r.controller == "lqr" {
+                "LQR"
+            } else {
+                "rolling Nash"
+            };
+            (format!("N = {}, {controller}", r.drones), &r.run)
+        })
+        .collect()
+}
+
+/// The one-line flag of a multi-drone table whose runs went slack, diverged or did not complete
+/// (naming each), `None` when every run is clean.
+pub fn multi_drone_flag(rows: &[FleetTableRow]) -> Option<String> {
+    let flagged: Vec<String> = rows
+        .iter()
+        .filter(|r| !r.run.metrics.flags.ok())
+        .map(|r| format!("{} with {} drones ({})", r.scenario, r.drones, r.controller))
+        .collect();
+    (!flagged.is_empty()).then(|| {
+        format!(
+            "{} of {} runs went slack, diverged or did not complete: {}",
+            flagged.len(),
+            rows.len(),
+            flagged.join(", ")
+        )
+    })
+}

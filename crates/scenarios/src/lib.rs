@@ -24,6 +24,8 @@
 //!   to the rolling Nash game and the LQR weights.
 //! - [`fleet_design`]: the N-drone controllers at one design point: the game between drones or
 //!   coalitions of them, and the centralized LQR (`cargo xtask gains --drones N`).
+//! - [`gains_report`]: the gains of the paper's design point and of N drones as text and JSON,
+//!   and the paper's game as a dgame game file (`cargo xtask gains`).
 //! - [`fleet_sim`]: the closed loop of N drones on the nonlinear N-drone model with a fixed linear
 //!   feedback (Nash first-stage gain or LQR), over a two-drone scenario's reference and disturbance.
 //! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
@@ -69,6 +71,7 @@ pub mod fleet_scenario;
 pub mod fleet_schedule;
 pub mod fleet_sim;
 pub mod fleet_weights;
+pub mod gains_report;
 pub mod inputs;
 pub mod limits;
 pub mod metrics;

@@ -457,3 +457,84 @@ pub fn run_table2_with(
         results,
     ))
 }
+
+/// Why a design set named on the command line (`--design`) cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DesignFlagError {
+    /// A design file of the set is refused.
+    #[error("--design {value}: {error}")]
+    Set {
+        /// The value given.
+        value: String,
+        /// Why (part of the message).
+        error: DesignSetError,
+    },
+    /// The value names no file prefix (it ends in `/` or is empty).
+    #[error(
+        "--design {value}: must be paper, tuned, a directory of tuned-* design files, or DIR/PREFIX"
+    )]
+    NoPrefix {
+        /// The value given.
+        value: String,
+    },
+    /// The directory of `DIR/PREFIX` is not a directory.
+    #[error(
+        "--design {value}: {} is not a directory (give paper, tuned, a directory of tuned-* design files, or DIR/PREFIX)",
+        dir.display()
+    )]
+    NoDir {
+        /// The value given.
+        value: String,
+        /// Its directory part.
+        dir: PathBuf,
+    },
+}
+
+impl DesignSet {
+    /// The design set of a `--design` value: `paper` ([`DesignSet::paper`]), `tuned` (the
+    /// `tuned-*` files of `scenarios_dir`), a directory holding `tuned-*` files, or `DIR/PREFIX`
+    /// for the files `DIR/PREFIX-{nash,lqr}-paper-scenario{1,2}.toml` ([`DesignSet::from_files`]).
+    ///
+    /// # Errors
+    /// [`DesignFlagError`] naming the value.
+    pub fn from_flag(value: &str, scenarios_dir: &Path) -> Result<Self, DesignFlagError> {
+        let named = |error: DesignSetError| DesignFlagError::Set {
+            value: value.to_string(),
+            error,
+        };
+        match value {
+            PAPER_DESIGN => return Ok(DesignSet::paper()),
+            "tuned" => {
+                return DesignSet::from_files("tuned", scenarios_dir, "tuned").map_err(named);
+            }
+            _ => {}
+        }
+        let p = Path::new(value);
+        let (dir, prefix) = if p.is_dir() {
+            (p.to_path_buf(), "tuned".to_string())
+        } else {
+            let prefix = p
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .filter(|f| !f.is_empty())
+                .ok_or_else(|| DesignFlagError::NoPrefix {
+                    value: value.to_string(),
+                })?;
+            let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+            let dir = if dir.as_os_str().is_empty() {
+                PathBuf::from(".")
+            } else {
+                dir
+            };
+            if !dir.is_dir() {
+                return Err(DesignFlagError::NoDir {
+                    value: value.to_string(),
+                    dir,
+                });
+            }
+            (dir, prefix)
+        };
+        DesignSet::from_files(value, &dir, &prefix).map_err(named)
+    }
+}

@@ -253,3 +253,52 @@ pub fn gust_runs(scenario: &Scenario, delays: &[usize]) -> Result<Vec<GustRun>, 
     }
     Ok(out)
 }
+
+/// The linear delay margins of `paper`'s design with each drone count of `fleets` and every
+/// [`Variant`] (in that order, the rows of [`linear_margins`]), one variant at a time: `step`
+/// is called with a description after each (for progress lines).
+///
+/// # Errors
+/// [`RobustnessError`].
+pub fn linear_margin_table(
+    paper: &Scenario,
+    fleets: &[usize],
+    max_delay: usize,
+    mut step: impl FnMut(String),
+) -> Result<Vec<LinearMarginRow>, RobustnessError> {
+    let mut rows = Vec::new();
+    for &drones in fleets {
+        let mut fleet = paper.clone();
+        fleet.drones = Some(drones);
+        for v in Variant::ALL {
+            let margin = linear_margin_of(&v.apply(&fleet), max_delay)?;
+            step(format!(
+                "linear delay margin of {drones} drones, {}, delays 0..={max_delay},",
+                v.label()
+            ));
+            rows.push(LinearMarginRow {
+                scenario: paper.name.clone(),
+                drones,
+                variant: v,
+                label: v.label(),
+                margin,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The gust runs' metrics, one line ended by a newline each: label, position, swing and
+/// formation RMSE, minimum tension and the run's flags (`ok` for a clean run).
+pub fn gust_response_text(runs: &[GustRun]) -> String {
+    let mut out = String::new();
+    for r in runs {
+        let m = &r.result.run.metrics;
+        let flags = crate::fleet_scenario::flags_text(&m.flags).unwrap_or_else(|| "ok".into());
+        out += &format!(
+            "  {:<32} pos_rmse_m {:.4}  swing_rmse_deg {:.3}  formation_rmse_m {:.4}  min tension {:.3} N  {flags}\n",
+            r.label, m.pos_rmse_m, m.swing_rmse_deg, m.formation_rmse_m, m.min_tension_n
+        );
+    }
+    out
+}

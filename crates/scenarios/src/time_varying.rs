@@ -312,6 +312,34 @@ pub fn time_varying_markdown(rows: &[TimeVaryingRow]) -> String {
     s
 }
 
+/// The one-line flag of a time-varying table (of the scenario file `file`) whose runs went slack,
+/// diverged or did not complete (naming each by schedule, controller and adaptation, with its
+/// flags), `None` when every run is clean.
+pub fn time_varying_flag(rows: &[TimeVaryingRow], file: &std::path::Path) -> Option<String> {
+    let flagged: Vec<String> = rows
+        .iter()
+        .filter(|r| !r.run.metrics.flags.ok())
+        .map(|r| {
+            format!(
+                "{} {} {} ({})",
+                r.schedule.name(),
+                r.controller,
+                r.adaptation.name(),
+                row_flags(&r.run).unwrap_or_default()
+            )
+        })
+        .collect();
+    (!flagged.is_empty()).then(|| {
+        format!(
+            "{} of {} runs of {} went slack, diverged or did not complete: {}",
+            flagged.len(),
+            rows.len(),
+            file.display(),
+            flagged.join(", ")
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
