@@ -197,3 +197,29 @@ fn no_import_loops_inside_any_crate() {
         loops.join("\n")
     );
 }
+
+/// The most lines of Rust that `xtask/src` may hold (every file, tests included): xtask is the
+/// command line, each subcommand module parsing and checking its flags, calling a library, printing
+/// and committing its output set; reports, tables and run loops belong to the library crates
+/// (issue 27).
+const XTASK_MAX_LINES: usize = 1_500;
+
+/// xtask stays a thin CLI: its source is at most [`XTASK_MAX_LINES`] lines.
+// Ignored until the rest of issue 27's xtask part lands (xtask/src is at about 2,600 lines: the
+// flag definitions and the remaining run loops of validate, reproduce-paper and the table
+// subcommands); run it with `cargo test -p rollnash --test repo_checks -- --ignored`.
+#[test]
+#[ignore = "xtask/src is still over the limit (issue 27)"]
+fn xtask_stays_thin() {
+    let mut files = Vec::new();
+    rust_files(&root().join("xtask/src"), &mut files);
+    let lines: usize = files
+        .iter()
+        .map(|f| std::fs::read_to_string(f).expect("source").lines().count())
+        .sum();
+    assert!(
+        lines <= XTASK_MAX_LINES,
+        "xtask/src holds {lines} lines of Rust, over the limit of {XTASK_MAX_LINES}: move what is \
+         not flag parsing, printing or committing an output set into a library crate"
+    );
+}
