@@ -81,6 +81,10 @@
 //!   time-varying`).
 //! - [`robustness`]: the linear delay margins of each controller and execution and the gust runs
 //!   of docs/robustness.md (`cargo xtask robustness`).
+//! - [`gains_report`]: the gains of the paper's design point and of N drones as text and JSON,
+//!   and the paper's game as a dgame game file (`cargo xtask gains`).
+//! - [`run_output`]: one run of a scenario on its loop (two drones or N) written to its two files,
+//!   with its summary, flag and manifest fields (`cargo xtask simulate`).
 //!
 //! What it does NOT do: it implements no controller and no solver (the rolling Nash controller
 //! lives in `rollnash-rhc`, the game solver in `dgame`, the LQR in `rollnash-baselines`, the Kalman
@@ -106,6 +110,7 @@ pub mod fleet_scenario;
 pub mod fleet_schedule;
 pub mod fleet_sim;
 pub mod fleet_weights;
+pub mod gains_report;
 pub mod inputs;
 pub mod limits;
 pub mod metrics;
@@ -116,6 +121,7 @@ pub mod practical;
 pub mod realize;
 pub mod reference;
 pub mod robustness;
+pub mod run_output;
 pub mod schedule;
 pub mod sensors;
 pub mod sim;

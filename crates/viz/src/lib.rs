@@ -23,9 +23,13 @@
 //!   names `rollnash_validate::plot_names` plans.
 //! - [`font`]: the shipped font every plot and figure of the workspace draws its text with (the
 //!   one loader; rollnash-tune's plots use it too).
+//! - [`game`]: text reports of a solved game (`cargo xtask solve-game`): the open-loop, feedback
+//!   and stationary summaries, the certificate's verdict, the JSON objects, the solve timing.
+//! - [`staging`]: a simulated run's report staged beside its files, and the lines that end the run.
 //!
 //! What it does NOT do: it runs no simulation and computes no metric or statistic (it draws what
-//! a run wrote, what a run returned, or a summary validate computed); it does not write output
+//! a run wrote, what a run returned, or a summary validate computed; [`game`]
+//! only re-solves a game to time it); it does not write output
 //! directories as a set (the caller stages the files it returns, see `rollnash-outdir`); the
 //! drone arms are drawn at a fixed length, the model has none.
 
@@ -35,11 +39,13 @@ pub mod animate;
 mod error;
 pub mod figures;
 pub mod font;
+pub mod game;
 pub mod geometry;
 pub mod matrix;
 pub mod plot;
 pub mod report;
 pub mod run;
+pub mod staging;
 mod style;
 
 pub use error::{PlotError, VizError};
