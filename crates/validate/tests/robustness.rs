@@ -535,37 +535,9 @@ turbulence = ["none"]
     assert!(calm.communication.is_none());
 }
 
-/// Scenario 1 cut to 1.5 s (75 samples; the square wave turns on at 1 s).
-const RUN_SPEC: &str = r#"
-name = "rob"
-mode = "cached"
-max_duration_s = 1.5
-[[block]]
-name = "delay-nash"
-controller = ["nash"]
-delay = [0, 4]
-seed = [1, 2]
-[[block]]
-name = "delay-lqr"
-controller = ["lqr"]
-execution = ["central", "distributed"]
-delay = [0, 4]
-seed = [1, 2]
-[[block]]
-name = "loss"
-controller = ["nash"]
-delay = [1]
-loss = [0, 0.5]
-seed = [1, 2]
-[[block]]
-name = "noise"
-controller = ["nash"]
-noise_scale = [0, 3]
-seed = [1, 2]
-[[criterion]]
-name = "stable"
-require = ["stable"]
-"#;
+/// Scenario 1 cut to 1.5 s (75 samples; the square wave turns on at 1 s); also read by
+/// rollnash-viz's tests/matrix.rs, which draws its plots.
+const RUN_SPEC: &str = include_str!("data/robustness-runs.toml");
 
 fn records(threads: usize) -> (Spec, Vec<Record>) {
     let s = spec(RUN_SPEC);

@@ -7,37 +7,9 @@ use rollnash_validate::exec::{NoProgress, execute};
 use rollnash_validate::{Spec, plot_names, summary};
 use rollnash_viz::matrix::{draw_all, plot_files};
 
-/// Scenario 1 cut to 1.5 s (75 samples; the square wave turns on at 1 s).
-const RUN_SPEC: &str = r#"
-name = "rob"
-mode = "cached"
-max_duration_s = 1.5
-[[block]]
-name = "delay-nash"
-controller = ["nash"]
-delay = [0, 4]
-seed = [1, 2]
-[[block]]
-name = "delay-lqr"
-controller = ["lqr"]
-execution = ["central", "distributed"]
-delay = [0, 4]
-seed = [1, 2]
-[[block]]
-name = "loss"
-controller = ["nash"]
-delay = [1]
-loss = [0, 0.5]
-seed = [1, 2]
-[[block]]
-name = "noise"
-controller = ["nash"]
-noise_scale = [0, 3]
-seed = [1, 2]
-[[criterion]]
-name = "stable"
-require = ["stable"]
-"#;
+/// Scenario 1 cut to 1.5 s (75 samples; the square wave turns on at 1 s): the spec of
+/// rollnash-validate's tests/robustness.rs.
+const RUN_SPEC: &str = include_str!("../../validate/tests/data/robustness-runs.toml");
 
 #[test]
 fn line_plots_are_drawn_under_the_planned_names() {
