@@ -212,14 +212,9 @@ fn practical_defaults(s: &mut Scenario, c: &RunConfig) {
     }
 }
 
-/// What the matrix adds to the scenario's words on an adaptation off the N-drone model.
-const ADAPTATION_HINT: &str = " (in the matrix, a run is on the N-drone model when its base \
-     scenario has `drones`, or with 3 or more drones, a coalition or a practical axis: \
-     docs/validate.md, \"Drones and coalitions\")";
-
 /// True when the run of scenario `s` (from [`scenario_for`]) is on the N-drone model: it has
-/// `drones` (or a `drones` array), or a practical table
-/// (`rollnash_scenarios::fleet_scenario::fleet_drones`).
+/// `drones` (or a `drones` array), a practical table, a schedule, an adaptation other than
+/// `fixed` or coalitions (`rollnash_scenarios::fleet_scenario::fleet_drones`).
 pub fn is_fleet(s: &Scenario) -> bool {
     fleet_drones(s).is_some()
 }
@@ -370,10 +365,9 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                                 (
                                     format!("block[{bi}].adaptation[{ai}]"),
                                     format!("`{}`", a.name()),
-                                    // The scenario's advice (give `drones`) is about its file;
-                                    // in the matrix, `drones = [2]` alone keeps a two-drone
-                                    // scenario on the paper's pipeline.
-                                    ADAPTATION_HINT,
+                                    // An adaptation always runs on the N-drone loop; what the
+                                    // scenario refuses is a combination (e.g. with preview).
+                                    "",
                                 )
                             } else {
                                 continue;
