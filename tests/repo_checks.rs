@@ -332,19 +332,19 @@ fn machine_path_and_issue_check_finds_them() {
     }
 }
 
-/// The most lines of Rust that `xtask/src` may hold (every file, tests included): xtask is the
-/// command line, each subcommand module parsing and checking its flags, calling a library, printing
-/// and committing its output set; reports, tables and run loops belong to the library crates
-/// (issue 27).
-const XTASK_MAX_LINES: usize = 1_500;
+/// The size a thin `xtask/src` should have (every file, tests included): xtask is the command
+/// line, each subcommand module parsing and checking its flags, calling a library, printing and
+/// committing its output set; reports, tables and run loops belong to the library crates.
+const XTASK_TARGET_LINES: usize = 1_500;
 
-/// xtask stays a thin CLI: its source is at most [`XTASK_MAX_LINES`] lines.
-// Ignored until the rest of issue 27's xtask part lands (xtask/src is at about 2,600 lines: the
-// flag definitions and the remaining run loops of validate, reproduce-paper and the table
-// subcommands); run it with `cargo test -p rollnash --test repo_checks -- --ignored`.
+/// The ceiling `xtask/src` may not grow above while it is still over [`XTASK_TARGET_LINES`]: its
+/// size when the last library move landed. Lower it with every move, down to the target.
+const XTASK_CEILING_LINES: usize = 2_594;
+
+/// xtask does not grow: its source is at most [`XTASK_CEILING_LINES`] lines (a ratchet towards
+/// [`XTASK_TARGET_LINES`]).
 #[test]
-#[ignore = "xtask/src is still over the limit (issue 27)"]
-fn xtask_stays_thin() {
+fn xtask_does_not_grow() {
     let mut files = Vec::new();
     rust_files(&root().join("xtask/src"), &mut files);
     let lines: usize = files
@@ -352,8 +352,9 @@ fn xtask_stays_thin() {
         .map(|f| std::fs::read_to_string(f).expect("source").lines().count())
         .sum();
     assert!(
-        lines <= XTASK_MAX_LINES,
-        "xtask/src holds {lines} lines of Rust, over the limit of {XTASK_MAX_LINES}: move what is \
-         not flag parsing, printing or committing an output set into a library crate"
+        lines <= XTASK_CEILING_LINES,
+        "xtask/src holds {lines} lines of Rust, over its ceiling of {XTASK_CEILING_LINES} (the \
+         target is {XTASK_TARGET_LINES}): move what is not flag parsing, printing or committing \
+         an output set into a library crate"
     );
 }
