@@ -20,11 +20,16 @@
 //! - [`rhc`]: the rolling (receding-horizon) Nash controller over any dgame game (its crate docs).
 //! - [`baselines`]: the centralized LQR baseline (any number of players), its DARE solver and the
 //!   time-varying finite-horizon LQR (docs/baselines.md).
-//! - [`scenarios`]: scenario files and their realization, the weights and designs (the paper's
-//!   game and LQR, the N-drone games and coalitions, scheduled designs), the closed loops of two and
-//!   of N drones with the practical constraints and wind, the metrics and run outputs, and the
-//!   paper's Table 2 (docs/scenarios.md, docs/multi-drone.md, docs/time-varying.md,
-//!   docs/robustness.md; the conventions they follow in docs/conventions.md).
+//! - [`scenario_file`]: scenario files and their realization (references, disturbances,
+//!   schedules, the practical-constraint tables) (docs/scenarios.md).
+//! - [`design`]: the weights and designs: the paper's game and LQR, the N-drone games and
+//!   coalitions, scheduled designs, delay margins (docs/conventions.md, docs/multi-drone.md).
+//! - [`sim`]: the closed loops on the nonlinear plant with the practical constraints and wind, the
+//!   trajectories, flags and metrics (docs/scenarios.md, docs/robustness.md).
+//! - [`scenarios`]: a scenario run end to end, its outputs, and the tables built from runs: the
+//!   paper's Table 2, the multi-drone, time-varying and robustness tables (docs/multi-drone.md,
+//!   docs/time-varying.md, docs/robustness.md; the conventions they follow in
+//!   docs/conventions.md). It re-exports the three crates above under their module names.
 //! - [`validate`]: the validation matrix (spec, shards, parallel executor, statistics, summary,
 //!   merge) and the paper's Table 2 report text (its plots and figures are `rollnash-viz`'s)
 //!   (docs/validate.md).
@@ -57,5 +62,8 @@ pub use rollnash_linalg as linalg;
 pub use rollnash_linearize as linearize;
 pub use rollnash_model as model;
 pub use rollnash_rhc as rhc;
+pub use rollnash_design as design;
+pub use rollnash_scenario_file as scenario_file;
 pub use rollnash_scenarios as scenarios;
+pub use rollnash_sim as sim;
 pub use rollnash_validate as validate;

@@ -7,8 +7,9 @@ use rollnash::dgame::{FeedbackSettings, FeedbackSolver};
 use rollnash::scenarios::Scenario;
 use rollnash::scenarios::builtin::paper_scenario1;
 use rollnash::scenarios::config::{ControllerMode, InformationStructure};
-use rollnash::scenarios::controllers::{Design, run_with};
+use rollnash::scenarios::controllers::Design;
 use rollnash::scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
+use rollnash::scenarios::run::run_with;
 use rollnash::scenarios::sim::SimOptions;
 
 fn feedback_scenario(mode: ControllerMode) -> Scenario {

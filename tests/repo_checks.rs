@@ -358,3 +358,38 @@ fn xtask_does_not_grow() {
          an output set into a library crate"
     );
 }
+
+/// The largest share of the workspace's source (every `crates/*/src` and `xtask/src`, in lines)
+/// one crate may hold: each crate has one job, and a crate that grows past a fifth of the whole is
+/// doing several.
+const MAX_CRATE_SHARE: f64 = 0.20;
+
+/// No crate holds more than [`MAX_CRATE_SHARE`] of the source.
+#[test]
+fn no_crate_holds_more_than_a_fifth_of_the_source() {
+    let sizes: Vec<(PathBuf, usize)> = source_roots()
+        .into_iter()
+        .map(|src| {
+            let mut files = Vec::new();
+            rust_files(&src, &mut files);
+            let lines = files
+                .iter()
+                .map(|f| std::fs::read_to_string(f).expect("source").lines().count())
+                .sum();
+            (src, lines)
+        })
+        .collect();
+    let total: usize = sizes.iter().map(|(_, n)| n).sum();
+    assert!(total > 0, "no source found");
+    for (src, lines) in &sizes {
+        let share = *lines as f64 / total as f64;
+        assert!(
+            share <= MAX_CRATE_SHARE,
+            "{} holds {lines} of the workspace's {total} lines of Rust ({:.1} %), over {:.0} %: \
+             split it by job",
+            src.display(),
+            100.0 * share,
+            100.0 * MAX_CRATE_SHARE
+        );
+    }
+}

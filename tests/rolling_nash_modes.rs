@@ -4,7 +4,8 @@
 
 use rollnash::scenarios::builtin::paper_scenario1;
 use rollnash::scenarios::config::ControllerMode;
-use rollnash::scenarios::controllers::{Design, run_with};
+use rollnash::scenarios::controllers::Design;
+use rollnash::scenarios::run::run_with;
 use rollnash::scenarios::sim::SimOptions;
 
 #[test]

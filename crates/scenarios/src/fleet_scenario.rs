@@ -12,7 +12,7 @@ use crate::config::{Adaptation, ControllerKind, ControllerMode, Scenario};
 use crate::constraints::{Constraints, Estimator, Links, WindLoad};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
-use crate::fleet_schedule::{FleetSchedule, FormationReference, LtvLqr, LtvNash};
+use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash, formation_reference};
 use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet, run_fleet_with};
 use crate::inputs::ScenarioFiles;
 use crate::network::{CommandLink, Network};
@@ -159,7 +159,7 @@ pub fn prepare_fleet(
         .as_ref()
         .and_then(|s| s.plant.alpha_f_deg.as_ref())
     {
-        leader.formation = Some(Arc::new(FormationReference::build(
+        leader.formation = Some(Arc::new(formation_reference(
             &design_params,
             a,
             scenario.alpha_f_deg,

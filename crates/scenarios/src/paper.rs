@@ -8,8 +8,9 @@
 
 use crate::builtin::{paper_scenario1, paper_scenario2};
 use crate::config::{ControllerKind, ControllerMode, InformationStructure, Scenario};
-use crate::controllers::{Design, DesignError, run_with};
+use crate::controllers::{Design, DesignError};
 use crate::metrics::{Metric, Metrics};
+use crate::run::run_with;
 use crate::sim::{SimOptions, SimResult, SolveTimeStats};
 use crate::weights::QScaling;
 use serde::{Deserialize, Serialize};

@@ -1,6 +1,6 @@
 //! One closed-loop run of a scenario written to its two files (`trajectory.csv`, `metrics.json`)
 //! with what is said about it afterwards (`cargo xtask simulate`): the two-drone loop
-//! ([`crate::controllers::run_designed`]) or, for a scenario with `drones` (or practical
+//! ([`crate::run::run_designed`]) or, for a scenario with `drones` (or practical
 //! constraints), the N-drone loop ([`crate::fleet_scenario::run_fleet_scenario`]).
 
 use crate::controllers::{self, DesignError};
@@ -97,7 +97,7 @@ pub fn run_to_files(
             ),
         });
     }
-    let (design, result) = controllers::run_designed(scenario, files)?;
+    let (design, result) = crate::run::run_designed(scenario, files)?;
     write_trajectory_csv(csv, &result.trajectory)?;
     write_metrics_json(json, &result)?;
     let plant = plant_rho(scenario, &design)?;

@@ -130,10 +130,11 @@ fn preview_of_a_constant_reference_changes_nothing() {
 }
 
 /// Reference preview of the star with two drones: the N-drone path gives the paper pipeline's
-/// run (`controllers::run_with`, the rolling Nash with preview) to round-off.
+/// run (`run::run_with`, the rolling Nash with preview) to round-off.
 #[test]
 fn two_drone_preview_matches_the_paper_pipeline() {
-    use rollnash_scenarios::controllers::{Design, run_with};
+    use rollnash_scenarios::controllers::Design;
+    use rollnash_scenarios::run::run_with;
     use rollnash_scenarios::sim::SimOptions;
     let mut s = paper_scenario2();
     s.controller.mode = ControllerMode::Cached;
@@ -420,7 +421,7 @@ fn adaptation_without_a_drones_field_runs_the_two_drone_loop() {
         ControllerMode::Cached,
     );
     s.duration_s = 4.0;
-    let (_, paper) = rollnash_scenarios::controllers::run(&s).unwrap();
+    let (_, paper) = rollnash_scenarios::run::run(&s).unwrap();
     let mut frozen = s.clone();
     frozen.controller.adaptation = Adaptation::Frozen;
     frozen.validate().unwrap();

@@ -5,9 +5,10 @@
 use rollnash_model::{FleetParams, Params};
 use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
-use rollnash_scenarios::controllers::{Design, run_with};
+use rollnash_scenarios::controllers::Design;
 use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
 use rollnash_scenarios::fleet_sim::{FleetControl, run_fleet};
+use rollnash_scenarios::run::run_with;
 use rollnash_scenarios::sim::SimOptions;
 
 #[test]

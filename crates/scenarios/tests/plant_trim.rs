@@ -28,7 +28,7 @@ fn plant_equal_to_design_gives_equal_bits() {
     for plant in [None, Some(scenario(1.0).design.clone())] {
         let mut s = scenario(2.0);
         s.plant = plant;
-        let (design, r) = controllers::run(&s).unwrap();
+        let (design, r) = rollnash_scenarios::run::run(&s).unwrap();
         let pt = r.plant_trim.as_ref().expect("scenario runs compute them");
         assert_eq!(
             pt.formation_rmse_plant_trim_m.to_bits(),
@@ -57,7 +57,7 @@ fn long_cables_in_the_plant_separate_the_two_formation_metrics() {
         other => panic!("paper scenario 1 is a two-drone scenario: {other:?}"),
     }
     s.plant = Some(plant);
-    let (design, r) = controllers::run(&s).unwrap();
+    let (design, r) = rollnash_scenarios::run::run(&s).unwrap();
     assert!(r.metrics.flags.ok(), "{:?}", r.metrics.flags);
     let pt = r.plant_trim.as_ref().unwrap();
     println!(

@@ -2,11 +2,11 @@
 //! no bit, the delay reaches the controllers exactly as specified, the execution models differ as
 //! documented, bad tables are refused before any work.
 
+use rollnash_scenarios::Scenario;
 use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::fleet_scenario::{FleetResult, prepare_fleet, run_fleet_scenario};
 use rollnash_scenarios::practical::{CommSpec, Execution, SensorSpec, Station, state_owner};
-use rollnash_scenarios::{Scenario, controllers};
 
 fn run(s: &Scenario) -> FleetResult {
     run_fleet_scenario(s, &s.load_files().unwrap()).unwrap()
@@ -52,7 +52,8 @@ fn tables_that_change_nothing_change_no_bit() {
             assert_eq!(r.run.metrics, reference.run.metrics);
         }
         // The paper's pipeline: the same closed loop to round-off.
-        let (_, paper) = controllers::run_designed(&base, &base.load_files().unwrap()).unwrap();
+        let (_, paper) =
+            rollnash_scenarios::run::run_designed(&base, &base.load_files().unwrap()).unwrap();
         let d = (paper.metrics.pos_rmse_m - reference.run.metrics.pos_rmse_m).abs();
         assert!(d < 1e-12, "{kind:?}: pos_rmse differs by {d:e}");
     }

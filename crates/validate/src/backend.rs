@@ -512,7 +512,7 @@ pub fn design_for(s: &Scenario) -> Result<Design, DesignError> {
 /// # Errors
 /// The scenarios crate's [`DesignError`] of the run (the scenario's data or files, the plant).
 pub fn run(s: &Scenario, d: &Design) -> Result<SimResult, DesignError> {
-    controllers::run_with(s, d, &SimOptions::default())
+    rollnash_scenarios::run::run_with(s, d, &SimOptions::default())
 }
 
 /// An N-drone run of the matrix ([`run_fleet`]): its design and its closed loop.

@@ -3,9 +3,9 @@
 //! by default, so a scenario without them runs exactly as before (bit for bit).
 //!
 //! This module holds the scenario-file form of each constraint and its validation; what each one
-//! does at run time lives in [`crate::sensors`], [`crate::network`], [`crate::actuators`],
-//! [`crate::wind`] and the `rollnash-estimation` crate, and the closed loop that applies them in
-//! [`crate::fleet_sim`].
+//! does at run time lives in `rollnash-sim` (its modules `sensors`, `network`, `actuators`,
+//! `wind`) and the `rollnash-estimation` crate, and the closed loop that applies them in
+//! `rollnash_sim::fleet_sim`.
 //!
 //! Conventions fixed here (the paper and the spec say nothing of them):
 //! - Ownership: drone 1 owns its position, attitude and cable 1's angles (coordinates x1, y1, z1,

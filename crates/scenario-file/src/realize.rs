@@ -66,7 +66,7 @@ pub struct LeaderSamples {
     /// The formation the reference asks for at every sample, when the scenario schedules alpha_F
     /// (built from the design model by `fleet_scenario::prepare_fleet`; None from
     /// [`Scenario::leader_samples`]).
-    pub formation: Option<std::sync::Arc<crate::fleet_schedule::FormationReference>>,
+    pub formation: Option<std::sync::Arc<FormationReference>>,
 }
 
 /// A scenario sampled at f_s: everything a closed-loop run needs besides the plant and the controller.
@@ -354,5 +354,28 @@ impl Scenario {
             plant_payload_kg,
             formation: None,
         })
+    }
+}
+
+/// The formation a scheduled alpha_F(t) asks for (the plant's schedule), in the coordinates of the
+/// run's model (at the scenario's alpha_F): per distinct angle the design model's trim and the
+/// followers' positions relative to Drone 1 there.
+/// Built by the design crate (`rollnash_design::fleet_schedule::formation_reference`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FormationReference {
+    /// The distinct angles (deg).
+    pub alpha_f_deg: Vec<f64>,
+    /// The trim state at each angle, cable azimuths shifted into the run's coordinates.
+    pub x: Vec<Vec<f64>>,
+    /// Each drone's position relative to Drone 1 at that trim (m), Drone 1 first (zero).
+    pub offsets: Vec<Vec<[f64; 3]>>,
+    /// `point[j]`: the angle of sample j, j = 0..M-1+N.
+    pub point: Vec<usize>,
+}
+
+impl FormationReference {
+    /// The angle index of sample `j` (the last one past the end).
+    pub fn point_at(&self, j: usize) -> usize {
+        self.point[j.min(self.point.len() - 1)]
     }
 }

@@ -113,7 +113,7 @@ pub struct SimResult {
     /// Table 2 metrics and the failure flags.
     pub metrics: Metrics,
     /// Formation and swing against the plant's own trim ([`crate::metrics::PlantTrimMetrics`]):
-    /// set by the scenario runs ([`crate::controllers::run_loaded`]), which know the plant's
+    /// set by the scenario runs (`rollnash_scenarios::run::run_loaded`), which know the plant's
     /// trim; `None` from [`simulate`] itself, which is given only the design's.
     pub plant_trim: Option<crate::metrics::PlantTrimMetrics>,
     /// Wall-time statistics of the control calls (not deterministic; not part of the metrics).

@@ -1,7 +1,7 @@
 //! Typed errors of the scenarios crate: loading/validating scenarios and writing outputs.
 //!
 //! Failures *during* a closed-loop run (slack cable, divergence, controller failure) are not errors:
-//! they are recorded in [`crate::metrics::Flags`] with their time, so a run always returns a result.
+//! they are recorded in `rollnash_sim::metrics::Flags` with their time, so a run always returns a result.
 
 use std::path::PathBuf;
 

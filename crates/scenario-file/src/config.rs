@@ -444,9 +444,9 @@ pub struct ControllerSpec {
     pub station: crate::practical::Station,
     /// Per-block scalings of `Q_1` and `Q_2` (`[controller.q_scaling.q1]`, `.q2`; two-drone
     /// scenarios only; every factor finite and > 0, default 1): the designs that
-    /// `cargo xtask tune` finds (docs/tuning.md). [`crate::weights::QScaling`] names the blocks.
-    #[serde(skip_serializing_if = "crate::weights::QScaling::is_identity")]
-    pub q_scaling: crate::weights::QScaling,
+    /// `cargo xtask tune` finds (docs/tuning.md). [`crate::q_scaling::QScaling`] names the blocks.
+    #[serde(skip_serializing_if = "crate::q_scaling::QScaling::is_identity")]
+    pub q_scaling: crate::q_scaling::QScaling,
 }
 
 /// The rolling Nash controller's name in outputs for its equilibrium: `"nash"` (open-loop) or
@@ -524,7 +524,7 @@ impl Default for ControllerSpec {
             adaptation: Adaptation::Fixed,
             execution: None,
             station: crate::practical::Station::Drone1,
-            q_scaling: crate::weights::QScaling::default(),
+            q_scaling: crate::q_scaling::QScaling::default(),
         }
     }
 }

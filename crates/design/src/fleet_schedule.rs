@@ -25,6 +25,7 @@
 //!   LQR, not the infinite-horizon DARE gain of `fixed` and `frozen`.
 
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
+use crate::realize::FormationReference;
 use crate::schedule::Schedule;
 use dgame::{DgameError, Game, Solver, SolverSettings, StageData};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -49,77 +50,55 @@ fn shift_cable_azimuths(x: &mut [f64], drones: usize, alpha: f64, alpha0: f64) {
     }
 }
 
-/// The formation a scheduled alpha_F(t) asks for (the plant's schedule), in the coordinates of the
-/// run's model (at the scenario's alpha_F): per distinct angle the design model's trim and the
-/// followers' positions relative to Drone 1 there.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FormationReference {
-    /// The distinct angles (deg).
-    pub alpha_f_deg: Vec<f64>,
-    /// The trim state at each angle, cable azimuths shifted into the run's coordinates.
-    pub x: Vec<Vec<f64>>,
-    /// Each drone's position relative to Drone 1 at that trim (m), Drone 1 first (zero).
-    pub offsets: Vec<Vec<[f64; 3]>>,
-    /// `point[j]`: the angle of sample j, j = 0..M-1+N.
-    pub point: Vec<usize>,
-}
-
-impl FormationReference {
-    /// The formation of `schedule` (deg) over samples j = 0..len-1 at f_s = `params.f_s`, for the
-    /// model of `params` at cable elevation `beta` (rad); coordinates of the model at `alpha0` (deg).
-    ///
-    /// # Errors
-    /// A trim that fails at some angle.
-    pub fn build(
-        params: &FleetParams,
-        schedule: &Schedule,
-        alpha0: f64,
-        beta: f64,
-        len: usize,
-    ) -> Result<Self, FleetDesignError> {
-        let n = params.drones.len();
-        let (mut angles, mut xs, mut offsets) = (Vec::new(), Vec::new(), Vec::new());
-        let mut point = Vec::with_capacity(len);
-        for j in 0..len.max(1) {
-            let a = schedule.at(j as f64 / params.f_s);
-            let p = match angles
-                .iter()
-                .position(|&v: &f64| v.to_bits() == a.to_bits())
-            {
-                Some(p) => p,
-                None => {
-                    let fleet = Fleet::new(params.clone(), a.to_radians())
-                        .map_err(FleetDesignError::Model)?;
-                    let trim = fleet_trim(&fleet, beta).map_err(FleetDesignError::Trim)?;
-                    let q: Vec<f64> = (0..fleet.layout().nq()).map(|i| trim.x[2 * i]).collect();
-                    let pos = fleet.positions(&q).map_err(FleetDesignError::Model)?;
-                    offsets.push(
-                        pos.drones
-                            .iter()
-                            .map(|d| std::array::from_fn(|i| d[i] - pos.drones[0][i]))
-                            .collect(),
-                    );
-                    let mut x = trim.x;
-                    shift_cable_azimuths(&mut x, n, a, alpha0);
-                    xs.push(x);
-                    angles.push(a);
-                    angles.len() - 1
-                }
-            };
-            point.push(p);
-        }
-        Ok(Self {
-            alpha_f_deg: angles,
-            x: xs,
-            offsets,
-            point,
-        })
+/// The formation of `schedule` (deg) over samples j = 0..len-1 at f_s = `params.f_s`, for the
+/// model of `params` at cable elevation `beta` (rad); coordinates of the model at `alpha0` (deg).
+///
+/// # Errors
+/// A trim that fails at some angle.
+pub fn formation_reference(
+    params: &FleetParams,
+    schedule: &Schedule,
+    alpha0: f64,
+    beta: f64,
+    len: usize,
+) -> Result<FormationReference, FleetDesignError> {
+    let n = params.drones.len();
+    let (mut angles, mut xs, mut offsets) = (Vec::new(), Vec::new(), Vec::new());
+    let mut point = Vec::with_capacity(len);
+    for j in 0..len.max(1) {
+        let a = schedule.at(j as f64 / params.f_s);
+        let p = match angles
+            .iter()
+            .position(|&v: &f64| v.to_bits() == a.to_bits())
+        {
+            Some(p) => p,
+            None => {
+                let fleet =
+                    Fleet::new(params.clone(), a.to_radians()).map_err(FleetDesignError::Model)?;
+                let trim = fleet_trim(&fleet, beta).map_err(FleetDesignError::Trim)?;
+                let q: Vec<f64> = (0..fleet.layout().nq()).map(|i| trim.x[2 * i]).collect();
+                let pos = fleet.positions(&q).map_err(FleetDesignError::Model)?;
+                offsets.push(
+                    pos.drones
+                        .iter()
+                        .map(|d| std::array::from_fn(|i| d[i] - pos.drones[0][i]))
+                        .collect(),
+                );
+                let mut x = trim.x;
+                shift_cable_azimuths(&mut x, n, a, alpha0);
+                xs.push(x);
+                angles.push(a);
+                angles.len() - 1
+            }
+        };
+        point.push(p);
     }
-
-    /// The angle index of sample `j` (the last one past the end).
-    pub fn point_at(&self, j: usize) -> usize {
-        self.point[j.min(self.point.len() - 1)]
-    }
+    Ok(FormationReference {
+        alpha_f_deg: angles,
+        x: xs,
+        offsets,
+        point,
+    })
 }
 
 /// The designs of a scheduled run and which one each sample sees.
@@ -224,20 +203,24 @@ impl FleetSchedule {
 /// scheduled models, its stages replaced in place as the window moves.
 #[derive(Debug)]
 pub struct LtvNash {
-    pub(crate) schedule: Arc<FleetSchedule>,
-    pub(crate) solver: Solver,
+    /// The scheduled designs the game's stages come from.
+    pub schedule: Arc<FleetSchedule>,
+    /// The solver of the window's game (its stages replaced in place).
+    pub solver: Solver,
     /// `rows[r]`: the drone-order input of the game's input r.
-    pub(crate) rows: Vec<usize>,
+    pub rows: Vec<usize>,
     /// A_d and B_d (columns in game input order) per point.
     a: Vec<Mat<f64>>,
     b: Vec<Mat<f64>>,
     /// The (point, next point) each stage holds (None: not set yet).
     stages: Vec<Option<(usize, usize)>>,
     /// Solve at every sample even when the window did not change.
-    pub(crate) resolve_always: bool,
+    pub resolve_always: bool,
     c: Col<f64>,
-    pub(crate) x_delta: Vec<f64>,
-    pub(crate) du: Vec<f64>,
+    /// Scratch: the state deviation x - x_ref the loop writes before a solve.
+    pub x_delta: Vec<f64>,
+    /// Scratch: the first-stage input deviation (game input order) a solve writes.
+    pub du: Vec<f64>,
 }
 
 impl LtvNash {
@@ -329,7 +312,8 @@ impl LtvNash {
 /// The time-varying finite-horizon LQR over the scheduled models of the horizon (`ltv` with the
 /// LQR; module docs).
 pub struct LtvLqr {
-    pub(crate) schedule: Arc<FleetSchedule>,
+    /// The scheduled designs the window's models come from.
+    pub schedule: Arc<FleetSchedule>,
     lqr: TvLqr,
     /// The window's A[k], B[k] (drone order) and drifts (column k).
     a: Vec<Mat<f64>>,
@@ -341,8 +325,10 @@ pub struct LtvLqr {
     solved: bool,
     resolve_always: bool,
     mem: MemBuffer,
-    pub(crate) x_delta: Vec<f64>,
-    pub(crate) du: Vec<f64>,
+    /// Scratch: the state deviation x - x_ref the loop writes before [`LtvLqr::first_input`].
+    pub x_delta: Vec<f64>,
+    /// Scratch: the first input deviation (drone order) [`LtvLqr::first_input`] writes.
+    pub du: Vec<f64>,
 }
 
 impl std::fmt::Debug for LtvLqr {
@@ -422,7 +408,7 @@ impl LtvLqr {
     }
 
     /// The first input deviation `du = -K[0] x_delta - kff[0]` for `self.x_delta` into `self.du`.
-    pub(crate) fn first_input(&mut self) -> Result<(), TvLqrError> {
+    pub fn first_input(&mut self) -> Result<(), TvLqrError> {
         self.lqr.first_input(&self.x_delta, &mut self.du)
     }
 }

@@ -1,0 +1,40 @@
+//! # rollnash-design
+//!
+//! Controller design: from a scenario's controller table and design point to the games and gains
+//! a closed loop runs (docs/conventions.md, "Controllers"; docs/multi-drone.md for N drones).
+//!
+//! - [`weights`]: the paper's cost weights and the one mapping from a scenario's tuning factors
+//!   (`rho_w1`, `rho_w2`, `q_scaling`) to the rolling Nash game and the LQR weights.
+//! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
+//!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
+//!   centralized LQR weights.
+//! - [`controllers`]: a two-drone scenario's controller design (trim, model, game solved once or
+//!   LQR) and the adapters that run it in the closed loop through the [`Controller`] trait
+//!   ([`controller`]).
+//! - [`fleet_design`]: the N-drone controllers at one design point: the game between drones or
+//!   coalitions of them, and the centralized LQR (`cargo xtask gains --drones N`).
+//! - [`fleet_schedule`]: the design side of a scheduled N-drone run: a design per distinct
+//!   scheduled point, the scheduled formation, and the controllers that follow the schedule
+//!   (`fixed`, `frozen`, `ltv`).
+//! - [`delay_margin`]: the spectral radius of the linear closed loop under a communication delay
+//!   of d samples (distributed, central on drone 1, central on the ground) and the delay margin.
+//!
+//! What it does NOT do: it implements no solver (the game solver is `dgame`'s, the rolling
+//! controller `rollnash-rhc`'s, the LQR `rollnash-baselines`'), reads no file (the scenario is
+//! `rollnash-scenario-file`'s) and runs no closed loop (`rollnash-sim`).
+
+#![cfg_attr(not(test), warn(unused_crate_dependencies))]
+
+// The scenario file's modules under their own names, so that paths read the same in every crate.
+use rollnash_scenario_file::{config, error, practical, realize, schedule};
+
+pub mod controller;
+pub mod controllers;
+pub mod delay_margin;
+pub mod fleet_design;
+pub mod fleet_schedule;
+pub mod fleet_weights;
+pub mod weights;
+
+pub use controller::{Controller, ControllerError};
+pub use controllers::{Design, DesignError, DesignKey};
