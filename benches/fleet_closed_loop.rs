@@ -11,7 +11,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::controllers::Design;
 use rollnash_scenarios::fleet_scenario::{fleet_controller, prepare_fleet};
-use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet, run_plant};
+use rollnash_scenarios::fleet_sim::{Trajectory, run_fleet, run_plant};
 use rollnash_scenarios::{SimOptions, paper_scenario2, simulate};
 use std::hint::black_box;
 use std::time::Duration;
@@ -49,7 +49,7 @@ fn bench(c: &mut Criterion) {
         let mut s2 = s.clone();
         s2.drones = Some(2);
         let setup = prepare_fleet(&s2, &files, 2, &[]).expect("N-drone design");
-        let mut traj = FleetTrajectory::default();
+        let mut traj = Trajectory::default();
         group.bench_function("n_drone_model_2_drones", |b| {
             b.iter(|| {
                 let mut control = fleet_controller(&s2, &setup).expect("controller");
@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
         let mut sn = s.clone();
         sn.drones = Some(n);
         let setup = prepare_fleet(&sn, &files, n, &[]).expect("N-drone design");
-        let mut traj = FleetTrajectory::default();
+        let mut traj = Trajectory::default();
         group.bench_with_input(BenchmarkId::new("n_drones", n), &n, |b, _| {
             b.iter(|| {
                 let mut control = fleet_controller(&sn, &setup).expect("controller");

@@ -11,7 +11,7 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::controllers::Design;
 use rollnash_scenarios::fleet_scenario::{constraints_for, fleet_controller, prepare_fleet};
-use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet_with};
+use rollnash_scenarios::fleet_sim::{Trajectory, run_fleet_with};
 use rollnash_scenarios::practical::{
     ActuatorSpec, CommSpec, EstimatorKind, Intensity, SensorSpec, TurbulenceSpec, WindSpec,
 };
@@ -102,7 +102,7 @@ fn bench(c: &mut Criterion) {
     for (name, v) in variants(&s) {
         let setup = prepare_fleet(&v, &files, 2, &[]).expect("design");
         let constraints = constraints_for(&v, &setup).expect("constraints");
-        let mut traj = FleetTrajectory::default();
+        let mut traj = Trajectory::default();
         group.bench_function(name, |b| {
             b.iter_batched(
                 || {

@@ -58,11 +58,11 @@
 
 pub use dgame;
 pub use rollnash_baselines as baselines;
+pub use rollnash_design as design;
 pub use rollnash_linalg as linalg;
 pub use rollnash_linearize as linearize;
 pub use rollnash_model as model;
 pub use rollnash_rhc as rhc;
-pub use rollnash_design as design;
 pub use rollnash_scenario_file as scenario_file;
 pub use rollnash_scenarios as scenarios;
 pub use rollnash_sim as sim;

@@ -112,10 +112,9 @@ fn resolve_and_cached_feedback_give_the_same_controls_on_scenario_1() {
         runs.push(r);
     }
     let mut worst = 0.0f64;
-    for (ur, uc) in runs[0].trajectory.u.iter().zip(&runs[1].trajectory.u) {
-        for (a, b) in ur.iter().zip(uc) {
-            worst = worst.max((a - b).abs() / (1.0 + a.abs()));
-        }
+    assert_eq!(runs[0].trajectory.u.len(), runs[1].trajectory.u.len());
+    for (a, b) in runs[0].trajectory.u.iter().zip(&runs[1].trajectory.u) {
+        worst = worst.max((a - b).abs() / (1.0 + a.abs()));
     }
     println!("feedback Nash, max relative control difference resolve vs cached: {worst:e}");
     // The same bound as the open-loop test (tests/rolling_nash_modes.rs): rounding of two

@@ -29,10 +29,8 @@ fn resolve_and_cached_give_the_same_controls_on_scenario_1() {
     assert_eq!(resolve.trajectory.len(), 400);
     assert_eq!(cached.trajectory.len(), 400);
     let mut worst = 0.0f64;
-    for (ur, uc) in resolve.trajectory.u.iter().zip(&cached.trajectory.u) {
-        for (a, b) in ur.iter().zip(uc) {
-            worst = worst.max((a - b).abs() / (1.0 + a.abs()));
-        }
+    for (a, b) in resolve.trajectory.u.iter().zip(&cached.trajectory.u) {
+        worst = worst.max((a - b).abs() / (1.0 + a.abs()));
     }
     println!("max relative control difference resolve vs cached: {worst:e}");
     println!("resolve metrics: {:?}", resolve.metrics);

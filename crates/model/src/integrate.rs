@@ -36,30 +36,32 @@ pub fn rk4<const N: usize, E>(
     Ok(x)
 }
 
-/// The stage buffers of [`rk4_slice`] for states of one length (made once, before a run).
+/// The stage buffers of [`rk4_slice`] for states of one length (made once, before a run): the
+/// four stage derivatives and the stage state, in one allocation.
 #[derive(Clone, Debug)]
 pub struct Rk4Scratch {
-    k: [Vec<f64>; 4],
-    tmp: Vec<f64>,
+    /// k1, k2, k3, k4, then the stage state, `len` values each.
+    buf: Vec<f64>,
+    len: usize,
 }
 
 impl Rk4Scratch {
     /// Buffers for states of length `n`.
     pub fn new(n: usize) -> Self {
         Self {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            tmp: vec![0.0; n],
+            buf: vec![0.0; 5 * n],
+            len: n,
         }
     }
 
     /// The state length the buffers are for.
     pub fn len(&self) -> usize {
-        self.tmp.len()
+        self.len
     }
 
     /// True for buffers of length 0.
     pub fn is_empty(&self) -> bool {
-        self.tmp.is_empty()
+        self.len == 0
     }
 }
 
@@ -76,10 +78,11 @@ pub fn rk4_slice<E>(
 ) -> Result<(), E> {
     let n = substeps.max(1);
     let h = dt / n as f64;
-    let Rk4Scratch {
-        k: [k1, k2, k3, k4],
-        tmp,
-    } = scratch;
+    let len = scratch.len;
+    let (k1, rest) = scratch.buf.split_at_mut(len);
+    let (k2, rest) = rest.split_at_mut(len);
+    let (k3, rest) = rest.split_at_mut(len);
+    let (k4, tmp) = rest.split_at_mut(len);
     for _ in 0..n {
         f(x, k1)?;
         for ((t, xi), k) in tmp.iter_mut().zip(x.iter()).zip(k1.iter()) {

@@ -13,7 +13,7 @@ use crate::constraints::{Constraints, Estimator, Links, WindLoad};
 use crate::error::ScenarioError;
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
 use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash, formation_reference};
-use crate::fleet_sim::{FleetControl, FleetRun, FleetTrajectory, run_fleet, run_fleet_with};
+use crate::fleet_sim::{FleetControl, FleetRun, Trajectory, run_fleet, run_fleet_with};
 use crate::inputs::ScenarioFiles;
 use crate::network::{CommandLink, Network};
 use crate::practical::EstimatorKind;
@@ -422,7 +422,7 @@ pub struct FleetResult {
     /// The metrics, flags and control-call times.
     pub run: FleetRun,
     /// Every sample.
-    pub trajectory: FleetTrajectory,
+    pub trajectory: Trajectory,
 }
 
 /// The substeps of the N-drone closed loop: the two-drone loop's default.
@@ -446,7 +446,7 @@ pub fn run_fleet_scenario(
     let setup = prepare_fleet(scenario, files, drones, &scenario.controller.coalitions)?;
     let mut control = fleet_controller(scenario, &setup)?;
     let mut constraints = constraints_for(scenario, &setup)?;
-    let mut trajectory = FleetTrajectory::default();
+    let mut trajectory = Trajectory::default();
     let run = run_fleet_with(
         &setup.plant,
         &setup.plant_trim,

@@ -15,12 +15,14 @@
 //!   `rollnash-sim` ([`sim`], [`fleet_sim`], [`constraints`], [`sensors`], [`network`],
 //!   [`actuators`], [`wind`], [`trajectory`], [`metrics`]).
 //!
-//! Two closed loops: a two-drone scenario that asks for nothing more runs on the paper's pipeline
-//! ([`sim`], the closed-form two-drone model); a scenario with `drones = N` (or a `drones` array),
-//! and a two-drone scenario with a practical table, a schedule, an adaptation other than `fixed`
-//! or coalitions (as N = 2, no `drones` field needed), runs on the N-drone loop ([`fleet_sim`],
-//! through [`fleet_scenario`]), which integrates any [`rollnash_model::Plant`] (two drones in
-//! closed form unless the run has wind). [`Scenario::fleet_drone_count`] decides.
+//! One closed loop runs every scenario ([`fleet_sim`], over any [`rollnash_model::Plant`]); it
+//! is entered two ways. A two-drone scenario that asks for nothing more is designed on the
+//! paper's pipeline (the closed-form model's trim and weights, [`controllers::Design`]) and run
+//! by [`sim::simulate`]; a scenario with `drones = N` (or a `drones` array), and a two-drone
+//! scenario with a practical table, a schedule, an adaptation other than `fixed` or coalitions
+//! (as N = 2, no `drones` field needed), is designed by the N-drone designs and run through
+//! [`fleet_scenario`] (two drones in closed form unless the run has wind).
+//! [`Scenario::fleet_drone_count`] decides.
 //!
 //! Its own modules:
 //! - [`run`]: a two-drone scenario's run on the paper's pipeline (plant, realization, controller,

@@ -1,9 +1,11 @@
 //! Run outputs: `DIR/trajectory.csv` and `DIR/metrics.json`.
 //!
-//! trajectory.csv has one row per recorded sample and the columns
-//! `t`, the 26 state names, the 8 input names, `FxP,FyP,FzP`, `ref_` + the 26 state names, `T1,T2`,
-//! and then the plant's body positions `xP,yP,zP,xQ2,yQ2,zQ2` (m). Numbers are written with Rust's
-//! shortest round-trip formatting, so the file reproduces the f64 values exactly.
+//! trajectory.csv has one row per recorded sample and the columns of [`trajectory_columns`]: for
+//! two drones `t`, the 26 state names, the 8 input names, `FxP,FyP,FzP`, `ref_` + the 26 state
+//! names, `T1,T2`, and then the plant's body positions `xP,yP,zP,xQ2,yQ2,zQ2` (m); N drones have
+//! the same groups over their layout, and a run with practical constraints the groups of
+//! [`Extras`]. Numbers are written with Rust's shortest round-trip formatting, so the file
+//! reproduces the f64 values exactly. One writer ([`write_trajectory_csv`]) writes every run.
 //!
 //! metrics.json holds the scenario and controller names, f_s, the [`crate::Metrics`] fields
 //! (pos_rmse_m, swing_rmse_deg, effort, effort_delta, formation_rmse_m, min_tension_n, max_tension_n,
@@ -18,50 +20,10 @@
 use crate::error::OutputError;
 use crate::metrics::Metrics;
 use crate::sim::{SimResult, SolveTimeStats, Trajectory};
-use rollnash_model::index::{DISTURBANCE_NAMES, INPUT_NAMES, STATE_NAMES};
+use rollnash_model::index::DISTURBANCE_NAMES;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// The trajectory.csv header.
-pub fn trajectory_header() -> Vec<String> {
-    let mut h = vec!["t".to_string()];
-    h.extend(STATE_NAMES.iter().map(|s| s.to_string()));
-    h.extend(INPUT_NAMES.iter().map(|s| s.to_string()));
-    h.extend(DISTURBANCE_NAMES.iter().map(|s| s.to_string()));
-    h.extend(STATE_NAMES.iter().map(|s| format!("ref_{s}")));
-    h.extend(["T1", "T2", "xP", "yP", "zP", "xQ2", "yQ2", "zQ2"].map(String::from));
-    h
-}
-
-/// Writes `traj` as CSV to `path`.
-pub fn write_trajectory_csv(path: &Path, traj: &Trajectory) -> Result<(), OutputError> {
-    let n = traj.len();
-    let lens = [
-        traj.u.len(),
-        traj.w.len(),
-        traj.x_ref.len(),
-        traj.tension.len(),
-        traj.bodies.len(),
-    ];
-    if lens.iter().any(|&l| l != n) {
-        return Err(OutputError::Inconsistent {
-            path: path.to_path_buf(),
-            reason: format!("{n} states but u, w, x_ref, tension, bodies have lengths {lens:?}"),
-        });
-    }
-    write_csv_rows(path, trajectory_header(), n, |j| {
-        let b = &traj.bodies[j];
-        std::iter::once(traj.time(j))
-            .chain(traj.x[j])
-            .chain(traj.u[j])
-            .chain(traj.w[j])
-            .chain(traj.x_ref[j])
-            .chain(traj.tension[j])
-            .chain(b.payload)
-            .chain(b.drone2)
-    })
-}
 
 /// Writes a CSV file of `header` and `rows` rows, row j's numbers from `row(j)` (shortest
 /// round-trip formatting, so they parse back to the same f64): the one CSV writer of the run
@@ -252,15 +214,15 @@ pub fn write_outputs(dir: &Path, result: &SimResult) -> Result<(), OutputError> 
     write_metrics_json(&dir.join(OUTPUT_FILES[1]), result)
 }
 
-/// The trajectory.csv header of an N-drone run: `t`, the state names of the N-drone layout
-/// (`rollnash_model::FleetLayout::state_names`), its input names, `FxP,FyP,FzP`, `ref_` + the
-/// state names, `T1..TN`, then the payload's and the followers' positions `xP,yP,zP`,
-/// `xQ2,yQ2,zQ2`, ..., `xQN,yQN,zQN` (m). For N = 2 these are the two-drone file's columns.
-pub fn fleet_trajectory_header(drones: usize) -> Vec<String> {
-    fleet_trajectory_columns(drones, Extras::default())
+/// The trajectory.csv header of a run of N drones: `t`, the state names of the layout
+/// (`rollnash_model::FleetLayout::state_names`; for two drones those of `rollnash_model::index`),
+/// its input names, `FxP,FyP,FzP`, `ref_` + the state names, `T1..TN`, then the payload's and the
+/// followers' positions `xP,yP,zP`, `xQ2,yQ2,zQ2`, ..., `xQN,yQN,zQN` (m).
+pub fn trajectory_header(drones: usize) -> Vec<String> {
+    trajectory_columns(drones, Extras::default())
 }
 
-/// Which optional column groups an N-drone trajectory.csv has (each present only when its
+/// Which optional column groups a trajectory.csv has (each present only when its
 /// practical constraint is on, so that a run without constraints has the plain header).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Extras {
@@ -274,7 +236,7 @@ pub struct Extras {
 
 impl Extras {
     /// The groups a trajectory holds (a non-empty buffer).
-    pub fn of(traj: &crate::fleet_sim::FleetTrajectory) -> Self {
+    pub fn of(traj: &Trajectory) -> Self {
         Self {
             estimate: !traj.estimate.is_empty(),
             command: !traj.command.is_empty(),
@@ -283,9 +245,9 @@ impl Extras {
     }
 }
 
-/// [`fleet_trajectory_header`] followed by the `extras` groups, in the order of [`Extras`]'s
+/// [`trajectory_header`] followed by the `extras` groups, in the order of [`Extras`]'s
 /// fields.
-pub fn fleet_trajectory_columns(drones: usize, extras: Extras) -> Vec<String> {
+pub fn trajectory_columns(drones: usize, extras: Extras) -> Vec<String> {
     let lay = rollnash_model::FleetLayout::new(drones);
     let states = lay.state_names();
     let mut h = vec!["t".to_string()];
@@ -314,12 +276,9 @@ pub fn fleet_trajectory_columns(drones: usize, extras: Extras) -> Vec<String> {
     h
 }
 
-/// Writes an N-drone trajectory as CSV to `path` (columns: [`fleet_trajectory_header`]; numbers
-/// shortest round-trip).
-pub fn write_fleet_trajectory_csv(
-    path: &Path,
-    traj: &crate::fleet_sim::FleetTrajectory,
-) -> Result<(), OutputError> {
+/// Writes a trajectory as CSV to `path` (columns: [`trajectory_columns`] with the groups it
+/// holds; numbers shortest round-trip): the one trajectory writer, for any number of drones.
+pub fn write_trajectory_csv(path: &Path, traj: &Trajectory) -> Result<(), OutputError> {
     let (n, len) = (traj.drones, traj.len());
     let (nx, nu) = (6 + 10 * n, 4 * n);
     let lens = [
@@ -356,7 +315,7 @@ pub fn write_fleet_trajectory_csv(
     fn part(v: &[f64], on: bool, j: usize, k: usize) -> &[f64] {
         if on { &v[j * k..(j + 1) * k] } else { &v[0..0] }
     }
-    write_csv_rows(path, fleet_trajectory_columns(n, extras), len, |j| {
+    write_csv_rows(path, trajectory_columns(n, extras), len, |j| {
         let bodies = &traj.bodies[j * (n + 1)..(j + 1) * (n + 1)];
         let drag: &[[f64; 3]] = if extras.wind {
             &traj.drag[j * (n + 1)..(j + 1) * (n + 1)]

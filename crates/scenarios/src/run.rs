@@ -40,7 +40,11 @@ pub fn run_loaded(
         opts,
     );
     let plant = plant_reference(&prepared);
-    result.plant_trim = Some(compute_plant_trim_metrics(&result.trajectory, &plant));
+    result.plant_trim = Some(compute_plant_trim_metrics(
+        &result.trajectory,
+        &plant.x_trim,
+        &[[0.0; 3], plant.drone2_offset],
+    ));
     Ok(result)
 }
 

@@ -5,9 +5,7 @@
 
 use crate::controllers::{self, DesignError};
 use crate::fleet_scenario::{FleetRunError, flags_text, fleet_drones, run_fleet_scenario};
-use crate::output::{
-    fleet_run_summary, run_summary, write_fleet_metrics_json, write_fleet_trajectory_csv,
-};
+use crate::output::{fleet_run_summary, run_summary, write_fleet_metrics_json};
 use crate::{OutputError, Scenario, ScenarioFiles, write_metrics_json, write_trajectory_csv};
 use std::path::Path;
 
@@ -75,7 +73,7 @@ pub fn run_to_files(
 ) -> Result<WrittenRun, RunOutputError> {
     if fleet_drones(scenario).is_some() {
         let result = run_fleet_scenario(scenario, files)?;
-        write_fleet_trajectory_csv(csv, &result.trajectory)?;
+        write_trajectory_csv(csv, &result.trajectory)?;
         write_fleet_metrics_json(json, &result)?;
         let flags = &result.run.metrics.flags;
         let flag = flags_text(flags).or_else(|| {

@@ -144,7 +144,7 @@ impl TimeVaryingRow {
             }
             design.positions_into(&q, &mut reference)?;
             let bodies = &tr.bodies[j * (n + 1) + 1..(j + 1) * (n + 1)];
-            let mut s = 0.0;
+            let mut s: f64 = 0.0;
             for k in 1..n {
                 for i in 0..3 {
                     let d = (bodies[k][i] - bodies[0][i]) - (reference[k][i] - reference[0][i]);

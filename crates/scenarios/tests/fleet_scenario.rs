@@ -6,8 +6,7 @@ use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::fleet_scenario::{FleetResult, run_fleet_scenario};
 use rollnash_scenarios::output::{
-    fleet_trajectory_header, trajectory_header, write_fleet_metrics_json,
-    write_fleet_trajectory_csv,
+    trajectory_header, write_fleet_metrics_json, write_trajectory_csv,
 };
 use rollnash_scenarios::{Scenario, ScenarioError};
 use std::path::PathBuf;
@@ -221,11 +220,19 @@ fn coalitions_in_a_scenario_file() {
     assert_eq!(r.run.metrics, table.nash.metrics);
 }
 
-/// For two drones the N-drone files have the two-drone files' columns.
+/// For two drones the one header has the paper's columns: the state and input names of
+/// `rollnash_model::index` (the two-drone file as it has always been written).
 #[test]
-fn two_drone_fleet_header_is_the_paper_header() {
-    assert_eq!(fleet_trajectory_header(2), trajectory_header());
-    let h = fleet_trajectory_header(4);
+fn two_drone_header_is_the_paper_header() {
+    use rollnash_model::index::{DISTURBANCE_NAMES, INPUT_NAMES, STATE_NAMES};
+    let mut paper = vec!["t".to_string()];
+    paper.extend(STATE_NAMES.iter().map(|s| s.to_string()));
+    paper.extend(INPUT_NAMES.iter().map(|s| s.to_string()));
+    paper.extend(DISTURBANCE_NAMES.iter().map(|s| s.to_string()));
+    paper.extend(STATE_NAMES.iter().map(|s| format!("ref_{s}")));
+    paper.extend(["T1", "T2", "xP", "yP", "zP", "xQ2", "yQ2", "zQ2"].map(String::from));
+    assert_eq!(trajectory_header(2), paper);
+    let h = trajectory_header(4);
     assert_eq!(h.len(), 1 + 46 + 16 + 3 + 46 + 4 + 3 + 9);
     assert_eq!(&h[h.len() - 3..], ["xQ4", "yQ4", "zQ4"]);
 }
@@ -241,10 +248,10 @@ fn fleet_outputs_round_trip() {
     let r = run(&s);
     let dir = tempfile::tempdir().unwrap();
     let csv_path = dir.path().join("trajectory.csv");
-    write_fleet_trajectory_csv(&csv_path, &r.trajectory).unwrap();
+    write_trajectory_csv(&csv_path, &r.trajectory).unwrap();
     let mut rdr = csv::Reader::from_path(&csv_path).unwrap();
     let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
-    assert_eq!(header, fleet_trajectory_header(3));
+    assert_eq!(header, trajectory_header(3));
     let rows: Vec<Vec<f64>> = rdr
         .records()
         .map(|rec| rec.unwrap().iter().map(|v| v.parse().unwrap()).collect())

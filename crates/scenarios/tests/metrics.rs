@@ -1,7 +1,7 @@
 //! Metrics on hand-made trajectories with known values.
 
 use rollnash_model::index::{ALPHA1, BETA2, pos};
-use rollnash_model::{BodyPositions, NU, NX};
+use rollnash_model::{NU, NX};
 use rollnash_scenarios::{
     DesignReference, Flags, Metrics, SolveTimeStats, Trajectory, compute_metrics,
 };
@@ -26,7 +26,7 @@ fn design() -> DesignReference {
 /// the reference, beta2 -2 deg from the trim, Drone 2 off by (0, 0, -0.3), u = u_eq, tensions (0.5, 3).
 fn two_samples() -> Trajectory {
     let d = design();
-    let mut t = Trajectory::with_capacity(50.0, 2);
+    let mut t = Trajectory::with_capacity(50.0, 2, 2);
     let r = [1.0, 2.0, 3.0];
     for j in 0..2 {
         let mut x = d.x_trim;
@@ -52,16 +52,14 @@ fn two_samples() -> Trajectory {
             drone1[1] + d.drone2_offset[1] + d2[1],
             drone1[2] + d.drone2_offset[2] + d2[2],
         ];
-        t.x.push(x);
-        t.x_ref.push(xr);
-        t.u.push(u);
+        t.x.extend(x);
+        t.x_ref.extend(xr);
+        t.u.extend(u);
         t.w.push([0.0; 3]);
-        t.tension.push(if j == 0 { [1.0, 2.0] } else { [0.5, 3.0] });
-        t.bodies.push(BodyPositions {
-            drone1,
-            payload: [0.0; 3],
-            drone2,
-        });
+        t.tension
+            .extend(if j == 0 { [1.0, 2.0] } else { [0.5, 3.0] });
+        // Payload, Drone 1, Drone 2.
+        t.bodies.extend([[0.0; 3], drone1, drone2]);
         t.solve_s.push(1e-4);
     }
     t
@@ -70,7 +68,8 @@ fn two_samples() -> Trajectory {
 #[test]
 fn known_values() {
     let t = two_samples();
-    let m = compute_metrics(&t, &design(), Flags::default());
+    let d = design();
+    let m = compute_metrics(&t, &d.u_eq, &[[0.0; 3], d.drone2_offset], Flags::default());
     // |e|^2 = 0.25 then 0: sqrt(0.25 / 2).
     assert!(
         (m.pos_rmse_m - 0.125f64.sqrt()).abs() < 1e-15,
@@ -98,8 +97,9 @@ fn known_values() {
 
 #[test]
 fn empty_trajectory_gives_nan_that_survives_json() {
-    let t = Trajectory::with_capacity(50.0, 0);
-    let m = compute_metrics(&t, &design(), Flags::default());
+    let t = Trajectory::with_capacity(50.0, 2, 0);
+    let d = design();
+    let m = compute_metrics(&t, &d.u_eq, &[[0.0; 3], d.drone2_offset], Flags::default());
     assert!(m.pos_rmse_m.is_nan() && m.min_tension_n.is_nan() && m.effort.is_nan());
     let json = serde_json::to_string(&m).unwrap();
     assert!(json.contains("\"pos_rmse_m\":null"), "{json}");

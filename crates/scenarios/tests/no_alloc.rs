@@ -58,7 +58,7 @@ fn allocations_do_not_grow_with_the_run_length() {
     };
     let mut short = real.clone();
     short.samples = 50;
-    let mut buffer = Trajectory::with_capacity(real.f_s, real.samples);
+    let mut buffer = Trajectory::with_capacity(real.f_s, 2, real.samples);
     let count = |r: &rollnash_scenarios::Realization, buf: Trajectory| {
         let before = allocations();
         let res = simulate_into(&plant, r, &mut Constant(u), &opts, buf);
@@ -112,7 +112,7 @@ fn fleet_resolve_run_with_trajectory_allocations_do_not_grow() {
     use rollnash_rhc::RhcSettings;
     use rollnash_scenarios::config::ControllerMode;
     use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
-    use rollnash_scenarios::fleet_sim::{FleetControl, FleetTrajectory, run_fleet};
+    use rollnash_scenarios::fleet_sim::{FleetControl, Trajectory, run_fleet};
     let s = paper_scenario2();
     let real = s.leader_samples(&s.load_files().unwrap()).unwrap();
     let fp = FleetParams::regular(3, &Params::default());
@@ -130,7 +130,7 @@ fn fleet_resolve_run_with_trajectory_allocations_do_not_grow() {
             RhcSettings::default().with_mode(ControllerMode::Resolve),
         )
         .unwrap();
-        let mut traj = FleetTrajectory::default();
+        let mut traj = Trajectory::default();
         let before = allocations();
         let run = run_fleet(&g.fleet, &g.trim, &g, &mut control, &r, 20, Some(&mut traj)).unwrap();
         assert!(run.metrics.flags.completed);
@@ -149,7 +149,7 @@ fn fleet_resolve_run_with_trajectory_allocations_do_not_grow() {
 fn adaptive_runs_allocations_do_not_grow() {
     use rollnash_scenarios::config::{Adaptation, ControllerKind, ControllerMode};
     use rollnash_scenarios::fleet_scenario::{fleet_controller, prepare_fleet};
-    use rollnash_scenarios::fleet_sim::{FleetTrajectory, run_fleet};
+    use rollnash_scenarios::fleet_sim::{Trajectory, run_fleet};
     use rollnash_scenarios::schedule::{DesignSchedule, Schedule, ScheduleSet, ScheduleSpec};
     let mut s = rollnash_scenarios::paper_scenario1();
     s.drones = Some(2);
@@ -179,7 +179,7 @@ fn adaptive_runs_allocations_do_not_grow() {
             let mut leader = setup.leader.clone();
             leader.samples = samples;
             let mut control = fleet_controller(&sc, &setup).unwrap();
-            let mut traj = FleetTrajectory::default();
+            let mut traj = Trajectory::default();
             let before = allocations();
             let run = run_fleet(
                 &setup.plant,

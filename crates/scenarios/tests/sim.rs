@@ -34,7 +34,7 @@ fn trim_input_holds_the_trim_state() {
     assert_eq!(r.trajectory.len(), 200);
     assert!(r.metrics.flags.ok(), "{:?}", r.metrics.flags);
     let mut worst: f64 = 0.0;
-    for x in &r.trajectory.x {
+    for x in r.trajectory.x.chunks_exact(NX) {
         for k in 0..NX {
             worst = worst.max((x[k] - real.x0[k]).abs());
         }
@@ -104,7 +104,7 @@ fn destabilizing_controller_is_flagged_as_diverged() {
     );
     assert_eq!(flags.samples, r.trajectory.len());
     // The recorded samples are all finite and within the bound.
-    for x in &r.trajectory.x {
+    for x in r.trajectory.x.chunks_exact(NX) {
         assert!(x.iter().all(|v| v.is_finite()));
         assert!(x[pos(PHI1)].abs() <= 80f64.to_radians());
     }
@@ -269,7 +269,7 @@ fn outputs_are_written() {
     let s = paper_scenario1();
     let (plant, real) = realize(&s);
     let mut c = Constant(real.design.u_eq);
-    let mut r = simulate(
+    let r = simulate(
         &plant,
         &real,
         &mut c,
@@ -278,7 +278,6 @@ fn outputs_are_written() {
             ..SimOptions::default()
         },
     );
-    r.trajectory.x.truncate(400);
     let dir = std::env::temp_dir().join(format!("rollnash-scen-out-{}", std::process::id()));
     write_outputs(&dir, &r).unwrap();
     let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
@@ -295,7 +294,7 @@ fn outputs_are_written() {
     // Row 100: exact round trip of the state and the disturbance.
     let f: Vec<f64> = rows[100].split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(f[0], 2.0);
-    assert_eq!(&f[1..27], &r.trajectory.x[100][..]);
+    assert_eq!(&f[1..27], r.trajectory.state(100));
     assert_eq!(&f[35..38], &r.trajectory.w[100][..]);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();

@@ -300,7 +300,10 @@ fn shipped_turning_star() {
             "turning star {kind:?} fixed: diverged at t = {} s: {}",
             d.t_s, d.reason
         );
-        assert!(d.t_s > 5.0 && d.reason.contains("beyond 80 deg"), "{d:?}");
+        assert!(
+            d.t_s > 5.0 && d.reason.contains("deg from its reference (bound 80 deg)"),
+            "{d:?}"
+        );
         let frozen = run(&with(&s, kind, Adaptation::Frozen));
         let ltv = run(&with(&s, kind, Adaptation::Ltv));
         for (a, r) in [("frozen", &frozen), ("ltv", &ltv)] {

@@ -1,36 +1,47 @@
-//! The closed loop of N drones on the nonlinear N-drone model (docs/multi-drone.md).
+//! The one closed loop of the workspace (docs/multi-drone.md): every run, of any number of
+//! drones, with or without practical constraints, schedules and adaptation, steps through
+//! `run_loop` on a [`Plant`]: the N-drone model, or the closed-form two-drone model where it
+//! applies ([`run_fleet_with`]).
 //!
 //! The controller is a [`FleetControl`]: a fixed linear state feedback `u = u_eq - K (x - x_ref)`
 //! (the LQR, or the rolling Nash first-stage gain in `cached` mode, which for this time-invariant
-//! game gives the controls of `resolve` to round-off), or the rolling Nash controller itself
+//! game gives the controls of `resolve` to round-off), the rolling Nash controller itself
 //! (`rollnash_rhc::RollingNash`), which solves the game at every sample in `resolve` mode and reads
-//! the reference over its horizon with reference preview. The plant is integrated by RK4 with
-//! sub-steps, the input and the disturbance held over each period.
+//! the reference over its horizon with reference preview, or a scheduled controller; or a two-drone
+//! [`crate::controller::Controller`] ([`crate::sim::simulate`]). The plant is integrated by RK4
+//! with sub-steps, the input and the disturbance held over each period.
 //!
-//! The run follows a scenario's [`LeaderSamples`]: Drone 1's reference and start position and the
-//! disturbance; every other state's reference is the design trim, and the start state is the
-//! plant's trim with Drone 1 at its start position, at rest.
+//! An N-drone run follows a scenario's [`LeaderSamples`]: Drone 1's reference and start position
+//! and the disturbance; every other state's reference is the design trim (or the scheduled point's,
+//! or a scheduled formation's), and the start state is the plant's trim with Drone 1 at its start
+//! position, at rest.
 //!
-//! Metrics (docs/conventions.md, section 14), as the one [`Metrics`] type of the workspace:
-//! `pos_rmse_m` of Drone 1; `swing_rmse_deg` over all 2N cable angles; `formation_rmse_m` over
-//! every follower's position relative to Drone 1; `effort`, `effort_delta` over the whole input
-//! vector; tensions from each drone's own equation, with the first slack cable and its time in the
-//! flags. A run that diverges, or whose controller fails, stops and is flagged.
+//! Checks and flags (the bounds of [`SimOptions`]): every state x[j], j = 0..M, is checked before
+//! it is used (x[0] as the start state, x[M] after the last period) for non-finite values, Drone 1
+//! beyond its bound from the reference and any angle beyond its bound; a failing model evaluation,
+//! a controller error or a non-finite input stop the run; a slack cable is flagged with its first
+//! time and the run goes on.
+//!
+//! Metrics (docs/conventions.md, section 14), as the one [`Metrics`] type of the workspace, from
+//! the one implementation of their sums (`crate::metrics`): `pos_rmse_m` of Drone 1;
+//! `swing_rmse_deg` over all 2N cable angles; `formation_rmse_m` over every follower's position
+//! relative to Drone 1; `effort`, `effort_delta` over the whole input vector; tensions from each
+//! drone's own equation, with the first slack cable and its time in the flags.
 
 use crate::constraints::{Constraints, ConstraintsReport};
 use crate::fleet_design::FleetGains;
 use crate::fleet_schedule::{FleetSchedule, LtvLqr, LtvNash};
-use crate::metrics::Metrics;
-use crate::realize::LeaderSamples;
-use crate::sim::SolveTimeStats;
+use crate::metrics::{MetricSums, Metrics, Sample};
+use crate::realize::{FormationReference, LeaderSamples};
+pub use crate::trajectory::Trajectory;
 use crate::trajectory::{EventFlag, Flags, SlackFlag};
-use faer::Mat;
+use faer::MatRef;
 use nalgebra::DMatrix;
 use rollnash_linearize::FleetTrim;
 use rollnash_model::integrate::Rk4Scratch;
-use rollnash_model::{Fleet, FleetError, Model, Plant, two_drone_params};
+use rollnash_model::{Fleet, FleetError, FleetLayout, Model, Plant, fmt_num, two_drone_params};
 use rollnash_rhc::{RhcError, RollingNash};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -107,68 +118,6 @@ impl FleetControl {
     }
 }
 
-/// The recorded samples of an N-drone run, one row per control sample j (t = j / f_s); every
-/// per-sample vector is stored row after row in one buffer.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FleetTrajectory {
-    /// Control frequency f_s (Hz).
-    pub f_s: f64,
-    /// Drones N.
-    pub drones: usize,
-    /// States x[j] (n = 6 + 10N each).
-    pub x: Vec<f64>,
-    /// Inputs u[j] (4N each, drone order, trim included).
-    pub u: Vec<f64>,
-    /// Disturbances w[j].
-    pub w: Vec<[f64; 3]>,
-    /// References x_ref[j] (n each).
-    pub x_ref: Vec<f64>,
-    /// Cable tensions T_1..T_N at (x[j], u[j], w[j]) (N each).
-    pub tension: Vec<f64>,
-    /// Payload, then Drone 1..N positions at x[j] (N + 1 each, plant geometry, ground frame).
-    pub bodies: Vec<[f64; 3]>,
-    /// Wall time of each control call (s); statistics only.
-    pub solve_s: Vec<f64>,
-    /// With sensors: the measured (or estimated) state the links carry (n each); else empty.
-    pub estimate: Vec<f64>,
-    /// With actuator limits: the commanded inputs before the limits (4N each); else empty (the
-    /// plant's inputs are `u`).
-    pub command: Vec<f64>,
-    /// With wind: the air velocity held over the sample (m/s, ground frame); else empty.
-    pub air: Vec<[f64; 3]>,
-    /// With wind: the drag at x[j] on the payload, then on Drone 1..N (N + 1 each, N, ground
-    /// frame); else empty.
-    pub drag: Vec<[f64; 3]>,
-}
-
-impl FleetTrajectory {
-    fn reserve(&mut self, samples: usize, n: usize) {
-        let (nx, nu) = (6 + 10 * n, 4 * n);
-        self.x.reserve(samples * nx);
-        self.u.reserve(samples * nu);
-        self.w.reserve(samples);
-        self.x_ref.reserve(samples * nx);
-        self.tension.reserve(samples * n);
-        self.bodies.reserve(samples * (n + 1));
-        self.solve_s.reserve(samples);
-    }
-
-    /// Number of recorded samples.
-    pub fn len(&self) -> usize {
-        self.w.len()
-    }
-
-    /// True when no sample was recorded.
-    pub fn is_empty(&self) -> bool {
-        self.w.is_empty()
-    }
-
-    /// Time of sample j (s), j / f_s.
-    pub fn time(&self, j: usize) -> f64 {
-        j as f64 / self.f_s
-    }
-}
-
 /// How an N-drone run ended, and what it measured.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FleetRun {
@@ -190,111 +139,334 @@ pub struct FleetRun {
     pub reference_path: Vec<[f64; 2]>,
 }
 
-/// Divergence bounds, as in the two-drone closed loop (`crate::sim::SimOptions`).
-const MAX_POSITION_ERROR_M: f64 = 10.0;
-const MAX_ANGLE_ERROR_DEG: f64 = 80.0;
+/// Closed-loop settings (the defaults are the conventions' and the documented divergence bounds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimOptions {
+    /// RK4 sub-steps per control period (default 20, i.e. 1 kHz at f_s = 50 Hz).
+    pub substeps: usize,
+    /// Divergence bound on |xi_Q1 - r| (m, default 10).
+    pub max_position_error_m: f64,
+    /// Divergence bound on each angle's deviation from its reference value (deg, default 80; the ZYX
+    /// Euler angles are singular at theta = 90 deg and alpha_i at beta_i = 90 deg).
+    pub max_angle_error_deg: f64,
+}
 
-/// The reference states x_ref[j], j = 0..M-1+N, as columns: the design trim with Drone 1's
-/// position and velocity replaced by the leader's.
-/// With a scheduled formation (`leader.formation`), the states past Drone 1's are the turned
-/// formation's at each sample instead.
-fn reference_columns(trim: &FleetTrim, leader: &LeaderSamples) -> Mat<f64> {
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            substeps: 20,
+            max_position_error_m: 10.0,
+            max_angle_error_deg: 80.0,
+        }
+    }
+}
+
+/// Wall-time statistics of the control calls against the real-time budget 1 / f_s.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveTimeStats {
+    /// Number of control calls timed.
+    pub count: usize,
+    /// Median (s); the mean of the two middle values for an even count.
+    pub median_s: f64,
+    /// 99th percentile (s), nearest rank: the ceil(0.99 count)-th smallest.
+    pub p99_s: f64,
+    /// Maximum (s).
+    pub max_s: f64,
+    /// The budget, one control period 1 / f_s (s).
+    pub budget_s: f64,
+    /// Number of calls slower than the budget.
+    pub over_budget: usize,
+}
+
+impl SolveTimeStats {
+    /// Statistics of `times` (s) against `budget_s`.
+    pub fn from_times(times: &[f64], budget_s: f64) -> Self {
+        let n = times.len();
+        if n == 0 {
+            return Self {
+                budget_s,
+                ..Self::default()
+            };
+        }
+        let mut s = times.to_vec();
+        s.sort_unstable_by(f64::total_cmp);
+        let median_s = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
+        let rank = ((0.99 * n as f64).ceil() as usize).clamp(1, n);
+        Self {
+            count: n,
+            median_s,
+            p99_s: s[rank - 1],
+            max_s: s[n - 1],
+            budget_s,
+            over_budget: s.iter().filter(|&&t| t > budget_s).count(),
+        }
+    }
+}
+
+/// The largest |coordinate| (m) of Drone 1's position a run accepts. The state holds absolute
+/// positions, so far from the origin double precision (relative 2.2e-16) cannot resolve the
+/// formation: at 1e6 m a position is resolved to 2e-10 m, at 1e16 m not to the 1 m of a cable,
+/// and a start at 1e300 m would report a perfect run of a formation that no longer exists.
+pub const MAX_ABS_POSITION_M: f64 = 1e6;
+
+/// Why Drone 1's position `p` is beyond [`MAX_ABS_POSITION_M`], or None.
+fn position_beyond_range(p: [f64; 3]) -> Option<String> {
+    let (axis, v) = ["x", "y", "z"]
+        .into_iter()
+        .zip(p)
+        .find(|(_, v)| v.abs() > MAX_ABS_POSITION_M)?;
+    Some(format!(
+        "Drone 1's {axis} = {} m is beyond the +-{} m a run resolves (double precision loses the formation's geometry there)",
+        fmt_num(v),
+        fmt_num(MAX_ABS_POSITION_M)
+    ))
+}
+
+/// `v` with `digits` decimals when that is short (|v| < 1e6), else as [`fmt_num`] (1e300, not
+/// 300 digits).
+fn fmt_fixed(v: f64, digits: usize) -> String {
+    if v.is_finite() && v.abs() < 1e6 {
+        format!("{v:.digits$}")
+    } else {
+        fmt_num(v)
+    }
+}
+
+/// The reference states x_ref[j], j = 0..M-1+N, column after column (n values each): the design
+/// trim with Drone 1's position and velocity replaced by the leader's. With a scheduled formation
+/// (`leader.formation`), the states past Drone 1's are the turned formation's at each sample.
+fn reference_columns(trim: &FleetTrim, leader: &LeaderSamples) -> Vec<f64> {
     let nx = trim.x.len();
-    Mat::from_fn(nx, leader.refs.len(), |i, j| {
-        let r = &leader.refs[j];
-        match i {
+    let mut refs = Vec::with_capacity(nx * leader.refs.len());
+    for (j, r) in leader.refs.iter().enumerate() {
+        refs.extend((0..nx).map(|i| match i {
             0 | 2 | 4 => r.position_m[i / 2],
             1 | 3 | 5 => r.velocity_m_s[i / 2],
             _ => match &leader.formation {
                 Some(f) => f.x[f.point_at(j)][i],
                 None => trim.x[i],
             },
-        }
-    })
+        }));
+    }
+    refs
 }
 
-/// The per-sample state of an adaptive controller: its scheduled point and horizon at sample j.
-fn advance(control: &mut FleetControl, j: usize) -> Result<(), String> {
-    match control {
-        FleetControl::Ltv(l) => l.advance(j).map_err(|e| e.to_string()),
-        FleetControl::LtvLqr(l) => l.advance(j).map_err(|e| e.to_string()),
-        _ => Ok(()),
+/// What the one closed loop runs, in the plant's state order ([`rollnash_model::FleetLayout`]):
+/// the sampled scenario and the design side it regulates to. [`run_plant`] builds it from a
+/// scenario's [`LeaderSamples`] and the design trim, [`crate::sim::simulate`] from a two-drone
+/// [`crate::realize::Realization`].
+pub(crate) struct LoopPlan<'a> {
+    /// Control frequency f_s (Hz).
+    pub f_s: f64,
+    /// The samples M asked for (a run with fewer references or disturbances stops earlier and is
+    /// not complete).
+    pub samples: usize,
+    /// The start state x[0] (n).
+    pub x0: &'a [f64],
+    /// The design trim's state: the reference of every state past Drone 1's position and velocity
+    /// when the run has a schedule (n).
+    pub x_trim: &'a [f64],
+    /// The design trim's input u_eq: the efforts are measured about it (4N).
+    pub u_trim: &'a [f64],
+    /// Drone 1..N's positions relative to Drone 1 at the design trim (Drone 1's zero): the
+    /// formation is measured against them.
+    pub offsets: &'a [[f64; 3]],
+    /// The reference states x_ref[j], j = 0..M-1+N, column after column (n values each).
+    pub refs: &'a [f64],
+    /// The disturbance w[j], j = 0..M-1.
+    pub w: &'a [[f64; 3]],
+    /// The plant's payload mass at each sample, when scheduled.
+    pub plant_payload_kg: Option<&'a [f64]>,
+    /// The formation a scheduled alpha_F asks for.
+    pub formation: Option<&'a FormationReference>,
+}
+
+/// A controller of the one closed loop: the N-drone [`FleetControl`], or a two-drone
+/// [`Controller`] ([`crate::sim::simulate`]).
+pub(crate) trait LoopControl {
+    /// [`FleetError::Length`] when the controller's sizes differ from the plant's (N drones,
+    /// n states, `nu` inputs).
+    fn check_sizes(&self, n: usize, nx: usize, nu: usize) -> Result<(), FleetError>;
+    /// How many reference columns from sample j on the law reads (at least 1).
+    fn window(&self) -> usize;
+    /// The scheduled designs an adaptive controller follows.
+    fn schedule(&self) -> Option<&Arc<FleetSchedule>>;
+    /// The stateful part of sample j, once per sample (an adaptive controller's scheduled point).
+    fn advance(&mut self, j: usize) -> Result<(), String>;
+    /// The input at sample j from the state `x` the controller sees, into `u` (drone order, trim
+    /// included); pure in `x` once [`LoopControl::advance`] has run for j, so that every drone of
+    /// a distributed execution can evaluate it on its own information. `scratch` holds 4N values
+    /// the law may use.
+    fn law(
+        &mut self,
+        sample: &LawSample<'_>,
+        x: &[f64],
+        scratch: &mut [f64],
+        u: &mut [f64],
+    ) -> Result<(), String>;
+}
+
+/// What a control law reads at one sample besides the state.
+pub(crate) struct LawSample<'a> {
+    /// The sample j.
+    pub j: usize,
+    /// The reference x_ref[j].
+    pub x_ref: &'a [f64],
+    /// The trim input of the scheduled point (the design's without a schedule).
+    pub base_u: &'a [f64],
+    /// The design trim input.
+    pub trim_u: &'a [f64],
+    /// The reference columns j.. of the window (n values each).
+    pub window: &'a [f64],
+}
+
+/// `u = u_trim - gain (x - x_ref)`.
+fn feedback(gain: &DMatrix<f64>, u_trim: &[f64], x: &[f64], x_ref: &[f64], u: &mut [f64]) {
+    for (r, ur) in u.iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for c in 0..x.len() {
+            acc += gain[(r, c)] * (x[c] - x_ref[c]);
+        }
+        *ur = u_trim[r] - acc;
     }
 }
 
-/// The control law at sample j from the state `x` the controller sees, into `u` (drone order,
-/// trim included). Pure in `x` once [`advance`] has run for j, so that every drone of a
-/// distributed execution can evaluate it on its own information.
-fn control_law(
-    control: &mut FleetControl,
-    j: usize,
-    x: &[f64],
-    x_ref: &[f64],
-    base: &FleetTrim,
-    trim: &FleetTrim,
-    refs: &Mat<f64>,
-    window: usize,
-    u_game: &mut [f64],
-    u: &mut [f64],
-) -> Result<(), String> {
-    let (nu, nx) = (u.len(), x.len());
-    match control {
-        FleetControl::Feedback { gain } => {
-            for r in 0..nu {
-                let mut acc = 0.0;
-                for c in 0..nx {
-                    acc += gain[(r, c)] * (x[c] - x_ref[c]);
-                }
-                u[r] = trim.u[r] - acc;
+/// [`FleetError::Length`] unless `expected == found`.
+fn same(what: &'static str, expected: usize, found: usize) -> Result<(), FleetError> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(FleetError::Length {
+            what,
+            expected,
+            found,
+        })
+    }
+}
+
+impl LoopControl for FleetControl {
+    fn check_sizes(&self, n: usize, nx: usize, nu: usize) -> Result<(), FleetError> {
+        let scheduled = |s: &FleetSchedule| {
+            for d in &s.designs {
+                same("scheduled design drones", n, d.fleet.layout().drones())?;
             }
-        }
-        FleetControl::Rolling { nash, rows } => {
-            let k = window.min(refs.ncols() - j);
-            nash.control(x, refs.subcols(j, k), u_game)
-                .map_err(|e| e.to_string())?;
-            for (r, &d) in rows.iter().enumerate() {
-                u[d] = u_game[r];
+            Ok(())
+        };
+        match self {
+            FleetControl::Feedback { gain } => {
+                same("gain rows", nu, gain.nrows())?;
+                same("gain columns", nx, gain.ncols())
             }
-        }
-        FleetControl::Frozen { schedule, lqr } => {
-            let d = &schedule.designs[schedule.point_at(j)];
-            let gain = if *lqr { &d.lqr } else { &d.nash_drone_order };
-            for r in 0..nu {
-                let mut acc = 0.0;
-                for c in 0..nx {
-                    acc += gain[(r, c)] * (x[c] - x_ref[c]);
-                }
-                u[r] = d.trim.u[r] - acc;
+            FleetControl::Rolling { nash, rows } => {
+                same("controller state", nx, nash.state_dim())?;
+                same("controller input", nu, nash.input_dim())?;
+                same("controller input order", nu, rows.len())
             }
-        }
-        FleetControl::Ltv(l) => {
-            for i in 0..nx {
-                l.x_delta[i] = x[i] - x_ref[i];
+            FleetControl::Frozen { schedule, .. } => scheduled(schedule),
+            FleetControl::LtvLqr(l) => {
+                same("controller state", nx, l.x_delta.len())?;
+                same("controller input", nu, l.du.len())?;
+                scheduled(&l.schedule)
             }
-            l.solver
-                .first_stage_input(&l.x_delta, &mut l.du)
-                .map_err(|e| e.to_string())?;
-            for (r, &d) in l.rows.iter().enumerate() {
-                u[d] = base.u[d] + l.du[r];
+            FleetControl::Ltv(l) => {
+                same("controller state", nx, l.solver.game().state_dim())?;
+                same("controller input order", nu, l.rows.len())?;
+                scheduled(&l.schedule)
             }
-        }
-        FleetControl::LtvLqr(l) => {
-            for i in 0..nx {
-                l.x_delta[i] = x[i] - x_ref[i];
-            }
-            l.first_input().map_err(|e| e.to_string())?;
-            for r in 0..nu {
-                u[r] = base.u[r] + l.du[r];
-            }
+        }?;
+        let rows: Option<&Vec<usize>> = match self {
+            FleetControl::Rolling { rows, .. } => Some(rows),
+            FleetControl::Ltv(l) => Some(&l.rows),
+            _ => None,
+        };
+        match rows.and_then(|r| r.iter().find(|&&r| r >= nu)) {
+            Some(&found) => Err(FleetError::Length {
+                what: "controller input order entry",
+                expected: nu,
+                found,
+            }),
+            None => Ok(()),
         }
     }
-    Ok(())
+
+    fn window(&self) -> usize {
+        FleetControl::window(self)
+    }
+
+    fn schedule(&self) -> Option<&Arc<FleetSchedule>> {
+        match self {
+            FleetControl::Frozen { schedule, .. } => Some(schedule),
+            FleetControl::Ltv(l) => Some(&l.schedule),
+            FleetControl::LtvLqr(l) => Some(&l.schedule),
+            _ => None,
+        }
+    }
+
+    fn advance(&mut self, j: usize) -> Result<(), String> {
+        match self {
+            FleetControl::Ltv(l) => l.advance(j).map_err(|e| e.to_string()),
+            FleetControl::LtvLqr(l) => l.advance(j).map_err(|e| e.to_string()),
+            _ => Ok(()),
+        }
+    }
+
+    fn law(
+        &mut self,
+        s: &LawSample<'_>,
+        x: &[f64],
+        scratch: &mut [f64],
+        u: &mut [f64],
+    ) -> Result<(), String> {
+        let nx = x.len();
+        match self {
+            FleetControl::Feedback { gain } => feedback(gain, s.trim_u, x, s.x_ref, u),
+            FleetControl::Rolling { nash, rows } => {
+                let window = MatRef::from_column_major_slice(s.window, nx, s.window.len() / nx);
+                // The game's inputs in game order, then scattered to drone order.
+                nash.control(x, window, scratch)
+                    .map_err(|e| e.to_string())?;
+                for (r, &d) in rows.iter().enumerate() {
+                    u[d] = scratch[r];
+                }
+            }
+            FleetControl::Frozen { schedule, lqr } => {
+                let d = &schedule.designs[schedule.point_at(s.j)];
+                let gain = if *lqr { &d.lqr } else { &d.nash_drone_order };
+                feedback(gain, &d.trim.u, x, s.x_ref, u)
+            }
+            FleetControl::Ltv(l) => {
+                for i in 0..nx {
+                    l.x_delta[i] = x[i] - s.x_ref[i];
+                }
+                l.solver
+                    .first_stage_input(&l.x_delta, &mut l.du)
+                    .map_err(|e| e.to_string())?;
+                for (r, &d) in l.rows.iter().enumerate() {
+                    u[d] = s.base_u[d] + l.du[r];
+                }
+            }
+            FleetControl::LtvLqr(l) => {
+                for i in 0..nx {
+                    l.x_delta[i] = x[i] - s.x_ref[i];
+                }
+                l.first_input().map_err(|e| e.to_string())?;
+                for r in 0..u.len() {
+                    u[r] = s.base_u[r] + l.du[r];
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Runs the closed loop of the `plant` started at its trim `plant_trim` (Drone 1 moved to the
 /// leader's start, at rest) with `control` designed at `design`, over `leader`'s samples, with
-/// `substeps` RK4 steps per period. When `trajectory` is given, every sample is recorded into it
-/// (cleared first).
+/// `substeps` RK4 steps per period and the divergence bounds of [`SimOptions`]. When `trajectory`
+/// is given, every sample is recorded into it (cleared first).
 ///
 /// Allocation-free per sample: every buffer is sized before the loop.
 ///
@@ -308,7 +480,7 @@ pub fn run_fleet(
     control: &mut FleetControl,
     leader: &LeaderSamples,
     substeps: usize,
-    trajectory: Option<&mut FleetTrajectory>,
+    trajectory: Option<&mut Trajectory>,
 ) -> Result<FleetRun, FleetError> {
     run_fleet_with(
         plant, plant_trim, design, control, leader, substeps, None, trajectory,
@@ -334,7 +506,7 @@ pub fn run_fleet_with(
     leader: &LeaderSamples,
     substeps: usize,
     constraints: Option<&mut Constraints>,
-    trajectory: Option<&mut FleetTrajectory>,
+    trajectory: Option<&mut Trajectory>,
 ) -> Result<FleetRun, FleetError> {
     let windy = constraints.as_deref().is_some_and(|c| c.wind.is_some());
     let closed_form = two_drone_params(plant.params())
@@ -364,7 +536,9 @@ pub fn run_fleet_with(
     }
 }
 
-/// The closed loop on any [`Plant`] (module docs; [`run_fleet_with`] picks the plant model).
+/// The closed loop of a scenario's leader samples on any [`Plant`] ([`run_fleet_with`] picks the
+/// plant model): the start state is `plant_trim` with Drone 1 at the leader's start, at rest; the
+/// reference is `design`'s trim with Drone 1's position and velocity the leader's.
 ///
 /// # Errors
 /// As [`run_fleet`].
@@ -376,115 +550,16 @@ pub fn run_plant<P: Plant>(
     leader: &LeaderSamples,
     substeps: usize,
     constraints: Option<&mut Constraints>,
-    mut trajectory: Option<&mut FleetTrajectory>,
+    trajectory: Option<&mut Trajectory>,
 ) -> Result<FleetRun, FleetError> {
-    let mut constraints = constraints.filter(|c| !c.is_none());
     let lay = plant.layout();
     let (n, nx, nu) = (lay.drones(), lay.nx(), lay.nu());
     let trim = &design.trim;
-    let mut sizes = vec![
-        ("design drones", n, design.fleet.layout().drones()),
-        ("design trim x", nx, trim.x.len()),
-        ("design trim u", nu, trim.u.len()),
-        ("plant trim x", nx, plant_trim.x.len()),
-    ];
-    match control {
-        FleetControl::Feedback { gain } => {
-            sizes.push(("gain rows", nu, gain.nrows()));
-            sizes.push(("gain columns", nx, gain.ncols()));
-        }
-        FleetControl::Rolling { nash, rows } => {
-            sizes.push(("controller state", nx, nash.state_dim()));
-            sizes.push(("controller input", nu, nash.input_dim()));
-            sizes.push(("controller input order", nu, rows.len()));
-        }
-        FleetControl::Frozen { schedule, .. } => {
-            for d in &schedule.designs {
-                sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
-            }
-        }
-        FleetControl::LtvLqr(l) => {
-            sizes.push(("controller state", nx, l.x_delta.len()));
-            sizes.push(("controller input", nu, l.du.len()));
-            for d in &l.schedule.designs {
-                sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
-            }
-        }
-        FleetControl::Ltv(l) => {
-            sizes.push(("controller state", nx, l.solver.game().state_dim()));
-            sizes.push(("controller input order", nu, l.rows.len()));
-            for d in &l.schedule.designs {
-                sizes.push(("scheduled design drones", n, d.fleet.layout().drones()));
-            }
-        }
-    }
-    if let Some(f) = &leader.formation {
-        if f.point.is_empty() || f.x.is_empty() {
-            return Err(FleetError::Length {
-                what: "formation reference samples",
-                expected: leader.refs.len(),
-                found: f.point.len(),
-            });
-        }
-        for (x, o) in f.x.iter().zip(&f.offsets) {
-            sizes.push(("formation reference state", nx, x.len()));
-            sizes.push(("formation reference drones", n, o.len()));
-        }
-        if let Some(&p) = f
-            .point
-            .iter()
-            .find(|&&p| p >= f.x.len() || p >= f.offsets.len())
-        {
-            sizes.push(("formation reference point", f.x.len(), p));
-        }
-    }
-    let scheduled = match &*control {
-        FleetControl::Frozen { schedule, .. } => Some(schedule),
-        FleetControl::Ltv(l) => Some(&l.schedule),
-        FleetControl::LtvLqr(l) => Some(&l.schedule),
-        _ => None,
-    };
-    if let Some(sch) = scheduled {
-        if sch.point.is_empty() || sch.designs.is_empty() {
-            return Err(FleetError::Length {
-                what: "scheduled design samples",
-                expected: leader.refs.len(),
-                found: sch.point.len(),
-            });
-        }
-        if let Some(&p) = sch.point.iter().find(|&&p| p >= sch.designs.len()) {
-            sizes.push(("scheduled design point", sch.designs.len(), p));
-        }
-        for d in &sch.designs {
-            sizes.push(("scheduled trim x", nx, d.trim.x.len()));
-            sizes.push(("scheduled trim u", nu, d.trim.u.len()));
-        }
-    }
-    for (what, expected, found) in sizes {
-        if expected != found {
-            return Err(FleetError::Length {
-                what,
-                expected,
-                found,
-            });
-        }
-    }
-    let rows_of: Option<&Vec<usize>> = match &*control {
-        FleetControl::Rolling { rows, .. } => Some(rows),
-        FleetControl::Ltv(l) => Some(&l.rows),
-        _ => None,
-    };
-    if let Some(rows) = rows_of
-        && let Some(&found) = rows.iter().find(|&&r| r >= nu)
-    {
-        return Err(FleetError::Length {
-            what: "controller input order entry",
-            expected: nu,
-            found,
-        });
-    }
-    let samples = leader.samples.min(leader.w.len()).min(leader.refs.len());
-    // The followers' positions relative to Drone 1 at the design trim.
+    same("design drones", n, design.fleet.layout().drones())?;
+    same("design trim x", nx, trim.x.len())?;
+    same("design trim u", nu, trim.u.len())?;
+    same("plant trim x", nx, plant_trim.x.len())?;
+    // The drones' positions relative to Drone 1 at the design trim.
     let q_trim: Vec<f64> = (0..lay.nq()).map(|i| trim.x[2 * i]).collect();
     let trim_pos = design.fleet.positions(&q_trim)?;
     let offsets: Vec<[f64; 3]> = trim_pos
@@ -492,58 +567,163 @@ pub fn run_plant<P: Plant>(
         .iter()
         .map(|d| std::array::from_fn(|i| d[i] - trim_pos.drones[0][i]))
         .collect();
+    let mut x0 = plant_trim.x.clone();
+    for i in 0..3 {
+        x0[2 * i] = leader.start_m[i];
+        x0[2 * i + 1] = 0.0;
+    }
     let refs = reference_columns(trim, leader);
-    let window = control.window();
-    // The scheduled designs an adaptive controller follows (an Arc clone, not a copy).
-    let schedule: Option<Arc<FleetSchedule>> = match control {
-        FleetControl::Frozen { schedule, .. } => Some(schedule.clone()),
-        FleetControl::Ltv(l) => Some(l.schedule.clone()),
-        FleetControl::LtvLqr(l) => Some(l.schedule.clone()),
-        _ => None,
+    let plan = LoopPlan {
+        f_s: leader.f_s,
+        samples: leader.samples,
+        x0: &x0,
+        x_trim: &trim.x,
+        u_trim: &trim.u,
+        offsets: &offsets,
+        refs: &refs,
+        w: &leader.w,
+        plant_payload_kg: leader.plant_payload_kg.as_deref(),
+        formation: leader.formation.as_deref(),
     };
+    let opts = SimOptions {
+        substeps,
+        ..SimOptions::default()
+    };
+    run_loop(plant, &plan, control, &opts, constraints, trajectory)
+}
+
+/// Why the state `x` at sample j is out of the documented bounds against `x_ref` (the start state
+/// at j = 0), or None.
+fn out_of_bounds(x: &[f64], x_ref: &[f64], lay: &FleetLayout, opts: &SimOptions) -> Option<String> {
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        let names = lay.state_names();
+        let name = names.get(k).map_or("?", String::as_str);
+        return Some(format!("non-finite state x[{k}] ({name}) = {}", x[k]));
+    }
+    if let Some(reason) = position_beyond_range([x[0], x[2], x[4]]) {
+        return Some(reason);
+    }
+    let mut d2 = 0.0;
+    for i in 0..3 {
+        let e = x[2 * i] - x_ref[2 * i];
+        d2 += e * e;
+    }
+    if d2.sqrt() > opts.max_position_error_m {
+        return Some(format!(
+            "Drone 1 is {} m from its reference (bound {} m)",
+            fmt_fixed(d2.sqrt(), 3),
+            fmt_num(opts.max_position_error_m)
+        ));
+    }
+    let bound = opts.max_angle_error_deg.to_radians();
+    for c in 3..lay.nq() {
+        let e = x[2 * c] - x_ref[2 * c];
+        if e.abs() > bound {
+            return Some(format!(
+                "{} is {} deg from its reference (bound {} deg)",
+                lay.coord_names()[c],
+                fmt_fixed(e.to_degrees(), 1),
+                fmt_num(opts.max_angle_error_deg)
+            ));
+        }
+    }
+    None
+}
+
+/// The one closed loop (module docs): `plan` on `plant` with `control`, the practical
+/// `constraints` between them, every sample recorded into `trajectory` when given.
+pub(crate) fn run_loop<P: Plant, C: LoopControl + ?Sized>(
+    plant: &P,
+    plan: &LoopPlan<'_>,
+    control: &mut C,
+    opts: &SimOptions,
+    constraints: Option<&mut Constraints>,
+    mut trajectory: Option<&mut Trajectory>,
+) -> Result<FleetRun, FleetError> {
+    let mut constraints = constraints.filter(|c| !c.is_none());
+    let lay = plant.layout();
+    let (n, nx, nu) = (lay.drones(), lay.nx(), lay.nu());
+    same("start state", nx, plan.x0.len())?;
+    same("design trim x", nx, plan.x_trim.len())?;
+    same("design trim u", nu, plan.u_trim.len())?;
+    same("design trim drone offsets", n, plan.offsets.len())?;
+    same(
+        "reference columns of n states",
+        0,
+        plan.refs.len() % nx.max(1),
+    )?;
+    control.check_sizes(n, nx, nu)?;
+    let ref_cols = plan.refs.len() / nx.max(1);
+    if let Some(f) = plan.formation {
+        if f.point.is_empty() || f.x.is_empty() {
+            return Err(FleetError::Length {
+                what: "formation reference samples",
+                expected: ref_cols,
+                found: f.point.len(),
+            });
+        }
+        for (x, o) in f.x.iter().zip(&f.offsets) {
+            same("formation reference state", nx, x.len())?;
+            same("formation reference drones", n, o.len())?;
+        }
+        if let Some(&p) = f
+            .point
+            .iter()
+            .find(|&&p| p >= f.x.len() || p >= f.offsets.len())
+        {
+            same("formation reference point", f.x.len(), p)?;
+        }
+    }
+    // The scheduled designs an adaptive controller follows (an Arc clone, not a copy).
+    let schedule: Option<Arc<FleetSchedule>> = control.schedule().cloned();
+    if let Some(sch) = &schedule {
+        if sch.point.is_empty() || sch.designs.is_empty() {
+            return Err(FleetError::Length {
+                what: "scheduled design samples",
+                expected: ref_cols,
+                found: sch.point.len(),
+            });
+        }
+        if let Some(&p) = sch.point.iter().find(|&&p| p >= sch.designs.len()) {
+            same("scheduled design point", sch.designs.len(), p)?;
+        }
+        for d in &sch.designs {
+            same("scheduled trim x", nx, d.trim.x.len())?;
+            same("scheduled trim u", nu, d.trim.u.len())?;
+        }
+    }
+    let samples = plan.samples.min(plan.w.len()).min(ref_cols);
+    let window = control.window().max(1);
+    // A scheduled trim or formation replaces the reference past Drone 1's position and velocity.
+    let rescheduled = schedule.is_some() || plan.formation.is_some();
     // The plant's payload may change along the run (a schedule): a copy of its own.
     let mut plant = plant.clone();
-    let plant_payload = leader.plant_payload_kg.as_deref();
-    let mut x = plant_trim.x.clone();
-    for i in 0..3 {
-        x[2 * i] = leader.start_m[i];
-        x[2 * i + 1] = 0.0;
-    }
-    let mut x_ref = trim.x.clone();
-    let mut u = vec![0.0; nu];
-    let mut u_game = vec![0.0; nu];
+    // x, x_ref, u, the law's scratch, q and the tensions in one buffer.
+    let mut buf = vec![0.0; 2 * nx + 2 * nu + lay.nq() + n];
+    let (x, rest) = buf.split_at_mut(nx);
+    let (x_ref, rest) = rest.split_at_mut(nx);
+    let (u, rest) = rest.split_at_mut(nu);
+    let (scratch, rest) = rest.split_at_mut(nu);
+    let (q, tensions) = rest.split_at_mut(lay.nq());
+    x.copy_from_slice(plan.x0);
+    let mut drone_pos = vec![[0.0; 3]; n];
     let mut rk4_scratch = Rk4Scratch::new(nx);
     let mut work = plant.workspace();
-    let dt = 1.0 / leader.f_s;
-    let mut q = vec![0.0; lay.nq()];
-    let mut tensions = vec![0.0; n];
-    let mut drone_pos = vec![[0.0; 3]; n];
-    let (mut s_pos, mut s_swing, mut s_eff, mut s_effd, mut s_form) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let dt = 1.0 / plan.f_s;
+    let time = |j: usize| j as f64 / plan.f_s;
+    let mut sums = MetricSums::new(n);
     let mut flags = Flags::default();
     let mut slack: Option<SlackFlag> = None;
     let mut done = 0;
+    let mut stopped = false;
     let mut leader_path = Vec::with_capacity(samples);
     let mut reference_path = Vec::with_capacity(samples);
     let mut solve_s = Vec::with_capacity(samples);
     if let Some(t) = trajectory.as_deref_mut() {
-        *t = FleetTrajectory {
-            f_s: leader.f_s,
-            drones: n,
-            ..std::mem::take(t)
-        };
-        t.x.clear();
-        t.u.clear();
-        t.w.clear();
-        t.x_ref.clear();
-        t.tension.clear();
-        t.bodies.clear();
-        t.solve_s.clear();
-        t.estimate.clear();
-        t.command.clear();
-        t.air.clear();
-        t.drag.clear();
-        t.reserve(samples, n);
+        t.f_s = plan.f_s;
+        t.drones = n;
+        t.clear();
+        t.reserve(samples);
         if let Some(c) = constraints.as_deref() {
             if c.sensors.is_some() {
                 t.estimate.reserve(samples * nx);
@@ -564,165 +744,153 @@ pub fn run_plant<P: Plant>(
             reason,
         })
     };
-    for j in 0..samples {
-        let t = j as f64 / leader.f_s;
-        // The trim the controller regulates to at this sample: its scheduled point's, or the design's.
-        let base = schedule
+    // The trims the controller regulates to at sample j: its scheduled point's, or the design's;
+    // and the reference x_ref[j] into `x_ref`.
+    let reference_at = |j: usize, x_ref: &mut [f64]| {
+        let col = j.min(ref_cols.saturating_sub(1));
+        x_ref.copy_from_slice(
+            plan.refs
+                .get(col * nx..(col + 1) * nx)
+                .unwrap_or(plan.x_trim),
+        );
+        let base_x = schedule
             .as_ref()
-            .map_or(trim, |s| &s.designs[s.point_at(j)].trim);
-        // The formation a turning schedule asks for replaces the controller's own trim there.
-        let formation_point = leader.formation.as_ref().map(|f| (f, f.point_at(j)));
-        let ref_x = formation_point.map_or(&base.x, |(f, p)| &f.x[p]);
-        let ref_offsets = formation_point.map_or(&offsets, |(f, p)| &f.offsets[p]);
-        for (i, v) in x_ref.iter_mut().enumerate() {
-            *v = if i < 6 { refs[(i, j)] } else { ref_x[i] };
+            .map_or(plan.x_trim, |s| &s.designs[s.point_at(j)].trim.x[..]);
+        let formation_point = plan.formation.map(|f| (f, f.point_at(j)));
+        let ref_x = formation_point.map_or(base_x, |(f, p)| &f.x[p][..]);
+        if rescheduled {
+            x_ref[6..].copy_from_slice(&ref_x[6..]);
         }
-        if let Some(m) = plant_payload.and_then(|m| m.get(j))
+    };
+    for j in 0..samples {
+        let t = time(j);
+        reference_at(j, x_ref);
+        let base_u = schedule
+            .as_ref()
+            .map_or(plan.u_trim, |s| &s.designs[s.point_at(j)].trim.u[..]);
+        let ref_offsets = plan
+            .formation
+            .map_or(plan.offsets, |f| &f.offsets[f.point_at(j)][..]);
+        if let Some(m) = plan.plant_payload_kg.and_then(|m| m.get(j))
             && plant.payload_mass() != *m
             && let Err(e) = plant.set_payload_mass(*m)
         {
             flags.diverged = event(t, j, format!("plant payload mass: {e}"));
+            stopped = true;
             break;
         }
-        let w = leader.w[j];
-        // Divergence checks on the measured state.
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            flags.diverged = event(t, j, format!("non-finite state {}", lay.state_names()[i]));
-            break;
-        }
-        if let Some(reason) = crate::sim::position_beyond_range([x[0], x[2], x[4]]) {
+        // x[j] within the bounds (x[0]: the start state).
+        if let Some(reason) = out_of_bounds(x, x_ref, &lay, opts) {
+            let reason = if j == 0 {
+                format!("start state: {reason}")
+            } else {
+                reason
+            };
             flags.diverged = event(t, j, reason);
+            stopped = true;
             break;
         }
-        let e: [f64; 3] = std::array::from_fn(|i| x[2 * i] - x_ref[2 * i]);
-        let e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-        if e2.sqrt() > MAX_POSITION_ERROR_M {
-            flags.diverged = event(
-                t,
-                j,
-                format!(
-                    "Drone 1 {} m from its reference",
-                    crate::sim::fmt_fixed(e2.sqrt(), 1)
-                ),
-            );
-            break;
-        }
-        if let Some(c) = (3..lay.nq())
-            .find(|&c| (x[2 * c] - x_ref[2 * c]).abs().to_degrees() > MAX_ANGLE_ERROR_DEG)
-        {
-            flags.diverged = event(
-                t,
-                j,
-                format!("{} beyond {MAX_ANGLE_ERROR_DEG} deg", lay.coord_names()[c]),
-            );
-            break;
-        }
+        let w = plan.w[j];
         // Control: the stateful part once per sample, then the law on what each controller sees.
         let start = Instant::now();
-        if let Err(e) = advance(control, j) {
+        if let Err(e) = control.advance(j) {
             flags.controller_error = event(t, j, e);
+            stopped = true;
             break;
         }
-        let mut law = |x_in: &[f64], out: &mut [f64]| {
-            control_law(
-                control,
-                j,
-                x_in,
-                &x_ref,
-                base,
-                trim,
-                &refs,
-                window,
-                &mut u_game,
-                out,
-            )
+        let k = window.min(ref_cols - j);
+        let law_sample = LawSample {
+            j,
+            x_ref,
+            base_u,
+            trim_u: plan.u_trim,
+            window: &plan.refs[j * nx..(j + k) * nx],
         };
+        let mut law = |x_in: &[f64], out: &mut [f64]| control.law(&law_sample, x_in, scratch, out);
         let decided = match constraints.as_deref_mut() {
-            None => law(&x, &mut u),
-            Some(c) => c.decide(&x, &mut law, &mut u),
+            None => law(x, u),
+            Some(c) => c.decide(x, &mut law, u),
         };
+        let elapsed = start.elapsed().as_secs_f64();
         if let Err(e) = decided {
             flags.controller_error = event(t, j, e);
+            stopped = true;
             break;
         }
-        let elapsed = start.elapsed().as_secs_f64();
-        solve_s.push(elapsed);
-        // Metrics at x[j], u[j].
-        leader_path.push([x[0], x[2]]);
-        reference_path.push([x_ref[0], x_ref[2]]);
-        s_pos += e2;
-        for jj in 0..n {
-            let c = lay.cable(jj);
-            for a in [c, c + 1] {
-                // Against the reference's cable angles: the design trim's, or the turned formation's.
-                let d = (x[2 * a] - x_ref[2 * a]).to_degrees();
-                s_swing += d * d;
-            }
-        }
-        for r in 0..nu {
-            s_eff += u[r] * u[r];
-            let d = u[r] - trim.u[r];
-            s_effd += d * d;
+        if let Some(k) = u.iter().position(|v| !v.is_finite()) {
+            flags.controller_error = event(t, j, format!("non-finite input u[{k}] = {}", u[k]));
+            stopped = true;
+            break;
         }
         for (i, v) in q.iter_mut().enumerate() {
             *v = x[2 * i];
         }
-        let payload = match plant.positions(&q, &mut drone_pos) {
+        let payload = match plant.positions(q, &mut drone_pos) {
             Ok(p) => p,
             Err(e) => {
                 flags.diverged = event(t, j, format!("body positions: {e}"));
+                stopped = true;
                 break;
             }
         };
-        for jj in 1..n {
-            for i in 0..3 {
-                let d = drone_pos[jj][i] - drone_pos[0][i] - ref_offsets[jj][i];
-                s_form += d * d;
-            }
-        }
         // Wind: sample j's air on the workspace; the model adds the drag at every evaluation's own
         // state (the tensions at x[j] here, every RK4 stage below).
         if let Some(wl) = constraints.as_deref().and_then(|c| c.wind.as_ref())
             && let Err(e) = wl.set(&plant, j, &mut work)
         {
             flags.diverged = event(t, j, format!("wind: {e}"));
+            stopped = true;
             break;
         }
-        if let Err(e) = plant.cable_tensions(&x, &u, &w, &mut work, &mut tensions) {
+        if let Err(e) = plant.cable_tensions(x, u, &w, &mut work, tensions) {
             flags.diverged = event(t, j, format!("cable tensions: {e}"));
+            stopped = true;
             break;
         }
-        if let Some(c) = tensions.iter().position(|v| !v.is_finite()) {
-            flags.diverged = event(t, j, format!("non-finite tension of cable {}", c + 1));
+        // A finite state can still give non-finite tensions (rates near overflow): the taut-cable
+        // model has lost meaning there, so the run stops as diverged.
+        if let Some(i) = tensions.iter().position(|v| !v.is_finite()) {
+            flags.diverged = event(
+                t,
+                j,
+                format!("cable tension T_{} = {} is not finite", i + 1, tensions[i]),
+            );
+            stopped = true;
             break;
         }
-        let mut first_slack_cable = None;
-        for (c, &tc) in tensions.iter().enumerate() {
-            t_min = t_min.min(tc);
-            t_max = t_max.max(tc);
-            if tc <= 0.0 && first_slack_cable.is_none() {
-                first_slack_cable = Some(c + 1);
-            }
-        }
-        if let Some(cable) = first_slack_cable {
+        if let Some(c) = tensions.iter().position(|&tc| tc <= 0.0) {
             match &mut slack {
                 Some(s) => s.count += 1,
                 None => {
                     slack = Some(SlackFlag {
                         first_t_s: t,
                         first_sample: j,
-                        first_cable: cable,
+                        first_cable: c + 1,
                         count: 1,
                     })
                 }
             }
         }
+        sums.add(
+            Sample {
+                x,
+                x_ref,
+                u,
+                tensions,
+                drones: &drone_pos,
+            },
+            plan.u_trim,
+            ref_offsets,
+        );
+        leader_path.push([x[0], x[2]]);
+        reference_path.push([x_ref[0], x_ref[2]]);
+        solve_s.push(elapsed);
         if let Some(tr) = trajectory.as_deref_mut() {
-            tr.x.extend_from_slice(&x);
-            tr.u.extend_from_slice(&u);
+            tr.x.extend_from_slice(x);
+            tr.u.extend_from_slice(u);
             tr.w.push(w);
-            tr.x_ref.extend_from_slice(&x_ref);
-            tr.tension.extend_from_slice(&tensions);
+            tr.x_ref.extend_from_slice(x_ref);
+            tr.tension.extend_from_slice(tensions);
             tr.bodies.push(payload);
             tr.bodies.extend_from_slice(&drone_pos);
             tr.solve_s.push(elapsed);
@@ -745,46 +913,36 @@ pub fn run_plant<P: Plant>(
         }
         done = j + 1;
         // RK4 over the period, u and w held.
-        let step = plant.rk4(&mut x, &u, &w, dt, substeps, &mut work, &mut rk4_scratch);
+        let step = plant.rk4(x, u, &w, dt, opts.substeps, &mut work, &mut rk4_scratch);
         if let Err(e) = step {
-            flags.diverged = event((j + 1) as f64 / leader.f_s, j + 1, e.to_string());
+            flags.diverged = event(
+                time(j + 1),
+                j + 1,
+                format!("dynamics over [{t}, {}] s: {e}", time(j + 1)),
+            );
+            stopped = true;
             break;
         }
     }
-    // The state after the last period is checked as the two-drone loop checks it.
-    if flags.diverged.is_none() && flags.controller_error.is_none() && done == leader.samples {
-        let t = done as f64 / leader.f_s;
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            flags.diverged = event(
-                t,
-                done,
-                format!("non-finite state {}", lay.state_names()[i]),
-            );
+    // The state after the last period (the start state of a run without samples) within the
+    // bounds, against the reference of that sample.
+    if !stopped {
+        reference_at(done, x_ref);
+        if let Some(reason) = out_of_bounds(x, x_ref, &lay, opts) {
+            let reason = if done == 0 {
+                format!("start state: {reason}")
+            } else {
+                reason
+            };
+            flags.diverged = event(time(done), done, reason);
         }
     }
-    flags.completed =
-        done == leader.samples && flags.diverged.is_none() && flags.controller_error.is_none();
+    flags.completed = done == plan.samples;
     flags.samples = done;
     flags.slack = slack;
-    // No sample: every metric is undefined (NaN), not zero.
-    let m = if done == 0 { f64::NAN } else { done as f64 };
-    let (t_min, t_max) = if done == 0 {
-        (f64::NAN, f64::NAN)
-    } else {
-        (t_min, t_max)
-    };
     Ok(FleetRun {
         drones: n,
-        metrics: Metrics {
-            pos_rmse_m: (s_pos / m).sqrt(),
-            swing_rmse_deg: (s_swing / (m * 2.0 * n as f64)).sqrt(),
-            effort: (s_eff / m).sqrt(),
-            effort_delta: (s_effd / m).sqrt(),
-            formation_rmse_m: (s_form / (m * (n - 1) as f64)).sqrt(),
-            min_tension_n: t_min,
-            max_tension_n: t_max,
-            flags,
-        },
+        metrics: sums.finish(flags),
         solve_time: SolveTimeStats::from_times(&solve_s, dt),
         constraints: constraints.as_deref().map(Constraints::report),
         leader_path,

@@ -1,14 +1,20 @@
 //! Table 2 metrics (conventions, "Metrics"), over the recorded control samples j = 0..M-1 (the state
 //! x[j] at which u[j] is computed), and the failure flags of a run.
 //!
-//! With M the number of recorded samples, r[j] Drone 1's reference position, x_eq / u_eq the design trim,
-//! d_trim = xi_Q2 - xi_Q1 at the design trim:
+//! With M the number of recorded samples, N the drones, r[j] Drone 1's reference position, a_ref[j]
+//! the reference's cable angles (the design trim's, or a scheduled formation's), u_eq the design
+//! trim input, d_k = xi_Qk - xi_Q1 at the design trim:
 //! - pos_rmse_m = sqrt(1/M sum_j |xi_Q1[j] - r[j]|^2) (3-D);
-//! - swing_rmse_deg = sqrt(1/(4M) sum_j sum_{a in alpha1, beta1, alpha2, beta2} (a[j] - a_eq)^2), degrees;
-//! - effort = sqrt(1/M sum_j |u[j]|^2) (all 8 inputs, trim included);
+//! - swing_rmse_deg = sqrt(1/(2NM) sum_j sum_{a in alpha_k, beta_k} (a[j] - a_ref[j])^2), degrees
+//!   (for two drones the four angles alpha1, beta1, alpha2, beta2);
+//! - effort = sqrt(1/M sum_j |u[j]|^2) (all 4N inputs, trim included);
 //! - effort_delta = sqrt(1/M sum_j |u[j] - u_eq|^2);
-//! - formation_rmse_m = sqrt(1/M sum_j |(xi_Q2[j] - xi_Q1[j]) - d_trim|^2);
-//! - min_tension_n, max_tension_n: the extremes of T_1[j], T_2[j] over the samples.
+//! - formation_rmse_m = sqrt(1/((N-1)M) sum_j sum_{k >= 2} |(xi_Qk[j] - xi_Q1[j]) - d_k|^2);
+//! - min_tension_n, max_tension_n: the extremes of T_1[j], ..., T_N[j] over the samples.
+//!
+//! Each sum runs over the samples in order, each sample's terms in the order written (axes x, y,
+//! z; cables 1..N; inputs in drone order), and the mean is the sum times 1/M: one order for every
+//! run, so that two runs of the same samples give the same bits.
 //!
 //! Under plant mismatch (`[plant]` differs from `[design]`) the plant settles at its own trim, not
 //! the design's: with 1.5 m cables in the plant the trim separation is 2.12 m against the
@@ -29,10 +35,9 @@
 //! reads it; every table, CSV column, plot and comparison that picks a metric by name goes through
 //! it.
 
-use crate::realize::DesignReference;
 use crate::trajectory::Trajectory;
 pub use crate::trajectory::{EventFlag, Flags, SlackFlag};
-use rollnash_model::index::{CABLE_ANGLES, pos};
+use rollnash_model::FleetLayout;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 fn f64_or_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -221,92 +226,182 @@ pub struct PlantTrimMetrics {
     pub swing_rmse_plant_trim_deg: f64,
 }
 
-/// Sum over the samples of |(xi_Q2 - xi_Q1) - offset|^2 (one order of summation for both trims).
-fn formation_sum(traj: &Trajectory, offset: &[f64; 3]) -> f64 {
-    let mut formation = 0.0;
-    for b in traj.bodies.iter().take(traj.len()) {
-        for i in 0..3 {
-            let f = (b.drone2[i] - b.drone1[i]) - offset[i];
-            formation += f * f;
-        }
-    }
-    formation
+/// The running sums of the metrics over a run's samples: the one implementation of the formulas
+/// (module docs), which the closed loop feeds sample by sample and [`compute_metrics`] feeds from a
+/// recorded trajectory, so both give the same bits.
+#[derive(Clone, Debug)]
+pub(crate) struct MetricSums {
+    drones: usize,
+    samples: usize,
+    pos: f64,
+    swing: f64,
+    effort: f64,
+    effort_delta: f64,
+    formation: f64,
+    t_min: f64,
+    t_max: f64,
 }
 
-/// Sum over the samples and the four cable angles of (a - a_trim)^2 in degrees^2.
-fn swing_sum(traj: &Trajectory, x_trim: &[f64]) -> f64 {
-    let mut swing = 0.0;
-    for x in traj.x.iter().take(traj.len()) {
-        for &c in CABLE_ANGLES.iter() {
-            let e = (x[pos(c)] - x_trim[pos(c)]).to_degrees();
-            swing += e * e;
+/// One recorded sample, in the order of [`rollnash_model::FleetLayout`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sample<'a> {
+    /// The state x[j].
+    pub x: &'a [f64],
+    /// The reference x_ref[j] (Drone 1's position and the cable angles are measured against it).
+    pub x_ref: &'a [f64],
+    /// The input u[j].
+    pub u: &'a [f64],
+    /// The cable tensions.
+    pub tensions: &'a [f64],
+    /// Drone 1..N's positions.
+    pub drones: &'a [[f64; 3]],
+}
+
+/// Sum over the 2N cable angles of (a - a_ref)^2 in degrees^2 (cable 1's alpha, beta, then
+/// cable 2's, ...: for two drones the order of `rollnash_model::index::CABLE_ANGLES`).
+fn swing_term(x: &[f64], angle_ref: &[f64], lay: &FleetLayout) -> f64 {
+    let mut s = 0.0;
+    for j in 0..lay.drones() {
+        let c = lay.cable(j);
+        for a in [c, c + 1] {
+            if let (Some(xa), Some(ra)) = (x.get(2 * a), angle_ref.get(2 * a)) {
+                let e = (xa - ra).to_degrees();
+                s += e * e;
+            }
         }
     }
-    swing
+    s
+}
+
+/// Sum over the followers and the axes of |(xi_Qj - xi_Q1) - offset_j|^2.
+fn formation_term(drones: &[[f64; 3]], offsets: &[[f64; 3]]) -> f64 {
+    let mut s = 0.0;
+    for (d, o) in drones.iter().zip(offsets).skip(1) {
+        for i in 0..3 {
+            let f = (d[i] - drones[0][i]) - o[i];
+            s += f * f;
+        }
+    }
+    s
+}
+
+impl MetricSums {
+    /// No sample yet.
+    pub(crate) fn new(drones: usize) -> Self {
+        Self {
+            drones,
+            samples: 0,
+            pos: 0.0,
+            swing: 0.0,
+            effort: 0.0,
+            effort_delta: 0.0,
+            formation: 0.0,
+            t_min: f64::INFINITY,
+            t_max: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Adds sample `s`, with `u_trim` the trim input the effort is measured about and `offsets`
+    /// the followers' positions relative to Drone 1 the formation is measured against.
+    pub(crate) fn add(&mut self, s: Sample<'_>, u_trim: &[f64], offsets: &[[f64; 3]]) {
+        let lay = FleetLayout::new(self.drones);
+        if let (Some(d1), Some(r)) = (s.drones.first(), s.x_ref.get(..5)) {
+            for i in 0..3 {
+                let e = d1[i] - r[2 * i];
+                self.pos += e * e;
+            }
+        }
+        self.swing += swing_term(s.x, s.x_ref, &lay);
+        for (&uk, &ek) in s.u.iter().zip(u_trim) {
+            self.effort += uk * uk;
+            let d = uk - ek;
+            self.effort_delta += d * d;
+        }
+        self.formation += formation_term(s.drones, offsets);
+        for &t in s.tensions {
+            self.t_min = self.t_min.min(t);
+            self.t_max = self.t_max.max(t);
+        }
+        self.samples += 1;
+    }
+
+    /// The metrics of the samples added, with `flags`; NaN without a sample.
+    pub(crate) fn finish(&self, flags: Flags) -> Metrics {
+        let mean = inv_len(self.samples);
+        let (t_min, t_max) = if self.samples == 0 {
+            (f64::NAN, f64::NAN)
+        } else {
+            (self.t_min, self.t_max)
+        };
+        let n = self.drones as f64;
+        Metrics {
+            pos_rmse_m: (self.pos * mean).sqrt(),
+            swing_rmse_deg: (self.swing * mean / (2.0 * n)).sqrt(),
+            effort: (self.effort * mean).sqrt(),
+            effort_delta: (self.effort_delta * mean).sqrt(),
+            formation_rmse_m: (self.formation * mean / (n - 1.0)).sqrt(),
+            min_tension_n: t_min,
+            max_tension_n: t_max,
+            flags,
+        }
+    }
 }
 
 /// 1/M, NaN without samples.
-fn inv_len(traj: &Trajectory) -> f64 {
-    match traj.len() {
+fn inv_len(m: usize) -> f64 {
+    match m {
         0 => f64::NAN,
         m => 1.0 / m as f64,
     }
 }
 
-/// Formation and swing of `traj` against `plant`, the plant's trim (module docs).
-pub fn compute_plant_trim_metrics(traj: &Trajectory, plant: &DesignReference) -> PlantTrimMetrics {
-    let mean = inv_len(traj);
+/// Formation and swing of `traj` against a plant's own trim (module docs): `x_trim` its trim
+/// state, `offsets` the drones' positions relative to Drone 1 at that trim (Drone 1's first).
+pub fn compute_plant_trim_metrics(
+    traj: &Trajectory,
+    x_trim: &[f64],
+    offsets: &[[f64; 3]],
+) -> PlantTrimMetrics {
+    let lay = FleetLayout::new(traj.drones);
+    let (mut formation, mut swing) = (0.0, 0.0);
+    for j in 0..traj.len() {
+        formation += formation_term(traj.body_positions(j).get(1..).unwrap_or(&[]), offsets);
+        swing += swing_term(traj.state(j), x_trim, &lay);
+    }
+    let mean = inv_len(traj.len());
+    let n = traj.drones as f64;
     PlantTrimMetrics {
-        formation_rmse_plant_trim_m: (formation_sum(traj, &plant.drone2_offset) * mean).sqrt(),
-        swing_rmse_plant_trim_deg: (swing_sum(traj, &plant.x_trim) * mean
-            / CABLE_ANGLES.len() as f64)
-            .sqrt(),
+        formation_rmse_plant_trim_m: (formation * mean / (n - 1.0)).sqrt(),
+        swing_rmse_plant_trim_deg: (swing * mean / (2.0 * n)).sqrt(),
     }
 }
 
-/// Computes the metrics over the recorded samples of `traj` (module docs give the formulas).
-pub fn compute_metrics(traj: &Trajectory, design: &DesignReference, flags: Flags) -> Metrics {
-    let m = traj.len();
-    let mut pos_sq = 0.0;
-    let mut effort = 0.0;
-    let mut effort_delta = 0.0;
-    let mut t_min = f64::INFINITY;
-    let mut t_max = f64::NEG_INFINITY;
-    // The same sums as the plant-trim metrics' (so equal trims give equal bits).
-    let formation = formation_sum(traj, &design.drone2_offset);
-    let swing = swing_sum(traj, &design.x_trim);
-    for j in 0..m {
-        let r = &traj.x_ref[j];
-        let b = &traj.bodies[j];
-        for i in 0..3 {
-            let e = b.drone1[i] - r[pos(i)];
-            pos_sq += e * e;
-        }
-        for (k, &uk) in traj.u[j].iter().enumerate() {
-            effort += uk * uk;
-            let d = uk - design.u_eq[k];
-            effort_delta += d * d;
-        }
-        for &t in traj.tension[j].iter() {
-            t_min = t_min.min(t);
-            t_max = t_max.max(t);
-        }
+/// The metrics over the recorded samples of `traj` (module docs give the formulas): Drone 1's
+/// position and the cable angles against the recorded reference, the effort about `u_trim`, the
+/// formation against `offsets` (the drones' positions relative to Drone 1 at the design trim,
+/// Drone 1's first). The closed loop computes its metrics with the same sums, so for a run without
+/// a scheduled formation this gives its metrics bit for bit.
+pub fn compute_metrics(
+    traj: &Trajectory,
+    u_trim: &[f64],
+    offsets: &[[f64; 3]],
+    flags: Flags,
+) -> Metrics {
+    let mut sums = MetricSums::new(traj.drones);
+    for j in 0..traj.len() {
+        sums.add(
+            Sample {
+                x: traj.state(j),
+                x_ref: traj.reference(j),
+                u: traj.input(j),
+                tensions: traj.tensions(j),
+                drones: traj.body_positions(j).get(1..).unwrap_or(&[]),
+            },
+            u_trim,
+            offsets,
+        );
     }
-    let mean = inv_len(traj);
-    if m == 0 {
-        t_min = f64::NAN;
-        t_max = f64::NAN;
-    }
-    Metrics {
-        pos_rmse_m: (pos_sq * mean).sqrt(),
-        swing_rmse_deg: (swing * mean / CABLE_ANGLES.len() as f64).sqrt(),
-        effort: (effort * mean).sqrt(),
-        effort_delta: (effort_delta * mean).sqrt(),
-        formation_rmse_m: (formation * mean).sqrt(),
-        min_tension_n: t_min,
-        max_tension_n: t_max,
-        flags,
-    }
+    sums.finish(flags)
 }
 
 #[cfg(test)]

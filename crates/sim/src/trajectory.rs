@@ -4,48 +4,68 @@
 //! Both are plain data: [`crate::sim`] fills them and [`crate::metrics`] reads them, and neither of
 //! those two modules depends on the other's internals.
 
-use rollnash_model::{BodyPositions, NU, NW, NX};
+use rollnash_model::NW;
 use serde::{Deserialize, Serialize};
 
-/// The recorded samples of a run, one entry per control sample j (t = j / f_s).
+/// The recorded samples of a run (any number of drones N, two for the paper's scenarios), one row
+/// per control sample j (t = j / f_s); every per-sample vector is stored row after row in one
+/// buffer, in the state and input order of [`rollnash_model::FleetLayout`] (for N = 2 the
+/// paper's order of `rollnash_model::index`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trajectory {
     /// Control frequency f_s (Hz).
     pub f_s: f64,
-    /// States x[j].
-    pub x: Vec<[f64; NX]>,
-    /// Inputs u[j] (absolute, trim included).
-    pub u: Vec<[f64; NU]>,
+    /// Drones N.
+    pub drones: usize,
+    /// States x[j] (n = 6 + 10N each).
+    pub x: Vec<f64>,
+    /// Inputs u[j] (4N each, drone order, trim included).
+    pub u: Vec<f64>,
     /// Disturbances w[j].
     pub w: Vec<[f64; NW]>,
-    /// References x_ref[j].
-    pub x_ref: Vec<[f64; NX]>,
-    /// Cable tensions [T_1, T_2] at (x[j], u[j], w[j]) (N).
-    pub tension: Vec<[f64; 2]>,
-    /// Drone 1, payload and Drone 2 positions at x[j] (plant geometry, ground frame).
-    pub bodies: Vec<BodyPositions>,
+    /// References x_ref[j] (n each).
+    pub x_ref: Vec<f64>,
+    /// Cable tensions T_1..T_N at (x[j], u[j], w[j]) (N each).
+    pub tension: Vec<f64>,
+    /// Payload, then Drone 1..N positions at x[j] (N + 1 each, plant geometry, ground frame).
+    pub bodies: Vec<[f64; 3]>,
     /// Wall time of each control call (s); statistics only.
     pub solve_s: Vec<f64>,
+    /// With sensors: the measured (or estimated) state the links carry (n each); else empty.
+    pub estimate: Vec<f64>,
+    /// With actuator limits: the commanded inputs before the limits (4N each); else empty (the
+    /// plant's inputs are `u`).
+    pub command: Vec<f64>,
+    /// With wind: the air velocity held over the sample (m/s, ground frame); else empty.
+    pub air: Vec<[f64; 3]>,
+    /// With wind: the drag at x[j] on the payload, then on Drone 1..N (N + 1 each, N, ground
+    /// frame); else empty.
+    pub drag: Vec<[f64; 3]>,
 }
 
 impl Trajectory {
-    /// An empty trajectory with room for `samples` samples.
-    pub fn with_capacity(f_s: f64, samples: usize) -> Self {
+    /// An empty trajectory of `drones` drones with room for `samples` samples of the columns every
+    /// run records.
+    pub fn with_capacity(f_s: f64, drones: usize, samples: usize) -> Self {
         let mut t = Self {
             f_s,
+            drones,
             ..Self::default()
         };
         t.reserve(samples);
         t
     }
 
+    /// Room for `samples` more samples of the columns every run records.
     pub(crate) fn reserve(&mut self, samples: usize) {
-        self.x.reserve(samples);
-        self.u.reserve(samples);
+        let n = self.drones;
+        let (nx, nu) = (self.nx(), 4 * n);
+        self.x.reserve(samples * nx);
+        self.u.reserve(samples * nu);
         self.w.reserve(samples);
-        self.x_ref.reserve(samples);
-        self.tension.reserve(samples);
-        self.bodies.reserve(samples);
+        self.x_ref.reserve(samples * nx);
+        self.tension.reserve(samples * n);
+        self.bodies.reserve(samples * (n + 1));
         self.solve_s.reserve(samples);
     }
 
@@ -58,22 +78,61 @@ impl Trajectory {
         self.tension.clear();
         self.bodies.clear();
         self.solve_s.clear();
+        self.estimate.clear();
+        self.command.clear();
+        self.air.clear();
+        self.drag.clear();
     }
 
     /// Number of recorded samples.
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.w.len()
     }
 
     /// True when no sample was recorded.
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.w.is_empty()
     }
 
     /// Time of sample j (s), j / f_s.
     pub fn time(&self, j: usize) -> f64 {
         j as f64 / self.f_s
     }
+
+    /// The state length n = 6 + 10N.
+    pub fn nx(&self) -> usize {
+        6 + 10 * self.drones
+    }
+
+    /// The state x[j] (n values; empty past the end).
+    pub fn state(&self, j: usize) -> &[f64] {
+        row(&self.x, j, self.nx())
+    }
+
+    /// The input u[j] (4N values, trim included; empty past the end).
+    pub fn input(&self, j: usize) -> &[f64] {
+        row(&self.u, j, 4 * self.drones)
+    }
+
+    /// The reference x_ref[j] (n values; empty past the end).
+    pub fn reference(&self, j: usize) -> &[f64] {
+        row(&self.x_ref, j, self.nx())
+    }
+
+    /// The cable tensions T_1..T_N at sample j (empty past the end).
+    pub fn tensions(&self, j: usize) -> &[f64] {
+        row(&self.tension, j, self.drones)
+    }
+
+    /// The payload's, then Drone 1..N's positions at sample j (N + 1; empty past the end).
+    pub fn body_positions(&self, j: usize) -> &[[f64; 3]] {
+        row(&self.bodies, j, self.drones + 1)
+    }
+}
+
+/// Row j of a buffer of rows of `len` values (empty past the end).
+fn row<T>(v: &[T], j: usize, len: usize) -> &[T] {
+    v.get(j * len..(j + 1) * len).unwrap_or(&[])
 }
 
 /// An event that stopped a run.

@@ -20,7 +20,7 @@ use rollnash_scenarios::controllers::DesignError;
 use rollnash_scenarios::fleet_scenario::{
     FleetRunError, constraints_for, fleet_controller, fleet_drones, prepare_fleet,
 };
-use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory, run_fleet_with};
+use rollnash_scenarios::fleet_sim::{FleetRun, Trajectory, run_fleet_with};
 use rollnash_scenarios::practical::CommSpec;
 use rollnash_scenarios::{
     ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions, SimResult, controllers,
@@ -545,7 +545,7 @@ pub struct FleetDone {
     /// Metrics, flags and control-call times.
     pub run: FleetRun,
     /// Every sample.
-    pub trajectory: FleetTrajectory,
+    pub trajectory: Trajectory,
     /// The design trim's state (the cable angles' reference of the swing statistics).
     pub trim_x: Vec<f64>,
 }
@@ -602,7 +602,7 @@ pub fn run_fleet(s: &Scenario) -> FleetOutcome {
         Ok(c) => c,
         Err(e) => return fail(e),
     };
-    let mut trajectory = FleetTrajectory::default();
+    let mut trajectory = Trajectory::default();
     let run = run_fleet_with(
         &setup.plant,
         &setup.plant_trim,

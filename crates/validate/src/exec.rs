@@ -5,7 +5,7 @@
 //! line draws bars; a test passes [`NoProgress`]).
 
 use crate::backend::{self, Design, DesignInfo, DesignKey, FleetFailure, FleetOutcome};
-use crate::record::{Extra, Record, Status, Timing, extra_of, extra_of_fleet, status_of};
+use crate::record::{Extra, Record, Status, Timing, extra_of, status_of};
 use crate::spec::{PlannedRun, Spec, SpecError};
 use rayon::prelude::*;
 use rollnash_scenarios::controllers::DesignError;
@@ -97,7 +97,7 @@ impl Outcome {
                 Err(DesignFailure::Missing) => Err(Failure::MissingDesign),
             },
             run: out.map(|r| {
-                let extra = extra_of(&r);
+                let extra = extra_of(&r.trajectory, &r.design.x_trim);
                 (r.metrics, r.solve_time, extra)
             }),
         }
@@ -107,7 +107,7 @@ impl Outcome {
     fn fleet(o: FleetOutcome) -> Self {
         let (design, run) = match o.result {
             Ok(done) => {
-                let extra = extra_of_fleet(&done.trajectory, &done.trim_x);
+                let extra = extra_of(&done.trajectory, &done.trim_x);
                 (
                     Ok(o.design),
                     Ok((done.run.metrics, done.run.solve_time, extra)),

@@ -5,9 +5,8 @@ use crate::backend::DesignInfo;
 use crate::limits::num;
 use crate::spec::RunConfig;
 use rollnash_model::FleetLayout;
-use rollnash_model::index::{CABLE_ANGLES, pos};
-use rollnash_scenarios::fleet_sim::FleetTrajectory;
-use rollnash_scenarios::{Metric, Metrics, SimResult, SolveTimeStats};
+use rollnash_scenarios::fleet_sim::Trajectory;
+use rollnash_scenarios::{Metric, Metrics, SolveTimeStats};
 use serde::{Deserialize, Serialize};
 
 /// The outcome class of a run (the first that applies, in this order).
@@ -126,35 +125,10 @@ pub(crate) fn status_of(m: &Metrics) -> Status {
     }
 }
 
-pub(crate) fn extra_of(r: &SimResult) -> Extra {
-    let t = &r.trajectory;
-    extra_from(
-        t.len(),
-        |j| {
-            let (b, xr) = (&t.bodies[j], &t.x_ref[j]);
-            (0..3)
-                .map(|i| (b.drone1[i] - xr[pos(i)]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        },
-        |j| {
-            CABLE_ANGLES
-                .iter()
-                .map(|&c| {
-                    (t.x[j][pos(c)] - r.design.x_trim[pos(c)])
-                        .to_degrees()
-                        .abs()
-                })
-                .fold(0.0, f64::max)
-        },
-    )
-}
-
-/// [`Extra`] of an N-drone run with the same definitions as [`extra_of`]: Drone 1's distance to
-/// its reference, and the largest deviation of the 2N cable angles (alpha_j, beta_j) from the
-/// reference's (the design trim `trim_x`'s, or a scheduled formation's: both are in `x_ref`, so
-/// `trim_x` only sizes the check).
-pub(crate) fn extra_of_fleet(t: &FleetTrajectory, trim_x: &[f64]) -> Extra {
+/// [`Extra`] of a run of N drones: Drone 1's distance to its reference, and the largest deviation
+/// of the 2N cable angles (alpha_j, beta_j) from the reference's (the design trim `trim_x`'s, or a
+/// scheduled formation's: both are in `x_ref`, so `trim_x` only sizes the check).
+pub(crate) fn extra_of(t: &Trajectory, trim_x: &[f64]) -> Extra {
     let lay = FleetLayout::new(t.drones);
     let nx = lay.nx();
     // State index of every cable angle: coordinate c sits at state 2c.

@@ -206,10 +206,12 @@ fn draw_fig4<DB: DrawingBackend>(
         [nash, lqr]
             .into_iter()
             .flat_map(move |r| {
-                r.trajectory
-                    .bodies
-                    .iter()
-                    .flat_map(move |b| [f(&b.drone1), f(&b.payload), f(&b.drone2)])
+                let tr = &r.trajectory;
+                (0..tr.len()).flat_map(move |j| {
+                    // Payload, Drone 1, Drone 2.
+                    let b = tr.body_positions(j);
+                    b.iter().map(f).collect::<Vec<f64>>()
+                })
             })
             .collect::<Vec<f64>>()
     };
@@ -228,20 +230,20 @@ fn draw_fig4<DB: DrawingBackend>(
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(de)?;
         draw_mesh(&mut chart, "x (m)", "y (m)", 14)?;
-        let bodies = &r.trajectory.bodies;
-        type Pick = fn(&rollnash_model::BodyPositions) -> [f64; 3];
-        let series: [(&str, RGBColor, Pick); 3] = [
-            ("Drone 1", DRONE1_COLOR, |b| b.drone1),
-            ("payload", PAYLOAD_COLOR, |b| b.payload),
-            ("Drone 2", DRONE2_COLOR, |b| b.drone2),
+        let tr = &r.trajectory;
+        // The index of each body in a sample's positions (payload, Drone 1, Drone 2).
+        let series: [(&str, RGBColor, usize); 3] = [
+            ("Drone 1", DRONE1_COLOR, 1),
+            ("payload", PAYLOAD_COLOR, 0),
+            ("Drone 2", DRONE2_COLOR, 2),
         ];
-        for (name, color, pick) in series {
+        for (name, color, body) in series {
+            let path: Vec<[f64; 3]> = (0..tr.len())
+                .filter_map(|j| tr.body_positions(j).get(body).copied())
+                .collect();
             chart
                 .draw_series(LineSeries::new(
-                    bodies.iter().map(|b| {
-                        let p = pick(b);
-                        (p[0], p[1])
-                    }),
+                    path.iter().map(|p| (p[0], p[1])),
                     color.stroke_width(2),
                 ))
                 .map_err(de)?
@@ -249,8 +251,7 @@ fn draw_fig4<DB: DrawingBackend>(
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2))
                 });
-            if let Some(b0) = bodies.first() {
-                let p = pick(b0);
+            if let Some(p) = path.first() {
                 chart
                     .draw_series(std::iter::once(Circle::new(
                         (p[0], p[1]),
@@ -279,12 +280,12 @@ fn y_errors(r: &SimResult) -> [Vec<(f64, f64)>; 3] {
     let mut out: [Vec<(f64, f64)>; 3] = Default::default();
     for j in 0..tr.len() {
         let t = tr.time(j);
-        let ry = tr.x_ref[j][pos(Y1)];
-        let b = &tr.bodies[j];
-        for (k, y) in [b.drone1[1], b.payload[1], b.drone2[1]]
-            .into_iter()
-            .enumerate()
-        {
+        // Payload, Drone 1, Drone 2 (a sample without them is skipped).
+        let (Some(ry), [p, d1, d2]) = (tr.reference(j).get(pos(Y1)), tr.body_positions(j)) else {
+            continue;
+        };
+        let ry = *ry;
+        for (k, y) in [d1[1], p[1], d2[1]].into_iter().enumerate() {
             out[k].push((t, y - (ry + offs[k])));
         }
     }
@@ -363,16 +364,16 @@ fn draw_fig6<DB: DrawingBackend>(
         &format!("Fig. 6: star tracking of Drone 1 ({})", nash.scenario),
     )?;
     let pts = |r: &SimResult| -> Vec<(f64, f64)> {
-        r.trajectory
-            .bodies
-            .iter()
-            .map(|b| (b.drone1[0], b.drone1[1]))
+        let tr = &r.trajectory;
+        (0..tr.len())
+            .filter_map(|j| tr.body_positions(j).get(1))
+            .map(|d1| (d1[0], d1[1]))
             .collect()
     };
     let refs = |r: &SimResult| -> Vec<(f64, f64)> {
-        r.trajectory
-            .x_ref
-            .iter()
+        let tr = &r.trajectory;
+        (0..tr.len())
+            .map(|j| tr.reference(j))
             .map(|x| (x[pos(X1)], x[pos(Y1)]))
             .collect()
     };
