@@ -20,15 +20,12 @@
 
 use crate::outdir;
 use anyhow::Context;
-use rollnash_scenarios::Scenario;
-use rollnash_scenarios::ScenarioFiles;
-use rollnash_scenarios::config::{
-    Adaptation, ControllerKind, ControllerMode, DisturbanceSpec, InformationStructure,
-};
+use rollnash_scenarios::config::{Adaptation, ControllerMode, DisturbanceSpec};
 use rollnash_scenarios::output::{
     ComparisonRun, OUTPUT_FILES, comparison_csv, comparison_markdown, setup_text,
 };
 use rollnash_scenarios::run_output::run_to_files;
+use rollnash_scenarios::{ControllerChoice, Scenario, ScenarioFiles};
 use rollnash_viz::staging::{finish_single, stage_report};
 use std::path::{Path, PathBuf};
 
@@ -45,8 +42,8 @@ pub struct Args {
     /// feedback Nash), lqr. One controller writes its files in --out; a list writes each run in
     /// --out/{controller}/ and the comparison table as comparison.md and comparison.csv. Default:
     /// the scenario's controller.
-    #[arg(long, value_enum, value_delimiter = ',', num_args = 1)]
-    controller: Vec<Kind>,
+    #[arg(long, value_parser = controller_parser(), value_delimiter = ',', num_args = 1)]
+    controller: Vec<ControllerChoice>,
     /// Override rho_w1 (R_11 = rho_w1 diag(20, 100, 100, 100)), in [1e-6, 1e6].
     #[arg(long, allow_negative_numbers = true)]
     rho_w1: Option<f64>,
@@ -74,16 +71,28 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// One entry of `--controller`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum Kind {
-    /// Rolling Nash (the scenario's equilibrium, or --equilibrium's).
-    Nash,
-    /// The LQR baseline.
-    Lqr,
-    /// Rolling feedback Nash.
-    #[value(name = "nash_feedback", alias = "nash-feedback")]
-    NashFeedback,
+/// The `--controller` entries' parser: the names and aliases of [`ControllerChoice`] (listed in
+/// `--help`, with what each means here, and in the usage error of a wrong name). A `nash` entry
+/// parses as [`ControllerChoice::NASH`] and stands for rolling Nash at the scenario's (or
+/// --equilibrium's) equilibrium ([`variants`]).
+fn controller_parser() -> impl clap::builder::TypedValueParser<Value = ControllerChoice> {
+    use clap::builder::TypedValueParser as _;
+    let values = ControllerChoice::ALL.map(|c| {
+        let help = match c {
+            ControllerChoice::NASH => {
+                "Rolling Nash (the scenario's equilibrium, or --equilibrium's)"
+            }
+            ControllerChoice::Lqr => "The LQR baseline",
+            ControllerChoice::NASH_FEEDBACK => "Rolling feedback Nash",
+            // A controller added to the type: listed under its name alone until it has a line.
+            _ => "",
+        };
+        clap::builder::PossibleValue::new(c.name())
+            .aliases(c.aliases().iter().copied())
+            .help(help)
+    });
+    clap::builder::PossibleValuesParser::new(values)
+        .try_map(|name| name.parse::<ControllerChoice>())
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -119,49 +128,36 @@ fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
     if let Some(file) = &args.disturbance_csv {
         base.disturbance = DisturbanceSpec::Csv { file: file.clone() };
     }
+    // Without a list, the scenario's own kind: `nash` (its equilibrium, or --equilibrium's) or
+    // `lqr`.
     let kinds = if args.controller.is_empty() {
-        vec![match base.controller.kind {
-            ControllerKind::Nash => Kind::Nash,
-            ControllerKind::Lqr => Kind::Lqr,
-        }]
+        vec![ControllerChoice::from(base.controller.kind)]
     } else {
         args.controller.clone()
     };
     if let Some(e) = args.equilibrium
-        && !kinds.contains(&Kind::Nash)
+        && !kinds.contains(&ControllerChoice::NASH)
     {
         anyhow::bail!(
             "--equilibrium {e} applies to the Nash controller only, the `nash` entries of \
              --controller (the scenario or --controller selects {}; lqr is the one-player game \
              whose equilibria coincide, and nash_feedback is always the feedback equilibrium)",
-            kinds
-                .iter()
-                .map(|k| kind_name(*k))
-                .collect::<Vec<_>>()
-                .join(",")
+            kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(",")
         );
     }
     let mut out: Vec<Scenario> = Vec::with_capacity(kinds.len());
     for k in kinds {
         let mut s = base.clone();
-        match k {
-            Kind::Nash => {
-                s.controller.kind = ControllerKind::Nash;
-                if let Some(e) = args.equilibrium {
-                    s.controller.equilibrium = e;
-                }
-            }
-            Kind::NashFeedback => {
-                s.controller.kind = ControllerKind::Nash;
-                s.controller.equilibrium = InformationStructure::Feedback;
-            }
-            Kind::Lqr => {
-                // The LQR has one equilibrium: a file's `equilibrium = "feedback"` is its Nash
-                // controller's, not the LQR's.
-                s.controller.kind = ControllerKind::Lqr;
-                s.controller.equilibrium = InformationStructure::OpenLoop;
-            }
-        }
+        // A `nash` entry is rolling Nash at --equilibrium's equilibrium, else the scenario's;
+        // `nash_feedback` and `lqr` are what they name (the LQR has one equilibrium: a file's
+        // `equilibrium = "feedback"` is its Nash controller's, not the LQR's).
+        let k = match k {
+            ControllerChoice::NASH => ControllerChoice::Nash {
+                equilibrium: args.equilibrium.unwrap_or(base.controller.equilibrium),
+            },
+            other => other,
+        };
+        k.apply(&mut s.controller);
         let name = s.controller.output_name();
         if out.iter().any(|o| o.controller.output_name() == name) {
             anyhow::bail!(
@@ -174,14 +170,6 @@ fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
         out.push(s);
     }
     Ok(out)
-}
-
-fn kind_name(k: Kind) -> &'static str {
-    match k {
-        Kind::Nash => "nash",
-        Kind::Lqr => "lqr",
-        Kind::NashFeedback => "nash_feedback",
-    }
 }
 
 /// Runs `cargo xtask simulate`.

@@ -17,7 +17,7 @@ use crate::outdir;
 use anyhow::bail;
 use rollnash_scenarios::config::ControllerKind;
 use rollnash_tune::records::{self, Checkpoint, RECORDS};
-use rollnash_tune::report::{BayesContext, BayesRun, Method, Record, controller_name};
+use rollnash_tune::report::{BayesContext, BayesRun, Method, Record};
 use rollnash_tune::run as tune_run;
 use rollnash_tune::search::Archive;
 use rollnash_tune::spec::TuneSpec;
@@ -128,7 +128,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             &mut checkpoint,
             &bar,
         )?;
-        let name = controller_name(c);
+        let name = c.name();
         if let Some(b) = bayes_run {
             bayes_runs.insert(name, b);
         }
@@ -143,7 +143,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let base_archive = baseline.clone().map(|e| Archive::preloaded(vec![e]));
     if let Some(b) = &base_archive {
-        all.push(("lqr", Method::Baseline, b));
+        all.push((ControllerKind::Lqr.name(), Method::Baseline, b));
     }
     dir.write(RECORDS, records::records_jsonl(&fingerprint, &all)?)?;
     let mut extra = serde_json::json!({

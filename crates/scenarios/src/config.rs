@@ -390,7 +390,8 @@ impl Default for NoiseSpec {
     }
 }
 
-/// Which controller a scenario runs.
+/// Which controller a scenario runs (the file's `controller.kind`; its names are those of
+/// [`crate::ControllerChoice`], which with `equilibrium` makes the choice).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
@@ -399,6 +400,14 @@ pub enum ControllerKind {
     Nash,
     /// The centralized infinite-horizon LQR baseline.
     Lqr,
+}
+
+impl ControllerKind {
+    /// The name in files and outputs: that of its controller at the default equilibrium
+    /// ([`crate::ControllerChoice::from`]), `"nash"` or `"lqr"`.
+    pub fn name(self) -> &'static str {
+        crate::ControllerChoice::from(self).name()
+    }
 }
 
 /// How the rolling Nash controller computes its gain: `rollnash_rhc::SolveMode` (`"resolve"`, the
@@ -449,15 +458,6 @@ pub struct ControllerSpec {
     pub q_scaling: crate::weights::QScaling,
 }
 
-/// The rolling Nash controller's name in outputs for its equilibrium: `"nash"` (open-loop) or
-/// `"nash_feedback"`.
-pub fn nash_output_name(equilibrium: InformationStructure) -> &'static str {
-    match equilibrium {
-        InformationStructure::OpenLoop => "nash",
-        InformationStructure::Feedback => "nash_feedback",
-    }
-}
-
 fn is_open_loop(e: &InformationStructure) -> bool {
     *e == InformationStructure::OpenLoop
 }
@@ -470,10 +470,7 @@ impl ControllerSpec {
     /// The controller's name in outputs (metrics.json's `controller`, the manifest, tables):
     /// `"nash"` (rolling open-loop Nash), `"nash_feedback"` (rolling feedback Nash) or `"lqr"`.
     pub fn output_name(&self) -> &'static str {
-        match self.kind {
-            ControllerKind::Lqr => "lqr",
-            ControllerKind::Nash => nash_output_name(self.equilibrium),
-        }
+        crate::ControllerChoice::of(self).name()
     }
 
     /// The execution in effect: `execution`, else distributed for nash and central for lqr.

@@ -223,13 +223,18 @@ impl Design {
             gain: Arc::clone(&self.gain),
         };
         Ok(match (&self.nash, self.kind) {
-            (_, ControllerKind::Lqr) => Box::new(fixed("lqr")),
+            (_, ControllerKind::Lqr) => Box::new(fixed(crate::ControllerChoice::Lqr.name())),
             // A Nash kind without its controller: the design was computed for the LQR.
             (None, ControllerKind::Nash) => return Err(DesignError::NoController),
             (_, ControllerKind::Nash)
                 if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
             {
-                Box::new(fixed(crate::config::nash_output_name(self.rhc.equilibrium)))
+                Box::new(fixed(
+                    crate::ControllerChoice::Nash {
+                        equilibrium: self.rhc.equilibrium,
+                    }
+                    .name(),
+                ))
             }
             (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter::new(
                 nash.try_clone().map_err(DesignError::Nash)?,
@@ -295,7 +300,10 @@ impl NashAdapter {
 
 impl Controller for NashAdapter {
     fn name(&self) -> &str {
-        crate::config::nash_output_name(self.inner.settings().equilibrium)
+        crate::ControllerChoice::Nash {
+            equilibrium: self.inner.settings().equilibrium,
+        }
+        .name()
     }
 
     fn control(

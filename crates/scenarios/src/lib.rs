@@ -43,6 +43,9 @@
 //! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
 //!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
 //!   centralized LQR weights.
+//! - [`controller_choice`]: [`ControllerChoice`], which controller a run uses (`nash`,
+//!   `nash_feedback`, `lqr`), with its one name and parser for files, validation, tuning and the
+//!   command line.
 //! - [`controllers`]: a two-drone scenario's controller design (trim, model, game solved once or
 //!   LQR) and the adapters that run it in the closed loop through the [`Controller`] trait
 //!   ([`controller`]).
@@ -101,6 +104,7 @@ pub mod builtin;
 pub mod config;
 pub mod constraints;
 pub mod controller;
+pub mod controller_choice;
 pub mod controllers;
 pub mod delay_margin;
 pub mod disturbance;
@@ -136,6 +140,7 @@ pub use config::{
     ReferenceSpec, Scenario, SquareWaveSpec, StartSpec,
 };
 pub use controller::{Controller, ControllerError};
+pub use controller_choice::{ControllerChoice, UnknownController};
 pub use error::{OutputError, ScenarioError};
 pub use inputs::ScenarioFiles;
 pub use metrics::{EventFlag, Flags, Metric, Metrics, SlackFlag, UnknownMetric, compute_metrics};

@@ -99,7 +99,10 @@ fn is_open_loop(e: &InformationStructure) -> bool {
 impl Table2 {
     /// The output name of the table's Nash controller: `nash` or `nash_feedback`.
     pub fn nash_controller(&self) -> &'static str {
-        crate::config::nash_output_name(self.equilibrium)
+        crate::ControllerChoice::Nash {
+            equilibrium: self.equilibrium,
+        }
+        .name()
     }
 
     /// The entry of a scenario and controller.

@@ -282,14 +282,6 @@ pub fn front_csv(a: &Archive, objectives: &[String], parameters: &[String]) -> S
     out
 }
 
-/// The name of a controller in records, file names and the report (`nash`, `lqr`).
-pub fn controller_name(k: ControllerKind) -> &'static str {
-    match k {
-        ControllerKind::Nash => "nash",
-        ControllerKind::Lqr => "lqr",
-    }
-}
-
 /// Why the report of a search could not be written.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -479,8 +471,10 @@ pub fn write_report(
             let _ = writeln!(md, "- {name}: {n} x `{k}...`");
         }
     }
-    if let (Some(n), Some(l)) = (archives.get("nash"), archives.get("lqr"))
-        && let Some(ans) = answer(n, l)
+    if let (Some(n), Some(l)) = (
+        archives.get(ControllerKind::Nash.name()),
+        archives.get(ControllerKind::Lqr.name()),
+    ) && let Some(ans) = answer(n, l)
     {
         let verdict = if ans.gap <= 1.0 {
             "yes".to_string()
@@ -532,11 +526,11 @@ pub fn write_report(
             let _ = writeln!(
                 md,
                 "| {label} (#{idx}) | {} | {} | {} |",
-                controller_name(ctl),
+                ctl.name(),
                 param_cells(&params, &d.params),
                 obj.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" | ")
             );
-            designs.insert(label.to_string(), serde_json::json!({"controller": controller_name(ctl), "index": idx, "params": d.params, "objectives": obj, "scenarios": d.scenarios}));
+            designs.insert(label.to_string(), serde_json::json!({"controller": ctl.name(), "index": idx, "params": d.params, "objectives": obj, "scenarios": d.scenarios}));
             write_design_files(dir, spec, label, ctl, &d.params, "tuned")?;
         }
         let _ = writeln!(md, "\nTable 2 rows of these designs (median over seeds):\n");
@@ -627,7 +621,7 @@ pub fn write_design_files(
         let mut s = base.clone();
         s.controller.kind = ctl;
         WeightProblem::apply(params, &mut s);
-        s.name = format!("{prefix}-{}-{}", controller_name(ctl), base.name);
+        s.name = format!("{prefix}-{}-{}", ctl.name(), base.name);
         s.validate()?;
         let text = format!(
             "# {label} weighting of `cargo xtask tune {}` (docs/tuning.md), on {}.\n{}",
@@ -882,7 +876,7 @@ fn bayes_report(
                         .join(" | ")
                 );
             }
-            let ctl = if *name == "nash" {
+            let ctl = if *name == ControllerKind::Nash.name() {
                 ControllerKind::Nash
             } else {
                 ControllerKind::Lqr

@@ -8,7 +8,7 @@
 use crate::bayes::{Scalarizer, bayes};
 use crate::eval::WeightProblem;
 use crate::records::{Checkpoint, RECORDS, RecordsError, preloaded};
-use crate::report::{BayesRun, Method, Record, controller_name};
+use crate::report::{BayesRun, Method, Record};
 use crate::search::{Archive, Evaluated, Problem as _, SearchError, nsga2};
 use crate::spec::{BudgetSpec, Scale, TuneSpec};
 use rollnash_scenarios::config::ControllerKind;
@@ -83,7 +83,7 @@ pub fn planned_files(spec: &TuneSpec, mine: &[ControllerKind], whole: bool) -> V
         planned.extend(["bayes_convergence.svg", "bayes_convergence.png"].map(String::from));
     }
     for c in mine {
-        let name = controller_name(*c);
+        let name = c.name();
         planned.push(format!("front_{name}.csv"));
         for (_, s) in &spec.scenarios {
             planned.push(format!("tuned-{name}-{}.toml", s.name));
@@ -129,10 +129,7 @@ pub fn header_line(
         },
         spec.scenarios.len(),
         spec.noise_seeds.len(),
-        mine.iter()
-            .map(|c| controller_name(*c))
-            .collect::<Vec<_>>()
-            .join(", "),
+        mine.iter().map(|c| c.name()).collect::<Vec<_>>().join(", "),
         preloaded
     )
 }
@@ -159,7 +156,7 @@ pub fn baseline(
     }
     let found = pre
         .iter()
-        .find(|r| r.search == Method::Baseline && r.controller == "lqr")
+        .find(|r| r.search == Method::Baseline && r.controller == ControllerKind::Lqr.name())
         .map(|r| r.evaluated.clone());
     let e = match found {
         Some(e) => e,
@@ -170,7 +167,12 @@ pub fn baseline(
                 x: Vec::new(),
                 outcome: p.evaluate(&[]),
             };
-            checkpoint.append("lqr", Method::Baseline, 0, std::slice::from_ref(&e))?;
+            checkpoint.append(
+                ControllerKind::Lqr.name(),
+                Method::Baseline,
+                0,
+                std::slice::from_ref(&e),
+            )?;
             e
         }
     };
@@ -250,7 +252,7 @@ pub fn search_controller(
     checkpoint: &mut Checkpoint,
     progress: &dyn Progress,
 ) -> Result<(Archive, Option<BayesRun>), RunError> {
-    let name = controller_name(controller);
+    let name = controller.name();
     let budget = budget_spec.budget();
     let bayes_budget = budget_spec.bayes.filter(|_| scalarizer.is_some());
     let mut archive = preloaded(pre, name, Method::Nsga2);

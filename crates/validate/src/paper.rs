@@ -206,13 +206,16 @@ pub fn output_files(
     figures: bool,
     equilibrium: rollnash_scenarios::config::InformationStructure,
 ) -> Vec<String> {
+    use rollnash_scenarios::ControllerChoice;
     use rollnash_scenarios::output::OUTPUT_FILES;
     let mut files: Vec<String> = TABLE_FILES.map(String::from).to_vec();
     for sc in rollnash_scenarios::builtin::BUILTIN_NAMES {
         for c in [
-            rollnash_scenarios::config::nash_output_name(equilibrium),
-            "lqr",
-        ] {
+            ControllerChoice::Nash { equilibrium },
+            ControllerChoice::Lqr,
+        ]
+        .map(ControllerChoice::name)
+        {
             let run = run_dir(sc, c);
             files.extend(OUTPUT_FILES.iter().map(|f| format!("{run}/{f}")));
         }
