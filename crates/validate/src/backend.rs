@@ -13,8 +13,8 @@
 //! the scenario's practical constraints, one design per run.
 
 use crate::spec::{
-    Axis, AxisValue, Controller, NO_SCHEDULE, RunConfig, ScheduleKnowledge, Spec, SpecError,
-    Stream, apply_axes, apply_practical_axes, coalitions_text, stream_seed,
+    Axis, AxisValue, NO_SCHEDULE, RunConfig, ScheduleKnowledge, Spec, SpecError, Stream,
+    apply_axes, apply_practical_axes, coalitions_text, stream_seed,
 };
 use rollnash_scenarios::controllers::DesignError;
 use rollnash_scenarios::fleet_scenario::{
@@ -23,7 +23,8 @@ use rollnash_scenarios::fleet_scenario::{
 use rollnash_scenarios::fleet_sim::{FleetRun, FleetTrajectory, run_fleet_with};
 use rollnash_scenarios::practical::CommSpec;
 use rollnash_scenarios::{
-    ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions, SimResult, controllers,
+    ControllerChoice, ControllerKind, DisturbanceSpec, Scenario, ScenarioError, SimOptions,
+    SimResult, controllers,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -294,7 +295,7 @@ pub fn check_blocks(spec: &Spec, bases: &BTreeMap<String, Scenario>) -> Result<(
                     template.set_value(a, v);
                 }
             }
-            template.controller = Controller::Nash;
+            template.controller = ControllerChoice::NASH;
             template.scenario = scenario.clone();
             template.coalitions = Vec::new();
             template.adaptation = None;

@@ -64,5 +64,5 @@ pub mod summary;
 pub use exec::{ExecStats, Progress, execute};
 pub use manifest::{Manifest, MergeError, Merged};
 pub use record::{Record, Status};
-pub use spec::{Axis, Controller, PlannedRun, RunConfig, Shard, ShardError, Spec, SpecError};
+pub use spec::{Axis, PlannedRun, RunConfig, Shard, ShardError, Spec, SpecError};
 pub use summary::{ReportError, Summary};

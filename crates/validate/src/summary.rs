@@ -1209,7 +1209,7 @@ mod tests {
     }
 
     use crate::record::Timing;
-    use crate::spec::Controller;
+    use rollnash_scenarios::ControllerChoice;
 
     /// A hand-made record: `status`, no metrics (the margins read the status only).
     fn rec(id: usize, f: impl Fn(&mut RunConfig), status: Status) -> Record {
@@ -1240,7 +1240,7 @@ mod tests {
         /// (scenario, controller, execution, loss, delay, seed, status)
         type Case = (
             &'static str,
-            Controller,
+            ControllerChoice,
             Option<Execution>,
             Option<f64>,
             usize,
@@ -1249,22 +1249,22 @@ mod tests {
         );
         let cases: &[Case] = &[
             // Nash: every run ok up to 5, one seed slack at 10: margin 5.
-            ("s1", Controller::Nash, None, None, 10, 1, Slack),
-            ("s1", Controller::Nash, None, None, 0, 1, Ok),
-            ("s1", Controller::Nash, None, None, 0, 2, Ok),
-            ("s1", Controller::Nash, None, None, 5, 1, Ok),
-            ("s1", Controller::Nash, None, None, 5, 2, Ok),
-            ("s1", Controller::Nash, None, None, 10, 2, Ok),
+            ("s1", ControllerChoice::NASH, None, None, 10, 1, Slack),
+            ("s1", ControllerChoice::NASH, None, None, 0, 1, Ok),
+            ("s1", ControllerChoice::NASH, None, None, 0, 2, Ok),
+            ("s1", ControllerChoice::NASH, None, None, 5, 1, Ok),
+            ("s1", ControllerChoice::NASH, None, None, 5, 2, Ok),
+            ("s1", ControllerChoice::NASH, None, None, 10, 2, Ok),
             // LQR central: fails at 2, survives at 5 again: the margin stays 1 (every delay up
             // to the margin survives).
-            ("s1", Controller::Lqr, None, None, 0, 1, Ok),
-            ("s1", Controller::Lqr, None, None, 1, 1, Ok),
-            ("s1", Controller::Lqr, None, None, 2, 1, Diverged),
-            ("s1", Controller::Lqr, None, None, 5, 1, Ok),
+            ("s1", ControllerChoice::Lqr, None, None, 0, 1, Ok),
+            ("s1", ControllerChoice::Lqr, None, None, 1, 1, Ok),
+            ("s1", ControllerChoice::Lqr, None, None, 2, 1, Diverged),
+            ("s1", ControllerChoice::Lqr, None, None, 5, 1, Ok),
             // LQR distributed is its own group: fails at 0 already.
             (
                 "s1",
-                Controller::Lqr,
+                ControllerChoice::Lqr,
                 Some(Execution::Distributed),
                 None,
                 0,
@@ -1273,7 +1273,7 @@ mod tests {
             ),
             (
                 "s1",
-                Controller::Lqr,
+                ControllerChoice::Lqr,
                 Some(Execution::Distributed),
                 None,
                 1,
@@ -1281,11 +1281,19 @@ mod tests {
                 Ok,
             ),
             // Another scenario is another group.
-            ("s2", Controller::Nash, None, None, 0, 1, Ok),
-            ("s2", Controller::Nash, None, None, 3, 1, Ok),
+            ("s2", ControllerChoice::NASH, None, None, 0, 1, Ok),
+            ("s2", ControllerChoice::NASH, None, None, 3, 1, Ok),
             // The loss is part of the group of a delay margin.
-            ("s1", Controller::Nash, None, Some(0.1), 0, 1, Ok),
-            ("s1", Controller::Nash, None, Some(0.1), 1, 1, Diverged),
+            ("s1", ControllerChoice::NASH, None, Some(0.1), 0, 1, Ok),
+            (
+                "s1",
+                ControllerChoice::NASH,
+                None,
+                Some(0.1),
+                1,
+                1,
+                Diverged,
+            ),
         ];
         let mut records: Vec<Record> = cases
             .iter()
@@ -1375,7 +1383,7 @@ mod tests {
             records.push(rec(
                 10 + i,
                 |x| {
-                    x.controller = Controller::Lqr;
+                    x.controller = ControllerChoice::Lqr;
                     x.delay = Some(d);
                 },
                 if d == 0 { Status::Slack } else { Status::Ok },
@@ -1413,8 +1421,8 @@ mod tests {
         let hook = |c: &RunConfig| {
             assert_eq!(c.delay, None);
             match c.controller {
-                Controller::Nash | Controller::NashFeedback => Some(LinearMargin::Samples(3)),
-                Controller::Lqr => Some(LinearMargin::None),
+                ControllerChoice::Lqr => Some(LinearMargin::None),
+                _ => Some(LinearMargin::Samples(3)),
             }
         };
         let md = margin_markdown(&records, Axis::Delay, Some(&hook));

@@ -116,3 +116,59 @@ fn the_docs_name_every_axis() {
         );
     }
 }
+
+/// The positions of `"key":` in `json`, in the order of `keys` (None for a key it lacks).
+fn key_positions(json: &str, keys: &[&str]) -> Vec<Option<usize>> {
+    keys.iter()
+        .map(|k| json.find(&format!("\"{k}\":")))
+        .collect()
+}
+
+/// The serde fields of a block, a `where` and a run's configuration are the axes in table order
+/// (the spec's fingerprint and runs.jsonl depend on that order; `declare_axes!` generates the
+/// fields from the table's rows, so this guards the macro), and `[nominal]`'s fields keep their
+/// own order (`seed` after `disturbance_n`, as the fingerprints of existing specs have it).
+#[test]
+fn serde_fields_are_in_table_order() {
+    use rollnash_validate::spec::{Block, Nominal, Where};
+    let names: Vec<&str> = Axis::ALL.iter().map(|a| a.name()).collect();
+    let in_order = |json: &str, keys: &[&str]| {
+        let at = key_positions(json, keys);
+        assert!(at.iter().all(Option::is_some), "{json}");
+        assert!(
+            at.windows(2).all(|w| w[0] < w[1]),
+            "{keys:?} not in order in {json}"
+        );
+    };
+    let lists: String = Axis::ALL
+        .iter()
+        .map(|a| format!("{} = [{}]\n", a.name(), a.sample()))
+        .collect();
+    let block: Block = toml::from_str(&format!("name = \"b\"\n{lists}")).unwrap();
+    let mut with_name = vec!["name"];
+    with_name.extend(&names);
+    in_order(&serde_json::to_string(&block).unwrap(), &with_name);
+    let filter: Where = toml::from_str(&lists).unwrap();
+    in_order(&serde_json::to_string(&filter).unwrap(), &names);
+    // A configuration with every axis at its sample value (each taken from a one-axis matrix).
+    let mut config = rollnash_validate::RunConfig::default();
+    for axis in Axis::ALL {
+        let run = parse(&spec_text(axis, true)).expand().swap_remove(0);
+        config.set_value(axis, run.config.get(axis));
+    }
+    in_order(&serde_json::to_string(&config).unwrap(), &names);
+    in_order(
+        &serde_json::to_string(&Nominal::default()).unwrap(),
+        &[
+            "controller",
+            "scenario",
+            "rho_w1",
+            "rho_w2",
+            "alpha_f_deg",
+            "disturbance_n",
+            "seed",
+            "payload_mass_factor",
+            "cable_length_factor",
+        ],
+    );
+}

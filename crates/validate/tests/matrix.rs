@@ -2,10 +2,11 @@
 //! determinism over thread counts, shards merged back into the whole matrix, criteria, scenario
 //! files, records read back.
 
+use rollnash_scenarios::ControllerChoice;
 use rollnash_validate::exec::{NoProgress, execute};
 use rollnash_validate::manifest::{self, Manifest, MergeError, deterministic_part, merge_dirs};
 use rollnash_validate::record::{Record, Status};
-use rollnash_validate::{Controller, Shard, Spec, backend, summary};
+use rollnash_validate::{Shard, Spec, backend, summary};
 use std::path::{Path, PathBuf};
 
 /// A small matrix of real runs (1 s of scenario 1 and 2, so that debug builds stay fast).
@@ -96,7 +97,7 @@ fn records_do_not_depend_on_the_thread_count() {
         one[1].metrics.as_ref().unwrap().pos_rmse_m
     );
     // Plant mismatch changes the run, the nominal factor reproduces the nominal run bit for bit.
-    let find = |c: Controller, f: f64, seed: u64| {
+    let find = |c: ControllerChoice, f: f64, seed: u64| {
         one.iter()
             .find(|r| {
                 r.config.controller == c
@@ -108,13 +109,13 @@ fn records_do_not_depend_on_the_thread_count() {
             })
             .unwrap()
     };
-    let nominal = find(Controller::Nash, 1.0, 1);
+    let nominal = find(ControllerChoice::NASH, 1.0, 1);
     assert!(
         nominal.blocks.contains(&"base".to_string())
             && nominal.blocks.contains(&"mass".to_string())
     );
     assert_ne!(
-        find(Controller::Nash, 1.5, 1)
+        find(ControllerChoice::NASH, 1.5, 1)
             .metrics
             .as_ref()
             .unwrap()
@@ -254,12 +255,12 @@ seed = [1, 2]
     s.base_dir = Some(repo_path("validation"));
     let runs = s.expand();
     let recs = execute(&s, &runs, &NoProgress).unwrap().0;
-    let by = |c: Controller, sc: &str, seed: u64| {
+    let by = |c: ControllerChoice, sc: &str, seed: u64| {
         recs.iter()
             .find(|r| r.config.controller == c && r.config.scenario == sc && r.config.seed == seed)
             .unwrap()
     };
-    for c in [Controller::Nash, Controller::Lqr] {
+    for c in [ControllerChoice::NASH, ControllerChoice::Lqr] {
         for seed in [1, 2] {
             let a = by(c, "paper-scenario1", seed);
             let b = by(c, "from-file", seed);

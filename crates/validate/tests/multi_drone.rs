@@ -2,11 +2,12 @@
 //! spec and of the runs' combinations, and short real runs on the N-drone model (two drones on the
 //! N-drone path equal the paper's two-drone pipeline; three drones and coalitions complete).
 
+use rollnash_scenarios::ControllerChoice;
 use rollnash_validate::exec::{NoProgress, execute};
 use rollnash_validate::manifest::{self, Manifest, deterministic_part, merge_dirs};
 use rollnash_validate::record::Record;
 use rollnash_validate::spec::{AxisValue, canonical_coalitions, coalitions_text};
-use rollnash_validate::{Axis, Controller, RunConfig, Shard, Spec, SpecError, backend, summary};
+use rollnash_validate::{Axis, RunConfig, Shard, Spec, SpecError, backend, summary};
 use std::path::{Path, PathBuf};
 
 fn repo_path(rel: &str) -> PathBuf {
@@ -105,7 +106,7 @@ coalitions = [[], [[2, 1]], [[1, 3], [2]], [[1, 2, 3]]]
     assert!(three_lqr.config.coalitions.is_empty());
     for r in &runs {
         assert_eq!(r.key, r.config.key());
-        if r.config.controller == Controller::Lqr {
+        if r.config.controller == ControllerChoice::Lqr {
             assert!(r.config.coalitions.is_empty(), "{}", r.key);
         }
     }
@@ -507,7 +508,7 @@ fn n_drone_runs_complete_and_two_drones_match_the_paper_pipeline() {
     );
     // Three drones: the structures change the Nash runs; the grand coalition is close to (not
     // equal to) the LQR, a finite horizon against an infinite one.
-    let three = |c: Controller, coal: &str| {
+    let three = |c: ControllerChoice, coal: &str| {
         one.iter()
             .find(|r| {
                 r.config.drones == Some(3)
@@ -519,10 +520,10 @@ fn n_drone_runs_complete_and_two_drones_match_the_paper_pipeline() {
             .clone()
             .unwrap()
     };
-    let alone = three(Controller::Nash, "none");
-    let pair = three(Controller::Nash, "{1,2}");
-    let grand = three(Controller::Nash, "{1,2,3}");
-    let lqr = three(Controller::Lqr, "none");
+    let alone = three(ControllerChoice::NASH, "none");
+    let pair = three(ControllerChoice::NASH, "{1,2}");
+    let grand = three(ControllerChoice::NASH, "{1,2,3}");
+    let lqr = three(ControllerChoice::Lqr, "none");
     assert_ne!(alone.pos_rmse_m, pair.pos_rmse_m);
     assert!((grand.pos_rmse_m / lqr.pos_rmse_m - 1.0).abs() < 0.05);
     // Two drones as one coalition run on the N-drone model too.

@@ -6,12 +6,13 @@
 //! (delay 0 is the unconstrained loop bit for bit, a delay changes the run, the records do not
 //! depend on the thread count, the summary's margin tables and the line plots' names).
 
+use rollnash_scenarios::ControllerChoice;
 use rollnash_validate::exec::{NoProgress, execute};
 use rollnash_validate::record::{Record, Status};
 use rollnash_validate::spec::{
     AxisValue, EstimatorKind, Execution, Saturation, Station, Stream, TurbulenceLevel, stream_seed,
 };
-use rollnash_validate::{Axis, Controller, RunConfig, Spec, SpecError, backend, summary};
+use rollnash_validate::{Axis, RunConfig, Spec, SpecError, backend, summary};
 use std::path::{Path, PathBuf};
 
 fn repo_path(rel: &str) -> PathBuf {
@@ -586,9 +587,9 @@ fn delayed_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
     // for each execution: the same scenario without [communication], run by the same backend.
     let bases = backend::load_scenarios(&s).unwrap();
     for (c, e) in [
-        (Controller::Nash, None),
-        (Controller::Lqr, Some(Execution::Central)),
-        (Controller::Lqr, Some(Execution::Distributed)),
+        (ControllerChoice::NASH, None),
+        (ControllerChoice::Lqr, Some(Execution::Central)),
+        (ControllerChoice::Lqr, Some(Execution::Distributed)),
     ] {
         let r =
             find(&|x| x.controller == c && x.execution == e && x.delay == Some(0) && x.seed == 1);

@@ -4,10 +4,11 @@
 //! a constant schedule; with the step, `frozen` differs between a known and an unknown schedule;
 //! records independent of the thread count).
 
+use rollnash_scenarios::ControllerChoice;
 use rollnash_validate::exec::{NoProgress, execute};
 use rollnash_validate::record::{Record, Status};
 use rollnash_validate::spec::{Adaptation, AxisValue, ScheduleKnowledge};
-use rollnash_validate::{Axis, Controller, RunConfig, Spec, SpecError, backend, summary};
+use rollnash_validate::{Axis, RunConfig, Spec, SpecError, backend, summary};
 use std::path::{Path, PathBuf};
 
 fn repo_path(rel: &str) -> PathBuf {
@@ -383,16 +384,17 @@ fn pickup_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
             a.id
         );
     }
-    let find = |scenario: &str, c: Controller, a: Adaptation, k: Option<ScheduleKnowledge>| {
-        one.iter()
-            .find(|r| {
-                r.config.scenario == scenario
-                    && r.config.controller == c
-                    && r.config.adaptation == Some(a)
-                    && r.config.schedule == k
-            })
-            .unwrap_or_else(|| panic!("no run {scenario} {c} {a:?} {k:?}"))
-    };
+    let find =
+        |scenario: &str, c: ControllerChoice, a: Adaptation, k: Option<ScheduleKnowledge>| {
+            one.iter()
+                .find(|r| {
+                    r.config.scenario == scenario
+                        && r.config.controller == c
+                        && r.config.adaptation == Some(a)
+                        && r.config.schedule == k
+                })
+                .unwrap_or_else(|| panic!("no run {scenario} {c} {a:?} {k:?}"))
+        };
     let metrics = |r: &Record| {
         r.check()
             .unwrap_or_else(|p| panic!("run {} [{}]: {p:?}", r.id, r.key));
@@ -412,7 +414,7 @@ fn pickup_runs_follow_the_axes_and_do_not_depend_on_the_thread_count() {
         Some(ScheduleKnowledge::Known),
         Some(ScheduleKnowledge::Unknown),
     );
-    for c in [Controller::Nash, Controller::Lqr] {
+    for c in [ControllerChoice::NASH, ControllerChoice::Lqr] {
         // A constant schedule: `frozen` is the `fixed` design at every sample, bit for bit.
         let fixed = metrics(find("flat", c, Adaptation::Fixed, None));
         let frozen = metrics(find("flat", c, Adaptation::Frozen, None));
@@ -510,5 +512,8 @@ fn the_shipped_spec_expands_to_every_combination() {
     }
     let seeds: Vec<u64> = runs.iter().take(10).map(|r| r.config.seed).collect();
     assert_eq!(seeds, (1..=10).collect::<Vec<_>>());
-    assert_eq!(s.summary.ratio, [Controller::Nash, Controller::Lqr]);
+    assert_eq!(
+        s.summary.ratio,
+        [ControllerChoice::NASH, ControllerChoice::Lqr]
+    );
 }

@@ -5,84 +5,33 @@
 //! (parsing checks, run counts, expansion, keys, `where` filters, the scenario of a run) loops over
 //! this table.
 //!
-//! Adding an axis: a variant of [`Axis`] (in table order), its row in [`AXES`], its field in
-//! [`Block`], [`Where`] and [`RunConfig`] (serde fields: the spec's fingerprint and runs.jsonl
-//! depend on their order, so they are declared, not generated), a [`Nominal`] field if it has a
-//! nominal value, and its line in docs/validate.md. The tests check that every row round-trips a
-//! sample value (parse, expand, key, scenario) and that docs/validate.md names every axis.
+//! Adding an axis is its row in the one [`declare_axes!`](super::axis_macro) invocation below (its
+//! `Axis` variant and doc, its fields of [`Block`], [`Where`] and [`RunConfig`] with their serde
+//! attributes, its group, sample, nominal value, domain and how it applies to a scenario), at its
+//! place in the expansion order, and its line in docs/validate.md. The macro generates the
+//! variant, the three structs' fields (in row order, which is their serde order: the spec's
+//! fingerprint and runs.jsonl depend on it, so an axis goes where its field goes) and the row of
+//! [`AXES`]; the axis counts ([`Axis::ALL`], [`Axis::PRACTICAL`], [`Axis::REALS`]) follow. Only an
+//! axis with a `[nominal]` entry also needs its [`Nominal`] field (declared by hand: its serde
+//! order, `seed` before the factors, is not the table's), and an axis of a new kind of value its
+//! type ([`super::values`]) and its [`AxisValue`] and [`List`] variants. The tests check that
+//! every row round-trips a sample value (parse, expand, key, scenario), that the structs' serde
+//! fields are in table order and that docs/validate.md names every axis.
 
+use super::parse::{de_coalitions, de_delays, de_drones, de_f64_list};
 use super::{
-    AxisValue, Block, Nominal, RunConfig, SeedAxis, Where,
-    values::{Controller, Saturation, ScheduleKnowledge, TurbulenceLevel},
+    AxisValue, Nominal, SeedAxis,
+    values::{Saturation, ScheduleKnowledge, TurbulenceLevel},
 };
 use rollnash_scenarios::config::Adaptation;
 use rollnash_scenarios::practical::{
     CommSpec, EstimatorKind, Execution, SensorSpec, Station, WindSpec,
 };
-use rollnash_scenarios::{DisturbanceSpec, Scenario, ScenarioError, SquareWaveSpec};
+use rollnash_scenarios::{
+    ControllerChoice, DisturbanceSpec, Scenario, ScenarioError, SquareWaveSpec,
+};
+use serde::{Deserialize, Serialize};
 use std::fmt;
-
-/// An axis of the matrix. Its [`name`](Axis::name) is the spec's field name, the key's
-/// `axis=` prefix and the column name of summary.csv.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[non_exhaustive]
-pub enum Axis {
-    /// The controller ([`Controller`]).
-    Controller,
-    /// The scenario (built in, or a key of `[scenarios]`).
-    Scenario,
-    /// The number of drones N (2..=[`rollnash_model::MAX_DRONES`]); nominal: the base scenario's
-    /// own count.
-    Drones,
-    /// The coalition structure of the rolling Nash game (1-based drone lists); nominal: every
-    /// drone alone.
-    Coalitions,
-    /// How the controller follows the design's schedule (`controller.adaptation`:
-    /// [`Adaptation`]); nominal: the base scenario's own.
-    Adaptation,
-    /// Whether the design knows the plant's schedule ([`ScheduleKnowledge`]: `schedule.design`
-    /// = `"plant"` or `"none"`); nominal: the base scenario's own.
-    Schedule,
-    /// rho_w1, the factor of R_11.
-    RhoW1,
-    /// rho_w2, the factor of R_22.
-    RhoW2,
-    /// The formation angle alpha_F (deg).
-    AlphaFDeg,
-    /// The square-wave amplitude of the disturbance (N).
-    DisturbanceN,
-    /// Plant payload mass / design payload mass.
-    PayloadMassFactor,
-    /// Plant cable length / design cable length.
-    CableLengthFactor,
-    /// Where the controller runs (`controller.execution`: [`Execution`]); nominal: the base
-    /// scenario's own (rolling Nash distributed, the LQR central).
-    Execution,
-    /// Where a central controller runs (`controller.station`: [`Station`]); nominal: the base
-    /// scenario's own. A distributed run has none ([`RunConfig::normalize`]).
-    Station,
-    /// The communication delay in control samples (`communication.delay_samples`, at most
-    /// [`MAX_DELAY_SAMPLES`](super::MAX_DELAY_SAMPLES)); nominal: the base scenario's own.
-    Delay,
-    /// The packet-loss probability (`communication.loss`, in [0, 1]); nominal: the base
-    /// scenario's own.
-    Loss,
-    /// The factor of every sensor noise sigma (`sensors.noise_scale`, >= 0); nominal: the base
-    /// scenario's own.
-    NoiseScale,
-    /// What the controllers get (`sensors.estimator`: [`EstimatorKind`]); nominal: the base
-    /// scenario's own.
-    Estimator,
-    /// Dryden turbulence of a named intensity ([`TurbulenceLevel`]: `wind.turbulence`);
-    /// nominal: the base scenario's own.
-    Turbulence,
-    /// The rotor-model input limits on or off ([`Saturation`]: `[actuators]`); nominal: the base
-    /// scenario's own.
-    Saturation,
-    /// The noise seed (of the disturbance, and of the sensors, the links and the turbulence:
-    /// [`stream_seed`](super::stream_seed)).
-    Seed,
-}
 
 /// What kind of axis a row is: it decides [`Axis::REALS`] and [`Axis::PRACTICAL`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,7 +50,7 @@ pub(crate) enum Group {
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum List<'a> {
     /// Controllers.
-    Controllers(&'a [Controller]),
+    Controllers(&'a [ControllerChoice]),
     /// Scenario names.
     Names(&'a [String]),
     /// Drone counts.
@@ -177,62 +126,66 @@ fn no_scenario_change(_: &mut Scenario, _: &RunConfig) -> Result<(), ScenarioErr
     Ok(())
 }
 
-/// The table of the axes, in expansion order (the last varies fastest); row i is axis i of
-/// [`Axis::ALL`].
-pub(crate) const AXES: [AxisDef; 21] = [
-    AxisDef {
-        axis: Axis::Controller,
-        name: "controller",
-        group: Group::Other,
+declare_axes! {
+    /// The controller ([`ControllerChoice`]).
+    Controller => controller {
+        group: Other,
         sample: "\"lqr\"",
-        block: |b| b.controller.as_deref().map(List::Controllers),
-        filter: |w| w.controller.as_deref().map(List::Controllers),
+        value: Controller,
+        list: Controllers,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<ControllerChoice>>,
+        /// Controllers.
+        block,
+        /// Controllers.
+        filter,
+        /// Controller.
+        run: ControllerChoice,
         nominal: |n| AxisValue::Controller(n.controller),
-        get: |c| AxisValue::Controller(c.controller),
-        set: |c, v| {
-            if let AxisValue::Controller(x) = v {
-                c.controller = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
-            s.controller.kind = c.controller.kind();
-            s.controller.equilibrium = c.controller.equilibrium();
+            c.controller.apply(&mut s.controller);
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Scenario,
-        name: "scenario",
-        group: Group::Other,
+    /// The scenario (built in, or a key of `[scenarios]`).
+    Scenario => scenario {
+        group: Other,
         sample: "\"paper-scenario2\"",
-        block: |b| b.scenario.as_deref().map(List::Names),
-        filter: |w| w.scenario.as_deref().map(List::Names),
+        value: Name,
+        list: Names,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<String>>,
+        /// Scenario names.
+        block,
+        /// Scenario names.
+        filter,
+        /// Scenario name.
+        run: String,
         nominal: |n| AxisValue::Name(n.scenario.clone()),
-        get: |c| AxisValue::Name(c.scenario.clone()),
-        set: |c, v| {
-            if let AxisValue::Name(x) = v {
-                c.scenario = x;
-            }
-        },
         domain: any_value,
         // The base scenario itself (`backend::scenario_for` starts from it).
         apply: no_scenario_change,
     },
-    AxisDef {
-        axis: Axis::Drones,
-        name: "drones",
-        group: Group::Other,
+    /// The number of drones N (2..=[`rollnash_model::MAX_DRONES`]); nominal: the base scenario's
+    /// own count.
+    Drones => drones {
+        group: Other,
         sample: "3",
-        block: |b| b.drones.as_deref().map(List::Drones),
-        filter: |w| w.drones.as_deref().map(List::Drones),
+        value: Drones,
+        list: Drones,
+        #[serde(default, deserialize_with = "de_drones", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<usize>>,
+        /// Drone counts N (2..=[`rollnash_model::MAX_DRONES`]).
+        block,
+        /// Drone counts N (2..=[`rollnash_model::MAX_DRONES`]): runs whose block lists one of them
+        /// (a run at the base scenario's own count has no `drones` value and is not selected).
+        filter,
+        /// Drones N; None (absent in JSON, left out of the key): the base scenario's own count, 2 for
+        /// a scenario without `drones`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<usize>,
         nominal: |_| AxisValue::Drones(None),
-        get: |c| AxisValue::Drones(c.drones),
-        set: |c, v| {
-            if let AxisValue::Drones(x) = v {
-                c.drones = x;
-            }
-        },
         domain: any_value,
         // Whether the run is on the N-drone model is decided after every axis (a practical table
         // puts it there too).
@@ -243,40 +196,53 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Coalitions,
-        name: "coalitions",
-        group: Group::Other,
+    /// The coalition structure of the rolling Nash game (1-based drone lists); nominal: every
+    /// drone alone.
+    Coalitions => coalitions {
+        group: Other,
         sample: "[[1, 2]]",
-        block: |b| b.coalitions.as_deref().map(List::Coalitions),
-        filter: |w| w.coalitions.as_deref().map(List::Coalitions),
+        value: Coalitions,
+        list: Coalitions,
+        #[serde(default, deserialize_with = "de_coalitions", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<Vec<Vec<usize>>>>,
+        /// Coalition structures, each a list of coalitions of 1-based drones (`[]`: every drone
+        /// alone).
+        block,
+        /// Coalition structures (compared in canonical form; `[]` selects the runs where every drone
+        /// is alone, the LQR's included).
+        filter,
+        /// The coalitions of the rolling Nash game in canonical form ([`canonical_coalitions`]);
+        /// empty (absent in JSON, left out of the key): every drone alone. Always empty for the LQR,
+        /// which has no players ([`RunConfig::normalize`]).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        run: Vec<Vec<usize>>,
         nominal: |_| AxisValue::Coalitions(Vec::new()),
-        get: |c| AxisValue::Coalitions(c.coalitions.clone()),
-        set: |c, v| {
-            if let AxisValue::Coalitions(x) = v {
-                c.coalitions = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             s.controller.coalitions = c.coalitions.clone();
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Adaptation,
-        name: "adaptation",
-        group: Group::Other,
+    /// How the controller follows the design's schedule (`controller.adaptation`:
+    /// [`Adaptation`]); nominal: the base scenario's own.
+    Adaptation => adaptation {
+        group: Other,
         sample: "\"fixed\"",
-        block: |b| b.adaptation.as_deref().map(List::Adaptations),
-        filter: |w| w.adaptation.as_deref().map(List::Adaptations),
+        value: Adaptation,
+        list: Adaptations,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<Adaptation>>,
+        /// Adaptations (`fixed`, `frozen`, `ltv`); anything but `fixed` needs a run on the N-drone
+        /// model.
+        block,
+        /// Adaptations: runs whose block lists one of them (a run at the base scenario's own
+        /// adaptation has no `adaptation` value and is not selected).
+        filter,
+        /// The controller's adaptation; None (absent in JSON, left out of the key): the base
+        /// scenario's own `controller.adaptation`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<Adaptation>,
         nominal: |_| AxisValue::Adaptation(None),
-        get: |c| AxisValue::Adaptation(c.adaptation),
-        set: |c, v| {
-            if let AxisValue::Adaptation(x) = v {
-                c.adaptation = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             if let Some(a) = c.adaptation {
@@ -285,20 +251,24 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Schedule,
-        name: "schedule",
-        group: Group::Other,
+    /// Whether the design knows the plant's schedule ([`ScheduleKnowledge`]: `schedule.design`
+    /// = `"plant"` or `"none"`); nominal: the base scenario's own.
+    Schedule => schedule {
+        group: Other,
         sample: "\"unknown\"",
-        block: |b| b.schedule.as_deref().map(List::Schedules),
-        filter: |w| w.schedule.as_deref().map(List::Schedules),
+        value: Schedule,
+        list: Schedules,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<ScheduleKnowledge>>,
+        /// Schedule knowledge (`known`, `unknown`); only for base scenarios with a `[schedule]`.
+        block,
+        /// Schedule knowledge: runs whose block lists one of them (as for `adaptation`).
+        filter,
+        /// Whether the design knows the plant's schedule; None (absent in JSON, left out of the key):
+        /// the base scenario's own `schedule.design`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<ScheduleKnowledge>,
         nominal: |_| AxisValue::Schedule(None),
-        get: |c| AxisValue::Schedule(c.schedule),
-        set: |c, v| {
-            if let AxisValue::Schedule(x) = v {
-                c.schedule = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             let Some(k) = c.schedule else {
@@ -318,80 +288,84 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::RhoW1,
-        name: "rho_w1",
-        group: Group::Real,
+    /// rho_w1, the factor of R_11.
+    RhoW1 => rho_w1 {
+        group: Real,
         sample: "2.5",
-        block: |b| b.rho_w1.as_deref().map(List::Reals),
-        filter: |w| w.rho_w1.as_deref().map(List::Reals),
+        value: Real,
+        list: Reals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// rho_w1 values.
+        block,
+        /// rho_w1 values.
+        filter,
+        /// rho_w1.
+        run: f64,
         nominal: |n| AxisValue::Real(n.rho_w1),
-        get: |c| AxisValue::Real(c.rho_w1),
-        set: |c, v| {
-            if let AxisValue::Real(x) = v {
-                c.rho_w1 = x;
-            }
-        },
         domain: positive,
         apply: |s, c| {
             s.controller.rho_w1 = c.rho_w1;
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::RhoW2,
-        name: "rho_w2",
-        group: Group::Real,
+    /// rho_w2, the factor of R_22.
+    RhoW2 => rho_w2 {
+        group: Real,
         sample: "0.5",
-        block: |b| b.rho_w2.as_deref().map(List::Reals),
-        filter: |w| w.rho_w2.as_deref().map(List::Reals),
+        value: Real,
+        list: Reals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// rho_w2 values.
+        block,
+        /// rho_w2 values.
+        filter,
+        /// rho_w2.
+        run: f64,
         nominal: |n| AxisValue::Real(n.rho_w2),
-        get: |c| AxisValue::Real(c.rho_w2),
-        set: |c, v| {
-            if let AxisValue::Real(x) = v {
-                c.rho_w2 = x;
-            }
-        },
         domain: positive,
         apply: |s, c| {
             s.controller.rho_w2 = c.rho_w2;
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::AlphaFDeg,
-        name: "alpha_f_deg",
-        group: Group::Real,
+    /// The formation angle alpha_F (deg).
+    AlphaFDeg => alpha_f_deg {
+        group: Real,
         sample: "30",
-        block: |b| b.alpha_f_deg.as_deref().map(List::Reals),
-        filter: |w| w.alpha_f_deg.as_deref().map(List::Reals),
+        value: Real,
+        list: Reals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// alpha_F values (deg).
+        block,
+        /// alpha_F values.
+        filter,
+        /// alpha_F (deg).
+        run: f64,
         nominal: |n| AxisValue::Real(n.alpha_f_deg),
-        get: |c| AxisValue::Real(c.alpha_f_deg),
-        set: |c, v| {
-            if let AxisValue::Real(x) = v {
-                c.alpha_f_deg = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             s.alpha_f_deg = c.alpha_f_deg;
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::DisturbanceN,
-        name: "disturbance_n",
-        group: Group::Real,
+    /// The square-wave amplitude of the disturbance (N).
+    DisturbanceN => disturbance_n {
+        group: Real,
         sample: "0.25",
-        block: |b| b.disturbance_n.as_deref().map(List::Reals),
-        filter: |w| w.disturbance_n.as_deref().map(List::Reals),
+        value: Real,
+        list: Reals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// Square-wave amplitudes (N).
+        block,
+        /// Amplitudes.
+        filter,
+        /// Square-wave amplitude (N).
+        run: f64,
         nominal: |n| AxisValue::Real(n.disturbance_n),
-        get: |c| AxisValue::Real(c.disturbance_n),
-        set: |c, v| {
-            if let AxisValue::Real(x) = v {
-                c.disturbance_n = x;
-            }
-        },
         domain: |v| (v < 0.0).then_some("must be >= 0 (the sign is the axis direction)"),
         // A scenario without a square wave gets the conventions' one.
         apply: |s, c| {
@@ -403,20 +377,21 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::PayloadMassFactor,
-        name: "payload_mass_factor",
-        group: Group::Real,
+    /// Plant payload mass / design payload mass.
+    PayloadMassFactor => payload_mass_factor {
+        group: Real,
         sample: "1.2",
-        block: |b| b.payload_mass_factor.as_deref().map(List::Reals),
-        filter: |w| w.payload_mass_factor.as_deref().map(List::Reals),
+        value: Real,
+        list: Reals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// Payload mass factors.
+        block,
+        /// Payload mass factors.
+        filter,
+        /// Plant payload mass factor.
+        run: f64,
         nominal: |n| AxisValue::Real(n.payload_mass_factor),
-        get: |c| AxisValue::Real(c.payload_mass_factor),
-        set: |c, v| {
-            if let AxisValue::Real(x) = v {
-                c.payload_mass_factor = x;
-            }
-        },
         domain: positive,
         // The plant (the design parameters, or the scenario's plant) with m_P scaled; a factor of
         // 1 leaves the scenario without a plant of its own.
@@ -427,20 +402,21 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::CableLengthFactor,
-        name: "cable_length_factor",
-        group: Group::Real,
+    /// Plant cable length / design cable length.
+    CableLengthFactor => cable_length_factor {
+        group: Real,
         sample: "0.9",
-        block: |b| b.cable_length_factor.as_deref().map(List::Reals),
-        filter: |w| w.cable_length_factor.as_deref().map(List::Reals),
+        value: Real,
+        list: Reals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// Cable length factors.
+        block,
+        /// Cable length factors.
+        filter,
+        /// Plant cable length factor.
+        run: f64,
         nominal: |n| AxisValue::Real(n.cable_length_factor),
-        get: |c| AxisValue::Real(c.cable_length_factor),
-        set: |c, v| {
-            if let AxisValue::Real(x) = v {
-                c.cable_length_factor = x;
-            }
-        },
         domain: positive,
         // As for the payload mass: every cable length L_r scaled.
         apply: |s, c| {
@@ -450,20 +426,25 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Execution,
-        name: "execution",
-        group: Group::Practical,
+    /// Where the controller runs (`controller.execution`: [`Execution`]); nominal: the base
+    /// scenario's own (rolling Nash distributed, the LQR central).
+    Execution => execution {
+        group: Practical,
         sample: "\"central\"",
-        block: |b| b.execution.as_deref().map(List::Executions),
-        filter: |w| w.execution.as_deref().map(List::Executions),
+        value: Execution,
+        list: Executions,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<Execution>>,
+        /// Executions (`distributed`, `central`).
+        block,
+        /// Executions: runs whose block lists one of them (as for `adaptation`; so for every practical
+        /// axis below).
+        filter,
+        /// `controller.execution`; None (absent in JSON, left out of the key, as for every practical
+        /// axis below): the base scenario's own.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<Execution>,
         nominal: |_| AxisValue::Execution(None),
-        get: |c| AxisValue::Execution(c.execution),
-        set: |c, v| {
-            if let AxisValue::Execution(x) = v {
-                c.execution = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             if let Some(e) = c.execution {
@@ -472,20 +453,23 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Station,
-        name: "station",
-        group: Group::Practical,
+    /// Where a central controller runs (`controller.station`: [`Station`]); nominal: the base
+    /// scenario's own. A distributed run has none ([`RunConfig::normalize`]).
+    Station => station {
+        group: Practical,
         sample: "\"ground\"",
-        block: |b| b.station.as_deref().map(List::Stations),
-        filter: |w| w.station.as_deref().map(List::Stations),
+        value: Station,
+        list: Stations,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<Station>>,
+        /// Stations of a central controller (`drone1`, `ground`).
+        block,
+        /// Stations of a central controller (`drone1`, `ground`).
+        filter,
+        /// `controller.station`; always None for a distributed run ([`RunConfig::normalize`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<Station>,
         nominal: |_| AxisValue::Station(None),
-        get: |c| AxisValue::Station(c.station),
-        set: |c, v| {
-            if let AxisValue::Station(x) = v {
-                c.station = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             if let Some(st) = c.station {
@@ -494,20 +478,25 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Delay,
-        name: "delay",
-        group: Group::Practical,
+    /// The communication delay in control samples (`communication.delay_samples`, at most
+    /// [`MAX_DELAY_SAMPLES`](super::MAX_DELAY_SAMPLES)); nominal: the base scenario's own.
+    Delay => delay {
+        group: Practical,
         sample: "2",
-        block: |b| b.delay.as_deref().map(List::Delays),
-        filter: |w| w.delay.as_deref().map(List::Delays),
+        value: Delay,
+        list: Delays,
+        #[serde(default, deserialize_with = "de_delays", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<usize>>,
+        /// Communication delays (control samples, at most
+        /// [`MAX_DELAY_SAMPLES`](super::MAX_DELAY_SAMPLES)).
+        block,
+        /// Communication delays (control samples, at most
+        /// [`MAX_DELAY_SAMPLES`](super::MAX_DELAY_SAMPLES)).
+        filter,
+        /// `communication.delay_samples`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<usize>,
         nominal: |_| AxisValue::Delay(None),
-        get: |c| AxisValue::Delay(c.delay),
-        set: |c, v| {
-            if let AxisValue::Delay(x) = v {
-                c.delay = x;
-            }
-        },
         domain: any_value,
         // `[communication]` created at its defaults (no delay, no loss) when the scenario has
         // none; so for `loss`.
@@ -520,20 +509,23 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Loss,
-        name: "loss",
-        group: Group::Practical,
+    /// The packet-loss probability (`communication.loss`, in [0, 1]); nominal: the base
+    /// scenario's own.
+    Loss => loss {
+        group: Practical,
         sample: "0.1",
-        block: |b| b.loss.as_deref().map(List::OptReals),
-        filter: |w| w.loss.as_deref().map(List::OptReals),
+        value: OptReal,
+        list: OptReals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// Packet-loss probabilities, in [0, 1].
+        block,
+        /// Packet-loss probabilities, in [0, 1].
+        filter,
+        /// `communication.loss`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<f64>,
         nominal: |_| AxisValue::OptReal(None),
-        get: |c| AxisValue::OptReal(c.loss),
-        set: |c, v| {
-            if let AxisValue::OptReal(x) = v {
-                c.loss = x;
-            }
-        },
         domain: |v| {
             (!(0.0..=1.0).contains(&v)).then_some("must be a packet-loss probability in [0, 1]")
         },
@@ -544,20 +536,23 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::NoiseScale,
-        name: "noise_scale",
-        group: Group::Practical,
+    /// The factor of every sensor noise sigma (`sensors.noise_scale`, >= 0); nominal: the base
+    /// scenario's own.
+    NoiseScale => noise_scale {
+        group: Practical,
         sample: "2",
-        block: |b| b.noise_scale.as_deref().map(List::OptReals),
-        filter: |w| w.noise_scale.as_deref().map(List::OptReals),
+        value: OptReal,
+        list: OptReals,
+        #[serde(default, deserialize_with = "de_f64_list", skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<f64>>,
+        /// Sensor noise scales (>= 0).
+        block,
+        /// Sensor noise scales (>= 0).
+        filter,
+        /// `sensors.noise_scale`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<f64>,
         nominal: |_| AxisValue::OptReal(None),
-        get: |c| AxisValue::OptReal(c.noise_scale),
-        set: |c, v| {
-            if let AxisValue::OptReal(x) = v {
-                c.noise_scale = x;
-            }
-        },
         domain: |v| (v < 0.0).then_some("must be >= 0 (it multiplies every sensor sigma)"),
         // `[sensors]` created at its defaults (the stated sensor suite at scale 1, no bias, no
         // estimator) when the scenario has none; so for `estimator`.
@@ -570,20 +565,23 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Estimator,
-        name: "estimator",
-        group: Group::Practical,
+    /// What the controllers get (`sensors.estimator`: [`EstimatorKind`]); nominal: the base
+    /// scenario's own.
+    Estimator => estimator {
+        group: Practical,
         sample: "\"kalman\"",
-        block: |b| b.estimator.as_deref().map(List::Estimators),
-        filter: |w| w.estimator.as_deref().map(List::Estimators),
+        value: Estimator,
+        list: Estimators,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<EstimatorKind>>,
+        /// Estimators (`none`, `kalman`).
+        block,
+        /// Estimators (`none`, `kalman`).
+        filter,
+        /// `sensors.estimator`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<EstimatorKind>,
         nominal: |_| AxisValue::Estimator(None),
-        get: |c| AxisValue::Estimator(c.estimator),
-        set: |c, v| {
-            if let AxisValue::Estimator(x) = v {
-                c.estimator = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             if let Some(e) = c.estimator {
@@ -592,20 +590,23 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Turbulence,
-        name: "turbulence",
-        group: Group::Practical,
+    /// Dryden turbulence of a named intensity ([`TurbulenceLevel`]: `wind.turbulence`);
+    /// nominal: the base scenario's own.
+    Turbulence => turbulence {
+        group: Practical,
         sample: "\"light\"",
-        block: |b| b.turbulence.as_deref().map(List::Turbulences),
-        filter: |w| w.turbulence.as_deref().map(List::Turbulences),
+        value: Turbulence,
+        list: Turbulences,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<TurbulenceLevel>>,
+        /// Turbulence levels (`none`, `light`, `moderate`, `severe`).
+        block,
+        /// Turbulence levels (`none`, `light`, `moderate`, `severe`).
+        filter,
+        /// `wind.turbulence`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<TurbulenceLevel>,
         nominal: |_| AxisValue::Turbulence(None),
-        get: |c| AxisValue::Turbulence(c.turbulence),
-        set: |c, v| {
-            if let AxisValue::Turbulence(x) = v {
-                c.turbulence = x;
-            }
-        },
         domain: any_value,
         // A `[wind]` table at its defaults (no steady wind, no gust, the default drag) when the
         // scenario has none, so every level of a block has the same drag.
@@ -616,20 +617,23 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Saturation,
-        name: "saturation",
-        group: Group::Practical,
+    /// The rotor-model input limits on or off ([`Saturation`]: `[actuators]`); nominal: the base
+    /// scenario's own.
+    Saturation => saturation {
+        group: Practical,
         sample: "\"on\"",
-        block: |b| b.saturation.as_deref().map(List::Saturations),
-        filter: |w| w.saturation.as_deref().map(List::Saturations),
+        value: Saturation,
+        list: Saturations,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<Vec<Saturation>>,
+        /// Input saturation (`off`, `on`).
+        block,
+        /// Input saturation (`off`, `on`).
+        filter,
+        /// `[actuators]` off or on.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        run: Option<Saturation>,
         nominal: |_| AxisValue::Saturation(None),
-        get: |c| AxisValue::Saturation(c.saturation),
-        set: |c, v| {
-            if let AxisValue::Saturation(x) = v {
-                c.saturation = x;
-            }
-        },
         domain: any_value,
         apply: |s, c| {
             if let Some(x) = c.saturation {
@@ -638,20 +642,22 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-    AxisDef {
-        axis: Axis::Seed,
-        name: "seed",
-        group: Group::Other,
+    /// The noise seed (of the disturbance, and of the sensors, the links and the turbulence:
+    /// [`stream_seed`](super::stream_seed)).
+    Seed => seed {
+        group: Other,
         sample: "7",
-        block: |b| b.seed.as_ref().map(List::Seeds),
-        filter: |w| w.seed.as_ref().map(List::Seeds),
+        value: Seed,
+        list: Seeds,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lists: Option<SeedAxis>,
+        /// Noise seeds.
+        block,
+        /// Seeds.
+        filter,
+        /// Noise seed.
+        run: u64,
         nominal: |n| AxisValue::Seed(n.seed),
-        get: |c| AxisValue::Seed(c.seed),
-        set: |c, v| {
-            if let AxisValue::Seed(x) = v {
-                c.seed = x;
-            }
-        },
         domain: any_value,
         // The disturbance's noise seed (when the scenario has noise); the other streams' seeds
         // follow once every table of the run is there (`backend::scenario_for`).
@@ -662,7 +668,7 @@ pub(crate) const AXES: [AxisDef; 21] = [
             Ok(())
         },
     },
-];
+}
 
 // Row i of the table is axis i (Axis::def indexes the table by the variant).
 const _: () = {
@@ -672,6 +678,18 @@ const _: () = {
         i += 1;
     }
 };
+
+/// The number of axes of group `g`.
+const fn count(g: Group) -> usize {
+    let (mut i, mut n) = (0, 0);
+    while i < AXES.len() {
+        if AXES[i].group as u8 == g as u8 {
+            n += 1;
+        }
+        i += 1;
+    }
+    n
+}
 
 /// The axes of group `g`, in table order (`N` must be their number: checked at compile time).
 const fn group<const N: usize>(g: Group) -> [Axis; N] {
@@ -690,24 +708,13 @@ const fn group<const N: usize>(g: Group) -> [Axis; N] {
 }
 
 impl Axis {
-    /// Every axis, in expansion order (the last varies fastest).
-    pub const ALL: [Axis; 21] = {
-        let mut out = [Axis::Controller; 21];
-        let mut i = 0;
-        while i < AXES.len() {
-            out[i] = AXES[i].axis;
-            i += 1;
-        }
-        out
-    };
-
     /// The axes of the practical constraints (issue 14, docs/robustness.md), in expansion order: a
     /// run whose block lists any of them runs on the N-drone closed loop with its constraints
     /// ([`RunConfig::is_practical`]).
-    pub const PRACTICAL: [Axis; 8] = group(Group::Practical);
+    pub const PRACTICAL: [Axis; count(Group::Practical)] = group(Group::Practical);
 
     /// The real-valued axes with a `[nominal]` entry, in expansion order.
-    pub const REALS: [Axis; 6] = group(Group::Real);
+    pub const REALS: [Axis; count(Group::Real)] = group(Group::Real);
 
     /// The axis's row of [`AXES`].
     pub(crate) fn def(self) -> &'static AxisDef {

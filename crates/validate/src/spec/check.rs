@@ -5,19 +5,20 @@
 
 use super::axes::{AXES, List};
 use super::{
-    Axis, BUILTIN_SCENARIOS, Block, Controller, Execution, MAX_DELAY_SAMPLES, RunConfig, SeedAxis,
-    Spec, SpecError, canonical_coalitions, coalitions_text,
+    Axis, BUILTIN_SCENARIOS, Block, Execution, MAX_DELAY_SAMPLES, RunConfig, SeedAxis, Spec,
+    SpecError, canonical_coalitions, coalitions_text,
 };
 use crate::limits::{
     MAX_BOOTSTRAP_RESAMPLES, MAX_DURATION_S, MAX_RUNS, MIN_BOOTSTRAP_RESAMPLES, num,
 };
+use rollnash_scenarios::ControllerChoice;
 use std::collections::HashSet;
 use std::fmt;
 use std::hash::Hash;
 use std::path::PathBuf;
 
 /// Controllers as text for messages: "`nash`, `lqr`" (or "no controller").
-fn controller_list(controllers: &[Controller]) -> String {
+fn controller_list(controllers: &[ControllerChoice]) -> String {
     if controllers.is_empty() {
         return "no controller".into();
     }
@@ -242,10 +243,10 @@ fn check_coalitions(field: &str, ctx: &str, list: &[Vec<Vec<usize>>]) -> Result<
 }
 
 impl Spec {
-    /// The controllers the matrix runs, in [`Controller::ALL`] order: every block's `controller`
+    /// The controllers the matrix runs, in [`ControllerChoice::ALL`] order: every block's `controller`
     /// list, and the nominal controller for a block that lists none.
-    pub fn controllers_run(&self) -> Vec<Controller> {
-        Controller::ALL
+    pub fn controllers_run(&self) -> Vec<ControllerChoice> {
+        ControllerChoice::ALL
             .into_iter()
             .filter(|c| {
                 self.blocks.iter().any(|b| match &b.controller {

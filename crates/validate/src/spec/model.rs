@@ -1,22 +1,25 @@
 //! The spec's structs (what the TOML file holds: nominal values, blocks, criteria, summary
 //! settings) and a run's configuration ([`RunConfig`]: one value per axis, its key).
 
-use super::parse::{de_coalitions, de_count, de_delays, de_drones, de_f64, de_f64_list, de_seed};
-use super::{
-    Adaptation, Axis, AxisValue, Controller, EstimatorKind, Execution, Saturation,
-    ScheduleKnowledge, SeedAxis, Station, TurbulenceLevel, canonical_coalitions,
-};
-use rollnash_scenarios::ControllerMode;
+use super::parse::{de_count, de_f64, de_seed};
+use super::{Axis, AxisValue, Block, Execution, RunConfig, Where, canonical_coalitions};
+use rollnash_scenarios::{ControllerChoice, ControllerKind, ControllerMode};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
+/// The axis values of the runs a block does not vary (defaults: the paper's configuration).
+///
+/// `drones` and `coalitions` have no entry here: a block that does not list them runs the base
+/// scenario's own drone count (its `drones`, or the paper's two-drone pipeline without it) with
+/// every drone alone. Nor have `adaptation` and `schedule`: a block that does not list them runs
+/// the base scenario's own `controller.adaptation` and `schedule.design`. Nor have the practical
 /// axes ([`Axis::PRACTICAL`]): a block that does not list them runs the base scenario's own
 /// `[sensors]`, `[communication]`, `[actuators]`, `[wind]` and `controller.execution`/`station`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Nominal {
     /// The controller.
-    pub controller: Controller,
+    pub controller: ControllerChoice,
     /// Scenario name (built in, or a key of `[scenarios]`).
     pub scenario: String,
     /// rho_w1 (scales R_11).
@@ -44,22 +47,23 @@ pub struct Nominal {
 
 impl Nominal {
     /// The values of the real axes, in [`Axis::REALS`] order.
-    pub fn reals(&self) -> [f64; 6] {
-        [
-            self.rho_w1,
-            self.rho_w2,
-            self.alpha_f_deg,
-            self.disturbance_n,
-            self.payload_mass_factor,
-            self.cable_length_factor,
-        ]
+    pub fn reals(&self) -> [f64; Axis::REALS.len()] {
+        Axis::REALS.map(|a| real((a.def().nominal)(self)))
+    }
+}
+
+/// The value of a real axis (every row of [`Axis::REALS`] gives an [`AxisValue::Real`]).
+fn real(v: AxisValue) -> f64 {
+    match v {
+        AxisValue::Real(x) => x,
+        _ => f64::NAN,
     }
 }
 
 impl Default for Nominal {
     fn default() -> Self {
         Self {
-            controller: Controller::Nash,
+            controller: ControllerChoice::NASH,
             scenario: "paper-scenario1".into(),
             rho_w1: 1.0,
             rho_w2: 1.0,
@@ -70,124 +74,6 @@ impl Default for Nominal {
             cable_length_factor: 1.0,
         }
     }
-}
-
-/// One block: a full factorial over the axes it lists.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Block {
-    /// Block name (unique, used in outputs and criteria).
-    pub name: String,
-    /// Controllers.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub controller: Option<Vec<Controller>>,
-    /// Scenario names.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario: Option<Vec<String>>,
-    /// Drone counts N (2..=[`rollnash_model::MAX_DRONES`]).
-    #[serde(
-        default,
-        deserialize_with = "de_drones",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub drones: Option<Vec<usize>>,
-    /// Coalition structures, each a list of coalitions of 1-based drones (`[]`: every drone
-    /// alone).
-    #[serde(
-        default,
-        deserialize_with = "de_coalitions",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub coalitions: Option<Vec<Vec<Vec<usize>>>>,
-    /// Adaptations (`fixed`, `frozen`, `ltv`); anything but `fixed` needs a run on the N-drone
-    /// model.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub adaptation: Option<Vec<Adaptation>>,
-    /// Schedule knowledge (`known`, `unknown`); only for base scenarios with a `[schedule]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub schedule: Option<Vec<ScheduleKnowledge>>,
-    /// rho_w1 values.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub rho_w1: Option<Vec<f64>>,
-    /// rho_w2 values.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub rho_w2: Option<Vec<f64>>,
-    /// alpha_F values (deg).
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub alpha_f_deg: Option<Vec<f64>>,
-    /// Square-wave amplitudes (N).
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub disturbance_n: Option<Vec<f64>>,
-    /// Payload mass factors.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub payload_mass_factor: Option<Vec<f64>>,
-    /// Cable length factors.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub cable_length_factor: Option<Vec<f64>>,
-    /// Executions (`distributed`, `central`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub execution: Option<Vec<Execution>>,
-    /// Stations of a central controller (`drone1`, `ground`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub station: Option<Vec<Station>>,
-    /// Communication delays (control samples, at most
-    /// [`MAX_DELAY_SAMPLES`](super::MAX_DELAY_SAMPLES)).
-    #[serde(
-        default,
-        deserialize_with = "de_delays",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub delay: Option<Vec<usize>>,
-    /// Packet-loss probabilities, in [0, 1].
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub loss: Option<Vec<f64>>,
-    /// Sensor noise scales (>= 0).
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub noise_scale: Option<Vec<f64>>,
-    /// Estimators (`none`, `kalman`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<Vec<EstimatorKind>>,
-    /// Turbulence levels (`none`, `light`, `moderate`, `severe`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turbulence: Option<Vec<TurbulenceLevel>>,
-    /// Input saturation (`off`, `on`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub saturation: Option<Vec<Saturation>>,
-    /// Noise seeds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<SeedAxis>,
 }
 
 impl Block {
@@ -230,124 +116,6 @@ impl Requirement {
     }
 }
 
-/// Restricts a criterion to runs whose axis values are in the given lists.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Where {
-    /// Controllers.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub controller: Option<Vec<Controller>>,
-    /// Scenario names.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario: Option<Vec<String>>,
-    /// Drone counts N (2..=[`rollnash_model::MAX_DRONES`]): runs whose block lists one of them
-    /// (a run at the base scenario's own count has no `drones` value and is not selected).
-    #[serde(
-        default,
-        deserialize_with = "de_drones",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub drones: Option<Vec<usize>>,
-    /// Coalition structures (compared in canonical form; `[]` selects the runs where every drone
-    /// is alone, the LQR's included).
-    #[serde(
-        default,
-        deserialize_with = "de_coalitions",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub coalitions: Option<Vec<Vec<Vec<usize>>>>,
-    /// Adaptations: runs whose block lists one of them (a run at the base scenario's own
-    /// adaptation has no `adaptation` value and is not selected).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub adaptation: Option<Vec<Adaptation>>,
-    /// Schedule knowledge: runs whose block lists one of them (as for `adaptation`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub schedule: Option<Vec<ScheduleKnowledge>>,
-    /// rho_w1 values.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub rho_w1: Option<Vec<f64>>,
-    /// rho_w2 values.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub rho_w2: Option<Vec<f64>>,
-    /// alpha_F values.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub alpha_f_deg: Option<Vec<f64>>,
-    /// Amplitudes.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub disturbance_n: Option<Vec<f64>>,
-    /// Payload mass factors.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub payload_mass_factor: Option<Vec<f64>>,
-    /// Cable length factors.
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub cable_length_factor: Option<Vec<f64>>,
-    /// Executions: runs whose block lists one of them (as for `adaptation`; so for every practical
-    /// axis below).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub execution: Option<Vec<Execution>>,
-    /// Stations of a central controller (`drone1`, `ground`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub station: Option<Vec<Station>>,
-    /// Communication delays (control samples, at most
-    /// [`MAX_DELAY_SAMPLES`](super::MAX_DELAY_SAMPLES)).
-    #[serde(
-        default,
-        deserialize_with = "de_delays",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub delay: Option<Vec<usize>>,
-    /// Packet-loss probabilities, in [0, 1].
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub loss: Option<Vec<f64>>,
-    /// Sensor noise scales (>= 0).
-    #[serde(
-        default,
-        deserialize_with = "de_f64_list",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub noise_scale: Option<Vec<f64>>,
-    /// Estimators (`none`, `kalman`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<Vec<EstimatorKind>>,
-    /// Turbulence levels (`none`, `light`, `moderate`, `severe`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turbulence: Option<Vec<TurbulenceLevel>>,
-    /// Input saturation (`off`, `on`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub saturation: Option<Vec<Saturation>>,
-    /// Seeds.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<SeedAxis>,
-}
-
 /// A named pass/fail criterion: every selected run meets every requirement.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -372,7 +140,7 @@ pub struct Criterion {
 #[serde(deny_unknown_fields, default)]
 pub struct SummarySpec {
     /// The ratio `numerator / denominator` controller pair (default nash / lqr).
-    pub ratio: [Controller; 2],
+    pub ratio: [ControllerChoice; 2],
     /// Bootstrap resamples for the ratio confidence intervals.
     #[serde(deserialize_with = "de_count")]
     pub bootstrap_resamples: usize,
@@ -387,7 +155,7 @@ pub struct SummarySpec {
 impl Default for SummarySpec {
     fn default() -> Self {
         Self {
-            ratio: [Controller::Nash, Controller::Lqr],
+            ratio: [ControllerChoice::NASH, ControllerChoice::Lqr],
             bootstrap_resamples: 2000,
             bootstrap_seed: 1,
             confidence: 0.95,
@@ -433,73 +201,6 @@ fn default_mode() -> ControllerMode {
     ControllerMode::Cached
 }
 
-/// One run's configuration (one value per axis). The default is no run of the matrix (every
-/// value zero, empty or the base scenario's own); the matrix sets every axis.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RunConfig {
-    /// Controller.
-    pub controller: Controller,
-    /// Scenario name.
-    pub scenario: String,
-    /// Drones N; None (absent in JSON, left out of the key): the base scenario's own count, 2 for
-    /// a scenario without `drones`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub drones: Option<usize>,
-    /// The coalitions of the rolling Nash game in canonical form ([`canonical_coalitions`]);
-    /// empty (absent in JSON, left out of the key): every drone alone. Always empty for the LQR,
-    /// which has no players ([`RunConfig::normalize`]).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub coalitions: Vec<Vec<usize>>,
-    /// The controller's adaptation; None (absent in JSON, left out of the key): the base
-    /// scenario's own `controller.adaptation`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub adaptation: Option<Adaptation>,
-    /// Whether the design knows the plant's schedule; None (absent in JSON, left out of the key):
-    /// the base scenario's own `schedule.design`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub schedule: Option<ScheduleKnowledge>,
-    /// rho_w1.
-    pub rho_w1: f64,
-    /// rho_w2.
-    pub rho_w2: f64,
-    /// alpha_F (deg).
-    pub alpha_f_deg: f64,
-    /// Square-wave amplitude (N).
-    pub disturbance_n: f64,
-    /// Plant payload mass factor.
-    pub payload_mass_factor: f64,
-    /// Plant cable length factor.
-    pub cable_length_factor: f64,
-    /// `controller.execution`; None (absent in JSON, left out of the key, as for every practical
-    /// axis below): the base scenario's own.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub execution: Option<Execution>,
-    /// `controller.station`; always None for a distributed run ([`RunConfig::normalize`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub station: Option<Station>,
-    /// `communication.delay_samples`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub delay: Option<usize>,
-    /// `communication.loss`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub loss: Option<f64>,
-    /// `sensors.noise_scale`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub noise_scale: Option<f64>,
-    /// `sensors.estimator`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<EstimatorKind>,
-    /// `wind.turbulence`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turbulence: Option<TurbulenceLevel>,
-    /// `[actuators]` off or on.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub saturation: Option<Saturation>,
-    /// Noise seed.
-    pub seed: u64,
-}
-
 impl RunConfig {
     /// The value of axis `axis`.
     pub fn get(&self, axis: Axis) -> AxisValue {
@@ -535,22 +236,15 @@ impl RunConfig {
     /// scenarios crate's default for its controller (rolling Nash distributed, the LQR central;
     /// a base scenario file's own `controller.execution` is not known here).
     pub fn execution_or_default(&self) -> Execution {
-        self.execution.unwrap_or(match self.controller {
-            Controller::Nash | Controller::NashFeedback => Execution::Distributed,
-            Controller::Lqr => Execution::Central,
+        self.execution.unwrap_or(match self.controller.kind() {
+            ControllerKind::Nash => Execution::Distributed,
+            ControllerKind::Lqr => Execution::Central,
         })
     }
 
     /// The values of the real axes, in [`Axis::REALS`] order.
-    pub fn reals(&self) -> [f64; 6] {
-        [
-            self.rho_w1,
-            self.rho_w2,
-            self.alpha_f_deg,
-            self.disturbance_n,
-            self.payload_mass_factor,
-            self.cable_length_factor,
-        ]
+    pub fn reals(&self) -> [f64; Axis::REALS.len()] {
+        Axis::REALS.map(|a| real(self.get(a)))
     }
 
     /// Brings the configuration to the form the run list uses: coalitions in canonical form, and
@@ -563,7 +257,7 @@ impl RunConfig {
     /// the run keeps a practical axis and its block's path ([`RunConfig::is_practical`]), and its
     /// runs over stations are one run. A loss or noise scale of -0 is written 0 (the same value).
     pub fn normalize(&mut self) {
-        if self.controller == Controller::Lqr {
+        if self.controller == ControllerChoice::Lqr {
             self.coalitions.clear();
         } else {
             self.coalitions = canonical_coalitions(&self.coalitions);

@@ -1,6 +1,7 @@
 //! Unit tests of the spec: expansion order, de-duplication, shards, messages, filters.
 
 use super::*;
+use rollnash_scenarios::ControllerChoice;
 
 const SMALL: &str = r#"
 name = "t"
@@ -34,7 +35,7 @@ fn ratio_names_two_controllers_the_matrix_runs() {
     let s = spec("[summary]\nratio = [\"nash_feedback\", \"nash\"]\n", split).unwrap();
     assert_eq!(
         s.controllers_run(),
-        [Controller::Nash, Controller::NashFeedback]
+        [ControllerChoice::NASH, ControllerChoice::NASH_FEEDBACK]
     );
     // The default ratio is not checked: a one-controller matrix needs no [summary].
     let lqr_only = "[[block]]\nname = \"a\"\ncontroller = [\"lqr\"]\n";
@@ -98,7 +99,7 @@ fn expansion_order_dedup_and_ids() {
     assert_eq!(runs[0].config.seed, 1);
     assert_eq!(runs[1].config.seed, 2);
     assert_eq!(runs[3].config.rho_w1, 2.5);
-    assert_eq!(runs[6].config.controller, Controller::Lqr);
+    assert_eq!(runs[6].config.controller, ControllerChoice::Lqr);
     assert_eq!(runs[0].blocks, vec!["a".to_string(), "b".to_string()]);
     assert_eq!(runs[2].blocks, vec!["a".to_string()]); // seed 3 is not in block b
     assert_eq!(runs[12].config.alpha_f_deg, 90.0);
@@ -196,7 +197,7 @@ fn where_filters() {
     let spec = Spec::from_toml_str(SMALL, "t").unwrap();
     let runs = spec.expand();
     let w = Where {
-        controller: Some(vec![Controller::Lqr]),
+        controller: Some(vec![ControllerChoice::Lqr]),
         seed: Some(SeedAxis::Range { from: 2, to: 3 }),
         ..Where::default()
     };

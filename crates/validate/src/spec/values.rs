@@ -2,7 +2,7 @@
 //! coalition structures, seeds) and [`AxisValue`], one axis's value for grouping and display.
 
 use super::parse::Seed;
-use rollnash_scenarios::ControllerKind;
+use rollnash_scenarios::ControllerChoice;
 use rollnash_scenarios::config::Adaptation;
 use rollnash_scenarios::practical::{
     ActuatorSpec, EstimatorKind, Execution, Intensity, Station, TurbulenceSpec,
@@ -11,60 +11,6 @@ use rollnash_scenarios::schedule::DesignSchedule;
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use std::fmt;
-
-/// A controller of the matrix, written in the spec by its name (`nash`, `nash_feedback`, `lqr`); an
-/// unknown name is a parse error that lists the known ones.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum Controller {
-    /// The rolling open-loop Nash controller (the paper's; the default, as in `[nominal]`).
-    #[default]
-    Nash,
-    /// The centralized LQR baseline.
-    Lqr,
-    /// The rolling feedback Nash controller (`controller.equilibrium = "feedback"`).
-    NashFeedback,
-}
-
-impl Controller {
-    /// Every controller.
-    pub const ALL: [Controller; 3] = [Controller::Nash, Controller::Lqr, Controller::NashFeedback];
-
-    /// The name in the spec, the keys and the outputs (the scenarios crate's
-    /// `ControllerSpec::output_name`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Controller::Nash => "nash",
-            Controller::Lqr => "lqr",
-            Controller::NashFeedback => "nash_feedback",
-        }
-    }
-
-    /// The scenarios crate's controller kind.
-    pub fn kind(self) -> ControllerKind {
-        match self {
-            Controller::Nash | Controller::NashFeedback => ControllerKind::Nash,
-            Controller::Lqr => ControllerKind::Lqr,
-        }
-    }
-
-    /// The equilibrium of a Nash controller (open-loop for the LQR, which has one player).
-    pub fn equilibrium(self) -> rollnash_scenarios::config::InformationStructure {
-        match self {
-            Controller::NashFeedback => rollnash_scenarios::config::InformationStructure::Feedback,
-            Controller::Nash | Controller::Lqr => {
-                rollnash_scenarios::config::InformationStructure::OpenLoop
-            }
-        }
-    }
-}
-
-impl fmt::Display for Controller {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// A value of the `schedule` axis: whether the controller's design is told the plant's schedule.
 /// Written in the spec by its name (`known`, `unknown`); an unknown name is a parse error that
@@ -349,17 +295,11 @@ impl SeedAxis {
     }
 }
 
-/// The axis values of the runs a block does not vary (defaults: the paper's configuration).
-///
-/// `drones` and `coalitions` have no entry here: a block that does not list them runs the base
-/// scenario's own drone count (its `drones`, or the paper's two-drone pipeline without it) with
-/// every drone alone. Nor have `adaptation` and `schedule`: a block that does not list them runs
-/// the base scenario's own `controller.adaptation` and `schedule.design`. Nor have the practical
 /// A value of one axis, for grouping and display.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AxisValue {
     /// A controller.
-    Controller(Controller),
+    Controller(ControllerChoice),
     /// A scenario name.
     Name(String),
     /// A drone count (None: the base scenario's own, shown empty).
