@@ -219,13 +219,20 @@ impl Design {
             gain: Arc::clone(&self.gain),
         };
         Ok(match (&self.nash, self.kind) {
-            (_, ControllerKind::Lqr) => Box::new(fixed("lqr")),
+            (_, ControllerKind::Lqr) => {
+                Box::new(fixed(rollnash_scenario_file::ControllerChoice::Lqr.name()))
+            }
             // A Nash kind without its controller: the design was computed for the LQR.
             (None, ControllerKind::Nash) => return Err(DesignError::NoController),
             (_, ControllerKind::Nash)
                 if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
             {
-                Box::new(fixed(crate::config::nash_output_name(self.rhc.equilibrium)))
+                Box::new(fixed(
+                    rollnash_scenario_file::ControllerChoice::Nash {
+                        equilibrium: self.rhc.equilibrium,
+                    }
+                    .name(),
+                ))
             }
             (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter::new(
                 nash.try_clone().map_err(DesignError::Nash)?,
@@ -291,7 +298,10 @@ impl NashAdapter {
 
 impl Controller for NashAdapter {
     fn name(&self) -> &str {
-        crate::config::nash_output_name(self.inner.settings().equilibrium)
+        rollnash_scenario_file::ControllerChoice::Nash {
+            equilibrium: self.inner.settings().equilibrium,
+        }
+        .name()
     }
 
     fn control(

@@ -20,6 +20,9 @@
 //!   disturbance, a scheduled formation) that a run reads.
 //! - [`schedule`]: parameters that change along a run (payload mass, formation angle), as
 //!   piecewise-linear functions of time.
+//! - [`controller_choice`]: [`ControllerChoice`], which controller a run uses (`nash`,
+//!   `nash_feedback`, `lqr`), with its one name and parser for files, validation, tuning and the
+//!   command line.
 //! - [`practical`]: the scenario-file form of the practical constraints (`[sensors]`,
 //!   `[communication]`, `[actuators]`, `[wind]`) and their validation.
 //! - [`q_scaling`]: the per-block scalings of the state weights (`[controller.q_scaling]`).
@@ -31,6 +34,7 @@
 
 pub mod builtin;
 pub mod config;
+pub mod controller_choice;
 pub mod disturbance;
 pub mod error;
 pub mod inputs;
@@ -46,6 +50,7 @@ pub use config::{
     Axis, ControllerKind, ControllerMode, ControllerSpec, DisturbanceSpec, NoiseSpec,
     ReferenceSpec, Scenario, SquareWaveSpec, StartSpec,
 };
+pub use controller_choice::{ControllerChoice, UnknownController};
 pub use error::{OutputError, ScenarioError};
 pub use inputs::ScenarioFiles;
 pub use realize::{DesignReference, LeaderReference, LeaderSamples, Prepared, Realization};

@@ -6,8 +6,8 @@
 //! their module names so that one path serves every caller:
 //!
 //! - the scenario file and its realization: `rollnash-scenario-file` ([`config`], [`builtin`],
-//!   [`error`], [`limits`], [`disturbance`], [`reference`](mod@reference), [`inputs`],
-//!   [`realize`], [`schedule`], [`practical`], [`q_scaling`]);
+//!   [`controller_choice`], [`error`], [`limits`], [`disturbance`], [`reference`](mod@reference),
+//!   [`inputs`], [`realize`], [`schedule`], [`practical`], [`q_scaling`]);
 //! - controller design (weights, games, gains): `rollnash-design` ([`weights`],
 //!   [`fleet_weights`], [`controllers`], [`controller`], [`fleet_design`], [`fleet_schedule`],
 //!   [`delay_margin`]);
@@ -55,8 +55,8 @@ pub use rollnash_design::{
     controller, controllers, delay_margin, fleet_design, fleet_schedule, fleet_weights, weights,
 };
 pub use rollnash_scenario_file::{
-    builtin, config, disturbance, error, inputs, limits, practical, q_scaling, realize, reference,
-    schedule,
+    builtin, config, controller_choice, disturbance, error, inputs, limits, practical, q_scaling,
+    realize, reference, schedule,
 };
 pub use rollnash_sim::{
     actuators, constraints, fleet_sim, metrics, network, sensors, sim, trajectory, wind,
@@ -77,6 +77,7 @@ pub use config::{
     ReferenceSpec, Scenario, SquareWaveSpec, StartSpec,
 };
 pub use controller::{Controller, ControllerError};
+pub use controller_choice::{ControllerChoice, UnknownController};
 pub use error::{OutputError, ScenarioError};
 pub use inputs::ScenarioFiles;
 pub use metrics::{EventFlag, Flags, Metric, Metrics, SlackFlag, UnknownMetric, compute_metrics};
