@@ -14,23 +14,16 @@
 //! game, e.g. a negative R_ii: the "equilibrium" solves the first-order conditions but need not be
 //! anyone's minimum).
 //!
-//! Reading the file and the solve are dgame's ([`dgame::json::read_game_text`]); the verdict, the
-//! texts, the JSON objects and the timing are [`rollnash_viz::game`]'s; this module checks the
-//! flags and prints.
+//! The reading, the solve and the rendering are [`rollnash_viz::solve_game`]'s; this module checks
+//! the flags and prints.
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-use dgame::json::GameFile;
-use dgame::{Solver, SolverSettings, solve_flops};
-use rollnash_viz::game::{self as view, SolveReport, Verdict};
+use dgame::SolverSettings;
+use rollnash_viz::solve_game::{SolveOptions, solve_game_file};
 
 /// Largest `--repeat K`.
 pub const MAX_REPEAT: u64 = 100_000;
-
-/// Largest total work of `--repeat K`: K times the flops of one solve ([`dgame::solve_flops`]),
-/// about ten minutes on the project's machine.
-pub const MAX_REPEAT_FLOPS: f64 = 1e13;
 
 /// Arguments of `solve-game`.
 #[derive(clap::Args)]
@@ -87,15 +80,6 @@ fn parse_tol(s: &str) -> Result<f64, String> {
     }
 }
 
-/// `Ok` when verified; otherwise the [`crate::Flagged`] error of exit status 3.
-fn verdict_result(verdict: &Verdict, name: &str) -> anyhow::Result<()> {
-    if verdict.verified() {
-        Ok(())
-    } else {
-        Err(crate::Flagged(format!("{name}: {}", verdict.line())).into())
-    }
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.stationary && args.equilibrium != Equilibrium::Feedback {
@@ -109,168 +93,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.stationary && (args.all_stages || args.repeat.is_some()) {
         crate::usage!("--all-stages and --repeat do not apply to --stationary");
     }
-    let text = dgame::json::read_game_text(&args.file)?;
-    // The error names the element (`A[0][0]`, `x0[1]`) as well as the line and column.
-    let file: GameFile =
-        serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
-            .map_err(|e| {
-                let path = e.path().to_string();
-                anyhow::anyhow!("field `{path}`: {}", e.into_inner())
-            })
-            .with_context(|| format!("parsing {} as a game", args.file.display()))?;
-    let (game, x0) = file
-        .to_game()
-        .with_context(|| format!("invalid game in {}", args.file.display()))?;
-    let n = game.state_dim();
-    let x0_given = x0.is_some();
-    let x0 = x0.unwrap_or_else(|| vec![0.0; n]);
-    let settings = SolverSettings::default()
-        .with_rcond_tolerance(args.rcond_tolerance)
-        .with_decouple(!args.no_decouple);
-    if let Some(k) = args.repeat {
-        let work = k as f64 * solve_flops(n, game.total_inputs(), game.players(), game.horizon());
-        if work > MAX_REPEAT_FLOPS {
-            anyhow::bail!(
-                "--repeat {k} would take {} flops for this game ({} per solve), over the limit {} \
-                 (about ten minutes); use a smaller K",
-                dgame::Num(work),
-                dgame::Num(work / k as f64),
-                dgame::Num(MAX_REPEAT_FLOPS)
-            );
-        }
-    }
-    if args.equilibrium == Equilibrium::Feedback {
-        return feedback(&args, game, &x0);
-    }
-    let mut solver = Solver::new(game, settings)
-        .with_context(|| format!("setting up the solver for {}", args.file.display()))?;
-    solver.solve().context("solving the game")?;
-    let timing = match args.repeat {
-        Some(k) => Some((k, view::median_solve_seconds(&mut solver, k)?)),
-        None => None,
+    let opts = SolveOptions {
+        file: &args.file,
+        repeat: args.repeat,
+        json: args.json,
+        all_stages: args.all_stages,
+        rcond_tolerance: args.rcond_tolerance,
+        certificate_tol: args.certificate_tol,
+        no_decouple: args.no_decouple,
+        feedback: args.equilibrium == Equilibrium::Feedback,
+        stationary: args.stationary,
     };
-    let eq = solver
-        .equilibrium(&x0)
-        .with_context(|| format!("the equilibrium of {} for its x0", args.file.display()))?
-        .clone();
-    let certificate = solver.certificate(&x0);
-    let tol = args.certificate_tol;
-    let verdict = view::open_loop_verdict(&certificate, tol);
-    let name = args.file.display().to_string();
-    let sol = solver.solution().context("solution missing after solve")?;
-    if args.json {
-        let value = view::open_loop_json(
-            &solver,
-            sol,
-            &eq,
-            &certificate,
-            &verdict,
-            tol,
-            &x0,
-            args.all_stages,
-            timing,
-        )?;
-        println!("{}", serde_json::to_string(&value)?);
-        return verdict_result(&verdict, &name);
+    let solved = solve_game_file(&opts, &mut |line| eprintln!("{line}"))?;
+    print!("{}", solved.stdout);
+    match solved.flag() {
+        Some(f) => Err(crate::Flagged(f).into()),
+        None => Ok(()),
     }
-    let report = SolveReport {
-        name: &name,
-        game: solver.game(),
-        blocks: solver.blocks(),
-        solution: sol,
-        equilibrium: &eq,
-        certificate: &certificate,
-        x0_given,
-    };
-    print!("{report}");
-    println!("{}", verdict.line());
-    if let Some((k, med)) = timing {
-        println!("{}", view::timing_line(k, med));
-    }
-    verdict_result(&verdict, &name)
-}
-
-/// `--equilibrium feedback` (finite horizon, or `--stationary`).
-fn feedback(args: &Args, game: dgame::Game, x0: &[f64]) -> anyhow::Result<()> {
-    use dgame::{FeedbackSettings, FeedbackSolver, certify_stationary, stationary_feedback_nash};
-    let name = args.file.display().to_string();
-    let tol = args.certificate_tol;
-    let settings = FeedbackSettings::default()
-        .with_rcond_tolerance(args.rcond_tolerance)
-        .with_decouple(!args.no_decouple);
-    if args.stationary {
-        // The iteration count is capped so the solve and its certificate fit the work limit:
-        // a large game that converges in a few hundred steps still solves, and one that does
-        // not converge stops within seconds ("did not converge after K iterations").
-        use dgame::feedback::{stationary_iteration_cap, stationary_worst_iteration_flops};
-        let (n, m, p) = (game.state_dim(), game.total_inputs(), game.players());
-        let cap = stationary_iteration_cap(n, m, p, settings.max_iterations);
-        let settings = match cap {
-            Some(k) => {
-                let per = stationary_worst_iteration_flops(n, m, p);
-                eprintln!(
-                    "{}",
-                    view::stationary_cap_line(k, settings.max_iterations, per)
-                );
-                settings.with_max_iterations(k)
-            }
-            None => settings,
-        };
-        let st = stationary_feedback_nash(&game, settings).with_context(|| {
-            let cap = match cap {
-                Some(k) => format!(" (iterations capped at {k} by the work limit)"),
-                None => String::new(),
-            };
-            format!("the stationary feedback Nash equilibrium of {name}{cap}")
-        })?;
-        let cert = certify_stationary(&game, &st, settings);
-        let verdict = view::feedback_verdict(cert.as_ref(), tol);
-        if args.json {
-            let value = view::stationary_json(&st, cert.as_ref(), &verdict, tol)?;
-            println!("{}", serde_json::to_string(&value)?);
-        } else {
-            print!(
-                "{}",
-                view::stationary_text(&name, &game, &st, cert.as_ref(), &verdict)
-            );
-        }
-        return verdict_result(&verdict, &name);
-    }
-    let mut solver = FeedbackSolver::new(game, settings)
-        .with_context(|| format!("setting up the feedback solver for {name}"))?;
-    solver.solve().context("solving the feedback game")?;
-    let timing = match args.repeat {
-        Some(k) => Some((
-            k,
-            view::median_feedback_solve_seconds(&mut solver, k)
-                .context("solving the feedback game")?,
-        )),
-        None => None,
-    };
-    let eq = solver
-        .equilibrium(x0)
-        .with_context(|| format!("the feedback equilibrium of {name} for its x0"))?
-        .clone();
-    let cert = solver.certificate();
-    let verdict = view::feedback_verdict(cert.as_ref(), tol);
-    let sol = solver.solution().context("solution missing after solve")?;
-    if args.json {
-        let value = view::feedback_json(
-            sol,
-            &eq,
-            cert.as_ref(),
-            &verdict,
-            tol,
-            x0,
-            args.all_stages,
-            timing,
-        )?;
-        println!("{}", serde_json::to_string(&value)?);
-    } else {
-        print!(
-            "{}",
-            view::feedback_text(&name, &solver, &eq, cert.as_ref(), &verdict, timing)
-        );
-    }
-    verdict_result(&verdict, &name)
 }

@@ -25,11 +25,13 @@
 //!   one loader; rollnash-tune's plots use it too).
 //! - [`game`]: text reports of a solved game (`cargo xtask solve-game`): the open-loop, feedback
 //!   and stationary summaries, the certificate's verdict, the JSON objects, the solve timing.
+//! - [`solve_game`]: a game file read, solved (open-loop, feedback or stationary), certified and
+//!   rendered with [`game`]'s views, as `cargo xtask solve-game` prints it.
 //! - [`staging`]: a simulated run's report staged beside its files, and the lines that end the run.
 //!
 //! What it does NOT do: it runs no simulation and computes no metric or statistic (it draws what
 //! a run wrote, what a run returned, or a summary validate computed; [`game`]
-//! only re-solves a game to time it); it does not write output
+//! only re-solves a game to time it, [`solve_game`] solves the game a file holds); it does not write output
 //! directories as a set (the caller stages the files it returns, see `rollnash-outdir`); the
 //! drone arms are drawn at a fixed length, the model has none.
 
@@ -45,6 +47,7 @@ pub mod matrix;
 pub mod plot;
 pub mod report;
 pub mod run;
+pub mod solve_game;
 pub mod staging;
 mod style;
 
