@@ -9,21 +9,17 @@
 //! what they lack, so an interrupted search resumes and shards merge by re-running the whole
 //! spec. The outputs are staged and committed as a set with manifest.json (rollnash-outdir).
 //!
-//! The work is rollnash-tune's ([`rollnash_tune::run`], [`rollnash_tune::records`],
-//! [`rollnash_tune::report::write_report`]); this module checks the flags, draws the progress bar,
+//! The work is rollnash-tune's ([`rollnash_tune::run::search_all`], [`rollnash_tune::records`],
+//! [`rollnash_tune::run::Searches::stage`]); this module checks the flags, draws the progress bar,
 //! prints and commits.
 
 use crate::outdir;
 use anyhow::bail;
-use rollnash_scenarios::config::ControllerKind;
-use rollnash_tune::records::{self, Checkpoint, RECORDS};
-use rollnash_tune::report::{BayesContext, BayesRun, Method, Record, controller_name};
+use rollnash_tune::records::{self, Checkpoint};
 use rollnash_tune::run as tune_run;
-use rollnash_tune::search::Archive;
 use rollnash_tune::spec::TuneSpec;
 use rollnash_validate::Shard;
 use rollnash_validate::limits::MAX_THREADS;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// `cargo xtask tune`.
@@ -71,28 +67,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let budget_spec = if a.quick { spec.quick } else { spec.search };
     let fingerprint = tune_run::fingerprint(&spec, a.quick);
     let shard = a.shard.unwrap_or(Shard::ALL);
-    let mine: Vec<ControllerKind> = spec
-        .controllers
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| shard.contains(*i))
-        .map(|(_, c)| *c)
-        .collect();
+    let mine = tune_run::controllers_of(&spec, |i| shard.contains(i));
     let whole = mine.len() == spec.controllers.len();
     let planned = tune_run::planned_files(&spec, &mine, whole);
     let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let mut inputs: Vec<&Path> = vec![a.spec.as_path()];
     inputs.extend(spec.scenarios.iter().map(|(p, _)| p.as_path()));
-    // Every input is checked before the output directory is touched: the records of --out (when
-    // it is a directory already; anything else is for prepare to judge), then those of --from.
-    let mut pre: Vec<Record> = if std::fs::symlink_metadata(&a.out).is_ok_and(|m| m.is_dir()) {
-        records::read_dir_records(&a.out, &fingerprint)?
-    } else {
-        Vec::new()
-    };
-    for d in &a.from {
-        pre.extend(records::read_from_records(d, &fingerprint)?);
-    }
+    // Every input is checked before the output directory is touched.
+    let pre = records::preload(&a.out, &a.from, &fingerprint)?;
     let mut dir = outdir::prepare(&a.out, &inputs, &planned_refs)?;
     eprintln!(
         "{}",
@@ -106,73 +88,29 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "tune: interrupted; the records so far are in {}: run the same command to resume",
         checkpoint.path().display()
     ));
-    let baseline = tune_run::baseline(
+    let bar = crate::progress::Bar::new(BAR);
+    let searches = tune_run::search_all(
         &spec,
         &a.spec,
-        !mine.is_empty(),
+        &mine,
         &budget_spec,
         &pre,
         &mut checkpoint,
+        &bar,
     )?;
-    let scalarizer = tune_run::scalarizer(&spec, baseline.as_ref());
-    let mut archives: BTreeMap<&'static str, Archive> = BTreeMap::new();
-    let mut bayes_runs: BTreeMap<&'static str, BayesRun> = BTreeMap::new();
-    let bar = crate::progress::Bar::new(BAR);
-    for &c in &mine {
-        let (archive, bayes_run) = tune_run::search_controller(
-            &spec,
-            c,
-            &budget_spec,
-            scalarizer.as_ref(),
-            &pre,
-            &mut checkpoint,
-            &bar,
-        )?;
-        let name = controller_name(c);
-        if let Some(b) = bayes_run {
-            bayes_runs.insert(name, b);
-        }
-        archives.insert(name, archive);
-    }
-    let mut all: Vec<(&str, Method, &Archive)> = Vec::new();
-    for (name, arch) in &archives {
-        all.push((name, Method::Nsga2, arch));
-        if let Some(b) = bayes_runs.get(name) {
-            all.push((name, Method::Bayes, &b.archive));
-        }
-    }
-    let base_archive = baseline.clone().map(|e| Archive::preloaded(vec![e]));
-    if let Some(b) = &base_archive {
-        all.push(("lqr", Method::Baseline, b));
-    }
-    dir.write(RECORDS, records::records_jsonl(&fingerprint, &all)?)?;
     let mut extra = serde_json::json!({
         "kind": "tune",
         "spec": spec.name,
         "budget": if a.quick { "quick" } else { "full" },
-        "fingerprint": fingerprint,
+        "fingerprint": &fingerprint,
         "shard": shard.to_string(),
         "wall_s": started.elapsed().as_secs_f64(),
     });
-    let mut flagged = None;
-    if whole {
-        let bayes_ctx = scalarizer.as_ref().map(|sc| BayesContext {
-            scalarizer: sc,
-            runs: &bayes_runs,
-            baseline: baseline.as_ref(),
-        });
-        let (summary, json, flag) = rollnash_tune::report::write_report(
-            &spec,
-            &archives,
-            bayes_ctx.as_ref(),
-            &mut dir,
-            &a.out,
-        )?;
-        dir.write("summary.md", &summary)?;
-        dir.write("summary.json", serde_json::to_string_pretty(&json)?)?;
+    let staged = searches.stage(&spec, &fingerprint, whole, &mut dir, &a.out)?;
+    let flagged = staged.and_then(|(json, flag)| {
         extra["summary"] = json;
-        flagged = flag;
-    }
+        flag
+    });
     outdir::commit(dir, extra)?;
     // The committed evaluations.jsonl holds every record of the checkpoint.
     let _ = std::fs::remove_file(checkpoint.path());

@@ -160,6 +160,28 @@ fn wanted() -> String {
     )
 }
 
+/// The records a run starts from: those of its own `out` (when it is a directory already;
+/// anything else is for the output directory's checks to judge), then those of each `from`
+/// directory, all of this fingerprint. Every one is read before any output is written.
+///
+/// # Errors
+/// As [`read_dir_records`] and [`read_from_records`].
+pub fn preload(
+    out: &Path,
+    from: &[PathBuf],
+    fingerprint: &str,
+) -> Result<Vec<Record>, RecordsError> {
+    let mut pre = if std::fs::symlink_metadata(out).is_ok_and(|m| m.is_dir()) {
+        read_dir_records(out, fingerprint)?
+    } else {
+        Vec::new()
+    };
+    for d in from {
+        pre.extend(read_from_records(d, fingerprint)?);
+    }
+    Ok(pre)
+}
+
 /// Reads the records of `dir` (both files, when present) for this fingerprint: the records of a
 /// run's own `--out` to resume from.
 ///

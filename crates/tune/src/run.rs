@@ -2,16 +2,19 @@
 //! docs/tuning.md): the files it plans, the record fingerprint, the base LQR that scales the
 //! Bayesian optimization (`scale = "base-lqr"`), the scalarization, and each controller's searches
 //! (NSGA-II, then the Bayesian optimization) over the preloaded records, every new evaluation
-//! appended to the checkpoint as soon as its batch is done. Progress goes to a [`Progress`] the
-//! caller draws (a bar, log lines); nothing here prints.
+//! appended to the checkpoint as soon as its batch is done ([`search_all`]), and the files staged
+//! from them ([`Searches::stage`]: evaluations.jsonl and the report). Progress goes to a
+//! [`Progress`] the caller draws (a bar, log lines); nothing here prints.
 
 use crate::bayes::{Scalarizer, bayes};
 use crate::eval::WeightProblem;
 use crate::records::{Checkpoint, RECORDS, RecordsError, preloaded};
-use crate::report::{BayesRun, Method, Record, controller_name};
+use crate::report::{BayesContext, BayesRun, Method, Record, ReportError, controller_name};
 use crate::search::{Archive, Evaluated, Problem as _, SearchError, nsga2};
 use crate::spec::{BudgetSpec, Scale, TuneSpec};
+use rollnash_outdir::OutDir;
 use rollnash_scenarios::config::ControllerKind;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Why a run's searches stopped.
@@ -314,4 +317,112 @@ pub fn search_controller(
     }
     progress.finish();
     Ok((archive, run))
+}
+
+/// The controllers of `spec` whose index `mine` accepts (a shard's), in the spec's order.
+pub fn controllers_of(spec: &TuneSpec, mine: impl Fn(usize) -> bool) -> Vec<ControllerKind> {
+    (spec.controllers.iter().enumerate())
+        .filter(|(i, _)| mine(*i))
+        .map(|(_, c)| *c)
+        .collect()
+}
+
+/// What the searches of a run found: each controller's NSGA-II archive and Bayesian run, and the
+/// base LQR that scales the Bayesian optimization.
+pub struct Searches {
+    /// The NSGA-II archive of each searched controller.
+    pub archives: BTreeMap<&'static str, Archive>,
+    /// The Bayesian optimization of each searched controller (with a `[bayes]` table).
+    pub bayes_runs: BTreeMap<&'static str, BayesRun>,
+    /// The base LQR ([`baseline`]).
+    pub baseline: Option<Evaluated>,
+    /// The Bayesian optimization's scalarization ([`scalarizer`]).
+    pub scalarizer: Option<Scalarizer>,
+}
+
+/// The base LQR ([`baseline`]), the scalarization ([`scalarizer`]) and the searches of each
+/// controller of `mine` ([`search_controller`]), in that order, over the preloaded records `pre`.
+///
+/// # Errors
+/// As [`baseline`] and [`search_controller`].
+pub fn search_all(
+    spec: &TuneSpec,
+    spec_path: &Path,
+    mine: &[ControllerKind],
+    budget_spec: &BudgetSpec,
+    pre: &[Record],
+    checkpoint: &mut Checkpoint,
+    progress: &dyn Progress,
+) -> Result<Searches, RunError> {
+    let searches = !mine.is_empty();
+    let baseline = baseline(spec, spec_path, searches, budget_spec, pre, checkpoint)?;
+    let scalarizer = scalarizer(spec, baseline.as_ref());
+    let mut archives = BTreeMap::new();
+    let mut bayes_runs = BTreeMap::new();
+    for &c in mine {
+        let (archive, bayes_run) = search_controller(
+            spec,
+            c,
+            budget_spec,
+            scalarizer.as_ref(),
+            pre,
+            checkpoint,
+            progress,
+        )?;
+        let name = controller_name(c);
+        if let Some(b) = bayes_run {
+            bayes_runs.insert(name, b);
+        }
+        archives.insert(name, archive);
+    }
+    Ok(Searches {
+        archives,
+        bayes_runs,
+        baseline,
+        scalarizer,
+    })
+}
+
+impl Searches {
+    /// Stages evaluations.jsonl in `dir` (every record: each controller's NSGA-II and Bayesian
+    /// designs, then the baseline) and, for a `whole` run (every controller of the spec), the
+    /// report ([`crate::report::write_report`]) with summary.md and summary.json. Returns
+    /// summary.json and the report's flag (`None` for a shard).
+    ///
+    /// # Errors
+    /// [`ReportError`]: a file that cannot be staged or built, a figure that cannot be drawn.
+    pub fn stage(
+        &self,
+        spec: &TuneSpec,
+        fingerprint: &str,
+        whole: bool,
+        dir: &mut OutDir,
+        out: &Path,
+    ) -> Result<Option<(serde_json::Value, Option<String>)>, ReportError> {
+        let mut all: Vec<(&str, Method, &Archive)> = Vec::new();
+        for (name, arch) in &self.archives {
+            all.push((name, Method::Nsga2, arch));
+            if let Some(b) = self.bayes_runs.get(name) {
+                all.push((name, Method::Bayes, &b.archive));
+            }
+        }
+        let base_archive = self.baseline.clone().map(|e| Archive::preloaded(vec![e]));
+        if let Some(b) = &base_archive {
+            all.push(("lqr", Method::Baseline, b));
+        }
+        dir.write(RECORDS, crate::records::records_jsonl(fingerprint, &all)?)?;
+        if !whole {
+            return Ok(None);
+        }
+        let bayes_ctx = self.scalarizer.as_ref().map(|sc| BayesContext {
+            scalarizer: sc,
+            runs: &self.bayes_runs,
+            baseline: self.baseline.as_ref(),
+        });
+        let (summary, json, flag) =
+            crate::report::write_report(spec, &self.archives, bayes_ctx.as_ref(), dir, out)?;
+        dir.write("summary.md", &summary)?;
+        dir.write("summary.json", serde_json::to_string_pretty(&json)?)?;
+        Ok(Some((json, flag)))
+    }
 }
