@@ -20,8 +20,9 @@
 //!   directories back into the whole matrix;
 //! - [`plot_names`]: the names of the plot files a spec yields (the planned files of a run
 //!   directory), which `rollnash_viz::matrix` draws;
-//! - [`outputs`]: the inputs a run or a merge reads and the summaries and criteria of a complete
-//!   run list, for the caller to stage;
+//! - [`outputs`]: the spec read from its file with its scenarios checked, the inputs a run or a
+//!   merge reads and the summaries (with the linear delay margins) and criteria of a complete run
+//!   list, for the caller to stage;
 //! - [`summary`]: statistics, paired ratios with bootstrap intervals, criteria, summary.md and
 //!   summary.csv as text;
 //! - [`paper`]: the text of the paper's Table 2 report (markdown table, claims, runs, timing) and

@@ -3,12 +3,76 @@
 //! criteria of a complete run list (`rollnash_viz::matrix::plot_files` draws its plots).
 //!
 //! An unsharded run and a merge of its shards hold the same record lines, so [`finish`] gives them
-//! the same summary.
+//! the same summary. Also the spec read from its file with every scenario checked
+//! ([`read_spec`], [`check_scenarios`]) and summary.md's linear delay margins
+//! ([`finish_with_linear_margins`]).
 
+use crate::backend;
 use crate::manifest::{self, MANIFEST_FILE, MergeError, RUNS_FILE, SUMMARY_FILES};
-use crate::spec::Spec;
-use crate::summary::{self, ReportError, Summary, SummaryHooks};
+use crate::spec::{RunConfig, Spec, SpecError};
+use crate::summary::{self, LinearMargin, ReportError, Summary, SummaryHooks};
 use std::path::{Path, PathBuf};
+
+/// The spec of the file `path` (its messages name the file as given) with its `base_dir` (the
+/// file's directory, against which its scenario paths resolve), and the file's text.
+///
+/// # Errors
+/// [`SpecError`]: the file cannot be read, does not parse or does not validate.
+pub fn read_spec(path: &Path) -> Result<(Spec, String), SpecError> {
+    let text = crate::spec::read_file(path)?;
+    let mut spec = Spec::from_toml_str(&text, &path.display().to_string())?;
+    spec.base_dir = path.parent().map(Path::to_path_buf);
+    Ok((spec, text))
+}
+
+/// Checks, before anything else happens, that every `[scenarios]` entry loads (used or not) and
+/// that every block's drone counts, coalitions, adaptations and schedule values fit its
+/// scenarios; the error names `origin` (the spec file).
+///
+/// # Errors
+/// [`SpecError`] of [`backend::load_scenarios`] or [`backend::check_blocks`].
+pub fn check_scenarios(spec: &Spec, origin: &str) -> Result<(), SpecError> {
+    let bases = backend::load_scenarios(spec).map_err(|e| e.in_origin(origin))?;
+    backend::check_blocks(spec, &bases).map_err(|e| e.in_origin(origin))
+}
+
+/// The largest delay (samples) the linear margins of summary.md check.
+pub const LINEAR_MARGIN_MAX_DELAY: usize = 20;
+
+/// A linear delay margin as summary.md shows it: `None` unstable without delay, the largest
+/// stable delay, or at least `max_delay` when every delay checked is stable.
+pub fn linear_margin_cell(margin: Option<usize>, max_delay: usize) -> LinearMargin {
+    match margin {
+        None => LinearMargin::None,
+        Some(d) if d == max_delay => LinearMargin::AtLeast(d),
+        Some(d) => LinearMargin::Samples(d),
+    }
+}
+
+/// [`finish`] with summary.md's linear column of the delay-margin table: the delay-augmented
+/// linear loop of each group's design, controller and execution (docs/robustness.md), up to
+/// [`LINEAR_MARGIN_MAX_DELAY`] samples; a group whose scenario or design cannot be built has no
+/// entry.
+///
+/// # Errors
+/// As [`finish`].
+pub fn finish_with_linear_margins(
+    spec: &Spec,
+    lines: &[String],
+    runs_path: &Path,
+) -> Result<Finished, FinishError> {
+    let bases = backend::load_scenarios(spec).ok();
+    let linear = |c: &RunConfig| {
+        let s = backend::scenario_for(spec, bases.as_ref()?, c).ok()?;
+        let m =
+            rollnash_scenarios::robustness::linear_margin_of(&s, LINEAR_MARGIN_MAX_DELAY).ok()?;
+        Some(linear_margin_cell(m.margin, LINEAR_MARGIN_MAX_DELAY))
+    };
+    let hooks = SummaryHooks {
+        linear_delay_margin: Some(&linear),
+    };
+    finish_with(spec, lines, runs_path, &hooks)
+}
 
 /// Why the summary of a complete run list cannot be computed.
 #[derive(Debug, thiserror::Error)]
@@ -59,6 +123,19 @@ impl Finished {
         summary::criteria_report(&self.summary)
     }
 
+    /// The one-line flag of failed criteria (`None`: all passed), pointing at `summary_md` for
+    /// the failing runs.
+    pub fn criteria_flag(&self, summary_md: &Path) -> Option<String> {
+        let failed = self.failed_criteria();
+        (!failed.is_empty()).then(|| {
+            format!(
+                "validation criteria failed: {} (every file written; failing runs in {})",
+                failed.join(", "),
+                summary_md.display()
+            )
+        })
+    }
+
     /// The names of the criteria that failed, in spec order (empty: all passed).
     pub fn failed_criteria(&self) -> Vec<&str> {
         self.summary
@@ -93,4 +170,16 @@ pub fn finish_with(
         markdown,
         csv,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_margin_at_the_largest_delay_checked_is_a_lower_bound() {
+        assert_eq!(linear_margin_cell(None, 20), LinearMargin::None);
+        assert_eq!(linear_margin_cell(Some(3), 20), LinearMargin::Samples(3));
+        assert_eq!(linear_margin_cell(Some(20), 20), LinearMargin::AtLeast(20));
+    }
 }

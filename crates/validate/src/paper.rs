@@ -176,6 +176,19 @@ pub fn report(table: &Table2) -> String {
     )
 }
 
+/// What `cargo xtask reproduce-paper` prints of `table`: the Markdown table ([`markdown`]), the
+/// paper's claims ([`claims`]), the runs' flags ([`flags`]) and the control-call wall time
+/// ([`timing`]), each under its heading.
+pub fn console(table: &Table2) -> String {
+    format!(
+        "{}\nThe paper's claims under conventions.md:\n{}\nRuns:\n{}\nControl-call wall time (budget 20 ms at 50 Hz):\n{}\n",
+        markdown(table),
+        claims(table),
+        flags(table),
+        timing(table)
+    )
+}
+
 /// The report's table files, written beside the runs: the Table 2 JSON and [`report`]'s markdown.
 pub const TABLE_FILES: [&str; 2] = ["table2.json", "table2.md"];
 
