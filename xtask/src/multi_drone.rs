@@ -6,6 +6,7 @@ use rollnash_scenarios::fleet_scenario::{
     multi_drone_flag, multi_drone_markdown, multi_drone_star_runs, multi_drone_table,
 };
 use rollnash_viz::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
+use rollnash_viz::staging::stage_study;
 
 /// Arguments of `cargo xtask multi-drone`.
 #[derive(clap::Args)]
@@ -46,22 +47,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut planned = vec![TABLE, ROWS];
     planned.extend(MULTI_DRONE_FIGURE_FILES);
     // --out is checked before any run.
-    let mut out = match &args.out {
+    let out = match &args.out {
         Some(dir) => Some(crate::outdir::prepare(dir, &[], &planned)?),
         None => None,
     };
     let rows = multi_drone_table(&drones)?;
-    if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
-        o.write(TABLE, multi_drone_markdown(&rows))?;
-        o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
+    if let (Some(mut o), Some(dir)) = (out, &args.out) {
+        let (md, json) = (
+            multi_drone_markdown(&rows),
+            serde_json::to_string_pretty(&rows)? + "\n",
+        );
         let star = multi_drone_star_runs(&rows);
-        crate::outdir::stage_figures(o, dir, |tmp| multi_drone_star(tmp, &star))?;
-    }
-    if let Some(o) = out {
-        crate::outdir::commit(
-            o,
-            serde_json::json!({"table": "multi-drone", "drones": drones}),
-        )?;
+        stage_study(&mut o, dir, [TABLE, ROWS], &md, &json, |t| {
+            multi_drone_star(t, &star)
+        })?;
+        let fields = serde_json::json!({"table": "multi-drone", "drones": drones});
+        crate::outdir::commit(o, fields)?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&rows)?);

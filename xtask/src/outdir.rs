@@ -33,30 +33,3 @@ pub fn commit(dir: OutDir, mut extra: serde_json::Value) -> anyhow::Result<()> {
     dir.commit(extra, &command)?;
     Ok(())
 }
-
-/// A scratch directory for figures inside the output directory (removed when dropped and on
-/// Ctrl-C), its files then staged into the set.
-pub fn scratch_dir(dir: &Path) -> anyhow::Result<rollnash_outdir::ScratchDir> {
-    Ok(rollnash_outdir::scratch_dir(dir)?)
-}
-
-/// Draws figures with `draw` into a private directory beside the outputs in `dir` and joins the
-/// files it returns to `out`'s staged set (so that a failed drawing leaves nothing half-written).
-pub fn stage_figures<E>(
-    out: &mut OutDir,
-    dir: &Path,
-    draw: impl FnOnce(&Path) -> Result<Vec<std::path::PathBuf>, E>,
-) -> anyhow::Result<()>
-where
-    anyhow::Error: From<E>,
-{
-    use anyhow::Context as _;
-    let tmp = scratch_dir(dir)?;
-    for f in draw(tmp.path())? {
-        let name = f.file_name().context("figure without a file name")?;
-        let staged = out.stage(name)?;
-        std::fs::rename(&f, &staged)
-            .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
-    }
-    Ok(())
-}

@@ -46,7 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let names = planned();
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut dir = outdir::prepare(&out, &inputs, &refs)?;
-    outdir::stage_figures(&mut dir, &out, |tmp| write_all(&runs, tmp))?;
+    rollnash_viz::staging::stage_figures(&mut dir, &out, "", |tmp| write_all(&runs, tmp))?;
     let labels: Vec<String> = runs.iter().map(Run::label).collect();
     outdir::commit(dir, serde_json::json!({"plots": labels}))?;
     println!(

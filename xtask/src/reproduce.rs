@@ -14,14 +14,12 @@ use crate::outdir;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
-use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::paper::{
     DesignSet, PAPER_DESIGN, Table2, compare_with_golden, run_table2_with,
 };
-use rollnash_scenarios::{write_metrics_json, write_trajectory_csv};
 use rollnash_validate::paper;
-use rollnash_viz::figures;
-use rollnash_viz::report::{INDEX, STAR_ANIMATION, StagedRun, stage_paper_report};
+use rollnash_viz::paper_set;
+use rollnash_viz::report::{INDEX, STAR_ANIMATION};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -162,57 +160,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let compute_s = start.elapsed().as_secs_f64();
 
-    let mut staged_runs = Vec::new();
-    for r in &results {
-        let run = paper::run_dir(&r.scenario, &r.controller);
-        let csv = out.stage(format!("{run}/{}", OUTPUT_FILES[0]))?;
-        write_trajectory_csv(&csv, &r.trajectory)?;
-        let json = out.stage(format!("{run}/{}", OUTPUT_FILES[1]))?;
-        write_metrics_json(&json, r)?;
-        staged_runs.push((run, csv, json));
-    }
-    let [json_file, md_file] = paper::TABLE_FILES;
-    out.write(md_file, paper::report(&table))?;
-    out.write(json_file, serde_json::to_string_pretty(&table)? + "\n")?;
-    println!("{}", paper::markdown(&table));
-    println!(
-        "The paper's claims under conventions.md:\n{}",
-        paper::claims(&table)
-    );
-    println!("Runs:\n{}", paper::flags(&table));
-    println!(
-        "Control-call wall time (budget 20 ms at 50 Hz):\n{}",
-        paper::timing(&table)
-    );
-
-    let mut svgs = Vec::new();
-    if !args.no_figures {
-        // The figures are drawn into a private directory beside the outputs, then joined to the
-        // set, so a failed drawing leaves the previous figures in place.
-        let tmp = outdir::scratch_dir(&args.out)?;
-        let files = figures::paper_figures(tmp.path(), &results)?;
-        for f in &files {
-            let name = f.file_name().context("figure without a file name")?;
-            let staged = out.stage(Path::new("figures").join(name))?;
-            std::fs::rename(f, &staged)
-                .with_context(|| format!("cannot move {} to {}", f.display(), staged.display()))?;
-            if f.extension().is_some_and(|e| e == "svg") {
-                svgs.push((format!("figures/{}", name.to_string_lossy()), staged));
-            }
-        }
-        println!(
-            "figures: {} files in {}",
-            files.len(),
-            args.out.join("figures").display()
-        );
-    }
-    // index.html (and the star flight's animation with the figures): rollnash_viz::report.
-    let runs: Vec<_> = (staged_runs.iter())
-        .map(|(dir, csv, json)| StagedRun { dir, csv, json })
-        .collect();
-    let svg_refs: Vec<_> = svgs.iter().map(|(n, p)| (n.clone(), p.as_path())).collect();
-    let md = paper::report(&table);
-    stage_paper_report(&mut out, &md, &svg_refs, &runs, !args.no_figures)?;
+    let staged_runs = paper_set::stage_runs(&mut out, &table, &results)?;
+    print!("{}", paper::console(&table));
+    let (note, figures) = (&mut |line: &str| println!("{line}"), !args.no_figures);
+    let runs = &staged_runs;
+    paper_set::stage_figures_and_report(
+        &mut out, &args.out, &table, &results, runs, figures, note,
+    )?;
     let fields = serde_json::json!({
         "table": "paper Table 2",
         "mode": format!("{mode:?}"),

@@ -2,7 +2,7 @@
 //! linear delay margins of docs/robustness.md (rolling Nash and the LQR, each executed
 //! distributed, on drone 1 and on the ground, with 2 and 3 drones; the design is the paper's,
 //! the same for both paper scenarios) and the gust response figure. The work is
-//! `rollnash_scenarios::robustness`'s; the nonlinear margins come from
+//! `rollnash_scenarios::robustness_study`'s; the nonlinear margins come from
 //! `cargo xtask validate validation/robustness.toml`.
 //!
 //! Before the work it says on stderr how much it will do (the spectral radii of the margins, the
@@ -11,13 +11,12 @@
 //! results only. `--max-delay` and `--gust-delay` are checked first: a value that is not a whole
 //! number is a usage error (exit 2), one over its limit an error naming it (exit 1).
 
-use anyhow::Context;
-use rollnash_scenarios::Scenario;
 use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
-use rollnash_scenarios::robustness::{
-    Variant, gust_response_text, gust_runs, linear_margin_table, linear_margins_markdown,
-};
+use rollnash_scenarios::robustness::gust_response_text;
+use rollnash_scenarios::robustness_study::{StudyPlan, load_gust_scenario, run_study};
 use rollnash_viz::figures::{GUST_FIGURE_FILES, gust_response};
+use rollnash_viz::staging::stage_study;
+use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask robustness`.
@@ -43,13 +42,6 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
-
-/// Runs per delay of `rollnash_scenarios::robustness::gust_runs` (rolling Nash distributed, the LQR
-/// central on drone 1 and distributed).
-const GUST_VARIANTS: usize = 3;
-
-/// The delays at which the table shows the spectral radius.
-const SHOWN: [usize; 4] = [0, 1, 5, 10];
 
 /// The value of a delay flag (samples): a whole number, at most `limit`. A malformed value is a
 /// usage error ([`crate::Usage`], exit 2), a number over the limit (also one that overflows an
@@ -106,68 +98,41 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "MAX_DELAY_SAMPLES",
     )?;
     let file = &args.gust;
-    let gust = Scenario::from_path(file).with_context(|| format!("loading {}", file.display()))?;
-    if gust.wind.as_ref().and_then(|w| w.gust.as_ref()).is_none() {
-        anyhow::bail!(
-            "{}: no [wind.gust] table: not a gust scenario",
-            file.display()
-        );
-    }
-    gust.check_files()
-        .with_context(|| format!("loading {}", file.display()))?;
+    let gust = load_gust_scenario(file)?;
     const TABLE: &str = "margins.md";
     const ROWS: &str = "margins.json";
     let mut planned = vec![TABLE, ROWS];
     planned.extend(GUST_FIGURE_FILES);
     let inputs: Vec<&Path> = vec![file.as_path()];
-    let mut out = match &args.out {
+    let out = match &args.out {
         Some(dir) => Some(crate::outdir::prepare(dir, &inputs, &planned)?),
         None => None,
     };
     let paper = rollnash_scenarios::paper_scenario1();
-    // The work, said before it starts: one spectral radius per fleet, variant and delay, then the
-    // gust runs (each a full closed-loop run of the scenario).
-    let fleets = [2usize, 3];
-    let radii = fleets.len() * Variant::ALL.len() * (max_delay + 1);
-    let gust_delays = [0, gust_delay];
-    let gust_runs_count = gust_delays.len() * GUST_VARIANTS;
-    eprintln!(
-        "robustness: {radii} spectral radii ({} drone counts x {} controllers and executions x \
-         delays 0..={max_delay}), then {gust_runs_count} gust runs of {} samples ({}, d = 0 and \
-         d = {gust_delay})",
-        fleets.len(),
-        Variant::ALL.len(),
-        gust.samples(),
-        gust.name
-    );
+    // The work, said before it starts.
+    let plan = StudyPlan {
+        max_delay,
+        gust_delay,
+    };
+    eprintln!("{}", plan.line(&gust));
     let mut progress = Progress {
         start: std::time::Instant::now(),
         done: 0,
-        total: fleets.len() * Variant::ALL.len() + gust_delays.len(),
+        total: plan.steps(),
     };
-    // One variant at a time (the rows of `linear_margins`, in its order) for the progress lines.
-    let rows = linear_margin_table(&paper, &fleets, max_delay, |what| progress.step(&what))?;
-    let shown: Vec<usize> = SHOWN.into_iter().filter(|&d| d <= max_delay).collect();
-    let table = linear_margins_markdown(&rows, &shown);
-    let mut runs = Vec::new();
-    for d in gust_delays {
-        runs.extend(gust_runs(&gust, &[d])?);
-        progress.step(&format!("gust runs at d = {d}"));
-    }
-    if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
-        o.write(TABLE, table.clone())?;
-        o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
-        crate::outdir::stage_figures(o, dir, |tmp| gust_response(tmp, &runs))?;
-    }
-    if let Some(o) = out {
-        crate::outdir::commit(
-            o,
-            serde_json::json!({"table": "robustness", "gust": file.display().to_string()}),
-        )?;
+    let study = run_study(plan, &paper, &gust, &mut |what| progress.step(what))?;
+    let (rows, table, runs) = (&study.rows, &study.table, &study.runs);
+    if let (Some(mut o), Some(dir)) = (out, &args.out) {
+        let json = serde_json::to_string_pretty(rows)? + "\n";
+        stage_study(&mut o, dir, [TABLE, ROWS], table, &json, |t| {
+            gust_response(t, runs)
+        })?;
+        let fields = json!({"table": "robustness", "gust": file.display().to_string()});
+        crate::outdir::commit(o, fields)?;
     }
     println!("Linear delay margins (design of {}):\n", paper.name);
     print!("{table}");
     println!("\nGust response ({}):", gust.name);
-    print!("{}", gust_response_text(&runs));
+    print!("{}", gust_response_text(runs));
     Ok(())
 }

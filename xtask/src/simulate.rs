@@ -25,15 +25,10 @@ use rollnash_scenarios::ScenarioFiles;
 use rollnash_scenarios::config::{
     Adaptation, ControllerKind, ControllerMode, DisturbanceSpec, InformationStructure,
 };
-use rollnash_scenarios::output::{
-    ComparisonRun, OUTPUT_FILES, comparison_csv, comparison_markdown, setup_text,
-};
+use rollnash_scenarios::output::{OUTPUT_FILES, setup_text};
 use rollnash_scenarios::run_output::run_to_files;
-use rollnash_viz::staging::{finish_single, stage_report};
+use rollnash_viz::staging::{comparison_files, finish_single, stage_comparison, stage_report};
 use std::path::{Path, PathBuf};
-
-/// The comparison's files in the output directory (with a list of controllers).
-pub const COMPARISON_FILES: [&str; 2] = ["comparison.md", "comparison.csv"];
 
 /// Arguments of `cargo xtask simulate`.
 #[derive(clap::Args)]
@@ -224,64 +219,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-/// Several controllers' runs of one scenario: each in `dir/{controller}/`, then the comparison.
+/// Several controllers' runs of one scenario: each in `dir/{controller}/`, then the comparison
+/// ([`stage_comparison`]).
 fn compare(
     variants: &[Scenario],
     files: &ScenarioFiles,
     inputs: &[&Path],
     dir: &Path,
 ) -> anyhow::Result<()> {
-    let names: Vec<&str> = variants
-        .iter()
-        .map(|v| v.controller.output_name())
-        .collect();
-    let mut planned: Vec<String> = COMPARISON_FILES.map(String::from).to_vec();
-    for n in &names {
-        planned.extend(OUTPUT_FILES.iter().map(|f| format!("{n}/{f}")));
-    }
+    let planned = comparison_files(variants);
     let planned_ref: Vec<&str> = planned.iter().map(String::as_str).collect();
     let mut out = outdir::prepare(dir, inputs, &planned_ref)?;
     if let Some(first) = variants.first() {
         println!("{}", setup_text(first));
     }
-    let mut runs: Vec<ComparisonRun> = Vec::with_capacity(variants.len());
-    let mut problems: Vec<String> = Vec::new();
-    for (scenario, name) in variants.iter().zip(&names) {
-        let traj_path = out.stage(format!("{name}/{}", OUTPUT_FILES[0]))?;
-        let metrics_path = out.stage(format!("{name}/{}", OUTPUT_FILES[1]))?;
-        let run = run_to_files(scenario, files, &traj_path, &metrics_path)?;
-        println!("{}", run.summary);
-        problems.extend(run.flag.map(|s| format!("{name}: {s}")));
-        // The table reads back the file just written, so it shows exactly metrics.json's numbers.
-        let text = std::fs::read_to_string(&metrics_path)
-            .with_context(|| format!("reading back {}", metrics_path.display()))?;
-        let metrics: serde_json::Value = serde_json::from_str(&text)
-            .with_context(|| format!("parsing {}", metrics_path.display()))?;
-        runs.push(ComparisonRun {
-            controller: (*name).to_string(),
-            metrics,
-        });
-    }
-    let scenario_name = variants.first().map_or("", |v| v.name.as_str());
-    let md = comparison_markdown(scenario_name, &runs);
-    out.write(COMPARISON_FILES[0], &md)?;
-    out.write(COMPARISON_FILES[1], comparison_csv(&runs))?;
-    let fields = serde_json::json!({"scenario": scenario_name, "controllers": names});
-    outdir::commit(out, fields)?;
-    println!("\n{md}");
+    let c = stage_comparison(variants, files, &mut out, &mut |line| println!("{line}"))?;
+    outdir::commit(out, c.fields())?;
+    println!("\n{}", c.markdown);
     println!(
         "wrote {}/{{{}}}/trajectory.csv and metrics.json, comparison.md, comparison.csv and manifest.json",
         dir.display(),
-        names.join(",")
+        c.names.join(",")
     );
-    if problems.is_empty() {
-        Ok(())
-    } else {
-        Err(crate::Flagged(format!(
-            "{scenario_name}: {} (files written to {})",
-            problems.join("; "),
-            dir.display()
-        ))
-        .into())
+    match c.flag(dir) {
+        Some(f) => Err(crate::Flagged(f).into()),
+        None => Ok(()),
     }
 }

@@ -13,6 +13,7 @@ use rollnash_scenarios::time_varying::{
 use rollnash_viz::figures::{
     PAYLOAD_PICKUP_FIGURE_FILES, TURNING_STAR_FIGURE_FILES, payload_pickup, turning_star,
 };
+use rollnash_viz::staging::stage_study;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask time-varying`.
@@ -64,31 +65,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     });
     let mut inputs: Vec<&Path> = vec![file.as_path()];
     inputs.extend(scenario.file_paths());
-    let mut out = match &args.out {
+    let out = match &args.out {
         Some(dir) => Some(crate::outdir::prepare(dir, &inputs, &planned)?),
         None => None,
     };
     let rows = schedule_table(&scenario).with_context(|| format!("running {}", file.display()))?;
-    if let (Some(o), Some(dir)) = (out.as_mut(), &args.out) {
-        o.write(TABLE, time_varying_markdown(&rows))?;
-        o.write(ROWS, serde_json::to_string_pretty(&rows)? + "\n")?;
-        crate::outdir::stage_figures(o, dir, |tmp| {
+    if let (Some(mut o), Some(dir)) = (out, &args.out) {
+        let (md, json) = (
+            time_varying_markdown(&rows),
+            serde_json::to_string_pretty(&rows)? + "\n",
+        );
+        stage_study(&mut o, dir, [TABLE, ROWS], &md, &json, |tmp| {
             if turning {
                 turning_star(tmp, &rows)
             } else {
                 payload_pickup(tmp, &rows)
             }
         })?;
-    }
-    if let Some(o) = out {
-        crate::outdir::commit(
-            o,
-            serde_json::json!({
-                "table": "time-varying",
-                "scenario": scenario.name,
-                "file": file.display().to_string(),
-            }),
-        )?;
+        let fields = serde_json::json!({
+            "table": "time-varying",
+            "scenario": scenario.name,
+            "file": file.display().to_string(),
+        });
+        crate::outdir::commit(o, fields)?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&rows)?);

@@ -7,16 +7,16 @@
 //! ```
 //!
 //! This module reads the arguments, checks `--out` before any work ([`OutDir`]), draws the
-//! progress bars, stages the files the library returns ([`outputs`]) and commits them as one set
-//! with manifest.json, and prints the criteria.
+//! progress bars, stages the records, has [`rollnash_viz::validate_set`] stage the summaries, plots
+//! and report (or the merge), commits them as one set with manifest.json, and prints the criteria.
 
 use crate::outdir::{self, MANIFEST, OutDir};
 use anyhow::{Context, bail};
 use rollnash_validate::exec;
 use rollnash_validate::limits::MAX_THREADS;
 use rollnash_validate::manifest::{self, Manifest, RUNS_FILE, SUMMARY_FILES};
-use rollnash_validate::summary::{LinearMargin, SummaryHooks};
-use rollnash_validate::{Shard, Spec, backend, outputs, spec};
+use rollnash_validate::{Shard, Spec, outputs};
+use rollnash_viz::validate_set;
 use std::path::{Path, PathBuf};
 
 /// `cargo xtask validate`: run the matrix (or a shard of it), or merge shards.
@@ -95,10 +95,8 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
         (None, true) => repo_path("validation/quick.toml"),
         (None, false) => repo_path("validation/default.toml"),
     };
-    let text = spec::read_file(&path)?;
+    let (spec, text) = outputs::read_spec(&path)?;
     let origin = path.display().to_string();
-    let mut spec = Spec::from_toml_str(&text, &origin)?;
-    spec.base_dir = path.parent().map(Path::to_path_buf);
     match a.threads {
         Some(0) => bail!(
             "--threads 0: at least 1 worker thread (omit --threads for all cores or RAYON_NUM_THREADS)"
@@ -125,8 +123,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     );
     // Every [scenarios] entry loads (used or not), and every block's drone counts, coalitions,
     // adaptations and schedule values fit its scenarios, before anything else happens.
-    let bases = backend::load_scenarios(&spec).map_err(|e| e.in_origin(&origin))?;
-    backend::check_blocks(&spec, &bases).map_err(|e| e.in_origin(&origin))?;
+    outputs::check_scenarios(&spec, &origin)?;
     if a.dry_run {
         for p in &runs {
             println!("{}\t{}\t{}", p.id, p.blocks.join("+"), p.key);
@@ -170,12 +167,9 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     finish(&spec, &lines, dir, &a.out, &m, !a.no_plots)
 }
 
-/// The largest delay (samples) the linear margins of summary.md check.
-const LINEAR_MARGIN_MAX_DELAY: usize = 20;
-
-/// Stages the summaries and plots of a complete run list ([`outputs::finish`],
-/// [`rollnash_viz::matrix::plot_files`]), commits the set with `manifest` and then judges the criteria: failed
-/// criteria give a [`crate::Flagged`] error (exit status 3) with every file written.
+/// Stages the summaries, plots and report of a complete run list
+/// ([`validate_set::stage_summary`]), commits the set with `manifest` and then judges the criteria:
+/// failed criteria give a [`crate::Flagged`] error (exit status 3) with every file written.
 fn finish(
     spec: &Spec,
     lines: &[String],
@@ -184,63 +178,16 @@ fn finish(
     manifest: &Manifest,
     plots: bool,
 ) -> anyhow::Result<()> {
-    // The delay-margin table's linear column: the delay-augmented linear loop of each group's
-    // design, controller and execution (docs/robustness.md).
-    let bases = backend::load_scenarios(spec).ok();
-    let linear = |c: &rollnash_validate::spec::RunConfig| {
-        let s = backend::scenario_for(spec, bases.as_ref()?, c).ok()?;
-        let m =
-            rollnash_scenarios::robustness::linear_margin_of(&s, LINEAR_MARGIN_MAX_DELAY).ok()?;
-        Some(match m.margin {
-            None => LinearMargin::None,
-            Some(d) if d == LINEAR_MARGIN_MAX_DELAY => LinearMargin::AtLeast(d),
-            Some(d) => LinearMargin::Samples(d),
-        })
-    };
-    let hooks = SummaryHooks {
-        linear_delay_margin: Some(&linear),
-    };
-    let done = outputs::finish_with(spec, lines, &out.join(RUNS_FILE), &hooks)?;
-    dir.write(SUMMARY_FILES[0], &done.markdown)?;
-    dir.write(SUMMARY_FILES[1], &done.csv)?;
-    let mut svgs = Vec::new();
-    if plots {
-        // A plot that fails leaves the plots out of the set, with a warning.
-        match rollnash_viz::matrix::plot_files(&done.summary, spec) {
-            Ok(files) => {
-                let n = files.len();
-                for (name, bytes) in files {
-                    if name.extension().is_some_and(|e| e == "svg") {
-                        let svg = String::from_utf8_lossy(&bytes).into_owned();
-                        svgs.push((name.to_string_lossy().into_owned(), svg));
-                    }
-                    dir.write(name, bytes)?;
-                }
-                eprintln!("validate: {n} plot files in {}", out.display());
-            }
-            Err(e) => eprintln!("validate: plots not drawn: {:#}", anyhow::Error::from(e)),
-        }
-    }
-    // index.html: the summary and the plots in one page (rollnash_viz::report).
-    let (failed, listed) = (
-        done.failed_criteria(),
-        [RUNS_FILE, SUMMARY_FILES[0], SUMMARY_FILES[1]],
-    );
-    rollnash_viz::report::stage_validate_report(&mut dir, &done.markdown, &svgs, &failed, &listed)?;
+    let note = &mut |line: &str| eprintln!("{line}");
+    let done = validate_set::stage_summary(spec, lines, &mut dir, out, plots, note)?;
     outdir::commit(dir, manifest.to_json())?;
     println!("{}", done.criteria_report());
     let summary_md = out.join(SUMMARY_FILES[0]);
     eprintln!("validate: summary in {}", summary_md.display());
-    let failed = done.failed_criteria();
-    if !failed.is_empty() {
-        return Err(crate::Flagged(format!(
-            "validation criteria failed: {} (every file written; failing runs in {})",
-            failed.join(", "),
-            summary_md.display()
-        ))
-        .into());
+    match done.criteria_flag(&summary_md) {
+        Some(f) => Err(crate::Flagged(f).into()),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Merges shard directories into `out` and writes the summary (a [`crate::Flagged`] error after
@@ -249,31 +196,14 @@ fn finish(
 fn merge_to(dirs: &[PathBuf], out: &Path, plots: bool) -> anyhow::Result<()> {
     let inputs = outputs::merge_inputs(dirs);
     let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    let base = outputs::MERGE_BASE_FILES;
-    let mut dir = outdir::prepare(out, &input_refs, &base)?;
-    let merged = manifest::merge_dirs(dirs)?;
-    let (spec, lines) = (&merged.spec, &merged.lines);
-    for name in manifest::output_files(spec, true, plots) {
-        if !base.contains(&name.as_str()) {
-            // The plots' names are known once the spec is: none may be a directory either.
-            dir.check_not_directory(&name)?;
-        }
-    }
-    let mut m = Manifest::new(
-        spec,
-        &merged.spec_toml,
-        lines.len(),
-        Shard::ALL,
-        lines.len(),
-    );
-    m.merged_from = dirs.iter().map(|d| d.display().to_string()).collect();
-    dir.write(RUNS_FILE, manifest::jsonl(lines))?;
+    let mut dir = outdir::prepare(out, &input_refs, &outputs::MERGE_BASE_FILES)?;
+    let (merged, m) = validate_set::stage_merge(dirs, &mut dir, plots)?;
     eprintln!(
         "validate merge: {} runs from {} directories",
-        lines.len(),
+        merged.lines.len(),
         dirs.len()
     );
-    finish(spec, lines, dir, out, &m, plots)
+    finish(&merged.spec, &merged.lines, dir, out, &m, plots)
 }
 
 #[cfg(test)]

@@ -121,6 +121,7 @@ pub mod practical;
 pub mod realize;
 pub mod reference;
 pub mod robustness;
+pub mod robustness_study;
 pub mod run_output;
 pub mod schedule;
 pub mod sensors;

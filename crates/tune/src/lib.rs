@@ -23,7 +23,8 @@
 //!   before any output is written), the checkpoint appended to as batches finish, evaluations.jsonl;
 //! - [`run`]: one run's steps between the command line and the report: the planned files, the
 //!   fingerprint, the base LQR scale, the scalarization, each controller's searches with their
-//!   progress reported to the caller;
+//!   progress reported to the caller ([`run::search_all`]), and evaluations.jsonl and the report
+//!   staged from them ([`run::Searches::stage`]);
 //! - [`plots`]: the pairwise front plots, the parallel-coordinates plot and the Bayesian
 //!   optimization's convergence (svg + png, plotters, in the shipped font of
 //!   `rollnash_viz::font`).

@@ -27,13 +27,20 @@
 //!   and stationary summaries, the certificate's verdict, the JSON objects, the solve timing.
 //! - [`solve_game`]: a game file read, solved (open-loop, feedback or stationary), certified and
 //!   rendered with [`game`]'s views, as `cargo xtask solve-game` prints it.
-//! - [`staging`]: a simulated run's report staged beside its files, and the lines that end the run.
+//! - [`paper_set`]: the files of the paper's reproduction (the runs, Table 2, Figures 3-6, the
+//!   report) staged into its output set.
+//! - [`staging`]: a simulated run's report staged beside its files, and the lines that end the run;
+//!   several controllers' runs of one scenario staged with their comparison table.
+//! - [`validate_set`]: a complete validation run's summaries, plots and report (or a merge of
+//!   shards) staged into its output set.
 //!
-//! What it does NOT do: it runs no simulation and computes no metric or statistic (it draws what
-//! a run wrote, what a run returned, or a summary validate computed; [`game`]
-//! only re-solves a game to time it, [`solve_game`] solves the game a file holds); it does not write output
-//! directories as a set (the caller stages the files it returns, see `rollnash-outdir`); the
-//! drone arms are drawn at a fixed length, the model has none.
+//! What it does NOT do: it computes no metric or statistic and simulates nothing itself (it draws
+//! what a run wrote, what a run returned, or a summary validate computed; [`game`] only re-solves
+//! a game to time it, [`solve_game`] solves the game a file holds, and
+//! [`staging::stage_comparison`] has `rollnash_scenarios::run_output` run the compared
+//! controllers); it does not commit output directories as a set (it stages files into an
+//! `rollnash_outdir::OutDir` the caller prepared and commits); the drone arms are drawn at a
+//! fixed length, the model has none.
 
 #![cfg_attr(not(test), warn(unused_crate_dependencies))]
 
@@ -44,12 +51,14 @@ pub mod font;
 pub mod game;
 pub mod geometry;
 pub mod matrix;
+pub mod paper_set;
 pub mod plot;
 pub mod report;
 pub mod run;
 pub mod solve_game;
 pub mod staging;
 mod style;
+pub mod validate_set;
 
 pub use error::{PlotError, VizError};
 pub use run::Run;
