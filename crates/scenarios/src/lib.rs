@@ -67,6 +67,7 @@ pub mod gains_report;
 pub mod output;
 pub mod paper;
 pub mod robustness;
+pub mod robustness_study;
 pub mod run;
 pub mod run_output;
 pub mod time_varying;
