@@ -257,32 +257,31 @@ pub(crate) struct Sample<'a> {
     pub drones: &'a [[f64; 3]],
 }
 
-/// Sum over the 2N cable angles of (a - a_ref)^2 in degrees^2 (cable 1's alpha, beta, then
-/// cable 2's, ...: for two drones the order of `rollnash_model::index::CABLE_ANGLES`).
-fn swing_term(x: &[f64], angle_ref: &[f64], lay: &FleetLayout) -> f64 {
-    let mut s = 0.0;
+/// Adds to `s`, term by term, (a - a_ref)^2 in degrees^2 over the 2N cable angles (cable 1's
+/// alpha, beta, then cable 2's, ...: for two drones the order of
+/// `rollnash_model::index::CABLE_ANGLES`). Each term goes into the running sum itself, not into a
+/// per-sample subtotal: the order of the paper pipeline's sums, whose bits Table 2 holds.
+fn add_swing(s: &mut f64, x: &[f64], angle_ref: &[f64], lay: &FleetLayout) {
     for j in 0..lay.drones() {
         let c = lay.cable(j);
         for a in [c, c + 1] {
             if let (Some(xa), Some(ra)) = (x.get(2 * a), angle_ref.get(2 * a)) {
                 let e = (xa - ra).to_degrees();
-                s += e * e;
+                *s += e * e;
             }
         }
     }
-    s
 }
 
-/// Sum over the followers and the axes of |(xi_Qj - xi_Q1) - offset_j|^2.
-fn formation_term(drones: &[[f64; 3]], offsets: &[[f64; 3]]) -> f64 {
-    let mut s = 0.0;
+/// Adds to `s`, term by term (as [`add_swing`]), |(xi_Qj - xi_Q1) - offset_j|^2 over the followers
+/// and the axes.
+fn add_formation(s: &mut f64, drones: &[[f64; 3]], offsets: &[[f64; 3]]) {
     for (d, o) in drones.iter().zip(offsets).skip(1) {
         for i in 0..3 {
             let f = (d[i] - drones[0][i]) - o[i];
-            s += f * f;
+            *s += f * f;
         }
     }
-    s
 }
 
 impl MetricSums {
@@ -311,13 +310,13 @@ impl MetricSums {
                 self.pos += e * e;
             }
         }
-        self.swing += swing_term(s.x, s.x_ref, &lay);
+        add_swing(&mut self.swing, s.x, s.x_ref, &lay);
         for (&uk, &ek) in s.u.iter().zip(u_trim) {
             self.effort += uk * uk;
             let d = uk - ek;
             self.effort_delta += d * d;
         }
-        self.formation += formation_term(s.drones, offsets);
+        add_formation(&mut self.formation, s.drones, offsets);
         for &t in s.tensions {
             self.t_min = self.t_min.min(t);
             self.t_max = self.t_max.max(t);
@@ -365,8 +364,12 @@ pub fn compute_plant_trim_metrics(
     let lay = FleetLayout::new(traj.drones);
     let (mut formation, mut swing) = (0.0, 0.0);
     for j in 0..traj.len() {
-        formation += formation_term(traj.body_positions(j).get(1..).unwrap_or(&[]), offsets);
-        swing += swing_term(traj.state(j), x_trim, &lay);
+        add_formation(
+            &mut formation,
+            traj.body_positions(j).get(1..).unwrap_or(&[]),
+            offsets,
+        );
+        add_swing(&mut swing, traj.state(j), x_trim, &lay);
     }
     let mean = inv_len(traj.len());
     let n = traj.drones as f64;
