@@ -276,6 +276,22 @@ pub enum FleetError {
     },
 }
 
+impl FleetError {
+    /// `Ok` when a buffer of `what` has the `expected` length, else [`FleetError::Length`] naming
+    /// it: the one length check of the N-drone model and of the loops that feed it.
+    pub fn check_length(what: &'static str, expected: usize, found: usize) -> Result<(), Self> {
+        if expected == found {
+            Ok(())
+        } else {
+            Err(FleetError::Length {
+                what,
+                expected,
+                found,
+            })
+        }
+    }
+}
+
 /// Azimuths this close (deg) count as equal, and a gap this much over 180 deg as over it.
 const AZIMUTH_TOL_DEG: f64 = 1e-9;
 
@@ -690,15 +706,7 @@ impl Fleet {
     }
 
     fn check_len(what: &'static str, expected: usize, found: usize) -> Result<(), FleetError> {
-        if expected == found {
-            Ok(())
-        } else {
-            Err(FleetError::Length {
-                what,
-                expected,
-                found,
-            })
-        }
+        FleetError::check_length(what, expected, found)
     }
 
     fn check_finite<T: Scalar>(

@@ -337,15 +337,7 @@ fn feedback(gain: &DMatrix<f64>, u_trim: &[f64], x: &[f64], x_ref: &[f64], u: &m
 
 /// [`FleetError::Length`] unless `expected == found`.
 fn same(what: &'static str, expected: usize, found: usize) -> Result<(), FleetError> {
-    if expected == found {
-        Ok(())
-    } else {
-        Err(FleetError::Length {
-            what,
-            expected,
-            found,
-        })
-    }
+    FleetError::check_length(what, expected, found)
 }
 
 impl LoopControl for FleetControl {
