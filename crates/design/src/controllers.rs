@@ -17,7 +17,7 @@
 use crate::config::{ControllerKind, ControllerMode, Scenario};
 use crate::controller::{Controller, ControllerError};
 use crate::error::ScenarioError;
-use crate::weights::{PaperGameError, PaperWeights, WeightError};
+use crate::weights::{NashGameError, PaperWeights, WeightError};
 use faer::MatRef;
 use nalgebra::DMatrix;
 use rollnash_baselines::{DareError, Lqr};
@@ -47,7 +47,7 @@ pub enum DesignError {
     NashWeights(WeightError),
     /// The rolling Nash game could not be built from the design model.
     #[error("rolling Nash design: {0}")]
-    NashGame(PaperGameError),
+    NashGame(NashGameError),
     /// The rolling Nash controller could not be built (no Nash solution at some stage).
     #[error("rolling Nash design: {0}")]
     Nash(RhcError),

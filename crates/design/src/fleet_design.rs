@@ -3,7 +3,8 @@
 //! and its zero-order hold (docs/conventions.md, section 14; `cargo xtask gains --drones N`).
 //!
 //! - The game: player j is drone j with `Q_j = S_j` and `R_jj` of [`crate::fleet_weights`], no
-//!   cross weights, over `horizon` steps of `x[k+1] = A_d x[k] + sum_j B_uj u_j[k]`. With a partition
+//!   cross weights, over `horizon` steps of `x[k+1] = A_d x[k] + sum_j B_uj u_j[k]`
+//!   ([`FleetWeights::nash_game`], the construction the two-drone design uses too). With a partition
 //!   of the drones into coalitions, each coalition is one player minimizing its members' summed cost
 //!   (`dgame::coalition`); all singletons is the Nash game, the grand coalition the centralized
 //!   finite-horizon controller.
@@ -12,13 +13,14 @@
 //! - The LQR: the infinite-horizon DARE gain on `Q~ = sum_j Q_j`, `R~ = blkdiag(R_jj)`.
 //!
 //! For two drones the paper's own pipeline ([`crate::controllers::Design`]) stays the reference;
-//! this module builds the same game from the N-drone model, equal to it to round-off.
+//! this module builds the same game (by the same function, from the same weights) from the
+//! N-drone model, equal to it to round-off (the two linearizations differ in rounding).
 
-use crate::fleet_weights::{FleetWeightError, FleetWeights};
-use dgame::{CoalitionError, DgameError, Game, Partition, Player, Solver, SolverSettings};
+use crate::fleet_weights::{FleetWeightError, FleetWeights, NashGameError};
+use dgame::{CoalitionError, DgameError, Game, Partition, Solver, SolverSettings};
 use nalgebra::DMatrix;
 use rollnash_baselines::{DareError, Lqr};
-use rollnash_linalg::{EigenError, diagonal, spectral_radius, to_faer, to_nalgebra};
+use rollnash_linalg::{EigenError, spectral_radius, to_nalgebra};
 use rollnash_linearize::{FleetDiscrete, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
 
@@ -90,6 +92,10 @@ pub enum FleetDesignError {
     /// The game could not be built or has no Nash solution.
     #[error("rolling Nash design: {0}")]
     Game(DgameError),
+    /// The game could not be built for another reason than dgame's or the coalitions' (the
+    /// discrete model does not have the weights' shape).
+    #[error("rolling Nash design: {0}")]
+    NashGame(NashGameError),
     /// The LQR design failed.
     #[error("LQR design: {0}")]
     Lqr(DareError),
@@ -205,27 +211,20 @@ pub fn fleet_game(
         .and_then(|l| l.discretize(params.f_s))
         .map_err(FleetDesignError::Trim)?;
 
-    // The drones' game, then the coalitions' (identity for all singletons).
-    let b = to_faer(&discrete.b_ud);
-    let mut builder = Game::builder(spec.horizon).dynamics(to_faer(&discrete.a_d));
-    for j in 0..n {
-        let mut player = Player::new(b.subcols(4 * j, 4).to_owned())
-            .state_weight(diagonal(&weights.q[j]))
-            .terminal_weight(diagonal(&weights.q[j]))
-            .input_weight(diagonal(&weights.r[j]));
-        if spec.reference_preview {
-            let nx = discrete.a_d.nrows();
-            player = player.reference(vec![faer::Col::zeros(nx); spec.horizon + 1]);
-        }
-        builder = builder.player(player);
-    }
-    let game = builder.build().map_err(FleetDesignError::Game)?;
     let partition = Partition::new(n, &players).map_err(FleetDesignError::Coalition)?;
-    let game = if players.len() == n {
-        game
-    } else {
-        dgame::coalition_game_of(&game, &partition).map_err(FleetDesignError::Coalition)?
-    };
+    let game = weights
+        .nash_game(
+            &discrete.a_d,
+            &discrete.b_ud,
+            Some(&partition),
+            spec.horizon,
+            spec.reference_preview,
+        )
+        .map_err(|e| match e {
+            NashGameError::Game(e) => FleetDesignError::Game(e),
+            NashGameError::Coalition(e) => FleetDesignError::Coalition(e),
+            other => FleetDesignError::NashGame(other),
+        })?;
     Ok(FleetGame {
         fleet,
         game,

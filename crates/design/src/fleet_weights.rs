@@ -1,6 +1,7 @@
 //! The cost weights for N >= 2 drones (docs/conventions.md, section 7, "N drones"): the printed
-//! `Q_1`, `Q_2`, `R_11`, `R_22` of [`crate::weights`] generalized block by block, over the N-drone
-//! state order of [`coord_index`].
+//! `Q_1`, `Q_2`, `R_11`, `R_22` ([`Q1_DIAG`], [`Q2_DIAG`], [`R11_DIAG`], [`R22_DIAG`], defined here
+//! and re-exported by [`crate::weights`]) generalized block by block, over the N-drone state order
+//! of [`coord_index`].
 //!
 //! With `S_j = Q_j` and `R_ij = 0` for `i != j`:
 //!
@@ -19,6 +20,9 @@
 //! reproduce them term by term). For N = 2 the diagonals are exactly [`Q1_DIAG`] and [`Q2_DIAG`] and
 //! the input weights exactly [`PaperWeights::new`]'s.
 //!
+//! The rolling Nash game of these weights, between the drones or coalitions of them, is built in
+//! one place, [`FleetWeights::nash_game`], for the two-drone design as for the N-drone one.
+//!
 //! The centralized LQR baseline minimizes `x^T Q~ x + u^T R~ u` with `Q~ = sum_j Q_j` and
 //! `R~ = blkdiag(R_11, ..., R_NN)` ([`FleetWeights::lqr_weights`]). Every follower weights every
 //! cable, so the summed cable weights grow with N: compare Nash/LQR ratios within one N, not
@@ -28,12 +32,34 @@
 //!
 //! [`PaperWeights::new`]: crate::weights::PaperWeights::new
 
+use dgame::{CoalitionError, DgameError, Game, Partition, Player};
 use nalgebra::{DMatrix, DVector};
 use rollnash_baselines::DareError;
+use rollnash_linalg::{diagonal, to_faer};
 use rollnash_model::NX;
 use rollnash_model::index as idx;
 
-use crate::weights::{INPUTS_PER_DRONE, Q1_DIAG, Q2_DIAG, R11_DIAG, R22_DIAG};
+/// Number of inputs of each drone (thrust and three moments).
+pub const INPUTS_PER_DRONE: usize = 4;
+const _: () = assert!(rollnash_model::NU == 2 * INPUTS_PER_DRONE);
+
+/// Diagonal of `Q_1` (Drone 1: trajectory tracking), as printed in the paper.
+pub const Q1_DIAG: [f64; NX] = [
+    200.0, 16.66, 200.0, 16.66, 1000.0, 20.0, 1.63, 5.72, 1.63, 5.72, 1.63, 5.72, 2.86, 1.43, 2.86,
+    1.43, 2.86, 1.43, 2.86, 1.43, 0.88, 5.72, 0.88, 5.72, 57.29, 5.72,
+];
+
+/// Diagonal of `Q_2` (Drone 2: formation keeping and payload stabilization), as printed in the paper.
+pub const Q2_DIAG: [f64; NX] = [
+    0.01, 0.002, 0.01, 0.002, 0.01, 0.002, 1.14, 0.57, 1.14, 0.57, 1.14, 0.57, 114.59, 5.72,
+    286.47, 1.43, 114.59, 5.72, 286.47, 1.43, 57.29, 28.64, 57.29, 28.64, 57.29, 28.64,
+];
+
+/// Diagonal of `R_11 / rho_w1`.
+pub const R11_DIAG: [f64; INPUTS_PER_DRONE] = [20.0, 100.0, 100.0, 100.0];
+
+/// Diagonal of `R_22 / rho_w2`.
+pub const R22_DIAG: [f64; INPUTS_PER_DRONE] = [1.0, 1.0, 1.0, 1.0];
 
 /// The largest drone count accepted: the model's ([`rollnash_model::MAX_DRONES`]; the game's state
 /// dimension `2 (3 + 5N)` is then far inside `dgame::limits::MAX_STATE_DIM`).
@@ -313,8 +339,17 @@ pub fn r_diag(drone: usize, rho: f64) -> Result<[f64; INPUTS_PER_DRONE], FleetWe
     if !(rho.is_finite() && rho > 0.0) {
         return Err(FleetWeightError::BadRho { drone, value: rho });
     }
-    let base = if drone == 1 { R11_DIAG } else { R22_DIAG };
-    Ok(base.map(|r| rho * r))
+    Ok(r_diag_unchecked(drone, rho))
+}
+
+/// `R_jj = rho diag(...)` without checking `rho`: [`R11_DIAG`] scaled for the leader (j <= 1),
+/// [`R22_DIAG`] for every follower. The one construction of an input weight: [`r_diag`] after
+/// its checks, and [`crate::weights::PaperWeights::new`], whose weights are validated later
+/// ([`crate::weights::PaperWeights::validate`]) so that a bad `rho_w1` is reported as the entry it
+/// makes (`R_11[0] = -20`).
+pub fn r_diag_unchecked(drone: usize, rho: f64) -> [f64; INPUTS_PER_DRONE] {
+    let base = if drone <= 1 { R11_DIAG } else { R22_DIAG };
+    base.map(|r| rho * r)
 }
 
 /// The diagonal weights of all N drones' costs.
@@ -379,6 +414,109 @@ impl FleetWeights {
         let qr: Vec<&DMatrix<f64>> = q.iter().collect();
         let rr: Vec<&DMatrix<f64>> = r.iter().collect();
         rollnash_baselines::centralized_weights(&qr, &rr)
+    }
+
+    /// The rolling Nash game of these drones over `horizon` steps of the discrete model
+    /// `x[k+1] = A_d x[k] + sum_j B_uj u_j[k]` (`B_ud = [B_u1 | ... | B_uN]`, four columns each):
+    /// player j is drone j with `Q_j`, `S_j = Q_j` and `R_jj`, and no cross weights. With
+    /// `preview` every player gets a reference over the horizon (zero here; a rolling controller
+    /// writes it at every sample). With `coalitions`, a partition of the drones (0-based) that
+    /// groups some of them, the game is between the coalitions, each minimizing its members'
+    /// summed cost (`dgame::coalition_game_of`); `None`, or a partition into singletons, is the
+    /// drones' game itself.
+    ///
+    /// The one construction of the game: the two-drone design ([`crate::weights::PaperWeights`])
+    /// and the N-drone one ([`crate::fleet_design::fleet_game`]) both call it. dgame checks
+    /// shapes beyond the two checked here and finiteness, not signs: validate the weights first.
+    ///
+    /// # Errors
+    /// [`NashGameError::ModelShape`] when `A_d` is not n x n or `B_ud` not n x 4N (n = the
+    /// weights' state count); [`NashGameError::Game`] when dgame refuses the game (a zero
+    /// horizon, a non-finite entry); [`NashGameError::Coalition`] for a partition that does not
+    /// fit the game.
+    pub fn nash_game(
+        &self,
+        a_d: &DMatrix<f64>,
+        b_ud: &DMatrix<f64>,
+        coalitions: Option<&Partition>,
+        horizon: usize,
+        preview: bool,
+    ) -> Result<Game, NashGameError> {
+        let drones = self.drones();
+        let nx = self.q.first().map_or(0, Vec::len);
+        for (matrix, m, cols) in [("A_d", a_d, nx), ("B_ud", b_ud, INPUTS_PER_DRONE * drones)] {
+            if m.shape() != (nx, cols) {
+                return Err(NashGameError::ModelShape {
+                    matrix,
+                    rows: m.nrows(),
+                    cols: m.ncols(),
+                    expected_rows: nx,
+                    expected_cols: cols,
+                    drones,
+                });
+            }
+        }
+        let b = to_faer(b_ud);
+        let mut builder = Game::builder(horizon).dynamics(to_faer(a_d));
+        for (j, (q, r)) in self.q.iter().zip(&self.r).enumerate() {
+            let player = Player::new(b.subcols(INPUTS_PER_DRONE * j, INPUTS_PER_DRONE).to_owned())
+                .state_weight(diagonal(q))
+                .terminal_weight(diagonal(q))
+                .input_weight(diagonal(r));
+            builder = builder.player(if preview {
+                player.reference(vec![faer::Col::zeros(nx); horizon + 1])
+            } else {
+                player
+            });
+        }
+        let game = builder.build().map_err(NashGameError::Game)?;
+        match coalitions {
+            // Every drone alone: the drones' game as built (no coalition reduction to round).
+            Some(p) if !(p.players() == drones && p.len() == drones) => {
+                dgame::coalition_game_of(&game, p).map_err(NashGameError::Coalition)
+            }
+            _ => Ok(game),
+        }
+    }
+}
+
+/// Why the rolling Nash game could not be built ([`FleetWeights::nash_game`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NashGameError {
+    /// The discrete model does not have the weights' shape (`A_d` n x n, `B_ud` n x 4N).
+    #[error(
+        "{matrix} is {rows}x{cols}, expected {expected_rows}x{expected_cols} (the {} model)",
+        model_name(*drones)
+    )]
+    ModelShape {
+        /// `"A_d"` or `"B_ud"`.
+        matrix: &'static str,
+        /// Rows found.
+        rows: usize,
+        /// Columns found.
+        cols: usize,
+        /// Rows expected.
+        expected_rows: usize,
+        /// Columns expected.
+        expected_cols: usize,
+        /// The drone count N of the weights.
+        drones: usize,
+    },
+    /// dgame refused the game (e.g. a zero horizon or a non-finite entry).
+    #[error("{0}")]
+    Game(DgameError),
+    /// The partition does not fit the drones' game.
+    #[error("coalitions: {0}")]
+    Coalition(CoalitionError),
+}
+
+/// "two-drone" for N = 2 (the message the two-drone design always gave), else "N-drone".
+fn model_name(drones: usize) -> String {
+    if drones == 2 {
+        "two-drone".to_string()
+    } else {
+        format!("{drones}-drone")
     }
 }
 
@@ -477,6 +615,53 @@ mod tests {
         let (pq, pr) = p.lqr_weights().unwrap();
         assert_eq!(q, pq);
         assert_eq!(r, pr);
+        // The two-drone weights in the N-drone form are these weights, bit for bit.
+        let f = p.fleet();
+        assert_eq!(f.drones(), 2);
+        assert_eq!(
+            (bits(&f.q[0]), bits(&f.q[1])),
+            (bits(&w.q[0]), bits(&w.q[1]))
+        );
+        assert_eq!(f.r, w.r);
+        // One construction of R_jj: unchecked and checked agree where both apply.
+        assert_eq!(r_diag_unchecked(1, 1.7), r_diag(1, 1.7).unwrap());
+        assert_eq!(r_diag_unchecked(3, 0.3), r_diag(3, 0.3).unwrap());
+    }
+
+    #[test]
+    fn the_game_checks_the_model_shape_and_the_partition() {
+        let w = FleetWeights::new(&[1.0, 1.0]).unwrap();
+        let a = DMatrix::zeros(NX, NX);
+        let b = DMatrix::zeros(NX, 8);
+        let e = w
+            .nash_game(&DMatrix::zeros(3, 3), &b, None, 10, false)
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "A_d is 3x3, expected 26x26 (the two-drone model)"
+        );
+        let w3 = FleetWeights::new(&[1.0; 3]).unwrap();
+        let e = w3
+            .nash_game(&DMatrix::zeros(36, 36), &b, None, 10, false)
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "B_ud is 26x8, expected 36x12 (the 3-drone model)"
+        );
+        assert!(matches!(
+            w.nash_game(&a, &b, None, 0, false),
+            Err(NashGameError::Game(_))
+        ));
+        let g = w.nash_game(&a, &b, None, 10, true).unwrap();
+        assert_eq!((g.players(), g.input_dims()), (2, &[4, 4][..]));
+        let grand = Partition::new(2, &[vec![0, 1]]).unwrap();
+        let g = w.nash_game(&a, &b, Some(&grand), 10, false).unwrap();
+        assert_eq!(g.players(), 1);
+        let too_big = Partition::new(3, &[vec![0, 1], vec![2]]).unwrap();
+        assert!(matches!(
+            w.nash_game(&a, &b, Some(&too_big), 10, false),
+            Err(NashGameError::Coalition(_))
+        ));
     }
 
     #[test]

@@ -3,11 +3,17 @@
 //! Controller design: from a scenario's controller table and design point to the games and gains
 //! a closed loop runs (docs/conventions.md, "Controllers"; docs/multi-drone.md for N drones).
 //!
-//! - [`weights`]: the paper's cost weights and the one mapping from a scenario's tuning factors
-//!   (`rho_w1`, `rho_w2`, `q_scaling`) to the rolling Nash game and the LQR weights.
-//! - [`fleet_weights`]: the same weights for N >= 2 drones (the conventions' block-by-block rule over
-//!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here) and their
-//!   centralized LQR weights.
+//! - [`weights`]: the paper's two-drone cost weights (the printed diagonals under their two-drone
+//!   names, a scenario's tuning factors `rho_w1`, `rho_w2` and `q_scaling`, and their
+//!   validation), the N = 2 case of
+//!   [`fleet_weights::FleetWeights`] ([`weights::PaperWeights::fleet`]).
+//! - [`fleet_weights`]: the printed diagonals and the weights for N >= 2 drones built from them
+//!   (the conventions' block-by-block rule over
+//!   the N-drone state order, whose index function [`fleet_weights::coord_index`] is here), the one
+//!   construction of `R_jj` ([`fleet_weights::r_diag`]), and the one construction, for any N and
+//!   any coalitions, of the rolling Nash game ([`fleet_weights::FleetWeights::nash_game`]) and of
+//!   the centralized LQR weights ([`fleet_weights::FleetWeights::lqr_weights`]), used by the
+//!   two-drone and the N-drone designs alike.
 //! - [`controllers`]: a two-drone scenario's controller design (trim, model, game solved once or
 //!   LQR) and the adapters that run it in the closed loop through the [`Controller`] trait
 //!   ([`controller`]).

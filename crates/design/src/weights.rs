@@ -1,5 +1,9 @@
-//! The paper's cost weights, and the one mapping from a scenario's tuning factors to the rolling
-//! Nash game and to the LQR baseline's weights (docs/conventions.md, "Controllers").
+//! The paper's cost weights, and the mapping from a scenario's tuning factors to the rolling Nash
+//! game and to the LQR baseline's weights (docs/conventions.md, "Controllers"). The weights are
+//! the N = 2 case of [`FleetWeights`] ([`PaperWeights::fleet`]), and the game and the LQR weights
+//! are built by the one construction every design uses ([`FleetWeights::nash_game`],
+//! [`FleetWeights::lqr_weights`]); what is two-drone only stays here: the fixed-size form, the
+//! [`QScaling`] of `Q_1` and `Q_2`, and [`PaperWeights::validate`]'s entry-naming checks.
 //!
 //! - Drone `i`'s cost in the game is
 //!   `Gamma_i = 1/2 x[N]^T S_i x[N] + 1/2 sum_k (x^T Q_i x + u_i^T R_ii u_i)` with `S_i = Q_i` and
@@ -16,36 +20,18 @@
 //! `rollnash_model::index` (each coordinate of `q` followed by its rate); docs/conventions.md says
 //! why that order, and not the paper's printed list of `x`, is the one consistent with its text.
 
-use dgame::{DgameError, Game, Player};
-use nalgebra::{DMatrix, DVector};
+use crate::fleet_weights::{FleetWeights, r_diag_unchecked};
+use dgame::Game;
+use nalgebra::DMatrix;
 use rollnash_baselines::DareError;
-use rollnash_linalg::{diagonal, to_faer};
 use rollnash_linearize::DiscreteModel;
-use rollnash_model::{NU, NX};
+use rollnash_model::NX;
 use serde::{Deserialize, Serialize};
 
-/// Number of inputs of each drone (thrust and three moments).
-pub const INPUTS_PER_DRONE: usize = 4;
-const _: () = assert!(NU == 2 * INPUTS_PER_DRONE);
-
-/// Diagonal of `Q_1` (Drone 1: trajectory tracking), as printed in the paper.
-pub const Q1_DIAG: [f64; NX] = [
-    200.0, 16.66, 200.0, 16.66, 1000.0, 20.0, 1.63, 5.72, 1.63, 5.72, 1.63, 5.72, 2.86, 1.43, 2.86,
-    1.43, 2.86, 1.43, 2.86, 1.43, 0.88, 5.72, 0.88, 5.72, 57.29, 5.72,
-];
-
-/// Diagonal of `Q_2` (Drone 2: formation keeping and payload stabilization), as printed in the paper.
-pub const Q2_DIAG: [f64; NX] = [
-    0.01, 0.002, 0.01, 0.002, 0.01, 0.002, 1.14, 0.57, 1.14, 0.57, 1.14, 0.57, 114.59, 5.72,
-    286.47, 1.43, 114.59, 5.72, 286.47, 1.43, 57.29, 28.64, 57.29, 28.64, 57.29, 28.64,
-];
-
-/// Diagonal of `R_11 / rho_w1`.
-pub const R11_DIAG: [f64; INPUTS_PER_DRONE] = [20.0, 100.0, 100.0, 100.0];
-
-/// Diagonal of `R_22 / rho_w2`.
-pub const R22_DIAG: [f64; INPUTS_PER_DRONE] = [1.0, 1.0, 1.0, 1.0];
-
+// The printed diagonals live with the rule that generalizes them to N drones (fleet_weights, which
+// this module builds on); their two-drone names stay these.
+pub use crate::fleet_weights::NashGameError;
+pub use crate::fleet_weights::{INPUTS_PER_DRONE, Q1_DIAG, Q2_DIAG, R11_DIAG, R22_DIAG};
 pub use rollnash_scenario_file::q_scaling::{BLOCK_NAMES, BlockScaling, QScaling};
 
 /// A weight that cannot be used: non-finite, negative, or zero where it must be positive.
@@ -60,31 +46,6 @@ pub struct WeightError {
     pub value: f64,
     /// `"finite and >= 0"` (state weights) or `"finite and > 0"` (input weights).
     pub requirement: &'static str,
-}
-
-/// Why the paper's game could not be built from a discrete model.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PaperGameError {
-    /// The discrete model does not have the two-drone shape (`A_d` 26x26, `B_ud` 26x8).
-    #[error(
-        "{matrix} is {rows}x{cols}, expected {expected_rows}x{expected_cols} (the two-drone model)"
-    )]
-    ModelShape {
-        /// `"A_d"` or `"B_ud"`.
-        matrix: &'static str,
-        /// Rows found.
-        rows: usize,
-        /// Columns found.
-        cols: usize,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-    },
-    /// dgame refused the game (e.g. a zero horizon or a non-finite entry).
-    #[error("{0}")]
-    Game(DgameError),
 }
 
 /// The diagonal weights of both drones' costs.
@@ -107,8 +68,19 @@ impl PaperWeights {
         Self {
             q1: Q1_DIAG,
             q2: Q2_DIAG,
-            r11: R11_DIAG.map(|r| rho_w1 * r),
-            r22: R22_DIAG.map(|r| rho_w2 * r),
+            r11: r_diag_unchecked(1, rho_w1),
+            r22: r_diag_unchecked(2, rho_w2),
+        }
+    }
+
+    /// The same weights as the N = 2 [`FleetWeights`] (drone 1 the leader, drone 2 the
+    /// follower), copied entry by entry and not validated: the form the one construction of the
+    /// game ([`FleetWeights::nash_game`]) and of the LQR weights ([`FleetWeights::lqr_weights`])
+    /// takes. For unscaled weights it equals `FleetWeights::new(&[rho_w1, rho_w2])` bit for bit.
+    pub fn fleet(&self) -> FleetWeights {
+        FleetWeights {
+            q: vec![self.q1.to_vec(), self.q2.to_vec()],
+            r: vec![self.r11, self.r22],
         }
     }
 
@@ -155,60 +127,33 @@ impl PaperWeights {
     /// The rolling Nash game of the two drones over `horizon` steps of the discrete model
     /// `x[k+1] = A_d x[k] + B_u1 u_1[k] + B_u2 u_2[k]` (`B_ud = [B_u1 | B_u2]`, four columns each):
     /// Drone `i` has `Q_i`, `S_i = Q_i` and `R_ii`, and no cross weights. With `preview` both drones
-    /// get references (zero here; the rolling controller writes them at every sample).
+    /// get references (zero here; the rolling controller writes them at every sample). It is
+    /// [`FleetWeights::nash_game`] of [`PaperWeights::fleet`], every drone alone.
     ///
     /// Call [`PaperWeights::validate`] first: dgame checks shapes and finiteness, not signs.
     ///
     /// # Errors
-    /// [`PaperGameError::ModelShape`] for a model that is not the two-drone one;
-    /// [`PaperGameError::Game`] when dgame refuses the game (a zero horizon, a non-finite entry).
+    /// [`NashGameError::ModelShape`] for a model that is not the two-drone one (`A_d` 26x26,
+    /// `B_ud` 26x8); [`NashGameError::Game`] when dgame refuses the game (a zero horizon, a
+    /// non-finite entry).
     pub fn nash_game(
         &self,
         discrete: &DiscreteModel,
         horizon: usize,
         preview: bool,
-    ) -> Result<Game, PaperGameError> {
-        for (matrix, m, cols) in [("A_d", &discrete.a_d, NX), ("B_ud", &discrete.b_ud, NU)] {
-            if m.shape() != (NX, cols) {
-                return Err(PaperGameError::ModelShape {
-                    matrix,
-                    rows: m.nrows(),
-                    cols: m.ncols(),
-                    expected_rows: NX,
-                    expected_cols: cols,
-                });
-            }
-        }
-        let b = to_faer(&discrete.b_ud);
-        let player = |first: usize, q: &[f64; NX], r: &[f64; INPUTS_PER_DRONE]| {
-            let p = Player::new(b.subcols(first, INPUTS_PER_DRONE).to_owned())
-                .state_weight(diagonal(q))
-                .terminal_weight(diagonal(q))
-                .input_weight(diagonal(r));
-            if preview {
-                p.reference(vec![faer::Col::zeros(NX); horizon + 1])
-            } else {
-                p
-            }
-        };
-        Game::builder(horizon)
-            .dynamics(to_faer(&discrete.a_d))
-            .player(player(0, &self.q1, &self.r11))
-            .player(player(INPUTS_PER_DRONE, &self.q2, &self.r22))
-            .build()
-            .map_err(PaperGameError::Game)
+    ) -> Result<Game, NashGameError> {
+        self.fleet()
+            .nash_game(&discrete.a_d, &discrete.b_ud, None, horizon, preview)
     }
 
-    /// The centralized LQR weights `(Q~, R~) = (Q_1 + Q_2, blkdiag(R_11, R_22))` (26x26, 8x8), by
-    /// `rollnash_baselines::centralized_weights`.
+    /// The centralized LQR weights `(Q~, R~) = (Q_1 + Q_2, blkdiag(R_11, R_22))` (26x26, 8x8):
+    /// [`FleetWeights::lqr_weights`] of [`PaperWeights::fleet`].
     ///
     /// # Errors
     /// [`DareError::NonFinite`] for a non-finite weight (the shapes are fixed by the types); call
     /// [`PaperWeights::validate`] first for an error that names the entry and its requirement.
     pub fn lqr_weights(&self) -> Result<(DMatrix<f64>, DMatrix<f64>), DareError> {
-        let d = |v: &[f64]| DMatrix::from_diagonal(&DVector::from_column_slice(v));
-        let (q1, q2, r11, r22) = (d(&self.q1), d(&self.q2), d(&self.r11), d(&self.r22));
-        rollnash_baselines::centralized_weights(&[&q1, &q2], &[&r11, &r22])
+        self.fleet().lqr_weights()
     }
 }
 
@@ -221,6 +166,7 @@ impl Default for PaperWeights {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rollnash_model::NU;
     use rollnash_model::index as idx;
 
     #[test]
