@@ -8,7 +8,7 @@
 //! per-sample cost of an adaptive controller is its game solve or a lookup.
 //!
 //! - `frozen`: at sample j, `u = u_eq[p] - K[p] (x - x_ref[p])` with the point p of t_j, its trim
-//!   (x_ref[p]: the point's trim with Drone 1's reference) and its time-invariant gain (rolling Nash
+//!   (`x_ref[p]`: the point's trim with Drone 1's reference) and its time-invariant gain (rolling Nash
 //!   first-stage gain, or the DARE gain).
 //! - `ltv` (rolling Nash): at sample j, the game over the horizon with the scheduled models of
 //!   t_{j+k}, k = 0..N-1, in coordinates relative to each stage's own reference
