@@ -69,15 +69,28 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), OutputError> {
     })
 }
 
-/// The content of metrics.json.
+/// The content of metrics.json, for every run: the scenario and controller names, f_s, the
+/// [`Metrics`] and flags at the top level, then `solve_time`. An N-drone run adds `drones`,
+/// `players` and `spectral_radius` (before the metrics) and, with practical constraints,
+/// `constraints` (last); a two-drone scenario run adds the plant-trim metrics (after the metrics).
+/// Absent parts are not written, so each kind of run keeps its file's keys.
 #[derive(Serialize)]
 pub struct MetricsFile<'a> {
     /// Scenario name.
     pub scenario: &'a str,
-    /// Controller name.
+    /// Controller name (`nash`, `nash_feedback`, `lqr`).
     pub controller: &'a str,
     /// Control frequency (Hz).
     pub f_s: f64,
+    /// Drones N (N-drone runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drones: Option<usize>,
+    /// The players (1-based drone lists; N-drone runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub players: Option<&'a [Vec<usize>]>,
+    /// Spectral radius of the designed linear closed loop (N-drone runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spectral_radius: Option<f64>,
     /// The metrics and flags, flattened to the top level.
     #[serde(flatten)]
     pub metrics: &'a Metrics,
@@ -86,19 +99,48 @@ pub struct MetricsFile<'a> {
     pub plant_trim: Option<&'a crate::metrics::PlantTrimMetrics>,
     /// Wall-time statistics of the control calls.
     pub solve_time: &'a SolveTimeStats,
+    /// What the practical constraints measured (absent without constraints).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<&'a crate::constraints::ConstraintsReport>,
 }
 
-/// Writes metrics.json for `result` to `path` (pretty-printed).
-pub fn write_metrics_json(path: &Path, result: &SimResult) -> Result<(), OutputError> {
-    let file = MetricsFile {
-        scenario: &result.scenario,
-        controller: &result.controller,
-        f_s: result.trajectory.f_s,
-        metrics: &result.metrics,
-        plant_trim: result.plant_trim.as_ref(),
-        solve_time: &result.solve_time,
-    };
-    write_json(path, &file)
+impl<'a> MetricsFile<'a> {
+    /// The file of a two-drone run on the paper's pipeline.
+    pub fn of_run(result: &'a SimResult) -> Self {
+        Self {
+            scenario: &result.scenario,
+            controller: &result.controller,
+            f_s: result.trajectory.f_s,
+            drones: None,
+            players: None,
+            spectral_radius: None,
+            metrics: &result.metrics,
+            plant_trim: result.plant_trim.as_ref(),
+            solve_time: &result.solve_time,
+            constraints: None,
+        }
+    }
+
+    /// The file of an N-drone run.
+    pub fn of_fleet(result: &'a crate::fleet_scenario::FleetResult) -> Self {
+        Self {
+            scenario: &result.scenario,
+            controller: result.controller,
+            f_s: result.trajectory.f_s,
+            drones: Some(result.run.drones),
+            players: Some(&result.players),
+            spectral_radius: Some(result.spectral_radius),
+            metrics: &result.run.metrics,
+            plant_trim: None,
+            solve_time: &result.run.solve_time,
+            constraints: result.run.constraints.as_ref(),
+        }
+    }
+}
+
+/// Writes `file` as metrics.json to `path` (pretty-printed): the one metrics writer.
+pub fn write_metrics_json(path: &Path, file: &MetricsFile<'_>) -> Result<(), OutputError> {
+    write_json(path, file)
 }
 
 /// A run's summary as `cargo xtask simulate` prints it (four lines, no final newline; five, and a
@@ -211,7 +253,7 @@ pub fn write_outputs(dir: &Path, result: &SimResult) -> Result<(), OutputError> 
         source,
     })?;
     write_trajectory_csv(&dir.join(OUTPUT_FILES[0]), &result.trajectory)?;
-    write_metrics_json(&dir.join(OUTPUT_FILES[1]), result)
+    write_metrics_json(&dir.join(OUTPUT_FILES[1]), &MetricsFile::of_run(result))
 }
 
 /// The trajectory.csv header of a run of N drones: `t`, the state names of the layout
@@ -341,51 +383,6 @@ pub fn write_trajectory_csv(path: &Path, traj: &Trajectory) -> Result<(), Output
             .chain(air.iter().flatten().copied())
             .chain(drag.iter().flatten().copied())
     })
-}
-
-/// The content of an N-drone run's metrics.json: the two-drone file's keys plus `drones` and
-/// `players`.
-#[derive(Serialize)]
-pub struct FleetMetricsFile<'a> {
-    /// Scenario name.
-    pub scenario: &'a str,
-    /// `"nash"` or `"lqr"`.
-    pub controller: &'a str,
-    /// Control frequency (Hz).
-    pub f_s: f64,
-    /// Drones N.
-    pub drones: usize,
-    /// The players (1-based drone lists).
-    pub players: &'a [Vec<usize>],
-    /// Spectral radius of the designed linear closed loop.
-    pub spectral_radius: f64,
-    /// The metrics and flags, flattened to the top level.
-    #[serde(flatten)]
-    pub metrics: &'a Metrics,
-    /// Wall-time statistics of the control calls.
-    pub solve_time: &'a SolveTimeStats,
-    /// What the practical constraints measured (absent without constraints).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub constraints: Option<&'a crate::constraints::ConstraintsReport>,
-}
-
-/// Writes metrics.json of an N-drone run to `path` (pretty-printed).
-pub fn write_fleet_metrics_json(
-    path: &Path,
-    result: &crate::fleet_scenario::FleetResult,
-) -> Result<(), OutputError> {
-    let file = FleetMetricsFile {
-        scenario: &result.scenario,
-        controller: result.controller,
-        f_s: result.trajectory.f_s,
-        drones: result.run.drones,
-        players: &result.players,
-        spectral_radius: result.spectral_radius,
-        metrics: &result.run.metrics,
-        solve_time: &result.run.solve_time,
-        constraints: result.run.constraints.as_ref(),
-    };
-    write_json(path, &file)
 }
 
 /// An N-drone run's summary as `cargo xtask simulate` prints it (four lines, no final newline).

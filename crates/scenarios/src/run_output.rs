@@ -5,7 +5,7 @@
 
 use crate::controllers::{self, DesignError};
 use crate::fleet_scenario::{FleetRunError, flags_text, fleet_drones, run_fleet_scenario};
-use crate::output::{fleet_run_summary, run_summary, write_fleet_metrics_json};
+use crate::output::{MetricsFile, fleet_run_summary, run_summary};
 use crate::{OutputError, Scenario, ScenarioFiles, write_metrics_json, write_trajectory_csv};
 use std::path::Path;
 
@@ -74,7 +74,7 @@ pub fn run_to_files(
     if fleet_drones(scenario).is_some() {
         let result = run_fleet_scenario(scenario, files)?;
         write_trajectory_csv(csv, &result.trajectory)?;
-        write_fleet_metrics_json(json, &result)?;
+        write_metrics_json(json, &MetricsFile::of_fleet(&result))?;
         let flags = &result.run.metrics.flags;
         let flag = flags_text(flags).or_else(|| {
             (!flags.completed).then(|| format!("stopped after {} samples", flags.samples))
@@ -97,7 +97,7 @@ pub fn run_to_files(
     }
     let (design, result) = crate::run::run_designed(scenario, files)?;
     write_trajectory_csv(csv, &result.trajectory)?;
-    write_metrics_json(json, &result)?;
+    write_metrics_json(json, &MetricsFile::of_run(&result))?;
     let plant = plant_rho(scenario, &design)?;
     Ok(WrittenRun {
         summary: run_summary(&result, design.spectral_radius, plant),

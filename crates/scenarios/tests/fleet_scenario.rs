@@ -6,7 +6,7 @@ use rollnash_scenarios::builtin::{paper_scenario1, paper_scenario2};
 use rollnash_scenarios::config::{ControllerKind, ControllerMode};
 use rollnash_scenarios::fleet_scenario::{FleetResult, run_fleet_scenario};
 use rollnash_scenarios::output::{
-    trajectory_header, write_fleet_metrics_json, write_trajectory_csv,
+    MetricsFile, trajectory_header, write_metrics_json, write_trajectory_csv,
 };
 use rollnash_scenarios::{Scenario, ScenarioError};
 use std::path::PathBuf;
@@ -265,7 +265,7 @@ fn fleet_outputs_round_trip() {
         assert_eq!(row[col("zQ3")], r.trajectory.bodies[j * 4 + 3][2]);
     }
     let json_path = dir.path().join("metrics.json");
-    write_fleet_metrics_json(&json_path, &r).unwrap();
+    write_metrics_json(&json_path, &MetricsFile::of_fleet(&r)).unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
     assert_eq!(v["drones"], 3);

@@ -62,7 +62,7 @@ pub fn stage_runs(
         let csv = out.stage(format!("{dir}/{}", OUTPUT_FILES[0]))?;
         write_trajectory_csv(&csv, &r.trajectory)?;
         let json = out.stage(format!("{dir}/{}", OUTPUT_FILES[1]))?;
-        write_metrics_json(&json, r)?;
+        write_metrics_json(&json, &rollnash_scenarios::output::MetricsFile::of_run(r))?;
         staged.push(StagedFiles { dir, csv, json });
     }
     let [json_file, md_file] = paper::TABLE_FILES;
