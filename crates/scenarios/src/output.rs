@@ -321,39 +321,15 @@ pub fn trajectory_columns(drones: usize, extras: Extras) -> Vec<String> {
 /// Writes a trajectory as CSV to `path` (columns: [`trajectory_columns`] with the groups it
 /// holds; numbers shortest round-trip): the one trajectory writer, for any number of drones.
 pub fn write_trajectory_csv(path: &Path, traj: &Trajectory) -> Result<(), OutputError> {
+    if let Some(reason) = traj.inconsistency() {
+        return Err(OutputError::Inconsistent {
+            path: path.to_path_buf(),
+            reason,
+        });
+    }
     let (n, len) = (traj.drones, traj.len());
-    let (nx, nu) = (6 + 10 * n, 4 * n);
-    let lens = [
-        (traj.x.len(), len * nx),
-        (traj.u.len(), len * nu),
-        (traj.x_ref.len(), len * nx),
-        (traj.tension.len(), len * n),
-        (traj.bodies.len(), len * (n + 1)),
-    ];
+    let (nx, nu) = (traj.nx(), 4 * n);
     let extras = Extras::of(traj);
-    let optional = [
-        (extras.estimate, traj.estimate.len(), len * nx),
-        (extras.command, traj.command.len(), len * nu),
-        (extras.wind, traj.air.len(), len),
-        (extras.wind, traj.drag.len(), len * (n + 1)),
-    ];
-    if let Some((_, found, expected)) = optional.iter().find(|(on, a, b)| *on && a != b) {
-        return Err(OutputError::Inconsistent {
-            path: path.to_path_buf(),
-            reason: format!(
-                "{len} samples of {n} drones but an optional column group has {found} values, expected {expected}"
-            ),
-        });
-    }
-    if n < 2 || lens.iter().any(|(a, b)| a != b) {
-        return Err(OutputError::Inconsistent {
-            path: path.to_path_buf(),
-            reason: format!(
-                "{len} samples of {n} drones but x, u, x_ref, tension, bodies have lengths {:?}",
-                lens.map(|l| l.0)
-            ),
-        });
-    }
     fn part(v: &[f64], on: bool, j: usize, k: usize) -> &[f64] {
         if on { &v[j * k..(j + 1) * k] } else { &v[0..0] }
     }

@@ -123,3 +123,58 @@ fn solve_time_statistics() {
     let s = SolveTimeStats::from_times(&[], 0.02);
     assert_eq!(s.count, 0);
 }
+
+/// A trajectory built by hand with an absurd drone count: the accessors give empty rows (no
+/// overflow), the metrics cost the recorded buffers' length (not N), and the writer refuses it,
+/// naming the field and the limit, before it creates the file.
+#[test]
+fn absurd_drone_count_is_refused_not_looped_over() {
+    let mut t = two_samples();
+    t.drones = usize::MAX;
+    assert_eq!(t.nx(), usize::MAX);
+    assert!(t.state(1).is_empty() && t.input(1).is_empty() && t.tensions(1).is_empty());
+    assert!(t.body_positions(1).is_empty() && t.reference(0).is_empty());
+    let d = design();
+    let m = compute_metrics(&t, &d.u_eq, &[[0.0; 3], d.drone2_offset], Flags::default());
+    // No tension row was readable: no tension entered the extrema.
+    assert!(
+        m.min_tension_n.is_infinite() && m.max_tension_n.is_infinite(),
+        "{m:?}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("trajectory.csv");
+    let e = rollnash_scenarios::output::write_trajectory_csv(&path, &t).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("`drones` is 18446744073709551615, outside 2..=16"),
+        "{text}"
+    );
+    assert!(!path.exists());
+}
+
+/// A wind group with its air velocities but not its drag: the writer names the missing buffer.
+#[test]
+fn incomplete_optional_group_is_named() {
+    let mut t = two_samples();
+    t.air = vec![[0.0; 3]; 2];
+    assert_eq!(
+        t.inconsistency().as_deref(),
+        Some("2 samples of 2 drones, but `drag` has 0 values where 6 are expected")
+    );
+    t.drag = vec![[0.0; 3]; 6];
+    assert_eq!(t.inconsistency(), None);
+    t.tension.pop();
+    assert_eq!(
+        t.inconsistency().as_deref(),
+        Some("2 samples of 2 drones, but `tension` has 3 values where 4 are expected")
+    );
+}
+
+/// Reserving room for an absurd drone or sample count reserves nothing instead of panicking.
+#[test]
+fn absurd_capacity_reserves_nothing() {
+    let t = Trajectory::with_capacity(50.0, usize::MAX, usize::MAX);
+    assert!(t.is_empty() && t.x.capacity() == 0);
+    let t = Trajectory::with_capacity(50.0, 2, usize::MAX / 2);
+    assert!(t.is_empty());
+}

@@ -264,6 +264,11 @@ pub(crate) struct Sample<'a> {
 fn add_swing(s: &mut f64, x: &[f64], angle_ref: &[f64], lay: &FleetLayout) {
     for j in 0..lay.drones() {
         let c = lay.cable(j);
+        // Past the end of the state no later cable has terms either: a hand-built trajectory with
+        // an absurd drone count costs the state's length, not N.
+        if x.get(2 * c).is_none() {
+            break;
+        }
         for a in [c, c + 1] {
             if let (Some(xa), Some(ra)) = (x.get(2 * a), angle_ref.get(2 * a)) {
                 let e = (xa - ra).to_degrees();

@@ -4,7 +4,7 @@
 //! Both are plain data: [`crate::sim`] fills them and [`crate::metrics`] reads them, and neither of
 //! those two modules depends on the other's internals.
 
-use rollnash_model::NW;
+use rollnash_model::{MAX_DRONES, NW};
 use serde::{Deserialize, Serialize};
 
 /// The recorded samples of a run (any number of drones N, two for the paper's scenarios), one row
@@ -56,17 +56,21 @@ impl Trajectory {
         t
     }
 
-    /// Room for `samples` more samples of the columns every run records.
+    /// Room for `samples` more samples of the columns every run records. Only an optimization: a
+    /// size that cannot be reserved (an absurd `drones` or `samples`) reserves nothing, and the
+    /// buffers grow as samples are pushed.
     pub(crate) fn reserve(&mut self, samples: usize) {
         let n = self.drones;
-        let (nx, nu) = (self.nx(), 4 * n);
-        self.x.reserve(samples * nx);
-        self.u.reserve(samples * nu);
-        self.w.reserve(samples);
-        self.x_ref.reserve(samples * nx);
-        self.tension.reserve(samples * n);
-        self.bodies.reserve(samples * (n + 1));
-        self.solve_s.reserve(samples);
+        let (nx, nu) = (self.nx(), n.saturating_mul(4));
+        let rows = |len: usize| samples.saturating_mul(len);
+        // try_reserve, not reserve: a capacity overflow is not worth a panic here.
+        let _ = self.x.try_reserve(rows(nx));
+        let _ = self.u.try_reserve(rows(nu));
+        let _ = self.w.try_reserve(samples);
+        let _ = self.x_ref.try_reserve(rows(nx));
+        let _ = self.tension.try_reserve(rows(n));
+        let _ = self.bodies.try_reserve(rows(n.saturating_add(1)));
+        let _ = self.solve_s.try_reserve(samples);
     }
 
     /// Empties the buffers, keeping their capacity (to reuse one trajectory across runs).
@@ -99,9 +103,53 @@ impl Trajectory {
         j as f64 / self.f_s
     }
 
-    /// The state length n = 6 + 10N.
+    /// The state length n = 6 + 10N (saturating: a hand-built trajectory with an absurd `drones`
+    /// gets empty rows from the accessors and is refused by [`Trajectory::inconsistency`], never an
+    /// overflow).
     pub fn nx(&self) -> usize {
-        6 + 10 * self.drones
+        self.drones.saturating_mul(10).saturating_add(6)
+    }
+
+    /// Why the buffers do not hold [`Trajectory::len`] samples of `drones` drones (`drones` outside
+    /// 2..=[`MAX_DRONES`], or a buffer of another length than its rows need), or `None` when they
+    /// do. Writers call it before they write a byte; a run's trajectory always passes.
+    pub fn inconsistency(&self) -> Option<String> {
+        let (n, len) = (self.drones, self.len());
+        if !(2..=MAX_DRONES).contains(&n) {
+            return Some(format!(
+                "`drones` is {n}, outside 2..={MAX_DRONES} (rollnash_model::MAX_DRONES)"
+            ));
+        }
+        // In range, so none of these products overflows.
+        let (nx, nu) = (self.nx(), 4 * n);
+        let required = [
+            ("x", self.x.len(), len * nx),
+            ("u", self.u.len(), len * nu),
+            ("x_ref", self.x_ref.len(), len * nx),
+            ("tension", self.tension.len(), len * n),
+            ("bodies", self.bodies.len(), len * (n + 1)),
+        ];
+        // An optional group is absent (empty) or complete; the wind group is `air` and `drag`
+        // together, present when `air` is.
+        let (estimate, command, wind) = (
+            !self.estimate.is_empty(),
+            !self.command.is_empty(),
+            !self.air.is_empty(),
+        );
+        let optional = [
+            (estimate, ("estimate", self.estimate.len(), len * nx)),
+            (command, ("command", self.command.len(), len * nu)),
+            (wind, ("air", self.air.len(), len)),
+            (wind, ("drag", self.drag.len(), len * (n + 1))),
+        ];
+        let bad = required
+            .iter()
+            .chain(optional.iter().filter(|(on, _)| *on).map(|(_, g)| g))
+            .find(|(_, found, expected)| found != expected)?;
+        Some(format!(
+            "{len} samples of {n} drones, but `{}` has {} values where {} are expected",
+            bad.0, bad.1, bad.2
+        ))
     }
 
     /// The state x[j] (n values; empty past the end).
@@ -111,7 +159,7 @@ impl Trajectory {
 
     /// The input u[j] (4N values, trim included; empty past the end).
     pub fn input(&self, j: usize) -> &[f64] {
-        row(&self.u, j, 4 * self.drones)
+        row(&self.u, j, self.drones.saturating_mul(4))
     }
 
     /// The reference x_ref[j] (n values; empty past the end).
@@ -126,13 +174,19 @@ impl Trajectory {
 
     /// The payload's, then Drone 1..N's positions at sample j (N + 1; empty past the end).
     pub fn body_positions(&self, j: usize) -> &[[f64; 3]] {
-        row(&self.bodies, j, self.drones + 1)
+        row(&self.bodies, j, self.drones.saturating_add(1))
     }
 }
 
-/// Row j of a buffer of rows of `len` values (empty past the end).
+/// Row j of a buffer of rows of `len` values (empty past the end, and for a `len` that
+/// overflows the index).
 fn row<T>(v: &[T], j: usize, len: usize) -> &[T] {
-    v.get(j * len..(j + 1) * len).unwrap_or(&[])
+    let start = j.checked_mul(len);
+    let end = start.and_then(|s| s.checked_add(len));
+    match (start, end) {
+        (Some(s), Some(e)) => v.get(s..e).unwrap_or(&[]),
+        _ => &[],
+    }
 }
 
 /// An event that stopped a run.
