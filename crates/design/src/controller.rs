@@ -3,7 +3,27 @@
 //! Controllers live in other crates (`rollnash-rhc`, `rollnash-baselines`); the adapters that implement
 //! this trait for them are in [`crate::controllers`].
 
+use faer::MatRef;
 use rollnash_model::{NU, NX};
+
+/// The fixed linear law `u = u_trim - gain (x - x_ref)`, written into `u` (its length is the
+/// gain's rows; `x`, `x_ref` and `gain`'s columns have the state's length): the one kernel of
+/// every fixed-gain controller, the two-drone [`crate::controllers::LinearFeedback`] and the
+/// N-drone loop's. Each row is summed from zero in column order, so both give the same bits.
+/// Allocation-free.
+///
+/// # Panics
+/// Never for consistent sizes; the callers check them before a run (the loop's `check_sizes`,
+/// the fixed 8 x 26 arrays of the two-drone controller).
+pub fn linear_law(gain: MatRef<'_, f64>, u_trim: &[f64], x: &[f64], x_ref: &[f64], u: &mut [f64]) {
+    for (r, ur) in u.iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for c in 0..x.len() {
+            acc += gain[(r, c)] * (x[c] - x_ref[c]);
+        }
+        *ur = u_trim[r] - acc;
+    }
+}
 
 /// A discrete-time state-feedback controller sampled once per control period.
 pub trait Controller {

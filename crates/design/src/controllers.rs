@@ -271,14 +271,9 @@ impl Controller for LinearFeedback {
         let r = refs
             .first()
             .ok_or_else(|| ControllerError::InvalidInput("empty reference window".into()))?;
-        let mut u = self.u_eq;
-        for (ui, row) in u.iter_mut().zip(self.gain.iter()) {
-            let mut acc = 0.0;
-            for c in 0..NX {
-                acc += row[c] * (x[c] - r[c]);
-            }
-            *ui -= acc;
-        }
+        let mut u = [0.0; NU];
+        let gain = MatRef::from_row_major_slice(self.gain.as_flattened(), NU, NX);
+        crate::controller::linear_law(gain, &self.u_eq, x, r, &mut u);
         Ok(u)
     }
 }

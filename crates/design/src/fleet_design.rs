@@ -21,7 +21,7 @@ use dgame::{CoalitionError, DgameError, Game, Partition, Solver, SolverSettings}
 use nalgebra::DMatrix;
 use rollnash_baselines::{DareError, Lqr};
 use rollnash_linalg::{EigenError, spectral_radius, to_nalgebra};
-use rollnash_linearize::{FleetDiscrete, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
+use rollnash_linearize::{DiscreteModel, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
 
 /// What an N-drone design is computed from.
@@ -119,7 +119,7 @@ pub struct FleetGains {
     /// The trim.
     pub trim: FleetTrim,
     /// The discrete model.
-    pub discrete: FleetDiscrete,
+    pub discrete: DiscreteModel,
     /// Per player, its first-stage gain `H_C[0]` (rows: its drones' inputs in drone order).
     pub nash: Vec<DMatrix<f64>>,
     /// The same gains stacked in drone order (4N x n): the feedback `u - u_eq = -H x_delta` of the
@@ -184,7 +184,7 @@ pub struct FleetGame {
     /// The trim.
     pub trim: FleetTrim,
     /// The discrete model.
-    pub discrete: FleetDiscrete,
+    pub discrete: DiscreteModel,
     /// The drones' weights.
     pub weights: FleetWeights,
     /// The players, 0-based drone lists, sorted, ordered by smallest drone.

@@ -448,12 +448,12 @@ fn runs_are_deterministic() {
 
 mod drone {
     use super::*;
-    use rollnash_linearize::{FleetDiscrete, fleet_linearize, fleet_trim};
+    use rollnash_linearize::{DiscreteModel, fleet_linearize, fleet_trim};
     use rollnash_model::{Fleet, FleetLayout, FleetParams, Params};
     use rollnash_scenarios::practical::{SensorGroups, state_group};
 
     /// The paper's design model for N drones (Table 1, alpha_F = 0, beta = 45 deg, 50 Hz).
-    fn design_model(drones: usize) -> (FleetDiscrete, FleetLayout) {
+    fn design_model(drones: usize) -> (DiscreteModel, FleetLayout) {
         let params = FleetParams::regular(drones, &Params::default());
         let f_s = params.f_s;
         let fleet = Fleet::new(params, 0.0).unwrap();
@@ -488,7 +488,7 @@ mod drone {
 
     /// The brief's Q and R for the design model: Q = B_wd Sigma_w B_wd^T + q_floor^2 I,
     /// R = diag(sigma^2) of the suite; and the per-state sigmas.
-    fn noise(d: &FleetDiscrete, layout: &FleetLayout) -> (DMatrix<f64>, DMatrix<f64>, Vec<f64>) {
+    fn noise(d: &DiscreteModel, layout: &FleetLayout) -> (DMatrix<f64>, DMatrix<f64>, Vec<f64>) {
         let n = d.a_d.nrows();
         let sig = suite_sigmas(layout);
         let q =

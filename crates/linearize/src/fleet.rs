@@ -23,8 +23,8 @@
 //! For two drones the paper's pipeline keeps using [`crate::trim()`] and [`crate::linearize()`] on
 //! the closed-form [`rollnash_model::Model`]; the tests check that this module agrees with them.
 
-use crate::LinearizeError;
 use crate::zoh::zoh;
+use crate::{DiscreteModel, LinearizeError};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use num_dual::Dual64;
 use rollnash_model::{Fleet, FleetError, fmt_num};
@@ -102,19 +102,6 @@ pub struct FleetLinear {
     pub b_u: DMatrix<f64>,
     /// B_w (n x 3).
     pub b_w: DMatrix<f64>,
-}
-
-/// The zero-order-hold model `x[k+1] = A_d x[k] + B_ud u[k] + B_wd w[k]`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FleetDiscrete {
-    /// Sampling period (s).
-    pub dt: f64,
-    /// A_d = e^{A dt}.
-    pub a_d: DMatrix<f64>,
-    /// B_ud.
-    pub b_ud: DMatrix<f64>,
-    /// B_wd.
-    pub b_wd: DMatrix<f64>,
 }
 
 /// The trim of `fleet` at cable elevation `beta` (rad) for its alpha_F (see the module docs).
@@ -282,7 +269,7 @@ impl FleetLinear {
     ///
     /// # Errors
     /// [`FleetTrimError::Discretize`] with the cause (a bad `f_s`, a non-finite result).
-    pub fn discretize(&self, f_s: f64) -> Result<FleetDiscrete, FleetTrimError> {
+    pub fn discretize(&self, f_s: f64) -> Result<DiscreteModel, FleetTrimError> {
         if !(f_s.is_finite() && f_s > 0.0) {
             return Err(FleetTrimError::Discretize(
                 LinearizeError::InvalidSampleRate { f_s },
@@ -294,7 +281,7 @@ impl FleetLinear {
         b.columns_mut(0, nu).copy_from(&self.b_u);
         b.columns_mut(nu, self.b_w.ncols()).copy_from(&self.b_w);
         let (a_d, b_d) = zoh(&self.a, &b, dt).map_err(FleetTrimError::Discretize)?;
-        Ok(FleetDiscrete {
+        Ok(DiscreteModel {
             dt,
             a_d,
             b_ud: b_d.columns(0, nu).into_owned(),

@@ -37,9 +37,7 @@ pub mod serde_rows;
 pub mod trim;
 pub mod zoh;
 
-pub use fleet::{
-    FleetDiscrete, FleetLinear, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim,
-};
+pub use fleet::{FleetLinear, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
 pub use trim::{Trim, TrimError, TrimSettings, TrimSpec, trim};
 
 use nalgebra::DMatrix;
@@ -171,18 +169,19 @@ pub struct LinearModel {
 }
 
 /// The zero-order-hold discrete model `x[k+1] = A_d x[k] + B_ud u[k] + B_wd w[k]` (deviations from
-/// the trim).
+/// the trim), of the two-drone model ([`LinearModel::discretize`]) or of N drones
+/// ([`FleetLinear::discretize`]): n = 6 + 10N states, 4N inputs (drone by drone), 3 disturbances.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DiscreteModel {
     /// Sampling period 1/f_s (s).
     pub dt: f64,
-    /// A_d = e^{A dt} (26 x 26).
+    /// A_d = e^{A dt} (n x n; 26 x 26 for two drones).
     #[serde(with = "serde_rows")]
     pub a_d: DMatrix<f64>,
-    /// B_ud = int_0^dt e^{A s} ds B_u (26 x 8).
+    /// B_ud = int_0^dt e^{A s} ds B_u (n x 4N; 26 x 8).
     #[serde(with = "serde_rows")]
     pub b_ud: DMatrix<f64>,
-    /// B_wd = int_0^dt e^{A s} ds B_w (26 x 3).
+    /// B_wd = int_0^dt e^{A s} ds B_w (n x 3).
     #[serde(with = "serde_rows")]
     pub b_wd: DMatrix<f64>,
 }

@@ -4,9 +4,7 @@
 //! radius of A_d and the reachable dimension of (A_d, B_ud) at several tolerances).
 
 use crate::analysis::{eigenvalues, reachable_subspace};
-use crate::fleet::{
-    FleetDiscrete, FleetLinear, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim,
-};
+use crate::fleet::{FleetLinear, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
 use crate::serde_rows::to_rows;
 use crate::{DiscreteModel, LinearModel, LinearizeError, Trim, TrimError, linearize, trim};
 use rollnash_model::index::{self, pos};
@@ -233,7 +231,7 @@ pub struct FleetReport {
     /// The linear model at the trim.
     pub linear: FleetLinear,
     /// Its zero-order hold at `params.f_s`.
-    pub discrete: FleetDiscrete,
+    pub discrete: DiscreteModel,
 }
 
 impl FleetReport {

@@ -324,15 +324,11 @@ pub(crate) struct LawSample<'a> {
     pub window: &'a [f64],
 }
 
-/// `u = u_trim - gain (x - x_ref)`.
+/// `u = u_trim - gain (x - x_ref)`: the one fixed-gain kernel
+/// ([`crate::controller::linear_law`]) on the loop's column-major gain.
 fn feedback(gain: &DMatrix<f64>, u_trim: &[f64], x: &[f64], x_ref: &[f64], u: &mut [f64]) {
-    for (r, ur) in u.iter_mut().enumerate() {
-        let mut acc = 0.0;
-        for c in 0..x.len() {
-            acc += gain[(r, c)] * (x[c] - x_ref[c]);
-        }
-        *ur = u_trim[r] - acc;
-    }
+    let view = MatRef::from_column_major_slice(gain.as_slice(), gain.nrows(), gain.ncols());
+    crate::controller::linear_law(view, u_trim, x, x_ref, u);
 }
 
 /// [`FleetError::Length`] unless `expected == found`.
