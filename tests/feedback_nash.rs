@@ -70,13 +70,13 @@ fn the_scenario_field_parses_and_is_checked_before_any_work() {
 fn the_design_gain_is_the_first_stage_of_the_feedback_solution() {
     let s = feedback_scenario(ControllerMode::Cached);
     let d = Design::for_scenario(&s).unwrap();
-    let game = d.weights.nash_game(&d.discrete, d.horizon, false).unwrap();
+    let game = d.weights.nash_game(d.discrete(), d.horizon, false).unwrap();
     let mut fb = FeedbackSolver::new(game, FeedbackSettings::default()).unwrap();
     fb.solve().unwrap();
     let k0 = fb.first_stage_gain().unwrap();
     for r in 0..8 {
         for c in 0..26 {
-            assert_eq!(d.gain[r][c], k0[(r, c)], "({r}, {c})");
+            assert_eq!(d.gain()[r][c], k0[(r, c)], "({r}, {c})");
         }
     }
     // It is not the open-loop gain: the information structure changes the law.
@@ -85,15 +85,15 @@ fn the_design_gain_is_the_first_stage_of_the_feedback_solution() {
     let dol = Design::for_scenario(&ol).unwrap();
     let diff = (0..8)
         .flat_map(|r| (0..26).map(move |c| (r, c)))
-        .map(|(r, c)| (d.gain[r][c] - dol.gain[r][c]).abs())
+        .map(|(r, c)| (d.gain()[r][c] - dol.gain()[r][c]).abs())
         .fold(0.0_f64, f64::max);
     println!(
         "paper game: max |K_fb[0] - H_ol[0]| = {diff:.3e} (largest |H_ol[0]| entry {:.3e}); spectral radii {:.9} / {:.9}",
-        max_abs(&dol.gain),
-        d.spectral_radius,
-        dol.spectral_radius
+        max_abs(dol.gain()),
+        d.spectral_radius(),
+        dol.spectral_radius()
     );
-    assert!(diff > 1e-3 * max_abs(&dol.gain), "{diff:e}");
+    assert!(diff > 1e-3 * max_abs(dol.gain()), "{diff:e}");
 }
 
 #[test]
@@ -131,18 +131,18 @@ fn the_n_drone_design_for_two_drones_gives_the_two_drone_feedback_gain() {
     };
     let g = fleet_gains(&rollnash::model::FleetParams::regular(2, &p), &spec).unwrap();
     let d = Design::for_scenario(&feedback_scenario(ControllerMode::Cached)).unwrap();
-    let scale = max_abs(&d.gain);
+    let scale = max_abs(d.gain());
     let mut worst = 0.0_f64;
     for r in 0..8 {
         for c in 0..26 {
-            worst = worst.max((g.nash[r / 4][(r % 4, c)] - d.gain[r][c]).abs() / scale);
+            worst = worst.max((g.nash[r / 4][(r % 4, c)] - d.gain()[r][c]).abs() / scale);
         }
     }
     println!("N = 2 from the N-drone model, feedback Nash gain: {worst:.1e} relative");
     // The open-loop counterpart (crates/scenarios/tests/fleet_design.rs) holds to 1e-9: two
     // models built by different code, equal up to the rounding of their linearizations.
     assert!(worst < 1e-9, "{worst:e}");
-    assert!((g.nash_spectral_radius - d.spectral_radius).abs() < 1e-12);
+    assert!((g.nash_spectral_radius - d.spectral_radius()).abs() < 1e-12);
 }
 
 #[test]

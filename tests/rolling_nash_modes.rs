@@ -53,7 +53,7 @@ fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
         let settings = d
             .rhc
             .with_solver(SolverSettings::default().with_decouple(decouple));
-        let game = d.weights.nash_game(&d.discrete, d.horizon, false).unwrap();
+        let game = d.weights.nash_game(d.discrete(), d.horizon, false).unwrap();
         RollingNash::new(game, &d.trim.u, settings).unwrap()
     };
     let (dec, dense) = (build(true), build(false));

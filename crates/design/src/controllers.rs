@@ -1,15 +1,17 @@
 //! Controller designs and their [`Controller`] adapters: the rolling Nash controller
 //! (`rollnash-rhc`) and the centralized LQR baseline (`rollnash-baselines`).
 //!
-//! A [`Design`] is everything computed from the *design* side of a scenario (design parameters,
-//! alpha_F, beta, f_s and the controller spec): the trim, the zero-order-hold model, the game (built
-//! by [`crate::weights`] and solved once) and the gain. It
-//! does not depend on the plant, the reference or the disturbance, so one design serves every run that
-//! shares its [`DesignKey`] (the validation matrix computes each design once).
+//! A [`Design`] is everything computed from the *design* side of a two-drone scenario (design
+//! parameters, alpha_F, beta, f_s and the controller spec): the closed-form model's trim and
+//! zero-order hold, then the one design assembly of every N ([`FleetGains::of_game`]: the game,
+//! both controllers' first-stage gains and their closed loops), kept in [`Design::gains`], with
+//! the rolling Nash controller solved once for the Nash kind. It does not depend on the plant,
+//! the reference or the disturbance, so one design serves every run that shares its
+//! [`DesignKey`] (the validation matrix computes each design once).
 //!
 //! Controllers built from a design:
 //! - LQR, and rolling Nash in `cached` mode without reference preview: the fixed first-stage gain,
-//!   `u = u_eq - K x_delta` ([`LinearFeedback`]);
+//!   `u = u_eq - K x_delta` ([`LinearFeedback`], the kernel [`crate::controller::linear_law`]);
 //! - rolling Nash in `resolve` mode, or with reference preview: a copy of the design's
 //!   [`rollnash_rhc::RollingNash`] (no new solve to start a run) that solves the game at every
 //!   sample, or updates its feedforward ([`NashAdapter`]).
@@ -17,13 +19,15 @@
 use crate::config::{ControllerKind, ControllerMode, Scenario};
 use crate::controller::{Controller, ControllerError};
 use crate::error::ScenarioError;
+use crate::fleet_design::{FleetDesignError, FleetGains, FleetGame, first_stage_gain};
 use crate::weights::{NashGameError, PaperWeights, WeightError};
+use dgame::Partition;
 use faer::MatRef;
 use nalgebra::DMatrix;
-use rollnash_baselines::{DareError, Lqr};
+use rollnash_baselines::DareError;
 use rollnash_linalg::EigenError;
-use rollnash_linearize::{DiscreteModel, LinearizeError, Trim, design_point};
-use rollnash_model::{ModelParams, NU, NX};
+use rollnash_linearize::{DiscreteModel, FleetTrim, LinearizeError, Trim, design_point};
+use rollnash_model::{Fleet, ModelParams, NU, NW, NX};
 use rollnash_rhc::{RhcError, RhcSettings, RollingNash, SolveMode};
 use std::sync::Arc;
 
@@ -57,6 +61,10 @@ pub enum DesignError {
     /// The LQR design failed (e.g. no stabilizing DARE solution).
     #[error("LQR design: {0}")]
     Lqr(DareError),
+    /// A step of the design both controllers share failed (the N-drone form of the design model,
+    /// the report's Nash solve of an LQR design, a gain of the wrong shape).
+    #[error(transparent)]
+    Gains(FleetDesignError),
     /// A design whose `kind` was changed to Nash after [`Design::for_scenario`] computed an LQR:
     /// it holds no rolling Nash controller.
     #[error(
@@ -129,26 +137,30 @@ impl DesignKey {
     }
 }
 
-/// A computed controller design (cheap to share between threads).
+/// A two-drone scenario's controller, designed (cheap to share between threads): the scenario's
+/// design point designed for both controllers ([`FleetGains`], the one design result of every N,
+/// here from the closed-form two-drone model), the controller the scenario asks for, and what
+/// its runs start from.
 #[derive(Clone, Debug)]
 pub struct Design {
-    /// Which controller.
+    /// Which controller the scenario runs.
     pub kind: ControllerKind,
-    /// The design trim (Drone 1 at the origin).
+    /// The design trim (Drone 1 at the origin) as the closed-form model's trim solver found it;
+    /// `gains.trim` holds the same values as vectors.
     pub trim: Trim,
-    /// The zero-order-hold model at the design trim.
-    pub discrete: Arc<DiscreteModel>,
     /// The weights (paper's, with the scenario's rho_w1, rho_w2 and Q scalings).
     pub weights: PaperWeights,
     /// The rolling Nash horizon N (samples).
     pub horizon: usize,
     /// Settings of the rolling Nash controller (mode, preview).
     pub rhc: RhcSettings,
-    /// The first-stage gain: `H[0] = [H_u1[0]; H_u2[0]]` for Nash, `K` for LQR (8 x 26), with
-    /// `u - u_eq = -gain x_delta`.
-    pub gain: Arc<[[f64; NX]; NU]>,
-    /// Spectral radius of the discrete closed loop `A_d - B_ud gain` (< 1: the linear loop is stable).
-    pub spectral_radius: f64,
+    /// The design of both controllers at the scenario's design point: the discrete model, the
+    /// game, the rolling Nash and the LQR first-stage gains and their closed loops' spectral
+    /// radii.
+    pub gains: Arc<FleetGains>,
+    /// The first-stage gain of `kind` (`gains.nash_drone_order` or `gains.lqr`) as the
+    /// two-drone loop's 8 x 26 array, with `u - u_eq = -gain x_delta`.
+    gain: Arc<[[f64; NX]; NU]>,
     /// The rolling Nash controller, its game solved once here; each run gets a copy.
     nash: Option<Arc<RollingNash>>,
 }
@@ -158,8 +170,14 @@ fn to_array(m: &DMatrix<f64>) -> [[f64; NX]; NU] {
 }
 
 impl Design {
-    /// Computes the design of a scenario's controller: trim, linearization and ZOH of the design
-    /// model, then the rolling Nash controller (its game solved once) or the LQR gain.
+    /// Computes the design of a scenario's controller: trim, linearization and ZOH of the
+    /// closed-form design model, the rolling Nash game (solved once; with the Nash kind, by the
+    /// rolling controller the runs copy) and the LQR ([`FleetGains::of_game`], the assembly every
+    /// design shares).
+    ///
+    /// # Errors
+    /// [`DesignError`], naming the controller and the step. The weights are checked for the
+    /// scenario's own controller first, so a bad weight is reported under its name.
     pub fn for_scenario(scenario: &Scenario) -> Result<Self, DesignError> {
         let model = scenario.design_model()?;
         let (trim, _lin, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())?;
@@ -169,40 +187,92 @@ impl Design {
             .with_mode(c.mode)
             .with_reference_preview(c.reference_preview)
             .with_equilibrium(c.equilibrium);
-        let (gain, nash, controller) = match c.kind {
+        weights.validate().map_err(match c.kind {
+            ControllerKind::Nash => DesignError::NashWeights,
+            ControllerKind::Lqr => DesignError::LqrWeights,
+        })?;
+        let game = weights
+            .nash_game(&discrete, c.horizon_steps, c.reference_preview)
+            .map_err(DesignError::NashGame)?;
+        // The Nash kind solves its game in the rolling controller its runs copy; the LQR kind
+        // solves it for the report's Nash gain with the same settings (the same bits).
+        let (h, nash) = match c.kind {
             ControllerKind::Nash => {
-                weights.validate().map_err(DesignError::NashWeights)?;
-                let game = weights
-                    .nash_game(&discrete, c.horizon_steps, c.reference_preview)
-                    .map_err(DesignError::NashGame)?;
-                let nash = RollingNash::new(game, &trim.u, rhc).map_err(DesignError::Nash)?;
-                let gain = rollnash_linalg::to_nalgebra(nash.first_stage_gain());
-                (gain, Some(Arc::new(nash)), "rolling Nash")
+                let nash =
+                    RollingNash::new(game.clone(), &trim.u, rhc).map_err(DesignError::Nash)?;
+                let h = rollnash_linalg::to_nalgebra(nash.first_stage_gain());
+                (h, Some(Arc::new(nash)))
             }
             ControllerKind::Lqr => {
-                weights.validate().map_err(DesignError::LqrWeights)?;
-                let (q, r) = weights.lqr_weights().map_err(DesignError::Lqr)?;
-                let lqr =
-                    Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r).map_err(DesignError::Lqr)?;
-                (lqr.k, None, "LQR")
+                let h = first_stage_gain(&game, c.equilibrium)
+                    .map_err(|e| DesignError::Gains(FleetDesignError::Game(e)))?;
+                (h, None)
             }
         };
-        let spectral_radius = rollnash_linalg::spectral_radius(
-            "A_d - B_ud gain",
-            &(&discrete.a_d - &discrete.b_ud * &gain),
-        )
-        .map_err(|error| DesignError::ClosedLoop { controller, error })?;
+        let fleet = Fleet::new(scenario.design_fleet(2)?, scenario.alpha_f_rad())
+            .map_err(|e| DesignError::Gains(FleetDesignError::Model(e)))?;
+        let tensions = model
+            .cable_tensions(&trim.x, &trim.u, &[0.0; NW])
+            .map_err(|e| DesignError::Linearize(LinearizeError::Model(e)))?
+            .to_vec();
+        let point = FleetGame {
+            fleet,
+            game,
+            trim: FleetTrim {
+                alpha_f: trim.alpha_f,
+                beta: trim.beta,
+                x: trim.x.to_vec(),
+                u: trim.u.to_vec(),
+                tensions,
+                residual: trim.residual,
+            },
+            discrete,
+            weights: weights.fleet(),
+            players: vec![vec![0], vec![1]],
+            partition: Partition::new(2, &[[0], [1]])
+                .map_err(|e| DesignError::Gains(FleetDesignError::Coalition(e)))?,
+        };
+        let gains = FleetGains::of_game(point, &h).map_err(|e| match e {
+            FleetDesignError::Lqr(e) => DesignError::Lqr(e),
+            FleetDesignError::ClosedLoop { controller, error } => {
+                DesignError::ClosedLoop { controller, error }
+            }
+            other => DesignError::Gains(other),
+        })?;
+        let gain = match c.kind {
+            ControllerKind::Nash => to_array(&gains.nash_drone_order),
+            ControllerKind::Lqr => to_array(&gains.lqr),
+        };
         Ok(Self {
             kind: c.kind,
             trim,
-            discrete: Arc::new(discrete),
             weights,
             horizon: c.horizon_steps,
             rhc,
-            gain: Arc::new(to_array(&gain)),
-            spectral_radius,
+            gains: Arc::new(gains),
+            gain: Arc::new(gain),
             nash,
         })
+    }
+
+    /// The first-stage gain of the scenario's controller as the two-drone loop's 8 x 26 array
+    /// (`u - u_eq = -gain x_delta`): `gains.nash_drone_order` for Nash, `gains.lqr` for the LQR.
+    pub fn gain(&self) -> &[[f64; NX]; NU] {
+        &self.gain
+    }
+
+    /// Spectral radius of the discrete closed loop `A_d - B_ud gain` of the scenario's controller
+    /// (< 1: the linear loop is stable), from [`Design::gains`].
+    pub fn spectral_radius(&self) -> f64 {
+        match self.kind {
+            ControllerKind::Nash => self.gains.nash_spectral_radius,
+            ControllerKind::Lqr => self.gains.lqr_spectral_radius,
+        }
+    }
+
+    /// The zero-order-hold model at the design trim (`gains.discrete`).
+    pub fn discrete(&self) -> &DiscreteModel {
+        &self.gains.discrete
     }
 
     /// The rolling Nash controller of a Nash design (its game solved once, in

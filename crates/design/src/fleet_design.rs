@@ -12,9 +12,11 @@
 //!   in drone order, so every gain's rows are that player's inputs in drone order.
 //! - The LQR: the infinite-horizon DARE gain on `Q~ = sum_j Q_j`, `R~ = blkdiag(R_jj)`.
 //!
-//! For two drones the paper's own pipeline ([`crate::controllers::Design`]) stays the reference;
-//! this module builds the same game (by the same function, from the same weights) from the
-//! N-drone model, equal to it to round-off (the two linearizations differ in rounding).
+//! [`FleetGains`] is the one design result of every N: [`fleet_gains`] builds it from the N-drone
+//! model, and a two-drone scenario's [`crate::controllers::Design`] from the closed-form model
+//! (Table 2's bits), both through [`FleetGains::of_game`]. For two drones the two models give the
+//! same game to round-off (their linearizations differ in rounding; test
+//! `two_drones_give_the_paper_gains`).
 
 use crate::fleet_weights::{FleetWeightError, FleetWeights, NashGameError};
 use dgame::{CoalitionError, DgameError, Game, Partition, Solver, SolverSettings};
@@ -109,7 +111,9 @@ pub enum FleetDesignError {
     },
 }
 
-/// The gains of an N-drone design, with `u - u_eq = -gain x_delta` for every controller.
+/// The design of N drones' controllers at one design point (N >= 2, any coalitions): the design
+/// model, its trim and zero-order hold, the rolling Nash game and its first-stage gains, and the
+/// LQR, with `u - u_eq = -gain x_delta` for every controller.
 #[derive(Clone, Debug)]
 pub struct FleetGains {
     /// The model it was designed on.
@@ -237,8 +241,12 @@ pub fn fleet_game(
 }
 
 /// The first-stage gain H\[0\] (stacked, game input order) of `game`'s open-loop or feedback Nash
-/// equilibrium.
-pub(crate) fn first_stage_gain(
+/// equilibrium, with dgame's default settings (those of a rolling controller's first solve, so
+/// the same bits as `rollnash_rhc::RollingNash::first_stage_gain`).
+///
+/// # Errors
+/// [`DgameError`] when the game has no Nash solution.
+pub fn first_stage_gain(
     game: &Game,
     equilibrium: rollnash_rhc::InformationStructure,
 ) -> Result<DMatrix<f64>, dgame::DgameError> {
@@ -258,7 +266,7 @@ pub(crate) fn first_stage_gain(
 }
 
 /// The N-drone design of `params` (N = `params.drones.len()`) at `spec`: [`fleet_game`], solved
-/// once, and the LQR.
+/// once for its first-stage gain, and the LQR ([`FleetGains::of_game`]).
 ///
 /// # Errors
 /// [`FleetDesignError`], naming the step that failed.
@@ -266,55 +274,83 @@ pub fn fleet_gains(
     params: &FleetParams,
     spec: &FleetDesignSpec,
 ) -> Result<FleetGains, FleetDesignError> {
-    let n = params.drones.len();
-    let FleetGame {
-        fleet,
-        game,
-        trim,
-        discrete,
-        weights,
-        players,
-        partition,
-    } = fleet_game(params, spec)?;
-    let h = first_stage_gain(&game, spec.equilibrium).map_err(FleetDesignError::Game)?;
-    let g = &game;
-    let nash: Vec<DMatrix<f64>> = (0..g.players())
-        .map(|i| h.rows(g.input_offsets()[i], g.input_dims()[i]).into_owned())
-        .collect();
-    // Stacked coalition rows back to drone order for the closed loop.
-    let rows = partition
-        .input_rows(&vec![4; n])
-        .unwrap_or_else(|| (0..4 * n).collect());
-    let mut h_drones = DMatrix::zeros(4 * n, h.ncols());
-    for (r, &orig) in rows.iter().enumerate() {
-        h_drones.row_mut(orig).copy_from(&h.row(r));
+    let game = fleet_game(params, spec)?;
+    let h = first_stage_gain(&game.game, spec.equilibrium).map_err(FleetDesignError::Game)?;
+    FleetGains::of_game(game, &h)
+}
+
+impl FleetGains {
+    /// The design of `game` given the first-stage gain `h` (stacked, the game's input order) of
+    /// its Nash equilibrium: the one assembly of every design, of any N and from either model
+    /// (the N-drone model here, the closed-form two-drone model in
+    /// [`crate::controllers::Design::for_scenario`]). It scatters `h` back to drone order, computes
+    /// the spectral radius of `A_d - B_ud H[0]`, then the LQR gain `K` on `Q~ = sum_j Q_j`,
+    /// `R~ = blkdiag(R_jj)` and the spectral radius of `A_d - B_ud K`, in that order.
+    ///
+    /// # Errors
+    /// [`FleetDesignError::NashGame`] when `h` does not have the game's shape;
+    /// [`FleetDesignError::Lqr`] when the DARE fails; [`FleetDesignError::ClosedLoop`] when a
+    /// closed loop's eigenvalues cannot be computed.
+    pub fn of_game(game: FleetGame, h: &DMatrix<f64>) -> Result<Self, FleetDesignError> {
+        let FleetGame {
+            fleet,
+            game,
+            trim,
+            discrete,
+            weights,
+            players,
+            partition,
+        } = game;
+        let n = players.iter().map(Vec::len).sum::<usize>();
+        if h.shape() != (game.total_inputs(), game.state_dim()) {
+            return Err(FleetDesignError::NashGame(NashGameError::ModelShape {
+                matrix: "H[0]",
+                rows: h.nrows(),
+                cols: h.ncols(),
+                expected_rows: game.total_inputs(),
+                expected_cols: game.state_dim(),
+                drones: n,
+            }));
+        }
+        let g = &game;
+        let nash: Vec<DMatrix<f64>> = (0..g.players())
+            .map(|i| h.rows(g.input_offsets()[i], g.input_dims()[i]).into_owned())
+            .collect();
+        // Stacked coalition rows back to drone order for the closed loop.
+        let rows = partition
+            .input_rows(&vec![4; n])
+            .unwrap_or_else(|| (0..4 * n).collect());
+        let mut h_drones = DMatrix::zeros(4 * n, h.ncols());
+        for (r, &orig) in rows.iter().enumerate() {
+            h_drones.row_mut(orig).copy_from(&h.row(r));
+        }
+        let radius = |controller, k: &DMatrix<f64>| {
+            spectral_radius("A_d - B_ud gain", &(&discrete.a_d - &discrete.b_ud * k))
+                .map_err(|error| FleetDesignError::ClosedLoop { controller, error })
+        };
+        let nash_spectral_radius = radius("rolling Nash", &h_drones)?;
+        let (q, r) = weights.lqr_weights().map_err(FleetDesignError::Lqr)?;
+        let lqr = Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r)
+            .map_err(FleetDesignError::Lqr)?
+            .k;
+        let lqr_weights = (q, r);
+        let lqr_spectral_radius = radius("LQR", &lqr)?;
+        Ok(FleetGains {
+            fleet,
+            players: players
+                .iter()
+                .map(|c| c.iter().map(|d| d + 1).collect())
+                .collect(),
+            trim,
+            discrete,
+            nash,
+            nash_drone_order: h_drones,
+            nash_spectral_radius,
+            game,
+            game_input_rows: rows,
+            lqr,
+            lqr_weights,
+            lqr_spectral_radius,
+        })
     }
-    let radius = |controller, k: &DMatrix<f64>| {
-        spectral_radius("A_d - B_ud gain", &(&discrete.a_d - &discrete.b_ud * k))
-            .map_err(|error| FleetDesignError::ClosedLoop { controller, error })
-    };
-    let nash_spectral_radius = radius("rolling Nash", &h_drones)?;
-    let (q, r) = weights.lqr_weights().map_err(FleetDesignError::Lqr)?;
-    let lqr = Lqr::design(&discrete.a_d, &discrete.b_ud, &q, &r)
-        .map_err(FleetDesignError::Lqr)?
-        .k;
-    let lqr_weights = (q, r);
-    let lqr_spectral_radius = radius("LQR", &lqr)?;
-    Ok(FleetGains {
-        fleet,
-        players: players
-            .iter()
-            .map(|c| c.iter().map(|d| d + 1).collect())
-            .collect(),
-        trim,
-        discrete,
-        nash,
-        nash_drone_order: h_drones,
-        nash_spectral_radius,
-        game,
-        game_input_rows: rows,
-        lqr,
-        lqr_weights,
-        lqr_spectral_radius,
-    })
 }

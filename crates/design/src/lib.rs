@@ -14,11 +14,13 @@
 //!   any coalitions, of the rolling Nash game ([`fleet_weights::FleetWeights::nash_game`]) and of
 //!   the centralized LQR weights ([`fleet_weights::FleetWeights::lqr_weights`]), used by the
 //!   two-drone and the N-drone designs alike.
-//! - [`controllers`]: a two-drone scenario's controller design (trim, model, game solved once or
-//!   LQR) and the adapters that run it in the closed loop through the [`Controller`] trait
-//!   ([`controller`]).
-//! - [`fleet_design`]: the N-drone controllers at one design point: the game between drones or
-//!   coalitions of them, and the centralized LQR (`cargo xtask gains --drones N`).
+//! - [`controllers`]: a two-drone scenario's controller design (the closed-form model's trim and
+//!   zero-order hold, then the shared design of both controllers, the rolling Nash game solved
+//!   once) and the adapters that run it in the closed loop through the [`Controller`] trait
+//!   ([`controller`], with the one fixed-gain kernel [`controller::linear_law`]).
+//! - [`fleet_design`]: the one design result of every N ([`fleet_design::FleetGains`]) and its
+//!   assembly: the game between drones or coalitions of them, its first-stage gains, and the
+//!   centralized LQR (`cargo xtask gains --drones N`).
 //! - [`fleet_schedule`]: the design side of a scheduled N-drone run: a design per distinct
 //!   scheduled point, the scheduled formation, and the controllers that follow the schedule
 //!   (`fixed`, `frozen`, `ltv`).

@@ -8,6 +8,7 @@ use crate::config::{ControllerKind, ControllerMode};
 use crate::controllers::{Design, DesignError};
 use crate::fleet_design::{FleetDesignSpec, FleetGains};
 use crate::{Scenario, ScenarioError};
+use nalgebra::DMatrix;
 use rollnash_model::{FleetParams, Params};
 use rollnash_rhc::InformationStructure;
 use serde_json::json;
@@ -27,12 +28,11 @@ pub enum GainsError {
 /// The rolling Nash and LQR designs of the paper's design point.
 pub struct PaperGains {
     /// The design point: the paper's scenario 1 with the given parameters, alpha_F and weights
-    /// (cached mode).
+    /// (cached mode, the rolling Nash controller).
     pub scenario: Scenario,
-    /// The rolling Nash design (of the given equilibrium).
-    pub nash: Design,
-    /// The LQR design.
-    pub lqr: Design,
+    /// The design: both controllers' gains in `design.gains`, the rolling Nash controller (of
+    /// the given equilibrium) for the game file.
+    pub design: Design,
     /// The rolling Nash controller's equilibrium.
     pub equilibrium: InformationStructure,
 }
@@ -60,20 +60,17 @@ pub fn paper_gains(
     s.validate()?;
     s.controller.kind = ControllerKind::Nash;
     s.controller.equilibrium = equilibrium;
-    let nash = Design::for_scenario(&s)?;
-    s.controller.kind = ControllerKind::Lqr;
-    s.controller.equilibrium = InformationStructure::OpenLoop;
-    let lqr = Design::for_scenario(&s)?;
+    let design = Design::for_scenario(&s)?;
     Ok(PaperGains {
         scenario: s,
-        nash,
-        lqr,
+        design,
         equilibrium,
     })
 }
 
-fn rows(g: &[[f64; 26]], r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
-    g[r].iter().map(|row| row.to_vec()).collect()
+/// Rows `r` of `g`, each as a vector.
+fn rows(g: &DMatrix<f64>, r: std::ops::Range<usize>) -> Vec<Vec<f64>> {
+    r.map(|i| g.row(i).iter().copied().collect()).collect()
 }
 
 impl PaperGains {
@@ -99,7 +96,10 @@ impl PaperGains {
     /// # Errors
     /// [`DesignError::NoController`] when the Nash design has no rolling-Nash controller.
     pub fn game_file(&self, label: &str) -> Result<dgame::json::GameFile, DesignError> {
-        let controller = self.nash.rolling_nash().ok_or(DesignError::NoController)?;
+        let controller = self
+            .design
+            .rolling_nash()
+            .ok_or(DesignError::NoController)?;
         let s = &self.scenario;
         let mut file = dgame::json::GameFile::from_game(controller.game(), None);
         file.comment = Some(format!(
@@ -120,19 +120,20 @@ impl PaperGains {
     /// The JSON object {"players", "equilibrium", "nash": {"H", "H_u1", "H_u2",
     /// "spectral_radius"}, "lqr": {"K", "spectral_radius"}}.
     pub fn json(&self) -> serde_json::Value {
-        let (nash, lqr) = (&self.nash, &self.lqr);
+        let g = &self.design.gains;
+        let h = &g.nash_drone_order;
         json!({
             "players": [[1], [2]],
             "equilibrium": self.equilibrium.name(),
             "nash": {
-                "H": [rows(&nash.gain[..], 0..4), rows(&nash.gain[..], 4..8)],
-                "H_u1": rows(&nash.gain[..], 0..4),
-                "H_u2": rows(&nash.gain[..], 4..8),
-                "spectral_radius": nash.spectral_radius,
+                "H": [rows(h, 0..4), rows(h, 4..8)],
+                "H_u1": rows(h, 0..4),
+                "H_u2": rows(h, 4..8),
+                "spectral_radius": g.nash_spectral_radius,
             },
             "lqr": {
-                "K": rows(&lqr.gain[..], 0..8),
-                "spectral_radius": lqr.spectral_radius,
+                "K": rows(&g.lqr, 0..8),
+                "spectral_radius": g.lqr_spectral_radius,
             },
         })
     }
@@ -140,15 +141,15 @@ impl PaperGains {
     /// The text summary, one line ended by a newline each: the design line, both spectral radii
     /// and, per gain, the largest |entry| of each input's row with its state.
     pub fn text(&self, label: &str) -> String {
-        let (nash, lqr) = (&self.nash, &self.lqr);
+        let g = &self.design.gains;
         let mut out = self.design_line(label) + "\n";
         out += &format!(
             "rolling Nash ({}): closed-loop spectral radius {:.9}\n",
-            self.equilibrium, nash.spectral_radius
+            self.equilibrium, g.nash_spectral_radius
         );
         out += &format!(
             "LQR:          closed-loop spectral radius {:.9}\n",
-            lqr.spectral_radius
+            g.lqr_spectral_radius
         );
         let names = rollnash_model::index::STATE_NAMES;
         let inputs = rollnash_model::index::INPUT_NAMES;
@@ -156,9 +157,9 @@ impl PaperGains {
             InformationStructure::OpenLoop => "H[0] (open-loop Nash)",
             InformationStructure::Feedback => "K[0] (feedback Nash)",
         };
-        for (title, g) in [(nash_title, &nash.gain), ("K (LQR)", &lqr.gain)] {
+        for (title, m) in [(nash_title, &g.nash_drone_order), ("K (LQR)", &g.lqr)] {
             out += &format!("\n{title}: largest |entry| per input\n");
-            for (r, row) in g.iter().enumerate() {
+            for (r, row) in m.row_iter().enumerate() {
                 let (c, v) = row
                     .iter()
                     .enumerate()

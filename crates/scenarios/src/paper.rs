@@ -329,7 +329,7 @@ pub fn run_entry(
     let entry = Table2Entry {
         scenario: s.name.clone(),
         controller: result.controller.clone(),
-        spectral_radius: design.spectral_radius,
+        spectral_radius: design.spectral_radius(),
         metrics: result.metrics.clone(),
         solve_time: Some(result.solve_time.clone()),
     };

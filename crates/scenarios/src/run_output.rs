@@ -100,7 +100,7 @@ pub fn run_to_files(
     write_metrics_json(json, &MetricsFile::of_run(&result))?;
     let plant = plant_rho(scenario, &design)?;
     Ok(WrittenRun {
-        summary: run_summary(&result, design.spectral_radius, plant),
+        summary: run_summary(&result, design.spectral_radius(), plant),
         flag: result.metrics.flags.summary(),
         samples: result.trajectory.len(),
         fields: serde_json::json!({"scenario": result.scenario, "controller": result.controller}),

@@ -27,29 +27,65 @@ fn two_drones_give_the_paper_gains() {
     let rel = |a: f64, b: f64, scale: f64| (a - b).abs() / scale;
     let (mut eh, mut ek) = (0.0_f64, 0.0_f64);
     let hmax = nash
-        .gain
+        .gain()
         .iter()
         .flatten()
         .fold(0.0_f64, |m, v| m.max(v.abs()));
     let kmax = lqr
-        .gain
+        .gain()
         .iter()
         .flatten()
         .fold(0.0_f64, |m, v| m.max(v.abs()));
     for r in 0..8 {
         for c in 0..26 {
-            eh = eh.max(rel(g.nash[r / 4][(r % 4, c)], nash.gain[r][c], hmax));
-            ek = ek.max(rel(g.lqr[(r, c)], lqr.gain[r][c], kmax));
+            eh = eh.max(rel(g.nash[r / 4][(r % 4, c)], nash.gain()[r][c], hmax));
+            ek = ek.max(rel(g.lqr[(r, c)], lqr.gain()[r][c], kmax));
         }
     }
     println!(
         "N = 2 from the N-drone model: Nash gain {eh:.1e}, LQR gain {ek:.1e} (relative to the largest entry); spectral radii {} / {} vs {} / {}",
-        g.nash_spectral_radius, g.lqr_spectral_radius, nash.spectral_radius, lqr.spectral_radius
+        g.nash_spectral_radius,
+        g.lqr_spectral_radius,
+        nash.spectral_radius(),
+        lqr.spectral_radius()
     );
     assert_eq!(g.players, vec![vec![1], vec![2]]);
     assert!(eh < 1e-9 && ek < 1e-9, "{eh:e} {ek:e}");
-    assert!((g.nash_spectral_radius - nash.spectral_radius).abs() < 1e-12);
-    assert!((g.lqr_spectral_radius - lqr.spectral_radius).abs() < 1e-12);
+    assert!((g.nash_spectral_radius - nash.spectral_radius()).abs() < 1e-12);
+    assert!((g.lqr_spectral_radius - lqr.spectral_radius()).abs() < 1e-12);
+}
+
+/// A two-drone design holds both controllers' gains: the Nash design's LQR is the LQR design's
+/// gain, and the LQR design's Nash gain the Nash design's, bit for bit (one design path, whatever
+/// controller the scenario runs).
+#[test]
+fn a_design_holds_both_controllers_bit_for_bit() {
+    let mut s = paper_scenario1();
+    s.controller.mode = ControllerMode::Cached;
+    let nash = Design::for_scenario(&s).unwrap();
+    s.controller.kind = ControllerKind::Lqr;
+    let lqr = Design::for_scenario(&s).unwrap();
+    let bits = |m: &nalgebra::DMatrix<f64>| -> Vec<u64> {
+        (0..8)
+            .flat_map(|r| (0..26).map(move |c| m[(r, c)].to_bits()))
+            .collect()
+    };
+    let array_bits =
+        |a: &[[f64; 26]; 8]| -> Vec<u64> { a.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(bits(&nash.gains.lqr), array_bits(lqr.gain()));
+    assert_eq!(bits(&lqr.gains.nash_drone_order), array_bits(nash.gain()));
+    assert_eq!(
+        nash.gains.lqr_spectral_radius.to_bits(),
+        lqr.spectral_radius().to_bits()
+    );
+    assert_eq!(
+        lqr.gains.nash_spectral_radius.to_bits(),
+        nash.spectral_radius().to_bits()
+    );
+    assert_eq!(nash.gains.players, vec![vec![1], vec![2]]);
+    assert_eq!(nash.gains.trim.x, nash.trim.x.to_vec());
+    assert_eq!(nash.gains.trim.tensions.len(), 2);
+    assert!(nash.gains.trim.tensions.iter().all(|t| *t > 0.0));
 }
 
 #[test]

@@ -42,7 +42,7 @@ fn plant_equal_to_design_gives_equal_bits() {
         assert!(r.metrics.formation_rmse_m > 0.0 && r.metrics.swing_rmse_deg > 0.0);
         // The plant loop of a plant equal to the design is the design loop (same computation).
         let rho = controllers::plant_loop_spectral_radius(&s, &design).unwrap();
-        assert_eq!(rho.to_bits(), design.spectral_radius.to_bits());
+        assert_eq!(rho.to_bits(), design.spectral_radius().to_bits());
     }
 }
 
@@ -91,8 +91,8 @@ fn long_cables_in_the_plant_separate_the_two_formation_metrics() {
     let rho = controllers::plant_loop_spectral_radius(&s, &design).unwrap();
     println!(
         "spectral radius: design loop {:.6}, plant loop {rho:.6}",
-        design.spectral_radius
+        design.spectral_radius()
     );
     assert!(rho < 1.0, "{rho}");
-    assert_ne!(rho.to_bits(), design.spectral_radius.to_bits());
+    assert_ne!(rho.to_bits(), design.spectral_radius().to_bits());
 }

@@ -123,10 +123,11 @@ impl WeightProblem {
         Self::apply(values, &mut s);
         s.validate().map_err(|e| format!("{}: {e}", s.name))?;
         let design = Design::for_scenario(&s).map_err(|e| format!("{}: design: {e}", s.name))?;
-        if design.spectral_radius.is_nan() || design.spectral_radius >= 1.0 {
+        if design.spectral_radius().is_nan() || design.spectral_radius() >= 1.0 {
             return Err(format!(
                 "{}: unstable linear closed loop (spectral radius {})",
-                s.name, design.spectral_radius
+                s.name,
+                design.spectral_radius()
             ));
         }
         // The seeds' runs in parallel (a Bayesian optimization often evaluates one design at a
@@ -160,7 +161,7 @@ impl WeightProblem {
         }
         Ok(ScenarioResult {
             scenario: s.name.clone(),
-            spectral_radius: Some(design.spectral_radius),
+            spectral_radius: Some(design.spectral_radius()),
             median: TABLE2
                 .iter()
                 .zip(per_metric.iter_mut())

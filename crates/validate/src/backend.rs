@@ -493,7 +493,7 @@ fn f64_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
 /// The statistics of a design.
 pub fn design_info(d: &Design) -> DesignInfo {
     DesignInfo {
-        spectral_radius: d.spectral_radius,
+        spectral_radius: d.spectral_radius(),
     }
 }
 
