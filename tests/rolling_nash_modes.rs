@@ -54,7 +54,7 @@ fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
             .rhc
             .with_solver(SolverSettings::default().with_decouple(decouple));
         let game = d.weights.nash_game(d.discrete(), d.horizon, false).unwrap();
-        RollingNash::new(game, &d.trim.u, settings).unwrap()
+        RollingNash::new(game, &d.gains.trim.u, settings).unwrap()
     };
     let (dec, dense) = (build(true), build(false));
     let blocks = dec.solver().unwrap().blocks();

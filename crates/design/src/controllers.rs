@@ -26,7 +26,7 @@ use faer::MatRef;
 use nalgebra::DMatrix;
 use rollnash_baselines::DareError;
 use rollnash_linalg::EigenError;
-use rollnash_linearize::{DiscreteModel, FleetTrim, LinearizeError, Trim, design_point};
+use rollnash_linearize::{DiscreteModel, FleetTrim, LinearizeError, design_point};
 use rollnash_model::{Fleet, ModelParams, NU, NW, NX};
 use rollnash_rhc::{RhcError, RhcSettings, RollingNash, SolveMode};
 use std::sync::Arc;
@@ -145,22 +145,21 @@ impl DesignKey {
 pub struct Design {
     /// Which controller the scenario runs.
     pub kind: ControllerKind,
-    /// The design trim (Drone 1 at the origin) as the closed-form model's trim solver found it;
-    /// `gains.trim` holds the same values as vectors.
-    pub trim: Trim,
     /// The weights (paper's, with the scenario's rho_w1, rho_w2 and Q scalings).
     pub weights: PaperWeights,
     /// The rolling Nash horizon N (samples).
     pub horizon: usize,
     /// Settings of the rolling Nash controller (mode, preview).
     pub rhc: RhcSettings,
-    /// The design of both controllers at the scenario's design point: the discrete model, the
-    /// game, the rolling Nash and the LQR first-stage gains and their closed loops' spectral
-    /// radii.
+    /// The design of both controllers at the scenario's design point: the design trim (Drone 1
+    /// at the origin), the discrete model, the game, the rolling Nash and the LQR first-stage
+    /// gains and their closed loops' spectral radii.
     pub gains: Arc<FleetGains>,
     /// The first-stage gain of `kind` (`gains.nash_drone_order` or `gains.lqr`) as the
     /// two-drone loop's 8 x 26 array, with `u - u_eq = -gain x_delta`.
     gain: Arc<[[f64; NX]; NU]>,
+    /// The trim input u_eq (`gains.trim.u`) as the two-drone loop's array.
+    u_eq: [f64; NU],
     /// The rolling Nash controller, its game solved once here; each run gets a copy.
     nash: Option<Arc<RollingNash>>,
 }
@@ -245,7 +244,7 @@ impl Design {
         };
         Ok(Self {
             kind: c.kind,
-            trim,
+            u_eq: trim.u,
             weights,
             horizon: c.horizon_steps,
             rhc,
@@ -285,7 +284,7 @@ impl Design {
     pub fn controller(&self) -> Result<Box<dyn Controller + Send>, DesignError> {
         let fixed = |name: &'static str| LinearFeedback {
             name,
-            u_eq: self.trim.u,
+            u_eq: self.u_eq,
             gain: Arc::clone(&self.gain),
         };
         Ok(match (&self.nash, self.kind) {

@@ -83,7 +83,11 @@ fn a_design_holds_both_controllers_bit_for_bit() {
         nash.spectral_radius().to_bits()
     );
     assert_eq!(nash.gains.players, vec![vec![1], vec![2]]);
-    assert_eq!(nash.gains.trim.x, nash.trim.x.to_vec());
+    // The closed-form trim, as vectors.
+    let model = s.design_model().unwrap();
+    let (trim, _, _) = rollnash_linearize::design_point(&model, s.beta_rad(), s.f_s()).unwrap();
+    assert_eq!(nash.gains.trim.x, trim.x.to_vec());
+    assert_eq!(nash.gains.trim.u, trim.u.to_vec());
     assert_eq!(nash.gains.trim.tensions.len(), 2);
     assert!(nash.gains.trim.tensions.iter().all(|t| *t > 0.0));
 }
