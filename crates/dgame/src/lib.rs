@@ -59,8 +59,8 @@
 //!   [`stationary_feedback_nash`] (the coupled algebraic Riccati equations of a
 //!   time-invariant game by fixed-point iteration, with the closed loop's spectral radius) and the
 //!   best-response certificates [`certify_feedback`], [`certify_stationary`].
-//! - `serde` feature (default): JSON forms of games and solutions, and the size-limited reading of a
-//!   game file ([`json`]). `bench-internals`
+//! - `serde` feature (off by default: `features = ["serde"]`): JSON forms of games and solutions,
+//!   and the size-limited reading of a game file (`json`). `bench-internals`
 //!   feature: makes the stage-system kernel (`dgame::stage`) public for the `components` bench; not
 //!   part of the supported API.
 //!

@@ -11,6 +11,7 @@ use std::cell::Cell;
 
 use common::random_game;
 use dgame::faer::{Col, Mat, MatRef};
+#[cfg(feature = "serde")]
 use dgame::feedback::{FeedbackFile, StationaryFile};
 use dgame::{
     DgameError, FeedbackSettings, FeedbackSolver, Game, GameSpec, Player, Players, Solver,
@@ -845,6 +846,7 @@ fn stationary_is_the_long_horizon_limit_and_certified() {
 
 // ---- JSON, clone, allocation ----
 
+#[cfg(feature = "serde")]
 #[test]
 fn json_forms_have_the_documented_keys() {
     let rg = random_game(71, 4, &[1, 2], 8, false, true);
@@ -1188,12 +1190,14 @@ fn a_cross_weight_alone_couples_the_feedback_game() {
 }
 
 /// The paper's two-drone game (`cargo xtask gains --export-game`, copied into benches/data).
+#[cfg(feature = "serde")]
 fn paper_game() -> Game {
     let text = include_str!("../benches/data/paper_game.json");
     let file: dgame::json::GameFile = serde_json::from_str(text).unwrap();
     file.to_game().unwrap().0
 }
 
+#[cfg(feature = "serde")]
 #[test]
 fn paper_game_splits_for_feedback_as_for_open_loop() {
     let game = paper_game();

@@ -168,6 +168,7 @@ fn psi_counts_towards_the_limit_in_solver_new() {
     ));
 }
 
+#[cfg(feature = "serde")]
 #[test]
 fn json_horizon_near_u64_max_is_an_error() {
     let text = r#"{"horizon": 18446744073709551615, "A": [[1.0]], "B": [[[1.0]]], "Q": [[[1.0]]],
@@ -209,6 +210,7 @@ fn huge_x0_gives_a_non_finite_equilibrium_error_with_the_stage() {
     assert!(solver.equilibrium(&[1.0]).unwrap().costs()[0].is_finite());
 }
 
+#[cfg(feature = "serde")]
 #[test]
 fn unstable_long_horizon_is_a_non_finite_solution_error() {
     // The example game with A scaled by 10 over 400 stages: P_i grows like 100^k; every stage
