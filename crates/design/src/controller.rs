@@ -13,15 +13,17 @@ use rollnash_model::{NU, NX};
 /// Allocation-free.
 ///
 /// # Panics
-/// Never for consistent sizes; the callers check them before a run (the loop's `check_sizes`,
-/// the fixed 8 x 26 arrays of the two-drone controller).
+/// When `gain` has fewer rows than `u`; the callers check the sizes before a run (the loop's
+/// `check_sizes`, the fixed 8 x 26 arrays of the two-drone controller). A row is summed over the
+/// shortest of the gain's columns, `x` and `x_ref`, and `u` is written as far as `u_trim` reaches.
 pub fn linear_law(gain: MatRef<'_, f64>, u_trim: &[f64], x: &[f64], x_ref: &[f64], u: &mut [f64]) {
-    for (r, ur) in u.iter_mut().enumerate() {
+    for ((r, ur), &trim) in u.iter_mut().enumerate().zip(u_trim) {
         let mut acc = 0.0;
-        for c in 0..x.len() {
-            acc += gain[(r, c)] * (x[c] - x_ref[c]);
+        // The row's entries in column order, zipped with the state (no index checks per entry).
+        for ((&g, &xc), &rc) in gain.row(r).iter().zip(x).zip(x_ref) {
+            acc += g * (xc - rc);
         }
-        *ur = u_trim[r] - acc;
+        *ur = trim - acc;
     }
 }
 
