@@ -62,3 +62,50 @@ pub enum ControllerError {
     #[error("controller failure: {0}")]
     Other(String),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel gives the formula's bits on a row-major and on a column-major view of the same
+    /// gain (the two-drone array and the N-drone loop's matrix).
+    #[test]
+    fn linear_law_is_the_formula_on_either_layout() {
+        let (rows, cols) = (3, 5);
+        let g: Vec<f64> = (0..rows * cols).map(|k| (k as f64 * 0.37).sin()).collect();
+        let x: Vec<f64> = (0..cols).map(|c| 1.0 + c as f64 / 7.0).collect();
+        let x_ref: Vec<f64> = (0..cols).map(|c| (c as f64).cos()).collect();
+        let u_trim = [6.0, -1.5, 0.25];
+        let mut expected = [0.0; 3];
+        for r in 0..rows {
+            let mut acc = 0.0;
+            for c in 0..cols {
+                acc += g[r * cols + c] * (x[c] - x_ref[c]);
+            }
+            expected[r] = u_trim[r] - acc;
+        }
+        let mut by_rows = [0.0; 3];
+        linear_law(
+            MatRef::from_row_major_slice(&g, rows, cols),
+            &u_trim,
+            &x,
+            &x_ref,
+            &mut by_rows,
+        );
+        let col_major: Vec<f64> = (0..cols)
+            .flat_map(|c| (0..rows).map(move |r| (r, c)))
+            .map(|(r, c)| g[r * cols + c])
+            .collect();
+        let mut by_cols = [0.0; 3];
+        linear_law(
+            MatRef::from_column_major_slice(&col_major, rows, cols),
+            &u_trim,
+            &x,
+            &x_ref,
+            &mut by_cols,
+        );
+        let bits = |v: &[f64; 3]| v.map(f64::to_bits);
+        assert_eq!(bits(&by_rows), bits(&expected));
+        assert_eq!(bits(&by_cols), bits(&expected));
+    }
+}
