@@ -191,6 +191,7 @@ fn fleet(
         beta_deg: 45.0,
         horizon: paper_scenario1().controller.horizon_steps,
         rho_w,
+        q_scaling: Default::default(),
         coalitions,
         reference_preview: false,
         equilibrium: args.equilibrium,

@@ -25,6 +25,7 @@ use rollnash_baselines::{DareError, Lqr};
 use rollnash_linalg::{EigenError, spectral_radius, to_nalgebra};
 use rollnash_linearize::{DiscreteModel, FleetTrim, FleetTrimError, fleet_linearize, fleet_trim};
 use rollnash_model::{Fleet, FleetError, FleetParams};
+use rollnash_scenario_file::q_scaling::QScaling;
 
 /// What an N-drone design is computed from.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,6 +38,9 @@ pub struct FleetDesignSpec {
     pub horizon: usize,
     /// rho_wj per drone (length N): `R_jj = rho_wj diag(...)`.
     pub rho_w: Vec<f64>,
+    /// Per-block factors on the state weights `Q_j` (`q1` Drone 1's, `q2` every follower's;
+    /// [`FleetWeights::scaled`]); every factor 1 is the printed weights.
+    pub q_scaling: QScaling,
     /// The coalitions as lists of drones (1-based). Drones in no list play alone; empty: every
     /// drone alone (the Nash game).
     pub coalitions: Vec<Vec<usize>>,
@@ -56,6 +60,7 @@ impl FleetDesignSpec {
             beta_deg: 45.0,
             horizon: 100,
             rho_w: vec![1.0; drones],
+            q_scaling: QScaling::default(),
             coalitions: Vec::new(),
             reference_preview: false,
             equilibrium: rollnash_rhc::InformationStructure::OpenLoop,
@@ -208,7 +213,9 @@ pub fn fleet_game(
     let n = params.drones.len();
     let fleet = Fleet::new(params.clone(), spec.alpha_f_deg.to_radians())
         .map_err(FleetDesignError::Model)?;
-    let weights = FleetWeights::with_drones(n, &spec.rho_w).map_err(FleetDesignError::Weights)?;
+    let weights = FleetWeights::with_drones(n, &spec.rho_w)
+        .and_then(|w| w.scaled(&spec.q_scaling))
+        .map_err(FleetDesignError::Weights)?;
     let players = players(n, &spec.coalitions)?;
     let trim = fleet_trim(&fleet, spec.beta_deg.to_radians()).map_err(FleetDesignError::Trim)?;
     let discrete = fleet_linearize(&fleet, &trim)

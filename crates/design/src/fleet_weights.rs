@@ -38,6 +38,7 @@ use rollnash_baselines::DareError;
 use rollnash_linalg::{diagonal, to_faer};
 use rollnash_model::NX;
 use rollnash_model::index as idx;
+use rollnash_scenario_file::q_scaling::QScaling;
 
 /// Number of inputs of each drone (thrust and three moments).
 pub const INPUTS_PER_DRONE: usize = 4;
@@ -123,6 +124,19 @@ pub enum FleetWeightError {
     BadRho {
         /// The drone (1-based).
         drone: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A factor of `controller.q_scaling` is not finite or outside the weight-factor limits.
+    #[error(
+        "q_scaling.{field} = {}: must be finite and in [{}, {}] (WEIGHT_FACTOR_MIN, WEIGHT_FACTOR_MAX)",
+        rollnash_model::fmt_num(*value),
+        rollnash_model::fmt_num(rollnash_scenario_file::limits::WEIGHT_FACTOR_MIN),
+        rollnash_model::fmt_num(rollnash_scenario_file::limits::WEIGHT_FACTOR_MAX)
+    )]
+    BadQScaling {
+        /// The factor, as a scenario file names it (`"q2.cables"`).
+        field: String,
         /// The value given.
         value: f64,
     },
@@ -394,6 +408,35 @@ impl FleetWeights {
             });
         }
         Self::new(rho_w)
+    }
+
+    /// These weights with every drone's `Q_j` multiplied entry by entry by `scaling`'s factors
+    /// (`q1` for Drone 1, `q2` for every follower; [`QScaling::fleet_factors`]). With every
+    /// factor 1 the result equals `self` bit for bit; for two drones it equals
+    /// [`crate::weights::PaperWeights::scaled`]'s bit for bit.
+    ///
+    /// # Errors
+    /// [`FleetWeightError::BadQScaling`] for the first factor outside
+    /// [`rollnash_scenario_file::limits::WEIGHT_FACTOR_MIN`],
+    /// [`rollnash_scenario_file::limits::WEIGHT_FACTOR_MAX`] or not finite.
+    pub fn scaled(&self, scaling: &QScaling) -> Result<Self, FleetWeightError> {
+        if let Some((field, value)) = scaling.first_invalid() {
+            return Err(FleetWeightError::BadQScaling { field, value });
+        }
+        let drones = self.drones();
+        let q = self
+            .q
+            .iter()
+            .enumerate()
+            .map(|(j, qj)| {
+                let f = scaling.fleet_factors(drones, j + 1);
+                qj.iter().zip(&f).map(|(q, f)| q * f).collect()
+            })
+            .collect();
+        Ok(Self {
+            q,
+            r: self.r.clone(),
+        })
     }
 
     /// The number of drones N.
@@ -827,5 +870,55 @@ mod tests {
             }
         );
         assert_eq!(FleetWeights::with_drones(3, &[1.0; 3]).unwrap().drones(), 3);
+    }
+
+    /// q_scaling on the N-drone weights: for two drones the paper's scaled weights bit for bit,
+    /// identity leaves every bit, q2 scales every follower, and a bad factor is named.
+    #[test]
+    fn q_scaling_scales_the_fleet_weights() {
+        use rollnash_scenario_file::q_scaling::BlockScaling;
+        let b = |v: f64| BlockScaling {
+            position: v,
+            velocity: 0.5 * v,
+            own_attitude: 3.0,
+            cables: 0.25,
+            others_attitude: 7.0,
+        };
+        let q = QScaling {
+            q1: b(2.0),
+            q2: b(9.0),
+        };
+        let fleet = FleetWeights::new(&[1.3, 0.7]).unwrap().scaled(&q).unwrap();
+        let paper = crate::weights::PaperWeights::new(1.3, 0.7)
+            .scaled(&q)
+            .fleet();
+        let bits = |w: &FleetWeights| -> Vec<u64> {
+            w.q.iter()
+                .flatten()
+                .chain(w.r.iter().flatten())
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&fleet), bits(&paper));
+        let w3 = FleetWeights::new(&[1.0; 3]).unwrap();
+        assert_eq!(bits(&w3.scaled(&QScaling::default()).unwrap()), bits(&w3));
+        let s3 = w3.scaled(&q).unwrap();
+        for j in 1..3 {
+            let f = q.fleet_factors(3, j + 1);
+            for (k, (&a, &b)) in s3.q[j].iter().zip(&w3.q[j]).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    (b * f[k]).to_bits(),
+                    "drone {} state {k}",
+                    j + 1
+                );
+            }
+        }
+        let mut bad = q;
+        bad.q2.cables = 0.0;
+        assert_eq!(
+            w3.scaled(&bad).unwrap_err().to_string(),
+            "q_scaling.q2.cables = 0: must be finite and in [1e-6, 1000000] (WEIGHT_FACTOR_MIN, WEIGHT_FACTOR_MAX)"
+        );
     }
 }

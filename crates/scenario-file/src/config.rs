@@ -451,9 +451,11 @@ pub struct ControllerSpec {
     /// Where a central controller runs: `drone1` (default) or `ground`.
     #[serde(skip_serializing_if = "is_default_station")]
     pub station: crate::practical::Station,
-    /// Per-block scalings of `Q_1` and `Q_2` (`[controller.q_scaling.q1]`, `.q2`; two-drone
-    /// scenarios only; every factor finite and > 0, default 1): the designs that
-    /// `cargo xtask tune` finds (docs/tuning.md). [`crate::q_scaling::QScaling`] names the blocks.
+    /// Per-block scalings of the state weights (`[controller.q_scaling.q1]` for Drone 1's `Q_1`,
+    /// `.q2` for every follower's `Q_j`; any N, every loop; every factor finite and in
+    /// [`crate::limits::WEIGHT_FACTOR_MIN`], [`crate::limits::WEIGHT_FACTOR_MAX`]], default 1):
+    /// the designs that `cargo xtask tune` finds (docs/tuning.md).
+    /// [`crate::q_scaling::QScaling`] names the blocks.
     #[serde(skip_serializing_if = "crate::q_scaling::QScaling::is_identity")]
     pub q_scaling: crate::q_scaling::QScaling,
 }
@@ -819,17 +821,6 @@ impl Scenario {
         weight_factor("controller.rho_w2", self.controller.rho_w2)?;
         if let Some((field, v)) = self.controller.q_scaling.first_invalid() {
             weight_factor(&format!("controller.q_scaling.{field}"), v)?;
-        }
-        if !self.controller.q_scaling.is_identity() && self.fleet_drone_count().is_some() {
-            return Err(invalid(
-                "controller.q_scaling",
-                "(set)",
-                if self.drone_count().is_some() {
-                    "applies to the two-drone weights only (an N-drone scenario has none)"
-                } else {
-                    "applies to the paper's two-drone weights only, which a scenario with a practical table, a schedule, an adaptation or coalitions does not use (it runs on the N-drone loop)"
-                },
-            ));
         }
         let n = self.controller.horizon_steps;
         if n == 0 {

@@ -134,6 +134,7 @@ pub fn prepare_fleet(
         beta_deg: scenario.beta_deg,
         horizon: c.horizon_steps,
         rho_w,
+        q_scaling: c.q_scaling,
         coalitions: coalitions.to_vec(),
         reference_preview: c.reference_preview,
         equilibrium: c.equilibrium,

@@ -184,3 +184,38 @@ fn which_n_drone_games_decouple() {
         assert_eq!(solver.blocks().len(), blocks, "N = {n}");
     }
 }
+
+/// `q_scaling` reaches the N-drone design: for two drones the N-drone model's design with the
+/// scaling gives the paper pipeline's scaled gains (to the round-off of the two linearizations),
+/// and the scaling moves them.
+#[test]
+fn q_scaling_reaches_the_n_drone_design() {
+    let mut q = rollnash_scenarios::q_scaling::QScaling::default();
+    q.q1.position = 2.0;
+    q.q2.cables = 0.5;
+    let mut s = paper_scenario1();
+    s.controller.mode = ControllerMode::Cached;
+    s.controller.q_scaling = q;
+    let paper = Design::for_scenario(&s).unwrap();
+    let params = FleetParams::regular(2, &Params::default());
+    let mut scaled = spec(vec![1.0, 1.0], vec![]);
+    scaled.q_scaling = q;
+    let g = fleet_gains(&params, &scaled).unwrap();
+    let plain = fleet_gains(&params, &spec(vec![1.0, 1.0], vec![])).unwrap();
+    let rel = |a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>| {
+        (a - b).abs().max() / b.abs().max()
+    };
+    let (eh, ek) = (
+        rel(&g.nash_drone_order, &paper.gains.nash_drone_order),
+        rel(&g.lqr, &paper.gains.lqr),
+    );
+    let (mh, mk) = (
+        rel(&plain.nash_drone_order, &g.nash_drone_order),
+        rel(&plain.lqr, &g.lqr),
+    );
+    println!(
+        "scaled N-drone vs paper: {eh:.1e} {ek:.1e}; scaling moved the gains by {mh:.1e} {mk:.1e}"
+    );
+    assert!(eh < 1e-9 && ek < 1e-9, "{eh:e} {ek:e}");
+    assert!(mh > 1e-3 && mk > 1e-3, "{mh:e} {mk:e}");
+}

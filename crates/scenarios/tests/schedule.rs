@@ -79,17 +79,25 @@ fn schedules_run_without_a_drones_field() {
     let text = base.replace("adaptation = \"fixed\"", "adaptation = \"ltv\"");
     let s = Scenario::from_toml_str(&text, None).unwrap();
     assert_eq!(s.fleet_drone_count(), Some(2));
-    // q_scaling shapes the paper's two-drone weights only, which the N-drone loop does not use:
-    // refused rather than ignored.
-    let text = text.replace(
+    // q_scaling shapes the weights of the N-drone loop's design too (q1 Drone 1's, q2 every
+    // follower's): the scheduled run's design changes with it.
+    let scaled = text.replace(
         "[controller]\n",
         "[controller]\nq_scaling = { q1 = { position = 2.0 } }\n",
     );
-    let e = Scenario::from_toml_str(&text, None)
-        .unwrap_err()
-        .to_string();
+    let plain = Scenario::from_toml_str(&text, None).unwrap();
+    let s2 = Scenario::from_toml_str(&scaled, None).unwrap();
+    assert_eq!(s2.controller.q_scaling.q1.position, 2.0);
+    let files = plain.load_files().unwrap();
+    let design = |s: &Scenario| {
+        rollnash_scenarios::fleet_scenario::prepare_fleet(s, &files, 2, &[])
+            .unwrap()
+            .design
+    };
+    let (d0, d1) = (design(&plain), design(&s2));
+    let diff = (&d0.lqr - &d1.lqr).abs().max();
     assert!(
-        e.contains("controller.q_scaling") && e.contains("N-drone loop"),
-        "{e}"
+        diff > 1e-6,
+        "q_scaling changed the LQR gain by {diff:e} only"
     );
 }
