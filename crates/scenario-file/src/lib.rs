@@ -26,6 +26,8 @@
 //! - [`practical`]: the scenario-file form of the practical constraints (`[sensors]`,
 //!   `[communication]`, `[actuators]`, `[wind]`) and their validation.
 //! - [`q_scaling`]: the per-block scalings of the state weights (`[controller.q_scaling]`).
+//! - [`overrides`]: [`ScenarioOverrides`], the command line's changes to a loaded scenario and its
+//!   expansion into one validated scenario per listed controller.
 //!
 //! What it does NOT do: no controller design (`rollnash-design` turns the controller table into
 //! games and gains), no simulation (`rollnash-sim`), no runs or tables (`rollnash-scenarios`).
@@ -39,6 +41,7 @@ pub mod disturbance;
 pub mod error;
 pub mod inputs;
 pub mod limits;
+pub mod overrides;
 pub mod practical;
 pub mod q_scaling;
 pub mod realize;
@@ -53,4 +56,5 @@ pub use config::{
 pub use controller_choice::{ControllerChoice, UnknownController};
 pub use error::{OutputError, ScenarioError};
 pub use inputs::ScenarioFiles;
+pub use overrides::{OverrideError, ScenarioOverrides};
 pub use realize::{DesignReference, LeaderReference, LeaderSamples, Prepared, Realization};

@@ -7,6 +7,11 @@
 //! rolling Nash game about 30 KiB per horizon step (per-stage gains, cost-to-go and closed-loop
 //! matrices of the 26-state, 2 x 4-input game), so the largest accepted run needs about
 //! 0.9 GiB + 0.3 GiB.
+//!
+//! The command line checks the flags that set such values with the same limits
+//! ([`check_drones`], [`check_weight_flag`], [`check_finite_flag`]; a [`FlagError`] names the flag).
+
+use rollnash_model::fmt_num;
 
 /// Largest number of control samples M = round(duration_s * f_s) of a run (e.g. 5.5 h at 50 Hz).
 pub const MAX_SAMPLES: usize = 1_000_000;
@@ -60,5 +65,225 @@ pub fn checked_samples(v: f64, max: usize) -> Option<usize> {
         Some(r as usize)
     } else {
         None
+    }
+}
+
+/// A value given for a command-line flag that is outside one of these limits (or the model's);
+/// the message names the flag as given, not the scenario field it overrides.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FlagError {
+    /// `--drones N` outside 2..=[`rollnash_model::MAX_DRONES`].
+    #[error("--drones = {0}: must be in 2..={max} (rollnash_model::MAX_DRONES)", max = rollnash_model::MAX_DRONES)]
+    Drones(usize),
+    /// A weight factor outside [[`WEIGHT_FACTOR_MIN`], [`WEIGHT_FACTOR_MAX`]] (or not finite).
+    #[error(
+        "{flag} = {value}: must be in [{min}, {max}] (it scales a control weight R_ii; WEIGHT_FACTOR_MIN, WEIGHT_FACTOR_MAX)",
+        value = fmt_num(*value),
+        min = fmt_num(WEIGHT_FACTOR_MIN),
+        max = fmt_num(WEIGHT_FACTOR_MAX)
+    )]
+    Weight {
+        /// The flag as the message names it (`--rho-w1`, `rho_w3 (--rho-w 3=x)`).
+        flag: String,
+        /// The value given.
+        value: f64,
+    },
+    /// An angle (degrees) that is not finite.
+    #[error("{flag} = {value}: must be finite", value = fmt_num(*value))]
+    NotFinite {
+        /// The flag (`--alpha-f`).
+        flag: String,
+        /// The value given.
+        value: f64,
+    },
+    /// `--beta` outside (0, 90) degrees.
+    #[error("--beta = {value}: must be in (0, 90) degrees", value = fmt_num(*.0))]
+    Beta(f64),
+    /// `--fs` outside [[`F_S_MIN_HZ`], [`F_S_MAX_HZ`]].
+    #[error(
+        "--fs = {value}: must be in [{min}, {max}] Hz (rollnash_model::Params::F_S_MIN_HZ, F_S_MAX_HZ)",
+        value = fmt_num(*.0),
+        min = fmt_num(F_S_MIN_HZ),
+        max = fmt_num(F_S_MAX_HZ)
+    )]
+    SampleRate(f64),
+    /// An entry of a drone-count list (`--drones 2,3,4`) that is not a number (a usage error).
+    #[error("--drones {list}: `{entry}` is not a drone count")]
+    NotADroneCount {
+        /// The whole list as given.
+        list: String,
+        /// The entry that is not a number.
+        entry: String,
+    },
+    /// An entry of a drone-count list outside 2..=[`rollnash_model::MAX_DRONES`].
+    #[error("--drones {list}: {n} must be in 2..={max} (rollnash_model::MAX_DRONES)", max = rollnash_model::MAX_DRONES)]
+    DroneCountRange {
+        /// The whole list as given.
+        list: String,
+        /// The count out of range.
+        n: usize,
+    },
+    /// A number of samples that is not a whole number (a usage error).
+    #[error("{flag} {shown}: not a whole number of samples (0 to {limit}, {constant})")]
+    NotSamples {
+        /// The flag (`--max-delay`).
+        flag: String,
+        /// The value as shown: itself, or its length when it is long.
+        shown: String,
+        /// The largest value.
+        limit: usize,
+        /// The name of the limit's constant.
+        constant: &'static str,
+    },
+    /// A number of samples over its limit (also one too large for an integer).
+    #[error("{flag} {shown}: at most {limit} samples ({constant})")]
+    SamplesOverLimit {
+        /// The flag (`--max-delay`).
+        flag: String,
+        /// The value as shown: itself, or its length when it is long.
+        shown: String,
+        /// The largest value.
+        limit: usize,
+        /// The name of the limit's constant.
+        constant: &'static str,
+    },
+}
+
+impl FlagError {
+    /// Whether this is a malformed value (a usage error, exit status 2, as clap's own) rather
+    /// than a value out of its range.
+    pub fn is_usage(&self) -> bool {
+        matches!(self, Self::NotADroneCount { .. } | Self::NotSamples { .. })
+    }
+}
+
+/// Checks a drone count given as `--drones N` against 2..=[`rollnash_model::MAX_DRONES`].
+///
+/// # Errors
+/// [`FlagError::Drones`] outside the range.
+pub fn check_drones(n: usize) -> Result<(), FlagError> {
+    if (2..=rollnash_model::MAX_DRONES).contains(&n) {
+        Ok(())
+    } else {
+        Err(FlagError::Drones(n))
+    }
+}
+
+/// Checks a weight factor given by the flag `flag` (`--rho-w1`, also used by `simulate`): finite
+/// and in [[`WEIGHT_FACTOR_MIN`], [`WEIGHT_FACTOR_MAX`]].
+///
+/// # Errors
+/// [`FlagError::Weight`] otherwise.
+pub fn check_weight_flag(flag: &str, v: f64) -> Result<(), FlagError> {
+    if v.is_finite() && (WEIGHT_FACTOR_MIN..=WEIGHT_FACTOR_MAX).contains(&v) {
+        Ok(())
+    } else {
+        Err(FlagError::Weight {
+            flag: flag.to_string(),
+            value: v,
+        })
+    }
+}
+
+/// Checks an angle (degrees) given by the flag `flag`: finite.
+///
+/// # Errors
+/// [`FlagError::NotFinite`] otherwise.
+pub fn check_finite_flag(flag: &str, v: f64) -> Result<(), FlagError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(FlagError::NotFinite {
+            flag: flag.to_string(),
+            value: v,
+        })
+    }
+}
+
+/// Checks a cable elevation `--beta` (degrees): in (0, 90).
+///
+/// # Errors
+/// [`FlagError::Beta`] otherwise.
+pub fn check_beta_flag(beta: f64) -> Result<(), FlagError> {
+    if beta.is_finite() && beta > 0.0 && beta < 90.0 {
+        Ok(())
+    } else {
+        Err(FlagError::Beta(beta))
+    }
+}
+
+/// Checks a sampling frequency `--fs` (Hz): in [[`F_S_MIN_HZ`], [`F_S_MAX_HZ`]].
+///
+/// # Errors
+/// [`FlagError::SampleRate`] otherwise.
+pub fn check_fs_flag(fs: f64) -> Result<(), FlagError> {
+    if (F_S_MIN_HZ..=F_S_MAX_HZ).contains(&fs) {
+        Ok(())
+    } else {
+        Err(FlagError::SampleRate(fs))
+    }
+}
+
+/// The drone counts of a comma-separated list (`--drones 2,3,4`), each in
+/// 2..=[`rollnash_model::MAX_DRONES`].
+///
+/// # Errors
+/// The first bad entry: [`FlagError::NotADroneCount`] or [`FlagError::DroneCountRange`].
+pub fn parse_drone_counts(list: &str) -> Result<Vec<usize>, FlagError> {
+    list.split(',')
+        .map(|d| {
+            let Ok(n) = d.trim().parse::<usize>() else {
+                return Err(FlagError::NotADroneCount {
+                    list: list.to_string(),
+                    entry: d.to_string(),
+                });
+            };
+            if !(2..=rollnash_model::MAX_DRONES).contains(&n) {
+                return Err(FlagError::DroneCountRange {
+                    list: list.to_string(),
+                    n,
+                });
+            }
+            Ok(n)
+        })
+        .collect()
+}
+
+/// A number of samples given as text by the flag `flag`: a whole number, at most `limit` (named
+/// `constant` in the message). Checked as text so that a malformed value
+/// ([`FlagError::NotSamples`]) and one over the limit, also one that overflows an integer
+/// ([`FlagError::SamplesOverLimit`]), are told apart; a value longer than 24 characters is named
+/// by its length, not echoed.
+///
+/// # Errors
+/// [`FlagError::NotSamples`] or [`FlagError::SamplesOverLimit`].
+pub fn parse_samples_flag(
+    flag: &str,
+    text: &str,
+    limit: usize,
+    constant: &'static str,
+) -> Result<usize, FlagError> {
+    let shown = if text.chars().count() > 24 {
+        format!("(a value of {} characters)", text.chars().count())
+    } else {
+        text.to_string()
+    };
+    if text.is_empty() || !text.bytes().all(|b| b.is_ascii_digit()) {
+        return Err(FlagError::NotSamples {
+            flag: flag.to_string(),
+            shown,
+            limit,
+            constant,
+        });
+    }
+    match text.parse::<usize>() {
+        Ok(d) if d <= limit => Ok(d),
+        _ => Err(FlagError::SamplesOverLimit {
+            flag: flag.to_string(),
+            shown,
+            limit,
+            constant,
+        }),
     }
 }

@@ -1,7 +1,9 @@
 //! The gains of the paper's design point and of N drones as text and JSON (`cargo xtask gains`):
 //! the rolling-Nash first-stage gains (open-loop or feedback equilibrium) and the centralized LQR
 //! gain K, with the spectral radius of each discrete closed loop, and the two-drone rolling-Nash
-//! game as a dgame game file. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta.
+//! game as a dgame game file. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. Also
+//! the command line's syntaxes of per-drone weights and coalitions ([`rho_list`],
+//! [`parse_coalitions`]) and the N-drone design's printed output ([`fleet_gains_output`]).
 
 use crate::builtin::paper_scenario1;
 use crate::config::{ControllerKind, ControllerMode};
@@ -215,4 +217,203 @@ pub fn fleet_gains_text(
         g.nash_spectral_radius,
         g.lqr_spectral_radius
     )
+}
+
+/// A malformed or contradictory weight (`--rho-w J=X`) or coalition (`--coalition J,K,...`) of
+/// the command line; each message names the flag as given.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GainsFlagError {
+    /// A `--rho-w` value without `=` (a usage error).
+    #[error("{flag}: expected J=X, e.g. --rho-w 3=2.5")]
+    NotJX {
+        /// The flag and its value (`--rho-w 3`).
+        flag: String,
+    },
+    /// J of `J=X` is not a number (a usage error).
+    #[error("{flag}: J = `{j}` is not a drone number")]
+    NotADrone {
+        /// The flag and its value.
+        flag: String,
+        /// The J given.
+        j: String,
+    },
+    /// X of `J=X` is not a number (a usage error).
+    #[error("{flag}: X = `{x}` is not a number")]
+    NotANumber {
+        /// The flag and its value.
+        flag: String,
+        /// The X given.
+        x: String,
+    },
+    /// A coalition entry is not a number (a usage error).
+    #[error("--coalition {coalition}: `{entry}` is not a drone number (1-based)")]
+    NotACoalitionDrone {
+        /// The coalition as given.
+        coalition: String,
+        /// The entry that is not a number.
+        entry: String,
+    },
+    /// Drone J is not one of the drones 1..N.
+    #[error("{flag}: drone {j} does not exist (the drones are 1..{n})")]
+    NoSuchDrone {
+        /// The flag (and its value).
+        flag: String,
+        /// The drone given.
+        j: usize,
+        /// The number of drones.
+        n: usize,
+    },
+    /// A weight out of range.
+    #[error(transparent)]
+    Weight(#[from] crate::limits::FlagError),
+    /// A drone's weight given twice.
+    #[error("{flag}: rho_w{j} is already given by {first}")]
+    Twice {
+        /// The second flag.
+        flag: String,
+        /// The drone.
+        j: usize,
+        /// The flag that gave it first.
+        first: String,
+    },
+}
+
+impl GainsFlagError {
+    /// Whether this is a malformed value (a usage error, exit status 2, as clap's own).
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            Self::NotJX { .. }
+                | Self::NotADrone { .. }
+                | Self::NotANumber { .. }
+                | Self::NotACoalitionDrone { .. }
+        )
+    }
+}
+
+/// rho_wj of each of the `n` drones from `--rho-w1` (`rho_w1`), `--rho-w2` (`rho_w2`), both
+/// checked by the caller, and `--rho-w J=X` (`rho_w`, each checked here), each drone at most
+/// once; 1 for a drone not given.
+///
+/// # Errors
+/// [`GainsFlagError`]: the first malformed, out-of-range or repeated entry, in flag order.
+pub fn rho_list(
+    n: usize,
+    rho_w1: Option<f64>,
+    rho_w2: Option<f64>,
+    rho_w: &[String],
+) -> Result<Vec<f64>, GainsFlagError> {
+    let mut rho: Vec<Option<(f64, String)>> = vec![None; n];
+    let mut set = |j: usize, x: f64, flag: String| -> Result<(), GainsFlagError> {
+        if j == 0 || j > n {
+            return Err(GainsFlagError::NoSuchDrone { flag, j, n });
+        }
+        if flag.starts_with("--rho-w ") {
+            crate::limits::check_weight_flag(&format!("rho_w{j} ({flag})"), x)?;
+        }
+        if let Some((_, first)) = &rho[j - 1] {
+            let first = first.clone();
+            return Err(GainsFlagError::Twice { flag, j, first });
+        }
+        rho[j - 1] = Some((x, flag));
+        Ok(())
+    };
+    if let Some(x) = rho_w1 {
+        set(1, x, "--rho-w1".into())?;
+    }
+    if let Some(x) = rho_w2 {
+        set(2, x, "--rho-w2".into())?;
+    }
+    for v in rho_w {
+        let flag = format!("--rho-w {v}");
+        let Some((j, x)) = v.split_once('=') else {
+            return Err(GainsFlagError::NotJX { flag });
+        };
+        let Ok(jn) = j.trim().parse::<usize>() else {
+            let j = j.to_string();
+            return Err(GainsFlagError::NotADrone { flag, j });
+        };
+        let Ok(xv) = x.trim().parse::<f64>() else {
+            let x = x.to_string();
+            return Err(GainsFlagError::NotANumber { flag, x });
+        };
+        set(jn, xv, flag)?;
+    }
+    Ok(rho.into_iter().map(|r| r.map_or(1.0, |(x, _)| x)).collect())
+}
+
+/// The coalitions of `--coalition` values (comma-separated 1-based drone numbers each).
+///
+/// # Errors
+/// [`GainsFlagError::NotACoalitionDrone`] for the first entry that is not a number.
+pub fn parse_coalitions(list: &[String]) -> Result<Vec<Vec<usize>>, GainsFlagError> {
+    list.iter()
+        .map(|c| {
+            c.split(',')
+                .map(|d| {
+                    d.trim()
+                        .parse::<usize>()
+                        .map_err(|_| GainsFlagError::NotACoalitionDrone {
+                            coalition: c.clone(),
+                            entry: d.to_string(),
+                        })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Where the design's parameters come from, for the text: `Table 1 parameters` without a file,
+/// else `parameters from FILE`.
+pub fn params_label(file: Option<&str>) -> String {
+    file.map_or_else(
+        || "Table 1 parameters".to_string(),
+        |f| format!("parameters from {f}"),
+    )
+}
+
+/// Where an N-drone design's drones come from: `N drones from FILE` for a file's `drones` array
+/// (`drones_file`), else `N drones in a regular formation (PARAMS)` with `params` the
+/// [`params_label`].
+pub fn fleet_label(n: usize, drones_file: Option<&str>, params: &str) -> String {
+    match drones_file {
+        Some(f) => format!("{n} drones from {f}"),
+        None => format!("{n} drones in a regular formation ({params})"),
+    }
+}
+
+/// The N-drone design of `params` at the paper's design point (beta = 45 deg, scenario 1's
+/// horizon, no reference preview) with formation angle `alpha_f_deg`, weights `rho_w`,
+/// `coalitions` and rolling Nash of `equilibrium`, as printed by `cargo xtask gains`: one JSON
+/// line ([`fleet_gains_json`]) when `json`, else the text ([`fleet_gains_text`], `label` saying
+/// where the drones came from).
+///
+/// # Errors
+/// [`crate::fleet_design::FleetDesignError`]: the design failed (a bad coalition, weights or
+/// model).
+pub fn fleet_gains_output(
+    params: &FleetParams,
+    alpha_f_deg: f64,
+    rho_w: Vec<f64>,
+    coalitions: Vec<Vec<usize>>,
+    equilibrium: InformationStructure,
+    label: &str,
+    json: bool,
+) -> Result<String, crate::fleet_design::FleetDesignError> {
+    let spec = FleetDesignSpec {
+        alpha_f_deg,
+        beta_deg: 45.0,
+        horizon: paper_scenario1().controller.horizon_steps,
+        rho_w,
+        coalitions,
+        reference_preview: false,
+        equilibrium,
+    };
+    let g = crate::fleet_design::fleet_gains(params, &spec)?;
+    Ok(if json {
+        fleet_gains_json(params, &g, equilibrium).to_string() + "\n"
+    } else {
+        fleet_gains_text(label, params, &spec, &g)
+    })
 }

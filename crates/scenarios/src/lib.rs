@@ -7,7 +7,7 @@
 //!
 //! - the scenario file and its realization: `rollnash-scenario-file` ([`config`], [`builtin`],
 //!   [`controller_choice`], [`error`], [`limits`], [`disturbance`], [`reference`](mod@reference),
-//!   [`inputs`], [`realize`], [`schedule`], [`practical`], [`q_scaling`]);
+//!   [`inputs`], [`realize`], [`schedule`], [`practical`], [`q_scaling`], [`overrides`]);
 //! - controller design (weights, games, gains): `rollnash-design` ([`weights`],
 //!   [`fleet_weights`], [`controllers`], [`controller`], [`fleet_design`], [`fleet_schedule`],
 //!   [`delay_margin`]);
@@ -55,8 +55,8 @@ pub use rollnash_design::{
     controller, controllers, delay_margin, fleet_design, fleet_schedule, fleet_weights, weights,
 };
 pub use rollnash_scenario_file::{
-    builtin, config, controller_choice, disturbance, error, inputs, limits, practical, q_scaling,
-    realize, reference, schedule,
+    builtin, config, controller_choice, disturbance, error, inputs, limits, overrides, practical,
+    q_scaling, realize, reference, schedule,
 };
 pub use rollnash_sim::{
     actuators, constraints, fleet_sim, metrics, network, sensors, sim, trajectory, wind,

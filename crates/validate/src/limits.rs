@@ -56,3 +56,29 @@ mod tests {
         }
     }
 }
+
+/// A `--threads` value outside 1..=[`MAX_THREADS`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ThreadsError {
+    /// No worker thread.
+    #[error(
+        "--threads 0: at least 1 worker thread (omit --threads for all cores or RAYON_NUM_THREADS)"
+    )]
+    Zero,
+    /// More than [`MAX_THREADS`].
+    #[error("--threads {0}: more than the limit of {MAX_THREADS} worker threads (MAX_THREADS)")]
+    TooMany(usize),
+}
+
+/// Checks a worker thread count (`--threads`, absent: rayon's default): 1..=[`MAX_THREADS`].
+///
+/// # Errors
+/// [`ThreadsError`] outside the range.
+pub fn check_threads(threads: Option<usize>) -> Result<(), ThreadsError> {
+    match threads {
+        Some(0) => Err(ThreadsError::Zero),
+        Some(t) if t > MAX_THREADS => Err(ThreadsError::TooMany(t)),
+        _ => Ok(()),
+    }
+}

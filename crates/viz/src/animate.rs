@@ -10,6 +10,9 @@
 //! colour of [`crate::style`] is on it), reduced to the rectangle that changed since the previous
 //! frame (unchanged pixels transparent) and LZW-compressed in parallel: each step is a function of
 //! the frame index alone, so the bytes do not depend on the thread count.
+//!
+//! The checks of `cargo xtask animate`'s output file and frame time are here too
+//! ([`output_is_png`], [`frame_time`]).
 
 use crate::error::VizError;
 use crate::font::{FAMILY, register};
@@ -686,4 +689,91 @@ mod tests {
         let same = delta_frame(Some(&prev), &prev, 4, 3, 4);
         assert_eq!((same.width, same.height), (1, 1));
     }
+}
+
+/// An output file or a frame time of `cargo xtask animate` that does not apply; the message names
+/// the flag.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AnimateFlagError {
+    /// The output is neither a .gif nor a .png.
+    #[error("--out {}: the file must end in .gif (the animation) or .png (one frame)", .0.display())]
+    Extension(std::path::PathBuf),
+    /// A frame time without a .png output (a usage error).
+    #[error("--at is the time of a single frame: give --out FILE.png with it")]
+    AtWithoutPng,
+    /// A frame time that is negative or not finite.
+    #[error("--at {}: must be a time >= 0 s", rollnash_model::fmt_num(*.0))]
+    AtNegative(f64),
+    /// A frame time outside the first run.
+    #[error(
+        "--at {}: outside the run {} ({} s to {} s)",
+        rollnash_model::fmt_num(*t),
+        dir.display(),
+        rollnash_model::fmt_num(*start),
+        rollnash_model::fmt_num(*end)
+    )]
+    AtOutside {
+        /// The time given (s).
+        t: f64,
+        /// The run's directory.
+        dir: std::path::PathBuf,
+        /// The run's first time (s).
+        start: f64,
+        /// The run's last time (s).
+        end: f64,
+    },
+}
+
+impl AnimateFlagError {
+    /// Whether this is a usage error (a flag that does not apply, exit status 2).
+    pub fn is_usage(&self) -> bool {
+        matches!(self, Self::AtWithoutPng)
+    }
+}
+
+/// Whether the output file `out` is one PNG frame (`true`) or the GIF (`false`), by its extension
+/// (any case), and that a frame time `at` is given only for a PNG and is a time >= 0.
+///
+/// # Errors
+/// [`AnimateFlagError`]: another extension, `at` with a GIF, a negative or non-finite `at`.
+pub fn output_is_png(out: &Path, at: Option<f64>) -> Result<bool, AnimateFlagError> {
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let png = match ext.as_deref() {
+        Some("gif") => false,
+        Some("png") => true,
+        _ => return Err(AnimateFlagError::Extension(out.to_path_buf())),
+    };
+    if at.is_some() && !png {
+        return Err(AnimateFlagError::AtWithoutPng);
+    }
+    if let Some(t) = at
+        && (!t.is_finite() || t < 0.0)
+    {
+        return Err(AnimateFlagError::AtNegative(t));
+    }
+    Ok(png)
+}
+
+/// The time of the PNG frame of `run` (read from `dir`): `at`, or the middle of the run's end
+/// time (0.5 t_end), within the run's times.
+///
+/// # Errors
+/// [`AnimateFlagError::AtOutside`] for a time outside the run.
+pub fn frame_time(run: &Run, dir: &Path, at: Option<f64>) -> Result<f64, AnimateFlagError> {
+    let start = run.t.first().copied().unwrap_or(0.0);
+    let end = run.t.last().copied().unwrap_or(0.0);
+    let t = at.unwrap_or(0.5 * end);
+    if t < start || t > end {
+        return Err(AnimateFlagError::AtOutside {
+            t,
+            dir: dir.to_path_buf(),
+            start,
+            end,
+        });
+    }
+    Ok(t)
 }

@@ -3,6 +3,9 @@
 //! table2.json and table2.md ([`stage_runs`]), then Figures 3-6 (SVG and PNG, drawn in a scratch
 //! directory beside the outputs) and the report page with the star flight's animation
 //! ([`stage_figures_and_report`]). The caller prepares the output directory and commits it.
+//!
+//! Also the golden files of Table 2 ([`golden_file`]) and the comparison with them
+//! ([`golden_check`]).
 
 use crate::VizError;
 use rollnash_outdir::{OutDir, OutDirError};
@@ -33,6 +36,15 @@ pub enum PaperSetError {
     /// The report page could not be drawn.
     #[error(transparent)]
     Report(#[from] VizError),
+    /// The golden file is not a Table 2.
+    #[error("parsing {}", path.display())]
+    GoldenParse {
+        /// The golden file.
+        path: PathBuf,
+        /// serde's message.
+        #[source]
+        source: serde_json::Error,
+    },
 }
 
 /// One run's staged files.
@@ -115,4 +127,79 @@ pub fn stage_figures_and_report(
     let md = paper::report(table);
     crate::report::stage_paper_report(out, &md, &svg_refs, &staged, figures)?;
     Ok(())
+}
+
+/// Where the golden Table 2 lives, relative to the workspace root.
+pub const GOLDEN: &str = "tests/golden/table2.json";
+
+/// The golden Table 2 of `--design tuned`, relative to the workspace root.
+pub const GOLDEN_TUNED: &str = "tests/golden/table2-tuned.json";
+
+/// Relative tolerance of the golden comparison.
+pub const GOLDEN_REL_TOL: f64 = 1e-6;
+
+/// The golden file of a design set (`--design`): [`GOLDEN`] for `paper`, [`GOLDEN_TUNED`] for
+/// `tuned`, none for any other.
+pub fn golden_file(design: &str) -> Option<&'static str> {
+    match design {
+        rollnash_scenarios::paper::PAPER_DESIGN => Some(GOLDEN),
+        "tuned" => Some(GOLDEN_TUNED),
+        _ => None,
+    }
+}
+
+/// The comparison of a computed Table 2 with its golden file.
+#[derive(Clone, Debug)]
+pub struct GoldenCheck {
+    /// The golden file as the messages name it (relative to the workspace root).
+    pub golden: String,
+    /// One line per metric that differs by more than [`GOLDEN_REL_TOL`] (empty: none).
+    pub mismatches: Vec<String>,
+}
+
+impl GoldenCheck {
+    /// The line printed when every metric agrees.
+    pub fn agreed(&self) -> String {
+        format!(
+            "golden check: all metrics within {GOLDEN_REL_TOL:e} relative of {}",
+            self.golden
+        )
+    }
+
+    /// The flag when some metrics differ, `None` when all agree.
+    pub fn problem(&self) -> Option<String> {
+        (!self.mismatches.is_empty()).then(|| {
+            format!(
+                "{} metric(s) differ from {}; if the change is intended, rerun with --bless",
+                self.mismatches.len(),
+                self.golden
+            )
+        })
+    }
+}
+
+/// Compares `table` with the golden file at `path` (named `golden` in the messages), each metric
+/// to [`GOLDEN_REL_TOL`] relative (`rollnash_scenarios::paper::compare_with_golden`); `None` when
+/// the file cannot be read (there is nothing to compare with).
+///
+/// # Errors
+/// [`PaperSetError::GoldenParse`]: the file is not a Table 2.
+pub fn golden_check(
+    table: &Table2,
+    path: &Path,
+    golden: &str,
+) -> Result<Option<GoldenCheck>, PaperSetError> {
+    let Ok(text) = rollnash_infile::read_text(path, rollnash_infile::TEXT_LIMIT) else {
+        return Ok(None);
+    };
+    let parsed: Table2 =
+        serde_json::from_str(&text).map_err(|source| PaperSetError::GoldenParse {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let mismatches = rollnash_scenarios::paper::compare_with_golden(table, &parsed, GOLDEN_REL_TOL);
+    Ok(Some(GoldenCheck {
+        golden: golden.to_string(),
+        mismatches,
+    }))
 }

@@ -607,3 +607,11 @@ pub fn write_all(runs: &[Run], dir: &Path) -> Result<Vec<PathBuf>, VizError> {
         .collect::<Result<_, VizError>>()?;
     Ok(files.into_iter().flatten().collect())
 }
+
+/// The files [`write_all`] writes: each figure's stem with `.svg` and `.png`.
+pub fn output_files() -> Vec<String> {
+    Figure::ALL
+        .iter()
+        .flat_map(|f| ["svg", "png"].map(|e| format!("{}.{e}", f.stem())))
+        .collect()
+}

@@ -384,3 +384,66 @@ mod tests {
         );
     }
 }
+
+/// A combination of solve-game's flags that does not apply (a usage error).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OptionsError {
+    /// `--stationary` without the feedback equilibrium.
+    #[error("--stationary needs --equilibrium feedback")]
+    StationaryNeedsFeedback,
+    /// `--no-decouple` with `--stationary` (never split).
+    #[error(
+        "--no-decouple does not apply to --stationary (the stationary feedback solve is never split)"
+    )]
+    StationaryNoDecouple,
+    /// `--all-stages` or `--repeat` with `--stationary`.
+    #[error("--all-stages and --repeat do not apply to --stationary")]
+    StationaryStagesOrRepeat,
+}
+
+impl SolveOptions<'_> {
+    /// Checks that the options combine: `stationary` needs `feedback` and takes neither
+    /// `no_decouple`, `all_stages` nor `repeat`.
+    ///
+    /// # Errors
+    /// [`OptionsError`]: the first combination that does not apply.
+    pub fn check(&self) -> Result<(), OptionsError> {
+        if self.stationary && !self.feedback {
+            return Err(OptionsError::StationaryNeedsFeedback);
+        }
+        if self.stationary && self.no_decouple {
+            return Err(OptionsError::StationaryNoDecouple);
+        }
+        if self.stationary && (self.all_stages || self.repeat.is_some()) {
+            return Err(OptionsError::StationaryStagesOrRepeat);
+        }
+        Ok(())
+    }
+}
+
+/// A certificate tolerance (`--certificate-tol`) that is not a finite number >= 0.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ToleranceError {
+    /// Not a number (the parser's message).
+    #[error("{0}")]
+    NotANumber(std::num::ParseFloatError),
+    /// Negative, infinite or NaN (the text given).
+    #[error("{0} is not a finite number >= 0")]
+    OutOfRange(String),
+}
+
+/// Parses a certificate tolerance: a finite number >= 0 (the largest relative certificate gap of
+/// the verdict "verified").
+///
+/// # Errors
+/// [`ToleranceError`] for any other text.
+pub fn parse_certificate_tol(s: &str) -> Result<f64, ToleranceError> {
+    let v: f64 = s.parse().map_err(ToleranceError::NotANumber)?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ToleranceError::OutOfRange(s.to_string()))
+    }
+}
