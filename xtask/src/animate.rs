@@ -3,7 +3,6 @@
 //! frame, at time `--at` (the README's still).
 
 use crate::outdir;
-use anyhow::bail;
 use rollnash_viz::Run;
 use rollnash_viz::animate::{self, Options};
 use std::path::PathBuf;
@@ -41,26 +40,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| args.runs[0].join("animation.gif"));
-    let ext = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    let png = match ext.as_deref() {
-        Some("gif") => false,
-        Some("png") => true,
-        _ => bail!(
-            "--out {}: the file must end in .gif (the animation) or .png (one frame)",
-            out.display()
-        ),
-    };
-    if args.at.is_some() && !png {
-        crate::usage!("--at is the time of a single frame: give --out FILE.png with it");
-    }
-    if let Some(t) = args.at
-        && (!t.is_finite() || t < 0.0)
-    {
-        bail!("--at {}: must be a time >= 0 s", rollnash_model::fmt_num(t));
-    }
+    let png = animate::output_is_png(&out, args.at)
+        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
     outdir::check_file("--out", &out)?;
     let runs = args
         .runs
@@ -68,18 +49,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|d| Run::load(d))
         .collect::<Result<Vec<_>, _>>()?;
     if png {
-        let start_t = runs[0].t.first().copied().unwrap_or(0.0);
-        let end = runs[0].t.last().copied().unwrap_or(0.0);
-        let t = args.at.unwrap_or(0.5 * end);
-        if t < start_t || t > end {
-            bail!(
-                "--at {}: outside the run {} ({} s to {} s)",
-                rollnash_model::fmt_num(t),
-                args.runs[0].display(),
-                rollnash_model::fmt_num(start_t),
-                rollnash_model::fmt_num(end)
-            );
-        }
+        let t = animate::frame_time(&runs[0], &args.runs[0], args.at)?;
         // Drawn into a scratch directory, then written by the checked writer (a temporary name
         // and a rename, the usual permissions).
         let scratch = tempfile::tempdir()?;

@@ -1,16 +1,11 @@
-//! `cargo xtask gains [--drones N] [--params FILE] [--rho-w1 X] [--rho-w2 Y] [--rho-w J=X ...]
-//! [--coalition 1,2 ...] [--alpha-f DEG] [--equilibrium open-loop|feedback] [--json]
-//! [--export-game FILE]`: the rolling-Nash first-stage gains (of the open-loop or feedback Nash
-//! equilibrium) and the centralized LQR gain K at the paper's design point, with the spectral radius of each
-//! discrete closed loop. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. `--export-game`
-//! also writes the two-drone rolling-Nash game as a dgame JSON game file. With `--drones N` (N >= 3),
-//! `--coalition` or a `--params` file with a `drones` array, the N-drone design of
-//! `rollnash_scenarios::fleet_design`. The designs and their text and JSON are
-//! `rollnash_scenarios::gains_report`'s; this module checks the flags and prints.
+//! `cargo xtask gains`: the rolling-Nash first-stage gains and the LQR gain at the paper's design
+//! point, or of N drones and coalitions, with `--export-game` the two-drone game as a dgame game
+//! file (README, "What else you can run"). The designs, the weight and coalition syntaxes and the
+//! text and JSON are `rollnash_scenarios::gains_report`'s; this module checks the flags and prints.
 
-use rollnash_model::{FleetParams, ModelParams};
-use rollnash_scenarios::builtin::paper_scenario1;
-use rollnash_scenarios::gains_report::{fleet_gains_json, fleet_gains_text, paper_gains};
+use rollnash_model::ModelParams;
+use rollnash_scenarios::gains_report::{self as report, paper_gains};
+use rollnash_scenarios::limits::{check_drones, check_finite_flag, check_weight_flag};
 
 /// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
@@ -58,75 +53,17 @@ pub struct Args {
     equilibrium: rollnash_rhc::InformationStructure,
 }
 
-/// rho_wj for each of the `n` drones from --rho-w1, --rho-w2 and --rho-w J=X (each drone at most
-/// once).
-fn rho_list(args: &Args, n: usize) -> anyhow::Result<Vec<f64>> {
-    let mut rho: Vec<Option<(f64, String)>> = vec![None; n];
-    let mut set = |j: usize, x: f64, flag: String| -> anyhow::Result<()> {
-        if j == 0 || j > n {
-            anyhow::bail!("{flag}: drone {j} does not exist (the drones are 1..{n})");
-        }
-        if flag.starts_with("--rho-w ") {
-            crate::flags::check_rho(&format!("rho_w{j} ({flag})"), x)?;
-        }
-        if let Some((_, first)) = &rho[j - 1] {
-            anyhow::bail!("{flag}: rho_w{j} is already given by {first}");
-        }
-        rho[j - 1] = Some((x, flag));
-        Ok(())
-    };
-    // --rho-w1/--rho-w2 (checked above) when given.
-    if let Some(x) = args.rho_w1 {
-        set(1, x, "--rho-w1".into())?;
-    }
-    if let Some(x) = args.rho_w2 {
-        set(2, x, "--rho-w2".into())?;
-    }
-    for v in &args.rho_w {
-        let flag = format!("--rho-w {v}");
-        let Some((j, x)) = v.split_once('=') else {
-            crate::usage!("{flag}: expected J=X, e.g. --rho-w 3=2.5");
-        };
-        let Ok(j) = j.trim().parse::<usize>() else {
-            crate::usage!("{flag}: J = `{j}` is not a drone number");
-        };
-        let Ok(x) = x.trim().parse::<f64>() else {
-            crate::usage!("{flag}: X = `{x}` is not a number");
-        };
-        set(j, x, flag)?;
-    }
-    Ok(rho.into_iter().map(|r| r.map_or(1.0, |(x, _)| x)).collect())
-}
-
-/// The coalitions of --coalition (1-based drone lists).
-fn coalitions(args: &Args) -> anyhow::Result<Vec<Vec<usize>>> {
-    args.coalition
-        .iter()
-        .map(|c| {
-            c.split(',')
-                .map(|d| {
-                    d.trim().parse::<usize>().map_err(|_| {
-                        anyhow::Error::new(crate::Usage(format!(
-                            "--coalition {c}: `{d}` is not a drone number (1-based)"
-                        )))
-                    })
-                })
-                .collect()
-        })
-        .collect()
-}
-
 /// Runs `cargo xtask gains`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(x) = args.rho_w1 {
-        crate::flags::check_rho("--rho-w1", x)?;
+        check_weight_flag("--rho-w1", x)?;
     }
     if let Some(x) = args.rho_w2 {
-        crate::flags::check_rho("--rho-w2", x)?;
+        check_weight_flag("--rho-w2", x)?;
     }
-    crate::flags::check_finite_flag("--alpha-f", args.alpha_f)?;
+    check_finite_flag("--alpha-f", args.alpha_f)?;
     if let Some(n) = args.drones {
-        crate::flags::check_drones(n)?;
+        check_drones(n)?;
     }
     let params = match &args.params {
         Some(p) => crate::flags::read_params(p)?,
@@ -135,13 +72,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let n = args.drones.unwrap_or(params.drones());
     // A `drones` file and --drones must agree; checked before the weights, which are per drone.
     let fleet_params = crate::flags::fleet_params(&params, Some(n), args.params.as_deref())?;
-    let rho = rho_list(&args, n)?;
-    let coalitions = coalitions(&args)?;
+    let rho = report::rho_list(n, args.rho_w1, args.rho_w2, &args.rho_w)
+        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
+    let coalitions = report::parse_coalitions(&args.coalition)
+        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
     let file = args.params.as_ref().map(|p| p.display().to_string());
-    let label = file.as_ref().map_or_else(
-        || "Table 1 parameters".to_string(),
-        |f| format!("parameters from {f}"),
-    );
+    let label = report::params_label(file.as_deref());
     let two_drone = match params {
         ModelParams::TwoDrone(p) if n == 2 && coalitions.is_empty() => p,
         params => {
@@ -151,11 +87,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                      or a --params file with `drones`"
                 );
             }
-            let label = match (&params, &file) {
-                (ModelParams::Fleet(_), Some(f)) => format!("{n} drones from {f}"),
-                _ => format!("{n} drones in a regular formation ({label})"),
-            };
-            return fleet(&args, &fleet_params, &label, rho, coalitions);
+            let drones_file = file
+                .as_deref()
+                .filter(|_| matches!(params, ModelParams::Fleet(_)));
+            let label = report::fleet_label(n, drones_file, &label);
+            let (alpha_f, eq) = (args.alpha_f, args.equilibrium);
+            let p = &fleet_params;
+            let out =
+                report::fleet_gains_output(p, alpha_f, rho, coalitions, eq, &label, args.json)?;
+            print!("{out}");
+            return Ok(());
         }
     };
     if let Some(path) = &args.export_game {
@@ -172,35 +113,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&g.json())?);
     } else {
         print!("{}", g.text(&label));
-    }
-    Ok(())
-}
-
-/// The N-drone design of `params` (`--drones N` with N >= 3, `--coalition`, or a `drones` file);
-/// `label` says where the drones came from.
-fn fleet(
-    args: &Args,
-    params: &FleetParams,
-    label: &str,
-    rho_w: Vec<f64>,
-    coalitions: Vec<Vec<usize>>,
-) -> anyhow::Result<()> {
-    use rollnash_scenarios::fleet_design::{FleetDesignSpec, fleet_gains};
-    let spec = FleetDesignSpec {
-        alpha_f_deg: args.alpha_f,
-        beta_deg: 45.0,
-        horizon: paper_scenario1().controller.horizon_steps,
-        rho_w,
-        coalitions,
-        reference_preview: false,
-        equilibrium: args.equilibrium,
-    };
-    let g = fleet_gains(params, &spec)?;
-    if args.json {
-        let out = fleet_gains_json(params, &g, args.equilibrium);
-        println!("{}", serde_json::to_string(&out)?);
-    } else {
-        print!("{}", fleet_gains_text(label, params, &spec, &g));
     }
     Ok(())
 }

@@ -5,7 +5,8 @@
 //! The work and the text are [`rollnash_linearize::report`]'s; this module checks the flags.
 
 use rollnash_linearize::report::{FleetReport, Report};
-use rollnash_model::{ModelParams, Params};
+use rollnash_model::ModelParams;
+use rollnash_scenarios::limits::{check_beta_flag, check_drones, check_finite_flag, check_fs_flag};
 use std::path::PathBuf;
 
 /// Arguments of `cargo xtask linearize`.
@@ -41,25 +42,13 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Flags first, each named as given (not as the parameter it sets).
-    crate::flags::check_finite_flag("--alpha-f", args.alpha_f)?;
-    if !(args.beta.is_finite() && args.beta > 0.0 && args.beta < 90.0) {
-        anyhow::bail!(
-            "--beta = {}: must be in (0, 90) degrees",
-            rollnash_model::fmt_num(args.beta)
-        );
-    }
-    if let Some(fs) = args.fs
-        && !(Params::F_S_MIN_HZ..=Params::F_S_MAX_HZ).contains(&fs)
-    {
-        anyhow::bail!(
-            "--fs = {}: must be in [{}, {}] Hz (rollnash_model::Params::F_S_MIN_HZ, F_S_MAX_HZ)",
-            rollnash_model::fmt_num(fs),
-            rollnash_model::fmt_num(Params::F_S_MIN_HZ),
-            rollnash_model::fmt_num(Params::F_S_MAX_HZ)
-        );
+    check_finite_flag("--alpha-f", args.alpha_f)?;
+    check_beta_flag(args.beta)?;
+    if let Some(fs) = args.fs {
+        check_fs_flag(fs)?;
     }
     if let Some(n) = args.drones {
-        crate::flags::check_drones(n)?;
+        check_drones(n)?;
     }
     let mut params = match &args.params {
         Some(p) => crate::flags::read_params(p)?,

@@ -113,6 +113,19 @@ macro_rules! usage {
     };
 }
 
+/// A library error as a [`Usage`] error (exit status 2) when it is a malformed flag value
+/// (`usage`, the error's `is_usage()`), else as an ordinary error.
+pub fn usage_or_error<E>(usage: bool, e: E) -> anyhow::Error
+where
+    E: std::error::Error + Send + Sync + 'static,
+{
+    if usage {
+        anyhow::Error::new(Usage(e.to_string()))
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
 /// A command that completed and wrote its outputs, but whose result is flagged: the process exits
 /// with [`status::FLAGGED`] and prints this one-line summary on stderr.
 #[derive(Debug, thiserror::Error)]

@@ -1,6 +1,6 @@
-//! `cargo xtask multi-drone [--drones 2,3,4] [--json] [--out DIR]`: the paper's two scenarios flown by N drones
-//! (rolling Nash and LQR) and, with three drones, every coalition structure; the table of
-//! docs/multi-drone.md. The work is `rollnash_scenarios::fleet_sim::multi_drone_table`'s.
+//! `cargo xtask multi-drone`: the paper's two scenarios flown by N drones (rolling Nash and LQR)
+//! and, with three drones, every coalition structure; the table of docs/multi-drone.md. The work
+//! is `rollnash_scenarios::fleet_scenario::multi_drone_table`'s.
 
 use rollnash_scenarios::fleet_scenario::{
     multi_drone_flag, multi_drone_markdown, multi_drone_star_runs, multi_drone_table,
@@ -25,30 +25,19 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let drones = args
-        .drones
-        .split(',')
-        .map(|d| {
-            let Ok(n) = d.trim().parse::<usize>() else {
-                crate::usage!("--drones {}: `{d}` is not a drone count", args.drones);
-            };
-            if !(2..=rollnash_model::MAX_DRONES).contains(&n) {
-                anyhow::bail!(
-                    "--drones {}: {n} must be in 2..={} (rollnash_model::MAX_DRONES)",
-                    args.drones,
-                    rollnash_model::MAX_DRONES
-                );
-            }
-            Ok(n)
-        })
-        .collect::<anyhow::Result<Vec<usize>>>()?;
+    let drones = rollnash_scenarios::limits::parse_drone_counts(&args.drones)
+        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
     const TABLE: &str = "table.md";
     const ROWS: &str = "rows.json";
     let mut planned = vec![TABLE, ROWS];
     planned.extend(MULTI_DRONE_FIGURE_FILES);
     // --out is checked before any run.
     let out = match &args.out {
-        Some(dir) => Some(crate::outdir::prepare(dir, &[], &planned)?),
+        Some(dir) => Some(crate::outdir::prepare::<&std::path::Path, _>(
+            dir,
+            &[],
+            &planned,
+        )?),
         None => None,
     };
     let rows = multi_drone_table(&drones)?;

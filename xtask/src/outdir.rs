@@ -4,9 +4,16 @@
 pub use rollnash_outdir::{MANIFEST, OutDir, check_file, write_file};
 use std::path::Path;
 
-/// [`OutDir::prepare`] for the directory of `--out`.
-pub fn prepare(dir: &Path, inputs: &[&Path], planned: &[&str]) -> anyhow::Result<OutDir> {
-    Ok(OutDir::prepare("--out", dir, inputs, planned)?)
+/// [`OutDir::prepare`] for the directory of `--out` (inputs and planned names of any string
+/// type, so that callers need not borrow their lists).
+pub fn prepare<P, S>(dir: &Path, inputs: &[P], planned: &[S]) -> anyhow::Result<OutDir>
+where
+    P: AsRef<Path>,
+    S: AsRef<str>,
+{
+    let inputs: Vec<&Path> = inputs.iter().map(AsRef::as_ref).collect();
+    let planned: Vec<&str> = planned.iter().map(AsRef::as_ref).collect();
+    Ok(OutDir::prepare("--out", dir, &inputs, &planned)?)
 }
 
 /// [`OutDir::commit`] recording this process's arguments (after the program name) as `command`.

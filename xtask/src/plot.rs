@@ -18,14 +18,6 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// The file names `cargo xtask plot` writes.
-fn planned() -> Vec<String> {
-    Figure::ALL
-        .iter()
-        .flat_map(|f| ["svg", "png"].map(|e| format!("{}.{e}", f.stem())))
-        .collect()
-}
-
 /// Runs `cargo xtask plot`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = std::time::Instant::now();
@@ -43,9 +35,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .flat_map(|d| [d.join("trajectory.csv"), d.join("metrics.json")])
         .collect();
     inputs.extend(files.iter().map(PathBuf::as_path));
-    let names = planned();
-    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let mut dir = outdir::prepare(&out, &inputs, &refs)?;
+    let names = rollnash_viz::plot::output_files();
+    let mut dir = outdir::prepare(&out, &inputs, &names)?;
     rollnash_viz::staging::stage_figures(&mut dir, &out, "", |tmp| write_all(&runs, tmp))?;
     let labels: Vec<String> = runs.iter().map(Run::label).collect();
     outdir::commit(dir, serde_json::json!({"plots": labels}))?;

@@ -1,37 +1,20 @@
-//! `cargo xtask reproduce-paper [--out DIR] [--mode resolve|cached]
-//! [--equilibrium open-loop|feedback] [--design paper|tuned|DIR|DIR/PREFIX] [--bless]`: both
-//! paper scenarios (with the paper's weights, or tuned ones) with the rolling Nash
-//! controller (open-loop, the paper's, by default; or feedback Nash) and the LQR baseline on the nonlinear plant; prints Table 2 with
-//! the paper's values beside ours and the Nash/LQR ratios, writes DIR/table2.json, DIR/table2.md,
-//! each run's trajectory.csv and metrics.json, Figures 3-6 (SVG and PNG) under DIR/figures, and the
-//! report DIR/index.html with the star flight's animation DIR/star.gif (`rollnash_viz::report`).
-//!
-//! `--bless` also rewrites the golden file tests/golden/table2.json (or, with `--design tuned`,
-//! tests/golden/table2-tuned.json) that the test suite compares against (use it only for an
-//! intended change of the numbers, and say why in the commit).
+//! `cargo xtask reproduce-paper`: both paper scenarios with rolling Nash and the LQR on the
+//! nonlinear plant; Table 2 beside the paper's values, the runs' files, Figures 3-6 and the report
+//! (README, "Table 2"; `--bless` rewrites the golden file after an intended change). The runs are
+//! `rollnash_scenarios::paper`'s, the files and the golden check `rollnash_viz::paper_set`'s; this
+//! module checks the flags, draws the progress bar, prints and commits.
 
 use crate::outdir;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
-use rollnash_scenarios::paper::{
-    DesignSet, PAPER_DESIGN, Table2, compare_with_golden, run_table2_with,
-};
+use rollnash_scenarios::paper::{DesignSet, PAPER_DESIGN, run_table2_with};
 use rollnash_validate::paper;
 use rollnash_viz::paper_set;
 use rollnash_viz::report::{INDEX, STAR_ANIMATION};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Where the golden Table 2 lives, relative to the workspace root.
-pub const GOLDEN: &str = "tests/golden/table2.json";
-
-/// The golden Table 2 of `--design tuned`, relative to the workspace root.
-pub const GOLDEN_TUNED: &str = "tests/golden/table2-tuned.json";
-
-/// Relative tolerance of the golden comparison.
-pub const GOLDEN_REL_TOL: f64 = 1e-6;
 
 /// Arguments of `cargo xtask reproduce-paper`.
 #[derive(clap::Args)]
@@ -99,19 +82,6 @@ fn progress(len: u64) -> ProgressBar {
     bar
 }
 
-/// The design set of `--design` and its golden file (paper and tuned only).
-fn resolve_design(value: &str) -> anyhow::Result<(DesignSet, Option<&'static str>)> {
-    let golden = match value {
-        PAPER_DESIGN => Some(GOLDEN),
-        "tuned" => Some(GOLDEN_TUNED),
-        _ => None,
-    };
-    Ok((
-        DesignSet::from_flag(value, &workspace_root().join("scenarios"))?,
-        golden,
-    ))
-}
-
 /// Runs `cargo xtask reproduce-paper`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
@@ -123,22 +93,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     // Checked before any run: a design that is not the paper's scenarios with other weights.
-    let (designs, golden) = resolve_design(&args.design)?;
+    let designs = DesignSet::from_flag(&args.design, &workspace_root().join("scenarios"))?;
+    let golden = paper_set::golden_file(&args.design);
     if args.bless && golden.is_none() {
         anyhow::bail!(
             "--bless: --design {} has no golden file (only paper and tuned have one)",
             args.design
         );
     }
-    let golden_rel = golden.unwrap_or(GOLDEN);
+    let golden_rel = golden.unwrap_or(paper_set::GOLDEN);
     let mut planned = paper::output_files(!args.no_figures, args.equilibrium);
     planned.extend([INDEX, STAR_ANIMATION].map(String::from));
-    let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let golden_path = workspace_root().join(golden_rel);
     let mut inputs: Vec<&Path> = vec![golden_path.as_path()];
     inputs.extend(designs.files.iter().map(PathBuf::as_path));
     // Checked before any run: a bad --out fails at once, not after the simulations.
-    let mut out = outdir::prepare(&args.out, &inputs, &planned_refs)?;
+    let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
     if designs.name != PAPER_DESIGN {
         println!(
             "design {}: {}",
@@ -190,22 +160,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "golden check: not run (no golden file for --design {})",
             args.design
         );
-    } else if let Ok(text) = rollnash_infile::read_text(&golden_path, rollnash_infile::TEXT_LIMIT) {
-        let golden: Table2 = serde_json::from_str(&text)
-            .with_context(|| format!("parsing {}", golden_path.display()))?;
-        let diffs = compare_with_golden(&table, &golden, GOLDEN_REL_TOL);
-        if diffs.is_empty() {
-            println!(
-                "golden check: all metrics within {GOLDEN_REL_TOL:e} relative of {golden_rel}"
-            );
-        } else {
-            for d in &diffs {
-                eprintln!("golden mismatch: {d}");
-            }
-            problems.push(format!(
-                "{} metric(s) differ from {golden_rel}; if the change is intended, rerun with --bless",
-                diffs.len()
-            ));
+    } else if let Some(check) = paper_set::golden_check(&table, &golden_path, golden_rel)? {
+        for d in &check.mismatches {
+            eprintln!("golden mismatch: {d}");
+        }
+        match check.problem() {
+            Some(p) => problems.push(p),
+            None => println!("{}", check.agreed()),
         }
     }
     println!(

@@ -1,17 +1,12 @@
-//! `cargo xtask robustness [--gust FILE.toml] [--max-delay D] [--gust-delay D] [--out DIR]`: the
-//! linear delay margins of docs/robustness.md (rolling Nash and the LQR, each executed
-//! distributed, on drone 1 and on the ground, with 2 and 3 drones; the design is the paper's,
-//! the same for both paper scenarios) and the gust response figure. The work is
-//! `rollnash_scenarios::robustness_study`'s; the nonlinear margins come from
-//! `cargo xtask validate validation/robustness.toml`.
-//!
-//! Before the work it says on stderr how much it will do (the spectral radii of the margins, the
-//! gust runs and their samples), then prints one stderr line per finished step (12: the margins
-//! of each drone count and controller, the gust runs of each delay); stdout and the files are the
-//! results only. `--max-delay` and `--gust-delay` are checked first: a value that is not a whole
-//! number is a usage error (exit 2), one over its limit an error naming it (exit 1).
+//! `cargo xtask robustness`: the linear delay margins and the gust response figure of
+//! docs/robustness.md. The work is `rollnash_scenarios::robustness_study`'s (the nonlinear margins
+//! come from `cargo xtask validate validation/robustness.toml`). Before the work it says on stderr
+//! how much it will do, then prints one stderr line per finished step; stdout and the files are
+//! the results only. The delay flags are checked first (`rollnash_scenarios::limits`): a value
+//! that is not a whole number is a usage error (exit 2), one over its limit an error (exit 1).
 
 use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
+use rollnash_scenarios::limits::parse_samples_flag;
 use rollnash_scenarios::robustness::gust_response_text;
 use rollnash_scenarios::robustness_study::{StudyPlan, load_gust_scenario, run_study};
 use rollnash_viz::figures::{GUST_FIGURE_FILES, gust_response};
@@ -43,25 +38,6 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// The value of a delay flag (samples): a whole number, at most `limit`. A malformed value is a
-/// usage error ([`crate::Usage`], exit 2), a number over the limit (also one that overflows an
-/// integer) an error naming the limit (exit 1); both before any work.
-fn delay_flag(flag: &str, text: &str, limit: usize, constant: &str) -> anyhow::Result<usize> {
-    // A 300-digit value is named by its length, not echoed.
-    let shown = if text.chars().count() > 24 {
-        format!("(a value of {} characters)", text.chars().count())
-    } else {
-        text.to_string()
-    };
-    if text.is_empty() || !text.bytes().all(|b| b.is_ascii_digit()) {
-        crate::usage!("{flag} {shown}: not a whole number of samples (0 to {limit}, {constant})");
-    }
-    match text.parse::<usize>() {
-        Ok(d) if d <= limit => Ok(d),
-        _ => anyhow::bail!("{flag} {shown}: at most {limit} samples ({constant})"),
-    }
-}
-
 /// One line per finished step on stderr (the margins of one drone count and variant, the gust
 /// runs of one delay), with the steps done and the time since the start; stdout keeps only the
 /// results.
@@ -85,18 +61,20 @@ impl Progress {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let max_delay = delay_flag(
+    let max_delay = parse_samples_flag(
         "--max-delay",
         &args.max_delay,
         MAX_MARGIN_DELAY,
         "rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY",
-    )?;
-    let gust_delay = delay_flag(
+    )
+    .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
+    let gust_delay = parse_samples_flag(
         "--gust-delay",
         &args.gust_delay,
         rollnash_scenarios::practical::MAX_DELAY_SAMPLES,
         "MAX_DELAY_SAMPLES",
-    )?;
+    )
+    .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
     let file = &args.gust;
     let gust = load_gust_scenario(file)?;
     const TABLE: &str = "margins.md";

@@ -1,27 +1,16 @@
-//! `cargo xtask simulate FILE.toml [--controller nash|lqr|nash_feedback[,...]] [--equilibrium open-loop|feedback]
-//! [--rho-w1 X] [--rho-w2 Y] [--mode resolve|cached] [--adaptation fixed|frozen|ltv] [--disturbance-csv FILE] --out DIR`:
-//! closed-loop runs of one scenario. With one controller (or none: the scenario's own) the run is
-//! written to DIR/trajectory.csv and DIR/metrics.json, as always, with the run's report
-//! DIR/index.html and its animation DIR/animation.gif (`rollnash_viz::report`). With a list
-//! (`--controller nash,lqr`) each run is written to its own subdirectory DIR/{controller}/ and
-//! one comparison table (each metric per controller and its ratio to the first) is printed and
-//! written as DIR/comparison.md and DIR/comparison.csv, with one manifest for the whole directory.
-//! A scenario with `drones = N` runs the N-drone model (`rollnash_scenarios::fleet_scenario`); its
-//! files have columns and keys for every drone.
-//!
-//! Before the runs the set-up is printed (`rollnash_scenarios::output::setup_text`: what absent
-//! optional tables mean). After a two-drone run the linear closed loop's spectral radius is
-//! printed for the design loop and, under plant mismatch, for the design controller on the plant
-//! model linearized at the plant's own trim
-//! (`rollnash_scenarios::controllers::plant_loop_spectral_radius`).
-//!
-//! The runs and their files are `rollnash_scenarios::run_output`'s, the report and the closing
-//! lines `rollnash_viz::staging`'s; this module checks the flags, prints and commits.
+//! `cargo xtask simulate`: closed-loop runs of one scenario, one controller or several compared
+//! (README, "What else you can run"). After a two-drone run the linear closed loop's spectral
+//! radius is printed, and under plant mismatch that of the design controller on the plant
+//! linearized at the plant's own trim. The overrides and the controller list are
+//! `rollnash_scenarios::overrides`'s, the runs and their files `rollnash_scenarios::run_output`'s,
+//! the report, the comparison and the closing lines `rollnash_viz::staging`'s; this module checks
+//! the flags, prints and commits.
 
 use crate::outdir;
 use anyhow::Context;
-use rollnash_scenarios::config::{Adaptation, ControllerMode, DisturbanceSpec};
+use rollnash_scenarios::config::{Adaptation, ControllerMode};
 use rollnash_scenarios::output::{OUTPUT_FILES, setup_text};
+use rollnash_scenarios::overrides::ScenarioOverrides;
 use rollnash_scenarios::run_output::run_to_files;
 use rollnash_scenarios::{ControllerChoice, Scenario, ScenarioFiles};
 use rollnash_viz::staging::{comparison_files, finish_single, stage_comparison, stage_report};
@@ -100,71 +89,22 @@ enum AdaptationArg {
 /// The scenario of each listed controller (the scenario's own without a list), validated, with
 /// the overrides of `args` applied.
 fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
-    let mut base = Scenario::from_path(&args.scenario)
+    let base = Scenario::from_path(&args.scenario)
         .with_context(|| format!("loading {}", args.scenario.display()))?;
-    if let Some(r) = args.rho_w1 {
-        crate::flags::check_rho("--rho-w1", r)?;
-        base.controller.rho_w1 = r;
-    }
-    if let Some(r) = args.rho_w2 {
-        crate::flags::check_rho("--rho-w2", r)?;
-        base.controller.rho_w2 = r;
-    }
-    if let Some(m) = args.mode {
-        base.controller.mode = m;
-    }
-    if let Some(a) = args.adaptation {
-        base.controller.adaptation = match a {
+    let overrides = ScenarioOverrides {
+        rho_w1: args.rho_w1,
+        rho_w2: args.rho_w2,
+        mode: args.mode,
+        adaptation: args.adaptation.map(|a| match a {
             AdaptationArg::Fixed => Adaptation::Fixed,
             AdaptationArg::Frozen => Adaptation::Frozen,
             AdaptationArg::Ltv => Adaptation::Ltv,
-        };
-    }
-    if let Some(file) = &args.disturbance_csv {
-        base.disturbance = DisturbanceSpec::Csv { file: file.clone() };
-    }
-    // Without a list, the scenario's own kind: `nash` (its equilibrium, or --equilibrium's) or
-    // `lqr`.
-    let kinds = if args.controller.is_empty() {
-        vec![ControllerChoice::from(base.controller.kind)]
-    } else {
-        args.controller.clone()
+        }),
+        disturbance_csv: args.disturbance_csv.clone(),
+        equilibrium: args.equilibrium,
     };
-    if let Some(e) = args.equilibrium
-        && !kinds.contains(&ControllerChoice::NASH)
-    {
-        anyhow::bail!(
-            "--equilibrium {e} applies to the Nash controller only, the `nash` entries of \
-             --controller (the scenario or --controller selects {}; lqr is the one-player game \
-             whose equilibria coincide, and nash_feedback is always the feedback equilibrium)",
-            kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(",")
-        );
-    }
-    let mut out: Vec<Scenario> = Vec::with_capacity(kinds.len());
-    for k in kinds {
-        let mut s = base.clone();
-        // A `nash` entry is rolling Nash at --equilibrium's equilibrium, else the scenario's;
-        // `nash_feedback` and `lqr` are what they name (the LQR has one equilibrium: a file's
-        // `equilibrium = "feedback"` is its Nash controller's, not the LQR's).
-        let k = match k {
-            ControllerChoice::NASH => ControllerChoice::Nash {
-                equilibrium: args.equilibrium.unwrap_or(base.controller.equilibrium),
-            },
-            other => other,
-        };
-        k.apply(&mut s.controller);
-        let name = s.controller.output_name();
-        if out.iter().any(|o| o.controller.output_name() == name) {
-            anyhow::bail!(
-                "--controller lists {name} twice (each controller's run goes to --out/{name}/); \
-                 `nash` is {name} with this scenario's equilibrium"
-            );
-        }
-        s.validate()
-            .with_context(|| format!("{} with {name}", args.scenario.display()))?;
-        out.push(s);
-    }
-    Ok(out)
+    let origin = args.scenario.display().to_string();
+    Ok(overrides.variants(base, &args.controller, &origin)?)
 }
 
 /// Runs `cargo xtask simulate`.
@@ -216,8 +156,7 @@ fn compare(
     dir: &Path,
 ) -> anyhow::Result<()> {
     let planned = comparison_files(variants);
-    let planned_ref: Vec<&str> = planned.iter().map(String::as_str).collect();
-    let mut out = outdir::prepare(dir, inputs, &planned_ref)?;
+    let mut out = outdir::prepare(dir, inputs, &planned)?;
     if let Some(first) = variants.first() {
         println!("{}", setup_text(first));
     }

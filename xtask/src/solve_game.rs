@@ -1,26 +1,11 @@
-//! `cargo xtask solve-game FILE.json [--repeat K] [--json] [--all-stages] [--no-decouple]`: solve an
-//! N-player open-loop LQ game read from JSON (schema in docs/dgame.md) and print the solution.
-//!
-//! Every solve ends with a verdict line, `Nash equilibrium: verified (gap G <= tol T)` or
-//! `Nash equilibrium: NOT verified (...)` with the reason, and `--json` has `certificate.verified`
-//! (and `certificate.tolerance`, `certificate.gap`). The gap is the certificate's largest relative
-//! gap over the players: open-loop max(input_gap_rel, |cost_improvement_rel|), feedback
-//! max(gain_gap_rel, feedforward_gap_rel). Players are numbered 1..P in the text and in the JSON.
-//!
-//! Exit statuses (docs/dgame.md, "Errors and limits"): 0 solved and verified; 1 a bad game file, a
-//! size over a limit, no equilibrium (singular stage) or a non-finite equilibrium; 2 a usage error
-//! (e.g. `--all-stages` without `--json`, `--repeat 0`); 3 solved and printed, but not verified: the
-//! certificate's gap is over `--certificate-tol` or the certificate is unavailable (a non-convex
-//! game, e.g. a negative R_ii: the "equilibrium" solves the first-order conditions but need not be
-//! anyone's minimum).
-//!
-//! The reading, the solve and the rendering are [`rollnash_viz::solve_game`]'s; this module checks
-//! the flags and prints.
+//! `cargo xtask solve-game`: solve an N-player LQ game read from JSON (schema, verdict and exit
+//! statuses in docs/dgame.md). The reading, the checks of the flags' combinations, the solve and
+//! the rendering are [`rollnash_viz::solve_game`]'s; this module parses the flags and prints.
 
 use std::path::PathBuf;
 
 use dgame::SolverSettings;
-use rollnash_viz::solve_game::{SolveOptions, solve_game_file};
+use rollnash_viz::solve_game::{SolveOptions, parse_certificate_tol, solve_game_file};
 
 /// Largest `--repeat K`.
 pub const MAX_REPEAT: u64 = 100_000;
@@ -49,7 +34,7 @@ pub struct Args {
     // stationary iteration (docs/dgame.md), so 1e-8 leaves four orders of magnitude for
     // ill-conditioned games and is far below the gap of anything that is not an equilibrium.
     // Given as text: clap would print the f64 as 0.00000001.
-    #[arg(long, value_name = "TOL", default_value = "1e-8", value_parser = parse_tol)]
+    #[arg(long, value_name = "TOL", default_value = "1e-8", value_parser = parse_certificate_tol)]
     pub certificate_tol: f64,
     /// Solve the full recursion even when the game splits into independent sub-games
     /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop and finite-horizon
@@ -71,28 +56,8 @@ pub struct Args {
 /// dgame::stationary_feedback_nash).
 use rollnash_rhc::InformationStructure as Equilibrium;
 
-fn parse_tol(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(format!("{s} is not a finite number >= 0"))
-    }
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.stationary && args.equilibrium != Equilibrium::Feedback {
-        crate::usage!("--stationary needs --equilibrium feedback");
-    }
-    if args.stationary && args.no_decouple {
-        crate::usage!(
-            "--no-decouple does not apply to --stationary (the stationary feedback solve is never split)"
-        );
-    }
-    if args.stationary && (args.all_stages || args.repeat.is_some()) {
-        crate::usage!("--all-stages and --repeat do not apply to --stationary");
-    }
     let opts = SolveOptions {
         file: &args.file,
         repeat: args.repeat,
@@ -104,6 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         feedback: args.equilibrium == Equilibrium::Feedback,
         stationary: args.stationary,
     };
+    opts.check().map_err(|e| crate::Usage(e.to_string()))?;
     let solved = solve_game_file(&opts, &mut |line| eprintln!("{line}"))?;
     print!("{}", solved.stdout);
     match solved.flag() {

@@ -1,17 +1,8 @@
-//! `cargo xtask tune SPEC.toml [--quick] [--out DIR] [--threads N] [--shard K/N] [--from DIR]...`:
-//! the weight search of rollnash-tune for each controller of the spec (docs/tuning.md): NSGA-II,
-//! then, with a `[bayes]` table, Bayesian optimization of its scalarization (with
-//! `scale = "base-lqr"`, the base LQR is evaluated first and recorded as the `baseline`).
-//!
-//! Records: every new evaluation is appended to `DIR/checkpoint.jsonl` as soon as its batch is
-//! done; a later run with the same spec and budget into the same DIR (or with `--from` naming
-//! other directories, e.g. the shards of one search) preloads those records and evaluates only
-//! what they lack, so an interrupted search resumes and shards merge by re-running the whole
-//! spec. The outputs are staged and committed as a set with manifest.json (rollnash-outdir).
-//!
-//! The work is rollnash-tune's ([`rollnash_tune::run::search_all`], [`rollnash_tune::records`],
-//! [`rollnash_tune::run::Searches::stage`]); this module checks the flags, draws the progress bar,
-//! prints and commits.
+//! `cargo xtask tune`: the weight search of rollnash-tune for each controller of a spec
+//! (docs/tuning.md: NSGA-II, then Bayesian optimization; the checkpoint, resuming and merging
+//! shards with `--from`). The work is rollnash-tune's ([`rollnash_tune::run::search_all`],
+//! [`rollnash_tune::records`], [`rollnash_tune::run::Searches::stage`]); this module checks the
+//! flags, draws the progress bar, prints and commits.
 
 use crate::outdir;
 use anyhow::bail;
@@ -70,12 +61,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mine = tune_run::controllers_of(&spec, |i| shard.contains(i));
     let whole = mine.len() == spec.controllers.len();
     let planned = tune_run::planned_files(&spec, &mine, whole);
-    let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
     let mut inputs: Vec<&Path> = vec![a.spec.as_path()];
     inputs.extend(spec.scenarios.iter().map(|(p, _)| p.as_path()));
     // Every input is checked before the output directory is touched.
     let pre = records::preload(&a.out, &a.from, &fingerprint)?;
-    let mut dir = outdir::prepare(&a.out, &inputs, &planned_refs)?;
+    let mut dir = outdir::prepare(&a.out, &inputs, &planned)?;
     eprintln!(
         "{}",
         tune_run::header_line(&spec, &a.spec, a.quick, &budget_spec, &mine, pre.len())

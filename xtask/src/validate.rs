@@ -1,19 +1,11 @@
-//! `cargo xtask validate`: the command line of the validation matrix (the library
-//! `rollnash-validate` does the work; docs/validate.md describes both).
-//!
-//! ```text
-//! cargo xtask validate [SPEC.toml] [--quick] [--shard K/N] [--out DIR] [--threads N] [--dry-run]
-//! cargo xtask validate merge DIR... --out DIR
-//! ```
-//!
-//! This module reads the arguments, checks `--out` before any work ([`OutDir`]), draws the
-//! progress bars, stages the records, has [`rollnash_viz::validate_set`] stage the summaries, plots
-//! and report (or the merge), commits them as one set with manifest.json, and prints the criteria.
+//! `cargo xtask validate`: the command line of the validation matrix and of the merge of its
+//! shards (docs/validate.md). The library `rollnash-validate` runs the matrix and
+//! [`rollnash_viz::validate_set`] stages the summaries, plots and report; this module reads the
+//! arguments, checks `--out` first, draws the progress bars, commits the set and prints.
 
 use crate::outdir::{self, MANIFEST, OutDir};
-use anyhow::{Context, bail};
+use anyhow::Context;
 use rollnash_validate::exec;
-use rollnash_validate::limits::MAX_THREADS;
 use rollnash_validate::manifest::{self, Manifest, RUNS_FILE, SUMMARY_FILES};
 use rollnash_validate::{Shard, Spec, outputs};
 use rollnash_viz::validate_set;
@@ -97,15 +89,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     };
     let (spec, text) = outputs::read_spec(&path)?;
     let origin = path.display().to_string();
-    match a.threads {
-        Some(0) => bail!(
-            "--threads 0: at least 1 worker thread (omit --threads for all cores or RAYON_NUM_THREADS)"
-        ),
-        Some(t) if t > MAX_THREADS => bail!(
-            "--threads {t}: more than the limit of {MAX_THREADS} worker threads (MAX_THREADS)"
-        ),
-        _ => {}
-    }
+    rollnash_validate::limits::check_threads(a.threads)?;
     let shard = a.shard.unwrap_or(Shard::ALL);
     // Bounded: validation limited the run count to MAX_RUNS.
     let all = spec.expand();
@@ -132,12 +116,10 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     }
     let whole = shard == Shard::ALL;
     let inputs = outputs::run_inputs(&path, &spec);
-    let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     let mut planned = manifest::output_files(&spec, whole, !a.no_plots);
     planned.insert(1, MANIFEST.into());
     planned.push(rollnash_viz::report::INDEX.into());
-    let planned_refs: Vec<&str> = planned.iter().map(String::as_str).collect();
-    let mut dir = outdir::prepare(&a.out, &input_refs, &planned_refs)?;
+    let mut dir = outdir::prepare(&a.out, &inputs, &planned)?;
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(t) = a.threads {
@@ -195,8 +177,7 @@ fn finish(
 /// the shard directories, nor hold one of their files.
 fn merge_to(dirs: &[PathBuf], out: &Path, plots: bool) -> anyhow::Result<()> {
     let inputs = outputs::merge_inputs(dirs);
-    let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    let mut dir = outdir::prepare(out, &input_refs, &outputs::MERGE_BASE_FILES)?;
+    let mut dir = outdir::prepare(out, &inputs, &outputs::MERGE_BASE_FILES)?;
     let (merged, m) = validate_set::stage_merge(dirs, &mut dir, plots)?;
     eprintln!(
         "validate merge: {} runs from {} directories",
