@@ -490,6 +490,35 @@ impl OutDir {
         })
     }
 
+    /// [`OutDir::commit`] with the command line as the OS gave it (`std::env::args_os()` after
+    /// the program name). An argument that is not UTF-8 (a path the OS allows) is recorded
+    /// lossily, with U+FFFD in place of each bad byte, and the manifest says so in
+    /// `command_lossy`.
+    pub fn commit_os_args(
+        self,
+        mut extra: Value,
+        args: &[std::ffi::OsString],
+    ) -> Result<Vec<PathBuf>> {
+        let command: Vec<String> = args
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        if args.iter().any(|a| a.to_str().is_none()) {
+            if extra.is_null() {
+                extra = json!({});
+            }
+            if let Some(m) = extra.as_object_mut() {
+                m.insert(
+                    "command_lossy".into(),
+                    "some arguments are not UTF-8: `command` shows U+FFFD in place of their bad \
+                     bytes"
+                        .into(),
+                );
+            }
+        }
+        self.commit(extra, &command)
+    }
+
     /// Renames every staged file into place, writes `manifest.json` (the fields of `extra`, which
     /// must be a JSON object or null, plus `files`, `written_at_unix_s` and `command`, the
     /// caller's command line) and removes the files the previous manifest listed that this set

@@ -267,6 +267,12 @@ pub enum GainsFlagError {
     /// A weight out of range.
     #[error(transparent)]
     Weight(#[from] crate::limits::FlagError),
+    /// `--export-game` with an N-drone design (the game file is the two-drone game's).
+    #[error(
+        "--export-game writes the two-drone game: not with --drones N > 2, --coalition or a \
+         --params file with `drones`"
+    )]
+    ExportGameNotTwoDrone,
     /// A drone's weight given twice.
     #[error("{flag}: rho_w{j} is already given by {first}")]
     Twice {

@@ -133,6 +133,38 @@ pub fn run_study(
     Ok(Study { rows, table, runs })
 }
 
+/// The progress of a study: one line per finished step (the margins of one drone count and
+/// variant, the gust runs of one delay) with the steps done and the time since the start.
+#[derive(Clone, Debug)]
+pub struct StudyProgress {
+    start: std::time::Instant,
+    done: usize,
+    total: usize,
+}
+
+impl StudyProgress {
+    /// The progress of `plan`'s [`StudyPlan::steps`], started now.
+    pub fn new(plan: &StudyPlan) -> Self {
+        Self {
+            start: std::time::Instant::now(),
+            done: 0,
+            total: plan.steps(),
+        }
+    }
+
+    /// Counts the step `what` as done and returns its line
+    /// (`robustness: [k/n] WHAT done; T s elapsed`).
+    pub fn step(&mut self, what: &str) -> String {
+        self.done += 1;
+        format!(
+            "robustness: [{}/{}] {what} done; {:.1} s elapsed",
+            self.done,
+            self.total,
+            self.start.elapsed().as_secs_f64()
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

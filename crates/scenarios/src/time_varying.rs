@@ -340,6 +340,12 @@ pub fn time_varying_flag(rows: &[TimeVaryingRow], file: &std::path::Path) -> Opt
     })
 }
 
+/// Whether the plant's schedule turns the formation (an alpha_F schedule): the time-varying
+/// table's figure is then the turning star's, else the payload pickup's.
+pub fn turns_formation(scenario: &Scenario) -> bool {
+    (scenario.schedule.as_ref()).is_some_and(|s| s.plant.alpha_f_deg.is_some())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

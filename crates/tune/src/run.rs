@@ -428,3 +428,22 @@ impl Searches {
         Ok(Some((json, flag)))
     }
 }
+
+/// The fields of a search's manifest.json: its kind, spec name, budget (`quick` or `full`),
+/// fingerprint, shard and wall time (s); the caller adds the summary.
+pub fn manifest_fields(
+    spec: &TuneSpec,
+    quick: bool,
+    fingerprint: &str,
+    shard: &str,
+    wall_s: f64,
+) -> serde_json::Value {
+    serde_json::json!({
+        "kind": "tune",
+        "spec": spec.name,
+        "budget": if quick { "quick" } else { "full" },
+        "fingerprint": fingerprint,
+        "shard": shard,
+        "wall_s": wall_s,
+    })
+}

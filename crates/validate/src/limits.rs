@@ -38,25 +38,6 @@ pub fn num(v: f64) -> String {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_are_readable_and_exact() {
-        assert_eq!(num(1e300), "1e300");
-        assert_eq!(num(-2.5e-300), "-2.5e-300");
-        assert_eq!(num(0.5), "0.5");
-        assert_eq!(num(1.0), "1");
-        assert_eq!(num(0.0), "0");
-        assert_eq!(num(f64::NAN), "NaN");
-        assert_eq!(num(123456.75), "123456.75");
-        for v in [1e300, 3.3e-7, 0.1, 1e16, f64::MAX, f64::MIN_POSITIVE] {
-            assert_eq!(num(v).parse::<f64>().unwrap(), v, "{v}");
-        }
-    }
-}
-
 /// A `--threads` value outside 1..=[`MAX_THREADS`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -80,5 +61,24 @@ pub fn check_threads(threads: Option<usize>) -> Result<(), ThreadsError> {
         Some(0) => Err(ThreadsError::Zero),
         Some(t) if t > MAX_THREADS => Err(ThreadsError::TooMany(t)),
         _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_readable_and_exact() {
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(-2.5e-300), "-2.5e-300");
+        assert_eq!(num(0.5), "0.5");
+        assert_eq!(num(1.0), "1");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(f64::NAN), "NaN");
+        assert_eq!(num(123456.75), "123456.75");
+        for v in [1e300, 3.3e-7, 0.1, 1e16, f64::MAX, f64::MIN_POSITIVE] {
+            assert_eq!(num(v).parse::<f64>().unwrap(), v, "{v}");
+        }
     }
 }

@@ -655,42 +655,6 @@ pub fn gif(runs: &[Run], opts: &Options) -> Result<Vec<u8>, VizError> {
     Ok(out)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn palette_holds_the_style_colours_exactly() {
-        let p = palette();
-        for c in style::DRONES.iter().chain([
-            &style::PAYLOAD,
-            &style::REFERENCE,
-            &style::ALARM,
-            &style::CABLE,
-            &style::GRID,
-        ]) {
-            let mut idx = Vec::new();
-            quantize(&[c.0, c.1, c.2], &mut idx);
-            let i = idx[0] as usize;
-            assert_eq!([p[3 * i], p[3 * i + 1], p[3 * i + 2]], [c.0, c.1, c.2]);
-        }
-        assert_eq!(p.len(), 768);
-    }
-
-    #[test]
-    fn delta_frame_is_the_changed_rectangle() {
-        let prev = vec![0u8; 4 * 3];
-        let mut cur = prev.clone();
-        cur[4 + 2] = 7; // row 1, column 2 of a 4-wide frame
-        cur[2 * 4 + 1] = 9;
-        let f = delta_frame(Some(&prev), &cur, 4, 3, 4);
-        assert_eq!((f.left, f.top, f.width, f.height), (1, 1, 2, 2));
-        assert_eq!(&*f.buffer, &[TRANSPARENT, 7, 9, TRANSPARENT]);
-        let same = delta_frame(Some(&prev), &prev, 4, 3, 4);
-        assert_eq!((same.width, same.height), (1, 1));
-    }
-}
-
 /// An output file or a frame time of `cargo xtask animate` that does not apply; the message names
 /// the flag.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -776,4 +740,40 @@ pub fn frame_time(run: &Run, dir: &Path, at: Option<f64>) -> Result<f64, Animate
         });
     }
     Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn palette_holds_the_style_colours_exactly() {
+        let p = palette();
+        for c in style::DRONES.iter().chain([
+            &style::PAYLOAD,
+            &style::REFERENCE,
+            &style::ALARM,
+            &style::CABLE,
+            &style::GRID,
+        ]) {
+            let mut idx = Vec::new();
+            quantize(&[c.0, c.1, c.2], &mut idx);
+            let i = idx[0] as usize;
+            assert_eq!([p[3 * i], p[3 * i + 1], p[3 * i + 2]], [c.0, c.1, c.2]);
+        }
+        assert_eq!(p.len(), 768);
+    }
+
+    #[test]
+    fn delta_frame_is_the_changed_rectangle() {
+        let prev = vec![0u8; 4 * 3];
+        let mut cur = prev.clone();
+        cur[4 + 2] = 7; // row 1, column 2 of a 4-wide frame
+        cur[2 * 4 + 1] = 9;
+        let f = delta_frame(Some(&prev), &cur, 4, 3, 4);
+        assert_eq!((f.left, f.top, f.width, f.height), (1, 1, 2, 2));
+        assert_eq!(&*f.buffer, &[TRANSPARENT, 7, 9, TRANSPARENT]);
+        let same = delta_frame(Some(&prev), &prev, 4, 3, 4);
+        assert_eq!((same.width, same.height), (1, 1));
+    }
 }

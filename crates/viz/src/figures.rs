@@ -1151,6 +1151,34 @@ fn draw_gust<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The files of [`time_varying_figure`]: [`TURNING_STAR_FIGURE_FILES`] when `turning`, else
+/// [`PAYLOAD_PICKUP_FIGURE_FILES`].
+pub fn time_varying_figure_files(turning: bool) -> [&'static str; 2] {
+    if turning {
+        TURNING_STAR_FIGURE_FILES
+    } else {
+        PAYLOAD_PICKUP_FIGURE_FILES
+    }
+}
+
+/// The figure of a time-varying table (`cargo xtask time-varying`): [`turning_star`] when the
+/// plant turns the formation (`turning`, `rollnash_scenarios::time_varying::turns_formation`),
+/// else [`payload_pickup`].
+///
+/// # Errors
+/// As [`turning_star`] and [`payload_pickup`].
+pub fn time_varying_figure(
+    out_dir: &Path,
+    rows: &[rollnash_scenarios::time_varying::TimeVaryingRow],
+    turning: bool,
+) -> Result<Vec<PathBuf>> {
+    if turning {
+        turning_star(out_dir, rows)
+    } else {
+        payload_pickup(out_dir, rows)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -203,3 +203,16 @@ pub fn golden_check(
         mismatches,
     }))
 }
+
+/// The line naming a design set that is not the paper's and its files (`design NAME: FILE,
+/// ...`), `None` for the paper's.
+pub fn design_line(designs: &rollnash_scenarios::paper::DesignSet) -> Option<String> {
+    (designs.name != rollnash_scenarios::paper::PAPER_DESIGN).then(|| {
+        let files: Vec<String> = designs
+            .files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect();
+        format!("design {}: {}", designs.name, files.join(", "))
+    })
+}

@@ -323,68 +323,6 @@ fn feedback(
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn opts(file: &Path) -> SolveOptions<'_> {
-        SolveOptions {
-            file,
-            repeat: None,
-            json: false,
-            all_stages: false,
-            rcond_tolerance: SolverSettings::default().rcond_tolerance,
-            certificate_tol: 1e-8,
-            no_decouple: false,
-            feedback: false,
-            stationary: false,
-        }
-    }
-
-    fn example() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/two_player_game.json")
-    }
-
-    #[test]
-    fn the_shipped_example_is_verified_open_loop_and_feedback() {
-        let file = example();
-        let mut notes = Vec::new();
-        let s = solve_game_file(&opts(&file), &mut |l| notes.push(l.to_string())).unwrap();
-        assert!(s.verdict.verified() && s.flag().is_none(), "{}", s.stdout);
-        assert!(s.stdout.contains("Nash equilibrium: verified"));
-        let fb = SolveOptions {
-            feedback: true,
-            json: true,
-            ..opts(&file)
-        };
-        let s = solve_game_file(&fb, &mut |l| notes.push(l.to_string())).unwrap();
-        let v: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
-        assert_eq!(v["certificate"]["verified"], serde_json::json!(true));
-        assert!(notes.is_empty());
-    }
-
-    #[test]
-    fn a_bad_file_and_a_large_repeat_are_errors_naming_them() {
-        let dir = tempfile::tempdir().unwrap();
-        let bad = dir.path().join("g.json");
-        std::fs::write(&bad, r#"{"A": "x"}"#).unwrap();
-        let e = solve_game_file(&opts(&bad), &mut |_| {}).unwrap_err();
-        assert!(matches!(e, SolveGameError::Parse { .. }), "{e}");
-        let src = std::error::Error::source(&e).unwrap().to_string();
-        assert!(src.starts_with("field `A`: "), "{src}");
-        let file = example();
-        let many = SolveOptions {
-            repeat: Some(u64::MAX),
-            ..opts(&file)
-        };
-        let e = solve_game_file(&many, &mut |_| {}).unwrap_err();
-        assert!(
-            e.to_string()
-                .starts_with("--repeat 18446744073709551615 would take")
-        );
-    }
-}
-
 /// A combination of solve-game's flags that does not apply (a usage error).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -445,5 +383,67 @@ pub fn parse_certificate_tol(s: &str) -> Result<f64, ToleranceError> {
         Ok(v)
     } else {
         Err(ToleranceError::OutOfRange(s.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts(file: &Path) -> SolveOptions<'_> {
+        SolveOptions {
+            file,
+            repeat: None,
+            json: false,
+            all_stages: false,
+            rcond_tolerance: SolverSettings::default().rcond_tolerance,
+            certificate_tol: 1e-8,
+            no_decouple: false,
+            feedback: false,
+            stationary: false,
+        }
+    }
+
+    fn example() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/two_player_game.json")
+    }
+
+    #[test]
+    fn the_shipped_example_is_verified_open_loop_and_feedback() {
+        let file = example();
+        let mut notes = Vec::new();
+        let s = solve_game_file(&opts(&file), &mut |l| notes.push(l.to_string())).unwrap();
+        assert!(s.verdict.verified() && s.flag().is_none(), "{}", s.stdout);
+        assert!(s.stdout.contains("Nash equilibrium: verified"));
+        let fb = SolveOptions {
+            feedback: true,
+            json: true,
+            ..opts(&file)
+        };
+        let s = solve_game_file(&fb, &mut |l| notes.push(l.to_string())).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
+        assert_eq!(v["certificate"]["verified"], serde_json::json!(true));
+        assert!(notes.is_empty());
+    }
+
+    #[test]
+    fn a_bad_file_and_a_large_repeat_are_errors_naming_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("g.json");
+        std::fs::write(&bad, r#"{"A": "x"}"#).unwrap();
+        let e = solve_game_file(&opts(&bad), &mut |_| {}).unwrap_err();
+        assert!(matches!(e, SolveGameError::Parse { .. }), "{e}");
+        let src = std::error::Error::source(&e).unwrap().to_string();
+        assert!(src.starts_with("field `A`: "), "{src}");
+        let file = example();
+        let many = SolveOptions {
+            repeat: Some(u64::MAX),
+            ..opts(&file)
+        };
+        let e = solve_game_file(&many, &mut |_| {}).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--repeat 18446744073709551615 would take")
+        );
     }
 }

@@ -297,6 +297,13 @@ pub fn stage_comparison(
     })
 }
 
+/// Every file of a single run's output set besides its manifest: trajectory.csv, metrics.json,
+/// the report page and its animation.
+pub fn single_run_files() -> [&'static str; 4] {
+    let [csv, json] = rollnash_scenarios::output::OUTPUT_FILES;
+    [csv, json, crate::report::INDEX, crate::report::ANIMATION]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -84,3 +84,13 @@ impl fmt::Display for Shard {
         write!(f, "{}/{}", self.k, self.n)
     }
 }
+
+impl Shard {
+    /// The runs of `all` that belong to this shard, in order.
+    pub fn runs(&self, all: &[super::PlannedRun]) -> Vec<super::PlannedRun> {
+        all.iter()
+            .filter(|r| self.contains(r.id))
+            .cloned()
+            .collect()
+    }
+}
