@@ -339,7 +339,7 @@ const XTASK_TARGET_LINES: usize = 1_500;
 
 /// The ceiling `xtask/src` may not grow above while it is still over [`XTASK_TARGET_LINES`]: its
 /// size when the last library move landed. Lower it with every move, down to the target.
-const XTASK_CEILING_LINES: usize = 1_790;
+const XTASK_CEILING_LINES: usize = 1_705;
 
 /// xtask does not grow: its source is at most [`XTASK_CEILING_LINES`] lines (a ratchet towards
 /// [`XTASK_TARGET_LINES`]).

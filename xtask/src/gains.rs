@@ -82,10 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ModelParams::TwoDrone(p) if n == 2 && coalitions.is_empty() => p,
         params => {
             if args.export_game.is_some() {
-                anyhow::bail!(
-                    "--export-game writes the two-drone game: not with --drones N > 2, --coalition \
-                     or a --params file with `drones`"
-                );
+                return Err(report::GainsFlagError::ExportGameNotTwoDrone.into());
             }
             let drones_file = file
                 .as_deref()

@@ -32,14 +32,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut planned = vec![TABLE, ROWS];
     planned.extend(MULTI_DRONE_FIGURE_FILES);
     // --out is checked before any run.
-    let out = match &args.out {
-        Some(dir) => Some(crate::outdir::prepare::<&std::path::Path, _>(
-            dir,
-            &[],
-            &planned,
-        )?),
-        None => None,
-    };
+    let no_inputs: [&std::path::Path; 0] = [];
+    let out = (args.out.as_ref())
+        .map(|dir| crate::outdir::prepare(dir, &no_inputs, &planned))
+        .transpose()?;
     let rows = multi_drone_table(&drones)?;
     if let (Some(mut o), Some(dir)) = (out, &args.out) {
         let (md, json) = (

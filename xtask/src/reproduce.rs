@@ -8,7 +8,7 @@ use crate::outdir;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
-use rollnash_scenarios::paper::{DesignSet, PAPER_DESIGN, run_table2_with};
+use rollnash_scenarios::paper::{DesignSet, run_table2_with};
 use rollnash_validate::paper;
 use rollnash_viz::paper_set;
 use rollnash_viz::report::{INDEX, STAR_ANIMATION};
@@ -109,17 +109,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     inputs.extend(designs.files.iter().map(PathBuf::as_path));
     // Checked before any run: a bad --out fails at once, not after the simulations.
     let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
-    if designs.name != PAPER_DESIGN {
-        println!(
-            "design {}: {}",
-            designs.name,
-            designs
-                .files
-                .iter()
-                .map(|f| f.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+    if let Some(line) = paper_set::design_line(&designs) {
+        println!("{line}");
     }
     let bar = progress(4);
     let (table, results) = run_table2_with(&designs, mode, args.equilibrium, |label| {

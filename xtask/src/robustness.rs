@@ -8,7 +8,9 @@
 use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
 use rollnash_scenarios::limits::parse_samples_flag;
 use rollnash_scenarios::robustness::gust_response_text;
-use rollnash_scenarios::robustness_study::{StudyPlan, load_gust_scenario, run_study};
+use rollnash_scenarios::robustness_study::{
+    StudyPlan, StudyProgress, load_gust_scenario, run_study,
+};
 use rollnash_viz::figures::{GUST_FIGURE_FILES, gust_response};
 use rollnash_viz::staging::stage_study;
 use serde_json::json;
@@ -38,27 +40,6 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// One line per finished step on stderr (the margins of one drone count and variant, the gust
-/// runs of one delay), with the steps done and the time since the start; stdout keeps only the
-/// results.
-struct Progress {
-    start: std::time::Instant,
-    done: usize,
-    total: usize,
-}
-
-impl Progress {
-    fn step(&mut self, what: &str) {
-        self.done += 1;
-        eprintln!(
-            "robustness: [{}/{}] {what} done; {:.1} s elapsed",
-            self.done,
-            self.total,
-            self.start.elapsed().as_secs_f64()
-        );
-    }
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let max_delay = parse_samples_flag(
@@ -82,10 +63,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut planned = vec![TABLE, ROWS];
     planned.extend(GUST_FIGURE_FILES);
     let inputs: Vec<&Path> = vec![file.as_path()];
-    let out = match &args.out {
-        Some(dir) => Some(crate::outdir::prepare(dir, &inputs, &planned)?),
-        None => None,
-    };
+    let out = (args.out.as_ref())
+        .map(|dir| crate::outdir::prepare(dir, &inputs, &planned))
+        .transpose()?;
     let paper = rollnash_scenarios::paper_scenario1();
     // The work, said before it starts.
     let plan = StudyPlan {
@@ -93,12 +73,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         gust_delay,
     };
     eprintln!("{}", plan.line(&gust));
-    let mut progress = Progress {
-        start: std::time::Instant::now(),
-        done: 0,
-        total: plan.steps(),
-    };
-    let study = run_study(plan, &paper, &gust, &mut |what| progress.step(what))?;
+    let mut progress = StudyProgress::new(&plan);
+    let study = run_study(plan, &paper, &gust, &mut |what| {
+        eprintln!("{}", progress.step(what))
+    })?;
     let (rows, table, runs) = (&study.rows, &study.table, &study.runs);
     if let (Some(mut o), Some(dir)) = (out, &args.out) {
         let json = serde_json::to_string_pretty(rows)? + "\n";

@@ -13,7 +13,9 @@ use rollnash_scenarios::output::{OUTPUT_FILES, setup_text};
 use rollnash_scenarios::overrides::ScenarioOverrides;
 use rollnash_scenarios::run_output::run_to_files;
 use rollnash_scenarios::{ControllerChoice, Scenario, ScenarioFiles};
-use rollnash_viz::staging::{comparison_files, finish_single, stage_comparison, stage_report};
+use rollnash_viz::staging::{
+    comparison_files, finish_single, single_run_files, stage_comparison, stage_report,
+};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask simulate`.
@@ -125,13 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return compare(&variants, &files, &inputs, &args.out);
     }
     let [csv, json] = OUTPUT_FILES;
-    let planned = [
-        csv,
-        json,
-        rollnash_viz::report::INDEX,
-        rollnash_viz::report::ANIMATION,
-    ];
-    let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
+    let mut out = outdir::prepare(&args.out, &inputs, &single_run_files())?;
     println!("{}", setup_text(first));
     let (csv, json) = (out.stage(csv)?, out.stage(json)?);
     let run = run_to_files(first, &files, &csv, &json)?;

@@ -1,18 +1,14 @@
-//! `cargo xtask time-varying [FILE.toml] [--json] [--out DIR]`: a scenario with a plant schedule
-//! (default scenarios/payload-pickup.toml; scenarios/turning-formation-star.toml turns the
-//! formation) run with the schedule known and unknown to the design, rolling Nash and LQR, each
-//! `fixed`, `frozen` and `ltv`; the table of docs/time-varying.md and the figure of the transient:
-//! the turning star's when the plant schedules alpha_F, else the pickup's. The work is
-//! `rollnash_scenarios::time_varying::schedule_table`'s.
+//! `cargo xtask time-varying`: a scenario with a plant schedule run with the schedule known and
+//! unknown to the design, rolling Nash and LQR, each adaptation; the table and figure of
+//! docs/time-varying.md. The work is `rollnash_scenarios::time_varying`'s, the figure
+//! `rollnash_viz::figures`'.
 
 use anyhow::Context;
 use rollnash_scenarios::Scenario;
 use rollnash_scenarios::time_varying::{
-    schedule_table, schedule_variants, time_varying_flag, time_varying_markdown,
+    schedule_table, schedule_variants, time_varying_flag, time_varying_markdown, turns_formation,
 };
-use rollnash_viz::figures::{
-    PAYLOAD_PICKUP_FIGURE_FILES, TURNING_STAR_FIGURE_FILES, payload_pickup, turning_star,
-};
+use rollnash_viz::figures::{time_varying_figure, time_varying_figure_files};
 use rollnash_viz::staging::stage_study;
 use std::path::{Path, PathBuf};
 
@@ -53,22 +49,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     const TABLE: &str = "table.md";
     const ROWS: &str = "rows.json";
     // The turning formation's figure when the plant turns, the pickup's otherwise.
-    let turning = scenario
-        .schedule
-        .as_ref()
-        .is_some_and(|s| s.plant.alpha_f_deg.is_some());
+    let turning = turns_formation(&scenario);
     let mut planned = vec![TABLE, ROWS];
-    planned.extend(if turning {
-        TURNING_STAR_FIGURE_FILES
-    } else {
-        PAYLOAD_PICKUP_FIGURE_FILES
-    });
+    planned.extend(time_varying_figure_files(turning));
     let mut inputs: Vec<&Path> = vec![file.as_path()];
     inputs.extend(scenario.file_paths());
-    let out = match &args.out {
-        Some(dir) => Some(crate::outdir::prepare(dir, &inputs, &planned)?),
-        None => None,
-    };
+    let out = (args.out.as_ref())
+        .map(|dir| crate::outdir::prepare(dir, &inputs, &planned))
+        .transpose()?;
     let rows = schedule_table(&scenario).with_context(|| format!("running {}", file.display()))?;
     if let (Some(mut o), Some(dir)) = (out, &args.out) {
         let (md, json) = (
@@ -76,11 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             serde_json::to_string_pretty(&rows)? + "\n",
         );
         stage_study(&mut o, dir, [TABLE, ROWS], &md, &json, |tmp| {
-            if turning {
-                turning_star(tmp, &rows)
-            } else {
-                payload_pickup(tmp, &rows)
-            }
+            time_varying_figure(tmp, &rows, turning)
         })?;
         let fields = serde_json::json!({
             "table": "time-varying",

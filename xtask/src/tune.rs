@@ -88,14 +88,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &mut checkpoint,
         &bar,
     )?;
-    let mut extra = serde_json::json!({
-        "kind": "tune",
-        "spec": spec.name,
-        "budget": if a.quick { "quick" } else { "full" },
-        "fingerprint": &fingerprint,
-        "shard": shard.to_string(),
-        "wall_s": started.elapsed().as_secs_f64(),
-    });
+    let wall_s = started.elapsed().as_secs_f64();
+    let shard_name = shard.to_string();
+    let mut extra = tune_run::manifest_fields(&spec, a.quick, &fingerprint, &shard_name, wall_s);
     let staged = searches.stage(&spec, &fingerprint, whole, &mut dir, &a.out)?;
     let flagged = staged.and_then(|(json, flag)| {
         extra["summary"] = json;

@@ -93,11 +93,7 @@ fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     let shard = a.shard.unwrap_or(Shard::ALL);
     // Bounded: validation limited the run count to MAX_RUNS.
     let all = spec.expand();
-    let runs: Vec<_> = all
-        .iter()
-        .filter(|r| shard.contains(r.id))
-        .cloned()
-        .collect();
+    let runs = shard.runs(&all);
     eprintln!(
         "validate: spec `{}` ({}), {} runs in the matrix, {} in shard {shard}",
         spec.name,
