@@ -27,7 +27,8 @@
 //!
 //! What it does NOT do: it knows nothing of the files' contents or of any command line. The
 //! caller passes the flag that named the directory (for the messages, [`OutDirError`]) and the
-//! command line recorded in the manifest; it does not lock the directory against a concurrent
+//! command line recorded in the manifest (as text, or as the OS gave it,
+//! [`OutDir::commit_os_args`]); it does not lock the directory against a concurrent
 //! writer (a second command started into the same directory removes the first one's temporary
 //! files as stale), and a rename is atomic per file, not for the set (a crash between two renames leaves a
 //! mixed set, which the manifest, written last, does not yet describe).
