@@ -27,7 +27,8 @@
 //!
 //! What it does NOT do: it knows nothing of the files' contents or of any command line. The
 //! caller passes the flag that named the directory (for the messages, [`OutDirError`]) and the
-//! command line recorded in the manifest; it does not lock the directory against a concurrent
+//! command line recorded in the manifest (as text, or as the OS gave it,
+//! [`OutDir::commit_os_args`]); it does not lock the directory against a concurrent
 //! writer (a second command started into the same directory removes the first one's temporary
 //! files as stale), and a rename is atomic per file, not for the set (a crash between two renames leaves a
 //! mixed set, which the manifest, written last, does not yet describe).
@@ -488,6 +489,35 @@ impl OutDir {
             path: self.dir.join(&name),
             source,
         })
+    }
+
+    /// [`OutDir::commit`] with the command line as the OS gave it (`std::env::args_os()` after
+    /// the program name). An argument that is not UTF-8 (a path the OS allows) is recorded
+    /// lossily, with U+FFFD in place of each bad byte, and the manifest says so in
+    /// `command_lossy`.
+    pub fn commit_os_args(
+        self,
+        mut extra: Value,
+        args: &[std::ffi::OsString],
+    ) -> Result<Vec<PathBuf>> {
+        let command: Vec<String> = args
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        if args.iter().any(|a| a.to_str().is_none()) {
+            if extra.is_null() {
+                extra = json!({});
+            }
+            if let Some(m) = extra.as_object_mut() {
+                m.insert(
+                    "command_lossy".into(),
+                    "some arguments are not UTF-8: `command` shows U+FFFD in place of their bad \
+                     bytes"
+                        .into(),
+                );
+            }
+        }
+        self.commit(extra, &command)
     }
 
     /// Renames every staged file into place, writes `manifest.json` (the fields of `extra`, which
