@@ -15,8 +15,8 @@ pub const MAX_REPEAT: u64 = 100_000;
 pub struct Args {
     /// Game file (JSON; see docs/dgame.md, e.g. docs/examples/two_player_game.json).
     pub file: PathBuf,
-    /// Solve K times (1..=100000, and K times the flops of one solve at most 1e13) and report the
-    /// median wall time of one solve (gains and feedforward).
+    /// Solve K times (1..=100000; K times one solve's flops, with --stationary its iteration cap's,
+    /// at most 1e13) and report the median wall time of one solve.
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..=MAX_REPEAT))]
     pub repeat: Option<u64>,
     /// Print one JSON object (H0, u, x, costs, diagnostics, ...) instead of a summary.

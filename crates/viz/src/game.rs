@@ -12,8 +12,8 @@
 
 use dgame::json::{CertificateJson, SolutionFile};
 use dgame::{
-    Block, DgameError, Equilibrium, FeedbackCertificate, FeedbackSolution, FeedbackSolver, Game,
-    NashCertificate, Solution, Solver, StationaryFeedback,
+    Block, DgameError, Equilibrium, FeedbackCertificate, FeedbackSettings, FeedbackSolution,
+    FeedbackSolver, Game, NashCertificate, Solution, Solver, StationaryFeedback,
 };
 use std::fmt;
 
@@ -137,14 +137,14 @@ impl fmt::Display for SolveReport<'_> {
     }
 }
 
-/// Solves the game `k` times and returns the median wall time of one solve (s; gains and
-/// feedforward, [`dgame::Solver::solve`]): the middle time for odd `k`, the mean of the two middle
-/// ones for even `k`; `k = 0` gives NaN. The first error stops the timing.
-pub fn median_solve_seconds(solver: &mut Solver, k: u64) -> Result<f64, DgameError> {
+/// The median of `k` timed calls of `solve` (s): the middle time for odd `k`, the mean of the two
+/// middle ones for even `k`; `k = 0` gives NaN. The first error stops the timing. The one timing
+/// loop of every `--repeat`.
+fn median_seconds<E>(k: u64, mut solve: impl FnMut() -> Result<(), E>) -> Result<f64, E> {
     let mut times = Vec::with_capacity(usize::try_from(k).unwrap_or(0));
     for _ in 0..k {
         let t = std::time::Instant::now();
-        solver.solve()?;
+        solve()?;
         times.push(t.elapsed().as_secs_f64());
     }
     times.sort_by(f64::total_cmp);
@@ -156,21 +156,32 @@ pub fn median_solve_seconds(solver: &mut Solver, k: u64) -> Result<f64, DgameErr
     })
 }
 
-/// Solves the feedback game `k` times and returns the wall time of one solve (s,
-/// [`dgame::FeedbackSolver::solve`]) at index k / 2 of the sorted times (the upper median for even
-/// `k`); `k = 0` gives NaN. The first error stops the timing.
+/// Solves the game `k` times and returns the median wall time of one solve (s; gains and
+/// feedforward, [`dgame::Solver::solve`]; the median as [`median_seconds`]).
+pub fn median_solve_seconds(solver: &mut Solver, k: u64) -> Result<f64, DgameError> {
+    median_seconds(k, || solver.solve().map(|_| ()))
+}
+
+/// Solves the feedback game `k` times and returns the median wall time of one solve (s,
+/// [`dgame::FeedbackSolver::solve`]; the median as [`median_seconds`]).
 pub fn median_feedback_solve_seconds(
     solver: &mut FeedbackSolver,
     k: u64,
 ) -> Result<f64, DgameError> {
-    let mut times = Vec::with_capacity(usize::try_from(k).unwrap_or(0));
-    for _ in 0..k {
-        let t = std::time::Instant::now();
-        solver.solve()?;
-        times.push(t.elapsed().as_secs_f64());
-    }
-    times.sort_unstable_by(f64::total_cmp);
-    Ok(times.get(times.len() / 2).copied().unwrap_or(f64::NAN))
+    median_seconds(k, || solver.solve().map(|_| ()))
+}
+
+/// Computes the stationary feedback Nash equilibrium of `game` `k` times with `settings` and
+/// returns the median wall time of one solve (s, [`dgame::stationary_feedback_nash`]; the median
+/// as [`median_seconds`]).
+pub fn median_stationary_solve_seconds(
+    game: &Game,
+    settings: FeedbackSettings,
+    k: u64,
+) -> Result<f64, DgameError> {
+    median_seconds(k, || {
+        dgame::stationary_feedback_nash(game, settings).map(|_| ())
+    })
 }
 
 /// The timing line of `--repeat K` (microseconds, one decimal).
@@ -370,12 +381,14 @@ pub fn feedback_json(
 }
 
 /// The `--json` object of a stationary feedback solve: dgame's
-/// [`dgame::feedback::StationaryFile`], the certificate annotated by `verdict`.
+/// [`dgame::feedback::StationaryFile`], the certificate annotated by `verdict`, and with
+/// `--repeat K` the `timing` object.
 pub fn stationary_json(
     st: &StationaryFeedback,
     certificate: Result<&FeedbackCertificate, &DgameError>,
     verdict: &Verdict,
     tol: f64,
+    timing: Option<(u64, f64)>,
 ) -> Result<serde_json::Value, serde_json::Error> {
     use dgame::feedback::{FeedbackCertificateJson, StationaryFile};
     let mut out = StationaryFile::new(st, certificate.ok());
@@ -384,18 +397,23 @@ pub fn stationary_json(
     }
     let mut value = serde_json::to_value(&out)?;
     verdict.annotate(&mut value["certificate"], tol);
+    if let (serde_json::Value::Object(map), Some((k, med))) = (&mut value, timing) {
+        map.insert("timing".into(), timing_json(k, med));
+    }
     Ok(value)
 }
 
 /// The text of a stationary feedback solve, one line ended by a newline each: the game, the
 /// coupled Riccati iteration (steps, relative residual, closed-loop spectral radius), each
-/// player's gain size and largest |entry|, the certificate line and the verdict line.
+/// player's gain size and largest |entry|, the certificate line, the verdict line and, with
+/// `--repeat`, the timing line.
 pub fn stationary_text(
     name: &str,
     game: &Game,
     st: &StationaryFeedback,
     certificate: Result<&FeedbackCertificate, &DgameError>,
     verdict: &Verdict,
+    timing: Option<(u64, f64)>,
 ) -> String {
     let mut s = format!(
         "{name}: stationary feedback Nash equilibrium of {} players, n = {}\n",
@@ -418,7 +436,11 @@ pub fn stationary_text(
                 .fold(0.0_f64, |m, v| m.max(v.abs()))
         );
     }
-    s + &certificate_line(certificate) + "\n" + &verdict.line() + "\n"
+    s += &(certificate_line(certificate) + "\n" + &verdict.line() + "\n");
+    if let Some((k, med)) = timing {
+        s += &format!("{}\n", timing_line(k, med));
+    }
+    s
 }
 
 /// The text of a finite-horizon feedback solve, one line ended by a newline each: the game, its

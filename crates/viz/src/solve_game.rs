@@ -162,7 +162,8 @@ pub fn solve_game_file(
     let n = game.state_dim();
     let x0_given = x0.is_some();
     let x0 = x0.unwrap_or_else(|| vec![0.0; n]);
-    if let Some(k) = opts.repeat {
+    // A stationary solve's work is its iteration cap's (checked in `feedback`).
+    if let (Some(k), false) = (opts.repeat, opts.stationary) {
         let work = k as f64 * solve_flops(n, game.total_inputs(), game.players(), game.horizon());
         if work > MAX_REPEAT_FLOPS {
             return Err(SolveGameError::RepeatTooLarge { k, work });
@@ -258,6 +259,15 @@ fn feedback(
             }
             None => settings,
         };
+        // K repeated solves may do at most K times one solve's worst case (its iteration cap).
+        if let Some(k) = opts.repeat {
+            let per_solve =
+                settings.max_iterations as f64 * stationary_worst_iteration_flops(n, m, p);
+            let work = k as f64 * per_solve;
+            if work > MAX_REPEAT_FLOPS {
+                return Err(SolveGameError::RepeatTooLarge { k, work });
+            }
+        }
         let capped = match cap {
             Some(k) => format!(" (iterations capped at {k} by the work limit)"),
             None => String::new(),
@@ -265,13 +275,21 @@ fn feedback(
         let st = stationary_feedback_nash(&game, settings).map_err(step(format!(
             "the stationary feedback Nash equilibrium of {name}{capped}"
         )))?;
+        let timing = match opts.repeat {
+            Some(k) => Some((
+                k,
+                view::median_stationary_solve_seconds(&game, settings, k)
+                    .map_err(step("the stationary feedback Nash equilibrium"))?,
+            )),
+            None => None,
+        };
         let cert = certify_stationary(&game, &st, settings);
         let verdict = view::feedback_verdict(cert.as_ref(), tol);
         let stdout = if opts.json {
-            let value = view::stationary_json(&st, cert.as_ref(), &verdict, tol)?;
+            let value = view::stationary_json(&st, cert.as_ref(), &verdict, tol, timing)?;
             serde_json::to_string(&value)? + "\n"
         } else {
-            view::stationary_text(&name, &game, &st, cert.as_ref(), &verdict)
+            view::stationary_text(&name, &game, &st, cert.as_ref(), &verdict, timing)
         };
         return Ok(Solved {
             stdout,
@@ -335,14 +353,14 @@ pub enum OptionsError {
         "--no-decouple does not apply to --stationary (the stationary feedback solve is never split)"
     )]
     StationaryNoDecouple,
-    /// `--all-stages` or `--repeat` with `--stationary`.
-    #[error("--all-stages and --repeat do not apply to --stationary")]
-    StationaryStagesOrRepeat,
+    /// `--all-stages` with `--stationary` (a stationary solve has one gain per player, no stages).
+    #[error("--all-stages does not apply to --stationary (its gains are the same at every stage)")]
+    StationaryAllStages,
 }
 
 impl SolveOptions<'_> {
     /// Checks that the options combine: `stationary` needs `feedback` and takes neither
-    /// `no_decouple`, `all_stages` nor `repeat`.
+    /// `no_decouple` nor `all_stages`.
     ///
     /// # Errors
     /// [`OptionsError`]: the first combination that does not apply.
@@ -353,8 +371,8 @@ impl SolveOptions<'_> {
         if self.stationary && self.no_decouple {
             return Err(OptionsError::StationaryNoDecouple);
         }
-        if self.stationary && (self.all_stages || self.repeat.is_some()) {
-            return Err(OptionsError::StationaryStagesOrRepeat);
+        if self.stationary && self.all_stages {
+            return Err(OptionsError::StationaryAllStages);
         }
         Ok(())
     }
@@ -445,5 +463,56 @@ mod tests {
             e.to_string()
                 .starts_with("--repeat 18446744073709551615 would take")
         );
+    }
+
+    /// `--repeat K` with `--stationary`: the K solves are timed (text and JSON), the work limit is
+    /// the iteration cap's, and `--all-stages` is still refused.
+    #[test]
+    fn stationary_solves_repeat_within_their_work_limit() {
+        let file = example();
+        let st = SolveOptions {
+            feedback: true,
+            stationary: true,
+            repeat: Some(3),
+            ..opts(&file)
+        };
+        let s = solve_game_file(&st, &mut |_| {}).unwrap();
+        assert!(s.verdict.verified(), "{}", s.stdout);
+        let last = s.stdout.lines().last().unwrap();
+        assert!(
+            last.starts_with("median wall time of one solve over 3 solves: "),
+            "{}",
+            s.stdout
+        );
+        let json = SolveOptions { json: true, ..st };
+        let s = solve_game_file(&json, &mut |_| {}).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
+        assert_eq!(v["timing"]["repeat"], serde_json::json!(3));
+        assert!(v["timing"]["median_solve_seconds"].as_f64().unwrap() > 0.0);
+        // Without --repeat the output has no timing (as before).
+        let plain = SolveOptions {
+            repeat: None,
+            ..json
+        };
+        let s = solve_game_file(&plain, &mut |_| {}).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
+        assert!(v.get("timing").is_none());
+        let many = SolveOptions {
+            repeat: Some(u64::MAX),
+            ..st
+        };
+        let e = solve_game_file(&many, &mut |_| {}).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--repeat 18446744073709551615 would take"),
+            "{e}"
+        );
+        let stages = SolveOptions {
+            all_stages: true,
+            json: true,
+            repeat: None,
+            ..st
+        };
+        assert_eq!(stages.check(), Err(OptionsError::StationaryAllStages));
     }
 }
