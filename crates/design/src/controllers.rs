@@ -65,8 +65,9 @@ pub enum DesignError {
     /// the report's Nash solve of an LQR design, a gain of the wrong shape).
     #[error(transparent)]
     Gains(FleetDesignError),
-    /// A design whose `kind` was changed to Nash after [`Design::for_scenario`] computed an LQR:
-    /// it holds no rolling Nash controller.
+    /// A design whose `kind` was changed to Nash after [`Design::for_scenario`] computed an LQR,
+    /// asked for a controller that re-solves (`resolve` mode or reference preview): it holds no
+    /// rolling Nash controller (its fixed Nash gain serves `cached` mode).
     #[error(
         "rolling Nash design: this design holds no rolling Nash controller (it was computed for the LQR)"
     )]
@@ -155,9 +156,9 @@ pub struct Design {
     /// at the origin), the discrete model, the game, the rolling Nash and the LQR first-stage
     /// gains and their closed loops' spectral radii.
     pub gains: Arc<FleetGains>,
-    /// The first-stage gain of `kind` (`gains.nash_drone_order` or `gains.lqr`) as the
-    /// two-drone loop's 8 x 26 array, with `u - u_eq = -gain x_delta`.
-    gain: Arc<[[f64; NX]; NU]>,
+    /// The rolling Nash and the LQR first-stage gains (`gains.nash_drone_order`, `gains.lqr`) as
+    /// the two-drone loop's 8 x 26 arrays, with `u - u_eq = -gain x_delta`.
+    gain: [Arc<[[f64; NX]; NU]>; 2],
     /// The trim input u_eq (`gains.trim.u`) as the two-drone loop's array.
     u_eq: [f64; NU],
     /// The rolling Nash controller, its game solved once here; each run gets a copy.
@@ -238,10 +239,10 @@ impl Design {
             }
             other => DesignError::Gains(other),
         })?;
-        let gain = match c.kind {
-            ControllerKind::Nash => to_array(&gains.nash_drone_order),
-            ControllerKind::Lqr => to_array(&gains.lqr),
-        };
+        let gain = [
+            Arc::new(to_array(&gains.nash_drone_order)),
+            Arc::new(to_array(&gains.lqr)),
+        ];
         Ok(Self {
             kind: c.kind,
             u_eq: trim.u,
@@ -249,7 +250,7 @@ impl Design {
             horizon: c.horizon_steps,
             rhc,
             gains: Arc::new(gains),
-            gain: Arc::new(gain),
+            gain,
             nash,
         })
     }
@@ -257,7 +258,15 @@ impl Design {
     /// The first-stage gain of the scenario's controller as the two-drone loop's 8 x 26 array
     /// (`u - u_eq = -gain x_delta`): `gains.nash_drone_order` for Nash, `gains.lqr` for the LQR.
     pub fn gain(&self) -> &[[f64; NX]; NU] {
-        &self.gain
+        self.gain_of(self.kind)
+    }
+
+    /// The loop's array of `kind`'s first-stage gain.
+    fn gain_of(&self, kind: ControllerKind) -> &Arc<[[f64; NX]; NU]> {
+        match kind {
+            ControllerKind::Nash => &self.gain[0],
+            ControllerKind::Lqr => &self.gain[1],
+        }
     }
 
     /// Spectral radius of the discrete closed loop `A_d - B_ud gain` of the scenario's controller
@@ -285,27 +294,25 @@ impl Design {
         let fixed = |name: &'static str| LinearFeedback {
             name,
             u_eq: self.u_eq,
-            gain: Arc::clone(&self.gain),
+            gain: Arc::clone(self.gain_of(self.kind)),
         };
-        Ok(match (&self.nash, self.kind) {
-            (_, ControllerKind::Lqr) => {
+        let cached = self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview;
+        Ok(match (self.kind, &self.nash) {
+            (ControllerKind::Lqr, _) => {
                 Box::new(fixed(rollnash_scenario_file::ControllerChoice::Lqr.name()))
             }
-            // A Nash kind without its controller: the design was computed for the LQR.
-            (None, ControllerKind::Nash) => return Err(DesignError::NoController),
-            (_, ControllerKind::Nash)
-                if self.rhc.mode == SolveMode::Cached && !self.rhc.reference_preview =>
-            {
-                Box::new(fixed(
-                    rollnash_scenario_file::ControllerChoice::Nash {
-                        equilibrium: self.rhc.equilibrium,
-                    }
-                    .name(),
-                ))
-            }
-            (Some(nash), ControllerKind::Nash) => Box::new(NashAdapter::new(
+            // Every design holds the Nash first-stage gain, whichever kind it was computed for.
+            (ControllerKind::Nash, _) if cached => Box::new(fixed(
+                rollnash_scenario_file::ControllerChoice::Nash {
+                    equilibrium: self.rhc.equilibrium,
+                }
+                .name(),
+            )),
+            (ControllerKind::Nash, Some(nash)) => Box::new(NashAdapter::new(
                 nash.try_clone().map_err(DesignError::Nash)?,
             )),
+            // Re-solving needs the rolling controller, which only a Nash design builds.
+            (ControllerKind::Nash, None) => return Err(DesignError::NoController),
         })
     }
 }
@@ -405,7 +412,7 @@ pub fn plant_loop_spectral_radius(
     let model = scenario.plant_model()?;
     let (_, _, discrete) = design_point(&model, scenario.beta_rad(), scenario.f_s())
         .map_err(DesignError::PlantLinearize)?;
-    let gain = DMatrix::from_fn(NU, NX, |r, c| design.gain[r][c]);
+    let gain = DMatrix::from_fn(NU, NX, |r, c| design.gain()[r][c]);
     rollnash_linalg::spectral_radius("A_p - B_p gain", &(&discrete.a_d - &discrete.b_ud * &gain))
         .map_err(|error| DesignError::ClosedLoop {
             controller: "design controller on the plant model",

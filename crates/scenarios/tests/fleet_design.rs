@@ -219,3 +219,29 @@ fn q_scaling_reaches_the_n_drone_design() {
     assert!(eh < 1e-9 && ek < 1e-9, "{eh:e} {ek:e}");
     assert!(mh > 1e-3 && mk > 1e-3, "{mh:e} {mk:e}");
 }
+
+/// An LQR design turned into a Nash one runs the Nash first-stage gain it holds in `cached` mode,
+/// and asks for the rolling controller (which only a Nash design builds) to re-solve.
+#[test]
+fn a_design_serves_either_kind_in_cached_mode() {
+    use rollnash_scenarios::controllers::DesignError;
+    let mut s = paper_scenario1();
+    s.controller.mode = ControllerMode::Cached;
+    let nash = Design::for_scenario(&s).unwrap();
+    s.controller.kind = ControllerKind::Lqr;
+    let mut d = Design::for_scenario(&s).unwrap();
+    d.kind = ControllerKind::Nash;
+    let bits =
+        |g: &[[f64; 26]; 8]| -> Vec<u64> { g.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(bits(d.gain()), bits(nash.gain()));
+    assert_eq!(
+        d.spectral_radius().to_bits(),
+        nash.spectral_radius().to_bits()
+    );
+    assert_eq!(d.controller().unwrap().name(), "nash");
+    d.rhc = d.rhc.with_mode(rollnash_rhc::SolveMode::Resolve);
+    assert!(matches!(
+        d.controller().err(),
+        Some(DesignError::NoController)
+    ));
+}
