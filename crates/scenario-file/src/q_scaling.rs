@@ -104,9 +104,6 @@ impl BlockScaling {
             f[2 * c] = v;
             f[2 * c + 1] = v;
         };
-        for c in 0..3 {
-            set(c, self.position);
-        }
         for j in 0..drones {
             let a = lay.attitude(j);
             let att = if j + 1 == own {
@@ -121,8 +118,9 @@ impl BlockScaling {
             set(k, self.cables);
             set(k + 1, self.cables);
         }
-        // The position block's rates are `velocity`.
+        // Drone 1's position (coordinates 0..3) and its rates.
         for c in 0..3 {
+            f[2 * c] = self.position;
             f[2 * c + 1] = self.velocity;
         }
         f
