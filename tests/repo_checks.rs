@@ -332,17 +332,12 @@ fn machine_path_and_issue_check_finds_them() {
     }
 }
 
-/// The size a thin `xtask/src` should have (every file, tests included): xtask is the command
-/// line, each subcommand module parsing and checking its flags, calling a library, printing and
+/// The size a thin `xtask/src` may have (every file, tests included): xtask is the command line,
+/// each subcommand module parsing and checking its flags, calling a library, printing and
 /// committing its output set; reports, tables and run loops belong to the library crates.
-const XTASK_TARGET_LINES: usize = 1_500;
+const XTASK_MAX_LINES: usize = 1_500;
 
-/// The ceiling `xtask/src` may not grow above while it is still over [`XTASK_TARGET_LINES`]: its
-/// size when the last library move landed. Lower it with every move, down to the target.
-const XTASK_CEILING_LINES: usize = 1_705;
-
-/// xtask does not grow: its source is at most [`XTASK_CEILING_LINES`] lines (a ratchet towards
-/// [`XTASK_TARGET_LINES`]).
+/// xtask stays thin: its source is at most [`XTASK_MAX_LINES`] lines.
 #[test]
 fn xtask_does_not_grow() {
     let mut files = Vec::new();
@@ -352,10 +347,9 @@ fn xtask_does_not_grow() {
         .map(|f| std::fs::read_to_string(f).expect("source").lines().count())
         .sum();
     assert!(
-        lines <= XTASK_CEILING_LINES,
-        "xtask/src holds {lines} lines of Rust, over its ceiling of {XTASK_CEILING_LINES} (the \
-         target is {XTASK_TARGET_LINES}): move what is not flag parsing, printing or committing \
-         an output set into a library crate"
+        lines <= XTASK_MAX_LINES,
+        "xtask/src holds {lines} lines of Rust, over its limit of {XTASK_MAX_LINES}: move what \
+         is not flag parsing, printing or committing an output set into a library crate"
     );
 }
 

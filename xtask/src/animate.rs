@@ -50,12 +50,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     if png {
         let t = animate::frame_time(&runs[0], &args.runs[0], args.at)?;
-        // Drawn into a scratch directory, then written by the checked writer (a temporary name
-        // and a rename, the usual permissions).
-        let scratch = tempfile::tempdir()?;
-        let tmp = scratch.path().join("frame.png");
-        animate::write_frame_png(&runs, t, &tmp)?;
-        outdir::write_file(&out, std::fs::read(&tmp)?)?;
+        outdir::write_file(&out, animate::frame_png(&runs, t)?)?;
         println!(
             "animate: frame at t = {t:.2} s written to {} ({:.2} s)",
             out.display(),

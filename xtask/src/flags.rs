@@ -6,6 +6,17 @@ use anyhow::Context;
 use rollnash_model::ModelParams;
 use std::path::Path;
 
+/// `--drones` checked (2..=16), then the `--params` file read ([`read_params`]), or Table 1.
+pub(crate) fn model_params(
+    drones: Option<usize>,
+    path: Option<&Path>,
+) -> anyhow::Result<ModelParams> {
+    if let Some(n) = drones {
+        rollnash_scenarios::limits::check_drones(n)?;
+    }
+    path.map_or_else(|| Ok(ModelParams::default()), read_params)
+}
+
 /// Reads and validates a `--params` file of either form; the error names the file.
 pub(crate) fn read_params(path: &Path) -> anyhow::Result<ModelParams> {
     ModelParams::from_path(path).with_context(|| format!("reading --params {}", path.display()))

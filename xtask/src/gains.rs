@@ -3,9 +3,8 @@
 //! file (README, "What else you can run"). The designs, the weight and coalition syntaxes and the
 //! text and JSON are `rollnash_scenarios::gains_report`'s; this module checks the flags and prints.
 
-use rollnash_model::ModelParams;
-use rollnash_scenarios::gains_report::{self as report, paper_gains};
-use rollnash_scenarios::limits::{check_drones, check_finite_flag, check_weight_flag};
+use rollnash_scenarios::gains_report::GainsRequest;
+use rollnash_scenarios::limits::{check_finite_flag, check_weight_flag};
 
 /// Arguments of `cargo xtask gains`.
 #[derive(clap::Args)]
@@ -62,54 +61,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         check_weight_flag("--rho-w2", x)?;
     }
     check_finite_flag("--alpha-f", args.alpha_f)?;
-    if let Some(n) = args.drones {
-        check_drones(n)?;
-    }
-    let params = match &args.params {
-        Some(p) => crate::flags::read_params(p)?,
-        None => ModelParams::default(),
-    };
+    let params = crate::flags::model_params(args.drones, args.params.as_deref())?;
     let n = args.drones.unwrap_or(params.drones());
     // A `drones` file and --drones must agree; checked before the weights, which are per drone.
     let fleet_params = crate::flags::fleet_params(&params, Some(n), args.params.as_deref())?;
-    let rho = report::rho_list(n, args.rho_w1, args.rho_w2, &args.rho_w)
-        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
-    let coalitions = report::parse_coalitions(&args.coalition)
-        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
-    let file = args.params.as_ref().map(|p| p.display().to_string());
-    let label = report::params_label(file.as_deref());
-    let two_drone = match params {
-        ModelParams::TwoDrone(p) if n == 2 && coalitions.is_empty() => p,
-        params => {
-            if args.export_game.is_some() {
-                return Err(report::GainsFlagError::ExportGameNotTwoDrone.into());
-            }
-            let drones_file = file
-                .as_deref()
-                .filter(|_| matches!(params, ModelParams::Fleet(_)));
-            let label = report::fleet_label(n, drones_file, &label);
-            let (alpha_f, eq) = (args.alpha_f, args.equilibrium);
-            let p = &fleet_params;
-            let out =
-                report::fleet_gains_output(p, alpha_f, rho, coalitions, eq, &label, args.json)?;
-            print!("{out}");
-            return Ok(());
-        }
+    let request = GainsRequest {
+        rho_w1: args.rho_w1,
+        rho_w2: args.rho_w2,
+        rho_w: &args.rho_w,
+        coalition: &args.coalition,
+        alpha_f_deg: args.alpha_f,
+        equilibrium: args.equilibrium,
+        json: args.json,
+        export_game: args.export_game.as_deref(),
     };
-    if let Some(path) = &args.export_game {
-        crate::outdir::check_file("--export-game", path)?;
-    }
-    let params = args.params.is_some().then_some(two_drone);
-    let g = paper_gains(params, args.alpha_f, rho[0], rho[1], args.equilibrium)?;
-    if let Some(path) = &args.export_game {
-        let text = serde_json::to_string(&g.game_file(&label)?)?;
-        crate::outdir::write_file(path, text + "\n")?;
+    let file = args.params.as_ref().map(|p| p.display().to_string());
+    let out = (request.run(&params, &fleet_params, file.as_deref()))
+        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
+    if let Some(path) = out.wrote {
         eprintln!("wrote {}", path.display());
     }
-    if args.json {
-        println!("{}", serde_json::to_string(&g.json())?);
-    } else {
-        print!("{}", g.text(&label));
-    }
+    print!("{}", out.stdout);
     Ok(())
 }

@@ -6,7 +6,7 @@
 
 use rollnash_linearize::report::{FleetReport, Report};
 use rollnash_model::ModelParams;
-use rollnash_scenarios::limits::{check_beta_flag, check_drones, check_finite_flag, check_fs_flag};
+use rollnash_scenarios::limits::{check_beta_flag, check_finite_flag, check_fs_flag};
 use std::path::PathBuf;
 
 /// Arguments of `cargo xtask linearize`.
@@ -47,13 +47,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(fs) = args.fs {
         check_fs_flag(fs)?;
     }
-    if let Some(n) = args.drones {
-        check_drones(n)?;
-    }
-    let mut params = match &args.params {
-        Some(p) => crate::flags::read_params(p)?,
-        None => ModelParams::default(),
-    };
+    let mut params = crate::flags::model_params(args.drones, args.params.as_deref())?;
     if let Some(fs) = args.fs {
         params.set_f_s(fs);
     }
@@ -71,21 +65,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             print!("{}", report.summary(&source)?);
         }
         params => {
-            let regular = matches!(params, ModelParams::TwoDrone(_));
+            let how = match params {
+                ModelParams::TwoDrone(_) => "regular formation",
+                ModelParams::Fleet(_) => "its `drones` array",
+            };
             let fleet = crate::flags::fleet_params(&params, args.drones, args.params.as_deref())?;
             let report = FleetReport::compute(fleet, args.alpha_f, args.beta)?;
             if args.json {
                 println!("{}", serde_json::to_string(&report.to_json())?);
-            } else if regular {
-                print!(
-                    "{}",
-                    report.summary(&format!("{source} (regular formation)"))?
-                );
             } else {
-                print!(
-                    "{}",
-                    report.summary(&format!("{source} (its `drones` array)"))?
-                );
+                print!("{}", report.summary(&format!("{source} ({how})"))?);
             }
         }
     }

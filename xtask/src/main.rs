@@ -98,20 +98,19 @@ fn equilibrium_parser()
         .try_map(|name| name.parse::<rollnash_rhc::InformationStructure>())
 }
 
+/// `rel` inside the repository (xtask lives one level below its root): where the default specs,
+/// scenarios and golden files are, whatever directory the command runs in.
+fn repo_path(rel: &str) -> std::path::PathBuf {
+    let xtask = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    xtask.parent().unwrap_or(xtask).join(rel)
+}
+
 /// A usage error that the argument parser cannot see (a malformed value of a flag parsed by the
 /// subcommand, such as `--rho-w 1=`, or a combination of flags that does not apply): the process
 /// exits with [`status::USAGE`], as for clap's own usage errors.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct Usage(pub String);
-
-/// Returns early from a subcommand with a [`Usage`] error (exit status 2).
-#[macro_export]
-macro_rules! usage {
-    ($($arg:tt)*) => {
-        return Err(anyhow::Error::new($crate::Usage(format!($($arg)*))))
-    };
-}
 
 /// A library error as a [`Usage`] error (exit status 2) when it is a malformed flag value
 /// (`usage`, the error's `is_usage()`), else as an ordinary error.
@@ -131,6 +130,11 @@ where
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct Flagged(pub String);
+
+/// `Ok` for a clean result, else a [`Flagged`] error with the flag's line.
+fn flagged(flag: Option<String>) -> anyhow::Result<()> {
+    flag.map_or(Ok(()), |f| Err(Flagged(f).into()))
+}
 
 fn main() -> ExitCode {
     // Writing to a closed pipe (`cargo xtask linearize | head -1`) ends the process quietly by

@@ -6,7 +6,7 @@ use rollnash_scenarios::fleet_scenario::{
     multi_drone_flag, multi_drone_markdown, multi_drone_star_runs, multi_drone_table,
 };
 use rollnash_viz::figures::{MULTI_DRONE_FIGURE_FILES, multi_drone_star};
-use rollnash_viz::staging::stage_study;
+use rollnash_viz::staging::StudySet;
 
 /// Arguments of `cargo xtask multi-drone`.
 #[derive(clap::Args)]
@@ -27,27 +27,21 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let drones = rollnash_scenarios::limits::parse_drone_counts(&args.drones)
         .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
-    const TABLE: &str = "table.md";
-    const ROWS: &str = "rows.json";
-    let mut planned = vec![TABLE, ROWS];
-    planned.extend(MULTI_DRONE_FIGURE_FILES);
     // --out is checked before any run.
-    let no_inputs: [&std::path::Path; 0] = [];
-    let out = (args.out.as_ref())
-        .map(|dir| crate::outdir::prepare(dir, &no_inputs, &planned))
+    let names = ["table.md", "rows.json"];
+    let out = (args.out.as_deref())
+        .map(|dir| StudySet::prepare(dir, &[], names, &MULTI_DRONE_FIGURE_FILES))
         .transpose()?;
     let rows = multi_drone_table(&drones)?;
-    if let (Some(mut o), Some(dir)) = (out, &args.out) {
-        let (md, json) = (
-            multi_drone_markdown(&rows),
-            serde_json::to_string_pretty(&rows)? + "\n",
-        );
+    if let Some(set) = out {
         let star = multi_drone_star_runs(&rows);
-        stage_study(&mut o, dir, [TABLE, ROWS], &md, &json, |t| {
+        let o = set.stage(&multi_drone_markdown(&rows), &rows, |t| {
             multi_drone_star(t, &star)
         })?;
-        let fields = serde_json::json!({"table": "multi-drone", "drones": drones});
-        crate::outdir::commit(o, fields)?;
+        crate::outdir::commit(
+            o,
+            serde_json::json!({"table": "multi-drone", "drones": drones}),
+        )?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&rows)?);
@@ -55,8 +49,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", multi_drone_markdown(&rows));
     }
     // A slack cable or a diverged run is a result, printed in the table, and flagged (status 3).
-    match multi_drone_flag(&rows) {
-        Some(f) => Err(crate::Flagged(f).into()),
-        None => Ok(()),
-    }
+    crate::flagged(multi_drone_flag(&rows))
 }

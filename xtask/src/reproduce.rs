@@ -6,13 +6,11 @@
 
 use crate::outdir;
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rollnash_scenarios::config::ControllerMode;
 use rollnash_scenarios::paper::{DesignSet, run_table2_with};
 use rollnash_validate::paper;
-use rollnash_viz::paper_set;
+use rollnash_viz::paper_set::{self, GoldenPlan};
 use rollnash_viz::report::{INDEX, STAR_ANIMATION};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -55,70 +53,38 @@ pub struct Args {
     no_figures: bool,
 }
 
-fn workspace_root() -> PathBuf {
-    // xtask lives one level below the workspace root.
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."))
-}
-
-fn progress(len: u64) -> ProgressBar {
-    let hidden = std::env::var_os("CI").is_some() || !std::io::stderr().is_terminal();
-    let bar = ProgressBar::with_draw_target(
-        Some(len),
-        if hidden {
-            ProgressDrawTarget::hidden()
-        } else {
-            ProgressDrawTarget::stderr()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}: {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
-}
+/// The progress bar of the four runs.
+const BAR: &str = "{bar:30} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}: {msg}";
 
 /// Runs `cargo xtask reproduce-paper`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let mode = args.mode;
     let feedback = args.equilibrium == rollnash_rhc::InformationStructure::Feedback;
-    if feedback && args.bless {
-        anyhow::bail!(
-            "--bless rewrites the golden open-loop Table 2: not with --equilibrium feedback"
-        );
-    }
-    // Checked before any run: a design that is not the paper's scenarios with other weights.
-    let designs = DesignSet::from_flag(&args.design, &workspace_root().join("scenarios"))?;
-    let golden = paper_set::golden_file(&args.design);
-    if args.bless && golden.is_none() {
-        anyhow::bail!(
-            "--bless: --design {} has no golden file (only paper and tuned have one)",
-            args.design
-        );
-    }
-    let golden_rel = golden.unwrap_or(paper_set::GOLDEN);
+    let root = crate::repo_path("");
+    // Checked before any run: --bless where it cannot apply, a design that is not the paper's
+    // scenarios with other weights.
+    let golden = GoldenPlan::new(&args.design, feedback, args.bless, &root)?;
+    let designs = DesignSet::from_flag(&args.design, &root.join("scenarios"))?;
     let mut planned = paper::output_files(!args.no_figures, args.equilibrium);
     planned.extend([INDEX, STAR_ANIMATION].map(String::from));
-    let golden_path = workspace_root().join(golden_rel);
-    let mut inputs: Vec<&Path> = vec![golden_path.as_path()];
+    let mut inputs: Vec<&Path> = vec![golden.path.as_path()];
     inputs.extend(designs.files.iter().map(PathBuf::as_path));
     // Checked before any run: a bad --out fails at once, not after the simulations.
     let mut out = outdir::prepare(&args.out, &inputs, &planned)?;
     if let Some(line) = paper_set::design_line(&designs) {
         println!("{line}");
     }
-    let bar = progress(4);
+    let bar = crate::progress::Bar::new(BAR);
+    bar.restart(4, 0, String::new());
     let (table, results) = run_table2_with(&designs, mode, args.equilibrium, |label| {
-        bar.set_message(label.to_string());
-        bar.inc(1);
+        bar.with(|b| {
+            b.set_message(label.to_string());
+            b.inc(1);
+        });
     })
     .context("running the paper's scenarios")?;
-    bar.finish_and_clear();
+    bar.with(|b| b.finish_and_clear());
     let compute_s = start.elapsed().as_secs_f64();
 
     let staged_runs = paper_set::stage_runs(&mut out, &table, &results)?;
@@ -128,47 +94,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     paper_set::stage_figures_and_report(
         &mut out, &args.out, &table, &results, runs, figures, note,
     )?;
-    let fields = serde_json::json!({
-        "table": "paper Table 2",
-        "mode": format!("{mode:?}"),
-        "equilibrium": args.equilibrium.name(),
-        "design": designs.name,
-    });
+    let fields = paper_set::manifest_fields(mode, args.equilibrium, &designs.name);
     outdir::commit(out, fields)?;
     let mut problems = paper::flagged_runs(&results);
 
-    if args.bless {
-        outdir::check_file("--bless", &golden_path)?;
-        outdir::write_file(
-            &golden_path,
-            serde_json::to_string_pretty(&table.without_timing())? + "\n",
-        )?;
-        println!("blessed {}", golden_path.display());
-    } else if feedback {
-        println!("golden check: not run ({golden_rel} holds the open-loop table)");
-    } else if golden.is_none() {
-        println!(
-            "golden check: not run (no golden file for --design {})",
-            args.design
-        );
-    } else if let Some(check) = paper_set::golden_check(&table, &golden_path, golden_rel)? {
-        for d in &check.mismatches {
-            eprintln!("golden mismatch: {d}");
-        }
-        match check.problem() {
-            Some(p) => problems.push(p),
-            None => println!("{}", check.agreed()),
-        }
-    }
+    let step = golden.finish(&table)?;
+    step.stderr.iter().for_each(|line| eprintln!("{line}"));
+    step.stdout.iter().for_each(|line| println!("{line}"));
+    problems.extend(step.problem);
     println!(
         "wrote {} (table2.json, table2.md, runs, figures) in {:.2} s (runs {:.2} s)",
         args.out.display(),
         start.elapsed().as_secs_f64(),
         compute_s
     );
-    if problems.is_empty() {
-        Ok(())
-    } else {
-        Err(crate::Flagged(problems.join("; ")).into())
-    }
+    crate::flagged((!problems.is_empty()).then(|| problems.join("; ")))
 }

@@ -5,16 +5,14 @@
 //! the results only. The delay flags are checked first (`rollnash_scenarios::limits`): a value
 //! that is not a whole number is a usage error (exit 2), one over its limit an error (exit 1).
 
-use rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY;
-use rollnash_scenarios::limits::parse_samples_flag;
 use rollnash_scenarios::robustness::gust_response_text;
 use rollnash_scenarios::robustness_study::{
     StudyPlan, StudyProgress, load_gust_scenario, run_study,
 };
 use rollnash_viz::figures::{GUST_FIGURE_FILES, gust_response};
-use rollnash_viz::staging::stage_study;
+use rollnash_viz::staging::StudySet;
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `cargo xtask robustness`.
 #[derive(clap::Args)]
@@ -42,47 +40,24 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let max_delay = parse_samples_flag(
-        "--max-delay",
-        &args.max_delay,
-        MAX_MARGIN_DELAY,
-        "rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY",
-    )
-    .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
-    let gust_delay = parse_samples_flag(
-        "--gust-delay",
-        &args.gust_delay,
-        rollnash_scenarios::practical::MAX_DELAY_SAMPLES,
-        "MAX_DELAY_SAMPLES",
-    )
-    .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
+    let plan = StudyPlan::from_flags(&args.max_delay, &args.gust_delay)
+        .map_err(|e| crate::usage_or_error(e.is_usage(), e))?;
     let file = &args.gust;
     let gust = load_gust_scenario(file)?;
-    const TABLE: &str = "margins.md";
-    const ROWS: &str = "margins.json";
-    let mut planned = vec![TABLE, ROWS];
-    planned.extend(GUST_FIGURE_FILES);
-    let inputs: Vec<&Path> = vec![file.as_path()];
-    let out = (args.out.as_ref())
-        .map(|dir| crate::outdir::prepare(dir, &inputs, &planned))
+    let names = ["margins.md", "margins.json"];
+    let out = (args.out.as_deref())
+        .map(|dir| StudySet::prepare(dir, &[file.as_path()], names, &GUST_FIGURE_FILES))
         .transpose()?;
     let paper = rollnash_scenarios::paper_scenario1();
     // The work, said before it starts.
-    let plan = StudyPlan {
-        max_delay,
-        gust_delay,
-    };
     eprintln!("{}", plan.line(&gust));
     let mut progress = StudyProgress::new(&plan);
     let study = run_study(plan, &paper, &gust, &mut |what| {
         eprintln!("{}", progress.step(what))
     })?;
     let (rows, table, runs) = (&study.rows, &study.table, &study.runs);
-    if let (Some(mut o), Some(dir)) = (out, &args.out) {
-        let json = serde_json::to_string_pretty(rows)? + "\n";
-        stage_study(&mut o, dir, [TABLE, ROWS], table, &json, |t| {
-            gust_response(t, runs)
-        })?;
+    if let Some(set) = out {
+        let o = set.stage(table, rows, |t| gust_response(t, runs))?;
         let fields = json!({"table": "robustness", "gust": file.display().to_string()});
         crate::outdir::commit(o, fields)?;
     }

@@ -47,8 +47,8 @@ pub struct Args {
     /// Override how the controller follows the scenario's schedule (N-drone scenarios): fixed
     /// (designed at t = 0), frozen (the design at the current scheduled point) or ltv (the rolling
     /// game, or finite-horizon LQR, over the scheduled models of the horizon).
-    #[arg(long, value_enum)]
-    adaptation: Option<AdaptationArg>,
+    #[arg(long, value_parser = adaptation_parser())]
+    adaptation: Option<Adaptation>,
     /// Replace the generated disturbance by a recorded one (header t,Fx,Fy,Fz; one row per sample).
     #[arg(long)]
     disturbance_csv: Option<PathBuf>,
@@ -64,28 +64,23 @@ pub struct Args {
 fn controller_parser() -> impl clap::builder::TypedValueParser<Value = ControllerChoice> {
     use clap::builder::TypedValueParser as _;
     let values = ControllerChoice::ALL.map(|c| {
-        let help = match c {
-            ControllerChoice::NASH => {
-                "Rolling Nash (the scenario's equilibrium, or --equilibrium's)"
-            }
-            ControllerChoice::Lqr => "The LQR baseline",
-            ControllerChoice::NASH_FEEDBACK => "Rolling feedback Nash",
-            // A controller added to the type: listed under its name alone until it has a line.
-            _ => "",
-        };
         clap::builder::PossibleValue::new(c.name())
             .aliases(c.aliases().iter().copied())
-            .help(help)
+            .help(c.description())
     });
     clap::builder::PossibleValuesParser::new(values)
         .try_map(|name| name.parse::<ControllerChoice>())
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum AdaptationArg {
-    Fixed,
-    Frozen,
-    Ltv,
+/// The `--adaptation` parser: the names of [`Adaptation`].
+fn adaptation_parser() -> impl clap::builder::TypedValueParser<Value = Adaptation> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(Adaptation::ALL.map(Adaptation::name)).map(|name| {
+        Adaptation::ALL
+            .into_iter()
+            .find(|a| a.name() == name)
+            .unwrap_or_default()
+    })
 }
 
 /// The scenario of each listed controller (the scenario's own without a list), validated, with
@@ -97,11 +92,7 @@ fn variants(args: &Args) -> anyhow::Result<Vec<Scenario>> {
         rho_w1: args.rho_w1,
         rho_w2: args.rho_w2,
         mode: args.mode,
-        adaptation: args.adaptation.map(|a| match a {
-            AdaptationArg::Fixed => Adaptation::Fixed,
-            AdaptationArg::Frozen => Adaptation::Frozen,
-            AdaptationArg::Ltv => Adaptation::Ltv,
-        }),
+        adaptation: args.adaptation,
         disturbance_csv: args.disturbance_csv.clone(),
         equilibrium: args.equilibrium,
     };
@@ -137,10 +128,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("{}", run.summary);
     let end = finish_single(&args.out, &run.what, run.flag, report);
     println!("{}", end.written);
-    match end.flag {
-        Some(f) => Err(crate::Flagged(f).into()),
-        None => Ok(()),
-    }
+    crate::flagged(end.flag)
 }
 
 /// Several controllers' runs of one scenario: each in `dir/{controller}/`, then the comparison
@@ -159,13 +147,6 @@ fn compare(
     let c = stage_comparison(variants, files, &mut out, &mut |line| println!("{line}"))?;
     outdir::commit(out, c.fields())?;
     println!("\n{}", c.markdown);
-    println!(
-        "wrote {}/{{{}}}/trajectory.csv and metrics.json, comparison.md, comparison.csv and manifest.json",
-        dir.display(),
-        c.names.join(",")
-    );
-    match c.flag(dir) {
-        Some(f) => Err(crate::Flagged(f).into()),
-        None => Ok(()),
-    }
+    println!("{}", c.written(dir));
+    crate::flagged(c.flag(dir))
 }

@@ -37,8 +37,8 @@ pub struct Args {
     #[arg(long, value_name = "TOL", default_value = "1e-8", value_parser = parse_certificate_tol)]
     pub certificate_tol: f64,
     /// Solve the full recursion even when the game splits into independent sub-games
-    /// (docs/dgame.md, "Decoupled games"); for comparing the two. Open-loop and finite-horizon
-    /// feedback (the stationary solve is never split).
+    /// (docs/dgame.md, "Decoupled games"); for comparing the two. Every solve, the stationary
+    /// one included.
     #[arg(long)]
     pub no_decouple: bool,
     /// The information structure: `open-loop` (default; every player knows x0 only) or
@@ -72,8 +72,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     opts.check().map_err(|e| crate::Usage(e.to_string()))?;
     let solved = solve_game_file(&opts, &mut |line| eprintln!("{line}"))?;
     print!("{}", solved.stdout);
-    match solved.flag() {
-        Some(f) => Err(crate::Flagged(f).into()),
-        None => Ok(()),
-    }
+    crate::flagged(solved.flag())
 }

@@ -4,12 +4,11 @@
 //! `rollnash_viz::figures`'.
 
 use anyhow::Context;
-use rollnash_scenarios::Scenario;
 use rollnash_scenarios::time_varying::{
-    schedule_table, schedule_variants, time_varying_flag, time_varying_markdown, turns_formation,
+    load_study, schedule_table, time_varying_flag, time_varying_markdown, turns_formation,
 };
 use rollnash_viz::figures::{time_varying_figure, time_varying_figure_files};
-use rollnash_viz::staging::stage_study;
+use rollnash_viz::staging::StudySet;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `cargo xtask time-varying`.
@@ -37,33 +36,21 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let file = &args.scenario;
-    let scenario =
-        Scenario::from_path(file).with_context(|| format!("loading {}", file.display()))?;
     // Every row's scenario and the CSV files are checked before --out is touched and before any
     // run, so that a bad input costs nothing and writes nothing.
-    schedule_variants(&scenario)
-        .with_context(|| format!("{}: not a time-varying scenario", file.display()))?;
-    scenario
-        .check_files()
-        .with_context(|| format!("loading {}", file.display()))?;
-    const TABLE: &str = "table.md";
-    const ROWS: &str = "rows.json";
+    let scenario = load_study(file)?;
     // The turning formation's figure when the plant turns, the pickup's otherwise.
     let turning = turns_formation(&scenario);
-    let mut planned = vec![TABLE, ROWS];
-    planned.extend(time_varying_figure_files(turning));
+    let figures = time_varying_figure_files(turning);
     let mut inputs: Vec<&Path> = vec![file.as_path()];
     inputs.extend(scenario.file_paths());
-    let out = (args.out.as_ref())
-        .map(|dir| crate::outdir::prepare(dir, &inputs, &planned))
+    let names = ["table.md", "rows.json"];
+    let out = (args.out.as_deref())
+        .map(|dir| StudySet::prepare(dir, &inputs, names, &figures))
         .transpose()?;
     let rows = schedule_table(&scenario).with_context(|| format!("running {}", file.display()))?;
-    if let (Some(mut o), Some(dir)) = (out, &args.out) {
-        let (md, json) = (
-            time_varying_markdown(&rows),
-            serde_json::to_string_pretty(&rows)? + "\n",
-        );
-        stage_study(&mut o, dir, [TABLE, ROWS], &md, &json, |tmp| {
+    if let Some(set) = out {
+        let o = set.stage(&time_varying_markdown(&rows), &rows, |tmp| {
             time_varying_figure(tmp, &rows, turning)
         })?;
         let fields = serde_json::json!({
@@ -79,8 +66,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", time_varying_markdown(&rows));
     }
     // A slack cable or a diverged run is a result, printed in the table, and flagged (status 3).
-    match time_varying_flag(&rows, file) {
-        Some(f) => Err(crate::Flagged(f).into()),
-        None => Ok(()),
-    }
+    crate::flagged(time_varying_flag(&rows, file))
 }

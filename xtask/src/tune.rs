@@ -5,12 +5,10 @@
 //! flags, draws the progress bar, prints and commits.
 
 use crate::outdir;
-use anyhow::bail;
 use rollnash_tune::records::{self, Checkpoint};
 use rollnash_tune::run as tune_run;
 use rollnash_tune::spec::TuneSpec;
 use rollnash_validate::Shard;
-use rollnash_validate::limits::MAX_THREADS;
 use std::path::{Path, PathBuf};
 
 /// `cargo xtask tune`.
@@ -46,10 +44,8 @@ const BAR: &str = "{msg:>11} [{elapsed_precise}] {wide_bar} {pos}/{len} designs 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let spec = TuneSpec::from_path(&a.spec)?;
+    rollnash_validate::limits::check_threads(a.threads)?;
     if let Some(t) = a.threads {
-        if t == 0 || t > MAX_THREADS {
-            bail!("--threads {t}: must be 1..={MAX_THREADS}");
-        }
         // A pool built already (a second call) keeps its size: the error is ignored on purpose.
         let _ = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
@@ -104,8 +100,5 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         a.out.display(),
         started.elapsed().as_secs_f64()
     );
-    if let Some(f) = flagged {
-        return Err(crate::Flagged(f).into());
-    }
-    Ok(())
+    crate::flagged(flagged)
 }

@@ -4,9 +4,9 @@
 //! arguments, checks `--out` first, draws the progress bars, commits the set and prints.
 
 use crate::outdir::{self, MANIFEST, OutDir};
-use anyhow::Context;
 use rollnash_validate::exec;
 use rollnash_validate::manifest::{self, Manifest, RUNS_FILE, SUMMARY_FILES};
+use rollnash_validate::outputs::MatrixPlan;
 use rollnash_validate::{Shard, Spec, outputs};
 use rollnash_viz::validate_set;
 use std::path::{Path, PathBuf};
@@ -66,10 +66,6 @@ struct MergeArgs {
     no_plots: bool,
 }
 
-fn repo_path(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.cmd {
@@ -84,65 +80,38 @@ const BAR: &str = "{msg:>8} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec
 fn run_cmd(a: RunArgs) -> anyhow::Result<()> {
     let path = match (&a.spec, a.quick) {
         (Some(p), _) => p.clone(),
-        (None, true) => repo_path("validation/quick.toml"),
-        (None, false) => repo_path("validation/default.toml"),
+        (None, true) => crate::repo_path("validation/quick.toml"),
+        (None, false) => crate::repo_path("validation/default.toml"),
     };
-    let (spec, text) = outputs::read_spec(&path)?;
-    let origin = path.display().to_string();
+    let plan = MatrixPlan::read(&path, a.shard.unwrap_or(Shard::ALL))?;
+    let (spec, origin) = (&plan.spec, plan.origin());
     rollnash_validate::limits::check_threads(a.threads)?;
-    let shard = a.shard.unwrap_or(Shard::ALL);
-    // Bounded: validation limited the run count to MAX_RUNS.
-    let all = spec.expand();
-    let runs = shard.runs(&all);
-    eprintln!(
-        "validate: spec `{}` ({}), {} runs in the matrix, {} in shard {shard}",
-        spec.name,
-        path.display(),
-        all.len(),
-        runs.len()
-    );
+    eprintln!("{}", plan.header_line());
     // Every [scenarios] entry loads (used or not), and every block's drone counts, coalitions,
     // adaptations and schedule values fit its scenarios, before anything else happens.
-    outputs::check_scenarios(&spec, &origin)?;
+    outputs::check_scenarios(spec, &origin)?;
     if a.dry_run {
-        for p in &runs {
-            println!("{}\t{}\t{}", p.id, p.blocks.join("+"), p.key);
-        }
+        plan.dry_run_lines().for_each(|line| println!("{line}"));
         return Ok(());
     }
-    let whole = shard == Shard::ALL;
-    let inputs = outputs::run_inputs(&path, &spec);
-    let mut planned = manifest::output_files(&spec, whole, !a.no_plots);
+    let inputs = outputs::run_inputs(&path, spec);
+    let mut planned = manifest::output_files(spec, plan.whole(), !a.no_plots);
     planned.insert(1, MANIFEST.into());
     planned.push(rollnash_viz::report::INDEX.into());
     let mut dir = outdir::prepare(&a.out, &inputs, &planned)?;
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = a.threads {
-            b = b.num_threads(t);
-        }
-        b.build().context("cannot start the thread pool")?
-    };
-    let threads = pool.current_num_threads();
-    let (records, stats) = pool
-        .install(|| exec::execute(&spec, &runs, &crate::progress::Bar::new(BAR)))
-        .map_err(|e| e.in_origin(&origin))?;
-    for line in stats.report(records.len(), threads) {
-        eprintln!("validate: {line}");
-    }
-    let lines: Vec<String> = records.iter().map(|r| r.to_line()).collect();
-    let m = Manifest::new(&spec, &text, all.len(), shard, lines.len());
-    dir.write(RUNS_FILE, manifest::jsonl(&lines))?;
-    if !whole {
+    let bar = crate::progress::Bar::new(BAR);
+    let done = exec::execute_on(spec, &plan.runs, a.threads, &origin, &bar)?;
+    done.report
+        .iter()
+        .for_each(|line| eprintln!("validate: {line}"));
+    let m = plan.manifest(done.lines.len());
+    dir.write(RUNS_FILE, manifest::jsonl(&done.lines))?;
+    if !plan.whole() {
         outdir::commit(dir, m.to_json())?;
-        eprintln!(
-            "validate: shard {shard} written to {}; merge all {} shards with `cargo xtask validate merge DIR... --out DIR` for the summary and the criteria",
-            a.out.display(),
-            shard.n
-        );
+        eprintln!("{}", plan.shard_written_line(&a.out));
         return Ok(());
     }
-    finish(&spec, &lines, dir, &a.out, &m, !a.no_plots)
+    finish(spec, &done.lines, dir, &a.out, &m, !a.no_plots)
 }
 
 /// Stages the summaries, plots and report of a complete run list
@@ -162,10 +131,7 @@ fn finish(
     println!("{}", done.criteria_report());
     let summary_md = out.join(SUMMARY_FILES[0]);
     eprintln!("validate: summary in {}", summary_md.display());
-    match done.criteria_flag(&summary_md) {
-        Some(f) => Err(crate::Flagged(f).into()),
-        None => Ok(()),
-    }
+    crate::flagged(done.criteria_flag(&summary_md))
 }
 
 /// Merges shard directories into `out` and writes the summary (a [`crate::Flagged`] error after

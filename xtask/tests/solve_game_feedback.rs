@@ -45,7 +45,7 @@ fn stationary_json_has_the_gains_and_the_iteration() {
         "--stationary",
         "--json",
     ]);
-    for k in ["H", "iterations", "residual", "spectral_radius"] {
+    for k in ["H", "method", "iterations", "residual", "spectral_radius"] {
         assert!(o.get(k).is_some(), "missing {k}");
     }
     let rho = o["spectral_radius"].as_f64().unwrap();
@@ -58,17 +58,6 @@ fn stationary_json_has_the_gains_and_the_iteration() {
 fn refused_flag_combinations_name_the_flag() {
     for (args, word) in [
         (vec!["solve-game", GAME, "--stationary"], "--stationary"),
-        (
-            vec![
-                "solve-game",
-                GAME,
-                "--equilibrium",
-                "feedback",
-                "--stationary",
-                "--no-decouple",
-            ],
-            "--no-decouple",
-        ),
         (
             vec!["solve-game", GAME, "--equilibrium", "nash"],
             "--equilibrium",
@@ -127,5 +116,50 @@ fn feedback_splits_the_paper_game_and_no_decouple_agrees() {
     assert!(
         diff <= 1e-12 * scale,
         "split vs dense H0 differ by {diff:e}"
+    );
+}
+
+/// The stationary solve splits the paper game too: split and `--no-decouple` (dense) give the same
+/// gains, both by Lyapunov iterations.
+#[test]
+fn stationary_splits_the_paper_game_and_no_decouple_agrees() {
+    let game = "crates/dgame/benches/data/paper_game.json";
+    let args = [
+        "solve-game",
+        game,
+        "--equilibrium",
+        "feedback",
+        "--stationary",
+        "--json",
+    ];
+    let split = json(&args);
+    let mut dense_args = args.to_vec();
+    dense_args.push("--no-decouple");
+    let dense = json(&dense_args);
+    for v in [&split, &dense] {
+        assert_eq!(v["method"], "lyapunov", "{}", v["method"]);
+        assert!(v["residual"].as_f64().unwrap() <= 1e-12);
+    }
+    let flat = |v: &serde_json::Value| -> Vec<f64> {
+        let mut out = Vec::new();
+        for player in v["H"].as_array().unwrap() {
+            for row in player.as_array().unwrap() {
+                out.extend(row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()));
+            }
+        }
+        out
+    };
+    let (a, b) = (flat(&split), flat(&dense));
+    assert_eq!(a.len(), 8 * 26);
+    let scale = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .iter()
+        .zip(&b)
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+    // Both stop at a relative residual of 1e-12 of a contraction with rho = 0.989: their distance
+    // to the fixed point is below about 1e-12 / (1 - rho^2) = 5e-11, relative.
+    assert!(
+        diff <= 1e-9 * scale,
+        "split vs dense H differ by {diff:e} (scale {scale})"
     );
 }

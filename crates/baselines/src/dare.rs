@@ -19,9 +19,18 @@
 //! 2. up to [`DareSettings::newton_refinements`] Newton-Kleinman (Hewer 1971) steps: with
 //!    `A_c = A - B K`, solve the Stein equation `P = A_c^T P A_c + Q + K^T R K` by Smith's doubling
 //!    iteration and update `K`; a step is kept only if it lowers the residual (it removes the
-//!    rounding accumulated by the doubling);
+//!    rounding accumulated by the doubling). Each step of a stabilizing gain is stabilizing
+//!    (Hewer's theorem), so the refined closed loop is checked once, after the steps; should
+//!    rounding break that, the doubling's solution is kept;
 //! 3. the closed loop `A - B K` is checked to be Schur stable and the relative residual of the DARE
 //!    is checked against [`DareSettings::residual_tolerance`].
+//!
+//! A DARE that splits exactly into independent smaller ones ([`DareSettings::decouple`]: the
+//! connected components of the states and inputs that a nonzero entry of `A`, `B`, `Q` or `R`
+//! links) is solved block by block by the same method, and the assembled `P`, `K` are accepted by
+//! the full problem's residual; any block that fails sends the whole problem to the dense solve,
+//! so that every error is the dense solve's. The paper's LQR splits into its longitudinal (12
+//! states) and lateral (14 states) blocks.
 //!
 //! When no stabilizing solution is found, a Popov-Belevitch-Hautus test (`rank [A - lambda I, B] < n`
 //! for an eigenvalue `|lambda| >= 1`) is run to tell an unstabilizable pair
@@ -51,6 +60,10 @@ pub struct DareSettings {
     pub stability_margin: f64,
     /// Relative tolerance of the symmetry and semi-definiteness checks of `Q` and `R`.
     pub symmetry_tolerance: f64,
+    /// Solve a DARE that splits exactly into independent smaller ones (no entry of `A`, `B`,
+    /// `Q` or `R` couples their states and inputs) one block at a time ([`solve_dare`]). The
+    /// same solution up to rounding.
+    pub decouple: bool,
 }
 
 impl Default for DareSettings {
@@ -63,6 +76,7 @@ impl Default for DareSettings {
             residual_tolerance: 1e-9,
             stability_margin: 1e-12,
             symmetry_tolerance: 1e-10,
+            decouple: true,
         }
     }
 }
@@ -78,9 +92,9 @@ pub struct DareSolution {
     /// `Res(P) = A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q` (the plain norm if the
     /// denominator is 0).
     pub residual: f64,
-    /// Number of doubling steps taken.
+    /// Number of doubling steps taken (of a split DARE: the most of any block).
     pub iterations: usize,
-    /// Number of Newton-Kleinman refinement steps kept.
+    /// Number of Newton-Kleinman refinement steps kept (of a split DARE: the most of any block).
     pub newton_steps: usize,
     /// Spectral radius of the closed loop `A - B K` (< 1).
     pub closed_loop_spectral_radius: f64,
@@ -291,10 +305,6 @@ fn symmetrize(m: &mut DMatrix<f64>) {
     }
 }
 
-fn all_finite(m: &DMatrix<f64>) -> bool {
-    m.iter().all(|v| v.is_finite())
-}
-
 fn check_settings(s: &DareSettings) -> Result<(), DareError> {
     let bad = |field, reason| Err(DareError::InvalidSettings { field, reason });
     if s.max_iterations == 0 {
@@ -343,60 +353,238 @@ fn eigen_error(e: EigenError) -> DareError {
     }
 }
 
-/// `(R + B^T P B)^{-1} B^T P A` and the Cholesky factor of `R + B^T P B`.
-fn gain(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    p: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, DareError> {
-    let btp = b.transpose() * p;
-    let mut s = r + &btp * b;
-    symmetrize(&mut s);
-    let chol = Cholesky::new(s).ok_or(DareError::NotPositiveDefinite {
-        matrix: "R + B^T P B",
-    })?;
-    Ok(chol.solve(&(&btp * a)))
-}
+/// The dense kernels of the solve in faer, sequential (`Par::Seq`: faer's global default would
+/// spread these small products over threads), the doubling steps on buffers allocated once; the
+/// public surface and the input checks stay in nalgebra's `DMatrix`.
+mod kernels {
+    use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+    use faer::linalg::lu::partial_pivoting::{factor, solve};
+    use faer::linalg::matmul::matmul;
+    use faer::linalg::solvers::Solve;
+    use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
-/// Relative DARE residual of `P` with gain `K` (see [`DareSolution::residual`]).
-fn residual(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    p: &DMatrix<f64>,
-    k: &DMatrix<f64>,
-) -> f64 {
-    // A^T P B (R + B^T P B)^{-1} B^T P A = (B^T P A)^T K.
-    let atpa = a.transpose() * p * a;
-    let btpa = b.transpose() * p * a;
-    let res = &atpa - p - btpa.transpose() * k + q;
-    let denom = q.norm() + atpa.norm() + p.norm();
-    if denom > 0.0 {
-        res.norm() / denom
-    } else {
-        res.norm()
+    /// `dst = lhs rhs` (`Accum::Replace`) or `dst += lhs rhs` (`Accum::Add`), sequential.
+    fn mul(dst: MatMut<'_, f64>, accum: Accum, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) {
+        matmul(dst, accum, lhs, rhs, 1.0, Par::Seq);
     }
-}
 
-/// Smith's doubling for the Stein equation `X = A_c^T X A_c + M` (A_c Schur stable).
-/// Returns `None` if it does not converge (the caller then keeps its current iterate).
-fn solve_stein(ac: &DMatrix<f64>, m: &DMatrix<f64>, max_iterations: usize) -> Option<DMatrix<f64>> {
-    let mut x = m.clone();
-    let mut ak = ac.clone();
-    for _ in 0..max_iterations {
-        let incr = ak.transpose() * &x * &ak;
-        x += &incr;
-        if !all_finite(&x) {
-            return None;
-        }
-        if incr.norm() <= f64::EPSILON * x.norm() {
-            symmetrize(&mut x);
-            return Some(x);
-        }
-        ak = &ak * &ak;
+    /// `lhs rhs`, allocated.
+    fn product(lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) -> Mat<f64> {
+        let mut out = Mat::zeros(lhs.nrows(), rhs.ncols());
+        mul(out.as_mut(), Accum::Replace, lhs, rhs);
+        out
     }
-    None
+
+    /// `(m + m^T) / 2`, in place.
+    pub(super) fn symmetrize(mut m: MatMut<'_, f64>) {
+        let n = m.nrows();
+        for c in 0..n {
+            for r in (c + 1)..n {
+                let v = 0.5 * (m[(r, c)] + m[(c, r)]);
+                m[(r, c)] = v;
+                m[(c, r)] = v;
+            }
+        }
+    }
+
+    /// `(R + B^T P B)^{-1} B^T P A` (Cholesky); `None` when `R + B^T P B` is not positive
+    /// definite.
+    pub(super) fn gain(
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        p: MatRef<'_, f64>,
+    ) -> Option<Mat<f64>> {
+        let btp = product(b.transpose(), p);
+        let mut s = r.to_owned();
+        mul(s.as_mut(), Accum::Add, btp.as_ref(), b);
+        symmetrize(s.as_mut());
+        let llt = s.llt(Side::Lower).ok()?;
+        Some(llt.solve(product(btp.as_ref(), a)))
+    }
+
+    /// Relative DARE residual of `P` with gain `K` (see `DareSolution::residual`; Frobenius
+    /// norms).
+    pub(super) fn residual(
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        q: MatRef<'_, f64>,
+        p: MatRef<'_, f64>,
+        k: MatRef<'_, f64>,
+    ) -> f64 {
+        // A^T P B (R + B^T P B)^{-1} B^T P A = (B^T P A)^T K.
+        let pa = product(p, a);
+        let atpa = product(a.transpose(), pa.as_ref());
+        let btpa = product(b.transpose(), pa.as_ref());
+        let mut res = &atpa - p + q;
+        matmul(
+            res.as_mut(),
+            Accum::Add,
+            btpa.transpose(),
+            k,
+            -1.0,
+            Par::Seq,
+        );
+        let denom = q.norm_l2() + atpa.norm_l2() + p.norm_l2();
+        if denom > 0.0 {
+            res.norm_l2() / denom
+        } else {
+            res.norm_l2()
+        }
+    }
+
+    /// Smith's doubling for the Stein equation `X = A_c^T X A_c + M` (A_c Schur stable).
+    /// `None` if it does not converge (the caller then keeps its current iterate).
+    pub(super) fn solve_stein(
+        ac: MatRef<'_, f64>,
+        m: MatRef<'_, f64>,
+        max_iterations: usize,
+    ) -> Option<Mat<f64>> {
+        let n = ac.nrows();
+        let mut x = m.to_owned();
+        let mut ak = ac.to_owned();
+        let (mut xa, mut incr, mut ak2) = (Mat::zeros(n, n), Mat::zeros(n, n), Mat::zeros(n, n));
+        for _ in 0..max_iterations {
+            mul(xa.as_mut(), Accum::Replace, x.as_ref(), ak.as_ref());
+            mul(incr.as_mut(), Accum::Replace, ak.transpose(), xa.as_ref());
+            x += &incr;
+            if !x.is_all_finite() {
+                return None;
+            }
+            if incr.norm_l2() <= f64::EPSILON * x.norm_l2() {
+                symmetrize(x.as_mut());
+                return Some(x);
+            }
+            mul(ak2.as_mut(), Accum::Replace, ak.as_ref(), ak.as_ref());
+            core::mem::swap(&mut ak, &mut ak2);
+        }
+        None
+    }
+
+    /// The structured doubling algorithm's iterates and buffers: with `W = I + G H`,
+    /// `A' = A W^{-1} A`, `G' = G + A W^{-1} G A^T`, `H' = H + A^T H W^{-1} A`.
+    pub(super) struct Sda {
+        pub(super) a: Mat<f64>,
+        pub(super) g: Mat<f64>,
+        pub(super) h: Mat<f64>,
+        a_next: Mat<f64>,
+        g_next: Mat<f64>,
+        h_next: Mat<f64>,
+        w: Mat<f64>,
+        /// `W^{-1} [A | G]`.
+        rhs: Mat<f64>,
+        tmp: Mat<f64>,
+        perm: Vec<usize>,
+        perm_inv: Vec<usize>,
+        mem: MemBuffer,
+    }
+
+    impl Sda {
+        /// The start `A_0 = a`, `G_0 = g`, `H_0 = h`.
+        pub(super) fn new(a: Mat<f64>, g: Mat<f64>, h: Mat<f64>) -> Self {
+            let n = a.nrows();
+            let req = StackReq::any_of(&[
+                factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
+                solve::solve_in_place_scratch::<usize, f64>(n, 2 * n, Par::Seq),
+            ]);
+            Sda {
+                a_next: Mat::zeros(n, n),
+                g_next: Mat::zeros(n, n),
+                h_next: Mat::zeros(n, n),
+                w: Mat::zeros(n, n),
+                rhs: Mat::zeros(n, 2 * n),
+                tmp: Mat::zeros(n, n),
+                perm: vec![0; n],
+                perm_inv: vec![0; n],
+                mem: MemBuffer::new(req),
+                a,
+                g,
+                h,
+            }
+        }
+
+        /// One doubling step; its relative change `||H' - H||_F / ||H'||_F` (the plain norm when
+        /// `H' = 0`), or `Err(true)` when W is singular (a zero or non-finite pivot) and
+        /// `Err(false)` when the iterates overflow. Allocation-free.
+        pub(super) fn step(&mut self) -> Result<f64, bool> {
+            let n = self.a.nrows();
+            self.w.fill(0.0);
+            for j in 0..n {
+                self.w[(j, j)] = 1.0;
+            }
+            mul(
+                self.w.as_mut(),
+                Accum::Add,
+                self.g.as_ref(),
+                self.h.as_ref(),
+            );
+            let stack = MemStack::new(&mut self.mem);
+            let (_, perm) = factor::lu_in_place(
+                self.w.as_mut(),
+                &mut self.perm,
+                &mut self.perm_inv,
+                Par::Seq,
+                stack,
+                Default::default(),
+            );
+            if (0..n).any(|j| {
+                let d = self.w[(j, j)];
+                d == 0.0 || !d.is_finite()
+            }) {
+                return Err(true);
+            }
+            self.rhs.as_mut().subcols_mut(0, n).copy_from(&self.a);
+            self.rhs.as_mut().subcols_mut(n, n).copy_from(&self.g);
+            let stack = MemStack::new(&mut self.mem);
+            solve::solve_in_place(
+                self.w.as_ref(),
+                self.w.as_ref(),
+                perm,
+                self.rhs.as_mut(),
+                Par::Seq,
+                stack,
+            );
+            let (wa, wg) = (
+                self.rhs.as_ref().subcols(0, n),
+                self.rhs.as_ref().subcols(n, n),
+            );
+            // H' = H + A^T (H W^{-1} A).
+            mul(self.tmp.as_mut(), Accum::Replace, self.h.as_ref(), wa);
+            self.h_next.copy_from(&self.h);
+            mul(
+                self.h_next.as_mut(),
+                Accum::Add,
+                self.a.transpose(),
+                self.tmp.as_ref(),
+            );
+            // G' = G + (A W^{-1} G) A^T.
+            mul(self.tmp.as_mut(), Accum::Replace, self.a.as_ref(), wg);
+            self.g_next.copy_from(&self.g);
+            mul(
+                self.g_next.as_mut(),
+                Accum::Add,
+                self.tmp.as_ref(),
+                self.a.transpose(),
+            );
+            // A' = A W^{-1} A.
+            mul(self.a_next.as_mut(), Accum::Replace, self.a.as_ref(), wa);
+            symmetrize(self.h_next.as_mut());
+            symmetrize(self.g_next.as_mut());
+            if !(self.h_next.is_all_finite()
+                && self.g_next.is_all_finite()
+                && self.a_next.is_all_finite())
+            {
+                return Err(false);
+            }
+            let hn = self.h_next.norm_l2();
+            self.h -= &self.h_next;
+            let change = self.h.norm_l2();
+            core::mem::swap(&mut self.h, &mut self.h_next);
+            core::mem::swap(&mut self.g, &mut self.g_next);
+            core::mem::swap(&mut self.a, &mut self.a_next);
+            Ok(if hn > 0.0 { change / hn } else { change })
+        }
+    }
 }
 
 /// Popov-Belevitch-Hautus test: an eigenvalue of `A` with `|lambda| >= 1 - margin` at which
@@ -476,6 +664,158 @@ pub fn solve_dare(
     check_shape("R", r, m, m)?;
     check_symmetric("Q", q, settings.symmetry_tolerance)?;
     check_symmetric("R", r, settings.symmetry_tolerance)?;
+    if settings.decouple
+        && let Some(split) = decoupled(a, b, q, r, settings)
+    {
+        return Ok(split);
+    }
+    solve_checked(a, b, q, r, settings)
+}
+
+/// The independent blocks of the DARE of `(a, b, q, r)`: the connected components of the graph
+/// on the n states and m inputs with an edge for every nonzero `A_ij` or `Q_ij` (states i, j),
+/// `B_iu` (state i, input u) and `R_uv` (inputs u, v); each as (its states, its inputs), sorted,
+/// ordered by their first state.
+fn dare_blocks(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut parent: Vec<usize> = (0..n + m).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let mut join = |x: usize, y: usize| {
+        let (rx, ry) = (root(&mut parent, x), root(&mut parent, y));
+        if rx != ry {
+            parent[rx.max(ry)] = rx.min(ry);
+        }
+    };
+    for j in 0..n {
+        for i in 0..n {
+            if a[(i, j)] != 0.0 || q[(i, j)] != 0.0 {
+                join(i, j);
+            }
+        }
+    }
+    for u in 0..m {
+        for i in 0..n {
+            if b[(i, u)] != 0.0 {
+                join(i, n + u);
+            }
+        }
+        for v in 0..m {
+            if r[(u, v)] != 0.0 {
+                join(n + u, n + v);
+            }
+        }
+    }
+    let mut blocks: Vec<(usize, Vec<usize>, Vec<usize>)> = Vec::new();
+    for x in 0..n + m {
+        let rx = root(&mut parent, x);
+        let k = match blocks.iter().position(|(id, _, _)| *id == rx) {
+            Some(k) => k,
+            None => {
+                blocks.push((rx, Vec::new(), Vec::new()));
+                blocks.len() - 1
+            }
+        };
+        if x < n {
+            blocks[k].1.push(x);
+        } else {
+            blocks[k].2.push(x - n);
+        }
+    }
+    blocks.into_iter().map(|(_, st, inp)| (st, inp)).collect()
+}
+
+/// [`solve_checked`] block by block ([`dare_blocks`]), assembled and accepted by the full
+/// problem's residual; `None` when the DARE does not split into two or more blocks that each have
+/// states and inputs, when a block fails, or when the assembled residual is over the tolerance (the
+/// caller then solves densely, so that every error is the dense solve's).
+fn decoupled(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    settings: &DareSettings,
+) -> Option<DareSolution> {
+    let blocks = dare_blocks(a, b, q, r);
+    if blocks.len() < 2
+        || blocks
+            .iter()
+            .any(|(st, inp)| st.is_empty() || inp.is_empty())
+    {
+        return None;
+    }
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut p = DMatrix::<f64>::zeros(n, n);
+    let mut k = DMatrix::<f64>::zeros(m, n);
+    let (mut iterations, mut newton_steps, mut rho) = (0, 0, 0.0f64);
+    for (st, inp) in &blocks {
+        let sub = |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
+            DMatrix::from_fn(rows.len(), cols.len(), |i, j| m[(rows[i], cols[j])])
+        };
+        let part = solve_checked(
+            &sub(a, st, st),
+            &sub(b, st, inp),
+            &sub(q, st, st),
+            &sub(r, inp, inp),
+            settings,
+        )
+        .ok()?;
+        for (j, &sj) in st.iter().enumerate() {
+            for (i, &si) in st.iter().enumerate() {
+                p[(si, sj)] = part.p[(i, j)];
+            }
+            for (u, &su) in inp.iter().enumerate() {
+                k[(su, sj)] = part.k[(u, j)];
+            }
+        }
+        iterations = iterations.max(part.iterations);
+        newton_steps = newton_steps.max(part.newton_steps);
+        rho = rho.max(part.closed_loop_spectral_radius);
+    }
+    let mut qs = q.clone();
+    symmetrize(&mut qs);
+    let f = rollnash_linalg::to_faer;
+    let res = kernels::residual(
+        f(a).as_ref(),
+        f(b).as_ref(),
+        f(&qs).as_ref(),
+        f(&p).as_ref(),
+        f(&k).as_ref(),
+    );
+    if res.is_nan() || res > settings.residual_tolerance {
+        return None;
+    }
+    // The closed loop is block diagonal up to the order of the states: its spectral radius is
+    // the largest of the blocks'.
+    Some(DareSolution {
+        p,
+        k,
+        residual: res,
+        iterations,
+        newton_steps,
+        closed_loop_spectral_radius: rho,
+    })
+}
+
+/// The dense solve (module docs) of inputs whose shapes, finiteness and symmetry are checked.
+fn solve_checked(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    settings: &DareSettings,
+) -> Result<DareSolution, DareError> {
+    let n = a.nrows();
     let mut q = q.clone();
     symmetrize(&mut q);
     let mut r = r.clone();
@@ -494,43 +834,43 @@ pub fn solve_dare(
     let r_chol = Cholesky::new(r.clone()).ok_or(DareError::NotPositiveDefinite { matrix: "R" })?;
 
     // SDA: A_0 = A, G_0 = B R^{-1} B^T, H_0 = Q.
-    let mut ak = a.clone();
-    let mut gk = b * r_chol.solve(&b.transpose());
-    symmetrize(&mut gk);
-    let mut hk = q.clone();
-    let eye = DMatrix::<f64>::identity(n, n);
+    let (af, bf) = (rollnash_linalg::to_faer(a), rollnash_linalg::to_faer(b));
+    let (qf, rf) = (rollnash_linalg::to_faer(&q), rollnash_linalg::to_faer(&r));
+    let rinv_bt = rollnash_linalg::to_faer(&r_chol.solve(&b.transpose()));
+    let mut g0 = faer::Mat::zeros(n, n);
+    faer::linalg::matmul::matmul(
+        g0.as_mut(),
+        faer::Accum::Replace,
+        bf.as_ref(),
+        rinv_bt.as_ref(),
+        1.0,
+        faer::Par::Seq,
+    );
+    kernels::symmetrize(g0.as_mut());
+    let mut sda = kernels::Sda::new(af.clone(), g0, qf.clone());
     let mut iterations = 0;
     let mut relative_change = f64::INFINITY;
     let mut converged = false;
     while iterations < settings.max_iterations {
         iterations += 1;
-        let lu = (&eye + &gk * &hk).lu();
-        let singular = DareError::Singular {
-            iteration: iterations,
-        };
-        let wa = lu.solve(&ak).ok_or(singular.clone())?;
-        let wg = lu.solve(&gk).ok_or(singular)?;
-        let mut h_next = &hk + ak.transpose() * &hk * &wa;
-        let mut g_next = &gk + &ak * &wg * ak.transpose();
-        let a_next = &ak * &wa;
-        symmetrize(&mut h_next);
-        symmetrize(&mut g_next);
-        if !(all_finite(&h_next) && all_finite(&g_next) && all_finite(&a_next)) {
-            return Err(unstabilizable_or(
-                a,
-                b,
-                settings.stability_margin,
-                DareError::Diverged {
+        match sda.step() {
+            Ok(change) => relative_change = change,
+            Err(true) => {
+                return Err(DareError::Singular {
                     iteration: iterations,
-                },
-            ));
+                });
+            }
+            Err(false) => {
+                return Err(unstabilizable_or(
+                    a,
+                    b,
+                    settings.stability_margin,
+                    DareError::Diverged {
+                        iteration: iterations,
+                    },
+                ));
+            }
         }
-        let hn = h_next.norm();
-        let change = (&h_next - &hk).norm();
-        relative_change = if hn > 0.0 { change / hn } else { change };
-        hk = h_next;
-        gk = g_next;
-        ak = a_next;
         if relative_change <= settings.tolerance {
             converged = true;
             break;
@@ -548,10 +888,31 @@ pub fn solve_dare(
         ));
     }
 
-    let mut p = hk;
-    let mut k = gain(a, b, &r, &p)?;
-    let mut res = residual(a, b, &q, &p, &k);
-    let mut rho = closed_loop_radius(&(a - b * &k))?;
+    let not_pd = DareError::NotPositiveDefinite {
+        matrix: "R + B^T P B",
+    };
+    let mut p = sda.h;
+    let mut k = kernels::gain(af.as_ref(), bf.as_ref(), rf.as_ref(), p.as_ref()).ok_or(not_pd)?;
+    let mut res = kernels::residual(
+        af.as_ref(),
+        bf.as_ref(),
+        qf.as_ref(),
+        p.as_ref(),
+        k.as_ref(),
+    );
+    let closed_loop = |k: &faer::Mat<f64>| {
+        let mut ac = af.clone();
+        faer::linalg::matmul::matmul(
+            ac.as_mut(),
+            faer::Accum::Add,
+            bf.as_ref(),
+            k.as_ref(),
+            -1.0,
+            faer::Par::Seq,
+        );
+        ac
+    };
+    let mut rho = closed_loop_radius(&rollnash_linalg::to_nalgebra(closed_loop(&k).as_ref()))?;
     if rho >= 1.0 - settings.stability_margin {
         return Err(unstabilizable_or(
             a,
@@ -564,33 +925,62 @@ pub fn solve_dare(
     }
 
     // Newton-Kleinman (Hewer) refinement from the stabilizing SDA gain.
+    let sda_solution = (p.clone(), k.clone(), res);
     let mut newton_steps = 0;
     for _ in 0..settings.newton_refinements {
-        let ac = a - b * &k;
-        let mut mm = &q + k.transpose() * &r * &k;
-        symmetrize(&mut mm);
-        let Some(p_new) = solve_stein(&ac, &mm, settings.stein_max_iterations) else {
+        let ac = closed_loop(&k);
+        let rk = &rf * &k;
+        let mut mm = qf.clone();
+        faer::linalg::matmul::matmul(
+            mm.as_mut(),
+            faer::Accum::Add,
+            k.transpose(),
+            rk.as_ref(),
+            1.0,
+            faer::Par::Seq,
+        );
+        kernels::symmetrize(mm.as_mut());
+        let Some(p_new) =
+            kernels::solve_stein(ac.as_ref(), mm.as_ref(), settings.stein_max_iterations)
+        else {
             break;
         };
-        let Ok(k_new) = gain(a, b, &r, &p_new) else {
+        let Some(k_new) = kernels::gain(af.as_ref(), bf.as_ref(), rf.as_ref(), p_new.as_ref())
+        else {
             break;
         };
-        let res_new = residual(a, b, &q, &p_new, &k_new);
+        let res_new = kernels::residual(
+            af.as_ref(),
+            bf.as_ref(),
+            qf.as_ref(),
+            p_new.as_ref(),
+            k_new.as_ref(),
+        );
         if res_new.is_nan() || res_new >= res {
-            break;
-        }
-        let Ok(rho_new) = closed_loop_radius(&(a - b * &k_new)) else {
-            break;
-        };
-        if rho_new >= 1.0 - settings.stability_margin {
             break;
         }
         p = p_new;
         k = k_new;
         res = res_new;
-        rho = rho_new;
         newton_steps += 1;
     }
+    // Each Newton-Kleinman step of a stabilizing gain is stabilizing (Hewer 1971), so the closed
+    // loop is checked once, after the refinement; should rounding break that, the doubling's
+    // solution is kept.
+    if newton_steps > 0 {
+        let refined = rollnash_linalg::to_nalgebra(closed_loop(&k).as_ref());
+        match closed_loop_radius(&refined) {
+            Ok(r) if r < 1.0 - settings.stability_margin => rho = r,
+            _ => {
+                (p, k, res) = sda_solution;
+                newton_steps = 0;
+            }
+        }
+    }
+    let (p, k) = (
+        rollnash_linalg::to_nalgebra(p.as_ref()),
+        rollnash_linalg::to_nalgebra(k.as_ref()),
+    );
 
     if res.is_nan() || res > settings.residual_tolerance {
         return Err(DareError::ResidualTooLarge {

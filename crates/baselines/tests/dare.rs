@@ -499,3 +499,86 @@ fn centralized_weights_of_three_players() {
     );
     assert_eq!(rs, expect);
 }
+
+/// A DARE that splits is solved block by block, with the dense solve's P and K to rounding: two
+/// random blocks (4 states and 1 input, 5 states and 2 inputs) whose states and inputs interleave.
+#[test]
+fn a_split_dare_equals_the_dense_one() {
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (n, m) = (9, 3);
+    // Block of each state and input: states 0, 2, 4, 6 and input 1 in block 0, the rest in 1.
+    let state_block = |i: usize| usize::from(!(i.is_multiple_of(2) && i < 8));
+    let input_block = |u: usize| usize::from(u != 1);
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DMatrix::<f64>::zeros(n, m);
+    let mut w = DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            if state_block(i) == state_block(j) {
+                a[(i, j)] = 0.6 * rnd() + if i == j { 0.9 } else { 0.0 };
+                w[(i, j)] = rnd();
+            }
+        }
+        for u in 0..m {
+            if state_block(i) == input_block(u) {
+                b[(i, u)] = rnd();
+            }
+        }
+    }
+    let q = &w * w.transpose() + DMatrix::<f64>::identity(n, n) * 0.1;
+    let r = DMatrix::from_fn(m, m, |u, v| if u == v { 1.0 + rnd().abs() } else { 0.0 });
+    let split = solve_dare(&a, &b, &q, &r, &DareSettings::default()).unwrap();
+    let dense_settings = DareSettings {
+        decouple: false,
+        ..DareSettings::default()
+    };
+    let dense = solve_dare(&a, &b, &q, &r, &dense_settings).unwrap();
+    let rel = |x: &DMatrix<f64>, y: &DMatrix<f64>| (x - y).amax() / y.amax();
+    let (ep, ek) = (rel(&split.p, &dense.p), rel(&split.k, &dense.k));
+    let erho = (split.closed_loop_spectral_radius - dense.closed_loop_spectral_radius).abs();
+    println!(
+        "split vs dense: |P| {ep:.2e}, |K| {ek:.2e}, rho {:.9} vs {:.9}, residual {:.2e} vs {:.2e}",
+        split.closed_loop_spectral_radius,
+        dense.closed_loop_spectral_radius,
+        split.residual,
+        dense.residual
+    );
+    assert!(ep < 1e-10 && ek < 1e-10, "{ep:e} {ek:e}");
+    assert!(erho < 1e-10, "{erho:e}");
+    assert!(split.residual <= 1e-9);
+    // Where the blocks do not meet, the split solve's K and P are exact zeros.
+    for j in 0..n {
+        for u in 0..m {
+            if state_block(j) != input_block(u) {
+                assert_eq!(split.k[(u, j)], 0.0);
+            }
+        }
+        for i in 0..n {
+            if state_block(i) != state_block(j) {
+                assert_eq!(split.p[(i, j)], 0.0);
+            }
+        }
+    }
+    // A block that is not stabilizable sends the whole problem to the dense solve, whose error
+    // is the one reported: block 1 loses its inputs and gets an unstable mode.
+    let mut b2 = b.clone();
+    let mut a2 = a.clone();
+    for i in 0..n {
+        if state_block(i) == 1 {
+            for u in 0..m {
+                b2[(i, u)] = 0.0;
+            }
+        }
+    }
+    a2[(1, 1)] = 1.5;
+    let e_split = solve_dare(&a2, &b2, &q, &r, &DareSettings::default()).unwrap_err();
+    let e_dense = solve_dare(&a2, &b2, &q, &r, &dense_settings).unwrap_err();
+    assert_eq!(e_split, e_dense);
+    println!("unstabilizable block: {e_split}");
+}

@@ -2,10 +2,14 @@
 //! thread actually ran, so the figure stays meaningful when other processes load the machine and
 //! inflate criterion's wall-clock medians. Median over 7 batches of at least 200 calls.
 //!
+//! Then the paper-size dense solve against this core's measured peak ([`peak`]), in the same
+//! command.
+//!
 //! `cargo bench -p dgame --bench cpu_time` (add `-- scaling` for the N, n and P series).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
+mod peak;
 
 use dgame::{Game, Solver, SolverSettings, solve_flops};
 
@@ -58,13 +62,22 @@ fn main() {
     }
     let fl = solve_flops(26, 8, 2, 100);
     let (mut s, _) = solver(26, &[4, 4], 100, false, false);
-    report(
-        "paper solve",
-        per_call(|| {
-            s.solve().expect("solve");
-        }),
-        Some(fl),
-    );
+    let dense = per_call(|| {
+        s.solve().expect("solve");
+    });
+    report("paper solve", dense, Some(fl));
+    // The dense solve against the core's peak (target: 75 %), measured in this run.
+    match (peak::measure(), dense) {
+        (Some(p), Some(t)) => println!(
+            "measured peak {:.1} GFLOP/s ({}); the paper solve ({:.1} Mflop in {:.3} ms) runs at {:.1} % of it",
+            p.gflops,
+            p.what,
+            fl * 1e-6,
+            t * 1e3,
+            fl / t * 1e-9 / p.gflops * 100.0
+        ),
+        _ => println!("measured peak: not available on this CPU"),
+    }
     let (mut sa, x0a) = solver(26, &[4, 4], 100, true, false);
     report(
         "paper solve_affine",

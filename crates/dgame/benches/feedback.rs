@@ -4,7 +4,10 @@
 //! random dense one (well-conditioned data as in the `dgame` bench; no split). Criterion's
 //! wall-clock medians, then the CPU time per solve of this thread (`/proc/thread-self/schedstat`, as
 //! the `cpu_time` bench), which stays meaningful when other processes load the machine, and the
-//! stationary feedback solve of the paper game (iterations, time).
+//! stationary feedback solve of the paper game (iterations, time); then the stationary solve by each
+//! method, split and dense (criterion); last, the paper game's split open-loop solve against the
+//! same recursion in NumPy (`baselines/numpy_open_loop.py`, run with `$ROLLNASH_PYTHON`, default
+//! `python3`, when it has numpy; same blocks, same protocol: median of 7 batches of 20 solves).
 //!
 //! `cargo bench -p dgame --bench feedback`
 
@@ -71,6 +74,37 @@ fn paper(c: &mut Criterion) {
         g.bench_function(format!("feedback_solve{tag}"), |b| {
             b.iter(|| fb.solve().map(|_| ()).expect("solve"))
         });
+    }
+    g.finish();
+}
+
+/// The stationary feedback Nash solve of the paper game by each method, split into its two
+/// blocks (the default) and dense: the dense fixed-point iteration is the solve as it was before
+/// the Lyapunov iterations and the split.
+fn stationary(c: &mut Criterion) {
+    use dgame::StationaryMethod;
+    let mut g = c.benchmark_group("stationary_feedback_paper_n26_P2");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    let game = paper_game(false);
+    for (name, method) in [
+        ("lyapunov", StationaryMethod::Lyapunov),
+        ("fixed_point", StationaryMethod::FixedPoint),
+    ] {
+        for (layout, decouple) in [("split", true), ("dense", false)] {
+            let settings = FeedbackSettings::default()
+                .with_stationary_method(method)
+                .with_decouple(decouple);
+            let st = dgame::stationary_feedback_nash(&game, settings).expect("converges");
+            println!(
+                "stationary {name} {layout}: {:?} after {} steps, residual {:.2e}",
+                st.method, st.iterations, st.residual
+            );
+            g.bench_function(format!("{name}_{layout}"), |b| {
+                b.iter(|| dgame::stationary_feedback_nash(&game, settings).expect("converges"))
+            });
+        }
     }
     g.finish();
 }
@@ -163,10 +197,85 @@ fn cpu_times() {
     }
 }
 
-criterion_group!(benches, paper);
+criterion_group!(benches, paper, stationary);
+
+/// The paper game's split open-loop solve against NumPy's, in this command.
+fn against_numpy() {
+    let game = paper_game(false);
+    let blocks = dgame::decoupled_blocks(&game);
+    let (offs, dims) = (game.input_offsets().to_vec(), game.input_dims().to_vec());
+    let spec: Vec<serde_json::Value> = blocks
+        .iter()
+        .map(|b| {
+            let local: Vec<Vec<usize>> = (0..game.players())
+                .map(|i| {
+                    (b.inputs().iter())
+                        .filter(|&&u| u >= offs[i] && u < offs[i] + dims[i])
+                        .map(|&u| u - offs[i])
+                        .collect()
+                })
+                .collect();
+            serde_json::json!({"states": b.states(), "inputs": local})
+        })
+        .collect();
+    let python = std::env::var("ROLLNASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/benches");
+    let out = std::process::Command::new(&python)
+        .arg(format!("{dir}/baselines/numpy_open_loop.py"))
+        .arg(format!("{dir}/data/paper_game.json"))
+        .arg(serde_json::Value::from(spec).to_string())
+        .output();
+    let text = match out {
+        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).into_owned(),
+        Ok(o) => {
+            let err = String::from_utf8_lossy(&o.stderr);
+            return println!(
+                "NumPy comparison skipped: {python} failed (numpy installed? set ROLLNASH_PYTHON): {}",
+                err.lines().last().unwrap_or("")
+            );
+        }
+        Err(e) => return println!("NumPy comparison skipped: cannot run {python} ({e})"),
+    };
+    let value = |key: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix(key))
+            .and_then(|v| v.trim().parse::<f64>().ok())
+    };
+    let (Some(numpy_s), Some(numpy_h)) = (value("numpy_median_s"), value("numpy_first_gain"))
+    else {
+        return println!("NumPy comparison skipped: unexpected output {text:?}");
+    };
+    let mut ol = Solver::new(game, SolverSettings::default()).expect("settings");
+    ol.solve().expect("solvable");
+    let h = ol.first_stage_gain().expect("solved");
+    let ours_h = (0..h.nrows())
+        .flat_map(|r| (0..h.ncols()).map(move |c| (r, c)))
+        .fold(0.0f64, |m, (r, c)| m.max(h[(r, c)].abs()));
+    let mut times: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            for _ in 0..20 {
+                ol.solve().expect("solve");
+            }
+            t.elapsed().as_secs_f64() / 20.0
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let ours_s = times[3];
+    println!(
+        "open-loop solve, paper game split into {} blocks: dgame median {:.3} ms, NumPy median {:.3} ms (max |H[0]| {:.12e} vs {:.12e}): dgame {:.1}x faster",
+        blocks.len(),
+        ours_s * 1e3,
+        numpy_s * 1e3,
+        ours_h,
+        numpy_h,
+        numpy_s / ours_s
+    );
+}
 
 fn main() {
     cpu_times();
     benches();
+    against_numpy();
     Criterion::default().configure_from_args().final_summary();
 }

@@ -29,9 +29,9 @@
 //!   accessors of the open-loop [`crate::Solver`] (gains, feedforward, value functions, the
 //!   equilibrium for an x\[0\], the first-stage law for receding-horizon use).
 //! - [`stationary_feedback_nash`]: the stationary (infinite-horizon) feedback Nash gains of a
-//!   time-invariant game by iterating the same recursion to a fixed point (the coupled Riccati
-//!   iteration; Engwerda, *LQ Dynamic Optimization and Differential Games*, Wiley 2005), with
-//!   the closed loop's spectral radius.
+//!   time-invariant game, by Lyapunov iterations (a recursion step, then every player's Stein
+//!   equation for its gains) with the coupled Riccati iteration of the same recursion as the
+//!   fallback ([`StationaryMethod`]), with the closed loop's spectral radius.
 //! - [`certify_feedback`], [`certify_stationary`]: each player's best response (a Riccati recursion on
 //!   the others' closed loop) against its equilibrium law.
 //! - `serde` feature: [`FeedbackFile`] and [`StationaryFile`], the JSON output forms.
@@ -43,7 +43,7 @@
 //! same longitudinal (12 states) and lateral (14 states) blocks as for the open-loop solver.
 //! [`FeedbackSolver::update_feedforward`] recomputes only the affine terms for new references.
 //!
-//! Not done: the decoupling of [`stationary_feedback_nash`] (always dense), and a stationary
+//! [`stationary_feedback_nash`] splits a decoupled game the same way. Not done: a stationary
 //! feedforward (the stationary gains do not depend on c or r_i).
 
 mod certificate;
@@ -69,9 +69,9 @@ pub use certificate::{
 #[cfg(feature = "serde")]
 pub use json::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
 pub use stationary::{
-    MAX_STATIONARY_FLOPS, StationaryFeedback, stationary_certificate_iteration_flops,
-    stationary_feedback_nash, stationary_iteration_cap, stationary_iteration_flops,
-    stationary_worst_iteration_flops,
+    MAX_LYAPUNOV_STEPS, MAX_STATIONARY_FLOPS, StationaryFeedback, StationaryMethod,
+    lyapunov_step_flops, stationary_certificate_iteration_flops, stationary_feedback_nash,
+    stationary_iteration_cap, stationary_iteration_flops, stationary_worst_iteration_flops,
 };
 
 /// Largest [`FeedbackSettings::max_iterations`].
@@ -104,13 +104,17 @@ pub struct FeedbackSettings {
     /// [`MAX_STATIONARY_FLOPS`] for the game ([`DgameError::TooMuchWork`], checked by
     /// [`stationary_feedback_nash`] and [`certify_stationary`] before the first iteration).
     pub max_iterations: usize,
-    /// Solve a game that splits exactly into independent sub-games one sub-game at a time (see
+    /// Solve a game that splits exactly into independent sub-games one sub-game at a time, the
+    /// stationary solve included (see
     /// [`crate::decouple::feedback_decoupled_blocks`]: unlike the open-loop split, the cross
     /// weights R_ij couple inputs too). Same equilibrium up to rounding. Default true (as
     /// [`crate::SolverSettings::decouple`]).
     pub decouple: bool,
     /// faer parallelism for the dense kernels. Default `Par::Seq`.
     pub par: Par,
+    /// How [`stationary_feedback_nash`] finds its fixed point. Default
+    /// [`StationaryMethod::Lyapunov`] (with the fixed-point iteration as its fallback).
+    pub stationary_method: StationaryMethod,
 }
 
 impl Default for FeedbackSettings {
@@ -122,6 +126,7 @@ impl Default for FeedbackSettings {
             max_iterations: 100_000,
             decouple: true,
             par: Par::Seq,
+            stationary_method: StationaryMethod::Lyapunov,
         }
     }
 }
@@ -159,6 +164,11 @@ impl FeedbackSettings {
     /// With [`FeedbackSettings::par`] set.
     pub fn with_par(mut self, par: Par) -> Self {
         self.par = par;
+        self
+    }
+    /// With [`FeedbackSettings::stationary_method`] set.
+    pub fn with_stationary_method(mut self, method: StationaryMethod) -> Self {
+        self.stationary_method = method;
         self
     }
     /// Checks every field's range ([`DgameError::InvalidSetting`] names the field).
@@ -431,12 +441,6 @@ impl FeedbackSolver {
     /// The settings.
     pub fn settings(&self) -> &FeedbackSettings {
         &self.settings
-    }
-
-    /// Scratch memory of one stage system's partial-pivot LU (faer's `lu_in_place_scratch`), for
-    /// a game with `m_total` stacked inputs; [`FeedbackSolver::new`] allocates it once.
-    pub fn stage_scratch(m_total: usize, par: Par) -> faer::dyn_stack::StackReq {
-        crate::stage::stage_scratch(m_total, par)
     }
 
     /// Runs the backward recursion from P_i\[N\] = S_i, p_i\[N\] = S_i r_i\[N\] (module docs).

@@ -57,7 +57,8 @@
 //!   equilibrium; split into independent sub-games by [`feedback_decoupled_blocks`], where R_ij
 //!   couple inputs too; [`FeedbackSolver::update_feedforward`] for new references),
 //!   [`stationary_feedback_nash`] (the coupled algebraic Riccati equations of a
-//!   time-invariant game by fixed-point iteration, with the closed loop's spectral radius) and the
+//!   time-invariant game by Lyapunov iterations, the fixed-point iteration as their fallback,
+//!   split like the finite-horizon solve, with the closed loop's spectral radius) and the
 //!   best-response certificates [`certify_feedback`], [`certify_stationary`].
 //! - `serde` feature (off by default: `features = ["serde"]`): JSON forms of games and solutions,
 //!   and the size-limited reading of a game file (`json`). `bench-internals`
@@ -65,8 +66,7 @@
 //!   part of the supported API.
 //!
 //! ## What it does not do
-//! Stackelberg games, feedback equilibria with nonlinear laws, a decoupled stationary feedback solve
-//! ([`stationary_feedback_nash`] is always dense), constraints, nonlinear dynamics,
+//! Stackelberg games, feedback equilibria with nonlinear laws, constraints, nonlinear dynamics,
 //! cooperative solution concepts beyond [`coalition`]'s (no bargaining, no side payments, no core).
 //! Nothing in it is specific to any application.
 //!
@@ -171,7 +171,8 @@ pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
 pub use feedback::{
     FeedbackCertificate, FeedbackPlayerGap, FeedbackSettings, FeedbackSolution, FeedbackSolver,
-    StationaryFeedback, certify_feedback, certify_stationary, stationary_feedback_nash,
+    StationaryFeedback, StationaryMethod, certify_feedback, certify_stationary,
+    stationary_feedback_nash,
 };
 pub use game::{Game, GameSpec, StageData};
 pub use recursion::solve_flops;

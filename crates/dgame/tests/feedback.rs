@@ -866,7 +866,7 @@ fn json_forms_have_the_documented_keys() {
     let st = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap();
     let sf = StationaryFile::new(&st, None);
     let v = serde_json::to_value(&sf).unwrap();
-    for key in ["H", "iterations", "residual", "spectral_radius"] {
+    for key in ["H", "method", "iterations", "residual", "spectral_radius"] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     assert_eq!(v["certificate"]["available"], false);
@@ -1217,4 +1217,141 @@ fn paper_game_splits_for_feedback_as_for_open_loop() {
     let gap = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
     println!("paper game: decoupled vs dense feedback solution {gap:.2e}");
     assert!(gap < 1e-12, "{gap:e}");
+}
+
+// ---- the two stationary methods ----
+
+/// Both stationary methods of `game`, and the larger relative gap of their gains and values.
+fn both_stationary(game: &Game) -> (dgame::StationaryFeedback, dgame::StationaryFeedback, f64) {
+    use dgame::StationaryMethod;
+    let tight = FeedbackSettings::default().with_tolerance(1e-13);
+    let ly = stationary_feedback_nash(game, tight).unwrap();
+    let fp = stationary_feedback_nash(
+        game,
+        tight.with_stationary_method(StationaryMethod::FixedPoint),
+    )
+    .unwrap();
+    let mut gap = 0.0f64;
+    for i in 0..game.players() {
+        gap = gap.max(rel(ly.gains[i].as_ref(), fp.gains[i].as_ref()));
+        gap = gap.max(rel(ly.cost_to_go[i].as_ref(), fp.cost_to_go[i].as_ref()));
+    }
+    (ly, fp, gap)
+}
+
+#[test]
+fn lyapunov_iterations_find_the_fixed_point_of_the_riccati_iteration() {
+    use dgame::StationaryMethod;
+    for (seed, n, m) in [
+        (61u64, 6, vec![2]),
+        (62, 6, vec![1, 2]),
+        (63, 8, vec![2, 2]),
+        (64, 10, vec![1, 2, 2]),
+        (65, 12, vec![3, 1]),
+        (66, 5, vec![1, 1, 1, 1]),
+    ] {
+        let game = Game::new(random_game(seed, n, &m, 10, false, false).spec).unwrap();
+        let (ly, fp, gap) = both_stationary(&game);
+        println!(
+            "seed {seed} (n {n}, m {m:?}): lyapunov {} steps ({:?}), fixed point {} steps, rho {:.4}, gap {gap:.2e}",
+            ly.iterations, ly.method, fp.iterations, ly.spectral_radius
+        );
+        assert_eq!(fp.method, StationaryMethod::FixedPoint);
+        assert!(ly.residual <= 1e-13 && fp.residual <= 1e-13);
+        // Both stop at a relative change of 1e-13 of the same contraction: their distance to the
+        // fixed point is at most about 1e-13 / (1 - rho^2).
+        let bound = 1e-13 / (1.0 - ly.spectral_radius.powi(2)) * 10.0;
+        assert!(
+            gap < bound.max(1e-11),
+            "seed {seed}: {gap:e} (bound {bound:e})"
+        );
+        if ly.method == StationaryMethod::Lyapunov {
+            assert!(
+                ly.iterations < fp.iterations,
+                "{} {}",
+                ly.iterations,
+                fp.iterations
+            );
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+#[test]
+fn the_paper_game_converges_by_lyapunov_iterations_in_a_few_steps() {
+    use dgame::StationaryMethod;
+    let game = paper_game();
+    let (ly, fp, gap) = both_stationary(&game);
+    println!(
+        "paper game: lyapunov {} steps ({:?}, residual {:.2e}), fixed point {} steps (residual {:.2e}), rho {:.6}, gap {gap:.2e}",
+        ly.iterations, ly.method, ly.residual, fp.iterations, fp.residual, ly.spectral_radius
+    );
+    let time = |s: FeedbackSettings| {
+        let t = std::time::Instant::now();
+        for _ in 0..20 {
+            stationary_feedback_nash(&game, s).unwrap();
+        }
+        t.elapsed().as_secs_f64() / 20.0
+    };
+    let fps = FeedbackSettings::default().with_stationary_method(StationaryMethod::FixedPoint);
+    println!(
+        "paper game wall time per solve (not a speed test): lyapunov {:.2} ms, fixed point {:.2} ms",
+        time(FeedbackSettings::default()) * 1e3,
+        time(fps) * 1e3
+    );
+    assert_eq!(ly.method, StationaryMethod::Lyapunov);
+    assert!(ly.iterations < fp.iterations / 10, "{}", ly.iterations);
+    let bound = 1e-13 / (1.0 - ly.spectral_radius.powi(2)) * 10.0;
+    assert!(gap < bound, "{gap:e} (bound {bound:e})");
+    // The certificate of the Lyapunov result: every player's best response is its own law.
+    let cert = certify_stationary(&game, &ly, FeedbackSettings::default()).unwrap();
+    println!("paper game: stationary certificate {cert:?}");
+}
+
+#[test]
+fn lyapunov_iterations_hand_an_unstable_start_to_the_fixed_point_iteration() {
+    use dgame::StationaryMethod;
+    // A = 1.5, B_i = 0: no gain stabilizes, the doubling diverges, and the fallback overflows as
+    // the fixed-point iteration alone does.
+    let p = || {
+        Player::new(scalar(0.0))
+            .state_weight(scalar(1.0))
+            .terminal_weight(scalar(1.0))
+            .input_weight(scalar(1.0))
+    };
+    let game = Game::builder(10)
+        .dynamics(scalar(1.5))
+        .player(p())
+        .player(p())
+        .build()
+        .unwrap();
+    let ly = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    let fp = stationary_feedback_nash(
+        &game,
+        FeedbackSettings::default().with_stationary_method(StationaryMethod::FixedPoint),
+    )
+    .unwrap_err();
+    assert_eq!(ly, fp);
+    // A terminal weight of zero on an unstable open loop: the first gains are zero, so the first
+    // closed loop is the unstable A; the solve still converges (by the fallback if need be).
+    let b = scalar(1.0);
+    let p = || {
+        Player::new(b.clone())
+            .state_weight(scalar(1.0))
+            .terminal_weight(scalar(0.0))
+            .input_weight(scalar(1.0))
+    };
+    let game = Game::builder(10)
+        .dynamics(scalar(1.2))
+        .player(p())
+        .player(p())
+        .build()
+        .unwrap();
+    let (ly, fp, gap) = both_stationary(&game);
+    println!(
+        "unstable start: {:?} after {} steps, gap {gap:.2e}",
+        ly.method, ly.iterations
+    );
+    assert_eq!(fp.method, StationaryMethod::FixedPoint);
+    assert!(gap < 1e-10, "{gap:e}");
 }

@@ -499,6 +499,9 @@ pub enum Adaptation {
 }
 
 impl Adaptation {
+    /// Every adaptation, in the order the docs list them.
+    pub const ALL: [Adaptation; 3] = [Adaptation::Fixed, Adaptation::Frozen, Adaptation::Ltv];
+
     /// The name in scenario files and on the command line.
     pub fn name(self) -> &'static str {
         match self {

@@ -96,6 +96,20 @@ impl ControllerChoice {
         }
     }
 
+    /// What the controller is, in a few words (the command line's list of controllers); the
+    /// `nash` entry stands for the scenario's equilibrium unless `--equilibrium` says otherwise.
+    pub fn description(self) -> &'static str {
+        match self {
+            ControllerChoice::Nash {
+                equilibrium: InformationStructure::OpenLoop,
+            } => "Rolling Nash (the scenario's equilibrium, or --equilibrium's)",
+            ControllerChoice::Lqr => "The LQR baseline",
+            ControllerChoice::Nash {
+                equilibrium: InformationStructure::Feedback,
+            } => "Rolling feedback Nash",
+        }
+    }
+
     /// The controller of name `name` exactly (no alias): what files are read with.
     pub fn from_name(name: &str) -> Option<ControllerChoice> {
         Self::ALL.into_iter().find(|c| c.name() == name)

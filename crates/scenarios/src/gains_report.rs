@@ -3,7 +3,8 @@
 //! gain K, with the spectral radius of each discrete closed loop, and the two-drone rolling-Nash
 //! game as a dgame game file. Signs are the paper's: u - u_eq = -H x_delta and -K x_delta. Also
 //! the command line's syntaxes of per-drone weights and coalitions ([`rho_list`],
-//! [`parse_coalitions`]) and the N-drone design's printed output ([`fleet_gains_output`]).
+//! [`parse_coalitions`]), the N-drone design's printed output ([`fleet_gains_output`]) and the
+//! whole request of the command line ([`GainsRequest::run`]).
 
 use crate::builtin::paper_scenario1;
 use crate::config::{ControllerKind, ControllerMode};
@@ -11,7 +12,7 @@ use crate::controllers::{Design, DesignError};
 use crate::fleet_design::{FleetDesignSpec, FleetGains};
 use crate::{Scenario, ScenarioError};
 use nalgebra::DMatrix;
-use rollnash_model::{FleetParams, Params};
+use rollnash_model::{FleetParams, ModelParams, Params};
 use rollnash_rhc::InformationStructure;
 use serde_json::json;
 
@@ -424,4 +425,122 @@ pub fn fleet_gains_output(
     } else {
         fleet_gains_text(label, params, &spec, &g)
     })
+}
+
+/// What `cargo xtask gains` asks for, with its weights and the parameters' file checked by the
+/// caller; [`GainsRequest::run`] designs it.
+#[derive(Clone, Debug)]
+pub struct GainsRequest<'a> {
+    /// `--rho-w1`.
+    pub rho_w1: Option<f64>,
+    /// `--rho-w2`.
+    pub rho_w2: Option<f64>,
+    /// `--rho-w J=X` values, unparsed.
+    pub rho_w: &'a [String],
+    /// `--coalition J,K,...` values, unparsed.
+    pub coalition: &'a [String],
+    /// Formation angle alpha_F (degrees).
+    pub alpha_f_deg: f64,
+    /// The rolling Nash controller's equilibrium.
+    pub equilibrium: InformationStructure,
+    /// One JSON line instead of the text.
+    pub json: bool,
+    /// Where to write the two-drone game file (`--export-game`).
+    pub export_game: Option<&'a std::path::Path>,
+}
+
+/// What [`GainsRequest::run`] printed and wrote.
+#[derive(Clone, Debug)]
+pub struct GainsOutput {
+    /// The text (or JSON line) for stdout.
+    pub stdout: String,
+    /// The game file written, if one was asked for.
+    pub wrote: Option<std::path::PathBuf>,
+}
+
+/// Why a [`GainsRequest`] failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GainsRequestError {
+    /// A malformed or contradictory weight or coalition.
+    #[error(transparent)]
+    Flag(#[from] GainsFlagError),
+    /// The N-drone design failed.
+    #[error(transparent)]
+    FleetDesign(#[from] crate::fleet_design::FleetDesignError),
+    /// The two-drone design failed.
+    #[error(transparent)]
+    Gains(#[from] GainsError),
+    /// The game file could not be built.
+    #[error(transparent)]
+    GameFile(#[from] DesignError),
+    /// The game file could not be serialized.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// The game file's path is unusable or the file could not be written.
+    #[error(transparent)]
+    File(#[from] rollnash_outdir::OutDirError),
+}
+
+impl GainsRequestError {
+    /// Whether this is a malformed flag value (a usage error, exit status 2).
+    pub fn is_usage(&self) -> bool {
+        matches!(self, Self::Flag(e) if e.is_usage())
+    }
+}
+
+impl GainsRequest<'_> {
+    /// Designs the request for `params` (read from `file`, or Table 1) with `fleet` its N-drone
+    /// parameters: the paper's two-drone design ([`paper_gains`]) for two drones of two-drone
+    /// parameters without coalitions, else the N-drone design ([`fleet_gains_output`]). The
+    /// `--export-game` path is checked before the design and written after it.
+    ///
+    /// # Errors
+    /// [`GainsRequestError`], the first in flag order: a weight or coalition, `--export-game`
+    /// for an N-drone design or an unusable path, a design, the file.
+    pub fn run(
+        &self,
+        params: &ModelParams,
+        fleet: &FleetParams,
+        file: Option<&str>,
+    ) -> Result<GainsOutput, GainsRequestError> {
+        let n = fleet.drones();
+        let rho = rho_list(n, self.rho_w1, self.rho_w2, self.rho_w)?;
+        let coalitions = parse_coalitions(self.coalition)?;
+        let label = params_label(file);
+        let two_drone = match params {
+            ModelParams::TwoDrone(p) if n == 2 && coalitions.is_empty() => p.clone(),
+            ModelParams::TwoDrone(_) | ModelParams::Fleet(_) => {
+                if self.export_game.is_some() {
+                    return Err(GainsFlagError::ExportGameNotTwoDrone.into());
+                }
+                let drones_file = file.filter(|_| matches!(params, ModelParams::Fleet(_)));
+                let label = fleet_label(n, drones_file, &label);
+                let (alpha_f, eq, json) = (self.alpha_f_deg, self.equilibrium, self.json);
+                let stdout = fleet_gains_output(fleet, alpha_f, rho, coalitions, eq, &label, json)?;
+                return Ok(GainsOutput {
+                    stdout,
+                    wrote: None,
+                });
+            }
+        };
+        if let Some(path) = self.export_game {
+            rollnash_outdir::check_file("--export-game", path)?;
+        }
+        let given = file.is_some().then_some(two_drone);
+        let g = paper_gains(given, self.alpha_f_deg, rho[0], rho[1], self.equilibrium)?;
+        if let Some(path) = self.export_game {
+            let text = serde_json::to_string(&g.game_file(&label)?)?;
+            rollnash_outdir::write_file(path, text + "\n")?;
+        }
+        let stdout = if self.json {
+            serde_json::to_string(&g.json())? + "\n"
+        } else {
+            g.text(&label)
+        };
+        Ok(GainsOutput {
+            stdout,
+            wrote: self.export_game.map(std::path::Path::to_path_buf),
+        })
+    }
 }

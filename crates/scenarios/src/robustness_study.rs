@@ -75,6 +75,30 @@ pub struct StudyPlan {
 }
 
 impl StudyPlan {
+    /// The plan of `cargo xtask robustness --max-delay D --gust-delay D`, each given as text:
+    /// `max_delay` at most [`crate::delay_margin::MAX_MARGIN_DELAY`], `gust_delay` at most
+    /// [`crate::practical::MAX_DELAY_SAMPLES`] ([`crate::limits::parse_samples_flag`]).
+    ///
+    /// # Errors
+    /// [`crate::limits::FlagError`]: the first malformed value or one over its limit.
+    pub fn from_flags(max_delay: &str, gust_delay: &str) -> Result<Self, crate::limits::FlagError> {
+        use crate::limits::parse_samples_flag;
+        Ok(Self {
+            max_delay: parse_samples_flag(
+                "--max-delay",
+                max_delay,
+                crate::delay_margin::MAX_MARGIN_DELAY,
+                "rollnash_scenarios::delay_margin::MAX_MARGIN_DELAY",
+            )?,
+            gust_delay: parse_samples_flag(
+                "--gust-delay",
+                gust_delay,
+                crate::practical::MAX_DELAY_SAMPLES,
+                "MAX_DELAY_SAMPLES",
+            )?,
+        })
+    }
+
     /// The steps reported: one per drone count and variant, one per gust delay.
     pub fn steps(&self) -> usize {
         FLEETS.len() * Variant::ALL.len() + 2

@@ -192,6 +192,49 @@ fn cases() -> Vec<(Knowledge, ControllerKind, Adaptation)> {
     cases
 }
 
+/// Why a time-varying study's scenario file cannot be run ([`load_study`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyLoadError {
+    /// The scenario file or one of its CSV files cannot be read or is invalid.
+    #[error("loading {}", path.display())]
+    Load {
+        /// The scenario file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        #[source]
+        source: ScenarioError,
+    },
+    /// The scenario is not a time-varying one ([`schedule_variants`]).
+    #[error("{}: not a time-varying scenario", path.display())]
+    NotTimeVarying {
+        /// The scenario file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: Box<FleetRunError>,
+    },
+}
+
+/// The scenario of the file `path` checked for [`schedule_table`] before any run: it loads, every
+/// variant validates ([`schedule_variants`]), and its CSV files load.
+///
+/// # Errors
+/// [`StudyLoadError`], naming the file.
+pub fn load_study(path: &std::path::Path) -> Result<Scenario, StudyLoadError> {
+    let load = |source| StudyLoadError::Load {
+        path: path.to_path_buf(),
+        source,
+    };
+    let scenario = Scenario::from_path(path).map_err(load)?;
+    schedule_variants(&scenario).map_err(|source| StudyLoadError::NotTimeVarying {
+        path: path.to_path_buf(),
+        source: Box::new(source),
+    })?;
+    scenario.check_files().map_err(load)?;
+    Ok(scenario)
+}
+
 /// The 12 variants of `scenario` that [`schedule_table`] runs, each validated, with what they
 /// are.
 ///

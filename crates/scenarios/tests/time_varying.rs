@@ -379,3 +379,22 @@ fn unsupported_schedules_are_refused() {
     );
     assert!(e.contains("MAX_SCHEDULE_POINTS"), "{e}");
 }
+
+#[test]
+fn a_study_file_is_checked_before_any_run_and_named() {
+    use rollnash_scenarios::time_varying::{StudyLoadError, load_study};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let ok = load_study(&root.join("scenarios/payload-pickup.toml")).unwrap();
+    assert!(ok.schedule.is_some());
+    let paper = root.join("scenarios/paper-scenario1.toml");
+    let e = load_study(&paper).unwrap_err();
+    assert!(matches!(e, StudyLoadError::NotTimeVarying { .. }), "{e}");
+    assert!(
+        e.to_string()
+            .ends_with("paper-scenario1.toml: not a time-varying scenario")
+    );
+    let missing = root.join("scenarios/no-such-file.toml");
+    let e = load_study(&missing).unwrap_err();
+    assert!(matches!(e, StudyLoadError::Load { .. }), "{e}");
+    assert!(e.to_string().starts_with("loading ") && std::error::Error::source(&e).is_some());
+}

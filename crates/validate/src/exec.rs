@@ -364,3 +364,54 @@ pub fn execute(
     }
     Ok((records, stats))
 }
+
+/// Why [`execute_on`] could not run the matrix.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExecuteError {
+    /// `--threads` out of range ([`crate::limits::check_threads`]).
+    #[error(transparent)]
+    Threads(#[from] crate::limits::ThreadsError),
+    /// The worker pool could not be started.
+    #[error("cannot start the thread pool")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+    /// A run's scenario or design could not be built ([`execute`]).
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+}
+
+/// What [`execute_on`] ran: the records as JSON lines, in run order, and the throughput report.
+#[derive(Clone, Debug)]
+pub struct MatrixRun {
+    /// One JSON line per record ([`Record::to_line`]).
+    pub lines: Vec<String>,
+    /// [`ExecStats::report`] of the execution.
+    pub report: Vec<String>,
+}
+
+/// [`execute`] on a pool of `threads` worker threads (rayon's default when `None`), the spec's
+/// errors named as coming from `origin` (the spec file).
+///
+/// # Errors
+/// [`ExecuteError`]: the thread count, the pool, a run's scenario or design.
+pub fn execute_on(
+    spec: &Spec,
+    runs: &[PlannedRun],
+    threads: Option<usize>,
+    origin: &str,
+    progress: &dyn Progress,
+) -> Result<MatrixRun, ExecuteError> {
+    crate::limits::check_threads(threads)?;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        builder = builder.num_threads(t);
+    }
+    let pool = builder.build()?;
+    let (records, stats) = pool
+        .install(|| execute(spec, runs, progress))
+        .map_err(|e| e.in_origin(origin))?;
+    Ok(MatrixRun {
+        lines: records.iter().map(Record::to_line).collect(),
+        report: stats.report(records.len(), pool.current_num_threads()),
+    })
+}

@@ -4,14 +4,94 @@
 //!
 //! An unsharded run and a merge of its shards hold the same record lines, so [`finish`] gives them
 //! the same summary. Also the spec read from its file with every scenario checked
-//! ([`read_spec`], [`check_scenarios`]) and summary.md's linear delay margins
-//! ([`finish_with_linear_margins`]).
+//! ([`read_spec`], [`check_scenarios`]), a run of the matrix planned before any work
+//! ([`MatrixPlan`]) and summary.md's linear delay margins ([`finish_with_linear_margins`]).
 
 use crate::backend;
 use crate::manifest::{self, MANIFEST_FILE, MergeError, RUNS_FILE, SUMMARY_FILES};
-use crate::spec::{RunConfig, Spec, SpecError};
+use crate::spec::{PlannedRun, RunConfig, Shard, Spec, SpecError};
 use crate::summary::{self, LinearMargin, ReportError, Summary, SummaryHooks};
 use std::path::{Path, PathBuf};
+
+/// A run of the matrix (or of a shard of it) as planned before any work: the spec of its file,
+/// the whole run list and the shard's runs.
+#[derive(Clone, Debug)]
+pub struct MatrixPlan {
+    /// The spec file.
+    pub path: PathBuf,
+    /// The spec ([`read_spec`]).
+    pub spec: Spec,
+    /// The spec file's text (recorded in the manifest).
+    pub text: String,
+    /// Every run of the matrix (bounded by the spec's checks: at most `MAX_RUNS`).
+    pub all: Vec<PlannedRun>,
+    /// The shard run ([`Shard::ALL`]: the whole matrix).
+    pub shard: Shard,
+    /// The shard's runs.
+    pub runs: Vec<PlannedRun>,
+}
+
+impl MatrixPlan {
+    /// Reads the spec at `path` and expands its runs for `shard`.
+    ///
+    /// # Errors
+    /// [`SpecError`]: the spec file ([`read_spec`]).
+    pub fn read(path: &Path, shard: Shard) -> Result<Self, SpecError> {
+        let (spec, text) = read_spec(path)?;
+        let all = spec.expand();
+        let runs = shard.runs(&all);
+        Ok(Self {
+            path: path.to_path_buf(),
+            spec,
+            text,
+            all,
+            shard,
+            runs,
+        })
+    }
+
+    /// The spec file as the messages name it.
+    pub fn origin(&self) -> String {
+        self.path.display().to_string()
+    }
+
+    /// Whether the plan is the whole matrix (not one shard of several).
+    pub fn whole(&self) -> bool {
+        self.shard == Shard::ALL
+    }
+
+    /// The line said before the work: the spec, its file and the run counts.
+    pub fn header_line(&self) -> String {
+        format!(
+            "validate: spec `{}` ({}), {} runs in the matrix, {} in shard {}",
+            self.spec.name,
+            self.path.display(),
+            self.all.len(),
+            self.runs.len(),
+            self.shard
+        )
+    }
+
+    /// `--dry-run`'s listing: one line per run, `id<TAB>blocks<TAB>key`.
+    pub fn dry_run_lines(&self) -> impl Iterator<Item = String> + '_ {
+        (self.runs.iter()).map(|p| format!("{}\t{}\t{}", p.id, p.blocks.join("+"), p.key))
+    }
+
+    /// The manifest of the plan's `records` record lines.
+    pub fn manifest(&self, records: usize) -> manifest::Manifest {
+        manifest::Manifest::new(&self.spec, &self.text, self.all.len(), self.shard, records)
+    }
+
+    /// The line said when a shard's records are written to `out`.
+    pub fn shard_written_line(&self, out: &Path) -> String {
+        format!(
+            "validate: shard {} written to {}; merge all {} shards with `cargo xtask validate merge DIR... --out DIR` for the summary and the criteria",
+            self.shard,
+            out.display(),
+            self.shard.n
+        )
+    }
+}
 
 /// The spec of the file `path` (its messages name the file as given) with its `base_dir` (the
 /// file's directory, against which its scenario paths resolve), and the file's text.
@@ -181,5 +261,32 @@ mod tests {
         assert_eq!(linear_margin_cell(None, 20), LinearMargin::None);
         assert_eq!(linear_margin_cell(Some(3), 20), LinearMargin::Samples(3));
         assert_eq!(linear_margin_cell(Some(20), 20), LinearMargin::AtLeast(20));
+    }
+
+    #[test]
+    fn a_plan_lists_its_shard_and_names_its_file() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let path = root.join("validation/quick.toml");
+        let whole = MatrixPlan::read(&path, Shard::ALL).unwrap();
+        assert!(whole.whole());
+        assert_eq!(whole.runs.len(), whole.all.len());
+        assert_eq!(whole.dry_run_lines().count(), whole.runs.len());
+        let half = MatrixPlan::read(&path, Shard { k: 2, n: 2 }).unwrap();
+        assert!(!half.whole());
+        assert_eq!(half.runs.len(), whole.all.len() / 2);
+        assert!(half.runs.iter().all(|r| r.id % 2 == 1));
+        let line = half.dry_run_lines().next().unwrap();
+        assert_eq!(line.split('\t').next(), Some("1"));
+        assert!(half.header_line().contains(&format!(
+            "{} runs in the matrix, {} in shard 2/2",
+            whole.all.len(),
+            half.runs.len()
+        )));
+        assert!(
+            half.shard_written_line(Path::new("out"))
+                .contains("merge all 2 shards")
+        );
+        let e = MatrixPlan::read(&root.join("validation/none.toml"), Shard::ALL).unwrap_err();
+        assert!(e.to_string().contains("none.toml"), "{e}");
     }
 }

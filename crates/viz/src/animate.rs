@@ -465,6 +465,22 @@ fn check_runs(runs: &[Run]) -> Result<(), VizError> {
     Ok(())
 }
 
+/// The frame at time `t` as PNG bytes (drawn in a scratch directory, for the caller's checked
+/// writer: `cargo xtask animate --out FILE.png`).
+///
+/// # Errors
+/// [`VizError`]: bad runs, a frame that cannot be drawn, the scratch file.
+pub fn frame_png(runs: &[Run], t: f64) -> Result<Vec<u8>, VizError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| VizError::Io { path, source }
+    };
+    let scratch = tempfile::tempdir().map_err(io(Path::new("(scratch directory)")))?;
+    let tmp = scratch.path().join("frame.png");
+    write_frame_png(runs, t, &tmp)?;
+    std::fs::read(&tmp).map_err(io(&tmp))
+}
+
 /// The frame at time `t` as a PNG file at `path` (the README's still of the star flight).
 pub fn write_frame_png(runs: &[Run], t: f64, path: &Path) -> Result<(), VizError> {
     check_runs(runs)?;

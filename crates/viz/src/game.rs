@@ -421,8 +421,14 @@ pub fn stationary_text(
         game.state_dim()
     );
     s += &format!(
-        "coupled Riccati iteration: {} steps, relative residual {:.3e}, closed-loop spectral radius {:.6}\n",
-        st.iterations, st.residual, st.spectral_radius
+        "coupled Riccati equations by {}: {} steps, relative residual {:.3e}, closed-loop spectral radius {:.6}\n",
+        match st.method {
+            dgame::StationaryMethod::Lyapunov => "Lyapunov iterations",
+            _ => "the fixed-point iteration",
+        },
+        st.iterations,
+        st.residual,
+        st.spectral_radius
     );
     for (i, h) in st.gains.iter().enumerate() {
         s += &format!(

@@ -4,8 +4,9 @@
 //! directory beside the outputs) and the report page with the star flight's animation
 //! ([`stage_figures_and_report`]). The caller prepares the output directory and commits it.
 //!
-//! Also the golden files of Table 2 ([`golden_file`]) and the comparison with them
-//! ([`golden_check`]).
+//! Also the golden files of Table 2 ([`golden_file`]), the comparison with them
+//! ([`golden_check`]) and what a run does with its golden file ([`GoldenPlan`]: check, bless or
+//! say why not).
 
 use crate::VizError;
 use rollnash_outdir::{OutDir, OutDirError};
@@ -36,6 +37,15 @@ pub enum PaperSetError {
     /// The report page could not be drawn.
     #[error(transparent)]
     Report(#[from] VizError),
+    /// `--bless` with the feedback equilibrium: the golden files hold the open-loop Table 2.
+    #[error("--bless rewrites the golden open-loop Table 2: not with --equilibrium feedback")]
+    BlessFeedback,
+    /// `--bless` with a design set that has no golden file.
+    #[error("--bless: --design {design} has no golden file (only paper and tuned have one)")]
+    BlessWithoutGolden {
+        /// The design set as given.
+        design: String,
+    },
     /// The golden file is not a Table 2.
     #[error("parsing {}", path.display())]
     GoldenParse {
@@ -129,6 +139,21 @@ pub fn stage_figures_and_report(
     Ok(())
 }
 
+/// The manifest's fields of a `reproduce-paper` set: the table, the Nash solve `mode`, the
+/// equilibrium and the design set's name.
+pub fn manifest_fields(
+    mode: rollnash_scenarios::config::ControllerMode,
+    equilibrium: rollnash_scenarios::config::InformationStructure,
+    design: &str,
+) -> serde_json::Value {
+    serde_json::json!({
+        "table": "paper Table 2",
+        "mode": format!("{mode:?}"),
+        "equilibrium": equilibrium.name(),
+        "design": design,
+    })
+}
+
 /// Where the golden Table 2 lives, relative to the workspace root.
 pub const GOLDEN: &str = "tests/golden/table2.json";
 
@@ -204,6 +229,113 @@ pub fn golden_check(
     }))
 }
 
+/// What `reproduce-paper` does with the golden Table 2 of its design set, decided before any run
+/// ([`GoldenPlan::new`]) and carried out on the computed table ([`GoldenPlan::finish`]).
+#[derive(Clone, Debug)]
+pub struct GoldenPlan {
+    /// The design set as given (`--design`).
+    design: String,
+    /// Its golden file relative to the workspace root, `None` when it has none.
+    golden: Option<&'static str>,
+    /// The golden file's path (that of [`GOLDEN`] for a design set without one: an input that
+    /// no output may overwrite).
+    pub path: PathBuf,
+    /// Rewrite the golden file instead of comparing.
+    bless: bool,
+    /// The runs are feedback Nash: the open-loop golden table is not compared.
+    feedback: bool,
+}
+
+/// The golden step's outcome: lines for stdout and stderr, and the flag of a failed check.
+#[derive(Clone, Debug, Default)]
+pub struct GoldenOutcome {
+    /// Lines for stdout (what was checked or blessed, or why nothing was).
+    pub stdout: Vec<String>,
+    /// Lines for stderr (one per mismatched metric).
+    pub stderr: Vec<String>,
+    /// Why the run is flagged (metrics differ from the golden file), `None` otherwise.
+    pub problem: Option<String>,
+}
+
+impl GoldenPlan {
+    /// The plan of `design` (`--design`) run at `feedback` (or open-loop) with or without
+    /// `bless`, the golden files under the workspace `root`.
+    ///
+    /// # Errors
+    /// [`PaperSetError::BlessFeedback`], [`PaperSetError::BlessWithoutGolden`].
+    pub fn new(
+        design: &str,
+        feedback: bool,
+        bless: bool,
+        root: &Path,
+    ) -> Result<Self, PaperSetError> {
+        let golden = golden_file(design);
+        if bless && feedback {
+            return Err(PaperSetError::BlessFeedback);
+        }
+        if bless && golden.is_none() {
+            return Err(PaperSetError::BlessWithoutGolden {
+                design: design.to_string(),
+            });
+        }
+        Ok(Self {
+            design: design.to_string(),
+            golden,
+            path: root.join(golden.unwrap_or(GOLDEN)),
+            bless,
+            feedback,
+        })
+    }
+
+    /// Blesses (rewrites the golden file with `table` without its timing) or compares `table`
+    /// with it ([`golden_check`]), or says why there is nothing to compare.
+    ///
+    /// # Errors
+    /// [`PaperSetError::OutDir`] when the golden file cannot be written,
+    /// [`PaperSetError::GoldenParse`] when it is not a Table 2.
+    pub fn finish(&self, table: &Table2) -> Result<GoldenOutcome, PaperSetError> {
+        let mut out = GoldenOutcome::default();
+        let rel = self.golden.unwrap_or(GOLDEN);
+        let Some(golden) = self.golden.filter(|_| !self.feedback) else {
+            out.stdout.push(if self.feedback {
+                format!("golden check: not run ({rel} holds the open-loop table)")
+            } else {
+                format!(
+                    "golden check: not run (no golden file for --design {})",
+                    self.design
+                )
+            });
+            return Ok(out);
+        };
+        if self.bless {
+            rollnash_outdir::check_file("--bless", &self.path)?;
+            let text = serde_json::to_string_pretty(&table.without_timing())? + "\n";
+            rollnash_outdir::write_file(&self.path, text)?;
+            out.stdout.push(format!("blessed {}", self.path.display()));
+            return Ok(out);
+        }
+        match golden_check(table, &self.path, golden)? {
+            Some(check) => {
+                out.stderr = check
+                    .mismatches
+                    .iter()
+                    .map(|d| format!("golden mismatch: {d}"))
+                    .collect();
+                out.problem = check.problem();
+                if out.problem.is_none() {
+                    out.stdout.push(check.agreed());
+                }
+            }
+            // Said, not skipped silently: a missing golden file is not a passed check.
+            None => out.stdout.push(format!(
+                "golden check: not run (cannot read {})",
+                self.path.display()
+            )),
+        }
+        Ok(out)
+    }
+}
+
 /// The line naming a design set that is not the paper's and its files (`design NAME: FILE,
 /// ...`), `None` for the paper's.
 pub fn design_line(designs: &rollnash_scenarios::paper::DesignSet) -> Option<String> {
@@ -215,4 +347,93 @@ pub fn design_line(designs: &rollnash_scenarios::paper::DesignSet) -> Option<Str
             .collect();
         format!("design {}: {}", designs.name, files.join(", "))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn repo() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    }
+
+    fn golden_table() -> Table2 {
+        let text = std::fs::read_to_string(repo().join(GOLDEN)).unwrap();
+        serde_json::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn bless_is_refused_where_it_cannot_apply() {
+        let root = repo();
+        assert!(matches!(
+            GoldenPlan::new("paper", true, true, &root),
+            Err(PaperSetError::BlessFeedback)
+        ));
+        let e = GoldenPlan::new("results/tune/bayes", false, true, &root).unwrap_err();
+        assert!(matches!(e, PaperSetError::BlessWithoutGolden { .. }));
+        assert!(
+            e.to_string()
+                .contains("--design results/tune/bayes has no golden file")
+        );
+    }
+
+    #[test]
+    fn the_golden_table_agrees_with_itself_and_a_changed_one_is_flagged() {
+        let plan = GoldenPlan::new("paper", false, false, &repo()).unwrap();
+        let table = golden_table();
+        let ok = plan.finish(&table).unwrap();
+        assert!(ok.problem.is_none() && ok.stderr.is_empty());
+        assert_eq!(ok.stdout.len(), 1);
+        assert!(ok.stdout[0].starts_with("golden check: all metrics within"));
+        let mut changed = table;
+        changed.entries[0].metrics.pos_rmse_m *= 1.0 + 1e-5;
+        let bad = plan.finish(&changed).unwrap();
+        assert_eq!(bad.stderr.len(), 1, "{:?}", bad.stderr);
+        assert!(bad.stderr[0].starts_with("golden mismatch: "));
+        assert!(bad.problem.unwrap().contains("--bless"));
+        assert!(bad.stdout.is_empty());
+    }
+
+    #[test]
+    fn no_comparison_is_said_not_passed() {
+        let table = golden_table();
+        let empty = tempfile::tempdir().unwrap();
+        let missing = GoldenPlan::new("paper", false, false, empty.path()).unwrap();
+        let out = missing.finish(&table).unwrap();
+        assert!(out.problem.is_none());
+        assert!(
+            out.stdout[0].starts_with("golden check: not run (cannot read "),
+            "{:?}",
+            out.stdout
+        );
+        let feedback = GoldenPlan::new("paper", true, false, &repo()).unwrap();
+        let out = feedback.finish(&table).unwrap();
+        assert_eq!(
+            out.stdout,
+            [format!(
+                "golden check: not run ({GOLDEN} holds the open-loop table)"
+            )]
+        );
+        let other = GoldenPlan::new("dir/prefix", false, false, &repo()).unwrap();
+        let out = other.finish(&table).unwrap();
+        assert_eq!(
+            out.stdout,
+            ["golden check: not run (no golden file for --design dir/prefix)"]
+        );
+    }
+
+    #[test]
+    fn bless_writes_the_table_without_its_timing() {
+        let root = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(root.path().join("tests/golden")).unwrap();
+        let plan = GoldenPlan::new("paper", false, true, root.path()).unwrap();
+        let table = golden_table();
+        let out = plan.finish(&table).unwrap();
+        assert!(out.stdout[0].starts_with("blessed "));
+        let written: Table2 =
+            serde_json::from_str(&std::fs::read_to_string(&plan.path).unwrap()).unwrap();
+        assert_eq!(written, table.without_timing());
+        let check = GoldenPlan::new("paper", false, false, root.path()).unwrap();
+        assert!(check.finish(&table).unwrap().problem.is_none());
+    }
 }

@@ -348,28 +348,20 @@ pub enum OptionsError {
     /// `--stationary` without the feedback equilibrium.
     #[error("--stationary needs --equilibrium feedback")]
     StationaryNeedsFeedback,
-    /// `--no-decouple` with `--stationary` (never split).
-    #[error(
-        "--no-decouple does not apply to --stationary (the stationary feedback solve is never split)"
-    )]
-    StationaryNoDecouple,
     /// `--all-stages` with `--stationary` (a stationary solve has one gain per player, no stages).
     #[error("--all-stages does not apply to --stationary (its gains are the same at every stage)")]
     StationaryAllStages,
 }
 
 impl SolveOptions<'_> {
-    /// Checks that the options combine: `stationary` needs `feedback` and takes neither
-    /// `no_decouple` nor `all_stages`.
+    /// Checks that the options combine: `stationary` needs `feedback` and does not take
+    /// `all_stages`.
     ///
     /// # Errors
     /// [`OptionsError`]: the first combination that does not apply.
     pub fn check(&self) -> Result<(), OptionsError> {
         if self.stationary && !self.feedback {
             return Err(OptionsError::StationaryNeedsFeedback);
-        }
-        if self.stationary && self.no_decouple {
-            return Err(OptionsError::StationaryNoDecouple);
         }
         if self.stationary && self.all_stages {
             return Err(OptionsError::StationaryAllStages);

@@ -4,7 +4,7 @@
 //! (`cargo xtask simulate`). A report that cannot be drawn does not lose the run: its files are
 //! committed all the same. Also several controllers' runs of one scenario staged with their
 //! comparison table ([`stage_comparison`]); figures drawn beside an output set and joined to it
-//! ([`stage_figures`]), with a study's table and rows ([`stage_study`]).
+//! ([`stage_figures`]), with a study's table and rows ([`StudySet`]).
 
 use crate::{PlotError, VizError};
 use rollnash_outdir::{OutDir, OutDirError};
@@ -101,6 +101,9 @@ pub enum FiguresError {
     /// A run's plots could not be drawn.
     #[error(transparent)]
     Viz(#[from] VizError),
+    /// A study's rows could not be written as JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
     /// A drawn figure has no file name.
     #[error("figure without a file name")]
     FigureName,
@@ -148,27 +151,56 @@ where
     Ok(staged)
 }
 
-/// Stages a study's table (`names[0]`, its Markdown `markdown`), its rows (`names[1]`, the JSON
-/// text `rows`) and its figures ([`stage_figures`]) into `out`, the
-/// output set of `dir` (`cargo xtask robustness`, `time-varying`, `multi-drone`).
-///
-/// # Errors
-/// [`FiguresError`]: a file that cannot be staged, a figure that cannot be drawn.
-pub fn stage_study<E>(
-    out: &mut OutDir,
-    dir: &Path,
-    names: [&str; 2],
-    markdown: &str,
-    rows: &str,
-    draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>, E>,
-) -> Result<(), FiguresError>
-where
-    FiguresError: From<E>,
-{
-    out.write(names[0], markdown)?;
-    out.write(names[1], rows)?;
-    stage_figures(out, dir, "", draw)?;
-    Ok(())
+/// The output set of a study (`cargo xtask robustness`, `time-varying`, `multi-drone`): its table
+/// (`names[0]`, Markdown), its rows (`names[1]`, JSON) and its figures, planned and checked in
+/// [`StudySet::prepare`] before any run and staged with [`StudySet::stage`].
+pub struct StudySet {
+    out: OutDir,
+    dir: PathBuf,
+    names: [&'static str; 2],
+}
+
+impl StudySet {
+    /// Prepares the output directory `dir` (`--out`) of a study reading `inputs`, for the table and
+    /// rows `names` and the figure files `figures`.
+    ///
+    /// # Errors
+    /// [`OutDirError`]: `dir` cannot hold the set (rollnash_outdir's checks).
+    pub fn prepare(
+        dir: &Path,
+        inputs: &[&Path],
+        names: [&'static str; 2],
+        figures: &[&str],
+    ) -> Result<Self, OutDirError> {
+        let mut planned = names.to_vec();
+        planned.extend_from_slice(figures);
+        Ok(Self {
+            out: OutDir::prepare("--out", dir, inputs, &planned)?,
+            dir: dir.to_path_buf(),
+            names,
+        })
+    }
+
+    /// Stages the table `markdown`, the `rows` (pretty JSON) and the figures `draw` makes in a
+    /// scratch directory ([`stage_figures`]); returns the set to commit.
+    ///
+    /// # Errors
+    /// [`FiguresError`]: a file that cannot be staged, a figure that cannot be drawn.
+    pub fn stage<T: serde::Serialize, E>(
+        mut self,
+        markdown: &str,
+        rows: &T,
+        draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>, E>,
+    ) -> Result<OutDir, FiguresError>
+    where
+        FiguresError: From<E>,
+    {
+        self.out.write(self.names[0], markdown)?;
+        self.out
+            .write(self.names[1], serde_json::to_string_pretty(rows)? + "\n")?;
+        stage_figures(&mut self.out, &self.dir, "", draw)?;
+        Ok(self.out)
+    }
 }
 
 /// The comparison's files in the output directory (with a list of controllers).
@@ -232,6 +264,15 @@ impl Comparison {
     /// The manifest fields of the set: the scenario and the controllers.
     pub fn fields(&self) -> serde_json::Value {
         serde_json::json!({"scenario": self.scenario, "controllers": self.names})
+    }
+
+    /// The line said after the set is committed to `dir`: what was written where.
+    pub fn written(&self, dir: &Path) -> String {
+        format!(
+            "wrote {}/{{{}}}/trajectory.csv and metrics.json, comparison.md, comparison.csv and manifest.json",
+            dir.display(),
+            self.names.join(",")
+        )
     }
 
     /// The one-line flag of the flagged runs (`None`: every run clean), naming `dir`.

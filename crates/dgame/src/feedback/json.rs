@@ -1,6 +1,6 @@
 //! JSON (serde) output forms of the feedback equilibria, for `solve-game --equilibrium feedback`:
 //! [`FeedbackFile`] (`{"H0", "h0", "u", "x", "costs", "certificate", ...}`) and [`StationaryFile`]
-//! (`{"H", "iterations", "residual", "spectral_radius", ...}`). Matrices are arrays of rows, as in
+//! (`{"H", "method", "iterations", "residual", "spectral_radius", ...}`). Matrices are arrays of rows, as in
 //! [`crate::json`].
 
 use serde::{Deserialize, Serialize};
@@ -148,7 +148,9 @@ pub struct StationaryFile {
     /// Value matrices P_i (n x n each).
     #[serde(rename = "P")]
     pub p: Vec<Rows>,
-    /// Riccati steps taken.
+    /// The method that converged: `lyapunov` or `fixed-point` ([`super::StationaryMethod::name`]).
+    pub method: String,
+    /// Steps of that method.
     pub iterations: usize,
     /// Relative residual of the coupled algebraic Riccati equations.
     pub residual: f64,
@@ -165,6 +167,7 @@ impl StationaryFile {
             equilibrium: "feedback-stationary".to_string(),
             h: st.gains.iter().map(|h| rows(h.as_ref())).collect(),
             p: st.cost_to_go.iter().map(|p| rows(p.as_ref())).collect(),
+            method: st.method.name().to_string(),
             iterations: st.iterations,
             residual: st.residual,
             spectral_radius: st.spectral_radius,

@@ -4,12 +4,41 @@
 //! (R_ii + B_i^T P_i B_i) H_i + B_i^T P_i sum_{j != i} B_j H_j = B_i^T P_i A,
 //! P_i = Q_i + sum_j H_j^T R_ij H_j + F^T P_i F,   F = A - sum_j B_j H_j,
 //!
-//! solved by iterating the finite-horizon recursion ([`super::step`]) from P_i^(0) = S_i to a fixed
-//! point (the coupled Riccati iteration; Engwerda, *LQ Dynamic Optimization and Differential Games*,
-//! Wiley 2005; Basar and Olsder 1999, Ch. 6, for the finite-horizon equilibrium whose limit this
-//! is). The coupled equations can have several solutions; the iteration finds the limit of
-//! the finite-horizon equilibria with terminal weights S_i, when that limit exists. It is accepted
-//! only when the closed loop F is Schur stable (spectral radius < 1).
+//! by one of two methods ([`StationaryMethod`]), both accepted by the same test: the relative
+//! residual max_i ||T_i(P) - P_i||_max / max(1, ||P_i||_max) of one step T of the finite-horizon
+//! recursion ([`super::step`]) at most [`FeedbackSettings::tolerance`], and a Schur stable closed
+//! loop F (spectral radius < 1).
+//!
+//! - **Fixed point** (the coupled Riccati iteration; Engwerda, *LQ Dynamic Optimization and
+//!   Differential Games*, Wiley 2005; Basar and Olsder 1999, Ch. 6, for the finite-horizon
+//!   equilibrium whose limit this is): P^(t+1) = T(P^(t)) from P_i^(0) = S_i. It converges
+//!   linearly, at about the rate rho(F)^2 per step: about a thousand steps for the paper's game
+//!   (rho = 0.99).
+//! - **Lyapunov iterations** (the default; Li and Gajic, "Lyapunov iterations for solving coupled
+//!   algebraic Riccati equations of Nash differential games and algebraic Riccati equations of
+//!   zero-sum games", *Annals of the ISDG* 3, 1995, whose continuous-time scheme this is in
+//!   discrete time; for one player it is Hewer's policy iteration, "An iterative technique for
+//!   the computation of the steady state gains for the discrete optimal regulator", IEEE TAC 16,
+//!   1971, i.e. Newton's method on the Riccati equation): given P, the step T gives the gains
+//!   H(P), the closed loop F and T(P); the next P solves every player's Stein (discrete Lyapunov)
+//!   equation P_i' = Q_i + sum_j H_j^T R_ij H_j + F^T P_i' F for those gains, written as the
+//!   increment X_i = P_i' - P_i of
+//!
+//!   X_i = (T_i(P) - P_i) + F^T X_i F,
+//!
+//!   solved by Smith's doubling over the powers G_k = F^(2^k) (X <- X + G_k^T X G_k from
+//!   X = T_i(P) - P_i), squared until they show F Schur stable and every further term is below
+//!   1e-18 of the sum. It starts from P_i = S_i; while the powers do not show F stable (from S_i
+//!   the first gains often do not stabilize) a step is a fixed-point step instead. A residual
+//!   that grows three Lyapunov steps running, or [`MAX_LYAPUNOV_STEPS`] steps (at most
+//!   [`FeedbackSettings::max_iterations`]) without convergence hand the solve to the
+//!   fixed-point iteration from S_i ([`StationaryFeedback::method`] says which method
+//!   converged).
+//!
+//! The coupled equations can have several solutions. The fixed-point iteration finds the limit of
+//! the finite-horizon equilibria with terminal weights S_i, when that limit exists; the Lyapunov
+//! iterations find a stabilizing solution near the start, which on every game tested here is the
+//! same one (tests/feedback.rs compares both).
 
 use faer::Mat;
 
@@ -26,6 +55,46 @@ use crate::game::Game;
 /// (n = 26, sum m_i = 8, P = 2) at the default 100 000 iterations needs 2.2e10 (the certificate
 /// 3.3e10).
 pub const MAX_STATIONARY_FLOPS: f64 = 1e11;
+
+/// Most Lyapunov iterations before [`stationary_feedback_nash`] falls back to the fixed-point
+/// iteration (each is one recursion step and one Stein solve per player).
+pub const MAX_LYAPUNOV_STEPS: usize = 200;
+
+/// Most squarings of the closed loop F before it counts as not shown stable (a fixed-point step
+/// instead of a Lyapunov step): F^(2^24) shows every F with a spectral radius below about
+/// 1 - 1e-6 stable, and an undecided F costs 24 n x n products, not more.
+const MAX_DOUBLINGS: usize = 24;
+
+/// How [`stationary_feedback_nash`] finds the fixed point (module docs).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum StationaryMethod {
+    /// Lyapunov iterations (a recursion step, then every player's Stein equation for its gains),
+    /// with the fixed-point iteration as the fallback.
+    #[default]
+    Lyapunov,
+    /// The coupled Riccati iteration P^(t+1) = T(P^(t)) from S_i.
+    FixedPoint,
+}
+
+impl StationaryMethod {
+    /// The name in outputs: `lyapunov` or `fixed-point`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StationaryMethod::Lyapunov => "lyapunov",
+            StationaryMethod::FixedPoint => "fixed-point",
+        }
+    }
+}
+
+/// Floating-point operations of one Lyapunov iteration of [`stationary_feedback_nash`], an upper
+/// bound: one recursion step ([`stationary_iteration_flops`]) and [`MAX_DOUBLINGS`] doublings, each
+/// 2 n^3 (G^2) and per player 4 n^3 (G^T X G).
+pub fn lyapunov_step_flops(n: usize, m_total: usize, players: usize) -> f64 {
+    let (nf, p) = (n as f64, players as f64);
+    stationary_iteration_flops(n, m_total, players)
+        + MAX_DOUBLINGS as f64 * (2.0 + 4.0 * p) * nf * nf * nf
+}
 
 /// Floating-point operations of one iteration of [`stationary_feedback_nash`] for a game with `n`
 /// states, `m_total` = sum m_i inputs and `players` players (multiply-add = 2 flops; M = sum
@@ -112,7 +181,10 @@ pub struct StationaryFeedback {
     pub gains: Vec<Mat<f64>>,
     /// P_i (n x n, symmetric), one per player: V_i(x) = 1/2 x^T P_i x.
     pub cost_to_go: Vec<Mat<f64>>,
-    /// Number of Riccati steps taken.
+    /// The method that converged: [`StationaryMethod::FixedPoint`] also when the Lyapunov
+    /// iterations handed over to it.
+    pub method: StationaryMethod,
+    /// Steps of that method: Lyapunov iterations, or Riccati steps of the fixed-point iteration.
     pub iterations: usize,
     /// max_i ||T_i(P) - P_i||_max / max(1, ||P_i||_max) at the returned P (T: one step of the
     /// recursion): the relative residual of the coupled algebraic Riccati equations.
@@ -172,94 +244,394 @@ pub fn stationary_feedback_nash(
         settings.max_iterations,
         stationary_iteration_flops(n, mt, np),
     )?;
-    let par = settings.par;
-    let tol = settings.stage_tolerances();
-    let mut work = Step::new(game, par);
-    let mut cur = Mat::<f64>::zeros(np * n, n);
-    let mut nxt = Mat::<f64>::zeros(np * n, n);
-    let lin0 = Mat::<f64>::zeros(n, np);
-    let mut lin = Mat::<f64>::zeros(n, np);
-    let consts0 = vec![0.0; np];
-    let mut consts = vec![0.0; np];
-    let mut kinv = Mat::<f64>::zeros(mt, mt);
-    let mut gains = Mat::<f64>::zeros(mt, n + 1);
-    let mut phi = Mat::<f64>::zeros(n, n + 1);
-    for i in 0..np {
-        cur.as_mut().subrows_mut(i * n, n).copy_from(game.s(i));
+    if settings.decouple
+        && let Some(split) = decoupled(game, settings)?
+    {
+        return Ok(split);
     }
-    let mut residual = f64::INFINITY;
-    let mut iterations = 0;
-    while iterations < settings.max_iterations {
+    let (w, method, iterations) = solve_dense(game, settings)?;
+    w.finish(game, method, iterations)
+}
+
+/// The dense solve: the Lyapunov iterations when asked for and when they fit beside the whole
+/// fallback in the work limit (so that no solve does more than [`MAX_STATIONARY_FLOPS`]), else or
+/// after them the fixed-point iteration. Returns the converged work (P in `cur`, the gains and
+/// closed loop of its last step), the method and its steps.
+fn solve_dense(
+    game: &Game,
+    settings: FeedbackSettings,
+) -> Result<(Work, StationaryMethod, usize), DgameError> {
+    let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
+    let fixed_point_flops = settings.max_iterations as f64 * stationary_iteration_flops(n, mt, np);
+    let lyapunov_flops = MAX_LYAPUNOV_STEPS as f64 * lyapunov_step_flops(n, mt, np);
+    let mut w = Work::new(game, settings);
+    if settings.stationary_method == StationaryMethod::Lyapunov
+        && fixed_point_flops + lyapunov_flops <= MAX_STATIONARY_FLOPS
+        && let Some(iterations) = w.lyapunov(game)?
+    {
+        return Ok((w, StationaryMethod::Lyapunov, iterations));
+    }
+    let iterations = w.fixed_point(game)?;
+    Ok((w, StationaryMethod::FixedPoint, iterations))
+}
+
+/// The stationary solve of a game that splits exactly into independent sub-games
+/// ([`crate::decouple::feedback_decoupled_blocks`]), one dense solve per sub-game, then one step
+/// of the full recursion at the assembled P_i: the full game's gains, closed loop and residual,
+/// accepted by the dense solve's test. `None` (the caller solves densely) when the game does not
+/// split, a sub-game fails [`Game::new`]'s checks or its solve fails early (a singular stage
+/// system, an unstable closed loop: the dense solve then names the error), or the assembled step
+/// fails or its residual is over the tolerance. A sub-game that does not converge is
+/// [`DgameError::NotConverged`] at once (its iterations and residual). Steps: the most of any
+/// sub-game; method: [`StationaryMethod::FixedPoint`] when any sub-game fell back to it.
+fn decoupled(
+    game: &Game,
+    settings: FeedbackSettings,
+) -> Result<Option<StationaryFeedback>, DgameError> {
+    let blocks = crate::decouple::feedback_decoupled_blocks(game);
+    if blocks.len() < 2 {
+        return Ok(None);
+    }
+    let (n, np) = (game.state_dim(), game.players());
+    let spec = game.to_spec();
+    let mut full = Work::new(game, settings);
+    let (mut iterations, mut method) = (0, StationaryMethod::Lyapunov);
+    for block in &blocks {
+        let Some(sub) = crate::decouple::sub_game(game, &spec, block, true) else {
+            return Ok(None);
+        };
+        let (part, how, steps) = match solve_dense(&sub, settings) {
+            Ok(done) => done,
+            // A sub-game that does not converge has spent its iteration budget: said at once,
+            // not repeated densely, so that the work limit holds for the solve as a whole.
+            Err(e @ DgameError::NotConverged { .. }) => return Err(e),
+            Err(_) => return Ok(None),
+        };
+        iterations = iterations.max(steps);
+        if how == StationaryMethod::FixedPoint {
+            method = StationaryMethod::FixedPoint;
+        }
+        let (st, nb) = (&block.states, block.states.len());
+        for i in 0..np {
+            for (c, &sc) in st.iter().enumerate() {
+                for (r, &sr) in st.iter().enumerate() {
+                    full.cur[(i * n + sr, sc)] = part.cur[(i * nb + r, c)];
+                }
+            }
+        }
+    }
+    if !full.step(game, iterations).unwrap_or(false)
+        || full.residual.is_nan()
+        || full.residual > settings.tolerance
+    {
+        return Ok(None);
+    }
+    full.finish(game, method, iterations).map(Some)
+}
+
+/// The buffers of the stationary solve (allocated once, before any iteration).
+struct Work {
+    settings: FeedbackSettings,
+    step: Step,
+    /// The iterate [P_1; ...; P_P] and the step's T(P).
+    cur: Mat<f64>,
+    nxt: Mat<f64>,
+    lin0: Mat<f64>,
+    lin: Mat<f64>,
+    consts0: Vec<f64>,
+    consts: Vec<f64>,
+    kinv: Mat<f64>,
+    /// [H | h] and [F | d] of the last step (of `cur`).
+    gains: Mat<f64>,
+    phi: Mat<f64>,
+    /// Smith's doubling: the increments X_i, the powers F^(2^k) of the closed loop and G^T X_i.
+    x: Mat<f64>,
+    powers: Vec<Mat<f64>>,
+    gx: Mat<f64>,
+    /// The residual ||T(cur) - cur|| of the last step.
+    residual: f64,
+}
+
+impl Work {
+    fn new(game: &Game, settings: FeedbackSettings) -> Self {
+        let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
+        Work {
+            settings,
+            step: Step::new(game, settings.par),
+            cur: Mat::zeros(np * n, n),
+            nxt: Mat::zeros(np * n, n),
+            lin0: Mat::zeros(n, np),
+            lin: Mat::zeros(n, np),
+            consts0: vec![0.0; np],
+            consts: vec![0.0; np],
+            kinv: Mat::zeros(mt, mt),
+            gains: Mat::zeros(mt, n + 1),
+            phi: Mat::zeros(n, n + 1),
+            x: Mat::zeros(np * n, n),
+            powers: Vec::new(),
+            gx: Mat::zeros(n, n),
+            residual: f64::INFINITY,
+        }
+    }
+
+    /// P_i = S_i.
+    fn start(&mut self, game: &Game) {
+        let n = game.state_dim();
+        for i in 0..game.players() {
+            self.cur.as_mut().subrows_mut(i * n, n).copy_from(game.s(i));
+        }
+    }
+
+    /// One recursion step at `cur`: the gains, the closed loop, T(cur) in `nxt` and the residual;
+    /// false when the gains are not finite. `iteration` names a singular stage system.
+    fn step(&mut self, game: &Game, iteration: usize) -> Result<bool, DgameError> {
         let next = Next {
-            p: cur.as_ref(),
-            lin: lin0.as_ref(),
-            consts: &consts0,
+            p: self.cur.as_ref(),
+            lin: self.lin0.as_ref(),
+            consts: &self.consts0,
         };
         let out = Out {
-            kinv: kinv.as_mut(),
-            gains: gains.as_mut(),
-            phi: phi.as_mut(),
-            p: nxt.as_mut(),
-            lin: lin.as_mut(),
-            consts: &mut consts,
+            kinv: self.kinv.as_mut(),
+            gains: self.gains.as_mut(),
+            phi: self.phi.as_mut(),
+            p: self.nxt.as_mut(),
+            lin: self.lin.as_mut(),
+            consts: &mut self.consts,
         };
-        match work.run(game, 0, false, next, out, tol, par) {
+        let tol = self.settings.stage_tolerances();
+        match self
+            .step
+            .run(game, 0, false, next, out, tol, self.settings.par)
+        {
             Ok(_) => {}
             Err(StepError::Singular(f)) => {
                 return Err(DgameError::SingularIteration {
-                    iteration: iterations,
+                    iteration,
                     players: Players(f.players),
                     pivot_ratio: f.conditioning.pivot_ratio,
                     rcond: f.conditioning.rcond,
                 });
             }
             Err(StepError::NonFiniteGains) => {
+                self.residual = f64::INFINITY;
+                return Ok(false);
+            }
+        }
+        let (np, n) = (game.players(), game.state_dim());
+        self.residual = relative_change(self.cur.as_ref(), self.nxt.as_ref(), np, n);
+        Ok(true)
+    }
+
+    /// The fixed-point iteration from S_i: the number of steps to the tolerance.
+    fn fixed_point(&mut self, game: &Game) -> Result<usize, DgameError> {
+        let (tolerance, max) = (self.settings.tolerance, self.settings.max_iterations);
+        self.start(game);
+        let mut iterations = 0;
+        while iterations < max {
+            if !self.step(game, iterations)? {
                 return Err(DgameError::NotConverged {
                     iterations,
                     residual: f64::INFINITY,
-                    tolerance: settings.tolerance,
+                    tolerance,
                 });
             }
+            iterations += 1;
+            if !self.residual.is_finite() {
+                return Err(DgameError::NotConverged {
+                    iterations,
+                    residual: f64::INFINITY,
+                    tolerance,
+                });
+            }
+            if self.residual <= tolerance {
+                return Ok(iterations);
+            }
+            core::mem::swap(&mut self.cur, &mut self.nxt);
         }
-        iterations += 1;
-        residual = relative_change(cur.as_ref(), nxt.as_ref(), np, n);
-        if !residual.is_finite() {
-            return Err(DgameError::NotConverged {
-                iterations,
-                residual: f64::INFINITY,
-                tolerance: settings.tolerance,
-            });
-        }
-        if residual <= settings.tolerance {
-            break;
-        }
-        core::mem::swap(&mut cur, &mut nxt);
-    }
-    if residual > settings.tolerance {
-        return Err(DgameError::NotConverged {
+        Err(DgameError::NotConverged {
             iterations,
-            residual,
-            tolerance: settings.tolerance,
-        });
+            residual: self.residual,
+            tolerance,
+        })
     }
-    // `gains` and `phi` are K(cur) and its closed loop; `residual` is ||T(cur) - cur||.
-    let spectral_radius = spectral_radius(phi.as_ref().subcols(0, n))?;
-    if spectral_radius.is_nan() || spectral_radius >= 1.0 {
-        return Err(DgameError::UnstableClosedLoop { spectral_radius });
+
+    /// The Lyapunov iterations from S_i: `Some(steps)` at the tolerance, `None` when they hand
+    /// over to the fixed-point iteration (a growing residual, the step limit:
+    /// [`MAX_LYAPUNOV_STEPS`], or [`FeedbackSettings::max_iterations`] if smaller). A step whose
+    /// closed loop is not shown Schur stable ([`Work::powers_of_the_closed_loop`]) is a fixed-point
+    /// step instead: from S_i the first gains often do not stabilize.
+    fn lyapunov(&mut self, game: &Game) -> Result<Option<usize>, DgameError> {
+        self.start(game);
+        let (mut growing, mut warmup, mut next_test) = (0, 0usize, 0usize);
+        let mut last = f64::INFINITY;
+        let n = game.state_dim();
+        for steps in 1..=MAX_LYAPUNOV_STEPS.min(self.settings.max_iterations) {
+            if !self.step(game, steps - 1)? || !self.residual.is_finite() {
+                return Ok(None);
+            }
+            if self.residual <= self.settings.tolerance {
+                return Ok(Some(steps));
+            }
+            // Before the first stabilizing gains, F is tested after 0, 1, 2, 3, 5, 8, 12, ...
+            // fixed-point steps (each test costs up to MAX_DOUBLINGS products).
+            let depth = if warmup >= next_test {
+                self.powers_of_the_closed_loop(n)
+            } else {
+                None
+            };
+            let Some(depth) = depth else {
+                if warmup >= next_test {
+                    next_test = warmup + 1 + warmup / 2;
+                }
+                warmup += 1;
+                core::mem::swap(&mut self.cur, &mut self.nxt);
+                continue;
+            };
+            // Stabilizing once: test every step from now on.
+            next_test = 0;
+            warmup = 0;
+            growing = if self.residual > last { growing + 1 } else { 0 };
+            if growing >= 3 {
+                return Ok(None);
+            }
+            last = self.residual;
+            if !self.stein_increment(game, depth) {
+                return Ok(None);
+            }
+            // P <- P + X, kept exactly symmetric as the recursion keeps its P_i.
+            for c in 0..n {
+                for r in 0..self.cur.nrows() {
+                    let (i, rr) = (r / n, r % n);
+                    self.cur[(r, c)] += 0.5 * (self.x[(r, c)] + self.x[(i * n + c, rr)]);
+                }
+            }
+        }
+        Ok(None)
     }
-    let off = game.input_offsets();
-    let dims = game.input_dims();
-    Ok(StationaryFeedback {
-        gains: (0..np)
-            .map(|i| gains.as_ref().submatrix(off[i], 0, dims[i], n).to_owned())
-            .collect(),
-        cost_to_go: (0..np)
-            .map(|i| cur.as_ref().subrows(i * n, n).to_owned())
-            .collect(),
-        iterations,
-        residual,
-        spectral_radius,
-    })
+
+    /// The powers G_k = F^(2^k) of the last step's closed loop F, k = 0..d, squared until
+    /// n max|G_d| <= 1e-9: then rho(F)^(2^d) <= ||G_d||_2 < 1, so F is Schur stable, and every
+    /// further term of the Stein series is below 1e-18 of the sum. `Some(d)`, or `None` when the
+    /// powers grow past 1e12, overflow, stop shrinking after 2^10 steps or are still undecided
+    /// after [`MAX_DOUBLINGS`] squarings (not shown stable). Allocates a power only the first time a depth is reached.
+    fn powers_of_the_closed_loop(&mut self, n: usize) -> Option<usize> {
+        use faer::Accum;
+        use faer::linalg::matmul::matmul;
+        if self.powers.is_empty() {
+            self.powers.push(Mat::zeros(n, n));
+        }
+        self.powers[0].copy_from(self.phi.as_ref().subcols(0, n));
+        let mut previous = f64::INFINITY;
+        for d in 0..MAX_DOUBLINGS {
+            let size = max_abs(self.powers[d].as_ref());
+            // Growing past 1e12, or not shrinking after 2^10 steps: not shown stable (a stable
+            // F's powers shrink once its transient is over).
+            if size.is_nan() || size > 1e12 || (d >= 10 && size >= previous) {
+                return None;
+            }
+            previous = size;
+            if n as f64 * size <= 1e-9 {
+                return Some(d);
+            }
+            if self.powers.len() == d + 1 {
+                self.powers.push(Mat::zeros(n, n));
+            }
+            let (done, rest) = self.powers.split_at_mut(d + 1);
+            let g = done[d].as_ref();
+            matmul(
+                rest[0].as_mut(),
+                Accum::Replace,
+                g,
+                g,
+                1.0,
+                self.settings.par,
+            );
+        }
+        None
+    }
+
+    /// Every player's increment X_i = (T_i(P) - P_i) + F^T X_i F by Smith's doubling over the
+    /// powers G_0..G_{depth-1} of F: X <- X + G_k^T X G_k from X = T_i(P) - P_i. False when the
+    /// sum overflows.
+    fn stein_increment(&mut self, game: &Game, depth: usize) -> bool {
+        use faer::Accum;
+        use faer::linalg::matmul::matmul;
+        let (n, np) = (game.state_dim(), game.players());
+        let par = self.settings.par;
+        self.x.copy_from(&self.nxt);
+        self.x -= &self.cur;
+        for g in &self.powers[..depth] {
+            for i in 0..np {
+                let xi = self.x.as_ref().subrows(i * n, n);
+                matmul(
+                    self.gx.as_mut(),
+                    Accum::Replace,
+                    g.transpose(),
+                    xi,
+                    1.0,
+                    par,
+                );
+                let mut xi = self.x.as_mut().subrows_mut(i * n, n);
+                matmul(
+                    xi.as_mut(),
+                    Accum::Add,
+                    self.gx.as_ref(),
+                    g.as_ref(),
+                    1.0,
+                    par,
+                );
+            }
+        }
+        self.x.as_ref().is_all_finite()
+    }
+
+    /// The result at `cur` (gains and closed loop of the last step), or the unstable closed loop.
+    fn finish(
+        &self,
+        game: &Game,
+        method: StationaryMethod,
+        iterations: usize,
+    ) -> Result<StationaryFeedback, DgameError> {
+        let (n, np) = (game.state_dim(), game.players());
+        // `gains` and `phi` are H(cur) and its closed loop; `residual` is ||T(cur) - cur||.
+        let spectral_radius = spectral_radius(self.phi.as_ref().subcols(0, n))?;
+        if spectral_radius.is_nan() || spectral_radius >= 1.0 {
+            return Err(DgameError::UnstableClosedLoop { spectral_radius });
+        }
+        let off = game.input_offsets();
+        let dims = game.input_dims();
+        Ok(StationaryFeedback {
+            gains: (0..np)
+                .map(|i| {
+                    self.gains
+                        .as_ref()
+                        .submatrix(off[i], 0, dims[i], n)
+                        .to_owned()
+                })
+                .collect(),
+            cost_to_go: (0..np)
+                .map(|i| self.cur.as_ref().subrows(i * n, n).to_owned())
+                .collect(),
+            method,
+            iterations,
+            residual: self.residual,
+            spectral_radius,
+        })
+    }
+}
+
+/// max |m_rc| (NaN propagates).
+fn max_abs(m: faer::MatRef<'_, f64>) -> f64 {
+    let mut worst = 0.0f64;
+    for c in 0..m.ncols() {
+        for r in 0..m.nrows() {
+            let v = m[(r, c)].abs();
+            if v.is_nan() || v > worst {
+                worst = v;
+            }
+        }
+    }
+    worst
 }
 
 /// max_i ||b_i - a_i||_max / max(1, ||a_i||_max) over the stacked n x n blocks (NaN propagates).
