@@ -3,7 +3,7 @@
 //! loop, the N-drone design for two drones, and a grand-coalition game, whose feedback and
 //! open-loop equilibria are both the finite-horizon LQR.
 
-use rollnash::dgame::{FeedbackSettings, FeedbackSolver};
+use rollnash::dgame::{Solver, SolverSettings};
 use rollnash::scenarios::Scenario;
 use rollnash::scenarios::builtin::paper_scenario1;
 use rollnash::scenarios::config::{ControllerMode, InformationStructure};
@@ -71,7 +71,7 @@ fn the_design_gain_is_the_first_stage_of_the_feedback_solution() {
     let s = feedback_scenario(ControllerMode::Cached);
     let d = Design::for_scenario(&s).unwrap();
     let game = d.weights.nash_game(d.discrete(), d.horizon, false).unwrap();
-    let mut fb = FeedbackSolver::new(game, FeedbackSettings::default()).unwrap();
+    let mut fb = Solver::new(game, SolverSettings::feedback()).unwrap();
     fb.solve().unwrap();
     let k0 = fb.first_stage_gain().unwrap();
     for r in 0..8 {

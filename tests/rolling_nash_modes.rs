@@ -57,9 +57,9 @@ fn the_paper_game_splits_into_longitudinal_and_lateral_blocks() {
         RollingNash::new(game, &d.gains.trim.u, settings).unwrap()
     };
     let (dec, dense) = (build(true), build(false));
-    let blocks = dec.solver().unwrap().blocks();
+    let blocks = dec.solver().blocks();
     assert_eq!(blocks.len(), 2);
-    assert_eq!(dense.solver().unwrap().blocks().len(), 1);
+    assert_eq!(dense.solver().blocks().len(), 1);
     let names = |b: &rollnash::dgame::Block| -> Vec<&str> {
         b.states().iter().map(|&i| index::STATE_NAMES[i]).collect()
     };

@@ -52,7 +52,7 @@ pub struct Args {
     pub stationary: bool,
 }
 
-/// `--equilibrium`: open-loop Nash (dgame::Solver) or feedback Nash (dgame::FeedbackSolver,
+/// `--equilibrium`: open-loop Nash (dgame::Solver) or feedback Nash (dgame::Solver,
 /// dgame::stationary_feedback_nash).
 use rollnash_rhc::InformationStructure as Equilibrium;
 

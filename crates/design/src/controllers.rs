@@ -304,7 +304,7 @@ impl Design {
             // Every design holds the Nash first-stage gain, whichever kind it was computed for.
             (ControllerKind::Nash, _) if cached => Box::new(fixed(
                 rollnash_scenario_file::ControllerChoice::Nash {
-                    equilibrium: self.rhc.equilibrium,
+                    equilibrium: self.rhc.equilibrium(),
                 }
                 .name(),
             )),
@@ -370,7 +370,7 @@ impl NashAdapter {
 impl Controller for NashAdapter {
     fn name(&self) -> &str {
         rollnash_scenario_file::ControllerChoice::Nash {
-            equilibrium: self.inner.settings().equilibrium,
+            equilibrium: self.inner.settings().equilibrium(),
         }
         .name()
     }

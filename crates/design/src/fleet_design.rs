@@ -257,19 +257,10 @@ pub fn first_stage_gain(
     game: &Game,
     equilibrium: rollnash_rhc::InformationStructure,
 ) -> Result<DMatrix<f64>, dgame::DgameError> {
-    Ok(match equilibrium {
-        rollnash_rhc::InformationStructure::OpenLoop => {
-            let mut solver = Solver::new(game.clone(), SolverSettings::default())?;
-            solver.solve()?;
-            to_nalgebra(solver.first_stage_gain()?)
-        }
-        rollnash_rhc::InformationStructure::Feedback => {
-            let mut solver =
-                dgame::FeedbackSolver::new(game.clone(), dgame::FeedbackSettings::default())?;
-            solver.solve()?;
-            to_nalgebra(solver.first_stage_gain()?)
-        }
-    })
+    let settings = SolverSettings::default().with_equilibrium(equilibrium);
+    let mut solver = Solver::new(game.clone(), settings)?;
+    solver.solve()?;
+    Ok(to_nalgebra(solver.first_stage_gain()?))
 }
 
 /// The N-drone design of `params` (N = `params.drones.len()`) at `spec`: [`fleet_game`], solved

@@ -304,7 +304,7 @@ impl LtvNash {
     ///
     /// # Errors
     /// [`DgameError`] before a solve, or when a best response is not defined.
-    pub fn certificate(&mut self, x_delta0: &[f64]) -> Result<dgame::NashCertificate, DgameError> {
+    pub fn certificate(&mut self, x_delta0: &[f64]) -> Result<dgame::Certificate, DgameError> {
         self.solver.certificate(x_delta0)
     }
 }

@@ -17,7 +17,7 @@ mod common;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group};
-use dgame::{FeedbackSettings, FeedbackSolver, Game, Solver, SolverSettings};
+use dgame::{Game, Solver, SolverSettings};
 
 /// The paper's game (regulation: no references; `affine` adds a constant reference per player).
 fn paper_game(affine: bool) -> Game {
@@ -42,10 +42,10 @@ fn random_game(affine: bool) -> Game {
     Game::new(rg.spec).expect("valid game")
 }
 
-fn solvers(game: Game) -> (Solver, FeedbackSolver) {
+fn solvers(game: Game) -> (Solver, Solver) {
     let mut ol = Solver::new(game.clone(), SolverSettings::default()).expect("settings");
     ol.solve().expect("solvable");
-    let mut fb = FeedbackSolver::new(game, FeedbackSettings::default()).expect("settings");
+    let mut fb = Solver::new(game, SolverSettings::feedback()).expect("settings");
     fb.solve().expect("solvable");
     (ol, fb)
 }
@@ -93,7 +93,7 @@ fn stationary(c: &mut Criterion) {
         ("fixed_point", StationaryMethod::FixedPoint),
     ] {
         for (layout, decouple) in [("split", true), ("dense", false)] {
-            let settings = FeedbackSettings::default()
+            let settings = SolverSettings::feedback()
                 .with_stationary_method(method)
                 .with_decouple(decouple);
             let st = dgame::stationary_feedback_nash(&game, settings).expect("converges");
@@ -177,12 +177,11 @@ fn cpu_times() {
     }
     // The stationary feedback Nash gains of the paper game (coupled Riccati iteration).
     let game = paper_game(false);
-    let st =
-        dgame::stationary_feedback_nash(&game, FeedbackSettings::default()).expect("converges");
+    let st = dgame::stationary_feedback_nash(&game, SolverSettings::feedback()).expect("converges");
     let t = per_call_pair(
         || {},
         || {
-            dgame::stationary_feedback_nash(&game, FeedbackSettings::default()).expect("converges");
+            dgame::stationary_feedback_nash(&game, SolverSettings::feedback()).expect("converges");
         },
     )
     .map(|(_, t)| t);

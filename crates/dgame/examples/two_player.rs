@@ -91,6 +91,10 @@ fn main() -> Result<(), DgameError> {
         eq.costs()[1]
     );
     let cert = solver.certificate(&x0)?;
+    // An open-loop solver's certificate is the open-loop one.
+    let Some(cert) = cert.open_loop() else {
+        unreachable!("the solver was built with the open-loop settings")
+    };
     for p in &cert.players {
         println!(
             "certificate player {}: best-response input gap {:.2e}, cost improvement {:.2e}",

@@ -59,6 +59,8 @@ pub struct PlayerGap {
 /// solver.solve()?;
 /// // Each player's best response to the others' equilibrium inputs is its equilibrium input.
 /// let cert = solver.certificate(&[1.0, 0.0])?;
+/// assert!(cert.max_gap_rel() < 1e-9); // either equilibrium's one number
+/// let cert = cert.open_loop().expect("an open-loop solver");
 /// assert!(cert.max_input_gap_rel() < 1e-9);
 /// assert!(cert.max_cost_improvement_rel() < 1e-9);
 /// # Ok::<(), dgame::DgameError>(())
@@ -180,4 +182,66 @@ pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameEr
         });
     }
     Ok(NashCertificate { players })
+}
+
+/// The certificate of either equilibrium, as [`crate::Solver::certificate`] returns it: the
+/// open-loop best responses along the equilibrium from x\[0\] ([`NashCertificate`]), or the
+/// feedback best-response laws at every stage and state ([`crate::FeedbackCertificate`]).
+///
+/// `#[non_exhaustive]`: the constrained equilibrium will add its kind.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Certificate {
+    /// Of an open-loop solution.
+    OpenLoop(NashCertificate),
+    /// Of a feedback solution.
+    Feedback(crate::FeedbackCertificate),
+}
+
+impl Certificate {
+    /// The equilibrium certified.
+    pub fn equilibrium(&self) -> crate::InformationStructure {
+        match self {
+            Certificate::OpenLoop(_) => crate::InformationStructure::OpenLoop,
+            Certificate::Feedback(_) => crate::InformationStructure::Feedback,
+        }
+    }
+    /// The largest relative gap over the players, the one number a caller tests against a
+    /// tolerance: open-loop, the larger of [`NashCertificate::max_input_gap_rel`] and
+    /// [`NashCertificate::max_cost_improvement_rel`]; feedback,
+    /// [`crate::FeedbackCertificate::max_gap_rel`] (gains and feedforward terms).
+    pub fn max_gap_rel(&self) -> f64 {
+        match self {
+            Certificate::OpenLoop(c) => c.max_input_gap_rel().max(c.max_cost_improvement_rel()),
+            Certificate::Feedback(c) => c.max_gap_rel(),
+        }
+    }
+    /// The open-loop certificate, `None` for feedback.
+    pub fn open_loop(&self) -> Option<&NashCertificate> {
+        match self {
+            Certificate::OpenLoop(c) => Some(c),
+            Certificate::Feedback(_) => None,
+        }
+    }
+    /// The open-loop certificate by value, `None` for feedback.
+    pub fn into_open_loop(self) -> Option<NashCertificate> {
+        match self {
+            Certificate::OpenLoop(c) => Some(c),
+            Certificate::Feedback(_) => None,
+        }
+    }
+    /// The feedback certificate by value, `None` for open-loop.
+    pub fn into_feedback(self) -> Option<crate::FeedbackCertificate> {
+        match self {
+            Certificate::Feedback(c) => Some(c),
+            Certificate::OpenLoop(_) => None,
+        }
+    }
+    /// The feedback certificate, `None` for open-loop.
+    pub fn feedback(&self) -> Option<&crate::FeedbackCertificate> {
+        match self {
+            Certificate::Feedback(c) => Some(c),
+            Certificate::OpenLoop(_) => None,
+        }
+    }
 }

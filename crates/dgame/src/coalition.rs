@@ -54,7 +54,7 @@
 //! assert_eq!(coalitions.input_dims(), &[2, 1]);
 //! let mut solver = Solver::new(coalitions, SolverSettings::default())?;
 //! solver.solve()?;
-//! assert!(solver.certificate(&[1.0, 0.0])?.max_input_gap_rel() < 1e-9);
+//! assert!(solver.certificate(&[1.0, 0.0])?.max_gap_rel() < 1e-9);
 //! // A partition that leaves a player out is refused, naming the player (1-based).
 //! let e = coalition_game(&game, &[vec![0, 2]]).unwrap_err();
 //! assert_eq!(e.to_string(), "player 2 is in no coalition (a partition lists every player once)");

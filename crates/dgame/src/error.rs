@@ -322,6 +322,17 @@ pub enum DgameError {
          Solver::update_feedforward or Solver::solve first)"
     )]
     FeedforwardStale,
+    /// A quantity of one equilibrium was asked of a solution of another (e.g. the feedback value
+    /// functions of an open-loop solution).
+    #[error("{what} exist for the {needs} equilibrium only; this solution is {found}")]
+    WrongEquilibrium {
+        /// What was asked for.
+        what: &'static str,
+        /// The equilibrium that has it.
+        needs: crate::InformationStructure,
+        /// The solution's equilibrium.
+        found: crate::InformationStructure,
+    },
     /// A [`crate::GameBuilder`] lacks a required field: the dynamics A (`player` is `None`) or a
     /// player's Q_i, S_i or R_ii.
     #[error("{}: {field} is required (set it with {method})", player_name(.player))]
@@ -468,7 +479,7 @@ pub enum DgameError {
     #[error(
         "the stationary iteration did not converge: relative residual {} after {iterations} \
          iterations (tolerance {}; an infinite residual means the iterates overflowed, e.g. an \
-         unstabilizable game); raise FeedbackSettings::max_iterations or check the game",
+         unstabilizable game); raise SolverSettings::stationary.max_iterations or check the game",
         num(.residual),
         num(.tolerance)
     )]
@@ -478,12 +489,12 @@ pub enum DgameError {
         /// The last relative change max_i ||P_i^(t+1) - P_i^(t)||_max / max(1, ||P_i^(t+1)||_max)
         /// (infinite when the iterates overflowed f64).
         residual: f64,
-        /// The tolerance asked for ([`crate::FeedbackSettings::tolerance`]).
+        /// The tolerance asked for ([`crate::StationarySettings::tolerance`]).
         tolerance: f64,
     },
     /// The stationary feedback iteration ([`crate::stationary_feedback_nash`]) or its certificate
     /// ([`crate::certify_stationary`]) could do more floating-point operations than
-    /// [`crate::feedback::MAX_STATIONARY_FLOPS`]: [`crate::FeedbackSettings::max_iterations`]
+    /// [`crate::feedback::MAX_STATIONARY_FLOPS`]: [`crate::StationarySettings::max_iterations`]
     /// times the flops of one iteration for a game of this size
     /// ([`crate::feedback::stationary_iteration_flops`],
     /// [`crate::feedback::stationary_certificate_iteration_flops`]). Checked before the first
@@ -491,7 +502,7 @@ pub enum DgameError {
     /// for minutes.
     #[error(
         "the {what} could take {} flops for a game with n = {n}, sum m_i = {m_total}, P = {players}: \
-         up to FeedbackSettings::max_iterations = {iterations} iterations of {} flops each, over \
+         up to max_iterations = {iterations} iterations of {} flops each, over \
          the limit {} flops (dgame::feedback::MAX_STATIONARY_FLOPS); {}",
         approx(*.flops),
         approx(*.per_iteration),
@@ -507,7 +518,7 @@ pub enum DgameError {
         m_total: usize,
         /// Number of players P.
         players: usize,
-        /// The iteration limit asked for ([`crate::FeedbackSettings::max_iterations`]).
+        /// The iteration limit asked for ([`crate::StationarySettings::max_iterations`]).
         iterations: usize,
         /// Flops of one iteration.
         per_iteration: f64,

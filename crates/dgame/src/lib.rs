@@ -147,10 +147,12 @@ pub mod certificate;
 pub mod coalition;
 mod cost;
 pub mod decouple;
+mod engine;
 mod equilibrium;
 pub mod error;
 pub mod feedback;
 pub mod game;
+mod information;
 #[cfg(feature = "serde")]
 pub mod json;
 pub mod limits;
@@ -164,19 +166,19 @@ pub mod stage;
 mod stage;
 
 pub use builder::{GameBuilder, Player};
-pub use certificate::{NashCertificate, PlayerGap, certify};
+pub use certificate::{Certificate, NashCertificate, PlayerGap, certify};
 pub use coalition::{CoalitionError, Partition, coalition_game, coalition_game_of};
 pub use decouple::{Block, decoupled_blocks, feedback_decoupled_blocks};
 pub use equilibrium::Equilibrium;
 pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
 pub use feedback::{
-    FeedbackCertificate, FeedbackPlayerGap, FeedbackSettings, FeedbackSolution, FeedbackSolver,
-    StationaryFeedback, StationaryMethod, certify_feedback, certify_stationary,
-    stationary_feedback_nash,
+    FeedbackCertificate, FeedbackPlayerGap, StationaryFeedback, certify_feedback,
+    certify_stationary, stationary_feedback_nash,
 };
 pub use game::{Game, GameSpec, StageData};
+pub use information::{InformationStructure, UnknownInformationStructure};
 pub use recursion::solve_flops;
-pub use settings::SolverSettings;
+pub use settings::{MAX_ITERATIONS, SolverSettings, StationaryMethod, StationarySettings};
 pub use solution::{Diagnostics, Solution};
 pub use solver::Solver;
 pub use stage::StageConditioning;

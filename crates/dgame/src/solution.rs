@@ -3,7 +3,9 @@
 
 use faer::{ColRef, Mat, MatRef};
 
+use crate::error::{DgameError, MatrixKind, MatrixName};
 use crate::game::Game;
+use crate::information::InformationStructure;
 use crate::stage::{StageConditioning, StageNorms};
 
 /// Conditioning diagnostics of the last solve.
@@ -43,12 +45,23 @@ impl Diagnostics {
     }
 }
 
-/// The result of the backward recursion: everything that does not depend on x\[0\].
+/// The result of the backward recursion of either equilibrium ([`Solution::equilibrium`] names
+/// it): everything that does not depend on x\[0\].
 ///
-/// With u\[k\] = (u_1\[k\], ..., u_P\[k\]) the stacked input, the open-loop Nash equilibrium satisfies
+/// Both kinds give the stage law u\[k\] = -H\[k\] x\[k\] - h\[k\] with the closed loop
+/// x\[k+1\] = Phi\[k\] x\[k\] + d\[k\], so the gains, feedforward terms, transitions, cost-to-go
+/// matrices and conditioning have one set of accessors. Each kind adds its own terms:
+/// the open-loop costate offsets alpha_i\[k\] and psi\[k\]; the feedback value functions
+/// V_i\[k\](x) = 1/2 x^T P_i\[k\] x - p_i\[k\]^T x + const_i\[k\] ([`Solution::value_offset`],
+/// [`Solution::value_constant`], [`Solution::value`]; see [`crate::feedback`]). Their accessors
+/// return `None` (or [`DgameError::WrongEquilibrium`]) for the other kind.
+///
+/// Open-loop: with u\[k\] = (u_1\[k\], ..., u_P\[k\]) the stacked input, the open-loop Nash equilibrium satisfies
 /// u\[k\] = -H\[k\] x\[k\] - h\[k\] along the equilibrium trajectory, x\[k+1\] = Phi\[k\] x\[k\] + d\[k\], with
 /// Phi\[k\] = A\[k\] - B\[k\] H\[k\] and d\[k\] = c\[k\] - B\[k\] h\[k\]. Without affine terms x\[k\] = psi\[k\] x\[0\] and
 /// u_i\[k\] = -H_i\[k\] psi\[k\] x\[0\] (the paper's form). P_i\[k\] is *not* symmetric in general.
+/// Feedback: u\[k\] = -K\[k\] x\[k\] - k\[k\] at every state (the accessors' H and h are K and k),
+/// and P_i\[k\] is symmetric (stored exactly symmetric).
 ///
 /// Player indices i are 0-based; the accessors panic on an out-of-range player or stage index,
 /// like slice indexing. Obtained from [`crate::Solver::solve`] or [`crate::Solver::solution`],
@@ -74,6 +87,7 @@ impl Diagnostics {
 /// ```
 #[derive(Clone, Debug)]
 pub struct Solution {
+    equilibrium: InformationStructure,
     n: usize,
     horizon: usize,
     offsets: Vec<usize>,
@@ -95,6 +109,10 @@ pub struct Solution {
     /// Pivot extremes and 1-norms of K\[k\], from which a decoupled solve forms the full conditioning.
     pub(crate) norms: Vec<StageNorms>,
     pub(crate) diagnostics: Diagnostics,
+    /// Feedback only: [p_1\[k\] | ... | p_P\[k\]] (n x P), k = 0..N; empty for open-loop.
+    pub(crate) lin: Vec<Mat<f64>>,
+    /// Feedback only: const_i\[k\] at `consts[k * P + i]`, k = 0..N; empty for open-loop.
+    pub(crate) consts: Vec<f64>,
 }
 
 impl Solution {
@@ -108,6 +126,7 @@ impl Solution {
             (&mut self.phi, &other.phi),
             (&mut self.psi, &other.psi),
             (&mut self.kinv, &other.kinv),
+            (&mut self.lin, &other.lin),
         ] {
             for (d, s) in dst.iter_mut().zip(src) {
                 d.copy_from(s);
@@ -116,14 +135,20 @@ impl Solution {
         self.conditioning.copy_from_slice(&other.conditioning);
         self.norms.copy_from_slice(&other.norms);
         self.diagnostics = other.diagnostics;
+        self.consts.copy_from_slice(&other.consts);
     }
 
-    /// Zeroed buffers for `game` (psi only with `compute_psi`). Entries a decoupled solve never
-    /// writes (outside the blocks) stay zero.
-    pub(crate) fn zeros(game: &Game, compute_psi: bool) -> Self {
+    /// Zeroed buffers for `game` and `equilibrium` (psi only with `compute_psi`, the value
+    /// offsets and constants only for feedback). Entries a decoupled solve never writes (outside
+    /// the blocks) stay zero. The buffers are allocated in one order for every kind (alpha
+    /// included, unused by feedback): their relative addresses change the cache behaviour
+    /// measurably.
+    pub(crate) fn zeros(game: &Game, equilibrium: InformationStructure, compute_psi: bool) -> Self {
         let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
         let mt = game.total_inputs();
+        let feedback = equilibrium == InformationStructure::Feedback;
         Solution {
+            equilibrium,
             n,
             horizon: nh,
             offsets: game.input_offsets().to_vec(),
@@ -152,7 +177,22 @@ impl Solution {
                 min_rcond: 0.0,
                 min_rcond_stage: 0,
             },
+            lin: if feedback {
+                (0..=nh).map(|_| Mat::zeros(n, np)).collect()
+            } else {
+                Vec::new()
+            },
+            consts: if feedback {
+                vec![0.0; (nh + 1) * np]
+            } else {
+                Vec::new()
+            },
         }
+    }
+
+    /// The equilibrium this solution is of.
+    pub fn equilibrium(&self) -> InformationStructure {
+        self.equilibrium
     }
 
     /// Number of players.
@@ -187,13 +227,57 @@ impl Solution {
     pub fn feedforward_stacked(&self, k: usize) -> ColRef<'_, f64> {
         self.gains[k].col(self.n)
     }
-    /// Cost-to-go matrix P_i\[k\], k = 0..N (P_i\[N\] = S_i). Not symmetric in general.
+    /// Cost-to-go matrix P_i\[k\], k = 0..N (P_i\[N\] = S_i). Open-loop: not symmetric in general;
+    /// feedback: the value matrix, symmetric.
     pub fn cost_to_go(&self, i: usize, k: usize) -> MatRef<'_, f64> {
         self.p[k].as_ref().subrows(i * self.n, self.n)
     }
-    /// Costate offset alpha_i\[k\], k = 0..N: lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\].
-    pub fn costate_offset(&self, i: usize, k: usize) -> ColRef<'_, f64> {
-        self.alpha[i].col(k)
+    /// Open-loop costate offset alpha_i\[k\], k = 0..N: lambda_i\[k\] = P_i\[k\] x\[k\] + alpha_i\[k\].
+    /// `None` for a feedback solution.
+    pub fn costate_offset(&self, i: usize, k: usize) -> Option<ColRef<'_, f64>> {
+        (self.equilibrium == InformationStructure::OpenLoop).then(|| self.alpha[i].col(k))
+    }
+    /// Feedback linear term p_i\[k\] of V_i\[k\](x) = 1/2 x^T P_i x - p_i^T x + const_i, k = 0..N
+    /// (p_i\[N\] = S_i r_i\[N\]). `None` for an open-loop solution.
+    pub fn value_offset(&self, i: usize, k: usize) -> Option<ColRef<'_, f64>> {
+        self.lin.get(k).map(|l| l.col(i))
+    }
+    /// Feedback constant const_i\[k\] of V_i\[k\], k = 0..N. `None` for an open-loop solution.
+    pub fn value_constant(&self, i: usize, k: usize) -> Option<f64> {
+        if self.lin.is_empty() {
+            return None;
+        }
+        Some(self.consts[k * self.players() + i])
+    }
+    /// Feedback V_i\[k\](x): player i's cost from stage k and state x when everyone plays the
+    /// equilibrium laws (so V_i\[0\](x\[0\]) = Gamma_i). `x` must have n entries
+    /// ([`DgameError::Length`]); [`DgameError::WrongEquilibrium`] for an open-loop solution (whose
+    /// P_i are costate matrices, not value functions).
+    pub fn value(&self, i: usize, k: usize, x: &[f64]) -> Result<f64, DgameError> {
+        let (Some(l), Some(mut v)) = (self.value_offset(i, k), self.value_constant(i, k)) else {
+            return Err(DgameError::WrongEquilibrium {
+                what: "value functions",
+                needs: InformationStructure::Feedback,
+                found: self.equilibrium,
+            });
+        };
+        let n = self.n;
+        if x.len() != n {
+            return Err(DgameError::Length {
+                matrix: MatrixName::new(MatrixKind::X0),
+                expected: n,
+                found: x.len(),
+            });
+        }
+        let p = self.cost_to_go(i, k);
+        for c in 0..n {
+            let mut px = 0.0;
+            for r in 0..n {
+                px += p[(r, c)] * x[r];
+            }
+            v += x[c] * (0.5 * px - l[c]);
+        }
+        Ok(v)
     }
     /// Closed-loop transition Phi\[k\] = A\[k\] - sum_j B_j\[k\] H_j\[k\].
     pub fn transition(&self, k: usize) -> MatRef<'_, f64> {

@@ -1,15 +1,25 @@
-//! [`Solver`]: owns a game, its solution and every buffer; runs the backward recursion (dense or
-//! decoupled), the feedforward update, the forward pass and the receding-horizon first-stage law,
-//! and never hands out a feedforward that is stale with respect to the game's references.
+//! [`Solver`], the one solver core of every equilibrium: it owns a game, its solution and every
+//! buffer; runs the backward recursion of the equilibrium its settings name (dense or decoupled),
+//! the feedforward update, the forward pass and the receding-horizon first-stage law, and never
+//! hands out a feedforward that is stale with respect to the game's references.
+//!
+//! An equilibrium plugs in with two kernels on one game's buffers, both behind
+//! [`crate::engine::Recursion`]: its dense backward recursion (into a [`Solution`]) and its
+//! feedforward update. The state machine,
+//! the decoupling into sub-games ([`crate::decouple`]), the forward pass, the first-stage law and
+//! the certificate dispatch are shared.
 
 use faer::{Mat, MatMut, MatRef};
 
-use crate::certificate::{NashCertificate, certify};
+use crate::certificate::{Certificate, certify};
 use crate::decouple::{Block, Decoupled};
+use crate::engine::Recursion;
 use crate::equilibrium::Equilibrium;
 use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::feedback::{self, certify_feedback};
 use crate::game::Game;
-use crate::recursion::{self, Dense};
+use crate::information::InformationStructure;
+use crate::recursion;
 use crate::settings::SolverSettings;
 use crate::solution::Solution;
 
@@ -28,12 +38,13 @@ enum State {
 /// Which recursion solves the game.
 enum Engine {
     /// The whole game at once.
-    Dense(Box<Dense>),
+    Dense(Box<Recursion>),
     /// Two or more independent sub-games.
     Decoupled(Box<Decoupled>),
 }
 
-/// Owns a [`Game`] and every buffer of the recursion: after [`Solver::new`], [`Solver::solve`],
+/// The solver of every equilibrium ([`SolverSettings::equilibrium`]: open-loop by default, or
+/// feedback). Owns a [`Game`] and every buffer of the recursion: after [`Solver::new`], [`Solver::solve`],
 /// [`Solver::update_feedforward`], [`Solver::equilibrium`] and [`Solver::first_stage_input`] do not
 /// allocate.
 ///
@@ -80,7 +91,8 @@ pub struct Solver {
     /// The groups solved independently (one group holding everything: the dense recursion).
     blocks: Vec<Block>,
     engine: Engine,
-    /// n x 2 and M x 2 work columns of the feedforward update and the forward pass.
+    /// n x w and M x w work columns of the feedforward update and the forward pass (w = 2
+    /// open-loop, 3 feedback).
     vx: Mat<f64>,
     vu: Mat<f64>,
 }
@@ -96,7 +108,8 @@ impl core::fmt::Debug for Solver {
 }
 
 impl Solver {
-    /// Allocates every buffer for `game` and validates `settings`.
+    /// Validates `settings`, checks the size limits ([`crate::limits`]) and allocates every buffer
+    /// for `game` and `settings.equilibrium`.
     pub fn new(game: Game, settings: SolverSettings) -> Result<Solver, DgameError> {
         settings.validate()?;
         let (n, mt) = (game.state_dim(), game.total_inputs());
@@ -111,7 +124,7 @@ impl Solver {
         )?;
         // Allocation order as before the module split (solution, equilibrium, then the recursion's
         // work buffers): the buffers' relative addresses change the cache behaviour measurably.
-        let sol = Solution::zeros(&game, settings.compute_psi);
+        let sol = Solution::zeros(&game, settings.equilibrium, settings.compute_psi);
         let eq = Equilibrium::zeros(&game);
         let decoupled = if settings.decouple {
             Decoupled::new(&game, &settings)?
@@ -128,16 +141,21 @@ impl Solver {
                     states: (0..n).collect(),
                     inputs: (0..mt).collect(),
                 }],
-                Engine::Dense(Box::new(Dense::new(&game, settings.par))),
+                Engine::Dense(Box::new(Recursion::new(&game, &settings))),
             ),
+        };
+        // The feedback feedforward update needs a third work column.
+        let work = match settings.equilibrium {
+            InformationStructure::OpenLoop => 2,
+            InformationStructure::Feedback => 3,
         };
         Ok(Solver {
             sol,
             eq,
             blocks,
             engine,
-            vx: Mat::zeros(n, 2),
-            vu: Mat::zeros(mt, 2),
+            vx: Mat::zeros(n, work),
+            vu: Mat::zeros(mt, work),
             game,
             settings,
             state: State::Unsolved,
@@ -217,6 +235,10 @@ impl Solver {
     pub fn settings(&self) -> &SolverSettings {
         &self.settings
     }
+    /// The equilibrium this solver computes ([`SolverSettings::equilibrium`]).
+    pub fn equilibrium_kind(&self) -> InformationStructure {
+        self.settings.equilibrium
+    }
     /// The last solution: [`DgameError::NotSolved`] before a successful [`Solver::solve`],
     /// [`DgameError::FeedforwardStale`] after a reference change not yet followed by
     /// [`Solver::update_feedforward`] or [`Solver::solve`].
@@ -232,20 +254,24 @@ impl Solver {
         }
     }
     /// The independent sub-games this solver solves one by one: the exact decoupling of the game
-    /// ([`crate::decouple::decoupled_blocks`]) when [`SolverSettings::decouple`] is set, else (or
-    /// when the game does not split) one block holding every state and input (the dense recursion).
+    /// for its equilibrium ([`crate::decouple::decoupled_blocks`],
+    /// [`crate::decouple::feedback_decoupled_blocks`]) when [`SolverSettings::decouple`] is set,
+    /// else (or when the game does not split) one block holding every state and input (the dense
+    /// recursion).
     pub fn blocks(&self) -> &[Block] {
         &self.blocks
     }
 
-    /// Runs the full backward recursion: from
+    /// Runs the full backward recursion of the solver's equilibrium. Open-loop: from
     /// P_i\[N\] = S_i, alpha_i\[N\] = -S_i r_i\[N\], at every stage k = N-1..0 build and factor the
     /// stacked system
     /// sum_j (delta_ij R_ii + B_i^T P_i\[k+1\] B_j) [H_j | h_j] = [B_i^T P_i\[k+1\] A | B_i^T (P_i\[k+1\] c + alpha_i\[k+1\])],
     /// then P_i\[k\] = Q_i + A^T P_i\[k+1\] Phi\[k\] and
-    /// alpha_i\[k\] = A^T (P_i\[k+1\] d\[k\] + alpha_i\[k+1\]) - Q_i r_i\[k\].
+    /// alpha_i\[k\] = A^T (P_i\[k+1\] d\[k\] + alpha_i\[k+1\]) - Q_i r_i\[k\]. Feedback: the value
+    /// recursion of [`crate::feedback`], from P_i\[N\] = S_i, p_i\[N\] = S_i r_i\[N\].
     /// Allocation-free. Fails with [`DgameError::SingularStage`] naming the first (largest) stage k
-    /// whose system is singular or ill-conditioned.
+    /// whose system is singular or ill-conditioned, with [`DgameError::NonFiniteSolution`] on
+    /// overflow and with [`DgameError::NonFinite`] for a non-finite reference.
     pub fn solve(&mut self) -> Result<&Solution, DgameError> {
         self.state = State::Unsolved;
         self.game.check_references()?;
@@ -257,10 +283,11 @@ impl Solver {
         Ok(&self.sol)
     }
 
-    /// Recomputes only the affine terms (h\[k\], d\[k\], alpha_i\[k\]) for the current drift c and
-    /// references r_i, reusing the factored stage systems and P_i\[k\] of the last [`Solver::solve`]
-    /// (the gains do not depend on the references). About 6 P n^2 flops per stage;
-    /// allocation-free. Clears the stale mark; fails with [`DgameError::NotSolved`] before a
+    /// Recomputes only the affine terms for the current drift c and references r_i, reusing the
+    /// factored stage systems and P_i\[k\] of the last [`Solver::solve`] (the gains do not depend
+    /// on the references). Open-loop: h\[k\], d\[k\], alpha_i\[k\], about 6 P n^2 flops per stage.
+    /// Feedback: k_i\[k\], d\[k\], p_i\[k\] and const_i\[k\] (formulas at
+    /// [`crate::feedback`]), about P (6 n^2 + 2 n M) + 4 n M flops per stage. Allocation-free. Clears the stale mark; fails with [`DgameError::NotSolved`] before a
     /// successful solve, with [`DgameError::NonFinite`] on a non-finite reference and with
     /// [`DgameError::NonFiniteSolution`] on overflow (the feedforward then stays stale).
     pub fn update_feedforward(&mut self) -> Result<&Solution, DgameError> {
@@ -269,21 +296,34 @@ impl Solver {
         }
         self.state = State::FeedforwardStale;
         self.game.check_references()?;
-        recursion::feedforward(
-            &self.game,
-            &mut self.sol,
-            self.vx.as_mut(),
-            self.vu.as_mut(),
-            self.settings.par,
-        )?;
+        let (vx, vu, par) = (self.vx.as_mut(), self.vu.as_mut(), self.settings.par);
+        match self.settings.equilibrium {
+            InformationStructure::OpenLoop => {
+                recursion::feedforward(&self.game, &mut self.sol, vx, vu, par)?
+            }
+            InformationStructure::Feedback => {
+                feedback::feedforward(&self.game, &mut self.sol, vx, vu, par)?
+            }
+        }
         self.state = State::Solved;
         Ok(&self.sol)
     }
 
-    /// The equilibrium for `x0` and its [`crate::certificate`] (allocates; a diagnostic).
-    pub fn certificate(&mut self, x0: &[f64]) -> Result<NashCertificate, DgameError> {
-        self.equilibrium(x0)?;
-        certify(&self.game, &self.eq)
+    /// The best-response certificate of the last solution (allocates; a diagnostic). Open-loop:
+    /// of the equilibrium from `x0` ([`crate::certificate`]). Feedback: of the laws at every stage
+    /// and state ([`certify_feedback`]; `x0` is checked for its length only).
+    pub fn certificate(&mut self, x0: &[f64]) -> Result<Certificate, DgameError> {
+        match self.settings.equilibrium {
+            InformationStructure::OpenLoop => {
+                self.equilibrium(x0)?;
+                certify(&self.game, &self.eq).map(Certificate::OpenLoop)
+            }
+            InformationStructure::Feedback => {
+                self.check_current()?;
+                check_len(MatrixKind::X0, self.game.state_dim(), x0.len())?;
+                certify_feedback(&self.game, &self.sol).map(Certificate::Feedback)
+            }
+        }
     }
 
     /// Stacked first-stage gain H\[0\] = [H_1\[0\]; ...; H_P\[0\]] (sum m_i x n) of the last solve: the
@@ -306,12 +346,12 @@ impl Solver {
         check_len(MatrixKind::X0, n, x0.len())?;
         check_len(MatrixKind::U, mt, u.len())?;
         let gk = self.sol.gains[0].as_ref();
-        for r in 0..mt {
+        for (r, ur) in u.iter_mut().enumerate() {
             let mut acc = gk[(r, n)];
-            for c in 0..n {
-                acc += gk[(r, c)] * x0[c];
+            for (c, xc) in x0.iter().enumerate() {
+                acc += gk[(r, c)] * xc;
             }
-            u[r] = -acc;
+            *ur = -acc;
         }
         Ok(())
     }

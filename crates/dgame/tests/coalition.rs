@@ -164,7 +164,7 @@ fn two_coalitions_are_a_nash_equilibrium_of_summed_costs() {
         assert!(bit_equal(cg.b_i(0, 3).subcols(3, 2), game.b_i(0, 3)));
         let (u_kkt, x_kkt) = kkt_solve(&cg, &x0);
         let mut s = solved(cg.clone());
-        let cert = s.certificate(&x0).unwrap();
+        let cert = s.certificate(&x0).unwrap().into_open_loop().unwrap();
         assert!(cert.max_input_gap_rel() < 1e-9, "{cert:?}");
         assert!(cert.max_cost_improvement_rel() < 1e-9, "{cert:?}");
         let eq = s.equilibrium(&x0).unwrap();

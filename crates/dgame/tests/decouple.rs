@@ -78,8 +78,8 @@ fn assert_same(dec: &mut Solver, dense: &mut Solver, x0: &[f64], tol: f64, what:
             worst = worst.nan_max(rel_diff(a.cost_to_go(i, k), b.cost_to_go(i, k)));
             if dense.game().is_affine() {
                 worst = worst.nan_max(rel_diff(
-                    a.costate_offset(i, k).as_mat(),
-                    b.costate_offset(i, k).as_mat(),
+                    a.costate_offset(i, k).unwrap().as_mat(),
+                    b.costate_offset(i, k).unwrap().as_mat(),
                 ));
             }
         }
@@ -127,7 +127,7 @@ fn planted_blocks_are_found_and_solved_like_the_dense_game() {
         dec.solve().unwrap();
         dense.solve().unwrap();
         assert_same(&mut dec, &mut dense, &p.x0, 1e-10, &format!("case {c}"));
-        let cert = dec.certificate(&p.x0).unwrap();
+        let cert = dec.certificate(&p.x0).unwrap().into_open_loop().unwrap();
         assert!(cert.max_input_gap_rel() < 1e-9, "case {c}: certificate");
     }
 }

@@ -14,8 +14,8 @@ use dgame::faer::{Col, Mat, MatRef};
 #[cfg(feature = "serde")]
 use dgame::feedback::{FeedbackFile, StationaryFile};
 use dgame::{
-    DgameError, FeedbackSettings, FeedbackSolver, Game, GameSpec, Player, Players, Solver,
-    SolverSettings, StageData, certify_stationary, stationary_feedback_nash,
+    DgameError, FeedbackCertificate, Game, GameSpec, Player, Players, Solver, SolverSettings,
+    StageData, certify_stationary, stationary_feedback_nash,
 };
 use faer::linalg::solvers::Solve;
 
@@ -93,8 +93,8 @@ fn scalar(v: f64) -> Mat<f64> {
     Mat::from_fn(1, 1, |_, _| v)
 }
 
-fn feedback(game: Game) -> FeedbackSolver {
-    let mut s = FeedbackSolver::new(game, FeedbackSettings::default()).unwrap();
+fn feedback(game: Game) -> Solver {
+    let mut s = Solver::new(game, SolverSettings::feedback()).unwrap();
     s.solve().unwrap();
     s
 }
@@ -314,7 +314,7 @@ fn single_player_stationary_equals_dare() {
     for seed in [11, 12, 13] {
         let rg = random_game(seed, 6, &[2], 10, false, false);
         let game = Game::new(rg.spec.clone()).unwrap();
-        let settings = FeedbackSettings::default().with_tolerance(1e-14);
+        let settings = SolverSettings::feedback().with_tolerance(1e-14);
         let st = stationary_feedback_nash(&game, settings).unwrap();
         let p = dare_sda(
             game.a(0),
@@ -368,7 +368,10 @@ fn two_players_match_the_independent_coupled_recursion() {
         for i in 0..2 {
             for k in 0..=game.horizon() {
                 wp = wp.max(rel(sol.cost_to_go(i, k), ps[i][k].as_ref()));
-                wl = wl.max(rel(sol.value_offset(i, k).as_mat(), pls[i][k].as_mat()));
+                wl = wl.max(rel(
+                    sol.value_offset(i, k).unwrap().as_mat(),
+                    pls[i][k].as_mat(),
+                ));
             }
         }
         // The value functions give the equilibrium costs: V_i[0](x0) = Gamma_i.
@@ -399,8 +402,8 @@ fn certificate_is_tight_for_random_games() {
     ] {
         for (tv, affine) in [(false, false), (true, true)] {
             let rg = random_game(seed, 6, &m, 15, tv, affine);
-            let fb = feedback(Game::new(rg.spec).unwrap());
-            let c = fb.certificate().unwrap();
+            let mut fb = feedback(Game::new(rg.spec).unwrap());
+            let c = fb_certificate(&mut fb).unwrap();
             println!(
                 "certificate P={} tv {tv} affine {affine}: gain {:.2e} ff {:.2e} value {:.2e}",
                 m.len(),
@@ -523,8 +526,7 @@ fn coupled_scalar_game(eps: f64, horizon: usize) -> Game {
 #[test]
 fn singular_stage_system_names_the_stage() {
     // K[N-1] = [[eps + 1, 1], [1, 1 + eps]] is singular for eps = 0.
-    let mut s =
-        FeedbackSolver::new(coupled_scalar_game(0.0, 5), FeedbackSettings::default()).unwrap();
+    let mut s = Solver::new(coupled_scalar_game(0.0, 5), SolverSettings::feedback()).unwrap();
     match s.solve() {
         Err(DgameError::SingularStage {
             stage,
@@ -560,7 +562,7 @@ fn singular_stage_system_names_the_stage() {
         )
         .build()
         .unwrap();
-    let mut s = FeedbackSolver::new(game, FeedbackSettings::default()).unwrap();
+    let mut s = Solver::new(game, SolverSettings::feedback()).unwrap();
     let e = s.solve().unwrap_err();
     println!("{e}");
     match e {
@@ -573,7 +575,7 @@ fn singular_stage_system_names_the_stage() {
         other => panic!("expected SingularStage, got {other:?}"),
     }
     // The stationary iteration of the first game fails at its first stage system.
-    let e = stationary_feedback_nash(&coupled_scalar_game(0.0, 5), FeedbackSettings::default())
+    let e = stationary_feedback_nash(&coupled_scalar_game(0.0, 5), SolverSettings::feedback())
         .unwrap_err();
     assert!(
         matches!(e, DgameError::SingularIteration { iteration: 0, .. }),
@@ -596,7 +598,7 @@ fn stationary_errors() {
         .player(p())
         .build()
         .unwrap();
-    let e = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    let e = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     println!("{e}");
     match e {
         DgameError::NotConverged {
@@ -610,7 +612,7 @@ fn stationary_errors() {
     }
     // An iteration limit of 1 on a good game.
     let good = Game::new(random_game(51, 4, &[1, 2], 10, false, false).spec).unwrap();
-    let e = stationary_feedback_nash(&good, FeedbackSettings::default().with_max_iterations(1))
+    let e = stationary_feedback_nash(&good, SolverSettings::feedback().with_max_iterations(1))
         .unwrap_err();
     assert!(
         matches!(e, DgameError::NotConverged { iterations: 1, residual, .. } if residual > 1e-12),
@@ -640,7 +642,7 @@ fn stationary_errors() {
         .player(p())
         .build()
         .unwrap();
-    let e = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    let e = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     match e {
         DgameError::UnstableClosedLoop { spectral_radius } => {
             assert!((spectral_radius - 1.5).abs() < 1e-12, "{spectral_radius}")
@@ -650,19 +652,19 @@ fn stationary_errors() {
     // Time-varying data.
     let tv = Game::new(random_game(52, 4, &[1, 2], 10, true, false).spec).unwrap();
     assert_eq!(
-        stationary_feedback_nash(&tv, FeedbackSettings::default()).unwrap_err(),
+        stationary_feedback_nash(&tv, SolverSettings::feedback()).unwrap_err(),
         DgameError::NotTimeInvariant
     );
     // Settings are validated and name the field.
-    match FeedbackSettings::default().with_tolerance(0.0).validate() {
+    match SolverSettings::feedback().with_tolerance(0.0).validate() {
         Err(DgameError::InvalidSetting {
             field: "tolerance", ..
         }) => {}
         other => panic!("{other:?}"),
     }
-    match FeedbackSolver::new(
+    match Solver::new(
         good,
-        FeedbackSettings::default().with_rcond_tolerance(f64::NAN),
+        SolverSettings::feedback().with_rcond_tolerance(f64::NAN),
     ) {
         Err(DgameError::InvalidSetting {
             field: "rcond_tolerance",
@@ -698,7 +700,7 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     };
     // The paper's game (n = 26, sum m_i = 8, P = 2) at the default 100 000 iterations fits, with
     // the certificate; a 2-state game of sum m_i = 160 does not.
-    let default_iterations = FeedbackSettings::default().max_iterations as f64;
+    let default_iterations = SolverSettings::feedback().stationary.max_iterations as f64;
     assert!(
         default_iterations * stationary_iteration_flops(26, 8, 2) < 0.25 * MAX_STATIONARY_FLOPS
     );
@@ -717,7 +719,7 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     let game = non_convergent_wide_game();
     let per = stationary_iteration_flops(2, 160, 8);
     let t = std::time::Instant::now();
-    let e = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    let e = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     let took = t.elapsed().as_secs_f64();
     let text = e.to_string();
     println!("{text} ({took:.3} s)");
@@ -748,7 +750,7 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
         assert!(text.contains(part), "{part:?} not in {text}");
     }
     // Within the limit it runs (and stops at max_iterations: the game does not converge).
-    let e = stationary_feedback_nash(&game, FeedbackSettings::default().with_max_iterations(20))
+    let e = stationary_feedback_nash(&game, SolverSettings::feedback().with_max_iterations(20))
         .unwrap_err();
     assert!(
         matches!(e, DgameError::NotConverged { iterations: 20, .. }),
@@ -756,8 +758,8 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     );
     // The certificate is bounded the same way, before it looks at the equilibrium it is given.
     let small = Game::new(random_game(51, 4, &[1, 2], 10, false, false).spec).unwrap();
-    let st = stationary_feedback_nash(&small, FeedbackSettings::default()).unwrap();
-    match certify_stationary(&game, &st, FeedbackSettings::default()) {
+    let st = stationary_feedback_nash(&small, SolverSettings::feedback()).unwrap();
+    match certify_stationary(&game, &st, SolverSettings::feedback()) {
         Err(DgameError::TooMuchWork {
             what: "stationary feedback certificate",
             iterations: 100_000,
@@ -785,7 +787,7 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     // max_iterations itself has a limit, named with the field.
     let e = stationary_feedback_nash(
         &small,
-        FeedbackSettings::default().with_max_iterations(MAX_ITERATIONS + 1),
+        SolverSettings::feedback().with_max_iterations(MAX_ITERATIONS + 1),
     )
     .unwrap_err();
     assert!(
@@ -809,10 +811,10 @@ fn stationary_is_the_long_horizon_limit_and_certified() {
     for (seed, m) in [(61u64, vec![2, 2]), (62, vec![1, 2, 1])] {
         let mut rg = random_game(seed, 5, &m, 300, false, false);
         let game = Game::new(rg.spec.clone()).unwrap();
-        let st = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap();
+        let st = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap();
         let fb = feedback(game.clone());
         let e0 = rel(fb.first_stage_gain().unwrap(), st.gain_stacked().as_ref());
-        let cert = certify_stationary(&game, &st, FeedbackSettings::default()).unwrap();
+        let cert = certify_stationary(&game, &st, SolverSettings::feedback()).unwrap();
         println!(
             "stationary P={}: {} iterations, residual {:.2e}, rho {:.4}; |K[0] (N = 300) - H| {e0:.2e}; certificate gain {:.2e} value {:.2e}",
             m.len(),
@@ -834,12 +836,12 @@ fn stationary_is_the_long_horizon_limit_and_certified() {
         // The certificate fails for a law that is not the equilibrium's.
         let mut wrong = st.clone();
         wrong.gains[0][(0, 0)] += 0.1;
-        let bad = certify_stationary(&game, &wrong, FeedbackSettings::default()).unwrap();
+        let bad = certify_stationary(&game, &wrong, SolverSettings::feedback()).unwrap();
         assert!(bad.max_gap_rel() > 1e-3);
         // Drift and references do not change the stationary gains.
         rg.spec.c = Some(StageData::Invariant(Col::from_fn(5, |i| i as f64)));
         let affine = Game::new(rg.spec).unwrap();
-        let st2 = stationary_feedback_nash(&affine, FeedbackSettings::default()).unwrap();
+        let st2 = stationary_feedback_nash(&affine, SolverSettings::feedback()).unwrap();
         assert_eq!(st2.gains, st.gains);
     }
 }
@@ -852,7 +854,7 @@ fn json_forms_have_the_documented_keys() {
     let rg = random_game(71, 4, &[1, 2], 8, false, true);
     let game = Game::new(rg.spec).unwrap();
     let mut fb = feedback(game.clone());
-    let cert = fb.certificate().unwrap();
+    let cert = fb_certificate(&mut fb).unwrap();
     let eq = fb.equilibrium(&rg.x0).unwrap().clone();
     let file = FeedbackFile::new(fb.solution().unwrap(), Some(&eq), Some(&cert), false);
     let v = serde_json::to_value(&file).unwrap();
@@ -863,7 +865,7 @@ fn json_forms_have_the_documented_keys() {
     assert_eq!(v["H0"][1].as_array().unwrap().len(), 2);
     let back: FeedbackFile = serde_json::from_value(v).unwrap();
     assert_eq!(back, file);
-    let st = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap();
+    let st = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap();
     let sf = StationaryFile::new(&st, None);
     let v = serde_json::to_value(&sf).unwrap();
     for key in ["H", "method", "iterations", "residual", "spectral_radius"] {
@@ -923,8 +925,7 @@ fn hot_path_does_not_allocate() {
                 x0: split.x0.clone(),
             }
         };
-        let mut s =
-            FeedbackSolver::new(Game::new(rg.spec).unwrap(), FeedbackSettings::default()).unwrap();
+        let mut s = Solver::new(Game::new(rg.spec).unwrap(), SolverSettings::feedback()).unwrap();
         assert_eq!(s.blocks().len(), blocks);
         let mut u0 = vec![0.0; m.iter().sum()];
         for rep in 0..3 {
@@ -953,7 +954,7 @@ fn hot_path_does_not_allocate() {
 // ---- feedforward-only update ----
 
 /// Writes new random references (all players) into `s` through `reference_mut`.
-fn perturb_references(s: &mut FeedbackSolver, seed: u64) {
+fn perturb_references(s: &mut Solver, seed: u64) {
     use rand::RngExt;
     let mut g = common::rng(seed);
     for i in 0..s.game().players() {
@@ -968,7 +969,7 @@ fn perturb_references(s: &mut FeedbackSolver, seed: u64) {
 
 /// The largest relative difference of two solutions' gains, feedforward, transitions, value
 /// matrices, offsets and constants.
-fn solution_gap(a: &dgame::FeedbackSolution, b: &dgame::FeedbackSolution) -> f64 {
+fn solution_gap(a: &dgame::Solution, b: &dgame::Solution) -> f64 {
     let (np, nh) = (a.players(), a.horizon());
     let mut w = 0.0f64;
     for k in 0..nh {
@@ -987,10 +988,13 @@ fn solution_gap(a: &dgame::FeedbackSolution, b: &dgame::FeedbackSolution) -> f64
         for i in 0..np {
             w = w.max(rel(a.cost_to_go(i, k), b.cost_to_go(i, k)));
             w = w.max(rel(
-                a.value_offset(i, k).as_mat(),
-                b.value_offset(i, k).as_mat(),
+                a.value_offset(i, k).unwrap().as_mat(),
+                b.value_offset(i, k).unwrap().as_mat(),
             ));
-            let (ca, cb) = (a.value_constant(i, k), b.value_constant(i, k));
+            let (ca, cb) = (
+                a.value_constant(i, k).unwrap(),
+                b.value_constant(i, k).unwrap(),
+            );
             w = w.max((ca - cb).abs() / cb.abs().max(1.0));
         }
     }
@@ -1006,8 +1010,8 @@ fn update_feedforward_equals_a_fresh_solve() {
         (64, vec![3, 1, 2], false, false, false),
     ] {
         let rg = random_game(seed, 7, &m, 15, tv, affine);
-        let settings = FeedbackSettings::default().with_decouple(decouple);
-        let mut s = FeedbackSolver::new(Game::new(rg.spec).unwrap(), settings).unwrap();
+        let settings = SolverSettings::feedback().with_decouple(decouple);
+        let mut s = Solver::new(Game::new(rg.spec).unwrap(), settings).unwrap();
         assert_eq!(s.update_feedforward().unwrap_err(), DgameError::NotSolved);
         s.solve().unwrap();
         let k0 = s.first_stage_gain().unwrap().to_owned();
@@ -1023,16 +1027,19 @@ fn update_feedforward_equals_a_fresh_solve() {
             s.first_stage_input(&rg.x0, &mut u).unwrap_err(),
             DgameError::FeedforwardStale
         );
-        assert_eq!(s.certificate().unwrap_err(), DgameError::FeedforwardStale);
+        assert_eq!(
+            fb_certificate(&mut s).unwrap_err(),
+            DgameError::FeedforwardStale
+        );
         assert_eq!(rel(s.first_stage_gain().unwrap(), k0.as_ref()), 0.0);
         s.update_feedforward().unwrap();
-        let mut fresh = FeedbackSolver::new(s.game().clone(), settings).unwrap();
+        let mut fresh = Solver::new(s.game().clone(), settings).unwrap();
         fresh.solve().unwrap();
         let gap = solution_gap(s.solution().unwrap(), fresh.solution().unwrap());
         // Twice more (the update reads only what solve() left and its own previous output).
         perturb_references(&mut s, seed + 200);
         s.update_feedforward().unwrap();
-        let mut fresh2 = FeedbackSolver::new(s.game().clone(), settings).unwrap();
+        let mut fresh2 = Solver::new(s.game().clone(), settings).unwrap();
         fresh2.solve().unwrap();
         let gap2 = solution_gap(s.solution().unwrap(), fresh2.solution().unwrap());
         let cost = s.equilibrium(&rg.x0).unwrap().costs().to_vec();
@@ -1063,11 +1070,10 @@ fn update_feedforward_equals_a_fresh_solve() {
 
 // ---- exact decoupling ----
 
-fn both_ways(spec: GameSpec) -> (FeedbackSolver, FeedbackSolver) {
+fn both_ways(spec: GameSpec) -> (Solver, Solver) {
     let game = Game::new(spec).unwrap();
-    let mut split = FeedbackSolver::new(game.clone(), FeedbackSettings::default()).unwrap();
-    let mut dense =
-        FeedbackSolver::new(game, FeedbackSettings::default().with_decouple(false)).unwrap();
+    let mut split = Solver::new(game.clone(), SolverSettings::feedback()).unwrap();
+    let mut dense = Solver::new(game, SolverSettings::feedback().with_decouple(false)).unwrap();
     split.solve().unwrap();
     dense.solve().unwrap();
     assert_eq!(dense.blocks().len(), 1);
@@ -1120,7 +1126,7 @@ fn decoupled_feedback_equals_dense() {
         perturb_references(&mut dense, seed + 7);
         dense.solve().unwrap();
         let gu = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
-        let cert = split.certificate().unwrap().max_gap_rel();
+        let cert = fb_certificate(&mut split).unwrap().max_gap_rel();
         println!(
             "decoupled vs dense feedback (seed {seed}, P {}, {} blocks): solution {gap:.2e}, costs {gc:.2e}, rcond {gr:.2e}, after update_feedforward {gu:.2e}, certificate {cert:.2e}",
             blocks[0].1.len(),
@@ -1224,7 +1230,7 @@ fn paper_game_splits_for_feedback_as_for_open_loop() {
 /// Both stationary methods of `game`, and the larger relative gap of their gains and values.
 fn both_stationary(game: &Game) -> (dgame::StationaryFeedback, dgame::StationaryFeedback, f64) {
     use dgame::StationaryMethod;
-    let tight = FeedbackSettings::default().with_tolerance(1e-13);
+    let tight = SolverSettings::feedback().with_tolerance(1e-13);
     let ly = stationary_feedback_nash(game, tight).unwrap();
     let fp = stationary_feedback_nash(
         game,
@@ -1286,17 +1292,17 @@ fn the_paper_game_converges_by_lyapunov_iterations_in_a_few_steps() {
         "paper game: lyapunov {} steps ({:?}, residual {:.2e}), fixed point {} steps (residual {:.2e}), rho {:.6}, gap {gap:.2e}",
         ly.iterations, ly.method, ly.residual, fp.iterations, fp.residual, ly.spectral_radius
     );
-    let time = |s: FeedbackSettings| {
+    let time = |s: SolverSettings| {
         let t = std::time::Instant::now();
         for _ in 0..20 {
             stationary_feedback_nash(&game, s).unwrap();
         }
         t.elapsed().as_secs_f64() / 20.0
     };
-    let fps = FeedbackSettings::default().with_stationary_method(StationaryMethod::FixedPoint);
+    let fps = SolverSettings::feedback().with_stationary_method(StationaryMethod::FixedPoint);
     println!(
         "paper game wall time per solve (not a speed test): lyapunov {:.2} ms, fixed point {:.2} ms",
-        time(FeedbackSettings::default()) * 1e3,
+        time(SolverSettings::feedback()) * 1e3,
         time(fps) * 1e3
     );
     assert_eq!(ly.method, StationaryMethod::Lyapunov);
@@ -1304,7 +1310,7 @@ fn the_paper_game_converges_by_lyapunov_iterations_in_a_few_steps() {
     let bound = 1e-13 / (1.0 - ly.spectral_radius.powi(2)) * 10.0;
     assert!(gap < bound, "{gap:e} (bound {bound:e})");
     // The certificate of the Lyapunov result: every player's best response is its own law.
-    let cert = certify_stationary(&game, &ly, FeedbackSettings::default()).unwrap();
+    let cert = certify_stationary(&game, &ly, SolverSettings::feedback()).unwrap();
     println!("paper game: stationary certificate {cert:?}");
 }
 
@@ -1325,10 +1331,10 @@ fn lyapunov_iterations_hand_an_unstable_start_to_the_fixed_point_iteration() {
         .player(p())
         .build()
         .unwrap();
-    let ly = stationary_feedback_nash(&game, FeedbackSettings::default()).unwrap_err();
+    let ly = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     let fp = stationary_feedback_nash(
         &game,
-        FeedbackSettings::default().with_stationary_method(StationaryMethod::FixedPoint),
+        SolverSettings::feedback().with_stationary_method(StationaryMethod::FixedPoint),
     )
     .unwrap_err();
     assert_eq!(ly, fp);
@@ -1354,4 +1360,11 @@ fn lyapunov_iterations_hand_an_unstable_start_to_the_fixed_point_iteration() {
     );
     assert_eq!(fp.method, StationaryMethod::FixedPoint);
     assert!(gap < 1e-10, "{gap:e}");
+}
+
+/// The feedback certificate of a feedback solver (its x0 argument is checked for length only).
+fn fb_certificate(s: &mut Solver) -> Result<FeedbackCertificate, DgameError> {
+    let x0 = vec![0.0; s.game().state_dim()];
+    s.certificate(&x0)
+        .map(|c| c.into_feedback().expect("a feedback solver's certificate"))
 }

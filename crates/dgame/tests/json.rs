@@ -167,6 +167,6 @@ fn shipped_example_game_parses_and_is_an_equilibrium() {
     let x0 = x0.unwrap();
     let mut solver = Solver::new(game, SolverSettings::default()).unwrap();
     solver.solve().unwrap();
-    let cert = solver.certificate(&x0).unwrap();
+    let cert = solver.certificate(&x0).unwrap().into_open_loop().unwrap();
     assert!(cert.max_input_gap_rel() < 1e-9 && cert.max_cost_improvement_rel() < 1e-9);
 }

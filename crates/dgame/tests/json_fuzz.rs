@@ -207,7 +207,12 @@ fn exercise(text: &str) -> Reached {
             // An accepted equilibrium is finite: nothing of it would print as null.
             assert!(eq.states().is_all_finite() && eq.inputs().is_all_finite());
             assert!(eq.costs().iter().all(|c| c.is_finite()));
-            let out = SolutionFile::new(sol, Some(eq), cert.as_ref().ok(), true);
+            let out = SolutionFile::new(
+                sol,
+                Some(eq),
+                cert.as_ref().ok().and_then(|c| c.open_loop()),
+                true,
+            );
             let v = serde_json::to_value(&out).unwrap();
             assert!(v["diagnostics"].get("certificate").is_some());
             reached = Reached::Equilibrium;

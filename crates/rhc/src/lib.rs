@@ -14,7 +14,8 @@
 //! game's.
 //!
 //! The equilibrium is the open-loop Nash equilibrium of the paper by default; with
-//! [`RhcSettings::equilibrium`] = [`InformationStructure::Feedback`] it is the feedback
+//! [`RhcSettings::equilibrium`] = [`InformationStructure::Feedback`] (`RhcSettings::solver`'s
+//! equilibrium) it is the feedback
 //! (Markov-perfect) Nash equilibrium of the same game ([`dgame::feedback`]), whose first stage is
 //! `u = u_eq - K[0] x_delta - k[0]`. Everything else (modes, preview, errors) is the same. For the paper's two-drone game (Algorithm 1 of the paper) the game and its weights are
 //! built by `rollnash-scenarios` (docs/conventions.md, "Controllers").
@@ -62,7 +63,7 @@
 
 pub use dgame;
 
-use dgame::{DgameError, FeedbackSettings, FeedbackSolver, Game, Solver, SolverSettings};
+use dgame::{DgameError, Game, Solver, SolverSettings};
 use faer::{Mat, MatRef};
 
 /// How the game is solved at each sample: the one type for this choice in the workspace (scenario
@@ -116,63 +117,13 @@ impl std::fmt::Display for SolveMode {
     }
 }
 
-/// Which Nash equilibrium the controller plays at every sample: the one type for this choice in the
-/// workspace (scenario files' `controller.equilibrium`, the validation spec and the CLI's
-/// `--equilibrium` use it, by the names [`InformationStructure::NAMES`]).
-///
-/// Both solve the same game over the same horizon; they differ in what a player's strategy may
-/// depend on (Basar and Olsder, *Dynamic Noncooperative Game Theory*, 2nd ed., SIAM 1999, Ch. 6):
-/// open-loop strategies depend on x\[0\] only, feedback (Markov-perfect) laws on the current state,
-/// and every player's law is optimal from every stage and state on. The rolling controller applies
-/// the first stage of either, so both give a linear law `u - u_eq = -H[0] x_delta - h[0]`; only the
-/// gain differs (for one player both equal the finite-horizon LQR gain).
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum InformationStructure {
-    /// The open-loop Nash equilibrium ([`dgame::Solver`]): the paper's controller.
-    #[default]
-    OpenLoop,
-    /// The feedback Nash equilibrium ([`dgame::FeedbackSolver`]).
-    Feedback,
-}
-
-impl InformationStructure {
-    /// The names, as written in files and on the command line.
-    pub const NAMES: [&'static str; 2] = ["open-loop", "feedback"];
-
-    /// The name (`"open-loop"` or `"feedback"`).
-    pub fn name(self) -> &'static str {
-        match self {
-            InformationStructure::OpenLoop => Self::NAMES[0],
-            InformationStructure::Feedback => Self::NAMES[1],
-        }
-    }
-}
-
-/// A name that is not one of [`InformationStructure::NAMES`].
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown equilibrium `{0}`: expected open-loop or feedback")]
-pub struct UnknownInformationStructure(pub String);
-
-impl std::str::FromStr for InformationStructure {
-    type Err = UnknownInformationStructure;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "open-loop" => Ok(InformationStructure::OpenLoop),
-            "feedback" => Ok(InformationStructure::Feedback),
-            other => Err(UnknownInformationStructure(other.to_string())),
-        }
-    }
-}
-
-impl std::fmt::Display for InformationStructure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+/// Which Nash equilibrium the controller plays at every sample: dgame's one type for this choice,
+/// used by the whole workspace (scenario files' `controller.equilibrium`, the validation spec and
+/// the CLI's `--equilibrium`, by the names [`InformationStructure::NAMES`]). The rolling
+/// controller applies the first stage of either, so both give a linear law
+/// `u - u_eq = -H[0] x_delta - h[0]`; only the gain differs (for one player both equal the
+/// finite-horizon LQR gain).
+pub use dgame::{InformationStructure, UnknownInformationStructure};
 
 /// Settings of the rolling Nash controller (the horizon is the game's).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -184,12 +135,9 @@ pub struct RhcSettings {
     /// `x_delta` to zero. Off by default (the paper). Needs a game whose players all have
     /// references (`dgame::Player::reference`); their values are overwritten at every sample.
     pub reference_preview: bool,
-    /// Open-loop (default, the paper) or feedback Nash.
-    pub equilibrium: InformationStructure,
-    /// Existence/conditioning tolerances of the open-loop game solver.
+    /// The game solver's settings: which equilibrium (`solver.equilibrium`: open-loop, the
+    /// paper's and the default, or feedback) and its existence/conditioning tolerances.
     pub solver: SolverSettings,
-    /// Existence/conditioning tolerances of the feedback game solver.
-    pub feedback: FeedbackSettings,
 }
 
 impl Default for RhcSettings {
@@ -197,9 +145,7 @@ impl Default for RhcSettings {
         Self {
             mode: SolveMode::Resolve,
             reference_preview: false,
-            equilibrium: InformationStructure::OpenLoop,
             solver: SolverSettings::default(),
-            feedback: FeedbackSettings::default(),
         }
     }
 }
@@ -217,19 +163,18 @@ impl RhcSettings {
         self
     }
 
-    /// These settings with equilibrium `equilibrium`.
+    /// These settings with equilibrium `equilibrium` (sets `solver.equilibrium`).
     pub fn with_equilibrium(mut self, equilibrium: InformationStructure) -> Self {
-        self.equilibrium = equilibrium;
+        self.solver.equilibrium = equilibrium;
         self
     }
 
-    /// These settings with the feedback game solver's settings `feedback`.
-    pub fn with_feedback_solver(mut self, feedback: FeedbackSettings) -> Self {
-        self.feedback = feedback;
-        self
+    /// The equilibrium the controller plays (`solver.equilibrium`).
+    pub fn equilibrium(&self) -> InformationStructure {
+        self.solver.equilibrium
     }
 
-    /// These settings with the open-loop game solver's settings `solver`.
+    /// These settings with the game solver's settings `solver`, its equilibrium included.
     pub fn with_solver(mut self, solver: SolverSettings) -> Self {
         self.solver = solver;
         self
@@ -292,77 +237,15 @@ impl From<DgameError> for RhcError {
     }
 }
 
-/// The game solver of one equilibrium concept: the controller solves, updates and reads through it.
-#[derive(Debug)]
-enum Engine {
-    OpenLoop(Box<Solver>),
-    Feedback(Box<FeedbackSolver>),
-}
-
-impl Engine {
-    fn new(game: Game, settings: &RhcSettings) -> Result<Self, DgameError> {
-        Ok(match settings.equilibrium {
-            InformationStructure::OpenLoop => {
-                Engine::OpenLoop(Box::new(Solver::new(game, settings.solver)?))
-            }
-            InformationStructure::Feedback => {
-                Engine::Feedback(Box::new(FeedbackSolver::new(game, settings.feedback)?))
-            }
-        })
-    }
-    fn try_clone(&self) -> Result<Self, DgameError> {
-        Ok(match self {
-            Engine::OpenLoop(s) => Engine::OpenLoop(Box::new(s.try_clone()?)),
-            Engine::Feedback(s) => Engine::Feedback(Box::new(s.try_clone()?)),
-        })
-    }
-    fn game(&self) -> &Game {
-        match self {
-            Engine::OpenLoop(s) => s.game(),
-            Engine::Feedback(s) => s.game(),
-        }
-    }
-    fn solve(&mut self) -> Result<(), DgameError> {
-        match self {
-            Engine::OpenLoop(s) => s.solve().map(|_| ()),
-            Engine::Feedback(s) => s.solve().map(|_| ()),
-        }
-    }
-    fn update_feedforward(&mut self) -> Result<(), DgameError> {
-        match self {
-            Engine::OpenLoop(s) => s.update_feedforward().map(|_| ()),
-            Engine::Feedback(s) => s.update_feedforward().map(|_| ()),
-        }
-    }
-    fn reference_mut(&mut self, i: usize) -> Result<faer::MatMut<'_, f64>, DgameError> {
-        match self {
-            Engine::OpenLoop(s) => s.reference_mut(i),
-            Engine::Feedback(s) => s.reference_mut(i),
-        }
-    }
-    fn first_stage_gain(&self) -> Result<MatRef<'_, f64>, DgameError> {
-        match self {
-            Engine::OpenLoop(s) => s.first_stage_gain(),
-            Engine::Feedback(s) => s.first_stage_gain(),
-        }
-    }
-    fn first_stage_input(&self, x0: &[f64], u: &mut [f64]) -> Result<(), DgameError> {
-        match self {
-            Engine::OpenLoop(s) => s.first_stage_input(x0, u),
-            Engine::Feedback(s) => s.first_stage_input(x0, u),
-        }
-    }
-}
-
 /// The rolling Nash controller over any [`dgame::Game`], open-loop or feedback
-/// ([`RhcSettings::equilibrium`]).
+/// ([`RhcSettings::equilibrium`]): one [`dgame::Solver`] whatever the equilibrium.
 ///
 /// Built once from the game (the discrete model about a trim and every player's weights), the trim
 /// input `u_eq` (stacked like the game's inputs) and [`RhcSettings`]; [`RollingNash::control`] then
 /// allocates nothing.
 #[derive(Debug)]
 pub struct RollingNash {
-    engine: Engine,
+    solver: Solver,
     u_eq: Vec<f64>,
     settings: RhcSettings,
     /// First-stage stacked gain H[0] (sum m_i x n), kept for `Cached` mode and for inspection.
@@ -399,11 +282,11 @@ impl RollingNash {
         {
             return Err(RhcError::PreviewWithoutReference { player });
         }
-        let mut engine = Engine::new(game, &settings)?;
-        engine.solve()?;
-        let h0 = engine.first_stage_gain()?.to_owned();
+        let mut solver = Solver::new(game, settings.solver)?;
+        solver.solve()?;
+        let h0 = solver.first_stage_gain()?.to_owned();
         Ok(Self {
-            engine,
+            solver,
             u_eq: u_eq.to_vec(),
             settings,
             h0,
@@ -419,7 +302,7 @@ impl RollingNash {
     /// As [`dgame::Solver::try_clone`] (none in practice).
     pub fn try_clone(&self) -> Result<Self, RhcError> {
         Ok(Self {
-            engine: self.engine.try_clone()?,
+            solver: self.solver.try_clone()?,
             u_eq: self.u_eq.clone(),
             settings: self.settings,
             h0: self.h0.clone(),
@@ -440,22 +323,22 @@ impl RollingNash {
 
     /// Number of states n.
     pub fn state_dim(&self) -> usize {
-        self.engine.game().state_dim()
+        self.solver.game().state_dim()
     }
 
     /// Number of stacked inputs `sum m_i`.
     pub fn input_dim(&self) -> usize {
-        self.engine.game().total_inputs()
+        self.solver.game().total_inputs()
     }
 
     /// Number of players.
     pub fn players(&self) -> usize {
-        self.engine.game().players()
+        self.solver.game().players()
     }
 
     /// The prediction horizon N (samples).
     pub fn horizon(&self) -> usize {
-        self.engine.game().horizon()
+        self.solver.game().horizon()
     }
 
     /// The stacked first-stage gain `H[0] = [H_u1[0]; ...; H_uP[0]]` (`sum m_i` x n) of the
@@ -467,7 +350,7 @@ impl RollingNash {
     /// Player `i`'s rows `H_ui[0]` (m_i x n) of [`RollingNash::first_stage_gain`], or `None` for a
     /// player the game does not have.
     pub fn player_gain(&self, i: usize) -> Option<MatRef<'_, f64>> {
-        let g = self.engine.game();
+        let g = self.solver.game();
         (i < g.players()).then(|| {
             self.h0
                 .as_ref()
@@ -477,25 +360,13 @@ impl RollingNash {
 
     /// The game the controller solves at every sample (with the last references written to it).
     pub fn game(&self) -> &Game {
-        self.engine.game()
+        self.solver.game()
     }
 
-    /// The open-loop game solver (for diagnostics: conditioning, P_i, the equilibrium), or `None`
-    /// for a feedback controller.
-    pub fn solver(&self) -> Option<&Solver> {
-        match &self.engine {
-            Engine::OpenLoop(s) => Some(s),
-            Engine::Feedback(_) => None,
-        }
-    }
-
-    /// The feedback game solver (gains K_i\[k\], value functions, certificate), or `None` for an
-    /// open-loop controller.
-    pub fn feedback_solver(&self) -> Option<&FeedbackSolver> {
-        match &self.engine {
-            Engine::Feedback(s) => Some(s),
-            Engine::OpenLoop(_) => None,
-        }
+    /// The game solver (for diagnostics: conditioning, P_i, the equilibrium; for feedback also the
+    /// value functions), of the equilibrium [`RhcSettings::equilibrium`] names.
+    pub fn solver(&self) -> &Solver {
+        &self.solver
     }
 
     /// Writes the absolute input `u = u_eq + u_bar[0]` (stacked, `sum m_i`) for the measured state
@@ -557,7 +428,7 @@ impl RollingNash {
             }
             let last = refs.ncols() - 1;
             for p in 0..self.players() {
-                let mut r = self.engine.reference_mut(p)?;
+                let mut r = self.solver.reference_mut(p)?;
                 for k in 0..r.ncols() {
                     let rk = refs.col(k.min(last));
                     for i in 0..n {
@@ -568,15 +439,15 @@ impl RollingNash {
         }
         match self.settings.mode {
             SolveMode::Resolve => {
-                self.engine.solve()?;
+                self.solver.solve()?;
             }
             SolveMode::Cached => {
                 if self.settings.reference_preview {
-                    self.engine.update_feedforward()?;
+                    self.solver.update_feedforward()?;
                 }
             }
         }
-        self.engine
+        self.solver
             .first_stage_input(&self.x_delta, &mut self.u_delta)?;
         for ((ui, ei), di) in u.iter_mut().zip(&self.u_eq).zip(&self.u_delta) {
             *ui = ei + di;

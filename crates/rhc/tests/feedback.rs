@@ -2,7 +2,7 @@
 //! dgame's feedback solution, the modes agree, preview works, one player gives the open-loop law.
 
 use faer::Mat;
-use rollnash_rhc::dgame::{FeedbackSettings, FeedbackSolver, Game, Player};
+use rollnash_rhc::dgame::{Game, Player, Solver, SolverSettings};
 use rollnash_rhc::{InformationStructure, RhcSettings, RollingNash, SolveMode};
 
 const DT: f64 = 0.05;
@@ -74,8 +74,11 @@ fn control(c: &mut RollingNash, x: &[f64], refs: &Mat<f64>) -> [f64; 3] {
 #[test]
 fn the_law_is_the_first_stage_of_the_feedback_solution() {
     let mut rhc = feedback(SolveMode::Resolve, false);
-    assert!(rhc.solver().is_none() && rhc.feedback_solver().is_some());
-    let mut fb = FeedbackSolver::new(game(&SPLIT, false), FeedbackSettings::default()).unwrap();
+    assert_eq!(
+        rhc.solver().equilibrium_kind(),
+        InformationStructure::Feedback
+    );
+    let mut fb = Solver::new(game(&SPLIT, false), SolverSettings::feedback()).unwrap();
     fb.solve().unwrap();
     let k0 = fb.first_stage_gain().unwrap().to_owned();
     // The controller's gain is the solver's K[0], bit for bit (same game, same operations).

@@ -155,7 +155,7 @@ fn n_drone_equilibria_are_certified() {
         let x0: Vec<f64> = (0..solver.game().state_dim())
             .map(|i| 0.01 * ((i % 7) as f64 - 3.0))
             .collect();
-        let c = solver.certificate(&x0).unwrap();
+        let c = solver.certificate(&x0).unwrap().into_open_loop().unwrap();
         println!(
             "N = {n}, coalitions {coalitions:?}: best-response input gap {:.1e}, cost improvement {:.1e}",
             c.max_input_gap_rel(),

@@ -119,7 +119,7 @@ fn ltv_game_across_the_step_is_certified() {
     // Window starting 40 samples before the step: 40 stages at 0.2 kg, 60 at 0.35 kg.
     ltv.advance(60).unwrap();
     let x0: Vec<f64> = (0..36).map(|i| 0.01 * ((i % 7) as f64 - 3.0)).collect();
-    let cert = ltv.certificate(&x0).unwrap();
+    let cert = ltv.certificate(&x0).unwrap().into_open_loop().unwrap();
     println!(
         "ltv window across the step: max input gap {:.1e}, max cost improvement {:.1e}",
         cert.max_input_gap_rel(),

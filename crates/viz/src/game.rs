@@ -12,8 +12,8 @@
 
 use dgame::json::{CertificateJson, SolutionFile};
 use dgame::{
-    Block, DgameError, Equilibrium, FeedbackCertificate, FeedbackSettings, FeedbackSolution,
-    FeedbackSolver, Game, NashCertificate, Solution, Solver, StationaryFeedback,
+    Block, DgameError, Equilibrium, FeedbackCertificate, Game, NashCertificate, Solution, Solver,
+    SolverSettings, StationaryFeedback,
 };
 use std::fmt;
 
@@ -157,17 +157,9 @@ fn median_seconds<E>(k: u64, mut solve: impl FnMut() -> Result<(), E>) -> Result
 }
 
 /// Solves the game `k` times and returns the median wall time of one solve (s; gains and
-/// feedforward, [`dgame::Solver::solve`]; the median as [`median_seconds`]).
+/// feedforward of the solver's equilibrium, [`dgame::Solver::solve`]; the median as
+/// [`median_seconds`]).
 pub fn median_solve_seconds(solver: &mut Solver, k: u64) -> Result<f64, DgameError> {
-    median_seconds(k, || solver.solve().map(|_| ()))
-}
-
-/// Solves the feedback game `k` times and returns the median wall time of one solve (s,
-/// [`dgame::FeedbackSolver::solve`]; the median as [`median_seconds`]).
-pub fn median_feedback_solve_seconds(
-    solver: &mut FeedbackSolver,
-    k: u64,
-) -> Result<f64, DgameError> {
     median_seconds(k, || solver.solve().map(|_| ()))
 }
 
@@ -176,7 +168,7 @@ pub fn median_feedback_solve_seconds(
 /// as [`median_seconds`]).
 pub fn median_stationary_solve_seconds(
     game: &Game,
-    settings: FeedbackSettings,
+    settings: SolverSettings,
     k: u64,
 ) -> Result<f64, DgameError> {
     median_seconds(k, || {
@@ -355,7 +347,7 @@ pub fn open_loop_json(
 /// [`dgame::feedback::FeedbackFile`] (the certificate annotated by `verdict`), with `x0` and
 /// `timing` with `--repeat`.
 pub fn feedback_json(
-    solution: &FeedbackSolution,
+    solution: &Solution,
     equilibrium: &Equilibrium,
     certificate: Result<&FeedbackCertificate, &DgameError>,
     verdict: &Verdict,
@@ -454,7 +446,7 @@ pub fn stationary_text(
 /// `--repeat`, the timing line.
 pub fn feedback_text(
     name: &str,
-    solver: &FeedbackSolver,
+    solver: &Solver,
     equilibrium: &Equilibrium,
     certificate: Result<&FeedbackCertificate, &DgameError>,
     verdict: &Verdict,

@@ -9,8 +9,8 @@
 use crate::game::{self as view, SolveReport, Verdict};
 use dgame::json::{GameFile, ReadError};
 use dgame::{
-    DgameError, FeedbackSettings, FeedbackSolver, Game, Num, Solver, SolverSettings,
-    certify_stationary, solve_flops, stationary_feedback_nash,
+    DgameError, Game, Num, Solver, SolverSettings, certify_stationary, solve_flops,
+    stationary_feedback_nash,
 };
 use std::path::{Path, PathBuf};
 
@@ -190,7 +190,8 @@ pub fn solve_game_file(
         .equilibrium(&x0)
         .map_err(step(format!("the equilibrium of {name} for its x0")))?
         .clone();
-    let certificate = solver.certificate(&x0);
+    // The open-loop certificate itself (the solver's would wrap it in `dgame::Certificate`).
+    let certificate = dgame::certify(solver.game(), &eq);
     let tol = opts.certificate_tol;
     let verdict = view::open_loop_verdict(&certificate, tol);
     let sol = solver
@@ -241,7 +242,7 @@ fn feedback(
     note: &mut dyn FnMut(&str),
 ) -> Result<Solved, SolveGameError> {
     let tol = opts.certificate_tol;
-    let settings = FeedbackSettings::default()
+    let settings = SolverSettings::feedback()
         .with_rcond_tolerance(opts.rcond_tolerance)
         .with_decouple(!opts.no_decouple);
     if opts.stationary {
@@ -250,19 +251,23 @@ fn feedback(
         // not converge stops within seconds ("did not converge after K iterations").
         use dgame::feedback::{stationary_iteration_cap, stationary_worst_iteration_flops};
         let (n, m, p) = (game.state_dim(), game.total_inputs(), game.players());
-        let cap = stationary_iteration_cap(n, m, p, settings.max_iterations);
+        let cap = stationary_iteration_cap(n, m, p, settings.stationary.max_iterations);
         let settings = match cap {
             Some(k) => {
                 let per = stationary_worst_iteration_flops(n, m, p);
-                note(&view::stationary_cap_line(k, settings.max_iterations, per));
+                note(&view::stationary_cap_line(
+                    k,
+                    settings.stationary.max_iterations,
+                    per,
+                ));
                 settings.with_max_iterations(k)
             }
             None => settings,
         };
         // K repeated solves may do at most K times one solve's worst case (its iteration cap).
         if let Some(k) = opts.repeat {
-            let per_solve =
-                settings.max_iterations as f64 * stationary_worst_iteration_flops(n, m, p);
+            let per_solve = settings.stationary.max_iterations as f64
+                * stationary_worst_iteration_flops(n, m, p);
             let work = k as f64 * per_solve;
             if work > MAX_REPEAT_FLOPS {
                 return Err(SolveGameError::RepeatTooLarge { k, work });
@@ -297,13 +302,13 @@ fn feedback(
             name,
         });
     }
-    let mut solver = FeedbackSolver::new(game, settings)
+    let mut solver = Solver::new(game, settings)
         .map_err(step(format!("setting up the feedback solver for {name}")))?;
     solver.solve().map_err(step("solving the feedback game"))?;
     let timing = match opts.repeat {
         Some(k) => Some((
             k,
-            view::median_feedback_solve_seconds(&mut solver, k)
+            view::median_solve_seconds(&mut solver, k)
                 .map_err(step("solving the feedback game"))?,
         )),
         None => None,
@@ -314,11 +319,11 @@ fn feedback(
             "the feedback equilibrium of {name} for its x0"
         )))?
         .clone();
-    let cert = solver.certificate();
-    let verdict = view::feedback_verdict(cert.as_ref(), tol);
     let sol = solver
         .solution()
         .map_err(step("solution missing after solve"))?;
+    let cert = dgame::certify_feedback(solver.game(), sol);
+    let verdict = view::feedback_verdict(cert.as_ref(), tol);
     let stdout = if opts.json {
         let value = view::feedback_json(
             sol,

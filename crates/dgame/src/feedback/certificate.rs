@@ -25,9 +25,10 @@ use faer::{Col, Mat, MatRef, Side};
 use super::stationary::{
     StationaryFeedback, check_work, relative_change, stationary_certificate_iteration_flops,
 };
-use super::{FeedbackSettings, FeedbackSolution};
 use crate::error::DgameError;
 use crate::game::Game;
+use crate::settings::SolverSettings;
+use crate::solution::Solution;
 
 /// One player's distance from its best response.
 #[derive(Clone, Debug, PartialEq)]
@@ -162,16 +163,13 @@ fn riccati_step(
     Ok((v_new, vv_new, l, lf))
 }
 
-/// Certificate of a finite-horizon feedback solution of `game` (from [`super::FeedbackSolver`]).
+/// Certificate of a finite-horizon feedback solution of `game` (from [`crate::Solver`], feedback).
 ///
 /// # Errors
 /// [`DgameError::NotConvex`] when a player's own problem is not strictly convex at a stage (then
 /// the laws solve the first-order conditions but are no Nash equilibrium);
 /// [`DgameError::NonFiniteFeedbackCertificate`] on overflow.
-pub fn certify_feedback(
-    game: &Game,
-    sol: &FeedbackSolution,
-) -> Result<FeedbackCertificate, DgameError> {
+pub fn certify_feedback(game: &Game, sol: &Solution) -> Result<FeedbackCertificate, DgameError> {
     let (np, nh) = (game.players(), game.horizon());
     let mut players = Vec::with_capacity(np);
     for i in 0..np {
@@ -180,8 +178,7 @@ pub fn certify_feedback(
         let (mut gain_gap, mut ff_gap, mut value_gap) = (0.0f64, 0.0f64, 0.0f64);
         let (mut k_scale, mut f_scale) = (0.0f64, 0.0f64);
         for k in (0..nh).rev() {
-            let (v_new, vv_new, l, lf) =
-                riccati_step(game, i, k, sol.inner.gains[k].as_ref(), &v, &vv)?;
+            let (v_new, vv_new, l, lf) = riccati_step(game, i, k, sol.gains[k].as_ref(), &v, &vv)?;
             let ki = sol.gain(i, k);
             let fi = sol.feedforward(i, k);
             gain_gap = gain_gap.max(max_abs((&l - ki).as_ref()));
@@ -210,18 +207,18 @@ pub fn certify_feedback(
 
 /// Certificate of a stationary feedback equilibrium of the time-invariant `game`: each player's
 /// algebraic Riccati equation on the others' closed loop, iterated from S_i to
-/// `settings.tolerance` (at most `settings.max_iterations` steps), against H_i and P_i.
+/// `settings.stationary.tolerance` (at most `settings.stationary.max_iterations` steps), against H_i and P_i.
 ///
 /// # Errors
 /// [`DgameError::NotTimeInvariant`], [`DgameError::NotConvex`] (stage = the iteration),
 /// [`DgameError::NotConverged`], [`DgameError::NonFiniteFeedbackCertificate`],
 /// [`DgameError::PlayerCount`] / [`DgameError::Shape`] when `stationary` does not fit the game;
-/// [`DgameError::TooMuchWork`], before the first step, when `settings.max_iterations` steps of
+/// [`DgameError::TooMuchWork`], before the first step, when `settings.stationary.max_iterations` steps of
 /// every player would take more than [`super::MAX_STATIONARY_FLOPS`].
 pub fn certify_stationary(
     game: &Game,
     stationary: &StationaryFeedback,
-    settings: FeedbackSettings,
+    settings: SolverSettings,
 ) -> Result<FeedbackCertificate, DgameError> {
     settings.validate()?;
     if !game.is_time_invariant() {
@@ -231,7 +228,7 @@ pub fn certify_stationary(
     check_work(
         "stationary feedback certificate",
         game,
-        settings.max_iterations,
+        settings.stationary.max_iterations,
         stationary_certificate_iteration_flops(n, mt, np),
     )?;
     if stationary.gains.len() != np {
@@ -276,14 +273,14 @@ pub fn certify_stationary(
             if !change.is_finite() {
                 return Err(DgameError::NonFiniteFeedbackCertificate { player: i });
             }
-            if change <= settings.tolerance {
+            if change <= settings.stationary.tolerance {
                 break (l, v);
             }
-            if it >= settings.max_iterations {
+            if it >= settings.stationary.max_iterations {
                 return Err(DgameError::NotConverged {
                     iterations: it,
                     residual: change,
-                    tolerance: settings.tolerance,
+                    tolerance: settings.stationary.tolerance,
                 });
             }
             v = v_new;

@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{FeedbackCertificate, FeedbackSolution, StationaryFeedback};
+use super::{FeedbackCertificate, StationaryFeedback};
 use crate::equilibrium::Equilibrium;
 use crate::json::{DiagnosticsFile, Rows, rows};
+use crate::solution::Solution;
 
 fn col_vec(c: faer::ColRef<'_, f64>) -> Vec<f64> {
     c.iter().copied().collect()
@@ -93,7 +94,7 @@ impl FeedbackFile {
     /// the `certificate` key is `{"available": false, "reason": "not computed"}` (replace it with
     /// [`FeedbackCertificateJson::unavailable`] to give the reason).
     pub fn new(
-        sol: &FeedbackSolution,
+        sol: &Solution,
         eq: Option<&Equilibrium>,
         certificate: Option<&FeedbackCertificate>,
         all_stages: bool,
@@ -103,7 +104,7 @@ impl FeedbackFile {
         diagnostics.certificate =
             crate::json::CertificateJson::unavailable("feedback: see the top-level certificate");
         FeedbackFile {
-            equilibrium: "feedback".to_string(),
+            equilibrium: sol.equilibrium().name().to_string(),
             players: np,
             n: sol.state_dim(),
             input_dims: (0..np).map(|i| sol.gain(i, 0).nrows()).collect(),

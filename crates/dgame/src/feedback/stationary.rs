@@ -6,7 +6,7 @@
 //!
 //! by one of two methods ([`StationaryMethod`]), both accepted by the same test: the relative
 //! residual max_i ||T_i(P) - P_i||_max / max(1, ||P_i||_max) of one step T of the finite-horizon
-//! recursion ([`super::step`]) at most [`FeedbackSettings::tolerance`], and a Schur stable closed
+//! recursion ([`super::step`]) at most [`crate::StationarySettings::tolerance`], and a Schur stable closed
 //! loop F (spectral radius < 1).
 //!
 //! - **Fixed point** (the coupled Riccati iteration; Engwerda, *LQ Dynamic Optimization and
@@ -31,7 +31,7 @@
 //!   1e-18 of the sum. It starts from P_i = S_i; while the powers do not show F stable (from S_i
 //!   the first gains often do not stabilize) a step is a fixed-point step instead. A residual
 //!   that grows three Lyapunov steps running, or [`MAX_LYAPUNOV_STEPS`] steps (at most
-//!   [`FeedbackSettings::max_iterations`]) without convergence hand the solve to the
+//!   [`crate::StationarySettings::max_iterations`]) without convergence hand the solve to the
 //!   fixed-point iteration from S_i ([`StationaryFeedback::method`] says which method
 //!   converged).
 //!
@@ -42,13 +42,13 @@
 
 use faer::Mat;
 
-use super::FeedbackSettings;
 use super::step::{Next, Out, Step, StepError};
 use crate::error::{DgameError, Players};
 use crate::game::Game;
+use crate::settings::{SolverSettings, StationaryMethod};
 
 /// Largest total work of [`stationary_feedback_nash`], and of [`super::certify_stationary`]:
-/// [`FeedbackSettings::max_iterations`] times the flops of one iteration
+/// [`crate::StationarySettings::max_iterations`] times the flops of one iteration
 /// ([`stationary_iteration_flops`], [`stationary_certificate_iteration_flops`]) at most 1e11
 /// flops, about ten seconds on the project's machine (the iteration ran at about 1e10 flop/s for
 /// n = 40). Checked before the first iteration ([`DgameError::TooMuchWork`]). The paper's game
@@ -64,28 +64,6 @@ pub const MAX_LYAPUNOV_STEPS: usize = 200;
 /// instead of a Lyapunov step): F^(2^24) shows every F with a spectral radius below about
 /// 1 - 1e-6 stable, and an undecided F costs 24 n x n products, not more.
 const MAX_DOUBLINGS: usize = 24;
-
-/// How [`stationary_feedback_nash`] finds the fixed point (module docs).
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum StationaryMethod {
-    /// Lyapunov iterations (a recursion step, then every player's Stein equation for its gains),
-    /// with the fixed-point iteration as the fallback.
-    #[default]
-    Lyapunov,
-    /// The coupled Riccati iteration P^(t+1) = T(P^(t)) from S_i.
-    FixedPoint,
-}
-
-impl StationaryMethod {
-    /// The name in outputs: `lyapunov` or `fixed-point`.
-    pub fn name(self) -> &'static str {
-        match self {
-            StationaryMethod::Lyapunov => "lyapunov",
-            StationaryMethod::FixedPoint => "fixed-point",
-        }
-    }
-}
 
 /// Floating-point operations of one Lyapunov iteration of [`stationary_feedback_nash`], an upper
 /// bound: one recursion step ([`stationary_iteration_flops`]) and [`MAX_DOUBLINGS`] doublings, each
@@ -127,7 +105,7 @@ pub fn stationary_certificate_iteration_flops(n: usize, m_total: usize, players:
 
 /// Flops of one iteration of the costlier of the two stationary loops, the solve
 /// ([`stationary_iteration_flops`]) or its certificate ([`stationary_certificate_iteration_flops`]):
-/// what one iteration of [`FeedbackSettings::max_iterations`] may cost in both.
+/// what one iteration of [`crate::StationarySettings::max_iterations`] may cost in both.
 pub fn stationary_worst_iteration_flops(n: usize, m_total: usize, players: usize) -> f64 {
     stationary_iteration_flops(n, m_total, players)
         .max(stationary_certificate_iteration_flops(n, m_total, players))
@@ -224,14 +202,14 @@ pub(crate) fn spectral_radius(m: faer::MatRef<'_, f64>) -> Result<f64, DgameErro
 /// [`DgameError::InvalidSetting`] for bad settings; [`DgameError::NotTimeInvariant`] when A, a B_i,
 /// Q_i or R_ij varies; [`DgameError::SingularIteration`] when a stage system of the iteration is
 /// singular or ill-conditioned; [`DgameError::NotConverged`] when the iteration does not reach
-/// `settings.tolerance` within `settings.max_iterations` steps (residual infinite when the iterates
+/// `settings.stationary.tolerance` within `settings.stationary.max_iterations` steps (residual infinite when the iterates
 /// overflowed: an unstabilizable game); [`DgameError::TooMuchWork`], before the first iteration,
-/// when `settings.max_iterations` iterations would take more than [`MAX_STATIONARY_FLOPS`]; [`DgameError::UnstableClosedLoop`] when the fixed point's
+/// when `settings.stationary.max_iterations` iterations would take more than [`MAX_STATIONARY_FLOPS`]; [`DgameError::UnstableClosedLoop`] when the fixed point's
 /// closed loop is not Schur stable; [`DgameError::EigenvaluesFailed`] if faer's eigenvalue
 /// iteration fails.
 pub fn stationary_feedback_nash(
     game: &Game,
-    settings: FeedbackSettings,
+    settings: SolverSettings,
 ) -> Result<StationaryFeedback, DgameError> {
     settings.validate()?;
     if !game.is_time_invariant() {
@@ -241,7 +219,7 @@ pub fn stationary_feedback_nash(
     check_work(
         "stationary feedback iteration",
         game,
-        settings.max_iterations,
+        settings.stationary.max_iterations,
         stationary_iteration_flops(n, mt, np),
     )?;
     if settings.decouple
@@ -259,13 +237,14 @@ pub fn stationary_feedback_nash(
 /// closed loop of its last step), the method and its steps.
 fn solve_dense(
     game: &Game,
-    settings: FeedbackSettings,
+    settings: SolverSettings,
 ) -> Result<(Work, StationaryMethod, usize), DgameError> {
     let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
-    let fixed_point_flops = settings.max_iterations as f64 * stationary_iteration_flops(n, mt, np);
+    let fixed_point_flops =
+        settings.stationary.max_iterations as f64 * stationary_iteration_flops(n, mt, np);
     let lyapunov_flops = MAX_LYAPUNOV_STEPS as f64 * lyapunov_step_flops(n, mt, np);
     let mut w = Work::new(game, settings);
-    if settings.stationary_method == StationaryMethod::Lyapunov
+    if settings.stationary.method == StationaryMethod::Lyapunov
         && fixed_point_flops + lyapunov_flops <= MAX_STATIONARY_FLOPS
         && let Some(iterations) = w.lyapunov(game)?
     {
@@ -286,7 +265,7 @@ fn solve_dense(
 /// sub-game; method: [`StationaryMethod::FixedPoint`] when any sub-game fell back to it.
 fn decoupled(
     game: &Game,
-    settings: FeedbackSettings,
+    settings: SolverSettings,
 ) -> Result<Option<StationaryFeedback>, DgameError> {
     let blocks = crate::decouple::feedback_decoupled_blocks(game);
     if blocks.len() < 2 {
@@ -322,7 +301,7 @@ fn decoupled(
     }
     if !full.step(game, iterations).unwrap_or(false)
         || full.residual.is_nan()
-        || full.residual > settings.tolerance
+        || full.residual > settings.stationary.tolerance
     {
         return Ok(None);
     }
@@ -331,7 +310,7 @@ fn decoupled(
 
 /// The buffers of the stationary solve (allocated once, before any iteration).
 struct Work {
-    settings: FeedbackSettings,
+    settings: SolverSettings,
     step: Step,
     /// The iterate [P_1; ...; P_P] and the step's T(P).
     cur: Mat<f64>,
@@ -353,7 +332,7 @@ struct Work {
 }
 
 impl Work {
-    fn new(game: &Game, settings: FeedbackSettings) -> Self {
+    fn new(game: &Game, settings: SolverSettings) -> Self {
         let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
         Work {
             settings,
@@ -424,7 +403,10 @@ impl Work {
 
     /// The fixed-point iteration from S_i: the number of steps to the tolerance.
     fn fixed_point(&mut self, game: &Game) -> Result<usize, DgameError> {
-        let (tolerance, max) = (self.settings.tolerance, self.settings.max_iterations);
+        let (tolerance, max) = (
+            self.settings.stationary.tolerance,
+            self.settings.stationary.max_iterations,
+        );
         self.start(game);
         let mut iterations = 0;
         while iterations < max {
@@ -457,7 +439,7 @@ impl Work {
 
     /// The Lyapunov iterations from S_i: `Some(steps)` at the tolerance, `None` when they hand
     /// over to the fixed-point iteration (a growing residual, the step limit:
-    /// [`MAX_LYAPUNOV_STEPS`], or [`FeedbackSettings::max_iterations`] if smaller). A step whose
+    /// [`MAX_LYAPUNOV_STEPS`], or [`crate::StationarySettings::max_iterations`] if smaller). A step whose
     /// closed loop is not shown Schur stable ([`Work::powers_of_the_closed_loop`]) is a fixed-point
     /// step instead: from S_i the first gains often do not stabilize.
     fn lyapunov(&mut self, game: &Game) -> Result<Option<usize>, DgameError> {
@@ -465,11 +447,11 @@ impl Work {
         let (mut growing, mut warmup, mut next_test) = (0, 0usize, 0usize);
         let mut last = f64::INFINITY;
         let n = game.state_dim();
-        for steps in 1..=MAX_LYAPUNOV_STEPS.min(self.settings.max_iterations) {
+        for steps in 1..=MAX_LYAPUNOV_STEPS.min(self.settings.stationary.max_iterations) {
             if !self.step(game, steps - 1)? || !self.residual.is_finite() {
                 return Ok(None);
             }
-            if self.residual <= self.settings.tolerance {
+            if self.residual <= self.settings.stationary.tolerance {
                 return Ok(Some(steps));
             }
             // Before the first stabilizing gains, F is tested after 0, 1, 2, 3, 5, 8, 12, ...

@@ -1,5 +1,5 @@
 //! One stage of the feedback Nash recursion, shared by the finite-horizon solve
-//! ([`super::FeedbackSolver::solve`]) and the stationary iteration
+//! ([`crate::Solver::solve`], feedback) and the stationary iteration
 //! ([`super::stationary_feedback_nash`]).
 //!
 //! Given Z_i = P_i\[k+1\], z_i = p_i\[k+1\] and the constants of V_i\[k+1\]:
