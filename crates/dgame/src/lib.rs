@@ -29,7 +29,9 @@
 //!   time-invariant data stored once. Build it with [`Game::builder`] and one [`Player`] per player
 //!   (named fields: dynamics, drift, B_i, Q_i, S_i, R_ii, R_ij, r_i), or from a [`GameSpec`] (the
 //!   full data form, also what [`json`] reads).
-//! - [`Solver`]: owns all buffers; [`Solver::solve`] (gains, P_i, feedforward, optional psi),
+//! - [`Solver`]: the one solver of every equilibrium ([`SolverSettings::equilibrium`], an
+//!   [`InformationStructure`]: open-loop by default, or feedback); owns all buffers;
+//!   [`Solver::solve`] (gains, P_i, feedforward, optional psi),
 //!   [`Solver::reference_mut`] + [`Solver::update_feedforward`] (new references only),
 //!   [`Solver::equilibrium`] (u_i, x, Gamma_i for an x\[0\]), [`Solver::first_stage_gain`] /
 //!   [`Solver::first_stage_input`] (receding-horizon law). None of them allocates after
@@ -51,11 +53,11 @@
 //!   one player minimizing its members' summed cost (inputs stacked in the listed order, Q and S
 //!   summed, R block diagonal over the members), with typed errors for a bad partition or members
 //!   with different references ([`CoalitionError`]).
-//! - [`feedback`]: feedback (stagewise, Markov-perfect) Nash equilibria of the same games:
-//!   [`FeedbackSolver`] (finite horizon, affine laws u_i = -K_i\[k\] x - k_i\[k\] with the value
-//!   functions, allocation-free after construction; the cross weights R_ij do change this
-//!   equilibrium; split into independent sub-games by [`feedback_decoupled_blocks`], where R_ij
-//!   couple inputs too; [`FeedbackSolver::update_feedforward`] for new references),
+//! - [`feedback`]: feedback (stagewise, Markov-perfect) Nash equilibria of the same games: the
+//!   finite-horizon [`Solver`] with [`SolverSettings::feedback`] (affine laws
+//!   u_i = -K_i\[k\] x - k_i\[k\] with the value functions in the same [`Solution`]; the cross
+//!   weights R_ij do change this equilibrium; split into independent sub-games by
+//!   [`feedback_decoupled_blocks`], where R_ij couple inputs too),
 //!   [`stationary_feedback_nash`] (the coupled algebraic Riccati equations of a
 //!   time-invariant game by Lyapunov iterations, the fixed-point iteration as their fallback,
 //!   split like the finite-horizon solve, with the closed loop's spectral radius) and the
