@@ -1368,3 +1368,49 @@ fn fb_certificate(s: &mut Solver) -> Result<FeedbackCertificate, DgameError> {
     s.certificate(&x0)
         .map(|c| c.into_feedback().expect("a feedback solver's certificate"))
 }
+
+/// From 20 states on a stage forms only the lower triangle of E_i (the triangular product): P_i
+/// must still be exactly symmetric, V_1[0](x0) must be the equilibrium's cost, and the laws must
+/// pass the best-response certificate. (The decoupled-vs-dense tests compare the two products:
+/// a 26-state game solved dense uses the triangular one, its 12- and 14-state blocks do not.)
+#[test]
+fn large_stages_use_the_triangular_product_with_the_same_equilibrium() {
+    for (seed, affine) in [(91u64, false), (92, true)] {
+        let rg = random_game(seed, 24, &[3, 2], 12, true, affine);
+        let x0 = rg.x0.clone();
+        let mut fb = feedback(Game::new(rg.spec).unwrap());
+        let sol = fb.solution().unwrap();
+        for k in 0..=sol.horizon() {
+            for i in 0..2 {
+                let p = sol.cost_to_go(i, k);
+                for c in 0..24 {
+                    for r in 0..24 {
+                        assert_eq!(p[(r, c)].to_bits(), p[(c, r)].to_bits(), "P_{i}[{k}]");
+                    }
+                }
+            }
+        }
+        let v0 = sol.value(0, 0, &x0).unwrap();
+        let cost = fb.equilibrium(&x0).unwrap().costs()[0];
+        assert!(
+            (v0 - cost).abs() <= 1e-10 * cost.abs().max(1.0),
+            "{v0} vs {cost}"
+        );
+        let cert = fb_certificate(&mut fb).unwrap();
+        println!(
+            "n = 24 (triangular), affine {affine}: certificate {:.2e}",
+            cert.max_gap_rel()
+        );
+        assert!(cert.max_gap_rel() < 1e-9, "{cert:?}");
+    }
+    // A 26-state game of a 12- and a 14-state block: dense (triangular product) against split
+    // (full product in each block).
+    let mut o = common::Opts::new(false, true);
+    o.cross_in_blocks = true;
+    let pl = common::planted(5, &[(12, vec![2, 2]), (14, vec![2, 2])], 40, &o);
+    let (split, dense) = both_ways(pl.spec);
+    assert_eq!((split.blocks().len(), dense.blocks().len()), (2, 1));
+    let gap = solution_gap(split.solution().unwrap(), dense.solution().unwrap());
+    println!("12 + 14 states, split (full product) vs dense (triangular): {gap:.2e}");
+    assert!(gap < 1e-11, "{gap:.2e}");
+}

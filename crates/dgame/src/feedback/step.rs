@@ -10,17 +10,24 @@
 //! 4. [K | k] = M^{-1} [T A | T c - B^T z] and [F | d] = [A | c] - B [K | k];
 //! 5. with G = [F; K] and R_i = blockdiag_j R_ij, one product per player
 //!    E_i = G^T [Z_i F, Z_i d - z_i; R_i K, R_i k] = [F^T Z_i F + sum_j K_j^T R_ij K_j | ...] (n x (n+1));
-//!    P_i\[k\] = sym(Q_i + E_i\[:, :n\]), p_i\[k\] = Q_i r_i - E_i\[:, n\] and
+//!    P_i\[k\] = sym(Q_i + E_i\[:, :n\]) (from 20 states on only E_i's lower triangle is formed
+//!    and mirrored), p_i\[k\] = Q_i r_i - E_i\[:, n\] and
 //!    const_i\[k\] = const_i\[k+1\] + 1/2 r_i^T Q_i r_i + 1/2 sum_j k_j^T R_ij k_j + 1/2 d^T Z_i d - z_i^T d.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::error::DgameError;
 use crate::game::Game;
 use crate::stage::{self, StageConditioning, StageFailure, StageNorms, StageTolerances};
+
+/// From this many states on, a stage forms only the lower triangle of E_i's symmetric part
+/// (faer's triangular product): faster on the dense 26-state game, slower on the paper game's
+/// 12- and 14-state blocks (docs/performance.md, "Feedback Nash").
+const TRIANGULAR_MIN_STATES: usize = 20;
 
 /// The next stage's value functions V_i\[k+1\](x) = 1/2 x^T Z_i x - z_i^T x + const_i.
 pub(crate) struct Next<'a> {
@@ -248,22 +255,58 @@ impl Step {
                     cst += 0.5 * kf[r] * xw[(r, n)];
                 }
             }
-            matmul(
-                self.e.as_mut(),
-                Accum::Replace,
-                self.gt.as_ref(),
-                self.x.as_ref(),
-                1.0,
-                par,
-            );
-            // P_i[k] = sym(Q_i + E_i[:, :n]): exactly symmetric, whatever the rounding of E_i.
+            // E_i's first n columns are symmetric up to rounding. From TRIANGULAR_MIN_STATES
+            // states on, form only their lower triangle (faer's triangular product, about half
+            // the flops) and the last column apart; below, the full product is faster.
             let q = g.q(i, k);
             let mut pk = out.p.rb_mut().subrows_mut(i * n, n);
-            for c in 0..n {
-                for r in c..n {
-                    let v = 0.5 * (q[(r, c)] + q[(c, r)] + self.e[(r, c)] + self.e[(c, r)]);
-                    pk[(r, c)] = v;
-                    pk[(c, r)] = v;
+            if n >= TRIANGULAR_MIN_STATES {
+                let (mut e_sq, e_lin) = self.e.as_mut().split_at_col_mut(n);
+                triangular::matmul(
+                    e_sq.rb_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    self.gt.as_ref(),
+                    BlockStructure::Rectangular,
+                    self.x.as_ref().subcols(0, n),
+                    BlockStructure::Rectangular,
+                    1.0,
+                    par,
+                );
+                if affine {
+                    matmul(
+                        e_lin,
+                        Accum::Replace,
+                        self.gt.as_ref(),
+                        self.x.as_ref().subcols(n, 1),
+                        1.0,
+                        par,
+                    );
+                }
+                // P_i[k] = sym(Q_i) + E_i (lower triangle mirrored): exactly symmetric.
+                for c in 0..n {
+                    for r in c..n {
+                        let v = 0.5 * (q[(r, c)] + q[(c, r)]) + self.e[(r, c)];
+                        pk[(r, c)] = v;
+                        pk[(c, r)] = v;
+                    }
+                }
+            } else {
+                matmul(
+                    self.e.as_mut(),
+                    Accum::Replace,
+                    self.gt.as_ref(),
+                    self.x.as_ref(),
+                    1.0,
+                    par,
+                );
+                // P_i[k] = sym(Q_i + E_i[:, :n]): exactly symmetric, whatever the rounding of E_i.
+                for c in 0..n {
+                    for r in c..n {
+                        let v = 0.5 * (q[(r, c)] + q[(c, r)] + self.e[(r, c)] + self.e[(c, r)]);
+                        pk[(r, c)] = v;
+                        pk[(c, r)] = v;
+                    }
                 }
             }
             let mut lin = out.lin.rb_mut().col_mut(i);
