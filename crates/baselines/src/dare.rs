@@ -38,7 +38,7 @@
 
 use nalgebra::linalg::{Cholesky, SVD, SymmetricEigen};
 use nalgebra::{Complex, DMatrix};
-use rollnash_linalg::EigenError;
+use rollnash_linalg::{EigenError, symmetrize, symmetrize_dmatrix};
 use serde::{Deserialize, Serialize};
 
 /// Typed settings of [`solve_dare`]. `Default` gives values suited to systems of a few dozen states.
@@ -294,17 +294,6 @@ fn check_symmetric(name: &'static str, m: &DMatrix<f64>, tol: f64) -> Result<(),
     Ok(())
 }
 
-fn symmetrize(m: &mut DMatrix<f64>) {
-    let n = m.nrows();
-    for c in 0..n {
-        for r in (c + 1)..n {
-            let v = 0.5 * (m[(r, c)] + m[(c, r)]);
-            m[(r, c)] = v;
-            m[(c, r)] = v;
-        }
-    }
-}
-
 fn check_settings(s: &DareSettings) -> Result<(), DareError> {
     let bad = |field, reason| Err(DareError::InvalidSettings { field, reason });
     if s.max_iterations == 0 {
@@ -362,6 +351,7 @@ mod kernels {
     use faer::linalg::matmul::matmul;
     use faer::linalg::solvers::Solve;
     use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+    use rollnash_linalg::symmetrize;
 
     /// `dst = lhs rhs` (`Accum::Replace`) or `dst += lhs rhs` (`Accum::Add`), sequential.
     fn mul(dst: MatMut<'_, f64>, accum: Accum, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) {
@@ -373,18 +363,6 @@ mod kernels {
         let mut out = Mat::zeros(lhs.nrows(), rhs.ncols());
         mul(out.as_mut(), Accum::Replace, lhs, rhs);
         out
-    }
-
-    /// `(m + m^T) / 2`, in place.
-    pub(super) fn symmetrize(mut m: MatMut<'_, f64>) {
-        let n = m.nrows();
-        for c in 0..n {
-            for r in (c + 1)..n {
-                let v = 0.5 * (m[(r, c)] + m[(c, r)]);
-                m[(r, c)] = v;
-                m[(c, r)] = v;
-            }
-        }
     }
 
     /// `(R + B^T P B)^{-1} B^T P A` (Cholesky); `None` when `R + B^T P B` is not positive
@@ -783,7 +761,7 @@ fn decoupled(
         rho = rho.max(part.closed_loop_spectral_radius);
     }
     let mut qs = q.clone();
-    symmetrize(&mut qs);
+    symmetrize_dmatrix(&mut qs);
     let f = rollnash_linalg::to_faer;
     let res = kernels::residual(
         f(a).as_ref(),
@@ -817,9 +795,9 @@ fn solve_checked(
 ) -> Result<DareSolution, DareError> {
     let n = a.nrows();
     let mut q = q.clone();
-    symmetrize(&mut q);
+    symmetrize_dmatrix(&mut q);
     let mut r = r.clone();
-    symmetrize(&mut r);
+    symmetrize_dmatrix(&mut r);
     if n > 0 {
         let eig = SymmetricEigen::try_new(q.clone(), f64::EPSILON, 10_000 * n)
             .ok_or(DareError::EigenvalueFailure { matrix: "Q" })?;
@@ -846,7 +824,7 @@ fn solve_checked(
         1.0,
         faer::Par::Seq,
     );
-    kernels::symmetrize(g0.as_mut());
+    symmetrize(g0.as_mut());
     let mut sda = kernels::Sda::new(af.clone(), g0, qf.clone());
     let mut iterations = 0;
     let mut relative_change = f64::INFINITY;
@@ -939,7 +917,7 @@ fn solve_checked(
             1.0,
             faer::Par::Seq,
         );
-        kernels::symmetrize(mm.as_mut());
+        symmetrize(mm.as_mut());
         let Some(p_new) =
             kernels::solve_stein(ac.as_ref(), mm.as_ref(), settings.stein_max_iterations)
         else {

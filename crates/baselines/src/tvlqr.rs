@@ -138,7 +138,8 @@ use faer::linalg::cholesky::llt;
 use faer::linalg::matmul::matmul;
 use faer::mat::AsMatRef;
 use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
-use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
+use faer::{Accum, Col, ColRef, Mat, MatRef, Par};
+use rollnash_linalg::symmetrize;
 
 /// Largest number of f64 values a [`TvLqr`] may store (all stages' gains, feedforwards, `P[k]`,
 /// `p[k]`, `s[k]` and the stage work space, see [`TvLqr::new`]): 2^28 values, 2 GiB, the same
@@ -641,16 +642,6 @@ fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
         acc += a[i] * b[i];
     }
     acc
-}
-
-fn symmetrize(mut p: MatMut<'_, f64>) {
-    for j in 0..p.ncols() {
-        for i in j + 1..p.nrows() {
-            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = v;
-            p[(j, i)] = v;
-        }
-    }
 }
 
 /// The value at stage k of data that passed validation (so `k` is in range).

@@ -28,18 +28,6 @@ pub(crate) fn transpose_into(out: &mut DMatrix<f64>, m: &DMatrix<f64>) {
     }
 }
 
-/// Replaces a square matrix by its symmetric part `(M + M^T) / 2`.
-pub(crate) fn symmetrize(m: &mut DMatrix<f64>) {
-    let n = m.nrows();
-    for c in 0..n {
-        for r in (c + 1)..n {
-            let v = 0.5 * (m[(r, c)] + m[(c, r)]);
-            m[(r, c)] = v;
-            m[(c, r)] = v;
-        }
-    }
-}
-
 /// In-place Cholesky factorization `S = G G^T` (G lower triangular, written into the lower
 /// triangle of `s`; the strict upper triangle is left as it was and never read).
 ///

@@ -2,13 +2,14 @@
 //! (covariance recursion with the Joseph-form update).
 
 use crate::dense::{
-    all_finite, cholesky_in_place, forward_in_place, mul_to, solve_columns_in_place, symmetrize,
-    tr_mul_to, transpose_into,
+    all_finite, cholesky_in_place, forward_in_place, mul_to, solve_columns_in_place, tr_mul_to,
+    transpose_into,
 };
 use crate::error::EstimationError;
 use crate::settings::KalmanSettings;
 use nalgebra::{DMatrix, DVector, DVectorView};
 use rollnash_baselines::solve_dare;
+use rollnash_linalg::symmetrize_dmatrix;
 use serde::Serialize;
 
 /// The innovation statistics of the measurement updates since the last
@@ -112,7 +113,7 @@ fn refresh(
     // S = (C P-) C^T + R, symmetrized so its factor sees an exactly symmetric matrix.
     mul_to(&mut cov.s_factor, &s.cp, ct);
     cov.s_factor += r;
-    symmetrize(&mut cov.s_factor);
+    symmetrize_dmatrix(&mut cov.s_factor);
     cholesky_in_place(&mut cov.s_factor).map_err(|(pivot, value)| {
         EstimationError::NotPositiveDefinite {
             matrix: "S = C P C^T + R",
@@ -136,7 +137,7 @@ fn refresh(
     tr_mul_to(&mut cov.p_post, &s.mt, &s.t, 0.0);
     mul_to(&mut s.rx, r, &cov.lt);
     tr_mul_to(&mut cov.p_post, &cov.lt, &s.rx, 1.0);
-    symmetrize(&mut cov.p_post);
+    symmetrize_dmatrix(&mut cov.p_post);
     if !(all_finite(cov.p_post.as_slice()) && all_finite(cov.gain.as_slice())) {
         return Err(EstimationError::NonFiniteResult {
             what: "posterior covariance",
@@ -216,7 +217,7 @@ fn symmetric_part(
         }
     }
     let mut s = m.clone();
-    symmetrize(&mut s);
+    symmetrize_dmatrix(&mut s);
     Ok(s)
 }
 
@@ -410,7 +411,7 @@ impl KalmanFilter {
         .map_err(EstimationError::Dare)?;
         let mut cov = Covariances::zeros(n, m);
         cov.p_prior.copy_from(&sol.p);
-        symmetrize(&mut cov.p_prior);
+        symmetrize_dmatrix(&mut cov.p_prior);
         let mut scratch = Self::scratch(n, m);
         refresh(&mut cov, &mut scratch, &model.c.transpose(), &model.r, None)?;
         Ok(Self::from_parts(
@@ -590,7 +591,7 @@ impl KalmanFilter {
             mul_to(&mut s.t, p, &self.at);
             tr_mul_to(&mut tv.next.p_prior, &self.at, &s.t, 0.0);
             tv.next.p_prior += &self.q;
-            symmetrize(&mut tv.next.p_prior);
+            symmetrize_dmatrix(&mut tv.next.p_prior);
             if !all_finite(tv.next.p_prior.as_slice()) {
                 return Err(EstimationError::NonFiniteResult {
                     what: "prior covariance",
