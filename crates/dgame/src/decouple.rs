@@ -14,7 +14,7 @@
 //!
 //! The drift c\[k\] and the references r_i\[k\] never couple anything (they are vectors: each entry
 //! belongs to its state's group), and in the open-loop recursion neither does R_ij with i != j,
-//! which does not enter it (see the crate docs). The feedback recursion (([`crate::Solver`] with [`crate::InformationStructure::Feedback`]))
+//! which does not enter it (see the crate docs). The feedback recursion ([`crate::Solver`] with [`crate::InformationStructure::Feedback`])
 //! is different: there R_ij enters P_i, so [`feedback_decoupled_blocks`] also links inputs u, v of
 //! player j when (R_ij)\_uv != 0; a game whose only coupling is a cross weight splits for the
 //! open-loop solver and not for the feedback one. The test is structural (exact zeros, no threshold), so a game
@@ -38,12 +38,8 @@
 
 use faer::{Col, Mat};
 
-use crate::engine::Recursion;
 use crate::error::{DgameError, Players};
 use crate::game::{Game, GameSpec, StageData};
-use crate::information::InformationStructure;
-use crate::settings::SolverSettings;
-use crate::solution::{Diagnostics, Solution};
 use crate::stage::{self, StageConditioning, StageNorms, StageTolerances};
 
 /// One group of an exact decoupling: the states and stacked inputs of an independent sub-game.
@@ -93,7 +89,7 @@ pub fn decoupled_blocks(game: &Game) -> Vec<Block> {
     blocks(game, false)
 }
 
-/// The exact decoupling for the feedback recursion (([`crate::Solver`] with [`crate::InformationStructure::Feedback`])): as
+/// The exact decoupling for the feedback recursion ([`crate::Solver`] with [`crate::InformationStructure::Feedback`]): as
 /// [`decoupled_blocks`], with one more set of edges, since there R_ij (i != j) enters P_i
 /// (P_i = Q_i + sum_j K_j^T R_ij K_j + F^T Z_i F): inputs u, v of player j are coupled when
 /// (R_ij\[k\])\_uv != 0 for some i != j and some stage k. With those edges every R_ij is block
@@ -105,7 +101,7 @@ pub fn feedback_decoupled_blocks(game: &Game) -> Vec<Block> {
 }
 
 /// The coupling graph's groups; `cross_weights`: R_ij (i != j) add edges (the feedback recursion).
-fn blocks(game: &Game, cross_weights: bool) -> Vec<Block> {
+pub(crate) fn blocks(game: &Game, cross_weights: bool) -> Vec<Block> {
     let (n, nh, np) = (game.state_dim(), game.horizon(), game.players());
     let mt = game.total_inputs();
     let mut sets = Sets((0..n + mt).collect());
@@ -343,111 +339,6 @@ fn map_stages<T, U>(d: &StageData<T>, f: impl Fn(&T) -> U) -> StageData<U> {
     }
 }
 
-/// One sub-game (its data, solution and recursion buffers) and where its rows and columns go in
-/// the full game.
-struct Part {
-    block: Block,
-    game: Game,
-    sol: Solution,
-    recursion: Recursion,
-}
-
-/// The independent sub-games of a decoupled game, each solved by the dense recursion of the
-/// solver's equilibrium; the one decoupling layer of every equilibrium.
-pub(crate) struct Decoupled {
-    parts: Vec<Part>,
-}
-
-impl Decoupled {
-    /// Splits `game` when it decouples into two or more blocks for `settings.equilibrium`
-    /// ([`decoupled_blocks`], [`feedback_decoupled_blocks`]); `None` otherwise, or when a block
-    /// fails [`Game::new`]'s checks (see [`sub_game`]).
-    pub(crate) fn new(game: &Game, settings: &SolverSettings) -> Result<Option<Self>, DgameError> {
-        let cross_weights = settings.equilibrium == InformationStructure::Feedback;
-        let blocks = blocks(game, cross_weights);
-        if blocks.len() < 2 {
-            return Ok(None);
-        }
-        let spec = game.to_spec();
-        let mut parts = Vec::with_capacity(blocks.len());
-        for block in blocks {
-            let Some(sub_game) = sub_game(game, &spec, &block, cross_weights) else {
-                return Ok(None);
-            };
-            parts.push(Part {
-                block,
-                sol: Solution::zeros(&sub_game, settings.equilibrium, settings.compute_psi),
-                recursion: Recursion::new(&sub_game, settings),
-                game: sub_game,
-            });
-        }
-        Ok(Some(Self { parts }))
-    }
-
-    /// The blocks, in order.
-    pub(crate) fn blocks(&self) -> impl Iterator<Item = &Block> {
-        self.parts.iter().map(|p| &p.block)
-    }
-
-    /// Solves every sub-game and assembles the full solution into `sol` (whose entries outside the
-    /// blocks are zero from construction and never written). Allocation-free. The errors are the
-    /// dense solve's: the largest failing stage of any block, or of the full system formed from the
-    /// blocks' pivots and norms.
-    pub(crate) fn solve(
-        &mut self,
-        game: &Game,
-        settings: &SolverSettings,
-        sol: &mut Solution,
-    ) -> Result<(), DgameError> {
-        let (np, nh) = (game.players(), game.horizon());
-        // The failure at the largest stage, with that stage.
-        let mut failure: Option<(usize, DgameError)> = None;
-        for part in &mut self.parts {
-            copy_references(game, &part.block, &mut part.game)?;
-            match part.recursion.solve(&part.game, settings, &mut part.sol) {
-                Ok(()) => {}
-                Err(e @ DgameError::SingularStage { stage, .. }) => {
-                    // Report the largest failing stage, as the dense recursion would.
-                    if failure.as_ref().is_none_or(|(f, _)| stage > *f) {
-                        failure = Some((stage, e));
-                    }
-                }
-                Err(e) => return Err(e),
-            }
-        }
-        // Stages above every block's failure are valid in all blocks: assemble and check them.
-        let first_valid = failure.as_ref().map_or(0, |(f, _)| f + 1);
-        // psi is formed forward after a complete recursion, so it exists only without a failure.
-        let psi = settings.compute_psi && failure.is_none();
-        // The feedback value constants add over the blocks.
-        if !sol.consts.is_empty() {
-            sol.consts[first_valid * np..].fill(0.0);
-        }
-        for part in &self.parts {
-            scatter(part, game, first_valid, psi, sol);
-        }
-        let mut diag = Diagnostics::none();
-        let tol = settings.stage_tolerances();
-        for k in (first_valid..nh).rev() {
-            let (all, cond) = full_stage_conditioning(
-                game,
-                k,
-                self.parts.iter().map(|p| p.sol.norms[k]),
-                sol.kinv[k].as_ref(),
-                tol,
-            )?;
-            sol.norms[k] = all;
-            sol.conditioning[k] = cond;
-            diag.record(k, cond);
-        }
-        if let Some((_, e)) = failure {
-            return Err(e);
-        }
-        sol.diagnostics = diag;
-        Ok(())
-    }
-}
-
 /// `dst[rows[r] + shift, cols[c]] = src[r + src_shift, c]`, through column slices: indexed element
 /// access costs several times more, and this runs for ~10^5 entries per solve.
 pub(crate) fn scatter_block(
@@ -463,50 +354,6 @@ pub(crate) fn scatter_block(
         let d = dst.col_as_slice_mut(dc);
         for (&r, &v) in rows.iter().zip(s) {
             d[r + shift] = v;
-        }
-    }
-}
-
-/// Copies one block's results for the stages `first..` into the full solution: the terms every
-/// equilibrium has, then the open-loop costate offsets (and psi) or the feedback value offsets
-/// (and adds the value constants).
-fn scatter(part: &Part, game: &Game, first: usize, psi: bool, sol: &mut Solution) {
-    let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
-    let (st, inp) = (&part.block.states, &part.block.inputs);
-    let nb = st.len();
-    let sub = &part.sol;
-    // Column n of [H | h] and [Phi | d] (the affine terms) is column nb in the block.
-    for k in first..nh {
-        scatter_block(&mut sol.gains[k], &sub.gains[k], inp, st, 0, 0);
-        scatter_col(&mut sol.gains[k], n, &sub.gains[k], nb, inp);
-        scatter_block(&mut sol.phi[k], &sub.phi[k], st, st, 0, 0);
-        scatter_col(&mut sol.phi[k], n, &sub.phi[k], nb, st);
-        scatter_block(&mut sol.kinv[k], &sub.kinv[k], inp, inp, 0, 0);
-    }
-    for k in first..=nh {
-        for i in 0..np {
-            scatter_block(&mut sol.p[k], &sub.p[k], st, st, i * n, i * nb);
-        }
-        if psi {
-            scatter_block(&mut sol.psi[k], &sub.psi[k], st, st, 0, 0);
-        }
-    }
-    match sol.equilibrium() {
-        InformationStructure::OpenLoop => {
-            for i in 0..np {
-                let (a, sa) = (&mut sol.alpha[i], &sub.alpha[i]);
-                for k in first..=nh {
-                    scatter_col(a, k, sa, k, st);
-                }
-            }
-        }
-        InformationStructure::Feedback => {
-            for k in first..=nh {
-                for i in 0..np {
-                    scatter_col(&mut sol.lin[k], i, &sub.lin[k], i, st);
-                    sol.consts[k * np + i] += sub.consts[k * np + i];
-                }
-            }
         }
     }
 }

@@ -240,13 +240,15 @@ impl Solution {
     /// Feedback linear term p_i\[k\] of V_i\[k\](x) = 1/2 x^T P_i x - p_i^T x + const_i, k = 0..N
     /// (p_i\[N\] = S_i r_i\[N\]). `None` for an open-loop solution.
     pub fn value_offset(&self, i: usize, k: usize) -> Option<ColRef<'_, f64>> {
-        self.lin.get(k).map(|l| l.col(i))
+        // The kind first: an out-of-range i or k panics like the other accessors.
+        (self.equilibrium == InformationStructure::Feedback).then(|| self.lin[k].col(i))
     }
     /// Feedback constant const_i\[k\] of V_i\[k\], k = 0..N. `None` for an open-loop solution.
     pub fn value_constant(&self, i: usize, k: usize) -> Option<f64> {
-        if self.lin.is_empty() {
+        if self.equilibrium != InformationStructure::Feedback {
             return None;
         }
+        assert!(i < self.players(), "player {i} of {}", self.players());
         Some(self.consts[k * self.players() + i])
     }
     /// Feedback V_i\[k\](x): player i's cost from stage k and state x when everyone plays the

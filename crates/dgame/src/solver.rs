@@ -3,17 +3,19 @@
 //! the feedforward update, the forward pass and the receding-horizon first-stage law, and never
 //! hands out a feedforward that is stale with respect to the game's references.
 //!
-//! An equilibrium plugs in with two kernels on one game's buffers, both behind
-//! [`crate::engine::Recursion`]: its dense backward recursion (into a [`Solution`]) and its
-//! feedforward update. The state machine,
-//! the decoupling into sub-games ([`crate::decouple`]), the forward pass, the first-stage law and
-//! the certificate dispatch are shared.
+//! An equilibrium plugs in with its dense backward recursion on one game's buffers (behind
+//! [`crate::engine::Recursion`]), its feedforward update and its certificate (chosen by a `match`
+//! on the kind in [`Solver::update_feedforward`] and [`Solver::certificate`]), and the terms its
+//! solution adds (which the decoupling layer scatters). The state machine, the decoupling into
+//! sub-games ([`crate::decouple`], [`crate::engine::Decoupled`]), the forward pass and the
+//! first-stage law are shared.
 
 use faer::{Mat, MatMut, MatRef};
 
 use crate::certificate::{Certificate, certify};
-use crate::decouple::{Block, Decoupled};
-use crate::engine::Recursion;
+use crate::decouple::Block;
+use crate::engine::{Decoupled, Recursion};
+
 use crate::equilibrium::Equilibrium;
 use crate::error::{DgameError, MatrixKind, MatrixName};
 use crate::feedback::{self, certify_feedback};

@@ -1414,3 +1414,45 @@ fn large_stages_use_the_triangular_product_with_the_same_equilibrium() {
     println!("12 + 14 states, split (full product) vs dense (triangular): {gap:.2e}");
     assert!(gap < 1e-11, "{gap:.2e}");
 }
+
+/// One solver, two kinds: the settings name the kind, the solution says which it is, and the
+/// quantities of one kind are refused (typed, not garbage) for the other.
+#[test]
+fn each_kind_names_itself_and_refuses_the_others_quantities() {
+    let rg = random_game(95, 4, &[1, 2], 6, false, true);
+    let game = Game::new(rg.spec).unwrap();
+    let mut ol = Solver::new(game.clone(), SolverSettings::default()).unwrap();
+    ol.solve().unwrap();
+    let fb = feedback(game.clone());
+    let (so, sf) = (ol.solution().unwrap(), fb.solution().unwrap());
+    assert_eq!(so.equilibrium(), dgame::InformationStructure::OpenLoop);
+    assert_eq!(sf.equilibrium(), dgame::InformationStructure::Feedback);
+    assert!(so.costate_offset(0, 0).is_some() && sf.costate_offset(0, 0).is_none());
+    assert!(so.value_offset(0, 0).is_none() && sf.value_offset(0, 0).is_some());
+    assert!(so.value_constant(1, 0).is_none() && sf.value_constant(1, 0).is_some());
+    let e = so.value(0, 0, &rg.x0).unwrap_err();
+    assert!(
+        matches!(e, DgameError::WrongEquilibrium { .. })
+            && e.to_string()
+                == "value functions exist for the feedback equilibrium only; this solution is open-loop",
+        "{e}"
+    );
+    assert!(matches!(
+        dgame::certify_feedback(&game, so),
+        Err(DgameError::WrongEquilibrium { .. })
+    ));
+    let c = ol.certificate(&rg.x0).unwrap();
+    assert_eq!(c.equilibrium(), dgame::InformationStructure::OpenLoop);
+    assert!(c.feedback().is_none() && c.max_gap_rel() < 1e-9);
+    let e = Solver::new(game, SolverSettings::feedback().with_compute_psi(true)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DgameError::InvalidSetting {
+                field: "compute_psi",
+                ..
+            }
+        ),
+        "{e}"
+    );
+}

@@ -168,8 +168,16 @@ fn riccati_step(
 /// # Errors
 /// [`DgameError::NotConvex`] when a player's own problem is not strictly convex at a stage (then
 /// the laws solve the first-order conditions but are no Nash equilibrium);
-/// [`DgameError::NonFiniteFeedbackCertificate`] on overflow.
+/// [`DgameError::NonFiniteFeedbackCertificate`] on overflow;
+/// [`DgameError::WrongEquilibrium`] for an open-loop solution.
 pub fn certify_feedback(game: &Game, sol: &Solution) -> Result<FeedbackCertificate, DgameError> {
+    if sol.equilibrium() != crate::InformationStructure::Feedback {
+        return Err(DgameError::WrongEquilibrium {
+            what: "feedback certificates",
+            needs: crate::InformationStructure::Feedback,
+            found: sol.equilibrium(),
+        });
+    }
     let (np, nh) = (game.players(), game.horizon());
     let mut players = Vec::with_capacity(np);
     for i in 0..np {

@@ -50,7 +50,7 @@ impl FeedbackCertificateJson {
 /// The JSON form of a finite-horizon feedback equilibrium.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FeedbackFile {
-    /// Always `"feedback"`.
+    /// The solution's equilibrium (`"feedback"` for the feedback solutions this form is for).
     pub equilibrium: String,
     /// Number of players P.
     pub players: usize,
