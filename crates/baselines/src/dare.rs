@@ -439,6 +439,15 @@ mod kernels {
         None
     }
 
+    /// Why a doubling step failed (the caller names the iteration).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub(super) enum SdaFailure {
+        /// W = I + G H is singular: a zero or non-finite LU pivot.
+        SingularW,
+        /// The iterates overflowed f64.
+        Overflow,
+    }
+
     /// The structured doubling algorithm's iterates and buffers: with `W = I + G H`,
     /// `A' = A W^{-1} A`, `G' = G + A W^{-1} G A^T`, `H' = H + A^T H W^{-1} A`.
     pub(super) struct Sda {
@@ -482,9 +491,8 @@ mod kernels {
         }
 
         /// One doubling step; its relative change `||H' - H||_F / ||H'||_F` (the plain norm when
-        /// `H' = 0`), or `Err(true)` when W is singular (a zero or non-finite pivot) and
-        /// `Err(false)` when the iterates overflow. Allocation-free.
-        pub(super) fn step(&mut self) -> Result<f64, bool> {
+        /// `H' = 0`), or why it failed. Allocation-free.
+        pub(super) fn step(&mut self) -> Result<f64, SdaFailure> {
             let n = self.a.nrows();
             self.w.fill(0.0);
             for j in 0..n {
@@ -509,7 +517,7 @@ mod kernels {
                 let d = self.w[(j, j)];
                 d == 0.0 || !d.is_finite()
             }) {
-                return Err(true);
+                return Err(SdaFailure::SingularW);
             }
             self.rhs.as_mut().subcols_mut(0, n).copy_from(&self.a);
             self.rhs.as_mut().subcols_mut(n, n).copy_from(&self.g);
@@ -552,7 +560,7 @@ mod kernels {
                 && self.g_next.is_all_finite()
                 && self.a_next.is_all_finite())
             {
-                return Err(false);
+                return Err(SdaFailure::Overflow);
             }
             let hn = self.h_next.norm_l2();
             self.h -= &self.h_next;
@@ -833,12 +841,12 @@ fn solve_checked(
         iterations += 1;
         match sda.step() {
             Ok(change) => relative_change = change,
-            Err(true) => {
+            Err(kernels::SdaFailure::SingularW) => {
                 return Err(DareError::Singular {
                     iteration: iterations,
                 });
             }
-            Err(false) => {
+            Err(kernels::SdaFailure::Overflow) => {
                 return Err(unstabilizable_or(
                     a,
                     b,
