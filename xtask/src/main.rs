@@ -43,7 +43,7 @@ enum Command {
     ReproducePaper(reproduce::Args),
     /// Trim and linearize the model; print a summary or (with --json) the full linear model.
     Linearize(linearize::Args),
-    /// Solve an N-player open-loop LQ game from a JSON file.
+    /// Solve an N-player LQ game (open-loop or feedback Nash) from a JSON file.
     SolveGame(solve_game::Args),
     /// Run one closed-loop scenario and write trajectory.csv and metrics.json.
     Simulate(simulate::Args),

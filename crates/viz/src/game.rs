@@ -59,6 +59,15 @@ fn blocks_line(blocks: &[Block]) -> String {
     )
 }
 
+/// "1 player", "2 players", ...
+fn players_text(np: usize) -> String {
+    if np == 1 {
+        "1 player".to_string()
+    } else {
+        format!("{np} players")
+    }
+}
+
 impl fmt::Display for SolveReport<'_> {
     /// The summary, one line ended by a newline each.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -66,8 +75,9 @@ impl fmt::Display for SolveReport<'_> {
         let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
         writeln!(
             f,
-            "game: {} ({np} players, n = {n}, m = {:?}, N = {nh})",
+            "game: {} ({}, n = {n}, m = {:?}, N = {nh})",
             self.name,
+            players_text(np),
             game.input_dims()
         )?;
         writeln!(
@@ -408,8 +418,8 @@ pub fn stationary_text(
     timing: Option<(u64, f64)>,
 ) -> String {
     let mut s = format!(
-        "{name}: stationary feedback Nash equilibrium of {} players, n = {}\n",
-        game.players(),
+        "{name}: stationary feedback Nash equilibrium of {}, n = {}\n",
+        players_text(game.players()),
         game.state_dim()
     );
     s += &format!(
@@ -454,8 +464,8 @@ pub fn feedback_text(
 ) -> String {
     let g = solver.game();
     let mut s = format!(
-        "{name}: feedback Nash equilibrium of {} players, n = {}, horizon {}\n",
-        g.players(),
+        "{name}: feedback Nash equilibrium of {}, n = {}, horizon {}\n",
+        players_text(g.players()),
         g.state_dim(),
         g.horizon()
     );

@@ -145,14 +145,21 @@ pub fn solve_game_file(
 ) -> Result<Solved, SolveGameError> {
     let text = dgame::json::read_game_text(opts.file)?;
     // The error names the element (`A[0][0]`, `x0[1]`) as well as the line and column.
-    let file: GameFile = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(
-        &text,
-    ))
-    .map_err(|e| SolveGameError::Parse {
+    let mut de = serde_json::Deserializer::from_str(&text);
+    let file: GameFile =
+        serde_path_to_error::deserialize(&mut de).map_err(|e| SolveGameError::Parse {
+            file: opts.file.to_path_buf(),
+            source: FieldError {
+                path: e.path().to_string(),
+                message: e.into_inner(),
+            },
+        })?;
+    // Text after the game (a second object, stray brackets) is an error, not ignored.
+    de.end().map_err(|message| SolveGameError::Parse {
         file: opts.file.to_path_buf(),
         source: FieldError {
-            path: e.path().to_string(),
-            message: e.into_inner(),
+            path: "(after the game)".to_string(),
+            message,
         },
     })?;
     let (game, x0) = file.to_game().map_err(|source| SolveGameError::Invalid {
@@ -178,7 +185,9 @@ pub fn solve_game_file(
         .with_decouple(!opts.no_decouple);
     let mut solver =
         Solver::new(game, settings).map_err(step(format!("setting up the solver for {name}")))?;
-    solver.solve().map_err(step("solving the game"))?;
+    solver
+        .solve()
+        .map_err(step(format!("solving the game {name}")))?;
     let timing = match opts.repeat {
         Some(k) => Some((
             k,
@@ -304,7 +313,9 @@ fn feedback(
     }
     let mut solver = Solver::new(game, settings)
         .map_err(step(format!("setting up the feedback solver for {name}")))?;
-    solver.solve().map_err(step("solving the feedback game"))?;
+    solver
+        .solve()
+        .map_err(step(format!("solving the feedback game {name}")))?;
     let timing = match opts.repeat {
         Some(k) => Some((
             k,
@@ -451,6 +462,18 @@ mod tests {
         let src = std::error::Error::source(&e).unwrap().to_string();
         assert!(src.starts_with("field `A`: "), "{src}");
         let file = example();
+        // A valid game followed by more text is refused, naming where.
+        let trailing = dir.path().join("t.json");
+        let mut text = std::fs::read_to_string(&file).unwrap();
+        text.push_str(" {\"horizon\": 0}");
+        std::fs::write(&trailing, text).unwrap();
+        let e = solve_game_file(&opts(&trailing), &mut |_| {}).unwrap_err();
+        assert!(matches!(e, SolveGameError::Parse { .. }), "{e}");
+        let src = std::error::Error::source(&e).unwrap().to_string();
+        assert!(
+            src.starts_with("field `(after the game)`: trailing characters"),
+            "{src}"
+        );
         let many = SolveOptions {
             repeat: Some(u64::MAX),
             ..opts(&file)
