@@ -354,12 +354,17 @@ mod kernels {
     use rollnash_linalg::symmetrize;
 
     /// `dst = lhs rhs` (`Accum::Replace`) or `dst += lhs rhs` (`Accum::Add`), sequential.
-    fn mul(dst: MatMut<'_, f64>, accum: Accum, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) {
+    pub(super) fn mul(
+        dst: MatMut<'_, f64>,
+        accum: Accum,
+        lhs: MatRef<'_, f64>,
+        rhs: MatRef<'_, f64>,
+    ) {
         matmul(dst, accum, lhs, rhs, 1.0, Par::Seq);
     }
 
     /// `lhs rhs`, allocated.
-    fn product(lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) -> Mat<f64> {
+    pub(super) fn product(lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) -> Mat<f64> {
         let mut out = Mat::zeros(lhs.nrows(), rhs.ncols());
         mul(out.as_mut(), Accum::Replace, lhs, rhs);
         out
@@ -824,13 +829,11 @@ fn solve_checked(
     let (qf, rf) = (rollnash_linalg::to_faer(&q), rollnash_linalg::to_faer(&r));
     let rinv_bt = rollnash_linalg::to_faer(&r_chol.solve(&b.transpose()));
     let mut g0 = faer::Mat::zeros(n, n);
-    faer::linalg::matmul::matmul(
+    kernels::mul(
         g0.as_mut(),
         faer::Accum::Replace,
         bf.as_ref(),
         rinv_bt.as_ref(),
-        1.0,
-        faer::Par::Seq,
     );
     symmetrize(g0.as_mut());
     let mut sda = kernels::Sda::new(af.clone(), g0, qf.clone());
@@ -915,16 +918,10 @@ fn solve_checked(
     let mut newton_steps = 0;
     for _ in 0..settings.newton_refinements {
         let ac = closed_loop(&k);
-        let rk = &rf * &k;
+        // Sequential, as every product here (faer's `*` would use its global parallelism).
+        let rk = kernels::product(rf.as_ref(), k.as_ref());
         let mut mm = qf.clone();
-        faer::linalg::matmul::matmul(
-            mm.as_mut(),
-            faer::Accum::Add,
-            k.transpose(),
-            rk.as_ref(),
-            1.0,
-            faer::Par::Seq,
-        );
+        kernels::mul(mm.as_mut(), faer::Accum::Add, k.transpose(), rk.as_ref());
         symmetrize(mm.as_mut());
         let Some(p_new) =
             kernels::solve_stein(ac.as_ref(), mm.as_ref(), settings.stein_max_iterations)

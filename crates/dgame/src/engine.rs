@@ -1,11 +1,14 @@
 //! The kernels by which an equilibrium plugs into the one solver core ([`crate::Solver`]):
-//! [`Recursion`], the dense backward recursion of one kind on one game's buffers, and
+//! [`Recursion`], the dense backward recursion of one kind on one game's buffers; [`feedforward`],
+//! its affine terms alone; and
 //! [`Decoupled`], the one decoupling layer of every kind (the sub-games of a game that splits
 //! exactly, [`crate::decouple`], each solved by its own [`Recursion`] and assembled).
 
 use crate::decouple::{
     Block, blocks, copy_references, full_stage_conditioning, scatter_block, scatter_col, sub_game,
 };
+use faer::{MatMut, Par};
+
 use crate::error::DgameError;
 use crate::feedback::{self, step::Step};
 use crate::game::Game;
@@ -45,6 +48,32 @@ impl Recursion {
             Recursion::OpenLoop(d) => d.solve(game, settings, sol),
             Recursion::Feedback(step) => feedback::backward(game, step, sol, settings),
         }
+    }
+}
+
+/// Work columns of the feedforward update and the forward pass ([`feedforward`]): n x w and
+/// M x w, w = 2 open-loop, 3 feedback.
+pub(crate) fn work_columns(equilibrium: InformationStructure) -> usize {
+    match equilibrium {
+        InformationStructure::OpenLoop => 2,
+        InformationStructure::Feedback => 3,
+    }
+}
+
+/// The affine terms alone of `equilibrium`'s recursion for the current drift and references,
+/// reusing the factored stage systems and P_i\[k\] in `sol` ([`crate::Solver::update_feedforward`]).
+/// `vx`, `vu`: n x [`work_columns`] and M x [`work_columns`]. Allocation-free.
+pub(crate) fn feedforward(
+    equilibrium: InformationStructure,
+    game: &Game,
+    sol: &mut Solution,
+    vx: MatMut<'_, f64>,
+    vu: MatMut<'_, f64>,
+    par: Par,
+) -> Result<(), DgameError> {
+    match equilibrium {
+        InformationStructure::OpenLoop => crate::recursion::feedforward(game, sol, vx, vu, par),
+        InformationStructure::Feedback => feedback::feedforward(game, sol, vx, vu, par),
     }
 }
 

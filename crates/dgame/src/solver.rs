@@ -3,10 +3,10 @@
 //! the feedforward update, the forward pass and the receding-horizon first-stage law, and never
 //! hands out a feedforward that is stale with respect to the game's references.
 //!
-//! An equilibrium plugs in with its dense backward recursion on one game's buffers (behind
-//! [`crate::engine::Recursion`]), its feedforward update and its certificate (chosen by a `match`
-//! on the kind in [`Solver::update_feedforward`] and [`Solver::certificate`]), and the terms its
-//! solution adds (which the decoupling layer scatters). The state machine, the decoupling into
+//! An equilibrium plugs in through [`crate::engine`]: its dense backward recursion on one game's
+//! buffers ([`crate::engine::Recursion`]), its feedforward update and the terms its solution adds
+//! (which the decoupling layer scatters); its certificate is the one `match` on the kind here
+//! ([`Solver::certificate`]). The state machine, the decoupling into
 //! sub-games ([`crate::decouple`], [`crate::engine::Decoupled`]), the forward pass and the
 //! first-stage law are shared.
 
@@ -14,14 +14,13 @@ use faer::{Mat, MatMut, MatRef};
 
 use crate::certificate::{Certificate, certify};
 use crate::decouple::Block;
-use crate::engine::{Decoupled, Recursion};
+use crate::engine::{self, Decoupled, Recursion};
 
 use crate::equilibrium::Equilibrium;
 use crate::error::{DgameError, MatrixKind, MatrixName};
-use crate::feedback::{self, certify_feedback};
+use crate::feedback::certify_feedback;
 use crate::game::Game;
 use crate::information::InformationStructure;
-use crate::recursion;
 use crate::settings::SolverSettings;
 use crate::solution::Solution;
 
@@ -146,11 +145,7 @@ impl Solver {
                 Engine::Dense(Box::new(Recursion::new(&game, &settings))),
             ),
         };
-        // The feedback feedforward update needs a third work column.
-        let work = match settings.equilibrium {
-            InformationStructure::OpenLoop => 2,
-            InformationStructure::Feedback => 3,
-        };
+        let work = engine::work_columns(settings.equilibrium);
         Ok(Solver {
             sol,
             eq,
@@ -298,15 +293,14 @@ impl Solver {
         }
         self.state = State::FeedforwardStale;
         self.game.check_references()?;
-        let (vx, vu, par) = (self.vx.as_mut(), self.vu.as_mut(), self.settings.par);
-        match self.settings.equilibrium {
-            InformationStructure::OpenLoop => {
-                recursion::feedforward(&self.game, &mut self.sol, vx, vu, par)?
-            }
-            InformationStructure::Feedback => {
-                feedback::feedforward(&self.game, &mut self.sol, vx, vu, par)?
-            }
-        }
+        engine::feedforward(
+            self.settings.equilibrium,
+            &self.game,
+            &mut self.sol,
+            self.vx.as_mut(),
+            self.vu.as_mut(),
+            self.settings.par,
+        )?;
         self.state = State::Solved;
         Ok(&self.sol)
     }

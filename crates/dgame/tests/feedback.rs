@@ -586,18 +586,7 @@ fn singular_stage_system_names_the_stage() {
 #[test]
 fn stationary_errors() {
     // Unstabilizable: A = 1.5, B_i = 0, Q_i = 1: P_i grows like 2.25^t and overflows.
-    let p = || {
-        Player::new(scalar(0.0))
-            .state_weight(scalar(1.0))
-            .terminal_weight(scalar(1.0))
-            .input_weight(scalar(1.0))
-    };
-    let game = Game::builder(10)
-        .dynamics(scalar(1.5))
-        .player(p())
-        .player(p())
-        .build()
-        .unwrap();
+    let game = unstabilizable_game();
     let e = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     println!("{e}");
     match e {
@@ -1319,18 +1308,7 @@ fn lyapunov_iterations_hand_an_unstable_start_to_the_fixed_point_iteration() {
     use dgame::StationaryMethod;
     // A = 1.5, B_i = 0: no gain stabilizes, the doubling diverges, and the fallback overflows as
     // the fixed-point iteration alone does.
-    let p = || {
-        Player::new(scalar(0.0))
-            .state_weight(scalar(1.0))
-            .terminal_weight(scalar(1.0))
-            .input_weight(scalar(1.0))
-    };
-    let game = Game::builder(10)
-        .dynamics(scalar(1.5))
-        .player(p())
-        .player(p())
-        .build()
-        .unwrap();
+    let game = unstabilizable_game();
     let ly = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     let fp = stationary_feedback_nash(
         &game,
@@ -1455,4 +1433,20 @@ fn each_kind_names_itself_and_refuses_the_others_quantities() {
         ),
         "{e}"
     );
+}
+
+/// A = 1.5, B_i = 0, Q_i = S_i = R_ii = 1, two players: no gain stabilizes it.
+fn unstabilizable_game() -> Game {
+    let p = || {
+        Player::new(scalar(0.0))
+            .state_weight(scalar(1.0))
+            .terminal_weight(scalar(1.0))
+            .input_weight(scalar(1.0))
+    };
+    Game::builder(10)
+        .dynamics(scalar(1.5))
+        .player(p())
+        .player(p())
+        .build()
+        .unwrap()
 }
