@@ -232,7 +232,7 @@ pub fn fleet_game(
             spec.reference_preview,
         )
         .map_err(|e| match e {
-            NashGameError::Game(e) => FleetDesignError::Game(e),
+            NashGameError::Game(e) => FleetDesignError::Game(e.into()),
             NashGameError::Coalition(e) => FleetDesignError::Coalition(e),
             other => FleetDesignError::NashGame(other),
         })?;

@@ -27,7 +27,7 @@
 use crate::fleet_design::{FleetDesignError, FleetDesignSpec, FleetGains, fleet_gains};
 use crate::realize::FormationReference;
 use crate::schedule::Schedule;
-use dgame::{DgameError, Game, Solver, SolverSettings, StageData};
+use dgame::{BuildError, DgameError, Game, SolveError, Solver, SolverSettings, StageData};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::{Col, Mat};
 use rollnash_baselines::{StageVectors, Stages, TvLqr, TvLqrError, TvLqrProblem};
@@ -227,8 +227,8 @@ impl LtvNash {
     /// The controller for `schedule` (its first design's players and weights over the horizon).
     ///
     /// # Errors
-    /// [`DgameError`] when the game cannot be built.
-    pub fn new(schedule: Arc<FleetSchedule>, resolve_always: bool) -> Result<Self, DgameError> {
+    /// [`BuildError`] when the game cannot be built.
+    pub fn new(schedule: Arc<FleetSchedule>, resolve_always: bool) -> Result<Self, BuildError> {
         let first = &schedule.designs[0];
         let rows = first.game_input_rows.clone();
         let horizon = first.game.horizon();
@@ -274,7 +274,8 @@ impl LtvNash {
     /// Allocation-free.
     ///
     /// # Errors
-    /// [`DgameError`] when a stage cannot be set or the game has no Nash solution.
+    /// [`DgameError::Build`] when a stage cannot be set, [`DgameError::Solve`] when the game has no
+    /// Nash solution.
     pub fn advance(&mut self, j: usize) -> Result<(), DgameError> {
         let mut changed = false;
         for k in 0..self.stages.len() {
@@ -303,8 +304,8 @@ impl LtvNash {
     /// deviation `x_delta0` (allocates: a diagnostic).
     ///
     /// # Errors
-    /// [`DgameError`] before a solve, or when a best response is not defined.
-    pub fn certificate(&mut self, x_delta0: &[f64]) -> Result<dgame::Certificate, DgameError> {
+    /// [`SolveError`] before a solve, or when a best response is not defined.
+    pub fn certificate(&mut self, x_delta0: &[f64]) -> Result<dgame::Certificate, SolveError> {
         self.solver.certificate(x_delta0)
     }
 }

@@ -32,7 +32,7 @@
 //!
 //! [`PaperWeights::new`]: crate::weights::PaperWeights::new
 
-use dgame::{CoalitionError, DgameError, Game, Partition, Player};
+use dgame::{BuildError, CoalitionError, Game, Partition, Player};
 use nalgebra::{DMatrix, DVector};
 use rollnash_baselines::DareError;
 use rollnash_linalg::{diagonal, to_faer};
@@ -548,7 +548,7 @@ pub enum NashGameError {
     },
     /// dgame refused the game (e.g. a zero horizon or a non-finite entry).
     #[error("{0}")]
-    Game(DgameError),
+    Game(BuildError),
     /// The partition does not fit the drones' game.
     #[error("coalitions: {0}")]
     Coalition(CoalitionError),

@@ -3,7 +3,7 @@
 
 use faer::{Col, Mat};
 
-use crate::error::DgameError;
+use crate::error::BuildError;
 use crate::game::{Game, GameSpec, StageData};
 
 /// One player's data for a [`GameBuilder`]: input matrix B_i, weights Q_i, S_i, R_ii, optional
@@ -157,10 +157,10 @@ impl GameBuilder {
     }
 
     /// The unvalidated [`GameSpec`] (for JSON or further edits); fails with
-    /// [`DgameError::MissingData`] when A or a player's Q_i, S_i or R_ii is missing, and with
-    /// [`DgameError::PlayerIndex`] for a cross weight on a player that does not exist.
-    pub fn into_spec(self) -> Result<GameSpec, DgameError> {
-        let a = self.a.ok_or(DgameError::MissingData {
+    /// [`BuildError::MissingData`] when A or a player's Q_i, S_i or R_ii is missing, and with
+    /// [`BuildError::PlayerIndex`] for a cross weight on a player that does not exist.
+    pub fn into_spec(self) -> Result<GameSpec, BuildError> {
+        let a = self.a.ok_or(BuildError::MissingData {
             player: None,
             field: "A",
             method: "GameBuilder::dynamics",
@@ -174,7 +174,7 @@ impl GameBuilder {
             Vec::with_capacity(np),
         );
         for (i, p) in self.players.into_iter().enumerate() {
-            let missing = |field, method| DgameError::MissingData {
+            let missing = |field, method| BuildError::MissingData {
                 player: Some(i),
                 field,
                 method,
@@ -184,7 +184,7 @@ impl GameBuilder {
             let mut row: Vec<Option<StageData<Mat<f64>>>> = vec![None; np];
             row[i] = p.r_own;
             for (j, rij) in p.r_other {
-                let slot = row.get_mut(j).ok_or(DgameError::PlayerIndex {
+                let slot = row.get_mut(j).ok_or(BuildError::PlayerIndex {
                     player: j,
                     players: np,
                 })?;
@@ -214,7 +214,7 @@ impl GameBuilder {
     }
 
     /// The validated game ([`GameBuilder::into_spec`], then [`Game::new`]).
-    pub fn build(self) -> Result<Game, DgameError> {
+    pub fn build(self) -> Result<Game, BuildError> {
         Game::new(self.into_spec()?)
     }
 }

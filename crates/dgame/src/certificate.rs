@@ -19,7 +19,7 @@ use faer::{Col, Mat, Side};
 
 pub use crate::cost::cost;
 use crate::equilibrium::Equilibrium;
-use crate::error::DgameError;
+use crate::error::{BuildError, SolveError};
 use crate::game::Game;
 
 /// One player's distance to its best response.
@@ -92,10 +92,10 @@ impl NashCertificate {
 
 /// Certificate of `eq` (an equilibrium of `game`, from [`crate::Solver::equilibrium`]).
 ///
-/// Fails with [`DgameError::NotConvex`] if a player's own problem is not strictly convex (then
+/// Fails with [`SolveError::NotConvex`] if a player's own problem is not strictly convex (then
 /// the first-order conditions the recursion solves need not describe a minimum), and with
-/// [`DgameError::NonFiniteCertificate`] if a best response overflows f64.
-pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameError> {
+/// [`SolveError::NonFiniteCertificate`] if a best response overflows f64.
+pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, SolveError> {
     let (n, np, nh) = (game.state_dim(), game.players(), game.horizon());
     let x_eq = eq.states();
     let u_eq = eq.inputs();
@@ -123,9 +123,9 @@ pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameEr
             let (a, bi) = (game.a(k), game.b_i(i, k));
             let rii = game
                 .r(i, i, k)
-                .ok_or(DgameError::MissingOwnWeight { player: i })?;
+                .ok_or(BuildError::MissingOwnWeight { player: i })?;
             let g = rii + bi.transpose() * &v * bi;
-            let llt = g.llt(Side::Lower).map_err(|_| DgameError::NotConvex {
+            let llt = g.llt(Side::Lower).map_err(|_| SolveError::NotConvex {
                 player: i,
                 stage: k,
             })?;
@@ -165,7 +165,7 @@ pub fn certify(game: &Game, eq: &Equilibrium) -> Result<NashCertificate, DgameEr
             && u.as_ref().is_all_finite()
             && x.as_ref().is_all_finite();
         if !finite {
-            return Err(DgameError::NonFiniteCertificate {
+            return Err(SolveError::NonFiniteCertificate {
                 player: i,
                 input_gap,
                 cost_best_response,

@@ -63,7 +63,7 @@
 
 use faer::{Col, Mat};
 
-use crate::error::DgameError;
+use crate::error::BuildError;
 use crate::game::{Game, GameSpec, StageData};
 
 /// Why a partition or its coalition game was refused. Players and coalitions are 0-based in the
@@ -141,7 +141,7 @@ pub enum CoalitionError {
     /// example a size limit, or a summed weight that is not finite); the message names the matrix
     /// in the coalition game's numbering (player i = coalition i).
     #[error("the coalition game is invalid: {0}")]
-    Game(DgameError),
+    Game(BuildError),
 }
 
 /// A validated partition of a game's players 0..P into coalitions (each an ordered, non-empty list).

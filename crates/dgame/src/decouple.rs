@@ -32,13 +32,13 @@
 //! and 1 / (||K||_1 ||K^{-1}||_1), formed from the blocks' pivots and norms: equal to the dense values
 //! up to rounding), and applies the same tolerances, so a game is rejected at the same stage as by the
 //! dense solve (barring a value within rounding of a tolerance). The error's details can differ: when a
-//! block fails on its own, [`DgameError::SingularStage`] carries that block's pivot ratio, rcond and
+//! block fails on its own, [`SolveError::SingularStage`] carries that block's pivot ratio, rcond and
 //! players (of the first such block at the failing stage); when the blocks pass but the full pivot
 //! ratio does not, it names every player.
 
 use faer::{Col, Mat};
 
-use crate::error::{DgameError, Players};
+use crate::error::{Players, SolveError};
 use crate::game::{Game, GameSpec, StageData};
 use crate::stage::{self, StageConditioning, StageNorms, StageTolerances};
 
@@ -267,7 +267,7 @@ pub(crate) fn copy_references(
     game: &Game,
     block: &Block,
     sub: &mut Game,
-) -> Result<(), DgameError> {
+) -> Result<(), SolveError> {
     let nh = game.horizon();
     sub.clear_references();
     for i in (0..game.players()).filter(|&i| game.has_reference(i)) {
@@ -293,7 +293,7 @@ pub(crate) fn full_stage_conditioning(
     blocks: impl Iterator<Item = StageNorms>,
     kinv: faer::MatRef<'_, f64>,
     tol: StageTolerances,
-) -> Result<(StageNorms, StageConditioning), DgameError> {
+) -> Result<(StageNorms, StageConditioning), SolveError> {
     let mut all = StageNorms {
         pivot_min: f64::INFINITY,
         ..StageNorms::default()
@@ -318,7 +318,7 @@ pub(crate) fn full_stage_conditioning(
         if players.is_empty() || bad_pivot {
             players = (0..game.players()).collect();
         }
-        return Err(DgameError::SingularStage {
+        return Err(SolveError::SingularStage {
             stage: k,
             players: Players(players),
             pivot_ratio: cond.pivot_ratio,

@@ -9,7 +9,7 @@ use crate::decouple::{
 };
 use faer::{MatMut, Par};
 
-use crate::error::DgameError;
+use crate::error::SolveError;
 use crate::feedback::{self, step::Step};
 use crate::game::Game;
 use crate::information::InformationStructure;
@@ -36,14 +36,14 @@ impl Recursion {
     }
 
     /// The backward recursion of `game` into `sol`. Allocation-free. Fails with
-    /// [`DgameError::SingularStage`] at the first (largest) failing stage and with
-    /// [`DgameError::NonFiniteSolution`] on overflow.
+    /// [`SolveError::SingularStage`] at the first (largest) failing stage and with
+    /// [`SolveError::NonFiniteSolution`] on overflow.
     pub(crate) fn solve(
         &mut self,
         game: &Game,
         settings: &SolverSettings,
         sol: &mut Solution,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), SolveError> {
         match self {
             Recursion::OpenLoop(d) => d.solve(game, settings, sol),
             Recursion::Feedback(step) => feedback::backward(game, step, sol, settings),
@@ -70,7 +70,7 @@ pub(crate) fn feedforward(
     vx: MatMut<'_, f64>,
     vu: MatMut<'_, f64>,
     par: Par,
-) -> Result<(), DgameError> {
+) -> Result<(), SolveError> {
     match equilibrium {
         InformationStructure::OpenLoop => crate::recursion::feedforward(game, sol, vx, vu, par),
         InformationStructure::Feedback => feedback::feedforward(game, sol, vx, vu, par),
@@ -96,18 +96,16 @@ impl Decoupled {
     /// Splits `game` when it decouples into two or more blocks for `settings.equilibrium`
     /// ([`decoupled_blocks`], [`feedback_decoupled_blocks`]); `None` otherwise, or when a block
     /// fails [`Game::new`]'s checks (see [`sub_game`]).
-    pub(crate) fn new(game: &Game, settings: &SolverSettings) -> Result<Option<Self>, DgameError> {
+    pub(crate) fn new(game: &Game, settings: &SolverSettings) -> Option<Self> {
         let cross_weights = settings.equilibrium == InformationStructure::Feedback;
         let blocks = blocks(game, cross_weights);
         if blocks.len() < 2 {
-            return Ok(None);
+            return None;
         }
         let spec = game.to_spec();
         let mut parts = Vec::with_capacity(blocks.len());
         for block in blocks {
-            let Some(sub_game) = sub_game(game, &spec, &block, cross_weights) else {
-                return Ok(None);
-            };
+            let sub_game = sub_game(game, &spec, &block, cross_weights)?;
             parts.push(Part {
                 block,
                 sol: Solution::zeros(&sub_game, settings.equilibrium, settings.compute_psi),
@@ -115,7 +113,7 @@ impl Decoupled {
                 game: sub_game,
             });
         }
-        Ok(Some(Self { parts }))
+        Some(Self { parts })
     }
 
     /// The blocks, in order.
@@ -132,15 +130,15 @@ impl Decoupled {
         game: &Game,
         settings: &SolverSettings,
         sol: &mut Solution,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), SolveError> {
         let (np, nh) = (game.players(), game.horizon());
         // The failure at the largest stage, with that stage.
-        let mut failure: Option<(usize, DgameError)> = None;
+        let mut failure: Option<(usize, SolveError)> = None;
         for part in &mut self.parts {
             copy_references(game, &part.block, &mut part.game)?;
             match part.recursion.solve(&part.game, settings, &mut part.sol) {
                 Ok(()) => {}
-                Err(e @ DgameError::SingularStage { stage, .. }) => {
+                Err(e @ SolveError::SingularStage { stage, .. }) => {
                     // Report the largest failing stage, as the dense recursion would.
                     if failure.as_ref().is_none_or(|(f, _)| stage > *f) {
                         failure = Some((stage, e));

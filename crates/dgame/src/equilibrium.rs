@@ -5,7 +5,7 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, ColMut, Mat, MatMut, MatRef, Par};
 
 use crate::cost::{CostScratch, add_stage_cost};
-use crate::error::{DgameError, EquilibriumQuantity};
+use crate::error::{EquilibriumQuantity, SolveError};
 use crate::game::Game;
 use crate::solution::Solution;
 
@@ -85,7 +85,7 @@ impl Equilibrium {
         mut scratch_x: MatMut<'_, f64>,
         mut scratch_u: ColMut<'_, f64>,
         par: Par,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), SolveError> {
         let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
         for r in 0..n {
             self.x[(r, 0)] = x0[r];
@@ -160,11 +160,11 @@ impl Equilibrium {
     /// The first non-finite state, input or (running) cost, in stage order (x\[k\], then u\[k\], then
     /// the costs through stage k). One scan after the forward pass, allocation-free unless a cost
     /// overflowed.
-    fn check_finite(&self, g: &Game, x0: &[f64]) -> Result<(), DgameError> {
+    fn check_finite(&self, g: &Game, x0: &[f64]) -> Result<(), SolveError> {
         let (np, nh) = (g.players(), g.horizon());
         let x0_max = x0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let fail = |quantity, stage, value| {
-            Err(DgameError::NonFiniteEquilibrium {
+            Err(SolveError::NonFiniteEquilibrium {
                 quantity,
                 stage,
                 value,

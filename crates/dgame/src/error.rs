@@ -137,7 +137,7 @@ fn approx(v: f64) -> Num {
     Num(format!("{v:.2e}").parse().unwrap_or(v))
 }
 
-/// The way out of a [`DgameError::TooMuchWork`]: the largest iteration count that fits.
+/// The way out of a [`SolveError::TooMuchWork`]: the largest iteration count that fits.
 fn work_advice(limit: f64, per_iteration: f64) -> String {
     let fits = (limit / per_iteration).floor();
     if fits >= 1.0 {
@@ -150,7 +150,7 @@ fn work_advice(limit: f64, per_iteration: f64) -> String {
     }
 }
 
-/// What a [`DgameError::NonFiniteEquilibrium`] is about.
+/// What a [`SolveError::NonFiniteEquilibrium`] is about.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum EquilibriumQuantity {
@@ -195,10 +195,15 @@ fn count(v: &Option<usize>) -> String {
     v.map_or_else(|| "more than usize::MAX".to_string(), |v| v.to_string())
 }
 
-/// Everything that can go wrong when building or solving a game.
+/// What can go wrong while building or editing a game or a solver: the data's shapes, stage
+/// counts, finiteness and symmetry, the documented size limits of [`crate::limits`], the solver
+/// settings, player and stage indices. Returned by [`crate::GameBuilder::build`], [`crate::Game::new`],
+/// the game's edits ([`crate::Game::set_stage_dynamics`], [`crate::Game::reference_mut`]) and
+/// [`crate::Solver::new`]; the solve phase reports the same checks on the data it is handed
+/// (references, x\[0\], settings) as [`SolveError::Input`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum DgameError {
+pub enum BuildError {
     /// A game needs at least one player.
     #[error("a game needs at least one player")]
     NoPlayers,
@@ -282,57 +287,6 @@ pub enum DgameError {
         /// What the valid range is.
         reason: &'static str,
     },
-    /// The stacked stage system sum_j (delta_ij R_ii + B_i^T P_i\[k+1\] B_j) H_j = B_i^T P_i\[k+1\] A
-    /// is singular or too ill-conditioned at stage `stage`: no (unique) open-loop Nash equilibrium of
-    /// the paper's form exists. For P = 2 this is the paper's condition that G_1, G_2 and the Schur
-    /// complements G_1 - E_1 G_2^{-1} E_2, G_2 - E_2 G_1^{-1} E_1 are invertible.
-    #[error(
-        "stage system at stage {stage} is singular or ill-conditioned (players {players}): smallest/largest \
-         |pivot| = {}, reciprocal condition number = {}",
-        num(.pivot_ratio),
-        num(.rcond)
-    )]
-    SingularStage {
-        /// The stage k (0-based) whose system failed.
-        stage: usize,
-        /// The players (0-based) whose inputs span the (near) null space.
-        players: Players,
-        /// Smallest |U_jj| over largest |U_jj| of the LU factor.
-        pivot_ratio: f64,
-        /// 1 / (||K||_1 ||K^{-1}||_1) with the computed inverse (0 when a pivot is zero or not finite).
-        rcond: f64,
-    },
-    /// A player's own LQ problem (others' inputs fixed) is not strictly convex at a stage, so the
-    /// Nash certificate cannot be computed (R_ii + B_i^T V_i\[k+1\] B_i is not positive definite).
-    #[error("player {}'s best-response problem is not strictly convex at stage {stage}", player + 1)]
-    NotConvex {
-        /// The player (0-based).
-        player: usize,
-        /// The stage.
-        stage: usize,
-    },
-    /// An equilibrium or first-stage law was asked for before a successful `solve()`.
-    #[error("the game has not been solved yet (call Solver::solve first)")]
-    NotSolved,
-    /// The references changed (through `Solver::reference_mut`, `Solver::clear_references` or
-    /// `Solver::game_mut`) after the feedforward terms were computed: a control now would be the
-    /// old references' control. Call `Solver::update_feedforward` (or `Solver::solve`) first.
-    #[error(
-        "the references changed since the feedforward terms were computed (call \
-         Solver::update_feedforward or Solver::solve first)"
-    )]
-    FeedforwardStale,
-    /// A quantity of one equilibrium was asked of a solution of another (e.g. the feedback value
-    /// functions of an open-loop solution).
-    #[error("{what} exist for the {needs} equilibrium only; this solution is {found}")]
-    WrongEquilibrium {
-        /// What was asked for.
-        what: &'static str,
-        /// The equilibrium that has it.
-        needs: crate::InformationStructure,
-        /// The solution's equilibrium.
-        found: crate::InformationStructure,
-    },
     /// A [`crate::GameBuilder`] lacks a required field: the dynamics A (`player` is `None`) or a
     /// player's Q_i, S_i or R_ii.
     #[error("{}: {field} is required (set it with {method})", player_name(.player))]
@@ -408,6 +362,81 @@ pub enum DgameError {
         /// Number of players P.
         players: usize,
     },
+    /// A vector passed to the solver has the wrong length.
+    #[error("{matrix} has length {found}, expected {expected}")]
+    Length {
+        /// The offending vector.
+        matrix: MatrixName,
+        /// Expected length.
+        expected: usize,
+        /// Length given.
+        found: usize,
+    },
+}
+
+/// What can go wrong while solving a game or asking for its equilibrium, certificate or control:
+/// no (unique) Nash solution at a stage, overflow, a stationary iteration that does not converge or
+/// would do too much work, a call out of order. Returned by [`crate::Solver::solve`] and the
+/// solver's queries, [`crate::certify`], [`crate::certify_feedback`],
+/// [`crate::stationary_feedback_nash`] and [`crate::certify_stationary`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// Data handed to the call (the references r_i, x\[0\], a state x, the settings) fail the
+    /// checks of the build phase; the inner error names the matrix, its player and stage.
+    #[error(transparent)]
+    Input(#[from] BuildError),
+    /// The stacked stage system sum_j (delta_ij R_ii + B_i^T P_i\[k+1\] B_j) H_j = B_i^T P_i\[k+1\] A
+    /// is singular or too ill-conditioned at stage `stage`: no (unique) open-loop Nash equilibrium of
+    /// the paper's form exists. For P = 2 this is the paper's condition that G_1, G_2 and the Schur
+    /// complements G_1 - E_1 G_2^{-1} E_2, G_2 - E_2 G_1^{-1} E_1 are invertible.
+    #[error(
+        "stage system at stage {stage} is singular or ill-conditioned (players {players}): smallest/largest \
+         |pivot| = {}, reciprocal condition number = {}",
+        num(.pivot_ratio),
+        num(.rcond)
+    )]
+    SingularStage {
+        /// The stage k (0-based) whose system failed.
+        stage: usize,
+        /// The players (0-based) whose inputs span the (near) null space.
+        players: Players,
+        /// Smallest |U_jj| over largest |U_jj| of the LU factor.
+        pivot_ratio: f64,
+        /// 1 / (||K||_1 ||K^{-1}||_1) with the computed inverse (0 when a pivot is zero or not finite).
+        rcond: f64,
+    },
+    /// A player's own LQ problem (others' inputs fixed) is not strictly convex at a stage, so the
+    /// Nash certificate cannot be computed (R_ii + B_i^T V_i\[k+1\] B_i is not positive definite).
+    #[error("player {}'s best-response problem is not strictly convex at stage {stage}", player + 1)]
+    NotConvex {
+        /// The player (0-based).
+        player: usize,
+        /// The stage.
+        stage: usize,
+    },
+    /// An equilibrium or first-stage law was asked for before a successful `solve()`.
+    #[error("the game has not been solved yet (call Solver::solve first)")]
+    NotSolved,
+    /// The references changed (through `Solver::reference_mut`, `Solver::clear_references` or
+    /// `Solver::game_mut`) after the feedforward terms were computed: a control now would be the
+    /// old references' control. Call `Solver::update_feedforward` (or `Solver::solve`) first.
+    #[error(
+        "the references changed since the feedforward terms were computed (call \
+         Solver::update_feedforward or Solver::solve first)"
+    )]
+    FeedforwardStale,
+    /// A quantity of one equilibrium was asked of a solution of another (e.g. the feedback value
+    /// functions of an open-loop solution).
+    #[error("{what} exist for the {needs} equilibrium only; this solution is {found}")]
+    WrongEquilibrium {
+        /// What was asked for.
+        what: &'static str,
+        /// The equilibrium that has it.
+        needs: crate::InformationStructure,
+        /// The solution's equilibrium.
+        found: crate::InformationStructure,
+    },
     /// The equilibrium for the given x\[0\] is not finite: a state, an input or a cost overflowed
     /// f64 (x\[0\] or the data too large for this horizon). `stage` is the first stage at which a
     /// value is NaN or infinite.
@@ -456,16 +485,6 @@ pub enum DgameError {
         input_gap: f64,
         /// The best response's cost found.
         cost_best_response: f64,
-    },
-    /// A vector passed to the solver has the wrong length.
-    #[error("{matrix} has length {found}, expected {expected}")]
-    Length {
-        /// The offending vector.
-        matrix: MatrixName,
-        /// Expected length.
-        expected: usize,
-        /// Length given.
-        found: usize,
     },
     /// The stationary feedback solve ([`crate::stationary_feedback_nash`]) needs a time-invariant
     /// game: A, every B_i, Q_i and R_ij (and c) the same at every stage.
@@ -539,7 +558,7 @@ pub enum DgameError {
         spectral_radius: f64,
     },
     /// The stage system of iteration `iteration` (0-based) of the stationary feedback solve is
-    /// singular or ill-conditioned (the same test as [`DgameError::SingularStage`]).
+    /// singular or ill-conditioned (the same test as [`SolveError::SingularStage`]).
     #[error(
         "stationary feedback iteration {iteration}: the stage system is singular or \
          ill-conditioned (players {players}): smallest/largest |pivot| = {}, reciprocal condition \
@@ -571,4 +590,17 @@ pub enum DgameError {
         /// The player (0-based).
         player: usize,
     },
+}
+
+/// Either phase's error, for code that builds and solves in one function (`?` converts both).
+/// Reading a game file has its own error (`json::ReadError`, with the `serde` feature).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DgameError {
+    /// Building or editing a game or a solver failed.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// Solving a game, or a query of its solution, failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
 }

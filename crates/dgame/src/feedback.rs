@@ -79,7 +79,7 @@ pub(crate) mod step;
 
 use faer::{MatMut, Par};
 
-use crate::error::DgameError;
+use crate::error::SolveError;
 use crate::game::Game;
 use crate::settings::SolverSettings;
 use crate::solution::{Diagnostics, Solution};
@@ -98,14 +98,14 @@ pub use stationary::{
 };
 
 /// The dense backward recursion of `g` into `s` (the whole game, or one sub-game of a decoupled
-/// one). Allocation-free. Fails with [`DgameError::SingularStage`] at the first (largest) failing
-/// stage and with [`DgameError::NonFiniteSolution`] on overflow.
+/// one). Allocation-free. Fails with [`SolveError::SingularStage`] at the first (largest) failing
+/// stage and with [`SolveError::NonFiniteSolution`] on overflow.
 pub(crate) fn backward(
     g: &Game,
     step: &mut Step,
     s: &mut Solution,
     settings: &SolverSettings,
-) -> Result<(), DgameError> {
+) -> Result<(), SolveError> {
     let (np, nh) = (g.players(), g.horizon());
     let affine = g.is_affine();
     let par = settings.par;
@@ -143,13 +143,13 @@ pub(crate) fn backward(
         diag.record(k, cond);
     }
     if !s.p[0].as_ref().is_all_finite() {
-        return Err(DgameError::NonFiniteSolution {
+        return Err(SolveError::NonFiniteSolution {
             quantity: "cost-to-go P_i",
             stage: 0,
         });
     }
     if !s.lin[0].as_ref().is_all_finite() || !s.consts[..np].iter().all(|c| c.is_finite()) {
-        return Err(DgameError::NonFiniteSolution {
+        return Err(SolveError::NonFiniteSolution {
             quantity: "value offsets p_i",
             stage: 0,
         });
@@ -167,7 +167,7 @@ pub(crate) fn feedforward(
     mut vx: MatMut<'_, f64>,
     mut vu: MatMut<'_, f64>,
     par: Par,
-) -> Result<(), DgameError> {
+) -> Result<(), SolveError> {
     use faer::Accum;
     use faer::linalg::matmul::matmul;
     use faer::reborrow::{Reborrow, ReborrowMut};
@@ -223,7 +223,7 @@ pub(crate) fn feedforward(
             par,
         );
         if !kf.rb().is_all_finite() {
-            return Err(DgameError::NonFiniteSolution {
+            return Err(SolveError::NonFiniteSolution {
                 quantity: "feedback gains [K | k]",
                 stage: k,
             });
@@ -316,7 +316,7 @@ pub(crate) fn feedforward(
         }
     }
     if !s.lin[0].as_ref().is_all_finite() || !s.consts[..np].iter().all(|c| c.is_finite()) {
-        return Err(DgameError::NonFiniteSolution {
+        return Err(SolveError::NonFiniteSolution {
             quantity: "value offsets p_i",
             stage: 0,
         });

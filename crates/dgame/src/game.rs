@@ -2,7 +2,7 @@
 
 use faer::{Col, ColRef, Mat, MatMut, MatRef};
 
-use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::error::{BuildError, MatrixKind, MatrixName};
 use crate::limits;
 
 /// Data that is either the same at every stage (stored once) or given per stage.
@@ -159,9 +159,9 @@ fn check_mat(
     m: MatRef<'_, f64>,
     rows: usize,
     cols: usize,
-) -> Result<(), DgameError> {
+) -> Result<(), BuildError> {
     if m.nrows() != rows || m.ncols() != cols {
-        return Err(DgameError::Shape {
+        return Err(BuildError::Shape {
             matrix: name,
             expected_rows: rows,
             expected_cols: cols,
@@ -172,7 +172,7 @@ fn check_mat(
     for j in 0..cols {
         for i in 0..rows {
             if !m[(i, j)].is_finite() {
-                return Err(DgameError::NonFinite {
+                return Err(BuildError::NonFinite {
                     matrix: name,
                     row: i,
                     col: j,
@@ -185,7 +185,7 @@ fn check_mat(
 
 /// Weights must be symmetric because the first-order conditions use M (not (M + M^T)/2); a relative
 /// tolerance lets values that went through decimal text pass.
-fn check_sym(name: MatrixName, m: MatRef<'_, f64>) -> Result<(), DgameError> {
+fn check_sym(name: MatrixName, m: MatRef<'_, f64>) -> Result<(), BuildError> {
     let mut asym = 0.0f64;
     let mut scale = 0.0f64;
     for j in 0..m.ncols() {
@@ -195,7 +195,7 @@ fn check_sym(name: MatrixName, m: MatRef<'_, f64>) -> Result<(), DgameError> {
         }
     }
     if asym > 1e-10 * scale.max(1.0) {
-        return Err(DgameError::NotSymmetric {
+        return Err(BuildError::NotSymmetric {
             matrix: name,
             asymmetry: asym,
         });
@@ -203,11 +203,11 @@ fn check_sym(name: MatrixName, m: MatRef<'_, f64>) -> Result<(), DgameError> {
     Ok(())
 }
 
-fn check_stages<T>(name: MatrixName, d: &StageData<T>, expected: usize) -> Result<(), DgameError> {
+fn check_stages<T>(name: MatrixName, d: &StageData<T>, expected: usize) -> Result<(), BuildError> {
     if let StageData::Varying(v) = d
         && v.len() != expected
     {
-        return Err(DgameError::StageCount {
+        return Err(BuildError::StageCount {
             matrix: name,
             expected,
             found: v.len(),
@@ -227,7 +227,7 @@ fn check_stage_mats(
     rows: usize,
     cols: usize,
     symmetric: bool,
-) -> Result<(), DgameError> {
+) -> Result<(), BuildError> {
     check_stages(name, d, horizon)?;
     for (k, m) in d.values().iter().enumerate() {
         let nm = stage_name(name, d.is_invariant(), k);
@@ -244,7 +244,7 @@ fn check_stage_cols(
     d: &StageData<Col<f64>>,
     stages: usize,
     n: usize,
-) -> Result<(), DgameError> {
+) -> Result<(), BuildError> {
     check_stages(name, d, stages)?;
     for (k, c) in d.values().iter().enumerate() {
         check_mat(
@@ -262,7 +262,7 @@ impl Game {
     /// R_ii, and the size limits of [`crate::limits`], before anything of the horizon's size is
     /// allocated) and builds the game. Errors name the offending matrix, e.g. `B_2[7] is 26 x 3, expected
     /// 26 x 4`.
-    pub fn new(spec: GameSpec) -> Result<Game, DgameError> {
+    pub fn new(spec: GameSpec) -> Result<Game, BuildError> {
         let GameSpec {
             horizon,
             a,
@@ -275,10 +275,10 @@ impl Game {
         } = spec;
         let np = b.len();
         if np == 0 {
-            return Err(DgameError::NoPlayers);
+            return Err(BuildError::NoPlayers);
         }
         if horizon == 0 {
-            return Err(DgameError::ZeroHorizon);
+            return Err(BuildError::ZeroHorizon);
         }
         // Limits first: nothing below may compute `horizon + 1` or allocate per stage before them.
         limits::check_horizon(horizon)?;
@@ -288,14 +288,14 @@ impl Game {
             limits::MAX_PLAYERS,
             "MAX_PLAYERS",
         )?;
-        let a_first = a.values().first().ok_or(DgameError::StageCount {
+        let a_first = a.values().first().ok_or(BuildError::StageCount {
             matrix: MatrixName::new(MatrixKind::A),
             expected: horizon,
             found: 0,
         })?;
         let n = a_first.nrows();
         if n == 0 {
-            return Err(DgameError::ZeroState);
+            return Err(BuildError::ZeroState);
         }
         limits::check(
             "state dimension n",
@@ -306,7 +306,7 @@ impl Game {
         check_stage_mats(MatrixName::new(MatrixKind::A), &a, horizon, n, n, false)?;
         let count = |what, found| {
             if found != np {
-                Err(DgameError::PlayerCount {
+                Err(BuildError::PlayerCount {
                     what,
                     expected: np,
                     found,
@@ -324,14 +324,14 @@ impl Game {
         let mut m = Vec::with_capacity(np);
         for (i, bi) in b.iter().enumerate() {
             let name = MatrixName::new(MatrixKind::B).player(i);
-            let first = bi.values().first().ok_or(DgameError::StageCount {
+            let first = bi.values().first().ok_or(BuildError::StageCount {
                 matrix: name,
                 expected: horizon,
                 found: 0,
             })?;
             let mi = first.ncols();
             if mi == 0 {
-                return Err(DgameError::NoInputs { player: i });
+                return Err(BuildError::NoInputs { player: i });
             }
             check_stage_mats(name, bi, horizon, n, mi, false)?;
             m.push(mi);
@@ -364,7 +364,7 @@ impl Game {
             check_mat(sname, s[i].as_ref(), n, n)?;
             check_sym(sname, s[i].as_ref())?;
             if r[i].len() != np {
-                return Err(DgameError::PlayerCount {
+                return Err(BuildError::PlayerCount {
                     what: "R row",
                     expected: np,
                     found: r[i].len(),
@@ -374,7 +374,7 @@ impl Game {
                 let name = MatrixName::new(MatrixKind::R).pair(i, j);
                 match &r[i][j] {
                     Some(rij) => check_stage_mats(name, rij, horizon, m[j], m[j], i == j)?,
-                    None if i == j => return Err(DgameError::MissingOwnWeight { player: i }),
+                    None if i == j => return Err(BuildError::MissingOwnWeight { player: i }),
                     None => {}
                 }
             }
@@ -477,8 +477,8 @@ impl Game {
     /// c), even if the values were equal at first.
     ///
     /// # Errors
-    /// [`DgameError::StageUpdate`] for a stage out of range, dynamics stored once for every stage
-    /// or a drift mismatch; [`DgameError::Shape`], [`DgameError::NonFinite`] for bad matrices
+    /// [`BuildError::StageUpdate`] for a stage out of range, dynamics stored once for every stage
+    /// or a drift mismatch; [`BuildError::Shape`], [`BuildError::NonFinite`] for bad matrices
     /// (named with the stage). Nothing is changed on an error.
     pub fn set_stage_dynamics(
         &mut self,
@@ -486,8 +486,8 @@ impl Game {
         a: MatRef<'_, f64>,
         b: MatRef<'_, f64>,
         c: Option<ColRef<'_, f64>>,
-    ) -> Result<(), DgameError> {
-        let update = |reason| DgameError::StageUpdate { stage: k, reason };
+    ) -> Result<(), BuildError> {
+        let update = |reason| BuildError::StageUpdate { stage: k, reason };
         if k >= self.horizon {
             return Err(update("the stage is not below the horizon"));
         }
@@ -512,7 +512,7 @@ impl Game {
         if let Some(c) = c {
             let name = MatrixName::new(MatrixKind::C).stage(k);
             if c.nrows() != n {
-                return Err(DgameError::Shape {
+                return Err(BuildError::Shape {
                     matrix: name,
                     expected_rows: n,
                     expected_cols: 1,
@@ -521,7 +521,7 @@ impl Game {
                 });
             }
             if let Some(i) = (0..n).find(|&i| !c[i].is_finite()) {
-                return Err(DgameError::NonFinite {
+                return Err(BuildError::NonFinite {
                     matrix: name,
                     row: i,
                     col: 0,
@@ -664,9 +664,9 @@ impl Game {
     }
     /// Writable references of player i (n x (N+1), column k = r_i\[k\]); marks the player as having a
     /// reference. Allocation-free, for receding-horizon use. The caller must write finite values.
-    pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, DgameError> {
+    pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, BuildError> {
         if i >= self.players() {
-            return Err(DgameError::PlayerIndex {
+            return Err(BuildError::PlayerIndex {
                 player: i,
                 players: self.players(),
             });
@@ -675,7 +675,7 @@ impl Game {
         Ok(self.refs[i].as_mut())
     }
     /// Checks that every reference written through [`Game::reference_mut`] is finite.
-    pub fn check_references(&self) -> Result<(), DgameError> {
+    pub fn check_references(&self) -> Result<(), BuildError> {
         for (i, r) in self.refs.iter().enumerate() {
             if !self.has_refs[i] {
                 continue;
@@ -683,7 +683,7 @@ impl Game {
             for k in 0..r.ncols() {
                 for j in 0..r.nrows() {
                     if !r[(j, k)].is_finite() {
-                        return Err(DgameError::NonFinite {
+                        return Err(BuildError::NonFinite {
                             matrix: MatrixName::new(MatrixKind::Reference).player(i).stage(k),
                             row: j,
                             col: 0,

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::certificate::NashCertificate;
 use crate::equilibrium::Equilibrium;
-use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::error::{BuildError, MatrixKind, MatrixName};
 use crate::game::{Game, GameSpec, StageData};
 use crate::solution::{Diagnostics, Solution};
 
@@ -110,12 +110,12 @@ pub struct GameFile {
     pub x0: Option<Vec<f64>>,
 }
 
-fn to_mat(name: MatrixName, rows: &Rows) -> Result<Mat<f64>, DgameError> {
+fn to_mat(name: MatrixName, rows: &Rows) -> Result<Mat<f64>, BuildError> {
     let nr = rows.len();
     let nc = rows.first().map_or(0, Vec::len);
     for (i, row) in rows.iter().enumerate() {
         if row.len() != nc {
-            return Err(DgameError::Ragged {
+            return Err(BuildError::Ragged {
                 matrix: name,
                 row: i,
                 len: row.len(),
@@ -137,7 +137,7 @@ fn col_vec(c: faer::ColRef<'_, f64>) -> Vec<f64> {
     (0..c.nrows()).map(|i| c[i]).collect()
 }
 
-fn stage_mat(name: MatrixName, s: &StageJson<Rows>) -> Result<StageData<Mat<f64>>, DgameError> {
+fn stage_mat(name: MatrixName, s: &StageJson<Rows>) -> Result<StageData<Mat<f64>>, BuildError> {
     Ok(match s {
         StageJson::Invariant(m) => StageData::Invariant(to_mat(name, m)?),
         StageJson::Varying { stages } => StageData::Varying(
@@ -179,7 +179,7 @@ fn json_col(d: &StageData<Col<f64>>) -> StageJson<Vec<f64>> {
 impl GameFile {
     /// Converts to an unvalidated [`GameSpec`] (ragged rows and a horizon over
     /// [`crate::limits::MAX_HORIZON`] are reported here, every other check by [`Game::new`]).
-    pub fn to_spec(&self) -> Result<GameSpec, DgameError> {
+    pub fn to_spec(&self) -> Result<GameSpec, BuildError> {
         // The horizon first (Game::new checks it again, with every other limit).
         crate::limits::check_horizon(self.horizon)?;
         let a = stage_mat(MatrixName::new(MatrixKind::A), &self.a)?;
@@ -235,18 +235,18 @@ impl GameFile {
     }
 
     /// Validated game and the initial state (checked against n) if the file has one.
-    pub fn to_game(&self) -> Result<(Game, Option<Vec<f64>>), DgameError> {
+    pub fn to_game(&self) -> Result<(Game, Option<Vec<f64>>), BuildError> {
         let game = Game::new(self.to_spec()?)?;
         if let Some(x0) = &self.x0 {
             if x0.len() != game.state_dim() {
-                return Err(DgameError::Length {
+                return Err(BuildError::Length {
                     matrix: MatrixName::new(MatrixKind::X0),
                     expected: game.state_dim(),
                     found: x0.len(),
                 });
             }
             if let Some(row) = x0.iter().position(|v| !v.is_finite()) {
-                return Err(DgameError::NonFinite {
+                return Err(BuildError::NonFinite {
                     matrix: MatrixName::new(MatrixKind::X0),
                     row,
                     col: 0,

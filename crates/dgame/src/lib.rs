@@ -36,17 +36,17 @@
 //!   [`Solver::equilibrium`] (u_i, x, Gamma_i for an x\[0\]), [`Solver::first_stage_gain`] /
 //!   [`Solver::first_stage_input`] (receding-horizon law). None of them allocates after
 //!   [`Solver::new`]. A control is never computed from a stale feedforward: after a reference
-//!   change the accessors return [`DgameError::FeedforwardStale`] until the feedforward is updated.
+//!   change the accessors return [`SolveError::FeedforwardStale`] until the feedforward is updated.
 //! - [`decouple`]: a game that splits exactly into independent sub-games (block-diagonal data after a
 //!   permutation, e.g. the longitudinal and lateral parts of a linearized vehicle) is solved block by
 //!   block, with the same outputs and checks ([`SolverSettings::decouple`], on by default).
 //! - Singular or ill-conditioned stage systems (no equilibrium of this form) are reported as
-//!   [`DgameError::SingularStage`] with the stage and the players, never as NaN.
+//!   [`SolveError::SingularStage`] with the stage and the players, never as NaN.
 //! - [`limits`]: documented upper bounds on the horizon, the dimensions and the number of stored
-//!   values, checked before anything of the game's size is allocated ([`DgameError::TooLarge`],
-//!   [`DgameError::TooManyValues`]).
+//!   values, checked before anything of the game's size is allocated ([`BuildError::TooLarge`],
+//!   [`BuildError::TooManyValues`]).
 //! - A non-finite equilibrium (x\[0\] or data too large for f64) is
-//!   [`DgameError::NonFiniteEquilibrium`] naming the quantity and the stage, never NaN output.
+//!   [`SolveError::NonFiniteEquilibrium`] naming the quantity and the stage, never NaN output.
 //! - [`certificate`]: per player, the best response to the others' equilibrium inputs (a standard LQ
 //!   tracking problem) and the gap to the equilibrium.
 //! - [`coalition`]: the game between coalitions of players ([`coalition_game`]): each coalition is
@@ -172,7 +172,9 @@ pub use certificate::{Certificate, NashCertificate, PlayerGap, certify};
 pub use coalition::{CoalitionError, Partition, coalition_game, coalition_game_of};
 pub use decouple::{Block, decoupled_blocks, feedback_decoupled_blocks};
 pub use equilibrium::Equilibrium;
-pub use error::{DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players};
+pub use error::{
+    BuildError, DgameError, EquilibriumQuantity, MatrixKind, MatrixName, Num, Players, SolveError,
+};
 pub use feedback::{
     FeedbackCertificate, FeedbackPlayerGap, StationaryFeedback, certify_feedback,
     certify_stationary, stationary_feedback_nash,

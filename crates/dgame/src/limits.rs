@@ -7,7 +7,7 @@
 //! 1e9 stages) is an error naming the value and the limit instead of an integer overflow or an
 //! aborted allocation. Every size computed from them uses checked arithmetic.
 
-use crate::error::DgameError;
+use crate::error::BuildError;
 
 /// Largest horizon N (number of stages).
 pub const MAX_HORIZON: usize = 1_000_000;
@@ -79,9 +79,9 @@ pub(crate) fn check(
     value: usize,
     limit: usize,
     constant: &'static str,
-) -> Result<(), DgameError> {
+) -> Result<(), BuildError> {
     if value > limit {
-        return Err(DgameError::TooLarge {
+        return Err(BuildError::TooLarge {
             what,
             value,
             limit,
@@ -92,7 +92,7 @@ pub(crate) fn check(
 }
 
 /// Checks the horizon against [`MAX_HORIZON`].
-pub(crate) fn check_horizon(horizon: usize) -> Result<(), DgameError> {
+pub(crate) fn check_horizon(horizon: usize) -> Result<(), BuildError> {
     check("horizon N", horizon, MAX_HORIZON, "MAX_HORIZON")
 }
 
@@ -104,11 +104,11 @@ pub(crate) fn check_stored_values(
     horizon: usize,
     varying: bool,
     compute_psi: bool,
-) -> Result<(), DgameError> {
+) -> Result<(), BuildError> {
     let values = stored_values(n, m_total, players, horizon, varying, compute_psi);
     match values {
         Some(v) if v <= MAX_STORED_VALUES => Ok(()),
-        _ => Err(DgameError::TooManyValues {
+        _ => Err(BuildError::TooManyValues {
             values,
             limit: MAX_STORED_VALUES,
             horizon,

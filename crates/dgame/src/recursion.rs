@@ -17,7 +17,7 @@ use faer::linalg::matmul::matmul;
 use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::{Accum, ColMut, ColRef, Mat, MatMut, Par, unzip, zip};
 
-use crate::error::{DgameError, Players};
+use crate::error::{BuildError, Players, SolveError};
 use crate::game::Game;
 use crate::settings::SolverSettings;
 use crate::solution::{Diagnostics, Solution};
@@ -124,14 +124,14 @@ impl Dense {
     }
 
     /// The full backward recursion of `g` into `s` (see the module docs). Allocation-free.
-    /// Fails with [`DgameError::SingularStage`] at the first (largest) stage k whose system is
-    /// singular or ill-conditioned, and with [`DgameError::NonFiniteSolution`] on overflow.
+    /// Fails with [`SolveError::SingularStage`] at the first (largest) stage k whose system is
+    /// singular or ill-conditioned, and with [`SolveError::NonFiniteSolution`] on overflow.
     pub(crate) fn solve(
         &mut self,
         g: &Game,
         settings: &SolverSettings,
         s: &mut Solution,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), SolveError> {
         let par = settings.par;
         let tol = StageTolerances {
             pivot: settings.pivot_tolerance,
@@ -158,13 +158,13 @@ impl Dense {
         // P_i[k+1] and alpha_i[k+1] enter K[k] and its right-hand side (checked through the gains);
         // those of stage 0 enter nothing, so they are checked here.
         if !s.p[0].as_ref().is_all_finite() {
-            return Err(DgameError::NonFiniteSolution {
+            return Err(SolveError::NonFiniteSolution {
                 quantity: "cost-to-go P_i",
                 stage: 0,
             });
         }
         if affine && !s.alpha.iter().all(|a| a.col(0).as_mat().is_all_finite()) {
-            return Err(DgameError::NonFiniteSolution {
+            return Err(SolveError::NonFiniteSolution {
                 quantity: "costate offset alpha_i",
                 stage: 0,
             });
@@ -184,7 +184,7 @@ impl Dense {
         k: usize,
         affine: bool,
         par: Par,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), SolveError> {
         let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
         let mt = g.total_inputs();
         let bt = g.b_transpose(k);
@@ -215,7 +215,7 @@ impl Dense {
             let (off, mi) = (g.input_offsets()[i], g.input_dims()[i]);
             let rii = g
                 .r(i, i, k)
-                .ok_or(DgameError::MissingOwnWeight { player: i })?;
+                .ok_or(BuildError::MissingOwnWeight { player: i })?;
             let mut blk = self.lu.as_mut().submatrix_mut(off, off, mi, mi);
             for cc in 0..mi {
                 for rr in 0..mi {
@@ -249,7 +249,7 @@ impl Dense {
         k: usize,
         tol: StageTolerances,
         par: Par,
-    ) -> Result<StageConditioning, DgameError> {
+    ) -> Result<StageConditioning, SolveError> {
         let (cond, norms) = stage::factor_and_invert(
             self.lu.as_mut(),
             s.kinv[k].as_mut(),
@@ -261,7 +261,7 @@ impl Dense {
             par,
             MemStack::new(&mut self.mem),
         )
-        .map_err(|f| DgameError::SingularStage {
+        .map_err(|f| SolveError::SingularStage {
             stage: k,
             players: Players(f.players),
             pivot_ratio: f.conditioning.pivot_ratio,
@@ -279,7 +279,7 @@ impl Dense {
         s: &mut Solution,
         k: usize,
         par: Par,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), SolveError> {
         let (n, mt) = (g.state_dim(), g.total_inputs());
         matmul(
             s.gains[k].as_mut(),
@@ -291,7 +291,7 @@ impl Dense {
         );
         // K passed its checks, but K^{-1} [F | f] can still overflow (F = T A with a large A).
         if !s.gains[k].as_ref().is_all_finite() {
-            return Err(DgameError::NonFiniteSolution {
+            return Err(SolveError::NonFiniteSolution {
                 quantity: "gains [H | h]",
                 stage: k,
             });
@@ -372,7 +372,7 @@ impl Dense {
 /// The affine part of the recursion alone, for the current drift and references, reusing the
 /// K\[k\]^{-1} and P_i\[k\] already in `s`: h\[k\] = K^{-1} f with f_i = B_i^T (P_i\[k+1\] c + alpha_i\[k+1\]),
 /// d\[k\] = c - B h\[k\] and the costate offsets ([`costate_step`]). About 6 P n^2 flops per stage;
-/// allocation-free (`vx` is n x 2, `vu` is M x 2). Fails with [`DgameError::NonFiniteSolution`]
+/// allocation-free (`vx` is n x 2, `vu` is M x 2). Fails with [`SolveError::NonFiniteSolution`]
 /// when h or alpha_i overflow f64.
 pub(crate) fn feedforward(
     g: &Game,
@@ -380,7 +380,7 @@ pub(crate) fn feedforward(
     mut vx: MatMut<'_, f64>,
     mut vu: MatMut<'_, f64>,
     par: Par,
-) -> Result<(), DgameError> {
+) -> Result<(), SolveError> {
     let (n, np, nh) = (g.state_dim(), g.players(), g.horizon());
     for i in 0..np {
         terminal_offset(g, i, s.alpha[i].as_mut().col_mut(nh), par);
@@ -420,7 +420,7 @@ pub(crate) fn feedforward(
             par,
         );
         if !hk.rb().as_mat().is_all_finite() {
-            return Err(DgameError::NonFiniteSolution {
+            return Err(SolveError::NonFiniteSolution {
                 quantity: "gains [H | h]",
                 stage: k,
             });
@@ -457,7 +457,7 @@ pub(crate) fn feedforward(
         }
     }
     if !s.alpha.iter().all(|a| a.col(0).as_mat().is_all_finite()) {
-        return Err(DgameError::NonFiniteSolution {
+        return Err(SolveError::NonFiniteSolution {
             quantity: "costate offset alpha_i",
             stage: 0,
         });

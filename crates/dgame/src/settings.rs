@@ -5,7 +5,7 @@
 
 use faer::Par;
 
-use crate::error::DgameError;
+use crate::error::BuildError;
 use crate::information::InformationStructure;
 use crate::stage::StageTolerances;
 
@@ -35,7 +35,7 @@ pub struct SolverSettings {
     /// Which equilibrium [`crate::Solver`] computes. Default [`InformationStructure::OpenLoop`].
     pub equilibrium: InformationStructure,
     /// A stage system whose smallest/largest |LU pivot| is at or below this is rejected
-    /// ([`DgameError::SingularStage`]). Default 1e-14. Must be in [0, 1).
+    /// ([`SolveError::SingularStage`](crate::SolveError::SingularStage)). Default 1e-14. Must be in [0, 1).
     pub pivot_tolerance: f64,
     /// A stage system whose reciprocal 1-norm condition number 1 / (||K||_1 ||K^{-1}||_1) is at or
     /// below this is rejected.
@@ -69,9 +69,9 @@ pub struct StationarySettings {
     /// Stop when max_i ||P_i^(t+1) - P_i^(t)||_max / max(1, ||P_i^(t+1)||_max) is at or below
     /// this. Default 1e-12. Must be finite and in (0, 1).
     pub tolerance: f64,
-    /// Most iterations (stages) before [`DgameError::NotConverged`]. Default 100 000. Must be in
+    /// Most iterations (stages) before [`SolveError::NotConverged`](crate::SolveError::NotConverged). Default 100 000. Must be in
     /// 1..=[`MAX_ITERATIONS`], and the iterations' work at most
-    /// [`crate::feedback::MAX_STATIONARY_FLOPS`] for the game ([`DgameError::TooMuchWork`],
+    /// [`crate::feedback::MAX_STATIONARY_FLOPS`] for the game ([`SolveError::TooMuchWork`](crate::SolveError::TooMuchWork),
     /// checked before the first iteration).
     pub max_iterations: usize,
     /// How the fixed point is found. Default [`StationaryMethod::Lyapunov`] (with the
@@ -158,14 +158,14 @@ impl SolverSettings {
         self
     }
 
-    /// Checks every field's range ([`DgameError::InvalidSetting`] names the field).
-    pub fn validate(&self) -> Result<(), DgameError> {
+    /// Checks every field's range ([`BuildError::InvalidSetting`] names the field).
+    pub fn validate(&self) -> Result<(), BuildError> {
         for (field, value) in [
             ("pivot_tolerance", self.pivot_tolerance),
             ("rcond_tolerance", self.rcond_tolerance),
         ] {
             if !(value.is_finite() && (0.0..1.0).contains(&value)) {
-                return Err(DgameError::InvalidSetting {
+                return Err(BuildError::InvalidSetting {
                     field,
                     value,
                     reason: "must be finite and in [0, 1)",
@@ -173,7 +173,7 @@ impl SolverSettings {
             }
         }
         if self.compute_psi && self.equilibrium != InformationStructure::OpenLoop {
-            return Err(DgameError::InvalidSetting {
+            return Err(BuildError::InvalidSetting {
                 field: "compute_psi",
                 value: 1.0,
                 reason: "psi exists for the open-loop equilibrium only",
@@ -181,14 +181,14 @@ impl SolverSettings {
         }
         let st = &self.stationary;
         if !(st.tolerance.is_finite() && st.tolerance > 0.0 && st.tolerance < 1.0) {
-            return Err(DgameError::InvalidSetting {
+            return Err(BuildError::InvalidSetting {
                 field: "tolerance",
                 value: st.tolerance,
                 reason: "must be finite and in (0, 1)",
             });
         }
         if !(1..=MAX_ITERATIONS).contains(&st.max_iterations) {
-            return Err(DgameError::InvalidSetting {
+            return Err(BuildError::InvalidSetting {
                 field: "max_iterations",
                 value: st.max_iterations as f64,
                 reason: "must be in 1..=100000000 (dgame::feedback::MAX_ITERATIONS)",

@@ -3,7 +3,7 @@
 
 use faer::{ColRef, Mat, MatRef};
 
-use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::error::{BuildError, MatrixKind, MatrixName, SolveError};
 use crate::game::Game;
 use crate::information::InformationStructure;
 use crate::stage::{StageConditioning, StageNorms};
@@ -54,7 +54,7 @@ impl Diagnostics {
 /// the open-loop costate offsets alpha_i\[k\] and psi\[k\]; the feedback value functions
 /// V_i\[k\](x) = 1/2 x^T P_i\[k\] x - p_i\[k\]^T x + const_i\[k\] ([`Solution::value_offset`],
 /// [`Solution::value_constant`], [`Solution::value`]; see [`crate::feedback`]). Their accessors
-/// return `None` (or [`DgameError::WrongEquilibrium`]) for the other kind.
+/// return `None` (or [`SolveError::WrongEquilibrium`]) for the other kind.
 ///
 /// Open-loop: with u\[k\] = (u_1\[k\], ..., u_P\[k\]) the stacked input, the open-loop Nash equilibrium satisfies
 /// u\[k\] = -H\[k\] x\[k\] - h\[k\] along the equilibrium trajectory, x\[k+1\] = Phi\[k\] x\[k\] + d\[k\], with
@@ -253,11 +253,11 @@ impl Solution {
     }
     /// Feedback V_i\[k\](x): player i's cost from stage k and state x when everyone plays the
     /// equilibrium laws (so V_i\[0\](x\[0\]) = Gamma_i). `x` must have n entries
-    /// ([`DgameError::Length`]); [`DgameError::WrongEquilibrium`] for an open-loop solution (whose
+    /// ([`BuildError::Length`]); [`SolveError::WrongEquilibrium`] for an open-loop solution (whose
     /// P_i are costate matrices, not value functions).
-    pub fn value(&self, i: usize, k: usize, x: &[f64]) -> Result<f64, DgameError> {
+    pub fn value(&self, i: usize, k: usize, x: &[f64]) -> Result<f64, SolveError> {
         let (Some(l), Some(mut v)) = (self.value_offset(i, k), self.value_constant(i, k)) else {
-            return Err(DgameError::WrongEquilibrium {
+            return Err(SolveError::WrongEquilibrium {
                 what: "value functions",
                 needs: InformationStructure::Feedback,
                 found: self.equilibrium,
@@ -265,11 +265,12 @@ impl Solution {
         };
         let n = self.n;
         if x.len() != n {
-            return Err(DgameError::Length {
+            return Err(BuildError::Length {
                 matrix: MatrixName::new(MatrixKind::X0),
                 expected: n,
                 found: x.len(),
-            });
+            }
+            .into());
         }
         let p = self.cost_to_go(i, k);
         for c in 0..n {

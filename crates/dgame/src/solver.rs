@@ -17,7 +17,7 @@ use crate::decouple::Block;
 use crate::engine::{self, Decoupled, Recursion};
 
 use crate::equilibrium::Equilibrium;
-use crate::error::{DgameError, MatrixKind, MatrixName};
+use crate::error::{BuildError, MatrixKind, MatrixName, SolveError};
 use crate::feedback::certify_feedback;
 use crate::game::Game;
 use crate::information::InformationStructure;
@@ -54,12 +54,12 @@ enum Engine {
 /// [`Solver::reference_mut`], [`Solver::clear_references`] or [`Solver::game_mut`] marks the
 /// feedforward stale: until [`Solver::update_feedforward`] (cheap) or [`Solver::solve`] runs,
 /// [`Solver::solution`], [`Solver::equilibrium`], [`Solver::first_stage_input`] and
-/// [`Solver::certificate`] fail with [`DgameError::FeedforwardStale`] instead of returning a control
+/// [`Solver::certificate`] fail with [`SolveError::FeedforwardStale`] instead of returning a control
 /// computed for the old references. [`Solver::first_stage_gain`] stays available (H\[0\] does not
 /// depend on the references).
 ///
 /// ```
-/// use dgame::{DgameError, Game, Player, Solver, SolverSettings};
+/// use dgame::{DgameError, Game, Player, SolveError, Solver, SolverSettings};
 /// use dgame::faer::{Col, Mat};
 /// let a = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else if j == i + 1 { 0.1 } else { 0.0 });
 /// let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 0.1 } else { 0.0 });
@@ -78,7 +78,7 @@ enum Engine {
 /// solver.first_stage_input(&[1.0, 0.0], &mut u)?;
 /// // A receding-horizon step: new references, then the cheap feedforward update.
 /// solver.reference_mut(0)?.fill(0.5);
-/// assert_eq!(solver.first_stage_input(&[1.0, 0.0], &mut u), Err(DgameError::FeedforwardStale));
+/// assert_eq!(solver.first_stage_input(&[1.0, 0.0], &mut u), Err(SolveError::FeedforwardStale));
 /// solver.update_feedforward()?;
 /// solver.first_stage_input(&[1.0, 0.0], &mut u)?;
 /// # Ok::<(), DgameError>(())
@@ -111,7 +111,7 @@ impl core::fmt::Debug for Solver {
 impl Solver {
     /// Validates `settings`, checks the size limits ([`crate::limits`]) and allocates every buffer
     /// for `game` and `settings.equilibrium`.
-    pub fn new(game: Game, settings: SolverSettings) -> Result<Solver, DgameError> {
+    pub fn new(game: Game, settings: SolverSettings) -> Result<Solver, BuildError> {
         settings.validate()?;
         let (n, mt) = (game.state_dim(), game.total_inputs());
         // `Game::new` checked the sizes without psi; psi adds (N+1) n^2 values.
@@ -128,7 +128,7 @@ impl Solver {
         let sol = Solution::zeros(&game, settings.equilibrium, settings.compute_psi);
         let eq = Equilibrium::zeros(&game);
         let decoupled = if settings.decouple {
-            Decoupled::new(&game, &settings)?
+            Decoupled::new(&game, &settings)
         } else {
             None
         };
@@ -167,7 +167,7 @@ impl Solver {
     /// # Errors
     /// None in practice: `self` passed the same checks in [`Solver::new`]. The `Result` keeps the
     /// constructor's checks honest instead of assuming them.
-    pub fn try_clone(&self) -> Result<Solver, DgameError> {
+    pub fn try_clone(&self) -> Result<Solver, BuildError> {
         let mut s = Solver::new(self.game.clone(), self.settings)?;
         s.sol.copy_from(&self.sol);
         s.eq.copy_from(&self.eq);
@@ -190,7 +190,7 @@ impl Solver {
     /// game unsolved: call [`Solver::solve`] before asking for a control.
     ///
     /// # Errors
-    /// As [`Game::set_stage_dynamics`]; also [`DgameError::StageUpdate`] when this solver split the
+    /// As [`Game::set_stage_dynamics`]; also [`BuildError::StageUpdate`] when this solver split the
     /// game into independent blocks (their structure came from the data it was built with: build
     /// the solver with `decouple = false` to change the dynamics).
     pub fn set_stage_dynamics(
@@ -199,9 +199,9 @@ impl Solver {
         a: MatRef<'_, f64>,
         b: MatRef<'_, f64>,
         c: Option<faer::ColRef<'_, f64>>,
-    ) -> Result<(), DgameError> {
+    ) -> Result<(), BuildError> {
         if self.blocks.len() > 1 {
-            return Err(DgameError::StageUpdate {
+            return Err(BuildError::StageUpdate {
                 stage: k,
                 reason: "the solver split the game into independent blocks (build it with decouple = false)",
             });
@@ -214,7 +214,7 @@ impl Solver {
     /// Writable references of player i (n x (N+1), column k = r_i\[k\]; see [`Game::reference_mut`]).
     /// Marks the feedforward stale; allocation-free. The values are checked (finite) by the next
     /// [`Solver::update_feedforward`] or [`Solver::solve`].
-    pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, DgameError> {
+    pub fn reference_mut(&mut self, i: usize) -> Result<MatMut<'_, f64>, BuildError> {
         self.mark_stale();
         self.game.reference_mut(i)
     }
@@ -236,18 +236,18 @@ impl Solver {
     pub fn equilibrium_kind(&self) -> InformationStructure {
         self.settings.equilibrium
     }
-    /// The last solution: [`DgameError::NotSolved`] before a successful [`Solver::solve`],
-    /// [`DgameError::FeedforwardStale`] after a reference change not yet followed by
+    /// The last solution: [`SolveError::NotSolved`] before a successful [`Solver::solve`],
+    /// [`SolveError::FeedforwardStale`] after a reference change not yet followed by
     /// [`Solver::update_feedforward`] or [`Solver::solve`].
-    pub fn solution(&self) -> Result<&Solution, DgameError> {
+    pub fn solution(&self) -> Result<&Solution, SolveError> {
         self.check_current()?;
         Ok(&self.sol)
     }
-    fn check_current(&self) -> Result<(), DgameError> {
+    fn check_current(&self) -> Result<(), SolveError> {
         match self.state {
             State::Solved => Ok(()),
-            State::Unsolved => Err(DgameError::NotSolved),
-            State::FeedforwardStale => Err(DgameError::FeedforwardStale),
+            State::Unsolved => Err(SolveError::NotSolved),
+            State::FeedforwardStale => Err(SolveError::FeedforwardStale),
         }
     }
     /// The independent sub-games this solver solves one by one: the exact decoupling of the game
@@ -266,10 +266,10 @@ impl Solver {
     /// then P_i\[k\] = Q_i + A^T P_i\[k+1\] Phi\[k\] and
     /// alpha_i\[k\] = A^T (P_i\[k+1\] d\[k\] + alpha_i\[k+1\]) - Q_i r_i\[k\]. Feedback: the value
     /// recursion of [`crate::feedback`], from P_i\[N\] = S_i, p_i\[N\] = S_i r_i\[N\].
-    /// Allocation-free. Fails with [`DgameError::SingularStage`] naming the first (largest) stage k
-    /// whose system is singular or ill-conditioned, with [`DgameError::NonFiniteSolution`] on
-    /// overflow and with [`DgameError::NonFinite`] for a non-finite reference.
-    pub fn solve(&mut self) -> Result<&Solution, DgameError> {
+    /// Allocation-free. Fails with [`SolveError::SingularStage`] naming the first (largest) stage k
+    /// whose system is singular or ill-conditioned, with [`SolveError::NonFiniteSolution`] on
+    /// overflow and with [`BuildError::NonFinite`] for a non-finite reference.
+    pub fn solve(&mut self) -> Result<&Solution, SolveError> {
         self.state = State::Unsolved;
         self.game.check_references()?;
         match &mut self.engine {
@@ -284,12 +284,12 @@ impl Solver {
     /// factored stage systems and P_i\[k\] of the last [`Solver::solve`] (the gains do not depend
     /// on the references). Open-loop: h\[k\], d\[k\], alpha_i\[k\], about 6 P n^2 flops per stage.
     /// Feedback: k_i\[k\], d\[k\], p_i\[k\] and const_i\[k\] (formulas at
-    /// [`crate::feedback`]), about P (6 n^2 + 2 n M) + 4 n M flops per stage. Allocation-free. Clears the stale mark; fails with [`DgameError::NotSolved`] before a
-    /// successful solve, with [`DgameError::NonFinite`] on a non-finite reference and with
-    /// [`DgameError::NonFiniteSolution`] on overflow (the feedforward then stays stale).
-    pub fn update_feedforward(&mut self) -> Result<&Solution, DgameError> {
+    /// [`crate::feedback`]), about P (6 n^2 + 2 n M) + 4 n M flops per stage. Allocation-free. Clears the stale mark; fails with [`SolveError::NotSolved`] before a
+    /// successful solve, with [`BuildError::NonFinite`] on a non-finite reference and with
+    /// [`SolveError::NonFiniteSolution`] on overflow (the feedforward then stays stale).
+    pub fn update_feedforward(&mut self) -> Result<&Solution, SolveError> {
         if self.state == State::Unsolved {
-            return Err(DgameError::NotSolved);
+            return Err(SolveError::NotSolved);
         }
         self.state = State::FeedforwardStale;
         self.game.check_references()?;
@@ -308,7 +308,7 @@ impl Solver {
     /// The best-response certificate of the last solution (allocates; a diagnostic). Open-loop:
     /// of the equilibrium from `x0` ([`crate::certificate`]). Feedback: of the laws at every stage
     /// and state ([`certify_feedback`]; `x0` is checked for its length only).
-    pub fn certificate(&mut self, x0: &[f64]) -> Result<Certificate, DgameError> {
+    pub fn certificate(&mut self, x0: &[f64]) -> Result<Certificate, SolveError> {
         match self.settings.equilibrium {
             InformationStructure::OpenLoop => {
                 self.equilibrium(x0)?;
@@ -326,17 +326,17 @@ impl Solver {
     /// receding-horizon law is u\[0\] = -H\[0\] x0 - h\[0\]. H\[0\] does not depend on x0, the drift or
     /// the references, so it stays valid while the feedforward is stale, and for a time-invariant
     /// game it can be computed once.
-    pub fn first_stage_gain(&self) -> Result<MatRef<'_, f64>, DgameError> {
+    pub fn first_stage_gain(&self) -> Result<MatRef<'_, f64>, SolveError> {
         if self.state == State::Unsolved {
-            return Err(DgameError::NotSolved);
+            return Err(SolveError::NotSolved);
         }
         Ok(self.sol.gain_stacked(0))
     }
 
     /// Writes the first-stage equilibrium input u\[0\] = -H\[0\] x0 - h\[0\] (stacked, sum m_i) into `u`.
-    /// Allocation-free; O(n sum m_i). Fails with [`DgameError::FeedforwardStale`] after a reference
+    /// Allocation-free; O(n sum m_i). Fails with [`SolveError::FeedforwardStale`] after a reference
     /// change not yet followed by [`Solver::update_feedforward`] or [`Solver::solve`].
-    pub fn first_stage_input(&self, x0: &[f64], u: &mut [f64]) -> Result<(), DgameError> {
+    pub fn first_stage_input(&self, x0: &[f64], u: &mut [f64]) -> Result<(), SolveError> {
         self.check_current()?;
         let (n, mt) = (self.game.state_dim(), self.game.total_inputs());
         check_len(MatrixKind::X0, n, x0.len())?;
@@ -354,10 +354,10 @@ impl Solver {
 
     /// The equilibrium for initial state `x0`: x\[k+1\] = A x\[k\] + B u\[k\] + c\[k\] with
     /// u\[k\] = -H\[k\] x\[k\] - h\[k\], and every player's cost Gamma_i. Allocation-free.
-    /// Fails with [`DgameError::NonFiniteEquilibrium`] (the first non-finite state, input or cost,
+    /// Fails with [`SolveError::NonFiniteEquilibrium`] (the first non-finite state, input or cost,
     /// with its stage) when the values overflow f64, e.g. for x0 = 1e308, and with
-    /// [`DgameError::FeedforwardStale`] as [`Solver::first_stage_input`] does.
-    pub fn equilibrium(&mut self, x0: &[f64]) -> Result<&Equilibrium, DgameError> {
+    /// [`SolveError::FeedforwardStale`] as [`Solver::first_stage_input`] does.
+    pub fn equilibrium(&mut self, x0: &[f64]) -> Result<&Equilibrium, SolveError> {
         self.check_current()?;
         check_len(MatrixKind::X0, self.game.state_dim(), x0.len())?;
         self.eq.compute(
@@ -372,9 +372,9 @@ impl Solver {
     }
 }
 
-fn check_len(kind: MatrixKind, expected: usize, found: usize) -> Result<(), DgameError> {
+fn check_len(kind: MatrixKind, expected: usize, found: usize) -> Result<(), BuildError> {
     if found != expected {
-        return Err(DgameError::Length {
+        return Err(BuildError::Length {
             matrix: MatrixName::new(kind),
             expected,
             found,

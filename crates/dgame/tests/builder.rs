@@ -3,7 +3,7 @@
 
 mod common;
 
-use dgame::{DgameError, Game, GameSpec, MatrixKind, MatrixName, Player, StageData};
+use dgame::{BuildError, Game, GameSpec, MatrixKind, MatrixName, Player, StageData};
 use faer::{Col, Mat};
 
 fn eye(n: usize) -> Mat<f64> {
@@ -72,7 +72,7 @@ fn missing_fields_name_the_player_and_the_method() {
     let e = Game::builder(3).player(player(n, 1)).build().unwrap_err();
     assert_eq!(
         e,
-        DgameError::MissingData {
+        BuildError::MissingData {
             player: None,
             field: "A",
             method: "GameBuilder::dynamics"
@@ -109,7 +109,7 @@ fn missing_fields_name_the_player_and_the_method() {
             .unwrap_err();
         assert_eq!(
             e,
-            DgameError::MissingData {
+            BuildError::MissingData {
                 player: Some(1),
                 field,
                 method
@@ -125,7 +125,7 @@ fn missing_fields_name_the_player_and_the_method() {
         .unwrap_err();
     assert_eq!(
         e,
-        DgameError::PlayerIndex {
+        BuildError::PlayerIndex {
             player: 4,
             players: 1
         }
@@ -162,7 +162,7 @@ fn bad_shapes_name_the_player_and_the_field() {
     for (b, name, msg) in cases {
         let e = b.build().unwrap_err();
         match &e {
-            DgameError::Shape { matrix, .. } => assert_eq!(*matrix, name),
+            BuildError::Shape { matrix, .. } => assert_eq!(*matrix, name),
             other => panic!("expected Shape for {name}, got {other:?}"),
         }
         assert_eq!(e.to_string(), msg);
@@ -174,7 +174,7 @@ fn bad_shapes_name_the_player_and_the_field() {
         .unwrap_err();
     assert_eq!(
         e,
-        DgameError::StageCount {
+        BuildError::StageCount {
             matrix: MatrixName::new(MatrixKind::Reference).player(1),
             expected: 6,
             found: 5

@@ -8,7 +8,7 @@ use common::{kkt_solve, random_game, rel_err, uniform};
 use dgame::faer::linalg::solvers::Solve;
 use dgame::faer::{Mat, MatRef};
 use dgame::{
-    CoalitionError, DgameError, Game, Partition, Solver, SolverSettings, StageData, coalition_game,
+    BuildError, CoalitionError, Game, Partition, Solver, SolverSettings, StageData, coalition_game,
 };
 
 fn solved(game: Game) -> Solver {
@@ -374,6 +374,6 @@ fn different_references_are_refused_naming_the_coalition_and_players() {
     g4.reference_mut(1).unwrap()[(2, 3)] = f64::NAN;
     assert!(matches!(
         coalition_game(&g4, &[vec![0], vec![1], vec![2]]).unwrap_err(),
-        CoalitionError::Game(DgameError::NonFinite { .. })
+        CoalitionError::Game(BuildError::NonFinite { .. })
     ));
 }

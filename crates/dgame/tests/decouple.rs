@@ -6,7 +6,7 @@
 mod common;
 
 use common::{Opts, planted, rng};
-use dgame::{DgameError, Game, GameSpec, Solver, SolverSettings, StageData, decoupled_blocks};
+use dgame::{Game, GameSpec, SolveError, Solver, SolverSettings, StageData, decoupled_blocks};
 use faer::{Mat, MatRef};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
@@ -198,9 +198,9 @@ fn new_references_give_the_same_feedforward_as_the_dense_game() {
     assert_same(&mut dec, &mut dense, &p.x0, 1e-10, "references cleared");
 }
 
-fn singular_error(e: DgameError) -> (usize, Vec<usize>, f64, f64) {
+fn singular_error(e: SolveError) -> (usize, Vec<usize>, f64, f64) {
     match e {
-        DgameError::SingularStage {
+        SolveError::SingularStage {
             stage,
             players,
             pivot_ratio,

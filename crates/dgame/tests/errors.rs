@@ -4,7 +4,8 @@ mod common;
 
 use common::random_game;
 use dgame::{
-    DgameError, Game, MatrixKind, MatrixName, Player, Players, Solver, SolverSettings, StageData,
+    BuildError, DgameError, Game, MatrixKind, MatrixName, Player, Players, SolveError, Solver,
+    SolverSettings, StageData,
 };
 use faer::Mat;
 
@@ -33,7 +34,7 @@ fn singular_stage_system_gives_existence_error() {
     // G_1 = G_2 = 1 are invertible, but G_1 - E_1 G_2^{-1} E_2 = 0.
     let mut solver = Solver::new(coupled_scalar_game(0.0, 5), SolverSettings::default()).unwrap();
     match solver.solve() {
-        Err(DgameError::SingularStage {
+        Err(SolveError::SingularStage {
             stage,
             players,
             pivot_ratio,
@@ -45,10 +46,10 @@ fn singular_stage_system_gives_existence_error() {
         }
         other => panic!("expected SingularStage, got {other:?}"),
     }
-    assert_eq!(solver.solution().unwrap_err(), DgameError::NotSolved);
+    assert_eq!(solver.solution().unwrap_err(), SolveError::NotSolved);
     assert_eq!(
         solver.equilibrium(&[1.0]).unwrap_err(),
-        DgameError::NotSolved
+        SolveError::NotSolved
     );
 }
 
@@ -57,7 +58,7 @@ fn ill_conditioned_stage_system_gives_existence_error() {
     // Pivots pass (ratio ~2e-13) but the condition estimate (~1e13) exceeds the default 1e12.
     let mut solver = Solver::new(coupled_scalar_game(1e-13, 3), SolverSettings::default()).unwrap();
     match solver.solve() {
-        Err(DgameError::SingularStage {
+        Err(SolveError::SingularStage {
             stage,
             players,
             pivot_ratio,
@@ -98,7 +99,7 @@ fn wrong_shapes_name_the_matrix() {
     let e = Game::new(spec).unwrap_err();
     assert_eq!(
         e,
-        DgameError::Shape {
+        BuildError::Shape {
             matrix: MatrixName::new(MatrixKind::B).player(1),
             expected_rows: 4,
             expected_cols: 3,
@@ -125,7 +126,7 @@ fn wrong_shapes_name_the_matrix() {
     }
     assert!(matches!(
         Game::new(spec).unwrap_err(),
-        DgameError::StageCount {
+        BuildError::StageCount {
             expected: 5,
             found: 4,
             ..
@@ -135,34 +136,34 @@ fn wrong_shapes_name_the_matrix() {
     spec.r[0][0] = None;
     assert_eq!(
         Game::new(spec).unwrap_err(),
-        DgameError::MissingOwnWeight { player: 0 }
+        BuildError::MissingOwnWeight { player: 0 }
     );
     let mut spec = rg.spec.clone();
     spec.s[1][(0, 1)] += 1.0;
     assert!(matches!(
         Game::new(spec).unwrap_err(),
-        DgameError::NotSymmetric { .. }
+        BuildError::NotSymmetric { .. }
     ));
     let mut spec = rg.spec.clone();
     spec.s[0][(2, 2)] = f64::NAN;
     assert!(matches!(
         Game::new(spec).unwrap_err(),
-        DgameError::NonFinite { row: 2, col: 2, .. }
+        BuildError::NonFinite { row: 2, col: 2, .. }
     ));
     let mut spec = rg.spec.clone();
     spec.q.pop();
     assert!(matches!(
         Game::new(spec).unwrap_err(),
-        DgameError::PlayerCount { what: "Q", .. }
+        BuildError::PlayerCount { what: "Q", .. }
     ));
     let mut spec = rg.spec.clone();
     spec.horizon = 0;
-    assert_eq!(Game::new(spec).unwrap_err(), DgameError::ZeroHorizon);
+    assert_eq!(Game::new(spec).unwrap_err(), BuildError::ZeroHorizon);
     let mut spec = rg.spec.clone();
     spec.references[0] = Some(StageData::Varying(vec![faer::Col::zeros(4); 5]));
     assert!(matches!(
         Game::new(spec).unwrap_err(),
-        DgameError::StageCount {
+        BuildError::StageCount {
             expected: 6,
             found: 5,
             ..
@@ -173,20 +174,28 @@ fn wrong_shapes_name_the_matrix() {
     solver.solve().unwrap();
     assert!(matches!(
         solver.equilibrium(&[0.0; 3]),
-        Err(DgameError::Length {
+        Err(SolveError::Input(BuildError::Length {
             expected: 4,
             found: 3,
             ..
-        })
+        }))
+    ));
+    // A solve-phase call's bad input prints as the build-phase check it failed, and the umbrella
+    // type keeps the phase.
+    let e = solver.equilibrium(&[0.0; 3]).unwrap_err();
+    assert_eq!(e.to_string(), "x0 has length 3, expected 4");
+    assert!(matches!(
+        DgameError::from(e),
+        DgameError::Solve(SolveError::Input(BuildError::Length { .. }))
     ));
     let mut u = [0.0; 4];
     assert!(matches!(
         solver.first_stage_input(&[0.0; 4], &mut u),
-        Err(DgameError::Length { expected: 5, .. })
+        Err(SolveError::Input(BuildError::Length { expected: 5, .. }))
     ));
     assert!(matches!(
         solver.game_mut().reference_mut(2),
-        Err(DgameError::PlayerIndex {
+        Err(BuildError::PlayerIndex {
             player: 2,
             players: 2
         })
@@ -203,7 +212,7 @@ fn invalid_settings_are_rejected() {
     ] {
         assert!(matches!(
             Solver::new(g.clone(), s),
-            Err(DgameError::InvalidSetting { .. })
+            Err(BuildError::InvalidSetting { .. })
         ));
     }
 }

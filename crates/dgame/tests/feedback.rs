@@ -14,8 +14,8 @@ use dgame::faer::{Col, Mat, MatRef};
 #[cfg(feature = "serde")]
 use dgame::feedback::{FeedbackFile, StationaryFile};
 use dgame::{
-    DgameError, FeedbackCertificate, Game, GameSpec, Player, Players, Solver, SolverSettings,
-    StageData, certify_stationary, stationary_feedback_nash,
+    BuildError, FeedbackCertificate, Game, GameSpec, Player, Players, SolveError, Solver,
+    SolverSettings, StageData, certify_stationary, stationary_feedback_nash,
 };
 use faer::linalg::solvers::Solve;
 
@@ -528,7 +528,7 @@ fn singular_stage_system_names_the_stage() {
     // K[N-1] = [[eps + 1, 1], [1, 1 + eps]] is singular for eps = 0.
     let mut s = Solver::new(coupled_scalar_game(0.0, 5), SolverSettings::feedback()).unwrap();
     match s.solve() {
-        Err(DgameError::SingularStage {
+        Err(SolveError::SingularStage {
             stage,
             players,
             pivot_ratio,
@@ -540,8 +540,8 @@ fn singular_stage_system_names_the_stage() {
         }
         other => panic!("expected SingularStage, got {other:?}"),
     }
-    assert_eq!(s.solution().unwrap_err(), DgameError::NotSolved);
-    assert_eq!(s.equilibrium(&[1.0]).unwrap_err(), DgameError::NotSolved);
+    assert_eq!(s.solution().unwrap_err(), SolveError::NotSolved);
+    assert_eq!(s.equilibrium(&[1.0]).unwrap_err(), SolveError::NotSolved);
     // A player without influence (B_1 = 0) whose R_11[2] = 0: only stage 2's system is singular.
     let r11: Vec<Mat<f64>> = (0..6)
         .map(|k| scalar(if k == 2 { 0.0 } else { 1.0 }))
@@ -566,7 +566,7 @@ fn singular_stage_system_names_the_stage() {
     let e = s.solve().unwrap_err();
     println!("{e}");
     match e {
-        DgameError::SingularStage { stage, players, .. } => {
+        SolveError::SingularStage { stage, players, .. } => {
             // The stage is named exactly; an exactly zero pivot column makes faer's LU produce NaN
             // further down, so the kernel (crate::stage) names every player instead of player 1.
             assert_eq!(stage, 2);
@@ -578,7 +578,7 @@ fn singular_stage_system_names_the_stage() {
     let e = stationary_feedback_nash(&coupled_scalar_game(0.0, 5), SolverSettings::feedback())
         .unwrap_err();
     assert!(
-        matches!(e, DgameError::SingularIteration { iteration: 0, .. }),
+        matches!(e, SolveError::SingularIteration { iteration: 0, .. }),
         "{e:?}"
     );
 }
@@ -590,7 +590,7 @@ fn stationary_errors() {
     let e = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     println!("{e}");
     match e {
-        DgameError::NotConverged {
+        SolveError::NotConverged {
             residual,
             iterations,
             ..
@@ -604,7 +604,7 @@ fn stationary_errors() {
     let e = stationary_feedback_nash(&good, SolverSettings::feedback().with_max_iterations(1))
         .unwrap_err();
     assert!(
-        matches!(e, DgameError::NotConverged { iterations: 1, residual, .. } if residual > 1e-12),
+        matches!(e, SolveError::NotConverged { iterations: 1, residual, .. } if residual > 1e-12),
         "{e:?}"
     );
     // Converges, but an unweighted unstable mode stays: A = diag(0.5, 1.5), B = e_1, Q = S = e_1 e_1^T.
@@ -633,7 +633,7 @@ fn stationary_errors() {
         .unwrap();
     let e = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap_err();
     match e {
-        DgameError::UnstableClosedLoop { spectral_radius } => {
+        SolveError::UnstableClosedLoop { spectral_radius } => {
             assert!((spectral_radius - 1.5).abs() < 1e-12, "{spectral_radius}")
         }
         other => panic!("expected UnstableClosedLoop, got {other:?}"),
@@ -642,11 +642,11 @@ fn stationary_errors() {
     let tv = Game::new(random_game(52, 4, &[1, 2], 10, true, false).spec).unwrap();
     assert_eq!(
         stationary_feedback_nash(&tv, SolverSettings::feedback()).unwrap_err(),
-        DgameError::NotTimeInvariant
+        SolveError::NotTimeInvariant
     );
     // Settings are validated and name the field.
     match SolverSettings::feedback().with_tolerance(0.0).validate() {
-        Err(DgameError::InvalidSetting {
+        Err(BuildError::InvalidSetting {
             field: "tolerance", ..
         }) => {}
         other => panic!("{other:?}"),
@@ -655,7 +655,7 @@ fn stationary_errors() {
         good,
         SolverSettings::feedback().with_rcond_tolerance(f64::NAN),
     ) {
-        Err(DgameError::InvalidSetting {
+        Err(BuildError::InvalidSetting {
             field: "rcond_tolerance",
             ..
         }) => {}
@@ -714,7 +714,7 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     println!("{text} ({took:.3} s)");
     assert_eq!(
         e,
-        DgameError::TooMuchWork {
+        SolveError::TooMuchWork {
             what: "stationary feedback iteration",
             n: 2,
             m_total: 160,
@@ -742,14 +742,14 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     let e = stationary_feedback_nash(&game, SolverSettings::feedback().with_max_iterations(20))
         .unwrap_err();
     assert!(
-        matches!(e, DgameError::NotConverged { iterations: 20, .. }),
+        matches!(e, SolveError::NotConverged { iterations: 20, .. }),
         "{e:?}"
     );
     // The certificate is bounded the same way, before it looks at the equilibrium it is given.
     let small = Game::new(random_game(51, 4, &[1, 2], 10, false, false).spec).unwrap();
     let st = stationary_feedback_nash(&small, SolverSettings::feedback()).unwrap();
     match certify_stationary(&game, &st, SolverSettings::feedback()) {
-        Err(DgameError::TooMuchWork {
+        Err(SolveError::TooMuchWork {
             what: "stationary feedback certificate",
             iterations: 100_000,
             flops,
@@ -758,7 +758,7 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
         other => panic!("expected TooMuchWork, got {other:?}"),
     }
     // A game whose one iteration is over the limit: no iteration count fits.
-    let e = DgameError::TooMuchWork {
+    let e = SolveError::TooMuchWork {
         what: "stationary feedback iteration",
         n: 4096,
         m_total: 4096,
@@ -782,10 +782,10 @@ fn stationary_work_is_bounded_before_the_first_iteration() {
     assert!(
         matches!(
             e,
-            DgameError::InvalidSetting {
+            SolveError::Input(BuildError::InvalidSetting {
                 field: "max_iterations",
                 ..
-            }
+            })
         ) && e
             .to_string()
             .contains("100000000 (dgame::feedback::MAX_ITERATIONS)"),
@@ -884,11 +884,11 @@ fn try_clone_and_first_stage_law() {
     }
     assert!(matches!(
         fb.first_stage_input(&rg.x0[..4], &mut u1),
-        Err(DgameError::Length {
+        Err(SolveError::Input(BuildError::Length {
             expected: 5,
             found: 4,
             ..
-        })
+        }))
     ));
 }
 
@@ -1001,24 +1001,24 @@ fn update_feedforward_equals_a_fresh_solve() {
         let rg = random_game(seed, 7, &m, 15, tv, affine);
         let settings = SolverSettings::feedback().with_decouple(decouple);
         let mut s = Solver::new(Game::new(rg.spec).unwrap(), settings).unwrap();
-        assert_eq!(s.update_feedforward().unwrap_err(), DgameError::NotSolved);
+        assert_eq!(s.update_feedforward().unwrap_err(), SolveError::NotSolved);
         s.solve().unwrap();
         let k0 = s.first_stage_gain().unwrap().to_owned();
         perturb_references(&mut s, seed + 100);
         // Stale: the feedforward-dependent accessors refuse, the gain stays available.
-        assert_eq!(s.solution().unwrap_err(), DgameError::FeedforwardStale);
+        assert_eq!(s.solution().unwrap_err(), SolveError::FeedforwardStale);
         assert_eq!(
             s.equilibrium(&rg.x0).unwrap_err(),
-            DgameError::FeedforwardStale
+            SolveError::FeedforwardStale
         );
         let mut u = vec![0.0; m.iter().sum()];
         assert_eq!(
             s.first_stage_input(&rg.x0, &mut u).unwrap_err(),
-            DgameError::FeedforwardStale
+            SolveError::FeedforwardStale
         );
         assert_eq!(
             fb_certificate(&mut s).unwrap_err(),
-            DgameError::FeedforwardStale
+            SolveError::FeedforwardStale
         );
         assert_eq!(rel(s.first_stage_gain().unwrap(), k0.as_ref()), 0.0);
         s.update_feedforward().unwrap();
@@ -1051,9 +1051,9 @@ fn update_feedforward_equals_a_fresh_solve() {
         s.reference_mut(0).unwrap()[(0, 3)] = f64::NAN;
         assert!(matches!(
             s.update_feedforward(),
-            Err(DgameError::NonFinite { .. })
+            Err(SolveError::Input(BuildError::NonFinite { .. }))
         ));
-        assert_eq!(s.solution().unwrap_err(), DgameError::FeedforwardStale);
+        assert_eq!(s.solution().unwrap_err(), SolveError::FeedforwardStale);
     }
 }
 
@@ -1341,7 +1341,7 @@ fn lyapunov_iterations_hand_an_unstable_start_to_the_fixed_point_iteration() {
 }
 
 /// The feedback certificate of a feedback solver (its x0 argument is checked for length only).
-fn fb_certificate(s: &mut Solver) -> Result<FeedbackCertificate, DgameError> {
+fn fb_certificate(s: &mut Solver) -> Result<FeedbackCertificate, SolveError> {
     let x0 = vec![0.0; s.game().state_dim()];
     s.certificate(&x0)
         .map(|c| c.into_feedback().expect("a feedback solver's certificate"))
@@ -1410,14 +1410,14 @@ fn each_kind_names_itself_and_refuses_the_others_quantities() {
     assert!(so.value_constant(1, 0).is_none() && sf.value_constant(1, 0).is_some());
     let e = so.value(0, 0, &rg.x0).unwrap_err();
     assert!(
-        matches!(e, DgameError::WrongEquilibrium { .. })
+        matches!(e, SolveError::WrongEquilibrium { .. })
             && e.to_string()
                 == "value functions exist for the feedback equilibrium only; this solution is open-loop",
         "{e}"
     );
     assert!(matches!(
         dgame::certify_feedback(&game, so),
-        Err(DgameError::WrongEquilibrium { .. })
+        Err(SolveError::WrongEquilibrium { .. })
     ));
     let c = ol.certificate(&rg.x0).unwrap();
     assert_eq!(c.equilibrium(), dgame::InformationStructure::OpenLoop);
@@ -1426,7 +1426,7 @@ fn each_kind_names_itself_and_refuses_the_others_quantities() {
     assert!(
         matches!(
             e,
-            DgameError::InvalidSetting {
+            BuildError::InvalidSetting {
                 field: "compute_psi",
                 ..
             }

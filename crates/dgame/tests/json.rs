@@ -6,7 +6,7 @@ mod common;
 
 use common::{random_game, rel_err};
 use dgame::json::{GameFile, SolutionFile};
-use dgame::{DgameError, Game, Solver, SolverSettings};
+use dgame::{BuildError, Game, Solver, SolverSettings};
 
 const ISSUE_FORM: &str = r#"{
   "horizon": 3,
@@ -126,7 +126,7 @@ fn malformed_files_give_typed_errors() {
         .unwrap_err();
     assert!(matches!(
         e,
-        DgameError::Length {
+        BuildError::Length {
             expected: 2,
             found: 1,
             ..
@@ -137,7 +137,7 @@ fn malformed_files_give_typed_errors() {
         .unwrap()
         .to_game()
         .unwrap_err();
-    assert_eq!(e, DgameError::MissingOwnWeight { player: 0 });
+    assert_eq!(e, BuildError::MissingOwnWeight { player: 0 });
 }
 
 #[test]

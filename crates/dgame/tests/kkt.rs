@@ -108,7 +108,7 @@ fn certificate_rejects_a_nonconvex_player() {
     let mut solver = Solver::new(Game::new(rg.spec).unwrap(), SolverSettings::default()).unwrap();
     solver.solve().unwrap();
     match solver.certificate(&rg.x0) {
-        Err(dgame::DgameError::NotConvex { player: 0, .. }) => {}
+        Err(dgame::SolveError::NotConvex { player: 0, .. }) => {}
         other => panic!("expected NotConvex for player 0, got {other:?}"),
     }
 }

@@ -4,7 +4,10 @@
 use dgame::limits::{
     MAX_HORIZON, MAX_PLAYERS, MAX_STATE_DIM, MAX_STORED_VALUES, MAX_TOTAL_INPUTS, stored_values,
 };
-use dgame::{DgameError, EquilibriumQuantity, Game, GameSpec, Num, Player, Solver, SolverSettings};
+use dgame::{
+    BuildError, EquilibriumQuantity, Game, GameSpec, Num, Player, SolveError, Solver,
+    SolverSettings,
+};
 use faer::Mat;
 
 fn scalar(v: f64) -> Mat<f64> {
@@ -30,9 +33,9 @@ fn one_player(horizon: usize, a: Mat<f64>, b: Mat<f64>, q: Mat<f64>, r: Mat<f64>
         .unwrap()
 }
 
-fn too_large(e: DgameError) -> (&'static str, usize, usize) {
+fn too_large(e: BuildError) -> (&'static str, usize, usize) {
     match e {
-        DgameError::TooLarge {
+        BuildError::TooLarge {
             what, value, limit, ..
         } => (what, value, limit),
         other => panic!("expected TooLarge, got {other:?}"),
@@ -128,7 +131,7 @@ fn stored_values_limit() {
         scalar(1.0),
     );
     match Game::new(spec).unwrap_err() {
-        e @ DgameError::TooManyValues {
+        e @ BuildError::TooManyValues {
             values: Some(v),
             limit,
             horizon: 100_000,
@@ -164,7 +167,7 @@ fn psi_counts_towards_the_limit_in_solver_new() {
     let settings = SolverSettings::default().with_compute_psi(true);
     assert!(matches!(
         Solver::new(game, settings).unwrap_err(),
-        DgameError::TooManyValues { .. }
+        BuildError::TooManyValues { .. }
     ));
 }
 
@@ -188,7 +191,7 @@ fn huge_x0_gives_a_non_finite_equilibrium_error_with_the_stage() {
     solver.solve().unwrap();
     // x0 = 1e200: every state and input is finite, the cost 1/2 x0^2 overflows at stage 0.
     match solver.equilibrium(&[1e200]).unwrap_err() {
-        e @ DgameError::NonFiniteEquilibrium {
+        e @ SolveError::NonFiniteEquilibrium {
             quantity: EquilibriumQuantity::Cost { player: 0 },
             stage: 0,
             ..
@@ -201,7 +204,7 @@ fn huge_x0_gives_a_non_finite_equilibrium_error_with_the_stage() {
     // x0 = f64::MAX: the input u[0] = -H x0 overflows... or the state x[1] does; either way the
     // first non-finite value is named with its stage 0 or 1, never later.
     match solver.equilibrium(&[f64::MAX]).unwrap_err() {
-        DgameError::NonFiniteEquilibrium { stage, value, .. } => {
+        SolveError::NonFiniteEquilibrium { stage, value, .. } => {
             assert!(stage <= 1 && !value.is_finite(), "{stage} {value}");
         }
         other => panic!("expected NonFiniteEquilibrium, got {other:?}"),
@@ -226,15 +229,15 @@ fn unstable_long_horizon_is_a_non_finite_solution_error() {
         let settings = SolverSettings::default().with_decouple(decouple);
         let mut solver = Solver::new(game, settings).unwrap();
         match solver.solve() {
-            Err(e @ DgameError::NonFiniteSolution { stage: 89, .. }) => {
+            Err(e @ SolveError::NonFiniteSolution { stage: 89, .. }) => {
                 assert!(e.to_string().contains("gains [H | h] at stage 89"), "{e}");
             }
             other => panic!("expected NonFiniteSolution at stage 89, got {other:?}"),
         }
-        assert_eq!(solver.solution().unwrap_err(), DgameError::NotSolved);
+        assert_eq!(solver.solution().unwrap_err(), SolveError::NotSolved);
         assert_eq!(
             solver.equilibrium(&[0.0; 4]).unwrap_err(),
-            DgameError::NotSolved
+            SolveError::NotSolved
         );
     }
     // The unscaled game over the same horizon is fine.

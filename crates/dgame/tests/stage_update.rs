@@ -5,7 +5,7 @@
 mod common;
 
 use common::{kkt_solve, random_game, rel_err};
-use dgame::{DgameError, Game, Solver, SolverSettings};
+use dgame::{BuildError, Game, SolveError, Solver, SolverSettings};
 use faer::Mat;
 
 fn dense() -> SolverSettings {
@@ -52,7 +52,7 @@ fn replaced_stages_equal_the_game_built_with_them() {
     }
     assert_eq!(
         solver.first_stage_gain().unwrap_err(),
-        DgameError::NotSolved,
+        SolveError::NotSolved,
         "a changed game must be solved again"
     );
     solver.solve().unwrap();
@@ -85,8 +85,8 @@ fn refusals_are_named_and_change_nothing() {
     let a = tv.spec.a.at(0).clone();
     let b = stacked_b(&tv.spec, 0);
     let c = tv.spec.c.as_ref().unwrap().at(0).clone();
-    let reason = |e: DgameError| match e {
-        DgameError::StageUpdate { reason, .. } => reason,
+    let reason = |e: BuildError| match e {
+        BuildError::StageUpdate { reason, .. } => reason,
         e => panic!("not a StageUpdate: {e}"),
     };
     assert!(
@@ -106,7 +106,7 @@ fn refusals_are_named_and_change_nothing() {
     let bad = Mat::<f64>::zeros(4, 3);
     assert!(matches!(
         game.set_stage_dynamics(0, a.as_ref(), bad.as_ref(), Some(c.as_ref())),
-        Err(DgameError::Shape { .. })
+        Err(BuildError::Shape { .. })
     ));
     let mut nan = a.clone();
     nan[(1, 2)] = f64::NAN;

@@ -1,10 +1,10 @@
 //! A stale control is never returned: after a reference change the solution, the equilibrium, the
-//! first-stage input and the certificate are refused ([`DgameError::FeedforwardStale`]) until
+//! first-stage input and the certificate are refused ([`SolveError::FeedforwardStale`]) until
 //! `update_feedforward` or `solve` runs, and then they match a fresh solve with the new references.
 
 mod common;
 
-use dgame::{DgameError, Game, GameSpec, Solver, SolverSettings};
+use dgame::{BuildError, Game, GameSpec, SolveError, Solver, SolverSettings};
 
 /// A random affine game (drift, references for players 1 and 3) and its x0.
 fn game(seed: u64) -> (GameSpec, Vec<f64>) {
@@ -19,13 +19,13 @@ fn solved(spec: &GameSpec, decouple: bool) -> Solver {
     s
 }
 
-fn first_input(s: &Solver, x0: &[f64]) -> Result<Vec<f64>, DgameError> {
+fn first_input(s: &Solver, x0: &[f64]) -> Result<Vec<f64>, SolveError> {
     let mut u = vec![0.0; s.game().total_inputs()];
     s.first_stage_input(x0, &mut u).map(|()| u)
 }
 
 fn assert_stale(s: &mut Solver, x0: &[f64]) {
-    let stale = Err(DgameError::FeedforwardStale);
+    let stale = Err(SolveError::FeedforwardStale);
     assert_eq!(first_input(s, x0).map(|_| ()), stale);
     assert_eq!(s.solution().map(|_| ()), stale);
     assert_eq!(s.equilibrium(x0).map(|_| ()), stale);
@@ -104,14 +104,14 @@ fn a_failed_update_leaves_the_feedforward_stale() {
     s.reference_mut(0).unwrap()[(2, 4)] = f64::NAN;
     assert!(matches!(
         s.update_feedforward().unwrap_err(),
-        DgameError::NonFinite { .. }
+        SolveError::Input(BuildError::NonFinite { .. })
     ));
     assert_stale(&mut s, &x0);
     // A reference so large that h overflows f64.
     s.reference_mut(0).unwrap().fill(1e308);
     assert!(matches!(
         s.update_feedforward().unwrap_err(),
-        DgameError::NonFiniteSolution { .. }
+        SolveError::NonFiniteSolution { .. }
     ));
     assert_stale(&mut s, &x0);
     s.reference_mut(0).unwrap().fill(0.0);
@@ -124,7 +124,7 @@ fn before_any_solve_nothing_is_available() {
     let (spec, x0) = game(14);
     let mut s = Solver::new(Game::new(spec).unwrap(), SolverSettings::default()).unwrap();
     s.reference_mut(0).unwrap().fill(1.0);
-    let not = Err(DgameError::NotSolved);
+    let not = Err(SolveError::NotSolved);
     assert_eq!(s.update_feedforward().map(|_| ()), not);
     assert_eq!(first_input(&s, &x0).map(|_| ()), not);
     assert_eq!(s.first_stage_gain().map(|_| ()), not);

@@ -3,9 +3,9 @@
 
 mod common;
 
-use dgame::{DgameError, Game, Solver, SolverSettings};
+use dgame::{Game, SolveError, Solver, SolverSettings};
 
-fn first_input(s: &Solver, x0: &[f64]) -> Result<Vec<f64>, DgameError> {
+fn first_input(s: &Solver, x0: &[f64]) -> Result<Vec<f64>, SolveError> {
     let mut u = vec![0.0; s.game().total_inputs()];
     s.first_stage_input(x0, &mut u).map(|()| u)
 }
@@ -18,7 +18,7 @@ fn a_clone_of_a_solved_solver_needs_no_solve_and_matches_bit_for_bit() {
         let mut original = Solver::new(Game::new(rg.spec.clone()).unwrap(), settings).unwrap();
         assert_eq!(
             original.try_clone().unwrap().first_stage_gain().map(|_| ()),
-            Err(DgameError::NotSolved),
+            Err(SolveError::NotSolved),
             "an unsolved solver clones unsolved"
         );
         original.solve().unwrap();
@@ -42,7 +42,7 @@ fn a_clone_of_a_solved_solver_needs_no_solve_and_matches_bit_for_bit() {
         let mut stale_copy = original.try_clone().unwrap();
         assert_eq!(
             first_input(&stale_copy, &rg.x0),
-            Err(DgameError::FeedforwardStale)
+            Err(SolveError::FeedforwardStale)
         );
         stale_copy.update_feedforward().unwrap();
         original.update_feedforward().unwrap();

@@ -63,7 +63,7 @@
 
 pub use dgame;
 
-use dgame::{DgameError, Game, Solver, SolverSettings};
+use dgame::{BuildError, DgameError, Game, SolveError, Solver, SolverSettings};
 use faer::{Mat, MatRef};
 
 /// How the game is solved at each sample: the one type for this choice in the workspace (scenario
@@ -221,17 +221,32 @@ pub enum RhcError {
         /// Stage k of the horizon.
         stage: usize,
         /// The solver's error (part of the message, not a separate `source()`).
-        error: DgameError,
+        error: SolveError,
     },
-    /// Any other game-solver error (settings, a non-finite solution).
+    /// Any other game-solver error (settings, a non-finite solution), of either phase.
     #[error("game solver: {0}")]
     Game(DgameError),
+}
+
+impl From<SolveError> for RhcError {
+    fn from(e: SolveError) -> Self {
+        match e {
+            SolveError::SingularStage { stage, .. } => RhcError::NoNashSolution { stage, error: e },
+            other => RhcError::Game(DgameError::Solve(other)),
+        }
+    }
+}
+
+impl From<BuildError> for RhcError {
+    fn from(e: BuildError) -> Self {
+        RhcError::Game(DgameError::Build(e))
+    }
 }
 
 impl From<DgameError> for RhcError {
     fn from(e: DgameError) -> Self {
         match e {
-            DgameError::SingularStage { stage, .. } => RhcError::NoNashSolution { stage, error: e },
+            DgameError::Solve(e) => e.into(),
             other => RhcError::Game(other),
         }
     }

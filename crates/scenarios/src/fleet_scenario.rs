@@ -229,7 +229,7 @@ pub fn fleet_controller(
             }
             FleetControl::Ltv(Box::new(
                 LtvNash::new(schedule()?, c.mode == ControllerMode::Resolve)
-                    .map_err(|e| FleetRunError::Design(FleetDesignError::Game(e)))?,
+                    .map_err(|e| FleetRunError::Design(FleetDesignError::Game(e.into())))?,
             ))
         }
         (Adaptation::Fixed, ControllerKind::Lqr) => FleetControl::Feedback {

@@ -12,7 +12,7 @@
 
 use dgame::json::{CertificateJson, SolutionFile};
 use dgame::{
-    Block, DgameError, Equilibrium, FeedbackCertificate, Game, NashCertificate, Solution, Solver,
+    Block, Equilibrium, FeedbackCertificate, Game, NashCertificate, Solution, SolveError, Solver,
     SolverSettings, StationaryFeedback,
 };
 use std::fmt;
@@ -31,7 +31,7 @@ pub struct SolveReport<'a> {
     /// The equilibrium for the initial state.
     pub equilibrium: &'a Equilibrium,
     /// The Nash certificate, or why it is unavailable (e.g. a non-convex game).
-    pub certificate: &'a Result<NashCertificate, DgameError>,
+    pub certificate: &'a Result<NashCertificate, SolveError>,
     /// False when the initial state was not given and x0 = 0 was used (the text says so).
     pub x0_given: bool,
 }
@@ -169,7 +169,7 @@ fn median_seconds<E>(k: u64, mut solve: impl FnMut() -> Result<(), E>) -> Result
 /// Solves the game `k` times and returns the median wall time of one solve (s; gains and
 /// feedforward of the solver's equilibrium, [`dgame::Solver::solve`]; the median as
 /// [`median_seconds`]).
-pub fn median_solve_seconds(solver: &mut Solver, k: u64) -> Result<f64, DgameError> {
+pub fn median_solve_seconds(solver: &mut Solver, k: u64) -> Result<f64, SolveError> {
     median_seconds(k, || solver.solve().map(|_| ()))
 }
 
@@ -180,7 +180,7 @@ pub fn median_stationary_solve_seconds(
     game: &Game,
     settings: SolverSettings,
     k: u64,
-) -> Result<f64, DgameError> {
+) -> Result<f64, SolveError> {
     median_seconds(k, || {
         dgame::stationary_feedback_nash(game, settings).map(|_| ())
     })
@@ -282,7 +282,7 @@ pub fn open_loop_gap(c: &NashCertificate) -> f64 {
 }
 
 /// The verdict of an open-loop certificate (or of its error) at tolerance `tol`.
-pub fn open_loop_verdict(cert: &Result<NashCertificate, DgameError>, tol: f64) -> Verdict {
+pub fn open_loop_verdict(cert: &Result<NashCertificate, SolveError>, tol: f64) -> Verdict {
     Verdict::of(
         cert.as_ref().map(open_loop_gap).map_err(|e| e.to_string()),
         tol,
@@ -290,7 +290,7 @@ pub fn open_loop_verdict(cert: &Result<NashCertificate, DgameError>, tol: f64) -
 }
 
 /// The verdict of a feedback certificate (largest relative gain or feedforward gap).
-pub fn feedback_verdict(cert: Result<&FeedbackCertificate, &DgameError>, tol: f64) -> Verdict {
+pub fn feedback_verdict(cert: Result<&FeedbackCertificate, &SolveError>, tol: f64) -> Verdict {
     Verdict::of(
         cert.map(FeedbackCertificate::max_gap_rel)
             .map_err(|e| e.to_string()),
@@ -299,7 +299,7 @@ pub fn feedback_verdict(cert: Result<&FeedbackCertificate, &DgameError>, tol: f6
 }
 
 /// A feedback certificate's line of the text output (no newline).
-pub fn certificate_line(cert: Result<&FeedbackCertificate, &DgameError>) -> String {
+pub fn certificate_line(cert: Result<&FeedbackCertificate, &SolveError>) -> String {
     match cert {
         Ok(c) => format!(
             "certificate: largest relative gap of a player's best response to the others' laws: gain {:.3e}, feedforward {:.3e}",
@@ -317,7 +317,7 @@ pub fn open_loop_json(
     solver: &Solver,
     solution: &Solution,
     equilibrium: &Equilibrium,
-    certificate: &Result<NashCertificate, DgameError>,
+    certificate: &Result<NashCertificate, SolveError>,
     verdict: &Verdict,
     tol: f64,
     x0: &[f64],
@@ -359,7 +359,7 @@ pub fn open_loop_json(
 pub fn feedback_json(
     solution: &Solution,
     equilibrium: &Equilibrium,
-    certificate: Result<&FeedbackCertificate, &DgameError>,
+    certificate: Result<&FeedbackCertificate, &SolveError>,
     verdict: &Verdict,
     tol: f64,
     x0: &[f64],
@@ -387,7 +387,7 @@ pub fn feedback_json(
 /// `--repeat K` the `timing` object.
 pub fn stationary_json(
     st: &StationaryFeedback,
-    certificate: Result<&FeedbackCertificate, &DgameError>,
+    certificate: Result<&FeedbackCertificate, &SolveError>,
     verdict: &Verdict,
     tol: f64,
     timing: Option<(u64, f64)>,
@@ -413,7 +413,7 @@ pub fn stationary_text(
     name: &str,
     game: &Game,
     st: &StationaryFeedback,
-    certificate: Result<&FeedbackCertificate, &DgameError>,
+    certificate: Result<&FeedbackCertificate, &SolveError>,
     verdict: &Verdict,
     timing: Option<(u64, f64)>,
 ) -> String {
@@ -458,7 +458,7 @@ pub fn feedback_text(
     name: &str,
     solver: &Solver,
     equilibrium: &Equilibrium,
-    certificate: Result<&FeedbackCertificate, &DgameError>,
+    certificate: Result<&FeedbackCertificate, &SolveError>,
     verdict: &Verdict,
     timing: Option<(u64, f64)>,
 ) -> String {

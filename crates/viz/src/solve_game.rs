@@ -9,8 +9,8 @@
 use crate::game::{self as view, SolveReport, Verdict};
 use dgame::json::{GameFile, ReadError};
 use dgame::{
-    DgameError, Game, Num, Solver, SolverSettings, certify_stationary, solve_flops,
-    stationary_feedback_nash,
+    BuildError, DgameError, Game, Num, SolveError, Solver, SolverSettings, certify_stationary,
+    solve_flops, stationary_feedback_nash,
 };
 use std::path::{Path, PathBuf};
 
@@ -95,7 +95,7 @@ pub enum SolveGameError {
         file: PathBuf,
         /// What is wrong.
         #[source]
-        source: DgameError,
+        source: BuildError,
     },
     /// K repeated solves would do more than [`MAX_REPEAT_FLOPS`] flops.
     #[error(
@@ -123,15 +123,18 @@ pub enum SolveGameError {
     },
     /// A solve of the timing loop failed (dgame's error as it is).
     #[error(transparent)]
-    Timing(DgameError),
+    Timing(SolveError),
     /// The JSON object could not be rendered.
     #[error(transparent)]
     Json(#[from] serde_json::Error),
 }
 
-fn step(step: impl Into<String>) -> impl FnOnce(DgameError) -> SolveGameError {
+fn step<E: Into<DgameError>>(step: impl Into<String>) -> impl FnOnce(E) -> SolveGameError {
     let step = step.into();
-    move |source| SolveGameError::Solve { step, source }
+    move |source| SolveGameError::Solve {
+        step,
+        source: source.into(),
+    }
 }
 
 /// Reads, parses and solves the game of `opts.file` and renders it. `note` receives the stderr

@@ -25,7 +25,7 @@ use faer::{Col, Mat, MatRef, Side};
 use super::stationary::{
     StationaryFeedback, check_work, relative_change, stationary_certificate_iteration_flops,
 };
-use crate::error::DgameError;
+use crate::error::{BuildError, SolveError};
 use crate::game::Game;
 use crate::settings::SolverSettings;
 use crate::solution::Solution;
@@ -143,16 +143,16 @@ fn riccati_step(
     gains: MatRef<'_, f64>,
     v: &Mat<f64>,
     vv: &Col<f64>,
-) -> Result<RiccatiStep, DgameError> {
+) -> Result<RiccatiStep, SolveError> {
     let (at, et, qt, qlin) = others_loop(game, i, k, gains);
     let bi = game.b_i(i, k);
     let rii = game
         .r(i, i, k)
-        .ok_or(DgameError::MissingOwnWeight { player: i })?;
+        .ok_or(BuildError::MissingOwnWeight { player: i })?;
     let g = rii + bi.transpose() * v * bi;
     let llt = sym(&g)
         .llt(Side::Lower)
-        .map_err(|_| DgameError::NotConvex {
+        .map_err(|_| SolveError::NotConvex {
             player: i,
             stage: k,
         })?;
@@ -166,13 +166,13 @@ fn riccati_step(
 /// Certificate of a finite-horizon feedback solution of `game` (from [`crate::Solver`], feedback).
 ///
 /// # Errors
-/// [`DgameError::NotConvex`] when a player's own problem is not strictly convex at a stage (then
+/// [`SolveError::NotConvex`] when a player's own problem is not strictly convex at a stage (then
 /// the laws solve the first-order conditions but are no Nash equilibrium);
-/// [`DgameError::NonFiniteFeedbackCertificate`] on overflow;
-/// [`DgameError::WrongEquilibrium`] for an open-loop solution.
-pub fn certify_feedback(game: &Game, sol: &Solution) -> Result<FeedbackCertificate, DgameError> {
+/// [`SolveError::NonFiniteFeedbackCertificate`] on overflow;
+/// [`SolveError::WrongEquilibrium`] for an open-loop solution.
+pub fn certify_feedback(game: &Game, sol: &Solution) -> Result<FeedbackCertificate, SolveError> {
     if sol.equilibrium() != crate::InformationStructure::Feedback {
-        return Err(DgameError::WrongEquilibrium {
+        return Err(SolveError::WrongEquilibrium {
             what: "feedback certificates",
             needs: crate::InformationStructure::Feedback,
             found: sol.equilibrium(),
@@ -199,7 +199,7 @@ pub fn certify_feedback(game: &Game, sol: &Solution) -> Result<FeedbackCertifica
             vv = vv_new;
         }
         if !(gain_gap.is_finite() && ff_gap.is_finite() && value_gap.is_finite()) {
-            return Err(DgameError::NonFiniteFeedbackCertificate { player: i });
+            return Err(SolveError::NonFiniteFeedbackCertificate { player: i });
         }
         players.push(FeedbackPlayerGap {
             player: i,
@@ -218,19 +218,19 @@ pub fn certify_feedback(game: &Game, sol: &Solution) -> Result<FeedbackCertifica
 /// `settings.stationary.tolerance` (at most `settings.stationary.max_iterations` steps), against H_i and P_i.
 ///
 /// # Errors
-/// [`DgameError::NotTimeInvariant`], [`DgameError::NotConvex`] (stage = the iteration),
-/// [`DgameError::NotConverged`], [`DgameError::NonFiniteFeedbackCertificate`],
-/// [`DgameError::PlayerCount`] / [`DgameError::Shape`] when `stationary` does not fit the game;
-/// [`DgameError::TooMuchWork`], before the first step, when `settings.stationary.max_iterations` steps of
+/// [`SolveError::NotTimeInvariant`], [`SolveError::NotConvex`] (stage = the iteration),
+/// [`SolveError::NotConverged`], [`SolveError::NonFiniteFeedbackCertificate`],
+/// [`BuildError::PlayerCount`] / [`BuildError::Shape`] when `stationary` does not fit the game;
+/// [`SolveError::TooMuchWork`], before the first step, when `settings.stationary.max_iterations` steps of
 /// every player would take more than [`super::MAX_STATIONARY_FLOPS`].
 pub fn certify_stationary(
     game: &Game,
     stationary: &StationaryFeedback,
     settings: SolverSettings,
-) -> Result<FeedbackCertificate, DgameError> {
+) -> Result<FeedbackCertificate, SolveError> {
     settings.validate()?;
     if !game.is_time_invariant() {
-        return Err(DgameError::NotTimeInvariant);
+        return Err(SolveError::NotTimeInvariant);
     }
     let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
     check_work(
@@ -240,24 +240,26 @@ pub fn certify_stationary(
         stationary_certificate_iteration_flops(n, mt, np),
     )?;
     if stationary.gains.len() != np {
-        return Err(DgameError::PlayerCount {
+        return Err(BuildError::PlayerCount {
             what: "H",
             expected: np,
             found: stationary.gains.len(),
-        });
+        }
+        .into());
     }
     // [H | 0] stacked, in the layout of the finite-horizon gains (no feedforward).
     let mut gains = Mat::<f64>::zeros(mt, n + 1);
     for (i, h) in stationary.gains.iter().enumerate() {
         let (off, mi) = (game.input_offsets()[i], game.input_dims()[i]);
         if h.nrows() != mi || h.ncols() != n {
-            return Err(DgameError::Shape {
+            return Err(BuildError::Shape {
                 matrix: crate::error::MatrixName::new(crate::error::MatrixKind::U).player(i),
                 expected_rows: mi,
                 expected_cols: n,
                 rows: h.nrows(),
                 cols: h.ncols(),
-            });
+            }
+            .into());
         }
         gains.as_mut().submatrix_mut(off, 0, mi, n).copy_from(h);
     }
@@ -271,21 +273,21 @@ pub fn certify_stationary(
         let (l, v_fix) = loop {
             let (v_new, _, l, _) =
                 riccati_step(&plain, i, 0, gains.as_ref(), &v, &vv).map_err(|e| match e {
-                    DgameError::NotConvex { player, .. } => {
-                        DgameError::NotConvex { player, stage: it }
+                    SolveError::NotConvex { player, .. } => {
+                        SolveError::NotConvex { player, stage: it }
                     }
                     e => e,
                 })?;
             it += 1;
             let change = relative_change(v.as_ref(), v_new.as_ref(), 1, n);
             if !change.is_finite() {
-                return Err(DgameError::NonFiniteFeedbackCertificate { player: i });
+                return Err(SolveError::NonFiniteFeedbackCertificate { player: i });
             }
             if change <= settings.stationary.tolerance {
                 break (l, v);
             }
             if it >= settings.stationary.max_iterations {
-                return Err(DgameError::NotConverged {
+                return Err(SolveError::NotConverged {
                     iterations: it,
                     residual: change,
                     tolerance: settings.stationary.tolerance,
@@ -311,7 +313,7 @@ pub fn certify_stationary(
 }
 
 /// The game without drift and references (same A, B_i, Q_i, S_i, R_ij).
-fn strip_affine(game: &Game) -> Result<Game, DgameError> {
+fn strip_affine(game: &Game) -> Result<Game, BuildError> {
     let mut spec = game.to_spec();
     spec.c = None;
     spec.references = Vec::new();

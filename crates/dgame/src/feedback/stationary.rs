@@ -43,7 +43,7 @@
 use faer::Mat;
 
 use super::step::{Next, Out, Step, StepError};
-use crate::error::{DgameError, Players};
+use crate::error::{Players, SolveError};
 use crate::game::Game;
 use crate::settings::{SolverSettings, StationaryMethod};
 
@@ -51,7 +51,7 @@ use crate::settings::{SolverSettings, StationaryMethod};
 /// [`crate::StationarySettings::max_iterations`] times the flops of one iteration
 /// ([`stationary_iteration_flops`], [`stationary_certificate_iteration_flops`]) at most 1e11
 /// flops, about ten seconds on the project's machine (the iteration ran at about 1e10 flop/s for
-/// n = 40). Checked before the first iteration ([`DgameError::TooMuchWork`]). The paper's game
+/// n = 40). Checked before the first iteration ([`SolveError::TooMuchWork`]). The paper's game
 /// (n = 26, sum m_i = 8, P = 2) at the default 100 000 iterations needs 2.2e10 (the certificate
 /// 3.3e10).
 pub const MAX_STATIONARY_FLOPS: f64 = 1e11;
@@ -66,7 +66,7 @@ pub const MAX_LYAPUNOV_STEPS: usize = 200;
 const MAX_DOUBLINGS: usize = 24;
 
 /// Floating-point operations of one Lyapunov iteration of [`stationary_feedback_nash`], an upper
-/// bound: one recursion step ([`stationary_iteration_flops`]) and [`MAX_DOUBLINGS`] doublings, each
+/// bound: one recursion step ([`stationary_iteration_flops`]) and `MAX_DOUBLINGS` (24) doublings, each
 /// 2 n^3 (G^2) and per player 4 n^3 (G^T X G).
 pub fn lyapunov_step_flops(n: usize, m_total: usize, players: usize) -> f64 {
     let (nf, p) = (n as f64, players as f64);
@@ -115,7 +115,7 @@ pub fn stationary_worst_iteration_flops(n: usize, m_total: usize, players: usize
 /// / w), w = [`stationary_worst_iteration_flops`], when 1 <= K < `max_iterations` (the solve and
 /// its certificate then stop within the limit after K iterations instead of being refused);
 /// `None` when `max_iterations` iterations already fit, or when not even one does (the solve
-/// then refuses the game with [`DgameError::TooMuchWork`]).
+/// then refuses the game with [`SolveError::TooMuchWork`]).
 pub fn stationary_iteration_cap(
     n: usize,
     m_total: usize,
@@ -134,10 +134,10 @@ pub(crate) fn check_work(
     game: &Game,
     iterations: usize,
     per_iteration: f64,
-) -> Result<(), DgameError> {
+) -> Result<(), SolveError> {
     let flops = iterations as f64 * per_iteration;
     if flops > MAX_STATIONARY_FLOPS {
-        return Err(DgameError::TooMuchWork {
+        return Err(SolveError::TooMuchWork {
             what,
             n: game.state_dim(),
             m_total: game.total_inputs(),
@@ -187,11 +187,11 @@ impl StationaryFeedback {
 }
 
 /// Spectral radius max |lambda| of a square matrix (faer's eigenvalues).
-pub(crate) fn spectral_radius(m: faer::MatRef<'_, f64>) -> Result<f64, DgameError> {
+pub(crate) fn spectral_radius(m: faer::MatRef<'_, f64>) -> Result<f64, SolveError> {
     let ev = m
         .to_owned()
         .eigenvalues()
-        .map_err(|_| DgameError::EigenvaluesFailed)?;
+        .map_err(|_| SolveError::EigenvaluesFailed)?;
     Ok(ev.iter().fold(0.0f64, |a, z| a.max(z.re.hypot(z.im))))
 }
 
@@ -199,21 +199,21 @@ pub(crate) fn spectral_radius(m: faer::MatRef<'_, f64>) -> Result<f64, DgameErro
 /// are not used: the gains do not depend on them).
 ///
 /// # Errors
-/// [`DgameError::InvalidSetting`] for bad settings; [`DgameError::NotTimeInvariant`] when A, a B_i,
-/// Q_i or R_ij varies; [`DgameError::SingularIteration`] when a stage system of the iteration is
-/// singular or ill-conditioned; [`DgameError::NotConverged`] when the iteration does not reach
+/// [`BuildError::InvalidSetting`](crate::BuildError::InvalidSetting) for bad settings; [`SolveError::NotTimeInvariant`] when A, a B_i,
+/// Q_i or R_ij varies; [`SolveError::SingularIteration`] when a stage system of the iteration is
+/// singular or ill-conditioned; [`SolveError::NotConverged`] when the iteration does not reach
 /// `settings.stationary.tolerance` within `settings.stationary.max_iterations` steps (residual infinite when the iterates
-/// overflowed: an unstabilizable game); [`DgameError::TooMuchWork`], before the first iteration,
-/// when `settings.stationary.max_iterations` iterations would take more than [`MAX_STATIONARY_FLOPS`]; [`DgameError::UnstableClosedLoop`] when the fixed point's
-/// closed loop is not Schur stable; [`DgameError::EigenvaluesFailed`] if faer's eigenvalue
+/// overflowed: an unstabilizable game); [`SolveError::TooMuchWork`], before the first iteration,
+/// when `settings.stationary.max_iterations` iterations would take more than [`MAX_STATIONARY_FLOPS`]; [`SolveError::UnstableClosedLoop`] when the fixed point's
+/// closed loop is not Schur stable; [`SolveError::EigenvaluesFailed`] if faer's eigenvalue
 /// iteration fails.
 pub fn stationary_feedback_nash(
     game: &Game,
     settings: SolverSettings,
-) -> Result<StationaryFeedback, DgameError> {
+) -> Result<StationaryFeedback, SolveError> {
     settings.validate()?;
     if !game.is_time_invariant() {
-        return Err(DgameError::NotTimeInvariant);
+        return Err(SolveError::NotTimeInvariant);
     }
     let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
     check_work(
@@ -238,7 +238,7 @@ pub fn stationary_feedback_nash(
 fn solve_dense(
     game: &Game,
     settings: SolverSettings,
-) -> Result<(Work, StationaryMethod, usize), DgameError> {
+) -> Result<(Work, StationaryMethod, usize), SolveError> {
     let (n, np, mt) = (game.state_dim(), game.players(), game.total_inputs());
     let fixed_point_flops =
         settings.stationary.max_iterations as f64 * stationary_iteration_flops(n, mt, np);
@@ -261,12 +261,12 @@ fn solve_dense(
 /// split, a sub-game fails [`Game::new`]'s checks or its solve fails early (a singular stage
 /// system, an unstable closed loop: the dense solve then names the error), or the assembled step
 /// fails or its residual is over the tolerance. A sub-game that does not converge is
-/// [`DgameError::NotConverged`] at once (its iterations and residual). Steps: the most of any
+/// [`SolveError::NotConverged`] at once (its iterations and residual). Steps: the most of any
 /// sub-game; method: [`StationaryMethod::FixedPoint`] when any sub-game fell back to it.
 fn decoupled(
     game: &Game,
     settings: SolverSettings,
-) -> Result<Option<StationaryFeedback>, DgameError> {
+) -> Result<Option<StationaryFeedback>, SolveError> {
     let blocks = crate::decouple::feedback_decoupled_blocks(game);
     if blocks.len() < 2 {
         return Ok(None);
@@ -283,7 +283,7 @@ fn decoupled(
             Ok(done) => done,
             // A sub-game that does not converge has spent its iteration budget: said at once,
             // not repeated densely, so that the work limit holds for the solve as a whole.
-            Err(e @ DgameError::NotConverged { .. }) => return Err(e),
+            Err(e @ SolveError::NotConverged { .. }) => return Err(e),
             Err(_) => return Ok(None),
         };
         iterations = iterations.max(steps);
@@ -363,7 +363,7 @@ impl Work {
 
     /// One recursion step at `cur`: the gains, the closed loop, T(cur) in `nxt` and the residual;
     /// false when the gains are not finite. `iteration` names a singular stage system.
-    fn step(&mut self, game: &Game, iteration: usize) -> Result<bool, DgameError> {
+    fn step(&mut self, game: &Game, iteration: usize) -> Result<bool, SolveError> {
         let next = Next {
             p: self.cur.as_ref(),
             lin: self.lin0.as_ref(),
@@ -384,7 +384,7 @@ impl Work {
         {
             Ok(_) => {}
             Err(StepError::Singular(f)) => {
-                return Err(DgameError::SingularIteration {
+                return Err(SolveError::SingularIteration {
                     iteration,
                     players: Players(f.players),
                     pivot_ratio: f.conditioning.pivot_ratio,
@@ -402,7 +402,7 @@ impl Work {
     }
 
     /// The fixed-point iteration from S_i: the number of steps to the tolerance.
-    fn fixed_point(&mut self, game: &Game) -> Result<usize, DgameError> {
+    fn fixed_point(&mut self, game: &Game) -> Result<usize, SolveError> {
         let (tolerance, max) = (
             self.settings.stationary.tolerance,
             self.settings.stationary.max_iterations,
@@ -411,7 +411,7 @@ impl Work {
         let mut iterations = 0;
         while iterations < max {
             if !self.step(game, iterations)? {
-                return Err(DgameError::NotConverged {
+                return Err(SolveError::NotConverged {
                     iterations,
                     residual: f64::INFINITY,
                     tolerance,
@@ -419,7 +419,7 @@ impl Work {
             }
             iterations += 1;
             if !self.residual.is_finite() {
-                return Err(DgameError::NotConverged {
+                return Err(SolveError::NotConverged {
                     iterations,
                     residual: f64::INFINITY,
                     tolerance,
@@ -430,7 +430,7 @@ impl Work {
             }
             core::mem::swap(&mut self.cur, &mut self.nxt);
         }
-        Err(DgameError::NotConverged {
+        Err(SolveError::NotConverged {
             iterations,
             residual: self.residual,
             tolerance,
@@ -442,7 +442,7 @@ impl Work {
     /// [`MAX_LYAPUNOV_STEPS`], or [`crate::StationarySettings::max_iterations`] if smaller). A step whose
     /// closed loop is not shown Schur stable ([`Work::powers_of_the_closed_loop`]) is a fixed-point
     /// step instead: from S_i the first gains often do not stabilize.
-    fn lyapunov(&mut self, game: &Game) -> Result<Option<usize>, DgameError> {
+    fn lyapunov(&mut self, game: &Game) -> Result<Option<usize>, SolveError> {
         self.start(game);
         let (mut growing, mut warmup, mut next_test) = (0, 0usize, 0usize);
         let mut last = f64::INFINITY;
@@ -573,12 +573,12 @@ impl Work {
         game: &Game,
         method: StationaryMethod,
         iterations: usize,
-    ) -> Result<StationaryFeedback, DgameError> {
+    ) -> Result<StationaryFeedback, SolveError> {
         let (n, np) = (game.state_dim(), game.players());
         // `gains` and `phi` are H(cur) and its closed loop; `residual` is ||T(cur) - cur||.
         let spectral_radius = spectral_radius(self.phi.as_ref().subcols(0, n))?;
         if spectral_radius.is_nan() || spectral_radius >= 1.0 {
-            return Err(DgameError::UnstableClosedLoop { spectral_radius });
+            return Err(SolveError::UnstableClosedLoop { spectral_radius });
         }
         let off = game.input_offsets();
         let dims = game.input_dims();

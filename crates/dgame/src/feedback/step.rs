@@ -20,7 +20,7 @@ use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
-use crate::error::DgameError;
+use crate::error::SolveError;
 use crate::game::Game;
 use crate::stage::{self, StageConditioning, StageFailure, StageNorms, StageTolerances};
 
@@ -378,17 +378,17 @@ pub(crate) fn terminal(
     }
 }
 
-/// The error of a failed stage: [`DgameError::SingularStage`] at `stage`, or
-/// [`DgameError::NonFiniteSolution`].
-pub(crate) fn stage_error(e: StepError, stage: usize) -> DgameError {
+/// The error of a failed stage: [`SolveError::SingularStage`] at `stage`, or
+/// [`SolveError::NonFiniteSolution`].
+pub(crate) fn stage_error(e: StepError, stage: usize) -> SolveError {
     match e {
-        StepError::Singular(f) => DgameError::SingularStage {
+        StepError::Singular(f) => SolveError::SingularStage {
             stage,
             players: crate::error::Players(f.players),
             pivot_ratio: f.conditioning.pivot_ratio,
             rcond: f.conditioning.rcond,
         },
-        StepError::NonFiniteGains => DgameError::NonFiniteSolution {
+        StepError::NonFiniteGains => SolveError::NonFiniteSolution {
             quantity: "feedback gains [K | k]",
             stage,
         },
