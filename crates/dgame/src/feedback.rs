@@ -36,7 +36,6 @@
 //!   fallback ([`StationaryMethod`]), with the closed loop's spectral radius.
 //! - [`certify_feedback`], [`certify_stationary`]: each player's best response (a Riccati recursion on
 //!   the others' closed loop) against its equilibrium law.
-//! - `serde` feature: [`FeedbackFile`] and [`StationaryFile`], the JSON output forms.
 //!
 //! Exact decoupling: a game that splits into independent sub-games is solved one sub-game at a
 //! time ([`crate::SolverSettings::decouple`], on by default). The split is
@@ -72,8 +71,6 @@
 //! ```
 
 mod certificate;
-#[cfg(feature = "serde")]
-mod json;
 mod stationary;
 pub(crate) mod step;
 
@@ -89,8 +86,6 @@ pub use crate::settings::{MAX_ITERATIONS, StationaryMethod};
 pub use certificate::{
     FeedbackCertificate, FeedbackPlayerGap, certify_feedback, certify_stationary,
 };
-#[cfg(feature = "serde")]
-pub use json::{FeedbackCertificateJson, FeedbackFile, StationaryFile};
 pub use stationary::{
     MAX_LYAPUNOV_STEPS, MAX_STATIONARY_FLOPS, StationaryFeedback, lyapunov_step_flops,
     stationary_certificate_iteration_flops, stationary_feedback_nash, stationary_iteration_cap,

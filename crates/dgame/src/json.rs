@@ -1,4 +1,5 @@
-//! JSON (serde) forms of games and solutions; the schema is documented in `docs/dgame.md`.
+//! The JSON (serde) form of a game, and the reading of a game file; the schema is documented in
+//! `docs/dgame.md`. Output forms of solutions are the CLI's (`rollnash_viz::game_json`).
 //!
 //! Matrices are arrays of rows. A time-invariant game reads
 //! `{"horizon": N, "A": A, "B": [B_1, ...], "Q": [Q_1, ...], "S": [S_1, ...],
@@ -13,11 +14,8 @@
 use faer::{Col, Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
-use crate::certificate::NashCertificate;
-use crate::equilibrium::Equilibrium;
 use crate::error::{BuildError, MatrixKind, MatrixName};
 use crate::game::{Game, GameSpec, StageData};
-use crate::solution::{Diagnostics, Solution};
 
 /// A matrix as an array of rows.
 pub type Rows = Vec<Vec<f64>>;
@@ -280,152 +278,6 @@ impl GameFile {
                     .collect()
             }),
             x0: x0.map(<[f64]>::to_vec),
-        }
-    }
-}
-
-/// The JSON form of a solution (and optionally its equilibrium and certificate).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SolutionFile {
-    /// Number of players P.
-    pub players: usize,
-    /// State dimension n.
-    pub n: usize,
-    /// Input sizes m_i.
-    pub input_dims: Vec<usize>,
-    /// Horizon N.
-    pub horizon: usize,
-    /// First-stage gains [H_1\[0\], ..., H_P\[0\]] (m_i x n each): u_i\[0\] = -H_i\[0\] x0 - h_i\[0\].
-    #[serde(rename = "H0")]
-    pub h0: Vec<Rows>,
-    /// First-stage feedforward [h_1\[0\], ...].
-    pub h0_feedforward: Vec<Vec<f64>>,
-    /// All gains, `H[i][k]` = H_i\[k\] (present when requested).
-    #[serde(rename = "H", default, skip_serializing_if = "Option::is_none")]
-    pub h: Option<Vec<Vec<Rows>>>,
-    /// All feedforward terms, `h[i][k]` = h_i\[k\] (present when requested).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub feedforward: Option<Vec<Vec<Vec<f64>>>>,
-    /// Cost-to-go matrices, `P[i][k]` = P_i\[k\], k = 0..N (present when requested; not symmetric).
-    #[serde(rename = "P", default, skip_serializing_if = "Option::is_none")]
-    pub p: Option<Vec<Vec<Rows>>>,
-    /// Equilibrium inputs, `u[i]` is N x m_i (row k = u_i\[k\]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub u: Option<Vec<Rows>>,
-    /// Equilibrium states, (N+1) x n (row k = x\[k\]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub x: Option<Rows>,
-    /// Costs Gamma_i.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub costs: Option<Vec<f64>>,
-    /// Conditioning and certificate.
-    pub diagnostics: DiagnosticsFile,
-}
-
-/// Diagnostics in a [`SolutionFile`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DiagnosticsFile {
-    /// Smallest smallest/largest |pivot| over the stages.
-    pub min_pivot_ratio: f64,
-    /// Its stage.
-    pub min_pivot_stage: usize,
-    /// Smallest reciprocal 1-norm condition number over the stages.
-    pub min_rcond: f64,
-    /// Its stage.
-    pub min_rcond_stage: usize,
-    /// Nash certificate: always present, `{"available": true, "players": [...]}` or
-    /// `{"available": false, "reason": "..."}`.
-    pub certificate: CertificateJson,
-}
-
-/// The `certificate` key of a [`DiagnosticsFile`]: the certificate's fields with
-/// `"available": true`, or `"available": false` and the reason it is not available.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CertificateJson {
-    /// Whether the certificate was computed.
-    pub available: bool,
-    /// The certificate (its `players` key), when available.
-    #[serde(flatten)]
-    pub certificate: Option<NashCertificate>,
-    /// Why it is not available.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-}
-
-impl CertificateJson {
-    /// An available certificate.
-    pub fn available(c: &NashCertificate) -> Self {
-        Self {
-            available: true,
-            certificate: Some(c.clone()),
-            reason: None,
-        }
-    }
-    /// No certificate, and why.
-    pub fn unavailable(reason: impl Into<String>) -> Self {
-        Self {
-            available: false,
-            certificate: None,
-            reason: Some(reason.into()),
-        }
-    }
-}
-
-impl From<Diagnostics> for DiagnosticsFile {
-    fn from(d: Diagnostics) -> Self {
-        DiagnosticsFile {
-            min_pivot_ratio: d.min_pivot_ratio,
-            min_pivot_stage: d.min_pivot_stage,
-            min_rcond: d.min_rcond,
-            min_rcond_stage: d.min_rcond_stage,
-            certificate: CertificateJson::unavailable("not computed"),
-        }
-    }
-}
-
-impl SolutionFile {
-    /// Builds the JSON form. `all_stages` adds H, h and P for every stage. Without a certificate
-    /// the `certificate` key says `{"available": false, "reason": "not computed"}`; set
-    /// `diagnostics.certificate` to [`CertificateJson::unavailable`] to give the reason.
-    pub fn new(
-        sol: &Solution,
-        eq: Option<&Equilibrium>,
-        certificate: Option<&NashCertificate>,
-        all_stages: bool,
-    ) -> SolutionFile {
-        let np = sol.players();
-        let nh = sol.horizon();
-        let input_dims: Vec<usize> = (0..np).map(|i| sol.gain(i, 0).nrows()).collect();
-        let mut diagnostics = DiagnosticsFile::from(sol.diagnostics());
-        if let Some(c) = certificate {
-            diagnostics.certificate = CertificateJson::available(c);
-        }
-        SolutionFile {
-            players: np,
-            n: sol.state_dim(),
-            input_dims,
-            horizon: nh,
-            h0: (0..np).map(|i| rows(sol.gain(i, 0))).collect(),
-            h0_feedforward: (0..np).map(|i| col_vec(sol.feedforward(i, 0))).collect(),
-            h: all_stages.then(|| {
-                (0..np)
-                    .map(|i| (0..nh).map(|k| rows(sol.gain(i, k))).collect())
-                    .collect()
-            }),
-            feedforward: all_stages.then(|| {
-                (0..np)
-                    .map(|i| (0..nh).map(|k| col_vec(sol.feedforward(i, k))).collect())
-                    .collect()
-            }),
-            p: all_stages.then(|| {
-                (0..np)
-                    .map(|i| (0..=nh).map(|k| rows(sol.cost_to_go(i, k))).collect())
-                    .collect()
-            }),
-            u: eq.map(|e| (0..np).map(|i| rows(e.input(i).transpose())).collect()),
-            x: eq.map(|e| rows(e.states().transpose())),
-            costs: eq.map(|e| e.costs().to_vec()),
-            diagnostics,
         }
     }
 }

@@ -62,15 +62,17 @@
 //!   time-invariant game by Lyapunov iterations, the fixed-point iteration as their fallback,
 //!   split like the finite-horizon solve, with the closed loop's spectral radius) and the
 //!   best-response certificates [`certify_feedback`], [`certify_stationary`].
-//! - `serde` feature (off by default: `features = ["serde"]`): JSON forms of games and solutions,
-//!   and the size-limited reading of a game file (`json`). `bench-internals`
+//! - `serde` feature (off by default: `features = ["serde"]`): the JSON form of a game and the
+//!   size-limited reading of a game file (`json`), and serde derives on the certificates and
+//!   [`InformationStructure`]. `bench-internals`
 //!   feature: makes the stage-system kernel (`dgame::stage`) public for the `components` bench; not
 //!   part of the supported API.
 //!
 //! ## What it does not do
 //! Stackelberg games, feedback equilibria with nonlinear laws, constraints, nonlinear dynamics,
 //! cooperative solution concepts beyond [`coalition`]'s (no bargaining, no side payments, no core).
-//! Nothing in it is specific to any application.
+//! No output formats of solutions (the CLI's JSON forms are in rollnash-viz). Nothing in it is
+//! specific to any application.
 //!
 //! ## Quick start (dependency and example)
 //! dgame is not published on crates.io. In a new Cargo project add one line to `Cargo.toml`,

@@ -12,7 +12,6 @@ use std::cell::Cell;
 use common::random_game;
 use dgame::faer::{Col, Mat, MatRef};
 #[cfg(feature = "serde")]
-use dgame::feedback::{FeedbackFile, StationaryFile};
 use dgame::{
     BuildError, FeedbackCertificate, Game, GameSpec, Player, Players, SolveError, Solver,
     SolverSettings, StageData, certify_stationary, stationary_feedback_nash,
@@ -836,32 +835,6 @@ fn stationary_is_the_long_horizon_limit_and_certified() {
 }
 
 // ---- JSON, clone, allocation ----
-
-#[cfg(feature = "serde")]
-#[test]
-fn json_forms_have_the_documented_keys() {
-    let rg = random_game(71, 4, &[1, 2], 8, false, true);
-    let game = Game::new(rg.spec).unwrap();
-    let mut fb = feedback(game.clone());
-    let cert = fb_certificate(&mut fb).unwrap();
-    let eq = fb.equilibrium(&rg.x0).unwrap().clone();
-    let file = FeedbackFile::new(fb.solution().unwrap(), Some(&eq), Some(&cert), false);
-    let v = serde_json::to_value(&file).unwrap();
-    for key in ["H0", "u", "x", "costs", "certificate"] {
-        assert!(v.get(key).is_some(), "missing {key}");
-    }
-    assert_eq!(v["certificate"]["available"], true);
-    assert_eq!(v["H0"][1].as_array().unwrap().len(), 2);
-    let back: FeedbackFile = serde_json::from_value(v).unwrap();
-    assert_eq!(back, file);
-    let st = stationary_feedback_nash(&game, SolverSettings::feedback()).unwrap();
-    let sf = StationaryFile::new(&st, None);
-    let v = serde_json::to_value(&sf).unwrap();
-    for key in ["H", "method", "iterations", "residual", "spectral_radius"] {
-        assert!(v.get(key).is_some(), "missing {key}");
-    }
-    assert_eq!(v["certificate"]["available"], false);
-}
 
 #[test]
 fn try_clone_and_first_stage_law() {

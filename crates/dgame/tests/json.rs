@@ -1,11 +1,12 @@
-//! JSON forms: the issue's time-invariant form parses, the time-varying extension parses,
-//! round trips preserve the solution, and malformed input gives typed errors.
+//! The game file's JSON form: the documented time-invariant form parses and solves, the
+//! time-varying extension parses, round trips preserve the game, and malformed input gives typed
+//! errors. (The output forms of solutions are the CLI's: rollnash-viz's `game_json` tests.)
 #![cfg(feature = "serde")]
 
 mod common;
 
 use common::{random_game, rel_err};
-use dgame::json::{GameFile, SolutionFile};
+use dgame::json::GameFile;
 use dgame::{BuildError, Game, Solver, SolverSettings};
 
 const ISSUE_FORM: &str = r#"{
@@ -34,17 +35,6 @@ fn issue_time_invariant_form_parses_and_solves() {
     solver.solve().unwrap();
     let eq = solver.equilibrium(&x0).unwrap().clone();
     assert!(rel_err(eq.inputs(), u_ref.as_ref()) < 1e-12);
-    let out = SolutionFile::new(solver.solution().unwrap(), Some(&eq), None, true);
-    let v = serde_json::to_value(&out).unwrap();
-    for key in ["H0", "u", "x", "costs", "diagnostics", "H", "P"] {
-        assert!(v.get(key).is_some(), "missing {key}");
-    }
-    // u_1 is N x m_1, x is (N+1) x n.
-    assert_eq!(v["u"][0].as_array().unwrap().len(), 3);
-    assert_eq!(v["x"].as_array().unwrap().len(), 4);
-    assert_eq!(v["H0"][1][0].as_array().unwrap().len(), 2);
-    let back: SolutionFile = serde_json::from_value(v).unwrap();
-    assert_eq!(back, out);
 }
 
 #[test]

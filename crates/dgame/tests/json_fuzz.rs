@@ -3,7 +3,7 @@
 //! `to_game()`; whatever is accepted is solved, and nothing may panic (errors are fine).
 #![cfg(feature = "serde")]
 
-use dgame::json::{GameFile, SolutionFile};
+use dgame::json::GameFile;
 use dgame::{Solver, SolverSettings};
 use proptest::prelude::*;
 use serde_json::{Value, json};
@@ -207,14 +207,11 @@ fn exercise(text: &str) -> Reached {
             // An accepted equilibrium is finite: nothing of it would print as null.
             assert!(eq.states().is_all_finite() && eq.inputs().is_all_finite());
             assert!(eq.costs().iter().all(|c| c.is_finite()));
-            let out = SolutionFile::new(
-                sol,
-                Some(eq),
-                cert.as_ref().ok().and_then(|c| c.open_loop()),
-                true,
-            );
-            let v = serde_json::to_value(&out).unwrap();
-            assert!(v["diagnostics"].get("certificate").is_some());
+            assert!((0..sol.players()).all(|i| sol.gain(i, 0).is_all_finite()));
+            // A certificate is either finite or a typed error.
+            if let Ok(c) = &cert {
+                assert!(c.max_gap_rel().is_finite());
+            }
             reached = Reached::Equilibrium;
         }
     }

@@ -10,7 +10,7 @@
 //! feedforward_gap_rel) ([`feedback_verdict`]). Players are numbered 1..P in the text and in the
 //! JSON.
 
-use dgame::json::{CertificateJson, SolutionFile};
+use crate::game_json::{SolutionFile, StationaryFile};
 use dgame::{
     Block, Equilibrium, FeedbackCertificate, Game, NashCertificate, Solution, SolveError, Solver,
     SolverSettings, StationaryFeedback,
@@ -310,7 +310,7 @@ pub fn certificate_line(cert: Result<&FeedbackCertificate, &SolveError>) -> Stri
     }
 }
 
-/// The `--json` object of an open-loop solve: dgame's [`SolutionFile`] (the certificate annotated
+/// The `--json` object of an open-loop solve: the [`SolutionFile`] (the certificate annotated
 /// by `verdict`), with `x0`, the sub-games' `blocks`, `certificate_error` when there is no
 /// certificate, and `timing` (`(K, median seconds)`) with `--repeat`.
 pub fn open_loop_json(
@@ -324,15 +324,8 @@ pub fn open_loop_json(
     all_stages: bool,
     timing: Option<(u64, f64)>,
 ) -> Result<serde_json::Value, serde_json::Error> {
-    let mut out = SolutionFile::new(
-        solution,
-        Some(equilibrium),
-        certificate.as_ref().ok(),
-        all_stages,
-    );
-    if let Err(e) = certificate {
-        out.diagnostics.certificate = CertificateJson::unavailable(e.to_string());
-    }
+    let mut out = SolutionFile::new(solution, Some(equilibrium), all_stages);
+    out.set_open_loop_certificate(certificate.as_ref());
     let mut value = serde_json::to_value(&out)?;
     verdict.annotate(&mut value["diagnostics"]["certificate"], tol);
     if let serde_json::Value::Object(map) = &mut value {
@@ -353,9 +346,8 @@ pub fn open_loop_json(
     Ok(value)
 }
 
-/// The `--json` object of a finite-horizon feedback solve: dgame's
-/// [`dgame::feedback::FeedbackFile`] (the certificate annotated by `verdict`), with `x0` and
-/// `timing` with `--repeat`.
+/// The `--json` object of a finite-horizon feedback solve: the [`SolutionFile`] (the certificate
+/// annotated by `verdict`), with `x0` and `timing` with `--repeat`.
 pub fn feedback_json(
     solution: &Solution,
     equilibrium: &Equilibrium,
@@ -366,11 +358,8 @@ pub fn feedback_json(
     all_stages: bool,
     timing: Option<(u64, f64)>,
 ) -> Result<serde_json::Value, serde_json::Error> {
-    use dgame::feedback::{FeedbackCertificateJson, FeedbackFile};
-    let mut out = FeedbackFile::new(solution, Some(equilibrium), certificate.ok(), all_stages);
-    if let Err(e) = certificate {
-        out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
-    }
+    let mut out = SolutionFile::new(solution, Some(equilibrium), all_stages);
+    out.set_feedback_certificate(certificate);
     let mut value = serde_json::to_value(&out)?;
     verdict.annotate(&mut value["certificate"], tol);
     if let serde_json::Value::Object(map) = &mut value {
@@ -382,8 +371,8 @@ pub fn feedback_json(
     Ok(value)
 }
 
-/// The `--json` object of a stationary feedback solve: dgame's
-/// [`dgame::feedback::StationaryFile`], the certificate annotated by `verdict`, and with
+/// The `--json` object of a stationary feedback solve: the [`StationaryFile`], the certificate
+/// annotated by `verdict`, and with
 /// `--repeat K` the `timing` object.
 pub fn stationary_json(
     st: &StationaryFeedback,
@@ -392,11 +381,7 @@ pub fn stationary_json(
     tol: f64,
     timing: Option<(u64, f64)>,
 ) -> Result<serde_json::Value, serde_json::Error> {
-    use dgame::feedback::{FeedbackCertificateJson, StationaryFile};
-    let mut out = StationaryFile::new(st, certificate.ok());
-    if let Err(e) = certificate {
-        out.certificate = FeedbackCertificateJson::unavailable(e.to_string());
-    }
+    let out = StationaryFile::new(st, certificate);
     let mut value = serde_json::to_value(&out)?;
     verdict.annotate(&mut value["certificate"], tol);
     if let (serde_json::Value::Object(map), Some((k, med))) = (&mut value, timing) {

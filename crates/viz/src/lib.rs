@@ -49,6 +49,7 @@ mod error;
 pub mod figures;
 pub mod font;
 pub mod game;
+pub mod game_json;
 pub mod geometry;
 pub mod matrix;
 pub mod paper_set;
