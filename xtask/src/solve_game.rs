@@ -30,10 +30,9 @@ pub struct Args {
     pub rcond_tolerance: f64,
     /// Largest relative certificate gap for the verdict "verified" (finite, >= 0). A gap over it,
     /// or an unavailable certificate, exits with status 3 after printing everything.
-    // Default 1e-8: round-off gaps are about 1e-15 for the shipped example and 4e-12 for its
-    // stationary iteration (docs/dgame.md), so 1e-8 leaves four orders of magnitude for
-    // ill-conditioned games and is far below the gap of anything that is not an equilibrium.
-    // Given as text: clap would print the f64 as 0.00000001.
+    // Default dgame::DEFAULT_CERTIFICATE_TOLERANCE (1e-8; its doc says why), far below the gap
+    // of anything that is not an equilibrium. Given as text: clap would print the f64 as
+    // 0.00000001; tests/solve_game_verdict.rs pins the two together.
     #[arg(long, value_name = "TOL", default_value = "1e-8", value_parser = parse_certificate_tol)]
     pub certificate_tol: f64,
     /// Solve the full recursion even when the game splits into independent sub-games

@@ -49,7 +49,12 @@ fn a_verified_game_prints_the_verdict_and_exits_0() {
             &v["certificate"]
         };
         assert_eq!(cert["verified"], true, "{cert}");
-        assert_eq!(cert["tolerance"], 1e-8, "{cert}");
+        // The CLI's default (given to clap as text) is dgame's.
+        assert_eq!(
+            cert["tolerance"],
+            dgame::DEFAULT_CERTIFICATE_TOLERANCE,
+            "{cert}"
+        );
         assert!(cert["gap"].as_f64().unwrap() <= 1e-8, "{cert}");
         // Players 1..P, as in the text ("certificate player 1: ...").
         let players: Vec<u64> = cert["players"]

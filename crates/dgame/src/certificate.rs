@@ -60,6 +60,7 @@ pub struct PlayerGap {
 /// // Each player's best response to the others' equilibrium inputs is its equilibrium input.
 /// let cert = solver.certificate(&[1.0, 0.0])?;
 /// assert!(cert.max_gap_rel() < 1e-9); // either equilibrium's one number
+/// assert!(cert.verified(dgame::DEFAULT_CERTIFICATE_TOLERANCE));
 /// let cert = cert.open_loop().expect("an open-loop solver");
 /// assert!(cert.max_input_gap_rel() < 1e-9);
 /// assert!(cert.max_cost_improvement_rel() < 1e-9);
@@ -79,16 +80,42 @@ impl NashCertificate {
         self.players
             .iter()
             .map(|p| p.input_gap_rel)
-            .fold(0.0, f64::max)
+            .fold(0.0, max_nan)
     }
     /// Largest relative cost improvement (absolute value) over the players.
     pub fn max_cost_improvement_rel(&self) -> f64 {
         self.players
             .iter()
             .map(|p| p.cost_improvement_rel.abs())
-            .fold(0.0, f64::max)
+            .fold(0.0, max_nan)
+    }
+    /// The one number to test: the larger of [`Self::max_input_gap_rel`] and
+    /// [`Self::max_cost_improvement_rel`].
+    pub fn max_gap_rel(&self) -> f64 {
+        max_nan(self.max_input_gap_rel(), self.max_cost_improvement_rel())
+    }
+    /// Whether [`Self::max_gap_rel`] is at most `tolerance` (e.g.
+    /// [`DEFAULT_CERTIFICATE_TOLERANCE`]).
+    pub fn verified(&self, tolerance: f64) -> bool {
+        self.max_gap_rel() <= tolerance
     }
 }
+
+/// max(a, b), NaN if either is NaN (`f64::max` drops a NaN, which would let a NaN gap pass a
+/// tolerance).
+pub(crate) fn max_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// The tolerance on a certificate's largest relative gap ([`Certificate::max_gap_rel`]) below
+/// which an equilibrium counts as verified: solve-game's default `--certificate-tol`. Round-off
+/// gaps are about 1e-15 for well-conditioned games and 4e-12 for the stationary iteration of
+/// docs/examples/two_player_game.json, so 1e-8 leaves four orders of magnitude.
+pub const DEFAULT_CERTIFICATE_TOLERANCE: f64 = 1e-8;
 
 /// Certificate of `eq` (an equilibrium of `game`, from [`crate::Solver::equilibrium`]).
 ///
@@ -212,9 +239,14 @@ impl Certificate {
     /// [`crate::FeedbackCertificate::max_gap_rel`] (gains and feedforward terms).
     pub fn max_gap_rel(&self) -> f64 {
         match self {
-            Certificate::OpenLoop(c) => c.max_input_gap_rel().max(c.max_cost_improvement_rel()),
+            Certificate::OpenLoop(c) => c.max_gap_rel(),
             Certificate::Feedback(c) => c.max_gap_rel(),
         }
+    }
+    /// Whether [`Self::max_gap_rel`] is at most `tolerance` ([`DEFAULT_CERTIFICATE_TOLERANCE`] is
+    /// solve-game's default); a NaN gap is not verified.
+    pub fn verified(&self, tolerance: f64) -> bool {
+        self.max_gap_rel() <= tolerance
     }
     /// The open-loop certificate, `None` for feedback.
     pub fn open_loop(&self) -> Option<&NashCertificate> {
@@ -242,6 +274,43 @@ impl Certificate {
         match self {
             Certificate::Feedback(c) => Some(c),
             Certificate::OpenLoop(_) => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gap(input_gap_rel: f64, cost_improvement_rel: f64) -> PlayerGap {
+        PlayerGap {
+            player: 0,
+            input_gap: input_gap_rel,
+            input_gap_rel,
+            cost_equilibrium: 1.0,
+            cost_best_response: 1.0,
+            cost_improvement: cost_improvement_rel,
+            cost_improvement_rel,
+        }
+    }
+
+    /// The verdict is `max_gap_rel <= tolerance` over both gaps of every player, and a NaN gap
+    /// (which `f64::max` would drop) is never verified.
+    #[test]
+    fn verified_tests_the_largest_gap_and_refuses_nan() {
+        let c = Certificate::OpenLoop(NashCertificate {
+            players: vec![gap(1e-12, -3e-9), gap(2e-10, 0.0)],
+        });
+        assert_eq!(c.max_gap_rel(), 3e-9);
+        assert!(c.verified(DEFAULT_CERTIFICATE_TOLERANCE) && c.verified(3e-9));
+        assert!(!c.verified(2.9e-9));
+        for bad in [
+            vec![gap(f64::NAN, 0.0)],
+            vec![gap(0.0, 0.0), gap(0.0, f64::NAN)],
+        ] {
+            let c = NashCertificate { players: bad };
+            assert!(c.max_gap_rel().is_nan());
+            assert!(!c.verified(f64::INFINITY));
         }
     }
 }

@@ -49,7 +49,7 @@
 //!
 //! ```
 //! use dgame::faer::Mat;
-//! use dgame::{Game, InformationStructure, Player, Solver, SolverSettings};
+//! use dgame::{Game, InformationStructure, Player, Solver, SolverSettings, stationary_feedback_nash};
 //! let a = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else if j == i + 1 { 0.1 } else { 0.0 });
 //! let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 0.1 } else { 0.0 });
 //! let eye = Mat::<f64>::identity(2, 2);
@@ -59,14 +59,17 @@
 //!     .player(Player::new(b.clone()).state_weight(eye.clone()).terminal_weight(eye.clone()).input_weight(r(1.0)))
 //!     .player(Player::new(b).state_weight(eye.clone()).terminal_weight(eye).input_weight(r(2.0)))
 //!     .build()?;
-//! let mut solver = Solver::new(game, SolverSettings::feedback())?;
-//! solver.solve()?;
+//! let mut solver = Solver::new(game.clone(), SolverSettings::feedback())?;
+//! solver.solve()?;                                        // K_i[k], k_i[k], P_i[k], p_i[k]
 //! assert_eq!(solver.solution()?.equilibrium(), InformationStructure::Feedback);
+//! let mut u0 = [0.0; 2];
+//! solver.first_stage_input(&[1.0, 0.0], &mut u0)?;        // u[0] = -K[0] x0 - k[0]
 //! let costs = solver.equilibrium(&[1.0, 0.0])?.costs().to_vec();
-//! // The value functions give the same costs.
-//! let v = solver.solution()?.value(0, 0, &[1.0, 0.0])?;
+//! let v = solver.solution()?.value(0, 0, &[1.0, 0.0])?;   // V_1[0](x0) = Gamma_1
 //! assert!((v - costs[0]).abs() < 1e-12 * costs[0]);
-//! assert!(solver.certificate(&[1.0, 0.0])?.max_gap_rel() < 1e-9);
+//! assert!(solver.certificate(&[1.0, 0.0])?.verified(dgame::DEFAULT_CERTIFICATE_TOLERANCE));
+//! let st = stationary_feedback_nash(&game, SolverSettings::feedback())?; // H_i, P_i, spectral radius
+//! assert!(st.spectral_radius < 1.0);
 //! # Ok::<(), dgame::DgameError>(())
 //! ```
 

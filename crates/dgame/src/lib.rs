@@ -170,7 +170,9 @@ pub mod stage;
 mod stage;
 
 pub use builder::{GameBuilder, Player};
-pub use certificate::{Certificate, NashCertificate, PlayerGap, certify};
+pub use certificate::{
+    Certificate, DEFAULT_CERTIFICATE_TOLERANCE, NashCertificate, PlayerGap, certify,
+};
 pub use coalition::{CoalitionError, Partition, coalition_game, coalition_game_of};
 pub use decouple::{Block, decoupled_blocks, feedback_decoupled_blocks};
 pub use equilibrium::Equilibrium;

@@ -6,7 +6,7 @@
 //! `--json` and the median time of repeated solves.
 //!
 //! The gap of a verdict is the certificate's largest relative gap over the players: open-loop
-//! max(input_gap_rel, |cost_improvement_rel|) ([`open_loop_gap`]), feedback max(gain_gap_rel,
+//! max(input_gap_rel, |cost_improvement_rel|) ([`NashCertificate::max_gap_rel`]), feedback max(gain_gap_rel,
 //! feedforward_gap_rel) ([`feedback_verdict`]). Players are numbered 1..P in the text and in the
 //! JSON.
 
@@ -275,16 +275,12 @@ impl Verdict {
     }
 }
 
-/// The open-loop certificate's largest relative gap, max over the players of
-/// max(input_gap_rel, |cost_improvement_rel|).
-pub fn open_loop_gap(c: &NashCertificate) -> f64 {
-    c.max_input_gap_rel().max(c.max_cost_improvement_rel())
-}
-
 /// The verdict of an open-loop certificate (or of its error) at tolerance `tol`.
 pub fn open_loop_verdict(cert: &Result<NashCertificate, SolveError>, tol: f64) -> Verdict {
     Verdict::of(
-        cert.as_ref().map(open_loop_gap).map_err(|e| e.to_string()),
+        cert.as_ref()
+            .map(NashCertificate::max_gap_rel)
+            .map_err(|e| e.to_string()),
         tol,
     )
 }

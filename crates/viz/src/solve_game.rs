@@ -426,7 +426,7 @@ mod tests {
             json: false,
             all_stages: false,
             rcond_tolerance: SolverSettings::default().rcond_tolerance,
-            certificate_tol: 1e-8,
+            certificate_tol: dgame::DEFAULT_CERTIFICATE_TOLERANCE,
             no_decouple: false,
             feedback: false,
             stationary: false,

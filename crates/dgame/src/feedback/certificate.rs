@@ -22,6 +22,7 @@
 use faer::linalg::solvers::Solve;
 use faer::{Col, Mat, MatRef, Side};
 
+use super::stationary::max_abs;
 use super::stationary::{
     StationaryFeedback, check_work, relative_change, stationary_certificate_iteration_flops,
 };
@@ -64,39 +65,31 @@ impl FeedbackCertificate {
         self.players
             .iter()
             .map(|p| p.gain_gap_rel)
-            .fold(0.0, f64::max)
+            .fold(0.0, crate::certificate::max_nan)
     }
     /// Largest relative feedforward gap over the players.
     pub fn max_feedforward_gap_rel(&self) -> f64 {
         self.players
             .iter()
             .map(|p| p.feedforward_gap_rel)
-            .fold(0.0, f64::max)
+            .fold(0.0, crate::certificate::max_nan)
     }
     /// The larger of [`Self::max_gain_gap_rel`] and [`Self::max_feedforward_gap_rel`].
     pub fn max_gap_rel(&self) -> f64 {
-        self.max_gain_gap_rel().max(self.max_feedforward_gap_rel())
+        crate::certificate::max_nan(self.max_gain_gap_rel(), self.max_feedforward_gap_rel())
+    }
+    /// Whether [`Self::max_gap_rel`] is at most `tolerance` (e.g.
+    /// [`crate::DEFAULT_CERTIFICATE_TOLERANCE`]).
+    pub fn verified(&self, tolerance: f64) -> bool {
+        self.max_gap_rel() <= tolerance
     }
     /// Largest relative value-matrix gap over the players.
     pub fn max_value_gap_rel(&self) -> f64 {
         self.players
             .iter()
             .map(|p| p.value_gap_rel)
-            .fold(0.0, f64::max)
+            .fold(0.0, crate::certificate::max_nan)
     }
-}
-
-fn max_abs(m: MatRef<'_, f64>) -> f64 {
-    let mut v = 0.0f64;
-    for c in 0..m.ncols() {
-        for r in 0..m.nrows() {
-            let a = m[(r, c)].abs();
-            if a.is_nan() || a > v {
-                v = a;
-            }
-        }
-    }
-    v
 }
 
 fn sym(m: &Mat<f64>) -> Mat<f64> {

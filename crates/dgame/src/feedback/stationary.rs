@@ -603,7 +603,7 @@ impl Work {
 }
 
 /// max |m_rc| (NaN propagates).
-fn max_abs(m: faer::MatRef<'_, f64>) -> f64 {
+pub(crate) fn max_abs(m: faer::MatRef<'_, f64>) -> f64 {
     let mut worst = 0.0f64;
     for c in 0..m.ncols() {
         for r in 0..m.nrows() {
