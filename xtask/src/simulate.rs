@@ -9,9 +9,10 @@
 use crate::outdir;
 use anyhow::Context;
 use rollnash_scenarios::config::{Adaptation, ControllerMode};
-use rollnash_scenarios::output::{OUTPUT_FILES, setup_text};
+use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::overrides::ScenarioOverrides;
 use rollnash_scenarios::run_output::run_to_files;
+use rollnash_scenarios::setup::setup_report;
 use rollnash_scenarios::{ControllerChoice, Scenario, ScenarioFiles};
 use rollnash_viz::staging::{
     comparison_files, finish_single, single_run_files, stage_comparison, stage_report,
@@ -119,7 +120,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let [csv, json] = OUTPUT_FILES;
     let mut out = outdir::prepare(&args.out, &inputs, &single_run_files())?;
-    println!("{}", setup_text(first));
+    println!("{}", setup_report(&variants));
     let (csv, json) = (out.stage(csv)?, out.stage(json)?);
     let run = run_to_files(first, &files, &csv, &json)?;
     // A report that cannot be drawn does not lose the run: its files are committed all the same.
@@ -141,9 +142,7 @@ fn compare(
 ) -> anyhow::Result<()> {
     let planned = comparison_files(variants);
     let mut out = outdir::prepare(dir, inputs, &planned)?;
-    if let Some(first) = variants.first() {
-        println!("{}", setup_text(first));
-    }
+    println!("{}", setup_report(variants));
     let c = stage_comparison(variants, files, &mut out, &mut |line| println!("{line}"))?;
     outdir::commit(out, c.fields())?;
     println!("\n{}", c.markdown);

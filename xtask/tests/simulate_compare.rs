@@ -70,14 +70,18 @@ fn the_comparison_table_holds_each_runs_metrics() {
     ];
     assert_eq!(runs[0].1["controller"], "nash");
     assert_eq!(runs[1].1["controller"], "lqr");
-    // comparison.csv: metric,controller,value,ratio_to_first; values exactly metrics.json's.
+    // comparison.csv: values exactly metrics.json's, ratios to the lqr run (Table 2's direction).
     let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("metric,controller,value,ratio_to_first"));
+    assert_eq!(
+        lines.next(),
+        Some("metric,controller,value,baseline,ratio_to_baseline,samples,flagged")
+    );
     let mut seen = 0;
     for line in lines {
         let cells: Vec<&str> = line.split(',').collect();
-        assert_eq!(cells.len(), 4, "{line}");
+        assert_eq!(cells.len(), 7, "{line}");
+        assert_eq!((cells[3], cells[6]), ("lqr", "false"), "{line}");
         let (key, controller) = (cells[0], cells[1]);
         let run = &runs.iter().find(|(c, _)| *c == controller).expect(line).1;
         let want = run[key]
@@ -85,8 +89,9 @@ fn the_comparison_table_holds_each_runs_metrics() {
             .unwrap_or_else(|| panic!("{key} in metrics.json"));
         let got: f64 = cells[2].parse().unwrap();
         assert_eq!(got.to_bits(), want.to_bits(), "{line}");
-        let base = runs[0].1[key].as_f64().unwrap();
-        let ratio: f64 = cells[3].parse().unwrap();
+        assert_eq!(cells[5], run["flags"]["samples"].to_string(), "{line}");
+        let base = runs[1].1[key].as_f64().unwrap();
+        let ratio: f64 = cells[4].parse().unwrap();
         assert_eq!(ratio.to_bits(), (want / base).to_bits(), "{line}");
         // The markdown table prints the same number to four decimals.
         let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
@@ -102,7 +107,12 @@ fn the_comparison_table_holds_each_runs_metrics() {
     // The printed table is comparison.md.
     let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
     assert!(stdout.contains(md.trim()), "{stdout}");
-    assert!(md.contains("| lqr / nash |"), "{md}");
+    assert!(
+        md.contains("| nash / lqr |") && !md.contains("| lqr / nash |"),
+        "{md}"
+    );
+    assert!(md.contains("Table 2's direction: controller / LQR"), "{md}");
+    assert!(md.contains("| Run | flags | complete, "), "{md}");
     let manifest = metrics(&out.join("manifest.json"));
     assert_eq!(
         manifest["controllers"],

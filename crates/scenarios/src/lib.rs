@@ -37,6 +37,8 @@
 //! - [`time_varying`]: the payload-pickup table of docs/time-varying.md (schedule known and
 //!   unknown, rolling Nash and LQR, adaptations `fixed`, `frozen`, `ltv`; `cargo xtask
 //!   time-varying`).
+//! - [`setup`]: what is said before a run: the set-up, each controller's settings, and a
+//!   warning for a delay beyond the linear delay margin of the controller's execution.
 //! - [`robustness`]: the linear delay margins of each controller and execution and the gust runs
 //!   of docs/robustness.md (`cargo xtask robustness`).
 //! - [`gains_report`]: the gains of the paper's design point and of N drones as text and JSON,
@@ -70,6 +72,7 @@ pub mod robustness;
 pub mod robustness_study;
 pub mod run;
 pub mod run_output;
+pub mod setup;
 pub mod time_varying;
 
 pub use builtin::{paper_scenario1, paper_scenario2};

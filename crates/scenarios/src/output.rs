@@ -400,13 +400,52 @@ pub fn fleet_run_summary(result: &crate::fleet_scenario::FleetResult) -> String 
 }
 
 /// One run of a controller comparison: the controller's output name (`nash`, `nash_feedback`,
-/// `lqr`) and the run's metrics.json as written (so the table shows exactly the file's numbers).
+/// `lqr`), the run's metrics.json as written (so the table shows exactly the file's numbers) and
+/// the samples the scenario asked for.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ComparisonRun {
     /// The controller's output name (its subdirectory).
     pub controller: String,
     /// The run's metrics.json.
     pub metrics: serde_json::Value,
+    /// The samples M of the scenario (a run that stopped early recorded fewer).
+    pub planned_samples: usize,
+}
+
+impl ComparisonRun {
+    /// The run's flags as metrics.json has them (`None` if the file has none).
+    fn flags(&self) -> Option<crate::Flags> {
+        serde_json::from_value(self.metrics.get("flags")?.clone()).ok()
+    }
+    /// Whether the run is flagged (diverged, slack, a controller failure, stopped early, or no
+    /// flags in its metrics.json).
+    pub fn flagged(&self) -> bool {
+        self.flags().is_none_or(|f| !f.ok())
+    }
+    /// The samples the run recorded (0 when its metrics.json has no flags).
+    pub fn samples(&self) -> usize {
+        self.flags().map_or(0, |f| f.samples)
+    }
+    /// The run's status as the comparison states it: `complete, M samples`, or `FLAGGED: ` and
+    /// the flags' summary (with times) and `K of M samples`.
+    pub fn status(&self) -> String {
+        match self.flags() {
+            Some(f) if f.ok() => format!("complete, {} samples", f.samples),
+            Some(f) => format!(
+                "FLAGGED: {}; {} of {} samples",
+                f.summary().unwrap_or_else(|| "flagged".into()),
+                f.samples,
+                self.planned_samples
+            ),
+            None => "FLAGGED: its metrics.json has no flags".into(),
+        }
+    }
+}
+
+/// The run the ratios divide by: the `lqr` run when there is one, so that every ratio has Table
+/// 2's direction (controller / LQR), else the first run.
+pub fn comparison_baseline(runs: &[ComparisonRun]) -> Option<&ComparisonRun> {
+    runs.iter().find(|r| r.controller == "lqr").or(runs.first())
 }
 
 /// The plant-trim metrics' keys and row labels (present in two-drone scenario runs).
@@ -456,32 +495,52 @@ fn table_value(v: f64) -> String {
     }
 }
 
-/// The comparison table (markdown): one row per metric ([`comparison_rows`]), one column per
-/// run, and after each run but the first its ratio to the first run (value / first value; `n/a`
-/// when either is not finite or the first is 0).
+/// The comparison table (markdown): a `Run` row with each run's status ([`ComparisonRun::status`]),
+/// then one row per metric ([`comparison_rows`]); one column per run and after each run but the
+/// baseline ([`comparison_baseline`]: lqr when present, Table 2's direction) its ratio to the
+/// baseline (value / baseline's value; `n/a` when either is not finite or the baseline's is 0).
+/// A note under the table names each flagged run and says its metrics cover only the samples it
+/// recorded.
 pub fn comparison_markdown(scenario: &str, runs: &[ComparisonRun]) -> String {
     let mut s = String::new();
-    let first = runs.first().map_or("", |r| r.controller.as_str());
-    let _ = writeln!(s, "# {scenario}: controllers compared\n");
+    let base = comparison_baseline(runs);
+    let base_name = base.map_or("", |r| r.controller.as_str());
+    let _ = writeln!(
+        s,
+        "# {scenario}: controllers compared
+"
+    );
+    let _ = writeln!(
+        s,
+        "Ratios are each controller's value over {base_name}'s ({}).\n",
+        if base_name == "lqr" {
+            "Table 2's direction: controller / LQR"
+        } else {
+            "no lqr run: the first run is the baseline"
+        }
+    );
     let mut head = String::from("| Metric | key |");
     let mut rule = String::from("|---|---|");
-    for (i, r) in runs.iter().enumerate() {
+    let mut status = String::from("| Run | flags |");
+    for r in runs {
         let _ = write!(head, " {} |", r.controller);
         rule.push_str("---:|");
-        if i > 0 {
-            let _ = write!(head, " {} / {first} |", r.controller);
+        let _ = write!(status, " {} |", r.status());
+        if r.controller != base_name {
+            let _ = write!(head, " {} / {base_name} |", r.controller);
             rule.push_str("---:|");
+            status.push_str(" |");
         }
     }
-    let _ = writeln!(s, "{head}\n{rule}");
+    let _ = writeln!(s, "{head}\n{rule}\n{status}");
     for (key, label) in comparison_rows(runs) {
         let mut line = format!("| {label} | `{key}` |");
-        let base = runs.first().map_or(f64::NAN, |r| comparison_value(r, key));
-        for (i, r) in runs.iter().enumerate() {
+        let b = base.map_or(f64::NAN, |r| comparison_value(r, key));
+        for r in runs {
             let v = comparison_value(r, key);
             let _ = write!(line, " {} |", table_value(v));
-            if i > 0 {
-                let ratio = v / base;
+            if r.controller != base_name {
+                let ratio = v / b;
                 if ratio.is_finite() {
                     let _ = write!(line, " {ratio:.3} |");
                 } else {
@@ -491,18 +550,32 @@ pub fn comparison_markdown(scenario: &str, runs: &[ComparisonRun]) -> String {
         }
         let _ = writeln!(s, "{line}");
     }
+    for r in runs.iter().filter(|r| r.flagged()) {
+        let _ = writeln!(
+            s,
+            "\n**{}'s run is flagged** ({}): its metrics cover the {} samples it recorded, not the \
+             whole run, and are not comparable with a complete run's.",
+            r.controller,
+            r.status(),
+            r.samples()
+        );
+    }
+    let first = runs.first().map_or("", |r| r.controller.as_str());
     let _ = writeln!(
         s,
-        "\nEach run's files are in its subdirectory (`{first}/metrics.json`, ...); ratios are to {first}."
+        "\nEach run's files are in its subdirectory (`{first}/metrics.json`, ...)."
     );
     s
 }
 
-/// The comparison as CSV, one row per metric and run: `metric,controller,value,ratio_to_first`,
-/// values with Rust's shortest round-trip formatting (the metrics.json numbers exactly), empty for a
-/// missing or non-finite value.
+/// The comparison as CSV, one row per metric and run:
+/// `metric,controller,value,baseline,ratio_to_baseline,samples,flagged`, values with Rust's
+/// shortest round-trip formatting (the metrics.json numbers exactly), empty for a missing or
+/// non-finite value; `baseline` is [`comparison_baseline`]'s controller, `samples` the samples the
+/// run recorded and `flagged` whether the run is flagged ([`ComparisonRun::flagged`]).
 pub fn comparison_csv(runs: &[ComparisonRun]) -> String {
-    let mut s = String::from("metric,controller,value,ratio_to_first\n");
+    let mut s =
+        String::from("metric,controller,value,baseline,ratio_to_baseline,samples,flagged\n");
     let cell = |v: f64| {
         if v.is_finite() {
             format!("{v}")
@@ -510,11 +583,21 @@ pub fn comparison_csv(runs: &[ComparisonRun]) -> String {
             String::new()
         }
     };
+    let base = comparison_baseline(runs);
+    let base_name = base.map_or("", |r| r.controller.as_str());
     for (key, _) in comparison_rows(runs) {
-        let base = runs.first().map_or(f64::NAN, |r| comparison_value(r, key));
+        let b = base.map_or(f64::NAN, |r| comparison_value(r, key));
         for r in runs {
             let v = comparison_value(r, key);
-            let _ = writeln!(s, "{key},{},{},{}", r.controller, cell(v), cell(v / base));
+            let _ = writeln!(
+                s,
+                "{key},{},{},{base_name},{},{},{}",
+                r.controller,
+                cell(v),
+                cell(v / b),
+                r.samples(),
+                r.flagged()
+            );
         }
     }
     s
@@ -587,5 +670,70 @@ impl NoiseDefaults {
             square: Default::default(),
             noise: Default::default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(controller: &str, pos: f64, flags: serde_json::Value) -> ComparisonRun {
+        ComparisonRun {
+            controller: controller.into(),
+            metrics: serde_json::json!({"pos_rmse_m": pos, "flags": flags}),
+            planned_samples: 400,
+        }
+    }
+
+    fn complete() -> serde_json::Value {
+        serde_json::json!({"completed": true, "samples": 400, "slack": null, "diverged": null,
+            "controller_error": null})
+    }
+
+    /// The ratios divide by the lqr run wherever it is listed (Table 2's direction), a flagged
+    /// run is marked in its status cell, in a note and in the CSV, and without an lqr run the
+    /// first run is the baseline.
+    #[test]
+    fn comparisons_divide_by_the_lqr_and_mark_a_flagged_run() {
+        let diverged = serde_json::json!({"completed": false, "samples": 23, "slack": null,
+            "diverged": {"t_s": 0.46, "sample": 23, "reason": "phi2 out of bounds"},
+            "controller_error": null});
+        let runs = [run("lqr", 0.5, diverged), run("nash", 0.25, complete())];
+        let md = comparison_markdown("s", &runs);
+        assert!(
+            md.contains("| Metric | key | lqr | nash | nash / lqr |"),
+            "{md}"
+        );
+        assert!(md.contains("Table 2's direction: controller / LQR"), "{md}");
+        let pos = md.lines().find(|l| l.contains("`pos_rmse_m`")).unwrap();
+        assert!(pos.ends_with("| 0.5000 | 0.2500 | 0.500 |"), "{pos}");
+        let status = md.lines().find(|l| l.starts_with("| Run |")).unwrap();
+        assert!(
+            status.contains(
+                "| FLAGGED: diverged at t = 0.46 s (phi2 out of bounds); 23 of 400 samples |"
+            ) && status.contains("| complete, 400 samples |"),
+            "{status}"
+        );
+        assert!(
+            md.contains("**lqr's run is flagged**") && md.contains("cover the 23 samples"),
+            "{md}"
+        );
+        assert!(!md.contains("**nash's run is flagged**"), "{md}");
+        let csv = comparison_csv(&runs);
+        assert!(csv.contains("pos_rmse_m,lqr,0.5,lqr,1,23,true\n"), "{csv}");
+        assert!(
+            csv.contains("pos_rmse_m,nash,0.25,lqr,0.5,400,false\n"),
+            "{csv}"
+        );
+        let runs = [
+            run("nash", 0.25, complete()),
+            run("nash_feedback", 0.5, complete()),
+        ];
+        let md = comparison_markdown("s", &runs);
+        assert!(
+            md.contains("| nash_feedback / nash |") && md.contains("the first run is the baseline"),
+            "{md}"
+        );
+        assert!(!md.contains("is flagged"), "{md}");
     }
 }

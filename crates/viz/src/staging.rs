@@ -323,6 +323,7 @@ pub fn stage_comparison(
         runs.push(ComparisonRun {
             controller: name.to_string(),
             metrics,
+            planned_samples: scenario.samples(),
         });
         names.push(name.to_string());
     }

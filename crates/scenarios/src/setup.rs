@@ -1,0 +1,238 @@
+//! What `cargo xtask simulate` says before its runs: the set-up ([`crate::output::setup_text`]),
+//! one line per controller naming every setting that decides how it flies (kind, equilibrium,
+//! mode, execution and station, communication, sensors and estimator, wind, actuators, seeds),
+//! and a warning for a combination known to fail: a delay at or beyond the linear delay margin of
+//! the controller's execution (docs/robustness.md, "Linear delay margins"), naming the setting
+//! and the alternative. The warning does not stop the run.
+
+use crate::config::{ControllerKind, Scenario};
+use crate::practical::Execution;
+
+/// The line of one controller's settings, e.g. `controller lqr: execution central (drone1);
+/// communication delay 2 samples, loss 0 (seed 3); sensors: true state; wind: still air;
+/// actuators: no limits`. Absent tables are named by what they mean.
+pub fn controller_line(s: &Scenario) -> String {
+    let c = &s.controller;
+    let name = c.output_name();
+    let kind = match c.kind {
+        ControllerKind::Nash => format!(
+            "{} equilibrium, mode {}, horizon {} steps",
+            c.equilibrium.name(),
+            c.mode.name(),
+            c.horizon_steps
+        ),
+        ControllerKind::Lqr => "infinite-horizon LQR on the summed weights".to_string(),
+    };
+    let execution = match c.execution() {
+        Execution::Distributed => "distributed".to_string(),
+        Execution::Central => format!("central ({})", c.station.name()),
+    };
+    let default_execution = if c.execution.is_none() {
+        format!(" (the default for {})", c.kind.name())
+    } else {
+        String::new()
+    };
+    let communication = match &s.communication {
+        Some(m) => format!(
+            "delay {} samples, loss {} (seed {})",
+            m.delay_samples, m.loss, m.seed
+        ),
+        None => "ideal ([communication] absent: no delay, no loss)".to_string(),
+    };
+    let sensors = match &s.sensors {
+        Some(x) => format!(
+            "noise scale {}, estimator {} (seed {})",
+            x.noise_scale,
+            x.estimator.name(),
+            x.seed
+        ),
+        None => "true state ([sensors] absent)".to_string(),
+    };
+    let wind = match &s.wind {
+        Some(w) => format!(
+            "steady {:?} m/s{}{}",
+            w.steady_m_s,
+            if w.gust.is_some() { ", gust" } else { "" },
+            if w.turbulence.is_some() {
+                ", turbulence"
+            } else {
+                ""
+            }
+        ),
+        None => "still air, no drag ([wind] absent)".to_string(),
+    };
+    let actuators = if s.actuators.is_some() {
+        "limited ([actuators])"
+    } else {
+        "no limits ([actuators] absent)"
+    };
+    format!(
+        "controller {name}: {kind}; execution {execution}{default_execution}; communication \
+         {communication}; sensors {sensors}; wind {wind}; actuators {actuators}"
+    )
+}
+
+/// The warning for `s` when its communication delay d is at or beyond the linear delay margin of
+/// its controller and execution ([`crate::robustness::linear_margin_of`]: the spectral radius of
+/// the delay-augmented linear closed loop is >= 1 at some delay up to d), naming the setting and
+/// the other execution's margin; `None` without a delay or when the loop is stable. A margin that
+/// cannot be computed is said as such.
+pub fn delay_warning(s: &Scenario) -> Option<String> {
+    let d = s.communication.as_ref()?.delay_samples;
+    if d == 0 || d > crate::delay_margin::MAX_MARGIN_DELAY {
+        return None;
+    }
+    let name = s.controller.output_name();
+    let margin = match crate::robustness::linear_margin_of(s, d) {
+        Ok(m) => m,
+        Err(e) => {
+            return Some(format!(
+                "note: the linear delay margin of {name} could not be computed ({e}); the run goes ahead"
+            ));
+        }
+    };
+    if margin.margin.is_some_and(|m| m >= d) {
+        return None;
+    }
+    let execution = s.controller.execution();
+    let (other, setting) = match execution {
+        Execution::Central => (Execution::Distributed, "distributed"),
+        Execution::Distributed => (Execution::Central, "central"),
+    };
+    let mut alt = s.clone();
+    alt.controller.execution = Some(other);
+    let alternative = match crate::robustness::linear_margin_of(&alt, d) {
+        Ok(m) if m.margin.is_some_and(|m| m >= d) => format!(
+            "controller.execution = \"{setting}\", whose linear closed loop is stable at every \
+             delay up to {}",
+            samples(d)
+        ),
+        Ok(_) => format!(
+            "controller.execution = \"{setting}\" is not stable at this delay either: lower \
+             communication.delay_samples"
+        ),
+        Err(_) => "lower communication.delay_samples".to_string(),
+    };
+    let first_unstable = margin.margin.map_or(0, |m| m + 1);
+    let radius = margin
+        .radius
+        .get(first_unstable)
+        .copied()
+        .unwrap_or(f64::NAN);
+    Some(format!(
+        "warning: {name} with execution {} and communication.delay_samples = {d}: its linear closed \
+         loop is unstable from a delay of {} (spectral radius {radius:.5} >= 1; linear delay margin \
+         {}; docs/robustness.md): expect divergence. The alternative: {alternative}. The run goes \
+         ahead.",
+        execution.name(),
+        samples(first_unstable),
+        margin.margin.map_or_else(|| "none".to_string(), samples),
+    ))
+}
+
+fn samples(k: usize) -> String {
+    if k == 1 {
+        "1 sample".to_string()
+    } else {
+        format!("{k} samples")
+    }
+}
+
+/// Everything said before the runs of `variants` (one scenario, one controller each): the
+/// set-up of the first, one [`controller_line`] per variant, and each variant's
+/// [`delay_warning`].
+pub fn setup_report(variants: &[Scenario]) -> String {
+    let mut lines: Vec<String> = variants
+        .first()
+        .map(crate::output::setup_text)
+        .into_iter()
+        .collect();
+    lines.extend(variants.iter().map(controller_line));
+    lines.extend(variants.iter().filter_map(delay_warning));
+    lines.join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::practical::CommSpec;
+
+    fn delayed(kind: ControllerKind, execution: Option<Execution>, d: usize) -> Scenario {
+        let mut s = crate::paper_scenario1();
+        s.controller.kind = kind;
+        s.controller.execution = execution;
+        s.communication = Some(CommSpec {
+            delay_samples: d,
+            ..CommSpec::default()
+        });
+        s
+    }
+
+    /// The central LQR (its default execution) is unstable at any delay, and the warning names
+    /// the setting, the margin and the distributed alternative; a stable combination, no delay or
+    /// no [communication] table says nothing.
+    #[test]
+    fn a_delay_beyond_the_linear_margin_is_announced_with_the_alternative() {
+        let w = delay_warning(&delayed(ControllerKind::Lqr, None, 2)).expect("a warning");
+        for part in [
+            "warning: lqr with execution central and communication.delay_samples = 2",
+            "unstable from a delay of 1 sample (spectral radius 1.21",
+            "linear delay margin 0 samples",
+            "controller.execution = \"distributed\", whose linear closed loop is stable at every delay up to 2 samples",
+            "The run goes ahead.",
+        ] {
+            assert!(w.contains(part), "{part:?} not in {w}");
+        }
+        assert_eq!(delay_warning(&delayed(ControllerKind::Nash, None, 2)), None);
+        assert_eq!(
+            delay_warning(&delayed(
+                ControllerKind::Lqr,
+                Some(Execution::Distributed),
+                2
+            )),
+            None
+        );
+        assert_eq!(delay_warning(&delayed(ControllerKind::Lqr, None, 0)), None);
+        assert_eq!(delay_warning(&crate::paper_scenario1()), None);
+    }
+
+    /// Each controller's line names its execution (and whether it is the default), the channel,
+    /// the sensors, the wind and the actuators, also when their tables are absent.
+    #[test]
+    fn the_controller_line_names_every_setting() {
+        let s = delayed(ControllerKind::Lqr, None, 2);
+        let line = controller_line(&s);
+        for part in [
+            "controller lqr:",
+            "execution central (drone1) (the default for lqr)",
+            "communication delay 2 samples, loss 0 (seed 3)",
+            "sensors true state ([sensors] absent)",
+            "wind still air, no drag ([wind] absent)",
+            "actuators no limits ([actuators] absent)",
+        ] {
+            assert!(line.contains(part), "{part:?} not in {line}");
+        }
+        let line = controller_line(&crate::paper_scenario1());
+        assert!(
+            line.contains(
+                "controller nash: open-loop equilibrium, mode resolve, horizon 100 steps"
+            ) && line.contains("communication ideal ([communication] absent: no delay, no loss)"),
+            "{line}"
+        );
+        let report = setup_report(&[crate::paper_scenario1(), s]);
+        assert_eq!(
+            report
+                .lines()
+                .filter(|l| l.starts_with("controller "))
+                .count(),
+            2
+        );
+        assert_eq!(
+            report
+                .lines()
+                .filter(|l| l.starts_with("warning: "))
+                .count(),
+            1
+        );
+    }
+}
