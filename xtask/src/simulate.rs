@@ -9,9 +9,8 @@
 use crate::outdir;
 use anyhow::Context;
 use rollnash_scenarios::config::{Adaptation, ControllerMode};
-use rollnash_scenarios::output::OUTPUT_FILES;
 use rollnash_scenarios::overrides::ScenarioOverrides;
-use rollnash_scenarios::run_output::run_to_files;
+use rollnash_scenarios::run_output::{RunPaths, run_to_files};
 use rollnash_scenarios::setup::setup_report;
 use rollnash_scenarios::{ControllerChoice, Scenario, ScenarioFiles};
 use rollnash_viz::staging::{
@@ -118,13 +117,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if variants.len() > 1 {
         return compare(&variants, &files, &inputs, &args.out);
     }
-    let [csv, json] = OUTPUT_FILES;
     let mut out = outdir::prepare(&args.out, &inputs, &single_run_files())?;
     println!("{}", setup_report(&variants));
-    let (csv, json) = (out.stage(csv)?, out.stage(json)?);
-    let run = run_to_files(first, &files, &csv, &json)?;
+    let paths = RunPaths::stage(&mut out, "")?;
+    let run = run_to_files(first, &files, &paths)?;
     // A report that cannot be drawn does not lose the run: its files are committed all the same.
-    let report = stage_report(&mut out, &csv, &json, run.samples);
+    let report = stage_report(&mut out, &paths.trajectory, &paths.metrics, run.samples);
     outdir::commit(out, run.fields)?;
     println!("{}", run.summary);
     let end = finish_single(&args.out, &run.what, run.flag, report);

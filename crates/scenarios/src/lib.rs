@@ -29,7 +29,8 @@
 //!   closed loop, metrics against the plant's trim).
 //! - [`fleet_scenario`]: a scenario run with N drones (design, constraints, closed loop) and the
 //!   table of docs/multi-drone.md (`cargo xtask multi-drone`).
-//! - [`output`]: `trajectory.csv` and `metrics.json`.
+//! - [`output`]: `trajectory.csv` and `metrics.json`; [`describe`]: `scenario.json` (the scenario
+//!   as run, defaults filled in) and `datapackage.json` (every column's unit and meaning).
 //! - [`run_output`]: one run of a scenario on its loop (two drones or N) written to its two files,
 //!   with its summary, flag and manifest fields (`cargo xtask simulate`).
 //! - [`paper`]: the paper's Table 2 (both scenarios, rolling Nash and LQR, the printed values
@@ -64,6 +65,7 @@ pub use rollnash_sim::{
     actuators, constraints, fleet_sim, metrics, network, sensors, sim, trajectory, wind,
 };
 
+pub mod describe;
 pub mod fleet_scenario;
 pub mod gains_report;
 pub mod output;

@@ -58,7 +58,7 @@ fn write_csv_rows<I: Iterator<Item = f64>>(
 
 /// Writes `value` as pretty-printed JSON with a final newline: the one JSON writer of the run
 /// outputs.
-fn write_json(path: &Path, value: &impl Serialize) -> Result<(), OutputError> {
+pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> Result<(), OutputError> {
     let text = serde_json::to_string_pretty(value).map_err(|source| OutputError::Json {
         path: path.to_path_buf(),
         source,

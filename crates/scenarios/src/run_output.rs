@@ -1,13 +1,69 @@
-//! One closed-loop run of a scenario written to its two files (`trajectory.csv`, `metrics.json`)
-//! with what is said about it afterwards (`cargo xtask simulate`): the two-drone loop
+//! One closed-loop run of a scenario written to its files (`trajectory.csv`, `metrics.json` and
+//! the two that describe them, `scenario.json` and `datapackage.json`, [`crate::describe`]) with
+//! what is said about it afterwards (`cargo xtask simulate`): the two-drone loop
 //! ([`crate::run::run_designed`]) or, for a scenario with `drones` (or practical
 //! constraints), the N-drone loop ([`crate::fleet_scenario::run_fleet_scenario`]).
 
 use crate::controllers::{self, DesignError};
+use crate::describe::{DESCRIPTION_FILES, data_package, resolved_scenario};
 use crate::fleet_scenario::{FleetRunError, flags_text, fleet_drones, run_fleet_scenario};
-use crate::output::{MetricsFile, fleet_run_summary, run_summary};
+use crate::output::{Extras, MetricsFile, OUTPUT_FILES, fleet_run_summary, run_summary};
 use crate::{OutputError, Scenario, ScenarioFiles, write_metrics_json, write_trajectory_csv};
-use std::path::Path;
+use rollnash_outdir::{OutDir, OutDirError};
+use std::path::{Path, PathBuf};
+
+/// Where one run's four files go: paths staged in an [`OutDir`].
+#[derive(Clone, Debug)]
+pub struct RunPaths {
+    /// trajectory.csv.
+    pub trajectory: PathBuf,
+    /// metrics.json.
+    pub metrics: PathBuf,
+    /// scenario.json (the scenario as run).
+    pub scenario: PathBuf,
+    /// datapackage.json (the descriptor).
+    pub package: PathBuf,
+}
+
+impl RunPaths {
+    /// The four files' names, in the fields' order.
+    pub const NAMES: [&'static str; 4] = [
+        OUTPUT_FILES[0],
+        OUTPUT_FILES[1],
+        DESCRIPTION_FILES[0],
+        DESCRIPTION_FILES[1],
+    ];
+
+    /// Stages the four files as `{prefix}{name}` in `out` (`prefix` is `""` or a subdirectory
+    /// with its slash, `"nash/"`).
+    ///
+    /// # Errors
+    /// [`OutDirError`] from [`OutDir::stage`].
+    pub fn stage(out: &mut OutDir, prefix: &str) -> Result<Self, OutDirError> {
+        let [t, m, s, p] = Self::NAMES.map(|n| format!("{prefix}{n}"));
+        Ok(Self {
+            trajectory: out.stage(t)?,
+            metrics: out.stage(m)?,
+            scenario: out.stage(s)?,
+            package: out.stage(p)?,
+        })
+    }
+}
+
+/// Writes the two description files of a run.
+fn write_description(
+    paths: &RunPaths,
+    scenario: &Scenario,
+    controller: &str,
+    drones: usize,
+    extras: Extras,
+) -> Result<(), OutputError> {
+    crate::output::write_json(&paths.scenario, &resolved_scenario(scenario))?;
+    crate::output::write_json(
+        &paths.package,
+        &data_package(&scenario.name, controller, drones, extras),
+    )
+}
 
 /// A run written to its files.
 #[derive(Clone, Debug)]
@@ -60,21 +116,28 @@ fn plant_rho(
     }
 }
 
-/// Runs `scenario` (validated, with its `files`) on its loop and writes the trajectory to `csv`
-/// and the metrics to `json`.
+/// Runs `scenario` (validated, with its `files`) on its loop and writes its four files to
+/// `paths`: the trajectory, the metrics, the scenario as run and the data package descriptor.
 ///
 /// # Errors
 /// [`RunOutputError`]: the design or run, a file that cannot be written, the plant loop.
 pub fn run_to_files(
     scenario: &Scenario,
     files: &ScenarioFiles,
-    csv: &Path,
-    json: &Path,
+    paths: &RunPaths,
 ) -> Result<WrittenRun, RunOutputError> {
+    let (csv, json): (&Path, &Path) = (&paths.trajectory, &paths.metrics);
     if fleet_drones(scenario).is_some() {
         let result = run_fleet_scenario(scenario, files)?;
         write_trajectory_csv(csv, &result.trajectory)?;
         write_metrics_json(json, &MetricsFile::of_fleet(&result))?;
+        write_description(
+            paths,
+            scenario,
+            result.controller,
+            result.run.drones,
+            Extras::of(&result.trajectory),
+        )?;
         let flags = &result.run.metrics.flags;
         let flag = flags_text(flags).or_else(|| {
             (!flags.completed).then(|| format!("stopped after {} samples", flags.samples))
@@ -98,6 +161,13 @@ pub fn run_to_files(
     let (design, result) = crate::run::run_designed(scenario, files)?;
     write_trajectory_csv(csv, &result.trajectory)?;
     write_metrics_json(json, &MetricsFile::of_run(&result))?;
+    write_description(
+        paths,
+        scenario,
+        &result.controller,
+        result.trajectory.drones,
+        Extras::of(&result.trajectory),
+    )?;
     let plant = plant_rho(scenario, &design)?;
     Ok(WrittenRun {
         summary: run_summary(&result, design.spectral_radius(), plant),

@@ -8,10 +8,8 @@
 
 use crate::{PlotError, VizError};
 use rollnash_outdir::{OutDir, OutDirError};
-use rollnash_scenarios::output::{
-    ComparisonRun, OUTPUT_FILES, comparison_csv, comparison_markdown,
-};
-use rollnash_scenarios::run_output::{RunOutputError, run_to_files};
+use rollnash_scenarios::output::{ComparisonRun, comparison_csv, comparison_markdown};
+use rollnash_scenarios::run_output::{RunOutputError, RunPaths, run_to_files};
 use rollnash_scenarios::{Scenario, ScenarioFiles};
 use std::path::{Path, PathBuf};
 
@@ -65,7 +63,8 @@ pub fn finish_single(
     let mut problems: Vec<String> = flag.into_iter().collect();
     let written = match report {
         Ok(()) => format!(
-            "wrote {}/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json",
+            "wrote {}/trajectory.csv, metrics.json, scenario.json, datapackage.json, index.html, \
+             animation.gif and manifest.json",
             dir.display()
         ),
         Err(e) => {
@@ -73,7 +72,8 @@ pub fn finish_single(
                 "the run's report (index.html, animation.gif) could not be drawn: {e}"
             ));
             format!(
-                "wrote {}/trajectory.csv, metrics.json and manifest.json (no report)",
+                "wrote {}/trajectory.csv, metrics.json, scenario.json, datapackage.json and manifest.json \
+                 (no report)",
                 dir.display()
             )
         }
@@ -237,12 +237,12 @@ pub enum ComparisonError {
 }
 
 /// Every file a comparison of `variants` writes besides its manifest: the comparison table's
-/// files, then each controller's trajectory.csv and metrics.json in its subdirectory.
+/// files, then each controller's run files ([`RunPaths::NAMES`]) in its subdirectory.
 pub fn comparison_files(variants: &[Scenario]) -> Vec<String> {
     let mut planned: Vec<String> = COMPARISON_FILES.map(String::from).to_vec();
     for v in variants {
         let n = v.controller.output_name();
-        planned.extend(OUTPUT_FILES.iter().map(|f| format!("{n}/{f}")));
+        planned.extend(RunPaths::NAMES.iter().map(|f| format!("{n}/{f}")));
     }
     planned
 }
@@ -269,7 +269,8 @@ impl Comparison {
     /// The line said after the set is committed to `dir`: what was written where.
     pub fn written(&self, dir: &Path) -> String {
         format!(
-            "wrote {}/{{{}}}/trajectory.csv and metrics.json, comparison.md, comparison.csv and manifest.json",
+            "wrote {}/{{{}}}/trajectory.csv, metrics.json, scenario.json and datapackage.json, \
+             comparison.md, comparison.csv and manifest.json",
             dir.display(),
             self.names.join(",")
         )
@@ -306,9 +307,9 @@ pub fn stage_comparison(
     let mut names = Vec::with_capacity(variants.len());
     for scenario in variants {
         let name = scenario.controller.output_name();
-        let traj_path = out.stage(format!("{name}/{}", OUTPUT_FILES[0]))?;
-        let metrics_path = out.stage(format!("{name}/{}", OUTPUT_FILES[1]))?;
-        let run = run_to_files(scenario, files, &traj_path, &metrics_path)?;
+        let paths = RunPaths::stage(out, &format!("{name}/"))?;
+        let metrics_path = paths.metrics.clone();
+        let run = run_to_files(scenario, files, &paths)?;
         note(&run.summary);
         problems.extend(run.flag.map(|s| format!("{name}: {s}")));
         let text =
@@ -339,11 +340,19 @@ pub fn stage_comparison(
     })
 }
 
-/// Every file of a single run's output set besides its manifest: trajectory.csv, metrics.json,
-/// the report page and its animation.
-pub fn single_run_files() -> [&'static str; 4] {
-    let [csv, json] = rollnash_scenarios::output::OUTPUT_FILES;
-    [csv, json, crate::report::INDEX, crate::report::ANIMATION]
+/// Every file of a single run's output set besides its manifest: the run's files
+/// ([`RunPaths::NAMES`]: trajectory.csv, metrics.json, scenario.json, datapackage.json), the report
+/// page and its animation.
+pub fn single_run_files() -> [&'static str; 6] {
+    let [csv, json, scenario, package] = RunPaths::NAMES;
+    [
+        csv,
+        json,
+        scenario,
+        package,
+        crate::report::INDEX,
+        crate::report::ANIMATION,
+    ]
 }
 
 #[cfg(test)]
@@ -376,7 +385,7 @@ mod tests {
         let e = finish_single(dir, "s with nash", None, Ok(()));
         assert_eq!(
             e.written,
-            "wrote out/trajectory.csv, metrics.json, index.html, animation.gif and manifest.json"
+            "wrote out/trajectory.csv, metrics.json, scenario.json, datapackage.json, index.html, animation.gif and manifest.json"
         );
         assert_eq!(e.flag, None);
         let e = finish_single(
@@ -387,7 +396,7 @@ mod tests {
         );
         assert_eq!(
             e.written,
-            "wrote out/trajectory.csv, metrics.json and manifest.json (no report)"
+            "wrote out/trajectory.csv, metrics.json, scenario.json, datapackage.json and manifest.json (no report)"
         );
         assert_eq!(
             e.flag.as_deref(),
