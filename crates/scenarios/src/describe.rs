@@ -6,9 +6,11 @@
 //!   execution, the station, the samples), what each absent optional table means, and the
 //!   set-up lines that `cargo xtask simulate` printed;
 //! - `datapackage.json` ([`data_package`]): a Frictionless Data package descriptor
-//!   (<https://specs.frictionlessdata.io/data-package/>, profile `tabular-data-package`) naming
-//!   the three files, with every trajectory.csv column's type, unit and meaning (Table Schema
-//!   fields; `unit` is an added property, allowed by the specification).
+//!   (<https://specs.frictionlessdata.io/data-package/>, profile `data-package`: its JSON files are
+//!   not tables) naming the three files; trajectory.csv is a `tabular-data-resource` with every
+//!   column's type, unit and meaning (Table Schema fields; `unit` is an added property, allowed by
+//!   the specification), which the Frictionless validator (`frictionless validate
+//!   DIR/datapackage.json`) accepts.
 //!
 //! Units: SI throughout; angles in radians and angular rates in rad/s (the metrics' `_deg` keys are
 //! the only degrees of a run directory).
@@ -179,7 +181,7 @@ pub fn data_package(
         })
         .collect();
     serde_json::json!({
-        "profile": "tabular-data-package",
+        "profile": "data-package",
         "name": package_name(&format!("{scenario}-{controller}")),
         "title": format!("rollnash run: {scenario} with {controller} ({drones} drones)"),
         "description": "One closed-loop run of rollnash (cargo xtask simulate): the sampled \
@@ -329,7 +331,7 @@ mod tests {
     #[test]
     fn the_descriptor_lists_the_header_and_the_scenario_its_defaults() {
         let p = data_package("Paper scenario 1", "lqr", 2, Extras::default());
-        assert_eq!(p["profile"], "tabular-data-package");
+        assert_eq!(p["profile"], "data-package");
         assert_eq!(p["name"], "paper-scenario-1-lqr");
         let fields = p["resources"][0]["schema"]["fields"].as_array().unwrap();
         let names: Vec<&str> = fields.iter().map(|f| f["name"].as_str().unwrap()).collect();

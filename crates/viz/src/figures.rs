@@ -107,6 +107,8 @@ fn draw_mesh<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
+        .x_label_formatter(&crate::style::tick)
+        .y_label_formatter(&crate::style::tick)
         .label_style((FONT_NAME, font))
         .axis_desc_style((FONT_NAME, font + 2))
         .light_line_style(RGBColor(235, 235, 235))

@@ -247,6 +247,7 @@ where
         .disable_x_mesh()
         .x_labels(b.categories.len().max(2) * 2 + 1)
         .x_label_formatter(&fx)
+        .y_label_formatter(&crate::style::tick)
         .x_desc(&b.x_name)
         .y_desc(&b.y_name)
         .label_style((FAMILY, 14))
@@ -492,12 +493,16 @@ where
             Some(_) => String::new(),
             // A delay is a whole number of samples: no tick between.
             None if integers && !whole => String::new(),
-            // Six decimals at most: 0.6, not 0.6000000000000001.
-            None => format!("{}", (x * 1e6).round() / 1e6),
+            // Six decimals at most: 0.6, not 0.6000000000000001; and 0, not -0.
+            None => {
+                let v = (x * 1e6).round() / 1e6;
+                format!("{}", if v == 0.0 { 0.0 } else { v })
+            }
         }
     };
     let mut mesh = chart.configure_mesh();
     mesh.x_label_formatter(&fx)
+        .y_label_formatter(&crate::style::tick)
         .x_desc(&l.x_name)
         .y_desc(&l.y_name)
         .label_style((FAMILY, 14));

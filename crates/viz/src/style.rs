@@ -1,5 +1,6 @@
-//! Colours shared by the plots and the animation. The animation's colours are on the GIF
-//! palette's 6x6x6 colour cube (multiples of 51), so that they come out exact.
+//! Colours shared by the plots and the animation, and the axes' tick labels. The animation's
+//! colours are on the GIF palette's 6x6x6 colour cube (multiples of 51), so that they come out
+//! exact.
 
 use plotters::style::RGBColor;
 
@@ -28,4 +29,33 @@ pub(crate) const GRID: RGBColor = RGBColor(204, 204, 204);
 /// Drone j's colour (0-based).
 pub(crate) fn drone(j: usize) -> RGBColor {
     DRONES[j % DRONES.len()]
+}
+
+/// An axis tick label: plotters' default for f64 axes (no scientific notation, 1 to 5 decimals),
+/// except that a value that prints as zero prints without a sign (a tick at -1e-17, the rounding
+/// of a range's step, printed "-0.0").
+pub(crate) fn tick(v: &f64) -> String {
+    let s = plotters::data::float::FloatPrettyPrinter {
+        allow_scientific: false,
+        min_decimal: 1,
+        max_decimal: 5,
+    }
+    .print(*v);
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_tick_at_zero_has_no_sign() {
+        assert_eq!(super::tick(&-1e-17), "0.0");
+        assert_eq!(super::tick(&-0.0), "0.0");
+        assert_eq!(super::tick(&0.0), "0.0");
+        assert_eq!(super::tick(&-0.5), "-0.5");
+        assert_eq!(super::tick(&-0.00004), "-0.00004");
+        assert_eq!(super::tick(&2.25), "2.25");
+    }
 }
