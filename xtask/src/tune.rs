@@ -56,7 +56,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let shard = a.shard.unwrap_or(Shard::ALL);
     let mine = tune_run::controllers_of(&spec, |i| shard.contains(i));
     let whole = mine.len() == spec.controllers.len();
-    let planned = tune_run::planned_files(&spec, &mine, whole);
+    let planned = tune_run::planned_files(&spec, &mine, whole, a.quick);
     let mut inputs: Vec<&Path> = vec![a.spec.as_path()];
     inputs.extend(spec.scenarios.iter().map(|(p, _)| p.as_path()));
     // Every input is checked before the output directory is touched.
@@ -87,7 +87,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let wall_s = started.elapsed().as_secs_f64();
     let shard_name = shard.to_string();
     let mut extra = tune_run::manifest_fields(&spec, a.quick, &fingerprint, &shard_name, wall_s);
-    let staged = searches.stage(&spec, &fingerprint, whole, &mut dir, &a.out)?;
+    let staged = searches.stage(&spec, &fingerprint, whole, &mut dir, &a.out, a.quick)?;
     let flagged = staged.and_then(|(json, flag)| {
         extra["summary"] = json;
         flag

@@ -394,3 +394,56 @@ fn from_must_name_a_directory_of_this_specs_records() {
         &d("s3b"),
     ]);
 }
+
+/// A quick search says so in every file it writes (summary.md, summary.json, each front's
+/// `budget` column, each design file's header) and names no design file `tuned-*` or `bayes-*`;
+/// reproduce-paper's `--design DIR` takes its quick-tuned-* files.
+#[test]
+fn a_quick_search_says_so_in_every_file() {
+    let (tmp, s) = setup();
+    let s = s.to_str().unwrap();
+    let dir = tmp.path().join("q");
+    ok(&["tune", s, "--quick", "--out", dir.to_str().unwrap()]);
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        !names
+            .iter()
+            .any(|n| n.starts_with("tuned-") || n.starts_with("bayes-")),
+        "{names:?}"
+    );
+    for f in [
+        "quick-tuned-nash-paper-scenario1.toml",
+        "quick-tuned-lqr-paper-scenario2.toml",
+        "quick-bayes-nash-paper-scenario2.toml",
+    ] {
+        let text = read(&dir, f);
+        assert!(
+            text.contains("# QUICK budget (`--quick`): NSGA-II population 4, 1 generations"),
+            "{f}: {text}"
+        );
+        assert!(text.contains("every scenario cut to 0.5 s"), "{f}");
+    }
+    assert!(read(&dir, "summary.md").contains("QUICK budget"));
+    let json: serde_json::Value = serde_json::from_str(&read(&dir, "summary.json")).unwrap();
+    assert_eq!(json["budget"], "quick");
+    assert!(
+        json["note"]
+            .as_str()
+            .unwrap()
+            .contains("not a tuning result")
+    );
+    for c in ["nash", "lqr"] {
+        let csv = read(&dir, &format!("front_{c}.csv"));
+        let mut lines = csv.lines();
+        assert!(lines.next().unwrap().starts_with("index,budget,"), "{csv}");
+        assert!(lines.all(|l| l.split(',').nth(1) == Some("quick")), "{csv}");
+    }
+    rollnash_scenarios::paper::DesignSet::from_flag(
+        dir.to_str().unwrap(),
+        Path::new(&repo("scenarios")),
+    )
+    .expect("--design DIR reads a quick search's quick-tuned-* files");
+}

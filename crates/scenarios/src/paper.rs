@@ -497,7 +497,8 @@ pub enum DesignFlagError {
 
 impl DesignSet {
     /// The design set of a `--design` value: `paper` ([`DesignSet::paper`]), `tuned` (the
-    /// `tuned-*` files of `scenarios_dir`), a directory holding `tuned-*` files, or `DIR/PREFIX`
+    /// `tuned-*` files of `scenarios_dir`), a directory holding `tuned-*` files (or, from
+    /// `tune --quick`, only `quick-tuned-*` files), or `DIR/PREFIX`
     /// for the files `DIR/PREFIX-{nash,lqr}-paper-scenario{1,2}.toml` ([`DesignSet::from_files`]).
     ///
     /// # Errors
@@ -516,7 +517,11 @@ impl DesignSet {
         }
         let p = Path::new(value);
         let (dir, prefix) = if p.is_dir() {
-            (p.to_path_buf(), "tuned".to_string())
+            // A `tune --quick` directory holds quick-tuned-* files (never named tuned-*).
+            let quick = !p.join("tuned-nash-paper-scenario1.toml").exists()
+                && p.join("quick-tuned-nash-paper-scenario1.toml").exists();
+            let prefix = if quick { "quick-tuned" } else { "tuned" };
+            (p.to_path_buf(), prefix.to_string())
         } else {
             let prefix = p
                 .file_name()

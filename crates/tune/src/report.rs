@@ -234,9 +234,11 @@ pub fn detail(e: &Evaluated) -> Option<Detail> {
     serde_json::from_value(e.outcome.detail.clone()).ok()
 }
 
-/// The CSV of a front: archive index, the parameters, the objectives, then every scenario's
-/// Table 2 medians (`<scenario>.<metric>`).
-pub fn front_csv(a: &Archive, objectives: &[String], parameters: &[String]) -> String {
+/// The CSV of a front: archive index, the budget (`quick` or `full`, so that a quick search's
+/// front says so in every row), the parameters, the objectives, then every scenario's Table 2
+/// medians (`<scenario>.<metric>`).
+pub fn front_csv(a: &Archive, objectives: &[String], parameters: &[String], quick: bool) -> String {
+    let budget = if quick { "quick" } else { "full" };
     let front = a.front();
     let scen: Vec<String> = front
         .first()
@@ -250,7 +252,7 @@ pub fn front_csv(a: &Archive, objectives: &[String], parameters: &[String]) -> S
         })
         .unwrap_or_default();
     let mut out = String::new();
-    let mut header = vec!["index".to_string()];
+    let mut header = vec!["index".to_string(), "budget".to_string()];
     header.extend(parameters.iter().cloned());
     header.extend(objectives.iter().cloned());
     header.extend(scen.iter().cloned());
@@ -258,7 +260,7 @@ pub fn front_csv(a: &Archive, objectives: &[String], parameters: &[String]) -> S
     for i in front {
         let Some(e) = a.items().get(i) else { continue };
         let d = detail(e);
-        let mut row = vec![i.to_string()];
+        let mut row = vec![i.to_string(), budget.to_string()];
         for p in parameters {
             row.push(
                 d.as_ref()
@@ -393,6 +395,7 @@ pub fn write_report(
     bayes: Option<&BayesContext>,
     dir: &mut OutDir,
     out: &Path,
+    quick: bool,
 ) -> Result<Report, ReportError> {
     let names: Vec<String> = spec
         .objectives
@@ -408,6 +411,9 @@ pub fn write_report(
     let reference = reference_point(&all, names.len(), spec.reference.as_deref());
     let mut md = String::new();
     let _ = writeln!(md, "# Weight tuning: `{}`\n", spec.name);
+    if quick {
+        let _ = writeln!(md, "{}\n", quick_note(spec));
+    }
     let _ = writeln!(
         md,
         "Objectives (minimized; each the mean over {} of the median over noise seeds {:?}): {}.\n",
@@ -432,8 +438,10 @@ pub fn write_report(
         md,
         "| controller | designs | infeasible | front | hypervolume (normalized) |\n|---|---:|---:|---:|---:|"
     );
-    let mut json =
-        serde_json::json!({"reference": reference, "objectives": names, "controllers": {}});
+    let mut json = serde_json::json!({"budget": if quick { "quick" } else { "full" }, "reference": reference, "objectives": names, "controllers": {}});
+    if quick {
+        json["note"] = quick_note(spec).into();
+    }
     let mut flag = None;
     for ((name, a), (_, f)) in archives.iter().zip(&fronts) {
         let hv = normalized_hypervolume(f, &reference);
@@ -451,7 +459,10 @@ pub fn write_report(
         if f.is_empty() {
             flag = Some(format!("{name}: no feasible design"));
         }
-        dir.write(format!("front_{name}.csv"), front_csv(a, &names, &params))?;
+        dir.write(
+            format!("front_{name}.csv"),
+            front_csv(a, &names, &params, quick),
+        )?;
     }
     // Failure reasons, by their kind (the text before the first number).
     let _ = writeln!(md, "\nInfeasible designs by reason (first failure):\n");
@@ -531,7 +542,7 @@ pub fn write_report(
                 obj.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" | ")
             );
             designs.insert(label.to_string(), serde_json::json!({"controller": ctl.name(), "index": idx, "params": d.params, "objectives": obj, "scenarios": d.scenarios}));
-            write_design_files(dir, spec, label, ctl, &d.params, "tuned")?;
+            write_design_files(dir, spec, label, ctl, &d.params, "tuned", quick)?;
         }
         let _ = writeln!(md, "\nTable 2 rows of these designs (median over seeds):\n");
         let _ = writeln!(
@@ -579,7 +590,8 @@ pub fn write_report(
         .collect();
     let mut convergence = Vec::new();
     if let Some(b) = bayes {
-        let (section, bjson, bflag, conv) = bayes_report(spec, archives, b, dir, &names, &params)?;
+        let (section, bjson, bflag, conv) =
+            bayes_report(spec, archives, b, dir, &names, &params, quick)?;
         md.push_str(&section);
         json["bayes"] = bjson;
         flag = flag.or(bflag);
@@ -604,8 +616,37 @@ pub fn write_report(
     Ok((md, json, flag))
 }
 
+/// The prefix of a search's design files: `prefix` (`tuned`, `bayes`), or `quick-` + `prefix` for
+/// a `--quick` budget, so that a quick search's designs are never named as tuned ones.
+pub fn design_prefix(prefix: &str, quick: bool) -> String {
+    if quick {
+        format!("quick-{prefix}")
+    } else {
+        prefix.to_string()
+    }
+}
+
+/// The sentence every file of a `--quick` search carries: its budget, and that it is a test of
+/// the search, not a tuning result.
+pub fn quick_note(spec: &TuneSpec) -> String {
+    let b = spec.quick.budget();
+    format!(
+        "QUICK budget (`--quick`): NSGA-II population {}, {} generations (at most {} designs per \
+         controller){}; a smoke test of the search, not a tuning result: run without --quick for \
+         the spec's [search] budget.",
+        b.population,
+        b.generations,
+        b.max_evaluations(),
+        spec.quick
+            .max_duration_s
+            .map(|d| format!(", every scenario cut to {d} s"))
+            .unwrap_or_default()
+    )
+}
+
 /// Writes `<prefix>-<controller>-<scenario>.toml` for every scenario of the spec: the scenario
-/// (full duration) with the design's weights, headed by a comment naming `label` and the spec.
+/// (full duration) with the design's weights, headed by a comment naming `label` and the spec
+/// (and, for a `quick` search, [`quick_note`]; the prefix is then [`design_prefix`]'s).
 ///
 /// # Errors
 /// [`ReportError::Scenario`] for a design that does not validate, [`ReportError::OutDir`].
@@ -616,15 +657,22 @@ pub fn write_design_files(
     ctl: ControllerKind,
     params: &BTreeMap<String, f64>,
     prefix: &str,
+    quick: bool,
 ) -> Result<(), ReportError> {
+    let prefix = design_prefix(prefix, quick);
     for (_, base) in &spec.scenarios {
         let mut s = base.clone();
         s.controller.kind = ctl;
         WeightProblem::apply(params, &mut s);
         s.name = format!("{prefix}-{}-{}", ctl.name(), base.name);
         s.validate()?;
+        let quick_line = if quick {
+            format!("# {}\n", quick_note(spec))
+        } else {
+            String::new()
+        };
         let text = format!(
-            "# {label} weighting of `cargo xtask tune {}` (docs/tuning.md), on {}.\n{}",
+            "# {label} weighting of `cargo xtask tune {}` (docs/tuning.md), on {}.\n{quick_line}{}",
             spec.path.display(),
             base.name,
             s.to_toml_string()?
@@ -653,6 +701,7 @@ fn bayes_report(
     dir: &mut OutDir,
     names: &[String],
     params: &[String],
+    quick: bool,
 ) -> Result<BayesReport, ReportError> {
     use crate::bayes::Scalarization;
     use crate::bayes::{best_of, best_so_far};
@@ -888,6 +937,7 @@ fn bayes_report(
                 ctl,
                 &d.params,
                 "bayes",
+                quick,
             )?;
             json["controllers"][*name]["params"] = serde_json::to_value(&d.params)?;
             json["controllers"][*name]["scenarios"] = serde_json::to_value(&d.scenarios)?;

@@ -66,7 +66,16 @@ pub fn fingerprint(spec: &TuneSpec, quick: bool) -> String {
 /// The files a run writes: evaluations.jsonl, and when it searches every controller of the spec
 /// (`whole`) the summary, the figures and each controller's front, design files and (with a
 /// `[bayes]` table) Bayesian optimization files.
-pub fn planned_files(spec: &TuneSpec, mine: &[ControllerKind], whole: bool) -> Vec<String> {
+pub fn planned_files(
+    spec: &TuneSpec,
+    mine: &[ControllerKind],
+    whole: bool,
+    quick: bool,
+) -> Vec<String> {
+    let (tuned, bayes) = (
+        crate::report::design_prefix("tuned", quick),
+        crate::report::design_prefix("bayes", quick),
+    );
     let mut planned: Vec<String> = vec![RECORDS.into()];
     if !whole {
         return planned;
@@ -89,9 +98,9 @@ pub fn planned_files(spec: &TuneSpec, mine: &[ControllerKind], whole: bool) -> V
         let name = c.name();
         planned.push(format!("front_{name}.csv"));
         for (_, s) in &spec.scenarios {
-            planned.push(format!("tuned-{name}-{}.toml", s.name));
+            planned.push(format!("{tuned}-{name}-{}.toml", s.name));
             if spec.bayes.is_some() {
-                planned.push(format!("bayes-{name}-{}.toml", s.name));
+                planned.push(format!("{bayes}-{name}-{}.toml", s.name));
             }
         }
         if spec.bayes.is_some() {
@@ -400,6 +409,7 @@ impl Searches {
         whole: bool,
         dir: &mut OutDir,
         out: &Path,
+        quick: bool,
     ) -> Result<Option<(serde_json::Value, Option<String>)>, ReportError> {
         let mut all: Vec<(&str, Method, &Archive)> = Vec::new();
         for (name, arch) in &self.archives {
@@ -422,7 +432,7 @@ impl Searches {
             baseline: self.baseline.as_ref(),
         });
         let (summary, json, flag) =
-            crate::report::write_report(spec, &self.archives, bayes_ctx.as_ref(), dir, out)?;
+            crate::report::write_report(spec, &self.archives, bayes_ctx.as_ref(), dir, out, quick)?;
         dir.write("summary.md", &summary)?;
         dir.write("summary.json", serde_json::to_string_pretty(&json)?)?;
         Ok(Some((json, flag)))
