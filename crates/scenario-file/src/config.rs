@@ -135,6 +135,19 @@ pub enum ReferenceSpec {
         #[serde(default = "default_lap")]
         lap_s: f64,
     },
+    /// A circle of radius R at the start altitude, flown counter-clockwise (seen from above) at
+    /// constant speed 2 pi R / lap, once per lap, starting at Drone 1's start position, which is
+    /// the circle's top point: centre = start - (0, R, 0), p(t) = centre + R [cos(pi/2 + 2 pi t /
+    /// lap), sin(pi/2 + 2 pi t / lap), 0] ([`crate::reference::circle_sample`]; rotated with the
+    /// formation like every path when `rotate_with_formation`).
+    Circle {
+        /// Radius R (m, default 1.5).
+        #[serde(default = "default_circumradius")]
+        radius_m: f64,
+        /// Time for one lap (s, default 30); the path repeats after a lap.
+        #[serde(default = "default_lap")]
+        lap_s: f64,
+    },
     /// Piecewise-linear waypoints from a CSV file with header `t,x,y,z` (s, m, ground frame), times
     /// strictly increasing; held at the first/last point before/after (velocity 0 there).
     Waypoints {
@@ -202,6 +215,7 @@ pub enum DisturbanceSpec {
 struct RawReference {
     kind: ReferenceKind,
     circumradius_m: Option<f64>,
+    radius_m: Option<f64>,
     lap_s: Option<f64>,
     file: Option<PathBuf>,
 }
@@ -211,6 +225,7 @@ struct RawReference {
 enum ReferenceKind {
     Hover,
     Pentagram,
+    Circle,
     Waypoints,
 }
 
@@ -260,6 +275,7 @@ impl ReferenceSpec {
     fn try_from_raw(r: RawReference) -> Result<Self, String> {
         let given = [
             ("circumradius_m", r.circumradius_m.is_some()),
+            ("radius_m", r.radius_m.is_some()),
             ("lap_s", r.lap_s.is_some()),
             ("file", r.file.is_some()),
         ];
@@ -277,6 +293,13 @@ impl ReferenceSpec {
                 )?;
                 ReferenceSpec::Pentagram {
                     circumradius_m: r.circumradius_m.unwrap_or_else(default_circumradius),
+                    lap_s: r.lap_s.unwrap_or_else(default_lap),
+                }
+            }
+            ReferenceKind::Circle => {
+                check_kind_fields("reference", "circle", &given, &["radius_m", "lap_s"])?;
+                ReferenceSpec::Circle {
+                    radius_m: r.radius_m.unwrap_or_else(default_circumradius),
                     lap_s: r.lap_s.unwrap_or_else(default_lap),
                 }
             }
@@ -765,6 +788,10 @@ impl Scenario {
         } = &self.reference
         {
             positive("reference.circumradius_m", *circumradius_m)?;
+            positive("reference.lap_s", *lap_s)?;
+        }
+        if let ReferenceSpec::Circle { radius_m, lap_s } = &self.reference {
+            positive("reference.radius_m", *radius_m)?;
             positive("reference.lap_s", *lap_s)?;
         }
         if let DisturbanceSpec::Generated { square, noise, .. } = &self.disturbance {

@@ -15,7 +15,7 @@ use crate::config::{DisturbanceSpec, ReferenceSpec, Scenario};
 use crate::disturbance::generated_scalar;
 use crate::error::ScenarioError;
 use crate::inputs::ScenarioFiles;
-use crate::reference::{pentagram_sample, pentagram_vertex, rz};
+use crate::reference::{circle_sample, pentagram_sample, pentagram_vertex, rz};
 use rollnash_linearize::{Trim, trim};
 use rollnash_model::index::{X1, Y1, Z1, pos, vel};
 use rollnash_model::{Model, NU, NW, NX, split_state};
@@ -293,6 +293,20 @@ impl Scenario {
                             p0[0] + p[0] - v0[0],
                             p0[1] + p[1] - v0[1],
                             p0[2] + p[2] - v0[2],
+                        ],
+                        v,
+                    )
+                }
+                ReferenceSpec::Circle { radius_m, lap_s } => {
+                    let (p, v) = circle_sample(jj, f_s, *radius_m, *lap_s);
+                    // Translate so that the path starts at its top point = p0: the computed top
+                    // point, so that sample 0 is p0 exactly (cos(pi/2) is not 0 in f64).
+                    let (top, _) = circle_sample(0, f_s, *radius_m, *lap_s);
+                    (
+                        [
+                            p0[0] + (p[0] - top[0]),
+                            p0[1] + (p[1] - top[1]),
+                            p0[2] + (p[2] - top[2]),
                         ],
                         v,
                     )

@@ -5,6 +5,8 @@
 //!   each, speed = 2 R sin(72 deg) / (lap/5)); the velocity is the path's derivative, constant on each
 //!   segment and non-zero from t = 0 (at a vertex the outgoing segment's velocity is used). The path
 //!   repeats after each lap.
+//! - Circle: p(t) = R [cos(pi/2 + 2 pi t/lap), sin(pi/2 + 2 pi t/lap)] (centred at the origin,
+//!   starting at its top point, counter-clockwise), velocity its derivative, speed 2 pi R / lap.
 //! - Waypoints: piecewise-linear interpolation of (t, x, y, z) rows; the velocity is the segment's
 //!   slope (the outgoing one at a waypoint), zero before the first and after the last time.
 
@@ -53,6 +55,21 @@ pub fn pentagram_at(t: f64, circumradius: f64, lap_s: f64) -> ([f64; 3], [f64; 3
 /// integer 5 j so that vertex samples (j = 300, 600, ... for the paper) land exactly on a vertex.
 pub fn pentagram_sample(j: usize, f_s: f64, circumradius: f64, lap_s: f64) -> ([f64; 3], [f64; 3]) {
     pentagram_from_phase((5 * j) as f64 / (f_s * lap_s), circumradius, lap_s)
+}
+
+/// Circle of radius `radius` centred at the origin (z = 0) at control sample j (t = j / f_s): the
+/// angle pi/2 + 2 pi j / (f_s lap), position and velocity (its derivative). The phase is formed
+/// from the integer j, so that every lap's first sample is exactly the top point when f_s lap is
+/// an integer.
+pub fn circle_sample(j: usize, f_s: f64, radius: f64, lap_s: f64) -> ([f64; 3], [f64; 3]) {
+    let turns = (j as f64 / (f_s * lap_s)).fract();
+    let a = PI / 2.0 + 2.0 * PI * turns;
+    let (s, c) = a.sin_cos();
+    let w = 2.0 * PI / lap_s;
+    (
+        [radius * c, radius * s, 0.0],
+        [-radius * w * s, radius * w * c, 0.0],
+    )
 }
 
 /// Piecewise-linear waypoints (times strictly increasing, at least one row).

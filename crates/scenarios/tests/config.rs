@@ -100,9 +100,88 @@ fn unknown_fields_are_named() {
     ));
     assert!(e.contains("m_x"), "{e}");
     let e = parse_err(&format!(
-        "{BASE}[reference]\nkind = \"circle\"\n[disturbance]\nkind = \"none\"\n"
+        "{BASE}[reference]\nkind = \"spiral\"\n[disturbance]\nkind = \"none\"\n"
     ));
-    assert!(e.contains("circle"), "{e}");
+    assert!(e.contains("spiral"), "{e}");
+    // A pentagram's field given to a circle is refused by name.
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"circle\"\ncircumradius_m = 2\n[disturbance]\nkind = \"none\"\n"
+    ));
+    assert!(
+        e.contains("`reference.circumradius_m` is not a field of reference kind = \"circle\"")
+            && e.contains("its fields: radius_m, lap_s"),
+        "{e}"
+    );
+}
+
+/// `kind = "circle"`: defaults, bad values named, and the samples: the start is the top point,
+/// every point is at the radius from the centre, the speed is 2 pi R / lap, a quarter lap is the
+/// leftmost point, and a lap closes exactly; the velocity matches the positions' central
+/// difference (a cross-check only).
+#[test]
+fn a_circle_reference_starts_at_its_top_and_runs_counter_clockwise() {
+    let s = Scenario::from_toml_str(
+        &format!("{BASE}[reference]\nkind = \"circle\"\n[disturbance]\nkind = \"none\"\n"),
+        None,
+    )
+    .unwrap();
+    assert_eq!(
+        s.reference,
+        ReferenceSpec::Circle {
+            radius_m: 1.5,
+            lap_s: 30.0
+        }
+    );
+    let e = parse_err(&format!(
+        "{BASE}[reference]\nkind = \"circle\"\nradius_m = -1\n[disturbance]\nkind = \"none\"\n"
+    ));
+    assert!(e.contains("reference.radius_m"), "{e}");
+    let text = "name = \"c\"\nduration_s = 8.0\n[start]\nposition_m = [1.0, 2.0, 0.5]\n\
+                [reference]\nkind = \"circle\"\nradius_m = 2.0\nlap_s = 4.0\n\
+                [disturbance]\nkind = \"none\"\n";
+    let s = Scenario::from_toml_str(text, None).unwrap();
+    let files = s.load_files().unwrap();
+    let l = s.leader_samples(&files).unwrap();
+    let (r, lap, f_s) = (2.0, 4.0, s.f_s());
+    let centre = [1.0, 0.0, 0.5];
+    assert_eq!(l.refs[0].position_m, [1.0, 2.0, 0.5]);
+    let speed = 2.0 * std::f64::consts::PI * r / lap;
+    for (j, p) in l.refs.iter().enumerate().take(s.samples()) {
+        let d = [
+            p.position_m[0] - centre[0],
+            p.position_m[1] - centre[1],
+            p.position_m[2] - centre[2],
+        ];
+        assert!(
+            (d[0].hypot(d[1]) - r).abs() < 1e-12 && d[2] == 0.0,
+            "j = {j}"
+        );
+        let v = p.velocity_m_s;
+        assert!((v[0].hypot(v[1]) - speed).abs() < 1e-12, "j = {j}");
+        // Counter-clockwise: the velocity is the radius turned by +90 degrees.
+        assert!((v[0] + d[1] * speed / r).abs() < 1e-12 && (v[1] - d[0] * speed / r).abs() < 1e-12);
+    }
+    let quarter = (lap * f_s / 4.0) as usize;
+    let q = l.refs[quarter].position_m;
+    assert!(
+        (q[0] - (centre[0] - r)).abs() < 1e-12 && (q[1] - centre[1]).abs() < 1e-12,
+        "{q:?}"
+    );
+    let one_lap = (lap * f_s) as usize;
+    assert_eq!(l.refs[one_lap].position_m, l.refs[0].position_m);
+    let dt = 1.0 / f_s;
+    for j in [1, 37, 150] {
+        let (a, b) = (l.refs[j - 1].position_m, l.refs[j + 1].position_m);
+        let v = l.refs[j].velocity_m_s;
+        for k in 0..2 {
+            let fd = (b[k] - a[k]) / (2.0 * dt);
+            assert!(
+                (fd - v[k]).abs() < 1e-3 * speed,
+                "j = {j}: {fd} vs {}",
+                v[k]
+            );
+        }
+    }
 }
 
 #[test]
