@@ -122,7 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let paths = RunPaths::stage(&mut out, "")?;
     let run = run_to_files(first, &files, &paths)?;
     // A report that cannot be drawn does not lose the run: its files are committed all the same.
-    let report = stage_report(&mut out, &paths.trajectory, &paths.metrics, run.samples);
+    let report = stage_report(&mut out, &paths, run.samples);
     outdir::commit(out, run.fields)?;
     println!("{}", run.summary);
     let end = finish_single(&args.out, &run.what, run.flag, report);

@@ -252,15 +252,11 @@ fn absent_tables(s: &Scenario) -> serde_json::Map<String, serde_json::Value> {
 /// The scenario.json of a run of `s`: `scenario` (the scenario as run, serialized with every
 /// field that has a default), `in_effect` (the execution and station with whether they are the
 /// defaults, f_s and the samples M, the drones N), `absent_tables` (what each absent optional
-/// table means) and `said` (the set-up lines printed before the run,
-/// [`crate::setup::controller_line`]).
+/// table means) and `said` (the set-up lines printed before the run: [`crate::setup::setup_report`]
+/// of this scenario, with its delay warning if any).
 pub fn resolved_scenario(s: &Scenario) -> serde_json::Value {
     let c = &s.controller;
-    let said = [
-        crate::output::setup_text(s),
-        crate::setup::controller_line(s),
-    ]
-    .join("\n");
+    let said = crate::setup::setup_report(std::slice::from_ref(s));
     let said: Vec<&str> = said.lines().collect();
     serde_json::json!({
         "scenario": s,

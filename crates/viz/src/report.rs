@@ -236,9 +236,12 @@ pub fn number(v: f64) -> String {
     }
 }
 
-/// The report of one run: its flags, its metrics, the animation (when `animation` names the file
-/// beside the page), every standard figure inline, and links to its files.
-pub fn run_page(run: &Run, animation: Option<&str>) -> Result<String, VizError> {
+/// The report of one run: its flags, its set-up (`setup`: the lines `cargo xtask simulate`
+/// printed before the run, as scenario.json's `said` holds them, so the page and the terminal
+/// name the same settings), its metrics, the animation (when `animation` names the file beside
+/// the page), every standard figure inline, and links to its files (with a set-up, also
+/// scenario.json and datapackage.json).
+pub fn run_page(run: &Run, animation: Option<&str>, setup: &[String]) -> Result<String, VizError> {
     let mut p = Page::new(&format!("{} with {}", run.scenario, run.controller));
     p.text(&format!(
         "{} drones, {} samples over {:.2} s.",
@@ -250,6 +253,12 @@ pub fn run_page(run: &Run, animation: Option<&str>) -> Result<String, VizError> 
         Some(f) => p.alert(&format!("Flagged: {f}")),
         None => p.ok("Completed: every cable taut, no divergence, no controller failure."),
     };
+    if !setup.is_empty() {
+        p.heading("Set-up");
+        for line in setup {
+            p.text(line);
+        }
+    }
     p.heading("Metrics");
     let rows: Vec<Vec<String>> = run
         .metrics
@@ -271,14 +280,23 @@ pub fn run_page(run: &Run, animation: Option<&str>) -> Result<String, VizError> 
         p.svg(fig.title(), &plot::svg(fig, std::slice::from_ref(run))?);
     }
     p.heading("Files");
-    p.links(&[
+    let mut files = vec![
         (TRAJECTORY.into(), format!("{TRAJECTORY} (every sample)")),
         (METRICS.into(), format!("{METRICS} (metrics and flags)")),
-        (
-            MANIFEST.into(),
-            format!("{MANIFEST} (the files of this set)"),
-        ),
-    ]);
+    ];
+    if !setup.is_empty() {
+        let [scenario, package] = rollnash_scenarios::describe::DESCRIPTION_FILES;
+        files.push((scenario.into(), format!("{scenario} (the scenario as run)")));
+        files.push((
+            package.into(),
+            format!("{package} (every column's unit and meaning)"),
+        ));
+    }
+    files.push((
+        MANIFEST.into(),
+        format!("{MANIFEST} (the files of this set)"),
+    ));
+    p.links(&files);
     Ok(p.html())
 }
 
@@ -304,14 +322,31 @@ pub fn report_options(duration: f64) -> Options {
     Options { fps, speed }
 }
 
-/// Stages a run's report in `out`: reads the run from its staged `csv` and `json` files, then
-/// writes [`ANIMATION`] and [`INDEX`].
-pub fn stage_run_report(out: &mut OutDir, csv: &Path, json: &Path) -> Result<(), VizError> {
+/// Stages a run's report in `out`: reads the run from its staged `csv` and `json` files (and,
+/// when given, the set-up lines from its staged scenario.json, [`run_page`]), then writes
+/// [`ANIMATION`] and [`INDEX`].
+pub fn stage_run_report(
+    out: &mut OutDir,
+    csv: &Path,
+    json: &Path,
+    scenario: Option<&Path>,
+) -> Result<(), VizError> {
     let run = Run::from_files(csv, json, out.path())?;
+    let setup: Vec<String> = scenario
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| {
+            v["said"].as_array().map(|a| {
+                a.iter()
+                    .filter_map(|l| l.as_str().map(String::from))
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
     let opts = report_options(run.t.last().copied().unwrap_or(0.0));
     let gif = animate::gif(std::slice::from_ref(&run), &opts)?;
     out.write(ANIMATION, gif)?;
-    out.write(INDEX, run_page(&run, Some(ANIMATION))?)?;
+    out.write(INDEX, run_page(&run, Some(ANIMATION), &setup)?)?;
     Ok(())
 }
 

@@ -25,21 +25,21 @@ pub enum NotDrawn {
     Viz(#[from] VizError),
 }
 
-/// Stages the run's report (index.html, animation.gif) beside its files `csv` and `json` in
-/// `out`; a run of `samples` = 0 has nothing to draw.
+/// Stages the run's report (index.html, animation.gif, with the set-up lines of its
+/// scenario.json) beside its files `paths` in `out`; a run of `samples` = 0 has nothing to draw.
 ///
 /// # Errors
 /// [`NotDrawn`]: why the report could not be drawn.
-pub fn stage_report(
-    out: &mut OutDir,
-    csv: &Path,
-    json: &Path,
-    samples: usize,
-) -> Result<(), NotDrawn> {
+pub fn stage_report(out: &mut OutDir, paths: &RunPaths, samples: usize) -> Result<(), NotDrawn> {
     if samples == 0 {
         return Err(NotDrawn::NoSample);
     }
-    Ok(crate::report::stage_run_report(out, csv, json)?)
+    Ok(crate::report::stage_run_report(
+        out,
+        &paths.trajectory,
+        &paths.metrics,
+        Some(&paths.scenario),
+    )?)
 }
 
 /// What is said at the end of a single run committed to `dir`.

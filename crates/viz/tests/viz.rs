@@ -370,24 +370,41 @@ fn a_run_report_is_valid_html_and_every_file_it_names_exists() {
     );
     let out_dir = tmp.path().join("out");
     let mut out = rollnash_outdir::OutDir::prepare("--out", &out_dir, &[], &[]).unwrap();
-    let (csv, json) = (
+    let (csv, json, scenario, package) = (
         out.stage("trajectory.csv").unwrap(),
         out.stage("metrics.json").unwrap(),
+        out.stage("scenario.json").unwrap(),
+        out.stage("datapackage.json").unwrap(),
     );
     std::fs::copy(src.join("trajectory.csv"), &csv).unwrap();
     std::fs::copy(src.join("metrics.json"), &json).unwrap();
-    report::stage_run_report(&mut out, &csv, &json).unwrap();
+    let said = [
+        "set-up: s, 3 s",
+        "warning: lqr with execution central <and> more",
+    ];
+    std::fs::write(&scenario, serde_json::json!({ "said": said }).to_string()).unwrap();
+    std::fs::write(&package, "{}").unwrap();
+    report::stage_run_report(&mut out, &csv, &json, Some(&scenario)).unwrap();
     out.commit(serde_json::Value::Null, &[]).unwrap();
     let html = std::fs::read_to_string(out_dir.join("index.html")).unwrap();
     let refs = check_page(&html, &out_dir);
     for f in [
         "trajectory.csv",
         "metrics.json",
+        "scenario.json",
+        "datapackage.json",
         "manifest.json",
         "animation.gif",
     ] {
         assert!(refs.iter().any(|r| r == f), "{f} not referenced");
     }
+    // The page names the set-up lines the terminal printed (escaped).
+    assert!(
+        html.contains("<h2>Set-up</h2>")
+            && html.contains("set-up: s, 3 s")
+            && html.contains("warning: lqr with execution central &lt;and&gt; more"),
+        "{html}"
+    );
     assert_eq!(html.matches("<svg").count(), Figure::ALL.len());
     assert!(html.contains("class=\"alert\"") && html.contains("slack cable 2"));
     assert!(!html.contains("<script"));
