@@ -175,13 +175,21 @@ fn criteria_name_the_failing_runs() {
 
 #[test]
 fn shipped_specs_are_valid() {
-    for f in ["validation/default.toml", "validation/quick.toml"] {
+    for f in [
+        "validation/default.toml",
+        "validation/quick.toml",
+        "validation/delay-margins.toml",
+    ] {
         let p = repo_path(f);
         let text = std::fs::read_to_string(&p).unwrap();
         let mut s = Spec::from_toml_str(&text, f).unwrap_or_else(|e| panic!("{f}: {e}"));
         s.base_dir = p.parent().map(Path::to_path_buf);
         let runs = s.expand();
         assert!(!runs.is_empty());
+        if f.ends_with("delay-margins.toml") {
+            // The count its header says.
+            assert_eq!(runs.len(), 1590);
+        }
         backend::load_scenarios(&s).unwrap();
         if f.ends_with("default.toml") {
             // The axes, at least these values.
