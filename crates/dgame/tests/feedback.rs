@@ -11,7 +11,6 @@ use std::cell::Cell;
 
 use common::random_game;
 use dgame::faer::{Col, Mat, MatRef};
-#[cfg(feature = "serde")]
 use dgame::{
     BuildError, FeedbackCertificate, Game, GameSpec, Player, Players, SolveError, Solver,
     SolverSettings, StageData, certify_stationary, stationary_feedback_nash,
