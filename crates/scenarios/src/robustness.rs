@@ -9,7 +9,9 @@
 //!   and without a delay, recording every sample.
 
 use crate::config::{ControllerKind, ControllerMode, Scenario};
-use crate::delay_margin::{DelayMargin, DelayMarginError, LoopExecution, delay_margin};
+use crate::delay_margin::{
+    DelayMargin, DelayMarginError, LoopExecution, delay_margin, delayed_spectral_radius,
+};
 use crate::fleet_scenario::{FleetResult, FleetRunError, prepare_fleet, run_fleet_scenario};
 use crate::practical::{CommSpec, Execution, Station, state_owner};
 use serde::Serialize;
@@ -109,23 +111,32 @@ pub enum RobustnessError {
     },
 }
 
-/// The linear delay margin of `v` on the design `d` for delays 0..=`max_delay`.
-fn margin_on(
+/// The loop of `v` on the design `d`: its gain, the state and input owners.
+fn loop_of(
     d: &crate::fleet_design::FleetGains,
     v: Variant,
-    max_delay: usize,
-) -> Result<DelayMargin, RobustnessError> {
+) -> (&nalgebra::DMatrix<f64>, Vec<usize>, Vec<usize>) {
     let layout = d.fleet.layout();
     let gain = match v.kind {
         ControllerKind::Nash => &d.nash_drone_order,
         ControllerKind::Lqr => &d.lqr,
     };
     let input_owner: Vec<usize> = (0..layout.nu()).map(|r| r / 4).collect();
+    (gain, state_owner(&layout), input_owner)
+}
+
+/// The linear delay margin of `v` on the design `d` for delays 0..=`max_delay`.
+fn margin_on(
+    d: &crate::fleet_design::FleetGains,
+    v: Variant,
+    max_delay: usize,
+) -> Result<DelayMargin, RobustnessError> {
+    let (gain, owner, input_owner) = loop_of(d, v);
     delay_margin(
         &d.discrete.a_d,
         &d.discrete.b_ud,
         gain,
-        &state_owner(&layout),
+        &owner,
         &input_owner,
         v.loop_execution(),
         max_delay,
@@ -181,6 +192,46 @@ pub fn linear_margin_of(
         Variant::new(c.kind, c.execution(), c.station),
         max_delay,
     )
+}
+
+/// The first delay in 0..=`max_delay` (at most [`crate::delay_margin::MAX_MARGIN_DELAY`]) at
+/// which the delay-augmented linear closed loop of `scenario`'s own controller and execution is
+/// unstable (spectral radius >= 1), with that radius; `None` when it is stable at every one.
+/// Unlike [`linear_margin_of`] it stops at the first unstable delay, so a large `max_delay` costs
+/// only the delays up to the failure.
+///
+/// # Errors
+/// [`RobustnessError`].
+pub fn first_unstable_delay(
+    scenario: &Scenario,
+    max_delay: usize,
+) -> Result<Option<(usize, f64)>, RobustnessError> {
+    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
+    let files = scenario.load_files().map_err(FleetRunError::from)?;
+    let setup = prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?;
+    let c = &scenario.controller;
+    let v = Variant::new(c.kind, c.execution(), c.station);
+    let (gain, owner, input_owner) = loop_of(&setup.design, v);
+    let d = &setup.design.discrete;
+    for delay in 0..=max_delay.min(crate::delay_margin::MAX_MARGIN_DELAY) {
+        let radius = delayed_spectral_radius(
+            &d.a_d,
+            &d.b_ud,
+            gain,
+            &owner,
+            &input_owner,
+            v.loop_execution(),
+            delay,
+        )
+        .map_err(|error| RobustnessError::Margin {
+            label: v.label(),
+            error,
+        })?;
+        if radius >= 1.0 || radius.is_nan() {
+            return Ok(Some((delay, radius)));
+        }
+    }
+    Ok(None)
 }
 
 /// The margins as Markdown: one line per row, the margin and the radius at a few delays.

@@ -73,27 +73,27 @@ pub fn controller_line(s: &Scenario) -> String {
 }
 
 /// The warning for `s` when its communication delay d is at or beyond the linear delay margin of
-/// its controller and execution ([`crate::robustness::linear_margin_of`]: the spectral radius of
-/// the delay-augmented linear closed loop is >= 1 at some delay up to d), naming the setting and
-/// the other execution's margin; `None` without a delay or when the loop is stable. A margin that
-/// cannot be computed is said as such.
+/// its controller and execution: the delay-augmented linear closed loop is unstable at some delay
+/// up to d ([`crate::robustness::first_unstable_delay`], which stops at the first unstable
+/// delay). It names the setting, the first unstable delay and its spectral radius, and the other
+/// execution when that one is stable up to d. `None` without a delay or when the loop is stable.
+/// A margin that cannot be computed is said as such.
 pub fn delay_warning(s: &Scenario) -> Option<String> {
     let d = s.communication.as_ref()?.delay_samples;
-    if d == 0 || d > crate::delay_margin::MAX_MARGIN_DELAY {
+    if d == 0 {
         return None;
     }
     let name = s.controller.output_name();
-    let margin = match crate::robustness::linear_margin_of(s, d) {
-        Ok(m) => m,
+    let checked = d.min(crate::delay_margin::MAX_MARGIN_DELAY);
+    let (first, radius) = match crate::robustness::first_unstable_delay(s, checked) {
+        Ok(None) => return None,
+        Ok(Some(f)) => f,
         Err(e) => {
             return Some(format!(
                 "note: the linear delay margin of {name} could not be computed ({e}); the run goes ahead"
             ));
         }
     };
-    if margin.margin.is_some_and(|m| m >= d) {
-        return None;
-    }
     let execution = s.controller.execution();
     let (other, setting) = match execution {
         Execution::Central => (Execution::Distributed, "distributed"),
@@ -101,32 +101,28 @@ pub fn delay_warning(s: &Scenario) -> Option<String> {
     };
     let mut alt = s.clone();
     alt.controller.execution = Some(other);
-    let alternative = match crate::robustness::linear_margin_of(&alt, d) {
-        Ok(m) if m.margin.is_some_and(|m| m >= d) => format!(
+    let alternative = match crate::robustness::first_unstable_delay(&alt, checked) {
+        Ok(None) => format!(
             "controller.execution = \"{setting}\", whose linear closed loop is stable at every \
              delay up to {}",
-            samples(d)
+            samples(checked)
         ),
-        Ok(_) => format!(
+        Ok(Some(_)) => format!(
             "controller.execution = \"{setting}\" is not stable at this delay either: lower \
              communication.delay_samples"
         ),
         Err(_) => "lower communication.delay_samples".to_string(),
     };
-    let first_unstable = margin.margin.map_or(0, |m| m + 1);
-    let radius = margin
-        .radius
-        .get(first_unstable)
-        .copied()
-        .unwrap_or(f64::NAN);
+    let margin = first
+        .checked_sub(1)
+        .map_or_else(|| "none".to_string(), samples);
     Some(format!(
         "warning: {name} with execution {} and communication.delay_samples = {d}: its linear closed \
          loop is unstable from a delay of {} (spectral radius {radius:.5} >= 1; linear delay margin \
-         {}; docs/robustness.md): expect divergence. The alternative: {alternative}. The run goes \
-         ahead.",
+         {margin}; docs/robustness.md): expect divergence. The alternative: {alternative}. The run \
+         goes ahead.",
         execution.name(),
-        samples(first_unstable),
-        margin.margin.map_or_else(|| "none".to_string(), samples),
+        samples(first),
     ))
 }
 
