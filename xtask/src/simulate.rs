@@ -11,7 +11,7 @@ use anyhow::Context;
 use rollnash_scenarios::config::{Adaptation, ControllerMode};
 use rollnash_scenarios::overrides::ScenarioOverrides;
 use rollnash_scenarios::run_output::{RunPaths, run_to_files};
-use rollnash_scenarios::setup::setup_report;
+use rollnash_scenarios::setup::{Said, setup_report};
 use rollnash_scenarios::{ControllerChoice, Scenario, ScenarioFiles};
 use rollnash_viz::staging::{
     comparison_files, finish_single, single_run_files, stage_comparison, stage_report,
@@ -118,9 +118,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return compare(&variants, &files, &inputs, &args.out);
     }
     let mut out = outdir::prepare(&args.out, &inputs, &single_run_files())?;
-    println!("{}", setup_report(&variants));
+    let said = Said::of(first);
+    println!("{}", setup_report(std::slice::from_ref(&said)));
     let paths = RunPaths::stage(&mut out, "")?;
-    let run = run_to_files(first, &files, &paths)?;
+    let run = run_to_files(first, &files, &paths, &said)?;
     // A report that cannot be drawn does not lose the run: its files are committed all the same.
     let report = stage_report(&mut out, &paths, run.samples);
     outdir::commit(out, run.fields)?;
@@ -140,8 +141,11 @@ fn compare(
 ) -> anyhow::Result<()> {
     let planned = comparison_files(variants);
     let mut out = outdir::prepare(dir, inputs, &planned)?;
-    println!("{}", setup_report(variants));
-    let c = stage_comparison(variants, files, &mut out, &mut |line| println!("{line}"))?;
+    let said: Vec<Said> = variants.iter().map(Said::of).collect();
+    println!("{}", setup_report(&said));
+    let c = stage_comparison(variants, &said, files, &mut out, &mut |line| {
+        println!("{line}")
+    })?;
     outdir::commit(out, c.fields())?;
     println!("\n{}", c.markdown);
     println!("{}", c.written(dir));

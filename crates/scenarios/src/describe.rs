@@ -252,12 +252,11 @@ fn absent_tables(s: &Scenario) -> serde_json::Map<String, serde_json::Value> {
 /// The scenario.json of a run of `s`: `scenario` (the scenario as run, serialized with every
 /// field that has a default), `in_effect` (the execution and station with whether they are the
 /// defaults, f_s and the samples M, the drones N), `absent_tables` (what each absent optional
-/// table means) and `said` (the set-up lines printed before the run: [`crate::setup::setup_report`]
-/// of this scenario, with its delay warning if any).
-pub fn resolved_scenario(s: &Scenario) -> serde_json::Value {
+/// table means) and `said` (`said`'s lines: what was printed before the run, with its delay
+/// warning if any).
+pub fn resolved_scenario(s: &Scenario, said: &crate::setup::Said) -> serde_json::Value {
     let c = &s.controller;
-    let said = crate::setup::setup_report(std::slice::from_ref(s));
-    let said: Vec<&str> = said.lines().collect();
+    let said = said.lines();
     serde_json::json!({
         "scenario": s,
         "in_effect": {
@@ -335,7 +334,7 @@ mod tests {
         assert_eq!(p["resources"][0]["path"], "trajectory.csv");
         let mut s = crate::paper_scenario1();
         s.controller.kind = crate::config::ControllerKind::Lqr;
-        let r = resolved_scenario(&s);
+        let r = resolved_scenario(&s, &crate::setup::Said::of(&s));
         assert_eq!(r["in_effect"]["execution"], "central");
         assert_eq!(r["in_effect"]["execution_is_default"], true);
         assert_eq!(r["in_effect"]["samples"], 400);

@@ -173,6 +173,20 @@ pub fn linear_margins(
         .collect()
 }
 
+/// The design `scenario`'s own run makes: its drone count (2 for a two-drone scenario) and
+/// coalitions.
+fn own_design(scenario: &Scenario) -> Result<crate::fleet_design::FleetGains, RobustnessError> {
+    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
+    let files = scenario.load_files().map_err(FleetRunError::from)?;
+    Ok(prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?.design)
+}
+
+/// `scenario`'s own controller and station, executed as `execution`.
+fn own_variant(scenario: &Scenario, execution: Execution) -> Variant {
+    let c = &scenario.controller;
+    Variant::new(c.kind, execution, c.station)
+}
+
 /// The linear delay margin of `scenario`'s own controller and execution (`controller.kind`,
 /// `controller.execution`, `controller.station`) on its design, with its drone count (2 for a
 /// two-drone scenario), for delays 0..=`max_delay` samples and no loss.
@@ -183,55 +197,52 @@ pub fn linear_margin_of(
     scenario: &Scenario,
     max_delay: usize,
 ) -> Result<DelayMargin, RobustnessError> {
-    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
-    let files = scenario.load_files().map_err(FleetRunError::from)?;
-    let setup = prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?;
-    let c = &scenario.controller;
-    margin_on(
-        &setup.design,
-        Variant::new(c.kind, c.execution(), c.station),
-        max_delay,
-    )
+    let v = own_variant(scenario, scenario.controller.execution());
+    margin_on(&own_design(scenario)?, v, max_delay)
 }
 
-/// The first delay in 0..=`max_delay` (at most [`crate::delay_margin::MAX_MARGIN_DELAY`]) at
-/// which the delay-augmented linear closed loop of `scenario`'s own controller and execution is
-/// unstable (spectral radius >= 1), with that radius; `None` when it is stable at every one.
-/// Unlike [`linear_margin_of`] it stops at the first unstable delay, so a large `max_delay` costs
-/// only the delays up to the failure.
+/// For each of `executions`, the first delay in 0..=`max_delay` (at most
+/// [`crate::delay_margin::MAX_MARGIN_DELAY`]) at which the delay-augmented linear closed loop of
+/// `scenario`'s own controller and station so executed is unstable (spectral radius >= 1), with
+/// that radius; `None` when it is stable at every one. One design for all of them; unlike
+/// [`linear_margin_of`] each stops at its first unstable delay, so a large `max_delay` costs only
+/// the delays up to the failure.
 ///
 /// # Errors
 /// [`RobustnessError`].
-pub fn first_unstable_delay(
+pub fn first_unstable_delays(
     scenario: &Scenario,
+    executions: &[Execution],
     max_delay: usize,
-) -> Result<Option<(usize, f64)>, RobustnessError> {
-    let drones = crate::fleet_scenario::fleet_drones(scenario).unwrap_or(2);
-    let files = scenario.load_files().map_err(FleetRunError::from)?;
-    let setup = prepare_fleet(scenario, &files, drones, &scenario.controller.coalitions)?;
-    let c = &scenario.controller;
-    let v = Variant::new(c.kind, c.execution(), c.station);
-    let (gain, owner, input_owner) = loop_of(&setup.design, v);
-    let d = &setup.design.discrete;
-    for delay in 0..=max_delay.min(crate::delay_margin::MAX_MARGIN_DELAY) {
-        let radius = delayed_spectral_radius(
-            &d.a_d,
-            &d.b_ud,
-            gain,
-            &owner,
-            &input_owner,
-            v.loop_execution(),
-            delay,
-        )
-        .map_err(|error| RobustnessError::Margin {
-            label: v.label(),
-            error,
-        })?;
-        if radius >= 1.0 || radius.is_nan() {
-            return Ok(Some((delay, radius)));
+) -> Result<Vec<Option<(usize, f64)>>, RobustnessError> {
+    let design = own_design(scenario)?;
+    let d = &design.discrete;
+    let first = |v: Variant| -> Result<Option<(usize, f64)>, RobustnessError> {
+        let (gain, owner, input_owner) = loop_of(&design, v);
+        for delay in 0..=max_delay.min(crate::delay_margin::MAX_MARGIN_DELAY) {
+            let radius = delayed_spectral_radius(
+                &d.a_d,
+                &d.b_ud,
+                gain,
+                &owner,
+                &input_owner,
+                v.loop_execution(),
+                delay,
+            )
+            .map_err(|error| RobustnessError::Margin {
+                label: v.label(),
+                error,
+            })?;
+            if radius >= 1.0 || radius.is_nan() {
+                return Ok(Some((delay, radius)));
+            }
         }
-    }
-    Ok(None)
+        Ok(None)
+    };
+    executions
+        .iter()
+        .map(|&e| first(own_variant(scenario, e)))
+        .collect()
 }
 
 /// The margins as Markdown: one line per row, the margin and the radius at a few delays.

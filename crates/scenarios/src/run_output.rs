@@ -8,6 +8,7 @@ use crate::controllers::{self, DesignError};
 use crate::describe::{DESCRIPTION_FILES, data_package, resolved_scenario};
 use crate::fleet_scenario::{FleetRunError, flags_text, fleet_drones, run_fleet_scenario};
 use crate::output::{Extras, MetricsFile, OUTPUT_FILES, fleet_run_summary, run_summary};
+use crate::setup::Said;
 use crate::{OutputError, Scenario, ScenarioFiles, write_metrics_json, write_trajectory_csv};
 use rollnash_outdir::{OutDir, OutDirError};
 use std::path::{Path, PathBuf};
@@ -54,11 +55,12 @@ impl RunPaths {
 fn write_description(
     paths: &RunPaths,
     scenario: &Scenario,
+    said: &Said,
     controller: &str,
     drones: usize,
     extras: Extras,
 ) -> Result<(), OutputError> {
-    crate::output::write_json(&paths.scenario, &resolved_scenario(scenario))?;
+    crate::output::write_json(&paths.scenario, &resolved_scenario(scenario, said))?;
     crate::output::write_json(
         &paths.package,
         &data_package(&scenario.name, controller, drones, extras),
@@ -117,7 +119,8 @@ fn plant_rho(
 }
 
 /// Runs `scenario` (validated, with its `files`) on its loop and writes its four files to
-/// `paths`: the trajectory, the metrics, the scenario as run and the data package descriptor.
+/// `paths`: the trajectory, the metrics, the scenario as run (with `said`, what was said before
+/// the run, [`Said::of`]) and the data package descriptor.
 ///
 /// # Errors
 /// [`RunOutputError`]: the design or run, a file that cannot be written, the plant loop.
@@ -125,6 +128,7 @@ pub fn run_to_files(
     scenario: &Scenario,
     files: &ScenarioFiles,
     paths: &RunPaths,
+    said: &Said,
 ) -> Result<WrittenRun, RunOutputError> {
     let (csv, json): (&Path, &Path) = (&paths.trajectory, &paths.metrics);
     if fleet_drones(scenario).is_some() {
@@ -134,6 +138,7 @@ pub fn run_to_files(
         write_description(
             paths,
             scenario,
+            said,
             result.controller,
             result.run.drones,
             Extras::of(&result.trajectory),
@@ -164,6 +169,7 @@ pub fn run_to_files(
     write_description(
         paths,
         scenario,
+        said,
         &result.controller,
         result.trajectory.drones,
         Extras::of(&result.trajectory),

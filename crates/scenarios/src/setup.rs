@@ -3,7 +3,9 @@
 //! mode, execution and station, communication, sensors and estimator, wind, actuators, seeds),
 //! and a warning for a combination known to fail: a delay at or beyond the linear delay margin of
 //! the controller's execution (docs/robustness.md, "Linear delay margins"), naming the setting
-//! and the alternative. The warning does not stop the run.
+//! and the alternative. The warning does not stop the run. [`Said::of`] makes them once per run;
+//! [`setup_report`] prints them and the run's scenario.json records them
+//! ([`crate::describe::resolved_scenario`]).
 
 use crate::config::{ControllerKind, Scenario};
 use crate::practical::Execution;
@@ -74,10 +76,10 @@ pub fn controller_line(s: &Scenario) -> String {
 
 /// The warning for `s` when its communication delay d is at or beyond the linear delay margin of
 /// its controller and execution: the delay-augmented linear closed loop is unstable at some delay
-/// up to d ([`crate::robustness::first_unstable_delay`], which stops at the first unstable
-/// delay). It names the setting, the first unstable delay and its spectral radius, and the other
-/// execution when that one is stable up to d. `None` without a delay or when the loop is stable.
-/// A margin that cannot be computed is said as such.
+/// up to d ([`crate::robustness::first_unstable_delays`], one design for both executions, each
+/// stopping at its first unstable delay). It names the setting, the first unstable delay and its
+/// spectral radius, and the other execution when that one is stable up to d. `None` without a
+/// delay or when the loop is stable. A margin that cannot be computed is said as such.
 pub fn delay_warning(s: &Scenario) -> Option<String> {
     let d = s.communication.as_ref()?.delay_samples;
     if d == 0 {
@@ -85,33 +87,31 @@ pub fn delay_warning(s: &Scenario) -> Option<String> {
     }
     let name = s.controller.output_name();
     let checked = d.min(crate::delay_margin::MAX_MARGIN_DELAY);
-    let (first, radius) = match crate::robustness::first_unstable_delay(s, checked) {
-        Ok(None) => return None,
-        Ok(Some(f)) => f,
+    let execution = s.controller.execution();
+    let (other, setting) = match execution {
+        Execution::Central => (Execution::Distributed, "distributed"),
+        Execution::Distributed => (Execution::Central, "central"),
+    };
+    let (own, alt) = match crate::robustness::first_unstable_delays(s, &[execution, other], checked)
+    {
+        Ok(v) => (v[0], v[1]),
         Err(e) => {
             return Some(format!(
                 "note: the linear delay margin of {name} could not be computed ({e}); the run goes ahead"
             ));
         }
     };
-    let execution = s.controller.execution();
-    let (other, setting) = match execution {
-        Execution::Central => (Execution::Distributed, "distributed"),
-        Execution::Distributed => (Execution::Central, "central"),
-    };
-    let mut alt = s.clone();
-    alt.controller.execution = Some(other);
-    let alternative = match crate::robustness::first_unstable_delay(&alt, checked) {
-        Ok(None) => format!(
+    let (first, radius) = own?;
+    let alternative = match alt {
+        None => format!(
             "controller.execution = \"{setting}\", whose linear closed loop is stable at every \
              delay up to {}",
             samples(checked)
         ),
-        Ok(Some(_)) => format!(
+        Some(_) => format!(
             "controller.execution = \"{setting}\" is not stable at this delay either: lower \
              communication.delay_samples"
         ),
-        Err(_) => "lower communication.delay_samples".to_string(),
     };
     let margin = first
         .checked_sub(1)
@@ -134,17 +134,45 @@ fn samples(k: usize) -> String {
     }
 }
 
-/// Everything said before the runs of `variants` (one scenario, one controller each): the
-/// set-up of the first, one [`controller_line`] per variant, and each variant's
-/// [`delay_warning`].
-pub fn setup_report(variants: &[Scenario]) -> String {
-    let mut lines: Vec<String> = variants
-        .first()
-        .map(crate::output::setup_text)
-        .into_iter()
-        .collect();
-    lines.extend(variants.iter().map(controller_line));
-    lines.extend(variants.iter().filter_map(delay_warning));
+/// What is said before one run: the set-up ([`crate::output::setup_text`]), the controller's
+/// line ([`controller_line`]) and its [`delay_warning`]. Made once per run ([`Said::of`]), then
+/// printed ([`setup_report`]) and recorded in the run's scenario.json.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Said {
+    /// The set-up lines (length, sampling, disturbance, plant).
+    pub setup: String,
+    /// The controller's settings.
+    pub controller: String,
+    /// The warning of a known failing combination, if any.
+    pub warning: Option<String>,
+}
+
+impl Said {
+    /// What is said before the run of `s`.
+    pub fn of(s: &Scenario) -> Self {
+        Self {
+            setup: crate::output::setup_text(s),
+            controller: controller_line(s),
+            warning: delay_warning(s),
+        }
+    }
+
+    /// Its lines, in order (scenario.json's `said`).
+    pub fn lines(&self) -> Vec<&str> {
+        let mut v: Vec<&str> = self.setup.lines().collect();
+        v.push(&self.controller);
+        v.extend(self.warning.as_deref());
+        v
+    }
+}
+
+/// What is printed before the runs of one scenario with several controllers, from each run's
+/// [`Said`]: the set-up of the first (the variants differ only in the controller), every
+/// controller line, then every warning.
+pub fn setup_report(said: &[Said]) -> String {
+    let mut lines: Vec<&str> = said.first().map(|s| s.setup.as_str()).into_iter().collect();
+    lines.extend(said.iter().map(|s| s.controller.as_str()));
+    lines.extend(said.iter().filter_map(|s| s.warning.as_deref()));
     lines.join("\n")
 }
 
@@ -215,7 +243,9 @@ mod tests {
             ) && line.contains("communication ideal ([communication] absent: no delay, no loss)"),
             "{line}"
         );
-        let report = setup_report(&[crate::paper_scenario1(), s]);
+        let said = [Said::of(&crate::paper_scenario1()), Said::of(&s)];
+        assert_eq!(said[1].lines().len(), 5, "{:?}", said[1]);
+        let report = setup_report(&said);
         assert_eq!(
             report
                 .lines()

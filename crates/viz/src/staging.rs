@@ -10,6 +10,7 @@ use crate::{PlotError, VizError};
 use rollnash_outdir::{OutDir, OutDirError};
 use rollnash_scenarios::output::{ComparisonRun, comparison_csv, comparison_markdown};
 use rollnash_scenarios::run_output::{RunOutputError, RunPaths, run_to_files};
+use rollnash_scenarios::setup::Said;
 use rollnash_scenarios::{Scenario, ScenarioFiles};
 use std::path::{Path, PathBuf};
 
@@ -289,15 +290,16 @@ impl Comparison {
     }
 }
 
-/// Runs each of `variants` (one scenario, one controller each) into `out/{controller}/` and
-/// stages the comparison table (each metric per controller and its ratio to the first) as
-/// comparison.md and comparison.csv. `note` receives each run's summary line as the run ends.
+/// Runs each of `variants` (one scenario, one controller each, with `said[i]` what was said
+/// before variant i's run) into `out/{controller}/` and stages the comparison table (each metric
+/// per controller and its ratio to the baseline) as comparison.md and comparison.csv. `note` receives each run's summary line as the run ends.
 /// The table reads back each metrics.json just written, so it shows exactly the file's numbers.
 ///
 /// # Errors
 /// [`ComparisonError`]: a run that fails, a file that cannot be staged or read back.
 pub fn stage_comparison(
     variants: &[Scenario],
+    said: &[Said],
     files: &ScenarioFiles,
     out: &mut OutDir,
     note: &mut dyn FnMut(&str),
@@ -305,11 +307,11 @@ pub fn stage_comparison(
     let mut runs: Vec<ComparisonRun> = Vec::with_capacity(variants.len());
     let mut problems: Vec<String> = Vec::new();
     let mut names = Vec::with_capacity(variants.len());
-    for scenario in variants {
+    for (scenario, said) in variants.iter().zip(said) {
         let name = scenario.controller.output_name();
         let paths = RunPaths::stage(out, &format!("{name}/"))?;
         let metrics_path = paths.metrics.clone();
-        let run = run_to_files(scenario, files, &paths)?;
+        let run = run_to_files(scenario, files, &paths, said)?;
         note(&run.summary);
         problems.extend(run.flag.map(|s| format!("{name}: {s}")));
         let text =
